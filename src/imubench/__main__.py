@@ -1,0 +1,3 @@
+from imubench.cli.main import main
+
+raise SystemExit(main())

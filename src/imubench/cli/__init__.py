@@ -1,0 +1,1 @@
+"""The ``imubench`` command line: argument parsing only; each subcommand calls the library."""

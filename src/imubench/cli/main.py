@@ -1,0 +1,181 @@
+"""``imubench``: score attitude estimates against motion capture.
+
+Exit status: 0 success, 2 bad input or arguments (one line on stderr naming the file,
+the line or sample, and what was expected), 1 an unexpected internal error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from imubench import __version__, estimators, io
+from imubench.core.errors import ImubenchError
+from imubench.io.results import write_json
+from imubench.loading import DEFAULT_MARKERS, MARKER_METHODS, load_device, load_imu, load_reference
+from imubench.score import ALIGN_METHODS, DEFAULT_MAX_INTERVAL_S, ScoreResult, score
+
+EXAMPLES_SCORE = """examples:
+  imubench score --reference vicon.csv --device wb3=wb3_attitude.csv --align none --json score.json
+  imubench score --reference data/broad/02_undisturbed_slow_rotation_B.hdf5#optical \\
+      --device vqf=vqf.csv --align none --mask movement
+  imubench score --reference trial.c3d --device ic3=ic3.ic3.csv --align none --mask 10:40
+"""
+
+EXAMPLES_ESTIMATE = """examples:
+  imubench estimate data/broad/02_undisturbed_slow_rotation_B.hdf5 --filter vqf9d --out vqf.csv
+  imubench estimate imu.csv --filter vqf6d --param tauAcc=2.0 --out attitude.csv
+"""
+
+
+def _device_arg(text: str) -> tuple[str, str]:
+    name, sep, path = text.partition("=")
+    if not sep or not name or not path:
+        raise argparse.ArgumentTypeError(f"expected NAME=FILE, got {text!r}")
+    return name, path
+
+
+def _mask_arg(text: str) -> str | list[tuple[float, float]]:
+    if ":" not in text:
+        return text
+    intervals = []
+    for part in text.split(","):
+        start, sep, end = part.partition(":")
+        try:
+            intervals.append((float(start), float(end)))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected START:END[,START:END...] in seconds, got {text!r}") from None
+    return intervals
+
+
+def _param_arg(text: str) -> tuple[str, Any]:
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected key=value, got {text!r}")
+    lowered = value.lower()
+    if lowered in ("true", "false"):
+        return key, lowered == "true"
+    try:
+        return key, float(value) if any(c in value for c in ".eE") or not value.lstrip("-").isdigit() else int(value)
+    except ValueError:
+        return key, value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="imubench",
+        description="Measure how well IMUs and attitude filters estimate orientation against optical motion capture.",
+        epilog="Run `imubench COMMAND --help` for a command's options and examples.",
+    )
+    parser.add_argument("--version", action="version", version=f"imubench {__version__}")
+    parser.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser(
+        "score",
+        help="score device attitudes against a reference",
+        description="Score device attitudes against a reference attitude (Vicon markers or an attitude stream). "
+        "Each device is resampled by SLERP onto the reference timestamps. A FILE may name one stream as FILE#STREAM.",
+        epilog=EXAMPLES_SCORE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--reference", required=True, metavar="FILE", help="reference: attitude CSV, Vicon CSV, C3D, BROAD HDF5")
+    p.add_argument(
+        "--device", required=True, action="append", type=_device_arg, metavar="NAME=FILE", help="a device attitude (repeatable)"
+    )
+    p.add_argument("--align", required=True, choices=ALIGN_METHODS, help="none: the files are already synchronised and aligned")
+    p.add_argument("--mask", type=_mask_arg, help="score only these reference samples: a mask name or START:END[,...] seconds")
+    p.add_argument("--marker-method", choices=MARKER_METHODS, default="fit", help="markers to attitude (default: fit)")
+    p.add_argument(
+        "--markers", default=",".join(DEFAULT_MARKERS), metavar="O,X,Y", help="origin, x-arm and y-arm markers (default V0,V3,V2)"
+    )
+    p.add_argument(
+        "--max-interval", type=float, default=DEFAULT_MAX_INTERVAL_S, metavar="S", help="longest device interval to interpolate"
+    )
+    p.add_argument("--json", type=Path, metavar="OUT", help="write the result as JSON (docs/results.md)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --json file")
+
+    e = sub.add_parser(
+        "estimate",
+        help="run an attitude estimator on raw IMU data",
+        description="Run an attitude estimator on a raw IMU file and write a generic attitude CSV (t_s,qw,qx,qy,qz) "
+        "on the same timestamps.",
+        epilog=EXAMPLES_ESTIMATE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    e.add_argument("raw", metavar="RAW_IMU_FILE", help="raw IMU CSV or BROAD HDF5 (FILE#STREAM to pick a stream)")
+    e.add_argument("--filter", required=True, metavar="NAME", help=f"one of {', '.join(sorted(estimators.available()))}")
+    e.add_argument("--param", action="append", type=_param_arg, default=[], metavar="KEY=VALUE", help="estimator parameter")
+    e.add_argument("--out", required=True, type=Path, metavar="ATTITUDE.csv", help="output attitude CSV")
+    e.add_argument("--force", action="store_true", help="overwrite an existing output file")
+    return parser
+
+
+def _print_score(result: ScoreResult) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"imubench score (align={result.align}, mask={result.mask or 'all'})")
+    for col in ("device", "roll", "pitch", "yaw", "total", "heading", "inclination", "samples"):
+        table.add_column(col, justify="left" if col == "device" else "right")
+    for name, dev in result.devices.items():
+        e = dev.errors
+        table.add_row(
+            name,
+            *(f"{v:.3f}" for v in (e.rms_roll_deg, e.rms_pitch_deg, e.rms_yaw_deg)),
+            *(f"{v:.3f}" for v in (e.total_rmse_deg, e.heading_rmse_deg, e.inclination_rmse_deg)),
+            str(e.n_samples),
+        )
+    console = Console()
+    console.print(table)
+    console.print("RMS errors in degrees: roll/pitch/yaw as the paper's Tables III-VI; total/heading/inclination as BROAD.")
+    for text in result.attribution:
+        console.print(f"Data: {text}")
+
+
+def _run_score(args: argparse.Namespace) -> None:
+    marker_names = [n.strip() for n in args.markers.split(",")]
+    ref = load_reference(args.reference, marker_method=args.marker_method, marker_names=marker_names)
+    names = [n for n, _ in args.device]
+    if len(set(names)) != len(names):
+        raise ImubenchError(f"device names must be unique, got {names}")
+    devices = {}
+    attribution = list(ref.attribution)
+    for name, spec in args.device:
+        loaded = load_device(spec)
+        devices[name] = loaded.series
+        attribution += [a for a in loaded.attribution if a not in attribution]
+    result = score(ref.series, devices, align=args.align, mask=args.mask, max_interval_s=args.max_interval, attribution=attribution)
+    if args.json is not None:
+        write_json(result.as_dict(), args.json, overwrite=args.force)
+    if not args.quiet:
+        _print_score(result)
+
+
+def _run_estimate(args: argparse.Namespace) -> None:
+    imu, _ = load_imu(args.raw)
+    attitude = estimators.estimate(imu, args.filter, **dict(args.param))
+    io.write(attitude, args.out, format="attitude-csv", overwrite=args.force)
+    if not args.quiet:
+        print(f"wrote {len(attitude)} samples of {args.filter} ({attitude.parent} <- {attitude.child}) to {args.out}")
+
+
+COMMANDS = {"score": _run_score, "estimate": _run_estimate}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        COMMANDS[args.command](args)
+    except ImubenchError as err:
+        print(f"imubench: error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,209 @@
+"""Quaternions, Euler angles and angular rates (pure numpy/scipy).
+
+Every quaternion is scalar-first ``[w, x, y, z]`` and every function accepts arrays of
+shape ``(..., 4)``. A quaternion ``q_ab`` rotates frame-b coordinates into frame a::
+
+    v_a = q_ab v_b q_ab*        q_ac = q_ab * q_bc
+
+scipy's :class:`~scipy.spatial.transform.Rotation` does the conversions; it is always
+called with ``scalar_first=True``. The Hamilton product, conjugate and sign handling are
+written here because they must keep the sign of ``q`` (scipy may change it).
+
+Euler angles use one convention, the InertiaCube3's and the paper's eq. 13: intrinsic
+Z-Y'-X'' (yaw, pitch, roll), ``R_ab = Rz(yaw) Ry(pitch) Rx(roll)``, returned in the order
+``[yaw, pitch, roll]``. See :func:`to_euler_zyx` for what happens at +-90 deg pitch.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial.transform import Rotation
+
+from imubench.core.errors import ImubenchError
+
+FloatArray = NDArray[np.float64]
+
+#: Relative tolerance on ``|q|`` accepted (and renormalised) by :func:`normalized`.
+UNIT_NORM_TOLERANCE = 1e-2
+
+
+def as_rotation(q: ArrayLike) -> Rotation:
+    """scipy ``Rotation`` of scalar-first quaternions ``q_ab`` (same frames, a <- b)."""
+    return Rotation.from_quat(np.asarray(q, dtype=float), scalar_first=True)
+
+
+def from_rotation(rotation: Rotation) -> FloatArray:
+    """Scalar-first quaternions of a scipy ``Rotation`` (sign as scipy returns it)."""
+    return rotation.as_quat(scalar_first=True)
+
+
+def multiply(q_ab: ArrayLike, q_bc: ArrayLike) -> FloatArray:
+    """Hamilton product ``q_ac = q_ab * q_bc`` (broadcasts over leading axes, keeps signs)."""
+    a = np.asarray(q_ab, dtype=float)
+    b = np.asarray(q_bc, dtype=float)
+    w1, x1, y1, z1 = np.moveaxis(a, -1, 0)
+    w2, x2, y2, z2 = np.moveaxis(b, -1, 0)
+    return np.stack(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ],
+        axis=-1,
+    )
+
+
+def conjugate(q_ab: ArrayLike) -> FloatArray:
+    """Conjugate ``q_ba`` of unit quaternions ``q_ab`` (the inverse rotation, b <- a)."""
+    out = np.array(q_ab, dtype=float, copy=True)
+    out[..., 1:] *= -1.0
+    return out
+
+
+def rotate(q_ab: ArrayLike, v_b: ArrayLike) -> FloatArray:
+    """Rotate vectors from frame b into frame a: ``v_a = q_ab v_b q_ab*`` (shape ``(..., 3)``)."""
+    q = np.asarray(q_ab, dtype=float)
+    v = np.asarray(v_b, dtype=float)
+    w = q[..., :1]
+    u = q[..., 1:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def normalized(
+    q: ArrayLike, *, source: str | None = None, tolerance: float = UNIT_NORM_TOLERANCE
+) -> FloatArray:
+    """Unit quaternions from nearly-unit input; anything else is an error.
+
+    A quaternion whose norm differs from 1 by more than ``tolerance`` (zero, NaN,
+    a scaled integer encoding, a wrong column) raises :class:`ImubenchError` naming the
+    first bad sample instead of being silently rescaled.
+    """
+    arr = np.asarray(q, dtype=float)
+    if arr.shape[-1:] != (4,):
+        raise ImubenchError(f"expected quaternions of shape (..., 4), got {arr.shape}", source=source)
+    norm = np.linalg.norm(arr, axis=-1)
+    bad = ~(np.abs(norm - 1.0) <= tolerance)  # also catches NaN
+    if np.any(bad):
+        idx = np.unravel_index(int(np.argmax(bad)), bad.shape)
+        sample = int(idx[0]) if idx else None
+        raise ImubenchError(
+            f"expected a unit quaternion [w, x, y, z] (norm 1 +- {tolerance}), got norm {norm[idx]:.6g}",
+            source=source,
+            sample=sample,
+        )
+    return arr / norm[..., None]
+
+
+def continuous(q: ArrayLike) -> FloatArray:
+    """Pick the hemisphere sample to sample so that consecutive quaternions have ``dot >= 0``.
+
+    ``q`` and ``-q`` are the same rotation; a series that flips sign is still correct as
+    rotations but breaks interpolation and differences. The first sample keeps its sign.
+    """
+    arr = np.asarray(q, dtype=float)
+    if arr.ndim != 2 or len(arr) < 2:
+        return arr.copy()
+    dots = np.einsum("ij,ij->i", arr[1:], arr[:-1])
+    flips = np.concatenate([[1.0], np.where(dots < 0.0, -1.0, 1.0)])
+    return arr * np.cumprod(flips)[:, None]
+
+
+def angle(q: ArrayLike) -> FloatArray:
+    """Rotation angle in radians, in [0, pi], of each quaternion (same for ``q`` and ``-q``).
+
+    Computed as ``2 atan2(|v|, |w|)``, accurate for small and large angles alike.
+    """
+    arr = np.asarray(q, dtype=float)
+    return 2.0 * np.arctan2(np.linalg.norm(arr[..., 1:], axis=-1), np.abs(arr[..., 0]))
+
+
+def angle_between(q_ab: ArrayLike, q_ab_other: ArrayLike) -> FloatArray:
+    """Angle in radians of the rotation that takes one estimate of ``q_ab`` to the other."""
+    return angle(multiply(conjugate(q_ab), q_ab_other))
+
+
+def from_euler_zyx(ypr: ArrayLike, *, degrees: bool = False) -> FloatArray:
+    """Quaternions ``q_ab`` from intrinsic ZYX Euler angles ``[yaw, pitch, roll]``.
+
+    ``R_ab = Rz(yaw) Ry(pitch) Rx(roll)``: the rotation of the paper's eq. 13 and of the
+    InertiaCube3 output. Radians unless ``degrees``.
+    """
+    angles = np.asarray(ypr, dtype=float)
+    return from_rotation(Rotation.from_euler("ZYX", angles, degrees=degrees))
+
+
+def to_euler_zyx(q_ab: ArrayLike, *, degrees: bool = False) -> FloatArray:
+    """Intrinsic ZYX Euler angles ``[yaw, pitch, roll]`` of quaternions ``q_ab``.
+
+    Ranges: yaw and roll in [-pi, pi], pitch in [-pi/2, pi/2] (degrees if asked). At
+    exactly +-90 deg pitch (gimbal lock) yaw and roll are not separable: the whole
+    rotation about the vertical is reported as yaw and roll is set to 0, as scipy does;
+    the returned angles still give back the same rotation through :func:`from_euler_zyx`.
+    Near the singularity yaw and roll individually become ill-conditioned, so Euler
+    errors there are large even when the rotation error is small.
+    """
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Gimbal lock detected", category=UserWarning)
+        return as_rotation(q_ab).as_euler("ZYX", degrees=degrees)
+
+
+def from_matrix(r_ab: ArrayLike) -> FloatArray:
+    """Quaternions ``q_ab`` of rotation matrices ``R_ab`` (``v_a = R_ab v_b``).
+
+    scipy's conversion is robust for every angle, including 180 deg, unlike the paper's
+    eq. 3 which divides by ``4 q0``. The result is returned with ``w >= 0``.
+    """
+    q = from_rotation(Rotation.from_matrix(np.asarray(r_ab, dtype=float)))
+    return np.where(q[..., :1] < 0.0, -q, q)
+
+
+def to_matrix(q_ab: ArrayLike) -> FloatArray:
+    """Rotation matrices ``R_ab`` of quaternions ``q_ab``."""
+    return as_rotation(q_ab).as_matrix()
+
+
+def from_rotvec(rotvec: ArrayLike) -> FloatArray:
+    """Quaternions from rotation vectors (axis times angle, radians); ``w >= 0`` for angles up to pi."""
+    return from_rotation(Rotation.from_rotvec(np.asarray(rotvec, dtype=float)))
+
+
+def to_rotvec(q: ArrayLike) -> FloatArray:
+    """Rotation vectors (axis times angle in [0, pi], radians) of quaternions."""
+    return as_rotation(q).as_rotvec()
+
+
+def angular_rate(t_s: ArrayLike, q_ab: ArrayLike, *, frame: str = "child") -> FloatArray:
+    """Angular rate in rad/s of an attitude series ``q_ab(t)``.
+
+    Central differences: the rate at sample k is the rotation vector of
+    ``q_ab[k-1]* q_ab[k+1]`` over ``t[k+1] - t[k-1]``, so there is no half-sample delay
+    (a backward difference would lag by half a sample). The first and last samples use
+    one-sided differences. Irregular timestamps are allowed.
+
+    Args:
+        t_s: strictly increasing timestamps, seconds, shape (T,), T >= 2.
+        q_ab: attitude quaternions, shape (T, 4).
+        frame: ``"child"`` for the rate in frame b (what a gyro strapped to b measures)
+            or ``"parent"`` for the same rate expressed in frame a.
+
+    Returns:
+        Angular rates, shape (T, 3).
+    """
+    t = np.asarray(t_s, dtype=float)
+    q = continuous(np.asarray(q_ab, dtype=float))
+    if len(t) < 2 or len(q) != len(t):
+        raise ImubenchError(f"angular_rate needs at least 2 samples with one timestamp each, got {len(t)} and {len(q)}")
+    if frame not in ("child", "parent"):
+        raise ImubenchError(f"frame must be 'child' or 'parent', got {frame!r}")
+    lo = np.concatenate([[0], np.arange(len(t) - 2), [len(t) - 2]])
+    hi = np.concatenate([[1], np.arange(2, len(t)), [len(t) - 1]])
+    delta = multiply(conjugate(q[lo]), q[hi])  # rotation from lo to hi, in child coordinates
+    w_child = to_rotvec(delta) / (t[hi] - t[lo])[:, None]
+    if frame == "child":
+        return w_child
+    return rotate(q, w_child)

@@ -1,0 +1,327 @@
+"""Data types: attitude, raw IMU and marker series, and recordings of several streams.
+
+All are frozen dataclasses that validate shapes and units on construction and hold
+read-only copies of their arrays, so a series cannot change after it was checked.
+Timestamps are seconds on the series' own ``clock`` (streams recorded on different
+computers have different clocks); they must be finite and strictly increasing.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any, Union
+
+import numpy as np
+from numpy.typing import NDArray
+
+from imubench.core.errors import ImubenchError
+from imubench.core.rotations import continuous, normalized
+
+FloatArray = NDArray[np.float64]
+
+#: Standard gravity, m/s^2 (used only for plausibility checks of units).
+STANDARD_GRAVITY = 9.80665
+
+
+def _frozen(array: Any, dtype: type = float) -> NDArray[Any]:
+    out = np.array(array, dtype=dtype, copy=True)
+    out.setflags(write=False)
+    return out
+
+
+def _first(mask: NDArray[np.bool_]) -> int:
+    return int(np.argmax(mask.reshape(len(mask), -1).any(axis=1)))
+
+
+def check_timestamps(t_s: Any, source: str, *, min_samples: int = 1) -> NDArray[np.float64]:
+    """Validated copy of a timestamp vector: 1-D, finite, strictly increasing, seconds."""
+    t = np.asarray(t_s, dtype=float)
+    if t.ndim != 1:
+        raise ImubenchError(f"expected a 1-D vector of timestamps in seconds, got shape {t.shape}", source=source)
+    if len(t) < min_samples:
+        raise ImubenchError(f"expected at least {min_samples} samples, got {len(t)}", source=source)
+    finite = np.isfinite(t)
+    if not finite.all():
+        raise ImubenchError(f"expected a finite timestamp, got {t[~finite][0]}", source=source, sample=_first(~finite))
+    steps = np.diff(t)
+    if len(steps) and not (steps > 0).all():
+        k = int(np.argmax(~(steps > 0))) + 1
+        kind = "duplicated" if steps[k - 1] == 0 else "decreasing"
+        raise ImubenchError(
+            f"expected strictly increasing timestamps, got {kind} time {t[k]!r} s after {t[k - 1]!r} s",
+            source=source,
+            sample=k,
+        )
+    return _frozen(t)
+
+
+def _check_vectors(values: Any, n: int, what: str, source: str, *, allow_nan: bool = False) -> FloatArray:
+    arr = np.asarray(values, dtype=float)
+    if arr.shape != (n, 3):
+        raise ImubenchError(f"expected {what} of shape ({n}, 3), got {arr.shape}", source=source)
+    bad = ~np.isfinite(arr) if not allow_nan else np.isinf(arr)
+    if bad.any():
+        raise ImubenchError(f"expected finite {what}, got {arr[bad][0]}", source=source, sample=_first(bad))
+    return arr
+
+
+def _masks(masks: Mapping[str, Any], n: int, source: str) -> Mapping[str, NDArray[np.bool_]]:
+    out = {}
+    for name, mask in masks.items():
+        arr = np.asarray(mask)
+        if arr.shape != (n,) or arr.dtype != bool:
+            raise ImubenchError(
+                f"expected mask {name!r} to be a boolean vector of length {n}, got {arr.dtype} {arr.shape}",
+                source=source,
+            )
+        out[str(name)] = _frozen(arr, bool)
+    return MappingProxyType(out)
+
+
+@dataclass(frozen=True)
+class AttitudeSeries:
+    """Orientation over time: ``q_wxyz[k] = q_parent_child`` at ``t_s[k]``.
+
+    ``q_parent_child`` rotates child-frame coordinates into the parent frame, for example
+    ``parent="vicon_world", child="lframe"`` for the Vicon attitude of the L-frame.
+
+    Attributes:
+        t_s: timestamps, seconds on ``clock``, strictly increasing, shape (T,).
+        q_wxyz: unit quaternions, scalar first, shape (T, 4); stored sign-continuous.
+        parent: name of frame a (the frame the child's coordinates are rotated into).
+        child: name of frame b (the body or sensor frame).
+        source: where the data came from (file path or description), used in errors.
+        clock: name of the clock ``t_s`` is measured on.
+        gap_t_s: timestamps of samples that were recorded but carry no attitude (an
+            occluded Vicon frame, a dropped packet); resampling never interpolates across
+            them. Sorted, shape (G,).
+        masks: named boolean per-sample masks (e.g. BROAD's ``movement``).
+    """
+
+    t_s: FloatArray
+    q_wxyz: FloatArray
+    parent: str
+    child: str
+    source: str = ""
+    clock: str = ""
+    gap_t_s: FloatArray = field(default_factory=lambda: np.empty(0))
+    masks: Mapping[str, NDArray[np.bool_]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        t = check_timestamps(self.t_s, self.source, min_samples=1)
+        q = np.asarray(self.q_wxyz, dtype=float)
+        if q.shape != (len(t), 4):
+            raise ImubenchError(f"expected quaternions of shape ({len(t)}, 4), got {q.shape}", source=self.source)
+        q = continuous(normalized(q, source=self.source))
+        gaps = np.sort(np.asarray(self.gap_t_s, dtype=float).ravel())
+        if not np.isfinite(gaps).all():
+            raise ImubenchError("expected finite gap timestamps", source=self.source)
+        object.__setattr__(self, "t_s", t)
+        object.__setattr__(self, "q_wxyz", _frozen(q))
+        object.__setattr__(self, "gap_t_s", _frozen(gaps))
+        object.__setattr__(self, "masks", _masks(self.masks, len(t), self.source))
+
+    def __len__(self) -> int:
+        return len(self.t_s)
+
+    def subset(self, keep: NDArray[np.bool_]) -> AttitudeSeries:
+        """A new series with the samples where ``keep`` is true (masks follow, gaps kept)."""
+        return AttitudeSeries(
+            self.t_s[keep],
+            self.q_wxyz[keep],
+            self.parent,
+            self.child,
+            source=self.source,
+            clock=self.clock,
+            gap_t_s=self.gap_t_s,
+            masks={k: v[keep] for k, v in self.masks.items()},
+        )
+
+
+@dataclass(frozen=True)
+class ImuSeries:
+    """Raw inertial samples in one sensor frame.
+
+    Attributes:
+        t_s: timestamps, seconds on ``clock``, strictly increasing, shape (T,).
+        gyr_rad_s: angular rate, rad/s, shape (T, 3).
+        acc_m_s2: specific force, m/s^2 (about +9.81 on the up axis at rest), shape (T, 3).
+        mag_uT: magnetic field, microtesla, shape (T, 3), or ``None`` without magnetometer.
+        frame: name of the sensor frame the three axes belong to.
+        source: where the data came from, used in errors.
+        clock: name of the clock ``t_s`` is measured on.
+
+    Construction rejects values that are clearly in the wrong unit: an accelerometer whose
+    median norm is below 3 m/s^2 (in g), a magnetometer whose median norm is below 2
+    (gauss) or above 2000 (nanotesla), a gyro above 100 rad/s (deg/s).
+    """
+
+    t_s: FloatArray
+    gyr_rad_s: FloatArray
+    acc_m_s2: FloatArray
+    mag_uT: FloatArray | None = None
+    frame: str = "sensor"
+    source: str = ""
+    clock: str = ""
+
+    def __post_init__(self) -> None:
+        t = check_timestamps(self.t_s, self.source, min_samples=2)
+        n = len(t)
+        gyr = _check_vectors(self.gyr_rad_s, n, "gyro rates (rad/s)", self.source)
+        acc = _check_vectors(self.acc_m_s2, n, "specific force (m/s^2)", self.source)
+        peak = np.abs(gyr).max(axis=1)
+        if (peak > 100.0).any():
+            raise ImubenchError(
+                f"gyro reads {peak.max():.4g}, more than 100 rad/s: expected rad/s (deg/s given?)",
+                source=self.source,
+                sample=int(np.argmax(peak > 100.0)),
+            )
+        acc_norm = float(np.median(np.linalg.norm(acc, axis=1)))
+        if acc_norm < 3.0:
+            raise ImubenchError(
+                f"median accelerometer norm is {acc_norm:.4g}: expected m/s^2 (about {STANDARD_GRAVITY} at rest; g given?)",
+                source=self.source,
+            )
+        object.__setattr__(self, "t_s", t)
+        object.__setattr__(self, "gyr_rad_s", _frozen(gyr))
+        object.__setattr__(self, "acc_m_s2", _frozen(acc))
+        if self.mag_uT is not None:
+            mag = _check_vectors(self.mag_uT, n, "magnetic field (microtesla)", self.source)
+            mag_norm = float(np.median(np.linalg.norm(mag, axis=1)))
+            if not 2.0 <= mag_norm <= 2000.0:
+                raise ImubenchError(
+                    f"median magnetometer norm is {mag_norm:.4g}: expected microtesla (Earth's field is 25-65)",
+                    source=self.source,
+                )
+            object.__setattr__(self, "mag_uT", _frozen(mag))
+
+    def __len__(self) -> int:
+        return len(self.t_s)
+
+    @property
+    def has_mag(self) -> bool:
+        return self.mag_uT is not None
+
+
+@dataclass(frozen=True)
+class MarkerSeries:
+    """Optical marker trajectories.
+
+    Attributes:
+        t_s: timestamps, seconds on ``clock``, strictly increasing, shape (T,).
+        positions_m: marker positions in metres in ``frame``, shape (T, M, 3); all three
+            coordinates NaN where a marker was not seen.
+        names: marker names, M unique strings.
+        frame: name of the motion-capture world frame.
+        source: where the data came from, used in errors.
+        clock: name of the clock ``t_s`` is measured on.
+
+    Construction rejects coordinates whose median magnitude exceeds 100 (millimetres given
+    as metres) and markers with only some coordinates missing.
+    """
+
+    t_s: FloatArray
+    positions_m: FloatArray
+    names: tuple[str, ...]
+    frame: str = "mocap_world"
+    source: str = ""
+    clock: str = ""
+
+    def __post_init__(self) -> None:
+        t = check_timestamps(self.t_s, self.source, min_samples=1)
+        names = tuple(str(n) for n in self.names)
+        pos = np.asarray(self.positions_m, dtype=float)
+        if pos.shape != (len(t), len(names), 3):
+            raise ImubenchError(
+                f"expected marker positions of shape ({len(t)}, {len(names)}, 3), got {pos.shape}", source=self.source
+            )
+        if len(set(names)) != len(names) or not all(names):
+            raise ImubenchError(f"expected unique, non-empty marker names, got {list(names)}", source=self.source)
+        if np.isinf(pos).any():
+            raise ImubenchError("expected finite marker positions (NaN marks a gap)", source=self.source, sample=_first(np.isinf(pos)))
+        nan = np.isnan(pos)
+        partial = nan.any(axis=2) & ~nan.all(axis=2)
+        if partial.any():
+            k, m = np.argwhere(partial)[0]
+            raise ImubenchError(
+                f"marker {names[m]!r} has only some coordinates missing: expected x, y, z all present or all missing",
+                source=self.source,
+                sample=int(k),
+            )
+        seen = pos[~nan]
+        if seen.size and float(np.median(np.abs(seen))) > 100.0:
+            raise ImubenchError(
+                f"median marker coordinate is {np.median(np.abs(seen)):.4g}: expected metres (millimetres given?)",
+                source=self.source,
+            )
+        object.__setattr__(self, "t_s", t)
+        object.__setattr__(self, "positions_m", _frozen(pos))
+        object.__setattr__(self, "names", names)
+
+    def __len__(self) -> int:
+        return len(self.t_s)
+
+    @property
+    def visible(self) -> NDArray[np.bool_]:
+        """Boolean (T, M): where each marker was seen."""
+        return ~np.isnan(self.positions_m[..., 0])
+
+    def index(self, name: str) -> int:
+        """Column of marker ``name``; a clear error lists the names there are."""
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise ImubenchError(f"no marker {name!r}: the markers are {list(self.names)}", source=self.source) from None
+
+
+Series = Union[AttitudeSeries, ImuSeries, MarkerSeries]
+
+
+@dataclass(frozen=True)
+class Recording:
+    """Several streams, each on its own clock, and metadata (attribution, device, rate...).
+
+    Attributes:
+        streams: stream name -> series.
+        metadata: free-form string-keyed metadata (JSON-serialisable values).
+        source: the file or folder the recording was read from.
+    """
+
+    streams: Mapping[str, Series]
+    metadata: Mapping[str, Any] = field(default_factory=dict)
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.streams:
+            raise ImubenchError("expected at least one stream", source=self.source)
+        for name, stream in self.streams.items():
+            if not isinstance(stream, (AttitudeSeries, ImuSeries, MarkerSeries)):
+                raise ImubenchError(f"stream {name!r} is a {type(stream).__name__}, not a series", source=self.source)
+        object.__setattr__(self, "streams", MappingProxyType(dict(self.streams)))
+        object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
+
+    def of_type(self, kind: type) -> dict[str, Series]:
+        """The streams that are instances of ``kind``, by name."""
+        return {k: v for k, v in self.streams.items() if isinstance(v, kind)}
+
+    def pick(self, kind: type, name: str | None = None) -> Series:
+        """The stream called ``name``, or the only stream of ``kind``; a clear error otherwise."""
+        if name is not None:
+            if name not in self.streams:
+                raise ImubenchError(f"no stream {name!r}: the streams are {list(self.streams)}", source=self.source)
+            stream = self.streams[name]
+            if not isinstance(stream, kind):
+                raise ImubenchError(
+                    f"stream {name!r} is a {type(stream).__name__}, expected a {kind.__name__}", source=self.source
+                )
+            return stream
+        found = self.of_type(kind)
+        if len(found) != 1:
+            have = {k: type(v).__name__ for k, v in self.streams.items()}
+            raise ImubenchError(
+                f"expected exactly one {kind.__name__} stream, the streams are {have}: name one as FILE#STREAM",
+                source=self.source,
+            )
+        return next(iter(found.values()))

@@ -1,0 +1,237 @@
+"""Shared text-file machinery: reading lines, parsing numeric tables, writing new files.
+
+Every error names the file and the 1-based line, and says what was expected.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO
+
+import numpy as np
+from numpy.typing import NDArray
+
+from imubench.core.errors import ImubenchError
+
+
+def read_text_lines(path: str | os.PathLike[str]) -> list[str]:
+    """The lines of a UTF-8 text file (BOM and line endings stripped)."""
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except OSError as err:
+        raise ImubenchError(f"cannot read the file: {err.strerror or err}", source=p) from None
+    if b"\x00" in raw:
+        raise ImubenchError("expected a text file, found binary data (NUL bytes)", source=p)
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        line = raw[: err.start].count(b"\n") + 1
+        raise ImubenchError("expected UTF-8 text, found an undecodable byte", source=p, line=line) from None
+    return text.splitlines()
+
+
+def parse_number(cell: str, *, path: Path, line: int, column: str, decimal_comma: bool = False) -> float:
+    """A finite float from a table cell, or an error naming the file, line and column."""
+    text = cell.strip()
+    if decimal_comma:
+        text = text.replace(",", ".")
+    try:
+        value = float(text)
+    except ValueError:
+        raise ImubenchError(f"column {column!r}: expected a number, got {cell.strip()!r}", source=path, line=line) from None
+    if not math.isfinite(value):
+        raise ImubenchError(
+            f"column {column!r}: expected a finite number, got {cell.strip()!r}"
+            " (a missing sample is written as empty cells where the format allows it)",
+            source=path,
+            line=line,
+        )
+    return value
+
+
+@dataclass
+class Table:
+    """A parsed numeric table.
+
+    Attributes:
+        path: the file.
+        columns: column name -> float values (NaN where a gap group was empty).
+        lines: 1-based line number of each row.
+        meta: ``# key: value`` comment lines above the header.
+        extra: names of the header columns beyond the known ones, in file order.
+        gap_rows: boolean per row, true where the gap group was empty.
+    """
+
+    path: Path
+    columns: dict[str, NDArray[np.float64]]
+    lines: NDArray[np.int64]
+    meta: dict[str, str] = field(default_factory=dict)
+    extra: list[str] = field(default_factory=list)
+    gap_rows: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
+
+
+def first_content_line(lines: Sequence[str]) -> tuple[int, str] | None:
+    """Index and text of the first line that is neither blank nor a ``#`` comment."""
+    for i, text in enumerate(lines):
+        if text.strip() and not text.lstrip().startswith("#"):
+            return i, text
+    return None
+
+
+def read_table(
+    path: str | os.PathLike[str],
+    *,
+    required: Sequence[str],
+    optional_groups: Sequence[Sequence[str]] = (),
+    gap_group: Sequence[str] = (),
+    allow_extra: bool = False,
+    what: str = "table",
+) -> Table:
+    """Parse a comma-separated numeric table with a header line.
+
+    Args:
+        path: the file.
+        required: column names that must be in the header (any order).
+        optional_groups: groups of columns that are either all in the header or all absent.
+        gap_group: columns whose cells may be empty together on a row (a gap), never alone.
+        allow_extra: keep unknown columns (returned in ``extra``) instead of rejecting them.
+        what: the format's name for error messages.
+    """
+    p = Path(path)
+    lines = read_text_lines(p)
+    found = first_content_line(lines)
+    meta: dict[str, str] = {}
+    if found is None:
+        raise ImubenchError(f"expected a {what} header line {','.join(required)}, the file is empty", source=p)
+    header_idx, header_text = found
+    for text in lines[:header_idx]:
+        body = text.lstrip()[1:].strip() if text.lstrip().startswith("#") else ""
+        if ":" in body:
+            key, value = body.split(":", 1)
+            meta[key.strip()] = value.strip()
+    header = [h.strip() for h in header_text.split(",")]
+    expected = ",".join(required)
+    missing = [c for c in required if c not in header]
+    if missing:
+        raise ImubenchError(
+            f"expected a {what} header with columns {expected}, missing {','.join(missing)}",
+            source=p,
+            line=header_idx + 1,
+        )
+    if len(set(header)) != len(header) or "" in header:
+        raise ImubenchError(f"expected unique, non-empty column names, got {header_text!r}", source=p, line=header_idx + 1)
+    known = set(required)
+    for group in optional_groups:
+        present = [c for c in group if c in header]
+        if present and len(present) != len(group):
+            raise ImubenchError(
+                f"columns {','.join(group)} go together: found only {','.join(present)}", source=p, line=header_idx + 1
+            )
+        known.update(group)
+    extra = [c for c in header if c not in known]
+    if extra and not allow_extra:
+        raise ImubenchError(
+            f"unknown column(s) {','.join(extra)}: expected {expected}"
+            + "".join(f" [,{','.join(g)}]" for g in optional_groups),
+            source=p,
+            line=header_idx + 1,
+        )
+    gap_cols = [header.index(c) for c in gap_group]
+    rows: list[list[float]] = []
+    row_lines: list[int] = []
+    gaps: list[bool] = []
+    n = len(header)
+    last_data = max((i for i, t in enumerate(lines) if t.strip()), default=header_idx)
+    for i in range(header_idx + 1, last_data + 1):
+        text = lines[i]
+        line = i + 1
+        if not text.strip():
+            raise ImubenchError("blank line inside the data: expected a row of numbers", source=p, line=line)
+        if text.lstrip().startswith("#"):
+            continue
+        cells = text.split(",")
+        if len(cells) != n:
+            raise ImubenchError(
+                f"expected {n} cells as in the header ({header_text.strip()}), got {len(cells)}", source=p, line=line
+            )
+        empty = [not c.strip() for c in cells]
+        is_gap = bool(gap_cols) and all(empty[j] for j in gap_cols)
+        values = []
+        for j, cell in enumerate(cells):
+            if is_gap and j in gap_cols:
+                values.append(math.nan)
+            else:
+                values.append(parse_number(cell, path=p, line=line, column=header[j]))
+        rows.append(values)
+        row_lines.append(line)
+        gaps.append(is_gap)
+    if not rows:
+        raise ImubenchError(f"expected at least one data row after the header of this {what}", source=p)
+    data = np.array(rows, dtype=float)
+    return Table(
+        path=p,
+        columns={name: data[:, j] for j, name in enumerate(header)},
+        lines=np.array(row_lines, dtype=np.int64),
+        meta=meta,
+        extra=extra,
+        gap_rows=np.array(gaps, dtype=bool),
+    )
+
+
+@contextmanager
+def at_lines(path: str | os.PathLike[str], lines: NDArray[np.int64]) -> Iterator[None]:
+    """Re-raise a series' ``sample k`` error as ``line lines[k]`` of ``path``."""
+    try:
+        yield
+    except ImubenchError as err:
+        line = int(lines[err.sample]) if err.sample is not None and 0 <= err.sample < len(lines) else None
+        raise err.located(source=path, line=line) from None
+
+
+@contextmanager
+def new_path(path: str | os.PathLike[str], *, overwrite: bool = False) -> Iterator[Path]:
+    """A temporary path to write a file that must not exist yet (unless ``overwrite``).
+
+    Nothing a user recorded is replaced without asking: an existing file raises
+    :class:`ImubenchError`. The caller writes to the yielded temporary path, which is
+    moved into place when the block completes, so a failed write leaves no partial file.
+    """
+    p = Path(path)
+    if p.exists() and not overwrite:
+        raise ImubenchError("the file exists; refusing to overwrite it (pass overwrite=True, or --force)", source=p)
+    if not p.parent.is_dir():
+        raise ImubenchError(f"the folder {p.parent} does not exist", source=p)
+    tmp = p.with_name(f".{p.name}.part")
+    try:
+        yield tmp
+        os.replace(tmp, p)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+@contextmanager
+def new_text_file(path: str | os.PathLike[str], *, overwrite: bool = False) -> Iterator[IO[str]]:
+    """:func:`new_path`, opened as UTF-8 text with ``\\n`` line endings."""
+    with new_path(path, overwrite=overwrite) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+        yield fh
+
+
+def fmt(values: NDArray[np.float64]) -> list[str]:
+    """Shortest round-trip text of each value; NaN as an empty cell."""
+    return ["" if math.isnan(v) else repr(float(v)) for v in values]
+
+
+def write_rows(fh: IO, header: Sequence[str], columns: Sequence[Sequence[str]], meta: dict[str, str] | None = None) -> None:
+    """Write ``# key: value`` lines, a header and rows of pre-formatted cells."""
+    for key, value in (meta or {}).items():
+        fh.write(f"# {key}: {value}\n")
+    fh.write(",".join(header) + "\n")
+    for row in zip(*columns):
+        fh.write(",".join(row) + "\n")

@@ -1,0 +1,86 @@
+"""Generic attitude CSV: ``t_s,qw,qx,qy,qz`` (seconds, scalar-first unit quaternion).
+
+Layout::
+
+    # parent_frame: vicon_world        (optional comment lines "# key: value")
+    # child_frame: lframe
+    # clock: vicon
+    t_s,qw,qx,qy,qz[,MASK...]
+    0.00,1.0,0.0,0.0,0.0[,1...]
+    0.01,,,,[,0...]                    (a gap: the four quaternion cells empty)
+
+Each row is ``q_parent_child`` at ``t_s``: it rotates child-frame coordinates into the
+parent frame. Extra columns are named boolean masks holding 0 or 1 (for example BROAD's
+``movement``), usable as ``imubench score --mask NAME``. A row whose four quaternion
+cells are all empty is a gap: a sample that was recorded but has no attitude. Any other
+empty, ``nan`` or non-numeric cell is an error.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries, Recording, check_timestamps
+from imubench.io._text import at_lines, fmt, new_text_file, read_table, write_rows
+
+NAME = "attitude-csv"
+COLUMNS = ("t_s", "qw", "qx", "qy", "qz")
+QUAT = COLUMNS[1:]
+STREAM = "attitude"
+
+
+def sniff(header: str) -> bool:
+    cells = [c.strip() for c in header.split(",")]
+    return cells[:1] == ["t_s"] and "qw" in cells
+
+
+def read(path: str | os.PathLike[str]) -> Recording:
+    """One ``AttitudeSeries`` stream named ``attitude``."""
+    table = read_table(path, required=COLUMNS, gap_group=QUAT, allow_extra=True, what="attitude CSV")
+    ok = ~table.gap_rows
+    masks = {}
+    for name in table.extra:
+        col = table.columns[name]
+        bad = ~np.isin(col, (0.0, 1.0))
+        if bad.any():
+            raise ImubenchError(
+                f"column {name!r}: extra columns are masks and hold 0 or 1, got {col[bad][0]:g}",
+                source=table.path,
+                line=int(table.lines[np.argmax(bad)]),
+            )
+        masks[name] = col[ok] == 1.0
+    if not ok.any():
+        raise ImubenchError("every row is a gap: expected at least one quaternion", source=table.path)
+    q = np.column_stack([table.columns[c] for c in QUAT])
+    t = table.columns["t_s"]
+    with at_lines(table.path, table.lines):  # samples and gaps together increase in time
+        check_timestamps(t, str(table.path))
+    with at_lines(table.path, table.lines[ok]):
+        series = AttitudeSeries(
+            t[ok],
+            q[ok],
+            parent=table.meta.get("parent_frame", "unspecified_parent"),
+            child=table.meta.get("child_frame", "unspecified_child"),
+            source=str(table.path),
+            clock=table.meta.get("clock", ""),
+            gap_t_s=t[~ok],
+            masks=masks,
+        )
+    return Recording({STREAM: series}, metadata=dict(table.meta), source=str(table.path))
+
+
+def write(series: AttitudeSeries, path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
+    """Write ``series`` (gaps as empty rows, masks as 0/1 columns); round-trips exactly."""
+    t = np.concatenate([series.t_s, series.gap_t_s])
+    q = np.concatenate([series.q_wxyz, np.full((len(series.gap_t_s), 4), np.nan)])
+    masks = {k: np.concatenate([v, np.zeros(len(series.gap_t_s), bool)]) for k, v in series.masks.items()}
+    order = np.argsort(t, kind="stable")
+    meta = {"parent_frame": series.parent, "child_frame": series.child}
+    if series.clock:
+        meta["clock"] = series.clock
+    cols = [fmt(t[order]), *(fmt(q[order, j]) for j in range(4)), *(["1" if b else "0" for b in m[order]] for m in masks.values())]
+    with new_text_file(path, overwrite=overwrite) as fh:
+        write_rows(fh, [*COLUMNS, *masks], cols, meta)

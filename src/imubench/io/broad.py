@@ -1,0 +1,127 @@
+"""BROAD HDF5 trials (Laidig, Caruso, Cereatti, Seel, Data 6(7):72, 2021; CC BY 4.0).
+
+Datasets, one row per sample on one time base (``sampling_rate`` attribute, Hz):
+``imu_gyr`` rad/s, ``imu_acc`` m/s^2, ``imu_mag`` microtesla (IMU sensor frame),
+``opt_quat`` the optical ``q_enu_imu`` (scalar first; NaN rows where the markers were not
+seen), ``opt_pos`` metres, ``movement`` bool. Read as two streams on clock ``broad``:
+``imu`` (an ``ImuSeries``) and ``optical`` (an ``AttitudeSeries`` with its NaN rows as
+gaps and ``movement`` as a mask), with ``t = k / sampling_rate`` seconds.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries, ImuSeries, Recording
+from imubench.io._text import new_path
+
+NAME = "broad-hdf5"
+MAGIC = b"\x89HDF\r\n\x1a\n"
+ATTRIBUTION = (
+    "BROAD dataset: D. Laidig, M. Caruso, A. Cereatti, T. Seel, 'BROAD - A Benchmark for Robust Inertial "
+    "Orientation Estimation', Data 6(7):72, 2021, doi:10.3390/data6070072, licensed CC BY 4.0"
+)
+PARENT = "enu"
+CHILD = "imu_sensor"
+
+
+def sniff_bytes(head: bytes) -> bool:
+    return head.startswith(MAGIC)
+
+
+def _dataset(f, name: str, shape_tail: tuple[int, ...], p: Path) -> np.ndarray:
+    if name not in f:
+        raise ImubenchError(f"expected a dataset {name!r} (a BROAD trial has imu_gyr, imu_acc, imu_mag, opt_quat, movement)", source=p)
+    try:
+        arr = np.asarray(f[name][()])
+    except (OSError, TypeError, ValueError) as err:
+        raise ImubenchError(f"dataset {name!r} cannot be read: {err}", source=p) from None
+    if arr.ndim != 1 + len(shape_tail) or arr.shape[1:] != shape_tail:
+        raise ImubenchError(f"dataset {name!r}: expected shape (N, {', '.join(map(str, shape_tail))}), got {arr.shape}".replace(", )", ")"), source=p)
+    return arr
+
+
+def read(path: str | os.PathLike[str]) -> Recording:
+    """Streams ``imu`` and ``optical``; the attribution is in ``metadata['attribution']``."""
+    import h5py
+
+    p = Path(path)
+    try:
+        f = h5py.File(p, "r")
+    except OSError as err:
+        raise ImubenchError(f"not a readable HDF5 file: {err}", source=p) from None
+    with f:
+        try:
+            rate = float(f.attrs["sampling_rate"])
+        except (KeyError, TypeError, ValueError, OSError):
+            raise ImubenchError("expected a numeric 'sampling_rate' attribute (Hz)", source=p) from None
+        if not rate > 0 or not np.isfinite(rate):
+            raise ImubenchError(f"expected a positive sampling_rate, got {rate}", source=p)
+        gyr = _dataset(f, "imu_gyr", (3,), p).astype(float)
+        acc = _dataset(f, "imu_acc", (3,), p).astype(float)
+        mag = _dataset(f, "imu_mag", (3,), p).astype(float) if "imu_mag" in f else None
+        quat = _dataset(f, "opt_quat", (4,), p).astype(float)
+        movement = _dataset(f, "movement", (), p).astype(bool) if "movement" in f else None
+    n = len(gyr)
+    for name, arr in (("imu_acc", acc), ("imu_mag", mag), ("opt_quat", quat), ("movement", movement)):
+        if arr is not None and len(arr) != n:
+            raise ImubenchError(f"dataset {name!r} has {len(arr)} rows, imu_gyr has {n}: expected one time base", source=p)
+    t = np.arange(n) / rate
+    imu = ImuSeries(t, gyr, acc, mag, frame=CHILD, source=str(p), clock="broad")
+    seen = np.isfinite(quat).all(axis=1)
+    partial = np.isnan(quat).any(axis=1) & ~np.isnan(quat).all(axis=1)
+    if partial.any() or np.isinf(quat).any():
+        bad = int(np.argmax(partial | np.isinf(quat).any(axis=1)))
+        raise ImubenchError("opt_quat row is partly missing: expected 4 numbers or 4 NaN", source=p, sample=bad)
+    if not seen.any():
+        raise ImubenchError("opt_quat has no valid row", source=p)
+    masks = {"movement": movement[seen]} if movement is not None else {}
+    optical = AttitudeSeries(
+        t[seen], quat[seen], parent=PARENT, child=CHILD, source=str(p), clock="broad", gap_t_s=t[~seen], masks=masks
+    )
+    meta = {"rate_hz": rate, "attribution": ATTRIBUTION}
+    return Recording({"imu": imu, "optical": optical}, metadata=meta, source=str(p))
+
+
+def write(
+    imu: ImuSeries,
+    optical: AttitudeSeries,
+    path: str | os.PathLike[str],
+    *,
+    rate_hz: float | None = None,
+    overwrite: bool = False,
+) -> None:
+    """Write a BROAD-layout HDF5 file: ``optical`` on the IMU's time base (gaps as NaN rows).
+
+    ``imu`` must be regularly sampled from t = 0; every ``optical`` sample and gap must fall
+    on one of its timestamps. ``movement`` is the ``optical`` mask of that name (all false
+    where absent or at a gap); ``opt_pos`` is written as NaN (positions are not modelled).
+    """
+    import h5py
+
+    rate = rate_hz or 1.0 / float(np.median(np.diff(imu.t_s)))
+    k = imu.t_s * rate
+    if np.abs(k - np.arange(len(imu))).max() > 1e-6:
+        raise ImubenchError(f"BROAD files need IMU samples at k / {rate:g} s from t = 0", source=imu.source)
+    idx = np.round(optical.t_s * rate).astype(int)
+    if np.abs(optical.t_s * rate - idx).max() > 1e-6 or idx.min() < 0 or idx.max() >= len(imu):
+        raise ImubenchError("every optical sample must fall on an IMU timestamp", source=optical.source)
+    quat = np.full((len(imu), 4), np.nan)
+    quat[idx] = optical.q_wxyz
+    movement = np.zeros(len(imu), dtype=bool)
+    if "movement" in optical.masks:
+        movement[idx] = optical.masks["movement"]
+    with new_path(path, overwrite=overwrite) as tmp:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["sampling_rate"] = rate
+            f["imu_gyr"] = imu.gyr_rad_s
+            f["imu_acc"] = imu.acc_m_s2
+            if imu.mag_uT is not None:
+                f["imu_mag"] = imu.mag_uT
+            f["opt_quat"] = quat
+            f["opt_pos"] = np.full((len(imu), 3), np.nan)
+            f["movement"] = movement

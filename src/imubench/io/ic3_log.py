@@ -1,0 +1,59 @@
+"""InertiaCube3 log: the host's receive time and the device's Euler angles in degrees.
+
+Columns (comma-separated, one header line, optional ``# key: value`` lines above it)::
+
+    host_time_s,yaw_deg,pitch_deg,roll_deg
+
+* ``host_time_s``: seconds on the host computer's clock when the sample was received
+  (the InertiaCube3 is read over USB at an irregular ~40 Hz, so intervals vary).
+* ``yaw_deg, pitch_deg, roll_deg``: the device's ``Euler[3]`` output as the isense
+  library gives it: intrinsic Z-Y'-X'' (yaw, pitch, roll) of the sensor frame relative
+  to its earth frame (x north, y east, z down), degrees.
+
+The reader turns the angles into ``q_ic3earth_ic3`` with
+:func:`imubench.core.rotations.from_euler_zyx` (the paper's eq. 13).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from imubench.core.rotations import from_euler_zyx, to_euler_zyx
+from imubench.core.series import AttitudeSeries, Recording
+from imubench.io._text import at_lines, fmt, new_text_file, read_table, write_rows
+
+NAME = "ic3-log"
+COLUMNS = ("host_time_s", "yaw_deg", "pitch_deg", "roll_deg")
+STREAM = "ic3"
+PARENT = "ic3_earth_ned"
+CHILD = "ic3_sensor"
+
+
+def sniff(header: str) -> bool:
+    return [c.strip() for c in header.split(",")][:1] == ["host_time_s"]
+
+
+def read(path: str | os.PathLike[str]) -> Recording:
+    """One ``AttitudeSeries`` stream named ``ic3`` (``q_ic3earth_ic3`` on the host clock)."""
+    table = read_table(path, required=COLUMNS, what="InertiaCube3 log")
+    ypr = np.column_stack([table.columns[c] for c in COLUMNS[1:]])
+    with at_lines(table.path, table.lines):
+        series = AttitudeSeries(
+            table.columns["host_time_s"],
+            from_euler_zyx(ypr, degrees=True),
+            parent=table.meta.get("parent_frame", PARENT),
+            child=table.meta.get("child_frame", CHILD),
+            source=str(table.path),
+            clock=table.meta.get("clock", "ic3_host"),
+        )
+    return Recording({STREAM: series}, metadata=dict(table.meta), source=str(table.path))
+
+
+def write(series: AttitudeSeries, path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
+    """Write ``series`` as Euler angles in degrees (the rotation round-trips to ~1e-12 rad)."""
+    ypr = to_euler_zyx(series.q_wxyz, degrees=True)
+    meta = {"parent_frame": series.parent, "child_frame": series.child, "clock": series.clock or "ic3_host"}
+    with new_text_file(path, overwrite=overwrite) as fh:
+        write_rows(fh, COLUMNS, [fmt(series.t_s), *(fmt(ypr[:, j]) for j in range(3))], meta)

@@ -1,0 +1,77 @@
+"""From files to the series that scoring needs (the I/O side of ``imubench score``).
+
+A reference is an attitude stream, or marker trajectories turned into the L-frame
+attitude by :mod:`imubench.markers`; a device is an attitude stream (a raw IMU stream
+must go through an estimator first: ``imubench estimate``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from imubench import io, markers
+from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording
+
+MARKER_METHODS = ("fit", "three")
+DEFAULT_MARKERS = ("V0", "V3", "V2")  # origin, x arm, y arm (the paper's L-frame)
+
+
+@dataclass(frozen=True)
+class Loaded:
+    """An attitude series and what must travel with results made from it."""
+
+    series: AttitudeSeries
+    attribution: tuple[str, ...] = ()
+
+
+def _attribution(recording: Recording) -> tuple[str, ...]:
+    text = recording.metadata.get("attribution")
+    return (str(text),) if text else ()
+
+
+def markers_to_attitude(
+    trajectories: MarkerSeries, *, method: str = "fit", names: Sequence[str] = DEFAULT_MARKERS
+) -> AttitudeSeries:
+    """``q_world_lframe`` from markers: ``"fit"`` (all markers, least squares) or ``"three"`` (eq. 1-3)."""
+    if len(names) != 3:
+        raise ImubenchError(f"expected three marker names ORIGIN,X_ARM,Y_ARM, got {list(names)}")
+    origin, x_arm, y_arm = names
+    if method == "three":
+        return markers.three_marker_attitude(trajectories, origin=origin, x_arm=x_arm, y_arm=y_arm)
+    if method == "fit":
+        return markers.fit_attitude(trajectories, reference_markers=(origin, x_arm, y_arm))
+    raise ImubenchError(f"unknown marker method {method!r}: expected one of {list(MARKER_METHODS)}")
+
+
+def load_reference(spec: str, *, marker_method: str = "fit", marker_names: Sequence[str] = DEFAULT_MARKERS) -> Loaded:
+    """The reference attitude in ``FILE`` or ``FILE#STREAM`` (an attitude stream, or markers)."""
+    path, stream = io.split_stream(spec)
+    recording = io.read(path)
+    named = recording.streams.get(stream) if stream else None
+    wants_markers = isinstance(named, MarkerSeries) or (stream is None and not recording.of_type(AttitudeSeries))
+    series = recording.pick(MarkerSeries if wants_markers else AttitudeSeries, stream)
+    if isinstance(series, MarkerSeries):
+        series = markers_to_attitude(series, method=marker_method, names=marker_names)
+    return Loaded(series, _attribution(recording))
+
+
+def load_device(spec: str) -> Loaded:
+    """The device attitude in ``FILE`` or ``FILE#STREAM``."""
+    path, stream = io.split_stream(spec)
+    recording = io.read(path)
+    if stream is None and not recording.of_type(AttitudeSeries) and recording.of_type(ImuSeries):
+        raise ImubenchError(
+            "this file holds raw IMU data, not an attitude: run `imubench estimate FILE --filter NAME --out OUT.csv`"
+            " and score OUT.csv",
+            source=path,
+        )
+    return Loaded(recording.pick(AttitudeSeries, stream), _attribution(recording))
+
+
+def load_imu(spec: str) -> tuple[ImuSeries, tuple[str, ...]]:
+    """The raw IMU stream in ``FILE`` or ``FILE#STREAM`` and its attribution."""
+    path, stream = io.split_stream(spec)
+    recording = io.read(path)
+    return recording.pick(ImuSeries, stream), _attribution(recording)

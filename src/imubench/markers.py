@@ -1,0 +1,206 @@
+"""From optical markers to the attitude of a rigid body (pure numpy/scipy).
+
+Two methods, both giving ``q_world_body`` (rotates body coordinates into the motion
+capture world frame) with the body frame defined by the paper's L-frame construction:
+
+* :func:`three_marker_attitude`, the paper's eq. 1-3: x axis from the origin marker V0 to
+  the x-arm marker V3, z = x cross (V2 - V0) normalised, y = z cross x. The paper's eq. 3
+  divides by ``4 q0`` (singular near 180 deg) and its ``Z1`` is not normalised; here the
+  matrix is orthonormalised and converted with scipy's robust method.
+* :func:`fit_attitude`, a least-squares rigid-body fit (Kabsch/Horn, SVD) of a known
+  marker layout to every visible marker of each frame. :func:`estimate_layout` measures
+  the layout from the recording itself, in the same body frame as the three-marker
+  method, so the two are interchangeable.
+
+A frame with too few visible markers is never given a made-up attitude: it becomes a gap
+(its timestamp is listed in ``AttitudeSeries.gap_t_s``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from imubench.core.errors import ImubenchError
+from imubench.core.rotations import from_matrix
+from imubench.core.series import AttitudeSeries, MarkerSeries
+
+FloatArray = NDArray[np.float64]
+
+#: Below this length (m), two markers are taken to coincide and give no direction.
+MIN_BASELINE_M = 1e-3
+
+
+def _unit(v: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    ok = (norm[..., 0] > MIN_BASELINE_M) & np.isfinite(norm[..., 0])
+    return v / np.where(ok[..., None], norm, 1.0), ok
+
+
+def lframe_matrix(origin: ArrayLike, x_arm: ArrayLike, y_arm: ArrayLike) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """Rotation matrices ``R_world_body`` of the paper's eq. 1-2 and where they are defined.
+
+    Columns are the body axes in world coordinates: ``x = (x_arm - origin)/|.|``,
+    ``z = x cross (y_arm - origin)`` normalised, ``y = z cross x``. Shapes (T, 3) in,
+    (T, 3, 3) and (T,) out; the mask is false where a marker is missing or the three are
+    (nearly) collinear.
+    """
+    o = np.asarray(origin, dtype=float)
+    x, ok_x = _unit(np.asarray(x_arm, dtype=float) - o)
+    y_aux, ok_y = _unit(np.asarray(y_arm, dtype=float) - o)
+    z_raw = np.cross(x, y_aux)
+    z_norm = np.linalg.norm(z_raw, axis=-1, keepdims=True)
+    ok = ok_x & ok_y & (z_norm[..., 0] > 1e-3)  # arms at least ~0.06 deg from parallel
+    z = z_raw / np.where(ok[..., None], z_norm, 1.0)
+    y = np.cross(z, x)
+    r = np.stack([x, y, z], axis=-1)
+    r[~ok] = np.eye(3)
+    return r, ok
+
+
+def _series_from_frames(
+    markers: MarkerSeries, r_world_body: FloatArray, ok: NDArray[np.bool_], child: str
+) -> AttitudeSeries:
+    if not ok.any():
+        raise ImubenchError("no frame has enough visible markers to give an attitude", source=markers.source)
+    return AttitudeSeries(
+        markers.t_s[ok],
+        from_matrix(r_world_body[ok]),
+        parent=markers.frame,
+        child=child,
+        source=markers.source,
+        clock=markers.clock,
+        gap_t_s=markers.t_s[~ok],
+    )
+
+
+def three_marker_attitude(
+    markers: MarkerSeries,
+    *,
+    origin: str = "V0",
+    x_arm: str = "V3",
+    y_arm: str = "V2",
+    child: str = "lframe",
+) -> AttitudeSeries:
+    """The paper's eq. 1-3: attitude ``q_world_lframe`` from three markers.
+
+    Args:
+        markers: trajectories in the motion-capture world frame (``markers.frame``).
+        origin, x_arm, y_arm: names of the corner marker (V0), the marker on the x arm
+            (V3) and the marker on the y arm (V2).
+        child: name given to the body frame.
+
+    Returns:
+        ``q_{markers.frame, child}`` on the frames where all three markers are visible;
+        the other frames are listed as gaps.
+    """
+    p = markers.positions_m
+    r, ok = lframe_matrix(p[:, markers.index(origin)], p[:, markers.index(x_arm)], p[:, markers.index(y_arm)])
+    return _series_from_frames(markers, r, ok, child)
+
+
+def estimate_layout(
+    markers: MarkerSeries, *, origin: str = "V0", x_arm: str = "V3", y_arm: str = "V2"
+) -> dict[str, FloatArray]:
+    """Marker coordinates in the body frame of :func:`three_marker_attitude`, metres.
+
+    The median, over frames where every marker is visible, of each marker expressed in
+    the three-marker frame with its origin at ``origin``.
+    """
+    p = markers.positions_m
+    r, ok = lframe_matrix(p[:, markers.index(origin)], p[:, markers.index(x_arm)], p[:, markers.index(y_arm)])
+    ok &= markers.visible.all(axis=1)
+    if not ok.any():
+        raise ImubenchError("no frame shows every marker: cannot measure the marker layout", source=markers.source)
+    rel = p[ok] - p[ok, markers.index(origin)][:, None, :]
+    body = np.einsum("tji,tmj->tmi", r[ok], rel)  # R^T (p - origin)
+    med = np.median(body, axis=0)
+    return {name: med[m] for m, name in enumerate(markers.names)}
+
+
+def kabsch(layout_b: ArrayLike, points_a: ArrayLike, weights: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Batched weighted least-squares rigid fit ``points_a ~= R_ab layout_b + t_a``.
+
+    Args:
+        layout_b: marker coordinates in the body frame b, shape (M, 3).
+        points_a: measured positions in frame a, shape (T, M, 3) (NaN allowed where the
+            weight is 0).
+        weights: non-negative weights, shape (T, M); 0 for a missing marker.
+
+    Returns:
+        ``R_ab`` of shape (T, 3, 3) (proper rotations, det +1) and ``t_a`` of shape (T, 3).
+        Frames whose weights sum to 0 get the identity and NaN translation.
+    """
+    b = np.asarray(layout_b, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    a = np.where(w[..., None] > 0, np.asarray(points_a, dtype=float), 0.0)
+    wsum = w.sum(axis=1)
+    safe = np.where(wsum > 0, wsum, 1.0)
+    ca = np.einsum("tm,tmi->ti", w, a) / safe[:, None]
+    cb = np.einsum("tm,mi->ti", w, b) / safe[:, None]
+    da = a - ca[:, None, :]
+    db = b[None, :, :] - cb[:, None, :]
+    h = np.einsum("tm,tmi,tmj->tij", w, db, da)  # cross-covariance b -> a
+    u, _, vt = np.linalg.svd(h)
+    d = np.sign(np.linalg.det(np.einsum("tij,tjk->tik", vt.transpose(0, 2, 1), u.transpose(0, 2, 1))))
+    d = np.where(d == 0, 1.0, d)
+    s = np.zeros_like(h)
+    s[:, 0, 0] = 1.0
+    s[:, 1, 1] = 1.0
+    s[:, 2, 2] = d
+    r = np.einsum("tji,tjk,tlk->til", vt, s, u)  # V S U^T
+    t = ca - np.einsum("tij,tj->ti", r, cb)
+    r[wsum <= 0] = np.eye(3)
+    t[wsum <= 0] = np.nan
+    return r, t
+
+
+def fit_attitude(
+    markers: MarkerSeries,
+    layout: Mapping[str, ArrayLike] | None = None,
+    *,
+    min_markers: int = 3,
+    child: str = "lframe",
+    reference_markers: Sequence[str] = ("V0", "V3", "V2"),
+) -> AttitudeSeries:
+    """Least-squares rigid-body attitude ``q_world_body`` over all visible markers.
+
+    Args:
+        markers: trajectories in the motion-capture world frame.
+        layout: marker name -> coordinates in the body frame (metres); markers of the
+            recording that the layout does not name are ignored. ``None`` measures it
+            with :func:`estimate_layout`, using ``reference_markers`` (origin, x arm,
+            y arm), so the body frame is the paper's L-frame.
+        min_markers: fewest visible layout markers that still give an attitude (>= 3, and
+            they must not be collinear).
+        child: name given to the body frame.
+
+    Returns:
+        ``q_{markers.frame, child}`` on frames with enough markers; the rest are gaps.
+    """
+    if min_markers < 3:
+        raise ImubenchError(f"a rigid-body fit needs at least 3 markers, min_markers={min_markers}")
+    if layout is None:
+        origin, x_arm, y_arm = reference_markers
+        layout = estimate_layout(markers, origin=origin, x_arm=x_arm, y_arm=y_arm)
+    names = list(layout)
+    cols = [markers.index(n) for n in names]
+    body = np.array([np.asarray(layout[n], dtype=float) for n in names])
+    if body.shape != (len(names), 3):
+        raise ImubenchError(f"expected each layout entry to be 3 coordinates, got shape {body.shape}")
+    pts = markers.positions_m[:, cols]
+    vis = ~np.isnan(pts[..., 0])
+    r, _ = kabsch(body, pts, vis.astype(float))
+    ok = vis.sum(axis=1) >= min_markers
+    # collinear visible markers leave the rotation about their line undetermined
+    centred = np.where(vis[..., None], body[None] - _weighted_mean(body, vis)[:, None, :], 0.0)
+    sv = np.linalg.svd(centred, compute_uv=False)
+    ok &= sv[:, 1] > MIN_BASELINE_M
+    return _series_from_frames(markers, r, ok, child)
+
+
+def _weighted_mean(body: FloatArray, vis: NDArray[np.bool_]) -> FloatArray:
+    n = np.maximum(vis.sum(axis=1), 1)
+    return np.einsum("tm,mi->ti", vis.astype(float), body) / n[:, None]

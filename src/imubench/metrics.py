@@ -1,0 +1,150 @@
+"""Attitude error metrics (pure numpy).
+
+Two families, both computed from a reference ``q_ref = q_ab`` and a device estimate
+``q_dev`` of the same rotation (same parent frame a, same child frame b, same samples):
+
+**The paper's RMS roll, pitch and yaw errors** (Tables III-VI). Each attitude is turned
+into intrinsic ZYX Euler angles (:func:`imubench.core.rotations.to_euler_zyx`), the
+device's angles minus the reference's are wrapped into [-180, 180) deg, and the RMS is
+taken per angle. This is what comparing Euler plots means, and what the paper reports;
+it is undefined at +-90 deg pitch, where yaw and roll of either attitude jump, so a
+trial that passes near it inflates the roll and yaw errors (use the quaternion metrics
+below there).
+
+**The BROAD metrics** (Laidig et al., Data 6(7):72, 2021). The earth-frame error
+quaternion ``q_err = q_dev * conj(q_ref)``:
+
+* total error = rotation angle of ``q_err`` = ``2 acos(|w|)``, in [0, 180] deg;
+* heading error = ``2 atan(|z / w|)``: the part of ``q_err`` about the vertical z axis of
+  frame a, in [0, 180] deg;
+* inclination error = ``2 acos(sqrt(w^2 + z^2))``: the tilt part, in [0, 180] deg.
+
+All are invariant under ``q -> -q`` of either input:
+
+>>> import numpy as np
+>>> q = np.array([[np.cos(0.05), 0.0, 0.0, np.sin(0.05)]])  # 5.73 deg about z
+>>> e = broad_errors_rad(q, np.array([[1.0, 0, 0, 0]]))
+>>> np.round(np.degrees([e.total[0], e.heading[0], e.inclination[0]]), 3).tolist()
+[5.73, 5.73, 0.0]
+>>> e2 = broad_errors_rad(-q, np.array([[-1.0, 0, 0, 0]]))
+>>> bool(np.allclose(e.total, e2.total))
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from imubench.core.errors import ImubenchError
+from imubench.core.rotations import conjugate, multiply, to_euler_zyx
+
+FloatArray = NDArray[np.float64]
+
+
+def wrap_deg(angle_deg: ArrayLike) -> FloatArray:
+    """Wrap angles in degrees into [-180, 180)."""
+    return (np.asarray(angle_deg, dtype=float) + 180.0) % 360.0 - 180.0
+
+
+def rms(values: ArrayLike) -> float:
+    """Root mean square of a vector (NaN if empty)."""
+    v = np.asarray(values, dtype=float)
+    return float(np.sqrt(np.mean(v**2))) if v.size else float("nan")
+
+
+def euler_errors_deg(q_ref: ArrayLike, q_dev: ArrayLike) -> FloatArray:
+    """Per-sample Euler errors ``[roll, pitch, yaw]`` in degrees, device minus reference.
+
+    Both inputs are ``q_ab`` for the same frames a <- b, shape (T, 4). The angles are the
+    intrinsic ZYX (yaw, pitch, roll) of each, the differences wrapped into [-180, 180).
+    """
+    e_ref = to_euler_zyx(q_ref, degrees=True)
+    e_dev = to_euler_zyx(q_dev, degrees=True)
+    ypr = wrap_deg(e_dev - e_ref)
+    return ypr[:, ::-1]
+
+
+@dataclass(frozen=True)
+class BroadErrors:
+    """Per-sample BROAD errors in radians, each shape (T,)."""
+
+    total: FloatArray
+    heading: FloatArray
+    inclination: FloatArray
+
+
+def broad_errors_rad(q_ref: ArrayLike, q_dev: ArrayLike) -> BroadErrors:
+    """BROAD total, heading and inclination errors (radians) of ``q_dev`` against ``q_ref``.
+
+    Both are ``q_ab`` (frame b into frame a, whose z axis is vertical), shape (T, 4); the
+    earth-frame error quaternion is ``q_dev * conj(q_ref)``.
+    """
+    q_err = multiply(q_dev, conjugate(q_ref))
+    q_err = q_err / np.linalg.norm(q_err, axis=-1, keepdims=True)
+    w = np.abs(q_err[:, 0])
+    z = np.abs(q_err[:, 3])
+    total = 2.0 * np.arccos(np.clip(w, 0.0, 1.0))
+    heading = 2.0 * np.arctan2(z, w)  # = 2 atan(|z/w|), defined at w = 0 too
+    inclination = 2.0 * np.arccos(np.clip(np.sqrt(w**2 + z**2), 0.0, 1.0))
+    return BroadErrors(total, heading, inclination)
+
+
+@dataclass(frozen=True)
+class AttitudeErrors:
+    """Summary of an attitude comparison over the selected samples.
+
+    Attributes:
+        rms_roll_deg, rms_pitch_deg, rms_yaw_deg: the paper's RMS Euler errors, degrees.
+        total_rmse_deg, heading_rmse_deg, inclination_rmse_deg: BROAD RMSE, degrees.
+        n_samples: how many samples the RMS values are over.
+    """
+
+    rms_roll_deg: float
+    rms_pitch_deg: float
+    rms_yaw_deg: float
+    total_rmse_deg: float
+    heading_rmse_deg: float
+    inclination_rmse_deg: float
+    n_samples: int
+
+    def as_dict(self) -> dict[str, object]:
+        """The JSON result fields of one device (see docs/results.md)."""
+        return {
+            "rms_deg": {"roll": self.rms_roll_deg, "pitch": self.rms_pitch_deg, "yaw": self.rms_yaw_deg},
+            "total_rmse_deg": self.total_rmse_deg,
+            "heading_rmse_deg": self.heading_rmse_deg,
+            "inclination_rmse_deg": self.inclination_rmse_deg,
+            "n_samples": self.n_samples,
+        }
+
+
+def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None = None) -> AttitudeErrors:
+    """Both metric families over the samples where ``mask`` is true (all if ``None``).
+
+    ``q_ref`` and ``q_dev`` are ``q_ab`` for the same frames and the same sample times,
+    shape (T, 4).
+    """
+    ref = np.asarray(q_ref, dtype=float)
+    dev = np.asarray(q_dev, dtype=float)
+    if ref.shape != dev.shape or ref.ndim != 2 or ref.shape[1] != 4:
+        raise ImubenchError(f"expected two (T, 4) quaternion arrays of the same shape, got {ref.shape} and {dev.shape}")
+    sel = np.ones(len(ref), dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+    if sel.shape != (len(ref),):
+        raise ImubenchError(f"expected a mask of shape ({len(ref)},), got {sel.shape}")
+    if not sel.any():
+        raise ImubenchError("the mask selects no sample to score")
+    ref, dev = ref[sel], dev[sel]
+    eul = euler_errors_deg(ref, dev)
+    broad = broad_errors_rad(ref, dev)
+    return AttitudeErrors(
+        rms_roll_deg=rms(eul[:, 0]),
+        rms_pitch_deg=rms(eul[:, 1]),
+        rms_yaw_deg=rms(eul[:, 2]),
+        total_rmse_deg=float(np.degrees(rms(broad.total))),
+        heading_rmse_deg=float(np.degrees(rms(broad.heading))),
+        inclination_rmse_deg=float(np.degrees(rms(broad.inclination))),
+        n_samples=int(sel.sum()),
+    )

@@ -1,0 +1,179 @@
+"""Score device attitudes against a reference attitude (pure numpy; no printing, no I/O).
+
+``score()`` takes a reference ``AttitudeSeries`` ``q_ab`` (e.g. Vicon world <- L-frame)
+and device ``AttitudeSeries`` already expressed in the same frames and on the same clock
+(``align="none"``: the recordings were synchronised and aligned before), resamples each
+device onto the reference timestamps by SLERP, and computes :mod:`imubench.metrics` over
+the reference samples chosen by a mask. The result serialises to the JSON documented in
+``docs/results.md``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from imubench.core.errors import ImubenchError
+from imubench.core.resample import slerp
+from imubench.core.series import AttitudeSeries
+from imubench.metrics import AttitudeErrors, attitude_errors
+
+#: Version of the JSON result layout; bumped on any incompatible change.
+SCHEMA_VERSION = 1
+
+#: Default longest device sample interval that is still interpolated across, seconds.
+DEFAULT_MAX_INTERVAL_S = 0.5
+
+ALIGN_METHODS = ("none",)
+
+MaskSpec = str | Sequence[tuple[float, float]] | None
+
+
+def select_mask(reference: AttitudeSeries, mask: MaskSpec) -> tuple[NDArray[np.bool_], str | None]:
+    """Boolean mask over ``reference`` samples and its description.
+
+    ``mask`` is ``None`` (every sample), the name of one of ``reference.masks`` (e.g.
+    BROAD's ``"movement"``), or a sequence of ``(start_s, end_s)`` intervals on the
+    reference clock (inclusive).
+    """
+    if mask is None:
+        return np.ones(len(reference), dtype=bool), None
+    if isinstance(mask, str):
+        if mask not in reference.masks:
+            raise ImubenchError(
+                f"the reference has no mask {mask!r}; its masks are {sorted(reference.masks)}"
+                " (or give time intervals START:END[,START:END...] in seconds)",
+                source=reference.source,
+            )
+        return np.asarray(reference.masks[mask]), mask
+    sel = np.zeros(len(reference), dtype=bool)
+    parts = []
+    for start, end in mask:
+        if not end > start:
+            raise ImubenchError(f"a mask interval must end after it starts, got {start}:{end}")
+        sel |= (reference.t_s >= start) & (reference.t_s <= end)
+        parts.append(f"{start:g}:{end:g}")
+    return sel, ",".join(parts)
+
+
+@dataclass(frozen=True)
+class DeviceScore:
+    """One device's score.
+
+    Attributes:
+        source: the device file or stream.
+        parent, child: the device's frames as labelled.
+        errors: the metrics over the scored samples.
+        n_outside_overlap: masked reference samples outside the device's time span.
+        n_in_device_gaps: masked reference samples inside a device gap or an interval longer
+            than the interpolation limit.
+    """
+
+    source: str
+    parent: str
+    child: str
+    errors: AttitudeErrors
+    n_outside_overlap: int
+    n_in_device_gaps: int
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            **self.errors.as_dict(),
+            "source": self.source,
+            "frames": {"parent": self.parent, "child": self.child},
+            "n_outside_overlap": self.n_outside_overlap,
+            "n_in_device_gaps": self.n_in_device_gaps,
+        }
+
+
+@dataclass(frozen=True)
+class ScoreResult:
+    """The result of :func:`score`; ``as_dict()`` is the documented JSON."""
+
+    reference_source: str
+    reference_parent: str
+    reference_child: str
+    n_reference: int
+    n_reference_gaps: int
+    align: str
+    mask: str | None
+    n_masked: int
+    devices: Mapping[str, DeviceScore]
+    attribution: tuple[str, ...] = ()
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "schema_version": SCHEMA_VERSION,
+            "reference": {
+                "source": self.reference_source,
+                "frames": {"parent": self.reference_parent, "child": self.reference_child},
+                "n_samples": self.n_reference,
+                "n_gaps": self.n_reference_gaps,
+            },
+            "align": self.align,
+            "mask": self.mask,
+            "n_masked_samples": self.n_masked,
+            "devices": {name: d.as_dict() for name, d in self.devices.items()},
+            "data_attribution": list(self.attribution),
+        }
+
+
+def score(
+    reference: AttitudeSeries,
+    devices: Mapping[str, AttitudeSeries],
+    *,
+    align: str = "none",
+    mask: MaskSpec = None,
+    max_interval_s: float = DEFAULT_MAX_INTERVAL_S,
+    attribution: Sequence[str] = (),
+) -> ScoreResult:
+    """Score each device against the reference.
+
+    Args:
+        reference: ``q_ab`` of the reference (e.g. Vicon world <- L-frame), the time base.
+        devices: name -> device attitude, ``q_ab`` for the same frames a <- b.
+        align: ``"none"``: the devices are already synchronised (same clock) and aligned
+            (same frames).
+        mask: which reference samples to score (see :func:`select_mask`).
+        max_interval_s: device sample intervals longer than this are not interpolated.
+        attribution: data attributions to carry into the result (e.g. BROAD's licence).
+
+    Returns:
+        A :class:`ScoreResult`; every device is scored on the masked reference samples it
+        covers, and the ones it does not cover are counted.
+    """
+    if align not in ALIGN_METHODS:
+        raise ImubenchError(f"unknown alignment method {align!r}: expected one of {list(ALIGN_METHODS)}")
+    if not devices:
+        raise ImubenchError("expected at least one device to score")
+    sel, mask_name = select_mask(reference, mask)
+    if not sel.any():
+        raise ImubenchError(f"the mask {mask_name} selects no reference sample", source=reference.source)
+    ref = reference.subset(sel)
+    scores = {}
+    for name, device in devices.items():
+        try:
+            res = slerp(device, ref.t_s, max_interval_s=max_interval_s)
+        except ImubenchError as err:
+            raise ImubenchError(
+                f"device {name!r} cannot be scored: {err.message}; reference spans "
+                f"[{ref.t_s[0]:.6g}, {ref.t_s[-1]:.6g}] s, device [{device.t_s[0]:.6g}, {device.t_s[-1]:.6g}] s",
+                source=device.source,
+            ) from None
+        errors = attitude_errors(ref.q_wxyz[res.keep], res.series.q_wxyz)
+        scores[name] = DeviceScore(device.source, device.parent, device.child, errors, res.n_outside, res.n_in_gaps)
+    return ScoreResult(
+        reference_source=reference.source,
+        reference_parent=reference.parent,
+        reference_child=reference.child,
+        n_reference=len(reference),
+        n_reference_gaps=len(reference.gap_t_s),
+        align=align,
+        mask=mask_name,
+        n_masked=int(sel.sum()),
+        devices=scores,
+        attribution=tuple(attribution),
+    )

@@ -1,0 +1,25 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+REPO = Path(__file__).resolve().parents[1]
+BROAD_02 = REPO / "data" / "broad" / "02_undisturbed_slow_rotation_B.hdf5"
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20261214)
+
+
+def random_quats(rng, n):
+    """n uniform random rotations as scalar-first quaternions (random sign)."""
+    q = Rotation.random(n, random_state=rng).as_quat(scalar_first=True)
+    return q * rng.choice([-1.0, 1.0], size=(n, 1))
+
+
+@pytest.fixture(autouse=True)
+def _in_tmp_cwd(tmp_path, monkeypatch):
+    # nothing a test runs may write into the checkout
+    monkeypatch.chdir(tmp_path)

@@ -1,0 +1,145 @@
+import numpy as np
+import pytest
+from conftest import random_quats
+from scipy.spatial.transform import Rotation
+
+from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
+
+N = 10_000
+
+
+def same_rotation(q1, q2, atol=1e-9):
+    return np.all(np.abs(np.abs(np.einsum("ij,ij->i", q1, q2)) - 1.0) < atol)
+
+
+def test_multiply_matches_scipy(rng):
+    a, b = random_quats(rng, N), random_quats(rng, N)
+    ref = (Rotation.from_quat(a, scalar_first=True) * Rotation.from_quat(b, scalar_first=True)).as_quat(scalar_first=True)
+    assert same_rotation(rot.multiply(a, b), ref)
+
+
+def test_frame_chaining_convention(rng):
+    # q_ac = q_ab * q_bc: rotating c-coordinates into a in two steps equals one step
+    q_ab, q_bc = random_quats(rng, N), random_quats(rng, N)
+    v_c = rng.normal(size=(N, 3))
+    two_steps = rot.rotate(q_ab, rot.rotate(q_bc, v_c))
+    np.testing.assert_allclose(rot.rotate(rot.multiply(q_ab, q_bc), v_c), two_steps, atol=1e-12)
+    np.testing.assert_allclose(rot.rotate(q_ab, v_c), Rotation.from_quat(q_ab, scalar_first=True).apply(v_c), atol=1e-12)
+
+
+def test_conjugate_is_inverse(rng):
+    q = random_quats(rng, N)
+    prod = rot.multiply(q, rot.conjugate(q))
+    np.testing.assert_allclose(np.abs(prod[:, 0]), 1.0, atol=1e-12)
+
+
+def test_matrix_round_trip_and_scipy(rng):
+    q = random_quats(rng, N)
+    m = rot.to_matrix(q)
+    np.testing.assert_allclose(m, Rotation.from_quat(q, scalar_first=True).as_matrix(), atol=1e-12)
+    back = rot.from_matrix(m)
+    assert same_rotation(back, q)
+    assert (back[:, 0] >= 0).all()
+
+
+def test_matrix_conversion_at_180_degrees():
+    # the paper's eq. 3 divides by 4 q0 = 0 here
+    axes = np.eye(3)
+    q = rot.from_matrix(Rotation.from_rotvec(np.pi * axes).as_matrix())
+    np.testing.assert_allclose(np.abs(q[:, 1:]), axes, atol=1e-12)
+    np.testing.assert_allclose(q[:, 0], 0.0, atol=1e-12)
+
+
+def test_euler_matches_scipy_and_round_trips(rng):
+    q = random_quats(rng, N)
+    ypr = rot.to_euler_zyx(q)
+    np.testing.assert_allclose(ypr, Rotation.from_quat(q, scalar_first=True).as_euler("ZYX"), atol=1e-10)
+    away = np.abs(ypr[:, 1]) < np.radians(89.0)
+    back = rot.to_euler_zyx(rot.from_euler_zyx(ypr[away]))
+    np.testing.assert_allclose(back, ypr[away], atol=1e-9)
+    assert same_rotation(rot.from_euler_zyx(ypr), q)
+
+
+def test_euler_is_intrinsic_zyx_yaw_pitch_roll():
+    yaw, pitch, roll = 0.3, -0.2, 0.7
+    q = rot.from_euler_zyx([yaw, pitch, roll])
+    rz = Rotation.from_rotvec([0, 0, yaw])
+    ry = Rotation.from_rotvec([0, pitch, 0])
+    rx = Rotation.from_rotvec([roll, 0, 0])
+    np.testing.assert_allclose(rot.to_matrix(q), (rz * ry * rx).as_matrix(), atol=1e-12)
+    # the paper's eq. 13 (phi = roll, theta = pitch, psi = yaw)
+    c, s = np.cos, np.sin
+    r2, p2, y2 = roll / 2, pitch / 2, yaw / 2
+    eq13 = [
+        c(r2) * c(p2) * c(y2) + s(r2) * s(p2) * s(y2),
+        s(r2) * c(p2) * c(y2) - c(r2) * s(p2) * s(y2),
+        c(r2) * s(p2) * c(y2) + s(r2) * c(p2) * s(y2),
+        c(r2) * c(p2) * s(y2) - s(r2) * s(p2) * c(y2),
+    ]
+    np.testing.assert_allclose(q, eq13, atol=1e-12)
+
+
+@pytest.mark.parametrize("pitch_deg", [90.0, -90.0])
+def test_euler_at_gimbal_lock_is_documented(pitch_deg, rng):
+    ypr = np.column_stack([rng.uniform(-170, 170, 50), np.full(50, pitch_deg), rng.uniform(-170, 170, 50)])
+    q = rot.from_euler_zyx(ypr, degrees=True)
+    out = rot.to_euler_zyx(q, degrees=True)
+    np.testing.assert_allclose(out[:, 1], pitch_deg, atol=1e-6)
+    np.testing.assert_allclose(out[:, 2], 0.0, atol=1e-6)  # roll folded into yaw
+    assert same_rotation(rot.from_euler_zyx(out, degrees=True), q, atol=1e-9)  # same rotation
+
+
+def test_continuity_removes_sign_flips(rng):
+    t = np.linspace(0, 10, 2000)
+    q = rot.from_rotvec(np.column_stack([np.sin(t), 2 * t, 0.5 * t]))
+    flipped = q * rng.choice([-1.0, 1.0], size=(len(q), 1))
+    fixed = rot.continuous(flipped)
+    assert (np.einsum("ij,ij->i", fixed[1:], fixed[:-1]) > 0).all()
+    assert same_rotation(fixed, q)
+    np.testing.assert_array_equal(fixed[0], flipped[0])
+
+
+def test_angle_small_and_large():
+    th = np.array([1e-9, 1e-4, 1.0, np.pi - 1e-6, np.pi])
+    q = rot.from_rotvec(th[:, None] * [0, 1, 0])
+    np.testing.assert_allclose(rot.angle(q), th, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(rot.angle(-q), th, rtol=1e-9, atol=1e-15)
+
+
+def test_rotvec_round_trip(rng):
+    q = random_quats(rng, N)
+    assert same_rotation(rot.from_rotvec(rot.to_rotvec(q)), q)
+
+
+def test_normalized_rejects_zero_and_nan():
+    with pytest.raises(ImubenchError, match="sample 1"):
+        rot.normalized(np.array([[1.0, 0, 0, 0], [0.0, 0, 0, 0]]))
+    with pytest.raises(ImubenchError, match="unit quaternion"):
+        rot.normalized(np.array([[np.nan, 0, 0, 0]]))
+    np.testing.assert_allclose(rot.normalized([[1.001, 0, 0, 0]]), [[1.0, 0, 0, 0]])
+
+
+def test_angular_rate_constant_rotation_irregular_time(rng):
+    w_child = np.array([0.4, -1.1, 2.5])  # rad/s in the body frame
+    q0 = random_quats(rng, 1)[0]
+    t = np.cumsum(rng.uniform(0.004, 0.02, 500))
+    q = rot.multiply(q0, rot.from_rotvec(t[:, None] * w_child))
+    np.testing.assert_allclose(rot.angular_rate(t, q), np.tile(w_child, (len(t), 1)), atol=1e-9)
+    w_parent = rot.angular_rate(t, q, frame="parent")
+    np.testing.assert_allclose(w_parent, np.tile(rot.rotate(q0, w_child), (len(t), 1)), atol=1e-9)
+
+
+def test_angular_rate_has_no_half_sample_delay():
+    # sinusoidal rate about z: a backward difference would lag by half a sample
+    fs = 100.0
+    t = np.arange(0, 2, 1 / fs)
+    f = 2.0
+    theta = np.sin(2 * np.pi * f * t)
+    q = rot.from_rotvec(np.column_stack([0 * t, 0 * t, theta]))
+    w = rot.angular_rate(t, q)[1:-1, 2]
+    true = 2 * np.pi * f * np.cos(2 * np.pi * f * t[1:-1])
+    lag = np.argmax(np.correlate(w, true, "full")) - (len(w) - 1)
+    assert lag == 0
+    # central difference error is second order: amplitude sinc-shrink only, about (w dt)^2 / 6
+    assert np.max(np.abs(w - true)) < 2 * np.pi * f * ((2 * np.pi * f / fs) ** 2 / 6) * 1.05
