@@ -83,12 +83,15 @@ def broad_errors_rad(q_ref: ArrayLike, q_dev: ArrayLike) -> BroadErrors:
     earth-frame error quaternion is ``q_dev * conj(q_ref)``.
     """
     q_err = multiply(q_dev, conjugate(q_ref))
-    q_err = q_err / np.linalg.norm(q_err, axis=-1, keepdims=True)
     w = np.abs(q_err[:, 0])
     z = np.abs(q_err[:, 3])
-    total = 2.0 * np.arccos(np.clip(w, 0.0, 1.0))
+    xy = np.hypot(q_err[:, 1], q_err[:, 2])
+    # the BROAD formulas, written with atan2: identical for unit q_err, but accurate near 0
+    # where acos loses half the digits (2 acos(|w|) = 2 atan2(|v|, |w|), and
+    # 2 acos(sqrt(w^2 + z^2)) = 2 atan2(sqrt(x^2 + y^2), sqrt(w^2 + z^2)))
+    total = 2.0 * np.arctan2(np.hypot(xy, z), w)
     heading = 2.0 * np.arctan2(z, w)  # = 2 atan(|z/w|), defined at w = 0 too
-    inclination = 2.0 * np.arccos(np.clip(np.sqrt(w**2 + z**2), 0.0, 1.0))
+    inclination = 2.0 * np.arctan2(xy, np.hypot(w, z))
     return BroadErrors(total, heading, inclination)
 
 

@@ -1,0 +1,108 @@
+"""One contract that every file format passes: round trip, SI units, gaps, no overwrite."""
+
+import numpy as np
+import pytest
+from conftest import BROAD_02
+from formats_data import SUFFIX, write_example
+
+from imubench import io
+from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
+
+ALL = sorted(io.FORMATS)
+
+
+def test_every_format_is_in_the_contract():
+    assert set(SUFFIX) == set(io.FORMATS)
+
+
+@pytest.mark.parametrize("fmt", ALL)
+def test_round_trip(fmt, tmp_path):
+    path = tmp_path / f"x{SUFFIX[fmt]}"
+    written = write_example(fmt, path)
+    assert io.detect(path).name == fmt
+    rec = io.read(path)
+    if fmt == "broad-hdf5":
+        imu_in, opt_in = written
+        imu_out, opt_out = rec.pick(ImuSeries), rec.pick(AttitudeSeries)
+        np.testing.assert_array_equal(imu_out.gyr_rad_s, imu_in.gyr_rad_s)
+        np.testing.assert_array_equal(imu_out.mag_uT, imu_in.mag_uT)
+        np.testing.assert_allclose(opt_out.t_s, opt_in.t_s, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(opt_out.gap_t_s, opt_in.gap_t_s, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(opt_out.q_wxyz, opt_in.q_wxyz, rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(opt_out.masks["movement"], opt_in.masks["movement"])
+        assert "CC BY 4.0" in rec.metadata["attribution"]
+        return
+    out = next(iter(rec.streams.values()))
+    assert type(out) is type(written)
+    np.testing.assert_allclose(out.t_s, written.t_s, rtol=0, atol=1e-12)
+    if isinstance(written, AttitudeSeries):
+        assert rot.angle_between(out.q_wxyz, written.q_wxyz).max() < 1e-9
+        assert (out.parent, out.child) == (written.parent, written.child)
+        np.testing.assert_array_equal(out.gap_t_s, written.gap_t_s)
+        assert set(out.masks) == set(written.masks)
+        for k in written.masks:
+            np.testing.assert_array_equal(out.masks[k], written.masks[k])
+    elif isinstance(written, ImuSeries):
+        np.testing.assert_array_equal(out.gyr_rad_s, written.gyr_rad_s)
+        np.testing.assert_array_equal(out.acc_m_s2, written.acc_m_s2)
+        np.testing.assert_array_equal(out.mag_uT, written.mag_uT)
+        assert out.frame == written.frame
+    else:
+        assert out.names == written.names
+        np.testing.assert_array_equal(np.isnan(out.positions_m), np.isnan(written.positions_m))  # gaps kept
+        tol = 1e-9 if fmt == "vicon-csv" else 1e-6  # C3D stores float32 millimetres
+        np.testing.assert_allclose(out.positions_m, written.positions_m, rtol=0, atol=tol)
+
+
+@pytest.mark.parametrize("fmt", [f for f in ALL if io.FORMATS[f].write])
+def test_writers_never_overwrite(fmt, tmp_path):
+    path = tmp_path / f"x{SUFFIX[fmt]}"
+    path.write_text("precious recording\n")
+    with pytest.raises(ImubenchError, match="refusing to overwrite"):
+        write_example(fmt, path)
+    assert path.read_text() == "precious recording\n"
+
+
+def test_imu_csv_without_magnetometer(tmp_path):
+    from formats_data import imu
+
+    io.write(imu(mag=False), tmp_path / "i.csv")
+    assert io.read(tmp_path / "i.csv").pick(ImuSeries).mag_uT is None
+
+
+def test_vicon_csv_units_semicolon_and_other_sections(tmp_path):
+    text = (
+        "Devices\n100\n,,Force\nFrame,Sub Frame,Fx\n,,N\n1,0,3.0\n\n"
+        "Trajectories\n100\n,,LF:V0,,,LF:V1,,\nFrame;Sub Frame;X;Y;Z;X;Y;Z\n;;mm;mm;mm;mm;mm;mm\n"
+        "5;0;1000,5;-20;3000;;;\n6;0;1001,5;-20;3000;10;20;30\n\n"
+    ).replace("Frame;Sub Frame;X;Y;Z;X;Y;Z", "Frame;Sub Frame;X;Y;Z;X;Y;Z")
+    # the names line uses ';' too in such an export
+    text = text.replace(",,LF:V0,,,LF:V1,,", ";;LF:V0;;;LF:V1;;")
+    p = tmp_path / "v.csv"
+    p.write_text(text)
+    m = io.read(p).pick(MarkerSeries)
+    assert m.names == ("V0", "V1")
+    np.testing.assert_allclose(m.t_s, [0.04, 0.05])
+    np.testing.assert_allclose(m.positions_m[0, 0], [1.0005, -0.02, 3.0])
+    assert np.isnan(m.positions_m[0, 1]).all()
+    np.testing.assert_allclose(m.positions_m[1, 1], [0.01, 0.02, 0.03])
+
+
+def test_ic3_log_reads_degrees_as_zyx(tmp_path):
+    p = tmp_path / "ic3.ic3.csv"
+    p.write_text("host_time_s,yaw_deg,pitch_deg,roll_deg\n0.0,30,10,-5\n0.025,31,10,-5\n")
+    att = io.read(p).pick(AttitudeSeries)
+    np.testing.assert_allclose(rot.to_euler_zyx(att.q_wxyz[:1], degrees=True), [[30, 10, -5]], atol=1e-9)
+    assert att.parent == "ic3_earth_ned"
+
+
+def test_shipped_broad_trial():
+    rec = io.read(BROAD_02)
+    opt = rec.pick(AttitudeSeries)
+    imu = rec.pick(ImuSeries)
+    assert len(imu) == 53240
+    assert len(opt) + len(opt.gap_t_s) == 53240 and len(opt.gap_t_s) == 1706
+    assert opt.masks["movement"].sum() > 30000
+    assert abs(np.median(np.linalg.norm(imu.acc_m_s2, axis=1)) - 9.81) < 0.2

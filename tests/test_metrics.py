@@ -1,0 +1,54 @@
+import numpy as np
+import pytest
+from conftest import random_quats
+
+from imubench import metrics
+from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
+
+
+def test_heading_and_inclination_split(rng):
+    q_ref = random_quats(rng, 1000)
+    about_z = rot.from_rotvec([[0, 0, np.radians(3.0)]])
+    about_x = rot.from_rotvec([[np.radians(2.0), 0, 0]])
+    # earth-frame errors: q_dev = q_err * q_ref
+    e = metrics.broad_errors_rad(q_ref, rot.multiply(about_z, q_ref))
+    np.testing.assert_allclose(np.degrees([e.total, e.heading]), 3.0, atol=1e-9)
+    np.testing.assert_allclose(e.inclination, 0.0, atol=1e-9)
+    e = metrics.broad_errors_rad(q_ref, rot.multiply(about_x, q_ref))
+    np.testing.assert_allclose(np.degrees([e.total, e.inclination]), 2.0, atol=1e-9)
+    np.testing.assert_allclose(e.heading, 0.0, atol=1e-9)
+
+
+def test_metrics_ignore_quaternion_sign(rng):
+    a, b = random_quats(rng, 500), random_quats(rng, 500)
+    x = metrics.attitude_errors(a, b)
+    y = metrics.attitude_errors(-a, b)
+    assert x == y
+
+
+def test_euler_errors_are_wrapped():
+    ref = rot.from_euler_zyx([[179.0, 0, 0]], degrees=True)
+    dev = rot.from_euler_zyx([[-179.0, 0, 0]], degrees=True)
+    np.testing.assert_allclose(metrics.euler_errors_deg(ref, dev), [[0.0, 0.0, 2.0]], atol=1e-9)
+
+
+def test_rms_roll_pitch_yaw_from_known_offsets(rng):
+    n = 2000
+    ypr = np.column_stack([rng.uniform(-150, 150, n), rng.uniform(-60, 60, n), rng.uniform(-150, 150, n)])
+    noise = rng.normal(0, [1.0, 0.5, 2.0], (n, 3))  # yaw, pitch, roll errors in degrees
+    res = metrics.attitude_errors(rot.from_euler_zyx(ypr, degrees=True), rot.from_euler_zyx(ypr + noise, degrees=True))
+    assert res.rms_yaw_deg == pytest.approx(np.sqrt(np.mean(noise[:, 0] ** 2)), rel=1e-9)
+    assert res.rms_pitch_deg == pytest.approx(np.sqrt(np.mean(noise[:, 1] ** 2)), rel=1e-9)
+    assert res.rms_roll_deg == pytest.approx(np.sqrt(np.mean(noise[:, 2] ** 2)), rel=1e-9)
+    assert res.n_samples == n
+
+
+def test_mask_selects_samples(rng):
+    a = random_quats(rng, 100)
+    b = rot.multiply(rot.from_rotvec([[0, 0, 0.1]]), a)
+    b[:50] = a[:50]
+    mask = np.arange(100) >= 50
+    assert metrics.attitude_errors(a, b, mask).total_rmse_deg == pytest.approx(np.degrees(0.1))
+    with pytest.raises(ImubenchError, match="selects no sample"):
+        metrics.attitude_errors(a, b, np.zeros(100, bool))
