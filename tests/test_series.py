@@ -45,7 +45,7 @@ def test_imu_unit_checks():
     ImuSeries(T, W, G, np.tile([20.0, 0, -40.0], (5, 1)))
     with pytest.raises(ImubenchError, match="g given"):
         ImuSeries(T, W, G / 9.81)
-    with pytest.raises(ImubenchError, match="deg/s given"):
+    with pytest.raises(ImubenchError, match=r"deg/s given\?\), sample 0|within \+-100"):
         ImuSeries(T, W + [0, 0, 300.0], G)
     with pytest.raises(ImubenchError, match="microtesla"):
         ImuSeries(T, W, G, np.tile([0.2, 0, -0.4], (5, 1)))

@@ -86,8 +86,9 @@ def normalized(
     arr = np.asarray(q, dtype=float)
     if arr.shape[-1:] != (4,):
         raise ImubenchError(f"expected quaternions of shape (..., 4), got {arr.shape}", source=source)
-    norm = np.linalg.norm(arr, axis=-1)
-    bad = ~(np.abs(norm - 1.0) <= tolerance)  # also catches NaN
+    with np.errstate(over="ignore", invalid="ignore"):  # huge input -> inf norm -> rejected below
+        norm = np.linalg.norm(arr, axis=-1)
+    bad = ~(np.abs(norm - 1.0) <= tolerance)  # also catches NaN and inf
     if np.any(bad):
         idx = np.unravel_index(int(np.argmax(bad)), bad.shape)
         sample = int(idx[0]) if idx else None

@@ -23,6 +23,10 @@ FloatArray = NDArray[np.float64]
 
 #: Standard gravity, m/s^2 (used only for plausibility checks of units).
 STANDARD_GRAVITY = 9.80665
+#: Plausibility limits per axis: beyond these a value is a unit mistake or a damaged file.
+MAX_GYR_RAD_S = 100.0  # 5730 deg/s
+MAX_ACC_M_S2 = 5000.0  # about 500 g
+MAX_MAG_UT = 1e5  # 1 T
 
 
 def _frozen(array: Any, dtype: type = float) -> NDArray[Any]:
@@ -57,13 +61,16 @@ def check_timestamps(t_s: Any, source: str, *, min_samples: int = 1) -> NDArray[
     return _frozen(t)
 
 
-def _check_vectors(values: Any, n: int, what: str, source: str, *, allow_nan: bool = False) -> FloatArray:
+def _check_vectors(values: Any, n: int, what: str, source: str, limit: float) -> FloatArray:
     arr = np.asarray(values, dtype=float)
     if arr.shape != (n, 3):
         raise ImubenchError(f"expected {what} of shape ({n}, 3), got {arr.shape}", source=source)
-    bad = ~np.isfinite(arr) if not allow_nan else np.isinf(arr)
+    bad = ~np.isfinite(arr)
     if bad.any():
         raise ImubenchError(f"expected finite {what}, got {arr[bad][0]}", source=source, sample=_first(bad))
+    bad = np.abs(arr) > limit
+    if bad.any():
+        raise ImubenchError(f"expected {what} within +-{limit:g}, got {arr[bad][0]:.6g}", source=source, sample=_first(bad))
     return arr
 
 
@@ -153,9 +160,10 @@ class ImuSeries:
         source: where the data came from, used in errors.
         clock: name of the clock ``t_s`` is measured on.
 
-    Construction rejects values that are clearly in the wrong unit: an accelerometer whose
-    median norm is below 3 m/s^2 (in g), a magnetometer whose median norm is below 2
-    (gauss) or above 2000 (nanotesla), a gyro above 100 rad/s (deg/s).
+    Construction rejects values that are clearly in the wrong unit or damaged: an
+    accelerometer whose median norm is below 3 m/s^2 (in g), a magnetometer whose median
+    norm is below 2 (gauss) or above 2000 (nanotesla), and any axis beyond
+    ``MAX_GYR_RAD_S``, ``MAX_ACC_M_S2`` or ``MAX_MAG_UT``.
     """
 
     t_s: FloatArray
@@ -169,15 +177,8 @@ class ImuSeries:
     def __post_init__(self) -> None:
         t = check_timestamps(self.t_s, self.source, min_samples=2)
         n = len(t)
-        gyr = _check_vectors(self.gyr_rad_s, n, "gyro rates (rad/s)", self.source)
-        acc = _check_vectors(self.acc_m_s2, n, "specific force (m/s^2)", self.source)
-        peak = np.abs(gyr).max(axis=1)
-        if (peak > 100.0).any():
-            raise ImubenchError(
-                f"gyro reads {peak.max():.4g}, more than 100 rad/s: expected rad/s (deg/s given?)",
-                source=self.source,
-                sample=int(np.argmax(peak > 100.0)),
-            )
+        gyr = _check_vectors(self.gyr_rad_s, n, "gyro rates in rad/s (deg/s given?)", self.source, MAX_GYR_RAD_S)
+        acc = _check_vectors(self.acc_m_s2, n, "specific force in m/s^2", self.source, MAX_ACC_M_S2)
         acc_norm = float(np.median(np.linalg.norm(acc, axis=1)))
         if acc_norm < 3.0:
             raise ImubenchError(
@@ -188,7 +189,7 @@ class ImuSeries:
         object.__setattr__(self, "gyr_rad_s", _frozen(gyr))
         object.__setattr__(self, "acc_m_s2", _frozen(acc))
         if self.mag_uT is not None:
-            mag = _check_vectors(self.mag_uT, n, "magnetic field (microtesla)", self.source)
+            mag = _check_vectors(self.mag_uT, n, "magnetic field in microtesla", self.source, MAX_MAG_UT)
             mag_norm = float(np.median(np.linalg.norm(mag, axis=1)))
             if not 2.0 <= mag_norm <= 2000.0:
                 raise ImubenchError(

@@ -207,7 +207,7 @@ def new_path(path: str | os.PathLike[str], *, overwrite: bool = False) -> Iterat
         raise ImubenchError("the file exists; refusing to overwrite it (pass overwrite=True, or --force)", source=p)
     if not p.parent.is_dir():
         raise ImubenchError(f"the folder {p.parent} does not exist", source=p)
-    tmp = p.with_name(f".{p.name}.part")
+    tmp = p.with_name(f".{p.name}.part{p.suffix}")  # keeps the suffix: some writers (ezc3d) insist on it
     try:
         yield tmp
         os.replace(tmp, p)

@@ -4,14 +4,17 @@ Points are read with their ``POINT:LABELS``, ``POINT:RATE`` and ``POINT:UNITS``
 (mm, cm or m, converted to metres); a point with a negative residual, which ezc3d
 returns as NaN, is a gap. Timestamps are ``(first_frame + k) / rate`` seconds, with
 ezc3d's 0-based ``first_frame``. Before ezc3d sees a file its header and parameter block
-are checked here, so a damaged file gives a clear error instead of a hang in the C++
-reader.
+are checked here, and ezc3d (C++) runs in a child process: on a damaged file it can crash
+or hang, which must give a clear error, never take imubench down.
 """
 
 from __future__ import annotations
 
 import os
 import struct
+import subprocess
+import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +27,8 @@ from imubench.io.vicon_csv import UNITS_M, frame_numbers, infer_rate
 NAME = "c3d"
 STREAM = "markers"
 BLOCK = 512
+#: The child reader's time limit: seconds, plus one per 10 MB (ezc3d reads ~100 MB/s here).
+READER_TIMEOUT_S = 10
 PROCESSORS = {84: "<", 85: "<", 86: ">"}  # Intel, DEC (little-endian words), MIPS (big-endian)
 
 
@@ -62,40 +67,47 @@ def _check_header(p: Path, raw: bytes) -> None:
         )
 
 
-def _param(c3d: dict, group: str, name: str, p: Path) -> list:
-    try:
-        return list(c3d["parameters"][group][name]["value"])
-    except (KeyError, TypeError):
-        raise ImubenchError(f"the C3D file has no {group}:{name} parameter", source=p) from None
+def _run_reader(p: Path) -> dict[str, np.ndarray]:
+    """ezc3d's view of the file, read in a child process (see ``_c3d_child.py``)."""
+    limit = READER_TIMEOUT_S + p.stat().st_size / 10e6
+    with tempfile.TemporaryDirectory(prefix="imubench-c3d-") as tmp:
+        out = Path(tmp) / "points.npz"
+        try:
+            proc = subprocess.run(
+                [sys.executable, str(Path(__file__).with_name("_c3d_child.py")), str(p), str(out)],
+                capture_output=True,
+                text=True,
+                timeout=limit,
+            )
+        except subprocess.TimeoutExpired:
+            raise ImubenchError(f"the C3D reader did not finish within {limit:.0f} s: the file is damaged", source=p) from None
+        if proc.returncode != 0 or not out.exists():
+            why = proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else f"the reader crashed (exit {proc.returncode})"
+            raise ImubenchError(f"not a readable C3D file: {why}", source=p)
+        with np.load(out) as npz:
+            return {k: npz[k] for k in npz.files}
 
 
 def read(path: str | os.PathLike[str]) -> Recording:
     """One ``MarkerSeries`` stream named ``markers`` (metres, mocap world frame)."""
-    import ezc3d  # imported here: only this format needs it
-
     p = Path(path)
     try:
         raw = p.read_bytes()
     except OSError as err:
         raise ImubenchError(f"cannot read the file: {err.strerror or err}", source=p) from None
     _check_header(p, raw)
-    try:
-        c = ezc3d.c3d(str(p))
-    except (RuntimeError, OSError, ValueError, IndexError, MemoryError) as err:
-        raise ImubenchError(f"not a readable C3D file: {str(err).splitlines()[0][:200]}", source=p) from None
-    points = np.asarray(c["data"]["points"], dtype=float)
-    labels = [str(s).strip() for s in _param(c, "POINT", "LABELS", p)]
-    rate_list = _param(c, "POINT", "RATE", p)
-    units_list = _param(c, "POINT", "UNITS", p) or ["mm"]
-    units = str(units_list[0]).strip()
+    c = _run_reader(p)
+    points = c["points"]
+    labels = [s.strip() for s in c["labels"].tolist()]
+    units = c["units"][0].strip() if len(c["units"]) else "mm"
     if units not in UNITS_M:
         raise ImubenchError(f"POINT:UNITS is {units!r}: expected one of {sorted(UNITS_M)}", source=p)
-    if points.ndim != 3 or points.shape[0] != 4 or len(labels) < points.shape[1] or not rate_list:
+    if points.ndim != 3 or points.shape[0] != 4 or len(labels) < points.shape[1] or not len(c["rate"]):
         raise ImubenchError(f"expected points of shape (4, labels, frames), got {points.shape} for {len(labels)} labels", source=p)
-    rate = float(rate_list[0])
+    rate = float(c["rate"][0])
     if not rate > 0:
         raise ImubenchError(f"expected a positive POINT:RATE, got {rate}", source=p)
-    first = int(c["header"]["points"]["first_frame"])
+    first = int(c["first_frame"])
     pos = np.transpose(points[:3], (2, 1, 0)) * UNITS_M[units]
     t = (first + np.arange(pos.shape[0])) / rate
     series = MarkerSeries(t, pos, tuple(labels[: points.shape[1]]), frame="mocap_world", source=str(p), clock="mocap")
@@ -122,5 +134,4 @@ def write(series: MarkerSeries, path: str | os.PathLike[str], *, rate_hz: float 
     pts[:3] = np.transpose(series.positions_m, (2, 1, 0)) * 1e3
     c["data"]["points"] = pts
     with new_path(path, overwrite=overwrite) as tmp:
-        c.write(str(tmp.with_suffix(".c3d")))
-        os.replace(tmp.with_suffix(".c3d"), tmp)
+        c.write(str(tmp))

@@ -1,0 +1,132 @@
+"""Random corruption of every format: nothing but ImubenchError escapes, naming the file."""
+
+import pytest
+from formats_data import SUFFIX, write_example
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from imubench import io
+from imubench.core.errors import ImubenchError
+
+TEXT = [f for f in sorted(io.FORMATS) if io.FORMATS[f].text]
+BINARY = [f for f in sorted(io.FORMATS) if not io.FORMATS[f].text]
+BAD_CELLS = ["", "nan", "NaN", "inf", "-inf", "1e999", "abc", "1,5", " ", "0x10", "--1", "1.2.3", "\u00e9", "1e-400"]
+#: errors about the file as a whole, which have no single line to name
+WHOLE_FILE = ("empty", "expected at least", "every row is a gap", "no data rows", "unrecognised file format",
+              "section", "median", "no frame", "cannot infer", "frame rate")
+
+
+@st.composite
+def text_mutation(draw, text):
+    lines = text.split("\n")
+    kind = draw(st.sampled_from(["cell", "truncate", "delete", "duplicate", "swap", "insert", "garbage"]))
+    i = draw(st.integers(0, len(lines) - 1))
+    if kind == "cell":
+        cells = lines[i].split(",")
+        j = draw(st.integers(0, len(cells) - 1))
+        cells[j] = draw(st.sampled_from(BAD_CELLS) | st.text(max_size=8))
+        lines[i] = ",".join(cells)
+    elif kind == "truncate":
+        return text[: draw(st.integers(0, len(text) - 1))]
+    elif kind == "delete":
+        del lines[i]
+    elif kind == "duplicate":
+        lines.insert(i, lines[i])
+    elif kind == "swap":
+        j = draw(st.integers(0, len(lines) - 1))
+        lines[i], lines[j] = lines[j], lines[i]
+    elif kind == "insert":
+        lines.insert(i, draw(st.text(max_size=30)))
+    else:
+        pos = draw(st.integers(0, len(text)))
+        return text[:pos] + draw(st.text(min_size=1, max_size=20)) + text[pos:]
+    return "\n".join(lines)
+
+
+@st.composite
+def byte_mutation(draw, data):
+    b = bytearray(data)
+    kind = draw(st.sampled_from(["truncate", "flip", "delete", "insert"]))
+    if kind == "truncate":
+        return bytes(b[: draw(st.integers(0, len(b) - 1))])
+    if kind == "flip":
+        for _ in range(draw(st.integers(1, 8))):
+            b[draw(st.integers(0, len(b) - 1))] = draw(st.integers(0, 255))
+        return bytes(b)
+    a = draw(st.integers(0, len(b) - 1))
+    if kind == "delete":
+        return bytes(b[:a] + b[a + draw(st.integers(1, 600)):])
+    return bytes(b[:a] + draw(st.binary(min_size=1, max_size=64)) + b[a:])
+
+
+def check(path):
+    try:
+        io.read(path)
+    except ImubenchError as err:
+        msg = str(err)
+        assert str(path) in msg, msg
+        assert "\n" not in msg
+        return msg
+    return None
+
+
+@pytest.mark.parametrize("fmt", TEXT)
+def test_corrupted_text_files(fmt, tmp_path_factory):
+    base = tmp_path_factory.mktemp(fmt) / f"valid{SUFFIX[fmt]}"
+    write_example(fmt, base)
+    text = base.read_text()
+
+    @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @given(data=st.data())
+    def run(data):
+        bad = data.draw(text_mutation(text))
+        path = base.with_name(f"bad{SUFFIX[fmt]}")
+        path.write_text(bad, encoding="utf-8")
+        msg = check(path)
+        if msg is not None:
+            assert "line " in msg or any(w in msg for w in WHOLE_FILE), msg
+
+    run()
+
+
+@pytest.mark.parametrize("fmt", BINARY)
+def test_corrupted_binary_files(fmt, tmp_path_factory):
+    base = tmp_path_factory.mktemp(fmt) / f"valid{SUFFIX[fmt]}"
+    write_example(fmt, base)
+    data_ = base.read_bytes()
+
+    @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @given(data=st.data())
+    def run(data):
+        path = base.with_name(f"bad{SUFFIX[fmt]}")
+        path.write_bytes(data.draw(byte_mutation(data_)))
+        check(path)
+
+    run()
+
+
+def test_binary_bytes_in_a_csv_name_the_file(tmp_path):
+    p = tmp_path / "x.csv"
+    p.write_bytes(b"t_s,qw,qx,qy,qz\n0,1,0,0,0\n\xff\xfe1,0,0,0\n")
+    with pytest.raises(ImubenchError, match=r"x.csv: line 3: expected UTF-8"):
+        io.read(p)
+
+
+@pytest.mark.parametrize(
+    "body, match",
+    [
+        ("t_s,qw,qx,qy\n0,1,0,0\n", "line 1: expected a attitude CSV header with columns t_s,qw,qx,qy,qz, missing qz"),
+        ("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0.01,1,0,0\n", "line 3: expected 5 cells"),
+        ("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0.01,1,0,x,0\n", "line 3: column 'qy': expected a number, got 'x'"),
+        ("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0.01,nan,0,0,0\n", "line 3: column 'qw': expected a finite number"),
+        ("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0,1,0,0,0\n", "line 3: expected strictly increasing timestamps, got duplicated"),
+        ("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0.01,0,0,0,0\n", "line 3: expected a unit quaternion"),
+        ("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0.01,,0,0,0\n", "line 3: column 'qw': expected a number, got ''"),
+        ("", "the file is empty"),
+    ],
+)
+def test_attitude_csv_errors_are_precise(tmp_path, body, match):
+    p = tmp_path / "a.csv"
+    p.write_text(body)
+    with pytest.raises(ImubenchError, match=match):
+        io.read(p, format="attitude-csv")
