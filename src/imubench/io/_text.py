@@ -26,8 +26,10 @@ def read_text_lines(path: str | os.PathLike[str]) -> list[str]:
         raw = p.read_bytes()
     except OSError as err:
         raise ImubenchError(f"cannot read the file: {err.strerror or err}", source=p) from None
-    if b"\x00" in raw:
-        raise ImubenchError("expected a text file, found binary data (NUL bytes)", source=p)
+    nul = raw.find(b"\x00")
+    if nul >= 0:
+        line = raw[:nul].count(b"\n") + 1
+        raise ImubenchError("expected a text file, found binary data (a NUL byte)", source=p, line=line)
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as err:

@@ -1,0 +1,130 @@
+import json
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+from conftest import BROAD_02
+from formats_data import markers
+
+from imubench import io
+from imubench.cli.main import main
+from imubench.core import rotations as rot
+from imubench.core.series import AttitudeSeries, MarkerSeries
+
+
+def broad_reference_rmse(q_imu, q_opt, movement):
+    """BROAD's own definitions (broad_utils.py), written out independently of imubench."""
+    def mult(a, b):
+        w1, x1, y1, z1 = a.T
+        w2, x2, y2, z2 = b.T
+        return np.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                         w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], axis=1)
+    e = mult(q_imu / np.linalg.norm(q_imu, axis=1)[:, None], q_opt * [1, -1, -1, -1])
+    e = e / np.linalg.norm(e, axis=1)[:, None]
+    total = 2 * np.arccos(np.clip(np.abs(e[:, 0]), 0, 1))
+    heading = 2 * np.arctan(np.abs(e[:, 3] / e[:, 0]))
+    incl = 2 * np.arccos(np.clip(np.sqrt(e[:, 0] ** 2 + e[:, 3] ** 2), 0, 1))
+    rmse = lambda v: np.degrees(np.sqrt(np.nanmean(v[movement] ** 2)))  # noqa: E731
+    return rmse(total), rmse(heading), rmse(incl)
+
+
+def write_csv(path, t, q, extra=None):
+    with open(path, "w") as fh:
+        fh.write("t_s,qw,qx,qy,qz" + ("," + ",".join(extra) if extra else "") + "\n")
+        for k in range(len(t)):
+            cells = ["" if np.isnan(v) else repr(float(v)) for v in q[k]]
+            tail = [str(int(extra[name][k])) for name in extra] if extra else []
+            fh.write(",".join([repr(float(t[k])), *cells, *tail]) + "\n")
+
+
+def test_score_reproduces_broad_metric_on_generic_csvs(tmp_path):
+    from vqf import VQF
+
+    with h5py.File(BROAD_02) as f:
+        rate = float(f.attrs["sampling_rate"])
+        gyr, acc, mag = (np.ascontiguousarray(f[k][()]) for k in ("imu_gyr", "imu_acc", "imu_mag"))
+        q_opt, movement = f["opt_quat"][()], f["movement"][()].astype(bool)
+    q_imu = VQF(1 / rate).updateBatch(gyr, acc, mag)["quat9D"]
+    t = np.arange(len(gyr)) / rate
+    write_csv(tmp_path / "ref.csv", t, q_opt, {"movement": movement})
+    write_csv(tmp_path / "vqf.csv", t, q_imu)
+    out = tmp_path / "score.json"
+    code = main(["--quiet", "score", "--reference", str(tmp_path / "ref.csv"), "--device", f"vqf={tmp_path / 'vqf.csv'}",
+                 "--align", "none", "--mask", "movement", "--json", str(out)])
+    assert code == 0
+    res = json.loads(out.read_text())
+    dev = res["devices"]["vqf"]
+    total, heading, incl = broad_reference_rmse(q_imu, q_opt, movement)
+    assert abs(dev["total_rmse_deg"] - total) < 1e-3
+    assert abs(dev["heading_rmse_deg"] - heading) < 1e-3
+    assert abs(dev["inclination_rmse_deg"] - incl) < 1e-3
+    assert 1.3 < total < 1.5  # VQF 9D on trial 02: about 1.38 deg
+    assert dev["n_samples"] == int((movement & ~np.isnan(q_opt).any(axis=1)).sum())
+    assert res["schema_version"] == 1 and set(dev["rms_deg"]) == {"roll", "pitch", "yaw"}
+
+
+def test_estimate_then_score_the_shipped_broad_trial(tmp_path):
+    att = tmp_path / "vqf.csv"
+    assert main(["-q", "estimate", str(BROAD_02), "--filter", "vqf9d", "--out", str(att)]) == 0
+    out = tmp_path / "s.json"
+    assert main(["-q", "score", "--reference", f"{BROAD_02}#optical", "--device", f"vqf={att}", "--align", "none",
+                 "--mask", "movement", "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert 1.3 < res["devices"]["vqf"]["total_rmse_deg"] < 1.5
+    assert "CC BY 4.0" in res["data_attribution"][0]
+    # the result file is not overwritten without --force
+    assert main(["-q", "score", "--reference", f"{BROAD_02}#optical", "--device", f"vqf={att}", "--align", "none",
+                 "--json", str(out)]) == 2
+
+
+def test_score_markers_reference_and_time_mask(tmp_path):
+    m = markers()
+    pos = np.where(np.isnan(m.positions_m), np.nan, m.positions_m)
+    io.write(MarkerSeries(m.t_s, pos, m.names), tmp_path / "vicon.csv", format="vicon-csv")
+    from imubench.markers import fit_attitude
+
+    truth = fit_attitude(io.read(tmp_path / "vicon.csv").pick(MarkerSeries))
+    err = rot.from_rotvec([[0, 0, np.radians(2.0)]])
+    dev = AttitudeSeries(truth.t_s, rot.multiply(err, truth.q_wxyz), "vicon_world", "lframe")
+    io.write(dev, tmp_path / "dev.csv")
+    out = tmp_path / "s.json"
+    assert main(["-q", "score", "--reference", str(tmp_path / "vicon.csv"), "--device", f"d={tmp_path / 'dev.csv'}",
+                 "--align", "none", "--mask", "0.05:0.3", "--json", str(out)]) == 0
+    d = json.loads(out.read_text())["devices"]["d"]
+    assert d["heading_rmse_deg"] == pytest.approx(2.0, abs=1e-9)
+    assert d["inclination_rmse_deg"] == pytest.approx(0.0, abs=1e-9)
+    assert d["n_samples"] == int(((truth.t_s >= 0.05) & (truth.t_s <= 0.3)).sum())
+
+
+def test_bad_input_is_one_line_and_exit_2(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0.01,1,0,zz,0\n")
+    proc = subprocess.run([sys.executable, "-m", "imubench", "score", "--reference", str(bad), "--device", f"x={bad}",
+                           "--align", "none"], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == f"imubench: error: {bad}: line 3: column 'qy': expected a number, got 'zz'"
+
+
+def test_no_overlap_is_a_clear_error(tmp_path, capsys):
+    a = AttitudeSeries([0.0, 1.0], [[1.0, 0, 0, 0]] * 2, "w", "b")
+    b = AttitudeSeries([10.0, 11.0], [[1.0, 0, 0, 0]] * 2, "w", "b")
+    io.write(a, tmp_path / "a.csv")
+    io.write(b, tmp_path / "b.csv")
+    assert main(["score", "--reference", str(tmp_path / "a.csv"), "--device", f"b={tmp_path / 'b.csv'}", "--align", "none"]) == 2
+    err = capsys.readouterr().err
+    assert "do not overlap" in err and "b.csv" in err and err.count("\n") == 1
+
+
+def test_raw_imu_as_device_points_to_estimate(tmp_path, capsys):
+    from formats_data import imu
+
+    io.write(imu(), tmp_path / "imu.csv")
+    assert main(["score", "--reference", f"{BROAD_02}#optical", "--device", f"x={tmp_path / 'imu.csv'}", "--align", "none"]) == 2
+    assert "imubench estimate" in capsys.readouterr().err
+
+
+def test_help_lists_commands():
+    proc = subprocess.run([sys.executable, "-m", "imubench", "--help"], capture_output=True, text=True)
+    assert proc.returncode == 0 and "score" in proc.stdout and "estimate" in proc.stdout
