@@ -1,0 +1,36 @@
+import re
+import subprocess
+import sys
+
+from conftest import REPO
+
+
+def readme_commands():
+    return re.findall(r"```sh\n(.+?)\n```", (REPO / "README.md").read_text(), flags=re.S)
+
+
+def test_readme_starts_with_the_two_setup_commands():
+    text = (REPO / "README.md").read_text()
+    blocks = readme_commands()
+    assert len(blocks[0].splitlines()) == 1 and len(blocks[1].splitlines()) == 1
+    assert text.index(blocks[1]) < text.index("imubench measures")  # both before anything else
+    assert "imubench score" in blocks[0] and "pytest" in blocks[1]
+
+
+def test_ci_runs_the_readme_test_command():
+    ci = (REPO / ".ci" / "run").read_text().strip().splitlines()[-1]
+    assert ci == readme_commands()[1]
+
+
+def test_readme_python_example_runs(tmp_path):
+    code = re.search(r"```python\n(.+?)\n```", (REPO / "README.md").read_text(), flags=re.S).group(1)
+    att = tmp_path / "out" / "vqf9d.csv"
+    att.parent.mkdir()
+    from imubench.cli.main import main
+
+    assert main(["-q", "estimate", str(REPO / "data/broad/02_undisturbed_slow_rotation_B.hdf5"), "--filter", "vqf9d",
+                 "--out", str(att)]) == 0
+    (tmp_path / "data").symlink_to(REPO / "data")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert abs(float(proc.stdout) - 1.3817) < 1e-3
