@@ -128,3 +128,12 @@ def test_raw_imu_as_device_points_to_estimate(tmp_path, capsys):
 def test_help_lists_commands():
     proc = subprocess.run([sys.executable, "-m", "imubench", "--help"], capture_output=True, text=True)
     assert proc.returncode == 0 and "score" in proc.stdout and "estimate" in proc.stdout
+
+
+def test_estimate_params_reach_the_filter(tmp_path):
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    assert main(["-q", "estimate", str(BROAD_02), "--filter", "vqf6d", "--out", str(a)]) == 0
+    assert main(["-q", "estimate", str(BROAD_02), "--filter", "vqf6d", "--param", "tauAcc=0.5", "--out", str(b)]) == 0
+    qa, qb = io.read(a).pick(AttitudeSeries).q_wxyz, io.read(b).pick(AttitudeSeries).q_wxyz
+    assert np.degrees(rot.angle_between(qa, qb)).max() > 0.1
+    assert main(["-q", "estimate", str(BROAD_02), "--filter", "nosuch", "--out", str(tmp_path / "c.csv")]) == 2

@@ -70,39 +70,36 @@ def check(path):
     return None
 
 
-@pytest.mark.parametrize("fmt", TEXT)
-def test_corrupted_text_files(fmt, tmp_path_factory):
-    base = tmp_path_factory.mktemp(fmt) / f"valid{SUFFIX[fmt]}"
+def fuzz(fmt, folder, max_examples):
+    """Corrupt a valid ``fmt`` file at random ``max_examples`` times; only ImubenchError may escape."""
+    base = folder / f"valid{SUFFIX[fmt]}"
     write_example(fmt, base)
-    text = base.read_text()
+    text = io.FORMATS[fmt].text
+    original = base.read_text() if text else base.read_bytes()
+    path = base.with_name(f"bad{SUFFIX[fmt]}")
 
-    @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @settings(max_examples=max_examples, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
     @given(data=st.data())
     def run(data):
-        bad = data.draw(text_mutation(text))
-        path = base.with_name(f"bad{SUFFIX[fmt]}")
-        path.write_text(bad, encoding="utf-8")
+        if text:
+            path.write_text(data.draw(text_mutation(original)), encoding="utf-8")
+        else:
+            path.write_bytes(data.draw(byte_mutation(original)))
         msg = check(path)
-        if msg is not None:
+        if text and msg is not None:
             assert "line " in msg or any(w in msg for w in WHOLE_FILE), msg
 
     run()
 
 
+@pytest.mark.parametrize("fmt", TEXT)
+def test_corrupted_text_files(fmt, tmp_path_factory):
+    fuzz(fmt, tmp_path_factory.mktemp(fmt), 150)
+
+
 @pytest.mark.parametrize("fmt", BINARY)
 def test_corrupted_binary_files(fmt, tmp_path_factory):
-    base = tmp_path_factory.mktemp(fmt) / f"valid{SUFFIX[fmt]}"
-    write_example(fmt, base)
-    data_ = base.read_bytes()
-
-    @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-    @given(data=st.data())
-    def run(data):
-        path = base.with_name(f"bad{SUFFIX[fmt]}")
-        path.write_bytes(data.draw(byte_mutation(data_)))
-        check(path)
-
-    run()
+    fuzz(fmt, tmp_path_factory.mktemp(fmt), 40)
 
 
 def test_binary_bytes_in_a_csv_name_the_file(tmp_path):

@@ -55,13 +55,14 @@ def _param_arg(text: str) -> tuple[str, Any]:
     key, sep, value = text.partition("=")
     if not sep or not key:
         raise argparse.ArgumentTypeError(f"expected key=value, got {text!r}")
-    lowered = value.lower()
-    if lowered in ("true", "false"):
-        return key, lowered == "true"
-    try:
-        return key, float(value) if any(c in value for c in ".eE") or not value.lstrip("-").isdigit() else int(value)
-    except ValueError:
-        return key, value
+    for kind in (int, float):
+        try:
+            return key, kind(value)
+        except ValueError:
+            pass
+    if value.lower() in ("true", "false"):
+        return key, value.lower() == "true"
+    return key, value
 
 
 def build_parser() -> argparse.ArgumentParser:

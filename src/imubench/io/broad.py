@@ -41,7 +41,7 @@ def _dataset(f, name: str, shape_tail: tuple[int, ...], p: Path) -> np.ndarray:
     except (OSError, TypeError, ValueError) as err:
         raise ImubenchError(f"dataset {name!r} cannot be read: {err}", source=p) from None
     if arr.ndim != 1 + len(shape_tail) or arr.shape[1:] != shape_tail:
-        raise ImubenchError(f"dataset {name!r}: expected shape (N, {', '.join(map(str, shape_tail))}), got {arr.shape}".replace(", )", ")"), source=p)
+        raise ImubenchError(f"dataset {name!r}: expected shape {('N', *shape_tail)}, got {arr.shape}", source=p)
     return arr
 
 

@@ -49,7 +49,7 @@ def _check_header(p: Path, raw: bytes) -> None:
     n_points, n_analog, first, last = struct.unpack_from(e + "4H", raw, 2)
     data_start = struct.unpack_from(e + "H", raw, 16)[0]
     if proc == 85:
-        scale_negative = bool(raw[15] & 0x80)  # DEC float: sign bit in the second byte's top bit
+        scale_negative = bool(raw[13] & 0x80)  # DEC float: sign in bit 15 of its first little-endian word
     else:
         scale_negative = struct.unpack_from(e + "f", raw, 12)[0] < 0
     n_param_blocks = raw[param_start + 2]
