@@ -107,8 +107,8 @@ def playback(
     m = model if model is not None else load_model()
     m.opt.magnetic[:] = np.asarray(magnetic_uT, dtype=float)
     d = mujoco.MjData(m)
-    dofs = [m.jnt_dofadr[m.joint(j).id] for j in JOINTS]
-    qadr = [m.jnt_qposadr[m.joint(j).id] for j in JOINTS]
+    if m.nq != 3 or m.nv != 3 or [m.jnt_qposadr[m.joint(j).id] for j in JOINTS] != [0, 1, 2]:
+        raise ImubenchError(f"the model must have exactly the hinges {JOINTS}, in that order, and no other joint")
     sensors = {
         s: [(m.sensor(f"{s}_{k}").adr[0], m.sensor(f"{s}_{k}").dim[0]) for k in ("gyro", "acc", "mag", "quat")]
         for s in SENSOR_SITES
@@ -117,17 +117,18 @@ def playback(
     body = m.body("lframe").id
     n = len(t)
     sdata = np.empty((n, m.nsensordata))
-    site_pos = np.empty((n, len(site_ids), 3))
+    all_sites = np.empty((n, m.nsite, 3))
     q_body = np.empty((n, 4))
     qp, qv, qa = arrays
-    for k in range(n):
-        d.qpos[qadr] = qp[k]
-        d.qvel[dofs] = qv[k]
-        d.qacc[dofs] = qa[k]
+    for k in range(n):  # plain slice copies: this loop is the simulator's hot path
+        d.qpos[:] = qp[k]
+        d.qvel[:] = qv[k]
+        d.qacc[:] = qa[k]
         mujoco.mj_inverse(m, d)
         sdata[k] = d.sensordata
-        site_pos[k] = d.site_xpos[list(site_ids.values())]
+        all_sites[k] = d.site_xpos
         q_body[k] = d.xquat[body]
+    site_pos = all_sites[:, list(site_ids.values())]
     names = list(site_ids)
     sites = {}
     for s, slots in sensors.items():
