@@ -80,9 +80,7 @@ def test_estimate_then_score_the_shipped_broad_trial(tmp_path):
 
 
 def test_score_markers_reference_and_time_mask(tmp_path):
-    m = markers()
-    pos = np.where(np.isnan(m.positions_m), np.nan, m.positions_m)
-    io.write(MarkerSeries(m.t_s, pos, m.names), tmp_path / "vicon.csv", format="vicon-csv")
+    io.write(markers(), tmp_path / "vicon.csv", format="vicon-csv")
     from imubench.markers import fit_attitude
 
     truth = fit_attitude(io.read(tmp_path / "vicon.csv").pick(MarkerSeries))
