@@ -27,6 +27,8 @@ from imubench.io.vicon_csv import UNITS_M, frame_numbers, infer_rate
 NAME = "c3d"
 STREAM = "markers"
 BLOCK = 512
+#: Enough of the file for the header block and the parameter section header (block <= 255).
+HEAD_BYTES = 256 * BLOCK
 #: The child reader's time limit: seconds, plus one per 10 MB (ezc3d reads ~100 MB/s here).
 READER_TIMEOUT_S = 10
 PROCESSORS = {84: "<", 85: "<", 86: ">"}  # Intel, DEC (little-endian words), MIPS (big-endian)
@@ -36,11 +38,16 @@ def sniff_bytes(head: bytes) -> bool:
     return len(head) >= 2 and head[1] == 0x50
 
 
-def _check_header(p: Path, raw: bytes) -> None:
-    if len(raw) < 2 * BLOCK or raw[1] != 0x50:
+def _check_header(p: Path, raw: bytes, size: int) -> None:
+    """Check the header block and the parameter section's first bytes.
+
+    ``raw`` is the start of the file (at least up to the parameter section's header, which
+    the first byte places within the first 255 blocks) and ``size`` its length in bytes.
+    """
+    if size < 2 * BLOCK or raw[1] != 0x50:
         raise ImubenchError("expected a C3D file (byte 2 = 0x50 and at least two 512-byte blocks)", source=p)
     param_start = (raw[0] - 1) * BLOCK
-    if raw[0] < 2 or param_start + 4 > len(raw):
+    if raw[0] < 2 or param_start + 4 > size:
         raise ImubenchError(f"the C3D parameter section (block {raw[0]}) lies outside the file", source=p)
     proc = raw[param_start + 3]
     if proc not in PROCESSORS:
@@ -53,23 +60,23 @@ def _check_header(p: Path, raw: bytes) -> None:
     else:
         scale_negative = struct.unpack_from(e + "f", raw, 12)[0] < 0
     n_param_blocks = raw[param_start + 2]
-    if data_start < 2 or (data_start - 1) * BLOCK > len(raw) or param_start + n_param_blocks * BLOCK > len(raw):
+    if data_start < 2 or (data_start - 1) * BLOCK > size or param_start + n_param_blocks * BLOCK > size:
         raise ImubenchError("the C3D header points outside the file (truncated file?)", source=p)
     if last < first:
         raise ImubenchError(f"the C3D header has last frame {last} before first frame {first}", source=p)
     frames = last - first + 1
     word = 4 if scale_negative else 2
     needed = (data_start - 1) * BLOCK + frames * (4 * n_points + n_analog) * word
-    if needed > len(raw):
+    if needed > size:
         raise ImubenchError(
-            f"the C3D file is truncated: {frames} frames of {n_points} points need {needed} bytes, the file has {len(raw)}",
+            f"the C3D file is truncated: {frames} frames of {n_points} points need {needed} bytes, the file has {size}",
             source=p,
         )
 
 
-def _run_reader(p: Path) -> dict[str, np.ndarray]:
+def _run_reader(p: Path, size: int) -> dict[str, np.ndarray]:
     """ezc3d's view of the file, read in a child process (see ``_c3d_child.py``)."""
-    limit = READER_TIMEOUT_S + p.stat().st_size / 10e6
+    limit = READER_TIMEOUT_S + size / 10e6
     with tempfile.TemporaryDirectory(prefix="imubench-c3d-") as tmp:
         out = Path(tmp) / "points.npz"
         try:
@@ -92,11 +99,13 @@ def read(path: str | os.PathLike[str]) -> Recording:
     """One ``MarkerSeries`` stream named ``markers`` (metres, mocap world frame)."""
     p = Path(path)
     try:
-        raw = p.read_bytes()
+        with open(p, "rb") as fh:
+            head = fh.read(HEAD_BYTES)  # the child reads the data; only the header is needed here
+            size = os.fstat(fh.fileno()).st_size
     except OSError as err:
         raise ImubenchError(f"cannot read the file: {err.strerror or err}", source=p) from None
-    _check_header(p, raw)
-    c = _run_reader(p)
+    _check_header(p, head, size)
+    c = _run_reader(p, size)
     points = c["points"]
     labels = [s.strip() for s in c["labels"].tolist()]
     units = c["units"][0].strip() if len(c["units"]) else "mm"
