@@ -1,15 +1,23 @@
+import fnmatch
 import tomllib
 
 from conftest import REPO
 
+PYPROJECT = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]
+
 
 def test_every_package_is_listed_in_pyproject():
-    listed = set(tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    listed = set(PYPROJECT["packages"])
     found = {".".join(p.parent.relative_to(REPO / "src").parts) for p in (REPO / "src").rglob("__init__.py")}
     assert found | {"imubench.sim_models"} == listed
 
 
-def test_models_ship_as_package_data():
+def test_every_model_and_trial_file_ships_as_package_data():
     from importlib.resources import files
 
-    assert (files("imubench.sim_models") / "lframe_tripod.xml").is_file()
+    globs = PYPROJECT["package-data"]["imubench.sim_models"]
+    data = [p.relative_to(REPO / "sim_models").as_posix() for p in (REPO / "sim_models").rglob("*") if p.is_file() and p.suffix in (".xml", ".toml")]
+    assert len(data) >= 8 and "defaults.toml" in data and "trials/A.toml" in data
+    for rel in data:
+        assert any(fnmatch.fnmatch(rel, g) and rel.count("/") == g.count("/") for g in globs), rel
+        assert (files("imubench.sim_models") / rel).is_file()

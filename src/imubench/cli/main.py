@@ -25,6 +25,14 @@ EXAMPLES_SCORE = """examples:
   imubench score --reference trial.c3d --device ic3=ic3.ic3.csv --align none --mask 10:40
 """
 
+EXAMPLES_SIMULATE = """examples:
+  imubench simulate A --out sim/A                  # trial A with seed 0
+  imubench simulate B --out sim/B-7 --seed 7
+  imubench simulate C --out sim/C --set wb3.mounting=[1,0,0,0] --set vicon.occlusion_rate_hz=0.2
+  imubench simulate my_trial.toml --out sim/mine   # your own trial file
+  imubench simulate --list
+"""
+
 EXAMPLES_ESTIMATE = """examples:
   imubench estimate data/broad/02_undisturbed_slow_rotation_B.hdf5 --filter vqf9d --out vqf.csv
   imubench estimate imu.csv --filter vqf6d --param tauAcc=2.0 --out attitude.csv
@@ -112,6 +120,21 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--param", action="append", type=_param_arg, default=[], metavar="KEY=VALUE", help="estimator parameter")
     e.add_argument("--out", required=True, type=Path, metavar="ATTITUDE.csv", help="output attitude CSV")
     e.add_argument("--force", action="store_true", help="overwrite an existing output file")
+
+    s = sub.add_parser(
+        "simulate",
+        help="simulate a trial in the virtual lab",
+        description="Simulate a trial of the MuJoCo virtual lab and write a recording folder: Vicon CSV, WB-3 raw IMU CSV, "
+        "InertiaCube3 log, manifest.json, truth.json and truth.h5 (docs/formats.md). The same seed gives the same files.",
+        epilog=EXAMPLES_SIMULATE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    s.add_argument("trial", nargs="?", metavar="TRIAL", help="a built-in trial (A, B, C, D, ...) or a trial .toml file")
+    s.add_argument("--out", type=Path, metavar="DIR", help="the recording folder to write")
+    s.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a setting, e.g. wb3.rate_hz=100")
+    s.add_argument("--list", action="store_true", help="list the built-in trials and exit")
+    s.add_argument("--force", action="store_true", help="write into an existing, non-empty folder")
     return parser
 
 
@@ -164,7 +187,22 @@ def _run_estimate(args: argparse.Namespace) -> None:
         print(f"wrote {len(attitude)} samples of {args.filter} ({attitude.parent} <- {attitude.child}) to {args.out}")
 
 
-COMMANDS = {"score": _run_score, "estimate": _run_estimate}
+def _run_simulate(args: argparse.Namespace) -> None:
+    from imubench.sim import builtin_trials, load_trial, parse_overrides, simulate, write_folder
+
+    if args.list:
+        for name in builtin_trials():
+            print(f"{name:10s} {load_trial(name).description}")
+        return
+    if args.trial is None or args.out is None:
+        raise ImubenchError("simulate needs a TRIAL and --out DIR (or --list)")
+    trial = load_trial(args.trial, parse_overrides(args.set))
+    out = write_folder(simulate(trial, args.seed), args.out, overwrite=args.force)
+    if not args.quiet:
+        print(f"wrote trial {trial.name} (seed {args.seed}, {trial.duration_s:g} s) to {out}")
+
+
+COMMANDS = {"score": _run_score, "estimate": _run_estimate, "simulate": _run_simulate}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

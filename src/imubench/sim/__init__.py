@@ -1,4 +1,13 @@
-"""The MuJoCo virtual lab: the tripod L-frame model and exact kinematic-playback truth.
+"""The MuJoCo virtual lab: the tripod L-frame, trials, device models and recording folders.
 
-This subpackage is the only place imubench imports MuJoCo.
+The data path: a trial file (:mod:`~imubench.sim.trial`) -> joint motion
+(:mod:`~imubench.sim.motion`) -> 1 kHz truth by kinematic playback
+(:mod:`~imubench.sim.playback`) -> device recordings (:mod:`~imubench.sim.devices`) -> a
+recording folder (:mod:`~imubench.sim.simulate`). This subpackage is the only place imubench
+imports MuJoCo (and only when a model is played back).
 """
+
+from imubench.sim.simulate import Simulation, read_truth, simulate, write_folder
+from imubench.sim.trial import Trial, builtin_trials, load_trial, parse_overrides
+
+__all__ = ["Simulation", "Trial", "builtin_trials", "load_trial", "parse_overrides", "read_truth", "simulate", "write_folder"]

@@ -1,0 +1,56 @@
+"""Earth frames fixed by gravity and the magnetic field, and the field itself.
+
+A magnetometer-aided attitude filter defines its earth frame by two directions: up (against
+gravity) and magnetic north (the horizontal part of the field). Filters differ only in how
+they name the axes:
+
+==========  ===========================  =============================================
+convention  axes x, y, z                 used by
+==========  ===========================  =============================================
+``enu``     east, north, up              VQF, ahrs Mahony, BROAD
+``ned``     north, east, down            InertiaCube3, aerospace
+``nwu``     north, west, up              the WB-3 EKF (the paper's GL frame), ahrs Madgwick
+==========  ===========================  =============================================
+
+The Vicon world is z-up; magnetic north lies at ``north_heading_rad`` in it, measured from
+the world's +x axis towards +y. :func:`q_world_earth` gives the rotation
+``q_world_earth`` that takes earth-frame coordinates into Vicon-world coordinates.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from imubench.core.errors import ImubenchError
+from imubench.core.rotations import from_matrix
+
+CONVENTIONS = ("enu", "ned", "nwu")
+
+
+def north_up_east(north_heading_rad: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Unit vectors of magnetic north, up and east in the z-up Vicon world."""
+    north = np.array([np.cos(north_heading_rad), np.sin(north_heading_rad), 0.0])
+    up = np.array([0.0, 0.0, 1.0])
+    return north, up, np.cross(north, up)
+
+
+def q_world_earth(convention: str, north_heading_rad: float) -> NDArray[np.float64]:
+    """``q_world_earth``: rotates coordinates of the ``convention`` earth frame into the Vicon world."""
+    north, up, east = north_up_east(north_heading_rad)
+    axes = {"enu": (east, north, up), "ned": (north, east, -up), "nwu": (north, -east, up)}
+    if convention not in axes:
+        raise ImubenchError(f"unknown earth frame convention {convention!r}: expected one of {CONVENTIONS}")
+    return from_matrix(np.column_stack(axes[convention]))
+
+
+def convention_of(frame: str) -> str | None:
+    """The convention of an earth frame named ``enu`` or ``<anything>_enu`` (likewise ned, nwu), else None."""
+    suffix = frame.rsplit("_", 1)[-1].lower()
+    return suffix if suffix in CONVENTIONS else None
+
+
+def field_world_uT(strength_uT: float, inclination_rad: float, north_heading_rad: float) -> NDArray[np.float64]:
+    """The Earth's field in the Vicon world, microtesla: ``inclination_rad`` > 0 dips below the horizon (north)."""
+    north, up, _ = north_up_east(north_heading_rad)
+    return strength_uT * (np.cos(inclination_rad) * north - np.sin(inclination_rad) * up)

@@ -1,0 +1,105 @@
+"""An InertiaCube3-like filter: Euler angles with a fixed-covariance Kalman correction.
+
+The InertiaCube3's own filter is proprietary; imubench models it as the classic design
+that its behaviour points to (the paper, section 4: glitches under linear acceleration and
+failure near +-90 deg pitch):
+
+* the state is the intrinsic ZYX Euler angles (yaw, pitch, roll) of ``q_ned_sensor``,
+  propagated with the Euler-rate kinematics of the gyro rate, which divide by
+  ``cos(pitch)`` (clamped at ``min_cos_pitch``): near +-90 deg pitch they blow up;
+* roll and pitch are corrected towards the accelerometer's tilt and yaw towards the
+  tilt-compensated magnetic heading, one scalar Kalman update per angle with *fixed*
+  process and measurement variances (unlike the WB-3's R-adaptive filter), so linear
+  acceleration is read as tilt.
+
+The gains do not depend on the data, so they are computed once; the recursion itself is a
+plain loop over samples.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from imubench.core.errors import ImubenchError
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class EulerKfParams:
+    """Fixed noise levels of the filter (radians, seconds); the defaults are the InertiaCube3 model's.
+
+    Attributes:
+        rate_noise_rad_sqrt_s: process noise of each Euler angle, rad/sqrt(s).
+        tilt_noise_rad: measurement std of roll and pitch from the accelerometer, rad.
+        heading_noise_rad: measurement std of the magnetic heading, rad.
+        min_cos_pitch: floor of |cos(pitch)| in the Euler-rate kinematics.
+    """
+
+    rate_noise_rad_sqrt_s: float = math.radians(1.0)
+    tilt_noise_rad: float = math.radians(1.5)
+    heading_noise_rad: float = math.radians(3.0)
+    min_cos_pitch: float = 0.02
+
+
+def _gains(n: int, dt: float, q: float, r: float) -> list[float]:
+    """Kalman gains of a scalar random walk with fixed variances, starting from P = r^2."""
+    p, out = r * r, []
+    for _ in range(n):
+        p += q * q * dt
+        k = p / (p + r * r)
+        p *= 1.0 - k
+        out.append(k)
+    return out
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def euler_kf(
+    dt_s: float, gyr_rad_s: FloatArray, acc_m_s2: FloatArray, mag_uT: FloatArray, params: EulerKfParams = EulerKfParams()
+) -> FloatArray:
+    """Yaw, pitch, roll (rad, (T, 3)) of ``q_ned_sensor`` from samples ``dt_s`` apart.
+
+    The sensor frame's accelerometer reads specific force (``-9.81`` on z when z points
+    down at rest); the earth frame is north-east-down with north the field's horizontal part.
+    """
+    n = len(gyr_rad_s)
+    if n == 0 or acc_m_s2.shape != (n, 3) or mag_uT.shape != (n, 3) or gyr_rad_s.shape != (n, 3) or not dt_s > 0:
+        raise ImubenchError(f"expected gyro, accelerometer and magnetometer of shape (T, 3) and dt > 0, got T = {n}")
+    g_tilt = _gains(n, dt_s, params.rate_noise_rad_sqrt_s, params.tilt_noise_rad)
+    g_head = _gains(n, dt_s, params.rate_noise_rad_sqrt_s, params.heading_noise_rad)
+    min_c = params.min_cos_pitch
+    out = np.empty((n, 3))
+    atan2, sin, cos, sqrt = math.atan2, math.sin, math.cos, math.sqrt
+    yaw = pitch = roll = 0.0
+    for k, (w, f, m) in enumerate(zip(gyr_rad_s.tolist(), acc_m_s2.tolist(), mag_uT.tolist())):
+        fx, fy, fz = f
+        roll_m = atan2(-fy, -fz)
+        pitch_m = atan2(fx, sqrt(fy * fy + fz * fz))
+        if k == 0:
+            roll, pitch = roll_m, pitch_m
+        else:
+            p, q, r = w
+            sr, cr = sin(roll), cos(roll)
+            c = cos(pitch)
+            c = math.copysign(max(abs(c), min_c), c)
+            t = q * sr + r * cr
+            roll += dt_s * (p + sin(pitch) / c * t)
+            pitch += dt_s * (q * cr - r * sr)
+            yaw += dt_s * t / c
+            roll = _wrap(roll + g_tilt[k] * _wrap(roll_m - roll))
+            pitch = min(max(pitch + g_tilt[k] * (pitch_m - pitch), -math.pi / 2), math.pi / 2)
+        sr, cr, sp, cp = sin(roll), cos(roll), sin(pitch), cos(pitch)
+        mx, my, mz = m
+        hx = cp * mx + sp * (sr * my + cr * mz)
+        hy = cr * my - sr * mz
+        heading = atan2(-hy, hx)
+        yaw = heading if k == 0 else _wrap(yaw + g_head[k] * _wrap(heading - yaw))
+        out[k] = yaw, pitch, roll
+    return out

@@ -1,0 +1,118 @@
+"""The recording folder's manifest: ``manifest.json`` lists its streams.
+
+A recording folder (written by ``imubench simulate``, or put together by hand for a real
+session) holds one file per device and a manifest::
+
+    {
+      "schema": "imubench-recording", "schema_version": 1,
+      "reference": {"file": "vicon.csv"},
+      "devices": {
+        "wb3": {"file": "wb3.imu.csv", "kind": "raw-imu"},
+        "ic3": {"file": "ic3.ic3.csv", "kind": "attitude"}
+      },
+      "truth": "truth.json"
+    }
+
+``reference`` is the motion-capture stream (markers or an attitude); each device is an
+``attitude`` stream or a ``raw-imu`` stream (run through an estimator before scoring). A
+``file`` may name one stream of a multi-stream file as ``FILE#STREAM``. ``truth`` (only for
+synthetic recordings) names the truth file. Paths are relative to the folder.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from imubench.core.errors import ImubenchError
+from imubench.io.results import write_json
+
+NAME = "manifest.json"
+SCHEMA = "imubench-recording"
+SCHEMA_VERSION = 1
+KINDS = ("attitude", "raw-imu")
+
+
+@dataclass(frozen=True)
+class Manifest:
+    """A parsed manifest; every path is resolved against the folder.
+
+    Attributes:
+        folder: the recording folder.
+        reference: the reference stream spec (``FILE`` or ``FILE#STREAM``).
+        devices: device name -> (stream spec, kind).
+        truth: the truth file, or None for a real recording.
+        metadata: everything else in the manifest (trial, seed, creator, ...).
+    """
+
+    folder: Path
+    reference: str
+    devices: MappingProxyType
+    truth: Path | None = None
+    metadata: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
+
+
+def _spec(folder: Path, entry: Any, where: str, path: Path) -> str:
+    if not isinstance(entry, dict) or not isinstance(entry.get("file"), str) or not entry["file"]:
+        raise ImubenchError(f"{where}: expected an object with a \"file\"", source=path)
+    return str(folder / entry["file"])
+
+
+def read_manifest(folder: str | os.PathLike[str]) -> Manifest:
+    """The manifest of ``folder`` (or of the folder of a ``manifest.json`` path)."""
+    folder = Path(folder)
+    if folder.name == NAME:
+        folder = folder.parent
+    path = folder / NAME
+    if not path.is_file():
+        raise ImubenchError(f"no {NAME} in this folder: is it a recording folder (see docs/formats.md)?", source=folder)
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ImubenchError(f"not a readable JSON manifest: {err}", source=path) from None
+    if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
+        raise ImubenchError(f"expected \"schema\": \"{SCHEMA}\"", source=path)
+    if doc.get("schema_version") != SCHEMA_VERSION:
+        raise ImubenchError(f"schema_version {doc.get('schema_version')!r} is not {SCHEMA_VERSION}", source=path)
+    reference = _spec(folder, doc.get("reference"), "reference", path)
+    devices_doc = doc.get("devices")
+    if not isinstance(devices_doc, dict) or not devices_doc:
+        raise ImubenchError("expected \"devices\": an object with at least one device", source=path)
+    devices = {}
+    for name, entry in devices_doc.items():
+        spec = _spec(folder, entry, f"devices.{name}", path)
+        kind = entry.get("kind", "attitude")
+        if kind not in KINDS:
+            raise ImubenchError(f"devices.{name}.kind: expected one of {KINDS}, got {kind!r}", source=path)
+        devices[name] = (spec, kind)
+    truth = doc.get("truth")
+    if truth is not None and not isinstance(truth, str):
+        raise ImubenchError(f"truth: expected a file name, got {truth!r}", source=path)
+    rest = {k: v for k, v in doc.items() if k not in ("schema", "schema_version", "reference", "devices", "truth")}
+    return Manifest(
+        folder, reference, MappingProxyType(devices), folder / truth if truth else None, MappingProxyType(rest)
+    )
+
+
+def write_manifest(
+    folder: str | os.PathLike[str],
+    reference: str,
+    devices: dict[str, tuple[str, str]],
+    *,
+    truth: str | None = None,
+    metadata: dict[str, Any] | None = None,
+    overwrite: bool = False,
+) -> Path:
+    """Write ``folder/manifest.json``; ``devices`` maps a name to (file, kind), files relative to ``folder``."""
+    doc: dict[str, Any] = {"schema": SCHEMA, "schema_version": SCHEMA_VERSION, **(metadata or {})}
+    doc["reference"] = {"file": reference}
+    doc["devices"] = {name: {"file": f, "kind": kind} for name, (f, kind) in devices.items()}
+    if truth is not None:
+        doc["truth"] = truth
+    path = Path(folder) / NAME
+    write_json(doc, path, overwrite=overwrite)
+    return path

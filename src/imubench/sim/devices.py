@@ -1,0 +1,242 @@
+"""Device models of the virtual lab: clocks, mounting, the Vicon, the WB-3 and the InertiaCube3.
+
+Each model turns the 1 kHz truth of :mod:`imubench.sim.playback` into what the device
+records, with the parameters of ``sim_models/defaults.toml`` (where each one's source is
+given) and a random generator of its own. The Vicon clock is the reference: true time is
+Vicon time. A device clock stamps a sample taken at true time ``t`` with
+``offset_s + (1 + drift_ppm 1e-6) t + jitter``; :meth:`Clock.to_reference` inverts that
+into the scoring model's ``t_ref = offset_s + (1 + drift_ppm 1e-6) t_dev``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.interpolate import CubicSpline
+from scipy.signal import bilinear, lfilter, lfilter_zi
+from scipy.spatial.transform import Rotation
+
+from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
+from imubench.estimators.ic3 import EulerKfParams, euler_kf
+from imubench.sim.playback import Truth
+
+FloatArray = NDArray[np.float64]
+RANDOM = "random"
+
+
+@dataclass(frozen=True)
+class Clock:
+    """A device clock: ``t_dev = offset_s + (1 + drift_ppm 1e-6) t_true + N(0, jitter_s^2)``."""
+
+    offset_s: float
+    drift_ppm: float
+    jitter_s: float
+
+    @property
+    def rate(self) -> float:
+        return 1.0 + self.drift_ppm * 1e-6
+
+    def stamp(self, t_true_s: FloatArray, rng: np.random.Generator, what: str) -> FloatArray:
+        """Device timestamps of samples taken at ``t_true_s``; they must stay increasing."""
+        t = self.offset_s + self.rate * np.asarray(t_true_s, dtype=float)
+        if self.jitter_s > 0:
+            t = t + rng.normal(0.0, self.jitter_s, len(t))
+        if len(t) > 1 and not (np.diff(t) > 0).all():
+            raise ImubenchError(f"{what}: a clock jitter of {self.jitter_s} s reorders the samples: lower jitter_s")
+        return t
+
+    def true_time(self, t_dev_s: FloatArray) -> FloatArray:
+        """True time of the (jitter-free) device times ``t_dev_s``."""
+        return (np.asarray(t_dev_s, dtype=float) - self.offset_s) / self.rate
+
+    def to_reference(self) -> tuple[float, float]:
+        """``(offset_s, drift_ppm)`` of ``t_ref = offset_s + (1 + drift_ppm 1e-6) t_dev``."""
+        return -self.offset_s / self.rate, (1.0 / self.rate - 1.0) * 1e6
+
+
+def draw_clock(spec: Mapping[str, Any], limits: Mapping[str, Any], rng: np.random.Generator) -> Clock:
+    """The clock of ``spec`` (``offset_s``, ``drift_ppm``: numbers or "random"; ``jitter_s``)."""
+    offset = rng.uniform(-limits["offset_max_s"], limits["offset_max_s"])  # always drawn: one stream per choice
+    drift = rng.uniform(-limits["drift_max_ppm"], limits["drift_max_ppm"])
+    return Clock(
+        float(offset if spec["offset_s"] == RANDOM else spec["offset_s"]),
+        float(drift if spec["drift_ppm"] == RANDOM else spec["drift_ppm"]),
+        float(spec["jitter_s"]),
+    )
+
+
+def draw_mounting(spec: Any, rng: np.random.Generator, where: str) -> FloatArray:
+    """``q_body`` (L-frame -> device frame): uniform on SO(3) for "random", else the given [w, x, y, z]."""
+    q = rot.from_rotation(Rotation.random(random_state=rng))
+    if spec == RANDOM:
+        return q if q[0] >= 0 else -q
+    v = np.asarray(spec, dtype=float)
+    if v.shape != (4,) or abs(np.linalg.norm(v) - 1.0) > 1e-6:
+        raise ImubenchError(f"{where}.mounting: expected \"random\" or a unit quaternion [w, x, y, z], got {spec!r}")
+    return v / np.linalg.norm(v)
+
+
+def sample(t_grid_s: FloatArray, values: FloatArray, t_s: FloatArray) -> FloatArray:
+    """``values`` (on the regular truth grid ``t_grid_s``) at ``t_s``: exact on grid points, else cubic spline."""
+    rate = (len(t_grid_s) - 1) / (t_grid_s[-1] - t_grid_s[0])
+    k = (t_s - t_grid_s[0]) * rate
+    idx = np.rint(k).astype(int)
+    if np.abs(k - idx).max(initial=0.0) < 1e-6:
+        return values[idx]
+    return CubicSpline(t_grid_s, values, axis=0)(t_s)
+
+
+def first_order_lowpass(values: FloatArray, fs_hz: float, cutoffs_hz: list[float]) -> FloatArray:
+    """Cascaded first-order low-passes (bilinear transform) of ``values`` (T, C), started in steady state."""
+    b, a = np.array([1.0]), np.array([1.0])
+    for fc in cutoffs_hz:
+        w = 2 * np.pi * fc
+        bd, ad = bilinear([w], [1.0, w], fs=fs_hz)
+        b, a = np.convolve(b, bd), np.convolve(a, ad)
+    zi = lfilter_zi(b, a)[:, None] * values[0]
+    return lfilter(b, a, values, axis=0, zi=zi)[0]
+
+
+def _in_device_frame(q_body: FloatArray, v_site: FloatArray) -> FloatArray:
+    return v_site @ rot.to_matrix(q_body).T
+
+
+def _quantise(x: FloatArray, full_scale: FloatArray, bits: int) -> FloatArray:
+    """Saturate at +-full scale and round to the ADC's LSB (2 full_scale / 2^bits)."""
+    lsb = 2.0 * full_scale / 2**bits
+    counts = np.clip(np.rint(x / lsb), -(2 ** (bits - 1)), 2 ** (bits - 1) - 1)
+    return counts * lsb
+
+
+def _scale_matrix(rng: np.random.Generator, gain_std: float, misalignment_rad: float) -> FloatArray:
+    """Gain errors on the diagonal, small-angle axis misalignment off it."""
+    m = np.eye(3) + rng.normal(0.0, misalignment_rad, (3, 3)) * (1 - np.eye(3))
+    return np.diag(1.0 + rng.normal(0.0, gain_std, 3)) @ m
+
+
+def vicon(truth: Truth, cfg: Mapping[str, Any], duration_s: float, rng: np.random.Generator) -> MarkerSeries:
+    """Marker positions at the Vicon rate with white noise and occlusions (NaN gaps)."""
+    rate = cfg["rate_hz"]
+    n = int(math.floor(duration_s * rate + 1e-9)) + 1
+    t = np.arange(n) / rate
+    names = list(truth.markers_m)
+    pos = np.stack([sample(truth.t_s, truth.markers_m[m], t) for m in names], axis=1)
+    pos = pos + rng.normal(0.0, cfg["noise_m"], pos.shape)
+    if cfg["occlusion_rate_hz"] > 0:
+        for j in range(len(names)):
+            for _ in range(rng.poisson(cfg["occlusion_rate_hz"] * duration_s)):
+                start = rng.uniform(0.0, duration_s)
+                length = rng.exponential(cfg["occlusion_mean_s"])
+                pos[(t >= start) & (t < start + length), j] = np.nan
+    return MarkerSeries(t, pos, names, frame="vicon_world", source="imubench simulate: vicon", clock="vicon")
+
+
+@dataclass(frozen=True)
+class DeviceTruth:
+    """What the device's recording hides: its mounting, earth frame and clock."""
+
+    q_body: FloatArray
+    q_world: FloatArray
+    earth: str
+    clock: Clock
+    info: Mapping[str, float]
+
+
+def wb3(
+    truth: Truth, cfg: Mapping[str, Any], duration_s: float, q_body: FloatArray, clock: Clock, rng: np.random.Generator
+) -> ImuSeries:
+    """Raw WB-3 gyro, accelerometer and magnetometer at its sample rate, in the WB-3 frame.
+
+    The chain per sensor: the true signal in the device frame, the sensors' first-order
+    bandwidths (and the gyros' 40 Hz RC filter), gain and axis-misalignment errors, bias
+    (the gyro's with a random walk), white noise, then saturation and 12-bit quantisation.
+    Samples are taken at ``k / rate_hz`` of the device clock; their stamps are those times.
+    """
+    site = truth.sites["wb3"]
+    fs = (len(truth.t_s) - 1) / (truth.t_s[-1] - truth.t_s[0])
+    rate = cfg["rate_hz"]
+    k0 = math.ceil(clock.offset_s * rate)
+    k1 = math.floor((clock.offset_s + clock.rate * duration_s) * rate)
+    t_dev = np.arange(k0, k1 + 1) / rate
+    t_true = clock.true_time(t_dev)
+    n = len(t_dev)
+    bits = int(cfg["bits"])
+    misalign = math.radians(cfg["misalignment_deg"])
+    gyr = _in_device_frame(q_body, site.gyr_rad_s)
+    gyr = np.hstack([first_order_lowpass(gyr[:, j : j + 1], fs, [cfg["gyro_bandwidth_hz"][j], cfg["gyro_rc_hz"]]) for j in range(3)])
+    acc = first_order_lowpass(_in_device_frame(q_body, site.acc_m_s2), fs, [cfg["acc_bandwidth_hz"]])
+    mag = first_order_lowpass(_in_device_frame(q_body, site.mag_uT), fs, [cfg["mag_bandwidth_hz"]])
+    gyr, acc, mag = np.split(sample(truth.t_s, np.hstack([gyr, acc, mag]), t_true), 3, axis=1)
+
+    gyr_fs = np.radians(np.asarray(cfg["gyro_range_deg_s"], dtype=float))
+    walk = math.radians(cfg["gyro_bias_walk_deg_s_sqrt_s"]) * math.sqrt(1.0 / rate)
+    gyr_bias = rng.normal(0.0, math.radians(cfg["gyro_bias_deg_s"]), 3) + np.cumsum(rng.normal(0.0, walk, (n, 3)), axis=0)
+    out = []
+    for x, full_scale, noise_lsb, bias, gain in (
+        (gyr, gyr_fs, cfg["gyro_noise_lsb"], gyr_bias, cfg["gyro_gain_error"]),
+        (acc, np.full(3, cfg["acc_range_m_s2"]), cfg["acc_noise_lsb"], rng.normal(0.0, cfg["acc_bias_m_s2"], 3), cfg["acc_gain_error"]),
+        (mag, np.full(3, cfg["mag_range_uT"]), cfg["mag_noise_lsb"], rng.normal(0.0, cfg["mag_bias_uT"], 3), cfg["mag_gain_error"]),
+    ):
+        lsb = 2.0 * full_scale / 2**bits
+        measured = x @ _scale_matrix(rng, gain, misalign).T + bias + rng.normal(0.0, 1.0, (n, 3)) * noise_lsb * lsb
+        out.append(_quantise(measured, full_scale, bits))
+    stamps = clock.stamp(t_true, rng, "wb3") if clock.jitter_s > 0 else t_dev
+    return ImuSeries(stamps, out[0], out[1], out[2], frame="wb3_sensor", source="imubench simulate: wb3", clock="wb3")
+
+
+def ic3(
+    truth: Truth, cfg: Mapping[str, Any], duration_s: float, q_body: FloatArray, clock: Clock, rng: np.random.Generator
+) -> tuple[AttitudeSeries, dict[str, float]]:
+    """InertiaCube3 output as the host logs it: Euler angles of its own filter, read at irregular polls.
+
+    Internally it samples its sensors at ``internal_rate_hz`` and runs
+    :func:`imubench.estimators.ic3.euler_kf`. The host polls every ``poll_period_s`` of its
+    clock, late by 1-2 periods with ``late_probability`` and stalled by 3-5 with
+    ``stall_probability``; each read returns the newest internal sample at least
+    ``latency_s`` old and is stamped by the host clock (offset, drift, jitter). Returns the
+    series and the mean and std of the data's age at its stamp (seconds).
+    """
+    site = truth.sites["ic3"]
+    dt = 1.0 / cfg["internal_rate_hz"]
+    tau = rng.uniform(0.0, dt) + np.arange(0.0, duration_s, dt)
+    tau = tau[tau <= duration_s]
+    n = len(tau)
+    signals = sample(truth.t_s, np.hstack([_in_device_frame(q_body, v) for v in (site.gyr_rad_s, site.acc_m_s2, site.mag_uT)]), tau)
+    gyr, acc, mag = np.split(signals, 3, axis=1)
+    gyr_fs = math.radians(cfg["gyro_range_deg_s"])
+    gyr = np.clip(gyr + rng.normal(0.0, math.radians(cfg["gyro_bias_deg_s"]), 3) + rng.normal(0.0, math.radians(cfg["gyro_noise_deg_s"]), (n, 3)), -gyr_fs, gyr_fs)
+    acc = acc + rng.normal(0.0, cfg["acc_bias_m_s2"], 3) + rng.normal(0.0, cfg["acc_noise_m_s2"], (n, 3))
+    mag = mag + rng.normal(0.0, cfg["mag_bias_uT"], 3) + rng.normal(0.0, cfg["mag_noise_uT"], (n, 3))
+    params = EulerKfParams(
+        rate_noise_rad_sqrt_s=math.radians(cfg["filter_rate_noise_deg_s"]),
+        tilt_noise_rad=math.radians(cfg["filter_tilt_noise_deg"]),
+        heading_noise_rad=math.radians(cfg["filter_heading_noise_deg"]),
+        min_cos_pitch=cfg["min_cos_pitch"],
+    )
+    ypr = euler_kf(dt, gyr, acc, mag, params)
+
+    period = cfg["poll_period_s"]
+    n_polls = int(duration_s / period) + 2
+    u = rng.uniform(size=n_polls)
+    late = rng.integers(cfg["late_polls"][0], cfg["late_polls"][1] + 1, n_polls)
+    stall = rng.integers(cfg["stall_polls"][0], cfg["stall_polls"][1] + 1, n_polls)
+    p_late, p_stall = cfg["late_probability"], cfg["stall_probability"]
+    if not (0 <= p_late and 0 <= p_stall and p_late + p_stall < 1):
+        raise ImubenchError(f"ic3: late_probability + stall_probability must be in [0, 1), got {p_late} + {p_stall}")
+    polls = np.where(u < p_stall, stall, np.where(u < p_stall + p_late, late, 1))
+    t_read = (rng.uniform(0.0, period) + np.cumsum(polls) * period) / clock.rate  # the host's timer runs on its clock
+    t_read = t_read[t_read <= duration_s]
+    j = np.searchsorted(tau, t_read - cfg["latency_s"], side="right") - 1
+    t_read, j = t_read[j >= 0], j[j >= 0]
+    stamps = clock.stamp(t_read, rng, "ic3")
+    q = rot.from_euler_zyx(ypr[j])
+    series = AttitudeSeries(stamps, q, parent="ic3_earth_ned", child="ic3_sensor", source="imubench simulate: ic3", clock="ic3_host")
+    age = t_read - tau[j]
+    return series, {"data_age_mean_s": float(age.mean()), "data_age_std_s": float(age.std())}

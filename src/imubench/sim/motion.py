@@ -1,0 +1,145 @@
+"""Smooth joint profiles of the L-frame: angle, rate and acceleration in closed form.
+
+Each of the three hinges (yaw, pitch, roll) follows a profile built from one of two kinds
+of segment, drawn from the trial's seed:
+
+* ``swings``: ``count`` rotations out and back, ``theta(t) = A sin^4(pi t / T)`` on each
+  segment of length ``T``. Angle, rate, acceleration and jerk are zero at both ends, so the
+  angular acceleration is continuous. Its peak rate is ``PEAK_RATE_FACTOR * A / T``; each
+  rotation draws an amplitude (uniform) and a peak rate (log-uniform, so slow and fast
+  rotations are equally represented) and signs alternate. The rotations are spread over the
+  active part of the trial with random pauses between them.
+* ``sines``: free motion, a sum of ``components`` sinusoids with random frequencies, phases
+  and amplitudes, faded in and out by a quintic smoothstep over ``ramp_s`` (C2 continuous).
+
+All angles here are radians, rates rad/s, accelerations rad/s^2; the trial files use
+degrees.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from imubench.core.errors import ImubenchError
+
+FloatArray = NDArray[np.float64]
+
+#: max over a segment of d/dt [A sin^4(pi t/T)] is PEAK_RATE_FACTOR * A / T (at pi t/T = pi/3).
+PEAK_RATE_FACTOR = 4.0 * np.pi * 3.0 * np.sqrt(3.0) / 16.0
+_MAX_DRAWS = 200
+
+
+@dataclass(frozen=True)
+class Swings:
+    """``count`` out-and-back rotations; amplitudes in rad, peak rates in rad/s, as (low, high)."""
+
+    count: int
+    amplitude_rad: tuple[float, float]
+    peak_rate_rad_s: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Sines:
+    """A faded sum of ``components`` sinusoids whose amplitudes add up to at most ``amplitude_rad``."""
+
+    components: int
+    amplitude_rad: float
+    frequency_hz: tuple[float, float]
+    ramp_s: float = 2.0
+
+
+Profile = Swings | Sines
+
+
+def _swings(spec: Swings, t: FloatArray, start_s: float, end_s: float, rng: np.random.Generator) -> tuple[FloatArray, ...]:
+    span = end_s - start_s
+    for _ in range(_MAX_DRAWS):
+        amp = rng.uniform(*spec.amplitude_rad, spec.count)
+        rate = np.exp(rng.uniform(*np.log(spec.peak_rate_rad_s), spec.count))
+        dur = PEAK_RATE_FACTOR * amp / rate
+        if dur.sum() < span:
+            break
+    else:
+        raise ImubenchError(
+            f"{spec.count} swings with amplitudes {np.degrees(spec.amplitude_rad).round(1).tolist()} deg and peak rates "
+            f"{np.degrees(spec.peak_rate_rad_s).round(1).tolist()} deg/s do not fit in {span:.1f} s: "
+            "lower the count or the amplitudes, or raise the rates or the duration"
+        )
+    amp = amp * np.where(np.arange(spec.count) % 2 == 0, 1.0, -1.0)
+    pauses = rng.dirichlet(np.full(spec.count + 1, 4.0)) * (span - dur.sum())
+    starts = start_s + np.cumsum(pauses[:-1]) + np.concatenate(([0.0], np.cumsum(dur[:-1])))
+    th, w, a = (np.zeros_like(t) for _ in range(3))
+    for s0, T, A in zip(starts, dur, amp):
+        lo, hi = np.searchsorted(t, [s0, s0 + T])
+        k = np.pi / T
+        u = k * (t[lo:hi] - s0)
+        s, c = np.sin(u), np.cos(u)
+        th[lo:hi] = A * s**4
+        w[lo:hi] = 4 * A * k * s**3 * c
+        a[lo:hi] = 4 * A * k**2 * (3 * s**2 * c**2 - s**4)
+    return th, w, a
+
+
+def _smoothstep(x: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Quintic 6x^5 - 15x^4 + 10x^3 on [0, 1] and its first two derivatives (in x)."""
+    x = np.clip(x, 0.0, 1.0)
+    return x**3 * (10 - 15 * x + 6 * x**2), 30 * x**2 * (1 - x) ** 2, 60 * x * (1 - x) * (1 - 2 * x)
+
+
+def _sines(spec: Sines, t: FloatArray, start_s: float, end_s: float, rng: np.random.Generator) -> tuple[FloatArray, ...]:
+    if end_s - start_s < 2 * spec.ramp_s:
+        raise ImubenchError(f"the active time {end_s - start_s:.1f} s is shorter than two ramps of {spec.ramp_s} s")
+    weights = rng.uniform(0.5, 1.0, spec.components)
+    amp = spec.amplitude_rad * weights / weights.sum()
+    omega = 2 * np.pi * rng.uniform(*spec.frequency_hz, spec.components)
+    phase = rng.uniform(0.0, 2 * np.pi, spec.components)
+    tt = t[:, None] - start_s
+    arg = omega * tt + phase
+    f = (amp * (np.sin(arg) - np.sin(phase))).sum(axis=1)  # starts from zero
+    df = (amp * omega * np.cos(arg)).sum(axis=1)
+    ddf = -(amp * omega**2 * np.sin(arg)).sum(axis=1)
+    up, dup, ddup = _smoothstep((t - start_s) / spec.ramp_s)
+    down, ddown, dddown = _smoothstep((end_s - t) / spec.ramp_s)
+    g = up * down
+    dg = dup / spec.ramp_s * down - up * ddown / spec.ramp_s
+    ddg = ddup / spec.ramp_s**2 * down - 2 * dup * ddown / spec.ramp_s**2 + up * dddown / spec.ramp_s**2
+    return g * f, dg * f + g * df, ddg * f + 2 * dg * df + g * ddf
+
+
+def joint_motion(
+    t_s: FloatArray,
+    profiles: dict[str, Profile],
+    *,
+    initial_rad: tuple[float, float, float],
+    active_s: tuple[float, float],
+    rng: np.random.Generator,
+    joints: tuple[str, ...] = ("yaw", "pitch", "roll"),
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``qpos, qvel, qacc`` (T, 3) of the hinges ``joints`` at times ``t_s``.
+
+    Args:
+        t_s: sample times, seconds, increasing.
+        profiles: joint name -> profile; a joint without one stays at its initial angle.
+        initial_rad: the joints' angles at rest, rad.
+        active_s: (start, end) seconds of the moving part; the L-frame rests before and after.
+        rng: the motion's random generator (each joint draws from it in ``joints`` order).
+    """
+    unknown = set(profiles) - set(joints)
+    if unknown:
+        raise ImubenchError(f"unknown joints {sorted(unknown)}: the joints are {list(joints)}")
+    qpos = np.tile(np.asarray(initial_rad, dtype=float), (len(t_s), 1))
+    qvel = np.zeros_like(qpos)
+    qacc = np.zeros_like(qpos)
+    for j, name in enumerate(joints):
+        spec = profiles.get(name)
+        if spec is None:
+            continue
+        make = _swings if isinstance(spec, Swings) else _sines
+        th, w, a = make(spec, t_s, *active_s, rng)
+        qpos[:, j] += th
+        qvel[:, j] = w
+        qacc[:, j] = a
+    return qpos, qvel, qacc

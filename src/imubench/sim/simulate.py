@@ -1,0 +1,242 @@
+"""One synthetic trial: motion -> 1 kHz truth -> device recordings -> a recording folder.
+
+Randomness: each part of a trial draws from its own generator, seeded by the trial seed and
+the part's name (``motion``, ``field``, ``vicon``, ``wb3.mounting``, ``wb3.clock``,
+``wb3.sensors``, ``ic3.*``), so setting one part by hand does not change the others and the
+same seed gives the same files, byte for byte.
+
+The folder (docs/formats.md, "Recording folders")::
+
+    manifest.json   the streams, for ``imubench score DIR``
+    vicon.csv       Vicon Nexus CSV, markers V0-V3 in mm, Vicon clock (the reference)
+    wb3.imu.csv     WB-3 raw gyro/accelerometer/magnetometer (SI units), WB-3 clock
+    ic3.ic3.csv     InertiaCube3 log: host time + yaw, pitch, roll in degrees
+    truth.json      per device q_world, q_body, offset_s, drift_ppm; field; settings
+    truth.h5        the 1 kHz truth arrays (HDF5)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from imubench import __version__
+from imubench.core import earth
+from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
+from imubench.io import ic3_log, imu_csv, vicon_csv
+from imubench.io._text import new_path
+from imubench.io.manifest import write_manifest
+from imubench.io.results import write_json
+from imubench.sim import devices
+from imubench.sim.motion import joint_motion
+from imubench.sim.playback import Truth, load_model, playback
+from imubench.sim.trial import RANDOM, Trial
+
+TRUTH_SCHEMA = "imubench-truth"
+TRUTH_SCHEMA_VERSION = 1
+FILES = {"vicon": "vicon.csv", "wb3": "wb3.imu.csv", "ic3": "ic3.ic3.csv", "truth": "truth.json", "arrays": "truth.h5"}
+DEVICES = ("wb3", "ic3")
+
+
+def rng_for(seed: int, part: str) -> np.random.Generator:
+    """The generator of one part of a trial (independent of every other part's)."""
+    return np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(part.encode())]))
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """A simulated trial: the truth, the recordings and what relates them.
+
+    Attributes:
+        trial, seed: what was simulated.
+        truth: the 1 kHz truth (L-frame attitude ``q_world_lframe``, sensor sites, markers).
+        north_heading_rad: magnetic north in the Vicon world (from +x towards +y).
+        field_world_uT: the Earth's field in the Vicon world.
+        vicon: marker recording (reference clock).
+        wb3: raw WB-3 recording (WB-3 clock, WB-3 frame).
+        ic3: InertiaCube3 attitude (host clock, ``q_ned_ic3``).
+        devices: device name -> :class:`~imubench.sim.devices.DeviceTruth`.
+    """
+
+    trial: Trial
+    seed: int
+    truth: Truth
+    north_heading_rad: float
+    field_world_uT: np.ndarray
+    vicon: MarkerSeries
+    wb3: ImuSeries
+    ic3: AttitudeSeries
+    devices: MappingProxyType
+
+    def truth_document(self) -> dict[str, Any]:
+        """The content of ``truth.json``."""
+        field = self.trial.config["field"]
+        devs = {}
+        for name, d in self.devices.items():
+            offset, drift = d.clock.to_reference()
+            devs[name] = {
+                "earth": d.earth,
+                "q_world_wxyz": d.q_world.tolist(),
+                "q_body_wxyz": d.q_body.tolist(),
+                "offset_s": offset,
+                "drift_ppm": drift,
+                "clock": {"offset_s": d.clock.offset_s, "drift_ppm": d.clock.drift_ppm, "jitter_s": d.clock.jitter_s},
+                **dict(d.info),
+            }
+        return {
+            "schema": TRUTH_SCHEMA,
+            "schema_version": TRUTH_SCHEMA_VERSION,
+            "created_by": f"imubench {__version__}",
+            "trial": self.trial.name,
+            "description": self.trial.description,
+            "seed": self.seed,
+            "duration_s": self.trial.duration_s,
+            "model": {
+                "q_ref": "q_world * q_dev(t_dev) * q_body",
+                "t_ref": "offset_s + (1 + drift_ppm * 1e-6) * t_dev",
+                "q_world": "rotates the device's earth-frame coordinates into the Vicon world",
+                "q_body": "rotates L-frame coordinates into the device frame",
+                "clock": "the device stamps a sample taken at Vicon time t with clock.offset_s + (1 + clock.drift_ppm * 1e-6) * t + jitter",
+            },
+            "reference": {"frame": "vicon_world", "body": "lframe", "clock": "vicon", "rate_hz": self.trial.config["vicon"]["rate_hz"]},
+            "field": {
+                "strength_uT": field["strength_uT"],
+                "inclination_deg": field["inclination_deg"],
+                "north_heading_deg": math.degrees(self.north_heading_rad),
+                "world_uT": self.field_world_uT.tolist(),
+            },
+            "earth_frames_wxyz": {c: earth.q_world_earth(c, self.north_heading_rad).tolist() for c in earth.CONVENTIONS},
+            "devices": devs,
+            "arrays": FILES["arrays"],
+            "settings": dict(self.trial.config),
+        }
+
+
+def _tau(f_hz: float) -> float:
+    return 1.0 / (2.0 * math.pi * f_hz)
+
+
+def simulate(trial: Trial, seed: int = 0) -> Simulation:
+    """Simulate ``trial`` with ``seed``: the truth and every device's recording."""
+    if not isinstance(seed, int) or seed < 0:
+        raise ImubenchError(f"the seed must be a non-negative integer, got {seed!r}")
+    cfg = trial.config
+    rate = cfg["truth_rate_hz"]
+    t = np.arange(int(round(trial.duration_s * rate)) + 1) / rate
+    qpos, qvel, qacc = joint_motion(t, dict(trial.profiles), initial_rad=trial.initial_rad, active_s=trial.active_s, rng=rng_for(seed, "motion"))
+    field = cfg["field"]
+    heading_draw = rng_for(seed, "field").uniform(0.0, 2 * math.pi)
+    heading = heading_draw if field["north_heading_deg"] == RANDOM else math.radians(field["north_heading_deg"])
+    b_world = earth.field_world_uT(field["strength_uT"], math.radians(field["inclination_deg"]), heading)
+    truth = playback(t, qpos, qvel, qacc, magnetic_uT=b_world, model=load_model())
+
+    vicon = devices.vicon(truth, cfg["vicon"], trial.duration_s, rng_for(seed, "vicon"))
+    dev_truth = {}
+    for name in DEVICES:
+        dcfg = cfg[name]
+        q_body = devices.draw_mounting(dcfg["mounting"], rng_for(seed, f"{name}.mounting"), name)
+        clock = devices.draw_clock(dcfg["clock"], cfg["clock"], rng_for(seed, f"{name}.clock"))
+        dev_truth[name] = (q_body, clock)
+    q_body, clock = dev_truth["wb3"]
+    wb3 = devices.wb3(truth, cfg["wb3"], trial.duration_s, q_body, clock, rng_for(seed, "wb3.sensors"))
+    w = cfg["wb3"]
+    delay = {  # low-frequency group delay of the first-order filters, 1 / (2 pi f) each
+        "lowpass_delay_gyro_s": [_tau(bw) + _tau(w["gyro_rc_hz"]) for bw in w["gyro_bandwidth_hz"]],
+        "lowpass_delay_acc_s": _tau(w["acc_bandwidth_hz"]),
+        "lowpass_delay_mag_s": _tau(w["mag_bandwidth_hz"]),
+    }
+    q_body, clock = dev_truth["ic3"]
+    ic3, ic3_info = devices.ic3(truth, cfg["ic3"], trial.duration_s, q_body, clock, rng_for(seed, "ic3.sensors"))
+    infos = {"wb3": delay, "ic3": ic3_info}
+    truths = {
+        name: devices.DeviceTruth(qb, earth.q_world_earth(cfg[name]["earth"], heading), cfg[name]["earth"], ck, MappingProxyType(infos[name]))
+        for name, (qb, ck) in dev_truth.items()
+    }
+    return Simulation(trial, seed, truth, heading, b_world, vicon, wb3, ic3, MappingProxyType(truths))
+
+
+def _write_arrays(sim: Simulation, path: Path, *, overwrite: bool) -> None:
+    import h5py
+
+    def put(group, name: str, data: np.ndarray) -> None:
+        group.create_dataset(name, data=data, track_times=False)
+
+    with new_path(path, overwrite=overwrite) as tmp, h5py.File(tmp, "w", track_order=True) as f:
+        f.attrs["schema"] = TRUTH_SCHEMA
+        f.attrs["description"] = "imubench virtual-lab truth: SI units; quaternions [w, x, y, z]; site signals in L-frame axes"
+        put(f, "t_s", sim.truth.t_s)
+        put(f, "q_world_lframe_wxyz", sim.truth.q_world_lframe)
+        for name, s in sim.truth.sites.items():
+            g = f.create_group(f"sites/{name}", track_order=True)
+            for key, data in (("gyr_rad_s", s.gyr_rad_s), ("acc_m_s2", s.acc_m_s2), ("mag_uT", s.mag_uT), ("q_world_site_wxyz", s.q_world_site), ("pos_m", s.pos_m)):
+                put(g, key, data)
+        g = f.create_group("markers_m", track_order=True)
+        for name, data in sim.truth.markers_m.items():
+            put(g, name, data)
+
+
+def write_folder(sim: Simulation, out: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
+    """Write ``sim`` as a recording folder ``out`` (created; an existing non-empty folder needs ``overwrite``)."""
+    out = Path(out)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not overwrite:
+        raise ImubenchError("the folder exists and is not empty; refusing to overwrite it (pass --force)", source=out)
+    out.mkdir(parents=True, exist_ok=True)
+    vicon_csv.write(sim.vicon, out / FILES["vicon"], rate_hz=sim.trial.config["vicon"]["rate_hz"], overwrite=overwrite)
+    imu_csv.write(sim.wb3, out / FILES["wb3"], overwrite=overwrite)
+    ic3_log.write(sim.ic3, out / FILES["ic3"], overwrite=overwrite)
+    _write_arrays(sim, out / FILES["arrays"], overwrite=overwrite)
+    write_json(sim.truth_document(), out / FILES["truth"], overwrite=overwrite)
+    write_manifest(
+        out,
+        FILES["vicon"],
+        {"wb3": (FILES["wb3"], "raw-imu"), "ic3": (FILES["ic3"], "attitude")},
+        truth=FILES["truth"],
+        metadata={"created_by": f"imubench {__version__} simulate", "trial": sim.trial.name, "seed": sim.seed},
+        overwrite=overwrite,
+    )
+    return out
+
+
+def _truth_json(path: str | os.PathLike[str]) -> Path:
+    p = Path(path)
+    return p / FILES["truth"] if p.is_dir() else p
+
+
+def read_truth(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """``truth.json`` of a simulated recording folder (or the file itself), checked."""
+    p = _truth_json(path)
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ImubenchError(f"not a readable truth file: {err}", source=p) from None
+    if not isinstance(doc, dict) or doc.get("schema") != TRUTH_SCHEMA or doc.get("schema_version") != TRUTH_SCHEMA_VERSION:
+        raise ImubenchError(f"expected a truth file with schema {TRUTH_SCHEMA!r} version {TRUTH_SCHEMA_VERSION}", source=p)
+    for name, dev in doc.get("devices", {}).items():
+        for key in ("q_world_wxyz", "q_body_wxyz", "offset_s", "drift_ppm"):
+            if key not in dev:
+                raise ImubenchError(f"devices.{name} has no {key}", source=p)
+    return doc
+
+
+def read_truth_arrays(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
+    """The 1 kHz truth arrays of a recording folder, by HDF5 path (``t_s``, ``sites/wb3/gyr_rad_s``, ...)."""
+    import h5py
+
+    p = _truth_json(path).with_name(FILES["arrays"])
+    out: dict[str, np.ndarray] = {}
+    try:
+        with h5py.File(p, "r") as f:
+            f.visititems(lambda name, obj: out.__setitem__(name, obj[()]) if isinstance(obj, h5py.Dataset) else None)
+    except OSError as err:
+        raise ImubenchError(f"not a readable truth HDF5 file: {err}", source=p) from None
+    return out

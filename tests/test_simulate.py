@@ -1,0 +1,111 @@
+"""`imubench simulate`: recording folders that the Foundation readers load, reproducibly."""
+
+import filecmp
+import json
+
+import numpy as np
+import pytest
+
+from imubench import io
+from imubench.cli.main import main
+from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
+from imubench.io.manifest import read_manifest
+from imubench.loading import load_device, load_imu, load_reference
+from imubench.sim import load_trial, parse_overrides, read_truth, simulate, write_folder
+from imubench.sim.devices import sample
+from imubench.sim.simulate import FILES, read_truth_arrays
+
+
+@pytest.mark.parametrize("trial", ["A", "B", "C", "D"])
+def test_simulate_writes_a_folder_the_readers_load(tmp_path, trial, capsys):
+    out = tmp_path / trial
+    assert main(["simulate", trial, "--out", str(out), "--seed", "3"]) == 0
+    assert f"wrote trial {trial}" in capsys.readouterr().out
+    manifest = read_manifest(out)
+    assert set(manifest.devices) == {"wb3", "ic3"} and manifest.truth == out / "truth.json"
+    ref = load_reference(manifest.reference)
+    markers = io.read(manifest.reference).pick(MarkerSeries)
+    rate = load_trial(trial).config["vicon"]["rate_hz"]
+    assert len(markers) == int(load_trial(trial).duration_s * rate) + 1 and markers.names == ("V0", "V1", "V2", "V3")
+    wb3_spec, wb3_kind = manifest.devices["wb3"]
+    imu, _ = load_imu(wb3_spec)
+    assert wb3_kind == "raw-imu" and isinstance(imu, ImuSeries) and imu.mag_uT is not None
+    ic3_spec, ic3_kind = manifest.devices["ic3"]
+    ic3 = load_device(ic3_spec).series
+    assert ic3_kind == "attitude" and isinstance(ic3, AttitudeSeries) and ic3.parent == "ic3_earth_ned"
+    truth = read_truth(out)
+    assert truth["trial"] == trial and truth["seed"] == 3 and set(truth["devices"]) == {"wb3", "ic3"}
+    for dev in truth["devices"].values():
+        assert abs(np.linalg.norm(dev["q_world_wxyz"]) - 1) < 1e-12 and abs(np.linalg.norm(dev["q_body_wxyz"]) - 1) < 1e-12
+        assert abs(dev["clock"]["offset_s"]) <= 2.0 and abs(dev["clock"]["drift_ppm"]) <= 100.0
+    arrays = read_truth_arrays(out)
+    assert arrays["t_s"][1] - arrays["t_s"][0] == pytest.approx(1e-3) and arrays["sites/wb3/acc_m_s2"].shape == (len(arrays["t_s"]), 3)
+    # the reference attitude from the markers is the truth, to within the 0.1 mm marker noise
+    q_true = sample(arrays["t_s"], arrays["q_world_lframe_wxyz"], ref.series.t_s)
+    assert np.degrees(rot.angle_between(q_true, ref.series.q_wxyz)).max() < 0.2
+
+
+def test_noiseless_markers_give_the_body_truth(tmp_path):
+    sim = simulate(load_trial("C", parse_overrides(["vicon.noise_m=0.0"])), 1)
+    write_folder(sim, tmp_path / "c")
+    for method in ("fit", "three"):
+        ref = load_reference(str(tmp_path / "c" / FILES["vicon"]), marker_method=method).series
+        q_true = sample(sim.truth.t_s, sim.truth.q_world_lframe, ref.t_s)
+        assert np.degrees(rot.angle_between(q_true, ref.q_wxyz)).max() < 0.01
+
+
+def test_occlusions_become_gaps_in_the_reference(tmp_path):
+    sim = simulate(load_trial("B", parse_overrides(["vicon.occlusion_rate_hz=0.3", "vicon.occlusion_mean_s=0.5"])), 2)
+    write_folder(sim, tmp_path / "b")
+    markers = io.read(tmp_path / "b" / FILES["vicon"]).pick(MarkerSeries)
+    hidden = np.isnan(markers.positions_m).any(axis=2)
+    assert 0.02 < hidden.mean() < 0.5
+    np.testing.assert_array_equal(hidden, np.isnan(sim.vicon.positions_m).any(axis=2))
+    ref = load_reference(str(tmp_path / "b" / FILES["vicon"]), marker_method="three").series
+    assert len(ref.gap_t_s) > 0  # frames without the three markers are gaps, not made-up attitudes
+
+
+def test_the_same_seed_gives_the_same_bytes_and_another_seed_does_not(tmp_path):
+    for name, seed in (("one", 5), ("two", 5), ("other", 6)):
+        assert main(["-q", "simulate", "C", "--out", str(tmp_path / name), "--seed", str(seed)]) == 0
+    files = sorted(p.name for p in (tmp_path / "one").iterdir())
+    assert files == sorted([*FILES.values(), "manifest.json"])
+    match, mismatch, errors = filecmp.cmpfiles(tmp_path / "one", tmp_path / "two", files, shallow=False)
+    assert match == files and not mismatch and not errors
+    _, differ, _ = filecmp.cmpfiles(tmp_path / "one", tmp_path / "other", files, shallow=False)
+    assert set(differ) >= {FILES["vicon"], FILES["wb3"], FILES["ic3"], FILES["truth"], FILES["arrays"]}
+
+
+def test_setting_one_part_leaves_the_others_random_draws_alone():
+    base = simulate(load_trial("C"), 4)
+    pinned = simulate(load_trial("C", parse_overrides(["wb3.mounting=[1.0, 0.0, 0.0, 0.0]"])), 4)
+    np.testing.assert_array_equal(base.devices["ic3"].q_body, pinned.devices["ic3"].q_body)
+    assert base.devices["wb3"].clock == pinned.devices["wb3"].clock
+    np.testing.assert_array_equal(base.ic3.q_wxyz, pinned.ic3.q_wxyz)
+    np.testing.assert_array_equal(pinned.devices["wb3"].q_body, [1.0, 0.0, 0.0, 0.0])
+
+
+def test_simulate_refuses_to_overwrite_and_reports_bad_settings(tmp_path, capsys):
+    out = tmp_path / "a"
+    out.mkdir()
+    (out / "mine.txt").write_text("a user's notes")
+    assert main(["simulate", "D", "--out", str(out)]) == 2
+    assert "refusing to overwrite" in capsys.readouterr().err
+    assert (out / "mine.txt").read_text() == "a user's notes" and not (out / "vicon.csv").exists()
+    assert main(["simulate", "D", "--out", str(tmp_path / "b"), "--set", "ic3.poll_period=0.01"]) == 2
+    assert "unknown key 'ic3.poll_period'" in capsys.readouterr().err
+    assert main(["simulate", "D", "--out", str(tmp_path / "b"), "--set", "ic3.stall_probability=0.99"]) == 2
+    assert "late_probability + stall_probability" in capsys.readouterr().err
+    assert main(["simulate", "--list"]) == 0
+    assert "pitch90" in capsys.readouterr().out
+
+
+def test_truth_file_errors_name_the_file(tmp_path):
+    bad = tmp_path / "truth.json"
+    bad.write_text(json.dumps({"schema": "something else"}))
+    with pytest.raises(ImubenchError, match=r"truth\.json.*schema 'imubench-truth'"):
+        read_truth(tmp_path)
+    with pytest.raises(ImubenchError, match="no manifest.json"):
+        read_manifest(tmp_path)
