@@ -17,3 +17,16 @@ def test_playback_100s_at_1khz(benchmark):
     qacc = np.column_stack([zero, zero, -1.5 * w**2 * np.sin(w * t)])
     model = load_model()
     benchmark.pedantic(playback, args=(t, qpos, qvel, qacc), kwargs={"model": model}, rounds=3, iterations=1)
+
+
+def test_simulate_and_write_trial_a(benchmark, tmp_path):
+    """The issue's budget: simulating and writing trial A (100 s) in at most 2 s."""
+    from imubench.sim import load_trial, simulate, write_folder
+
+    trial = load_trial("A")
+    runs = iter(range(100))
+
+    def simulate_and_write():
+        write_folder(simulate(trial, 0), tmp_path / f"run{next(runs)}")
+
+    benchmark.pedantic(simulate_and_write, rounds=3, iterations=1, warmup_rounds=1)

@@ -72,7 +72,7 @@ def test_wb3_clock_and_mounting_in_the_truth_explain_its_gyro():
     expected = true_rate @ rot.to_matrix(d.q_body).T  # L-frame axes -> WB-3 frame
     err = np.degrees(np.abs(sim.wb3.gyr_rad_s - expected))
     assert np.sqrt((err**2).mean()) < 4.0  # bias, noise, 5 ms low-pass lag at up to 300 deg/s
-    shifted = sample(sim.truth.t_s, sim.truth.sites["wb3"].gyr_rad_s, t_ref + 0.03) @ rot.to_matrix(d.q_body).T
+    shifted = sample(sim.truth.t_s, sim.truth.sites["wb3"].gyr_rad_s, np.clip(t_ref + 0.03, 0, 40)) @ rot.to_matrix(d.q_body).T
     assert np.sqrt((np.degrees(sim.wb3.gyr_rad_s - shifted) ** 2).mean()) > 3 * np.sqrt((err**2).mean())
     wrong = true_rate @ rot.to_matrix(rot.from_rotvec([0.0, 0.0, 0.3])).T @ rot.to_matrix(d.q_body).T
     assert np.sqrt((np.degrees(sim.wb3.gyr_rad_s - wrong) ** 2).mean()) > 3 * np.sqrt((err**2).mean())
@@ -123,3 +123,21 @@ def test_euler_filter_converges_to_the_static_attitude(rng):
     mag = rot.rotate(rot.conjugate(level), np.tile([20.0, 0.0, 40.0], (n, 1)))
     track = euler_kf(1 / 180, rate, acc, mag)
     assert np.degrees(np.abs(rot.angle_between(rot.from_euler_zyx(track), level))).max() < 0.5
+
+
+def test_lowpass_equals_scipy_signal_bilinear_filter(rng):
+    from scipy.signal import bilinear, lfilter, lfilter_zi
+
+    from imubench.sim.devices import first_order_lowpass
+
+    x = np.cumsum(rng.normal(size=(5000, 2)), axis=0) + 3.0
+    b, a = np.array([1.0]), np.array([1.0])
+    for fc in (140.0, 40.0):
+        bd, ad = bilinear([2 * np.pi * fc], [1.0, 2 * np.pi * fc], fs=1000.0)
+        b, a = np.convolve(b, bd), np.convolve(a, ad)
+    expected = lfilter(b, a, x, axis=0, zi=lfilter_zi(b, a)[:, None] * x[0])[0]
+    np.testing.assert_allclose(first_order_lowpass(x, 1000.0, [140.0, 40.0]), expected, rtol=0, atol=1e-9)
+    t = np.arange(20000) / 1000.0
+    slow = np.sin(2 * np.pi * 0.5 * t)[:, None]
+    lag = np.argmax(np.correlate(first_order_lowpass(slow, 1000.0, [40.0])[:, 0], slow[:, 0], "full")) - (len(t) - 1)
+    assert lag == round(1000 / (2 * np.pi * 40))  # the first-order group delay 1 / (2 pi f): 4 ms

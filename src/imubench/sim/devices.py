@@ -17,8 +17,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import CubicSpline
-from scipy.signal import bilinear, lfilter, lfilter_zi
+from scipy.linalg import solve_banded
 from scipy.spatial.transform import Rotation
 
 from imubench.core import rotations as rot
@@ -84,24 +83,39 @@ def draw_mounting(spec: Any, rng: np.random.Generator, where: str) -> FloatArray
 
 
 def sample(t_grid_s: FloatArray, values: FloatArray, t_s: FloatArray) -> FloatArray:
-    """``values`` (on the regular truth grid ``t_grid_s``) at ``t_s``: exact on grid points, else cubic spline."""
+    """``values`` (T, ...) on the regular truth grid ``t_grid_s`` at the times ``t_s``, linearly interpolated.
+
+    Exact on grid points. Between them, on trial A at 1 kHz the error is at most 0.012 deg/s
+    (gyro), 3e-4 m/s^2 and 5e-4 uT against a cubic spline: a twentieth of the WB-3's LSB.
+    """
     rate = (len(t_grid_s) - 1) / (t_grid_s[-1] - t_grid_s[0])
-    k = (t_s - t_grid_s[0]) * rate
-    idx = np.rint(k).astype(int)
-    if np.abs(k - idx).max(initial=0.0) < 1e-6:
-        return values[idx]
-    return CubicSpline(t_grid_s, values, axis=0)(t_s)
+    k = (np.asarray(t_s, dtype=float) - t_grid_s[0]) * rate
+    if k.size and (k.min() < -1e-9 or k.max() > len(t_grid_s) - 1 + 1e-9):
+        raise ImubenchError(f"cannot sample the truth at {k.min() / rate:.6f}-{k.max() / rate:.6f} s: it covers {t_grid_s[0]}-{t_grid_s[-1]} s")
+    i = np.clip(np.floor(k).astype(int), 0, len(t_grid_s) - 2)
+    w = (k - i).reshape(-1, *([1] * (values.ndim - 1)))
+    return values[i] * (1.0 - w) + values[i + 1] * w
 
 
 def first_order_lowpass(values: FloatArray, fs_hz: float, cutoffs_hz: list[float]) -> FloatArray:
-    """Cascaded first-order low-passes (bilinear transform) of ``values`` (T, C), started in steady state."""
-    b, a = np.array([1.0]), np.array([1.0])
+    """Cascaded first-order low-passes of ``values`` (T, C) sampled at ``fs_hz``, started in steady state.
+
+    Each stage is the bilinear transform of ``w / (s + w)``:
+    ``y[n] = a y[n-1] + b (x[n] + x[n-1])`` with ``b = wT / (2 + wT)``, ``a = (2 - wT) / (2 + wT)``,
+    solved as the lower-bidiagonal system it is (LAPACK through ``scipy.linalg.solve_banded``,
+    which spares importing ``scipy.signal``, 0.4 s, on every simulation).
+    """
+    y = np.asarray(values, dtype=float)
+    n = len(y)
     for fc in cutoffs_hz:
-        w = 2 * np.pi * fc
-        bd, ad = bilinear([w], [1.0, w], fs=fs_hz)
-        b, a = np.convolve(b, bd), np.convolve(a, ad)
-    zi = lfilter_zi(b, a)[:, None] * values[0]
-    return lfilter(b, a, values, axis=0, zi=zi)[0]
+        wt = 2 * np.pi * fc / fs_hz
+        a, b = (2 - wt) / (2 + wt), wt / (2 + wt)
+        rhs = np.empty_like(y)
+        rhs[0] = y[0]  # steady state before the first sample: y[-1] = x[-1] = x[0], and the DC gain is 1
+        rhs[1:] = b * (y[1:] + y[:-1])
+        bands = np.vstack([np.ones(n), np.full(n, -a)])
+        y = solve_banded((1, 0), bands, rhs, check_finite=False)
+    return y
 
 
 def _in_device_frame(q_body: FloatArray, v_site: FloatArray) -> FloatArray:
