@@ -3,7 +3,6 @@
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from imubench.core import rotations as rot
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
 from imubench.io import broad
 

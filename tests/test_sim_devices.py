@@ -1,6 +1,5 @@
 """Device models of the virtual lab, checked against the truth they were made from."""
 
-import math
 
 import numpy as np
 import pytest

@@ -75,3 +75,56 @@ def load_imu(spec: str) -> tuple[ImuSeries, tuple[str, ...]]:
     path, stream = io.split_stream(spec)
     recording = io.read(path)
     return recording.pick(ImuSeries, stream), _attribution(recording)
+
+
+@dataclass(frozen=True)
+class LoadedFolder:
+    """A recording folder, ready to score.
+
+    Attributes:
+        reference: the reference attitude.
+        devices: device name -> its attitude (raw-IMU devices after the estimator).
+        truth: the ``truth.json`` document of a synthetic recording, else None.
+        skipped: raw-IMU devices left out because no estimator was named.
+        attribution: data attributions of every stream used.
+    """
+
+    reference: Loaded
+    devices: dict[str, Loaded]
+    truth: dict | None
+    skipped: tuple[str, ...]
+    attribution: tuple[str, ...]
+
+
+def load_folder(
+    folder: str,
+    *,
+    estimator: str | None = None,
+    params: dict | None = None,
+    marker_method: str = "fit",
+    marker_names: Sequence[str] = DEFAULT_MARKERS,
+) -> LoadedFolder:
+    """The streams that ``folder/manifest.json`` lists; raw-IMU devices go through ``estimator``."""
+    from imubench import estimators
+    from imubench.io.manifest import read_manifest
+    from imubench.io.truth import read_truth
+
+    manifest = read_manifest(folder)
+    reference = load_reference(manifest.reference, marker_method=marker_method, marker_names=marker_names)
+    devices, skipped = {}, []
+    attribution = list(reference.attribution)
+    for name, (spec, kind) in manifest.devices.items():
+        if kind == "raw-imu":
+            if estimator is None:
+                skipped.append(name)
+                continue
+            imu, attr = load_imu(spec)
+            loaded = Loaded(estimators.estimate(imu, estimator, **(params or {})), attr)
+        else:
+            loaded = load_device(spec)
+        devices[name] = loaded
+        attribution += [a for a in loaded.attribution if a not in attribution]
+    if not devices:
+        raise ImubenchError(f"every device here is raw IMU ({', '.join(skipped)}): pass --filter NAME to run an estimator", source=folder)
+    truth = read_truth(manifest.truth) if manifest.truth is not None else None
+    return LoadedFolder(reference, devices, truth, tuple(skipped), tuple(attribution))

@@ -1,9 +1,10 @@
 """Score device attitudes against a reference attitude (pure numpy; no printing, no I/O).
 
 ``score()`` takes a reference ``AttitudeSeries`` ``q_ab`` (e.g. Vicon world <- L-frame)
-and device ``AttitudeSeries`` already expressed in the same frames and on the same clock
-(``align="none"``: the recordings were synchronised and aligned before), resamples each
-device onto the reference timestamps by SLERP, and computes :mod:`imubench.metrics` over
+and device ``AttitudeSeries``, either already expressed in the same frames and on the same
+clock (``align="none"``: the recordings were synchronised and aligned before) or each with
+an :class:`~imubench.sync.Alignment` (``align="truth"``: a synthetic recording's true one),
+resamples each device onto the reference timestamps by SLERP, and computes :mod:`imubench.metrics` over
 the reference samples chosen by a mask. The result serialises to the JSON documented in
 ``docs/results.md``.
 """
@@ -20,6 +21,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries
 from imubench.metrics import AttitudeErrors, attitude_errors
+from imubench.sync import Alignment
 
 #: Version of the JSON result layout; bumped on any incompatible change.
 SCHEMA_VERSION = 1
@@ -27,7 +29,8 @@ SCHEMA_VERSION = 1
 #: Default longest device sample interval that is still interpolated across, seconds.
 DEFAULT_MAX_INTERVAL_S = 0.5
 
-ALIGN_METHODS = ("none",)
+#: "none": already synchronised and aligned; "truth": the recording's true alignment (synthetic only).
+ALIGN_METHODS = ("none", "truth")
 
 MaskSpec = str | Sequence[tuple[float, float]] | None
 
@@ -65,11 +68,12 @@ class DeviceScore:
 
     Attributes:
         source: the device file or stream.
-        parent, child: the device's frames as labelled.
+        parent, child: the device's frames as recorded (before any alignment).
         errors: the metrics over the scored samples.
         n_outside_overlap: masked reference samples outside the device's time span.
         n_in_device_gaps: masked reference samples inside a device gap or an interval longer
             than the interpolation limit.
+        alignment: the alignment applied before scoring (None for ``align="none"``).
     """
 
     source: str
@@ -78,6 +82,7 @@ class DeviceScore:
     errors: AttitudeErrors
     n_outside_overlap: int
     n_in_device_gaps: int
+    alignment: Alignment | None = None
 
     def as_dict(self) -> dict[str, object]:
         return {
@@ -86,6 +91,7 @@ class DeviceScore:
             "frames": {"parent": self.parent, "child": self.child},
             "n_outside_overlap": self.n_outside_overlap,
             "n_in_device_gaps": self.n_in_device_gaps,
+            "alignment": self.alignment.as_dict() if self.alignment is not None else None,
         }
 
 
@@ -126,6 +132,7 @@ def score(
     devices: Mapping[str, AttitudeSeries],
     *,
     align: str = "none",
+    alignments: Mapping[str, Alignment] | None = None,
     mask: MaskSpec = None,
     max_interval_s: float = DEFAULT_MAX_INTERVAL_S,
     attribution: Sequence[str] = (),
@@ -136,7 +143,8 @@ def score(
         reference: ``q_ab`` of the reference (e.g. Vicon world <- L-frame), the time base.
         devices: name -> device attitude, ``q_ab`` for the same frames a <- b.
         align: ``"none"``: the devices are already synchronised (same clock) and aligned
-            (same frames).
+            (same frames); otherwise the name of the method that found ``alignments``.
+        alignments: device name -> its alignment (every device, unless ``align="none"``).
         mask: which reference samples to score (see :func:`select_mask`).
         max_interval_s: device sample intervals longer than this are not interpolated.
         attribution: data attributions to carry into the result (e.g. BROAD's licence).
@@ -149,12 +157,20 @@ def score(
         raise ImubenchError(f"unknown alignment method {align!r}: expected one of {list(ALIGN_METHODS)}")
     if not devices:
         raise ImubenchError("expected at least one device to score")
+    alignments = dict(alignments or {})
+    if align == "none" and alignments:
+        raise ImubenchError("align='none' scores the devices as they are: pass no alignments")
+    missing = [name for name in devices if align != "none" and name not in alignments]
+    if missing:
+        raise ImubenchError(f"align={align!r} needs an alignment for every device; missing: {missing}")
     sel, mask_name = select_mask(reference, mask)
     if not sel.any():
         raise ImubenchError(f"the mask {mask_name} selects no reference sample", source=reference.source)
     ref = reference.subset(sel)
     scores = {}
-    for name, device in devices.items():
+    for name, recorded in devices.items():
+        alignment = alignments.get(name)
+        device = alignment.apply(recorded, reference) if alignment is not None else recorded
         try:
             res = slerp(device, ref.t_s, max_interval_s=max_interval_s)
         except ImubenchError as err:
@@ -164,7 +180,7 @@ def score(
                 source=device.source,
             ) from None
         errors = attitude_errors(ref.q_wxyz[res.keep], res.series.q_wxyz)
-        scores[name] = DeviceScore(device.source, device.parent, device.child, errors, res.n_outside, res.n_in_gaps)
+        scores[name] = DeviceScore(recorded.source, recorded.parent, recorded.child, errors, res.n_outside, res.n_in_gaps, alignment)
     return ScoreResult(
         reference_source=reference.source,
         reference_parent=reference.parent,

@@ -15,10 +15,11 @@ from typing import Any
 from imubench import __version__, estimators, io
 from imubench.core.errors import ImubenchError
 from imubench.io.results import write_json
-from imubench.loading import DEFAULT_MARKERS, MARKER_METHODS, load_device, load_imu, load_reference
+from imubench.loading import DEFAULT_MARKERS, MARKER_METHODS, load_device, load_folder, load_imu, load_reference
 from imubench.score import ALIGN_METHODS, DEFAULT_MAX_INTERVAL_S, ScoreResult, score
 
 EXAMPLES_SCORE = """examples:
+  imubench simulate C --out sim/C && imubench score sim/C --filter vqf9d --align truth
   imubench score --reference vicon.csv --device wb3=wb3_attitude.csv --align none --json score.json
   imubench score --reference data/broad/02_undisturbed_slow_rotation_B.hdf5#optical \\
       --device vqf=vqf.csv --align none --mask movement
@@ -91,11 +92,19 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EXAMPLES_SCORE,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--reference", required=True, metavar="FILE", help="reference: attitude CSV, Vicon CSV, C3D, BROAD HDF5")
+    p.add_argument("folder", nargs="?", metavar="DIR", help="a recording folder with a manifest.json (docs/formats.md)")
+    p.add_argument("--reference", metavar="FILE", help="reference: attitude CSV, Vicon CSV, C3D, BROAD HDF5 (default: DIR's)")
     p.add_argument(
-        "--device", required=True, action="append", type=_device_arg, metavar="NAME=FILE", help="a device attitude (repeatable)"
+        "--device", action="append", default=[], type=_device_arg, metavar="NAME=FILE", help="a device attitude (repeatable)"
     )
-    p.add_argument("--align", required=True, choices=ALIGN_METHODS, help="none: the files are already synchronised and aligned")
+    p.add_argument("--filter", metavar="NAME", help="run this estimator on DIR's raw-IMU devices first")
+    p.add_argument("--param", action="append", type=_param_arg, default=[], metavar="KEY=VALUE", help="estimator parameter")
+    p.add_argument(
+        "--align",
+        required=True,
+        choices=ALIGN_METHODS,
+        help="none: the files are already synchronised and aligned; truth: a simulated DIR's true alignment",
+    )
     p.add_argument("--mask", type=_mask_arg, help="score only these reference samples: a mask name or START:END[,...] seconds")
     p.add_argument("--marker-method", choices=MARKER_METHODS, default="fit", help="markers to attitude (default: fit)")
     p.add_argument(
@@ -161,18 +170,41 @@ def _print_score(result: ScoreResult) -> None:
 
 
 def _run_score(args: argparse.Namespace) -> None:
+    from imubench.sync import alignment_from_truth
+
     marker_names = [n.strip() for n in args.markers.split(",")]
-    ref = load_reference(args.reference, marker_method=args.marker_method, marker_names=marker_names)
-    names = [n for n, _ in args.device]
-    if len(set(names)) != len(names):
-        raise ImubenchError(f"device names must be unique, got {names}")
-    devices = {}
-    attribution = list(ref.attribution)
+    markers = {"marker_method": args.marker_method, "marker_names": marker_names}
+    devices: dict[str, Any] = {}
+    truth, attribution, ref = None, [], None
+    if args.folder is not None:
+        folder = load_folder(args.folder, estimator=args.filter, params=dict(args.param), **markers)
+        ref, truth, attribution = folder.reference, folder.truth, list(folder.attribution)
+        devices = {name: loaded.series for name, loaded in folder.devices.items()}
+        if folder.skipped and not args.quiet:
+            print(f"not scored (raw IMU; pass --filter NAME to estimate first): {', '.join(folder.skipped)}", file=sys.stderr)
+    elif args.filter or args.param:
+        raise ImubenchError("--filter and --param apply to a recording folder DIR; for files, run `imubench estimate` first")
+    if args.reference is not None:
+        ref = load_reference(args.reference, **markers)
+    if ref is None:
+        raise ImubenchError("score needs a recording folder DIR or --reference FILE")
+    attribution += [a for a in ref.attribution if a not in attribution]
     for name, spec in args.device:
+        if name in devices:
+            raise ImubenchError(f"device names must be unique: {name!r} is given twice")
         loaded = load_device(spec)
         devices[name] = loaded.series
         attribution += [a for a in loaded.attribution if a not in attribution]
-    result = score(ref.series, devices, align=args.align, mask=args.mask, max_interval_s=args.max_interval, attribution=attribution)
+    if not devices:
+        raise ImubenchError("no device to score: give --device NAME=FILE or a recording folder DIR")
+    alignments = None
+    if args.align == "truth":
+        if truth is None:
+            raise ImubenchError("--align truth needs a simulated recording folder (with truth.json)")
+        alignments = {name: alignment_from_truth(truth, name, series.parent) for name, series in devices.items()}
+    result = score(
+        ref.series, devices, align=args.align, alignments=alignments, mask=args.mask, max_interval_s=args.max_interval, attribution=attribution
+    )
     if args.json is not None:
         write_json(result.as_dict(), args.json, overwrite=args.force)
     if not args.quiet:

@@ -7,7 +7,7 @@ recording folder (:mod:`~imubench.sim.simulate`). This subpackage is the only pl
 imports MuJoCo (and only when a model is played back).
 """
 
-from imubench.sim.simulate import Simulation, read_truth, simulate, write_folder
+from imubench.sim.simulate import Simulation, simulate, write_folder
 from imubench.sim.trial import Trial, builtin_trials, load_trial, parse_overrides
 
-__all__ = ["Simulation", "Trial", "builtin_trials", "load_trial", "parse_overrides", "read_truth", "simulate", "write_folder"]
+__all__ = ["Simulation", "Trial", "builtin_trials", "load_trial", "parse_overrides", "simulate", "write_folder"]

@@ -17,7 +17,6 @@ The folder (docs/formats.md, "Recording folders")::
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import zlib
@@ -30,21 +29,18 @@ import numpy as np
 
 from imubench import __version__
 from imubench.core import earth
-from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
 from imubench.io import ic3_log, imu_csv, vicon_csv
-from imubench.io._text import new_path
 from imubench.io.manifest import write_manifest
 from imubench.io.results import write_json
+from imubench.io.truth import ARRAYS_FILE, TRUTH_FILE, TRUTH_SCHEMA, TRUTH_SCHEMA_VERSION, write_truth_arrays
 from imubench.sim import devices
 from imubench.sim.motion import joint_motion
 from imubench.sim.playback import Truth, load_model, playback
 from imubench.sim.trial import RANDOM, Trial
 
-TRUTH_SCHEMA = "imubench-truth"
-TRUTH_SCHEMA_VERSION = 1
-FILES = {"vicon": "vicon.csv", "wb3": "wb3.imu.csv", "ic3": "ic3.ic3.csv", "truth": "truth.json", "arrays": "truth.h5"}
+FILES = {"vicon": "vicon.csv", "wb3": "wb3.imu.csv", "ic3": "ic3.ic3.csv", "truth": TRUTH_FILE, "arrays": ARRAYS_FILE}
 DEVICES = ("wb3", "ic3")
 
 
@@ -165,24 +161,13 @@ def simulate(trial: Trial, seed: int = 0) -> Simulation:
     return Simulation(trial, seed, truth, heading, b_world, vicon, wb3, ic3, MappingProxyType(truths))
 
 
-def _write_arrays(sim: Simulation, path: Path, *, overwrite: bool) -> None:
-    import h5py
-
-    def put(group, name: str, data: np.ndarray) -> None:
-        group.create_dataset(name, data=data, track_times=False)
-
-    with new_path(path, overwrite=overwrite) as tmp, h5py.File(tmp, "w", track_order=True) as f:
-        f.attrs["schema"] = TRUTH_SCHEMA
-        f.attrs["description"] = "imubench virtual-lab truth: SI units; quaternions [w, x, y, z]; site signals in L-frame axes"
-        put(f, "t_s", sim.truth.t_s)
-        put(f, "q_world_lframe_wxyz", sim.truth.q_world_lframe)
-        for name, s in sim.truth.sites.items():
-            g = f.create_group(f"sites/{name}", track_order=True)
-            for key, data in (("gyr_rad_s", s.gyr_rad_s), ("acc_m_s2", s.acc_m_s2), ("mag_uT", s.mag_uT), ("q_world_site_wxyz", s.q_world_site), ("pos_m", s.pos_m)):
-                put(g, key, data)
-        g = f.create_group("markers_m", track_order=True)
-        for name, data in sim.truth.markers_m.items():
-            put(g, name, data)
+def _truth_arrays(truth: Truth) -> dict[str, np.ndarray]:
+    arrays = {"t_s": truth.t_s, "q_world_lframe_wxyz": truth.q_world_lframe}
+    for name, s in truth.sites.items():
+        for key, data in (("gyr_rad_s", s.gyr_rad_s), ("acc_m_s2", s.acc_m_s2), ("mag_uT", s.mag_uT), ("q_world_site_wxyz", s.q_world_site), ("pos_m", s.pos_m)):
+            arrays[f"sites/{name}/{key}"] = data
+    arrays.update({f"markers_m/{name}": data for name, data in truth.markers_m.items()})
+    return arrays
 
 
 def write_folder(sim: Simulation, out: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
@@ -194,7 +179,7 @@ def write_folder(sim: Simulation, out: str | os.PathLike[str], *, overwrite: boo
     vicon_csv.write(sim.vicon, out / FILES["vicon"], rate_hz=sim.trial.config["vicon"]["rate_hz"], overwrite=overwrite)
     imu_csv.write(sim.wb3, out / FILES["wb3"], overwrite=overwrite)
     ic3_log.write(sim.ic3, out / FILES["ic3"], overwrite=overwrite)
-    _write_arrays(sim, out / FILES["arrays"], overwrite=overwrite)
+    write_truth_arrays(_truth_arrays(sim.truth), out / FILES["arrays"], overwrite=overwrite)
     write_json(sim.truth_document(), out / FILES["truth"], overwrite=overwrite)
     write_manifest(
         out,
@@ -206,37 +191,3 @@ def write_folder(sim: Simulation, out: str | os.PathLike[str], *, overwrite: boo
     )
     return out
 
-
-def _truth_json(path: str | os.PathLike[str]) -> Path:
-    p = Path(path)
-    return p / FILES["truth"] if p.is_dir() else p
-
-
-def read_truth(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """``truth.json`` of a simulated recording folder (or the file itself), checked."""
-    p = _truth_json(path)
-    try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ImubenchError(f"not a readable truth file: {err}", source=p) from None
-    if not isinstance(doc, dict) or doc.get("schema") != TRUTH_SCHEMA or doc.get("schema_version") != TRUTH_SCHEMA_VERSION:
-        raise ImubenchError(f"expected a truth file with schema {TRUTH_SCHEMA!r} version {TRUTH_SCHEMA_VERSION}", source=p)
-    for name, dev in doc.get("devices", {}).items():
-        for key in ("q_world_wxyz", "q_body_wxyz", "offset_s", "drift_ppm"):
-            if key not in dev:
-                raise ImubenchError(f"devices.{name} has no {key}", source=p)
-    return doc
-
-
-def read_truth_arrays(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
-    """The 1 kHz truth arrays of a recording folder, by HDF5 path (``t_s``, ``sites/wb3/gyr_rad_s``, ...)."""
-    import h5py
-
-    p = _truth_json(path).with_name(FILES["arrays"])
-    out: dict[str, np.ndarray] = {}
-    try:
-        with h5py.File(p, "r") as f:
-            f.visititems(lambda name, obj: out.__setitem__(name, obj[()]) if isinstance(obj, h5py.Dataset) else None)
-    except OSError as err:
-        raise ImubenchError(f"not a readable truth HDF5 file: {err}", source=p) from None
-    return out

@@ -1,0 +1,77 @@
+"""The truth of a synthetic recording: ``truth.json`` (alignment, clocks, field, settings) and ``truth.h5``.
+
+``truth.h5`` holds the 1 kHz truth as float64 datasets (SI units, quaternions [w, x, y, z]):
+``t_s``, ``q_world_lframe_wxyz``, ``sites/<site>/{gyr_rad_s, acc_m_s2, mag_uT,
+q_world_site_wxyz, pos_m}`` (site signals in the site's axes, which are the L-frame's) and
+``markers_m/<marker>``. Written without HDF5 timestamps, so the same simulation gives the
+same bytes. The JSON layout is in docs/formats.md.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from imubench.core.errors import ImubenchError
+from imubench.io._text import new_path
+
+TRUTH_SCHEMA = "imubench-truth"
+TRUTH_SCHEMA_VERSION = 1
+TRUTH_FILE = "truth.json"
+ARRAYS_FILE = "truth.h5"
+
+
+def _truth_json(path: str | os.PathLike[str]) -> Path:
+    p = Path(path)
+    return p / TRUTH_FILE if p.is_dir() else p
+
+
+def read_truth(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """``truth.json`` of a simulated recording folder (or the file itself), checked."""
+    p = _truth_json(path)
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ImubenchError(f"not a readable truth file: {err}", source=p) from None
+    if not isinstance(doc, dict) or doc.get("schema") != TRUTH_SCHEMA or doc.get("schema_version") != TRUTH_SCHEMA_VERSION:
+        raise ImubenchError(f"expected a truth file with schema {TRUTH_SCHEMA!r} version {TRUTH_SCHEMA_VERSION}", source=p)
+    devices = doc.get("devices")
+    if not isinstance(devices, dict):
+        raise ImubenchError("expected \"devices\": an object", source=p)
+    for name, dev in devices.items():
+        for key in ("q_world_wxyz", "q_body_wxyz", "offset_s", "drift_ppm"):
+            if not isinstance(dev, dict) or key not in dev:
+                raise ImubenchError(f"devices.{name} has no {key}", source=p)
+    return doc
+
+
+def write_truth_arrays(arrays: Mapping[str, np.ndarray], path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
+    """Write ``arrays`` (HDF5 path -> array) to ``path``."""
+    import h5py
+
+    with new_path(path, overwrite=overwrite) as tmp, h5py.File(tmp, "w", track_order=True) as f:
+        f.attrs["schema"] = TRUTH_SCHEMA
+        f.attrs["description"] = "imubench virtual-lab truth: SI units; quaternions [w, x, y, z]; site signals in L-frame axes"
+        for name, data in arrays.items():
+            group, _, leaf = name.rpartition("/")
+            parent = f.require_group(group) if group else f
+            parent.create_dataset(leaf, data=data, track_times=False)
+
+
+def read_truth_arrays(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
+    """The 1 kHz truth arrays of a recording folder (or of its truth file's folder), by HDF5 path."""
+    import h5py
+
+    p = _truth_json(path).with_name(ARRAYS_FILE)
+    out: dict[str, np.ndarray] = {}
+    try:
+        with h5py.File(p, "r") as f:
+            f.visititems(lambda name, obj: out.__setitem__(name, obj[()]) if isinstance(obj, h5py.Dataset) else None)
+    except OSError as err:
+        raise ImubenchError(f"not a readable truth HDF5 file: {err}", source=p) from None
+    return out
