@@ -4,12 +4,13 @@ import sys
 
 import imubench.metrics
 
-FORBIDDEN = ("h5py", "ezc3d", "mujoco", "can", "cantools", "matplotlib", "rich", "vqf", "imubench.io")
+FORBIDDEN = ("h5py", "ezc3d", "mujoco", "can", "cantools", "matplotlib", "rich", "vqf", "imubench.io", "imubench.sim")
 
 
 def test_pure_core_imports_no_io_or_heavy_libraries():
     code = (
-        "import sys, imubench.core, imubench.markers, imubench.metrics, imubench.score; "
+        "import sys, imubench.core, imubench.core.earth, imubench.markers, imubench.metrics, imubench.score, imubench.sync, "
+        "imubench.estimators.ic3; "
         f"print([m for m in {FORBIDDEN!r} if m in sys.modules])"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
