@@ -12,16 +12,28 @@
   y arm, V1 off the arms. The corner sits 5 cm off the rotation centre, so no marker and
   no sensor lies on a rotation axis.
 
-  Sensor sites carry the L-frame's axes (the device's own mounting rotation is applied by
-  the device model): "wb3" is the centre of the WB-3 housing (27 x 23 x 11 mm) and "ic3"
-  the centre of the InertiaCube3 (26.2 x 39.2 x 14.8 mm), both on the frame's top face,
-  off the rotation centre. Each has a gyro, accelerometer, magnetometer and framequat
-  sensor. The magnetic field (microtesla, world frame) is set per trial in m.opt.magnetic.
+  The devices are bodies welded to the L-frame (no joint), each with its housing geom and a
+  sensor site at the housing's centre: "wb3" (WB-3, 27 x 23 x 11 mm, about 10 g: assumed)
+  and "ic3" (InertiaCube3, 26.2 x 39.2 x 14.8 mm, 17 g: Table II), both on the frame's top
+  face, off the rotation centre. The sites carry the L-frame's axes (the device's own
+  mounting rotation is applied by the device model). Each site has a gyro, accelerometer,
+  magnetometer and framequat sensor. The magnetic field (microtesla, world frame) is set
+  per trial in m.opt.magnetic. Masses and inertias do not affect kinematic playback.
 -->
 <mujoco model="lframe_tripod">
-  <option timestep="0.001" gravity="0 0 -9.81" magnetic="0 20 -40"/>
+  <!-- kinematic playback needs no contacts: disabling them spares collision detection -->
+  <option timestep="0.001" gravity="0 0 -9.81" magnetic="0 20 -40">
+    <flag contact="disable"/>
+  </option>
   <worldbody>
-    <geom name="tripod_mast" type="cylinder" pos="0 0 0.58" size="0.015 0.58" rgba="0.3 0.3 0.3 1"/>
+    <body name="tripod" pos="0 0 0">
+      <geom name="tripod_leg_1" type="capsule" fromto="0 0 0.9  0.45 0 0" size="0.01" rgba="0.3 0.3 0.3 1"/>
+      <geom name="tripod_leg_2" type="capsule" fromto="0 0 0.9  -0.225 0.39 0" size="0.01" rgba="0.3 0.3 0.3 1"/>
+      <geom name="tripod_leg_3" type="capsule" fromto="0 0 0.9  -0.225 -0.39 0" size="0.01" rgba="0.3 0.3 0.3 1"/>
+      <geom name="tripod_mast" type="cylinder" fromto="0 0 0.9  0 0 1.17" size="0.015" rgba="0.3 0.3 0.3 1"/>
+      <geom name="pivot" type="sphere" pos="0 0 1.2" size="0.02" rgba="0.2 0.2 0.2 1"/>
+      <site name="pivot" pos="0 0 1.2" size="0.005"/>
+    </body>
     <body name="lframe" pos="0 0 1.2">
       <joint name="yaw" type="hinge" axis="0 0 1"/>
       <joint name="pitch" type="hinge" axis="0 1 0"/>
@@ -33,10 +45,14 @@
       <site name="V1" pos="0.07 0.04 0.013" size="0.007"/>
       <site name="V2" pos="-0.05 0.2 0.013" size="0.007"/>
       <site name="V3" pos="0.3 -0.05 0.013" size="0.007"/>
-      <site name="wb3" pos="0.15 -0.05 0.0115" type="box" size="0.0135 0.0115 0.0055"/>
-      <geom name="wb3_housing" type="box" pos="0.15 -0.05 0.0115" size="0.0135 0.0115 0.0055" rgba="0.1 0.4 0.8 1"/>
-      <site name="ic3" pos="-0.05 0.1 0.0134" type="box" size="0.0131 0.0196 0.0074"/>
-      <geom name="ic3_housing" type="box" pos="-0.05 0.1 0.0134" size="0.0131 0.0196 0.0074" rgba="0.8 0.3 0.1 1"/>
+      <body name="wb3" pos="0.15 -0.05 0.0115">
+        <geom name="wb3_housing" type="box" size="0.0135 0.0115 0.0055" mass="0.010" rgba="0.1 0.4 0.8 1"/>
+        <site name="wb3" type="box" size="0.0135 0.0115 0.0055"/>
+      </body>
+      <body name="ic3" pos="-0.05 0.1 0.0134">
+        <geom name="ic3_housing" type="box" size="0.0131 0.0196 0.0074" mass="0.017" rgba="0.8 0.3 0.1 1"/>
+        <site name="ic3" type="box" size="0.0131 0.0196 0.0074"/>
+      </body>
     </body>
   </worldbody>
   <sensor>

@@ -23,7 +23,7 @@ def test_accelerometer_and_gyro_match_the_analytic_rigid_body():
     qpos, qvel, qacc = roll_motion(t)
     truth = playback(t, qpos, qvel, qacc, magnetic_uT=[5.0, 20.0, -40.0])
     m = load_model()
-    r_b = np.array(m.site("wb3").pos)  # site position in L-frame coordinates (origin = rotation centre)
+    r_b = np.array(m.body("wb3").pos + m.site("wb3").pos)  # site position in L-frame coordinates (origin = pivot)
     assert np.hypot(r_b[1], r_b[2]) > 0.04  # off the roll axis
     w = np.column_stack([qvel[:, 2], 0 * t, 0 * t])
     a = np.column_stack([qacc[:, 2], 0 * t, 0 * t])
@@ -84,3 +84,23 @@ def test_bad_motion_is_an_error():
         playback(t, qpos, qvel[:, :2], qacc)
     with pytest.raises(ImubenchError, match="no model"):
         load_model("nosuch")
+
+
+def test_model_elements_are_named_and_sized_as_the_paper():
+    import mujoco
+
+    m = load_model()
+    for objtype, count in ((mujoco.mjtObj.mjOBJ_BODY, m.nbody), (mujoco.mjtObj.mjOBJ_GEOM, m.ngeom),
+                           (mujoco.mjtObj.mjOBJ_SITE, m.nsite), (mujoco.mjtObj.mjOBJ_JOINT, m.njnt),
+                           (mujoco.mjtObj.mjOBJ_SENSOR, m.nsensor)):
+        names = [mujoco.mj_id2name(m, objtype, i) for i in range(1 if objtype == mujoco.mjtObj.mjOBJ_BODY else 0, count)]
+        assert all(names) and len(set(names)) == len(names)
+    full_mm = {name: sorted(2000 * m.geom(f"{name}_housing").size) for name in ("wb3", "ic3")}
+    np.testing.assert_allclose(full_mm["wb3"], sorted([27, 23, 11]), atol=1e-9)
+    np.testing.assert_allclose(full_mm["ic3"], sorted([26.2, 39.2, 14.8]), atol=1e-9)
+    for name in ("wb3", "ic3", *MARKERS):
+        site = m.site(name)
+        pos = site.pos + (m.body(name).pos if name in ("wb3", "ic3") else 0)
+        assert min(np.hypot(pos[1], pos[2]), np.hypot(pos[0], pos[2]), np.hypot(pos[0], pos[1])) > 0.04, name  # off every axis
+    assert m.body("wb3").parentid[0] == m.body("lframe").id and m.body("ic3").parentid[0] == m.body("lframe").id
+    np.testing.assert_allclose(m.site("pivot").pos, m.body("lframe").pos)
