@@ -29,6 +29,9 @@ ENTRY_POINT_GROUP = "imubench.estimators"
 BUILTIN: dict[str, str] = {
     "vqf6d": "imubench.estimators.baselines:vqf6d",
     "vqf9d": "imubench.estimators.baselines:vqf9d",
+    "wb3": "imubench.estimators.wb3:wb3",
+    "wb3-fixed": "imubench.estimators.wb3:wb3_fixed",
+    "wb3-reference": "imubench.estimators.wb3:wb3_reference",
 }
 
 

@@ -165,13 +165,14 @@ class DeviceTruth:
 
 def wb3(
     truth: Truth, cfg: Mapping[str, Any], duration_s: float, q_body: FloatArray, clock: Clock, rng: np.random.Generator
-) -> ImuSeries:
-    """Raw WB-3 gyro, accelerometer and magnetometer at its sample rate, in the WB-3 frame.
+) -> tuple[ImuSeries, dict[str, list[float]]]:
+    """Raw WB-3 gyro, accelerometer and magnetometer at its sample rate, in the WB-3 frame, and its gyro bias.
 
     The chain per sensor: the true signal in the device frame, the sensors' first-order
     bandwidths (and the gyros' 40 Hz RC filter), gain and axis-misalignment errors, bias
     (the gyro's with a random walk), white noise, then saturation and 12-bit quantisation.
     Samples are taken at ``k / rate_hz`` of the device clock; their stamps are those times.
+    Returns the series and the true gyro bias (rad/s, WB-3 frame) at the first and last sample.
     """
     site = truth.sites["wb3"]
     fs = (len(truth.t_s) - 1) / (truth.t_s[-1] - truth.t_s[0])
@@ -202,7 +203,9 @@ def wb3(
         measured = x @ _scale_matrix(rng, gain, misalign).T + bias + rng.normal(0.0, 1.0, (n, 3)) * noise_lsb * lsb
         out.append(_quantise(measured, full_scale, bits))
     stamps = clock.stamp(t_true, rng, "wb3") if clock.jitter_s > 0 else t_dev
-    return ImuSeries(stamps, out[0], out[1], out[2], frame="wb3_sensor", source="imubench simulate: wb3", clock="wb3")
+    series = ImuSeries(stamps, out[0], out[1], out[2], frame="wb3_sensor", source="imubench simulate: wb3", clock="wb3")
+    bias = {"gyro_bias_start_rad_s": gyr_bias[0].tolist(), "gyro_bias_end_rad_s": gyr_bias[-1].tolist()}
+    return series, bias
 
 
 def ic3(

@@ -144,12 +144,13 @@ def simulate(trial: Trial, seed: int = 0) -> Simulation:
         clock = devices.draw_clock(dcfg["clock"], cfg["clock"], rng_for(seed, f"{name}.clock"))
         dev_truth[name] = (q_body, clock)
     q_body, clock = dev_truth["wb3"]
-    wb3 = devices.wb3(truth, cfg["wb3"], trial.duration_s, q_body, clock, rng_for(seed, "wb3.sensors"))
+    wb3, wb3_bias = devices.wb3(truth, cfg["wb3"], trial.duration_s, q_body, clock, rng_for(seed, "wb3.sensors"))
     w = cfg["wb3"]
     delay = {  # low-frequency group delay of the first-order filters, 1 / (2 pi f) each
         "lowpass_delay_gyro_s": [_tau(bw) + _tau(w["gyro_rc_hz"]) for bw in w["gyro_bandwidth_hz"]],
         "lowpass_delay_acc_s": _tau(w["acc_bandwidth_hz"]),
         "lowpass_delay_mag_s": _tau(w["mag_bandwidth_hz"]),
+        **wb3_bias,
     }
     q_body, clock = dev_truth["ic3"]
     ic3, ic3_info = devices.ic3(truth, cfg["ic3"], trial.duration_s, q_body, clock, rng_for(seed, "ic3.sensors"))
