@@ -29,6 +29,10 @@ ENTRY_POINT_GROUP = "imubench.estimators"
 BUILTIN: dict[str, str] = {
     "vqf6d": "imubench.estimators.baselines:vqf6d",
     "vqf9d": "imubench.estimators.baselines:vqf9d",
+    "madgwick": "imubench.estimators.baselines:madgwick",
+    "mahony": "imubench.estimators.baselines:mahony",
+    "imufusion": "imubench.estimators.baselines:imufusion_ahrs",
+    "ic3-euler": "imubench.estimators.ic3:ic3_euler",
     "wb3": "imubench.estimators.wb3:wb3",
     "wb3-fixed": "imubench.estimators.wb3:wb3_fixed",
     "wb3-reference": "imubench.estimators.wb3:wb3_reference",

@@ -103,3 +103,19 @@ def euler_kf(
         yaw = heading if k == 0 else _wrap(yaw + g_head[k] * _wrap(heading - yaw))
         out[k] = yaw, pitch, roll
     return out
+
+
+def ic3_euler(imu, **params):
+    """The InertiaCube3-like Euler filter as an estimator: ``q_ned_sensor`` (parameters: :class:`EulerKfParams` fields)."""
+    from imubench.core.rotations import from_euler_zyx
+    from imubench.core.series import AttitudeSeries
+    from imubench.estimators._timing import fixed_sample_time
+
+    if imu.mag_uT is None:
+        raise ImubenchError("ic3-euler needs magnetometer data", source=imu.source)
+    try:
+        p = EulerKfParams(**params)
+    except TypeError as err:
+        raise ImubenchError(f"ic3-euler does not take these parameters {sorted(params)}: {err}") from None
+    ypr = euler_kf(fixed_sample_time(imu), np.asarray(imu.gyr_rad_s, float), np.asarray(imu.acc_m_s2, float), np.asarray(imu.mag_uT, float), p)
+    return AttitudeSeries(imu.t_s, from_euler_zyx(ypr), parent="ic3euler_ned", child=imu.frame, source=f"ic3-euler of {imu.source}", clock=imu.clock)

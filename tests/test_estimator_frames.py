@@ -1,0 +1,47 @@
+"""Every built-in estimator's output is in the earth frame its name declares (a known static attitude)."""
+
+import numpy as np
+import pytest
+
+from imubench.core import earth
+from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
+from imubench.core.series import ImuSeries
+from imubench.estimators import BUILTIN, estimate
+
+FIELD_NWU = np.array([30.0, 0.0, -35.0])
+
+
+def static_imu(q_nwu_sensor, seconds=20.0, rate_hz=100.0):
+    t = np.arange(0, seconds, 1 / rate_hz)
+    n = len(t)
+    acc = np.tile(rot.rotate(rot.conjugate(q_nwu_sensor), [0.0, 0.0, 9.81]), (n, 1))
+    mag = np.tile(rot.rotate(rot.conjugate(q_nwu_sensor), FIELD_NWU), (n, 1))
+    return ImuSeries(t, np.zeros((n, 3)), acc, mag, frame="sensor")
+
+
+@pytest.mark.parametrize("name", sorted(BUILTIN))
+@pytest.mark.parametrize("ypr_deg", [(30.0, 10.0, -20.0), (-120.0, -35.0, 150.0)])
+def test_estimator_output_is_in_its_declared_frame(name, ypr_deg):
+    q_nwu = rot.from_euler_zyx(np.radians(ypr_deg))
+    out = estimate(static_imu(q_nwu), name)
+    assert out.child == "sensor" and len(out) == 2000
+    conv = earth.convention_of(out.parent)
+    up_sensor = rot.rotate(rot.conjugate(q_nwu), [0.0, 0.0, 1.0])
+    up_earth = {"enu": [0, 0, 1], "nwu": [0, 0, 1], "ned": [0, 0, -1], None: [0, 0, 1]}[conv]
+    # inclination: the estimate maps the sensor's up axis onto its earth frame's up axis
+    np.testing.assert_allclose(rot.rotate(out.q_wxyz[-1], up_sensor), up_earth, atol=2e-3)
+    if conv is None:
+        assert "6d" in out.parent  # only a filter without a magnetometer may leave its heading undeclared
+        return
+    # full attitude: q_conv_sensor = q_conv_nwu q_nwu_sensor (heading 0: north along the world's x)
+    q_conv_nwu = rot.multiply(rot.conjugate(earth.q_world_earth(conv, 0.0)), earth.q_world_earth("nwu", 0.0))
+    expected = rot.multiply(q_conv_nwu, q_nwu)
+    assert np.degrees(rot.angle_between(out.q_wxyz[-1], expected)) < 0.5
+
+
+def test_baselines_reject_unknown_parameters():
+    imu = static_imu(rot.from_euler_zyx([0.0, 0.0, 0.0]), seconds=1.0)
+    for name in ("madgwick", "imufusion", "vqf9d", "ic3-euler"):
+        with pytest.raises(ImubenchError, match="parameters"):
+            estimate(imu, name, not_a_parameter=1.0)
