@@ -29,7 +29,8 @@ SCHEMA_VERSION = 1
 #: Default longest device sample interval that is still interpolated across, seconds.
 DEFAULT_MAX_INTERVAL_S = 0.5
 
-#: "none": already synchronised and aligned; "truth": the recording's true alignment (synthetic only).
+#: What ``imubench score --align`` offers: "none": already synchronised and aligned; "truth": a
+#: synthetic recording's true alignment. :func:`score` takes alignments from any method.
 ALIGN_METHODS = ("none", "truth")
 
 MaskSpec = str | Sequence[tuple[float, float]] | None
@@ -153,8 +154,6 @@ def score(
         A :class:`ScoreResult`; every device is scored on the masked reference samples it
         covers, and the ones it does not cover are counted.
     """
-    if align not in ALIGN_METHODS:
-        raise ImubenchError(f"unknown alignment method {align!r}: expected one of {list(ALIGN_METHODS)}")
     if not devices:
         raise ImubenchError("expected at least one device to score")
     alignments = dict(alignments or {})
