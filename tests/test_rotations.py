@@ -143,3 +143,17 @@ def test_angular_rate_has_no_half_sample_delay():
     assert lag == 0
     # central difference error is second order: amplitude sinc-shrink only, about (w dt)^2 / 6
     assert np.max(np.abs(w - true)) < 2 * np.pi * f * ((2 * np.pi * f / fs) ** 2 / 6) * 1.05
+
+
+def test_to_rotvec_equals_scipy_at_every_angle(rng):
+    q = random_quats(rng, 2000)
+    q[:5] = [[1, 0, 0, 0], [-1, 0, 0, 0], [0, 1, 0, 0], [0, 0, -1, 0], [1e-9, 0, 0, 1]]  # identity, both signs, pi
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    ours = rot.to_rotvec(q)
+    theirs = Rotation.from_quat(q, scalar_first=True).as_rotvec()
+    same = np.abs(ours - theirs).max(axis=1) < 1e-12
+    # at exactly pi both +axis and -axis are right
+    at_pi = np.abs(np.linalg.norm(theirs, axis=1) - np.pi) < 1e-6
+    assert same[~at_pi].all() and np.allclose(np.abs(ours[at_pi]), np.abs(theirs[at_pi]), atol=1e-9)
+    small = rot.from_rotvec([[1e-13, -2e-13, 3e-13]])
+    np.testing.assert_allclose(rot.to_rotvec(small), [[1e-13, -2e-13, 3e-13]], rtol=1e-6)

@@ -43,7 +43,7 @@ def test_true_alignment_score_equals_an_independent_computation(sim_c, tmp_path)
     assert got["rms_deg"]["roll"] == pytest.approx(expected.rms_roll_deg, abs=1e-9)
     assert got["rms_deg"]["yaw"] == pytest.approx(expected.rms_yaw_deg, abs=1e-9)
     np.testing.assert_allclose(got["alignment"]["q_body_wxyz"], t["q_body_wxyz"], atol=1e-15)
-    assert got["alignment"]["method"] == "truth" and got["alignment"]["offset_s"] == t["offset_s"]
+    assert got["alignment"]["method"] == "truth" and got["alignment"]["clock"]["offset_s"] == t["offset_s"]
     # the WB-3 through VQF 9D: its ENU frame placed by the recorded magnetic north
     assert got["frames"]["parent"] == "ic3_earth_ned"
     wb3 = result["devices"]["wb3"]

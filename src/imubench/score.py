@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries
@@ -29,9 +30,10 @@ SCHEMA_VERSION = 1
 #: Default longest device sample interval that is still interpolated across, seconds.
 DEFAULT_MAX_INTERVAL_S = 0.5
 
-#: What ``imubench score --align`` offers: "none": already synchronised and aligned; "truth": a
-#: synthetic recording's true alignment. :func:`score` takes alignments from any method.
-ALIGN_METHODS = ("none", "truth")
+#: What ``imubench score --method`` offers: "none": already synchronised and aligned; "truth": a
+#: synthetic recording's true alignment; "fast": :func:`imubench.sync.fast.align_fast`.
+#: :func:`score` takes alignments from any method.
+ALIGN_METHODS = ("none", "truth", "fast")
 
 MaskSpec = str | Sequence[tuple[float, float]] | None
 
@@ -75,6 +77,9 @@ class DeviceScore:
         n_in_device_gaps: masked reference samples inside a device gap or an interval longer
             than the interpolation limit.
         alignment: the alignment applied before scoring (None for ``align="none"``).
+        true_errors: for a synthetic recording, the errors with the true alignment and clock.
+        truth_error: for a synthetic recording, how far the alignment is from the truth
+            (``world_deg``, ``body_deg``, ``offset_ms``, ``drift_ppm``).
     """
 
     source: str
@@ -84,8 +89,15 @@ class DeviceScore:
     n_outside_overlap: int
     n_in_device_gaps: int
     alignment: Alignment | None = None
+    true_errors: AttitudeErrors | None = None
+    truth_error: Mapping[str, float] | None = None
 
     def as_dict(self) -> dict[str, object]:
+        extra: dict[str, object] = {}
+        if self.true_errors is not None:
+            extra["true_errors"] = self.true_errors.as_dict()
+        if self.truth_error is not None:
+            extra["truth_error"] = dict(self.truth_error)
         return {
             **self.errors.as_dict(),
             "source": self.source,
@@ -93,6 +105,7 @@ class DeviceScore:
             "n_outside_overlap": self.n_outside_overlap,
             "n_in_device_gaps": self.n_in_device_gaps,
             "alignment": self.alignment.as_dict() if self.alignment is not None else None,
+            **extra,
         }
 
 
@@ -128,12 +141,25 @@ class ScoreResult:
         }
 
 
+def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval_s: float) -> tuple[AttitudeErrors, int, int]:
+    try:
+        res = slerp(device, ref.t_s, max_interval_s=max_interval_s)
+    except ImubenchError as err:
+        raise ImubenchError(
+            f"device {name!r} cannot be scored: {err.message}; reference spans "
+            f"[{ref.t_s[0]:.6g}, {ref.t_s[-1]:.6g}] s, device [{device.t_s[0]:.6g}, {device.t_s[-1]:.6g}] s",
+            source=device.source,
+        ) from None
+    return attitude_errors(ref.q_wxyz[res.keep], res.series.q_wxyz), res.n_outside, res.n_in_gaps
+
+
 def score(
     reference: AttitudeSeries,
     devices: Mapping[str, AttitudeSeries],
     *,
     align: str = "none",
     alignments: Mapping[str, Alignment] | None = None,
+    true_alignments: Mapping[str, Alignment] | None = None,
     mask: MaskSpec = None,
     max_interval_s: float = DEFAULT_MAX_INTERVAL_S,
     attribution: Sequence[str] = (),
@@ -146,6 +172,8 @@ def score(
         align: ``"none"``: the devices are already synchronised (same clock) and aligned
             (same frames); otherwise the name of the method that found ``alignments``.
         alignments: device name -> its alignment (every device, unless ``align="none"``).
+        true_alignments: device name -> the true alignment (synthetic recordings): the result
+            then also holds the errors scored with it and the alignment's own error.
         mask: which reference samples to score (see :func:`select_mask`).
         max_interval_s: device sample intervals longer than this are not interpolated.
         attribution: data attributions to carry into the result (e.g. BROAD's licence).
@@ -169,17 +197,21 @@ def score(
     scores = {}
     for name, recorded in devices.items():
         alignment = alignments.get(name)
-        device = alignment.apply(recorded, reference) if alignment is not None else recorded
-        try:
-            res = slerp(device, ref.t_s, max_interval_s=max_interval_s)
-        except ImubenchError as err:
-            raise ImubenchError(
-                f"device {name!r} cannot be scored: {err.message}; reference spans "
-                f"[{ref.t_s[0]:.6g}, {ref.t_s[-1]:.6g}] s, device [{device.t_s[0]:.6g}, {device.t_s[-1]:.6g}] s",
-                source=device.source,
-            ) from None
-        errors = attitude_errors(ref.q_wxyz[res.keep], res.series.q_wxyz)
-        scores[name] = DeviceScore(recorded.source, recorded.parent, recorded.child, errors, res.n_outside, res.n_in_gaps, alignment)
+        errors, n_outside, n_gaps = _errors(ref, alignment.apply(recorded, reference) if alignment else recorded, name, max_interval_s)
+        true, truth_error = None, None
+        if true_alignments and name in true_alignments:
+            t_al = true_alignments[name]
+            true = _errors(ref, t_al.apply(recorded, reference), name, max_interval_s)[0]
+            if alignment is not None:
+                truth_error = {
+                    "world_deg": float(np.degrees(rot.angle_between(alignment.q_world, t_al.q_world))),
+                    "body_deg": float(np.degrees(rot.angle_between(alignment.q_body, t_al.q_body))),
+                    "offset_ms": (alignment.offset_s - t_al.offset_s) * 1e3,
+                    "drift_ppm": alignment.drift_ppm - t_al.drift_ppm,
+                }
+        scores[name] = DeviceScore(
+            recorded.source, recorded.parent, recorded.child, errors, n_outside, n_gaps, alignment, true, truth_error
+        )
     return ScoreResult(
         reference_source=reference.source,
         reference_parent=reference.parent,

@@ -19,7 +19,10 @@ from imubench.loading import DEFAULT_MARKERS, MARKER_METHODS, load_device, load_
 from imubench.score import ALIGN_METHODS, DEFAULT_MAX_INTERVAL_S, ScoreResult, score
 
 EXAMPLES_SCORE = """examples:
-  imubench simulate C --out sim/C && imubench score sim/C --filter vqf9d --align truth
+  imubench simulate C --out sim/C && imubench score sim/C --filter wb3 --method fast
+  imubench score sim/C --filter wb3 --method truth          # the true clock and frames of a simulated folder
+  imubench score --reference vicon.csv --device ic3=ic3.ic3.csv --method fast --json score.json
+  imubench score sim/A --filter wb3 --method fast --alignment sim/B/score.json   # q_world, q_body from trial B
   imubench score --reference vicon.csv --device wb3=wb3_attitude.csv --align none --json score.json
   imubench score --reference data/broad/02_undisturbed_slow_rotation_B.hdf5#optical \\
       --device vqf=vqf.csv --align none --mask movement
@@ -100,11 +103,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--filter", metavar="NAME", help="run this estimator on DIR's raw-IMU devices first")
     p.add_argument("--param", action="append", type=_param_arg, default=[], metavar="KEY=VALUE", help="estimator parameter")
     p.add_argument(
+        "--method",
         "--align",
+        dest="method",
         required=True,
         choices=ALIGN_METHODS,
-        help="none: the files are already synchronised and aligned; truth: a simulated DIR's true alignment",
+        help="none: the files are already synchronised and aligned; truth: a simulated DIR's true alignment; "
+        "fast: estimate clock and frames (docs/sync.md)",
     )
+    p.add_argument(
+        "--alignment",
+        type=Path,
+        metavar="FILE",
+        help="reuse q_world and q_body saved in a score JSON (e.g. of a free-rotation trial of the same rig); "
+        "with --method fast only the clock is estimated",
+    )
+    p.add_argument("--hold", choices=("both", "body"), default="both", help="what --alignment fixes (default both)")
     p.add_argument("--mask", type=_mask_arg, help="score only these reference samples: a mask name or START:END[,...] seconds")
     p.add_argument("--marker-method", choices=MARKER_METHODS, default="fit", help="markers to attitude (default: fit)")
     p.add_argument(
@@ -151,8 +165,10 @@ def _print_score(result: ScoreResult) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    table = Table(title=f"imubench score (align={result.align}, mask={result.mask or 'all'})")
-    for col in ("device", "roll", "pitch", "yaw", "total", "heading", "inclination", "samples"):
+    table = Table(title=f"imubench score (method={result.align}, mask={result.mask or 'all'})")
+    with_truth = any(d.true_errors is not None for d in result.devices.values())
+    cols = ["device", "roll", "pitch", "yaw", "total", "heading", "inclination", "samples"] + (["true total"] if with_truth else [])
+    for col in cols:
         table.add_column(col, justify="left" if col == "device" else "right")
     for name, dev in result.devices.items():
         e = dev.errors
@@ -161,10 +177,26 @@ def _print_score(result: ScoreResult) -> None:
             *(f"{v:.3f}" for v in (e.rms_roll_deg, e.rms_pitch_deg, e.rms_yaw_deg)),
             *(f"{v:.3f}" for v in (e.total_rmse_deg, e.heading_rmse_deg, e.inclination_rmse_deg)),
             str(e.n_samples),
+            *([f"{dev.true_errors.total_rmse_deg:.3f}" if dev.true_errors else "-"] if with_truth else []),
         )
     console = Console()
     console.print(table)
     console.print("RMS errors in degrees: roll/pitch/yaw as the paper's Tables III-VI; total/heading/inclination as BROAD.")
+    if with_truth:
+        console.print("true total: the same device scored with the simulation's true clock and alignment.")
+    for name, dev in result.devices.items():
+        al = dev.alignment
+        if al is None or al.method == "truth":
+            continue
+        unc = al.uncertainty
+        line = (f"{name}: offset {al.offset_s:+.4f} s (+-{unc.get('offset_s', float('nan')) * 1e3:.2f} ms), "
+                f"drift {al.drift_ppm:+.1f} ppm (+-{unc.get('drift_ppm', float('nan')):.1f}), {al.runtime_s:.2f} s")
+        if dev.truth_error:
+            te = dev.truth_error
+            line += f"; vs truth: world {te['world_deg']:.3f} deg, body {te['body_deg']:.3f} deg, offset {te['offset_ms']:+.2f} ms, drift {te['drift_ppm']:+.1f} ppm"
+        console.print(line)
+        for flag in al.flags:
+            console.print(f"  {name}: {flag}")
     for text in result.attribution:
         console.print(f"Data: {text}")
 
@@ -197,18 +229,61 @@ def _run_score(args: argparse.Namespace) -> None:
         attribution += [a for a in loaded.attribution if a not in attribution]
     if not devices:
         raise ImubenchError("no device to score: give --device NAME=FILE or a recording folder DIR")
+    true_alignments = None
+    if truth is not None:
+        true_alignments = {}
+        for name, series in devices.items():
+            try:
+                true_alignments[name] = alignment_from_truth(truth, name, series.parent)
+            except ImubenchError:
+                if args.method == "truth":
+                    raise
     alignments = None
-    if args.align == "truth":
+    if args.method == "truth":
         if truth is None:
-            raise ImubenchError("--align truth needs a simulated recording folder (with truth.json)")
-        alignments = {name: alignment_from_truth(truth, name, series.parent) for name, series in devices.items()}
+            raise ImubenchError("--method truth needs a simulated recording folder (with truth.json)")
+        alignments = true_alignments
+    elif args.method == "fast":
+        alignments = _fast_alignments(ref.series, devices, args.alignment, args.hold)
+    elif args.alignment is not None:
+        raise ImubenchError("--alignment needs --method fast (the clock of this recording is its own)")
     result = score(
-        ref.series, devices, align=args.align, alignments=alignments, mask=args.mask, max_interval_s=args.max_interval, attribution=attribution
+        ref.series, devices, align=args.method, alignments=alignments, true_alignments=true_alignments,
+        mask=args.mask, max_interval_s=args.max_interval, attribution=attribution,
     )
     if args.json is not None:
         write_json(result.as_dict(), args.json, overwrite=args.force)
     if not args.quiet:
         _print_score(result)
+
+
+def _fast_alignments(reference, devices: dict, saved: Path | None, hold: str) -> dict:
+    import json
+
+    from imubench.sync import Alignment
+    from imubench.sync.fast import align_fast
+
+    held: dict[str, Alignment] = {}
+    if saved is not None:
+        try:
+            doc = json.loads(saved.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+            raise ImubenchError(f"not a readable score JSON: {err}", source=saved) from None
+        for name in devices:
+            entry = (doc.get("devices") or {}).get(name) if isinstance(doc, dict) else None
+            if not isinstance(entry, dict) or not entry.get("alignment"):
+                raise ImubenchError(f"has no alignment for device {name!r}", source=saved)
+            held[name] = Alignment.from_dict(entry["alignment"], str(saved))
+    out = {}
+    for name, series in devices.items():
+        keep = held.get(name)
+        out[name] = align_fast(
+            reference,
+            series,
+            q_body=keep.q_body if keep is not None else None,
+            q_world=keep.q_world if keep is not None and hold == "both" else None,
+        )
+    return out
 
 
 def _run_estimate(args: argparse.Namespace) -> None:

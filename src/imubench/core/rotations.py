@@ -174,8 +174,17 @@ def from_rotvec(rotvec: ArrayLike) -> FloatArray:
 
 
 def to_rotvec(q: ArrayLike) -> FloatArray:
-    """Rotation vectors (axis times angle in [0, pi], radians) of quaternions."""
-    return as_rotation(q).as_rotvec()
+    """Rotation vectors (axis times angle in [0, pi], radians) of unit quaternions.
+
+    ``2 atan2(|v|, |w|)`` along ``sign(w) v``: exact for every angle, including 0 and pi,
+    and several times faster than going through scipy's ``Rotation`` (tests compare the two).
+    """
+    arr = normalized(q)
+    v = arr[..., 1:] * np.where(arr[..., :1] < 0.0, -1.0, 1.0)
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    w = np.abs(arr[..., :1])
+    scale = np.where(n > 1e-12, 2.0 * np.arctan2(n, w) / np.maximum(n, 1e-300), 2.0 / np.maximum(w, 1e-300))
+    return v * scale
 
 
 def angular_rate(t_s: ArrayLike, q_ab: ArrayLike, *, frame: str = "child") -> FloatArray:

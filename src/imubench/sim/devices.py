@@ -208,6 +208,26 @@ def wb3(
     return series, bias
 
 
+def poll_times(cfg: Mapping[str, Any], duration_s: float, clock_rate: float, rng: np.random.Generator) -> FloatArray:
+    """True times of the host's reads of the InertiaCube3 (the intervals of Fig. 6, before stamp jitter).
+
+    The host polls every ``poll_period_s`` of its own clock (``clock_rate`` = 1 + drift); a
+    poll is late by 1-2 periods with ``late_probability`` and stalled by 3-5 with
+    ``stall_probability``.
+    """
+    period = cfg["poll_period_s"]
+    n_polls = int(duration_s / period) + 2
+    u = rng.uniform(size=n_polls)
+    late = rng.integers(cfg["late_polls"][0], cfg["late_polls"][1] + 1, n_polls)
+    stall = rng.integers(cfg["stall_polls"][0], cfg["stall_polls"][1] + 1, n_polls)
+    p_late, p_stall = cfg["late_probability"], cfg["stall_probability"]
+    if not (0 <= p_late and 0 <= p_stall and p_late + p_stall < 1):
+        raise ImubenchError(f"ic3: late_probability + stall_probability must be in [0, 1), got {p_late} + {p_stall}")
+    polls = np.where(u < p_stall, stall, np.where(u < p_stall + p_late, late, 1))
+    t_read = (rng.uniform(0.0, period) + np.cumsum(polls) * period) / clock_rate
+    return t_read[t_read <= duration_s]
+
+
 def ic3(
     truth: Truth, cfg: Mapping[str, Any], duration_s: float, q_body: FloatArray, clock: Clock, rng: np.random.Generator
 ) -> tuple[AttitudeSeries, dict[str, float]]:
@@ -239,17 +259,7 @@ def ic3(
     )
     ypr = euler_kf(dt, gyr, acc, mag, params)
 
-    period = cfg["poll_period_s"]
-    n_polls = int(duration_s / period) + 2
-    u = rng.uniform(size=n_polls)
-    late = rng.integers(cfg["late_polls"][0], cfg["late_polls"][1] + 1, n_polls)
-    stall = rng.integers(cfg["stall_polls"][0], cfg["stall_polls"][1] + 1, n_polls)
-    p_late, p_stall = cfg["late_probability"], cfg["stall_probability"]
-    if not (0 <= p_late and 0 <= p_stall and p_late + p_stall < 1):
-        raise ImubenchError(f"ic3: late_probability + stall_probability must be in [0, 1), got {p_late} + {p_stall}")
-    polls = np.where(u < p_stall, stall, np.where(u < p_stall + p_late, late, 1))
-    t_read = (rng.uniform(0.0, period) + np.cumsum(polls) * period) / clock.rate  # the host's timer runs on its clock
-    t_read = t_read[t_read <= duration_s]
+    t_read = poll_times(cfg, duration_s, clock.rate, rng)
     j = np.searchsorted(tau, t_read - cfg["latency_s"], side="right") - 1
     t_read, j = t_read[j >= 0], j[j >= 0]
     stamps = clock.stamp(t_read, rng, "ic3")
@@ -257,3 +267,21 @@ def ic3(
     series = AttitudeSeries(stamps, q, parent="ic3_earth_ned", child="ic3_sensor", source="imubench simulate: ic3", clock="ic3_host")
     age = t_read - tau[j]
     return series, {"data_age_mean_s": float(age.mean()), "data_age_std_s": float(age.std())}
+
+
+def ideal_device(
+    truth: Truth,
+    t_true_s: FloatArray,
+    q_world: FloatArray,
+    q_body: FloatArray,
+    clock: Clock,
+    noise_rad: float,
+    rng: np.random.Generator,
+) -> AttitudeSeries:
+    """A device that reports the true L-frame attitude (``q_ref = q_world q_dev q_body``) at ``t_true_s``,
+    stamped by ``clock``, with white rotation noise of RMS angle ``noise_rad``: what an aligner must
+    recover exactly, with no estimator error in the way."""
+    q_lframe = sample(truth.t_s, truth.q_world_lframe, t_true_s)
+    q_dev = rot.multiply(rot.multiply(rot.conjugate(q_world), q_lframe), rot.conjugate(q_body))
+    q_dev = rot.multiply(q_dev, rot.from_rotvec(rng.normal(0.0, noise_rad / math.sqrt(3.0), (len(t_true_s), 3))))
+    return AttitudeSeries(clock.stamp(t_true_s, rng, "ideal device"), q_dev, parent="earth", child="device", source="ideal device", clock="device")

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -27,6 +28,11 @@ class Alignment:
         offset_s: reference time of device time 0, seconds.
         drift_ppm: the device clock's rate error, parts per million.
         method: how it was found (``"truth"``, ``"fast"``, ``"ga-dtw"``, ...).
+        uncertainty: 1-sigma uncertainties (``offset_s``, ``drift_ppm``, ``world_deg``,
+            ``body_deg``); NaN where not determined.
+        diagnostics: what the method reports about itself (observability, residuals, ...).
+        flags: warnings a user must read (single-axis motion, drift not identifiable, ...).
+        runtime_s: how long the method took.
     """
 
     q_world: NDArray[np.float64]
@@ -34,10 +40,16 @@ class Alignment:
     offset_s: float
     drift_ppm: float
     method: str
+    uncertainty: Mapping[str, float] = field(default_factory=dict)
+    diagnostics: Mapping[str, Any] = field(default_factory=dict)
+    flags: tuple[str, ...] = ()
+    runtime_s: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("q_world", "q_body"):
             object.__setattr__(self, name, rot.normalized(np.asarray(getattr(self, name), dtype=float), source=f"alignment {name}"))
+        object.__setattr__(self, "uncertainty", MappingProxyType(dict(self.uncertainty)))
+        object.__setattr__(self, "diagnostics", MappingProxyType(dict(self.diagnostics)))
 
     def reference_time(self, t_dev_s: ArrayLike) -> NDArray[np.float64]:
         """Device timestamps mapped onto the reference clock, seconds."""
@@ -61,9 +73,30 @@ class Alignment:
             "method": self.method,
             "q_world_wxyz": self.q_world.tolist(),
             "q_body_wxyz": self.q_body.tolist(),
-            "offset_s": self.offset_s,
-            "drift_ppm": self.drift_ppm,
+            "clock": {"offset_s": self.offset_s, "drift_ppm": self.drift_ppm},
+            "uncertainty": dict(self.uncertainty),
+            "observable": bool(self.diagnostics.get("observable", True)),
+            "flags": list(self.flags),
+            "diagnostics": dict(self.diagnostics),
+            "runtime_s": self.runtime_s,
         }
+
+    @classmethod
+    def from_dict(cls, doc: Mapping[str, Any], source: str = "") -> Alignment:
+        """An alignment saved by :meth:`as_dict` (``--alignment FILE``)."""
+        try:
+            return cls(
+                np.asarray(doc["q_world_wxyz"], dtype=float),
+                np.asarray(doc["q_body_wxyz"], dtype=float),
+                float(doc["clock"]["offset_s"]),
+                float(doc["clock"]["drift_ppm"]),
+                str(doc.get("method", "saved")),
+                uncertainty=doc.get("uncertainty", {}),
+                diagnostics=doc.get("diagnostics", {}),
+                flags=tuple(doc.get("flags", ())),
+            )
+        except (KeyError, TypeError, ValueError) as err:
+            raise ImubenchError(f"not a saved alignment (q_world_wxyz, q_body_wxyz, clock.offset_s, clock.drift_ppm): {err}", source=source or None) from None
 
 
 def alignment_from_truth(truth: Mapping[str, Any], device: str, earth_frame: str) -> Alignment:

@@ -1,0 +1,437 @@
+"""The fast method: clock from frame-invariant angular-rate magnitudes, both rotations in closed form,
+then a robust refinement of the rotations with the clock held fixed.
+
+Model: ``q_ref(t_ref) = A q_dev(t_dev) B``, ``t_ref = offset + (1 + drift) t_dev``
+(``A = q_world``, ``B = q_body``, :class:`~imubench.sync.alignment.Alignment`).
+
+1. **Clock.** ``|w|`` of the device equals ``|w|`` of the reference body whatever ``A`` and
+   ``B`` are. Both attitudes are resampled by SLERP onto uniform grids on their own clocks,
+   differentiated by central differences (no half-sample delay), and their rate magnitudes
+   smoothed by the same zero-phase Gaussian. A masked normalised cross-correlation (gaps
+   and missing samples carry zero weight) gives the gross offset, refined below a sample by
+   a parabola; a robust least-squares fit of ``(offset, drift)`` on the magnitudes refines
+   it. The offsets of windows along the recording give the uncertainty; a drift whose
+   uncertainty exceeds ``drift_resolution_ppm`` is reported as not identifiable and held at
+   zero instead of reported as a number.
+2. **Rotations in closed form.** ``A q_dev = q_ref B*`` is linear in ``(A, B*)``:
+   ``[Q_R(q_dev), -Q_L(q_ref)] [A; B*] = 0`` for every pair; the null vector of the stacked
+   system (the least eigenvector of its 8 x 8 normal matrix) gives both rotations for any
+   rotations on SO(3), with no initial guess. Signs are made consistent and it is solved
+   again.
+3. **Refinement.** A robust (soft-L1) least-squares fit of both rotations on the attitude
+   residuals, with the clock fixed (a free drift would soak up the estimator's heading drift).
+4. **Observability and uncertainty.** A rotation about a single axis leaves the rotation
+   about that axis undetermined between ``A`` and ``B`` (the aligned attitude is unaffected):
+   detected from the spread of the reference's rotation axes and flagged; a known ``B`` (or
+   ``A``) from another trial of the same rig removes it. Rotation uncertainties come from a
+   bootstrap over windows of the closed-form normal matrices.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.ndimage import gaussian_filter1d
+from scipy.optimize import least_squares
+
+from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
+from imubench.core.resample import slerp
+from imubench.core.series import AttitudeSeries
+from imubench.sync.alignment import Alignment
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class FastSettings:
+    """Settings of the fast method (seconds, ppm).
+
+    Attributes:
+        rate_hz: the uniform grid both rate magnitudes are compared on.
+        smooth_s: std of the Gaussian applied to both rate magnitudes (coarse clock).
+        increment_s: baseline of the rotation increments that time the recording precisely.
+        max_increments: at most this many increments, evenly strided (speed on fast devices).
+        max_offset_s: largest clock offset searched (None: any offset with enough overlap).
+        min_overlap: least overlap of the two recordings, as a fraction of the shorter.
+        max_interval_s: longest device interval interpolated across.
+        n_windows: windows for the clock and rotation uncertainties.
+        drift_resolution_ppm: a drift with a larger uncertainty is not identifiable.
+        single_axis_spread: below this spread of rotation axes the motion is single-axis.
+        n_bootstrap: bootstrap draws for the rotation uncertainties.
+        seed: the bootstrap's random seed.
+    """
+
+    rate_hz: float = 100.0
+    smooth_s: float = 0.05
+    increment_s: float = 0.5
+    max_increments: int = 8000
+    max_offset_s: float | None = None
+    min_overlap: float = 0.3
+    max_interval_s: float = 0.25
+    n_windows: int = 10
+    drift_resolution_ppm: float = 20.0
+    single_axis_spread: float = 0.05
+    n_bootstrap: int = 200
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class ClockFit:
+    """The clock: ``t_ref = offset_s + (1 + drift_ppm 1e-6) t_dev``, with 1-sigma uncertainties.
+
+    ``drift_identifiable`` False means the recording cannot tell the drift apart from zero
+    to ``drift_resolution_ppm``: ``drift_ppm`` is then 0 (held, not estimated).
+    """
+
+    offset_s: float
+    drift_ppm: float
+    offset_sigma_s: float
+    drift_sigma_ppm: float
+    drift_identifiable: bool
+    peak_correlation: float
+    n_windows: int
+
+
+def _rates(series: AttitudeSeries, t0: float, fs: float, smooth_s: float, max_interval_s: float):
+    """Body angular rate (rad/s, (n, 3)) on the grid ``t0 + k / fs`` covering ``series``.
+
+    SLERP onto the grid, central differences (no half-sample delay), then a zero-phase
+    Gaussian of std ``smooth_s`` per component, normalised over the known samples; NaN where
+    too little is known (gaps, intervals over ``max_interval_s``).
+    """
+    n = int(np.floor((series.t_s[-1] - t0) * fs)) + 1
+    grid = t0 + np.arange(n) / fs
+    res = slerp(series, grid, max_interval_s=max_interval_s)
+    w = np.zeros((n, 3))
+    weight = np.zeros(n)
+    if res.keep.sum() >= 3:
+        idx = np.flatnonzero(res.keep)
+        rates = rot.angular_rate(grid[idx], res.series.q_wxyz)
+        inner = np.zeros(len(idx), bool)  # a central difference needs both grid neighbours
+        inner[1:-1] = (idx[2:] - idx[:-2]) == 2
+        w[idx[inner]] = rates[inner]
+        weight[idx[inner]] = 1.0
+    sigma = smooth_s * fs
+    den = gaussian_filter1d(weight, sigma, mode="constant")
+    num = gaussian_filter1d(w, sigma, axis=0, mode="constant")
+    out = num / np.maximum(den, 1e-12)[:, None]
+    out[den < 0.5] = np.nan
+    return grid, out
+
+
+def _masked_ncc(x: FloatArray, y: FloatArray, min_count: int) -> tuple[FloatArray, FloatArray]:
+    """NCC of ``x[j + l]`` with ``y[j]`` for every lag ``l`` (NaN samples carry no weight)."""
+    wx, wy = np.isfinite(x).astype(float), np.isfinite(y).astype(float)
+    xm = np.where(wx > 0, x - np.nanmean(x), 0.0)
+    ym = np.where(wy > 0, y - np.nanmean(y), 0.0)
+    n = len(x) + len(y)
+    nfft = 1 << int(np.ceil(np.log2(n)))
+
+    def corr(a, b):
+        c = np.fft.irfft(np.fft.rfft(a, nfft) * np.conj(np.fft.rfft(b, nfft)), nfft)
+        return np.concatenate([c[-(len(y) - 1):], c[: len(x)]]) if len(y) > 1 else c[: len(x)]
+
+    lags = np.arange(-(len(y) - 1), len(x))
+    num = corr(xm, ym)
+    den = np.sqrt(np.maximum(corr(xm * xm, wy), 0) * np.maximum(corr(wx, ym * ym), 0))
+    count = np.rint(corr(wx, wy))
+    ncc = np.where((count >= min_count) & (den > 0), num / np.maximum(den, 1e-300), -np.inf)
+    return lags, ncc
+
+
+def coarse_offset(reference: AttitudeSeries, device: AttitudeSeries, settings: FastSettings = FastSettings()) -> tuple[float, float]:
+    """The gross clock offset (drift 0) from the masked cross-correlation of rate magnitudes; and its peak NCC."""
+    fs = settings.rate_hz
+    tr, wr = _rates(reference, reference.t_s[0], fs, settings.smooth_s, settings.max_interval_s)
+    td, wd = _rates(device, device.t_s[0], fs, settings.smooth_s, settings.max_interval_s)
+    xr, xd = np.linalg.norm(wr, axis=1), np.linalg.norm(wd, axis=1)
+    shorter = min(np.isfinite(xr).sum(), np.isfinite(xd).sum())
+    if shorter < 10 * fs * settings.smooth_s or np.nanstd(xr) < 1e-3 or np.nanstd(xd) < 1e-3:
+        raise ImubenchError("too little motion to synchronise: the rate magnitudes are flat or too short", source=device.source)
+    lags, ncc = _masked_ncc(xr, xd, int(settings.min_overlap * shorter))
+    base = tr[0] - td[0]
+    if settings.max_offset_s is not None:
+        ncc = np.where(np.abs(base + lags / fs) <= settings.max_offset_s, ncc, -np.inf)
+    k = int(np.argmax(ncc))
+    if not np.isfinite(ncc[k]):
+        raise ImubenchError("the recordings do not overlap enough to synchronise", source=device.source)
+    frac = 0.0
+    if 0 < k < len(ncc) - 1 and np.isfinite(ncc[k - 1]) and np.isfinite(ncc[k + 1]):
+        a, b, c = ncc[k - 1], ncc[k], ncc[k + 1]
+        frac = 0.5 * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) < 0 else 0.0
+    offset0 = base + (lags[k] + frac) / fs
+
+    return float(offset0), float(ncc[k])
+
+
+def _slerp_or_nan(series: AttitudeSeries, t: FloatArray, max_interval_s: float) -> FloatArray:
+    """``series`` at the (sorted, possibly repeated) times ``t``; NaN rows where it is not known."""
+    uniq, inverse = np.unique(t, return_inverse=True)
+    out = np.full((len(uniq), 4), np.nan)
+    res = slerp(series, uniq, max_interval_s=max_interval_s)
+    out[res.keep] = res.series.q_wxyz
+    return out[inverse]
+
+
+def _increments(device: AttitudeSeries, baseline_s: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Device rotation increments ``q(t1)* q(t2)`` (device body frame) over about ``baseline_s``, not across gaps."""
+    t, q = device.t_s, device.q_wxyz
+    j2 = np.searchsorted(t, t + baseline_s)
+    ok = j2 < len(t)
+    j1, j2 = np.flatnonzero(ok), j2[ok]
+    ok = np.abs(t[j2] - t[j1] - baseline_s) < 0.5 * baseline_s
+    if len(device.gap_t_s):
+        g = np.searchsorted(device.gap_t_s, t[j1])
+        ok &= np.searchsorted(device.gap_t_s, t[j2]) == g  # no gap inside
+    j1, j2 = j1[ok], j2[ok]
+    return t[j1], t[j2], rot.multiply(rot.conjugate(q[j1]), q[j2])
+
+
+def estimate_clock(
+    reference: AttitudeSeries, device: AttitudeSeries, q_body: FloatArray, settings: FastSettings = FastSettings(),
+    start: tuple[float, float] | None = None,
+) -> ClockFit:
+    """The device clock relative to the reference, from rotation increments.
+
+    ``q_ref(t1)* q_ref(t2) = B* (q_dev(t1')* q_dev(t2')) B`` whatever ``q_world`` is: rotation
+    increments over ``increment_s`` compare the two bodies' motion, immune to the device's
+    earth frame and to slow heading drift of its estimator, with far more timing information
+    than rates. ``(offset, drift)`` come from a robust least-squares fit starting at ``start``
+    (default: :func:`coarse_offset`); windows along the recording give the uncertainty.
+    """
+    peak = np.nan
+    if start is None:
+        offset0, peak = coarse_offset(reference, device, settings)
+        start = (offset0, 0.0)
+    t1, t2, delta = _increments(device, settings.increment_s)
+    stride = max(1, int(np.ceil(len(t1) / settings.max_increments)))
+    t1, t2, delta = t1[::stride], t2[::stride], delta[::stride]
+    if len(t1) < 10:
+        raise ImubenchError(f"fewer than 10 device rotation increments over {settings.increment_s} s", source=device.source)
+    b = np.asarray(q_body, float)
+    mapped = rot.multiply(rot.multiply(rot.conjugate(b), delta), b)  # in the reference body frame
+    mi = settings.max_interval_s
+
+    def residual(p, idx=slice(None), drift=None):
+        d = p[1] if drift is None else drift
+        q1 = _slerp_or_nan(reference, p[0] + (1.0 + d * 1e-6) * t1[idx], mi)
+        q2 = _slerp_or_nan(reference, p[0] + (1.0 + d * 1e-6) * t2[idx], mi)
+        known = np.isfinite(q1).all(1) & np.isfinite(q2).all(1)
+        q1[~known] = q2[~known] = (1.0, 0.0, 0.0, 0.0)  # identity: a zero residual where the reference is missing
+        ref_delta = rot.multiply(rot.conjugate(q1), q2)
+        r = rot.to_rotvec(rot.multiply(rot.conjugate(ref_delta), mapped[idx]))
+        r[~known] = 0.0
+        return r.ravel()
+
+    r0 = residual(np.array(start)).reshape(-1, 3)
+    used = np.linalg.norm(r0, axis=1) > 0
+    scale = max(float(np.median(np.linalg.norm(r0[used], axis=1))) if used.any() else 0.0, 1e-5)
+    fit = least_squares(residual, list(start), loss="soft_l1", f_scale=scale, x_scale=[1e-3, 10.0])
+    offset, drift = (float(v) for v in fit.x)
+    t_mid = offset + t1 * (1 + drift * 1e-6)
+    edges = np.linspace(t_mid[0], t_mid[-1], settings.n_windows + 1)
+    centres, offs = [], []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        idx = np.flatnonzero((t_mid >= lo) & (t_mid < hi))
+        if len(idx) < 10:
+            continue
+        w = least_squares(lambda o, idx=idx: residual(np.array([o[0], drift]), idx, drift), [offset], loss="soft_l1", f_scale=scale, x_scale=[1e-3])
+        centres.append(0.5 * (lo + hi))
+        offs.append(float(w.x[0]))  # the window's offset at t_dev = 0, drift held
+    centres, offs = np.array(centres), np.array(offs)
+    if len(offs) >= 4:
+        tc = centres - centres.mean()
+        slope, intercept = np.polyfit(tc, offs, 1)
+        resid = offs - (intercept + slope * tc)
+        s2 = float(resid @ resid) / (len(offs) - 2)
+        sigma_slope = np.sqrt(s2 / float(tc @ tc))
+        sigma_mean = np.sqrt(s2 / len(offs))
+    else:
+        sigma_slope, sigma_mean = np.inf, np.inf
+    drift_sigma = float(sigma_slope * 1e6)
+    identifiable = drift_sigma <= settings.drift_resolution_ppm
+    if not identifiable:  # hold the drift at zero: the recording cannot measure it
+        fit = least_squares(lambda o: residual(np.array([o[0], 0.0]), drift=0.0), [offset], loss="soft_l1", f_scale=scale, x_scale=[1e-3])
+        offset, drift = float(fit.x[0]), 0.0
+    t_dev_mid = float(np.mean(t1))
+    offset_sigma = float(np.sqrt(sigma_mean**2 + (t_dev_mid * sigma_slope) ** 2)) if identifiable else float(sigma_mean)
+    return ClockFit(offset, drift, offset_sigma, drift_sigma, bool(identifiable), peak, int(len(offs)))
+
+
+def _pairs(reference: AttitudeSeries, device: AttitudeSeries, clock: ClockFit, max_interval_s: float):
+    t_dev = (reference.t_s - clock.offset_s) / (1.0 + clock.drift_ppm * 1e-6)
+    res = slerp(device, t_dev, max_interval_s=max_interval_s)
+    if res.keep.sum() < 10:
+        raise ImubenchError("fewer than 10 reference samples overlap the synchronised device", source=device.source)
+    return reference.t_s[res.keep], rot.continuous(reference.q_wxyz[res.keep]), rot.continuous(res.series.q_wxyz)
+
+
+def _stack(q_ref: FloatArray, q_dev: FloatArray) -> FloatArray:
+    """Per pair the 4 x 8 block ``[Q_R(q_dev), -Q_L(q_ref)]`` (N, 4, 8)."""
+    w, x, y, z = q_dev.T
+    qr = np.stack([np.stack([w, -x, -y, -z], -1), np.stack([x, w, z, -y], -1), np.stack([y, -z, w, x], -1), np.stack([z, y, -x, w], -1)], 1)
+    w, x, y, z = q_ref.T
+    ql = np.stack([np.stack([w, -x, -y, -z], -1), np.stack([x, w, -z, y], -1), np.stack([y, z, w, -x], -1), np.stack([z, -y, x, w], -1)], 1)
+    return np.concatenate([qr, -ql], axis=2)
+
+
+def _solve(normal: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``A``, ``B`` from the least eigenvector of the 8 x 8 normal matrix; and its eigenvalues."""
+    vals, vecs = np.linalg.eigh(normal)
+    v = vecs[:, 0]
+    a, b_conj = v[:4], v[4:]
+    a, b = a / np.linalg.norm(a), rot.conjugate(b_conj / np.linalg.norm(b_conj))
+    return a, b, vals
+
+
+def closed_form_rotations(q_ref: FloatArray, q_dev: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``A, B`` with ``q_ref ~ A q_dev B`` from paired samples in time order, for any rotations; and the
+    normal matrix's eigenvalues. Both series are made sign-continuous first (``q`` and ``-q`` are the
+    same rotation, but the linear system needs one sign relation throughout)."""
+    q_ref, q_dev = rot.continuous(q_ref), rot.continuous(q_dev)
+    blocks = _stack(q_ref, q_dev)
+    a, b, vals = _solve(np.einsum("nij,nik->jk", blocks, blocks))
+    signs = np.sign(np.einsum("ij,ij->i", rot.multiply(rot.multiply(a, q_dev), b), q_ref))
+    if (signs < 0).any():  # a sign flip (across a gap) breaks the linear system: fix it and solve again
+        blocks = _stack(q_ref * np.where(signs < 0, -1.0, 1.0)[:, None], q_dev)
+        a, b, vals = _solve(np.einsum("nij,nik->jk", blocks, blocks))
+    return a, b, vals
+
+
+def _refine(q_ref: FloatArray, q_dev: FloatArray, a: FloatArray, b: FloatArray, fixed: str | None, iterations: int = 20):
+    """Robust Gauss-Newton (soft-L1 weights, Levenberg damping) on ``A <- A exp(da)``, ``B <- exp(db) B``.
+
+    With the error ``E = q_ref* A q_dev B``, ``exp(da)`` acts on ``E`` from the left in the frame
+    of ``q_ref* A`` and ``exp(db)`` from the right in the frame of ``B*``, so to first order
+    ``rotvec(E) + R(q_ref* A) da + R(B*) db``: the Jacobian is two rotation matrices per pair.
+    """
+    free = [i for i, name in ((0, "world"), (1, "body")) if fixed not in (name, "both")]
+    for _ in range(iterations):
+        e = rot.multiply(rot.conjugate(q_ref), rot.multiply(rot.multiply(a, q_dev), b))
+        r = rot.to_rotvec(e)
+        norm = np.linalg.norm(r, axis=1)
+        scale = max(float(np.median(norm)), 1e-6)
+        w = 1.0 / np.sqrt(1.0 + (norm / scale) ** 2)  # soft-L1
+        blocks = [rot.to_matrix(rot.multiply(rot.conjugate(q_ref), a)), np.broadcast_to(rot.to_matrix(rot.conjugate(b)), (len(r), 3, 3))]
+        J = np.concatenate([blocks[i] for i in free], axis=2)  # (N, 3, 3 * len(free))
+        H = np.einsum("n,nij,nik->jk", w, J, J)
+        g = np.einsum("n,nij,ni->j", w, J, r)
+        step = -np.linalg.solve(H + 1e-9 * np.trace(H) * np.eye(len(g)), g)
+        for k, i in enumerate(free):
+            d = step[3 * k : 3 * k + 3]
+            if i == 0:
+                a = rot.multiply(a, rot.from_rotvec(d))
+            else:
+                b = rot.multiply(rot.from_rotvec(d), b)
+        if np.abs(step).max() < 1e-10:
+            break
+    return a, b
+
+
+def rotation_axis_spread(reference: AttitudeSeries) -> tuple[float, FloatArray]:
+    """How far the reference's rotation axes spread (sqrt of the second over the first eigenvalue of
+    sum w w^T, body frame) and the dominant axis. Near 0: a rotation about one axis."""
+    w = rot.angular_rate(reference.t_s, reference.q_wxyz)
+    w = w[np.isfinite(w).all(axis=1)]
+    vals, vecs = np.linalg.eigh(w.T @ w)
+    return float(np.sqrt(max(vals[1], 0.0) / max(vals[2], 1e-300))), vecs[:, 2]
+
+
+def align_fast(
+    reference: AttitudeSeries,
+    device: AttitudeSeries,
+    settings: FastSettings = FastSettings(),
+    *,
+    q_body: FloatArray | None = None,
+    q_world: FloatArray | None = None,
+) -> Alignment:
+    """Clock, ``q_world`` and ``q_body`` of ``device`` (``q_devearth_dev``) against ``reference``
+    (``q_refworld_refbody``). A known ``q_body`` or ``q_world`` (from another trial of the same rig)
+    is held; the other is estimated."""
+    start = time.perf_counter()
+    fixed = "both" if (q_body is not None and q_world is not None) else "body" if q_body is not None else "world" if q_world is not None else None
+    spread, axis = rotation_axis_spread(reference)
+    single_axis = spread < settings.single_axis_spread
+
+    def rotations(clock):
+        t, q_ref, q_dev = _pairs(reference, device, clock, settings.max_interval_s)
+        if fixed is None:
+            a, b, _ = closed_form_rotations(q_ref, q_dev)
+        elif fixed == "body":
+            b = np.asarray(q_body, float)
+            a = _average(rot.multiply(q_ref, rot.conjugate(rot.multiply(q_dev, b))))
+        elif fixed == "world":
+            a = np.asarray(q_world, float)
+            b = _average(rot.multiply(rot.conjugate(rot.multiply(a, q_dev)), q_ref))
+        else:
+            a, b = np.asarray(q_world, float), np.asarray(q_body, float)
+        if fixed != "both":
+            a, b = _refine(q_ref, q_dev, a, b, fixed)
+        return t, q_ref, q_dev, a, b
+
+    # pass 1: gross offset from rate magnitudes, rotations; pass 2: the clock from rotation increments through q_body
+    offset0, peak = coarse_offset(reference, device, settings)
+    _, _, _, _, b = rotations(ClockFit(offset0, 0.0, np.nan, np.nan, False, peak, 0))
+    clock = estimate_clock(reference, device, b, settings, start=(offset0, 0.0))
+    t, q_ref, q_dev, a, b = rotations(clock)
+    sig_world, sig_body = _bootstrap(t, q_ref, q_dev, a, b, settings) if fixed is None else (np.nan, np.nan)
+    flags = []
+    if single_axis and fixed is None:
+        flags.append("single_axis: the rotation about the motion's axis is split arbitrarily between q_world and q_body")
+        sig_world = sig_body = np.nan
+    if not clock.drift_identifiable:
+        flags.append(f"drift_not_identifiable: its uncertainty {clock.drift_sigma_ppm:.1f} ppm exceeds {settings.drift_resolution_ppm} ppm; held at 0")
+    residual = np.degrees(rot.angle_between(q_ref, rot.multiply(rot.multiply(a, q_dev), b)))
+    return Alignment(
+        a if a[0] >= 0 else -a,
+        b if b[0] >= 0 else -b,
+        clock.offset_s,
+        clock.drift_ppm,
+        "fast",
+        uncertainty={
+            "offset_s": clock.offset_sigma_s,
+            "drift_ppm": clock.drift_sigma_ppm,
+            "world_deg": float(sig_world),
+            "body_deg": float(sig_body),
+        },
+        diagnostics={
+            "observable": not (single_axis and fixed is None),
+            "axis_spread": spread,
+            "motion_axis_refbody": axis.tolist(),
+            "drift_identifiable": clock.drift_identifiable,
+            "peak_correlation": peak,
+            "clock_windows": clock.n_windows,
+            "n_pairs": int(len(t)),
+            "residual_rms_deg": float(np.sqrt(np.mean(residual**2))),
+            "held": fixed or "",
+        },
+        flags=tuple(flags),
+        runtime_s=time.perf_counter() - start,
+    )
+
+
+def _average(q: FloatArray) -> FloatArray:
+    """The rotation closest to all of ``q`` (sign-invariant): the top eigenvector of sum q q^T."""
+    vals, vecs = np.linalg.eigh(q.T @ q)
+    return vecs[:, 3]
+
+
+def _bootstrap(t, q_ref, q_dev, a, b, settings: FastSettings) -> tuple[float, float]:
+    """RMS deviation (deg) of the closed-form rotations over bootstrap resamples of windows."""
+    signs = np.where(np.einsum("ij,ij->i", rot.multiply(rot.multiply(a, q_dev), b), q_ref) < 0, -1.0, 1.0)
+    blocks = _stack(q_ref * signs[:, None], q_dev)
+    edges = np.linspace(t[0], t[-1], settings.n_windows + 1)
+    win = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, settings.n_windows - 1)
+    normals = np.stack([np.einsum("nij,nik->jk", blocks[win == k], blocks[win == k]) for k in range(settings.n_windows)])
+    rng = np.random.default_rng(settings.seed)
+    dw, db = [], []
+    for _ in range(settings.n_bootstrap):
+        pick = rng.integers(0, settings.n_windows, settings.n_windows)
+        aa, bb, _ = _solve(normals[pick].sum(axis=0))
+        dw.append(rot.angle_between(aa, a))
+        db.append(rot.angle_between(bb, b))
+    return float(np.degrees(np.sqrt(np.mean(np.square(dw))))), float(np.degrees(np.sqrt(np.mean(np.square(db)))))

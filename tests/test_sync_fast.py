@@ -1,0 +1,118 @@
+"""The fast synchronisation and alignment method: round trips against injected truth."""
+
+import json
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from imubench.cli.main import main
+from imubench.core import rotations as rot
+from imubench.loading import markers_to_attitude
+from imubench.sim import load_trial, parse_overrides, simulate
+from imubench.sim.devices import Clock, ideal_device, poll_times
+from imubench.sync import Alignment
+from imubench.sync.fast import align_fast, closed_form_rotations
+
+
+@pytest.fixture(scope="module")
+def trial_b():
+    sim = simulate(load_trial("B", parse_overrides(["vicon.occlusion_rate_hz=0.1", "vicon.occlusion_mean_s=0.3"])), 4)
+    return sim, markers_to_attitude(sim.vicon, method="three")
+
+
+def random_frames(rng):
+    return rot.from_rotation(Rotation.random(random_state=rng)), rot.from_rotation(Rotation.random(random_state=rng))
+
+
+def regular_times(clock, duration, rate=200.0):
+    t_dev = np.arange(np.ceil(clock.offset_s * rate), np.floor((clock.offset_s + clock.rate * duration) * rate)) / rate
+    t = clock.true_time(t_dev)
+    return t[(t >= 0) & (t <= duration)]
+
+
+def deg(a, b):
+    return float(np.degrees(rot.angle_between(a, b)))
+
+
+def test_closed_form_recovers_any_pair_of_rotations_exactly(rng):
+    t = np.linspace(0, 20, 2000)
+    q_dev = rot.from_rotvec(np.column_stack([2 * np.sin(0.7 * t), 1.5 * np.cos(0.3 * t + 1), t]))  # a tumbling trajectory
+    q_dev = q_dev * rng.choice([-1.0, 1.0], (len(t), 1))
+    a, b = random_frames(rng)
+    q_ref = rot.multiply(rot.multiply(a, q_dev), b) * rng.choice([-1.0, 1.0], (len(t), 1))  # random signs on both
+    a_hat, b_hat, _ = closed_form_rotations(q_ref, q_dev)
+    assert deg(a_hat, a) < 1e-6 and deg(b_hat, b) < 1e-6
+
+
+@pytest.mark.parametrize("timing", ["regular", "ic3"])
+def test_fast_method_recovers_rotations_offset_and_drift(trial_b, timing, rng):
+    sim, ref = trial_b
+    q_world, q_body = random_frames(rng)
+    clock = Clock(1.37, -83.0, 0.0002 if timing == "regular" else 0.001)
+    t = regular_times(clock, sim.trial.duration_s) if timing == "regular" else poll_times(sim.trial.config["ic3"], sim.trial.duration_s, clock.rate, rng)
+    dev = ideal_device(sim.truth, t, q_world, q_body, clock, np.radians(0.5), rng)
+    al = align_fast(ref, dev)
+    offset, drift = clock.to_reference()
+    assert len(ref.gap_t_s) > 0  # the reference has gaps
+    assert deg(al.q_world, q_world) < 0.1 and deg(al.q_body, q_body) < 0.1
+    assert abs(al.offset_s - offset) < (0.5e-3 if timing == "regular" else 1e-3)
+    assert al.diagnostics["drift_identifiable"] and abs(al.drift_ppm - drift) < (6.0 if timing == "regular" else 25.0)
+    assert al.diagnostics["observable"] and not al.flags
+    assert 0 < al.uncertainty["world_deg"] < 0.2 and 0 < al.uncertainty["offset_s"] < 2e-3
+
+
+def test_single_axis_motion_is_flagged_and_a_held_body_rotation_resolves_it(rng):
+    sim = simulate(load_trial("C"), 2)
+    ref = markers_to_attitude(sim.vicon)
+    q_world, q_body = random_frames(rng)
+    clock = Clock(-0.8, 40.0, 0.0002)
+    dev = ideal_device(sim.truth, regular_times(clock, sim.trial.duration_s), q_world, q_body, clock, np.radians(0.2), rng)
+    free = align_fast(ref, dev)
+    assert not free.diagnostics["observable"] and any(f.startswith("single_axis") for f in free.flags)
+    # the aligned attitude is unaffected by the arbitrary split
+    aligned = free.apply(dev, ref)
+    truth_aligned = Alignment(q_world, q_body, *clock.to_reference(), "truth").apply(dev, ref)
+    diff = np.degrees(rot.angle_between(aligned.q_wxyz, truth_aligned.q_wxyz))
+    assert np.sqrt(np.mean(diff**2)) < 0.1 and diff.max() < 0.5  # vs tens of degrees for a wrong split
+    held = align_fast(ref, dev, q_body=q_body)
+    assert held.diagnostics["observable"] and deg(held.q_world, q_world) < 0.05
+
+
+def test_drift_of_a_short_recording_is_not_reported(trial_b, rng):
+    sim, ref = trial_b
+    q_world, q_body = random_frames(rng)
+    clock = Clock(0.4, 60.0, 0.001)
+    t = poll_times(sim.trial.config["ic3"], sim.trial.duration_s, clock.rate, rng)
+    t = t[t < 12.0]  # twelve seconds of a noisy 40 Hz device
+    dev = ideal_device(sim.truth, t, q_world, q_body, clock, np.radians(1.5), rng)
+    al = align_fast(ref, dev)
+    assert not al.diagnostics["drift_identifiable"] and al.drift_ppm == 0.0
+    assert any(f.startswith("drift_not_identifiable") for f in al.flags)
+    assert al.uncertainty["drift_ppm"] > 10.0
+
+
+def test_alignment_survives_json(rng):
+    a, b = random_frames(rng)
+    al = Alignment(a, b, 1.25, -12.5, "fast", uncertainty={"offset_s": 1e-4}, diagnostics={"observable": False}, flags=("x",))
+    back = Alignment.from_dict(json.loads(json.dumps(al.as_dict())))
+    assert deg(back.q_world, a) < 1e-12 and back.offset_s == 1.25 and back.drift_ppm == -12.5 and back.flags == ("x",)
+
+
+def test_score_dir_fast_reports_clock_uncertainty_and_truth_error(tmp_path):
+    out = tmp_path / "B"
+    assert main(["-q", "simulate", "B", "--out", str(out), "--seed", "6"]) == 0
+    assert main(["-q", "score", str(out), "--filter", "wb3", "--method", "fast", "--json", str(tmp_path / "s.json")]) == 0
+    dev = json.loads((tmp_path / "s.json").read_text())["devices"]["wb3"]
+    al = dev["alignment"]
+    assert al["method"] == "fast" and set(al["clock"]) == {"offset_s", "drift_ppm"} and al["runtime_s"] > 0
+    assert {"offset_s", "drift_ppm", "world_deg", "body_deg"} <= set(al["uncertainty"]) and isinstance(al["observable"], bool)
+    te = dev["truth_error"]
+    assert abs(te["offset_ms"]) < 20 and te["world_deg"] < 10 and "true_errors" in dev
+    # reuse its rotations on another trial of the same rig: only the clock is estimated
+    other = tmp_path / "C"
+    assert main(["-q", "simulate", "C", "--out", str(other), "--seed", "6"]) == 0
+    assert main(["-q", "score", str(other), "--filter", "wb3", "--method", "fast", "--alignment", str(tmp_path / "s.json"),
+                 "--json", str(tmp_path / "c.json")]) == 0
+    reused = json.loads((tmp_path / "c.json").read_text())["devices"]["wb3"]["alignment"]
+    assert reused["q_body_wxyz"] == pytest.approx(al["q_body_wxyz"]) and reused["diagnostics"]["held"] == "both"
