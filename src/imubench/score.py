@@ -31,9 +31,10 @@ SCHEMA_VERSION = 1
 DEFAULT_MAX_INTERVAL_S = 0.5
 
 #: What ``imubench score --method`` offers: "none": already synchronised and aligned; "truth": a
-#: synthetic recording's true alignment; "fast": :func:`imubench.sync.fast.align_fast`.
+#: synthetic recording's true alignment; "fast": :func:`imubench.sync.fast.align_fast`;
+#: "ga-dtw": the paper's :func:`imubench.sync.ga_dtw.align_ga_dtw`.
 #: :func:`score` takes alignments from any method.
-ALIGN_METHODS = ("none", "truth", "fast")
+ALIGN_METHODS = ("none", "truth", "fast", "ga-dtw")
 
 MaskSpec = str | Sequence[tuple[float, float]] | None
 

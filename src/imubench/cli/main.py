@@ -109,7 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
         required=True,
         choices=ALIGN_METHODS,
         help="none: the files are already synchronised and aligned; truth: a simulated DIR's true alignment; "
-        "fast: estimate clock and frames (docs/sync.md)",
+        "fast: estimate clock and frames (docs/sync.md); ga-dtw: the paper's GA+DTW (about a minute per 100 s)",
     )
     p.add_argument(
         "--alignment",
@@ -247,6 +247,10 @@ def _run_score(args: argparse.Namespace) -> None:
         alignments = _fast_alignments(ref.series, devices, args.alignment, args.hold)
     elif args.alignment is not None:
         raise ImubenchError("--alignment needs --method fast (the clock of this recording is its own)")
+    elif args.method == "ga-dtw":
+        from imubench.sync.ga_dtw import align_ga_dtw
+
+        alignments = {name: align_ga_dtw(ref.series, series).alignment for name, series in devices.items()}
     result = score(
         ref.series, devices, align=args.method, alignments=alignments, true_alignments=true_alignments,
         mask=args.mask, max_interval_s=args.max_interval, attribution=attribution,

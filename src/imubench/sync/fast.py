@@ -229,7 +229,7 @@ def estimate_clock(
 
     r0 = residual(np.array(start)).reshape(-1, 3)
     used = np.linalg.norm(r0, axis=1) > 0
-    scale = max(float(np.median(np.linalg.norm(r0[used], axis=1))) if used.any() else 0.0, 1e-5)
+    scale = 3.0 * max(float(np.median(np.linalg.norm(r0[used], axis=1))) if used.any() else 0.0, 1e-5)  # robust to outliers only
     fit = least_squares(residual, list(start), loss="soft_l1", f_scale=scale, x_scale=[1e-3, 10.0])
     offset, drift = (float(v) for v in fit.x)
     t_mid = offset + t1 * (1 + drift * 1e-6)

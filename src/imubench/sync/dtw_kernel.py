@@ -1,0 +1,139 @@
+"""Dynamic Time Warping of quaternion series in a Sakoe-Chiba band, compiled with numba.
+
+Local distance (the paper's eq. 16-18 made sign-correct): for unit quaternions
+``d(p, q)^2 = min(|p - q|^2, |p + q|^2) = 2 - 2 |p . q|``; ``q`` and ``-q`` are the same
+rotation. Step pattern symmetric2: ``(i-1, j)`` and ``(i, j-1)`` add ``d^2`` of the new cell,
+``(i-1, j-1)`` adds it twice, so every path's weights sum to ``n + m`` and
+``sqrt(D / (n + m))`` is the RMS quaternion distance along the warp: the paper's fitness
+(eq. 18). Window: Sakoe-Chiba, cells with ``|i - j| <= band``.
+
+``batch_cost`` / ``batch_fitness`` evaluate many candidate rotation pairs ``(A, B)`` against
+the fixed reference at once (the device rotated as ``A q_dev B`` inside the loop, 16
+candidates per innermost loop, blocks in parallel, distance only); ``band_path`` returns the
+warp path of one pair.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(cache=True, inline="always")
+def _qmul(a0, a1, a2, a3, b0, b1, b2, b3):
+    return (
+        a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
+        a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+        a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
+        a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0,
+    )
+
+
+BLOCK = 16  # candidates evaluated together: the innermost loop runs over them (SIMD)
+
+
+@njit(cache=True, parallel=True, fastmath=True)
+def batch_cost(ref, dev, A, B, band, diag_weight):
+    """Banded DTW cost ``D(n-1, m-1)`` of ``A[k] dev B[k]`` against ``ref`` for every candidate k.
+
+    ``diag_weight`` 2 is the symmetric2 step pattern (a path's weights sum to n + m, so
+    ``D / (n + m)`` is the mean ``d^2`` along it); 1 is symmetric1, as dtaidistance computes it.
+    Candidates run ``BLOCK`` at a time with the rotation fused in, blocks in parallel.
+    """
+    n_cand = A.shape[0]
+    n, m = ref.shape[0], dev.shape[0]
+    width = 2 * band + 1
+    n_blocks = (n_cand + BLOCK - 1) // BLOCK
+    out = np.empty(n_cand)
+    start_w = 1.0 if diag_weight == 1.0 else 2.0
+    for blk in prange(n_blocks):
+        c0 = blk * BLOCK
+        nc = min(BLOCK, n_cand - c0)
+        rotated = np.zeros((m, 4, BLOCK))
+        for c in range(nc):
+            a0, a1, a2, a3 = A[c0 + c, 0], A[c0 + c, 1], A[c0 + c, 2], A[c0 + c, 3]
+            b0, b1, b2, b3 = B[c0 + c, 0], B[c0 + c, 1], B[c0 + c, 2], B[c0 + c, 3]
+            for j in range(m):
+                t0, t1, t2, t3 = _qmul(a0, a1, a2, a3, dev[j, 0], dev[j, 1], dev[j, 2], dev[j, 3])
+                r = _qmul(t0, t1, t2, t3, b0, b1, b2, b3)
+                rotated[j, 0, c], rotated[j, 1, c], rotated[j, 2, c], rotated[j, 3, c] = r
+        prev = np.full((width + 2, BLOCK), np.inf)  # columns 0 and width + 1 are sentinels
+        cur = np.full((width + 2, BLOCK), np.inf)
+        for c in range(BLOCK):
+            prev[band + 1, c] = 0.0  # a virtual predecessor of (0, 0): its diagonal step starts the path
+        for i in range(n):
+            r0, r1, r2, r3 = ref[i, 0], ref[i, 1], ref[i, 2], ref[i, 3]
+            for k in range(width + 2):
+                for c in range(BLOCK):
+                    cur[k, c] = np.inf
+            lo = max(0, i - band)
+            hi = min(m - 1, i + band)
+            for j in range(lo, hi + 1):
+                k = j - i + band + 1
+                for c in range(BLOCK):
+                    dot = r0 * rotated[j, 0, c] + r1 * rotated[j, 1, c] + r2 * rotated[j, 2, c] + r3 * rotated[j, 3, c]
+                    cost = 2.0 - 2.0 * abs(dot)
+                    up = prev[k + 1, c] + cost
+                    left = cur[k - 1, c] + cost
+                    diag = prev[k, c] + (start_w if (i == 0 and j == 0) else diag_weight) * cost
+                    best = up if up < left else left
+                    cur[k, c] = diag if diag < best else best
+            prev, cur = cur, prev
+        k_end = (m - 1) - (n - 1) + band + 1
+        for c in range(nc):
+            out[c0 + c] = prev[k_end, c] if 1 <= k_end <= width else np.inf
+    return out
+
+
+def batch_fitness(ref, dev, A, B, band):
+    """The paper's fitness (eq. 18, sign-correct) of each candidate: ``sqrt(D / (n + m))`` (symmetric2)."""
+    return np.sqrt(batch_cost(ref, dev, A, B, band, 2.0) / (len(ref) + len(dev)))
+
+
+@njit(cache=True)
+def band_path(ref, dev, band):
+    """The banded DTW warp path (symmetric2): index pairs (L, 2) from (0, 0) to (n-1, m-1), and ``D``."""
+    n, m = ref.shape[0], dev.shape[0]
+    width = 2 * band + 1
+    acc = np.full((n, width), np.inf)
+    for i in range(n):
+        for j in range(max(0, i - band), min(m - 1, i + band) + 1):
+            k = j - i + band
+            c = 2.0 - 2.0 * abs(ref[i, 0] * dev[j, 0] + ref[i, 1] * dev[j, 1] + ref[i, 2] * dev[j, 2] + ref[i, 3] * dev[j, 3])
+            if i == 0 and j == 0:
+                acc[i, k] = 2.0 * c
+                continue
+            best = np.inf
+            if i > 0 and k + 1 < width:
+                best = min(best, acc[i - 1, k + 1] + c)
+            if k > 0:
+                best = min(best, acc[i, k - 1] + c)
+            if i > 0:
+                best = min(best, acc[i - 1, k] + 2.0 * c)
+            acc[i, k] = best
+    path = np.empty((n + m, 2), np.int64)
+    i, j = n - 1, m - 1
+    length = 0
+    while True:
+        path[length, 0], path[length, 1] = i, j
+        length += 1
+        if i == 0 and j == 0:
+            break
+        k = j - i + band
+        c = 2.0 - 2.0 * abs(ref[i, 0] * dev[j, 0] + ref[i, 1] * dev[j, 1] + ref[i, 2] * dev[j, 2] + ref[i, 3] * dev[j, 3])
+        best, step = np.inf, 0
+        if i > 0 and j > 0 and acc[i - 1, k] + 2.0 * c < best:
+            best, step = acc[i - 1, k] + 2.0 * c, 3
+        if i > 0 and k + 1 < width and acc[i - 1, k + 1] + c < best:
+            best, step = acc[i - 1, k + 1] + c, 1
+        if j > 0 and k > 0 and acc[i, k - 1] + c < best:
+            best, step = acc[i, k - 1] + c, 2
+        if step == 0:
+            break
+        if step != 2:
+            i -= 1
+        if step != 1:
+            j -= 1
+    return path[:length][::-1].copy(), acc[n - 1, (m - 1) - (n - 1) + band]

@@ -1,0 +1,153 @@
+"""The paper's method (sections 3.2-3.4): a genetic algorithm over pairs of unit quaternions whose
+fitness is the Dynamic-Time-Warped distance between the Vicon attitude and the rotated device
+attitude.
+
+* Gross offset first: the device is shifted by the rate-magnitude cross-correlation of
+  :func:`imubench.sync.fast.coarse_offset` (the paper's GA has no clock), resampled by SLERP
+  onto the reference's timestamps, and the samples both know are kept.
+* Fitness (eq. 18, sign-correct): ``sqrt(D / (n + m))`` of the banded DTW of ``q_ref`` and
+  ``A q_dev B`` with ``d^2 = 2 - 2 |p . q|`` and the symmetric2 step pattern
+  (:mod:`imubench.sync.dtw_kernel`): the RMS quaternion distance along the warp. The
+  Sakoe-Chiba band (``band_s``) only has to hold the leftover warp after the gross offset;
+  the winner's path is checked against the band edge.
+* GA: ``population`` pairs drawn uniformly on SO(3); each generation the better half is kept
+  and the other half bred: two parents from the better half, each gene (``A``, ``B``) a SLERP
+  blend of the parents' with a uniform random weight (crossover), then, with probability
+  ``mutation_probability``, turned by a random rotation whose RMS angle decays geometrically
+  from ``mutation_start_deg`` to ``mutation_end_deg`` over the generations (the paper names no
+  mutation: this one is imubench's). 500 x 200 as in the paper: 50,500 fitness evaluations.
+* Output: the best pair, and the clock implied by the winner's warp path (a straight line
+  fitted to the matched times, weighted by the squared angular rate: at rest every warp
+  costs the same), with the path itself for figures.
+
+DTW can warp away a device's genuine lag and glitches, so the GA+DTW score under-reports
+errors (docs/sync.md measures by how much).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
+from imubench.core.resample import slerp
+from imubench.core.series import AttitudeSeries
+from imubench.sync.alignment import Alignment
+from imubench.sync.fast import FastSettings, coarse_offset, rotation_axis_spread
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class GaDtwSettings:
+    """Settings of GA+DTW (the paper's population and generations by default)."""
+
+    population: int = 500
+    generations: int = 200
+    band_s: float = 0.5
+    mutation_probability: float = 0.5
+    mutation_start_deg: float = 10.0
+    mutation_end_deg: float = 0.05
+    max_interval_s: float = 0.25
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class GaDtwResult:
+    """The alignment, the winner's warp path (reference and device times, seconds) and the GA's history."""
+
+    alignment: Alignment
+    path_t_ref_s: FloatArray
+    path_t_dev_s: FloatArray
+    best_fitness: FloatArray
+
+
+def _blend(p: FloatArray, q: FloatArray, u: FloatArray) -> FloatArray:
+    """Row-wise SLERP from ``p`` to ``q`` by ``u`` (the shorter way)."""
+    q = np.where((np.einsum("ij,ij->i", p, q) < 0)[:, None], -q, q)
+    rel = rot.multiply(rot.conjugate(p), q)
+    return rot.multiply(p, rot.from_rotvec(rot.to_rotvec(rel) * u[:, None]))
+
+
+def _random_rotations(n: int, rng: np.random.Generator) -> FloatArray:
+    return Rotation.random(n, random_state=rng).as_quat(scalar_first=True)
+
+
+def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: GaDtwSettings = GaDtwSettings()) -> GaDtwResult:
+    """GA+DTW alignment of ``device`` (``q_devearth_dev``) against ``reference`` (``q_refworld_refbody``)."""
+    from imubench.sync.dtw_kernel import band_path, batch_fitness
+
+    start = time.perf_counter()
+    offset0, peak = coarse_offset(reference, device, FastSettings(max_interval_s=settings.max_interval_s))
+    res = slerp(device, reference.t_s - offset0, max_interval_s=settings.max_interval_s)
+    if res.keep.sum() < 100:
+        raise ImubenchError("fewer than 100 reference samples overlap the device after the gross offset", source=device.source)
+    t_ref = reference.t_s[res.keep]
+    ref = np.ascontiguousarray(reference.q_wxyz[res.keep])
+    dev = np.ascontiguousarray(res.series.q_wxyz)
+    rate = 1.0 / float(np.median(np.diff(t_ref)))
+    band = max(1, int(round(settings.band_s * rate)))
+    rng = np.random.default_rng(settings.seed)
+    P, half = settings.population, settings.population // 2
+    A, B = _random_rotations(P, rng), _random_rotations(P, rng)
+    fit = batch_fitness(ref, dev, A, B, band)
+    history = []
+    decay = (settings.mutation_end_deg / settings.mutation_start_deg) ** (1.0 / max(1, settings.generations - 1))
+    for g in range(settings.generations):
+        order = np.argsort(fit)
+        A, B, fit = A[order], B[order], fit[order]
+        history.append(fit[0])
+        n_new = P - half
+        p1, p2 = rng.integers(0, half, n_new), rng.integers(0, half, n_new)
+        A_new = _blend(A[p1], A[p2], rng.uniform(size=n_new))
+        B_new = _blend(B[p1], B[p2], rng.uniform(size=n_new))
+        sigma = np.radians(settings.mutation_start_deg * decay**g) / np.sqrt(3.0)
+        for gene in (A_new, B_new):
+            mutate = rng.uniform(size=n_new) < settings.mutation_probability
+            gene[mutate] = rot.multiply(gene[mutate], rot.from_rotvec(rng.normal(0.0, sigma, (mutate.sum(), 3))))
+        A[half:], B[half:] = A_new, B_new
+        fit[half:] = batch_fitness(ref, dev, np.ascontiguousarray(A[half:]), np.ascontiguousarray(B[half:]), band)
+    best = int(np.argmin(fit))
+    a, b = A[best], B[best]
+    history.append(fit[best])
+    path, _ = band_path(ref, np.ascontiguousarray(rot.multiply(rot.multiply(a, dev), b)), band)
+    t_path_ref = t_ref[path[:, 0]]
+    t_path_dev = t_ref[path[:, 1]] - offset0  # the device time of the matched device sample
+    # the clock the warp implies: a line through the matched times, weighted by the squared rate
+    # (where the L-frame rests, every warp costs the same and the path wanders in the band)
+    w_rate = np.linalg.norm(rot.angular_rate(t_ref, ref), axis=1)[path[:, 0]]
+    slope, intercept = np.polyfit(t_path_dev, t_path_ref, 1, w=w_rate)  # polyfit squares the weights
+    edge = np.abs(path[:, 0] - path[:, 1]) >= band
+    spread, axis = rotation_axis_spread(reference)
+    flags = []
+    if edge.any():
+        flags.append(f"band_edge: {edge.mean():.1%} of the warp path lies on the band edge (+-{settings.band_s} s): widen band_s")
+    if spread < FastSettings().single_axis_spread:
+        flags.append("single_axis: the rotation about the motion's axis is split arbitrarily between q_world and q_body")
+    n_eval = P + settings.generations * (P - half)
+    alignment = Alignment(
+        a if a[0] >= 0 else -a,
+        b if b[0] >= 0 else -b,
+        float(intercept),
+        float((slope - 1.0) * 1e6),
+        "ga-dtw",
+        uncertainty={"offset_s": np.nan, "drift_ppm": np.nan, "world_deg": np.nan, "body_deg": np.nan},
+        diagnostics={
+            "observable": spread >= FastSettings().single_axis_spread,
+            "fitness": float(fit[best]),
+            "evaluations": n_eval,
+            "band_samples": band,
+            "band_edge_fraction": float(edge.mean()),
+            "gross_offset_s": float(offset0),
+            "peak_correlation": peak,
+            "n_samples": int(len(ref)),
+        },
+        flags=tuple(flags),
+        runtime_s=time.perf_counter() - start,
+    )
+    return GaDtwResult(alignment, t_path_ref, t_path_dev, np.array(history))

@@ -1,0 +1,73 @@
+"""GA+DTW: the DTW kernel against dtaidistance, the warp path, and a small GA round trip."""
+
+import numpy as np
+import pytest
+from dtaidistance import dtw_ndim
+from scipy.spatial.transform import Rotation
+
+from imubench.core import rotations as rot
+from imubench.loading import markers_to_attitude
+from imubench.sim import load_trial, simulate
+from imubench.sim.devices import Clock, ideal_device, poll_times
+from imubench.sync.dtw_kernel import band_path, batch_cost, batch_fitness
+from imubench.sync.ga_dtw import GaDtwSettings, align_ga_dtw
+
+IDENTITY = np.array([[1.0, 0.0, 0.0, 0.0]])
+
+
+def smooth_pair(rng, n=400, lag_s=0.04):
+    t = np.arange(n) / 100
+    def traj(tt):
+        return rot.from_rotvec(np.column_stack([0.3 * np.sin(3 * tt), 0.2 * np.cos(2 * tt), 0.1 * tt]))
+    return traj(t), rot.multiply(traj(t - lag_s), rot.from_rotvec(rng.normal(0, 0.01, (n, 3))))
+
+
+@pytest.mark.parametrize("band", [3, 10, 50])
+def test_kernel_equals_dtaidistance(rng, band):
+    a, b = smooth_pair(rng)
+    assert (np.einsum("ij,ij->i", a, b) > 0).all()  # same hemisphere: |p - q| is the sign-correct distance here
+    ours = batch_cost(a, b, IDENTITY, IDENTITY, band, 1.0)[0]  # symmetric1, as dtaidistance
+    theirs = dtw_ndim.distance(a, b, window=band + 1, use_c=True) ** 2  # its window excludes |i - j| = window
+    assert ours == pytest.approx(theirs, rel=1e-12)
+
+
+def test_sign_flips_do_not_change_the_distance(rng):
+    a, b = smooth_pair(rng)
+    flipped = b * rng.choice([-1.0, 1.0], (len(b), 1))
+    np.testing.assert_allclose(batch_cost(a, flipped, IDENTITY, IDENTITY, 10, 2.0), batch_cost(a, b, IDENTITY, IDENTITY, 10, 2.0), rtol=1e-12)
+
+
+def test_batch_rotation_and_path_agree(rng):
+    a, b = smooth_pair(rng)
+    A = Rotation.random(37, random_state=rng).as_quat(scalar_first=True)  # not a multiple of the block size
+    B = Rotation.random(37, random_state=rng).as_quat(scalar_first=True)
+    costs = batch_cost(a, b, A, B, 8, 2.0)
+    for k in (0, 17, 36):
+        rotated = rot.multiply(rot.multiply(A[k], b), B[k])
+        path, total = band_path(a, rotated, 8)
+        assert total == pytest.approx(costs[k], rel=1e-9)
+        steps = np.diff(path, axis=0)
+        assert (path[0] == 0).all() and (path[-1] == len(a) - 1).all() and ((steps >= 0) & (steps <= 1)).all()
+        assert (np.abs(path[:, 0] - path[:, 1]) <= 8).all()
+        diag = (steps.sum(axis=1) == 2)
+        d2 = 2 - 2 * np.abs(np.einsum("ij,ij->i", a[path[:, 0]], rotated[path[:, 1]]))
+        assert (d2[1:] * np.where(diag, 2.0, 1.0)).sum() + 2 * d2[0] == pytest.approx(total, rel=1e-9)
+    assert batch_fitness(a, b, A[:1], B[:1], 8)[0] == pytest.approx(np.sqrt(costs[0] / (2 * len(a))))
+
+
+def test_ga_dtw_recovers_the_rotations_of_a_free_rotation(rng):
+    sim = simulate(load_trial("B"), 1)
+    ref = markers_to_attitude(sim.vicon)
+    ref = ref.subset((ref.t_s > 3) & (ref.t_s < 23))  # 20 s keep the test quick
+    q_world = rot.from_rotation(Rotation.random(random_state=rng))
+    q_body = rot.from_rotation(Rotation.random(random_state=rng))
+    clock = Clock(0.9, 50.0, 0.001)
+    t = poll_times(sim.trial.config["ic3"], sim.trial.duration_s, clock.rate, rng)
+    dev = ideal_device(sim.truth, t, q_world, q_body, clock, np.radians(0.3), rng)
+    result = align_ga_dtw(ref, dev, GaDtwSettings(population=300, generations=120))
+    al = result.alignment
+    assert np.degrees(rot.angle_between(al.q_world, q_world)) < 0.5 and np.degrees(rot.angle_between(al.q_body, q_body)) < 0.5
+    assert abs(al.offset_s - clock.to_reference()[0]) < 0.02  # the warp-implied clock: coarse
+    assert al.diagnostics["evaluations"] == 300 + 120 * 150 and al.method == "ga-dtw"
+    assert (np.diff(result.best_fitness) <= 1e-15).all()  # elitism: the best never gets worse
+    assert len(result.path_t_ref_s) == len(result.path_t_dev_s) > len(ref) * 0.9
