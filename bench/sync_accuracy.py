@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -69,16 +70,23 @@ def main() -> None:
                 "runtime_s": runtime,
                 "gaps": len(ref.gap_t_s),
             })
-    print(f"# Fast method on trial {args.trial}: {args.seeds} seeds, device noise {args.noise_deg} deg RMS, Vicon gaps\n")
-    print("| device timing | world deg p95 | body deg p95 | offset ms p95 | drift ppm p95 (identified) | drift identified | runtime s max | median |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    lines = [f"# Fast method on trial {args.trial}: {args.seeds} seeds, device noise {args.noise_deg} deg RMS, Vicon gaps", "",
+             f"`python bench/sync_accuracy.py --seeds {args.seeds} --trial {args.trial} --noise-deg {args.noise_deg}`. "
+             "Goals: rotations <= 0.05 deg (p95), offset <= 0.5 ms, drift <= 2 ppm, <= 0.5 s per device and trial.", "",
+             "| device timing | world deg p95 | body deg p95 | offset ms p95 | drift ppm p95 (identified) | drift identified | runtime s max | median |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for timing, r in rows.items():
         col = {k: np.array([x[k] for x in r]) for k in r[0]}
         ident = np.isfinite(col["drift_ppm"])
         drift_p95 = f"{np.percentile(col['drift_ppm'][ident], 95):.2f}" if ident.any() else "-"
-        print(f"| {timing} | {np.percentile(col['world_deg'], 95):.4f} | {np.percentile(col['body_deg'], 95):.4f} | "
-              f"{np.percentile(col['offset_ms'], 95):.3f} | {drift_p95} | {ident.sum()}/{len(ident)} | {col['runtime_s'].max():.2f} | {np.median(col['runtime_s']):.2f} |")
-    print(f"\nVicon gap samples per trial (median): {np.median([x['gaps'] for x in rows['ic3']]):.0f}")
+        lines.append(f"| {timing} | {np.percentile(col['world_deg'], 95):.4f} | {np.percentile(col['body_deg'], 95):.4f} | "
+                     f"{np.percentile(col['offset_ms'], 95):.3f} | {drift_p95} | {ident.sum()}/{len(ident)} | {col['runtime_s'].max():.2f} | {np.median(col['runtime_s']):.2f} |")
+    lines += ["", f"Vicon gap samples per trial (median): {np.median([x['gaps'] for x in rows['ic3']]):.0f}", ""]
+    text = "\n".join(lines)
+    out = Path(__file__).resolve().parent / "results"
+    out.mkdir(exist_ok=True)
+    (out / "sync_accuracy.md").write_text(text)
+    print(text)
 
 
 if __name__ == "__main__":

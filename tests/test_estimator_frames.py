@@ -45,3 +45,25 @@ def test_baselines_reject_unknown_parameters():
     for name in ("madgwick", "imufusion", "vqf9d", "ic3-euler"):
         with pytest.raises(ImubenchError, match="parameters"):
             estimate(imu, name, not_a_parameter=1.0)
+
+
+def test_a_user_estimator_registers_through_an_entry_point(tmp_path, monkeypatch):
+    from importlib.metadata import EntryPoint
+
+    import imubench.estimators as registry
+
+    (tmp_path / "my_filters.py").write_text(
+        "from imubench.core.series import AttitudeSeries\n"
+        "import numpy as np\n"
+        "def still(imu, **params):\n"
+        "    q = np.tile([1.0, 0.0, 0.0, 0.0], (len(imu), 1))\n"
+        "    return AttitudeSeries(imu.t_s, q, parent='mine_enu', child=imu.frame)\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    ep = EntryPoint(name="still", value="my_filters:still", group=registry.ENTRY_POINT_GROUP)
+    monkeypatch.setattr(registry, "entry_points", lambda group: [ep] if group == registry.ENTRY_POINT_GROUP else [])
+    assert registry.available()["still"] == "my_filters:still"
+    out = estimate(static_imu(rot.from_euler_zyx([0.0, 0.0, 0.0]), seconds=1.0), "still")
+    assert out.parent == "mine_enu" and len(out) == 100
+    with pytest.raises(ImubenchError, match="unknown estimator 'nosuch'.*still"):
+        estimate(static_imu(rot.from_euler_zyx([0.0, 0.0, 0.0]), seconds=1.0), "nosuch")

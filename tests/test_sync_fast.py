@@ -109,6 +109,14 @@ def test_score_dir_fast_reports_clock_uncertainty_and_truth_error(tmp_path):
     assert {"offset_s", "drift_ppm", "world_deg", "body_deg"} <= set(al["uncertainty"]) and isinstance(al["observable"], bool)
     te = dev["truth_error"]
     assert abs(te["offset_ms"]) < 20 and te["world_deg"] < 10 and "true_errors" in dev
+    assert main(["-q", "score", str(out), "--filter", "wb3", "--method", "fast", "--body-from", "gyro", "--json", str(tmp_path / "g.json")]) == 0
+    gyro_route = json.loads((tmp_path / "g.json").read_text())["devices"]["wb3"]
+    assert gyro_route["alignment"]["diagnostics"]["body_from"] == "gyro" and gyro_route["truth_error"]["body_deg"] < 3
+    # cross-validated: fit on the first half, score the second
+    assert main(["-q", "score", str(out), "--filter", "wb3", "--method", "fast", "--fit-on", "0:25", "--json", str(tmp_path / "cv.json")]) == 0
+    cv = json.loads((tmp_path / "cv.json").read_text())["devices"]["wb3"]["cross_validation"]
+    assert cv["fit_on_s"] == [[0.0, 25.0]] and cv["held_out"]["total_rmse_deg"] > 0 and cv["in_sample"]["n_samples"] > 2000
+    assert cv["held_out"]["n_samples"] + cv["in_sample"]["n_samples"] >= 4900
     # reuse its rotations on another trial of the same rig: only the clock is estimated
     other = tmp_path / "C"
     assert main(["-q", "simulate", "C", "--out", str(other), "--seed", "6"]) == 0
@@ -116,3 +124,19 @@ def test_score_dir_fast_reports_clock_uncertainty_and_truth_error(tmp_path):
                  "--json", str(tmp_path / "c.json")]) == 0
     reused = json.loads((tmp_path / "c.json").read_text())["devices"]["wb3"]["alignment"]
     assert reused["q_body_wxyz"] == pytest.approx(al["q_body_wxyz"]) and reused["diagnostics"]["held"] == "both"
+
+
+def test_body_rotation_from_the_raw_gyro_alone(trial_b, rng):
+    from imubench.core.series import ImuSeries
+    from imubench.sim.devices import sample
+    from imubench.sync.fast import body_from_gyro
+
+    sim, ref = trial_b
+    _, q_body = random_frames(rng)
+    clock = Clock(-1.2, 70.0, 0.0)
+    t = regular_times(clock, sim.trial.duration_s)
+    w_lframe = sample(sim.truth.t_s, sim.truth.sites["wb3"].gyr_rad_s, t)  # body rate in L-frame axes
+    gyr = w_lframe @ rot.to_matrix(q_body).T + np.radians([1.0, -2.0, 0.5]) + rng.normal(0, 0.003, (len(t), 3))
+    imu = ImuSeries(clock.stamp(t, rng, "gyro"), gyr, np.tile([0.0, 0.0, 9.81], (len(t), 1)), frame="device")
+    offset, drift = clock.to_reference()
+    assert deg(body_from_gyro(ref, imu, offset, drift), q_body) < 0.1  # whatever the gyro bias

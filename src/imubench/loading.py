@@ -87,6 +87,7 @@ class LoadedFolder:
         truth: the ``truth.json`` document of a synthetic recording, else None.
         skipped: raw-IMU devices left out because no estimator was named.
         attribution: data attributions of every stream used.
+        raw: raw-IMU device name -> its raw data (for the gyro route of the alignment).
     """
 
     reference: Loaded
@@ -94,6 +95,7 @@ class LoadedFolder:
     truth: dict | None
     skipped: tuple[str, ...]
     attribution: tuple[str, ...]
+    raw: dict[str, ImuSeries] | None = None
 
 
 def load_folder(
@@ -111,7 +113,7 @@ def load_folder(
 
     manifest = read_manifest(folder)
     reference = load_reference(manifest.reference, marker_method=marker_method, marker_names=marker_names)
-    devices, skipped = {}, []
+    devices, skipped, raw = {}, [], {}
     attribution = list(reference.attribution)
     for name, (spec, kind) in manifest.devices.items():
         if kind == "raw-imu":
@@ -119,6 +121,7 @@ def load_folder(
                 skipped.append(name)
                 continue
             imu, attr = load_imu(spec)
+            raw[name] = imu
             loaded = Loaded(estimators.estimate(imu, estimator, **(params or {})), attr)
         else:
             loaded = load_device(spec)
@@ -127,4 +130,4 @@ def load_folder(
     if not devices:
         raise ImubenchError(f"every device here is raw IMU ({', '.join(skipped)}): pass --filter NAME to run an estimator", source=folder)
     truth = read_truth(manifest.truth) if manifest.truth is not None else None
-    return LoadedFolder(reference, devices, truth, tuple(skipped), tuple(attribution))
+    return LoadedFolder(reference, devices, truth, tuple(skipped), tuple(attribution), raw)

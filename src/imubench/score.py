@@ -81,6 +81,7 @@ class DeviceScore:
         true_errors: for a synthetic recording, the errors with the true alignment and clock.
         truth_error: for a synthetic recording, how far the alignment is from the truth
             (``world_deg``, ``body_deg``, ``offset_ms``, ``drift_ppm``).
+        cross_validation: with ``--fit-on``, the fit interval and the in-sample and held-out errors.
     """
 
     source: str
@@ -92,6 +93,7 @@ class DeviceScore:
     alignment: Alignment | None = None
     true_errors: AttitudeErrors | None = None
     truth_error: Mapping[str, float] | None = None
+    cross_validation: Mapping[str, object] | None = None
 
     def as_dict(self) -> dict[str, object]:
         extra: dict[str, object] = {}
@@ -99,6 +101,8 @@ class DeviceScore:
             extra["true_errors"] = self.true_errors.as_dict()
         if self.truth_error is not None:
             extra["truth_error"] = dict(self.truth_error)
+        if self.cross_validation is not None:
+            extra["cross_validation"] = dict(self.cross_validation)
         return {
             **self.errors.as_dict(),
             "source": self.source,

@@ -16,7 +16,7 @@ from imubench import __version__, estimators, io
 from imubench.core.errors import ImubenchError
 from imubench.io.results import write_json
 from imubench.loading import DEFAULT_MARKERS, MARKER_METHODS, load_device, load_folder, load_imu, load_reference
-from imubench.score import ALIGN_METHODS, DEFAULT_MAX_INTERVAL_S, ScoreResult, score
+from imubench.score import ALIGN_METHODS, DEFAULT_MAX_INTERVAL_S, ScoreResult, score, select_mask
 
 EXAMPLES_SCORE = """examples:
   imubench simulate C --out sim/C && imubench score sim/C --filter wb3 --method fast
@@ -119,6 +119,18 @@ def build_parser() -> argparse.ArgumentParser:
         "with --method fast only the clock is estimated",
     )
     p.add_argument("--hold", choices=("both", "body"), default="both", help="what --alignment fixes (default both)")
+    p.add_argument(
+        "--fit-on",
+        type=_mask_arg,
+        metavar="START:END",
+        help="cross-validation: fit the alignment on these reference seconds only, and report in-sample and held-out errors",
+    )
+    p.add_argument(
+        "--body-from",
+        choices=("attitude", "gyro"),
+        default="attitude",
+        help="fast method: q_body from the attitudes (default) or, for DIR's raw-IMU devices, from the raw gyro alone",
+    )
     p.add_argument("--mask", type=_mask_arg, help="score only these reference samples: a mask name or START:END[,...] seconds")
     p.add_argument("--marker-method", choices=MARKER_METHODS, default="fit", help="markers to attitude (default: fit)")
     p.add_argument(
@@ -207,10 +219,10 @@ def _run_score(args: argparse.Namespace) -> None:
     marker_names = [n.strip() for n in args.markers.split(",")]
     markers = {"marker_method": args.marker_method, "marker_names": marker_names}
     devices: dict[str, Any] = {}
-    truth, attribution, ref = None, [], None
+    truth, attribution, ref, raw = None, [], None, {}
     if args.folder is not None:
         folder = load_folder(args.folder, estimator=args.filter, params=dict(args.param), **markers)
-        ref, truth, attribution = folder.reference, folder.truth, list(folder.attribution)
+        ref, truth, attribution, raw = folder.reference, folder.truth, list(folder.attribution), dict(folder.raw or {})
         devices = {name: loaded.series for name, loaded in folder.devices.items()}
         if folder.skipped and not args.quiet:
             print(f"not scored (raw IMU; pass --filter NAME to estimate first): {', '.join(folder.skipped)}", file=sys.stderr)
@@ -244,24 +256,56 @@ def _run_score(args: argparse.Namespace) -> None:
             raise ImubenchError("--method truth needs a simulated recording folder (with truth.json)")
         alignments = true_alignments
     elif args.method == "fast":
-        alignments = _fast_alignments(ref.series, devices, args.alignment, args.hold)
+        if args.body_from == "gyro" and not raw:
+            raise ImubenchError("--body-from gyro needs a recording folder with raw-IMU devices and --filter")
+        fit_ref = ref.series
+        if args.fit_on is not None:
+            if isinstance(args.fit_on, str):
+                raise ImubenchError(f"--fit-on takes START:END seconds, got {args.fit_on!r}")
+            fit_ref = ref.series.subset(select_mask(ref.series, args.fit_on)[0])
+        alignments = _fast_alignments(fit_ref, devices, args.alignment, args.hold, raw if args.body_from == "gyro" else {})
     elif args.alignment is not None:
         raise ImubenchError("--alignment needs --method fast (the clock of this recording is its own)")
     elif args.method == "ga-dtw":
         from imubench.sync.ga_dtw import align_ga_dtw
 
         alignments = {name: align_ga_dtw(ref.series, series).alignment for name, series in devices.items()}
+    if args.fit_on is not None and args.method != "fast":
+        raise ImubenchError("--fit-on needs --method fast")
     result = score(
         ref.series, devices, align=args.method, alignments=alignments, true_alignments=true_alignments,
         mask=args.mask, max_interval_s=args.max_interval, attribution=attribution,
     )
+    if args.fit_on is not None:
+        result = _cross_validate(result, ref.series, devices, alignments, args)
     if args.json is not None:
         write_json(result.as_dict(), args.json, overwrite=args.force)
     if not args.quiet:
         _print_score(result)
 
 
-def _fast_alignments(reference, devices: dict, saved: Path | None, hold: str) -> dict:
+def _cross_validate(result: ScoreResult, reference, devices: dict, alignments: dict, args: argparse.Namespace) -> ScoreResult:
+    """Errors inside the fit interval (in-sample) and outside it (held out), beside the whole score."""
+    import dataclasses
+
+    inside = select_mask(reference, args.fit_on)[0]
+    base = select_mask(reference, args.mask)[0]
+    per = {}
+    for label, sel in (("in_sample", base & inside), ("held_out", base & ~inside)):
+        if not sel.any():
+            raise ImubenchError(f"--fit-on leaves no {label.replace('_', '-')} reference sample to score")
+        intervals = reference.t_s[sel]
+        sub = score(reference.subset(sel), devices, align=args.method, alignments=alignments, max_interval_s=args.max_interval)
+        per[label] = {name: d.errors.as_dict() for name, d in sub.devices.items()} | {"n_reference": int(len(intervals))}
+    devs = {
+        name: dataclasses.replace(d, cross_validation={"fit_on_s": [list(iv) for iv in args.fit_on],
+                                                        "in_sample": per["in_sample"][name], "held_out": per["held_out"][name]})
+        for name, d in result.devices.items()
+    }
+    return dataclasses.replace(result, devices=devs)
+
+
+def _fast_alignments(reference, devices: dict, saved: Path | None, hold: str, gyros: dict) -> dict:
     import json
 
     from imubench.sync import Alignment
@@ -286,6 +330,7 @@ def _fast_alignments(reference, devices: dict, saved: Path | None, hold: str) ->
             series,
             q_body=keep.q_body if keep is not None else None,
             q_world=keep.q_world if keep is not None and hold == "both" else None,
+            gyro=gyros.get(name),
         )
     return out
 

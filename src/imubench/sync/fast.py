@@ -40,7 +40,8 @@ from scipy.optimize import least_squares
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.resample import slerp
-from imubench.core.series import AttitudeSeries
+from imubench.core.series import AttitudeSeries, ImuSeries
+from imubench.markers import kabsch
 from imubench.sync.alignment import Alignment
 
 FloatArray = NDArray[np.float64]
@@ -172,8 +173,11 @@ def _slerp_or_nan(series: AttitudeSeries, t: FloatArray, max_interval_s: float) 
     """``series`` at the (sorted, possibly repeated) times ``t``; NaN rows where it is not known."""
     uniq, inverse = np.unique(t, return_inverse=True)
     out = np.full((len(uniq), 4), np.nan)
-    res = slerp(series, uniq, max_interval_s=max_interval_s)
-    out[res.keep] = res.series.q_wxyz
+    inside = (uniq >= series.t_s[0]) & (uniq <= series.t_s[-1])
+    if inside.any():
+        res = slerp(series, uniq[inside], max_interval_s=max_interval_s)
+        known = np.flatnonzero(inside)[res.keep]
+        out[known] = res.series.q_wxyz
     return out[inverse]
 
 
@@ -208,6 +212,9 @@ def estimate_clock(
         offset0, peak = coarse_offset(reference, device, settings)
         start = (offset0, 0.0)
     t1, t2, delta = _increments(device, settings.increment_s)
+    mapped_t1 = start[0] + (1.0 + start[1] * 1e-6) * t1
+    overlap = (mapped_t1 >= reference.t_s[0] - 1.0) & (mapped_t1 <= reference.t_s[-1] + 1.0)  # 1 s of slack for the clock to move
+    t1, t2, delta = t1[overlap], t2[overlap], delta[overlap]
     stride = max(1, int(np.ceil(len(t1) / settings.max_increments)))
     t1, t2, delta = t1[::stride], t2[::stride], delta[::stride]
     if len(t1) < 10:
@@ -341,6 +348,27 @@ def rotation_axis_spread(reference: AttitudeSeries) -> tuple[float, FloatArray]:
     return float(np.sqrt(max(vals[1], 0.0) / max(vals[2], 1e-300))), vecs[:, 2]
 
 
+def body_from_gyro(reference: AttitudeSeries, gyro: ImuSeries, offset_s: float, drift_ppm: float, settings: FastSettings = FastSettings()) -> FloatArray:
+    """``q_body`` from angular rates alone: ``w_dev = R_body w_ref + bias`` is a Wahba problem.
+
+    The reference body rate (central differences of its attitude) and the device's raw gyro,
+    both smoothed by the same Gaussian, are matched on the reference clock and fitted by a
+    weighted Kabsch (the centring absorbs the gyro bias). The device's attitude errors cannot
+    bias this ``q_body``; a single-axis motion leaves the rotation about its axis open, as for
+    attitudes.
+    """
+    tr, wr = _rates(reference, reference.t_s[0], settings.rate_hz, settings.smooth_s, settings.max_interval_s)
+    t_ref = offset_s + (1.0 + drift_ppm * 1e-6) * gyro.t_s
+    dt = float(np.median(np.diff(gyro.t_s)))
+    w_dev = gaussian_filter1d(np.asarray(gyro.gyr_rad_s, dtype=float), settings.smooth_s / dt, axis=0, mode="nearest")
+    w_ref = np.column_stack([np.interp(t_ref, tr, wr[:, k], left=np.nan, right=np.nan) for k in range(3)])
+    ok = np.isfinite(w_ref).all(axis=1)
+    if ok.sum() < 10:
+        raise ImubenchError("fewer than 10 gyro samples overlap the reference", source=gyro.source)
+    r, _ = kabsch(w_ref[ok], w_dev[ok][None], np.ones((1, int(ok.sum()))))
+    return rot.from_matrix(r[0])
+
+
 def align_fast(
     reference: AttitudeSeries,
     device: AttitudeSeries,
@@ -348,11 +376,18 @@ def align_fast(
     *,
     q_body: FloatArray | None = None,
     q_world: FloatArray | None = None,
+    gyro: ImuSeries | None = None,
 ) -> Alignment:
     """Clock, ``q_world`` and ``q_body`` of ``device`` (``q_devearth_dev``) against ``reference``
     (``q_refworld_refbody``). A known ``q_body`` or ``q_world`` (from another trial of the same rig)
-    is held; the other is estimated."""
+    is held; the other is estimated. With the device's raw ``gyro`` (same clock and frame as
+    ``device``), ``q_body`` comes from angular rates alone (:func:`body_from_gyro`)."""
     start = time.perf_counter()
+    if gyro is not None and q_body is None:
+        offset0, _ = coarse_offset(reference, device, settings)
+        q_body = body_from_gyro(reference, gyro, offset0, 0.0, settings)
+        clock0 = estimate_clock(reference, device, q_body, settings, start=(offset0, 0.0))
+        q_body = body_from_gyro(reference, gyro, clock0.offset_s, clock0.drift_ppm, settings)
     fixed = "both" if (q_body is not None and q_world is not None) else "body" if q_body is not None else "world" if q_world is not None else None
     spread, axis = rotation_axis_spread(reference)
     single_axis = spread < settings.single_axis_spread
@@ -408,6 +443,7 @@ def align_fast(
             "n_pairs": int(len(t)),
             "residual_rms_deg": float(np.sqrt(np.mean(residual**2))),
             "held": fixed or "",
+            "body_from": "gyro" if gyro is not None else ("held" if fixed in ("body", "both") else "attitude"),
         },
         flags=tuple(flags),
         runtime_s=time.perf_counter() - start,

@@ -1,0 +1,92 @@
+"""Validity of the scores: scored RMS errors minus the true ones, per method, trial and device.
+
+Run: python bench/sync_validity.py [--seeds 2] [--methods fast,ga-dtw] [--out bench/results]
+
+For each trial A-D and seed, the WB-3 (raw data through the WB-3 EKF) and the InertiaCube3
+model are scored against the Vicon attitude three ways: with the true clock and alignment
+(the truth), with the fast method and with GA+DTW. A score minus the true score is what the
+alignment adds or hides. An alignment fitted to attitudes absorbs the estimator's mean
+error (it under-reports); GA+DTW's warping also hides genuine lag. An ideal device (the
+true attitude, zero-mean noise of 0.5 deg) shows what the method itself costs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from imubench.core import rotations as rot
+from imubench.estimators import estimate
+from imubench.loading import markers_to_attitude
+from imubench.score import score
+from imubench.sim import load_trial, simulate
+from imubench.sim.devices import Clock, ideal_device, poll_times
+from imubench.sync import Alignment, alignment_from_truth
+from imubench.sync.fast import align_fast
+from imubench.sync.ga_dtw import align_ga_dtw
+
+REPO = Path(__file__).resolve().parents[1]
+METRICS = ("total_rmse_deg", "rms_roll_deg", "rms_pitch_deg", "rms_yaw_deg")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=2)
+    parser.add_argument("--methods", default="fast,ga-dtw")
+    parser.add_argument("--trials", default="A,B,C,D")
+    parser.add_argument("--out", type=Path, default=REPO / "bench" / "results")
+    args = parser.parse_args()
+    methods = args.methods.split(",")
+    rows = []
+    t0 = time.perf_counter()
+    for trial in args.trials.split(","):
+        for seed in range(args.seeds):
+            sim = simulate(load_trial(trial), seed)
+            ref = markers_to_attitude(sim.vicon)
+            doc = sim.truth_document()
+            rng = np.random.default_rng(seed)
+            clock = Clock(rng.uniform(-2, 2), rng.uniform(-100, 100), 0.001)
+            qw, qb = (rot.from_rotation(Rotation.random(random_state=rng)) for _ in range(2))
+            ideal = ideal_device(sim.truth, poll_times(sim.trial.config["ic3"], sim.trial.duration_s, clock.rate, rng), qw, qb, clock, np.radians(0.5), rng)
+            devices = {
+                "wb3 (WB-3 EKF)": (estimate(sim.wb3, "wb3"), lambda att: alignment_from_truth(doc, "wb3", att.parent)),
+                "ic3 (model)": (sim.ic3, lambda att: alignment_from_truth(doc, "ic3", att.parent)),
+                "ideal device": (ideal, lambda att: Alignment(qw, qb, *clock.to_reference(), "truth")),
+            }
+            for name, (att, truth_of) in devices.items():
+                true = score(ref, {name: att}, align="truth", alignments={name: truth_of(att)}).devices[name].errors
+                for method in methods:
+                    al = align_fast(ref, att) if method == "fast" else align_ga_dtw(ref, att).alignment
+                    got = score(ref, {name: att}, align=method, alignments={name: al}).devices[name].errors
+                    rows.append({"trial": trial, "seed": seed, "device": name, "method": method, "runtime_s": al.runtime_s,
+                                 **{m: getattr(got, m) - getattr(true, m) for m in METRICS}, "true_total": true.total_rmse_deg})
+                    print(trial, seed, name, method, f"{rows[-1]['total_rmse_deg']:+.3f}", f"(true {true.total_rmse_deg:.3f})", f"{al.runtime_s:.1f} s", flush=True)
+    lines = ["# Validity of the scores: scored minus true RMS error (deg)", "",
+             f"`python bench/sync_validity.py --seeds {args.seeds} --methods {args.methods}` ({time.perf_counter() - t0:.0f} s). "
+             "Mean over seeds; total (roll / pitch / yaw). Negative: the method under-reports the error.", "",
+             "| device | method | " + " | ".join(args.trials.split(",")) + " | max runtime s |", "| --- | --- |" + " --- |" * (len(args.trials.split(",")) + 1)]
+    for name in ("wb3 (WB-3 EKF)", "ic3 (model)", "ideal device"):
+        for method in methods:
+            sel = [r for r in rows if r["device"] == name and r["method"] == method]
+            cells = []
+            for trial in args.trials.split(","):
+                t = [r for r in sel if r["trial"] == trial]
+                cells.append(f"{np.mean([r['total_rmse_deg'] for r in t]):+.3f} ({np.mean([r['rms_roll_deg'] for r in t]):+.2f} / "
+                             f"{np.mean([r['rms_pitch_deg'] for r in t]):+.2f} / {np.mean([r['rms_yaw_deg'] for r in t]):+.2f})")
+            lines.append(f"| {name} | {method} | " + " | ".join(cells) + f" | {max(r['runtime_s'] for r in sel):.1f} |")
+    true_rows = [r for r in rows if r["method"] == methods[0]]
+    lines += ["", "True total RMSE for reference: " + "; ".join(
+        f"{name} " + ", ".join(f"{t} {np.mean([r['true_total'] for r in true_rows if r['device'] == name and r['trial'] == t]):.2f}" for t in args.trials.split(","))
+        for name in ("wb3 (WB-3 EKF)", "ic3 (model)", "ideal device")), ""]
+    text = "\n".join(lines)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "sync_validity.md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
