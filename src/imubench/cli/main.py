@@ -178,7 +178,7 @@ def _print_score(result: ScoreResult) -> None:
     from rich.table import Table
 
     table = Table(title=f"imubench score (method={result.align}, mask={result.mask or 'all'})")
-    with_truth = any(d.true_errors is not None for d in result.devices.values())
+    with_truth = result.align != "truth" and any(d.true_errors is not None for d in result.devices.values())
     cols = ["device", "roll", "pitch", "yaw", "total", "heading", "inclination", "samples"] + (["true total"] if with_truth else [])
     for col in cols:
         table.add_column(col, justify="left" if col == "device" else "right")
