@@ -56,6 +56,7 @@ class FastSettings:
         smooth_s: std of the Gaussian applied to both rate magnitudes (coarse clock).
         increment_s: baseline of the rotation increments that time the recording precisely.
         max_increments: at most this many increments, evenly strided (speed on fast devices).
+        max_pairs: at most this many attitude pairs for the rotations, evenly strided.
         max_offset_s: largest clock offset searched (None: any offset with enough overlap).
         min_overlap: least overlap of the two recordings, as a fraction of the shorter.
         max_interval_s: longest device interval interpolated across.
@@ -69,7 +70,8 @@ class FastSettings:
     rate_hz: float = 100.0
     smooth_s: float = 0.05
     increment_s: float = 0.5
-    max_increments: int = 8000
+    max_increments: int = 6000
+    max_pairs: int = 5000
     max_offset_s: float | None = None
     min_overlap: float = 0.3
     max_interval_s: float = 0.25
@@ -246,7 +248,7 @@ def estimate_clock(
         idx = np.flatnonzero((t_mid >= lo) & (t_mid < hi))
         if len(idx) < 10:
             continue
-        w = least_squares(lambda o, idx=idx: residual(np.array([o[0], drift]), idx, drift), [offset], loss="soft_l1", f_scale=scale, x_scale=[1e-3])
+        w = least_squares(lambda o, idx=idx: residual(np.array([o[0], drift]), idx, drift), [offset], loss="soft_l1", f_scale=scale, x_scale=[1e-3], max_nfev=5)
         centres.append(0.5 * (lo + hi))
         offs.append(float(w.x[0]))  # the window's offset at t_dev = 0, drift held
     centres, offs = np.array(centres), np.array(offs)
@@ -269,12 +271,19 @@ def estimate_clock(
     return ClockFit(offset, drift, offset_sigma, drift_sigma, bool(identifiable), peak, int(len(offs)))
 
 
-def _pairs(reference: AttitudeSeries, device: AttitudeSeries, clock: ClockFit, max_interval_s: float):
-    t_dev = (reference.t_s - clock.offset_s) / (1.0 + clock.drift_ppm * 1e-6)
-    res = slerp(device, t_dev, max_interval_s=max_interval_s)
-    if res.keep.sum() < 10:
-        raise ImubenchError("fewer than 10 reference samples overlap the synchronised device", source=device.source)
-    return reference.t_s[res.keep], rot.continuous(reference.q_wxyz[res.keep]), rot.continuous(res.series.q_wxyz)
+def _pairs(reference: AttitudeSeries, device: AttitudeSeries, clock: ClockFit, max_pairs: int):
+    """(reference time, q_ref, q_dev) at the device's own samples: the dense reference is interpolated
+    (by SLERP, not across its gaps), never the sparser, irregular device."""
+    t_ref = clock.offset_s + (1.0 + clock.drift_ppm * 1e-6) * device.t_s
+    ref_interval = max(3.0 * float(np.median(np.diff(reference.t_s))), 1e-9)
+    inside = (t_ref >= reference.t_s[0]) & (t_ref <= reference.t_s[-1])
+    res = slerp(reference, t_ref[inside], max_interval_s=ref_interval) if inside.any() else None
+    if res is None or res.keep.sum() < 10:
+        raise ImubenchError("fewer than 10 device samples overlap the reference once synchronised", source=device.source)
+    idx = np.flatnonzero(inside)[res.keep]
+    q_ref = res.series.q_wxyz
+    stride = max(1, int(np.ceil(len(idx) / max_pairs)))
+    return t_ref[idx][::stride], rot.continuous(q_ref[::stride]), rot.continuous(device.q_wxyz[idx][::stride])
 
 
 def _stack(q_ref: FloatArray, q_dev: FloatArray) -> FloatArray:
@@ -393,7 +402,7 @@ def align_fast(
     single_axis = spread < settings.single_axis_spread
 
     def rotations(clock):
-        t, q_ref, q_dev = _pairs(reference, device, clock, settings.max_interval_s)
+        t, q_ref, q_dev = _pairs(reference, device, clock, settings.max_pairs)
         if fixed is None:
             a, b, _ = closed_form_rotations(q_ref, q_dev)
         elif fixed == "body":
