@@ -9,6 +9,7 @@ from scipy.spatial.transform import Rotation
 from imubench.cli.main import main
 from imubench.core import rotations as rot
 from imubench.loading import markers_to_attitude
+from imubench.score import score
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sim.devices import Clock, ideal_device, poll_times
 from imubench.sync import Alignment
@@ -67,14 +68,18 @@ def test_single_axis_motion_is_flagged_and_a_held_body_rotation_resolves_it(rng)
     ref = markers_to_attitude(sim.vicon)
     q_world, q_body = random_frames(rng)
     clock = Clock(-0.8, 40.0, 0.0002)
-    dev = ideal_device(sim.truth, regular_times(clock, sim.trial.duration_s), q_world, q_body, clock, np.radians(0.2), rng)
-    free = align_fast(ref, dev)
-    assert not free.diagnostics["observable"] and any(f.startswith("single_axis") for f in free.flags)
-    # the aligned attitude is unaffected by the arbitrary split
-    aligned = free.apply(dev, ref)
-    truth_aligned = Alignment(q_world, q_body, *clock.to_reference(), "truth").apply(dev, ref)
-    diff = np.degrees(rot.angle_between(aligned.q_wxyz, truth_aligned.q_wxyz))
-    assert np.sqrt(np.mean(diff**2)) < 0.1 and diff.max() < 0.5  # vs tens of degrees for a wrong split
+    t = regular_times(clock, sim.trial.duration_s)
+    truth = Alignment(q_world, q_body, *clock.to_reference(), "truth")
+    for noise_deg in (0.0, 0.2):
+        dev = ideal_device(sim.truth, t, q_world, q_body, clock, np.radians(noise_deg), rng)
+        free = align_fast(ref, dev)
+        assert not free.diagnostics["observable"] and any(f.startswith("single_axis") for f in free.flags)
+        aligned, truth_aligned = free.apply(dev, ref), truth.apply(dev, ref)
+        if noise_deg == 0:  # the split is arbitrary, the aligned attitude is not
+            assert np.degrees(rot.angle_between(aligned.q_wxyz, truth_aligned.q_wxyz)).max() < 0.05
+        else:  # with noise, split members differ only in how the noise projects: the score is the same
+            errs = [score(ref, {"d": a}).devices["d"].errors.total_rmse_deg for a in (aligned, truth_aligned)]
+            assert abs(errs[0] - errs[1]) < 0.01
     held = align_fast(ref, dev, q_body=q_body)
     assert held.diagnostics["observable"] and deg(held.q_world, q_world) < 0.05
 
