@@ -69,5 +69,6 @@ def test_ga_dtw_recovers_the_rotations_of_a_free_rotation(rng):
     assert np.degrees(rot.angle_between(al.q_world, q_world)) < 0.5 and np.degrees(rot.angle_between(al.q_body, q_body)) < 0.5
     assert abs(al.offset_s - clock.to_reference()[0]) < 0.02  # the warp-implied clock: coarse
     assert al.diagnostics["evaluations"] == 300 + 120 * 150 and al.method == "ga-dtw"
+    assert all(0 < al.uncertainty[k] < 1 for k in ("world_deg", "body_deg", "offset_s"))
     assert (np.diff(result.best_fitness) <= 1e-15).all()  # elitism: the best never gets worse
     assert len(result.path_t_ref_s) == len(result.path_t_dev_s) > len(ref) * 0.9

@@ -78,6 +78,55 @@ def _random_rotations(n: int, rng: np.random.Generator) -> FloatArray:
     return Rotation.random(n, random_state=rng).as_quat(scalar_first=True)
 
 
+def _laplace_sigmas(ref: FloatArray, dev: FloatArray, a: FloatArray, b: FloatArray, band: int, step_deg: float = 0.2) -> tuple[float, float]:
+    """1-sigma angles (deg) of ``A`` and ``B`` from the curvature of the DTW cost at the winner.
+
+    The cost ``D`` (a weighted sum of ``d^2`` over ``n + m`` weights) is a least-squares sum, so
+    ``cov = 2 s^2 H^-1`` with ``H`` its finite-difference Hessian over the six rotation-vector
+    perturbations (``A exp(da)``, ``exp(db) B``) and ``s^2 = D / (n + m - 6)``: a Gauss-Newton
+    uncertainty, optimistic where errors are correlated in time (estimator errors are).
+    """
+    from imubench.sync.dtw_kernel import batch_cost
+
+    h = np.radians(step_deg)
+    offsets = [np.zeros(6)]
+    for i in range(6):
+        for si in (1, -1):
+            e = np.zeros(6)
+            e[i] = si * h
+            offsets.append(e)
+    for i in range(6):
+        for j in range(i + 1, 6):
+            for si, sj in ((1, 1), (1, -1), (-1, 1), (-1, -1)):
+                e = np.zeros(6)
+                e[i], e[j] = si * h, sj * h
+                offsets.append(e)
+    p = np.array(offsets)
+    A = rot.multiply(np.tile(a, (len(p), 1)), rot.from_rotvec(p[:, :3]))
+    B = rot.multiply(rot.from_rotvec(p[:, 3:]), np.tile(b, (len(p), 1)))
+    cost = batch_cost(ref, dev, np.ascontiguousarray(A), np.ascontiguousarray(B), band, 2.0)
+    f0 = cost[0]
+    lookup = {tuple(np.round(o / h).astype(int)): c for o, c in zip(p, cost)}
+    H = np.empty((6, 6))
+    for i in range(6):
+        ei = np.zeros(6, int)
+        ei[i] = 1
+        H[i, i] = (lookup[tuple(ei)] - 2 * f0 + lookup[tuple(-ei)]) / h**2
+        for j in range(i + 1, 6):
+            ej = np.zeros(6, int)
+            ej[j] = 1
+            H[i, j] = H[j, i] = (lookup[tuple(ei + ej)] - lookup[tuple(ei - ej)] - lookup[tuple(-ei + ej)] + lookup[tuple(-ei - ej)]) / (4 * h**2)
+    s2 = f0 / (len(ref) + len(dev) - 6)
+    try:
+        cov = 2.0 * s2 * np.linalg.inv(H)
+    except np.linalg.LinAlgError:
+        return float("nan"), float("nan")
+    d = np.diag(cov)
+    if (d[:3] < 0).any() or (d[3:] < 0).any():
+        return float("nan"), float("nan")
+    return float(np.degrees(np.sqrt(d[:3].sum()))), float(np.degrees(np.sqrt(d[3:].sum())))
+
+
 def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: GaDtwSettings = GaDtwSettings()) -> GaDtwResult:
     """GA+DTW alignment of ``device`` (``q_devearth_dev``) against ``reference`` (``q_refworld_refbody``)."""
     from imubench.sync.dtw_kernel import band_path, batch_fitness
@@ -121,7 +170,7 @@ def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: Ga
     # the clock the warp implies: a line through the matched times, weighted by the squared rate
     # (where the L-frame rests, every warp costs the same and the path wanders in the band)
     w_rate = np.linalg.norm(rot.angular_rate(t_ref, ref), axis=1)[path[:, 0]]
-    slope, intercept = np.polyfit(t_path_dev, t_path_ref, 1, w=w_rate)  # polyfit squares the weights
+    (slope, intercept), clock_cov = np.polyfit(t_path_dev, t_path_ref, 1, w=w_rate, cov=True)  # polyfit squares the weights
     edge = np.abs(path[:, 0] - path[:, 1]) >= band
     spread, axis = rotation_axis_spread(reference)
     flags = []
@@ -130,13 +179,19 @@ def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: Ga
     if spread < FastSettings().single_axis_spread:
         flags.append("single_axis: the rotation about the motion's axis is split arbitrarily between q_world and q_body")
     n_eval = P + settings.generations * (P - half)
+    sig_world, sig_body = _laplace_sigmas(ref, dev, a, b, band) if spread >= FastSettings().single_axis_spread else (np.nan, np.nan)
     alignment = Alignment(
         a if a[0] >= 0 else -a,
         b if b[0] >= 0 else -b,
         float(intercept),
         float((slope - 1.0) * 1e6),
         "ga-dtw",
-        uncertainty={"offset_s": np.nan, "drift_ppm": np.nan, "world_deg": np.nan, "body_deg": np.nan},
+        uncertainty={
+            "offset_s": float(np.sqrt(clock_cov[1, 1])),
+            "drift_ppm": float(np.sqrt(clock_cov[0, 0]) * 1e6),
+            "world_deg": sig_world,
+            "body_deg": sig_body,
+        },
         diagnostics={
             "observable": spread >= FastSettings().single_axis_spread,
             "fitness": float(fit[best]),
