@@ -14,7 +14,7 @@ def test_readme_starts_with_the_two_setup_commands():
     blocks = readme_commands()
     assert len(blocks[0].splitlines()) == 1 and len(blocks[1].splitlines()) == 1
     assert text.index(blocks[1]) < text.index("imubench measures")  # both before anything else
-    assert "imubench score" in blocks[0] and "pytest" in blocks[1]
+    assert "imubench paper" in blocks[0] and "pytest" in blocks[1]
 
 
 def test_ci_runs_the_readme_test_command():

@@ -64,11 +64,11 @@ def test_ga_dtw_recovers_the_rotations_of_a_free_rotation(rng):
     clock = Clock(0.9, 50.0, 0.001)
     t = poll_times(sim.trial.config["ic3"], sim.trial.duration_s, clock.rate, rng)
     dev = ideal_device(sim.truth, t, q_world, q_body, clock, np.radians(0.3), rng)
-    result = align_ga_dtw(ref, dev, GaDtwSettings(population=300, generations=120))
+    result = align_ga_dtw(ref, dev, GaDtwSettings())  # the paper's 500 x 200 (smaller runs can stall in a local minimum)
     al = result.alignment
     assert np.degrees(rot.angle_between(al.q_world, q_world)) < 0.5 and np.degrees(rot.angle_between(al.q_body, q_body)) < 0.5
     assert abs(al.offset_s - clock.to_reference()[0]) < 0.02  # the warp-implied clock: coarse
-    assert al.diagnostics["evaluations"] == 300 + 120 * 150 and al.method == "ga-dtw"
+    assert al.diagnostics["evaluations"] == 500 + 200 * 250 and al.method == "ga-dtw"
     assert all(0 < al.uncertainty[k] < 1 for k in ("world_deg", "body_deg", "offset_s"))
     assert (np.diff(result.best_fitness) <= 1e-15).all()  # elitism: the best never gets worse
     assert len(result.path_t_ref_s) == len(result.path_t_dev_s) > len(ref) * 0.9

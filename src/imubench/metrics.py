@@ -151,3 +151,30 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         inclination_rmse_deg=float(np.degrees(rms(broad.inclination))),
         n_samples=int(sel.sum()),
     )
+
+
+def bootstrap_rms_ci(
+    errors: ArrayLike, *, block: int, n_boot: int = 1000, level: float = 0.95, seed: int = 0
+) -> tuple[FloatArray, FloatArray]:
+    """Percentile confidence interval of the RMS of each column of ``errors`` (T, k), by a moving-block bootstrap.
+
+    Errors of an attitude estimate are correlated in time, so whole blocks of ``block``
+    consecutive samples are resampled (with replacement) rather than single samples.
+
+    >>> lo, hi = bootstrap_rms_ci(np.ones((100, 1)), block=10)
+    >>> float(lo[0]), float(hi[0])
+    (1.0, 1.0)
+    """
+    e = np.asarray(errors, dtype=float)
+    e = e[:, None] if e.ndim == 1 else e
+    n = len(e)
+    block = max(1, min(int(block), n))
+    n_blocks = int(np.ceil(n / block))
+    rng = np.random.default_rng(seed)
+    sq = np.vstack([e**2, e[: block - 1] ** 2])  # wrap around so every start has a full block
+    csum = np.vstack([np.zeros((1, e.shape[1])), np.cumsum(sq, axis=0)])
+    starts = rng.integers(0, n, (n_boot, n_blocks))
+    block_sums = csum[starts + block] - csum[starts]  # (n_boot, n_blocks, k)
+    rms_boot = np.sqrt(block_sums.sum(axis=1) / (n_blocks * block))
+    alpha = (1.0 - level) / 2.0
+    return np.quantile(rms_boot, alpha, axis=0), np.quantile(rms_boot, 1.0 - alpha, axis=0)

@@ -37,6 +37,12 @@ EXAMPLES_SIMULATE = """examples:
   imubench simulate --list
 """
 
+EXAMPLES_PAPER = """examples:
+  imubench paper --out out/paper                       # fast method, one seed per trial (about 30 s)
+  imubench paper --out out/paper-ga --method both      # the paper's GA+DTW beside the fast method
+  imubench paper --out out/paper-5 --seeds 5 --force
+"""
+
 EXAMPLES_ESTIMATE = """examples:
   imubench estimate data/broad/02_undisturbed_slow_rotation_B.hdf5 --filter vqf9d --out vqf.csv
   imubench estimate imu.csv --filter vqf6d --param tauAcc=2.0 --out attitude.csv
@@ -170,6 +176,20 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a setting, e.g. wb3.rate_hz=100")
     s.add_argument("--list", action="store_true", help="list the built-in trials and exit")
     s.add_argument("--force", action="store_true", help="write into an existing, non-empty folder")
+
+    pp = sub.add_parser(
+        "paper",
+        help="the paper end to end: trials A-D, tables, figures, report",
+        description="Simulate trials A-D, run the WB-3 EKF and the InertiaCube3 model, synchronise and align them to the "
+        "Vicon attitude, and write the paper's Tables III-VI (Markdown, CSV, JSON) with 95 %% bootstrap intervals beside "
+        "the errors with the true alignment, figures (PNG, PDF) and report.md.",
+        epilog=EXAMPLES_PAPER,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    pp.add_argument("--out", type=Path, default=Path("out/paper"), metavar="DIR", help="output folder (default out/paper)")
+    pp.add_argument("--method", choices=("fast", "ga-dtw", "both"), default="fast", help="synchronisation and alignment (default fast)")
+    pp.add_argument("--seeds", type=int, default=1, metavar="N", help="seeds per trial (default 1)")
+    pp.add_argument("--force", action="store_true", help="write into an existing, non-empty folder")
     return parser
 
 
@@ -358,7 +378,20 @@ def _run_simulate(args: argparse.Namespace) -> None:
         print(f"wrote trial {trial.name} (seed {args.seed}, {trial.duration_s:g} s) to {out}")
 
 
-COMMANDS = {"score": _run_score, "estimate": _run_estimate, "simulate": _run_simulate}
+def _run_paper(args: argparse.Namespace) -> None:
+    from rich.console import Console
+
+    from imubench.report.paper import paper
+
+    console = Console(stderr=True, quiet=args.quiet)
+    with console.status("imubench paper") as status:
+        doc = paper(args.out, args.method, args.seeds, overwrite=args.force, progress=lambda text: status.update(f"imubench paper: {text}"))
+    if not args.quiet:
+        print((args.out / "tables.md").read_text())
+        print(f"wrote {args.out}/report.md, tables.md, tables.csv, results.json and figures ({doc['settings']['runtime_s']:.1f} s)")
+
+
+COMMANDS = {"score": _run_score, "estimate": _run_estimate, "simulate": _run_simulate, "paper": _run_paper}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

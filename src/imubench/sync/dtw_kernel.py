@@ -15,7 +15,6 @@ warp path of one pair.
 
 from __future__ import annotations
 
-
 import numpy as np
 from numba import njit, prange
 

@@ -49,7 +49,7 @@ class GaDtwSettings:
 
     population: int = 500
     generations: int = 200
-    band_s: float = 0.5
+    band_s: float = 0.25
     mutation_probability: float = 0.5
     mutation_start_deg: float = 10.0
     mutation_end_deg: float = 0.05
@@ -171,11 +171,12 @@ def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: Ga
     # (where the L-frame rests, every warp costs the same and the path wanders in the band)
     w_rate = np.linalg.norm(rot.angular_rate(t_ref, ref), axis=1)[path[:, 0]]
     (slope, intercept), clock_cov = np.polyfit(t_path_dev, t_path_ref, 1, w=w_rate, cov=True)  # polyfit squares the weights
-    edge = np.abs(path[:, 0] - path[:, 1]) >= band
+    moving = w_rate > np.radians(10.0)  # at rest the path may wander anywhere in the band at no cost
+    edge = (np.abs(path[:, 0] - path[:, 1]) >= band) & moving
     spread, axis = rotation_axis_spread(reference)
     flags = []
     if edge.any():
-        flags.append(f"band_edge: {edge.mean():.1%} of the warp path lies on the band edge (+-{settings.band_s} s): widen band_s")
+        flags.append(f"band_edge: {edge.mean():.1%} of the warp path lies on the band edge (+-{settings.band_s} s) while moving: widen band_s")
     if spread < FastSettings().single_axis_spread:
         flags.append("single_axis: the rotation about the motion's axis is split arbitrarily between q_world and q_body")
     n_eval = P + settings.generations * (P - half)

@@ -1,0 +1,1 @@
+"""The paper end to end: experiment, tables, figures and one report file (``imubench paper``)."""

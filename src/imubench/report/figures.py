@@ -1,0 +1,140 @@
+"""Figures of ``imubench paper`` (matplotlib, PNG and PDF): the paper's Fig. 6, 10 and 11, errors
+over time, and the clocks found against the true ones."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from imubench.core import rotations as rot
+from imubench.core.resample import slerp
+
+
+def _save(fig, out: Path, stem: str, overwrite: bool) -> str:
+    from imubench.io._text import new_path
+
+    for suffix in (".png", ".pdf"):
+        with new_path(out / f"{stem}{suffix}", overwrite=overwrite) as tmp:
+            fig.savefig(tmp, dpi=130, bbox_inches="tight", format=suffix[1:])
+    return f"{stem}.png"
+
+
+def _aligned_euler(run, device: str, method: str) -> tuple[np.ndarray, np.ndarray]:
+    a = run.alignments[(device, method)]
+    al = a.alignment if hasattr(a, "alignment") else a
+    aligned = al.apply(run.devices[device], run.reference)
+    return aligned.t_s, np.degrees(rot.to_euler_zyx(aligned.q_wxyz))
+
+
+def draw_all(runs: list[Any], methods: tuple[str, ...], out: Path, *, overwrite: bool) -> dict[str, str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figs: dict[str, str] = {}
+    first = {t: next(r for r in runs if r.trial == t) for t in ("A", "B", "C", "D")}
+    m0 = methods[0]
+    colors = {"Vicon": "k", "WB-3": "tab:blue", "InertiaCube3": "tab:orange"}
+
+    # Fig. 6: sample-interval histograms
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharey=True)
+    for ax, (name, iv) in zip(axes, (("WB-3", first["A"].wb3_intervals_s), ("InertiaCube3", first["A"].ic3_intervals_s))):
+        ms = iv * 1e3
+        bins = np.arange(0, 165, 5) - 2.5
+        ax.hist(ms, bins=bins, weights=np.full(len(ms), 100.0 / len(ms)), color=colors[name])
+        ax.set(title=f"{name} (trial A)", xlabel="sample interval [ms]", xlim=(0, 160))
+        ax.text(0.97, 0.9, f"{np.mean(np.abs(ms - np.median(ms)) < 2.5) * 100:.0f} % at {np.median(ms):.0f} ms\n"
+                f"{np.mean(ms > 80) * 100:.0f} % over 80 ms", transform=ax.transAxes, ha="right", va="top")
+    axes[0].set_ylabel("share of samples [%]")
+    figs["Sample intervals (the paper's Fig. 6)"] = _save(fig, out, "fig06_sample_intervals", overwrite)
+    plt.close(fig)
+
+    # Fig. 10: roll and pitch in trial B, 0-12 s
+    run = first["B"]
+    ref_e = np.degrees(rot.to_euler_zyx(run.reference.q_wxyz))
+    fig, axes = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
+    for k, (ax, axis) in enumerate(zip(axes, ("roll", "pitch"))):
+        col = 2 if axis == "roll" else 1
+        sel = run.reference.t_s <= 12
+        ax.plot(run.reference.t_s[sel], ref_e[sel, col], color=colors["Vicon"], lw=1.2, label="Vicon")
+        for dev in ("WB-3", "InertiaCube3"):
+            t, e = _aligned_euler(run, dev, m0)
+            s = t <= 12
+            ax.plot(t[s], e[s, col], color=colors[dev], lw=0.9, label=dev)
+        ax.set_ylabel(f"{axis} [deg]")
+        if k == 0:
+            ax.legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("Vicon time [s]")
+    axes[0].set_title(f"Trial B, free rotations (aligned by the {m0} method)")
+    figs["Trial B roll and pitch (the paper's Fig. 10)"] = _save(fig, out, "fig10_trial_b_roll_pitch", overwrite)
+    plt.close(fig)
+
+    # Fig. 11: roll in trial C, full and zoomed
+    run = first["C"]
+    ref_e = np.degrees(rot.to_euler_zyx(run.reference.q_wxyz))
+    fig, axes = plt.subplots(2, 1, figsize=(9, 5.5))
+    for ax, window in zip(axes, ((0, 40), (19.5, 21.5))):
+        sel = (run.reference.t_s >= window[0]) & (run.reference.t_s <= window[1])
+        ax.plot(run.reference.t_s[sel], ref_e[sel, 2], color=colors["Vicon"], lw=1.2, label="Vicon")
+        for dev in ("WB-3", "InertiaCube3"):
+            t, e = _aligned_euler(run, dev, m0)
+            s = (t >= window[0]) & (t <= window[1])
+            ax.plot(t[s], e[s, 2], color=colors[dev], lw=0.9, marker="." if window[1] - window[0] < 5 else None, ms=3, label=dev)
+        ax.set(xlabel="Vicon time [s]", ylabel="roll [deg]", xlim=window)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[0].set_title("Trial C, roll rotations: full trial and 19.5-21.5 s")
+    figs["Trial C roll (the paper's Fig. 11)"] = _save(fig, out, "fig11_trial_c_roll", overwrite)
+    plt.close(fig)
+
+    # error over time, every trial
+    fig, axes = plt.subplots(4, 1, figsize=(9, 8), sharey=True)
+    for ax, t in zip(axes, ("A", "B", "C", "D")):
+        r = first[t]
+        for dev in ("WB-3", "InertiaCube3"):
+            a = r.alignments[(dev, m0)]
+            al = a.alignment if hasattr(a, "alignment") else a
+            aligned = al.apply(r.devices[dev], r.reference)
+            res = slerp(aligned, r.reference.t_s, max_interval_s=0.5)
+            err = np.degrees(rot.angle_between(r.reference.q_wxyz[res.keep], res.series.q_wxyz))
+            ax.plot(r.reference.t_s[res.keep], err, color=colors[dev], lw=0.7, label=dev)
+        ax.set(ylabel="error [deg]", title=f"trial {t}")
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("Vicon time [s]")
+    fig.suptitle(f"Attitude error over time (rotation angle, {m0} alignment)")
+    fig.tight_layout()
+    figs["Error over time"] = _save(fig, out, "fig_error_over_time", overwrite)
+    plt.close(fig)
+
+    # clocks: estimated minus true offset and drift; GA+DTW warp path against the true clock
+    fig, axes = plt.subplots(1, 3 if "ga-dtw" in methods else 2, figsize=(12 if "ga-dtw" in methods else 9, 3.4))
+    labels, off_err, drift_err = [], [], []
+    for r in runs:
+        for (dev, m), a in r.alignments.items():
+            al = a.alignment if hasattr(a, "alignment") else a
+            tr = r.true_alignments[dev]
+            labels.append(f"{r.trial}{r.seed} {'WB-3' if dev == 'WB-3' else 'IC3'} {m}")
+            off_err.append((al.offset_s - tr.offset_s) * 1e3)
+            drift_err.append(al.drift_ppm - tr.drift_ppm)
+    x = np.arange(len(labels))
+    axes[0].bar(x, off_err, color="tab:green")
+    axes[0].set(ylabel="offset: estimated - true [ms]", title="clock offset")
+    axes[1].bar(x, drift_err, color="tab:purple")
+    axes[1].set(ylabel="drift: estimated - true [ppm]", title="clock drift")
+    for ax in axes[:2]:
+        ax.set_xticks(x, labels, rotation=90, fontsize=6)
+        ax.axhline(0, color="k", lw=0.5)
+    if "ga-dtw" in methods:
+        r = first["A"]
+        res = r.alignments[("WB-3", "ga-dtw")]
+        tr = r.true_alignments["WB-3"]
+        axes[2].plot(res.path_t_ref_s, (res.path_t_ref_s - tr.reference_time(res.path_t_dev_s)) * 1e3, lw=0.7, label="warp path")
+        axes[2].axhline(0, color="k", lw=0.8, label="true clock")
+        axes[2].set(xlabel="Vicon time [s]", ylabel="warped - true reference time [ms]", title="GA+DTW warp path, trial A, WB-3")
+        axes[2].legend(fontsize=8)
+    fig.tight_layout()
+    figs["Clocks found against the truth"] = _save(fig, out, "fig_clocks", overwrite)
+    plt.close(fig)
+    return figs
