@@ -43,6 +43,18 @@ EXAMPLES_PAPER = """examples:
   imubench paper --out out/paper-5 --seeds 5 --force
 """
 
+EXAMPLES_BATCH = """examples:
+  imubench batch grid.toml --out out/grid                     # a local Dask cluster with 2 workers
+  imubench batch grid.toml --out out/grid --scheduler tcp://10.0.0.5:8786
+config (see imubench.batch):
+  trials = ["A", "C"]
+  seeds = 2
+  estimators = ["wb3", "vqf9d"]
+  methods = ["truth", "fast"]
+  [params]
+  wb3 = [{acc_var_floor_g2 = 1e-4}, {acc_var_floor_g2 = 1e-2}]
+"""
+
 EXAMPLES_ESTIMATE = """examples:
   imubench estimate data/broad/02_undisturbed_slow_rotation_B.hdf5 --filter vqf9d --out vqf.csv
   imubench estimate imu.csv --filter vqf6d --param tauAcc=2.0 --out attitude.csv
@@ -190,6 +202,20 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--method", choices=("fast", "ga-dtw", "both"), default="fast", help="synchronisation and alignment (default fast)")
     pp.add_argument("--seeds", type=int, default=1, metavar="N", help="seeds per trial (default 1)")
     pp.add_argument("--force", action="store_true", help="write into an existing, non-empty folder")
+
+    bp = sub.add_parser(
+        "batch",
+        help="run a grid of jobs on Dask",
+        description="Run a grid of trials x seeds x estimators x parameters x methods as independent jobs on Dask and "
+        "write one results table (CSV and Parquet). Finished jobs are skipped when rerun; a failing job is recorded "
+        "and the others finish.",
+        epilog=EXAMPLES_BATCH,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    bp.add_argument("config", type=Path, metavar="CONFIG.toml", help="the grid")
+    bp.add_argument("--out", type=Path, default=Path("out/batch"), metavar="DIR", help="results folder (default out/batch)")
+    bp.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (default: a local cluster)")
+    bp.add_argument("--workers", type=int, default=2, help="local cluster workers (default 2)")
     return parser
 
 
@@ -391,7 +417,23 @@ def _run_paper(args: argparse.Namespace) -> None:
         print(f"wrote {args.out}/report.md, tables.md, tables.csv, results.json and figures ({doc['settings']['runtime_s']:.1f} s)")
 
 
-COMMANDS = {"score": _run_score, "estimate": _run_estimate, "simulate": _run_simulate, "paper": _run_paper}
+def _run_batch(args: argparse.Namespace) -> None:
+    from rich.progress import Progress
+
+    from imubench.batch import run_batch
+
+    with Progress(disable=args.quiet, transient=True) as bar:
+        task = bar.add_task("imubench batch", total=None)
+        result = run_batch(args.config, args.out, scheduler=args.scheduler, workers=args.workers,
+                           progress=lambda done, total: bar.update(task, completed=done, total=total))
+    if not args.quiet:
+        print(f"{result['jobs']} jobs: {result['run']} run, {result['skipped']} skipped (done before), {result['failed']} failed; "
+              f"results in {args.out}/results.csv and results.parquet")
+    if result["failed"]:
+        raise ImubenchError(f"{result['failed']} job(s) failed: their errors are in {args.out}/results.csv (column error)")
+
+
+COMMANDS = {"score": _run_score, "estimate": _run_estimate, "simulate": _run_simulate, "paper": _run_paper, "batch": _run_batch}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
