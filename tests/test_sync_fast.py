@@ -145,3 +145,18 @@ def test_body_rotation_from_the_raw_gyro_alone(trial_b, rng):
     imu = ImuSeries(clock.stamp(t, rng, "gyro"), gyr, np.tile([0.0, 0.0, 9.81], (len(t), 1)), frame="device")
     offset, drift = clock.to_reference()
     assert deg(body_from_gyro(ref, imu, offset, drift), q_body) < 0.1  # whatever the gyro bias
+
+
+def test_broad_trial_through_filter_and_fast_method(tmp_path):
+    from conftest import BROAD_02
+
+    out = tmp_path / "broad.json"
+    assert main(["-q", "score", "--reference", f"{BROAD_02}#optical", "--device", f"imu={BROAD_02}#imu", "--filter", "vqf9d",
+                 "--method", "fast", "--mask", "movement", "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    al = doc["devices"]["imu"]["alignment"]
+    # BROAD is synchronised and aligned by its authors: the fast method finds nearly nothing to do
+    # (2 ms, of which half a 286 Hz sample is the filter's rate-integration convention)
+    assert abs(al["clock"]["offset_s"]) < 3e-3 and abs(al["clock"]["drift_ppm"]) < 10
+    assert deg(np.array(al["q_world_wxyz"]), np.array([1.0, 0, 0, 0])) < 1.0 and deg(np.array(al["q_body_wxyz"]), np.array([1.0, 0, 0, 0])) < 0.5
+    assert doc["data_attribution"] and "CC BY 4.0" in doc["data_attribution"][0]

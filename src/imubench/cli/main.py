@@ -14,6 +14,7 @@ from typing import Any
 
 from imubench import __version__, estimators, io
 from imubench.core.errors import ImubenchError
+from imubench.core.series import ImuSeries
 from imubench.io.results import write_json
 from imubench.loading import DEFAULT_MARKERS, MARKER_METHODS, load_device, load_folder, load_imu, load_reference
 from imubench.score import ALIGN_METHODS, DEFAULT_MAX_INTERVAL_S, ScoreResult, score, select_mask
@@ -22,6 +23,7 @@ EXAMPLES_SCORE = """examples:
   imubench simulate C --out sim/C && imubench score sim/C --filter wb3 --method fast
   imubench score sim/C --filter wb3 --method truth          # the true clock and frames of a simulated folder
   imubench score --reference vicon.csv --device ic3=ic3.ic3.csv --method fast --json score.json
+  imubench score --reference 'broad.hdf5#optical' --device imu='broad.hdf5#imu' --filter vqf9d --method fast --mask movement
   imubench score sim/A --filter wb3 --method fast --alignment sim/B/score.json   # q_world, q_body from trial B
   imubench score --reference vicon.csv --device wb3=wb3_attitude.csv --align none --json score.json
   imubench score --reference data/broad/02_undisturbed_slow_rotation_B.hdf5#optical \\
@@ -118,7 +120,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--device", action="append", default=[], type=_device_arg, metavar="NAME=FILE", help="a device attitude (repeatable)"
     )
-    p.add_argument("--filter", metavar="NAME", help="run this estimator on DIR's raw-IMU devices first")
+    p.add_argument("--filter", metavar="NAME", help="run this estimator on raw-IMU devices (DIR's, or --device files) first")
     p.add_argument("--param", action="append", type=_param_arg, default=[], metavar="KEY=VALUE", help="estimator parameter")
     p.add_argument(
         "--method",
@@ -272,8 +274,8 @@ def _run_score(args: argparse.Namespace) -> None:
         devices = {name: loaded.series for name, loaded in folder.devices.items()}
         if folder.skipped and not args.quiet:
             print(f"not scored (raw IMU; pass --filter NAME to estimate first): {', '.join(folder.skipped)}", file=sys.stderr)
-    elif args.filter or args.param:
-        raise ImubenchError("--filter and --param apply to a recording folder DIR; for files, run `imubench estimate` first")
+    elif args.param and not args.filter:
+        raise ImubenchError("--param needs --filter")
     if args.reference is not None:
         ref = load_reference(args.reference, **markers)
     if ref is None:
@@ -282,7 +284,7 @@ def _run_score(args: argparse.Namespace) -> None:
     for name, spec in args.device:
         if name in devices:
             raise ImubenchError(f"device names must be unique: {name!r} is given twice")
-        loaded = load_device(spec)
+        loaded = _load_device_or_estimate(spec, args.filter, dict(args.param), raw, name)
         devices[name] = loaded.series
         attribution += [a for a in loaded.attribution if a not in attribution]
     if not devices:
@@ -328,6 +330,20 @@ def _run_score(args: argparse.Namespace) -> None:
         write_json(result.as_dict(), args.json, overwrite=args.force)
     if not args.quiet:
         _print_score(result)
+
+
+def _load_device_or_estimate(spec: str, filter_name: str | None, params: dict, raw: dict, name: str):
+    """A device attitude file, or a raw IMU file run through ``--filter``."""
+    from imubench.core.series import AttitudeSeries
+    from imubench.loading import Loaded
+
+    path, stream = io.split_stream(spec)
+    recording = io.read(path)
+    if filter_name is not None and (stream is None and not recording.of_type(AttitudeSeries) or isinstance(recording.streams.get(stream), ImuSeries)):
+        imu, attribution = load_imu(spec)
+        raw[name] = imu
+        return Loaded(estimators.estimate(imu, filter_name, **params), attribution)
+    return load_device(spec)
 
 
 def _cross_validate(result: ScoreResult, reference, devices: dict, alignments: dict, args: argparse.Namespace) -> ScoreResult:
