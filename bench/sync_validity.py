@@ -36,7 +36,7 @@ METRICS = ("total_rmse_deg", "rms_roll_deg", "rms_pitch_deg", "rms_yaw_deg")
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=2)
-    parser.add_argument("--methods", default="fast,ga-dtw")
+    parser.add_argument("--methods", default="fast,ga-dtw", help="fast, fast-gyro (q_body from the WB-3's raw gyro), ga-dtw")
     parser.add_argument("--trials", default="A,B,C,D")
     parser.add_argument("--out", type=Path, default=REPO / "bench" / "results")
     args = parser.parse_args()
@@ -60,7 +60,14 @@ def main() -> None:
             for name, (att, truth_of) in devices.items():
                 true = score(ref, {name: att}, align="truth", alignments={name: truth_of(att)}).devices[name].errors
                 for method in methods:
-                    al = align_fast(ref, att) if method == "fast" else align_ga_dtw(ref, att).alignment
+                    if method == "fast-gyro" and name != "wb3 (WB-3 EKF)":
+                        continue  # only the WB-3 has raw gyro data
+                    if method == "fast":
+                        al = align_fast(ref, att)
+                    elif method == "fast-gyro":
+                        al = align_fast(ref, att, gyro=sim.wb3)
+                    else:
+                        al = align_ga_dtw(ref, att).alignment
                     got = score(ref, {name: att}, align=method, alignments={name: al}).devices[name].errors
                     rows.append({"trial": trial, "seed": seed, "device": name, "method": method, "runtime_s": al.runtime_s,
                                  **{m: getattr(got, m) - getattr(true, m) for m in METRICS}, "true_total": true.total_rmse_deg})
@@ -72,6 +79,8 @@ def main() -> None:
     for name in ("wb3 (WB-3 EKF)", "ic3 (model)", "ideal device"):
         for method in methods:
             sel = [r for r in rows if r["device"] == name and r["method"] == method]
+            if not sel:
+                continue
             cells = []
             for trial in args.trials.split(","):
                 t = [r for r in sel if r["trial"] == trial]
@@ -84,7 +93,8 @@ def main() -> None:
         for name in ("wb3 (WB-3 EKF)", "ic3 (model)", "ideal device")), ""]
     text = "\n".join(lines)
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "sync_validity.md").write_text(text)
+    name = "sync_validity.md" if args.methods == "fast,ga-dtw" else f"sync_validity_{args.methods.replace(',', '_')}.md"
+    (args.out / name).write_text(text)
     print(text)
 
 
