@@ -78,14 +78,16 @@ def draw_all(runs: list[Any], methods: tuple[str, ...], out: Path, *, overwrite:
     fig, axes = plt.subplots(2, 1, figsize=(9, 5.5))
     for ax, window in zip(axes, ((0, 40), (19.5, 21.5))):
         sel = (run.reference.t_s >= window[0]) & (run.reference.t_s <= window[1])
-        ax.plot(run.reference.t_s[sel], ref_e[sel, 2], color=colors["Vicon"], lw=1.2, label="Vicon")
+        ax.plot(run.reference.t_s[sel], ref_e[sel, 2], color=colors["Vicon"], lw=1.0, ls="--", label="Vicon", zorder=3)
         for dev in ("WB-3", "InertiaCube3"):
             t, e = _aligned_euler(run, dev, m0)
             s = (t >= window[0]) & (t <= window[1])
-            ax.plot(t[s], e[s, 2], color=colors[dev], lw=0.9, marker="." if window[1] - window[0] < 5 else None, ms=3, label=dev)
+            zoomed = window[1] - window[0] < 5 and dev == "InertiaCube3"  # its samples, at their irregular times
+            ax.plot(t[s], e[s, 2], color=colors[dev], lw=2.0 if dev == "WB-3" else 0.9, marker="." if zoomed else None, ms=4, label=dev)
         ax.set(xlabel="Vicon time [s]", ylabel="roll [deg]", xlim=window)
     axes[0].legend(loc="upper right", fontsize=8)
     axes[0].set_title("Trial C, roll rotations: full trial and 19.5-21.5 s")
+    fig.tight_layout()
     figs["Trial C roll (the paper's Fig. 11)"] = _save(fig, out, "fig11_trial_c_roll", overwrite)
     plt.close(fig)
 
