@@ -16,11 +16,11 @@ import time
 import numpy as np
 from dtaidistance import dtw_ndim
 from scipy.spatial.transform import Rotation
+from sync_accuracy import device_stream  # a sibling script in bench/
 
 from imubench.core import rotations as rot
 from imubench.loading import markers_to_attitude
 from imubench.sim import load_trial, simulate
-from imubench.sim.devices import Clock, ideal_device, poll_times
 from imubench.sync.dtw_kernel import batch_fitness
 from imubench.sync.ga_dtw import GaDtwSettings, align_ga_dtw
 
@@ -36,11 +36,8 @@ def main() -> None:
     cases = []
     for seed in range(args.seeds):
         sim = simulate(load_trial("B"), seed)
-        rng = np.random.default_rng(seed)
-        clock = Clock(rng.uniform(-2, 2), rng.uniform(-100, 100), 0.001)
-        qw, qb = (rot.from_rotation(Rotation.random(random_state=rng)) for _ in range(2))
-        dev = ideal_device(sim.truth, poll_times(sim.trial.config["ic3"], sim.trial.duration_s, clock.rate, rng), qw, qb, clock, np.radians(0.5), rng)
-        cases.append((markers_to_attitude(sim.vicon), dev, qw, qb, clock.to_reference()[0]))
+        dev, qw, qb, offset, _ = device_stream(sim, "ic3", 0.5, np.random.default_rng(seed))
+        cases.append((markers_to_attitude(sim.vicon), dev, qw, qb, offset))
     for band_s in (0.25, 0.5, 1.0):
         res = []
         for ref, dev, qw, qb, offset in cases:

@@ -36,9 +36,7 @@ def device_stream(sim, timing: str, noise_deg: float, rng: np.random.Generator):
     if timing == "ic3":
         t_true = poll_times(sim.trial.config["ic3"], duration, clock.rate, rng)
     else:
-        t_dev = np.arange(np.ceil(clock.offset_s * 200), np.floor((clock.offset_s + clock.rate * duration) * 200)) / 200
-        t_true = clock.true_time(t_dev)
-    t_true = t_true[(t_true >= 0) & (t_true <= duration)]
+        t_true = clock.sample_times(200.0, duration)[1]
     dev = ideal_device(sim.truth, t_true, q_world, q_body, clock, np.radians(noise_deg), rng)
     offset, drift = clock.to_reference()
     return dev, q_world, q_body, offset, drift

@@ -17,14 +17,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+from sync_accuracy import device_stream  # a sibling script in bench/
 
-from imubench.core import rotations as rot
 from imubench.estimators import estimate
 from imubench.loading import markers_to_attitude
 from imubench.score import score
 from imubench.sim import load_trial, simulate
-from imubench.sim.devices import Clock, ideal_device, poll_times
 from imubench.sync import Alignment, alignment_from_truth
 from imubench.sync.fast import align_fast
 from imubench.sync.ga_dtw import align_ga_dtw
@@ -48,14 +46,11 @@ def main() -> None:
             sim = simulate(load_trial(trial), seed)
             ref = markers_to_attitude(sim.vicon)
             doc = sim.truth_document()
-            rng = np.random.default_rng(seed)
-            clock = Clock(rng.uniform(-2, 2), rng.uniform(-100, 100), 0.001)
-            qw, qb = (rot.from_rotation(Rotation.random(random_state=rng)) for _ in range(2))
-            ideal = ideal_device(sim.truth, poll_times(sim.trial.config["ic3"], sim.trial.duration_s, clock.rate, rng), qw, qb, clock, np.radians(0.5), rng)
+            ideal, qw, qb, offset, drift = device_stream(sim, "ic3", 0.5, np.random.default_rng(seed))
             devices = {
                 "wb3 (WB-3 EKF)": (estimate(sim.wb3, "wb3"), lambda att: alignment_from_truth(doc, "wb3", att.parent)),
                 "ic3 (model)": (sim.ic3, lambda att: alignment_from_truth(doc, "ic3", att.parent)),
-                "ideal device": (ideal, lambda att: Alignment(qw, qb, *clock.to_reference(), "truth")),
+                "ideal device": (ideal, lambda att: Alignment(qw, qb, offset, drift, "truth")),
             }
             for name, (att, truth_of) in devices.items():
                 true = score(ref, {name: att}, align="truth", alignments={name: truth_of(att)}).devices[name].errors

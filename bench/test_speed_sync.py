@@ -7,23 +7,18 @@ The goals: the fast method at most 0.5 s per device on trial B; GA+DTW (500 x 20
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
+from sync_accuracy import device_stream  # a sibling script in bench/
 
-from imubench.core import rotations as rot
 from imubench.loading import markers_to_attitude
 from imubench.sim import load_trial, simulate
-from imubench.sim.devices import Clock, ideal_device, poll_times
 from imubench.sync.fast import align_fast
 from imubench.sync.ga_dtw import align_ga_dtw
 
 
 def clean_device(trial):
     sim = simulate(load_trial(trial), 0)
-    rng = np.random.default_rng(7)
-    clock = Clock(1.1, 60.0, 0.001)
-    t = poll_times(sim.trial.config["ic3"], sim.trial.duration_s, clock.rate, rng)
-    q_world, q_body = (rot.from_rotation(Rotation.random(random_state=rng)) for _ in range(2))
-    return markers_to_attitude(sim.vicon), ideal_device(sim.truth, t, q_world, q_body, clock, np.radians(0.5), rng)
+    dev, *_ = device_stream(sim, "ic3", 0.5, np.random.default_rng(7))
+    return markers_to_attitude(sim.vicon), dev
 
 
 @pytest.fixture(scope="module")

@@ -27,9 +27,7 @@ def random_frames(rng):
 
 
 def regular_times(clock, duration, rate=200.0):
-    t_dev = np.arange(np.ceil(clock.offset_s * rate), np.floor((clock.offset_s + clock.rate * duration) * rate)) / rate
-    t = clock.true_time(t_dev)
-    return t[(t >= 0) & (t <= duration)]
+    return clock.sample_times(rate, duration)[1]
 
 
 def deg(a, b):

@@ -59,15 +59,28 @@ def load_reference(spec: str, *, marker_method: str = "fit", marker_names: Seque
 
 def load_device(spec: str) -> Loaded:
     """The device attitude in ``FILE`` or ``FILE#STREAM``."""
+    return load_device_or_estimate(spec)[0]
+
+
+def load_device_or_estimate(spec: str, estimator: str | None = None, params: dict | None = None) -> tuple[Loaded, ImuSeries | None]:
+    """The device attitude in ``FILE`` or ``FILE#STREAM``; with ``estimator``, a raw IMU stream runs
+    through it first. Returns the attitude and the raw IMU stream it came from (or None)."""
+    from imubench import estimators
+
     path, stream = io.split_stream(spec)
     recording = io.read(path)
-    if stream is None and not recording.of_type(AttitudeSeries) and recording.of_type(ImuSeries):
+    named = recording.streams.get(stream) if stream else None
+    raw = isinstance(named, ImuSeries) or (stream is None and not recording.of_type(AttitudeSeries) and bool(recording.of_type(ImuSeries)))
+    if raw and estimator is not None:
+        imu = recording.pick(ImuSeries, stream)
+        return Loaded(estimators.estimate(imu, estimator, **(params or {})), _attribution(recording)), imu
+    if raw and stream is None:
         raise ImubenchError(
             "this file holds raw IMU data, not an attitude: run `imubench estimate FILE --filter NAME --out OUT.csv`"
-            " and score OUT.csv",
+            " and score OUT.csv (or pass --filter NAME)",
             source=path,
         )
-    return Loaded(recording.pick(AttitudeSeries, stream), _attribution(recording))
+    return Loaded(recording.pick(AttitudeSeries, stream), _attribution(recording)), None
 
 
 def load_imu(spec: str) -> tuple[ImuSeries, tuple[str, ...]]:
@@ -107,7 +120,6 @@ def load_folder(
     marker_names: Sequence[str] = DEFAULT_MARKERS,
 ) -> LoadedFolder:
     """The streams that ``folder/manifest.json`` lists; raw-IMU devices go through ``estimator``."""
-    from imubench import estimators
     from imubench.io.manifest import read_manifest
     from imubench.io.truth import read_truth
 
@@ -120,9 +132,9 @@ def load_folder(
             if estimator is None:
                 skipped.append(name)
                 continue
-            imu, attr = load_imu(spec)
-            raw[name] = imu
-            loaded = Loaded(estimators.estimate(imu, estimator, **(params or {})), attr)
+            loaded, raw[name] = load_device_or_estimate(spec, estimator, params)
+            if raw[name] is None:
+                raise ImubenchError(f"the manifest lists device {name!r} as raw-imu, but the file holds no raw IMU stream", source=spec)
         else:
             loaded = load_device(spec)
         devices[name] = loaded

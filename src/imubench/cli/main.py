@@ -14,9 +14,8 @@ from typing import Any
 
 from imubench import __version__, estimators, io
 from imubench.core.errors import ImubenchError
-from imubench.core.series import ImuSeries
 from imubench.io.results import write_json
-from imubench.loading import DEFAULT_MARKERS, MARKER_METHODS, load_device, load_folder, load_imu, load_reference
+from imubench.loading import DEFAULT_MARKERS, MARKER_METHODS, load_device_or_estimate, load_folder, load_imu, load_reference
 from imubench.score import ALIGN_METHODS, DEFAULT_MAX_INTERVAL_S, ScoreResult, score, select_mask
 
 EXAMPLES_SCORE = """examples:
@@ -284,7 +283,9 @@ def _run_score(args: argparse.Namespace) -> None:
     for name, spec in args.device:
         if name in devices:
             raise ImubenchError(f"device names must be unique: {name!r} is given twice")
-        loaded = _load_device_or_estimate(spec, args.filter, dict(args.param), raw, name)
+        loaded, imu = load_device_or_estimate(spec, args.filter, dict(args.param))
+        if imu is not None:
+            raw[name] = imu
         devices[name] = loaded.series
         attribution += [a for a in loaded.attribution if a not in attribution]
     if not devices:
@@ -330,20 +331,6 @@ def _run_score(args: argparse.Namespace) -> None:
         write_json(result.as_dict(), args.json, overwrite=args.force)
     if not args.quiet:
         _print_score(result)
-
-
-def _load_device_or_estimate(spec: str, filter_name: str | None, params: dict, raw: dict, name: str):
-    """A device attitude file, or a raw IMU file run through ``--filter``."""
-    from imubench.core.series import AttitudeSeries
-    from imubench.loading import Loaded
-
-    path, stream = io.split_stream(spec)
-    recording = io.read(path)
-    if filter_name is not None and (stream is None and not recording.of_type(AttitudeSeries) or isinstance(recording.streams.get(stream), ImuSeries)):
-        imu, attribution = load_imu(spec)
-        raw[name] = imu
-        return Loaded(estimators.estimate(imu, filter_name, **params), attribution)
-    return load_device(spec)
 
 
 def _cross_validate(result: ScoreResult, reference, devices: dict, alignments: dict, args: argparse.Namespace) -> ScoreResult:
@@ -430,7 +417,7 @@ def _run_paper(args: argparse.Namespace) -> None:
         doc = paper(args.out, args.method, args.seeds, overwrite=args.force, progress=lambda text: status.update(f"imubench paper: {text}"))
     if not args.quiet:
         print((args.out / "tables.md").read_text())
-        print(f"wrote {args.out}/report.md, tables.md, tables.csv, results.json and figures ({doc['settings']['runtime_s']:.1f} s)")
+        print(f"wrote {args.out}/report.md, tables.md, tables.csv, results.json and figures (experiment {doc['settings']['runtime_s']:.1f} s)")
 
 
 def _run_batch(args: argparse.Namespace) -> None:

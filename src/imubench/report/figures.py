@@ -22,9 +22,7 @@ def _save(fig, out: Path, stem: str, overwrite: bool) -> str:
 
 
 def _aligned_euler(run, device: str, method: str) -> tuple[np.ndarray, np.ndarray]:
-    a = run.alignments[(device, method)]
-    al = a.alignment if hasattr(a, "alignment") else a
-    aligned = al.apply(run.devices[device], run.reference)
+    aligned = run.alignments[(device, method)].apply(run.devices[device], run.reference)
     return aligned.t_s, np.degrees(rot.to_euler_zyx(aligned.q_wxyz))
 
 
@@ -96,9 +94,7 @@ def draw_all(runs: list[Any], methods: tuple[str, ...], out: Path, *, overwrite:
     for ax, t in zip(axes, ("A", "B", "C", "D")):
         r = first[t]
         for dev in ("WB-3", "InertiaCube3"):
-            a = r.alignments[(dev, m0)]
-            al = a.alignment if hasattr(a, "alignment") else a
-            aligned = al.apply(r.devices[dev], r.reference)
+            aligned = r.alignments[(dev, m0)].apply(r.devices[dev], r.reference)
             res = slerp(aligned, r.reference.t_s, max_interval_s=0.5)
             err = np.degrees(rot.angle_between(r.reference.q_wxyz[res.keep], res.series.q_wxyz))
             ax.plot(r.reference.t_s[res.keep], err, color=colors[dev], lw=0.7, label=dev)
@@ -114,8 +110,7 @@ def draw_all(runs: list[Any], methods: tuple[str, ...], out: Path, *, overwrite:
     fig, axes = plt.subplots(1, 3 if "ga-dtw" in methods else 2, figsize=(12 if "ga-dtw" in methods else 9, 3.4))
     labels, off_err, drift_err = [], [], []
     for r in runs:
-        for (dev, m), a in r.alignments.items():
-            al = a.alignment if hasattr(a, "alignment") else a
+        for (dev, m), al in r.alignments.items():
             tr = r.true_alignments[dev]
             labels.append(f"{r.trial}{r.seed} {'WB-3' if dev == 'WB-3' else 'IC3'} {m}")
             off_err.append((al.offset_s - tr.offset_s) * 1e3)
@@ -130,7 +125,7 @@ def draw_all(runs: list[Any], methods: tuple[str, ...], out: Path, *, overwrite:
         ax.axhline(0, color="k", lw=0.5)
     if "ga-dtw" in methods:
         r = first["A"]
-        res = r.alignments[("WB-3", "ga-dtw")]
+        res = r.warps["WB-3"]
         tr = r.true_alignments["WB-3"]
         axes[2].plot(res.path_t_ref_s, (res.path_t_ref_s - tr.reference_time(res.path_t_dev_s)) * 1e3, lw=0.7, label="warp path")
         axes[2].axhline(0, color="k", lw=0.8, label="true clock")

@@ -51,7 +51,8 @@ class Run:
     reference: AttitudeSeries
     devices: dict[str, AttitudeSeries]
     true_alignments: dict[str, Alignment]
-    alignments: dict[tuple[str, str], Any] = field(default_factory=dict)  # (device, method) -> Alignment or GaDtwResult
+    alignments: dict[tuple[str, str], Alignment] = field(default_factory=dict)  # (device, method) -> alignment
+    warps: dict[str, Any] = field(default_factory=dict)  # device -> GaDtwResult (the warp path), for GA+DTW
     errors: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)  # (device, method|"truth") -> (T, 3) roll/pitch/yaw
     ic3_intervals_s: np.ndarray | None = None
     wb3_intervals_s: np.ndarray | None = None
@@ -87,11 +88,10 @@ def run_paper(methods: tuple[str, ...], seeds: int, progress: Callable[[str], No
                 for method in methods:
                     if method == "fast":
                         al = align_fast(ref, att)
-                        run.alignments[(name, method)] = al
                     else:
-                        res = align_ga_dtw(ref, att)
-                        run.alignments[(name, method)] = res
-                        al = res.alignment
+                        run.warps[name] = align_ga_dtw(ref, att)
+                        al = run.warps[name].alignment
+                    run.alignments[(name, method)] = al
                     run.errors[(name, method)] = _euler_errors(ref, att, al)
             runs.append(run)
     return runs
@@ -122,7 +122,7 @@ def write_outputs(runs: list[Run], methods: tuple[str, ...], out: Path, settings
     summary = {m: {t: {d: _summary(runs, t, d, m) for d in DEVICES} for t in TRIALS} for m in methods}
     alignments = [
         {"trial": r.trial, "seed": r.seed, "device": d, "method": m,
-         "alignment": (a.alignment if hasattr(a, "alignment") else a).as_dict(),
+         "alignment": a.as_dict(),
          "truth": r.true_alignments[d].as_dict()}
         for r in runs for (d, m), a in r.alignments.items()
     ]
@@ -170,7 +170,7 @@ def _tables_markdown(summary: dict, methods: tuple[str, ...], settings: dict[str
 def _report(tables_md: str, figs: dict[str, str], runs: list[Run], methods: tuple[str, ...], settings: dict[str, Any]) -> str:
     lines = ["# imubench paper report", "",
              f"imubench {__version__}, Python {platform.python_version()}, numpy {np.__version__}; "
-             f"methods: {', '.join(methods)}; seeds per trial: {settings['seeds']}; run time {settings['runtime_s']:.1f} s.", "",
+             f"methods: {', '.join(methods)}; seeds per trial: {settings['seeds']}; experiment run time (before writing) {settings['runtime_s']:.1f} s.", "",
              "The paper's experiment (Sessa et al., trials A-D) in imubench's MuJoCo virtual lab: the WB-3's raw data "
              "through the WB-3 EKF (R-adaptive, section 2.2) and the InertiaCube3 model's own output, each on its own clock "
              "and in its own frames, synchronised and aligned to the Vicon attitude, then scored. Settings of the device "
@@ -180,8 +180,7 @@ def _report(tables_md: str, figs: dict[str, str], runs: list[Run], methods: tupl
     from imubench.core import rotations as rot
 
     for r in runs:
-        for (d, m), a in r.alignments.items():
-            al = a.alignment if hasattr(a, "alignment") else a
+        for (d, m), al in r.alignments.items():
             tr = r.true_alignments[d]
             flags = ", ".join(f.split(":")[0] for f in al.flags) or "-"
             lines.append(f"| {r.trial} | {r.seed} | {d} | {m} | {np.degrees(rot.angle_between(al.q_world, tr.q_world)):.2f} | "
@@ -209,6 +208,4 @@ def paper(out: Path, method: str = "fast", seeds: int = 1, *, overwrite: bool = 
     start = time.perf_counter()
     runs = run_paper(methods, seeds, progress)
     settings = {"method": method, "seeds": seeds, "runtime_s": time.perf_counter() - start, "trials": list(TRIALS)}
-    doc = write_outputs(runs, methods, out, settings, overwrite=overwrite)
-    settings["runtime_s"] = time.perf_counter() - start
-    return doc
+    return write_outputs(runs, methods, out, settings, overwrite=overwrite)

@@ -55,6 +55,13 @@ class Clock:
         """True time of the (jitter-free) device times ``t_dev_s``."""
         return (np.asarray(t_dev_s, dtype=float) - self.offset_s) / self.rate
 
+    def sample_times(self, rate_hz: float, duration_s: float) -> tuple[FloatArray, FloatArray]:
+        """The ticks ``k / rate_hz`` of this clock within true time [0, ``duration_s``], and their true times."""
+        k0 = math.ceil(self.offset_s * rate_hz)
+        k1 = math.floor((self.offset_s + self.rate * duration_s) * rate_hz)
+        t_dev = np.arange(k0, k1 + 1) / rate_hz
+        return t_dev, self.true_time(t_dev)
+
     def to_reference(self) -> tuple[float, float]:
         """``(offset_s, drift_ppm)`` of ``t_ref = offset_s + (1 + drift_ppm 1e-6) t_dev``."""
         return -self.offset_s / self.rate, (1.0 / self.rate - 1.0) * 1e6
@@ -177,10 +184,7 @@ def wb3(
     site = truth.sites["wb3"]
     fs = (len(truth.t_s) - 1) / (truth.t_s[-1] - truth.t_s[0])
     rate = cfg["rate_hz"]
-    k0 = math.ceil(clock.offset_s * rate)
-    k1 = math.floor((clock.offset_s + clock.rate * duration_s) * rate)
-    t_dev = np.arange(k0, k1 + 1) / rate
-    t_true = clock.true_time(t_dev)
+    t_dev, t_true = clock.sample_times(rate, duration_s)
     n = len(t_dev)
     bits = int(cfg["bits"])
     misalign = math.radians(cfg["misalignment_deg"])

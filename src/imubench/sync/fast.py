@@ -392,8 +392,8 @@ def align_fast(
     is held; the other is estimated. With the device's raw ``gyro`` (same clock and frame as
     ``device``), ``q_body`` comes from angular rates alone (:func:`body_from_gyro`)."""
     start = time.perf_counter()
+    offset0, peak = coarse_offset(reference, device, settings)  # the gross offset, from rate magnitudes
     if gyro is not None and q_body is None:
-        offset0, _ = coarse_offset(reference, device, settings)
         q_body = body_from_gyro(reference, gyro, offset0, 0.0, settings)
         clock0 = estimate_clock(reference, device, q_body, settings, start=(offset0, 0.0))
         q_body = body_from_gyro(reference, gyro, clock0.offset_s, clock0.drift_ppm, settings)
@@ -417,8 +417,7 @@ def align_fast(
             a, b = _refine(q_ref, q_dev, a, b, fixed)
         return t, q_ref, q_dev, a, b
 
-    # pass 1: gross offset from rate magnitudes, rotations; pass 2: the clock from rotation increments through q_body
-    offset0, peak = coarse_offset(reference, device, settings)
+    # pass 1: rotations at the gross offset; pass 2: the clock from rotation increments through q_body
     _, _, _, _, b = rotations(ClockFit(offset0, 0.0, np.nan, np.nan, False, peak, 0))
     clock = estimate_clock(reference, device, b, settings, start=(offset0, 0.0))
     t, q_ref, q_dev, a, b = rotations(clock)
