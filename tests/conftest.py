@@ -23,3 +23,20 @@ def random_quats(rng, n):
 def _in_tmp_cwd(tmp_path, monkeypatch):
     # nothing a test runs may write into the checkout
     monkeypatch.chdir(tmp_path)
+
+
+def pytest_addoption(parser):
+    parser.addoption(
+        "--hardware", action="store_true",
+        help="run the tests marked hardware (a WB-3 on IMUBENCH_CAN_INTERFACE/IMUBENCH_CAN_CHANNEL, an InertiaCube3 "
+             "through IMUBENCH_ISENSE_LIBRARY)",
+    )
+
+
+def pytest_collection_modifyitems(config, items):
+    if config.getoption("--hardware"):
+        return
+    skip = pytest.mark.skip(reason="needs a real device: run with --hardware")
+    for item in items:
+        if "hardware" in item.keywords:
+            item.add_marker(skip)

@@ -31,6 +31,18 @@ def imu(seed=2, mag=True):
     return ImuSeries(t, gyr, acc, m, frame="wb3", clock="wb3")
 
 
+def wb3_imu(seed=5, n=N):
+    """A WB-3 stream on its ADC grid (whole counts of every sensor)."""
+    from imubench.hwdrivers.wb3 import protocol
+
+    rng = np.random.default_rng(seed)
+    counts = {"gyr": rng.integers(0, 4096, (n, 3)), "acc": rng.integers(1900, 2200, (n, 3)), "mag": rng.integers(1900, 2200, (n, 3))}
+    counts["acc"][:, 2] = 2048 + 1024  # about 9.8 m/s^2 up
+    t = 100.0 + np.arange(n) / 200.0
+    phys = {k: protocol.to_physical(v, k) for k, v in counts.items()}
+    return ImuSeries(t, phys["gyr"], phys["acc"], phys["mag"], frame=protocol.SENSOR, clock="wb3_host")
+
+
 def markers(seed=3):
     rng = np.random.default_rng(seed)
     pos = rng.uniform(-2, 2, (N, 4, 3))
@@ -58,10 +70,10 @@ def write_example(fmt, path):
         broad.write(*pair, path)
         return pair
     series = {"attitude-csv": attitude(), "imu-csv": imu(), "ic3-log": attitude(irregular=True, gaps=False),
-              "vicon-csv": markers(), "c3d": markers()}[fmt]
+              "vicon-csv": markers(), "c3d": markers(), "wb3-can": wb3_imu()}[fmt]
     io.write(series, path, format=fmt)
     return series
 
 
 SUFFIX = {"attitude-csv": ".csv", "imu-csv": ".csv", "ic3-log": ".ic3.csv", "vicon-csv": ".csv", "c3d": ".c3d",
-          "broad-hdf5": ".hdf5"}
+          "broad-hdf5": ".hdf5", "wb3-can": ".can.csv"}

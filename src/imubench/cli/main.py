@@ -56,6 +56,20 @@ config (see imubench.batch):
   wb3 = [{acc_var_floor_g2 = 1e-4}, {acc_var_floor_g2 = 1e-2}]
 """
 
+EXAMPLES_RECORD = """examples:
+  imubench record wb3 --interface socketcan --channel can0 --out session/wb3.blf          # until Ctrl-C
+  imubench record wb3 --interface pcan --channel PCAN_USBBUS1 --out wb3.asc --duration 600
+  imubench record ic3 --library /opt/isense/libisense.so --out session/ic3.ic3.csv --duration 600
+writes the raw CAN log (.blf, .asc, .can.csv or .log), the decoded IMU stream beside it
+(wb3.imu.csv, host timestamps) and a summary (wb3.record.json: lost frames, bad frames, gaps,
+reconnects); the InertiaCube3 recorder writes an InertiaCube3 log and ic3.record.json.
+"""
+
+EXAMPLES_EMULATE = """examples:
+  imubench emulate wb3 --interface socketcan --channel vcan0 --trial A --seed 3   # the virtual lab's WB-3, real rate
+  imubench emulate wb3 --interface socketcan --channel vcan0 --from session/wb3.blf --speed 2
+"""
+
 EXAMPLES_ESTIMATE = """examples:
   imubench estimate data/broad/02_undisturbed_slow_rotation_B.hdf5 --filter vqf9d --out vqf.csv
   imubench estimate imu.csv --filter vqf6d --param tauAcc=2.0 --out attitude.csv
@@ -217,6 +231,48 @@ def build_parser() -> argparse.ArgumentParser:
     bp.add_argument("--out", type=Path, default=Path("out/batch"), metavar="DIR", help="results folder (default out/batch)")
     bp.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (default: a local cluster)")
     bp.add_argument("--workers", type=int, default=2, help="local cluster workers (default 2)")
+
+    rp = sub.add_parser(
+        "record",
+        help="record a device (WB-3 over CAN, InertiaCube3 through the isense library)",
+        description="Record a device to files as the data come, losing nothing a killed recorder had written.",
+        epilog=EXAMPLES_RECORD,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    rsub = rp.add_subparsers(dest="device", required=True, metavar="DEVICE")
+    rw = rsub.add_parser("wb3", help="the WB-3 on a CAN bus (any python-can interface)")
+    rw.add_argument("--interface", required=True, help="python-can interface: socketcan, pcan, kvaser, vector, virtual, ...")
+    rw.add_argument("--channel", required=True, help="the interface's channel (can0, PCAN_USBBUS1, 0, ...)")
+    rw.add_argument("--bitrate", type=int, default=1_000_000, help="bit/s (default 1000000, the WB-3's)")
+    rw.add_argument("--out", required=True, type=Path, metavar="LOG", help="raw CAN log: .blf, .asc, .can.csv or .log")
+    rw.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: at Ctrl-C)")
+    rw.add_argument("--force", action="store_true", help="overwrite existing files")
+    ri = rsub.add_parser("ic3", help="the InertiaCube3 through InterSense's isense library")
+    ri.add_argument("--library", required=True, type=Path, metavar="LIB", help="the isense shared library (libisense.so, isense.dll)")
+    ri.add_argument("--port", type=int, default=0, help="serial/USB port (default 0: find the tracker)")
+    ri.add_argument("--station", type=int, default=1, help="station (default 1)")
+    ri.add_argument("--out", required=True, type=Path, metavar="LOG.ic3.csv", help="the InertiaCube3 log to write")
+    ri.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: at Ctrl-C)")
+    ri.add_argument("--force", action="store_true", help="overwrite existing files")
+
+    ep = sub.add_parser(
+        "emulate",
+        help="play a WB-3 recording onto a CAN bus",
+        description="Play the virtual lab's WB-3 (or a recorded CAN log or raw IMU CSV on the WB-3's ADC grid) onto a CAN bus "
+        "with the WB-3 protocol, at real rate or faster.",
+        epilog=EXAMPLES_EMULATE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    esub = ep.add_subparsers(dest="device", required=True, metavar="DEVICE")
+    ew = esub.add_parser("wb3", help="the WB-3")
+    ew.add_argument("--interface", required=True, help="python-can interface")
+    ew.add_argument("--channel", required=True, help="the interface's channel")
+    ew.add_argument("--bitrate", type=int, default=1_000_000, help="bit/s (default 1000000)")
+    src = ew.add_mutually_exclusive_group(required=True)
+    src.add_argument("--trial", metavar="TRIAL", help="simulate this trial and play its WB-3")
+    src.add_argument("--from", dest="source", type=Path, metavar="FILE", help="a WB-3 CAN log or raw IMU CSV")
+    ew.add_argument("--seed", type=int, default=0, help="seed of --trial (default 0)")
+    ew.add_argument("--speed", type=float, default=1.0, help="playback speed, 1 = real rate (0: as fast as possible)")
     return parser
 
 
@@ -436,7 +492,61 @@ def _run_batch(args: argparse.Namespace) -> None:
         raise ImubenchError(f"{result['failed']} job(s) failed: their errors are in {args.out}/results.csv (column error)")
 
 
-COMMANDS = {"score": _run_score, "estimate": _run_estimate, "simulate": _run_simulate, "paper": _run_paper, "batch": _run_batch}
+def _print_event(ev: Any) -> None:
+    print(f"imubench: {ev.kind}: {ev.detail}", file=sys.stderr)
+
+
+def _run_record(args: argparse.Namespace) -> None:
+    quiet = args.quiet
+    if args.device == "wb3":
+        from imubench.hwdrivers.wb3.driver import bus_factory
+        from imubench.hwdrivers.wb3.recorder import record
+
+        summary = record(bus_factory(args.interface, args.channel, args.bitrate), args.out, duration_s=args.duration,
+                         overwrite=args.force, on_event=None if quiet else _print_event)
+        if not quiet:
+            st = summary.stats
+            print(f"recorded {summary.samples_written} samples ({st.frames} frames; lost {st.lost_frames}, malformed "
+                  f"{sum(st.malformed.values())}, unknown {sum(st.unknown_ids.values())}, error frames {st.error_frames}) "
+                  f"to {summary.paths.log}, {summary.paths.imu.name} and {summary.paths.summary.name}")
+    else:
+        from imubench.hwdrivers.ic3.recorder import record_ic3
+
+        summary = record_ic3(args.library, args.out, port=args.port, station=args.station, duration_s=args.duration,
+                             overwrite=args.force, on_event=None if quiet else _print_event)
+        if not quiet:
+            c = summary.counts
+            print(f"recorded {c.written} samples (isense {summary.lib_version:g}, layout {summary.layout}; tracking lost "
+                  f"{c.tracking_lost}, gaps {len(c.gaps)}) to {summary.log} and {summary.summary.name}")
+
+
+def _run_emulate(args: argparse.Namespace) -> None:
+    from imubench.core.series import AttitudeSeries, ImuSeries
+    from imubench.hwdrivers.wb3.driver import Wb3Emulator, bus_factory
+
+    if args.trial is not None:
+        from imubench.estimators import estimate
+        from imubench.sim import load_trial, simulate
+
+        imu = simulate(load_trial(args.trial), args.seed).wb3
+        attitude = estimate(imu, "wb3")
+    else:
+        recording = io.read(args.source)
+        imu = recording.pick(ImuSeries)
+        found = recording.of_type(AttitudeSeries)
+        attitude = next(iter(found.values())) if len(found) == 1 and len(next(iter(found.values()))) == len(imu) else None
+    bus = bus_factory(args.interface, args.channel, args.bitrate)()
+    try:
+        stats = Wb3Emulator(bus, imu, attitude, speed=args.speed or None).run()
+    finally:
+        bus.shutdown()
+    if not args.quiet:
+        print(f"sent {stats.samples} samples ({stats.frames} frames) in {stats.wall_s:.1f} s; at worst {stats.max_late_s * 1e3:.1f} ms "
+              f"behind schedule; {len(stats.errors)} send errors")
+
+
+COMMANDS = {"score": _run_score, "estimate": _run_estimate, "simulate": _run_simulate, "paper": _run_paper, "batch": _run_batch,
+            "record": _run_record, "emulate": _run_emulate}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

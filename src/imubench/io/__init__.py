@@ -9,6 +9,7 @@ format                    module           content
 ``vicon-csv``             vicon_csv        Vicon Nexus CSV export, Trajectories section (mm)
 ``c3d``                   c3d              C3D marker points (ezc3d)
 ``broad-hdf5``            broad            BROAD trial: raw IMU + optical attitude
+``wb3-can``               can_log          WB-3 CAN log (BLF, ASC, python-can CSV, candump) via its DBC
 ========================  ===============  ==================================================
 
 :func:`read` returns a :class:`~imubench.core.series.Recording`; :func:`write` writes one
@@ -27,7 +28,7 @@ from typing import Any
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording, Series
-from imubench.io import attitude_csv, broad, c3d, ic3_log, imu_csv, vicon_csv
+from imubench.io import attitude_csv, broad, c3d, can_log, ic3_log, imu_csv, vicon_csv
 from imubench.io._text import first_content_line
 
 
@@ -53,6 +54,7 @@ FORMATS: dict[str, Format] = {
         Format(vicon_csv.NAME, vicon_csv.read, True, vicon_csv.sniff, vicon_csv.write, MarkerSeries, (".csv",)),
         Format(c3d.NAME, c3d.read, False, c3d.sniff_bytes, c3d.write, MarkerSeries, (".c3d",)),
         Format(broad.NAME, broad.read, False, broad.sniff_bytes, None, None, (".hdf5", ".h5")),
+        Format(can_log.NAME, can_log.read, False, can_log.sniff_bytes, can_log.write, ImuSeries, (".blf", ".asc", ".can.csv", ".log")),
     )
 }
 
@@ -72,6 +74,8 @@ def detect(path: str | os.PathLike[str]) -> Format:
         return FORMATS[broad.NAME]
     if p.suffix.lower() == ".c3d" or (c3d.sniff_bytes(head) and b"\x00" in head):
         return FORMATS[c3d.NAME]
+    if can_log.sniff_bytes(head):
+        return FORMATS[can_log.NAME]
     text = head.decode("utf-8-sig", errors="replace")
     lines = text.splitlines()
     found = first_content_line(lines)
@@ -82,7 +86,7 @@ def detect(path: str | os.PathLike[str]) -> Format:
     raise ImubenchError(
         "unrecognised file format: expected a header t_s,qw,qx,qy,qz (attitude CSV), t_s,gyr_x_rad_s,... (raw IMU"
         " CSV), host_time_s,yaw_deg,pitch_deg,roll_deg (InertiaCube3 log), a Vicon Nexus CSV export"
-        " (Trajectories), a C3D file or a BROAD HDF5 file",
+        " (Trajectories), a C3D file, a BROAD HDF5 file or a WB-3 CAN log",
         source=p,
     )
 

@@ -225,6 +225,53 @@ def new_text_file(path: str | os.PathLike[str], *, overwrite: bool = False) -> I
         yield fh
 
 
+class TableAppender:
+    """A text table written while it grows, for recorders: nothing is lost to a killed process
+    but the rows not yet appended.
+
+    The file is created exclusively (unless ``overwrite``); the comment lines and the header
+    are written at once, and each :meth:`append` writes whole lines in one ``write`` call on
+    an unbuffered descriptor, so the file always ends with a complete line that the
+    format's reader loads.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], header: Sequence[str], meta: dict[str, str] | None = None, *, overwrite: bool = False) -> None:
+        self.path = Path(path)
+        self.rows = 0
+        flags = os.O_WRONLY | os.O_CREAT | (os.O_TRUNC if overwrite else os.O_EXCL)
+        try:
+            self._fd: int | None = os.open(self.path, flags, 0o644)
+        except FileExistsError:
+            raise ImubenchError("the file exists; refusing to overwrite it (pass overwrite=True, or --force)", source=self.path) from None
+        except OSError as err:
+            raise ImubenchError(f"cannot create the file: {err.strerror or err}", source=self.path) from None
+        lines = [f"# {key}: {value}\n" for key, value in (meta or {}).items()]
+        self._write("".join(lines) + ",".join(header) + "\n")
+
+    def _write(self, text: str) -> None:
+        if self._fd is None:
+            raise ImubenchError("the table is closed", source=self.path)
+        os.write(self._fd, text.encode("utf-8"))
+
+    def append(self, columns: Sequence[Sequence[str]]) -> None:
+        """Append rows given as columns of pre-formatted cells (:func:`fmt`)."""
+        rows = [",".join(row) for row in zip(*columns)]
+        if rows:
+            self._write("\n".join(rows) + "\n")
+            self.rows += len(rows)
+
+    def close(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+    def __enter__(self) -> TableAppender:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
 def fmt(values: NDArray[np.float64]) -> list[str]:
     """Shortest round-trip text of each value; NaN as an empty cell."""
     return ["" if math.isnan(v) else repr(float(v)) for v in values]

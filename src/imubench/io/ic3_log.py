@@ -22,7 +22,7 @@ import numpy as np
 
 from imubench.core.rotations import from_euler_zyx, to_euler_zyx
 from imubench.core.series import AttitudeSeries, Recording
-from imubench.io._text import at_lines, fmt, new_text_file, read_table, write_rows
+from imubench.io._text import TableAppender, at_lines, fmt, new_text_file, read_table, write_rows
 
 NAME = "ic3-log"
 COLUMNS = ("host_time_s", "yaw_deg", "pitch_deg", "roll_deg")
@@ -54,6 +54,24 @@ def read(path: str | os.PathLike[str]) -> Recording:
 def write(series: AttitudeSeries, path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
     """Write ``series`` as Euler angles in degrees (the rotation round-trips to ~1e-12 rad)."""
     ypr = to_euler_zyx(series.q_wxyz, degrees=True)
-    meta = {"parent_frame": series.parent, "child_frame": series.child, "clock": series.clock or "ic3_host"}
     with new_text_file(path, overwrite=overwrite) as fh:
-        write_rows(fh, COLUMNS, [fmt(series.t_s), *(fmt(ypr[:, j]) for j in range(3))], meta)
+        write_rows(fh, COLUMNS, _columns(series.t_s, ypr), _meta(series.parent, series.child, series.clock))
+
+
+def _meta(parent: str, child: str, clock: str) -> dict[str, str]:
+    return {"parent_frame": parent, "child_frame": child, "clock": clock or "ic3_host"}
+
+
+def _columns(t_s, ypr_deg) -> list[list[str]]:
+    return [fmt(t_s), *(fmt(ypr_deg[:, j]) for j in range(3))]
+
+
+class Appender(TableAppender):
+    """An InertiaCube3 log written while it is recorded (see :class:`~imubench.io._text.TableAppender`)."""
+
+    def __init__(self, path: str | os.PathLike[str], *, clock: str = "ic3_host", overwrite: bool = False) -> None:
+        super().__init__(path, COLUMNS, _meta(PARENT, CHILD, clock), overwrite=overwrite)
+
+    def add(self, host_time_s, ypr_deg) -> None:
+        """Append samples: host times (T,) in seconds and (T, 3) yaw, pitch, roll in degrees."""
+        self.append(_columns(np.asarray(host_time_s), np.asarray(ypr_deg).reshape(-1, 3)))

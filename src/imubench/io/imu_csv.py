@@ -15,7 +15,7 @@ import os
 import numpy as np
 
 from imubench.core.series import ImuSeries, Recording
-from imubench.io._text import at_lines, fmt, new_text_file, read_table, write_rows
+from imubench.io._text import TableAppender, at_lines, fmt, new_text_file, read_table, write_rows
 
 NAME = "imu-csv"
 GYR = ("gyr_x_rad_s", "gyr_y_rad_s", "gyr_z_rad_s")
@@ -47,15 +47,30 @@ def read(path: str | os.PathLike[str]) -> Recording:
     return Recording({STREAM: series}, metadata=dict(table.meta), source=str(table.path))
 
 
+def _header_and_meta(frame: str, clock: str, mag: bool) -> tuple[list[str], dict[str, str]]:
+    meta = {"frame": frame} | ({"clock": clock} if clock else {})
+    return list(COLUMNS) + (list(MAG) if mag else []), meta
+
+
+def _columns(t_s, gyr, acc, mag) -> list[list[str]]:
+    cols = [fmt(t_s), *(fmt(gyr[:, j]) for j in range(3)), *(fmt(acc[:, j]) for j in range(3))]
+    return cols + ([fmt(mag[:, j]) for j in range(3)] if mag is not None else [])
+
+
 def write(series: ImuSeries, path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
     """Write ``series``; round-trips exactly."""
-    header = list(COLUMNS)
-    cols = [fmt(series.t_s), *(fmt(series.gyr_rad_s[:, j]) for j in range(3)), *(fmt(series.acc_m_s2[:, j]) for j in range(3))]
-    if series.mag_uT is not None:
-        header += MAG
-        cols += [fmt(series.mag_uT[:, j]) for j in range(3)]
-    meta = {"frame": series.frame}
-    if series.clock:
-        meta["clock"] = series.clock
+    header, meta = _header_and_meta(series.frame, series.clock, series.mag_uT is not None)
     with new_text_file(path, overwrite=overwrite) as fh:
-        write_rows(fh, header, cols, meta)
+        write_rows(fh, header, _columns(series.t_s, series.gyr_rad_s, series.acc_m_s2, series.mag_uT), meta)
+
+
+class Appender(TableAppender):
+    """A raw IMU CSV written while it is recorded (see :class:`~imubench.io._text.TableAppender`)."""
+
+    def __init__(self, path: str | os.PathLike[str], *, frame: str, clock: str = "", mag: bool = True, overwrite: bool = False) -> None:
+        header, meta = _header_and_meta(frame, clock, mag)
+        super().__init__(path, header, meta, overwrite=overwrite)
+
+    def add(self, t_s, gyr_rad_s, acc_m_s2, mag_uT=None) -> None:
+        """Append samples: times (T,), and (T, 3) arrays in rad/s, m/s^2, microtesla."""
+        self.append(_columns(np.asarray(t_s), np.asarray(gyr_rad_s), np.asarray(acc_m_s2), None if mag_uT is None else np.asarray(mag_uT)))

@@ -9,7 +9,9 @@ The folder (docs/formats.md, "Recording folders")::
 
     manifest.json   the streams, for ``imubench score DIR``
     vicon.csv       Vicon Nexus CSV, markers V0-V3 in mm, Vicon clock (the reference)
-    wb3.imu.csv     WB-3 raw gyro/accelerometer/magnetometer (SI units), WB-3 clock
+    wb3.can.csv     WB-3 CAN log as it comes off the bus (python-can CSV, the WB-3 DBC): raw
+                    gyro/accelerometer/magnetometer counts and the on-board EKF attitude, WB-3
+                    clock (wb3.imu.csv, a raw IMU CSV, when the trial changes the WB-3's ADCs)
     ic3.ic3.csv     InertiaCube3 log: host time + yaw, pitch, roll in degrees
     truth.json      per device q_world, q_body, offset_s, drift_ppm; field; settings
     truth.h5        the 1 kHz truth arrays (HDF5)
@@ -40,7 +42,7 @@ from imubench.sim.motion import joint_motion
 from imubench.sim.playback import Truth, load_model, playback
 from imubench.sim.trial import RANDOM, Trial
 
-FILES = {"vicon": "vicon.csv", "wb3": "wb3.imu.csv", "ic3": "ic3.ic3.csv", "truth": TRUTH_FILE, "arrays": ARRAYS_FILE}
+FILES = {"vicon": "vicon.csv", "wb3": "wb3.can.csv", "wb3_imu": "wb3.imu.csv", "ic3": "ic3.ic3.csv", "truth": TRUTH_FILE, "arrays": ARRAYS_FILE}
 DEVICES = ("wb3", "ic3")
 
 
@@ -171,6 +173,27 @@ def _truth_arrays(truth: Truth) -> dict[str, np.ndarray]:
     return arrays
 
 
+def _write_wb3(sim: Simulation, out: Path, overwrite: bool) -> str:
+    """Write the WB-3 as it goes on the wire: a CAN log through the WB-3 DBC, with the on-board
+    EKF's attitude (the ``wb3`` estimator at its defaults). A trial that changes the WB-3's ADCs
+    (bits or ranges) cannot be sent with that DBC: it gets a raw IMU CSV. Returns the stream spec."""
+    from imubench.estimators import estimate
+    from imubench.hwdrivers.wb3 import protocol
+    from imubench.io import can_log
+
+    w = sim.trial.config["wb3"]
+    ranges = {"gyr": np.radians(w["gyro_range_deg_s"]), "acc": np.full(3, w["acc_range_m_s2"]), "mag": np.full(3, w["mag_range_uT"])}
+    on_the_wire = w["rate_hz"] == protocol.RATE_HZ and all(
+        protocol.triads()[k].max_raw == 2 ** int(w["bits"]) - 1 and np.allclose(protocol.full_scale(k), v, rtol=1e-12, atol=0)
+        for k, v in ranges.items()
+    )
+    if not on_the_wire:
+        imu_csv.write(sim.wb3, out / FILES["wb3_imu"], overwrite=overwrite)
+        return FILES["wb3_imu"]
+    can_log.write(sim.wb3, out / FILES["wb3"], attitude=estimate(sim.wb3, "wb3"), overwrite=overwrite)
+    return f"{FILES['wb3']}#{can_log.STREAM}"
+
+
 def write_folder(sim: Simulation, out: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
     """Write ``sim`` as a recording folder ``out`` (created; an existing non-empty folder needs ``overwrite``)."""
     out = Path(out)
@@ -178,14 +201,14 @@ def write_folder(sim: Simulation, out: str | os.PathLike[str], *, overwrite: boo
         raise ImubenchError("the folder exists and is not empty; refusing to overwrite it (pass --force)", source=out)
     out.mkdir(parents=True, exist_ok=True)
     vicon_csv.write(sim.vicon, out / FILES["vicon"], rate_hz=sim.trial.config["vicon"]["rate_hz"], overwrite=overwrite)
-    imu_csv.write(sim.wb3, out / FILES["wb3"], overwrite=overwrite)
+    wb3_spec = _write_wb3(sim, out, overwrite)
     ic3_log.write(sim.ic3, out / FILES["ic3"], overwrite=overwrite)
     write_truth_arrays(_truth_arrays(sim.truth), out / FILES["arrays"], overwrite=overwrite)
     write_json(sim.truth_document(), out / FILES["truth"], overwrite=overwrite)
     write_manifest(
         out,
         FILES["vicon"],
-        {"wb3": (FILES["wb3"], "raw-imu"), "ic3": (FILES["ic3"], "attitude")},
+        {"wb3": (wb3_spec, "raw-imu"), "ic3": (FILES["ic3"], "attitude")},
         truth=FILES["truth"],
         metadata={"created_by": f"imubench {__version__} simulate", "trial": sim.trial.name, "seed": sim.seed},
         overwrite=overwrite,

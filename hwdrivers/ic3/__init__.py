@@ -1,0 +1,1 @@
+"""The InertiaCube3 through InterSense's isense library: ctypes binding and recorder."""

@@ -1,0 +1,278 @@
+"""WB-3 over CAN: logs, the emulator, the driver and the recorder on python-can's virtual bus."""
+
+import itertools
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import can
+import numpy as np
+import pytest
+from formats_data import wb3_imu
+
+from imubench import io
+from imubench.cli.main import main
+from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries, ImuSeries
+from imubench.hwdrivers.wb3 import protocol
+from imubench.hwdrivers.wb3.driver import DriverSettings, Wb3Emulator, bus_factory
+from imubench.hwdrivers.wb3.recorder import RecordPaths, record
+
+EPOCH = 1_767_225_600.0  # 2026-01-01T00:00:00Z
+FAST = DriverSettings(recv_timeout_s=0.01, silence_timeout_s=0.15, reconnect_delay_s=0.05)
+_channels = itertools.count()
+
+
+def channel():
+    return f"imubench-test-{os.getpid()}-{next(_channels)}"
+
+
+def stream(n=400, t0=EPOCH, seed=5):
+    imu = wb3_imu(seed, n)
+    imu = ImuSeries(imu.t_s - imu.t_s[0] + t0, imu.gyr_rad_s, imu.acc_m_s2, imu.mag_uT, frame=imu.frame, clock=imu.clock)
+    q = np.random.default_rng(seed).normal(size=(n, 4))
+    return imu, AttitudeSeries(imu.t_s, q / np.linalg.norm(q, axis=1, keepdims=True), protocol.EARTH, protocol.SENSOR)
+
+
+@pytest.mark.parametrize("suffix, tol", [(".can.csv", 0.0), (".blf", 2e-6), (".asc", 1e-6), (".log", 1e-6)])
+def test_can_log_round_trip_in_every_format(tmp_path, suffix, tol):
+    imu, att = stream()
+    path = tmp_path / f"wb3{suffix}"
+    io.write(imu, path, attitude=att)
+    assert io.detect(path).name == "wb3-can"
+    rec = io.read(path)
+    out = rec.pick(ImuSeries, "imu")
+    np.testing.assert_array_equal(out.gyr_rad_s, imu.gyr_rad_s)
+    np.testing.assert_array_equal(out.acc_m_s2, imu.acc_m_s2)
+    np.testing.assert_array_equal(out.mag_uT, imu.mag_uT)
+    if suffix != ".asc":  # ASC stamps are relative to a local-time date header with millisecond resolution
+        np.testing.assert_allclose(out.t_s, imu.t_s, rtol=0, atol=tol)
+    else:
+        np.testing.assert_allclose(np.diff(out.t_s), np.diff(imu.t_s), rtol=0, atol=tol)
+    from imubench.core import rotations as rot
+
+    assert np.degrees(rot.angle_between(rec.pick(AttitudeSeries).q_wxyz, att.q_wxyz)).max() < 0.0086
+    meta = rec.metadata["wb3_can"]
+    assert meta["lost_frames"] == 0 and meta["samples"] == len(imu) and meta["absolute_time"]
+
+
+def test_blf_refuses_times_it_cannot_keep(tmp_path):
+    imu, _ = stream(t0=3.0)
+    with pytest.raises(ImubenchError, match="BLF keeps absolute times only after 1990"):
+        io.write(imu, tmp_path / "x.blf")
+    assert not (tmp_path / "x.blf").exists()
+
+
+def test_text_log_cut_mid_line_reads_up_to_the_last_whole_frame(tmp_path):
+    imu, _ = stream(50)
+    path = tmp_path / "w.can.csv"
+    io.write(imu, path)
+    text = path.read_text()
+    path.write_text(text[: len(text) - 7])  # the last frame's line cut in half
+    rec = io.read(path)
+    meta = rec.metadata["wb3_can"]
+    assert meta["truncated_last_line"] and len(rec.pick(ImuSeries)) == 49  # the last sample lost its magnetometer frame
+    assert meta["incomplete_samples"] == 1
+    np.testing.assert_array_equal(rec.pick(ImuSeries).gyr_rad_s, imu.gyr_rad_s[:49])
+
+
+def test_a_log_without_wb3_frames_is_an_error(tmp_path):
+    path = tmp_path / "other.can.csv"
+    with can.CSVWriter(str(path)) as w:
+        for k in range(10):
+            w.on_message_received(can.Message(timestamp=EPOCH + k, arbitration_id=0x321, data=b"\x00" * 8, is_extended_id=False))
+    with pytest.raises(ImubenchError, match="other.can.csv: expected WB-3 frames .* found 0 complete samples in 10 frames"):
+        io.read(path)
+
+
+def run_recorder(log, chan, **kw):
+    out = {}
+    stop = threading.Event()
+    th = threading.Thread(target=lambda: out.update(summary=record(bus_factory("virtual", chan), log, stop=stop, settings=FAST, **kw)))
+    th.start()
+    time.sleep(0.1)
+    return th, stop, out
+
+
+def wait_for_frames(path, frames, timeout=30.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if path.exists() and sum(1 for _ in open(path)) - 1 >= frames:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"{path} did not reach {frames} frames")
+
+
+def test_emulator_to_recorder_loses_nothing_and_decodes_what_was_sent(tmp_path):
+    imu, att = stream(600)
+    chan = channel()
+    log = tmp_path / "rec" / "wb3.can.csv"
+    log.parent.mkdir()
+    th, stop, out = run_recorder(log, chan)
+    tx = can.Bus(interface="virtual", channel=chan)
+    sent = Wb3Emulator(tx, imu, att, speed=4.0, first_counter=65400).run()  # 3 s of data in 0.75 s; the counter wraps
+    wait_for_frames(log, sent.frames)
+    stop.set()
+    th.join()
+    tx.shutdown()
+    s = out["summary"]
+    assert sent.samples == 600 and s.samples_written == 600 and s.stats.lost_frames == 0 and s.stats.frames == sent.frames
+    got = io.read(RecordPaths.for_log(log).imu).pick(ImuSeries)
+    np.testing.assert_array_equal(got.gyr_rad_s, imu.gyr_rad_s)
+    np.testing.assert_array_equal(got.mag_uT, imu.mag_uT)
+    # the emulator never sends ahead of its 4x schedule: no sample arrives before its time
+    assert ((got.t_s - got.t_s[0]) >= (imu.t_s - imu.t_s[0]) / 4.0 - 2e-3).all()
+    raw = io.read(log)
+    np.testing.assert_array_equal(raw.pick(ImuSeries).acc_m_s2, imu.acc_m_s2)
+    summary = json.loads(RecordPaths.for_log(log).summary.read_text())
+    assert summary["decoder"]["lost_frames"] == 0 and summary["samples_written"] == 600
+
+
+class FlakyBus(can.BusABC):
+    """A virtual bus that raises a CanError once, after ``fail_after`` frames (a lost connection)."""
+
+    def __init__(self, channel, fail_after, state):
+        self._bus = can.Bus(interface="virtual", channel=channel)
+        self._fail_after, self._state, self._n = fail_after, state, 0
+        super().__init__(channel=channel)
+
+    def _recv_internal(self, timeout):
+        if self._fail_after is not None and self._n >= self._fail_after and not self._state.get("failed"):
+            self._state["failed"] = True
+            raise can.CanOperationError("USB adapter unplugged")
+        msg = self._bus.recv(timeout)
+        self._n += msg is not None
+        return msg, False
+
+    def send(self, msg, timeout=None):
+        self._bus.send(msg, timeout)
+
+    def shutdown(self):
+        self._bus.shutdown()
+        super().shutdown()
+
+
+def test_recorder_survives_bad_frames_a_lost_connection_and_a_silent_device(tmp_path):
+    imu, att = stream(400)
+    chan, state, opened = channel(), {}, []
+
+    def factory():
+        opened.append(time.monotonic())
+        if len(opened) == 2:
+            raise can.CanInitializationError("adapter not ready")  # the first reconnect attempt fails
+        return FlakyBus(chan, 300 if len(opened) == 1 else None, state)
+
+    log = tmp_path / "wb3.blf"
+    stop, out, events = threading.Event(), {}, []
+    th = threading.Thread(target=lambda: out.update(s=record(factory, log, stop=stop, settings=FAST, on_event=events.append)))
+    th.start()
+    time.sleep(0.1)
+    tx = can.Bus(interface="virtual", channel=chan)
+    first = {k: v[:200] for k, v in protocol.series_to_counts(imu).items()}
+    tx.send(can.Message(arbitration_id=0x555, data=b"\x01", is_extended_id=False))  # unknown
+    tx.send(can.Message(arbitration_id=0x100, data=b"\x01\x02", is_extended_id=False))  # malformed
+    tx.send(can.Message(is_error_frame=True))
+    Wb3Emulator(tx, ImuSeries(imu.t_s[:200], imu.gyr_rad_s[:200], imu.acc_m_s2[:200], imu.mag_uT[:200]), speed=8.0).run()
+    time.sleep(0.6)  # silent device; meanwhile the bus error after frame 300 and the reconnects happen
+    rest = ImuSeries(imu.t_s[200:], imu.gyr_rad_s[200:], imu.acc_m_s2[200:], imu.mag_uT[200:])
+    Wb3Emulator(tx, rest, speed=8.0, first_counter=200).run()
+    time.sleep(0.5)
+    stop.set()
+    th.join()
+    tx.shutdown()
+    s = out["s"]
+    kinds = [e.kind for e in s.events]
+    assert "bus-error" in kinds and "connect-failed" in kinds and "reconnected" in kinds and "silent" in kinds
+    assert s.stats.unknown_ids == {0x555: 1} and s.stats.malformed == {"WB3_Gyro": 1} and s.stats.error_frames == 1
+    got = io.read(RecordPaths.for_log(log).imu).pick(ImuSeries)
+    counts = protocol.series_to_counts(got)
+    sent = protocol.series_to_counts(imu)
+    # whatever arrived is exactly what was sent; what did not is counted
+    seq_got = [int(np.flatnonzero((sent["gyr"] == g).all(1) & (sent["acc"] == a).all(1))[0]) for g, a in zip(counts["gyr"], counts["acc"])]
+    assert seq_got == sorted(seq_got)
+    assert len(seq_got) + s.stats.dropped_samples + s.stats.incomplete_samples == 400
+    assert s.samples_written == len(got) >= 100
+    assert np.array_equal(first["gyr"][seq_got[0]], counts["gyr"][0])
+
+
+KILLED = r"""
+import sys, can, numpy as np
+sys.path.insert(0, sys.argv[3])
+from test_wb3_can import stream
+from imubench.hwdrivers.wb3.driver import Wb3Emulator, bus_factory
+from imubench.hwdrivers.wb3.recorder import record
+import threading
+imu, att = stream(4000)
+tx = can.Bus(interface="virtual", channel="killed")
+def play():
+    import time; time.sleep(0.2)
+    Wb3Emulator(tx, imu, att, speed=1.0).run()
+threading.Thread(target=play, daemon=True).start()
+print("recording", flush=True)
+record(bus_factory("virtual", "killed"), sys.argv[1] + "/wb3" + sys.argv[2])
+"""
+
+
+@pytest.mark.parametrize("suffix", [".blf", ".asc"])
+def test_a_killed_recorder_leaves_logs_that_load(tmp_path, suffix):
+    tests = os.path.dirname(__file__)
+    proc = subprocess.Popen([sys.executable, "-c", KILLED, str(tmp_path), suffix, tests], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "recording"
+    time.sleep(2.5)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    imu, _ = stream(4000)
+    paths = RecordPaths.for_log(tmp_path / f"wb3{suffix}")
+    assert not paths.summary.exists()  # only the summary is missing
+    decoded = io.read(paths.imu).pick(ImuSeries)
+    raw = io.read(paths.log)
+    n, m = len(decoded), len(raw.pick(ImuSeries))
+    assert n > 200 and m > 200  # about 2 s at 200 Hz
+    np.testing.assert_array_equal(decoded.gyr_rad_s, imu.gyr_rad_s[:n])
+    np.testing.assert_array_equal(raw.pick(ImuSeries).mag_uT, imu.mag_uT[:m])
+    meta = raw.metadata["wb3_can"]
+    assert meta["dropped_samples"] == 0 and meta["gaps"] == []  # nothing lost inside; at most the cut-off last sample
+    assert meta["incomplete_samples"] <= 1 and meta["missing_frames"] <= 4
+    if suffix == ".blf":
+        assert raw.metadata["wb3_can"]["absolute_time"] is False  # the header is written at the end
+    else:
+        assert abs(raw.pick(ImuSeries).t_s[0] - decoded.t_s[0]) < 2.0
+
+
+def test_record_and_emulate_cli(tmp_path, capsys):
+    imu, att = stream(300)
+    chan = channel()
+    src = tmp_path / "src.can.csv"
+    io.write(imu, src, attitude=att)
+    th = threading.Thread(target=lambda: (time.sleep(0.3), main(["-q", "emulate", "wb3", "--interface", "virtual", "--channel", chan,
+                                                                  "--from", str(src), "--speed", "0"])))
+    th.start()
+    out = tmp_path / "rec.asc"
+    assert main(["record", "wb3", "--interface", "virtual", "--channel", chan, "--out", str(out), "--duration", "1.5"]) == 0
+    th.join()
+    printed = capsys.readouterr().out
+    assert "recorded 300 samples" in printed and "lost 0" in printed
+    got = io.read(tmp_path / "rec.imu.csv").pick(ImuSeries)
+    np.testing.assert_array_equal(got.acc_m_s2, imu.acc_m_s2)
+    assert main(["-q", "record", "wb3", "--interface", "virtual", "--channel", chan, "--out", str(out), "--duration", "0.1"]) == 2
+    assert "refusing to overwrite" in capsys.readouterr().err
+
+
+def test_simulated_folder_holds_the_wb3_as_a_can_log(tmp_path):
+    from imubench.sim import load_trial, parse_overrides, simulate, write_folder
+
+    sim = simulate(load_trial("static", {"duration_s": 4.0}), 1)
+    folder = write_folder(sim, tmp_path / "s")
+    rec = io.read(folder / "wb3.can.csv")
+    imu = rec.pick(ImuSeries, "imu")
+    np.testing.assert_array_equal(imu.t_s, sim.wb3.t_s)
+    np.testing.assert_array_equal(imu.gyr_rad_s, sim.wb3.gyr_rad_s)
+    np.testing.assert_array_equal(imu.mag_uT, sim.wb3.mag_uT)
+    assert rec.pick(AttitudeSeries).parent == protocol.EARTH
+    assert json.loads((folder / "manifest.json").read_text())["devices"]["wb3"]["file"] == "wb3.can.csv#imu"
+    other = write_folder(simulate(load_trial("static", parse_overrides(["duration_s=4", "wb3.bits=16"])), 1), tmp_path / "t")
+    assert (other / "wb3.imu.csv").exists() and not (other / "wb3.can.csv").exists()
