@@ -40,7 +40,7 @@ def wb3_imu(seed=5, n=N):
     counts["acc"][:, 2] = 2048 + 1024  # about 9.8 m/s^2 up
     t = 100.0 + np.arange(n) / 200.0
     phys = {k: protocol.to_physical(v, k) for k, v in counts.items()}
-    return ImuSeries(t, phys["gyr"], phys["acc"], phys["mag"], frame=protocol.SENSOR, clock="wb3_host")
+    return ImuSeries(t, phys["gyr"], phys["acc"], phys["mag"], frame=protocol.SENSOR, clock="wb3")
 
 
 def markers(seed=3):

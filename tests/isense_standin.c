@@ -111,7 +111,7 @@ static void make_sample(long k, ISD_STATION_DATA_TYPE *s) {
     double cy = cos(yaw * d2r / 2), sy = sin(yaw * d2r / 2), cp = cos(pitch * d2r / 2), sp = sin(pitch * d2r / 2);
     double cr = cos(roll * d2r / 2), sr = sin(roll * d2r / 2);
     double q[4] = {cy * cp * cr + sy * sp * sr, cy * cp * sr - sy * sp * cr, cy * sp * cr + sy * cp * sr, sy * cp * cr - cy * sp * sr};
-    double g[3] = {0, 0, -9.80665}, b[3] = {0.2, 0.0, 0.4};
+    double g[3] = {0, 0, -9.80665};
     long lost_every = (long)env_or("ISENSE_STANDIN_LOST_EVERY", 0);
     memset(s, 0, sizeof(*s));
     s->TrackingStatus = (lost_every > 0 && k % lost_every == lost_every - 1) ? 0 : 255;
@@ -123,6 +123,7 @@ static void make_sample(long k, ISD_STATION_DATA_TYPE *s) {
 #if STANDIN_LAYOUT == 4
     s->TimeStampSeconds = (DWORD)(k / 180);
     s->TimeStampMicroSec = (DWORD)llround((t - (double)(k / 180)) * 1e6);
+    double b[3] = {0.2, 0.0, 0.4}; /* gauss, NED */
     rotate_t(q, b, s->MagBodyFrame);
 #endif
 }

@@ -140,12 +140,12 @@ def test_estimate_params_reach_the_filter(tmp_path):
 def test_estimate_wb3_on_a_simulated_raw_imu_file_keeps_the_timestamps(tmp_path):
     sim = tmp_path / "sim"
     assert main(["-q", "simulate", "D", "--out", str(sim), "--seed", "1"]) == 0
-    raw = io.read(sim / "wb3.imu.csv").pick(ImuSeries)
+    raw = io.read(sim / "wb3.can.csv").pick(ImuSeries)
     out_a, out_b = tmp_path / "wb3.csv", tmp_path / "wb3_fixed.csv"
-    assert main(["-q", "estimate", str(sim / "wb3.imu.csv"), "--filter", "wb3", "--out", str(out_a)]) == 0
-    assert main(["-q", "estimate", str(sim / "wb3.imu.csv"), "--filter", "wb3-fixed", "--param", "acc_var_g2=0.003", "--out", str(out_b)]) == 0
+    assert main(["-q", "estimate", str(sim / "wb3.can.csv"), "--filter", "wb3", "--out", str(out_a)]) == 0
+    assert main(["-q", "estimate", str(sim / "wb3.can.csv"), "--filter", "wb3-fixed", "--param", "acc_var_g2=0.003", "--out", str(out_b)]) == 0
     a, b = io.read(out_a).pick(AttitudeSeries), io.read(out_b).pick(AttitudeSeries)
     np.testing.assert_array_equal(a.t_s, raw.t_s)
     assert a.parent == "wb3ekf_nwu" and a.child == "wb3_sensor" and a.clock == "wb3"
     assert np.degrees(rot.angle_between(a.q_wxyz, b.q_wxyz)).max() > 0.05  # the two variants differ
-    assert main(["-q", "estimate", str(sim / "wb3.imu.csv"), "--filter", "wb3", "--param", "acc_window=1", "--out", str(tmp_path / "c.csv")]) == 2
+    assert main(["-q", "estimate", str(sim / "wb3.can.csv"), "--filter", "wb3", "--param", "acc_window=1", "--out", str(tmp_path / "c.csv")]) == 2

@@ -4,7 +4,7 @@ import sys
 
 import imubench.metrics
 
-FORBIDDEN = ("h5py", "ezc3d", "mujoco", "can", "cantools", "matplotlib", "rich", "vqf", "imubench.io", "imubench.sim")
+FORBIDDEN = ("h5py", "ezc3d", "mujoco", "can", "cantools", "matplotlib", "rich", "vqf", "imubench.io", "imubench.sim", "imubench.hwdrivers")
 
 
 def test_pure_core_imports_no_io_or_heavy_libraries():

@@ -9,7 +9,15 @@ PYPROJECT = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setupt
 def test_every_package_is_listed_in_pyproject():
     listed = set(PYPROJECT["packages"])
     found = {".".join(p.parent.relative_to(REPO / "src").parts) for p in (REPO / "src").rglob("__init__.py")}
+    found |= {".".join(("imubench", *p.parent.relative_to(REPO).parts)) for p in (REPO / "hwdrivers").rglob("__init__.py")}
     assert found | {"imubench.sim_models"} == listed
+
+
+def test_the_wb3_dbc_ships_as_package_data():
+    from importlib.resources import files
+
+    assert "*.dbc" in PYPROJECT["package-data"]["imubench.hwdrivers.wb3"]
+    assert (files("imubench.hwdrivers.wb3") / "wb3.dbc").is_file()
 
 
 def test_every_model_and_trial_file_ships_as_package_data():

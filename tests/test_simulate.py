@@ -72,7 +72,7 @@ def test_the_same_seed_gives_the_same_bytes_and_another_seed_does_not(tmp_path):
     for name, seed in (("one", 5), ("two", 5), ("other", 6)):
         assert main(["-q", "simulate", "C", "--out", str(tmp_path / name), "--seed", str(seed)]) == 0
     files = sorted(p.name for p in (tmp_path / "one").iterdir())
-    assert files == sorted([*FILES.values(), "manifest.json"])
+    assert files == sorted([*(v for k, v in FILES.items() if k != "wb3_imu"), "manifest.json"])
     match, mismatch, errors = filecmp.cmpfiles(tmp_path / "one", tmp_path / "two", files, shallow=False)
     assert match == files and not mismatch and not errors
     _, differ, _ = filecmp.cmpfiles(tmp_path / "one", tmp_path / "other", files, shallow=False)

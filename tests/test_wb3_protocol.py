@@ -3,7 +3,6 @@
 import math
 import tomllib
 
-import cantools
 import numpy as np
 import pytest
 from conftest import REPO, random_quats

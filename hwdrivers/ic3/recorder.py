@@ -4,7 +4,7 @@ Every sample the library's ring buffer kept between reads is written (not only t
 as polling ``ISD_GetTrackingData`` without the ring buffer does: the irregular ~40 Hz of the
 paper's Fig. 6). A read returns a burst of samples stamped by the tracker's clock; each is
 written at ``t_dev + offset``, where ``offset`` is the smallest ``t_read - t_dev_newest`` seen
-so far (the read that waited least), so ``host_time_s`` is on the host clock, keeps the
+so far (the read that waited least; the first 0.5 s are held until it has settled), so ``host_time_s`` is on the host clock, keeps the
 device's own spacing, and carries no read-latency jitter.
 
 Written beside ``out`` (``ic3.ic3.csv``): ``ic3.record.json`` with the counts (samples,
@@ -82,10 +82,15 @@ def record_ic3(
     stop: threading.Event | None = None,
     poll_interval_s: float = 0.01,
     silence_timeout_s: float = 0.5,
+    settle_s: float = 0.5,
     overwrite: bool = False,
     on_event: Any = None,
 ) -> Ic3RecordSummary:
-    """Record station ``station`` of the tracker on ``port`` to the InertiaCube3 log ``out``."""
+    """Record station ``station`` of the tracker on ``port`` to the InertiaCube3 log ``out``.
+
+    The first ``settle_s`` of samples are held until the host-to-device offset (the least
+    read latency) has settled, then written; after that every read is appended at once.
+    """
     out = Path(out)
     summary = summary_path(out)
     for p in (out, summary):
@@ -97,7 +102,25 @@ def record_ic3(
     started = time.time()
     end = None if duration_s is None else time.monotonic() + duration_s
     last_dev, last_host, last_new, silent = None, -float("inf"), time.time(), False
-    offset = float("inf")
+    offset, first_dev = float("inf"), None
+    pending: list[tuple[float, tuple[float, float, float]]] = []  # (device time, yaw pitch roll)
+
+    def write_pending() -> None:
+        nonlocal last_host
+        times, angles = [], []
+        for t_dev, ypr in pending:
+            host = t_dev + offset
+            if host <= last_host:  # the offset estimate improved by more than a sample interval
+                counts.repeated_time += 1
+                continue
+            last_host = host
+            times.append(host)
+            angles.append(ypr)
+        pending.clear()
+        if times:
+            writer.add(times, angles)
+            counts.written += len(times)
+
     with lib.open(port, station=station) as tracker, ic3_log.Appender(out, overwrite=overwrite) as writer:
         try:
             while not (stop is not None and stop.is_set()) and (end is None or time.monotonic() < end):
@@ -119,7 +142,6 @@ def record_ic3(
                 last_new = t_read
                 counts.samples += len(burst)
                 offset = min(offset, t_read - burst[-1].device_time_s)
-                times, angles = [], []
                 for s in burst:
                     if s.tracking_status == 0:
                         counts.tracking_lost += 1
@@ -129,18 +151,15 @@ def record_ic3(
                         continue
                     if last_dev is not None and s.device_time_s - last_dev > 2.5 / NOMINAL_RATE_HZ:
                         counts.gaps.append((last_dev, s.device_time_s))
-                    host = s.device_time_s + offset
-                    if host <= last_host:  # the offset estimate improved by more than a sample interval
-                        counts.repeated_time += 1
-                        continue
-                    last_dev, last_host = s.device_time_s, host
-                    times.append(host)
-                    angles.append(s.euler_deg)
-                if times:
-                    writer.add(times, angles)
-                    counts.written += len(times)
+                    last_dev = s.device_time_s
+                    first_dev = s.device_time_s if first_dev is None else first_dev
+                    pending.append((s.device_time_s, s.euler_deg))
+                if last_dev is not None and last_dev - first_dev >= settle_s:
+                    write_pending()
         except KeyboardInterrupt:
             pass
+        finally:
+            write_pending()
         version, layout = tracker.lib_version, tracker.layout.name
     result = Ic3RecordSummary(out, summary, version, layout, started, time.time(), counts, tuple(log.events))
     write_json(result.as_dict(), summary, overwrite=overwrite)

@@ -486,7 +486,7 @@ def samples_to_arrays(samples: list[Wb3Sample]) -> dict[str, NDArray]:
 
 
 def to_series(
-    arrays: dict[str, NDArray], *, source: str = "", clock: str = "wb3_host", stats: DecodeStats | None = None
+    arrays: dict[str, NDArray], *, source: str = "", clock: str = "wb3", stats: DecodeStats | None = None
 ) -> tuple[ImuSeries, AttitudeSeries | None]:
     """The raw IMU stream (WB-3 sensor frame, SI units) and the on-board attitude ``q_nwu_wb3`` (if sent).
 

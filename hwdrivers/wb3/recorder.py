@@ -108,7 +108,7 @@ def record(
         if p.exists() and not overwrite:
             raise ImubenchError("the file exists; refusing to overwrite it (pass --force)", source=p)
     writer = can_log.open_writer(paths.log, overwrite=overwrite, line_buffered=True)
-    imu = imu_csv.Appender(paths.imu, frame=protocol.SENSOR, clock="wb3_host", overwrite=overwrite)
+    imu = imu_csv.Appender(paths.imu, frame=protocol.SENSOR, clock="wb3", overwrite=overwrite)
     pending: list[protocol.Wb3Sample] = []
     written = 0
     last_t = -np.inf
