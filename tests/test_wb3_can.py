@@ -276,3 +276,26 @@ def test_simulated_folder_holds_the_wb3_as_a_can_log(tmp_path):
     assert json.loads((folder / "manifest.json").read_text())["devices"]["wb3"]["file"] == "wb3.can.csv#imu"
     other = write_folder(simulate(load_trial("static", parse_overrides(["duration_s=4", "wb3.bits=16"])), 1), tmp_path / "t")
     assert (other / "wb3.imu.csv").exists() and not (other / "wb3.can.csv").exists()
+
+
+def test_decoded_samples_reach_the_file_while_the_bus_is_quiet(tmp_path):
+    imu, att = stream(100)
+    chan = channel()
+    log = tmp_path / "q.can.csv"
+    th, stop, out = run_recorder(log, chan)
+    tx = can.Bus(interface="virtual", channel=chan)
+    Wb3Emulator(tx, imu, att, speed=None).run()
+    time.sleep(0.6)  # no frame for three flush intervals; the recorder is still running
+    rows = io.read(RecordPaths.for_log(log).imu).pick(ImuSeries)
+    stop.set()
+    th.join()
+    tx.shutdown()
+    assert len(rows) == 100  # a quiet bus closes the last sample too
+    assert out["summary"].samples_written == 100 and out["summary"].stats.lost_frames == 0
+
+
+def test_a_bus_that_cannot_be_opened_is_a_clear_error(tmp_path, capsys):
+    assert main(["-q", "record", "wb3", "--interface", "no-such-interface", "--channel", "x", "--out", str(tmp_path / "w.asc"),
+                 "--duration", "1"]) == 2
+    assert "cannot open the CAN bus" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []  # nothing created

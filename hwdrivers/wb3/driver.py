@@ -26,6 +26,7 @@ from typing import Any
 
 import can
 
+from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.hwdrivers.events import Event, EventLog
 from imubench.hwdrivers.wb3 import protocol
@@ -75,6 +76,7 @@ class Wb3Driver:
         self._lost_at: float | None = None
         self._next_attempt = 0.0
         self._failed_attempts = 0
+        self._ever_connected = False
 
     @property
     def events(self) -> list[Event]:
@@ -90,7 +92,9 @@ class Wb3Driver:
             return False
         try:
             self._bus = self._factory()
-        except (can.CanError, OSError, ValueError) as err:
+        except (can.CanError, OSError, ValueError, ImportError) as err:
+            if not self._ever_connected:  # a wrong interface or channel: say so rather than retry forever
+                raise ImubenchError(f"cannot open the CAN bus: {type(err).__name__}: {err}") from None
             self._next_attempt = time.monotonic() + self.settings.reconnect_delay_s
             self._failed_attempts += 1
             if self._lost_at is None:
@@ -102,8 +106,16 @@ class Wb3Driver:
             self._event("reconnected", f"after {time.time() - self._lost_at:.3f} s without a bus, {self._failed_attempts} failed attempts")
             self._lost_at = None
         self._failed_attempts = 0
+        self._ever_connected = True
         self._last_frame = time.time()
         return True
+
+    def open(self) -> Wb3Driver:
+        """Open the bus now (an error if it cannot be opened); otherwise the first :meth:`poll` opens it."""
+        if self._bus is None:
+            self._next_attempt = 0.0
+            self._connect()
+        return self
 
     def _drop_bus(self, err: Exception) -> None:
         self._event("bus-error", f"{type(err).__name__}: {err}")
@@ -130,7 +142,8 @@ class Wb3Driver:
             if not self._silent and now - self._last_frame > self.settings.silence_timeout_s:
                 self._silent = True
                 self._event("silent", f"no frame for {self.settings.silence_timeout_s} s")
-            return None, None
+            # a quiet bus: the sample in progress has all the frames it will get (a late one is counted)
+            return None, self.decoder.flush()
         if self._silent:
             self._silent = False
             self._event("answering", f"first frame after {now - self._last_frame:.3f} s")
@@ -142,12 +155,12 @@ class Wb3Driver:
         return msg, sample
 
     def frames(self, *, duration_s: float | None = None, stop: threading.Event | None = None) -> Iterator[tuple[can.Message | None, protocol.Wb3Sample | None]]:
-        """:meth:`poll` until ``duration_s`` has passed or ``stop`` is set; the last sample is flushed at the end."""
+        """:meth:`poll` until ``duration_s`` has passed or ``stop`` is set, yielding every result (also
+        ``(None, None)`` after a quiet ``recv_timeout_s``, so a consumer can act on time); the last
+        sample is flushed at the end."""
         end = None if duration_s is None else time.monotonic() + duration_s
         while not (stop is not None and stop.is_set()) and (end is None or time.monotonic() < end):
-            msg, sample = self.poll()
-            if msg is not None or sample is not None:
-                yield msg, sample
+            yield self.poll()
         last = self.decoder.flush()
         if last is not None:
             yield None, last

@@ -18,12 +18,14 @@ are lost); only the summary is missing. No existing file is replaced unless ``ov
 
 from __future__ import annotations
 
+import struct
 import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import can
 import numpy as np
 
 from imubench import __version__
@@ -64,6 +66,7 @@ class RecordSummary:
     samples_written: int
     stats: protocol.DecodeStats
     events: tuple[Event, ...]
+    log_errors: int = 0
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -74,9 +77,28 @@ class RecordSummary:
             "started_host_s": self.started_host_s,
             "stopped_host_s": self.stopped_host_s,
             "samples_written": self.samples_written,
+            "frames_not_logged": self.log_errors,
             "decoder": self.stats.as_dict(),
             "events": [e.as_dict() for e in self.events],
         }
+
+
+def _log_frame(writer: Any, msg: can.Message) -> bool:
+    """Write one frame to the raw log. A channel the format cannot store (BLF keeps a 16-bit
+    channel number, and python-can takes it from the digits of a channel name) is dropped
+    from that frame rather than losing the frame; False if the frame still cannot be written."""
+    try:
+        writer.on_message_received(msg)
+        return True
+    except (struct.error, ValueError, OverflowError):
+        pass
+    try:
+        writer.on_message_received(can.Message(timestamp=msg.timestamp, arbitration_id=msg.arbitration_id, data=msg.data,
+                                               is_extended_id=msg.is_extended_id, is_error_frame=msg.is_error_frame,
+                                               is_remote_frame=msg.is_remote_frame, dlc=msg.dlc, is_rx=msg.is_rx))
+        return True
+    except (struct.error, ValueError, OverflowError):
+        return False
 
 
 def record(
@@ -107,10 +129,11 @@ def record(
     for p in (paths.log, paths.imu, paths.summary):
         if p.exists() and not overwrite:
             raise ImubenchError("the file exists; refusing to overwrite it (pass --force)", source=p)
+    driver = Wb3Driver(factory, settings, on_event=on_event).open()  # a bus that cannot be opened leaves no files behind
     writer = can_log.open_writer(paths.log, overwrite=overwrite, line_buffered=True)
     imu = imu_csv.Appender(paths.imu, frame=protocol.SENSOR, clock="wb3", overwrite=overwrite)
     pending: list[protocol.Wb3Sample] = []
-    written = 0
+    written = log_errors = 0
     last_t = -np.inf
     started = time.time()
     last_flush = time.monotonic()
@@ -123,11 +146,10 @@ def record(
             written += len(pending)
             pending = []
 
-    driver = Wb3Driver(factory, settings, on_event=on_event)
     try:
         for msg, sample in driver.frames(duration_s=duration_s, stop=stop):
-            if msg is not None:
-                writer.on_message_received(msg)
+            if msg is not None and not _log_frame(writer, msg):
+                log_errors += 1
             if sample is not None:
                 if sample.t_s <= last_t:
                     driver.decoder.stats.late_frames += 1  # a host clock that went back: never a non-increasing row
@@ -144,6 +166,6 @@ def record(
         driver.close()
         writer.stop()
         imu.close()
-    summary = RecordSummary(paths, started, time.time(), written, driver.decoder.stats, tuple(driver.events))
+    summary = RecordSummary(paths, started, time.time(), written, driver.decoder.stats, tuple(driver.events), log_errors)
     write_json(summary.as_dict(), paths.summary, overwrite=overwrite)
     return summary

@@ -183,7 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EXAMPLES_ESTIMATE,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    e.add_argument("raw", metavar="RAW_IMU_FILE", help="raw IMU CSV or BROAD HDF5 (FILE#STREAM to pick a stream)")
+    e.add_argument("raw", metavar="RAW_IMU_FILE", help="raw IMU CSV, WB-3 CAN log or BROAD HDF5 (FILE#STREAM to pick a stream)")
     e.add_argument("--filter", required=True, metavar="NAME", help=f"one of {', '.join(sorted(estimators.available()))}")
     e.add_argument("--param", action="append", type=_param_arg, default=[], metavar="KEY=VALUE", help="estimator parameter")
     e.add_argument("--out", required=True, type=Path, metavar="ATTITUDE.csv", help="output attitude CSV")
@@ -192,7 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser(
         "simulate",
         help="simulate a trial in the virtual lab",
-        description="Simulate a trial of the MuJoCo virtual lab and write a recording folder: Vicon CSV, WB-3 raw IMU CSV, "
+        description="Simulate a trial of the MuJoCo virtual lab and write a recording folder: Vicon CSV, WB-3 CAN log, "
         "InertiaCube3 log, manifest.json, truth.json and truth.h5 (docs/formats.md). The same seed gives the same files.",
         epilog=EXAMPLES_SIMULATE,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -496,8 +496,21 @@ def _print_event(ev: Any) -> None:
     print(f"imubench: {ev.kind}: {ev.detail}", file=sys.stderr)
 
 
+def _stop_on_sigterm() -> None:
+    """SIGTERM (a service manager, ``kill``) stops a recording like Ctrl-C: files closed, summary written."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        def interrupt(signum: int, frame: Any) -> None:
+            raise KeyboardInterrupt
+
+        signal.signal(signal.SIGTERM, interrupt)
+
+
 def _run_record(args: argparse.Namespace) -> None:
     quiet = args.quiet
+    _stop_on_sigterm()
     if args.device == "wb3":
         from imubench.hwdrivers.wb3.driver import bus_factory
         from imubench.hwdrivers.wb3.recorder import record

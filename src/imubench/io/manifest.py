@@ -7,7 +7,7 @@ session) holds one file per device and a manifest::
       "schema": "imubench-recording", "schema_version": 1,
       "reference": {"file": "vicon.csv"},
       "devices": {
-        "wb3": {"file": "wb3.imu.csv", "kind": "raw-imu"},
+        "wb3": {"file": "wb3.can.csv#imu", "kind": "raw-imu"},
         "ic3": {"file": "ic3.ic3.csv", "kind": "attitude"}
       },
       "truth": "truth.json"
