@@ -299,3 +299,13 @@ def test_a_bus_that_cannot_be_opened_is_a_clear_error(tmp_path, capsys):
                  "--duration", "1"]) == 2
     assert "cannot open the CAN bus" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []  # nothing created
+
+@pytest.mark.hardware
+def test_a_real_wb3(tmp_path):
+    interface, chan = os.environ.get("IMUBENCH_CAN_INTERFACE"), os.environ.get("IMUBENCH_CAN_CHANNEL")
+    if not interface or not chan:
+        pytest.skip("set IMUBENCH_CAN_INTERFACE and IMUBENCH_CAN_CHANNEL to the bus the WB-3 is on")
+    s = record(bus_factory(interface, chan), tmp_path / "wb3.blf", duration_s=10.0)
+    assert s.samples_written > 10 * 190 and s.stats.lost_frames == 0 and not s.stats.malformed
+    imu = io.read(RecordPaths.for_log(tmp_path / "wb3.blf").imu).pick(ImuSeries)
+    assert abs(np.median(np.linalg.norm(imu.acc_m_s2, axis=1)) - 9.81) < 0.5

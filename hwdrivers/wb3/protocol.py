@@ -201,35 +201,29 @@ def encode_samples(
         status_every: a status frame follows every ``status_every``-th sample.
     """
     db = database()
-    msgs = {name: db.get_message_by_name(m) for name, (m, _) in TRIADS.items()}
+    triads_ = [(db.get_message_by_name(m), sig, counts[name].tolist()) for name, (m, sig) in TRIADS.items()]
     qmsg, smsg = db.get_message_by_name(QUAT), db.get_message_by_name(STATUS)
-    sat = saturation_flags(counts)
-    n = len(counts["gyr"])
-    seen = {name: False for name in sat}
+    quat_rows = list(zip(quat[0].tolist(), quat[1].tolist())) if quat is not None else None
+    sat = {name: flags.tolist() for name, flags in saturation_flags(counts).items()}
+    seen = dict.fromkeys(sat, False)
     rate_code = int(round(rate_hz))
-    for k in range(n):
+    for k in range(len(counts["gyr"])):
         c = (first_counter + k) % COUNTER_MOD
         frames = []
-        for name, msg in msgs.items():
-            x, y, z = counts[name][k]
-            sig = TRIADS[name][1]
-            data = msg.encode({"Counter": c, sig[0]: int(x), sig[1]: int(y), sig[2]: int(z)}, scaling=False, strict=False)
-            frames.append((msg.frame_id, data))
-        if quat is not None:
-            a, b, cc = quat[1][k]
-            data = qmsg.encode(
-                {"Counter": c, "QuatLargest": int(quat[0][k]), "QuatA": int(a), "QuatB": int(b), "QuatC": int(cc)},
-                scaling=False,
-                strict=False,
-            )
-            frames.append((qmsg.frame_id, data))
+        for msg, sig, rows in triads_:
+            x, y, z = rows[k]
+            frames.append((msg.frame_id, msg.encode({"Counter": c, sig[0]: x, sig[1]: y, sig[2]: z}, scaling=False, strict=False)))
+        if quat_rows is not None:
+            largest, (a, b, cc) = quat_rows[k]
+            fields = {"Counter": c, "QuatLargest": largest, "QuatA": a, "QuatB": b, "QuatC": cc}
+            frames.append((qmsg.frame_id, qmsg.encode(fields, scaling=False, strict=False)))
         for name in seen:
-            seen[name] |= bool(sat[name][k])
+            seen[name] |= sat[name][k]
         if (first_counter + k) % status_every == status_every - 1:
             status = {"Counter": c, "State": STATE_RUNNING, "SampleRate": rate_code,
                       "SatGyro": int(seen["gyr"]), "SatAccel": int(seen["acc"]), "SatMag": int(seen["mag"])}
             frames.append((smsg.frame_id, smsg.encode(status, scaling=False, strict=False)))
-            seen = {name: False for name in sat}
+            seen = dict.fromkeys(sat, False)
         yield frames
 
 

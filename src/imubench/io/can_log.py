@@ -189,10 +189,11 @@ def write(
     writer = open_writer(path, overwrite=overwrite)
     db = protocol.database()
     wire_s = {m.frame_id: protocol.frame_bits(m.length) / bitrate for m in db.messages}
+    write_frame, message = writer.on_message_received, can.Message
     try:
         for t, frames in zip(series.t_s.tolist(), protocol.encode_samples(counts, quat, first_counter=first_counter)):
             for arbitration_id, data in frames:
-                writer.on_message_received(can.Message(timestamp=t, arbitration_id=arbitration_id, data=data, is_extended_id=False))
+                write_frame(message(timestamp=t, arbitration_id=arbitration_id, data=data, is_extended_id=False))
                 t += wire_s[arbitration_id]
     finally:
         writer.stop()
