@@ -309,3 +309,41 @@ def test_a_real_wb3(tmp_path):
     assert s.samples_written > 10 * 190 and s.stats.lost_frames == 0 and not s.stats.malformed
     imu = io.read(RecordPaths.for_log(tmp_path / "wb3.blf").imu).pick(ImuSeries)
     assert abs(np.median(np.linalg.norm(imu.acc_m_s2, axis=1)) - 9.81) < 0.5
+
+
+def test_score_reads_a_wb3_can_log_raw_through_a_filter_or_its_onboard_attitude(tmp_path):
+    from imubench.sim import load_trial, simulate, write_folder
+
+    folder = write_folder(simulate(load_trial("C"), 2), tmp_path / "C")
+    ref, log = str(folder / "vicon.csv"), str(folder / "wb3.can.csv")
+    for device, extra in ((f"wb3={log}", ["--filter", "wb3"]), (f"onboard={log}#attitude", [])):
+        out = tmp_path / f"{device.split('=')[0]}.json"
+        assert main(["-q", "score", "--reference", ref, "--device", device, *extra, "--method", "fast", "--json", str(out)]) == 0
+        doc = json.loads(out.read_text())
+        (dev,) = doc["devices"].values()
+        assert dev["total_rmse_deg"] < 3.0
+    # the on-board attitude is the wb3 estimator's at its defaults: both routes score the same
+    a = json.loads((tmp_path / "wb3.json").read_text())["devices"]["wb3"]["total_rmse_deg"]
+    b = json.loads((tmp_path / "onboard.json").read_text())["devices"]["onboard"]["total_rmse_deg"]
+    assert abs(a - b) < 0.01
+
+
+@pytest.mark.parametrize("suffix", [".blf", ".asc", ".log"])
+def test_damaged_can_logs_give_only_imubench_errors(tmp_path_factory, suffix):
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+    from test_io_corruption import byte_mutation, check
+
+    folder = tmp_path_factory.mktemp(suffix.strip("."))
+    imu, att = stream(60)
+    io.write(imu, folder / f"valid{suffix}", attitude=att)
+    original = (folder / f"valid{suffix}").read_bytes()
+    path = folder / f"bad{suffix}"
+
+    @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @given(data=st.data())
+    def run(data):
+        path.write_bytes(data.draw(byte_mutation(original)))
+        check(path)
+
+    run()

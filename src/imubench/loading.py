@@ -70,7 +70,10 @@ def load_device_or_estimate(spec: str, estimator: str | None = None, params: dic
     path, stream = io.split_stream(spec)
     recording = io.read(path)
     named = recording.streams.get(stream) if stream else None
-    raw = isinstance(named, ImuSeries) or (stream is None and not recording.of_type(AttitudeSeries) and bool(recording.of_type(ImuSeries)))
+    # without a stream name, a file holding raw IMU data and an attitude (a WB-3 CAN log with its on-board attitude)
+    # gives the raw data when an estimator is named, its attitude otherwise
+    unnamed_raw = stream is None and bool(recording.of_type(ImuSeries)) and (estimator is not None or not recording.of_type(AttitudeSeries))
+    raw = isinstance(named, ImuSeries) or unnamed_raw
     if raw and estimator is not None:
         imu = recording.pick(ImuSeries, stream)
         return Loaded(estimators.estimate(imu, estimator, **(params or {})), _attribution(recording)), imu
