@@ -18,6 +18,7 @@ real rate or faster, so the driver runs in tests on python-can's virtual bus::
 
 from __future__ import annotations
 
+import itertools
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -214,9 +215,10 @@ class Wb3Emulator:
     def run(self) -> EmulatorStats:
         """Send every sample (blocking); returns the stats."""
         t = self.imu.t_s - self.imu.t_s[0]
-        start = time.monotonic()
         frames = protocol.encode_samples(self.counts, self.quat, first_counter=self.first_counter, rate_hz=protocol.RATE_HZ)
-        for k, sample_frames in enumerate(frames):
+        first = next(frames, None)  # the encoder's set-up (whole arrays to lists) happens before the clock starts
+        start = time.monotonic()
+        for k, sample_frames in enumerate(itertools.chain([first] if first is not None else [], frames)):
             if self._stop.is_set():
                 break
             if self.speed is not None:
