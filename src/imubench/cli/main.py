@@ -241,9 +241,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rsub = rp.add_subparsers(dest="device", required=True, metavar="DEVICE")
     rw = rsub.add_parser("wb3", help="the WB-3 on a CAN bus (any python-can interface)")
-    rw.add_argument("--interface", required=True, help="python-can interface: socketcan, pcan, kvaser, vector, virtual, ...")
-    rw.add_argument("--channel", required=True, help="the interface's channel (can0, PCAN_USBBUS1, 0, ...)")
-    rw.add_argument("--bitrate", type=int, default=1_000_000, help="bit/s (default 1000000, the WB-3's)")
+    _add_bus_arguments(rw)
     rw.add_argument("--out", required=True, type=Path, metavar="LOG", help="raw CAN log: .blf, .asc, .can.csv or .log")
     rw.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: at Ctrl-C)")
     rw.add_argument("--force", action="store_true", help="overwrite existing files")
@@ -265,15 +263,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     esub = ep.add_subparsers(dest="device", required=True, metavar="DEVICE")
     ew = esub.add_parser("wb3", help="the WB-3")
-    ew.add_argument("--interface", required=True, help="python-can interface")
-    ew.add_argument("--channel", required=True, help="the interface's channel")
-    ew.add_argument("--bitrate", type=int, default=1_000_000, help="bit/s (default 1000000)")
+    _add_bus_arguments(ew)
     src = ew.add_mutually_exclusive_group(required=True)
     src.add_argument("--trial", metavar="TRIAL", help="simulate this trial and play its WB-3")
     src.add_argument("--from", dest="source", type=Path, metavar="FILE", help="a WB-3 CAN log or raw IMU CSV")
     ew.add_argument("--seed", type=int, default=0, help="seed of --trial (default 0)")
     ew.add_argument("--speed", type=float, default=1.0, help="playback speed, 1 = real rate (0: as fast as possible)")
     return parser
+
+
+def _add_bus_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--interface", required=True, help="python-can interface: socketcan, pcan, kvaser, vector, virtual, ...")
+    p.add_argument("--channel", required=True, help="the interface's channel (can0, PCAN_USBBUS1, 0, ...)")
+    p.add_argument("--bitrate", type=int, default=1_000_000, help="bit/s (default 1000000, the WB-3's)")
 
 
 def _print_score(result: ScoreResult) -> None:
@@ -546,8 +548,8 @@ def _run_emulate(args: argparse.Namespace) -> None:
     else:
         recording = io.read(args.source)
         imu = recording.pick(ImuSeries)
-        found = recording.of_type(AttitudeSeries)
-        attitude = next(iter(found.values())) if len(found) == 1 and len(next(iter(found.values()))) == len(imu) else None
+        found = list(recording.of_type(AttitudeSeries).values())
+        attitude = found[0] if len(found) == 1 and len(found[0]) == len(imu) else None
     bus = bus_factory(args.interface, args.channel, args.bitrate)()
     try:
         stats = Wb3Emulator(bus, imu, attitude, speed=args.speed or None).run()

@@ -46,7 +46,7 @@ WRITERS: dict[str, tuple[type, bool]] = {
 }
 _READERS = {".blf": can.BLFReader, ".asc": can.ASCReader, ".csv": can.CSVReader, ".log": can.CanutilsLogReader}
 BLF_MIN_TIME_S = 631152000.0
-_CSV_HEADER = b"timestamp,arbitration_id,extended,remote,error,dlc,data"
+_CSV_HEADER = "timestamp,arbitration_id,extended,remote,error,dlc,data"
 
 
 def suffix_of(path: str | os.PathLike[str]) -> str:
@@ -54,14 +54,22 @@ def suffix_of(path: str | os.PathLike[str]) -> str:
     return Path(path).suffix.lower()
 
 
+def _text_format(text: str) -> str | None:
+    """The suffix of a text CAN log from its first characters (python-can CSV, ASC, candump), or None."""
+    stripped = text.lstrip()
+    first = stripped.split("\n", 1)[0].strip()
+    if stripped.startswith(_CSV_HEADER):
+        return ".csv"
+    if first.startswith("date ") and ("base hex" in text[:400] or "base dec" in text[:400]):
+        return ".asc"
+    if first.startswith("(") and ")" in first and "#" in first:
+        return ".log"
+    return None
+
+
 def sniff_bytes(head: bytes) -> bool:
     """A BLF file, a python-can CSV log, an ASC log or a candump log."""
-    if head.startswith(b"LOGG") or head.lstrip(b"\xef\xbb\xbf").startswith(_CSV_HEADER):
-        return True
-    first = head.lstrip().split(b"\n", 1)[0].strip()
-    if first.startswith(b"date ") and (b"base hex" in head[:400] or b"base dec" in head[:400]):
-        return True
-    return first.startswith(b"(") and b")" in first and b"#" in first
+    return head.startswith(b"LOGG") or _text_format(head.decode("utf-8-sig", errors="replace")) is not None
 
 
 def _messages(path: Path) -> tuple[list[can.Message], dict[str, Any]]:
@@ -83,14 +91,8 @@ def _messages(path: Path) -> tuple[list[can.Message], dict[str, Any]]:
     if text and not text.endswith("\n"):
         text = text[: text.rfind("\n") + 1]
         info["truncated_last_line"] = True
-    stripped = text.lstrip()
-    if stripped.startswith("timestamp,arbitration_id"):
-        fmt = ".csv"
-    elif stripped.startswith("date ") or "base hex" in text[:400] or "base dec" in text[:400]:
-        fmt = ".asc"
-    elif stripped.startswith("("):
-        fmt = ".log"
-    else:
+    fmt = _text_format(text)
+    if fmt is None:
         raise ImubenchError("expected a CAN log (BLF, ASC, python-can CSV or candump log)", source=path)
     info["log_format"] = fmt.lstrip(".")
     kwargs = {"relative_timestamp": False} if fmt == ".asc" else {}
@@ -104,7 +106,7 @@ def read(path: str | os.PathLike[str]) -> Recording:
         messages, info = _messages(p)
     except ImubenchError:
         raise
-    except (UnicodeDecodeError, Exception) as err:  # python-can's parsers raise many kinds on a damaged log
+    except Exception as err:  # python-can's parsers (and a damaged file's decoding) raise many kinds
         raise ImubenchError(f"not a readable CAN log: {type(err).__name__}: {err}", source=p) from None
     decoder = protocol.Decoder()
     samples = []
