@@ -32,11 +32,11 @@ from imubench.core import earth
 from imubench.core import rotations as rot
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.estimators import estimate
+from imubench.evaluate import Session, evaluate
 from imubench.io.broad import ATTRIBUTION
-from imubench.loading import markers_to_attitude
 from imubench.score import score
 from imubench.sim import load_trial, simulate
-from imubench.sync import Alignment, alignment_from_truth
+from imubench.sync import Alignment
 
 REPO = Path(__file__).resolve().parents[1]
 BROAD = REPO.parent / "shared" / "data" / "broad"
@@ -46,26 +46,18 @@ FIXED_GRID = [float(v) for v in np.logspace(-4, 0, 9)]  # acc_var_g2, g^2
 FLOOR_GRID = [float(v) for v in np.logspace(-5, -1, 9)]  # acc_var_floor_g2, g^2
 
 
-def truth_document(sim) -> dict:
-    return sim.truth_document()
-
-
 def synthetic_runs(seeds: int) -> list[dict]:
-    """One entry per (trial, seed): the reference, the raw WB-3 data, the truth and the IC3 output."""
-    runs = []
-    for trial in TRIALS:
-        for seed in range(seeds):
-            sim = simulate(load_trial(trial), seed)
-            runs.append({"trial": trial, "seed": seed, "ref": markers_to_attitude(sim.vicon), "imu": sim.wb3,
-                         "truth": truth_document(sim), "ic3": sim.ic3})
-    return runs
+    """One entry per (trial, seed): the simulated session (Vicon reference, raw WB-3 data, IC3 output, truth)."""
+    return [{"trial": trial, "seed": seed, "session": Session.from_simulation(simulate(load_trial(trial), seed))}
+            for trial in TRIALS for seed in range(seeds)]
 
 
 def synthetic_score(run: dict, name: str, params: dict, device: str = "wb3") -> dict:
-    att = run["ic3"] if name == "device" else estimate(run["imu"], name, **params)
-    alignment = alignment_from_truth(run["truth"], device, att.parent)
-    e = score(run["ref"], {device: att}, align="truth", alignments={device: alignment}).devices[device].errors
-    return dataclasses.asdict(e)
+    """The errors of estimator ``name`` on the WB-3 (or the InertiaCube3's own output, ``name="device"``), true alignment."""
+    s = run["session"]
+    one = Session(s.reference, {device: s.devices[device]}, s.truth)
+    result = evaluate(one, method="truth", estimator=None if name == "device" else name, params=params)
+    return dataclasses.asdict(result.devices[device].errors)
 
 
 def mean_by_trial(rows: list[dict], key: str = "total_rmse_deg") -> dict[str, float]:

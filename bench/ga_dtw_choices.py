@@ -19,10 +19,11 @@ from scipy.spatial.transform import Rotation
 from sync_accuracy import device_stream  # a sibling script in bench/
 
 from imubench.core import rotations as rot
-from imubench.loading import markers_to_attitude
+from imubench.evaluate import AlignOptions, Session, evaluate
+from imubench.markers import to_attitude
 from imubench.sim import load_trial, simulate
 from imubench.sync.dtw_kernel import batch_fitness
-from imubench.sync.ga_dtw import GaDtwSettings, align_ga_dtw
+from imubench.sync.ga_dtw import GaDtwSettings
 
 EVALUATIONS = 50_500
 
@@ -37,11 +38,12 @@ def main() -> None:
     for seed in range(args.seeds):
         sim = simulate(load_trial("B"), seed)
         dev, qw, qb, offset, _ = device_stream(sim, "ic3", 0.5, np.random.default_rng(seed))
-        cases.append((markers_to_attitude(sim.vicon), dev, qw, qb, offset))
+        cases.append((to_attitude(sim.vicon), dev, qw, qb, offset))
     for band_s in (0.25, 0.5, 1.0):
         res = []
         for ref, dev, qw, qb, offset in cases:
-            al = align_ga_dtw(ref, dev, GaDtwSettings(band_s=band_s)).alignment
+            options = AlignOptions(settings=GaDtwSettings(band_s=band_s))
+            al = evaluate(Session(ref, {"device": dev}), method="ga-dtw", options=options).devices["device"].alignment
             res.append((np.degrees(rot.angle_between(al.q_world, qw)), np.degrees(rot.angle_between(al.q_body, qb)), abs(al.offset_s - offset) * 1e3, al.runtime_s))
         r = np.array(res)
         print(f"| {band_s} | {r[:, 0].mean():.3f} | {r[:, 1].mean():.3f} | {r[:, 2].mean():.2f} | {r[:, 3].mean():.1f} |")

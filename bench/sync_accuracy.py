@@ -14,17 +14,17 @@ drift error <= 2 ppm, <= 0.5 s per device and trial.
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from imubench.core import rotations as rot
-from imubench.loading import markers_to_attitude
+from imubench.evaluate import AlignOptions, Session, evaluate
+from imubench.markers import to_attitude
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sim.devices import Clock, ideal_device, poll_times
-from imubench.sync.fast import FastSettings, align_fast
+from imubench.sync.fast import FastSettings
 
 
 def device_stream(sim, timing: str, noise_deg: float, rng: np.random.Generator):
@@ -52,13 +52,13 @@ def main() -> None:
     rows = {"ic3": [], "wb3": []}
     for seed in range(args.seeds):
         sim = simulate(load_trial(args.trial, parse_overrides(["vicon.occlusion_rate_hz=0.1", "vicon.occlusion_mean_s=0.3"])), seed)
-        ref = markers_to_attitude(sim.vicon, method="three")
+        ref = to_attitude(sim.vicon, method="three")
         rng = np.random.default_rng(1000 + seed)
         for timing in rows:
             dev, q_world, q_body, offset, drift = device_stream(sim, timing, args.noise_deg, rng)
-            t0 = time.perf_counter()
-            al = align_fast(ref, dev, FastSettings(increment_s=args.increment_s))
-            runtime = time.perf_counter() - t0
+            options = AlignOptions(settings=FastSettings(increment_s=args.increment_s))
+            al = evaluate(Session(ref, {"device": dev}), method="fast", options=options).devices["device"].alignment
+            runtime = al.runtime_s  # the method's own time (scoring not included)
             rows[timing].append({
                 "world_deg": float(np.degrees(rot.angle_between(al.q_world, q_world))),
                 "body_deg": float(np.degrees(rot.angle_between(al.q_body, q_body))),

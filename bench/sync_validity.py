@@ -19,16 +19,14 @@ from pathlib import Path
 import numpy as np
 from sync_accuracy import device_stream  # a sibling script in bench/
 
-from imubench.estimators import estimate
-from imubench.loading import markers_to_attitude
+from imubench.evaluate import AlignOptions, Session, evaluate
 from imubench.score import score
 from imubench.sim import load_trial, simulate
-from imubench.sync import Alignment, alignment_from_truth
-from imubench.sync.fast import align_fast
-from imubench.sync.ga_dtw import align_ga_dtw
+from imubench.sync import Alignment
 
 REPO = Path(__file__).resolve().parents[1]
 METRICS = ("total_rmse_deg", "rms_roll_deg", "rms_pitch_deg", "rms_yaw_deg")
+LABELS = {"wb3": "wb3 (WB-3 EKF)", "ic3": "ic3 (model)", "ideal device": "ideal device"}
 
 
 def main() -> None:
@@ -44,29 +42,25 @@ def main() -> None:
     for trial in args.trials.split(","):
         for seed in range(args.seeds):
             sim = simulate(load_trial(trial), seed)
-            ref = markers_to_attitude(sim.vicon)
-            doc = sim.truth_document()
+            session = Session.from_simulation(sim)
             ideal, qw, qb, offset, drift = device_stream(sim, "ic3", 0.5, np.random.default_rng(seed))
-            devices = {
-                "wb3 (WB-3 EKF)": (estimate(sim.wb3, "wb3"), lambda att: alignment_from_truth(doc, "wb3", att.parent)),
-                "ic3 (model)": (sim.ic3, lambda att: alignment_from_truth(doc, "ic3", att.parent)),
-                "ideal device": (ideal, lambda att: Alignment(qw, qb, offset, drift, "truth")),
-            }
-            for name, (att, truth_of) in devices.items():
-                true = score(ref, {name: att}, align="truth", alignments={name: truth_of(att)}).devices[name].errors
-                for method in methods:
-                    if method == "fast-gyro" and name != "wb3 (WB-3 EKF)":
-                        continue  # only the WB-3 has raw gyro data
-                    if method == "fast":
-                        al = align_fast(ref, att)
-                    elif method == "fast-gyro":
-                        al = align_fast(ref, att, gyro=sim.wb3)
-                    else:
-                        al = align_ga_dtw(ref, att).alignment
-                    got = score(ref, {name: att}, align=method, alignments={name: al}).devices[name].errors
+            ideal_session = Session(session.reference, {"ideal device": ideal})
+            ideal_truth = Alignment(qw, qb, offset, drift, "truth")
+            true = {"ideal device": score(session.reference, {"d": ideal}, align="truth", alignments={"d": ideal_truth}).devices["d"].errors}
+            for method in methods:
+                gyro = method == "fast-gyro"  # q_body from the WB-3's raw gyro (only the WB-3 has one)
+                options = AlignOptions(body_from="gyro" if gyro else "attitude")
+                results = evaluate(session if not gyro else Session(session.reference, {"wb3": sim.wb3}, session.truth),
+                                   method="fast" if gyro else method, estimator="wb3", options=options).devices
+                if not gyro:
+                    results = {**results, **evaluate(ideal_session, method=method).devices}
+                for key, dev in results.items():
+                    name = LABELS[key]
+                    truth = true.get(key, dev.true_errors)
+                    got, al = dev.errors, dev.alignment
                     rows.append({"trial": trial, "seed": seed, "device": name, "method": method, "runtime_s": al.runtime_s,
-                                 **{m: getattr(got, m) - getattr(true, m) for m in METRICS}, "true_total": true.total_rmse_deg})
-                    print(trial, seed, name, method, f"{rows[-1]['total_rmse_deg']:+.3f}", f"(true {true.total_rmse_deg:.3f})", f"{al.runtime_s:.1f} s", flush=True)
+                                 **{m: getattr(got, m) - getattr(truth, m) for m in METRICS}, "true_total": truth.total_rmse_deg})
+                    print(trial, seed, name, method, f"{rows[-1]['total_rmse_deg']:+.3f}", f"(true {truth.total_rmse_deg:.3f})", f"{al.runtime_s:.1f} s", flush=True)
     lines = ["# Validity of the scores: scored minus true RMS error (deg)", "",
              f"`python bench/sync_validity.py --seeds {args.seeds} --methods {args.methods}` ({time.perf_counter() - t0:.0f} s). "
              "Mean over seeds; total (roll / pitch / yaw). Negative: the method under-reports the error.", "",

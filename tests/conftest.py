@@ -8,6 +8,15 @@ REPO = Path(__file__).resolve().parents[1]
 BROAD_02 = REPO / "data" / "broad" / "02_undisturbed_slow_rotation_B.hdf5"
 
 
+def simulated_folder(tmp_path_factory, trial: str, seed: int) -> Path:
+    """A recording folder of ``trial`` and ``seed`` written by ``imubench simulate``."""
+    from imubench.cli.main import main
+
+    out = tmp_path_factory.mktemp("sim") / trial
+    assert main(["-q", "simulate", trial, "--out", str(out), "--seed", str(seed)]) == 0
+    return out
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261214)

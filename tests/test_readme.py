@@ -24,13 +24,7 @@ def test_ci_runs_the_readme_test_command():
 
 def test_readme_python_example_runs(tmp_path):
     code = re.search(r"```python\n(.+?)\n```", (REPO / "README.md").read_text(), flags=re.S).group(1)
-    att = tmp_path / "out" / "vqf9d.csv"
-    att.parent.mkdir()
-    from imubench.cli.main import main
-
-    assert main(["-q", "estimate", str(REPO / "data/broad/02_undisturbed_slow_rotation_B.hdf5"), "--filter", "vqf9d",
-                 "--out", str(att)]) == 0
-    (tmp_path / "data").symlink_to(REPO / "data")
+    (tmp_path / "data").symlink_to(REPO / "data")  # the example runs from a clone's top folder
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert abs(float(proc.stdout) - 1.3817) < 1e-3

@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import simulated_folder
 
 from imubench import io
 from imubench.cli.main import main
@@ -17,9 +18,7 @@ from imubench.metrics import attitude_errors
 
 @pytest.fixture(scope="module")
 def sim_c(tmp_path_factory):
-    out = tmp_path_factory.mktemp("sim") / "C"
-    assert main(["-q", "simulate", "C", "--out", str(out), "--seed", "11"]) == 0
-    return out
+    return simulated_folder(tmp_path_factory, "C", 11)
 
 
 def test_true_alignment_score_equals_an_independent_computation(sim_c, tmp_path):

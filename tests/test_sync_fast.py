@@ -8,7 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from imubench.cli.main import main
 from imubench.core import rotations as rot
-from imubench.loading import markers_to_attitude
+from imubench.markers import to_attitude
 from imubench.score import score
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sim.devices import Clock, ideal_device, poll_times
@@ -19,7 +19,7 @@ from imubench.sync.fast import align_fast, closed_form_rotations
 @pytest.fixture(scope="module")
 def trial_b():
     sim = simulate(load_trial("B", parse_overrides(["vicon.occlusion_rate_hz=0.1", "vicon.occlusion_mean_s=0.3"])), 4)
-    return sim, markers_to_attitude(sim.vicon, method="three")
+    return sim, to_attitude(sim.vicon, method="three")
 
 
 def random_frames(rng):
@@ -63,7 +63,7 @@ def test_fast_method_recovers_rotations_offset_and_drift(trial_b, timing, rng):
 
 def test_single_axis_motion_is_flagged_and_a_held_body_rotation_resolves_it(rng):
     sim = simulate(load_trial("C"), 2)
-    ref = markers_to_attitude(sim.vicon)
+    ref = to_attitude(sim.vicon)
     q_world, q_body = random_frames(rng)
     clock = Clock(-0.8, 40.0, 0.0002)
     t = regular_times(clock, sim.trial.duration_s)

@@ -6,7 +6,7 @@ from dtaidistance import dtw_ndim
 from scipy.spatial.transform import Rotation
 
 from imubench.core import rotations as rot
-from imubench.loading import markers_to_attitude
+from imubench.markers import to_attitude
 from imubench.sim import load_trial, simulate
 from imubench.sim.devices import Clock, ideal_device, poll_times
 from imubench.sync.dtw_kernel import band_path, batch_cost, batch_fitness
@@ -57,7 +57,7 @@ def test_batch_rotation_and_path_agree(rng):
 
 def test_ga_dtw_recovers_the_rotations_of_a_free_rotation(rng):
     sim = simulate(load_trial("B"), 1)
-    ref = markers_to_attitude(sim.vicon)
+    ref = to_attitude(sim.vicon)
     ref = ref.subset((ref.t_s > 3) & (ref.t_s < 23))  # 20 s keep the test quick
     q_world = rot.from_rotation(Rotation.random(random_state=rng))
     q_body = rot.from_rotation(Rotation.random(random_state=rng))

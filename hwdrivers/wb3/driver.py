@@ -252,3 +252,24 @@ class Wb3Emulator:
     def join(self, timeout: float | None = None) -> None:
         if self._thread is not None:
             self._thread.join(timeout)
+
+
+def emulation_source(*, trial: str | None = None, seed: int = 0, path: str | None = None) -> tuple[ImuSeries, AttitudeSeries | None]:
+    """What :class:`Wb3Emulator` plays: the raw stream and on-board attitude of the virtual lab's WB-3 in
+    ``trial`` (with ``seed``; the attitude is the ``wb3`` estimator at its defaults, as the simulator
+    writes it), or of a recorded file ``path`` (a WB-3 CAN log or raw IMU CSV: its attitude if it holds
+    exactly one on the same samples, else none)."""
+    if (trial is None) == (path is None):
+        raise ImubenchError("expected a trial or a file to emulate, not both or neither")
+    if trial is not None:
+        from imubench.estimators import estimate
+        from imubench.sim import load_trial, simulate
+
+        imu = simulate(load_trial(trial), seed).wb3
+        return imu, estimate(imu, "wb3")
+    from imubench import io
+
+    recording = io.read(path)
+    imu = recording.pick(ImuSeries)
+    found = list(recording.of_type(AttitudeSeries).values())
+    return imu, found[0] if len(found) == 1 and len(found[0]) == len(imu) else None

@@ -1,18 +1,22 @@
-"""``imubench batch CONFIG.toml``: a grid of (trial x seed x estimator x parameters x method) jobs on Dask.
+"""``imubench batch CONFIG.toml``: a grid of (trial or recording x estimator x parameters x method) jobs on Dask.
 
-Each job simulates its trial and seed, runs the estimator on the WB-3's raw data, aligns it
-(``truth``, ``fast`` or ``ga-dtw``) and scores it against the Vicon attitude. Jobs run on a
-Dask cluster: a local one by default, or an existing scheduler. A finished job leaves
-``jobs/<id>.json`` in the output folder, so a rerun skips it; a failing job leaves
-``jobs/<id>.error.json`` with its error and is tried again on the next run; the others
-finish either way. ``results.csv`` and ``results.parquet`` collect every job.
+A job is either a simulated trial and seed, whose WB-3 raw data go through the evaluation path
+(:func:`imubench.evaluate.evaluate`: the job's estimator and parameters, its alignment method,
+the score against the Vicon attitude), or a recording folder (a ``manifest.json``: a real
+session or an ``imubench simulate`` folder), whose every device is scored the same way, as
+``imubench score DIR --filter ESTIMATOR --method METHOD`` would. Jobs run on a Dask cluster: a
+local one by default, or an existing scheduler. A finished job leaves ``jobs/<id>.json`` in the
+output folder, so a rerun skips it; a failing job leaves ``jobs/<id>.error.json`` with its error
+and is tried again on the next run; the others finish either way. ``results.csv`` and
+``results.parquet`` collect every job, one row per scored device.
 
 The configuration file::
 
-    trials = ["A", "C"]
-    seeds = [0, 1]                    # or a count: seeds = 2
-    estimators = ["wb3", "vqf9d"]
-    methods = ["truth", "fast"]       # truth | fast | ga-dtw
+    trials = ["A", "C"]               # simulated trials (built-in names or trial files) ...
+    seeds = [0, 1]                    # ... and their seeds, or a count: seeds = 2
+    recordings = ["session1", "sim/B"]  # and/or recording folders, relative to this file
+    estimators = ["wb3", "vqf9d"]     # for the raw-IMU devices
+    methods = ["truth", "fast"]       # any alignment method: none | truth | fast | ga-dtw
 
     [params]                          # per estimator, a list of parameter sets (default: [{}])
     wb3 = [{acc_var_floor_g2 = 1e-4}, {acc_var_floor_g2 = 1e-2}]
@@ -32,30 +36,35 @@ from pathlib import Path
 from typing import Any
 
 from imubench.core.errors import ImubenchError
+from imubench.evaluate import METHODS
 
-METHODS = ("truth", "fast", "ga-dtw")
 COLUMNS = ("job", "trial", "seed", "estimator", "params", "method", "rms_roll_deg", "rms_pitch_deg", "rms_yaw_deg",
-           "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg", "true_total_rmse_deg", "runtime_s", "error")
+           "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg", "true_total_rmse_deg", "runtime_s", "error",
+           "recording", "device")
+KEYS = ("trials", "seeds", "recordings", "estimators", "methods", "params")
 
 
 @dataclass(frozen=True)
 class Job:
-    """One grid point."""
+    """One grid point: a simulated ``trial`` and ``seed``, or a ``recording`` folder (then ``trial`` is
+    empty and ``seed`` is -1)."""
 
     trial: str
     seed: int
     estimator: str
     params: tuple[tuple[str, Any], ...]
     method: str
+    recording: str = ""
 
     @property
     def id(self) -> str:
-        text = json.dumps([self.trial, self.seed, self.estimator, list(self.params), self.method])
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        key = [self.trial, self.seed, self.estimator, list(self.params), self.method] + ([self.recording] if self.recording else [])
+        return hashlib.sha256(json.dumps(key).encode()).hexdigest()[:16]
 
     def describe(self) -> dict[str, Any]:
-        return {"job": self.id, "trial": self.trial, "seed": self.seed, "estimator": self.estimator,
-                "params": json.dumps(dict(self.params), sort_keys=True), "method": self.method}
+        return {"job": self.id, "trial": self.trial or None, "seed": self.seed if not self.recording else None,
+                "estimator": self.estimator, "params": json.dumps(dict(self.params), sort_keys=True), "method": self.method,
+                "recording": self.recording or None}
 
 
 def load_config(path: str | Path) -> list[Job]:
@@ -67,20 +76,27 @@ def load_config(path: str | Path) -> list[Job]:
         raise ImubenchError(f"cannot read the batch configuration: {err}", source=p) from None
     except tomllib.TOMLDecodeError as err:
         raise ImubenchError(f"not valid TOML: {err}", source=p) from None
-    unknown = set(doc) - {"trials", "seeds", "estimators", "methods", "params"}
+    unknown = set(doc) - set(KEYS)
     if unknown:
-        raise ImubenchError(f"unknown keys {sorted(unknown)} (known: trials, seeds, estimators, methods, params)", source=p)
+        raise ImubenchError(f"unknown keys {sorted(unknown)} (known: {', '.join(KEYS)})", source=p)
 
-    def strings(key: str) -> list[str]:
+    def strings(key: str, required: bool = True) -> list[str]:
         v = doc.get(key)
+        if v is None and not required:
+            return []
         if not (isinstance(v, list) and v and all(isinstance(x, str) for x in v)):
             raise ImubenchError(f"{key}: expected a non-empty list of names, got {v!r}", source=p)
         return v
 
-    trials, estimators, methods = strings("trials"), strings("estimators"), strings("methods")
+    recordings = [str((p.parent / r).resolve()) for r in strings("recordings", required=False)]
+    trials = strings("trials", required=not recordings)
+    estimators, methods = strings("estimators"), strings("methods")
     bad = [m for m in methods if m not in METHODS]
     if bad:
         raise ImubenchError(f"methods: {bad} are not among {list(METHODS)}", source=p)
+    missing = [r for r in recordings if not Path(r).is_dir()]
+    if missing:
+        raise ImubenchError(f"recordings: {missing} are not folders", source=p)
     seeds = doc.get("seeds", 1)
     if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds > 0:
         seeds = list(range(seeds))
@@ -89,48 +105,47 @@ def load_config(path: str | Path) -> list[Job]:
     params = doc.get("params", {})
     if not isinstance(params, dict) or not all(isinstance(v, list) and all(isinstance(d, dict) for d in v) for v in params.values()):
         raise ImubenchError("params: expected, per estimator, a list of parameter tables", source=p)
+    sources = [(t, s, "") for t, s in itertools.product(trials, seeds)] + [("", -1, r) for r in recordings]
     return [
-        Job(t, s, e, tuple(sorted(ps.items())), m)
-        for t, s, e, m in itertools.product(trials, seeds, estimators, methods)
+        Job(t, s, e, tuple(sorted(ps.items())), m, r)
+        for (t, s, r), e, m in itertools.product(sources, estimators, methods)
         for ps in (params.get(e) or [{}])
     ]
 
 
-def run_job(job: Job) -> dict[str, Any]:
-    """Run one job; an error becomes the row's ``error`` (the job is isolated)."""
+def run_job(job: Job) -> list[dict[str, Any]]:
+    """Run one job: a row per scored device; an error becomes the one row's ``error`` (the job is isolated)."""
     start = time.perf_counter()
-    row: dict[str, Any] = dict.fromkeys(COLUMNS)
-    row.update(job.describe())
+    rows: list[dict[str, Any]] = []
     try:
-        from imubench.estimators import estimate
-        from imubench.loading import markers_to_attitude
-        from imubench.score import score
-        from imubench.sim import load_trial, simulate
-        from imubench.sync import alignment_from_truth
+        from imubench.evaluate import Session, evaluate
 
-        sim = simulate(load_trial(job.trial), job.seed)
-        ref = markers_to_attitude(sim.vicon)
-        att = estimate(sim.wb3, job.estimator, **dict(job.params))
-        truth = alignment_from_truth(sim.truth_document(), "wb3", att.parent)
-        if job.method == "truth":
-            alignment = truth
-        elif job.method == "fast":
-            from imubench.sync.fast import align_fast
+        if job.recording:
+            from imubench.loading import load_session
 
-            alignment = align_fast(ref, att)
+            session = load_session(job.recording, raw=True)
         else:
-            from imubench.sync.ga_dtw import align_ga_dtw
+            from imubench.sim import load_trial, simulate
 
-            alignment = align_ga_dtw(ref, att).alignment
-        dev = score(ref, {"wb3": att}, align=job.method, alignments={"wb3": alignment}, true_alignments={"wb3": truth}).devices["wb3"]
-        e = dev.errors
-        row.update(rms_roll_deg=e.rms_roll_deg, rms_pitch_deg=e.rms_pitch_deg, rms_yaw_deg=e.rms_yaw_deg,
-                   total_rmse_deg=e.total_rmse_deg, heading_rmse_deg=e.heading_rmse_deg, inclination_rmse_deg=e.inclination_rmse_deg,
-                   true_total_rmse_deg=dev.true_errors.total_rmse_deg if dev.true_errors else None)
+            session = Session.from_simulation(simulate(load_trial(job.trial), job.seed), ("wb3",))
+        result = evaluate(session, method=job.method, estimator=job.estimator, params=dict(job.params))
+        for name, dev in result.devices.items():
+            e = dev.errors
+            rows.append(dict.fromkeys(COLUMNS) | job.describe() | {
+                "device": name, "rms_roll_deg": e.rms_roll_deg, "rms_pitch_deg": e.rms_pitch_deg, "rms_yaw_deg": e.rms_yaw_deg,
+                "total_rmse_deg": e.total_rmse_deg, "heading_rmse_deg": e.heading_rmse_deg, "inclination_rmse_deg": e.inclination_rmse_deg,
+                "true_total_rmse_deg": dev.true_errors.total_rmse_deg if dev.true_errors else None})
     except Exception as err:  # noqa: BLE001 - a failing job is recorded, never allowed to stop the others
-        row["error"] = f"{type(err).__name__}: {err}" if isinstance(err, ImubenchError) else "".join(traceback.format_exception_only(err)).strip()
-    row["runtime_s"] = time.perf_counter() - start
-    return row
+        message = f"{type(err).__name__}: {err}" if isinstance(err, ImubenchError) else "".join(traceback.format_exception_only(err)).strip()
+        rows = [dict.fromkeys(COLUMNS) | job.describe() | {"error": message}]
+    for row in rows:
+        row["runtime_s"] = time.perf_counter() - start
+    return rows
+
+
+def _read_rows(path: Path) -> list[dict[str, Any]]:
+    doc = json.loads(path.read_text())
+    return doc if isinstance(doc, list) else [doc]  # a job file written before rows per device holds one row
 
 
 def run_batch(
@@ -160,15 +175,16 @@ def run_batch(
             with Client(scheduler or cluster) as client:
                 futures = client.map(run_job, todo, pure=False)
                 for done, future in enumerate(as_completed(futures), start=1):
-                    row = future.result()
-                    ok = row["error"] is None
+                    rows = future.result()
+                    job_id = rows[0]["job"]
+                    ok = all(row["error"] is None for row in rows)
                     failed += not ok
-                    target = jobs_dir / (f"{row['job']}.json" if ok else f"{row['job']}.error.json")
+                    target = jobs_dir / (f"{job_id}.json" if ok else f"{job_id}.error.json")
                     tmp = target.with_suffix(".part")
-                    tmp.write_text(json.dumps(row, indent=1))
+                    tmp.write_text(json.dumps(rows, indent=1))
                     tmp.replace(target)
-                    if ok and (jobs_dir / f"{row['job']}.error.json").exists():
-                        (jobs_dir / f"{row['job']}.error.json").unlink()
+                    if ok and (jobs_dir / f"{job_id}.error.json").exists():
+                        (jobs_dir / f"{job_id}.error.json").unlink()
                     if progress:
                         progress(done, len(todo))
         finally:
@@ -178,7 +194,7 @@ def run_batch(
     for j in jobs:
         for name in (f"{j.id}.json", f"{j.id}.error.json"):
             if (jobs_dir / name).exists():
-                rows.append(json.loads((jobs_dir / name).read_text()))
+                rows += _read_rows(jobs_dir / name)
                 break
     table = pd.DataFrame(rows, columns=list(COLUMNS))
     table.to_csv(out / "results.csv", index=False)

@@ -1,28 +1,31 @@
-"""From files to the series that scoring needs (the I/O side of ``imubench score``).
+"""From files to a :class:`~imubench.evaluate.Session` (the I/O side of the evaluation path).
 
-A reference is an attitude stream, or marker trajectories turned into the L-frame
-attitude by :mod:`imubench.markers`; a device is an attitude stream (a raw IMU stream
-must go through an estimator first: ``imubench estimate``).
+A reference is an attitude stream, or marker trajectories turned into the L-frame attitude
+by :func:`imubench.markers.to_attitude`; a device is an attitude stream or a raw IMU stream
+(which :func:`imubench.evaluate.evaluate` runs through an estimator). :func:`load_session`
+reads a recording folder (its ``manifest.json``), files named one by one, or both.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import json
+import os
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 from imubench import io, markers
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording
-
-MARKER_METHODS = ("fit", "three")
-DEFAULT_MARKERS = ("V0", "V3", "V2")  # origin, x arm, y arm (the paper's L-frame)
+from imubench.evaluate import Session
+from imubench.sync import Alignment
 
 
 @dataclass(frozen=True)
 class Loaded:
-    """An attitude series and what must travel with results made from it."""
+    """A series and what must travel with results made from it."""
 
-    series: AttitudeSeries
+    series: AttitudeSeries | ImuSeries
     attribution: tuple[str, ...] = ()
 
 
@@ -31,21 +34,7 @@ def _attribution(recording: Recording) -> tuple[str, ...]:
     return (str(text),) if text else ()
 
 
-def markers_to_attitude(
-    trajectories: MarkerSeries, *, method: str = "fit", names: Sequence[str] = DEFAULT_MARKERS
-) -> AttitudeSeries:
-    """``q_world_lframe`` from markers: ``"fit"`` (all markers, least squares) or ``"three"`` (eq. 1-3)."""
-    if len(names) != 3:
-        raise ImubenchError(f"expected three marker names ORIGIN,X_ARM,Y_ARM, got {list(names)}")
-    origin, x_arm, y_arm = names
-    if method == "three":
-        return markers.three_marker_attitude(trajectories, origin=origin, x_arm=x_arm, y_arm=y_arm)
-    if method == "fit":
-        return markers.fit_attitude(trajectories, reference_markers=(origin, x_arm, y_arm))
-    raise ImubenchError(f"unknown marker method {method!r}: expected one of {list(MARKER_METHODS)}")
-
-
-def load_reference(spec: str, *, marker_method: str = "fit", marker_names: Sequence[str] = DEFAULT_MARKERS) -> Loaded:
+def load_reference(spec: str, *, marker_method: str = "fit", marker_names: Sequence[str] = markers.DEFAULT_MARKERS) -> Loaded:
     """The reference attitude in ``FILE`` or ``FILE#STREAM`` (an attitude stream, or markers)."""
     path, stream = io.split_stream(spec)
     recording = io.read(path)
@@ -53,37 +42,28 @@ def load_reference(spec: str, *, marker_method: str = "fit", marker_names: Seque
     wants_markers = isinstance(named, MarkerSeries) or (stream is None and not recording.of_type(AttitudeSeries))
     series = recording.pick(MarkerSeries if wants_markers else AttitudeSeries, stream)
     if isinstance(series, MarkerSeries):
-        series = markers_to_attitude(series, method=marker_method, names=marker_names)
+        series = markers.to_attitude(series, method=marker_method, names=marker_names)
     return Loaded(series, _attribution(recording))
 
 
-def load_device(spec: str) -> Loaded:
-    """The device attitude in ``FILE`` or ``FILE#STREAM``."""
-    return load_device_or_estimate(spec)[0]
-
-
-def load_device_or_estimate(spec: str, estimator: str | None = None, params: dict | None = None) -> tuple[Loaded, ImuSeries | None]:
-    """The device attitude in ``FILE`` or ``FILE#STREAM``; with ``estimator``, a raw IMU stream runs
-    through it first. Returns the attitude and the raw IMU stream it came from (or None)."""
-    from imubench import estimators
-
+def load_device(spec: str, *, raw: bool = False) -> Loaded:
+    """The device in ``FILE`` or ``FILE#STREAM``: its attitude, or with ``raw`` its raw IMU stream
+    where it has one (a WB-3 CAN log holds both: the raw data with ``raw``, the on-board attitude
+    without). A file of raw IMU data alone, without ``raw``, is an error that says what to do."""
     path, stream = io.split_stream(spec)
     recording = io.read(path)
     named = recording.streams.get(stream) if stream else None
-    # without a stream name, a file holding raw IMU data and an attitude (a WB-3 CAN log with its on-board attitude)
-    # gives the raw data when an estimator is named, its attitude otherwise
-    unnamed_raw = stream is None and bool(recording.of_type(ImuSeries)) and (estimator is not None or not recording.of_type(AttitudeSeries))
-    raw = isinstance(named, ImuSeries) or unnamed_raw
-    if raw and estimator is not None:
-        imu = recording.pick(ImuSeries, stream)
-        return Loaded(estimators.estimate(imu, estimator, **(params or {})), _attribution(recording)), imu
-    if raw and stream is None:
+    unnamed_raw = stream is None and bool(recording.of_type(ImuSeries)) and (raw or not recording.of_type(AttitudeSeries))
+    is_raw = isinstance(named, ImuSeries) or unnamed_raw
+    if is_raw and raw:
+        return Loaded(recording.pick(ImuSeries, stream), _attribution(recording))
+    if is_raw and stream is None:
         raise ImubenchError(
             "this file holds raw IMU data, not an attitude: run `imubench estimate FILE --filter NAME --out OUT.csv`"
             " and score OUT.csv (or pass --filter NAME)",
             source=path,
         )
-    return Loaded(recording.pick(AttitudeSeries, stream), _attribution(recording)), None
+    return Loaded(recording.pick(AttitudeSeries, stream), _attribution(recording))
 
 
 def load_imu(spec: str) -> tuple[ImuSeries, tuple[str, ...]]:
@@ -93,56 +73,73 @@ def load_imu(spec: str) -> tuple[ImuSeries, tuple[str, ...]]:
     return recording.pick(ImuSeries, stream), _attribution(recording)
 
 
-@dataclass(frozen=True)
-class LoadedFolder:
-    """A recording folder, ready to score.
-
-    Attributes:
-        reference: the reference attitude.
-        devices: device name -> its attitude (raw-IMU devices after the estimator).
-        truth: the ``truth.json`` document of a synthetic recording, else None.
-        skipped: raw-IMU devices left out because no estimator was named.
-        attribution: data attributions of every stream used.
-        raw: raw-IMU device name -> its raw data (for the gyro route of the alignment).
-    """
-
-    reference: Loaded
-    devices: dict[str, Loaded]
-    truth: dict | None
-    skipped: tuple[str, ...]
-    attribution: tuple[str, ...]
-    raw: dict[str, ImuSeries] | None = None
-
-
-def load_folder(
-    folder: str,
+def load_session(
+    folder: str | os.PathLike[str] | None = None,
     *,
-    estimator: str | None = None,
-    params: dict | None = None,
+    reference: str | None = None,
+    devices: Iterable[tuple[str, str]] = (),
+    raw: bool = False,
     marker_method: str = "fit",
-    marker_names: Sequence[str] = DEFAULT_MARKERS,
-) -> LoadedFolder:
-    """The streams that ``folder/manifest.json`` lists; raw-IMU devices go through ``estimator``."""
-    from imubench.io.manifest import read_manifest
-    from imubench.io.truth import read_truth
+    marker_names: Sequence[str] = markers.DEFAULT_MARKERS,
+) -> Session:
+    """A session from a recording folder, from files, or both.
 
-    manifest = read_manifest(folder)
-    reference = load_reference(manifest.reference, marker_method=marker_method, marker_names=marker_names)
-    devices, skipped, raw = {}, [], {}
-    attribution = list(reference.attribution)
-    for name, (spec, kind) in manifest.devices.items():
-        if kind == "raw-imu":
-            if estimator is None:
+    Args:
+        folder: a recording folder (its ``manifest.json`` lists the reference, the devices and,
+            for a simulation, the truth), or None.
+        reference: a reference ``FILE[#STREAM]`` (replaces the folder's).
+        devices: more devices, ``(name, FILE[#STREAM])``.
+        raw: keep raw IMU data for an estimator (``--filter``): the folder's ``raw-imu`` devices
+            are skipped without it, and a file with both raw data and an attitude gives its raw data.
+        marker_method, marker_names: how markers become the reference attitude
+            (:func:`imubench.markers.to_attitude`).
+    """
+    loaded: dict[str, Loaded] = {}
+    ref, truth, skipped = None, None, []
+    if folder is not None:
+        from imubench.io.manifest import read_manifest
+        from imubench.io.truth import read_truth
+
+        manifest = read_manifest(folder)
+        if reference is None:
+            ref = load_reference(manifest.reference, marker_method=marker_method, marker_names=marker_names)
+        for name, (spec, kind) in manifest.devices.items():
+            if kind == "raw-imu" and not raw:
                 skipped.append(name)
                 continue
-            loaded, raw[name] = load_device_or_estimate(spec, estimator, params)
-            if raw[name] is None:
+            loaded[name] = load_device(spec, raw=kind == "raw-imu")
+            if kind == "raw-imu" and not isinstance(loaded[name].series, ImuSeries):
                 raise ImubenchError(f"the manifest lists device {name!r} as raw-imu, but the file holds no raw IMU stream", source=spec)
-        else:
-            loaded = load_device(spec)
-        devices[name] = loaded
-        attribution += [a for a in loaded.attribution if a not in attribution]
-    if not devices:
-        raise ImubenchError(f"every device here is raw IMU ({', '.join(skipped)}): pass --filter NAME to run an estimator", source=folder)
-    truth = read_truth(manifest.truth) if manifest.truth is not None else None
-    return LoadedFolder(reference, devices, truth, tuple(skipped), tuple(attribution), raw)
+        if not loaded and not devices:
+            raise ImubenchError(f"every device here is raw IMU ({', '.join(skipped)}): pass --filter NAME to run an estimator", source=folder)
+        truth = read_truth(manifest.truth) if manifest.truth is not None else None
+    if reference is not None:
+        ref = load_reference(reference, marker_method=marker_method, marker_names=marker_names)
+    if ref is None:
+        raise ImubenchError("score needs a recording folder DIR or --reference FILE")
+    for name, spec in devices:
+        if name in loaded:
+            raise ImubenchError(f"device names must be unique: {name!r} is given twice")
+        loaded[name] = load_device(spec, raw=raw)
+    if not loaded:
+        raise ImubenchError("no device to score: give --device NAME=FILE or a recording folder DIR")
+    attribution: list[str] = []
+    for item in (ref, *loaded.values()):
+        attribution += [a for a in item.attribution if a not in attribution]
+    return Session(ref.series, {name: item.series for name, item in loaded.items()}, truth, tuple(attribution), tuple(skipped))
+
+
+def load_alignments(path: str | os.PathLike[str], names: Iterable[str]) -> dict[str, Alignment]:
+    """The alignments of the devices ``names`` saved in a score JSON (``imubench score --json``)."""
+    saved = Path(path)
+    try:
+        doc = json.loads(saved.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ImubenchError(f"not a readable score JSON: {err}", source=saved) from None
+    out = {}
+    for name in names:
+        entry = (doc.get("devices") or {}).get(name) if isinstance(doc, dict) else None
+        if not isinstance(entry, dict) or not entry.get("alignment"):
+            raise ImubenchError(f"has no alignment for device {name!r}", source=saved)
+        out[name] = Alignment.from_dict(entry["alignment"], str(saved))
+    return out

@@ -32,6 +32,12 @@ FloatArray = NDArray[np.float64]
 #: Below this length (m), two markers are taken to coincide and give no direction.
 MIN_BASELINE_M = 1e-3
 
+#: The ways :func:`to_attitude` turns markers into an attitude.
+METHODS = ("fit", "three")
+
+#: The paper's L-frame markers: origin, x arm, y arm.
+DEFAULT_MARKERS = ("V0", "V3", "V2")
+
 
 def _unit(v: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
     norm = np.linalg.norm(v, axis=-1, keepdims=True)
@@ -204,3 +210,17 @@ def fit_attitude(
 def _weighted_mean(body: FloatArray, vis: NDArray[np.bool_]) -> FloatArray:
     n = np.maximum(vis.sum(axis=1), 1)
     return np.einsum("tm,mi->ti", vis.astype(float), body) / n[:, None]
+
+
+def to_attitude(trajectories: MarkerSeries, *, method: str = "fit", names: Sequence[str] = DEFAULT_MARKERS) -> AttitudeSeries:
+    """``q_world_lframe`` from markers: ``"fit"`` (:func:`fit_attitude`, all markers, least squares)
+    or ``"three"`` (:func:`three_marker_attitude`, the paper's eq. 1-3), with ``names`` the origin,
+    x-arm and y-arm markers."""
+    if len(names) != 3:
+        raise ImubenchError(f"expected three marker names ORIGIN,X_ARM,Y_ARM, got {list(names)}")
+    origin, x_arm, y_arm = names
+    if method == "three":
+        return three_marker_attitude(trajectories, origin=origin, x_arm=x_arm, y_arm=y_arm)
+    if method == "fit":
+        return fit_attitude(trajectories, reference_markers=(origin, x_arm, y_arm))
+    raise ImubenchError(f"unknown marker method {method!r}: expected one of {list(METHODS)}")

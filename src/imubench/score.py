@@ -3,16 +3,20 @@
 ``score()`` takes a reference ``AttitudeSeries`` ``q_ab`` (e.g. Vicon world <- L-frame)
 and device ``AttitudeSeries``, either already expressed in the same frames and on the same
 clock (``align="none"``: the recordings were synchronised and aligned before) or each with
-an :class:`~imubench.sync.Alignment` (``align="truth"``: a synthetic recording's true one),
+an :class:`~imubench.sync.Alignment` (found by any method of :mod:`imubench.evaluate`),
 resamples each device onto the reference timestamps by SLERP, and computes :mod:`imubench.metrics` over
 the reference samples chosen by a mask. The result serialises to the JSON documented in
-``docs/results.md``.
+``docs/results.md``, and keeps the scored samples themselves for tables and figures.
+
+:func:`imubench.evaluate.evaluate` is the whole path (estimate, align, score) that the CLI, the
+paper report and the batch runner call; ``score()`` is its last step.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,12 +33,6 @@ SCHEMA_VERSION = 1
 
 #: Default longest device sample interval that is still interpolated across, seconds.
 DEFAULT_MAX_INTERVAL_S = 0.5
-
-#: What ``imubench score --method`` offers: "none": already synchronised and aligned; "truth": a
-#: synthetic recording's true alignment; "fast": :func:`imubench.sync.fast.align_fast`;
-#: "ga-dtw": the paper's :func:`imubench.sync.ga_dtw.align_ga_dtw`.
-#: :func:`score` takes alignments from any method.
-ALIGN_METHODS = ("none", "truth", "fast", "ga-dtw")
 
 MaskSpec = str | Sequence[tuple[float, float]] | None
 
@@ -67,6 +65,21 @@ def select_mask(reference: AttitudeSeries, mask: MaskSpec) -> tuple[NDArray[np.b
 
 
 @dataclass(frozen=True)
+class ScoredSamples:
+    """The samples a device was scored on: reference times and both attitudes there.
+
+    Attributes:
+        t_s: reference-clock times of the scored reference samples, seconds (T,).
+        q_ref_wxyz: the reference ``q_ab`` at ``t_s`` (T, 4).
+        q_dev_wxyz: the aligned device ``q_ab`` (same frames a <- b), SLERPed onto ``t_s`` (T, 4).
+    """
+
+    t_s: NDArray[np.float64]
+    q_ref_wxyz: NDArray[np.float64]
+    q_dev_wxyz: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
 class DeviceScore:
     """One device's score.
 
@@ -82,6 +95,12 @@ class DeviceScore:
         truth_error: for a synthetic recording, how far the alignment is from the truth
             (``world_deg``, ``body_deg``, ``offset_ms``, ``drift_ppm``).
         cross_validation: with ``--fit-on``, the fit interval and the in-sample and held-out errors.
+        attitude: the device attitude as scored, before alignment (``q_devearth_dev`` on the
+            device clock: a raw device's estimator output). Not in the JSON.
+        samples: the scored samples (:class:`ScoredSamples`). Not in the JSON.
+        true_samples: for a synthetic recording, the samples scored with the true alignment. Not in the JSON.
+        true_alignment: for a synthetic recording, the true alignment. Not in the JSON.
+        details: the alignment method's own full result (e.g. GA+DTW's warp path), or None. Not in the JSON.
     """
 
     source: str
@@ -94,6 +113,11 @@ class DeviceScore:
     true_errors: AttitudeErrors | None = None
     truth_error: Mapping[str, float] | None = None
     cross_validation: Mapping[str, object] | None = None
+    attitude: AttitudeSeries | None = field(default=None, repr=False, compare=False)
+    samples: ScoredSamples | None = field(default=None, repr=False, compare=False)
+    true_samples: ScoredSamples | None = field(default=None, repr=False, compare=False)
+    true_alignment: Alignment | None = field(default=None, repr=False, compare=False)
+    details: Any = field(default=None, repr=False, compare=False)
 
     def as_dict(self) -> dict[str, object]:
         extra: dict[str, object] = {}
@@ -116,7 +140,8 @@ class DeviceScore:
 
 @dataclass(frozen=True)
 class ScoreResult:
-    """The result of :func:`score`; ``as_dict()`` is the documented JSON."""
+    """The result of :func:`score`; ``as_dict()`` is the documented JSON. ``reference`` is the
+    whole reference attitude the devices were scored against (not in the JSON)."""
 
     reference_source: str
     reference_parent: str
@@ -128,6 +153,7 @@ class ScoreResult:
     n_masked: int
     devices: Mapping[str, DeviceScore]
     attribution: tuple[str, ...] = ()
+    reference: AttitudeSeries | None = field(default=None, repr=False, compare=False)
 
     def as_dict(self) -> dict[str, object]:
         return {
@@ -146,7 +172,7 @@ class ScoreResult:
         }
 
 
-def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval_s: float) -> tuple[AttitudeErrors, int, int]:
+def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval_s: float) -> tuple[AttitudeErrors, int, int, ScoredSamples]:
     try:
         res = slerp(device, ref.t_s, max_interval_s=max_interval_s)
     except ImubenchError as err:
@@ -155,7 +181,8 @@ def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval
             f"[{ref.t_s[0]:.6g}, {ref.t_s[-1]:.6g}] s, device [{device.t_s[0]:.6g}, {device.t_s[-1]:.6g}] s",
             source=device.source,
         ) from None
-    return attitude_errors(ref.q_wxyz[res.keep], res.series.q_wxyz), res.n_outside, res.n_in_gaps
+    samples = ScoredSamples(ref.t_s[res.keep], ref.q_wxyz[res.keep], res.series.q_wxyz)
+    return attitude_errors(samples.q_ref_wxyz, samples.q_dev_wxyz), res.n_outside, res.n_in_gaps, samples
 
 
 def score(
@@ -202,11 +229,11 @@ def score(
     scores = {}
     for name, recorded in devices.items():
         alignment = alignments.get(name)
-        errors, n_outside, n_gaps = _errors(ref, alignment.apply(recorded, reference) if alignment else recorded, name, max_interval_s)
-        true, truth_error = None, None
+        errors, n_outside, n_gaps, samples = _errors(ref, alignment.apply(recorded, reference) if alignment else recorded, name, max_interval_s)
+        true, truth_error, true_samples, t_al = None, None, None, None
         if true_alignments and name in true_alignments:
             t_al = true_alignments[name]
-            true = _errors(ref, t_al.apply(recorded, reference), name, max_interval_s)[0]
+            true, _, _, true_samples = _errors(ref, t_al.apply(recorded, reference), name, max_interval_s)
             if alignment is not None:
                 truth_error = {
                     "world_deg": float(np.degrees(rot.angle_between(alignment.q_world, t_al.q_world))),
@@ -215,7 +242,8 @@ def score(
                     "drift_ppm": alignment.drift_ppm - t_al.drift_ppm,
                 }
         scores[name] = DeviceScore(
-            recorded.source, recorded.parent, recorded.child, errors, n_outside, n_gaps, alignment, true, truth_error
+            recorded.source, recorded.parent, recorded.child, errors, n_outside, n_gaps, alignment, true, truth_error,
+            attitude=recorded, samples=samples, true_samples=true_samples, true_alignment=t_al,
         )
     return ScoreResult(
         reference_source=reference.source,
@@ -228,4 +256,5 @@ def score(
         n_masked=int(sel.sum()),
         devices=scores,
         attribution=tuple(attribution),
+        reference=reference,
     )

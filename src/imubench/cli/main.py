@@ -12,11 +12,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from imubench import __version__, estimators, io
+from imubench import __version__, estimators, io, markers
 from imubench.core.errors import ImubenchError
+from imubench.evaluate import METHODS, AlignOptions, evaluate
 from imubench.io.results import write_json
-from imubench.loading import DEFAULT_MARKERS, MARKER_METHODS, load_device_or_estimate, load_folder, load_imu, load_reference
-from imubench.score import ALIGN_METHODS, DEFAULT_MAX_INTERVAL_S, ScoreResult, score, select_mask
+from imubench.loading import load_alignments, load_imu, load_session
+from imubench.score import DEFAULT_MAX_INTERVAL_S, ScoreResult
 
 EXAMPLES_SCORE = """examples:
   imubench simulate C --out sim/C && imubench score sim/C --filter wb3 --method fast
@@ -48,8 +49,9 @@ EXAMPLES_BATCH = """examples:
   imubench batch grid.toml --out out/grid                     # a local Dask cluster with 2 workers
   imubench batch grid.toml --out out/grid --scheduler tcp://10.0.0.5:8786
 config (see imubench.batch):
-  trials = ["A", "C"]
+  trials = ["A", "C"]                 # simulated trials, with their seeds
   seeds = 2
+  recordings = ["session1", "sim/B"]  # and/or recording folders (relative to the config file)
   estimators = ["wb3", "vqf9d"]
   methods = ["truth", "fast"]
   [params]
@@ -140,16 +142,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--align",
         dest="method",
         required=True,
-        choices=ALIGN_METHODS,
-        help="none: the files are already synchronised and aligned; truth: a simulated DIR's true alignment; "
-        "fast: estimate clock and frames (docs/sync.md); ga-dtw: the paper's GA+DTW (about a minute per 100 s)",
+        choices=tuple(METHODS),
+        help="; ".join(f"{m.name}: {m.summary}" for m in METHODS.values()),
     )
     p.add_argument(
         "--alignment",
         type=Path,
         metavar="FILE",
         help="reuse q_world and q_body saved in a score JSON (e.g. of a free-rotation trial of the same rig); "
-        "with --method fast only the clock is estimated",
+        "only the clock is estimated (methods: " + ", ".join(m.name for m in METHODS.values() if m.holds) + ")",
     )
     p.add_argument("--hold", choices=("both", "body"), default="both", help="what --alignment fixes (default both)")
     p.add_argument(
@@ -165,9 +166,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="fast method: q_body from the attitudes (default) or, for DIR's raw-IMU devices, from the raw gyro alone",
     )
     p.add_argument("--mask", type=_mask_arg, help="score only these reference samples: a mask name or START:END[,...] seconds")
-    p.add_argument("--marker-method", choices=MARKER_METHODS, default="fit", help="markers to attitude (default: fit)")
+    p.add_argument("--marker-method", choices=markers.METHODS, default="fit", help="markers to attitude (default: fit)")
     p.add_argument(
-        "--markers", default=",".join(DEFAULT_MARKERS), metavar="O,X,Y", help="origin, x-arm and y-arm markers (default V0,V3,V2)"
+        "--markers", default=",".join(markers.DEFAULT_MARKERS), metavar="O,X,Y", help="origin, x-arm and y-arm markers (default V0,V3,V2)"
     )
     p.add_argument(
         "--max-interval", type=float, default=DEFAULT_MAX_INTERVAL_S, metavar="S", help="longest device interval to interpolate"
@@ -221,9 +222,9 @@ def build_parser() -> argparse.ArgumentParser:
     bp = sub.add_parser(
         "batch",
         help="run a grid of jobs on Dask",
-        description="Run a grid of trials x seeds x estimators x parameters x methods as independent jobs on Dask and "
-        "write one results table (CSV and Parquet). Finished jobs are skipped when rerun; a failing job is recorded "
-        "and the others finish.",
+        description="Run a grid of (simulated trials x seeds, or recording folders) x estimators x parameters x methods "
+        "as independent jobs on Dask and write one results table (CSV and Parquet, a row per scored device). Finished "
+        "jobs are skipped when rerun; a failing job is recorded and the others finish.",
         epilog=EXAMPLES_BATCH,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -319,127 +320,22 @@ def _print_score(result: ScoreResult) -> None:
 
 
 def _run_score(args: argparse.Namespace) -> None:
-    from imubench.sync import alignment_from_truth
-
-    marker_names = [n.strip() for n in args.markers.split(",")]
-    markers = {"marker_method": args.marker_method, "marker_names": marker_names}
-    devices: dict[str, Any] = {}
-    truth, attribution, ref, raw = None, [], None, {}
-    if args.folder is not None:
-        folder = load_folder(args.folder, estimator=args.filter, params=dict(args.param), **markers)
-        ref, truth, attribution, raw = folder.reference, folder.truth, list(folder.attribution), dict(folder.raw or {})
-        devices = {name: loaded.series for name, loaded in folder.devices.items()}
-        if folder.skipped and not args.quiet:
-            print(f"not scored (raw IMU; pass --filter NAME to estimate first): {', '.join(folder.skipped)}", file=sys.stderr)
-    elif args.param and not args.filter:
-        raise ImubenchError("--param needs --filter")
-    if args.reference is not None:
-        ref = load_reference(args.reference, **markers)
-    if ref is None:
-        raise ImubenchError("score needs a recording folder DIR or --reference FILE")
-    attribution += [a for a in ref.attribution if a not in attribution]
-    for name, spec in args.device:
-        if name in devices:
-            raise ImubenchError(f"device names must be unique: {name!r} is given twice")
-        loaded, imu = load_device_or_estimate(spec, args.filter, dict(args.param))
-        if imu is not None:
-            raw[name] = imu
-        devices[name] = loaded.series
-        attribution += [a for a in loaded.attribution if a not in attribution]
-    if not devices:
-        raise ImubenchError("no device to score: give --device NAME=FILE or a recording folder DIR")
-    true_alignments = None
-    if truth is not None:
-        true_alignments = {}
-        for name, series in devices.items():
-            try:
-                true_alignments[name] = alignment_from_truth(truth, name, series.parent)
-            except ImubenchError:
-                if args.method == "truth":
-                    raise
-    alignments = None
-    if args.method == "truth":
-        if truth is None:
-            raise ImubenchError("--method truth needs a simulated recording folder (with truth.json)")
-        alignments = true_alignments
-    elif args.method == "fast":
-        if args.body_from == "gyro" and not raw:
-            raise ImubenchError("--body-from gyro needs a recording folder with raw-IMU devices and --filter")
-        fit_ref = ref.series
-        if args.fit_on is not None:
-            if isinstance(args.fit_on, str):
-                raise ImubenchError(f"--fit-on takes START:END seconds, got {args.fit_on!r}")
-            fit_ref = ref.series.subset(select_mask(ref.series, args.fit_on)[0])
-        alignments = _fast_alignments(fit_ref, devices, args.alignment, args.hold, raw if args.body_from == "gyro" else {})
-    elif args.alignment is not None:
-        raise ImubenchError("--alignment needs --method fast (the clock of this recording is its own)")
-    elif args.method == "ga-dtw":
-        from imubench.sync.ga_dtw import align_ga_dtw
-
-        alignments = {name: align_ga_dtw(ref.series, series).alignment for name, series in devices.items()}
-    if args.fit_on is not None and args.method != "fast":
-        raise ImubenchError("--fit-on needs --method fast")
-    result = score(
-        ref.series, devices, align=args.method, alignments=alignments, true_alignments=true_alignments,
-        mask=args.mask, max_interval_s=args.max_interval, attribution=attribution,
+    session = load_session(
+        args.folder, reference=args.reference, devices=args.device, raw=args.filter is not None,
+        marker_method=args.marker_method, marker_names=[n.strip() for n in args.markers.split(",")],
     )
-    if args.fit_on is not None:
-        result = _cross_validate(result, ref.series, devices, alignments, args)
+    if session.skipped and not args.quiet:
+        print(f"not scored (raw IMU; pass --filter NAME to estimate first): {', '.join(session.skipped)}", file=sys.stderr)
+    options = AlignOptions(
+        held=load_alignments(args.alignment, session.devices) if args.alignment is not None else None,
+        hold=args.hold, fit_on=args.fit_on, body_from=args.body_from,
+    )
+    result = evaluate(session, method=args.method, estimator=args.filter, params=dict(args.param), options=options,
+                      mask=args.mask, max_interval_s=args.max_interval)
     if args.json is not None:
         write_json(result.as_dict(), args.json, overwrite=args.force)
     if not args.quiet:
         _print_score(result)
-
-
-def _cross_validate(result: ScoreResult, reference, devices: dict, alignments: dict, args: argparse.Namespace) -> ScoreResult:
-    """Errors inside the fit interval (in-sample) and outside it (held out), beside the whole score."""
-    import dataclasses
-
-    inside = select_mask(reference, args.fit_on)[0]
-    base = select_mask(reference, args.mask)[0]
-    per = {}
-    for label, sel in (("in_sample", base & inside), ("held_out", base & ~inside)):
-        if not sel.any():
-            raise ImubenchError(f"--fit-on leaves no {label.replace('_', '-')} reference sample to score")
-        intervals = reference.t_s[sel]
-        sub = score(reference.subset(sel), devices, align=args.method, alignments=alignments, max_interval_s=args.max_interval)
-        per[label] = {name: d.errors.as_dict() for name, d in sub.devices.items()} | {"n_reference": int(len(intervals))}
-    devs = {
-        name: dataclasses.replace(d, cross_validation={"fit_on_s": [list(iv) for iv in args.fit_on],
-                                                        "in_sample": per["in_sample"][name], "held_out": per["held_out"][name]})
-        for name, d in result.devices.items()
-    }
-    return dataclasses.replace(result, devices=devs)
-
-
-def _fast_alignments(reference, devices: dict, saved: Path | None, hold: str, gyros: dict) -> dict:
-    import json
-
-    from imubench.sync import Alignment
-    from imubench.sync.fast import align_fast
-
-    held: dict[str, Alignment] = {}
-    if saved is not None:
-        try:
-            doc = json.loads(saved.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-            raise ImubenchError(f"not a readable score JSON: {err}", source=saved) from None
-        for name in devices:
-            entry = (doc.get("devices") or {}).get(name) if isinstance(doc, dict) else None
-            if not isinstance(entry, dict) or not entry.get("alignment"):
-                raise ImubenchError(f"has no alignment for device {name!r}", source=saved)
-            held[name] = Alignment.from_dict(entry["alignment"], str(saved))
-    out = {}
-    for name, series in devices.items():
-        keep = held.get(name)
-        out[name] = align_fast(
-            reference,
-            series,
-            q_body=keep.q_body if keep is not None else None,
-            q_world=keep.q_world if keep is not None and hold == "both" else None,
-            gyro=gyros.get(name),
-        )
-    return out
 
 
 def _run_estimate(args: argparse.Namespace) -> None:
@@ -536,20 +432,9 @@ def _run_record(args: argparse.Namespace) -> None:
 
 
 def _run_emulate(args: argparse.Namespace) -> None:
-    from imubench.core.series import AttitudeSeries, ImuSeries
-    from imubench.hwdrivers.wb3.driver import Wb3Emulator, bus_factory
+    from imubench.hwdrivers.wb3.driver import Wb3Emulator, bus_factory, emulation_source
 
-    if args.trial is not None:
-        from imubench.estimators import estimate
-        from imubench.sim import load_trial, simulate
-
-        imu = simulate(load_trial(args.trial), args.seed).wb3
-        attitude = estimate(imu, "wb3")
-    else:
-        recording = io.read(args.source)
-        imu = recording.pick(ImuSeries)
-        found = list(recording.of_type(AttitudeSeries).values())
-        attitude = found[0] if len(found) == 1 and len(found[0]) == len(imu) else None
+    imu, attitude = emulation_source(trial=args.trial, seed=args.seed, path=args.source)
     bus = bus_factory(args.interface, args.channel, args.bitrate)()
     try:
         stats = Wb3Emulator(bus, imu, attitude, speed=args.speed or None).run()

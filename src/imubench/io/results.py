@@ -1,12 +1,21 @@
-"""Machine-readable results: JSON files that are never silently replaced."""
+"""Result files (JSON, text, CSV tables, figures): written whole or not at all, never silently replaced.
+
+Each writer refuses an existing file unless ``overwrite``, and writes through a temporary file
+that is moved into place when it is complete, so a failed or killed write leaves no partial
+result behind.
+"""
 
 from __future__ import annotations
 
+import csv
 import json
 import os
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
-from imubench.io._text import new_text_file
+from imubench.io._text import new_path, new_text_file
 
 
 def write_json(result: dict[str, Any], path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
@@ -14,6 +23,28 @@ def write_json(result: dict[str, Any], path: str | os.PathLike[str], *, overwrit
     with new_text_file(path, overwrite=overwrite) as fh:
         json.dump(_nan_to_none(result), fh, indent=2, allow_nan=False)
         fh.write("\n")
+
+
+def write_text(text: str, path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
+    """Write ``text`` as a UTF-8 file with ``\\n`` line endings (Markdown, reports)."""
+    with new_text_file(path, overwrite=overwrite) as fh:
+        fh.write(text)
+
+
+def write_csv(rows: Iterable[Sequence[object]], path: str | os.PathLike[str], *, header: Sequence[str], overwrite: bool = False) -> None:
+    """Write a CSV table: ``header``, then one line per row (cells as ``str()`` gives them)."""
+    with new_text_file(path, overwrite=overwrite) as fh:
+        writer = csv.writer(fh, lineterminator="\n")
+        writer.writerow(header)
+        writer.writerows(rows)
+
+
+@contextmanager
+def new_file(path: str | os.PathLike[str], *, overwrite: bool = False) -> Iterator[Path]:
+    """A temporary path for a writer that takes a file name (matplotlib's ``savefig``, ...); it is
+    moved to ``path`` when the block completes (the suffix is kept, for writers that read it)."""
+    with new_path(path, overwrite=overwrite) as tmp:
+        yield tmp
 
 
 def _nan_to_none(value: Any) -> Any:

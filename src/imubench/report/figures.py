@@ -9,20 +9,21 @@ from typing import Any
 import numpy as np
 
 from imubench.core import rotations as rot
-from imubench.core.resample import slerp
 
 
 def _save(fig, out: Path, stem: str, overwrite: bool) -> str:
-    from imubench.io._text import new_path
+    from imubench.io.results import new_file
 
     for suffix in (".png", ".pdf"):
-        with new_path(out / f"{stem}{suffix}", overwrite=overwrite) as tmp:
+        with new_file(out / f"{stem}{suffix}", overwrite=overwrite) as tmp:
             fig.savefig(tmp, dpi=130, bbox_inches="tight", format=suffix[1:])
     return f"{stem}.png"
 
 
 def _aligned_euler(run, device: str, method: str) -> tuple[np.ndarray, np.ndarray]:
-    aligned = run.alignments[(device, method)].apply(run.devices[device], run.reference)
+    """The device's aligned attitude at its own samples: times (reference clock) and ZYX Euler angles, degrees."""
+    scored = run.device(device, method)
+    aligned = scored.alignment.apply(scored.attitude, run.reference)
     return aligned.t_s, np.degrees(rot.to_euler_zyx(aligned.q_wxyz))
 
 
@@ -94,10 +95,9 @@ def draw_all(runs: list[Any], methods: tuple[str, ...], out: Path, *, overwrite:
     for ax, t in zip(axes, ("A", "B", "C", "D")):
         r = first[t]
         for dev in ("WB-3", "InertiaCube3"):
-            aligned = r.alignments[(dev, m0)].apply(r.devices[dev], r.reference)
-            res = slerp(aligned, r.reference.t_s, max_interval_s=0.5)
-            err = np.degrees(rot.angle_between(r.reference.q_wxyz[res.keep], res.series.q_wxyz))
-            ax.plot(r.reference.t_s[res.keep], err, color=colors[dev], lw=0.7, label=dev)
+            scored = r.device(dev, m0).samples
+            err = np.degrees(rot.angle_between(scored.q_ref_wxyz, scored.q_dev_wxyz))
+            ax.plot(scored.t_s, err, color=colors[dev], lw=0.7, label=dev)
         ax.set(ylabel="error [deg]", title=f"trial {t}")
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("Vicon time [s]")
@@ -110,8 +110,8 @@ def draw_all(runs: list[Any], methods: tuple[str, ...], out: Path, *, overwrite:
     fig, axes = plt.subplots(1, 3 if "ga-dtw" in methods else 2, figsize=(12 if "ga-dtw" in methods else 9, 3.4))
     labels, off_err, drift_err = [], [], []
     for r in runs:
-        for (dev, m), al in r.alignments.items():
-            tr = r.true_alignments[dev]
+        for dev, m in ((dev, m) for dev in ("WB-3", "InertiaCube3") for m in methods):
+            al, tr = r.device(dev, m).alignment, r.device(dev, m).true_alignment
             labels.append(f"{r.trial}{r.seed} {'WB-3' if dev == 'WB-3' else 'IC3'} {m}")
             off_err.append((al.offset_s - tr.offset_s) * 1e3)
             drift_err.append(al.drift_ppm - tr.drift_ppm)
@@ -125,8 +125,8 @@ def draw_all(runs: list[Any], methods: tuple[str, ...], out: Path, *, overwrite:
         ax.axhline(0, color="k", lw=0.5)
     if "ga-dtw" in methods:
         r = first["A"]
-        res = r.warps["WB-3"]
-        tr = r.true_alignments["WB-3"]
+        res = r.device("WB-3", "ga-dtw").details  # the GA+DTW result, with its warp path
+        tr = r.device("WB-3", "ga-dtw").true_alignment
         axes[2].plot(res.path_t_ref_s, (res.path_t_ref_s - tr.reference_time(res.path_t_dev_s)) * 1e3, lw=0.7, label="warp path")
         axes[2].axhline(0, color="k", lw=0.8, label="true clock")
         axes[2].set(xlabel="Vicon time [s]", ylabel="warped - true reference time [ms]", title="GA+DTW warp path, trial A, WB-3")

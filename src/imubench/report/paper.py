@@ -1,16 +1,16 @@
 """``imubench paper``: trials A-D in the virtual lab, the WB-3 EKF and the InertiaCube3 model,
 synchronised and aligned by the fast method and/or GA+DTW, scored as the paper's Tables III-VI.
 
-For every trial, seed, device and method: the device attitude is aligned, resampled by SLERP
-onto the Vicon (marker) attitude, and its RMS roll, pitch and yaw errors computed, with 95 %
-moving-block bootstrap intervals (1 s blocks; errors are correlated in time), beside the
-errors with the true clock and alignment of the simulation. Outputs in ``out``: ``tables.md``,
+For every trial, seed and method, the simulation goes through the evaluation path
+(:func:`imubench.evaluate.evaluate`: estimate, align, score), as ``imubench score`` would take
+it; the report adds what is its own: the RMS roll, pitch and yaw errors pooled over the seeds
+with 95 % moving-block bootstrap intervals (1 s blocks; errors are correlated in time) beside
+the errors with the true clock and alignment of the simulation, figures and report.md. Outputs in ``out``: ``tables.md``,
 ``tables.csv``, ``results.json``, figures (PNG and PDF) and ``report.md``.
 """
 
 from __future__ import annotations
 
-import csv
 import platform
 import time
 from collections.abc import Callable
@@ -22,17 +22,17 @@ import numpy as np
 
 from imubench import __version__
 from imubench.core.errors import ImubenchError
-from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries
-from imubench.estimators import estimate
-from imubench.loading import markers_to_attitude
+from imubench.evaluate import Session, evaluate
 from imubench.metrics import bootstrap_rms_ci, euler_errors_deg, rms
+from imubench.score import DeviceScore, ScoredSamples, ScoreResult
 from imubench.sim import load_trial, simulate
-from imubench.sync import Alignment, alignment_from_truth
 
 TRIALS = ("A", "B", "C", "D")
 TABLES = {"A": "III", "B": "IV", "C": "V", "D": "VI"}
 DEVICES = ("WB-3", "InertiaCube3")
+NAMES = {"WB-3": "wb3", "InertiaCube3": "ic3"}  # device label -> its name in the recording (and the truth)
+ESTIMATOR = "wb3"  # the WB-3's raw data go through the paper's R-adaptive EKF
 METHODS = ("fast", "ga-dtw")
 PAPER = {  # the paper's Tables III-VI (real hardware), RMS roll / pitch / yaw in degrees
     ("A", "WB-3"): (1.23, 0.9, 2.80), ("A", "InertiaCube3"): (2.25, 1.07, 2.52),
@@ -44,64 +44,49 @@ PAPER = {  # the paper's Tables III-VI (real hardware), RMS roll / pitch / yaw i
 
 @dataclass
 class Run:
-    """One trial and seed: the reference, the device attitudes, their alignments and errors."""
+    """One trial and seed: the evaluation path's result for each method, and the devices' sample intervals."""
 
     trial: str
     seed: int
-    reference: AttitudeSeries
-    devices: dict[str, AttitudeSeries]
-    true_alignments: dict[str, Alignment]
-    alignments: dict[tuple[str, str], Alignment] = field(default_factory=dict)  # (device, method) -> alignment
-    warps: dict[str, Any] = field(default_factory=dict)  # device -> GaDtwResult (the warp path), for GA+DTW
-    errors: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)  # (device, method|"truth") -> (T, 3) roll/pitch/yaw
+    results: dict[str, ScoreResult] = field(default_factory=dict)  # method -> result (devices "wb3", "ic3")
     ic3_intervals_s: np.ndarray | None = None
     wb3_intervals_s: np.ndarray | None = None
 
+    @property
+    def reference(self) -> AttitudeSeries:
+        return next(iter(self.results.values())).reference
 
-def _euler_errors(ref: AttitudeSeries, device: AttitudeSeries, alignment: Alignment) -> np.ndarray:
-    aligned = alignment.apply(device, ref)
-    res = slerp(aligned, ref.t_s, max_interval_s=0.5)
-    out = np.full((len(ref), 3), np.nan)
-    out[res.keep] = euler_errors_deg(ref.q_wxyz[res.keep], res.series.q_wxyz)
-    return out
+    def device(self, label: str, method: str) -> DeviceScore:
+        """The score of device ``label`` ("WB-3", "InertiaCube3") with ``method``."""
+        return self.results[method].devices[NAMES[label]]
+
+
+def euler_errors(samples: ScoredSamples) -> np.ndarray:
+    """Per-sample roll / pitch / yaw errors (T, 3), degrees, of scored samples."""
+    return euler_errors_deg(samples.q_ref_wxyz, samples.q_dev_wxyz)
 
 
 def run_paper(methods: tuple[str, ...], seeds: int, progress: Callable[[str], None] | None = None) -> list[Run]:
-    """Simulate, estimate, align and score every trial and seed."""
-    from imubench.sync.fast import align_fast
-    from imubench.sync.ga_dtw import align_ga_dtw
-
+    """Simulate every trial and seed, and evaluate it with each method."""
     runs = []
     for trial in TRIALS:
         for seed in range(seeds):
-            if progress:
-                progress(f"trial {trial}, seed {seed}")
             sim = simulate(load_trial(trial), seed)
-            ref = markers_to_attitude(sim.vicon)
-            doc = sim.truth_document()
-            devices = {"WB-3": estimate(sim.wb3, "wb3"), "InertiaCube3": sim.ic3}
-            true = {name: alignment_from_truth(doc, key, att.parent) for name, key, att in
-                    (("WB-3", "wb3", devices["WB-3"]), ("InertiaCube3", "ic3", devices["InertiaCube3"]))}
-            run = Run(trial, seed, ref, devices, true, ic3_intervals_s=np.diff(sim.ic3.t_s), wb3_intervals_s=np.diff(sim.wb3.t_s))
-            for name, att in devices.items():
-                run.errors[(name, "truth")] = _euler_errors(ref, att, true[name])
-                for method in methods:
-                    if method == "fast":
-                        al = align_fast(ref, att)
-                    else:
-                        run.warps[name] = align_ga_dtw(ref, att)
-                        al = run.warps[name].alignment
-                    run.alignments[(name, method)] = al
-                    run.errors[(name, method)] = _euler_errors(ref, att, al)
+            session = Session.from_simulation(sim, tuple(NAMES.values()))
+            run = Run(trial, seed, ic3_intervals_s=np.diff(sim.ic3.t_s), wb3_intervals_s=np.diff(sim.wb3.t_s))
+            for method in methods:
+                if progress:
+                    progress(f"trial {trial}, seed {seed}, {method}")
+                run.results[method] = evaluate(session, method=method, estimator=ESTIMATOR)
             runs.append(run)
     return runs
 
 
 def _summary(runs: list[Run], trial: str, device: str, method: str) -> dict[str, Any]:
     """RMS roll/pitch/yaw over the seeds' samples, their 95 % block-bootstrap CI, and the true ones."""
-    err = np.vstack([r.errors[(device, method)] for r in runs if r.trial == trial])
-    true = np.vstack([r.errors[(device, "truth")] for r in runs if r.trial == trial])
-    err, true = err[np.isfinite(err).all(1)], true[np.isfinite(true).all(1)]
+    scores = [r.device(device, method) for r in runs if r.trial == trial]
+    err = np.vstack([euler_errors(d.samples) for d in scores])
+    true = np.vstack([euler_errors(d.true_samples) for d in scores])
     rate = 1.0 / float(np.median(np.diff(next(r for r in runs if r.trial == trial).reference.t_s)))
     lo, hi = bootstrap_rms_ci(err, block=int(round(rate)), n_boot=1000, seed=0)
     return {
@@ -114,37 +99,31 @@ def _summary(runs: list[Run], trial: str, device: str, method: str) -> dict[str,
 
 def write_outputs(runs: list[Run], methods: tuple[str, ...], out: Path, settings: dict[str, Any], *, overwrite: bool) -> dict[str, Any]:
     """Tables (Markdown, CSV, JSON), figures and report.md in ``out``."""
-    from imubench.io._text import new_text_file
-    from imubench.io.results import write_json
+    from imubench.io.results import write_csv, write_json, write_text
     from imubench.report import figures
 
     out.mkdir(parents=True, exist_ok=True)
     summary = {m: {t: {d: _summary(runs, t, d, m) for d in DEVICES} for t in TRIALS} for m in methods}
     alignments = [
         {"trial": r.trial, "seed": r.seed, "device": d, "method": m,
-         "alignment": a.as_dict(),
-         "truth": r.true_alignments[d].as_dict()}
-        for r in runs for (d, m), a in r.alignments.items()
+         "alignment": r.device(d, m).alignment.as_dict(),
+         "truth": r.device(d, m).true_alignment.as_dict()}
+        for r in runs for d in DEVICES for m in methods
     ]
     doc = {"schema": "imubench-paper", "schema_version": 1, "settings": settings, "tables": summary, "alignments": alignments,
            "paper_tables_deg": {f"{t}/{d}": v for (t, d), v in PAPER.items()}}
     write_json(doc, out / "results.json", overwrite=overwrite)
-    with new_text_file(out / "tables.csv", overwrite=overwrite) as fh:
-        w = csv.writer(fh, lineterminator="\n")
-        w.writerow(["method", "trial", "table", "device", "axis", "rms_deg", "ci95_low_deg", "ci95_high_deg", "true_rms_deg", "paper_rms_deg", "n_samples"])
-        for m in methods:
-            for t in TRIALS:
-                for d in DEVICES:
-                    s = summary[m][t][d]
-                    for k, axis in enumerate(("roll", "pitch", "yaw")):
-                        w.writerow([m, t, TABLES[t], d, axis, f"{s['rms_deg'][k]:.4f}", f"{s['ci95_deg'][k][0]:.4f}",
-                                    f"{s['ci95_deg'][k][1]:.4f}", f"{s['true_rms_deg'][k]:.4f}", PAPER[(t, d)][k], s["n_samples"]])
+    rows = [
+        [m, t, TABLES[t], d, axis, f"{s['rms_deg'][k]:.4f}", f"{s['ci95_deg'][k][0]:.4f}",
+         f"{s['ci95_deg'][k][1]:.4f}", f"{s['true_rms_deg'][k]:.4f}", PAPER[(t, d)][k], s["n_samples"]]
+        for m in methods for t in TRIALS for d in DEVICES for s in (summary[m][t][d],) for k, axis in enumerate(("roll", "pitch", "yaw"))
+    ]
+    header = ["method", "trial", "table", "device", "axis", "rms_deg", "ci95_low_deg", "ci95_high_deg", "true_rms_deg", "paper_rms_deg", "n_samples"]
+    write_csv(rows, out / "tables.csv", header=header, overwrite=overwrite)
     md = _tables_markdown(summary, methods, settings)
-    with new_text_file(out / "tables.md", overwrite=overwrite) as fh:
-        fh.write(md)
+    write_text(md, out / "tables.md", overwrite=overwrite)
     figs = figures.draw_all(runs, methods, out, overwrite=overwrite)
-    with new_text_file(out / "report.md", overwrite=overwrite) as fh:
-        fh.write(_report(md, figs, runs, methods, settings))
+    write_text(_report(md, figs, runs, methods, settings), out / "report.md", overwrite=overwrite)
     return doc
 
 
@@ -180,8 +159,8 @@ def _report(tables_md: str, figs: dict[str, str], runs: list[Run], methods: tupl
     from imubench.core import rotations as rot
 
     for r in runs:
-        for (d, m), al in r.alignments.items():
-            tr = r.true_alignments[d]
+        for d, m in ((d, m) for d in DEVICES for m in methods):
+            al, tr = r.device(d, m).alignment, r.device(d, m).true_alignment
             flags = ", ".join(f.split(":")[0] for f in al.flags) or "-"
             lines.append(f"| {r.trial} | {r.seed} | {d} | {m} | {np.degrees(rot.angle_between(al.q_world, tr.q_world)):.2f} | "
                          f"{np.degrees(rot.angle_between(al.q_body, tr.q_body)):.2f} | {(al.offset_s - tr.offset_s) * 1e3:+.2f} | "

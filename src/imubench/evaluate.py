@@ -1,0 +1,340 @@
+"""The evaluation path, once: a recording -> estimate -> align -> score (pure numpy; no I/O, no printing).
+
+::
+
+    Session: the reference attitude + each device (raw IMU or attitude) + the truth of a simulation
+      -> estimate: raw-IMU devices through the named estimator           (imubench.estimators)
+      -> align:    one method of METHODS per device: clock, q_world, q_body  (imubench.sync)
+      -> score:    SLERP onto the reference, metrics over a mask          (imubench.score)
+      -> ScoreResult (+ in-sample / held-out errors with ``fit_on``)
+
+:func:`evaluate` is what ``imubench score``, ``imubench paper`` and ``imubench batch`` call, and
+what a Python user calls: build a :class:`Session` (:mod:`imubench.loading` reads one from files
+or a recording folder; :meth:`Session.from_simulation` makes one from the virtual lab), pick a
+method, read the typed result.
+
+Alignment methods are entries of :data:`METHODS` (``none``, ``truth``, ``fast``, ``ga-dtw``). A new
+method is one :class:`AlignMethod` passed to :func:`register`: a function from an
+:class:`AlignRequest` (one device) to a :class:`Fit`, and the options it accepts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from imubench import markers
+from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries, ImuSeries
+from imubench.score import DEFAULT_MAX_INTERVAL_S, MaskSpec, ScoreResult, score, select_mask
+from imubench.sync import Alignment, alignment_from_truth
+
+
+@dataclass(frozen=True)
+class Session:
+    """One recording, ready to evaluate.
+
+    Attributes:
+        reference: the reference attitude ``q_refworld_refbody`` (e.g. Vicon world <- L-frame),
+            the time base of the score.
+        devices: device name -> its recording: an :class:`AttitudeSeries` (``q_devearth_dev``,
+            device clock) or a raw :class:`ImuSeries` (device clock and frame) that an
+            estimator turns into one.
+        truth: the ``truth.json`` document of a simulated recording, else None.
+        attribution: data attributions that must travel with results made from it.
+        skipped: devices of the recording that were left out (raw IMU with no estimator named).
+    """
+
+    reference: AttitudeSeries
+    devices: Mapping[str, AttitudeSeries | ImuSeries]
+    truth: Mapping[str, Any] | None = None
+    attribution: tuple[str, ...] = ()
+    skipped: tuple[str, ...] = ()
+
+    @classmethod
+    def from_simulation(cls, sim: Any, devices: Sequence[str] = ("wb3", "ic3"), *, marker_method: str = "fit") -> Session:
+        """A :class:`~imubench.sim.Simulation` as a session: the Vicon markers' L-frame attitude as
+        reference, the named devices (``wb3``: raw IMU; ``ic3``: the InertiaCube3's attitude), the truth."""
+        return cls(
+            markers.to_attitude(sim.vicon, method=marker_method),
+            {name: getattr(sim, name) for name in devices},
+            sim.truth_document(),
+        )
+
+
+@dataclass(frozen=True)
+class AlignOptions:
+    """How the devices are aligned (what a method does not accept is an error, never ignored).
+
+    Attributes:
+        held: device name -> a saved alignment whose rotations are held (from another recording
+            of the same rig, e.g. a free-rotation trial); only the rest is estimated.
+        hold: what ``held`` fixes: ``"both"`` (q_world and q_body) or ``"body"`` (q_body only).
+        fit_on: reference intervals ``(start_s, end_s)`` to fit the alignment on; the result then
+            also holds the errors inside them (in-sample) and outside them (held out).
+        body_from: ``"attitude"``, or ``"gyro"``: q_body from a raw device's gyro alone.
+        settings: the method's settings (:class:`~imubench.sync.fast.FastSettings`,
+            :class:`~imubench.sync.ga_dtw.GaDtwSettings`); None for its defaults.
+    """
+
+    held: Mapping[str, Alignment] | None = None
+    hold: str = "both"
+    fit_on: Sequence[tuple[float, float]] | None = None
+    body_from: str = "attitude"
+    settings: Any = None
+
+
+@dataclass(frozen=True)
+class AlignRequest:
+    """What an alignment method gets for one device.
+
+    Attributes:
+        name: the device.
+        reference: the reference attitude to fit on (``q_refworld_refbody``; the ``fit_on`` part only).
+        device: the device attitude ``q_devearth_dev`` on the device clock.
+        raw: the raw IMU data the attitude came from (device clock and frame), or None.
+        truth: the true alignment of a simulated recording, or None.
+        held: the saved alignment to hold (:attr:`AlignOptions.held`), or None.
+        options: the options of the call.
+    """
+
+    name: str
+    reference: AttitudeSeries
+    device: AttitudeSeries
+    raw: ImuSeries | None
+    truth: Alignment | None
+    held: Alignment | None
+    options: AlignOptions
+
+
+@dataclass(frozen=True)
+class Fit:
+    """What an alignment method returns: the alignment, and its own full result (``details``: e.g.
+    GA+DTW's warp path for figures) or None."""
+
+    alignment: Alignment
+    details: Any = None
+
+
+@dataclass(frozen=True)
+class AlignMethod:
+    """An alignment method: its name, a one-line summary (the CLI's help), the function that aligns
+    one device (None for ``none``: the devices are scored as they are), and what it accepts.
+
+    Attributes:
+        holds: can hold saved rotations (:attr:`AlignOptions.held`).
+        fits_part: can fit on part of the reference (:attr:`AlignOptions.fit_on`).
+        uses_gyro: can take q_body from the raw gyro (:attr:`AlignOptions.body_from`).
+        needs_truth: needs a simulated recording's truth.
+    """
+
+    name: str
+    summary: str
+    fit: Callable[[AlignRequest], Fit] | None
+    holds: bool = False
+    fits_part: bool = False
+    uses_gyro: bool = False
+    needs_truth: bool = False
+
+
+#: The alignment methods by name (:func:`register` adds one).
+METHODS: dict[str, AlignMethod] = {}
+
+
+def register(method: AlignMethod) -> AlignMethod:
+    """Add an alignment method to :data:`METHODS` (a name is registered once)."""
+    if method.name in METHODS:
+        raise ImubenchError(f"an alignment method {method.name!r} is registered already")
+    METHODS[method.name] = method
+    return method
+
+
+def _settings(request: AlignRequest, kind: type) -> Any:
+    settings = request.options.settings
+    if settings is None:
+        return kind()
+    if not isinstance(settings, kind):
+        raise ImubenchError(f"expected {kind.__name__} as the settings of this method, got {type(settings).__name__}")
+    return settings
+
+
+def _fit_truth(request: AlignRequest) -> Fit:
+    if request.truth is None:
+        raise ImubenchError(f"the truth has no alignment for device {request.name!r}")
+    return Fit(request.truth)
+
+
+def _fit_fast(request: AlignRequest) -> Fit:
+    from imubench.sync.fast import FastSettings, align_fast
+
+    held, options = request.held, request.options
+    return Fit(align_fast(
+        request.reference,
+        request.device,
+        _settings(request, FastSettings),
+        q_body=held.q_body if held is not None else None,
+        q_world=held.q_world if held is not None and options.hold == "both" else None,
+        gyro=request.raw if options.body_from == "gyro" else None,
+    ))
+
+
+def _fit_ga_dtw(request: AlignRequest) -> Fit:
+    from imubench.sync.ga_dtw import GaDtwSettings, align_ga_dtw
+
+    result = align_ga_dtw(request.reference, request.device, _settings(request, GaDtwSettings))
+    return Fit(result.alignment, result)
+
+
+register(AlignMethod("none", "the files are already synchronised and aligned", None))
+register(AlignMethod("truth", "a simulated recording's true clock and frames", _fit_truth, needs_truth=True))
+register(AlignMethod("fast", "estimate clock and frames (docs/sync.md)", _fit_fast, holds=True, fits_part=True, uses_gyro=True))
+register(AlignMethod("ga-dtw", "the paper's GA+DTW (about a minute per 100 s)", _fit_ga_dtw, fits_part=True))
+
+
+def method_names() -> tuple[str, ...]:
+    """The registered alignment methods' names."""
+    return tuple(METHODS)
+
+
+def _method(name: str) -> AlignMethod:
+    if name not in METHODS:
+        raise ImubenchError(f"unknown alignment method {name!r}: expected one of {list(METHODS)}")
+    return METHODS[name]
+
+
+def _check_options(method: AlignMethod, options: AlignOptions, session: Session) -> None:
+    if options.hold not in ("both", "body"):
+        raise ImubenchError(f"hold: expected 'both' or 'body', got {options.hold!r}")
+    if options.body_from not in ("attitude", "gyro"):
+        raise ImubenchError(f"body_from: expected 'attitude' or 'gyro', got {options.body_from!r}")
+    if options.held is not None and not method.holds:
+        raise ImubenchError(f"--alignment (held rotations) needs a method that estimates this recording's clock: "
+                            f"{', '.join(m.name for m in METHODS.values() if m.holds)}; not {method.name!r}")
+    if options.fit_on is not None:
+        if not method.fits_part:
+            raise ImubenchError(f"--fit-on needs a method that fits an alignment: "
+                                f"{', '.join(m.name for m in METHODS.values() if m.fits_part)}; not {method.name!r}")
+        if isinstance(options.fit_on, str):
+            raise ImubenchError(f"--fit-on takes START:END seconds, got {options.fit_on!r}")
+    if options.body_from == "gyro":
+        if not method.uses_gyro:
+            raise ImubenchError(f"--body-from gyro needs a method that uses it: "
+                                f"{', '.join(m.name for m in METHODS.values() if m.uses_gyro)}; not {method.name!r}")
+        if not any(isinstance(d, ImuSeries) for d in session.devices.values()):
+            raise ImubenchError("--body-from gyro needs raw-IMU devices (a recording folder's, or --device raw files) and --filter")
+    if method.needs_truth and session.truth is None:
+        raise ImubenchError(f"--method {method.name} needs a simulated recording folder (with truth.json)")
+
+
+def estimate_devices(
+    session: Session, estimator: str | None, params: Mapping[str, Any] | None = None
+) -> tuple[dict[str, AttitudeSeries], dict[str, ImuSeries]]:
+    """Each device's attitude (raw-IMU devices through ``estimator`` with ``params``), and the raw
+    data of those that had them."""
+    if params and estimator is None:
+        raise ImubenchError("--param needs --filter (estimator parameters need an estimator)")
+    attitudes: dict[str, AttitudeSeries] = {}
+    raw: dict[str, ImuSeries] = {}
+    for name, recorded in session.devices.items():
+        if isinstance(recorded, ImuSeries):
+            if estimator is None:
+                raise ImubenchError(f"device {name!r} is raw IMU data: name an estimator (--filter NAME) to score it", source=recorded.source)
+            from imubench import estimators
+
+            attitudes[name], raw[name] = estimators.estimate(recorded, estimator, **dict(params or {})), recorded
+        elif isinstance(recorded, AttitudeSeries):
+            attitudes[name] = recorded
+        else:
+            raise ImubenchError(f"device {name!r}: expected an AttitudeSeries or an ImuSeries, got {type(recorded).__name__}")
+    return attitudes, raw
+
+
+def _true_alignments(session: Session, attitudes: Mapping[str, AttitudeSeries], required: bool) -> dict[str, Alignment] | None:
+    """The true alignment of every device the truth can place (``required``: of every device)."""
+    if session.truth is None:
+        return None
+    out = {}
+    for name, attitude in attitudes.items():
+        try:
+            out[name] = alignment_from_truth(session.truth, name, attitude.parent)
+        except ImubenchError:
+            if required:
+                raise
+    return out
+
+
+def evaluate(
+    session: Session,
+    *,
+    method: str = "none",
+    estimator: str | None = None,
+    params: Mapping[str, Any] | None = None,
+    options: AlignOptions = AlignOptions(),
+    mask: MaskSpec = None,
+    max_interval_s: float = DEFAULT_MAX_INTERVAL_S,
+) -> ScoreResult:
+    """Estimate, align and score every device of ``session``.
+
+    Args:
+        session: the recording (:class:`Session`).
+        method: the alignment method, a name of :data:`METHODS`.
+        estimator: the estimator that turns raw-IMU devices into attitudes
+            (:func:`imubench.estimators.available`); needed when a device is raw.
+        params: the estimator's parameters.
+        options: what the alignment holds, fits on and takes q_body from (:class:`AlignOptions`).
+        mask: the reference samples to score (:func:`imubench.score.select_mask`).
+        max_interval_s: device sample intervals longer than this are not interpolated, seconds.
+
+    Returns:
+        The :class:`~imubench.score.ScoreResult`; with a truth, each device also holds its errors
+        with the true alignment and the alignment's own error; with ``options.fit_on``, its
+        in-sample and held-out errors (``cross_validation``); each device's ``details`` is the
+        method's own result.
+    """
+    spec = _method(method)
+    _check_options(spec, options, session)
+    attitudes, raw = estimate_devices(session, estimator, params)
+    truths = _true_alignments(session, attitudes, required=spec.needs_truth)
+    reference = session.reference
+    if options.held is not None:
+        missing = [name for name in attitudes if name not in options.held]
+        if missing:
+            raise ImubenchError(f"the held alignments have none for device(s) {missing}")
+    fit_reference = reference if options.fit_on is None else reference.subset(select_mask(reference, options.fit_on)[0])
+    fits: dict[str, Fit] = {}
+    if spec.fit is not None:
+        for name, attitude in attitudes.items():
+            fits[name] = spec.fit(AlignRequest(
+                name, fit_reference, attitude, raw.get(name), (truths or {}).get(name),
+                (options.held or {}).get(name), options,
+            ))
+    alignments = {name: f.alignment for name, f in fits.items()}
+    result = score(
+        reference, attitudes, align=method, alignments=alignments, true_alignments=truths,
+        mask=mask, max_interval_s=max_interval_s, attribution=session.attribution,
+    )
+    devices = {name: dataclasses.replace(d, details=fits[name].details) if name in fits else d for name, d in result.devices.items()}
+    if options.fit_on is not None:
+        devices = _cross_validate(devices, reference, attitudes, method, alignments, options.fit_on, mask, max_interval_s)
+    return dataclasses.replace(result, devices=devices)
+
+
+def _cross_validate(devices: dict, reference: AttitudeSeries, attitudes: Mapping[str, AttitudeSeries], method: str,
+                    alignments: Mapping[str, Alignment], fit_on: Sequence[tuple[float, float]], mask: MaskSpec,
+                    max_interval_s: float) -> dict:
+    """Errors inside the fit interval (in-sample) and outside it (held out), beside the whole score."""
+    inside = select_mask(reference, fit_on)[0]
+    base = select_mask(reference, mask)[0]
+    per = {}
+    for label, sel in (("in_sample", base & inside), ("held_out", base & ~inside)):
+        if not sel.any():
+            raise ImubenchError(f"--fit-on leaves no {label.replace('_', '-')} reference sample to score")
+        sub = score(reference.subset(sel), attitudes, align=method, alignments=alignments, max_interval_s=max_interval_s)
+        per[label] = {name: d.errors.as_dict() for name, d in sub.devices.items()}
+    return {
+        name: dataclasses.replace(d, cross_validation={"fit_on_s": [list(iv) for iv in fit_on],
+                                                       "in_sample": per["in_sample"][name], "held_out": per["held_out"][name]})
+        for name, d in devices.items()
+    }

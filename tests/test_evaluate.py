@@ -1,0 +1,177 @@
+"""The one evaluation path: the CLI, the Python pipeline and the batch runner give the same result;
+alignment methods are registry entries; options a method cannot take are refused."""
+
+import json
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import REPO, simulated_folder
+
+from imubench import evaluate as ev
+from imubench.batch import load_config, run_batch
+from imubench.cli.main import build_parser, main
+from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries
+from imubench.loading import load_session
+from imubench.sync import Alignment
+
+
+def _strip(value):
+    """A result document without run times (which differ from run to run)."""
+    if isinstance(value, dict):
+        return {k: _strip(v) for k, v in value.items() if k != "runtime_s"}
+    if isinstance(value, list):
+        return [_strip(v) for v in value]
+    return value
+
+
+@pytest.fixture(scope="module")
+def sim_d(tmp_path_factory):
+    return simulated_folder(tmp_path_factory, "D", 4)
+
+
+def test_cli_python_and_batch_give_the_same_result(sim_d, tmp_path):
+    # the CLI
+    cli_json = tmp_path / "cli.json"
+    assert main(["-q", "score", str(sim_d), "--filter", "wb3", "--method", "fast", "--json", str(cli_json)]) == 0
+    cli = _strip(json.loads(cli_json.read_text()))
+    # the Python pipeline, through the same JSON writer (NaN -> null)
+    from imubench.io.results import write_json
+
+    result = ev.evaluate(load_session(sim_d, raw=True), method="fast", estimator="wb3")
+    write_json(result.as_dict(), tmp_path / "py.json")
+    python = _strip(json.loads((tmp_path / "py.json").read_text()))
+    assert cli == python
+    assert set(python["devices"]) == {"wb3", "ic3"} and python["devices"]["wb3"]["alignment"]["method"] == "fast"
+    # a one-job batch over the same recording folder
+    config = tmp_path / "grid.toml"
+    config.write_text(f'recordings = ["{sim_d.name}"]\nestimators = ["wb3"]\nmethods = ["fast"]\n')
+    (tmp_path / sim_d.name).symlink_to(sim_d)
+    run_batch(config, tmp_path / "batch", workers=1)
+    table = pd.read_parquet(tmp_path / "batch" / "results.parquet").set_index("device")
+    assert sorted(table.index) == ["ic3", "wb3"] and table["error"].isna().all()
+    for name, dev in python["devices"].items():
+        row = table.loc[name]
+        assert row["total_rmse_deg"] == dev["total_rmse_deg"] and row["rms_yaw_deg"] == dev["rms_deg"]["yaw"]
+        assert row["heading_rmse_deg"] == dev["heading_rmse_deg"] and row["true_total_rmse_deg"] == dev["true_errors"]["total_rmse_deg"]
+
+
+def test_a_simulated_trial_job_equals_the_pipeline_on_the_simulation():
+    from imubench.batch import Job, run_job
+    from imubench.sim import load_trial, simulate
+
+    [row] = run_job(Job("D", 4, "wb3", (), "truth"))
+    result = ev.evaluate(ev.Session.from_simulation(simulate(load_trial("D"), 4), ("wb3",)), method="truth", estimator="wb3")
+    e = result.devices["wb3"].errors
+    assert row["error"] is None and row["device"] == "wb3"
+    assert (row["total_rmse_deg"], row["rms_roll_deg"], row["true_total_rmse_deg"]) == (e.total_rmse_deg, e.rms_roll_deg, e.total_rmse_deg)
+
+
+def test_the_scored_samples_are_what_the_metrics_are_computed_from(sim_d):
+    from imubench.metrics import attitude_errors
+
+    result = ev.evaluate(load_session(sim_d, raw=True), method="truth", estimator="wb3", mask=[(5.0, 30.0)])
+    for dev in result.devices.values():
+        s = dev.samples
+        assert s.t_s.min() >= 5.0 and s.t_s.max() <= 30.0 and len(s.t_s) == dev.errors.n_samples
+        assert attitude_errors(s.q_ref_wxyz, s.q_dev_wxyz) == dev.errors
+        assert attitude_errors(dev.true_samples.q_ref_wxyz, dev.true_samples.q_dev_wxyz) == dev.true_errors
+        assert dev.true_alignment is dev.alignment  # method truth: the alignment is the truth
+    assert result.reference is not None and len(result.reference) == result.n_reference
+
+
+def test_a_registered_method_is_one_entry_everywhere(sim_d, tmp_path):
+    """A method added to the registry is scored by the pipeline, offered by the CLI and accepted by batch."""
+
+    def unaligned(request: ev.AlignRequest) -> ev.Fit:
+        return ev.Fit(Alignment([1.0, 0, 0, 0], [1.0, 0, 0, 0], 0.0, 0.0, "identity"), details="nothing fitted")
+
+    ev.register(ev.AlignMethod("identity", "the identity alignment", unaligned))
+    try:
+        session = load_session(sim_d)  # the InertiaCube3's attitude only
+        same = ev.evaluate(session, method="identity")
+        plain = ev.evaluate(session, method="none")
+        assert same.devices["ic3"].errors == plain.devices["ic3"].errors and same.devices["ic3"].details == "nothing fitted"
+        assert "identity" in build_parser().parse_args(["score", str(sim_d), "--method", "identity"]).method
+        config = tmp_path / "g.toml"
+        config.write_text('trials = ["D"]\nestimators = ["wb3"]\nmethods = ["identity"]\n')
+        assert [j.method for j in load_config(config)] == ["identity"]
+        with pytest.raises(ImubenchError, match="registered already"):
+            ev.register(ev.AlignMethod("identity", "again", unaligned))
+    finally:
+        del ev.METHODS["identity"]
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"method": "ga-dtw", "options": ev.AlignOptions(held={})}, "needs a method that estimates"),
+    ({"method": "none", "options": ev.AlignOptions(fit_on=[(0.0, 10.0)])}, "--fit-on needs a method that fits"),
+    ({"method": "fast", "options": ev.AlignOptions(fit_on="movement")}, "START:END"),
+    ({"method": "fast", "options": ev.AlignOptions(body_from="gyro")}, "--body-from gyro needs raw-IMU devices"),
+    ({"method": "truth", "options": ev.AlignOptions(body_from="gyro")}, "--body-from gyro needs a method that uses it"),
+    ({"method": "fast", "options": ev.AlignOptions(hold="world")}, "hold: expected"),
+    ({"method": "fast", "options": ev.AlignOptions(settings=1.0)}, "expected FastSettings"),
+    ({"method": "nosuch"}, "unknown alignment method 'nosuch'"),
+    ({"method": "none", "params": {"beta": 0.1}}, "--param needs --filter"),
+])
+def test_options_a_method_cannot_take_are_refused(sim_d, kwargs, match):
+    with pytest.raises(ImubenchError, match=match):
+        ev.evaluate(load_session(sim_d), **kwargs)
+
+
+def test_raw_devices_need_an_estimator_and_held_alignments_every_device(sim_d):
+    session = load_session(sim_d, raw=True)
+    with pytest.raises(ImubenchError, match="device 'wb3' is raw IMU data"):
+        ev.evaluate(session, method="fast")
+    held = {"ic3": Alignment([1.0, 0, 0, 0], [1.0, 0, 0, 0], 0.0, 0.0, "saved")}
+    with pytest.raises(ImubenchError, match=re.escape("none for device(s) ['wb3']")):
+        ev.evaluate(session, method="fast", estimator="wb3", options=ev.AlignOptions(held=held))
+    no_truth = ev.Session(session.reference, {"ic3": session.devices["ic3"]})
+    with pytest.raises(ImubenchError, match="needs a simulated recording"):
+        ev.evaluate(no_truth, method="truth")
+
+
+def test_held_rotations_are_kept_and_only_the_clock_is_estimated(sim_d):
+    session = load_session(sim_d)
+    truth = ev.evaluate(session, method="truth").devices["ic3"].alignment
+    moved = Alignment(truth.q_world, truth.q_body, truth.offset_s + 0.2, 0.0, "saved")
+    dev = ev.evaluate(session, method="fast", options=ev.AlignOptions(held={"ic3": moved})).devices["ic3"]
+    assert rot.angle_between(dev.alignment.q_world, truth.q_world) < 1e-12
+    assert rot.angle_between(dev.alignment.q_body, truth.q_body) < 1e-12
+    assert abs(dev.alignment.offset_s - truth.offset_s) < 0.02  # the clock is this recording's own
+    body_only = ev.evaluate(session, method="fast", options=ev.AlignOptions(held={"ic3": moved}, hold="body")).devices["ic3"]
+    assert rot.angle_between(body_only.alignment.q_body, truth.q_body) < 1e-12
+    assert np.degrees(rot.angle_between(body_only.alignment.q_world, truth.q_world)) < 5.0
+
+
+def test_fit_on_reports_in_sample_and_held_out_errors(sim_d):
+    result = ev.evaluate(load_session(sim_d), method="fast", options=ev.AlignOptions(fit_on=[(0.0, 20.0)]))
+    cv = result.devices["ic3"].cross_validation
+    assert cv["fit_on_s"] == [[0.0, 20.0]]
+    n_in, n_out = cv["in_sample"]["n_samples"], cv["held_out"]["n_samples"]
+    assert n_in + n_out == result.devices["ic3"].errors.n_samples and n_in > 0 and n_out > 0
+    total = result.devices["ic3"].errors.total_rmse_deg
+    pooled = np.sqrt((n_in * cv["in_sample"]["total_rmse_deg"] ** 2 + n_out * cv["held_out"]["total_rmse_deg"] ** 2) / (n_in + n_out))
+    assert pooled == pytest.approx(total, rel=1e-12)
+
+
+def test_an_attitude_only_session_from_python_objects():
+    t = np.linspace(0, 10, 1001)
+    q = rot.from_rotvec(np.column_stack([np.sin(t), np.cos(2 * t), 0.3 * t]))
+    err = rot.from_rotvec([[0.0, 0.0, np.radians(1.5)]])
+    session = ev.Session(AttitudeSeries(t, q, "w", "b"), {"d": AttitudeSeries(t, rot.multiply(err, q), "w", "b")})
+    assert ev.evaluate(session).devices["d"].errors.heading_rmse_deg == pytest.approx(1.5, abs=1e-9)
+
+
+def test_the_method_dispatch_lives_in_the_pipeline_only():
+    """align_fast(, align_ga_dtw( and alignment_from_truth( are called from imubench.evaluate and tests only."""
+    calls = re.compile(r"(?<!def )\b(align_fast|align_ga_dtw|alignment_from_truth)\(")
+    found = []
+    for folder in ("src", "hwdrivers", "bench"):
+        for path in (REPO / folder).rglob("*.py"):
+            if path.name == "evaluate.py":
+                continue
+            found += [f"{path.relative_to(REPO)}:{i}" for i, line in enumerate(path.read_text().splitlines(), 1) if calls.search(line)]
+    assert found == []
