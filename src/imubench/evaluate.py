@@ -45,6 +45,8 @@ class Session:
         truth: the ``truth.json`` document of a simulated recording, else None.
         attribution: data attributions that must travel with results made from it.
         skipped: devices of the recording that were left out (raw IMU with no estimator named).
+        latency_s: device name -> its declared sensor latency (:func:`imubench.core.latency.parse_latency`),
+            for the raw devices that declare one.
     """
 
     reference: AttitudeSeries
@@ -52,6 +54,7 @@ class Session:
     truth: Mapping[str, Any] | None = None
     attribution: tuple[str, ...] = ()
     skipped: tuple[str, ...] = ()
+    latency_s: Mapping[str, Mapping[str, Any]] = dataclasses.field(default_factory=dict)
 
     @classmethod
     def from_simulation(cls, sim: Any, devices: Sequence[str] = ("wb3", "ic3"), *, marker_method: str = "fit") -> Session:
@@ -61,6 +64,7 @@ class Session:
             markers.to_attitude(sim.vicon, method=marker_method),
             {name: getattr(sim, name) for name in devices},
             sim.truth_document(),
+            latency_s={name: v for name, v in sim.declared_latency().items() if name in devices},
         )
 
 
@@ -98,6 +102,7 @@ class AlignRequest:
         truth: the true alignment of a simulated recording, or None.
         held: the saved alignment to hold (:attr:`AlignOptions.held`), or None.
         options: the options of the call.
+        latency_s: the device's declared sensor latency, or None.
     """
 
     name: str
@@ -107,6 +112,7 @@ class AlignRequest:
     truth: Alignment | None
     held: Alignment | None
     options: AlignOptions
+    latency_s: Mapping[str, Any] | None = None
 
 
 @dataclass(frozen=True)
@@ -128,6 +134,7 @@ class AlignMethod:
         fits_part: can fit on part of the reference (:attr:`AlignOptions.fit_on`).
         uses_gyro: can take q_body from the raw gyro (:attr:`AlignOptions.body_from`).
         needs_truth: needs a simulated recording's truth.
+        needs_raw: needs every device's raw IMU data.
     """
 
     name: str
@@ -137,6 +144,7 @@ class AlignMethod:
     fits_part: bool = False
     uses_gyro: bool = False
     needs_truth: bool = False
+    needs_raw: bool = False
 
 
 #: The alignment methods by name (:func:`register` adds one).
@@ -180,6 +188,13 @@ def _fit_fast(request: AlignRequest) -> Fit:
     ))
 
 
+def _fit_physics(request: AlignRequest) -> Fit:
+    from imubench.sync.physics import PhysicsSettings, align_physics
+
+    return Fit(align_physics(request.reference, request.device, request.raw, _settings(request, PhysicsSettings),
+                             latency_s=request.latency_s))
+
+
 def _fit_ga_dtw(request: AlignRequest) -> Fit:
     from imubench.sync.ga_dtw import GaDtwSettings, align_ga_dtw
 
@@ -191,6 +206,8 @@ register(AlignMethod("none", "the files are already synchronised and aligned", N
 register(AlignMethod("truth", "a simulated recording's true clock and frames", _fit_truth, needs_truth=True))
 register(AlignMethod("fast", "estimate clock and frames (docs/sync.md)", _fit_fast, holds=True, fits_part=True, uses_gyro=True))
 register(AlignMethod("ga-dtw", "the paper's GA+DTW (about a minute per 100 s)", _fit_ga_dtw, fits_part=True))
+register(AlignMethod("physics", "clock and frames from the raw sensors, nothing from the estimator's output (docs/sync.md)",
+                     _fit_physics, fits_part=True, needs_raw=True))
 
 
 def method_names() -> tuple[str, ...]:
@@ -224,6 +241,11 @@ def _check_options(method: AlignMethod, options: AlignOptions, session: Session)
                                 f"{', '.join(m.name for m in METHODS.values() if m.uses_gyro)}; not {method.name!r}")
         if not any(isinstance(d, ImuSeries) for d in session.devices.values()):
             raise ImubenchError("--body-from gyro needs raw-IMU devices (a recording folder's, or --device raw files) and --filter")
+    if method.needs_raw:
+        cooked = [name for name, d in session.devices.items() if not isinstance(d, ImuSeries)]
+        if cooked:
+            raise ImubenchError(f"--method {method.name} needs raw IMU data, and device(s) {cooked} give an attitude only: "
+                                "score them with --method fast (or leave them out: --reference/--device)")
     if method.needs_truth and session.truth is None:
         raise ImubenchError(f"--method {method.name} needs a simulated recording folder (with truth.json)")
 
@@ -308,7 +330,7 @@ def evaluate(
         for name, attitude in attitudes.items():
             fits[name] = spec.fit(AlignRequest(
                 name, fit_reference, attitude, raw.get(name), (truths or {}).get(name),
-                (options.held or {}).get(name), options,
+                (options.held or {}).get(name), options, session.latency_s.get(name),
             ))
     alignments = {name: f.alignment for name, f in fits.items()}
     result = score(

@@ -79,6 +79,7 @@ def load_session(
     reference: str | None = None,
     devices: Iterable[tuple[str, str]] = (),
     raw: bool = False,
+    only: Sequence[str] | None = None,
     marker_method: str = "fit",
     marker_names: Sequence[str] = markers.DEFAULT_MARKERS,
 ) -> Session:
@@ -91,25 +92,33 @@ def load_session(
         devices: more devices, ``(name, FILE[#STREAM])``.
         raw: keep raw IMU data for an estimator (``--filter``): the folder's ``raw-imu`` devices
             are skipped without it, and a file with both raw data and an attitude gives its raw data.
+        only: the folder's devices to load (default: all).
         marker_method, marker_names: how markers become the reference attitude
             (:func:`imubench.markers.to_attitude`).
     """
     loaded: dict[str, Loaded] = {}
-    ref, truth, skipped = None, None, []
+    ref, truth, skipped, latency = None, None, [], {}
     if folder is not None:
         from imubench.io.manifest import read_manifest
         from imubench.io.truth import read_truth
 
         manifest = read_manifest(folder)
+        unknown = sorted(set(only or ()) - set(manifest.devices))
+        if unknown:
+            raise ImubenchError(f"the folder has no device(s) {unknown}: it has {sorted(manifest.devices)}", source=folder)
         if reference is None:
             ref = load_reference(manifest.reference, marker_method=marker_method, marker_names=marker_names)
         for name, (spec, kind) in manifest.devices.items():
+            if only is not None and name not in only:
+                continue
             if kind == "raw-imu" and not raw:
                 skipped.append(name)
                 continue
             loaded[name] = load_device(spec, raw=kind == "raw-imu")
             if kind == "raw-imu" and not isinstance(loaded[name].series, ImuSeries):
                 raise ImubenchError(f"the manifest lists device {name!r} as raw-imu, but the file holds no raw IMU stream", source=spec)
+            if name in manifest.latency_s:
+                latency[name] = dict(manifest.latency_s[name])
         if not loaded and not devices:
             raise ImubenchError(f"every device here is raw IMU ({', '.join(skipped)}): pass --filter NAME to run an estimator", source=folder)
         truth = read_truth(manifest.truth) if manifest.truth is not None else None
@@ -126,7 +135,7 @@ def load_session(
     attribution: list[str] = []
     for item in (ref, *loaded.values()):
         attribution += [a for a in item.attribution if a not in attribution]
-    return Session(ref.series, {name: item.series for name, item in loaded.items()}, truth, tuple(attribution), tuple(skipped))
+    return Session(ref.series, {name: item.series for name, item in loaded.items()}, truth, tuple(attribution), tuple(skipped), latency)
 
 
 def load_alignments(path: str | os.PathLike[str], names: Iterable[str]) -> dict[str, Alignment]:

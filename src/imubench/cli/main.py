@@ -22,6 +22,7 @@ from imubench.score import DEFAULT_MAX_INTERVAL_S, ScoreResult
 EXAMPLES_SCORE = """examples:
   imubench simulate C --out sim/C && imubench score sim/C --filter wb3 --method fast
   imubench score sim/C --filter wb3 --method truth          # the true clock and frames of a simulated folder
+  imubench score sim/B --only wb3 --filter wb3 --method physics   # clock and frames from the raw sensors
   imubench score --reference vicon.csv --device ic3=ic3.ic3.csv --method fast --json score.json
   imubench score --reference 'broad.hdf5#optical' --device imu='broad.hdf5#imu' --filter vqf9d --method fast --mask movement
   imubench score sim/A --filter wb3 --method fast --alignment sim/B/score.json   # q_world, q_body from trial B
@@ -135,6 +136,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--device", action="append", default=[], type=_device_arg, metavar="NAME=FILE", help="a device attitude (repeatable)"
     )
+    p.add_argument("--only", type=lambda text: [n.strip() for n in text.split(",") if n.strip()], metavar="NAME[,NAME]",
+                   help="score only these devices of DIR")
     p.add_argument("--filter", metavar="NAME", help="run this estimator on raw-IMU devices (DIR's, or --device files) first")
     p.add_argument("--param", action="append", type=_param_arg, default=[], metavar="KEY=VALUE", help="estimator parameter")
     p.add_argument(
@@ -321,7 +324,7 @@ def _print_score(result: ScoreResult) -> None:
 
 def _run_score(args: argparse.Namespace) -> None:
     session = load_session(
-        args.folder, reference=args.reference, devices=args.device, raw=args.filter is not None,
+        args.folder, reference=args.reference, devices=args.device, raw=args.filter is not None, only=args.only,
         marker_method=args.marker_method, marker_names=[n.strip() for n in args.markers.split(",")],
     )
     if session.skipped and not args.quiet:

@@ -20,7 +20,7 @@ the world's +x axis towards +y. :func:`q_world_earth` gives the rotation
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from imubench.core.errors import ImubenchError
 from imubench.core.rotations import from_matrix
@@ -37,7 +37,22 @@ def north_up_east(north_heading_rad: float) -> tuple[NDArray[np.float64], NDArra
 
 def q_world_earth(convention: str, north_heading_rad: float) -> NDArray[np.float64]:
     """``q_world_earth``: rotates coordinates of the ``convention`` earth frame into the Vicon world."""
-    north, up, east = north_up_east(north_heading_rad)
+    north, up, _ = north_up_east(north_heading_rad)
+    return q_world_earth_from(convention, north, up)
+
+
+def q_world_earth_from(convention: str, north_world: ArrayLike, up_world: ArrayLike) -> NDArray[np.float64]:
+    """``q_world_earth`` of the ``convention`` earth frame whose up and magnetic north are the given
+    directions in world coordinates: ``up_world`` is made a unit vector and ``north_world`` its
+    horizontal part (any vertical part, such as the field's dip, is removed)."""
+    up = np.asarray(up_world, dtype=float)
+    up = up / np.linalg.norm(up)
+    north = np.asarray(north_world, dtype=float)
+    north = north - (north @ up) * up
+    if np.linalg.norm(north) < 1e-9:
+        raise ImubenchError("magnetic north is vertical here: the earth frame's heading is undefined")
+    north = north / np.linalg.norm(north)
+    east = np.cross(north, up)
     axes = {"enu": (east, north, up), "ned": (north, east, -up), "nwu": (north, -east, up)}
     if convention not in axes:
         raise ImubenchError(f"unknown earth frame convention {convention!r}: expected one of {CONVENTIONS}")

@@ -7,7 +7,8 @@ session) holds one file per device and a manifest::
       "schema": "imubench-recording", "schema_version": 1,
       "reference": {"file": "vicon.csv"},
       "devices": {
-        "wb3": {"file": "wb3.can.csv#imu", "kind": "raw-imu"},
+        "wb3": {"file": "wb3.can.csv#imu", "kind": "raw-imu",
+                "latency_s": {"gyr": [0.0051, 0.0051, 0.0058], "acc": 0.0040, "mag": 0.0040}},
         "ic3": {"file": "ic3.ic3.csv", "kind": "attitude"}
       },
       "truth": "truth.json"
@@ -15,8 +16,10 @@ session) holds one file per device and a manifest::
 
 ``reference`` is the motion-capture stream (markers or an attitude); each device is an
 ``attitude`` stream or a ``raw-imu`` stream (run through an estimator before scoring). A
-``file`` may name one stream of a multi-stream file as ``FILE#STREAM``. ``truth`` (only for
-synthetic recordings) names the truth file. Paths are relative to the folder.
+``file`` may name one stream of a multi-stream file as ``FILE#STREAM``. ``latency_s``
+(optional) declares how old a raw device's samples are at their stamps (its filters' group
+delay: :mod:`imubench.core.latency`). ``truth`` (only for synthetic recordings) names the truth
+file. Paths are relative to the folder.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from types import MappingProxyType
 from typing import Any
 
 from imubench.core.errors import ImubenchError
+from imubench.core.latency import parse_latency
 from imubench.io.results import write_json
 
 NAME = "manifest.json"
@@ -47,6 +51,8 @@ class Manifest:
         devices: device name -> (stream spec, kind).
         truth: the truth file, or None for a real recording.
         metadata: everything else in the manifest (trial, seed, creator, ...).
+        latency_s: device name -> its declared sensor latency (:func:`~imubench.core.latency.parse_latency`),
+            for the devices that declare one.
     """
 
     folder: Path
@@ -54,6 +60,7 @@ class Manifest:
     devices: MappingProxyType
     truth: Path | None = None
     metadata: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
+    latency_s: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
 
 
 def _spec(folder: Path, entry: Any, where: str, path: Path) -> str:
@@ -82,19 +89,27 @@ def read_manifest(folder: str | os.PathLike[str]) -> Manifest:
     devices_doc = doc.get("devices")
     if not isinstance(devices_doc, dict) or not devices_doc:
         raise ImubenchError("expected \"devices\": an object with at least one device", source=path)
-    devices = {}
+    devices, latency = {}, {}
     for name, entry in devices_doc.items():
         spec = _spec(folder, entry, f"devices.{name}", path)
         kind = entry.get("kind", "attitude")
         if kind not in KINDS:
             raise ImubenchError(f"devices.{name}.kind: expected one of {KINDS}, got {kind!r}", source=path)
+        unknown = set(entry) - {"file", "kind", "latency_s"}
+        if unknown:
+            raise ImubenchError(f"devices.{name}: unknown keys {sorted(unknown)} (known: file, kind, latency_s)", source=path)
         devices[name] = (spec, kind)
+        if "latency_s" in entry:
+            try:
+                latency[name] = parse_latency(entry["latency_s"], f"devices.{name}.latency_s")
+            except ImubenchError as err:
+                raise err.located(source=path) from None
     truth = doc.get("truth")
     if truth is not None and not isinstance(truth, str):
         raise ImubenchError(f"truth: expected a file name, got {truth!r}", source=path)
     rest = {k: v for k, v in doc.items() if k not in ("schema", "schema_version", "reference", "devices", "truth")}
     return Manifest(
-        folder, reference, MappingProxyType(devices), folder / truth if truth else None, MappingProxyType(rest)
+        folder, reference, MappingProxyType(devices), folder / truth if truth else None, MappingProxyType(rest), MappingProxyType(latency)
     )
 
 
@@ -105,12 +120,16 @@ def write_manifest(
     *,
     truth: str | None = None,
     metadata: dict[str, Any] | None = None,
+    latency_s: dict[str, Any] | None = None,
     overwrite: bool = False,
 ) -> Path:
-    """Write ``folder/manifest.json``; ``devices`` maps a name to (file, kind), files relative to ``folder``."""
+    """Write ``folder/manifest.json``; ``devices`` maps a name to (file, kind), files relative to ``folder``;
+    ``latency_s`` maps a device name to its declared sensor latency."""
     doc: dict[str, Any] = {"schema": SCHEMA, "schema_version": SCHEMA_VERSION, **(metadata or {})}
     doc["reference"] = {"file": reference}
     doc["devices"] = {name: {"file": f, "kind": kind} for name, (f, kind) in devices.items()}
+    for name, value in (latency_s or {}).items():
+        doc["devices"][name]["latency_s"] = parse_latency(value, f"devices.{name}.latency_s")
     if truth is not None:
         doc["truth"] = truth
     path = Path(folder) / NAME

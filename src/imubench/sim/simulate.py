@@ -76,6 +76,12 @@ class Simulation:
     ic3: AttitudeSeries
     devices: MappingProxyType
 
+    def declared_latency(self) -> dict[str, dict[str, Any]]:
+        """What a lab would declare from the datasheets (``latency_s`` in the manifest): the WB-3 sensors'
+        low-pass group delays, as the truth records them. The InertiaCube3 gives no raw data."""
+        d = self.devices["wb3"].info
+        return {"wb3": {"gyr": list(d["lowpass_delay_gyro_s"]), "acc": d["lowpass_delay_acc_s"], "mag": d["lowpass_delay_mag_s"]}}
+
     def truth_document(self) -> dict[str, Any]:
         """The content of ``truth.json``."""
         field = self.trial.config["field"]
@@ -211,6 +217,7 @@ def write_folder(sim: Simulation, out: str | os.PathLike[str], *, overwrite: boo
         {"wb3": (wb3_spec, "raw-imu"), "ic3": (FILES["ic3"], "attitude")},
         truth=FILES["truth"],
         metadata={"created_by": f"imubench {__version__} simulate", "trial": sim.trial.name, "seed": sim.seed},
+        latency_s=sim.declared_latency(),
         overwrite=overwrite,
     )
     return out

@@ -251,16 +251,7 @@ def estimate_clock(
         w = least_squares(lambda o, idx=idx: residual(np.array([o[0], drift]), idx, drift), [offset], loss="soft_l1", f_scale=scale, x_scale=[1e-3], max_nfev=5)
         centres.append(0.5 * (lo + hi))
         offs.append(float(w.x[0]))  # the window's offset at t_dev = 0, drift held
-    centres, offs = np.array(centres), np.array(offs)
-    if len(offs) >= 4:
-        tc = centres - centres.mean()
-        slope, intercept = np.polyfit(tc, offs, 1)
-        resid = offs - (intercept + slope * tc)
-        s2 = float(resid @ resid) / (len(offs) - 2)
-        sigma_slope = np.sqrt(s2 / float(tc @ tc))
-        sigma_mean = np.sqrt(s2 / len(offs))
-    else:
-        sigma_slope, sigma_mean = np.inf, np.inf
+    sigma_slope, sigma_mean = window_line_sigmas(np.array(centres), np.array(offs))
     drift_sigma = float(sigma_slope * 1e6)
     identifiable = drift_sigma <= settings.drift_resolution_ppm
     if not identifiable:  # hold the drift at zero: the recording cannot measure it
@@ -269,6 +260,23 @@ def estimate_clock(
     t_dev_mid = float(np.mean(t1))
     offset_sigma = float(np.sqrt(sigma_mean**2 + (t_dev_mid * sigma_slope) ** 2)) if identifiable else float(sigma_mean)
     return ClockFit(offset, drift, offset_sigma, drift_sigma, bool(identifiable), peak, int(len(offs)))
+
+
+def window_line_sigmas(centres: FloatArray, offsets: FloatArray) -> tuple[float, float]:
+    """1-sigma of the slope and of the mean of a line through windows' clock offsets (at their centres,
+    seconds): the drift's and the offset's uncertainty from how the windows scatter; inf with under 4."""
+    if len(offsets) < 4:
+        return float("inf"), float("inf")
+    tc = centres - centres.mean()
+    slope, intercept = np.polyfit(tc, offsets, 1)
+    resid = offsets - (intercept + slope * tc)
+    s2 = float(resid @ resid) / (len(offsets) - 2)
+    return float(np.sqrt(s2 / float(tc @ tc))), float(np.sqrt(s2 / len(offsets)))
+
+
+def drift_flag(sigma_ppm: float, resolution_ppm: float) -> str:
+    """The flag of a drift that the recording cannot measure (held at 0)."""
+    return f"drift_not_identifiable: its uncertainty {sigma_ppm:.1f} ppm exceeds {resolution_ppm} ppm; held at 0"
 
 
 def _pairs(reference: AttitudeSeries, device: AttitudeSeries, clock: ClockFit, max_pairs: int):
@@ -348,11 +356,18 @@ def _refine(q_ref: FloatArray, q_dev: FloatArray, a: FloatArray, b: FloatArray, 
     return a, b
 
 
-def rotation_axis_spread(reference: AttitudeSeries) -> tuple[float, FloatArray]:
+def rotation_axis_spread(reference: AttitudeSeries, settings: FastSettings = FastSettings()) -> tuple[float, FloatArray]:
     """How far the reference's rotation axes spread (sqrt of the second over the first eigenvalue of
-    sum w w^T, body frame) and the dominant axis. Near 0: a rotation about one axis."""
-    w = rot.angular_rate(reference.t_s, reference.q_wxyz)
+    sum w w^T, body frame) and the dominant axis. Near 0: a rotation about one axis.
+
+    The rates are smoothed as the clock's are (a Gaussian of ``settings.smooth_s``): marker noise
+    differentiated at 200 Hz would otherwise spread a single-axis rotation's axes (trial D: 0.06
+    raw, 0.002 smoothed; free rotations: 0.6).
+    """
+    _, w = _rates(reference, reference.t_s[0], settings.rate_hz, settings.smooth_s, settings.max_interval_s)
     w = w[np.isfinite(w).all(axis=1)]
+    if len(w) < 3:
+        raise ImubenchError("too few reference samples to tell the motion's rotation axes", source=reference.source)
     vals, vecs = np.linalg.eigh(w.T @ w)
     return float(np.sqrt(max(vals[1], 0.0) / max(vals[2], 1e-300))), vecs[:, 2]
 
@@ -398,7 +413,7 @@ def align_fast(
         clock0 = estimate_clock(reference, device, q_body, settings, start=(offset0, 0.0))
         q_body = body_from_gyro(reference, gyro, clock0.offset_s, clock0.drift_ppm, settings)
     fixed = "both" if (q_body is not None and q_world is not None) else "body" if q_body is not None else "world" if q_world is not None else None
-    spread, axis = rotation_axis_spread(reference)
+    spread, axis = rotation_axis_spread(reference, settings)
     single_axis = spread < settings.single_axis_spread
 
     def rotations(clock):
@@ -427,7 +442,7 @@ def align_fast(
         flags.append("single_axis: the rotation about the motion's axis is split arbitrarily between q_world and q_body")
         sig_world = sig_body = np.nan
     if not clock.drift_identifiable:
-        flags.append(f"drift_not_identifiable: its uncertainty {clock.drift_sigma_ppm:.1f} ppm exceeds {settings.drift_resolution_ppm} ppm; held at 0")
+        flags.append(drift_flag(clock.drift_sigma_ppm, settings.drift_resolution_ppm))
     residual = np.degrees(rot.angle_between(q_ref, rot.multiply(rot.multiply(a, q_dev), b)))
     return Alignment(
         a if a[0] >= 0 else -a,

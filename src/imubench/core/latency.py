@@ -1,0 +1,44 @@
+"""A device's declared sensor latency: how old its raw samples are at their stamps, seconds.
+
+No recording can tell a sensor's own delay (the group delay of its low-pass filters, its
+conversion time) from a clock offset: a device declares it (a datasheet, the virtual lab's
+models), in a recording folder's manifest (``"latency_s"`` of a device, docs/formats.md), and
+the physics alignment takes it out of the clock, so that the delay is scored as the device's
+error rather than hidden in the offset.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from imubench.core.errors import ImubenchError
+
+#: The sensors a latency may be declared for, and their names in a manifest.
+SENSORS = ("gyr", "acc", "mag")
+
+
+def parse_latency(value: Any, where: str = "latency_s") -> dict[str, list[float] | float]:
+    """A declared sensor latency (seconds) as ``{"gyr": [x, y, z], "acc": s, "mag": s}``.
+
+    ``value`` is one number for every sensor, or an object with any of ``gyr`` (one number, or
+    one per gyro axis), ``acc``, ``mag``; a missing sensor has latency 0.
+    """
+    def number(v: Any, name: str = "") -> float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (0.0 <= float(v) < 1.0):
+            raise ImubenchError(f"{where}{'.' + name if name else ''}: expected a latency in seconds in [0, 1), got {v!r}")
+        return float(v)
+
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        s = number(value)
+        return {"gyr": [s, s, s], "acc": s, "mag": s}
+    if not isinstance(value, Mapping):
+        raise ImubenchError(f"{where}: expected seconds, or an object with gyr, acc, mag, got {value!r}")
+    unknown = set(value) - set(SENSORS)
+    if unknown:
+        raise ImubenchError(f"{where}: unknown sensors {sorted(unknown)} (known: {', '.join(SENSORS)})")
+    gyr = value.get("gyr", 0.0)
+    gyr3 = [number(v, f"gyr[{k}]") for k, v in enumerate(gyr)] if isinstance(gyr, (list, tuple)) else [number(gyr, "gyr")] * 3
+    if len(gyr3) != 3:
+        raise ImubenchError(f"{where}.gyr: expected one latency or three (x, y, z), got {len(gyr3)}")
+    return {"gyr": gyr3, "acc": number(value.get("acc", 0.0), "acc"), "mag": number(value.get("mag", 0.0), "mag")}

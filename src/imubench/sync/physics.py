@@ -1,0 +1,587 @@
+"""The physics method: every alignment parameter from the raw sensors and the reference, none from
+the estimator's output, so that the score is the estimator's whole error (its mean heading error
+and its lag included).
+
+Model, as for every method: ``q_ref(t_ref) = A q_dev(t_dev) B``, ``t_ref = offset + (1 + drift) t_dev``
+(``A = q_world``, ``B = q_body``, :class:`~imubench.sync.alignment.Alignment`). Here
+
+1. **Clock and q_body from the gyro.** A gyro measures ``w_dev = B w_ref + b`` (``w_ref``: the
+   reference body's rate, from its attitude; ``b``: the gyro bias). The gyro's own delay (its
+   low-pass filters' group delay) cannot be told apart from a clock offset by any data: the
+   device's *declared* latency is taken out of the gyro's stamps before fitting (and named in
+   the result), so what is left of the delay is the estimator's, and stays in the score. Both
+   rates are smoothed by the same zero-phase Gaussian; the clock comes from the cross-correlation
+   of the rate magnitudes (frame invariant), then a robust fit of offset and drift on the rate
+   vectors, alternated with a Wahba (Kabsch) fit of ``B`` and ``b``.
+2. **q_body about a single motion axis from gravity.** When the motion turns about one axis, rates
+   leave the rotation about it open; the accelerometer at rest (gravity, ``f_dev = B up_ref``)
+   pins it. At rest everywhere the off-centre sensors feel no centripetal or tangential
+   acceleration.
+3. **q_world from the vertical and the field.** The reference world's +z is up. The magnetometer
+   measures ``m_dev = B R_ref(t)^T m_world + h`` (``h``: the hard-iron residual): linear in the
+   field ``m_world`` and ``h``, solved together by least squares with a Gaussian prior on ``h``
+   (``hard_iron_prior_uT``). North is the field's horizontal part; ``A`` is the estimator's
+   declared earth convention (``enu``, ``ned``, ``nwu``, from its frame name) built on these
+   two directions. An estimator without a magnetometer has no physical heading: its heading
+   angle alone is fitted to the attitudes (flagged), its tilt still from physics.
+
+A single-axis motion leaves the field's component along the motion axis and the hard-iron
+residual along it indistinguishable: the prior decides, and the result says so
+(``field_axis_unobservable``). A rotation-rich recording of the same rig fixes it (a rig
+calibration).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.ndimage import gaussian_filter1d
+
+from imubench.core import earth
+from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
+from imubench.core.latency import parse_latency
+from imubench.core.series import AttitudeSeries, ImuSeries
+from imubench.markers import kabsch
+from imubench.sync.alignment import Alignment
+from imubench.sync.fast import _masked_ncc, _rates, _slerp_or_nan, drift_flag, window_line_sigmas
+
+FloatArray = NDArray[np.float64]
+
+#: Below this information per sample (an eigenvalue of the field fit's normal matrix, over the
+#: sample count; a direction the data determine has 0.1-2) the data do not count.
+WEAK_INFORMATION = 1e-3
+
+
+@dataclass(frozen=True)
+class PhysicsSettings:
+    """Settings of the physics method (seconds, rad/s, microtesla, ppm).
+
+    Attributes:
+        rate_hz: the uniform grid both angular rates are compared on.
+        smooth_s: std of the Gaussian applied to both rates.
+        max_interval_s: longest sample interval interpolated across.
+        min_overlap: least overlap of the two recordings, as a fraction of the shorter.
+        rest_rate_rad_s: below this (smoothed) reference rate the rig is at rest ...
+        rest_min_s: ... for at least this long.
+        rest_margin_s: trimmed from both ends of a rest before averaging the accelerometer.
+        hard_iron_prior_uT: std of the Gaussian prior on each axis of the magnetometer's offset.
+        max_samples: at most this many samples in each fit, evenly strided.
+        n_windows: windows for the uncertainties (clock windows, jackknife of the rotations).
+        drift_resolution_ppm: a drift with a larger uncertainty is not identifiable (held at 0).
+        single_axis_spread: below this spread of rotation axes the motion is single-axis.
+        saturation_fraction: gyro samples within this fraction of an axis's extreme, where that
+            extreme repeats, are taken as saturated and left out.
+        iterations: alternations of the clock fit and the Wahba fit.
+        misalignment_prior_deg: the stated error of a sensor's frame about each axis (the rotation
+            part of its axis misalignment: 0.35 deg for 0.5 deg per axis pair), for the uncertainty
+            of what one sensor alone determines (single-axis motion); a rotation-rich recording
+            measures it instead, from the gyro's and the magnetometer's frames.
+    """
+
+    rate_hz: float = 100.0
+    smooth_s: float = 0.05
+    max_interval_s: float = 0.25
+    min_overlap: float = 0.3
+    rest_rate_rad_s: float = math.radians(2.0)
+    rest_min_s: float = 0.5
+    rest_margin_s: float = 0.1
+    hard_iron_prior_uT: float = 2.0
+    max_samples: int = 20000
+    n_windows: int = 10
+    drift_resolution_ppm: float = 20.0
+    single_axis_spread: float = 0.05
+    saturation_fraction: float = 0.002
+    iterations: int = 4
+    misalignment_prior_deg: float = 0.35
+
+
+def _saturated(gyr: FloatArray, fraction: float) -> NDArray[np.bool_]:
+    """Samples where a gyro axis sits at a repeated extreme (a saturated sensor clips there)."""
+    out = np.zeros(len(gyr), dtype=bool)
+    for k in range(3):
+        x = gyr[:, k]
+        for extreme in (x.max(), x.min()):
+            near = np.abs(x - extreme) <= fraction * max(abs(extreme), 1e-9)
+            if near.sum() >= 3:
+                out |= near
+    return out
+
+
+def _gyro_rates(imu: ImuSeries, lat_gyr: FloatArray, t0: float, fs: float, settings: PhysicsSettings,
+                keep: NDArray[np.bool_]) -> tuple[FloatArray, FloatArray]:
+    """The gyro (rad/s, device frame) on the device-clock grid ``t0 + k / fs``, each axis's declared
+    latency taken out of its stamps, smoothed by the Gaussian of the reference rates; NaN where too
+    little is known (gaps, saturation)."""
+    t = imu.t_s
+    n = int(np.floor((t[-1] - t0) * fs)) + 1
+    grid = t0 + np.arange(n) / fs
+    out = np.full((n, 3), np.nan)
+    sigma = settings.smooth_s * fs
+    for k in range(3):
+        tk = t - lat_gyr[k]  # a sample stamped t measured the motion at t - latency
+        v = np.interp(grid, tk[keep], imu.gyr_rad_s[keep, k], left=np.nan, right=np.nan)
+        # unknown where the nearest kept samples are further apart than max_interval_s
+        j = np.clip(np.searchsorted(tk[keep], grid), 1, max(int(keep.sum()) - 1, 1))
+        span = tk[keep][j] - tk[keep][j - 1] if keep.sum() >= 2 else np.full(n, np.inf)
+        known = np.isfinite(v) & (span <= settings.max_interval_s)
+        num = gaussian_filter1d(np.where(known, v, 0.0), sigma, mode="constant")
+        den = gaussian_filter1d(known.astype(float), sigma, mode="constant")
+        out[:, k] = np.where(den >= 0.5, num / np.maximum(den, 1e-12), np.nan)
+    return grid, out
+
+
+def _interp(t_grid: FloatArray, values: FloatArray, t: FloatArray) -> FloatArray:
+    """Linear interpolation of each column of ``values`` (on the uniform ``t_grid``) at ``t``; NaN outside."""
+    return np.column_stack([np.interp(t, t_grid, values[:, k], left=np.nan, right=np.nan) for k in range(values.shape[1])])
+
+
+@dataclass(frozen=True)
+class _Rates:
+    """Paired rates: reference (grid ``tr``, rates ``wr``, their time derivative ``dwr``) and gyro
+    (device-clock grid ``tg``, rates ``wg``)."""
+
+    tr: FloatArray
+    wr: FloatArray
+    dwr: FloatArray
+    tg: FloatArray
+    wg: FloatArray
+
+
+def _coarse_offset(r: _Rates, fs: float, settings: PhysicsSettings, source: str) -> tuple[float, float]:
+    xr, xg = np.linalg.norm(r.wr, axis=1), np.linalg.norm(r.wg, axis=1)
+    shorter = min(np.isfinite(xr).sum(), np.isfinite(xg).sum())
+    if shorter < 10 * fs * settings.smooth_s or np.nanstd(xr) < 1e-3 or np.nanstd(xg) < 1e-3:
+        raise ImubenchError("too little motion to synchronise: the rate magnitudes are flat or too short", source=source)
+    lags, ncc = _masked_ncc(xr, xg, int(settings.min_overlap * shorter))
+    k = int(np.argmax(ncc))
+    if not np.isfinite(ncc[k]):
+        raise ImubenchError("the gyro and the reference do not overlap enough to synchronise", source=source)
+    frac = 0.0
+    if 0 < k < len(ncc) - 1 and np.isfinite(ncc[k - 1]) and np.isfinite(ncc[k + 1]):
+        a, b, c = ncc[k - 1], ncc[k], ncc[k + 1]
+        frac = 0.5 * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) < 0 else 0.0
+    return float(r.tr[0] - r.tg[0] + (lags[k] + frac) / fs), float(ncc[k])
+
+
+def _wahba(w_ref: FloatArray, w_dev: FloatArray, weights: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``B`` (as a matrix) and the bias ``b`` of ``w_dev = B w_ref + b`` (weighted Kabsch; the centring
+    takes out the bias), and the singular values of the cross-covariance."""
+    r, _ = kabsch(w_ref, w_dev[None], weights[None])
+    mu_r = weights @ w_ref / weights.sum()
+    mu_d = weights @ w_dev / weights.sum()
+    h = ((w_ref - mu_r) * weights[:, None]).T @ (w_dev - mu_d)
+    return r[0], mu_d - r[0] @ mu_r, np.linalg.svd(h, compute_uv=False)
+
+
+@dataclass(frozen=True)
+class _GyroFit:
+    offset_s: float
+    drift_ppm: float
+    r_body: FloatArray  # B as a matrix: w_dev = r_body w_ref + bias
+    bias: FloatArray
+    u: FloatArray  # device times of the pairs used
+    w_ref: FloatArray  # the reference rates there (L-frame), rad/s
+    w_dev: FloatArray  # the gyro there (device frame), rad/s
+    weights: FloatArray
+    residual_rad_s: float
+
+
+def _fit_gyro(r: _Rates, offset0: float, settings: PhysicsSettings, drift0: float | None = None) -> _GyroFit:
+    """Alternate a robust Gauss-Newton fit of (offset, drift) and a Wahba fit of (B, bias); with
+    ``drift0`` the drift is held there."""
+    known = np.isfinite(r.wg).all(axis=1)
+    u_all = r.tg[known]
+    g_all = r.wg[known]
+    stride = max(1, int(np.ceil(len(u_all) / settings.max_samples)))
+    u, g = u_all[::stride], g_all[::stride]
+    u_mid = float(np.mean(u))
+    offset, drift = offset0, (drift0 if drift0 is not None else 0.0)
+    weights = np.ones(len(u))
+    r_body, bias = np.eye(3), np.zeros(3)
+    for _ in range(settings.iterations):
+        tau = offset + (1.0 + drift * 1e-6) * u
+        w = _interp(r.tr, r.wr, tau)
+        ok = np.isfinite(w).all(axis=1)
+        if ok.sum() < 10:
+            raise ImubenchError("fewer than 10 gyro samples overlap the reference once synchronised")
+        r_body, bias, _ = _wahba(w[ok], g[ok], weights[ok])
+        for _ in range(3):  # Gauss-Newton on (offset, drift) with B, bias held; robust (soft-L1) weights
+            tau = offset + (1.0 + drift * 1e-6) * u
+            w, dw = _interp(r.tr, r.wr, tau), _interp(r.tr, r.dwr, tau)
+            ok = np.isfinite(w).all(axis=1) & np.isfinite(dw).all(axis=1)
+            res = g[ok] - bias - w[ok] @ r_body.T
+            jac = dw[ok] @ r_body.T  # d(model)/d(offset); d/d(drift) = that * u 1e-6
+            norm = np.linalg.norm(res, axis=1)
+            scale = max(float(np.median(norm)), 1e-6)
+            weights = np.zeros(len(u))
+            weights[ok] = 1.0 / np.sqrt(1.0 + (norm / scale) ** 2)
+            wk = weights[ok]
+            if drift0 is None:
+                cols = np.stack([jac, jac * ((u[ok] - u_mid) * 1e-6)[:, None]], axis=-1)  # (N, 3, 2), drift about the middle
+            else:
+                cols = jac[..., None]
+            hess = np.einsum("n,nip,niq->pq", wk, cols, cols)
+            grad = np.einsum("n,nip,ni->p", wk, cols, res)
+            step = np.linalg.solve(hess + 1e-12 * np.trace(hess) * np.eye(len(grad)), grad)
+            # the model moves by +step: offset at the middle and drift
+            offset += step[0]
+            if drift0 is None:
+                drift += step[1]
+                offset -= step[1] * 1e-6 * u_mid  # step[0] was the offset at u_mid
+    tau = offset + (1.0 + drift * 1e-6) * u
+    w = _interp(r.tr, r.wr, tau)
+    ok = np.isfinite(w).all(axis=1)
+    r_body, bias, _ = _wahba(w[ok], g[ok], weights[ok])
+    res = np.linalg.norm(g[ok] - bias - w[ok] @ r_body.T, axis=1)
+    return _GyroFit(float(offset), float(drift), r_body, bias, u[ok], w[ok], g[ok], weights[ok], float(np.sqrt(np.mean(res**2))))
+
+
+def _window_offsets(r: _Rates, fit: _GyroFit, settings: PhysicsSettings) -> tuple[FloatArray, FloatArray]:
+    """Per window of the recording: its centre (device time) and the offset that fits it best, with
+    the rotations and drift held (for the clock's uncertainty)."""
+    edges = np.linspace(fit.u[0], fit.u[-1], settings.n_windows + 1)
+    centres, offsets = [], []
+    for lo, hi in itertools.pairwise(edges):
+        sel = (fit.u >= lo) & (fit.u < hi)
+        if sel.sum() < 20:
+            continue
+        u, wts = fit.u[sel], fit.weights[sel]
+        g = _interp(r.tg, r.wg, u)
+        off = fit.offset_s
+        for _ in range(3):
+            tau = off + (1.0 + fit.drift_ppm * 1e-6) * u
+            w, dw = _interp(r.tr, r.wr, tau), _interp(r.tr, r.dwr, tau)
+            ok = np.isfinite(w).all(axis=1) & np.isfinite(dw).all(axis=1) & np.isfinite(g).all(axis=1)
+            res = g[ok] - fit.bias - w[ok] @ fit.r_body.T
+            jac = dw[ok] @ fit.r_body.T
+            den = float(np.einsum("n,ni,ni->", wts[ok], jac, jac))
+            if den <= 0:
+                break
+            off += float(np.einsum("n,ni,ni->", wts[ok], jac, res)) / den
+        centres.append(0.5 * (lo + hi))
+        offsets.append(off)
+    return np.array(centres), np.array(offsets)
+
+
+def _rests(tr: FloatArray, wr: FloatArray, settings: PhysicsSettings) -> list[tuple[float, float]]:
+    """Reference-time intervals where the rig rests (smoothed rate below ``rest_rate_rad_s`` long enough)."""
+    still = np.linalg.norm(wr, axis=1) < settings.rest_rate_rad_s  # NaN compares False: a gap is no rest
+    out = []
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], still.astype(np.int8), [0]])))
+    for a, b in zip(edges[::2], edges[1::2]):
+        lo, hi = tr[a] + settings.rest_margin_s, tr[b - 1] - settings.rest_margin_s
+        if hi - lo >= settings.rest_min_s - 2 * settings.rest_margin_s and hi > lo:
+            out.append((float(lo), float(hi)))
+    return out
+
+
+def _gravity_at_rest(reference: AttitudeSeries, imu: ImuSeries, rests, offset: float, drift: float, lat_acc: float):
+    """Per rest: the accelerometer's mean direction (device frame) and the reference's up (L-frame)."""
+    acc_dirs, up_ref = [], []
+    for lo, hi in rests:
+        t_dev = (np.array([lo, hi]) - offset) / (1.0 + drift * 1e-6) + lat_acc
+        sel = (imu.t_s >= t_dev[0]) & (imu.t_s <= t_dev[1])
+        if sel.sum() < 5:
+            continue
+        a = imu.acc_m_s2[sel].mean(axis=0)
+        q = _slerp_or_nan(reference, offset + (1.0 + drift * 1e-6) * (imu.t_s[sel] - lat_acc), 0.25)
+        q = q[np.isfinite(q).all(axis=1)]
+        if len(q) < 5:
+            continue
+        up = rot.to_matrix(rot.continuous(q)).transpose(0, 2, 1)[:, :, 2].mean(axis=0)  # R^T z: the world's up in the L-frame
+        acc_dirs.append(a / np.linalg.norm(a))
+        up_ref.append(up / np.linalg.norm(up))
+    return np.array(acc_dirs).reshape(-1, 3), np.array(up_ref).reshape(-1, 3)
+
+
+def _pin_about_axis(r_body: FloatArray, axis_ref: FloatArray, acc_dirs: FloatArray, up_ref: FloatArray) -> FloatArray:
+    """``B`` turned about the device's motion axis so that gravity at rest lines up (a 1-D Wahba problem)."""
+    a = r_body @ axis_ref
+    a = a / np.linalg.norm(a)
+    u = up_ref @ r_body.T  # where the current B puts the L-frame's up, device frame
+    u = u - np.outer(u @ a, a)
+    v = acc_dirs - np.outer(acc_dirs @ a, a)
+    theta = math.atan2(float(np.sum(np.cross(u, v) @ a)), float(np.sum(u * v)))
+    return rot.to_matrix(rot.from_rotvec(a * theta)) @ r_body
+
+
+def _mag_pairs(reference: AttitudeSeries, imu: ImuSeries, offset: float, drift: float, lat_mag: float, settings: PhysicsSettings):
+    """Magnetometer samples (device frame, uT) and the reference's world -> L-frame matrices at their times."""
+    stride = max(1, int(np.ceil(len(imu.t_s) / settings.max_samples)))
+    t_dev = imu.t_s[::stride]
+    m = np.asarray(imu.mag_uT)[::stride]
+    q = _slerp_or_nan(reference, offset + (1.0 + drift * 1e-6) * (t_dev - lat_mag), settings.max_interval_s)
+    ok = np.isfinite(q).all(axis=1)
+    if ok.sum() < 20:
+        raise ImubenchError("fewer than 20 magnetometer samples overlap the reference", source=imu.source)
+    return t_dev[ok], m[ok], rot.to_matrix(q[ok]).transpose(0, 2, 1)
+
+
+def _field(m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: PhysicsSettings, *, own_frame: bool):
+    """The field in the reference world and the hard-iron offset (device frame), microtesla.
+
+    ``m`` are magnetometer samples (N, 3) and ``r_ref_t`` the reference's world -> L-frame matrices
+    at their times (N, 3, 3).
+
+    * ``own_frame`` (rotation-rich motion, where the magnetometer sees the field from every side):
+      the linear model ``m_dev = M R_ref^T m_world + h`` with ``M`` a general matrix (the
+      magnetometer's frame, gains and axis misalignment; its nearest rotation is the
+      magnetometer's ``B``), fitted alternately with ``m_world`` (scale fixed by ``det M = 1``), so
+      that the magnetometer's misalignment cannot bias north.
+    * otherwise ``B`` is held (``r_body``) and ``m_dev = B R_ref^T m_world + h`` is linear, solved
+      with a Gaussian prior on ``h``; directions the data barely see (a single-axis motion: the field
+      along the axis against the offset along it) are left to the prior.
+
+    Returns the field, the offset, the covariance of (field, offset) (noise and prior; not the
+    jackknife), the magnetometer's ``B`` (as a matrix), the residual RMS and the normal matrix's
+    eigenvalues per sample.
+    """
+    n = len(m)
+    a_mat = r_body @ r_ref_t  # (N, 3, 3): m_dev = A m_world + h
+    design = np.concatenate([a_mat, np.broadcast_to(np.eye(3), (n, 3, 3))], axis=2)  # (N, 3, 6)
+    normal = np.einsum("nip,niq->pq", design, design)
+    rhs = np.einsum("nip,ni->p", design, m)
+    eig, vec = np.linalg.eigh(normal)
+    seen = eig > WEAK_INFORMATION * n
+    normal_seen = (vec * (eig * seen)) @ vec.T
+    rhs_seen = vec @ ((vec.T @ rhs) * seen)
+    sigma2 = 1.0
+    for _ in range(2):  # the prior's weight is the noise variance over the prior variance
+        prior = np.zeros((6, 6))
+        prior[3:, 3:] = np.eye(3) * sigma2 / settings.hard_iron_prior_uT**2
+        x = np.linalg.solve(normal_seen + prior, rhs_seen)
+        res = m - np.einsum("nip,p->ni", design, x)
+        sigma2 = max(float(np.mean(res**2)) * 3 * n / max(3 * n - 6, 1), 1e-12)
+    cov = sigma2 * np.linalg.inv(normal_seen + prior)
+    m_world, hard_iron, b_mag = x[:3], x[3:], r_body
+    if own_frame:
+        ones = np.ones((n, 1))
+        for _ in range(30):
+            coef, *_ = np.linalg.lstsq(np.hstack([r_ref_t @ m_world, ones]), m, rcond=None)  # m = v M^T + h
+            mat, hard_iron = coef[:3].T, coef[3]
+            scale = np.cbrt(np.linalg.det(mat))
+            mat = mat / scale
+            a = np.einsum("ij,njk->nik", mat, r_ref_t).reshape(-1, 3)
+            new = np.linalg.lstsq(a, (m - hard_iron).ravel(), rcond=None)[0]
+            moved = float(np.linalg.norm(new - m_world))
+            m_world = new
+            if moved < 1e-7:
+                break
+        res = m - (r_ref_t @ m_world) @ mat.T - hard_iron
+        u, _, vt = np.linalg.svd(mat)
+        b_mag = u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
+    return m_world, hard_iron, cov, b_mag, float(np.sqrt(np.mean(np.sum(res**2, axis=1)))), eig / n
+
+
+def _heading_fit(reference: AttitudeSeries, device: AttitudeSeries, q_body: FloatArray, offset: float, drift: float,
+                 q_tilt: FloatArray, max_interval_s: float) -> FloatArray:
+    """The rotation about the reference vertical that best maps ``q_tilt q_dev q_body`` onto ``q_ref`` (a
+    6D estimator's arbitrary heading): the average of the residuals, reduced to its twist about z."""
+    q_ref = _slerp_or_nan(reference, offset + (1.0 + drift * 1e-6) * device.t_s, max_interval_s)
+    ok = np.isfinite(q_ref).all(axis=1)
+    if ok.sum() < 10:
+        raise ImubenchError("fewer than 10 device samples overlap the reference once synchronised", source=device.source)
+    c = rot.multiply(q_ref[ok], rot.conjugate(rot.multiply(rot.multiply(q_tilt, device.q_wxyz[ok]), q_body)))
+    mean = _mean_rotation(c)
+    twist = np.array([mean[0], 0.0, 0.0, mean[3]])
+    return rot.multiply(twist / np.linalg.norm(twist), q_tilt)
+
+
+def align_physics(
+    reference: AttitudeSeries,
+    device: AttitudeSeries,
+    imu: ImuSeries,
+    settings: PhysicsSettings = PhysicsSettings(),
+    *,
+    latency_s: Mapping[str, Any] | None = None,
+) -> Alignment:
+    """Clock, ``q_world`` and ``q_body`` of ``device`` (``q_devearth_dev``, an estimator's output on the
+    raw data ``imu``: same clock, same sensor frame) against ``reference`` (``q_refworld_refbody``,
+    z-up world), from ``imu`` and ``reference`` alone (see the module's description).
+
+    ``latency_s`` is the device's declared sensor latency (:func:`parse_latency`); without it the
+    gyro's delay goes into the clock offset, and the result says so. ``q_world`` is built in the
+    earth convention that ``device.parent`` names (``*_enu``, ``*_ned``, ``*_nwu``); a frame without
+    one (a 6D estimator) gets its heading fitted to the attitudes.
+    """
+    start = time.perf_counter()
+    s = settings
+    flags: list[str] = []
+    lat = parse_latency(latency_s) if latency_s is not None else parse_latency(0.0)
+    if latency_s is None:
+        flags.append("latency_not_declared: the sensors' own delay (low-pass group delay) is in the clock offset, not scored")
+    if len(imu.t_s) != len(device.t_s) or not np.allclose(imu.t_s, device.t_s, rtol=0, atol=1e-9):
+        raise ImubenchError("the estimator output and its raw data must share their samples (same clock, same stamps)", source=device.source)
+    fs = s.rate_hz
+    tr, wr = _rates(reference, reference.t_s[0], fs, s.smooth_s, s.max_interval_s)
+    keep = ~_saturated(np.asarray(imu.gyr_rad_s), s.saturation_fraction)
+    tg, wg = _gyro_rates(imu, np.asarray(lat["gyr"]), imu.t_s[0], fs, s, keep)
+    rates = _Rates(tr, wr, np.gradient(wr, 1.0 / fs, axis=0), tg, wg)
+    offset0, peak = _coarse_offset(rates, fs, s, imu.source)
+    fit = _fit_gyro(rates, offset0, s)
+
+    # the clock's uncertainty from the offsets of windows; a drift the recording cannot measure is held at 0
+    centres, offs = _window_offsets(rates, fit, s)
+    sigma_slope, sigma_mean = window_line_sigmas(centres, offs)
+    drift_sigma = sigma_slope / (1.0 + fit.drift_ppm * 1e-6) * 1e6
+    identifiable = drift_sigma <= s.drift_resolution_ppm
+    if not identifiable:
+        fit = _fit_gyro(rates, fit.offset_s, s, drift0=0.0)
+        flags.append(drift_flag(drift_sigma, s.drift_resolution_ppm))
+    u_mid = float(np.mean(fit.u))
+    offset_sigma = math.sqrt(sigma_mean**2 + (u_mid * sigma_slope) ** 2) if identifiable else sigma_mean
+
+    # q_body: from the rates; about a single motion axis, from gravity at rest
+    vals, vecs = np.linalg.eigh(fit.w_ref.T @ fit.w_ref)
+    spread = float(np.sqrt(max(vals[1], 0.0) / max(vals[2], 1e-300)))
+    axis_ref = vecs[:, 2]
+    single_axis = spread < s.single_axis_spread
+    rests = _rests(tr, wr, s)
+    acc_dirs, up_ref = _gravity_at_rest(reference, imu, rests, fit.offset_s, fit.drift_ppm, lat["acc"])
+    r_body = fit.r_body
+    if single_axis:
+        if not len(acc_dirs):
+            raise ImubenchError("a single-axis motion without a rest period: gravity cannot pin q_body about the motion axis "
+                                "(record the rig at rest, or calibrate it on a free-rotation recording: --rig)", source=imu.source)
+        r_body = _pin_about_axis(r_body, axis_ref, acc_dirs, up_ref)
+        flags.append("single_axis: q_body about the motion axis from gravity at rest")
+    elif not len(acc_dirs):
+        flags.append("no_rest: no rest period to check gravity against the reference vertical")
+    gravity_world = None
+    if len(acc_dirs):
+        # the accelerometer's gravity in the reference world, through the reference attitude and q_body
+        up_dev = up_ref @ r_body.T
+        gravity_err = np.degrees(np.arccos(np.clip(np.sum(up_dev * acc_dirs, axis=1), -1, 1)))
+        gravity_world = float(np.sqrt(np.mean(gravity_err**2)))
+        if gravity_world > 2.0:
+            flags.append(f"gravity_off_vertical: the accelerometer at rest is {gravity_world:.1f} deg from the reference vertical "
+                         "(a tilted reference world, or a wrong q_body)")
+    body_sigma = _jackknife_body(fit, s, axis_ref if single_axis else None)  # the noise part; the sensors' misalignment is added below
+
+    # q_world: the reference vertical and the field's north, in the estimator's earth convention
+    up = np.array([0.0, 0.0, 1.0])
+    convention = earth.convention_of(device.parent)
+    diagnostics: dict[str, Any] = {}
+    world_sigma = float("nan")
+    q_gyro = rot.from_matrix(r_body)
+    q_body = q_gyro
+    if imu.mag_uT is not None:
+        t_mag, m_dev, r_ref_t = _mag_pairs(reference, imu, fit.offset_s, fit.drift_ppm, lat["mag"], s)
+        m_world, hard_iron, cov, b_mag, mag_res, eig = _field(m_dev, r_ref_t, r_body, s, own_frame=not single_axis)
+        horiz = math.hypot(m_world[0], m_world[1])
+        heading_var = (m_world[1] ** 2 * cov[0, 0] + m_world[0] ** 2 * cov[1, 1] - 2 * m_world[0] * m_world[1] * cov[0, 1]) / horiz**4
+        heading_jk = _jackknife_heading(t_mag, m_dev, r_ref_t, r_body, s, own_frame=not single_axis)
+        if single_axis:  # no second sensor sees these directions: the misalignment is the stated prior
+            # north: the magnetometer's frame about the vertical, and q_body's error carried into it
+            world_sigma = math.sqrt(math.degrees(math.sqrt(max(heading_var, 0.0))) ** 2 + heading_jk**2 + 2 * s.misalignment_prior_deg**2)
+            body_sigma = math.sqrt(body_sigma**2 + 3 * s.misalignment_prior_deg**2)  # gyro: the axis (2 angles); gravity: about it
+        else:  # each sensor's axes are misaligned on their own: the board frame is nearest their average
+            q_mag = rot.from_matrix(b_mag)
+            q_body = _mean_rotation(np.stack([q_gyro, q_mag]))
+            between = float(np.degrees(rot.angle_between(q_gyro, q_mag)))
+            diagnostics["gyro_to_mag_frame_deg"] = between
+            body_sigma = math.sqrt(body_sigma**2 + (between / 2) ** 2)  # E|avg error|^2 = E|gyro - mag|^2 / 4
+            world_sigma = math.sqrt(math.degrees(math.sqrt(max(heading_var, 0.0))) ** 2 + heading_jk**2)
+        diagnostics.update({
+            "field_world_uT": m_world.tolist(),
+            "field_heading_deg": math.degrees(math.atan2(m_world[1], m_world[0])),
+            "field_dip_deg": math.degrees(math.atan2(-m_world[2], horiz)),
+            "field_strength_uT": float(np.linalg.norm(m_world)),
+            "hard_iron_uT": hard_iron.tolist(),
+            "hard_iron_prior_uT": s.hard_iron_prior_uT,
+            "mag_residual_rms_uT": mag_res,
+        })
+        if eig[0] < WEAK_INFORMATION:  # one direction of (field, offset) is not seen: the prior decided it
+            flags.append("field_axis_unobservable: single-axis motion cannot tell the field along the motion axis from a "
+                         "magnetometer offset along it (the prior decides); a rig calibration on a free-rotation recording fixes it")
+    elif single_axis:
+        body_sigma = math.sqrt(body_sigma**2 + 3 * s.misalignment_prior_deg**2)
+    if convention is not None:
+        if imu.mag_uT is None:
+            raise ImubenchError(f"the estimator's earth frame {device.parent!r} is magnetic ({convention}), but the raw data have "
+                                "no magnetometer to find north with", source=imu.source)
+        q_world = earth.q_world_earth_from(convention, m_world, up)
+    else:
+        q_world = _heading_fit(reference, device, q_body, fit.offset_s, fit.drift_ppm, np.array([1.0, 0, 0, 0]), s.max_interval_s)
+        flags.append(f"heading_fitted: the earth frame {device.parent!r} has no magnetic north, so its heading angle is "
+                     "fitted to the attitudes (it absorbs the mean heading error); its tilt is from physics")
+        world_sigma = float("nan")
+    diagnostics.update({
+        "observable": True,
+        "axis_spread": spread,
+        "motion_axis_refbody": axis_ref.tolist(),
+        "single_axis": single_axis,
+        "drift_identifiable": bool(identifiable),
+        "peak_correlation": peak,
+        "clock_windows": len(offs),
+        "gyro_bias_rad_s": fit.bias.tolist(),
+        "gyro_residual_rms_rad_s": fit.residual_rad_s,
+        "gyro_saturated_samples": int((~keep).sum()),
+        "rests": len(acc_dirs),
+        "gravity_to_vertical_deg": gravity_world,
+        "latency_s": lat,
+        "latency_declared": latency_s is not None,
+        "earth_convention": convention or "",
+        "body_from": "gyro+gravity" if single_axis else ("gyro+magnetometer" if imu.mag_uT is not None else "gyro"),
+    })
+    return Alignment(
+        q_world if q_world[0] >= 0 else -q_world,
+        q_body if q_body[0] >= 0 else -q_body,
+        fit.offset_s,
+        fit.drift_ppm,
+        "physics",
+        uncertainty={"offset_s": offset_sigma, "drift_ppm": drift_sigma, "world_deg": world_sigma, "body_deg": body_sigma},
+        diagnostics=diagnostics,
+        flags=tuple(flags),
+        runtime_s=time.perf_counter() - start,
+    )
+
+
+def _mean_rotation(q: FloatArray) -> FloatArray:
+    """The rotation nearest all of ``q`` (sign-invariant): the top eigenvector of sum q q^T."""
+    return np.linalg.eigh(q.T @ q)[1][:, 3]
+
+
+def _jackknife_heading(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: PhysicsSettings,
+                       *, own_frame: bool) -> float:
+    """1-sigma (deg) of north's heading by a delete-one-window jackknife of the field fit."""
+    edges = np.linspace(t[0], t[-1], settings.n_windows + 1)
+    win = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, settings.n_windows - 1)
+    stride = max(1, len(t) // 4000)  # the spread, not the estimate: fewer samples do
+    headings = []
+    for k in np.unique(win):
+        keep = np.flatnonzero(win != k)[::stride]
+        mw = _field(m[keep], r_ref_t[keep], r_body, settings, own_frame=own_frame)[0]
+        headings.append(math.atan2(mw[1], mw[0]))
+    h = np.unwrap(np.array(headings))
+    n = len(h)
+    return float(np.degrees(math.sqrt((n - 1) / n * float(np.sum((h - h.mean()) ** 2))))) if n >= 3 else float("nan")
+
+
+def _jackknife_body(fit: _GyroFit, settings: PhysicsSettings, axis_ref: FloatArray | None = None) -> float:
+    """1-sigma of ``B`` (deg) by a delete-one-window jackknife of the Wahba fit (NaN with under 3 windows).
+    With ``axis_ref`` (single-axis motion, where the rates fix only where ``B`` puts that axis) the
+    spread of the axis's direction."""
+    edges = np.linspace(fit.u[0], fit.u[-1], settings.n_windows + 1)
+    win = np.clip(np.searchsorted(edges, fit.u, side="right") - 1, 0, settings.n_windows - 1)
+    present = np.unique(win)
+    if len(present) < 3:
+        return float("nan")
+    q_full = rot.from_matrix(fit.r_body)
+    angles = []
+    for k in present:
+        r = _wahba(fit.w_ref[win != k], fit.w_dev[win != k], fit.weights[win != k])[0]
+        if axis_ref is None:
+            angles.append(rot.angle_between(rot.from_matrix(r), q_full))
+        else:
+            angles.append(math.acos(min(1.0, abs(float((r @ axis_ref) @ (fit.r_body @ axis_ref))))))
+    n = len(present)
+    return float(np.degrees(math.sqrt((n - 1) / n * float(np.sum(np.square(angles))))))

@@ -1,0 +1,186 @@
+"""The physics method: clock, q_body and q_world from the raw sensors and the reference alone."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from conftest import simulated_folder
+from scipy.spatial.transform import Rotation
+
+from imubench import evaluate as ev
+from imubench.cli.main import main
+from imubench.core import earth
+from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
+from imubench.core.latency import parse_latency
+from imubench.core.series import AttitudeSeries, ImuSeries
+from imubench.loading import load_session
+from imubench.sim import load_trial, parse_overrides, simulate
+from imubench.sync.fast import FastSettings, rotation_axis_spread
+from imubench.sync.physics import align_physics
+
+G = 9.80665
+
+
+def rig(*, single_axis=False, rest=True, latency_s=0.005, offset_s=0.8, drift_ppm=40.0, seed=3, mag=True, duration_s=40.0):
+    """A synthetic rig with exact truth: the reference attitude at 100 Hz, and a 200 Hz IMU with a known
+    q_body, gyro bias, hard-iron offset, field, clock and sensor latency; its ideal attitude in NWU."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, duration_s, 0.001)  # 1 kHz truth
+    active = np.clip((t - (2.0 if rest else -1.0)) / 1.0, 0, 1) * np.clip(((duration_s - (2.0 if rest else -1.0)) - t) / 1.0, 0, 1)
+    if single_axis:
+        rate = np.column_stack([2.0 * np.sin(2 * np.pi * 0.4 * t) + (0.0 if rest else 1.5), 0 * t, 0 * t]) * active[:, None]
+    else:
+        rate = np.column_stack([np.sin(2 * np.pi * f * t + p) * a for f, p, a in ((0.3, 0.1, 2.0), (0.5, 1.0, 1.5), (0.41, 2.0, 1.8))])
+        rate = rate * active[:, None]
+    q = np.zeros((len(t), 4))
+    q[0] = rot.from_rotvec([0.2, -0.1, 0.7])
+    steps = rot.from_rotvec(0.5 * (rate[:-1] + rate[1:]) * 0.001)  # body rates, midpoint rule: no half-sample lag
+    for k in range(1, len(t)):
+        q[k] = rot.multiply(q[k - 1], steps[k - 1])
+    q_body = rot.from_rotation(Rotation.random(random_state=rng))
+    heading = 0.9
+    field = earth.field_world_uT(46.0, math.radians(49.0), heading)
+    bias = np.array([0.01, -0.02, 0.015])
+    hard_iron = np.array([0.4, -0.3, 0.2])
+    r_b = rot.to_matrix(q_body)
+    r_t = rot.to_matrix(q).transpose(0, 2, 1)  # world -> L-frame
+    gyr = rate @ r_b.T + bias
+    acc = np.einsum("ij,njk,k->ni", r_b, r_t, [0.0, 0.0, G])  # the sensors at the rotation centre
+    mg = np.einsum("ij,njk,k->ni", r_b, r_t, field) + hard_iron
+    t_true = np.arange(0.1, duration_s - 0.1, 0.005)
+    idx = lambda tt: np.clip(np.rint(tt * 1000).astype(int), 0, len(t) - 1)  # noqa: E731
+    sampled = idx(t_true - latency_s)  # a sample taken at t measures the motion at t - latency
+    t_dev = (t_true - offset_s) / (1 + drift_ppm * 1e-6)  # t_ref = offset + (1 + drift) t_dev
+    imu = ImuSeries(t_dev, gyr[sampled], acc[sampled], mg[sampled] if mag else None, frame="dev", source="rig imu")
+    q_world = earth.q_world_earth("nwu", heading)
+    q_dev = rot.multiply(rot.multiply(rot.conjugate(q_world), q[idx(t_true)]), rot.conjugate(q_body))
+    device = AttitudeSeries(t_dev, q_dev, "ekf_nwu", "dev", source="rig attitude")
+    ref_t = np.arange(0.0, duration_s, 0.01)
+    reference = AttitudeSeries(ref_t, q[idx(ref_t)], "vicon_world", "lframe", source="rig reference")
+    truth = {"q_world": q_world, "q_body": q_body, "offset_s": offset_s, "drift_ppm": drift_ppm, "bias": bias, "hard_iron": hard_iron, "field": field}
+    return reference, device, imu, truth
+
+
+def _errors(al, truth):
+    return (np.degrees(rot.angle_between(al.q_world, truth["q_world"])), np.degrees(rot.angle_between(al.q_body, truth["q_body"])),
+            (al.offset_s - truth["offset_s"]) * 1e3)
+
+
+def test_an_exact_rig_is_recovered_exactly():
+    reference, device, imu, truth = rig()
+    al = align_physics(reference, device, imu, latency_s=0.005)
+    world, body, offset_ms = _errors(al, truth)
+    assert world < 0.02 and body < 0.02 and abs(offset_ms) < 0.1
+    assert al.drift_ppm == pytest.approx(truth["drift_ppm"], abs=2.0)
+    np.testing.assert_allclose(al.diagnostics["gyro_bias_rad_s"], truth["bias"], atol=2e-4)
+    np.testing.assert_allclose(al.diagnostics["hard_iron_uT"], truth["hard_iron"], atol=0.05)
+    np.testing.assert_allclose(al.diagnostics["field_world_uT"], truth["field"], atol=0.1)
+    assert al.diagnostics["field_dip_deg"] == pytest.approx(49.0, abs=0.05)
+    assert al.diagnostics["gravity_to_vertical_deg"] < 0.05 and al.flags == ()
+    assert al.diagnostics["latency_s"]["gyr"] == [0.005] * 3 and al.method == "physics"
+
+
+def test_the_declared_latency_is_taken_out_of_the_clock():
+    reference, device, imu, truth = rig(latency_s=0.006)
+    declared = align_physics(reference, device, imu, latency_s={"gyr": 0.006, "acc": 0.006, "mag": 0.006})
+    undeclared = align_physics(reference, device, imu)
+    assert abs(_errors(declared, truth)[2]) < 0.1
+    assert _errors(undeclared, truth)[2] == pytest.approx(-6.0, abs=0.2)  # the sensor's delay went into the offset
+    assert any(f.startswith("latency_not_declared") for f in undeclared.flags)
+
+
+def test_single_axis_motion_is_pinned_by_gravity_and_the_unseen_field_direction_is_flagged():
+    reference, device, imu, truth = rig(single_axis=True)
+    al = align_physics(reference, device, imu, latency_s=0.005)
+    world, body, offset_ms = _errors(al, truth)
+    assert body < 0.05 and abs(offset_ms) < 0.1
+    assert world < 1.5  # the hard-iron offset along the motion axis is seen as field: the limit that is flagged
+    names = [f.split(":")[0] for f in al.flags]
+    assert "single_axis" in names and "field_axis_unobservable" in names
+    assert al.uncertainty["world_deg"] > world  # the stated uncertainty covers what the prior could not see
+
+
+def test_single_axis_motion_without_rest_is_refused():
+    reference, device, imu, _ = rig(single_axis=True, rest=False)
+    with pytest.raises(ImubenchError, match="without a rest period"):
+        align_physics(reference, device, imu, latency_s=0.005)
+
+
+def test_a_6d_estimator_gets_its_heading_fitted_and_its_tilt_from_physics():
+    reference, device, imu, truth = rig()
+    spin = rot.from_rotvec([0.0, 0.0, 1.1])  # a 6D filter's arbitrary heading
+    six_d = AttitudeSeries(device.t_s, rot.multiply(spin, device.q_wxyz), "filter_earth_6d", "dev")
+    al = align_physics(reference, six_d, imu, latency_s=0.005)
+    assert any(f.startswith("heading_fitted") for f in al.flags)
+    expected = rot.multiply(truth["q_world"], rot.conjugate(spin))
+    assert np.degrees(rot.angle_between(al.q_world, expected)) < 0.05
+
+
+def test_a_magnetic_earth_frame_needs_a_magnetometer():
+    reference, device, imu, _ = rig(mag=False)
+    with pytest.raises(ImubenchError, match="no magnetometer"):
+        align_physics(reference, device, imu, latency_s=0.005)
+
+
+@pytest.mark.parametrize(("value", "match"), [
+    (-0.001, r"latency_s: expected a latency"), ({"gyr": [0.1, 0.2]}, "one latency or three"),
+    ({"gyro": 0.1}, "unknown sensors"), ("5 ms", "expected seconds"), ({"acc": True}, "latency_s.acc"),
+])
+def test_bad_latencies_are_refused(value, match):
+    with pytest.raises(ImubenchError, match=match):
+        parse_latency(value)
+
+
+def test_a_manifest_latency_reaches_the_method_and_a_bad_one_names_the_file(tmp_path_factory, tmp_path):
+    folder = simulated_folder(tmp_path_factory, "B", 2)
+    doc = json.loads((folder / "manifest.json").read_text())
+    assert doc["devices"]["wb3"]["latency_s"]["gyr"][2] == pytest.approx(1 / (2 * math.pi * 88) + 1 / (2 * math.pi * 40))
+    out = tmp_path / "p.json"
+    assert main(["-q", "score", str(folder), "--only", "wb3", "--filter", "wb3", "--method", "physics", "--json", str(out)]) == 0
+    dev = json.loads(out.read_text())["devices"]["wb3"]
+    al = dev["alignment"]
+    assert al["method"] == "physics" and al["diagnostics"]["latency_declared"] is True
+    assert abs(dev["truth_error"]["offset_ms"]) < 1.0 and dev["truth_error"]["world_deg"] < 1.0 and dev["truth_error"]["body_deg"] < 1.0
+    assert abs(dev["total_rmse_deg"] - dev["true_errors"]["total_rmse_deg"]) < 0.35
+    doc["devices"]["wb3"]["latency_s"] = {"gyr": "fast"}
+    (folder / "manifest.json").write_text(json.dumps(doc))
+    with pytest.raises(ImubenchError, match=r"manifest.json: devices.wb3.latency_s.gyr: expected a latency"):
+        ev.evaluate(load_session(folder, raw=True), method="physics", estimator="wb3")
+
+
+def test_physics_refuses_attitude_only_devices(tmp_path_factory):
+    folder = simulated_folder(tmp_path_factory, "C", 1)
+    with pytest.raises(ImubenchError, match=r"needs raw IMU data, and device\(s\) \['ic3'\]"):
+        ev.evaluate(load_session(folder, raw=True), method="physics", estimator="wb3")
+    with pytest.raises(ImubenchError, match=r"no device\(s\) \['nosuch'\]"):
+        load_session(folder, raw=True, only=["nosuch"])
+
+
+def test_physics_on_the_virtual_lab_scores_the_whole_error_where_the_fitted_method_hides_it():
+    """Trial B with the WB-3 EKF: physics within the issue's figures (clock 1 ms, q_body 0.6 deg, q_world
+    1 deg), its score close to the true one, the fitted fast method's well below it."""
+    session = ev.Session.from_simulation(simulate(load_trial("B"), 0), ("wb3",))
+    physics = ev.evaluate(session, method="physics", estimator="wb3").devices["wb3"]
+    fast = ev.evaluate(session, method="fast", estimator="wb3").devices["wb3"]
+    te = physics.truth_error
+    assert abs(te["offset_ms"]) < 1.0 and te["body_deg"] < 0.6 and te["world_deg"] < 1.0
+    true = physics.true_errors.total_rmse_deg
+    assert abs(physics.errors.total_rmse_deg - true) < 0.15
+    assert fast.errors.total_rmse_deg - true < -0.5  # the fit absorbed the filter's mean error
+
+
+def test_without_misalignment_the_virtual_lab_is_recovered_almost_exactly():
+    overrides = parse_overrides(["wb3.misalignment_deg=0", "wb3.mag_bias_uT=0"])
+    session = ev.Session.from_simulation(simulate(load_trial("B", overrides), 1), ("wb3",))
+    dev = ev.evaluate(session, method="physics", estimator="wb3").devices["wb3"]
+    assert dev.truth_error["world_deg"] < 0.05 and dev.truth_error["body_deg"] < 0.1 and abs(dev.truth_error["offset_ms"]) < 0.3
+    assert abs(dev.errors.total_rmse_deg - dev.true_errors.total_rmse_deg) < 0.03
+
+
+@pytest.mark.parametrize(("trial", "single"), [("A", True), ("B", False), ("C", True), ("D", True)])
+def test_single_axis_trials_are_told_from_free_rotation(trial, single):
+    for seed in (0, 1):
+        spread, _ = rotation_axis_spread(ev.Session.from_simulation(simulate(load_trial(trial), seed), ()).reference)
+        assert (spread < FastSettings().single_axis_spread) == single, (trial, seed, spread)
