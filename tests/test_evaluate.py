@@ -111,7 +111,7 @@ def test_a_registered_method_is_one_entry_everywhere(sim_d, tmp_path):
     ({"method": "fast", "options": ev.AlignOptions(fit_on="movement")}, "START:END"),
     ({"method": "fast", "options": ev.AlignOptions(body_from="gyro")}, "--body-from gyro needs raw-IMU devices"),
     ({"method": "truth", "options": ev.AlignOptions(body_from="gyro")}, "--body-from gyro needs a method that uses it"),
-    ({"method": "fast", "options": ev.AlignOptions(hold="world")}, "hold: expected"),
+    ({"method": "fast", "options": ev.AlignOptions(hold="sideways")}, "hold: expected"),
     ({"method": "fast", "options": ev.AlignOptions(settings=1.0)}, "expected FastSettings"),
     ({"method": "nosuch"}, "unknown alignment method 'nosuch'"),
     ({"method": "none", "params": {"beta": 0.1}}, "--param needs --filter"),

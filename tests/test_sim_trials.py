@@ -119,3 +119,14 @@ def test_earth_frames_see_the_field_in_their_own_convention(heading_deg):
     assert earth.convention_of("vqf_enu") == "enu" and earth.convention_of("ic3_earth_ned") == "ned" and earth.convention_of("x") is None
     with pytest.raises(ImubenchError, match="unknown earth frame convention"):
         earth.q_world_earth("xyz", 0.0)
+
+
+def test_trial_a_draws_its_swings_on_every_seed():
+    """45 swings whose mean length exceeds the trial fit on about 2 % of draws: every seed must still find one."""
+    from imubench.sim.simulate import rng_for
+
+    trial = load_trial("A")
+    t = np.arange(0.0, trial.duration_s, 0.01)
+    for seed in range(40):
+        qpos, _, _ = joint_motion(t, dict(trial.profiles), initial_rad=trial.initial_rad, active_s=trial.active_s, rng=rng_for(seed, "motion"))
+        assert np.isfinite(qpos).all()

@@ -15,7 +15,7 @@ from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.latency import parse_latency
 from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.loading import load_session
+from imubench.loading import load_rig, load_session
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sync.fast import FastSettings, rotation_axis_spread
 from imubench.sync.physics import align_physics
@@ -184,3 +184,69 @@ def test_single_axis_trials_are_told_from_free_rotation(trial, single):
     for seed in (0, 1):
         spread, _ = rotation_axis_spread(ev.Session.from_simulation(simulate(load_trial(trial), seed), ()).reference)
         assert (spread < FastSettings().single_axis_spread) == single, (trial, seed, spread)
+
+
+@pytest.fixture(scope="module")
+def rig_b(tmp_path_factory):
+    """A rig calibrated on trial B of seed 5, and trial C of the same rig (seed)."""
+    folder = simulated_folder(tmp_path_factory, "B", 5)
+    out = tmp_path_factory.mktemp("rig") / "rig.json"
+    assert main(["-q", "calibrate", str(folder), "--out", str(out)]) == 0
+    return out, simulated_folder(tmp_path_factory, "C", 5)
+
+
+def test_a_rig_calibration_holds_for_the_rigs_other_recordings(rig_b, tmp_path):
+    rig_file, trial_c = rig_b
+    doc = json.loads(rig_file.read_text())
+    truth = json.loads((trial_c / "truth.json").read_text())
+    assert doc["schema"] == "imubench-rig" and set(doc["devices"]) == {"wb3", "ic3"}
+    assert abs((doc["north_heading_deg"] - truth["field"]["north_heading_deg"] + 180) % 360 - 180) < 0.1
+    assert doc["dip_deg"] == pytest.approx(truth["field"]["inclination_deg"], abs=0.1)
+    out = tmp_path / "c.json"
+    assert main(["-q", "score", str(trial_c), "--filter", "wb3", "--rig", str(rig_file), "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["align"] == "rig"
+    wb3, ic3 = res["devices"]["wb3"], res["devices"]["ic3"]
+    assert wb3["alignment"]["q_body_wxyz"] == doc["devices"]["wb3"]["q_body_wxyz"]  # held, not fitted
+    assert wb3["truth_error"]["world_deg"] < 0.2 and wb3["truth_error"]["body_deg"] < 1.0 and abs(wb3["truth_error"]["offset_ms"]) < 1.5
+    assert abs(wb3["total_rmse_deg"] - wb3["true_errors"]["total_rmse_deg"]) < 0.3
+    assert ic3["alignment"]["diagnostics"]["clock_from"].startswith("attitude")
+    assert ic3["truth_error"]["world_deg"] < 0.2  # the rig's north in the InertiaCube3's NED convention
+
+
+def test_a_rig_file_of_another_rig_or_not_a_rig_is_refused(rig_b, tmp_path):
+    rig_file, trial_c = rig_b
+    session = load_session(trial_c, raw=True)
+    doc = json.loads(rig_file.read_text())
+    for change, match in ((lambda d: d["devices"].pop("ic3"), "the rig has no device 'ic3'"),
+                          (lambda d: d["devices"]["wb3"].update(frame="other_sensor"), "its frame is 'wb3_sensor', the rig's is 'other_sensor'"),
+                          (lambda d: d["reference"].update(frame="room_2"), "calibrated against a reference room_2"),
+                          (lambda d: d.update(schema="imubench-recording"), "not a rig file"),
+                          (lambda d: d.update(up_world=[0, 0]), "not a valid rig file")):
+        bad = json.loads(json.dumps(doc))
+        change(bad)
+        path = tmp_path / "bad.json"
+        path.write_text(json.dumps(bad))
+        with pytest.raises(ImubenchError, match=match) as err:
+            ev.evaluate(session, method="rig", estimator="wb3", options=ev.AlignOptions(rig=load_rig(path)))
+        assert "bad.json" in str(err.value) or "reference" in match or "frame" in match or "device" in match
+    with pytest.raises(ImubenchError, match="goes with --method rig"):
+        ev.evaluate(session, method="fast", estimator="wb3", options=ev.AlignOptions(rig=load_rig(rig_file)))
+    with pytest.raises(ImubenchError, match="needs a rig calibration"):
+        ev.evaluate(session, method="rig", estimator="wb3")
+    onboard = load_session(reference=str(trial_c / "vicon.csv"), devices=[("wb3", f"{trial_c / 'wb3.can.csv'}#attitude")])
+    with pytest.raises(ImubenchError, match="calibrated from its raw data"):
+        ev.evaluate(onboard, method="rig", options=ev.AlignOptions(rig=load_rig(rig_file)))
+
+
+def test_a_rig_round_trips_and_single_axis_recordings_cannot_calibrate(rig_b):
+    from imubench.sync.rig import Rig
+
+    rig_file, trial_c = rig_b
+    rig = load_rig(rig_file)
+    again = Rig.from_dict(json.loads(json.dumps(rig.as_dict())))
+    assert json.dumps(again.as_dict()) == json.dumps(rig.as_dict())  # NaN (an unknown uncertainty) never equals itself
+    with pytest.raises(ImubenchError, match="turns about one axis"):
+        ev.calibrate(load_session(trial_c, raw=True))
+    with pytest.raises(ImubenchError, match="raw device with a magnetometer"):
+        ev.calibrate(load_session(trial_c, raw=False))

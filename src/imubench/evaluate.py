@@ -25,11 +25,14 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from imubench import markers
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.score import DEFAULT_MAX_INTERVAL_S, MaskSpec, ScoreResult, score, select_mask
 from imubench.sync import Alignment, alignment_from_truth
+from imubench.sync.rig import Rig, RigDevice
 
 
 @dataclass(frozen=True)
@@ -75,12 +78,14 @@ class AlignOptions:
     Attributes:
         held: device name -> a saved alignment whose rotations are held (from another recording
             of the same rig, e.g. a free-rotation trial); only the rest is estimated.
-        hold: what ``held`` fixes: ``"both"`` (q_world and q_body) or ``"body"`` (q_body only).
+        hold: what ``held`` fixes: ``"both"`` (q_world and q_body), ``"body"`` or ``"world"``.
         fit_on: reference intervals ``(start_s, end_s)`` to fit the alignment on; the result then
             also holds the errors inside them (in-sample) and outside them (held out).
         body_from: ``"attitude"``, or ``"gyro"``: q_body from a raw device's gyro alone.
         settings: the method's settings (:class:`~imubench.sync.fast.FastSettings`,
-            :class:`~imubench.sync.ga_dtw.GaDtwSettings`); None for its defaults.
+            :class:`~imubench.sync.ga_dtw.GaDtwSettings`, :class:`~imubench.sync.physics.PhysicsSettings`);
+            None for its defaults.
+        rig: a rig calibration (:class:`~imubench.sync.rig.Rig`, ``imubench calibrate``) for method ``rig``.
     """
 
     held: Mapping[str, Alignment] | None = None
@@ -88,6 +93,7 @@ class AlignOptions:
     fit_on: Sequence[tuple[float, float]] | None = None
     body_from: str = "attitude"
     settings: Any = None
+    rig: Rig | None = None
 
 
 @dataclass(frozen=True)
@@ -135,6 +141,7 @@ class AlignMethod:
         uses_gyro: can take q_body from the raw gyro (:attr:`AlignOptions.body_from`).
         needs_truth: needs a simulated recording's truth.
         needs_raw: needs every device's raw IMU data.
+        needs_rig: needs a rig calibration (:attr:`AlignOptions.rig`).
     """
 
     name: str
@@ -145,6 +152,7 @@ class AlignMethod:
     uses_gyro: bool = False
     needs_truth: bool = False
     needs_raw: bool = False
+    needs_rig: bool = False
 
 
 #: The alignment methods by name (:func:`register` adds one).
@@ -182,8 +190,8 @@ def _fit_fast(request: AlignRequest) -> Fit:
         request.reference,
         request.device,
         _settings(request, FastSettings),
-        q_body=held.q_body if held is not None else None,
-        q_world=held.q_world if held is not None and options.hold == "both" else None,
+        q_body=held.q_body if held is not None and options.hold in ("both", "body") else None,
+        q_world=held.q_world if held is not None and options.hold in ("both", "world") else None,
         gyro=request.raw if options.body_from == "gyro" else None,
     ))
 
@@ -193,6 +201,28 @@ def _fit_physics(request: AlignRequest) -> Fit:
 
     return Fit(align_physics(request.reference, request.device, request.raw, _settings(request, PhysicsSettings),
                              latency_s=request.latency_s))
+
+
+def _fit_rig(request: AlignRequest) -> Fit:
+    """Every rotation from the rig; the clock from the raw gyro (physics), or for an attitude-only
+    device from its attitudes with both rotations held (the fast method's clock)."""
+    rig = request.options.rig
+    device = rig.devices[request.name]
+    if request.raw is not None and device.kind == "raw-imu":
+        from imubench.sync.physics import PhysicsSettings, align_rig
+
+        return Fit(align_rig(request.reference, request.device, request.raw, rig, request.name, _settings(request, PhysicsSettings),
+                             latency_s=request.latency_s))
+    q_world = rig.q_world(request.device.parent)
+    if q_world is None:
+        raise ImubenchError(f"device {request.name!r}: its earth frame {request.device.parent!r} has no magnetic north to build "
+                            "from the rig's field; score it with --method fast")
+    held = Alignment(q_world, device.q_body, 0.0, 0.0, "rig")
+    fit = _fit_fast(dataclasses.replace(request, held=held, options=dataclasses.replace(request.options, hold="both", settings=None)))
+    al = fit.alignment
+    uncertainty = {**al.uncertainty, "world_deg": rig.north_deg, "body_deg": device.body_deg}
+    diagnostics = {**al.diagnostics, "rig": rig.recording, "body_from": f"rig ({device.method})", "clock_from": "attitude (fast, rotations held)"}
+    return Fit(dataclasses.replace(al, method="rig", uncertainty=uncertainty, diagnostics=diagnostics))
 
 
 def _fit_ga_dtw(request: AlignRequest) -> Fit:
@@ -208,6 +238,8 @@ register(AlignMethod("fast", "estimate clock and frames (docs/sync.md)", _fit_fa
 register(AlignMethod("ga-dtw", "the paper's GA+DTW (about a minute per 100 s)", _fit_ga_dtw, fits_part=True))
 register(AlignMethod("physics", "clock and frames from the raw sensors, nothing from the estimator's output (docs/sync.md)",
                      _fit_physics, fits_part=True, needs_raw=True))
+register(AlignMethod("rig", "rotations from a rig calibration (--rig RIG.json), only the clock from this recording",
+                     _fit_rig, needs_rig=True))
 
 
 def method_names() -> tuple[str, ...]:
@@ -222,8 +254,8 @@ def _method(name: str) -> AlignMethod:
 
 
 def _check_options(method: AlignMethod, options: AlignOptions, session: Session) -> None:
-    if options.hold not in ("both", "body"):
-        raise ImubenchError(f"hold: expected 'both' or 'body', got {options.hold!r}")
+    if options.hold not in ("both", "body", "world"):
+        raise ImubenchError(f"hold: expected 'both', 'body' or 'world', got {options.hold!r}")
     if options.body_from not in ("attitude", "gyro"):
         raise ImubenchError(f"body_from: expected 'attitude' or 'gyro', got {options.body_from!r}")
     if options.held is not None and not method.holds:
@@ -246,6 +278,14 @@ def _check_options(method: AlignMethod, options: AlignOptions, session: Session)
         if cooked:
             raise ImubenchError(f"--method {method.name} needs raw IMU data, and device(s) {cooked} give an attitude only: "
                                 "score them with --method fast (or leave them out: --reference/--device)")
+    if method.needs_rig:
+        if options.rig is None:
+            raise ImubenchError(f"--method {method.name} needs a rig calibration: --rig RIG.json (imubench calibrate)")
+        options.rig.check((session.reference.parent, session.reference.child), {
+            name: ("raw-imu" if isinstance(d, ImuSeries) else "attitude", d.frame if isinstance(d, ImuSeries) else d.child)
+            for name, d in session.devices.items()})
+    elif options.rig is not None:
+        raise ImubenchError(f"a rig calibration (--rig) goes with --method rig, not {method.name!r}")
     if method.needs_truth and session.truth is None:
         raise ImubenchError(f"--method {method.name} needs a simulated recording folder (with truth.json)")
 
@@ -360,3 +400,49 @@ def _cross_validate(devices: dict, reference: AttitudeSeries, attitudes: Mapping
                                                        "in_sample": per["in_sample"][name], "held_out": per["held_out"][name]})
         for name, d in devices.items()
     }
+
+
+def calibrate(session: Session, *, settings: Any = None) -> Rig:
+    """A rig calibration from ``session``, a rotation-rich recording of the rig (trial B): each raw device's
+    ``q_body`` and the field by physics, the rig's north from the raw devices' magnetometers; each
+    attitude-only device's ``q_world`` from the rig's vertical and north in its declared earth
+    convention and its ``q_body`` fitted with that held (the fast method; its clock absorbs its lag).
+    ``settings`` are the physics method's (:class:`~imubench.sync.physics.PhysicsSettings`)."""
+    from imubench.sync.physics import PhysicsSettings, measure_physics
+
+    physics_settings = settings or PhysicsSettings()
+    reference = session.reference
+    devices: dict[str, RigDevice] = {}
+    fields, norths, diagnostics = [], [], {}
+    for name, recorded in session.devices.items():
+        if not isinstance(recorded, ImuSeries):
+            continue
+        m = measure_physics(reference, recorded, physics_settings, latency_s=session.latency_s.get(name))
+        if m.single_axis:
+            raise ImubenchError("this recording turns about one axis: calibrate the rig on a free-rotation recording "
+                                "(trial B), where every rotation and the field are seen from every side", source=recorded.source)
+        devices[name] = RigDevice("raw-imu", recorded.frame, m.q_body, m.body_deg, method="physics")
+        diagnostics[name] = {k: m.diagnostics.get(k) for k in ("field_world_uT", "hard_iron_uT", "gyro_bias_rad_s", "gyro_to_mag_frame_deg",
+                                                            "gravity_to_vertical_deg", "mag_residual_rms_uT", "gyro_residual_rms_rad_s")}
+        diagnostics[name]["flags"] = list(m.flags)
+        if m.field_world_uT is not None:
+            fields.append(m.field_world_uT)
+            norths.append(m.north_deg)
+    if not fields:
+        raise ImubenchError("a rig calibration needs a raw device with a magnetometer (--filter keeps raw devices) to measure north")
+    field = np.mean(fields, axis=0)
+    north = float(np.sqrt(np.mean(np.square(norths))) / np.sqrt(len(norths)))
+    rig = Rig(reference.parent, reference.child, field, np.array([0.0, 0.0, 1.0]), north, {}, reference.source)
+    for name, recorded in session.devices.items():
+        if isinstance(recorded, ImuSeries):
+            continue
+        q_world = rig.q_world(recorded.parent)
+        if q_world is None:
+            raise ImubenchError(f"device {name!r}: its earth frame {recorded.parent!r} names no convention (enu, ned, nwu), so the "
+                                "rig's north cannot place it", source=recorded.source)
+        held = Alignment(q_world, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, "rig")
+        fit = _fit_fast(AlignRequest(name, reference, recorded, None, None, held, AlignOptions(hold="world")))
+        devices[name] = RigDevice("attitude", recorded.child, fit.alignment.q_body, float("nan"), earth=recorded.parent,
+                                  method="fast, q_world from the rig")
+        diagnostics[name] = {"residual_rms_deg": fit.alignment.diagnostics.get("residual_rms_deg"), "flags": list(fit.alignment.flags)}
+    return dataclasses.replace(rig, devices=devices, diagnostics=diagnostics)

@@ -19,6 +19,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording
 from imubench.evaluate import Session
 from imubench.sync import Alignment
+from imubench.sync.rig import Rig
 
 
 @dataclass(frozen=True)
@@ -138,13 +139,22 @@ def load_session(
     return Session(ref.series, {name: item.series for name, item in loaded.items()}, truth, tuple(attribution), tuple(skipped), latency)
 
 
+def _read_json(path: Path, what: str):
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ImubenchError(f"not a readable {what}: {err}", source=path) from None
+
+
+def load_rig(path: str | os.PathLike[str]) -> Rig:
+    """A rig calibration written by ``imubench calibrate`` (:class:`~imubench.sync.rig.Rig`)."""
+    return Rig.from_dict(_read_json(Path(path), "rig file (JSON)"), str(path))
+
+
 def load_alignments(path: str | os.PathLike[str], names: Iterable[str]) -> dict[str, Alignment]:
     """The alignments of the devices ``names`` saved in a score JSON (``imubench score --json``)."""
     saved = Path(path)
-    try:
-        doc = json.loads(saved.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ImubenchError(f"not a readable score JSON: {err}", source=saved) from None
+    doc = _read_json(saved, "score JSON")
     out = {}
     for name in names:
         entry = (doc.get("devices") or {}).get(name) if isinstance(doc, dict) else None

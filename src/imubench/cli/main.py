@@ -12,11 +12,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from imubench import __version__, estimators, io, markers
 from imubench.core.errors import ImubenchError
-from imubench.evaluate import METHODS, AlignOptions, evaluate
+from imubench.evaluate import METHODS, AlignOptions, calibrate, evaluate
 from imubench.io.results import write_json
-from imubench.loading import load_alignments, load_imu, load_session
+from imubench.loading import load_alignments, load_imu, load_rig, load_session
 from imubench.score import DEFAULT_MAX_INTERVAL_S, ScoreResult
 
 EXAMPLES_SCORE = """examples:
@@ -71,6 +73,11 @@ reconnects); the InertiaCube3 recorder writes an InertiaCube3 log and ic3.record
 EXAMPLES_EMULATE = """examples:
   imubench emulate wb3 --interface socketcan --channel vcan0 --trial A --seed 3   # the virtual lab's WB-3, real rate
   imubench emulate wb3 --interface socketcan --channel vcan0 --from session/wb3.blf --speed 2
+"""
+
+EXAMPLES_CALIBRATE = """examples:
+  imubench simulate B --out sim/B --seed 3 && imubench calibrate sim/B --out rig.json
+  imubench simulate C --out sim/C --seed 3 && imubench score sim/C --filter wb3 --rig rig.json
 """
 
 EXAMPLES_ESTIMATE = """examples:
@@ -144,10 +151,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--method",
         "--align",
         dest="method",
-        required=True,
         choices=tuple(METHODS),
-        help="; ".join(f"{m.name}: {m.summary}" for m in METHODS.values()),
+        help="; ".join(f"{m.name}: {m.summary}" for m in METHODS.values()) + " (default: rig with --rig; else required)",
     )
+    p.add_argument("--rig", type=Path, metavar="RIG.json", help="a rig calibration (imubench calibrate): every rotation from it, only the clock estimated")
     p.add_argument(
         "--alignment",
         type=Path,
@@ -155,7 +162,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="reuse q_world and q_body saved in a score JSON (e.g. of a free-rotation trial of the same rig); "
         "only the clock is estimated (methods: " + ", ".join(m.name for m in METHODS.values() if m.holds) + ")",
     )
-    p.add_argument("--hold", choices=("both", "body"), default="both", help="what --alignment fixes (default both)")
+    p.add_argument("--hold", choices=("both", "body", "world"), default="both", help="what --alignment fixes (default both)")
     p.add_argument(
         "--fit-on",
         type=_mask_arg,
@@ -178,6 +185,21 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--json", type=Path, metavar="OUT", help="write the result as JSON (docs/results.md)")
     p.add_argument("--force", action="store_true", help="overwrite an existing --json file")
+
+    c = sub.add_parser(
+        "calibrate",
+        help="calibrate a rig on a free-rotation recording",
+        description="Measure a rig's rotations and field on a rotation-rich recording (trial B) by physics: each raw "
+        "device's q_body, the field (north, dip) in the reference world; an attitude-only device's q_body with q_world from "
+        "the rig's north. `imubench score DIR --rig RIG.json` then scores the rig's other recordings fitting only the clock.",
+        epilog=EXAMPLES_CALIBRATE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    c.add_argument("folder", metavar="DIR", help="a recording folder of the rig with raw IMU data (manifest.json)")
+    c.add_argument("--only", type=lambda text: [n.strip() for n in text.split(",") if n.strip()], metavar="NAME[,NAME]",
+                   help="calibrate only these devices of DIR")
+    c.add_argument("--out", required=True, type=Path, metavar="RIG.json", help="the rig file to write")
+    c.add_argument("--force", action="store_true", help="overwrite an existing rig file")
 
     e = sub.add_parser(
         "estimate",
@@ -329,16 +351,33 @@ def _run_score(args: argparse.Namespace) -> None:
     )
     if session.skipped and not args.quiet:
         print(f"not scored (raw IMU; pass --filter NAME to estimate first): {', '.join(session.skipped)}", file=sys.stderr)
+    if args.method is None and args.rig is None:
+        raise ImubenchError(f"score needs --method ({', '.join(METHODS)}) or --rig RIG.json")
     options = AlignOptions(
         held=load_alignments(args.alignment, session.devices) if args.alignment is not None else None,
-        hold=args.hold, fit_on=args.fit_on, body_from=args.body_from,
+        hold=args.hold, fit_on=args.fit_on, body_from=args.body_from, rig=load_rig(args.rig) if args.rig is not None else None,
     )
-    result = evaluate(session, method=args.method, estimator=args.filter, params=dict(args.param), options=options,
+    result = evaluate(session, method=args.method or "rig", estimator=args.filter, params=dict(args.param), options=options,
                       mask=args.mask, max_interval_s=args.max_interval)
     if args.json is not None:
         write_json(result.as_dict(), args.json, overwrite=args.force)
     if not args.quiet:
         _print_score(result)
+
+
+def _run_calibrate(args: argparse.Namespace) -> None:
+    session = load_session(args.folder, raw=True, only=args.only)
+    rig = calibrate(session)
+    write_json(rig.as_dict(), args.out, overwrite=args.force)
+    if not args.quiet:
+        doc = rig.as_dict()
+        print(f"rig of {args.folder}: north {doc['north_heading_deg']:.2f} deg (+-{rig.north_deg:.2f}) from +x, dip {doc['dip_deg']:.2f} deg, "
+              f"field {float(np.linalg.norm(rig.field_world_uT)):.2f} uT")
+        for name, d in rig.devices.items():
+            flags = rig.diagnostics.get(name, {}).get("flags", [])
+            print(f"  {name}: q_body {np.round(d.q_body, 5).tolist()} (+-{d.body_deg:.2f} deg, {d.method})"
+                  + "".join(f"\n    {f}" for f in flags))
+        print(f"wrote {args.out}")
 
 
 def _run_estimate(args: argparse.Namespace) -> None:
@@ -448,7 +487,7 @@ def _run_emulate(args: argparse.Namespace) -> None:
               f"behind schedule; {len(stats.errors)} send errors")
 
 
-COMMANDS = {"score": _run_score, "estimate": _run_estimate, "simulate": _run_simulate, "paper": _run_paper, "batch": _run_batch,
+COMMANDS = {"score": _run_score, "calibrate": _run_calibrate, "estimate": _run_estimate, "simulate": _run_simulate, "paper": _run_paper, "batch": _run_batch,
             "record": _run_record, "emulate": _run_emulate}
 
 

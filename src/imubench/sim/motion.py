@@ -29,7 +29,7 @@ FloatArray = NDArray[np.float64]
 
 #: max over a segment of d/dt [A sin^4(pi t/T)] is PEAK_RATE_FACTOR * A / T (at pi t/T = pi/3).
 PEAK_RATE_FACTOR = 4.0 * np.pi * 3.0 * np.sqrt(3.0) / 16.0
-_MAX_DRAWS = 200
+_MAX_DRAWS = 10_000  # trial A fits its 45 swings on about 2 % of draws: 200 failed on some seeds (11, 13)
 
 
 @dataclass(frozen=True)

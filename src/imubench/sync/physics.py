@@ -51,7 +51,8 @@ from imubench.core.latency import parse_latency
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.markers import kabsch
 from imubench.sync.alignment import Alignment
-from imubench.sync.fast import _masked_ncc, _rates, _slerp_or_nan, drift_flag, window_line_sigmas
+from imubench.sync.fast import ClockFit, _masked_ncc, _rates, _slerp_or_nan, drift_flag, window_line_sigmas
+from imubench.sync.rig import Rig
 
 FloatArray = NDArray[np.float64]
 
@@ -80,10 +81,11 @@ class PhysicsSettings:
         saturation_fraction: gyro samples within this fraction of an axis's extreme, where that
             extreme repeats, are taken as saturated and left out.
         iterations: alternations of the clock fit and the Wahba fit.
-        misalignment_prior_deg: the stated error of a sensor's frame about each axis (the rotation
-            part of its axis misalignment: 0.35 deg for 0.5 deg per axis pair), for the uncertainty
-            of what one sensor alone determines (single-axis motion); a rotation-rich recording
-            measures it instead, from the gyro's and the magnetometer's frames.
+        misalignment_prior_deg: the stated misalignment of a sensor's axes (RMS per axis pair): a
+            direction one sensor alone measures is off by this about each perpendicular axis, a frame
+            fitted to many directions by its rotation part (this over sqrt 2). It sets the
+            uncertainty of what one sensor alone determines (single-axis motion), and a floor under
+            what a rotation-rich recording measures from the gyro's and the magnetometer's frames.
     """
 
     rate_hz: float = 100.0
@@ -100,7 +102,7 @@ class PhysicsSettings:
     single_axis_spread: float = 0.05
     saturation_fraction: float = 0.002
     iterations: int = 4
-    misalignment_prior_deg: float = 0.35
+    misalignment_prior_deg: float = 0.5
 
 
 def _saturated(gyr: FloatArray, fraction: float) -> NDArray[np.bool_]:
@@ -395,31 +397,30 @@ def _heading_fit(reference: AttitudeSeries, device: AttitudeSeries, q_body: Floa
     return rot.multiply(twist / np.linalg.norm(twist), q_tilt)
 
 
-def align_physics(
-    reference: AttitudeSeries,
-    device: AttitudeSeries,
-    imu: ImuSeries,
-    settings: PhysicsSettings = PhysicsSettings(),
-    *,
-    latency_s: Mapping[str, Any] | None = None,
-) -> Alignment:
-    """Clock, ``q_world`` and ``q_body`` of ``device`` (``q_devearth_dev``, an estimator's output on the
-    raw data ``imu``: same clock, same sensor frame) against ``reference`` (``q_refworld_refbody``,
-    z-up world), from ``imu`` and ``reference`` alone (see the module's description).
+@dataclass(frozen=True)
+class GyroClock(ClockFit):
+    """The device clock from its raw gyro against the reference body rate (a :class:`ClockFit`), with the
+    declared latency that was taken out, the flags, and the fit itself (rates, Wahba rotation, gyro
+    bias) for what builds on it."""
 
-    ``latency_s`` is the device's declared sensor latency (:func:`parse_latency`); without it the
-    gyro's delay goes into the clock offset, and the result says so. ``q_world`` is built in the
-    earth convention that ``device.parent`` names (``*_enu``, ``*_ned``, ``*_nwu``); a frame without
-    one (a 6D estimator) gets its heading fitted to the attitudes.
-    """
-    start = time.perf_counter()
+    latency_s: dict[str, Any]
+    flags: tuple[str, ...]
+    fit: _GyroFit
+    rates: _Rates
+    saturated: int
+
+
+def gyro_clock(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSettings = PhysicsSettings(), *,
+               latency_s: Mapping[str, Any] | None = None) -> GyroClock:
+    """The clock of ``imu`` (raw, device clock and frame) against ``reference`` (``q_refworld_refbody``):
+    the rate magnitudes' cross-correlation, then a robust fit of offset and drift on the rate vectors
+    alternated with a Wahba fit of the rotation and the gyro bias. The declared ``latency_s`` is taken
+    out of the gyro's stamps first; a drift the recording cannot measure is held at 0 (flagged)."""
     s = settings
     flags: list[str] = []
     lat = parse_latency(latency_s) if latency_s is not None else parse_latency(0.0)
     if latency_s is None:
         flags.append("latency_not_declared: the sensors' own delay (low-pass group delay) is in the clock offset, not scored")
-    if len(imu.t_s) != len(device.t_s) or not np.allclose(imu.t_s, device.t_s, rtol=0, atol=1e-9):
-        raise ImubenchError("the estimator output and its raw data must share their samples (same clock, same stamps)", source=device.source)
     fs = s.rate_hz
     tr, wr = _rates(reference, reference.t_s[0], fs, s.smooth_s, s.max_interval_s)
     keep = ~_saturated(np.asarray(imu.gyr_rad_s), s.saturation_fraction)
@@ -427,7 +428,6 @@ def align_physics(
     rates = _Rates(tr, wr, np.gradient(wr, 1.0 / fs, axis=0), tg, wg)
     offset0, peak = _coarse_offset(rates, fs, s, imu.source)
     fit = _fit_gyro(rates, offset0, s)
-
     # the clock's uncertainty from the offsets of windows; a drift the recording cannot measure is held at 0
     centres, offs = _window_offsets(rates, fit, s)
     sigma_slope, sigma_mean = window_line_sigmas(centres, offs)
@@ -438,6 +438,47 @@ def align_physics(
         flags.append(drift_flag(drift_sigma, s.drift_resolution_ppm))
     u_mid = float(np.mean(fit.u))
     offset_sigma = math.sqrt(sigma_mean**2 + (u_mid * sigma_slope) ** 2) if identifiable else sigma_mean
+    return GyroClock(fit.offset_s, fit.drift_ppm, offset_sigma, drift_sigma, bool(identifiable), peak, len(offs), lat, tuple(flags),
+                     fit, rates, int((~keep).sum()))
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the raw sensors and the reference say, whatever estimator runs on the data.
+
+    Attributes:
+        clock: the gyro clock (:class:`GyroClock`).
+        q_body: ``q_dev_refbody``.
+        body_deg: its 1-sigma uncertainty, degrees.
+        field_world_uT: the magnetic field in the reference world (None without a magnetometer).
+        north_deg: 1-sigma of its heading, degrees (NaN without a magnetometer).
+        up_world: the vertical in the reference world (its +z).
+        single_axis: whether the motion turns about one axis.
+        flags, diagnostics: as an :class:`Alignment`'s.
+        runtime_s: how long it took.
+    """
+
+    clock: GyroClock
+    q_body: FloatArray
+    body_deg: float
+    field_world_uT: FloatArray | None
+    north_deg: float
+    up_world: FloatArray
+    single_axis: bool
+    flags: tuple[str, ...]
+    diagnostics: Mapping[str, Any]
+    runtime_s: float
+
+
+def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSettings = PhysicsSettings(), *,
+                    latency_s: Mapping[str, Any] | None = None) -> Measurement:
+    """The clock, ``q_body`` (``q_dev_refbody``) and the field in the reference world (``q_refworld_refbody``
+    is the reference) from the raw data ``imu`` alone (see the module's description)."""
+    start = time.perf_counter()
+    s = settings
+    clock = gyro_clock(reference, imu, s, latency_s=latency_s)
+    fit, lat, flags = clock.fit, clock.latency_s, list(clock.flags)
+    tr, wr = clock.rates.tr, clock.rates.wr
 
     # q_body: from the rates; about a single motion axis, from gravity at rest
     vals, vecs = np.linalg.eigh(fit.w_ref.T @ fit.w_ref)
@@ -466,11 +507,10 @@ def align_physics(
                          "(a tilted reference world, or a wrong q_body)")
     body_sigma = _jackknife_body(fit, s, axis_ref if single_axis else None)  # the noise part; the sensors' misalignment is added below
 
-    # q_world: the reference vertical and the field's north, in the estimator's earth convention
-    up = np.array([0.0, 0.0, 1.0])
-    convention = earth.convention_of(device.parent)
+    # the field in the reference world, from the magnetometer
     diagnostics: dict[str, Any] = {}
     world_sigma = float("nan")
+    m_world = None
     q_gyro = rot.from_matrix(r_body)
     q_body = q_gyro
     if imu.mag_uT is not None:
@@ -481,14 +521,17 @@ def align_physics(
         heading_jk = _jackknife_heading(t_mag, m_dev, r_ref_t, r_body, s, own_frame=not single_axis)
         if single_axis:  # no second sensor sees these directions: the misalignment is the stated prior
             # north: the magnetometer's frame about the vertical, and q_body's error carried into it
-            world_sigma = math.sqrt(math.degrees(math.sqrt(max(heading_var, 0.0))) ** 2 + heading_jk**2 + 2 * s.misalignment_prior_deg**2)
+            world_sigma = math.sqrt(math.degrees(math.sqrt(max(heading_var, 0.0))) ** 2 + heading_jk**2 + s.misalignment_prior_deg**2)
             body_sigma = math.sqrt(body_sigma**2 + 3 * s.misalignment_prior_deg**2)  # gyro: the axis (2 angles); gravity: about it
         else:  # each sensor's axes are misaligned on their own: the board frame is nearest their average
             q_mag = rot.from_matrix(b_mag)
             q_body = _mean_rotation(np.stack([q_gyro, q_mag]))
             between = float(np.degrees(rot.angle_between(q_gyro, q_mag)))
             diagnostics["gyro_to_mag_frame_deg"] = between
-            body_sigma = math.sqrt(body_sigma**2 + (between / 2) ** 2)  # E|avg error|^2 = E|gyro - mag|^2 / 4
+            # E|average's error|^2 = E|gyro - mag|^2 / 4; one draw of it is a noisy estimate, so the prior
+            # (two frames' rotation parts averaged: p / 2 about each of 3 axes) is its floor
+            floor = s.misalignment_prior_deg / 2 * math.sqrt(3)
+            body_sigma = math.sqrt(body_sigma**2 + max(between / 2, floor) ** 2)
             world_sigma = math.sqrt(math.degrees(math.sqrt(max(heading_var, 0.0))) ** 2 + heading_jk**2)
         diagnostics.update({
             "field_world_uT": m_world.tolist(),
@@ -504,43 +547,110 @@ def align_physics(
                          "magnetometer offset along it (the prior decides); a rig calibration on a free-rotation recording fixes it")
     elif single_axis:
         body_sigma = math.sqrt(body_sigma**2 + 3 * s.misalignment_prior_deg**2)
-    if convention is not None:
-        if imu.mag_uT is None:
-            raise ImubenchError(f"the estimator's earth frame {device.parent!r} is magnetic ({convention}), but the raw data have "
-                                "no magnetometer to find north with", source=imu.source)
-        q_world = earth.q_world_earth_from(convention, m_world, up)
-    else:
-        q_world = _heading_fit(reference, device, q_body, fit.offset_s, fit.drift_ppm, np.array([1.0, 0, 0, 0]), s.max_interval_s)
-        flags.append(f"heading_fitted: the earth frame {device.parent!r} has no magnetic north, so its heading angle is "
-                     "fitted to the attitudes (it absorbs the mean heading error); its tilt is from physics")
-        world_sigma = float("nan")
+    else:  # the gyro's frame alone: its rotation part about each axis
+        body_sigma = math.sqrt(body_sigma**2 + 3 * s.misalignment_prior_deg**2 / 2)
     diagnostics.update({
         "observable": True,
         "axis_spread": spread,
         "motion_axis_refbody": axis_ref.tolist(),
         "single_axis": single_axis,
-        "drift_identifiable": bool(identifiable),
-        "peak_correlation": peak,
-        "clock_windows": len(offs),
+        **_clock_diagnostics(clock, latency_s is not None),
         "gyro_bias_rad_s": fit.bias.tolist(),
         "gyro_residual_rms_rad_s": fit.residual_rad_s,
-        "gyro_saturated_samples": int((~keep).sum()),
         "rests": len(acc_dirs),
         "gravity_to_vertical_deg": gravity_world,
-        "latency_s": lat,
-        "latency_declared": latency_s is not None,
-        "earth_convention": convention or "",
         "body_from": "gyro+gravity" if single_axis else ("gyro+magnetometer" if imu.mag_uT is not None else "gyro"),
     })
+    return Measurement(clock, q_body, body_sigma, m_world, world_sigma, np.array([0.0, 0.0, 1.0]), single_axis, tuple(flags),
+                       diagnostics, time.perf_counter() - start)
+
+
+def _clock_diagnostics(clock: GyroClock, declared: bool) -> dict[str, Any]:
+    return {"drift_identifiable": clock.drift_identifiable, "peak_correlation": clock.peak_correlation, "clock_windows": clock.n_windows,
+            "gyro_saturated_samples": clock.saturated, "latency_s": clock.latency_s, "latency_declared": declared}
+
+
+def _world_for(device: AttitudeSeries, field_world: FloatArray | None, up_world: FloatArray, reference: AttitudeSeries,
+               q_body: FloatArray, clock: GyroClock, settings: PhysicsSettings, source: str) -> tuple[FloatArray, str | None]:
+    """``q_world`` in the convention of ``device.parent`` from the vertical and the field; for a frame
+    without one (a 6D estimator), its heading fitted to the attitudes, and the flag that says so."""
+    convention = earth.convention_of(device.parent)
+    if convention is not None:
+        if field_world is None:
+            raise ImubenchError(f"the estimator's earth frame {device.parent!r} is magnetic ({convention}), but the raw data have "
+                                "no magnetometer to find north with", source=source)
+        return earth.q_world_earth_from(convention, field_world, up_world), None
+    q_world = _heading_fit(reference, device, q_body, clock.offset_s, clock.drift_ppm, np.array([1.0, 0, 0, 0]), settings.max_interval_s)
+    return q_world, (f"heading_fitted: the earth frame {device.parent!r} has no magnetic north, so its heading angle is "
+                     "fitted to the attitudes (it absorbs the mean heading error); its tilt is from physics")
+
+
+def _same_samples(device: AttitudeSeries, imu: ImuSeries) -> None:
+    if len(imu.t_s) != len(device.t_s) or not np.allclose(imu.t_s, device.t_s, rtol=0, atol=1e-9):
+        raise ImubenchError("the estimator output and its raw data must share their samples (same clock, same stamps)", source=device.source)
+
+
+def _signed(q: FloatArray) -> FloatArray:
+    return q if q[0] >= 0 else -q
+
+
+def align_physics(
+    reference: AttitudeSeries,
+    device: AttitudeSeries,
+    imu: ImuSeries,
+    settings: PhysicsSettings = PhysicsSettings(),
+    *,
+    latency_s: Mapping[str, Any] | None = None,
+) -> Alignment:
+    """Clock, ``q_world`` and ``q_body`` of ``device`` (``q_devearth_dev``, an estimator's output on the
+    raw data ``imu``: same clock, same sensor frame) against ``reference`` (``q_refworld_refbody``,
+    z-up world), from ``imu`` and ``reference`` alone (see the module's description).
+
+    ``latency_s`` is the device's declared sensor latency (:func:`~imubench.core.latency.parse_latency`);
+    without it the gyro's delay goes into the clock offset, and the result says so. ``q_world`` is
+    built in the earth convention that ``device.parent`` names (``*_enu``, ``*_ned``, ``*_nwu``); a frame
+    without one (a 6D estimator) gets its heading fitted to the attitudes.
+    """
+    start = time.perf_counter()
+    _same_samples(device, imu)
+    m = measure_physics(reference, imu, settings, latency_s=latency_s)
+    q_world, flag = _world_for(device, m.field_world_uT, m.up_world, reference, m.q_body, m.clock, settings, imu.source)
+    c = m.clock
     return Alignment(
-        q_world if q_world[0] >= 0 else -q_world,
-        q_body if q_body[0] >= 0 else -q_body,
-        fit.offset_s,
-        fit.drift_ppm,
-        "physics",
-        uncertainty={"offset_s": offset_sigma, "drift_ppm": drift_sigma, "world_deg": world_sigma, "body_deg": body_sigma},
-        diagnostics=diagnostics,
-        flags=tuple(flags),
+        _signed(q_world), _signed(m.q_body), c.offset_s, c.drift_ppm, "physics",
+        uncertainty={"offset_s": c.offset_sigma_s, "drift_ppm": c.drift_sigma_ppm, "world_deg": float("nan") if flag else m.north_deg,
+                     "body_deg": m.body_deg},
+        diagnostics={**m.diagnostics, "earth_convention": earth.convention_of(device.parent) or ""},
+        flags=m.flags + ((flag,) if flag else ()),
+        runtime_s=time.perf_counter() - start,
+    )
+
+
+def align_rig(
+    reference: AttitudeSeries,
+    device: AttitudeSeries,
+    imu: ImuSeries,
+    rig: Rig,
+    name: str,
+    settings: PhysicsSettings = PhysicsSettings(),
+    *,
+    latency_s: Mapping[str, Any] | None = None,
+) -> Alignment:
+    """``device``'s alignment with every rotation from ``rig`` (its device ``name``'s ``q_body``; ``q_world``
+    from the rig's vertical and north in ``device.parent``'s convention) and only the clock from this
+    recording: the raw gyro ``imu`` against ``reference``, the declared latency taken out."""
+    start = time.perf_counter()
+    _same_samples(device, imu)
+    clock = gyro_clock(reference, imu, settings, latency_s=latency_s)
+    d = rig.devices[name]
+    q_world, flag = _world_for(device, rig.field_world_uT, rig.up_world, reference, d.q_body, clock, settings, imu.source)
+    return Alignment(
+        _signed(q_world), _signed(d.q_body), clock.offset_s, clock.drift_ppm, "rig",
+        uncertainty={"offset_s": clock.offset_sigma_s, "drift_ppm": clock.drift_sigma_ppm, "world_deg": float("nan") if flag else rig.north_deg,
+                     "body_deg": d.body_deg},
+        diagnostics={**_clock_diagnostics(clock, latency_s is not None), "observable": True, "rig": rig.recording,
+                     "earth_convention": earth.convention_of(device.parent) or "", "body_from": f"rig ({d.method})"},
+        flags=clock.flags + ((flag,) if flag else ()),
         runtime_s=time.perf_counter() - start,
     )
 
