@@ -338,6 +338,9 @@ def _print_score(result: ScoreResult) -> None:
             te = dev.truth_error
             line += f"; vs truth: world {te['world_deg']:.3f} deg, body {te['body_deg']:.3f} deg, offset {te['offset_ms']:+.2f} ms, drift {te['drift_ppm']:+.1f} ppm"
         console.print(line)
+        if al.diagnostics.get("latency_declared"):
+            gyr = "/".join(f"{v * 1e3:.1f}" for v in al.diagnostics["latency_s"]["gyr"])
+            console.print(f"  {name}: declared sensor latency taken out of the clock: gyro {gyr} ms")
         for flag in al.flags:
             console.print(f"  {name}: {flag}")
     for text in result.attribution:
