@@ -1,8 +1,22 @@
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
 from scipy.spatial.transform import Rotation
+
+# Property tests: the same examples on every run (CI included) by default; `HYPOTHESIS_PROFILE=fuzz
+# python -m pytest` draws fresh ones, many more of them (fuzz_examples), for a deliberate search.
+settings.register_profile("ci", derandomize=True, database=None, deadline=None, print_blob=True)
+settings.register_profile("fuzz", derandomize=False, deadline=None, print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+FUZZ = os.environ.get("HYPOTHESIS_PROFILE") == "fuzz"
+
+
+def fuzz_examples(n: int) -> int:
+    """A property test's example count: ``n``, or 50 times as many under the fuzz profile."""
+    return 50 * n if FUZZ else n
 
 REPO = Path(__file__).resolve().parents[1]
 BROAD_02 = REPO / "data" / "broad" / "02_undisturbed_slow_rotation_B.hdf5"

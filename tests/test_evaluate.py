@@ -55,7 +55,8 @@ def test_cli_python_and_batch_give_the_same_result(sim_d, tmp_path):
     assert sorted(table.index) == ["ic3", "wb3"] and table["error"].isna().all()
     for name, dev in python["devices"].items():
         row = table.loc[name]
-        assert row["total_rmse_deg"] == dev["total_rmse_deg"] and row["rms_yaw_deg"] == dev["rms_deg"]["yaw"]
+        yaw = dev["rms_deg"]["yaw"]  # null: trial D is single-axis, and a fitted split leaves the axes undefined
+        assert row["total_rmse_deg"] == dev["total_rmse_deg"] and (np.isnan(row["rms_yaw_deg"]) if yaw is None else row["rms_yaw_deg"] == yaw)
         assert row["heading_rmse_deg"] == dev["heading_rmse_deg"] and row["true_total_rmse_deg"] == dev["true_errors"]["total_rmse_deg"]
 
 

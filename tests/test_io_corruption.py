@@ -1,6 +1,7 @@
 """Random corruption of every format: nothing but ImubenchError escapes, naming the file."""
 
 import pytest
+from conftest import fuzz_examples
 from formats_data import SUFFIX, write_example
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -78,7 +79,7 @@ def fuzz(fmt, folder, max_examples):
     original = base.read_text() if text else base.read_bytes()
     path = base.with_name(f"bad{SUFFIX[fmt]}")
 
-    @settings(max_examples=max_examples, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @settings(max_examples=fuzz_examples(max_examples), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
     @given(data=st.data())
     def run(data):
         if text:

@@ -21,20 +21,38 @@ def test_paper_writes_tables_figures_and_report(paper_out):
     for stem in ("fig06_sample_intervals", "fig10_trial_b_roll_pitch", "fig11_trial_c_roll", "fig_error_over_time", "fig_clocks"):
         assert f"{stem}.png" in names and f"{stem}.pdf" in names and (paper_out / f"{stem}.png").stat().st_size > 10_000
     rows = list(csv.DictReader((paper_out / "tables.csv").open()))
-    assert len(rows) == 4 * 2 * 3  # trials x devices x axes
+    assert len(rows) == 2 * 4 * 2 * 4  # scorings (rig, fast) x trials x devices x axes (roll, pitch, yaw, total)
     for r in rows:
-        assert float(r["ci95_low_deg"]) <= float(r["rms_deg"]) <= float(r["ci95_high_deg"])
+        if r["rms_deg"]:
+            assert float(r["ci95_low_deg"]) <= float(r["rms_deg"]) <= float(r["ci95_high_deg"])
+    # a fitted alignment of a single-axis trial leaves roll, pitch and yaw undefined: never printed as numbers
+    undefined = {(r["trial"], r["device"]) for r in rows if r["scoring"] == "fast" and r["axis"] != "total" and not r["rms_deg"]}
+    assert {t for t, _ in undefined} == {"A", "C", "D"}
+    assert all(r["rms_deg"] for r in rows if r["scoring"] == "rig")  # the rig's rotations define them
     report = (paper_out / "report.md").read_text()
     assert "Table V" in report and "![" in report and "imubench" in report
+    assert "What each way of scoring hides" in report and "Where the virtual lab differs from the paper" in report
 
 
 def test_paper_shows_the_papers_qualitative_result(paper_out):
-    tables = json.loads((paper_out / "results.json").read_text())["tables"]["fast"]
+    tables = json.loads((paper_out / "results.json").read_text())["tables"]["rig"]
     for trial in ("A", "B", "C"):  # the dynamic trials
-        for key in ("rms_deg", "true_rms_deg"):
-            wb3 = sum(tables[trial]["WB-3"][key])
-            ic3 = sum(tables[trial]["InertiaCube3"][key])
-            assert wb3 < ic3, (trial, key, wb3, ic3)
+        for key in ("total_rmse_deg", "true_total_rmse_deg"):
+            assert tables[trial]["WB-3"][key] < tables[trial]["InertiaCube3"][key], (trial, key)
+
+
+def test_the_rig_scores_near_the_truth_and_the_fit_below_it(paper_out):
+    tables = json.loads((paper_out / "results.json").read_text())["tables"]
+    for trial in ("A", "B", "C", "D"):
+        wb3 = tables["rig"][trial]["WB-3"]
+        assert abs(wb3["total_rmse_deg"] - wb3["true_total_rmse_deg"]) < 0.35, trial
+        fast = tables["fast"][trial]["WB-3"]
+        assert fast["total_rmse_deg"] < fast["true_total_rmse_deg"] - 0.3, trial  # the fit absorbs the EKF's mean error
+
+
+def test_paper_refuses_a_rate_the_paper_did_not_use(tmp_path, capsys):
+    assert main(["paper", "--out", str(tmp_path / "p"), "--wb3-rate", "150"]) == 2
+    assert "--wb3-rate must be one of the paper's rates" in capsys.readouterr().err
 
 
 def test_paper_refuses_to_overwrite(paper_out, capsys):

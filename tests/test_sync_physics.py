@@ -2,6 +2,7 @@
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -230,8 +231,8 @@ def test_a_rig_file_of_another_rig_or_not_a_rig_is_refused(rig_b, tmp_path):
         with pytest.raises(ImubenchError, match=match) as err:
             ev.evaluate(session, method="rig", estimator="wb3", options=ev.AlignOptions(rig=load_rig(path)))
         assert "bad.json" in str(err.value) or "reference" in match or "frame" in match or "device" in match
-    with pytest.raises(ImubenchError, match="goes with --method rig"):
-        ev.evaluate(session, method="fast", estimator="wb3", options=ev.AlignOptions(rig=load_rig(rig_file)))
+    with pytest.raises(ImubenchError, match="goes with --method rig, or beside a fitted method"):
+        ev.evaluate(load_session(trial_c, raw=True, only=["wb3"]), method="physics", estimator="wb3", options=ev.AlignOptions(rig=load_rig(rig_file)))
     with pytest.raises(ImubenchError, match="needs a rig calibration"):
         ev.evaluate(session, method="rig", estimator="wb3")
     onboard = load_session(reference=str(trial_c / "vicon.csv"), devices=[("wb3", f"{trial_c / 'wb3.can.csv'}#attitude")])
@@ -250,3 +251,27 @@ def test_a_rig_round_trips_and_single_axis_recordings_cannot_calibrate(rig_b):
         ev.calibrate(load_session(trial_c, raw=True))
     with pytest.raises(ImubenchError, match="raw device with a magnetometer"):
         ev.calibrate(load_session(trial_c, raw=False))
+
+
+def test_a_fitted_score_reports_the_absolute_one_beside_it(rig_b):
+    """fast on a raw device: physics beside it (the same number as --method physics), the gap between the
+    two, and the mean rotation between the two aligned attitudes; per-axis errors undefined where the
+    single-axis split is open, defined with the rig's rotations."""
+    rig_file, trial_c = rig_b
+    trial_b = Path(json.loads(rig_file.read_text())["recording"]).parent  # the rig names its calibration recording
+    session_b = load_session(trial_b, raw=True, only=["wb3"])
+    fast = ev.evaluate(session_b, method="fast", estimator="wb3").devices["wb3"]
+    physics = ev.evaluate(session_b, method="physics", estimator="wb3").devices["wb3"]
+    a = fast.absolute
+    assert a["method"] == "physics" and a["total_rmse_deg"] == physics.errors.total_rmse_deg
+    assert a["absorbed_total_deg"] == pytest.approx(physics.errors.total_rmse_deg - fast.errors.total_rmse_deg, abs=1e-12)
+    assert a["absorbed_total_deg"] > 0.3 and 0.3 < a["absorbed_mean_error_deg"] < 5.0  # the fit hid the filter's mean error
+    assert abs(a["absorbed_mean_error_deg"] - np.degrees(rot.angle_between(fast.alignment.q_world, physics.alignment.q_world))) < 0.3
+    rig = load_rig(rig_file)
+    session_c = load_session(trial_c, raw=True)
+    c = ev.evaluate(session_c, method="fast", estimator="wb3", options=ev.AlignOptions(rig=rig)).devices
+    for name in ("wb3", "ic3"):
+        assert math.isnan(c[name].errors.rms_roll_deg) and math.isnan(c[name].errors.rms_yaw_deg)  # single-axis, split open
+        assert c[name].absolute["method"] == "rig" and c[name].absolute["rms_deg"]["yaw"] > 0  # defined with the rig
+    no_rig = ev.evaluate(session_c, method="fast", estimator="wb3").devices["ic3"].absolute
+    assert no_rig["method"] is None and "attitude-only" in no_rig["unavailable"]

@@ -332,6 +332,7 @@ def test_score_reads_a_wb3_can_log_raw_through_a_filter_or_its_onboard_attitude(
 def test_damaged_can_logs_give_only_imubench_errors(tmp_path_factory, suffix):
     from hypothesis import HealthCheck, given, settings
     from hypothesis import strategies as st
+    from conftest import fuzz_examples
     from test_io_corruption import byte_mutation, check
 
     folder = tmp_path_factory.mktemp(suffix.strip("."))
@@ -340,7 +341,7 @@ def test_damaged_can_logs_give_only_imubench_errors(tmp_path_factory, suffix):
     original = (folder / f"valid{suffix}").read_bytes()
     path = folder / f"bad{suffix}"
 
-    @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @settings(max_examples=fuzz_examples(40), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
     @given(data=st.data())
     def run(data):
         path.write_bytes(data.draw(byte_mutation(original)))

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from imubench import markers
+from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.score import DEFAULT_MAX_INTERVAL_S, MaskSpec, ScoreResult, score, select_mask
@@ -142,6 +143,8 @@ class AlignMethod:
         needs_truth: needs a simulated recording's truth.
         needs_raw: needs every device's raw IMU data.
         needs_rig: needs a rig calibration (:attr:`AlignOptions.rig`).
+        fitted: fits the rotations to the estimator's output (so absorbs its mean error): the result
+            then also holds each device's absolute score (physics, or the rig's) beside.
     """
 
     name: str
@@ -153,6 +156,7 @@ class AlignMethod:
     needs_truth: bool = False
     needs_raw: bool = False
     needs_rig: bool = False
+    fitted: bool = False
 
 
 #: The alignment methods by name (:func:`register` adds one).
@@ -234,8 +238,9 @@ def _fit_ga_dtw(request: AlignRequest) -> Fit:
 
 register(AlignMethod("none", "the files are already synchronised and aligned", None))
 register(AlignMethod("truth", "a simulated recording's true clock and frames", _fit_truth, needs_truth=True))
-register(AlignMethod("fast", "estimate clock and frames (docs/sync.md)", _fit_fast, holds=True, fits_part=True, uses_gyro=True))
-register(AlignMethod("ga-dtw", "the paper's GA+DTW (about a minute per 100 s)", _fit_ga_dtw, fits_part=True))
+register(AlignMethod("fast", "estimate clock and frames (docs/sync.md)", _fit_fast, holds=True, fits_part=True, uses_gyro=True,
+                     fitted=True))
+register(AlignMethod("ga-dtw", "the paper's GA+DTW (about a minute per 100 s)", _fit_ga_dtw, fits_part=True, fitted=True))
 register(AlignMethod("physics", "clock and frames from the raw sensors, nothing from the estimator's output (docs/sync.md)",
                      _fit_physics, fits_part=True, needs_raw=True))
 register(AlignMethod("rig", "rotations from a rig calibration (--rig RIG.json), only the clock from this recording",
@@ -284,8 +289,9 @@ def _check_options(method: AlignMethod, options: AlignOptions, session: Session)
         options.rig.check((session.reference.parent, session.reference.child), {
             name: ("raw-imu" if isinstance(d, ImuSeries) else "attitude", d.frame if isinstance(d, ImuSeries) else d.child)
             for name, d in session.devices.items()})
-    elif options.rig is not None:
-        raise ImubenchError(f"a rig calibration (--rig) goes with --method rig, not {method.name!r}")
+    elif options.rig is not None and not method.fitted:
+        raise ImubenchError(f"a rig calibration (--rig) goes with --method rig, or beside a fitted method (fast, ga-dtw), "
+                            f"not {method.name!r}")
     if method.needs_truth and session.truth is None:
         raise ImubenchError(f"--method {method.name} needs a simulated recording folder (with truth.json)")
 
@@ -378,9 +384,49 @@ def evaluate(
         mask=mask, max_interval_s=max_interval_s, attribution=session.attribution,
     )
     devices = {name: dataclasses.replace(d, details=fits[name].details) if name in fits else d for name, d in result.devices.items()}
+    if spec.fitted:
+        devices = _absolute(devices, session, fit_reference, attitudes, raw, truths, options, mask, max_interval_s)
     if options.fit_on is not None:
         devices = _cross_validate(devices, reference, attitudes, method, alignments, options.fit_on, mask, max_interval_s)
     return dataclasses.replace(result, devices=devices)
+
+
+def _absolute(devices: dict, session: Session, fit_reference: AttitudeSeries, attitudes: Mapping[str, AttitudeSeries],
+              raw: Mapping[str, ImuSeries], truths: Mapping[str, Alignment] | None, options: AlignOptions, mask: MaskSpec,
+              max_interval_s: float) -> dict:
+    """Beside each fitted alignment, the device scored with one that takes nothing from its output: the
+    rig's (with ``options.rig``), else physics (a raw device); the fitted score is alignment-invariant,
+    the absolute one is the error, and the angle between their ``q_world`` is the mean error the fit
+    absorbed. Where there is none (an attitude-only device without a rig, or physics failing), why."""
+    out = {}
+    for name, dev in devices.items():
+        method = "rig" if options.rig is not None and name in options.rig.devices else "physics" if name in raw else None
+        if method is None:
+            out[name] = dataclasses.replace(dev, absolute={"method": None, "unavailable": "an attitude-only device: give a rig "
+                                                            "calibration (--rig RIG.json, imubench calibrate) for its absolute score"})
+            continue
+        request = AlignRequest(name, fit_reference, attitudes[name], raw.get(name), (truths or {}).get(name), None,
+                               dataclasses.replace(options, settings=None, body_from="attitude", held=None),
+                               session.latency_s.get(name))
+        try:
+            al = METHODS[method].fit(request).alignment
+            scored = score(session.reference, {name: attitudes[name]}, align=method, alignments={name: al}, mask=mask,
+                           max_interval_s=max_interval_s).devices[name]
+        except ImubenchError as err:
+            out[name] = dataclasses.replace(dev, absolute={"method": method, "unavailable": err.message})
+            continue
+        # the mean rotation from the absolute to the fitted aligned attitude: the fit's absorbed mean error (the
+        # angle between the two q_world when the q_body agree, and defined when a single-axis split is open)
+        common, i, j = np.intersect1d(dev.samples.t_s, scored.samples.t_s, return_indices=True)
+        between = rot.multiply(dev.samples.q_dev_wxyz[i], rot.conjugate(scored.samples.q_dev_wxyz[j]))
+        absorbed = float(np.degrees(rot.angle_between(np.linalg.eigh(between.T @ between)[1][:, 3], [1.0, 0.0, 0.0, 0.0])))
+        out[name] = dataclasses.replace(dev, absolute={
+            "method": method, **scored.errors.as_dict(),
+            "absorbed_mean_error_deg": absorbed,
+            "absorbed_total_deg": scored.errors.total_rmse_deg - dev.errors.total_rmse_deg,
+            "alignment": al.as_dict(),
+        })
+    return out
 
 
 def _cross_validate(devices: dict, reference: AttitudeSeries, attitudes: Mapping[str, AttitudeSeries], method: str,

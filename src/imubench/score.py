@@ -14,6 +14,7 @@ paper report and the batch runner call; ``score()`` is its last step.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -95,6 +96,9 @@ class DeviceScore:
         truth_error: for a synthetic recording, how far the alignment is from the truth
             (``world_deg``, ``body_deg``, ``offset_ms``, ``drift_ppm``).
         cross_validation: with ``--fit-on``, the fit interval and the in-sample and held-out errors.
+        absolute: beside a fitted alignment (fast, GA+DTW): the same device scored with an alignment
+            that takes nothing from its output (physics, or a rig), and how much the fit absorbed
+            (see :func:`imubench.evaluate.evaluate`); or why there is none.
         attitude: the device attitude as scored, before alignment (``q_devearth_dev`` on the
             device clock: a raw device's estimator output). Not in the JSON.
         samples: the scored samples (:class:`ScoredSamples`). Not in the JSON.
@@ -113,6 +117,7 @@ class DeviceScore:
     true_errors: AttitudeErrors | None = None
     truth_error: Mapping[str, float] | None = None
     cross_validation: Mapping[str, object] | None = None
+    absolute: Mapping[str, object] | None = None
     attitude: AttitudeSeries | None = field(default=None, repr=False, compare=False)
     samples: ScoredSamples | None = field(default=None, repr=False, compare=False)
     true_samples: ScoredSamples | None = field(default=None, repr=False, compare=False)
@@ -127,6 +132,8 @@ class DeviceScore:
             extra["truth_error"] = dict(self.truth_error)
         if self.cross_validation is not None:
             extra["cross_validation"] = dict(self.cross_validation)
+        if self.absolute is not None:
+            extra["absolute"] = dict(self.absolute)
         return {
             **self.errors.as_dict(),
             "source": self.source,
@@ -172,6 +179,14 @@ class ScoreResult:
         }
 
 
+def _per_axis_undefined(errors: AttitudeErrors) -> AttitudeErrors:
+    """The errors with roll, pitch and yaw marked undefined (NaN; null in the JSON): an alignment that
+    splits one rotation arbitrarily between ``q_world`` and ``q_body`` (single-axis motion) fixes the
+    total but not how it divides among the Euler angles."""
+    nan = float("nan")
+    return dataclasses.replace(errors, rms_roll_deg=nan, rms_pitch_deg=nan, rms_yaw_deg=nan)
+
+
 def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval_s: float) -> tuple[AttitudeErrors, int, int, ScoredSamples]:
     try:
         res = slerp(device, ref.t_s, max_interval_s=max_interval_s)
@@ -203,7 +218,9 @@ def score(
         devices: name -> device attitude, ``q_ab`` for the same frames a <- b.
         align: ``"none"``: the devices are already synchronised (same clock) and aligned
             (same frames); otherwise the name of the method that found ``alignments``.
-        alignments: device name -> its alignment (every device, unless ``align="none"``).
+        alignments: device name -> its alignment (every device, unless ``align="none"``). An alignment
+            that is not ``observable`` (a single-axis split left open) gives the total, heading and
+            inclination errors, and roll, pitch and yaw as NaN: they are not defined there.
         true_alignments: device name -> the true alignment (synthetic recordings): the result
             then also holds the errors scored with it and the alignment's own error.
         mask: which reference samples to score (see :func:`select_mask`).
@@ -230,6 +247,8 @@ def score(
     for name, recorded in devices.items():
         alignment = alignments.get(name)
         errors, n_outside, n_gaps, samples = _errors(ref, alignment.apply(recorded, reference) if alignment else recorded, name, max_interval_s)
+        if alignment is not None and not alignment.diagnostics.get("observable", True):
+            errors = _per_axis_undefined(errors)
         true, truth_error, true_samples, t_al = None, None, None, None
         if true_alignments and name in true_alignments:
             t_al = true_alignments[name]

@@ -7,6 +7,7 @@ the line or sample, and what was expected), 1 an unexpected internal error.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -43,9 +44,10 @@ EXAMPLES_SIMULATE = """examples:
 """
 
 EXAMPLES_PAPER = """examples:
-  imubench paper --out out/paper                       # fast method, one seed per trial (about 30 s)
+  imubench paper --out out/paper                       # rig and fast method, one seed (about 20 s)
   imubench paper --out out/paper-ga --method both      # the paper's GA+DTW beside the fast method
   imubench paper --out out/paper-5 --seeds 5 --force
+  imubench paper --out out/paper-100 --wb3-rate 100    # the WB-3 at 100 Hz
 """
 
 EXAMPLES_BATCH = """examples:
@@ -154,7 +156,8 @@ def build_parser() -> argparse.ArgumentParser:
         choices=tuple(METHODS),
         help="; ".join(f"{m.name}: {m.summary}" for m in METHODS.values()) + " (default: rig with --rig; else required)",
     )
-    p.add_argument("--rig", type=Path, metavar="RIG.json", help="a rig calibration (imubench calibrate): every rotation from it, only the clock estimated")
+    p.add_argument("--rig", type=Path, metavar="RIG.json", help="a rig calibration (imubench calibrate): every rotation from it, "
+                   "only the clock estimated; beside --method fast or ga-dtw, the absolute score")
     p.add_argument(
         "--alignment",
         type=Path,
@@ -233,15 +236,17 @@ def build_parser() -> argparse.ArgumentParser:
     pp = sub.add_parser(
         "paper",
         help="the paper end to end: trials A-D, tables, figures, report",
-        description="Simulate trials A-D, run the WB-3 EKF and the InertiaCube3 model, synchronise and align them to the "
-        "Vicon attitude, and write the paper's Tables III-VI (Markdown, CSV, JSON) with 95 %% bootstrap intervals beside "
-        "the errors with the true alignment, figures (PNG, PDF) and report.md.",
+        description="Simulate trials A-D, run the WB-3 EKF and the InertiaCube3 model, calibrate each rig (seed) on its "
+        "trial B and score every trial with it, beside the fitted methods, and write the paper's Tables III-VI (Markdown, "
+        "CSV, JSON) with 95 %% bootstrap intervals beside the true errors and the paper's, figures (PNG, PDF) and report.md.",
         epilog=EXAMPLES_PAPER,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     pp.add_argument("--out", type=Path, default=Path("out/paper"), metavar="DIR", help="output folder (default out/paper)")
     pp.add_argument("--method", choices=("fast", "ga-dtw", "both"), default="fast", help="synchronisation and alignment (default fast)")
-    pp.add_argument("--seeds", type=int, default=1, metavar="N", help="seeds per trial (default 1)")
+    pp.add_argument("--seeds", type=int, default=1, metavar="N", help="seeds per trial (default 1); a seed is a rig")
+    pp.add_argument("--wb3-rate", type=float, default=200.0, metavar="HZ",
+                    help="the WB-3's sample rate, 200 or 100 Hz (the paper ran both; default 200)")
     pp.add_argument("--force", action="store_true", help="write into an existing, non-empty folder")
 
     bp = sub.add_parser(
@@ -304,27 +309,38 @@ def _add_bus_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--bitrate", type=int, default=1_000_000, help="bit/s (default 1000000, the WB-3's)")
 
 
+def _deg(value: float) -> str:
+    """A degree value for the table; an undefined one (NaN) as "-"."""
+    return "-" if math.isnan(value) else f"{value:.3f}"
+
+
 def _print_score(result: ScoreResult) -> None:
     from rich.console import Console
     from rich.table import Table
 
     table = Table(title=f"imubench score (method={result.align}, mask={result.mask or 'all'})")
     with_truth = result.align != "truth" and any(d.true_errors is not None for d in result.devices.values())
-    cols = ["device", "roll", "pitch", "yaw", "total", "heading", "inclination", "samples"] + (["true total"] if with_truth else [])
+    with_absolute = any(d.absolute and "total_rmse_deg" in d.absolute for d in result.devices.values())
+    cols = (["device", "roll", "pitch", "yaw", "total", "heading", "inclination", "samples"] + (["absolute total"] if with_absolute else [])
+            + (["true total"] if with_truth else []))
     for col in cols:
         table.add_column(col, justify="left" if col == "device" else "right")
     for name, dev in result.devices.items():
         e = dev.errors
         table.add_row(
             name,
-            *(f"{v:.3f}" for v in (e.rms_roll_deg, e.rms_pitch_deg, e.rms_yaw_deg)),
-            *(f"{v:.3f}" for v in (e.total_rmse_deg, e.heading_rmse_deg, e.inclination_rmse_deg)),
+            *(_deg(v) for v in (e.rms_roll_deg, e.rms_pitch_deg, e.rms_yaw_deg, e.total_rmse_deg, e.heading_rmse_deg, e.inclination_rmse_deg)),
             str(e.n_samples),
+            *([_deg(dev.absolute["total_rmse_deg"]) if dev.absolute and "total_rmse_deg" in dev.absolute else "-"] if with_absolute else []),
             *([f"{dev.true_errors.total_rmse_deg:.3f}" if dev.true_errors else "-"] if with_truth else []),
         )
     console = Console()
     console.print(table)
     console.print("RMS errors in degrees: roll/pitch/yaw as the paper's Tables III-VI; total/heading/inclination as BROAD.")
+    if any(math.isnan(e.errors.rms_roll_deg) for e in result.devices.values()):
+        console.print("roll/pitch/yaw \"-\": not defined, a single-axis motion splits one rotation arbitrarily between the frames.")
+    if with_absolute:
+        console.print("absolute total: the same device aligned by physics or a rig, nothing fitted to its output: its whole error.")
     if with_truth:
         console.print("true total: the same device scored with the simulation's true clock and alignment.")
     for name, dev in result.devices.items():
@@ -343,6 +359,12 @@ def _print_score(result: ScoreResult) -> None:
             console.print(f"  {name}: declared sensor latency taken out of the clock: gyro {gyr} ms")
         for flag in al.flags:
             console.print(f"  {name}: {flag}")
+        if dev.absolute and "total_rmse_deg" in dev.absolute:
+            a = dev.absolute
+            console.print(f"  {name}: the fit absorbed a mean error of {a['absorbed_mean_error_deg']:.2f} deg: absolute ({a['method']}) "
+                          f"total {a['total_rmse_deg']:.3f} deg, {a['absorbed_total_deg']:+.3f} deg on the fitted score")
+        elif dev.absolute:
+            console.print(f"  {name}: no absolute score ({dev.absolute['method'] or 'attitude only'}): {dev.absolute['unavailable']}")
     for text in result.attribution:
         console.print(f"Data: {text}")
 
@@ -413,7 +435,8 @@ def _run_paper(args: argparse.Namespace) -> None:
 
     console = Console(stderr=True, quiet=args.quiet)
     with console.status("imubench paper") as status:
-        doc = paper(args.out, args.method, args.seeds, overwrite=args.force, progress=lambda text: status.update(f"imubench paper: {text}"))
+        doc = paper(args.out, args.method, args.seeds, wb3_rate_hz=args.wb3_rate, overwrite=args.force,
+                    progress=lambda text: status.update(f"imubench paper: {text}"))
     if not args.quiet:
         print((args.out / "tables.md").read_text())
         print(f"wrote {args.out}/report.md, tables.md, tables.csv, results.json and figures (experiment {doc['settings']['runtime_s']:.1f} s)")

@@ -96,7 +96,33 @@ def _messages(path: Path) -> tuple[list[can.Message], dict[str, Any]]:
         raise ImubenchError("expected a CAN log (BLF, ASC, python-can CSV or candump log)", source=path)
     info["log_format"] = fmt.lstrip(".")
     kwargs = {"relative_timestamp": False} if fmt == ".asc" else {}
-    return list(_READERS[fmt](_io.StringIO(text), **kwargs)), info
+    try:
+        return list(_READERS[fmt](_io.StringIO(text), **kwargs)), info
+    except Exception as err:  # python-can's text parsers raise many kinds; name the line it stopped at
+        name = {".csv": "python-can CSV", ".asc": "ASC", ".log": "candump"}[fmt]
+        raise ImubenchError(f"read as a {name} CAN log (by its first line), but python-can cannot parse it: {type(err).__name__}: {err}",
+                            source=path, line=_first_bad_line(_READERS[fmt], text, kwargs)) from None
+
+
+def _first_bad_line(reader: type, text: str, kwargs: dict[str, Any]) -> int | None:
+    """The 1-based line at which ``reader`` first fails on ``text`` (its parsers stream: every longer
+    prefix fails too), by bisection over prefixes; None if no prefix fails alone."""
+    lines = text.splitlines(keepends=True)
+
+    def fails(k: int) -> bool:
+        try:
+            list(reader(_io.StringIO("".join(lines[:k])), **kwargs))
+        except Exception:  # noqa: BLE001 - any parser error is what is searched for
+            return True
+        return False
+
+    if not fails(len(lines)):
+        return None
+    lo, hi = 0, len(lines)  # fails(hi) holds, fails(lo) does not
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if fails(mid) else (mid, hi)
+    return hi
 
 
 def read(path: str | os.PathLike[str]) -> Recording:

@@ -35,7 +35,7 @@ def draw_all(runs: list[Any], methods: tuple[str, ...], out: Path, *, overwrite:
 
     figs: dict[str, str] = {}
     first = {t: next(r for r in runs if r.trial == t) for t in ("A", "B", "C", "D")}
-    m0 = methods[0]
+    m0 = "rig"  # the absolute alignment: nothing fitted to the devices' output
     colors = {"Vicon": "k", "WB-3": "tab:blue", "InertiaCube3": "tab:orange"}
 
     # Fig. 6: sample-interval histograms
@@ -67,7 +67,7 @@ def draw_all(runs: list[Any], methods: tuple[str, ...], out: Path, *, overwrite:
         if k == 0:
             ax.legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("Vicon time [s]")
-    axes[0].set_title(f"Trial B, free rotations (aligned by the {m0} method)")
+    axes[0].set_title("Trial B, free rotations (aligned by the rig calibration)")
     figs["Trial B roll and pitch (the paper's Fig. 10)"] = _save(fig, out, "fig10_trial_b_roll_pitch", overwrite)
     plt.close(fig)
 
@@ -101,25 +101,31 @@ def draw_all(runs: list[Any], methods: tuple[str, ...], out: Path, *, overwrite:
         ax.set(ylabel="error [deg]", title=f"trial {t}")
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("Vicon time [s]")
-    fig.suptitle(f"Attitude error over time (rotation angle, {m0} alignment)")
+    fig.suptitle("Attitude error over time (rotation angle, the rig's alignment)")
     fig.tight_layout()
     figs["Error over time"] = _save(fig, out, "fig_error_over_time", overwrite)
     plt.close(fig)
 
     # clocks: estimated minus true offset and drift; GA+DTW warp path against the true clock
     fig, axes = plt.subplots(1, 3 if "ga-dtw" in methods else 2, figsize=(12 if "ga-dtw" in methods else 9, 3.4))
-    labels, off_err, drift_err = [], [], []
+    labels, off_err, drift_err, held = [], [], [], []
     for r in runs:
-        for dev, m in ((dev, m) for dev in ("WB-3", "InertiaCube3") for m in methods):
+        for dev, m in ((dev, m) for dev in ("WB-3", "InertiaCube3") for m in ("rig", *methods)):
             al, tr = r.device(dev, m).alignment, r.device(dev, m).true_alignment
             labels.append(f"{r.trial}{r.seed} {'WB-3' if dev == 'WB-3' else 'IC3'} {m}")
             off_err.append((al.offset_s - tr.offset_s) * 1e3)
             drift_err.append(al.drift_ppm - tr.drift_ppm)
-    x = np.arange(len(labels))
+            held.append(not al.diagnostics.get("drift_identifiable", True))
+    x, held = np.arange(len(labels)), np.array(held)
     axes[0].bar(x, off_err, color="tab:green")
-    axes[0].set(ylabel="offset: estimated - true [ms]", title="clock offset")
-    axes[1].bar(x, drift_err, color="tab:purple")
-    axes[1].set(ylabel="drift: estimated - true [ppm]", title="clock drift")
+    axes[0].set(ylabel="offset: estimated - true [ms]", title="clock offset at device time 0")
+    drift_err = np.array(drift_err)
+    axes[1].bar(x[~held], drift_err[~held], color="tab:purple", label="estimated")
+    if held.any():  # not an estimate: the recording could not measure the drift, so it was held at 0
+        axes[1].bar(x[held], drift_err[held], color="0.85", edgecolor="0.4", hatch="//", label="held at 0 (not identifiable)")
+        axes[1].legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=2, frameon=False)
+    axes[1].set_ylabel("drift: estimated - true [ppm]")
+    axes[1].set_title("clock drift", pad=18 if held.any() else 6)
     for ax in axes[:2]:
         ax.set_xticks(x, labels, rotation=90, fontsize=6)
         ax.axhline(0, color="k", lw=0.5)

@@ -1,12 +1,17 @@
-"""``imubench paper``: trials A-D in the virtual lab, the WB-3 EKF and the InertiaCube3 model,
-synchronised and aligned by the fast method and/or GA+DTW, scored as the paper's Tables III-VI.
+"""``imubench paper``: trials A-D in the virtual lab, the WB-3 EKF and the InertiaCube3 model, scored as
+the paper's Tables III-VI, every way of scoring side by side.
 
-For every trial, seed and method, the simulation goes through the evaluation path
-(:func:`imubench.evaluate.evaluate`: estimate, align, score), as ``imubench score`` would take
-it; the report adds what is its own: the RMS roll, pitch and yaw errors pooled over the seeds
-with 95 % moving-block bootstrap intervals (1 s blocks; errors are correlated in time) beside
-the errors with the true clock and alignment of the simulation, figures and report.md. Outputs in ``out``: ``tables.md``,
-``tables.csv``, ``results.json``, figures (PNG and PDF) and ``report.md``.
+As a lab would: each seed is a rig (its trials share the mountings, the field and the Vicon); the
+rig is calibrated on its free-rotation trial B (:func:`imubench.evaluate.calibrate`), and every
+trial goes through the evaluation path (:func:`imubench.evaluate.evaluate`) with the rig's
+rotations (``rig``: the absolute score, nothing fitted to the output), with the fitted fast method
+and, with ``--method both``, the paper's GA+DTW and the paper's own way of scoring, along the DTW
+warp. The report keeps what is its own: RMS roll, pitch, yaw and total errors pooled over the seeds
+with 95 % moving-block bootstrap intervals (1 s blocks; errors are correlated in time), beside the
+errors with the true clock and alignment and the paper's values; roll, pitch and yaw only where
+they are defined (a fitted alignment of a single-axis trial leaves their split open); figures and
+report.md. Outputs in ``out``: ``tables.md``, ``tables.csv``, ``results.json`` (docs/results.md),
+figures (PNG and PDF) and ``report.md``.
 """
 
 from __future__ import annotations
@@ -23,17 +28,21 @@ import numpy as np
 from imubench import __version__
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries
-from imubench.evaluate import Session, evaluate
-from imubench.metrics import bootstrap_rms_ci, euler_errors_deg, rms
-from imubench.score import DeviceScore, ScoredSamples, ScoreResult
-from imubench.sim import load_trial, simulate
+from imubench.evaluate import AlignOptions, Session, calibrate, evaluate
+from imubench.metrics import bootstrap_rms_ci, broad_errors_rad, euler_errors_deg, rms
+from imubench.score import DeviceScore, ScoreResult
+from imubench.sim import load_trial, parse_overrides, simulate
+from imubench.sync.rig import Rig
 
 TRIALS = ("A", "B", "C", "D")
 TABLES = {"A": "III", "B": "IV", "C": "V", "D": "VI"}
 DEVICES = ("WB-3", "InertiaCube3")
 NAMES = {"WB-3": "wb3", "InertiaCube3": "ic3"}  # device label -> its name in the recording (and the truth)
 ESTIMATOR = "wb3"  # the WB-3's raw data go through the paper's R-adaptive EKF
-METHODS = ("fast", "ga-dtw")
+METHODS = ("fast", "ga-dtw")  # the fitted methods beside the rig
+WB3_RATES = (200.0, 100.0)  # paper section 4: the WB-3 at 200 Hz, and at 100 Hz
+#: the ways of scoring, in table order: label for the tables
+SCORINGS = {"rig": "rig (absolute)", "fast": "fast (fitted)", "ga-dtw": "GA+DTW (fitted)", "warped": "paper-style: along the DTW warp"}
 PAPER = {  # the paper's Tables III-VI (real hardware), RMS roll / pitch / yaw in degrees
     ("A", "WB-3"): (1.23, 0.9, 2.80), ("A", "InertiaCube3"): (2.25, 1.07, 2.52),
     ("B", "WB-3"): (1.06, 2.54, 3.32), ("B", "InertiaCube3"): (2.07, 5.92, 2.90),
@@ -44,55 +53,86 @@ PAPER = {  # the paper's Tables III-VI (real hardware), RMS roll / pitch / yaw i
 
 @dataclass
 class Run:
-    """One trial and seed: the evaluation path's result for each method, and the devices' sample intervals."""
+    """One trial and seed: the evaluation path's result for each method, the rig it used, and the devices'
+    sample intervals."""
 
     trial: str
     seed: int
+    rig: Rig
     results: dict[str, ScoreResult] = field(default_factory=dict)  # method -> result (devices "wb3", "ic3")
     ic3_intervals_s: np.ndarray | None = None
     wb3_intervals_s: np.ndarray | None = None
 
     @property
     def reference(self) -> AttitudeSeries:
-        return next(iter(self.results.values())).reference
+        return self.results["rig"].reference
 
     def device(self, label: str, method: str) -> DeviceScore:
         """The score of device ``label`` ("WB-3", "InertiaCube3") with ``method``."""
         return self.results[method].devices[NAMES[label]]
 
 
-def euler_errors(samples: ScoredSamples) -> np.ndarray:
-    """Per-sample roll / pitch / yaw errors (T, 3), degrees, of scored samples."""
-    return euler_errors_deg(samples.q_ref_wxyz, samples.q_dev_wxyz)
+def _errors(q_ref: np.ndarray, q_dev: np.ndarray) -> np.ndarray:
+    """Per-sample roll / pitch / yaw and total errors (T, 4), degrees."""
+    return np.column_stack([euler_errors_deg(q_ref, q_dev), np.degrees(broad_errors_rad(q_ref, q_dev).total)])
 
 
-def run_paper(methods: tuple[str, ...], seeds: int, progress: Callable[[str], None] | None = None) -> list[Run]:
-    """Simulate every trial and seed, and evaluate it with each method."""
+def scored_errors(run: Run, label: str, scoring: str) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Per-sample errors (T, 4: roll, pitch, yaw, total; degrees) of one way of scoring, the true ones (on
+    the clock line, the true alignment), and whether roll, pitch and yaw are defined."""
+    dev = run.device(label, "ga-dtw" if scoring == "warped" else scoring)
+    true = _errors(dev.true_samples.q_ref_wxyz, dev.true_samples.q_dev_wxyz)
+    defined = not np.isnan(dev.errors.rms_roll_deg)
+    if scoring == "warped":
+        return _errors(*dev.details.warped(run.reference, dev.attitude)), true, defined
+    return _errors(dev.samples.q_ref_wxyz, dev.samples.q_dev_wxyz), true, defined
+
+
+def run_paper(methods: tuple[str, ...], seeds: int, progress: Callable[[str], None] | None = None, *,
+              wb3_rate_hz: float = 200.0) -> list[Run]:
+    """Per seed: simulate trials A-D (the WB-3 at ``wb3_rate_hz``), calibrate the rig on trial B, and
+    evaluate every trial with the rig and with each fitted method."""
+    overrides = parse_overrides([f"wb3.rate_hz={wb3_rate_hz:g}"])
     runs = []
-    for trial in TRIALS:
-        for seed in range(seeds):
-            sim = simulate(load_trial(trial), seed)
-            session = Session.from_simulation(sim, tuple(NAMES.values()))
-            run = Run(trial, seed, ic3_intervals_s=np.diff(sim.ic3.t_s), wb3_intervals_s=np.diff(sim.wb3.t_s))
-            for method in methods:
+    for seed in range(seeds):
+        sims = {trial: simulate(load_trial(trial, overrides), seed) for trial in TRIALS}
+        sessions = {trial: Session.from_simulation(sim, tuple(NAMES.values())) for trial, sim in sims.items()}
+        if progress:
+            progress(f"seed {seed}: calibrating the rig on trial B")
+        rig = calibrate(sessions["B"])
+        options = AlignOptions(rig=rig)
+        for trial in TRIALS:
+            sim = sims[trial]
+            run = Run(trial, seed, rig, ic3_intervals_s=np.diff(sim.ic3.t_s), wb3_intervals_s=np.diff(sim.wb3.t_s))
+            for method in ("rig", *methods):
                 if progress:
                     progress(f"trial {trial}, seed {seed}, {method}")
-                run.results[method] = evaluate(session, method=method, estimator=ESTIMATOR)
+                run.results[method] = evaluate(sessions[trial], method=method, estimator=ESTIMATOR, options=options)
             runs.append(run)
     return runs
 
 
-def _summary(runs: list[Run], trial: str, device: str, method: str) -> dict[str, Any]:
-    """RMS roll/pitch/yaw over the seeds' samples, their 95 % block-bootstrap CI, and the true ones."""
-    scores = [r.device(device, method) for r in runs if r.trial == trial]
-    err = np.vstack([euler_errors(d.samples) for d in scores])
-    true = np.vstack([euler_errors(d.true_samples) for d in scores])
+def scorings(methods: tuple[str, ...]) -> tuple[str, ...]:
+    """The ways of scoring a run of ``methods`` shows: the rig, each fitted method, the warped one with GA+DTW."""
+    return ("rig", *methods, *(("warped",) if "ga-dtw" in methods else ()))
+
+
+def _summary(runs: list[Run], trial: str, device: str, scoring: str) -> dict[str, Any]:
+    """RMS roll/pitch/yaw and total over the seeds' samples, their 95 % block-bootstrap CI, and the true ones;
+    roll/pitch/yaw null where undefined."""
+    parts = [scored_errors(r, device, scoring) for r in runs if r.trial == trial]
+    err, true = np.vstack([p[0] for p in parts]), np.vstack([p[1] for p in parts])
+    defined = all(p[2] for p in parts)
     rate = 1.0 / float(np.median(np.diff(next(r for r in runs if r.trial == trial).reference.t_s)))
     lo, hi = bootstrap_rms_ci(err, block=int(round(rate)), n_boot=1000, seed=0)
+    axes = [rms(err[:, k]) for k in range(3)]
     return {
-        "rms_deg": [rms(err[:, k]) for k in range(3)],
-        "ci95_deg": [[float(lo[k]), float(hi[k])] for k in range(3)],
+        "rms_deg": axes if defined else None,
+        "ci95_deg": [[float(lo[k]), float(hi[k])] for k in range(3)] if defined else None,
+        "total_rmse_deg": rms(err[:, 3]),
+        "total_ci95_deg": [float(lo[3]), float(hi[3])],
         "true_rms_deg": [rms(true[:, k]) for k in range(3)],
+        "true_total_rmse_deg": rms(true[:, 3]),
         "n_samples": int(len(err)),
     }
 
@@ -103,88 +143,163 @@ def write_outputs(runs: list[Run], methods: tuple[str, ...], out: Path, settings
     from imubench.report import figures
 
     out.mkdir(parents=True, exist_ok=True)
-    summary = {m: {t: {d: _summary(runs, t, d, m) for d in DEVICES} for t in TRIALS} for m in methods}
+    shown = scorings(methods)
+    summary = {m: {t: {d: _summary(runs, t, d, m) for d in DEVICES} for t in TRIALS} for m in shown}
     alignments = [
         {"trial": r.trial, "seed": r.seed, "device": d, "method": m,
          "alignment": r.device(d, m).alignment.as_dict(),
          "truth": r.device(d, m).true_alignment.as_dict()}
-        for r in runs for d in DEVICES for m in methods
+        for r in runs for d in DEVICES for m in ("rig", *methods)
     ]
-    doc = {"schema": "imubench-paper", "schema_version": 1, "settings": settings, "tables": summary, "alignments": alignments,
-           "paper_tables_deg": {f"{t}/{d}": v for (t, d), v in PAPER.items()}}
+    rigs = {str(r.seed): r.rig.as_dict() for r in runs if r.trial == "B"}
+    doc = {"schema": "imubench-paper", "schema_version": 2, "settings": settings, "tables": summary, "alignments": alignments,
+           "rigs": rigs, "paper_tables_deg": {f"{t}/{d}": v for (t, d), v in PAPER.items()}}
     write_json(doc, out / "results.json", overwrite=overwrite)
+
+    def cell(values, k):
+        return "" if values is None else f"{values[k]:.4f}"
+
     rows = [
-        [m, t, TABLES[t], d, axis, f"{s['rms_deg'][k]:.4f}", f"{s['ci95_deg'][k][0]:.4f}",
-         f"{s['ci95_deg'][k][1]:.4f}", f"{s['true_rms_deg'][k]:.4f}", PAPER[(t, d)][k], s["n_samples"]]
-        for m in methods for t in TRIALS for d in DEVICES for s in (summary[m][t][d],) for k, axis in enumerate(("roll", "pitch", "yaw"))
+        [m, t, TABLES[t], d, axis, cell(s["rms_deg"], k) if k < 3 else f"{s['total_rmse_deg']:.4f}",
+         (cell([c[0] for c in s["ci95_deg"]] if s["ci95_deg"] else None, k) if k < 3 else f"{s['total_ci95_deg'][0]:.4f}"),
+         (cell([c[1] for c in s["ci95_deg"]] if s["ci95_deg"] else None, k) if k < 3 else f"{s['total_ci95_deg'][1]:.4f}"),
+         f"{s['true_rms_deg'][k]:.4f}" if k < 3 else f"{s['true_total_rmse_deg']:.4f}", PAPER[(t, d)][k] if k < 3 else "", s["n_samples"]]
+        for m in shown for t in TRIALS for d in DEVICES for s in (summary[m][t][d],) for k, axis in enumerate(("roll", "pitch", "yaw", "total"))
     ]
-    header = ["method", "trial", "table", "device", "axis", "rms_deg", "ci95_low_deg", "ci95_high_deg", "true_rms_deg", "paper_rms_deg", "n_samples"]
+    header = ["scoring", "trial", "table", "device", "axis", "rms_deg", "ci95_low_deg", "ci95_high_deg", "true_rms_deg", "paper_rms_deg", "n_samples"]
     write_csv(rows, out / "tables.csv", header=header, overwrite=overwrite)
-    md = _tables_markdown(summary, methods, settings)
+    md = _tables_markdown(summary, shown, settings)
     write_text(md, out / "tables.md", overwrite=overwrite)
     figs = figures.draw_all(runs, methods, out, overwrite=overwrite)
-    write_text(_report(md, figs, runs, methods, settings), out / "report.md", overwrite=overwrite)
+    write_text(_report(md, figs, runs, methods, summary, settings), out / "report.md", overwrite=overwrite)
     return doc
 
 
-def _tables_markdown(summary: dict, methods: tuple[str, ...], settings: dict[str, Any]) -> str:
-    lines = [f"# Tables III-VI, reproduced in the virtual lab ({settings['seeds']} seed(s) per trial)", "",
-             "RMS roll / pitch / yaw error in degrees, scored against the Vicon attitude after synchronisation and alignment, "
-             "with 95 % block-bootstrap intervals; **true**: the same device with the simulation's true clock and alignment; "
+def _ci(value: float, lo: float, hi: float) -> str:
+    return f"{value:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
+def _tables_markdown(summary: dict, shown: tuple[str, ...], settings: dict[str, Any]) -> str:
+    lines = [f"# Tables III-VI, reproduced in the virtual lab ({settings['seeds']} seed(s) per trial, WB-3 at {settings['wb3_rate_hz']:g} Hz)", "",
+             "RMS roll / pitch / yaw and total error in degrees against the Vicon attitude, with 95 % block-bootstrap intervals "
+             "(1 s blocks). Each row is one way of scoring the same recordings: **rig** takes every rotation from the rig's "
+             "calibration on trial B and only the clock from the recording (the absolute error; on trial B itself the rig is "
+             "in-sample); **fitted** methods fit both rotations to the device's output and so absorb its mean error; "
+             "**paper-style** scores GA+DTW's alignment along its warp path, as the paper does, so DTW can pair away a lag as well. "
+             "\"undefined\": a fitted alignment of a single-axis trial splits one rotation arbitrarily between the frames, "
+             "which fixes the total but not roll, pitch and yaw. **true**: the simulation's true clock and alignment; "
              "**paper**: the paper's measurement on real hardware.", ""]
     for t in TRIALS:
         lines += [f"## Table {TABLES[t]}: trial {t} ({load_trial(t).description})", "",
-                  "| device | method | roll | pitch | yaw | true roll / pitch / yaw | paper roll / pitch / yaw |", "| --- | --- | --- | --- | --- | --- | --- |"]
+                  "| device | scoring | roll | pitch | yaw | total |", "| --- | --- | --- | --- | --- | --- |"]
         for d in DEVICES:
-            for m in methods:
+            for m in shown:
                 s = summary[m][t][d]
-                cells = [f"{s['rms_deg'][k]:.2f} [{s['ci95_deg'][k][0]:.2f}, {s['ci95_deg'][k][1]:.2f}]" for k in range(3)]
-                true = " / ".join(f"{v:.2f}" for v in s["true_rms_deg"])
-                paper = " / ".join(f"{v:.2f}" for v in PAPER[(t, d)])
-                lines.append(f"| {d} | {m} | " + " | ".join(cells) + f" | {true} | {paper} |")
+                axes = ([_ci(s["rms_deg"][k], *s["ci95_deg"][k]) for k in range(3)] if s["rms_deg"] is not None else ["undefined"] * 3)
+                lines.append(f"| {d} | {SCORINGS[m]} | " + " | ".join(axes) + f" | {_ci(s['total_rmse_deg'], *s['total_ci95_deg'])} |")
+            s = summary[shown[0]][t][d]
+            lines.append(f"| {d} | true | " + " | ".join(f"{v:.2f}" for v in s["true_rms_deg"]) + f" | {s['true_total_rmse_deg']:.2f} |")
+            lines.append(f"| {d} | paper | " + " | ".join(f"{v:.2f}" for v in PAPER[(t, d)]) + " | - |")
         lines.append("")
     return "\n".join(lines)
 
 
-def _report(tables_md: str, figs: dict[str, str], runs: list[Run], methods: tuple[str, ...], settings: dict[str, Any]) -> str:
-    lines = ["# imubench paper report", "",
-             f"imubench {__version__}, Python {platform.python_version()}, numpy {np.__version__}; "
-             f"methods: {', '.join(methods)}; seeds per trial: {settings['seeds']}; experiment run time (before writing) {settings['runtime_s']:.1f} s.", "",
-             "The paper's experiment (Sessa et al., trials A-D) in imubench's MuJoCo virtual lab: the WB-3's raw data "
-             "through the WB-3 EKF (R-adaptive, section 2.2) and the InertiaCube3 model's own output, each on its own clock "
-             "and in its own frames, synchronised and aligned to the Vicon attitude, then scored. Settings of the device "
-             "models: sim_models/defaults.toml; methods: docs/sync.md.", ""]
-    lines += ["## Alignments against the truth", "", "| trial | seed | device | method | world deg | body deg | offset ms | drift ppm | flags |",
-              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+def _hidden(summary: dict, shown: tuple[str, ...]) -> list[str]:
+    """What each way of scoring hides: scored minus true total, per trial and device."""
+    lines = ["## What each way of scoring hides", "",
+             "Scored minus true total RMSE, degrees (negative: the score under-reports the error).", "",
+             "| device | scoring | " + " | ".join(f"trial {t}" for t in TRIALS) + " |", "| --- | --- |" + " --- |" * len(TRIALS)]
+    for d in DEVICES:
+        for m in shown:
+            cells = [f"{summary[m][t][d]['total_rmse_deg'] - summary[m][t][d]['true_total_rmse_deg']:+.2f}" for t in TRIALS]
+            lines.append(f"| {d} | {SCORINGS[m]} | " + " | ".join(cells) + " |")
+    return lines + [""]
+
+
+def _versus_paper(summary: dict) -> list[str]:
+    """Where imubench's ranking of the two devices differs from the paper's, per trial and axis (rig scores)."""
+    lines = ["## Where the virtual lab differs from the paper", "",
+             "Per trial and axis, which device the paper's hardware measured as more accurate, and which the virtual lab's "
+             "rig scores say (WB-3 EKF / InertiaCube3 model, degrees):", "",
+             "| trial | axis | paper WB-3 / IC3 | imubench WB-3 / IC3 | same winner |", "| --- | --- | --- | --- | --- |"]
+    differ = []
+    for t in TRIALS:
+        for k, axis in enumerate(("roll", "pitch", "yaw")):
+            pw, pi = PAPER[(t, "WB-3")][k], PAPER[(t, "InertiaCube3")][k]
+            sw, si = summary["rig"][t]["WB-3"]["rms_deg"][k], summary["rig"][t]["InertiaCube3"]["rms_deg"][k]
+            same = (pw < pi) == (sw < si)
+            lines.append(f"| {t} | {axis} | {pw:.2f} / {pi:.2f} | {sw:.2f} / {si:.2f} | {'yes' if same else '**no**'} |")
+            if not same:
+                differ.append(f"{t} {axis}")
+    paper_ic3 = [f"{t} {axis}" for t in TRIALS for k, axis in enumerate(("roll", "pitch", "yaw")) if PAPER[(t, "InertiaCube3")][k] < PAPER[(t, "WB-3")][k]]
+    ours_ic3 = [f"{t} {axis}" for t in TRIALS for k, axis in enumerate(("roll", "pitch", "yaw"))
+                if summary["rig"][t]["InertiaCube3"]["rms_deg"][k] < summary["rig"][t]["WB-3"]["rms_deg"][k]]
+    d_wb3 = summary["rig"]["D"]["WB-3"]["rms_deg"]
+    lines += ["", f"The rankings differ in: {', '.join(differ) or 'none'}. The InertiaCube3 is the more accurate in the paper in "
+              f"{', '.join(paper_ic3) or 'nothing'}, and in the virtual lab in {', '.join(ours_ic3) or 'nothing'}. "
+              f"Trial D (pitch swings) shows the largest gap: there the paper's WB-3 measured {PAPER[('D', 'WB-3')][0]:.2f} / "
+              f"{PAPER[('D', 'WB-3')][1]:.2f} deg roll / pitch against its InertiaCube3's {PAPER[('D', 'InertiaCube3')][0]:.2f} / "
+              f"{PAPER[('D', 'InertiaCube3')][1]:.2f}, where the virtual lab's WB-3 EKF scores {d_wb3[0]:.2f} / {d_wb3[1]:.2f} deg. "
+              "Its WB-3 model has only the error "
+              "sources that sim_models/defaults.toml lists (noise, bias and its walk, gain, axis misalignment, hard iron, the "
+              "low-passes, 12-bit quantisation, off-centre mounting); what raised the real WB-3's pitch-swing errors is not "
+              "among them. Candidates, none modelled: magnetic disturbance near the tripod's pitch hinge, a larger real "
+              "accelerometer misalignment or nonlinearity under the swings' tangential acceleration, and the EKF's "
+              "R-adaptation reacting to it. The InertiaCube3 model's parameters were chosen for Table II's static accuracy "
+              "and the magnitudes of Tables III-VI, not fitted to each trial; with one seed a per-axis ranking can turn on "
+              "a few hundredths of a degree (see the intervals in the tables).", ""]
+    return lines
+
+
+def _report(tables_md: str, figs: dict[str, str], runs: list[Run], methods: tuple[str, ...], summary: dict, settings: dict[str, Any]) -> str:
     from imubench.core import rotations as rot
 
+    shown = scorings(methods)
+    lines = ["# imubench paper report", "",
+             f"imubench {__version__}, Python {platform.python_version()}, numpy {np.__version__}; fitted methods: {', '.join(methods)}; "
+             f"seeds per trial: {settings['seeds']}; WB-3 at {settings['wb3_rate_hz']:g} Hz; "
+             f"experiment run time (before writing) {settings['runtime_s']:.1f} s.", "",
+             "The paper's experiment (Sessa et al., trials A-D) in imubench's MuJoCo virtual lab: the WB-3's raw data through "
+             "the WB-3 EKF (R-adaptive, section 2.2) and the InertiaCube3 model's own output, each on its own clock and in its "
+             "own frames. Each seed is a rig: it is calibrated on its trial B (`imubench calibrate`: the WB-3's q_body and the "
+             "field by physics, the InertiaCube3's q_body with q_world from the rig's north) and every trial is scored with "
+             "the rig's rotations (`--rig`), beside the fitted methods. Settings of the device models: "
+             "sim_models/defaults.toml; methods: docs/sync.md.", ""]
+    lines += _hidden(summary, shown)
+    lines += _versus_paper(summary)
+    lines += ["## Alignments against the truth", "", "| trial | seed | device | method | world deg | body deg | offset ms | drift ppm | flags |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in runs:
-        for d, m in ((d, m) for d in DEVICES for m in methods):
+        for d, m in ((d, m) for d in DEVICES for m in ("rig", *methods)):
             al, tr = r.device(d, m).alignment, r.device(d, m).true_alignment
             flags = ", ".join(f.split(":")[0] for f in al.flags) or "-"
             lines.append(f"| {r.trial} | {r.seed} | {d} | {m} | {np.degrees(rot.angle_between(al.q_world, tr.q_world)):.2f} | "
                          f"{np.degrees(rot.angle_between(al.q_body, tr.q_body)):.2f} | {(al.offset_s - tr.offset_s) * 1e3:+.2f} | "
                          f"{al.drift_ppm - tr.drift_ppm:+.1f} | {flags} |")
-    lines += ["", "Single-axis trials (A, C, D) leave one rotation split arbitrarily between q_world and q_body: their large "
-              "world/body errors do not change the aligned attitude. Offsets include each device's own lag (the InertiaCube3's "
-              "data are about 5 ms old at their stamps; the WB-3's sensors lag about 5 ms).", ""]
+    lines += ["", "A fitted alignment of a single-axis trial (A, C, D) leaves one rotation split arbitrarily between q_world and "
+              "q_body: its large world/body errors do not change the aligned attitude. The rig's WB-3 clock comes from its raw "
+              "gyro with the declared sensor latency taken out, so the EKF's lag is scored; the InertiaCube3, with attitudes "
+              "only, is timed by them, and its lag (its data are about 5 ms old at their stamps) goes into its offset.", ""]
     lines += [tables_md.replace("# Tables", "## Tables", 1), "", "## Figures", ""]
     for title, name in figs.items():
         lines += [f"### {title}", "", f"![{title}]({name})", ""]
     return "\n".join(lines)
 
 
-def paper(out: Path, method: str = "fast", seeds: int = 1, *, overwrite: bool = False, progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+def paper(out: Path, method: str = "fast", seeds: int = 1, *, wb3_rate_hz: float = 200.0, overwrite: bool = False,
+          progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Run the whole job and write its outputs; returns the results document."""
     if method not in (*METHODS, "both"):
         raise ImubenchError(f"unknown method {method!r}: expected fast, ga-dtw or both")
     if not (isinstance(seeds, int) and seeds >= 1):
         raise ImubenchError(f"--seeds must be a positive integer, got {seeds!r}")
+    if wb3_rate_hz not in WB3_RATES:
+        raise ImubenchError(f"--wb3-rate must be one of the paper's rates {[f'{r:g}' for r in WB3_RATES]} Hz, got {wb3_rate_hz:g}")
     out = Path(out)
     if out.exists() and any(out.iterdir()) and not overwrite:
         raise ImubenchError("the folder exists and is not empty; refusing to overwrite it (pass --force)", source=out)
     methods = METHODS if method == "both" else (method,)
     start = time.perf_counter()
-    runs = run_paper(methods, seeds, progress)
-    settings = {"method": method, "seeds": seeds, "runtime_s": time.perf_counter() - start, "trials": list(TRIALS)}
+    runs = run_paper(methods, seeds, progress, wb3_rate_hz=wb3_rate_hz)
+    settings = {"method": method, "seeds": seeds, "wb3_rate_hz": wb3_rate_hz, "runtime_s": time.perf_counter() - start, "trials": list(TRIALS)}
     return write_outputs(runs, methods, out, settings, overwrite=overwrite)

@@ -38,7 +38,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries
 from imubench.sync.alignment import Alignment
-from imubench.sync.fast import FastSettings, coarse_offset, rotation_axis_spread
+from imubench.sync.fast import FastSettings, _slerp_or_nan, coarse_offset, rotation_axis_spread
 
 FloatArray = NDArray[np.float64]
 
@@ -65,6 +65,16 @@ class GaDtwResult:
     path_t_ref_s: FloatArray
     path_t_dev_s: FloatArray
     best_fitness: FloatArray
+
+    def warped(self, reference: AttitudeSeries, device: AttitudeSeries) -> tuple[FloatArray, FloatArray]:
+        """The paper's way of scoring: each reference sample (``q_refworld_refbody``) paired with the aligned
+        device attitude (``q_world q_dev q_body``) the warp path matches it to, instead of the device at the
+        clock line's time. Returns both, (N, 4), for the path's pairs; DTW may pair away a lag."""
+        q_ref = _slerp_or_nan(reference, self.path_t_ref_s, np.inf)  # path times repeat where the warp stalls
+        q_dev = _slerp_or_nan(device, self.path_t_dev_s, np.inf)
+        ok = np.isfinite(q_ref).all(axis=1) & np.isfinite(q_dev).all(axis=1)
+        a = self.alignment
+        return q_ref[ok], rot.multiply(rot.multiply(a.q_world, q_dev[ok]), a.q_body)
 
 
 def _blend(p: FloatArray, q: FloatArray, u: FloatArray) -> FloatArray:
