@@ -10,7 +10,7 @@ strong; the comparison is against fixed R at its best setting from a grid search
 and common to all trials (as the BROAD benchmark chooses parameters), and the R-adaptive
 floor gets the same grid treatment.
 
-BROAD trials (``../shared/data/broad``, CC BY 4.0): total, heading and inclination RMSE over
+BROAD trials (``data/broad``, CC BY 4.0): total, heading and inclination RMSE over
 the ``movement`` samples, BROAD's own metric. An estimator in another earth convention than
 BROAD's ENU is converted by the fixed rotation between the two conventions.
 
@@ -39,7 +39,7 @@ from imubench.sim import load_trial, simulate
 from imubench.sync import Alignment
 
 REPO = Path(__file__).resolve().parents[1]
-BROAD = REPO.parent / "shared" / "data" / "broad"
+BROAD = REPO / "data" / "broad"
 TRIALS = ("A", "B", "C", "D")
 BASELINES = ("vqf9d", "madgwick", "mahony", "imufusion", "ic3-euler")
 FIXED_GRID = [float(v) for v in np.logspace(-4, 0, 9)]  # acc_var_g2, g^2

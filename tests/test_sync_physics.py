@@ -275,3 +275,18 @@ def test_a_fitted_score_reports_the_absolute_one_beside_it(rig_b):
         assert c[name].absolute["method"] == "rig" and c[name].absolute["rms_deg"]["yaw"] > 0  # defined with the rig
     no_rig = ev.evaluate(session_c, method="fast", estimator="wb3").devices["ic3"].absolute
     assert no_rig["method"] is None and "attitude-only" in no_rig["unavailable"]
+
+
+def test_physics_on_real_data_lands_near_the_datasets_own_alignment():
+    """BROAD trial 02 (real IMU, OptiTrack), aligned by its authors: q_body identity, no clock offset, ENU with
+    north along +y. Physics from the raw sensors finds that, and says it was given no sensor latency."""
+    from conftest import BROAD_02
+
+    session = load_session(reference=f"{BROAD_02}#optical", devices=[("imu", f"{BROAD_02}#imu")], raw=True)
+    dev = ev.evaluate(session, method="physics", estimator="vqf9d", mask="movement").devices["imu"]
+    al = dev.alignment
+    assert np.degrees(rot.angle_between(al.q_world, [1.0, 0, 0, 0])) < 0.5 and np.degrees(rot.angle_between(al.q_body, [1.0, 0, 0, 0])) < 1.0
+    assert abs(al.offset_s) < 0.01 and abs(al.drift_ppm) < 5.0
+    assert abs((al.diagnostics["field_heading_deg"] - 90.0 + 180) % 360 - 180) < 0.5  # magnetic north along +y
+    assert any(f.startswith("latency_not_declared") for f in al.flags)
+    assert 1.0 < dev.errors.total_rmse_deg < 1.4  # BROAD's own metric with its alignment: 1.38
