@@ -133,8 +133,10 @@ def report(rows: list[dict], spreads: dict[str, list[float]], rigs: list[dict], 
                     continue
                 rig, fast = np.array([r["rig_minus_true"] for r in sel]), np.array([r["fast_minus_true"] for r in sel])
                 ax, fax = np.abs([r["axis_minus_true"] for r in sel]), np.abs([r["fast_axis_minus_true"] for r in sel])
+                fast_within = "undefined" if np.isnan(fax).any() else f"{np.mean(fax <= 0.3) * 100:.0f} %"  # a fitted single-axis split
+                fast_worst = "undefined" if np.isnan(fax).any() else f"{fax.max():.2f}"
                 lines.append(f"| {trial} | {device} | {np.mean(np.abs(rig)):.3f} / {rig.mean():+.3f} | {np.mean(np.abs(fast)):.3f} / {fast.mean():+.3f} | "
-                             f"{np.mean(ax <= 0.3) * 100:.0f} % / {np.mean(fax <= 0.3) * 100:.0f} % | {ax.max():.2f} / {fax.max():.2f} |")
+                             f"{np.mean(ax <= 0.3) * 100:.0f} % / {fast_within} | {ax.max():.2f} / {fast_worst} |")
     lines += ["", "## Single-axis detection (rotation-axis spread of the smoothed reference rates; cut-off "
               f"{cut})", "", "| trial | flagged single-axis | spread min / max |", "| --- | --- | --- |"]
     for trial, values in spreads.items():

@@ -417,7 +417,7 @@ def _absolute(devices: dict, session: Session, fit_reference: AttitudeSeries, at
             continue
         # the mean rotation from the absolute to the fitted aligned attitude: the fit's absorbed mean error (the
         # angle between the two q_world when the q_body agree, and defined when a single-axis split is open)
-        common, i, j = np.intersect1d(dev.samples.t_s, scored.samples.t_s, return_indices=True)
+        _, i, j = np.intersect1d(dev.samples.t_s, scored.samples.t_s, return_indices=True)
         between = rot.multiply(dev.samples.q_dev_wxyz[i], rot.conjugate(scored.samples.q_dev_wxyz[j]))
         absorbed = float(np.degrees(rot.angle_between(np.linalg.eigh(between.T @ between)[1][:, 3], [1.0, 0.0, 0.0, 0.0])))
         out[name] = dataclasses.replace(dev, absolute={
@@ -448,11 +448,35 @@ def _cross_validate(devices: dict, reference: AttitudeSeries, attitudes: Mapping
     }
 
 
+#: An attitude-only device's q_body is measured where the rig turns slower than this (rad/s): a filter's
+#: dynamic errors (lag, tilt from an accelerometer that feels the swings) are smallest there.
+SLOW_RATE_RAD_S = 0.5
+MIN_SLOW_SAMPLES = 20
+
+
+def _body_where_slow(reference: AttitudeSeries, device: AttitudeSeries, q_world: Any, fit: Alignment) -> tuple[Any, float, int]:
+    """``q_body`` of an attitude-only device with ``q_world`` held, from its samples where the rig turns slowly
+    (on ``fit``'s clock): the mean of ``(q_world q_dev)^-1 q_ref`` there, its RMS spread as the 1-sigma;
+    (None, NaN, n) with too few such samples."""
+    from imubench.sync.fast import _slerp_or_nan, rate_magnitude_at
+
+    t_ref = fit.reference_time(device.t_s)
+    q_ref = _slerp_or_nan(reference, t_ref, 0.25)
+    slow = np.isfinite(q_ref).all(axis=1) & (rate_magnitude_at(reference, t_ref) < SLOW_RATE_RAD_S)
+    n = int(slow.sum())
+    if n < MIN_SLOW_SAMPLES:
+        return None, float("nan"), n
+    b = rot.multiply(rot.conjugate(rot.multiply(q_world, device.q_wxyz[slow])), q_ref[slow])
+    mean = np.linalg.eigh(b.T @ b)[1][:, 3]
+    return mean, float(np.degrees(np.sqrt(np.mean(rot.angle_between(b, mean) ** 2)))), n
+
+
 def calibrate(session: Session, *, settings: Any = None) -> Rig:
     """A rig calibration from ``session``, a rotation-rich recording of the rig (trial B): each raw device's
     ``q_body`` and the field by physics, the rig's north from the raw devices' magnetometers; each
     attitude-only device's ``q_world`` from the rig's vertical and north in its declared earth
-    convention and its ``q_body`` fitted with that held (the fast method; its clock absorbs its lag).
+    convention and its ``q_body``, with that held, from its samples where the rig turns slowly (on the fast
+method's clock), where a filter's dynamic errors are smallest.
     ``settings`` are the physics method's (:class:`~imubench.sync.physics.PhysicsSettings`)."""
     from imubench.sync.physics import PhysicsSettings, measure_physics
 
@@ -487,8 +511,13 @@ def calibrate(session: Session, *, settings: Any = None) -> Rig:
             raise ImubenchError(f"device {name!r}: its earth frame {recorded.parent!r} names no convention (enu, ned, nwu), so the "
                                 "rig's north cannot place it", source=recorded.source)
         held = Alignment(q_world, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, "rig")
-        fit = _fit_fast(AlignRequest(name, reference, recorded, None, None, held, AlignOptions(hold="world")))
-        devices[name] = RigDevice("attitude", recorded.child, fit.alignment.q_body, float("nan"), earth=recorded.parent,
-                                  method="fast, q_world from the rig")
-        diagnostics[name] = {"residual_rms_deg": fit.alignment.diagnostics.get("residual_rms_deg"), "flags": list(fit.alignment.flags)}
+        fit = _fit_fast(AlignRequest(name, reference, recorded, None, None, held, AlignOptions(hold="world"))).alignment
+        q_body, body_deg, n_slow = _body_where_slow(reference, recorded, q_world, fit)
+        devices[name] = RigDevice("attitude", recorded.child, q_body if q_body is not None else fit.q_body, body_deg, earth=recorded.parent,
+                                  method=f"q_world from the rig; q_body on {n_slow} slow samples" if q_body is not None
+                                  else "q_world from the rig; q_body fitted (fast)")
+        diagnostics[name] = {"residual_rms_deg": fit.diagnostics.get("residual_rms_deg"), "slow_samples": n_slow,
+                             "flags": list(fit.flags) + ([] if q_body is not None else [
+                                 f"few_slow_samples: {n_slow} samples under {SLOW_RATE_RAD_S} rad/s, q_body fitted on every sample "
+                                 "(it takes up part of the device's dynamic error)"])}
     return dataclasses.replace(rig, devices=devices, diagnostics=diagnostics)

@@ -146,6 +146,13 @@ def _masked_ncc(x: FloatArray, y: FloatArray, min_count: int) -> tuple[FloatArra
     return lags, ncc
 
 
+def rate_magnitude_at(reference: AttitudeSeries, t_ref: FloatArray, settings: FastSettings = FastSettings()) -> FloatArray:
+    """The reference body's angular rate magnitude (rad/s; smoothed as the clock's rates are) at the
+    reference times ``t_ref``; NaN where it is not known."""
+    tr, wr = _rates(reference, reference.t_s[0], settings.rate_hz, settings.smooth_s, settings.max_interval_s)
+    return np.interp(np.asarray(t_ref, dtype=float), tr, np.linalg.norm(wr, axis=1), left=np.nan, right=np.nan)
+
+
 def coarse_offset(reference: AttitudeSeries, device: AttitudeSeries, settings: FastSettings = FastSettings()) -> tuple[float, float]:
     """The gross clock offset (drift 0) from the masked cross-correlation of rate magnitudes; and its peak NCC."""
     fs = settings.rate_hz

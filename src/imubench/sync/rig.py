@@ -7,8 +7,8 @@ between trials. ``imubench calibrate`` measures them on a free-rotation recordin
 physics (:mod:`imubench.sync.physics`): where the motion turns about every axis, the field and each
 raw device's ``q_body`` are seen from every side, which single-axis trials cannot do. An
 attitude-only device (the InertiaCube3) gets ``q_world`` from the rig's vertical and north in its
-declared earth convention, and its ``q_body`` fitted with that ``q_world`` held, on the calibration
-recording only. ``imubench score DIR --rig RIG.json`` then takes every rotation from the rig.
+declared earth convention, and its ``q_body``, with that held, from its samples of the calibration
+recording where the rig turns slowly (its filter's dynamic errors are smallest there). ``imubench score DIR --rig RIG.json`` then takes every rotation from the rig.
 
 The rig file is JSON (``schema: imubench-rig``, ``schema_version`` 1; docs/results.md). Pure numpy;
 no I/O.
@@ -49,7 +49,7 @@ class RigDevice:
         earth: an attitude device's earth frame (its attitude's parent), which fixes the convention
             its ``q_world`` is built in; empty for a raw device (any estimator's convention is built
             from the rig's field when it is scored).
-        method: how ``q_body`` was measured (``"physics"``, ``"fast, q_world from the rig"``).
+        method: how ``q_body`` was measured (``"physics"``, ``"q_world from the rig; q_body on N slow samples"``).
     """
 
     kind: str
