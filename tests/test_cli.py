@@ -149,3 +149,13 @@ def test_estimate_wb3_on_a_simulated_raw_imu_file_keeps_the_timestamps(tmp_path)
     assert a.parent == "wb3ekf_nwu" and a.child == "wb3_sensor" and a.clock == "wb3"
     assert np.degrees(rot.angle_between(a.q_wxyz, b.q_wxyz)).max() > 0.05  # the two variants differ
     assert main(["-q", "estimate", str(sim / "wb3.can.csv"), "--filter", "wb3", "--param", "acc_window=1", "--out", str(tmp_path / "c.csv")]) == 2
+
+
+def test_help_texts_print_as_written():
+    """argparse formats only the help of arguments: a description's "%%" would print as is."""
+    from imubench.cli.main import build_parser
+
+    parser = build_parser()
+    for name, sub in parser._subparsers._group_actions[0].choices.items():
+        text = sub.format_help()
+        assert "%%" not in text, name

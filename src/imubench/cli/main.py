@@ -238,7 +238,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the paper end to end: trials A-D, tables, figures, report",
         description="Simulate trials A-D, run the WB-3 EKF and the InertiaCube3 model, calibrate each rig (seed) on its "
         "trial B and score every trial with it, beside the fitted methods, and write the paper's Tables III-VI (Markdown, "
-        "CSV, JSON) with 95 %% bootstrap intervals beside the true errors and the paper's, figures (PNG, PDF) and report.md.",
+        "CSV, JSON) with 95 % bootstrap intervals beside the true errors and the paper's, figures (PNG, PDF) and report.md.",
         epilog=EXAMPLES_PAPER,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
