@@ -22,7 +22,6 @@ noise, in arbitrary frames) shows what a fitted method itself costs.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 from pathlib import Path
 
@@ -31,7 +30,7 @@ from sync_accuracy import device_stream  # a sibling script in bench/
 
 from imubench.evaluate import AlignOptions, Session, calibrate, evaluate
 from imubench.metrics import attitude_errors
-from imubench.score import score
+from imubench.score import per_axis_undefined, score
 from imubench.sim import load_trial, simulate
 from imubench.sync import Alignment
 
@@ -68,8 +67,7 @@ def run_seed(seed: int, trials: list[str], methods: list[str]) -> list[dict]:
                         q_ref, q_dev = dev.details.warped(session.reference, dev.attitude)
                         warped = attitude_errors(q_ref, q_dev)
                         if not dev.alignment.diagnostics.get("observable", True):  # a single-axis split: the axes are undefined
-                            nan = float("nan")
-                            warped = dataclasses.replace(warped, rms_roll_deg=nan, rms_pitch_deg=nan, rms_yaw_deg=nan)
+                            warped = per_axis_undefined(warped)
                         rows.append(_row(trial, seed, device, "warped", warped, dev.true_errors, dev.alignment.runtime_s))
                     r = rows[-1]
                     print(trial, seed, device, r["method"], f"{r['total_rmse_deg']:+.3f} (true {r['true_total']:.3f})", flush=True)

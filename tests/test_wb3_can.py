@@ -330,9 +330,9 @@ def test_score_reads_a_wb3_can_log_raw_through_a_filter_or_its_onboard_attitude(
 
 @pytest.mark.parametrize("suffix", [".blf", ".asc", ".log"])
 def test_damaged_can_logs_give_only_imubench_errors(tmp_path_factory, suffix):
+    from conftest import fuzz_examples
     from hypothesis import HealthCheck, given, settings
     from hypothesis import strategies as st
-    from conftest import fuzz_examples
     from test_io_corruption import byte_mutation, check
 
     folder = tmp_path_factory.mktemp(suffix.strip("."))

@@ -247,11 +247,6 @@ register(AlignMethod("rig", "rotations from a rig calibration (--rig RIG.json), 
                      _fit_rig, needs_rig=True))
 
 
-def method_names() -> tuple[str, ...]:
-    """The registered alignment methods' names."""
-    return tuple(METHODS)
-
-
 def _method(name: str) -> AlignMethod:
     if name not in METHODS:
         raise ImubenchError(f"unknown alignment method {name!r}: expected one of {list(METHODS)}")
@@ -282,7 +277,7 @@ def _check_options(method: AlignMethod, options: AlignOptions, session: Session)
         cooked = [name for name, d in session.devices.items() if not isinstance(d, ImuSeries)]
         if cooked:
             raise ImubenchError(f"--method {method.name} needs raw IMU data, and device(s) {cooked} give an attitude only: "
-                                "score them with --method fast (or leave them out: --reference/--device)")
+                                "score them with --method fast (or leave them out: --only NAME)")
     if method.needs_rig:
         if options.rig is None:
             raise ImubenchError(f"--method {method.name} needs a rig calibration: --rig RIG.json (imubench calibrate)")
@@ -396,8 +391,8 @@ def _absolute(devices: dict, session: Session, fit_reference: AttitudeSeries, at
               max_interval_s: float) -> dict:
     """Beside each fitted alignment, the device scored with one that takes nothing from its output: the
     rig's (with ``options.rig``), else physics (a raw device); the fitted score is alignment-invariant,
-    the absolute one is the error, and the angle between their ``q_world`` is the mean error the fit
-    absorbed. Where there is none (an attitude-only device without a rig, or physics failing), why."""
+    the absolute one is the error, and the mean rotation between the two aligned attitudes is the mean
+    error the fit absorbed. Where there is none (an attitude-only device without a rig, or physics failing), why."""
     out = {}
     for name, dev in devices.items():
         method = "rig" if options.rig is not None and name in options.rig.devices else "physics" if name in raw else None
@@ -419,7 +414,7 @@ def _absolute(devices: dict, session: Session, fit_reference: AttitudeSeries, at
         # angle between the two q_world when the q_body agree, and defined when a single-axis split is open)
         _, i, j = np.intersect1d(dev.samples.t_s, scored.samples.t_s, return_indices=True)
         between = rot.multiply(dev.samples.q_dev_wxyz[i], rot.conjugate(scored.samples.q_dev_wxyz[j]))
-        absorbed = float(np.degrees(rot.angle_between(np.linalg.eigh(between.T @ between)[1][:, 3], [1.0, 0.0, 0.0, 0.0])))
+        absorbed = float(np.degrees(rot.angle(rot.mean_rotation(between))))
         out[name] = dataclasses.replace(dev, absolute={
             "method": method, **scored.errors.as_dict(),
             "absorbed_mean_error_deg": absorbed,
@@ -467,7 +462,7 @@ def _body_where_slow(reference: AttitudeSeries, device: AttitudeSeries, q_world:
     if n < MIN_SLOW_SAMPLES:
         return None, float("nan"), n
     b = rot.multiply(rot.conjugate(rot.multiply(q_world, device.q_wxyz[slow])), q_ref[slow])
-    mean = np.linalg.eigh(b.T @ b)[1][:, 3]
+    mean = rot.mean_rotation(b)
     return mean, float(np.degrees(np.sqrt(np.mean(rot.angle_between(b, mean) ** 2)))), n
 
 

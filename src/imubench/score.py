@@ -179,7 +179,7 @@ class ScoreResult:
         }
 
 
-def _per_axis_undefined(errors: AttitudeErrors) -> AttitudeErrors:
+def per_axis_undefined(errors: AttitudeErrors) -> AttitudeErrors:
     """The errors with roll, pitch and yaw marked undefined (NaN; null in the JSON): an alignment that
     splits one rotation arbitrarily between ``q_world`` and ``q_body`` (single-axis motion) fixes the
     total but not how it divides among the Euler angles."""
@@ -248,7 +248,7 @@ def score(
         alignment = alignments.get(name)
         errors, n_outside, n_gaps, samples = _errors(ref, alignment.apply(recorded, reference) if alignment else recorded, name, max_interval_s)
         if alignment is not None and not alignment.diagnostics.get("observable", True):
-            errors = _per_axis_undefined(errors)
+            errors = per_axis_undefined(errors)
         true, truth_error, true_samples, t_al = None, None, None, None
         if true_alignments and name in true_alignments:
             t_al = true_alignments[name]

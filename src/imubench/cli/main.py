@@ -145,8 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--device", action="append", default=[], type=_device_arg, metavar="NAME=FILE", help="a device attitude (repeatable)"
     )
-    p.add_argument("--only", type=lambda text: [n.strip() for n in text.split(",") if n.strip()], metavar="NAME[,NAME]",
-                   help="score only these devices of DIR")
+    _add_only_argument(p, "score")
     p.add_argument("--filter", metavar="NAME", help="run this estimator on raw-IMU devices (DIR's, or --device files) first")
     p.add_argument("--param", action="append", type=_param_arg, default=[], metavar="KEY=VALUE", help="estimator parameter")
     p.add_argument(
@@ -199,8 +198,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     c.add_argument("folder", metavar="DIR", help="a recording folder of the rig with raw IMU data (manifest.json)")
-    c.add_argument("--only", type=lambda text: [n.strip() for n in text.split(",") if n.strip()], metavar="NAME[,NAME]",
-                   help="calibrate only these devices of DIR")
+    _add_only_argument(c, "calibrate")
     c.add_argument("--out", required=True, type=Path, metavar="RIG.json", help="the rig file to write")
     c.add_argument("--force", action="store_true", help="overwrite an existing rig file")
 
@@ -301,6 +299,11 @@ def build_parser() -> argparse.ArgumentParser:
     ew.add_argument("--seed", type=int, default=0, help="seed of --trial (default 0)")
     ew.add_argument("--speed", type=float, default=1.0, help="playback speed, 1 = real rate (0: as fast as possible)")
     return parser
+
+
+def _add_only_argument(p: argparse.ArgumentParser, verb: str) -> None:
+    p.add_argument("--only", type=lambda text: [n.strip() for n in text.split(",") if n.strip()], metavar="NAME[,NAME]",
+                   help=f"{verb} only these devices of DIR")
 
 
 def _add_bus_arguments(p: argparse.ArgumentParser) -> None:

@@ -128,6 +128,13 @@ def angle_between(q_ab: ArrayLike, q_ab_other: ArrayLike) -> FloatArray:
     return angle(multiply(conjugate(q_ab), q_ab_other))
 
 
+def mean_rotation(q: ArrayLike) -> FloatArray:
+    """The rotation nearest all of ``q`` (N, 4), whatever their signs: the top eigenvector of ``sum q q^T``
+    (Markley's average, as scipy's ``Rotation.mean``, here on scalar-first quaternions)."""
+    arr = np.asarray(q, dtype=float)
+    return np.linalg.eigh(arr.T @ arr)[1][:, 3]
+
+
 def from_euler_zyx(ypr: ArrayLike, *, degrees: bool = False) -> FloatArray:
     """Quaternions ``q_ab`` from intrinsic ZYX Euler angles ``[yaw, pitch, roll]``.
 

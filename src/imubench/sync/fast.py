@@ -158,24 +158,29 @@ def coarse_offset(reference: AttitudeSeries, device: AttitudeSeries, settings: F
     fs = settings.rate_hz
     tr, wr = _rates(reference, reference.t_s[0], fs, settings.smooth_s, settings.max_interval_s)
     td, wd = _rates(device, device.t_s[0], fs, settings.smooth_s, settings.max_interval_s)
-    xr, xd = np.linalg.norm(wr, axis=1), np.linalg.norm(wd, axis=1)
+    return magnitude_offset(np.linalg.norm(wr, axis=1), np.linalg.norm(wd, axis=1), tr[0] - td[0], fs, settings.smooth_s,
+                            settings.min_overlap, device.source, "the recordings", max_offset_s=settings.max_offset_s)
+
+
+def magnitude_offset(xr: FloatArray, xd: FloatArray, base: float, fs: float, smooth_s: float, min_overlap: float, source: str,
+                     what: str, *, max_offset_s: float | None = None) -> tuple[float, float]:
+    """The clock offset at the peak of the masked NCC of two rate magnitudes on grids at ``fs`` (the
+    reference's ``xr``, the device's ``xd``; ``base``: the reference grid's start minus the device
+    grid's), refined below a sample by a parabola; and the peak NCC. ``what`` names the two in errors."""
     shorter = min(np.isfinite(xr).sum(), np.isfinite(xd).sum())
-    if shorter < 10 * fs * settings.smooth_s or np.nanstd(xr) < 1e-3 or np.nanstd(xd) < 1e-3:
-        raise ImubenchError("too little motion to synchronise: the rate magnitudes are flat or too short", source=device.source)
-    lags, ncc = _masked_ncc(xr, xd, int(settings.min_overlap * shorter))
-    base = tr[0] - td[0]
-    if settings.max_offset_s is not None:
-        ncc = np.where(np.abs(base + lags / fs) <= settings.max_offset_s, ncc, -np.inf)
+    if shorter < 10 * fs * smooth_s or np.nanstd(xr) < 1e-3 or np.nanstd(xd) < 1e-3:
+        raise ImubenchError("too little motion to synchronise: the rate magnitudes are flat or too short", source=source)
+    lags, ncc = _masked_ncc(xr, xd, int(min_overlap * shorter))
+    if max_offset_s is not None:
+        ncc = np.where(np.abs(base + lags / fs) <= max_offset_s, ncc, -np.inf)
     k = int(np.argmax(ncc))
     if not np.isfinite(ncc[k]):
-        raise ImubenchError("the recordings do not overlap enough to synchronise", source=device.source)
+        raise ImubenchError(f"{what} do not overlap enough to synchronise", source=source)
     frac = 0.0
     if 0 < k < len(ncc) - 1 and np.isfinite(ncc[k - 1]) and np.isfinite(ncc[k + 1]):
         a, b, c = ncc[k - 1], ncc[k], ncc[k + 1]
         frac = 0.5 * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) < 0 else 0.0
-    offset0 = base + (lags[k] + frac) / fs
-
-    return float(offset0), float(ncc[k])
+    return float(base + (lags[k] + frac) / fs), float(ncc[k])
 
 
 def _slerp_or_nan(series: AttitudeSeries, t: FloatArray, max_interval_s: float) -> FloatArray:
@@ -429,10 +434,10 @@ def align_fast(
             a, b, _ = closed_form_rotations(q_ref, q_dev)
         elif fixed == "body":
             b = np.asarray(q_body, float)
-            a = _average(rot.multiply(q_ref, rot.conjugate(rot.multiply(q_dev, b))))
+            a = rot.mean_rotation(rot.multiply(q_ref, rot.conjugate(rot.multiply(q_dev, b))))
         elif fixed == "world":
             a = np.asarray(q_world, float)
-            b = _average(rot.multiply(rot.conjugate(rot.multiply(a, q_dev)), q_ref))
+            b = rot.mean_rotation(rot.multiply(rot.conjugate(rot.multiply(a, q_dev)), q_ref))
         else:
             a, b = np.asarray(q_world, float), np.asarray(q_body, float)
         if fixed != "both":
@@ -478,12 +483,6 @@ def align_fast(
         flags=tuple(flags),
         runtime_s=time.perf_counter() - start,
     )
-
-
-def _average(q: FloatArray) -> FloatArray:
-    """The rotation closest to all of ``q`` (sign-invariant): the top eigenvector of sum q q^T."""
-    vals, vecs = np.linalg.eigh(q.T @ q)
-    return vecs[:, 3]
 
 
 def _bootstrap(t, q_ref, q_dev, a, b, settings: FastSettings) -> tuple[float, float]:

@@ -51,7 +51,7 @@ from imubench.core.latency import parse_latency
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.markers import kabsch
 from imubench.sync.alignment import Alignment
-from imubench.sync.fast import ClockFit, _masked_ncc, _rates, _slerp_or_nan, drift_flag, window_line_sigmas
+from imubench.sync.fast import ClockFit, _rates, _slerp_or_nan, drift_flag, magnitude_offset, window_line_sigmas
 from imubench.sync.rig import Rig
 
 FloatArray = NDArray[np.float64]
@@ -157,30 +157,13 @@ class _Rates:
     wg: FloatArray
 
 
-def _coarse_offset(r: _Rates, fs: float, settings: PhysicsSettings, source: str) -> tuple[float, float]:
-    xr, xg = np.linalg.norm(r.wr, axis=1), np.linalg.norm(r.wg, axis=1)
-    shorter = min(np.isfinite(xr).sum(), np.isfinite(xg).sum())
-    if shorter < 10 * fs * settings.smooth_s or np.nanstd(xr) < 1e-3 or np.nanstd(xg) < 1e-3:
-        raise ImubenchError("too little motion to synchronise: the rate magnitudes are flat or too short", source=source)
-    lags, ncc = _masked_ncc(xr, xg, int(settings.min_overlap * shorter))
-    k = int(np.argmax(ncc))
-    if not np.isfinite(ncc[k]):
-        raise ImubenchError("the gyro and the reference do not overlap enough to synchronise", source=source)
-    frac = 0.0
-    if 0 < k < len(ncc) - 1 and np.isfinite(ncc[k - 1]) and np.isfinite(ncc[k + 1]):
-        a, b, c = ncc[k - 1], ncc[k], ncc[k + 1]
-        frac = 0.5 * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) < 0 else 0.0
-    return float(r.tr[0] - r.tg[0] + (lags[k] + frac) / fs), float(ncc[k])
-
-
-def _wahba(w_ref: FloatArray, w_dev: FloatArray, weights: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _wahba(w_ref: FloatArray, w_dev: FloatArray, weights: FloatArray) -> tuple[FloatArray, FloatArray]:
     """``B`` (as a matrix) and the bias ``b`` of ``w_dev = B w_ref + b`` (weighted Kabsch; the centring
-    takes out the bias), and the singular values of the cross-covariance."""
+    takes out the bias)."""
     r, _ = kabsch(w_ref, w_dev[None], weights[None])
     mu_r = weights @ w_ref / weights.sum()
     mu_d = weights @ w_dev / weights.sum()
-    h = ((w_ref - mu_r) * weights[:, None]).T @ (w_dev - mu_d)
-    return r[0], mu_d - r[0] @ mu_r, np.linalg.svd(h, compute_uv=False)
+    return r[0], mu_d - r[0] @ mu_r
 
 
 @dataclass(frozen=True)
@@ -214,7 +197,7 @@ def _fit_gyro(r: _Rates, offset0: float, settings: PhysicsSettings, drift0: floa
         ok = np.isfinite(w).all(axis=1)
         if ok.sum() < 10:
             raise ImubenchError("fewer than 10 gyro samples overlap the reference once synchronised")
-        r_body, bias, _ = _wahba(w[ok], g[ok], weights[ok])
+        r_body, bias = _wahba(w[ok], g[ok], weights[ok])
         for _ in range(3):  # Gauss-Newton on (offset, drift) with B, bias held; robust (soft-L1) weights
             tau = offset + (1.0 + drift * 1e-6) * u
             w, dw = _interp(r.tr, r.wr, tau), _interp(r.tr, r.dwr, tau)
@@ -241,7 +224,7 @@ def _fit_gyro(r: _Rates, offset0: float, settings: PhysicsSettings, drift0: floa
     tau = offset + (1.0 + drift * 1e-6) * u
     w = _interp(r.tr, r.wr, tau)
     ok = np.isfinite(w).all(axis=1)
-    r_body, bias, _ = _wahba(w[ok], g[ok], weights[ok])
+    r_body, bias = _wahba(w[ok], g[ok], weights[ok])
     res = np.linalg.norm(g[ok] - bias - w[ok] @ r_body.T, axis=1)
     return _GyroFit(float(offset), float(drift), r_body, bias, u[ok], w[ok], g[ok], weights[ok], float(np.sqrt(np.mean(res**2))))
 
@@ -392,7 +375,7 @@ def _heading_fit(reference: AttitudeSeries, device: AttitudeSeries, q_body: Floa
     if ok.sum() < 10:
         raise ImubenchError("fewer than 10 device samples overlap the reference once synchronised", source=device.source)
     c = rot.multiply(q_ref[ok], rot.conjugate(rot.multiply(rot.multiply(q_tilt, device.q_wxyz[ok]), q_body)))
-    mean = _mean_rotation(c)
+    mean = rot.mean_rotation(c)
     twist = np.array([mean[0], 0.0, 0.0, mean[3]])
     return rot.multiply(twist / np.linalg.norm(twist), q_tilt)
 
@@ -426,7 +409,8 @@ def gyro_clock(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSetti
     keep = ~_saturated(np.asarray(imu.gyr_rad_s), s.saturation_fraction)
     tg, wg = _gyro_rates(imu, np.asarray(lat["gyr"]), imu.t_s[0], fs, s, keep)
     rates = _Rates(tr, wr, np.gradient(wr, 1.0 / fs, axis=0), tg, wg)
-    offset0, peak = _coarse_offset(rates, fs, s, imu.source)
+    offset0, peak = magnitude_offset(np.linalg.norm(wr, axis=1), np.linalg.norm(wg, axis=1), tr[0] - tg[0], fs, s.smooth_s,
+                                     s.min_overlap, imu.source, "the gyro and the reference")
     fit = _fit_gyro(rates, offset0, s)
     # the clock's uncertainty from the offsets of windows; a drift the recording cannot measure is held at 0
     centres, offs = _window_offsets(rates, fit, s)
@@ -525,7 +509,7 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
             body_sigma = math.sqrt(body_sigma**2 + 3 * s.misalignment_prior_deg**2)  # gyro: the axis (2 angles); gravity: about it
         else:  # each sensor's axes are misaligned on their own: the board frame is nearest their average
             q_mag = rot.from_matrix(b_mag)
-            q_body = _mean_rotation(np.stack([q_gyro, q_mag]))
+            q_body = rot.mean_rotation(np.stack([q_gyro, q_mag]))
             between = float(np.degrees(rot.angle_between(q_gyro, q_mag)))
             diagnostics["gyro_to_mag_frame_deg"] = between
             # E|average's error|^2 = E|gyro - mag|^2 / 4; one draw of it is a noisy estimate, so the prior
@@ -653,11 +637,6 @@ def align_rig(
         flags=clock.flags + ((flag,) if flag else ()),
         runtime_s=time.perf_counter() - start,
     )
-
-
-def _mean_rotation(q: FloatArray) -> FloatArray:
-    """The rotation nearest all of ``q`` (sign-invariant): the top eigenvector of sum q q^T."""
-    return np.linalg.eigh(q.T @ q)[1][:, 3]
 
 
 def _jackknife_heading(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: PhysicsSettings,
