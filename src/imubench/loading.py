@@ -8,7 +8,6 @@ reads a recording folder (its ``manifest.json``), files named one by one, or bot
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -83,6 +82,7 @@ def load_session(
     only: Sequence[str] | None = None,
     marker_method: str = "fit",
     marker_names: Sequence[str] = markers.DEFAULT_MARKERS,
+    allow_outside: bool = False,
 ) -> Session:
     """A session from a recording folder, from files, or both.
 
@@ -96,6 +96,7 @@ def load_session(
         only: the folder's devices to load (default: all).
         marker_method, marker_names: how markers become the reference attitude
             (:func:`imubench.markers.to_attitude`).
+        allow_outside: read manifest entries that point outside the folder (refused by default).
     """
     loaded: dict[str, Loaded] = {}
     ref, truth, skipped, latency = None, None, [], {}
@@ -103,7 +104,7 @@ def load_session(
         from imubench.io.manifest import read_manifest
         from imubench.io.truth import read_truth
 
-        manifest = read_manifest(folder)
+        manifest = read_manifest(folder, allow_outside=allow_outside)
         unknown = sorted(set(only or ()) - set(manifest.devices))
         if unknown:
             raise ImubenchError(f"the folder has no device(s) {unknown}: it has {sorted(manifest.devices)}", source=folder)
@@ -139,22 +140,15 @@ def load_session(
     return Session(ref.series, {name: item.series for name, item in loaded.items()}, truth, tuple(attribution), tuple(skipped), latency)
 
 
-def _read_json(path: Path, what: str):
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ImubenchError(f"not a readable {what}: {err}", source=path) from None
-
-
 def load_rig(path: str | os.PathLike[str]) -> Rig:
     """A rig calibration written by ``imubench calibrate`` (:class:`~imubench.sync.rig.Rig`)."""
-    return Rig.from_dict(_read_json(Path(path), "rig file (JSON)"), str(path))
+    return Rig.from_dict(io.read_json(Path(path), "rig file (JSON)"), str(path))
 
 
 def load_alignments(path: str | os.PathLike[str], names: Iterable[str]) -> dict[str, Alignment]:
     """The alignments of the devices ``names`` saved in a score JSON (``imubench score --json``)."""
     saved = Path(path)
-    doc = _read_json(saved, "score JSON")
+    doc = io.read_json(saved, "score JSON")
     out = {}
     for name in names:
         entry = (doc.get("devices") or {}).get(name) if isinstance(doc, dict) else None

@@ -18,7 +18,8 @@ import numpy as np
 from imubench import __version__, estimators, io, markers
 from imubench.core.errors import ImubenchError
 from imubench.evaluate import METHODS, AlignOptions, calibrate, evaluate
-from imubench.io.results import write_json
+from imubench.io.manifest import NAME as MANIFEST
+from imubench.io.results import check_new_file, check_new_folder, write_json
 from imubench.loading import load_alignments, load_imu, load_rig, load_session
 from imubench.score import DEFAULT_MAX_INTERVAL_S, ScoreResult
 
@@ -304,6 +305,8 @@ def build_parser() -> argparse.ArgumentParser:
 def _add_only_argument(p: argparse.ArgumentParser, verb: str) -> None:
     p.add_argument("--only", type=lambda text: [n.strip() for n in text.split(",") if n.strip()], metavar="NAME[,NAME]",
                    help=f"{verb} only these devices of DIR")
+    p.add_argument("--allow-outside", action="store_true",
+                   help="read files the manifest names outside DIR (refused by default: a manifest names files inside its folder)")
 
 
 def _add_bus_arguments(p: argparse.ArgumentParser) -> None:
@@ -373,9 +376,12 @@ def _print_score(result: ScoreResult) -> None:
 
 
 def _run_score(args: argparse.Namespace) -> None:
+    if args.json is not None:
+        check_new_file(args.json, overwrite=args.force)
     session = load_session(
         args.folder, reference=args.reference, devices=args.device, raw=args.filter is not None, only=args.only,
         marker_method=args.marker_method, marker_names=[n.strip() for n in args.markers.split(",")],
+        allow_outside=args.allow_outside,
     )
     if session.skipped and not args.quiet:
         print(f"not scored (raw IMU; pass --filter NAME to estimate first): {', '.join(session.skipped)}", file=sys.stderr)
@@ -394,7 +400,8 @@ def _run_score(args: argparse.Namespace) -> None:
 
 
 def _run_calibrate(args: argparse.Namespace) -> None:
-    session = load_session(args.folder, raw=True, only=args.only)
+    check_new_file(args.out, overwrite=args.force)
+    session = load_session(args.folder, raw=True, only=args.only, allow_outside=args.allow_outside)
     rig = calibrate(session)
     write_json(rig.as_dict(), args.out, overwrite=args.force)
     if not args.quiet:
@@ -409,6 +416,7 @@ def _run_calibrate(args: argparse.Namespace) -> None:
 
 
 def _run_estimate(args: argparse.Namespace) -> None:
+    check_new_file(args.out, overwrite=args.force)
     imu, _ = load_imu(args.raw)
     attitude = estimators.estimate(imu, args.filter, **dict(args.param))
     io.write(attitude, args.out, format="attitude-csv", overwrite=args.force)
@@ -425,6 +433,7 @@ def _run_simulate(args: argparse.Namespace) -> None:
         return
     if args.trial is None or args.out is None:
         raise ImubenchError("simulate needs a TRIAL and --out DIR (or --list)")
+    check_new_folder(args.out, overwrite=args.force, marker=MANIFEST)
     trial = load_trial(args.trial, parse_overrides(args.set))
     out = write_folder(simulate(trial, args.seed), args.out, overwrite=args.force)
     if not args.quiet:

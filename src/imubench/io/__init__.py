@@ -29,7 +29,7 @@ from typing import Any
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording, Series
 from imubench.io import attitude_csv, broad, c3d, can_log, ic3_log, imu_csv, vicon_csv
-from imubench.io._text import first_content_line
+from imubench.io._text import first_content_line, read_json, regular_file
 
 
 @dataclass(frozen=True)
@@ -64,7 +64,7 @@ _LIBRARY_ERRORS = (OSError, ValueError, KeyError, RuntimeError, TypeError, Index
 
 def detect(path: str | os.PathLike[str]) -> Format:
     """The format of ``path``, from its first bytes (binary) or first content line (text)."""
-    p = Path(path)
+    p = regular_file(path)
     try:
         with open(p, "rb") as fh:
             head = fh.read(8192)
@@ -95,6 +95,7 @@ def read(path: str | os.PathLike[str], *, format: str | None = None) -> Recordin
     """Read any supported file into a :class:`Recording` (format detected unless given)."""
     if format is not None and format not in FORMATS:
         raise ImubenchError(f"unknown format {format!r}: expected one of {sorted(FORMATS)}")
+    regular_file(path)
     fmt = FORMATS[format] if format else detect(path)
     if fmt.text:
         return fmt.read(path)
@@ -146,4 +147,4 @@ def write(
     return fmt
 
 
-__all__ = ["FORMATS", "Format", "detect", "read", "read_stream", "split_stream", "write"]
+__all__ = ["FORMATS", "Format", "detect", "read", "read_json", "read_stream", "split_stream", "write"]

@@ -45,6 +45,10 @@ def _dataset(f, name: str, shape_tail: tuple[int, ...], p: Path) -> np.ndarray:
     return arr
 
 
+#: The sampling rates a BROAD file may declare, Hz (an IMU logs between these).
+MIN_RATE_HZ, MAX_RATE_HZ = 1.0, 100_000.0
+
+
 def read(path: str | os.PathLike[str]) -> Recording:
     """Streams ``imu`` and ``optical``; the attribution is in ``metadata['attribution']``."""
     import h5py
@@ -59,8 +63,8 @@ def read(path: str | os.PathLike[str]) -> Recording:
             rate = float(f.attrs["sampling_rate"])
         except (KeyError, TypeError, ValueError, OSError):
             raise ImubenchError("expected a numeric 'sampling_rate' attribute (Hz)", source=p) from None
-        if not rate > 0 or not np.isfinite(rate):
-            raise ImubenchError(f"expected a positive sampling_rate, got {rate}", source=p)
+        if not MIN_RATE_HZ <= rate <= MAX_RATE_HZ:
+            raise ImubenchError(f"expected a sampling_rate in Hz between {MIN_RATE_HZ:g} and {MAX_RATE_HZ:g}, got {rate:g}", source=p)
         gyr = _dataset(f, "imu_gyr", (3,), p).astype(float)
         acc = _dataset(f, "imu_acc", (3,), p).astype(float)
         mag = _dataset(f, "imu_mag", (3,), p).astype(float) if "imu_mag" in f else None

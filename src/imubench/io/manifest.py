@@ -24,7 +24,6 @@ file. Paths are relative to the folder.
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +32,7 @@ from typing import Any
 
 from imubench.core.errors import ImubenchError
 from imubench.core.latency import parse_latency
+from imubench.io._text import read_json
 from imubench.io.results import write_json
 
 NAME = "manifest.json"
@@ -63,35 +63,53 @@ class Manifest:
     latency_s: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
 
 
-def _spec(folder: Path, entry: Any, where: str, path: Path) -> str:
+def _inside(folder: Path, name: str, where: str, path: Path, allow_outside: bool) -> Path:
+    target = folder / name
+    if not allow_outside:
+        root = folder.resolve()
+        resolved = target.resolve()
+        if resolved != root and root not in resolved.parents:
+            raise ImubenchError(
+                f"{where}: {name!r} is outside the recording folder; a manifest names files inside its folder"
+                " (pass --allow-outside to read it anyway)",
+                source=path,
+            )
+    return target
+
+
+def _spec(folder: Path, entry: Any, where: str, path: Path, allow_outside: bool) -> str:
     if not isinstance(entry, dict) or not isinstance(entry.get("file"), str) or not entry["file"]:
         raise ImubenchError(f"{where}: expected an object with a \"file\"", source=path)
+    from imubench.io import split_stream
+
+    file, _ = split_stream(entry["file"])
+    _inside(folder, file, f"{where}.file", path, allow_outside)
     return str(folder / entry["file"])
 
 
-def read_manifest(folder: str | os.PathLike[str]) -> Manifest:
-    """The manifest of ``folder`` (or of the folder of a ``manifest.json`` path)."""
+def read_manifest(folder: str | os.PathLike[str], *, allow_outside: bool = False) -> Manifest:
+    """The manifest of ``folder`` (or of the folder of a ``manifest.json`` path).
+
+    The files it names must lie inside ``folder`` (after resolving ``..`` and symlinks),
+    unless ``allow_outside``."""
     folder = Path(folder)
     if folder.name == NAME:
         folder = folder.parent
     path = folder / NAME
     if not path.is_file():
         raise ImubenchError(f"no {NAME} in this folder: is it a recording folder (see docs/formats.md)?", source=folder)
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ImubenchError(f"not a readable JSON manifest: {err}", source=path) from None
+    doc = read_json(path, "JSON manifest")
     if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
         raise ImubenchError(f"expected \"schema\": \"{SCHEMA}\"", source=path)
     if doc.get("schema_version") != SCHEMA_VERSION:
         raise ImubenchError(f"schema_version {doc.get('schema_version')!r} is not {SCHEMA_VERSION}", source=path)
-    reference = _spec(folder, doc.get("reference"), "reference", path)
+    reference = _spec(folder, doc.get("reference"), "reference", path, allow_outside)
     devices_doc = doc.get("devices")
     if not isinstance(devices_doc, dict) or not devices_doc:
         raise ImubenchError("expected \"devices\": an object with at least one device", source=path)
     devices, latency = {}, {}
     for name, entry in devices_doc.items():
-        spec = _spec(folder, entry, f"devices.{name}", path)
+        spec = _spec(folder, entry, f"devices.{name}", path, allow_outside)
         kind = entry.get("kind", "attitude")
         if kind not in KINDS:
             raise ImubenchError(f"devices.{name}.kind: expected one of {KINDS}, got {kind!r}", source=path)
@@ -107,6 +125,8 @@ def read_manifest(folder: str | os.PathLike[str]) -> Manifest:
     truth = doc.get("truth")
     if truth is not None and not isinstance(truth, str):
         raise ImubenchError(f"truth: expected a file name, got {truth!r}", source=path)
+    if truth is not None:
+        _inside(folder, truth, "truth", path, allow_outside)
     rest = {k: v for k, v in doc.items() if k not in ("schema", "schema_version", "reference", "devices", "truth")}
     return Manifest(
         folder, reference, MappingProxyType(devices), folder / truth if truth else None, MappingProxyType(rest), MappingProxyType(latency)

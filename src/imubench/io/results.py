@@ -15,7 +15,9 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from imubench.io._text import new_path, new_text_file
+from imubench.io._text import check_new_file, check_new_folder, new_folder, new_path, new_text_file
+
+__all__ = ["check_new_file", "check_new_folder", "new_file", "new_folder", "write_csv", "write_json", "write_text"]
 
 
 def write_json(result: dict[str, Any], path: str | os.PathLike[str], *, overwrite: bool = False) -> None:

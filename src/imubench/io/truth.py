@@ -9,7 +9,7 @@ same bytes. The JSON layout is in docs/formats.md.
 
 from __future__ import annotations
 
-import json
+import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from imubench.core.errors import ImubenchError
-from imubench.io._text import new_path
+from imubench.io._text import new_path, read_json, regular_file
 
 TRUTH_SCHEMA = "imubench-truth"
 TRUTH_SCHEMA_VERSION = 1
@@ -34,10 +34,7 @@ def _truth_json(path: str | os.PathLike[str]) -> Path:
 def read_truth(path: str | os.PathLike[str]) -> dict[str, Any]:
     """``truth.json`` of a simulated recording folder (or the file itself), checked."""
     p = _truth_json(path)
-    try:
-        doc = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ImubenchError(f"not a readable truth file: {err}", source=p) from None
+    doc = read_json(p, "truth file")
     if not isinstance(doc, dict) or doc.get("schema") != TRUTH_SCHEMA or doc.get("schema_version") != TRUTH_SCHEMA_VERSION:
         raise ImubenchError(f"expected a truth file with schema {TRUTH_SCHEMA!r} version {TRUTH_SCHEMA_VERSION}", source=p)
     devices = doc.get("devices")
@@ -47,7 +44,18 @@ def read_truth(path: str | os.PathLike[str]) -> dict[str, Any]:
         for key in ("q_world_wxyz", "q_body_wxyz", "offset_s", "drift_ppm"):
             if not isinstance(dev, dict) or key not in dev:
                 raise ImubenchError(f"devices.{name} has no {key}", source=p)
+        for key in ("offset_s", "drift_ppm"):
+            if not _finite_number(dev[key]):
+                raise ImubenchError(f"devices.{name}.{key}: expected a finite number, got {dev[key]!r}", source=p)
+        for key in ("q_world_wxyz", "q_body_wxyz"):
+            q = dev[key]
+            if not (isinstance(q, list) and len(q) == 4 and all(_finite_number(v) for v in q)) or not 0.5 < sum(v * v for v in q) < 2:
+                raise ImubenchError(f"devices.{name}.{key}: expected a unit quaternion [w, x, y, z] of 4 numbers, got {q!r}", source=p)
     return doc
+
+
+def _finite_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def write_truth_arrays(arrays: Mapping[str, np.ndarray], path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
@@ -67,7 +75,7 @@ def read_truth_arrays(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     """The 1 kHz truth arrays of a recording folder (or of its truth file's folder), by HDF5 path."""
     import h5py
 
-    p = _truth_json(path).with_name(ARRAYS_FILE)
+    p = regular_file(_truth_json(path).with_name(ARRAYS_FILE))
     out: dict[str, np.ndarray] = {}
     try:
         with h5py.File(p, "r") as f:

@@ -27,7 +27,7 @@ def _aligned_euler(run, device: str, method: str) -> tuple[np.ndarray, np.ndarra
     return aligned.t_s, np.degrees(rot.to_euler_zyx(aligned.q_wxyz))
 
 
-def draw_all(runs: list[Any], methods: tuple[str, ...], out: Path, *, overwrite: bool) -> dict[str, str]:
+def draw_all(runs: list[Any], methods: tuple[str, ...], out: Path, *, overwrite: bool = False) -> dict[str, str]:
     import matplotlib
 
     matplotlib.use("Agg")

@@ -138,11 +138,18 @@ def _summary(runs: list[Run], trial: str, device: str, scoring: str) -> dict[str
 
 
 def write_outputs(runs: list[Run], methods: tuple[str, ...], out: Path, settings: dict[str, Any], *, overwrite: bool) -> dict[str, Any]:
-    """Tables (Markdown, CSV, JSON), figures and report.md in ``out``."""
+    """Tables (Markdown, CSV, JSON), figures and report.md in ``out``, written into a fresh folder
+    that replaces ``out`` when complete (an existing ``out`` needs ``overwrite`` and a results.json)."""
+    from imubench.io.results import new_folder
+
+    with new_folder(out, overwrite=overwrite, marker="results.json") as tmp:
+        return _write_outputs(runs, methods, tmp, settings)
+
+
+def _write_outputs(runs: list[Run], methods: tuple[str, ...], out: Path, settings: dict[str, Any]) -> dict[str, Any]:
     from imubench.io.results import write_csv, write_json, write_text
     from imubench.report import figures
 
-    out.mkdir(parents=True, exist_ok=True)
     shown = scorings(methods)
     summary = {m: {t: {d: _summary(runs, t, d, m) for d in DEVICES} for t in TRIALS} for m in shown}
     alignments = [
@@ -154,7 +161,7 @@ def write_outputs(runs: list[Run], methods: tuple[str, ...], out: Path, settings
     rigs = {str(r.seed): r.rig.as_dict() for r in runs if r.trial == "B"}
     doc = {"schema": "imubench-paper", "schema_version": 2, "settings": settings, "tables": summary, "alignments": alignments,
            "rigs": rigs, "paper_tables_deg": {f"{t}/{d}": v for (t, d), v in PAPER.items()}}
-    write_json(doc, out / "results.json", overwrite=overwrite)
+    write_json(doc, out / "results.json")
 
     def cell(values, k):
         return "" if values is None else f"{values[k]:.4f}"
@@ -167,11 +174,11 @@ def write_outputs(runs: list[Run], methods: tuple[str, ...], out: Path, settings
         for m in shown for t in TRIALS for d in DEVICES for s in (summary[m][t][d],) for k, axis in enumerate(("roll", "pitch", "yaw", "total"))
     ]
     header = ["scoring", "trial", "table", "device", "axis", "rms_deg", "ci95_low_deg", "ci95_high_deg", "true_rms_deg", "paper_rms_deg", "n_samples"]
-    write_csv(rows, out / "tables.csv", header=header, overwrite=overwrite)
+    write_csv(rows, out / "tables.csv", header=header)
     md = _tables_markdown(summary, shown, settings)
-    write_text(md, out / "tables.md", overwrite=overwrite)
-    figs = figures.draw_all(runs, methods, out, overwrite=overwrite)
-    write_text(_report(md, figs, runs, methods, summary, settings), out / "report.md", overwrite=overwrite)
+    write_text(md, out / "tables.md")
+    figs = figures.draw_all(runs, methods, out)
+    write_text(_report(md, figs, runs, methods, summary, settings), out / "report.md")
     return doc
 
 
@@ -295,9 +302,9 @@ def paper(out: Path, method: str = "fast", seeds: int = 1, *, wb3_rate_hz: float
         raise ImubenchError(f"--seeds must be a positive integer, got {seeds!r}")
     if wb3_rate_hz not in WB3_RATES:
         raise ImubenchError(f"--wb3-rate must be one of the paper's rates {[f'{r:g}' for r in WB3_RATES]} Hz, got {wb3_rate_hz:g}")
-    out = Path(out)
-    if out.exists() and any(out.iterdir()) and not overwrite:
-        raise ImubenchError("the folder exists and is not empty; refusing to overwrite it (pass --force)", source=out)
+    from imubench.io.results import check_new_folder
+
+    out = check_new_folder(out, overwrite=overwrite, marker="results.json")
     methods = METHODS if method == "both" else (method,)
     start = time.perf_counter()
     runs = run_paper(methods, seeds, progress, wb3_rate_hz=wb3_rate_hz)

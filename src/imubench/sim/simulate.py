@@ -34,8 +34,9 @@ from imubench.core import earth
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
 from imubench.io import ic3_log, imu_csv, vicon_csv
+from imubench.io.manifest import NAME as MANIFEST
 from imubench.io.manifest import write_manifest
-from imubench.io.results import write_json
+from imubench.io.results import new_folder, write_json
 from imubench.io.truth import ARRAYS_FILE, TRUTH_FILE, TRUTH_SCHEMA, TRUTH_SCHEMA_VERSION, write_truth_arrays
 from imubench.sim import devices
 from imubench.sim.motion import joint_motion
@@ -179,7 +180,7 @@ def _truth_arrays(truth: Truth) -> dict[str, np.ndarray]:
     return arrays
 
 
-def _write_wb3(sim: Simulation, out: Path, overwrite: bool) -> str:
+def _write_wb3(sim: Simulation, out: Path) -> str:
     """Write the WB-3 as it goes on the wire: a CAN log through the WB-3 DBC, with the on-board
     EKF's attitude (the ``wb3`` estimator at its defaults). A trial that changes the WB-3's ADCs
     (bits or ranges) cannot be sent with that DBC: it gets a raw IMU CSV. Returns the stream spec."""
@@ -194,23 +195,31 @@ def _write_wb3(sim: Simulation, out: Path, overwrite: bool) -> str:
         for k, v in ranges.items()
     )
     if not on_the_wire:
-        imu_csv.write(sim.wb3, out / FILES["wb3_imu"], overwrite=overwrite)
+        imu_csv.write(sim.wb3, out / FILES["wb3_imu"])
         return FILES["wb3_imu"]
-    can_log.write(sim.wb3, out / FILES["wb3"], attitude=estimate(sim.wb3, "wb3"), overwrite=overwrite)
+    can_log.write(sim.wb3, out / FILES["wb3"], attitude=estimate(sim.wb3, "wb3"))
     return f"{FILES['wb3']}#{can_log.STREAM}"
 
 
 def write_folder(sim: Simulation, out: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
-    """Write ``sim`` as a recording folder ``out`` (created; an existing non-empty folder needs ``overwrite``)."""
-    out = Path(out)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not overwrite:
-        raise ImubenchError("the folder exists and is not empty; refusing to overwrite it (pass --force)", source=out)
-    out.mkdir(parents=True, exist_ok=True)
-    vicon_csv.write(sim.vicon, out / FILES["vicon"], rate_hz=sim.trial.config["vicon"]["rate_hz"], overwrite=overwrite)
-    wb3_spec = _write_wb3(sim, out, overwrite)
-    ic3_log.write(sim.ic3, out / FILES["ic3"], overwrite=overwrite)
-    write_truth_arrays(_truth_arrays(sim.truth), out / FILES["arrays"], overwrite=overwrite)
-    write_json(sim.truth_document(), out / FILES["truth"], overwrite=overwrite)
+    """Write ``sim`` as a recording folder ``out``.
+
+    The folder is written whole into a temporary folder beside it and swapped in when complete,
+    so a killed run leaves the old folder or nothing. An existing non-empty folder needs
+    ``overwrite`` and is replaced only if it is a recording folder (it has a manifest.json).
+    """
+    final = Path(out)
+    with new_folder(final, overwrite=overwrite, marker=MANIFEST) as out:
+        _write_files(sim, out)
+    return final
+
+
+def _write_files(sim: Simulation, out: Path) -> None:
+    vicon_csv.write(sim.vicon, out / FILES["vicon"], rate_hz=sim.trial.config["vicon"]["rate_hz"])
+    wb3_spec = _write_wb3(sim, out)
+    ic3_log.write(sim.ic3, out / FILES["ic3"])
+    write_truth_arrays(_truth_arrays(sim.truth), out / FILES["arrays"])
+    write_json(sim.truth_document(), out / FILES["truth"])
     write_manifest(
         out,
         FILES["vicon"],
@@ -218,7 +227,5 @@ def write_folder(sim: Simulation, out: str | os.PathLike[str], *, overwrite: boo
         truth=FILES["truth"],
         metadata={"created_by": f"imubench {__version__} simulate", "trial": sim.trial.name, "seed": sim.seed},
         latency_s=sim.declared_latency(),
-        overwrite=overwrite,
     )
-    return out
 

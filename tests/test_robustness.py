@@ -1,0 +1,189 @@
+"""Regression tests for the robustness audit (issue 14): inputs, paths and atomic outputs."""
+
+import json
+import os
+from pathlib import Path
+
+import pytest
+from conftest import simulated_folder
+
+from imubench import io
+from imubench.cli.main import main
+from imubench.core.errors import ImubenchError
+from imubench.io.manifest import read_manifest
+from imubench.io.results import new_folder, write_json, write_text
+from imubench.io.truth import read_truth
+
+
+@pytest.fixture(scope="module")
+def folder_a(tmp_path_factory):
+    return simulated_folder(tmp_path_factory, "A", 0)
+
+
+def test_a_named_pipe_is_refused_without_opening_it(tmp_path):
+    fifo = tmp_path / "pipe.csv"
+    os.mkfifo(fifo)
+    # opening a FIFO for reading blocks until a writer comes: refusing it must not open it
+    with pytest.raises(ImubenchError, match="named pipe") as err:
+        io.read(fifo)
+    assert str(fifo) in str(err.value)
+    with pytest.raises(ImubenchError, match="named pipe"):
+        io.read_json(fifo)
+    with pytest.raises(ImubenchError, match="folder"):
+        io.read(tmp_path)
+
+
+@pytest.mark.parametrize("what", ["manifest", "truth", "alignment"])
+def test_deeply_nested_json_is_the_project_error(tmp_path, folder_a, what):
+    deep = "[" * 100_000 + "]" * 100_000
+    if what == "alignment":
+        path = tmp_path / "saved.json"
+        path.write_text(deep)
+        code = main(["-q", "score", str(folder_a), "--only", "ic3", "--method", "fast", "--alignment", str(path)])
+        assert code == 2
+        return
+    target = folder_a / ("manifest.json" if what == "manifest" else "truth.json")
+    copy = tmp_path / "rec"
+    copy.mkdir()
+    for f in folder_a.iterdir():
+        (copy / f.name).write_bytes(f.read_bytes())
+    (copy / target.name).write_text(deep)
+    with pytest.raises(ImubenchError, match="nested too deeply") as err:
+        read_manifest(copy) if what == "manifest" else read_truth(copy)
+    assert target.name in str(err.value)
+
+
+@pytest.mark.parametrize("key,value", [("offset_s", "0.5"), ("offset_s", None), ("drift_ppm", True),
+                                       ("q_body_wxyz", "1,0,0,0"), ("q_world_wxyz", [1, 0, 0]), ("q_body_wxyz", [0, 0, 0, 0])])
+def test_truth_values_of_the_wrong_type_name_the_truth_file(tmp_path, folder_a, key, value):
+    doc = json.loads((folder_a / "truth.json").read_text())
+    doc["devices"]["ic3"][key] = value
+    path = tmp_path / "truth.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ImubenchError, match=f"devices.ic3.{key}") as err:
+        read_truth(path)
+    assert "truth.json" in str(err.value)
+
+
+@pytest.mark.parametrize("file", ["../vicon.csv", "/etc/passwd", "sub/../../x.csv"])
+def test_manifest_paths_stay_inside_the_folder(tmp_path, folder_a, file):
+    rec = tmp_path / "rec"
+    rec.mkdir()
+    doc = json.loads((folder_a / "manifest.json").read_text())
+    doc["reference"]["file"] = file
+    (rec / "manifest.json").write_text(json.dumps(doc))
+    with pytest.raises(ImubenchError, match="outside the recording folder") as err:
+        read_manifest(rec)
+    assert "manifest.json" in str(err.value)
+    read_manifest(rec, allow_outside=True)  # the option lets it through
+
+
+def test_a_symlink_in_the_manifest_pointing_out_is_refused(tmp_path, folder_a):
+    rec = tmp_path / "rec"
+    rec.mkdir()
+    (rec / "manifest.json").write_bytes((folder_a / "manifest.json").read_bytes())
+    (rec / "vicon.csv").symlink_to(folder_a / "vicon.csv")
+    with pytest.raises(ImubenchError, match="outside"):
+        read_manifest(rec)
+
+
+def test_writers_never_follow_a_planted_symlink(tmp_path):
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    out = tmp_path / "result.json"
+    # every name the old writers used for their temporary file, planted
+    for name in (".result.json.part.json", ".result.json.part"):
+        (tmp_path / name).symlink_to(victim)
+    write_json({"a": 1}, out)
+    assert victim.read_text() == "precious"
+    assert json.loads(out.read_text()) == {"a": 1}
+    # an existing symlink as the target is replaced by the file, its target left alone
+    link = tmp_path / "link.md"
+    link.symlink_to(victim)
+    write_text("new", link, overwrite=True)
+    assert victim.read_text() == "precious" and not link.is_symlink() and link.read_text() == "new"
+    assert oct(out.stat().st_mode & 0o777) != oct(0o600)  # the usual permissions, not mkstemp's
+
+
+def test_a_failed_multi_file_output_leaves_the_old_folder_whole(tmp_path):
+    out = tmp_path / "out"
+    with new_folder(out, marker="manifest.json") as tmp:
+        (tmp / "manifest.json").write_text("{}")
+        (tmp / "old.csv").write_text("old")
+    with pytest.raises(RuntimeError), new_folder(out, overwrite=True, marker="manifest.json") as tmp:
+        (tmp / "manifest.json").write_text('{"new": 1}')
+        raise RuntimeError("killed")
+    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "old.csv"]
+    assert (out / "manifest.json").read_text() == "{}"
+    with new_folder(out, overwrite=True, marker="manifest.json") as tmp:
+        (tmp / "manifest.json").write_text('{"new": 1}')
+    assert sorted(p.name for p in out.iterdir()) == ["manifest.json"]  # nothing stale is left
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]  # no temporary folder is left
+
+
+def test_force_never_replaces_a_folder_that_is_not_imubench_output(tmp_path):
+    home = tmp_path / "home"
+    home.mkdir()
+    (home / "thesis.tex").write_text("years of work")
+    assert main(["-q", "simulate", "A", "--out", str(home), "--force"]) == 2
+    assert (home / "thesis.tex").read_text() == "years of work"
+
+
+def test_simulate_force_replaces_the_whole_folder(tmp_path):
+    out = tmp_path / "A"
+    assert main(["-q", "simulate", "A", "--out", str(out), "--set", "wb3.bits=16"]) == 0
+    assert (out / "wb3.imu.csv").exists()
+    assert main(["-q", "simulate", "A", "--out", str(out), "--force"]) == 0
+    assert (out / "wb3.can.csv").exists() and not (out / "wb3.imu.csv").exists()  # no stale file of the old run
+
+
+def test_simulate_killed_while_writing_leaves_the_old_folder(tmp_path, monkeypatch):
+    from imubench.io import ic3_log
+
+    out = tmp_path / "A"
+    assert main(["-q", "simulate", "A", "--out", str(out), "--seed", "1"]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+    def killed(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(ic3_log, "write", killed)
+    with pytest.raises(KeyboardInterrupt):
+        main(["-q", "simulate", "A", "--out", str(out), "--seed", "2", "--force"])
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["simulate", "A", "--out", "{file}", "--force"], "expected a folder, found a file"),
+    (["estimate", "{raw}", "--filter", "wb3", "--out", "{dir}", "--force"], "expected a file name, found a folder"),
+    (["score", "{rec}", "--method", "ga-dtw", "--only", "ic3", "--json", "{missing}/x.json"], "does not exist"),
+])
+def test_output_paths_are_checked_before_any_work(tmp_path, folder_a, monkeypatch, capsys, argv, message):
+    import imubench.cli.main as cli
+
+    (tmp_path / "f.txt").write_text("x")
+    (tmp_path / "d").mkdir()
+    names = {"file": tmp_path / "f.txt", "dir": tmp_path / "d", "missing": tmp_path / "missing",
+             "rec": folder_a, "raw": f"{folder_a / 'wb3.can.csv'}"}
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the work started before the output path was checked")
+
+    monkeypatch.setattr(cli, "evaluate", no_work)
+    monkeypatch.setattr(cli, "load_imu", no_work)
+    assert main(["-q", *[a.format(**names) for a in argv]]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_broad_sampling_rate_must_be_plausible(tmp_path):
+    import h5py
+
+    src = sorted((Path(__file__).parents[1] / "data" / "broad").glob("*.hdf5"))[0]
+    for rate in (1e308, 1e-300):
+        path = tmp_path / f"r{rate:g}.hdf5"
+        path.write_bytes(src.read_bytes())
+        with h5py.File(path, "r+") as f:
+            f.attrs["sampling_rate"] = rate
+        with pytest.raises(ImubenchError, match="sampling_rate") as err:
+            io.read(path)
+        assert path.name in str(err.value)
