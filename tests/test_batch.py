@@ -1,5 +1,7 @@
 """`imubench batch`: a small grid on a local Dask cluster, a failing job isolated, a rerun skipping finished jobs."""
 
+import os
+
 import pandas as pd
 import pytest
 
@@ -22,7 +24,7 @@ def test_grid_runs_on_a_local_cluster_isolates_failures_and_skips_done_jobs(tmp_
     config = tmp_path / "grid.toml"
     config.write_text(GRID)
     out = tmp_path / "out"
-    assert main(["batch", str(config), "--out", str(out), "--workers", "2"]) == 2  # one job family fails, the run reports it
+    assert main(["batch", str(config), "--out", str(out), "--workers", "2"]) == 3  # one job family fails: the run reports it (exit 3)
     first = capsys.readouterr()
     assert "6 jobs: 6 run, 0 skipped" in first.out and "2 job(s) failed" in first.err
     table = pd.read_parquet(out / "results.parquet")
@@ -33,7 +35,7 @@ def test_grid_runs_on_a_local_cluster_isolates_failures_and_skips_done_jobs(tmp_
     assert (ok["total_rmse_deg"] > 0).all() and (ok["total_rmse_deg"] - ok["true_total_rmse_deg"]).abs().max() < 1e-12  # truth alignment
     assert pd.read_csv(out / "results.csv").shape == (6, table.shape[1])
     # rerun: the four finished jobs are skipped, the two failing ones are tried again
-    assert main(["batch", str(config), "--out", str(out)]) == 2
+    assert main(["batch", str(config), "--out", str(out)]) == 3
     assert "6 jobs: 2 run, 4 skipped" in capsys.readouterr().out
 
 
@@ -49,3 +51,83 @@ def test_bad_configurations_name_the_file(tmp_path, text, match):
     with pytest.raises(ImubenchError, match=match) as err:
         load_config(bad)
     assert "bad.toml" in str(err.value)
+
+
+def _kill(imu, **params):
+    os._exit(9)  # a crash in compiled code, the OOM killer: the worker process dies mid-job
+
+
+def _killer_plugin():
+    from distributed import WorkerPlugin
+
+    class InstallKiller(WorkerPlugin):
+        """Adds the estimator "killer" on every worker, restarted ones too."""
+
+        def setup(self, worker):
+            from imubench import estimators
+
+            estimators.BUILTIN["killer"] = "test_batch:_kill"
+
+    return InstallKiller()
+
+
+def test_a_job_that_kills_its_worker_is_a_failed_row_and_the_rest_finish(tmp_path, capsys):
+    import dask
+    from dask.distributed import Client, LocalCluster
+
+    from imubench.batch import CLUSTER_CONFIG
+
+    config = tmp_path / "grid.toml"
+    config.write_text('trials = ["D"]\nestimators = ["killer", "wb3"]\nmethods = ["truth"]\n')
+    out = tmp_path / "out"
+    with dask.config.set(CLUSTER_CONFIG), \
+            LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        client.register_plugin(_killer_plugin())
+        code = main(["-q", "batch", str(config), "--out", str(out), "--scheduler", cluster.scheduler_address])
+    assert code == 3
+    table = pd.read_csv(out / "results.csv")
+    assert len(table) == 2
+    killed = table[table["estimator"] == "killer"]
+    assert len(killed) == 1 and "worker died" in killed["error"].iloc[0]
+    assert table[table["estimator"] == "wb3"]["error"].isna().all()
+
+
+def test_batch_refuses_a_folder_that_is_not_its_own_and_a_huge_grid(tmp_path, capsys):
+    config = tmp_path / "grid.toml"
+    config.write_text('trials = ["D"]\nestimators = ["wb3"]\nmethods = ["truth"]\n')
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "results.csv").write_text("my own table\n")
+    for extra in ([], ["--force"]):
+        assert main(["-q", "batch", str(config), "--out", str(mine), *extra]) == 2
+    assert (mine / "results.csv").read_text() == "my own table\n"
+    assert "not a batch output" in capsys.readouterr().err
+    config.write_text('trials = ["D"]\nseeds = 3000000\nestimators = ["wb3"]\nmethods = ["truth"]\n')
+    assert main(["-q", "batch", str(config), "--out", str(tmp_path / "big")]) == 2
+    assert "3000000 jobs" in capsys.readouterr().err and not (tmp_path / "big").exists()
+    config.write_text('trials = ["D"]\nestimators = ["wb3"]\nmethods = ["truth"]\n[params]\nwb3 = [{when = 1979-05-27}]\n')
+    assert main(["-q", "batch", str(config), "--out", str(tmp_path / "date")]) == 2
+    assert "params.wb3.when" in capsys.readouterr().err
+
+
+def test_an_interrupted_batch_writes_the_table_of_what_finished(tmp_path, monkeypatch, capsys):
+    from imubench import batch
+
+    config = tmp_path / "grid.toml"
+    config.write_text('trials = ["D"]\nseeds = 3\nestimators = ["wb3"]\nmethods = ["truth"]\n')
+    real = batch._write_job
+    calls = []
+
+    def interrupt_after_first(jobs_dir, rows):
+        calls.append(rows)
+        if len(calls) > 1:
+            raise KeyboardInterrupt  # Ctrl-C arriving once the first job is done
+        return real(jobs_dir, rows)
+
+    monkeypatch.setattr(batch, "_write_job", interrupt_after_first)
+    out = tmp_path / "out"
+    assert main(["-q", "batch", str(config), "--out", str(out)]) == 130
+    assert "interrupted: 1 job(s) finished" in capsys.readouterr().err
+    table = pd.read_csv(out / "results.csv")
+    assert len(table) == 1 and table["error"].isna().all()

@@ -187,3 +187,65 @@ def test_broad_sampling_rate_must_be_plausible(tmp_path):
         with pytest.raises(ImubenchError, match="sampling_rate") as err:
             io.read(path)
         assert path.name in str(err.value)
+
+
+@pytest.fixture(scope="module")
+def session_a():
+    from imubench.evaluate import Session
+    from imubench.sim import load_trial, simulate
+
+    return Session.from_simulation(simulate(load_trial("A"), 0))
+
+
+@pytest.mark.parametrize("method,device", [("fast", "wb3"), ("fast", "ic3"), ("physics", "wb3")])
+@pytest.mark.parametrize("where", ["device", "both"])
+def test_epoch_timestamps_give_the_same_clock_and_score(session_a, method, device, where):
+    import dataclasses
+
+    from imubench.evaluate import evaluate
+
+    shift = 1.7e9
+
+    def moved(series):
+        if isinstance(series, type(session_a.reference)):
+            return dataclasses.replace(series, t_s=series.t_s + shift, gap_t_s=series.gap_t_s + shift)
+        return dataclasses.replace(series, t_s=series.t_s + shift)
+
+    plain = dataclasses.replace(session_a, devices={device: session_a.devices[device]}, truth=None)
+    epoch = dataclasses.replace(plain, devices={device: moved(plain.devices[device])},
+                                reference=moved(plain.reference) if where == "both" else plain.reference)
+    a = evaluate(plain, method=method, estimator="wb3").devices[device]
+    b = evaluate(epoch, method=method, estimator="wb3").devices[device]
+    k = 1 + b.alignment.drift_ppm * 1e-6
+    # the same clock line: the epoch offset, moved back to the zero-based times
+    back = b.alignment.offset_s + k * shift - (shift if where == "both" else 0.0)
+    assert abs(back - a.alignment.offset_s) < 2e-6
+    assert abs(b.alignment.drift_ppm - a.alignment.drift_ppm) < 0.05
+    assert b.alignment.uncertainty["drift_ppm"] == pytest.approx(a.alignment.uncertainty["drift_ppm"], rel=1e-3)
+    assert b.errors.total_rmse_deg == pytest.approx(a.errors.total_rmse_deg, abs=1e-4)
+
+
+def test_a_device_from_another_recording_is_a_failed_alignment(tmp_path_factory, tmp_path, folder_a, capsys):
+    d = simulated_folder(tmp_path_factory, "D", 0)
+    rec = tmp_path / "mixed"
+    rec.mkdir()
+    (rec / "vicon.csv").write_bytes((folder_a / "vicon.csv").read_bytes())
+    (rec / "ic3.ic3.csv").write_bytes((d / "ic3.ic3.csv").read_bytes())
+    (rec / "manifest.json").write_text(json.dumps({
+        "schema": "imubench-recording", "schema_version": 1, "reference": {"file": "vicon.csv"},
+        "devices": {"ic3": {"file": "ic3.ic3.csv", "kind": "attitude"}}}))
+    out = tmp_path / "score.json"
+    assert main(["score", str(rec), "--method", "fast", "--json", str(out)]) == 3
+    printed = capsys.readouterr()
+    assert "failed" in printed.out and "alignment failed for ic3" in printed.err
+    doc = json.loads(out.read_text())["devices"]["ic3"]
+    assert doc["status"] == "failed" and doc["alignment"]["status"] == "failed"
+    assert any(r.startswith("peak_correlation") for r in doc["alignment"]["failure"])
+    assert doc["total_rmse_deg"] is None and doc["unreliable"]["total_rmse_deg"] > 10
+    # the same device in its own recording passes
+    assert main(["-q", "score", str(d), "--method", "fast", "--only", "ic3"]) == 0
+    # a failed alignment cannot be reused
+    with pytest.raises(ImubenchError, match="failed"):
+        from imubench.loading import load_alignments
+
+        load_alignments(out, ["ic3"])

@@ -348,3 +348,23 @@ def test_damaged_can_logs_give_only_imubench_errors(tmp_path_factory, suffix):
         check(path)
 
     run()
+
+
+@pytest.mark.parametrize("ms", [5, 11, 99, 500])
+@pytest.mark.parametrize("writer", ["imubench", "python-can"])
+def test_asc_start_time_keeps_its_milliseconds(tmp_path, monkeypatch, ms, writer):
+    # python-can 4.6 writes 5 ms as ":20.5", which its reader takes for 500 ms; imubench writes
+    # three digits, and reads such files as the writer meant them
+    import can
+
+    from imubench.io import can_log
+
+    if writer == "python-can":
+        monkeypatch.setitem(can_log.WRITERS, ".asc", (can.ASCWriter, False))
+    imu, att = stream(t0=EPOCH + ms / 1000)
+    path = tmp_path / "wb3.asc"
+    io.write(imu, path, attitude=att)
+    header = next(line for line in path.read_text().splitlines() if line.lower().startswith("begin triggerblock"))
+    assert header.endswith(f":00.{ms:03d} 2026") == (writer == "imubench" or ms == 500), header
+    out = io.read(path).pick(ImuSeries, "imu")
+    np.testing.assert_allclose(out.t_s[0], imu.t_s[0], rtol=0, atol=1e-3)  # the header keeps milliseconds

@@ -42,6 +42,13 @@ COLUMNS = ("job", "trial", "seed", "estimator", "params", "method", "rms_roll_de
            "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg", "true_total_rmse_deg", "runtime_s", "error",
            "recording", "device")
 KEYS = ("trials", "seeds", "recordings", "estimators", "methods", "params")
+#: A grid with more jobs than this needs ``force`` (``--force``): a typo (seeds = 3000000) must not start a week of work.
+MAX_JOBS = 10_000
+#: Dask settings of the cluster a batch starts (and that an external scheduler should have): a job that kills
+#: two workers is failed, and a worker holds only the job it runs.
+CLUSTER_CONFIG = {"distributed.scheduler.allowed-failures": 1, "distributed.scheduler.worker-saturation": 1.0}
+#: The folder a batch output keeps its job files in; a folder with it is a batch output.
+JOBS = "jobs"
 
 
 @dataclass(frozen=True)
@@ -67,15 +74,27 @@ class Job:
                 "recording": self.recording or None}
 
 
-def load_config(path: str | Path) -> list[Job]:
-    """The jobs of a batch configuration file (errors name the file and the key)."""
+def _plain(value: Any) -> bool:
+    """A parameter value that JSON keeps exactly: a number, a string, a bool, or a list of them."""
+    if isinstance(value, list):
+        return all(_plain(v) for v in value)
+    return isinstance(value, (bool, int, str)) or (isinstance(value, float) and value == value and abs(value) != float("inf"))
+
+
+def load_config(path: str | Path, *, force: bool = False) -> list[Job]:
+    """The jobs of a batch configuration file (errors name the file and the key); a grid of more than
+    :data:`MAX_JOBS` jobs needs ``force``."""
+    from imubench.io._text import read_bytes
+
     p = Path(path)
     try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as err:
+        doc = tomllib.loads(read_bytes(p).decode("utf-8"))
+    except UnicodeDecodeError as err:
         raise ImubenchError(f"cannot read the batch configuration: {err}", source=p) from None
     except tomllib.TOMLDecodeError as err:
         raise ImubenchError(f"not valid TOML: {err}", source=p) from None
+    except RecursionError:
+        raise ImubenchError("not valid TOML: nested too deeply", source=p) from None
     unknown = set(doc) - set(KEYS)
     if unknown:
         raise ImubenchError(f"unknown keys {sorted(unknown)} (known: {', '.join(KEYS)})", source=p)
@@ -98,13 +117,24 @@ def load_config(path: str | Path) -> list[Job]:
     if missing:
         raise ImubenchError(f"recordings: {missing} are not folders", source=p)
     seeds = doc.get("seeds", 1)
-    if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds > 0:
-        seeds = list(range(seeds))
-    if not (isinstance(seeds, list) and seeds and all(isinstance(s, int) and s >= 0 for s in seeds)):
+    count = seeds if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds > 0 else None
+    if not (count or (isinstance(seeds, list) and seeds and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds))):
         raise ImubenchError(f"seeds: expected a positive count or a list of non-negative integers, got {seeds!r}", source=p)
     params = doc.get("params", {})
     if not isinstance(params, dict) or not all(isinstance(v, list) and all(isinstance(d, dict) for d in v) for v in params.values()):
         raise ImubenchError("params: expected, per estimator, a list of parameter tables", source=p)
+    for name, tables in params.items():
+        for table in tables:
+            for key, value in table.items():
+                if not _plain(value):
+                    raise ImubenchError(f"params.{name}.{key}: expected a number, a string, a boolean or a list of them, "
+                                        f"got {type(value).__name__} {value!r}", source=p)
+    n_seeds = count or len(seeds)
+    n_jobs = (len(trials) * n_seeds + len(recordings)) * len(methods) * sum(len(params.get(e) or [{}]) for e in estimators)
+    if n_jobs > MAX_JOBS and not force:
+        raise ImubenchError(f"the grid has {n_jobs} jobs, more than {MAX_JOBS}: pass --force to run them all", source=p)
+    if count:
+        seeds = list(range(count))
     sources = [(t, s, "") for t, s in itertools.product(trials, seeds)] + [("", -1, r) for r in recordings]
     return [
         Job(t, s, e, tuple(sorted(ps.items())), m, r)
@@ -131,6 +161,10 @@ def run_job(job: Job) -> list[dict[str, Any]]:
         result = evaluate(session, method=job.method, estimator=job.estimator, params=dict(job.params))
         for name, dev in result.devices.items():
             e = dev.errors
+            if dev.status != "ok":
+                rows.append(dict.fromkeys(COLUMNS) | job.describe() | {
+                    "device": name, "error": f"alignment failed: {'; '.join(dev.alignment.failure)}"})
+                continue
             rows.append(dict.fromkeys(COLUMNS) | job.describe() | {
                 "device": name, "rms_roll_deg": e.rms_roll_deg, "rms_pitch_deg": e.rms_pitch_deg, "rms_yaw_deg": e.rms_yaw_deg,
                 "total_rmse_deg": e.total_rmse_deg, "heading_rmse_deg": e.heading_rmse_deg, "inclination_rmse_deg": e.inclination_rmse_deg,
@@ -144,8 +178,62 @@ def run_job(job: Job) -> list[dict[str, Any]]:
 
 
 def _read_rows(path: Path) -> list[dict[str, Any]]:
-    doc = json.loads(path.read_text())
-    return doc if isinstance(doc, list) else [doc]  # a job file written before rows per device holds one row
+    from imubench.io import read_json
+
+    doc = read_json(path, "batch job file")
+    if isinstance(doc, dict):
+        doc = [doc]  # a job file written before rows per device holds one row
+    if not (isinstance(doc, list) and doc and all(isinstance(r, dict) for r in doc)):
+        raise ImubenchError("expected the rows of one job (a JSON list of objects)", source=path)
+    return doc
+
+
+def _check_out(out: Path, force: bool) -> None:
+    """A batch writes into an empty or new folder, or resumes one of its own (a folder with ``jobs/``)."""
+    from imubench.io.results import check_new_folder
+
+    if out.is_dir() and any(out.iterdir()) and not (out / JOBS).is_dir():
+        raise ImubenchError(f"the folder holds files and no {JOBS}/ folder: it is not a batch output, and nothing in it is "
+                            "replaced (even with --force); choose another folder", source=out)
+    if not (out / JOBS).is_dir():
+        check_new_folder(out)
+
+
+def _failed_row(job: Job, message: str) -> list[dict[str, Any]]:
+    return [dict.fromkeys(COLUMNS) | job.describe() | {"error": message}]
+
+
+def _write_job(jobs_dir: Path, rows: list[dict[str, Any]]) -> bool:
+    """Write one job's rows (``<id>.json``, or ``<id>.error.json`` if any row failed); True if it succeeded."""
+    from imubench.io.results import write_text
+
+    job_id = rows[0]["job"]
+    ok = all(row["error"] is None for row in rows)
+    write_text(json.dumps(rows, indent=1), jobs_dir / (f"{job_id}.json" if ok else f"{job_id}.error.json"), overwrite=True)
+    if ok and (jobs_dir / f"{job_id}.error.json").exists():
+        (jobs_dir / f"{job_id}.error.json").unlink()
+    return ok
+
+
+def _write_tables(jobs: list[Job], out: Path) -> Any:
+    """``results.csv`` and ``results.parquet`` of every job that has a job file, each written whole or not at all."""
+    import pandas as pd
+
+    from imubench.io.results import new_file
+
+    jobs_dir = out / JOBS
+    rows = []
+    for j in jobs:
+        for name in (f"{j.id}.json", f"{j.id}.error.json"):
+            if (jobs_dir / name).exists():
+                rows += _read_rows(jobs_dir / name)
+                break
+    table = pd.DataFrame(rows, columns=list(COLUMNS))
+    with new_file(out / "results.csv", overwrite=True) as tmp:
+        table.to_csv(tmp, index=False)
+    with new_file(out / "results.parquet", overwrite=True) as tmp:
+        table.to_parquet(tmp, index=False)
+    return table
 
 
 def run_batch(
@@ -154,49 +242,66 @@ def run_batch(
     *,
     scheduler: str | None = None,
     workers: int = 2,
+    force: bool = False,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, Any]:
-    """Run the grid of ``config`` on Dask; write ``out/jobs/*.json``, ``results.csv`` and ``results.parquet``."""
-    import pandas as pd
+    """Run the grid of ``config`` on Dask; write ``out/jobs/*.json``, ``results.csv`` and ``results.parquet``.
+
+    ``out`` is a new or empty folder, or an earlier run's (its finished jobs are skipped; with ``force``
+    every job is run again). A job that raises, or that kills its Dask worker, is a failed row; the
+    others finish. Interrupted (Ctrl-C, SIGTERM), the tables of the jobs finished so far are written
+    before the interrupt goes on (``result["interrupted"]`` in the :class:`BatchInterrupted` raised).
+    """
+    import dask
     from dask.distributed import Client, LocalCluster, as_completed
 
-    jobs = load_config(config)
+    jobs = load_config(config, force=force)
     out = Path(out)
-    jobs_dir = out / "jobs"
+    _check_out(out, force)
+    jobs_dir = out / JOBS
     jobs_dir.mkdir(parents=True, exist_ok=True)
-    todo = [j for j in jobs if not (jobs_dir / f"{j.id}.json").exists()]
+    todo = [j for j in jobs if force or not (jobs_dir / f"{j.id}.json").exists()]
     skipped = len(jobs) - len(todo)
-    failed = 0
+    failed = done = 0
+    interrupted = False
     if todo:
         cluster = None
-        if scheduler is None:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
-        try:
-            with Client(scheduler or cluster) as client:
-                futures = client.map(run_job, todo, pure=False)
-                for done, future in enumerate(as_completed(futures), start=1):
-                    rows = future.result()
-                    job_id = rows[0]["job"]
-                    ok = all(row["error"] is None for row in rows)
-                    failed += not ok
-                    target = jobs_dir / (f"{job_id}.json" if ok else f"{job_id}.error.json")
-                    tmp = target.with_suffix(".part")
-                    tmp.write_text(json.dumps(rows, indent=1))
-                    tmp.replace(target)
-                    if ok and (jobs_dir / f"{job_id}.error.json").exists():
-                        (jobs_dir / f"{job_id}.error.json").unlink()
-                    if progress:
-                        progress(done, len(todo))
-        finally:
-            if cluster is not None:
-                cluster.close()
-    rows = []
-    for j in jobs:
-        for name in (f"{j.id}.json", f"{j.id}.error.json"):
-            if (jobs_dir / name).exists():
-                rows += _read_rows(jobs_dir / name)
-                break
-    table = pd.DataFrame(rows, columns=list(COLUMNS))
-    table.to_csv(out / "results.csv", index=False)
-    table.to_parquet(out / "results.parquet", index=False)
-    return {"jobs": len(jobs), "run": len(todo), "skipped": skipped, "failed": failed, "table": table}
+        # a job that kills its worker is failed when it kills a second one (once may be a neighbour's fault), not
+        # after four; one job per worker thread, so that a dying worker takes no queued job with it
+        with dask.config.set(CLUSTER_CONFIG):
+            if scheduler is None:
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+            try:
+                with Client(scheduler or cluster) as client:
+                    futures = {client.submit(run_job, j, pure=False, key=f"job-{j.id}"): j for j in todo}
+                    try:
+                        for future in as_completed(futures):
+                            try:
+                                rows = future.result()
+                            except Exception as err:  # noqa: BLE001 - a job that killed its worker, or that the cluster lost
+                                rows = _failed_row(futures[future], f"the job's worker died ({type(err).__name__}: {err}): the job "
+                                                   "crashed its process (out of memory, a signal, a crash in compiled code)")
+                            failed += not _write_job(jobs_dir, rows)
+                            done += 1
+                            if progress:
+                                progress(done, len(todo))
+                    except KeyboardInterrupt:
+                        interrupted = True
+                        client.cancel(list(futures))
+            finally:
+                if cluster is not None:
+                    cluster.close()
+    table = _write_tables(jobs, out)
+    result = {"jobs": len(jobs), "run": done, "skipped": skipped, "failed": failed, "table": table}
+    if interrupted:
+        raise BatchInterrupted(result)
+    return result
+
+
+class BatchInterrupted(KeyboardInterrupt):
+    """An interrupted batch: the tables of the jobs that finished were written; ``result`` is what
+    :func:`run_batch` would have returned for them."""
+
+    def __init__(self, result: dict[str, Any]) -> None:
+        super().__init__("interrupted")
+        self.result = result

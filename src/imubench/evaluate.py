@@ -32,7 +32,7 @@ from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.score import DEFAULT_MAX_INTERVAL_S, MaskSpec, ScoreResult, score, select_mask
-from imubench.sync import Alignment, alignment_from_truth
+from imubench.sync import Acceptance, Alignment, accept, alignment_from_truth
 from imubench.sync.rig import Rig, RigDevice
 
 
@@ -87,6 +87,8 @@ class AlignOptions:
             :class:`~imubench.sync.ga_dtw.GaDtwSettings`, :class:`~imubench.sync.physics.PhysicsSettings`);
             None for its defaults.
         rig: a rig calibration (:class:`~imubench.sync.rig.Rig`, ``imubench calibrate``) for method ``rig``.
+        acceptance: what a fit must show to be accepted (:class:`~imubench.sync.Acceptance`); a fit
+            that fails it has ``status: "failed"`` and its score is reported as unreliable.
     """
 
     held: Mapping[str, Alignment] | None = None
@@ -95,6 +97,7 @@ class AlignOptions:
     body_from: str = "attitude"
     settings: Any = None
     rig: Rig | None = None
+    acceptance: Acceptance = Acceptance()
 
 
 @dataclass(frozen=True)
@@ -145,6 +148,9 @@ class AlignMethod:
         needs_rig: needs a rig calibration (:attr:`AlignOptions.rig`).
         fitted: fits the rotations to the estimator's output (so absorbs its mean error): the result
             then also holds each device's absolute score (physics, or the rig's) beside.
+        centred: the method gets every time less a whole second near the start of its clock
+            (:func:`run_fit`; its alignment is moved back), so epoch timestamps fit as well as
+            zero-based ones; off, it gets the times as recorded.
     """
 
     name: str
@@ -157,6 +163,7 @@ class AlignMethod:
     needs_raw: bool = False
     needs_rig: bool = False
     fitted: bool = False
+    centred: bool = False
 
 
 #: The alignment methods by name (:func:`register` adds one).
@@ -239,12 +246,56 @@ def _fit_ga_dtw(request: AlignRequest) -> Fit:
 register(AlignMethod("none", "the files are already synchronised and aligned", None))
 register(AlignMethod("truth", "a simulated recording's true clock and frames", _fit_truth, needs_truth=True))
 register(AlignMethod("fast", "estimate clock and frames (docs/sync.md)", _fit_fast, holds=True, fits_part=True, uses_gyro=True,
-                     fitted=True))
-register(AlignMethod("ga-dtw", "the paper's GA+DTW (about a minute per 100 s)", _fit_ga_dtw, fits_part=True, fitted=True))
+                     fitted=True, centred=True))
+register(AlignMethod("ga-dtw", "the paper's GA+DTW (about a minute per 100 s)", _fit_ga_dtw, fits_part=True, fitted=True, centred=True))
 register(AlignMethod("physics", "clock and frames from the raw sensors, nothing from the estimator's output (docs/sync.md)",
-                     _fit_physics, fits_part=True, needs_raw=True))
+                     _fit_physics, fits_part=True, needs_raw=True, centred=True))
 register(AlignMethod("rig", "rotations from a rig calibration (--rig RIG.json), only the clock from this recording",
-                     _fit_rig, needs_rig=True))
+                     _fit_rig, needs_rig=True, centred=True))
+
+
+def _time_base(series: AttitudeSeries | ImuSeries) -> float:
+    """A whole second near the start of ``series``: its times are fitted relative to it."""
+    return float(np.floor(series.t_s[0]))
+
+
+def _shift(series: Any, dt: float) -> Any:
+    if series is None or dt == 0.0:
+        return series
+    if isinstance(series, AttitudeSeries):
+        return dataclasses.replace(series, t_s=series.t_s - dt, gap_t_s=series.gap_t_s - dt)
+    return dataclasses.replace(series, t_s=series.t_s - dt)
+
+
+def _shift_clock(al: Alignment | None, ref_base: float, dev_base: float, *, back: bool = False) -> Alignment | None:
+    """``al`` with its clock on device and reference times less their bases (or, ``back``, restored):
+    ``t_ref = o + k t_dev`` is ``t_ref - R = (o + k D - R) + k (t_dev - D)``."""
+    if al is None or (ref_base == 0.0 and dev_base == 0.0):
+        return al
+    k = 1.0 + al.drift_ppm * 1e-6
+    offset = al.offset_s - k * dev_base + ref_base if back else al.offset_s + k * dev_base - ref_base
+    # the offset's uncertainty stays the one at the device's time base, where the recording is (extrapolated
+    # to an epoch's device time 0 it would grow by the base times the drift's uncertainty)
+    diagnostics = {**al.diagnostics, "time_bases_s": {"reference": ref_base, "device": dev_base}} if back else al.diagnostics
+    return dataclasses.replace(al, offset_s=float(offset), diagnostics=diagnostics)
+
+
+def run_fit(method: AlignMethod, request: AlignRequest) -> Fit:
+    """``method`` on ``request`` with every time relative to a whole second near the start of its clock,
+    so that epoch timestamps (1.7e9 s) give the fit the same well-scaled problem as zero-based ones; the
+    alignment returned is on the original times (for a method that is :attr:`AlignMethod.centred`), and
+    has passed or failed its acceptance test (:func:`imubench.sync.accept`, ``options.acceptance``)."""
+    r0, d0 = (_time_base(request.reference), _time_base(request.device)) if method.centred else (0.0, 0.0)
+    centred = dataclasses.replace(
+        request, reference=_shift(request.reference, r0), device=_shift(request.device, d0), raw=_shift(request.raw, d0),
+        truth=_shift_clock(request.truth, r0, d0), held=_shift_clock(request.held, r0, d0),
+    )
+    fit = method.fit(centred)
+    al = _shift_clock(fit.alignment, r0, d0, back=True)
+    held = request.held is not None and request.options.hold == "both"
+    interval = float(np.median(np.diff(request.device.t_s))) if len(request.device) > 1 else 0.0
+    return dataclasses.replace(fit, alignment=accept(al, interval, rotations_fitted=method.fitted and not held,
+                                                     settings=request.options.acceptance))
 
 
 def _method(name: str) -> AlignMethod:
@@ -369,7 +420,7 @@ def evaluate(
     fits: dict[str, Fit] = {}
     if spec.fit is not None:
         for name, attitude in attitudes.items():
-            fits[name] = spec.fit(AlignRequest(
+            fits[name] = run_fit(spec, AlignRequest(
                 name, fit_reference, attitude, raw.get(name), (truths or {}).get(name),
                 (options.held or {}).get(name), options, session.latency_s.get(name),
             ))
@@ -404,7 +455,9 @@ def _absolute(devices: dict, session: Session, fit_reference: AttitudeSeries, at
                                dataclasses.replace(options, settings=None, body_from="attitude", held=None),
                                session.latency_s.get(name))
         try:
-            al = METHODS[method].fit(request).alignment
+            al = run_fit(METHODS[method], request).alignment
+            if al.status != "ok":
+                raise ImubenchError(f"the {method} alignment failed: {'; '.join(al.failure)}")
             scored = score(session.reference, {name: attitudes[name]}, align=method, alignments={name: al}, mask=mask,
                            max_interval_s=max_interval_s).devices[name]
         except ImubenchError as err:
@@ -482,7 +535,8 @@ method's clock), where a filter's dynamic errors are smallest.
     for name, recorded in session.devices.items():
         if not isinstance(recorded, ImuSeries):
             continue
-        m = measure_physics(reference, recorded, physics_settings, latency_s=session.latency_s.get(name))
+        m = measure_physics(_shift(reference, _time_base(reference)), _shift(recorded, _time_base(recorded)), physics_settings,
+                            latency_s=session.latency_s.get(name))
         if m.single_axis:
             raise ImubenchError("this recording turns about one axis: calibrate the rig on a free-rotation recording "
                                 "(trial B), where every rotation and the field are seen from every side", source=recorded.source)
@@ -506,7 +560,7 @@ method's clock), where a filter's dynamic errors are smallest.
             raise ImubenchError(f"device {name!r}: its earth frame {recorded.parent!r} names no convention (enu, ned, nwu), so the "
                                 "rig's north cannot place it", source=recorded.source)
         held = Alignment(q_world, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, "rig")
-        fit = _fit_fast(AlignRequest(name, reference, recorded, None, None, held, AlignOptions(hold="world"))).alignment
+        fit = run_fit(METHODS["fast"], AlignRequest(name, reference, recorded, None, None, held, AlignOptions(hold="world"))).alignment
         q_body, body_deg, n_slow = _body_where_slow(reference, recorded, q_world, fit)
         devices[name] = RigDevice("attitude", recorded.child, q_body if q_body is not None else fit.q_body, body_deg, earth=recorded.parent,
                                   method=f"q_world from the rig; q_body on {n_slow} slow samples" if q_body is not None

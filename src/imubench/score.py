@@ -124,8 +124,18 @@ class DeviceScore:
     true_alignment: Alignment | None = field(default=None, repr=False, compare=False)
     details: Any = field(default=None, repr=False, compare=False)
 
+    @property
+    def status(self) -> str:
+        """``"ok"``, or ``"failed"`` when the alignment failed its acceptance test: the errors are then
+        no score of the device (the JSON keeps them only under ``unreliable``)."""
+        return "failed" if self.alignment is not None and self.alignment.status != "ok" else "ok"
+
     def as_dict(self) -> dict[str, object]:
         extra: dict[str, object] = {}
+        errors = self.errors.as_dict()
+        if self.status != "ok":
+            extra["unreliable"] = errors
+            errors = {k: (None if k != "n_samples" else v) for k, v in errors.items()}
         if self.true_errors is not None:
             extra["true_errors"] = self.true_errors.as_dict()
         if self.truth_error is not None:
@@ -135,7 +145,8 @@ class DeviceScore:
         if self.absolute is not None:
             extra["absolute"] = dict(self.absolute)
         return {
-            **self.errors.as_dict(),
+            "status": self.status,
+            **errors,
             "source": self.source,
             "frames": {"parent": self.parent, "child": self.child},
             "n_outside_overlap": self.n_outside_overlap,

@@ -1,7 +1,9 @@
 """``imubench``: score attitude estimates against motion capture.
 
-Exit status: 0 success, 2 bad input or arguments (one line on stderr naming the file,
-the line or sample, and what was expected), 1 an unexpected internal error.
+Exit status: 0 success; 2 bad input or arguments (one line on stderr naming the file,
+the line or sample, and what was expected); 3 a result was written but is not a score: an
+alignment failed its acceptance test (``score``) or a job failed (``batch``); 1 an unexpected
+internal error.
 """
 
 from __future__ import annotations
@@ -22,6 +24,9 @@ from imubench.io.manifest import NAME as MANIFEST
 from imubench.io.results import check_new_file, check_new_folder, write_json
 from imubench.loading import load_alignments, load_imu, load_rig, load_session
 from imubench.score import DEFAULT_MAX_INTERVAL_S, ScoreResult
+
+#: Exit status of a run whose alignment (or batch job) failed: the output exists, the score does not.
+EXIT_FAILED = 3
 
 EXAMPLES_SCORE = """examples:
   imubench simulate C --out sim/C && imubench score sim/C --filter wb3 --method fast
@@ -261,6 +266,8 @@ def build_parser() -> argparse.ArgumentParser:
     bp.add_argument("--out", type=Path, default=Path("out/batch"), metavar="DIR", help="results folder (default out/batch)")
     bp.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (default: a local cluster)")
     bp.add_argument("--workers", type=int, default=2, help="local cluster workers (default 2)")
+    bp.add_argument("--force", action="store_true", help="run every job again (an earlier run's job files are replaced), "
+                    "and run a grid larger than imubench.batch.MAX_JOBS")
 
     rp = sub.add_parser(
         "record",
@@ -333,6 +340,10 @@ def _print_score(result: ScoreResult) -> None:
         table.add_column(col, justify="left" if col == "device" else "right")
     for name, dev in result.devices.items():
         e = dev.errors
+        if dev.status != "ok":
+            table.add_row(f"[red]{name}[/red]", *(["[red]failed[/red]"] + ["-"] * 5), str(e.n_samples),
+                          *(["-"] if with_absolute else []), *(["-"] if with_truth else []))
+            continue
         table.add_row(
             name,
             *(_deg(v) for v in (e.rms_roll_deg, e.rms_pitch_deg, e.rms_yaw_deg, e.total_rmse_deg, e.heading_rmse_deg, e.inclination_rmse_deg)),
@@ -365,6 +376,11 @@ def _print_score(result: ScoreResult) -> None:
             console.print(f"  {name}: declared sensor latency taken out of the clock: gyro {gyr} ms")
         for flag in al.flags:
             console.print(f"  {name}: {flag}")
+        for reason in al.failure:
+            console.print(f"  [red]{name}: alignment failed: {reason}[/red]", highlight=False)
+        if al.status != "ok":
+            console.print(f"  [red]{name}: not scored; its errors ({dev.errors.total_rmse_deg:.2f} deg total) are kept in the JSON "
+                          "only as \"unreliable\"[/red]", highlight=False)
         if dev.absolute and "total_rmse_deg" in dev.absolute:
             a = dev.absolute
             console.print(f"  {name}: the fit absorbed a mean error of {a['absorbed_mean_error_deg']:.2f} deg: absolute ({a['method']}) "
@@ -375,7 +391,7 @@ def _print_score(result: ScoreResult) -> None:
         console.print(f"Data: {text}")
 
 
-def _run_score(args: argparse.Namespace) -> None:
+def _run_score(args: argparse.Namespace) -> int:
     if args.json is not None:
         check_new_file(args.json, overwrite=args.force)
     session = load_session(
@@ -397,6 +413,11 @@ def _run_score(args: argparse.Namespace) -> None:
         write_json(result.as_dict(), args.json, overwrite=args.force)
     if not args.quiet:
         _print_score(result)
+    failed = [name for name, d in result.devices.items() if d.status != "ok"]
+    if failed:
+        print(f"imubench: alignment failed for {', '.join(failed)}: no score (exit status {EXIT_FAILED})", file=sys.stderr)
+        return EXIT_FAILED
+    return 0
 
 
 def _run_calibrate(args: argparse.Namespace) -> None:
@@ -454,20 +475,29 @@ def _run_paper(args: argparse.Namespace) -> None:
         print(f"wrote {args.out}/report.md, tables.md, tables.csv, results.json and figures (experiment {doc['settings']['runtime_s']:.1f} s)")
 
 
-def _run_batch(args: argparse.Namespace) -> None:
+def _run_batch(args: argparse.Namespace) -> int:
     from rich.progress import Progress
 
-    from imubench.batch import run_batch
+    from imubench.batch import BatchInterrupted, run_batch
 
-    with Progress(disable=args.quiet, transient=True) as bar:
-        task = bar.add_task("imubench batch", total=None)
-        result = run_batch(args.config, args.out, scheduler=args.scheduler, workers=args.workers,
-                           progress=lambda done, total: bar.update(task, completed=done, total=total))
+    _stop_on_sigterm()
+    try:
+        with Progress(disable=args.quiet, transient=True) as bar:
+            task = bar.add_task("imubench batch", total=None)
+            result = run_batch(args.config, args.out, scheduler=args.scheduler, workers=args.workers, force=args.force,
+                               progress=lambda done, total: bar.update(task, completed=done, total=total))
+    except BatchInterrupted as stop:
+        r = stop.result
+        print(f"imubench: interrupted: {r['run']} job(s) finished, {r['skipped']} done before; their table is in "
+              f"{args.out}/results.csv (rerun to finish the rest)", file=sys.stderr)
+        return 130
     if not args.quiet:
         print(f"{result['jobs']} jobs: {result['run']} run, {result['skipped']} skipped (done before), {result['failed']} failed; "
               f"results in {args.out}/results.csv and results.parquet")
     if result["failed"]:
-        raise ImubenchError(f"{result['failed']} job(s) failed: their errors are in {args.out}/results.csv (column error)")
+        print(f"imubench: {result['failed']} job(s) failed: their errors are in {args.out}/results.csv (column error)", file=sys.stderr)
+        return EXIT_FAILED
+    return 0
 
 
 def _print_event(ev: Any) -> None:
@@ -533,11 +563,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        COMMANDS[args.command](args)
+        status = COMMANDS[args.command](args)
     except ImubenchError as err:
         print(f"imubench: error: {err}", file=sys.stderr)
         return 2
-    return 0
+    return status or 0
 
 
 if __name__ == "__main__":

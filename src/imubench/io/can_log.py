@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import io as _io
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -37,10 +38,30 @@ from imubench.hwdrivers.wb3 import protocol
 NAME = "wb3-can"
 STREAM = "imu"
 ATTITUDE_STREAM = "attitude"
+
+
+class _AscWriter(can.ASCWriter):
+    """python-can's ASC writer with the header's milliseconds written as three digits, as CANoe writes
+    them: python-can 4.6 writes 5 ms as ``:20.5``, which every reader (its own too) takes for 500 ms."""
+
+    def _format_header_datetime(self, dt: Any) -> str:
+        return dt.strftime(self.FORMAT_DATE.format(f"{dt.microsecond // 1000 % 1000:03d}"))
+
+
+#: A ``date`` or ``begin triggerblock`` time whose milliseconds have fewer than three digits.
+_SHORT_MSEC = re.compile(r"^((?:date|begin\s+triggerblock)\s.*?\d\d:\d\d:\d\d)\.(\d{1,2})(?=\s)", re.IGNORECASE | re.MULTILINE)
+
+
+def _pad_asc_milliseconds(text: str) -> str:
+    """ASC times written by python-can before the fix: ``.5`` is 5 ms (it writes the millisecond count
+    unpadded), which strptime's ``%f`` would read as 500 ms; padded to ``.005``."""
+    return _SHORT_MSEC.sub(lambda m: f"{m.group(1)}.{int(m.group(2)):03d}", text)
+
+
 #: suffix -> (python-can writer, binary?)
 WRITERS: dict[str, tuple[type, bool]] = {
     ".blf": (can.BLFWriter, True),
-    ".asc": (can.ASCWriter, False),
+    ".asc": (_AscWriter, False),
     ".csv": (can.CSVWriter, False),
     ".log": (can.CanutilsLogWriter, False),
 }
@@ -96,6 +117,8 @@ def _messages(path: Path) -> tuple[list[can.Message], dict[str, Any]]:
         raise ImubenchError("expected a CAN log (BLF, ASC, python-can CSV or candump log)", source=path)
     info["log_format"] = fmt.lstrip(".")
     kwargs = {"relative_timestamp": False} if fmt == ".asc" else {}
+    if fmt == ".asc":
+        text = _pad_asc_milliseconds(text)
     try:
         return list(_READERS[fmt](_io.StringIO(text), **kwargs)), info
     except Exception as err:  # python-can's text parsers raise many kinds; name the line it stopped at

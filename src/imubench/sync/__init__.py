@@ -6,6 +6,6 @@
 synthetic recording) and applies it. Pure numpy; no I/O.
 """
 
-from imubench.sync.alignment import Alignment, alignment_from_truth
+from imubench.sync.alignment import Acceptance, Alignment, accept, alignment_from_truth
 
-__all__ = ["Alignment", "alignment_from_truth"]
+__all__ = ["Acceptance", "Alignment", "accept", "alignment_from_truth"]

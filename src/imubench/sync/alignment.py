@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
 
@@ -29,10 +29,15 @@ class Alignment:
         drift_ppm: the device clock's rate error, parts per million.
         method: how it was found (``"truth"``, ``"fast"``, ``"ga-dtw"``, ...).
         uncertainty: 1-sigma uncertainties (``offset_s``, ``drift_ppm``, ``world_deg``,
-            ``body_deg``); NaN where not determined.
+            ``body_deg``); NaN where not determined. The offset's is that of the clock line at the
+            device's time base (``diagnostics["time_bases_s"]``, a whole second at the start of
+            the recording), not extrapolated to device time 0 (far away for epoch timestamps).
         diagnostics: what the method reports about itself (observability, residuals, ...).
         flags: warnings a user must read (single-axis motion, drift not identifiable, ...).
         runtime_s: how long the method took.
+        status: ``"ok"``, or ``"failed"`` where the fit did not pass its acceptance test
+            (:func:`accept`): a score made with it is not a score.
+        failure: why it failed (one line per failed test), empty when ok.
     """
 
     q_world: NDArray[np.float64]
@@ -44,6 +49,8 @@ class Alignment:
     diagnostics: Mapping[str, Any] = field(default_factory=dict)
     flags: tuple[str, ...] = ()
     runtime_s: float = 0.0
+    status: str = "ok"
+    failure: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("q_world", "q_body"):
@@ -71,6 +78,8 @@ class Alignment:
     def as_dict(self) -> dict[str, Any]:
         return {
             "method": self.method,
+            "status": self.status,
+            "failure": list(self.failure),
             "q_world_wxyz": self.q_world.tolist(),
             "q_body_wxyz": self.q_body.tolist(),
             "clock": {"offset_s": self.offset_s, "drift_ppm": self.drift_ppm},
@@ -83,7 +92,10 @@ class Alignment:
 
     @classmethod
     def from_dict(cls, doc: Mapping[str, Any], source: str = "") -> Alignment:
-        """An alignment saved by :meth:`as_dict` (``--alignment FILE``)."""
+        """An alignment saved by :meth:`as_dict` (``--alignment FILE``); a failed one is refused."""
+        if isinstance(doc, Mapping) and doc.get("status", "ok") != "ok":
+            raise ImubenchError(f"the saved alignment failed ({'; '.join(map(str, doc.get('failure', [])))}): it cannot be reused",
+                                source=source or None)
         try:
             return cls(
                 np.asarray(doc["q_world_wxyz"], dtype=float),
@@ -97,6 +109,70 @@ class Alignment:
             )
         except (KeyError, TypeError, ValueError) as err:
             raise ImubenchError(f"not a saved alignment (q_world_wxyz, q_body_wxyz, clock.offset_s, clock.drift_ppm): {err}", source=source or None) from None
+
+
+#: A pair within this angle of the fit is an inlier (``diagnostics["inlier_fraction"]``), degrees.
+INLIER_DEG = 20.0
+
+
+@dataclass(frozen=True)
+class Acceptance:
+    """What a fit must show to be accepted (:func:`accept`); thresholds from the fits of docs/sync.md.
+
+    Attributes:
+        min_peak_correlation: the rate magnitudes' normalised cross-correlation at the clock's peak.
+            Good fits give 0.95-1.00 (the InertiaCube3 at 40 Hz 0.95; BROAD 0.999); a device
+            from another recording 0.2-0.45.
+        max_offset_sigma_s: the spread of the clock windows' offsets (1-sigma, seconds) beyond
+            which they do not agree on one clock, plus half the device's median sample interval.
+            Good fits: 0.02-3 ms; another recording's device: 17-215 ms.
+        max_residual_deg: the RMS angle between reference and aligned device beyond which no
+            pair of rotations explains the device (a fitted method only; with both rotations held
+            the residual is the device's own error). Good fits: 0.3-7 deg.
+        min_inlier_fraction: the share of pairs within :data:`INLIER_DEG` of the fit (fitted methods).
+        max_gyro_residual_rad_s: the RMS rate residual of a gyro fit (physics, rig) beyond which the
+            gyro does not measure the reference's motion (saturated, another recording). Good fits:
+            0.003-0.05 rad/s.
+    """
+
+    min_peak_correlation: float = 0.7
+    max_offset_sigma_s: float = 0.010
+    max_residual_deg: float = 30.0
+    min_inlier_fraction: float = 0.5
+    max_gyro_residual_rad_s: float = 0.5
+
+
+def accept(al: Alignment, device_interval_s: float, *, rotations_fitted: bool, settings: Acceptance = Acceptance()) -> Alignment:
+    """``al`` with ``status`` ``"failed"`` and the reasons if it fails a test of ``settings``
+    (a test whose figure the method does not report is skipped); ``device_interval_s`` is the
+    device's median sample interval, seconds."""
+    reasons = []
+    d, u = al.diagnostics, al.uncertainty
+    peak = d.get("peak_correlation")
+    if peak is not None and np.isfinite(peak) and peak < settings.min_peak_correlation:
+        reasons.append(f"peak_correlation: the rate magnitudes of device and reference correlate at {peak:.2f} at best "
+                       f"(at least {settings.min_peak_correlation} expected; 0.95-1 in a good fit): is the device from this recording?")
+    sigma = u.get("offset_s")
+    limit = settings.max_offset_sigma_s + 0.5 * device_interval_s
+    if sigma is not None and np.isfinite(sigma) and sigma > limit:
+        reasons.append(f"clock: the clock windows disagree by +-{sigma * 1e3:.1f} ms (at most {limit * 1e3:.1f} ms expected): "
+                       "no one clock line fits the recording")
+    if rotations_fitted:
+        res = d.get("residual_rms_deg")
+        if res is not None and np.isfinite(res) and res > settings.max_residual_deg:
+            reasons.append(f"residual: after the fit the attitudes still differ by {res:.1f} deg RMS (at most "
+                           f"{settings.max_residual_deg:g} expected): no pair of rotations explains the device")
+        inliers = d.get("inlier_fraction")
+        if inliers is not None and np.isfinite(inliers) and inliers < settings.min_inlier_fraction:
+            reasons.append(f"inliers: only {inliers:.0%} of the samples lie within {INLIER_DEG:g} deg of the fit "
+                           f"(at least {settings.min_inlier_fraction:.0%} expected)")
+    gyro = d.get("gyro_residual_rms_rad_s")
+    if gyro is not None and np.isfinite(gyro) and gyro > settings.max_gyro_residual_rad_s:
+        reasons.append(f"gyro_residual: the gyro differs from the reference's rates by {gyro:.2f} rad/s RMS after the fit (at most "
+                       f"{settings.max_gyro_residual_rad_s:g} expected): saturated, or not this recording's motion")
+    if not reasons:
+        return al
+    return replace(al, status="failed", failure=tuple(reasons))
 
 
 def alignment_from_truth(truth: Mapping[str, Any], device: str, earth_frame: str) -> Alignment:

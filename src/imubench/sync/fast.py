@@ -42,7 +42,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.markers import kabsch
-from imubench.sync.alignment import Alignment
+from imubench.sync.alignment import INLIER_DEG, Alignment
 
 FloatArray = NDArray[np.float64]
 
@@ -477,6 +477,7 @@ def align_fast(
             "clock_windows": clock.n_windows,
             "n_pairs": int(len(t)),
             "residual_rms_deg": float(np.sqrt(np.mean(residual**2))),
+            "inlier_fraction": float(np.mean(residual < INLIER_DEG)),
             "held": fixed or "",
             "body_from": "gyro" if gyro is not None else ("held" if fixed in ("body", "both") else "attitude"),
         },
