@@ -4,6 +4,7 @@ import json
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import simulated_folder
 
@@ -249,3 +250,156 @@ def test_a_device_from_another_recording_is_a_failed_alignment(tmp_path_factory,
         from imubench.loading import load_alignments
 
         load_alignments(out, ["ic3"])
+
+
+@pytest.fixture(scope="module")
+def saturated_b(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sat") / "B"
+    assert main(["-q", "simulate", "B", "--out", str(out), "--set", "wb3.gyro_range_deg_s=[300, 300, 200]"]) == 0
+    return out
+
+
+def test_a_saturated_gyro_is_flagged_and_masked_on_request(saturated_b, tmp_path, capsys):
+    out = tmp_path / "s.json"
+    code = main(["score", str(saturated_b), "--only", "wb3", "--filter", "wb3", "--method", "fast", "--json", str(out)])
+    printed = capsys.readouterr().out
+    assert "saturation: gyro stuck at its extreme" in printed
+    health = json.loads(out.read_text())["data_health"]
+    sat = [f for f in health if f["check"] == "saturation" and f["stream"] == "wb3 (raw)"]
+    assert len(sat) == 1 and sat[0]["count"] > 100 and sat[0]["maskable"] and not sat[0]["masked"]
+    flagged = json.loads(out.read_text())["devices"]["wb3"]
+    masked_json = tmp_path / "m.json"
+    assert main(["-q", "score", str(saturated_b), "--only", "wb3", "--filter", "wb3", "--method", "fast", "--mask-unhealthy",
+                 "--json", str(masked_json)]) in (0, 3)
+    doc = json.loads(masked_json.read_text())
+    assert [f["masked"] for f in doc["data_health"] if f["check"] == "saturation"] == [True]
+    masked = doc["devices"]["wb3"]
+    n = lambda d: d["n_samples"]  # noqa: E731
+    assert n(masked) < n(flagged)
+    # the saturated spans are where the error is: leaving them out of the fit and the score lowers the true error
+    assert masked["true_errors"]["total_rmse_deg"] < flagged["true_errors"]["total_rmse_deg"] - 0.3
+    assert "total_rmse_deg" in masked["absolute"]  # physics still measures it (it fits the raw sensors)
+    assert code in (0, 3)
+
+
+def test_clean_recordings_have_no_findings(folder_a):
+    from imubench.evaluate import evaluate
+    from imubench.loading import load_session
+
+    broad = Path(__file__).parents[1] / "data" / "broad" / "02_undisturbed_slow_rotation_B.hdf5"
+    for session in (load_session(folder_a, raw=True),
+                    load_session(reference=f"{broad}#optical", devices=[("imu", f"{broad}#imu")], raw=True)):
+        result = evaluate(session, method="fast", estimator="vqf9d")
+        assert result.health == (), [f.line() for f in result.health]
+
+
+def _cut(src, dst, fraction=0.5):
+    text = src.read_text()
+    cut = int(len(text) * fraction)
+    while text[cut - 1] in "\n,":  # inside a number
+        cut += 1
+    dst.write_text(text[:cut])
+
+
+@pytest.mark.parametrize("name", ["ic3.ic3.csv", "vicon.csv", "wb3.can.csv"])
+def test_a_file_cut_mid_way_is_flagged(folder_a, tmp_path, name):
+    rec = tmp_path / "rec"
+    rec.mkdir()
+    for f in folder_a.iterdir():
+        (rec / f.name).write_bytes(f.read_bytes())
+    _cut(folder_a / name, rec / name)
+    from imubench.evaluate import evaluate
+    from imubench.loading import load_session
+
+    result = evaluate(load_session(rec, raw=True), method="truth", estimator="wb3")
+    cut = [f for f in result.health if f.check == "truncated"]
+    assert len(cut) == 1 and "cut short" in cut[0].message
+    assert cut[0].stream == {"ic3.ic3.csv": "ic3", "vicon.csv": "reference", "wb3.can.csv": "wb3"}[name]
+
+
+@pytest.mark.parametrize("value,match", [("200", r"within \[-90, 90\]"), ("1e308", r"within \[-90, 90\]"), ("-95.5", "pitch")])
+def test_inertiacube_angles_out_of_range_are_refused(folder_a, tmp_path, value, match):
+    lines = (folder_a / "ic3.ic3.csv").read_text().splitlines()
+    k = next(i for i, t in enumerate(lines) if t.startswith("host_time_s")) + 10
+    cells = lines[k].split(",")
+    cells[2] = value
+    lines[k] = ",".join(cells)
+    path = tmp_path / "x.ic3.csv"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ImubenchError, match=match) as err:
+        io.read(path)
+    assert err.value.line == k + 1 and str(path) in str(err.value)
+
+
+def test_inertiacube_angles_in_radians_are_flagged(folder_a, tmp_path):
+    lines = (folder_a / "ic3.ic3.csv").read_text().splitlines()
+    start = next(i for i, t in enumerate(lines) if t.startswith("host_time_s"))
+    rows = []
+    for t in lines[start + 1:]:
+        c = t.split(",")
+        rows.append(",".join([c[0], *(repr(float(np.radians(float(v)))) for v in c[1:])]))
+    path = tmp_path / "rad.ic3.csv"
+    path.write_text("\n".join(lines[: start + 1] + rows) + "\n")
+    found = io.read(path).metadata["findings"]
+    assert [f["check"] for f in found] == ["units"] and "radians" in found[0]["message"]
+    assert "findings" not in io.read(folder_a / "ic3.ic3.csv").metadata
+
+
+def test_a_vicon_coordinate_far_outside_any_room_is_refused(folder_a, tmp_path):
+    lines = (folder_a / "vicon.csv").read_text().splitlines()
+    k = next(i for i, t in enumerate(lines) if t.startswith("Frame,")) + 20
+    cells = lines[k].split(",")
+    cells[3] = "1e12"
+    lines[k] = ",".join(cells)
+    path = tmp_path / "v.csv"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ImubenchError, match="capture") as err:
+        io.read(path)
+    assert err.value.line == k + 1
+
+
+@pytest.mark.parametrize("rate", ["1e-300", "1e300"])
+def test_a_vicon_frame_rate_out_of_range_is_refused(folder_a, tmp_path, rate):
+    lines = (folder_a / "vicon.csv").read_text().splitlines()
+    k = next(i for i, t in enumerate(lines) if t.strip(",") == "Trajectories") + 1
+    lines[k] = rate
+    path = tmp_path / "v.csv"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ImubenchError, match="frame rate") as err:
+        io.read(path)
+    assert err.value.line == k + 1
+
+
+@pytest.mark.parametrize("t", ["1e308", "-1e308", "1.7e18"])
+def test_timestamps_far_from_any_clock_are_refused(folder_a, tmp_path, t):
+    lines = (folder_a / "ic3.ic3.csv").read_text().splitlines()
+    k = len(lines) - 1
+    cells = lines[k].split(",")
+    cells[0] = t
+    lines[k] = ",".join(cells)
+    path = tmp_path / "x.ic3.csv"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ImubenchError, match="seconds") as err:
+        io.read(path)
+    assert err.value.line == k + 1
+
+
+def test_reference_glitches_are_flagged_and_maskable(folder_a):
+    import dataclasses
+
+    from imubench.core import rotations as rot
+    from imubench.evaluate import evaluate
+    from imubench.loading import load_session
+
+    session = load_session(folder_a, only=["ic3"])
+    ref = session.reference
+    q = ref.q_wxyz.copy()
+    flip = rot.from_rotvec(np.array([0.0, np.pi / 2, 0.0]))
+    q[1000:1003] = rot.multiply(q[1000:1003], flip)  # a marker swap for three frames
+    glitched = dataclasses.replace(session, reference=dataclasses.replace(ref, q_wxyz=q))
+    result = evaluate(glitched, method="truth")
+    found = [f for f in result.health if f.check == "glitch"]
+    assert len(found) == 1 and found[0].count == 5 and found[0].spans_s[0][0] == pytest.approx(ref.t_s[999])
+    masked = evaluate(glitched, method="truth", mask_unhealthy=True)
+    assert masked.devices["ic3"].errors.n_samples == result.devices["ic3"].errors.n_samples - 5
+    assert [f.masked for f in masked.health if f.check == "glitch"] == [True]

@@ -31,6 +31,7 @@ from imubench import markers
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
+from imubench.health import Finding
 from imubench.score import DEFAULT_MAX_INTERVAL_S, MaskSpec, ScoreResult, score, select_mask
 from imubench.sync import Acceptance, Alignment, accept, alignment_from_truth
 from imubench.sync.rig import Rig, RigDevice
@@ -51,6 +52,9 @@ class Session:
         skipped: devices of the recording that were left out (raw IMU with no estimator named).
         latency_s: device name -> its declared sensor latency (:func:`imubench.core.latency.parse_latency`),
             for the raw devices that declare one.
+        findings: what the readers found wrong with the files themselves (a file cut short, angles
+            that look like radians: :class:`~imubench.health.Finding`); :func:`evaluate` adds the
+            checks of the data.
     """
 
     reference: AttitudeSeries
@@ -59,6 +63,7 @@ class Session:
     attribution: tuple[str, ...] = ()
     skipped: tuple[str, ...] = ()
     latency_s: Mapping[str, Mapping[str, Any]] = dataclasses.field(default_factory=dict)
+    findings: tuple[Finding, ...] = ()
 
     @classmethod
     def from_simulation(cls, sim: Any, devices: Sequence[str] = ("wb3", "ic3"), *, marker_method: str = "fit") -> Session:
@@ -388,8 +393,9 @@ def evaluate(
     options: AlignOptions = AlignOptions(),
     mask: MaskSpec = None,
     max_interval_s: float = DEFAULT_MAX_INTERVAL_S,
+    mask_unhealthy: bool = False,
 ) -> ScoreResult:
-    """Estimate, align and score every device of ``session``.
+    """Estimate, check, align and score every device of ``session``.
 
     Args:
         session: the recording (:class:`Session`).
@@ -400,6 +406,9 @@ def evaluate(
         options: what the alignment holds, fits on and takes q_body from (:class:`AlignOptions`).
         mask: the reference samples to score (:func:`imubench.score.select_mask`).
         max_interval_s: device sample intervals longer than this are not interpolated, seconds.
+        mask_unhealthy: leave the maskable spans the data-health checks find (:mod:`imubench.health`:
+            saturation, repeated samples, reference glitches) out of the fit and the score; else they
+            are only flagged.
 
     Returns:
         The :class:`~imubench.score.ScoreResult`; with a truth, each device also holds its errors
@@ -409,9 +418,12 @@ def evaluate(
     """
     spec = _method(method)
     _check_options(spec, options, session)
-    attitudes, raw = estimate_devices(session, estimator, params)
-    truths = _true_alignments(session, attitudes, required=spec.needs_truth)
-    reference = session.reference
+    estimated, raw = estimate_devices(session, estimator, params)
+    truths = _true_alignments(session, estimated, required=spec.needs_truth)
+    # with mask_unhealthy, the attitudes lose their unhealthy spans; methods that fit the raw sensors keep the
+    # estimator's whole output beside them (they need the two on the same stamps; their acceptance test
+    # watches the gyro fit)
+    reference, attitudes, findings = check_health(session, estimated, raw, mask_unhealthy=mask_unhealthy)
     if options.held is not None:
         missing = [name for name in attitudes if name not in options.held]
         if missing:
@@ -420,26 +432,59 @@ def evaluate(
     fits: dict[str, Fit] = {}
     if spec.fit is not None:
         for name, attitude in attitudes.items():
+            device = estimated[name] if name in raw and (spec.needs_raw or spec.needs_rig) else attitude
             fits[name] = run_fit(spec, AlignRequest(
-                name, fit_reference, attitude, raw.get(name), (truths or {}).get(name),
+                name, fit_reference, device, raw.get(name), (truths or {}).get(name),
                 (options.held or {}).get(name), options, session.latency_s.get(name),
             ))
     alignments = {name: f.alignment for name, f in fits.items()}
     result = score(
         reference, attitudes, align=method, alignments=alignments, true_alignments=truths,
-        mask=mask, max_interval_s=max_interval_s, attribution=session.attribution,
+        mask=mask, max_interval_s=max_interval_s, attribution=session.attribution, health=findings,
     )
     devices = {name: dataclasses.replace(d, details=fits[name].details) if name in fits else d for name, d in result.devices.items()}
     if spec.fitted:
-        devices = _absolute(devices, session, fit_reference, attitudes, raw, truths, options, mask, max_interval_s)
+        devices = _absolute(devices, session, reference, fit_reference, estimated, attitudes, raw, truths, options, mask,
+                            max_interval_s)
     if options.fit_on is not None:
         devices = _cross_validate(devices, reference, attitudes, method, alignments, options.fit_on, mask, max_interval_s)
     return dataclasses.replace(result, devices=devices)
 
 
-def _absolute(devices: dict, session: Session, fit_reference: AttitudeSeries, attitudes: Mapping[str, AttitudeSeries],
-              raw: Mapping[str, ImuSeries], truths: Mapping[str, Alignment] | None, options: AlignOptions, mask: MaskSpec,
-              max_interval_s: float) -> dict:
+def check_health(session: Session, attitudes: Mapping[str, AttitudeSeries], raw: Mapping[str, ImuSeries], *,
+                 mask_unhealthy: bool = False) -> tuple[AttitudeSeries, dict[str, AttitudeSeries], tuple[Finding, ...]]:
+    """The data-health findings of every stream (:mod:`imubench.health`), after the readers' own; with
+    ``mask_unhealthy``, the reference and the attitudes without their maskable spans (a raw device's
+    spans mask its estimated attitude for :data:`~imubench.health.SETTLE_S` more, while its filter
+    recovers). Returns the reference and attitudes to use, and the findings (``masked`` set)."""
+    from imubench import health
+
+    findings = list(session.findings) + health.check_attitude(session.reference, "reference", reference=True)
+    for name, att in attitudes.items():
+        if name in raw:
+            findings += health.check_imu(raw[name], f"{name} (raw)")
+            findings += health.check_units(raw[name], session.reference, f"{name} (raw)")
+        findings += health.check_attitude(att, name)
+    if not mask_unhealthy:
+        return session.reference, dict(attitudes), tuple(findings)
+    masked_streams = set()
+    reference, n = health.mask_attitude(session.reference, health.spans_of(findings, "reference"))
+    if n:
+        masked_streams.add("reference")
+    out = {}
+    for name, att in attitudes.items():
+        att, n_own = health.mask_attitude(att, health.spans_of(findings, name))
+        att, n_raw = health.mask_attitude(att, health.spans_of(findings, f"{name} (raw)"), settle_s=health.SETTLE_S)
+        masked_streams |= {name} if n_own else set()
+        masked_streams |= {f"{name} (raw)"} if n_raw else set()
+        out[name] = att
+    findings = [dataclasses.replace(f, masked=f.maskable and f.stream in masked_streams) for f in findings]
+    return reference, out, tuple(findings)
+
+
+def _absolute(devices: dict, session: Session, reference: AttitudeSeries, fit_reference: AttitudeSeries,
+              estimated: Mapping[str, AttitudeSeries], attitudes: Mapping[str, AttitudeSeries], raw: Mapping[str, ImuSeries],
+              truths: Mapping[str, Alignment] | None, options: AlignOptions, mask: MaskSpec, max_interval_s: float) -> dict:
     """Beside each fitted alignment, the device scored with one that takes nothing from its output: the
     rig's (with ``options.rig``), else physics (a raw device); the fitted score is alignment-invariant,
     the absolute one is the error, and the mean rotation between the two aligned attitudes is the mean
@@ -451,14 +496,14 @@ def _absolute(devices: dict, session: Session, fit_reference: AttitudeSeries, at
             out[name] = dataclasses.replace(dev, absolute={"method": None, "unavailable": "an attitude-only device: give a rig "
                                                             "calibration (--rig RIG.json, imubench calibrate) for its absolute score"})
             continue
-        request = AlignRequest(name, fit_reference, attitudes[name], raw.get(name), (truths or {}).get(name), None,
+        request = AlignRequest(name, fit_reference, estimated[name] if name in raw else attitudes[name], raw.get(name), (truths or {}).get(name), None,
                                dataclasses.replace(options, settings=None, body_from="attitude", held=None),
                                session.latency_s.get(name))
         try:
             al = run_fit(METHODS[method], request).alignment
             if al.status != "ok":
                 raise ImubenchError(f"the {method} alignment failed: {'; '.join(al.failure)}")
-            scored = score(session.reference, {name: attitudes[name]}, align=method, alignments={name: al}, mask=mask,
+            scored = score(reference, {name: attitudes[name]}, align=method, alignments={name: al}, mask=mask,
                            max_interval_s=max_interval_s).devices[name]
         except ImubenchError as err:
             out[name] = dataclasses.replace(dev, absolute={"method": method, "unavailable": err.message})

@@ -17,6 +17,7 @@ from imubench import io, markers
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording
 from imubench.evaluate import Session
+from imubench.health import Finding
 from imubench.sync import Alignment
 from imubench.sync.rig import Rig
 
@@ -27,11 +28,17 @@ class Loaded:
 
     series: AttitudeSeries | ImuSeries
     attribution: tuple[str, ...] = ()
+    findings: tuple[dict[str, str], ...] = ()
 
 
 def _attribution(recording: Recording) -> tuple[str, ...]:
     text = recording.metadata.get("attribution")
     return (str(text),) if text else ()
+
+
+def _loaded(series: AttitudeSeries | ImuSeries, recording: Recording) -> Loaded:
+    """``series`` of ``recording`` with what travels with it: attribution, and the file's own health findings."""
+    return Loaded(series, _attribution(recording), tuple(recording.metadata.get("findings", ())))
 
 
 def load_reference(spec: str, *, marker_method: str = "fit", marker_names: Sequence[str] = markers.DEFAULT_MARKERS) -> Loaded:
@@ -43,7 +50,7 @@ def load_reference(spec: str, *, marker_method: str = "fit", marker_names: Seque
     series = recording.pick(MarkerSeries if wants_markers else AttitudeSeries, stream)
     if isinstance(series, MarkerSeries):
         series = markers.to_attitude(series, method=marker_method, names=marker_names)
-    return Loaded(series, _attribution(recording))
+    return _loaded(series, recording)
 
 
 def load_device(spec: str, *, raw: bool = False) -> Loaded:
@@ -56,14 +63,14 @@ def load_device(spec: str, *, raw: bool = False) -> Loaded:
     unnamed_raw = stream is None and bool(recording.of_type(ImuSeries)) and (raw or not recording.of_type(AttitudeSeries))
     is_raw = isinstance(named, ImuSeries) or unnamed_raw
     if is_raw and raw:
-        return Loaded(recording.pick(ImuSeries, stream), _attribution(recording))
+        return _loaded(recording.pick(ImuSeries, stream), recording)
     if is_raw and stream is None:
         raise ImubenchError(
             "this file holds raw IMU data, not an attitude: run `imubench estimate FILE --filter NAME --out OUT.csv`"
             " and score OUT.csv (or pass --filter NAME)",
             source=path,
         )
-    return Loaded(recording.pick(AttitudeSeries, stream), _attribution(recording))
+    return _loaded(recording.pick(AttitudeSeries, stream), recording)
 
 
 def load_imu(spec: str) -> tuple[ImuSeries, tuple[str, ...]]:
@@ -137,7 +144,12 @@ def load_session(
     attribution: list[str] = []
     for item in (ref, *loaded.values()):
         attribution += [a for a in item.attribution if a not in attribution]
-    return Session(ref.series, {name: item.series for name, item in loaded.items()}, truth, tuple(attribution), tuple(skipped), latency)
+    findings = tuple(
+        Finding(stream, f["check"], f["message"], 0, len(item.series), clock=item.series.clock)
+        for stream, item in (("reference", ref), *loaded.items()) for f in item.findings
+    )
+    return Session(ref.series, {name: item.series for name, item in loaded.items()}, truth, tuple(attribution), tuple(skipped), latency,
+                   findings)
 
 
 def load_rig(path: str | os.PathLike[str]) -> Rig:

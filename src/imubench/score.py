@@ -159,7 +159,8 @@ class DeviceScore:
 @dataclass(frozen=True)
 class ScoreResult:
     """The result of :func:`score`; ``as_dict()`` is the documented JSON. ``reference`` is the
-    whole reference attitude the devices were scored against (not in the JSON)."""
+    whole reference attitude the devices were scored against (not in the JSON); ``health`` the
+    data-health findings of every stream (:class:`imubench.health.Finding`, JSON ``data_health``)."""
 
     reference_source: str
     reference_parent: str
@@ -172,6 +173,7 @@ class ScoreResult:
     devices: Mapping[str, DeviceScore]
     attribution: tuple[str, ...] = ()
     reference: AttitudeSeries | None = field(default=None, repr=False, compare=False)
+    health: tuple[Any, ...] = ()
 
     def as_dict(self) -> dict[str, object]:
         return {
@@ -186,6 +188,7 @@ class ScoreResult:
             "mask": self.mask,
             "n_masked_samples": self.n_masked,
             "devices": {name: d.as_dict() for name, d in self.devices.items()},
+            "data_health": [f.as_dict() for f in self.health],
             "data_attribution": list(self.attribution),
         }
 
@@ -221,6 +224,7 @@ def score(
     mask: MaskSpec = None,
     max_interval_s: float = DEFAULT_MAX_INTERVAL_S,
     attribution: Sequence[str] = (),
+    health: Sequence[Any] = (),
 ) -> ScoreResult:
     """Score each device against the reference.
 
@@ -237,6 +241,7 @@ def score(
         mask: which reference samples to score (see :func:`select_mask`).
         max_interval_s: device sample intervals longer than this are not interpolated.
         attribution: data attributions to carry into the result (e.g. BROAD's licence).
+        health: the data-health findings to carry into the result (:class:`imubench.health.Finding`).
 
     Returns:
         A :class:`ScoreResult`; every device is scored on the masked reference samples it
@@ -287,4 +292,5 @@ def score(
         devices=scores,
         attribution=tuple(attribution),
         reference=reference,
+        health=tuple(health),
     )

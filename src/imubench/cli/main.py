@@ -184,6 +184,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="fast method: q_body from the attitudes (default) or, for DIR's raw-IMU devices, from the raw gyro alone",
     )
     p.add_argument("--mask", type=_mask_arg, help="score only these reference samples: a mask name or START:END[,...] seconds")
+    p.add_argument("--mask-unhealthy", action="store_true",
+                   help="leave the spans the data-health checks find (saturation, repeated samples, reference glitches) out of "
+                   "the fit and the score; without it they are flagged and scored")
     p.add_argument("--marker-method", choices=markers.METHODS, default="fit", help="markers to attitude (default: fit)")
     p.add_argument(
         "--markers", default=",".join(markers.DEFAULT_MARKERS), metavar="O,X,Y", help="origin, x-arm and y-arm markers (default V0,V3,V2)"
@@ -387,6 +390,10 @@ def _print_score(result: ScoreResult) -> None:
                           f"total {a['total_rmse_deg']:.3f} deg, {a['absorbed_total_deg']:+.3f} deg on the fitted score")
         elif dev.absolute:
             console.print(f"  {name}: no absolute score ({dev.absolute['method'] or 'attitude only'}): {dev.absolute['unavailable']}")
+    if result.health:
+        console.print("[yellow]data health:[/yellow]", highlight=False)
+        for finding in result.health:
+            console.print(f"  [yellow]{finding.line()}[/yellow]", highlight=False)
     for text in result.attribution:
         console.print(f"Data: {text}")
 
@@ -408,7 +415,7 @@ def _run_score(args: argparse.Namespace) -> int:
         hold=args.hold, fit_on=args.fit_on, body_from=args.body_from, rig=load_rig(args.rig) if args.rig is not None else None,
     )
     result = evaluate(session, method=args.method or "rig", estimator=args.filter, params=dict(args.param), options=options,
-                      mask=args.mask, max_interval_s=args.max_interval)
+                      mask=args.mask, max_interval_s=args.max_interval, mask_unhealthy=args.mask_unhealthy)
     if args.json is not None:
         write_json(result.as_dict(), args.json, overwrite=args.force)
     if not args.quiet:

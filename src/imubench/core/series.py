@@ -27,6 +27,8 @@ STANDARD_GRAVITY = 9.80665
 MAX_GYR_RAD_S = 100.0  # 5730 deg/s
 MAX_ACC_M_S2 = 5000.0  # about 500 g
 MAX_MAG_UT = 1e5  # 1 T
+#: Timestamps are seconds within this of 0: Unix time until the year 2286, or time from a start.
+MAX_TIME_S = 1e10
 
 
 def _frozen(array: Any, dtype: type = float) -> NDArray[Any]:
@@ -49,6 +51,10 @@ def check_timestamps(t_s: Any, source: str, *, min_samples: int = 1) -> NDArray[
     finite = np.isfinite(t)
     if not finite.all():
         raise ImubenchError(f"expected a finite timestamp, got {t[~finite][0]}", source=source, sample=_first(~finite))
+    far = np.abs(t) > MAX_TIME_S
+    if far.any():
+        raise ImubenchError(f"expected a time in seconds within +-{MAX_TIME_S:g} (Unix time, or from a start), got {t[far][0]:.6g}"
+                            " (milliseconds or nanoseconds given as seconds?)", source=source, sample=_first(far))
     steps = np.diff(t)
     if len(steps) and not (steps > 0).all():
         k = int(np.argmax(~(steps > 0))) + 1

@@ -15,7 +15,7 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -71,10 +71,21 @@ def read_json(path: str | os.PathLike[str], what: str = "JSON file") -> object:
         raise ImubenchError(f"not a readable {what}: {err}", source=p) from None
 
 
-def read_text_lines(path: str | os.PathLike[str]) -> list[str]:
-    """The lines of a UTF-8 text file (BOM and line endings stripped)."""
+def cut_short(line: int) -> dict[str, str]:
+    """The finding of a file that ends inside its line ``line``, which is not read (see :mod:`imubench.health`)."""
+    return {"check": "truncated", "message": f"the file ends inside line {line}, with no line end after it: it may have been "
+            "cut short while it was written or copied (every writer of these files ends each line); that line, perhaps cut "
+            "inside a number, was not read"}
+
+
+def read_text_lines(path: str | os.PathLike[str], findings: list[dict[str, str]] | None = None) -> list[str]:
+    """The lines of a UTF-8 text file (BOM and line endings stripped). With ``findings``, a file that
+    does not end with a line end loses its unfinished last line, and a ``truncated`` finding says so."""
     p = Path(path)
     raw = read_bytes(p)
+    if findings is not None and raw and not raw.endswith((b"\n", b"\r")):
+        findings.append(cut_short(raw.count(b"\n") + 1))
+        raw = raw[: raw.rfind(b"\n") + 1]
     nul = raw.find(b"\x00")
     if nul >= 0:
         line = raw[:nul].count(b"\n") + 1
@@ -114,7 +125,8 @@ class Table:
         path: the file.
         columns: column name -> float values (NaN where a gap group was empty).
         lines: 1-based line number of each row.
-        meta: ``# key: value`` comment lines above the header.
+        meta: ``# key: value`` comment lines above the header (and ``findings``, a list of data-health
+            findings about the file itself, when there are any: :func:`cut_short`).
         extra: names of the header columns beyond the known ones, in file order.
         gap_rows: boolean per row, true where the gap group was empty.
     """
@@ -122,7 +134,7 @@ class Table:
     path: Path
     columns: dict[str, NDArray[np.float64]]
     lines: NDArray[np.int64]
-    meta: dict[str, str] = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
     extra: list[str] = field(default_factory=list)
     gap_rows: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
@@ -155,9 +167,10 @@ def read_table(
         what: the format's name for error messages.
     """
     p = Path(path)
-    lines = read_text_lines(p)
+    findings: list[dict[str, str]] = []
+    lines = read_text_lines(p, findings)
     found = first_content_line(lines)
-    meta: dict[str, str] = {}
+    meta: dict[str, Any] = {}
     if found is None:
         raise ImubenchError(f"expected a {what} header line {','.join(required)}, the file is empty", source=p)
     header_idx, header_text = found
@@ -225,6 +238,8 @@ def read_table(
     if not rows:
         raise ImubenchError(f"expected at least one data row after the header of this {what}", source=p)
     data = np.array(rows, dtype=float)
+    if findings:
+        meta["findings"] = findings
     return Table(
         path=p,
         columns={name: data[:, j] for j, name in enumerate(header)},

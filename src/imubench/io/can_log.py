@@ -18,7 +18,8 @@ Timestamps by log format (python-can 4.6, checked here):
 * python-can CSV: the exact float (the simulator writes this, so its clocks round-trip).
 
 A text log whose last line has no newline (a writer killed mid-line) is read without that
-line, and ``metadata["wb3_can"]["truncated_last_line"]`` says so.
+line; ``metadata["wb3_can"]["truncated_last_line"]`` is the number of that line (else False), and a
+``truncated`` data-health finding says so (:mod:`imubench.health`).
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ import can
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, Recording
 from imubench.hwdrivers.wb3 import protocol
+from imubench.io._text import cut_short
 
 NAME = "wb3-can"
 STREAM = "imu"
@@ -110,8 +112,8 @@ def _messages(path: Path) -> tuple[list[can.Message], dict[str, Any]]:
     raw = path.read_bytes()
     text = raw.decode("utf-8-sig", errors="strict")
     if text and not text.endswith("\n"):
+        info["truncated_last_line"] = text.count("\n") + 1
         text = text[: text.rfind("\n") + 1]
-        info["truncated_last_line"] = True
     fmt = _text_format(text)
     if fmt is None:
         raise ImubenchError("expected a CAN log (BLF, ASC, python-can CSV or candump log)", source=path)
@@ -179,7 +181,10 @@ def read(path: str | os.PathLike[str]) -> Recording:
     streams: dict[str, Any] = {STREAM: imu}
     if attitude is not None:
         streams[ATTITUDE_STREAM] = attitude
-    return Recording(streams, metadata={"wb3_can": info}, source=str(p))
+    meta: dict[str, Any] = {"wb3_can": info}
+    if info["truncated_last_line"]:
+        meta["findings"] = [cut_short(info["truncated_last_line"])]
+    return Recording(streams, metadata=meta, source=str(p))
 
 
 def open_writer(path: str | os.PathLike[str], *, overwrite: bool = False, line_buffered: bool = False, **options: Any) -> Any:

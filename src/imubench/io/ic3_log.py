@@ -20,6 +20,7 @@ import os
 
 import numpy as np
 
+from imubench.core.errors import ImubenchError
 from imubench.core.rotations import from_euler_zyx, to_euler_zyx
 from imubench.core.series import AttitudeSeries, Recording
 from imubench.io._text import TableAppender, at_lines, fmt, new_text_file, read_table, write_rows
@@ -27,6 +28,8 @@ from imubench.io._text import TableAppender, at_lines, fmt, new_text_file, read_
 NAME = "ic3-log"
 COLUMNS = ("host_time_s", "yaw_deg", "pitch_deg", "roll_deg")
 STREAM = "ic3"
+#: The range of each Euler angle the isense library gives, degrees (yaw may come as 0-360).
+RANGES_DEG = {"yaw_deg": (-180.0, 360.0), "pitch_deg": (-90.0, 90.0), "roll_deg": (-180.0, 180.0)}
 PARENT = "ic3_earth_ned"
 CHILD = "ic3_sensor"
 
@@ -39,6 +42,18 @@ def read(path: str | os.PathLike[str]) -> Recording:
     """One ``AttitudeSeries`` stream named ``ic3`` (``q_ic3earth_ic3`` on the host clock)."""
     table = read_table(path, required=COLUMNS, what="InertiaCube3 log")
     ypr = np.column_stack([table.columns[c] for c in COLUMNS[1:]])
+    for j, (name, (lo, hi)) in enumerate(RANGES_DEG.items()):
+        bad = (ypr[:, j] < lo) | (ypr[:, j] > hi)
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise ImubenchError(f"column {name!r}: expected an angle in degrees within [{lo:g}, {hi:g}], got {ypr[k, j]:.6g}",
+                                source=table.path, line=int(table.lines[k]))
+    meta = dict(table.meta)
+    span = np.ptp(ypr, axis=0)
+    if len(ypr) >= 100 and np.abs(ypr).max() <= np.pi + 1e-9 and span.max() > 0.05:
+        meta["findings"] = [*meta.get("findings", []), {"check": "units", "message": (
+            f"every angle is within +-{np.abs(ypr).max():.3f} deg over {len(ypr)} samples: radians written as degrees? "
+            "(the InertiaCube3 log holds degrees)")}]
     with at_lines(table.path, table.lines):
         series = AttitudeSeries(
             table.columns["host_time_s"],
@@ -48,7 +63,7 @@ def read(path: str | os.PathLike[str]) -> Recording:
             source=str(table.path),
             clock=table.meta.get("clock", "ic3_host"),
         )
-    return Recording({STREAM: series}, metadata=dict(table.meta), source=str(table.path))
+    return Recording({STREAM: series}, metadata=meta, source=str(table.path))
 
 
 def write(series: AttitudeSeries, path: str | os.PathLike[str], *, overwrite: bool = False) -> None:

@@ -39,10 +39,17 @@ def sniff(first_line: str) -> bool:
     return first_line.strip().strip(",;") in KNOWN_SECTIONS
 
 
+#: Frame rates a capture system may declare, Hz.
+MIN_RATE_HZ, MAX_RATE_HZ = 1.0, 100_000.0
+#: No marker of a capture volume is farther than this from its origin, metres.
+MAX_POSITION_M = 1000.0
+
+
 def read(path: str | os.PathLike[str]) -> Recording:
     """One ``MarkerSeries`` stream named ``markers`` (metres, Vicon world frame)."""
     p = Path(path)
-    lines = read_text_lines(p)
+    findings: list[dict[str, str]] = []
+    lines = read_text_lines(p, findings)
     start = next((i for i, t in enumerate(lines) if t.strip().strip(",;") == SECTION), None)
     if start is None:
         raise ImubenchError(f"expected a {SECTION!r} section (a line reading {SECTION})", source=p)
@@ -61,8 +68,9 @@ def read(path: str | os.PathLike[str]) -> Recording:
     rate = parse_number(
         lines[start + 1].split(delim)[0], path=p, line=start + 2, column="frame rate", decimal_comma=decimal_comma
     )
-    if rate <= 0:
-        raise ImubenchError(f"expected a positive frame rate in Hz, got {rate:g}", source=p, line=start + 2)
+    if not MIN_RATE_HZ <= rate <= MAX_RATE_HZ:
+        raise ImubenchError(f"expected a frame rate in Hz between {MIN_RATE_HZ:g} and {MAX_RATE_HZ:g}, got {rate:g}",
+                            source=p, line=start + 2)
     name_cells = [c.strip() for c in lines[start + 2].split(delim)]
     if len(name_cells) < 2 + 3 * (m - 1) + 1:
         raise ImubenchError(f"expected {m} marker names (one per X,Y,Z triple)", source=p, line=start + 3)
@@ -104,10 +112,17 @@ def read(path: str | os.PathLike[str]) -> Recording:
     if not frames:
         raise ImubenchError(f"the {SECTION} section has no data rows", source=p, line=start + 6)
     pos = np.array(coords, dtype=float).reshape(len(frames), m, 3) * scale
+    far = np.abs(pos) > MAX_POSITION_M
+    if far.any():
+        k, marker, axis = (int(v[0]) for v in np.nonzero(far))
+        raise ImubenchError(f"{names[marker]}.{'XYZ'[axis]}: a coordinate {pos[k, marker, axis]:.6g} m from the origin; a capture "
+                            f"volume is within {MAX_POSITION_M:g} m (a damaged file, or the wrong unit)", source=p, line=row_lines[k])
     t = (np.array(frames, dtype=float) - 1.0) / rate
     with at_lines(p, np.array(row_lines)):
         series = MarkerSeries(t, pos, tuple(names), frame="vicon_world", source=str(p), clock="vicon")
-    meta = {"rate_hz": rate, "subjects": subjects, "first_frame": frames[0]}
+    meta: dict = {"rate_hz": rate, "subjects": subjects, "first_frame": frames[0]}
+    if findings:
+        meta["findings"] = findings
     return Recording({STREAM: series}, metadata=meta, source=str(p))
 
 

@@ -1,0 +1,277 @@
+"""Data-health checks: what in a recording makes a score wrong without any reader noticing (pure numpy).
+
+Each check looks at one stream and returns :class:`Finding` s, each with its counts and the
+time spans concerned (on the stream's own clock):
+
+==============  =====================================================================  ========
+check           finds                                                                  maskable
+==============  =====================================================================  ========
+``saturation``  raw samples stuck at the extreme of an axis, in two or more runs (or    yes
+                one long one) several times the axis's typical run of equal values
+``repeated``    raw rows or attitudes identical to the previous one, 5 or more in a     yes
+                row (a stuck sensor, a frozen filter, a re-sent packet)
+``gap``         intervals over 10 times the median (and over 50 ms)                     no
+``clock_jump``  intervals over 1 s and over 100 times the median                        no
+``magnitude``   an accelerometer norm at rest off gravity, a field outside 15-100 uT    no
+``units``       a gyro whose rates are 57 times (or 1/57) the reference's: deg/s        no
+``glitch``      reference steps no rigid body makes (over ``MAX_RIGID_RATE_RAD_S``     yes
+                between frames: marker swaps, a flipped fit)
+``truncated``   a file that ends inside its last line (cut short)                       no
+==============  =====================================================================  ========
+
+A check refuses (``ImubenchError``) only where the data cannot be what the format says (the
+readers do that); here everything is real data that may be unusable: it is flagged, and with
+``mask_unhealthy`` (``--mask-unhealthy``) the maskable spans are left out of the fit and the
+score (:func:`mask_attitude`). Nothing flagged is scored silently: the result lists it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from imubench.core import rotations as rot
+from imubench.core.series import STANDARD_GRAVITY, AttitudeSeries, ImuSeries
+
+#: A hand-turned rig (or a body) never turns faster than this between two reference frames, rad/s
+#: (2000 deg/s, the range of the fastest MEMS gyros; 20 deg between 100 Hz frames).
+MAX_RIGID_RATE_RAD_S = 35.0
+#: Reference frames between two impossible steps closer than this are all part of one glitch, seconds.
+GLITCH_SPAN_S = 1.0
+#: Samples at an axis's extreme in a row (at least) that can make it saturated.
+SATURATION_RUN = 3
+#: Identical samples in a row that make a stream stuck.
+REPEAT_RUN = 5
+#: An interval is a gap beyond this many median intervals (and ``GAP_MIN_S``).
+GAP_FACTOR, GAP_MIN_S = 10.0, 0.05
+#: An interval is a clock jump beyond this many median intervals and ``JUMP_MIN_S``.
+JUMP_FACTOR, JUMP_MIN_S = 100.0, 1.0
+#: After a raw span is unhealthy, the attitude estimated from it is masked this much longer
+#: (a filter needs time to recover from a saturated gyro), seconds.
+SETTLE_S = 1.0
+#: The spans listed per finding (the count covers all).
+MAX_SPANS = 20
+#: A plausible earth field, microtesla (the earth's is 25-65; indoors 15-100).
+FIELD_UT = (15.0, 100.0)
+#: Gravity norm at rest may differ from standard gravity by this fraction before it is flagged.
+GRAVITY_TOLERANCE = 0.2
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One health problem of one stream.
+
+    Attributes:
+        stream: the stream: ``reference``, a device name, or ``NAME (raw)`` for its raw IMU data.
+        check: the check's name (the table of :mod:`imubench.health`).
+        message: what was found, with the figures, for a person.
+        count: the samples concerned.
+        n_samples: the stream's samples.
+        spans_s: the first :data:`MAX_SPANS` time spans ``(start, end)`` concerned, seconds on ``clock``.
+        clock: the clock of ``spans_s``.
+        maskable: the spans can be left out (``--mask-unhealthy``).
+        masked: they were.
+    """
+
+    stream: str
+    check: str
+    message: str
+    count: int
+    n_samples: int
+    spans_s: tuple[tuple[float, float], ...] = ()
+    clock: str = ""
+    maskable: bool = False
+    masked: bool = False
+    all_spans: NDArray[np.float64] | None = dataclasses.field(default=None, repr=False, compare=False)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"stream": self.stream, "check": self.check, "message": self.message, "count": self.count,
+                "n_samples": self.n_samples, "spans_s": [list(s) for s in self.spans_s], "clock": self.clock,
+                "maskable": self.maskable, "masked": self.masked}
+
+    def line(self) -> str:
+        """One line for the terminal."""
+        where = ""
+        if self.spans_s:
+            n = len(self.all_spans) if self.all_spans is not None else len(self.spans_s)
+            where = f"; {n} span(s), the first at {self.spans_s[0][0]:.3f}-{self.spans_s[0][1]:.3f} s"
+        state = " [masked]" if self.masked else " (--mask-unhealthy leaves it out)" if self.maskable else ""
+        return f"{self.stream}: {self.check}: {self.message}{where}{state}"
+
+
+def _runs(flag: NDArray[np.bool_], min_run: int) -> NDArray[np.int64]:
+    """``(start, stop)`` index pairs (stop exclusive) of runs of True at least ``min_run`` long."""
+    padded = np.concatenate([[False], flag, [False]])
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    runs = edges.reshape(-1, 2)
+    return runs[(runs[:, 1] - runs[:, 0]) >= min_run]
+
+
+def _finding(stream: str, check: str, message: str, t: NDArray[np.float64], runs: NDArray[np.int64], clock: str,
+             maskable: bool) -> Finding:
+    spans = np.column_stack([t[runs[:, 0]], t[runs[:, 1] - 1]]) if len(runs) else np.empty((0, 2))
+    count = int((runs[:, 1] - runs[:, 0]).sum()) if len(runs) else 0
+    return Finding(stream, check, message, count, len(t), tuple((float(a), float(b)) for a, b in spans[:MAX_SPANS]), clock,
+                   maskable, all_spans=spans)
+
+
+def _saturation(imu: ImuSeries, stream: str) -> list[Finding]:
+    out = []
+    triads = {"gyro": (imu.gyr_rad_s, "rad/s"), "accelerometer": (imu.acc_m_s2, "m/s^2"), "magnetometer": (imu.mag_uT, "uT")}
+    for name, (values, unit) in triads.items():
+        if values is None:
+            continue
+        stuck = np.zeros(len(imu), dtype=bool)
+        axes = []
+        for j, axis in enumerate("xyz"):
+            v = values[:, j]
+            # quantised or held data (a magnetometer read at a quarter of the rate) repeat values anywhere:
+            # a run counts at the extreme only if it is several times this axis's typical run
+            typical = len(v) / (1 + int(np.count_nonzero(v[1:] != v[:-1])))
+            min_run = max(SATURATION_RUN, int(np.ceil(3 * typical)))
+            for extreme in (v.max(), v.min()):
+                if extreme == 0.0:
+                    continue
+                runs = _runs(v == extreme, min_run)
+                # clipping recurs at the same value in separate events; a single slow peak does not (unless it is long)
+                if len(runs) >= 2 or (len(runs) == 1 and runs[0, 1] - runs[0, 0] >= 10 * min_run):
+                    stuck[np.concatenate([np.arange(a, b) for a, b in runs])] = True
+                    axes.append(f"{axis} at {extreme:+.4g} {unit}")
+        if stuck.any():
+            runs = _runs(stuck, 1)
+            n = int(stuck.sum())
+            out.append(_finding(stream, "saturation", f"{name} stuck at its extreme ({', '.join(axes)}) in {n} samples "
+                                f"({n / len(imu):.1%}): the sensor's range was exceeded there", imu.t_s, runs, imu.clock, True))
+    return out
+
+
+def _repeated(t: NDArray[np.float64], rows: NDArray[np.float64], stream: str, clock: str, what: str) -> list[Finding]:
+    same = np.zeros(len(t), dtype=bool)
+    same[1:] = (rows[1:] == rows[:-1]).all(axis=1)
+    # a run of identical samples includes the first of them
+    start = np.zeros(len(t), dtype=bool)
+    start[:-1] = same[1:]
+    runs = _runs(same | start, REPEAT_RUN)
+    if not len(runs):
+        return []
+    n = int((runs[:, 1] - runs[:, 0]).sum())
+    return [_finding(stream, "repeated", f"{n} {what} ({n / len(t):.1%}) repeat the previous one {REPEAT_RUN} or more times in a "
+                     "row: a stuck sensor, a frozen output or re-sent data", t, runs, clock, True)]
+
+
+def _intervals(t: NDArray[np.float64], stream: str, clock: str) -> list[Finding]:
+    if len(t) < 3:
+        return []
+    dt = np.diff(t)
+    median = float(np.median(dt))
+    out = []
+    jump = (dt > JUMP_FACTOR * median) & (dt > JUMP_MIN_S)
+    gap = (dt > GAP_FACTOR * median) & (dt > GAP_MIN_S) & ~jump
+    for check, flag, what in (("clock_jump", jump, "clock jump(s)"), ("gap", gap, "gap(s)")):
+        idx = np.flatnonzero(flag)
+        if not len(idx):
+            continue
+        spans = np.column_stack([t[idx], t[idx + 1]])
+        longest = float(dt[idx].max())
+        message = (f"{len(idx)} {what} of up to {longest:.3g} s (median interval {median * 1e3:.3g} ms), "
+                   f"{float(dt[idx].sum()):.3g} s in all")
+        if check == "clock_jump":
+            message += ": the clock was reset or a recording paused; one clock line cannot hold across it"
+        out.append(Finding(stream, check, message, len(idx), len(t), tuple((float(a), float(b)) for a, b in spans[:MAX_SPANS]),
+                           clock, False, all_spans=spans))
+    return out
+
+
+def check_imu(imu: ImuSeries, stream: str) -> list[Finding]:
+    """Saturation, repeated rows, gaps and clock jumps, and implausible magnitudes of raw IMU data."""
+    out = _saturation(imu, stream)
+    rows = np.column_stack([imu.gyr_rad_s, imu.acc_m_s2] + ([imu.mag_uT] if imu.mag_uT is not None else []))
+    out += _repeated(imu.t_s, rows, stream, imu.clock, "rows")
+    out += _intervals(imu.t_s, stream, imu.clock)
+    rest = np.linalg.norm(imu.gyr_rad_s, axis=1) < 0.1
+    acc = np.linalg.norm(imu.acc_m_s2[rest] if rest.sum() >= 10 else imu.acc_m_s2, axis=1)
+    g = float(np.median(acc))
+    if abs(g / STANDARD_GRAVITY - 1) > GRAVITY_TOLERANCE:
+        out.append(Finding(stream, "magnitude", f"the accelerometer's median norm {'at rest ' if rest.sum() >= 10 else ''}is "
+                           f"{g:.2f} m/s^2, not gravity's {STANDARD_GRAVITY:.2f}: a scale or unit error, or no rest", len(acc), len(imu),
+                           clock=imu.clock))
+    if imu.mag_uT is not None:
+        field = float(np.median(np.linalg.norm(imu.mag_uT, axis=1)))
+        if not FIELD_UT[0] <= field <= FIELD_UT[1]:
+            out.append(Finding(stream, "magnitude", f"the magnetometer's median norm is {field:.1f} uT, outside the "
+                               f"{FIELD_UT[0]:g}-{FIELD_UT[1]:g} uT of the earth's field indoors: a disturbance, a scale or "
+                               "a unit error", len(imu), len(imu), clock=imu.clock))
+    return out
+
+
+def _steps(att: AttitudeSeries) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The rotation angle between consecutive samples (rad) and the rate it implies (rad/s)."""
+    angle = rot.angle_between(att.q_wxyz[1:], att.q_wxyz[:-1])
+    return angle, angle / np.diff(att.t_s)
+
+
+def check_attitude(att: AttitudeSeries, stream: str, *, reference: bool = False) -> list[Finding]:
+    """Repeated (frozen) attitudes, gaps and clock jumps; for the ``reference``, glitches too."""
+    out = _repeated(att.t_s, att.q_wxyz, stream, att.clock, "attitudes") if len(att) > REPEAT_RUN else []
+    out += _intervals(att.t_s, stream, att.clock)
+    if reference and len(att) > 2:
+        angle, rate = _steps(att)
+        bad = rate > MAX_RIGID_RATE_RAD_S
+        if bad.any():
+            steps = np.flatnonzero(bad)
+            flag = np.zeros(len(att), dtype=bool)
+            flag[steps] = flag[steps + 1] = True  # both frames of a step
+            # a glitch jumps away and back: the frames between two steps less than GLITCH_SPAN_S apart are suspect too
+            for a, b in zip(steps[:-1], steps[1:]):
+                if att.t_s[b] - att.t_s[a] < GLITCH_SPAN_S:
+                    flag[a:b + 2] = True
+            merged = _runs(flag, 1)
+            out.append(_finding(stream, "glitch", f"{len(steps)} step(s) between consecutive frames of up to "
+                                f"{np.degrees(angle[bad].max()):.1f} deg ({rate[bad].max():.0f} rad/s, no rigid body turns faster "
+                                f"than {MAX_RIGID_RATE_RAD_S:g}): marker swaps or a flipped fit", att.t_s, merged, att.clock, True))
+    return out
+
+
+def check_units(gyro: ImuSeries, reference: AttitudeSeries, stream: str) -> list[Finding]:
+    """A gyro whose rates are about 57 times (deg/s) or 1/57 of the reference's: compared by the 90th
+    percentile of the rate magnitudes, which needs neither clock nor frames."""
+    if len(reference) < 10:
+        return []
+    ref_rates = np.linalg.norm(rot.angular_rate(reference.t_s, reference.q_wxyz), axis=1)
+    r, g = float(np.percentile(ref_rates, 90)), float(np.percentile(np.linalg.norm(gyro.gyr_rad_s, axis=1), 90))
+    if r < 0.05 or g <= 0:
+        return []
+    ratio = g / r
+    if not 1 / 3 <= ratio <= 3:
+        hint = " (deg/s given as rad/s?)" if 30 <= ratio <= 110 else " (rad/s given as deg/s?)" if 1 / 110 <= ratio <= 1 / 30 else ""
+        return [Finding(stream, "units", f"the gyro's rates are {ratio:.3g} times the reference's (90th percentiles "
+                        f"{g:.3g} and {r:.3g} rad/s){hint}", len(gyro), len(gyro), clock=gyro.clock)]
+    return []
+
+
+def spans_of(findings: Sequence[Finding], stream: str) -> NDArray[np.float64]:
+    """Every maskable span of ``stream``'s findings, ``(K, 2)`` seconds."""
+    spans = [f.all_spans for f in findings if f.stream == stream and f.maskable and f.all_spans is not None and len(f.all_spans)]
+    return np.concatenate(spans) if spans else np.empty((0, 2))
+
+
+def mask_attitude(att: AttitudeSeries, spans: NDArray[np.float64], *, settle_s: float = 0.0) -> tuple[AttitudeSeries, int]:
+    """``att`` without its samples inside ``spans`` (each extended by ``settle_s`` after its end), which
+    become gaps (never interpolated across); and how many were removed."""
+    if not len(spans):
+        return att, 0
+    t = att.t_s
+    bad = np.zeros(len(t), dtype=bool)
+    for start, end in spans:
+        bad |= (t >= start) & (t <= end + settle_s)
+    if not bad.any():
+        return att, 0
+    if bad.all():
+        return att, 0  # nothing would be left: flagged, not masked (the caller reports it)
+    kept = att.subset(~bad)
+    return dataclasses.replace(kept, gap_t_s=np.concatenate([att.gap_t_s, t[bad]])), int(bad.sum())
