@@ -403,3 +403,18 @@ def test_reference_glitches_are_flagged_and_maskable(folder_a):
     masked = evaluate(glitched, method="truth", mask_unhealthy=True)
     assert masked.devices["ic3"].errors.n_samples == result.devices["ic3"].errors.n_samples - 5
     assert [f.masked for f in masked.health if f.check == "glitch"] == [True]
+
+
+def test_align_none_converts_between_declared_earth_conventions():
+    from imubench.evaluate import evaluate
+    from imubench.loading import load_session
+
+    broad = Path(__file__).parents[1] / "data" / "broad" / "02_undisturbed_slow_rotation_B.hdf5"
+    session = load_session(reference=f"{broad}#optical", devices=[("imu", f"{broad}#imu")], raw=True)
+    enu = evaluate(session, method="none", estimator="vqf9d", mask="movement").devices["imu"]
+    assert enu.frame_conversion is None and enu.errors.total_rmse_deg < 3
+    for nwu_filter in ("wb3", "madgwick"):  # NWU earth frames, 90 deg about up from BROAD's ENU
+        dev = evaluate(session, method="none", estimator=nwu_filter, mask="movement").devices["imu"]
+        assert dev.frame_conversion is not None and "nwu to enu (90 deg)" in dev.frame_conversion
+        assert dev.errors.total_rmse_deg < 10, dev.errors
+        assert dev.as_dict()["frames"]["converted"] == dev.frame_conversion

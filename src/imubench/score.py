@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from imubench.core import earth
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.resample import slerp
@@ -105,6 +106,8 @@ class DeviceScore:
         true_samples: for a synthetic recording, the samples scored with the true alignment. Not in the JSON.
         true_alignment: for a synthetic recording, the true alignment. Not in the JSON.
         details: the alignment method's own full result (e.g. GA+DTW's warp path), or None. Not in the JSON.
+        frame_conversion: with ``align="none"``, the earth-convention conversion applied (JSON
+            ``frames.converted``), or None.
     """
 
     source: str
@@ -123,6 +126,7 @@ class DeviceScore:
     true_samples: ScoredSamples | None = field(default=None, repr=False, compare=False)
     true_alignment: Alignment | None = field(default=None, repr=False, compare=False)
     details: Any = field(default=None, repr=False, compare=False)
+    frame_conversion: str | None = None
 
     @property
     def status(self) -> str:
@@ -148,7 +152,8 @@ class DeviceScore:
             "status": self.status,
             **errors,
             "source": self.source,
-            "frames": {"parent": self.parent, "child": self.child},
+            "frames": {"parent": self.parent, "child": self.child,
+                       **({"converted": self.frame_conversion} if self.frame_conversion else {})},
             "n_outside_overlap": self.n_outside_overlap,
             "n_in_device_gaps": self.n_in_device_gaps,
             "alignment": self.alignment.as_dict() if self.alignment is not None else None,
@@ -214,6 +219,18 @@ def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval
     return attitude_errors(samples.q_ref_wxyz, samples.q_dev_wxyz), res.n_outside, res.n_in_gaps, samples
 
 
+def _same_earth(device: AttitudeSeries, reference: AttitudeSeries) -> tuple[AttitudeSeries, str | None]:
+    """``device`` in the reference's earth convention when both declare one (``enu``, ``ned``, ``nwu``, or
+    ``*_enu`` ...) and they differ: the same up and north, other axes; and what was done, or None."""
+    ours, theirs = earth.convention_of(device.parent), earth.convention_of(reference.parent)
+    if ours is None or theirs is None or ours == theirs:
+        return device, None
+    q = rot.multiply(earth.q_between(theirs, ours), device.q_wxyz)
+    converted = dataclasses.replace(device, q_wxyz=q, parent=reference.parent)
+    angle = float(np.degrees(rot.angle(earth.q_between(theirs, ours))))
+    return converted, f"{device.parent} -> {reference.parent}: the earth frame converted from {ours} to {theirs} ({angle:.0f} deg)"
+
+
 def score(
     reference: AttitudeSeries,
     devices: Mapping[str, AttitudeSeries],
@@ -232,7 +249,9 @@ def score(
         reference: ``q_ab`` of the reference (e.g. Vicon world <- L-frame), the time base.
         devices: name -> device attitude, ``q_ab`` for the same frames a <- b.
         align: ``"none"``: the devices are already synchronised (same clock) and aligned
-            (same frames); otherwise the name of the method that found ``alignments``.
+            (same frames; a device whose earth frame declares another convention than the
+            reference's, e.g. ``nwu`` against ``enu``, is converted to it, never scored as
+            an error); otherwise the name of the method that found ``alignments``.
         alignments: device name -> its alignment (every device, unless ``align="none"``). An alignment
             that is not ``observable`` (a single-axis split left open) gives the total, heading and
             inclination errors, and roll, pitch and yaw as NaN: they are not defined there.
@@ -262,6 +281,9 @@ def score(
     scores = {}
     for name, recorded in devices.items():
         alignment = alignments.get(name)
+        conversion = None
+        if alignment is None:
+            recorded, conversion = _same_earth(recorded, reference)
         errors, n_outside, n_gaps, samples = _errors(ref, alignment.apply(recorded, reference) if alignment else recorded, name, max_interval_s)
         if alignment is not None and not alignment.diagnostics.get("observable", True):
             errors = per_axis_undefined(errors)
@@ -277,8 +299,8 @@ def score(
                     "drift_ppm": alignment.drift_ppm - t_al.drift_ppm,
                 }
         scores[name] = DeviceScore(
-            recorded.source, recorded.parent, recorded.child, errors, n_outside, n_gaps, alignment, true, truth_error,
-            attitude=recorded, samples=samples, true_samples=true_samples, true_alignment=t_al,
+            recorded.source, devices[name].parent, recorded.child, errors, n_outside, n_gaps, alignment, true, truth_error,
+            attitude=recorded, samples=samples, true_samples=true_samples, true_alignment=t_al, frame_conversion=conversion,
         )
     return ScoreResult(
         reference_source=reference.source,

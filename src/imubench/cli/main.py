@@ -365,6 +365,8 @@ def _print_score(result: ScoreResult) -> None:
         console.print("true total: the same device scored with the simulation's true clock and alignment.")
     for name, dev in result.devices.items():
         al = dev.alignment
+        if dev.frame_conversion:
+            console.print(f"{name}: {dev.frame_conversion}", highlight=False)
         if al is None or al.method == "truth":
             continue
         unc = al.uncertainty

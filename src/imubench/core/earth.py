@@ -59,6 +59,14 @@ def q_world_earth_from(convention: str, north_world: ArrayLike, up_world: ArrayL
     return from_matrix(np.column_stack(axes[convention]))
 
 
+def q_between(to_convention: str, from_convention: str) -> NDArray[np.float64]:
+    """``q_to_from``: rotates coordinates of the ``from_convention`` earth frame into those of the
+    ``to_convention`` frame with the same up and north (e.g. ``q_between("enu", "nwu")`` is 90 deg about up)."""
+    from imubench.core.rotations import conjugate, multiply
+
+    return multiply(conjugate(q_world_earth(to_convention, 0.0)), q_world_earth(from_convention, 0.0))
+
+
 def convention_of(frame: str) -> str | None:
     """The convention of an earth frame named ``enu`` or ``<anything>_enu`` (likewise ned, nwu), else None."""
     suffix = frame.rsplit("_", 1)[-1].lower()
