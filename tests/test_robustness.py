@@ -418,3 +418,24 @@ def test_align_none_converts_between_declared_earth_conventions():
         assert dev.frame_conversion is not None and "nwu to enu (90 deg)" in dev.frame_conversion
         assert dev.errors.total_rmse_deg < 10, dev.errors
         assert dev.as_dict()["frames"]["converted"] == dev.frame_conversion
+
+
+@pytest.mark.parametrize("name", sorted(__import__("imubench.estimators", fromlist=["x"]).available()))
+def test_every_estimator_restarts_across_a_hole_and_marks_it(session_a, name):
+    from imubench import estimators
+    from imubench.core.resample import slerp
+
+    imu = session_a.devices["wb3"]
+    t = imu.t_s
+    hole = (t > 20.0) & (t < 25.0)  # 5 s of CAN frames lost
+    keep = np.flatnonzero(~hole)
+    holed = type(imu)(t[keep], imu.gyr_rad_s[keep], imu.acc_m_s2[keep], imu.mag_uT[keep], frame=imu.frame, source="holed", clock=imu.clock)
+    out = estimators.estimate(holed, name)
+    assert np.array_equal(out.t_s, holed.t_s)
+    assert ((out.gap_t_s > 20.0) & (out.gap_t_s < 25.0)).any()
+    inside = np.linspace(20.5, 24.5, 9)
+    res = slerp(out, np.concatenate([[10.0], inside]), max_interval_s=60.0)  # even a generous limit never bridges the hole
+    assert res.n_in_gaps == len(inside) and res.keep.sum() == 1
+    # the same estimator on the two pieces, each run on its own, gives the same attitudes: a restart
+    first = estimators.estimate(holed.window(0, int(np.argmax(holed.t_s > 20.0))), name)
+    np.testing.assert_allclose(out.q_wxyz[: len(first)] * np.sign(out.q_wxyz[:1, :1] * first.q_wxyz[:1, :1]), first.q_wxyz, atol=1e-12)

@@ -207,6 +207,11 @@ class ImuSeries:
     def __len__(self) -> int:
         return len(self.t_s)
 
+    def window(self, start: int, stop: int) -> ImuSeries:
+        """The samples ``start:stop`` as a new series (same frame, clock and source)."""
+        return ImuSeries(self.t_s[start:stop], self.gyr_rad_s[start:stop], self.acc_m_s2[start:stop],
+                         None if self.mag_uT is None else self.mag_uT[start:stop], frame=self.frame, source=self.source, clock=self.clock)
+
     @property
     def has_mag(self) -> bool:
         return self.mag_uT is not None

@@ -19,6 +19,8 @@ from importlib import import_module
 from importlib.metadata import entry_points
 from typing import Any
 
+import numpy as np
+
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 
@@ -58,9 +60,49 @@ def get(name: str) -> Estimator:
     raise ImubenchError(f"unknown estimator {name!r}: expected one of {sorted(available())}")
 
 
+#: An interval longer than this many median intervals (and than ``GAP_MIN_S``) is a hole in the raw data:
+#: every estimator restarts after it, rather than integrate across it in one step.
+GAP_FACTOR, GAP_MIN_S = 5.0, 0.02
+#: A piece between holes with fewer samples than this gets no attitude (a filter cannot start on it).
+MIN_SEGMENT = 20
+
+
+def segments(imu: ImuSeries) -> list[tuple[int, int]]:
+    """``(start, stop)`` index ranges of ``imu`` between its holes (:data:`GAP_FACTOR`)."""
+    dt = np.diff(imu.t_s)
+    cuts = np.flatnonzero((dt > GAP_FACTOR * float(np.median(dt))) & (dt > GAP_MIN_S)) + 1 if len(dt) else np.empty(0, int)
+    bounds = [0, *cuts.tolist(), len(imu)]
+    return list(zip(bounds[:-1], bounds[1:]))
+
+
 def estimate(imu: ImuSeries, name: str, **params: Any) -> AttitudeSeries:
-    """Run estimator ``name`` on ``imu`` with ``params``; returns ``q_earth_sensor``."""
-    return get(name)(imu, **params)
+    """Run estimator ``name`` on ``imu`` with ``params``; returns ``q_earth_sensor``.
+
+    Across a hole in the raw data (an interval over :data:`GAP_FACTOR` median intervals: lost frames, a
+    paused recording) no estimator integrates: it is restarted on each piece between holes, and the
+    output marks the hole as a gap (``gap_t_s``), so the scorer never interpolates across it and counts
+    the reference samples there as gaps. A piece shorter than :data:`MIN_SEGMENT` samples is a gap too.
+    """
+    estimator = get(name)
+    pieces = segments(imu)
+    if len(pieces) == 1:
+        return estimator(imu, **params)
+    outs, gaps = [], []
+    for k, (start, stop) in enumerate(pieces):
+        if k > 0:
+            gaps.append(0.5 * (imu.t_s[start - 1] + imu.t_s[start]))
+        if stop - start < MIN_SEGMENT:
+            gaps.extend(imu.t_s[start:stop])
+            continue
+        outs.append(estimator(imu.window(start, stop), **params))
+    if not outs:
+        raise ImubenchError(f"the raw data have no stretch of {MIN_SEGMENT} samples without a hole: nothing to estimate",
+                            source=imu.source)
+    first = outs[0]
+    return AttitudeSeries(
+        np.concatenate([o.t_s for o in outs]), np.concatenate([o.q_wxyz for o in outs]), parent=first.parent, child=first.child,
+        source=first.source, clock=first.clock, gap_t_s=np.concatenate([np.asarray(gaps, float), *[o.gap_t_s for o in outs]]),
+    )
 
 
 __all__ = ["BUILTIN", "ENTRY_POINT_GROUP", "Estimator", "available", "estimate", "get"]
