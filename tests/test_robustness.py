@@ -439,3 +439,18 @@ def test_every_estimator_restarts_across_a_hole_and_marks_it(session_a, name):
     # the same estimator on the two pieces, each run on its own, gives the same attitudes: a restart
     first = estimators.estimate(holed.window(0, int(np.argmax(holed.t_s > 20.0))), name)
     np.testing.assert_allclose(out.q_wxyz[: len(first)] * np.sign(out.q_wxyz[:1, :1] * first.q_wxyz[:1, :1]), first.q_wxyz, atol=1e-12)
+
+
+@pytest.mark.parametrize("method", ["fast", "physics"])
+def test_a_clock_jump_is_an_error_naming_it_not_a_grid_of_the_whole_span(session_a, method):
+    import dataclasses
+
+    from imubench.evaluate import evaluate
+
+    imu = session_a.devices["wb3"]
+    t = imu.t_s + np.where(imu.t_s > 50.0, 1e6, 0.0)  # the host clock jumps by 11 days
+    jumped = dataclasses.replace(imu, t_s=t)
+    session = dataclasses.replace(session_a, devices={"wb3": jumped}, truth=None)
+    with pytest.raises(ImubenchError, match="jump of 1e[+]06 s") as err:
+        evaluate(session, method=method, estimator="wb3")
+    assert err.value.sample == int(np.argmax(t > 1e5))

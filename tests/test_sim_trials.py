@@ -8,7 +8,7 @@ import pytest
 from imubench.core import earth
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
-from imubench.sim.motion import PEAK_RATE_FACTOR, Sines, Swings, joint_motion
+from imubench.sim.motion import PEAK_RATE_FACTOR, Sines, Swings, joint_motion, plan_swings
 from imubench.sim.trial import builtin_trials, load_trial, parse_overrides
 
 PAPER_TRIALS = {"A": (100.0, 100.0, "roll", 45), "B": (50.0, 100.0, None, None), "C": (40.0, 200.0, "roll", 18), "D": (40.0, 200.0, "pitch", 17)}
@@ -27,7 +27,9 @@ def test_paper_trials_are_as_the_paper_describes(name):
 
 def test_swing_profile_is_smooth_consistent_and_within_its_ranges(rng):
     t = np.arange(0, 100.0, 0.001)
-    spec = Swings(45, (math.radians(30), math.radians(90)), (math.radians(40), math.radians(300)))
+    spec = Swings(45, (math.radians(30), math.radians(90)), (math.radians(60), math.radians(300)))  # a little slow to fit: scaled
+    plan = plan_swings(spec, 3.0, 98.0, np.random.default_rng(20261214))  # the draws the rng fixture gives
+    assert 1 < plan.rate_scale < 1.5
     qpos, qvel, qacc = joint_motion(t, {"roll": spec}, initial_rad=(0.1, 0.0, 0.0), active_s=(3.0, 98.0), rng=rng)
     assert (qpos[:, 0] == 0.1).all() and (qvel[:, :2] == 0).all()
     roll, w, a = qpos[:, 2], qvel[:, 2], qacc[:, 2]
@@ -41,7 +43,8 @@ def test_swing_profile_is_smooth_consistent_and_within_its_ranges(rng):
     moving = np.abs(roll) > 1e-9
     starts = np.flatnonzero(moving[1:] & ~moving[:-1])
     assert len(starts) == 45
-    assert math.degrees(np.abs(w).max()) <= 300.0 + 1e-6 and math.degrees(np.abs(roll).max()) <= 90.0 + 1e-6
+    assert math.degrees(np.abs(w).max()) <= 300.0 * plan.rate_scale + 1e-6 and math.degrees(np.abs(roll).max()) <= 90.0 + 1e-6
+    np.testing.assert_allclose(np.abs(w).max(), plan.peak_rate_rad_s.max(), rtol=1e-4)
     signs = np.sign([roll[s + 50] for s in starts])
     assert (signs[::2] > 0).all() and (signs[1::2] < 0).all()
 
@@ -64,7 +67,7 @@ def test_sines_start_and_end_at_rest(rng):
 def test_a_motion_that_cannot_fit_is_an_error():
     trial = load_trial("C", parse_overrides(["motion.roll.peak_rate_deg_s=[5.0, 6.0]"]))
     t = np.arange(0, trial.duration_s, 0.001)
-    with pytest.raises(ImubenchError, match="18 swings .* do not fit in 36.0 s"):
+    with pytest.raises(ImubenchError, match="18 swings .* do not fit in 36.0 s: they would need rates"):
         joint_motion(t, dict(trial.profiles), initial_rad=trial.initial_rad, active_s=trial.active_s, rng=np.random.default_rng(0))
 
 
@@ -130,3 +133,37 @@ def test_trial_a_draws_its_swings_on_every_seed():
     for seed in range(40):
         qpos, _, _ = joint_motion(t, dict(trial.profiles), initial_rad=trial.initial_rad, active_s=trial.active_s, rng=rng_for(seed, "motion"))
         assert np.isfinite(qpos).all()
+
+
+@pytest.mark.parametrize("name", builtin_trials())
+def test_every_seed_of_every_builtin_trial_gives_its_motion(name):
+    """1,000 seeds of each trial: the motion is drawn without rejection, so every seed gives one, the swings
+    fit the active time, and the amplitudes and (unscaled) peak rates follow the laws the trial states."""
+    from scipy import stats
+
+    from imubench.sim.motion import MAX_BUSY, Swings, joint_motion, plan_swings
+    from imubench.sim.simulate import rng_for
+
+    trial = load_trial(name)
+    t = np.linspace(0.0, trial.duration_s, 2001)
+    amps, rates = [], []
+    for seed in range(1000):
+        qpos, qvel, qacc = joint_motion(t, dict(trial.profiles), initial_rad=trial.initial_rad, active_s=trial.active_s,
+                                        rng=rng_for(seed, "motion"))
+        assert np.isfinite(qpos).all() and np.isfinite(qvel).all()
+        if not all(isinstance(p, Swings) for p in trial.profiles.values()):
+            continue  # sines: the motion above is all there is to check
+        rng = rng_for(seed, "motion")
+        for joint in ("yaw", "pitch", "roll"):  # the joints draw from one generator, in this order
+            spec = trial.profiles.get(joint)
+            if spec is None:
+                continue
+            plan = plan_swings(spec, *trial.active_s, rng)
+            assert plan.duration_s.sum() <= MAX_BUSY * (trial.active_s[1] - trial.active_s[0]) + 1e-9
+            assert (plan.start_s >= trial.active_s[0]).all() and plan.start_s[-1] + plan.duration_s[-1] <= trial.active_s[1] + 1e-9
+            amps.append((np.abs(plan.amplitude_rad) - spec.amplitude_rad[0]) / np.ptp(spec.amplitude_rad))
+            lo, hi = np.log(spec.peak_rate_rad_s)
+            rates.append((np.log(plan.peak_rate_rad_s / plan.rate_scale) - lo) / (hi - lo))
+    if amps:
+        assert stats.kstest(np.concatenate(amps), "uniform").pvalue > 1e-3
+        assert stats.kstest(np.concatenate(rates), "uniform").pvalue > 1e-3

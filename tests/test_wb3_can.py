@@ -213,13 +213,16 @@ def play():
     Wb3Emulator(tx, imu, att, speed=1.0).run()
 threading.Thread(target=play, daemon=True).start()
 print("recording", flush=True)
-record(bus_factory("virtual", "killed"), sys.argv[1] + "/wb3" + sys.argv[2])
+record(bus_factory("virtual", "killed"), sys.argv[1] + "/wb3" + sys.argv[2], overwrite=True)
 """
 
 
 @pytest.mark.parametrize("suffix", [".blf", ".asc"])
 def test_a_killed_recorder_leaves_logs_that_load(tmp_path, suffix):
     tests = os.path.dirname(__file__)
+    old = RecordPaths.for_log(tmp_path / f"wb3{suffix}")  # a previous run's files, replaced with --force
+    for p in (old.log, old.imu, old.summary):
+        p.write_text("the previous run")
     proc = subprocess.Popen([sys.executable, "-c", KILLED, str(tmp_path), suffix, tests], stdout=subprocess.PIPE, text=True)
     assert proc.stdout.readline().strip() == "recording"
     time.sleep(2.5)
@@ -227,7 +230,7 @@ def test_a_killed_recorder_leaves_logs_that_load(tmp_path, suffix):
     proc.wait()
     imu, _ = stream(4000)
     paths = RecordPaths.for_log(tmp_path / f"wb3{suffix}")
-    assert not paths.summary.exists()  # only the summary is missing
+    assert not paths.summary.exists()  # only the summary is missing: the previous run's is not left beside the new logs
     decoded = io.read(paths.imu).pick(ImuSeries)
     raw = io.read(paths.log)
     n, m = len(decoded), len(raw.pick(ImuSeries))

@@ -97,6 +97,8 @@ def record_ic3(
         if p.exists() and not overwrite:
             raise ImubenchError("the file exists; refusing to overwrite it (pass --force)", source=p)
     lib = IsenseLibrary(library)
+    if overwrite and summary.exists():
+        summary.unlink()  # the old run's summary must not sit beside the new log if this run is killed
     log = EventLog(on_event)
     counts = Ic3Counts()
     started = time.time()

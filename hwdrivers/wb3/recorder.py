@@ -129,6 +129,8 @@ def record(
     for p in (paths.log, paths.imu, paths.summary):
         if p.exists() and not overwrite:
             raise ImubenchError("the file exists; refusing to overwrite it (pass --force)", source=p)
+    if overwrite and paths.summary.exists():
+        paths.summary.unlink()  # the old run's summary must not sit beside the new logs if this run is killed
     driver = Wb3Driver(factory, settings, on_event=on_event).open()  # a bus that cannot be opened leaves no files behind
     writer = can_log.open_writer(paths.log, overwrite=overwrite, line_buffered=True)
     imu = imu_csv.Appender(paths.imu, frame=protocol.SENSOR, clock="wb3", overwrite=overwrite)

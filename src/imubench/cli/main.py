@@ -553,8 +553,14 @@ def _run_record(args: argparse.Namespace) -> None:
 def _run_emulate(args: argparse.Namespace) -> None:
     from imubench.hwdrivers.wb3.driver import Wb3Emulator, bus_factory, emulation_source
 
+    import can
+
     imu, attitude = emulation_source(trial=args.trial, seed=args.seed, path=args.source)
-    bus = bus_factory(args.interface, args.channel, args.bitrate)()
+    try:
+        bus = bus_factory(args.interface, args.channel, args.bitrate)()
+    except (can.CanError, OSError, ValueError, ImportError) as err:
+        raise ImubenchError(f"cannot open the CAN bus (interface {args.interface!r}, channel {args.channel!r}): "
+                            f"{type(err).__name__}: {err}") from None
     try:
         stats = Wb3Emulator(bus, imu, attitude, speed=args.speed or None).run()
     finally:

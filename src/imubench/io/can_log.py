@@ -70,6 +70,8 @@ WRITERS: dict[str, tuple[type, bool]] = {
 _READERS = {".blf": can.BLFReader, ".asc": can.ASCReader, ".csv": can.CSVReader, ".log": can.CanutilsLogReader}
 BLF_MIN_TIME_S = 631152000.0
 _CSV_HEADER = "timestamp,arbitration_id,extended,remote,error,dlc,data"
+#: A candump -L line: ``(1767225600.000000) can0 100#0011223344556677``.
+_CANDUMP_LINE = re.compile(r"^\(\s*\d+(\.\d*)?\)\s+\S+\s+[0-9A-Fa-f]{1,8}#")
 
 
 def suffix_of(path: str | os.PathLike[str]) -> str:
@@ -85,7 +87,7 @@ def _text_format(text: str) -> str | None:
         return ".csv"
     if first.startswith("date ") and ("base hex" in text[:400] or "base dec" in text[:400]):
         return ".asc"
-    if first.startswith("(") and ")" in first and "#" in first:
+    if _CANDUMP_LINE.match(first):
         return ".log"
     return None
 

@@ -51,6 +51,12 @@ def read_truth(path: str | os.PathLike[str]) -> dict[str, Any]:
             q = dev[key]
             if not (isinstance(q, list) and len(q) == 4 and all(_finite_number(v) for v in q)) or not 0.5 < sum(v * v for v in q) < 2:
                 raise ImubenchError(f"devices.{name}.{key}: expected a unit quaternion [w, x, y, z] of 4 numbers, got {q!r}", source=p)
+    frames = doc.get("earth_frames_wxyz", {})
+    if not isinstance(frames, dict):
+        raise ImubenchError(f"earth_frames_wxyz: expected an object of quaternions by convention, got {frames!r}", source=p)
+    for name, q in frames.items():
+        if not (isinstance(q, list) and len(q) == 4 and all(_finite_number(v) for v in q)) or not 0.5 < sum(v * v for v in q) < 2:
+            raise ImubenchError(f"earth_frames_wxyz.{name}: expected a unit quaternion [w, x, y, z] of 4 numbers, got {q!r}", source=p)
     return doc
 
 

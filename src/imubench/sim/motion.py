@@ -8,7 +8,13 @@ of segment, drawn from the trial's seed:
   angular acceleration is continuous. Its peak rate is ``PEAK_RATE_FACTOR * A / T``; each
   rotation draws an amplitude (uniform) and a peak rate (log-uniform, so slow and fast
   rotations are equally represented) and signs alternate. The rotations are spread over the
-  active part of the trial with random pauses between them.
+  active part of the trial with random pauses between them (Dirichlet shares of the time left).
+  Every draw is used (no rejection, so the stated laws are the ones sampled): where the drawn
+  rotations would take more than ``MAX_BUSY`` of the active time, every peak rate of that joint
+  is multiplied by one common factor, ``rate_scale`` (>= 1), that makes them fit. The rates are
+  then log-uniform over the stated range times that factor; a factor over ``MAX_RATE_SCALE`` is
+  an error (the stated ranges would not describe the motion). The built-in trials' ranges are
+  chosen so that the factor is 1 on 92-98 % of seeds and at most 1.23 (bench/simulate_seeds.py).
 * ``sines``: free motion, a sum of ``components`` sinusoids with random frequencies, phases
   and amplitudes, faded in and out by a quintic smoothstep over ``ramp_s`` (C2 continuous).
 
@@ -29,7 +35,11 @@ FloatArray = NDArray[np.float64]
 
 #: max over a segment of d/dt [A sin^4(pi t/T)] is PEAK_RATE_FACTOR * A / T (at pi t/T = pi/3).
 PEAK_RATE_FACTOR = 4.0 * np.pi * 3.0 * np.sqrt(3.0) / 16.0
-_MAX_DRAWS = 10_000  # trial A fits its 45 swings on about 2 % of draws: 200 failed on some seeds (11, 13)
+#: The swings of a joint take at most this share of the active time (the rest is pauses).
+MAX_BUSY = 0.9
+#: A trial whose drawn swings would need their rates scaled by more than this is an error: its stated
+#: ranges do not describe the motion (the built-in trials need at most 1.23 over 1,000 seeds).
+MAX_RATE_SCALE = 1.5
 
 
 @dataclass(frozen=True)
@@ -54,23 +64,44 @@ class Sines:
 Profile = Swings | Sines
 
 
-def _swings(spec: Swings, t: FloatArray, start_s: float, end_s: float, rng: np.random.Generator) -> tuple[FloatArray, ...]:
+@dataclass(frozen=True)
+class SwingPlan:
+    """The drawn swings of one joint: amplitudes (rad, signed), peak rates (rad/s, after the scale),
+    durations and start times (s), and the common ``rate_scale`` (>= 1) that made them fit."""
+
+    amplitude_rad: FloatArray
+    peak_rate_rad_s: FloatArray
+    duration_s: FloatArray
+    start_s: FloatArray
+    rate_scale: float
+
+
+def plan_swings(spec: Swings, start_s: float, end_s: float, rng: np.random.Generator) -> SwingPlan:
+    """Draw ``spec``'s swings over ``[start_s, end_s]``: amplitudes uniform, peak rates log-uniform, both
+    as stated and every draw used; all rates of the joint scaled by one factor where the swings would
+    take more than :data:`MAX_BUSY` of the time; random pauses between them."""
     span = end_s - start_s
-    for _ in range(_MAX_DRAWS):
-        amp = rng.uniform(*spec.amplitude_rad, spec.count)
-        rate = np.exp(rng.uniform(*np.log(spec.peak_rate_rad_s), spec.count))
-        dur = PEAK_RATE_FACTOR * amp / rate
-        if dur.sum() < span:
-            break
-    else:
+    if not span > 0:
+        raise ImubenchError(f"the active time {span:.3g} s leaves no time for {spec.count} swings")
+    amp = rng.uniform(*spec.amplitude_rad, spec.count)
+    rate = np.exp(rng.uniform(*np.log(spec.peak_rate_rad_s), spec.count))
+    dur = PEAK_RATE_FACTOR * amp / rate
+    scale = max(1.0, float(dur.sum()) / (MAX_BUSY * span))
+    if scale > MAX_RATE_SCALE:
         raise ImubenchError(
             f"{spec.count} swings with amplitudes {np.degrees(spec.amplitude_rad).round(1).tolist()} deg and peak rates "
-            f"{np.degrees(spec.peak_rate_rad_s).round(1).tolist()} deg/s do not fit in {span:.1f} s: "
-            "lower the count or the amplitudes, or raise the rates or the duration"
-        )
-    amp = amp * np.where(np.arange(spec.count) % 2 == 0, 1.0, -1.0)
+            f"{np.degrees(spec.peak_rate_rad_s).round(1).tolist()} deg/s do not fit in {span:.1f} s: they would need rates "
+            f"{scale:.2g} times the stated ones; lower the count or the amplitudes, or raise the rates or the duration")
+    rate, dur = rate * scale, dur / scale
     pauses = rng.dirichlet(np.full(spec.count + 1, 4.0)) * (span - dur.sum())
     starts = start_s + np.cumsum(pauses[:-1]) + np.concatenate(([0.0], np.cumsum(dur[:-1])))
+    signed = amp * np.where(np.arange(spec.count) % 2 == 0, 1.0, -1.0)
+    return SwingPlan(signed, rate, dur, starts, scale)
+
+
+def _swings(spec: Swings, t: FloatArray, start_s: float, end_s: float, rng: np.random.Generator) -> tuple[FloatArray, ...]:
+    plan = plan_swings(spec, start_s, end_s, rng)
+    starts, dur, amp = plan.start_s, plan.duration_s, plan.amplitude_rad
     th, w, a = (np.zeros_like(t) for _ in range(3))
     for s0, T, A in zip(starts, dur, amp):
         lo, hi = np.searchsorted(t, [s0, s0 + T])

@@ -99,6 +99,22 @@ class ClockFit:
     n_windows: int
 
 
+def analysis_grid(t_s: FloatArray, t0: float, fs: float, source: str) -> FloatArray:
+    """The grid ``t0 + k / fs`` over ``t_s``, sized by the samples it covers, never by the time span alone: a
+    span far longer than the samples account for (a clock jump of a day between two samples) is an error
+    naming the jump, not a grid of billions of points."""
+    dt = np.diff(t_s)
+    covered = float(np.median(dt)) * len(t_s) if len(dt) else 0.0
+    n = (t_s[-1] - t0) * fs
+    if n > 2.0 * fs * covered + 10.0 * fs + 1000:
+        k = int(np.argmax(dt)) + 1
+        raise ImubenchError(
+            f"the times span {t_s[-1] - t0:.6g} s, but {len(t_s)} samples at {float(np.median(dt)) * 1e3:.3g} ms cover "
+            f"{covered:.6g} s: a jump of {dt[k - 1]:.6g} s before this sample (a clock reset, a paused recording) that no single "
+            "clock line holds across; cut the recording there", source=source, sample=k)
+    return t0 + np.arange(int(np.floor(n)) + 1) / fs
+
+
 def _rates(series: AttitudeSeries, t0: float, fs: float, smooth_s: float, max_interval_s: float):
     """Body angular rate (rad/s, (n, 3)) on the grid ``t0 + k / fs`` covering ``series``.
 
@@ -106,8 +122,8 @@ def _rates(series: AttitudeSeries, t0: float, fs: float, smooth_s: float, max_in
     Gaussian of std ``smooth_s`` per component, normalised over the known samples; NaN where
     too little is known (gaps, intervals over ``max_interval_s``).
     """
-    n = int(np.floor((series.t_s[-1] - t0) * fs)) + 1
-    grid = t0 + np.arange(n) / fs
+    grid = analysis_grid(series.t_s, t0, fs, series.source)
+    n = len(grid)
     res = slerp(series, grid, max_interval_s=max_interval_s)
     w = np.zeros((n, 3))
     weight = np.zeros(n)
@@ -159,17 +175,24 @@ def coarse_offset(reference: AttitudeSeries, device: AttitudeSeries, settings: F
     tr, wr = _rates(reference, reference.t_s[0], fs, settings.smooth_s, settings.max_interval_s)
     td, wd = _rates(device, device.t_s[0], fs, settings.smooth_s, settings.max_interval_s)
     return magnitude_offset(np.linalg.norm(wr, axis=1), np.linalg.norm(wd, axis=1), tr[0] - td[0], fs, settings.smooth_s,
-                            settings.min_overlap, device.source, "the recordings", max_offset_s=settings.max_offset_s)
+                            settings.min_overlap, (reference.source, device.source), "the recordings",
+                            max_offset_s=settings.max_offset_s)
 
 
-def magnitude_offset(xr: FloatArray, xd: FloatArray, base: float, fs: float, smooth_s: float, min_overlap: float, source: str,
-                     what: str, *, max_offset_s: float | None = None) -> tuple[float, float]:
+def magnitude_offset(xr: FloatArray, xd: FloatArray, base: float, fs: float, smooth_s: float, min_overlap: float,
+                     sources: tuple[str, str], what: str, *, max_offset_s: float | None = None) -> tuple[float, float]:
     """The clock offset at the peak of the masked NCC of two rate magnitudes on grids at ``fs`` (the
     reference's ``xr``, the device's ``xd``; ``base``: the reference grid's start minus the device
-    grid's), refined below a sample by a parabola; and the peak NCC. ``what`` names the two in errors."""
+    grid's), refined below a sample by a parabola; and the peak NCC. ``sources`` are the reference's and
+    the device's (an error names the one at fault); ``what`` names the two together."""
+    for x, source, name in ((xr, sources[0], "the reference"), (xd, sources[1], "the device")):
+        known = int(np.isfinite(x).sum())
+        if known < 10 * fs * smooth_s:
+            raise ImubenchError(f"{name} has too few samples with a rate to synchronise ({known / fs:.2g} s of them)", source=source)
+        if np.nanstd(x) < 1e-3:
+            raise ImubenchError(f"{name} does not move (its rate magnitude is flat): nothing to synchronise on", source=source)
     shorter = min(np.isfinite(xr).sum(), np.isfinite(xd).sum())
-    if shorter < 10 * fs * smooth_s or np.nanstd(xr) < 1e-3 or np.nanstd(xd) < 1e-3:
-        raise ImubenchError("too little motion to synchronise: the rate magnitudes are flat or too short", source=source)
+    source = sources[1]
     lags, ncc = _masked_ncc(xr, xd, int(min_overlap * shorter))
     if max_offset_s is not None:
         ncc = np.where(np.abs(base + lags / fs) <= max_offset_s, ncc, -np.inf)

@@ -51,7 +51,7 @@ from imubench.core.latency import parse_latency
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.markers import kabsch
 from imubench.sync.alignment import Alignment
-from imubench.sync.fast import ClockFit, _rates, _slerp_or_nan, drift_flag, magnitude_offset, window_line_sigmas
+from imubench.sync.fast import ClockFit, _rates, analysis_grid, _slerp_or_nan, drift_flag, magnitude_offset, window_line_sigmas
 from imubench.sync.rig import Rig
 
 FloatArray = NDArray[np.float64]
@@ -123,8 +123,8 @@ def _gyro_rates(imu: ImuSeries, lat_gyr: FloatArray, t0: float, fs: float, setti
     latency taken out of its stamps, smoothed by the Gaussian of the reference rates; NaN where too
     little is known (gaps, saturation)."""
     t = imu.t_s
-    n = int(np.floor((t[-1] - t0) * fs)) + 1
-    grid = t0 + np.arange(n) / fs
+    grid = analysis_grid(t, t0, fs, imu.source)
+    n = len(grid)
     out = np.full((n, 3), np.nan)
     sigma = settings.smooth_s * fs
     for k in range(3):
@@ -410,7 +410,7 @@ def gyro_clock(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSetti
     tg, wg = _gyro_rates(imu, np.asarray(lat["gyr"]), imu.t_s[0], fs, s, keep)
     rates = _Rates(tr, wr, np.gradient(wr, 1.0 / fs, axis=0), tg, wg)
     offset0, peak = magnitude_offset(np.linalg.norm(wr, axis=1), np.linalg.norm(wg, axis=1), tr[0] - tg[0], fs, s.smooth_s,
-                                     s.min_overlap, imu.source, "the gyro and the reference")
+                                     s.min_overlap, (reference.source, imu.source), "the gyro and the reference")
     fit = _fit_gyro(rates, offset0, s)
     # the clock's uncertainty from the offsets of windows; a drift the recording cannot measure is held at 0
     centres, offs = _window_offsets(rates, fit, s)
