@@ -6,12 +6,18 @@ import pytest
 from hypothesis import settings
 from scipy.spatial.transform import Rotation
 
-# Property tests: the same examples on every run (CI included) by default; `HYPOTHESIS_PROFILE=fuzz
-# python -m pytest` draws fresh ones, many more of them (fuzz_examples), for a deliberate search.
+# Property tests: the same examples on every run (CI included) by default; `python -m pytest -m fuzz`
+# (or HYPOTHESIS_PROFILE=fuzz) runs the property tests alone with fresh examples, 50 times as many of
+# them (fuzz_examples), for a deliberate search.
 settings.register_profile("ci", derandomize=True, database=None, deadline=None, print_blob=True)
 settings.register_profile("fuzz", derandomize=False, deadline=None, print_blob=True)
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 FUZZ = os.environ.get("HYPOTHESIS_PROFILE") == "fuzz"
+
+
+def pytest_configure(config):
+    global FUZZ
+    FUZZ = FUZZ or "fuzz" in (config.getoption("markexpr") or "").split()
+    settings.load_profile("fuzz" if FUZZ else "ci")
 
 
 def fuzz_examples(n: int) -> int:

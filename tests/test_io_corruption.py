@@ -93,11 +93,13 @@ def fuzz(fmt, folder, max_examples):
     run()
 
 
+@pytest.mark.fuzz
 @pytest.mark.parametrize("fmt", TEXT)
 def test_corrupted_text_files(fmt, tmp_path_factory):
     fuzz(fmt, tmp_path_factory.mktemp(fmt), 150)
 
 
+@pytest.mark.fuzz
 @pytest.mark.parametrize("fmt", BINARY)
 def test_corrupted_binary_files(fmt, tmp_path_factory):
     fuzz(fmt, tmp_path_factory.mktemp(fmt), 40)

@@ -331,6 +331,7 @@ def test_score_reads_a_wb3_can_log_raw_through_a_filter_or_its_onboard_attitude(
     assert abs(a - b) < 0.01
 
 
+@pytest.mark.fuzz
 @pytest.mark.parametrize("suffix", [".blf", ".asc", ".log"])
 def test_damaged_can_logs_give_only_imubench_errors(tmp_path_factory, suffix):
     from conftest import fuzz_examples
