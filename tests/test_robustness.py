@@ -454,3 +454,24 @@ def test_a_clock_jump_is_an_error_naming_it_not_a_grid_of_the_whole_span(session
     with pytest.raises(ImubenchError, match="jump of 1e[+]06 s") as err:
         evaluate(session, method=method, estimator="wb3")
     assert err.value.sample == int(np.argmax(t > 1e5))
+
+
+def test_swapped_markers_are_a_glitch_of_the_reference(folder_a, tmp_path):
+    from imubench.evaluate import evaluate
+    from imubench.loading import load_session
+
+    rec = tmp_path / "rec"
+    rec.mkdir()
+    for f in folder_a.iterdir():
+        (rec / f.name).write_bytes(f.read_bytes())
+    lines = (rec / "vicon.csv").read_text().splitlines()
+    k = next(i for i, t in enumerate(lines) if t.startswith("Frame,")) + 2 + 1000
+    for i in range(k, k + 5):  # V0 and V1 swapped by the labelling for 5 frames
+        c = lines[i].split(",")
+        c[2:5], c[5:8] = c[5:8], c[2:5]
+        lines[i] = ",".join(c)
+    (rec / "vicon.csv").write_text("\n".join(lines) + "\n")
+    result = evaluate(load_session(rec, only=["ic3"]), method="fast")
+    found = [f for f in result.health if f.check == "glitch"]
+    assert len(found) == 1 and found[0].count == 5 and "rigid layout" in found[0].message
+    assert evaluate(load_session(folder_a, only=["ic3"]), method="fast").health == ()

@@ -15,7 +15,8 @@ check           finds                                                           
 ``magnitude``   an accelerometer norm at rest off gravity, a field outside 15-100 uT    no
 ``units``       a gyro whose rates are 57 times (or 1/57) the reference's: deg/s        no
 ``glitch``      reference steps no rigid body makes (over ``MAX_RIGID_RATE_RAD_S``     yes
-                between frames: marker swaps, a flipped fit)
+                between frames: marker swaps, a flipped fit), and frames whose markers
+                miss the rigid layout (``imubench.markers.MAX_FIT_RESIDUAL_M``)
 ``truncated``   a file that ends inside its last line (cut short)                       no
 ==============  =====================================================================  ========
 
@@ -37,6 +38,7 @@ from numpy.typing import NDArray
 
 from imubench.core import rotations as rot
 from imubench.core.series import STANDARD_GRAVITY, AttitudeSeries, ImuSeries
+from imubench.markers import MAX_FIT_RESIDUAL_M, MISFIT_MASK
 
 #: A hand-turned rig (or a body) never turns faster than this between two reference frames, rad/s
 #: (2000 deg/s, the range of the fastest MEMS gyros; 20 deg between 100 Hz frames).
@@ -234,6 +236,12 @@ def check_attitude(att: AttitudeSeries, stream: str, *, reference: bool = False)
             out.append(_finding(stream, "glitch", f"{len(steps)} step(s) between consecutive frames of up to "
                                 f"{np.degrees(angle[bad].max()):.1f} deg ({rate[bad].max():.0f} rad/s, no rigid body turns faster "
                                 f"than {MAX_RIGID_RATE_RAD_S:g}): marker swaps or a flipped fit", att.t_s, merged, att.clock, True))
+    misfit = att.masks.get(MISFIT_MASK) if reference else None
+    if misfit is not None and misfit.any():
+        n = int(misfit.sum())
+        out.append(_finding(stream, "glitch", f"{n} frame(s) whose markers miss the rigid layout by more than "
+                            f"{MAX_FIT_RESIDUAL_M * 1e3:g} mm RMS: a swapped or ghost marker", att.t_s, _runs(misfit, 1),
+                            att.clock, True))
     return out
 
 

@@ -39,6 +39,13 @@ METHODS = ("fit", "three")
 DEFAULT_MARKERS = ("V0", "V3", "V2")
 
 
+#: A frame whose visible markers miss the rigid layout by more than this (RMS, metres) is a misfit:
+#: a marker swapped or a ghost (marker noise is 0.1-1 mm).
+MAX_FIT_RESIDUAL_M = 0.010
+#: The reference mask of misfit frames (:func:`fit_attitude`).
+MISFIT_MASK = "marker_misfit"
+
+
 def _unit(v: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
     norm = np.linalg.norm(v, axis=-1, keepdims=True)
     ok = (norm[..., 0] > MIN_BASELINE_M) & np.isfinite(norm[..., 0])
@@ -67,7 +74,8 @@ def lframe_matrix(origin: ArrayLike, x_arm: ArrayLike, y_arm: ArrayLike) -> tupl
 
 
 def _series_from_frames(
-    markers: MarkerSeries, r_world_body: FloatArray, ok: NDArray[np.bool_], child: str
+    markers: MarkerSeries, r_world_body: FloatArray, ok: NDArray[np.bool_], child: str,
+    misfit: NDArray[np.bool_] | None = None,
 ) -> AttitudeSeries:
     if not ok.any():
         raise ImubenchError("no frame has enough visible markers to give an attitude", source=markers.source)
@@ -79,6 +87,7 @@ def _series_from_frames(
         source=markers.source,
         clock=markers.clock,
         gap_t_s=markers.t_s[~ok],
+        masks={MISFIT_MASK: misfit[ok]} if misfit is not None and misfit[ok].any() else {},
     )
 
 
@@ -184,7 +193,9 @@ def fit_attitude(
         child: name given to the body frame.
 
     Returns:
-        ``q_{markers.frame, child}`` on frames with enough markers; the rest are gaps.
+        ``q_{markers.frame, child}`` on frames with enough markers; the rest are gaps. Frames whose
+        markers do not fit the layout (RMS residual over :data:`MAX_FIT_RESIDUAL_M`: swapped or
+        ghost markers) are in the mask :data:`MISFIT_MASK` (the data-health check ``glitch``).
     """
     if min_markers < 3:
         raise ImubenchError(f"a rigid-body fit needs at least 3 markers, min_markers={min_markers}")
@@ -198,13 +209,17 @@ def fit_attitude(
         raise ImubenchError(f"expected each layout entry to be 3 coordinates, got shape {body.shape}")
     pts = markers.positions_m[:, cols]
     vis = ~np.isnan(pts[..., 0])
-    r, _ = kabsch(body, pts, vis.astype(float))
+    r, t = kabsch(body, pts, vis.astype(float))
     ok = vis.sum(axis=1) >= min_markers
+    fitted = np.einsum("tij,mj->tmi", r, body) + t[:, None, :]
+    sq = np.where(vis, np.sum((pts - fitted) ** 2, axis=-1), 0.0)
+    rms = np.sqrt(sq.sum(axis=1) / np.maximum(vis.sum(axis=1), 1))
+    misfit = ok & (rms > MAX_FIT_RESIDUAL_M)
     # collinear visible markers leave the rotation about their line undetermined
     centred = np.where(vis[..., None], body[None] - _weighted_mean(body, vis)[:, None, :], 0.0)
     sv = np.linalg.svd(centred, compute_uv=False)
     ok &= sv[:, 1] > MIN_BASELINE_M
-    return _series_from_frames(markers, r, ok, child)
+    return _series_from_frames(markers, r, ok, child, misfit)
 
 
 def _weighted_mean(body: FloatArray, vis: NDArray[np.bool_]) -> FloatArray:

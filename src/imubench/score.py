@@ -290,7 +290,11 @@ def score(
         true, truth_error, true_samples, t_al = None, None, None, None
         if true_alignments and name in true_alignments:
             t_al = true_alignments[name]
-            true, _, _, true_samples = _errors(ref, t_al.apply(recorded, reference), name, max_interval_s)
+            try:
+                true, _, _, true_samples = _errors(ref, t_al.apply(recorded, reference), name, max_interval_s)
+            except ImubenchError as err:
+                raise ImubenchError(f"the truth's clock and frames do not fit this device's data (is the truth of another "
+                                    f"recording, or were the device's times changed?): {err.message}", source=recorded.source) from None
             if alignment is not None:
                 truth_error = {
                     "world_deg": float(np.degrees(rot.angle_between(alignment.q_world, t_al.q_world))),
