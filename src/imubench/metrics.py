@@ -96,6 +96,28 @@ def broad_errors_rad(q_ref: ArrayLike, q_dev: ArrayLike) -> BroadErrors:
 
 
 @dataclass(frozen=True)
+class ErrorStats:
+    """Summary statistics of one per-sample error angle over the scored samples, degrees (as evo
+    reports beside the RMS)."""
+
+    mean: float
+    std: float
+    median: float
+    p95: float
+    max: float
+
+    @classmethod
+    def of(cls, values_deg: ArrayLike) -> ErrorStats:
+        v = np.asarray(values_deg, dtype=float)
+        if not v.size:
+            return cls(*(float("nan"),) * 5)
+        return cls(float(v.mean()), float(v.std()), float(np.median(v)), float(np.percentile(v, 95)), float(v.max()))
+
+    def as_dict(self) -> dict[str, float]:
+        return {"mean": self.mean, "std": self.std, "median": self.median, "p95": self.p95, "max": self.max}
+
+
+@dataclass(frozen=True)
 class AttitudeErrors:
     """Summary of an attitude comparison over the selected samples.
 
@@ -103,6 +125,8 @@ class AttitudeErrors:
         rms_roll_deg, rms_pitch_deg, rms_yaw_deg: the paper's RMS Euler errors, degrees.
         total_rmse_deg, heading_rmse_deg, inclination_rmse_deg: BROAD RMSE, degrees.
         n_samples: how many samples the RMS values are over.
+        total_stats, heading_stats, inclination_stats: mean, std, median, p95 and max of the
+            per-sample total, heading and inclination errors (:class:`ErrorStats`), degrees.
     """
 
     rms_roll_deg: float
@@ -112,16 +136,23 @@ class AttitudeErrors:
     heading_rmse_deg: float
     inclination_rmse_deg: float
     n_samples: int
+    total_stats: ErrorStats | None = None
+    heading_stats: ErrorStats | None = None
+    inclination_stats: ErrorStats | None = None
 
     def as_dict(self) -> dict[str, object]:
         """The JSON result fields of one device (see docs/results.md)."""
-        return {
+        out: dict[str, object] = {
             "rms_deg": {"roll": self.rms_roll_deg, "pitch": self.rms_pitch_deg, "yaw": self.rms_yaw_deg},
             "total_rmse_deg": self.total_rmse_deg,
             "heading_rmse_deg": self.heading_rmse_deg,
             "inclination_rmse_deg": self.inclination_rmse_deg,
             "n_samples": self.n_samples,
         }
+        if self.total_stats is not None:
+            out["stats_deg"] = {name: s.as_dict() for name, s in (("total", self.total_stats), ("heading", self.heading_stats),
+                                                                    ("inclination", self.inclination_stats)) if s is not None}
+        return out
 
 
 def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None = None) -> AttitudeErrors:
@@ -150,6 +181,9 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         heading_rmse_deg=float(np.degrees(rms(broad.heading))),
         inclination_rmse_deg=float(np.degrees(rms(broad.inclination))),
         n_samples=int(sel.sum()),
+        total_stats=ErrorStats.of(np.degrees(broad.total)),
+        heading_stats=ErrorStats.of(np.degrees(broad.heading)),
+        inclination_stats=ErrorStats.of(np.degrees(broad.inclination)),
     )
 
 

@@ -179,6 +179,7 @@ class ScoreResult:
     attribution: tuple[str, ...] = ()
     reference: AttitudeSeries | None = field(default=None, repr=False, compare=False)
     health: tuple[Any, ...] = ()
+    selected: NDArray[np.bool_] | None = field(default=None, repr=False, compare=False)
 
     def as_dict(self) -> dict[str, object]:
         return {
@@ -196,6 +197,48 @@ class ScoreResult:
             "data_health": [f.as_dict() for f in self.health],
             "data_attribution": list(self.attribution),
         }
+
+
+#: The columns of :func:`per_sample_errors`.
+SAMPLE_COLUMNS = ("device", "t_s", "in_mask", "scored", "roll_err_deg", "pitch_err_deg", "yaw_err_deg", "total_err_deg",
+                  "heading_err_deg", "inclination_err_deg")
+
+
+def per_sample_errors(result: ScoreResult) -> dict[str, NDArray[Any]]:
+    """Every device's error at every reference sample, as columns (:data:`SAMPLE_COLUMNS`): ``t_s`` on the
+    reference clock; ``in_mask``: the sample is selected by the mask; ``scored``: the device covers it
+    (inside its span, not in a gap), else the errors are NaN; roll, pitch and yaw the ZYX Euler errors
+    (NaN where a single-axis alignment leaves them undefined), total, heading and inclination BROAD's,
+    degrees. A device whose alignment failed is left out (it has no score)."""
+    from imubench.metrics import broad_errors_rad, euler_errors_deg
+
+    if result.reference is None or result.selected is None:
+        raise ImubenchError("the result keeps no reference samples (it was not made by score())")
+    t = result.reference.t_s
+    cols: dict[str, list[NDArray[Any]]] = {c: [] for c in SAMPLE_COLUMNS}
+    for name, dev in result.devices.items():
+        if dev.status != "ok" or dev.samples is None:
+            continue
+        n = len(t)
+        scored = np.isin(t, dev.samples.t_s) & result.selected
+        idx = np.flatnonzero(scored)
+        err = {c: np.full(n, np.nan) for c in SAMPLE_COLUMNS[4:]}
+        eul = euler_errors_deg(dev.samples.q_ref_wxyz, dev.samples.q_dev_wxyz)
+        broad = broad_errors_rad(dev.samples.q_ref_wxyz, dev.samples.q_dev_wxyz)
+        defined = not np.isnan(dev.errors.rms_roll_deg)
+        for j, c in enumerate(("roll_err_deg", "pitch_err_deg", "yaw_err_deg")):
+            err[c][idx] = eul[:, j] if defined else np.nan
+        for c, v in (("total_err_deg", broad.total), ("heading_err_deg", broad.heading), ("inclination_err_deg", broad.inclination)):
+            err[c][idx] = np.degrees(v)
+        cols["device"].append(np.full(n, name, dtype=object))
+        cols["t_s"].append(t)
+        cols["in_mask"].append(result.selected.astype(np.int8))
+        cols["scored"].append(scored.astype(np.int8))
+        for c in SAMPLE_COLUMNS[4:]:
+            cols[c].append(err[c])
+    if not cols["t_s"]:
+        raise ImubenchError("no device has a score to export (every alignment failed)")
+    return {c: np.concatenate(v) for c, v in cols.items()}
 
 
 def per_axis_undefined(errors: AttitudeErrors) -> AttitudeErrors:
@@ -319,4 +362,5 @@ def score(
         attribution=tuple(attribution),
         reference=reference,
         health=tuple(health),
+        selected=sel,
     )

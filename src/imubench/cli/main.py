@@ -21,9 +21,9 @@ from imubench import __version__, estimators, io, markers
 from imubench.core.errors import ImubenchError
 from imubench.evaluate import METHODS, AlignOptions, calibrate, evaluate
 from imubench.io.manifest import NAME as MANIFEST
-from imubench.io.results import check_new_file, check_new_folder, write_json
+from imubench.io.results import check_new_file, check_new_folder, write_columns, write_json
 from imubench.loading import load_alignments, load_imu, load_rig, load_session
-from imubench.score import DEFAULT_MAX_INTERVAL_S, ScoreResult
+from imubench.score import DEFAULT_MAX_INTERVAL_S, ScoreResult, per_sample_errors
 
 #: Exit status of a run whose alignment (or batch job) failed: the output exists, the score does not.
 EXIT_FAILED = 3
@@ -195,7 +195,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--max-interval", type=float, default=DEFAULT_MAX_INTERVAL_S, metavar="S", help="longest device interval to interpolate"
     )
     p.add_argument("--json", type=Path, metavar="OUT", help="write the result as JSON (docs/results.md)")
-    p.add_argument("--force", action="store_true", help="overwrite an existing --json file")
+    p.add_argument("--samples", type=Path, metavar="FILE.csv|.parquet",
+                   help="write every device's error at every reference sample (docs/results.md)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --json or --samples file")
 
     c = sub.add_parser(
         "calibrate",
@@ -357,6 +359,11 @@ def _print_score(result: ScoreResult) -> None:
     console = Console()
     console.print(table)
     console.print("RMS errors in degrees: roll/pitch/yaw as the paper's Tables III-VI; total/heading/inclination as BROAD.")
+    for name, dev in result.devices.items():
+        st = dev.errors.total_stats
+        if st is not None and dev.status == "ok":
+            console.print(f"{name}: total error mean {st.mean:.3f}, std {st.std:.3f}, median {st.median:.3f}, p95 {st.p95:.3f}, "
+                          f"max {st.max:.3f} deg", highlight=False)
     if any(math.isnan(e.errors.rms_roll_deg) for e in result.devices.values()):
         console.print("roll/pitch/yaw \"-\": not defined, a single-axis motion splits one rotation arbitrarily between the frames.")
     if with_absolute:
@@ -401,8 +408,11 @@ def _print_score(result: ScoreResult) -> None:
 
 
 def _run_score(args: argparse.Namespace) -> int:
-    if args.json is not None:
-        check_new_file(args.json, overwrite=args.force)
+    for out in (args.json, args.samples):
+        if out is not None:
+            check_new_file(out, overwrite=args.force)
+    if args.samples is not None and args.samples.suffix.lower() not in (".csv", ".parquet"):
+        raise ImubenchError(f"--samples: expected a .csv or .parquet file name, got {args.samples.name}")
     session = load_session(
         args.folder, reference=args.reference, devices=args.device, raw=args.filter is not None, only=args.only,
         marker_method=args.marker_method, marker_names=[n.strip() for n in args.markers.split(",")],
@@ -420,6 +430,8 @@ def _run_score(args: argparse.Namespace) -> int:
                       mask=args.mask, max_interval_s=args.max_interval, mask_unhealthy=args.mask_unhealthy)
     if args.json is not None:
         write_json(result.as_dict(), args.json, overwrite=args.force)
+    if args.samples is not None:
+        write_columns(per_sample_errors(result), args.samples, overwrite=args.force)
     if not args.quiet:
         _print_score(result)
     failed = [name for name, d in result.devices.items() if d.status != "ok"]

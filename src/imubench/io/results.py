@@ -15,9 +15,10 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from imubench.core.errors import ImubenchError
 from imubench.io._text import check_new_file, check_new_folder, new_folder, new_path, new_text_file
 
-__all__ = ["check_new_file", "check_new_folder", "new_file", "new_folder", "write_csv", "write_json", "write_text"]
+__all__ = ["check_new_file", "check_new_folder", "new_file", "new_folder", "write_columns", "write_csv", "write_json", "write_text"]
 
 
 def write_json(result: dict[str, Any], path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
@@ -39,6 +40,21 @@ def write_csv(rows: Iterable[Sequence[object]], path: str | os.PathLike[str], *,
         writer = csv.writer(fh, lineterminator="\n")
         writer.writerow(header)
         writer.writerows(rows)
+
+
+def write_columns(columns: dict[str, Any], path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
+    """Write a table given as equal-length columns: CSV (NaN as an empty cell) or Parquet, by the suffix."""
+    import pandas as pd
+
+    p = Path(path)
+    if p.suffix.lower() not in (".csv", ".parquet"):
+        raise ImubenchError(f"expected a .csv or .parquet file name, got {p.name}", source=p)
+    table = pd.DataFrame(columns)
+    with new_file(p, overwrite=overwrite) as tmp:
+        if p.suffix.lower() == ".csv":
+            table.to_csv(tmp, index=False, na_rep="", float_format="%.9g")
+        else:
+            table.to_parquet(tmp, index=False)
 
 
 @contextmanager

@@ -1,0 +1,51 @@
+"""Per-sample errors and summary statistics (issue 16): the exported samples are the ones the RMS is over."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import simulated_folder
+
+from imubench.cli.main import main
+from imubench.evaluate import evaluate
+from imubench.loading import load_session
+from imubench.score import SAMPLE_COLUMNS, per_sample_errors
+
+
+@pytest.fixture(scope="module")
+def folder_c(tmp_path_factory):
+    return simulated_folder(tmp_path_factory, "C", 3)
+
+
+def test_the_exported_samples_give_the_scores_and_statistics(folder_c):
+    result = evaluate(load_session(folder_c, raw=True), method="truth", estimator="wb3", mask=[(5.0, 30.0)])
+    cols = per_sample_errors(result)
+    assert list(cols) == list(SAMPLE_COLUMNS)
+    for name, dev in result.devices.items():
+        mine = cols["device"] == name
+        scored = mine & (cols["scored"] == 1)
+        assert scored.sum() == dev.errors.n_samples
+        assert (cols["in_mask"][mine] == ((cols["t_s"][mine] >= 5.0) & (cols["t_s"][mine] <= 30.0))).all()
+        total = cols["total_err_deg"][scored]
+        e = dev.errors
+        assert np.sqrt(np.mean(total**2)) == pytest.approx(e.total_rmse_deg, rel=1e-12)
+        assert np.sqrt(np.mean(cols["roll_err_deg"][scored] ** 2)) == pytest.approx(e.rms_roll_deg, rel=1e-12)
+        assert np.sqrt(np.mean(cols["heading_err_deg"][scored] ** 2)) == pytest.approx(e.heading_rmse_deg, rel=1e-12)
+        assert np.isnan(cols["total_err_deg"][mine & (cols["scored"] == 0)]).all()
+        st = e.total_stats
+        assert (st.mean, st.median, st.max) == pytest.approx((total.mean(), np.median(total), total.max()), rel=1e-12)
+        assert st.p95 == pytest.approx(np.percentile(total, 95), rel=1e-12) and st.std == pytest.approx(total.std(), rel=1e-12)
+        assert st.max >= st.p95 >= st.median and st.max <= 180
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_score_samples_round_trip(folder_c, tmp_path, suffix, capsys):
+    out = tmp_path / f"s{suffix}"
+    assert main(["score", str(folder_c), "--only", "ic3", "--method", "fast", "--samples", str(out)]) == 0
+    assert "ic3: total error mean" in capsys.readouterr().out
+    table = pd.read_csv(out) if suffix == ".csv" else pd.read_parquet(out)
+    result = evaluate(load_session(folder_c, only=["ic3"]), method="fast")
+    expect = per_sample_errors(result)
+    assert list(table.columns) == list(SAMPLE_COLUMNS) and len(table) == len(expect["t_s"])
+    np.testing.assert_allclose(table["total_err_deg"].to_numpy(float), expect["total_err_deg"], rtol=1e-8, equal_nan=True)
+    assert main(["-q", "score", str(folder_c), "--only", "ic3", "--method", "fast", "--samples", str(out)]) == 2  # exists
+    assert main(["-q", "score", str(folder_c), "--only", "ic3", "--method", "fast", "--samples", str(tmp_path / "s.txt")]) == 2
