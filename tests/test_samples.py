@@ -1,5 +1,7 @@
 """Per-sample errors and summary statistics (issue 16): the exported samples are the ones the RMS is over."""
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -49,3 +51,22 @@ def test_score_samples_round_trip(folder_c, tmp_path, suffix, capsys):
     np.testing.assert_allclose(table["total_err_deg"].to_numpy(float), expect["total_err_deg"], rtol=1e-8, equal_nan=True)
     assert main(["-q", "score", str(folder_c), "--only", "ic3", "--method", "fast", "--samples", str(out)]) == 2  # exists
     assert main(["-q", "score", str(folder_c), "--only", "ic3", "--method", "fast", "--samples", str(tmp_path / "s.txt")]) == 2
+
+
+def test_the_score_json_records_its_provenance(folder_c, tmp_path):
+    import hashlib
+    import json
+
+    from imubench import __version__
+
+    out = tmp_path / "s.json"
+    assert main(["-q", "score", str(folder_c), "--filter", "vqf9d", "--param", "tauAcc=0.5", "--method", "fast", "--json", str(out)]) in (0, 3)
+    prov = json.loads(out.read_text())["provenance"]
+    assert prov["imubench"] == __version__
+    assert prov["estimator"] == {"name": "vqf9d", "params": {"tauAcc": 0.5}, "devices": ["wb3"]}
+    assert prov["method"]["name"] == "fast" and prov["method"]["settings"] is None
+    files = {Path(i["path"]).name: i for i in prov["inputs"]}
+    assert set(files) == {"vicon.csv", "wb3.can.csv", "ic3.ic3.csv", "manifest.json", "truth.json"}
+    for name, entry in files.items():
+        data = (folder_c / name).read_bytes()
+        assert entry["bytes"] == len(data) and entry["sha256"] == hashlib.sha256(data).hexdigest()

@@ -55,6 +55,8 @@ class Session:
         findings: what the readers found wrong with the files themselves (a file cut short, angles
             that look like radians: :class:`~imubench.health.Finding`); :func:`evaluate` adds the
             checks of the data.
+        inputs: the files the session was read from: ``path``, ``bytes`` and ``sha256`` each
+            (:func:`imubench.loading.load_session` fills it), for the result's provenance.
     """
 
     reference: AttitudeSeries
@@ -64,6 +66,7 @@ class Session:
     skipped: tuple[str, ...] = ()
     latency_s: Mapping[str, Mapping[str, Any]] = dataclasses.field(default_factory=dict)
     findings: tuple[Finding, ...] = ()
+    inputs: tuple[Mapping[str, Any], ...] = ()
 
     @classmethod
     def from_simulation(cls, sim: Any, devices: Sequence[str] = ("wb3", "ic3"), *, marker_method: str = "fit") -> Session:
@@ -443,12 +446,39 @@ def evaluate(
         mask=mask, max_interval_s=max_interval_s, attribution=session.attribution, health=findings,
     )
     devices = {name: dataclasses.replace(d, details=fits[name].details) if name in fits else d for name, d in result.devices.items()}
+    result = dataclasses.replace(result, provenance=_provenance(session, spec, estimator, params, options, mask_unhealthy, raw))
     if spec.fitted:
         devices = _absolute(devices, session, reference, fit_reference, estimated, attitudes, raw, truths, options, mask,
                             max_interval_s)
     if options.fit_on is not None:
         devices = _cross_validate(devices, reference, attitudes, method, alignments, options.fit_on, mask, max_interval_s)
     return dataclasses.replace(result, devices=devices)
+
+
+def _settings_dict(settings: Any) -> Any:
+    if settings is None:
+        return None
+    if dataclasses.is_dataclass(settings):
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(settings).items()}
+    return repr(settings)
+
+
+def _provenance(session: Session, spec: AlignMethod, estimator: str | None, params: Mapping[str, Any] | None,
+                options: AlignOptions, mask_unhealthy: bool, raw: Mapping[str, ImuSeries]) -> dict[str, Any]:
+    """What made a result: the imubench version, the estimator and its parameters (for the raw devices),
+    the method and its settings (None: the defaults), the input files with their sizes and digests."""
+    from imubench import __version__
+
+    return {
+        "imubench": __version__,
+        "estimator": {"name": estimator, "params": dict(params or {}), "devices": sorted(raw)} if estimator else None,
+        "method": {"name": spec.name, "settings": _settings_dict(options.settings), "held": sorted(options.held or {}),
+                   "hold": options.hold if options.held else None, "fit_on_s": [list(iv) for iv in options.fit_on] if options.fit_on else None,
+                   "body_from": options.body_from, "rig": options.rig.recording if options.rig is not None else None,
+                   "acceptance": _settings_dict(options.acceptance)},
+        "mask_unhealthy": mask_unhealthy,
+        "inputs": [dict(i) for i in session.inputs],
+    }
 
 
 def check_health(session: Session, attitudes: Mapping[str, AttitudeSeries], raw: Mapping[str, ImuSeries], *,

@@ -106,6 +106,8 @@ def load_session(
         allow_outside: read manifest entries that point outside the folder (refused by default).
     """
     loaded: dict[str, Loaded] = {}
+    specs: dict[str, str] = {}
+    ref_spec = ""
     ref, truth, skipped, latency = None, None, [], {}
     if folder is not None:
         from imubench.io.manifest import read_manifest
@@ -116,6 +118,7 @@ def load_session(
         if unknown:
             raise ImubenchError(f"the folder has no device(s) {unknown}: it has {sorted(manifest.devices)}", source=folder)
         if reference is None:
+            ref_spec = manifest.reference
             ref = load_reference(manifest.reference, marker_method=marker_method, marker_names=marker_names)
         for name, (spec, kind) in manifest.devices.items():
             if only is not None and name not in only:
@@ -123,7 +126,7 @@ def load_session(
             if kind == "raw-imu" and not raw:
                 skipped.append(name)
                 continue
-            loaded[name] = load_device(spec, raw=kind == "raw-imu")
+            loaded[name], specs[name] = load_device(spec, raw=kind == "raw-imu"), spec
             if kind == "raw-imu" and not isinstance(loaded[name].series, ImuSeries):
                 raise ImubenchError(f"the manifest lists device {name!r} as raw-imu, but the file holds no raw IMU stream", source=spec)
             if name in manifest.latency_s:
@@ -132,13 +135,14 @@ def load_session(
             raise ImubenchError(f"every device here is raw IMU ({', '.join(skipped)}): pass --filter NAME to run an estimator", source=folder)
         truth = read_truth(manifest.truth) if manifest.truth is not None else None
     if reference is not None:
+        ref_spec = reference
         ref = load_reference(reference, marker_method=marker_method, marker_names=marker_names)
     if ref is None:
         raise ImubenchError("score needs a recording folder DIR or --reference FILE")
     for name, spec in devices:
         if name in loaded:
             raise ImubenchError(f"device names must be unique: {name!r} is given twice")
-        loaded[name] = load_device(spec, raw=raw)
+        loaded[name], specs[name] = load_device(spec, raw=raw), spec
     if not loaded:
         raise ImubenchError("no device to score: give --device NAME=FILE or a recording folder DIR")
     attribution: list[str] = []
@@ -148,8 +152,12 @@ def load_session(
         Finding(stream, f["check"], f["message"], 0, len(item.series), clock=item.series.clock)
         for stream, item in (("reference", ref), *loaded.items()) for f in item.findings
     )
+    read = [ref_spec, *specs.values()]
+    if folder is not None:
+        read += [str(Path(folder) / "manifest.json")] + ([str(manifest.truth)] if manifest.truth is not None else [])
+    paths = list(dict.fromkeys(io.split_stream(spec)[0] for spec in read))
     return Session(ref.series, {name: item.series for name, item in loaded.items()}, truth, tuple(attribution), tuple(skipped), latency,
-                   findings)
+                   findings, tuple(io.describe_file(p) for p in paths))
 
 
 def load_rig(path: str | os.PathLike[str]) -> Rig:

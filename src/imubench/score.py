@@ -165,7 +165,9 @@ class DeviceScore:
 class ScoreResult:
     """The result of :func:`score`; ``as_dict()`` is the documented JSON. ``reference`` is the
     whole reference attitude the devices were scored against (not in the JSON); ``health`` the
-    data-health findings of every stream (:class:`imubench.health.Finding`, JSON ``data_health``)."""
+    data-health findings of every stream (:class:`imubench.health.Finding`, JSON ``data_health``);
+    ``provenance`` what made it (:func:`imubench.evaluate.evaluate` fills it: version, estimator,
+    method, settings, input files)."""
 
     reference_source: str
     reference_parent: str
@@ -180,6 +182,7 @@ class ScoreResult:
     reference: AttitudeSeries | None = field(default=None, repr=False, compare=False)
     health: tuple[Any, ...] = ()
     selected: NDArray[np.bool_] | None = field(default=None, repr=False, compare=False)
+    provenance: Mapping[str, Any] | None = None
 
     def as_dict(self) -> dict[str, object]:
         return {
@@ -196,6 +199,7 @@ class ScoreResult:
             "devices": {name: d.as_dict() for name, d in self.devices.items()},
             "data_health": [f.as_dict() for f in self.health],
             "data_attribution": list(self.attribution),
+            **({"provenance": dict(self.provenance)} if self.provenance is not None else {}),
         }
 
 

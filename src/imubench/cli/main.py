@@ -332,6 +332,16 @@ def _deg(value: float) -> str:
     return "-" if math.isnan(value) else f"{value:.3f}"
 
 
+def _axis_angle(q: Any) -> str:
+    """A rotation for a person: its angle and axis."""
+    from imubench.core import rotations as rot
+
+    v = rot.to_rotvec(np.asarray(q, float)[None])[0]
+    angle = float(np.linalg.norm(v))
+    axis = v / angle if angle > 0 else np.array([0.0, 0.0, 1.0])
+    return f"{np.degrees(angle):.2f} deg about [{axis[0]:+.3f}, {axis[1]:+.3f}, {axis[2]:+.3f}]"
+
+
 def _print_score(result: ScoreResult) -> None:
     from rich.console import Console
     from rich.table import Table
@@ -357,6 +367,10 @@ def _print_score(result: ScoreResult) -> None:
             *([f"{dev.true_errors.total_rmse_deg:.3f}" if dev.true_errors else "-"] if with_truth else []),
         )
     console = Console()
+    est = (result.provenance or {}).get("estimator")
+    if est:
+        params = ", ".join(f"{k}={v}" for k, v in est["params"].items()) or "defaults"
+        console.print(f"estimator {est['name']} ({params}) on the raw device(s) {', '.join(est['devices'])}", highlight=False)
     console.print(table)
     console.print("RMS errors in degrees: roll/pitch/yaw as the paper's Tables III-VI; total/heading/inclination as BROAD.")
     for name, dev in result.devices.items():
@@ -379,6 +393,7 @@ def _print_score(result: ScoreResult) -> None:
         unc = al.uncertainty
         line = (f"{name}: offset {al.offset_s:+.4f} s (+-{unc.get('offset_s', float('nan')) * 1e3:.2f} ms), "
                 f"drift {al.drift_ppm:+.1f} ppm (+-{unc.get('drift_ppm', float('nan')):.1f}), {al.runtime_s:.2f} s")
+        line += f"; q_world {_axis_angle(al.q_world)}, q_body {_axis_angle(al.q_body)}"
         if dev.truth_error:
             te = dev.truth_error
             line += f"; vs truth: world {te['world_deg']:.3f} deg, body {te['body_deg']:.3f} deg, offset {te['offset_ms']:+.2f} ms, drift {te['drift_ppm']:+.1f} ppm"

@@ -29,7 +29,7 @@ from typing import Any
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording, Series
 from imubench.io import attitude_csv, broad, c3d, can_log, ic3_log, imu_csv, vicon_csv
-from imubench.io._text import first_content_line, read_json, regular_file
+from imubench.io._text import describe_file, first_content_line, read_json, regular_file
 
 
 @dataclass(frozen=True)
@@ -147,4 +147,4 @@ def write(
     return fmt
 
 
-__all__ = ["FORMATS", "Format", "detect", "read", "read_json", "read_stream", "split_stream", "write"]
+__all__ = ["FORMATS", "Format", "describe_file", "detect", "read", "read_json", "read_stream", "split_stream", "write"]

@@ -54,6 +54,21 @@ def read_bytes(path: str | os.PathLike[str]) -> bytes:
         raise ImubenchError(f"cannot read the file: {err.strerror or err}", source=p) from None
 
 
+def describe_file(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """``path``, its size in bytes and its SHA-256 digest (hex), for a result's provenance."""
+    import hashlib
+
+    p = regular_file(path)
+    digest = hashlib.sha256()
+    try:
+        with open(p, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                digest.update(block)
+    except OSError as err:
+        raise ImubenchError(f"cannot read the file: {err.strerror or err}", source=p) from None
+    return {"path": str(p), "bytes": p.stat().st_size, "sha256": digest.hexdigest()}
+
+
 def read_json(path: str | os.PathLike[str], what: str = "JSON file") -> object:
     """A parsed JSON document; every way a file can fail to be JSON is the project error."""
     p = Path(path)
