@@ -70,3 +70,20 @@ def test_the_score_json_records_its_provenance(folder_c, tmp_path):
     for name, entry in files.items():
         data = (folder_c / name).read_bytes()
         assert entry["bytes"] == len(data) and entry["sha256"] == hashlib.sha256(data).hexdigest()
+
+
+def test_printed_formats(folder_c, tmp_path, capsys):
+    import io as _io
+    import json
+
+    args = ["score", str(folder_c), "--only", "ic3", "--method", "fast"]
+    assert main([*args]) == 0  # not a terminal: plain, every line whole, no box drawing
+    plain = capsys.readouterr().out
+    assert "inclination" in plain and not any(ch in plain for ch in "┏━│└…")
+    assert main([*args, "--format", "csv"]) == 0
+    table = pd.read_csv(_io.StringIO(capsys.readouterr().out))
+    assert list(table["device"]) == ["ic3"] and "inclination" in table.columns
+    out = tmp_path / "s.json"
+    assert main([*args, "--format", "json", "--json", str(out)]) == 0
+    assert json.loads(capsys.readouterr().out) == json.loads(out.read_text())
+    assert main([*args, "-q"]) == 0 and capsys.readouterr().out == ""  # a global option after the subcommand

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,7 +22,7 @@ from imubench import __version__, estimators, io, markers
 from imubench.core.errors import ImubenchError
 from imubench.evaluate import METHODS, AlignOptions, calibrate, evaluate
 from imubench.io.manifest import NAME as MANIFEST
-from imubench.io.results import check_new_file, check_new_folder, write_columns, write_json
+from imubench.io.results import check_new_file, check_new_folder, json_text, write_columns, write_json
 from imubench.loading import load_alignments, load_imu, load_rig, load_session
 from imubench.score import DEFAULT_MAX_INTERVAL_S, ScoreResult, per_sample_errors
 
@@ -136,10 +137,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"imubench {__version__}")
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    # the global options are accepted after the subcommand too (imubench score DIR -q)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="print nothing but errors")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser(
         "score",
+        parents=[common],
         help="score device attitudes against a reference",
         description="Score device attitudes against a reference attitude (Vicon markers or an attitude stream). "
         "Each device is resampled by SLERP onto the reference timestamps. A FILE may name one stream as FILE#STREAM.",
@@ -195,12 +200,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--max-interval", type=float, default=DEFAULT_MAX_INTERVAL_S, metavar="S", help="longest device interval to interpolate"
     )
     p.add_argument("--json", type=Path, metavar="OUT", help="write the result as JSON (docs/results.md)")
+    p.add_argument("--format", choices=FORMATS, help="what is printed: a table (default in a terminal), plain text (default "
+                   "in a pipe or a log), the device table as CSV, or the whole result as JSON")
     p.add_argument("--samples", type=Path, metavar="FILE.csv|.parquet",
                    help="write every device's error at every reference sample (docs/results.md)")
     p.add_argument("--force", action="store_true", help="overwrite an existing --json or --samples file")
 
     c = sub.add_parser(
         "calibrate",
+        parents=[common],
         help="calibrate a rig on a free-rotation recording",
         description="Measure a rig's rotations and field on a rotation-rich recording (trial B) by physics: each raw "
         "device's q_body, the field (north, dip) in the reference world; an attitude-only device's q_body with q_world from "
@@ -215,6 +223,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     e = sub.add_parser(
         "estimate",
+        parents=[common],
         help="run an attitude estimator on raw IMU data",
         description="Run an attitude estimator on a raw IMU file and write a generic attitude CSV (t_s,qw,qx,qy,qz) "
         "on the same timestamps.",
@@ -229,6 +238,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser(
         "simulate",
+        parents=[common],
         help="simulate a trial in the virtual lab",
         description="Simulate a trial of the MuJoCo virtual lab and write a recording folder: Vicon CSV, WB-3 CAN log, "
         "InertiaCube3 log, manifest.json, truth.json and truth.h5 (docs/formats.md). The same seed gives the same files.",
@@ -244,6 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     pp = sub.add_parser(
         "paper",
+        parents=[common],
         help="the paper end to end: trials A-D, tables, figures, report",
         description="Simulate trials A-D, run the WB-3 EKF and the InertiaCube3 model, calibrate each rig (seed) on its "
         "trial B and score every trial with it, beside the fitted methods, and write the paper's Tables III-VI (Markdown, "
@@ -260,6 +271,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     bp = sub.add_parser(
         "batch",
+        parents=[common],
         help="run a grid of jobs on Dask",
         description="Run a grid of (simulated trials x seeds, or recording folders) x estimators x parameters x methods "
         "as independent jobs on Dask and write one results table (CSV and Parquet, a row per scored device). Finished "
@@ -276,18 +288,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     rp = sub.add_parser(
         "record",
+        parents=[common],
         help="record a device (WB-3 over CAN, InertiaCube3 through the isense library)",
         description="Record a device to files as the data come, losing nothing a killed recorder had written.",
         epilog=EXAMPLES_RECORD,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     rsub = rp.add_subparsers(dest="device", required=True, metavar="DEVICE")
-    rw = rsub.add_parser("wb3", help="the WB-3 on a CAN bus (any python-can interface)")
+    rw = rsub.add_parser("wb3", parents=[common], help="the WB-3 on a CAN bus (any python-can interface)")
     _add_bus_arguments(rw)
     rw.add_argument("--out", required=True, type=Path, metavar="LOG", help="raw CAN log: .blf, .asc, .can.csv or .log")
     rw.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: at Ctrl-C)")
     rw.add_argument("--force", action="store_true", help="overwrite existing files")
-    ri = rsub.add_parser("ic3", help="the InertiaCube3 through InterSense's isense library")
+    ri = rsub.add_parser("ic3", parents=[common], help="the InertiaCube3 through InterSense's isense library")
     ri.add_argument("--library", required=True, type=Path, metavar="LIB", help="the isense shared library (libisense.so, isense.dll)")
     ri.add_argument("--port", type=int, default=0, help="serial/USB port (default 0: find the tracker)")
     ri.add_argument("--station", type=int, default=1, help="station (default 1)")
@@ -297,6 +310,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     ep = sub.add_parser(
         "emulate",
+        parents=[common],
         help="play a WB-3 recording onto a CAN bus",
         description="Play the virtual lab's WB-3 (or a recorded CAN log or raw IMU CSV on the WB-3's ADC grid) onto a CAN bus "
         "with the WB-3 protocol, at real rate or faster.",
@@ -304,7 +318,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     esub = ep.add_subparsers(dest="device", required=True, metavar="DEVICE")
-    ew = esub.add_parser("wb3", help="the WB-3")
+    ew = esub.add_parser("wb3", parents=[common], help="the WB-3")
     _add_bus_arguments(ew)
     src = ew.add_mutually_exclusive_group(required=True)
     src.add_argument("--trial", metavar="TRIAL", help="simulate this trial and play its WB-3")
@@ -342,31 +356,63 @@ def _axis_angle(q: Any) -> str:
     return f"{np.degrees(angle):.2f} deg about [{axis[0]:+.3f}, {axis[1]:+.3f}, {axis[2]:+.3f}]"
 
 
-def _print_score(result: ScoreResult) -> None:
-    from rich.console import Console
-    from rich.table import Table
-
-    table = Table(title=f"imubench score (method={result.align}, mask={result.mask or 'all'})")
+def _score_rows(result: ScoreResult) -> tuple[list[str], list[list[str]]]:
+    """The device table: its header and one row of cells per device ("-": undefined; "failed": no score)."""
     with_truth = result.align != "truth" and any(d.true_errors is not None for d in result.devices.values())
     with_absolute = any(d.absolute and "total_rmse_deg" in d.absolute for d in result.devices.values())
     cols = (["device", "roll", "pitch", "yaw", "total", "heading", "inclination", "samples"] + (["absolute total"] if with_absolute else [])
             + (["true total"] if with_truth else []))
-    for col in cols:
-        table.add_column(col, justify="left" if col == "device" else "right")
+    rows = []
     for name, dev in result.devices.items():
         e = dev.errors
         if dev.status != "ok":
-            table.add_row(f"[red]{name}[/red]", *(["[red]failed[/red]"] + ["-"] * 5), str(e.n_samples),
-                          *(["-"] if with_absolute else []), *(["-"] if with_truth else []))
+            rows.append([name, "failed", *["-"] * 5, str(e.n_samples), *(["-"] if with_absolute else []), *(["-"] if with_truth else [])])
             continue
-        table.add_row(
+        rows.append([
             name,
             *(_deg(v) for v in (e.rms_roll_deg, e.rms_pitch_deg, e.rms_yaw_deg, e.total_rmse_deg, e.heading_rmse_deg, e.inclination_rmse_deg)),
             str(e.n_samples),
             *([_deg(dev.absolute["total_rmse_deg"]) if dev.absolute and "total_rmse_deg" in dev.absolute else "-"] if with_absolute else []),
             *([f"{dev.true_errors.total_rmse_deg:.3f}" if dev.true_errors else "-"] if with_truth else []),
-        )
-    console = Console()
+        ])
+    return cols, rows
+
+
+#: ``score --format``: a rich table (a terminal's default), plain text (a pipe's: no box drawing, no
+#: wrapping), the device table as CSV, or the whole result as JSON (docs/results.md).
+FORMATS = ("table", "plain", "csv", "json")
+
+
+def _print_score(result: ScoreResult, fmt: str = "table") -> None:
+    import csv
+
+    from rich import box
+    from rich.console import Console
+    from rich.table import Table
+
+    cols, rows = _score_rows(result)
+    with_absolute, with_truth = "absolute total" in cols, "true total" in cols
+    if fmt == "json":
+        print(json_text(result.as_dict()))
+        return
+    if fmt == "csv":
+        writer = csv.writer(sys.stdout, lineterminator="\n")
+        writer.writerow([c.replace(" ", "_") for c in cols])
+        writer.writerows(rows)
+        return
+    plain = fmt == "plain"
+    table = Table(title=f"imubench score (method={result.align}, mask={result.mask or 'all'})", box=None if plain else box.HEAVY_HEAD,
+                  title_justify="left" if plain else "center")
+    for col in cols:
+        table.add_column(col, justify="left" if col == "device" else "right", no_wrap=True)
+    for row in rows:
+        table.add_row(*(f"[red]{c}[/red]" if row[1] == "failed" and not plain and k < 2 else c for k, c in enumerate(row)))
+    # plain: no colour, no wrapping (a log keeps each line whole); a table: the terminal's width, or the table's own if
+    # that is wider (a cell is never cut short: the terminal wraps the line instead)
+    needed = sum(max(len(c), *(len(r[k]) for r in rows)) + 3 for k, c in enumerate(cols)) + 1
+    console = Console(soft_wrap=True, no_color=True, highlight=False, width=10_000) if plain else Console()
+    if not plain and console.width < needed:
+        console = Console(width=needed)
     est = (result.provenance or {}).get("estimator")
     if est:
         params = ", ".join(f"{k}={v}" for k, v in est["params"].items()) or "defaults"
@@ -448,7 +494,7 @@ def _run_score(args: argparse.Namespace) -> int:
     if args.samples is not None:
         write_columns(per_sample_errors(result), args.samples, overwrite=args.force)
     if not args.quiet:
-        _print_score(result)
+        _print_score(result, args.format or ("table" if sys.stdout.isatty() else "plain"))
     failed = [name for name, d in result.devices.items() if d.status != "ok"]
     if failed:
         print(f"imubench: alignment failed for {', '.join(failed)}: no score (exit status {EXIT_FAILED})", file=sys.stderr)
@@ -609,6 +655,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ImubenchError as err:
         print(f"imubench: error: {err}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader of a pipe (| head) stopped reading: not an error of ours
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     return status or 0
 
 

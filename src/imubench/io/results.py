@@ -18,14 +18,18 @@ from typing import Any
 from imubench.core.errors import ImubenchError
 from imubench.io._text import check_new_file, check_new_folder, new_folder, new_path, new_text_file
 
-__all__ = ["check_new_file", "check_new_folder", "new_file", "new_folder", "write_columns", "write_csv", "write_json", "write_text"]
+__all__ = ["check_new_file", "check_new_folder", "json_text", "new_file", "new_folder", "write_columns", "write_csv", "write_json", "write_text"]
+
+
+def json_text(result: dict[str, Any]) -> str:
+    """``result`` as indented JSON text (NaN as null), as :func:`write_json` writes it."""
+    return json.dumps(_nan_to_none(result), indent=2, allow_nan=False)
 
 
 def write_json(result: dict[str, Any], path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
     """Write ``result`` as indented JSON (NaN written as null)."""
     with new_text_file(path, overwrite=overwrite) as fh:
-        json.dump(_nan_to_none(result), fh, indent=2, allow_nan=False)
-        fh.write("\n")
+        fh.write(json_text(result) + "\n")
 
 
 def write_text(text: str, path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
