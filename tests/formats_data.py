@@ -69,11 +69,99 @@ def write_example(fmt, path):
         pair = broad_pair()
         broad.write(*pair, path)
         return pair
+    if fmt == "ros-bag":
+        return write_bag(imu(), path)
+    if fmt == "euroc":
+        return write_euroc(imu(mag=False), path)
     series = {"attitude-csv": attitude(), "imu-csv": imu(), "ic3-log": attitude(irregular=True, gaps=False),
-              "vicon-csv": markers(), "c3d": markers(), "wb3-can": wb3_imu()}[fmt]
+              "vicon-csv": markers(), "c3d": markers(), "wb3-can": wb3_imu(), "tum": attitude(gaps=False)}[fmt]
     io.write(series, path, format=fmt)
     return series
 
 
+def ros_messages(typestore):
+    """The message classes of a ROS 2 (Humble) type store that the bag tests write."""
+    names = ("sensor_msgs/msg/Imu", "sensor_msgs/msg/MagneticField", "geometry_msgs/msg/PoseStamped", "std_msgs/msg/Header",
+             "builtin_interfaces/msg/Time", "geometry_msgs/msg/Vector3", "geometry_msgs/msg/Quaternion", "geometry_msgs/msg/Pose",
+             "geometry_msgs/msg/Point")
+    return {n.rsplit("/", 1)[-1]: typestore.types[n] for n in names}
+
+
+def bag_time(t):
+    sec = int(np.floor(t))
+    return sec, int(round((t - sec) * 1e9))
+
+
+def write_bag(series, path, *, topic="/imu", mag_topic="/mag", poses=None, pose_topic="/optical", pose_frame="world"):
+    """A bag written with rosbags (ROS 1 for a .bag path, else a ROS 2 folder): ``series`` as sensor_msgs/Imu (and
+    its field as sensor_msgs/MagneticField on the same stamps), and ``poses`` (an AttitudeSeries) as PoseStamped."""
+    from pathlib import Path
+
+    from rosbags.typesys import Stores, get_typestore
+
+    ros1 = Path(path).suffix == ".bag"
+    store = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+    m = ros_messages(store)
+
+    def header(t, frame):
+        sec, ns = bag_time(t)
+        stamp = m["Time"](sec=sec, nanosec=ns)
+        return m["Header"](seq=0, stamp=stamp, frame_id=frame) if ros1 else m["Header"](stamp=stamp, frame_id=frame)
+
+    def vec(v):
+        return m["Vector3"](x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+    def quat(q):
+        return m["Quaternion"](x=float(q[1]), y=float(q[2]), z=float(q[3]), w=float(q[0]))
+
+    if ros1:
+        from rosbags.rosbag1 import Writer
+
+        writer, serialize = Writer(path), store.serialize_ros1
+    else:
+        from rosbags.rosbag2 import Writer
+
+        writer, serialize = Writer(path, version=8), store.serialize_cdr
+    zeros = np.zeros(9)
+    with writer:
+        ci = writer.add_connection(topic, "sensor_msgs/msg/Imu", typestore=store)
+        cm = writer.add_connection(mag_topic, "sensor_msgs/msg/MagneticField", typestore=store) if series.mag_uT is not None else None
+        cp = writer.add_connection(pose_topic, "geometry_msgs/msg/PoseStamped", typestore=store) if poses is not None else None
+        unknown = np.concatenate([[-1.0], np.zeros(8)])
+        for k, t in enumerate(series.t_s):
+            ns = int(round(t * 1e9)) + 1_000_000
+            msg = m["Imu"](header=header(t, series.frame), orientation=quat([1.0, 0, 0, 0]), orientation_covariance=unknown,
+                           angular_velocity=vec(series.gyr_rad_s[k]), angular_velocity_covariance=zeros,
+                           linear_acceleration=vec(series.acc_m_s2[k]), linear_acceleration_covariance=zeros)
+            writer.write(ci, ns, serialize(msg, "sensor_msgs/msg/Imu"))
+            if cm is not None:
+                mag = m["MagneticField"](header=header(t, series.frame), magnetic_field=vec(series.mag_uT[k] * 1e-6),
+                                         magnetic_field_covariance=zeros)
+                writer.write(cm, ns, serialize(mag, "sensor_msgs/msg/MagneticField"))
+        if poses is not None:
+            for t, q in zip(poses.t_s, poses.q_wxyz):
+                pose = m["PoseStamped"](header=header(t, pose_frame),
+                                        pose=m["Pose"](position=m["Point"](x=0.0, y=0.0, z=0.0), orientation=quat(q)))
+                writer.write(cp, int(round(t * 1e9)) + 2_000_000, serialize(pose, "geometry_msgs/msg/PoseStamped"))
+    return series
+
+
+def write_euroc(series, path):
+    """A EuRoC/ASL folder ``path/mav0/imu0/data.csv`` of ``series`` (nanosecond stamps)."""
+    from pathlib import Path
+
+    folder = Path(path) / "mav0" / "imu0"
+    folder.mkdir(parents=True)
+    lines = ["#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],"
+             "a_RS_S_z [m s^-2]"]
+    for t, w, a in zip(series.t_s, series.gyr_rad_s.tolist(), series.acc_m_s2.tolist()):
+        lines.append(",".join([str(int(round(t * 1e9))), *map(repr, w), *map(repr, a)]))
+    (folder / "data.csv").write_text("\n".join(lines) + "\n")
+    return ImuSeries(np.array([int(round(t * 1e9)) for t in series.t_s]) * 1e-9, series.gyr_rad_s, series.acc_m_s2, None,
+                     frame="imu0", clock="euroc")
+
+
 SUFFIX = {"attitude-csv": ".csv", "imu-csv": ".csv", "ic3-log": ".ic3.csv", "vicon-csv": ".csv", "c3d": ".c3d",
-          "broad-hdf5": ".hdf5", "wb3-can": ".can.csv"}
+          "broad-hdf5": ".hdf5", "wb3-can": ".can.csv", "tum": ".tum", "ros-bag": ".bag", "euroc": ""}
+#: Formats whose example is a folder, not a file (the byte-level corruption tests leave them out).
+FOLDERS = {"euroc"}

@@ -47,7 +47,10 @@ def test_round_trip(fmt, tmp_path):
     elif isinstance(written, ImuSeries):
         np.testing.assert_array_equal(out.gyr_rad_s, written.gyr_rad_s)
         np.testing.assert_array_equal(out.acc_m_s2, written.acc_m_s2)
-        np.testing.assert_array_equal(out.mag_uT, written.mag_uT)
+        if fmt == "ros-bag":  # a bag stores the field in tesla: microtesla -> tesla -> microtesla rounds the last bit
+            np.testing.assert_allclose(out.mag_uT, written.mag_uT, rtol=1e-15, atol=0)
+        else:
+            np.testing.assert_array_equal(out.mag_uT, written.mag_uT)
         assert out.frame == written.frame
     else:
         assert out.names == written.names

@@ -2,7 +2,7 @@
 
 import pytest
 from conftest import fuzz_examples
-from formats_data import SUFFIX, write_example
+from formats_data import FOLDERS, SUFFIX, write_example
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -10,7 +10,7 @@ from imubench import io
 from imubench.core.errors import ImubenchError
 
 TEXT = [f for f in sorted(io.FORMATS) if io.FORMATS[f].text]
-BINARY = [f for f in sorted(io.FORMATS) if not io.FORMATS[f].text]
+BINARY = [f for f in sorted(io.FORMATS) if not io.FORMATS[f].text and f not in FOLDERS]
 BAD_CELLS = ["", "nan", "NaN", "inf", "-inf", "1e999", "abc", "1,5", " ", "0x10", "--1", "1.2.3", "\u00e9", "1e-400"]
 #: errors about the file as a whole, which have no single line to name
 WHOLE_FILE = ("empty", "expected at least", "every row is a gap", "no data rows", "unrecognised file format",

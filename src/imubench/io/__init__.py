@@ -10,6 +10,9 @@ format                    module           content
 ``c3d``                   c3d              C3D marker points (ezc3d)
 ``broad-hdf5``            broad            BROAD trial: raw IMU + optical attitude
 ``wb3-can``               can_log          WB-3 CAN log (BLF, ASC, python-can CSV, candump) via its DBC
+``ros-bag``               rosbag           ROS 1 bag file or ROS 2 bag folder: Imu, MagneticField, poses
+``tum``                   tum              TUM trajectory ``timestamp tx ty tz qx qy qz qw`` (evo)
+``euroc``                 euroc            EuRoC/ASL dataset folder: ``mav0/imu0``, ``vicon0``, ground truth
 ========================  ===============  ==================================================
 
 :func:`read` returns a :class:`~imubench.core.series.Recording`; :func:`write` writes one
@@ -28,7 +31,7 @@ from typing import Any
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording, Series
-from imubench.io import attitude_csv, broad, c3d, can_log, ic3_log, imu_csv, vicon_csv
+from imubench.io import attitude_csv, broad, c3d, can_log, euroc, ic3_log, imu_csv, rosbag, tum, vicon_csv
 from imubench.io._text import describe_file, first_content_line, read_json, regular_file
 
 
@@ -55,6 +58,9 @@ FORMATS: dict[str, Format] = {
         Format(c3d.NAME, c3d.read, False, c3d.sniff_bytes, c3d.write, MarkerSeries, (".c3d",)),
         Format(broad.NAME, broad.read, False, broad.sniff_bytes, None, None, (".hdf5", ".h5")),
         Format(can_log.NAME, can_log.read, False, can_log.sniff_bytes, can_log.write, ImuSeries, (".blf", ".asc", ".can.csv", ".log")),
+        Format(tum.NAME, tum.read, True, tum.sniff, tum.write, AttitudeSeries, (".tum", ".txt")),
+        Format(rosbag.NAME, rosbag.read, False, rosbag.sniff_bytes, None, None, (".bag",)),
+        Format(euroc.NAME, euroc.read, False, lambda head: False, None, None, ()),
     )
 }
 
@@ -63,7 +69,16 @@ _LIBRARY_ERRORS = (OSError, ValueError, KeyError, RuntimeError, TypeError, Index
 
 
 def detect(path: str | os.PathLike[str]) -> Format:
-    """The format of ``path``, from its first bytes (binary) or first content line (text)."""
+    """The format of ``path``, from its first bytes (binary) or first content line (text); a folder is
+    a ROS 2 bag (``metadata.yaml``) or a EuRoC/ASL dataset (``mav0/``)."""
+    p = Path(path)
+    if p.is_dir():
+        if rosbag.is_bag(p):
+            return FORMATS[rosbag.NAME]
+        if euroc.root_of(p) is not None:
+            return FORMATS[euroc.NAME]
+        raise ImubenchError("a folder is read only as a ROS 2 bag (with metadata.yaml) or a EuRoC/ASL dataset (with mav0/): "
+                            "this one is neither (a recording folder is scored with `imubench score DIR`)", source=p)
     p = regular_file(path)
     try:
         with open(p, "rb") as fh:
@@ -76,6 +91,8 @@ def detect(path: str | os.PathLike[str]) -> Format:
         return FORMATS[c3d.NAME]
     if can_log.sniff_bytes(head):
         return FORMATS[can_log.NAME]
+    if rosbag.sniff_bytes(head):
+        return FORMATS[rosbag.NAME]
     text = head.decode("utf-8-sig", errors="replace")
     lines = text.splitlines()
     found = first_content_line(lines)
@@ -86,7 +103,8 @@ def detect(path: str | os.PathLike[str]) -> Format:
     raise ImubenchError(
         "unrecognised file format: expected a header t_s,qw,qx,qy,qz (attitude CSV), t_s,gyr_x_rad_s,... (raw IMU"
         " CSV), host_time_s,yaw_deg,pitch_deg,roll_deg (InertiaCube3 log), a Vicon Nexus CSV export"
-        " (Trajectories), a C3D file, a BROAD HDF5 file or a WB-3 CAN log",
+        " (Trajectories), a C3D file, a BROAD HDF5 file, a WB-3 CAN log, a TUM trajectory (timestamp tx ty tz qx qy qz qw)"
+        " or a ROS 1 bag (a ROS 2 bag or a EuRoC dataset is a folder)",
         source=p,
     )
 
@@ -95,7 +113,8 @@ def read(path: str | os.PathLike[str], *, format: str | None = None) -> Recordin
     """Read any supported file into a :class:`Recording` (format detected unless given)."""
     if format is not None and format not in FORMATS:
         raise ImubenchError(f"unknown format {format!r}: expected one of {sorted(FORMATS)}")
-    regular_file(path)
+    if not Path(path).is_dir():
+        regular_file(path)
     fmt = FORMATS[format] if format else detect(path)
     if fmt.text:
         return fmt.read(path)
@@ -108,9 +127,10 @@ def read(path: str | os.PathLike[str], *, format: str | None = None) -> Recordin
 
 
 def split_stream(spec: str) -> tuple[str, str | None]:
-    """``"FILE#STREAM"`` -> (``FILE``, ``STREAM``); ``"FILE"`` -> (``FILE``, None)."""
+    """``"FILE#STREAM"`` -> (``FILE``, ``STREAM``); ``"FILE"`` -> (``FILE``, None); a bag's ``"BAG#/ns/topic"``
+    -> (``BAG``, ``/ns/topic``)."""
     path, sep, stream = spec.rpartition("#")
-    if not sep or not stream or "/" in stream:
+    if not sep or not stream or ("/" in stream and not stream.startswith("/")):  # a ROS topic starts with /
         return spec, None
     return path, stream
 

@@ -54,11 +54,9 @@ def read_bytes(path: str | os.PathLike[str]) -> bytes:
         raise ImubenchError(f"cannot read the file: {err.strerror or err}", source=p) from None
 
 
-def describe_file(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """``path``, its size in bytes and its SHA-256 digest (hex), for a result's provenance."""
+def _sha256(p: Path) -> str:
     import hashlib
 
-    p = regular_file(path)
     digest = hashlib.sha256()
     try:
         with open(p, "rb") as fh:
@@ -66,7 +64,23 @@ def describe_file(path: str | os.PathLike[str]) -> dict[str, Any]:
                 digest.update(block)
     except OSError as err:
         raise ImubenchError(f"cannot read the file: {err.strerror or err}", source=p) from None
-    return {"path": str(p), "bytes": p.stat().st_size, "sha256": digest.hexdigest()}
+    return digest.hexdigest()
+
+
+def describe_file(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """``path``, its size in bytes and its SHA-256 digest (hex), for a result's provenance. A folder (a ROS 2
+    bag, a EuRoC dataset) is described by the total size of its files and the SHA-256 of the lines
+    ``<digest>  <relative path>`` of every file in it, in path order (``sha256sum``'s layout)."""
+    import hashlib
+
+    p = Path(path)
+    if p.is_dir():
+        files = sorted(f for f in p.rglob("*") if f.is_file())
+        listing = "".join(f"{_sha256(f)}  {f.relative_to(p).as_posix()}\n" for f in files)
+        return {"path": str(p), "bytes": sum(f.stat().st_size for f in files), "files": len(files),
+                "sha256": hashlib.sha256(listing.encode()).hexdigest()}
+    p = regular_file(path)
+    return {"path": str(p), "bytes": p.stat().st_size, "sha256": _sha256(p)}
 
 
 def read_json(path: str | os.PathLike[str], what: str = "JSON file") -> object:

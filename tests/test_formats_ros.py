@@ -1,0 +1,95 @@
+"""ROS bags, TUM trajectories and EuRoC folders score to the numbers of the formats they were written from (issue 16)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from conftest import BROAD_02
+from formats_data import write_bag, write_euroc
+
+from imubench import io
+from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries, ImuSeries
+from imubench.evaluate import evaluate
+from imubench.loading import load_session
+
+
+@pytest.fixture(scope="module")
+def broad():
+    rec = io.read(BROAD_02)
+    return rec.pick(ImuSeries, "imu"), rec.pick(AttitudeSeries, "optical")
+
+
+@pytest.fixture(scope="module")
+def hdf5_scores():
+    session = load_session(reference=f"{BROAD_02}#optical", devices=[("imu", f"{BROAD_02}#imu")], raw=True)
+    return evaluate(session, method="none", estimator="vqf9d").devices["imu"].errors
+
+
+def _close(a, b, tol=1e-6):
+    for field in ("rms_roll_deg", "rms_pitch_deg", "rms_yaw_deg", "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg"):
+        assert abs(getattr(a, field) - getattr(b, field)) < tol, (field, getattr(a, field), getattr(b, field))
+    assert a.n_samples == b.n_samples
+
+
+@pytest.mark.parametrize("version", ["ros2", "ros1"])
+def test_a_bag_of_a_broad_trial_scores_as_the_hdf5_file(broad, hdf5_scores, tmp_path, version):
+    imu, optical = broad
+    if version == "ros1":  # the whole trial as a ROS 2 bag; its first 30 s as a ROS 1 bag (the same reader)
+        from imubench.evaluate import Session
+
+        imu = imu.window(0, int(np.searchsorted(imu.t_s, 30.0)))
+        optical = optical.subset(optical.t_s <= 30.0)
+        hdf5_scores = evaluate(Session(optical, {"imu": imu}), method="none", estimator="vqf9d").devices["imu"].errors
+    bag = tmp_path / ("broad.bag" if version == "ros1" else "broad_bag")
+    write_bag(imu, bag, poses=optical, pose_frame=optical.parent)
+    assert io.detect(bag).name == "ros-bag"
+    rec = io.read(bag)
+    assert set(rec.streams) == {"/imu", "/optical"}
+    got = rec.pick(ImuSeries, "/imu")
+    np.testing.assert_allclose(got.t_s, imu.t_s, rtol=0, atol=1e-9)  # header stamps, to the nanosecond
+    np.testing.assert_array_equal(got.gyr_rad_s, imu.gyr_rad_s)
+    np.testing.assert_allclose(got.mag_uT, imu.mag_uT, rtol=1e-15)
+    session = load_session(reference=f"{bag}#/optical", devices=[("imu", f"{bag}#/imu")], raw=True)
+    _close(evaluate(session, method="none", estimator="vqf9d").devices["imu"].errors, hdf5_scores)
+
+
+def test_a_tum_file_of_the_reference_scores_as_the_hdf5_file(broad, hdf5_scores, tmp_path):
+    _, optical = broad
+    path = tmp_path / "optical.tum"
+    io.write(optical, path, format="tum")
+    assert io.detect(path).name == "tum"
+    session = load_session(reference=str(path), devices=[("imu", f"{BROAD_02}#imu")], raw=True)
+    _close(evaluate(session, method="none", estimator="vqf9d").devices["imu"].errors, hdf5_scores)
+
+
+def test_tum_lines_and_frames(tmp_path):
+    path = tmp_path / "t.txt"
+    path.write_text("# parent_frame: enu\n# child_frame: body\n0.0 1 2 3 0 0 0 1\n0.01 1 2 3 0 0 0.0998334 0.9950042\n")
+    s = io.read(path).pick(AttitudeSeries)
+    assert (s.parent, s.child) == ("enu", "body")
+    np.testing.assert_allclose(s.q_wxyz[1], [0.9950042, 0, 0, 0.0998334], atol=1e-6)  # x y z w in the file
+    path.write_text("0.0 1 2 3 0 0 0 1\n0.01 1 2 3 0 0 0\n")
+    with pytest.raises(ImubenchError, match="expected 8 values") as err:
+        io.read(path, format="tum")
+    assert err.value.line == 2
+
+
+def test_a_euroc_folder(tmp_path, broad):
+    imu, _ = broad
+    short = imu.window(0, 500)
+    written = write_euroc(dataclasses.replace(short, mag_uT=None), tmp_path / "MH_01")
+    rec = io.read(tmp_path / "MH_01")
+    got = rec.pick(ImuSeries, "imu0")
+    np.testing.assert_allclose(got.t_s, written.t_s, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(got.acc_m_s2, short.acc_m_s2)
+    gt = tmp_path / "MH_01" / "mav0" / "state_groundtruth_estimate0"
+    gt.mkdir()
+    gt.joinpath("data.csv").write_text("#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z []\n"
+                                       "1403636579758555392,4.68,-1.78,0.79,0.5,-0.5,0.5,-0.5\n"
+                                       "1403636579763555584,4.68,-1.78,0.79,0.5,-0.5,0.5,-0.5\n")
+    pose = io.read(tmp_path / "MH_01").pick(AttitudeSeries, "state_groundtruth_estimate0")
+    assert pose.t_s[0] == pytest.approx(1403636579.758555392, abs=1e-6)
+    np.testing.assert_allclose(pose.q_wxyz[0], [0.5, -0.5, 0.5, -0.5])
+    with pytest.raises(ImubenchError, match="EuRoC"):
+        io.read(tmp_path / "MH_01" / "mav0" / "imu0") if False else io.read(tmp_path)  # a plain folder is neither
