@@ -58,3 +58,16 @@ def test_paper_refuses_a_rate_the_paper_did_not_use(tmp_path, capsys):
 def test_paper_refuses_to_overwrite(paper_out, capsys):
     assert main(["paper", "--out", str(paper_out)]) == 2
     assert "refusing to overwrite" in capsys.readouterr().err
+
+
+def test_results_json_names_its_axes(paper_out):
+    doc = json.loads((paper_out / "results.json").read_text())
+    assert doc["schema_version"] == 3
+    cell = doc["tables"]["rig"]["B"]["WB-3"]
+    assert set(cell["rms_deg"]) == set(cell["true_rms_deg"]) == set(cell["ci95_deg"]) == {"roll", "pitch", "yaw"}
+    lo, hi = cell["ci95_deg"]["yaw"]
+    assert lo <= cell["rms_deg"]["yaw"] <= hi
+    assert doc["paper_tables_deg"]["C/WB-3"] == {"roll": 2.22, "pitch": 0.63, "yaw": 1.8}
+    rows = list(csv.DictReader((paper_out / "tables.csv").open()))
+    yaw = next(r for r in rows if (r["scoring"], r["trial"], r["device"], r["axis"]) == ("rig", "B", "WB-3", "yaw"))
+    assert float(yaw["rms_deg"]) == pytest.approx(cell["rms_deg"]["yaw"], abs=1e-4)

@@ -117,6 +117,18 @@ def scorings(methods: tuple[str, ...]) -> tuple[str, ...]:
     return ("rig", *methods, *(("warped",) if "ga-dtw" in methods else ()))
 
 
+AXES = ("roll", "pitch", "yaw")
+
+
+def _named(summary: dict[str, Any]) -> dict[str, Any]:
+    """A table cell's summary with its per-axis lists as ``{"roll": ..., "pitch": ..., "yaw": ...}`` (results.json)."""
+    out = dict(summary)
+    for key in ("rms_deg", "ci95_deg", "true_rms_deg"):
+        if out[key] is not None:
+            out[key] = dict(zip(AXES, out[key]))
+    return out
+
+
 def _summary(runs: list[Run], trial: str, device: str, scoring: str) -> dict[str, Any]:
     """RMS roll/pitch/yaw and total over the seeds' samples, their 95 % block-bootstrap CI, and the true ones;
     roll/pitch/yaw null where undefined."""
@@ -159,8 +171,10 @@ def _write_outputs(runs: list[Run], methods: tuple[str, ...], out: Path, setting
         for r in runs for d in DEVICES for m in ("rig", *methods)
     ]
     rigs = {str(r.seed): r.rig.as_dict() for r in runs if r.trial == "B"}
-    doc = {"schema": "imubench-paper", "schema_version": 2, "settings": settings, "tables": summary, "alignments": alignments,
-           "rigs": rigs, "paper_tables_deg": {f"{t}/{d}": v for (t, d), v in PAPER.items()}}
+    doc = {"schema": "imubench-paper", "schema_version": 3, "settings": settings,
+           "tables": {m: {t: {d: _named(summary[m][t][d]) for d in DEVICES} for t in TRIALS} for m in shown},
+           "alignments": alignments, "rigs": rigs,
+           "paper_tables_deg": {f"{t}/{d}": dict(zip(AXES, v)) for (t, d), v in PAPER.items()}}
     write_json(doc, out / "results.json")
 
     def cell(values, k):
