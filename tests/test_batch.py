@@ -131,3 +131,28 @@ def test_an_interrupted_batch_writes_the_table_of_what_finished(tmp_path, monkey
     assert "interrupted: 1 job(s) finished" in capsys.readouterr().err
     table = pd.read_csv(out / "results.csv")
     assert len(table) == 1 and table["error"].isna().all()
+
+
+def test_batch_over_real_recordings_gives_a_table_and_a_figure_per_recording(tmp_path_factory, tmp_path):
+    from conftest import BROAD_02, simulated_folder
+
+    from imubench.evaluate import evaluate
+    from imubench.loading import load_session
+
+    rec = simulated_folder(tmp_path_factory, "D", 4)
+    config = tmp_path / "grid.toml"
+    config.write_text(f'recordings = ["{rec}", "{BROAD_02}", {{reference = "{BROAD_02}#optical", devices = {{vqf = "{BROAD_02}#imu"}}}}]\n'
+                      'estimators = ["vqf9d"]\nmethods = ["fast"]\n')
+    out = tmp_path / "out"
+    assert main(["-q", "batch", str(config), "--out", str(out)]) == 0
+    table = pd.read_csv(out / "results.csv")
+    assert len(table) == 4 and table["error"].isna().all()  # wb3 and ic3 of the folder, imu of the file, vqf of the table
+    assert set(table.loc[table["device"] == "ic3", "estimator"]) == {"-"}  # the InertiaCube3's own attitude
+    broad = table[table["device"] == "imu"]["total_rmse_deg"].iloc[0]
+    session = load_session(reference=f"{BROAD_02}#optical", devices=[("imu", f"{BROAD_02}#imu")], raw=True)
+    assert broad == evaluate(session, method="fast", estimator="vqf9d").devices["imu"].errors.total_rmse_deg
+    assert table[table["device"] == "vqf"]["total_rmse_deg"].iloc[0] == broad  # the same file given as streams
+    summary = (out / "summary.md").read_text()
+    assert f"## {rec.name}" in summary and f"## {BROAD_02.name}" in summary and "own attitude, fast, ic3" in summary
+    for name in (rec.name, BROAD_02.name):
+        assert (out / "figures" / f"{name}.png").stat().st_size > 10_000 and (out / "figures" / f"{name}.pdf").exists()

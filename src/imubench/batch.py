@@ -8,13 +8,17 @@ session or an ``imubench simulate`` folder), whose every device is scored the sa
 local one by default, or an existing scheduler. A finished job leaves ``jobs/<id>.json`` in the
 output folder, so a rerun skips it; a failing job leaves ``jobs/<id>.error.json`` with its error
 and is tried again on the next run; the others finish either way. ``results.csv`` and
-``results.parquet`` collect every job, one row per scored device.
+``results.parquet`` collect every job, one row per scored device; ``summary.md`` and
+``figures/<group>.png`` summarise them per recording (or simulated trial): a table of every
+estimator, method and device, and one comparison figure (:mod:`imubench.report.batch`).
 
 The configuration file::
 
     trials = ["A", "C"]               # simulated trials (built-in names or trial files) ...
     seeds = [0, 1]                    # ... and their seeds, or a count: seeds = 2
-    recordings = ["session1", "sim/B"]  # and/or recording folders, relative to this file
+    recordings = ["session1", "sim/B",  # and/or recording folders, BROAD files, or any streams, relative to this file
+                  "broad/02_undisturbed_slow_rotation_B.hdf5",
+                  {reference = "run.bag#/vicon/rig/rig", devices = {imu = "run.bag#/imu/data_raw"}}]
     estimators = ["wb3", "vqf9d"]     # for the raw-IMU devices
     methods = ["truth", "fast"]       # any alignment method: none | truth | fast | ga-dtw
 
@@ -81,6 +85,63 @@ def _plain(value: Any) -> bool:
     return isinstance(value, (bool, int, str)) or (isinstance(value, float) and value == value and abs(value) != float("inf"))
 
 
+def _recordings(value: Any, config: Path) -> list[str]:
+    """The ``recordings`` entries as job keys: a recording folder, a BROAD file (its ``optical`` against
+    its ``imu``), or a table ``{reference = "FILE#STREAM", devices = {NAME = "FILE#STREAM"}}`` (a bag,
+    a EuRoC folder, any files), paths relative to the configuration file; a table is kept as JSON."""
+    if value is None:
+        return []
+    if not (isinstance(value, list) and value):
+        raise ImubenchError(f"recordings: expected a non-empty list of folders, BROAD files or tables, got {value!r}", source=config)
+    out = []
+    for k, entry in enumerate(value):
+        where = f"recordings[{k}]"
+        if isinstance(entry, str):
+            path = (config.parent / entry).resolve()
+            if not (path.is_dir() or path.is_file()):
+                raise ImubenchError(f"{where}: {entry!r} is neither a folder nor a file", source=config)
+            out.append(str(path))
+        elif isinstance(entry, dict) and set(entry) == {"reference", "devices"} and isinstance(entry["reference"], str) \
+                and isinstance(entry["devices"], dict) and entry["devices"] and all(isinstance(v, str) for v in entry["devices"].values()):
+            def absolute(spec: str) -> str:
+                from imubench.io import split_stream
+
+                file, stream = split_stream(spec)
+                full = str((config.parent / file).resolve())
+                return f"{full}#{stream}" if stream else full
+            out.append(json.dumps({"reference": absolute(entry["reference"]),
+                                   "devices": {n: absolute(v) for n, v in sorted(entry["devices"].items())}}, sort_keys=True))
+        else:
+            raise ImubenchError(f"{where}: expected a folder, a BROAD file or a table {{reference = \"FILE#STREAM\", devices = "
+                                f"{{NAME = \"FILE#STREAM\"}}}}, got {entry!r}", source=config)
+    return out
+
+
+def recording_session(recording: str) -> Any:
+    """The session of a job's ``recording`` key (see :func:`_recordings`)."""
+    from imubench.loading import load_session
+
+    if recording.startswith("{"):
+        spec = json.loads(recording)
+        return load_session(reference=spec["reference"], devices=list(spec["devices"].items()), raw=True)
+    if Path(recording).is_dir():
+        return load_session(recording, raw=True)
+    return load_session(reference=f"{recording}#optical", devices=[("imu", f"{recording}#imu")], raw=True)  # a BROAD file
+
+
+def group_of(row: dict[str, Any]) -> str:
+    """The group a result row is summarised in: its recording (a folder's or file's name, or a table's
+    reference file), or its simulated trial."""
+    rec = row.get("recording")
+    if rec:
+        if rec.startswith("{"):
+            from imubench.io import split_stream
+
+            return Path(split_stream(json.loads(rec)["reference"])[0]).name
+        return Path(rec).name
+    return f"trial {row['trial']}"
+
+
 def load_config(path: str | Path, *, force: bool = False) -> list[Job]:
     """The jobs of a batch configuration file (errors name the file and the key); a grid of more than
     :data:`MAX_JOBS` jobs needs ``force``."""
@@ -107,15 +168,12 @@ def load_config(path: str | Path, *, force: bool = False) -> list[Job]:
             raise ImubenchError(f"{key}: expected a non-empty list of names, got {v!r}", source=p)
         return v
 
-    recordings = [str((p.parent / r).resolve()) for r in strings("recordings", required=False)]
+    recordings = _recordings(doc.get("recordings"), p)
     trials = strings("trials", required=not recordings)
     estimators, methods = strings("estimators"), strings("methods")
     bad = [m for m in methods if m not in METHODS]
     if bad:
         raise ImubenchError(f"methods: {bad} are not among {list(METHODS)}", source=p)
-    missing = [r for r in recordings if not Path(r).is_dir()]
-    if missing:
-        raise ImubenchError(f"recordings: {missing} are not folders", source=p)
     seeds = doc.get("seeds", 1)
     count = seeds if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds > 0 else None
     if not (count or (isinstance(seeds, list) and seeds and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds))):
@@ -151,21 +209,22 @@ def run_job(job: Job) -> list[dict[str, Any]]:
         from imubench.evaluate import Session, evaluate
 
         if job.recording:
-            from imubench.loading import load_session
-
-            session = load_session(job.recording, raw=True)
+            session = recording_session(job.recording)
         else:
             from imubench.sim import load_trial, simulate
 
             session = Session.from_simulation(simulate(load_trial(job.trial), job.seed), ("wb3",))
         result = evaluate(session, method=job.method, estimator=job.estimator, params=dict(job.params))
+        estimated = set((result.provenance or {}).get("estimator", {}).get("devices", []) if result.provenance and
+                        result.provenance.get("estimator") else [])
         for name, dev in result.devices.items():
             e = dev.errors
+            own = {} if name in estimated else {"estimator": "-"}  # a device with its own attitude: no estimator ran on it
             if dev.status != "ok":
-                rows.append(dict.fromkeys(COLUMNS) | job.describe() | {
+                rows.append(dict.fromkeys(COLUMNS) | job.describe() | own | {
                     "device": name, "error": f"alignment failed: {'; '.join(dev.alignment.failure)}"})
                 continue
-            rows.append(dict.fromkeys(COLUMNS) | job.describe() | {
+            rows.append(dict.fromkeys(COLUMNS) | job.describe() | own | {
                 "device": name, "rms_roll_deg": e.rms_roll_deg, "rms_pitch_deg": e.rms_pitch_deg, "rms_yaw_deg": e.rms_yaw_deg,
                 "total_rmse_deg": e.total_rmse_deg, "heading_rmse_deg": e.heading_rmse_deg, "inclination_rmse_deg": e.inclination_rmse_deg,
                 "true_total_rmse_deg": dev.true_errors.total_rmse_deg if dev.true_errors else None})
@@ -292,6 +351,9 @@ def run_batch(
                 if cluster is not None:
                     cluster.close()
     table = _write_tables(jobs, out)
+    from imubench.report.batch import write_summary
+
+    write_summary(table, out)
     result = {"jobs": len(jobs), "run": done, "skipped": skipped, "failed": failed, "table": table}
     if interrupted:
         raise BatchInterrupted(result)
