@@ -87,3 +87,22 @@ def test_printed_formats(folder_c, tmp_path, capsys):
     assert main([*args, "--format", "json", "--json", str(out)]) == 0
     assert json.loads(capsys.readouterr().out) == json.loads(out.read_text())
     assert main([*args, "-q"]) == 0 and capsys.readouterr().out == ""  # a global option after the subcommand
+
+
+def test_score_plot_writes_every_figure(folder_c, tmp_path):
+    from imubench.evaluate import AlignOptions
+    from imubench.report.score_plots import plot_score
+    from imubench.sync.ga_dtw import GaDtwSettings
+
+    assert main(["-q", "score", str(folder_c), "--filter", "wb3", "--method", "fast", "--plot", str(tmp_path / "p")]) == 0
+    for name in ("wb3", "ic3"):
+        for kind in ("attitude", "errors", "distribution", "sync"):
+            for suffix in (".png", ".pdf"):
+                assert (tmp_path / "p" / f"{name}_{kind}{suffix}").stat().st_size > 5_000
+    # the same figures from Python: GA+DTW's with its warp path (a small GA: the figure, not the fit, is tested);
+    # none of the synchronisation for the truth
+    session = load_session(folder_c, only=["ic3"])
+    ga = evaluate(session, method="ga-dtw", options=AlignOptions(settings=GaDtwSettings(population=30, generations=5)))
+    assert "ic3_sync.png" in plot_score(ga, tmp_path / "g")
+    names = plot_score(evaluate(session, method="truth"), tmp_path / "q")
+    assert sorted(names) == sorted(f"ic3_{k}{s}" for k in ("attitude", "errors", "distribution") for s in (".png", ".pdf"))

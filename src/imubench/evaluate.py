@@ -285,6 +285,8 @@ def _shift_clock(al: Alignment | None, ref_base: float, dev_base: float, *, back
     # the offset's uncertainty stays the one at the device's time base, where the recording is (extrapolated
     # to an epoch's device time 0 it would grow by the base times the drift's uncertainty)
     diagnostics = {**al.diagnostics, "time_bases_s": {"reference": ref_base, "device": dev_base}} if back else al.diagnostics
+    if back and diagnostics.get("clock_window_offsets"):  # (device time, t_ref - t_dev) at each clock window's centre
+        diagnostics["clock_window_offsets"] = [[t + dev_base, o + ref_base - dev_base] for t, o in diagnostics["clock_window_offsets"]]
     return dataclasses.replace(al, offset_s=float(offset), diagnostics=diagnostics)
 
 

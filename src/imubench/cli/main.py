@@ -202,6 +202,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", type=Path, metavar="OUT", help="write the result as JSON (docs/results.md)")
     p.add_argument("--format", choices=FORMATS, help="what is printed: a table (default in a terminal), plain text (default "
                    "in a pipe or a log), the device table as CSV, or the whole result as JSON")
+    p.add_argument("--plot", type=Path, metavar="DIR", help="write figures of the run into DIR: attitudes, errors over time, "
+                   "their distribution and the synchronisation, per device (PNG and PDF)")
     p.add_argument("--samples", type=Path, metavar="FILE.csv|.parquet",
                    help="write every device's error at every reference sample (docs/results.md)")
     p.add_argument("--force", action="store_true", help="overwrite an existing --json or --samples file")
@@ -472,6 +474,8 @@ def _run_score(args: argparse.Namespace) -> int:
     for out in (args.json, args.samples):
         if out is not None:
             check_new_file(out, overwrite=args.force)
+    if args.plot is not None and args.plot.exists() and not args.plot.is_dir():
+        raise ImubenchError("--plot: expected a folder, found a file", source=args.plot)
     if args.samples is not None and args.samples.suffix.lower() not in (".csv", ".parquet"):
         raise ImubenchError(f"--samples: expected a .csv or .parquet file name, got {args.samples.name}")
     session = load_session(
@@ -493,6 +497,12 @@ def _run_score(args: argparse.Namespace) -> int:
         write_json(result.as_dict(), args.json, overwrite=args.force)
     if args.samples is not None:
         write_columns(per_sample_errors(result), args.samples, overwrite=args.force)
+    if args.plot is not None:
+        from imubench.report.score_plots import plot_score
+
+        names = plot_score(result, args.plot, overwrite=args.force)
+        if not args.quiet:
+            print(f"wrote {len(names)} figures to {args.plot}", file=sys.stderr)
     if not args.quiet:
         _print_score(result, args.format or ("table" if sys.stdout.isatty() else "plain"))
     failed = [name for name, d in result.devices.items() if d.status != "ok"]

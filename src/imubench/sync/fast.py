@@ -30,7 +30,7 @@ Model: ``q_ref(t_ref) = A q_dev(t_dev) B``, ``t_ref = offset + (1 + drift) t_dev
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -97,6 +97,8 @@ class ClockFit:
     drift_identifiable: bool
     peak_correlation: float
     n_windows: int
+    #: per window: its centre (device time, s) and the clock offset ``t_ref - t_dev`` that fits it there, s
+    windows: tuple[tuple[float, float], ...] = field(default=(), kw_only=True)
 
 
 def analysis_grid(t_s: FloatArray, t0: float, fs: float, source: str) -> FloatArray:
@@ -287,6 +289,7 @@ def estimate_clock(
         centres.append(0.5 * (lo + hi))
         offs.append(float(w.x[0]))  # the window's offset at t_dev = 0, drift held
     sigma_slope, sigma_mean = window_line_sigmas(np.array(centres), np.array(offs))
+    window_drift = drift
     drift_sigma = float(sigma_slope * 1e6)
     identifiable = drift_sigma <= settings.drift_resolution_ppm
     if not identifiable:  # hold the drift at zero: the recording cannot measure it
@@ -294,7 +297,9 @@ def estimate_clock(
         offset, drift = float(fit.x[0]), 0.0
     t_dev_mid = float(np.mean(t1))
     offset_sigma = float(np.sqrt(sigma_mean**2 + (t_dev_mid * sigma_slope) ** 2)) if identifiable else float(sigma_mean)
-    return ClockFit(offset, drift, offset_sigma, drift_sigma, bool(identifiable), peak, int(len(offs)))
+    k = 1.0 + window_drift * 1e-6  # the windows' offsets are at device time 0 with this drift held
+    windows = tuple((float((c - o) / k), float(c - (c - o) / k)) for c, o in zip(centres, offs))
+    return ClockFit(offset, drift, offset_sigma, drift_sigma, bool(identifiable), peak, int(len(offs)), windows=windows)
 
 
 def window_line_sigmas(centres: FloatArray, offsets: FloatArray) -> tuple[float, float]:
@@ -498,6 +503,7 @@ def align_fast(
             "drift_identifiable": clock.drift_identifiable,
             "peak_correlation": peak,
             "clock_windows": clock.n_windows,
+            "clock_window_offsets": [list(w) for w in clock.windows],
             "n_pairs": int(len(t)),
             "residual_rms_deg": float(np.sqrt(np.mean(residual**2))),
             "inlier_fraction": float(np.mean(residual < INLIER_DEG)),

@@ -414,6 +414,7 @@ def gyro_clock(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSetti
     fit = _fit_gyro(rates, offset0, s)
     # the clock's uncertainty from the offsets of windows; a drift the recording cannot measure is held at 0
     centres, offs = _window_offsets(rates, fit, s)
+    window_drift = fit.drift_ppm  # the windows' offsets are at device time 0 with this drift held
     sigma_slope, sigma_mean = window_line_sigmas(centres, offs)
     drift_sigma = sigma_slope / (1.0 + fit.drift_ppm * 1e-6) * 1e6
     identifiable = drift_sigma <= s.drift_resolution_ppm
@@ -423,7 +424,8 @@ def gyro_clock(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSetti
     u_mid = float(np.mean(fit.u))
     offset_sigma = math.sqrt(sigma_mean**2 + (u_mid * sigma_slope) ** 2) if identifiable else sigma_mean
     return GyroClock(fit.offset_s, fit.drift_ppm, offset_sigma, drift_sigma, bool(identifiable), peak, len(offs), lat, tuple(flags),
-                     fit, rates, int((~keep).sum()))
+                     fit, rates, int((~keep).sum()),
+                     windows=tuple((float(u), float(o + window_drift * 1e-6 * u)) for u, o in zip(centres, offs)))
 
 
 @dataclass(frozen=True)
@@ -551,6 +553,7 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
 
 def _clock_diagnostics(clock: GyroClock, declared: bool) -> dict[str, Any]:
     return {"drift_identifiable": clock.drift_identifiable, "peak_correlation": clock.peak_correlation, "clock_windows": clock.n_windows,
+            "clock_window_offsets": [list(w) for w in clock.windows],
             "gyro_saturated_samples": clock.saturated, "latency_s": clock.latency_s, "latency_declared": declared}
 
 
