@@ -46,23 +46,30 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
     trials = builtin_trials()
-    jobs = [(t, s) for t in trials for s in range(args.seeds)]
+    jobs = [(t, s) for s in range(args.seeds) for t in trials]  # seed by seed: an interrupted run has covered every trial alike
     start = time.perf_counter()
     failures: dict[str, list[tuple[int, str]]] = {t: [] for t in trials}
     scales: dict[str, list[float]] = {t: [] for t in trials}
+    done = {t: 0 for t in trials}
     with ProcessPoolExecutor(args.workers) as pool:
-        for name, seed, error, sc in pool.map(run, jobs, chunksize=8):
+        for k, (name, seed, error, sc) in enumerate(pool.map(run, jobs, chunksize=len(trials)), start=1):
             if error:
                 failures[name].append((seed, error))
             scales[name] += sc
-    wall = time.perf_counter() - start
-    lines = [f"# Every built-in trial, {args.seeds} seeds", "",
+            done[name] += 1
+            if k % (50 * len(trials)) == 0 or k == len(jobs):
+                report(args, trials, done, failures, scales, time.perf_counter() - start, complete=k == len(jobs))
+
+
+def report(args, trials, done, failures, scales, wall, *, complete) -> None:
+    n = min(done.values())
+    lines = [f"# Every built-in trial, {n} seeds" + ("" if complete else f" (of {args.seeds}: interrupted or still running)"), "",
              f"`python bench/simulate_seeds.py --seeds {args.seeds} --workers {args.workers}`: {wall:.0f} s on this machine.", "",
              "| trial | seeds | failed | first failure | swing rate scale > 1 | scale max |", "| --- | --- | --- | --- | --- | --- |"]
     for t in trials:
         s = np.array(scales[t])
         first = f"seed {failures[t][0][0]}: {failures[t][0][1]}" if failures[t] else ""
-        lines.append(f"| {t} | {args.seeds} | {len(failures[t])} | {first} | "
+        lines.append(f"| {t} | {done[t]} | {len(failures[t])} | {first} | "
                      + (f"{(s > 1).mean():.1%} | {s.max():.3f} |" if len(s) else "- | - |"))
     text = "\n".join(lines) + "\n"
     RESULTS.write_text(text)
