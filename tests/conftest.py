@@ -63,6 +63,10 @@ def pytest_addoption(parser):
 
 
 def pytest_collection_modifyitems(config, items):
+    if "slow" not in (config.getoption("markexpr") or ""):  # kept out of the default run: select with -m slow
+        for item in items:
+            if "slow" in item.keywords:
+                item.add_marker(pytest.mark.skip(reason="slow: run with -m slow"))
     if config.getoption("--hardware"):
         return
     skip = pytest.mark.skip(reason="needs a real device: run with --hardware")

@@ -133,7 +133,7 @@ def group_of(row: dict[str, Any]) -> str:
     """The group a result row is summarised in: its recording (a folder's or file's name, or a table's
     reference file), or its simulated trial."""
     rec = row.get("recording")
-    if rec:
+    if isinstance(rec, str) and rec:  # (a table's empty cell is NaN)
         if rec.startswith("{"):
             from imubench.io import split_stream
 

@@ -362,10 +362,11 @@ def check_new_folder(path: str | os.PathLike[str], *, overwrite: bool = False, m
                 source=p,
             )
     parent = p.absolute().parent
-    if not parent.is_dir():
-        raise ImubenchError(f"the folder {parent} does not exist", source=p)
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ImubenchError(f"cannot write into the folder {parent}", source=p)
+    existing = next(a for a in (parent, *parent.parents) if a.exists())  # missing parents are created
+    if not existing.is_dir():
+        raise ImubenchError(f"{existing} is a file, not a folder", source=p)
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ImubenchError(f"cannot write into the folder {existing}", source=p)
     return p
 
 
@@ -380,6 +381,7 @@ def new_folder(path: str | os.PathLike[str], *, overwrite: bool = False, marker:
     """
     p = check_new_folder(path, overwrite=overwrite, marker=marker)
     parent = p.absolute().parent
+    parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{p.name}.", suffix=".part", dir=parent))
     os.chmod(tmp, 0o777 & ~_UMASK)
     try:
