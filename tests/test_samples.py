@@ -106,3 +106,13 @@ def test_score_plot_writes_every_figure(folder_c, tmp_path):
     assert "ic3_sync.png" in plot_score(ga, tmp_path / "g")
     names = plot_score(evaluate(session, method="truth"), tmp_path / "q")
     assert sorted(names) == sorted(f"ic3_{k}{s}" for k in ("attitude", "errors", "distribution") for s in (".png", ".pdf"))
+
+
+def test_cross_validation_is_printed(folder_c, capsys):
+    import json
+
+    assert main(["score", str(folder_c), "--only", "ic3", "--method", "fast", "--fit-on", "0:20", "--format", "plain"]) == 0
+    line = next(t for t in capsys.readouterr().out.splitlines() if "held out" in t)
+    assert main(["score", str(folder_c), "--only", "ic3", "--method", "fast", "--fit-on", "0:20", "--format", "json"]) == 0
+    cv = json.loads(capsys.readouterr().out)["devices"]["ic3"]["cross_validation"]
+    assert f"{cv['held_out']['total_rmse_deg']:.3f} deg on the rest" in line and "fitted on 0:20 s" in line

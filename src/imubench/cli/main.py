@@ -451,6 +451,11 @@ def _print_score(result: ScoreResult, fmt: str = "table") -> None:
             console.print(f"  {name}: declared sensor latency taken out of the clock: gyro {gyr} ms")
         for flag in al.flags:
             console.print(f"  {name}: {flag}")
+        if dev.cross_validation:
+            cv = dev.cross_validation
+            spans = ", ".join(f"{a:g}:{b:g}" for a, b in cv["fit_on_s"])
+            console.print(f"  {name}: fitted on {spans} s: total {cv['in_sample']['total_rmse_deg']:.3f} deg there (in-sample), "
+                          f"{cv['held_out']['total_rmse_deg']:.3f} deg on the rest (held out)", highlight=False)
         for reason in al.failure:
             console.print(f"  [red]{name}: alignment failed: {reason}[/red]", highlight=False)
         if al.status != "ok":

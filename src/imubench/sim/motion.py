@@ -14,7 +14,8 @@ of segment, drawn from the trial's seed:
   is multiplied by one common factor, ``rate_scale`` (>= 1), that makes them fit. The rates are
   then log-uniform over the stated range times that factor; a factor over ``MAX_RATE_SCALE`` is
   an error (the stated ranges would not describe the motion). The built-in trials' ranges are
-  chosen so that the factor is 1 on 92-98 % of seeds and at most 1.23 (bench/simulate_seeds.py).
+  chosen so that the factor is 1 on 92-97 % of seeds of A, C and D (78 % of pitch90) and at
+  most 1.23 over 1,000 seeds (tests/test_sim_trials.py; bench/simulate_seeds.py).
 * ``sines``: free motion, a sum of ``components`` sinusoids with random frequencies, phases
   and amplitudes, faded in and out by a quintic smoothstep over ``ramp_s`` (C2 continuous).
 
