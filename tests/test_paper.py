@@ -71,3 +71,16 @@ def test_results_json_names_its_axes(paper_out):
     rows = list(csv.DictReader((paper_out / "tables.csv").open()))
     yaw = next(r for r in rows if (r["scoring"], r["trial"], r["device"], r["axis"]) == ("rig", "B", "WB-3", "yaw"))
     assert float(yaw["rms_deg"]) == pytest.approx(cell["rms_deg"]["yaw"], abs=1e-4)
+
+
+def test_the_intervals_coverage_is_measured_and_printed(paper_out):
+    doc = json.loads((paper_out / "results.json").read_text())
+    cov = doc["interval_coverage"]
+    assert set(cov) == set(doc["tables"])
+    for scoring, c in cov.items():
+        cells = [doc["tables"][scoring][t][d] for t in doc["tables"][scoring] for d in doc["tables"][scoring][t]]
+        inside = sum(c_["total_ci95_deg"][0] <= c_["true_total_rmse_deg"] <= c_["total_ci95_deg"][1] for c_ in cells)
+        inside += sum(c_["ci95_deg"][a][0] <= c_["true_rms_deg"][a] <= c_["ci95_deg"][a][1] for c_ in cells if c_["ci95_deg"]
+                      for a in ("roll", "pitch", "yaw"))
+        assert c["covered"] == inside <= c["cells"]
+    assert f"rig (absolute) {cov['rig']['covered']} of {cov['rig']['cells']}" in (paper_out / "tables.md").read_text()

@@ -173,7 +173,7 @@ def _write_outputs(runs: list[Run], methods: tuple[str, ...], out: Path, setting
     rigs = {str(r.seed): r.rig.as_dict() for r in runs if r.trial == "B"}
     doc = {"schema": "imubench-paper", "schema_version": 3, "settings": settings,
            "tables": {m: {t: {d: _named(summary[m][t][d]) for d in DEVICES} for t in TRIALS} for m in shown},
-           "alignments": alignments, "rigs": rigs,
+           "interval_coverage": interval_coverage(summary, shown), "alignments": alignments, "rigs": rigs,
            "paper_tables_deg": {f"{t}/{d}": dict(zip(AXES, v)) for (t, d), v in PAPER.items()}}
     write_json(doc, out / "results.json")
 
@@ -200,6 +200,35 @@ def _ci(value: float, lo: float, hi: float) -> str:
     return f"{value:.2f} [{lo:.2f}, {hi:.2f}]"
 
 
+def interval_coverage(summary: dict, shown: tuple[str, ...]) -> dict[str, dict[str, int]]:
+    """Per way of scoring, how many of its intervals (trial x device x roll/pitch/yaw/total, where defined)
+    hold the simulation's true error: the measured coverage of the 95 % intervals."""
+    out = {}
+    for m in shown:
+        covered = cells = 0
+        for t in TRIALS:
+            for d in DEVICES:
+                c = summary[m][t][d]
+                pairs = [(c["total_ci95_deg"], c["true_total_rmse_deg"])]
+                if c["ci95_deg"] is not None:
+                    pairs += [(c["ci95_deg"][k], c["true_rms_deg"][k]) for k in range(3)]
+                for (lo, hi), true in pairs:
+                    cells += 1
+                    covered += int(lo <= true <= hi)
+        out[m] = {"covered": covered, "cells": cells}
+    return out
+
+
+def _coverage_line(coverage: dict[str, dict[str, int]]) -> str:
+    parts = [f"{SCORINGS[m]} {c['covered']} of {c['cells']}" for m, c in coverage.items()]
+    return ("**Measured coverage of these intervals**: the simulation's true error lies inside the 95 % interval in "
+            + "; ".join(parts) + " cells. They are moving-block bootstraps of the scored samples (1 s blocks, 1,000 draws, the "
+            "seeds' samples pooled): they hold the sampling spread of the RMS only, not the alignment's error, nor the "
+            "estimator's mean error that a fitted alignment absorbs, so they can cover the true error less often than 95 % "
+            "(an interval that held every source of error would cover it in about 95 % of the cells). Read them as the "
+            "precision of the score, not as bounds on the device's error.")
+
+
 def _tables_markdown(summary: dict, shown: tuple[str, ...], settings: dict[str, Any]) -> str:
     lines = [f"# Tables III-VI, reproduced in the virtual lab ({settings['seeds']} seed(s) per trial, WB-3 at {settings['wb3_rate_hz']:g} Hz)", "",
              "RMS roll / pitch / yaw and total error in degrees against the Vicon attitude, with 95 % block-bootstrap intervals "
@@ -209,7 +238,7 @@ def _tables_markdown(summary: dict, shown: tuple[str, ...], settings: dict[str, 
              "**paper-style** scores GA+DTW's alignment along its warp path, as the paper does, so DTW can pair away a lag as well. "
              "\"undefined\": a fitted alignment of a single-axis trial splits one rotation arbitrarily between the frames, "
              "which fixes the total but not roll, pitch and yaw. **true**: the simulation's true clock and alignment; "
-             "**paper**: the paper's measurement on real hardware.", ""]
+             "**paper**: the paper's measurement on real hardware.", "", _coverage_line(interval_coverage(summary, shown)), ""]
     for t in TRIALS:
         lines += [f"## Table {TABLES[t]}: trial {t} ({load_trial(t).description})", "",
                   "| device | scoring | roll | pitch | yaw | total |", "| --- | --- | --- | --- | --- | --- |"]
