@@ -52,3 +52,17 @@ def test_mask_selects_samples(rng):
     assert metrics.attitude_errors(a, b, mask).total_rmse_deg == pytest.approx(np.degrees(0.1))
     with pytest.raises(ImubenchError, match="selects no sample"):
         metrics.attitude_errors(a, b, np.zeros(100, bool))
+
+
+def test_bootstrap_over_alternatives_holds_their_spread():
+    from imubench.metrics import bootstrap_rms_ci
+
+    rng = np.random.default_rng(0)
+    e = rng.normal(0, 1, (2000, 2))
+    lo1, hi1 = bootstrap_rms_ci(e, block=20, n_boot=500, seed=3)
+    lo2, hi2 = bootstrap_rms_ci(e[None], block=20, n_boot=500, seed=3)  # one alternative: the same interval
+    np.testing.assert_array_equal(lo1, lo2)
+    np.testing.assert_array_equal(hi1, hi2)
+    alts = np.stack([np.ones((500, 1)) * v for v in np.linspace(1.0, 3.0, 21)])  # alignments giving RMS 1 ... 3
+    lo, hi = bootstrap_rms_ci(alts, block=10, n_boot=2000, seed=0)
+    assert 1.0 <= lo[0] < 1.2 and 2.8 < hi[0] <= 3.0

@@ -194,6 +194,9 @@ def bootstrap_rms_ci(
 
     Errors of an attitude estimate are correlated in time, so whole blocks of ``block``
     consecutive samples are resampled (with replacement) rather than single samples.
+    ``errors`` may also be a stack (A, T, k) of the same samples' errors under A alternatives
+    (e.g. alignments drawn from their uncertainty): each bootstrap draw then takes one
+    alternative at random, so the interval holds that uncertainty too.
 
     >>> lo, hi = bootstrap_rms_ci(np.ones((100, 1)), block=10)
     >>> float(lo[0]), float(hi[0])
@@ -201,14 +204,16 @@ def bootstrap_rms_ci(
     """
     e = np.asarray(errors, dtype=float)
     e = e[:, None] if e.ndim == 1 else e
-    n = len(e)
+    e = e[None] if e.ndim == 2 else e  # (A, T, k)
+    n = e.shape[1]
     block = max(1, min(int(block), n))
     n_blocks = int(np.ceil(n / block))
     rng = np.random.default_rng(seed)
-    sq = np.vstack([e**2, e[: block - 1] ** 2])  # wrap around so every start has a full block
-    csum = np.vstack([np.zeros((1, e.shape[1])), np.cumsum(sq, axis=0)])
+    sq = np.concatenate([e**2, e[:, : block - 1] ** 2], axis=1)  # wrap around so every start has a full block
+    csum = np.concatenate([np.zeros((e.shape[0], 1, e.shape[2])), np.cumsum(sq, axis=1)], axis=1)
     starts = rng.integers(0, n, (n_boot, n_blocks))
-    block_sums = csum[starts + block] - csum[starts]  # (n_boot, n_blocks, k)
+    alt = rng.integers(0, e.shape[0], (n_boot, 1)) if e.shape[0] > 1 else np.zeros((n_boot, 1), dtype=int)
+    block_sums = csum[alt, starts + block] - csum[alt, starts]  # (n_boot, n_blocks, k)
     rms_boot = np.sqrt(block_sums.sum(axis=1) / (n_blocks * block))
     alpha = (1.0 - level) / 2.0
     return np.quantile(rms_boot, alpha, axis=0), np.quantile(rms_boot, 1.0 - alpha, axis=0)

@@ -26,11 +26,12 @@ from typing import Any
 import numpy as np
 
 from imubench import __version__
+from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries
 from imubench.evaluate import AlignOptions, Session, calibrate, evaluate
 from imubench.metrics import bootstrap_rms_ci, broad_errors_rad, euler_errors_deg, rms
-from imubench.score import DeviceScore, ScoreResult
+from imubench.score import DEFAULT_MAX_INTERVAL_S, DeviceScore, ScoreResult
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sync.rig import Rig
 
@@ -88,6 +89,51 @@ def scored_errors(run: Run, label: str, scoring: str) -> tuple[np.ndarray, np.nd
     return _errors(dev.samples.q_ref_wxyz, dev.samples.q_dev_wxyz), true, defined
 
 
+#: Alignments drawn from each alignment's uncertainty for the intervals (:func:`alignment_draws`).
+ALIGNMENT_DRAWS = 20
+
+
+def alignment_draws(run: Run, label: str, scoring: str, n: int = ALIGNMENT_DRAWS, seed: int = 0) -> np.ndarray:
+    """The scored samples' errors (n, T, 4) under ``n`` alignments drawn from the alignment's own 1-sigma
+    uncertainties: ``q_world`` turned by a normal angle of ``world_deg`` (about the vertical for the rig, whose
+    north is what is uncertain; about a random axis otherwise), ``q_body`` by ``body_deg`` about a random axis,
+    the clock offset by ``offset_s`` (a NaN uncertainty: not drawn). Samples a drawn clock moves out of the
+    device's span keep their scored error. The paper-style (warped) scoring has none: its errors, once."""
+    from imubench.core.resample import slerp
+    from imubench.sync import Alignment
+
+    dev = run.device(label, "ga-dtw" if scoring == "warped" else scoring)
+    base = scored_errors(run, label, scoring)[0]
+    al = dev.alignment
+    if scoring == "warped" or al is None:
+        return base[None]
+    rng = np.random.default_rng([seed, run.seed, TRIALS.index(run.trial), DEVICES.index(label)])
+    u = al.uncertainty
+
+    def sigma(key: str) -> float:
+        v = float(u.get(key, float("nan")))
+        return v if np.isfinite(v) else 0.0
+
+    s_world, s_body, s_offset = np.radians(sigma("world_deg")), np.radians(sigma("body_deg")), sigma("offset_s")
+    t = dev.samples.t_s
+    out = np.empty((n, *base.shape))
+    for k in range(n):
+        if al.method == "rig":
+            turn_world = np.array([0.0, 0.0, rng.normal(0.0, s_world)])
+        else:
+            axis = rng.normal(size=3)
+            turn_world = axis / np.linalg.norm(axis) * rng.normal(0.0, s_world)
+        axis = rng.normal(size=3)
+        turn_body = axis / np.linalg.norm(axis) * rng.normal(0.0, s_body)
+        drawn = Alignment(rot.multiply(rot.from_rotvec(turn_world), al.q_world), rot.multiply(al.q_body, rot.from_rotvec(turn_body)),
+                          al.offset_s + rng.normal(0.0, s_offset), al.drift_ppm, al.method)
+        res = slerp(drawn.apply(dev.attitude, run.reference), t, max_interval_s=DEFAULT_MAX_INTERVAL_S)
+        errs = base.copy()
+        errs[res.keep] = _errors(dev.samples.q_ref_wxyz[res.keep], res.series.q_wxyz)
+        out[k] = errs
+    return out
+
+
 def run_paper(methods: tuple[str, ...], seeds: int, progress: Callable[[str], None] | None = None, *,
               wb3_rate_hz: float = 200.0) -> list[Run]:
     """Per seed: simulate trials A-D (the WB-3 at ``wb3_rate_hz``), calibrate the rig on trial B, and
@@ -130,13 +176,17 @@ def _named(summary: dict[str, Any]) -> dict[str, Any]:
 
 
 def _summary(runs: list[Run], trial: str, device: str, scoring: str) -> dict[str, Any]:
-    """RMS roll/pitch/yaw and total over the seeds' samples, their 95 % block-bootstrap CI, and the true ones;
-    roll/pitch/yaw null where undefined."""
-    parts = [scored_errors(r, device, scoring) for r in runs if r.trial == trial]
+    """RMS roll/pitch/yaw and total over the seeds' samples, their 95 % interval (a block bootstrap of the samples
+    in which each draw also takes one of the alignments drawn from their uncertainty: :func:`alignment_draws`),
+    and the true ones; roll/pitch/yaw null where undefined."""
+    mine = [r for r in runs if r.trial == trial]
+    parts = [scored_errors(r, device, scoring) for r in mine]
     err, true = np.vstack([p[0] for p in parts]), np.vstack([p[1] for p in parts])
     defined = all(p[2] for p in parts)
-    rate = 1.0 / float(np.median(np.diff(next(r for r in runs if r.trial == trial).reference.t_s)))
-    lo, hi = bootstrap_rms_ci(err, block=int(round(rate)), n_boot=1000, seed=0)
+    rate = 1.0 / float(np.median(np.diff(mine[0].reference.t_s)))
+    draws = [alignment_draws(r, device, scoring) for r in mine]
+    stack = np.concatenate([np.broadcast_to(d, (max(len(x) for x in draws), *d.shape[1:])) for d in draws], axis=1)
+    lo, hi = bootstrap_rms_ci(stack, block=int(round(rate)), n_boot=1000, seed=0)
     axes = [rms(err[:, k]) for k in range(3)]
     return {
         "rms_deg": axes if defined else None,
@@ -222,17 +272,18 @@ def interval_coverage(summary: dict, shown: tuple[str, ...]) -> dict[str, dict[s
 def _coverage_line(coverage: dict[str, dict[str, int]]) -> str:
     parts = [f"{SCORINGS[m]} {c['covered']} of {c['cells']}" for m, c in coverage.items()]
     return ("**Measured coverage of these intervals**: the simulation's true error lies inside the 95 % interval in "
-            + "; ".join(parts) + " cells. They are moving-block bootstraps of the scored samples (1 s blocks, 1,000 draws, the "
-            "seeds' samples pooled): they hold the sampling spread of the RMS only, not the alignment's error, nor the "
-            "estimator's mean error that a fitted alignment absorbs, so they can cover the true error less often than 95 % "
-            "(an interval that held every source of error would cover it in about 95 % of the cells). Read them as the "
-            "precision of the score, not as bounds on the device's error.")
+            + "; ".join(parts) + " cells (a 95 % interval that held every source of error would hold it in about 95 % of "
+            f"them). Each is a moving-block bootstrap of the scored samples (1 s blocks, 1,000 draws, the seeds' samples "
+            f"pooled) in which every draw also takes one of {ALIGNMENT_DRAWS} alignments drawn from the alignment's own "
+            "1-sigma uncertainties (rotations and clock offset): they hold the sampling spread and the alignment's stated "
+            "uncertainty, not the estimator's mean error that a fitted alignment absorbs, which no interval about a fitted "
+            "score can hold.")
 
 
 def _tables_markdown(summary: dict, shown: tuple[str, ...], settings: dict[str, Any]) -> str:
     lines = [f"# Tables III-VI, reproduced in the virtual lab ({settings['seeds']} seed(s) per trial, WB-3 at {settings['wb3_rate_hz']:g} Hz)", "",
-             "RMS roll / pitch / yaw and total error in degrees against the Vicon attitude, with 95 % block-bootstrap intervals "
-             "(1 s blocks). Each row is one way of scoring the same recordings: **rig** takes every rotation from the rig's "
+             "RMS roll / pitch / yaw and total error in degrees against the Vicon attitude, with 95 % intervals (a block "
+             "bootstrap of the samples and of the alignment's uncertainty, below). Each row is one way of scoring the same recordings: **rig** takes every rotation from the rig's "
              "calibration on trial B and only the clock from the recording (the absolute error; on trial B itself the rig is "
              "in-sample); **fitted** methods fit both rotations to the device's output and so absorb its mean error; "
              "**paper-style** scores GA+DTW's alignment along its warp path, as the paper does, so DTW can pair away a lag as well. "

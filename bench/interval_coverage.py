@@ -1,0 +1,49 @@
+"""How often the paper tables' 95 % intervals hold the true error, over many seeds (issue 16).
+
+    python bench/interval_coverage.py --seeds 20
+
+Runs ``imubench paper``'s experiment (trials A-D, the rig calibrated on each seed's trial B, the fast
+method) for each seed, and counts, per way of scoring, the cells (trial x device x roll/pitch/yaw/total,
+where defined) whose one-seed 95 % block-bootstrap interval holds the simulation's true error.
+Writes bench/results/interval_coverage.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+RESULTS = Path(__file__).parent / "results" / "interval_coverage.md"
+
+
+def main() -> None:
+    from imubench.report.paper import DEVICES, SCORINGS, TRIALS, _summary, interval_coverage, run_paper, scorings
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seeds", type=int, default=20)
+    args = ap.parse_args()
+    start = time.perf_counter()
+    runs = run_paper(("fast",), args.seeds)
+    shown = scorings(("fast",))
+    total = {m: {"covered": 0, "cells": 0} for m in shown}
+    for seed in range(args.seeds):
+        mine = [r for r in runs if r.seed == seed]
+        summary = {m: {t: {d: _summary(mine, t, d, m) for d in DEVICES} for t in TRIALS} for m in shown}
+        for m, c in interval_coverage(summary, shown).items():
+            total[m]["covered"] += c["covered"]
+            total[m]["cells"] += c["cells"]
+    wall = time.perf_counter() - start
+    lines = [f"# Coverage of the paper tables' 95 % intervals, {args.seeds} seeds", "",
+             f"`python bench/interval_coverage.py --seeds {args.seeds}`: {wall:.0f} s on this machine. Per seed, each cell's "
+             "interval (a moving-block bootstrap of that seed's scored samples) against the simulation's true error.", "",
+             "| scoring | cells | true error inside | coverage |", "| --- | --- | --- | --- |"]
+    for m, c in total.items():
+        lines.append(f"| {SCORINGS[m]} | {c['cells']} | {c['covered']} | {c['covered'] / c['cells']:.0%} |")
+    text = "\n".join(lines) + "\n"
+    RESULTS.write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
