@@ -51,7 +51,7 @@ EXAMPLES_SIMULATE = """examples:
 """
 
 EXAMPLES_PAPER = """examples:
-  imubench paper --out out/paper                       # rig and fast method, one seed (about 20 s)
+  imubench paper --out out/paper                       # rig and fast method, one seed (about 30 s)
   imubench paper --out out/paper-ga --method both      # the paper's GA+DTW beside the fast method
   imubench paper --out out/paper-5 --seeds 5 --force
   imubench paper --out out/paper-100 --wb3-rate 100    # the WB-3 at 100 Hz
