@@ -36,7 +36,8 @@ def main() -> None:
     wall = time.perf_counter() - start
     lines = [f"# Coverage of the paper tables' 95 % intervals, {args.seeds} seeds", "",
              f"`python bench/interval_coverage.py --seeds {args.seeds}`: {wall:.0f} s on this machine. Per seed, each cell's "
-             "interval (a moving-block bootstrap of that seed's scored samples) against the simulation's true error.", "",
+             "interval (a moving-block bootstrap of that seed's scored samples, each draw under one of the alignments drawn "
+             "from its uncertainty) against the simulation's true error.", "",
              "| scoring | cells | true error inside | coverage |", "| --- | --- | --- | --- |"]
     for m, c in total.items():
         lines.append(f"| {SCORINGS[m]} | {c['cells']} | {c['covered']} | {c['covered'] / c['cells']:.0%} |")
