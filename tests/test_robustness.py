@@ -475,3 +475,21 @@ def test_swapped_markers_are_a_glitch_of_the_reference(folder_a, tmp_path):
     found = [f for f in result.health if f.check == "glitch"]
     assert len(found) == 1 and found[0].count == 5 and "rigid layout" in found[0].message
     assert evaluate(load_session(folder_a, only=["ic3"]), method="fast").health == ()
+
+
+def test_a_gyro_in_degrees_per_second_is_refused_or_flagged():
+    import dataclasses
+
+    from imubench.core.series import AttitudeSeries, ImuSeries
+    from imubench.health import check_units
+
+    rec = io.read(Path(__file__).parents[1] / "data" / "broad" / "02_undisturbed_slow_rotation_B.hdf5")
+    imu, opt = rec.pick(ImuSeries, "imu"), rec.pick(AttitudeSeries, "optical")
+    with pytest.raises(ImubenchError, match=r"deg/s given\?"):  # fast motion: beyond any gyro's range in rad/s
+        dataclasses.replace(imu, gyr_rad_s=np.degrees(imu.gyr_rad_s))
+    n = int(np.argmax(np.abs(imu.gyr_rad_s).max(axis=1) > 1.5))  # slow motion: plausible numbers, wrong unit
+    assert imu.t_s[n] > 20.0
+    slow, ref = imu.window(0, n), opt.subset(opt.t_s < imu.t_s[n])
+    found = check_units(dataclasses.replace(slow, gyr_rad_s=np.degrees(slow.gyr_rad_s)), ref, "imu (raw)")
+    assert len(found) == 1 and "deg/s given as rad/s" in found[0].message
+    assert check_units(slow, ref, "imu (raw)") == []

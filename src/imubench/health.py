@@ -246,18 +246,19 @@ def check_attitude(att: AttitudeSeries, stream: str, *, reference: bool = False)
 
 
 def check_units(gyro: ImuSeries, reference: AttitudeSeries, stream: str) -> list[Finding]:
-    """A gyro whose rates are about 57 times (deg/s) or 1/57 of the reference's: compared by the 90th
-    percentile of the rate magnitudes, which needs neither clock nor frames."""
+    """A gyro whose rates are about 57 times (deg/s) or 1/57 of the reference's: compared by the 99th
+    percentile of the rate magnitudes, which needs neither clock nor frames (the 99th, not a lower one: at
+    rest the reference's rate is its differentiation noise; the two agree to 2 % on trials A-D and BROAD)."""
     if len(reference) < 10:
         return []
     ref_rates = np.linalg.norm(rot.angular_rate(reference.t_s, reference.q_wxyz), axis=1)
-    r, g = float(np.percentile(ref_rates, 90)), float(np.percentile(np.linalg.norm(gyro.gyr_rad_s, axis=1), 90))
+    r, g = float(np.percentile(ref_rates, 99)), float(np.percentile(np.linalg.norm(gyro.gyr_rad_s, axis=1), 99))
     if r < 0.05 or g <= 0:
         return []
     ratio = g / r
     if not 1 / 3 <= ratio <= 3:
         hint = " (deg/s given as rad/s?)" if 30 <= ratio <= 110 else " (rad/s given as deg/s?)" if 1 / 110 <= ratio <= 1 / 30 else ""
-        return [Finding(stream, "units", f"the gyro's rates are {ratio:.3g} times the reference's (90th percentiles "
+        return [Finding(stream, "units", f"the gyro's rates are {ratio:.3g} times the reference's (99th percentiles "
                         f"{g:.3g} and {r:.3g} rad/s){hint}", len(gyro), len(gyro), clock=gyro.clock)]
     return []
 
