@@ -345,14 +345,22 @@ def test_inertiacube_angles_in_radians_are_flagged(folder_a, tmp_path):
     assert "findings" not in io.read(folder_a / "ic3.ic3.csv").metadata
 
 
+def _with_cell(src, dst, k, column, value):
+    """``src`` copied to ``dst`` with cell ``column`` of its 0-based line ``k`` (negative: from the end) set to ``value``;
+    returns the 0-based line changed."""
+    lines = src.read_text().splitlines()
+    k = k % len(lines)
+    cells = lines[k].split(",")
+    cells[column] = value
+    lines[k] = ",".join(cells)
+    dst.write_text("\n".join(lines) + "\n")
+    return k
+
+
 def test_a_vicon_coordinate_far_outside_any_room_is_refused(folder_a, tmp_path):
     lines = (folder_a / "vicon.csv").read_text().splitlines()
-    k = next(i for i, t in enumerate(lines) if t.startswith("Frame,")) + 20
-    cells = lines[k].split(",")
-    cells[3] = "1e12"
-    lines[k] = ",".join(cells)
     path = tmp_path / "v.csv"
-    path.write_text("\n".join(lines) + "\n")
+    k = _with_cell(folder_a / "vicon.csv", path, next(i for i, t in enumerate(lines) if t.startswith("Frame,")) + 20, 3, "1e12")
     with pytest.raises(ImubenchError, match="capture") as err:
         io.read(path)
     assert err.value.line == k + 1
@@ -372,13 +380,8 @@ def test_a_vicon_frame_rate_out_of_range_is_refused(folder_a, tmp_path, rate):
 
 @pytest.mark.parametrize("t", ["1e308", "-1e308", "1.7e18"])
 def test_timestamps_far_from_any_clock_are_refused(folder_a, tmp_path, t):
-    lines = (folder_a / "ic3.ic3.csv").read_text().splitlines()
-    k = len(lines) - 1
-    cells = lines[k].split(",")
-    cells[0] = t
-    lines[k] = ",".join(cells)
     path = tmp_path / "x.ic3.csv"
-    path.write_text("\n".join(lines) + "\n")
+    k = _with_cell(folder_a / "ic3.ic3.csv", path, -1, 0, t)
     with pytest.raises(ImubenchError, match="seconds") as err:
         io.read(path)
     assert err.value.line == k + 1
