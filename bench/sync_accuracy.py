@@ -14,6 +14,7 @@ drift error <= 2 ppm, <= 0.5 s per device and trial.
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 import numpy as np
@@ -48,6 +49,7 @@ def main() -> None:
     parser.add_argument("--trial", default="B")
     parser.add_argument("--noise-deg", type=float, default=0.5)
     parser.add_argument("--increment-s", type=float, default=FastSettings().increment_s, help="rotation-increment baseline")
+    parser.add_argument("--json", help="also write every seed's errors to this JSON file")
     args = parser.parse_args()
     rows = {"ic3": [], "wb3": []}
     for seed in range(args.seeds):
@@ -84,6 +86,8 @@ def main() -> None:
     out = Path(__file__).resolve().parent / "results"
     out.mkdir(exist_ok=True)
     (out / "sync_accuracy.md").write_text(text)
+    if args.json:  # every seed's errors, to compare two versions at every percentile
+        Path(args.json).write_text(json.dumps(rows, indent=1))
     print(text)
 
 
