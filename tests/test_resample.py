@@ -52,3 +52,28 @@ def test_slerp_takes_the_short_way_across_the_sign_flip():
     src = AttitudeSeries([0.0, 1.0], q, "a", "b")
     mid = slerp(src, [0.5]).series.q_wxyz[0]
     assert np.isclose(rot.angle_between(mid[None], rot.from_rotvec([[0, 0, 3.1]]))[0], 0.0, atol=1e-9)
+
+
+def test_interpolant_gives_slerps_values_and_its_derivative(rng):
+    """The prepared interpolant is SLERP (to the last bit, before normalisation), knows the same samples, and its rate is the
+    derivative of the attitude (a central difference inside an interval)."""
+    from imubench.core.resample import Interpolant, known_at
+
+    t = np.cumsum(rng.uniform(0.004, 0.03, 400))
+    q = rot.continuous(rot.from_rotvec(np.cumsum(rng.normal(0, 0.05, (400, 3)), axis=0)))
+    src = AttitudeSeries(t, q, "a", "b", gap_t_s=[t[100] + 1e-4, t[250] + 1e-4])
+    t_new = np.sort(rng.uniform(t[0] - 0.3, t[-1] + 0.3, 3000))
+    res = slerp(src, t_new, max_interval_s=0.025)
+    np.testing.assert_array_equal(known_at(src, t_new, max_interval_s=0.025), res.keep)
+    interp = Interpolant(src, 0.025)
+    q_i, known, rate = interp.at(t_new[::-1])  # any order
+    np.testing.assert_array_equal(known[::-1], res.keep)
+    np.testing.assert_allclose(q_i[::-1][res.keep], res.series.q_wxyz, rtol=0, atol=1e-15)  # slerp's series renormalises
+    h = 1e-7
+    inner = t_new[res.keep]
+    inner = inner[(np.searchsorted(t, inner - h) == np.searchsorted(t, inner + h))]  # away from sample times
+    qa, _, w = interp.at(inner)
+    qm, _, _ = interp.at(inner - h)
+    qp, _, _ = interp.at(inner + h)
+    numeric = rot.to_rotvec(rot.multiply(rot.conjugate(qm), qp)) / (2 * h)
+    np.testing.assert_allclose(w, numeric, atol=1e-5)

@@ -157,3 +157,12 @@ def test_to_rotvec_equals_scipy_at_every_angle(rng):
     assert same[~at_pi].all() and np.allclose(np.abs(ours[at_pi]), np.abs(theirs[at_pi]), atol=1e-9)
     small = rot.from_rotvec([[1e-13, -2e-13, 3e-13]])
     np.testing.assert_allclose(rot.to_rotvec(small), [[1e-13, -2e-13, 3e-13]], rtol=1e-6)
+
+
+def test_from_rotvec_equals_scipy_at_every_angle(rng):
+    v = rng.normal(size=(3000, 3)) * np.concatenate([rng.uniform(0, np.pi, 2000), rng.uniform(0, 2e-3, 990), np.zeros(10)])[:, None]
+    v[-1] = [np.pi, 0, 0]
+    ours = rot.from_rotvec(v)
+    theirs = Rotation.from_rotvec(v).as_quat(scalar_first=True)
+    np.testing.assert_allclose(ours, theirs, rtol=0, atol=2e-15)
+    assert rot.from_rotvec([0.1, 0.2, 0.3]).shape == (4,) and rot.from_rotvec(np.zeros((2, 5, 3))).shape == (2, 5, 4)

@@ -158,3 +158,37 @@ def test_broad_trial_through_filter_and_fast_method(tmp_path):
     assert abs(al["clock"]["offset_s"]) < 3e-3 and abs(al["clock"]["drift_ppm"]) < 10
     assert deg(np.array(al["q_world_wxyz"]), np.array([1.0, 0, 0, 0])) < 1.0 and deg(np.array(al["q_body_wxyz"]), np.array([1.0, 0, 0, 0])) < 0.5
     assert doc["data_attribution"] and "CC BY 4.0" in doc["data_attribution"][0]
+
+
+def test_clock_fit_derivatives_and_minimum_agree_with_scipy(trial_b, rng):
+    """The clock fit's closed-form Jacobian equals finite differences of its residuals, and its robust
+    Levenberg-Marquardt reaches the minimum that scipy's least_squares (soft-L1, numeric Jacobian) finds."""
+    from scipy.optimize import least_squares
+
+    from imubench.sync.fast import _ClockProblem, _increments
+
+    sim, ref = trial_b
+    q_world, q_body = random_frames(rng)
+    clock = Clock(0.7, 40.0, 0.0002)
+    dev = ideal_device(sim.truth, regular_times(clock, sim.trial.duration_s), q_world, q_body, clock, np.radians(0.5), rng)
+    offset, drift = clock.to_reference()
+    t1, t2, delta = _increments(dev, 0.5)
+    t1, t2, delta = t1[::4], t2[::4], delta[::4]
+    mapped = rot.multiply(rot.multiply(rot.conjugate(q_body), delta), q_body)
+    problem = _ClockProblem(ref, t1, t2, mapped, 0.25)
+    start = (offset + 2e-3, drift - 20.0)
+    r, jac = problem.terms(*start)
+    for k, h in ((0, 1e-6), (1, 1e-2)):
+        p_hi, p_lo = list(start), list(start)
+        p_hi[k] += h
+        p_lo[k] -= h
+        numeric = (problem.terms(*p_hi)[0] - problem.terms(*p_lo)[0]) / (2 * h)
+        smooth = np.abs(numeric - jac[:, :, k]).max(axis=1) < 1e3 * h  # a SLERP kink (a sample time) inside +-h is not smooth
+        assert smooth.mean() > 0.95
+        np.testing.assert_allclose(jac[smooth, :, k], numeric[smooth], rtol=1e-3, atol=1e-4 * np.abs(jac[:, :, k]).max())
+    scale = 3.0 * float(np.median(np.linalg.norm(r, axis=1)))
+    (ours,), ours_drift = problem.fit(*start, scale)
+    ref_fit = least_squares(lambda p: problem.terms(p[0], p[1])[0].ravel(), list(start), loss="soft_l1", f_scale=scale,
+                            x_scale=[1e-3, 10.0], xtol=1e-12, ftol=1e-12)
+    assert abs(ours - ref_fit.x[0]) < 2e-6 and abs(ours_drift - ref_fit.x[1]) < 0.05
+    assert abs(ours - offset) < 1e-3 and abs(ours_drift - drift) < 30.0  # the drift p95 is 9-16 ppm (bench/sync_accuracy.py)

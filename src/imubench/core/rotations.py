@@ -44,17 +44,14 @@ def multiply(q_ab: ArrayLike, q_bc: ArrayLike) -> FloatArray:
     """Hamilton product ``q_ac = q_ab * q_bc`` (broadcasts over leading axes, keeps signs)."""
     a = np.asarray(q_ab, dtype=float)
     b = np.asarray(q_bc, dtype=float)
-    w1, x1, y1, z1 = np.moveaxis(a, -1, 0)
-    w2, x2, y2, z2 = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-        ],
-        axis=-1,
-    )
+    w1, x1, y1, z1 = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    w2, x2, y2, z2 = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2
+    out[..., 1] = w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2
+    out[..., 2] = w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2
+    out[..., 3] = w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2
+    return out
 
 
 def conjugate(q_ab: ArrayLike) -> FloatArray:
@@ -176,8 +173,20 @@ def to_matrix(q_ab: ArrayLike) -> FloatArray:
 
 
 def from_rotvec(rotvec: ArrayLike) -> FloatArray:
-    """Quaternions from rotation vectors (axis times angle, radians); ``w >= 0`` for angles up to pi."""
-    return from_rotation(Rotation.from_rotvec(np.asarray(rotvec, dtype=float)))
+    """Quaternions from rotation vectors (axis times angle, radians); ``w >= 0`` for angles up to pi.
+
+    ``[cos(a/2), sin(a/2) v / a]``, with scipy's series below 1e-3 rad: scipy's ``Rotation.from_rotvec``
+    to rounding (tests compare the two), without building a ``Rotation`` (this runs in every SLERP)."""
+    v = np.asarray(rotvec, dtype=float)
+    a = np.sqrt(np.einsum("...i,...i->...", v, v))
+    small = a <= 1e-3
+    a2 = a * a
+    safe = np.where(small, 1.0, a)
+    scale = np.where(small, 0.5 - a2 / 48.0 + a2 * a2 / 3840.0, np.sin(0.5 * safe) / safe)
+    out = np.empty(v.shape[:-1] + (4,))
+    out[..., 0] = np.cos(0.5 * a)
+    out[..., 1:] = v * scale[..., None]
+    return out
 
 
 def to_rotvec(q: ArrayLike) -> FloatArray:

@@ -35,11 +35,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import gaussian_filter1d
-from scipy.optimize import least_squares
 
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
-from imubench.core.resample import slerp
+from imubench.core.resample import Interpolant, known_at, slerp
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.markers import kabsch
 from imubench.sync.alignment import INLIER_DEG, Alignment
@@ -171,10 +170,18 @@ def rate_magnitude_at(reference: AttitudeSeries, t_ref: FloatArray, settings: Fa
     return np.interp(np.asarray(t_ref, dtype=float), tr, np.linalg.norm(wr, axis=1), left=np.nan, right=np.nan)
 
 
-def coarse_offset(reference: AttitudeSeries, device: AttitudeSeries, settings: FastSettings = FastSettings()) -> tuple[float, float]:
-    """The gross clock offset (drift 0) from the masked cross-correlation of rate magnitudes; and its peak NCC."""
+def reference_rates(reference: AttitudeSeries, settings: FastSettings = FastSettings()) -> tuple[FloatArray, FloatArray]:
+    """The reference's grid (seconds) and smoothed body rates on it (rad/s, NaN where unknown) as the fast
+    method uses them; computed once per fit and passed to the functions that take ``rates``."""
+    return _rates(reference, reference.t_s[0], settings.rate_hz, settings.smooth_s, settings.max_interval_s)
+
+
+def coarse_offset(reference: AttitudeSeries, device: AttitudeSeries, settings: FastSettings = FastSettings(), *,
+                  rates: tuple[FloatArray, FloatArray] | None = None) -> tuple[float, float]:
+    """The gross clock offset (drift 0) from the masked cross-correlation of rate magnitudes; and its peak NCC.
+    ``rates``: :func:`reference_rates` of ``reference``, if already computed."""
     fs = settings.rate_hz
-    tr, wr = _rates(reference, reference.t_s[0], fs, settings.smooth_s, settings.max_interval_s)
+    tr, wr = rates if rates is not None else reference_rates(reference, settings)
     td, wd = _rates(device, device.t_s[0], fs, settings.smooth_s, settings.max_interval_s)
     return magnitude_offset(np.linalg.norm(wr, axis=1), np.linalg.norm(wd, axis=1), tr[0] - td[0], fs, settings.smooth_s,
                             settings.min_overlap, (reference.source, device.source), "the recordings",
@@ -234,6 +241,112 @@ def _increments(device: AttitudeSeries, baseline_s: float) -> tuple[FloatArray, 
     return t[j1], t[j2], rot.multiply(rot.conjugate(q[j1]), q[j2])
 
 
+def _inverse_left_jacobian(r: FloatArray, *vs: FloatArray) -> list[FloatArray]:
+    """``J_l(r)^-1 v`` per row for each ``v``: how a small rotation ``exp(v)`` applied on the left moves the
+    rotation vector ``r`` (``log(exp(v) exp(r)) = r + J_l(r)^-1 v`` to first order). Angles are capped at
+    3 rad, where the exact factor diverges (such residuals are outliers the robust weights all but ignore)."""
+    theta = np.minimum(np.linalg.norm(r, axis=1), 3.0)[:, None]
+    small = theta < 1e-4
+    safe = np.where(small, 1.0, theta)
+    c = np.where(small, 1.0 / 12.0, 1.0 / safe**2 - (1.0 + np.cos(safe)) / (2.0 * safe * np.sin(safe)))
+    out = []
+    for v in vs:
+        rv = np.cross(r, v)
+        out.append(v - 0.5 * rv + c * np.cross(r, rv))
+    return out
+
+
+#: Gauss-Newton iterations of a clock fit at most: a fit that has not converged by then stops, and its
+#: acceptance test (:func:`imubench.sync.accept`) judges what it has.
+CLOCK_ITERATIONS = 30
+
+
+class _ClockProblem:
+    """The increments' residuals ``rotvec((q_ref(tau1)* q_ref(tau2))* M)`` with ``tau = offset + (1 + drift 1e-6)
+    t_dev``, and their analytic derivatives in the offset (s) and the drift (ppm): SLERP moves the reference
+    at its interval's body rate ``w``, so moving ``tau2`` turns the residual's rotation by ``-w2 dtau2`` on
+    the left and moving ``tau1`` by ``R(D*) w1 dtau1``. Zero residual and derivative where the reference is
+    not known. The reference's intervals are prepared once (:class:`~imubench.core.resample.Interpolant`)."""
+
+    def __init__(self, reference: AttitudeSeries, t1: FloatArray, t2: FloatArray, mapped: FloatArray, max_interval_s: float):
+        self.interp = Interpolant(reference, max_interval_s)
+        self.t1, self.t2, self.mapped = t1, t2, mapped
+
+    def terms(self, offset: float, drift: float, idx: slice | NDArray[np.intp] = slice(None)):
+        t1, t2 = self.t1[idx], self.t2[idx]
+        k = 1.0 + drift * 1e-6
+        n = len(t1)
+        q, ok, w = self.interp.at(np.concatenate([offset + k * t1, offset + k * t2]))  # both ends at once
+        q1, q2, w1, w2 = q[:n], q[n:], w[:n], w[n:]
+        known = ok[:n] & ok[n:]
+        ref_delta = rot.multiply(rot.conjugate(q1), q2)
+        r = rot.to_rotvec(rot.multiply(rot.conjugate(ref_delta), self.mapped[idx]))
+        j1, j2 = _inverse_left_jacobian(r, rot.rotate(rot.conjugate(ref_delta), w1), -w2)
+        r[~known] = j1[~known] = j2[~known] = 0.0
+        return r, np.stack([j1 + j2, 1e-6 * (t1[:, None] * j1 + t2[:, None] * j2)], axis=2)  # (N, 3), (N, 3, 2)
+
+    def fit(self, offset: FloatArray | float, drift: float, scale: float, *, free_drift: bool = True,
+            group: NDArray[np.intp] | None = None, iterations: int = CLOCK_ITERATIONS) -> tuple[FloatArray, float]:
+        """Robust (soft-L1 per component, scale ``scale``) Levenberg-Marquardt from ``(offset, drift)``: the
+        same objective as ``scipy.optimize.least_squares`` with ``loss="soft_l1"``, the Jacobian in closed
+        form. With ``free_drift`` False the drift is held. With ``group`` (an index per increment, -1 for
+        none), one offset per group is fitted, each on its own increments (``offset``: their start values),
+        all in the same evaluations; returns the offsets (an array with ``group``) and the drift."""
+        if group is None:
+            group = np.zeros(len(self.t1), dtype=np.intp)
+        idx = np.flatnonzero(group >= 0)
+        gi = group[idx]
+        n_groups = int(gi.max()) + 1 if len(gi) else 0
+        if free_drift and n_groups != 1:
+            raise ImubenchError("a clock fit frees the drift for one group of increments only")
+        offsets = np.broadcast_to(np.asarray(offset, float), (n_groups,)).copy()
+
+        def evaluate(offsets, drift):
+            r, jac = self.terms(offsets[gi], drift, idx)
+            z = (r / scale) ** 2
+            cost = np.bincount(gi, np.sum(2.0 * scale**2 * (np.sqrt(1.0 + z) - 1.0), axis=1), minlength=n_groups)
+            return cost, r, jac, 1.0 / np.sqrt(1.0 + z)
+
+        cost, r, jac, w = evaluate(offsets, drift)
+        damping = np.full(n_groups, 1e-6)
+        active = np.ones(n_groups, bool)
+        for _ in range(iterations):
+            if free_drift:  # one group: the 2 x 2 normal equations, columns scaled
+                flat = jac.reshape(-1, 2)
+                h = (flat * w.reshape(-1, 1)).T @ flat
+                g = flat.T @ (w * r).ravel()
+                d = np.sqrt(np.maximum(np.diag(h), 1e-300))
+                step = -np.linalg.solve(h / np.outer(d, d) + damping[0] * np.eye(2), g / d) / d
+                trial_offsets, trial_drift = offsets + step[0], drift + step[1]
+                small = abs(step[0]) < 1e-8 and abs(step[1]) < 1e-4
+            else:  # an offset per group
+                j = jac[:, :, 0]
+                h = np.bincount(gi, np.sum(w * j * j, axis=1), minlength=n_groups)
+                g = np.bincount(gi, np.sum(w * j * r, axis=1), minlength=n_groups)
+                step = np.where(active & (h > 0), -g / np.maximum(h * (1.0 + damping), 1e-300), 0.0)
+                trial_offsets, trial_drift = offsets + step, drift
+                small = bool(np.all(np.abs(step) < 1e-8))
+            new = evaluate(trial_offsets, trial_drift)
+            better = new[0] <= cost
+            stalled = bool(np.all(cost - new[0] <= 1e-9 * cost))  # ftol: a fit that no longer improves stops (a failing one early)
+            if free_drift:
+                better = np.full(1, bool(better[0]))
+                if better[0]:
+                    offsets, drift = trial_offsets, trial_drift
+                    cost, r, jac, w = new
+            else:  # each group keeps its own step or not
+                offsets = np.where(better, trial_offsets, offsets)
+                keep = better[gi]
+                cost = np.where(better, new[0], cost)
+                r, jac, w = (np.where(keep[:, None], a, b) if a.ndim == 2 else np.where(keep[:, None, None], a, b)
+                             for a, b in ((new[1], r), (new[2], jac), (new[3], w)))
+            damping = np.where(better, np.maximum(damping / 10.0, 1e-9), damping * 10.0)
+            active &= damping <= 1e6
+            if (small and better.all()) or (stalled and better.all()) or not active.any():
+                break
+        return offsets, float(drift)
+
+
 def estimate_clock(
     reference: AttitudeSeries, device: AttitudeSeries, q_body: FloatArray, settings: FastSettings = FastSettings(),
     start: tuple[float, float] | None = None,
@@ -243,8 +356,9 @@ def estimate_clock(
     ``q_ref(t1)* q_ref(t2) = B* (q_dev(t1')* q_dev(t2')) B`` whatever ``q_world`` is: rotation
     increments over ``increment_s`` compare the two bodies' motion, immune to the device's
     earth frame and to slow heading drift of its estimator, with far more timing information
-    than rates. ``(offset, drift)`` come from a robust least-squares fit starting at ``start``
-    (default: :func:`coarse_offset`); windows along the recording give the uncertainty.
+    than rates. ``(offset, drift)`` come from a robust Gauss-Newton fit with analytic derivatives
+    starting at ``start`` (default: :func:`coarse_offset`); windows along the recording give the
+    uncertainty.
     """
     peak = np.nan
     if start is None:
@@ -260,41 +374,32 @@ def estimate_clock(
         raise ImubenchError(f"fewer than 10 device rotation increments over {settings.increment_s} s", source=device.source)
     b = np.asarray(q_body, float)
     mapped = rot.multiply(rot.multiply(rot.conjugate(b), delta), b)  # in the reference body frame
-    mi = settings.max_interval_s
+    problem = _ClockProblem(reference, t1, t2, mapped, settings.max_interval_s)
 
-    def residual(p, idx=slice(None), drift=None):
-        d = p[1] if drift is None else drift
-        q1 = _slerp_or_nan(reference, p[0] + (1.0 + d * 1e-6) * t1[idx], mi)
-        q2 = _slerp_or_nan(reference, p[0] + (1.0 + d * 1e-6) * t2[idx], mi)
-        known = np.isfinite(q1).all(1) & np.isfinite(q2).all(1)
-        q1[~known] = q2[~known] = (1.0, 0.0, 0.0, 0.0)  # identity: a zero residual where the reference is missing
-        ref_delta = rot.multiply(rot.conjugate(q1), q2)
-        r = rot.to_rotvec(rot.multiply(rot.conjugate(ref_delta), mapped[idx]))
-        r[~known] = 0.0
-        return r.ravel()
-
-    r0 = residual(np.array(start)).reshape(-1, 3)
+    r0, _ = problem.terms(*start)
     used = np.linalg.norm(r0, axis=1) > 0
     scale = 3.0 * max(float(np.median(np.linalg.norm(r0[used], axis=1))) if used.any() else 0.0, 1e-5)  # robust to outliers only
-    fit = least_squares(residual, list(start), loss="soft_l1", f_scale=scale, x_scale=[1e-3, 10.0])
-    offset, drift = (float(v) for v in fit.x)
+    (offset,), drift = problem.fit(start[0], start[1], scale)
+    offset = float(offset)
     t_mid = offset + t1 * (1 + drift * 1e-6)
     edges = np.linspace(t_mid[0], t_mid[-1], settings.n_windows + 1)
-    centres, offs = [], []
-    for lo, hi in zip(edges[:-1], edges[1:]):
-        idx = np.flatnonzero((t_mid >= lo) & (t_mid < hi))
-        if len(idx) < 10:
-            continue
-        w = least_squares(lambda o, idx=idx: residual(np.array([o[0], drift]), idx, drift), [offset], loss="soft_l1", f_scale=scale, x_scale=[1e-3], max_nfev=5)
-        centres.append(0.5 * (lo + hi))
-        offs.append(float(w.x[0]))  # the window's offset at t_dev = 0, drift held
+    window = np.clip(np.searchsorted(edges, t_mid, side="right") - 1, 0, settings.n_windows - 1)
+    window[t_mid >= edges[-1]] = -1  # the last increment ends the last window (half-open windows)
+    counts = np.bincount(window[window >= 0], minlength=settings.n_windows)
+    used_windows = np.flatnonzero(counts >= 10)
+    relabel = np.full(settings.n_windows, -1)
+    relabel[used_windows] = np.arange(len(used_windows))
+    group = np.where(window >= 0, relabel[np.maximum(window, 0)], -1)
+    centres = 0.5 * (edges[:-1] + edges[1:])[used_windows]
+    # each window's offset at t_dev = 0, the drift held
+    offs, _ = problem.fit(offset, drift, scale, free_drift=False, group=group, iterations=5) if len(used_windows) else (np.empty(0), drift)
     sigma_slope, sigma_mean = window_line_sigmas(np.array(centres), np.array(offs))
     window_drift = drift
     drift_sigma = float(sigma_slope * 1e6)
     identifiable = drift_sigma <= settings.drift_resolution_ppm
     if not identifiable:  # hold the drift at zero: the recording cannot measure it
-        fit = least_squares(lambda o: residual(np.array([o[0], 0.0]), drift=0.0), [offset], loss="soft_l1", f_scale=scale, x_scale=[1e-3])
-        offset, drift = float(fit.x[0]), 0.0
+        (offset,), drift = problem.fit(offset, 0.0, scale, free_drift=False)
+        offset = float(offset)
     t_dev_mid = float(np.mean(t1))
     offset_sigma = float(np.sqrt(sigma_mean**2 + (t_dev_mid * sigma_slope) ** 2)) if identifiable else float(sigma_mean)
     k = 1.0 + window_drift * 1e-6  # the windows' offsets are at device time 0 with this drift held
@@ -324,14 +429,13 @@ def _pairs(reference: AttitudeSeries, device: AttitudeSeries, clock: ClockFit, m
     (by SLERP, not across its gaps), never the sparser, irregular device."""
     t_ref = clock.offset_s + (1.0 + clock.drift_ppm * 1e-6) * device.t_s
     ref_interval = max(3.0 * float(np.median(np.diff(reference.t_s))), 1e-9)
-    inside = (t_ref >= reference.t_s[0]) & (t_ref <= reference.t_s[-1])
-    res = slerp(reference, t_ref[inside], max_interval_s=ref_interval) if inside.any() else None
-    if res is None or res.keep.sum() < 10:
+    known = known_at(reference, t_ref, max_interval_s=ref_interval)
+    if known.sum() < 10:
         raise ImubenchError("fewer than 10 device samples overlap the reference once synchronised", source=device.source)
-    idx = np.flatnonzero(inside)[res.keep]
-    q_ref = res.series.q_wxyz
-    stride = max(1, int(np.ceil(len(idx) / max_pairs)))
-    return t_ref[idx][::stride], rot.continuous(q_ref[::stride]), rot.continuous(device.q_wxyz[idx][::stride])
+    idx = np.flatnonzero(known)
+    idx = idx[:: max(1, int(np.ceil(len(idx) / max_pairs)))]  # evenly strided: neighbours at 286 Hz carry no new information
+    q_ref = slerp(reference, t_ref[idx], max_interval_s=ref_interval).series.q_wxyz
+    return t_ref[idx], rot.continuous(q_ref), rot.continuous(device.q_wxyz[idx])
 
 
 def _stack(q_ref: FloatArray, q_dev: FloatArray) -> FloatArray:
@@ -374,16 +478,23 @@ def _refine(q_ref: FloatArray, q_dev: FloatArray, a: FloatArray, b: FloatArray, 
     ``rotvec(E) + R(q_ref* A) da + R(B*) db``: the Jacobian is two rotation matrices per pair.
     """
     free = [i for i, name in ((0, "world"), (1, "body")) if fixed not in (name, "both")]
+    ref_conj = rot.conjugate(q_ref)
+    r_ref = rot.to_matrix(q_ref)  # J_world = R(q_ref)^T R(A) and J_body = R(B)^T: the normal equations need sum w R(q_ref) only
+    n = len(q_ref)
     for _ in range(iterations):
-        e = rot.multiply(rot.conjugate(q_ref), rot.multiply(rot.multiply(a, q_dev), b))
-        r = rot.to_rotvec(e)
+        r = rot.to_rotvec(rot.multiply(ref_conj, rot.multiply(rot.multiply(a, q_dev), b)))
         norm = np.linalg.norm(r, axis=1)
         scale = max(float(np.median(norm)), 1e-6)
         w = 1.0 / np.sqrt(1.0 + (norm / scale) ** 2)  # soft-L1
-        blocks = [rot.to_matrix(rot.multiply(rot.conjugate(q_ref), a)), np.broadcast_to(rot.to_matrix(rot.conjugate(b)), (len(r), 3, 3))]
-        J = np.concatenate([blocks[i] for i in free], axis=2)  # (N, 3, 3 * len(free))
-        H = np.einsum("n,nij,nik->jk", w, J, J)
-        g = np.einsum("n,nij,ni->j", w, J, r)
+        r_a, r_b = rot.to_matrix(a), rot.to_matrix(b)
+        sw = float(w.sum())
+        m = (w @ r_ref.reshape(n, 9)).reshape(3, 3)  # sum w R(q_ref)
+        ga = r_a.T @ (r_ref.transpose(1, 0, 2).reshape(3, 3 * n) @ (w[:, None] * r).ravel())  # sum w J_world^T r
+        gb = r_b @ (w @ r)  # sum w J_body^T r
+        blocks = {(0, 0): sw * np.eye(3), (1, 1): sw * np.eye(3), (0, 1): r_a.T @ m @ r_b.T}
+        blocks[(1, 0)] = blocks[(0, 1)].T
+        H = np.block([[blocks[(i, j)] for j in free] for i in free])
+        g = np.concatenate([(ga, gb)[i] for i in free])
         step = -np.linalg.solve(H + 1e-9 * np.trace(H) * np.eye(len(g)), g)
         for k, i in enumerate(free):
             d = step[3 * k : 3 * k + 3]
@@ -391,12 +502,13 @@ def _refine(q_ref: FloatArray, q_dev: FloatArray, a: FloatArray, b: FloatArray, 
                 a = rot.multiply(a, rot.from_rotvec(d))
             else:
                 b = rot.multiply(rot.from_rotvec(d), b)
-        if np.abs(step).max() < 1e-10:
+        if np.abs(step).max() < 1e-8:  # 6e-7 deg: iterating on changes nothing a score shows
             break
     return a, b
 
 
-def rotation_axis_spread(reference: AttitudeSeries, settings: FastSettings = FastSettings()) -> tuple[float, FloatArray]:
+def rotation_axis_spread(reference: AttitudeSeries, settings: FastSettings = FastSettings(), *,
+                         rates: tuple[FloatArray, FloatArray] | None = None) -> tuple[float, FloatArray]:
     """How far the reference's rotation axes spread (sqrt of the second over the first eigenvalue of
     sum w w^T, body frame) and the dominant axis. Near 0: a rotation about one axis.
 
@@ -404,7 +516,7 @@ def rotation_axis_spread(reference: AttitudeSeries, settings: FastSettings = Fas
     differentiated at 200 Hz would otherwise spread a single-axis rotation's axes (trial D: 0.06
     raw, 0.002 smoothed; free rotations: 0.6).
     """
-    _, w = _rates(reference, reference.t_s[0], settings.rate_hz, settings.smooth_s, settings.max_interval_s)
+    _, w = rates if rates is not None else reference_rates(reference, settings)
     w = w[np.isfinite(w).all(axis=1)]
     if len(w) < 3:
         raise ImubenchError("too few reference samples to tell the motion's rotation axes", source=reference.source)
@@ -412,7 +524,8 @@ def rotation_axis_spread(reference: AttitudeSeries, settings: FastSettings = Fas
     return float(np.sqrt(max(vals[1], 0.0) / max(vals[2], 1e-300))), vecs[:, 2]
 
 
-def body_from_gyro(reference: AttitudeSeries, gyro: ImuSeries, offset_s: float, drift_ppm: float, settings: FastSettings = FastSettings()) -> FloatArray:
+def body_from_gyro(reference: AttitudeSeries, gyro: ImuSeries, offset_s: float, drift_ppm: float, settings: FastSettings = FastSettings(),
+                   *, rates: tuple[FloatArray, FloatArray] | None = None) -> FloatArray:
     """``q_body`` from angular rates alone: ``w_dev = R_body w_ref + bias`` is a Wahba problem.
 
     The reference body rate (central differences of its attitude) and the device's raw gyro,
@@ -421,7 +534,7 @@ def body_from_gyro(reference: AttitudeSeries, gyro: ImuSeries, offset_s: float, 
     bias this ``q_body``; a single-axis motion leaves the rotation about its axis open, as for
     attitudes.
     """
-    tr, wr = _rates(reference, reference.t_s[0], settings.rate_hz, settings.smooth_s, settings.max_interval_s)
+    tr, wr = rates if rates is not None else reference_rates(reference, settings)
     t_ref = offset_s + (1.0 + drift_ppm * 1e-6) * gyro.t_s
     dt = float(np.median(np.diff(gyro.t_s)))
     w_dev = gaussian_filter1d(np.asarray(gyro.gyr_rad_s, dtype=float), settings.smooth_s / dt, axis=0, mode="nearest")
@@ -447,13 +560,14 @@ def align_fast(
     is held; the other is estimated. With the device's raw ``gyro`` (same clock and frame as
     ``device``), ``q_body`` comes from angular rates alone (:func:`body_from_gyro`)."""
     start = time.perf_counter()
-    offset0, peak = coarse_offset(reference, device, settings)  # the gross offset, from rate magnitudes
+    rates = reference_rates(reference, settings)
+    offset0, peak = coarse_offset(reference, device, settings, rates=rates)  # the gross offset, from rate magnitudes
     if gyro is not None and q_body is None:
-        q_body = body_from_gyro(reference, gyro, offset0, 0.0, settings)
+        q_body = body_from_gyro(reference, gyro, offset0, 0.0, settings, rates=rates)
         clock0 = estimate_clock(reference, device, q_body, settings, start=(offset0, 0.0))
-        q_body = body_from_gyro(reference, gyro, clock0.offset_s, clock0.drift_ppm, settings)
+        q_body = body_from_gyro(reference, gyro, clock0.offset_s, clock0.drift_ppm, settings, rates=rates)
     fixed = "both" if (q_body is not None and q_world is not None) else "body" if q_body is not None else "world" if q_world is not None else None
-    spread, axis = rotation_axis_spread(reference, settings)
+    spread, axis = rotation_axis_spread(reference, settings, rates=rates)
     single_axis = spread < settings.single_axis_spread
 
     def rotations(clock):
@@ -523,10 +637,10 @@ def _bootstrap(t, q_ref, q_dev, a, b, settings: FastSettings) -> tuple[float, fl
     win = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, settings.n_windows - 1)
     normals = np.stack([np.einsum("nij,nik->jk", blocks[win == k], blocks[win == k]) for k in range(settings.n_windows)])
     rng = np.random.default_rng(settings.seed)
-    dw, db = [], []
-    for _ in range(settings.n_bootstrap):
-        pick = rng.integers(0, settings.n_windows, settings.n_windows)
-        aa, bb, _ = _solve(normals[pick].sum(axis=0))
-        dw.append(rot.angle_between(aa, a))
-        db.append(rot.angle_between(bb, b))
+    picks = rng.integers(0, settings.n_windows, (settings.n_bootstrap, settings.n_windows))
+    _, vecs = np.linalg.eigh(normals[picks].sum(axis=1))  # every draw's normal matrix at once
+    v = vecs[:, :, 0]
+    aa = v[:, :4] / np.linalg.norm(v[:, :4], axis=1, keepdims=True)
+    bb = rot.conjugate(v[:, 4:] / np.linalg.norm(v[:, 4:], axis=1, keepdims=True))
+    dw, db = rot.angle_between(aa, a), rot.angle_between(bb, b)
     return float(np.degrees(np.sqrt(np.mean(np.square(dw))))), float(np.degrees(np.sqrt(np.mean(np.square(db)))))
