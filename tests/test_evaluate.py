@@ -84,6 +84,13 @@ def test_the_scored_samples_are_what_the_metrics_are_computed_from(sim_d):
     assert result.reference is not None and len(result.reference) == result.n_reference
 
 
+def _flat(doc: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in doc.items():
+        out.update(_flat(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}": v})
+    return out
+
+
 def test_a_registered_method_is_one_entry_everywhere(sim_d, tmp_path):
     """A method added to the registry is scored by the pipeline, offered by the CLI and accepted by batch."""
 
@@ -95,7 +102,9 @@ def test_a_registered_method_is_one_entry_everywhere(sim_d, tmp_path):
         session = load_session(sim_d)  # the InertiaCube3's attitude only
         same = ev.evaluate(session, method="identity")
         plain = ev.evaluate(session, method="none")
-        assert same.devices["ic3"].errors == plain.devices["ic3"].errors and same.devices["ic3"].details == "nothing fitted"
+        # equal to rounding: applying an alignment renormalises the quaternions (a last-bit change)
+        assert _flat(same.devices["ic3"].errors.as_dict()) == pytest.approx(_flat(plain.devices["ic3"].errors.as_dict()), rel=1e-12, abs=1e-12)
+        assert same.devices["ic3"].details == "nothing fitted"
         assert "identity" in build_parser().parse_args(["score", str(sim_d), "--method", "identity"]).method
         config = tmp_path / "g.toml"
         config.write_text('trials = ["D"]\nestimators = ["wb3"]\nmethods = ["identity"]\n')

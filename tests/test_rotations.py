@@ -166,3 +166,21 @@ def test_from_rotvec_equals_scipy_at_every_angle(rng):
     theirs = Rotation.from_rotvec(v).as_quat(scalar_first=True)
     np.testing.assert_allclose(ours, theirs, rtol=0, atol=2e-15)
     assert rot.from_rotvec([0.1, 0.2, 0.3]).shape == (4,) and rot.from_rotvec(np.zeros((2, 5, 3))).shape == (2, 5, 4)
+
+
+def test_to_matrix_equals_scipy(rng):
+    q = random_quats(rng, 2000) * rng.uniform(0.999, 1.001, (2000, 1))  # nearly unit, as a file gives them
+    np.testing.assert_allclose(rot.to_matrix(q), Rotation.from_quat(q, scalar_first=True).as_matrix(), rtol=0, atol=1e-14)
+    assert rot.to_matrix([1.0, 0, 0, 0]).shape == (3, 3)
+
+
+def test_euler_equals_scipy_at_and_near_gimbal_lock(rng):
+    import warnings
+
+    ypr = np.column_stack([rng.uniform(-np.pi, np.pi, 600), np.repeat([np.pi / 2, -np.pi / 2, np.pi / 2 - 1e-8, 0.3, -1.2, 1.5707], 100),
+                           rng.uniform(-np.pi, np.pi, 600)])
+    q = Rotation.from_euler("ZYX", ypr).as_quat(scalar_first=True) * rng.uniform(0.99, 1.01, (600, 1))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        theirs = Rotation.from_quat(q, scalar_first=True).as_euler("ZYX", degrees=True)
+    np.testing.assert_allclose(rot.to_euler_zyx(q, degrees=True), theirs, rtol=0, atol=1e-9)

@@ -72,3 +72,53 @@ def test_ga_dtw_recovers_the_rotations_of_a_free_rotation(rng):
     assert all(0 < al.uncertainty[k] < 1 for k in ("world_deg", "body_deg", "offset_s"))
     assert (np.diff(result.best_fitness) <= 1e-15).all()  # elitism: the best never gets worse
     assert len(result.path_t_ref_s) == len(result.path_t_dev_s) > len(ref) * 0.9
+
+
+def test_early_abandoning_returns_exact_costs_or_inf_above_the_threshold(rng):
+    a, b = smooth_pair(rng, n=600)
+    A = Rotation.random(64, random_state=rng).as_quat(scalar_first=True)
+    B = Rotation.random(64, random_state=rng).as_quat(scalar_first=True)
+    A[:20] = B[:20] = [1.0, 0, 0, 0]  # some good candidates among the bad
+    full = batch_cost(a, b, A, B, 10, 2.0)
+    threshold = float(np.quantile(full, 0.3))
+    early = batch_cost(a, b, A, B, 10, 2.0, threshold)
+    kept = np.isfinite(early)
+    assert (early[kept] == full[kept]).all()  # what it returns is the full evaluation's cost, bit for bit
+    assert (full[~kept] > threshold).all() and (~kept).sum() >= 16  # and it abandons only what cannot survive
+    assert kept[full <= threshold].all()
+
+
+def test_early_abandoning_leaves_the_ga_exactly_as_it_was():
+    """The same seed gives the same winner, survivors' history and clock with and without early abandoning."""
+    sim = simulate(load_trial("B"), 2)
+    ref = to_attitude(sim.vicon)
+    ref = ref.subset((ref.t_s > 3) & (ref.t_s < 13))
+    rng = np.random.default_rng(5)
+    q_world, q_body = (rot.from_rotation(Rotation.random(random_state=rng)) for _ in range(2))
+    clock = Clock(0.4, 20.0, 0.001)
+    dev = ideal_device(sim.truth, poll_times(sim.trial.config["ic3"], sim.trial.duration_s, clock.rate, rng), q_world, q_body,
+                       clock, np.radians(0.3), rng)
+    runs = [align_ga_dtw(ref, dev, GaDtwSettings(population=120, generations=40, early_abandon=flag)) for flag in (False, True)]
+    full, early = runs
+    np.testing.assert_array_equal(early.alignment.q_world, full.alignment.q_world)
+    np.testing.assert_array_equal(early.alignment.q_body, full.alignment.q_body)
+    np.testing.assert_array_equal(early.best_fitness, full.best_fitness)
+    assert (early.alignment.offset_s, early.alignment.drift_ppm) == (full.alignment.offset_s, full.alignment.drift_ppm)
+    np.testing.assert_array_equal(early.path_t_ref_s, full.path_t_ref_s)
+
+
+def test_the_fitness_runs_at_most_at_its_rate_and_reports_progress():
+    sim = simulate(load_trial("B"), 3)
+    ref = to_attitude(sim.vicon)
+    ref = ref.subset(ref.t_s < 12)
+    rng = np.random.default_rng(1)
+    clock = Clock(0.2, 0.0, 0.0002)
+    dev = ideal_device(sim.truth, clock.sample_times(200.0, sim.trial.duration_s)[1], [1.0, 0, 0, 0], [1.0, 0, 0, 0], clock,
+                       np.radians(0.2), rng)
+    calls = []
+    al = align_ga_dtw(ref, dev, GaDtwSettings(population=40, generations=5, max_rate_hz=40.0),
+                      progress=lambda done, total: calls.append((done, total))).alignment
+    rate = 1.0 / float(np.median(np.diff(ref.t_s)))
+    assert al.diagnostics["reference_stride"] == int(np.ceil(rate / 40.0 - 1e-9)) > 1
+    assert al.diagnostics["fitness_rate_hz"] <= 40.0 + 1e-6
+    assert calls == [(k, 6) for k in range(1, 7)]

@@ -372,3 +372,10 @@ def test_asc_start_time_keeps_its_milliseconds(tmp_path, monkeypatch, ms, writer
     assert header.endswith(f":00.{ms:03d} 2026") == (writer == "imubench" or ms == 500), header
     out = io.read(path).pick(ImuSeries, "imu")
     np.testing.assert_allclose(out.t_s[0], imu.t_s[0], rtol=0, atol=1e-3)  # the header keeps milliseconds
+
+
+def test_the_log_writers_bit_rate_is_the_protocols():
+    from imubench.hwdrivers.wb3 import protocol
+    from imubench.io import can_log
+
+    assert can_log.BITRATE == protocol.BITRATE

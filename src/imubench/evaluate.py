@@ -97,6 +97,8 @@ class AlignOptions:
         rig: a rig calibration (:class:`~imubench.sync.rig.Rig`, ``imubench calibrate``) for method ``rig``.
         acceptance: what a fit must show to be accepted (:class:`~imubench.sync.Acceptance`); a fit
             that fails it has ``status: "failed"`` and its score is reported as unreliable.
+        progress: ``progress(device, done, total)`` for a long fit (GA+DTW: per generation), e.g. a
+            progress bar; None for none.
     """
 
     held: Mapping[str, Alignment] | None = None
@@ -106,6 +108,7 @@ class AlignOptions:
     settings: Any = None
     rig: Rig | None = None
     acceptance: Acceptance = Acceptance()
+    progress: Callable[[str, int, int], None] | None = dataclasses.field(default=None, compare=False)
 
 
 @dataclass(frozen=True)
@@ -247,7 +250,9 @@ def _fit_rig(request: AlignRequest) -> Fit:
 def _fit_ga_dtw(request: AlignRequest) -> Fit:
     from imubench.sync.ga_dtw import GaDtwSettings, align_ga_dtw
 
-    result = align_ga_dtw(request.reference, request.device, _settings(request, GaDtwSettings))
+    report = request.options.progress
+    result = align_ga_dtw(request.reference, request.device, _settings(request, GaDtwSettings),
+                          progress=None if report is None else (lambda done, total: report(request.name, done, total)))
     return Fit(result.alignment, result)
 
 
@@ -255,7 +260,7 @@ register(AlignMethod("none", "the files are already synchronised and aligned", N
 register(AlignMethod("truth", "a simulated recording's true clock and frames", _fit_truth, needs_truth=True))
 register(AlignMethod("fast", "estimate clock and frames (docs/sync.md)", _fit_fast, holds=True, fits_part=True, uses_gyro=True,
                      fitted=True, centred=True))
-register(AlignMethod("ga-dtw", "the paper's GA+DTW (about a minute per 100 s)", _fit_ga_dtw, fits_part=True, fitted=True, centred=True))
+register(AlignMethod("ga-dtw", "the paper's GA+DTW (500 x 200; a progress bar shows its ETA)", _fit_ga_dtw, fits_part=True, fitted=True, centred=True))
 register(AlignMethod("physics", "clock and frames from the raw sensors, nothing from the estimator's output (docs/sync.md)",
                      _fit_physics, fits_part=True, needs_raw=True, centred=True))
 register(AlignMethod("rig", "rotations from a rig calibration (--rig RIG.json), only the clock from this recording",

@@ -206,6 +206,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "their distribution and the synchronisation, per device (PNG and PDF)")
     p.add_argument("--samples", type=Path, metavar="FILE.csv|.parquet",
                    help="write every device's error at every reference sample (docs/results.md)")
+    p.add_argument("--band", type=float, metavar="S", help="GA+DTW: the Sakoe-Chiba band's half-width in seconds (default 0.25): "
+                   "widen it when the result is flagged band_edge")
     p.add_argument("--force", action="store_true", help="overwrite an existing --json or --samples file")
 
     c = sub.add_parser(
@@ -492,12 +494,26 @@ def _run_score(args: argparse.Namespace) -> int:
         print(f"not scored (raw IMU; pass --filter NAME to estimate first): {', '.join(session.skipped)}", file=sys.stderr)
     if args.method is None and args.rig is None:
         raise ImubenchError(f"score needs --method ({', '.join(METHODS)}) or --rig RIG.json")
+    settings = None
+    if args.band is not None:
+        if args.method != "ga-dtw":
+            raise ImubenchError(f"--band is GA+DTW's (--method ga-dtw), not {args.method or 'rig'}'s")
+        if not (math.isfinite(args.band) and args.band > 0):
+            raise ImubenchError(f"--band: expected a positive number of seconds, got {args.band}")
+        from imubench.sync.ga_dtw import GaDtwSettings
+
+        settings = GaDtwSettings(band_s=args.band)
+    bar = _FitProgress(disabled=args.quiet)
     options = AlignOptions(
         held=load_alignments(args.alignment, session.devices) if args.alignment is not None else None,
         hold=args.hold, fit_on=args.fit_on, body_from=args.body_from, rig=load_rig(args.rig) if args.rig is not None else None,
+        settings=settings, progress=bar,
     )
-    result = evaluate(session, method=args.method or "rig", estimator=args.filter, params=dict(args.param), options=options,
-                      mask=args.mask, max_interval_s=args.max_interval, mask_unhealthy=args.mask_unhealthy)
+    try:
+        result = evaluate(session, method=args.method or "rig", estimator=args.filter, params=dict(args.param), options=options,
+                          mask=args.mask, max_interval_s=args.max_interval, mask_unhealthy=args.mask_unhealthy)
+    finally:
+        bar.close()
     if args.json is not None:
         write_json(result.as_dict(), args.json, overwrite=args.force)
     if args.samples is not None:
@@ -515,6 +531,34 @@ def _run_score(args: argparse.Namespace) -> int:
         print(f"imubench: alignment failed for {', '.join(failed)}: no score (exit status {EXIT_FAILED})", file=sys.stderr)
         return EXIT_FAILED
     return 0
+
+
+class _FitProgress:
+    """A progress bar with the time remaining, per device, on stderr, for the fits that report progress (GA+DTW);
+    rich is imported only when one does."""
+
+    def __init__(self, *, disabled: bool = False) -> None:
+        self.disabled = disabled
+        self._bar: Any = None
+        self._tasks: dict[str, Any] = {}
+
+    def __call__(self, device: str, done: int, total: int) -> None:
+        if self.disabled:
+            return
+        if self._bar is None:
+            from rich.console import Console
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+            self._bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("generations"),
+                                 TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), console=Console(stderr=True))
+            self._bar.start()
+        if device not in self._tasks:
+            self._tasks[device] = self._bar.add_task(f"GA+DTW {device}", total=total)
+        self._bar.update(self._tasks[device], completed=done, total=total)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()
 
 
 def _run_calibrate(args: argparse.Namespace) -> None:

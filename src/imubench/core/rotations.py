@@ -16,13 +16,15 @@ Z-Y'-X'' (yaw, pitch, roll), ``R_ab = Rz(yaw) Ry(pitch) Rx(roll)``, returned in 
 
 from __future__ import annotations
 
-import warnings
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
 from imubench.core.errors import ImubenchError
+
+if TYPE_CHECKING:
+    from scipy.spatial.transform import Rotation
 
 FloatArray = NDArray[np.float64]
 
@@ -30,9 +32,17 @@ FloatArray = NDArray[np.float64]
 UNIT_NORM_TOLERANCE = 1e-2
 
 
+def _rotation_class() -> type[Rotation]:
+    """scipy's ``Rotation``, imported on first use: importing ``scipy.spatial`` takes 0.35 s, which a command
+    that needs no Euler angles or matrices (``imubench --help``, the fast method) does not pay."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation
+
+
 def as_rotation(q: ArrayLike) -> Rotation:
     """scipy ``Rotation`` of scalar-first quaternions ``q_ab`` (same frames, a <- b)."""
-    return Rotation.from_quat(np.asarray(q, dtype=float), scalar_first=True)
+    return _rotation_class().from_quat(np.asarray(q, dtype=float), scalar_first=True)
 
 
 def from_rotation(rotation: Rotation) -> FloatArray:
@@ -139,7 +149,7 @@ def from_euler_zyx(ypr: ArrayLike, *, degrees: bool = False) -> FloatArray:
     InertiaCube3 output. Radians unless ``degrees``.
     """
     angles = np.asarray(ypr, dtype=float)
-    return from_rotation(Rotation.from_euler("ZYX", angles, degrees=degrees))
+    return from_rotation(_rotation_class().from_euler("ZYX", angles, degrees=degrees))
 
 
 def to_euler_zyx(q_ab: ArrayLike, *, degrees: bool = False) -> FloatArray:
@@ -152,9 +162,20 @@ def to_euler_zyx(q_ab: ArrayLike, *, degrees: bool = False) -> FloatArray:
     Near the singularity yaw and roll individually become ill-conditioned, so Euler
     errors there are large even when the rotation error is small.
     """
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Gimbal lock detected", category=UserWarning)
-        return as_rotation(q_ab).as_euler("ZYX", degrees=degrees)
+    # scipy's as_euler (Bernardes & Viollet 2022) for this one sequence, in numpy: scipy.spatial takes 0.2 s to
+    # import, and every score needs Euler angles (tests hold the two equal, at gimbal lock too)
+    q = np.asarray(q_ab, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    a, b, c, d = w - y, x + z, y + w, z - x
+    half_sum, half_diff = np.arctan2(b, a), np.arctan2(d, c)
+    second = 2.0 * np.arctan2(np.hypot(c, d), np.hypot(a, b))
+    at_zero, at_pi = np.abs(second) <= 1e-7, np.abs(second - np.pi) <= 1e-7
+    regular = ~(at_zero | at_pi)
+    yaw = np.where(regular, half_sum + half_diff, np.where(at_zero, 2.0 * half_sum, 2.0 * half_diff))
+    roll = np.where(regular, half_sum - half_diff, 0.0)  # at gimbal lock the whole turn about the vertical is yaw
+    out = (np.stack([yaw, second - np.pi / 2, roll], axis=-1) + np.pi) % (2 * np.pi) - np.pi
+    return np.degrees(out) if degrees else out
 
 
 def from_matrix(r_ab: ArrayLike) -> FloatArray:
@@ -163,13 +184,26 @@ def from_matrix(r_ab: ArrayLike) -> FloatArray:
     scipy's conversion is robust for every angle, including 180 deg, unlike the paper's
     eq. 3 which divides by ``4 q0``. The result is returned with ``w >= 0``.
     """
-    q = from_rotation(Rotation.from_matrix(np.asarray(r_ab, dtype=float)))
+    q = from_rotation(_rotation_class().from_matrix(np.asarray(r_ab, dtype=float)))
     return np.where(q[..., :1] < 0.0, -q, q)
 
 
 def to_matrix(q_ab: ArrayLike) -> FloatArray:
-    """Rotation matrices ``R_ab`` of quaternions ``q_ab``."""
-    return as_rotation(q_ab).as_matrix()
+    """Rotation matrices ``R_ab`` of quaternions ``q_ab`` (normalised first, as scipy does; tests compare the two)."""
+    q = np.asarray(q_ab, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    out = np.empty(q.shape[:-1] + (3, 3))
+    out[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    out[..., 0, 1] = 2 * (x * y - z * w)
+    out[..., 0, 2] = 2 * (x * z + y * w)
+    out[..., 1, 0] = 2 * (x * y + z * w)
+    out[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    out[..., 1, 2] = 2 * (y * z - x * w)
+    out[..., 2, 0] = 2 * (x * z - y * w)
+    out[..., 2, 1] = 2 * (y * z + x * w)
+    out[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return out
 
 
 def from_rotvec(rotvec: ArrayLike) -> FloatArray:

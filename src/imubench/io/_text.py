@@ -236,11 +236,18 @@ def read_table(
             line=header_idx + 1,
         )
     gap_cols = [header.index(c) for c in gap_group]
+    n = len(header)
+    last_data = max((i for i, t in enumerate(lines) if t.strip()), default=header_idx)
+    fast = _numeric_block(lines, header_idx + 1, last_data + 1, n)
+    if fast is not None:  # every row n finite numbers: parsed at once (the row-by-row loop below names what is wrong)
+        data, row_idx = fast
+        if findings:
+            meta["findings"] = findings
+        return Table(path=p, columns={name: data[:, j] for j, name in enumerate(header)}, lines=row_idx + 1, meta=meta,
+                     extra=extra, gap_rows=np.zeros(len(data), dtype=bool))
     rows: list[list[float]] = []
     row_lines: list[int] = []
     gaps: list[bool] = []
-    n = len(header)
-    last_data = max((i for i, t in enumerate(lines) if t.strip()), default=header_idx)
     for i in range(header_idx + 1, last_data + 1):
         text = lines[i]
         line = i + 1
@@ -277,6 +284,25 @@ def read_table(
         extra=extra,
         gap_rows=np.array(gaps, dtype=bool),
     )
+
+
+def _numeric_block(lines: Sequence[str], start: int, stop: int, n: int) -> tuple[NDArray[np.float64], NDArray[np.int64]] | None:
+    """``lines[start:stop]`` as an (N, n) array of finite numbers (``#`` comment lines skipped) and the row
+    indices, parsed in one call with :func:`float`'s syntax; None if any line is blank, has another cell
+    count, an empty cell, or a cell that is not a finite number (the caller's row loop then says which)."""
+    rows = [i for i in range(start, stop) if not lines[i].lstrip().startswith("#")]
+    if not rows:
+        return None
+    text = [lines[i] for i in rows]
+    if any(t.count(",") != n - 1 for t in text):
+        return None
+    try:
+        data = np.array(",".join(text).split(","), dtype=float).reshape(len(rows), n)
+    except ValueError:  # an empty cell (a blank line too), or text
+        return None
+    if not np.isfinite(data).all():
+        return None
+    return data, np.array(rows, dtype=np.int64)
 
 
 @contextmanager

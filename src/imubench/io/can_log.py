@@ -24,30 +24,39 @@ line; ``metadata["wb3_can"]["truncated_last_line"]`` is the number of that line 
 
 from __future__ import annotations
 
+import functools
 import io as _io
 import os
 import re
 from pathlib import Path
-from typing import Any
-
-import can
+from typing import TYPE_CHECKING, Any
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, Recording
-from imubench.hwdrivers.wb3 import protocol
 from imubench.io._text import cut_short
+
+if TYPE_CHECKING:
+    import can
+
+# python-can and cantools (0.16 s to import) are imported by the functions that read or write a log,
+# not by ``import imubench.io``: a command that reads no CAN log does not pay for them.
 
 NAME = "wb3-can"
 STREAM = "imu"
 ATTITUDE_STREAM = "attitude"
 
 
-class _AscWriter(can.ASCWriter):
+@functools.cache
+def _asc_writer() -> type:
     """python-can's ASC writer with the header's milliseconds written as three digits, as CANoe writes
     them: python-can 4.6 writes 5 ms as ``:20.5``, which every reader (its own too) takes for 500 ms."""
+    import can
 
-    def _format_header_datetime(self, dt: Any) -> str:
-        return dt.strftime(self.FORMAT_DATE.format(f"{dt.microsecond // 1000 % 1000:03d}"))
+    class _AscWriter(can.ASCWriter):
+        def _format_header_datetime(self, dt: Any) -> str:
+            return dt.strftime(self.FORMAT_DATE.format(f"{dt.microsecond // 1000 % 1000:03d}"))
+
+    return _AscWriter
 
 
 #: A ``date`` or ``begin triggerblock`` time whose milliseconds have fewer than three digits.
@@ -60,14 +69,26 @@ def _pad_asc_milliseconds(text: str) -> str:
     return _SHORT_MSEC.sub(lambda m: f"{m.group(1)}.{int(m.group(2)):03d}", text)
 
 
-#: suffix -> (python-can writer, binary?)
-WRITERS: dict[str, tuple[type, bool]] = {
-    ".blf": (can.BLFWriter, True),
-    ".asc": (_AscWriter, False),
-    ".csv": (can.CSVWriter, False),
-    ".log": (can.CanutilsLogWriter, False),
+#: suffix -> (python-can writer: its name in ``can``, or a class; binary?)
+WRITERS: dict[str, tuple[str | type, bool]] = {
+    ".blf": ("BLFWriter", True),
+    ".asc": ("_AscWriter", False),
+    ".csv": ("CSVWriter", False),
+    ".log": ("CanutilsLogWriter", False),
 }
-_READERS = {".blf": can.BLFReader, ".asc": can.ASCReader, ".csv": can.CSVReader, ".log": can.CanutilsLogReader}
+_READERS = {".blf": "BLFReader", ".asc": "ASCReader", ".csv": "CSVReader", ".log": "CanutilsLogReader"}
+#: the WB-3's bit rate (:data:`imubench.hwdrivers.wb3.protocol.BITRATE`; a test holds the two equal)
+BITRATE = 1_000_000
+
+
+def _can_class(name: str | type) -> type:
+    import can
+
+    if not isinstance(name, str):
+        return name
+    return _asc_writer() if name == "_AscWriter" else getattr(can, name)
+
+
 BLF_MIN_TIME_S = 631152000.0
 _CSV_HEADER = "timestamp,arbitration_id,extended,remote,error,dlc,data"
 #: A candump -L line: ``(1767225600.000000) can0 100#0011223344556677``.
@@ -99,6 +120,8 @@ def sniff_bytes(head: bytes) -> bool:
 
 def _messages(path: Path) -> tuple[list[can.Message], dict[str, Any]]:
     """Every message in the log, and what the file said about its time base."""
+    import can
+
     info: dict[str, Any] = {"log_format": suffix_of(path).lstrip("."), "absolute_time": True, "truncated_last_line": False}
     try:
         with open(path, "rb") as fh:
@@ -124,11 +147,11 @@ def _messages(path: Path) -> tuple[list[can.Message], dict[str, Any]]:
     if fmt == ".asc":
         text = _pad_asc_milliseconds(text)
     try:
-        return list(_READERS[fmt](_io.StringIO(text), **kwargs)), info
+        return list(_can_class(_READERS[fmt])(_io.StringIO(text), **kwargs)), info
     except Exception as err:  # python-can's text parsers raise many kinds; name the line it stopped at
         name = {".csv": "python-can CSV", ".asc": "ASC", ".log": "candump"}[fmt]
         raise ImubenchError(f"read as a {name} CAN log (by its first line), but python-can cannot parse it: {type(err).__name__}: {err}",
-                            source=path, line=_first_bad_line(_READERS[fmt], text, kwargs)) from None
+                            source=path, line=_first_bad_line(_can_class(_READERS[fmt]), text, kwargs)) from None
 
 
 def _first_bad_line(reader: type, text: str, kwargs: dict[str, Any]) -> int | None:
@@ -154,6 +177,8 @@ def _first_bad_line(reader: type, text: str, kwargs: dict[str, Any]) -> int | No
 
 def read(path: str | os.PathLike[str]) -> Recording:
     """The WB-3 streams of a CAN log: ``imu`` and, if the log has attitude frames, ``attitude``."""
+    from imubench.hwdrivers.wb3 import protocol
+
     p = Path(path)
     try:
         messages, info = _messages(p)
@@ -200,7 +225,8 @@ def open_writer(path: str | os.PathLike[str], *, overwrite: bool = False, line_b
     suffix = suffix_of(p)
     if suffix not in WRITERS:
         raise ImubenchError(f"cannot write a CAN log named {p.name}: expected a suffix in {sorted(WRITERS)}", source=p)
-    cls, binary = WRITERS[suffix]
+    name, binary = WRITERS[suffix]
+    cls = _can_class(name)
     mode = ("w" if overwrite else "x") + ("b" if binary else "")
     try:
         if binary:
@@ -224,7 +250,7 @@ def write(
     attitude: AttitudeSeries | None = None,
     quantise: bool = False,
     first_counter: int = 0,
-    bitrate: int = protocol.BITRATE,
+    bitrate: int = BITRATE,
 ) -> None:
     """Write ``series`` (and the on-board ``attitude`` on the same timestamps) as the WB-3 sends it.
 
@@ -232,6 +258,10 @@ def write(
     ``bitrate``. Values must be whole counts of the WB-3's ADCs (as the virtual lab's are)
     unless ``quantise``; values outside its range are an error.
     """
+    import can
+
+    from imubench.hwdrivers.wb3 import protocol
+
     counts = protocol.series_to_counts(series, quantise=quantise)
     quat = None
     if attitude is not None:

@@ -32,13 +32,23 @@ def _qmul(a0, a1, a2, a3, b0, b1, b2, b3):
 BLOCK = 16  # candidates evaluated together: the innermost loop runs over them (SIMD)
 
 
+#: Rows between two early-abandoning checks.
+CHECK_EVERY = 16
+
+
 @njit(cache=True, parallel=True, fastmath=True)
-def batch_cost(ref, dev, A, B, band, diag_weight):
+def batch_cost(ref, dev, A, B, band, diag_weight, abandon_above=np.inf):
     """Banded DTW cost ``D(n-1, m-1)`` of ``A[k] dev B[k]`` against ``ref`` for every candidate k.
 
     ``diag_weight`` 2 is the symmetric2 step pattern (a path's weights sum to n + m, so
     ``D / (n + m)`` is the mean ``d^2`` along it); 1 is symmetric1, as dtaidistance computes it.
     Candidates run ``BLOCK`` at a time with the rotation fused in, blocks in parallel.
+
+    Early abandoning: every path crosses every row, and no step lowers the cost, so the least
+    cost in row i bounds the final cost from below. A block whose candidates all exceed
+    ``abandon_above`` there (with a margin for the rounding of ``2 - 2 |dot|``, which can dip a
+    few 1e-16 below 0) stops, and its candidates get ``inf``: every cost returned is exact,
+    and every ``inf`` is a cost above ``abandon_above``.
     """
     n_cand = A.shape[0]
     n, m = ref.shape[0], dev.shape[0]
@@ -61,6 +71,8 @@ def batch_cost(ref, dev, A, B, band, diag_weight):
         cur = np.full((width + 2, BLOCK), np.inf)
         for c in range(BLOCK):
             prev[band + 1, c] = 0.0  # a virtual predecessor of (0, 0): its diagonal step starts the path
+        limit = abandon_above * (1.0 + 1e-9) + 1e-9 * (n + m)
+        abandoned = False
         for i in range(n):
             r0, r1, r2, r3 = ref[i, 0], ref[i, 1], ref[i, 2], ref[i, 3]
             for k in range(width + 2):
@@ -78,16 +90,30 @@ def batch_cost(ref, dev, A, B, band, diag_weight):
                     diag = prev[k, c] + (start_w if (i == 0 and j == 0) else diag_weight) * cost
                     best = up if up < left else left
                     cur[k, c] = diag if diag < best else best
+            if limit < np.inf and i % CHECK_EVERY == CHECK_EVERY - 1:
+                over = True
+                for c in range(nc):
+                    for k in range(lo - i + band + 1, hi - i + band + 2):
+                        if cur[k, c] <= limit:
+                            over = False
+                            break
+                    if not over:
+                        break
+                if over:
+                    abandoned = True
+                    break
             prev, cur = cur, prev
         k_end = (m - 1) - (n - 1) + band + 1
         for c in range(nc):
-            out[c0 + c] = prev[k_end, c] if 1 <= k_end <= width else np.inf
+            out[c0 + c] = prev[k_end, c] if (1 <= k_end <= width and not abandoned) else np.inf
     return out
 
 
-def batch_fitness(ref, dev, A, B, band):
-    """The paper's fitness (eq. 18, sign-correct) of each candidate: ``sqrt(D / (n + m))`` (symmetric2)."""
-    return np.sqrt(batch_cost(ref, dev, A, B, band, 2.0) / (len(ref) + len(dev)))
+def batch_fitness(ref, dev, A, B, band, abandon_above=np.inf):
+    """The paper's fitness (eq. 18, sign-correct) of each candidate: ``sqrt(D / (n + m))`` (symmetric2); ``inf``
+    for a candidate whose fitness exceeds ``abandon_above`` (:func:`batch_cost`'s early abandoning)."""
+    n_total = len(ref) + len(dev)
+    return np.sqrt(batch_cost(ref, dev, A, B, band, 2.0, float(abandon_above) ** 2 * n_total) / n_total)
 
 
 @njit(cache=True)

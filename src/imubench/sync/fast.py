@@ -34,10 +34,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import gaussian_filter1d
 
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
+from imubench.core.filters import gaussian_smooth
 from imubench.core.resample import Interpolant, known_at, slerp
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.markers import kabsch
@@ -136,8 +136,8 @@ def _rates(series: AttitudeSeries, t0: float, fs: float, smooth_s: float, max_in
         w[idx[inner]] = rates[inner]
         weight[idx[inner]] = 1.0
     sigma = smooth_s * fs
-    den = gaussian_filter1d(weight, sigma, mode="constant")
-    num = gaussian_filter1d(w, sigma, axis=0, mode="constant")
+    den = gaussian_smooth(weight, sigma, mode="constant")
+    num = gaussian_smooth(w, sigma, axis=0, mode="constant")
     out = num / np.maximum(den, 1e-12)[:, None]
     out[den < 0.5] = np.nan
     return grid, out
@@ -537,7 +537,7 @@ def body_from_gyro(reference: AttitudeSeries, gyro: ImuSeries, offset_s: float, 
     tr, wr = rates if rates is not None else reference_rates(reference, settings)
     t_ref = offset_s + (1.0 + drift_ppm * 1e-6) * gyro.t_s
     dt = float(np.median(np.diff(gyro.t_s)))
-    w_dev = gaussian_filter1d(np.asarray(gyro.gyr_rad_s, dtype=float), settings.smooth_s / dt, axis=0, mode="nearest")
+    w_dev = gaussian_smooth(gyro.gyr_rad_s, settings.smooth_s / dt, axis=0, mode="nearest")
     w_ref = np.column_stack([np.interp(t_ref, tr, wr[:, k], left=np.nan, right=np.nan) for k in range(3)])
     ok = np.isfinite(w_ref).all(axis=1)
     if ok.sum() < 10:

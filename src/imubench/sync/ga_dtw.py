@@ -27,6 +27,7 @@ errors (docs/sync.md measures by how much).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,7 +46,15 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class GaDtwSettings:
-    """Settings of GA+DTW (the paper's population and generations by default)."""
+    """Settings of GA+DTW (the paper's population and generations by default).
+
+    Attributes beyond the paper's: ``band_s``, the Sakoe-Chiba half-width (seconds; ``imubench
+    score --band``); ``max_rate_hz``, the fitness runs on every k-th reference sample so that it
+    sees at most this rate (None: the reference's own rate; a deviation from the paper, whose
+    effect docs/sync.md measures); ``early_abandon``, stop a candidate's DTW once it cannot
+    survive the generation (the winner and the survivors are exactly those of the full
+    evaluation: a test holds them equal).
+    """
 
     population: int = 500
     generations: int = 200
@@ -55,6 +64,8 @@ class GaDtwSettings:
     mutation_end_deg: float = 0.05
     max_interval_s: float = 0.25
     seed: int = 0
+    max_rate_hz: float | None = 100.0
+    early_abandon: bool = True
 
 
 @dataclass(frozen=True)
@@ -137,17 +148,24 @@ def _laplace_sigmas(ref: FloatArray, dev: FloatArray, a: FloatArray, b: FloatArr
     return float(np.degrees(np.sqrt(d[:3].sum()))), float(np.degrees(np.sqrt(d[3:].sum())))
 
 
-def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: GaDtwSettings = GaDtwSettings()) -> GaDtwResult:
-    """GA+DTW alignment of ``device`` (``q_devearth_dev``) against ``reference`` (``q_refworld_refbody``)."""
+def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: GaDtwSettings = GaDtwSettings(), *,
+                 progress: Callable[[int, int], None] | None = None) -> GaDtwResult:
+    """GA+DTW alignment of ``device`` (``q_devearth_dev``) against ``reference`` (``q_refworld_refbody``).
+    ``progress(done, total)`` is called after the first population and after every generation."""
     from imubench.sync.dtw_kernel import band_path, batch_fitness
 
     start = time.perf_counter()
     offset0, peak = coarse_offset(reference, device, FastSettings(max_interval_s=settings.max_interval_s))
-    res = slerp(device, reference.t_s - offset0, max_interval_s=settings.max_interval_s)
+    stride = 1
+    if settings.max_rate_hz is not None:
+        ref_rate = 1.0 / float(np.median(np.diff(reference.t_s)))
+        stride = max(1, int(np.ceil(ref_rate / settings.max_rate_hz - 1e-9)))
+    t_fit = reference.t_s[::stride]
+    res = slerp(device, t_fit - offset0, max_interval_s=settings.max_interval_s)
     if res.keep.sum() < 100:
         raise ImubenchError("fewer than 100 reference samples overlap the device after the gross offset", source=device.source)
-    t_ref = reference.t_s[res.keep]
-    ref = np.ascontiguousarray(reference.q_wxyz[res.keep])
+    t_ref = t_fit[res.keep]
+    ref = np.ascontiguousarray(reference.q_wxyz[::stride][res.keep])
     dev = np.ascontiguousarray(res.series.q_wxyz)
     rate = 1.0 / float(np.median(np.diff(t_ref)))
     band = max(1, int(round(settings.band_s * rate)))
@@ -155,6 +173,9 @@ def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: Ga
     P, half = settings.population, settings.population // 2
     A, B = _random_rotations(P, rng), _random_rotations(P, rng)
     fit = batch_fitness(ref, dev, A, B, band)
+    total = settings.generations + 1
+    if progress is not None:
+        progress(1, total)
     history = []
     decay = (settings.mutation_end_deg / settings.mutation_start_deg) ** (1.0 / max(1, settings.generations - 1))
     for g in range(settings.generations):
@@ -170,7 +191,11 @@ def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: Ga
             mutate = rng.uniform(size=n_new) < settings.mutation_probability
             gene[mutate] = rot.multiply(gene[mutate], rot.from_rotvec(rng.normal(0.0, sigma, (mutate.sum(), 3))))
         A[half:], B[half:] = A_new, B_new
-        fit[half:] = batch_fitness(ref, dev, np.ascontiguousarray(A[half:]), np.ascontiguousarray(B[half:]), band)
+        # a child worse than the kept half's worst cannot survive the next sort: its DTW may stop early
+        threshold = float(fit[half - 1]) if settings.early_abandon else np.inf
+        fit[half:] = batch_fitness(ref, dev, np.ascontiguousarray(A[half:]), np.ascontiguousarray(B[half:]), band, threshold)
+        if progress is not None:
+            progress(g + 2, total)
     best = int(np.argmin(fit))
     a, b = A[best], B[best]
     history.append(fit[best])
@@ -186,7 +211,8 @@ def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: Ga
     spread, axis = rotation_axis_spread(reference)
     flags = []
     if edge.any():
-        flags.append(f"band_edge: {edge.mean():.1%} of the warp path lies on the band edge (+-{settings.band_s} s) while moving: widen band_s")
+        flags.append(f"band_edge: {edge.mean():.1%} of the warp path lies on the band edge (+-{settings.band_s} s) while moving: "
+                     "widen the band (imubench score --band S; GaDtwSettings.band_s)")
     if spread < FastSettings().single_axis_spread:
         flags.append("single_axis: the rotation about the motion's axis is split arbitrarily between q_world and q_body")
     n_eval = P + settings.generations * (P - half)
@@ -212,6 +238,8 @@ def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: Ga
             "gross_offset_s": float(offset0),
             "peak_correlation": peak,
             "n_samples": int(len(ref)),
+            "reference_stride": stride,
+            "fitness_rate_hz": float(rate),
         },
         flags=tuple(flags),
         runtime_s=time.perf_counter() - start,

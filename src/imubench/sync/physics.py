@@ -42,11 +42,11 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import gaussian_filter1d
 
 from imubench.core import earth
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
+from imubench.core.filters import gaussian_smooth
 from imubench.core.latency import parse_latency
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.markers import kabsch
@@ -134,8 +134,8 @@ def _gyro_rates(imu: ImuSeries, lat_gyr: FloatArray, t0: float, fs: float, setti
         j = np.clip(np.searchsorted(tk[keep], grid), 1, max(int(keep.sum()) - 1, 1))
         span = tk[keep][j] - tk[keep][j - 1] if keep.sum() >= 2 else np.full(n, np.inf)
         known = np.isfinite(v) & (span <= settings.max_interval_s)
-        num = gaussian_filter1d(np.where(known, v, 0.0), sigma, mode="constant")
-        den = gaussian_filter1d(known.astype(float), sigma, mode="constant")
+        num = gaussian_smooth(np.where(known, v, 0.0), sigma, mode="constant")
+        den = gaussian_smooth(known.astype(float), sigma, mode="constant")
         out[:, k] = np.where(den >= 0.5, num / np.maximum(den, 1e-12), np.nan)
     return grid, out
 

@@ -1,0 +1,48 @@
+"""Zero-phase smoothing (pure numpy).
+
+:func:`gaussian_smooth` is ``scipy.ndimage.gaussian_filter1d`` (order 0, ``truncate=4``) for the two
+boundary modes imubench uses; tests hold the two equal. It is written out because importing
+``scipy.ndimage`` takes 0.15-0.35 s, longer than the fast method's whole fit of a 3-minute recording.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from imubench.core.errors import ImubenchError
+
+#: The kernel reaches this many standard deviations (scipy's default ``truncate``).
+TRUNCATE = 4.0
+
+
+def gaussian_kernel(sigma: float) -> NDArray[np.float64]:
+    """The normalised Gaussian of std ``sigma`` samples over ``-r..r``, ``r = int(4 sigma + 0.5)``."""
+    if not sigma > 0:
+        raise ImubenchError(f"a Gaussian needs a positive standard deviation, got {sigma}")
+    radius = int(TRUNCATE * float(sigma) + 0.5)
+    x = np.arange(-radius, radius + 1, dtype=float)
+    k = np.exp(-0.5 / (float(sigma) * float(sigma)) * x * x)
+    return k / k.sum()
+
+
+def gaussian_smooth(x: ArrayLike, sigma: float, *, axis: int = 0, mode: str = "constant") -> NDArray[np.float64]:
+    """``x`` convolved along ``axis`` with :func:`gaussian_kernel` (same shape out). ``mode``: ``"constant"``
+    (zeros beyond the ends) or ``"nearest"`` (the end values repeated), as in ``scipy.ndimage``."""
+    if mode not in ("constant", "nearest"):
+        raise ImubenchError(f"mode: expected 'constant' or 'nearest', got {mode!r}")
+    arr = np.moveaxis(np.asarray(x, dtype=float), axis, 0)
+    k = gaussian_kernel(sigma)
+    r = len(k) // 2
+    n = arr.shape[0]
+    flat = arr.reshape(n, -1)
+    out = np.empty_like(flat)
+    for j in range(flat.shape[1]):
+        col = flat[:, j]
+        if mode == "nearest":
+            padded = np.concatenate([np.full(r, col[0]), col, np.full(r, col[-1])]) if n else col
+            out[:, j] = np.convolve(padded, k, mode="valid") if n else col
+        else:
+            full = np.convolve(col, k, mode="full") if n else col
+            out[:, j] = full[r : r + n] if n else col
+    return np.moveaxis(out.reshape(arr.shape), 0, axis)
