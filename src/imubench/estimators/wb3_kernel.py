@@ -15,19 +15,18 @@ from numba import njit
 
 @njit(cache=True)
 def _update(x, P, z, h, H, r, PHT, S, SI, K, IKH, T1, y):  # noqa: N803 - Kalman names
-    """Joseph-form EKF update with R = r I (3-D measurement); returns the NIS."""
+    """Joseph-form EKF update with R = r I (3-D measurement); returns the NIS.
+
+    ``H`` is nonzero in the quaternion's 4 columns only, so every product with it runs over 4, and
+    ``(I - K H) P (I - K H)^T + r K K^T`` is ``T1 - (T1 H^T - r K) K^T`` with ``T1 = P - K (H P)``:
+    the same algebra as the dense form, a third of its multiplications, and P kept symmetric.
+    """
     for i in range(7):
         for j in range(3):
-            acc = 0.0
-            for m in range(7):
-                acc += P[i, m] * H[j, m]
-            PHT[i, j] = acc
+            PHT[i, j] = P[i, 0] * H[j, 0] + P[i, 1] * H[j, 1] + P[i, 2] * H[j, 2] + P[i, 3] * H[j, 3]
     for i in range(3):
         for j in range(3):
-            acc = 0.0
-            for m in range(7):
-                acc += H[i, m] * PHT[m, j]
-            S[i, j] = acc + (r if i == j else 0.0)
+            S[i, j] = H[i, 0] * PHT[0, j] + H[i, 1] * PHT[1, j] + H[i, 2] * PHT[2, j] + H[i, 3] * PHT[3, j] + (r if i == j else 0.0)
     a, b, c = S[0, 0], S[0, 1], S[0, 2]
     d, e, f = S[1, 0], S[1, 1], S[1, 2]
     g, hh, k = S[2, 0], S[2, 1], S[2, 2]
@@ -43,38 +42,23 @@ def _update(x, P, z, h, H, r, PHT, S, SI, K, IKH, T1, y):  # noqa: N803 - Kalman
     SI[2, 2] = (a * e - b * d) / det
     for i in range(7):
         for j in range(3):
-            acc = 0.0
-            for m in range(3):
-                acc += PHT[i, m] * SI[m, j]
-            K[i, j] = acc
+            K[i, j] = PHT[i, 0] * SI[0, j] + PHT[i, 1] * SI[1, j] + PHT[i, 2] * SI[2, j]
     for j in range(3):
         y[j] = z[j] - h[j]
     for i in range(7):
-        acc = 0.0
+        x[i] += K[i, 0] * y[0] + K[i, 1] * y[1] + K[i, 2] * y[2]
+    for i in range(7):  # T1 = P - K (H P), and H P = (P H^T)^T as P is symmetric
+        for j in range(7):
+            T1[i, j] = P[i, j] - (K[i, 0] * PHT[j, 0] + K[i, 1] * PHT[j, 1] + K[i, 2] * PHT[j, 2])
+    for i in range(7):  # PHT <- T1 H^T - r K
         for j in range(3):
-            acc += K[i, j] * y[j]
-        x[i] += acc
-    for i in range(7):
-        for j in range(7):
-            acc = 0.0
-            for m in range(3):
-                acc += K[i, m] * H[m, j]
-            IKH[i, j] = (1.0 if i == j else 0.0) - acc
-    for i in range(7):  # T1 = IKH P
-        for j in range(7):
-            acc = 0.0
-            for m in range(7):
-                acc += IKH[i, m] * P[m, j]
-            T1[i, j] = acc
-    for i in range(7):  # P = T1 IKH^T + r K K^T
-        for j in range(7):
-            acc = 0.0
-            for m in range(7):
-                acc += T1[i, m] * IKH[j, m]
-            kk = 0.0
-            for m in range(3):
-                kk += K[i, m] * K[j, m]
-            P[i, j] = acc + r * kk
+            PHT[i, j] = T1[i, 0] * H[j, 0] + T1[i, 1] * H[j, 1] + T1[i, 2] * H[j, 2] + T1[i, 3] * H[j, 3] - r * K[i, j]
+    for i in range(7):  # P = T1 - (T1 H^T - r K) K^T, symmetric
+        for j in range(i, 7):
+            v = 0.5 * ((T1[i, j] - (PHT[i, 0] * K[j, 0] + PHT[i, 1] * K[j, 1] + PHT[i, 2] * K[j, 2]))
+                       + (T1[j, i] - (PHT[j, 0] * K[i, 0] + PHT[j, 1] * K[i, 1] + PHT[j, 2] * K[i, 2])))
+            P[i, j] = v
+            P[j, i] = v
     nis = 0.0
     for i in range(3):
         for j in range(3):
@@ -137,37 +121,31 @@ def _predict(x, P, gyr, dt, sg2, sb2, F, Q, G, J, T1, qn):
         qn[i] = QL[i][0] * d0 + QL[i][1] * d1 + QL[i][2] * d2 + QL[i][3] * d3
         for j in range(3):
             G[i, j] = QL[i][0] * J[0, j] + QL[i][1] * J[1, j] + QL[i][2] * J[2, j] + QL[i][3] * J[3, j]
-    QR = ((d0, -d1, -d2, -d3), (d1, d0, d3, -d2), (d2, -d3, d0, d1), (d3, d2, -d1, d0))
-    F[:, :] = 0.0
-    Q[:, :] = 0.0
-    for i in range(7):
-        F[i, i] = 1.0
-    for i in range(4):
-        for j in range(4):
-            F[i, j] = QR[i][j]
-        for j in range(3):
-            F[i, 4 + j] = -G[i, j]
-        for j in range(4):
-            acc = 0.0
-            for m in range(3):
-                acc += G[i, m] * G[j, m]
-            Q[i, j] = sg2 * acc
-    for i in range(3):
-        Q[4 + i, 4 + i] = sb2 * dt
+    # F = [[QR, -G], [0, I]] and Q = diag(sg2 G G^T, sb2 dt I): P' = F P F^T + Q by blocks (F[:4, :4] holds QR);
+    # T1 = F P is needed in rows 0-3 only (rows 4-6 are P's), and P' is kept symmetric
+    F[0, 0], F[0, 1], F[0, 2], F[0, 3] = d0, -d1, -d2, -d3
+    F[1, 0], F[1, 1], F[1, 2], F[1, 3] = d1, d0, d3, -d2
+    F[2, 0], F[2, 1], F[2, 2], F[2, 3] = d2, -d3, d0, d1
+    F[3, 0], F[3, 1], F[3, 2], F[3, 3] = d3, d2, -d1, d0
     for i in range(4):
         x[i] = qn[i]
-    for i in range(7):  # T1 = F P
+    for i in range(4):
         for j in range(7):
-            acc = 0.0
-            for m in range(7):
-                acc += F[i, m] * P[m, j]
-            T1[i, j] = acc
-    for i in range(7):  # P = T1 F^T + Q
-        for j in range(7):
-            acc = 0.0
-            for m in range(7):
-                acc += T1[i, m] * F[j, m]
-            P[i, j] = acc + Q[i, j]
+            T1[i, j] = (F[i, 0] * P[0, j] + F[i, 1] * P[1, j] + F[i, 2] * P[2, j] + F[i, 3] * P[3, j]
+                        - G[i, 0] * P[4, j] - G[i, 1] * P[5, j] - G[i, 2] * P[6, j])
+    for i in range(4):  # the quaternion block
+        for j in range(i, 4):
+            v = (T1[i, 0] * F[j, 0] + T1[i, 1] * F[j, 1] + T1[i, 2] * F[j, 2] + T1[i, 3] * F[j, 3]
+                 - T1[i, 4] * G[j, 0] - T1[i, 5] * G[j, 1] - T1[i, 6] * G[j, 2]
+                 + sg2 * (G[i, 0] * G[j, 0] + G[i, 1] * G[j, 1] + G[i, 2] * G[j, 2]))
+            P[i, j] = v
+            P[j, i] = v
+    for i in range(4):  # the quaternion-bias block: (F P F^T)[i, 4 + j] = T1[i, 4 + j]
+        for j in range(3):
+            P[i, 4 + j] = T1[i, 4 + j]
+            P[4 + j, i] = T1[i, 4 + j]
+    for j in range(3):  # the bias block: P + Q
+        P[4 + j, 4 + j] += sb2 * dt
 
 
 @njit(cache=True)
@@ -205,18 +183,36 @@ def run_batch(dt, gyr, acc, mag, has_mag, n_before, x, P, window, n_norms, param
     h = np.empty(3)
     H = np.empty((3, 7))
     z = np.empty(3)
+    # eq. 12's window as a ring (the oldest norm at ring[(pos - count) % W]) with a running sum of (|a| - 1)^2,
+    # summed afresh every W samples so that its rounding cannot build up
+    ring = np.empty(W)
+    count = n_norms
+    for i in range(count):
+        ring[i] = window[W - count + i]
+    pos = count % W
+    tot = 0.0
+    for i in range(count):
+        tot += (ring[i] - 1.0) ** 2
+    since = 0
     for k in range(n):
         if n_before + k > 0:
             _predict(x, P, gyr[k], dt[k], sg2, sb2, F, Q, G, J, T1, qn)
-        for i in range(W - 1):
-            window[i] = window[i + 1]
-        window[W - 1] = math.sqrt(acc[k, 0] ** 2 + acc[k, 1] ** 2 + acc[k, 2] ** 2) / g0
-        n_norms = min(n_norms + 1, W)
-        if adaptive:
+        val = math.sqrt(acc[k, 0] ** 2 + acc[k, 1] ** 2 + acc[k, 2] ** 2) / g0
+        if count < W:
+            count += 1
+        else:
+            tot -= (ring[pos] - 1.0) ** 2
+        ring[pos] = val
+        tot += (val - 1.0) ** 2
+        pos = (pos + 1) % W
+        since += 1
+        if since >= W:
             tot = 0.0
-            for i in range(W - n_norms, W):
-                tot += (window[i] - 1.0) ** 2
-            r = max(tot / n_norms, floor)
+            for i in range(count):
+                tot += (ring[i] - 1.0) ** 2
+            since = 0
+        if adaptive:
+            r = max(max(tot, 0.0) / count, floor)
         else:
             r = fixed
         for i in range(3):
@@ -247,4 +243,7 @@ def run_batch(dt, gyr, acc, mag, has_mag, n_before, x, P, window, n_norms, param
         for i in range(3):
             b_out[k, i] = x[4 + i]
         var_out[k] = r
-    return q_out, b_out, var_out, ia_out, im_out, na_out, nm_out, n_norms
+    oldest = (pos - count) % W
+    for i in range(count):
+        window[W - count + i] = ring[(oldest + i) % W]
+    return q_out, b_out, var_out, ia_out, im_out, na_out, nm_out, count
