@@ -140,3 +140,21 @@ def test_lowpass_equals_scipy_signal_bilinear_filter(rng):
     slow = np.sin(2 * np.pi * 0.5 * t)[:, None]
     lag = np.argmax(np.correlate(first_order_lowpass(slow, 1000.0, [40.0])[:, 0], slow[:, 0], "full")) - (len(t) - 1)
     assert lag == round(1000 / (2 * np.pi * 40))  # the first-order group delay 1 / (2 pi f): 4 ms
+
+
+def test_the_compiled_euler_filter_equals_its_interpreted_source():
+    from imubench.estimators import ic3
+    from imubench.sim import load_trial, simulate
+
+    sim = simulate(load_trial("B"), 1)
+    site = sim.truth.sites[next(iter(sim.truth.sites))]
+    n = 3000
+    gyr, acc, mag = (np.ascontiguousarray(a[5000 : 5000 + 10 * n : 5]) for a in (site.gyr_rad_s, site.acc_m_s2, site.mag_uT))
+    p = ic3.EulerKfParams()
+    g_tilt = np.array(ic3._gains(len(gyr), 1 / 200, p.rate_noise_rad_sqrt_s, p.tilt_noise_rad))
+    g_head = np.array(ic3._gains(len(gyr), 1 / 200, p.rate_noise_rad_sqrt_s, p.heading_noise_rad))
+    compiled, interpreted = np.empty((len(gyr), 3)), np.empty((len(gyr), 3))
+    ic3._recursion(1 / 200, gyr, acc, mag, g_tilt, g_head, p.min_cos_pitch, compiled)
+    ic3._recursion.py_func(1 / 200, gyr, acc, mag, g_tilt, g_head, p.min_cos_pitch, interpreted)
+    np.testing.assert_allclose(compiled, interpreted, rtol=0, atol=1e-12)
+    assert np.ptp(compiled[:, 0]) > 0.5  # it turned

@@ -21,6 +21,7 @@ from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.hwdrivers.wb3 import protocol
 from imubench.hwdrivers.wb3.driver import DriverSettings, Wb3Emulator, bus_factory
 from imubench.hwdrivers.wb3.recorder import RecordPaths, record
+from imubench.io import can_log
 
 EPOCH = 1_767_225_600.0  # 2026-01-01T00:00:00Z
 FAST = DriverSettings(recv_timeout_s=0.01, silence_timeout_s=0.15, reconnect_delay_s=0.05)
@@ -379,3 +380,112 @@ def test_the_log_writers_bit_rate_is_the_protocols():
     from imubench.io import can_log
 
     assert can_log.BITRATE == protocol.BITRATE
+
+
+@pytest.fixture(scope="module")
+def trial_log(tmp_path_factory):
+    """A simulated trial's WB-3 CAN log (python-can CSV, as the virtual lab writes it)."""
+    from imubench.sim import load_trial, simulate, write_folder
+
+    out = tmp_path_factory.mktemp("log") / "A"
+    write_folder(simulate(load_trial("A"), 3), out)
+    return out / "wb3.can.csv"
+
+
+def test_bulk_unpacking_equals_cantools_on_every_frame_of_a_trial(trial_log):
+    from imubench.hwdrivers.wb3 import protocol
+
+    frames, _ = can_log._messages(trial_log)
+    db = protocol.database()
+    assert len(frames) > 70_000
+    for m in db.messages:
+        rows = np.flatnonzero(frames.ids == m.frame_id)
+        assert len(rows) > 0
+        ours = protocol.unpack(m.name, frames.data[rows])
+        for k, row in enumerate(rows.tolist()):
+            theirs = m.decode(bytes(frames.data[row, : frames.dlc[row]]), scaling=False, decode_choices=False)
+            assert {s: int(ours[s][k]) for s in theirs} == theirs
+        packed = protocol.pack(m.name, ours)  # and packing gives the frames back
+        np.testing.assert_array_equal(packed[:, : m.length], frames.data[rows, : m.length])
+
+
+def test_the_csv_log_is_read_as_python_can_reads_it(trial_log):
+    import can
+
+    frames, _ = can_log._messages(trial_log)
+    with open(trial_log) as fh:
+        theirs = list(can.CSVReader(fh))
+    ref = can_log._frames_of(theirs)
+    for name in ("t_s", "ids", "data", "dlc", "extended", "error", "remote"):
+        np.testing.assert_array_equal(getattr(frames, name), getattr(ref, name), err_msg=name)
+
+
+def _streaming(frames):
+    from imubench.hwdrivers.wb3 import protocol
+
+    decoder = protocol.Decoder()
+    samples = [s for t, i, d, e, err, r in frames.messages()
+               if (s := decoder.feed(t, i, d, is_extended_id=e, is_error_frame=err, is_remote_frame=r)) is not None]
+    if (last := decoder.flush()) is not None:
+        samples.append(last)
+    return protocol.samples_to_arrays(samples), decoder.stats
+
+
+@pytest.mark.parametrize("damage", ["none", "first and last samples cut", "attitude frames lost", "a gap"])
+def test_bulk_decoding_equals_the_streaming_decoder(trial_log, damage):
+    """Bulk decoding gives the streaming decoder's samples and statistics, or declines (a gap) and leaves the log to it."""
+    import dataclasses
+
+    from imubench.hwdrivers.wb3 import protocol
+
+    frames, _ = can_log._messages(trial_log)
+    keep = np.ones(len(frames), bool)
+    if damage == "first and last samples cut":
+        keep[:2] = keep[-1:] = False
+    elif damage == "attitude frames lost":
+        keep[np.flatnonzero(frames.ids == 0x103)[::37]] = False
+    elif damage == "a gap":
+        keep[5000:5400] = False
+    frames = dataclasses.replace(frames, **{f.name: getattr(frames, f.name)[keep] for f in dataclasses.fields(frames)})
+    bulk = protocol.decode_bulk(frames)
+    if damage == "a gap":
+        assert bulk is None
+        return
+    arrays, stats = bulk
+    ref_arrays, ref_stats = _streaming(frames)
+    assert arrays.keys() == ref_arrays.keys()
+    for k in arrays:
+        np.testing.assert_array_equal(arrays[k], ref_arrays[k], err_msg=k)
+    assert stats.as_dict() == ref_stats.as_dict()
+    if damage != "none":
+        assert stats.missing_frames + stats.incomplete_samples > 0
+
+
+def test_bulk_writing_equals_python_can_frame_by_frame(tmp_path):
+    """The bulk encoder sends the frames cantools encodes, and the CSV log is the one python-can's CSVWriter writes
+    from them, byte for byte."""
+    from imubench.estimators import estimate
+    from imubench.hwdrivers.wb3 import protocol
+    from imubench.sim import load_trial, simulate
+
+    sim = simulate(load_trial("D"), 2)
+    w = sim.wb3
+    imu = ImuSeries(w.t_s[:3000], w.gyr_rad_s[:3000], w.acc_m_s2[:3000], w.mag_uT[:3000], frame=w.frame, source=w.source, clock=w.clock)
+    att = estimate(imu, "wb3")
+    counts = protocol.series_to_counts(imu)
+    quat = protocol.quat_to_fields(att.q_wxyz)
+    sample, ids, data, dlc = protocol.encode_bulk(counts, quat, first_counter=65530)
+    streamed = [(k, i, d) for k, frames in enumerate(protocol.encode_samples(counts, quat, first_counter=65530)) for i, d in frames]
+    assert [(k, i) for k, i, _ in streamed] == list(zip(sample.tolist(), ids.tolist()))
+    assert [d for _, _, d in streamed] == [bytes(data[j, : dlc[j]]) for j in range(len(ids))]
+    ours = tmp_path / "ours.can.csv"
+    can_log.write(imu, ours, attitude=att, first_counter=65530)
+    theirs = tmp_path / "theirs.csv"
+    writer = can.CSVWriter(str(theirs))
+    wire = {m.frame_id: protocol.frame_bits(m.length) / protocol.BITRATE for m in protocol.database().messages}
+    for t, frames in zip(imu.t_s.tolist(), protocol.encode_samples(counts, quat, first_counter=65530)):
+        for i, d in frames:
+            writer.on_message_received(can.Message(timestamp=t, arbitration_id=i, data=d, is_extended_id=False))
+            t += wire[i]
+    writer.stop()
+    assert ours.read_bytes() == theirs.read_bytes()

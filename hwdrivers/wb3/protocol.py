@@ -507,3 +507,208 @@ def series_to_counts(imu: ImuSeries, *, quantise: bool = False) -> dict[str, Int
         raise ImubenchError("the WB-3 protocol carries a magnetometer: this IMU stream has none", source=imu.source)
     values = {"gyr": imu.gyr_rad_s, "acc": imu.acc_m_s2, "mag": imu.mag_uT}
     return {name: to_counts(v, name, quantise=quantise, source=imu.source) for name, v in values.items()}
+
+
+# ---------------------------------------------------------------------------------------------
+# Bulk: whole logs at once. The DBC's layout (cantools still reads it) unpacks and packs every
+# signal of every frame with numpy; the sample grouping of :class:`Decoder` is done with arrays
+# when the log is regular (every sample's frames together, counters consecutive), and by the
+# streaming decoder when it is not. Tests hold both equal to cantools and to the decoder.
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Frames:
+    """CAN frames as arrays (one row per frame, in log order).
+
+    Attributes:
+        t_s: receive times, seconds.
+        ids: arbitration identifiers.
+        data: payload bytes, (N, 8) ``uint8``, zero beyond ``dlc``.
+        dlc: payload lengths.
+        extended, error, remote: the frame flags.
+    """
+
+    t_s: FloatArray
+    ids: IntArray
+    data: NDArray[np.uint8]
+    dlc: IntArray
+    extended: NDArray[np.bool_]
+    error: NDArray[np.bool_]
+    remote: NDArray[np.bool_]
+
+    def __len__(self) -> int:
+        return len(self.t_s)
+
+    def messages(self) -> Iterator[tuple[float, int, bytes, bool, bool, bool]]:
+        """Each frame as ``(t_s, id, data, extended, error, remote)`` (for the streaming decoder)."""
+        data = self.data.tobytes()
+        for k, (t, i, n, e, err, r) in enumerate(zip(self.t_s.tolist(), self.ids.tolist(), self.dlc.tolist(), self.extended.tolist(),
+                                                     self.error.tolist(), self.remote.tolist())):
+            yield t, i, data[8 * k : 8 * k + n], e, err, r
+
+
+@functools.cache
+def bulk_layout(message: str) -> tuple[tuple[str, int, int, bool], ...]:
+    """``(signal, start bit, length, signed)`` of each signal of ``message``, from the DBC: the layout the
+    bulk packer and unpacker use. Only little-endian integer signals without multiplexing (the WB-3's)."""
+    msg = database().get_message_by_name(message)
+    out = []
+    for s in msg.signals:
+        if s.byte_order != "little_endian" or s.is_float or s.is_multiplexer or s.multiplexer_ids:
+            raise ImubenchError(f"{message}.{s.name}: bulk decoding handles little-endian integer signals only", source=DBC_PATH)
+        out.append((s.name, int(s.start), int(s.length), bool(s.is_signed)))
+    return tuple(out)
+
+
+def _words(data: NDArray[np.uint8]) -> NDArray[np.uint64]:
+    """Each frame's 8 payload bytes as one little-endian 64-bit word."""
+    return np.ascontiguousarray(data, dtype=np.uint8).reshape(-1, 8).view("<u8").ravel()
+
+
+def unpack(message: str, data: NDArray[np.uint8]) -> dict[str, IntArray]:
+    """Every signal of ``message`` (raw integers, as cantools ``decode(scaling=False)`` gives them) from the
+    payloads ``data`` ((N, 8) ``uint8``) of its frames."""
+    word = _words(data)
+    out = {}
+    for name, start, length, signed in bulk_layout(message):
+        raw = ((word >> np.uint64(start)) & np.uint64((1 << length) - 1)).astype(np.int64)
+        if signed:
+            raw = np.where(raw >= (1 << (length - 1)), raw - (1 << length), raw)
+        out[name] = raw
+    return out
+
+
+def pack(message: str, fields: dict[str, Any]) -> NDArray[np.uint8]:
+    """The payloads ((N, 8) ``uint8``) of ``message`` frames carrying the raw integer ``fields`` (arrays of
+    one length, or scalars), as cantools ``encode(scaling=False)`` packs them; a value that does not fit
+    its signal is an error."""
+    n = max((np.size(v) for v in fields.values()), default=0)
+    word = np.zeros(n, dtype=np.uint64)
+    for name, start, length, signed in bulk_layout(message):
+        v = np.broadcast_to(np.asarray(fields[name], dtype=np.int64), (n,))
+        lo, hi = (-(1 << (length - 1)), (1 << (length - 1)) - 1) if signed else (0, (1 << length) - 1)
+        bad = (v < lo) | (v > hi)
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise ImubenchError(f"{message}.{name} frame {k}: {int(v[k])} does not fit in {length} bits (range {lo}..{hi})")
+        word |= (v & ((1 << length) - 1)).astype(np.uint64) << np.uint64(start)
+    return word.astype("<u8").view(np.uint8).reshape(n, 8)
+
+
+def encode_bulk(counts: dict[str, IntArray], quat: tuple[IntArray, IntArray] | None = None, *, first_counter: int = 0,
+                rate_hz: float = RATE_HZ, status_every: int = STATUS_EVERY) -> tuple[IntArray, IntArray, NDArray[np.uint8], IntArray]:
+    """The frames :func:`encode_samples` sends, all at once: per frame its sample index, identifier, payload
+    ((F, 8) ``uint8``) and length, in sending order."""
+    db = database()
+    n = len(counts["gyr"])
+    k = np.arange(n, dtype=np.int64)
+    counter = (first_counter + k) % COUNTER_MOD
+    kinds: list[tuple[int, int, NDArray[np.uint8], IntArray]] = []  # (order within a sample, id, payloads, sample indices)
+    for order, (name, (message, signals)) in enumerate(TRIADS.items()):
+        c = np.asarray(counts[name], dtype=np.int64)
+        payload = pack(message, {"Counter": counter, signals[0]: c[:, 0], signals[1]: c[:, 1], signals[2]: c[:, 2]})
+        kinds.append((order, db.get_message_by_name(message).frame_id, payload, k))
+    if quat is not None:
+        largest, small = (np.asarray(a, dtype=np.int64) for a in quat)
+        payload = pack(QUAT, {"Counter": counter, "QuatLargest": largest, "QuatA": small[:, 0], "QuatB": small[:, 1], "QuatC": small[:, 2]})
+        kinds.append((3, db.get_message_by_name(QUAT).frame_id, payload, k))
+    closes = np.flatnonzero((first_counter + k) % status_every == status_every - 1)
+    if len(closes):
+        sat = saturation_flags(counts)
+        block = (first_counter + k) // status_every  # the status frame reports its block of samples
+        seen = {name: np.bincount(block, weights=flags.astype(float), minlength=int(block.max()) + 1) > 0 for name, flags in sat.items()}
+        b = block[closes]
+        payload = pack(STATUS, {"Counter": counter[closes], "State": STATE_RUNNING, "SampleRate": round(rate_hz),
+                                "SatGyro": seen["gyr"][b].astype(np.int64), "SatAccel": seen["acc"][b].astype(np.int64),
+                                "SatMag": seen["mag"][b].astype(np.int64)})
+        kinds.append((4, db.get_message_by_name(STATUS).frame_id, payload, closes))
+    sample = np.concatenate([kk for _, _, _, kk in kinds])
+    order = np.concatenate([np.full(len(kk), o) for o, _, _, kk in kinds])
+    ids = np.concatenate([np.full(len(kk), i, dtype=np.int64) for _, i, _, kk in kinds])
+    data = np.concatenate([p for _, _, p, _ in kinds])
+    perm = np.lexsort((order, sample))
+    ids = ids[perm]
+    return sample[perm], ids, data[perm], _lengths_of(ids)
+
+
+def _lengths_of(ids: IntArray) -> IntArray:
+    """The DBC length of each identifier's message (-1 for an identifier it does not define)."""
+    out = np.full(len(ids), -1, dtype=np.int64)
+    for m in database().messages:
+        out[ids == m.frame_id] = m.length
+    return out
+
+
+def decode_bulk(frames: Frames, rate_hz: float = RATE_HZ) -> tuple[dict[str, NDArray], DecodeStats] | None:
+    """What :class:`Decoder` makes of ``frames`` (the :func:`samples_to_arrays` arrays and the stats), computed
+    with arrays, for a log without gaps: only WB-3 frames of the right lengths, each sample's frames together
+    and each identifier once in it, counters consecutive (samples missing a frame are counted as the decoder
+    counts them). None for any other log: the streaming decoder then decodes it frame by frame."""
+    db = database()
+    n = len(frames)
+    if n == 0 or frames.extended.any() or frames.error.any() or frames.remote.any():
+        return None
+    names = {m.frame_id: m.name for m in db.messages}
+    if (frames.dlc != _lengths_of(frames.ids)).any():
+        return None  # an identifier the DBC does not define, or a frame of the wrong length
+    fields: dict[int, dict[str, IntArray]] = {}
+    rows: dict[int, IntArray] = {}
+    counter = np.empty(n, dtype=np.int64)
+    for frame_id in [m.frame_id for m in db.messages if (frames.ids == m.frame_id).any()]:  # (every identifier is the DBC's)
+        idx = np.flatnonzero(frames.ids == frame_id)
+        rows[frame_id] = idx
+        fields[frame_id] = unpack(names[frame_id], frames.data[idx])
+        counter[idx] = fields[frame_id]["Counter"]
+    start = np.concatenate([[True], counter[1:] != counter[:-1]])
+    group = np.cumsum(start) - 1
+    n_groups = int(group[-1]) + 1
+    first = np.flatnonzero(start)
+    if n_groups > 1 and ((np.diff(counter[first]) % COUNTER_MOD != 1).any() or (np.diff(frames.t_s[first]) > 30.0).any()):
+        return None  # a gap, a late or repeated sample: the streaming decoder's unwrapping decides
+    sensor_ids = [db.get_message_by_name(m).frame_id for m, _ in TRIADS.values()]
+    quat_id, status_id = db.get_message_by_name(QUAT).frame_id, db.get_message_by_name(STATUS).frame_id
+    present = {}
+    for frame_id, idx in rows.items():
+        count = np.bincount(group[idx], minlength=n_groups)
+        if count.max() > 1:
+            return None  # an identifier twice in one sample: a late or repeated frame
+        present[frame_id] = count > 0
+    none = np.zeros(n_groups, dtype=bool)
+    raw_present = np.stack([present.get(i, none) for i in sensor_ids])
+    if not raw_present.any(axis=0).all():
+        return None  # a sample of status frames only
+    complete = raw_present.all(axis=0)
+    # what the decoder expects at each sample's close: every identifier seen so far (the status frame aside)
+    missing = np.zeros(n_groups, dtype=np.int64)
+    expected_count = np.zeros(n_groups, dtype=np.int64)
+    for frame_id in [*sensor_ids, quat_id]:
+        if frame_id in present:
+            seen = np.cumsum(present[frame_id]) > 0
+            expected_count += seen
+            missing += seen & ~present[frame_id]
+    emit = np.flatnonzero(complete)
+    frame_of = {frame_id: np.full(n_groups, -1, dtype=np.int64) for frame_id in rows}
+    for frame_id, idx in rows.items():
+        frame_of[frame_id][group[idx]] = np.arange(len(idx))
+    seq = counter[first[0]] + np.arange(n_groups, dtype=np.int64)
+    out: dict[str, NDArray] = {"seq": seq[emit], "t_s": frames.t_s[first][emit].astype(float)}
+    for (name, (_, signals)), frame_id in zip(TRIADS.items(), sensor_ids):
+        f, at = fields[frame_id], frame_of[frame_id][emit]
+        out[name] = np.column_stack([f[sig][at] for sig in signals]).astype(np.int64)
+    has_quat = present.get(quat_id, none)[emit]
+    out["has_quat"] = has_quat
+    out["quat"] = np.zeros((len(emit), 4), dtype=np.int64)
+    if quat_id in rows:
+        f, at = fields[quat_id], frame_of[quat_id][emit][has_quat]
+        out["quat"][has_quat] = np.column_stack([f["QuatLargest"][at], f["QuatA"][at], f["QuatB"][at], f["QuatC"][at]])
+    st = DecodeStats(frames=n, samples=len(emit), incomplete_samples=int((~complete).sum()), missing_frames=int(missing.sum()),
+                     frames_per_sample=max(3, int(expected_count.max())))
+    if status_id in rows:
+        f, t = fields[status_id], frames.t_s[rows[status_id]]
+        st.saturated = int(((f["SatGyro"] != 0) | (f["SatAccel"] != 0) | (f["SatMag"] != 0)).sum())
+        choices = db.get_message_by_name(STATUS).get_signal_by_name("State").choices or {}
+        state = f["State"]
+        changed = np.concatenate([[True], state[1:] != state[:-1]])
+        st.state_changes = [(float(tt), str(choices.get(int(s), int(s)))) for tt, s in zip(t[changed], state[changed])]
+    return out, st

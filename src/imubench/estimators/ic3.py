@@ -13,7 +13,7 @@ failure near +-90 deg pitch):
   acceleration is read as tilt.
 
 The gains do not depend on the data, so they are computed once; the recursion itself is a
-plain loop over samples.
+loop over samples, compiled by numba.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from imubench.core.errors import ImubenchError
@@ -57,8 +58,40 @@ def _gains(n: int, dt: float, q: float, r: float) -> list[float]:
     return out
 
 
+@njit(cache=True)
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def _recursion(dt_s, gyr, acc, mag, g_tilt, g_head, min_c, out):  # pragma: no cover - compiled (its .py_func is tested)
+    """The filter over every sample, compiled by numba (the same source runs interpreted as ``_recursion.py_func``;
+    a test holds the two equal)."""
+    yaw = pitch = roll = 0.0
+    for k in range(gyr.shape[0]):
+        fx, fy, fz = acc[k, 0], acc[k, 1], acc[k, 2]
+        roll_m = math.atan2(-fy, -fz)
+        pitch_m = math.atan2(fx, math.sqrt(fy * fy + fz * fz))
+        if k == 0:
+            roll, pitch = roll_m, pitch_m
+        else:
+            p, q, r = gyr[k, 0], gyr[k, 1], gyr[k, 2]
+            sr, cr = math.sin(roll), math.cos(roll)
+            c = math.cos(pitch)
+            c = math.copysign(max(abs(c), min_c), c)
+            t = q * sr + r * cr
+            roll += dt_s * (p + math.sin(pitch) / c * t)
+            pitch += dt_s * (q * cr - r * sr)
+            yaw += dt_s * t / c
+            roll = _wrap(roll + g_tilt[k] * _wrap(roll_m - roll))
+            pitch = min(max(pitch + g_tilt[k] * (pitch_m - pitch), -math.pi / 2), math.pi / 2)
+        sr, cr, sp, cp = math.sin(roll), math.cos(roll), math.sin(pitch), math.cos(pitch)
+        mx, my, mz = mag[k, 0], mag[k, 1], mag[k, 2]
+        hx = cp * mx + sp * (sr * my + cr * mz)
+        hy = cr * my - sr * mz
+        heading = math.atan2(-hy, hx)
+        yaw = heading if k == 0 else _wrap(yaw + g_head[k] * _wrap(heading - yaw))
+        out[k, 0], out[k, 1], out[k, 2] = yaw, pitch, roll
 
 
 def euler_kf(
@@ -72,36 +105,11 @@ def euler_kf(
     n = len(gyr_rad_s)
     if n == 0 or acc_m_s2.shape != (n, 3) or mag_uT.shape != (n, 3) or gyr_rad_s.shape != (n, 3) or not dt_s > 0:
         raise ImubenchError(f"expected gyro, accelerometer and magnetometer of shape (T, 3) and dt > 0, got T = {n}")
-    g_tilt = _gains(n, dt_s, params.rate_noise_rad_sqrt_s, params.tilt_noise_rad)
-    g_head = _gains(n, dt_s, params.rate_noise_rad_sqrt_s, params.heading_noise_rad)
-    min_c = params.min_cos_pitch
+    g_tilt = np.array(_gains(n, dt_s, params.rate_noise_rad_sqrt_s, params.tilt_noise_rad))
+    g_head = np.array(_gains(n, dt_s, params.rate_noise_rad_sqrt_s, params.heading_noise_rad))
     out = np.empty((n, 3))
-    atan2, sin, cos, sqrt = math.atan2, math.sin, math.cos, math.sqrt
-    yaw = pitch = roll = 0.0
-    for k, (w, f, m) in enumerate(zip(gyr_rad_s.tolist(), acc_m_s2.tolist(), mag_uT.tolist())):
-        fx, fy, fz = f
-        roll_m = atan2(-fy, -fz)
-        pitch_m = atan2(fx, sqrt(fy * fy + fz * fz))
-        if k == 0:
-            roll, pitch = roll_m, pitch_m
-        else:
-            p, q, r = w
-            sr, cr = sin(roll), cos(roll)
-            c = cos(pitch)
-            c = math.copysign(max(abs(c), min_c), c)
-            t = q * sr + r * cr
-            roll += dt_s * (p + sin(pitch) / c * t)
-            pitch += dt_s * (q * cr - r * sr)
-            yaw += dt_s * t / c
-            roll = _wrap(roll + g_tilt[k] * _wrap(roll_m - roll))
-            pitch = min(max(pitch + g_tilt[k] * (pitch_m - pitch), -math.pi / 2), math.pi / 2)
-        sr, cr, sp, cp = sin(roll), cos(roll), sin(pitch), cos(pitch)
-        mx, my, mz = m
-        hx = cp * mx + sp * (sr * my + cr * mz)
-        hy = cr * my - sr * mz
-        heading = atan2(-hy, hx)
-        yaw = heading if k == 0 else _wrap(yaw + g_head[k] * _wrap(heading - yaw))
-        out[k] = yaw, pitch, roll
+    _recursion(float(dt_s), *(np.ascontiguousarray(a, dtype=float) for a in (gyr_rad_s, acc_m_s2, mag_uT)), g_tilt, g_head,
+               float(params.min_cos_pitch), out)
     return out
 
 

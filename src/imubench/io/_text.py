@@ -305,6 +305,42 @@ def _numeric_block(lines: Sequence[str], start: int, stop: int, n: int) -> tuple
     return data, np.array(rows, dtype=np.int64)
 
 
+def numeric_rows(lines: Sequence[str], n: int, *, empty_ok: Sequence[bool]) -> NDArray[np.float64] | None:
+    """``lines``, each ``n`` comma-separated numbers, as an (N, n) array parsed at once by pyarrow's CSV reader
+    (correctly rounded, as :func:`float`); an empty cell is NaN where ``empty_ok[j]``. None if any line is not
+    such a row (another cell count, text, an empty cell elsewhere, quotes): the caller's row-by-row parser
+    then names the line. For long tables; pyarrow takes 0.2 s to import."""
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    if not lines:
+        return None
+    names = [f"c{j}" for j in range(n)]
+    try:
+        body = ("\n".join(lines) + "\n").encode("ascii")
+        table = pcsv.read_csv(pa.py_buffer(body), read_options=pcsv.ReadOptions(column_names=names),
+                              parse_options=pcsv.ParseOptions(quote_char=False, escape_char=False, ignore_empty_lines=False),
+                              convert_options=pcsv.ConvertOptions(column_types={c: pa.float64() for c in names}, null_values=[""],
+                                                                  strings_can_be_null=False))
+    except (pa.ArrowInvalid, UnicodeEncodeError):
+        return None
+    if table.num_rows != len(lines):
+        return None
+    out = np.empty((len(lines), n))
+    for j, c in enumerate(names):
+        col = table.column(c).combine_chunks()
+        if col.null_count and not empty_ok[j]:
+            return None
+        values = np.frombuffer(col.buffers()[1], dtype=np.float64)[col.offset : col.offset + len(lines)]
+        if col.null_count:
+            valid = np.unpackbits(np.frombuffer(col.buffers()[0], dtype=np.uint8), bitorder="little")[col.offset : col.offset + len(lines)]
+            values = np.where(valid.astype(bool), values, np.nan)
+        out[:, j] = values
+    if not np.isfinite(out[:, [j for j in range(n) if not empty_ok[j]]]).all() or np.isinf(out).any():
+        return None
+    return out
+
+
 @contextmanager
 def at_lines(path: str | os.PathLike[str], lines: NDArray[np.int64]) -> Iterator[None]:
     """Re-raise a series' ``sample k`` error as ``line lines[k]`` of ``path``."""
@@ -479,8 +515,17 @@ class TableAppender:
 
 
 def fmt(values: NDArray[np.float64]) -> list[str]:
-    """Shortest round-trip text of each value; NaN as an empty cell."""
-    return ["" if math.isnan(v) else repr(float(v)) for v in values]
+    """Shortest round-trip text of each value (``repr``); NaN as an empty cell. The list's own ``repr`` formats
+    every value in one call, five times faster than a ``repr`` per value, to the same text."""
+    v = np.asarray(values, dtype=float).ravel()
+    if len(v) == 0:
+        return []
+    cells = repr(v.tolist())[1:-1].split(", ")
+    nan = np.isnan(v)
+    if nan.any():
+        for k in np.flatnonzero(nan).tolist():
+            cells[k] = ""
+    return cells
 
 
 def write_rows(fh: IO, header: Sequence[str], columns: Sequence[Sequence[str]], meta: dict[str, str] | None = None) -> None:
@@ -488,5 +533,6 @@ def write_rows(fh: IO, header: Sequence[str], columns: Sequence[Sequence[str]], 
     for key, value in (meta or {}).items():
         fh.write(f"# {key}: {value}\n")
     fh.write(",".join(header) + "\n")
-    for row in zip(*columns):
-        fh.write(",".join(row) + "\n")
+    rows = list(map(",".join, zip(*columns)))
+    if rows:
+        fh.write("\n".join(rows) + "\n")

@@ -24,12 +24,17 @@ line; ``metadata["wb3_can"]["truncated_last_line"]`` is the number of that line 
 
 from __future__ import annotations
 
+import binascii
 import functools
 import io as _io
 import os
 import re
+from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, Recording
@@ -37,6 +42,8 @@ from imubench.io._text import cut_short
 
 if TYPE_CHECKING:
     import can
+
+    from imubench.hwdrivers.wb3.protocol import Frames
 
 # python-can and cantools (0.16 s to import) are imported by the functions that read or write a log,
 # not by ``import imubench.io``: a command that reads no CAN log does not pay for them.
@@ -118,8 +125,8 @@ def sniff_bytes(head: bytes) -> bool:
     return head.startswith(b"LOGG") or _text_format(head.decode("utf-8-sig", errors="replace")) is not None
 
 
-def _messages(path: Path) -> tuple[list[can.Message], dict[str, Any]]:
-    """Every message in the log, and what the file said about its time base."""
+def _messages(path: Path) -> tuple[Frames, dict[str, Any]]:
+    """Every frame in the log (as arrays), and what the file said about its time base."""
     import can
 
     info: dict[str, Any] = {"log_format": suffix_of(path).lstrip("."), "absolute_time": True, "truncated_last_line": False}
@@ -133,25 +140,153 @@ def _messages(path: Path) -> tuple[list[can.Message], dict[str, Any]]:
         reader = can.BLFReader(str(path))
         # the header is only completed when the writer stops, and holds calendar times after 1990 only
         info["absolute_time"] = reader.object_count > 0 and reader.start_timestamp > 0
-        return list(reader), info
+        return _frames_of(list(reader)), info
     raw = path.read_bytes()
-    text = raw.decode("utf-8-sig", errors="strict")
-    if text and not text.endswith("\n"):
-        info["truncated_last_line"] = text.count("\n") + 1
-        text = text[: text.rfind("\n") + 1]
-    fmt = _text_format(text)
+    if raw.startswith(b"\xef\xbb\xbf"):
+        raw = raw[3:]
+    if raw and not raw.endswith(b"\n"):
+        info["truncated_last_line"] = raw.count(b"\n") + 1
+        raw = raw[: raw.rfind(b"\n") + 1]
+    fmt = _text_format(raw[:4096].decode("utf-8", errors="replace"))  # the format from its first lines
     if fmt is None:
         raise ImubenchError("expected a CAN log (BLF, ASC, python-can CSV or candump log)", source=path)
     info["log_format"] = fmt.lstrip(".")
+    if fmt == ".csv":
+        frames = _csv_frames(raw)
+        if frames is not None:
+            return frames, info
+    text = raw.decode("utf-8", errors="strict")
     kwargs = {"relative_timestamp": False} if fmt == ".asc" else {}
     if fmt == ".asc":
         text = _pad_asc_milliseconds(text)
     try:
-        return list(_can_class(_READERS[fmt])(_io.StringIO(text), **kwargs)), info
+        return _frames_of(list(_can_class(_READERS[fmt])(_io.StringIO(text), **kwargs))), info
     except Exception as err:  # python-can's text parsers raise many kinds; name the line it stopped at
         name = {".csv": "python-can CSV", ".asc": "ASC", ".log": "candump"}[fmt]
         raise ImubenchError(f"read as a {name} CAN log (by its first line), but python-can cannot parse it: {type(err).__name__}: {err}",
                             source=path, line=_first_bad_line(_can_class(_READERS[fmt]), text, kwargs)) from None
+
+
+def _frames_of(messages: list[can.Message]) -> Frames:
+    """python-can messages as :class:`~imubench.hwdrivers.wb3.protocol.Frames` (the payload's own length as dlc)."""
+    from imubench.hwdrivers.wb3.protocol import Frames
+
+    n = len(messages)
+    data = np.zeros((n, 8), dtype=np.uint8)
+    dlc = np.empty(n, dtype=np.int64)
+    for k, m in enumerate(messages):
+        payload = bytes(m.data)[:8]
+        dlc[k] = len(m.data)
+        data[k, : len(payload)] = np.frombuffer(payload, dtype=np.uint8)
+    return Frames(np.array([m.timestamp for m in messages], dtype=float), np.array([m.arbitration_id for m in messages], dtype=np.int64),
+                  data, dlc, np.array([m.is_extended_id for m in messages], dtype=bool),
+                  np.array([m.is_error_frame for m in messages], dtype=bool), np.array([m.is_remote_frame for m in messages], dtype=bool))
+
+
+_HEX_ID = re.compile(r"0x[0-9a-f]+")
+_B64_OK = np.zeros(256, dtype=bool)
+_B64_OK[np.frombuffer(b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/=", dtype=np.uint8)] = True
+
+
+def _by_length(offsets: NDArray[np.int64], chars: NDArray[np.uint8]) -> Iterator[tuple[NDArray[np.intp], NDArray[np.uint8]]]:
+    """The rows of a string column grouped by length: each group's row indices and characters (rows, length)."""
+    lengths = np.diff(offsets)
+    for length in np.flatnonzero(np.bincount(lengths)).tolist():
+        rows = np.flatnonzero(lengths == length)
+        if length == 0:
+            yield rows, np.zeros((len(rows), 0), dtype=np.uint8)
+            continue
+        inside = np.repeat(lengths == length, lengths)
+        yield rows, chars[offsets[0] : offsets[-1]][inside].reshape(len(rows), length)
+
+
+def _csv_frames(raw: bytes) -> Frames | None:
+    """A python-can CSV log parsed at once (pyarrow's CSV reader, base64 with numpy): the frames python-can's
+    reader gives (a test holds the two equal), for a log in the form its writer writes; None for anything
+    else (damaged lines, other spellings), which python-can's own reader then reads or names."""
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    names = _CSV_HEADER.split(",")
+    start = raw.find(b"\n") + 1  # after the header line
+    if start == 0 or start >= len(raw) or not raw.isascii():
+        return None
+    try:
+        table = pcsv.read_csv(pa.py_buffer(memoryview(raw)[start:]), read_options=pcsv.ReadOptions(column_names=names),
+                              parse_options=pcsv.ParseOptions(quote_char=False, escape_char=False, newlines_in_values=False,
+                                                              ignore_empty_lines=False),
+                              convert_options=pcsv.ConvertOptions(column_types={"timestamp": pa.float64(), "dlc": pa.int64(),
+                                                                                **{c: pa.string() for c in names[1:] if c != "dlc"}},
+                                                                  strings_can_be_null=False, quoted_strings_can_be_null=False))
+    except (pa.ArrowInvalid, UnicodeEncodeError, ValueError):
+        return None
+    n = table.num_rows
+    stamps = _arrow_numbers(table.column("timestamp"), np.float64, n)
+    dlc_col = _arrow_numbers(table.column("dlc"), np.int64, n)
+    if n == 0 or not np.isfinite(stamps).all():
+        return None
+    flags = {}
+    for c in ("extended", "remote", "error"):
+        offsets, chars = _arrow_strings(table.column(c), n)
+        if (np.diff(offsets) != 1).any():
+            return None
+        v = chars[offsets[:-1]]
+        if not ((v == ord("0")) | (v == ord("1"))).all():
+            return None
+        flags[c] = v == ord("1")
+    offsets, chars = _arrow_strings(table.column("arbitration_id"), n)
+    ids = np.zeros(n, dtype=np.int64)
+    for rows, text in _by_length(offsets, chars):  # "0x" and lowercase hex digits, as hex() writes them
+        if not 3 <= text.shape[1] <= 8:
+            return None
+        keys = np.zeros((len(rows), 8), dtype=np.uint8)
+        keys[:, : text.shape[1]] = text
+        key = keys.view("<u8").ravel()
+        values = np.zeros(len(rows), dtype=np.int64)
+        for u in np.unique(key).tolist():  # a log holds a handful of identifiers
+            spelled = int(u).to_bytes(8, "little").rstrip(b"\0").decode("ascii", "replace")
+            if not _HEX_ID.fullmatch(spelled):
+                return None
+            values[key == u] = int(spelled, 16)
+        ids[rows] = values
+    offsets, chars = _arrow_strings(table.column("data"), n)
+    data = np.zeros((n, 8), dtype=np.uint8)
+    dlc = np.zeros(n, dtype=np.int64)
+    for rows, text in _by_length(offsets, chars):  # base64, as b64encode writes it: each row's padding at its end
+        length = text.shape[1]
+        if length % 4 or length > 12 or not _B64_OK[text].all():
+            return None
+        pad = (text == ord("=")).sum(axis=1)
+        if (pad > 2).any() or (text[:, : length - 2] == ord("=")).any() or ((text[:, length - 2] == ord("=")) & (text[:, length - 1] != ord("="))).any():
+            return None
+        decoded = np.frombuffer(binascii.a2b_base64(np.where(text == ord("="), ord("A"), text).tobytes()), dtype=np.uint8)
+        decoded = decoded.reshape(len(rows), length // 4 * 3)
+        n_bytes = decoded.shape[1] - pad
+        width = min(8, decoded.shape[1])
+        if (n_bytes > 8).any():
+            return None
+        data[rows, :width] = decoded[:, :width] * (np.arange(width)[None, :] < n_bytes[:, None])
+        dlc[rows] = n_bytes
+    if (dlc_col != dlc).any():
+        return None  # a dlc column that disagrees with its payload: python-can's reader decides what it means
+    from imubench.hwdrivers.wb3.protocol import Frames
+
+    return Frames(stamps, ids, data, dlc, flags["extended"], flags["error"], flags["remote"])
+
+
+def _arrow_numbers(column: Any, dtype: type, n: int) -> NDArray:
+    """A numeric pyarrow column (no nulls) as numpy, read from its buffer (``to_numpy`` would import pandas)."""
+    arr = column.combine_chunks()
+    return np.frombuffer(arr.buffers()[1], dtype=dtype)[arr.offset : arr.offset + n].copy()
+
+
+def _arrow_strings(column: Any, n: int) -> tuple[NDArray[np.int64], NDArray[np.uint8]]:
+    """A string pyarrow column (no nulls) as its offsets (n + 1) and its characters, from its buffers."""
+    arr = column.combine_chunks()
+    _, offset_buffer, char_buffer = arr.buffers()
+    offsets = np.frombuffer(offset_buffer, dtype=np.int32)[arr.offset : arr.offset + n + 1].astype(np.int64)
+    chars = np.frombuffer(char_buffer, dtype=np.uint8) if char_buffer is not None else np.zeros(0, np.uint8)
+    return offsets, chars
 
 
 def _first_bad_line(reader: type, text: str, kwargs: dict[str, Any]) -> int | None:
@@ -181,30 +316,36 @@ def read(path: str | os.PathLike[str]) -> Recording:
 
     p = Path(path)
     try:
-        messages, info = _messages(p)
+        frames, info = _messages(p)
     except ImubenchError:
         raise
     except Exception as err:  # python-can's parsers (and a damaged file's decoding) raise many kinds
         raise ImubenchError(f"not a readable CAN log: {type(err).__name__}: {err}", source=p) from None
-    decoder = protocol.Decoder()
-    samples = []
-    for m in messages:
-        s = decoder.feed(m.timestamp, m.arbitration_id, bytes(m.data), is_extended_id=m.is_extended_id,
-                         is_error_frame=m.is_error_frame, is_remote_frame=m.is_remote_frame)
-        if s is not None:
-            samples.append(s)
-    last = decoder.flush()
-    if last is not None:
-        samples.append(last)
-    if len(samples) < 2:
+    bulk = protocol.decode_bulk(frames)
+    if bulk is not None:  # a regular log: decoded with arrays
+        arrays, stats = bulk
+        samples_found = len(arrays["t_s"])
+    else:  # gaps, damaged or foreign frames: the streaming decoder, frame by frame
+        decoder = protocol.Decoder()
+        samples = []
+        for t, frame_id, data, ext, err, rtr in frames.messages():
+            s = decoder.feed(t, frame_id, data, is_extended_id=ext, is_error_frame=err, is_remote_frame=rtr)
+            if s is not None:
+                samples.append(s)
+        last = decoder.flush()
+        if last is not None:
+            samples.append(last)
+        samples_found, stats = len(samples), decoder.stats
+        arrays = protocol.samples_to_arrays(samples) if len(samples) >= 2 else None
+    info["decoded"] = "bulk" if bulk is not None else "frame by frame"
+    if samples_found < 2 or arrays is None:
         raise ImubenchError(
-            f"expected WB-3 frames (identifiers 0x100-0x103, 0x110 of the WB-3 DBC), found {len(samples)} complete"
-            f" samples in {len(messages)} frames",
+            f"expected WB-3 frames (identifiers 0x100-0x103, 0x110 of the WB-3 DBC), found {samples_found} complete"
+            f" samples in {len(frames)} frames",
             source=p,
         )
-    arrays = protocol.samples_to_arrays(samples)
-    imu, attitude = protocol.to_series(arrays, source=str(p), stats=decoder.stats)
-    info.update(decoder.stats.as_dict())
+    imu, attitude = protocol.to_series(arrays, source=str(p), stats=stats)
+    info.update(stats.as_dict())
     streams: dict[str, Any] = {STREAM: imu}
     if attitude is not None:
         streams[ATTITUDE_STREAM] = attitude
@@ -274,14 +415,56 @@ def write(
             f" {series.t_s[0]:.6g} s and would come back shifted: write a .can.csv log instead",
             source=path,
         )
+    sample, ids, data, dlc = protocol.encode_bulk(counts, quat, first_counter=first_counter)
+    # each frame is stamped with its sample's time plus the wire time of the frames before it, added one by one
+    wire = np.zeros(int(ids.max()) + 1 if len(ids) else 1)
+    for m in protocol.database().messages:
+        wire[m.frame_id] = protocol.frame_bits(m.length) / bitrate
+    stamps = series.t_s[sample].astype(float)
+    position = np.arange(len(sample)) - np.searchsorted(sample, sample)  # the frame's place within its sample
+    for p in range(1, int(position.max()) + 1 if len(position) else 1):
+        at = np.flatnonzero(position == p)
+        stamps[at] = stamps[at - 1] + wire[ids[at - 1]]
+    if suffix_of(path) == ".csv" and WRITERS[".csv"][0] == "CSVWriter":
+        _write_csv_log(path, stamps, ids, data, dlc, overwrite=overwrite)
+        return
     writer = open_writer(path, overwrite=overwrite)
-    db = protocol.database()
-    wire_s = {m.frame_id: protocol.frame_bits(m.length) / bitrate for m in db.messages}
     write_frame, message = writer.on_message_received, can.Message
+    payload = data.tobytes()
     try:
-        for t, frames in zip(series.t_s.tolist(), protocol.encode_samples(counts, quat, first_counter=first_counter)):
-            for arbitration_id, data in frames:
-                write_frame(message(timestamp=t, arbitration_id=arbitration_id, data=data, is_extended_id=False))
-                t += wire_s[arbitration_id]
+        for k, (t, frame_id, n) in enumerate(zip(stamps.tolist(), ids.tolist(), dlc.tolist())):
+            write_frame(message(timestamp=t, arbitration_id=frame_id, data=payload[8 * k : 8 * k + n], is_extended_id=False))
     finally:
         writer.stop()
+
+
+def _write_csv_log(path: str | os.PathLike[str], stamps: NDArray[np.float64], ids: NDArray[np.int64], data: NDArray[np.uint8],
+                   dlc: NDArray[np.int64], *, overwrite: bool = False) -> None:
+    """The python-can CSV log python-can's ``CSVWriter`` writes for these standard data frames, byte for byte (a test
+    holds the two equal), formatted with whole columns at once."""
+    from imubench.io._text import fmt
+
+    n = len(stamps)
+    hexes = np.empty(n, dtype=object)
+    for frame_id in np.unique(ids).tolist():
+        hexes[ids == frame_id] = hex(frame_id)
+    encoded = np.empty(n, dtype=object)
+    for length in np.unique(dlc).tolist():
+        rows = np.flatnonzero(dlc == length)
+        padded = -(-length // 3) * 3
+        block = np.zeros((len(rows), padded), dtype=np.uint8)
+        block[:, :length] = data[rows, :length]
+        chars = np.frombuffer(binascii.b2a_base64(block.tobytes(), newline=False), dtype=np.uint8).reshape(len(rows), padded // 3 * 4).copy()
+        if padded - length:
+            chars[:, chars.shape[1] - (padded - length) :] = ord("=")
+        encoded[rows] = chars.view(f"S{chars.shape[1]}").ravel().astype(str) if len(rows) else []
+    cells = (fmt(stamps), hexes.tolist(), ["0"] * n, dlc.astype(str).tolist(), encoded.tolist())
+    text = "".join(f"{t},{i},0,0,0,{d},{e}\n" for t, i, _, d, e in zip(*cells))
+    p = Path(path)
+    try:
+        with open(p, "w" if overwrite else "x", encoding="ascii", newline="\n") as fh:
+            fh.write(_CSV_HEADER + "\n" + text)
+    except FileExistsError:
+        raise ImubenchError("the file exists; refusing to overwrite it (pass --force)", source=p) from None
+    except OSError as err:
+        raise ImubenchError(f"cannot create the file: {err.strerror or err}", source=p) from None

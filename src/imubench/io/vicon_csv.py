@@ -26,7 +26,7 @@ import numpy as np
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import MarkerSeries, Recording
-from imubench.io._text import at_lines, new_text_file, parse_number, read_text_lines
+from imubench.io._text import at_lines, new_text_file, numeric_rows, parse_number, read_text_lines
 
 NAME = "vicon-csv"
 SECTION = "Trajectories"
@@ -43,6 +43,10 @@ def sniff(first_line: str) -> bool:
 MIN_RATE_HZ, MAX_RATE_HZ = 1.0, 100_000.0
 #: No marker of a capture volume is farther than this from its origin, metres.
 MAX_POSITION_M = 1000.0
+#: A section longer than this many rows is parsed at once (pyarrow), shorter ones row by row.
+FAST_ROWS = 2000
+#: Rows formatted together when writing.
+CHUNK_ROWS = 4096
 
 
 def read(path: str | os.PathLike[str]) -> Recording:
@@ -87,7 +91,14 @@ def read(path: str | os.PathLike[str]) -> Recording:
     frames: list[int] = []
     coords: list[list[float]] = []
     row_lines: list[int] = []
-    for i in range(start + 5, len(lines)):
+    end = next((i for i in range(start + 5, len(lines)) if not lines[i].strip(" ,;")), len(lines))
+    block = numeric_rows(lines[start + 5 : end], n, empty_ok=[False, False] + [True] * (n - 2)) \
+        if delim == "," and end - start - 5 > FAST_ROWS else None
+    if block is not None and not ((block[:, 0] == np.round(block[:, 0])).all() and (block[:, 1] == 0).all()):
+        block = None
+    if block is not None:  # a long, well-formed section: parsed at once
+        frames, coords, row_lines = block[:, 0].astype(np.int64).tolist(), block[:, 2:], list(range(start + 6, end + 1))
+    for i in range(start + 5, len(lines) if block is None else start + 5):  # row by row: it names what is wrong
         text = lines[i]
         if not text.strip(" ,;"):
             break
@@ -111,7 +122,7 @@ def read(path: str | os.PathLike[str]) -> Recording:
         row_lines.append(line)
     if not frames:
         raise ImubenchError(f"the {SECTION} section has no data rows", source=p, line=start + 6)
-    pos = np.array(coords, dtype=float).reshape(len(frames), m, 3) * scale
+    pos = np.asarray(coords, dtype=float).reshape(len(frames), m, 3) * scale
     far = np.abs(pos) > MAX_POSITION_M
     if far.any():
         k, marker, axis = (int(v[0]) for v in np.nonzero(far))
@@ -164,6 +175,14 @@ def write(
         fh.write(",," + ",".join(f"{subject}:{n},," for n in series.names).rstrip(",") + "\n")
         fh.write("Frame,Sub Frame" + ",X,Y,Z" * len(series.names) + "\n")
         fh.write(",," + ",".join(["mm"] * mm.shape[1]) + "\n")
-        for f, row in zip(frames, mm):
-            fh.write(f"{f},0," + ",".join("" if np.isnan(v) else f"{v:.6f}" for v in row) + "\n")
+        row_format = "%d,0," + ",".join(["%.6f"] * mm.shape[1]) + "\n"
+        gap = np.isnan(mm).any(axis=1)
+        for lo in range(0, len(mm), CHUNK_ROWS):  # whole rows formatted by one % each: the same text, in C
+            hi = min(lo + CHUNK_ROWS, len(mm))
+            if not gap[lo:hi].any():
+                values = np.column_stack([frames[lo:hi], mm[lo:hi]]).tolist()
+                fh.write((row_format * (hi - lo)) % tuple(v for row in values for v in row))
+                continue
+            for f, row in zip(frames[lo:hi], mm[lo:hi]):
+                fh.write(f"{f},0," + ",".join("" if np.isnan(v) else f"{v:.6f}" for v in row) + "\n")
         fh.write("\n")
