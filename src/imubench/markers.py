@@ -157,15 +157,13 @@ def kabsch(layout_b: ArrayLike, points_a: ArrayLike, weights: ArrayLike) -> tupl
     cb = np.einsum("tm,mi->ti", w, b) / safe[:, None]
     da = a - ca[:, None, :]
     db = b[None, :, :] - cb[:, None, :]
-    h = np.einsum("tm,tmi,tmj->tij", w, db, da)  # cross-covariance b -> a
+    h = (db * w[..., None]).transpose(0, 2, 1) @ da  # cross-covariance b -> a, (T, 3, 3)
     u, _, vt = np.linalg.svd(h)
-    d = np.sign(np.linalg.det(np.einsum("tij,tjk->tik", vt.transpose(0, 2, 1), u.transpose(0, 2, 1))))
+    v, ut = vt.transpose(0, 2, 1), u.transpose(0, 2, 1)
+    d = np.sign(np.linalg.det(v @ ut))
     d = np.where(d == 0, 1.0, d)
-    s = np.zeros_like(h)
-    s[:, 0, 0] = 1.0
-    s[:, 1, 1] = 1.0
-    s[:, 2, 2] = d
-    r = np.einsum("tji,tjk,tlk->til", vt, s, u)  # V S U^T
+    v[:, :, 2] *= d[:, None]  # V S with S = diag(1, 1, d)
+    r = v @ ut  # V S U^T
     t = ca - np.einsum("tij,tj->ti", r, cb)
     r[wsum <= 0] = np.eye(3)
     t[wsum <= 0] = np.nan
@@ -215,10 +213,17 @@ def fit_attitude(
     sq = np.where(vis, np.sum((pts - fitted) ** 2, axis=-1), 0.0)
     rms = np.sqrt(sq.sum(axis=1) / np.maximum(vis.sum(axis=1), 1))
     misfit = ok & (rms > MAX_FIT_RESIDUAL_M)
-    # collinear visible markers leave the rotation about their line undetermined
-    centred = np.where(vis[..., None], body[None] - _weighted_mean(body, vis)[:, None, :], 0.0)
+    # collinear visible markers leave the rotation about their line undetermined: whether they are depends on
+    # which markers are visible only, so it is decided once per pattern of visible markers
+    key = np.zeros(len(vis), dtype=np.uint64)
+    for m in range(vis.shape[1]):  # a pattern as bits (beyond 64 markers, the lowest 64 decide which pattern; each is checked)
+        key |= vis[:, m].astype(np.uint64) << np.uint64(m % 64)
+    first = np.unique(key, return_index=True)[1] if vis.shape[1] <= 64 else np.arange(len(vis))
+    patterns = vis[first]
+    centred = np.where(patterns[..., None], body[None] - _weighted_mean(body, patterns)[:, None, :], 0.0)
     sv = np.linalg.svd(centred, compute_uv=False)
-    ok &= sv[:, 1] > MIN_BASELINE_M
+    baseline_ok = sv[:, 1] > MIN_BASELINE_M
+    ok &= baseline_ok[np.searchsorted(key[first], key)] if vis.shape[1] <= 64 else baseline_ok
     return _series_from_frames(markers, r, ok, child, misfit)
 
 

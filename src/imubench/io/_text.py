@@ -528,11 +528,29 @@ def fmt(values: NDArray[np.float64]) -> list[str]:
     return cells
 
 
-def write_rows(fh: IO, header: Sequence[str], columns: Sequence[Sequence[str]], meta: dict[str, str] | None = None) -> None:
-    """Write ``# key: value`` lines, a header and rows of pre-formatted cells."""
+def write_rows(fh: IO, header: Sequence[str], columns: Sequence[Any], meta: dict[str, str] | None = None) -> None:
+    """Write ``# key: value`` lines, a header and the rows. A column is pre-formatted cells, or a numpy array:
+    floats as :func:`fmt` writes them, booleans as 0/1; arrays are formatted a block of rows at a time, so a
+    long table never exists as text all at once."""
     for key, value in (meta or {}).items():
         fh.write(f"# {key}: {value}\n")
     fh.write(",".join(header) + "\n")
-    rows = list(map(",".join, zip(*columns)))
-    if rows:
-        fh.write("\n".join(rows) + "\n")
+    n = len(columns[0]) if columns else 0
+    for lo in range(0, n, WRITE_ROWS):
+        hi = min(lo + WRITE_ROWS, n)
+        cells = [_cells(c[lo:hi]) for c in columns]
+        fh.write("\n".join(map(",".join, zip(*cells))) + "\n")
+
+
+#: Rows formatted together by :func:`write_rows`.
+WRITE_ROWS = 65536
+
+
+def _cells(column: Any) -> Sequence[str]:
+    if isinstance(column, np.ndarray):
+        if column.dtype == bool:
+            return np.where(column, "1", "0").tolist()
+        return fmt(column)
+    return column
+
+

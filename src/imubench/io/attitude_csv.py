@@ -24,7 +24,7 @@ import numpy as np
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, Recording, check_timestamps
-from imubench.io._text import at_lines, fmt, new_text_file, read_table, write_rows
+from imubench.io._text import at_lines, new_text_file, read_table, write_rows
 
 NAME = "attitude-csv"
 COLUMNS = ("t_s", "qw", "qx", "qy", "qz")
@@ -81,6 +81,6 @@ def write(series: AttitudeSeries, path: str | os.PathLike[str], *, overwrite: bo
     meta = {"parent_frame": series.parent, "child_frame": series.child}
     if series.clock:
         meta["clock"] = series.clock
-    cols = [fmt(t[order]), *(fmt(q[order, j]) for j in range(4)), *(["1" if b else "0" for b in m[order]] for m in masks.values())]
+    cols = [t[order], *(q[order, j] for j in range(4)), *(m[order] for m in masks.values())]  # formatted by write_rows
     with new_text_file(path, overwrite=overwrite) as fh:
         write_rows(fh, [*COLUMNS, *masks], cols, meta)

@@ -25,6 +25,7 @@ line; ``metadata["wb3_can"]["truncated_last_line"]`` is the number of that line 
 from __future__ import annotations
 
 import binascii
+import dataclasses
 import functools
 import io as _io
 import os
@@ -132,7 +133,11 @@ def _messages(path: Path) -> tuple[Frames, dict[str, Any]]:
     info: dict[str, Any] = {"log_format": suffix_of(path).lstrip("."), "absolute_time": True, "truncated_last_line": False}
     try:
         with open(path, "rb") as fh:
-            head = fh.read(64)
+            head = fh.read(4096)
+            fh.seek(0, os.SEEK_END)
+            if fh.tell():
+                fh.seek(-1, os.SEEK_END)
+            last = fh.read(1)
     except OSError as err:
         raise ImubenchError(f"cannot read the file: {err.strerror or err}", source=path) from None
     if head.startswith(b"LOGG"):
@@ -141,6 +146,11 @@ def _messages(path: Path) -> tuple[Frames, dict[str, Any]]:
         # the header is only completed when the writer stops, and holds calendar times after 1990 only
         info["absolute_time"] = reader.object_count > 0 and reader.start_timestamp > 0
         return _frames_of(list(reader)), info
+    if last == b"\n" and _text_format(head.removeprefix(b"\xef\xbb\xbf").decode("utf-8", errors="replace")) == ".csv":
+        frames = _csv_frames(path)  # streamed from the file, a block at a time
+        if frames is not None:
+            info["log_format"] = "csv"
+            return frames, info
     raw = path.read_bytes()
     if raw.startswith(b"\xef\xbb\xbf"):
         raw = raw[3:]
@@ -151,7 +161,7 @@ def _messages(path: Path) -> tuple[Frames, dict[str, Any]]:
     if fmt is None:
         raise ImubenchError("expected a CAN log (BLF, ASC, python-can CSV or candump log)", source=path)
     info["log_format"] = fmt.lstrip(".")
-    if fmt == ".csv":
+    if fmt == ".csv" and info["truncated_last_line"]:
         frames = _csv_frames(raw)
         if frames is not None:
             return frames, info
@@ -200,26 +210,47 @@ def _by_length(offsets: NDArray[np.int64], chars: NDArray[np.uint8]) -> Iterator
         yield rows, chars[offsets[0] : offsets[-1]][inside].reshape(len(rows), length)
 
 
-def _csv_frames(raw: bytes) -> Frames | None:
-    """A python-can CSV log parsed at once (pyarrow's CSV reader, base64 with numpy): the frames python-can's
-    reader gives (a test holds the two equal), for a log in the form its writer writes; None for anything
-    else (damaged lines, other spellings), which python-can's own reader then reads or names."""
+def _csv_frames(source: bytes | Path) -> Frames | None:
+    """A python-can CSV log (a file, or its bytes) parsed in blocks (pyarrow's CSV reader, base64 with numpy): the
+    frames python-can's reader gives (a test holds the two equal), for a log in the form its writer writes; None for
+    anything else (damaged lines, other spellings, text that is not ASCII), which python-can's own reader then reads
+    or names."""
     import pyarrow as pa
     import pyarrow.csv as pcsv
 
     names = _CSV_HEADER.split(",")
-    start = raw.find(b"\n") + 1  # after the header line
-    if start == 0 or start >= len(raw) or not raw.isascii():
+    if isinstance(source, bytes):
+        stream = pa.py_buffer(source)
+    else:
+        stream = pa.input_stream(str(source))
+    parts = []
+    try:  # in blocks of rows: a long log's text columns never exist all at once
+        reader = pcsv.open_csv(stream, read_options=pcsv.ReadOptions(column_names=names, skip_rows=1, block_size=CSV_BLOCK_BYTES),
+                               parse_options=pcsv.ParseOptions(quote_char=False, escape_char=False, newlines_in_values=False,
+                                                               ignore_empty_lines=False),
+                               convert_options=pcsv.ConvertOptions(column_types={"timestamp": pa.float64(), "dlc": pa.int64(),
+                                                                                 **{c: pa.string() for c in names[1:] if c != "dlc"}},
+                                                                   strings_can_be_null=False, quoted_strings_can_be_null=False))
+        for batch in reader:
+            part = _batch_frames(batch)
+            if part is None:
+                return None
+            parts.append(part)
+    except (pa.ArrowInvalid, UnicodeEncodeError, ValueError, OSError):
         return None
-    try:
-        table = pcsv.read_csv(pa.py_buffer(memoryview(raw)[start:]), read_options=pcsv.ReadOptions(column_names=names),
-                              parse_options=pcsv.ParseOptions(quote_char=False, escape_char=False, newlines_in_values=False,
-                                                              ignore_empty_lines=False),
-                              convert_options=pcsv.ConvertOptions(column_types={"timestamp": pa.float64(), "dlc": pa.int64(),
-                                                                                **{c: pa.string() for c in names[1:] if c != "dlc"}},
-                                                                  strings_can_be_null=False, quoted_strings_can_be_null=False))
-    except (pa.ArrowInvalid, UnicodeEncodeError, ValueError):
+    if not parts or not sum(len(p) for p in parts):
         return None
+    from imubench.hwdrivers.wb3.protocol import Frames
+
+    return Frames(*(np.concatenate([getattr(p, f.name) for p in parts]) for f in dataclasses.fields(Frames)))
+
+
+#: The CSV reader's block: rows are parsed and converted this many bytes at a time.
+CSV_BLOCK_BYTES = 8 << 20
+
+
+def _batch_frames(table: Any) -> Frames | None:
+    """One block of a python-can CSV log (a pyarrow record batch) as frames; None if any row is not as python-can writes it."""
     n = table.num_rows
     stamps = _arrow_numbers(table.column("timestamp"), np.float64, n)
     dlc_col = _arrow_numbers(table.column("dlc"), np.int64, n)
@@ -276,13 +307,13 @@ def _csv_frames(raw: bytes) -> Frames | None:
 
 def _arrow_numbers(column: Any, dtype: type, n: int) -> NDArray:
     """A numeric pyarrow column (no nulls) as numpy, read from its buffer (``to_numpy`` would import pandas)."""
-    arr = column.combine_chunks()
+    arr = column.combine_chunks() if hasattr(column, "combine_chunks") else column
     return np.frombuffer(arr.buffers()[1], dtype=dtype)[arr.offset : arr.offset + n].copy()
 
 
 def _arrow_strings(column: Any, n: int) -> tuple[NDArray[np.int64], NDArray[np.uint8]]:
     """A string pyarrow column (no nulls) as its offsets (n + 1) and its characters, from its buffers."""
-    arr = column.combine_chunks()
+    arr = column.combine_chunks() if hasattr(column, "combine_chunks") else column
     _, offset_buffer, char_buffer = arr.buffers()
     offsets = np.frombuffer(offset_buffer, dtype=np.int32)[arr.offset : arr.offset + n + 1].astype(np.int64)
     chars = np.frombuffer(char_buffer, dtype=np.uint8) if char_buffer is not None else np.zeros(0, np.uint8)
