@@ -654,17 +654,21 @@ def decode_bulk(frames: Frames, rate_hz: float = RATE_HZ) -> tuple[dict[str, NDA
         return None  # an identifier the DBC does not define, or a frame of the wrong length
     fields: dict[int, dict[str, IntArray]] = {}
     rows: dict[int, IntArray] = {}
-    counter = np.empty(n, dtype=np.int64)
+    counter = np.empty(n, dtype=np.int32)  # 16-bit counters, 32-bit indices: a long log's arrays stay small
     for frame_id in [m.frame_id for m in db.messages if (frames.ids == m.frame_id).any()]:  # (every identifier is the DBC's)
-        idx = np.flatnonzero(frames.ids == frame_id)
+        idx = np.flatnonzero(frames.ids == frame_id).astype(np.int32 if n < 2**31 else np.int64)
         rows[frame_id] = idx
         fields[frame_id] = unpack(names[frame_id], frames.data[idx])
         counter[idx] = fields[frame_id]["Counter"]
-    start = np.concatenate([[True], counter[1:] != counter[:-1]])
-    group = np.cumsum(start) - 1
+    start = np.empty(n, dtype=bool)
+    start[0] = True
+    np.not_equal(counter[1:], counter[:-1], out=start[1:])
+    group = np.cumsum(start, dtype=np.int32 if n < 2**31 else np.int64) - 1
     n_groups = int(group[-1]) + 1
     first = np.flatnonzero(start)
-    if n_groups > 1 and ((np.diff(counter[first]) % COUNTER_MOD != 1).any() or (np.diff(frames.t_s[first]) > 30.0).any()):
+    del start
+    counter = counter.astype(np.int64)[first]  # one per sample from here on
+    if n_groups > 1 and ((np.diff(counter) % COUNTER_MOD != 1).any() or (np.diff(frames.t_s[first]) > 30.0).any()):
         return None  # a gap, a late or repeated sample: the streaming decoder's unwrapping decides
     sensor_ids = [db.get_message_by_name(m).frame_id for m, _ in TRIADS.values()]
     quat_id, status_id = db.get_message_by_name(QUAT).frame_id, db.get_message_by_name(STATUS).frame_id
@@ -691,7 +695,7 @@ def decode_bulk(frames: Frames, rate_hz: float = RATE_HZ) -> tuple[dict[str, NDA
     frame_of = {frame_id: np.full(n_groups, -1, dtype=np.int64) for frame_id in rows}
     for frame_id, idx in rows.items():
         frame_of[frame_id][group[idx]] = np.arange(len(idx))
-    seq = counter[first[0]] + np.arange(n_groups, dtype=np.int64)
+    seq = counter[0] + np.arange(n_groups, dtype=np.int64)
     out: dict[str, NDArray] = {"seq": seq[emit], "t_s": frames.t_s[first][emit].astype(float)}
     for (name, (_, signals)), frame_id in zip(TRIADS.items(), sensor_ids):
         f, at = fields[frame_id], frame_of[frame_id][emit]

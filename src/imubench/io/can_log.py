@@ -353,9 +353,11 @@ def read(path: str | os.PathLike[str]) -> Recording:
     except Exception as err:  # python-can's parsers (and a damaged file's decoding) raise many kinds
         raise ImubenchError(f"not a readable CAN log: {type(err).__name__}: {err}", source=p) from None
     bulk = protocol.decode_bulk(frames)
+    n_frames = len(frames)
     if bulk is not None:  # a regular log: decoded with arrays
         arrays, stats = bulk
         samples_found = len(arrays["t_s"])
+        del frames
     else:  # gaps, damaged or foreign frames: the streaming decoder, frame by frame
         decoder = protocol.Decoder()
         samples = []
@@ -372,7 +374,7 @@ def read(path: str | os.PathLike[str]) -> Recording:
     if samples_found < 2 or arrays is None:
         raise ImubenchError(
             f"expected WB-3 frames (identifiers 0x100-0x103, 0x110 of the WB-3 DBC), found {samples_found} complete"
-            f" samples in {len(frames)} frames",
+            f" samples in {n_frames} frames",
             source=p,
         )
     imu, attitude = protocol.to_series(arrays, source=str(p), stats=stats)

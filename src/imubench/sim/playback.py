@@ -128,11 +128,11 @@ def playback(
         sdata[k] = d.sensordata
         all_sites[k] = d.site_xpos
         q_body[k] = d.xquat[body]
-    site_pos = all_sites[:, list(site_ids.values())]
-    names = list(site_ids)
+    site_pos = {name: all_sites[:, i].copy() for name, i in site_ids.items()}  # the sites used, each once
+    del all_sites
     sites = {}
-    for s, slots in sensors.items():
+    for s, slots in sensors.items():  # views of the sensor data: each value is held once
         gyr, acc, mag, quat = (sdata[:, a : a + n_] for a, n_ in slots)
-        sites[s] = SiteTruth(gyr.copy(), acc.copy(), mag.copy(), quat.copy(), site_pos[:, names.index(s)].copy())
-    markers = {mk: site_pos[:, names.index(mk)].copy() for mk in MARKERS}
+        sites[s] = SiteTruth(gyr, acc, mag, quat, site_pos[s])
+    markers = {mk: site_pos[mk] for mk in MARKERS}
     return Truth(t, q_body, MappingProxyType(sites), MappingProxyType(markers))
