@@ -2,8 +2,8 @@
 (alignment and scoring of one device; the scoring adds about 10 ms).
 
 Run: python -m pytest bench/test_speed_sync.py --benchmark-enable -s
-The goals: the fast method at most 0.5 s per device on trial B; GA+DTW (500 x 200) at most
-60 s on trial A (10,000 Vicon samples) on this 2-core machine.
+The goals: the fast method at most 0.5 s per device on trial B (issue 15: 0.2 s on a 3-minute recording); GA+DTW (500 x 200) at most
+10 s on trial A (10,000 Vicon samples) on this 2-core machine (bench/speed_table.py measures every row of issue 15).
 """
 
 import numpy as np
