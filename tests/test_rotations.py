@@ -184,3 +184,16 @@ def test_euler_equals_scipy_at_and_near_gimbal_lock(rng):
         warnings.simplefilter("ignore")
         theirs = Rotation.from_quat(q, scalar_first=True).as_euler("ZYX", degrees=True)
     np.testing.assert_allclose(rot.to_euler_zyx(q, degrees=True), theirs, rtol=0, atol=1e-9)
+
+
+def test_from_matrix_equals_scipy(rng):
+    q = random_quats(rng, 3000)
+    q[:4] = [[0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1], [1e-9, 0.6, 0.8, 0]]  # 180 deg turns: w is the smallest
+    mats = Rotation.from_quat(q, scalar_first=True).as_matrix()
+    mats[-500:] += rng.normal(0, 1e-4, (500, 3, 3))  # not orthonormal: the nearest rotation
+    theirs = Rotation.from_matrix(mats).as_quat(scalar_first=True)
+    theirs = np.where(theirs[:, :1] < 0, -theirs, theirs)
+    np.testing.assert_allclose(rot.from_matrix(mats), theirs, rtol=0, atol=1e-14)
+    assert rot.from_matrix(np.eye(3)).shape == (4,)
+    with pytest.raises(ImubenchError, match="determinant"):
+        rot.from_matrix(np.diag([1.0, 1.0, -1.0]))

@@ -211,13 +211,45 @@ def to_euler_zyx(q_ab: ArrayLike, *, degrees: bool = False) -> FloatArray:
 
 
 def from_matrix(r_ab: ArrayLike) -> FloatArray:
-    """Quaternions ``q_ab`` of rotation matrices ``R_ab`` (``v_a = R_ab v_b``).
+    """Quaternions ``q_ab`` of rotation matrices ``R_ab`` (``v_a = R_ab v_b``), shape (..., 3, 3).
 
-    scipy's conversion is robust for every angle, including 180 deg, unlike the paper's
-    eq. 3 which divides by ``4 q0``. The result is returned with ``w >= 0``.
+    scipy's ``Rotation.from_matrix`` in numpy (tests hold the two equal): a matrix whose rows are not
+    orthonormal to 1e-12 is replaced by the nearest rotation (``U V^T`` of its SVD), then Shepperd's
+    method picks the largest of the four quaternion components to divide by, robust for every angle
+    including 180 deg (unlike the paper's eq. 3, which divides by ``4 q0``). A matrix with a determinant
+    of 0 or less (a reflection) is an error. The result has ``w >= 0``.
     """
-    q = from_rotation(_rotation_class().from_matrix(np.asarray(r_ab, dtype=float)))
-    return np.where(q[..., :1] < 0.0, -q, q)
+    m = np.array(r_ab, dtype=float)
+    if m.shape[-2:] != (3, 3):
+        raise ImubenchError(f"expected rotation matrices of shape (..., 3, 3), got {m.shape}")
+    flat = m.reshape(-1, 3, 3)
+    det = np.linalg.det(flat)
+    if not (det > 0).all():
+        k = int(np.argmax(~(det > 0)))
+        raise ImubenchError(f"expected a rotation matrix, got determinant {det[k]:.6g} (a reflection or a null frame) at matrix {k}")
+    gram = flat @ flat.transpose(0, 2, 1)
+    orthogonal = np.isclose(gram, np.eye(3), rtol=1e-5, atol=1e-12).all(axis=(1, 2))
+    if not orthogonal.all():
+        u, _, vt = np.linalg.svd(flat[~orthogonal])
+        flat[~orthogonal] = u @ vt
+    trace = flat[:, 0, 0] + flat[:, 1, 1] + flat[:, 2, 2]
+    choice = np.argmax(np.stack([flat[:, 0, 0], flat[:, 1, 1], flat[:, 2, 2], trace], axis=-1), axis=-1)
+    r = flat
+    cases = (  # [x, y, z, w] dividing by x, y, z or w
+        (1 - trace + 2 * r[:, 0, 0], r[:, 1, 0] + r[:, 0, 1], r[:, 2, 0] + r[:, 0, 2], r[:, 2, 1] - r[:, 1, 2]),
+        (r[:, 1, 0] + r[:, 0, 1], 1 - trace + 2 * r[:, 1, 1], r[:, 2, 1] + r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0]),
+        (r[:, 2, 0] + r[:, 0, 2], r[:, 2, 1] + r[:, 1, 2], 1 - trace + 2 * r[:, 2, 2], r[:, 1, 0] - r[:, 0, 1]),
+        (r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1], 1 + trace),
+    )
+    xyzw = np.empty((len(flat), 4))
+    for c, values in enumerate(cases):
+        rows = choice == c
+        for j in range(4):
+            xyzw[rows, j] = values[j][rows]
+    xyzw /= np.linalg.norm(xyzw, axis=1, keepdims=True)
+    q = xyzw[:, [3, 0, 1, 2]]
+    q = np.where(q[:, :1] < 0.0, -q, q)
+    return q.reshape(m.shape[:-2] + (4,))
 
 
 def to_matrix(q_ab: ArrayLike) -> FloatArray:
