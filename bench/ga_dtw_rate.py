@@ -36,15 +36,15 @@ def main() -> None:
         sim = simulate(load_trial("B", parse_overrides([f"vicon.rate_hz={args.vicon_rate}"])), seed)
         ref = to_attitude(sim.vicon)
         dev, q_world, q_body, offset, _ = device_stream(sim, "ic3", 0.3, np.random.default_rng(2000 + seed))
-        for rate in rows:
+        for rate, found in rows.items():
             options = AlignOptions(settings=GaDtwSettings(max_rate_hz=rate))
             al = evaluate(Session(ref, {"device": dev}), method="ga-dtw", options=options).devices["device"].alignment
-            rows[rate].append((np.degrees(rot.angle_between(al.q_world, q_world)), np.degrees(rot.angle_between(al.q_body, q_body)),
+            found.append((np.degrees(rot.angle_between(al.q_world, q_world)), np.degrees(rot.angle_between(al.q_body, q_body)),
                                abs(al.offset_s - offset) * 1e3, al.runtime_s))
-            print(seed, rate, rows[rate][-1], flush=True)
+            print(seed, rate, found[-1], flush=True)
     lines = [f"# GA+DTW: fitness on every reference sample ({args.vicon_rate:g} Hz) or at most 100 Hz", "",
-             f"`python bench/ga_dtw_rate.py --seeds {args.seeds} --vicon-rate {args.vicon_rate:g}` (trial B, the InertiaCube3's "
-             "timing, 0.3 deg noise, random frames and clock; 500 x 200, seed 0). Errors against the truth, per seed:", "",
+             (f"`python bench/ga_dtw_rate.py --seeds {args.seeds} --vicon-rate {args.vicon_rate:g}` (trial B, the InertiaCube3's "
+              "timing, 0.3 deg noise, random frames and clock; 500 x 200, seed 0). Errors against the truth, per seed:"), "",
              "| fitness | seed | q_world deg | q_body deg | offset ms | runtime s |", "| --- | --- | --- | --- | --- | --- |"]
     for rate, r in rows.items():
         label = f"{args.vicon_rate:g} Hz (paper)" if rate is None else "<= 100 Hz (default)"

@@ -60,7 +60,7 @@ GOALS = {"simulate": (20.0, 1000.0), "estimate": (5.0, 500.0), "score": (10.0, 1
 
 def timed(cmd: list[str], cwd: Path) -> tuple[float, float]:
     """Wall seconds and peak resident MB of ``cmd`` (``/usr/bin/time -v``)."""
-    out = subprocess.run(["/usr/bin/time", "-v", *cmd], cwd=cwd, capture_output=True, text=True)
+    out = subprocess.run(["/usr/bin/time", "-v", *cmd], cwd=cwd, capture_output=True, text=True, check=False)
     if out.returncode not in (0, 3):
         sys.exit(f"{' '.join(cmd)} failed ({out.returncode}):\n{out.stderr[-2000:]}")
     wall = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): (?:(\d+):)?(\d+):([\d.]+)", out.stderr)

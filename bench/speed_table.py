@@ -62,7 +62,7 @@ def session(path: Path, seconds: float | None = None, clip_rad_s: float | None =
 
 
 def fast_runtime(sess, repeat: int) -> tuple[float, float, str]:
-    from imubench.evaluate import AlignOptions, AlignRequest, METHODS, estimate_devices, run_fit
+    from imubench.evaluate import METHODS, AlignOptions, AlignRequest, estimate_devices, run_fit
 
     att, raw = estimate_devices(sess, "wb3")
     request = AlignRequest("imu", sess.reference, att["imu"], raw["imu"], None, None, AlignOptions())
@@ -129,16 +129,17 @@ def main() -> None:
         sess = session(BROAD["02_undisturbed_slow_rotation_B"])
         t = time.perf_counter()
         d = evaluate(sess, method="ga-dtw", estimator="wb3").devices["imu"]
-        rows.append((f"GA+DTW on BROAD 02 (286 Hz, 3 min; fitness at {d.alignment.diagnostics['fitness_rate_hz']:.0f} Hz), "
-                     "whole evaluation", time.perf_counter() - t, d.alignment.runtime_s, "<= 60", d.alignment.status))
+        rows.append(((f"GA+DTW on BROAD 02 (286 Hz, 3 min; fitness at {d.alignment.diagnostics['fitness_rate_hz']:.0f} Hz), "
+                      "whole evaluation"), time.perf_counter() - t, d.alignment.runtime_s, "<= 60", d.alignment.status))
         with tempfile.TemporaryDirectory() as tmp:
             t = time.perf_counter()
             subprocess.run([*EXE, "paper", "--out", str(Path(tmp) / "p"), "--method", "both", "-q"], cwd=REPO, check=True)
             el = time.perf_counter() - t
         rows.append(("imubench paper --method both", el, el, "<= 90", ""))
-    lines = ["# Speed (issue 15's table)", "", f"`python bench/speed_table.py --repeat {args.repeat}"
-             f"{' --skip-long' if args.skip_long else ''}` on this 2-core machine (seconds unless stated; best and median; "
-             "a long row ran once: its median column is the method's own runtime_s):", "",
+    lines = ["# Speed (issue 15's table)", "", (f"`python bench/speed_table.py --repeat {args.repeat}"
+                                                f"{' --skip-long' if args.skip_long else ''}` on this 2-core machine (seconds unless "
+                                                "stated; best and median; a long row ran once: its median column is the method's own "
+                                                "runtime_s):"), "",
              "| work | best | median | goal | note |", "| --- | --- | --- | --- | --- |"]
     lines += [f"| {w} | {b:.3f} | {m:.3f} | {g} | {n} |" for w, b, m, g, n in rows]
     text = "\n".join(lines) + "\n"
