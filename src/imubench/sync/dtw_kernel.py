@@ -8,9 +8,9 @@ rotation. Step pattern symmetric2: ``(i-1, j)`` and ``(i, j-1)`` add ``d^2`` of 
 (eq. 18). Window: Sakoe-Chiba, cells with ``|i - j| <= band``.
 
 ``batch_cost`` / ``batch_fitness`` evaluate many candidate rotation pairs ``(A, B)`` against
-the fixed reference at once (the device rotated as ``A q_dev B`` inside the loop, 16
-candidates per innermost loop, blocks in parallel, distance only); ``band_path`` returns the
-warp path of one pair.
+the fixed reference at once (the device rotated as ``A q_dev B``, a 4 x 4 matrix per
+candidate, inside the kernel, 16 candidates per innermost loop, blocks in parallel, distance
+only); ``band_path`` returns the warp path of one pair.
 """
 
 from __future__ import annotations
@@ -59,14 +59,23 @@ def batch_cost(ref, dev, A, B, band, diag_weight, abandon_above=np.inf):
     for blk in prange(n_blocks):
         c0 = blk * BLOCK
         nc = min(BLOCK, n_cand - c0)
-        rotated = np.zeros((m, 4, BLOCK))
+        # q -> A q B is linear in q: its 4 x 4 matrix per candidate (the images of the unit quaternions), then
+        # one matrix-vector product per device sample, 16 candidates at a time
+        M = np.zeros((4, 4, BLOCK))
         for c in range(nc):
             a0, a1, a2, a3 = A[c0 + c, 0], A[c0 + c, 1], A[c0 + c, 2], A[c0 + c, 3]
             b0, b1, b2, b3 = B[c0 + c, 0], B[c0 + c, 1], B[c0 + c, 2], B[c0 + c, 3]
-            for j in range(m):
-                t0, t1, t2, t3 = _qmul(a0, a1, a2, a3, dev[j, 0], dev[j, 1], dev[j, 2], dev[j, 3])
+            for col in range(4):
+                e0, e1, e2, e3 = (1.0 if col == 0 else 0.0), (1.0 if col == 1 else 0.0), (1.0 if col == 2 else 0.0), (1.0 if col == 3 else 0.0)
+                t0, t1, t2, t3 = _qmul(a0, a1, a2, a3, e0, e1, e2, e3)
                 r = _qmul(t0, t1, t2, t3, b0, b1, b2, b3)
-                rotated[j, 0, c], rotated[j, 1, c], rotated[j, 2, c], rotated[j, 3, c] = r
+                M[0, col, c], M[1, col, c], M[2, col, c], M[3, col, c] = r
+        rotated = np.empty((m, 4, BLOCK))
+        for j in range(m):
+            d0, d1, d2, d3 = dev[j, 0], dev[j, 1], dev[j, 2], dev[j, 3]
+            for row in range(4):
+                for c in range(BLOCK):
+                    rotated[j, row, c] = M[row, 0, c] * d0 + M[row, 1, c] * d1 + M[row, 2, c] * d2 + M[row, 3, c] * d3
         prev = np.full((width + 2, BLOCK), np.inf)  # columns 0 and width + 1 are sentinels
         cur = np.full((width + 2, BLOCK), np.inf)
         for c in range(BLOCK):
