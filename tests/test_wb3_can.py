@@ -423,12 +423,8 @@ def test_the_csv_log_is_read_as_python_can_reads_it(trial_log):
 def _streaming(frames):
     from imubench.hwdrivers.wb3 import protocol
 
-    decoder = protocol.Decoder()
-    samples = [s for t, i, d, e, err, r in frames.messages()
-               if (s := decoder.feed(t, i, d, is_extended_id=e, is_error_frame=err, is_remote_frame=r)) is not None]
-    if (last := decoder.flush()) is not None:
-        samples.append(last)
-    return protocol.samples_to_arrays(samples), decoder.stats
+    samples, stats = protocol.decode_stream(frames)
+    return protocol.samples_to_arrays(samples), stats
 
 
 @pytest.mark.parametrize("damage", ["none", "first and last samples cut", "attitude frames lost", "a gap"])

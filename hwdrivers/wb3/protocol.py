@@ -640,7 +640,22 @@ def _lengths_of(ids: IntArray) -> IntArray:
     return out
 
 
-def decode_bulk(frames: Frames, rate_hz: float = RATE_HZ) -> tuple[dict[str, NDArray], DecodeStats] | None:
+def decode_stream(frames: Frames) -> tuple[list[Wb3Sample], DecodeStats]:
+    """Every sample a :class:`Decoder` makes of ``frames``, fed one by one (any log: gaps, damaged and foreign
+    frames included), and its counts."""
+    decoder = Decoder()
+    samples = []
+    for t, frame_id, data, ext, err, rtr in frames.messages():
+        sample = decoder.feed(t, frame_id, data, is_extended_id=ext, is_error_frame=err, is_remote_frame=rtr)
+        if sample is not None:
+            samples.append(sample)
+    last = decoder.flush()
+    if last is not None:
+        samples.append(last)
+    return samples, decoder.stats
+
+
+def decode_bulk(frames: Frames) -> tuple[dict[str, NDArray], DecodeStats] | None:
     """What :class:`Decoder` makes of ``frames`` (the :func:`samples_to_arrays` arrays and the stats), computed
     with arrays, for a log without gaps: only WB-3 frames of the right lengths, each sample's frames together
     and each identifier once in it, counters consecutive (samples missing a frame are counted as the decoder

@@ -359,16 +359,8 @@ def read(path: str | os.PathLike[str]) -> Recording:
         samples_found = len(arrays["t_s"])
         del frames
     else:  # gaps, damaged or foreign frames: the streaming decoder, frame by frame
-        decoder = protocol.Decoder()
-        samples = []
-        for t, frame_id, data, ext, err, rtr in frames.messages():
-            s = decoder.feed(t, frame_id, data, is_extended_id=ext, is_error_frame=err, is_remote_frame=rtr)
-            if s is not None:
-                samples.append(s)
-        last = decoder.flush()
-        if last is not None:
-            samples.append(last)
-        samples_found, stats = len(samples), decoder.stats
+        samples, stats = protocol.decode_stream(frames)
+        samples_found = len(samples)
         arrays = protocol.samples_to_arrays(samples) if len(samples) >= 2 else None
     info["decoded"] = "bulk" if bulk is not None else "frame by frame"
     if samples_found < 2 or arrays is None:
@@ -475,7 +467,7 @@ def _write_csv_log(path: str | os.PathLike[str], stamps: NDArray[np.float64], id
                    dlc: NDArray[np.int64], *, overwrite: bool = False) -> None:
     """The python-can CSV log python-can's ``CSVWriter`` writes for these standard data frames, byte for byte (a test
     holds the two equal), formatted with whole columns at once."""
-    from imubench.io._text import fmt
+    from imubench.io._text import new_text_file, write_rows
 
     n = len(stamps)
     hexes = np.empty(n, dtype=object)
@@ -491,13 +483,6 @@ def _write_csv_log(path: str | os.PathLike[str], stamps: NDArray[np.float64], id
         if padded - length:
             chars[:, chars.shape[1] - (padded - length) :] = ord("=")
         encoded[rows] = chars.view(f"S{chars.shape[1]}").ravel().astype(str) if len(rows) else []
-    cells = (fmt(stamps), hexes.tolist(), ["0"] * n, dlc.astype(str).tolist(), encoded.tolist())
-    text = "".join(f"{t},{i},0,0,0,{d},{e}\n" for t, i, _, d, e in zip(*cells))
-    p = Path(path)
-    try:
-        with open(p, "w" if overwrite else "x", encoding="ascii", newline="\n") as fh:
-            fh.write(_CSV_HEADER + "\n" + text)
-    except FileExistsError:
-        raise ImubenchError("the file exists; refusing to overwrite it (pass --force)", source=p) from None
-    except OSError as err:
-        raise ImubenchError(f"cannot create the file: {err.strerror or err}", source=p) from None
+    flag = ["0"] * n  # standard data frames: not extended, not remote, not error
+    with new_text_file(path, overwrite=overwrite) as fh:
+        write_rows(fh, _CSV_HEADER.split(","), [stamps, hexes.tolist(), flag, flag, flag, dlc.astype(str).tolist(), encoded.tolist()])
