@@ -458,8 +458,9 @@ def test_bulk_decoding_equals_the_streaming_decoder(trial_log, damage):
 
 
 def test_bulk_writing_equals_python_can_frame_by_frame(tmp_path):
-    """The bulk encoder sends the frames cantools encodes, and the CSV log is the one python-can's CSVWriter writes
-    from them, byte for byte."""
+    """The bulk encoder's frames are cantools' encoding of the samples' fields (and of status frames that flag the
+    sensors saturated since the previous one), and the CSV log is the one python-can's CSVWriter writes from them,
+    byte for byte."""
     from imubench.estimators import estimate
     from imubench.hwdrivers.wb3 import protocol
     from imubench.sim import load_trial, simulate
@@ -470,10 +471,29 @@ def test_bulk_writing_equals_python_can_frame_by_frame(tmp_path):
     att = estimate(imu, "wb3")
     counts = protocol.series_to_counts(imu)
     quat = protocol.quat_to_fields(att.q_wxyz)
-    sample, ids, data, dlc = protocol.encode_bulk(counts, quat, first_counter=65530)
-    streamed = [(k, i, d) for k, frames in enumerate(protocol.encode_samples(counts, quat, first_counter=65530)) for i, d in frames]
-    assert [(k, i) for k, i, _ in streamed] == list(zip(sample.tolist(), ids.tolist()))
-    assert [d for _, _, d in streamed] == [bytes(data[j, : dlc[j]]) for j in range(len(ids))]
+    flagged = {name: c.copy() for name, c in counts.items()}
+    flagged["gyr"][[5, 1234], 0] = protocol.triads()["gyr"].max_raw  # two saturated samples for the status frames to report
+    sample, ids, data, dlc = protocol.encode_bulk(flagged, quat, first_counter=65530)
+    db = protocol.database()
+    saturated = protocol.saturation_flags(flagged)
+    reported = 0
+    for j in range(len(ids)):
+        msg, k = db.get_message_by_frame_id(int(ids[j])), int(sample[j])
+        fields = msg.decode(bytes(data[j, : dlc[j]]), scaling=False, decode_choices=False)
+        assert msg.encode(fields, scaling=False) == bytes(data[j, : dlc[j]]) and dlc[j] == msg.length
+        assert fields["Counter"] == (65530 + k) % protocol.COUNTER_MOD
+        if msg.name in ("WB3_Gyro", "WB3_Accel", "WB3_Mag"):
+            name, signals = next((n, sig) for n, (m, sig) in protocol.TRIADS.items() if m == msg.name)
+            assert [fields[s] for s in signals] == flagged[name][k].tolist()
+        elif msg.name == protocol.QUAT:
+            assert [fields[s] for s in ("QuatLargest", "QuatA", "QuatB", "QuatC")] == [quat[0][k], *quat[1][k]]
+        else:  # the status frame closes the block of 20 counter values it is in
+            block = np.arange(3000)[(65530 + np.arange(3000)) // 20 == (65530 + k) // 20]
+            assert (65530 + k) % 20 == 19 and fields["State"] == protocol.STATE_RUNNING and fields["SampleRate"] == 200
+            flags = [fields["SatGyro"], fields["SatAccel"], fields["SatMag"]]
+            assert flags == [int(saturated[s][block].any()) for s in ("gyr", "acc", "mag")]
+            reported += flags[0]
+    assert sorted(set(sample.tolist())) == list(range(3000)) and reported == 2
     ours = tmp_path / "ours.can.csv"
     can_log.write(imu, ours, attitude=att, first_counter=65530)
     theirs = tmp_path / "theirs.csv"

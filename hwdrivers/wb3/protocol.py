@@ -1,4 +1,4 @@
-"""The WB-3 CAN protocol: ``wb3.dbc`` beside this file, encoded and decoded through cantools.
+"""The WB-3 CAN protocol: ``wb3.dbc`` beside this file, read by cantools.
 
 One sample of the WB-3 is four frames, sent in identifier order every 5 ms (200 Hz), each
 carrying the 16-bit sample counter::
@@ -9,9 +9,12 @@ carrying the 16-bit sample counter::
     0x103 WB3_Quat   counter, on-board q_nwu_wb3, smallest-three (2 + 3 x 15 bits)
     0x110 WB3_Status counter, state, saturation flags, sample rate   every 20th sample
 
-cantools packs and unpacks every bit (``encode``/``decode`` with ``scaling=False``, so the
-integers are the ADC counts); the DBC's scale and offset turn counts into SI units here, in
-numpy, for whole arrays at once. The quaternion is sent as its three smallest components
+Frames are packed from the DBC's layout (cantools reads it) with numpy, whole recordings at
+once (:func:`encode_bulk`; :func:`encode_samples` hands them out a sample at a time), and
+unpacked the same way for whole logs (:func:`decode_bulk`); the streaming :class:`Decoder`
+decodes a frame at a time with cantools (``decode`` with ``scaling=False``, so the integers
+are the ADC counts). Tests hold the packing and unpacking equal to cantools'. The DBC's scale
+and offset turn counts into SI units here, in numpy, for whole arrays at once. The quaternion is sent as its three smallest components
 (the largest, made positive, is recovered from the unit norm), which keeps the error
 under 0.0086 deg everywhere on SO(3) (about 0.002 deg RMS), also near 180 deg rotations where sending x, y, z alone fails.
 
@@ -23,6 +26,7 @@ decoder (:class:`Decoder`).
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -190,7 +194,9 @@ def encode_samples(
     rate_hz: float = RATE_HZ,
     status_every: int = STATUS_EVERY,
 ) -> Iterator[list[tuple[int, bytes]]]:
-    """The frames of each sample, ``[(arbitration_id, data), ...]`` in sending order.
+    """The frames of each sample, ``[(arbitration_id, data), ...]`` in sending order, a sample at a time (for a
+    sender that paces them: the emulator): :func:`encode_bulk`'s frames, grouped by sample. The encoding is done
+    when the first sample is asked for.
 
     Args:
         counts: ``gyr``, ``acc``, ``mag`` raw counts (T, 3) each (from :func:`to_counts`).
@@ -200,31 +206,11 @@ def encode_samples(
         rate_hz: sample rate written in the status frames.
         status_every: a status frame follows every ``status_every``-th sample.
     """
-    db = database()
-    triads_ = [(db.get_message_by_name(m), sig, counts[name].tolist()) for name, (m, sig) in TRIADS.items()]
-    qmsg, smsg = db.get_message_by_name(QUAT), db.get_message_by_name(STATUS)
-    quat_rows = list(zip(quat[0].tolist(), quat[1].tolist())) if quat is not None else None
-    sat = {name: flags.tolist() for name, flags in saturation_flags(counts).items()}
-    seen = dict.fromkeys(sat, False)
-    rate_code = int(round(rate_hz))
-    for k in range(len(counts["gyr"])):
-        c = (first_counter + k) % COUNTER_MOD
-        frames = []
-        for msg, sig, rows in triads_:
-            x, y, z = rows[k]
-            frames.append((msg.frame_id, msg.encode({"Counter": c, sig[0]: x, sig[1]: y, sig[2]: z}, scaling=False, strict=False)))
-        if quat_rows is not None:
-            largest, (a, b, cc) = quat_rows[k]
-            fields = {"Counter": c, "QuatLargest": largest, "QuatA": a, "QuatB": b, "QuatC": cc}
-            frames.append((qmsg.frame_id, qmsg.encode(fields, scaling=False, strict=False)))
-        for name in seen:
-            seen[name] |= sat[name][k]
-        if (first_counter + k) % status_every == status_every - 1:
-            status = {"Counter": c, "State": STATE_RUNNING, "SampleRate": rate_code,
-                      "SatGyro": int(seen["gyr"]), "SatAccel": int(seen["acc"]), "SatMag": int(seen["mag"])}
-            frames.append((smsg.frame_id, smsg.encode(status, scaling=False, strict=False)))
-            seen = dict.fromkeys(sat, False)
-        yield frames
+    sample, ids, data, dlc = encode_bulk(counts, quat, first_counter=first_counter, rate_hz=rate_hz, status_every=status_every)
+    payload, ids_l, dlc_l = data.tobytes(), ids.tolist(), dlc.tolist()
+    bounds = np.searchsorted(sample, np.arange(len(counts["gyr"]) + 1)).tolist()
+    for lo, hi in itertools.pairwise(bounds):
+        yield [(ids_l[j], payload[8 * j : 8 * j + dlc_l[j]]) for j in range(lo, hi)]
 
 
 def frame_bits(dlc: int) -> int:
@@ -598,8 +584,10 @@ def pack(message: str, fields: dict[str, Any]) -> NDArray[np.uint8]:
 
 def encode_bulk(counts: dict[str, IntArray], quat: tuple[IntArray, IntArray] | None = None, *, first_counter: int = 0,
                 rate_hz: float = RATE_HZ, status_every: int = STATUS_EVERY) -> tuple[IntArray, IntArray, NDArray[np.uint8], IntArray]:
-    """The frames :func:`encode_samples` sends, all at once: per frame its sample index, identifier, payload
-    ((F, 8) ``uint8``) and length, in sending order."""
+    """The frames of the samples, all at once: per frame its sample index, identifier, payload ((F, 8) ``uint8``)
+    and length, in sending order. Sample k sends gyro, accelerometer and magnetometer frames with counter
+    ``first_counter + k`` (mod 2^16), then its attitude frame (with ``quat``), then, every ``status_every``-th
+    sample, a status frame that flags the sensors saturated since the previous one (see :func:`encode_samples`)."""
     db = database()
     n = len(counts["gyr"])
     k = np.arange(n, dtype=np.int64)
