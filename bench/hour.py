@@ -2,7 +2,7 @@
 
     python bench/hour.py [--work DIR] [--duration-s 3600] [--keep]
 
-Writes its trial TOML (free 3-D rotations like trial B, ``--duration-s`` long, Vicon at 200 Hz, the
+Writes its trial TOML (trial B's free 3-D rotations, ``--duration-s`` long, Vicon at 200 Hz, the
 WB-3 at 200 Hz as a CAN log), then runs, each in its own process under ``/usr/bin/time -v`` (wall
 clock and maximum resident set size):
 
@@ -24,36 +24,22 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from importlib.resources import files
 from pathlib import Path
 
-TRIAL = """description = "free 3-D rotations, {duration:g} s, Vicon 200 Hz (bench/hour.py)"
-duration_s = {duration:.1f}
 
-[vicon]
-rate_hz = 200.0
+def trial_toml(duration_s: float) -> str:
+    """Trial B's definition (free 3-D rotations) made ``duration_s`` long, with the Vicon at 200 Hz."""
+    text = (files("imubench.sim_models") / "trials" / "B.toml").read_text()
+    text = "# bench/hour.py: trial B made longer\n" + re.sub(r"(?m)^#.*\n", "", text)  # B's own comments describe 50 s at 100 Hz
+    text, n_description = re.subn(r"(?m)^description = .*$", f'description = "free 3-D rotations, {duration_s:g} s, Vicon 200 Hz '
+                                  '(bench/hour.py, from trial B)"', text)
+    text, n_duration = re.subn(r"(?m)^duration_s = .*$", f"duration_s = {duration_s:.1f}", text)
+    text, n_rate = re.subn(r"(?m)^(\[vicon\]\s*\nrate_hz = ).*$", r"\g<1>200.0", text)
+    if (n_description, n_duration, n_rate) != (1, 1, 1):
+        sys.exit("trial B's TOML no longer has one description, duration_s and [vicon] rate_hz line each: update bench/hour.py")
+    return text
 
-[motion]
-initial_deg = [0.0, 0.0, 0.0]
-rest_s = [3.0, 2.0]
-
-[motion.yaw]
-kind = "sines"
-components = 4
-amplitude_deg = 120.0
-frequency_hz = [0.1, 0.6]
-
-[motion.pitch]
-kind = "sines"
-components = 4
-amplitude_deg = 50.0
-frequency_hz = [0.1, 0.8]
-
-[motion.roll]
-kind = "sines"
-components = 4
-amplitude_deg = 70.0
-frequency_hz = [0.1, 0.8]
-"""
 
 GOALS = {"simulate": (20.0, 1000.0), "estimate": (5.0, 500.0), "score": (10.0, 1000.0)}
 
@@ -77,7 +63,7 @@ def main() -> None:
     args = ap.parse_args()
     work = args.work or Path(tempfile.mkdtemp(prefix="imubench-hour-"))
     work.mkdir(parents=True, exist_ok=True)
-    (work / "hour.toml").write_text(TRIAL.format(duration=args.duration_s))
+    (work / "hour.toml").write_text(trial_toml(args.duration_s))
     exe = [sys.executable, "-m", "imubench.cli.main", "-q"]
     steps = {
         "simulate": [*exe, "simulate", "hour.toml", "--out", "sim", "--force"],

@@ -30,20 +30,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from startup import wall  # a sibling script in bench/: best and median wall time of fresh processes
 
 REPO = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results" / "speed_table.md"
 BROAD = {name: REPO / "data" / "broad" / f"{name}.hdf5" for name in ("02_undisturbed_slow_rotation_B", "07_undisturbed_fast_rotation_B")}
 EXE = [sys.executable, "-m", "imubench.cli.main"]
-
-
-def wall(cmd: list[str], repeat: int) -> tuple[float, float]:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        subprocess.run(cmd, cwd=REPO, capture_output=True, check=False)
-        times.append(time.perf_counter() - start)
-    return min(times), statistics.median(times)
 
 
 def session(path: Path, seconds: float | None = None, clip_rad_s: float | None = None):
@@ -117,7 +109,6 @@ def main() -> None:
     best, median = wall([*EXE, "--help"], args.repeat)
     rows.append(("imubench --help", best, median, "fast", ""))
     if not args.skip_long:
-        sys.path.insert(0, str(Path(__file__).parent))
         from test_speed_sync import aligned, clean_device
 
         ref, dev = clean_device("A")
