@@ -166,7 +166,7 @@ def _masked_ncc(x: FloatArray, y: FloatArray, min_count: int) -> tuple[FloatArra
 def rate_magnitude_at(reference: AttitudeSeries, t_ref: FloatArray, settings: FastSettings = FastSettings()) -> FloatArray:
     """The reference body's angular rate magnitude (rad/s; smoothed as the clock's rates are) at the
     reference times ``t_ref``; NaN where it is not known."""
-    tr, wr = _rates(reference, reference.t_s[0], settings.rate_hz, settings.smooth_s, settings.max_interval_s)
+    tr, wr = reference_rates(reference, settings)
     return np.interp(np.asarray(t_ref, dtype=float), tr, np.linalg.norm(wr, axis=1), left=np.nan, right=np.nan)
 
 
