@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
 from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries
 from imubench.estimators.ic3 import euler_kf
@@ -158,3 +159,40 @@ def test_the_compiled_euler_filter_equals_its_interpreted_source():
     ic3._recursion.py_func(1 / 200, gyr, acc, mag, g_tilt, g_head, p.min_cos_pitch, interpreted)
     np.testing.assert_allclose(compiled, interpreted, rtol=0, atol=1e-12)
     assert np.ptp(compiled[:, 0]) > 0.5  # it turned
+
+
+def test_the_compiled_device_kernels_equal_numpy_and_lapack(rng):
+    from scipy.linalg import solve_banded
+
+    from imubench.sim import devices
+
+    rhs = np.cumsum(rng.normal(size=(4000, 3)), axis=0)
+    out = np.empty_like(rhs)
+    devices._bidiagonal_solve(rhs, 0.93, out)
+    lapack = solve_banded((1, 0), np.vstack([np.ones(len(rhs)), np.full(len(rhs), -0.93)]), rhs)
+    np.testing.assert_allclose(out, lapack, rtol=1e-13, atol=1e-12)
+    r, v = rot.to_matrix(rot.from_rotvec(rng.normal(size=3))), rng.normal(size=(500, 3))
+    rotated = np.empty_like(v)
+    devices._rotate_rows(r, v, rotated)
+    np.testing.assert_array_equal(rotated, v[:, 0:1] * r[:, 0] + v[:, 1:2] * r[:, 1] + v[:, 2:3] * r[:, 2])
+    np.testing.assert_allclose(rotated, v @ r.T, rtol=0, atol=1e-15)
+    values, i, w = rng.normal(size=(50, 6)), rng.integers(0, 49, 300), rng.uniform(size=300)
+    mixed = np.empty((300, 6))
+    devices._interpolate(values, i, w, mixed)
+    np.testing.assert_array_equal(mixed, values[i] * (1 - w[:, None]) + values[i + 1] * w[:, None])
+
+
+def test_the_grid_sampler_takes_stretches_in_order_only():
+    from imubench.sim.devices import GridSampler
+
+    t_grid = np.arange(101) / 10.0
+    sampler = GridSampler(0.0, 10.0, 101, np.array([0.05, 3.33, 9.99]), (1,))
+    with pytest.raises(ImubenchError, match="out of order"):
+        sampler.feed(40, t_grid[40:, None])
+    sampler.feed(0, t_grid[:51, None])
+    with pytest.raises(ImubenchError, match="ended before 1 of 3"):
+        sampler.result()
+    sampler.feed(50, t_grid[50:, None])
+    np.testing.assert_allclose(sampler.result()[:, 0], [0.05, 3.33, 9.99], rtol=0, atol=1e-12)
+    with pytest.raises(ImubenchError, match="increasing"):
+        GridSampler(0.0, 10.0, 101, np.array([2.0, 1.0]), (1,))

@@ -110,3 +110,67 @@ def test_truth_file_errors_name_the_file(tmp_path):
         read_truth(tmp_path)
     with pytest.raises(ImubenchError, match="no manifest.json"):
         read_manifest(tmp_path)
+
+
+def _arrays_of(sim):
+    from imubench.sim.simulate import _truth_arrays
+
+    out = {f"truth/{k}": v for k, v in _truth_arrays(sim.truth).items()}
+    out.update(vicon=sim.vicon.positions_m, wb3_t=sim.wb3.t_s, wb3_gyr=sim.wb3.gyr_rad_s, wb3_acc=sim.wb3.acc_m_s2,
+               wb3_mag=sim.wb3.mag_uT, ic3_t=sim.ic3.t_s, ic3_q=sim.ic3.q_wxyz)
+    return out
+
+
+@pytest.mark.parametrize(("trial", "stretches"), [("A", (333, 4096)), ("B", (2, 1000))])
+def test_stretches_of_any_length_give_the_simulation_of_the_whole(trial, stretches):
+    """The truth is played and recorded a stretch at a time (the lowpasses' state, the samplers and the
+    motion carried across): any stretch length gives the same bits as one stretch of the whole trial."""
+    sets = ["vicon.occlusion_rate_hz=0.5"] + (["duration_s=12.0"] if trial == "B" else [])
+    short = load_trial(trial, parse_overrides(sets))
+    whole = _arrays_of(simulate(short, 7, stretch=10**9))
+    for stretch in stretches:
+        parts = _arrays_of(simulate(short, 7, stretch=stretch))
+        for name, values in whole.items():
+            np.testing.assert_array_equal(parts[name], values, err_msg=f"{name}, stretches of {stretch}")
+
+
+def test_write_trial_writes_the_folder_write_folder_writes(tmp_path):
+    from imubench.sim import write_trial
+
+    trial = load_trial("B", parse_overrides(["duration_s=15.0"]))
+    write_folder(simulate(trial, 2), tmp_path / "held")
+    write_trial(trial, 2, tmp_path / "streamed", stretch=1000)
+    files = sorted(p.name for p in (tmp_path / "held").iterdir())
+    match, mismatch, errors = filecmp.cmpfiles(tmp_path / "held", tmp_path / "streamed", files, shallow=False)
+    assert match == files and not mismatch and not errors
+    with pytest.raises(ImubenchError, match="refusing to overwrite"):
+        write_trial(trial, 2, tmp_path / "streamed")
+
+
+def test_the_compiled_playback_equals_the_bindings_loop():
+    from imubench.sim.motion import JointMotion
+    from imubench.sim.playback import Player
+
+    trial = load_trial("B")
+    motion = JointMotion(dict(trial.profiles), initial_rad=trial.initial_rad, active_s=trial.active_s, rng=np.random.default_rng(3))
+    t = np.arange(5000, 9001) / 1000.0
+    q = motion(t)
+    compiled = Player(threads=2)(t, *q)
+    python = Player(compiled=False)(t, *q)
+    assert Player(threads=2).loop is not None  # the library was found: the compiled loop was the one tested
+    np.testing.assert_array_equal(compiled.q_world_lframe, python.q_world_lframe)
+    for name, site in python.sites.items():
+        for field in ("gyr_rad_s", "acc_m_s2", "mag_uT", "q_world_site", "pos_m"):
+            np.testing.assert_array_equal(getattr(compiled.sites[name], field), getattr(site, field), err_msg=f"{name}.{field}")
+    for name, pos in python.markers_m.items():
+        np.testing.assert_array_equal(compiled.markers_m[name], pos)
+    assert np.ptp(python.sites["wb3"].gyr_rad_s) > 1.0  # it moved
+
+
+def test_the_truth_writer_refuses_a_truth_that_ends_early(tmp_path):
+    from imubench.io.truth import truth_arrays_writer
+
+    with pytest.raises(ImubenchError, match="ended early"):
+        with truth_arrays_writer(tmp_path / "truth.h5", 10) as write:
+            write(0, {"t_s": np.arange(6.0)})
+    assert not (tmp_path / "truth.h5").exists()

@@ -587,7 +587,7 @@ def _run_estimate(args: argparse.Namespace) -> None:
 
 
 def _run_simulate(args: argparse.Namespace) -> None:
-    from imubench.sim import builtin_trials, load_trial, parse_overrides, simulate, write_folder
+    from imubench.sim import builtin_trials, load_trial, parse_overrides, write_trial
 
     if args.list:
         for name in builtin_trials():
@@ -597,7 +597,7 @@ def _run_simulate(args: argparse.Namespace) -> None:
         raise ImubenchError("simulate needs a TRIAL and --out DIR (or --list)")
     check_new_folder(args.out, overwrite=args.force, marker=MANIFEST)
     trial = load_trial(args.trial, parse_overrides(args.set))
-    out = write_folder(simulate(trial, args.seed), args.out, overwrite=args.force)
+    out = write_trial(trial, args.seed, args.out, overwrite=args.force)
     if not args.quiet:
         print(f"wrote trial {trial.name} (seed {args.seed}, {trial.duration_s:g} s) to {out}")
 

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -64,17 +65,41 @@ def _finite_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
-def write_truth_arrays(arrays: Mapping[str, np.ndarray], path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
-    """Write ``arrays`` (HDF5 path -> array) to ``path``."""
+@contextmanager
+def truth_arrays_writer(path: str | os.PathLike[str], n: int, *, overwrite: bool = False) -> Iterator[Callable[[int, Mapping[str, np.ndarray]], None]]:
+    """Write ``path`` a stretch at a time: yields ``write(i0, arrays)``, which puts ``arrays`` (HDF5 path ->
+    array of rows ``i0 ..``) into datasets of ``n`` rows, made on their first stretch. The file
+    appears at ``path`` only when the block ends without an error, with every row written."""
     import h5py
 
     with new_path(path, overwrite=overwrite) as tmp, h5py.File(tmp, "w", track_order=True) as f:
         f.attrs["schema"] = TRUTH_SCHEMA
         f.attrs["description"] = "imubench virtual-lab truth: SI units; quaternions [w, x, y, z]; site signals in L-frame axes"
-        for name, data in arrays.items():
-            group, _, leaf = name.rpartition("/")
-            parent = f.require_group(group) if group else f
-            parent.create_dataset(leaf, data=data, track_times=False)
+        rows: dict[str, int] = {}
+
+        def write(i0: int, arrays: Mapping[str, np.ndarray]) -> None:
+            for name, data in arrays.items():
+                if name not in rows:
+                    group, _, leaf = name.rpartition("/")
+                    parent = f.require_group(group) if group else f
+                    parent.create_dataset(leaf, shape=(n, *data.shape[1:]), dtype=data.dtype, track_times=False)
+                    rows[name] = 0
+                if i0 > rows[name]:
+                    raise ImubenchError(f"{name}: rows {rows[name]}-{i0 - 1} of the truth were never written", source=path)
+                f[name][i0 : i0 + len(data)] = data
+                rows[name] = max(rows[name], i0 + len(data))
+
+        yield write
+        short = {name: r for name, r in rows.items() if r != n}
+        if short:
+            raise ImubenchError(f"the truth ended early: {short} of {n} rows written", source=path)
+
+
+def write_truth_arrays(arrays: Mapping[str, np.ndarray], path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
+    """Write ``arrays`` (HDF5 path -> array, all of one length) to ``path``."""
+    n = len(next(iter(arrays.values())))
+    with truth_arrays_writer(path, n, overwrite=overwrite) as write:
+        write(0, arrays)
 
 
 def read_truth_arrays(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:

@@ -13,11 +13,11 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import solve_banded
+from numba import njit
 from scipy.spatial.transform import Rotation
 
 from imubench.core import rotations as rot
@@ -89,44 +89,132 @@ def draw_mounting(spec: Any, rng: np.random.Generator, where: str) -> FloatArray
     return v / np.linalg.norm(v)
 
 
-def sample(t_grid_s: FloatArray, values: FloatArray, t_s: FloatArray) -> FloatArray:
-    """``values`` (T, ...) on the regular truth grid ``t_grid_s`` at the times ``t_s``, linearly interpolated.
+class GridSampler:
+    """Values on the regular truth grid, linearly interpolated at the times ``t_s``, fed one stretch
+    of the grid at a time (:meth:`feed`): what a device takes from the 1 kHz truth without holding it.
 
     Exact on grid points. Between them, on trial A at 1 kHz the error is at most 0.012 deg/s
     (gyro), 3e-4 m/s^2 and 5e-4 uT against a cubic spline: a twentieth of the WB-3's LSB.
+
+    Args:
+        t_first_s, t_last_s, n_grid: the grid, ``n_grid`` evenly spaced times from ``t_first_s`` to ``t_last_s``.
+        t_s: where to sample, seconds, increasing.
+        shape: the shape of one sample's values.
     """
-    rate = (len(t_grid_s) - 1) / (t_grid_s[-1] - t_grid_s[0])
-    k = (np.asarray(t_s, dtype=float) - t_grid_s[0]) * rate
-    if k.size and (k.min() < -1e-9 or k.max() > len(t_grid_s) - 1 + 1e-9):
-        raise ImubenchError(f"cannot sample the truth at {k.min() / rate:.6f}-{k.max() / rate:.6f} s: it covers {t_grid_s[0]}-{t_grid_s[-1]} s")
-    i = np.clip(np.floor(k).astype(int), 0, len(t_grid_s) - 2)
-    w = (k - i).reshape(-1, *([1] * (values.ndim - 1)))
-    return values[i] * (1.0 - w) + values[i + 1] * w
+
+    def __init__(self, t_first_s: float, t_last_s: float, n_grid: int, t_s: FloatArray, shape: tuple[int, ...]) -> None:
+        rate = (n_grid - 1) / (t_last_s - t_first_s)
+        k = (np.asarray(t_s, dtype=float) - t_first_s) * rate
+        if k.size and (k.min() < -1e-9 or k.max() > n_grid - 1 + 1e-9):
+            raise ImubenchError(f"cannot sample the truth at {k.min() / rate:.6f}-{k.max() / rate:.6f} s: it covers {t_first_s}-{t_last_s} s")
+        if k.size > 1 and not (np.diff(k) >= 0).all():
+            raise ImubenchError("the truth is sampled at increasing times only")
+        self.i = np.clip(np.floor(k).astype(int), 0, n_grid - 2)
+        self.w = k - self.i
+        self.out = np.empty((len(k), *shape))
+        self._filled = 0
+
+    def feed(self, i0: int, values: FloatArray) -> None:
+        """Grid samples ``i0 .. i0 + len(values) - 1``; consecutive stretches overlap by one sample."""
+        r0, r1 = np.searchsorted(self.i, [i0, i0 + len(values) - 1])
+        if r0 != self._filled:
+            raise ImubenchError(f"the truth was fed out of order: grid sample {i0}, after {self._filled} of {len(self.i)} samples")
+        width = self.out[0].size if len(self.out) else 0
+        _interpolate(values.reshape(len(values), width), self.i[r0:r1] - i0, self.w[r0:r1], self.out[r0:r1].reshape(r1 - r0, width))
+        self._filled = r1
+
+    def result(self) -> FloatArray:
+        """The sampled values (all of them: the grid must have been fed to its end)."""
+        if self._filled != len(self.out):
+            raise ImubenchError(f"the truth ended before {len(self.out) - self._filled} of {len(self.out)} samples")
+        return self.out
 
 
-def first_order_lowpass(values: FloatArray, fs_hz: float, cutoffs_hz: list[float]) -> FloatArray:
-    """Cascaded first-order low-passes of ``values`` (T, C) sampled at ``fs_hz``, started in steady state.
+def sample(t_grid_s: FloatArray, values: FloatArray, t_s: FloatArray) -> FloatArray:
+    """``values`` (T, ...) on the regular truth grid ``t_grid_s`` at the times ``t_s`` (increasing), linearly
+    interpolated: a :class:`GridSampler` fed the whole grid."""
+    sampler = GridSampler(t_grid_s[0], t_grid_s[-1], len(t_grid_s), t_s, values.shape[1:])
+    sampler.feed(0, values)
+    return sampler.result()
+
+
+class Lowpass:
+    """Cascaded first-order low-passes of a signal sampled at ``fs_hz``, started in steady state and fed
+    one stretch at a time (consecutive stretches overlap by one sample), which gives exactly the
+    filtering of the whole signal at once.
 
     Each stage is the bilinear transform of ``w / (s + w)``:
     ``y[n] = a y[n-1] + b (x[n] + x[n-1])`` with ``b = wT / (2 + wT)``, ``a = (2 - wT) / (2 + wT)``,
-    solved as the lower-bidiagonal system it is (LAPACK through ``scipy.linalg.solve_banded``,
-    which spares importing ``scipy.signal``, 0.4 s, on every simulation).
+    solved as the lower-bidiagonal system it is (:func:`_bidiagonal_solve`, which gives LAPACK's
+    ``solve_banded``). A stretch's first row is the overlapping sample, whose output is
+    known, so the recursion carries on from it exactly.
     """
-    y = np.asarray(values, dtype=float)
-    n = len(y)
-    for fc in cutoffs_hz:
-        wt = 2 * np.pi * fc / fs_hz
-        a, b = (2 - wt) / (2 + wt), wt / (2 + wt)
-        rhs = np.empty_like(y)
-        rhs[0] = y[0]  # steady state before the first sample: y[-1] = x[-1] = x[0], and the DC gain is 1
-        rhs[1:] = b * (y[1:] + y[:-1])
-        bands = np.vstack([np.ones(n), np.full(n, -a)])
-        y = solve_banded((1, 0), bands, rhs, check_finite=False)
-    return y
+
+    def __init__(self, fs_hz: float, cutoffs_hz: list[float]) -> None:
+        self.stages = []
+        for fc in cutoffs_hz:
+            wt = 2 * np.pi * fc / fs_hz
+            self.stages.append(((2 - wt) / (2 + wt), wt / (2 + wt)))
+        self._last: list[FloatArray] | None = None
+
+    def __call__(self, values: FloatArray) -> FloatArray:
+        """The filtered stretch ``values`` (T, C)."""
+        y = np.asarray(values, dtype=float)
+        n = len(y)
+        last = []
+        for s, (a, b) in enumerate(self.stages):
+            rhs = np.empty_like(y)
+            # before the first sample, steady state: y[-1] = x[-1] = x[0], and the DC gain is 1
+            rhs[0] = y[0] if self._last is None else self._last[s]
+            rhs[1:] = b * (y[1:] + y[:-1])
+            y = np.empty_like(rhs)
+            _bidiagonal_solve(rhs.reshape(n, -1), a, y.reshape(n, -1))
+            last.append(y[-1].copy())
+        self._last = last
+        return y
+
+
+def first_order_lowpass(values: FloatArray, fs_hz: float, cutoffs_hz: list[float]) -> FloatArray:
+    """Cascaded first-order low-passes of the whole of ``values`` (T, C) sampled at ``fs_hz``: one :class:`Lowpass`."""
+    return Lowpass(fs_hz, cutoffs_hz)(values)
 
 
 def _in_device_frame(q_body: FloatArray, v_site: FloatArray) -> FloatArray:
-    return v_site @ rot.to_matrix(q_body).T
+    """Site-frame vectors (T, 3) in the device frame (``q_body`` rotates L-frame coordinates into it),
+    row by row in a fixed order, so a stretch gives the bits of the whole."""
+    out = np.empty((len(v_site), 3))
+    _rotate_rows(rot.to_matrix(q_body), np.ascontiguousarray(v_site, dtype=float), out)
+    return out
+
+
+@njit(cache=True)
+def _rotate_rows(r, v, out):  # pragma: no cover - compiled (its .py_func is tested)
+    """``out[k] = r v[k]`` as ``v0 r[:, 0] + v1 r[:, 1] + v2 r[:, 2]``, in that order."""
+    for k in range(v.shape[0]):
+        for i in range(3):
+            out[k, i] = v[k, 0] * r[i, 0] + v[k, 1] * r[i, 1] + v[k, 2] * r[i, 2]
+
+
+@njit(cache=True)
+def _interpolate(values, i, w, out):  # pragma: no cover - compiled (its .py_func is tested)
+    """``out[r] = values[i[r]] (1 - w[r]) + values[i[r] + 1] w[r]``, rows of flattened samples."""
+    for r in range(i.shape[0]):
+        j, wr = i[r], w[r]
+        for c in range(values.shape[1]):
+            out[r, c] = values[j, c] * (1.0 - wr) + values[j + 1, c] * wr
+
+
+@njit(cache=True, fastmath={"contract"})
+def _bidiagonal_solve(rhs, a, out):  # pragma: no cover - compiled (its .py_func is tested)
+    """``out[0] = rhs[0]``, ``out[k] = rhs[k] + a out[k-1]``: the unit lower-bidiagonal system with ``-a`` below
+    the diagonal. Multiply and add may be fused, as LAPACK's substitution fuses them where the CPU can, so
+    the result is ``scipy.linalg.solve_banded``'s (to the bit on this project's machines; a test holds them
+    equal to rounding)."""
+    for c in range(rhs.shape[1]):
+        out[0, c] = rhs[0, c]
+    for k in range(1, rhs.shape[0]):
+        for c in range(rhs.shape[1]):
+            out[k, c] = rhs[k, c] + a * out[k - 1, c]
 
 
 def _quantise(x: FloatArray, full_scale: FloatArray, bits: int) -> FloatArray:
@@ -142,21 +230,54 @@ def _scale_matrix(rng: np.random.Generator, gain_std: float, misalignment_rad: f
     return np.diag(1.0 + rng.normal(0.0, gain_std, 3)) @ m
 
 
-def vicon(truth: Truth, cfg: Mapping[str, Any], duration_s: float, rng: np.random.Generator) -> MarkerSeries:
+@dataclass(frozen=True)
+class Grid:
+    """The truth's time grid: ``n`` samples ``k / rate_hz`` (seconds), played a stretch at a time."""
+
+    rate_hz: float
+    n: int
+
+    @property
+    def t_last_s(self) -> float:
+        return (self.n - 1) / self.rate_hz
+
+    def sampler(self, t_s: FloatArray, shape: tuple[int, ...]) -> GridSampler:
+        return GridSampler(0.0, self.t_last_s, self.n, t_s, shape)
+
+
+class Recorder(Protocol):
+    """A device recording the truth: :meth:`feed` it the truth a stretch at a time (stretches
+    overlap by one sample), then :meth:`finish` gives the recording and what it hides."""
+
+    def feed(self, i0: int, truth: Truth) -> None: ...
+
+    def finish(self) -> tuple[Any, dict[str, Any]]: ...
+
+
+class Vicon:
     """Marker positions at the Vicon rate with white noise and occlusions (NaN gaps)."""
-    rate = cfg["rate_hz"]
-    n = int(math.floor(duration_s * rate + 1e-9)) + 1
-    t = np.arange(n) / rate
-    names = list(truth.markers_m)
-    pos = np.stack([sample(truth.t_s, truth.markers_m[m], t) for m in names], axis=1)
-    pos = pos + rng.normal(0.0, cfg["noise_m"], pos.shape)
-    if cfg["occlusion_rate_hz"] > 0:
-        for j in range(len(names)):
-            for _ in range(rng.poisson(cfg["occlusion_rate_hz"] * duration_s)):
-                start = rng.uniform(0.0, duration_s)
-                length = rng.exponential(cfg["occlusion_mean_s"])
-                pos[(t >= start) & (t < start + length), j] = np.nan
-    return MarkerSeries(t, pos, names, frame="vicon_world", source="imubench simulate: vicon", clock="vicon")
+
+    def __init__(self, grid: Grid, markers: list[str], cfg: Mapping[str, Any], duration_s: float, rng: np.random.Generator) -> None:
+        rate = cfg["rate_hz"]
+        n = int(math.floor(duration_s * rate + 1e-9)) + 1
+        self.t = np.arange(n) / rate
+        self.names, self.cfg, self.duration_s, self.rng = list(markers), cfg, duration_s, rng
+        self.sampler = grid.sampler(self.t, (len(self.names), 3))
+
+    def feed(self, i0: int, truth: Truth) -> None:
+        self.sampler.feed(i0, np.stack([truth.markers_m[m] for m in self.names], axis=1))
+
+    def finish(self) -> tuple[MarkerSeries, dict[str, Any]]:
+        cfg, rng, t, duration_s = self.cfg, self.rng, self.t, self.duration_s
+        pos = self.sampler.result()
+        pos += rng.normal(0.0, cfg["noise_m"], pos.shape)
+        if cfg["occlusion_rate_hz"] > 0:
+            for j in range(len(self.names)):
+                for _ in range(rng.poisson(cfg["occlusion_rate_hz"] * duration_s)):
+                    start = rng.uniform(0.0, duration_s)
+                    length = rng.exponential(cfg["occlusion_mean_s"])
+                    pos[np.searchsorted(t, start) : np.searchsorted(t, start + length), j] = np.nan
+        return MarkerSeries(t, pos, self.names, frame="vicon_world", source="imubench simulate: vicon", clock="vicon"), {}
 
 
 @dataclass(frozen=True)
@@ -170,46 +291,55 @@ class DeviceTruth:
     info: Mapping[str, float]
 
 
-def wb3(
-    truth: Truth, cfg: Mapping[str, Any], duration_s: float, q_body: FloatArray, clock: Clock, rng: np.random.Generator
-) -> tuple[ImuSeries, dict[str, list[float]]]:
+class Wb3:
     """Raw WB-3 gyro, accelerometer and magnetometer at its sample rate, in the WB-3 frame, and its gyro bias.
 
     The chain per sensor: the true signal in the device frame, the sensors' first-order
     bandwidths (and the gyros' 40 Hz RC filter), gain and axis-misalignment errors, bias
     (the gyro's with a random walk), white noise, then saturation and 12-bit quantisation.
     Samples are taken at ``k / rate_hz`` of the device clock; their stamps are those times.
-    Returns the series and the true gyro bias (rad/s, WB-3 frame) at the first and last sample.
+    :meth:`finish` returns the series and the true gyro bias (rad/s, WB-3 frame) at the first and last sample.
     """
-    site = truth.sites["wb3"]
-    fs = (len(truth.t_s) - 1) / (truth.t_s[-1] - truth.t_s[0])
-    rate = cfg["rate_hz"]
-    t_dev, t_true = clock.sample_times(rate, duration_s)
-    n = len(t_dev)
-    bits = int(cfg["bits"])
-    misalign = math.radians(cfg["misalignment_deg"])
-    gyr = _in_device_frame(q_body, site.gyr_rad_s)
-    gyr = np.hstack([first_order_lowpass(gyr[:, j : j + 1], fs, [cfg["gyro_bandwidth_hz"][j], cfg["gyro_rc_hz"]]) for j in range(3)])
-    acc = first_order_lowpass(_in_device_frame(q_body, site.acc_m_s2), fs, [cfg["acc_bandwidth_hz"]])
-    mag = first_order_lowpass(_in_device_frame(q_body, site.mag_uT), fs, [cfg["mag_bandwidth_hz"]])
-    gyr, acc, mag = np.split(sample(truth.t_s, np.hstack([gyr, acc, mag]), t_true), 3, axis=1)
 
-    gyr_fs = np.radians(np.asarray(cfg["gyro_range_deg_s"], dtype=float))
-    walk = math.radians(cfg["gyro_bias_walk_deg_s_sqrt_s"]) * math.sqrt(1.0 / rate)
-    gyr_bias = rng.normal(0.0, math.radians(cfg["gyro_bias_deg_s"]), 3) + np.cumsum(rng.normal(0.0, walk, (n, 3)), axis=0)
-    out = []
-    for x, full_scale, noise_lsb, bias, gain in (
-        (gyr, gyr_fs, cfg["gyro_noise_lsb"], gyr_bias, cfg["gyro_gain_error"]),
-        (acc, np.full(3, cfg["acc_range_m_s2"]), cfg["acc_noise_lsb"], rng.normal(0.0, cfg["acc_bias_m_s2"], 3), cfg["acc_gain_error"]),
-        (mag, np.full(3, cfg["mag_range_uT"]), cfg["mag_noise_lsb"], rng.normal(0.0, cfg["mag_bias_uT"], 3), cfg["mag_gain_error"]),
-    ):
-        lsb = 2.0 * full_scale / 2**bits
-        measured = x @ _scale_matrix(rng, gain, misalign).T + bias + rng.normal(0.0, 1.0, (n, 3)) * noise_lsb * lsb
-        out.append(_quantise(measured, full_scale, bits))
-    stamps = clock.stamp(t_true, rng, "wb3") if clock.jitter_s > 0 else t_dev
-    series = ImuSeries(stamps, out[0], out[1], out[2], frame="wb3_sensor", source="imubench simulate: wb3", clock="wb3")
-    bias = {"gyro_bias_start_rad_s": gyr_bias[0].tolist(), "gyro_bias_end_rad_s": gyr_bias[-1].tolist()}
-    return series, bias
+    def __init__(self, grid: Grid, cfg: Mapping[str, Any], duration_s: float, q_body: FloatArray, clock: Clock,
+                 rng: np.random.Generator) -> None:
+        self.cfg, self.q_body, self.clock, self.rng = cfg, q_body, clock, rng
+        self.t_dev, self.t_true = clock.sample_times(cfg["rate_hz"], duration_s)
+        self.filters = [Lowpass(grid.rate_hz, [cfg["gyro_bandwidth_hz"][j], cfg["gyro_rc_hz"]]) for j in range(3)]
+        self.filters += [Lowpass(grid.rate_hz, [cfg["acc_bandwidth_hz"]]), Lowpass(grid.rate_hz, [cfg["mag_bandwidth_hz"]])]
+        self.sampler = grid.sampler(self.t_true, (9,))
+
+    def feed(self, i0: int, truth: Truth) -> None:
+        site = truth.sites["wb3"]
+        gyr = _in_device_frame(self.q_body, site.gyr_rad_s)
+        gyr = [self.filters[j](gyr[:, j : j + 1]) for j in range(3)]
+        acc = self.filters[3](_in_device_frame(self.q_body, site.acc_m_s2))
+        mag = self.filters[4](_in_device_frame(self.q_body, site.mag_uT))
+        self.sampler.feed(i0, np.hstack([*gyr, acc, mag]))
+
+    def finish(self) -> tuple[ImuSeries, dict[str, list[float]]]:
+        cfg, rng, clock = self.cfg, self.rng, self.clock
+        gyr, acc, mag = np.split(self.sampler.result(), 3, axis=1)
+        rate = cfg["rate_hz"]
+        n = len(self.t_dev)
+        bits = int(cfg["bits"])
+        misalign = math.radians(cfg["misalignment_deg"])
+        gyr_fs = np.radians(np.asarray(cfg["gyro_range_deg_s"], dtype=float))
+        walk = math.radians(cfg["gyro_bias_walk_deg_s_sqrt_s"]) * math.sqrt(1.0 / rate)
+        gyr_bias = rng.normal(0.0, math.radians(cfg["gyro_bias_deg_s"]), 3) + np.cumsum(rng.normal(0.0, walk, (n, 3)), axis=0)
+        out = []
+        for x, full_scale, noise_lsb, bias, gain in (
+            (gyr, gyr_fs, cfg["gyro_noise_lsb"], gyr_bias, cfg["gyro_gain_error"]),
+            (acc, np.full(3, cfg["acc_range_m_s2"]), cfg["acc_noise_lsb"], rng.normal(0.0, cfg["acc_bias_m_s2"], 3), cfg["acc_gain_error"]),
+            (mag, np.full(3, cfg["mag_range_uT"]), cfg["mag_noise_lsb"], rng.normal(0.0, cfg["mag_bias_uT"], 3), cfg["mag_gain_error"]),
+        ):
+            lsb = 2.0 * full_scale / 2**bits
+            measured = x @ _scale_matrix(rng, gain, misalign).T + bias + rng.normal(0.0, 1.0, (n, 3)) * noise_lsb * lsb
+            out.append(_quantise(measured, full_scale, bits))
+        stamps = clock.stamp(self.t_true, rng, "wb3") if clock.jitter_s > 0 else self.t_dev
+        series = ImuSeries(stamps, out[0], out[1], out[2], frame="wb3_sensor", source="imubench simulate: wb3", clock="wb3")
+        bias = {"gyro_bias_start_rad_s": gyr_bias[0].tolist(), "gyro_bias_end_rad_s": gyr_bias[-1].tolist()}
+        return series, bias
 
 
 def poll_times(cfg: Mapping[str, Any], duration_s: float, clock_rate: float, rng: np.random.Generator) -> FloatArray:
@@ -232,45 +362,53 @@ def poll_times(cfg: Mapping[str, Any], duration_s: float, clock_rate: float, rng
     return t_read[t_read <= duration_s]
 
 
-def ic3(
-    truth: Truth, cfg: Mapping[str, Any], duration_s: float, q_body: FloatArray, clock: Clock, rng: np.random.Generator
-) -> tuple[AttitudeSeries, dict[str, float]]:
+class Ic3:
     """InertiaCube3 output as the host logs it: Euler angles of its own filter, read at irregular polls.
 
     Internally it samples its sensors at ``internal_rate_hz`` and runs
     :func:`imubench.estimators.ic3.euler_kf`. The host polls every ``poll_period_s`` of its
     clock, late by 1-2 periods with ``late_probability`` and stalled by 3-5 with
     ``stall_probability``; each read returns the newest internal sample at least
-    ``latency_s`` old and is stamped by the host clock (offset, drift, jitter). Returns the
-    series and the mean and std of the data's age at its stamp (seconds).
+    ``latency_s`` old and is stamped by the host clock (offset, drift, jitter). :meth:`finish`
+    returns the series and the mean and std of the data's age at its stamp (seconds).
     """
-    site = truth.sites["ic3"]
-    dt = 1.0 / cfg["internal_rate_hz"]
-    tau = rng.uniform(0.0, dt) + np.arange(0.0, duration_s, dt)
-    tau = tau[tau <= duration_s]
-    n = len(tau)
-    signals = sample(truth.t_s, np.hstack([_in_device_frame(q_body, v) for v in (site.gyr_rad_s, site.acc_m_s2, site.mag_uT)]), tau)
-    gyr, acc, mag = np.split(signals, 3, axis=1)
-    gyr_fs = math.radians(cfg["gyro_range_deg_s"])
-    gyr = np.clip(gyr + rng.normal(0.0, math.radians(cfg["gyro_bias_deg_s"]), 3) + rng.normal(0.0, math.radians(cfg["gyro_noise_deg_s"]), (n, 3)), -gyr_fs, gyr_fs)
-    acc = acc + rng.normal(0.0, cfg["acc_bias_m_s2"], 3) + rng.normal(0.0, cfg["acc_noise_m_s2"], (n, 3))
-    mag = mag + rng.normal(0.0, cfg["mag_bias_uT"], 3) + rng.normal(0.0, cfg["mag_noise_uT"], (n, 3))
-    params = EulerKfParams(
-        rate_noise_rad_sqrt_s=math.radians(cfg["filter_rate_noise_deg_s"]),
-        tilt_noise_rad=math.radians(cfg["filter_tilt_noise_deg"]),
-        heading_noise_rad=math.radians(cfg["filter_heading_noise_deg"]),
-        min_cos_pitch=cfg["min_cos_pitch"],
-    )
-    ypr = euler_kf(dt, gyr, acc, mag, params)
 
-    t_read = poll_times(cfg, duration_s, clock.rate, rng)
-    j = np.searchsorted(tau, t_read - cfg["latency_s"], side="right") - 1
-    t_read, j = t_read[j >= 0], j[j >= 0]
-    stamps = clock.stamp(t_read, rng, "ic3")
-    q = rot.from_euler_zyx(ypr[j])
-    series = AttitudeSeries(stamps, q, parent="ic3_earth_ned", child="ic3_sensor", source="imubench simulate: ic3", clock="ic3_host")
-    age = t_read - tau[j]
-    return series, {"data_age_mean_s": float(age.mean()), "data_age_std_s": float(age.std())}
+    def __init__(self, grid: Grid, cfg: Mapping[str, Any], duration_s: float, q_body: FloatArray, clock: Clock,
+                 rng: np.random.Generator) -> None:
+        self.cfg, self.duration_s, self.q_body, self.clock, self.rng = cfg, duration_s, q_body, clock, rng
+        self.dt = 1.0 / cfg["internal_rate_hz"]
+        tau = rng.uniform(0.0, self.dt) + np.arange(0.0, duration_s, self.dt)
+        self.tau = tau[tau <= duration_s]
+        self.sampler = grid.sampler(self.tau, (9,))
+
+    def feed(self, i0: int, truth: Truth) -> None:
+        site = truth.sites["ic3"]
+        self.sampler.feed(i0, np.hstack([_in_device_frame(self.q_body, v) for v in (site.gyr_rad_s, site.acc_m_s2, site.mag_uT)]))
+
+    def finish(self) -> tuple[AttitudeSeries, dict[str, float]]:
+        cfg, rng, clock, tau, duration_s = self.cfg, self.rng, self.clock, self.tau, self.duration_s
+        n = len(tau)
+        gyr, acc, mag = np.split(self.sampler.result(), 3, axis=1)
+        gyr_fs = math.radians(cfg["gyro_range_deg_s"])
+        gyr = np.clip(gyr + rng.normal(0.0, math.radians(cfg["gyro_bias_deg_s"]), 3) + rng.normal(0.0, math.radians(cfg["gyro_noise_deg_s"]), (n, 3)), -gyr_fs, gyr_fs)
+        acc = acc + rng.normal(0.0, cfg["acc_bias_m_s2"], 3) + rng.normal(0.0, cfg["acc_noise_m_s2"], (n, 3))
+        mag = mag + rng.normal(0.0, cfg["mag_bias_uT"], 3) + rng.normal(0.0, cfg["mag_noise_uT"], (n, 3))
+        params = EulerKfParams(
+            rate_noise_rad_sqrt_s=math.radians(cfg["filter_rate_noise_deg_s"]),
+            tilt_noise_rad=math.radians(cfg["filter_tilt_noise_deg"]),
+            heading_noise_rad=math.radians(cfg["filter_heading_noise_deg"]),
+            min_cos_pitch=cfg["min_cos_pitch"],
+        )
+        ypr = euler_kf(self.dt, gyr, acc, mag, params)
+
+        t_read = poll_times(cfg, duration_s, clock.rate, rng)
+        j = np.searchsorted(tau, t_read - cfg["latency_s"], side="right") - 1
+        t_read, j = t_read[j >= 0], j[j >= 0]
+        stamps = clock.stamp(t_read, rng, "ic3")
+        q = rot.from_euler_zyx(ypr[j])
+        series = AttitudeSeries(stamps, q, parent="ic3_earth_ned", child="ic3_sensor", source="imubench simulate: ic3", clock="ic3_host")
+        age = t_read - tau[j]
+        return series, {"data_age_mean_s": float(age.mean()), "data_age_std_s": float(age.std())}
 
 
 def ideal_device(

@@ -100,12 +100,13 @@ def plan_swings(spec: Swings, start_s: float, end_s: float, rng: np.random.Gener
     return SwingPlan(signed, rate, dur, starts, scale)
 
 
-def _swings(spec: Swings, t: FloatArray, start_s: float, end_s: float, rng: np.random.Generator) -> tuple[FloatArray, ...]:
-    plan = plan_swings(spec, start_s, end_s, rng)
+def _swings(plan: SwingPlan, t: FloatArray) -> tuple[FloatArray, ...]:
     starts, dur, amp = plan.start_s, plan.duration_s, plan.amplitude_rad
     th, w, a = (np.zeros_like(t) for _ in range(3))
     for s0, T, A in zip(starts, dur, amp):
         lo, hi = np.searchsorted(t, [s0, s0 + T])
+        if lo == hi:
+            continue
         k = np.pi / T
         u = k * (t[lo:hi] - s0)
         s, c = np.sin(u), np.cos(u)
@@ -121,24 +122,88 @@ def _smoothstep(x: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     return x**3 * (10 - 15 * x + 6 * x**2), 30 * x**2 * (1 - x) ** 2, 60 * x * (1 - x) * (1 - 2 * x)
 
 
-def _sines(spec: Sines, t: FloatArray, start_s: float, end_s: float, rng: np.random.Generator) -> tuple[FloatArray, ...]:
+@dataclass(frozen=True)
+class SinePlan:
+    """The drawn sinusoids of one joint: amplitudes (rad), angular frequencies (rad/s), phases (rad)."""
+
+    spec: Sines
+    start_s: float
+    end_s: float
+    amplitude_rad: FloatArray
+    omega_rad_s: FloatArray
+    phase_rad: FloatArray
+
+
+def plan_sines(spec: Sines, start_s: float, end_s: float, rng: np.random.Generator) -> SinePlan:
+    """Draw ``spec``'s sinusoids: amplitude weights uniform in [0.5, 1], frequencies and phases uniform."""
     if end_s - start_s < 2 * spec.ramp_s:
         raise ImubenchError(f"the active time {end_s - start_s:.1f} s is shorter than two ramps of {spec.ramp_s} s")
     weights = rng.uniform(0.5, 1.0, spec.components)
     amp = spec.amplitude_rad * weights / weights.sum()
     omega = 2 * np.pi * rng.uniform(*spec.frequency_hz, spec.components)
     phase = rng.uniform(0.0, 2 * np.pi, spec.components)
+    return SinePlan(spec, start_s, end_s, amp, omega, phase)
+
+
+def _sines(plan: SinePlan, t: FloatArray) -> tuple[FloatArray, ...]:
+    spec, start_s, end_s, amp, omega, phase = plan.spec, plan.start_s, plan.end_s, plan.amplitude_rad, plan.omega_rad_s, plan.phase_rad
     tt = t[:, None] - start_s
     arg = omega * tt + phase
-    f = (amp * (np.sin(arg) - np.sin(phase))).sum(axis=1)  # starts from zero
+    sin = np.sin(arg)
+    f = (amp * (sin - np.sin(phase))).sum(axis=1)  # starts from zero
     df = (amp * omega * np.cos(arg)).sum(axis=1)
-    ddf = -(amp * omega**2 * np.sin(arg)).sum(axis=1)
+    ddf = -(amp * omega**2 * sin).sum(axis=1)
     up, dup, ddup = _smoothstep((t - start_s) / spec.ramp_s)
     down, ddown, dddown = _smoothstep((end_s - t) / spec.ramp_s)
     g = up * down
     dg = dup / spec.ramp_s * down - up * ddown / spec.ramp_s
     ddg = ddup / spec.ramp_s**2 * down - 2 * dup * ddown / spec.ramp_s**2 + up * dddown / spec.ramp_s**2
     return g * f, dg * f + g * df, ddg * f + 2 * dg * df + g * ddf
+
+
+class JointMotion:
+    """The motion of the hinges ``joints``, drawn once: call it with any times (a whole trial or
+    one stretch of it at a time) for ``qpos, qvel, qacc`` (T, 3) there.
+
+    Args:
+        profiles: joint name -> profile; a joint without one stays at its initial angle.
+        initial_rad: the joints' angles at rest, rad.
+        active_s: (start, end) seconds of the moving part; the L-frame rests before and after.
+        rng: the motion's random generator (each joint draws from it in ``joints`` order).
+    """
+
+    def __init__(
+        self,
+        profiles: dict[str, Profile],
+        *,
+        initial_rad: tuple[float, float, float],
+        active_s: tuple[float, float],
+        rng: np.random.Generator,
+        joints: tuple[str, ...] = ("yaw", "pitch", "roll"),
+    ) -> None:
+        unknown = set(profiles) - set(joints)
+        if unknown:
+            raise ImubenchError(f"unknown joints {sorted(unknown)}: the joints are {list(joints)}")
+        self.initial_rad = np.asarray(initial_rad, dtype=float)
+        self.plans: dict[int, SwingPlan | SinePlan] = {}
+        for j, name in enumerate(joints):
+            spec = profiles.get(name)
+            if spec is not None:
+                plan = plan_swings if isinstance(spec, Swings) else plan_sines
+                self.plans[j] = plan(spec, *active_s, rng)
+
+    def __call__(self, t_s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``qpos, qvel, qacc`` (T, 3) at the times ``t_s`` (seconds, increasing); each sample depends
+        only on its own time, so stretches of a trial evaluated apart join exactly."""
+        qpos = np.tile(self.initial_rad, (len(t_s), 1))
+        qvel = np.zeros_like(qpos)
+        qacc = np.zeros_like(qpos)
+        for j, plan in self.plans.items():
+            th, w, a = (_swings if isinstance(plan, SwingPlan) else _sines)(plan, t_s)
+            qpos[:, j] += th
+            qvel[:, j] = w
+            qacc[:, j] = a
+        return qpos, qvel, qacc
 
 
 def joint_motion(
@@ -150,28 +215,6 @@ def joint_motion(
     rng: np.random.Generator,
     joints: tuple[str, ...] = ("yaw", "pitch", "roll"),
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``qpos, qvel, qacc`` (T, 3) of the hinges ``joints`` at times ``t_s``.
-
-    Args:
-        t_s: sample times, seconds, increasing.
-        profiles: joint name -> profile; a joint without one stays at its initial angle.
-        initial_rad: the joints' angles at rest, rad.
-        active_s: (start, end) seconds of the moving part; the L-frame rests before and after.
-        rng: the motion's random generator (each joint draws from it in ``joints`` order).
-    """
-    unknown = set(profiles) - set(joints)
-    if unknown:
-        raise ImubenchError(f"unknown joints {sorted(unknown)}: the joints are {list(joints)}")
-    qpos = np.tile(np.asarray(initial_rad, dtype=float), (len(t_s), 1))
-    qvel = np.zeros_like(qpos)
-    qacc = np.zeros_like(qpos)
-    for j, name in enumerate(joints):
-        spec = profiles.get(name)
-        if spec is None:
-            continue
-        make = _swings if isinstance(spec, Swings) else _sines
-        th, w, a = make(spec, t_s, *active_s, rng)
-        qpos[:, j] += th
-        qvel[:, j] = w
-        qacc[:, j] = a
-    return qpos, qvel, qacc
+    """``qpos, qvel, qacc`` (T, 3) of the hinges ``joints`` at times ``t_s``: :class:`JointMotion` drawn
+    and evaluated at once (the arguments are its)."""
+    return JointMotion(profiles, initial_rad=initial_rad, active_s=active_s, rng=rng, joints=joints)(t_s)

@@ -80,6 +80,141 @@ class Truth:
     markers_m: MappingProxyType
 
 
+def _inverse_loop():
+    """The playback loop compiled by numba, calling MuJoCo's own ``mj_inverse`` from the bindings'
+    C library (the same code the bindings run, with no Python between samples), or None where that
+    library cannot be found. It releases the GIL, so two threads play two halves of a stretch at once."""
+    import ctypes
+    import glob
+    import os
+
+    import mujoco
+    from numba import njit
+
+    found = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), f"libmujoco.so.{mujoco.__version__}")))
+    if not found:
+        return None
+    inverse = ctypes.CDLL(found[0]).mj_inverse
+    inverse.restype = None
+    inverse.argtypes = [ctypes.c_size_t, ctypes.c_size_t]  # const mjModel*, mjData*: addresses
+
+    @njit(nogil=True)
+    def loop(m_addr, d_addr, qpos, qvel, qacc, sensordata, site_xpos, xquat, body, qp, qv, qa, sdata, sites, quat):  # pragma: no cover - compiled
+        for k in range(qp.shape[0]):
+            for j in range(3):
+                qpos[j] = qp[k, j]
+                qvel[j] = qv[k, j]
+                qacc[j] = qa[k, j]
+            inverse(m_addr, d_addr)
+            for j in range(sensordata.shape[0]):
+                sdata[k, j] = sensordata[j]
+            for i in range(site_xpos.shape[0]):
+                for j in range(3):
+                    sites[k, i, j] = site_xpos[i, j]
+            for j in range(4):
+                quat[k, j] = xquat[body, j]
+
+    return loop
+
+
+_LOOP: list = []  # the compiled loop, made on first use (numba cannot cache a loop that calls a C library's address)
+
+
+class Player:
+    """Kinematic playback of ``model``: joint motion -> :class:`Truth`, one stretch of a trial at a time.
+
+    Each sample is independent (``mj_inverse`` at the given ``qpos, qvel, qacc``), so stretches
+    played apart give exactly the samples of one long playback. ``threads`` MjData play
+    interleaved parts of a stretch at once (the compiled loop releases the GIL); the Python loop
+    of the bindings is the fallback and the reference it is tested against.
+
+    Args:
+        model: a loaded model (default: :func:`load_model`).
+        magnetic_uT: the Earth's field in the world frame, microtesla.
+        threads: how many MjData play at once.
+        compiled: False for the bindings' Python loop.
+    """
+
+    def __init__(self, model: mujoco.MjModel | None = None, *, magnetic_uT: ArrayLike = (0.0, 20.0, -40.0), threads: int = 2,
+                 compiled: bool = True) -> None:
+        import mujoco
+
+        m = model if model is not None else load_model()
+        if m.nq != 3 or m.nv != 3 or [m.jnt_qposadr[m.joint(j).id] for j in JOINTS] != [0, 1, 2]:
+            raise ImubenchError(f"the model must have exactly the hinges {JOINTS}, in that order, and no other joint")
+        m.opt.magnetic[:] = np.asarray(magnetic_uT, dtype=float)
+        self.model = m
+        self.sensors = {
+            s: [(m.sensor(f"{s}_{k}").adr[0], m.sensor(f"{s}_{k}").dim[0]) for k in ("gyro", "acc", "mag", "quat")]
+            for s in SENSOR_SITES
+        }
+        self.site_ids = {s: m.site(s).id for s in (*SENSOR_SITES, *MARKERS)}
+        self.body = m.body("lframe").id
+        if compiled and not _LOOP:
+            _LOOP.append(_inverse_loop())
+        self.loop = _LOOP[0] if compiled else None
+        self.data = [mujoco.MjData(m) for _ in range(max(1, int(threads)) if self.loop is not None else 1)]
+        self._pool = None
+
+    def __call__(self, t_s: ArrayLike, qpos: ArrayLike, qvel: ArrayLike, qacc: ArrayLike) -> Truth:
+        """Sensor and marker truth of ``qpos(t)`` (rad), ``qvel`` (rad/s), ``qacc`` (rad/s^2), each (T, 3)
+        yaw, pitch, roll, at the times ``t_s`` (seconds, (T,))."""
+        t = check_timestamps(t_s, "playback times")
+        arrays = [np.ascontiguousarray(a, dtype=float) for a in (qpos, qvel, qacc)]
+        for name, a in zip(("qpos", "qvel", "qacc"), arrays):
+            if a.shape != (len(t), 3) or not np.isfinite(a).all():
+                raise ImubenchError(f"expected finite {name} of shape ({len(t)}, 3), got {a.shape}")
+        m, n = self.model, len(t)
+        sdata = np.empty((n, m.nsensordata))
+        all_sites = np.empty((n, m.nsite, 3))
+        q_body = np.empty((n, 4))
+        if self.loop is None:
+            self._python_loop(*arrays, sdata, all_sites, q_body)
+        else:
+            parts = np.array_split(np.arange(n), len(self.data))
+            jobs = [(d, p[0], p[-1] + 1) for d, p in zip(self.data, parts) if len(p)]
+            run = lambda job: self._compiled(job[0], *(a[job[1] : job[2]] for a in (*arrays, sdata, all_sites, q_body)))  # noqa: E731
+            if len(jobs) == 1:
+                run(jobs[0])
+            else:
+                if self._pool is None:
+                    from concurrent.futures import ThreadPoolExecutor
+
+                    self._pool = ThreadPoolExecutor(len(self.data))
+                list(self._pool.map(run, jobs))
+        site_pos = {name: all_sites[:, i].copy() for name, i in self.site_ids.items()}  # the sites used, each once
+        del all_sites
+        sites = {}
+        for s, slots in self.sensors.items():  # views of the sensor data: each value is held once
+            gyr, acc, mag, quat = (sdata[:, a : a + n_] for a, n_ in slots)
+            sites[s] = SiteTruth(gyr, acc, mag, quat, site_pos[s])
+        markers = {mk: site_pos[mk] for mk in MARKERS}
+        return Truth(t, q_body, MappingProxyType(sites), MappingProxyType(markers))
+
+    def _compiled(self, d, qp, qv, qa, sdata, sites, quat) -> None:
+        self.loop(self.model._address, d._address, d.qpos, d.qvel, d.qacc, d.sensordata, d.site_xpos, d.xquat, self.body,
+                  qp, qv, qa, sdata, sites, quat)
+
+    def _python_loop(self, qp, qv, qa, sdata, all_sites, q_body) -> None:
+        import mujoco
+
+        m, d, body = self.model, self.data[0], self.body
+        for k in range(len(qp)):  # plain slice copies
+            d.qpos[:] = qp[k]
+            d.qvel[:] = qv[k]
+            d.qacc[:] = qa[k]
+            mujoco.mj_inverse(m, d)
+            sdata[k] = d.sensordata
+            all_sites[k] = d.site_xpos
+            q_body[k] = d.xquat[body]
+
+    def close(self) -> None:
+        """Stop the threads (they also stop with the process)."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+
 def playback(
     t_s: ArrayLike,
     qpos: ArrayLike,
@@ -89,7 +224,8 @@ def playback(
     magnetic_uT: ArrayLike = (0.0, 20.0, -40.0),
     model: mujoco.MjModel | None = None,
 ) -> Truth:
-    """Sensor and marker truth of the motion ``qpos(t)`` (rad), ``qvel`` (rad/s), ``qacc`` (rad/s^2).
+    """Sensor and marker truth of the motion ``qpos(t)`` (rad), ``qvel`` (rad/s), ``qacc`` (rad/s^2):
+    one :class:`Player` over all of it.
 
     Args:
         t_s: sample times, seconds, (T,).
@@ -97,42 +233,8 @@ def playback(
         magnetic_uT: the Earth's field in the world frame, microtesla.
         model: a loaded model (default: :func:`load_model`).
     """
-    import mujoco
-
-    t = check_timestamps(t_s, "playback times")
-    arrays = [np.asarray(a, dtype=float) for a in (qpos, qvel, qacc)]
-    for name, a in zip(("qpos", "qvel", "qacc"), arrays):
-        if a.shape != (len(t), 3) or not np.isfinite(a).all():
-            raise ImubenchError(f"expected finite {name} of shape ({len(t)}, 3), got {a.shape}")
-    m = model if model is not None else load_model()
-    m.opt.magnetic[:] = np.asarray(magnetic_uT, dtype=float)
-    d = mujoco.MjData(m)
-    if m.nq != 3 or m.nv != 3 or [m.jnt_qposadr[m.joint(j).id] for j in JOINTS] != [0, 1, 2]:
-        raise ImubenchError(f"the model must have exactly the hinges {JOINTS}, in that order, and no other joint")
-    sensors = {
-        s: [(m.sensor(f"{s}_{k}").adr[0], m.sensor(f"{s}_{k}").dim[0]) for k in ("gyro", "acc", "mag", "quat")]
-        for s in SENSOR_SITES
-    }
-    site_ids = {s: m.site(s).id for s in (*SENSOR_SITES, *MARKERS)}
-    body = m.body("lframe").id
-    n = len(t)
-    sdata = np.empty((n, m.nsensordata))
-    all_sites = np.empty((n, m.nsite, 3))
-    q_body = np.empty((n, 4))
-    qp, qv, qa = arrays
-    for k in range(n):  # plain slice copies: this loop is the simulator's hot path
-        d.qpos[:] = qp[k]
-        d.qvel[:] = qv[k]
-        d.qacc[:] = qa[k]
-        mujoco.mj_inverse(m, d)
-        sdata[k] = d.sensordata
-        all_sites[k] = d.site_xpos
-        q_body[k] = d.xquat[body]
-    site_pos = {name: all_sites[:, i].copy() for name, i in site_ids.items()}  # the sites used, each once
-    del all_sites
-    sites = {}
-    for s, slots in sensors.items():  # views of the sensor data: each value is held once
-        gyr, acc, mag, quat = (sdata[:, a : a + n_] for a, n_ in slots)
-        sites[s] = SiteTruth(gyr, acc, mag, quat, site_pos[s])
-    markers = {mk: site_pos[mk] for mk in MARKERS}
-    return Truth(t, q_body, MappingProxyType(sites), MappingProxyType(markers))
+    player = Player(model, magnetic_uT=magnetic_uT)
+    try:
+        return player(t_s, qpos, qvel, qacc)
+    finally:
+        player.close()

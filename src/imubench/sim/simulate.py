@@ -22,7 +22,9 @@ from __future__ import annotations
 import math
 import os
 import zlib
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass, replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -37,10 +39,10 @@ from imubench.io import ic3_log, imu_csv, vicon_csv
 from imubench.io.manifest import NAME as MANIFEST
 from imubench.io.manifest import write_manifest
 from imubench.io.results import new_folder, write_json
-from imubench.io.truth import ARRAYS_FILE, TRUTH_FILE, TRUTH_SCHEMA, TRUTH_SCHEMA_VERSION, write_truth_arrays
+from imubench.io.truth import ARRAYS_FILE, TRUTH_FILE, TRUTH_SCHEMA, TRUTH_SCHEMA_VERSION, truth_arrays_writer, write_truth_arrays
 from imubench.sim import devices
-from imubench.sim.motion import joint_motion
-from imubench.sim.playback import Truth, load_model, playback
+from imubench.sim.motion import JointMotion
+from imubench.sim.playback import MARKERS, SENSOR_SITES, Player, SiteTruth, Truth, load_model
 from imubench.sim.trial import RANDOM, Trial
 
 FILES = {"vicon": "vicon.csv", "wb3": "wb3.can.csv", "wb3_imu": "wb3.imu.csv", "ic3": "ic3.ic3.csv", "truth": TRUTH_FILE, "arrays": ARRAYS_FILE}
@@ -58,7 +60,8 @@ class Simulation:
 
     Attributes:
         trial, seed: what was simulated.
-        truth: the 1 kHz truth (L-frame attitude ``q_world_lframe``, sensor sites, markers).
+        truth: the 1 kHz truth (L-frame attitude ``q_world_lframe``, sensor sites, markers); None
+            where it went straight to a folder (:func:`write_trial`).
         north_heading_rad: magnetic north in the Vicon world (from +x towards +y).
         field_world_uT: the Earth's field in the Vicon world.
         vicon: marker recording (reference clock).
@@ -69,7 +72,7 @@ class Simulation:
 
     trial: Trial
     seed: int
-    truth: Truth
+    truth: Truth | None
     north_heading_rad: float
     field_world_uT: np.ndarray
     vicon: MarkerSeries
@@ -131,29 +134,58 @@ def _tau(f_hz: float) -> float:
     return 1.0 / (2.0 * math.pi * f_hz)
 
 
-def simulate(trial: Trial, seed: int = 0) -> Simulation:
-    """Simulate ``trial`` with ``seed``: the truth and every device's recording."""
+#: Truth samples played and recorded at a time (16 s at 1 kHz, 7 MB of truth): memory stays flat
+#: with the trial's length, and arrays this size are reused by the allocator rather than faulted in anew.
+STRETCH = 16384
+
+
+def _run(trial: Trial, seed: int, keep: Callable[[int, Mapping[str, np.ndarray]], None], *, stretch: int = STRETCH) -> Simulation:
+    """Simulate ``trial``, playing the truth ``stretch`` samples at a time (consecutive stretches share
+    a sample) into the devices and into ``keep(i0, arrays)``; the result has no ``truth``."""
     if not isinstance(seed, int) or seed < 0:
         raise ImubenchError(f"the seed must be a non-negative integer, got {seed!r}")
     cfg = trial.config
-    rate = cfg["truth_rate_hz"]
-    t = np.arange(int(round(trial.duration_s * rate)) + 1) / rate
-    qpos, qvel, qacc = joint_motion(t, dict(trial.profiles), initial_rad=trial.initial_rad, active_s=trial.active_s, rng=rng_for(seed, "motion"))
+    grid = devices.Grid(cfg["truth_rate_hz"], _truth_samples(trial))
+    motion = JointMotion(dict(trial.profiles), initial_rad=trial.initial_rad, active_s=trial.active_s, rng=rng_for(seed, "motion"))
     field = cfg["field"]
     heading_draw = rng_for(seed, "field").uniform(0.0, 2 * math.pi)
     heading = heading_draw if field["north_heading_deg"] == RANDOM else math.radians(field["north_heading_deg"])
     b_world = earth.field_world_uT(field["strength_uT"], math.radians(field["inclination_deg"]), heading)
-    truth = playback(t, qpos, qvel, qacc, magnetic_uT=b_world, model=load_model())
 
-    vicon = devices.vicon(truth, cfg["vicon"], trial.duration_s, rng_for(seed, "vicon"))
     dev_truth = {}
     for name in DEVICES:
         dcfg = cfg[name]
         q_body = devices.draw_mounting(dcfg["mounting"], rng_for(seed, f"{name}.mounting"), name)
         clock = devices.draw_clock(dcfg["clock"], cfg["clock"], rng_for(seed, f"{name}.clock"))
         dev_truth[name] = (q_body, clock)
-    q_body, clock = dev_truth["wb3"]
-    wb3, wb3_bias = devices.wb3(truth, cfg["wb3"], trial.duration_s, q_body, clock, rng_for(seed, "wb3.sensors"))
+    recorders: dict[str, devices.Recorder] = {
+        "vicon": devices.Vicon(grid, list(MARKERS), cfg["vicon"], trial.duration_s, rng_for(seed, "vicon")),
+        "wb3": devices.Wb3(grid, cfg["wb3"], trial.duration_s, *dev_truth["wb3"], rng_for(seed, "wb3.sensors")),
+        "ic3": devices.Ic3(grid, cfg["ic3"], trial.duration_s, *dev_truth["ic3"], rng_for(seed, "ic3.sensors")),
+    }
+    # the next stretch is played on a second thread (the compiled playback releases the GIL) while the
+    # devices record this one and it is kept
+    player = Player(load_model(), magnetic_uT=b_world, threads=1)
+    step = max(1, int(stretch) - 1)
+    starts = range(0, max(grid.n - 1, 1), step)
+
+    def play(i0: int) -> Future[Truth]:
+        t = np.arange(i0, min(i0 + step, grid.n - 1) + 1) / grid.rate_hz
+        return ahead.submit(player, t, *motion(t))
+
+    with ThreadPoolExecutor(1, thread_name_prefix="imubench-playback") as ahead:
+        pending = play(starts[0])
+        for k, i0 in enumerate(starts):
+            truth = pending.result()
+            if k + 1 < len(starts):
+                pending = play(starts[k + 1])
+            for recorder in recorders.values():
+                recorder.feed(i0, truth)
+            keep(i0, _truth_arrays(truth))
+
+    vicon, _ = recorders["vicon"].finish()
+    wb3, wb3_bias = recorders["wb3"].finish()
+    ic3, ic3_info = recorders["ic3"].finish()
     w = cfg["wb3"]
     delay = {  # low-frequency group delay of the first-order filters, 1 / (2 pi f) each
         "lowpass_delay_gyro_s": [_tau(bw) + _tau(w["gyro_rc_hz"]) for bw in w["gyro_bandwidth_hz"]],
@@ -161,23 +193,53 @@ def simulate(trial: Trial, seed: int = 0) -> Simulation:
         "lowpass_delay_mag_s": _tau(w["mag_bandwidth_hz"]),
         **wb3_bias,
     }
-    q_body, clock = dev_truth["ic3"]
-    ic3, ic3_info = devices.ic3(truth, cfg["ic3"], trial.duration_s, q_body, clock, rng_for(seed, "ic3.sensors"))
     infos = {"wb3": delay, "ic3": ic3_info}
     truths = {
         name: devices.DeviceTruth(qb, earth.q_world_earth(cfg[name]["earth"], heading), cfg[name]["earth"], ck, MappingProxyType(infos[name]))
         for name, (qb, ck) in dev_truth.items()
     }
-    return Simulation(trial, seed, truth, heading, b_world, vicon, wb3, ic3, MappingProxyType(truths))
+    return Simulation(trial, seed, None, heading, b_world, vicon, wb3, ic3, MappingProxyType(truths))
+
+
+def _truth_samples(trial: Trial) -> int:
+    return int(round(trial.duration_s * trial.config["truth_rate_hz"])) + 1
+
+
+def simulate(trial: Trial, seed: int = 0, *, stretch: int = STRETCH) -> Simulation:
+    """Simulate ``trial`` with ``seed``: the truth, held whole, and every device's recording
+    (:func:`write_trial` writes a trial without holding its truth). ``stretch``: truth samples
+    played at a time, which changes nothing in the result."""
+    arrays: dict[str, np.ndarray] = {}
+    n = _truth_samples(trial)
+
+    def keep(i0: int, stretch_arrays: Mapping[str, np.ndarray]) -> None:
+        for name, data in stretch_arrays.items():
+            if name not in arrays:
+                arrays[name] = np.empty((n, *data.shape[1:]), dtype=data.dtype)
+            arrays[name][i0 : i0 + len(data)] = data
+
+    sim = _run(trial, seed, keep, stretch=stretch)
+    return replace(sim, truth=_truth_of(arrays))
+
+
+_SITE_FIELDS = {"gyr_rad_s": "gyr_rad_s", "acc_m_s2": "acc_m_s2", "mag_uT": "mag_uT", "q_world_site_wxyz": "q_world_site", "pos_m": "pos_m"}
 
 
 def _truth_arrays(truth: Truth) -> dict[str, np.ndarray]:
+    """The arrays of ``truth`` by their truth.h5 path."""
     arrays = {"t_s": truth.t_s, "q_world_lframe_wxyz": truth.q_world_lframe}
     for name, s in truth.sites.items():
-        for key, data in (("gyr_rad_s", s.gyr_rad_s), ("acc_m_s2", s.acc_m_s2), ("mag_uT", s.mag_uT), ("q_world_site_wxyz", s.q_world_site), ("pos_m", s.pos_m)):
-            arrays[f"sites/{name}/{key}"] = data
+        for key, field in _SITE_FIELDS.items():
+            arrays[f"sites/{name}/{key}"] = getattr(s, field)
     arrays.update({f"markers_m/{name}": data for name, data in truth.markers_m.items()})
     return arrays
+
+
+def _truth_of(arrays: Mapping[str, np.ndarray]) -> Truth:
+    """The :class:`Truth` of arrays named as :func:`_truth_arrays` names them."""
+    sites = {s: SiteTruth(**{field: arrays[f"sites/{s}/{key}"] for key, field in _SITE_FIELDS.items()}) for s in SENSOR_SITES}
+    markers = {m: arrays[f"markers_m/{m}"] for m in MARKERS}
+    return Truth(arrays["t_s"], arrays["q_world_lframe_wxyz"], MappingProxyType(sites), MappingProxyType(markers))
 
 
 def _write_wb3(sim: Simulation, out: Path) -> str:
@@ -202,23 +264,38 @@ def _write_wb3(sim: Simulation, out: Path) -> str:
 
 
 def write_folder(sim: Simulation, out: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
-    """Write ``sim`` as a recording folder ``out``.
+    """Write ``sim`` (with its truth) as a recording folder ``out``.
 
     The folder is written whole into a temporary folder beside it and swapped in when complete,
     so a killed run leaves the old folder or nothing. An existing non-empty folder needs
     ``overwrite`` and is replaced only if it is a recording folder (it has a manifest.json).
     """
+    if sim.truth is None:
+        raise ImubenchError("this simulation's truth went to a folder already (write_trial): simulate() it to write it again")
     final = Path(out)
-    with new_folder(final, overwrite=overwrite, marker=MANIFEST) as out:
-        _write_files(sim, out)
+    with new_folder(final, overwrite=overwrite, marker=MANIFEST) as folder:
+        write_truth_arrays(_truth_arrays(sim.truth), folder / FILES["arrays"])
+        _write_files(sim, folder)
+    return final
+
+
+def write_trial(trial: Trial, seed: int, out: str | os.PathLike[str], *, overwrite: bool = False, stretch: int = STRETCH) -> Path:
+    """Simulate ``trial`` with ``seed`` straight into the recording folder ``out``, with the bytes
+    :func:`write_folder` writes, the truth going to truth.h5 a stretch at a time, so memory stays
+    flat with the trial's length. The folder is made as :func:`write_folder` makes it."""
+    final = Path(out)
+    with new_folder(final, overwrite=overwrite, marker=MANIFEST) as folder:
+        with truth_arrays_writer(folder / FILES["arrays"], _truth_samples(trial)) as keep:
+            sim = _run(trial, seed, keep, stretch=stretch)
+        _write_files(sim, folder)
     return final
 
 
 def _write_files(sim: Simulation, out: Path) -> None:
+    """Everything in the folder but truth.h5."""
     vicon_csv.write(sim.vicon, out / FILES["vicon"], rate_hz=sim.trial.config["vicon"]["rate_hz"])
     wb3_spec = _write_wb3(sim, out)
     ic3_log.write(sim.ic3, out / FILES["ic3"])
-    write_truth_arrays(_truth_arrays(sim.truth), out / FILES["arrays"])
     write_json(sim.truth_document(), out / FILES["truth"])
     write_manifest(
         out,
@@ -228,4 +305,3 @@ def _write_files(sim: Simulation, out: Path) -> None:
         metadata={"created_by": f"imubench {__version__} simulate", "trial": sim.trial.name, "seed": sim.seed},
         latency_s=sim.declared_latency(),
     )
-
