@@ -457,10 +457,11 @@ def test_bulk_decoding_equals_the_streaming_decoder(trial_log, damage):
         assert stats.missing_frames + stats.incomplete_samples > 0
 
 
-def test_bulk_writing_equals_python_can_frame_by_frame(tmp_path):
+@pytest.mark.parametrize("write_samples", [None, 100])
+def test_bulk_writing_equals_python_can_frame_by_frame(tmp_path, monkeypatch, write_samples):
     """The bulk encoder's frames are cantools' encoding of the samples' fields (and of status frames that flag the
     sensors saturated since the previous one), and the CSV log is the one python-can's CSVWriter writes from them,
-    byte for byte."""
+    byte for byte, also when it is written in many blocks of samples (the counter starting off a status block)."""
     from imubench.estimators import estimate
     from imubench.hwdrivers.wb3 import protocol
     from imubench.sim import load_trial, simulate
@@ -495,6 +496,8 @@ def test_bulk_writing_equals_python_can_frame_by_frame(tmp_path):
             reported += flags[0]
     assert sorted(set(sample.tolist())) == list(range(3000)) and reported == 2
     ours = tmp_path / "ours.can.csv"
+    if write_samples is not None:
+        monkeypatch.setattr(can_log, "WRITE_SAMPLES", write_samples)
     can_log.write(imu, ours, attitude=att, first_counter=65530)
     theirs = tmp_path / "theirs.csv"
     writer = can.CSVWriter(str(theirs))

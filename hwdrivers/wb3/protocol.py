@@ -553,12 +553,12 @@ def _words(data: NDArray[np.uint8]) -> NDArray[np.uint64]:
 
 
 def unpack(message: str, data: NDArray[np.uint8]) -> dict[str, IntArray]:
-    """Every signal of ``message`` (raw integers, as cantools ``decode(scaling=False)`` gives them) from the
-    payloads ``data`` ((N, 8) ``uint8``) of its frames."""
+    """Every signal of ``message`` (raw integers, as cantools ``decode(scaling=False)`` gives them; 32-bit where
+    they fit) from the payloads ``data`` ((N, 8) ``uint8``) of its frames."""
     word = _words(data)
     out = {}
     for name, start, length, signed in bulk_layout(message):
-        raw = ((word >> np.uint64(start)) & np.uint64((1 << length) - 1)).astype(np.int64)
+        raw = ((word >> np.uint64(start)) & np.uint64((1 << length) - 1)).astype(np.int32 if length < 32 else np.int64)
         if signed:
             raw = np.where(raw >= (1 << (length - 1)), raw - (1 << length), raw)
         out[name] = raw

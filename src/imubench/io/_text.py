@@ -535,6 +535,11 @@ def write_rows(fh: IO, header: Sequence[str], columns: Sequence[Any], meta: dict
     for key, value in (meta or {}).items():
         fh.write(f"# {key}: {value}\n")
     fh.write(",".join(header) + "\n")
+    append_rows(fh, columns)
+
+
+def append_rows(fh: IO, columns: Sequence[Any]) -> None:
+    """Write the rows of ``columns`` (as :func:`write_rows` does, without a header), a block of rows at a time."""
     n = len(columns[0]) if columns else 0
     for lo in range(0, n, WRITE_ROWS):
         hi = min(lo + WRITE_ROWS, n)

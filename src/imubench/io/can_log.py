@@ -30,7 +30,7 @@ import functools
 import io as _io
 import os
 import re
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -223,9 +223,13 @@ def _csv_frames(source: bytes | Path) -> Frames | None:
         stream = pa.py_buffer(source)
     else:
         stream = pa.input_stream(str(source))
-    parts = []
+    from imubench.hwdrivers.wb3.protocol import Frames
+
+    rows = _count_rows(source)
+    columns: list[NDArray] = []  # the frames' arrays, made for every row at the first block and filled block by block
+    filled = 0
     try:  # in blocks of rows: a long log's text columns never exist all at once
-        reader = pcsv.open_csv(stream, read_options=pcsv.ReadOptions(column_names=names, skip_rows=1, block_size=CSV_BLOCK_BYTES),
+        reader = pcsv.open_csv(stream, read_options=pcsv.ReadOptions(column_names=names, skip_rows=1, block_size=CSV_BLOCK_BYTES, use_threads=False),
                                parse_options=pcsv.ParseOptions(quote_char=False, escape_char=False, newlines_in_values=False,
                                                                ignore_empty_lines=False),
                                convert_options=pcsv.ConvertOptions(column_types={"timestamp": pa.float64(), "dlc": pa.int64(),
@@ -233,16 +237,33 @@ def _csv_frames(source: bytes | Path) -> Frames | None:
                                                                    strings_can_be_null=False, quoted_strings_can_be_null=False))
         for batch in reader:
             part = _batch_frames(batch)
-            if part is None:
+            if part is None or filled + len(part) > rows:
                 return None
-            parts.append(part)
+            values = [getattr(part, f.name) for f in dataclasses.fields(Frames)]
+            if not columns:
+                columns = [np.empty((rows, *v.shape[1:]), dtype=v.dtype) for v in values]
+            for column, v in zip(columns, values):
+                column[filled : filled + len(part)] = v
+            filled += len(part)
     except (pa.ArrowInvalid, UnicodeEncodeError, ValueError, OSError):
         return None
-    if not parts or not sum(len(p) for p in parts):
+    if not filled:
         return None
-    from imubench.hwdrivers.wb3.protocol import Frames
+    return Frames(*(c[:filled] for c in columns))
 
-    return Frames(*(np.concatenate([getattr(p, f.name) for p in parts]) for f in dataclasses.fields(Frames)))
+
+def _count_rows(source: bytes | Path) -> int:
+    """The lines after the header of a text log (a last line without its newline counted), read in blocks."""
+    if isinstance(source, bytes):
+        lines = source.count(b"\n") + (not source.endswith(b"\n") and len(source) > 0)
+    else:
+        lines, last = 0, b"\n"
+        with open(source, "rb") as fh:
+            while block := fh.read(CSV_BLOCK_BYTES):
+                lines += block.count(b"\n")
+                last = block[-1:]
+        lines += last != b"\n"
+    return max(lines - 1, 0)
 
 
 #: The CSV reader's block: rows are parsed and converted this many bytes at a time.
@@ -440,49 +461,72 @@ def write(
             f" {series.t_s[0]:.6g} s and would come back shifted: write a .can.csv log instead",
             source=path,
         )
-    sample, ids, data, dlc = protocol.encode_bulk(counts, quat, first_counter=first_counter)
     # each frame is stamped with its sample's time plus the wire time of the frames before it, added one by one
-    wire = np.zeros(int(ids.max()) + 1 if len(ids) else 1)
+    wire = np.zeros(max(m.frame_id for m in protocol.database().messages) + 1)
     for m in protocol.database().messages:
         wire[m.frame_id] = protocol.frame_bits(m.length) / bitrate
-    stamps = series.t_s[sample].astype(float)
-    position = np.arange(len(sample)) - np.searchsorted(sample, sample)  # the frame's place within its sample
-    for p in range(1, int(position.max()) + 1 if len(position) else 1):
-        at = np.flatnonzero(position == p)
-        stamps[at] = stamps[at - 1] + wire[ids[at - 1]]
+
+    def blocks() -> Iterator[tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.uint8], NDArray[np.int64]]]:
+        """The frames, a block of samples at a time (blocks end where a status frame closes its samples)."""
+        n = len(series)
+        every = protocol.STATUS_EVERY
+        edges = [0, *range((-first_counter) % every + WRITE_SAMPLES, n, WRITE_SAMPLES), n]
+        for k0, k1 in zip(edges[:-1], edges[1:]):
+            if k1 <= k0:
+                continue
+            part = {name: c[k0:k1] for name, c in counts.items()}
+            q = None if quat is None else (quat[0][k0:k1], quat[1][k0:k1])
+            sample, ids, data, dlc = protocol.encode_bulk(part, q, first_counter=first_counter + k0)
+            stamps = series.t_s[k0 + sample].astype(float)
+            position = np.arange(len(sample)) - np.searchsorted(sample, sample)  # the frame's place within its sample
+            for p in range(1, int(position.max()) + 1 if len(position) else 1):
+                at = np.flatnonzero(position == p)
+                stamps[at] = stamps[at - 1] + wire[ids[at - 1]]
+            yield stamps, ids, data, dlc
+
     if suffix_of(path) == ".csv" and WRITERS[".csv"][0] == "CSVWriter":
-        _write_csv_log(path, stamps, ids, data, dlc, overwrite=overwrite)
+        _write_csv_log(path, blocks(), overwrite=overwrite)
         return
     writer = open_writer(path, overwrite=overwrite)
     write_frame, message = writer.on_message_received, can.Message
-    payload = data.tobytes()
     try:
-        for k, (t, frame_id, n) in enumerate(zip(stamps.tolist(), ids.tolist(), dlc.tolist())):
-            write_frame(message(timestamp=t, arbitration_id=frame_id, data=payload[8 * k : 8 * k + n], is_extended_id=False))
+        for stamps, ids, data, dlc in blocks():
+            payload = data.tobytes()
+            for k, (t, frame_id, n) in enumerate(zip(stamps.tolist(), ids.tolist(), dlc.tolist())):
+                write_frame(message(timestamp=t, arbitration_id=frame_id, data=payload[8 * k : 8 * k + n], is_extended_id=False))
     finally:
         writer.stop()
 
 
-def _write_csv_log(path: str | os.PathLike[str], stamps: NDArray[np.float64], ids: NDArray[np.int64], data: NDArray[np.uint8],
-                   dlc: NDArray[np.int64], *, overwrite: bool = False) -> None:
-    """The python-can CSV log python-can's ``CSVWriter`` writes for these standard data frames, byte for byte (a test
-    holds the two equal), formatted with whole columns at once."""
-    from imubench.io._text import new_text_file, write_rows
+#: Samples encoded and written at a time (with their four or five frames each).
+WRITE_SAMPLES = 16000
 
-    n = len(stamps)
-    hexes = np.empty(n, dtype=object)
-    for frame_id in np.unique(ids).tolist():
-        hexes[ids == frame_id] = hex(frame_id)
-    encoded = np.empty(n, dtype=object)
-    for length in np.unique(dlc).tolist():
-        rows = np.flatnonzero(dlc == length)
-        padded = -(-length // 3) * 3
-        block = np.zeros((len(rows), padded), dtype=np.uint8)
-        block[:, :length] = data[rows, :length]
-        chars = np.frombuffer(binascii.b2a_base64(block.tobytes(), newline=False), dtype=np.uint8).reshape(len(rows), padded // 3 * 4).copy()
-        if padded - length:
-            chars[:, chars.shape[1] - (padded - length) :] = ord("=")
-        encoded[rows] = chars.view(f"S{chars.shape[1]}").ravel().astype(str) if len(rows) else []
-    flag = ["0"] * n  # standard data frames: not extended, not remote, not error
+
+def _write_csv_log(path: str | os.PathLike[str], blocks: Iterable[tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.uint8], NDArray[np.int64]]],
+                   *, overwrite: bool = False) -> None:
+    """The python-can CSV log python-can's ``CSVWriter`` writes for these standard data frames (blocks of
+    stamps, identifiers, payloads and lengths), byte for byte (a test holds the two equal), formatted a
+    block at a time with whole columns at once."""
+    from imubench.io._text import append_rows, new_text_file
+
     with new_text_file(path, overwrite=overwrite) as fh:
-        write_rows(fh, _CSV_HEADER.split(","), [stamps, hexes.tolist(), flag, flag, flag, dlc.astype(str).tolist(), encoded.tolist()])
+        fh.write(_CSV_HEADER + "\n")
+        for stamps, ids, data, dlc in blocks:
+            n = len(stamps)
+            hexes = np.empty(n, dtype=object)
+            for frame_id in np.unique(ids).tolist():
+                hexes[ids == frame_id] = hex(frame_id)
+            lengths = np.empty(n, dtype=object)
+            encoded = np.empty(n, dtype=object)
+            for length in np.unique(dlc).tolist():
+                rows = np.flatnonzero(dlc == length)
+                lengths[rows] = str(length)
+                padded = -(-length // 3) * 3
+                block = np.zeros((len(rows), padded), dtype=np.uint8)
+                block[:, :length] = data[rows, :length]
+                chars = np.frombuffer(binascii.b2a_base64(block.tobytes(), newline=False), dtype=np.uint8).reshape(len(rows), padded // 3 * 4).copy()
+                if padded - length:
+                    chars[:, chars.shape[1] - (padded - length) :] = ord("=")
+                encoded[rows] = chars.view(f"S{chars.shape[1]}").ravel().astype(str) if len(rows) else []
+            flag = ["0"] * n  # standard data frames: not extended, not remote, not error
+            append_rows(fh, [stamps, hexes.tolist(), flag, flag, flag, lengths.tolist(), encoded.tolist()])
