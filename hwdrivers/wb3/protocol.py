@@ -695,7 +695,7 @@ def decode_bulk(frames: Frames) -> tuple[dict[str, NDArray], DecodeStats] | None
             expected_count += seen
             missing += seen & ~present[frame_id]
     emit = np.flatnonzero(complete)
-    frame_of = {frame_id: np.full(n_groups, -1, dtype=np.int64) for frame_id in rows}
+    frame_of = {frame_id: np.full(n_groups, -1, dtype=np.int32 if len(frames) < 2**31 else np.int64) for frame_id in rows}
     for frame_id, idx in rows.items():
         frame_of[frame_id][group[idx]] = np.arange(len(idx))
     seq = counter[0] + np.arange(n_groups, dtype=np.int64)

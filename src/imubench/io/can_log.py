@@ -247,6 +247,8 @@ def _csv_frames(source: bytes | Path) -> Frames | None:
             filled += len(part)
     except (pa.ArrowInvalid, UnicodeEncodeError, ValueError, OSError):
         return None
+    finally:
+        pa.default_memory_pool().release_unused()  # the parser's blocks, which its allocator would keep
     if not filled:
         return None
     return Frames(*(c[:filled] for c in columns))
@@ -287,14 +289,14 @@ def _batch_frames(table: Any) -> Frames | None:
             return None
         flags[c] = v == ord("1")
     offsets, chars = _arrow_strings(table.column("arbitration_id"), n)
-    ids = np.zeros(n, dtype=np.int64)
+    ids = np.zeros(n, dtype=np.int32)
     for rows, text in _by_length(offsets, chars):  # "0x" and lowercase hex digits, as hex() writes them
         if not 3 <= text.shape[1] <= 8:
             return None
         keys = np.zeros((len(rows), 8), dtype=np.uint8)
         keys[:, : text.shape[1]] = text
         key = keys.view("<u8").ravel()
-        values = np.zeros(len(rows), dtype=np.int64)
+        values = np.zeros(len(rows), dtype=np.int32)
         for u in np.unique(key).tolist():  # a log holds a handful of identifiers
             spelled = int(u).to_bytes(8, "little").rstrip(b"\0").decode("ascii", "replace")
             if not _HEX_ID.fullmatch(spelled):
@@ -303,7 +305,7 @@ def _batch_frames(table: Any) -> Frames | None:
         ids[rows] = values
     offsets, chars = _arrow_strings(table.column("data"), n)
     data = np.zeros((n, 8), dtype=np.uint8)
-    dlc = np.zeros(n, dtype=np.int64)
+    dlc = np.zeros(n, dtype=np.int8)
     for rows, text in _by_length(offsets, chars):  # base64, as b64encode writes it: each row's padding at its end
         length = text.shape[1]
         if length % 4 or length > 12 or not _B64_OK[text].all():
