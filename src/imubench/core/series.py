@@ -217,6 +217,10 @@ class ImuSeries:
         return self.mag_uT is not None
 
 
+#: Coordinates whose median tells metres from millimetres (:class:`MarkerSeries`).
+UNITS_SAMPLE = 100_000
+
+
 @dataclass(frozen=True)
 class MarkerSeries:
     """Optical marker trajectories.
@@ -231,7 +235,8 @@ class MarkerSeries:
         clock: name of the clock ``t_s`` is measured on.
 
     Construction rejects coordinates whose median magnitude exceeds 100 (millimetres given
-    as metres) and markers with only some coordinates missing.
+    as metres; the median of :data:`UNITS_SAMPLE` coordinates spread evenly over the recording)
+    and markers with only some coordinates missing.
     """
 
     t_s: FloatArray
@@ -262,10 +267,12 @@ class MarkerSeries:
                 source=self.source,
                 sample=int(k),
             )
-        seen = pos[~nan]
-        if seen.size and float(np.median(np.abs(seen))) > 100.0:
+        flat = pos.reshape(-1)
+        seen = flat[:: max(1, flat.size // UNITS_SAMPLE)]  # evenly spread coordinates decide the units as well as all of them
+        seen = np.abs(seen[~np.isnan(seen)])
+        if seen.size and float(np.median(seen)) > 100.0:
             raise ImubenchError(
-                f"median marker coordinate is {np.median(np.abs(seen)):.4g}: expected metres (millimetres given?)",
+                f"median marker coordinate is {np.median(seen):.4g}: expected metres (millimetres given?)",
                 source=self.source,
             )
         object.__setattr__(self, "t_s", t)
