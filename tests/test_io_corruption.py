@@ -1,5 +1,8 @@
 """Random corruption of every format: nothing but ImubenchError escapes, naming the file."""
 
+import dataclasses
+
+import numpy as np
 import pytest
 from conftest import fuzz_examples
 from formats_data import FOLDERS, SUFFIX, write_example
@@ -8,6 +11,7 @@ from hypothesis import strategies as st
 
 from imubench import io
 from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries, ImuSeries
 
 TEXT = [f for f in sorted(io.FORMATS) if io.FORMATS[f].text]
 BINARY = [f for f in sorted(io.FORMATS) if not io.FORMATS[f].text and f not in FOLDERS]
@@ -130,3 +134,56 @@ def test_attitude_csv_errors_are_precise(tmp_path, body, match):
     p.write_text(body)
     with pytest.raises(ImubenchError, match=match):
         io.read(p, format="attitude-csv")
+
+
+@pytest.mark.parametrize("kind", ["imu", "attitude", "ic3"])
+def test_a_long_table_streamed_reads_as_the_line_parser_reads_it(tmp_path, monkeypatch, kind):
+    """Tables over STREAM_BYTES are parsed block by block as they are read: the same columns, line numbers,
+    gaps and metadata as the line-by-line parser, and the same error for a damaged row (the streamed path
+    leaves such a table to the line parser, which names the line)."""
+    from imubench.io import _text, attitude_csv, ic3_log, imu_csv
+
+    rng = np.random.default_rng(5)
+    n = 3000
+    t = np.cumsum(rng.uniform(0.004, 0.006, n))
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    path = tmp_path / f"long.{kind}.csv"
+    if kind == "imu":
+        imu_csv.write(ImuSeries(t, rng.normal(size=(n, 3)), rng.normal(size=(n, 3)) + 9.8, rng.normal(size=(n, 3)) * 40, frame="wb3"), path)
+        read = imu_csv.read
+    elif kind == "attitude":
+        attitude_csv.write(AttitudeSeries(t, q, parent="earth", child="imu", gap_t_s=t[[10, 11, 2500]] + 1e-4), path)
+        read = attitude_csv.read
+    else:
+        ic3_log.write(AttitudeSeries(t, q, parent="ic3_earth_ned", child="ic3_sensor"), path)
+        read = ic3_log.read
+
+    def both(p, *, streamed):
+        out = []
+        for stream_bytes in (10**12, 0):
+            monkeypatch.setattr(_text, "STREAM_BYTES", stream_bytes)
+            with monkeypatch.context() as m:
+                if streamed and stream_bytes == 0:  # the streamed path never holds the text
+                    m.setattr(_text, "read_text_lines", lambda *a, **k: pytest.fail("read line by line"))
+                try:
+                    out.append(read(p))
+                except ImubenchError as err:
+                    out.append(str(err))
+        return out
+
+    slow, fast = both(path, streamed=True)
+    for name, series in slow.streams.items():
+        other = fast.streams[name]
+        for field in dataclasses.fields(series):
+            a, b = getattr(series, field.name), getattr(other, field.name)
+            if isinstance(a, np.ndarray):
+                np.testing.assert_array_equal(a, b, err_msg=field.name)
+            elif field.name != "masks":
+                assert a == b, field.name
+    assert slow.metadata == fast.metadata
+    lines = path.read_text().splitlines(keepends=True)
+    lines[1800] = lines[1800].replace(",", ",x", 1)
+    path.write_text("".join(lines))
+    slow_error, fast_error = both(path, streamed=False)
+    assert isinstance(slow_error, str) and slow_error == fast_error and "line 1801" in slow_error

@@ -194,47 +194,22 @@ def read_table(
         gap_group: columns whose cells may be empty together on a row (a gap), never alone.
         allow_extra: keep unknown columns (returned in ``extra``) instead of rejecting them.
         what: the format's name for error messages.
+
+    A table over :data:`STREAM_BYTES` of finite numbers is parsed as it is read (:func:`_streamed_table`);
+    anything else, and any table that path does not take as it is, line by line here.
     """
     p = Path(path)
+    streamed = _streamed_table(p, required, optional_groups, gap_group, allow_extra, what)
+    if streamed is not None:
+        return streamed
     findings: list[dict[str, str]] = []
     lines = read_text_lines(p, findings)
     found = first_content_line(lines)
-    meta: dict[str, Any] = {}
     if found is None:
         raise ImubenchError(f"expected a {what} header line {','.join(required)}, the file is empty", source=p)
     header_idx, header_text = found
-    for text in lines[:header_idx]:
-        body = text.lstrip()[1:].strip() if text.lstrip().startswith("#") else ""
-        if ":" in body:
-            key, value = body.split(":", 1)
-            meta[key.strip()] = value.strip()
-    header = [h.strip() for h in header_text.split(",")]
-    expected = ",".join(required)
-    missing = [c for c in required if c not in header]
-    if missing:
-        raise ImubenchError(
-            f"expected a {what} header with columns {expected}, missing {','.join(missing)}",
-            source=p,
-            line=header_idx + 1,
-        )
-    if len(set(header)) != len(header) or "" in header:
-        raise ImubenchError(f"expected unique, non-empty column names, got {header_text!r}", source=p, line=header_idx + 1)
-    known = set(required)
-    for group in optional_groups:
-        present = [c for c in group if c in header]
-        if present and len(present) != len(group):
-            raise ImubenchError(
-                f"columns {','.join(group)} go together: found only {','.join(present)}", source=p, line=header_idx + 1
-            )
-        known.update(group)
-    extra = [c for c in header if c not in known]
-    if extra and not allow_extra:
-        raise ImubenchError(
-            f"unknown column(s) {','.join(extra)}: expected {expected}"
-            + "".join(f" [,{','.join(g)}]" for g in optional_groups),
-            source=p,
-            line=header_idx + 1,
-        )
+    meta = _meta_of(lines[:header_idx])
+    header, extra = _checked_header(p, header_text, header_idx, required, optional_groups, allow_extra, what)
     gap_cols = [header.index(c) for c in gap_group]
     n = len(header)
     last_data = max((i for i, t in enumerate(lines) if t.strip()), default=header_idx)
@@ -284,6 +259,143 @@ def read_table(
         extra=extra,
         gap_rows=np.array(gaps, dtype=bool),
     )
+
+
+def _meta_of(lines: Sequence[str]) -> dict[str, Any]:
+    """The ``# key: value`` comment lines above a header."""
+    meta: dict[str, Any] = {}
+    for text in lines:
+        body = text.lstrip()[1:].strip() if text.lstrip().startswith("#") else ""
+        if ":" in body:
+            key, value = body.split(":", 1)
+            meta[key.strip()] = value.strip()
+    return meta
+
+
+def _checked_header(p: Path, header_text: str, header_idx: int, required: Sequence[str], optional_groups: Sequence[Sequence[str]],
+                    allow_extra: bool, what: str) -> tuple[list[str], list[str]]:
+    """The column names of a header line and the unknown ones, or the error that says what is wrong with it."""
+    header = [h.strip() for h in header_text.split(",")]
+    expected = ",".join(required)
+    missing = [c for c in required if c not in header]
+    if missing:
+        raise ImubenchError(
+            f"expected a {what} header with columns {expected}, missing {','.join(missing)}",
+            source=p,
+            line=header_idx + 1,
+        )
+    if len(set(header)) != len(header) or "" in header:
+        raise ImubenchError(f"expected unique, non-empty column names, got {header_text!r}", source=p, line=header_idx + 1)
+    known = set(required)
+    for group in optional_groups:
+        present = [c for c in group if c in header]
+        if present and len(present) != len(group):
+            raise ImubenchError(
+                f"columns {','.join(group)} go together: found only {','.join(present)}", source=p, line=header_idx + 1
+            )
+        known.update(group)
+    extra = [c for c in header if c not in known]
+    if extra and not allow_extra:
+        raise ImubenchError(
+            f"unknown column(s) {','.join(extra)}: expected {expected}"
+            + "".join(f" [,{','.join(g)}]" for g in optional_groups),
+            source=p,
+            line=header_idx + 1,
+        )
+    return header, extra
+
+
+#: Tables longer than this are parsed as they are read (pyarrow's CSV reader, in blocks), never held as text.
+STREAM_BYTES = 4 << 20
+
+
+def _streamed_table(p: Path, required: Sequence[str], optional_groups: Sequence[Sequence[str]], gap_group: Sequence[str],
+                    allow_extra: bool, what: str) -> Table | None:
+    """A long table (over :data:`STREAM_BYTES`) parsed a block of rows at a time into its columns, as
+    :func:`read_table` parses it; None for a short one, or for any table this path does not take as it
+    is (comment or blank lines among the rows, a cell that is not a finite number, an unfinished last
+    line, other line ends), which :func:`read_table`'s row-by-row parser then reads or names."""
+    p = regular_file(p)
+    try:
+        size = p.stat().st_size
+        if size <= STREAM_BYTES:
+            return None
+        with open(p, "rb") as fh:
+            head = fh.read(1 << 20)
+            fh.seek(-1, os.SEEK_END)
+            if fh.read(1) != b"\n":
+                return None
+    except OSError:
+        return None
+    raw_lines = head.split(b"\n")[:-1]  # whole lines only
+    try:
+        lines = [line.decode("utf-8-sig" if i == 0 else "utf-8") for i, line in enumerate(raw_lines)]
+    except UnicodeDecodeError:
+        return None
+    found = first_content_line(lines)
+    if found is None or any(len(t.splitlines()) > 1 for t in lines):
+        return None
+    header_idx, header_text = found
+    header, extra = _checked_header(p, header_text, header_idx, required, optional_groups, allow_extra, what)
+    offset = sum(len(line) + 1 for line in raw_lines[: header_idx + 1])
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    rows = _newlines(p, offset)
+    columns = {name: np.empty(rows) for name in header}
+    nulls = {name: np.zeros(rows, dtype=bool) for name in gap_group}
+    filled = 0
+    try:
+        with pa.OSFile(str(p)) as source:
+            source.seek(offset)
+            reader = pcsv.open_csv(source, read_options=pcsv.ReadOptions(column_names=header, block_size=8 << 20, use_threads=False),
+                                   parse_options=pcsv.ParseOptions(quote_char=False, escape_char=False, newlines_in_values=False,
+                                                                   ignore_empty_lines=False),
+                                   convert_options=pcsv.ConvertOptions(column_types={h: pa.float64() for h in header},
+                                                                       null_values=[""] if gap_group else [], strings_can_be_null=False))
+            for batch in reader:
+                n = batch.num_rows
+                if filled + n > rows:
+                    return None
+                for name in header:
+                    col = batch.column(name)
+                    values = np.frombuffer(col.buffers()[1], dtype=np.float64)[col.offset : col.offset + n]
+                    if col.null_count:
+                        if name not in nulls:
+                            return None
+                        valid = np.unpackbits(np.frombuffer(col.buffers()[0], dtype=np.uint8), bitorder="little")[col.offset : col.offset + n]
+                        nulls[name][filled : filled + n] = valid == 0
+                    columns[name][filled : filled + n] = values
+                filled += n
+    except (pa.ArrowInvalid, OSError):
+        return None
+    finally:
+        pa.default_memory_pool().release_unused()  # the parser's blocks, which its allocator would keep
+    if filled != rows or not filled:
+        return None
+    gaps = np.zeros(rows, dtype=bool)
+    if gap_group:
+        gaps = nulls[gap_group[0]]
+        if any((nulls[c] != gaps).any() for c in gap_group[1:]):
+            return None  # a gap cell alone: the row-by-row parser names it
+        for c in gap_group:
+            columns[c][gaps] = np.nan
+    for name, values in columns.items():
+        finite = np.isfinite(values)
+        if not (finite | gaps).all() if name in gap_group else not finite.all():
+            return None
+    return Table(path=p, columns=columns, lines=np.arange(rows, dtype=np.int64) + header_idx + 2, meta=_meta_of(lines[:header_idx]),
+                 extra=extra, gap_rows=gaps)
+
+
+def _newlines(p: Path, offset: int) -> int:
+    """The line ends in ``p`` from byte ``offset`` on, read in blocks."""
+    count = 0
+    with open(p, "rb") as fh:
+        fh.seek(offset)
+        while block := fh.read(8 << 20):
+            count += block.count(b"\n")
+    return count
 
 
 def _numeric_block(lines: Sequence[str], start: int, stop: int, n: int) -> tuple[NDArray[np.float64], NDArray[np.int64]] | None:

@@ -70,7 +70,7 @@ def write(series: AttitudeSeries, path: str | os.PathLike[str], *, overwrite: bo
     """Write ``series`` as Euler angles in degrees (the rotation round-trips to ~1e-12 rad)."""
     ypr = to_euler_zyx(series.q_wxyz, degrees=True)
     with new_text_file(path, overwrite=overwrite) as fh:
-        write_rows(fh, COLUMNS, _columns(series.t_s, ypr), _meta(series.parent, series.child, series.clock))
+        write_rows(fh, COLUMNS, [series.t_s, *(ypr[:, j] for j in range(3))], _meta(series.parent, series.child, series.clock))
 
 
 def _meta(parent: str, child: str, clock: str) -> dict[str, str]:

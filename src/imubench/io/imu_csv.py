@@ -60,8 +60,9 @@ def _columns(t_s, gyr, acc, mag) -> list[list[str]]:
 def write(series: ImuSeries, path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
     """Write ``series``; round-trips exactly."""
     header, meta = _header_and_meta(series.frame, series.clock, series.mag_uT is not None)
-    with new_text_file(path, overwrite=overwrite) as fh:
-        write_rows(fh, header, _columns(series.t_s, series.gyr_rad_s, series.acc_m_s2, series.mag_uT), meta)
+    sensors = [series.gyr_rad_s, series.acc_m_s2] + ([series.mag_uT] if series.mag_uT is not None else [])
+    with new_text_file(path, overwrite=overwrite) as fh:  # numpy columns: formatted a block of rows at a time
+        write_rows(fh, header, [series.t_s, *(v[:, j] for v in sensors for j in range(3))], meta)
 
 
 class Appender(TableAppender):

@@ -218,10 +218,13 @@ def _bidiagonal_solve(rhs, a, out):  # pragma: no cover - compiled (its .py_func
 
 
 def _quantise(x: FloatArray, full_scale: FloatArray, bits: int) -> FloatArray:
-    """Saturate at +-full scale and round to the ADC's LSB (2 full_scale / 2^bits)."""
+    """Saturate at +-full scale and round to the ADC's LSB (2 full_scale / 2^bits), in place."""
     lsb = 2.0 * full_scale / 2**bits
-    counts = np.clip(np.rint(x / lsb), -(2 ** (bits - 1)), 2 ** (bits - 1) - 1)
-    return counts * lsb
+    np.divide(x, lsb, out=x)
+    np.rint(x, out=x)
+    np.clip(x, -(2 ** (bits - 1)), 2 ** (bits - 1) - 1, out=x)
+    x *= lsb
+    return x
 
 
 def _scale_matrix(rng: np.random.Generator, gain_std: float, misalignment_rad: float) -> FloatArray:
@@ -334,7 +337,13 @@ class Wb3:
             (mag, np.full(3, cfg["mag_range_uT"]), cfg["mag_noise_lsb"], rng.normal(0.0, cfg["mag_bias_uT"], 3), cfg["mag_gain_error"]),
         ):
             lsb = 2.0 * full_scale / 2**bits
-            measured = x @ _scale_matrix(rng, gain, misalign).T + bias + rng.normal(0.0, 1.0, (n, 3)) * noise_lsb * lsb
+            measured = x @ _scale_matrix(rng, gain, misalign).T  # in place from here: a long recording's arrays exist once
+            measured += bias
+            noise = rng.normal(0.0, 1.0, (n, 3))
+            noise *= noise_lsb
+            noise *= lsb
+            measured += noise
+            del noise
             out.append(_quantise(measured, full_scale, bits))
         stamps = clock.stamp(self.t_true, rng, "wb3") if clock.jitter_s > 0 else self.t_dev
         series = ImuSeries(stamps, out[0], out[1], out[2], frame="wb3_sensor", source="imubench simulate: wb3", clock="wb3")
