@@ -78,3 +78,17 @@ def test_no_visible_frame_is_an_error(rng):
     pos = np.full_like(m.positions_m, np.nan)
     with pytest.raises(ImubenchError, match="no frame"):
         markers.three_marker_attitude(MarkerSeries(m.t_s, pos, m.names, source="v.csv"))
+
+
+def test_the_fit_in_blocks_of_frames_is_the_fit_of_all_at_once(monkeypatch):
+    from imubench import markers as mk
+    from imubench.sim import load_trial, parse_overrides, simulate
+
+    sim = simulate(load_trial("B", parse_overrides(["duration_s=20.0", "vicon.occlusion_rate_hz=0.5", "vicon.occlusion_mean_s=0.3"])), 3)
+    whole = mk.fit_attitude(sim.vicon)
+    monkeypatch.setattr(mk, "FIT_BLOCK", 77)
+    blocks = mk.fit_attitude(sim.vicon)
+    np.testing.assert_array_equal(blocks.t_s, whole.t_s)
+    np.testing.assert_array_equal(blocks.q_wxyz, whole.q_wxyz)
+    np.testing.assert_array_equal(blocks.gap_t_s, whole.gap_t_s)
+    assert len(whole.gap_t_s) > 0  # occluded frames were in the blocks

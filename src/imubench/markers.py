@@ -125,14 +125,23 @@ def estimate_layout(
     the three-marker frame with its origin at ``origin``.
     """
     p = markers.positions_m
-    r, ok = lframe_matrix(p[:, markers.index(origin)], p[:, markers.index(x_arm)], p[:, markers.index(y_arm)])
-    ok &= markers.visible.all(axis=1)
-    if not ok.any():
+    seen = markers.visible.all(axis=1)
+    bodies = []
+    for lo in range(0, len(p), FIT_BLOCK):  # frame by frame, a block of frames at a time
+        b = p[lo : lo + FIT_BLOCK]
+        r, ok = lframe_matrix(b[:, markers.index(origin)], b[:, markers.index(x_arm)], b[:, markers.index(y_arm)])
+        ok &= seen[lo : lo + FIT_BLOCK]
+        rel = b[ok] - b[ok, markers.index(origin)][:, None, :]
+        bodies.append(np.einsum("tji,tmj->tmi", r[ok], rel))  # R^T (p - origin)
+    body = np.concatenate(bodies)
+    if not len(body):
         raise ImubenchError("no frame shows every marker: cannot measure the marker layout", source=markers.source)
-    rel = p[ok] - p[ok, markers.index(origin)][:, None, :]
-    body = np.einsum("tji,tmj->tmi", r[ok], rel)  # R^T (p - origin)
     med = np.median(body, axis=0)
     return {name: med[m] for m, name in enumerate(markers.names)}
+
+
+#: Frames fitted together by :func:`fit_attitude`.
+FIT_BLOCK = 32768
 
 
 def kabsch(layout_b: ArrayLike, points_a: ArrayLike, weights: ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -205,13 +214,17 @@ def fit_attitude(
     body = np.array([np.asarray(layout[n], dtype=float) for n in names])
     if body.shape != (len(names), 3):
         raise ImubenchError(f"expected each layout entry to be 3 coordinates, got shape {body.shape}")
-    pts = markers.positions_m[:, cols]
-    vis = ~np.isnan(pts[..., 0])
-    r, t = kabsch(body, pts, vis.astype(float))
+    vis = ~np.isnan(markers.positions_m[:, cols, 0])
+    r = np.empty((len(vis), 3, 3))
+    rms = np.empty(len(vis))
+    for lo in range(0, len(vis), FIT_BLOCK):  # each frame's fit is its own: blocks of frames keep the temporaries small
+        hi = min(lo + FIT_BLOCK, len(vis))
+        pts, seen = markers.positions_m[lo:hi, cols], vis[lo:hi]
+        r[lo:hi], t = kabsch(body, pts, seen.astype(float))
+        fitted = np.einsum("tij,mj->tmi", r[lo:hi], body) + t[:, None, :]
+        sq = np.where(seen, np.sum((pts - fitted) ** 2, axis=-1), 0.0)
+        rms[lo:hi] = np.sqrt(sq.sum(axis=1) / np.maximum(seen.sum(axis=1), 1))
     ok = vis.sum(axis=1) >= min_markers
-    fitted = np.einsum("tij,mj->tmi", r, body) + t[:, None, :]
-    sq = np.where(vis, np.sum((pts - fitted) ** 2, axis=-1), 0.0)
-    rms = np.sqrt(sq.sum(axis=1) / np.maximum(vis.sum(axis=1), 1))
     misfit = ok & (rms > MAX_FIT_RESIDUAL_M)
     # collinear visible markers leave the rotation about their line undetermined: whether they are depends on
     # which markers are visible only, so it is decided once per pattern of visible markers

@@ -55,14 +55,16 @@ def from_rotation(rotation: Rotation) -> FloatArray:
 _CHUNK = 8192
 
 
-def _in_blocks(fn):
-    """``fn`` of one (N, 4) array, applied a block of rows at a time when N is large (the same values: the
-    functions work row by row; the blocks' temporaries stay in the cache)."""
+def _in_blocks(fn=None, *, item_ndim: int = 1):
+    """``fn`` of one (N, 4) array (or (N, 3, 3) with ``item_ndim=2``), applied a block of rows at a time when N
+    is large (the same values: the functions work row by row; the blocks' temporaries stay in the cache)."""
+    if fn is None:
+        return functools.partial(_in_blocks, item_ndim=item_ndim)
 
     @functools.wraps(fn)
     def blocked(q, *args, **kwargs):
         arr = np.asarray(q, dtype=float)
-        if arr.ndim != 2 or len(arr) <= _CHUNK:
+        if arr.ndim != item_ndim + 1 or len(arr) <= _CHUNK:
             return fn(arr, *args, **kwargs)
         first = fn(arr[:_CHUNK], *args, **kwargs)
         out = np.empty((len(arr), *first.shape[1:]))
@@ -219,7 +221,7 @@ def from_matrix(r_ab: ArrayLike) -> FloatArray:
     including 180 deg (unlike the paper's eq. 3, which divides by ``4 q0``). A matrix with a determinant
     of 0 or less (a reflection) is an error. The result has ``w >= 0``.
     """
-    m = np.array(r_ab, dtype=float)
+    m = np.asarray(r_ab, dtype=float)
     if m.shape[-2:] != (3, 3):
         raise ImubenchError(f"expected rotation matrices of shape (..., 3, 3), got {m.shape}")
     flat = m.reshape(-1, 3, 3)
@@ -227,6 +229,13 @@ def from_matrix(r_ab: ArrayLike) -> FloatArray:
     if not (det > 0).all():
         k = int(np.argmax(~(det > 0)))
         raise ImubenchError(f"expected a rotation matrix, got determinant {det[k]:.6g} (a reflection or a null frame) at matrix {k}")
+    return _quaternions_of(flat).reshape(m.shape[:-2] + (4,))
+
+
+@_in_blocks(item_ndim=2)
+def _quaternions_of(flat: FloatArray) -> FloatArray:
+    """:func:`from_matrix` of (N, 3, 3) proper matrices."""
+    flat = flat.copy()  # the nearest rotations replace the matrices that are not orthonormal
     gram = flat @ flat.transpose(0, 2, 1)
     orthogonal = np.isclose(gram, np.eye(3), rtol=1e-5, atol=1e-12).all(axis=(1, 2))
     if not orthogonal.all():
@@ -248,8 +257,7 @@ def from_matrix(r_ab: ArrayLike) -> FloatArray:
             xyzw[rows, j] = values[j][rows]
     xyzw /= np.linalg.norm(xyzw, axis=1, keepdims=True)
     q = xyzw[:, [3, 0, 1, 2]]
-    q = np.where(q[:, :1] < 0.0, -q, q)
-    return q.reshape(m.shape[:-2] + (4,))
+    return np.where(q[:, :1] < 0.0, -q, q)
 
 
 def to_matrix(q_ab: ArrayLike) -> FloatArray:

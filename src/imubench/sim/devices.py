@@ -109,10 +109,16 @@ class GridSampler:
             raise ImubenchError(f"cannot sample the truth at {k.min() / rate:.6f}-{k.max() / rate:.6f} s: it covers {t_first_s}-{t_last_s} s")
         if k.size > 1 and not (np.diff(k) >= 0).all():
             raise ImubenchError("the truth is sampled at increasing times only")
-        self.i = np.clip(np.floor(k).astype(int), 0, n_grid - 2)
+        self.i = np.clip(np.floor(k), 0, n_grid - 2).astype(np.int32 if n_grid < 2**31 else np.int64)
         self.w = k - self.i
         self.out = np.empty((len(k), *shape))
         self._filled = 0
+
+    def like(self, shape: tuple[int, ...]) -> GridSampler:
+        """Another sampler at the same times (sharing their grid positions) for values of ``shape``."""
+        other = object.__new__(GridSampler)
+        other.i, other.w, other.out, other._filled = self.i, self.w, np.empty((len(self.i), *shape)), 0
+        return other
 
     def feed(self, i0: int, values: FloatArray) -> None:
         """Grid samples ``i0 .. i0 + len(values) - 1``; consecutive stretches overlap by one sample."""
@@ -310,34 +316,41 @@ class Wb3:
         self.t_dev, self.t_true = clock.sample_times(cfg["rate_hz"], duration_s)
         self.filters = [Lowpass(grid.rate_hz, [cfg["gyro_bandwidth_hz"][j], cfg["gyro_rc_hz"]]) for j in range(3)]
         self.filters += [Lowpass(grid.rate_hz, [cfg["acc_bandwidth_hz"]]), Lowpass(grid.rate_hz, [cfg["mag_bandwidth_hz"]])]
-        self.sampler = grid.sampler(self.t_true, (9,))
+        gyr = grid.sampler(self.t_true, (3,))
+        self.samplers = {"gyr": gyr, "acc": gyr.like((3,)), "mag": gyr.like((3,))}  # one each: each is freed when used
 
     def feed(self, i0: int, truth: Truth) -> None:
         site = truth.sites["wb3"]
         gyr = _in_device_frame(self.q_body, site.gyr_rad_s)
-        gyr = [self.filters[j](gyr[:, j : j + 1]) for j in range(3)]
-        acc = self.filters[3](_in_device_frame(self.q_body, site.acc_m_s2))
-        mag = self.filters[4](_in_device_frame(self.q_body, site.mag_uT))
-        self.sampler.feed(i0, np.hstack([*gyr, acc, mag]))
+        self.samplers["gyr"].feed(i0, np.hstack([self.filters[j](gyr[:, j : j + 1]) for j in range(3)]))
+        self.samplers["acc"].feed(i0, self.filters[3](_in_device_frame(self.q_body, site.acc_m_s2)))
+        self.samplers["mag"].feed(i0, self.filters[4](_in_device_frame(self.q_body, site.mag_uT)))
 
     def finish(self) -> tuple[ImuSeries, dict[str, list[float]]]:
         cfg, rng, clock = self.cfg, self.rng, self.clock
-        gyr, acc, mag = np.split(self.sampler.result(), 3, axis=1)
         rate = cfg["rate_hz"]
         n = len(self.t_dev)
         bits = int(cfg["bits"])
         misalign = math.radians(cfg["misalignment_deg"])
         gyr_fs = np.radians(np.asarray(cfg["gyro_range_deg_s"], dtype=float))
         walk = math.radians(cfg["gyro_bias_walk_deg_s_sqrt_s"]) * math.sqrt(1.0 / rate)
-        gyr_bias = rng.normal(0.0, math.radians(cfg["gyro_bias_deg_s"]), 3) + np.cumsum(rng.normal(0.0, walk, (n, 3)), axis=0)
+        gyr_bias = rng.normal(0.0, math.radians(cfg["gyro_bias_deg_s"]), 3)
+        walked = rng.normal(0.0, walk, (n, 3))
+        np.cumsum(walked, axis=0, out=walked)
+        walked += gyr_bias  # the bias at each sample: the initial one plus its random walk
+        gyr_bias = walked
+        del walked
+        bias_ends = {"gyro_bias_start_rad_s": gyr_bias[0].tolist(), "gyro_bias_end_rad_s": gyr_bias[-1].tolist()}
         out = []
-        for x, full_scale, noise_lsb, bias, gain in (
-            (gyr, gyr_fs, cfg["gyro_noise_lsb"], gyr_bias, cfg["gyro_gain_error"]),
-            (acc, np.full(3, cfg["acc_range_m_s2"]), cfg["acc_noise_lsb"], rng.normal(0.0, cfg["acc_bias_m_s2"], 3), cfg["acc_gain_error"]),
-            (mag, np.full(3, cfg["mag_range_uT"]), cfg["mag_noise_lsb"], rng.normal(0.0, cfg["mag_bias_uT"], 3), cfg["mag_gain_error"]),
+        for name, full_scale, noise_lsb, bias, gain in (
+            ("gyr", gyr_fs, cfg["gyro_noise_lsb"], gyr_bias, cfg["gyro_gain_error"]),
+            ("acc", np.full(3, cfg["acc_range_m_s2"]), cfg["acc_noise_lsb"], rng.normal(0.0, cfg["acc_bias_m_s2"], 3), cfg["acc_gain_error"]),
+            ("mag", np.full(3, cfg["mag_range_uT"]), cfg["mag_noise_lsb"], rng.normal(0.0, cfg["mag_bias_uT"], 3), cfg["mag_gain_error"]),
         ):
             lsb = 2.0 * full_scale / 2**bits
+            x = self.samplers.pop(name).result()
             measured = x @ _scale_matrix(rng, gain, misalign).T  # in place from here: a long recording's arrays exist once
+            del x
             measured += bias
             noise = rng.normal(0.0, 1.0, (n, 3))
             noise *= noise_lsb
@@ -347,8 +360,7 @@ class Wb3:
             out.append(_quantise(measured, full_scale, bits))
         stamps = clock.stamp(self.t_true, rng, "wb3") if clock.jitter_s > 0 else self.t_dev
         series = ImuSeries(stamps, out[0], out[1], out[2], frame="wb3_sensor", source="imubench simulate: wb3", clock="wb3")
-        bias = {"gyro_bias_start_rad_s": gyr_bias[0].tolist(), "gyro_bias_end_rad_s": gyr_bias[-1].tolist()}
-        return series, bias
+        return series, bias_ends
 
 
 def poll_times(cfg: Mapping[str, Any], duration_s: float, clock_rate: float, rng: np.random.Generator) -> FloatArray:

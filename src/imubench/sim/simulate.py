@@ -163,8 +163,8 @@ def _run(trial: Trial, seed: int, keep: Callable[[int, Mapping[str, np.ndarray]]
         "wb3": devices.Wb3(grid, cfg["wb3"], trial.duration_s, *dev_truth["wb3"], rng_for(seed, "wb3.sensors")),
         "ic3": devices.Ic3(grid, cfg["ic3"], trial.duration_s, *dev_truth["ic3"], rng_for(seed, "ic3.sensors")),
     }
-    # the next stretch is played on a second thread (the compiled playback releases the GIL) while the
-    # devices record this one and it is kept
+    # three threads: the next stretch is played (the compiled playback releases the GIL) and the last one
+    # kept (h5py releases it while it writes) while the devices record this one
     player = Player(load_model(), magnetic_uT=b_world, threads=1)
     step = max(1, int(stretch) - 1)
     starts = range(0, max(grid.n - 1, 1), step)
@@ -173,15 +173,20 @@ def _run(trial: Trial, seed: int, keep: Callable[[int, Mapping[str, np.ndarray]]
         t = np.arange(i0, min(i0 + step, grid.n - 1) + 1) / grid.rate_hz
         return ahead.submit(player, t, *motion(t))
 
-    with ThreadPoolExecutor(1, thread_name_prefix="imubench-playback") as ahead:
-        pending = play(starts[0])
+    with ThreadPoolExecutor(1, thread_name_prefix="imubench-playback") as ahead, \
+            ThreadPoolExecutor(1, thread_name_prefix="imubench-truth") as behind:
+        pending, kept = play(starts[0]), None
         for k, i0 in enumerate(starts):
             truth = pending.result()
             if k + 1 < len(starts):
                 pending = play(starts[k + 1])
+            if kept is not None:
+                kept.result()  # one stretch in writing at a time: memory stays at a few stretches
+            kept = behind.submit(keep, i0, _truth_arrays(truth))
             for recorder in recorders.values():
                 recorder.feed(i0, truth)
-            keep(i0, _truth_arrays(truth))
+        if kept is not None:
+            kept.result()
 
     vicon, _ = recorders["vicon"].finish()
     wb3, wb3_bias = recorders["wb3"].finish()
