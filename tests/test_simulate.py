@@ -174,3 +174,27 @@ def test_the_truth_writer_refuses_a_truth_that_ends_early(tmp_path):
         with truth_arrays_writer(tmp_path / "truth.h5", 10) as write:
             write(0, {"t_s": np.arange(6.0)})
     assert not (tmp_path / "truth.h5").exists()
+
+
+def test_a_long_trials_vicon_csv_written_by_a_second_process_is_the_same_and_its_errors_arrive(tmp_path, monkeypatch):
+    import imubench.sim.simulate  # noqa: F401 - the module, not the function the package exports
+    import sys
+
+    from imubench.sim import write_trial
+
+    module = sys.modules["imubench.sim.simulate"]
+    trial = load_trial("B", parse_overrides(["duration_s=10.0"]))
+    write_trial(trial, 4, tmp_path / "here")
+    monkeypatch.setattr(module, "PARALLEL_ROWS", 0)
+    write_trial(trial, 4, tmp_path / "forked")
+    files = sorted(p.name for p in (tmp_path / "here").iterdir())
+    match, mismatch, errors = filecmp.cmpfiles(tmp_path / "here", tmp_path / "forked", files, shallow=False)
+    assert match == files and not mismatch and not errors
+
+    def broken(*args, **kwargs):
+        raise ImubenchError("the disk is full", source=args[1])
+
+    monkeypatch.setattr(module.vicon_csv, "write", broken)
+    with pytest.raises(ImubenchError, match="the disk is full"):
+        write_trial(trial, 4, tmp_path / "failed")
+    assert not (tmp_path / "failed").exists()

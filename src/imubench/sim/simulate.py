@@ -297,10 +297,13 @@ def write_trial(trial: Trial, seed: int, out: str | os.PathLike[str], *, overwri
 
 
 def _write_files(sim: Simulation, out: Path) -> None:
-    """Everything in the folder but truth.h5."""
-    vicon_csv.write(sim.vicon, out / FILES["vicon"], rate_hz=sim.trial.config["vicon"]["rate_hz"])
-    wb3_spec = _write_wb3(sim, out)
-    ic3_log.write(sim.ic3, out / FILES["ic3"])
+    """Everything in the folder but truth.h5 (the Vicon CSV written by a second process where it can be)."""
+    vicon = _elsewhere(len(sim.vicon), vicon_csv.write, sim.vicon, out / FILES["vicon"], rate_hz=sim.trial.config["vicon"]["rate_hz"])
+    try:
+        wb3_spec = _write_wb3(sim, out)
+        ic3_log.write(sim.ic3, out / FILES["ic3"])
+    finally:
+        vicon()
     write_json(sim.truth_document(), out / FILES["truth"])
     write_manifest(
         out,
@@ -310,3 +313,46 @@ def _write_files(sim: Simulation, out: Path) -> None:
         metadata={"created_by": f"imubench {__version__} simulate", "trial": sim.trial.name, "seed": sim.seed},
         latency_s=sim.declared_latency(),
     )
+
+
+def _elsewhere(rows: int, job: Callable[..., None], *args: Any, **kwargs: Any) -> Callable[[], None]:
+    """Start ``job(*args, **kwargs)``, which writes ``rows`` rows, in a forked process (formatting text holds the
+    GIL, so a thread would not help) and return what waits for it and re-raises its error; a short job, or
+    one on a platform that cannot fork, runs here and now. A long trial's Vicon CSV is then written while
+    the WB-3's log is."""
+    import multiprocessing
+
+    if rows < PARALLEL_ROWS or "fork" not in multiprocessing.get_all_start_methods():
+        job(*args, **kwargs)
+        return lambda: None
+    receive, send = multiprocessing.get_context("fork").Pipe(duplex=False)
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - the child (its work and its errors are checked in the parent)
+        code = 0
+        try:
+            job(*args, **kwargs)
+            send.send(None)
+        except BaseException as err:  # noqa: BLE001 - everything goes back to the parent
+            send.send(err if isinstance(err, ImubenchError) else ImubenchError(f"{type(err).__name__}: {err}"))
+            code = 1
+        finally:
+            os._exit(code)
+    send.close()
+
+    def wait() -> None:
+        try:
+            error = receive.recv()
+        except EOFError:
+            error = ImubenchError("the process writing the Vicon CSV ended without a word")
+        _, status = os.waitpid(pid, 0)
+        receive.close()
+        if error is not None:
+            raise error
+        if status != 0:
+            raise ImubenchError(f"the process writing the Vicon CSV failed (status {status})")
+
+    return wait
+
+
+#: Rows from which :func:`_elsewhere` forks (below, a process costs more than it saves).
+PARALLEL_ROWS = 200_000
