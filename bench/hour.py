@@ -4,18 +4,19 @@
 
 Writes its trial TOML (trial B's free 3-D rotations, ``--duration-s`` long, Vicon at 200 Hz, the
 WB-3 at 200 Hz as a CAN log), then runs, each in its own process under ``/usr/bin/time -v`` (wall
-clock and maximum resident set size):
+clock and the main process's maximum resident set size), sampling the summed proportional set size
+of the step's processes (``simulate`` forks one to write the Vicon CSV):
 
 1. ``imubench simulate hour.toml --out DIR/sim``
 2. ``imubench estimate DIR/sim/wb3.can.csv --filter wb3 --out DIR/wb3.csv``
 3. ``imubench score DIR/sim --filter wb3 --method fast --json DIR/score.json``
 
-and reports the fast method's own ``runtime_s`` per device from the score. ``--wb3-rate 1000`` is the
-issue's 1 kHz variant: the WB-3 at 1 kHz, which its CAN protocol cannot carry, so the simulator
-writes it as a raw IMU CSV (``wb3.imu.csv``) and the estimate reads that; the memory bound there is
-1.5 GB. The goals: simulate
+and reports the fast method's own ``runtime_s`` per device from the score. The goals: simulate
 <= 20 s and <= 1 GB, estimate <= 5 s and <= 0.5 GB, score <= 10 s and <= 1 GB; the fast method
-<= 2 s per device. Writes bench/results/hour.md (``--duration-s`` other than 3600: hour_<s>.md).
+<= 2 s per device. ``--wb3-rate 1000`` is the issue's 1 kHz variant: the WB-3 at 1 kHz, which its
+CAN protocol cannot carry, so the simulator writes it as a raw IMU CSV (``wb3.imu.csv``) and the
+estimate reads that; its bound is 1.5 GB for every step. Writes bench/results/hour.md
+(``--duration-s`` other than 3600: hour_<s>.md; ``--wb3-rate``: ..._wb3_<rate>hz.md).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from importlib.resources import files
 from pathlib import Path
 
@@ -50,15 +52,42 @@ GOALS = {"simulate": (20.0, 1000.0), "estimate": (5.0, 500.0), "score": (10.0, 1
 GOAL_1KHZ_MB = 1500.0
 
 
-def timed(cmd: list[str], cwd: Path) -> tuple[float, float]:
-    """Wall seconds and peak resident MB of ``cmd`` (``/usr/bin/time -v``)."""
-    out = subprocess.run(["/usr/bin/time", "-v", *cmd], cwd=cwd, capture_output=True, text=True, check=False)
-    if out.returncode not in (0, 3):
-        sys.exit(f"{' '.join(cmd)} failed ({out.returncode}):\n{out.stderr[-2000:]}")
-    wall = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): (?:(\d+):)?(\d+):([\d.]+)", out.stderr)
-    rss = re.search(r"Maximum resident set size \(kbytes\): (\d+)", out.stderr)
+def _tree(pid: int) -> list[int]:
+    out = [pid]
+    try:
+        for child in Path(f"/proc/{pid}/task/{pid}/children").read_text().split():
+            out += _tree(int(child))
+    except OSError:
+        pass
+    return out
+
+
+def _pss_kb(pid: int) -> int:
+    try:
+        for line in Path(f"/proc/{pid}/smaps_rollup").read_text().splitlines():
+            if line.startswith("Pss:"):
+                return int(line.split()[1])
+    except OSError:
+        pass
+    return 0
+
+
+def timed(cmd: list[str], cwd: Path) -> tuple[float, float, float]:
+    """Wall seconds and peak resident MB of ``cmd`` (``/usr/bin/time -v``: the main process), and the peak of the
+    summed proportional set size of it and every process it starts (sampled every 50 ms; pages two processes
+    share count half to each), MB."""
+    proc = subprocess.Popen(["/usr/bin/time", "-v", *cmd], cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    peak = 0
+    while proc.poll() is None:
+        peak = max(peak, sum(_pss_kb(p) for p in _tree(proc.pid)[1:]))  # without /usr/bin/time itself
+        time.sleep(0.05)
+    _, err = proc.communicate()
+    if proc.returncode not in (0, 3):
+        sys.exit(f"{' '.join(cmd)} failed ({proc.returncode}):\n{err[-2000:]}")
+    wall = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): (?:(\d+):)?(\d+):([\d.]+)", err)
+    rss = re.search(r"Maximum resident set size \(kbytes\): (\d+)", err)
     h, m, s = (float(g) if g else 0.0 for g in wall.groups())
-    return h * 3600 + m * 60 + s, int(rss.group(1)) / 1024
+    return h * 3600 + m * 60 + s, int(rss.group(1)) / 1024, peak / 1024
 
 
 def main() -> None:
@@ -81,12 +110,12 @@ def main() -> None:
     rows = []
     try:
         for name, cmd in steps.items():
-            wall, rss = timed(cmd, work)
+            wall, rss, pss = timed(cmd, work)
             goal_s, goal_mb = GOALS[name]
             if args.wb3_rate != 200.0:
                 goal_s, goal_mb = float("nan"), GOAL_1KHZ_MB
             goal = f"<= {goal_mb:g} MB" if goal_s != goal_s else f"<= {goal_s:g} s, <= {goal_mb:g} MB"
-            rows.append(f"| `imubench {' '.join(cmd[len(exe):])}` | {wall:.1f} | {rss:.0f} | {goal} |")
+            rows.append(f"| `imubench {' '.join(cmd[len(exe):])}` | {wall:.1f} | {rss:.0f} | {pss:.0f} | {goal} |")
             print(rows[-1], flush=True)
         doc = json.loads((work / "score.json").read_text())
         fits = [f"{d}: {v['alignment']['runtime_s']:.2f} s ({v['status']})" for d, v in doc["devices"].items()]
@@ -99,7 +128,10 @@ def main() -> None:
     text = "\n".join([
         f"# A {args.duration_s:g} s recording (Vicon 200 Hz, {wb3}, InertiaCube3)", "",
         f"`python bench/hour.py --duration-s {args.duration_s:g}{rate_arg}`: each step in its own process, `/usr/bin/time -v`.", "",
-        "| step | wall s | peak MB | goal |", "| --- | --- | --- | --- |", *rows, "",
+        "| step | wall s | peak MB (main process, RSS) | peak MB (all its processes, summed PSS) | goal |",
+        "| --- | --- | --- | --- | --- |", *rows, "",
+        "RSS is what `/usr/bin/time -v` reports for the main process. `simulate` writes a long trial's Vicon CSV in a forked "
+        "process; the summed PSS (sampled every 50 ms, pages the processes share counted once) is the memory of both.", "",
         f"The fast method's own time per device (score.json `runtime_s`): {'; '.join(fits)} (goal <= 2 s).", "",
         "Files: " + ", ".join(f"{k} {v:.0f} MB" for k, v in sorted(sizes.items())) + ".", ""])
     stem = "hour" if args.duration_s == 3600 else f"hour_{args.duration_s:g}"
