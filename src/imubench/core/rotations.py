@@ -140,18 +140,23 @@ def normalized(
     return arr / norm[..., None]
 
 
-def continuous(q: ArrayLike) -> FloatArray:
+def continuous(q: ArrayLike, *, in_place: bool = False) -> FloatArray:
     """Pick the hemisphere sample to sample so that consecutive quaternions have ``dot >= 0``.
 
     ``q`` and ``-q`` are the same rotation; a series that flips sign is still correct as
     rotations but breaks interpolation and differences. The first sample keeps its sign.
+    A new array, or ``q`` itself changed with ``in_place`` (a float64 array the caller owns).
     """
     arr = np.asarray(q, dtype=float)
     if arr.ndim != 2 or len(arr) < 2:
-        return arr.copy()
+        return arr if in_place else arr.copy()
     dots = np.einsum("ij,ij->i", arr[1:], arr[:-1])
     flips = np.concatenate([[1.0], np.where(dots < 0.0, -1.0, 1.0)])
-    return arr * np.cumprod(flips)[:, None]
+    signs = np.cumprod(flips)[:, None]
+    if in_place:
+        arr *= signs
+        return arr
+    return arr * signs
 
 
 def angle(q: ArrayLike) -> FloatArray:

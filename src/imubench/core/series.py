@@ -127,12 +127,13 @@ class AttitudeSeries:
         q = np.asarray(self.q_wxyz, dtype=float)
         if q.shape != (len(t), 4):
             raise ImubenchError(f"expected quaternions of shape ({len(t)}, 4), got {q.shape}", source=self.source)
-        q = continuous(normalized(q, source=self.source))
+        q = continuous(normalized(q, source=self.source), in_place=True)  # normalized() made it: ours to change and keep
         gaps = np.sort(np.asarray(self.gap_t_s, dtype=float).ravel())
         if not np.isfinite(gaps).all():
             raise ImubenchError("expected finite gap timestamps", source=self.source)
         object.__setattr__(self, "t_s", t)
-        object.__setattr__(self, "q_wxyz", _frozen(q))
+        q.setflags(write=False)
+        object.__setattr__(self, "q_wxyz", q)
         object.__setattr__(self, "gap_t_s", _frozen(gaps))
         object.__setattr__(self, "masks", _masks(self.masks, len(t), self.source))
 
