@@ -187,3 +187,23 @@ def test_a_long_table_streamed_reads_as_the_line_parser_reads_it(tmp_path, monke
     path.write_text("".join(lines))
     slow_error, fast_error = both(path, streamed=False)
     assert isinstance(slow_error, str) and slow_error == fast_error and "line 1801" in slow_error
+
+
+def test_a_long_table_formatted_by_two_processes_is_the_same_text_and_a_childs_error_arrives(tmp_path, monkeypatch):
+    from imubench.io import _text, attitude_csv
+
+    rng = np.random.default_rng(2)
+    q = rng.normal(size=(5000, 4))
+    series = AttitudeSeries(np.arange(5000) * 0.01, q / np.linalg.norm(q, axis=1, keepdims=True), parent="earth", child="imu")
+    attitude_csv.write(series, tmp_path / "one.csv")
+    monkeypatch.setattr(_text, "PARALLEL_ROWS", 100)
+    monkeypatch.setattr(_text, "WRITE_ROWS", 333)  # blocks that do not divide the halves
+    attitude_csv.write(series, tmp_path / "two.csv")
+    assert (tmp_path / "one.csv").read_bytes() == (tmp_path / "two.csv").read_bytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["one.csv", "two.csv"]  # no part file left
+    cells = [str(v) for v in range(1000)]
+    cells[900] = None  # the second half, formatted by the child, cannot be joined
+    with pytest.raises(ImubenchError, match="rows 500-999"):
+        with _text.new_text_file(tmp_path / "three.csv") as fh:
+            _text.write_rows(fh, ["a"], [cells])
+    assert not (tmp_path / "three.csv").exists() and sorted(p.name for p in tmp_path.iterdir()) == ["one.csv", "two.csv"]

@@ -11,7 +11,7 @@ import os
 import shutil
 import stat
 import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -651,10 +651,87 @@ def write_rows(fh: IO, header: Sequence[str], columns: Sequence[Any], meta: dict
 
 
 def append_rows(fh: IO, columns: Sequence[Any]) -> None:
-    """Write the rows of ``columns`` (as :func:`write_rows` does, without a header), a block of rows at a time."""
+    """Write the rows of ``columns`` (as :func:`write_rows` does, without a header), a block of rows at a time;
+    a long table's second half is formatted by a forked process meanwhile (:func:`in_child`) and copied in
+    after the first, the same text."""
     n = len(columns[0]) if columns else 0
-    for lo in range(0, n, WRITE_ROWS):
-        hi = min(lo + WRITE_ROWS, n)
+    folder = Path(getattr(fh, "name", "")).parent if isinstance(getattr(fh, "name", None), str) else None
+    if n < PARALLEL_ROWS or folder is None or not can_fork():
+        _append_block_rows(fh, columns, 0, n)
+        return
+    half = n // 2
+    fd, name = tempfile.mkstemp(prefix=".rows.", suffix=".part", dir=folder)
+    os.close(fd)
+    part = Path(name)
+    try:
+        def second_half() -> None:
+            with open(part, "w", encoding="utf-8", newline="\n") as out:
+                _append_block_rows(out, columns, half, n)
+
+        wait = in_child(second_half, what=f"the rows {half}-{n - 1} of {getattr(fh, 'name', 'a table')}")
+        try:
+            _append_block_rows(fh, columns, 0, half)
+        finally:
+            wait()
+        with open(part, encoding="utf-8", newline="") as src:
+            while block := src.read(8 << 20):
+                fh.write(block)
+    finally:
+        part.unlink(missing_ok=True)
+
+
+#: Rows from which :func:`append_rows` formats a table in two processes (below, a process costs more than it saves).
+PARALLEL_ROWS = 200_000
+
+
+def can_fork() -> bool:
+    """Whether this platform starts processes by forking (:func:`in_child` needs it)."""
+    import multiprocessing
+
+    return "fork" in multiprocessing.get_all_start_methods()
+
+
+def in_child(job: Callable[[], None], *, what: str) -> Callable[[], None]:
+    """Start ``job()`` in a forked process and return what waits for it and raises its error here (an
+    :class:`ImubenchError` as it was, anything else as one naming ``what``). Formatting text holds the GIL,
+    so a thread would not help; the child shares the parent's arrays (copy on write) and leaves by
+    ``os._exit``, flushing nothing of the parent's."""
+    import multiprocessing
+
+    receive, send = multiprocessing.get_context("fork").Pipe(duplex=False)
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - the child (its work and its errors are checked in the parent)
+        code = 0
+        try:
+            job()
+            send.send(None)
+        except BaseException as err:  # noqa: BLE001 - everything goes back to the parent
+            send.send(err if isinstance(err, ImubenchError) else ImubenchError(f"{what}: {type(err).__name__}: {err}"))
+            code = 1
+        finally:
+            os._exit(code)
+    send.close()
+
+    def wait() -> None:
+        try:
+            error = receive.recv()
+        except EOFError:
+            error = ImubenchError(f"{what}: the process ended without a word")
+        finally:
+            receive.close()
+        _, status = os.waitpid(pid, 0)
+        if error is not None:
+            raise error
+        if status != 0:
+            raise ImubenchError(f"{what}: the process failed (status {status})")
+
+    return wait
+
+
+def _append_block_rows(fh: IO, columns: Sequence[Any], start: int, stop: int) -> None:
+    """Rows ``start`` to ``stop - 1`` of ``columns``, formatted a block of rows at a time."""
+    for lo in range(start, stop, WRITE_ROWS):
+        hi = min(lo + WRITE_ROWS, stop)
         cells = [_cells(c[lo:hi]) for c in columns]
         fh.write("\n".join(map(",".join, zip(*cells))) + "\n")
 

@@ -36,6 +36,7 @@ from imubench.core import earth
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
 from imubench.io import ic3_log, imu_csv, vicon_csv
+from imubench.io._text import can_fork, in_child
 from imubench.io.manifest import NAME as MANIFEST
 from imubench.io.manifest import write_manifest
 from imubench.io.results import new_folder, write_json
@@ -316,42 +317,13 @@ def _write_files(sim: Simulation, out: Path) -> None:
 
 
 def _elsewhere(rows: int, job: Callable[..., None], *args: Any, **kwargs: Any) -> Callable[[], None]:
-    """Start ``job(*args, **kwargs)``, which writes ``rows`` rows, in a forked process (formatting text holds the
-    GIL, so a thread would not help) and return what waits for it and re-raises its error; a short job, or
-    one on a platform that cannot fork, runs here and now. A long trial's Vicon CSV is then written while
-    the WB-3's log is."""
-    import multiprocessing
-
-    if rows < PARALLEL_ROWS or "fork" not in multiprocessing.get_all_start_methods():
+    """Start ``job(*args, **kwargs)``, which writes ``rows`` rows, in a forked process (:func:`imubench.io._text.in_child`)
+    and return what waits for it; a short job, or one on a platform that cannot fork, runs here and now. A long
+    trial's Vicon CSV is then written while the WB-3's log is."""
+    if rows < PARALLEL_ROWS or not can_fork():
         job(*args, **kwargs)
         return lambda: None
-    receive, send = multiprocessing.get_context("fork").Pipe(duplex=False)
-    pid = os.fork()
-    if pid == 0:  # pragma: no cover - the child (its work and its errors are checked in the parent)
-        code = 0
-        try:
-            job(*args, **kwargs)
-            send.send(None)
-        except BaseException as err:  # noqa: BLE001 - everything goes back to the parent
-            send.send(err if isinstance(err, ImubenchError) else ImubenchError(f"{type(err).__name__}: {err}"))
-            code = 1
-        finally:
-            os._exit(code)
-    send.close()
-
-    def wait() -> None:
-        try:
-            error = receive.recv()
-        except EOFError:
-            error = ImubenchError("the process writing the Vicon CSV ended without a word")
-        _, status = os.waitpid(pid, 0)
-        receive.close()
-        if error is not None:
-            raise error
-        if status != 0:
-            raise ImubenchError(f"the process writing the Vicon CSV failed (status {status})")
-
-    return wait
+    return in_child(lambda: job(*args, **kwargs), what=f"writing {args[1] if len(args) > 1 else 'a file'}")
 
 
 #: Rows from which :func:`_elsewhere` forks (below, a process costs more than it saves).
