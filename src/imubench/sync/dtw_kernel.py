@@ -89,6 +89,9 @@ def batch_cost(ref, dev, A, B, band, diag_weight, abandon_above=np.inf):
                     cur[k, c] = np.inf
             lo = max(0, i - band)
             hi = min(m - 1, i + band)
+            # (0, 0)'s diagonal step from the virtual predecessor has its own weight; the rest of row 0 has no
+            # finite diagonal predecessor, so the whole row can take it (and the test leaves the inner loop)
+            w_row = start_w if i == 0 else diag_weight
             for j in range(lo, hi + 1):
                 k = j - i + band + 1
                 for c in range(BLOCK):
@@ -96,7 +99,7 @@ def batch_cost(ref, dev, A, B, band, diag_weight, abandon_above=np.inf):
                     cost = 2.0 - 2.0 * abs(dot)
                     up = prev[k + 1, c] + cost
                     left = cur[k - 1, c] + cost
-                    diag = prev[k, c] + (start_w if (i == 0 and j == 0) else diag_weight) * cost
+                    diag = prev[k, c] + w_row * cost
                     best = up if up < left else left
                     cur[k, c] = diag if diag < best else best
             if limit < np.inf and i % CHECK_EVERY == CHECK_EVERY - 1:
