@@ -685,10 +685,12 @@ PARALLEL_ROWS = 200_000
 
 
 def can_fork() -> bool:
-    """Whether this platform starts processes by forking (:func:`in_child` needs it)."""
+    """Whether :func:`in_child` may fork here: the platform forks, and this process runs no other Python
+    thread (a fork copies only the calling thread, and a lock another one holds would stay held in the child)."""
     import multiprocessing
+    import threading
 
-    return "fork" in multiprocessing.get_all_start_methods()
+    return "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
 
 
 def in_child(job: Callable[[], None], *, what: str) -> Callable[[], None]:
