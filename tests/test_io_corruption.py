@@ -196,6 +196,7 @@ def test_a_long_table_formatted_by_two_processes_is_the_same_text_and_a_childs_e
     q = rng.normal(size=(5000, 4))
     series = AttitudeSeries(np.arange(5000) * 0.01, q / np.linalg.norm(q, axis=1, keepdims=True), parent="earth", child="imu")
     attitude_csv.write(series, tmp_path / "one.csv")
+    monkeypatch.setattr(_text, "can_fork", lambda: True)  # whatever threads other tests left running
     monkeypatch.setattr(_text, "PARALLEL_ROWS", 100)
     monkeypatch.setattr(_text, "WRITE_ROWS", 333)  # blocks that do not divide the halves
     attitude_csv.write(series, tmp_path / "two.csv")
@@ -207,3 +208,18 @@ def test_a_long_table_formatted_by_two_processes_is_the_same_text_and_a_childs_e
         with _text.new_text_file(tmp_path / "three.csv") as fh:
             _text.write_rows(fh, ["a"], [cells])
     assert not (tmp_path / "three.csv").exists() and sorted(p.name for p in tmp_path.iterdir()) == ["one.csv", "two.csv"]
+
+
+def test_a_process_running_other_threads_does_not_fork():
+    import threading
+
+    from imubench.io import _text
+
+    release = threading.Event()
+    worker = threading.Thread(target=release.wait)
+    worker.start()
+    try:
+        assert not _text.can_fork()
+    finally:
+        release.set()
+        worker.join()
