@@ -22,10 +22,11 @@ def smooth_pair(rng, n=400, lag_s=0.04):
     return traj(t), rot.multiply(traj(t - lag_s), rot.from_rotvec(rng.normal(0, 0.01, (n, 3))))
 
 
-@pytest.mark.parametrize("band", [3, 10, 50])
-def test_kernel_equals_dtaidistance(rng, band):
+@pytest.mark.parametrize(("band", "cut_a", "cut_b"), [(3, 0, 0), (10, 0, 0), (50, 0, 0), (10, 7, 0), (50, 0, 30)])
+def test_kernel_equals_dtaidistance(rng, band, cut_a, cut_b):
     a, b = smooth_pair(rng)
     assert (np.einsum("ij,ij->i", a, b) > 0).all()  # same hemisphere: |p - q| is the sign-correct distance here
+    a, b = a[: len(a) - cut_a], b[: len(b) - cut_b]  # unequal lengths: rows clipped at both ends of the band
     ours = batch_cost(a, b, IDENTITY, IDENTITY, band, 1.0)[0]  # symmetric1, as dtaidistance
     theirs = dtw_ndim.distance(a, b, window=band + 1, use_c=True) ** 2  # its window excludes |i - j| = window
     assert ours == pytest.approx(theirs, rel=1e-12)

@@ -84,11 +84,12 @@ def batch_cost(ref, dev, A, B, band, diag_weight, abandon_above=np.inf):
         abandoned = False
         for i in range(n):
             r0, r1, r2, r3 = ref[i, 0], ref[i, 1], ref[i, 2], ref[i, 3]
-            for k in range(width + 2):
-                for c in range(BLOCK):
-                    cur[k, c] = np.inf
             lo = max(0, i - band)
             hi = min(m - 1, i + band)
+            if lo != i - band or hi != i + band:  # a row the matrix's edge clips leaves cells unwritten: they must be inf
+                for k in range(width + 2):
+                    for c in range(BLOCK):
+                        cur[k, c] = np.inf
             # (0, 0)'s diagonal step from the virtual predecessor has its own weight; the rest of row 0 has no
             # finite diagonal predecessor, so the whole row can take it (and the test leaves the inner loop)
             w_row = start_w if i == 0 else diag_weight
