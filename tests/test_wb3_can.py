@@ -420,6 +420,29 @@ def test_the_csv_log_is_read_as_python_can_reads_it(trial_log):
         np.testing.assert_array_equal(getattr(frames, name), getattr(ref, name), err_msg=name)
 
 
+@pytest.mark.parametrize("cell", ["", "NaN", "null"])
+def test_a_csv_log_with_a_timestamp_that_is_no_number_goes_to_python_can(trial_log, tmp_path, cell):
+    """pyarrow reads an empty, "NaN" or "null" cell as a null, whose slot in the buffer holds no timestamp: the
+    bulk reader must not take it (it once read such a frame as time 0); python-can's reader decides."""
+    import can
+
+    lines = trial_log.read_text().splitlines(keepends=True)
+    lines[500] = cell + lines[500][lines[500].index(","):]
+    damaged = tmp_path / f"damaged{len(cell)}.can.csv"
+    damaged.write_text("".join(lines))
+    assert can_log._csv_frames(damaged) is None
+    try:
+        with open(damaged) as fh:
+            theirs = can_log._frames_of(list(can.CSVReader(fh)))
+    except ValueError:  # python-can cannot read the cell: ours names its line
+        with pytest.raises(ImubenchError, match="line 501"):
+            can_log.read(damaged)
+        return
+    frames, _ = can_log._messages(damaged)  # python-can reads it (as NaN): the frames are python-can's
+    np.testing.assert_array_equal(frames.t_s, theirs.t_s)
+    assert np.isnan(frames.t_s[499])
+
+
 def _streaming(frames):
     from imubench.hwdrivers.wb3 import protocol
 

@@ -341,7 +341,7 @@ def _streamed_table(p: Path, required: Sequence[str], optional_groups: Sequence[
     import pyarrow as pa
     import pyarrow.csv as pcsv
 
-    rows = _newlines(p, offset)
+    rows = count_newlines(p, offset)
     columns = {name: np.empty(rows) for name in header}
     nulls = {name: np.zeros(rows, dtype=bool) for name in gap_group}
     filled = 0
@@ -358,13 +358,11 @@ def _streamed_table(p: Path, required: Sequence[str], optional_groups: Sequence[
                 if filled + n > rows:
                     return None
                 for name in header:
-                    col = batch.column(name)
-                    values = np.frombuffer(col.buffers()[1], dtype=np.float64)[col.offset : col.offset + n]
-                    if col.null_count:
+                    values, null = arrow_values(batch.column(name), np.float64, n)
+                    if null is not None:
                         if name not in nulls:
                             return None
-                        valid = np.unpackbits(np.frombuffer(col.buffers()[0], dtype=np.uint8), bitorder="little")[col.offset : col.offset + n]
-                        nulls[name][filled : filled + n] = valid == 0
+                        nulls[name][filled : filled + n] = null
                     columns[name][filled : filled + n] = values
                 filled += n
     except (pa.ArrowInvalid, OSError):
@@ -388,7 +386,7 @@ def _streamed_table(p: Path, required: Sequence[str], optional_groups: Sequence[
                  extra=extra, gap_rows=gaps)
 
 
-def _newlines(p: Path, offset: int) -> int:
+def count_newlines(p: Path, offset: int = 0) -> int:
     """The line ends in ``p`` from byte ``offset`` on, read in blocks."""
     count = 0
     with open(p, "rb") as fh:
@@ -396,6 +394,18 @@ def _newlines(p: Path, offset: int) -> int:
         while block := fh.read(8 << 20):
             count += block.count(b"\n")
     return count
+
+
+def arrow_values(column: Any, dtype: type, n: int) -> tuple[NDArray, NDArray[np.bool_] | None]:
+    """The first ``n`` values of a numeric pyarrow column (an array, or a chunked one) as a numpy view of its
+    buffer (``to_numpy`` would import pandas), and where it is null (None where nothing is: a null slot's
+    value in the buffer is meaningless)."""
+    arr = column.combine_chunks() if hasattr(column, "combine_chunks") else column
+    values = np.frombuffer(arr.buffers()[1], dtype=dtype)[arr.offset : arr.offset + n]
+    if not arr.null_count:
+        return values, None
+    valid = np.unpackbits(np.frombuffer(arr.buffers()[0], dtype=np.uint8), bitorder="little")[arr.offset : arr.offset + n]
+    return values, valid == 0
 
 
 def _numeric_block(lines: Sequence[str], start: int, stop: int, n: int) -> tuple[NDArray[np.float64], NDArray[np.int64]] | None:
@@ -440,13 +450,11 @@ def numeric_rows(lines: Sequence[str], n: int, *, empty_ok: Sequence[bool]) -> N
         return None
     out = np.empty((len(lines), n))
     for j, c in enumerate(names):
-        col = table.column(c).combine_chunks()
-        if col.null_count and not empty_ok[j]:
-            return None
-        values = np.frombuffer(col.buffers()[1], dtype=np.float64)[col.offset : col.offset + len(lines)]
-        if col.null_count:
-            valid = np.unpackbits(np.frombuffer(col.buffers()[0], dtype=np.uint8), bitorder="little")[col.offset : col.offset + len(lines)]
-            values = np.where(valid.astype(bool), values, np.nan)
+        values, null = arrow_values(table.column(c), np.float64, len(lines))
+        if null is not None:
+            if not empty_ok[j]:
+                return None
+            values = np.where(null, np.nan, values)
         out[:, j] = values
     if not np.isfinite(out[:, [j for j in range(n) if not empty_ok[j]]]).all() or np.isinf(out).any():
         return None

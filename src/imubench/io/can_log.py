@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, Recording
-from imubench.io._text import cut_short
+from imubench.io._text import arrow_values, count_newlines, cut_short
 
 if TYPE_CHECKING:
     import can
@@ -225,7 +225,9 @@ def _csv_frames(source: bytes | Path) -> Frames | None:
         stream = pa.input_stream(str(source))
     from imubench.hwdrivers.wb3.protocol import Frames
 
-    rows = _count_rows(source)
+    # the rows after the header (a log whose last line has no line end has one more, which ends the block loop
+    # with None: python-can's reader then reads it)
+    rows = max((source.count(b"\n") if isinstance(source, bytes) else count_newlines(source)) - 1, 0)
     columns: list[NDArray] = []  # the frames' arrays, made for every row at the first block and filled block by block
     filled = 0
     try:  # in blocks of rows: a long log's text columns never exist all at once
@@ -254,20 +256,6 @@ def _csv_frames(source: bytes | Path) -> Frames | None:
     return Frames(*(c[:filled] for c in columns))
 
 
-def _count_rows(source: bytes | Path) -> int:
-    """The lines after the header of a text log (a last line without its newline counted), read in blocks."""
-    if isinstance(source, bytes):
-        lines = source.count(b"\n") + (not source.endswith(b"\n") and len(source) > 0)
-    else:
-        lines, last = 0, b"\n"
-        with open(source, "rb") as fh:
-            while block := fh.read(CSV_BLOCK_BYTES):
-                lines += block.count(b"\n")
-                last = block[-1:]
-        lines += last != b"\n"
-    return max(lines - 1, 0)
-
-
 #: The CSV reader's block: rows are parsed and converted this many bytes at a time.
 CSV_BLOCK_BYTES = 8 << 20
 
@@ -275,10 +263,10 @@ CSV_BLOCK_BYTES = 8 << 20
 def _batch_frames(table: Any) -> Frames | None:
     """One block of a python-can CSV log (a pyarrow record batch) as frames; None if any row is not as python-can writes it."""
     n = table.num_rows
-    stamps = _arrow_numbers(table.column("timestamp"), np.float64, n)
-    dlc_col = _arrow_numbers(table.column("dlc"), np.int64, n)
-    if n == 0 or not np.isfinite(stamps).all():
-        return None
+    stamps, stamp_null = arrow_values(table.column("timestamp"), np.float64, n)
+    dlc_col, dlc_null = arrow_values(table.column("dlc"), np.int64, n)
+    if n == 0 or stamp_null is not None or dlc_null is not None or not np.isfinite(stamps).all():
+        return None  # an empty (or "NaN", "null") timestamp or length: python-can's reader decides, and names the line it cannot read
     flags = {}
     for c in ("extended", "remote", "error"):
         offsets, chars = _arrow_strings(table.column(c), n)
@@ -326,12 +314,6 @@ def _batch_frames(table: Any) -> Frames | None:
     from imubench.hwdrivers.wb3.protocol import Frames
 
     return Frames(stamps, ids, data, dlc, flags["extended"], flags["error"], flags["remote"])
-
-
-def _arrow_numbers(column: Any, dtype: type, n: int) -> NDArray:
-    """A numeric pyarrow column (no nulls) as numpy, read from its buffer (``to_numpy`` would import pandas)."""
-    arr = column.combine_chunks() if hasattr(column, "combine_chunks") else column
-    return np.frombuffer(arr.buffers()[1], dtype=dtype)[arr.offset : arr.offset + n].copy()
 
 
 def _arrow_strings(column: Any, n: int) -> tuple[NDArray[np.int64], NDArray[np.uint8]]:
