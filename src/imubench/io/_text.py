@@ -663,10 +663,11 @@ def append_rows(fh: IO, columns: Sequence[Any]) -> None:
     a long table's second half is formatted by a forked process meanwhile (:func:`in_child`) and copied in
     after the first, the same text."""
     n = len(columns[0]) if columns else 0
-    folder = Path(getattr(fh, "name", "")).parent if isinstance(getattr(fh, "name", None), str) else None
-    if n < PARALLEL_ROWS or folder is None or not can_fork():
+    name = getattr(fh, "name", None)
+    if not isinstance(name, str) or not worth_forking(n):  # a file of its own to put the part beside
         _append_block_rows(fh, columns, 0, n)
         return
+    folder = Path(name).parent
     half = n // 2
     fd, name = tempfile.mkstemp(prefix=".rows.", suffix=".part", dir=folder)
     os.close(fd)
@@ -676,7 +677,7 @@ def append_rows(fh: IO, columns: Sequence[Any]) -> None:
             with open(part, "w", encoding="utf-8", newline="\n") as out:
                 _append_block_rows(out, columns, half, n)
 
-        wait = in_child(second_half, what=f"the rows {half}-{n - 1} of {getattr(fh, 'name', 'a table')}")
+        wait = in_child(second_half, what=f"the rows {half}-{n - 1} of {name}")
         try:
             _append_block_rows(fh, columns, 0, half)
         finally:
@@ -688,8 +689,13 @@ def append_rows(fh: IO, columns: Sequence[Any]) -> None:
         part.unlink(missing_ok=True)
 
 
-#: Rows from which :func:`append_rows` formats a table in two processes (below, a process costs more than it saves).
+#: Rows from which a table is written by two processes (below, a process costs more than it saves).
 PARALLEL_ROWS = 200_000
+
+
+def worth_forking(rows: int) -> bool:
+    """Whether writing ``rows`` rows is worth a second process (:func:`in_child`), and one can be forked here."""
+    return rows >= PARALLEL_ROWS and can_fork()
 
 
 def can_fork() -> bool:

@@ -36,7 +36,7 @@ from imubench.core import earth
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
 from imubench.io import ic3_log, imu_csv, vicon_csv
-from imubench.io._text import can_fork, in_child
+from imubench.io._text import in_child, worth_forking
 from imubench.io.manifest import NAME as MANIFEST
 from imubench.io.manifest import write_manifest
 from imubench.io.results import new_folder, write_json
@@ -318,13 +318,9 @@ def _write_files(sim: Simulation, out: Path) -> None:
 
 def _elsewhere(rows: int, job: Callable[..., None], *args: Any, **kwargs: Any) -> Callable[[], None]:
     """Start ``job(*args, **kwargs)``, which writes ``rows`` rows, in a forked process (:func:`imubench.io._text.in_child`)
-    and return what waits for it; a short job, or one on a platform that cannot fork, runs here and now. A long
-    trial's Vicon CSV is then written while the WB-3's log is."""
-    if rows < PARALLEL_ROWS or not can_fork():
+    and return what waits for it; a job not worth a process (:func:`imubench.io._text.worth_forking`) runs here
+    and now. A long trial's Vicon CSV is then written while the WB-3's log is."""
+    if not worth_forking(rows):
         job(*args, **kwargs)
         return lambda: None
     return in_child(lambda: job(*args, **kwargs), what=f"writing {args[1] if len(args) > 1 else 'a file'}")
-
-
-#: Rows from which :func:`_elsewhere` forks (below, a process costs more than it saves).
-PARALLEL_ROWS = 200_000
