@@ -194,7 +194,7 @@ def _in_device_frame(q_body: FloatArray, v_site: FloatArray) -> FloatArray:
 
 
 @njit(cache=True)
-def _rotate_rows(r, v, out):  # pragma: no cover - compiled (its .py_func is tested)
+def _rotate_rows(r, v, out):  # pragma: no cover - compiled (tests hold it equal to numpy and LAPACK)
     """``out[k] = r v[k]`` as ``v0 r[:, 0] + v1 r[:, 1] + v2 r[:, 2]``, in that order."""
     for k in range(v.shape[0]):
         for i in range(3):
@@ -202,7 +202,7 @@ def _rotate_rows(r, v, out):  # pragma: no cover - compiled (its .py_func is tes
 
 
 @njit(cache=True)
-def _interpolate(values, i, w, out):  # pragma: no cover - compiled (its .py_func is tested)
+def _interpolate(values, i, w, out):  # pragma: no cover - compiled (tests hold it equal to numpy and LAPACK)
     """``out[r] = values[i[r]] (1 - w[r]) + values[i[r] + 1] w[r]``, rows of flattened samples."""
     for r in range(i.shape[0]):
         j, wr = i[r], w[r]
@@ -211,7 +211,7 @@ def _interpolate(values, i, w, out):  # pragma: no cover - compiled (its .py_fun
 
 
 @njit(cache=True, fastmath={"contract"})
-def _bidiagonal_solve(rhs, a, out):  # pragma: no cover - compiled (its .py_func is tested)
+def _bidiagonal_solve(rhs, a, out):  # pragma: no cover - compiled (tests hold it equal to numpy and LAPACK)
     """``out[0] = rhs[0]``, ``out[k] = rhs[k] + a out[k-1]``: the unit lower-bidiagonal system with ``-a`` below
     the diagonal. Multiply and add may be fused, as LAPACK's substitution fuses them where the CPU can, so
     the result is ``scipy.linalg.solve_banded``'s (to the bit on this project's machines; a test holds them

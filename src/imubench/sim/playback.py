@@ -10,8 +10,10 @@ order, so ``qpos = [yaw, pitch, roll]`` are the intrinsic ZYX Euler angles of
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from importlib.resources import as_file, files
+from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING
 
@@ -80,21 +82,21 @@ class Truth:
     markers_m: MappingProxyType
 
 
+@functools.cache
 def _inverse_loop():
     """The playback loop compiled by numba, calling MuJoCo's own ``mj_inverse`` from the bindings'
     C library (the same code the bindings run, with no Python between samples), or None where that
-    library cannot be found. It releases the GIL, so two threads play two halves of a stretch at once."""
+    library cannot be found. It releases the GIL, so two threads play two halves of a stretch at once.
+    Made once per process on first use: numba cannot cache a loop that calls a C library's address."""
     import ctypes
-    import glob
-    import os
 
     import mujoco
     from numba import njit
 
-    found = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), f"libmujoco.so.{mujoco.__version__}")))
-    if not found:
+    library = Path(mujoco.__file__).parent / f"libmujoco.so.{mujoco.__version__}"
+    if not library.is_file():
         return None
-    inverse = ctypes.CDLL(found[0]).mj_inverse
+    inverse = ctypes.CDLL(str(library)).mj_inverse
     inverse.restype = None
     inverse.argtypes = [ctypes.c_size_t, ctypes.c_size_t]  # const mjModel*, mjData*: addresses
 
@@ -115,9 +117,6 @@ def _inverse_loop():
                 quat[k, j] = xquat[body, j]
 
     return loop
-
-
-_LOOP: list = []  # the compiled loop, made on first use (numba cannot cache a loop that calls a C library's address)
 
 
 class Player:
@@ -150,9 +149,7 @@ class Player:
         }
         self.site_ids = {s: m.site(s).id for s in (*SENSOR_SITES, *MARKERS)}
         self.body = m.body("lframe").id
-        if compiled and not _LOOP:
-            _LOOP.append(_inverse_loop())
-        self.loop = _LOOP[0] if compiled else None
+        self.loop = _inverse_loop() if compiled else None
         self.data = [mujoco.MjData(m) for _ in range(max(1, int(threads)) if self.loop is not None else 1)]
         self._pool = None
 
