@@ -579,8 +579,9 @@ def _run_calibrate(args: argparse.Namespace) -> None:
 
 def _run_estimate(args: argparse.Namespace) -> None:
     check_new_file(args.out, overwrite=args.force)
-    imu, _ = load_imu(args.raw)
+    imu = load_imu(args.raw)[0]  # the raw stream only: a log's other streams are not kept
     attitude = estimators.estimate(imu, args.filter, **dict(args.param))
+    del imu  # not needed to write the attitude: a long recording's raw data is freed before the writer forks
     io.write(attitude, args.out, format="attitude-csv", overwrite=args.force)
     if not args.quiet:
         print(f"wrote {len(attitude)} samples of {args.filter} ({attitude.parent} <- {attitude.child}) to {args.out}")
