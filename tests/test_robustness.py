@@ -290,7 +290,9 @@ def test_clean_recordings_have_no_findings(folder_a):
     for session in (load_session(folder_a, raw=True),
                     load_session(reference=f"{broad}#optical", devices=[("imu", f"{broad}#imu")], raw=True)):
         result = evaluate(session, method="fast", estimator="vqf9d")
-        assert result.health == (), [f.line() for f in result.health]
+        # a BROAD file's one finding is about the dataset's synchronisation (its optical stream 1/240 s early), on the reference
+        assert [f.check for f in result.health if f.check != "reference_clock"] == [], [f.line() for f in result.health]
+        assert [f.stream for f in result.health] == ([] if session.reference.clock != "broad" else ["reference"])
 
 
 def _cut(src, dst, fraction=0.5):

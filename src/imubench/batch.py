@@ -181,6 +181,10 @@ def load_config(path: str | Path, *, force: bool = False) -> list[Job]:
     params = doc.get("params", {})
     if not isinstance(params, dict) or not all(isinstance(v, list) and all(isinstance(d, dict) for d in v) for v in params.values()):
         raise ImubenchError("params: expected, per estimator, a list of parameter tables", source=p)
+    unused = sorted(set(params) - set(estimators))
+    if unused:
+        raise ImubenchError(f"params: {unused} name no estimator the grid runs (estimators: {estimators}): a misspelt name, or add "
+                            "it to estimators", source=p)
     for name, tables in params.items():
         for table in tables:
             for key, value in table.items():

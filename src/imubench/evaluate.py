@@ -57,6 +57,7 @@ class Session:
             checks of the data.
         inputs: the files the session was read from: ``path``, ``bytes`` and ``sha256`` each
             (:func:`imubench.loading.load_session` fills it), for the result's provenance.
+        reference_delay_s: seconds that were added to the reference's stamps as read (``--reference-delay``).
     """
 
     reference: AttitudeSeries
@@ -67,6 +68,7 @@ class Session:
     latency_s: Mapping[str, Mapping[str, Any]] = dataclasses.field(default_factory=dict)
     findings: tuple[Finding, ...] = ()
     inputs: tuple[Mapping[str, Any], ...] = ()
+    reference_delay_s: float = 0.0
 
     @classmethod
     def from_simulation(cls, sim: Any, devices: Sequence[str] = ("wb3", "ic3"), *, marker_method: str = "fit") -> Session:
@@ -484,6 +486,7 @@ def _provenance(session: Session, spec: AlignMethod, estimator: str | None, para
                    "body_from": options.body_from, "rig": options.rig.recording if options.rig is not None else None,
                    "acceptance": _settings_dict(options.acceptance)},
         "mask_unhealthy": mask_unhealthy,
+        "reference_delay_s": session.reference_delay_s,
         "inputs": [dict(i) for i in session.inputs],
     }
 
@@ -519,6 +522,11 @@ def check_health(session: Session, attitudes: Mapping[str, AttitudeSeries], raw:
     return reference, out, tuple(findings)
 
 
+#: Failures of the raw-gyro check that say the inputs are wrong (not that the fit is weak): they fail a fitted
+#: alignment of the same device too (:func:`imubench.sync.physics.rate_mismatch`, :func:`imubench.sync.accept`).
+GROSS_ERRORS = ("rates_mirrored", "rates_disagree", "gyro_residual", "peak_correlation")
+
+
 def _absolute(devices: dict, session: Session, reference: AttitudeSeries, fit_reference: AttitudeSeries,
               estimated: Mapping[str, AttitudeSeries], attitudes: Mapping[str, AttitudeSeries], raw: Mapping[str, ImuSeries],
               truths: Mapping[str, Alignment] | None, options: AlignOptions, mask: MaskSpec, max_interval_s: float) -> dict:
@@ -538,6 +546,10 @@ def _absolute(devices: dict, session: Session, reference: AttitudeSeries, fit_re
                                session.latency_s.get(name))
         try:
             al = run_fit(METHODS[method], request).alignment
+            gross = tuple(reason for reason in al.failure if reason.split(":")[0] in GROSS_ERRORS)
+            if gross and dev.alignment is not None:  # the inputs are wrong, whatever the fit made of them
+                dev = dataclasses.replace(dev, alignment=dataclasses.replace(
+                    dev.alignment, status="failed", failure=dev.alignment.failure + tuple(f"{method} check: {g}" for g in gross)))
             if al.status != "ok":
                 raise ImubenchError(f"the {method} alignment failed: {'; '.join(al.failure)}")
             scored = score(reference, {name: attitudes[name]}, align=method, alignments={name: al}, mask=mask,
@@ -622,6 +634,9 @@ method's clock), where a filter's dynamic errors are smallest.
         if m.single_axis:
             raise ImubenchError("this recording turns about one axis: calibrate the rig on a free-rotation recording "
                                 "(trial B), where every rotation and the field are seen from every side", source=recorded.source)
+        if m.body_failure or m.field_failure:
+            raise ImubenchError(f"device {name!r}: this recording cannot calibrate a rig: " + "; ".join(m.body_failure + m.field_failure)
+                                + " (calibrate on an undisturbed recording that turns the rig through every axis)", source=recorded.source)
         devices[name] = RigDevice("raw-imu", recorded.frame, m.q_body, m.body_deg, method="physics")
         diagnostics[name] = {k: m.diagnostics.get(k) for k in ("field_world_uT", "hard_iron_uT", "gyro_bias_rad_s", "gyro_to_mag_frame_deg",
                                                             "gravity_to_vertical_deg", "mag_residual_rms_uT", "gyro_residual_rms_rad_s")}

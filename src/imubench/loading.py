@@ -8,6 +8,8 @@ reads a recording folder (its ``manifest.json``), files named one by one, or bot
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -18,6 +20,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording
 from imubench.evaluate import Session
 from imubench.health import Finding
+from imubench.io import broad
 from imubench.sync import Alignment
 from imubench.sync.rig import Rig
 
@@ -37,8 +40,36 @@ def _attribution(recording: Recording) -> tuple[str, ...]:
 
 
 def _loaded(series: AttitudeSeries | ImuSeries, recording: Recording) -> Loaded:
-    """``series`` of ``recording`` with what travels with it: attribution, and the file's own health findings."""
-    return Loaded(series, _attribution(recording), tuple(recording.metadata.get("findings", ())))
+    """``series`` of ``recording`` with what travels with it: attribution, and the file's own health findings
+    (those of its streams, where a finding names them)."""
+    names = {name for name, s in recording.streams.items() if s is series}
+    findings = tuple(f for f in recording.metadata.get("findings", ()) if "streams" not in f or names & set(f["streams"]))
+    return Loaded(series, _attribution(recording), findings)
+
+
+#: ``--reference-delay`` names for the known delays of a dataset's reference stream, seconds.
+KNOWN_DELAYS = {"broad": broad.OPTICAL_DELAY_S}
+
+
+def reference_delay(value: str | float) -> float:
+    """A reference delay in seconds: a number, or a name of :data:`KNOWN_DELAYS` (``broad``: 1/240 s)."""
+    if isinstance(value, str) and value.strip().lower() in KNOWN_DELAYS:
+        return KNOWN_DELAYS[value.strip().lower()]
+    try:
+        delay = float(value)
+    except (TypeError, ValueError):
+        raise ImubenchError(f"--reference-delay: expected seconds or one of {sorted(KNOWN_DELAYS)}, got {value!r}") from None
+    if not (math.isfinite(delay) and abs(delay) < 10.0):
+        raise ImubenchError(f"--reference-delay: expected a finite delay under 10 s, got {value!r}")
+    return delay
+
+
+def delayed(reference: AttitudeSeries, delay_s: float) -> AttitudeSeries:
+    """``reference`` with ``delay_s`` seconds added to every stamp (its samples happened that much later
+    than stamped)."""
+    if delay_s == 0.0:
+        return reference
+    return dataclasses.replace(reference, t_s=reference.t_s + delay_s, gap_t_s=reference.gap_t_s + delay_s)
 
 
 def load_reference(spec: str, *, marker_method: str = "fit", marker_names: Sequence[str] = markers.DEFAULT_MARKERS) -> Loaded:
@@ -90,6 +121,7 @@ def load_session(
     marker_method: str = "fit",
     marker_names: Sequence[str] = markers.DEFAULT_MARKERS,
     allow_outside: bool = False,
+    reference_delay_s: float = 0.0,
 ) -> Session:
     """A session from a recording folder, from files, or both.
 
@@ -104,6 +136,8 @@ def load_session(
         marker_method, marker_names: how markers become the reference attitude
             (:func:`imubench.markers.to_attitude`).
         allow_outside: read manifest entries that point outside the folder (refused by default).
+        reference_delay_s: seconds added to the reference's stamps (:func:`reference_delay`; BROAD's
+            optical stream is 1/240 s early): recorded in the result's provenance.
     """
     loaded: dict[str, Loaded] = {}
     specs: dict[str, str] = {}
@@ -149,15 +183,17 @@ def load_session(
     for item in (ref, *loaded.values()):
         attribution += [a for a in item.attribution if a not in attribution]
     findings = tuple(
-        Finding(stream, f["check"], f["message"], 0, len(item.series), clock=item.series.clock)
+        Finding(stream, f["check"], f["message"] + (f" (applied: --reference-delay {reference_delay_s:g} s)"
+                                                    if f["check"] == "reference_clock" and reference_delay_s else ""),
+                0, len(item.series), clock=item.series.clock)
         for stream, item in (("reference", ref), *loaded.items()) for f in item.findings
     )
     read = [ref_spec, *specs.values()]
     if folder is not None:
         read += [str(Path(folder) / "manifest.json")] + ([str(manifest.truth)] if manifest.truth is not None else [])
     paths = list(dict.fromkeys(io.split_stream(spec)[0] for spec in read))
-    return Session(ref.series, {name: item.series for name, item in loaded.items()}, truth, tuple(attribution), tuple(skipped), latency,
-                   findings, tuple(io.describe_file(p) for p in paths))
+    return Session(delayed(ref.series, reference_delay_s), {name: item.series for name, item in loaded.items()}, truth, tuple(attribution), tuple(skipped), latency,
+                   findings, tuple(io.describe_file(p) for p in paths), reference_delay_s)
 
 
 def load_rig(path: str | os.PathLike[str]) -> Rig:

@@ -88,7 +88,16 @@ def _series_from_frames(
         clock=markers.clock,
         gap_t_s=markers.t_s[~ok],
         masks={MISFIT_MASK: misfit[ok]} if misfit is not None and misfit[ok].any() else {},
+        positions_m=_centroids(markers.positions_m[ok]),
     )
+
+
+def _centroids(positions_m: FloatArray) -> FloatArray:
+    """The mean of each frame's visible markers (T, 3), metres: where the marker body was."""
+    seen = np.isfinite(positions_m).all(axis=2)
+    total = np.where(seen[..., None], positions_m, 0.0).sum(axis=1)
+    count = seen.sum(axis=1)[:, None]
+    return np.where(count > 0, total / np.maximum(count, 1), np.nan)
 
 
 def three_marker_attitude(

@@ -23,7 +23,7 @@ from imubench.core.errors import ImubenchError
 from imubench.evaluate import METHODS, AlignOptions, calibrate, evaluate
 from imubench.io.manifest import NAME as MANIFEST
 from imubench.io.results import check_new_file, check_new_folder, json_text, write_columns, write_json
-from imubench.loading import load_alignments, load_imu, load_rig, load_session
+from imubench.loading import load_alignments, load_imu, load_rig, load_session, reference_delay
 from imubench.score import DEFAULT_MAX_INTERVAL_S, ScoreResult, per_sample_errors
 
 #: Exit status of a run whose alignment (or batch job) failed: the output exists, the score does not.
@@ -153,6 +153,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("folder", nargs="?", metavar="DIR", help="a recording folder with a manifest.json (docs/formats.md)")
     p.add_argument("--reference", metavar="FILE", help="reference: attitude CSV, Vicon CSV, C3D, BROAD HDF5 (default: DIR's)")
+    p.add_argument("--reference-delay", type=reference_delay, default=0.0, metavar="S|broad",
+                   help="add S seconds to the reference's stamps (its samples happened that much later than stamped); 'broad': "
+                   "1/240 s, the half mocap frame BROAD's files carry their optical stream early (docs/sync.md); default 0")
     p.add_argument(
         "--device", action="append", default=[], type=_device_arg, metavar="NAME=FILE", help="a device attitude (repeatable)"
     )
@@ -488,7 +491,7 @@ def _run_score(args: argparse.Namespace) -> int:
     session = load_session(
         args.folder, reference=args.reference, devices=args.device, raw=args.filter is not None, only=args.only,
         marker_method=args.marker_method, marker_names=[n.strip() for n in args.markers.split(",")],
-        allow_outside=args.allow_outside,
+        allow_outside=args.allow_outside, reference_delay_s=args.reference_delay,
     )
     if session.skipped and not args.quiet:
         print(f"not scored (raw IMU; pass --filter NAME to estimate first): {', '.join(session.skipped)}", file=sys.stderr)

@@ -111,6 +111,9 @@ class AttitudeSeries:
             occluded Vicon frame, a dropped packet); resampling never interpolates across
             them. Sorted, shape (G,).
         masks: named boolean per-sample masks (e.g. BROAD's ``movement``).
+        positions_m: where the child frame was at each sample, metres in the parent frame, shape
+            (T, 3), NaN where unknown (a mocap body's markers or position); None when not recorded.
+            The physics method checks the magnetic field's homogeneity against it.
     """
 
     t_s: FloatArray
@@ -121,6 +124,7 @@ class AttitudeSeries:
     clock: str = ""
     gap_t_s: FloatArray = field(default_factory=lambda: np.empty(0))
     masks: Mapping[str, NDArray[np.bool_]] = field(default_factory=dict)
+    positions_m: FloatArray | None = None
 
     def __post_init__(self) -> None:
         t = check_timestamps(self.t_s, self.source, min_samples=1)
@@ -136,6 +140,13 @@ class AttitudeSeries:
         object.__setattr__(self, "q_wxyz", q)
         object.__setattr__(self, "gap_t_s", _frozen(gaps))
         object.__setattr__(self, "masks", _masks(self.masks, len(t), self.source))
+        if self.positions_m is not None:
+            pos = np.asarray(self.positions_m, dtype=float)
+            if pos.shape != (len(t), 3):
+                raise ImubenchError(f"expected positions of shape ({len(t)}, 3), got {pos.shape}", source=self.source)
+            if np.isinf(pos).any():
+                raise ImubenchError("expected finite positions (NaN where unknown)", source=self.source, sample=int(np.argmax(np.isinf(pos).any(axis=1))))
+            object.__setattr__(self, "positions_m", _frozen(pos))
 
     def __len__(self) -> int:
         return len(self.t_s)
@@ -151,6 +162,7 @@ class AttitudeSeries:
             clock=self.clock,
             gap_t_s=self.gap_t_s,
             masks={k: v[keep] for k, v in self.masks.items()},
+            positions_m=None if self.positions_m is None else self.positions_m[keep],
         )
 
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.estimators._timing import fixed_sample_time
+from imubench.estimators._timing import fixed_sample_time, rate_note
 
 
 def _vqf(imu: ImuSeries, key: str, parent: str, use_mag: bool, params: dict[str, Any]) -> AttitudeSeries:
@@ -36,7 +36,7 @@ def _vqf(imu: ImuSeries, key: str, parent: str, use_mag: bool, params: dict[str,
         out = f.updateBatch(gyr, acc, np.ascontiguousarray(imu.mag_uT, dtype=float))
     else:
         out = f.updateBatch(gyr, acc)
-    return AttitudeSeries(imu.t_s, out[key], parent=parent, child=imu.frame, source=f"{key} of {imu.source}", clock=imu.clock)
+    return AttitudeSeries(imu.t_s, out[key], parent=parent, child=imu.frame, source=f"{key} of {imu.source}{rate_note(imu)}", clock=imu.clock)
 
 
 def vqf9d(imu: ImuSeries, **params: Any) -> AttitudeSeries:
@@ -68,7 +68,7 @@ def _ahrs(cls_name: str, imu: ImuSeries, parent: str, params: dict[str, Any]) ->
         raise ImubenchError(f"ahrs {cls_name} does not take these parameters {sorted(unknown)}: expected some of {AHRS_PARAMETERS[cls_name]}")
     ts, gyr, acc, mag = _fixed_rate_arrays(imu, cls_name.lower())
     f = getattr(ahrs.filters, cls_name)(gyr=gyr, acc=acc, mag=mag, frequency=1.0 / ts, **params)
-    return AttitudeSeries(imu.t_s, f.Q, parent=parent, child=imu.frame, source=f"ahrs {cls_name} of {imu.source}", clock=imu.clock)
+    return AttitudeSeries(imu.t_s, f.Q, parent=parent, child=imu.frame, source=f"ahrs {cls_name} of {imu.source}{rate_note(imu)}", clock=imu.clock)
 
 
 def madgwick(imu: ImuSeries, **params: Any) -> AttitudeSeries:
@@ -114,4 +114,4 @@ def imufusion_ahrs(imu: ImuSeries, **params: Any) -> AttitudeSeries:
     for k in range(len(imu)):
         f.update(gyr_deg[k], acc_g[k], mag[k])
         q[k] = f.get_quaternion()
-    return AttitudeSeries(imu.t_s, q, parent="imufusion_nwu", child=imu.frame, source=f"imufusion of {imu.source}", clock=imu.clock)
+    return AttitudeSeries(imu.t_s, q, parent="imufusion_nwu", child=imu.frame, source=f"imufusion of {imu.source}{rate_note(imu)}", clock=imu.clock)

@@ -83,12 +83,33 @@ def describe_file(path: str | os.PathLike[str]) -> dict[str, Any]:
     return {"path": str(p), "bytes": p.stat().st_size, "sha256": _sha256(p)}
 
 
+class _DuplicateKey(ValueError):
+    def __init__(self, key: str) -> None:
+        super().__init__(key)
+        self.key = key
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object's pairs as a dict, refusing a key given twice (json keeps the last one silently)."""
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateKey(key)
+        out[key] = value
+    return out
+
+
 def read_json(path: str | os.PathLike[str], what: str = "JSON file") -> object:
     """A parsed JSON document; every way a file can fail to be JSON is the project error."""
     p = Path(path)
     raw = read_bytes(p)
     try:
-        return json.loads(raw.decode("utf-8-sig"))
+        return json.loads(raw.decode("utf-8-sig"), object_pairs_hook=_unique_keys)
+    except _DuplicateKey as err:
+        text, quoted = raw.decode("utf-8-sig"), json.dumps(err.key)
+        second = text.find(quoted, text.find(quoted) + 1)  # the line of the second one, where the text has it verbatim
+        raise ImubenchError(f"not a readable {what}: the key {err.key!r} is given twice in one object (which one is meant?)",
+                            source=p, line=text.count("\n", 0, second) + 1 if second >= 0 else None) from None
     except UnicodeDecodeError as err:
         line = raw[: err.start].count(b"\n") + 1
         raise ImubenchError(f"not a readable {what}: expected UTF-8 text, found an undecodable byte", source=p, line=line) from None

@@ -3,7 +3,7 @@
 Datasets, one row per sample on one time base (``sampling_rate`` attribute, Hz):
 ``imu_gyr`` rad/s, ``imu_acc`` m/s^2, ``imu_mag`` microtesla (IMU sensor frame),
 ``opt_quat`` the optical ``q_enu_imu`` (scalar first; NaN rows where the markers were not
-seen), ``opt_pos`` metres, ``movement`` bool. Read as two streams on clock ``broad``:
+seen), ``opt_pos`` metres (the optical stream's ``positions_m``), ``movement`` bool. Read as two streams on clock ``broad``:
 ``imu`` (an ``ImuSeries``) and ``optical`` (an ``AttitudeSeries`` with its NaN rows as
 gaps and ``movement`` as a mask), with ``t = k / sampling_rate`` seconds.
 """
@@ -28,9 +28,28 @@ ATTRIBUTION = (
 PARENT = "enu"
 CHILD = "imu_sensor"
 
+#: How early BROAD's optical stream is against its IMU, seconds: half a 120 Hz mocap frame. The files'
+#: optical attitude is a SLERP up-sampling of 120 Hz frames, synchronised by qmt's ``syncOptImu``, whose
+#: optical rate is a backward difference stored at the later sample (it lags half a frame); run on the
+#: recovered 120 Hz frames it reproduces the files' synchronisation to 3 us, and with a central
+#: difference it moves by 1 / (2 x 120 Hz). The physics clock finds -4.0 to -4.2 ms on every shipped
+#: trial (docs/sync.md). ``imubench score --reference-delay broad`` adds it to the optical stamps.
+OPTICAL_DELAY_S = 1.0 / 240.0
+CLOCK_FINDING = {
+    "check": "reference_clock",
+    "streams": ("optical",),
+    "message": (f"BROAD's optical stream is synchronised {OPTICAL_DELAY_S * 1e3:.2f} ms (1/240 s) early against its gyro (its "
+                "authors' backward-difference optical rate lags half a 120 Hz frame): the dataset's own alignment puts the "
+                "reference that much early; --reference-delay broad corrects it (docs/sync.md)"),
+}
+
 
 def sniff_bytes(head: bytes) -> bool:
     return head.startswith(MAGIC)
+
+
+#: The datasets that hold physical values (a float type: an integer one holds raw counts, not the units).
+PHYSICAL = {"imu_gyr": "rad/s", "imu_acc": "m/s^2", "imu_mag": "microtesla", "opt_quat": "a unit quaternion", "opt_pos": "metres"}
 
 
 def _dataset(f, name: str, shape_tail: tuple[int, ...], p: Path) -> np.ndarray:
@@ -42,6 +61,9 @@ def _dataset(f, name: str, shape_tail: tuple[int, ...], p: Path) -> np.ndarray:
         raise ImubenchError(f"dataset {name!r} cannot be read: {err}", source=p) from None
     if arr.ndim != 1 + len(shape_tail) or arr.shape[1:] != shape_tail:
         raise ImubenchError(f"dataset {name!r}: expected shape {('N', *shape_tail)}, got {arr.shape}", source=p)
+    if name in PHYSICAL and arr.dtype.kind != "f":
+        raise ImubenchError(f"dataset {name!r}: expected floating-point values in {PHYSICAL[name]}, got {arr.dtype} (raw sensor counts? "
+                            "convert them to the unit first)", source=p)
     return arr
 
 
@@ -70,8 +92,9 @@ def read(path: str | os.PathLike[str]) -> Recording:
         mag = _dataset(f, "imu_mag", (3,), p).astype(float) if "imu_mag" in f else None
         quat = _dataset(f, "opt_quat", (4,), p).astype(float)
         movement = _dataset(f, "movement", (), p).astype(bool) if "movement" in f else None
+        pos = _dataset(f, "opt_pos", (3,), p).astype(float) if "opt_pos" in f else None
     n = len(gyr)
-    for name, arr in (("imu_acc", acc), ("imu_mag", mag), ("opt_quat", quat), ("movement", movement)):
+    for name, arr in (("imu_acc", acc), ("imu_mag", mag), ("opt_quat", quat), ("movement", movement), ("opt_pos", pos)):
         if arr is not None and len(arr) != n:
             raise ImubenchError(f"dataset {name!r} has {len(arr)} rows, imu_gyr has {n}: expected one time base", source=p)
     t = np.arange(n) / rate
@@ -85,9 +108,10 @@ def read(path: str | os.PathLike[str]) -> Recording:
         raise ImubenchError("opt_quat has no valid row", source=p)
     masks = {"movement": movement[seen]} if movement is not None else {}
     optical = AttitudeSeries(
-        t[seen], quat[seen], parent=PARENT, child=CHILD, source=str(p), clock="broad", gap_t_s=t[~seen], masks=masks
+        t[seen], quat[seen], parent=PARENT, child=CHILD, source=str(p), clock="broad", gap_t_s=t[~seen], masks=masks,
+        positions_m=None if pos is None else np.where(np.isinf(pos), np.nan, pos)[seen],
     )
-    meta = {"rate_hz": rate, "attribution": ATTRIBUTION}
+    meta = {"rate_hz": rate, "attribution": ATTRIBUTION, "findings": [CLOCK_FINDING], "reference_delay_s": OPTICAL_DELAY_S}
     return Recording({"imu": imu, "optical": optical}, metadata=meta, source=str(p))
 
 
@@ -103,7 +127,7 @@ def write(
 
     ``imu`` must be regularly sampled from t = 0; every ``optical`` sample and gap must fall
     on one of its timestamps. ``movement`` is the ``optical`` mask of that name (all false
-    where absent or at a gap); ``opt_pos`` is written as NaN (positions are not modelled).
+    where absent or at a gap); ``opt_pos`` is ``optical.positions_m`` (NaN where it has none).
     """
     import h5py
 
@@ -127,5 +151,8 @@ def write(
             if imu.mag_uT is not None:
                 f["imu_mag"] = imu.mag_uT
             f["opt_quat"] = quat
-            f["opt_pos"] = np.full((len(imu), 3), np.nan)
+            pos = np.full((len(imu), 3), np.nan)
+            if optical.positions_m is not None:
+                pos[idx] = optical.positions_m
+            f["opt_pos"] = pos
             f["movement"] = movement

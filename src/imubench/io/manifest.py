@@ -66,8 +66,11 @@ class Manifest:
 def _inside(folder: Path, name: str, where: str, path: Path, allow_outside: bool) -> Path:
     target = folder / name
     if not allow_outside:
-        root = folder.resolve()
-        resolved = target.resolve()
+        try:
+            root = folder.resolve()
+            resolved = target.resolve()
+        except (RuntimeError, OSError) as err:  # a symlink loop (RuntimeError before Python 3.13)
+            raise ImubenchError(f"{where}: {name!r} cannot be resolved: {err}", source=path) from None
         if resolved != root and root not in resolved.parents:
             raise ImubenchError(
                 f"{where}: {name!r} is outside the recording folder; a manifest names files inside its folder"

@@ -92,6 +92,10 @@ def read(path: str | os.PathLike[str]) -> Recording:
     coords: list[list[float]] = []
     row_lines: list[int] = []
     end = next((i for i in range(start + 5, len(lines)) if not lines[i].strip(" ,;")), len(lines))
+    after = next((i for i in range(end, len(lines)) if lines[i].strip(" ,;")), None)
+    if after is not None and _data_row(lines[after], delim, n):  # Nexus ends a section with a blank line, then a title
+        raise ImubenchError(f"a blank line inside the {SECTION} data: rows go on at line {after + 1} (an edited or joined file?); "
+                            f"expected the section to end there, or remove the blank line", source=p, line=end + 1)
     block = numeric_rows(lines[start + 5 : end], n, empty_ok=[False, False] + [True] * (n - 2)) \
         if delim == "," and end - start - 5 > FAST_ROWS else None
     if block is not None and not ((block[:, 0] == np.round(block[:, 0])).all() and (block[:, 1] == 0).all()):
@@ -135,6 +139,12 @@ def read(path: str | os.PathLike[str]) -> Recording:
     if findings:
         meta["findings"] = findings
     return Recording({STREAM: series}, metadata=meta, source=str(p))
+
+
+def _data_row(text: str, delim: str, n: int) -> bool:
+    """Whether ``text`` looks like a row of the Trajectories data (n cells, an integer frame first)."""
+    cells = text.split(delim)
+    return len(cells) == n and cells[0].strip().isdigit()
 
 
 def frame_numbers(t_s: np.ndarray, rate_hz: float, source: str) -> np.ndarray:

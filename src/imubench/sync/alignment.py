@@ -172,7 +172,7 @@ def accept(al: Alignment, device_interval_s: float, *, rotations_fitted: bool, s
                        f"{settings.max_gyro_residual_rad_s:g} expected): saturated, or not this recording's motion")
     if not reasons:
         return al
-    return replace(al, status="failed", failure=tuple(reasons))
+    return replace(al, status="failed", failure=tuple(reasons) + al.failure)
 
 
 def alignment_from_truth(truth: Mapping[str, Any], device: str, earth_frame: str) -> Alignment:

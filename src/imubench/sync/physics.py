@@ -86,6 +86,23 @@ class PhysicsSettings:
             fitted to many directions by its rotation part (this over sqrt 2). It sets the
             uncertainty of what one sensor alone determines (single-axis motion), and a floor under
             what a rotation-rich recording measures from the gyro's and the magnetometer's frames.
+        min_field_spread: below this spread of the field's directions in the device frame (the
+            smallest eigenvalue of their scatter; free rotation gives 0.03-0.1, BROAD's slow
+            translation 0.000) the magnetometer's own frame is not fitted: the field is seen from
+            too few sides to tell its direction from a hard-iron offset.
+        frame_agreement_sigmas: the gyro's and the magnetometer's frames (two measurements of
+            ``q_body``) that differ by more than this many of their combined 1-sigma fail the
+            alignment: one of them (usually the field: a magnet near the path, a hard iron that
+            moved) does not measure the rig. They are never averaged then.
+        max_field_heading_deg: the field is disturbed where its heading in the reference world
+            varies with position (or, without positions, over time) by more than this (95th
+            percentile). BROAD: 1.0-1.3 deg undisturbed, 7.2 with a magnet near the path.
+        field_smooth_s: the time scale the field's variation over time is judged on.
+        max_north_deg: a north (``q_world``'s heading) whose 1-sigma is larger is not identified.
+        max_body_deg: a ``q_body`` whose 1-sigma is larger is not identified.
+        max_relative_rate_residual: the gyro's motion (RMS of its rates about their mean) that the
+            rotation fit may leave unexplained; more is a gross error (quaternion order, conjugation,
+            axis swaps: :func:`rate_mismatch`).
     """
 
     rate_hz: float = 100.0
@@ -103,6 +120,13 @@ class PhysicsSettings:
     saturation_fraction: float = 0.002
     iterations: int = 4
     misalignment_prior_deg: float = 0.5
+    min_field_spread: float = 0.01
+    frame_agreement_sigmas: float = 3.0
+    max_field_heading_deg: float = 3.0
+    field_smooth_s: float = 1.0
+    max_north_deg: float = 2.0
+    max_body_deg: float = 2.0
+    max_relative_rate_residual: float = 0.3
 
 
 def _saturated(gyr: FloatArray, fraction: float) -> NDArray[np.bool_]:
@@ -229,6 +253,36 @@ def _fit_gyro(r: _Rates, offset0: float, settings: PhysicsSettings, drift0: floa
     return _GyroFit(float(offset), float(drift), r_body, bias, u[ok], w[ok], g[ok], weights[ok], float(np.sqrt(np.mean(res**2))))
 
 
+#: What a gyro that measures a reference whose rates do not turn into its own with a proper rotation suggests.
+LIKELY_CAUSES = ("the reference's quaternions in another order (x, y, z, w read as w, x, y, z) or conjugated (q_child_parent "
+                 "read as q_parent_child), gyro axes swapped or one sign flipped, or a device from another recording")
+
+
+def rate_mismatch(w_ref: FloatArray, w_dev: FloatArray, weights: FloatArray, settings: PhysicsSettings) -> tuple[str, ...]:
+    """Why the gyro rates ``w_dev`` (device frame, rad/s) are not the reference body's rates ``w_ref`` (its
+    frame) turned by one rotation: a general linear fit ``w_dev = M w_ref + b`` whose ``M`` mirrors
+    (``det M < 0``: a handedness error), or a rotation fit that leaves more than
+    ``max_relative_rate_residual`` of the gyro's motion unexplained. Empty when they agree."""
+    if len(w_ref) < 10:
+        return ()
+    x = np.hstack([w_ref, np.ones((len(w_ref), 1))]) * np.sqrt(weights)[:, None]
+    coef, *_ = np.linalg.lstsq(x, w_dev * np.sqrt(weights)[:, None], rcond=None)
+    det = float(np.linalg.det(coef[:3].T))
+    r_body, bias = _wahba(w_ref, w_dev, weights)
+    centred = w_dev - weights @ w_dev / weights.sum()
+    moving = float(np.sqrt(weights @ np.sum(centred**2, axis=1) / weights.sum()))
+    res = float(np.sqrt(weights @ np.sum((w_dev - bias - w_ref @ r_body.T) ** 2, axis=1) / weights.sum()))
+    out = []
+    if det < 0:
+        out.append(f"rates_mirrored: the gyro's rates are the reference's mirrored (det {det:.2f} of the best linear map, +1 expected): "
+                   "likely causes: " + LIKELY_CAUSES)
+    elif moving > 0 and res / moving > settings.max_relative_rate_residual:
+        out.append(f"rates_disagree: one rotation explains only {max(0.0, 1 - (res / moving) ** 2):.0%} of the gyro's motion (the rest, "
+                   f"{res:.3f} rad/s RMS, of {moving:.3f}; at most {settings.max_relative_rate_residual:.0%} left expected): likely causes: "
+                   + LIKELY_CAUSES)
+    return tuple(out)
+
+
 def _window_offsets(r: _Rates, fit: _GyroFit, settings: PhysicsSettings) -> tuple[FloatArray, FloatArray]:
     """Per window of the recording: its centre (device time) and the offset that fits it best, with
     the rotations and drift held (for the clock's uncertainty)."""
@@ -307,7 +361,88 @@ def _mag_pairs(reference: AttitudeSeries, imu: ImuSeries, offset: float, drift: 
     ok = np.isfinite(q).all(axis=1)
     if ok.sum() < 20:
         raise ImubenchError("fewer than 20 magnetometer samples overlap the reference", source=imu.source)
-    return t_dev[ok], m[ok], rot.to_matrix(q[ok]).transpose(0, 2, 1)
+    tau = offset + (1.0 + drift * 1e-6) * (t_dev - lat_mag)
+    return t_dev[ok], m[ok], rot.to_matrix(q[ok]).transpose(0, 2, 1), tau[ok]
+
+
+def _toward(q_a: FloatArray, q_b: FloatArray, fraction: float) -> FloatArray:
+    """The rotation ``fraction`` of the way from ``q_a`` to ``q_b`` (both ``q_x_y`` of the same frames)."""
+    step = rot.to_rotvec(rot.multiply(rot.conjugate(q_a), q_b))
+    return rot.multiply(q_a, rot.from_rotvec(fraction * step))
+
+
+def _field_spread(m_dev: FloatArray) -> float:
+    """How many sides the magnetometer saw the field from: the smallest eigenvalue of the scatter of its
+    unit directions (device frame); 0 for a device that never turns, 1/3 for every direction alike."""
+    norm = np.linalg.norm(m_dev, axis=1)
+    d = m_dev / np.maximum(norm, 1e-9)[:, None]
+    return float(np.linalg.eigvalsh(np.cov(d.T))[0]) if len(d) > 3 else 0.0
+
+
+def _positions_at(reference: AttitudeSeries, tau: FloatArray) -> FloatArray | None:
+    """The reference body's positions (metres) at reference times ``tau``, linear between known ones; None
+    when the reference has none."""
+    pos = reference.positions_m
+    if pos is None:
+        return None
+    known = np.isfinite(pos).all(axis=1)
+    if known.sum() < 10:
+        return None
+    t = reference.t_s[known]
+    return np.column_stack([np.interp(tau, t, pos[known, k], left=np.nan, right=np.nan) for k in range(3)])
+
+
+def _spans(t: FloatArray, bad: NDArray[np.bool_], min_s: float) -> tuple[tuple[float, float], ...]:
+    """Runs of ``bad`` samples (times ``t``) lasting at least ``min_s``, as (start, end) seconds."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], bad.astype(np.int8), [0]])))
+    return tuple((float(t[a]), float(t[b - 1])) for a, b in zip(edges[::2], edges[1::2]) if t[b - 1] - t[a] >= min_s)
+
+
+def _field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, hard_iron: FloatArray, tau: FloatArray,
+                       positions: FloatArray | None, settings: PhysicsSettings) -> dict[str, Any]:
+    """How much the field's heading in the reference world varies: the magnetometer samples ``m_dev``
+    (device frame, uT, less ``hard_iron``) turned into the world by ``B`` (``r_body``) and the reference
+    (``r_ref_t``, world -> body matrices). Against position (a gradient fitted to ``positions``, metres: a
+    magnet fixed in the room) where the reference has positions, else over time (smoothed over
+    ``field_smooth_s``). Returns the 95th percentile of the heading's deviation (degrees), what it was
+    judged against, and the reference-time spans where the smoothed heading is off by more than the
+    limit."""
+    world = np.einsum("nji,nj->ni", r_ref_t, (m_dev - hard_iron) @ r_body)  # R_ref B^T (m - h)
+    mean = np.median(world, axis=0)
+    heading0 = math.atan2(mean[1], mean[0])
+
+    def off(v: FloatArray) -> FloatArray:
+        return np.abs(np.degrees(np.angle(np.exp(1j * (np.arctan2(v[:, 1], v[:, 0]) - heading0)))))
+
+    interval = float(np.median(np.diff(tau))) if len(tau) > 1 else 1.0
+    smooth = np.column_stack([gaussian_smooth(world[:, k], settings.field_smooth_s / max(interval, 1e-9)) for k in range(3)])
+    over_time = off(smooth)
+    against = "over time"
+    variation = float(np.percentile(over_time, 95))
+    if positions is not None:
+        known = np.isfinite(positions).all(axis=1)
+        if known.sum() >= 100 and np.ptp(positions[known], axis=0).max() > 0.05:
+            x = np.hstack([np.ones((int(known.sum()), 1)), positions[known] - positions[known].mean(axis=0)])
+            coef, *_ = np.linalg.lstsq(x, world[known], rcond=None)
+            variation = float(np.percentile(off(x @ coef), 95))
+            against = "against position"
+    spans = _spans(tau, over_time > settings.max_field_heading_deg, settings.field_smooth_s) if variation > settings.max_field_heading_deg else ()
+    return {"heading_p95_deg": variation, "against": against, "spans_s": spans}
+
+
+def _jackknife_mag_frame(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, b_mag: FloatArray,
+                         settings: PhysicsSettings) -> float:
+    """1-sigma (deg) of the magnetometer's own frame by a delete-one-window jackknife of its fit."""
+    edges = np.linspace(t[0], t[-1], settings.n_windows + 1)
+    win = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, settings.n_windows - 1)
+    stride = max(1, len(t) // 4000)
+    q_full = rot.from_matrix(b_mag)
+    angles = []
+    for k in np.unique(win):
+        keep = np.flatnonzero(win != k)[::stride]
+        angles.append(float(rot.angle_between(rot.from_matrix(_field(m[keep], r_ref_t[keep], r_body, settings, own_frame=True)[3]), q_full)))
+    n = len(angles)
+    return float(np.degrees(math.sqrt((n - 1) / n * float(np.sum(np.square(angles)))))) if n >= 3 else float("nan")
 
 
 def _field(m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: PhysicsSettings, *, own_frame: bool):
@@ -391,6 +526,7 @@ class GyroClock(ClockFit):
     fit: _GyroFit
     rates: _Rates
     saturated: int
+    failure: tuple[str, ...] = ()
 
 
 def gyro_clock(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSettings = PhysicsSettings(), *,
@@ -424,7 +560,7 @@ def gyro_clock(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSetti
     u_mid = float(np.mean(fit.u))
     offset_sigma = math.sqrt(sigma_mean**2 + (u_mid * sigma_slope) ** 2) if identifiable else sigma_mean
     return GyroClock(fit.offset_s, fit.drift_ppm, offset_sigma, drift_sigma, bool(identifiable), peak, len(offs), lat, tuple(flags),
-                     fit, rates, int((~keep).sum()),
+                     fit, rates, int((~keep).sum()), rate_mismatch(fit.w_ref, fit.w_dev, fit.weights, s),
                      windows=tuple((float(u), float(o + window_drift * 1e-6 * u)) for u, o in zip(centres, offs)))
 
 
@@ -442,6 +578,12 @@ class Measurement:
         single_axis: whether the motion turns about one axis.
         flags, diagnostics: as an :class:`Alignment`'s.
         runtime_s: how long it took.
+        body_failure: why ``q_body`` is not identified by this recording (empty when it is): a
+            score with it is not a score.
+        field_failure: why the field (north, and so a magnetic ``q_world``) is not identified or
+            not to be trusted (empty when it is); an estimator without north does not need it.
+        field_spans_s: reference-time spans where the field is disturbed (its heading off the
+            recording's by more than ``max_field_heading_deg``).
     """
 
     clock: GyroClock
@@ -454,6 +596,9 @@ class Measurement:
     flags: tuple[str, ...]
     diagnostics: Mapping[str, Any]
     runtime_s: float
+    body_failure: tuple[str, ...] = ()
+    field_failure: tuple[str, ...] = ()
+    field_spans_s: tuple[tuple[float, float], ...] = ()
 
 
 def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSettings = PhysicsSettings(), *,
@@ -499,42 +644,80 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
     m_world = None
     q_gyro = rot.from_matrix(r_body)
     q_body = q_gyro
+    body_failure: list[str] = list(clock.failure)
+    field_failure: list[str] = []
+    field_spans: tuple[tuple[float, float], ...] = ()
     if imu.mag_uT is not None:
-        t_mag, m_dev, r_ref_t = _mag_pairs(reference, imu, fit.offset_s, fit.drift_ppm, lat["mag"], s)
-        m_world, hard_iron, cov, b_mag, mag_res, eig = _field(m_dev, r_ref_t, r_body, s, own_frame=not single_axis)
+        t_mag, m_dev, r_ref_t, tau = _mag_pairs(reference, imu, fit.offset_s, fit.drift_ppm, lat["mag"], s)
+        spread_field = _field_spread(m_dev)
+        own = not single_axis and spread_field >= s.min_field_spread
+        m_world, hard_iron, cov, b_mag, mag_res, eig = _field(m_dev, r_ref_t, r_body, s, own_frame=own)
         horiz = math.hypot(m_world[0], m_world[1])
         heading_var = (m_world[1] ** 2 * cov[0, 0] + m_world[0] ** 2 * cov[1, 1] - 2 * m_world[0] * m_world[1] * cov[0, 1]) / horiz**4
-        heading_jk = _jackknife_heading(t_mag, m_dev, r_ref_t, r_body, s, own_frame=not single_axis)
+        heading_jk = _jackknife_heading(t_mag, m_dev, r_ref_t, r_body, s, own_frame=own)
+        gyro_sigma = math.sqrt(body_sigma**2 + 3 * s.misalignment_prior_deg**2 / 2)  # the gyro's frame: noise and its axes' rotation part
         if single_axis:  # no second sensor sees these directions: the misalignment is the stated prior
             # north: the magnetometer's frame about the vertical, and q_body's error carried into it
             world_sigma = math.sqrt(math.degrees(math.sqrt(max(heading_var, 0.0))) ** 2 + heading_jk**2 + s.misalignment_prior_deg**2)
             body_sigma = math.sqrt(body_sigma**2 + 3 * s.misalignment_prior_deg**2)  # gyro: the axis (2 angles); gravity: about it
-        else:  # each sensor's axes are misaligned on their own: the board frame is nearest their average
+        elif own:  # two measurements of one rotation: combined where they agree, a failure where they do not
             q_mag = rot.from_matrix(b_mag)
-            q_body = rot.mean_rotation(np.stack([q_gyro, q_mag]))
+            mag_sigma = math.sqrt(_jackknife_mag_frame(t_mag, m_dev, r_ref_t, r_body, b_mag, s) ** 2 + 3 * s.misalignment_prior_deg**2 / 2)
             between = float(np.degrees(rot.angle_between(q_gyro, q_mag)))
-            diagnostics["gyro_to_mag_frame_deg"] = between
-            # E|average's error|^2 = E|gyro - mag|^2 / 4; one draw of it is a noisy estimate, so the prior
-            # (two frames' rotation parts averaged: p / 2 about each of 3 axes) is its floor
-            floor = s.misalignment_prior_deg / 2 * math.sqrt(3)
-            body_sigma = math.sqrt(body_sigma**2 + max(between / 2, floor) ** 2)
+            allowed = s.frame_agreement_sigmas * math.hypot(gyro_sigma, mag_sigma)
+            diagnostics.update({"gyro_to_mag_frame_deg": between, "gyro_frame_deg": gyro_sigma, "mag_frame_deg": mag_sigma})
+            if between > allowed:
+                field_failure.append(
+                    f"frames_disagree: the gyro's and the magnetometer's frames differ by {between:.1f} deg (at most {allowed:.1f} "
+                    "expected from their uncertainties): the magnetometer does not measure a fixed field in the rig's frames (a magnet "
+                    "or iron near the path, a hard iron that moved); q_body is the gyro's, and north cannot be trusted")
+                body_sigma = gyro_sigma
+            else:  # inverse-variance weighted; the weighted frame's 1-sigma
+                w_mag = gyro_sigma**2 / (gyro_sigma**2 + mag_sigma**2)
+                q_body = _toward(q_gyro, q_mag, w_mag)
+                body_sigma = 1.0 / math.sqrt(1.0 / gyro_sigma**2 + 1.0 / mag_sigma**2)
             world_sigma = math.sqrt(math.degrees(math.sqrt(max(heading_var, 0.0))) ** 2 + heading_jk**2)
+        else:  # the field seen from too few sides to fit the magnetometer's own frame: the gyro's frame holds it
+            body_sigma = gyro_sigma
+            world_sigma = math.sqrt(math.degrees(math.sqrt(max(heading_var, 0.0))) ** 2 + heading_jk**2 + s.misalignment_prior_deg**2)
+        check = _field_homogeneity(m_dev, r_ref_t, rot.to_matrix(q_body), hard_iron, tau, _positions_at(reference, tau), s)
+        field_spans = check["spans_s"]
+        if check["heading_p95_deg"] > s.max_field_heading_deg:
+            field_failure.append(
+                f"field_disturbed: the field's heading in the reference world varies by {check['heading_p95_deg']:.1f} deg "
+                f"(95th percentile, {check['against']}; at most {s.max_field_heading_deg:g} in a homogeneous field): a magnet or "
+                "iron near the path, so north from this recording cannot be trusted")
+        if not (world_sigma <= s.max_north_deg):
+            field_failure.append(
+                f"north_not_identified: north's 1-sigma is {world_sigma:.1f} deg (at most {s.max_north_deg:g}): the field is seen from "
+                f"too few sides (spread {spread_field:.3f}) to tell it from the magnetometer's offset")
         diagnostics.update({
             "field_world_uT": m_world.tolist(),
             "field_heading_deg": math.degrees(math.atan2(m_world[1], m_world[0])),
             "field_dip_deg": math.degrees(math.atan2(-m_world[2], horiz)),
             "field_strength_uT": float(np.linalg.norm(m_world)),
+            "field_direction_spread": spread_field,
+            "field_heading_variation_deg": check["heading_p95_deg"],
+            "field_variation_against": check["against"],
+            "field_disturbed_spans_s": [list(sp) for sp in field_spans],
             "hard_iron_uT": hard_iron.tolist(),
             "hard_iron_prior_uT": s.hard_iron_prior_uT,
             "mag_residual_rms_uT": mag_res,
+            "mag_frame_fitted": own,
         })
         if eig[0] < WEAK_INFORMATION:  # one direction of (field, offset) is not seen: the prior decided it
             flags.append("field_axis_unobservable: single-axis motion cannot tell the field along the motion axis from a "
                          "magnetometer offset along it (the prior decides); a rig calibration on a free-rotation recording fixes it")
+        if field_failure:
+            flags.append("magnetic_field_unusable: " + field_failure[0].split(":")[0] + (" (" + ", ".join(f.split(":")[0] for f in field_failure[1:]) + ")"
+                                                                                        if len(field_failure) > 1 else ""))
     elif single_axis:
         body_sigma = math.sqrt(body_sigma**2 + 3 * s.misalignment_prior_deg**2)
     else:  # the gyro's frame alone: its rotation part about each axis
         body_sigma = math.sqrt(body_sigma**2 + 3 * s.misalignment_prior_deg**2 / 2)
+    if not (body_sigma <= s.max_body_deg):
+        body_failure.append(f"body_not_identified: q_body's 1-sigma is {body_sigma:.1f} deg (at most {s.max_body_deg:g}): the recording "
+                            "turns too little about some axis to measure the sensor's frame")
     diagnostics.update({
         "observable": True,
         "axis_spread": spread,
@@ -548,7 +731,7 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
         "body_from": "gyro+gravity" if single_axis else ("gyro+magnetometer" if imu.mag_uT is not None else "gyro"),
     })
     return Measurement(clock, q_body, body_sigma, m_world, world_sigma, np.array([0.0, 0.0, 1.0]), single_axis, tuple(flags),
-                       diagnostics, time.perf_counter() - start)
+                       diagnostics, time.perf_counter() - start, tuple(body_failure), tuple(field_failure), field_spans)
 
 
 def _clock_diagnostics(clock: GyroClock, declared: bool) -> dict[str, Any]:
@@ -601,6 +784,13 @@ def align_physics(
     start = time.perf_counter()
     _same_samples(device, imu)
     m = measure_physics(reference, imu, settings, latency_s=latency_s)
+    needs_north = earth.convention_of(device.parent) is not None
+    if m.clock.failure:  # a gross error in the inputs: what builds on the rates says nothing more
+        failure = m.clock.failure
+    else:
+        failure = m.body_failure + (m.field_failure if needs_north else ())
+        if failure:  # what this recording does not identify: the rig's rotations do (imubench calibrate, then --rig)
+            failure += (RIG_ADVICE,)
     q_world, flag = _world_for(device, m.field_world_uT, m.up_world, reference, m.q_body, m.clock, settings, imu.source)
     c = m.clock
     return Alignment(
@@ -610,7 +800,14 @@ def align_physics(
         diagnostics={**m.diagnostics, "earth_convention": earth.convention_of(device.parent) or ""},
         flags=m.flags + ((flag,) if flag else ()),
         runtime_s=time.perf_counter() - start,
+        status="failed" if failure else "ok",
+        failure=failure,
     )
+
+
+#: What a failed physics alignment tells the user to do.
+RIG_ADVICE = ("fix: calibrate the rig on an undisturbed, rotation-rich recording of the same sensors (imubench calibrate REC "
+              "--out rig.json), then score this one with --rig rig.json: the rotations come from the rig, only the clock from here")
 
 
 def align_rig(
@@ -631,15 +828,37 @@ def align_rig(
     clock = gyro_clock(reference, imu, settings, latency_s=latency_s)
     d = rig.devices[name]
     q_world, flag = _world_for(device, rig.field_world_uT, rig.up_world, reference, d.q_body, clock, settings, imu.source)
+    flags = clock.flags + ((flag,) if flag else ())
+    diagnostics = {**_clock_diagnostics(clock, latency_s is not None), "observable": True, "rig": rig.recording,
+                   "earth_convention": earth.convention_of(device.parent) or "", "body_from": f"rig ({d.method})"}
+    if imu.mag_uT is not None:  # the rig's rotations need no field; a disturbed one is still said
+        check = field_check(reference, imu, clock, rot.to_matrix(d.q_body), settings)
+        diagnostics.update({"field_heading_variation_deg": check["heading_p95_deg"], "field_variation_against": check["against"],
+                            "field_disturbed_spans_s": [list(sp) for sp in check["spans_s"]]})
+        if check["heading_p95_deg"] > settings.max_field_heading_deg:
+            flags += (f"field_disturbed: the field's heading varies by {check['heading_p95_deg']:.1f} deg ({check['against']}; at most "
+                      f"{settings.max_field_heading_deg:g} in a homogeneous field): the estimator's magnetometer is disturbed (the rig's "
+                      "rotations are not)",)
     return Alignment(
         _signed(q_world), _signed(d.q_body), clock.offset_s, clock.drift_ppm, "rig",
         uncertainty={"offset_s": clock.offset_sigma_s, "drift_ppm": clock.drift_sigma_ppm, "world_deg": float("nan") if flag else rig.north_deg,
                      "body_deg": d.body_deg},
-        diagnostics={**_clock_diagnostics(clock, latency_s is not None), "observable": True, "rig": rig.recording,
-                     "earth_convention": earth.convention_of(device.parent) or "", "body_from": f"rig ({d.method})"},
-        flags=clock.flags + ((flag,) if flag else ()),
+        diagnostics=diagnostics,
+        flags=flags,
         runtime_s=time.perf_counter() - start,
+        status="failed" if clock.failure else "ok",
+        failure=clock.failure,
     )
+
+
+def field_check(reference: AttitudeSeries, imu: ImuSeries, clock: GyroClock, r_body: FloatArray,
+                settings: PhysicsSettings = PhysicsSettings()) -> dict[str, Any]:
+    """The field's homogeneity (:func:`_field_homogeneity`) with ``q_body`` held (``r_body``, as a matrix) on
+    ``clock``: its heading's 95th-percentile variation (degrees), what it was judged against, the
+    disturbed reference-time spans."""
+    _, m_dev, r_ref_t, tau = _mag_pairs(reference, imu, clock.offset_s, clock.drift_ppm, float(clock.latency_s["mag"]), settings)
+    hard_iron = _field(m_dev, r_ref_t, r_body, settings, own_frame=False)[1]
+    return _field_homogeneity(m_dev, r_ref_t, r_body, hard_iron, tau, _positions_at(reference, tau), settings)
 
 
 def _jackknife_heading(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: PhysicsSettings,
