@@ -450,6 +450,7 @@ def evaluate(
                 (options.held or {}).get(name), options, session.latency_s.get(name),
             ))
     alignments = {name: f.alignment for name, f in fits.items()}
+    reference, findings = _alignment_findings(reference, alignments, findings, mask_unhealthy)
     result = score(
         reference, attitudes, align=method, alignments=alignments, true_alignments=truths,
         mask=mask, max_interval_s=max_interval_s, attribution=session.attribution, health=findings,
@@ -525,6 +526,23 @@ def check_health(session: Session, attitudes: Mapping[str, AttitudeSeries], raw:
 #: Failures of the raw-gyro check that say the inputs are wrong (not that the fit is weak): they fail a fitted
 #: alignment of the same device too (:func:`imubench.sync.physics.rate_mismatch`, :func:`imubench.sync.accept`).
 GROSS_ERRORS = ("rates_mirrored", "rates_disagree", "gyro_residual", "peak_correlation")
+
+
+def _alignment_findings(reference: AttitudeSeries, alignments: Mapping[str, Alignment], findings: tuple[Finding, ...],
+                        mask_unhealthy: bool) -> tuple[AttitudeSeries, tuple[Finding, ...]]:
+    """The findings the alignments made (:func:`imubench.health.from_alignment`: reference spans that turn
+    otherwise than the gyro, a disturbed field), after the others; with ``mask_unhealthy`` the reference
+    without those spans (they are reference times), so that the score leaves them out."""
+    from imubench import health
+
+    found = [f for name, al in alignments.items() for f in health.from_alignment(name, al.diagnostics, reference)]
+    if not found:
+        return reference, findings
+    if mask_unhealthy:
+        spans = np.concatenate([f.all_spans for f in found])
+        reference, n = health.mask_attitude(reference, spans)
+        found = [dataclasses.replace(f, masked=bool(n)) for f in found]
+    return reference, tuple(findings) + tuple(found)
 
 
 def _absolute(devices: dict, session: Session, reference: AttitudeSeries, fit_reference: AttitudeSeries,

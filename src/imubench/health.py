@@ -18,7 +18,15 @@ check           finds                                                           
                 between frames: marker swaps, a flipped fit), and frames whose markers
                 miss the rigid layout (``imubench.markers.MAX_FIT_RESIDUAL_M``)
 ``truncated``   a file that ends inside its last line (cut short)                       no
+``reference_    (after the alignment, physics or rig) reference spans that turn         yes
+rate``          otherwise than the gyro: gap-filled mocap, marker swaps
+``magnetic_     (after the alignment) spans where the field is not the recording's      yes
+disturbance``   fixed field: a magnet or iron near the path or on the device
+``reference_    a dataset whose synchronisation is known to be off (BROAD: 1/240 s)     no
+clock``
 ==============  =====================================================================  ========
+
+The last three but one come from :func:`from_alignment`, on the reference's clock.
 
 A check refuses (``ImubenchError``) only where the data cannot be what the format says (the
 readers do that); here everything is real data that may be unusable: it is flagged, and with
@@ -284,3 +292,28 @@ def mask_attitude(att: AttitudeSeries, spans: NDArray[np.float64], *, settle_s: 
         return att, 0  # nothing would be left: flagged, not masked (the caller reports it)
     kept = att.subset(~bad)
     return dataclasses.replace(kept, gap_t_s=np.concatenate([att.gap_t_s, t[bad]])), int(bad.sum())
+
+
+#: The alignment diagnostics that hold reference-time spans, and the finding each becomes: (stream
+#: suffix, check, what it means).
+ALIGNMENT_SPANS = {
+    "reference_rate_spans_s": ("reference", "reference_rate", "the reference turns otherwise than the gyro (by more than half the "
+                               "gyro's rate): a span filled across a gap, or markers swapped; its attitude is not the rig's"),
+    "field_disturbed_spans_s": ("{name} (raw)", "magnetic_disturbance", "the magnetometer does not measure the recording's fixed field: "
+                                "a magnet or iron near the path or on the device; a magnetic estimator's heading is disturbed there"),
+}
+
+
+def from_alignment(name: str, diagnostics: Any, reference: AttitudeSeries) -> list[Finding]:
+    """The findings an alignment of device ``name`` makes on the way (its diagnostics' spans, reference time)."""
+    out = []
+    for key, (stream, check, message) in ALIGNMENT_SPANS.items():
+        spans = np.asarray(diagnostics.get(key) or [], dtype=float).reshape(-1, 2)
+        if not len(spans):
+            continue
+        t = reference.t_s
+        count = int(sum(((t >= a) & (t <= b)).sum() for a, b in spans))
+        total = float(np.sum(spans[:, 1] - spans[:, 0]))
+        out.append(Finding(stream.format(name=name), check, f"{message} ({len(spans)} span(s), {total:.1f} s)", count, len(t),
+                           tuple((float(a), float(b)) for a, b in spans[:MAX_SPANS]), reference.clock, True, all_spans=spans))
+    return out

@@ -277,6 +277,8 @@ class Vicon:
         self.sampler.feed(i0, np.stack([truth.markers_m[m] for m in self.names], axis=1))
 
     def finish(self) -> tuple[MarkerSeries, dict[str, Any]]:
+        """The markers, and what was done to them: ``filled_spans_s`` (spline-filled, every marker) and
+        ``swapped_spans_s`` (V1 and V2 labelled the other's), Vicon time."""
         cfg, rng, t, duration_s = self.cfg, self.rng, self.t, self.duration_s
         pos = self.sampler.result()
         pos += rng.normal(0.0, cfg["noise_m"], pos.shape)
@@ -286,7 +288,39 @@ class Vicon:
                     start = rng.uniform(0.0, duration_s)
                     length = rng.exponential(cfg["occlusion_mean_s"])
                     pos[np.searchsorted(t, start) : np.searchsorted(t, start + length), j] = np.nan
-        return MarkerSeries(t, pos, self.names, frame="vicon_world", source="imubench simulate: vicon", clock="vicon"), {}
+        info: dict[str, Any] = {}
+        if cfg["fill_count"] > 0:
+            info["filled_spans_s"] = [spline_fill(t, pos, a, cfg["fill_s"]) for a in _span_starts(rng, int(cfg["fill_count"]), cfg["fill_s"], duration_s)]
+        if cfg["swap_count"] > 0:
+            i, j = self.names.index("V1"), self.names.index("V2")
+            info["swapped_spans_s"] = []
+            for a in _span_starts(rng, int(cfg["swap_count"]), cfg["swap_s"], duration_s):
+                k = slice(np.searchsorted(t, a), np.searchsorted(t, a + cfg["swap_s"]))
+                pos[k, [i, j]] = pos[k, [j, i]]
+                info["swapped_spans_s"].append([float(t[k][0]), float(t[k][-1])])
+        return MarkerSeries(t, pos, self.names, frame="vicon_world", source="imubench simulate: vicon", clock="vicon"), info
+
+
+def _span_starts(rng: np.random.Generator, count: int, length_s: float, duration_s: float) -> list[float]:
+    """``count`` start times of spans ``length_s`` long, in the middle 80 % of the trial, none overlapping
+    (evenly spread slots, a uniform draw inside each)."""
+    lo, hi = 0.1 * duration_s, 0.9 * duration_s
+    slot = (hi - lo) / count
+    if slot < 2 * length_s:
+        raise ImubenchError(f"vicon: {count} spans of {length_s:g} s do not fit apart in a {duration_s:g} s trial")
+    return sorted(float(lo + k * slot + rng.uniform(0.0, slot - length_s)) for k in range(count))
+
+
+def spline_fill(t: FloatArray, pos: FloatArray, start_s: float, length_s: float, context: int = 10) -> list[float]:
+    """Replace every marker's positions (``pos``, (T, M, 3), in place) from ``start_s`` for ``length_s`` by a
+    cubic spline through the ``context`` frames on each side, as a mocap system fills a gap where the
+    markers were lost. Returns the filled span [first, last] frame time, seconds."""
+    from scipy.interpolate import CubicSpline
+
+    a, b = int(np.searchsorted(t, start_s)), int(np.searchsorted(t, start_s + length_s))
+    known = np.r_[max(a - context, 0):a, b:min(b + context, len(t))]
+    pos[a:b] = CubicSpline(t[known], pos[known], axis=0)(t[a:b])
+    return [float(t[a]), float(t[b - 1])]
 
 
 @dataclass(frozen=True)
@@ -324,7 +358,11 @@ class Wb3:
         gyr = _in_device_frame(self.q_body, site.gyr_rad_s)
         self.samplers["gyr"].feed(i0, np.hstack([self.filters[j](gyr[:, j : j + 1]) for j in range(3)]))
         self.samplers["acc"].feed(i0, self.filters[3](_in_device_frame(self.q_body, site.acc_m_s2)))
-        self.samplers["mag"].feed(i0, self.filters[4](_in_device_frame(self.q_body, site.mag_uT)))
+        mag = _in_device_frame(self.q_body, site.mag_uT)
+        iron = np.asarray(self.cfg["iron_uT"], dtype=float)
+        if iron.any():  # a magnet attached to the board from iron_from_s on: a field fixed in the device frame
+            mag = mag + np.outer(truth.t_s >= self.cfg["iron_from_s"], iron)
+        self.samplers["mag"].feed(i0, self.filters[4](mag))
 
     def finish(self) -> tuple[ImuSeries, dict[str, list[float]]]:
         cfg, rng, clock = self.cfg, self.rng, self.clock

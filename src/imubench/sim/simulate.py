@@ -33,6 +33,7 @@ import numpy as np
 
 from imubench import __version__
 from imubench.core import earth
+from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
 from imubench.io import ic3_log, imu_csv, vicon_csv
@@ -69,6 +70,7 @@ class Simulation:
         wb3: raw WB-3 recording (WB-3 clock, WB-3 frame).
         ic3: InertiaCube3 attitude (host clock, ``q_ned_ic3``).
         devices: device name -> :class:`~imubench.sim.devices.DeviceTruth`.
+        vicon_info: what was done to the markers (``filled_spans_s``, ``swapped_spans_s``: Vicon time).
     """
 
     trial: Trial
@@ -80,6 +82,7 @@ class Simulation:
     wb3: ImuSeries
     ic3: AttitudeSeries
     devices: MappingProxyType
+    vicon_info: MappingProxyType
 
     def declared_latency(self) -> dict[str, dict[str, Any]]:
         """What a lab would declare from the datasheets (``latency_s`` in the manifest): the WB-3 sensors'
@@ -117,7 +120,8 @@ class Simulation:
                 "q_body": "rotates L-frame coordinates into the device frame",
                 "clock": "the device stamps a sample taken at Vicon time t with clock.offset_s + (1 + clock.drift_ppm * 1e-6) * t + jitter",
             },
-            "reference": {"frame": "vicon_world", "body": "lframe", "clock": "vicon", "rate_hz": self.trial.config["vicon"]["rate_hz"]},
+            "reference": {"frame": "vicon_world", "body": "lframe", "clock": "vicon", "rate_hz": self.trial.config["vicon"]["rate_hz"],
+                          **dict(self.vicon_info)},
             "field": {
                 "strength_uT": field["strength_uT"],
                 "inclination_deg": field["inclination_deg"],
@@ -129,6 +133,28 @@ class Simulation:
             "arrays": FILES["arrays"],
             "settings": dict(self.trial.config),
         }
+
+
+#: mu_0 / (4 pi) in microtesla metres per ampere: a dipole of m A m^2 at r metres gives about 0.1 m / r^3 uT.
+DIPOLE_UT_M_A = 0.1
+
+
+def magnet_field(truth: Truth, magnet: Mapping[str, Any]) -> Truth:
+    """``truth`` with the field of a magnet fixed in the room (a point dipole, ``moment_A_m2`` at ``position_m``
+    in the Vicon world) added to every site's magnetometer truth (site frame): it varies with where the
+    site is. A zero moment changes nothing."""
+    m = np.asarray(magnet["moment_A_m2"], dtype=float)
+    if not m.any():
+        return truth
+    sites = {}
+    for name, site in truth.sites.items():
+        r = site.pos_m - np.asarray(magnet["position_m"], dtype=float)
+        dist = np.linalg.norm(r, axis=1, keepdims=True)
+        u = r / dist
+        b_world = DIPOLE_UT_M_A * (3.0 * u * (u @ m)[:, None] - m) / dist**3
+        b_site = np.einsum("nji,nj->ni", rot.to_matrix(site.q_world_site), b_world)  # world -> site: R^T b
+        sites[name] = replace(site, mag_uT=site.mag_uT + b_site)
+    return replace(truth, sites=MappingProxyType(sites))
 
 
 def _tau(f_hz: float) -> float:
@@ -178,7 +204,7 @@ def _run(trial: Trial, seed: int, keep: Callable[[int, Mapping[str, np.ndarray]]
             ThreadPoolExecutor(1, thread_name_prefix="imubench-truth") as behind:
         pending, kept = play(starts[0]), None
         for k, i0 in enumerate(starts):
-            truth = pending.result()
+            truth = magnet_field(pending.result(), field["magnet"])
             if k + 1 < len(starts):
                 pending = play(starts[k + 1])
             if kept is not None:
@@ -189,7 +215,7 @@ def _run(trial: Trial, seed: int, keep: Callable[[int, Mapping[str, np.ndarray]]
         if kept is not None:
             kept.result()
 
-    vicon, _ = recorders["vicon"].finish()
+    vicon, vicon_info = recorders["vicon"].finish()
     wb3, wb3_bias = recorders["wb3"].finish()
     ic3, ic3_info = recorders["ic3"].finish()
     w = cfg["wb3"]
@@ -204,7 +230,7 @@ def _run(trial: Trial, seed: int, keep: Callable[[int, Mapping[str, np.ndarray]]
         name: devices.DeviceTruth(qb, earth.q_world_earth(cfg[name]["earth"], heading), cfg[name]["earth"], ck, MappingProxyType(infos[name]))
         for name, (qb, ck) in dev_truth.items()
     }
-    return Simulation(trial, seed, None, heading, b_world, vicon, wb3, ic3, MappingProxyType(truths))
+    return Simulation(trial, seed, None, heading, b_world, vicon, wb3, ic3, MappingProxyType(truths), MappingProxyType(vicon_info))
 
 
 def _truth_samples(trial: Trial) -> int:

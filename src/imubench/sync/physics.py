@@ -98,6 +98,13 @@ class PhysicsSettings:
             varies with position (or, without positions, over time) by more than this (95th
             percentile). BROAD: 1.0-1.3 deg undisturbed, 7.2 with a magnet near the path.
         field_smooth_s: the time scale the field's variation over time is judged on.
+        rate_span_smooth_s, min_rate_mismatch_rad_s, rate_mismatch_factor: a span at least the first long
+            where the reference's rate differs from the gyro's by more than the second and than the third
+            times the median difference is not the rig's motion (:func:`reference_rate_spans`: gap-filled
+            mocap). BROAD: the median 0.006-0.023 rad/s, none over the limit.
+        offset_window_s, max_offset_change_uT: the magnetometer's residual is averaged over windows
+            this long; a window mean (95th percentile) beyond the limit is a hard iron that changed
+            (BROAD: 0.7-1.2 uT undisturbed, 2.6 on slow translation).
         max_north_deg: a north (``q_world``'s heading) whose 1-sigma is larger is not identified.
         max_body_deg: a ``q_body`` whose 1-sigma is larger is not identified.
         max_relative_rate_residual: the gyro's motion (RMS of its rates about their mean) that the
@@ -127,6 +134,11 @@ class PhysicsSettings:
     max_north_deg: float = 2.0
     max_body_deg: float = 2.0
     max_relative_rate_residual: float = 0.3
+    offset_window_s: float = 5.0
+    rate_span_smooth_s: float = 0.1
+    min_rate_mismatch_rad_s: float = 0.1
+    rate_mismatch_factor: float = 10.0
+    max_offset_change_uT: float = 4.0
 
 
 def _saturated(gyr: FloatArray, fraction: float) -> NDArray[np.bool_]:
@@ -283,6 +295,29 @@ def rate_mismatch(w_ref: FloatArray, w_dev: FloatArray, weights: FloatArray, set
     return tuple(out)
 
 
+def reference_rate_spans(clock: GyroClock, settings: PhysicsSettings, gap_t_s: FloatArray = np.empty(0)) -> tuple[tuple[float, float], ...]:
+    """Reference-time spans where the reference's rate is not the gyro's: the rate residual of the clock's
+    fit, smoothed over a quarter of ``rate_span_smooth_s``, beyond ``min_rate_mismatch_rad_s`` and
+    ``rate_mismatch_factor`` times the recording's median residual, for at least ``rate_span_smooth_s``. A span a
+    mocap system filled across a gap (a spline between the markers' last and next positions) turns
+    slower or otherwise than the rig did; the gyro saw what it did. Samples near the reference's own
+    gaps (``gap_t_s``, reference time: not scored, and their rates half made up) are left out."""
+    fit = clock.fit
+    if len(fit.u) < 10:
+        return ()
+    interval = float(np.median(np.diff(fit.u)))
+    res = np.linalg.norm(fit.w_dev - fit.bias - fit.w_ref @ fit.r_body.T, axis=1)
+    res_s = gaussian_smooth(res, settings.rate_span_smooth_s / 4 / max(interval, 1e-9))
+    level = max(settings.min_rate_mismatch_rad_s, settings.rate_mismatch_factor * float(np.median(res)))
+    t_ref = clock.offset_s + (1.0 + clock.drift_ppm * 1e-6) * fit.u
+    bad = res_s > level
+    if len(gap_t_s):
+        j = np.clip(np.searchsorted(gap_t_s, t_ref), 1, len(gap_t_s) - 1) if len(gap_t_s) > 1 else np.zeros(len(t_ref), dtype=int)
+        near = np.minimum(np.abs(t_ref - gap_t_s[j]), np.abs(t_ref - gap_t_s[np.maximum(j - 1, 0)]))
+        bad &= near > 4 * settings.smooth_s + settings.rate_span_smooth_s
+    return _spans(t_ref, bad, settings.rate_span_smooth_s)
+
+
 def _window_offsets(r: _Rates, fit: _GyroFit, settings: PhysicsSettings) -> tuple[FloatArray, FloatArray]:
     """Per window of the recording: its centre (device time) and the offset that fits it best, with
     the rotations and drift held (for the clock's uncertainty)."""
@@ -398,15 +433,53 @@ def _spans(t: FloatArray, bad: NDArray[np.bool_], min_s: float) -> tuple[tuple[f
     return tuple((float(t[a]), float(t[b - 1])) for a, b in zip(edges[::2], edges[1::2]) if t[b - 1] - t[a] >= min_s)
 
 
-def _field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, hard_iron: FloatArray, tau: FloatArray,
-                       positions: FloatArray | None, settings: PhysicsSettings) -> dict[str, Any]:
-    """How much the field's heading in the reference world varies: the magnetometer samples ``m_dev``
-    (device frame, uT, less ``hard_iron``) turned into the world by ``B`` (``r_body``) and the reference
-    (``r_ref_t``, world -> body matrices). Against position (a gradient fitted to ``positions``, metres: a
-    magnet fixed in the room) where the reference has positions, else over time (smoothed over
-    ``field_smooth_s``). Returns the 95th percentile of the heading's deviation (degrees), what it was
-    judged against, and the reference-time spans where the smoothed heading is off by more than the
-    limit."""
+@dataclass(frozen=True)
+class FieldCheck:
+    """Whether the magnetometer measured one fixed field (:func:`field_homogeneity`).
+
+    Attributes:
+        heading_p95_deg: the 95th percentile of the field's heading deviation in the reference world,
+            degrees, judged ``against`` position (a gradient fitted to the reference's positions: a
+            magnet fixed in the room) or over time (without positions).
+        against: ``"against position"`` or ``"over time"``.
+        offset_change_uT: the largest step of the magnetometer's offset (device frame), microtesla:
+            the mean residual over windows of ``offset_window_s``, split where its two sides' means
+            differ most. A hard iron on the device that changed (a magnet attached mid-trial) steps
+            by its size there.
+        spans_s: reference-time spans where the field is disturbed (either test).
+    """
+
+    heading_p95_deg: float
+    against: str
+    offset_change_uT: float
+    spans_s: tuple[tuple[float, float], ...]
+
+    def reasons(self, settings: PhysicsSettings) -> tuple[str, ...]:
+        """Why north from this recording cannot be trusted (empty where the field is homogeneous)."""
+        out = []
+        if self.heading_p95_deg > settings.max_field_heading_deg:
+            out.append(f"field_disturbed: the field's heading in the reference world varies by {self.heading_p95_deg:.1f} deg (95th "
+                       f"percentile, {self.against}; at most {settings.max_field_heading_deg:g} in a homogeneous field): a magnet or iron "
+                       "near the path")
+        if self.offset_change_uT > settings.max_offset_change_uT:
+            out.append(f"hard_iron_changed: the magnetometer's offset moves by {self.offset_change_uT:.1f} uT between windows of "
+                       f"{settings.offset_window_s:g} s (95th percentile; at most {settings.max_offset_change_uT:g}): a magnet or iron "
+                       "on the device that moved or was attached mid-recording")
+        return tuple(out)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"field_heading_variation_deg": self.heading_p95_deg, "field_variation_against": self.against,
+                "mag_offset_change_uT": self.offset_change_uT, "field_disturbed_spans_s": [list(sp) for sp in self.spans_s]}
+
+
+def field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, field_world: FloatArray, hard_iron: FloatArray,
+                      tau: FloatArray, positions: FloatArray | None, settings: PhysicsSettings) -> FieldCheck:
+    """How far the magnetometer samples ``m_dev`` (device frame, uT) are from one fixed field
+    ``field_world`` (reference world) seen through ``B`` (``r_body``) and the reference (``r_ref_t``,
+    world -> body matrices, at reference times ``tau``) with one offset ``hard_iron`` (device frame):
+    the field's heading in the world against position (``positions``, metres, a gradient fitted to
+    them) or, without positions, over time (smoothed over ``field_smooth_s``), and the offset's change
+    between windows (:class:`FieldCheck`)."""
     world = np.einsum("nji,nj->ni", r_ref_t, (m_dev - hard_iron) @ r_body)  # R_ref B^T (m - h)
     mean = np.median(world, axis=0)
     heading0 = math.atan2(mean[1], mean[0])
@@ -426,8 +499,27 @@ def _field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArra
             coef, *_ = np.linalg.lstsq(x, world[known], rcond=None)
             variation = float(np.percentile(off(x @ coef), 95))
             against = "against position"
-    spans = _spans(tau, over_time > settings.max_field_heading_deg, settings.field_smooth_s) if variation > settings.max_field_heading_deg else ()
-    return {"heading_p95_deg": variation, "against": against, "spans_s": spans}
+    bad = over_time > settings.max_field_heading_deg if variation > settings.max_field_heading_deg else np.zeros(len(tau), dtype=bool)
+    # the offset: the residual's mean over windows, in the device frame
+    residual = m_dev - hard_iron - np.einsum("ij,njk,k->ni", r_body, r_ref_t, field_world)
+    win = np.floor((tau - tau[0]) / settings.offset_window_s).astype(np.int64)
+    counts = np.bincount(win)
+    sums = np.stack([np.bincount(win, weights=residual[:, k]) for k in range(3)], axis=1)
+    full = counts >= max(10, 0.5 * counts.max())
+    window_means = sums[full] / counts[full, None]
+    # the offset's largest step: the split of the windows (two at least on each side) whose two sides' mean
+    # offsets differ most (the fit's one offset sits between them, so each side's residual shows half of it)
+    change, split = 0.0, 0
+    for k in range(2, len(window_means) - 1):
+        step = float(np.linalg.norm(window_means[:k].mean(axis=0) - window_means[k:].mean(axis=0)))
+        if step > change:
+            change, split = step, k
+    if change > settings.max_offset_change_uT:  # the shorter side is the disturbed one
+        windows = np.flatnonzero(full)
+        moved = np.zeros(len(counts), dtype=bool)
+        moved[windows[split:] if split >= len(windows) - split else windows[:split]] = True
+        bad |= moved[win]
+    return FieldCheck(variation, against, change, _spans(tau, bad, settings.field_smooth_s))
 
 
 def _jackknife_mag_frame(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, b_mag: FloatArray,
@@ -680,13 +772,11 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
         else:  # the field seen from too few sides to fit the magnetometer's own frame: the gyro's frame holds it
             body_sigma = gyro_sigma
             world_sigma = math.sqrt(math.degrees(math.sqrt(max(heading_var, 0.0))) ** 2 + heading_jk**2 + s.misalignment_prior_deg**2)
-        check = _field_homogeneity(m_dev, r_ref_t, rot.to_matrix(q_body), hard_iron, tau, _positions_at(reference, tau), s)
-        field_spans = check["spans_s"]
-        if check["heading_p95_deg"] > s.max_field_heading_deg:
-            field_failure.append(
-                f"field_disturbed: the field's heading in the reference world varies by {check['heading_p95_deg']:.1f} deg "
-                f"(95th percentile, {check['against']}; at most {s.max_field_heading_deg:g} in a homogeneous field): a magnet or "
-                "iron near the path, so north from this recording cannot be trusted")
+        r_final = rot.to_matrix(q_body)
+        field_for_check, iron_for_check = (m_world, hard_iron) if not own else _field(m_dev, r_ref_t, r_final, s, own_frame=False)[:2]
+        check = field_homogeneity(m_dev, r_ref_t, r_final, field_for_check, iron_for_check, tau, _positions_at(reference, tau), s)
+        field_spans = check.spans_s
+        field_failure += check.reasons(s)
         if not (world_sigma <= s.max_north_deg):
             field_failure.append(
                 f"north_not_identified: north's 1-sigma is {world_sigma:.1f} deg (at most {s.max_north_deg:g}): the field is seen from "
@@ -697,9 +787,7 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
             "field_dip_deg": math.degrees(math.atan2(-m_world[2], horiz)),
             "field_strength_uT": float(np.linalg.norm(m_world)),
             "field_direction_spread": spread_field,
-            "field_heading_variation_deg": check["heading_p95_deg"],
-            "field_variation_against": check["against"],
-            "field_disturbed_spans_s": [list(sp) for sp in field_spans],
+            **check.as_dict(),
             "hard_iron_uT": hard_iron.tolist(),
             "hard_iron_prior_uT": s.hard_iron_prior_uT,
             "mag_residual_rms_uT": mag_res,
@@ -723,7 +811,7 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
         "axis_spread": spread,
         "motion_axis_refbody": axis_ref.tolist(),
         "single_axis": single_axis,
-        **_clock_diagnostics(clock, latency_s is not None),
+        **_clock_diagnostics(clock, latency_s is not None, s, reference),
         "gyro_bias_rad_s": fit.bias.tolist(),
         "gyro_residual_rms_rad_s": fit.residual_rad_s,
         "rests": len(acc_dirs),
@@ -734,8 +822,8 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
                        diagnostics, time.perf_counter() - start, tuple(body_failure), tuple(field_failure), field_spans)
 
 
-def _clock_diagnostics(clock: GyroClock, declared: bool) -> dict[str, Any]:
-    return {"drift_identifiable": clock.drift_identifiable, "peak_correlation": clock.peak_correlation, "clock_windows": clock.n_windows,
+def _clock_diagnostics(clock: GyroClock, declared: bool, settings: PhysicsSettings, reference: AttitudeSeries) -> dict[str, Any]:
+    return {"reference_rate_spans_s": [list(sp) for sp in reference_rate_spans(clock, settings, reference.gap_t_s)],"drift_identifiable": clock.drift_identifiable, "peak_correlation": clock.peak_correlation, "clock_windows": clock.n_windows,
             "clock_window_offsets": [list(w) for w in clock.windows],
             "gyro_saturated_samples": clock.saturated, "latency_s": clock.latency_s, "latency_declared": declared}
 
@@ -829,16 +917,12 @@ def align_rig(
     d = rig.devices[name]
     q_world, flag = _world_for(device, rig.field_world_uT, rig.up_world, reference, d.q_body, clock, settings, imu.source)
     flags = clock.flags + ((flag,) if flag else ())
-    diagnostics = {**_clock_diagnostics(clock, latency_s is not None), "observable": True, "rig": rig.recording,
+    diagnostics = {**_clock_diagnostics(clock, latency_s is not None, settings, reference), "observable": True, "rig": rig.recording,
                    "earth_convention": earth.convention_of(device.parent) or "", "body_from": f"rig ({d.method})"}
     if imu.mag_uT is not None:  # the rig's rotations need no field; a disturbed one is still said
         check = field_check(reference, imu, clock, rot.to_matrix(d.q_body), settings)
-        diagnostics.update({"field_heading_variation_deg": check["heading_p95_deg"], "field_variation_against": check["against"],
-                            "field_disturbed_spans_s": [list(sp) for sp in check["spans_s"]]})
-        if check["heading_p95_deg"] > settings.max_field_heading_deg:
-            flags += (f"field_disturbed: the field's heading varies by {check['heading_p95_deg']:.1f} deg ({check['against']}; at most "
-                      f"{settings.max_field_heading_deg:g} in a homogeneous field): the estimator's magnetometer is disturbed (the rig's "
-                      "rotations are not)",)
+        diagnostics.update(check.as_dict())
+        flags += tuple(f"{reason} (the estimator's magnetometer is disturbed; the rig's rotations are not)" for reason in check.reasons(settings))
     return Alignment(
         _signed(q_world), _signed(d.q_body), clock.offset_s, clock.drift_ppm, "rig",
         uncertainty={"offset_s": clock.offset_sigma_s, "drift_ppm": clock.drift_sigma_ppm, "world_deg": float("nan") if flag else rig.north_deg,
@@ -852,13 +936,12 @@ def align_rig(
 
 
 def field_check(reference: AttitudeSeries, imu: ImuSeries, clock: GyroClock, r_body: FloatArray,
-                settings: PhysicsSettings = PhysicsSettings()) -> dict[str, Any]:
-    """The field's homogeneity (:func:`_field_homogeneity`) with ``q_body`` held (``r_body``, as a matrix) on
-    ``clock``: its heading's 95th-percentile variation (degrees), what it was judged against, the
-    disturbed reference-time spans."""
+                settings: PhysicsSettings = PhysicsSettings()) -> FieldCheck:
+    """:func:`field_homogeneity` of ``imu``'s magnetometer against ``reference`` with ``q_body`` held (``r_body``,
+    as a matrix) on ``clock``, the field and the offset fitted with it."""
     _, m_dev, r_ref_t, tau = _mag_pairs(reference, imu, clock.offset_s, clock.drift_ppm, float(clock.latency_s["mag"]), settings)
-    hard_iron = _field(m_dev, r_ref_t, r_body, settings, own_frame=False)[1]
-    return _field_homogeneity(m_dev, r_ref_t, r_body, hard_iron, tau, _positions_at(reference, tau), settings)
+    field_world, hard_iron = _field(m_dev, r_ref_t, r_body, settings, own_frame=False)[:2]
+    return field_homogeneity(m_dev, r_ref_t, r_body, field_world, hard_iron, tau, _positions_at(reference, tau), settings)
 
 
 def _jackknife_heading(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: PhysicsSettings,
