@@ -20,6 +20,7 @@ import numpy as np
 
 from imubench import __version__, estimators, io, markers
 from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.evaluate import METHODS, AlignOptions, calibrate, evaluate
 from imubench.io.manifest import NAME as MANIFEST
 from imubench.io.results import check_new_file, check_new_folder, json_text, write_columns, write_json
@@ -87,6 +88,10 @@ EXAMPLES_EMULATE = """examples:
 EXAMPLES_CALIBRATE = """examples:
   imubench simulate B --out sim/B --seed 3 && imubench calibrate sim/B --out rig.json
   imubench simulate C --out sim/C --seed 3 && imubench score sim/C --filter wb3 --rig rig.json
+"""
+
+EXAMPLES_AUDIT = """examples:
+  imubench audit data/broad/*.hdf5 --out out/audit      # BROAD's optical stream is 1/240 s early: its first finding
 """
 
 EXAMPLES_ESTIMATE = """examples:
@@ -292,6 +297,24 @@ def build_parser() -> argparse.ArgumentParser:
     bp.add_argument("--workers", type=int, default=2, help="local cluster workers (default 2)")
     bp.add_argument("--force", action="store_true", help="run every job again (an earlier run's job files are replaced), "
                     "and run a grid larger than imubench.batch.MAX_JOBS")
+
+    au = sub.add_parser(
+        "audit",
+        parents=[common],
+        help="audit a dataset's own synchronisation and alignment against physics",
+        description="For recordings that a dataset ships already synchronised and aligned (BROAD's layout: the optical "
+        "attitude on the IMU's time base, in the IMU's frame, in an ENU world), measure by physics from the raw gyro, "
+        "accelerometer and magnetometer the clock offset and drift, q_body and north, each with its 1-sigma, and report "
+        "per recording how far the dataset's claim (offset 0, no drift, q_body identity, north along the convention's) "
+        "is from it: a table, audit.json, audit.csv, audit.md and a figure (audit.png, audit.pdf).",
+        epilog=EXAMPLES_AUDIT,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    au.add_argument("files", nargs="+", metavar="FILE", help="recordings in BROAD's HDF5 layout")
+    au.add_argument("--earth", choices=("enu", "ned", "nwu"), default="enu", help="the earth convention the dataset's world claims "
+                    "(default enu, BROAD's)")
+    au.add_argument("--out", type=Path, metavar="DIR", help="write audit.json, audit.csv, audit.md and the figure here")
+    au.add_argument("--force", action="store_true", help="overwrite the files of an earlier audit in DIR")
 
     rp = sub.add_parser(
         "record",
@@ -661,6 +684,40 @@ def _stop_on_sigterm() -> None:
         signal.signal(signal.SIGTERM, interrupt)
 
 
+def _run_audit(args: argparse.Namespace) -> int:
+    from imubench.audit import audit
+
+    if args.out is not None:
+        if args.out.exists() and not args.out.is_dir():
+            raise ImubenchError("--out: expected a folder, found a file", source=args.out)
+        args.out.mkdir(parents=True, exist_ok=True)
+        for name in ("audit.json", "audit.csv", "audit.md", "audit.png", "audit.pdf"):
+            check_new_file(args.out / name, overwrite=args.force)
+    recordings, attribution = [], []
+    for path in args.files:
+        recording = io.read(path)
+        text = recording.metadata.get("attribution")
+        if text and text not in attribution:
+            attribution.append(text)
+        if set(recording.streams) != {"imu", "optical"}:
+            raise ImubenchError("expected a recording in BROAD's layout (streams imu and optical)", source=path)
+        recordings.append((Path(path).stem, recording.pick(AttitudeSeries, "optical"), recording.pick(ImuSeries, "imu")))
+    result = audit(recordings, convention=args.earth)
+    if args.out is not None:
+        from imubench.report import audit as audit_report
+
+        audit_report.write(result, args.out, overwrite=args.force)
+    if not args.quiet:
+        from imubench.report.audit import markdown
+
+        print(markdown(result), end="")
+        for text in attribution:
+            print(f"Data: {text}")
+        if args.out is not None:
+            print(f"wrote audit.json, audit.csv, audit.md, audit.png and audit.pdf to {args.out}")
+    return 0
+
+
 def _run_record(args: argparse.Namespace) -> None:
     quiet = args.quiet
     _stop_on_sigterm()
@@ -706,7 +763,7 @@ def _run_emulate(args: argparse.Namespace) -> None:
               f"behind schedule; {len(stats.errors)} send errors")
 
 
-COMMANDS = {"score": _run_score, "calibrate": _run_calibrate, "estimate": _run_estimate, "simulate": _run_simulate, "paper": _run_paper, "batch": _run_batch,
+COMMANDS = {"audit": _run_audit, "score": _run_score, "calibrate": _run_calibrate, "estimate": _run_estimate, "simulate": _run_simulate, "paper": _run_paper, "batch": _run_batch,
             "record": _run_record, "emulate": _run_emulate}
 
 
