@@ -208,16 +208,25 @@ def _fit_truth(request: AlignRequest) -> Fit:
 
 def _fit_fast(request: AlignRequest) -> Fit:
     from imubench.sync.fast import FastSettings, align_fast
+    from imubench.sync.gross import permutation_check
 
     held, options = request.held, request.options
-    return Fit(align_fast(
+    settings = _settings(request, FastSettings)
+    al = align_fast(
         request.reference,
         request.device,
-        _settings(request, FastSettings),
+        settings,
         q_body=held.q_body if held is not None and options.hold in ("both", "body") else None,
         q_world=held.q_world if held is not None and options.hold in ("both", "world") else None,
         gyro=request.raw if options.body_from == "gyro" else None,
-    ))
+    )
+    if request.raw is None and held is None:  # attitudes alone: no gyro to check them, so the common mistakes are refitted
+        quick = dataclasses.replace(settings, n_bootstrap=10, max_pairs=1000, max_increments=1500)  # a residual, not a result
+        mistaken = permutation_check(request.reference, request.device, float(al.diagnostics.get("residual_rms_deg", np.nan)),
+                                     lambda r, d: float(align_fast(r, d, quick).diagnostics.get("residual_rms_deg", np.inf)))
+        if mistaken:
+            al = dataclasses.replace(al, status="failed", failure=al.failure + mistaken)
+    return Fit(al)
 
 
 def _fit_physics(request: AlignRequest) -> Fit:

@@ -107,7 +107,7 @@ class DeviceScore:
         true_alignment: for a synthetic recording, the true alignment. Not in the JSON.
         details: the alignment method's own full result (e.g. GA+DTW's warp path), or None. Not in the JSON.
         frame_conversion: with ``align="none"``, the earth-convention conversion applied (JSON
-            ``frames.converted``), or None.
+            ``frames.converted``), or the assumption made where a frame names no convention, or None.
     """
 
     source: str
@@ -270,6 +270,12 @@ def _same_earth(device: AttitudeSeries, reference: AttitudeSeries) -> tuple[Atti
     """``device`` in the reference's earth convention when both declare one (``enu``, ``ned``, ``nwu``, or
     ``*_enu`` ...) and they differ: the same up and north, other axes; and what was done, or None."""
     ours, theirs = earth.convention_of(device.parent), earth.convention_of(reference.parent)
+    if (ours is None or theirs is None) and device.parent != reference.parent:  # nothing says how the two relate: said, not hidden
+        missing = " and ".join(f"{which} {frame!r}" for which, frame, c in (("the device's", device.parent, ours),
+                                                                            ("the reference's", reference.parent, theirs)) if c is None)
+        return device, (f"assumed: the device's earth frame {device.parent!r} is the reference's world {reference.parent!r} "
+                        f"({missing} names no convention: enu, ned, nwu); if they differ, so does the score (declare the "
+                        "frames, or align: --method fast or physics)")
     if ours is None or theirs is None or ours == theirs:
         return device, None
     q = rot.multiply(earth.q_between(theirs, ours), device.q_wxyz)

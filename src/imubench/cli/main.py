@@ -30,12 +30,21 @@ from imubench.score import DEFAULT_MAX_INTERVAL_S, ScoreResult, per_sample_error
 #: Exit status of a run whose alignment (or batch job) failed: the output exists, the score does not.
 EXIT_FAILED = 3
 
-EXAMPLES_SCORE = """examples:
+EXAMPLES_SCORE = """a real session (docs/sync.md): calibrate the rig once on an undisturbed recording that turns it through every
+axis, then score every recording with the rig's rotations (only the clock is fitted):
+  imubench calibrate session/free_rotation --out rig.json
+  imubench score session/trial_07 --filter vqf9d --rig rig.json
+physics on one recording (--method physics) fails with exit 3, naming why, where that recording does not identify
+the rotations (little rotation, a magnet near the path or on the device, a gross input mistake).
+
+examples:
   imubench simulate C --out sim/C && imubench score sim/C --filter wb3 --method fast
   imubench score sim/C --filter wb3 --method truth          # the true clock and frames of a simulated folder
   imubench score sim/B --only wb3 --filter wb3 --method physics   # clock and frames from the raw sensors
   imubench score --reference vicon.csv --device ic3=ic3.ic3.csv --method fast --json score.json
   imubench score --reference 'broad.hdf5#optical' --device imu='broad.hdf5#imu' --filter vqf9d --method fast --mask movement
+  imubench score --reference 'broad.hdf5#optical' --device imu='broad.hdf5#imu' --filter vqf9d --rig broad_rig.json \\
+      --reference-delay broad --mask movement   # BROAD's optical stream is 1/240 s early
   imubench score sim/A --filter wb3 --method fast --alignment sim/B/score.json   # q_world, q_body from trial B
   imubench score --reference vicon.csv --device wb3=wb3_attitude.csv --align none --json score.json
   imubench score --reference data/broad/02_undisturbed_slow_rotation_B.hdf5#optical \\
@@ -88,10 +97,12 @@ EXAMPLES_EMULATE = """examples:
 EXAMPLES_CALIBRATE = """examples:
   imubench simulate B --out sim/B --seed 3 && imubench calibrate sim/B --out rig.json
   imubench simulate C --out sim/C --seed 3 && imubench score sim/C --filter wb3 --rig rig.json
+  imubench calibrate --reference 'data/broad/02_undisturbed_slow_rotation_B.hdf5#optical' \\
+      --device imu='data/broad/02_undisturbed_slow_rotation_B.hdf5#imu' --reference-delay broad --out broad_rig.json
 """
 
 EXAMPLES_AUDIT = """examples:
-  imubench audit data/broad/*.hdf5 --out out/audit      # BROAD's optical stream is 1/240 s early: its first finding
+  imubench audit data/broad --out out/audit      # BROAD's optical stream is 1/240 s early: its first finding
 """
 
 EXAMPLES_ESTIMATE = """examples:
@@ -152,7 +163,8 @@ def build_parser() -> argparse.ArgumentParser:
         parents=[common],
         help="score device attitudes against a reference",
         description="Score device attitudes against a reference attitude (Vicon markers or an attitude stream). "
-        "Each device is resampled by SLERP onto the reference timestamps. A FILE may name one stream as FILE#STREAM.",
+        "Each device is resampled by SLERP onto the reference timestamps. A FILE may name one stream as FILE#STREAM. "
+        "For a real session, calibrate a rig first (imubench calibrate) and score with --rig: see the end of this help.",
         epilog=EXAMPLES_SCORE,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -228,7 +240,12 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EXAMPLES_CALIBRATE,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    c.add_argument("folder", metavar="DIR", help="a recording folder of the rig with raw IMU data (manifest.json)")
+    c.add_argument("folder", nargs="?", metavar="DIR", help="a recording folder of the rig with raw IMU data (manifest.json)")
+    c.add_argument("--reference", metavar="FILE", help="the reference, as for score (default: DIR's)")
+    c.add_argument("--device", action="append", default=[], type=_device_arg, metavar="NAME=FILE",
+                   help="a raw IMU device of the rig (repeatable), as for score")
+    c.add_argument("--reference-delay", type=reference_delay, default=0.0, metavar="S|broad",
+                   help="add S seconds to the reference's stamps, as for score ('broad': 1/240 s)")
     _add_only_argument(c, "calibrate")
     c.add_argument("--out", required=True, type=Path, metavar="RIG.json", help="the rig file to write")
     c.add_argument("--force", action="store_true", help="overwrite an existing rig file")
@@ -310,7 +327,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EXAMPLES_AUDIT,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    au.add_argument("files", nargs="+", metavar="FILE", help="recordings in BROAD's HDF5 layout")
+    au.add_argument("files", nargs="+", metavar="FILE|DIR", help="recordings in BROAD's HDF5 layout (a folder: its *.hdf5 and *.h5)")
     au.add_argument("--earth", choices=("enu", "ned", "nwu"), default="enu", help="the earth convention the dataset's world claims "
                     "(default enu, BROAD's)")
     au.add_argument("--out", type=Path, metavar="DIR", help="write audit.json, audit.csv, audit.md and the figure here")
@@ -589,12 +606,13 @@ class _FitProgress:
 
 def _run_calibrate(args: argparse.Namespace) -> None:
     check_new_file(args.out, overwrite=args.force)
-    session = load_session(args.folder, raw=True, only=args.only, allow_outside=args.allow_outside)
+    session = load_session(args.folder, reference=args.reference, devices=args.device, raw=True, only=args.only,
+                           allow_outside=args.allow_outside, reference_delay_s=args.reference_delay)
     rig = calibrate(session)
     write_json(rig.as_dict(), args.out, overwrite=args.force)
     if not args.quiet:
         doc = rig.as_dict()
-        print(f"rig of {args.folder}: north {doc['north_heading_deg']:.2f} deg (+-{rig.north_deg:.2f}) from +x, dip {doc['dip_deg']:.2f} deg, "
+        print(f"rig of {args.folder or args.reference}: north {doc['north_heading_deg']:.2f} deg (+-{rig.north_deg:.2f}) from +x, dip {doc['dip_deg']:.2f} deg, "
               f"field {float(np.linalg.norm(rig.field_world_uT)):.2f} uT")
         for name, d in rig.devices.items():
             flags = rig.diagnostics.get(name, {}).get("flags", [])
@@ -694,7 +712,10 @@ def _run_audit(args: argparse.Namespace) -> int:
         for name in ("audit.json", "audit.csv", "audit.md", "audit.png", "audit.pdf"):
             check_new_file(args.out / name, overwrite=args.force)
     recordings, attribution = [], []
-    for path in args.files:
+    paths = [p for f in map(Path, args.files) for p in (sorted([*f.glob("*.hdf5"), *f.glob("*.h5")]) if f.is_dir() else [f])]
+    if not paths:
+        raise ImubenchError(f"no *.hdf5 or *.h5 recording in {', '.join(args.files)}")
+    for path in paths:
         recording = io.read(path)
         text = recording.metadata.get("attribution")
         if text and text not in attribution:

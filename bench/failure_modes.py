@@ -1,0 +1,103 @@
+"""The virtual lab's failure-mode trials, each over seeds: physics fails loudly or is right, the rig scores them.
+
+Run: python bench/failure_modes.py [--seeds 5] [--out bench/results]
+
+Per trial (lowrot: little rotation; magnet: a dipole fixed in the room; iron: a hard iron attached to the
+WB-3 at 25 s; gapfill: two spline-filled Vicon gaps and a marker swap; jitter: host-stamped WB-3 with
+0.3 ms jitter; B for comparison) and seed, the WB-3 scored by VQF 9D and the WB-3 EKF with physics and with
+a rig calibrated on trial B of the same seed, against the truth's score: the status and reason, and the
+difference from the true alignment's score. The goals (issue 22): with the rig within 0.15 deg of the truth,
+physics within 1 deg or failed, never silently more than 1 deg off; gap-filled spans found within 0.1 s.
+Writes failure_modes.md and .json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from imubench.cli.main import main as cli
+from imubench.evaluate import AlignOptions, evaluate
+from imubench.loading import load_rig, load_session
+
+REPO = Path(__file__).resolve().parents[1]
+TRIALS = ("B", "lowrot", "magnet", "iron", "gapfill", "jitter")
+FILTERS = ("vqf9d", "wb3")
+
+
+def run(seeds: int, work: Path) -> dict:
+    rows = []
+    for seed in range(seeds):
+        folders = {}
+        for trial in TRIALS:
+            folders[trial] = work / f"{trial}-{seed}"
+            assert cli(["-q", "simulate", trial, "--out", str(folders[trial]), "--seed", str(seed)]) == 0
+        rig_file = work / f"rig-{seed}.json"
+        assert cli(["-q", "calibrate", str(folders["B"]), "--only", "wb3", "--out", str(rig_file)]) == 0
+        rig = load_rig(rig_file)
+        for trial in TRIALS:
+            session = load_session(folders[trial], raw=True, only=["wb3"])
+            truth_doc = json.loads((folders[trial] / "truth.json").read_text())
+            for name in FILTERS:
+                for method in ("physics", "rig"):
+                    result = evaluate(session, method=method, estimator=name, options=AlignOptions(rig=rig if method == "rig" else None))
+                    dev = result.devices["wb3"]
+                    row = {"trial": trial, "seed": seed, "filter": name, "method": method, "status": dev.status,
+                           "failure": sorted({r.split(":")[0] for r in dev.alignment.failure} - {"fix"}),
+                           "vs_truth_deg": dev.errors.total_rmse_deg - dev.true_errors.total_rmse_deg,
+                           "health": sorted({f.check for f in result.health})}
+                    filled = truth_doc["reference"].get("filled_spans_s")
+                    if filled:
+                        found = [sp for f in result.health if f.check == "reference_rate" for sp in f.spans_s]
+                        row["fill_edge_error_s"] = [min((max(abs(a - x), abs(b - y)) for x, y in found), default=float("inf"))
+                                                    for a, b in filled]
+                    rows.append(row)
+                    print(trial, seed, name, method, dev.status, row["failure"], f"{row['vs_truth_deg']:+.3f}", flush=True)
+    return {"seeds": seeds, "rows": rows}
+
+
+def markdown(doc: dict, seconds: float) -> str:
+    lines = ["# The virtual lab's failure-mode trials", "",
+             f"`python bench/failure_modes.py --seeds {doc['seeds']}`. The WB-3 of each trial and seed, scored with physics and with "
+             "a rig calibrated on trial B of the same seed; `vs truth`: the total RMSE less the true alignment's (deg).", "",
+             "| trial | filter | method | failed (reasons) | ok: vs truth, min / max | ok and more than 1 deg off | gap-fill edges, max s |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for trial in TRIALS:
+        for name in FILTERS:
+            for method in ("physics", "rig"):
+                rs = [r for r in doc["rows"] if (r["trial"], r["filter"], r["method"]) == (trial, name, method)]
+                ok = [r["vs_truth_deg"] for r in rs if r["status"] == "ok"]
+                reasons = sorted({x for r in rs for x in r["failure"]})
+                failed = sum(r["status"] != "ok" for r in rs)
+                edges = [e for r in rs for e in r.get("fill_edge_error_s", [])]
+                lines.append(f"| {trial} | {name} | {method} | {failed} of {len(rs)}{' (' + ', '.join(reasons) + ')' if reasons else ''} | "
+                             + (f"{min(ok):+.3f} / {max(ok):+.3f}" if ok else "-") + f" | {sum(abs(v) > 1.0 for v in ok)} | "
+                             + (f"{max(edges):.3f}" if edges else "-") + " |")
+    silent = [r for r in doc["rows"] if r["status"] == "ok" and abs(r["vs_truth_deg"]) > 1.0]
+    rig = [r["vs_truth_deg"] for r in doc["rows"] if r["method"] == "rig"]
+    lines += ["", f"Silently more than 1 deg off: {len(silent)} of {len(doc['rows'])} runs. The rig against the truth: "
+              f"{min(rig):+.3f} to {max(rig):+.3f} deg (p95 of |difference| {np.percentile(np.abs(rig), 95):.3f}). ({seconds:.0f} s.)"]
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--out", type=Path, default=REPO / "bench" / "results")
+    args = parser.parse_args()
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as work:
+        doc = run(args.seeds, Path(work))
+    text = markdown(doc, time.perf_counter() - t0)
+    (args.out / "failure_modes.json").write_text(json.dumps(doc, indent=1) + "\n")
+    (args.out / "failure_modes.md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,146 @@
+"""Real-data validity: every method on the BROAD trials in data/broad against the dataset's own alignment.
+
+Run: python bench/real_validity.py [--out bench/results]
+
+BROAD's optical attitude is the IMU sensor frame's in an ENU world, synchronised and aligned by the dataset's
+authors (q_body identity, clock offset 0, no drift; for an estimator in convention c, q_world the fixed rotation
+from c into ENU). Its optical stream is 1/240 s early against the gyro (docs/sync.md): every run here is on
+the corrected clock (``--reference-delay broad``), so that the claim to compare with is offset 0.
+
+Per trial (02, 07: undisturbed rotation; 10: slow translation, little rotation; 30: a magnet fixed near the
+path), filter (VQF 9D, the WB-3 EKF) and method (none: the dataset's alignment; physics; rig: calibrated on
+another undisturbed rotation trial, 07 for 02 and 02 for the rest; fast): the total RMSE over ``movement``
+and its difference from the dataset's, the status and why, the flags and data-health checks, and for physics
+and the rig each parameter's deviation from the dataset's (offset ms, q_body and q_world deg) with its stated
+1-sigma. The coverage line counts how often |deviation| <= 1-sigma among the runs that passed (a 1-sigma
+that holds what it says covers 68 %; the issue asks for 60 % at least). Writes real_validity.md and .json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from imubench.core import earth
+from imubench.core import rotations as rot
+from imubench.evaluate import AlignOptions, calibrate, evaluate
+from imubench.io import broad
+from imubench.loading import load_session
+
+REPO = Path(__file__).resolve().parents[1]
+FILTERS = ("vqf9d", "wb3")
+METHODS = ("none", "physics", "rig", "fast")
+DELAY = broad.OPTICAL_DELAY_S
+
+
+def _session(path: Path):
+    return load_session(reference=f"{path}#optical", devices=[("imu", f"{path}#imu")], raw=True, reference_delay_s=DELAY)
+
+
+def _dataset_world(parent: str) -> np.ndarray:
+    """The dataset's q_world for an estimator whose earth frame is ``parent``: its convention into ENU."""
+    return rot.multiply(rot.conjugate(earth.q_world_earth("enu", 0.0)), earth.q_world_earth(earth.convention_of(parent), 0.0))
+
+
+def _short(reasons) -> str:
+    return ", ".join(dict.fromkeys(r.split(":")[0] for r in reasons if not r.startswith(("latency_not_declared", "fix"))))
+
+
+def run() -> dict:
+    paths = sorted((REPO / "data" / "broad").glob("*.hdf5"))
+    sessions = {p.stem[:2]: _session(p) for p in paths}
+    rigs = {key: calibrate(sessions[key]) for key in ("02", "07")}
+    rows = []
+    for path in paths:
+        key = path.stem[:2]
+        session = sessions[key]
+        rig = rigs["07" if key == "02" else "02"]
+        for name in FILTERS:
+            base = None
+            for method in METHODS:
+                start = time.perf_counter()
+                result = evaluate(session, method=method, estimator=name, mask="movement",
+                                  options=AlignOptions(rig=rig if method == "rig" else None))
+                wall = time.perf_counter() - start
+                dev = result.devices["imu"]
+                total = dev.errors.total_rmse_deg
+                if method == "none":
+                    base = total
+                row = {"trial": path.stem, "filter": name, "method": method, "total_rmse_deg": total, "vs_dataset_deg": total - base,
+                       "status": dev.status, "wall_s": wall, "health": sorted({f.check for f in result.health} - {"reference_clock"})}
+                al = dev.alignment
+                if al is not None:
+                    row["failure"] = _short(al.failure)
+                    row["flags"] = _short(al.flags)
+                    row["offset_ms"] = al.offset_s * 1e3
+                    row["offset_sigma_ms"] = al.uncertainty.get("offset_s", math.nan) * 1e3
+                    row["body_deg"] = float(np.degrees(rot.angle_between(al.q_body, [1.0, 0.0, 0.0, 0.0])))
+                    row["body_sigma_deg"] = al.uncertainty.get("body_deg", math.nan)
+                    row["world_deg"] = float(np.degrees(rot.angle_between(al.q_world, _dataset_world(dev.attitude.parent))))
+                    row["world_sigma_deg"] = al.uncertainty.get("world_deg", math.nan)
+                rows.append(row)
+                print(f"{path.stem[:2]} {name:6s} {method:8s} {total:6.2f} ({total - base:+.2f}) {dev.status:6s} {row.get('failure', '')}",
+                      flush=True)
+    return {"rows": rows, "rigs": {k: r.recording for k, r in rigs.items()}, "coverage": _coverage(rows)}
+
+
+def _coverage(rows) -> dict:
+    out = {}
+    for method in ("physics", "rig"):
+        for param in ("offset", "body", "world"):
+            unit = "ms" if param == "offset" else "deg"
+            held = [r for r in rows if r["method"] == method and r["status"] == "ok" and math.isfinite(r.get(f"{param}_sigma_{unit}", math.nan))]
+            inside = [abs(r[f"{param}_{unit}"]) <= r[f"{param}_sigma_{unit}"] for r in held]
+            out[f"{method}.{param}"] = {"runs": len(held), "covered": int(sum(inside)), "fraction": float(np.mean(inside)) if held else math.nan}
+    return out
+
+
+def markdown(doc: dict, seconds: float) -> str:
+    lines = ["# Real-data validity: every method on BROAD against the dataset's own alignment", "",
+             "`python bench/real_validity.py`. Every run on the corrected clock (`--reference-delay broad`: BROAD's optical stream is "
+             "1/240 s early). Total RMSE over `movement` (deg) and its difference from the dataset's alignment (`none`); the status "
+             "and why it failed; flags and data-health checks (besides `latency_not_declared` and `reference_clock`); for physics "
+             f"and the rig (calibrated on {doc['rigs']['02']} for the others, on {doc['rigs']['07']} for trial 02) the deviation "
+             "from the dataset's alignment of the offset (ms), q_body and q_world (deg), each with its stated 1-sigma.", "",
+             "| trial | filter | method | total | vs dataset | status | why / flags / health | offset +- 1-sigma | q_body +- 1-sigma | q_world +- 1-sigma |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in doc["rows"]:
+        why = " / ".join(x for x in (r.get("failure", ""), r.get("flags", ""), ", ".join(r["health"])) if x)
+        cells = [f"{r['trial'][:2]}", r["filter"], r["method"], f"{r['total_rmse_deg']:.2f}", f"{r['vs_dataset_deg']:+.2f}", r["status"], why or "-"]
+        for param, unit in (("offset", "ms"), ("body", "deg"), ("world", "deg")):
+            v, s = r.get(f"{param}_{unit}"), r.get(f"{param}_sigma_{unit}")
+            cells.append("-" if v is None or r["method"] in ("none", "fast") else f"{v:+.2f} +- {s:.2f}" if math.isfinite(s) else f"{v:+.2f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "Coverage of the stated 1-sigma (|deviation| <= 1-sigma, among runs with status ok):", ""]
+    lines += [f"- {k}: {v['covered']} of {v['runs']} ({v['fraction']:.0%})" for k, v in doc["coverage"].items() if v["runs"]]
+    passed = [r for r in doc["rows"] if r["method"] == "physics" and r["status"] == "ok"]
+    silent = [r for r in doc["rows"] if r["method"] == "physics" and r["status"] == "ok" and abs(r["vs_dataset_deg"]) > 1.0]
+    rig = [r["vs_dataset_deg"] for r in doc["rows"] if r["method"] == "rig"]
+    lines += ["", f"Physics: {len(passed)} of {sum(r['method'] == 'physics' for r in doc['rows'])} runs pass, all within "
+              f"{max(abs(r['vs_dataset_deg']) for r in passed):.2f} deg of the dataset's score; {len(silent)} silently more than 1 deg off. "
+              f"Rig: {min(rig):+.2f} to {max(rig):+.2f} deg from the dataset's score.",
+              "", f"({seconds:.0f} s.) Data: BROAD, Laidig et al., Data 6(7):72, 2021, CC BY 4.0."]
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=REPO / "bench" / "results")
+    args = parser.parse_args()
+    t0 = time.perf_counter()
+    doc = run()
+    seconds = time.perf_counter() - t0
+    (args.out / "real_validity.json").write_text(json.dumps(doc, indent=1, default=float) + "\n")
+    text = markdown(doc, seconds)
+    (args.out / "real_validity.md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

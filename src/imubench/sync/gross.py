@@ -1,0 +1,55 @@
+"""Gross input mistakes of an attitude-only pair: quaternions read in the wrong order or conjugated.
+
+Neither mistake is a rotation of either frame (reordering ``w, x, y, z`` as ``x, y, z, w`` and
+conjugating are maps of R^4 with determinant -1; ``q -> A q B`` has +1), so no alignment absorbs
+it: a fit of the mistaken pair leaves a residual that the corrected pair does not. Where the raw
+gyro is there, the rates say it directly (:func:`imubench.sync.physics.rate_mismatch`); for
+attitudes alone, :func:`permutation_check` refits the pair with each common mistake undone and
+fails the alignment when one of them explains the data far better.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+
+import numpy as np
+
+from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries
+
+#: The mistakes tried: name -> what undoes it on a quaternion array (scalar first as read).
+MISTAKES: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+    "x, y, z, w order": lambda q: q[:, [3, 0, 1, 2]],
+    "conjugated (q_child_parent)": rot.conjugate,
+}
+#: A fit whose residual is under this (degrees RMS) is not checked: nothing is left for a mistake to explain.
+MIN_RESIDUAL_DEG = 1.0
+#: A mistake undone that leaves less than this share of the residual is the likely cause.
+BETTER_BY = 0.5
+
+
+def permutation_check(reference: AttitudeSeries, device: AttitudeSeries, residual_deg: float,
+                      fit: Callable[[AttitudeSeries, AttitudeSeries], float]) -> tuple[str, ...]:
+    """Why the pair looks mistaken: ``fit(reference, device)`` gives a fit's residual (degrees RMS) of a pair;
+    ``residual_deg`` is the one as given. Each mistake of :data:`MISTAKES` is undone on either stream and
+    refitted; one that leaves under :data:`BETTER_BY` of the residual is named (empty: none is better)."""
+    if not np.isfinite(residual_deg) or residual_deg < MIN_RESIDUAL_DEG:
+        return ()
+    best, best_residual = None, residual_deg
+    for mistake, undo in MISTAKES.items():
+        for which, series in (("reference", reference), ("device", device)):
+            try:
+                fixed = dataclasses.replace(series, q_wxyz=undo(np.asarray(series.q_wxyz)))
+                r = fit(fixed, device) if which == "reference" else fit(reference, fixed)
+            except ImubenchError:
+                continue
+            if r < best_residual:
+                best, best_residual = (mistake, which), r
+    if best is None or best_residual > BETTER_BY * residual_deg:
+        return ()
+    mistake, which = best
+    return (f"permutation: the {which}'s quaternions read as {mistake} (or the same mistake's equivalent on the other stream) "
+            f"fit with {best_residual:.2f} deg RMS left, against {residual_deg:.2f} as given: the likely cause is a quaternion order or convention mistake in one of the two files "
+            "(a w, x, y, z header over x, y, z, w values; q_parent_child written as q_child_parent)",)
