@@ -264,6 +264,45 @@ def main() -> None:
             (d / "grid.toml").write_text(text)
             return ["batch", str(d / "grid.toml"), "--out", str(d / "batch")]
 
+    # issue 22, point 9: what an audit of 414 damaged inputs still found
+    @case("a symlink loop in the recording folder")
+    def _(d):
+        (d / "vicon.csv").unlink()
+        (d / "vicon.csv").symlink_to("loop.csv")
+        (d / "loop.csv").symlink_to("vicon.csv")
+        return ["score", str(d), *ic3]
+
+    @case("a manifest with a device given twice")
+    def _(d):
+        text = (d / "manifest.json").read_text()
+        doc = json.loads(text)
+        entry = json.dumps(doc["devices"]["ic3"])
+        (d / "manifest.json").write_text(text.replace('"devices": {', '"devices": {"ic3": ' + entry.replace("ic3.ic3.csv", "wb3.can.csv") + ", ", 1))
+        return ["score", str(d), *ic3]
+
+    @case("a BROAD file with an integer-typed gyro")
+    def _(d):
+        import h5py
+
+        shutil.copy(BROAD, d / "broad.hdf5")
+        with h5py.File(d / "broad.hdf5", "r+") as f:
+            gyr = np.round(f["imu_gyr"][()] * 1000).astype(np.int16)
+            del f["imu_gyr"]
+            f["imu_gyr"] = gyr
+        return ["score", "--reference", f"{d}/broad.hdf5#optical", "--device", f"imu={d}/broad.hdf5#imu", "--filter", "vqf9d",
+                "--method", "physics", "--mask", "movement"]
+
+    @case("a blank line in the middle of the Vicon data")
+    def _(d):
+        lines = (d / "vicon.csv").read_text().splitlines(keepends=True)
+        (d / "vicon.csv").write_text("".join(lines[: len(lines) // 2] + ["\n"] + lines[len(lines) // 2 :]))
+        return ["score", str(d), *ic3]
+
+    @case("batch params for an estimator the grid does not run")
+    def _(d):
+        (d / "grid.toml").write_text('trials = ["A"]\nestimators = ["wb3"]\nmethods = ["truth"]\n[params]\nvqf9d = [{tauAcc = 2.0}]\n')
+        return ["batch", str(d / "grid.toml"), "--out", str(d / "batch")]
+
     @case("emulate wb3 on a bus that does not exist")
     def _(d):
         return ["emulate", "wb3", "--interface", "socketcan", "--channel", "nosuchcan0", "--trial", "A"]

@@ -108,10 +108,7 @@ def test_gross_input_mistakes_fail_every_method_naming_the_cause(broad_sessions,
     q, g = s.reference.q_wxyz, s.devices["imu"].gyr_rad_s
     bad = {"xyzw": lambda: _replaced(s, q=q[:, [1, 2, 3, 0]]), "conjugate": lambda: _replaced(s, q=rot.conjugate(q)),
            "gyro_xy_swapped": lambda: _replaced(s, gyr=g[:, [1, 0, 2]]), "gyro_z_flipped": lambda: _replaced(s, gyr=g * [1, 1, -1])}[mistake]()
-    if method == "none":  # the files claim to be aligned: nothing fits, but the raw gyro still checks the reference
-        dev = _score(bad, "physics")
-    else:
-        dev = _score(bad, method)
+    dev = _score(bad, method)  # with none nothing is fitted, but the raw gyro still checks the reference
     assert dev.status == "failed"
     assert any("rates_mirrored" in r or "rates_disagree" in r for r in dev.alignment.failure), dev.alignment.failure
     assert any("quaternions in another order" in r for r in dev.alignment.failure)
@@ -330,3 +327,33 @@ def test_batch_params_for_an_estimator_the_grid_does_not_run_are_refused(tmp_pat
     config.write_text('trials = ["A"]\nestimators = ["wb3"]\nmethods = ["fast"]\n[params]\nvqf9d = [{tauAcc = 2.0}]\n')
     with pytest.raises(ImubenchError, match=r"params: \['vqf9d'\] name no estimator the grid runs"):
         load_config(config)
+
+
+@pytest.mark.parametrize("mistake", ["reference xyzw", "reference conjugated", "device xyzw"])
+def test_attitude_only_pairs_with_a_quaternion_mistake_fail_the_fast_method(broad_sessions, mistake):
+    """Without a raw gyro the fast method refits the pair with each common mistake undone: one that explains it
+    far better fails the fit, naming it; the correct pair passes."""
+    from imubench import estimators
+
+    s = broad_sessions["02"]
+    att = estimators.estimate(s.devices["imu"], "vqf9d")
+    good = ev.evaluate(ev.Session(s.reference, {"imu": att}), method="fast", mask="movement").devices["imu"]
+    assert good.status == "ok" and not any(r.startswith("permutation") for r in good.alignment.failure)
+    ref, dev = s.reference, att
+    if mistake.startswith("reference"):
+        ref = dataclasses.replace(ref, q_wxyz=ref.q_wxyz[:, [1, 2, 3, 0]] if "xyzw" in mistake else rot.conjugate(ref.q_wxyz))
+    else:
+        dev = dataclasses.replace(dev, q_wxyz=dev.q_wxyz[:, [1, 2, 3, 0]])
+    bad = ev.evaluate(ev.Session(ref, {"imu": dev}), method="fast", mask="movement").devices["imu"]
+    assert bad.status == "failed" and any(r.startswith("permutation") for r in bad.alignment.failure)
+
+
+def test_method_none_says_which_frames_it_assumed_to_be_one(broad_sessions):
+    from imubench import estimators
+
+    s = broad_sessions["02"]
+    att = dataclasses.replace(estimators.estimate(s.devices["imu"], "vqf9d"), parent="tum_world")
+    dev = ev.evaluate(ev.Session(s.reference, {"imu": att}), method="none", mask="movement").devices["imu"]
+    assert dev.frame_conversion.startswith("assumed:") and "'tum_world'" in dev.frame_conversion
+    declared = ev.evaluate(ev.Session(s.reference, {"imu": estimators.estimate(s.devices["imu"], "vqf9d")}), method="none").devices["imu"]
+    assert declared.frame_conversion is None  # vqf_enu against enu: one convention, nothing assumed

@@ -207,7 +207,7 @@ def _fit_truth(request: AlignRequest) -> Fit:
 
 
 def _fit_fast(request: AlignRequest) -> Fit:
-    from imubench.sync.fast import FastSettings, align_fast
+    from imubench.sync.fast import FastSettings, align_fast, quick_residual_deg
     from imubench.sync.gross import permutation_check
 
     held, options = request.held, request.options
@@ -221,9 +221,8 @@ def _fit_fast(request: AlignRequest) -> Fit:
         gyro=request.raw if options.body_from == "gyro" else None,
     )
     if request.raw is None and held is None:  # attitudes alone: no gyro to check them, so the common mistakes are refitted
-        quick = dataclasses.replace(settings, n_bootstrap=10, max_pairs=1000, max_increments=1500)  # a residual, not a result
         mistaken = permutation_check(request.reference, request.device, float(al.diagnostics.get("residual_rms_deg", np.nan)),
-                                     lambda r, d: float(align_fast(r, d, quick).diagnostics.get("residual_rms_deg", np.inf)))
+                                     lambda r, d: quick_residual_deg(r, d, settings))
         if mistaken:
             al = dataclasses.replace(al, status="failed", failure=al.failure + mistaken)
     return Fit(al)
@@ -466,6 +465,8 @@ def evaluate(
     )
     devices = {name: dataclasses.replace(d, details=fits[name].details) if name in fits else d for name, d in result.devices.items()}
     result = dataclasses.replace(result, provenance=_provenance(session, spec, estimator, params, options, mask_unhealthy, raw))
+    if spec.fit is None:
+        devices = _synchronised_check(devices, session, raw)
     if spec.fitted:
         devices = _absolute(devices, session, reference, fit_reference, estimated, attitudes, raw, truths, options, mask,
                             max_interval_s)
@@ -535,6 +536,22 @@ def check_health(session: Session, attitudes: Mapping[str, AttitudeSeries], raw:
 #: Failures of the raw-gyro check that say the inputs are wrong (not that the fit is weak): they fail a fitted
 #: alignment of the same device too (:func:`imubench.sync.physics.rate_mismatch`, :func:`imubench.sync.accept`).
 GROSS_ERRORS = ("rates_mirrored", "rates_disagree", "gyro_residual", "peak_correlation")
+
+
+def _synchronised_check(devices: dict, session: Session, raw: Mapping[str, ImuSeries]) -> dict:
+    """With ``--method none`` (nothing fitted), each raw device's gyro against the reference as they are: a gross
+    mistake (quaternion order, conjugation, a gyro axis swapped; :func:`~imubench.sync.physics.rate_mismatch`)
+    fails the device (its score is then ``unreliable``), with the identity alignment ``none`` assumes."""
+    from imubench.sync.physics import synchronised_rates_check
+
+    out = dict(devices)
+    for name, imu in raw.items():
+        failure = synchronised_rates_check(session.reference, imu)
+        if failure:
+            out[name] = dataclasses.replace(devices[name], alignment=Alignment(
+                [1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, "none", status="failed", failure=failure,
+                diagnostics={"observable": True, "assumed": "synchronised and aligned (--method none)"}))
+    return out
 
 
 def _alignment_findings(reference: AttitudeSeries, alignments: Mapping[str, Alignment], findings: tuple[Finding, ...],

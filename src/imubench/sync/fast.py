@@ -629,6 +629,17 @@ def align_fast(
     )
 
 
+def quick_residual_deg(reference: AttitudeSeries, device: AttitudeSeries, settings: FastSettings = FastSettings()) -> float:
+    """The RMS angle (deg) left between ``reference`` and ``device`` by the closed-form rotations at the coarse
+    clock offset (rate magnitudes; no fine clock, no drift, no uncertainties): what a pair's fit leaves,
+    cheaply, to compare pairs by (:func:`imubench.sync.gross.permutation_check`)."""
+    rates = reference_rates(reference, settings)
+    offset0, peak = coarse_offset(reference, device, settings, rates=rates)
+    _, q_ref, q_dev = _pairs(reference, device, ClockFit(offset0, 0.0, np.nan, np.nan, False, peak, 0), min(settings.max_pairs, 2000))
+    a, b, _ = closed_form_rotations(q_ref, q_dev)
+    return float(np.degrees(np.sqrt(np.mean(rot.angle_between(q_ref, rot.multiply(rot.multiply(a, q_dev), b)) ** 2))))
+
+
 def _bootstrap(t, q_ref, q_dev, a, b, settings: FastSettings) -> tuple[float, float]:
     """RMS deviation (deg) of the closed-form rotations over bootstrap resamples of windows."""
     signs = np.where(np.einsum("ij,ij->i", rot.multiply(rot.multiply(a, q_dev), b), q_ref) < 0, -1.0, 1.0)

@@ -32,12 +32,18 @@ BETTER_BY = 0.5
 
 def permutation_check(reference: AttitudeSeries, device: AttitudeSeries, residual_deg: float,
                       fit: Callable[[AttitudeSeries, AttitudeSeries], float]) -> tuple[str, ...]:
-    """Why the pair looks mistaken: ``fit(reference, device)`` gives a fit's residual (degrees RMS) of a pair;
-    ``residual_deg`` is the one as given. Each mistake of :data:`MISTAKES` is undone on either stream and
-    refitted; one that leaves under :data:`BETTER_BY` of the residual is named (empty: none is better)."""
+    """Why the pair looks mistaken: ``fit(reference, device)`` gives a quick fit's residual (degrees RMS) of a
+    pair (:func:`imubench.sync.fast.quick_residual_deg`); ``residual_deg`` is the full fit's as given (checked
+    only above :data:`MIN_RESIDUAL_DEG`). Each mistake of :data:`MISTAKES` is undone on either stream and
+    refitted; one that leaves under :data:`BETTER_BY` of the as-given pair's quick residual is named
+    (empty: none is better)."""
     if not np.isfinite(residual_deg) or residual_deg < MIN_RESIDUAL_DEG:
         return ()
-    best, best_residual = None, residual_deg
+    try:
+        as_given = fit(reference, device)
+    except ImubenchError:
+        return ()
+    best, best_residual = None, as_given
     for mistake, undo in MISTAKES.items():
         for which, series in (("reference", reference), ("device", device)):
             try:
@@ -47,9 +53,9 @@ def permutation_check(reference: AttitudeSeries, device: AttitudeSeries, residua
                 continue
             if r < best_residual:
                 best, best_residual = (mistake, which), r
-    if best is None or best_residual > BETTER_BY * residual_deg:
+    if best is None or best_residual > BETTER_BY * as_given:
         return ()
     mistake, which = best
-    return (f"permutation: the {which}'s quaternions read as {mistake} (or the same mistake's equivalent on the other stream) "
-            f"fit with {best_residual:.2f} deg RMS left, against {residual_deg:.2f} as given: the likely cause is a quaternion order or convention mistake in one of the two files "
-            "(a w, x, y, z header over x, y, z, w values; q_parent_child written as q_child_parent)",)
+    return (f"permutation: with the {which}'s quaternions read as {mistake}, the pair fits with {best_residual:.2f} deg RMS left, "
+            f"against {as_given:.2f} as given: one of the two files has its quaternions in another order or convention (a w, x, y, z "
+            "header over x, y, z, w values; q_parent_child written as q_child_parent; the fit cannot tell which file)",)

@@ -289,9 +289,9 @@ def rate_mismatch(w_ref: FloatArray, w_dev: FloatArray, weights: FloatArray, set
         out.append(f"rates_mirrored: the gyro's rates are the reference's mirrored (det {det:.2f} of the best linear map, +1 expected): "
                    "likely causes: " + LIKELY_CAUSES)
     elif moving > 0 and res / moving > settings.max_relative_rate_residual:
-        out.append(f"rates_disagree: one rotation explains only {max(0.0, 1 - (res / moving) ** 2):.0%} of the gyro's motion (the rest, "
-                   f"{res:.3f} rad/s RMS, of {moving:.3f}; at most {settings.max_relative_rate_residual:.0%} left expected): likely causes: "
-                   + LIKELY_CAUSES)
+        out.append(f"rates_disagree: the best rotation between the gyro's rates and the reference's leaves {res / moving:.0%} of the "
+                   f"gyro's motion unexplained ({res:.3f} of {moving:.3f} rad/s RMS; at most {settings.max_relative_rate_residual:.0%} "
+                   "expected): likely causes: " + LIKELY_CAUSES)
     return tuple(out)
 
 
@@ -316,6 +316,22 @@ def reference_rate_spans(clock: GyroClock, settings: PhysicsSettings, gap_t_s: F
         near = np.minimum(np.abs(t_ref - gap_t_s[j]), np.abs(t_ref - gap_t_s[np.maximum(j - 1, 0)]))
         bad &= near > 4 * settings.smooth_s + settings.rate_span_smooth_s
     return _spans(t_ref, bad, settings.rate_span_smooth_s)
+
+
+def synchronised_rates_check(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSettings = PhysicsSettings()) -> tuple[str, ...]:
+    """:func:`rate_mismatch` of ``imu``'s gyro against ``reference`` taken as they are, on one clock (a recording
+    scored with ``--method none``: synchronised before): no clock is fitted, so it costs a few interpolations.
+    Empty when the gyro turns as the reference does."""
+    s = settings
+    t0 = max(float(reference.t_s[0]), float(imu.t_s[0]))
+    tr, wr = _rates(reference, t0, s.rate_hz, s.smooth_s, s.max_interval_s)
+    keep = ~_saturated(np.asarray(imu.gyr_rad_s), s.saturation_fraction)
+    tg, wg = _gyro_rates(imu, np.zeros(3), t0, s.rate_hz, s, keep)
+    n = min(len(tr), len(tg))
+    ok = np.isfinite(wr[:n]).all(axis=1) & np.isfinite(wg[:n]).all(axis=1) & (np.abs(tr[:n] - tg[:n]) < 0.5 / s.rate_hz)
+    if ok.sum() < 10:
+        return ()
+    return rate_mismatch(wr[:n][ok], wg[:n][ok], np.ones(int(ok.sum())), s)
 
 
 def _window_offsets(r: _Rates, fit: _GyroFit, settings: PhysicsSettings) -> tuple[FloatArray, FloatArray]:
@@ -809,6 +825,7 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
     diagnostics.update({
         "observable": True,
         "axis_spread": spread,
+        "rotation_excitation_rad_s": np.sqrt(np.maximum(vals, 0.0) / max(len(fit.w_ref), 1)).tolist(),  # RMS rate about each principal axis
         "motion_axis_refbody": axis_ref.tolist(),
         "single_axis": single_axis,
         **_clock_diagnostics(clock, latency_s is not None, s, reference),
