@@ -8,7 +8,8 @@ WB-3 at 25 s; gapfill: two spline-filled Vicon gaps and a marker swap; jitter: h
 a rig calibrated on trial B of the same seed, against the truth's score: the status and reason, and the
 difference from the true alignment's score. The goals (issue 22): with the rig within 0.15 deg of the truth,
 physics within 1 deg or failed, never silently more than 1 deg off; gap-filled spans found within 0.1 s.
-Writes failure_modes.md and .json.
+Also how often the stated 1-sigma of the offset, q_body and q_world covers the alignment's error
+against the truth, among the runs that passed. Writes failure_modes.md and .json.
 """
 
 from __future__ import annotations
@@ -51,11 +52,17 @@ def run(seeds: int, work: Path) -> dict:
                            "failure": sorted({r.split(":")[0] for r in dev.alignment.failure} - {"fix"}),
                            "vs_truth_deg": dev.errors.total_rmse_deg - dev.true_errors.total_rmse_deg,
                            "health": sorted({f.check for f in result.health})}
+                    if dev.truth_error is not None:  # the alignment's own error, beside its stated 1-sigma
+                        u = dev.alignment.uncertainty
+                        row["error"] = {"offset": (abs(dev.truth_error["offset_ms"]), u.get("offset_s", np.nan) * 1e3),
+                                        "body": (dev.truth_error["body_deg"], u.get("body_deg", np.nan)),
+                                        "world": (dev.truth_error["world_deg"], u.get("world_deg", np.nan))}
                     filled = truth_doc["reference"].get("filled_spans_s")
                     if filled:
-                        found = [sp for f in result.health if f.check == "reference_rate" for sp in f.spans_s]
-                        row["fill_edge_error_s"] = [min((max(abs(a - x), abs(b - y)) for x, y in found), default=float("inf"))
-                                                    for a, b in filled]
+                        for check in ("reference_rate", "gap_filled"):
+                            found = [sp for f in result.health if f.check == check for sp in f.spans_s]
+                            row[f"{check}_edge_error_s"] = [min((max(abs(a - x), abs(b - y)) for x, y in found), default=float("inf"))
+                                                            for a, b in filled]
                     rows.append(row)
                     print(trial, seed, name, method, dev.status, row["failure"], f"{row['vs_truth_deg']:+.3f}", flush=True)
     return {"seeds": seeds, "rows": rows}
@@ -65,7 +72,7 @@ def markdown(doc: dict, seconds: float) -> str:
     lines = ["# The virtual lab's failure-mode trials", "",
              f"`python bench/failure_modes.py --seeds {doc['seeds']}`. The WB-3 of each trial and seed, scored with physics and with "
              "a rig calibrated on trial B of the same seed; `vs truth`: the total RMSE less the true alignment's (deg).", "",
-             "| trial | filter | method | failed (reasons) | ok: vs truth, min / max | ok and more than 1 deg off | gap-fill edges, max s |",
+             "| trial | filter | method | failed (reasons) | ok: vs truth, min / max | ok and more than 1 deg off | gap-fill edges, max s: reference_rate / gap_filled |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
     for trial in TRIALS:
         for name in FILTERS:
@@ -74,10 +81,20 @@ def markdown(doc: dict, seconds: float) -> str:
                 ok = [r["vs_truth_deg"] for r in rs if r["status"] == "ok"]
                 reasons = sorted({x for r in rs for x in r["failure"]})
                 failed = sum(r["status"] != "ok" for r in rs)
-                edges = [e for r in rs for e in r.get("fill_edge_error_s", [])]
+                edges = [e for r in rs for e in r.get("reference_rate_edge_error_s", [])]
+                marked = [e for r in rs for e in r.get("gap_filled_edge_error_s", [])]
                 lines.append(f"| {trial} | {name} | {method} | {failed} of {len(rs)}{' (' + ', '.join(reasons) + ')' if reasons else ''} | "
                              + (f"{min(ok):+.3f} / {max(ok):+.3f}" if ok else "-") + f" | {sum(abs(v) > 1.0 for v in ok)} | "
-                             + (f"{max(edges):.3f}" if edges else "-") + " |")
+                             + (f"{max(edges):.3f} / {max(marked):.3f}" if edges else "-") + " |")
+    lines += ["", "Coverage of the stated 1-sigma among the runs that passed (the alignment's error against the truth within it; nominal "
+              "68 % offset and world, 61 % body):", ""]
+    for method in ("physics", "rig"):
+        for param in ("offset", "body", "world"):
+            pairs = [r["error"][param] for r in doc["rows"] if r["method"] == method and r["status"] == "ok" and "error" in r
+                     and np.isfinite(r["error"][param][1])]
+            if pairs:
+                lines.append(f"- {method} {param}: {sum(e <= s for e, s in pairs)} of {len(pairs)} "
+                             f"({np.mean([e <= s for e, s in pairs]):.0%})")
     silent = [r for r in doc["rows"] if r["status"] == "ok" and abs(r["vs_truth_deg"]) > 1.0]
     rig = [r["vs_truth_deg"] for r in doc["rows"] if r["method"] == "rig"]
     lines += ["", f"Silently more than 1 deg off: {len(silent)} of {len(doc['rows'])} runs. The rig against the truth: "

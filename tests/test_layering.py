@@ -10,7 +10,7 @@ FORBIDDEN = ("h5py", "ezc3d", "mujoco", "can", "cantools", "matplotlib", "rich",
 def test_pure_core_imports_no_io_or_heavy_libraries():
     code = (
         "import sys, imubench.core, imubench.core.earth, imubench.markers, imubench.metrics, imubench.score, imubench.sync, imubench.evaluate, "
-        "imubench.estimators.ic3; "
+        "imubench.estimators.ic3, imubench.audit, imubench.sync.gross, imubench.sync.physics; "
         f"print([m for m in {FORBIDDEN!r} if m in sys.modules])"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()

@@ -221,6 +221,10 @@ def test_gap_filled_reference_spans_are_found_within_a_tenth_of_a_second(tmp_pat
     spans = found[0].spans_s
     for a, b in truth["filled_spans_s"]:
         assert any(abs(a - x) < 0.1 and abs(b - y) < 0.1 for x, y in spans), (a, b, spans)
+    filled = [f for f in result.health if f.check == "gap_filled"]  # the fill's own signature in the markers: exact
+    assert len(filled) == 1 and filled[0].maskable
+    for (a, b), (x, y) in zip(truth["filled_spans_s"], filled[0].spans_s):
+        assert abs(a - x) < 0.02 and abs(b - y) < 0.02
     glitches = [f for f in result.health if f.check == "glitch"]
     a, b = truth["swapped_spans_s"][0]
     assert glitches and any(abs(a - x) < 0.1 and abs(b - y) < 0.1 for x, y in glitches[0].spans_s)

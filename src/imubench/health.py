@@ -18,6 +18,8 @@ check           finds                                                           
                 between frames: marker swaps, a flipped fit), and frames whose markers
                 miss the rigid layout (``imubench.markers.MAX_FIT_RESIDUAL_M``)
 ``truncated``   a file that ends inside its last line (cut short)                       no
+``gap_filled``  reference frames whose every marker moves as one cubic (fourth           yes
+                differences at noise-free zero): spans a mocap system filled by a spline
 ``reference_    (after the alignment, physics or rig) reference spans that turn         yes
 rate``          otherwise than the gyro: gap-filled mocap, marker swaps
 ``magnetic_     (after the alignment) spans where the field is not the recording's      yes
@@ -46,7 +48,7 @@ from numpy.typing import NDArray
 
 from imubench.core import rotations as rot
 from imubench.core.series import STANDARD_GRAVITY, AttitudeSeries, ImuSeries
-from imubench.markers import MAX_FIT_RESIDUAL_M, MISFIT_MASK
+from imubench.markers import FILLED_MASK, MAX_FIT_RESIDUAL_M, MISFIT_MASK
 
 #: A hand-turned rig (or a body) never turns faster than this between two reference frames, rad/s
 #: (2000 deg/s, the range of the fastest MEMS gyros; 20 deg between 100 Hz frames).
@@ -250,6 +252,10 @@ def check_attitude(att: AttitudeSeries, stream: str, *, reference: bool = False)
         out.append(_finding(stream, "glitch", f"{n} frame(s) whose markers miss the rigid layout by more than "
                             f"{MAX_FIT_RESIDUAL_M * 1e3:g} mm RMS: a swapped or ghost marker", att.t_s, _runs(misfit, 1),
                             att.clock, True))
+    filled = att.masks.get(FILLED_MASK) if reference else None
+    if filled is not None and filled.any():
+        out.append(_finding(stream, "gap_filled", f"{int(filled.sum())} frame(s) where every marker moves as one cubic: spans filled "
+                            "across a gap (a spline), not measured", att.t_s, _runs(filled, 1), att.clock, True))
     return out
 
 

@@ -44,6 +44,13 @@ DEFAULT_MARKERS = ("V0", "V3", "V2")
 MAX_FIT_RESIDUAL_M = 0.010
 #: The reference mask of misfit frames (:func:`fit_attitude`).
 MISFIT_MASK = "marker_misfit"
+#: The reference mask of frames whose every visible marker moves as one polynomial: the span was filled
+#: across a gap (a spline), not measured (:func:`filled_frames`; the data-health check ``gap_filled``).
+FILLED_MASK = "marker_filled"
+#: A run of frames whose markers' fourth differences are all under this share of their median is filled.
+FILL_SMOOTHNESS = 1e-3
+#: ... when it lasts at least this many frames.
+FILL_MIN_FRAMES = 8
 
 
 def _unit(v: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
@@ -87,9 +94,34 @@ def _series_from_frames(
         source=markers.source,
         clock=markers.clock,
         gap_t_s=markers.t_s[~ok],
-        masks={MISFIT_MASK: misfit[ok]} if misfit is not None and misfit[ok].any() else {},
+        masks={name: mask[ok] for name, mask in ((MISFIT_MASK, misfit), (FILLED_MASK, filled_frames(markers.positions_m)))
+               if mask is not None and mask[ok].any()},
         positions_m=_centroids(markers.positions_m[ok]),
     )
+
+
+def filled_frames(positions_m: FloatArray) -> NDArray[np.bool_]:
+    """Frames of ``positions_m`` ((T, M, 3), metres, NaN where unseen) inside a span where every seen marker
+    moves as one cubic: the fourth difference of each coordinate, which measurement noise keeps near its
+    median everywhere else, under :data:`FILL_SMOOTHNESS` of it for :data:`FILL_MIN_FRAMES` frames or more.
+    That is a spline's signature: a mocap system filled the span across a gap (Nexus's spline fill)."""
+    n = len(positions_m)
+    out = np.zeros(n, dtype=bool)
+    if n < FILL_MIN_FRAMES + 4:
+        return out
+    d4 = np.abs(np.diff(positions_m, n=4, axis=0))  # (T-4, M, 3); NaN where a marker is unseen
+    seen = np.isfinite(d4).all(axis=2)
+    if not seen.any():
+        return out
+    typical = np.nanmedian(np.where(seen[..., None], d4, np.nan), axis=0)  # per marker and axis
+    if not np.isfinite(typical).any() or np.nanmax(typical) <= 0:
+        return out
+    quiet = np.where(seen[..., None], d4 <= FILL_SMOOTHNESS * typical, True).all(axis=(1, 2)) & seen.any(axis=1)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], quiet.astype(np.int8), [0]])))
+    for a, b in zip(edges[::2], edges[1::2]):
+        if b - a >= FILL_MIN_FRAMES:
+            out[a + 1 : b + 3] = True  # difference k spans frames k..k+4: the quiet run's inner frames
+    return out
 
 
 def _centroids(positions_m: FloatArray) -> FloatArray:
