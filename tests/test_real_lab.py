@@ -361,3 +361,12 @@ def test_method_none_says_which_frames_it_assumed_to_be_one(broad_sessions):
     assert dev.frame_conversion.startswith("assumed:") and "'tum_world'" in dev.frame_conversion
     declared = ev.evaluate(ev.Session(s.reference, {"imu": estimators.estimate(s.devices["imu"], "vqf9d")}), method="none").devices["imu"]
     assert declared.frame_conversion is None  # vqf_enu against enu: one convention, nothing assumed
+
+
+def test_a_fitted_method_is_flagged_where_physics_finds_the_field_disturbed(tmp_path_factory, broad_sessions):
+    folder = simulated_folder(tmp_path_factory, "iron", 3)
+    _, dev = _sim_score(folder, "fast", estimator="vqf9d")
+    assert any(f.startswith("magnetic_disturbance") for f in dev.alignment.flags)
+    clean = _score(broad_sessions["02"], "fast")
+    assert not any(f.startswith("magnetic_disturbance") for f in clean.alignment.flags)
+    assert any(f.startswith("magnetic_disturbance") for f in _score(broad_sessions["30"], "fast").alignment.flags)

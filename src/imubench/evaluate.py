@@ -536,6 +536,8 @@ def check_health(session: Session, attitudes: Mapping[str, AttitudeSeries], raw:
 #: Failures of the raw-gyro check that say the inputs are wrong (not that the fit is weak): they fail a fitted
 #: alignment of the same device too (:func:`imubench.sync.physics.rate_mismatch`, :func:`imubench.sync.accept`).
 GROSS_ERRORS = ("rates_mirrored", "rates_disagree", "gyro_residual", "peak_correlation")
+#: What the physics beside a fitted method says of the field: a fit of a magnetic estimator then absorbs a moving heading.
+MAGNETIC = ("field_disturbed", "hard_iron_changed", "frames_disagree")
 
 
 def _synchronised_check(devices: dict, session: Session, raw: Mapping[str, ImuSeries]) -> dict:
@@ -594,6 +596,11 @@ def _absolute(devices: dict, session: Session, reference: AttitudeSeries, fit_re
             if gross and dev.alignment is not None:  # the inputs are wrong, whatever the fit made of them
                 dev = dataclasses.replace(dev, alignment=dataclasses.replace(
                     dev.alignment, status="failed", failure=dev.alignment.failure + tuple(f"{method} check: {g}" for g in gross)))
+            magnetic = sorted({r.split(":")[0] for r in (*al.failure, *al.flags)} & set(MAGNETIC))
+            if magnetic and dev.alignment is not None:  # a fit to a magnetic estimator's output takes in its disturbed heading
+                dev = dataclasses.replace(dev, alignment=dataclasses.replace(dev.alignment, flags=dev.alignment.flags + (
+                    f"magnetic_disturbance: {method} finds {', '.join(magnetic)}: the estimator's heading moves with the field, and "
+                    "the fitted q_world and clock drift take part of that in (their uncertainties do not hold it)",)))
             if al.status != "ok":
                 raise ImubenchError(f"the {method} alignment failed: {'; '.join(al.failure)}")
             scored = score(reference, {name: attitudes[name]}, align=method, alignments={name: al}, mask=mask,

@@ -545,10 +545,12 @@ def _jackknife_mag_frame(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_bo
     win = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, settings.n_windows - 1)
     stride = max(1, len(t) // 4000)
     q_full = rot.from_matrix(b_mag)
+    start = _field(m[::stride], r_ref_t[::stride], r_body, settings, own_frame=True)[0]  # each window's fit starts from the whole's field
     angles = []
     for k in np.unique(win):
         keep = np.flatnonzero(win != k)[::stride]
-        angles.append(float(rot.angle_between(rot.from_matrix(_field(m[keep], r_ref_t[keep], r_body, settings, own_frame=True)[3]), q_full)))
+        mat = _own_frame(m[keep], r_ref_t[keep], start)[1]
+        angles.append(float(rot.angle_between(rot.from_matrix(_nearest_rotation(mat)), q_full)))
     n = len(angles)
     return float(np.degrees(math.sqrt((n - 1) / n * float(np.sum(np.square(angles)))))) if n >= 3 else float("nan")
 
@@ -591,22 +593,32 @@ def _field(m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: Phy
     cov = sigma2 * np.linalg.inv(normal_seen + prior)
     m_world, hard_iron, b_mag = x[:3], x[3:], r_body
     if own_frame:
-        ones = np.ones((n, 1))
-        for _ in range(30):
-            coef, *_ = np.linalg.lstsq(np.hstack([r_ref_t @ m_world, ones]), m, rcond=None)  # m = v M^T + h
-            mat, hard_iron = coef[:3].T, coef[3]
-            scale = np.cbrt(np.linalg.det(mat))
-            mat = mat / scale
-            a = np.einsum("ij,njk->nik", mat, r_ref_t).reshape(-1, 3)
-            new = np.linalg.lstsq(a, (m - hard_iron).ravel(), rcond=None)[0]
-            moved = float(np.linalg.norm(new - m_world))
-            m_world = new
-            if moved < 1e-7:
-                break
+        m_world, mat, hard_iron = _own_frame(m, r_ref_t, m_world)
         res = m - (r_ref_t @ m_world) @ mat.T - hard_iron
-        u, _, vt = np.linalg.svd(mat)
-        b_mag = u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
+        b_mag = _nearest_rotation(mat)
     return m_world, hard_iron, cov, b_mag, float(np.sqrt(np.mean(np.sum(res**2, axis=1)))), eig / n
+
+
+def _nearest_rotation(mat: FloatArray) -> FloatArray:
+    u, _, vt = np.linalg.svd(mat)
+    return u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
+
+
+def _own_frame(m: FloatArray, r_ref_t: FloatArray, m_world: FloatArray, iterations: int = 30) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The magnetometer's own linear model ``m = M R_ref^T m_world + h`` (``det M = 1``), alternately fitted from
+    the start ``m_world``: the field (reference world), ``M`` and ``h`` (device frame), microtesla."""
+    ones = np.ones((len(m), 1))
+    for _ in range(iterations):
+        coef, *_ = np.linalg.lstsq(np.hstack([r_ref_t @ m_world, ones]), m, rcond=None)  # m = v M^T + h
+        mat, hard_iron = coef[:3].T, coef[3]
+        mat = mat / np.cbrt(np.linalg.det(mat))
+        a = np.einsum("ij,njk->nik", mat, r_ref_t).reshape(-1, 3)
+        new = np.linalg.lstsq(a, (m - hard_iron).ravel(), rcond=None)[0]
+        moved = float(np.linalg.norm(new - m_world))
+        m_world = new
+        if moved < 1e-7:
+            break
+    return m_world, mat, hard_iron
 
 
 def _heading_fit(reference: AttitudeSeries, device: AttitudeSeries, q_body: FloatArray, offset: float, drift: float,
