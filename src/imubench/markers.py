@@ -113,7 +113,7 @@ def filled_frames(positions_m: FloatArray) -> NDArray[np.bool_]:
     seen = np.isfinite(d4).all(axis=2)
     if not seen.any():
         return out
-    typical = np.nanmedian(np.where(seen[..., None], d4, np.nan), axis=0)  # per marker and axis
+    typical = np.nanmedian(d4[:: max(1, len(d4) // 100_000)], axis=0)  # per marker and axis (NaN where unseen; a long take, strided)
     if not np.isfinite(typical).any() or np.nanmax(typical) <= 0:
         return out
     quiet = np.where(seen[..., None], d4 <= FILL_SMOOTHNESS * typical, True).all(axis=(1, 2)) & seen.any(axis=1)

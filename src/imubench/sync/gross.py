@@ -28,6 +28,24 @@ MISTAKES: dict[str, Callable[[np.ndarray], np.ndarray]] = {
 MIN_RESIDUAL_DEG = 1.0
 #: A mistake undone that leaves less than this share of the residual is the likely cause.
 BETTER_BY = 0.5
+#: The pairs are refitted on this much of the recording, seconds, about its middle (an hour costs what two minutes do).
+WINDOW_S = 120.0
+
+
+def middle_window(reference: AttitudeSeries, device: AttitudeSeries, reference_time: Callable[[np.ndarray], np.ndarray],
+                  window_s: float = WINDOW_S) -> tuple[AttitudeSeries, AttitudeSeries]:
+    """``reference`` and ``device`` cut to ``window_s`` about the reference's middle (the device's part found
+    through ``reference_time``, its stamps to the reference clock, with a margin for that clock's error);
+    both whole where they are shorter."""
+    t_ref = reference.t_s
+    if t_ref[-1] - t_ref[0] <= window_s:
+        return reference, device
+    mid = 0.5 * (t_ref[0] + t_ref[-1])
+    keep_ref = np.abs(t_ref - mid) <= window_s / 2
+    keep_dev = np.abs(reference_time(device.t_s) - mid) <= window_s / 2 + 10.0
+    if keep_ref.sum() < 100 or keep_dev.sum() < 100:
+        return reference, device
+    return reference.subset(keep_ref), device.subset(keep_dev)
 
 
 def permutation_check(reference: AttitudeSeries, device: AttitudeSeries, residual_deg: float,
