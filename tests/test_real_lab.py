@@ -124,7 +124,8 @@ def test_fixed_rate_filters_take_jittered_stamps(broad_sessions, estimator):
     """0.3 ms of host-stamp jitter on a 3.5 ms interval: the filter runs at the stamps' fitted rate, says so, and
     scores within 0.01 deg of the same log with regular stamps."""
     s = broad_sessions["02"]
-    imu = s.devices["imu"]
+    imu = s.devices["imu"].window(20000, 30000)  # 35 s of the motion: the ahrs filters run in Python
+    s = dataclasses.replace(s, devices={"imu": imu})
     jittered = dataclasses.replace(imu, t_s=imu.t_s + np.random.default_rng(0).normal(0.0, 3e-4, len(imu.t_s)))
     regular = ev.evaluate(s, method="none", estimator=estimator, mask="movement").devices["imu"]
     shaky = ev.evaluate(dataclasses.replace(s, devices={"imu": jittered}), method="none", estimator=estimator, mask="movement").devices["imu"]
