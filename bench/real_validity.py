@@ -19,7 +19,6 @@ that holds what it says covers 68 %; the issue asks for 60 % at least). Writes r
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import time

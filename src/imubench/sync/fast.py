@@ -630,8 +630,8 @@ def align_fast(
 
 
 def quick_residual_deg(reference: AttitudeSeries, device: AttitudeSeries, settings: FastSettings = FastSettings()) -> float:
-    """The RMS angle (deg) left between ``reference`` and ``device`` by the closed-form rotations at the coarse
-    clock offset (rate magnitudes; no fine clock, no drift, no uncertainties): what a pair's fit leaves,
+    """The RMS angle (deg) left between ``reference`` (``q_refworld_refbody``) and ``device`` (``q_devearth_dev``)
+    by the closed-form ``q_world`` and ``q_body`` at the coarse clock offset (rate magnitudes; no fine clock, no drift, no uncertainties): what a pair's fit leaves,
     cheaply, to compare pairs by (:func:`imubench.sync.gross.permutation_check`)."""
     rates = reference_rates(reference, settings)
     offset0, peak = coarse_offset(reference, device, settings, rates=rates)

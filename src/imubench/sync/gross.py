@@ -50,7 +50,8 @@ def middle_window(reference: AttitudeSeries, device: AttitudeSeries, reference_t
 
 def permutation_check(reference: AttitudeSeries, device: AttitudeSeries, residual_deg: float,
                       fit: Callable[[AttitudeSeries, AttitudeSeries], float]) -> tuple[str, ...]:
-    """Why the pair looks mistaken: ``fit(reference, device)`` gives a quick fit's residual (degrees RMS) of a
+    """Why the pair ``reference`` (``q_refworld_refbody`` as read) and ``device`` (``q_devearth_dev`` as read) looks
+    mistaken: ``fit(reference, device)`` gives a quick fit's residual (degrees RMS) of a
     pair (:func:`imubench.sync.fast.quick_residual_deg`); ``residual_deg`` is the full fit's as given (checked
     only above :data:`MIN_RESIDUAL_DEG`). Each mistake of :data:`MISTAKES` is undone on either stream and
     refitted; one that leaves under :data:`BETTER_BY` of the as-given pair's quick residual is named

@@ -319,7 +319,8 @@ def reference_rate_spans(clock: GyroClock, settings: PhysicsSettings, gap_t_s: F
 
 
 def synchronised_rates_check(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSettings = PhysicsSettings()) -> tuple[str, ...]:
-    """:func:`rate_mismatch` of ``imu``'s gyro against ``reference`` taken as they are, on one clock (a recording
+    """:func:`rate_mismatch` of ``imu``'s gyro (device frame) against ``reference`` (``q_refworld_refbody``) taken as
+    they are, on one clock (a recording
     scored with ``--method none``: synchronised before): no clock is fitted, so it costs a few interpolations.
     Empty when the gyro turns as the reference does."""
     s = settings
