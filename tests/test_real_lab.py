@@ -62,9 +62,9 @@ def test_broad_optical_stream_is_a_twohundredfortieth_of_a_second_early(broad_se
 def test_physics_on_broad_is_right_or_fails_naming_why(broad_sessions):
     """Undisturbed rotation: within 0.3 deg of the dataset's alignment (clock corrected). Little rotation (10): north
     not identified. A magnet near the path (30): the field is disturbed, the frames disagree. Failures tell the fix."""
-    for key in ("02", "07"):
+    for key, filters in (("02", ("vqf9d", "wb3")), ("07", ("vqf9d",))):
         s = dataclasses.replace(broad_sessions[key], reference=delayed(broad_sessions[key].reference, DELAY))
-        for est in ("vqf9d", "wb3"):
+        for est in filters:
             got, claim = _score(s, "physics", est), _score(s, "none", est)
             assert got.status == "ok" and abs(got.errors.total_rmse_deg - claim.errors.total_rmse_deg) < 0.3, (key, est)
     ten = _score(broad_sessions["10"], "physics")

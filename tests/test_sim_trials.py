@@ -135,7 +135,20 @@ def test_trial_a_draws_its_swings_on_every_seed():
         assert np.isfinite(qpos).all()
 
 
-@pytest.mark.parametrize("name", builtin_trials())
+def _distinct_motions() -> list[str]:
+    """The built-in trials, one per motion (the failure-mode trials repeat trial B's and differ elsewhere)."""
+    seen, out = set(), []
+    for name in builtin_trials():
+        trial = load_trial(name)
+        key = (repr(sorted(trial.profiles.items())), trial.initial_rad.tobytes() if hasattr(trial.initial_rad, "tobytes") else repr(trial.initial_rad),
+               repr(trial.active_s), trial.duration_s)
+        if key not in seen:
+            seen.add(key)
+            out.append(name)
+    return out
+
+
+@pytest.mark.parametrize("name", _distinct_motions())
 def test_every_seed_of_every_builtin_trial_gives_its_motion(name):
     """1,000 seeds of each trial: the motion is drawn without rejection, so every seed gives one, the swings
     fit the active time, and the amplitudes and (unscaled) peak rates follow the laws the trial states."""
