@@ -24,3 +24,12 @@ def test_gaussian_smooth_refuses_what_it_cannot_do():
         gaussian_smooth(np.ones(5), 0.0)
     with pytest.raises(ImubenchError, match="mode"):
         gaussian_smooth(np.ones(5), 1.0, mode="reflect")
+
+
+def test_runs_are_the_true_stretches_of_a_flag():
+    from imubench.core.filters import runs
+
+    flag = np.array([1, 1, 0, 1, 0, 0, 1, 1, 1], dtype=bool)
+    np.testing.assert_array_equal(runs(flag), [[0, 2], [3, 4], [6, 9]])
+    np.testing.assert_array_equal(runs(flag, 2), [[0, 2], [6, 9]])
+    assert runs(np.zeros(5, dtype=bool)).shape == (0, 2)

@@ -47,6 +47,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from imubench.core import rotations as rot
+from imubench.core.filters import runs as _runs
 from imubench.core.series import STANDARD_GRAVITY, AttitudeSeries, ImuSeries
 from imubench.markers import FILLED_MASK, MAX_FIT_RESIDUAL_M, MISFIT_MASK
 
@@ -114,14 +115,6 @@ class Finding:
             where = f"; {n} span(s), the first at {self.spans_s[0][0]:.3f}-{self.spans_s[0][1]:.3f} s"
         state = " [masked]" if self.masked else " (--mask-unhealthy leaves it out)" if self.maskable else ""
         return f"{self.stream}: {self.check}: {self.message}{where}{state}"
-
-
-def _runs(flag: NDArray[np.bool_], min_run: int) -> NDArray[np.int64]:
-    """``(start, stop)`` index pairs (stop exclusive) of runs of True at least ``min_run`` long."""
-    padded = np.concatenate([[False], flag, [False]])
-    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
-    runs = edges.reshape(-1, 2)
-    return runs[(runs[:, 1] - runs[:, 0]) >= min_run]
 
 
 def _finding(stream: str, check: str, message: str, t: NDArray[np.float64], runs: NDArray[np.int64], clock: str,

@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from imubench.core.errors import ImubenchError
+from imubench.core.filters import runs
 from imubench.core.rotations import from_matrix
 from imubench.core.series import AttitudeSeries, MarkerSeries
 
@@ -117,10 +118,8 @@ def filled_frames(positions_m: FloatArray) -> NDArray[np.bool_]:
     if not np.isfinite(typical).any() or np.nanmax(typical) <= 0:
         return out
     quiet = np.where(seen[..., None], d4 <= FILL_SMOOTHNESS * typical, True).all(axis=(1, 2)) & seen.any(axis=1)
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], quiet.astype(np.int8), [0]])))
-    for a, b in zip(edges[::2], edges[1::2]):
-        if b - a >= FILL_MIN_FRAMES:
-            out[a + 1 : b + 3] = True  # difference k spans frames k..k+4: the quiet run's inner frames
+    for a, b in runs(quiet, FILL_MIN_FRAMES):
+        out[a + 1 : b + 3] = True  # difference k spans frames k..k+4: the quiet run's inner frames
     return out
 
 

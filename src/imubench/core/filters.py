@@ -1,4 +1,4 @@
-"""Zero-phase smoothing (pure numpy).
+"""Zero-phase smoothing, and the runs of a boolean signal (pure numpy).
 
 :func:`gaussian_smooth` is ``scipy.ndimage.gaussian_filter1d`` (order 0, ``truncate=4``) for the two
 boundary modes imubench uses; tests hold the two equal. It is written out because importing
@@ -46,3 +46,11 @@ def gaussian_smooth(x: ArrayLike, sigma: float, *, axis: int = 0, mode: str = "c
             full = np.convolve(col, k, mode="full") if n else col
             out[:, j] = full[r : r + n] if n else col
     return np.moveaxis(out.reshape(arr.shape), 0, axis)
+
+
+def runs(flag: ArrayLike, min_length: int = 1) -> NDArray[np.int64]:
+    """``(start, stop)`` index pairs (stop exclusive), shape (K, 2), of the runs of True in the 1-D ``flag``
+    that are at least ``min_length`` samples long."""
+    padded = np.concatenate([[False], np.asarray(flag, dtype=bool), [False]])
+    out = np.flatnonzero(np.diff(padded.astype(np.int8))).reshape(-1, 2)
+    return out[(out[:, 1] - out[:, 0]) >= min_length]

@@ -46,7 +46,7 @@ from numpy.typing import NDArray
 from imubench.core import earth
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
-from imubench.core.filters import gaussian_smooth
+from imubench.core.filters import gaussian_smooth, runs
 from imubench.core.latency import parse_latency
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.markers import kabsch
@@ -366,8 +366,7 @@ def _rests(tr: FloatArray, wr: FloatArray, settings: PhysicsSettings) -> list[tu
     """Reference-time intervals where the rig rests (smoothed rate below ``rest_rate_rad_s`` long enough)."""
     still = np.linalg.norm(wr, axis=1) < settings.rest_rate_rad_s  # NaN compares False: a gap is no rest
     out = []
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], still.astype(np.int8), [0]])))
-    for a, b in zip(edges[::2], edges[1::2]):
+    for a, b in runs(still):
         lo, hi = tr[a] + settings.rest_margin_s, tr[b - 1] - settings.rest_margin_s
         if hi - lo >= settings.rest_min_s - 2 * settings.rest_margin_s and hi > lo:
             out.append((float(lo), float(hi)))
@@ -446,8 +445,7 @@ def _positions_at(reference: AttitudeSeries, tau: FloatArray) -> FloatArray | No
 
 def _spans(t: FloatArray, bad: NDArray[np.bool_], min_s: float) -> tuple[tuple[float, float], ...]:
     """Runs of ``bad`` samples (times ``t``) lasting at least ``min_s``, as (start, end) seconds."""
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], bad.astype(np.int8), [0]])))
-    return tuple((float(t[a]), float(t[b - 1])) for a, b in zip(edges[::2], edges[1::2]) if t[b - 1] - t[a] >= min_s)
+    return tuple((float(t[a]), float(t[b - 1])) for a, b in runs(bad) if t[b - 1] - t[a] >= min_s)
 
 
 @dataclass(frozen=True)
