@@ -100,6 +100,13 @@ class ClockFit:
     windows: tuple[tuple[float, float], ...] = field(default=(), kw_only=True)
 
 
+def window_index(t: FloatArray, n_windows: int) -> NDArray[np.intp]:
+    """Each sample's window, 0 to ``n_windows - 1``, of ``n_windows`` equal stretches of the times ``t`` (the
+    last sample in the last window): the windows of the clock fits, bootstraps and jackknifes."""
+    edges = np.linspace(t[0], t[-1], n_windows + 1)
+    return np.clip(np.searchsorted(edges, t, side="right") - 1, 0, n_windows - 1)
+
+
 def analysis_grid(t_s: FloatArray, t0: float, fs: float, source: str) -> FloatArray:
     """The grid ``t0 + k / fs`` over ``t_s``, sized by the samples it covers, never by the time span alone: a
     span far longer than the samples account for (a clock jump of a day between two samples) is an error
@@ -644,8 +651,7 @@ def _bootstrap(t, q_ref, q_dev, a, b, settings: FastSettings) -> tuple[float, fl
     """RMS deviation (deg) of the closed-form rotations over bootstrap resamples of windows."""
     signs = np.where(np.einsum("ij,ij->i", rot.multiply(rot.multiply(a, q_dev), b), q_ref) < 0, -1.0, 1.0)
     blocks = _stack(q_ref * signs[:, None], q_dev)
-    edges = np.linspace(t[0], t[-1], settings.n_windows + 1)
-    win = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, settings.n_windows - 1)
+    win = window_index(t, settings.n_windows)
     normals = np.stack([np.einsum("nij,nik->jk", blocks[win == k], blocks[win == k]) for k in range(settings.n_windows)])
     rng = np.random.default_rng(settings.seed)
     picks = rng.integers(0, settings.n_windows, (settings.n_bootstrap, settings.n_windows))

@@ -51,7 +51,7 @@ from imubench.core.latency import parse_latency
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.markers import kabsch
 from imubench.sync.alignment import Alignment
-from imubench.sync.fast import ClockFit, _rates, analysis_grid, _slerp_or_nan, drift_flag, magnitude_offset, window_line_sigmas
+from imubench.sync.fast import ClockFit, _rates, analysis_grid, _slerp_or_nan, drift_flag, magnitude_offset, window_index, window_line_sigmas
 from imubench.sync.rig import Rig
 
 FloatArray = NDArray[np.float64]
@@ -103,8 +103,9 @@ class PhysicsSettings:
             times the median difference is not the rig's motion (:func:`reference_rate_spans`: gap-filled
             mocap). BROAD: the median 0.006-0.023 rad/s, none over the limit.
         offset_window_s, max_offset_change_uT: the magnetometer's residual is averaged over windows
-            this long; a window mean (95th percentile) beyond the limit is a hard iron that changed
-            (BROAD: 0.7-1.2 uT undisturbed, 2.6 on slow translation).
+            this long; a step between the windows' means beyond the limit (where the two sides of one
+            split differ most) is a hard iron that changed (BROAD: 0.7-1.0 uT undisturbed, 3.1 on slow
+            translation; the virtual lab's attached 8.4 uT: 7.8).
         max_north_deg: a north (``q_world``'s heading) whose 1-sigma is larger is not identified.
         max_body_deg: a ``q_body`` whose 1-sigma is larger is not identified.
         max_relative_rate_residual: the gyro's motion (RMS of its rates about their mean) that the
@@ -477,8 +478,8 @@ class FieldCheck:
                        f"percentile, {self.against}; at most {settings.max_field_heading_deg:g} in a homogeneous field): a magnet or iron "
                        "near the path")
         if self.offset_change_uT > settings.max_offset_change_uT:
-            out.append(f"hard_iron_changed: the magnetometer's offset moves by {self.offset_change_uT:.1f} uT between windows of "
-                       f"{settings.offset_window_s:g} s (95th percentile; at most {settings.max_offset_change_uT:g}): a magnet or iron "
+            out.append(f"hard_iron_changed: the magnetometer's offset steps by {self.offset_change_uT:.1f} uT between windows of "
+                       f"{settings.offset_window_s:g} s (at most {settings.max_offset_change_uT:g}): a magnet or iron "
                        "on the device that moved or was attached mid-recording")
         return tuple(out)
 
@@ -540,8 +541,7 @@ def field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray
 def _jackknife_mag_frame(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, b_mag: FloatArray,
                          settings: PhysicsSettings) -> float:
     """1-sigma (deg) of the magnetometer's own frame by a delete-one-window jackknife of its fit."""
-    edges = np.linspace(t[0], t[-1], settings.n_windows + 1)
-    win = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, settings.n_windows - 1)
+    win = window_index(t, settings.n_windows)
     stride = max(1, len(t) // 4000)
     q_full = rot.from_matrix(b_mag)
     start = _field(m[::stride], r_ref_t[::stride], r_body, settings, own_frame=True)[0]  # each window's fit starts from the whole's field
@@ -550,8 +550,7 @@ def _jackknife_mag_frame(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_bo
         keep = np.flatnonzero(win != k)[::stride]
         mat = _own_frame(m[keep], r_ref_t[keep], start)[1]
         angles.append(float(rot.angle_between(rot.from_matrix(_nearest_rotation(mat)), q_full)))
-    n = len(angles)
-    return float(np.degrees(math.sqrt((n - 1) / n * float(np.sum(np.square(angles)))))) if n >= 3 else float("nan")
+    return _jackknife_deg(np.array(angles))
 
 
 def _field(m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: PhysicsSettings, *, own_frame: bool):
@@ -701,8 +700,7 @@ class Measurement:
             score with it is not a score.
         field_failure: why the field (north, and so a magnetic ``q_world``) is not identified or
             not to be trusted (empty when it is); an estimator without north does not need it.
-        field_spans_s: reference-time spans where the field is disturbed (its heading off the
-            recording's by more than ``max_field_heading_deg``).
+        field_spans_s: reference-time spans where the field is disturbed (:attr:`FieldCheck.spans_s`).
     """
 
     clock: GyroClock
@@ -799,9 +797,7 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
         else:  # the field seen from too few sides to fit the magnetometer's own frame: the gyro's frame holds it
             body_sigma = gyro_sigma
             world_sigma = math.sqrt(math.degrees(math.sqrt(max(heading_var, 0.0))) ** 2 + heading_jk**2 + s.misalignment_prior_deg**2)
-        r_final = rot.to_matrix(q_body)
-        field_for_check, iron_for_check = (m_world, hard_iron) if not own else _field(m_dev, r_ref_t, r_final, s, own_frame=False)[:2]
-        check = field_homogeneity(m_dev, r_ref_t, r_final, field_for_check, iron_for_check, tau, _positions_at(reference, tau), s)
+        check = _field_check_of(m_dev, r_ref_t, tau, reference, rot.to_matrix(q_body), s)
         field_spans = check.spans_s
         field_failure += check.reasons(s)
         if not (world_sigma <= s.max_north_deg):
@@ -851,7 +847,8 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
 
 
 def _clock_diagnostics(clock: GyroClock, declared: bool, settings: PhysicsSettings, reference: AttitudeSeries) -> dict[str, Any]:
-    return {"reference_rate_spans_s": [list(sp) for sp in reference_rate_spans(clock, settings, reference.gap_t_s)],"drift_identifiable": clock.drift_identifiable, "peak_correlation": clock.peak_correlation, "clock_windows": clock.n_windows,
+    return {"reference_rate_spans_s": [list(sp) for sp in reference_rate_spans(clock, settings, reference.gap_t_s)],
+            "drift_identifiable": clock.drift_identifiable, "peak_correlation": clock.peak_correlation, "clock_windows": clock.n_windows,
             "clock_window_offsets": [list(w) for w in clock.windows],
             "gyro_saturated_samples": clock.saturated, "latency_s": clock.latency_s, "latency_declared": declared}
 
@@ -968,6 +965,13 @@ def field_check(reference: AttitudeSeries, imu: ImuSeries, clock: GyroClock, r_b
     """:func:`field_homogeneity` of ``imu``'s magnetometer against ``reference`` with ``q_body`` held (``r_body``,
     as a matrix) on ``clock``, the field and the offset fitted with it."""
     _, m_dev, r_ref_t, tau = _mag_pairs(reference, imu, clock.offset_s, clock.drift_ppm, float(clock.latency_s["mag"]), settings)
+    return _field_check_of(m_dev, r_ref_t, tau, reference, r_body, settings)
+
+
+def _field_check_of(m_dev: FloatArray, r_ref_t: FloatArray, tau: FloatArray, reference: AttitudeSeries, r_body: FloatArray,
+                    settings: PhysicsSettings) -> FieldCheck:
+    """:func:`field_homogeneity` of magnetometer pairs (:func:`_mag_pairs`) with ``B`` (``r_body``) held: the field
+    and the offset fitted with it, the reference's positions at the pairs' times."""
     field_world, hard_iron = _field(m_dev, r_ref_t, r_body, settings, own_frame=False)[:2]
     return field_homogeneity(m_dev, r_ref_t, r_body, field_world, hard_iron, tau, _positions_at(reference, tau), settings)
 
@@ -975,8 +979,7 @@ def field_check(reference: AttitudeSeries, imu: ImuSeries, clock: GyroClock, r_b
 def _jackknife_heading(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: PhysicsSettings,
                        *, own_frame: bool) -> float:
     """1-sigma (deg) of north's heading by a delete-one-window jackknife of the field fit."""
-    edges = np.linspace(t[0], t[-1], settings.n_windows + 1)
-    win = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, settings.n_windows - 1)
+    win = window_index(t, settings.n_windows)
     stride = max(1, len(t) // 4000)  # the spread, not the estimate: fewer samples do
     headings = []
     for k in np.unique(win):
@@ -984,16 +987,14 @@ def _jackknife_heading(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body
         mw = _field(m[keep], r_ref_t[keep], r_body, settings, own_frame=own_frame)[0]
         headings.append(math.atan2(mw[1], mw[0]))
     h = np.unwrap(np.array(headings))
-    n = len(h)
-    return float(np.degrees(math.sqrt((n - 1) / n * float(np.sum((h - h.mean()) ** 2))))) if n >= 3 else float("nan")
+    return _jackknife_deg(h - h.mean())
 
 
 def _jackknife_body(fit: _GyroFit, settings: PhysicsSettings, axis_ref: FloatArray | None = None) -> float:
     """1-sigma of ``B`` (deg) by a delete-one-window jackknife of the Wahba fit (NaN with under 3 windows).
     With ``axis_ref`` (single-axis motion, where the rates fix only where ``B`` puts that axis) the
     spread of the axis's direction."""
-    edges = np.linspace(fit.u[0], fit.u[-1], settings.n_windows + 1)
-    win = np.clip(np.searchsorted(edges, fit.u, side="right") - 1, 0, settings.n_windows - 1)
+    win = window_index(fit.u, settings.n_windows)
     present = np.unique(win)
     if len(present) < 3:
         return float("nan")
@@ -1005,5 +1006,11 @@ def _jackknife_body(fit: _GyroFit, settings: PhysicsSettings, axis_ref: FloatArr
             angles.append(rot.angle_between(rot.from_matrix(r), q_full))
         else:
             angles.append(math.acos(min(1.0, abs(float((r @ axis_ref) @ (fit.r_body @ axis_ref))))))
-    n = len(present)
-    return float(np.degrees(math.sqrt((n - 1) / n * float(np.sum(np.square(angles))))))
+    return _jackknife_deg(np.array(angles, dtype=float))
+
+
+def _jackknife_deg(deviations_rad: FloatArray) -> float:
+    """The delete-one jackknife's 1-sigma (degrees) from the ``n`` leave-one-out estimates' deviations
+    (radians): ``sqrt((n - 1) / n * sum d^2)``; NaN with under 3."""
+    n = len(deviations_rad)
+    return float(np.degrees(math.sqrt((n - 1) / n * float(np.sum(np.square(deviations_rad)))))) if n >= 3 else float("nan")
