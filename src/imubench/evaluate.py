@@ -207,8 +207,8 @@ def _fit_truth(request: AlignRequest) -> Fit:
 
 
 def _fit_fast(request: AlignRequest) -> Fit:
-    from imubench.sync.fast import FastSettings, align_fast, quick_residual_deg
-    from imubench.sync.gross import middle_window, permutation_check
+    from imubench.sync.fast import FastSettings, align_fast
+    from imubench.sync.gross import permutation_check
 
     held, options = request.held, request.options
     settings = _settings(request, FastSettings)
@@ -221,9 +221,7 @@ def _fit_fast(request: AlignRequest) -> Fit:
         gyro=request.raw if options.body_from == "gyro" else None,
     )
     if request.raw is None and held is None:  # attitudes alone: no gyro to check them, so the common mistakes are refitted
-        reference, device = middle_window(request.reference, request.device, al.reference_time)
-        mistaken = permutation_check(reference, device, float(al.diagnostics.get("residual_rms_deg", np.nan)),
-                                     lambda r, d: quick_residual_deg(r, d, settings))
+        mistaken = permutation_check(request.reference, request.device, al, settings)
         if mistaken:
             al = dataclasses.replace(al, status="failed", failure=al.failure + mistaken)
     return Fit(al)

@@ -28,7 +28,8 @@ disturbance``   fixed field: a magnet or iron near the path or on the device
 clock``
 ==============  =====================================================================  ========
 
-The last three but one come from :func:`from_alignment`, on the reference's clock.
+``reference_rate`` and ``magnetic_disturbance`` come from :func:`from_alignment` (the physics or rig
+alignment's spans), on the reference's clock; ``reference_clock`` from the BROAD reader.
 
 A check refuses (``ImubenchError``) only where the data cannot be what the format says (the
 readers do that); here everything is real data that may be unusable: it is flagged, and with
@@ -296,8 +297,9 @@ def mask_attitude(att: AttitudeSeries, spans: NDArray[np.float64], *, settle_s: 
 #: The alignment diagnostics that hold reference-time spans, and the finding each becomes: (stream
 #: suffix, check, what it means).
 ALIGNMENT_SPANS = {
-    "reference_rate_spans_s": ("reference", "reference_rate", "the reference turns otherwise than the gyro (by more than half the "
-                               "gyro's rate): a span filled across a gap, or markers swapped; its attitude is not the rig's"),
+    "reference_rate_spans_s": ("reference", "reference_rate", "the reference turns otherwise than the gyro (by more than 0.1 rad/s "
+                               "and 10 times the recording's median difference): a span filled across a gap, or markers swapped; "
+                               "its attitude is not the rig's"),
     "field_disturbed_spans_s": ("{name} (raw)", "magnetic_disturbance", "the magnetometer does not measure the recording's fixed field: "
                                 "a magnet or iron near the path or on the device; a magnetic estimator's heading is disturbed there"),
 }

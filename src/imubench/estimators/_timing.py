@@ -45,8 +45,8 @@ def fixed_sample_time(imu: ImuSeries) -> float:
     return sample_time(imu)[0]
 
 
-def rate_note(imu: ImuSeries) -> str:
-    """What a fixed-rate filter's output says of the rate it ran at: empty for regular stamps, the fitted
-    rate for jittered ones."""
+def fixed_rate(imu: ImuSeries) -> tuple[float, str]:
+    """The sample time (s) a fixed-rate filter runs at, and what its output's source says of it: empty for
+    regular stamps, the fitted rate for jittered ones (:func:`sample_time`, once)."""
     ts, jittered = sample_time(imu)
-    return f" (run at {1.0 / ts:.6g} Hz, the rate of a line fitted to its jittered stamps)" if jittered else ""
+    return ts, f" (run at {1.0 / ts:.6g} Hz, the rate of a line fitted to its jittered stamps)" if jittered else ""

@@ -17,13 +17,13 @@ import numpy as np
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.estimators._timing import fixed_sample_time, rate_note
+from imubench.estimators._timing import fixed_rate
 
 
 def _vqf(imu: ImuSeries, key: str, parent: str, use_mag: bool, params: dict[str, Any]) -> AttitudeSeries:
     from vqf import VQF
 
-    ts = fixed_sample_time(imu)
+    ts, note = fixed_rate(imu)
     try:
         f = VQF(ts, **params)
     except TypeError as err:
@@ -36,7 +36,7 @@ def _vqf(imu: ImuSeries, key: str, parent: str, use_mag: bool, params: dict[str,
         out = f.updateBatch(gyr, acc, np.ascontiguousarray(imu.mag_uT, dtype=float))
     else:
         out = f.updateBatch(gyr, acc)
-    return AttitudeSeries(imu.t_s, out[key], parent=parent, child=imu.frame, source=f"{key} of {imu.source}{rate_note(imu)}", clock=imu.clock)
+    return AttitudeSeries(imu.t_s, out[key], parent=parent, child=imu.frame, source=f"{key} of {imu.source}{note}", clock=imu.clock)
 
 
 def vqf9d(imu: ImuSeries, **params: Any) -> AttitudeSeries:
@@ -49,11 +49,12 @@ def vqf6d(imu: ImuSeries, **params: Any) -> AttitudeSeries:
     return _vqf(imu, "quat6D", "vqf_earth_6d", False, params)
 
 
-def _fixed_rate_arrays(imu: ImuSeries, name: str) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+def _fixed_rate_arrays(imu: ImuSeries, name: str) -> tuple[float, str, np.ndarray, np.ndarray, np.ndarray]:
+    """The sample time and its note (:func:`~imubench.estimators._timing.fixed_rate`), gyro, accelerometer, magnetometer."""
     if imu.mag_uT is None:
         raise ImubenchError(f"{name} needs magnetometer data", source=imu.source)
-    ts = fixed_sample_time(imu)
-    return ts, np.asarray(imu.gyr_rad_s, dtype=float), np.asarray(imu.acc_m_s2, dtype=float), np.asarray(imu.mag_uT, dtype=float)
+    ts, note = fixed_rate(imu)
+    return ts, note, np.asarray(imu.gyr_rad_s, dtype=float), np.asarray(imu.acc_m_s2, dtype=float), np.asarray(imu.mag_uT, dtype=float)
 
 
 #: Parameters each ahrs filter takes from imubench (ahrs itself swallows unknown keywords silently).
@@ -66,9 +67,9 @@ def _ahrs(cls_name: str, imu: ImuSeries, parent: str, params: dict[str, Any]) ->
     unknown = set(params) - set(AHRS_PARAMETERS[cls_name])
     if unknown:
         raise ImubenchError(f"ahrs {cls_name} does not take these parameters {sorted(unknown)}: expected some of {AHRS_PARAMETERS[cls_name]}")
-    ts, gyr, acc, mag = _fixed_rate_arrays(imu, cls_name.lower())
+    ts, note, gyr, acc, mag = _fixed_rate_arrays(imu, cls_name.lower())
     f = getattr(ahrs.filters, cls_name)(gyr=gyr, acc=acc, mag=mag, frequency=1.0 / ts, **params)
-    return AttitudeSeries(imu.t_s, f.Q, parent=parent, child=imu.frame, source=f"ahrs {cls_name} of {imu.source}{rate_note(imu)}", clock=imu.clock)
+    return AttitudeSeries(imu.t_s, f.Q, parent=parent, child=imu.frame, source=f"ahrs {cls_name} of {imu.source}{note}", clock=imu.clock)
 
 
 def madgwick(imu: ImuSeries, **params: Any) -> AttitudeSeries:
@@ -98,7 +99,7 @@ def imufusion_ahrs(imu: ImuSeries, **params: Any) -> AttitudeSeries:
     if unknown:
         raise ImubenchError(f"imufusion does not take these parameters {sorted(unknown)}: expected some of {sorted(IMUFUSION_DEFAULTS)}")
     p = {**IMUFUSION_DEFAULTS, **params}
-    ts, gyr, acc, mag = _fixed_rate_arrays(imu, "imufusion")
+    ts, note, gyr, acc, mag = _fixed_rate_arrays(imu, "imufusion")
     settings = imufusion.AhrsSettings()
     settings.convention = imufusion.CONVENTION_NWU
     settings.gain = float(p["gain"])
@@ -114,4 +115,4 @@ def imufusion_ahrs(imu: ImuSeries, **params: Any) -> AttitudeSeries:
     for k in range(len(imu)):
         f.update(gyr_deg[k], acc_g[k], mag[k])
         q[k] = f.get_quaternion()
-    return AttitudeSeries(imu.t_s, q, parent="imufusion_nwu", child=imu.frame, source=f"imufusion of {imu.source}{rate_note(imu)}", clock=imu.clock)
+    return AttitudeSeries(imu.t_s, q, parent="imufusion_nwu", child=imu.frame, source=f"imufusion of {imu.source}{note}", clock=imu.clock)

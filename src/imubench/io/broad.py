@@ -111,7 +111,7 @@ def read(path: str | os.PathLike[str]) -> Recording:
         t[seen], quat[seen], parent=PARENT, child=CHILD, source=str(p), clock="broad", gap_t_s=t[~seen], masks=masks,
         positions_m=None if pos is None else np.where(np.isinf(pos), np.nan, pos)[seen],
     )
-    meta = {"rate_hz": rate, "attribution": ATTRIBUTION, "findings": [CLOCK_FINDING], "reference_delay_s": OPTICAL_DELAY_S}
+    meta = {"rate_hz": rate, "attribution": ATTRIBUTION, "findings": [CLOCK_FINDING]}
     return Recording({"imu": imu, "optical": optical}, metadata=meta, source=str(p))
 
 
