@@ -28,7 +28,7 @@ import numpy as np
 from imubench import io
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.estimators import estimate
-from imubench.hwdrivers.wb3 import protocol
+from imubench.io import wb3_protocol as protocol
 from imubench.hwdrivers.wb3.driver import DriverSettings, Wb3Emulator, bus_factory
 from imubench.hwdrivers.wb3.recorder import RecordPaths, record
 from imubench.sim import load_trial, simulate

@@ -33,7 +33,7 @@ def imu(seed=2, mag=True):
 
 def wb3_imu(seed=5, n=N):
     """A WB-3 stream on its ADC grid (whole counts of every sensor)."""
-    from imubench.hwdrivers.wb3 import protocol
+    from imubench.io import wb3_protocol as protocol
 
     rng = np.random.default_rng(seed)
     counts = {"gyr": rng.integers(0, 4096, (n, 3)), "acc": rng.integers(1900, 2200, (n, 3)), "mag": rng.integers(1900, 2200, (n, 3))}

@@ -114,7 +114,7 @@ def test_shipped_broad_trial():
 def test_long_tables_parsed_at_once_equal_the_row_by_row_parse(tmp_path, monkeypatch):
     """A long Vicon section (with occluded markers) and a long attitude table read the same through the
     whole-table parsers as row by row; and the one-call formatter writes what repr writes."""
-    from imubench.io import _text, vicon_csv
+    from imubench.io import table_writer, tables, vicon_csv
     from imubench.sim import load_trial, parse_overrides, simulate
 
     sim = simulate(load_trial("B", parse_overrides(["vicon.occlusion_rate_hz=0.5", "vicon.occlusion_mean_s=0.3"])), 1)
@@ -127,8 +127,8 @@ def test_long_tables_parsed_at_once_equal_the_row_by_row_parse(tmp_path, monkeyp
     np.testing.assert_array_equal(fast.t_s, slow.t_s)
     np.testing.assert_array_equal(fast.positions_m, slow.positions_m)
     values = np.array([0.1, 5.0, -0.0, 1e-5, 1e16, 1 / 3, 2.5e-320, np.nan, -7.25])
-    assert _text.fmt(values) == ["" if np.isnan(v) else repr(float(v)) for v in values]
-    assert _text.numeric_rows(["1,2.5,", "3,,4"], 3, empty_ok=[False, True, True]).tolist()[0][:2] == [1.0, 2.5]
-    assert _text.numeric_rows(["1,x,3"], 3, empty_ok=[False] * 3) is None  # text: the row-by-row parser names it
-    assert _text.numeric_rows(["1,,3"], 3, empty_ok=[False] * 3) is None
-    assert _text.numeric_rows(["1,2"], 3, empty_ok=[False] * 3) is None
+    assert table_writer.fmt(values) == ["" if np.isnan(v) else repr(float(v)) for v in values]
+    assert tables.numeric_rows(["1,2.5,", "3,,4"], 3, empty_ok=[False, True, True]).tolist()[0][:2] == [1.0, 2.5]
+    assert tables.numeric_rows(["1,x,3"], 3, empty_ok=[False] * 3) is None  # text: the row-by-row parser names it
+    assert tables.numeric_rows(["1,,3"], 3, empty_ok=[False] * 3) is None
+    assert tables.numeric_rows(["1,2"], 3, empty_ok=[False] * 3) is None

@@ -141,7 +141,7 @@ def test_a_long_table_streamed_reads_as_the_line_parser_reads_it(tmp_path, monke
     """Tables over STREAM_BYTES are parsed block by block as they are read: the same columns, line numbers,
     gaps and metadata as the line-by-line parser, and the same error for a damaged row (the streamed path
     leaves such a table to the line parser, which names the line)."""
-    from imubench.io import _text, attitude_csv, ic3_log, imu_csv
+    from imubench.io import attitude_csv, ic3_log, imu_csv, tables
 
     rng = np.random.default_rng(5)
     n = 3000
@@ -162,10 +162,10 @@ def test_a_long_table_streamed_reads_as_the_line_parser_reads_it(tmp_path, monke
     def both(p, *, streamed):
         out = []
         for stream_bytes in (10**12, 0):
-            monkeypatch.setattr(_text, "STREAM_BYTES", stream_bytes)
+            monkeypatch.setattr(tables, "STREAM_BYTES", stream_bytes)
             with monkeypatch.context() as m:
                 if streamed and stream_bytes == 0:  # the streamed path never holds the text
-                    m.setattr(_text, "read_text_lines", lambda *a, **k: pytest.fail("read line by line"))
+                    m.setattr(tables, "read_text_lines", lambda *a, **k: pytest.fail("read line by line"))
                 try:
                     out.append(read(p))
                 except ImubenchError as err:
@@ -190,36 +190,36 @@ def test_a_long_table_streamed_reads_as_the_line_parser_reads_it(tmp_path, monke
 
 
 def test_a_long_table_formatted_by_two_processes_is_the_same_text_and_a_childs_error_arrives(tmp_path, monkeypatch):
-    from imubench.io import _text, attitude_csv
+    from imubench.io import attitude_csv, files, parallel, table_writer
 
     rng = np.random.default_rng(2)
     q = rng.normal(size=(5000, 4))
     series = AttitudeSeries(np.arange(5000) * 0.01, q / np.linalg.norm(q, axis=1, keepdims=True), parent="earth", child="imu")
     attitude_csv.write(series, tmp_path / "one.csv")
-    monkeypatch.setattr(_text, "can_fork", lambda: True)  # whatever threads other tests left running
-    monkeypatch.setattr(_text, "PARALLEL_ROWS", 100)
-    monkeypatch.setattr(_text, "WRITE_ROWS", 333)  # blocks that do not divide the halves
+    monkeypatch.setattr(parallel, "can_fork", lambda: True)  # whatever threads other tests left running
+    monkeypatch.setattr(parallel, "PARALLEL_ROWS", 100)
+    monkeypatch.setattr(table_writer, "WRITE_ROWS", 333)  # blocks that do not divide the halves
     attitude_csv.write(series, tmp_path / "two.csv")
     assert (tmp_path / "one.csv").read_bytes() == (tmp_path / "two.csv").read_bytes()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["one.csv", "two.csv"]  # no part file left
     cells = [str(v) for v in range(1000)]
     cells[900] = None  # the second half, formatted by the child, cannot be joined
     with pytest.raises(ImubenchError, match="rows 500-999"):
-        with _text.new_text_file(tmp_path / "three.csv") as fh:
-            _text.write_rows(fh, ["a"], [cells])
+        with files.new_text_file(tmp_path / "three.csv") as fh:
+            table_writer.write_rows(fh, ["a"], [cells])
     assert not (tmp_path / "three.csv").exists() and sorted(p.name for p in tmp_path.iterdir()) == ["one.csv", "two.csv"]
 
 
 def test_a_process_running_other_threads_does_not_fork():
     import threading
 
-    from imubench.io import _text
+    from imubench.io import parallel
 
     release = threading.Event()
     worker = threading.Thread(target=release.wait)
     worker.start()
     try:
-        assert not _text.can_fork()
+        assert not parallel.can_fork()
     finally:
         release.set()
         worker.join()

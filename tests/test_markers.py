@@ -7,6 +7,7 @@ from imubench import markers
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import MarkerSeries
+from imubench.core import wahba
 
 # an L-frame: V0 corner, V3 on the x arm, V2 on the y arm, V1 off the arms (metres)
 LAYOUT = {"V0": [0.0, 0.0, 0.0], "V1": [0.12, 0.09, 0.0], "V2": [0.0, 0.25, 0.0], "V3": [0.35, 0.0, 0.0]}
@@ -64,7 +65,7 @@ def test_kabsch_matches_scipy_align_vectors(rng):
     body = np.array(list(LAYOUT.values()))
     pts = rng.normal(0, 0.3, (20, 4, 3))  # not a rigid copy: a genuine least-squares problem
     w = rng.uniform(0.5, 2.0, (20, 4))
-    r, t = markers.kabsch(body, pts, w)
+    r, t = wahba.kabsch(body, pts, w)
     for k in range(20):
         a = pts[k] - np.average(pts[k], axis=0, weights=w[k])
         b = body - np.average(body, axis=0, weights=w[k])

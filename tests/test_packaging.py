@@ -16,8 +16,8 @@ def test_every_package_is_listed_in_pyproject():
 def test_the_wb3_dbc_ships_as_package_data():
     from importlib.resources import files
 
-    assert "*.dbc" in PYPROJECT["package-data"]["imubench.hwdrivers.wb3"]
-    assert (files("imubench.hwdrivers.wb3") / "wb3.dbc").is_file()
+    assert "*.dbc" in PYPROJECT["package-data"]["imubench.io"]
+    assert (files("imubench.io") / "wb3.dbc").is_file()
 
 
 def test_every_model_and_trial_file_ships_as_package_data():

@@ -261,7 +261,7 @@ def test_a_120hz_reference_upsampled_by_slerp_keeps_physics_clock_and_a_backward
     from imubench.core.resample import slerp
     from imubench.markers import to_attitude
     from imubench.sim import load_trial, parse_overrides, simulate
-    from imubench.sync.fast import _rates
+    from imubench.core.rates import body_rates
 
     trial = load_trial("B", parse_overrides(["vicon.rate_hz=120", "wb3.clock.offset_s=0.3", "wb3.clock.drift_ppm=0"]))
     sim = simulate(trial, seed=3)
@@ -273,7 +273,7 @@ def test_a_120hz_reference_upsampled_by_slerp_keeps_physics_clock_and_a_backward
     t_true = sim.truth.t_s
     w_true = rot.angular_rate(t_true, sim.truth.q_world_lframe, frame="child")
     ps = physics.PhysicsSettings()
-    tr, wr = _rates(ref, ref.t_s[0], ps.rate_hz, ps.smooth_s, ps.max_interval_s)
+    tr, wr = body_rates(ref, ref.t_s[0], ps.rate_hz, ps.smooth_s, ps.max_interval_s)
     assert abs(_lag_s(tr, wr, t_true, w_true)) < 1e-4
     q = ref120.q_wxyz
     backward = rot.to_rotvec(rot.multiply(rot.conjugate(q[:-1]), q[1:])) / np.diff(ref120.t_s)[:, None]  # frame k-1 -> k, at k

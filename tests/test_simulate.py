@@ -182,13 +182,13 @@ def test_a_long_trials_vicon_csv_written_by_a_second_process_is_the_same_and_its
 
     from imubench.sim import write_trial
 
-    from imubench.io import _text
+    from imubench.io import parallel
 
     module = sys.modules["imubench.sim.simulate"]
     trial = load_trial("B", parse_overrides(["duration_s=10.0"]))
     write_trial(trial, 4, tmp_path / "here")
-    monkeypatch.setattr(_text, "PARALLEL_ROWS", 0)
-    monkeypatch.setattr(_text, "can_fork", lambda: True)  # whatever threads other tests left running
+    monkeypatch.setattr(parallel, "PARALLEL_ROWS", 0)
+    monkeypatch.setattr(parallel, "can_fork", lambda: True)  # whatever threads other tests left running
     write_trial(trial, 4, tmp_path / "forked")
     files = sorted(p.name for p in (tmp_path / "here").iterdir())
     match, mismatch, errors = filecmp.cmpfiles(tmp_path / "here", tmp_path / "forked", files, shallow=False)

@@ -18,7 +18,7 @@ from imubench import io
 from imubench.cli.main import main
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.hwdrivers.wb3 import protocol
+from imubench.io import wb3_protocol as protocol
 from imubench.hwdrivers.wb3.driver import DriverSettings, Wb3Emulator, bus_factory
 from imubench.hwdrivers.wb3.recorder import RecordPaths, record
 from imubench.io import can_log
@@ -376,7 +376,7 @@ def test_asc_start_time_keeps_its_milliseconds(tmp_path, monkeypatch, ms, writer
 
 
 def test_the_log_writers_bit_rate_is_the_protocols():
-    from imubench.hwdrivers.wb3 import protocol
+    from imubench.io import wb3_protocol as protocol
     from imubench.io import can_log
 
     assert can_log.BITRATE == protocol.BITRATE
@@ -393,7 +393,7 @@ def trial_log(tmp_path_factory):
 
 
 def test_bulk_unpacking_equals_cantools_on_every_frame_of_a_trial(trial_log):
-    from imubench.hwdrivers.wb3 import protocol
+    from imubench.io import wb3_protocol as protocol
 
     frames, _ = can_log._messages(trial_log)
     db = protocol.database()
@@ -444,7 +444,7 @@ def test_a_csv_log_with_a_timestamp_that_is_no_number_goes_to_python_can(trial_l
 
 
 def _streaming(frames):
-    from imubench.hwdrivers.wb3 import protocol
+    from imubench.io import wb3_protocol as protocol
 
     samples, stats = protocol.decode_stream(frames)
     return protocol.samples_to_arrays(samples), stats
@@ -455,7 +455,7 @@ def test_bulk_decoding_equals_the_streaming_decoder(trial_log, damage):
     """Bulk decoding gives the streaming decoder's samples and statistics, or declines (a gap) and leaves the log to it."""
     import dataclasses
 
-    from imubench.hwdrivers.wb3 import protocol
+    from imubench.io import wb3_protocol as protocol
 
     frames, _ = can_log._messages(trial_log)
     keep = np.ones(len(frames), bool)
@@ -486,7 +486,7 @@ def test_bulk_writing_equals_python_can_frame_by_frame(tmp_path, monkeypatch, wr
     sensors saturated since the previous one), and the CSV log is the one python-can's CSVWriter writes from them,
     byte for byte, also when it is written in many blocks of samples (the counter starting off a status block)."""
     from imubench.estimators import estimate
-    from imubench.hwdrivers.wb3 import protocol
+    from imubench.io import wb3_protocol as protocol
     from imubench.sim import load_trial, simulate
 
     sim = simulate(load_trial("D"), 2)

@@ -9,7 +9,7 @@ from conftest import REPO, random_quats
 
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
-from imubench.hwdrivers.wb3 import protocol as p
+from imubench.io import wb3_protocol as p
 
 
 def random_counts(rng, n):

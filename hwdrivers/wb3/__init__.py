@@ -1,1 +1,1 @@
-"""The WB-3 over CAN: protocol (DBC + cantools), driver, recorder and emulator."""
+"""The WB-3 over CAN: the driver, the recorder and the emulator (the protocol and its DBC are a file format: imubench.io.wb3_protocol)."""

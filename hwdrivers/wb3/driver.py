@@ -30,7 +30,7 @@ import can
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.hwdrivers.events import Event, EventLog
-from imubench.hwdrivers.wb3 import protocol
+from imubench.io import wb3_protocol as protocol
 
 BusFactory = Callable[[], can.BusABC]
 

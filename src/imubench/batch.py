@@ -145,7 +145,7 @@ def group_of(row: dict[str, Any]) -> str:
 def load_config(path: str | Path, *, force: bool = False) -> list[Job]:
     """The jobs of a batch configuration file (errors name the file and the key); a grid of more than
     :data:`MAX_JOBS` jobs needs ``force``."""
-    from imubench.io._text import read_bytes
+    from imubench.io.files import read_bytes
 
     p = Path(path)
     try:
@@ -357,7 +357,7 @@ def run_batch(
     table = _write_tables(jobs, out)
     from imubench.report.batch import write_summary
 
-    write_summary(table, out)
+    write_summary(table, out, group_of)
     result = {"jobs": len(jobs), "run": done, "skipped": skipped, "failed": failed, "table": table}
     if interrupted:
         raise BatchInterrupted(result)

@@ -301,7 +301,10 @@ def _shift_clock(al: Alignment | None, ref_base: float, dev_base: float, *, back
     diagnostics = {**al.diagnostics, "time_bases_s": {"reference": ref_base, "device": dev_base}} if back else al.diagnostics
     if back and diagnostics.get("clock_window_offsets"):  # (device time, t_ref - t_dev) at each clock window's centre
         diagnostics["clock_window_offsets"] = [[t + dev_base, o + ref_base - dev_base] for t, o in diagnostics["clock_window_offsets"]]
-    return dataclasses.replace(al, offset_s=float(offset), diagnostics=diagnostics)
+    curves = dict(al.curves)
+    if back and "rate_correlation" in curves:  # offsets t_ref - t_dev at drift 0
+        curves["rate_correlation"] = {**curves["rate_correlation"], "offsets_s": curves["rate_correlation"]["offsets_s"] + ref_base - dev_base}
+    return dataclasses.replace(al, offset_s=float(offset), diagnostics=diagnostics, curves=curves)
 
 
 def run_fit(method: AlignMethod, request: AlignRequest) -> Fit:
@@ -650,10 +653,11 @@ def _body_where_slow(reference: AttitudeSeries, device: AttitudeSeries, q_world:
     """``q_body`` of an attitude-only device with ``q_world`` held, from its samples where the rig turns slowly
     (on ``fit``'s clock): the mean of ``(q_world q_dev)^-1 q_ref`` there, its RMS spread as the 1-sigma;
     (None, NaN, n) with too few such samples."""
-    from imubench.sync.fast import _slerp_or_nan, rate_magnitude_at
+    from imubench.core.resample import slerp_or_nan
+    from imubench.sync.fast import rate_magnitude_at
 
     t_ref = fit.reference_time(device.t_s)
-    q_ref = _slerp_or_nan(reference, t_ref, 0.25)
+    q_ref = slerp_or_nan(reference, t_ref, 0.25)
     slow = np.isfinite(q_ref).all(axis=1) & (rate_magnitude_at(reference, t_ref) < SLOW_RATE_RAD_S)
     n = int(slow.sum())
     if n < MIN_SLOW_SAMPLES:

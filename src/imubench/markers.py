@@ -27,6 +27,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.filters import runs
 from imubench.core.rotations import from_matrix
 from imubench.core.series import AttitudeSeries, MarkerSeries
+from imubench.core.wahba import kabsch
 
 FloatArray = NDArray[np.float64]
 
@@ -182,41 +183,6 @@ def estimate_layout(
 
 #: Frames fitted together by :func:`fit_attitude`.
 FIT_BLOCK = 32768
-
-
-def kabsch(layout_b: ArrayLike, points_a: ArrayLike, weights: ArrayLike) -> tuple[FloatArray, FloatArray]:
-    """Batched weighted least-squares rigid fit ``points_a ~= R_ab layout_b + t_a``.
-
-    Args:
-        layout_b: marker coordinates in the body frame b, shape (M, 3).
-        points_a: measured positions in frame a, shape (T, M, 3) (NaN allowed where the
-            weight is 0).
-        weights: non-negative weights, shape (T, M); 0 for a missing marker.
-
-    Returns:
-        ``R_ab`` of shape (T, 3, 3) (proper rotations, det +1) and ``t_a`` of shape (T, 3).
-        Frames whose weights sum to 0 get the identity and NaN translation.
-    """
-    b = np.asarray(layout_b, dtype=float)
-    w = np.asarray(weights, dtype=float)
-    a = np.where(w[..., None] > 0, np.asarray(points_a, dtype=float), 0.0)
-    wsum = w.sum(axis=1)
-    safe = np.where(wsum > 0, wsum, 1.0)
-    ca = np.einsum("tm,tmi->ti", w, a) / safe[:, None]
-    cb = np.einsum("tm,mi->ti", w, b) / safe[:, None]
-    da = a - ca[:, None, :]
-    db = b[None, :, :] - cb[:, None, :]
-    h = (db * w[..., None]).transpose(0, 2, 1) @ da  # cross-covariance b -> a, (T, 3, 3)
-    u, _, vt = np.linalg.svd(h)
-    v, ut = vt.transpose(0, 2, 1), u.transpose(0, 2, 1)
-    d = np.sign(np.linalg.det(v @ ut))
-    d = np.where(d == 0, 1.0, d)
-    v[:, :, 2] *= d[:, None]  # V S with S = diag(1, 1, d)
-    r = v @ ut  # V S U^T
-    t = ca - np.einsum("tij,tj->ti", r, cb)
-    r[wsum <= 0] = np.eye(3)
-    t[wsum <= 0] = np.nan
-    return r, t
 
 
 def fit_attitude(

@@ -71,6 +71,19 @@ def slerp(source: AttitudeSeries, t_s: ArrayLike, *, max_interval_s: float | Non
     return Resampled(out, keep, n_outside, n_in_gaps)
 
 
+def slerp_or_nan(series: AttitudeSeries, t: ArrayLike, max_interval_s: float) -> NDArray[np.float64]:
+    """``series`` (its ``q_parent_child``) at the (sorted, possibly repeated) times ``t`` (seconds); NaN rows where it
+    is not known (outside it, in a gap, across an interval over ``max_interval_s``)."""
+    uniq, inverse = np.unique(t, return_inverse=True)
+    out = np.full((len(uniq), 4), np.nan)
+    inside = (uniq >= series.t_s[0]) & (uniq <= series.t_s[-1])
+    if inside.any():
+        res = slerp(series, uniq[inside], max_interval_s=max_interval_s)
+        known = np.flatnonzero(inside)[res.keep]
+        out[known] = res.series.q_wxyz
+    return out[inverse]
+
+
 def known_at(source: AttitudeSeries, t_s: ArrayLike, *, max_interval_s: float | None = None) -> NDArray[np.bool_]:
     """Which of the times ``t_s`` (sorted, same clock as ``source``) :func:`slerp` would fill: ``slerp(...).keep``
     without interpolating anything, so a caller can pick the samples it needs first."""

@@ -32,7 +32,8 @@ from typing import Any
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording, Series
 from imubench.io import attitude_csv, broad, c3d, can_log, euroc, ic3_log, imu_csv, rosbag, tum, vicon_csv
-from imubench.io._text import describe_file, first_content_line, read_json, regular_file
+from imubench.io.files import describe_file, read_json, regular_file
+from imubench.io.tables import first_content_line
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,9 @@ import numpy as np
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, Recording, check_timestamps
-from imubench.io._text import at_lines, new_text_file, read_table, write_rows
+from imubench.io.files import new_text_file
+from imubench.io.table_writer import write_rows
+from imubench.io.tables import at_lines, read_table
 
 NAME = "attitude-csv"
 COLUMNS = ("t_s", "qw", "qx", "qy", "qz")

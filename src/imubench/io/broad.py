@@ -17,7 +17,7 @@ import numpy as np
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, Recording
-from imubench.io._text import new_path
+from imubench.io.files import new_path
 
 NAME = "broad-hdf5"
 MAGIC = b"\x89HDF\r\n\x1a\n"

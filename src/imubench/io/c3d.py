@@ -21,7 +21,7 @@ import numpy as np
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import MarkerSeries, Recording
-from imubench.io._text import new_path
+from imubench.io.files import new_path
 from imubench.io.vicon_csv import UNITS_M, frame_numbers, infer_rate
 
 NAME = "c3d"

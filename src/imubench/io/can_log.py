@@ -1,5 +1,5 @@
 """WB-3 CAN logs: any log python-can reads (BLF, ASC, python-can CSV, candump .log, ...),
-decoded with the WB-3 DBC (:mod:`imubench.hwdrivers.wb3.protocol`).
+decoded with the WB-3 DBC (:mod:`imubench.io.wb3_protocol`).
 
 Streams: ``imu`` (an :class:`ImuSeries`: raw gyro, specific force and field in the WB-3
 sensor frame, SI units) and, when the log carries attitude frames, ``attitude`` (the
@@ -39,12 +39,12 @@ from numpy.typing import NDArray
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, Recording
-from imubench.io._text import arrow_values, count_newlines, cut_short
+from imubench.io.tables import arrow_values, count_newlines, cut_short
 
 if TYPE_CHECKING:
     import can
 
-    from imubench.hwdrivers.wb3.protocol import Frames
+    from imubench.io.wb3_protocol import Frames
 
 # python-can and cantools (0.16 s to import) are imported by the functions that read or write a log,
 # not by ``import imubench.io``: a command that reads no CAN log does not pay for them.
@@ -85,7 +85,7 @@ WRITERS: dict[str, tuple[str | type, bool]] = {
     ".log": ("CanutilsLogWriter", False),
 }
 _READERS = {".blf": "BLFReader", ".asc": "ASCReader", ".csv": "CSVReader", ".log": "CanutilsLogReader"}
-#: the WB-3's bit rate (:data:`imubench.hwdrivers.wb3.protocol.BITRATE`; a test holds the two equal)
+#: the WB-3's bit rate (:data:`imubench.io.wb3_protocol.BITRATE`; a test holds the two equal)
 BITRATE = 1_000_000
 
 
@@ -178,8 +178,8 @@ def _messages(path: Path) -> tuple[Frames, dict[str, Any]]:
 
 
 def _frames_of(messages: list[can.Message]) -> Frames:
-    """python-can messages as :class:`~imubench.hwdrivers.wb3.protocol.Frames` (the payload's own length as dlc)."""
-    from imubench.hwdrivers.wb3.protocol import Frames
+    """python-can messages as :class:`~imubench.io.wb3_protocol.Frames` (the payload's own length as dlc)."""
+    from imubench.io.wb3_protocol import Frames
 
     n = len(messages)
     data = np.zeros((n, 8), dtype=np.uint8)
@@ -223,7 +223,7 @@ def _csv_frames(source: bytes | Path) -> Frames | None:
         stream = pa.py_buffer(source)
     else:
         stream = pa.input_stream(str(source))
-    from imubench.hwdrivers.wb3.protocol import Frames
+    from imubench.io.wb3_protocol import Frames
 
     # the rows after the header (a log whose last line has no line end has one more, which ends the block loop
     # with None: python-can's reader then reads it)
@@ -311,7 +311,7 @@ def _batch_frames(table: Any) -> Frames | None:
         dlc[rows] = n_bytes
     if (dlc_col != dlc).any():
         return None  # a dlc column that disagrees with its payload: python-can's reader decides what it means
-    from imubench.hwdrivers.wb3.protocol import Frames
+    from imubench.io.wb3_protocol import Frames
 
     return Frames(stamps, ids, data, dlc, flags["extended"], flags["error"], flags["remote"])
 
@@ -348,7 +348,7 @@ def _first_bad_line(reader: type, text: str, kwargs: dict[str, Any]) -> int | No
 
 def read(path: str | os.PathLike[str]) -> Recording:
     """The WB-3 streams of a CAN log: ``imu`` and, if the log has attitude frames, ``attitude``."""
-    from imubench.hwdrivers.wb3 import protocol
+    from imubench.io import wb3_protocol as protocol
 
     p = Path(path)
     try:
@@ -431,7 +431,7 @@ def write(
     """
     import can
 
-    from imubench.hwdrivers.wb3 import protocol
+    from imubench.io import wb3_protocol as protocol
 
     counts = protocol.series_to_counts(series, quantise=quantise)
     quat = None
@@ -491,7 +491,8 @@ def _write_csv_log(path: str | os.PathLike[str], blocks: Iterable[tuple[NDArray[
     """The python-can CSV log python-can's ``CSVWriter`` writes for these standard data frames (blocks of
     stamps, identifiers, payloads and lengths), byte for byte (a test holds the two equal), formatted a
     block at a time with whole columns at once."""
-    from imubench.io._text import append_rows, new_text_file
+    from imubench.io.files import new_text_file
+    from imubench.io.table_writer import append_rows
 
     with new_text_file(path, overwrite=overwrite) as fh:
         fh.write(_CSV_HEADER + "\n")

@@ -23,7 +23,9 @@ import numpy as np
 from imubench.core.errors import ImubenchError
 from imubench.core.rotations import from_euler_zyx, to_euler_zyx
 from imubench.core.series import AttitudeSeries, Recording
-from imubench.io._text import TableAppender, at_lines, fmt, new_text_file, read_table, write_rows
+from imubench.io.files import new_text_file
+from imubench.io.table_writer import TableAppender, fmt, write_rows
+from imubench.io.tables import at_lines, read_table
 
 NAME = "ic3-log"
 COLUMNS = ("host_time_s", "yaw_deg", "pitch_deg", "roll_deg")
@@ -82,7 +84,7 @@ def _columns(t_s, ypr_deg) -> list[list[str]]:
 
 
 class Appender(TableAppender):
-    """An InertiaCube3 log written while it is recorded (see :class:`~imubench.io._text.TableAppender`)."""
+    """An InertiaCube3 log written while it is recorded (see :class:`~imubench.io.table_writer.TableAppender`)."""
 
     def __init__(self, path: str | os.PathLike[str], *, clock: str = "ic3_host", overwrite: bool = False) -> None:
         super().__init__(path, COLUMNS, _meta(PARENT, CHILD, clock), overwrite=overwrite)

@@ -15,7 +15,9 @@ import os
 import numpy as np
 
 from imubench.core.series import ImuSeries, Recording
-from imubench.io._text import TableAppender, at_lines, fmt, new_text_file, read_table, write_rows
+from imubench.io.files import new_text_file
+from imubench.io.table_writer import TableAppender, fmt, write_rows
+from imubench.io.tables import at_lines, read_table
 
 NAME = "imu-csv"
 GYR = ("gyr_x_rad_s", "gyr_y_rad_s", "gyr_z_rad_s")
@@ -66,7 +68,7 @@ def write(series: ImuSeries, path: str | os.PathLike[str], *, overwrite: bool = 
 
 
 class Appender(TableAppender):
-    """A raw IMU CSV written while it is recorded (see :class:`~imubench.io._text.TableAppender`)."""
+    """A raw IMU CSV written while it is recorded (see :class:`~imubench.io.table_writer.TableAppender`)."""
 
     def __init__(self, path: str | os.PathLike[str], *, frame: str, clock: str = "", mag: bool = True, overwrite: bool = False) -> None:
         header, meta = _header_and_meta(frame, clock, mag)

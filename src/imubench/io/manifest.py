@@ -32,7 +32,7 @@ from typing import Any
 
 from imubench.core.errors import ImubenchError
 from imubench.core.latency import parse_latency
-from imubench.io._text import read_json
+from imubench.io.files import read_json
 from imubench.io.results import write_json
 
 NAME = "manifest.json"

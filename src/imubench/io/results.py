@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from imubench.core.errors import ImubenchError
-from imubench.io._text import check_new_file, check_new_folder, new_folder, new_path, new_text_file
+from imubench.io.files import check_new_file, check_new_folder, new_folder, new_path, new_text_file
 
 __all__ = ["check_new_file", "check_new_folder", "json_text", "new_file", "new_folder", "write_columns", "write_csv", "write_json", "write_text"]
 

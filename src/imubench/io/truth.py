@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from imubench.core.errors import ImubenchError
-from imubench.io._text import new_path, read_json, regular_file
+from imubench.io.files import new_path, read_json, regular_file
 
 TRUTH_SCHEMA = "imubench-truth"
 TRUTH_SCHEMA_VERSION = 1

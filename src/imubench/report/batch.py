@@ -4,6 +4,7 @@ figure per group, in the spirit of BROAD's evaluation (``summary.md``, ``figures
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -24,11 +25,10 @@ def _variant(row: Any) -> str:
     return f"{row['estimator']}{params}, {row['method']}, {row['device']}"
 
 
-def summarise(table: Any) -> dict[str, Any]:
-    """Per group (:func:`imubench.batch.group_of`), per variant (estimator and parameters, method, device):
-    the mean and the standard deviation over its jobs (seeds) of each metric, the jobs, and the failures."""
-    from imubench.batch import group_of
-
+def summarise(table: Any, group_of: Callable[[dict[str, Any]], str]) -> dict[str, Any]:
+    """Per group (``group_of(row)``: the batch runner's :func:`imubench.batch.group_of`), per variant (estimator
+    and parameters, method, device): the mean and the standard deviation over its jobs (seeds) of each metric,
+    the jobs, and the failures."""
     groups: dict[str, Any] = {}
     for row in table.to_dict("records"):
         g = groups.setdefault(group_of(row), {})
@@ -48,8 +48,8 @@ def summarise(table: Any) -> dict[str, Any]:
     return out
 
 
-def write_summary(table: Any, out: Path) -> None:
-    """``summary.md`` (a table per group) and ``figures/<group>.png`` and ``.pdf`` (the variants' total, heading and
+def write_summary(table: Any, out: Path, group_of: Callable[[dict[str, Any]], str]) -> None:
+    """``summary.md`` (a table per group of :func:`summarise`) and ``figures/<group>.png`` and ``.pdf`` (the variants' total, heading and
     inclination RMSE side by side, with the spread over seeds), each written whole."""
     import matplotlib
 
@@ -58,7 +58,7 @@ def write_summary(table: Any, out: Path) -> None:
 
     from imubench.io.results import new_file, write_text
 
-    groups = summarise(table)
+    groups = summarise(table, group_of)
     lines = ["# Batch summary", "", "Mean over the jobs of each variant (seeds of a simulated trial; one job for a recording), "
              "+- the standard deviation where there are several; RMS errors in degrees (BROAD's total, heading, inclination).", ""]
     figures = Path(out) / "figures"

@@ -103,27 +103,24 @@ def plot_score(result: ScoreResult, out: str | Path, *, overwrite: bool = False)
 
 
 def _sync_figure(plt: Any, name: str, dev: Any, ref: Any, out: Path, overwrite: bool) -> list[str]:
-    from imubench.sync.fast import FastSettings, _masked_ncc, _rates
-
     al = dev.alignment
-    s = FastSettings()
     windows = np.array(al.diagnostics.get("clock_window_offsets") or [], dtype=float).reshape(-1, 2)
     warp = dev.details if hasattr(dev.details, "path_t_ref_s") else None
-    panels = 2 + (warp is not None)
-    fig, axes = plt.subplots(1, panels, figsize=(5.2 * panels, 3.8))
-    tr, wr = _rates(ref, ref.t_s[0], s.rate_hz, s.smooth_s, s.max_interval_s)
-    td, wd = _rates(dev.attitude, dev.attitude.t_s[0], s.rate_hz, s.smooth_s, s.max_interval_s)
-    lags, ncc = _masked_ncc(np.linalg.norm(wr, axis=1), np.linalg.norm(wd, axis=1), int(s.min_overlap * min(len(tr), len(td))))
-    offsets = tr[0] - td[0] + lags / s.rate_hz
-    ax = axes[0]
-    ax.plot(offsets, ncc, color=COLOURS["total"], lw=0.9)
-    ax.axvline(al.offset_s, color=COLOURS["device"], ls="--", lw=1.0, label=f"clock offset {al.offset_s:+.4f} s")
-    ax.set_xlabel("clock offset t_ref - t_dev (s)")
-    ax.set_ylabel("normalised cross-correlation")
-    ax.set_title("rate magnitudes")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.2), frameon=False)
-    ax = axes[1]
+    correlation = al.curves.get("rate_correlation")  # what the fit measured (a saved or held alignment has none)
+    panels = 1 + (correlation is not None) + (warp is not None)
+    fig, axes = plt.subplots(1, panels, figsize=(5.2 * panels, 3.8), squeeze=False)
+    axes = list(axes[0])
+    if correlation is not None:
+        ax = axes.pop(0)
+        shown = np.isfinite(correlation["ncc"])
+        ax.plot(correlation["offsets_s"][shown], correlation["ncc"][shown], color=COLOURS["total"], lw=0.9)
+        ax.axvline(al.offset_s, color=COLOURS["device"], ls="--", lw=1.0, label=f"clock offset {al.offset_s:+.4f} s")
+        ax.set_xlabel("clock offset t_ref - t_dev (s)")
+        ax.set_ylabel("normalised cross-correlation")
+        ax.set_title("rate magnitudes" + (" (gyro)" if al.method in ("physics", "rig") else ""))
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.2), frameon=False)
+    ax = axes.pop(0)
     t_dev = dev.attitude.t_s
     span = np.array([t_dev[0], t_dev[-1]])
     held = not al.diagnostics.get("drift_identifiable", True)
@@ -137,7 +134,7 @@ def _sync_figure(plt: Any, name: str, dev: Any, ref: Any, out: Path, overwrite: 
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.2), frameon=False)
     if warp is not None:
-        ax = axes[2]
+        ax = axes.pop(0)
         line = al.reference_time(warp.path_t_dev_s)
         ax.plot(warp.path_t_ref_s, (warp.path_t_ref_s - line) * 1e3, color=COLOURS["total"], lw=0.8)
         ax.set_xlabel("reference time (s)")

@@ -37,7 +37,7 @@ from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
 from imubench.io import ic3_log, imu_csv, vicon_csv
-from imubench.io._text import in_child, worth_forking
+from imubench.io.parallel import in_child, worth_forking
 from imubench.io.manifest import NAME as MANIFEST
 from imubench.io.manifest import write_manifest
 from imubench.io.results import new_folder, write_json
@@ -279,7 +279,7 @@ def _write_wb3(sim: Simulation, out: Path) -> str:
     EKF's attitude (the ``wb3`` estimator at its defaults). A trial that changes the WB-3's ADCs
     (bits or ranges) cannot be sent with that DBC: it gets a raw IMU CSV. Returns the stream spec."""
     from imubench.estimators import estimate
-    from imubench.hwdrivers.wb3 import protocol
+    from imubench.io import wb3_protocol as protocol
     from imubench.io import can_log
 
     w = sim.trial.config["wb3"]
@@ -343,8 +343,8 @@ def _write_files(sim: Simulation, out: Path) -> None:
 
 
 def _elsewhere(rows: int, job: Callable[..., None], *args: Any, **kwargs: Any) -> Callable[[], None]:
-    """Start ``job(*args, **kwargs)``, which writes ``rows`` rows, in a forked process (:func:`imubench.io._text.in_child`)
-    and return what waits for it; a job not worth a process (:func:`imubench.io._text.worth_forking`) runs here
+    """Start ``job(*args, **kwargs)``, which writes ``rows`` rows, in a forked process (:func:`imubench.io.parallel.in_child`)
+    and return what waits for it; a job not worth a process (:func:`imubench.io.parallel.worth_forking`) runs here
     and now. A long trial's Vicon CSV is then written while the WB-3's log is."""
     if not worth_forking(rows):
         job(*args, **kwargs)

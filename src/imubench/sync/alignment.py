@@ -38,6 +38,9 @@ class Alignment:
         status: ``"ok"``, or ``"failed"`` where the fit did not pass its acceptance test
             (:func:`accept`): a score made with it is not a score.
         failure: why it failed (one line per failed test), empty when ok.
+        curves: what the method measured on the way, for figures (``rate_correlation``: the
+            offsets tried and the NCC of rate magnitudes that gave the gross clock offset); not
+            saved with :meth:`as_dict`.
     """
 
     q_world: NDArray[np.float64]
@@ -51,6 +54,7 @@ class Alignment:
     runtime_s: float = 0.0
     status: str = "ok"
     failure: tuple[str, ...] = ()
+    curves: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         for name in ("q_world", "q_body"):

@@ -38,9 +38,10 @@ from numpy.typing import NDArray
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.filters import gaussian_smooth
+from imubench.core.rates import body_rates, masked_ncc
 from imubench.core.resample import Interpolant, known_at, slerp
 from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.markers import kabsch
+from imubench.core.wahba import kabsch
 from imubench.sync.alignment import INLIER_DEG, Alignment
 
 FloatArray = NDArray[np.float64]
@@ -82,6 +83,22 @@ class FastSettings:
 
 
 @dataclass(frozen=True)
+class RateCorrelation:
+    """The gross clock offset from rate magnitudes (:func:`magnitude_offset`): the offset ``t_ref - t_dev``
+    (seconds, drift 0) at the peak, the peak's NCC, and the whole curve it was read from (the offsets tried,
+    seconds, and their NCC; ``-inf`` where too little overlapped): what the figures draw."""
+
+    offset_s: float
+    peak: float
+    offsets_s: FloatArray = field(repr=False)
+    ncc: FloatArray = field(repr=False)
+
+    def curve(self) -> dict[str, FloatArray]:
+        """The curve for :attr:`~imubench.sync.alignment.Alignment.curves` (``rate_correlation``)."""
+        return {"offsets_s": self.offsets_s, "ncc": self.ncc}
+
+
+@dataclass(frozen=True)
 class ClockFit:
     """The clock: ``t_ref = offset_s + (1 + drift_ppm 1e-6) t_dev``, with 1-sigma uncertainties.
 
@@ -96,6 +113,8 @@ class ClockFit:
     drift_identifiable: bool
     peak_correlation: float
     n_windows: int
+    #: the rate magnitudes' cross-correlation that gave the gross offset, where the fit started from it
+    correlation: RateCorrelation | None = field(default=None, kw_only=True, compare=False, repr=False)
     #: per window: its centre (device time, s) and the clock offset ``t_ref - t_dev`` that fits it there, s
     windows: tuple[tuple[float, float], ...] = field(default=(), kw_only=True)
 
@@ -105,69 +124,6 @@ def window_index(t: FloatArray, n_windows: int) -> NDArray[np.intp]:
     last sample in the last window): the windows of the clock fits, bootstraps and jackknifes."""
     edges = np.linspace(t[0], t[-1], n_windows + 1)
     return np.clip(np.searchsorted(edges, t, side="right") - 1, 0, n_windows - 1)
-
-
-def analysis_grid(t_s: FloatArray, t0: float, fs: float, source: str) -> FloatArray:
-    """The grid ``t0 + k / fs`` over ``t_s``, sized by the samples it covers, never by the time span alone: a
-    span far longer than the samples account for (a clock jump of a day between two samples) is an error
-    naming the jump, not a grid of billions of points."""
-    dt = np.diff(t_s)
-    covered = float(np.median(dt)) * len(t_s) if len(dt) else 0.0
-    n = (t_s[-1] - t0) * fs
-    if n > 2.0 * fs * covered + 10.0 * fs + 1000:
-        k = int(np.argmax(dt)) + 1
-        raise ImubenchError(
-            f"the times span {t_s[-1] - t0:.6g} s, but {len(t_s)} samples at {float(np.median(dt)) * 1e3:.3g} ms cover "
-            f"{covered:.6g} s: a jump of {dt[k - 1]:.6g} s before this sample (a clock reset, a paused recording) that no single "
-            "clock line holds across; cut the recording there", source=source, sample=k)
-    return t0 + np.arange(int(np.floor(n)) + 1) / fs
-
-
-def _rates(series: AttitudeSeries, t0: float, fs: float, smooth_s: float, max_interval_s: float):
-    """Body angular rate (rad/s, (n, 3)) on the grid ``t0 + k / fs`` covering ``series``.
-
-    SLERP onto the grid, central differences (no half-sample delay), then a zero-phase
-    Gaussian of std ``smooth_s`` per component, normalised over the known samples; NaN where
-    too little is known (gaps, intervals over ``max_interval_s``).
-    """
-    grid = analysis_grid(series.t_s, t0, fs, series.source)
-    n = len(grid)
-    res = slerp(series, grid, max_interval_s=max_interval_s)
-    w = np.zeros((n, 3))
-    weight = np.zeros(n)
-    if res.keep.sum() >= 3:
-        idx = np.flatnonzero(res.keep)
-        rates = rot.angular_rate(grid[idx], res.series.q_wxyz)
-        inner = np.zeros(len(idx), bool)  # a central difference needs both grid neighbours
-        inner[1:-1] = (idx[2:] - idx[:-2]) == 2
-        w[idx[inner]] = rates[inner]
-        weight[idx[inner]] = 1.0
-    sigma = smooth_s * fs
-    den = gaussian_smooth(weight, sigma, mode="constant")
-    num = gaussian_smooth(w, sigma, axis=0, mode="constant")
-    out = num / np.maximum(den, 1e-12)[:, None]
-    out[den < 0.5] = np.nan
-    return grid, out
-
-
-def _masked_ncc(x: FloatArray, y: FloatArray, min_count: int) -> tuple[FloatArray, FloatArray]:
-    """NCC of ``x[j + l]`` with ``y[j]`` for every lag ``l`` (NaN samples carry no weight)."""
-    wx, wy = np.isfinite(x).astype(float), np.isfinite(y).astype(float)
-    xm = np.where(wx > 0, x - np.nanmean(x), 0.0)
-    ym = np.where(wy > 0, y - np.nanmean(y), 0.0)
-    n = len(x) + len(y)
-    nfft = 1 << int(np.ceil(np.log2(n)))
-
-    def corr(a, b):
-        c = np.fft.irfft(np.fft.rfft(a, nfft) * np.conj(np.fft.rfft(b, nfft)), nfft)
-        return np.concatenate([c[-(len(y) - 1):], c[: len(x)]]) if len(y) > 1 else c[: len(x)]
-
-    lags = np.arange(-(len(y) - 1), len(x))
-    num = corr(xm, ym)
-    den = np.sqrt(np.maximum(corr(xm * xm, wy), 0) * np.maximum(corr(wx, ym * ym), 0))
-    count = np.rint(corr(wx, wy))
-    ncc = np.where((count >= min_count) & (den > 0), num / np.maximum(den, 1e-300), -np.inf)
-    return lags, ncc
 
 
 def rate_magnitude_at(reference: AttitudeSeries, t_ref: FloatArray, settings: FastSettings = FastSettings()) -> FloatArray:
@@ -180,26 +136,26 @@ def rate_magnitude_at(reference: AttitudeSeries, t_ref: FloatArray, settings: Fa
 def reference_rates(reference: AttitudeSeries, settings: FastSettings = FastSettings()) -> tuple[FloatArray, FloatArray]:
     """The reference's grid (seconds) and smoothed body rates on it (rad/s, NaN where unknown) as the fast
     method uses them; computed once per fit and passed to the functions that take ``rates``."""
-    return _rates(reference, reference.t_s[0], settings.rate_hz, settings.smooth_s, settings.max_interval_s)
+    return body_rates(reference, reference.t_s[0], settings.rate_hz, settings.smooth_s, settings.max_interval_s)
 
 
 def coarse_offset(reference: AttitudeSeries, device: AttitudeSeries, settings: FastSettings = FastSettings(), *,
-                  rates: tuple[FloatArray, FloatArray] | None = None) -> tuple[float, float]:
-    """The gross clock offset (drift 0) from the masked cross-correlation of rate magnitudes; and its peak NCC.
+                  rates: tuple[FloatArray, FloatArray] | None = None) -> RateCorrelation:
+    """The gross clock offset (drift 0) from the masked cross-correlation of rate magnitudes, its peak NCC and the curve.
     ``rates``: :func:`reference_rates` of ``reference``, if already computed."""
     fs = settings.rate_hz
     tr, wr = rates if rates is not None else reference_rates(reference, settings)
-    td, wd = _rates(device, device.t_s[0], fs, settings.smooth_s, settings.max_interval_s)
+    td, wd = body_rates(device, device.t_s[0], fs, settings.smooth_s, settings.max_interval_s)
     return magnitude_offset(np.linalg.norm(wr, axis=1), np.linalg.norm(wd, axis=1), tr[0] - td[0], fs, settings.smooth_s,
                             settings.min_overlap, (reference.source, device.source), "the recordings",
                             max_offset_s=settings.max_offset_s)
 
 
 def magnitude_offset(xr: FloatArray, xd: FloatArray, base: float, fs: float, smooth_s: float, min_overlap: float,
-                     sources: tuple[str, str], what: str, *, max_offset_s: float | None = None) -> tuple[float, float]:
+                     sources: tuple[str, str], what: str, *, max_offset_s: float | None = None) -> RateCorrelation:
     """The clock offset at the peak of the masked NCC of two rate magnitudes on grids at ``fs`` (the
     reference's ``xr``, the device's ``xd``; ``base``: the reference grid's start minus the device
-    grid's), refined below a sample by a parabola; and the peak NCC. ``sources`` are the reference's and
+    grid's), refined below a sample by a parabola; the peak NCC; the curve. ``sources`` are the reference's and
     the device's (an error names the one at fault); ``what`` names the two together."""
     for x, source, name in ((xr, sources[0], "the reference"), (xd, sources[1], "the device")):
         known = int(np.isfinite(x).sum())
@@ -209,7 +165,7 @@ def magnitude_offset(xr: FloatArray, xd: FloatArray, base: float, fs: float, smo
             raise ImubenchError(f"{name} does not move (its rate magnitude is flat): nothing to synchronise on", source=source)
     shorter = min(np.isfinite(xr).sum(), np.isfinite(xd).sum())
     source = sources[1]
-    lags, ncc = _masked_ncc(xr, xd, int(min_overlap * shorter))
+    lags, ncc = masked_ncc(xr, xd, int(min_overlap * shorter))
     if max_offset_s is not None:
         ncc = np.where(np.abs(base + lags / fs) <= max_offset_s, ncc, -np.inf)
     k = int(np.argmax(ncc))
@@ -219,19 +175,7 @@ def magnitude_offset(xr: FloatArray, xd: FloatArray, base: float, fs: float, smo
     if 0 < k < len(ncc) - 1 and np.isfinite(ncc[k - 1]) and np.isfinite(ncc[k + 1]):
         a, b, c = ncc[k - 1], ncc[k], ncc[k + 1]
         frac = 0.5 * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) < 0 else 0.0
-    return float(base + (lags[k] + frac) / fs), float(ncc[k])
-
-
-def _slerp_or_nan(series: AttitudeSeries, t: FloatArray, max_interval_s: float) -> FloatArray:
-    """``series`` at the (sorted, possibly repeated) times ``t``; NaN rows where it is not known."""
-    uniq, inverse = np.unique(t, return_inverse=True)
-    out = np.full((len(uniq), 4), np.nan)
-    inside = (uniq >= series.t_s[0]) & (uniq <= series.t_s[-1])
-    if inside.any():
-        res = slerp(series, uniq[inside], max_interval_s=max_interval_s)
-        known = np.flatnonzero(inside)[res.keep]
-        out[known] = res.series.q_wxyz
-    return out[inverse]
+    return RateCorrelation(float(base + (lags[k] + frac) / fs), float(ncc[k]), base + lags / fs, ncc)
 
 
 def _increments(device: AttitudeSeries, baseline_s: float) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -369,8 +313,8 @@ def estimate_clock(
     """
     peak = np.nan
     if start is None:
-        offset0, peak = coarse_offset(reference, device, settings)
-        start = (offset0, 0.0)
+        coarse = coarse_offset(reference, device, settings)
+        start, peak = (coarse.offset_s, 0.0), coarse.peak
     t1, t2, delta = _increments(device, settings.increment_s)
     mapped_t1 = start[0] + (1.0 + start[1] * 1e-6) * t1
     overlap = (mapped_t1 >= reference.t_s[0] - 1.0) & (mapped_t1 <= reference.t_s[-1] + 1.0)  # 1 s of slack for the clock to move
@@ -568,7 +512,8 @@ def align_fast(
     ``device``), ``q_body`` comes from angular rates alone (:func:`body_from_gyro`)."""
     start = time.perf_counter()
     rates = reference_rates(reference, settings)
-    offset0, peak = coarse_offset(reference, device, settings, rates=rates)  # the gross offset, from rate magnitudes
+    coarse = coarse_offset(reference, device, settings, rates=rates)  # the gross offset, from rate magnitudes
+    offset0, peak = coarse.offset_s, coarse.peak
     if gyro is not None and q_body is None:
         q_body = body_from_gyro(reference, gyro, offset0, 0.0, settings, rates=rates)
         clock0 = estimate_clock(reference, device, q_body, settings, start=(offset0, 0.0))
@@ -633,6 +578,7 @@ def align_fast(
         },
         flags=tuple(flags),
         runtime_s=time.perf_counter() - start,
+        curves={"rate_correlation": coarse.curve()},
     )
 
 
@@ -641,8 +587,8 @@ def quick_residual_deg(reference: AttitudeSeries, device: AttitudeSeries, settin
     by the closed-form ``q_world`` and ``q_body`` at the coarse clock offset (rate magnitudes; no fine clock, no drift, no uncertainties): what a pair's fit leaves,
     cheaply, to compare pairs by (:func:`imubench.sync.gross.permutation_check`)."""
     rates = reference_rates(reference, settings)
-    offset0, peak = coarse_offset(reference, device, settings, rates=rates)
-    _, q_ref, q_dev = _pairs(reference, device, ClockFit(offset0, 0.0, np.nan, np.nan, False, peak, 0), min(settings.max_pairs, 2000))
+    coarse = coarse_offset(reference, device, settings, rates=rates)
+    _, q_ref, q_dev = _pairs(reference, device, ClockFit(coarse.offset_s, 0.0, np.nan, np.nan, False, coarse.peak, 0), min(settings.max_pairs, 2000))
     a, b, _ = closed_form_rotations(q_ref, q_dev)
     return float(np.degrees(np.sqrt(np.mean(rot.angle_between(q_ref, rot.multiply(rot.multiply(a, q_dev), b)) ** 2))))
 

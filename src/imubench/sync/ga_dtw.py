@@ -39,7 +39,8 @@ from imubench.core.errors import ImubenchError
 from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries
 from imubench.sync.alignment import Alignment
-from imubench.sync.fast import FastSettings, _slerp_or_nan, coarse_offset, rotation_axis_spread
+from imubench.core.resample import slerp_or_nan
+from imubench.sync.fast import FastSettings, coarse_offset, rotation_axis_spread
 
 FloatArray = NDArray[np.float64]
 
@@ -81,8 +82,8 @@ class GaDtwResult:
         """The paper's way of scoring: each reference sample (``q_refworld_refbody``) paired with the aligned
         device attitude (``q_world q_dev q_body``) the warp path matches it to, instead of the device at the
         clock line's time. Returns both, (N, 4), for the path's pairs; DTW may pair away a lag."""
-        q_ref = _slerp_or_nan(reference, self.path_t_ref_s, np.inf)  # path times repeat where the warp stalls
-        q_dev = _slerp_or_nan(device, self.path_t_dev_s, np.inf)
+        q_ref = slerp_or_nan(reference, self.path_t_ref_s, np.inf)  # path times repeat where the warp stalls
+        q_dev = slerp_or_nan(device, self.path_t_dev_s, np.inf)
         ok = np.isfinite(q_ref).all(axis=1) & np.isfinite(q_dev).all(axis=1)
         a = self.alignment
         return q_ref[ok], rot.multiply(rot.multiply(a.q_world, q_dev[ok]), a.q_body)
@@ -155,7 +156,8 @@ def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: Ga
     from imubench.sync.dtw_kernel import band_path, batch_fitness
 
     start = time.perf_counter()
-    offset0, peak = coarse_offset(reference, device, FastSettings(max_interval_s=settings.max_interval_s))
+    coarse = coarse_offset(reference, device, FastSettings(max_interval_s=settings.max_interval_s))
+    offset0, peak = coarse.offset_s, coarse.peak
     stride = 1
     if settings.max_rate_hz is not None:
         ref_rate = 1.0 / float(np.median(np.diff(reference.t_s)))
@@ -243,5 +245,6 @@ def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: Ga
         },
         flags=tuple(flags),
         runtime_s=time.perf_counter() - start,
+        curves={"rate_correlation": coarse.curve()},
     )
     return GaDtwResult(alignment, t_path_ref, t_path_dev, np.array(history))

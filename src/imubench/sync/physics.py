@@ -49,9 +49,11 @@ from imubench.core.errors import ImubenchError
 from imubench.core.filters import gaussian_smooth, runs
 from imubench.core.latency import parse_latency
 from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.markers import kabsch
+from imubench.core.wahba import kabsch
 from imubench.sync.alignment import Alignment
-from imubench.sync.fast import ClockFit, _rates, analysis_grid, _slerp_or_nan, drift_flag, magnitude_offset, window_index, window_line_sigmas
+from imubench.core.rates import analysis_grid, body_rates
+from imubench.core.resample import slerp_or_nan
+from imubench.sync.fast import ClockFit, drift_flag, magnitude_offset, window_index, window_line_sigmas
 from imubench.sync.rig import Rig
 
 FloatArray = NDArray[np.float64]
@@ -326,7 +328,7 @@ def synchronised_rates_check(reference: AttitudeSeries, imu: ImuSeries, settings
     Empty when the gyro turns as the reference does."""
     s = settings
     t0 = max(float(reference.t_s[0]), float(imu.t_s[0]))
-    tr, wr = _rates(reference, t0, s.rate_hz, s.smooth_s, s.max_interval_s)
+    tr, wr = body_rates(reference, t0, s.rate_hz, s.smooth_s, s.max_interval_s)
     keep = ~_saturated(np.asarray(imu.gyr_rad_s), s.saturation_fraction)
     tg, wg = _gyro_rates(imu, np.zeros(3), t0, s.rate_hz, s, keep)
     n = min(len(tr), len(tg))
@@ -383,7 +385,7 @@ def _gravity_at_rest(reference: AttitudeSeries, imu: ImuSeries, rests, offset: f
         if sel.sum() < 5:
             continue
         a = imu.acc_m_s2[sel].mean(axis=0)
-        q = _slerp_or_nan(reference, offset + (1.0 + drift * 1e-6) * (imu.t_s[sel] - lat_acc), 0.25)
+        q = slerp_or_nan(reference, offset + (1.0 + drift * 1e-6) * (imu.t_s[sel] - lat_acc), 0.25)
         q = q[np.isfinite(q).all(axis=1)]
         if len(q) < 5:
             continue
@@ -409,7 +411,7 @@ def _mag_pairs(reference: AttitudeSeries, imu: ImuSeries, offset: float, drift: 
     stride = max(1, int(np.ceil(len(imu.t_s) / settings.max_samples)))
     t_dev = imu.t_s[::stride]
     m = np.asarray(imu.mag_uT)[::stride]
-    q = _slerp_or_nan(reference, offset + (1.0 + drift * 1e-6) * (t_dev - lat_mag), settings.max_interval_s)
+    q = slerp_or_nan(reference, offset + (1.0 + drift * 1e-6) * (t_dev - lat_mag), settings.max_interval_s)
     ok = np.isfinite(q).all(axis=1)
     if ok.sum() < 20:
         raise ImubenchError("fewer than 20 magnetometer samples overlap the reference", source=imu.source)
@@ -623,7 +625,7 @@ def _heading_fit(reference: AttitudeSeries, device: AttitudeSeries, q_body: Floa
                  q_tilt: FloatArray, max_interval_s: float) -> FloatArray:
     """The rotation about the reference vertical that best maps ``q_tilt q_dev q_body`` onto ``q_ref`` (a
     6D estimator's arbitrary heading): the average of the residuals, reduced to its twist about z."""
-    q_ref = _slerp_or_nan(reference, offset + (1.0 + drift * 1e-6) * device.t_s, max_interval_s)
+    q_ref = slerp_or_nan(reference, offset + (1.0 + drift * 1e-6) * device.t_s, max_interval_s)
     ok = np.isfinite(q_ref).all(axis=1)
     if ok.sum() < 10:
         raise ImubenchError("fewer than 10 device samples overlap the reference once synchronised", source=device.source)
@@ -659,13 +661,13 @@ def gyro_clock(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSetti
     if latency_s is None:
         flags.append("latency_not_declared: the sensors' own delay (low-pass group delay) is in the clock offset, not scored")
     fs = s.rate_hz
-    tr, wr = _rates(reference, reference.t_s[0], fs, s.smooth_s, s.max_interval_s)
+    tr, wr = body_rates(reference, reference.t_s[0], fs, s.smooth_s, s.max_interval_s)
     keep = ~_saturated(np.asarray(imu.gyr_rad_s), s.saturation_fraction)
     tg, wg = _gyro_rates(imu, np.asarray(lat["gyr"]), imu.t_s[0], fs, s, keep)
     rates = _Rates(tr, wr, np.gradient(wr, 1.0 / fs, axis=0), tg, wg)
-    offset0, peak = magnitude_offset(np.linalg.norm(wr, axis=1), np.linalg.norm(wg, axis=1), tr[0] - tg[0], fs, s.smooth_s,
-                                     s.min_overlap, (reference.source, imu.source), "the gyro and the reference")
-    fit = _fit_gyro(rates, offset0, s)
+    coarse = magnitude_offset(np.linalg.norm(wr, axis=1), np.linalg.norm(wg, axis=1), tr[0] - tg[0], fs, s.smooth_s,
+                              s.min_overlap, (reference.source, imu.source), "the gyro and the reference")
+    fit = _fit_gyro(rates, coarse.offset_s, s)
     # the clock's uncertainty from the offsets of windows; a drift the recording cannot measure is held at 0
     centres, offs = _window_offsets(rates, fit, s)
     window_drift = fit.drift_ppm  # the windows' offsets are at device time 0 with this drift held
@@ -677,9 +679,9 @@ def gyro_clock(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSetti
         flags.append(drift_flag(drift_sigma, s.drift_resolution_ppm))
     u_mid = float(np.mean(fit.u))
     offset_sigma = math.sqrt(sigma_mean**2 + (u_mid * sigma_slope) ** 2) if identifiable else sigma_mean
-    return GyroClock(fit.offset_s, fit.drift_ppm, offset_sigma, drift_sigma, bool(identifiable), peak, len(offs), lat, tuple(flags),
+    return GyroClock(fit.offset_s, fit.drift_ppm, offset_sigma, drift_sigma, bool(identifiable), coarse.peak, len(offs), lat, tuple(flags),
                      fit, rates, int((~keep).sum()), rate_mismatch(fit.w_ref, fit.w_dev, fit.weights, s),
-                     windows=tuple((float(u), float(o + window_drift * 1e-6 * u)) for u, o in zip(centres, offs)))
+                     windows=tuple((float(u), float(o + window_drift * 1e-6 * u)) for u, o in zip(centres, offs)), correlation=coarse)
 
 
 @dataclass(frozen=True)
@@ -915,6 +917,7 @@ def align_physics(
         runtime_s=time.perf_counter() - start,
         status="failed" if failure else "ok",
         failure=failure,
+        curves=_curves(c),
     )
 
 
@@ -957,7 +960,13 @@ def align_rig(
         runtime_s=time.perf_counter() - start,
         status="failed" if clock.failure else "ok",
         failure=clock.failure,
+        curves=_curves(clock),
     )
+
+
+def _curves(clock: ClockFit) -> dict[str, Any]:
+    """The alignment's curves (:attr:`Alignment.curves`): the gyro's and the reference's rate correlation."""
+    return {"rate_correlation": clock.correlation.curve()} if clock.correlation is not None else {}
 
 
 def field_check(reference: AttitudeSeries, imu: ImuSeries, clock: GyroClock, r_body: FloatArray,
