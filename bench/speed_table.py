@@ -54,7 +54,8 @@ def session(path: Path, seconds: float | None = None, clip_rad_s: float | None =
 
 
 def fast_runtime(sess, repeat: int) -> tuple[float, float, str]:
-    from imubench.evaluate import METHODS, AlignOptions, AlignRequest, estimate_devices, run_fit
+    from imubench.evaluate import estimate_devices
+    from imubench.sync.methods import METHODS, AlignOptions, AlignRequest, run_fit
 
     att, raw = estimate_devices(sess, "wb3")
     request = AlignRequest("imu", sess.reference, att["imu"], raw["imu"], None, None, AlignOptions())

@@ -94,10 +94,12 @@ def _flat(doc: dict, prefix: str = "") -> dict:
 def test_a_registered_method_is_one_entry_everywhere(sim_d, tmp_path):
     """A method added to the registry is scored by the pipeline, offered by the CLI and accepted by batch."""
 
-    def unaligned(request: ev.AlignRequest) -> ev.Fit:
-        return ev.Fit(Alignment([1.0, 0, 0, 0], [1.0, 0, 0, 0], 0.0, 0.0, "identity"), details="nothing fitted")
+    from imubench.sync import methods as sm
 
-    ev.register(ev.AlignMethod("identity", "the identity alignment", unaligned))
+    def unaligned(request: sm.AlignRequest) -> sm.Fit:
+        return sm.Fit(Alignment([1.0, 0, 0, 0], [1.0, 0, 0, 0], 0.0, 0.0, "identity"), details="nothing fitted")
+
+    sm.register(sm.AlignMethod("identity", "the identity alignment", unaligned))
     try:
         session = load_session(sim_d)  # the InertiaCube3's attitude only
         same = ev.evaluate(session, method="identity")
@@ -110,9 +112,11 @@ def test_a_registered_method_is_one_entry_everywhere(sim_d, tmp_path):
         config.write_text('trials = ["D"]\nestimators = ["wb3"]\nmethods = ["identity"]\n')
         assert [j.method for j in load_config(config)] == ["identity"]
         with pytest.raises(ImubenchError, match="registered already"):
-            ev.register(ev.AlignMethod("identity", "again", unaligned))
+            sm.register(sm.AlignMethod("identity", "again", unaligned))
+        with pytest.raises(ImubenchError, match="registered already"):
+            sm.register(sm.AlignMethod("fast", "a built-in name", unaligned))
     finally:
-        del ev.METHODS["identity"]
+        sm.METHODS.remove("identity")
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
@@ -175,13 +179,20 @@ def test_an_attitude_only_session_from_python_objects():
     assert ev.evaluate(session).devices["d"].errors.heading_rmse_deg == pytest.approx(1.5, abs=1e-9)
 
 
-def test_the_method_dispatch_lives_in_the_pipeline_only():
-    """align_fast(, align_ga_dtw( and alignment_from_truth( are called from imubench.evaluate and tests only."""
-    calls = re.compile(r"(?<!def )\b(align_fast|align_ga_dtw|alignment_from_truth)\(")
-    found = []
+def test_each_method_is_called_through_its_registry_entry_only():
+    """An alignment algorithm is called by its own METHOD entry (the one adapter, in the module that defines the
+    method) and by tests only; the truth's alignment by the pipeline only: nothing else dispatches."""
+    allowed = {"align_fast": "src/imubench/sync/fast.py", "align_ga_dtw": "src/imubench/sync/ga_dtw.py",
+               "align_physics": "src/imubench/sync/physics.py", "align_rig": "src/imubench/sync/calibrate.py",
+               "alignment_from_truth": "src/imubench/evaluate.py"}
+    calls = re.compile(r"(?<!def )\b(" + "|".join(allowed) + r")\(")
+    found, seen = [], set()
     for folder in ("src", "hwdrivers", "bench"):
         for path in (REPO / folder).rglob("*.py"):
-            if path.name == "evaluate.py":
-                continue
-            found += [f"{path.relative_to(REPO)}:{i}" for i, line in enumerate(path.read_text().splitlines(), 1) if calls.search(line)]
-    assert found == []
+            rel = path.relative_to(REPO).as_posix()
+            for i, line in enumerate(path.read_text().splitlines(), 1):
+                for name in calls.findall(line):
+                    seen.add(name)
+                    if allowed[name] != rel:
+                        found.append(f"{rel}:{i} calls {name}")
+    assert found == [] and seen == set(allowed)

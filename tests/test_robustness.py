@@ -160,7 +160,8 @@ def test_simulate_killed_while_writing_leaves_the_old_folder(tmp_path, monkeypat
     (["score", "{rec}", "--method", "ga-dtw", "--only", "ic3", "--json", "{missing}/x.json"], "does not exist"),
 ])
 def test_output_paths_are_checked_before_any_work(tmp_path, folder_a, monkeypatch, capsys, argv, message):
-    import imubench.cli.main as cli
+    from imubench.cli import estimate as estimate_command
+    from imubench.cli import score as score_command
 
     (tmp_path / "f.txt").write_text("x")
     (tmp_path / "d").mkdir()
@@ -170,8 +171,8 @@ def test_output_paths_are_checked_before_any_work(tmp_path, folder_a, monkeypatc
     def no_work(*args, **kwargs):
         raise AssertionError("the work started before the output path was checked")
 
-    monkeypatch.setattr(cli, "evaluate", no_work)
-    monkeypatch.setattr(cli, "load_imu", no_work)
+    monkeypatch.setattr(score_command, "evaluate", no_work)
+    monkeypatch.setattr(estimate_command, "load_imu", no_work)
     assert main(["-q", *[a.format(**names) for a in argv]]) == 2
     assert message in capsys.readouterr().err
 

@@ -40,7 +40,7 @@ score (:func:`mask_attitude`). Nothing flagged is scored silently: the result li
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -318,3 +318,48 @@ def from_alignment(name: str, diagnostics: Any, reference: AttitudeSeries) -> li
         out.append(Finding(stream.format(name=name), check, f"{message} ({len(spans)} span(s), {total:.1f} s)", count, len(t),
                            tuple((float(a), float(b)) for a, b in spans[:MAX_SPANS]), reference.clock, True, all_spans=spans))
     return out
+
+
+def check_streams(reference: AttitudeSeries, attitudes: Mapping[str, AttitudeSeries], raw: Mapping[str, ImuSeries],
+                  found: Sequence[Finding] = (), *, mask_unhealthy: bool = False
+                  ) -> tuple[AttitudeSeries, dict[str, AttitudeSeries], tuple[Finding, ...]]:
+    """The data-health findings of every stream, after ``found`` (the readers' own); with
+    ``mask_unhealthy``, the reference and the attitudes without their maskable spans (a raw device's
+    spans mask its estimated attitude for :data:`SETTLE_S` more, while its filter
+    recovers). Returns the reference and attitudes to use, and the findings (``masked`` set)."""
+    findings = list(found) + check_attitude(reference, "reference", reference=True)
+    for name, att in attitudes.items():
+        if name in raw:
+            findings += check_imu(raw[name], f"{name} (raw)")
+            findings += check_units(raw[name], reference, f"{name} (raw)")
+        findings += check_attitude(att, name)
+    if not mask_unhealthy:
+        return reference, dict(attitudes), tuple(findings)
+    masked_streams = set()
+    reference, n = mask_attitude(reference, spans_of(findings, "reference"))
+    if n:
+        masked_streams.add("reference")
+    out = {}
+    for name, att in attitudes.items():
+        att, n_own = mask_attitude(att, spans_of(findings, name))
+        att, n_raw = mask_attitude(att, spans_of(findings, f"{name} (raw)"), settle_s=SETTLE_S)
+        masked_streams |= {name} if n_own else set()
+        masked_streams |= {f"{name} (raw)"} if n_raw else set()
+        out[name] = att
+    findings = [dataclasses.replace(f, masked=f.maskable and f.stream in masked_streams) for f in findings]
+    return reference, out, tuple(findings)
+
+
+def alignment_findings(reference: AttitudeSeries, alignments: Mapping[str, Any], findings: tuple[Finding, ...],
+                        mask_unhealthy: bool) -> tuple[AttitudeSeries, tuple[Finding, ...]]:
+    """The findings the alignments made (:func:`from_alignment`: reference spans that turn
+    otherwise than the gyro, a disturbed field), after the others; with ``mask_unhealthy`` the reference
+    without those spans (they are reference times), so that the score leaves them out."""
+    found = [f for name, al in alignments.items() for f in from_alignment(name, al.diagnostics, reference)]
+    if not found:
+        return reference, findings
+    if mask_unhealthy:
+        spans = np.concatenate([f.all_spans for f in found])
+        reference, n = mask_attitude(reference, spans)
+        found = [dataclasses.replace(f, masked=bool(n)) for f in found]
+    return reference, tuple(findings) + tuple(found)

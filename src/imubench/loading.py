@@ -18,7 +18,7 @@ from pathlib import Path
 from imubench import io, markers
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording
-from imubench.evaluate import Session
+from imubench.session import Session
 from imubench.health import Finding
 from imubench.io import broad
 from imubench.sync import Alignment

@@ -15,13 +15,12 @@ Other packages add estimators without editing imubench, through the entry-point 
 from __future__ import annotations
 
 from collections.abc import Callable
-from importlib import import_module
-from importlib.metadata import entry_points
 from typing import Any
 
 import numpy as np
 
 from imubench.core.errors import ImubenchError
+from imubench.core.registry import Registry
 from imubench.core.series import AttitudeSeries, ImuSeries
 
 Estimator = Callable[..., AttitudeSeries]
@@ -41,23 +40,18 @@ BUILTIN: dict[str, str] = {
 }
 
 
+#: The estimators by name (:class:`~imubench.core.registry.Registry`: the built-in ones, then the entry points').
+ESTIMATORS: Registry[Estimator] = Registry(ENTRY_POINT_GROUP, BUILTIN, "estimator")
+
+
 def available() -> dict[str, str]:
     """Every estimator name -> where it comes from (built-in target or entry point)."""
-    names = dict(BUILTIN)
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        names.setdefault(ep.name, ep.value)
-    return names
+    return ESTIMATORS.targets()
 
 
 def get(name: str) -> Estimator:
     """The estimator called ``name``; a clear error lists the names there are."""
-    if name in BUILTIN:
-        module, _, attr = BUILTIN[name].partition(":")
-        return getattr(import_module(module), attr)
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        if ep.name == name:
-            return ep.load()
-    raise ImubenchError(f"unknown estimator {name!r}: expected one of {sorted(available())}")
+    return ESTIMATORS.get_or_raise(name, sort=True)
 
 
 #: An interval longer than this many median intervals (and than ``GAP_MIN_S``) is a hole in the raw data:
@@ -105,4 +99,4 @@ def estimate(imu: ImuSeries, name: str, **params: Any) -> AttitudeSeries:
     )
 
 
-__all__ = ["BUILTIN", "ENTRY_POINT_GROUP", "Estimator", "available", "estimate", "get"]
+__all__ = ["BUILTIN", "ENTRY_POINT_GROUP", "ESTIMATORS", "Estimator", "available", "estimate", "get"]

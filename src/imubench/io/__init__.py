@@ -15,6 +15,11 @@ format                    module           content
 ``euroc``                 euroc            EuRoC/ASL dataset folder: ``mav0/imu0``, ``vicon0``, ground truth
 ========================  ===============  ==================================================
 
+Each module ends with its :class:`~imubench.io.format.Format` (``FORMAT``: its reader, its detection, its
+writer); :data:`FORMATS` is the registry of them (:data:`BUILTIN`, then the entry points of group
+``imubench.formats``), and detection asks each in turn. Adding a format is one module and one
+:data:`BUILTIN` line, or, from another package, one entry point.
+
 :func:`read` returns a :class:`~imubench.core.series.Recording`; :func:`write` writes one
 series in a format chosen by name or by the series type and the file suffix, and never
 replaces an existing file unless asked.
@@ -24,90 +29,73 @@ from __future__ import annotations
 
 import os
 import struct
-from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from imubench.core.errors import ImubenchError
-from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording, Series
-from imubench.io import attitude_csv, broad, c3d, can_log, euroc, ic3_log, imu_csv, rosbag, tum, vicon_csv
+from imubench.core.registry import Registry
+from imubench.core.series import Recording, Series
 from imubench.io.files import describe_file, read_json, regular_file
+from imubench.io.format import Format, Probe
 from imubench.io.tables import first_content_line
 
-
-@dataclass(frozen=True)
-class Format:
-    """A file format: how to recognise it, read it and (where it makes sense) write it."""
-
-    name: str
-    read: Callable[[str | os.PathLike[str]], Recording]
-    text: bool
-    sniff: Callable[[str], bool] | Callable[[bytes], bool]
-    write: Callable[..., None] | None = None
-    series_type: type | None = None
-    suffixes: tuple[str, ...] = ()
-
-
-FORMATS: dict[str, Format] = {
-    f.name: f
-    for f in (
-        Format(attitude_csv.NAME, attitude_csv.read, True, attitude_csv.sniff, attitude_csv.write, AttitudeSeries, (".csv",)),
-        Format(imu_csv.NAME, imu_csv.read, True, imu_csv.sniff, imu_csv.write, ImuSeries, (".csv",)),
-        Format(ic3_log.NAME, ic3_log.read, True, ic3_log.sniff, ic3_log.write, AttitudeSeries, (".ic3.csv",)),
-        Format(vicon_csv.NAME, vicon_csv.read, True, vicon_csv.sniff, vicon_csv.write, MarkerSeries, (".csv",)),
-        Format(c3d.NAME, c3d.read, False, c3d.sniff_bytes, c3d.write, MarkerSeries, (".c3d",)),
-        Format(broad.NAME, broad.read, False, broad.sniff_bytes, None, None, (".hdf5", ".h5")),
-        Format(can_log.NAME, can_log.read, False, can_log.sniff_bytes, can_log.write, ImuSeries, (".blf", ".asc", ".can.csv", ".log")),
-        Format(tum.NAME, tum.read, True, tum.sniff, tum.write, AttitudeSeries, (".tum", ".txt")),
-        Format(rosbag.NAME, rosbag.read, False, rosbag.sniff_bytes, None, None, (".bag",)),
-        Format(euroc.NAME, euroc.read, False, lambda head: False, None, None, ()),
-    )
+#: The built-in formats: name -> the module attribute that holds its :class:`~imubench.io.format.Format`, in the
+#: order detection asks them (the binary formats' signatures before the text formats' first lines).
+BUILTIN: dict[str, str] = {
+    "broad-hdf5": "imubench.io.broad:FORMAT",
+    "c3d": "imubench.io.c3d:FORMAT",
+    "wb3-can": "imubench.io.can_log:FORMAT",
+    "ros-bag": "imubench.io.rosbag:FORMAT",
+    "euroc": "imubench.io.euroc:FORMAT",
+    "attitude-csv": "imubench.io.attitude_csv:FORMAT",
+    "imu-csv": "imubench.io.imu_csv:FORMAT",
+    "ic3-log": "imubench.io.ic3_log:FORMAT",
+    "vicon-csv": "imubench.io.vicon_csv:FORMAT",
+    "tum": "imubench.io.tum:FORMAT",
 }
+ENTRY_POINT_GROUP = "imubench.formats"
+
+
+def _checked_format(name: str, entry: Any) -> Format:
+    if not isinstance(entry, Format) or entry.name != name:
+        raise ImubenchError(f"the format {name!r} must be a Format named {name!r}, got {entry!r}")
+    return entry
+
+
+#: The formats by name (built-in, then entry points'), each imported when first used.
+FORMATS: Registry[Format] = Registry(ENTRY_POINT_GROUP, BUILTIN, "format", _checked_format)
 
 #: What a binary-format library may raise on a damaged file; turned into ImubenchError.
 _LIBRARY_ERRORS = (OSError, ValueError, KeyError, RuntimeError, TypeError, IndexError, struct.error, MemoryError)
 
 
-def detect(path: str | os.PathLike[str]) -> Format:
-    """The format of ``path``, from its first bytes (binary) or first content line (text); a folder is
-    a ROS 2 bag (``metadata.yaml``) or a EuRoC/ASL dataset (``mav0/``)."""
+def _probe(path: str | os.PathLike[str]) -> Probe:
     p = Path(path)
     if p.is_dir():
-        if rosbag.is_bag(p):
-            return FORMATS[rosbag.NAME]
-        if euroc.root_of(p) is not None:
-            return FORMATS[euroc.NAME]
-        raise ImubenchError("a folder is read only as a ROS 2 bag (with metadata.yaml) or a EuRoC/ASL dataset (with mav0/): "
-                            "this one is neither (a recording folder is scored with `imubench score DIR`)", source=p)
+        return Probe(p, True)
     p = regular_file(path)
     try:
         with open(p, "rb") as fh:
             head = fh.read(8192)
     except OSError as err:
         raise ImubenchError(f"cannot read the file: {err.strerror or err}", source=p) from None
-    if broad.sniff_bytes(head):
-        return FORMATS[broad.NAME]
-    if p.suffix.lower() == ".c3d" or (c3d.sniff_bytes(head) and b"\x00" in head):
-        return FORMATS[c3d.NAME]
-    if can_log.sniff_bytes(head):
-        return FORMATS[can_log.NAME]
-    if rosbag.sniff_bytes(head):
-        return FORMATS[rosbag.NAME]
-    text = head.decode("utf-8-sig", errors="replace")
-    lines = text.splitlines()
-    found = first_content_line(lines)
-    if found is not None:
-        for fmt in FORMATS.values():
-            if fmt.text and fmt.sniff(found[1]):
-                return fmt
-    raise ImubenchError(
-        "unrecognised file format: expected a header t_s,qw,qx,qy,qz (attitude CSV), t_s,gyr_x_rad_s,... (raw IMU"
-        " CSV), host_time_s,yaw_deg,pitch_deg,roll_deg (InertiaCube3 log), a Vicon Nexus CSV export"
-        " (Trajectories), a C3D file, a BROAD HDF5 file, a WB-3 CAN log, a TUM trajectory (timestamp tx ty tz qx qy qz qw)"
-        " or a ROS 1 bag (a ROS 2 bag or a EuRoC dataset is a folder)",
-        source=p,
-    )
+    found = first_content_line(head.decode("utf-8-sig", errors="replace").splitlines())
+    return Probe(p, False, head, found[1] if found is not None else None)
+
+
+def detect(path: str | os.PathLike[str]) -> Format:
+    """The format of ``path``: the first of :data:`FORMATS` whose :attr:`~imubench.io.format.Format.detect` takes it (from
+    a file's first bytes and first content line; a folder is a ROS 2 bag or a EuRoC/ASL dataset)."""
+    probe = _probe(path)
+    formats = [FORMATS[name] for name in FORMATS]
+    for fmt in formats:
+        if fmt.detect(probe):
+            return fmt
+    if probe.is_dir:
+        raise ImubenchError("a folder is read only as " + " or ".join(f.folder_describes for f in formats if f.folder_describes) + ": this "
+                            "one is none of them (a recording folder is scored with `imubench score DIR`)", source=probe.path)
+    described = [f.describes for f in formats if f.describes]
+    raise ImubenchError(f"unrecognised file format: expected {', '.join(described[:-1])} or {described[-1]}", source=probe.path)
 
 
 def read(path: str | os.PathLike[str], *, format: str | None = None) -> Recording:
@@ -168,4 +156,5 @@ def write(
     return fmt
 
 
-__all__ = ["FORMATS", "Format", "describe_file", "detect", "read", "read_json", "read_stream", "split_stream", "write"]
+__all__ = ["BUILTIN", "ENTRY_POINT_GROUP", "FORMATS", "Format", "Probe", "describe_file", "detect", "read", "read_json", "read_stream",
+           "split_stream", "write"]

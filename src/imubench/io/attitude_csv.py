@@ -27,6 +27,7 @@ from imubench.core.series import AttitudeSeries, Recording, check_timestamps
 from imubench.io.files import new_text_file
 from imubench.io.table_writer import write_rows
 from imubench.io.tables import at_lines, read_table
+from imubench.io.format import Format, by_first_line
 
 NAME = "attitude-csv"
 COLUMNS = ("t_s", "qw", "qx", "qy", "qz")
@@ -86,3 +87,7 @@ def write(series: AttitudeSeries, path: str | os.PathLike[str], *, overwrite: bo
     cols = [t[order], *(q[order, j] for j in range(4)), *(m[order] for m in masks.values())]  # formatted by write_rows
     with new_text_file(path, overwrite=overwrite) as fh:
         write_rows(fh, [*COLUMNS, *masks], cols, meta)
+
+
+#: This format in :data:`imubench.io.FORMATS`.
+FORMAT = Format(NAME, read, True, by_first_line(sniff), write, AttitudeSeries, (".csv",), "a header t_s,qw,qx,qy,qz (attitude CSV)")

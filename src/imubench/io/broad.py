@@ -18,6 +18,7 @@ import numpy as np
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, Recording
 from imubench.io.files import new_path
+from imubench.io.format import Format, by_head
 
 NAME = "broad-hdf5"
 MAGIC = b"\x89HDF\r\n\x1a\n"
@@ -156,3 +157,7 @@ def write(
                 pos[idx] = optical.positions_m
             f["opt_pos"] = pos
             f["movement"] = movement
+
+
+#: This format in :data:`imubench.io.FORMATS`.
+FORMAT = Format(NAME, read, False, by_head(sniff_bytes), None, None, (".hdf5", ".h5"), "a BROAD HDF5 file")

@@ -23,6 +23,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.series import MarkerSeries, Recording
 from imubench.io.files import new_path
 from imubench.io.vicon_csv import UNITS_M, frame_numbers, infer_rate
+from imubench.io.format import Format
 
 NAME = "c3d"
 STREAM = "markers"
@@ -144,3 +145,8 @@ def write(series: MarkerSeries, path: str | os.PathLike[str], *, rate_hz: float 
     c["data"]["points"] = pts
     with new_path(path, overwrite=overwrite) as tmp:
         c.write(str(tmp))
+
+
+#: This format in :data:`imubench.io.FORMATS`.
+FORMAT = Format(NAME, read, False, lambda probe: not probe.is_dir and (probe.path.suffix.lower() == ".c3d" or (sniff_bytes(probe.head) and b"\x00" in probe.head)),
+                write, MarkerSeries, (".c3d",), "a C3D file")

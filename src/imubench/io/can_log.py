@@ -40,6 +40,7 @@ from numpy.typing import NDArray
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, Recording
 from imubench.io.tables import arrow_values, count_newlines, cut_short
+from imubench.io.format import Format, by_head
 
 if TYPE_CHECKING:
     import can
@@ -515,3 +516,7 @@ def _write_csv_log(path: str | os.PathLike[str], blocks: Iterable[tuple[NDArray[
                 encoded[rows] = chars.view(f"S{chars.shape[1]}").ravel().astype(str) if len(rows) else []
             flag = ["0"] * n  # standard data frames: not extended, not remote, not error
             append_rows(fh, [stamps, hexes.tolist(), flag, flag, flag, lengths.tolist(), encoded.tolist()])
+
+
+#: This format in :data:`imubench.io.FORMATS`.
+FORMAT = Format(NAME, read, False, by_head(sniff_bytes), write, ImuSeries, (".blf", ".asc", ".can.csv", ".log"), "a WB-3 CAN log")

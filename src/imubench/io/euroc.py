@@ -22,6 +22,7 @@ import numpy as np
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, Recording
 from imubench.io.tables import at_lines, parse_number, read_text_lines
+from imubench.io.format import Format
 
 NAME = "euroc"
 POSE_FOLDERS = ("vicon0", "mocap0", "leica0", "state_groundtruth_estimate0")
@@ -73,3 +74,8 @@ def read(path: str | os.PathLike[str]) -> Recording:
                 streams[name] = AttitudeSeries(data[:, 0] * 1e-9, data[:, 4:8], parent=f"{name}_world", child=f"{name}_body",
                                                source=str(pose_csv), clock="euroc")
     return Recording(streams, metadata={"dataset": "euroc"}, source=str(mav))
+
+
+#: This format in :data:`imubench.io.FORMATS`.
+FORMAT = Format(NAME, read, False, lambda probe: probe.is_dir and root_of(probe.path) is not None, None, None, (), "",
+                "a EuRoC/ASL dataset (with mav0/)")

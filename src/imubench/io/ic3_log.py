@@ -26,6 +26,7 @@ from imubench.core.series import AttitudeSeries, Recording
 from imubench.io.files import new_text_file
 from imubench.io.table_writer import TableAppender, fmt, write_rows
 from imubench.io.tables import at_lines, read_table
+from imubench.io.format import Format, by_first_line
 
 NAME = "ic3-log"
 COLUMNS = ("host_time_s", "yaw_deg", "pitch_deg", "roll_deg")
@@ -92,3 +93,8 @@ class Appender(TableAppender):
     def add(self, host_time_s, ypr_deg) -> None:
         """Append samples: host times (T,) in seconds and (T, 3) yaw, pitch, roll in degrees."""
         self.append(_columns(np.asarray(host_time_s), np.asarray(ypr_deg).reshape(-1, 3)))
+
+
+#: This format in :data:`imubench.io.FORMATS`.
+FORMAT = Format(NAME, read, True, by_first_line(sniff), write, AttitudeSeries, (".ic3.csv",),
+                "host_time_s,yaw_deg,pitch_deg,roll_deg (InertiaCube3 log)")

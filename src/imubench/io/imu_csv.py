@@ -18,6 +18,7 @@ from imubench.core.series import ImuSeries, Recording
 from imubench.io.files import new_text_file
 from imubench.io.table_writer import TableAppender, fmt, write_rows
 from imubench.io.tables import at_lines, read_table
+from imubench.io.format import Format, by_first_line
 
 NAME = "imu-csv"
 GYR = ("gyr_x_rad_s", "gyr_y_rad_s", "gyr_z_rad_s")
@@ -77,3 +78,7 @@ class Appender(TableAppender):
     def add(self, t_s, gyr_rad_s, acc_m_s2, mag_uT=None) -> None:
         """Append samples: times (T,), and (T, 3) arrays in rad/s, m/s^2, microtesla."""
         self.append(_columns(np.asarray(t_s), np.asarray(gyr_rad_s), np.asarray(acc_m_s2), None if mag_uT is None else np.asarray(mag_uT)))
+
+
+#: This format in :data:`imubench.io.FORMATS`.
+FORMAT = Format(NAME, read, True, by_first_line(sniff), write, ImuSeries, (".csv",), "t_s,gyr_x_rad_s,... (raw IMU CSV)")

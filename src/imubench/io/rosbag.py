@@ -34,6 +34,7 @@ import numpy as np
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, Recording
+from imubench.io.format import Format
 
 NAME = "ros-bag"
 IMU = "sensor_msgs/msg/Imu"
@@ -154,3 +155,8 @@ def _field_for(frame: str, t: np.ndarray, mags: dict[str, list[tuple]], *, findi
     findings.append({"check": "interpolated", "message": f"the field of {candidates[0]} is interpolated onto the stamps of {topic} "
                      "(they differ); held at its first and last value outside its span"})
     return np.column_stack([np.interp(t, tm, field[:, k]) for k in range(3)])
+
+
+#: This format in :data:`imubench.io.FORMATS`.
+FORMAT = Format(NAME, read, False, lambda probe: is_bag(probe.path) if probe.is_dir else sniff_bytes(probe.head), None, None, (".bag",),
+                "a ROS 1 bag (a ROS 2 bag is a folder)", "a ROS 2 bag (with metadata.yaml)")

@@ -17,6 +17,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, Recording
 from imubench.io.files import new_text_file
 from imubench.io.tables import at_lines, parse_number, read_text_lines
+from imubench.io.format import Format, by_first_line
 
 NAME = "tum"
 STREAM = "trajectory"
@@ -75,3 +76,7 @@ def write(series: AttitudeSeries, path: str | os.PathLike[str], *, overwrite: bo
         fh.write("# " + " ".join(COLUMNS) + "\n")
         for t, (w, x, y, z) in zip(series.t_s.tolist(), q.tolist()):
             fh.write(f"{t!r} 0 0 0 {x!r} {y!r} {z!r} {w!r}\n")
+
+
+#: This format in :data:`imubench.io.FORMATS`.
+FORMAT = Format(NAME, read, True, by_first_line(sniff), write, AttitudeSeries, (".tum", ".txt"), "a TUM trajectory (timestamp tx ty tz qx qy qz qw)")

@@ -28,6 +28,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.series import MarkerSeries, Recording
 from imubench.io.files import new_text_file
 from imubench.io.tables import at_lines, numeric_rows, parse_number, read_text_lines
+from imubench.io.format import Format, by_first_line
 
 NAME = "vicon-csv"
 SECTION = "Trajectories"
@@ -197,3 +198,7 @@ def write(
             for f, row in zip(frames[lo:hi], mm[lo:hi]):
                 fh.write(f"{f},0," + ",".join("" if np.isnan(v) else f"{v:.6f}" for v in row) + "\n")
         fh.write("\n")
+
+
+#: This format in :data:`imubench.io.FORMATS`.
+FORMAT = Format(NAME, read, True, by_first_line(sniff), write, MarkerSeries, (".csv",), "a Vicon Nexus CSV export (Trajectories)")

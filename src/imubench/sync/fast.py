@@ -29,6 +29,7 @@ Model: ``q_ref(t_ref) = A q_dev(t_dev) B``, ``t_ref = offset + (1 + drift) t_dev
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -43,6 +44,7 @@ from imubench.core.resample import Interpolant, known_at, slerp
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.core.wahba import kabsch
 from imubench.sync.alignment import INLIER_DEG, Alignment
+from imubench.sync.methods import AlignMethod, AlignRequest, Fit, settings_of
 
 FloatArray = NDArray[np.float64]
 
@@ -607,3 +609,30 @@ def _bootstrap(t, q_ref, q_dev, a, b, settings: FastSettings) -> tuple[float, fl
     bb = rot.conjugate(v[:, 4:] / np.linalg.norm(v[:, 4:], axis=1, keepdims=True))
     dw, db = rot.angle_between(aa, a), rot.angle_between(bb, b)
     return float(np.degrees(np.sqrt(np.mean(np.square(dw))))), float(np.degrees(np.sqrt(np.mean(np.square(db)))))
+
+
+def _fit(request: AlignRequest) -> Fit:
+    """The fast method on one device: the saved rotations held that ``options.hold`` names, q_body from the gyro
+    with ``body_from="gyro"``; an attitude-only pair is tested against the common mistakes."""
+    from imubench.sync.gross import permutation_check
+
+    held, options = request.held, request.options
+    settings = settings_of(request, FastSettings)
+    al = align_fast(
+        request.reference,
+        request.device,
+        settings,
+        q_body=held.q_body if held is not None and options.hold in ("both", "body") else None,
+        q_world=held.q_world if held is not None and options.hold in ("both", "world") else None,
+        gyro=request.raw if options.body_from == "gyro" else None,
+    )
+    if request.raw is None and held is None:  # attitudes alone: no gyro to check them, so the common mistakes are refitted
+        mistaken = permutation_check(request.reference, request.device, al, lambda r, d: quick_residual_deg(r, d, settings))
+        if mistaken:
+            al = dataclasses.replace(al, status="failed", failure=al.failure + mistaken)
+    return Fit(al)
+
+
+#: The fast method in :data:`imubench.sync.methods.METHODS`.
+METHOD = AlignMethod("fast", "estimate clock and frames (docs/sync.md)", _fit, holds=True, fits_part=True, uses_gyro=True,
+                     fitted=True, centred=True)

@@ -32,15 +32,14 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial.transform import Rotation
 
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
-from imubench.core.resample import slerp
+from imubench.core.resample import slerp, slerp_or_nan
 from imubench.core.series import AttitudeSeries
 from imubench.sync.alignment import Alignment
-from imubench.core.resample import slerp_or_nan
 from imubench.sync.fast import FastSettings, coarse_offset, rotation_axis_spread
+from imubench.sync.methods import AlignMethod, AlignRequest, Fit, settings_of
 
 FloatArray = NDArray[np.float64]
 
@@ -97,6 +96,8 @@ def _blend(p: FloatArray, q: FloatArray, u: FloatArray) -> FloatArray:
 
 
 def _random_rotations(n: int, rng: np.random.Generator) -> FloatArray:
+    from scipy.spatial.transform import Rotation  # (imported when the GA runs: the method's entry stays light)
+
     return Rotation.random(n, random_state=rng).as_quat(scalar_first=True)
 
 
@@ -248,3 +249,15 @@ def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: Ga
         curves={"rate_correlation": coarse.curve()},
     )
     return GaDtwResult(alignment, t_path_ref, t_path_dev, np.array(history))
+
+
+def _fit(request: AlignRequest) -> Fit:
+    """GA+DTW on one device, its progress reported per generation; the fit's details are the whole result (the warp path)."""
+    report = request.options.progress
+    result = align_ga_dtw(request.reference, request.device, settings_of(request, GaDtwSettings),
+                          progress=None if report is None else (lambda done, total: report(request.name, done, total)))
+    return Fit(result.alignment, result)
+
+
+#: GA+DTW in :data:`imubench.sync.methods.METHODS`.
+METHOD = AlignMethod("ga-dtw", "the paper's GA+DTW (500 x 200; a progress bar shows its ETA)", _fit, fits_part=True, fitted=True, centred=True)

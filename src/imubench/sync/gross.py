@@ -19,7 +19,6 @@ from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries
 from imubench.sync.alignment import Alignment
-from imubench.sync.fast import FastSettings, quick_residual_deg
 
 #: The mistakes tried: name -> what undoes it on a quaternion array (scalar first as read).
 MISTAKES: dict[str, Callable[[np.ndarray], np.ndarray]] = {
@@ -50,18 +49,20 @@ def middle_window(reference: AttitudeSeries, device: AttitudeSeries, reference_t
     return reference.subset(keep_ref), device.subset(keep_dev)
 
 
-def permutation_check(reference: AttitudeSeries, device: AttitudeSeries, alignment: Alignment, settings: FastSettings) -> tuple[str, ...]:
+def permutation_check(reference: AttitudeSeries, device: AttitudeSeries, alignment: Alignment,
+                      refit: Callable[[AttitudeSeries, AttitudeSeries], float]) -> tuple[str, ...]:
     """Why the pair ``reference`` (``q_refworld_refbody`` as read) and ``device`` (``q_devearth_dev`` as read) looks
     mistaken, given its fast ``alignment``: only a fit that left more than :data:`MIN_RESIDUAL_DEG` is
     checked. On :func:`middle_window` of the pair, each mistake of :data:`MISTAKES` is undone on either
-    stream and refitted quickly (:func:`~imubench.sync.fast.quick_residual_deg`); one that leaves under
+    stream and refitted quickly by ``refit(reference, device)``, the RMS angle a quick fit of the pair leaves
+    (the fast method's :func:`~imubench.sync.fast.quick_residual_deg`); one that leaves under
     :data:`BETTER_BY` of the as-given pair's quick residual is named (empty: none is better)."""
     residual_deg = float(alignment.diagnostics.get("residual_rms_deg", np.nan))
     if not np.isfinite(residual_deg) or residual_deg < MIN_RESIDUAL_DEG:
         return ()
     reference, device = middle_window(reference, device, alignment.reference_time)
     try:
-        as_given = quick_residual_deg(reference, device, settings)
+        as_given = refit(reference, device)
     except ImubenchError:
         return ()
     best, best_residual = None, as_given
@@ -69,7 +70,7 @@ def permutation_check(reference: AttitudeSeries, device: AttitudeSeries, alignme
         for which, series in (("reference", reference), ("device", device)):
             try:
                 fixed = dataclasses.replace(series, q_wxyz=undo(np.asarray(series.q_wxyz)))
-                r = quick_residual_deg(*((fixed, device) if which == "reference" else (reference, fixed)), settings)
+                r = refit(*((fixed, device) if which == "reference" else (reference, fixed)))
             except ImubenchError:
                 continue
             if r < best_residual:

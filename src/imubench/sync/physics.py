@@ -48,12 +48,13 @@ from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.filters import gaussian_smooth, runs
 from imubench.core.latency import parse_latency
+from imubench.core.rates import analysis_grid, body_rates
+from imubench.core.resample import slerp_or_nan
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.core.wahba import kabsch
 from imubench.sync.alignment import Alignment
-from imubench.core.rates import analysis_grid, body_rates
-from imubench.core.resample import slerp_or_nan
 from imubench.sync.fast import ClockFit, drift_flag, magnitude_offset, window_index, window_line_sigmas
+from imubench.sync.methods import AlignMethod, AlignRequest, Fit, settings_of
 from imubench.sync.rig import Rig
 
 FloatArray = NDArray[np.float64]
@@ -1023,3 +1024,14 @@ def _jackknife_deg(deviations_rad: FloatArray) -> float:
     (radians): ``sqrt((n - 1) / n * sum d^2)``; NaN with under 3."""
     n = len(deviations_rad)
     return float(np.degrees(math.sqrt((n - 1) / n * float(np.sum(np.square(deviations_rad)))))) if n >= 3 else float("nan")
+
+
+def _fit(request: AlignRequest) -> Fit:
+    """Physics on one device: its raw sensors against the reference, its declared latency taken out."""
+    return Fit(align_physics(request.reference, request.device, request.raw, settings_of(request, PhysicsSettings),
+                             latency_s=request.latency_s))
+
+
+#: Physics in :data:`imubench.sync.methods.METHODS`.
+METHOD = AlignMethod("physics", "clock and frames from the raw sensors, nothing from the estimator's output (docs/sync.md)",
+                     _fit, fits_part=True, needs_raw=True, centred=True)

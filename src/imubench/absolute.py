@@ -1,0 +1,99 @@
+"""What is scored beside an alignment, so that a score says when it may be wrong.
+
+- Beside a fitted alignment (fast, GA+DTW), :func:`absolute_scores`: the device scored with an alignment
+  that takes nothing from its output (the rig's, else physics), the mean error the fit absorbed, and
+  what that check says of the inputs (:data:`GROSS_ERRORS` fail the fitted score too;
+  :data:`MAGNETIC` flag it).
+- With ``--method none``, :func:`synchronised_check`: each raw device's gyro against the reference as the
+  files are (a quaternion order, a conjugation, a gyro axis swapped fail the device).
+
+Pure numpy; no I/O.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries, ImuSeries
+from imubench.score import MaskSpec, score
+from imubench.sync.alignment import Alignment
+from imubench.sync.methods import METHODS, AlignOptions, AlignRequest, run_fit
+
+
+#: Failures of the raw-gyro check that say the inputs are wrong (not that the fit is weak): they fail a fitted
+#: alignment of the same device too (:func:`imubench.sync.physics.rate_mismatch`, :func:`imubench.sync.accept`).
+GROSS_ERRORS = ("rates_mirrored", "rates_disagree", "gyro_residual", "peak_correlation")
+#: What the physics beside a fitted method says of the field: a fit of a magnetic estimator then absorbs a moving heading.
+MAGNETIC = ("field_disturbed", "hard_iron_changed", "frames_disagree")
+
+
+def synchronised_check(devices: dict, reference: AttitudeSeries, raw: Mapping[str, ImuSeries]) -> dict:
+    """With ``--method none`` (nothing fitted), each raw device's gyro against the reference as they are: a gross
+    mistake (quaternion order, conjugation, a gyro axis swapped; :func:`~imubench.sync.physics.rate_mismatch`)
+    fails the device (its score is then ``unreliable``), with the identity alignment ``none`` assumes."""
+    from imubench.sync.physics import synchronised_rates_check
+
+    out = dict(devices)
+    for name, imu in raw.items():
+        failure = synchronised_rates_check(reference, imu)
+        if failure:
+            out[name] = dataclasses.replace(devices[name], alignment=Alignment(
+                [1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, "none", status="failed", failure=failure,
+                diagnostics={"observable": True, "assumed": "synchronised and aligned (--method none)"}))
+    return out
+
+
+def absolute_scores(devices: dict, reference: AttitudeSeries, fit_reference: AttitudeSeries, estimated: Mapping[str, AttitudeSeries],
+                    attitudes: Mapping[str, AttitudeSeries], raw: Mapping[str, ImuSeries], truths: Mapping[str, Alignment] | None,
+                    options: AlignOptions, mask: MaskSpec, max_interval_s: float,
+                    latency_s: Mapping[str, Mapping[str, Any]] | None = None) -> dict:
+    """Beside each fitted alignment, the device scored with one that takes nothing from its output: the
+    rig's (with ``options.rig``), else physics (a raw device); the fitted score is alignment-invariant,
+    the absolute one is the error, and the mean rotation between the two aligned attitudes is the mean
+    error the fit absorbed. Where there is none (an attitude-only device without a rig, or physics failing), why."""
+    out = {}
+    for name, dev in devices.items():
+        method = "rig" if options.rig is not None and name in options.rig.devices else "physics" if name in raw else None
+        if method is None:
+            out[name] = dataclasses.replace(dev, absolute={"method": None, "unavailable": "an attitude-only device: give a rig "
+                                                            "calibration (--rig RIG.json, imubench calibrate) for its absolute score"})
+            continue
+        request = AlignRequest(name, fit_reference, estimated[name] if name in raw else attitudes[name], raw.get(name), (truths or {}).get(name), None,
+                               dataclasses.replace(options, settings=None, body_from="attitude", held=None),
+                               (latency_s or {}).get(name))
+        try:
+            al = run_fit(METHODS[method], request).alignment
+            gross = tuple(reason for reason in al.failure if reason.split(":")[0] in GROSS_ERRORS)
+            if gross and dev.alignment is not None:  # the inputs are wrong, whatever the fit made of them
+                dev = dataclasses.replace(dev, alignment=dataclasses.replace(
+                    dev.alignment, status="failed", failure=dev.alignment.failure + tuple(f"{method} check: {g}" for g in gross)))
+            magnetic = sorted({r.split(":")[0] for r in (*al.failure, *al.flags)} & set(MAGNETIC))
+            if magnetic and dev.alignment is not None:  # a fit to a magnetic estimator's output takes in its disturbed heading
+                dev = dataclasses.replace(dev, alignment=dataclasses.replace(dev.alignment, flags=dev.alignment.flags + (
+                    f"magnetic_disturbance: {method} finds {', '.join(magnetic)}: the estimator's heading moves with the field, and "
+                    "the fitted q_world and clock drift take part of that in (their uncertainties do not hold it)",)))
+            if al.status != "ok":
+                raise ImubenchError(f"the {method} alignment failed: {'; '.join(al.failure)}")
+            scored = score(reference, {name: attitudes[name]}, align=method, alignments={name: al}, mask=mask,
+                           max_interval_s=max_interval_s).devices[name]
+        except ImubenchError as err:
+            out[name] = dataclasses.replace(dev, absolute={"method": method, "unavailable": err.message})
+            continue
+        # the mean rotation from the absolute to the fitted aligned attitude: the fit's absorbed mean error (the
+        # angle between the two q_world when the q_body agree, and defined when a single-axis split is open)
+        _, i, j = np.intersect1d(dev.samples.t_s, scored.samples.t_s, return_indices=True)
+        between = rot.multiply(dev.samples.q_dev_wxyz[i], rot.conjugate(scored.samples.q_dev_wxyz[j]))
+        absorbed = float(np.degrees(rot.angle(rot.mean_rotation(between))))
+        out[name] = dataclasses.replace(dev, absolute={
+            "method": method, **scored.errors.as_dict(),
+            "absorbed_mean_error_deg": absorbed,
+            "absorbed_total_deg": scored.errors.total_rmse_deg - dev.errors.total_rmse_deg,
+            "alignment": al.as_dict(),
+        })
+    return out

@@ -1,0 +1,69 @@
+"""``imubench batch``: a grid of jobs on Dask (:func:`imubench.batch.run_batch`)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from imubench.cli.common import EXIT_FAILED, stop_on_sigterm
+
+
+EXAMPLES = """examples:
+  imubench batch grid.toml --out out/grid                     # a local Dask cluster with 2 workers
+  imubench batch grid.toml --out out/grid --scheduler tcp://10.0.0.5:8786
+config (see imubench.batch):
+  trials = ["A", "C"]                 # simulated trials, with their seeds
+  seeds = 2
+  recordings = ["session1", "sim/B"]  # and/or recording folders (relative to the config file)
+  estimators = ["wb3", "vqf9d"]
+  methods = ["truth", "fast"]
+  [params]
+  wb3 = [{acc_var_floor_g2 = 1e-4}, {acc_var_floor_g2 = 1e-2}]
+"""
+
+
+def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+    """The ``batch`` subcommand's options."""
+    bp = sub.add_parser(
+        "batch",
+        parents=[common],
+        help="run a grid of jobs on Dask",
+        description="Run a grid of (simulated trials x seeds, or recording folders) x estimators x parameters x methods "
+        "as independent jobs on Dask and write one results table (CSV and Parquet, a row per scored device). Finished "
+        "jobs are skipped when rerun; a failing job is recorded and the others finish.",
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    bp.add_argument("config", type=Path, metavar="CONFIG.toml", help="the grid")
+    bp.add_argument("--out", type=Path, default=Path("out/batch"), metavar="DIR", help="results folder (default out/batch)")
+    bp.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (default: a local cluster)")
+    bp.add_argument("--workers", type=int, default=2, help="local cluster workers (default 2)")
+    bp.add_argument("--force", action="store_true", help="run every job again (an earlier run's job files are replaced), "
+                    "and run a grid larger than imubench.batch.MAX_JOBS")
+
+
+def run(args: argparse.Namespace) -> int:
+    from rich.progress import Progress
+
+    from imubench.batch import BatchInterrupted, run_batch
+
+    stop_on_sigterm()
+    try:
+        with Progress(disable=args.quiet, transient=True) as bar:
+            task = bar.add_task("imubench batch", total=None)
+            result = run_batch(args.config, args.out, scheduler=args.scheduler, workers=args.workers, force=args.force,
+                               progress=lambda done, total: bar.update(task, completed=done, total=total))
+    except BatchInterrupted as stop:
+        r = stop.result
+        print(f"imubench: interrupted: {r['run']} job(s) finished, {r['skipped']} done before; their table is in "
+              f"{args.out}/results.csv (rerun to finish the rest)", file=sys.stderr)
+        return 130
+    if not args.quiet:
+        print(f"{result['jobs']} jobs: {result['run']} run, {result['skipped']} skipped (done before), {result['failed']} failed; "
+              f"results in {args.out}/results.csv and results.parquet")
+    if result["failed"]:
+        print(f"imubench: {result['failed']} job(s) failed: their errors are in {args.out}/results.csv (column error)", file=sys.stderr)
+        return EXIT_FAILED
+    return 0

@@ -1,0 +1,62 @@
+"""``imubench calibrate``: measure a rig on a rotation-rich recording (:func:`imubench.evaluate.calibrate`)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from imubench.cli.common import add_only_argument, device_arg
+from imubench.evaluate import calibrate
+from imubench.io.results import check_new_file, write_json
+from imubench.loading import load_session, reference_delay
+
+
+EXAMPLES = """examples:
+  imubench simulate B --out sim/B --seed 3 && imubench calibrate sim/B --out rig.json
+  imubench simulate C --out sim/C --seed 3 && imubench score sim/C --filter wb3 --rig rig.json
+  imubench calibrate --reference 'data/broad/02_undisturbed_slow_rotation_B.hdf5#optical' \\
+      --device imu='data/broad/02_undisturbed_slow_rotation_B.hdf5#imu' --reference-delay broad --out broad_rig.json
+"""
+
+
+def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+    """The ``calibrate`` subcommand's options."""
+    c = sub.add_parser(
+        "calibrate",
+        parents=[common],
+        help="calibrate a rig on a free-rotation recording",
+        description="Measure a rig's rotations and field on a rotation-rich recording (trial B) by physics: each raw "
+        "device's q_body, the field (north, dip) in the reference world; an attitude-only device's q_body with q_world from "
+        "the rig's north. `imubench score DIR --rig RIG.json` then scores the rig's other recordings fitting only the clock.",
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    c.add_argument("folder", nargs="?", metavar="DIR", help="a recording folder of the rig with raw IMU data (manifest.json)")
+    c.add_argument("--reference", metavar="FILE", help="the reference, as for score (default: DIR's)")
+    c.add_argument("--device", action="append", default=[], type=device_arg, metavar="NAME=FILE",
+                   help="a raw IMU device of the rig (repeatable), as for score")
+    c.add_argument("--reference-delay", type=reference_delay, default=0.0, metavar="S|broad",
+                   help="add S seconds to the reference's stamps, as for score ('broad': 1/240 s)")
+    add_only_argument(c, "calibrate")
+    c.add_argument("--out", required=True, type=Path, metavar="RIG.json", help="the rig file to write")
+    c.add_argument("--force", action="store_true", help="overwrite an existing rig file")
+
+
+def run(args: argparse.Namespace) -> None:
+    check_new_file(args.out, overwrite=args.force)
+    session = load_session(args.folder, reference=args.reference, devices=args.device, raw=True, only=args.only,
+                           allow_outside=args.allow_outside, reference_delay_s=args.reference_delay)
+    rig = calibrate(session)
+    write_json(rig.as_dict(), args.out, overwrite=args.force)
+    if not args.quiet:
+        doc = rig.as_dict()
+        print(f"rig of {args.folder or args.reference}: north {doc['north_heading_deg']:.2f} deg (+-{rig.north_deg:.2f}) from +x, dip {doc['dip_deg']:.2f} deg, "
+              f"field {float(np.linalg.norm(rig.field_world_uT)):.2f} uT")
+        for name, d in rig.devices.items():
+            flags = rig.diagnostics.get(name, {}).get("flags", [])
+            print(f"  {name}: q_body {np.round(d.q_body, 5).tolist()} (+-{d.body_deg:.2f} deg, {d.method})"
+                  + "".join(f"\n    {f}" for f in flags))
+        print(f"wrote {args.out}")

@@ -1,0 +1,74 @@
+"""What the subcommands share: the exit status of a failed result, argument types, common options, signals."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+
+#: Exit status of a run whose alignment (or batch job) failed: the output exists, the score does not.
+EXIT_FAILED = 3
+
+
+def device_arg(text: str) -> tuple[str, str]:
+    name, sep, path = text.partition("=")
+    if not sep or not name or not path:
+        raise argparse.ArgumentTypeError(f"expected NAME=FILE, got {text!r}")
+    return name, path
+
+
+def mask_arg(text: str) -> str | list[tuple[float, float]]:
+    if ":" not in text:
+        return text
+    intervals = []
+    for part in text.split(","):
+        start, sep, end = part.partition(":")
+        try:
+            intervals.append((float(start), float(end)))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected START:END[,START:END...] in seconds, got {text!r}") from None
+    return intervals
+
+
+def param_arg(text: str) -> tuple[str, Any]:
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected key=value, got {text!r}")
+    for kind in (int, float):
+        try:
+            return key, kind(value)
+        except ValueError:
+            pass
+    if value.lower() in ("true", "false"):
+        return key, value.lower() == "true"
+    return key, value
+
+
+def add_only_argument(p: argparse.ArgumentParser, verb: str) -> None:
+    p.add_argument("--only", type=lambda text: [n.strip() for n in text.split(",") if n.strip()], metavar="NAME[,NAME]",
+                   help=f"{verb} only these devices of DIR")
+    p.add_argument("--allow-outside", action="store_true",
+                   help="read files the manifest names outside DIR (refused by default: a manifest names files inside its folder)")
+
+
+def add_bus_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--interface", required=True, help="python-can interface: socketcan, pcan, kvaser, vector, virtual, ...")
+    p.add_argument("--channel", required=True, help="the interface's channel (can0, PCAN_USBBUS1, 0, ...)")
+    p.add_argument("--bitrate", type=int, default=1_000_000, help="bit/s (default 1000000, the WB-3's)")
+
+
+def print_event(ev: Any) -> None:
+    print(f"imubench: {ev.kind}: {ev.detail}", file=sys.stderr)
+
+
+def stop_on_sigterm() -> None:
+    """SIGTERM (a service manager, ``kill``) stops a recording like Ctrl-C: files closed, summary written."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        def interrupt(signum: int, frame: Any) -> None:
+            raise KeyboardInterrupt
+
+        signal.signal(signal.SIGTERM, interrupt)

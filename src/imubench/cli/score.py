@@ -1,0 +1,200 @@
+"""``imubench score``: score device attitudes against a reference (the evaluation path, :func:`imubench.evaluate.evaluate`)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from imubench import markers
+from imubench.cli.common import EXIT_FAILED, add_only_argument, device_arg, mask_arg, param_arg
+from imubench.cli.tables import FORMATS, print_score
+from imubench.core.errors import ImubenchError
+from imubench.evaluate import METHODS, AlignOptions, evaluate
+from imubench.io.results import check_new_file, write_columns, write_json
+from imubench.loading import load_alignments, load_rig, load_session, reference_delay
+from imubench.score import DEFAULT_MAX_INTERVAL_S, per_sample_errors
+
+
+EXAMPLES = """a real session (docs/sync.md): calibrate the rig once on an undisturbed recording that turns it through every
+axis, then score every recording with the rig's rotations (only the clock is fitted):
+  imubench calibrate session/free_rotation --out rig.json
+  imubench score session/trial_07 --filter vqf9d --rig rig.json
+physics on one recording (--method physics) fails with exit 3, naming why, where that recording does not identify
+the rotations (little rotation, a magnet near the path or on the device, a gross input mistake).
+
+examples:
+  imubench simulate C --out sim/C && imubench score sim/C --filter wb3 --method fast
+  imubench score sim/C --filter wb3 --method truth          # the true clock and frames of a simulated folder
+  imubench score sim/B --only wb3 --filter wb3 --method physics   # clock and frames from the raw sensors
+  imubench score --reference vicon.csv --device ic3=ic3.ic3.csv --method fast --json score.json
+  imubench score --reference 'broad.hdf5#optical' --device imu='broad.hdf5#imu' --filter vqf9d --method fast --mask movement
+  imubench score --reference 'broad.hdf5#optical' --device imu='broad.hdf5#imu' --filter vqf9d --rig broad_rig.json \\
+      --reference-delay broad --mask movement   # BROAD's optical stream is 1/240 s early
+  imubench score sim/A --filter wb3 --method fast --alignment sim/B/score.json   # q_world, q_body from trial B
+  imubench score --reference vicon.csv --device wb3=wb3_attitude.csv --align none --json score.json
+  imubench score --reference data/broad/02_undisturbed_slow_rotation_B.hdf5#optical \\
+      --device vqf=vqf.csv --align none --mask movement
+  imubench score --reference trial.c3d --device ic3=ic3.ic3.csv --align none --mask 10:40
+"""
+
+
+def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+    """The ``score`` subcommand's options."""
+    p = sub.add_parser(
+        "score",
+        parents=[common],
+        help="score device attitudes against a reference",
+        description="Score device attitudes against a reference attitude (Vicon markers or an attitude stream). "
+        "Each device is resampled by SLERP onto the reference timestamps. A FILE may name one stream as FILE#STREAM. "
+        "For a real session, calibrate a rig first (imubench calibrate) and score with --rig: see the end of this help.",
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("folder", nargs="?", metavar="DIR", help="a recording folder with a manifest.json (docs/formats.md)")
+    p.add_argument("--reference", metavar="FILE", help="reference: attitude CSV, Vicon CSV, C3D, BROAD HDF5 (default: DIR's)")
+    p.add_argument("--reference-delay", type=reference_delay, default=0.0, metavar="S|broad",
+                   help="add S seconds to the reference's stamps (its samples happened that much later than stamped); 'broad': "
+                   "1/240 s, the half mocap frame BROAD's files carry their optical stream early (docs/sync.md); default 0")
+    p.add_argument(
+        "--device", action="append", default=[], type=device_arg, metavar="NAME=FILE", help="a device attitude (repeatable)"
+    )
+    add_only_argument(p, "score")
+    p.add_argument("--filter", metavar="NAME", help="run this estimator on raw-IMU devices (DIR's, or --device files) first")
+    p.add_argument("--param", action="append", type=param_arg, default=[], metavar="KEY=VALUE", help="estimator parameter")
+    p.add_argument(
+        "--method",
+        "--align",
+        dest="method",
+        choices=tuple(METHODS),
+        help="; ".join(f"{m.name}: {m.summary}" for m in METHODS.values()) + " (default: rig with --rig; else required)",
+    )
+    p.add_argument("--rig", type=Path, metavar="RIG.json", help="a rig calibration (imubench calibrate): every rotation from it, "
+                   "only the clock estimated; beside --method fast or ga-dtw, the absolute score")
+    p.add_argument(
+        "--alignment",
+        type=Path,
+        metavar="FILE",
+        help="reuse q_world and q_body saved in a score JSON (e.g. of a free-rotation trial of the same rig); "
+        "only the clock is estimated (methods: " + ", ".join(m.name for m in METHODS.values() if m.holds) + ")",
+    )
+    p.add_argument("--hold", choices=("both", "body", "world"), default="both", help="what --alignment fixes (default both)")
+    p.add_argument(
+        "--fit-on",
+        type=mask_arg,
+        metavar="START:END",
+        help="cross-validation: fit the alignment on these reference seconds only, and report in-sample and held-out errors",
+    )
+    p.add_argument(
+        "--body-from",
+        choices=("attitude", "gyro"),
+        default="attitude",
+        help="fast method: q_body from the attitudes (default) or, for DIR's raw-IMU devices, from the raw gyro alone",
+    )
+    p.add_argument("--mask", type=mask_arg, help="score only these reference samples: a mask name or START:END[,...] seconds")
+    p.add_argument("--mask-unhealthy", action="store_true",
+                   help="leave the spans the data-health checks find (saturation, repeated samples, reference glitches) out of "
+                   "the fit and the score; without it they are flagged and scored")
+    p.add_argument("--marker-method", choices=markers.METHODS, default="fit", help="markers to attitude (default: fit)")
+    p.add_argument(
+        "--markers", default=",".join(markers.DEFAULT_MARKERS), metavar="O,X,Y", help="origin, x-arm and y-arm markers (default V0,V3,V2)"
+    )
+    p.add_argument(
+        "--max-interval", type=float, default=DEFAULT_MAX_INTERVAL_S, metavar="S", help="longest device interval to interpolate"
+    )
+    p.add_argument("--json", type=Path, metavar="OUT", help="write the result as JSON (docs/results.md)")
+    p.add_argument("--format", choices=FORMATS, help="what is printed: a table (default in a terminal), plain text (default "
+                   "in a pipe or a log), the device table as CSV, or the whole result as JSON")
+    p.add_argument("--plot", type=Path, metavar="DIR", help="write figures of the run into DIR: attitudes, errors over time, "
+                   "their distribution and the synchronisation, per device (PNG and PDF)")
+    p.add_argument("--samples", type=Path, metavar="FILE.csv|.parquet",
+                   help="write every device's error at every reference sample (docs/results.md)")
+    p.add_argument("--band", type=float, metavar="S", help="GA+DTW: the Sakoe-Chiba band's half-width in seconds (default 0.25): "
+                   "widen it when the result is flagged band_edge")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --json or --samples file")
+
+
+def run(args: argparse.Namespace) -> int:
+    for out in (args.json, args.samples):
+        if out is not None:
+            check_new_file(out, overwrite=args.force)
+    if args.plot is not None and args.plot.exists() and not args.plot.is_dir():
+        raise ImubenchError("--plot: expected a folder, found a file", source=args.plot)
+    if args.samples is not None and args.samples.suffix.lower() not in (".csv", ".parquet"):
+        raise ImubenchError(f"--samples: expected a .csv or .parquet file name, got {args.samples.name}")
+    session = load_session(
+        args.folder, reference=args.reference, devices=args.device, raw=args.filter is not None, only=args.only,
+        marker_method=args.marker_method, marker_names=[n.strip() for n in args.markers.split(",")],
+        allow_outside=args.allow_outside, reference_delay_s=args.reference_delay,
+    )
+    if session.skipped and not args.quiet:
+        print(f"not scored (raw IMU; pass --filter NAME to estimate first): {', '.join(session.skipped)}", file=sys.stderr)
+    if args.method is None and args.rig is None:
+        raise ImubenchError(f"score needs --method ({', '.join(METHODS)}) or --rig RIG.json")
+    settings = None
+    if args.band is not None:
+        if args.method != "ga-dtw":
+            raise ImubenchError(f"--band is GA+DTW's (--method ga-dtw), not {args.method or 'rig'}'s")
+        if not (math.isfinite(args.band) and args.band > 0):
+            raise ImubenchError(f"--band: expected a positive number of seconds, got {args.band}")
+        from imubench.sync.ga_dtw import GaDtwSettings
+
+        settings = GaDtwSettings(band_s=args.band)
+    bar = _FitProgress(disabled=args.quiet)
+    options = AlignOptions(
+        held=load_alignments(args.alignment, session.devices) if args.alignment is not None else None,
+        hold=args.hold, fit_on=args.fit_on, body_from=args.body_from, rig=load_rig(args.rig) if args.rig is not None else None,
+        settings=settings, progress=bar,
+    )
+    try:
+        result = evaluate(session, method=args.method or "rig", estimator=args.filter, params=dict(args.param), options=options,
+                          mask=args.mask, max_interval_s=args.max_interval, mask_unhealthy=args.mask_unhealthy)
+    finally:
+        bar.close()
+    if args.json is not None:
+        write_json(result.as_dict(), args.json, overwrite=args.force)
+    if args.samples is not None:
+        write_columns(per_sample_errors(result), args.samples, overwrite=args.force)
+    if args.plot is not None:
+        from imubench.report.score_plots import plot_score
+
+        names = plot_score(result, args.plot, overwrite=args.force)
+        if not args.quiet:
+            print(f"wrote {len(names)} figures to {args.plot}", file=sys.stderr)
+    if not args.quiet:
+        print_score(result, args.format or ("table" if sys.stdout.isatty() else "plain"))
+    failed = [name for name, d in result.devices.items() if d.status != "ok"]
+    if failed:
+        print(f"imubench: alignment failed for {', '.join(failed)}: no score (exit status {EXIT_FAILED})", file=sys.stderr)
+        return EXIT_FAILED
+    return 0
+
+
+class _FitProgress:
+    """A progress bar with the time remaining, per device, on stderr, for the fits that report progress (GA+DTW);
+    rich is imported only when one does."""
+
+    def __init__(self, *, disabled: bool = False) -> None:
+        self.disabled = disabled
+        self._bar: Any = None
+        self._tasks: dict[str, Any] = {}
+
+    def __call__(self, device: str, done: int, total: int) -> None:
+        if self.disabled:
+            return
+        if self._bar is None:
+            from rich.console import Console
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+            self._bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("generations"),
+                                 TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), console=Console(stderr=True))
+            self._bar.start()
+        if device not in self._tasks:
+            self._tasks[device] = self._bar.add_task(f"GA+DTW {device}", total=total)
+        self._bar.update(self._tasks[device], completed=done, total=total)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()

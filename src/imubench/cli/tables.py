@@ -1,0 +1,144 @@
+"""What ``imubench score`` prints: the device table (rich, plain text or CSV) and the lines under it, or the result as JSON."""
+
+from __future__ import annotations
+
+import math
+import sys
+from typing import Any
+
+import numpy as np
+
+from imubench.io.results import json_text
+from imubench.score import ScoreResult
+
+
+def _deg(value: float) -> str:
+    """A degree value for the table; an undefined one (NaN) as "-"."""
+    return "-" if math.isnan(value) else f"{value:.3f}"
+
+
+def _axis_angle(q: Any) -> str:
+    """A rotation for a person: its angle and axis."""
+    from imubench.core import rotations as rot
+
+    v = rot.to_rotvec(np.asarray(q, float)[None])[0]
+    angle = float(np.linalg.norm(v))
+    axis = v / angle if angle > 0 else np.array([0.0, 0.0, 1.0])
+    return f"{np.degrees(angle):.2f} deg about [{axis[0]:+.3f}, {axis[1]:+.3f}, {axis[2]:+.3f}]"
+
+
+def score_rows(result: ScoreResult) -> tuple[list[str], list[list[str]]]:
+    """The device table: its header and one row of cells per device ("-": undefined; "failed": no score)."""
+    with_truth = result.align != "truth" and any(d.true_errors is not None for d in result.devices.values())
+    with_absolute = any(d.absolute and "total_rmse_deg" in d.absolute for d in result.devices.values())
+    cols = (["device", "roll", "pitch", "yaw", "total", "heading", "inclination", "samples"] + (["absolute total"] if with_absolute else [])
+            + (["true total"] if with_truth else []))
+    rows = []
+    for name, dev in result.devices.items():
+        e = dev.errors
+        if dev.status != "ok":
+            rows.append([name, "failed", *["-"] * 5, str(e.n_samples), *(["-"] if with_absolute else []), *(["-"] if with_truth else [])])
+            continue
+        rows.append([
+            name,
+            *(_deg(v) for v in (e.rms_roll_deg, e.rms_pitch_deg, e.rms_yaw_deg, e.total_rmse_deg, e.heading_rmse_deg, e.inclination_rmse_deg)),
+            str(e.n_samples),
+            *([_deg(dev.absolute["total_rmse_deg"]) if dev.absolute and "total_rmse_deg" in dev.absolute else "-"] if with_absolute else []),
+            *([f"{dev.true_errors.total_rmse_deg:.3f}" if dev.true_errors else "-"] if with_truth else []),
+        ])
+    return cols, rows
+
+
+#: ``score --format``: a rich table (a terminal's default), plain text (a pipe's: no box drawing, no
+#: wrapping), the device table as CSV, or the whole result as JSON (docs/results.md).
+FORMATS = ("table", "plain", "csv", "json")
+
+
+def print_score(result: ScoreResult, fmt: str = "table") -> None:
+    import csv
+
+    from rich import box
+    from rich.console import Console
+    from rich.table import Table
+
+    cols, rows = score_rows(result)
+    with_absolute, with_truth = "absolute total" in cols, "true total" in cols
+    if fmt == "json":
+        print(json_text(result.as_dict()))
+        return
+    if fmt == "csv":
+        writer = csv.writer(sys.stdout, lineterminator="\n")
+        writer.writerow([c.replace(" ", "_") for c in cols])
+        writer.writerows(rows)
+        return
+    plain = fmt == "plain"
+    table = Table(title=f"imubench score (method={result.align}, mask={result.mask or 'all'})", box=None if plain else box.HEAVY_HEAD,
+                  title_justify="left" if plain else "center")
+    for col in cols:
+        table.add_column(col, justify="left" if col == "device" else "right", no_wrap=True)
+    for row in rows:
+        table.add_row(*(f"[red]{c}[/red]" if row[1] == "failed" and not plain and k < 2 else c for k, c in enumerate(row)))
+    # plain: no colour, no wrapping (a log keeps each line whole); a table: the terminal's width, or the table's own if
+    # that is wider (a cell is never cut short: the terminal wraps the line instead)
+    needed = sum(max(len(c), *(len(r[k]) for r in rows)) + 3 for k, c in enumerate(cols)) + 1
+    console = Console(soft_wrap=True, no_color=True, highlight=False, width=10_000) if plain else Console()
+    if not plain and console.width < needed:
+        console = Console(width=needed)
+    est = (result.provenance or {}).get("estimator")
+    if est:
+        params = ", ".join(f"{k}={v}" for k, v in est["params"].items()) or "defaults"
+        console.print(f"estimator {est['name']} ({params}) on the raw device(s) {', '.join(est['devices'])}", highlight=False)
+    console.print(table)
+    console.print("RMS errors in degrees: roll/pitch/yaw as the paper's Tables III-VI; total/heading/inclination as BROAD.")
+    for name, dev in result.devices.items():
+        st = dev.errors.total_stats
+        if st is not None and dev.status == "ok":
+            console.print(f"{name}: total error mean {st.mean:.3f}, std {st.std:.3f}, median {st.median:.3f}, p95 {st.p95:.3f}, "
+                          f"max {st.max:.3f} deg", highlight=False)
+    if any(math.isnan(e.errors.rms_roll_deg) for e in result.devices.values()):
+        console.print("roll/pitch/yaw \"-\": not defined, a single-axis motion splits one rotation arbitrarily between the frames.")
+    if with_absolute:
+        console.print("absolute total: the same device aligned by physics or a rig, nothing fitted to its output: its whole error.")
+    if with_truth:
+        console.print("true total: the same device scored with the simulation's true clock and alignment.")
+    for name, dev in result.devices.items():
+        al = dev.alignment
+        if dev.frame_conversion:
+            console.print(f"{name}: {dev.frame_conversion}", highlight=False)
+        if al is None or al.method == "truth":
+            continue
+        unc = al.uncertainty
+        line = (f"{name}: offset {al.offset_s:+.4f} s (+-{unc.get('offset_s', float('nan')) * 1e3:.2f} ms), "
+                f"drift {al.drift_ppm:+.1f} ppm (+-{unc.get('drift_ppm', float('nan')):.1f}), {al.runtime_s:.2f} s")
+        line += f"; q_world {_axis_angle(al.q_world)}, q_body {_axis_angle(al.q_body)}"
+        if dev.truth_error:
+            te = dev.truth_error
+            line += f"; vs truth: world {te['world_deg']:.3f} deg, body {te['body_deg']:.3f} deg, offset {te['offset_ms']:+.2f} ms, drift {te['drift_ppm']:+.1f} ppm"
+        console.print(line)
+        if al.diagnostics.get("latency_declared"):
+            gyr = "/".join(f"{v * 1e3:.1f}" for v in al.diagnostics["latency_s"]["gyr"])
+            console.print(f"  {name}: declared sensor latency taken out of the clock: gyro {gyr} ms")
+        for flag in al.flags:
+            console.print(f"  {name}: {flag}")
+        if dev.cross_validation:
+            cv = dev.cross_validation
+            spans = ", ".join(f"{a:g}:{b:g}" for a, b in cv["fit_on_s"])
+            console.print(f"  {name}: fitted on {spans} s: total {cv['in_sample']['total_rmse_deg']:.3f} deg there (in-sample), "
+                          f"{cv['held_out']['total_rmse_deg']:.3f} deg on the rest (held out)", highlight=False)
+        for reason in al.failure:
+            console.print(f"  [red]{name}: alignment failed: {reason}[/red]", highlight=False)
+        if al.status != "ok":
+            console.print(f"  [red]{name}: not scored; its errors ({dev.errors.total_rmse_deg:.2f} deg total) are kept in the JSON "
+                          "only as \"unreliable\"[/red]", highlight=False)
+        if dev.absolute and "total_rmse_deg" in dev.absolute:
+            a = dev.absolute
+            console.print(f"  {name}: the fit absorbed a mean error of {a['absorbed_mean_error_deg']:.2f} deg: absolute ({a['method']}) "
+                          f"total {a['total_rmse_deg']:.3f} deg, {a['absorbed_total_deg']:+.3f} deg on the fitted score")
+        elif dev.absolute:
+            console.print(f"  {name}: no absolute score ({dev.absolute['method'] or 'attitude only'}): {dev.absolute['unavailable']}")
+    if result.health:
+        console.print("[yellow]data health:[/yellow]", highlight=False)
+        for finding in result.health:
+            console.print(f"  [yellow]{finding.line()}[/yellow]", highlight=False)
+    for text in result.attribution:
+        console.print(f"Data: {text}")
