@@ -487,7 +487,7 @@ def test_a_gyro_in_degrees_per_second_is_refused_or_flagged():
     import dataclasses
 
     from imubench.core.series import AttitudeSeries, ImuSeries
-    from imubench.health import check_units
+    from imubench.health.checks import check_units
 
     rec = io.read(Path(__file__).parents[1] / "data" / "broad" / "02_undisturbed_slow_rotation_B.hdf5")
     imu, opt = rec.pick(ImuSeries, "imu"), rec.pick(AttitudeSeries, "optical")

@@ -54,17 +54,17 @@ def get(name: str) -> Estimator:
     return ESTIMATORS.get_or_raise(name, sort=True)
 
 
-#: An interval longer than this many median intervals (and than ``GAP_MIN_S``) is a hole in the raw data:
+#: An interval longer than this many median intervals (and than ``RESTART_GAP_MIN_S``) is a hole in the raw data:
 #: every estimator restarts after it, rather than integrate across it in one step.
-GAP_FACTOR, GAP_MIN_S = 5.0, 0.02
+RESTART_GAP_FACTOR, RESTART_GAP_MIN_S = 5.0, 0.02
 #: A piece between holes with fewer samples than this gets no attitude (a filter cannot start on it).
 MIN_SEGMENT = 20
 
 
 def segments(imu: ImuSeries) -> list[tuple[int, int]]:
-    """``(start, stop)`` index ranges of ``imu`` between its holes (:data:`GAP_FACTOR`)."""
+    """``(start, stop)`` index ranges of ``imu`` between its holes (:data:`RESTART_GAP_FACTOR`)."""
     dt = np.diff(imu.t_s)
-    cuts = np.flatnonzero((dt > GAP_FACTOR * float(np.median(dt))) & (dt > GAP_MIN_S)) + 1 if len(dt) else np.empty(0, int)
+    cuts = np.flatnonzero((dt > RESTART_GAP_FACTOR * float(np.median(dt))) & (dt > RESTART_GAP_MIN_S)) + 1 if len(dt) else np.empty(0, int)
     bounds = [0, *cuts.tolist(), len(imu)]
     return list(zip(bounds[:-1], bounds[1:]))
 
@@ -72,7 +72,7 @@ def segments(imu: ImuSeries) -> list[tuple[int, int]]:
 def estimate(imu: ImuSeries, name: str, **params: Any) -> AttitudeSeries:
     """Run estimator ``name`` on ``imu`` with ``params``; returns ``q_earth_sensor``.
 
-    Across a hole in the raw data (an interval over :data:`GAP_FACTOR` median intervals: lost frames, a
+    Across a hole in the raw data (an interval over :data:`RESTART_GAP_FACTOR` median intervals: lost frames, a
     paused recording) no estimator integrates: it is restarted on each piece between holes, and the
     output marks the hole as a gap (``gap_t_s``), so the scorer never interpolates across it and counts
     the reference samples there as gaps. A piece shorter than :data:`MIN_SEGMENT` samples is a gap too.
