@@ -18,7 +18,7 @@ RESULTS = Path(__file__).parent / "results" / "interval_coverage.md"
 
 
 def main() -> None:
-    from imubench.report.paper import DEVICES, SCORINGS, TRIALS, _summary, interval_coverage, run_paper, scorings
+    from imubench.report.paper import DEVICES, SCORINGS, TRIALS, interval_coverage, run_summary, run_paper, scorings
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=20)
@@ -29,7 +29,7 @@ def main() -> None:
     total = {m: {"covered": 0, "cells": 0} for m in shown}
     for seed in range(args.seeds):
         mine = [r for r in runs if r.seed == seed]
-        summary = {m: {t: {d: _summary(mine, t, d, m) for d in DEVICES} for t in TRIALS} for m in shown}
+        summary = {m: {t: {d: run_summary(mine, t, d, m) for d in DEVICES} for t in TRIALS} for m in shown}
         for m, c in interval_coverage(summary, shown).items():
             total[m]["covered"] += c["covered"]
             total[m]["cells"] += c["cells"]

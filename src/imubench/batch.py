@@ -20,7 +20,7 @@ The configuration file::
                   "broad/02_undisturbed_slow_rotation_B.hdf5",
                   {reference = "run.bag#/vicon/rig/rig", devices = {imu = "run.bag#/imu/data_raw"}}]
     estimators = ["wb3", "vqf9d"]     # for the raw-IMU devices
-    methods = ["truth", "fast"]       # any alignment method: none | truth | fast | ga-dtw
+    methods = ["truth", "fast"]       # any alignment method of imubench.sync.methods.METHODS (fast, physics, ...)
 
     [params]                          # per estimator, a list of parameter sets (default: [{}])
     wb3 = [{acc_var_floor_g2 = 1e-4}, {acc_var_floor_g2 = 1e-2}]
@@ -40,7 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from imubench.core.errors import ImubenchError
-from imubench.evaluate import METHODS
+from imubench.sync.methods import METHODS
 
 COLUMNS = ("job", "trial", "seed", "estimator", "params", "method", "rms_roll_deg", "rms_pitch_deg", "rms_yaw_deg",
            "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg", "true_total_rmse_deg", "runtime_s", "error",

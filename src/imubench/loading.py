@@ -74,11 +74,12 @@ def delayed(reference: AttitudeSeries, delay_s: float) -> AttitudeSeries:
 
 def load_reference(spec: str, *, marker_method: str = "fit", marker_names: Sequence[str] = markers.DEFAULT_MARKERS) -> Loaded:
     """The reference attitude in ``FILE`` or ``FILE#STREAM`` (an attitude stream, or markers)."""
-    path, stream = io.split_stream(spec)
-    recording = io.read(path)
-    named = recording.streams.get(stream) if stream else None
-    wants_markers = isinstance(named, MarkerSeries) or (stream is None and not recording.of_type(AttitudeSeries))
-    series = recording.pick(MarkerSeries if wants_markers else AttitudeSeries, stream)
+    def kind(recording: Recording, stream: str | None) -> type:  # markers where named so, or where no attitude is there
+        named = recording.streams.get(stream) if stream else None
+        wants_markers = isinstance(named, MarkerSeries) or (stream is None and not recording.of_type(AttitudeSeries))
+        return MarkerSeries if wants_markers else AttitudeSeries
+
+    series, recording = io.read_stream(spec, kind)
     if isinstance(series, MarkerSeries):
         series = markers.to_attitude(series, method=marker_method, names=marker_names)
     return _loaded(series, recording)
@@ -88,27 +89,27 @@ def load_device(spec: str, *, raw: bool = False) -> Loaded:
     """The device in ``FILE`` or ``FILE#STREAM``: its attitude, or with ``raw`` its raw IMU stream
     where it has one (a WB-3 CAN log holds both: the raw data with ``raw``, the on-board attitude
     without). A file of raw IMU data alone, without ``raw``, is an error that says what to do."""
-    path, stream = io.split_stream(spec)
-    recording = io.read(path)
-    named = recording.streams.get(stream) if stream else None
-    unnamed_raw = stream is None and bool(recording.of_type(ImuSeries)) and (raw or not recording.of_type(AttitudeSeries))
-    is_raw = isinstance(named, ImuSeries) or unnamed_raw
-    if is_raw and raw:
-        return _loaded(recording.pick(ImuSeries, stream), recording)
-    if is_raw and stream is None:
-        raise ImubenchError(
-            "this file holds raw IMU data, not an attitude: run `imubench estimate FILE --filter NAME --out OUT.csv`"
-            " and score OUT.csv (or pass --filter NAME)",
-            source=path,
-        )
-    return _loaded(recording.pick(AttitudeSeries, stream), recording)
+    def kind(recording: Recording, stream: str | None) -> type:
+        named = recording.streams.get(stream) if stream else None
+        unnamed_raw = stream is None and bool(recording.of_type(ImuSeries)) and (raw or not recording.of_type(AttitudeSeries))
+        is_raw = isinstance(named, ImuSeries) or unnamed_raw
+        if is_raw and raw:
+            return ImuSeries
+        if is_raw and stream is None:
+            raise ImubenchError(
+                "this file holds raw IMU data, not an attitude: run `imubench estimate FILE --filter NAME --out OUT.csv`"
+                " and score OUT.csv (or pass --filter NAME)",
+                source=io.split_stream(spec)[0],
+            )
+        return AttitudeSeries
+
+    return _loaded(*io.read_stream(spec, kind))
 
 
 def load_imu(spec: str) -> tuple[ImuSeries, tuple[str, ...]]:
     """The raw IMU stream in ``FILE`` or ``FILE#STREAM`` and its attribution."""
-    path, stream = io.split_stream(spec)
-    recording = io.read(path)
-    return recording.pick(ImuSeries, stream), _attribution(recording)
+    imu, recording = io.read_stream(spec, ImuSeries)
+    return imu, _attribution(recording)
 
 
 def load_session(

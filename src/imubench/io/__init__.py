@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import os
 import struct
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -124,11 +125,14 @@ def split_stream(spec: str) -> tuple[str, str | None]:
     return path, stream
 
 
-def read_stream(spec: str, kind: type) -> tuple[Series, Recording]:
-    """The stream of ``kind`` in ``FILE`` or ``FILE#STREAM``, and the recording it came from."""
+def read_stream(spec: str, kind: type | Callable[[Recording, str | None], type]) -> tuple[Series, Recording]:
+    """The stream of ``kind`` in ``FILE`` or ``FILE#STREAM``, and the recording it came from. ``kind`` is a series
+    type, or what picks one from the recording and the stream's name (None: unnamed), e.g. markers where the
+    file has no attitude."""
     path, stream = split_stream(spec)
     recording = read(path)
-    return recording.pick(kind, stream), recording
+    wanted = kind if isinstance(kind, type) else kind(recording, stream)
+    return recording.pick(wanted, stream), recording
 
 
 def write(

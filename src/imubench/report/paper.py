@@ -40,7 +40,7 @@ TABLES = {"A": "III", "B": "IV", "C": "V", "D": "VI"}
 DEVICES = ("WB-3", "InertiaCube3")
 NAMES = {"WB-3": "wb3", "InertiaCube3": "ic3"}  # device label -> its name in the recording (and the truth)
 ESTIMATOR = "wb3"  # the WB-3's raw data go through the paper's R-adaptive EKF
-METHODS = ("fast", "ga-dtw")  # the fitted methods beside the rig
+FITTED_METHODS = ("fast", "ga-dtw")  # the fitted alignment methods run beside the rig (not imubench.sync.methods.METHODS)
 WB3_RATES = (200.0, 100.0)  # paper section 4: the WB-3 at 200 Hz, and at 100 Hz
 #: the ways of scoring, in table order: label for the tables
 SCORINGS = {"rig": "rig (absolute)", "fast": "fast (fitted)", "ga-dtw": "GA+DTW (fitted)", "warped": "paper-style: along the DTW warp"}
@@ -175,7 +175,7 @@ def _named(summary: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _summary(runs: list[Run], trial: str, device: str, scoring: str) -> dict[str, Any]:
+def run_summary(runs: list[Run], trial: str, device: str, scoring: str) -> dict[str, Any]:
     """RMS roll/pitch/yaw and total over the seeds' samples, their 95 % interval (a block bootstrap of the samples
     in which each draw also takes one of the alignments drawn from their uncertainty: :func:`alignment_draws`),
     and the true ones; roll/pitch/yaw null where undefined."""
@@ -213,7 +213,7 @@ def _write_outputs(runs: list[Run], methods: tuple[str, ...], out: Path, setting
     from imubench.report import figures
 
     shown = scorings(methods)
-    summary = {m: {t: {d: _summary(runs, t, d, m) for d in DEVICES} for t in TRIALS} for m in shown}
+    summary = {m: {t: {d: run_summary(runs, t, d, m) for d in DEVICES} for t in TRIALS} for m in shown}
     alignments = [
         {"trial": r.trial, "seed": r.seed, "device": d, "method": m,
          "alignment": r.device(d, m).alignment.as_dict(),
@@ -390,7 +390,7 @@ def _report(tables_md: str, figs: dict[str, str], runs: list[Run], methods: tupl
 def paper(out: Path, method: str = "fast", seeds: int = 1, *, wb3_rate_hz: float = 200.0, overwrite: bool = False,
           progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Run the whole job and write its outputs; returns the results document."""
-    if method not in (*METHODS, "both"):
+    if method not in (*FITTED_METHODS, "both"):
         raise ImubenchError(f"unknown method {method!r}: expected fast, ga-dtw or both")
     if not (isinstance(seeds, int) and seeds >= 1):
         raise ImubenchError(f"--seeds must be a positive integer, got {seeds!r}")
@@ -399,7 +399,7 @@ def paper(out: Path, method: str = "fast", seeds: int = 1, *, wb3_rate_hz: float
     from imubench.io.results import check_new_folder
 
     out = check_new_folder(out, overwrite=overwrite, marker="results.json")
-    methods = METHODS if method == "both" else (method,)
+    methods = FITTED_METHODS if method == "both" else (method,)
     start = time.perf_counter()
     runs = run_paper(methods, seeds, progress, wb3_rate_hz=wb3_rate_hz)
     settings = {"method": method, "seeds": seeds, "wb3_rate_hz": wb3_rate_hz, "runtime_s": time.perf_counter() - start, "trials": list(TRIALS)}
