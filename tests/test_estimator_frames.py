@@ -50,6 +50,7 @@ def test_baselines_reject_unknown_parameters():
 def test_a_user_estimator_registers_through_an_entry_point(tmp_path, monkeypatch):
     from importlib.metadata import EntryPoint
 
+    import imubench.core.registry
     import imubench.estimators as registry
 
     (tmp_path / "my_filters.py").write_text(
@@ -61,9 +62,28 @@ def test_a_user_estimator_registers_through_an_entry_point(tmp_path, monkeypatch
     )
     monkeypatch.syspath_prepend(str(tmp_path))
     ep = EntryPoint(name="still", value="my_filters:still", group=registry.ENTRY_POINT_GROUP)
-    monkeypatch.setattr(registry, "entry_points", lambda group: [ep] if group == registry.ENTRY_POINT_GROUP else [])
+    monkeypatch.setattr(imubench.core.registry, "entry_points", lambda group: [ep] if group == registry.ENTRY_POINT_GROUP else [])
     assert registry.available()["still"] == "my_filters:still"
     out = estimate(static_imu(rot.from_euler_zyx([0.0, 0.0, 0.0]), seconds=1.0), "still")
     assert out.parent == "mine_enu" and len(out) == 100
     with pytest.raises(ImubenchError, match="unknown estimator 'nosuch'.*still"):
         estimate(static_imu(rot.from_euler_zyx([0.0, 0.0, 0.0]), seconds=1.0), "nosuch")
+
+
+def test_every_baselines_parameters_are_a_dataclass_with_the_librarys_defaults():
+    """VqfParams is VQF's own table (names and defaults), and a parameter set changes what the filter does."""
+    import dataclasses
+
+    from vqf import VQF
+
+    from imubench.estimators.baselines import ImufusionParams, MadgwickParams, MahonyParams, VqfParams
+
+    assert dataclasses.asdict(VqfParams()) == VQF(0.01).params
+    for kind in (VqfParams, MadgwickParams, MahonyParams, ImufusionParams):
+        assert dataclasses.is_dataclass(kind) and dataclasses.fields(kind)
+    imu = static_imu(rot.from_euler_zyx(np.radians([30.0, 10.0, -20.0])), seconds=2.0)
+    q0 = estimate(imu, "vqf9d").q_wxyz
+    assert np.array_equal(q0, estimate(imu, "vqf9d", tauAcc=3.0).q_wxyz)  # the default, given: the same
+    assert not np.allclose(q0, estimate(imu, "vqf9d", tauAcc=0.5).q_wxyz)
+    with pytest.raises(ImubenchError, match="parameter values"):
+        estimate(imu, "vqf9d", tauAcc="fast")

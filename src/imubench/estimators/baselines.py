@@ -11,7 +11,9 @@ unit; arrays must be C-contiguous float64.
 
 from __future__ import annotations
 
-from typing import Any
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -19,15 +21,57 @@ from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.estimators._timing import fixed_rate
 
+P = TypeVar("P")
+
+
+def params_of(kind: type[P], params: dict[str, Any], name: str) -> P:
+    """The estimator's parameters as its ``kind`` dataclass; a name it does not take is an error listing those it does."""
+    try:
+        return kind(**params)
+    except TypeError:
+        taken = [f.name for f in dataclasses.fields(kind)]  # type: ignore[arg-type]
+        raise ImubenchError(f"{name} does not take these parameters {sorted(set(params) - set(taken))}: expected some of {taken}") from None
+
+
+@dataclass(frozen=True)
+class VqfParams:
+    """VQF's tuning: its own names and defaults (``vqf.VQF(ts).params``; a test holds the two equal)."""
+
+    tauAcc: float = 3.0
+    tauMag: float = 9.0
+    motionBiasEstEnabled: bool = True
+    restBiasEstEnabled: bool = True
+    magDistRejectionEnabled: bool = True
+    biasSigmaInit: float = 0.5
+    biasForgettingTime: float = 100.0
+    biasClip: float = 2.0
+    biasSigmaMotion: float = 0.1
+    biasVerticalForgettingFactor: float = 0.0001
+    biasSigmaRest: float = 0.03
+    restMinT: float = 1.5
+    restFilterTau: float = 0.5
+    restThGyr: float = 2.0
+    restThAcc: float = 0.5
+    magCurrentTau: float = 0.05
+    magRefTau: float = 20.0
+    magNormTh: float = 0.1
+    magDipTh: float = 10.0
+    magNewTime: float = 20.0
+    magNewFirstTime: float = 5.0
+    magNewMinGyr: float = 20.0
+    magMinUndisturbedTime: float = 0.5
+    magMaxRejectionTime: float = 60.0
+    magRejectionFactor: float = 2.0
+
 
 def _vqf(imu: ImuSeries, key: str, parent: str, use_mag: bool, params: dict[str, Any]) -> AttitudeSeries:
     from vqf import VQF
 
     ts, note = fixed_rate(imu)
     try:
-        f = VQF(ts, **params)
-    except TypeError as err:
-        raise ImubenchError(f"VQF does not take these parameters {sorted(params)}: {err}") from None
+        f = VQF(ts, **dataclasses.asdict(params_of(VqfParams, params, "vqf")))
+    except TypeError as err:  # a value of the wrong type
+        raise ImubenchError(f"VQF does not take these parameter values {params}: {err}") from None
     gyr = np.ascontiguousarray(imu.gyr_rad_s, dtype=float)
     acc = np.ascontiguousarray(imu.acc_m_s2, dtype=float)
     if use_mag:
@@ -40,12 +84,12 @@ def _vqf(imu: ImuSeries, key: str, parent: str, use_mag: bool, params: dict[str,
 
 
 def vqf9d(imu: ImuSeries, **params: Any) -> AttitudeSeries:
-    """VQF with magnetometer: ``q_enu_sensor`` (ENU earth frame), on ``imu.t_s``."""
+    """VQF with magnetometer: ``q_enu_sensor`` (ENU earth frame), on ``imu.t_s`` (parameters: :class:`VqfParams`)."""
     return _vqf(imu, "quat9D", "vqf_enu", True, params)
 
 
 def vqf6d(imu: ImuSeries, **params: Any) -> AttitudeSeries:
-    """VQF without magnetometer: ``q_earth_sensor``, earth z up, heading arbitrary."""
+    """VQF without magnetometer: ``q_earth_sensor``, earth z up, heading arbitrary (parameters: :class:`VqfParams`)."""
     return _vqf(imu, "quat6D", "vqf_earth_6d", False, params)
 
 
@@ -57,33 +101,48 @@ def _fixed_rate_arrays(imu: ImuSeries, name: str) -> tuple[float, str, np.ndarra
     return ts, note, np.asarray(imu.gyr_rad_s, dtype=float), np.asarray(imu.acc_m_s2, dtype=float), np.asarray(imu.mag_uT, dtype=float)
 
 
-#: Parameters each ahrs filter takes from imubench (ahrs itself swallows unknown keywords silently).
-AHRS_PARAMETERS = {"Madgwick": ("gain",), "Mahony": ("k_P", "k_I")}
+@dataclass(frozen=True)
+class MadgwickParams:
+    """ahrs Madgwick's tuning: ``gain`` (None: ahrs's own default, 0.041 with a magnetometer)."""
+
+    gain: float | None = None
 
 
-def _ahrs(cls_name: str, imu: ImuSeries, parent: str, params: dict[str, Any]) -> AttitudeSeries:
+@dataclass(frozen=True)
+class MahonyParams:
+    """ahrs Mahony's tuning: the proportional and integral gains (None: ahrs's own defaults)."""
+
+    k_P: float | None = None
+    k_I: float | None = None
+
+
+def _ahrs(cls_name: str, imu: ImuSeries, parent: str, params: Any) -> AttitudeSeries:
     import ahrs.filters
 
-    unknown = set(params) - set(AHRS_PARAMETERS[cls_name])
-    if unknown:
-        raise ImubenchError(f"ahrs {cls_name} does not take these parameters {sorted(unknown)}: expected some of {AHRS_PARAMETERS[cls_name]}")
+    given = {k: v for k, v in dataclasses.asdict(params).items() if v is not None}  # (ahrs swallows unknown keywords silently)
     ts, note, gyr, acc, mag = _fixed_rate_arrays(imu, cls_name.lower())
-    f = getattr(ahrs.filters, cls_name)(gyr=gyr, acc=acc, mag=mag, frequency=1.0 / ts, **params)
+    f = getattr(ahrs.filters, cls_name)(gyr=gyr, acc=acc, mag=mag, frequency=1.0 / ts, **given)
     return AttitudeSeries(imu.t_s, f.Q, parent=parent, child=imu.frame, source=f"ahrs {cls_name} of {imu.source}{note}", clock=imu.clock)
 
 
 def madgwick(imu: ImuSeries, **params: Any) -> AttitudeSeries:
-    """ahrs Madgwick (MARG): ``q_nwu_sensor``; parameters as ``ahrs.filters.Madgwick`` (e.g. ``gain``)."""
-    return _ahrs("Madgwick", imu, "madgwick_nwu", params)
+    """ahrs Madgwick (MARG): ``q_nwu_sensor``; parameters: :class:`MadgwickParams`."""
+    return _ahrs("Madgwick", imu, "madgwick_nwu", params_of(MadgwickParams, params, "ahrs Madgwick"))
 
 
 def mahony(imu: ImuSeries, **params: Any) -> AttitudeSeries:
-    """ahrs Mahony (MARG): ``q_enu_sensor``; parameters as ``ahrs.filters.Mahony`` (``k_P``, ``k_I``)."""
-    return _ahrs("Mahony", imu, "mahony_enu", params)
+    """ahrs Mahony (MARG): ``q_enu_sensor``; parameters: :class:`MahonyParams`."""
+    return _ahrs("Mahony", imu, "mahony_enu", params_of(MahonyParams, params, "ahrs Mahony"))
 
 
-#: imufusion's AHRS settings: names accepted as estimator parameters, with imubench's defaults.
-IMUFUSION_DEFAULTS = {"gain": 0.5, "acceleration_rejection": 10.0, "magnetic_rejection": 10.0, "rejection_timeout_s": 5.0}
+@dataclass(frozen=True)
+class ImufusionParams:
+    """imufusion's AHRS settings, with imubench's defaults (the rejection timeout in seconds, not samples)."""
+
+    gain: float = 0.5
+    acceleration_rejection: float = 10.0
+    magnetic_rejection: float = 10.0
+    rejection_timeout_s: float = 5.0
 
 
 def imufusion_ahrs(imu: ImuSeries, **params: Any) -> AttitudeSeries:
@@ -91,14 +150,11 @@ def imufusion_ahrs(imu: ImuSeries, **params: Any) -> AttitudeSeries:
 
     imufusion takes deg/s and g; its ``convention`` must be set on the settings object after
     creating it (the constructor keyword is ignored). ``rejection_timeout_s`` is converted
-    to samples.
+    to samples. Parameters: :class:`ImufusionParams`.
     """
     import imufusion
 
-    unknown = set(params) - set(IMUFUSION_DEFAULTS)
-    if unknown:
-        raise ImubenchError(f"imufusion does not take these parameters {sorted(unknown)}: expected some of {sorted(IMUFUSION_DEFAULTS)}")
-    p = {**IMUFUSION_DEFAULTS, **params}
+    p = dataclasses.asdict(params_of(ImufusionParams, params, "imufusion"))
     ts, note, gyr, acc, mag = _fixed_rate_arrays(imu, "imufusion")
     settings = imufusion.AhrsSettings()
     settings.convention = imufusion.CONVENTION_NWU
