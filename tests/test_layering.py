@@ -36,3 +36,96 @@ def test_the_command_line_starts_without_its_heavy_libraries():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert "HEAVY []" in out, out[-500:]
+
+
+# -- the house (issue 23): layers, no cycle, no private reach-through, rooms of a readable size -------------------
+
+import ast  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+SRC = Path(__file__).resolve().parents[1] / "src" / "imubench"
+DRIVERS = Path(__file__).resolve().parents[1] / "hwdrivers"
+#: Bottom to top (docs/architecture.md): a module imports only from its own rank or below.
+RANKS = {"imubench": 0, "core": 0, "io": 1, "estimators": 2, "sync": 2, "markers": 2, "metrics": 2, "sim": 3, "score": 3, "health": 3,
+         "audit": 3, "session": 4, "absolute": 4, "crossval": 4, "evaluate": 5, "loading": 5, "report": 6, "batch": 6, "cli": 7,
+         "hwdrivers": 8, "__main__": 9}
+
+
+def _modules() -> dict[str, Path]:
+    found = {}
+    for base, package in ((SRC, "imubench"), (DRIVERS, "imubench.hwdrivers")):
+        for path in base.rglob("*.py"):
+            parts = [*package.split("."), *path.relative_to(base).with_suffix("").parts]
+            found[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return found
+
+
+def _imports(modules: dict[str, Path]) -> list[tuple[str, str, str]]:
+    """(importer, imported module, imported name or "") for every import statement, those inside functions too."""
+    out = []
+    for name, path in modules.items():
+        package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                base = ".".join(package[: len(package) - node.level + 1] + ([node.module] if node.module else [])) if node.level else node.module
+                for alias in node.names:
+                    full = f"{base}.{alias.name}"
+                    out.append((name, full, "") if full in modules else (name, base, alias.name))
+            elif isinstance(node, ast.Import):
+                out += [(name, alias.name, "") for alias in node.names]
+    return [(a, b, n) for a, b, n in out if b == "imubench" or b.startswith("imubench.")]
+
+
+def _unit(module: str) -> str:
+    parts = module.split(".")
+    return "hwdrivers" if parts[1:2] == ["hwdrivers"] else parts[1] if len(parts) > 1 else "imubench"
+
+
+def test_the_layers_hold_and_nothing_imports_upward_or_in_a_circle():
+    modules = _modules()
+    edges = _imports(modules)
+    upward = [f"{a} -> {b}" for a, b, _ in edges if RANKS[_unit(b)] > RANKS[_unit(a)]]
+    assert upward == []
+    assert {_unit(m) for m in modules} <= set(RANKS)
+    low = ("core", "io", "sim", "sync", "estimators")
+    assert [f"{a} -> {b}" for a, b, _ in edges if _unit(a) in low and _unit(b) == "hwdrivers"] == []
+    graph: dict[str, set[str]] = {}
+    for a, b, _ in edges:
+        if b in modules and b != a:
+            graph.setdefault(a, set()).add(b)
+    # a cycle: a module reachable from itself (depth-first, three colours)
+    state, cycle = {}, []
+
+    def visit(m: str, path: list[str]) -> None:
+        state[m] = "open"
+        for n in sorted(graph.get(m, ())):
+            if state.get(n) == "open":
+                cycle.append(path[path.index(n):] + [n] if n in path else [m, n])
+            elif n not in state:
+                visit(n, path + [n])
+        state[m] = "done"
+
+    for m in sorted(modules):
+        if m not in state:
+            visit(m, [m])
+    assert cycle == []
+
+
+def test_no_module_reaches_into_another_packages_private_names():
+    modules = _modules()
+
+    def private(name: str) -> bool:
+        return name.startswith("_") and not name.startswith("__")
+
+    reach = [f"{a} imports {b}{'.' + n if n else ''}" for a, b, n in _imports(modules)
+             if _unit(a) != _unit(b) and (private(n) or any(private(part) for part in b.split(".")))]
+    assert reach == []
+
+
+def test_the_pipeline_and_every_command_module_are_of_a_readable_size():
+    def lines(path: Path) -> int:
+        return len(path.read_text().splitlines())
+
+    assert lines(SRC / "evaluate.py") < 300
+    assert {p.name: lines(p) for p in (SRC / "cli").glob("*.py") if lines(p) >= 300} == {}
+    assert not (SRC / "io" / "_text.py").exists()

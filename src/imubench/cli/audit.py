@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from imubench.cli.common import Command
 from imubench import io
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
@@ -73,3 +74,6 @@ def run(args: argparse.Namespace) -> int:
         if args.out is not None:
             print(f"wrote audit.json, audit.csv, audit.md, audit.png and audit.pdf to {args.out}")
     return 0
+
+
+COMMAND = Command("audit", add_parser, run)

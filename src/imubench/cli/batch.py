@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from imubench.cli.common import EXIT_FAILED, stop_on_sigterm
+from imubench.cli.common import EXIT_FAILED, Command, stop_on_sigterm
 
 
 EXAMPLES = """examples:
@@ -67,3 +67,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"imubench: {result['failed']} job(s) failed: their errors are in {args.out}/results.csv (column error)", file=sys.stderr)
         return EXIT_FAILED
     return 0
+
+
+COMMAND = Command("batch", add_parser, run)

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from imubench.cli.common import add_only_argument, device_arg
+from imubench.cli.common import Command, add_only_argument, device_arg
 from imubench.evaluate import calibrate
 from imubench.io.results import check_new_file, write_json
 from imubench.loading import load_session, reference_delay
@@ -60,3 +60,6 @@ def run(args: argparse.Namespace) -> None:
             print(f"  {name}: q_body {np.round(d.q_body, 5).tolist()} (+-{d.body_deg:.2f} deg, {d.method})"
                   + "".join(f"\n    {f}" for f in flags))
         print(f"wrote {args.out}")
+
+
+COMMAND = Command("calibrate", add_parser, run)

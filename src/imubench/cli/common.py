@@ -1,10 +1,23 @@
-"""What the subcommands share: the exit status of a failed result, argument types, common options, signals."""
+"""What the subcommands share: what a subcommand is (:class:`Command`), the exit status of a failed result, argument
+types, common options, signals."""
 
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
+from dataclasses import dataclass
 import sys
 from typing import Any
+
+
+@dataclass(frozen=True)
+class Command:
+    """A subcommand of ``imubench``: its name, what adds its options to the parser (``add_parser(subparsers,
+    common)``, ``common`` the options every subcommand takes) and what it runs (``run(args)`` -> exit status or None)."""
+
+    name: str
+    add_parser: Callable[[Any, argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int | None]
 
 
 #: Exit status of a run whose alignment (or batch job) failed: the output exists, the score does not.

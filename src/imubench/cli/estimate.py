@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from imubench import estimators, io
-from imubench.cli.common import param_arg
+from imubench.cli.common import Command, param_arg
 from imubench.io.results import check_new_file
 from imubench.loading import load_imu
 
@@ -44,3 +44,6 @@ def run(args: argparse.Namespace) -> None:
     io.write(attitude, args.out, format="attitude-csv", overwrite=args.force)
     if not args.quiet:
         print(f"wrote {len(attitude)} samples of {args.filter} ({attitude.parent} <- {attitude.child}) to {args.out}")
+
+
+COMMAND = Command("estimate", add_parser, run)

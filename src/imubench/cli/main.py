@@ -1,9 +1,11 @@
 """``imubench``: score attitude estimates against motion capture.
 
 One module per subcommand (``score``, ``calibrate``, ``estimate``, ``simulate``, ``paper``, ``batch``,
-``audit``, and ``record``/``emulate`` in ``hardware``), each with its options (``add_parser``) and what it
-runs (``run``); what they share is in :mod:`imubench.cli.common`, what ``score`` prints in
-:mod:`imubench.cli.tables`. Each calls the library; none computes.
+``audit``; ``record`` and ``emulate`` are the drivers', :mod:`imubench.hwdrivers.commands`), each with its
+:class:`~imubench.cli.common.Command` (its options and what it runs); they are the registry :data:`COMMANDS`
+(another package adds one through the entry-point group ``imubench.commands``). What they share is in
+:mod:`imubench.cli.common`, what ``score`` prints in :mod:`imubench.cli.tables`. Each calls the library;
+none computes.
 
 Exit status: 0 success; 2 bad input or arguments (one line on stderr naming the file,
 the line or sample, and what was expected); 3 a result was written but is not a score: an
@@ -16,25 +18,35 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 from imubench import __version__
-from imubench.cli import audit, batch, calibrate, estimate, hardware, paper, score, simulate
-from imubench.cli.common import EXIT_FAILED
+from imubench.cli.common import EXIT_FAILED, Command
 from imubench.core.errors import ImubenchError
+from imubench.core.registry import Registry
 
-#: Each subcommand: how its options are added to the parser, and what it runs (in the order ``--help`` lists them).
-COMMANDS: dict[str, tuple[Callable[..., None], Callable[[argparse.Namespace], int | None]]] = {
-    "score": (score.add_parser, score.run),
-    "calibrate": (calibrate.add_parser, calibrate.run),
-    "estimate": (estimate.add_parser, estimate.run),
-    "simulate": (simulate.add_parser, simulate.run),
-    "paper": (paper.add_parser, paper.run),
-    "batch": (batch.add_parser, batch.run),
-    "audit": (audit.add_parser, audit.run),
-    "record": (hardware.add_record_parser, hardware.run_record),
-    "emulate": (hardware.add_emulate_parser, hardware.run_emulate),
+
+def _checked(name: str, entry: Any) -> Command:
+    if not isinstance(entry, Command) or entry.name != name:
+        raise ImubenchError(f"the subcommand {name!r} must be a Command named {name!r}, got {entry!r}")
+    return entry
+
+
+#: The built-in subcommands, in the order ``--help`` lists them: name -> the attribute that holds its Command.
+BUILTIN: dict[str, str] = {
+    "score": "imubench.cli.score:COMMAND",
+    "calibrate": "imubench.cli.calibrate:COMMAND",
+    "estimate": "imubench.cli.estimate:COMMAND",
+    "simulate": "imubench.cli.simulate:COMMAND",
+    "paper": "imubench.cli.paper:COMMAND",
+    "batch": "imubench.cli.batch:COMMAND",
+    "audit": "imubench.cli.audit:COMMAND",
+    "record": "imubench.hwdrivers.commands:RECORD",
+    "emulate": "imubench.hwdrivers.commands:EMULATE",
 }
+#: The subcommands by name (built-in, then entry points of group ``imubench.commands``).
+COMMANDS: Registry[Command] = Registry("imubench.commands", BUILTIN, "subcommand", _checked)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -50,8 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="print nothing but errors")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for add_parser, _ in COMMANDS.values():
-        add_parser(sub, common)
+    for name in COMMANDS:
+        COMMANDS[name].add_parser(sub, common)
     return parser
 
 
@@ -59,7 +71,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        status = COMMANDS[args.command][1](args)
+        status = COMMANDS[args.command].run(args)
     except ImubenchError as err:
         print(f"imubench: error: {err}", file=sys.stderr)
         return 2
@@ -69,7 +81,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     return status or 0
 
 
-__all__ = ["COMMANDS", "EXIT_FAILED", "build_parser", "main"]
+__all__ = ["BUILTIN", "COMMANDS", "EXIT_FAILED", "build_parser", "main"]
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from imubench.cli.common import Command
 
 EXAMPLES = """examples:
   imubench paper --out out/paper                       # rig and fast method, one seed (about 30 s)
@@ -47,3 +48,6 @@ def run(args: argparse.Namespace) -> None:
     if not args.quiet:
         print((args.out / "tables.md").read_text())
         print(f"wrote {args.out}/report.md, tables.md, tables.csv, results.json and figures (experiment {doc['settings']['runtime_s']:.1f} s)")
+
+
+COMMAND = Command("paper", add_parser, run)

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from imubench import markers
-from imubench.cli.common import EXIT_FAILED, add_only_argument, device_arg, mask_arg, param_arg
+from imubench.cli.common import EXIT_FAILED, Command, add_only_argument, device_arg, mask_arg, param_arg
 from imubench.cli.tables import FORMATS, print_score
 from imubench.core.errors import ImubenchError
 from imubench.evaluate import METHODS, AlignOptions, evaluate
@@ -198,3 +198,6 @@ class _FitProgress:
     def close(self) -> None:
         if self._bar is not None:
             self._bar.stop()
+
+
+COMMAND = Command("score", add_parser, run)

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from imubench.cli.common import Command
 from imubench.core.errors import ImubenchError
 from imubench.io.manifest import NAME as MANIFEST
 from imubench.io.results import check_new_folder
@@ -53,3 +54,6 @@ def run(args: argparse.Namespace) -> None:
     out = write_trial(trial, args.seed, args.out, overwrite=args.force)
     if not args.quiet:
         print(f"wrote trial {trial.name} (seed {args.seed}, {trial.duration_s:g} s) to {out}")
+
+
+COMMAND = Command("simulate", add_parser, run)

@@ -1,4 +1,5 @@
-"""``imubench record`` and ``imubench emulate``: the devices (:mod:`imubench.hwdrivers`)."""
+"""``imubench record`` and ``imubench emulate``: the drivers' subcommands, which the command line finds in its
+registry (:data:`imubench.cli.main.COMMANDS`): the drivers sit on top of the command line, not under it."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from imubench.cli.common import add_bus_arguments, print_event, stop_on_sigterm
+from imubench.cli.common import Command, add_bus_arguments, print_event, stop_on_sigterm
 from imubench.core.errors import ImubenchError
 
 
@@ -114,3 +115,7 @@ def run_emulate(args: argparse.Namespace) -> None:
     if not args.quiet:
         print(f"sent {stats.samples} samples ({stats.frames} frames) in {stats.wall_s:.1f} s; at worst {stats.max_late_s * 1e3:.1f} ms "
               f"behind schedule; {len(stats.errors)} send errors")
+
+
+RECORD = Command("record", add_record_parser, run_record)
+EMULATE = Command("emulate", add_emulate_parser, run_emulate)
