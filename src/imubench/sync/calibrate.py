@@ -16,6 +16,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.sync.alignment import Alignment
 from imubench.sync.methods import AlignMethod, AlignOptions, AlignRequest, Fit, get, run_fit, settings_of, shifted, time_base
+from imubench.sync.physics import PhysicsSettings, align_rig, measure_physics
 from imubench.sync.rig import Rig, RigDevice
 
 
@@ -53,7 +54,6 @@ def calibrate(reference: AttitudeSeries, devices: Mapping[str, AttitudeSeries | 
     convention and its ``q_body``, with that held, from its samples where the rig turns slowly (on the fast
 method's clock), where a filter's dynamic errors are smallest.
     ``settings`` are the physics method's (:class:`~imubench.sync.physics.PhysicsSettings`)."""
-    from imubench.sync.physics import PhysicsSettings, measure_physics
 
     physics_settings = settings or PhysicsSettings()
     recorded_devices, devices = devices, {}
@@ -107,8 +107,6 @@ def _fit(request: AlignRequest) -> Fit:
     rig = request.options.rig
     device = rig.devices[request.name]
     if request.raw is not None and device.kind == "raw-imu":
-        from imubench.sync.physics import PhysicsSettings, align_rig
-
         return Fit(align_rig(request.reference, request.device, request.raw, rig, request.name, settings_of(request, PhysicsSettings),
                              latency_s=request.latency_s))
     q_world = rig.q_world(request.device.parent)
@@ -127,4 +125,4 @@ def _fit(request: AlignRequest) -> Fit:
 
 #: The rig's rotations in :data:`imubench.sync.methods.METHODS`.
 METHOD = AlignMethod("rig", "rotations from a rig calibration (--rig RIG.json), only the clock from this recording",
-                     _fit, needs_rig=True, centred=True)
+                     _fit, needs_rig=True, centred=True, settings_type=PhysicsSettings)

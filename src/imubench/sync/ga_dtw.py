@@ -260,4 +260,5 @@ def _fit(request: AlignRequest) -> Fit:
 
 
 #: GA+DTW in :data:`imubench.sync.methods.METHODS`.
-METHOD = AlignMethod("ga-dtw", "the paper's GA+DTW (500 x 200; a progress bar shows its ETA)", _fit, fits_part=True, fitted=True, centred=True)
+METHOD = AlignMethod("ga-dtw", "the paper's GA+DTW (500 x 200; a progress bar shows its ETA)", _fit, fits_part=True, fitted=True, centred=True,
+                     settings_type=GaDtwSettings)

@@ -110,6 +110,7 @@ class AlignMethod:
         needs_rig: needs a rig calibration (:attr:`AlignOptions.rig`).
         fitted: fits the rotations to the estimator's output (so absorbs its mean error): the result
             then also holds each device's absolute score (physics, or the rig's) beside.
+        settings_type: the type of its settings (:attr:`AlignOptions.settings`), None if it takes none.
         centred: the method gets every time less a whole second near the start of its clock
             (:func:`run_fit`; its alignment is moved back), so epoch timestamps fit as well as
             zero-based ones; off, it gets the times as recorded.
@@ -126,6 +127,7 @@ class AlignMethod:
     needs_rig: bool = False
     fitted: bool = False
     centred: bool = False
+    settings_type: type | None = None
 
 
 def _checked_method(name: str, entry: Any) -> AlignMethod:
@@ -235,6 +237,9 @@ def check_options(method: AlignMethod, options: AlignOptions, devices: Mapping[s
                   reference: AttitudeSeries, has_truth: bool) -> None:
     """What ``method`` does not accept of ``options`` for these ``devices`` (raw or attitude) and ``reference``
     (``has_truth``: a simulated recording's), as an error naming it; nothing is ignored."""
+    if options.settings is not None and (method.settings_type is None or not isinstance(options.settings, method.settings_type)):
+        wanted = method.settings_type.__name__ if method.settings_type is not None else "no settings"
+        raise ImubenchError(f"expected {wanted} as the settings of method {method.name!r}, got {type(options.settings).__name__}")
     if options.hold not in ("both", "body", "world"):
         raise ImubenchError(f"hold: expected 'both', 'body' or 'world', got {options.hold!r}")
     if options.body_from not in ("attitude", "gyro"):
