@@ -63,11 +63,13 @@ def test_a_user_estimator_registers_through_an_entry_point(tmp_path, monkeypatch
     monkeypatch.syspath_prepend(str(tmp_path))
     ep = EntryPoint(name="still", value="my_filters:still", group=registry.ENTRY_POINT_GROUP)
     monkeypatch.setattr(imubench.core.registry, "entry_points", lambda group: [ep] if group == registry.ENTRY_POINT_GROUP else [])
+    registry.ESTIMATORS.refresh()  # the entry points are read once per process: read them again, now
     assert registry.available()["still"] == "my_filters:still"
     out = estimate(static_imu(rot.from_euler_zyx([0.0, 0.0, 0.0]), seconds=1.0), "still")
     assert out.parent == "mine_enu" and len(out) == 100
     with pytest.raises(ImubenchError, match="unknown estimator 'nosuch'.*still"):
         estimate(static_imu(rot.from_euler_zyx([0.0, 0.0, 0.0]), seconds=1.0), "nosuch")
+    registry.ESTIMATORS.refresh()  # read on next use, after the monkeypatch is undone: the fake entry point does not stay
 
 
 def test_every_baselines_parameters_are_a_dataclass_with_the_librarys_defaults():

@@ -43,12 +43,23 @@ class Registry(Mapping[str, T], Generic[T]):
         self.group, self.builtin, self.what, self._check = group, builtin, what, check  # held, not copied: the one table of built-ins
         self._loaded: dict[str, T] = {}
         self._added: dict[str, T] = {}
+        self._found: list[Any] | None = None  # the group's entry points, read once per process (a scan costs milliseconds)
+
+    def _entry_points(self) -> list[Any]:
+        if self._found is None:
+            self._found = list(entry_points(group=self.group))
+        return self._found
+
+    def refresh(self) -> None:
+        """Read the entry points again (after installing a package into the running process) and forget what was loaded."""
+        self._found = None
+        self._loaded.clear()
 
     def targets(self) -> dict[str, str]:
         """Every name -> where it comes from (the built-in target, or the entry point's value)."""
         names = dict(self.builtin)
         names.update({name: "(registered in this process)" for name in self._added})
-        for ep in entry_points(group=self.group):
+        for ep in self._entry_points():
             if ep.name in names:
                 raise ImubenchError(f"the entry point {ep.value!r} of group {self.group} registers the {self.what} {ep.name!r}, "
                                     f"which {names[ep.name]} registers already: rename one")
@@ -79,7 +90,7 @@ class Registry(Mapping[str, T], Generic[T]):
         if name in self.builtin:
             entry = load_target(self.builtin[name])
         else:
-            found = [ep for ep in entry_points(group=self.group) if ep.name == name]
+            found = [ep for ep in self._entry_points() if ep.name == name]
             if not found:
                 raise KeyError(name)
             entry = found[0].load()
