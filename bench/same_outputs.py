@@ -9,8 +9,8 @@ status, its standard output and every file it wrote; then compare two such runs.
     python bench/same_outputs.py compare OUT_A OUT_B [--out bench/results/same_outputs.md]
 
 The comparison takes out what differs between any two runs: wall times in the text, ``runtime_s`` in JSON,
-the folder the run was made in, the order of a batch's rows (jobs finish in any order), and PDF files
-(matplotlib stamps a creation date into each); the PNG figures are compared pixel by pixel.
+the folder the run was made in, the order of a batch's rows (jobs finish in any order), the creation date
+matplotlib stamps into each PDF; the PNG figures that differ are reported with the share of their pixels that do.
 """
 
 from __future__ import annotations
@@ -96,11 +96,14 @@ def _job_docs(root: Path, folder: str) -> list[str]:
 
 
 def _same_file(root_a: Path, root_b: Path, name: str) -> bool | None:
-    """Whether the two runs' output ``name`` holds the same content (None: not comparable, a PDF or PNG)."""
+    """Whether the two runs' output ``name`` holds the same content (None: a PNG, compared by :func:`_pixels`)."""
     a, b = root_a / name, root_b / name
     suffix = a.suffix.lower()
     if suffix == ".pdf":
-        return None
+        def undated(p: Path) -> bytes:
+            return re.sub(rb"/CreationDate \(D:[^)]*\)", b"", p.read_bytes())
+
+        return undated(a) == undated(b)
     if suffix == ".json":
         return _json(json.loads(a.read_text()), root_a) == _json(json.loads(b.read_text()), root_b)
     if suffix == ".png":
@@ -133,11 +136,10 @@ def compare(a: Path, b: Path, report: Path | None) -> int:
     same_bytes = [n for n in names if n in fa and n in fb and fa[n] == fb[n]]
     verdicts = {n: _same_file(a, b, n) for n in names if n in fa and n in fb and fa[n] != fb[n]}
     differ = [n for n, v in verdicts.items() if v is False]
-    pdfs = [n for n in verdicts if n.lower().endswith(".pdf")]
     pngs = {n: _pixels(a / n, b / n) for n in verdicts if n.lower().endswith(".png")}
     lines.append(f"- Files: {len(names)} written (besides the batch job files); {len(same_bytes)} byte for byte the same, "
-                 f"{sum(v is True for v in verdicts.values())} the same but for run times, the run's folder or row order, {len(pdfs)} PDFs "
-                 f"not compared (a creation date in each; their PNGs are), {len(pngs)} PNG figures with some pixels different, "
+                 f"{sum(v is True for v in verdicts.values())} the same but for run times, the run's folder, row order or a PDF's creation "
+                 f"date, {len(pngs)} PNG figures with some pixels different, "
                  f"{len(differ)} different, {len(missing)} in one run only" + (":" if differ or missing or pngs else "."))
     lines += [f"  - PNG, {share:.1%} of its pixels differ: `{n}`" for n, share in pngs.items()]
     lines += [f"  - differs: `{n}`" for n in differ] + [f"  - only in one: `{n}`" for n in missing]

@@ -8,10 +8,10 @@ from typing import Any
 
 import numpy as np
 
-from imubench.cli.common import Command, add_only_argument, device_arg
+from imubench.cli.common import Command, add_recording_arguments
 from imubench.evaluate import calibrate
 from imubench.io.results import check_new_file, write_json
-from imubench.loading import load_session, reference_delay
+from imubench.loading import load_session
 
 
 EXAMPLES = """examples:
@@ -34,13 +34,8 @@ def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
         epilog=EXAMPLES,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    c.add_argument("folder", nargs="?", metavar="DIR", help="a recording folder of the rig with raw IMU data (manifest.json)")
-    c.add_argument("--reference", metavar="FILE", help="the reference, as for score (default: DIR's)")
-    c.add_argument("--device", action="append", default=[], type=device_arg, metavar="NAME=FILE",
-                   help="a raw IMU device of the rig (repeatable), as for score")
-    c.add_argument("--reference-delay", type=reference_delay, default=0.0, metavar="S|broad",
-                   help="add S seconds to the reference's stamps, as for score ('broad': 1/240 s)")
-    add_only_argument(c, "calibrate")
+    add_recording_arguments(c, "calibrate", folder_help="a recording folder of the rig with raw IMU data (manifest.json)",
+                            device_help="a raw IMU device of the rig (repeatable)")
     c.add_argument("--out", required=True, type=Path, metavar="RIG.json", help="the rig file to write")
     c.add_argument("--force", action="store_true", help="overwrite an existing rig file")
 

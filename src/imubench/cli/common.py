@@ -58,6 +58,20 @@ def param_arg(text: str) -> tuple[str, Any]:
     return key, value
 
 
+def add_recording_arguments(p: argparse.ArgumentParser, verb: str, *, folder_help: str, device_help: str) -> None:
+    """The options that name a recording, shared by the subcommands that read one: a folder, or a reference and
+    devices (``FILE#STREAM``), the reference's known delay, and which of a folder's devices to take."""
+    from imubench.loading import reference_delay
+
+    p.add_argument("folder", nargs="?", metavar="DIR", help=folder_help)
+    p.add_argument("--reference", metavar="FILE", help="reference: attitude CSV, Vicon CSV, C3D, BROAD HDF5 (default: DIR's)")
+    p.add_argument("--reference-delay", type=reference_delay, default=0.0, metavar="S|broad",
+                   help="add S seconds to the reference's stamps (its samples happened that much later than stamped); 'broad': "
+                   "1/240 s, the half mocap frame BROAD's files carry their optical stream early (docs/sync.md); default 0")
+    p.add_argument("--device", action="append", default=[], type=device_arg, metavar="NAME=FILE", help=device_help)
+    add_only_argument(p, verb)
+
+
 def add_only_argument(p: argparse.ArgumentParser, verb: str) -> None:
     p.add_argument("--only", type=lambda text: [n.strip() for n in text.split(",") if n.strip()], metavar="NAME[,NAME]",
                    help=f"{verb} only these devices of DIR")

@@ -9,12 +9,12 @@ from pathlib import Path
 from typing import Any
 
 from imubench import markers
-from imubench.cli.common import EXIT_FAILED, Command, add_only_argument, device_arg, mask_arg, param_arg
+from imubench.cli.common import EXIT_FAILED, Command, add_recording_arguments, mask_arg, param_arg
 from imubench.cli.tables import FORMATS, print_score
 from imubench.core.errors import ImubenchError
 from imubench.evaluate import METHODS, AlignOptions, evaluate
 from imubench.io.results import check_new_file, write_columns, write_json
-from imubench.loading import load_alignments, load_rig, load_session, reference_delay
+from imubench.loading import load_alignments, load_rig, load_session
 from imubench.score import DEFAULT_MAX_INTERVAL_S, per_sample_errors
 
 
@@ -53,15 +53,8 @@ def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
         epilog=EXAMPLES,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("folder", nargs="?", metavar="DIR", help="a recording folder with a manifest.json (docs/formats.md)")
-    p.add_argument("--reference", metavar="FILE", help="reference: attitude CSV, Vicon CSV, C3D, BROAD HDF5 (default: DIR's)")
-    p.add_argument("--reference-delay", type=reference_delay, default=0.0, metavar="S|broad",
-                   help="add S seconds to the reference's stamps (its samples happened that much later than stamped); 'broad': "
-                   "1/240 s, the half mocap frame BROAD's files carry their optical stream early (docs/sync.md); default 0")
-    p.add_argument(
-        "--device", action="append", default=[], type=device_arg, metavar="NAME=FILE", help="a device attitude (repeatable)"
-    )
-    add_only_argument(p, "score")
+    add_recording_arguments(p, "score", folder_help="a recording folder with a manifest.json (docs/formats.md)",
+                            device_help="a device attitude (repeatable)")
     p.add_argument("--filter", metavar="NAME", help="run this estimator on raw-IMU devices (DIR's, or --device files) first")
     p.add_argument("--param", action="append", type=param_arg, default=[], metavar="KEY=VALUE", help="estimator parameter")
     p.add_argument(
