@@ -28,13 +28,19 @@ REPO = Path(__file__).resolve().parents[1]
 BROAD_02 = REPO / "data" / "broad" / "02_undisturbed_slow_rotation_B.hdf5"
 
 
+_SIMULATED: dict[tuple[str, int], Path] = {}
+
+
 def simulated_folder(tmp_path_factory, trial: str, seed: int) -> Path:
-    """A recording folder of ``trial`` and ``seed`` written by ``imubench simulate``."""
+    """A recording folder of ``trial`` and ``seed`` written by ``imubench simulate``, once per test session (the
+    same seed gives the same files; tests read these folders, and copy one before changing it)."""
     from imubench.cli.main import main
 
-    out = tmp_path_factory.mktemp("sim") / trial
-    assert main(["-q", "simulate", trial, "--out", str(out), "--seed", str(seed)]) == 0
-    return out
+    if (trial, seed) not in _SIMULATED:
+        out = tmp_path_factory.mktemp("sim") / trial
+        assert main(["-q", "simulate", trial, "--out", str(out), "--seed", str(seed)]) == 0
+        _SIMULATED[trial, seed] = out
+    return _SIMULATED[trial, seed]
 
 
 @pytest.fixture

@@ -157,7 +157,9 @@ def test_held_rotations_are_kept_and_only_the_clock_is_estimated(sim_d):
     assert abs(dev.alignment.offset_s - truth.offset_s) < 0.02  # the clock is this recording's own
     body_only = ev.evaluate(session, method="fast", options=ev.AlignOptions(held={"ic3": moved}, hold="body")).devices["ic3"]
     assert rot.angle_between(body_only.alignment.q_body, truth.q_body) < 1e-12
-    assert np.degrees(rot.angle_between(body_only.alignment.q_world, truth.q_world)) < 5.0
+    # the fitted q_world takes in the InertiaCube3's own mean error (1.0 deg on seed 4), never more than its whole error
+    true_total = ev.evaluate(session, method="truth").devices["ic3"].errors.total_rmse_deg
+    assert np.degrees(rot.angle_between(body_only.alignment.q_world, truth.q_world)) < min(true_total, 1.5)
 
 
 def test_fit_on_reports_in_sample_and_held_out_errors(sim_d):

@@ -73,7 +73,10 @@ def test_results_json_names_its_axes(paper_out):
     assert float(yaw["rms_deg"]) == pytest.approx(cell["rms_deg"]["yaw"], abs=1e-4)
 
 
-def test_the_intervals_coverage_is_measured_and_printed(paper_out):
+def test_the_coverage_line_counts_the_cells_whose_interval_holds_the_truth(paper_out):
+    """The count printed beside the tables is the cells' own (a recount from results.json). Whether the intervals hold
+    the truth at their nominal 95 % is not something one seed can say: bench/interval_coverage.py measures it over 20
+    seeds (bench/results/interval_coverage.md: 88 % for the rig's, 64 % for the fitted scores')."""
     doc = json.loads((paper_out / "results.json").read_text())
     cov = doc["interval_coverage"]
     assert set(cov) == set(doc["tables"])

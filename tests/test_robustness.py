@@ -271,7 +271,7 @@ def test_a_saturated_gyro_is_flagged_and_masked_on_request(saturated_b, tmp_path
     flagged = json.loads(out.read_text())["devices"]["wb3"]
     masked_json = tmp_path / "m.json"
     assert main(["-q", "score", str(saturated_b), "--only", "wb3", "--filter", "wb3", "--method", "fast", "--mask-unhealthy",
-                 "--json", str(masked_json)]) in (0, 3)
+                 "--json", str(masked_json)]) == 0  # masked out, the rest is a score
     doc = json.loads(masked_json.read_text())
     assert [f["masked"] for f in doc["data_health"] if f["check"] == "saturation"] == [True]
     masked = doc["devices"]["wb3"]
@@ -280,16 +280,18 @@ def test_a_saturated_gyro_is_flagged_and_masked_on_request(saturated_b, tmp_path
     # the saturated spans are where the error is: leaving them out of the fit and the score lowers the true error
     assert masked["true_errors"]["total_rmse_deg"] < flagged["true_errors"]["total_rmse_deg"] - 0.3
     assert "total_rmse_deg" in masked["absolute"]  # physics still measures it (it fits the raw sensors)
-    assert code in (0, 3)
+    assert code == 0  # flagged, not failed: the fit with the saturated spans in passes its acceptance test too
 
 
-def test_clean_recordings_have_no_findings(folder_a):
+def test_clean_recordings_have_no_findings(folder_a, tmp_path_factory):
+    """Trials A-D and the undisturbed BROAD trials (02, 07): nothing found but BROAD's known clock (docs/results.md)."""
     from imubench.evaluate import evaluate
     from imubench.loading import load_session
 
-    broad = Path(__file__).parents[1] / "data" / "broad" / "02_undisturbed_slow_rotation_B.hdf5"
-    for session in (load_session(folder_a, raw=True),
-                    load_session(reference=f"{broad}#optical", devices=[("imu", f"{broad}#imu")], raw=True)):
+    broad = [Path(__file__).parents[1] / "data" / "broad" / f"{name}.hdf5" for name in ("02_undisturbed_slow_rotation_B", "07_undisturbed_fast_rotation_B")]
+    folders = [folder_a] + [simulated_folder(tmp_path_factory, trial, seed) for trial, seed in (("B", 3), ("C", 3), ("D", 4))]
+    for session in ([load_session(f, raw=True) for f in folders]
+                    + [load_session(reference=f"{b}#optical", devices=[("imu", f"{b}#imu")], raw=True) for b in broad]):
         result = evaluate(session, method="fast", estimator="vqf9d")
         # a BROAD file's one finding is about the dataset's synchronisation (its optical stream 1/240 s early), on the reference
         assert [f.check for f in result.health if f.check != "reference_clock"] == [], [f.line() for f in result.health]

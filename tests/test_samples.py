@@ -60,7 +60,7 @@ def test_the_score_json_records_its_provenance(folder_c, tmp_path):
     from imubench import __version__
 
     out = tmp_path / "s.json"
-    assert main(["-q", "score", str(folder_c), "--filter", "vqf9d", "--param", "tauAcc=0.5", "--method", "fast", "--json", str(out)]) in (0, 3)
+    assert main(["-q", "score", str(folder_c), "--filter", "vqf9d", "--param", "tauAcc=0.5", "--method", "fast", "--json", str(out)]) == 0
     prov = json.loads(out.read_text())["provenance"]
     assert prov["imubench"] == __version__
     assert prov["estimator"] == {"name": "vqf9d", "params": {"tauAcc": 0.5}, "devices": ["wb3"]}

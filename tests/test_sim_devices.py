@@ -40,7 +40,9 @@ def test_clock_maps_back_to_reference_time(rng):
 
 
 @pytest.mark.parametrize("seed", [0, 1])
-def test_ic3_output_intervals_match_the_papers_fig_6(seed):
+def test_ic3_model_keeps_the_calibration_to_the_papers_fig_6(seed):
+    """A calibration, not a validation: the InertiaCube3's polling parameters (sim_models/defaults.toml) were set
+    to give Fig. 6's intervals (77 % at 25 ms, a long tail); this holds them there, on seeds it was not tuned on too."""
     sim = run("A", seed=seed)  # a 100 s trial
     dt_ms = np.diff(sim.ic3.t_s) * 1e3
     at_25 = np.mean((dt_ms >= 22.5) & (dt_ms < 27.5))

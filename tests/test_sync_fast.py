@@ -110,11 +110,26 @@ def test_score_dir_fast_reports_clock_uncertainty_and_truth_error(tmp_path):
     al = dev["alignment"]
     assert al["method"] == "fast" and set(al["clock"]) == {"offset_s", "drift_ppm"} and al["runtime_s"] > 0
     assert {"offset_s", "drift_ppm", "world_deg", "body_deg"} <= set(al["uncertainty"]) and isinstance(al["observable"], bool)
+    # the truth error is the fitted alignment against truth.json's, computed here independently (scipy)
+    truth = json.loads((out / "truth.json").read_text())["devices"]["wb3"]
     te = dev["truth_error"]
-    assert abs(te["offset_ms"]) < 20 and te["world_deg"] < 10 and "true_errors" in dev
+    fitted = {k: Rotation.from_quat(al[f"{k}_wxyz"], scalar_first=True) for k in ("q_world", "q_body")}
+    for k, key in (("q_world", "world_deg"), ("q_body", "body_deg")):
+        true = Rotation.from_quat(truth[f"{k}_wxyz"], scalar_first=True)
+        assert te[key] == pytest.approx(np.degrees((fitted[k].inv() * true).magnitude()), abs=1e-9)
+    assert te["offset_ms"] == pytest.approx((al["clock"]["offset_s"] - truth["offset_s"]) * 1e3, abs=1e-9)
+    assert te["drift_ppm"] == pytest.approx(al["clock"]["drift_ppm"] - truth["drift_ppm"], abs=1e-6)
+    # what the fast method gets on the WB-3 EKF's output of trial B: the rotations within 3 of their stated 1-sigma
+    # (1.6 deg against 1.5, 0.40 against 0.79 with seed 6); the clock is the estimator's, its lag in the offset
+    # (-2.6 ms: the sensors' 4-6 ms low-pass delay, docs/sync.md), so it is held to that, not to its 0.4 ms sigma
+    sig = al["uncertainty"]
+    assert 0 < sig["world_deg"] < 3 and 0 < sig["body_deg"] < 3 and 0 < sig["offset_s"] < 2e-3
+    assert te["world_deg"] < 3 * sig["world_deg"] and te["body_deg"] < 3 * sig["body_deg"]
+    assert -6.0 < te["offset_ms"] < 0.5 and "true_errors" in dev
     assert main(["-q", "score", str(out), "--filter", "wb3", "--method", "fast", "--body-from", "gyro", "--json", str(tmp_path / "g.json")]) == 0
     gyro_route = json.loads((tmp_path / "g.json").read_text())["devices"]["wb3"]
-    assert gyro_route["alignment"]["diagnostics"]["body_from"] == "gyro" and gyro_route["truth_error"]["body_deg"] < 3
+    # q_body from the raw gyro alone, nothing from the estimator: closer to the truth than from the attitudes (0.18 deg)
+    assert gyro_route["alignment"]["diagnostics"]["body_from"] == "gyro" and gyro_route["truth_error"]["body_deg"] < 0.3
     # cross-validated: fit on the first half, score the second
     assert main(["-q", "score", str(out), "--filter", "wb3", "--method", "fast", "--fit-on", "0:25", "--json", str(tmp_path / "cv.json")]) == 0
     cv = json.loads((tmp_path / "cv.json").read_text())["devices"]["wb3"]["cross_validation"]
