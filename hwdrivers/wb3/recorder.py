@@ -31,9 +31,9 @@ import numpy as np
 from imubench import __version__
 from imubench.core.errors import ImubenchError
 from imubench.hwdrivers.events import Event
-from imubench.io import wb3_protocol as protocol
 from imubench.hwdrivers.wb3.driver import BusFactory, DriverSettings, Wb3Driver
 from imubench.io import can_log, imu_csv
+from imubench.io import wb3_protocol as protocol
 from imubench.io.results import write_json
 
 SUMMARY_SCHEMA = "imubench-wb3-record"

@@ -18,9 +18,9 @@ from pathlib import Path
 from imubench import io, markers
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording
-from imubench.session import Session
 from imubench.health import Finding
 from imubench.io import broad
+from imubench.session import Session
 from imubench.sync import Alignment
 from imubench.sync.rig import Rig
 

@@ -6,8 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from imubench.cli.common import Command
 from imubench import io
+from imubench.cli.common import Command
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.io.results import check_new_file

@@ -25,9 +25,9 @@ import numpy as np
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, Recording, check_timestamps
 from imubench.io.files import new_text_file
+from imubench.io.format import Format, by_first_line
 from imubench.io.table_writer import write_rows
 from imubench.io.tables import at_lines, read_table
-from imubench.io.format import Format, by_first_line
 
 NAME = "attitude-csv"
 COLUMNS = ("t_s", "qw", "qx", "qy", "qz")

@@ -22,8 +22,8 @@ import numpy as np
 from imubench.core.errors import ImubenchError
 from imubench.core.series import MarkerSeries, Recording
 from imubench.io.files import new_path
-from imubench.io.vicon_csv import UNITS_M, frame_numbers, infer_rate
 from imubench.io.format import Format
+from imubench.io.vicon_csv import UNITS_M, frame_numbers, infer_rate
 
 NAME = "c3d"
 STREAM = "markers"

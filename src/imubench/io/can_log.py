@@ -39,8 +39,8 @@ from numpy.typing import NDArray
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, Recording
-from imubench.io.tables import arrow_values, count_newlines, cut_short
 from imubench.io.format import Format, by_head
+from imubench.io.tables import arrow_values, count_newlines, cut_short
 
 if TYPE_CHECKING:
     import can

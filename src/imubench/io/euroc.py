@@ -21,8 +21,8 @@ import numpy as np
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, Recording
-from imubench.io.tables import at_lines, parse_number, read_text_lines
 from imubench.io.format import Format
+from imubench.io.tables import at_lines, parse_number, read_text_lines
 
 NAME = "euroc"
 POSE_FOLDERS = ("vicon0", "mocap0", "leica0", "state_groundtruth_estimate0")

@@ -24,9 +24,9 @@ from imubench.core.errors import ImubenchError
 from imubench.core.rotations import from_euler_zyx, to_euler_zyx
 from imubench.core.series import AttitudeSeries, Recording
 from imubench.io.files import new_text_file
+from imubench.io.format import Format, by_first_line
 from imubench.io.table_writer import TableAppender, fmt, write_rows
 from imubench.io.tables import at_lines, read_table
-from imubench.io.format import Format, by_first_line
 
 NAME = "ic3-log"
 COLUMNS = ("host_time_s", "yaw_deg", "pitch_deg", "roll_deg")

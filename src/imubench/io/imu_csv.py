@@ -16,9 +16,9 @@ import numpy as np
 
 from imubench.core.series import ImuSeries, Recording
 from imubench.io.files import new_text_file
+from imubench.io.format import Format, by_first_line
 from imubench.io.table_writer import TableAppender, fmt, write_rows
 from imubench.io.tables import at_lines, read_table
-from imubench.io.format import Format, by_first_line
 
 NAME = "imu-csv"
 GYR = ("gyr_x_rad_s", "gyr_y_rad_s", "gyr_z_rad_s")

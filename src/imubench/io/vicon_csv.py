@@ -27,8 +27,8 @@ import numpy as np
 from imubench.core.errors import ImubenchError
 from imubench.core.series import MarkerSeries, Recording
 from imubench.io.files import new_text_file
-from imubench.io.tables import at_lines, numeric_rows, parse_number, read_text_lines
 from imubench.io.format import Format, by_first_line
+from imubench.io.tables import at_lines, numeric_rows, parse_number, read_text_lines
 
 NAME = "vicon-csv"
 SECTION = "Trajectories"

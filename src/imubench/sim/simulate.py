@@ -37,9 +37,9 @@ from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
 from imubench.io import ic3_log, imu_csv, vicon_csv
-from imubench.io.parallel import in_child, worth_forking
 from imubench.io.manifest import NAME as MANIFEST
 from imubench.io.manifest import write_manifest
+from imubench.io.parallel import in_child, worth_forking
 from imubench.io.results import new_folder, write_json
 from imubench.io.truth import ARRAYS_FILE, TRUTH_FILE, TRUTH_SCHEMA, TRUTH_SCHEMA_VERSION, truth_arrays_writer, write_truth_arrays
 from imubench.sim import devices
