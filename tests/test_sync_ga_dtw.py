@@ -32,6 +32,37 @@ def test_kernel_equals_dtaidistance(rng, band, cut_a, cut_b):
     assert ours == pytest.approx(theirs, rel=1e-12)
 
 
+def _symmetric2_by_hand(a, b, band):
+    """The banded symmetric2 DTW cost written from its textbook recursion (Sakoe & Chiba 1978): D(0, 0) = 2 d, a
+    diagonal step adds 2 d, a horizontal or vertical one d; d = 2 - 2 |<p, q>| (the quaternions' squared chordal
+    distance, sign-free); cells with |i - j| > band unreachable."""
+    n, m = len(a), len(b)
+    d = 2.0 - 2.0 * np.abs(a @ b.T)
+    D = np.full((n, m), np.inf)
+    for i in range(n):
+        for j in range(max(0, i - band), min(m, i + band + 1)):
+            if i == j == 0:
+                D[i, j] = 2 * d[i, j]
+                continue
+            D[i, j] = min(D[i - 1, j - 1] + 2 * d[i, j] if i and j else np.inf,
+                          D[i - 1, j] + d[i, j] if i else np.inf, D[i, j - 1] + d[i, j] if j else np.inf)
+    return D[-1, -1]
+
+
+@pytest.mark.parametrize(("band", "cut_b"), [(4, 0), (12, 0), (12, 9)])
+def test_the_production_step_pattern_equals_its_recursion_with_a_rotation(rng, band, cut_b):
+    """The GA's fitness (symmetric2, the diagonal weighted 2) with q_world and q_body applied, against the recursion
+    written out here and scipy's rotations: the kernel's own band_path is not the reference."""
+    a, b = smooth_pair(rng, n=150)
+    b = b[: len(b) - cut_b]
+    A = Rotation.random(3, random_state=rng)
+    B = Rotation.random(3, random_state=rng)
+    costs = batch_cost(a, b, A.as_quat(scalar_first=True), B.as_quat(scalar_first=True), band, 2.0)
+    for k in range(3):
+        rotated = (A[k] * Rotation.from_quat(b, scalar_first=True) * B[k]).as_quat(scalar_first=True)
+        assert costs[k] == pytest.approx(_symmetric2_by_hand(a, rotated, band), rel=1e-10)
+
+
 def test_sign_flips_do_not_change_the_distance(rng):
     a, b = smooth_pair(rng)
     flipped = b * rng.choice([-1.0, 1.0], (len(b), 1))
