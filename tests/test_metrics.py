@@ -80,7 +80,10 @@ def test_the_block_bootstrap_covers_a_known_rms_at_its_nominal_rate():
     rng = np.random.default_rng(1)
     noise = rng.normal(0.0, np.sqrt(1 - phi**2), (reps, n + 500))
     series = lfilter([1.0], [1.0, -phi], noise, axis=1)[:, 500:]  # stationary, variance 1
-    covered = {block: np.mean([(lambda lo, hi: lo[0] <= 1.0 <= hi[0])(*bootstrap_rms_ci(x, block=block, n_boot=400, seed=k))
-                               for k, x in enumerate(series)]) for block in (100, 1)}
+    def coverage(block: int, runs) -> float:
+        return float(np.mean([(lambda lo, hi: lo[0] <= 1.0 <= hi[0])(*bootstrap_rms_ci(x, block=block, n_boot=400, seed=k))
+                              for k, x in enumerate(runs)]))
+
+    covered = {100: coverage(100, series), 1: coverage(1, series[:60])}  # (single samples cost 100 times the draws)
     assert 0.88 <= covered[100] <= 0.99
     assert covered[1] < 0.6
