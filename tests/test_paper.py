@@ -87,3 +87,15 @@ def test_the_coverage_line_counts_the_cells_whose_interval_holds_the_truth(paper
                       for a in ("roll", "pitch", "yaw"))
         assert c["covered"] == inside <= c["cells"]
     assert f"rig (absolute) {cov['rig']['covered']} of {cov['rig']['cells']}" in (paper_out / "tables.md").read_text()
+
+
+def test_the_readmes_trial_c_table_is_what_the_main_job_prints(paper_out):
+    """The README quotes trial C's rows of tables.md (its main job: imubench paper, fast, one seed): a change of the
+    code that moves them fails here until the README says the new figures."""
+    from conftest import REPO
+
+    readme = (REPO / "README.md").read_text()
+    quoted = [line for line in readme.splitlines() if line.startswith(("| WB-3 |", "| InertiaCube3 |"))]
+    section = (paper_out / "tables.md").read_text().split("## Table V: trial C")[1].split("\n## ")[0]
+    printed = [line for line in section.splitlines() if line.startswith(("| WB-3 |", "| InertiaCube3 |"))]
+    assert len(quoted) == 8 and quoted == printed
