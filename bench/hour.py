@@ -118,7 +118,8 @@ def main() -> None:
             rows.append(f"| `imubench {' '.join(cmd[len(exe):])}` | {wall:.1f} | {rss:.0f} | {pss:.0f} | {goal} |")
             print(rows[-1], flush=True)
         doc = json.loads((work / "score.json").read_text())
-        fits = [f"{d}: {v['alignment']['runtime_s']:.2f} s ({v['status']})" for d, v in doc["devices"].items()]
+        fits = [f"{d}: {v['alignment']['runtime_s']:.2f} s ({'within' if v['alignment']['runtime_s'] <= 2.0 else 'over'} the goal; "
+                f"alignment {v['status']})" for d, v in doc["devices"].items()]
         sizes = {p.name: p.stat().st_size / 1e6 for p in (work / "sim").iterdir()}
     finally:
         if not args.keep and args.work is None:

@@ -115,7 +115,8 @@ def main() -> None:
         ref, dev = clean_device("A")
         aligned(ref.subset(ref.t_s < 5), dev, "ga-dtw")  # compile outside the timing
         al = aligned(ref, dev, "ga-dtw").alignment
-        rows.append((f"GA+DTW trial A ({len(ref)} samples, 500 x 200), runtime_s", al.runtime_s, al.runtime_s, "<= 10", ""))
+        rows.append((f"GA+DTW trial A ({len(ref)} samples, 500 x 200), runtime_s", al.runtime_s, al.runtime_s, "<= 10",
+                     "a clean device: the true attitude plus 0.5 deg noise"))
         from imubench.evaluate import evaluate
 
         sess = session(BROAD["02_undisturbed_slow_rotation_B"])
@@ -123,11 +124,12 @@ def main() -> None:
         d = evaluate(sess, method="ga-dtw", estimator="wb3").devices["imu"]
         rows.append(((f"GA+DTW on BROAD 02 (286 Hz, 3 min; fitness at {d.alignment.diagnostics['fitness_rate_hz']:.0f} Hz), "
                       "whole evaluation"), time.perf_counter() - t, d.alignment.runtime_s, "<= 60", d.alignment.status))
-        with tempfile.TemporaryDirectory() as tmp:
-            t = time.perf_counter()
-            subprocess.run([*EXE, "paper", "--out", str(Path(tmp) / "p"), "--method", "both", "-q"], cwd=REPO, check=True)
-            el = time.perf_counter() - t
-        rows.append(("imubench paper --method both", el, el, "<= 90", ""))
+        for method, goal in (("fast", "<= 30"), ("both", "<= 90")):  # the README's main job, and with GA+DTW beside
+            with tempfile.TemporaryDirectory() as tmp:
+                t = time.perf_counter()
+                subprocess.run([*EXE, "paper", "--out", str(Path(tmp) / "p"), "--method", method, "-q"], cwd=REPO, check=True)
+                el = time.perf_counter() - t
+            rows.append((f"imubench paper --method {method} (whole process)", el, el, goal, ""))
     lines = ["# Speed (issue 15's table)", "", (f"`python bench/speed_table.py --repeat {args.repeat}"
                                                 f"{' --skip-long' if args.skip_long else ''}` on this 2-core machine (seconds unless "
                                                 "stated; best and median; a long row ran once: its median column is the method's own "
