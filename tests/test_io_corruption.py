@@ -18,7 +18,7 @@ BINARY = [f for f in sorted(io.FORMATS) if not io.FORMATS[f].text and f not in F
 BAD_CELLS = ["", "nan", "NaN", "inf", "-inf", "1e999", "abc", "1,5", " ", "0x10", "--1", "1.2.3", "\u00e9", "1e-400"]
 #: errors about the file as a whole, which have no single line to name
 WHOLE_FILE = ("empty", "expected at least", "every row is a gap", "no data rows", "unrecognised file format",
-              "section", "median", "no frame", "cannot infer", "frame rate")
+              "section", "median", "no frame", "cannot infer", "frame rate", "the file has none")
 
 
 @st.composite
@@ -75,13 +75,32 @@ def check(path):
     return None
 
 
+def _rows(recording) -> dict[float, tuple]:
+    """Each stream's samples as time -> the values, rounded (an attitude with w >= 0: q and -q are one rotation)."""
+    out = {}
+    for name, s in recording.streams.items():
+        if isinstance(s, AttitudeSeries):
+            q = np.where(s.q_wxyz[:, :1] < 0, -s.q_wxyz, s.q_wxyz)
+            values = q
+        elif isinstance(s, ImuSeries):
+            values = np.column_stack([s.gyr_rad_s, s.acc_m_s2] + ([s.mag_uT] if s.mag_uT is not None else []))
+        else:
+            values = s.positions_m.reshape(len(s.t_s), -1)
+        for t, v in zip(s.t_s, np.round(np.nan_to_num(values, nan=1e9), 9)):
+            out[(name, round(float(t), 9))] = tuple(v)
+    return out
+
+
 def fuzz(fmt, folder, max_examples):
-    """Corrupt a valid ``fmt`` file at random ``max_examples`` times; only ImubenchError may escape."""
+    """Corrupt a valid ``fmt`` file at random ``max_examples`` times; only ImubenchError may escape, a text error
+    names its line (or is about the whole file), and a corrupted file that still reads holds no sample that the
+    original did not, but for the one or two lines the corruption touched: no silently shifted or invented rows."""
     base = folder / f"valid{SUFFIX[fmt]}"
     write_example(fmt, base)
     text = io.FORMATS[fmt].text
     original = base.read_text() if text else base.read_bytes()
     path = base.with_name(f"bad{SUFFIX[fmt]}")
+    known = _rows(io.read(base)) if text else None
 
     @settings(max_examples=fuzz_examples(max_examples), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
     @given(data=st.data())
@@ -93,6 +112,9 @@ def fuzz(fmt, folder, max_examples):
         msg = check(path)
         if text and msg is not None:
             assert "line " in msg or any(w in msg for w in WHOLE_FILE), msg
+        if text and msg is None:
+            foreign = [k for k, v in _rows(io.read(path)).items() if known.get(k) != v]
+            assert len(foreign) <= 2 * max(1, len(io.read(base).streams)), foreign[:5]
 
     run()
 
