@@ -86,3 +86,23 @@ def test_a_plugin_that_takes_a_built_in_name_is_refused(tmp_path):
     r = subprocess.run([sys.executable, "-c", "from imubench.sync.methods import METHODS; list(METHODS)"], capture_output=True, text=True,
                        env={**os.environ, "PYTHONPATH": str(tmp_path)})
     assert r.returncode != 0 and "registers the alignment method 'fast'" in r.stderr and "imubench.sync.fast:METHOD" in r.stderr
+
+
+def test_a_file_two_formats_claim_is_an_error_naming_both(tmp_path, monkeypatch):
+    """Detection asks every format, in no order that matters: a second format that takes the same files is refused."""
+    import dataclasses
+
+    from imubench.core.errors import ImubenchError
+
+    path = tmp_path / "a.csv"
+    path.write_text("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0.01,1,0,0,0\n0.02,1,0,0,0\n")
+    assert io.detect(path).name == "attitude-csv"
+    twin = dataclasses.replace(io.FORMATS["attitude-csv"], name="attitude-twin")
+    io.FORMATS.add("attitude-twin", twin)
+    try:
+        with pytest.raises(ImubenchError, match=r"\['attitude-csv', 'attitude-twin'\] each take this file") as err:
+            io.detect(path)
+        assert "a.csv" in str(err.value)
+    finally:
+        io.FORMATS.remove("attitude-twin")
+    assert io.detect(path).name == "attitude-csv"

@@ -17,7 +17,7 @@ format                    module           content
 
 Each module ends with its :class:`~imubench.io.format.Format` (``FORMAT``: its reader, its detection, its
 writer); :data:`FORMATS` is the registry of them (:data:`BUILTIN`, then the entry points of group
-``imubench.formats``), and detection asks each in turn. Adding a format is one module and one
+``imubench.formats``), and detection asks every one (a file two formats claim is an error). Adding a format is one module and one
 :data:`BUILTIN` line, or, from another package, one entry point.
 
 :func:`read` returns a :class:`~imubench.core.series.Recording`; :func:`write` writes one
@@ -40,8 +40,8 @@ from imubench.io.files import describe_file, read_json, regular_file
 from imubench.io.format import Format, Probe
 from imubench.io.tables import first_content_line
 
-#: The built-in formats: name -> the module attribute that holds its :class:`~imubench.io.format.Format`, in the
-#: order detection asks them (the binary formats' signatures before the text formats' first lines).
+#: The built-in formats: name -> the module attribute that holds its :class:`~imubench.io.format.Format` (detection
+#: asks every one: the order is only the order errors list them in).
 BUILTIN: dict[str, str] = {
     "broad-hdf5": "imubench.io.broad:FORMAT",
     "c3d": "imubench.io.c3d:FORMAT",
@@ -85,13 +85,17 @@ def _probe(path: str | os.PathLike[str]) -> Probe:
 
 
 def detect(path: str | os.PathLike[str]) -> Format:
-    """The format of ``path``: the first of :data:`FORMATS` whose :attr:`~imubench.io.format.Format.detect` takes it (from
-    a file's first bytes and first content line; a folder is a ROS 2 bag or a EuRoC/ASL dataset)."""
+    """The format of ``path``: the one of :data:`FORMATS` whose :attr:`~imubench.io.format.Format.detect` takes it (from
+    a file's first bytes and first content line; a folder is a ROS 2 bag or a EuRoC/ASL dataset). Every format is
+    asked, so their order does not matter: a path two formats claim is an error naming both."""
     probe = _probe(path)
     formats = [FORMATS[name] for name in FORMATS]
-    for fmt in formats:
-        if fmt.detect(probe):
-            return fmt
+    claimed = [fmt for fmt in formats if fmt.detect(probe)]
+    if len(claimed) > 1:
+        raise ImubenchError(f"the formats {[f.name for f in claimed]} each take this file: name one (format=, or the manifest's "
+                            "format)", source=probe.path)
+    if claimed:
+        return claimed[0]
     if probe.is_dir:
         raise ImubenchError("a folder is read only as " + " or ".join(f.folder_describes for f in formats if f.folder_describes) + ": this "
                             "one is none of them (a recording folder is scored with `imubench score DIR`)", source=probe.path)

@@ -7,8 +7,8 @@ names its :class:`Format`::
     [project.entry-points."imubench.formats"]
     myformat = "mypackage.formats:FORMAT"
 
-Detection asks each format in the registry's order whether a path is its own (:attr:`Format.detect`,
-given a :class:`Probe`); no format is tried by a list kept anywhere else.
+Detection asks every format of the registry whether a path is its own (:attr:`Format.detect`, given a
+:class:`Probe`); a path two formats claim is an error, so no order decides it.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ class Format:
         read: path -> :class:`~imubench.core.series.Recording`.
         text: a text format (its reader's errors name lines; a binary one's library errors are turned into
             ``ImubenchError`` by :func:`imubench.io.read`).
-        detect: whether a :class:`Probe` is this format's; formats are asked in the registry's order.
+        detect: whether a :class:`Probe` is this format's (every format is asked; two that claim one path are an error).
         write: ``(series, path, *, overwrite, **options)``, or None for a read-only format.
         series_type: the series type :func:`imubench.io.write` writes in it.
         suffixes: file-name endings it is written with (the longest match picks the format).
