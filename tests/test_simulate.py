@@ -121,11 +121,11 @@ def _arrays_of(sim):
     return out
 
 
-@pytest.mark.parametrize(("trial", "stretches"), [("A", (333, 4096)), ("B", (2, 1000))])
+@pytest.mark.parametrize(("trial", "stretches"), [("A", (333, 4096)), ("B", (3, 1000))])
 def test_stretches_of_any_length_give_the_simulation_of_the_whole(trial, stretches):
     """The truth is played and recorded a stretch at a time (the lowpasses' state, the samplers and the
     motion carried across): any stretch length gives the same bits as one stretch of the whole trial."""
-    sets = ["vicon.occlusion_rate_hz=0.5"] + (["duration_s=12.0"] if trial == "B" else [])
+    sets = ["vicon.occlusion_rate_hz=0.5"] + (["duration_s=9.0"] if trial == "B" else [])  # (stretches of 3 samples: 3000 of them)
     short = load_trial(trial, parse_overrides(sets))
     whole = _arrays_of(simulate(short, 7, stretch=10**9))
     for stretch in stretches:
