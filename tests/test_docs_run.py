@@ -49,8 +49,27 @@ def workdirs(tmp_path_factory):
     return dirs
 
 
+#: The options whose value is a file or folder the command writes.
+WRITES = ("--out", "--json", "--plot", "--samples")
+
+
+def _written(argv: list[str]) -> list[Path]:
+    return [Path(argv[k + 1]) for k, a in enumerate(argv[:-1]) if a in WRITES]
+
+
 @pytest.mark.parametrize(("doc", "commands"), CASES)
 def test_the_block_runs_as_written(doc, commands, workdirs, monkeypatch):
+    """Each command exits 0 and writes what it says it writes: every --out, --json, --plot and --samples path exists
+    and is not empty, a JSON result parses and every device it scored is ok (a documented command shows a score)."""
+    import json
+
     monkeypatch.chdir(workdirs[doc])
     for argv in commands:
         assert main(["-q", *argv[1:]]) == 0, " ".join(argv)
+        for path in _written(argv):
+            assert path.exists(), f"{' '.join(argv)}: wrote no {path}"
+            assert (any(path.iterdir()) if path.is_dir() else path.stat().st_size > 0), f"{' '.join(argv)}: {path} is empty"
+            if path.suffix == ".json" and path.is_file():
+                doc_ = json.loads(path.read_text())
+                statuses = {name: d.get("status") for name, d in (doc_.get("devices") or {}).items() if isinstance(d, dict)}
+                assert all(s in (None, "ok") for s in statuses.values()), f"{' '.join(argv)}: {statuses}"
