@@ -106,3 +106,15 @@ def test_a_file_two_formats_claim_is_an_error_naming_both(tmp_path, monkeypatch)
     finally:
         io.FORMATS.remove("attitude-twin")
     assert io.detect(path).name == "attitude-csv"
+
+
+def test_an_entry_of_the_wrong_kind_is_refused():
+    """Each registry takes only its own kind of entry, under its own name."""
+    from imubench.core.errors import ImubenchError
+    from imubench.sync.methods import METHODS, AlignMethod
+
+    with pytest.raises(ImubenchError, match="must be a AlignMethod whose name is 'odd'"):
+        METHODS.add("odd", lambda request: None)
+    with pytest.raises(ImubenchError, match="whose name is 'odd'"):
+        METHODS.add("odd", AlignMethod("even", "named otherwise", None))
+    assert "odd" not in METHODS

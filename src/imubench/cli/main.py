@@ -19,18 +19,11 @@ import argparse
 import os
 import sys
 from collections.abc import Sequence
-from typing import Any
 
 from imubench import __version__
 from imubench.cli.common import EXIT_FAILED, Command
 from imubench.core.errors import ImubenchError
 from imubench.core.registry import Registry
-
-
-def _checked(name: str, entry: Any) -> Command:
-    if not isinstance(entry, Command) or entry.name != name:
-        raise ImubenchError(f"the subcommand {name!r} must be a Command named {name!r}, got {entry!r}")
-    return entry
 
 
 #: The built-in subcommands, in the order ``--help`` lists them: name -> the attribute that holds its Command.
@@ -46,7 +39,7 @@ BUILTIN: dict[str, str] = {
     "emulate": "imubench.hwdrivers.commands:EMULATE",
 }
 #: The subcommands by name (built-in, then entry points of group ``imubench.commands``).
-COMMANDS: Registry[Command] = Registry("imubench.commands", BUILTIN, "subcommand", _checked)
+COMMANDS: Registry[Command] = Registry("imubench.commands", BUILTIN, "subcommand", Command)
 
 
 def build_parser() -> argparse.ArgumentParser:

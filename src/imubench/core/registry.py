@@ -14,7 +14,7 @@ never a silent replacement.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Iterator, Mapping
 from importlib import import_module
 from importlib.metadata import entry_points
 from typing import Any, Generic, TypeVar
@@ -34,13 +34,13 @@ class Registry(Mapping[str, T], Generic[T]):
     """Name -> entry of one extension point: ``builtin`` (name -> ``"module:attribute"``, in the order entries
     are tried where order matters), then the entry points of ``group`` in the order they are found.
 
-    A mapping: ``registry[name]`` loads the entry (``check`` may validate it, and raises ImubenchError
-    if it is not what the point takes); iteration gives the names without importing anything but the
-    entry points' own metadata. ``what`` names the kind of entry in errors (``"alignment method"``).
+    A mapping: ``registry[name]`` loads the entry; iteration gives the names without importing anything but
+    the entry points' own metadata. ``what`` names the kind of entry in errors (``"alignment method"``). With
+    ``kind``, an entry must be an instance of it whose attribute ``key`` is its name (an ImubenchError otherwise).
     """
 
-    def __init__(self, group: str, builtin: Mapping[str, str], what: str, check: Callable[[str, Any], Any] | None = None) -> None:
-        self.group, self.builtin, self.what, self._check = group, builtin, what, check  # held, not copied: the one table of built-ins
+    def __init__(self, group: str, builtin: Mapping[str, str], what: str, kind: type | None = None, key: str = "name") -> None:
+        self.group, self.builtin, self.what, self.kind, self.key = group, builtin, what, kind, key  # builtin held, not copied
         self._loaded: dict[str, T] = {}
         self._added: dict[str, T] = {}
         self._found: list[Any] | None = None  # the group's entry points, read once per process (a scan costs milliseconds)
@@ -80,7 +80,9 @@ class Registry(Mapping[str, T], Generic[T]):
         del self._added[name]
 
     def _checked(self, name: str, entry: Any) -> T:
-        return self._check(name, entry) if self._check is not None else entry
+        if self.kind is not None and not (isinstance(entry, self.kind) and getattr(entry, self.key) == name):
+            raise ImubenchError(f"the {self.what} {name!r} must be a {self.kind.__name__} whose {self.key} is {name!r}, got {entry!r}")
+        return entry
 
     def __getitem__(self, name: str) -> T:
         if name in self._loaded:

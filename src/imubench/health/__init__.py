@@ -116,19 +116,13 @@ class Check:
             raise ImubenchError(f"check {self.id!r}: kinds {list(self.kinds)}: expected some of {list(KINDS)}")
 
 
-def _checked(name: str, entry: Any) -> Check:
-    if not isinstance(entry, Check) or entry.id != name:
-        raise ImubenchError(f"the health check {name!r} must be a Check with id {name!r}, got {entry!r}")
-    return entry
-
-
 #: The built-in checks: id -> the attribute of :mod:`imubench.health.checks` that holds it, in the order they run.
 BUILTIN: dict[str, str] = {name: f"imubench.health.checks:{name.upper()}" for name in (
     "saturation", "repeated", "clock_jump", "gap", "magnitude", "glitch", "rigid_fit", "gap_filled", "units",
     "reference_rate", "magnetic_disturbance")}
 ENTRY_POINT_GROUP = "imubench.checks"
 #: The health checks by id (built-in, then entry points').
-CHECKS: Registry[Check] = Registry(ENTRY_POINT_GROUP, BUILTIN, "health check", _checked)
+CHECKS: Registry[Check] = Registry(ENTRY_POINT_GROUP, BUILTIN, "health check", Check, key="id")
 
 
 def run_checks(target: Target) -> list[Finding]:

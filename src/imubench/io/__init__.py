@@ -57,14 +57,8 @@ BUILTIN: dict[str, str] = {
 ENTRY_POINT_GROUP = "imubench.formats"
 
 
-def _checked_format(name: str, entry: Any) -> Format:
-    if not isinstance(entry, Format) or entry.name != name:
-        raise ImubenchError(f"the format {name!r} must be a Format named {name!r}, got {entry!r}")
-    return entry
-
-
 #: The formats by name (built-in, then entry points'), each imported when first used.
-FORMATS: Registry[Format] = Registry(ENTRY_POINT_GROUP, BUILTIN, "format", _checked_format)
+FORMATS: Registry[Format] = Registry(ENTRY_POINT_GROUP, BUILTIN, "format", Format)
 
 #: What a binary-format library may raise on a damaged file; turned into ImubenchError.
 _LIBRARY_ERRORS = (OSError, ValueError, KeyError, RuntimeError, TypeError, IndexError, struct.error, MemoryError)

@@ -130,12 +130,6 @@ class AlignMethod:
     settings_type: type | None = None
 
 
-def _checked_method(name: str, entry: Any) -> AlignMethod:
-    if not isinstance(entry, AlignMethod) or entry.name != name:
-        raise ImubenchError(f"the alignment method {name!r} must be an AlignMethod named {name!r}, got {entry!r}")
-    return entry
-
-
 #: The built-in alignment methods: name -> the module attribute that holds its :class:`AlignMethod`.
 BUILTIN: dict[str, str] = {
     "none": "imubench.sync.methods:NONE",
@@ -147,7 +141,7 @@ BUILTIN: dict[str, str] = {
 }
 ENTRY_POINT_GROUP = "imubench.methods"
 #: The alignment methods by name (built-in, then entry points; :func:`register` adds one in this process).
-METHODS: Registry[AlignMethod] = Registry(ENTRY_POINT_GROUP, BUILTIN, "alignment method", _checked_method)
+METHODS: Registry[AlignMethod] = Registry(ENTRY_POINT_GROUP, BUILTIN, "alignment method", AlignMethod)
 
 
 def register(method: AlignMethod) -> AlignMethod:
