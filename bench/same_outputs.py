@@ -19,23 +19,14 @@ import argparse
 import hashlib
 import json
 import re
-import shlex
 import subprocess
 import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 DOCS = ("README.md", "docs/tutorial.md")
-
-
-def blocks(repo: Path, doc: str) -> list[tuple[str, list[list[str]]]]:
-    text = (repo / doc).read_text()
-    out = []
-    for k, block in enumerate(re.findall(r"```sh\n(.+?)\n```", text, flags=re.S)):
-        joined = block.replace("\\\n", " ")
-        commands = [shlex.split(re.sub(r"(^|\s)#.*$", "", line)) for line in joined.splitlines()]
-        out.append((f"{doc}#{k}", [c for c in commands if c]))
-    return out
+sys.path.insert(0, str(REPO / "tests"))
+from test_docs_run import blocks, not_run  # noqa: E402 - the blocks as the documentation test reads them
 
 
 def run(out: Path, imubench: str, repo: Path) -> None:
@@ -46,8 +37,8 @@ def run(out: Path, imubench: str, repo: Path) -> None:
         work.mkdir()
         for name in ("examples", "data"):
             (work / name).symlink_to(repo / name)
-        for block, commands in blocks(repo, doc):
-            if any("pip" in " ".join(c) or c[0] != "imubench" for c in commands) or any(c[1] in ("record", "emulate") for c in commands):
+        for block, commands in blocks(doc, repo):
+            if not_run(commands):
                 continue
             for argv in commands:
                 r = subprocess.run([imubench, *argv[1:]], cwd=work, capture_output=True, text=True)

@@ -13,8 +13,9 @@ from imubench.cli.main import main
 REPO = Path(__file__).resolve().parents[1]
 
 
-def blocks(doc: str) -> list[tuple[str, list[list[str]]]]:
-    text = (REPO / doc).read_text()
+def blocks(doc: str, repo: Path = REPO) -> list[tuple[str, list[list[str]]]]:
+    """Each ``sh`` block of ``doc`` (in the checkout ``repo``): its name and its commands, split as a shell does."""
+    text = (repo / doc).read_text()
     out = []
     for k, block in enumerate(re.findall(r"```sh\n(.+?)\n```", text, flags=re.S)):
         joined = block.replace("\\\n", " ")
@@ -24,11 +25,18 @@ def blocks(doc: str) -> list[tuple[str, list[list[str]]]]:
     return out
 
 
-def _marks(commands: list[list[str]]):
+def not_run(commands: list[list[str]]) -> str | None:
+    """Why a block is not run here (set-up lines, hardware), or None (bench/same_outputs.py leaves out the same)."""
     if any("pip" in " ".join(c) or c[0] != "imubench" for c in commands):
-        return [pytest.mark.skip(reason="set-up commands (the README's first lines; CI runs them)")]
+        return "set-up commands (the README's first lines; CI runs them)"
     if any(c[1] in ("record", "emulate") for c in commands):
-        return [pytest.mark.skip(reason="needs a CAN bus or an InertiaCube3 (docs/hardware.md)")]
+        return "needs a CAN bus or an InertiaCube3 (docs/hardware.md)"
+    return None
+
+
+def _marks(commands: list[list[str]]):
+    if not_run(commands):
+        return [pytest.mark.skip(reason=not_run(commands))]
     if any(c[1] in ("paper", "batch") for c in commands):
         return [pytest.mark.slow]
     return []
