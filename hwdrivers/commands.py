@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
 
 from imubench.cli.common import Command, add_bus_arguments, print_event, stop_on_sigterm
 from imubench.core.errors import ImubenchError
@@ -26,16 +25,8 @@ EXAMPLES_EMULATE = """examples:
 """
 
 
-def add_record_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+def add_record_arguments(rp: argparse.ArgumentParser, common: argparse.ArgumentParser) -> None:
     """The ``record`` subcommand's options."""
-    rp = sub.add_parser(
-        "record",
-        parents=[common],
-        help="record a device (WB-3 over CAN, InertiaCube3 through the isense library)",
-        description="Record a device to files as the data come, losing nothing a killed recorder had written.",
-        epilog=EXAMPLES_RECORD,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
     rsub = rp.add_subparsers(dest="device", required=True, metavar="DEVICE")
     rw = rsub.add_parser("wb3", parents=[common], help="the WB-3 on a CAN bus (any python-can interface)")
     add_bus_arguments(rw)
@@ -51,17 +42,8 @@ def add_record_parser(sub: Any, common: argparse.ArgumentParser) -> None:
     ri.add_argument("--force", action="store_true", help="overwrite existing files")
 
 
-def add_emulate_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+def add_emulate_arguments(ep: argparse.ArgumentParser, common: argparse.ArgumentParser) -> None:
     """The ``emulate`` subcommand's options."""
-    ep = sub.add_parser(
-        "emulate",
-        parents=[common],
-        help="play a WB-3 recording onto a CAN bus",
-        description="Play the virtual lab's WB-3 (or a recorded CAN log or raw IMU CSV on the WB-3's ADC grid) onto a CAN bus "
-        "with the WB-3 protocol, at real rate or faster.",
-        epilog=EXAMPLES_EMULATE,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
     esub = ep.add_subparsers(dest="device", required=True, metavar="DEVICE")
     ew = esub.add_parser("wb3", parents=[common], help="the WB-3")
     add_bus_arguments(ew)
@@ -117,5 +99,16 @@ def run_emulate(args: argparse.Namespace) -> None:
               f"behind schedule; {len(stats.errors)} send errors")
 
 
-RECORD = Command("record", add_record_parser, run_record)
-EMULATE = Command("emulate", add_emulate_parser, run_emulate)
+RECORD = Command(
+    "record", add_record_arguments, run_record,
+    help="record a device (WB-3 over CAN, InertiaCube3 through the isense library)",
+    description="Record a device to files as the data come, losing nothing a killed recorder had written.",
+    epilog=EXAMPLES_RECORD,
+)
+EMULATE = Command(
+    "emulate", add_emulate_arguments, run_emulate,
+    help="play a WB-3 recording onto a CAN bus",
+    description="Play the virtual lab's WB-3 (or a recorded CAN log or raw IMU CSV on the WB-3's ADC grid) onto a CAN bus "
+            "with the WB-3 protocol, at real rate or faster.",
+    epilog=EXAMPLES_EMULATE,
+)

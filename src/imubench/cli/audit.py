@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
 
 from imubench import io
 from imubench.cli.common import Command
@@ -18,20 +17,8 @@ EXAMPLES = """examples:
 """
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+def add_arguments(au: argparse.ArgumentParser, common: argparse.ArgumentParser) -> None:
     """The ``audit`` subcommand's options."""
-    au = sub.add_parser(
-        "audit",
-        parents=[common],
-        help="audit a dataset's own synchronisation and alignment against physics",
-        description="For recordings that a dataset ships already synchronised and aligned (BROAD's layout: the optical "
-        "attitude on the IMU's time base, in the IMU's frame, in an ENU world), measure by physics from the raw gyro, "
-        "accelerometer and magnetometer the clock offset and drift, q_body and north, each with its 1-sigma, and report "
-        "per recording how far the dataset's claim (offset 0, no drift, q_body identity, north along the convention's) "
-        "is from it: a table, audit.json, audit.csv, audit.md and a figure (audit.png, audit.pdf).",
-        epilog=EXAMPLES,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
     au.add_argument("files", nargs="+", metavar="FILE|DIR", help="recordings in BROAD's HDF5 layout (a folder: its *.hdf5 and *.h5)")
     au.add_argument("--earth", choices=("enu", "ned", "nwu"), default="enu", help="the earth convention the dataset's world claims "
                     "(default enu, BROAD's)")
@@ -76,4 +63,13 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMAND = Command("audit", add_parser, run)
+COMMAND = Command(
+    "audit", add_arguments, run,
+    help="audit a dataset's own synchronisation and alignment against physics",
+    description="For recordings that a dataset ships already synchronised and aligned (BROAD's layout: the optical "
+        "attitude on the IMU's time base, in the IMU's frame, in an ENU world), measure by physics from the raw gyro, "
+        "accelerometer and magnetometer the clock offset and drift, q_body and north, each with its 1-sigma, and report "
+        "per recording how far the dataset's claim (offset 0, no drift, q_body identity, north along the convention's) "
+        "is from it: a table, audit.json, audit.csv, audit.md and a figure (audit.png, audit.pdf).",
+    epilog=EXAMPLES,
+)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any
 
 from imubench.cli.common import EXIT_FAILED, Command, stop_on_sigterm
 
@@ -24,18 +23,8 @@ config (see imubench.batch):
 """
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+def add_arguments(bp: argparse.ArgumentParser, common: argparse.ArgumentParser) -> None:
     """The ``batch`` subcommand's options."""
-    bp = sub.add_parser(
-        "batch",
-        parents=[common],
-        help="run a grid of jobs on Dask",
-        description="Run a grid of (simulated trials x seeds, or recording folders) x estimators x parameters x methods "
-        "as independent jobs on Dask and write one results table (CSV and Parquet, a row per scored device). Finished "
-        "jobs are skipped when rerun; a failing job is recorded and the others finish.",
-        epilog=EXAMPLES,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
     bp.add_argument("config", type=Path, metavar="CONFIG.toml", help="the grid")
     bp.add_argument("--out", type=Path, default=Path("out/batch"), metavar="DIR", help="results folder (default out/batch)")
     bp.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (default: a local cluster)")
@@ -69,4 +58,11 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMAND = Command("batch", add_parser, run)
+COMMAND = Command(
+    "batch", add_arguments, run,
+    help="run a grid of jobs on Dask",
+    description="Run a grid of (simulated trials x seeds, or recording folders) x estimators x parameters x methods "
+        "as independent jobs on Dask and write one results table (CSV and Parquet, a row per scored device). Finished "
+        "jobs are skipped when rerun; a failing job is recorded and the others finish.",
+    epilog=EXAMPLES,
+)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -22,18 +21,8 @@ EXAMPLES = """examples:
 """
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+def add_arguments(c: argparse.ArgumentParser, common: argparse.ArgumentParser) -> None:
     """The ``calibrate`` subcommand's options."""
-    c = sub.add_parser(
-        "calibrate",
-        parents=[common],
-        help="calibrate a rig on a free-rotation recording",
-        description="Measure a rig's rotations and field on a rotation-rich recording (trial B) by physics: each raw "
-        "device's q_body, the field (north, dip) in the reference world; an attitude-only device's q_body with q_world from "
-        "the rig's north. `imubench score DIR --rig RIG.json` then scores the rig's other recordings fitting only the clock.",
-        epilog=EXAMPLES,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
     add_recording_arguments(c, "calibrate", folder_help="a recording folder of the rig with raw IMU data (manifest.json)",
                             device_help="a raw IMU device of the rig (repeatable)")
     c.add_argument("--out", required=True, type=Path, metavar="RIG.json", help="the rig file to write")
@@ -57,4 +46,11 @@ def run(args: argparse.Namespace) -> None:
         print(f"wrote {args.out}")
 
 
-COMMAND = Command("calibrate", add_parser, run)
+COMMAND = Command(
+    "calibrate", add_arguments, run,
+    help="calibrate a rig on a free-rotation recording",
+    description="Measure a rig's rotations and field on a rotation-rich recording (trial B) by physics: each raw "
+        "device's q_body, the field (north, dip) in the reference world; an attitude-only device's q_body with q_world from "
+        "the rig's north. `imubench score DIR --rig RIG.json` then scores the rig's other recordings fitting only the clock.",
+    epilog=EXAMPLES,
+)

@@ -12,12 +12,24 @@ from typing import Any
 
 @dataclass(frozen=True)
 class Command:
-    """A subcommand of ``imubench``: its name, what adds its options to the parser (``add_parser(subparsers,
-    common)``, ``common`` the options every subcommand takes) and what it runs (``run(args)`` -> exit status or None)."""
+    """A subcommand of ``imubench``: its name, what adds its options to its parser (``add_arguments(parser,
+    common)``; ``common`` holds the options every subcommand takes, for a subcommand's own subcommands), what it
+    runs (``run(args)`` -> exit status or None), and its help: the one line ``imubench --help`` lists, the
+    description and the examples (``epilog``) of ``imubench NAME --help``."""
 
     name: str
-    add_parser: Callable[[Any, argparse.ArgumentParser], None]
+    add_arguments: Callable[[argparse.ArgumentParser, argparse.ArgumentParser], None]
     run: Callable[[argparse.Namespace], int | None]
+    help: str
+    description: str
+    epilog: str
+
+    def add_parser(self, sub: Any, common: argparse.ArgumentParser) -> argparse.ArgumentParser:
+        """This subcommand's parser among ``sub`` (the subparsers), with the common options and its options."""
+        p = sub.add_parser(self.name, parents=[common], help=self.help, description=self.description, epilog=self.epilog,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        self.add_arguments(p, common)
+        return p
 
 
 #: Exit status of a run whose alignment (or batch job) failed: the output exists, the score does not.

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
 
 from imubench import estimators, io
 from imubench.cli.common import Command, param_arg
@@ -18,17 +17,8 @@ EXAMPLES = """examples:
 """
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+def add_arguments(e: argparse.ArgumentParser, common: argparse.ArgumentParser) -> None:
     """The ``estimate`` subcommand's options."""
-    e = sub.add_parser(
-        "estimate",
-        parents=[common],
-        help="run an attitude estimator on raw IMU data",
-        description="Run an attitude estimator on a raw IMU file and write a generic attitude CSV (t_s,qw,qx,qy,qz) "
-        "on the same timestamps.",
-        epilog=EXAMPLES,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
     e.add_argument("raw", metavar="RAW_IMU_FILE", help="raw IMU CSV, WB-3 CAN log or BROAD HDF5 (FILE#STREAM to pick a stream)")
     e.add_argument("--filter", required=True, metavar="NAME", help=f"one of {', '.join(sorted(estimators.available()))}")
     e.add_argument("--param", action="append", type=param_arg, default=[], metavar="KEY=VALUE", help="estimator parameter")
@@ -46,4 +36,10 @@ def run(args: argparse.Namespace) -> None:
         print(f"wrote {len(attitude)} samples of {args.filter} ({attitude.parent} <- {attitude.child}) to {args.out}")
 
 
-COMMAND = Command("estimate", add_parser, run)
+COMMAND = Command(
+    "estimate", add_arguments, run,
+    help="run an attitude estimator on raw IMU data",
+    description="Run an attitude estimator on a raw IMU file and write a generic attitude CSV (t_s,qw,qx,qy,qz) "
+        "on the same timestamps.",
+    epilog=EXAMPLES,
+)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
 
 from imubench.cli.common import Command
 
@@ -16,18 +15,8 @@ EXAMPLES = """examples:
 """
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+def add_arguments(pp: argparse.ArgumentParser, common: argparse.ArgumentParser) -> None:
     """The ``paper`` subcommand's options."""
-    pp = sub.add_parser(
-        "paper",
-        parents=[common],
-        help="the paper end to end: trials A-D, tables, figures, report",
-        description="Simulate trials A-D, run the WB-3 EKF and the InertiaCube3 model, calibrate each rig (seed) on its "
-        "trial B and score every trial with it, beside the fitted methods, and write the paper's Tables III-VI (Markdown, "
-        "CSV, JSON) with 95 % bootstrap intervals beside the true errors and the paper's, figures (PNG, PDF) and report.md.",
-        epilog=EXAMPLES,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
     pp.add_argument("--out", type=Path, default=Path("out/paper"), metavar="DIR", help="output folder (default out/paper)")
     pp.add_argument("--method", choices=("fast", "ga-dtw", "both"), default="fast", help="synchronisation and alignment (default fast)")
     pp.add_argument("--seeds", type=int, default=1, metavar="N", help="seeds per trial (default 1); a seed is a rig")
@@ -50,4 +39,11 @@ def run(args: argparse.Namespace) -> None:
         print(f"wrote {args.out}/report.md, tables.md, tables.csv, results.json and figures (experiment {doc['settings']['runtime_s']:.1f} s)")
 
 
-COMMAND = Command("paper", add_parser, run)
+COMMAND = Command(
+    "paper", add_arguments, run,
+    help="the paper end to end: trials A-D, tables, figures, report",
+    description="Simulate trials A-D, run the WB-3 EKF and the InertiaCube3 model, calibrate each rig (seed) on its "
+        "trial B and score every trial with it, beside the fitted methods, and write the paper's Tables III-VI (Markdown, "
+        "CSV, JSON) with 95 % bootstrap intervals beside the true errors and the paper's, figures (PNG, PDF) and report.md.",
+    epilog=EXAMPLES,
+)

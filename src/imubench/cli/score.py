@@ -41,18 +41,8 @@ examples:
 """
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+def add_arguments(p: argparse.ArgumentParser, common: argparse.ArgumentParser) -> None:
     """The ``score`` subcommand's options."""
-    p = sub.add_parser(
-        "score",
-        parents=[common],
-        help="score device attitudes against a reference",
-        description="Score device attitudes against a reference attitude (Vicon markers or an attitude stream). "
-        "Each device is resampled by SLERP onto the reference timestamps. A FILE may name one stream as FILE#STREAM. "
-        "For a real session, calibrate a rig first (imubench calibrate) and score with --rig: see the end of this help.",
-        epilog=EXAMPLES,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
     add_recording_arguments(p, "score", folder_help="a recording folder with a manifest.json (docs/formats.md)",
                             device_help="a device attitude (repeatable)")
     p.add_argument("--filter", metavar="NAME", help="run this estimator on raw-IMU devices (DIR's, or --device files) first")
@@ -193,4 +183,11 @@ class _FitProgress:
             self._bar.stop()
 
 
-COMMAND = Command("score", add_parser, run)
+COMMAND = Command(
+    "score", add_arguments, run,
+    help="score device attitudes against a reference",
+    description="Score device attitudes against a reference attitude (Vicon markers or an attitude stream). "
+        "Each device is resampled by SLERP onto the reference timestamps. A FILE may name one stream as FILE#STREAM. "
+        "For a real session, calibrate a rig first (imubench calibrate) and score with --rig: see the end of this help.",
+    epilog=EXAMPLES,
+)

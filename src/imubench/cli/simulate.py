@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
 
 from imubench.cli.common import Command
 from imubench.core.errors import ImubenchError
@@ -21,17 +20,8 @@ EXAMPLES = """examples:
 """
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+def add_arguments(s: argparse.ArgumentParser, common: argparse.ArgumentParser) -> None:
     """The ``simulate`` subcommand's options."""
-    s = sub.add_parser(
-        "simulate",
-        parents=[common],
-        help="simulate a trial in the virtual lab",
-        description="Simulate a trial of the MuJoCo virtual lab and write a recording folder: Vicon CSV, WB-3 CAN log, "
-        "InertiaCube3 log, manifest.json, truth.json and truth.h5 (docs/formats.md). The same seed gives the same files.",
-        epilog=EXAMPLES,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
     s.add_argument("trial", nargs="?", metavar="TRIAL", help="a built-in trial (A, B, C, D, ...) or a trial .toml file")
     s.add_argument("--out", type=Path, metavar="DIR", help="the recording folder to write")
     s.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
@@ -56,4 +46,10 @@ def run(args: argparse.Namespace) -> None:
         print(f"wrote trial {trial.name} (seed {args.seed}, {trial.duration_s:g} s) to {out}")
 
 
-COMMAND = Command("simulate", add_parser, run)
+COMMAND = Command(
+    "simulate", add_arguments, run,
+    help="simulate a trial in the virtual lab",
+    description="Simulate a trial of the MuJoCo virtual lab and write a recording folder: Vicon CSV, WB-3 CAN log, "
+        "InertiaCube3 log, manifest.json, truth.json and truth.h5 (docs/formats.md). The same seed gives the same files.",
+    epilog=EXAMPLES,
+)
