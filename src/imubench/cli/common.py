@@ -81,10 +81,6 @@ def add_recording_arguments(p: argparse.ArgumentParser, verb: str, *, folder_hel
                    help="add S seconds to the reference's stamps (its samples happened that much later than stamped); 'broad': "
                    "1/240 s, the half mocap frame BROAD's files carry their optical stream early (docs/sync.md); default 0")
     p.add_argument("--device", action="append", default=[], type=device_arg, metavar="NAME=FILE", help=device_help)
-    add_only_argument(p, verb)
-
-
-def add_only_argument(p: argparse.ArgumentParser, verb: str) -> None:
     p.add_argument("--only", type=lambda text: [n.strip() for n in text.split(",") if n.strip()], metavar="NAME[,NAME]",
                    help=f"{verb} only these devices of DIR")
     p.add_argument("--allow-outside", action="store_true",
