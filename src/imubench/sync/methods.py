@@ -156,13 +156,15 @@ def get(name: str) -> AlignMethod:
 
 
 def settings_of(request: AlignRequest, kind: type) -> Any:
-    """The method's settings in ``request`` (:attr:`AlignOptions.settings`), checked to be ``kind``; ``kind()`` when none."""
-    settings = request.options.settings
-    if settings is None:
-        return kind()
-    if not isinstance(settings, kind):
-        raise ImubenchError(f"expected {kind.__name__} as the settings of this method, got {type(settings).__name__}")
-    return settings
+    """The method's settings in ``request`` (:attr:`AlignOptions.settings`; :func:`run_fit` has checked them against
+    :attr:`AlignMethod.settings_type`), or ``kind()`` when none are given."""
+    return request.options.settings if request.options.settings is not None else kind()
+
+
+def _check_settings(method: AlignMethod, options: AlignOptions) -> None:
+    if options.settings is not None and (method.settings_type is None or not isinstance(options.settings, method.settings_type)):
+        wanted = method.settings_type.__name__ if method.settings_type is not None else "no settings"
+        raise ImubenchError(f"expected {wanted} as the settings of method {method.name!r}, got {type(options.settings).__name__}")
 
 
 def _fit_truth(request: AlignRequest) -> Fit:
@@ -214,6 +216,7 @@ def run_fit(method: AlignMethod, request: AlignRequest) -> Fit:
     so that epoch timestamps (1.7e9 s) give the fit the same well-scaled problem as zero-based ones; the
     alignment returned is on the original times (for a method that is :attr:`AlignMethod.centred`), and
     has passed or failed its acceptance test (:func:`imubench.sync.accept`, ``options.acceptance``)."""
+    _check_settings(method, request.options)
     r0, d0 = (time_base(request.reference), time_base(request.device)) if method.centred else (0.0, 0.0)
     centred = dataclasses.replace(
         request, reference=shifted(request.reference, r0), device=shifted(request.device, d0), raw=shifted(request.raw, d0),
@@ -231,9 +234,7 @@ def check_options(method: AlignMethod, options: AlignOptions, devices: Mapping[s
                   reference: AttitudeSeries, has_truth: bool) -> None:
     """What ``method`` does not accept of ``options`` for these ``devices`` (raw or attitude) and ``reference``
     (``has_truth``: a simulated recording's), as an error naming it; nothing is ignored."""
-    if options.settings is not None and (method.settings_type is None or not isinstance(options.settings, method.settings_type)):
-        wanted = method.settings_type.__name__ if method.settings_type is not None else "no settings"
-        raise ImubenchError(f"expected {wanted} as the settings of method {method.name!r}, got {type(options.settings).__name__}")
+    _check_settings(method, options)
     if options.hold not in ("both", "body", "world"):
         raise ImubenchError(f"hold: expected 'both', 'body' or 'world', got {options.hold!r}")
     if options.body_from not in ("attitude", "gyro"):
