@@ -14,9 +14,10 @@ import numpy as np
 
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
+from imubench.core.filters import runs
 from imubench.core.resample import slerp_or_nan
 from imubench.core.series import AttitudeSeries, ImuSeries, Recording
-from imubench.health import Check, Finding, Target
+from imubench.health import Check, Finding, Target, finding_of_runs
 from imubench.io.files import new_text_file
 from imubench.io.format import Format, by_first_line
 from imubench.sync.alignment import Alignment
@@ -89,15 +90,12 @@ def _long_rest(target: Target) -> list[Finding]:
     k = max(1, int(round(BASELINE_S / float(np.median(np.diff(att.t_s))))))
     rate = np.zeros(len(att))
     rate[k:] = rot.angle_between(att.q_wxyz[k:], att.q_wxyz[:-k]) / (att.t_s[k:] - att.t_s[:-k])
-    still = rate < REST_RAD_S
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], still.astype(int), [0]])))
-    spans = [(att.t_s[a], att.t_s[b - 1]) for a, b in zip(edges[::2], edges[1::2]) if att.t_s[b - 1] - att.t_s[a] >= MIN_REST_S]
-    if not spans:
+    rests = runs(rate < REST_RAD_S)  # imubench's own helpers: the runs of a flag, and a finding over them
+    rests = rests[att.t_s[rests[:, 1] - 1] - att.t_s[rests[:, 0]] >= MIN_REST_S]
+    if not len(rests):
         return []
-    count = int(sum(((att.t_s >= a) & (att.t_s <= b)).sum() for a, b in spans))
-    return [Finding(target.stream, "long_rest", f"{len(spans)} span(s) of {MIN_REST_S:g} s or more where the reference turns slower "
-                    f"than {REST_RAD_S:g} rad/s: nothing to align on there", count, len(att),
-                    tuple((float(a), float(b)) for a, b in spans), att.clock)]
+    return [finding_of_runs(target.stream, "long_rest", f"{len(rests)} span(s) of {MIN_REST_S:g} s or more where the reference turns "
+                            f"slower than {REST_RAD_S:g} rad/s: nothing to align on there", att.t_s, rests, att.clock, False)]
 
 
 CHECK = Check("long_rest", ("reference",), _long_rest, False, {"rest_rad_s": REST_RAD_S, "min_rest_s": MIN_REST_S},
