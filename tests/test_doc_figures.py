@@ -57,6 +57,7 @@ FIGURES = [  # (what, the tutorial's words around the number, the value today)
     ("physics q_world deg", r"it lands ([\d.]+) deg \(q_world\)", lambda r: _deg(r["physics"].alignment.q_world)),
     ("physics q_body deg", r"and ([\d.]+) deg \(q_body\) from the authors' alignment", lambda r: _deg(r["physics"].alignment.q_body)),
     ("physics total deg", r"dataset's ENU\) and scores ([\d.]+) deg", lambda r: r["physics"].errors.total_rmse_deg),
+    ("physics mag delay ms", r"lag the gyro's by ([\d.]+) ms", lambda r: r["physics"].alignment.diagnostics["mag_delay_s"] * 1e3),
     ("physics offset ms", r"Its clock offset, (-?[\d.]+) ms", lambda r: r["physics"].alignment.offset_s * 1e3),
     ("corrected offset ms", r"the offset becomes \+?(-?[\d.]+) ms", lambda r: r["physics, delay"].alignment.offset_s * 1e3),
     ("30 rig total deg", r"the rig scores it at ([\d.]+) deg", lambda r: r["30 rig"].errors.total_rmse_deg),

@@ -19,7 +19,8 @@ from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.loading import load_rig, load_session
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sync.fast import FastSettings, rotation_axis_spread
-from imubench.sync.physics import align_physics
+from imubench.sync import physics
+from imubench.sync.physics import align_physics, gyro_frame, measure_physics
 
 G = 9.80665
 
@@ -159,17 +160,56 @@ def test_physics_refuses_attitude_only_devices(tmp_path_factory):
         load_session(folder, raw=True, only=["nosuch"])
 
 
-def test_physics_on_the_virtual_lab_scores_the_whole_error_where_the_fitted_method_hides_it():
-    """Trial B with the WB-3 EKF: physics within the issue's figures (clock 1 ms, q_body 0.6 deg, q_world
-    1 deg), its score close to the true one, the fitted fast method's well below it."""
-    session = ev.Session.from_simulation(simulate(load_trial("B"), 0), ("wb3",))
-    physics = ev.evaluate(session, method="physics", estimator="wb3").devices["wb3"]
-    fast = ev.evaluate(session, method="fast", estimator="wb3").devices["wb3"]
+@pytest.fixture(scope="module")
+def trial_b0():
+    return ev.Session.from_simulation(simulate(load_trial("B"), 0), ("wb3",))
+
+
+def test_physics_on_the_virtual_lab_scores_the_whole_error_where_the_fitted_method_hides_it(trial_b0):
+    """Trial B with the WB-3 EKF, every sensor error of the default model on: physics recovers the
+    gyro's frame (the device frame; its axes are 0.5 deg non-orthogonal) to 0.05 deg, the clock to
+    0.3 ms, north to 0.1 deg, its score within 0.1 deg of the true one; the fitted fast method's
+    well below it."""
+    physics = ev.evaluate(trial_b0, method="physics", estimator="wb3").devices["wb3"]
+    fast = ev.evaluate(trial_b0, method="fast", estimator="wb3").devices["wb3"]
     te = physics.truth_error
-    assert abs(te["offset_ms"]) < 1.0 and te["body_deg"] < 0.6 and te["world_deg"] < 1.0
+    assert abs(te["offset_ms"]) < 0.3 and te["body_deg"] < 0.05 and te["world_deg"] < 0.1, te
     true = physics.true_errors.total_rmse_deg
-    assert abs(physics.errors.total_rmse_deg - true) < 0.15
+    assert abs(physics.errors.total_rmse_deg - true) < 0.1
     assert fast.errors.total_rmse_deg - true < -0.5  # the fit absorbed the filter's mean error
+    assert not any(f.startswith("mag_delay") for f in physics.alignment.flags)  # the declared latencies hold
+
+
+def test_a_late_magnetometer_is_measured_and_said_not_applied(trial_b0):
+    """The WB-3's magnetometer samples made 15 ms late (the field at t - 15 ms stamped t): physics
+    measures the delay within 1 ms, flags it with the move of north, and keeps the declared latency."""
+    imu = trial_b0.devices["wb3"]
+    late = np.column_stack([np.interp(imu.t_s - 0.015, imu.t_s, imu.mag_uT[:, k]) for k in range(3)])
+    shifted = ImuSeries(imu.t_s, imu.gyr_rad_s, imu.acc_m_s2, late, frame=imu.frame, source=imu.source, clock=imu.clock)
+    latency = trial_b0.latency_s["wb3"]
+    m = measure_physics(trial_b0.reference, shifted, latency_s=latency)
+    assert m.diagnostics["mag_delay_s"] == pytest.approx(0.015, abs=0.001)
+    assert [f for f in m.flags if f.startswith("mag_delay: the magnetometer's samples lag the gyro's by 15.")]
+    assert m.diagnostics["latency_s"]["mag"] == parse_latency(latency)["mag"]  # said, never applied
+    assert abs(measure_physics(trial_b0.reference, imu, latency_s=latency).diagnostics["mag_delay_s"]) < 0.001
+
+
+def test_the_gyro_frame_does_not_depend_on_how_the_motion_spreads_over_the_axes():
+    """Non-orthogonal gyro axes (a symmetric misalignment of 1 deg: the device frame is the identity)
+    and rates spread 10:3:1 over the axes. A Wahba fit (scipy's align_vectors) returns a rotation
+    0.5 deg or more from the device frame; physics' frame is within 0.01 deg of it."""
+    rng = np.random.default_rng(3)
+    t = np.arange(0.0, 120.0, 0.005)
+    phases = rng.uniform(0, 2 * np.pi, 3)
+    w_ref = np.column_stack([a * np.sin(2 * np.pi * f * t + p) for a, f, p in zip((3.0, 0.9, 0.3), (0.21, 0.33, 0.47), phases)])
+    sym = np.radians([[0.0, 1.0, -1.0], [1.0, 0.0, 1.0], [-1.0, 1.0, 0.0]])
+    q_body = Rotation.from_rotvec([0.3, -0.2, 1.1]).as_quat(scalar_first=True)  # q_dev_refbody
+    m = (np.eye(3) + sym) @ Rotation.from_quat(q_body, scalar_first=True).as_matrix()
+    w_dev = w_ref @ m.T + rng.normal(0.0, 0.002, (len(t), 3))
+    kabsch = Rotation.align_vectors(w_dev, w_ref)[0]
+    assert np.degrees((kabsch * Rotation.from_quat(q_body, scalar_first=True).inv()).magnitude()) > 0.5
+    ours = gyro_frame(w_ref, w_dev, np.ones(len(t)))
+    assert np.degrees((Rotation.from_matrix(ours) * Rotation.from_quat(q_body, scalar_first=True).inv()).magnitude()) < 0.01
 
 
 def test_without_misalignment_the_virtual_lab_is_recovered_almost_exactly():
@@ -265,7 +305,7 @@ def test_a_fitted_score_reports_the_absolute_one_beside_it(rig_b):
     a = fast.absolute
     assert a["method"] == "physics" and a["total_rmse_deg"] == physics.errors.total_rmse_deg
     assert a["absorbed_total_deg"] == pytest.approx(physics.errors.total_rmse_deg - fast.errors.total_rmse_deg, abs=1e-12)
-    assert a["absorbed_total_deg"] > 0.3 and 0.3 < a["absorbed_mean_error_deg"] < 5.0  # the fit hid the filter's mean error
+    assert a["absorbed_total_deg"] > 0.1 and 0.3 < a["absorbed_mean_error_deg"] < 5.0  # the fit hid the filter's mean error
     assert abs(a["absorbed_mean_error_deg"] - np.degrees(rot.angle_between(fast.alignment.q_world, physics.alignment.q_world))) < 0.3
     rig = load_rig(rig_file)
     session_c = load_session(trial_c, raw=True)
@@ -290,3 +330,21 @@ def test_physics_on_real_data_lands_near_the_datasets_own_alignment():
     assert abs((al.diagnostics["field_heading_deg"] - 90.0 + 180) % 360 - 180) < 0.5  # magnetic north along +y
     assert any(f.startswith("latency_not_declared") for f in al.flags)
     assert 1.0 < dev.errors.total_rmse_deg < 1.4  # BROAD's own metric with its alignment: 1.38
+
+
+def test_a_mirror_is_read_only_from_rates_about_three_axes():
+    """A single-axis motion looks the same in a mirror through its axis: no seed of noisy single-axis rates
+    is called mirrored (their best linear map's determinant is noise about 0), while rates about three axes
+    with one gyro axis flipped are, and unflipped are not."""
+    rng = np.random.default_rng(11)
+    t = np.arange(0.0, 60.0, 0.01)
+    r = Rotation.from_rotvec([0.4, -1.2, 0.3]).as_matrix()
+    ps = physics.PhysicsSettings()
+    for _ in range(20):
+        single = np.outer(np.sin(2 * np.pi * 0.3 * t), [0.0, 0.0, 2.0]) + rng.normal(0.0, 0.01, (len(t), 3))
+        assert not physics.rate_mismatch(single, single @ r.T + rng.normal(0.0, 0.01, single.shape), np.ones(len(t)), ps)
+    free = np.column_stack([np.sin(2 * np.pi * f * t + p) for f, p in ((0.21, 0.0), (0.33, 1.0), (0.47, 2.0))])
+    dev = free @ r.T + rng.normal(0.0, 0.01, free.shape)
+    assert not physics.rate_mismatch(free, dev, np.ones(len(t)), ps)
+    flipped = dev * [1.0, 1.0, -1.0]
+    assert physics.rate_mismatch(free, flipped, np.ones(len(t)), ps)[0].startswith("rates_mirrored")

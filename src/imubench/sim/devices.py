@@ -233,10 +233,18 @@ def _quantise(x: FloatArray, full_scale: FloatArray, bits: int) -> FloatArray:
     return x
 
 
-def _scale_matrix(rng: np.random.Generator, gain_std: float, misalignment_rad: float) -> FloatArray:
-    """Gain errors on the diagonal, small-angle axis misalignment off it."""
-    m = np.eye(3) + rng.normal(0.0, misalignment_rad, (3, 3)) * (1 - np.eye(3))
-    return np.diag(1.0 + rng.normal(0.0, gain_std, 3)) @ m
+def _scale_matrix(rng: np.random.Generator, gain_std: float, misalignment_rad: float, *, defines_frame: bool = False) -> FloatArray:
+    """Gain errors on the diagonal, small-angle axis misalignment off it.
+
+    ``defines_frame``: the sensor whose axes define the device frame (the gyro: the frame a
+    rate-based alignment measures, as BROAD's and qmt's do) is misaligned symmetrically, so that
+    the orthonormal frame nearest its axes (the rotation of the matrix's polar decomposition) is
+    the device frame; its axes are still not orthogonal. The others also turn from that frame.
+    """
+    e = rng.normal(0.0, misalignment_rad, (3, 3)) * (1 - np.eye(3))
+    if defines_frame:
+        e = np.triu(e) + np.triu(e).T
+    return np.diag(1.0 + rng.normal(0.0, gain_std, 3)) @ (np.eye(3) + e)
 
 
 @dataclass(frozen=True)
@@ -387,7 +395,7 @@ class Wb3:
         ):
             lsb = 2.0 * full_scale / 2**bits
             x = self.samplers.pop(name).result()
-            measured = x @ _scale_matrix(rng, gain, misalign).T  # in place from here: a long recording's arrays exist once
+            measured = x @ _scale_matrix(rng, gain, misalign, defines_frame=name == "gyr").T  # in place from here: a long recording's arrays exist once
             del x
             measured += bias
             noise = rng.normal(0.0, 1.0, (n, 3))

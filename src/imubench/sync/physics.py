@@ -37,7 +37,7 @@ import itertools
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -87,8 +87,10 @@ class PhysicsSettings:
         misalignment_prior_deg: the stated misalignment of a sensor's axes (RMS per axis pair): a
             direction one sensor alone measures is off by this about each perpendicular axis, a frame
             fitted to many directions by its rotation part (this over sqrt 2). It sets the
-            uncertainty of what one sensor alone determines (single-axis motion), and a floor under
-            what a rotation-rich recording measures from the gyro's and the magnetometer's frames.
+            uncertainty of what one sensor alone determines (single-axis motion), and how far the
+            magnetometer's frame may turn from the gyro's. The device frame is the gyro's (the
+            orthonormal frame nearest its axes, :func:`gyro_frame`): on rotation-rich motion it
+            carries no misalignment of its own.
         min_field_spread: below this spread of the field's directions in the device frame (the
             smallest eigenvalue of their scatter; free rotation gives 0.03-0.1, BROAD's slow
             translation 0.000) the magnetometer's own frame is not fitted: the field is seen from
@@ -111,6 +113,11 @@ class PhysicsSettings:
             translation; the virtual lab's attached 8.4 uT: 7.8).
         max_north_deg: a north (``q_world``'s heading) whose 1-sigma is larger is not identified.
         max_body_deg: a ``q_body`` whose 1-sigma is larger is not identified.
+        max_mag_delay_sigma_s, mag_delay_flag_s: the magnetometer's delay against the gyro, beyond the
+            declared latency, is measured on rotation-rich motion (:func:`_mag_delay`) where its 1-sigma
+            is at most the first; more than the second (and 3 sigma) is flagged (``mag_delay``) with the
+            move of north it would make, and never applied: a field that varies along the path mimics a
+            delay, and the estimator sees the same late samples. Declaring it is the user's choice.
         max_relative_rate_residual: the gyro's motion (RMS of its rates about their mean) that the
             rotation fit may leave unexplained; more is a gross error (quaternion order, conjugation,
             axis swaps: :func:`rate_mismatch`).
@@ -138,6 +145,8 @@ class PhysicsSettings:
     max_north_deg: float = 2.0
     max_body_deg: float = 2.0
     max_relative_rate_residual: float = 0.3
+    max_mag_delay_sigma_s: float = 0.002
+    mag_delay_flag_s: float = 0.002
     offset_window_s: float = 5.0
     rate_span_smooth_s: float = 0.1
     min_rate_mismatch_rad_s: float = 0.1
@@ -206,12 +215,37 @@ def _wahba(w_ref: FloatArray, w_dev: FloatArray, weights: FloatArray) -> tuple[F
     return r[0], mu_d - r[0] @ mu_r
 
 
+def gyro_frame(w_ref: FloatArray, w_dev: FloatArray, weights: FloatArray) -> FloatArray:
+    """The gyro's frame (as a matrix ``B``) from rates that turn about every axis: the rotation of the polar
+    decomposition of ``M`` in the weighted least-squares fit ``w_dev = M w_ref + b``.
+
+    ``M`` carries the gyro's gains and non-orthogonality as well as its frame; the device frame is the
+    orthonormal frame nearest its axes. A Wahba (Kabsch) fit would instead return a rotation that
+    depends on how the motion is spread over the axes: by ``S_ij (l_j - l_i) / (l_i + l_j)`` for a
+    symmetric misalignment ``S`` and rate scatter ``diag(l)``, 0.1-0.6 deg on the virtual lab's
+    trial B, where this is 0.006-0.02 deg from the truth.
+    """
+    return _nearest_rotation(_gyro_model(w_ref, w_dev, weights)[0])
+
+
+def _gyro_model(w_ref: FloatArray, w_dev: FloatArray, weights: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``M`` and ``b`` of the weighted least-squares fit ``w_dev = M w_ref + b``: the gyro's frame, gains and
+    non-orthogonality in one matrix. Where the motion leaves a direction unexcited, the minimum-norm
+    ``M`` (it predicts the gyro on the directions the motion excites)."""
+    root = np.sqrt(weights)[:, None]
+    design = np.hstack([w_ref, np.ones((len(w_ref), 1))])
+    coef, *_ = np.linalg.lstsq(design * root, w_dev * root, rcond=None)
+    return coef[:3].T, coef[3]
+
+
 @dataclass(frozen=True)
 class _GyroFit:
     offset_s: float
     drift_ppm: float
-    r_body: FloatArray  # B as a matrix: w_dev = r_body w_ref + bias
+    r_body: FloatArray  # B as a matrix: w_dev = r_body w_ref + bias (Wahba)
     bias: FloatArray
+    m_gyro: FloatArray  # the linear model the clock is fitted with: w_dev = m_gyro w_ref + m_bias
+    m_bias: FloatArray
     u: FloatArray  # device times of the pairs used
     w_ref: FloatArray  # the reference rates there (L-frame), rad/s
     w_dev: FloatArray  # the gyro there (device frame), rad/s
@@ -220,7 +254,8 @@ class _GyroFit:
 
 
 def _fit_gyro(r: _Rates, offset0: float, settings: PhysicsSettings, drift0: float | None = None) -> _GyroFit:
-    """Alternate a robust Gauss-Newton fit of (offset, drift) and a Wahba fit of (B, bias); with
+    """Alternate a robust Gauss-Newton fit of (offset, drift) and a linear fit of the gyro (:func:`_gyro_model`),
+    then a Wahba fit of (B, bias) on the synchronised pairs; with
     ``drift0`` the drift is held there."""
     known = np.isfinite(r.wg).all(axis=1)
     u_all = r.tg[known]
@@ -230,20 +265,19 @@ def _fit_gyro(r: _Rates, offset0: float, settings: PhysicsSettings, drift0: floa
     u_mid = float(np.mean(u))
     offset, drift = offset0, (drift0 if drift0 is not None else 0.0)
     weights = np.ones(len(u))
-    r_body, bias = np.eye(3), np.zeros(3)
     for _ in range(settings.iterations):
         tau = offset + (1.0 + drift * 1e-6) * u
         w = _interp(r.tr, r.wr, tau)
         ok = np.isfinite(w).all(axis=1)
         if ok.sum() < 10:
             raise ImubenchError("fewer than 10 gyro samples overlap the reference once synchronised")
-        r_body, bias = _wahba(w[ok], g[ok], weights[ok])
-        for _ in range(3):  # Gauss-Newton on (offset, drift) with B, bias held; robust (soft-L1) weights
+        m_gyro, m_bias = _gyro_model(w[ok], g[ok], weights[ok])
+        for _ in range(3):  # Gauss-Newton on (offset, drift) with the gyro's model held; robust (soft-L1) weights
             tau = offset + (1.0 + drift * 1e-6) * u
             w, dw = _interp(r.tr, r.wr, tau), _interp(r.tr, r.dwr, tau)
             ok = np.isfinite(w).all(axis=1) & np.isfinite(dw).all(axis=1)
-            res = g[ok] - bias - w[ok] @ r_body.T
-            jac = dw[ok] @ r_body.T  # d(model)/d(offset); d/d(drift) = that * u 1e-6
+            res = g[ok] - m_bias - w[ok] @ m_gyro.T
+            jac = dw[ok] @ m_gyro.T  # d(model)/d(offset); d/d(drift) = that * u 1e-6
             norm = np.linalg.norm(res, axis=1)
             scale = max(float(np.median(norm)), 1e-6)
             weights = np.zeros(len(u))
@@ -265,8 +299,10 @@ def _fit_gyro(r: _Rates, offset0: float, settings: PhysicsSettings, drift0: floa
     w = _interp(r.tr, r.wr, tau)
     ok = np.isfinite(w).all(axis=1)
     r_body, bias = _wahba(w[ok], g[ok], weights[ok])
+    m_gyro, m_bias = _gyro_model(w[ok], g[ok], weights[ok])
     res = np.linalg.norm(g[ok] - bias - w[ok] @ r_body.T, axis=1)
-    return _GyroFit(float(offset), float(drift), r_body, bias, u[ok], w[ok], g[ok], weights[ok], float(np.sqrt(np.mean(res**2))))
+    return _GyroFit(float(offset), float(drift), r_body, bias, m_gyro, m_bias, u[ok], w[ok], g[ok], weights[ok],
+                    float(np.sqrt(np.mean(res**2))))
 
 
 #: What a gyro that measures a reference whose rates do not turn into its own with a proper rotation suggests.
@@ -278,12 +314,18 @@ def rate_mismatch(w_ref: FloatArray, w_dev: FloatArray, weights: FloatArray, set
     """Why the gyro rates ``w_dev`` (device frame, rad/s) are not the reference body's rates ``w_ref`` (its
     frame) turned by one rotation: a general linear fit ``w_dev = M w_ref + b`` whose ``M`` mirrors
     (``det M < 0``: a handedness error), or a rotation fit that leaves more than
-    ``max_relative_rate_residual`` of the gyro's motion unexplained. Empty when they agree."""
+    ``max_relative_rate_residual`` of the gyro's motion unexplained. Empty when they agree.
+
+    Only rates that turn about all three axes tell a mirror from a rotation (a motion about one
+    axis, or in one plane, looks the same in a mirror through it): the determinant is read only
+    where the smallest axis's RMS rate is at least ``single_axis_spread`` of the largest's."""
     if len(w_ref) < 10:
         return ()
-    x = np.hstack([w_ref, np.ones((len(w_ref), 1))]) * np.sqrt(weights)[:, None]
-    coef, *_ = np.linalg.lstsq(x, w_dev * np.sqrt(weights)[:, None], rcond=None)
-    det = float(np.linalg.det(coef[:3].T))
+    m_gyro = _gyro_model(w_ref, w_dev, weights)[0]
+    centred_ref = w_ref - weights @ w_ref / weights.sum()
+    scatter = np.linalg.eigvalsh((centred_ref * weights[:, None]).T @ centred_ref)
+    three_axes = math.sqrt(max(scatter[0], 0.0) / max(scatter[2], 1e-300)) >= settings.single_axis_spread
+    det = float(np.linalg.det(m_gyro)) if three_axes else 1.0
     r_body, bias = _wahba(w_ref, w_dev, weights)
     centred = w_dev - weights @ w_dev / weights.sum()
     moving = float(np.sqrt(weights @ np.sum(centred**2, axis=1) / weights.sum()))
@@ -304,7 +346,8 @@ def reference_rate_spans(clock: GyroClock, settings: PhysicsSettings, gap_t_s: F
     fit, smoothed over a quarter of ``rate_span_smooth_s``, beyond ``min_rate_mismatch_rad_s`` and
     ``rate_mismatch_factor`` times the recording's median residual, for at least ``rate_span_smooth_s``. A span a
     mocap system filled across a gap (a spline between the markers' last and next positions) turns
-    slower or otherwise than the rig did; the gyro saw what it did. Samples near the reference's own
+    slower or otherwise than the rig did; the gyro saw what it did. Its rate may cross the gyro's
+    on the way: runs within three smoothing scales of each other are one span. Samples near the reference's own
     gaps (``gap_t_s``, reference time: not scored, and their rates half made up) are left out."""
     fit = clock.fit
     if len(fit.u) < 10:
@@ -319,7 +362,7 @@ def reference_rate_spans(clock: GyroClock, settings: PhysicsSettings, gap_t_s: F
         j = np.clip(np.searchsorted(gap_t_s, t_ref), 1, len(gap_t_s) - 1) if len(gap_t_s) > 1 else np.zeros(len(t_ref), dtype=int)
         near = np.minimum(np.abs(t_ref - gap_t_s[j]), np.abs(t_ref - gap_t_s[np.maximum(j - 1, 0)]))
         bad &= near > 4 * settings.smooth_s + settings.rate_span_smooth_s
-    return _spans(t_ref, bad, settings.rate_span_smooth_s)
+    return _spans(t_ref, bad, settings.rate_span_smooth_s, join_s=3 * settings.rate_span_smooth_s)  # a fill's rate may cross the gyro's
 
 
 def synchronised_rates_check(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSettings = PhysicsSettings()) -> tuple[str, ...]:
@@ -355,8 +398,8 @@ def _window_offsets(r: _Rates, fit: _GyroFit, settings: PhysicsSettings) -> tupl
             tau = off + (1.0 + fit.drift_ppm * 1e-6) * u
             w, dw = _interp(r.tr, r.wr, tau), _interp(r.tr, r.dwr, tau)
             ok = np.isfinite(w).all(axis=1) & np.isfinite(dw).all(axis=1) & np.isfinite(g).all(axis=1)
-            res = g[ok] - fit.bias - w[ok] @ fit.r_body.T
-            jac = dw[ok] @ fit.r_body.T
+            res = g[ok] - fit.m_bias - w[ok] @ fit.m_gyro.T
+            jac = dw[ok] @ fit.m_gyro.T
             den = float(np.einsum("n,ni,ni->", wts[ok], jac, jac))
             if den <= 0:
                 break
@@ -420,10 +463,42 @@ def _mag_pairs(reference: AttitudeSeries, imu: ImuSeries, offset: float, drift: 
     return t_dev[ok], m[ok], rot.to_matrix(q[ok]).transpose(0, 2, 1), tau[ok]
 
 
-def _toward(q_a: FloatArray, q_b: FloatArray, fraction: float) -> FloatArray:
-    """The rotation ``fraction`` of the way from ``q_a`` to ``q_b`` (both ``q_x_y`` of the same frames)."""
-    step = rot.to_rotvec(rot.multiply(rot.conjugate(q_a), q_b))
-    return rot.multiply(q_a, rot.from_rotvec(fraction * step))
+def _mag_delay(reference: AttitudeSeries, imu: ImuSeries, fit: _GyroFit, lat_mag: float, r_body: FloatArray,
+               settings: PhysicsSettings, iterations: int = 3, max_samples: int = 5000) -> tuple[float, float, float]:
+    """The magnetometer's delay (seconds) beyond its declared ``lat_mag``, against the gyro's clock, its
+    1-sigma (delete-one jackknife over ``n_windows`` stretches), and north's heading (degrees) with it.
+
+    A magnetometer sample stamped ``t`` that measured the field at ``t - d`` leaves the residual
+    ``r = -d dp/dtau`` against the field model ``p(tau)`` (:func:`_field`): Gauss-Newton on ``d``,
+    refitting the field each step. Rotation is what makes the delay visible; without it the
+    1-sigma is large. BROAD's magnetometer lags its gyro by 11.1 +- 0.1 ms (trial 02) and
+    11.3 +- 0.2 ms (07; its residual 3.2 -> 1.9 uT); north moves by -0.46 and -0.01 deg with it.
+    """
+    settings = replace(settings, max_samples=min(settings.max_samples, max_samples))
+    delay, sigma, step_s = 0.0, math.inf, 0.01
+    north = math.nan
+    for _ in range(iterations):
+        _, m, r_ref_t, tau = _mag_pairs(reference, imu, fit.offset_s, fit.drift_ppm, lat_mag + delay, settings)
+        m_world, _, _, b_mag, res, _ = _field(m, r_ref_t, r_body, settings, own_frame=True)
+        north = math.degrees(math.atan2(m_world[1], m_world[0]))
+        ahead, behind = (slerp_or_nan(reference, tau + sign * step_s, settings.max_interval_s) for sign in (1.0, -1.0))
+        ok = np.isfinite(ahead).all(axis=1) & np.isfinite(behind).all(axis=1)
+        if ok.sum() < 20:
+            return 0.0, math.inf, north
+        turn = (rot.to_matrix(ahead[ok]).transpose(0, 2, 1) - rot.to_matrix(behind[ok]).transpose(0, 2, 1)) @ m_world
+        grad = turn @ b_mag.T / (2.0 * step_s)  # dp/dtau, device frame, uT/s
+        parts = np.array_split(np.arange(int(ok.sum())), settings.n_windows)
+        num = np.array([np.sum(res[ok][k] * grad[k]) for k in parts])
+        den = np.array([np.sum(grad[k] ** 2) for k in parts])
+        if not den.sum() > 0:
+            return 0.0, math.inf, north
+        delay -= float(num.sum() / den.sum())
+        leave_out = (num.sum() - num) / np.maximum(den.sum() - den, 1e-300)
+        n = len(parts)
+        sigma = math.sqrt((n - 1) / n * float(np.sum((leave_out - leave_out.mean()) ** 2)))
+    _, m, r_ref_t, _ = _mag_pairs(reference, imu, fit.offset_s, fit.drift_ppm, lat_mag + delay, settings)
+    m_world = _field(m, r_ref_t, r_body, settings, own_frame=True)[0]
+    return delay, sigma, math.degrees(math.atan2(m_world[1], m_world[0]))
 
 
 def _field_spread(m_dev: FloatArray) -> float:
@@ -447,9 +522,16 @@ def _positions_at(reference: AttitudeSeries, tau: FloatArray) -> FloatArray | No
     return np.column_stack([np.interp(tau, t, pos[known, k], left=np.nan, right=np.nan) for k in range(3)])
 
 
-def _spans(t: FloatArray, bad: NDArray[np.bool_], min_s: float) -> tuple[tuple[float, float], ...]:
-    """Runs of ``bad`` samples (times ``t``) lasting at least ``min_s``, as (start, end) seconds."""
-    return tuple((float(t[a]), float(t[b - 1])) for a, b in runs(bad) if t[b - 1] - t[a] >= min_s)
+def _spans(t: FloatArray, bad: NDArray[np.bool_], min_s: float, join_s: float = 0.0) -> tuple[tuple[float, float], ...]:
+    """Runs of ``bad`` samples (times ``t``) lasting at least ``min_s``, as (start, end) seconds; runs less
+    than ``join_s`` apart are one span."""
+    joined: list[list[float]] = []
+    for a, b in runs(bad):
+        if joined and t[a] - joined[-1][1] <= join_s:
+            joined[-1][1] = float(t[b - 1])
+        else:
+            joined.append([float(t[a]), float(t[b - 1])])
+    return tuple((a, b) for a, b in joined if b - a >= min_s)
 
 
 @dataclass(frozen=True)
@@ -572,7 +654,7 @@ def _field(m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: Phy
       along the axis against the offset along it) are left to the prior.
 
     Returns the field, the offset, the covariance of (field, offset) (noise and prior; not the
-    jackknife), the magnetometer's ``B`` (as a matrix), the residual RMS and the normal matrix's
+    jackknife), the magnetometer's ``B`` (as a matrix), the residuals (N, 3) and the normal matrix's
     eigenvalues per sample.
     """
     n = len(m)
@@ -597,7 +679,7 @@ def _field(m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: Phy
         m_world, mat, hard_iron = _own_frame(m, r_ref_t, m_world)
         res = m - (r_ref_t @ m_world) @ mat.T - hard_iron
         b_mag = _nearest_rotation(mat)
-    return m_world, hard_iron, cov, b_mag, float(np.sqrt(np.mean(np.sum(res**2, axis=1)))), eig / n
+    return m_world, hard_iron, cov, b_mag, res, eig / n
 
 
 def _nearest_rotation(mat: FloatArray) -> FloatArray:
@@ -738,7 +820,7 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
     single_axis = spread < s.single_axis_spread
     rests = _rests(tr, wr, s)
     acc_dirs, up_ref = _gravity_at_rest(reference, imu, rests, fit.offset_s, fit.drift_ppm, lat["acc"])
-    r_body = fit.r_body
+    r_body = fit.r_body if single_axis else _nearest_rotation(fit.m_gyro)  # gyro_frame of the clock's pairs
     if single_axis:
         if not len(acc_dirs):
             raise ImubenchError("a single-axis motion without a rest period: gravity cannot pin q_body about the motion axis "
@@ -756,7 +838,9 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
         if gravity_world > 2.0:
             flags.append(f"gravity_off_vertical: the accelerometer at rest is {gravity_world:.1f} deg from the reference vertical "
                          "(a tilted reference world, or a wrong q_body)")
-    body_sigma = _jackknife_body(fit, s, axis_ref if single_axis else None)  # the noise part; the sensors' misalignment is added below
+    noise_sigma = _jackknife_body(fit, s, axis_ref if single_axis else None)
+    # and the sensors' misalignment: about a single axis, the gyro's axis (2 angles) and gravity about it
+    body_sigma = math.sqrt(noise_sigma**2 + 3 * s.misalignment_prior_deg**2) if single_axis else noise_sigma
 
     # the field in the reference world, from the magnetometer
     diagnostics: dict[str, Any] = {}
@@ -772,33 +856,26 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
         spread_field = _field_spread(m_dev)
         own = not single_axis and spread_field >= s.min_field_spread
         m_world, hard_iron, cov, b_mag, mag_res, eig = _field(m_dev, r_ref_t, r_body, s, own_frame=own)
+        mag_res = float(np.sqrt(np.mean(np.sum(mag_res**2, axis=1))))
         horiz = math.hypot(m_world[0], m_world[1])
         heading_var = (m_world[1] ** 2 * cov[0, 0] + m_world[0] ** 2 * cov[1, 1] - 2 * m_world[0] * m_world[1] * cov[0, 1]) / horiz**4
         heading_jk = _jackknife_heading(t_mag, m_dev, r_ref_t, r_body, s, own_frame=own)
-        gyro_sigma = math.sqrt(body_sigma**2 + 3 * s.misalignment_prior_deg**2 / 2)  # the gyro's frame: noise and its axes' rotation part
         if single_axis:  # no second sensor sees these directions: the misalignment is the stated prior
             # north: the magnetometer's frame about the vertical, and q_body's error carried into it
             world_sigma = math.sqrt(math.degrees(math.sqrt(max(heading_var, 0.0))) ** 2 + heading_jk**2 + s.misalignment_prior_deg**2)
-            body_sigma = math.sqrt(body_sigma**2 + 3 * s.misalignment_prior_deg**2)  # gyro: the axis (2 angles); gravity: about it
-        elif own:  # two measurements of one rotation: combined where they agree, a failure where they do not
+        elif own:  # the magnetometer's frame checks the gyro's: a failure where they disagree, never averaged
             q_mag = rot.from_matrix(b_mag)
             mag_sigma = math.sqrt(_jackknife_mag_frame(t_mag, m_dev, r_ref_t, r_body, b_mag, s) ** 2 + 3 * s.misalignment_prior_deg**2 / 2)
             between = float(np.degrees(rot.angle_between(q_gyro, q_mag)))
-            allowed = s.frame_agreement_sigmas * math.hypot(gyro_sigma, mag_sigma)
-            diagnostics.update({"gyro_to_mag_frame_deg": between, "gyro_frame_deg": gyro_sigma, "mag_frame_deg": mag_sigma})
+            allowed = s.frame_agreement_sigmas * math.hypot(body_sigma, mag_sigma)
+            diagnostics.update({"gyro_to_mag_frame_deg": between, "gyro_frame_deg": body_sigma, "mag_frame_deg": mag_sigma})
             if between > allowed:
                 field_failure.append(
                     f"frames_disagree: the gyro's and the magnetometer's frames differ by {between:.1f} deg (at most {allowed:.1f} "
                     "expected from their uncertainties): the magnetometer does not measure a fixed field in the rig's frames (a magnet "
                     "or iron near the path, a hard iron that moved); q_body is the gyro's, and north cannot be trusted")
-                body_sigma = gyro_sigma
-            else:  # inverse-variance weighted; the weighted frame's 1-sigma
-                w_mag = gyro_sigma**2 / (gyro_sigma**2 + mag_sigma**2)
-                q_body = _toward(q_gyro, q_mag, w_mag)
-                body_sigma = 1.0 / math.sqrt(1.0 / gyro_sigma**2 + 1.0 / mag_sigma**2)
             world_sigma = math.sqrt(math.degrees(math.sqrt(max(heading_var, 0.0))) ** 2 + heading_jk**2)
-        else:  # the field seen from too few sides to fit the magnetometer's own frame: the gyro's frame holds it
-            body_sigma = gyro_sigma
+        else:  # the field seen from too few sides to fit the magnetometer's own frame
             world_sigma = math.sqrt(math.degrees(math.sqrt(max(heading_var, 0.0))) ** 2 + heading_jk**2 + s.misalignment_prior_deg**2)
         check = _field_check_of(m_dev, r_ref_t, tau, reference, rot.to_matrix(q_body), s)
         field_spans = check.spans_s
@@ -819,16 +896,21 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
             "mag_residual_rms_uT": mag_res,
             "mag_frame_fitted": own,
         })
+        if own:  # the magnetometer's own delay against the gyro: said, not applied (a field that varies along the path mimics it)
+            delay_s, delay_sigma_s, delayed_north = _mag_delay(reference, imu, fit, lat["mag"], r_body, s)
+            identified = delay_sigma_s <= s.max_mag_delay_sigma_s
+            north_shift = (delayed_north - diagnostics["field_heading_deg"] + 180.0) % 360.0 - 180.0
+            diagnostics.update({"mag_delay_s": delay_s if identified else None, "mag_delay_sigma_s": delay_sigma_s,
+                                "north_shift_with_mag_delay_deg": north_shift if identified else None})
+            if identified and abs(delay_s) > max(3.0 * delay_sigma_s, s.mag_delay_flag_s):
+                flags.append(f"mag_delay: the magnetometer's samples lag the gyro's by {delay_s * 1e3:.1f} +- {delay_sigma_s * 1e3:.1f} ms "
+                             f"beyond the declared latency; declared (latency_s.mag), north would move by {north_shift:+.2f} deg")
         if eig[0] < WEAK_INFORMATION:  # one direction of (field, offset) is not seen: the prior decided it
             flags.append("field_axis_unobservable: single-axis motion cannot tell the field along the motion axis from a "
                          "magnetometer offset along it (the prior decides); a rig calibration on a free-rotation recording fixes it")
         if field_failure:
             flags.append("magnetic_field_unusable: " + field_failure[0].split(":")[0] + (" (" + ", ".join(f.split(":")[0] for f in field_failure[1:]) + ")"
                                                                                         if len(field_failure) > 1 else ""))
-    elif single_axis:
-        body_sigma = math.sqrt(body_sigma**2 + 3 * s.misalignment_prior_deg**2)
-    else:  # the gyro's frame alone: its rotation part about each axis
-        body_sigma = math.sqrt(body_sigma**2 + 3 * s.misalignment_prior_deg**2 / 2)
     if not (body_sigma <= s.max_body_deg):
         body_failure.append(f"body_not_identified: q_body's 1-sigma is {body_sigma:.1f} deg (at most {s.max_body_deg:g}): the recording "
                             "turns too little about some axis to measure the sensor's frame")
@@ -843,7 +925,7 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
         "gyro_residual_rms_rad_s": fit.residual_rad_s,
         "rests": len(acc_dirs),
         "gravity_to_vertical_deg": gravity_world,
-        "body_from": "gyro+gravity" if single_axis else ("gyro+magnetometer" if imu.mag_uT is not None else "gyro"),
+        "body_from": "gyro+gravity" if single_axis else "gyro",
     })
     return Measurement(clock, q_body, body_sigma, m_world, world_sigma, np.array([0.0, 0.0, 1.0]), single_axis, tuple(flags),
                        diagnostics, time.perf_counter() - start, tuple(body_failure), tuple(field_failure), field_spans)
@@ -1001,20 +1083,23 @@ def _jackknife_heading(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body
 
 
 def _jackknife_body(fit: _GyroFit, settings: PhysicsSettings, axis_ref: FloatArray | None = None) -> float:
-    """1-sigma of ``B`` (deg) by a delete-one-window jackknife of the Wahba fit (NaN with under 3 windows).
-    With ``axis_ref`` (single-axis motion, where the rates fix only where ``B`` puts that axis) the
+    """1-sigma of ``B`` (deg) by a delete-one-window jackknife of the gyro's frame (:func:`gyro_frame`; NaN
+    with under 3 windows). With ``axis_ref`` (single-axis motion, where the rates fix only where ``B`` puts that axis) the
     spread of the axis's direction."""
     win = window_index(fit.u, settings.n_windows)
     present = np.unique(win)
     if len(present) < 3:
         return float("nan")
-    q_full = rot.from_matrix(fit.r_body)
+    full = fit.r_body if axis_ref is not None else _nearest_rotation(fit.m_gyro)
+    q_full = rot.from_matrix(full)
     angles = []
     for k in present:
-        r = _wahba(fit.w_ref[win != k], fit.w_dev[win != k], fit.weights[win != k])[0]
+        keep = win != k
         if axis_ref is None:
+            r = gyro_frame(fit.w_ref[keep], fit.w_dev[keep], fit.weights[keep])
             angles.append(rot.angle_between(rot.from_matrix(r), q_full))
         else:
+            r = _wahba(fit.w_ref[keep], fit.w_dev[keep], fit.weights[keep])[0]
             angles.append(math.acos(min(1.0, abs(float((r @ axis_ref) @ (fit.r_body @ axis_ref))))))
     return _jackknife_deg(np.array(angles, dtype=float))
 
