@@ -16,9 +16,10 @@ from imubench.core.series import AttitudeSeries, ImuSeries
 TEXT = [f for f in sorted(io.FORMATS) if io.FORMATS[f].text]
 BINARY = [f for f in sorted(io.FORMATS) if not io.FORMATS[f].text and f not in FOLDERS]
 BAD_CELLS = ["", "nan", "NaN", "inf", "-inf", "1e999", "abc", "1,5", " ", "0x10", "--1", "1.2.3", "\u00e9", "1e-400"]
-#: errors about the file as a whole, which have no single line to name
-WHOLE_FILE = ("empty", "expected at least", "every row is a gap", "no data rows", "unrecognised file format",
-              "section", "median", "no frame", "cannot infer", "frame rate", "the file has none")
+#: errors about the file as a whole, which have no single line to name (each as the reader words it)
+WHOLE_FILE = ("empty", "every row is a gap", "expected at least one data row", "unrecognised file format", "section (a line reading",
+              "median accelerometer norm", "median magnetometer norm", "no frame has enough visible markers",
+              "no frame shows every marker", "cannot infer a frame rate", "the file has none", "samples, got")
 
 
 @st.composite
@@ -91,6 +92,22 @@ def _rows(recording) -> dict[float, tuple]:
     return out
 
 
+def _rescaled(known: dict, rows: dict) -> bool:
+    """Whether ``rows`` are ``known`` with every time multiplied by one factor and the values in the same order
+    (all but two rows)."""
+    def series(d):
+        return sorted(d.items())
+    a, b = series(known), series(rows)
+    if abs(len(a) - len(b)) > 2 or len(a) < 3:
+        return False
+    n = min(len(a), len(b))
+    same_values = sum(x[1] == y[1] for x, y in zip(a[:n], b[:n]))
+    t_a = np.array([k[1] for k, _ in a[:n]])
+    t_b = np.array([k[1] for k, _ in b[:n]])
+    scale = t_b[-1] / t_a[-1] if t_a[-1] else 1.0
+    return same_values >= n - 2 and bool(np.allclose(t_b, scale * t_a, rtol=1e-6, atol=1e-6))
+
+
 def fuzz(fmt, folder, max_examples):
     """Corrupt a valid ``fmt`` file at random ``max_examples`` times; only ImubenchError may escape, a text error
     names its line (or is about the whole file), and a corrupted file that still reads holds no sample that the
@@ -113,8 +130,11 @@ def fuzz(fmt, folder, max_examples):
         if text and msg is not None:
             assert "line " in msg or any(w in msg for w in WHOLE_FILE), msg
         if text and msg is None:
-            foreign = [k for k, v in _rows(io.read(path)).items() if known.get(k) != v]
-            assert len(foreign) <= 2 * max(1, len(io.read(base).streams)), foreign[:5]
+            rows = _rows(io.read(path))
+            foreign = [k for k, v in rows.items() if known.get(k) != v]
+            if len(foreign) > 2 * max(1, len(io.read(base).streams)):
+                # a header's declared rate changed (a digit in "100" Hz): every time rescaled by one factor, no value moved
+                assert _rescaled(known, rows), foreign[:5]
 
     run()
 

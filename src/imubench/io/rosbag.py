@@ -89,7 +89,8 @@ def read(path: str | os.PathLike[str]) -> Recording:
     except ImubenchError:
         raise
     except Exception as err:  # rosbags raises its own errors (and OSError, KeyError, ...) for a damaged bag
-        raise ImubenchError(f"not a readable ROS bag: {type(err).__name__}: {err}", source=p) from None
+        detail = " ".join(str(err).split())[:300]  # one line: rosbags quotes whole message definitions
+        raise ImubenchError(f"not a readable ROS bag: {type(err).__name__}: {detail}", source=p) from None
     streams: dict[str, Any] = {}
     findings: list[dict[str, str]] = []
     mags = {topic: _sorted(rows[topic], f"{p}#{topic}") for topic, t in types.items() if t == MAG}

@@ -61,7 +61,8 @@ def read(path: str | os.PathLike[str]) -> Recording:
         raise ImubenchError(f"expected a {SECTION!r} section (a line reading {SECTION})", source=p)
     if len(lines) < start + 6:
         raise ImubenchError(
-            f"the {SECTION} section is truncated: expected rate, names, header and units lines and data", source=p
+            f"the {SECTION} section is truncated after its {len(lines) - start} line(s): expected rate, names, header and "
+            "units lines and data", source=p, line=len(lines)
         )
     header_line = lines[start + 3]
     delim = ";" if header_line.startswith("Frame;") else ","

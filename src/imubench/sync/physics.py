@@ -689,14 +689,28 @@ def _nearest_rotation(mat: FloatArray) -> FloatArray:
 
 def _own_frame(m: FloatArray, r_ref_t: FloatArray, m_world: FloatArray, iterations: int = 30) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The magnetometer's own linear model ``m = M R_ref^T m_world + h`` (``det M = 1``), alternately fitted from
-    the start ``m_world``: the field (reference world), ``M`` and ``h`` (device frame), microtesla."""
-    ones = np.ones((len(m), 1))
+    the start ``m_world``: the field (reference world), ``M`` and ``h`` (device frame), microtesla.
+
+    Each half is a linear least-squares problem, solved by its normal equations; their sums over the
+    samples are moments of ``r_ref_t`` and ``m`` taken once, so an iteration costs nothing per sample."""
+    n = len(m)
+    second = np.einsum("nab,ncd->abcd", r_ref_t, r_ref_t, optimize=True)  # sum of R^T_ab R^T_cd
+    cross = np.einsum("nab,nc->abc", r_ref_t, m, optimize=True)  # sum of R^T_ab m_c
+    r_sum, m_sum = r_ref_t.sum(axis=0), m.sum(axis=0)
     for _ in range(iterations):
-        coef, *_ = np.linalg.lstsq(np.hstack([r_ref_t @ m_world, ones]), m, rcond=None)  # m = v M^T + h
+        # M and h, with the field held: m = v M^T + h, v = R^T m_world
+        v_sum = r_sum @ m_world
+        gram = np.empty((4, 4))
+        gram[:3, :3] = np.einsum("ajbk,j,k->ab", second, m_world, m_world)
+        gram[:3, 3] = gram[3, :3] = v_sum
+        gram[3, 3] = n
+        coef = np.linalg.solve(gram, np.vstack([np.einsum("ajc,j->ac", cross, m_world), m_sum]))
         mat, hard_iron = coef[:3].T, coef[3]
         mat = mat / np.cbrt(np.linalg.det(mat))
-        a = np.einsum("ij,njk->nik", mat, r_ref_t).reshape(-1, 3)
-        new = np.linalg.lstsq(a, (m - hard_iron).ravel(), rcond=None)[0]
+        # the field, with M and h held: m - h = (M R^T) m_world
+        normal = np.einsum("jk,jikl->il", mat.T @ mat, second)
+        rhs = np.einsum("kj,jik->i", mat, cross) - np.einsum("kj,ji,k->i", mat, r_sum, hard_iron)
+        new = np.linalg.solve(normal, rhs)
         moved = float(np.linalg.norm(new - m_world))
         m_world = new
         if moved < 1e-7:
