@@ -265,3 +265,19 @@ def test_a_process_running_other_threads_does_not_fork():
     finally:
         release.set()
         worker.join()
+
+
+def test_a_damaged_ros_bag_message_definition_is_one_line_naming_the_file(tmp_path, monkeypatch):
+    """rosbags quotes a whole message definition it cannot parse (a fuzzed bag did that: a multi-line
+    AnyReaderError); the error stays one line that names the bag."""
+    import rosbags.highlevel
+
+    base = tmp_path / "valid.bag"
+    write_example("ros-bag", base)
+
+    def broken(self, *args, **kwargs):
+        raise rosbags.highlevel.AnyReaderError("Could not parse:\n'MSG: sensor_msgs/msg/Imu\n\\x00td_msgs/Header header\n'")
+
+    monkeypatch.setattr(rosbags.highlevel.AnyReader, "__enter__", broken)
+    msg = check(base)
+    assert msg is not None and "not a readable ROS bag: AnyReaderError: Could not parse: 'MSG: sensor_msgs/msg/Imu" in msg

@@ -154,3 +154,24 @@ def test_the_fitness_runs_at_most_at_its_rate_and_reports_progress():
     assert al.diagnostics["reference_stride"] == int(np.ceil(rate / 40.0 - 1e-9)) > 1
     assert al.diagnostics["fitness_rate_hz"] <= 40.0 + 1e-6
     assert calls == [(k, 6) for k in range(1, 7)]
+
+
+def test_the_warp_path_is_on_the_recordings_own_times():
+    """The fit runs on times less a whole second near each clock's start; its warp path comes back on the
+    recording's own times (a device clock starting at 1.7 s: the path once came back 1 s early, and the
+    paper-style score along it was 36-80 deg on such seeds)."""
+    from imubench.evaluate import AlignOptions, Session, evaluate
+
+    sim = simulate(load_trial("B"), 3)
+    ref = to_attitude(sim.vicon)
+    ref = ref.subset(ref.t_s < 12)
+    clock = Clock(1.7, 0.0, 0.0002)
+    dev = ideal_device(sim.truth, clock.sample_times(100.0, sim.trial.duration_s)[1], [1.0, 0, 0, 0], [1.0, 0, 0, 0], clock,
+                       np.radians(0.2), np.random.default_rng(1))
+    assert dev.t_s[0] > 1.0
+    options = AlignOptions(settings=GaDtwSettings(population=40, generations=5, max_rate_hz=40.0))
+    result = evaluate(Session(ref, {"dev": dev}, None), method="ga-dtw", options=options).devices["dev"]
+    al, path = result.alignment, result.details
+    assert dev.t_s[0] - 0.05 <= path.path_t_dev_s.min() and path.path_t_dev_s.max() <= dev.t_s[-1] + 0.05
+    on_line = al.offset_s + (1.0 + al.drift_ppm * 1e-6) * path.path_t_dev_s
+    assert np.median(np.abs(path.path_t_ref_s - on_line)) < 0.4  # the warp follows the fitted clock line (1 s off before)

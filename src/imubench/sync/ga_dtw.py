@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -76,6 +76,11 @@ class GaDtwResult:
     path_t_ref_s: FloatArray
     path_t_dev_s: FloatArray
     best_fitness: FloatArray
+
+    def on_original_times(self, ref_base_s: float, dev_base_s: float, alignment: Alignment) -> "GaDtwResult":
+        """The result with its warp path on the recording's own times (the fit ran on times less these bases)."""
+        return replace(self, alignment=alignment, path_t_ref_s=self.path_t_ref_s + ref_base_s,
+                                   path_t_dev_s=self.path_t_dev_s + dev_base_s)
 
     def warped(self, reference: AttitudeSeries, device: AttitudeSeries) -> tuple[FloatArray, FloatArray]:
         """The paper's way of scoring: each reference sample (``q_refworld_refbody``) paired with the aligned

@@ -90,7 +90,8 @@ class AlignRequest:
 @dataclass(frozen=True)
 class Fit:
     """What an alignment method returns: the alignment, and its own full result (``details``: e.g.
-    GA+DTW's warp path for figures) or None."""
+    GA+DTW's warp path for figures) or None. Details that carry times give them back on the recording's
+    own times through ``details.on_original_times(ref_base_s, dev_base_s, alignment)`` (:func:`run_fit`)."""
 
     alignment: Alignment
     details: Any = None
@@ -224,6 +225,8 @@ def run_fit(method: AlignMethod, request: AlignRequest) -> Fit:
     )
     fit = method.fit(centred)
     al = rebased(fit.alignment, r0, d0, back=True)
+    if (r0 or d0) and hasattr(fit.details, "on_original_times"):
+        fit = dataclasses.replace(fit, details=fit.details.on_original_times(r0, d0, al))
     held = request.held is not None and request.options.hold == "both"
     interval = float(np.median(np.diff(request.device.t_s))) if len(request.device) > 1 else 0.0
     return dataclasses.replace(fit, alignment=accept(al, interval, rotations_fitted=method.fitted and not held,

@@ -1,0 +1,52 @@
+"""The documents' benchmark figures are the result files' (bench/results): a benchmark re-run that moves
+a figure fails here until the README, the tutorial and docs say the new one.
+
+Each claim names a document and the words around its figures, and the result file and the words around
+the same figures there; each figure as the document writes it (the result file's rounded to its digits)."""
+
+import re
+
+import pytest
+from conftest import REPO
+
+RESULTS = REPO / "bench" / "results"
+
+CLAIMS = [  # (what, document, its words, result file, its words): each regex captures the same figures in order
+    ("interval coverage", "README.md", r"hold it on (\d+) % of the rig's cells and (\d+) % of",
+     "interval_coverage.md", r"\| rig \(absolute\) \| \d+ \| \d+ \| (\d+)% \|\n\| fast \(fitted\) \| \d+ \| \d+ \| (\d+)% \|"),
+    ("interval coverage", "docs/tutorial.md", r"over 20 seeds: (\d+) % of the rig's cells and (\d+) % of",
+     "interval_coverage.md", r"\| rig \(absolute\) \| \d+ \| \d+ \| (\d+)% \|\n\| fast \(fitted\) \| \d+ \| \d+ \| (\d+)% \|"),
+    ("BROAD rig range", "README.md", r"rig \(from 02, or 07 for 02\): ([-+][\d.]+) to ([-+][\d.]+) deg",
+     "real_validity.md", r"Rig: ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score"),
+    ("BROAD physics", "README.md", r"physics: (\d+) of (\d+) pass, within ([\d.]+) deg of the dataset's score",
+     "real_validity.md", r"Physics: (\d+) of (\d+) runs pass, all within ([\d.]+) deg of the dataset's score"),
+    ("BROAD rig range", "docs/results.md", r"02\) lands ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score",
+     "real_validity.md", r"Rig: ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score"),
+    ("virtual-lab rig", "README.md", r"rig ([-+][\d.]+) to ([-+][\d.]+) deg from the truth \(p95 of \\\|\.\\\| ([\d.]+);",
+     "failure_modes.md", r"The rig against the truth: ([-+][\d.]+) to ([-+][\d.]+) deg \(p95 of \|difference\| ([\d.]+)\)"),
+    ("virtual-lab rig", "docs/results.md", r"the rig lands ([-+][\d.]+) to ([-+][\d.]+) deg from the truth",
+     "failure_modes.md", r"The rig against the truth: ([-+][\d.]+) to ([-+][\d.]+) deg"),
+    ("silent runs", "README.md", r"(\d+) of (\d+) runs silently over 1 deg",
+     "failure_modes.md", r"Silently more than 1 deg off: (\d+) of (\d+) runs"),
+    ("R floor cost", "README.md", r"costs ([-+]\d+) / ([-+]\d+) / ([-+]\d+) / ([-+]\d+) % against the best fixed R",
+     "estimators_accuracy.md", r"\| A \|[^\n]*\(([-+]\d+) %\) \| [^\n]*\n\| B \|[^\n]*\(([-+]\d+) %\) \| [^\n]*\n"
+                               r"\| C \|[^\n]*\(([-+]\d+) %\) \| [^\n]*\n\| D \|[^\n]*\(([-+]\d+) %\) \| "),
+    ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
+     "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
+]
+
+
+def _figures(path, pattern):
+    text = (REPO / path).read_text()
+    found = re.search(pattern, text)
+    assert found, f"{path}: no match for {pattern!r}"
+    return list(found.groups())
+
+
+@pytest.mark.parametrize(("what", "doc", "words", "result", "result_words"), CLAIMS, ids=[f"{c[0]} ({c[1]})" for c in CLAIMS])
+def test_a_documented_figure_is_its_result_files(what, doc, words, result, result_words):
+    quoted = _figures(doc, words)
+    measured = _figures(RESULTS / result, result_words)
+    digits = [len(q.split(".")[1]) if "." in q else 0 for q in quoted]
+    assert [float(q) for q in quoted] == [round(float(m), d) for m, d in zip(measured, digits)], \
+        f"{what}: {doc} says {quoted}, {result} has {measured}"
