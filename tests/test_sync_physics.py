@@ -341,8 +341,9 @@ def test_a_mirror_is_read_only_from_rates_about_three_axes():
     r = Rotation.from_rotvec([0.4, -1.2, 0.3]).as_matrix()
     ps = physics.PhysicsSettings()
     for _ in range(20):
-        single = np.outer(np.sin(2 * np.pi * 0.3 * t), [0.0, 0.0, 2.0]) + rng.normal(0.0, 0.01, (len(t), 3))
-        assert not physics.rate_mismatch(single, single @ r.T + rng.normal(0.0, 0.01, single.shape), np.ones(len(t)), ps)
+        single = np.outer(np.sin(2 * np.pi * 0.3 * t), [0.0, 0.0, 2.0])  # each side with its own noise
+        w_ref, w_dev = single + rng.normal(0.0, 0.01, single.shape), single @ r.T + rng.normal(0.0, 0.01, single.shape)
+        assert not physics.rate_mismatch(w_ref, w_dev, np.ones(len(t)), ps)
     free = np.column_stack([np.sin(2 * np.pi * f * t + p) for f, p in ((0.21, 0.0), (0.33, 1.0), (0.47, 2.0))])
     dev = free @ r.T + rng.normal(0.0, 0.01, free.shape)
     assert not physics.rate_mismatch(free, dev, np.ones(len(t)), ps)
