@@ -18,8 +18,8 @@ from imubench.core.latency import parse_latency
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.loading import load_rig, load_session
 from imubench.sim import load_trial, parse_overrides, simulate
-from imubench.sync.fast import FastSettings, rotation_axis_spread
 from imubench.sync import physics
+from imubench.sync.fast import FastSettings, rotation_axis_spread
 from imubench.sync.physics import align_physics, gyro_frame, measure_physics
 
 G = 9.80665
@@ -349,3 +349,20 @@ def test_a_mirror_is_read_only_from_rates_about_three_axes():
     assert not physics.rate_mismatch(free, dev, np.ones(len(t)), ps)
     flipped = dev * [1.0, 1.0, -1.0]
     assert physics.rate_mismatch(free, flipped, np.ones(len(t)), ps)[0].startswith("rates_mirrored")
+
+
+def test_the_rotation_nearest_a_linear_map_is_scipys_polar_decomposition(rng):
+    """core.wahba: the linear map fitted between noisy vectors, and its nearest rotation, against
+    numpy's own least squares and scipy.linalg.polar."""
+    from scipy.linalg import polar
+
+    from imubench.core.wahba import linear_map, nearest_rotation
+
+    m = Rotation.from_rotvec(rng.normal(size=3)).as_matrix() @ (np.eye(3) + np.diag([0.01, -0.02, 0.005]) + 0.003)
+    x = rng.normal(size=(500, 3))
+    y = x @ m.T + [0.1, -0.2, 0.05] + rng.normal(0.0, 1e-3, (500, 3))
+    fitted, bias = linear_map(x, y, np.ones(500))
+    expected = np.linalg.lstsq(np.hstack([x, np.ones((500, 1))]), y, rcond=None)[0]
+    np.testing.assert_allclose(fitted, expected[:3].T, atol=1e-12)
+    np.testing.assert_allclose(bias, expected[3], atol=1e-12)
+    np.testing.assert_allclose(nearest_rotation(fitted), polar(fitted)[0], atol=1e-12)

@@ -1,5 +1,7 @@
 """Wahba's problem, batched: the weighted least-squares rotation (and translation) between two sets of
-vectors, by SVD (Kabsch). The markers' rigid-body fit and the sync methods' gyro-frame fits share it."""
+vectors, by SVD (Kabsch). The markers' rigid-body fit and the sync methods' gyro-frame fits share it;
+and the general linear map between two sets of vectors with the rotation nearest it (its polar
+decomposition's), for sensors whose axes are not orthogonal."""
 
 from __future__ import annotations
 
@@ -42,3 +44,19 @@ def kabsch(layout_b: ArrayLike, points_a: ArrayLike, weights: ArrayLike) -> tupl
     r[wsum <= 0] = np.eye(3)
     t[wsum <= 0] = np.nan
     return r, t
+
+
+def linear_map(x: ArrayLike, y: ArrayLike, weights: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """``M`` (3, 3) and ``b`` (3,) of the weighted least-squares fit ``y ~= M x + b`` over rows of ``x`` and
+    ``y`` (N, 3). Where ``x`` leaves a direction unexcited, the minimum-norm ``M``."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    root = np.sqrt(np.asarray(weights, dtype=float))[:, None]
+    design = np.hstack([x, np.ones((len(x), 1))])
+    coef, *_ = np.linalg.lstsq(design * root, y * root, rcond=None)
+    return coef[:3].T, coef[3]
+
+
+def nearest_rotation(mat: ArrayLike) -> FloatArray:
+    """The proper rotation nearest ``mat`` (3, 3) in the Frobenius norm: its polar decomposition's rotation."""
+    u, _, vt = np.linalg.svd(np.asarray(mat, dtype=float))
+    return u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt

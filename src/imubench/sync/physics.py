@@ -51,7 +51,7 @@ from imubench.core.latency import parse_latency
 from imubench.core.rates import analysis_grid, body_rates
 from imubench.core.resample import slerp_or_nan
 from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.core.wahba import kabsch
+from imubench.core.wahba import kabsch, linear_map, nearest_rotation
 from imubench.sync.alignment import Alignment
 from imubench.sync.fast import ClockFit, drift_flag, magnitude_offset, window_index, window_line_sigmas
 from imubench.sync.methods import AlignMethod, AlignRequest, Fit, settings_of
@@ -225,17 +225,7 @@ def gyro_frame(w_ref: FloatArray, w_dev: FloatArray, weights: FloatArray) -> Flo
     symmetric misalignment ``S`` and rate scatter ``diag(l)``, 0.1-0.6 deg on the virtual lab's
     trial B, where this is 0.006-0.02 deg from the truth.
     """
-    return _nearest_rotation(_gyro_model(w_ref, w_dev, weights)[0])
-
-
-def _gyro_model(w_ref: FloatArray, w_dev: FloatArray, weights: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """``M`` and ``b`` of the weighted least-squares fit ``w_dev = M w_ref + b``: the gyro's frame, gains and
-    non-orthogonality in one matrix. Where the motion leaves a direction unexcited, the minimum-norm
-    ``M`` (it predicts the gyro on the directions the motion excites)."""
-    root = np.sqrt(weights)[:, None]
-    design = np.hstack([w_ref, np.ones((len(w_ref), 1))])
-    coef, *_ = np.linalg.lstsq(design * root, w_dev * root, rcond=None)
-    return coef[:3].T, coef[3]
+    return nearest_rotation(linear_map(w_ref, w_dev, weights)[0])
 
 
 @dataclass(frozen=True)
@@ -254,7 +244,7 @@ class _GyroFit:
 
 
 def _fit_gyro(r: _Rates, offset0: float, settings: PhysicsSettings, drift0: float | None = None) -> _GyroFit:
-    """Alternate a robust Gauss-Newton fit of (offset, drift) and a linear fit of the gyro (:func:`_gyro_model`),
+    """Alternate a robust Gauss-Newton fit of (offset, drift) and a linear fit of the gyro (:func:`~imubench.core.wahba.linear_map`),
     then a Wahba fit of (B, bias) on the synchronised pairs; with
     ``drift0`` the drift is held there."""
     known = np.isfinite(r.wg).all(axis=1)
@@ -271,7 +261,7 @@ def _fit_gyro(r: _Rates, offset0: float, settings: PhysicsSettings, drift0: floa
         ok = np.isfinite(w).all(axis=1)
         if ok.sum() < 10:
             raise ImubenchError("fewer than 10 gyro samples overlap the reference once synchronised")
-        m_gyro, m_bias = _gyro_model(w[ok], g[ok], weights[ok])
+        m_gyro, m_bias = linear_map(w[ok], g[ok], weights[ok])
         for _ in range(3):  # Gauss-Newton on (offset, drift) with the gyro's model held; robust (soft-L1) weights
             tau = offset + (1.0 + drift * 1e-6) * u
             w, dw = _interp(r.tr, r.wr, tau), _interp(r.tr, r.dwr, tau)
@@ -299,7 +289,7 @@ def _fit_gyro(r: _Rates, offset0: float, settings: PhysicsSettings, drift0: floa
     w = _interp(r.tr, r.wr, tau)
     ok = np.isfinite(w).all(axis=1)
     r_body, bias = _wahba(w[ok], g[ok], weights[ok])
-    m_gyro, m_bias = _gyro_model(w[ok], g[ok], weights[ok])
+    m_gyro, m_bias = linear_map(w[ok], g[ok], weights[ok])
     res = np.linalg.norm(g[ok] - bias - w[ok] @ r_body.T, axis=1)
     return _GyroFit(float(offset), float(drift), r_body, bias, m_gyro, m_bias, u[ok], w[ok], g[ok], weights[ok],
                     float(np.sqrt(np.mean(res**2))))
@@ -321,7 +311,7 @@ def rate_mismatch(w_ref: FloatArray, w_dev: FloatArray, weights: FloatArray, set
     where the smallest axis's RMS rate is at least ``single_axis_spread`` of the largest's."""
     if len(w_ref) < 10:
         return ()
-    m_gyro = _gyro_model(w_ref, w_dev, weights)[0]
+    m_gyro = linear_map(w_ref, w_dev, weights)[0]
     centred_ref = w_ref - weights @ w_ref / weights.sum()
     scatter = np.linalg.eigvalsh((centred_ref * weights[:, None]).T @ centred_ref)
     three_axes = math.sqrt(max(scatter[0], 0.0) / max(scatter[2], 1e-300)) >= settings.single_axis_spread
@@ -634,7 +624,7 @@ def _jackknife_mag_frame(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_bo
     for k in np.unique(win):
         keep = np.flatnonzero(win != k)[::stride]
         mat = _own_frame(m[keep], r_ref_t[keep], start)[1]
-        angles.append(float(rot.angle_between(rot.from_matrix(_nearest_rotation(mat)), q_full)))
+        angles.append(float(rot.angle_between(rot.from_matrix(nearest_rotation(mat)), q_full)))
     return _jackknife_deg(np.array(angles))
 
 
@@ -678,13 +668,8 @@ def _field(m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: Phy
     if own_frame:
         m_world, mat, hard_iron = _own_frame(m, r_ref_t, m_world)
         res = m - (r_ref_t @ m_world) @ mat.T - hard_iron
-        b_mag = _nearest_rotation(mat)
+        b_mag = nearest_rotation(mat)
     return m_world, hard_iron, cov, b_mag, res, eig / n
-
-
-def _nearest_rotation(mat: FloatArray) -> FloatArray:
-    u, _, vt = np.linalg.svd(mat)
-    return u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
 
 
 def _own_frame(m: FloatArray, r_ref_t: FloatArray, m_world: FloatArray, iterations: int = 30) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -834,7 +819,7 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
     single_axis = spread < s.single_axis_spread
     rests = _rests(tr, wr, s)
     acc_dirs, up_ref = _gravity_at_rest(reference, imu, rests, fit.offset_s, fit.drift_ppm, lat["acc"])
-    r_body = fit.r_body if single_axis else _nearest_rotation(fit.m_gyro)  # gyro_frame of the clock's pairs
+    r_body = fit.r_body if single_axis else nearest_rotation(fit.m_gyro)  # gyro_frame of the clock's pairs
     if single_axis:
         if not len(acc_dirs):
             raise ImubenchError("a single-axis motion without a rest period: gravity cannot pin q_body about the motion axis "
@@ -1104,7 +1089,7 @@ def _jackknife_body(fit: _GyroFit, settings: PhysicsSettings, axis_ref: FloatArr
     present = np.unique(win)
     if len(present) < 3:
         return float("nan")
-    full = fit.r_body if axis_ref is not None else _nearest_rotation(fit.m_gyro)
+    full = fit.r_body if axis_ref is not None else nearest_rotation(fit.m_gyro)
     q_full = rot.from_matrix(full)
     angles = []
     for k in present:
