@@ -60,3 +60,14 @@ def nearest_rotation(mat: ArrayLike) -> FloatArray:
     """The proper rotation nearest ``mat`` (3, 3) in the Frobenius norm: its polar decomposition's rotation."""
     u, _, vt = np.linalg.svd(np.asarray(mat, dtype=float))
     return u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
+
+
+def least_excited(x: ArrayLike, weights: ArrayLike) -> float:
+    """How evenly rows of ``x`` (N, 3) spread over three axes: the RMS about their weighted mean along the
+    least excited principal axis over that along the most (0 for motion in a plane or about one axis, 1
+    for every direction alike). A linear map, or a mirror, is determined only where it is not near 0."""
+    x = np.asarray(x, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    centred = x - w @ x / w.sum()
+    scatter = np.linalg.eigvalsh((centred * w[:, None]).T @ centred)
+    return float(np.sqrt(max(scatter[0], 0.0) / max(scatter[2], 1e-300)))

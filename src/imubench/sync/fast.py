@@ -42,7 +42,7 @@ from imubench.core.filters import gaussian_smooth
 from imubench.core.rates import body_rates, masked_ncc
 from imubench.core.resample import Interpolant, known_at, slerp
 from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.core.wahba import kabsch
+from imubench.core.wahba import kabsch, least_excited, linear_map, nearest_rotation
 from imubench.sync.alignment import INLIER_DEG, Alignment
 from imubench.sync.methods import AlignMethod, AlignRequest, Fit, settings_of
 
@@ -482,10 +482,11 @@ def body_from_gyro(reference: AttitudeSeries, gyro: ImuSeries, offset_s: float, 
     """``q_body`` from angular rates alone: ``w_dev = R_body w_ref + bias`` is a Wahba problem.
 
     The reference body rate (central differences of its attitude) and the device's raw gyro,
-    both smoothed by the same Gaussian, are matched on the reference clock and fitted by a
-    weighted Kabsch (the centring absorbs the gyro bias). The device's attitude errors cannot
-    bias this ``q_body``; a single-axis motion leaves the rotation about its axis open, as for
-    attitudes.
+    both smoothed by the same Gaussian, are matched on the reference clock. Rates about all three
+    axes give the gyro's frame (the rotation nearest the linear map between them, as physics
+    takes it: no spread of the motion over the axes biases it); otherwise a Kabsch fit (the
+    centring absorbs the gyro bias), and a single-axis motion leaves the rotation about its axis
+    open, as for attitudes. The device's attitude errors cannot bias this ``q_body``.
     """
     tr, wr = rates if rates is not None else reference_rates(reference, settings)
     t_ref = offset_s + (1.0 + drift_ppm * 1e-6) * gyro.t_s
@@ -495,7 +496,10 @@ def body_from_gyro(reference: AttitudeSeries, gyro: ImuSeries, offset_s: float, 
     ok = np.isfinite(w_ref).all(axis=1)
     if ok.sum() < 10:
         raise ImubenchError("fewer than 10 gyro samples overlap the reference", source=gyro.source)
-    r, _ = kabsch(w_ref[ok], w_dev[ok][None], np.ones((1, int(ok.sum()))))
+    weights = np.ones(int(ok.sum()))
+    if least_excited(w_ref[ok], weights) >= settings.single_axis_spread:  # the gyro's frame: nearest its axes
+        return rot.from_matrix(nearest_rotation(linear_map(w_ref[ok], w_dev[ok], weights)[0]))
+    r, _ = kabsch(w_ref[ok], w_dev[ok][None], weights[None])
     return rot.from_matrix(r[0])
 
 

@@ -51,7 +51,7 @@ from imubench.core.latency import parse_latency
 from imubench.core.rates import analysis_grid, body_rates
 from imubench.core.resample import slerp_or_nan
 from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.core.wahba import kabsch, linear_map, nearest_rotation
+from imubench.core.wahba import kabsch, least_excited, linear_map, nearest_rotation
 from imubench.sync.alignment import Alignment
 from imubench.sync.fast import ClockFit, drift_flag, magnitude_offset, window_index, window_line_sigmas
 from imubench.sync.methods import AlignMethod, AlignRequest, Fit, settings_of
@@ -311,11 +311,8 @@ def rate_mismatch(w_ref: FloatArray, w_dev: FloatArray, weights: FloatArray, set
     where the smallest axis's RMS rate is at least ``single_axis_spread`` of the largest's."""
     if len(w_ref) < 10:
         return ()
-    m_gyro = linear_map(w_ref, w_dev, weights)[0]
-    centred_ref = w_ref - weights @ w_ref / weights.sum()
-    scatter = np.linalg.eigvalsh((centred_ref * weights[:, None]).T @ centred_ref)
-    three_axes = math.sqrt(max(scatter[0], 0.0) / max(scatter[2], 1e-300)) >= settings.single_axis_spread
-    det = float(np.linalg.det(m_gyro)) if three_axes else 1.0
+    three_axes = least_excited(w_ref, weights) >= settings.single_axis_spread
+    det = float(np.linalg.det(linear_map(w_ref, w_dev, weights)[0])) if three_axes else 1.0
     r_body, bias = _wahba(w_ref, w_dev, weights)
     centred = w_dev - weights @ w_dev / weights.sum()
     moving = float(np.sqrt(weights @ np.sum(centred**2, axis=1) / weights.sum()))
