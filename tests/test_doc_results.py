@@ -31,6 +31,11 @@ CLAIMS = [  # (what, document, its words, result file, its words): each regex ca
     ("R floor cost", "README.md", r"costs ([-+]\d+) / ([-+]\d+) / ([-+]\d+) / ([-+]\d+) % against the best fixed R",
      "estimators_accuracy.md", r"\| A \|[^\n]*\(([-+]\d+) %\) \| [^\n]*\n\| B \|[^\n]*\(([-+]\d+) %\) \| [^\n]*\n"
                                r"\| C \|[^\n]*\(([-+]\d+) %\) \| [^\n]*\n\| D \|[^\n]*\(([-+]\d+) %\) \| "),
+    ("validity, WB-3 EKF", "README.md",
+     r"WB-3 EKF: fast ([\d.]+), physics ([\d.]+), rig ([\d.]+), GA\+DTW ([\d.]+), paper-style \(along the warp\) ([\d.]+) deg",
+     "sync_validity.md", r"\| WB-3 EKF \| fast \|[^\n]*\| ([\d.]+) \|\n\| WB-3 EKF \| physics \|[^\n]*\| ([\d.]+) \|\n"
+                         r"\| WB-3 EKF \| rig \|[^\n]*\| ([\d.]+) \|\n\| WB-3 EKF \| ga-dtw \|[^\n]*\| ([\d.]+) \|\n"
+                         r"\| WB-3 EKF \| warped \|[^\n]*\| ([\d.]+) \|"),
     ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
      "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
 ]
