@@ -4,7 +4,8 @@
 
 Runs ``imubench paper``'s experiment (trials A-D, the rig calibrated on each seed's trial B, the fast
 method) for each seed, and counts, per way of scoring, the cells (trial x device x roll/pitch/yaw/total,
-where defined) whose one-seed 95 % block-bootstrap interval holds the simulation's true error.
+where defined) whose one-seed 95 % block-bootstrap interval holds the simulation's true error, and the
+same at nominal 90 and 99 %.
 Writes bench/results/interval_coverage.md.
 """
 
@@ -14,11 +15,14 @@ import argparse
 import time
 from pathlib import Path
 
+import numpy as np
+
 RESULTS = Path(__file__).parent / "results" / "interval_coverage.md"
+LEVELS = (0.90, 0.95, 0.99)
 
 
 def main() -> None:
-    from imubench.report.paper import DEVICES, SCORINGS, TRIALS, interval_coverage, run_summary, run_paper, scorings
+    from imubench.report.paper import DEVICES, SCORINGS, TRIALS, interval_coverage, interval_hits, run_paper, run_summary, scorings
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=20)
@@ -27,12 +31,18 @@ def main() -> None:
     runs = run_paper(("fast",), args.seeds)
     shown = scorings(("fast",))
     total = {m: {"covered": 0, "cells": 0} for m in shown}
+    hits: dict[str, dict[float, list[bool]]] = {m: {level: [] for level in LEVELS} for m in shown}
     for seed in range(args.seeds):
         mine = [r for r in runs if r.seed == seed]
         summary = {m: {t: {d: run_summary(mine, t, d, m) for d in DEVICES} for t in TRIALS} for m in shown}
         for m, c in interval_coverage(summary, shown).items():
             total[m]["covered"] += c["covered"]
             total[m]["cells"] += c["cells"]
+        for m in shown:
+            for t in TRIALS:
+                for d in DEVICES:
+                    for level, inside in interval_hits(mine, t, d, m, LEVELS).items():
+                        hits[m][level] += inside
     wall = time.perf_counter() - start
     lines = [f"# Coverage of the paper tables' 95 % intervals, {args.seeds} seeds", "",
              f"`python bench/interval_coverage.py --seeds {args.seeds}`: {wall:.0f} s on this machine. Per seed, each cell's "
@@ -41,6 +51,11 @@ def main() -> None:
              "| scoring | cells | true error inside | coverage |", "| --- | --- | --- | --- |"]
     for m, c in total.items():
         lines.append(f"| {SCORINGS[m]} | {c['cells']} | {c['covered']} | {c['covered'] / c['cells']:.0%} |")
+    lines += ["", "The same intervals at other nominal levels (the bootstrap's quantiles at that level; 95 % as above):", "",
+              "| scoring | " + " | ".join(f"nominal {round(level * 100)} %" for level in LEVELS) + " |",
+              "| --- | " + " | ".join("---" for _ in LEVELS) + " |"]
+    for m in shown:
+        lines.append(f"| {SCORINGS[m]} | " + " | ".join(f"{np.mean(hits[m][level]):.0%} of {len(hits[m][level])}" for level in LEVELS) + " |")
     text = "\n".join(lines) + "\n"
     RESULTS.write_text(text)
     print(text)

@@ -16,6 +16,8 @@ CLAIMS = [  # (what, document, its words, result file, its words): each regex ca
      "interval_coverage.md", r"\| rig \(absolute\) \| \d+ \| \d+ \| (\d+)% \|\n\| fast \(fitted\) \| \d+ \| \d+ \| (\d+)% \|"),
     ("interval coverage", "docs/tutorial.md", r"over 20 seeds: (\d+) % of the rig's cells and (\d+) % of",
      "interval_coverage.md", r"\| rig \(absolute\) \| \d+ \| \d+ \| (\d+)% \|\n\| fast \(fitted\) \| \d+ \| \d+ \| (\d+)% \|"),
+    ("interval coverage at 90 and 99 %", "README.md", r"at nominal 90 and 99 %: (\d+) and (\d+) % of the rig's cells",
+     "interval_coverage.md", r"\| rig \(absolute\) \| (\d+)% of \d+ \| \d+% of \d+ \| (\d+)% of \d+ \|"),
     ("BROAD rig range", "README.md", r"rig \(from 02, or 07 for 02\): ([-+][\d.]+) to ([-+][\d.]+) deg",
      "real_validity.md", r"Rig: ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score"),
     ("BROAD physics", "README.md", r"physics: (\d+) of (\d+) pass, within ([\d.]+) deg of the dataset's score",

@@ -175,18 +175,38 @@ def _named(summary: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _cell(runs: list[Run], trial: str, device: str, scoring: str) -> tuple[np.ndarray, np.ndarray, bool, np.ndarray, int]:
+    """A table cell's scored and true errors (samples x roll/pitch/yaw/total, deg) over the seeds' samples, whether
+    roll/pitch/yaw are defined, the errors under the alignments drawn from their uncertainty, and the
+    bootstrap's block (one second of samples)."""
+    mine = [r for r in runs if r.trial == trial]
+    parts = [scored_errors(r, device, scoring) for r in mine]
+    err, true = np.vstack([p[0] for p in parts]), np.vstack([p[1] for p in parts])
+    rate = 1.0 / float(np.median(np.diff(mine[0].reference.t_s)))
+    draws = [alignment_draws(r, device, scoring) for r in mine]
+    stack = np.concatenate([np.broadcast_to(d, (max(len(x) for x in draws), *d.shape[1:])) for d in draws], axis=1)
+    return err, true, all(p[2] for p in parts), stack, int(round(rate))
+
+
+def interval_hits(runs: list[Run], trial: str, device: str, scoring: str, levels: tuple[float, ...]) -> dict[float, list[bool]]:
+    """Per nominal ``level``, whether each of the cell's intervals (roll, pitch, yaw where defined, and total; the
+    same bootstrap as :func:`run_summary`'s, at that level) holds the simulation's true error."""
+    _, true, defined, stack, block = _cell(runs, trial, device, scoring)
+    truth = [rms(true[:, k]) for k in range(4)]
+    columns = range(4) if defined else (3,)
+    out = {}
+    for level in levels:
+        lo, hi = bootstrap_rms_ci(stack, block=block, n_boot=1000, level=level, seed=0)
+        out[level] = [bool(lo[k] <= truth[k] <= hi[k]) for k in columns]
+    return out
+
+
 def run_summary(runs: list[Run], trial: str, device: str, scoring: str) -> dict[str, Any]:
     """RMS roll/pitch/yaw and total over the seeds' samples, their 95 % interval (a block bootstrap of the samples
     in which each draw also takes one of the alignments drawn from their uncertainty: :func:`alignment_draws`),
     and the true ones; roll/pitch/yaw null where undefined."""
-    mine = [r for r in runs if r.trial == trial]
-    parts = [scored_errors(r, device, scoring) for r in mine]
-    err, true = np.vstack([p[0] for p in parts]), np.vstack([p[1] for p in parts])
-    defined = all(p[2] for p in parts)
-    rate = 1.0 / float(np.median(np.diff(mine[0].reference.t_s)))
-    draws = [alignment_draws(r, device, scoring) for r in mine]
-    stack = np.concatenate([np.broadcast_to(d, (max(len(x) for x in draws), *d.shape[1:])) for d in draws], axis=1)
-    lo, hi = bootstrap_rms_ci(stack, block=int(round(rate)), n_boot=1000, seed=0)
+    err, true, defined, stack, block = _cell(runs, trial, device, scoring)
+    lo, hi = bootstrap_rms_ci(stack, block=block, n_boot=1000, seed=0)
     axes = [rms(err[:, k]) for k in range(3)]
     return {
         "rms_deg": axes if defined else None,
