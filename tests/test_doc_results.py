@@ -11,23 +11,28 @@ from conftest import REPO
 
 RESULTS = REPO / "bench" / "results"
 
+#: the result files' words that more than one document quotes
+COVERAGE_95 = r"\| rig \(absolute\) \| \d+ \| \d+ \| (\d+)% \|\n\| fast \(fitted\) \| \d+ \| \d+ \| (\d+)% \|"
+BROAD_RIG = r"Rig: ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score"
+LAB_RIG = r"The rig against the truth: ([-+][\d.]+) to ([-+][\d.]+) deg"
+
 CLAIMS = [  # (what, document, its words, result file, its words): each regex captures the same figures in order
     ("interval coverage", "README.md", r"hold it on (\d+) % of the rig's cells and (\d+) % of",
-     "interval_coverage.md", r"\| rig \(absolute\) \| \d+ \| \d+ \| (\d+)% \|\n\| fast \(fitted\) \| \d+ \| \d+ \| (\d+)% \|"),
+     "interval_coverage.md", COVERAGE_95),
     ("interval coverage", "docs/tutorial.md", r"over 20 seeds: (\d+) % of the rig's cells and (\d+) % of",
-     "interval_coverage.md", r"\| rig \(absolute\) \| \d+ \| \d+ \| (\d+)% \|\n\| fast \(fitted\) \| \d+ \| \d+ \| (\d+)% \|"),
+     "interval_coverage.md", COVERAGE_95),
     ("interval coverage at 90 and 99 %", "README.md", r"at nominal 90 and 99 %: (\d+) and (\d+) % of the rig's cells",
      "interval_coverage.md", r"\| rig \(absolute\) \| (\d+)% of \d+ \| \d+% of \d+ \| (\d+)% of \d+ \|"),
     ("BROAD rig range", "README.md", r"rig \(from 02, or 07 for 02\): ([-+][\d.]+) to ([-+][\d.]+) deg",
-     "real_validity.md", r"Rig: ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score"),
+     "real_validity.md", BROAD_RIG),
     ("BROAD physics", "README.md", r"physics: (\d+) of (\d+) pass, within ([\d.]+) deg of the dataset's score",
      "real_validity.md", r"Physics: (\d+) of (\d+) runs pass, all within ([\d.]+) deg of the dataset's score"),
     ("BROAD rig range", "docs/results.md", r"02\) lands ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score",
-     "real_validity.md", r"Rig: ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score"),
+     "real_validity.md", BROAD_RIG),
     ("virtual-lab rig", "README.md", r"rig ([-+][\d.]+) to ([-+][\d.]+) deg from the truth \(p95 of \\\|\.\\\| ([\d.]+);",
-     "failure_modes.md", r"The rig against the truth: ([-+][\d.]+) to ([-+][\d.]+) deg \(p95 of \|difference\| ([\d.]+)\)"),
+     "failure_modes.md", LAB_RIG + r" \(p95 of \|difference\| ([\d.]+)\)"),
     ("virtual-lab rig", "docs/results.md", r"the rig lands ([-+][\d.]+) to ([-+][\d.]+) deg from the truth",
-     "failure_modes.md", r"The rig against the truth: ([-+][\d.]+) to ([-+][\d.]+) deg"),
+     "failure_modes.md", LAB_RIG),
     ("silent runs", "README.md", r"(\d+) of (\d+) runs silently over 1 deg",
      "failure_modes.md", r"Silently more than 1 deg off: (\d+) of (\d+) runs"),
     ("R floor cost", "README.md", r"costs ([-+]\d+) / ([-+]\d+) / ([-+]\d+) / ([-+]\d+) % against the best fixed R",
@@ -35,9 +40,7 @@ CLAIMS = [  # (what, document, its words, result file, its words): each regex ca
                                r"\| C \|[^\n]*\(([-+]\d+) %\) \| [^\n]*\n\| D \|[^\n]*\(([-+]\d+) %\) \| "),
     ("validity, WB-3 EKF", "README.md",
      r"WB-3 EKF: fast ([\d.]+), physics ([\d.]+), rig ([\d.]+), GA\+DTW ([\d.]+), paper-style \(along the warp\) ([\d.]+) deg",
-     "sync_validity.md", r"\| WB-3 EKF \| fast \|[^\n]*\| ([\d.]+) \|\n\| WB-3 EKF \| physics \|[^\n]*\| ([\d.]+) \|\n"
-                         r"\| WB-3 EKF \| rig \|[^\n]*\| ([\d.]+) \|\n\| WB-3 EKF \| ga-dtw \|[^\n]*\| ([\d.]+) \|\n"
-                         r"\| WB-3 EKF \| warped \|[^\n]*\| ([\d.]+) \|"),
+     "sync_validity.md", r"\n".join(rf"\| WB-3 EKF \| {m} \|[^\n]*\| ([\d.]+) \|" for m in ("fast", "physics", "rig", "ga-dtw", "warped"))),
     ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
      "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
 ]
