@@ -481,8 +481,7 @@ def _mag_delay(reference: AttitudeSeries, imu: ImuSeries, fit: _GyroFit, lat_mag
             return 0.0, math.inf, north
         delay -= float(num.sum() / den.sum())
         leave_out = (num.sum() - num) / np.maximum(den.sum() - den, 1e-300)
-        n = len(parts)
-        sigma = math.sqrt((n - 1) / n * float(np.sum((leave_out - leave_out.mean()) ** 2)))
+        sigma = _jackknife(leave_out - leave_out.mean())
     _, m, r_ref_t, _ = _mag_pairs(reference, imu, fit.offset_s, fit.drift_ppm, lat_mag + delay, settings)
     m_world = _field(m, r_ref_t, r_body, settings, own_frame=True)[0]
     return delay, sigma, math.degrees(math.atan2(m_world[1], m_world[0]))
@@ -1100,11 +1099,16 @@ def _jackknife_body(fit: _GyroFit, settings: PhysicsSettings, axis_ref: FloatArr
     return _jackknife_deg(np.array(angles, dtype=float))
 
 
+def _jackknife(deviations: FloatArray) -> float:
+    """The delete-one jackknife's 1-sigma from the ``n`` leave-one-out estimates' deviations (in their unit):
+    ``sqrt((n - 1) / n * sum d^2)``; NaN with under 3."""
+    n = len(deviations)
+    return math.sqrt((n - 1) / n * float(np.sum(np.square(deviations)))) if n >= 3 else float("nan")
+
+
 def _jackknife_deg(deviations_rad: FloatArray) -> float:
-    """The delete-one jackknife's 1-sigma (degrees) from the ``n`` leave-one-out estimates' deviations
-    (radians): ``sqrt((n - 1) / n * sum d^2)``; NaN with under 3."""
-    n = len(deviations_rad)
-    return float(np.degrees(math.sqrt((n - 1) / n * float(np.sum(np.square(deviations_rad)))))) if n >= 3 else float("nan")
+    """:func:`_jackknife` of deviations in radians, in degrees."""
+    return float(np.degrees(_jackknife(deviations_rad)))
 
 
 def _fit(request: AlignRequest) -> Fit:
