@@ -13,14 +13,19 @@ RESULTS = REPO / "bench" / "results"
 
 #: the result files' words that more than one document quotes
 COVERAGE_95 = r"\| rig \(absolute\) \| \d+ \| \d+ \| (\d+)% \|\n\| fast \(fitted\) \| \d+ \| \d+ \| (\d+)% \|"
+OWN_ESTIMAND = r"\| fast \(fitted\) \| \d+% of \d+ \| (\d+)% of (\d+) \| \d+% of \d+ \| (\d+)% of (\d+) \|"
+PAPER_BOTH = r"\| imubench paper --method both \| ([\d.]+) \|"
 BROAD_RIG = r"Rig: ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score"
 LAB_RIG = r"The rig against the truth: ([-+][\d.]+) to ([-+][\d.]+) deg"
 
 CLAIMS = [  # (what, document, its words, result file, its words): each regex captures the same figures in order
-    ("interval coverage", "README.md", r"hold it on (\d+) % of the rig's cells and (\d+) % of",
+    ("interval coverage", "README.md", r"the true error on (\d+) % of the rig's cells[^.]*\.[^.]*?the device's true error on only (\d+) %",
      "interval_coverage.md", COVERAGE_95),
-    ("interval coverage", "docs/tutorial.md", r"over 20 seeds: (\d+) % of the rig's cells and (\d+) % of",
+    ("interval coverage", "docs/tutorial.md",
+     r"over 20 seeds: (\d+) % of the rig's cells, against[^*]*\*\*fast[^%]*?the device's true error on only (\d+) %",
      "interval_coverage.md", COVERAGE_95),
+    ("fitted intervals", "README.md", r"against a perfect reference on (\d+) % of (\d+) cells[^.]*?at or above their lower end on (\d+) % of (\d+)",
+     "interval_coverage.md", OWN_ESTIMAND),
     ("interval coverage at 90 and 99 %", "README.md", r"at nominal 90 and 99 %: (\d+) and (\d+) % of the rig's cells",
      "interval_coverage.md", r"\| rig \(absolute\) \| (\d+)% of \d+ \| \d+% of \d+ \| (\d+)% of \d+ \|"),
     ("BROAD rig range", "README.md", r"rig \(from 02, or 07 for 02\): ([-+][\d.]+) to ([-+][\d.]+) deg",
@@ -41,6 +46,11 @@ CLAIMS = [  # (what, document, its words, result file, its words): each regex ca
     ("validity, WB-3 EKF", "README.md",
      r"WB-3 EKF: fast ([\d.]+), physics ([\d.]+), rig ([\d.]+), GA\+DTW ([\d.]+), paper-style \(along the warp\) ([\d.]+) deg",
      "sync_validity.md", r"\n".join(rf"\| WB-3 EKF \| {m} \|[^\n]*\| ([\d.]+) \|" for m in ("fast", "physics", "rig", "ga-dtw", "warped"))),
+    ("the paper job's time", "docs/tutorial.md", r"speed table: ([\d.]+) s even with `--method both`",
+     "speed_table.md", PAPER_BOTH),
+    ("the paper job's time", "docs/tutorial.md", r"along the DTW warp \(([\d.]+) s in\s+bench/results/speed_table.md",
+     "speed_table.md", PAPER_BOTH),
+    ("the paper job's time", "README.md", r"`--method both` ([\d.]+) s \(goal 90 s\)", "speed_table.md", PAPER_BOTH),
     ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
      "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
 ]

@@ -1,6 +1,7 @@
 """Every command block of the README and the tutorial runs as written, in order, from a clean folder
-(issue 16): the set-up lines and the hardware block are left out, the slow blocks (the paper job,
-batch grids) are marked slow."""
+(issue 16), the main job (``imubench paper``, about 15 s) and the batch grid included: only the set-up
+lines (CI runs them) and the hardware block are left out. What the documents say of the outputs is held
+by tests/test_doc_figures.py (the tutorial's figures) and tests/test_paper.py (the README's table)."""
 
 import re
 import shlex
@@ -35,11 +36,7 @@ def not_run(commands: list[list[str]]) -> str | None:
 
 
 def _marks(commands: list[list[str]]):
-    if not_run(commands):
-        return [pytest.mark.skip(reason=not_run(commands))]
-    if any(c[1] in ("paper", "batch") for c in commands):
-        return [pytest.mark.slow]
-    return []
+    return [pytest.mark.skip(reason=not_run(commands))] if not_run(commands) else []
 
 
 CASES = [pytest.param(doc, commands, id=name, marks=_marks(commands)) for d in ("README.md", "docs/tutorial.md")

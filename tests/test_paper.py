@@ -62,7 +62,7 @@ def test_paper_refuses_to_overwrite(paper_out, capsys):
 
 def test_results_json_names_its_axes(paper_out):
     doc = json.loads((paper_out / "results.json").read_text())
-    assert doc["schema_version"] == 3
+    assert doc["schema_version"] == 4
     cell = doc["tables"]["rig"]["B"]["WB-3"]
     assert set(cell["rms_deg"]) == set(cell["true_rms_deg"]) == set(cell["ci95_deg"]) == {"roll", "pitch", "yaw"}
     lo, hi = cell["ci95_deg"]["yaw"]
@@ -74,19 +74,24 @@ def test_results_json_names_its_axes(paper_out):
 
 
 def test_the_coverage_line_counts_the_cells_whose_interval_holds_the_truth(paper_out):
-    """The count printed beside the tables is the cells' own (a recount from results.json). Whether the intervals hold
-    the truth at their nominal 95 % is not something one seed can say: bench/interval_coverage.py measures it over 20
-    seeds (bench/results/interval_coverage.md: 88 % for the rig's, 64 % for the fitted scores')."""
+    """The counts printed beside the tables are the cells' own (a recount from results.json): for every scoring, the
+    intervals that hold the simulation's true error and those whose lower end is at or below it; the rig's are
+    intervals of the device's error, a fitted scoring's of its own score. Whether they hold what they say at their
+    nominal 95 % is not something one seed can say: bench/interval_coverage.py measures it over 20 seeds."""
     doc = json.loads((paper_out / "results.json").read_text())
     cov = doc["interval_coverage"]
     assert set(cov) == set(doc["tables"])
     for scoring, c in cov.items():
         cells = [doc["tables"][scoring][t][d] for t in doc["tables"][scoring] for d in doc["tables"][scoring][t]]
-        inside = sum(c_["total_ci95_deg"][0] <= c_["true_total_rmse_deg"] <= c_["total_ci95_deg"][1] for c_ in cells)
-        inside += sum(c_["ci95_deg"][a][0] <= c_["true_rms_deg"][a] <= c_["ci95_deg"][a][1] for c_ in cells if c_["ci95_deg"]
-                      for a in ("roll", "pitch", "yaw"))
-        assert c["covered"] == inside <= c["cells"]
-    assert f"rig (absolute) {cov['rig']['covered']} of {cov['rig']['cells']}" in (paper_out / "tables.md").read_text()
+        pairs = [(c_["total_ci95_deg"], c_["true_total_rmse_deg"]) for c_ in cells]
+        pairs += [(c_["ci95_deg"][a], c_["true_rms_deg"][a]) for c_ in cells if c_["ci95_deg"] for a in ("roll", "pitch", "yaw")]
+        assert c["cells"] == len(pairs)
+        assert c["covered"] == sum(lo <= true <= hi for (lo, hi), true in pairs)
+        assert c["bounded"] == sum(lo <= true for (lo, _), true in pairs) >= c["covered"]
+        assert c["interval_of"] == ("device error" if scoring == "rig" else "fitted score")
+    text = (paper_out / "tables.md").read_text()
+    assert f"rig (absolute) {cov['rig']['covered']} of {cov['rig']['cells']} cells" in text
+    assert f"fast (fitted) {cov['fast']['bounded']} of {cov['fast']['cells']} cells" in text
 
 
 def test_the_readmes_trial_c_table_is_what_the_main_job_prints(paper_out):

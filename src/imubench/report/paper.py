@@ -16,6 +16,7 @@ figures (PNG and PDF) and ``report.md``.
 
 from __future__ import annotations
 
+import dataclasses
 import platform
 import time
 from collections.abc import Callable
@@ -63,6 +64,7 @@ class Run:
     results: dict[str, ScoreResult] = field(default_factory=dict)  # method -> result (devices "wb3", "ic3")
     ic3_intervals_s: np.ndarray | None = None
     wb3_intervals_s: np.ndarray | None = None
+    perfect: Session | None = None  # the same recording with the true L-frame attitude as reference (fitted_estimand)
 
     @property
     def reference(self) -> AttitudeSeries:
@@ -149,11 +151,13 @@ def run_paper(methods: tuple[str, ...], seeds: int, progress: Callable[[str], No
         options = AlignOptions(rig=rig)
         for trial in TRIALS:
             sim = sims[trial]
-            run = Run(trial, seed, rig, ic3_intervals_s=np.diff(sim.ic3.t_s), wb3_intervals_s=np.diff(sim.wb3.t_s))
+            session = sessions[trial]
+            run = Run(trial, seed, rig, ic3_intervals_s=np.diff(sim.ic3.t_s), wb3_intervals_s=np.diff(sim.wb3.t_s),
+                      perfect=dataclasses.replace(session, reference=sim.true_reference(session.reference)))
             for method in ("rig", *methods):
                 if progress:
                     progress(f"trial {trial}, seed {seed}, {method}")
-                run.results[method] = evaluate(sessions[trial], method=method, estimator=ESTIMATOR, options=options)
+                run.results[method] = evaluate(session, method=method, estimator=ESTIMATOR, options=options)
             runs.append(run)
     return runs
 
@@ -188,11 +192,35 @@ def _cell(runs: list[Run], trial: str, device: str, scoring: str) -> tuple[np.nd
     return err, true, all(p[2] for p in parts), stack, int(round(rate))
 
 
-def interval_hits(runs: list[Run], trial: str, device: str, scoring: str, levels: tuple[float, ...]) -> dict[float, list[bool]]:
+def interval_of(scoring: str) -> str:
+    """What a way of scoring's intervals are intervals of: the rig's of the device's error; a fitted scoring's of
+    its own score (a fit absorbs the device's mean error and lag, which no interval about its score can hold)."""
+    return "device error" if scoring == "rig" else "fitted score"
+
+
+def fitted_estimand(runs: list[Run], trial: str, device: str, scoring: str) -> list[float]:
+    """What a fitted scoring's interval is an interval of, in the simulation: RMS roll, pitch, yaw and total (deg,
+    over the seeds' samples) of the same method scoring the same recording against a perfect reference, the
+    L-frame's true attitude at the Vicon's stamps (``Run.perfect``). The rig's estimand is the true error."""
+    parts = []
+    for r in (r for r in runs if r.trial == trial):
+        one = dataclasses.replace(r.perfect, devices={NAMES[device]: r.perfect.devices[NAMES[device]]},
+                                  latency_s={k: v for k, v in r.perfect.latency_s.items() if k == NAMES[device]})
+        res = evaluate(one, method="ga-dtw" if scoring == "warped" else scoring, estimator=ESTIMATOR)
+        dev = res.devices[NAMES[device]]
+        parts.append(_errors(*dev.details.warped(res.reference, dev.attitude)) if scoring == "warped"
+                     else _errors(dev.samples.q_ref_wxyz, dev.samples.q_dev_wxyz))
+    err = np.vstack(parts)
+    return [rms(err[:, k]) for k in range(4)]
+
+
+def interval_hits(runs: list[Run], trial: str, device: str, scoring: str, levels: tuple[float, ...],
+                  truth: list[float] | None = None) -> dict[float, list[bool]]:
     """Per nominal ``level``, whether each of the cell's intervals (roll, pitch, yaw where defined, and total; the
-    same bootstrap as :func:`run_summary`'s, at that level) holds the simulation's true error."""
+    same bootstrap as :func:`run_summary`'s, at that level) holds ``truth`` (RMS roll, pitch, yaw, total; by
+    default the simulation's true error)."""
     _, true, defined, stack, block = _cell(runs, trial, device, scoring)
-    truth = [rms(true[:, k]) for k in range(4)]
+    truth = [rms(true[:, k]) for k in range(4)] if truth is None else truth
     columns = range(4) if defined else (3,)
     out = {}
     for level in levels:
@@ -241,7 +269,7 @@ def _write_outputs(runs: list[Run], methods: tuple[str, ...], out: Path, setting
         for r in runs for d in DEVICES for m in ("rig", *methods)
     ]
     rigs = {str(r.seed): r.rig.as_dict() for r in runs if r.trial == "B"}
-    doc = {"schema": "imubench-paper", "schema_version": 3, "settings": settings,
+    doc = {"schema": "imubench-paper", "schema_version": 4, "settings": settings,
            "tables": {m: {t: {d: _named(summary[m][t][d]) for d in DEVICES} for t in TRIALS} for m in shown},
            "interval_coverage": interval_coverage(summary, shown), "alignments": alignments, "rigs": rigs,
            "paper_tables_deg": {f"{t}/{d}": dict(zip(AXES, v)) for (t, d), v in PAPER.items()}}
@@ -270,12 +298,14 @@ def _ci(value: float, lo: float, hi: float) -> str:
     return f"{value:.2f} [{lo:.2f}, {hi:.2f}]"
 
 
-def interval_coverage(summary: dict, shown: tuple[str, ...]) -> dict[str, dict[str, int]]:
-    """Per way of scoring, how many of its intervals (trial x device x roll/pitch/yaw/total, where defined)
-    hold the simulation's true error: the measured coverage of the 95 % intervals."""
+def interval_coverage(summary: dict, shown: tuple[str, ...]) -> dict[str, dict[str, Any]]:
+    """Per way of scoring, what its intervals are intervals of (:func:`interval_of`), and how many of them
+    (trial x device x roll/pitch/yaw/total, where defined) hold the simulation's true error (``covered``: the
+    rig's measured coverage) and have it at or above their lower end (``bounded``: a fitted score is a lower
+    bound on the device's error)."""
     out = {}
     for m in shown:
-        covered = cells = 0
+        covered = bounded = cells = 0
         for t in TRIALS:
             for d in DEVICES:
                 c = summary[m][t][d]
@@ -285,25 +315,33 @@ def interval_coverage(summary: dict, shown: tuple[str, ...]) -> dict[str, dict[s
                 for (lo, hi), true in pairs:
                     cells += 1
                     covered += int(lo <= true <= hi)
-        out[m] = {"covered": covered, "cells": cells}
+                    bounded += int(lo <= true)
+        out[m] = {"interval_of": interval_of(m), "covered": covered, "bounded": bounded, "cells": cells}
     return out
 
 
-def _coverage_line(coverage: dict[str, dict[str, int]]) -> str:
-    parts = [f"{SCORINGS[m]} {c['covered']} of {c['cells']}" for m, c in coverage.items()]
-    return ("**Measured coverage of these intervals**: the simulation's true error lies inside the 95 % interval in "
-            + "; ".join(parts) + " cells (a 95 % interval that held every source of error would hold it in about 95 % of "
-            f"them). Each is a moving-block bootstrap of the scored samples (1 s blocks, 1,000 draws, the seeds' samples "
-            f"pooled) in which every draw also takes one of {ALIGNMENT_DRAWS} alignments drawn from the alignment's own "
-            "1-sigma uncertainties (rotations and clock offset): they hold the sampling spread and the alignment's stated "
-            "uncertainty, not the estimator's mean error that a fitted alignment absorbs, which no interval about a fitted "
-            "score can hold.")
+def _coverage_line(coverage: dict[str, dict[str, Any]]) -> str:
+    absolute = [f"{SCORINGS[m]} {c['covered']} of {c['cells']}" for m, c in coverage.items() if c["interval_of"] == "device error"]
+    fitted = [(SCORINGS[m], c) for m, c in coverage.items() if c["interval_of"] != "device error"]
+    line = ("**What the intervals hold.** Each is a moving-block bootstrap of the scored samples (1 s blocks, 1,000 draws, "
+            f"the seeds' samples pooled) in which every draw also takes one of {ALIGNMENT_DRAWS} alignments drawn from the "
+            "alignment's own 1-sigma uncertainties (rotations and clock offset). The rig's are intervals of the device's "
+            "error: the simulation's true error lies inside them in " + "; ".join(absolute) + " cells (about 95 % of them "
+            "would be right).")
+    if fitted:
+        line += (" A fitted scoring's are intervals of its own score (the same method against a perfect reference), not of "
+                 "the device's error: a fit absorbs the device's mean error and lag, which no interval about a fitted score "
+                 "can hold. The true error lies at or above their lower end in "
+                 + "; ".join(f"{name} {c['bounded']} of {c['cells']}" for name, c in fitted)
+                 + " cells, and inside them in " + "; ".join(f"{c['covered']} ({name})" for name, c in fitted) + ".")
+    return line + " bench/interval_coverage.py measures both over 20 seeds."
 
 
 def _tables_markdown(summary: dict, shown: tuple[str, ...], settings: dict[str, Any]) -> str:
     lines = [f"# Tables III-VI, reproduced in the virtual lab ({settings['seeds']} seed(s) per trial, WB-3 at {settings['wb3_rate_hz']:g} Hz)", "",
              "RMS roll / pitch / yaw and total error in degrees against the Vicon attitude, with 95 % intervals (a block "
-             "bootstrap of the samples and of the alignment's uncertainty, below). Each row is one way of scoring the same recordings: **rig** takes every rotation from the rig's "
+             "bootstrap of the samples and of the alignment's uncertainty: of the device's error for the rig, of the fitted "
+             "score itself for a fitted method; below). Each row is one way of scoring the same recordings: **rig** takes every rotation from the rig's "
              "calibration on trial B and only the clock from the recording (the absolute error; on trial B itself the rig is "
              "in-sample); **fitted** methods fit both rotations to the device's output and so absorb its mean error; "
              "**paper-style** scores GA+DTW's alignment along its warp path, as the paper does, so DTW can pair away a lag as well. "
