@@ -78,8 +78,10 @@ def test_the_scored_samples_are_what_the_metrics_are_computed_from(sim_d):
     for dev in result.devices.values():
         s = dev.samples
         assert s.t_s.min() >= 5.0 and s.t_s.max() <= 30.0 and len(s.t_s) == dev.errors.n_samples
-        assert attitude_errors(s.q_ref_wxyz, s.q_dev_wxyz) == dev.errors
-        assert attitude_errors(dev.true_samples.q_ref_wxyz, dev.true_samples.q_dev_wxyz) == dev.true_errors
+        same = lambda a, b: repr(a) == repr(b)  # noqa: E731 - dataclass equality, with a NaN interval equal to itself
+        assert same(attitude_errors(s.q_ref_wxyz, s.q_dev_wxyz, t_s=s.t_s), dev.errors)
+        ts = dev.true_samples
+        assert same(attitude_errors(ts.q_ref_wxyz, ts.q_dev_wxyz, t_s=ts.t_s), dev.true_errors)
         assert dev.true_alignment is dev.alignment  # method truth: the alignment is the truth
     assert result.reference is not None and len(result.reference) == result.n_reference
 
@@ -87,7 +89,12 @@ def test_the_scored_samples_are_what_the_metrics_are_computed_from(sim_d):
 def _flat(doc: dict, prefix: str = "") -> dict:
     out = {}
     for k, v in doc.items():
-        out.update(_flat(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}": v})
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        elif isinstance(v, list):
+            out.update(_flat(dict(enumerate(v)), f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
     return out
 
 
@@ -105,7 +112,7 @@ def test_a_registered_method_is_one_entry_everywhere(sim_d, tmp_path):
         same = ev.evaluate(session, method="identity")
         plain = ev.evaluate(session, method="none")
         # equal to rounding: applying an alignment renormalises the quaternions (a last-bit change)
-        assert _flat(same.devices["ic3"].errors.as_dict()) == pytest.approx(_flat(plain.devices["ic3"].errors.as_dict()), rel=1e-12, abs=1e-12)
+        assert _flat(same.devices["ic3"].errors.as_dict()) == pytest.approx(_flat(plain.devices["ic3"].errors.as_dict()), rel=1e-12, abs=1e-12, nan_ok=True)
         assert same.devices["ic3"].details == "nothing fitted"
         assert "identity" in build_parser().parse_args(["score", str(sim_d), "--method", "identity"]).method
         config = tmp_path / "g.toml"

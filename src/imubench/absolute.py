@@ -21,6 +21,7 @@ import numpy as np
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
+from imubench.over_time import DEFAULT_WINDOWS
 from imubench.score import MaskSpec, score
 from imubench.sync.alignment import Alignment
 from imubench.sync.methods import METHODS, AlignOptions, AlignRequest, run_fit
@@ -52,7 +53,7 @@ def synchronised_check(devices: dict, reference: AttitudeSeries, raw: Mapping[st
 def absolute_scores(devices: dict, reference: AttitudeSeries, fit_reference: AttitudeSeries, estimated: Mapping[str, AttitudeSeries],
                     attitudes: Mapping[str, AttitudeSeries], raw: Mapping[str, ImuSeries], truths: Mapping[str, Alignment] | None,
                     options: AlignOptions, mask: MaskSpec, max_interval_s: float,
-                    latency_s: Mapping[str, Mapping[str, Any]] | None = None) -> dict:
+                    latency_s: Mapping[str, Mapping[str, Any]] | None = None, *, windows: tuple[str, ...] = DEFAULT_WINDOWS) -> dict:
     """Beside each fitted alignment, the device scored with one that takes nothing from its output: the
     rig's (with ``options.rig``), else physics (a raw device); the fitted score is alignment-invariant,
     the absolute one is the error, and the mean rotation between the two aligned attitudes is the mean
@@ -81,7 +82,7 @@ def absolute_scores(devices: dict, reference: AttitudeSeries, fit_reference: Att
             if al.status != "ok":
                 raise ImubenchError(f"the {method} alignment failed: {'; '.join(al.failure)}")
             scored = score(reference, {name: attitudes[name]}, align=method, alignments={name: al}, mask=mask,
-                           max_interval_s=max_interval_s).devices[name]
+                           max_interval_s=max_interval_s, windows=windows).devices[name]
         except ImubenchError as err:
             out[name] = dataclasses.replace(dev, absolute={"method": method, "unavailable": err.message})
             continue

@@ -32,6 +32,7 @@ from imubench.absolute import absolute_scores, synchronised_check
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.crossval import cross_validate
+from imubench.over_time import DEFAULT_WINDOWS
 from imubench.score import DEFAULT_MAX_INTERVAL_S, MaskSpec, ScoreResult, score, select_mask
 from imubench.session import Session
 from imubench.sync import alignment_from_truth
@@ -90,6 +91,7 @@ def evaluate(
     mask: MaskSpec = None,
     max_interval_s: float = DEFAULT_MAX_INTERVAL_S,
     mask_unhealthy: bool = False,
+    windows: tuple[str, ...] = DEFAULT_WINDOWS,
 ) -> ScoreResult:
     """Estimate, check, align and score every device of ``session``.
 
@@ -105,6 +107,8 @@ def evaluate(
         mask_unhealthy: leave the maskable spans the data-health checks find (:mod:`imubench.health`:
             saturation, repeated samples, reference glitches) out of the fit and the score; else they
             are only flagged.
+        windows: the relative errors' windows (:func:`imubench.over_time.window_pairs`: ``"100f"``
+            samples, ``"1s"`` seconds).
 
     Returns:
         The :class:`~imubench.score.ScoreResult`; with a truth, each device also holds its errors
@@ -138,7 +142,7 @@ def evaluate(
     reference, findings = health.alignment_findings(reference, alignments, findings, mask_unhealthy)
     result = score(
         reference, attitudes, align=method, alignments=alignments, true_alignments=truths,
-        mask=mask, max_interval_s=max_interval_s, attribution=session.attribution, health=findings,
+        mask=mask, max_interval_s=max_interval_s, attribution=session.attribution, health=findings, windows=windows,
     )
     devices = {name: dataclasses.replace(d, details=fits[name].details) if name in fits else d for name, d in result.devices.items()}
     result = dataclasses.replace(result, provenance=_provenance(session, spec, estimator, params, options, mask_unhealthy, raw))
@@ -146,7 +150,7 @@ def evaluate(
         devices = synchronised_check(devices, session.reference, raw)
     if spec.fitted:
         devices = absolute_scores(devices, reference, fit_reference, estimated, attitudes, raw, truths, options, mask,
-                                  max_interval_s, session.latency_s)
+                                  max_interval_s, session.latency_s, windows=windows)
     if options.fit_on is not None:
         devices = cross_validate(devices, reference, attitudes, method, alignments, options.fit_on, mask, max_interval_s)
     return dataclasses.replace(result, devices=devices)

@@ -40,6 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from imubench.core.errors import ImubenchError
 from imubench.core.rotations import conjugate, multiply, to_euler_zyx
+from imubench.over_time import DEFAULT_WINDOWS, Drift, heading_drift, relative_errors_deg, window_pairs
 
 FloatArray = NDArray[np.float64]
 
@@ -97,24 +98,43 @@ def broad_errors_rad(q_ref: ArrayLike, q_dev: ArrayLike) -> BroadErrors:
 
 @dataclass(frozen=True)
 class ErrorStats:
-    """Summary statistics of one per-sample error angle over the scored samples, degrees (as evo
-    reports beside the RMS)."""
+    """Summary statistics of one per-sample error angle over the scored samples, degrees: evo's (``rmse``,
+    ``mean``, ``median``, ``std`` with ``ddof=0``, ``min``, ``max``, ``sse`` the sum of squares, deg^2) and the
+    95th percentile."""
 
+    rmse: float
     mean: float
     std: float
     median: float
     p95: float
+    min: float
     max: float
+    sse: float
 
     @classmethod
     def of(cls, values_deg: ArrayLike) -> ErrorStats:
         v = np.asarray(values_deg, dtype=float)
         if not v.size:
-            return cls(*(float("nan"),) * 5)
-        return cls(float(v.mean()), float(v.std()), float(np.median(v)), float(np.percentile(v, 95)), float(v.max()))
+            return cls(*(float("nan"),) * 8)
+        return cls(rms(v), float(v.mean()), float(v.std()), float(np.median(v)), float(np.percentile(v, 95)), float(v.min()),
+                   float(v.max()), float(np.dot(v, v)))
 
     def as_dict(self) -> dict[str, float]:
-        return {"mean": self.mean, "std": self.std, "median": self.median, "p95": self.p95, "max": self.max}
+        return {"rmse": self.rmse, "mean": self.mean, "std": self.std, "median": self.median, "p95": self.p95, "min": self.min,
+                "max": self.max, "sse": self.sse}
+
+
+@dataclass(frozen=True)
+class RelativeErrors:
+    """The relative orientation error over one window (:mod:`imubench.over_time`): the window (``"1s"``,
+    ``"100f"``), how many sample pairs, and the statistics of their errors (degrees)."""
+
+    window: str
+    n_pairs: int
+    stats: ErrorStats
+
+    def as_dict(self) -> dict[str, object]:
+        return {"n_pairs": self.n_pairs, **self.stats.as_dict()}
 
 
 @dataclass(frozen=True)
@@ -125,8 +145,11 @@ class AttitudeErrors:
         rms_roll_deg, rms_pitch_deg, rms_yaw_deg: the paper's RMS Euler errors, degrees.
         total_rmse_deg, heading_rmse_deg, inclination_rmse_deg: BROAD RMSE, degrees.
         n_samples: how many samples the RMS values are over.
-        total_stats, heading_stats, inclination_stats: mean, std, median, p95 and max of the
-            per-sample total, heading and inclination errors (:class:`ErrorStats`), degrees.
+        total_stats, heading_stats, inclination_stats: rmse, mean, std, median, p95, min, max and sse of
+            the per-sample total, heading and inclination errors (:class:`ErrorStats`), degrees.
+        relative: the relative orientation errors over each window (:class:`RelativeErrors`), where the
+            samples' times were given.
+        heading_drift: the heading error's drift rate (:class:`imubench.over_time.Drift`), likewise.
     """
 
     rms_roll_deg: float
@@ -139,6 +162,8 @@ class AttitudeErrors:
     total_stats: ErrorStats | None = None
     heading_stats: ErrorStats | None = None
     inclination_stats: ErrorStats | None = None
+    relative: tuple[RelativeErrors, ...] = ()
+    heading_drift: Drift | None = None
 
     def as_dict(self) -> dict[str, object]:
         """The JSON result fields of one device (see docs/results.md)."""
@@ -152,11 +177,18 @@ class AttitudeErrors:
         if self.total_stats is not None:
             out["stats_deg"] = {name: s.as_dict() for name, s in (("total", self.total_stats), ("heading", self.heading_stats),
                                                                     ("inclination", self.inclination_stats)) if s is not None}
+        if self.relative:
+            out["relative_deg"] = {r.window: r.as_dict() for r in self.relative}
+        if self.heading_drift is not None:
+            out["heading_drift"] = self.heading_drift.as_dict()
         return out
 
 
-def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None = None) -> AttitudeErrors:
-    """Both metric families over the samples where ``mask`` is true (all if ``None``).
+def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None = None, *, t_s: ArrayLike | None = None,
+                    windows: tuple[str, ...] = DEFAULT_WINDOWS) -> AttitudeErrors:
+    """Both metric families over the samples where ``mask`` is true (all if ``None``); with the samples'
+    times ``t_s`` (seconds), also the relative errors over ``windows`` and the heading's drift rate
+    (:mod:`imubench.over_time`).
 
     ``q_ref`` and ``q_dev`` are ``q_ab`` for the same frames and the same sample times,
     shape (T, 4).
@@ -173,6 +205,16 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
     ref, dev = ref[sel], dev[sel]
     eul = euler_errors_deg(ref, dev)
     broad = broad_errors_rad(ref, dev)
+    relative: tuple[RelativeErrors, ...] = ()
+    drift = None
+    if t_s is not None:
+        t = np.asarray(t_s, dtype=float)
+        if t.shape != (len(sel),):
+            raise ImubenchError(f"expected {len(sel)} sample times, got shape {t.shape}")
+        t = t[sel]
+        relative = tuple(RelativeErrors(w, len(i), ErrorStats.of(relative_errors_deg(ref, dev, i, j)))
+                         for w in windows for i, j in (window_pairs(t, w),))
+        drift = heading_drift(t, ref, dev)
     return AttitudeErrors(
         rms_roll_deg=rms(eul[:, 0]),
         rms_pitch_deg=rms(eul[:, 1]),
@@ -184,7 +226,27 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         total_stats=ErrorStats.of(np.degrees(broad.total)),
         heading_stats=ErrorStats.of(np.degrees(broad.heading)),
         inclination_stats=ErrorStats.of(np.degrees(broad.inclination)),
+        relative=relative,
+        heading_drift=drift,
     )
+
+
+def _block_rms_draws(errors: ArrayLike, *, block: int, n_boot: int, seed: int) -> FloatArray:
+    """The moving-block bootstrap's draws of the RMS of each column of ``errors`` (T, k) or (A, T, k), (n_boot, k):
+    every column of a draw takes the same blocks (and the same alternative), so columns stay paired."""
+    e = np.asarray(errors, dtype=float)
+    e = e[:, None] if e.ndim == 1 else e
+    e = e[None] if e.ndim == 2 else e  # (A, T, k)
+    n = e.shape[1]
+    block = max(1, min(int(block), n))
+    n_blocks = int(np.ceil(n / block))
+    rng = np.random.default_rng(seed)
+    sq = np.concatenate([e**2, e[:, : block - 1] ** 2], axis=1)  # wrap around so every start has a full block
+    csum = np.concatenate([np.zeros((e.shape[0], 1, e.shape[2])), np.cumsum(sq, axis=1)], axis=1)
+    starts = rng.integers(0, n, (n_boot, n_blocks))
+    alt = rng.integers(0, e.shape[0], (n_boot, 1)) if e.shape[0] > 1 else np.zeros((n_boot, 1), dtype=int)
+    block_sums = csum[alt, starts + block] - csum[alt, starts]  # (n_boot, n_blocks, k)
+    return np.sqrt(block_sums.sum(axis=1) / (n_blocks * block))
 
 
 def bootstrap_rms_ci(
@@ -202,18 +264,60 @@ def bootstrap_rms_ci(
     >>> float(lo[0]), float(hi[0])
     (1.0, 1.0)
     """
-    e = np.asarray(errors, dtype=float)
-    e = e[:, None] if e.ndim == 1 else e
-    e = e[None] if e.ndim == 2 else e  # (A, T, k)
-    n = e.shape[1]
-    block = max(1, min(int(block), n))
-    n_blocks = int(np.ceil(n / block))
-    rng = np.random.default_rng(seed)
-    sq = np.concatenate([e**2, e[:, : block - 1] ** 2], axis=1)  # wrap around so every start has a full block
-    csum = np.concatenate([np.zeros((e.shape[0], 1, e.shape[2])), np.cumsum(sq, axis=1)], axis=1)
-    starts = rng.integers(0, n, (n_boot, n_blocks))
-    alt = rng.integers(0, e.shape[0], (n_boot, 1)) if e.shape[0] > 1 else np.zeros((n_boot, 1), dtype=int)
-    block_sums = csum[alt, starts + block] - csum[alt, starts]  # (n_boot, n_blocks, k)
-    rms_boot = np.sqrt(block_sums.sum(axis=1) / (n_blocks * block))
+    rms_boot = _block_rms_draws(errors, block=block, n_boot=n_boot, seed=seed)
     alpha = (1.0 - level) / 2.0
     return np.quantile(rms_boot, alpha, axis=0), np.quantile(rms_boot, 1.0 - alpha, axis=0)
+
+
+@dataclass(frozen=True)
+class PairedDifference:
+    """Run B's RMS error minus run A's over the same samples, with a paired moving-block bootstrap interval, and
+    what it says (:func:`paired_rms_difference`).
+
+    Attributes:
+        difference_deg: RMS(B) - RMS(A), degrees (positive: A has the smaller error).
+        ci_deg: its ``level`` interval.
+        verdict: ``"A better"``, ``"B better"``, ``"no difference"`` (the interval inside +-``margin_deg``) or
+            ``"undecided"`` (the interval holds 0 and reaches beyond the margin: more data would tell).
+        n_samples, block: the common samples and the bootstrap's block (samples).
+    """
+
+    difference_deg: float
+    ci_deg: tuple[float, float]
+    level: float
+    margin_deg: float
+    verdict: str
+    n_samples: int
+    block: int
+
+    def as_dict(self) -> dict[str, object]:
+        return {"difference_deg": self.difference_deg, "ci_deg": list(self.ci_deg), "level": self.level,
+                "margin_deg": self.margin_deg, "verdict": self.verdict, "n_samples": self.n_samples, "block": self.block}
+
+
+def paired_rms_difference(a_deg: ArrayLike, b_deg: ArrayLike, *, block: int, margin_deg: float = 0.05, n_boot: int = 2000,
+                          level: float = 0.95, seed: int = 0) -> PairedDifference:
+    """Is run A's error smaller than run B's? ``a_deg`` and ``b_deg`` are their per-sample errors at the same
+    samples (T,), degrees. Each bootstrap draw takes the same blocks of ``block`` consecutive samples from both
+    (a paired moving-block bootstrap), so what the two share (the motion, the reference's noise) cancels.
+
+    >>> d = paired_rms_difference(np.full(600, 1.0), np.full(600, 1.3), block=60)
+    >>> round(d.difference_deg, 6), d.verdict
+    (0.3, 'A better')
+    """
+    a, b = np.asarray(a_deg, dtype=float), np.asarray(b_deg, dtype=float)
+    if a.shape != b.shape or a.ndim != 1 or not len(a):
+        raise ImubenchError(f"expected two runs' errors at the same samples, got shapes {a.shape} and {b.shape}")
+    draws = _block_rms_draws(np.column_stack([a, b]), block=block, n_boot=n_boot, seed=seed)
+    diff = draws[:, 1] - draws[:, 0]
+    alpha = (1.0 - level) / 2.0
+    lo, hi = (float(v) for v in np.quantile(diff, [alpha, 1.0 - alpha]))
+    if -margin_deg < lo and hi < margin_deg:
+        verdict = "no difference"
+    elif lo > 0:
+        verdict = "A better"
+    elif hi < 0:
+        verdict = "B better"
+    else:
+        verdict = "undecided"
+    return PairedDifference(rms(b) - rms(a), (lo, hi), level, margin_deg, verdict, len(a), max(1, min(int(block), len(a))))

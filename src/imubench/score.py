@@ -28,6 +28,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries
 from imubench.metrics import AttitudeErrors, attitude_errors
+from imubench.over_time import DEFAULT_WINDOWS
 from imubench.sync import Alignment
 
 #: Version of the JSON result layout; bumped on any incompatible change.
@@ -253,7 +254,8 @@ def per_axis_undefined(errors: AttitudeErrors) -> AttitudeErrors:
     return dataclasses.replace(errors, rms_roll_deg=nan, rms_pitch_deg=nan, rms_yaw_deg=nan)
 
 
-def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval_s: float) -> tuple[AttitudeErrors, int, int, ScoredSamples]:
+def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval_s: float,
+            windows: tuple[str, ...] = DEFAULT_WINDOWS) -> tuple[AttitudeErrors, int, int, ScoredSamples]:
     try:
         res = slerp(device, ref.t_s, max_interval_s=max_interval_s)
     except ImubenchError as err:
@@ -263,7 +265,7 @@ def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval
             source=device.source,
         ) from None
     samples = ScoredSamples(ref.t_s[res.keep], ref.q_wxyz[res.keep], res.series.q_wxyz)
-    return attitude_errors(samples.q_ref_wxyz, samples.q_dev_wxyz), res.n_outside, res.n_in_gaps, samples
+    return attitude_errors(samples.q_ref_wxyz, samples.q_dev_wxyz, t_s=samples.t_s, windows=windows), res.n_outside, res.n_in_gaps, samples
 
 
 def _same_earth(device: AttitudeSeries, reference: AttitudeSeries) -> tuple[AttitudeSeries, str | None]:
@@ -295,6 +297,7 @@ def score(
     max_interval_s: float = DEFAULT_MAX_INTERVAL_S,
     attribution: Sequence[str] = (),
     health: Sequence[Any] = (),
+    windows: tuple[str, ...] = DEFAULT_WINDOWS,
 ) -> ScoreResult:
     """Score each device against the reference.
 
@@ -314,6 +317,7 @@ def score(
         max_interval_s: device sample intervals longer than this are not interpolated.
         attribution: data attributions to carry into the result (e.g. BROAD's licence).
         health: the data-health findings to carry into the result (:class:`imubench.health.Finding`).
+        windows: the relative errors' windows (:func:`imubench.over_time.window_pairs`).
 
     Returns:
         A :class:`ScoreResult`; every device is scored on the masked reference samples it
@@ -337,7 +341,8 @@ def score(
         conversion = None
         if alignment is None:
             recorded, conversion = _same_earth(recorded, reference)
-        errors, n_outside, n_gaps, samples = _errors(ref, alignment.apply(recorded, reference) if alignment else recorded, name, max_interval_s)
+        errors, n_outside, n_gaps, samples = _errors(ref, alignment.apply(recorded, reference) if alignment else recorded, name, max_interval_s,
+                                                     windows)
         if alignment is not None and not alignment.diagnostics.get("observable", True):
             errors = per_axis_undefined(errors)
         true, truth_error, true_samples, t_al = None, None, None, None

@@ -56,6 +56,22 @@ def mask_arg(text: str) -> str | list[tuple[float, float]]:
     return intervals
 
 
+def windows_arg(text: str) -> tuple[str, ...]:
+    """``100f,1s``: windows of the relative errors (:func:`imubench.over_time.parse_window`)."""
+    from imubench.core.errors import ImubenchError
+    from imubench.over_time import parse_window
+
+    windows = tuple(w.strip() for w in text.split(",") if w.strip())
+    try:
+        for w in windows:
+            parse_window(w)
+    except ImubenchError as err:
+        raise argparse.ArgumentTypeError(err.message) from None
+    if not windows:
+        raise argparse.ArgumentTypeError(f"expected windows such as 100f,1s, got {text!r}")
+    return windows
+
+
 def param_arg(text: str) -> tuple[str, Any]:
     key, sep, value = text.partition("=")
     if not sep or not key:

@@ -14,7 +14,11 @@ from imubench.loading import load_imu
 EXAMPLES = """examples:
   imubench estimate data/broad/02_undisturbed_slow_rotation_B.hdf5 --filter vqf9d --out vqf.csv
   imubench estimate imu.csv --filter vqf6d --param tauAcc=2.0 --out attitude.csv
+  imubench estimate imu.csv --filter wb3 --out attitude.tum      # a TUM trajectory (evo reads it)
 """
+
+#: What --out writes, by its suffix.
+OUT_FORMATS = {".csv": "attitude-csv", ".tum": "tum", ".txt": "tum"}
 
 
 def add_arguments(e: argparse.ArgumentParser, common: argparse.ArgumentParser) -> None:
@@ -22,16 +26,22 @@ def add_arguments(e: argparse.ArgumentParser, common: argparse.ArgumentParser) -
     e.add_argument("raw", metavar="RAW_IMU_FILE", help="raw IMU CSV, WB-3 CAN log or BROAD HDF5 (FILE#STREAM to pick a stream)")
     e.add_argument("--filter", required=True, metavar="NAME", help=f"one of {', '.join(sorted(estimators.available()))}")
     e.add_argument("--param", action="append", type=param_arg, default=[], metavar="KEY=VALUE", help="estimator parameter")
-    e.add_argument("--out", required=True, type=Path, metavar="ATTITUDE.csv", help="output attitude CSV")
+    e.add_argument("--out", required=True, type=Path, metavar="ATTITUDE.csv|.tum",
+                   help="output: an attitude CSV (.csv) or a TUM trajectory (.tum, .txt; positions zero)")
     e.add_argument("--force", action="store_true", help="overwrite an existing output file")
 
 
 def run(args: argparse.Namespace) -> None:
+    from imubench.core.errors import ImubenchError
+
     check_new_file(args.out, overwrite=args.force)
+    fmt = OUT_FORMATS.get(args.out.suffix.lower())
+    if fmt is None:
+        raise ImubenchError(f"--out: expected a file name ending in {', '.join(OUT_FORMATS)}, got {args.out.name}")
     imu = load_imu(args.raw)[0]  # the raw stream only: a log's other streams are not kept
     attitude = estimators.estimate(imu, args.filter, **dict(args.param))
     del imu  # not needed to write the attitude: a long recording's raw data is freed before the writer forks
-    io.write(attitude, args.out, format="attitude-csv", overwrite=args.force)
+    io.write(attitude, args.out, format=fmt, overwrite=args.force)
     if not args.quiet:
         print(f"wrote {len(attitude)} samples of {args.filter} ({attitude.parent} <- {attitude.child}) to {args.out}")
 
@@ -39,7 +49,7 @@ def run(args: argparse.Namespace) -> None:
 COMMAND = Command(
     "estimate", add_arguments, run,
     help="run an attitude estimator on raw IMU data",
-    description="Run an attitude estimator on a raw IMU file and write a generic attitude CSV (t_s,qw,qx,qy,qz) "
-        "on the same timestamps.",
+    description="Run an attitude estimator on a raw IMU file and write its attitude on the same timestamps: a generic "
+        "attitude CSV (t_s,qw,qx,qy,qz) or, for a .tum file, a TUM trajectory.",
     epilog=EXAMPLES,
 )

@@ -35,6 +35,7 @@ BUILTIN: dict[str, str] = {
     "paper": "imubench.cli.paper:COMMAND",
     "batch": "imubench.cli.batch:COMMAND",
     "audit": "imubench.cli.audit:COMMAND",
+    "compare": "imubench.cli.compare:COMMAND",
     "record": "imubench.hwdrivers.commands:RECORD",
     "emulate": "imubench.hwdrivers.commands:EMULATE",
 }

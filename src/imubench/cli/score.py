@@ -4,17 +4,19 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 from typing import Any
 
 from imubench import markers
-from imubench.cli.common import EXIT_FAILED, Command, add_recording_arguments, mask_arg, param_arg
+from imubench.cli.common import EXIT_FAILED, Command, add_recording_arguments, mask_arg, param_arg, windows_arg
 from imubench.cli.tables import FORMATS, print_score
 from imubench.core.errors import ImubenchError
 from imubench.evaluate import METHODS, AlignOptions, evaluate
 from imubench.io.results import check_new_file, write_columns, write_json
 from imubench.loading import load_alignments, load_rig, load_session
+from imubench.over_time import DEFAULT_WINDOWS
 from imubench.score import DEFAULT_MAX_INTERVAL_S, per_sample_errors
 
 
@@ -87,6 +89,9 @@ def add_arguments(p: argparse.ArgumentParser, common: argparse.ArgumentParser) -
     p.add_argument(
         "--max-interval", type=float, default=DEFAULT_MAX_INTERVAL_S, metavar="S", help="longest device interval to interpolate"
     )
+    p.add_argument("--relative", type=windows_arg, default=DEFAULT_WINDOWS, metavar="W[,W...]",
+                   help="the relative errors' windows: N f for N samples (evo's --delta N --delta_unit f, consecutive pairs), "
+                   "T s for T seconds (default " + ",".join(DEFAULT_WINDOWS) + ")")
     p.add_argument("--json", type=Path, metavar="OUT", help="write the result as JSON (docs/results.md)")
     p.add_argument("--format", choices=FORMATS, help="what is printed: a table (default in a terminal), plain text (default "
                    "in a pipe or a log), the device table as CSV, or the whole result as JSON")
@@ -133,11 +138,14 @@ def run(args: argparse.Namespace) -> int:
     )
     try:
         result = evaluate(session, method=args.method or "rig", estimator=args.filter, params=dict(args.param), options=options,
-                          mask=args.mask, max_interval_s=args.max_interval, mask_unhealthy=args.mask_unhealthy)
+                          mask=args.mask, max_interval_s=args.max_interval, mask_unhealthy=args.mask_unhealthy, windows=args.relative)
     finally:
         bar.close()
     if args.json is not None:
-        write_json(result.as_dict(), args.json, overwrite=args.force)
+        doc = result.as_dict()
+        if args.samples is not None:  # imubench compare finds the per-sample errors from the score
+            doc["outputs"] = {"samples": os.path.relpath(args.samples.absolute(), args.json.absolute().parent)}
+        write_json(doc, args.json, overwrite=args.force)
     if args.samples is not None:
         write_columns(per_sample_errors(result), args.samples, overwrite=args.force)
     if args.plot is not None:

@@ -94,7 +94,15 @@ def print_score(result: ScoreResult, fmt: str = "table") -> None:
         st = dev.errors.total_stats
         if st is not None and dev.status == "ok":
             console.print(f"{name}: total error mean {st.mean:.3f}, std {st.std:.3f}, median {st.median:.3f}, p95 {st.p95:.3f}, "
-                          f"max {st.max:.3f} deg", highlight=False)
+                          f"min {st.min:.3f}, max {st.max:.3f} deg", highlight=False)
+            over_time = [f"{r.window} {r.stats.rmse:.3f} ({r.n_pairs} pairs)" for r in dev.errors.relative if r.n_pairs]
+            drift = dev.errors.heading_drift
+            if drift is not None and math.isfinite(drift.rate_deg_per_min):
+                lo, hi = drift.ci_deg_per_min
+                interval = f" [{lo:+.3f}, {hi:+.3f}]" if math.isfinite(lo) else ""
+                over_time.append(f"heading drift {drift.rate_deg_per_min:+.3f}{interval} deg/min")
+            if over_time:
+                console.print(f"{name}: relative error RMS over " + ", ".join(over_time), highlight=False)
     if any(math.isnan(e.errors.rms_roll_deg) for e in result.devices.values()):
         console.print("roll/pitch/yaw \"-\": not defined, a single-axis motion splits one rotation arbitrarily between the frames.")
     if with_absolute:

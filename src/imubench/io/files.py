@@ -141,7 +141,7 @@ def check_new_file(path: str | os.PathLike[str], *, overwrite: bool = False) -> 
     if p.is_dir():
         raise ImubenchError("expected a file name, found a folder", source=p)
     if (p.exists() or p.is_symlink()) and not overwrite:
-        raise ImubenchError("the file exists; refusing to overwrite it (pass overwrite=True, or --force)", source=p)
+        raise ImubenchError("the file exists; refusing to overwrite it (pass --force)", source=p)
     _writable_folder(p)
     return p
 

@@ -8,6 +8,7 @@ result behind.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import os
 from collections.abc import Iterable, Iterator, Sequence
@@ -16,9 +17,10 @@ from pathlib import Path
 from typing import Any
 
 from imubench.core.errors import ImubenchError
-from imubench.io.files import check_new_file, check_new_folder, new_folder, new_path, new_text_file
+from imubench.io.files import check_new_file, check_new_folder, new_folder, new_path, new_text_file, read_bytes
 
-__all__ = ["check_new_file", "check_new_folder", "json_text", "new_file", "new_folder", "write_columns", "write_csv", "write_json", "write_text"]
+__all__ = ["check_new_file", "check_new_folder", "json_text", "new_file", "new_folder", "read_columns", "write_columns", "write_csv",
+           "write_json", "write_text"]
 
 
 def json_text(result: dict[str, Any]) -> str:
@@ -59,6 +61,25 @@ def write_columns(columns: dict[str, Any], path: str | os.PathLike[str], *, over
             table.to_csv(tmp, index=False, na_rep="", float_format="%.9g")
         else:
             table.to_parquet(tmp, index=False)
+
+
+def read_columns(path: str | os.PathLike[str], required: Sequence[str], what: str = "table") -> dict[str, Any]:
+    """A table that :func:`write_columns` wrote (CSV or Parquet, by the suffix) as columns (numpy arrays; an empty
+    CSV cell is NaN); the ``required`` columns must be there."""
+    import pandas as pd
+
+    p = Path(path)
+    if p.suffix.lower() not in (".csv", ".parquet"):
+        raise ImubenchError(f"expected a {what} as a .csv or .parquet file, got {p.name}", source=p)
+    raw = read_bytes(p)
+    try:
+        table = pd.read_csv(io.BytesIO(raw)) if p.suffix.lower() == ".csv" else pd.read_parquet(io.BytesIO(raw))
+    except Exception as err:  # noqa: BLE001 - every way a table fails to parse is one project error
+        raise ImubenchError(f"not a readable {what}: {type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''}", source=p) from None
+    missing = [c for c in required if c not in table.columns]
+    if missing:
+        raise ImubenchError(f"not a {what}: expected the columns {list(required)}, missing {missing}", source=p, line=1)
+    return {c: table[c].to_numpy() for c in table.columns}
 
 
 @contextmanager

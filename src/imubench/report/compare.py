@@ -1,0 +1,401 @@
+"""``imubench compare``: saved results side by side (evo's ``evo_res``, with a paired test and the fitted and
+absolute scores kept apart).
+
+Inputs are score JSONs (``imubench score --json``; with the ``--samples`` file the same command wrote, which
+the JSON names), per-sample error files (``--samples``) and batch output folders (``imubench batch --out``).
+Each gives runs: one device scored one way on one recording. Runs are grouped by recording (the reference
+file's digest where the JSON has it); within a recording, each run's statistics of the total error (evo's
+rmse, mean, median, std, min, max, sse, and the p95), its relative errors and heading drift are one row, and
+each run with per-sample errors is tested against the first run of the same kind (fitted, absolute, as given)
+on the samples both scored: a paired moving-block bootstrap of the difference of their RMS errors
+(:func:`imubench.metrics.paired_rms_difference`). A fitted score and an absolute one are never compared:
+a fit absorbs the mean error the absolute score keeps.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from imubench.core.errors import ImubenchError
+from imubench.metrics import ErrorStats, paired_rms_difference
+
+#: evo's statistics and the 95th percentile, in table order.
+STATS = ("rmse", "mean", "median", "std", "min", "max", "p95", "sse")
+#: Kinds of scoring: only runs of one kind are compared with each other.
+KINDS = {"fitted": "fitted", "absolute": "absolute", "given": "as given", "truth": "true alignment"}
+SAMPLE_COLUMNS = ("device", "t_s", "scored", "total_err_deg")
+
+
+@dataclass(frozen=True)
+class Run:
+    """One device scored one way on one recording.
+
+    Attributes:
+        label: the run's name (the input's, or ``LABEL=`` given with it), with the device and scoring.
+        recording: the recording's name; ``key``: what groups runs of one recording (the reference's digest).
+        device, method: the scored device and the alignment method; ``kind``: fitted, absolute, given or truth.
+        status: ``ok``, or why there is no score (``failed: ...``).
+        stats: the total error's statistics (:data:`STATS`, degrees), None where the input has only the RMS.
+        relative: window -> the relative errors' statistics (``n_pairs`` and :data:`STATS`).
+        drift: the heading drift (``rate_deg_per_min``, ``ci_deg_per_min``), or None.
+        t_s, errors_deg: the scored samples' reference times and total errors (degrees), where a samples file gives them.
+        source: the file the run was read from.
+    """
+
+    label: str
+    recording: str
+    key: str
+    device: str
+    method: str
+    kind: str
+    status: str
+    stats: dict[str, float] | None
+    relative: dict[str, dict[str, float]]
+    drift: dict[str, Any] | None
+    t_s: np.ndarray | None = dataclasses.field(default=None, repr=False)
+    errors_deg: np.ndarray | None = dataclasses.field(default=None, repr=False)
+    source: str = ""
+
+    @property
+    def scoring(self) -> str:
+        return f"{KINDS[self.kind]} ({self.method})"
+
+
+def kind_of(method: str) -> str:
+    """fitted, absolute, given or truth, for an alignment method's name."""
+    from imubench.sync.methods import METHODS
+
+    if method == "none":
+        return "given"
+    if method == "truth":
+        return "truth"
+    spec = METHODS.get(method) if method in METHODS else None
+    return "fitted" if spec is not None and spec.fitted else "absolute"
+
+
+def _samples(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per device, the scored samples' times and total errors of a ``--samples`` file."""
+    from imubench.io.results import read_columns
+
+    cols = read_columns(path, SAMPLE_COLUMNS, "per-sample error file (imubench score --samples)")
+    out = {}
+    scored = np.asarray(cols["scored"], dtype=float) > 0
+    for name in dict.fromkeys(str(d) for d in cols["device"]):
+        sel = (cols["device"].astype(str) == name) & scored
+        t, e = np.asarray(cols["t_s"][sel], dtype=float), np.asarray(cols["total_err_deg"][sel], dtype=float)
+        if not np.all(np.isfinite(t)) or not np.all(np.isfinite(e)):
+            raise ImubenchError(f"device {name!r}: a scored sample without a finite time or total error", source=path)
+        out[name] = (t, e)
+    return out
+
+
+def _recording_of(doc: dict[str, Any]) -> tuple[str, str]:
+    """A score JSON's recording: its name (the reference file, with its folder for a recording folder's file) and
+    its grouping key (the reference file's digest where the JSON's provenance has it)."""
+    source = str((doc.get("reference") or {}).get("source") or "?")
+    path = Path(source.split("#")[0])
+    name = f"{path.parent.name}/{path.name}" if path.parent.name and path.suffix == ".csv" else path.name
+    if "#" in source:
+        name += "#" + source.split("#", 1)[1]
+    digests = {str(i.get("path")): i.get("sha256") for i in ((doc.get("provenance") or {}).get("inputs") or [])}
+    digest = digests.get(source.split("#")[0]) or next((d for p, d in digests.items() if Path(p).name == path.name), None)
+    return name, str(digest or name)
+
+
+def _from_score(label: str, path: Path, doc: dict[str, Any]) -> list[Run]:
+    recording, key = _recording_of(doc)
+    method = str(doc.get("align") or "none")
+    samples = {}
+    linked = (doc.get("outputs") or {}).get("samples")
+    if linked:
+        file = (path.parent / linked)
+        if not file.is_file():
+            raise ImubenchError(f"the score names its samples file {linked}, which is not there (moved? give it as an input)", source=path)
+        samples = _samples(file)
+    runs = []
+    devices = doc.get("devices") or {}
+    for name, dev in devices.items():
+        tag = label if len(devices) == 1 else f"{label}:{name}"
+        status = str(dev.get("status") or "ok")
+        if status != "ok":
+            failure = "; ".join((dev.get("alignment") or {}).get("failure") or []) or status
+            runs.append(Run(tag, recording, key, name, method, kind_of(method), f"failed: {failure}", None, {}, None, source=str(path)))
+            continue
+        t, e = samples.get(name, (None, None))
+        runs.append(Run(tag, recording, key, name, method, kind_of(method), "ok", (dev.get("stats_deg") or {}).get("total"),
+                        dev.get("relative_deg") or {}, dev.get("heading_drift"), t, e, str(path)))
+        absolute = dev.get("absolute") or {}
+        if absolute.get("method") and not absolute.get("unavailable"):
+            runs.append(Run(tag, recording, key, name, str(absolute["method"]), "absolute", "ok",
+                            (absolute.get("stats_deg") or {}).get("total"), absolute.get("relative_deg") or {},
+                            absolute.get("heading_drift"), source=str(path)))
+    return runs
+
+
+def _from_samples_file(label: str, path: Path) -> list[Run]:
+    runs = []
+    per_device = _samples(path)
+    for name, (t, e) in per_device.items():
+        tag = label if len(per_device) == 1 else f"{label}:{name}"
+        st = ErrorStats.of(e).as_dict() if len(e) else None
+        runs.append(Run(tag, "(samples files)", "(samples files)", name, "?", "given", "ok" if len(e) else "failed: no scored sample",
+                        st, {}, None, t, e, str(path)))
+    return runs
+
+
+def _from_batch(label: str, folder: Path) -> list[Run]:
+    from imubench.batch import group_of
+    from imubench.io.results import read_columns
+
+    file = folder / "results.parquet" if (folder / "results.parquet").is_file() else folder / "results.csv"
+    cols = read_columns(file, ("estimator", "params", "method", "total_rmse_deg", "error", "device"), "batch results table")
+    rows = [dict(zip(cols, values)) for values in zip(*cols.values())]
+    runs = []
+    for row in rows:
+        recording = group_of(row)
+        params = "" if row["params"] in ("{}", None) or (isinstance(row["params"], float) and math.isnan(row["params"])) else f" {row['params']}"
+        seed = row.get("seed")
+        seed_tag = f" seed {int(seed)}" if isinstance(seed, (int, float)) and not (isinstance(seed, float) and math.isnan(seed)) else ""
+        tag = f"{label}:{row['estimator']}{params}{seed_tag}"
+        error = row.get("error")
+        failed = isinstance(error, str) and bool(error)
+        rmse = row.get("total_rmse_deg")
+        method = str(row["method"])
+        runs.append(Run(tag, recording, recording, str(row.get("device") or "-"), method, kind_of(method),
+                        f"failed: {error}" if failed else "ok", None if failed else {"rmse": float(rmse)}, {}, None, source=str(file)))
+    return runs
+
+
+def load_runs(inputs: Sequence[tuple[str | None, Path]]) -> list[Run]:
+    """The runs of each input (``(label or None, path)``): a score JSON, a samples file or a batch folder."""
+    from imubench.io import read_json
+
+    runs: list[Run] = []
+    for label, path in inputs:
+        p = Path(path)
+        name = label or (p.name if p.is_dir() else p.stem)
+        if p.is_dir():
+            if not ((p / "results.parquet").is_file() or (p / "results.csv").is_file()):
+                raise ImubenchError("expected a batch output folder (with results.parquet or results.csv)", source=p)
+            runs += _from_batch(name, p)
+        elif p.suffix.lower() == ".json":
+            doc = read_json(p, "score JSON")
+            if not isinstance(doc, dict) or "devices" not in doc or "reference" not in doc:
+                raise ImubenchError("expected a score JSON (imubench score --json): it has no devices and reference", source=p)
+            runs += _from_score(name, p, doc)
+        elif p.suffix.lower() in (".csv", ".parquet"):
+            runs += _from_samples_file(name, p)
+        elif not p.exists():
+            raise ImubenchError("no such file or folder", source=p)
+        else:
+            raise ImubenchError("expected a score JSON, a samples file (.csv, .parquet) or a batch output folder", source=p)
+    labels = [(r.recording, r.label, r.scoring) for r in runs]
+    twice = sorted({f"{lab} ({sc})" for rec, lab, sc in labels if labels.count((rec, lab, sc)) > 1})
+    if twice:
+        raise ImubenchError(f"two inputs give the same run names {twice}: name them (LABEL=FILE)")
+    return runs
+
+
+def _block(t: np.ndarray) -> int:
+    """The paired bootstrap's block: a twentieth of the samples, and at least one second of them."""
+    rate = 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    return int(max(round(rate), len(t) // 20, 1))
+
+
+def compare(runs: Sequence[Run], *, margin_deg: float = 0.05, level: float = 0.95, seed: int = 0) -> dict[str, Any]:
+    """The comparison: per recording, every run's row and, for each run with per-sample errors, its paired test
+    against the first run of its kind with them (``baseline``)."""
+    groups: dict[str, dict[str, Any]] = {}
+    for r in runs:
+        g = groups.setdefault(r.key, {"recording": r.recording, "runs": [], "tests": []})
+        g["runs"].append(r)
+    out = []
+    for g in groups.values():
+        rows = []
+        baselines: dict[str, Run] = {}
+        for r in g["runs"]:
+            row = {"label": r.label, "device": r.device, "scoring": r.scoring, "kind": r.kind, "status": r.status,
+                   "stats_deg": r.stats, "relative_deg": r.relative, "heading_drift": r.drift, "source": r.source, "test": None}
+            if r.errors_deg is not None and r.status == "ok":
+                base = baselines.setdefault(r.kind, r)
+                if base is not r:
+                    common, ia, ib = np.intersect1d(base.t_s, r.t_s, return_indices=True)
+                    if len(common) < 2:
+                        row["test"] = {"baseline": base.label, "verdict": "no common samples"}
+                    else:
+                        d = paired_rms_difference(base.errors_deg[ia], r.errors_deg[ib], block=_block(common), margin_deg=margin_deg,
+                                                  level=level, seed=seed)
+                        verdict = {"A better": f"{base.label} better", "B better": f"{r.label} better"}.get(d.verdict, d.verdict)
+                        row["test"] = {"baseline": base.label, **d.as_dict(), "verdict": verdict}
+            rows.append(row)
+        out.append({"recording": g["recording"], "rows": rows})
+    return {"schema": "imubench-compare", "schema_version": 1, "margin_deg": margin_deg, "level": level, "recordings": out}
+
+
+def _windows(doc: dict[str, Any]) -> list[str]:
+    return list(dict.fromkeys(w for rec in doc["recordings"] for row in rec["rows"] for w in (row["relative_deg"] or {})))
+
+
+def _num(value: Any, digits: int = 3) -> str:
+    return "-" if value is None or (isinstance(value, float) and not math.isfinite(value)) else f"{value:.{digits}f}"
+
+
+def table_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
+    """The comparison as one flat table (CSV): its header and rows (numbers with full precision)."""
+    windows = _windows(doc)
+    header = ["recording", "label", "device", "scoring", "status", *STATS, *(f"relative_{w}_rmse" for w in windows),
+              "heading_drift_deg_per_min", "heading_drift_ci_low", "heading_drift_ci_high", "baseline", "rmse_difference_deg",
+              "difference_ci_low", "difference_ci_high", "verdict"]
+    rows = []
+    for rec in doc["recordings"]:
+        for row in rec["rows"]:
+            st, dr, test = row["stats_deg"] or {}, row["heading_drift"] or {}, row["test"] or {}
+            ci = dr.get("ci_deg_per_min") or [None, None]
+            tci = test.get("ci_deg") or [None, None]
+            rows.append([rec["recording"], row["label"], row["device"], row["scoring"], row["status"],
+                         *(st.get(k, "") for k in STATS), *((row["relative_deg"] or {}).get(w, {}).get("rmse", "") for w in windows),
+                         dr.get("rate_deg_per_min", ""), ci[0] if ci[0] is not None else "", ci[1] if ci[1] is not None else "",
+                         test.get("baseline", ""), test.get("difference_deg", ""), tci[0] if tci[0] is not None else "",
+                         tci[1] if tci[1] is not None else "", test.get("verdict", "")])
+    return header, [["" if v is None else v for v in r] for r in rows]
+
+
+def markdown(doc: dict[str, Any]) -> str:
+    """One table per recording, the fitted, absolute and as-given runs apart, and each paired test's verdict."""
+    windows = _windows(doc)
+    lines = ["# imubench compare", "",
+             f"Total error statistics in degrees over each run's scored samples (evo's, and the p95); relative errors' RMS over "
+             f"each window; the heading drift in deg/min with its 95 % interval. Each run with per-sample errors is compared "
+             f"with the first run of its kind on the samples both scored: RMS(run) - RMS(baseline) with a paired moving-block "
+             f"bootstrap {doc['level']:.0%} interval; \"no difference\": the interval lies inside +-{doc['margin_deg']:g} deg; "
+             "\"undecided\": it holds 0 and reaches beyond that. Fitted scores absorb the mean error an absolute score keeps: "
+             "they are in separate tables and never compared with each other.", ""]
+    for rec in doc["recordings"]:
+        for kind, name in KINDS.items():
+            rows = [r for r in rec["rows"] if r["kind"] == kind]
+            if not rows:
+                continue
+            lines += [f"## {rec['recording']}: {name}", "",
+                      "| run | device | scoring | rmse | mean | median | std | min | max | p95 | "
+                      + "".join(f"relative {w} | " for w in windows) + "heading drift | vs first | verdict |",
+                      "| --- " * (13 + len(windows)) + "|"]
+            for r in rows:
+                st = r["stats_deg"] or {}
+                if r["status"] != "ok":
+                    lines.append(f"| {r['label']} | {r['device']} | {r['scoring']} | {r['status']} |" + " |" * (11 + len(windows)))
+                    continue
+                dr = r["heading_drift"] or {}
+                ci = dr.get("ci_deg_per_min") or [float("nan")] * 2
+                drift = (f"{_num(dr.get('rate_deg_per_min'))} [{_num(ci[0])}, {_num(ci[1])}]" if dr else "-")
+                t = r["test"] or {}
+                vs = (f"{t['difference_deg']:+.3f} [{t['ci_deg'][0]:+.3f}, {t['ci_deg'][1]:+.3f}] vs {t['baseline']}"
+                      if "difference_deg" in t else "-")
+                lines.append(f"| {r['label']} | {r['device']} | {r['scoring']} | " + " | ".join(_num(st.get(k)) for k in STATS[:7])
+                             + " | " + "".join(f"{_num((r['relative_deg'] or {}).get(w, {}).get('rmse'))} | " for w in windows)
+                             + f"{drift} | {vs} | {t.get('verdict', '-')} |")
+            lines.append("")
+    return "\n".join(lines)
+
+
+def _tex(text: str) -> str:
+    return "".join({"_": r"\_", "&": r"\&", "%": r"\%", "#": r"\#", "$": r"\$", "{": r"\{", "}": r"\}"}.get(c, c) for c in str(text))
+
+
+def latex(doc: dict[str, Any]) -> str:
+    """A LaTeX table (booktabs) per recording: rmse, and rpg's "mean, median (min, max)" form."""
+    out = []
+    for rec in doc["recordings"]:
+        out += [r"\begin{table}[ht]", r"\centering", r"\begin{tabular}{lllrl}", r"\toprule",
+                r"run & device & scoring & RMSE (deg) & mean, median (min, max) (deg) \\", r"\midrule"]
+        for r in rec["rows"]:
+            st = r["stats_deg"] or {}
+            spread = (f"{_num(st.get('mean'))}, {_num(st.get('median'))} ({_num(st.get('min'))}, {_num(st.get('max'))})"
+                      if "mean" in st else "-")
+            value = _num(st.get("rmse")) if r["status"] == "ok" else _tex(r["status"].split(":")[0])
+            out.append(f"{_tex(r['label'])} & {_tex(r['device'])} & {_tex(r['scoring'])} & {value} & {spread} \\\\")
+        out += [r"\bottomrule", r"\end{tabular}", f"\\caption{{{_tex(rec['recording'])}: total error}}", r"\end{table}", ""]
+    return "\n".join(out)
+
+
+def draw(runs: Sequence[Run], recording: str, path_stem: Path, *, overwrite: bool) -> list[Path]:
+    """One figure of a recording's runs with per-sample errors: the total error over time, box plots of the
+    per-sample errors and their empirical CDF (log axis: the tail shows); runs with the same errors are drawn
+    once, under their names joined by "=". PNG and PDF."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from imubench.io.results import new_file
+
+    shown: list[tuple[str, Run]] = []  # runs with the same errors at the same samples are drawn once, named together
+    for r in (r for r in runs if r.errors_deg is not None and r.status == "ok" and len(r.errors_deg)):
+        same = next((k for k, (_, o) in enumerate(shown) if np.array_equal(o.t_s, r.t_s) and np.array_equal(o.errors_deg, r.errors_deg)), None)
+        if same is None:
+            shown.append((r.label, r))
+        else:
+            shown[same] = (f"{shown[same][0]} = {r.label}", shown[same][1])
+    if not shown:
+        return []
+    mine = [r for _, r in shown]
+    names = [name for name, _ in shown]
+    colours = plt.get_cmap("tab10").colors
+    fig = plt.figure(figsize=(11, 7.5), layout="constrained")
+    grid = fig.add_gridspec(2, 2, height_ratios=(1.0, 1.1))
+    ax_t, ax_box, ax_cdf = fig.add_subplot(grid[0, :]), fig.add_subplot(grid[1, 0]), fig.add_subplot(grid[1, 1])
+    for k, r in enumerate(mine):
+        c = colours[k % len(colours)]
+        t, e = r.t_s, r.errors_deg
+        holes = np.flatnonzero(np.diff(t) > 3.0 * np.median(np.diff(t))) + 1 if len(t) > 2 else np.array([], dtype=int)
+        ax_t.plot(np.insert(t, holes, np.nan), np.insert(e, holes, np.nan), lw=0.7, color=c, label=f"{names[k]}, {r.scoring}")
+        e = np.sort(r.errors_deg)
+        ax_cdf.plot(e, np.arange(1, len(e) + 1) / len(e), color=c, lw=1.3)
+    ax_t.set(xlabel="reference time [s] (breaks: unscored spans)", ylabel="total error [deg]", title=f"{recording}: total error over time")
+    ax_t.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    box = ax_box.boxplot([r.errors_deg for r in mine], whis=(5, 95), showfliers=False, patch_artist=True, widths=0.6,
+                         medianprops={"color": "black"})
+    for k, patch in enumerate(box["boxes"]):
+        patch.set(facecolor=colours[k % len(colours)], alpha=0.5)
+    ax_box.set_xticks(range(1, len(mine) + 1), names, rotation=20, ha="right", fontsize=8)
+    ax_box.set(ylabel="total error [deg]", title="per-sample errors")
+    ax_box.set_xlabel("box: quartiles and median; whiskers: 5th and 95th percentiles", fontsize=8)
+    ax_cdf.set_xscale("log")
+    ax_cdf.set(xlabel="total error [deg] (log)", ylabel="fraction of samples at or below", ylim=(0, 1.01), title="empirical CDF")
+    ax_cdf.grid(True, which="both", alpha=0.3)
+    written = []
+    for suffix in (".png", ".pdf"):
+        target = path_stem.parent / (path_stem.name + suffix)
+        with new_file(target, overwrite=overwrite) as tmp:
+            fig.savefig(tmp, dpi=130)
+        written.append(target)
+    plt.close(fig)
+    return written
+
+
+def write_outputs(doc: dict[str, Any], runs: Sequence[Run], out: Path, *, overwrite: bool) -> list[Path]:
+    """``compare.md``, ``compare.csv``, ``compare.tex``, ``compare.json`` and a figure per recording
+    (``figures/<recording>.png|pdf``) in the folder ``out``, written into a fresh folder that replaces ``out``
+    when complete (an existing ``out`` needs ``overwrite`` and a compare.json)."""
+    import re
+
+    from imubench.io.results import new_folder, write_csv, write_json, write_text
+
+    with new_folder(out, overwrite=overwrite, marker="compare.json") as tmp:
+        write_text(markdown(doc) + "\n", tmp / "compare.md")
+        header, rows = table_rows(doc)
+        write_csv(rows, tmp / "compare.csv", header=header)
+        write_text(latex(doc), tmp / "compare.tex")
+        write_json(doc, tmp / "compare.json")
+        (tmp / "figures").mkdir()
+        figures = []
+        for rec in doc["recordings"]:
+            stem = re.sub(r"[^A-Za-z0-9._-]+", "_", rec["recording"]).strip("_") or "recording"
+            figures += draw([r for r in runs if r.recording == rec["recording"]], rec["recording"], tmp / "figures" / stem, overwrite=False)
+    return [out / p.relative_to(tmp) for p in figures]

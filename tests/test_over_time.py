@@ -1,0 +1,157 @@
+"""Errors over time (imubench.over_time) and the statistics beside the RMS, against evo and known processes."""
+
+import numpy as np
+import pytest
+from conftest import REPO
+from scipy.spatial.transform import Rotation
+
+from imubench.core.errors import ImubenchError
+from imubench.over_time import drift_rate, heading_error_deg, relative_errors_deg, window_pairs
+
+BROAD_07 = REPO / "data" / "broad" / "07_undisturbed_fast_rotation_B.hdf5"
+
+
+@pytest.fixture(scope="module")
+def scored_07(tmp_path_factory):
+    """BROAD 07 scored with VQF 9D and the fast method over one minute (evo takes 0.2 ms a pose), windows of 100 and
+    1000 samples; its scored samples written as
+    two TUM trajectories (reference and aligned device, the same stamps) by imubench's own TUM writer."""
+    from imubench.core.series import AttitudeSeries
+    from imubench.evaluate import evaluate
+    from imubench.io import tum
+    from imubench.loading import load_session
+
+    session = load_session(None, reference=f"{BROAD_07}#optical", devices=[("imu", f"{BROAD_07}#imu")], raw=True)
+    dev = evaluate(session, method="fast", estimator="vqf9d", windows=("100f", "1000f"), mask=[(20.0, 80.0)]).devices["imu"]
+    d = tmp_path_factory.mktemp("tum")
+    s = dev.samples
+    tum.write(AttitudeSeries(s.t_s, s.q_ref_wxyz, "enu", "body"), d / "ref.tum")
+    tum.write(AttitudeSeries(s.t_s, s.q_dev_wxyz, "enu", "body"), d / "est.tum")
+    return dev, d / "ref.tum", d / "est.tum"
+
+
+@pytest.fixture(scope="module")
+def evo_pair(scored_07):
+    """The two TUM files as evo reads and associates them."""
+    from evo.core import sync
+    from evo.tools import file_interface
+
+    _, ref, est = scored_07
+    return sync.associate_trajectories(file_interface.read_tum_trajectory_file(str(ref)), file_interface.read_tum_trajectory_file(str(est)))
+
+
+STATS = ("rmse", "mean", "median", "std", "min", "max", "sse")
+
+
+def test_the_total_errors_statistics_are_evo_apes(scored_07, evo_pair):
+    """evo_ape -r angle_deg on the same two TUM files gives the same rmse, mean, median, std, min, max and sse (the
+    total error is the angle of q_ref* q_dev, evo's APE rotation angle)."""
+    from evo.core import metrics
+
+    dev = scored_07[0]
+    ape = metrics.APE(metrics.PoseRelation.rotation_angle_deg)
+    ape.process_data(evo_pair)
+    theirs = ape.get_all_statistics()
+    ours = dev.errors.as_dict()["stats_deg"]["total"]
+    assert len(ape.error) == dev.errors.n_samples
+    for key in STATS:
+        assert ours[key] == pytest.approx(theirs[key], abs=1e-9, rel=1e-12), key
+
+
+@pytest.mark.parametrize("delta", [100, 1000])
+def test_the_relative_errors_are_evo_rpes(scored_07, evo_pair, delta):
+    """evo_rpe -r angle_deg --delta N --delta_unit f (consecutive pairs) gives the same pairs and statistics."""
+    from evo.core import metrics
+
+    dev = scored_07[0]
+    rpe = metrics.RPE(metrics.PoseRelation.rotation_angle_deg, delta=delta, delta_unit=metrics.Unit.frames, all_pairs=False)
+    rpe.process_data(evo_pair)
+    theirs = rpe.get_all_statistics()
+    ours = dev.errors.as_dict()["relative_deg"][f"{delta}f"]
+    assert ours["n_pairs"] == len(rpe.error)
+    for key in STATS:
+        assert ours[key] == pytest.approx(theirs[key], abs=1e-9, rel=1e-9), key
+
+
+def test_evo_reads_what_estimate_writes_as_tum(tmp_path):
+    """`imubench estimate --out x.tum` writes a TUM trajectory that evo reads back as the same attitudes."""
+    from evo.tools import file_interface
+
+    from imubench.cli.main import main
+    from imubench.estimators import estimate
+    from imubench.loading import load_imu
+
+    out = tmp_path / "vqf.tum"
+    assert main(["-q", "estimate", f"{BROAD_07}#imu", "--filter", "vqf9d", "--out", str(out)]) == 0
+    traj = file_interface.read_tum_trajectory_file(str(out))
+    att = estimate(load_imu(f"{BROAD_07}#imu")[0], "vqf9d")
+    np.testing.assert_array_equal(traj.timestamps, att.t_s)
+    assert np.abs(np.abs(np.einsum("ij,ij->i", traj.orientations_quat_wxyz, att.q_wxyz)) - 1).max() < 1e-12
+    with pytest.raises(SystemExit):  # a suffix that names no format is refused by the command
+        raise SystemExit(main(["-q", "estimate", f"{BROAD_07}#imu", "--filter", "vqf9d", "--out", str(tmp_path / "x.parquet")]))
+
+
+def test_relative_errors_ignore_a_constant_world_error_and_see_a_wrong_motion():
+    """A constant q_world error cancels (the relative error is 0); a device that turns 10 % too far shows it."""
+    rng = np.random.default_rng(3)
+    rotvec = np.cumsum(rng.normal(0, 0.02, (500, 3)), axis=0)
+    ref = Rotation.from_rotvec(rotvec)
+    world = Rotation.from_rotvec([0.1, -0.2, 0.3])
+    q_ref = ref.as_quat(scalar_first=True)
+    i, j = window_pairs(np.arange(500) * 0.01, "50f")
+    assert relative_errors_deg(q_ref, (world * ref).as_quat(scalar_first=True), i, j).max() < 1e-9
+    # about one fixed axis: the device turns 1.1 times the reference's angle; its relative error is 0.1 times the motion
+    angle = np.linspace(0, 2.0, 500)
+    q_ref = Rotation.from_rotvec(np.outer(angle, [0, 0, 1])).as_quat(scalar_first=True)
+    q_dev = Rotation.from_rotvec(np.outer(1.1 * angle, [0, 0, 1])).as_quat(scalar_first=True)
+    err = relative_errors_deg(q_ref, q_dev, i, j)
+    assert err == pytest.approx(np.degrees(0.1 * (angle[j] - angle[i])), abs=1e-9)
+
+
+def test_windows_in_seconds_skip_a_hole_and_follow_evos_pairs_in_samples():
+    t = np.concatenate([np.arange(0, 10, 0.01), np.arange(20, 30, 0.01)])  # a 10 s hole (a masked span)
+    i, j = window_pairs(t, "1s")
+    assert np.all(np.abs(t[j] - t[i] - 1.0) < 0.011)  # no pair spans the hole
+    assert len(i) == 18 and (i[1:] == j[:-1]).sum() == 16  # consecutive: each pair starts where the last ended
+    ia, ja = window_pairs(t, "1s", all_pairs=True)
+    assert len(ia) == 2 * 900 and np.all(np.abs(t[ja] - t[ia] - 1.0) < 0.011)
+    i, j = window_pairs(t, "7f")
+    assert list(i[:3]) == [0, 7, 14] and np.all(j - i == 7) and j[-1] <= len(t) - 1
+    for bad in ("0f", "1.5f", "-1s", "10", "abc"):
+        with pytest.raises(ImubenchError, match="expected"):
+            window_pairs(t, bad)
+
+
+def test_the_signed_heading_error_and_its_drift_rate():
+    """The signed heading error follows a device turned about the vertical, past 180 deg (unwrapped), whatever its
+    tilt error; its drift rate is the slope in deg/min."""
+    t = np.arange(0, 600, 0.1)
+    yaw = np.radians(-0.4 * t)  # -24 deg/min, 240 deg over the ten minutes
+    truth = Rotation.from_euler("ZYX", np.column_stack([np.sin(t / 7), 0.3 * np.cos(t / 5), 0.2 * np.sin(t / 3)]))
+    dev = Rotation.from_rotvec(np.outer(yaw, [0, 0, 1])) * Rotation.from_rotvec([0.01, -0.02, 0]) * truth
+    h = heading_error_deg(truth.as_quat(scalar_first=True), dev.as_quat(scalar_first=True))
+    assert h[-1] == pytest.approx(-240, abs=1.0) and np.abs(np.diff(h)).max() < 1.0
+    d = drift_rate(t, h)
+    assert d.rate_deg_per_min == pytest.approx(-24.0, abs=0.05)
+
+
+def test_the_drift_intervals_cover_the_true_rate_at_their_nominal_level():
+    """On a process with a known answer (a slope of 0.3 deg/min under correlated AR(1) noise of 1 deg with a 5 s
+    correlation time, ten minutes at 10 Hz), the default 95 % moving-block interval holds the true slope in 88-99 % of
+    200 recordings (seeded; 93 % today), and resampling single samples (blocks of one sample) would not (under 60 % of
+    the first 50)."""
+    from scipy.signal import lfilter
+
+    rng = np.random.default_rng(11)
+    t = np.arange(0, 600, 0.1)
+    phi = np.exp(-0.1 / 5.0)
+    hits = {None: 0, 0.1: 0}
+    for k in range(200):
+        e = rng.normal(0, np.sqrt(1 - phi**2), len(t))
+        e[0] = rng.normal()
+        y = 0.3 * t / 60 + lfilter([1.0], [1.0, -phi], e)
+        for block in hits if k < 50 else (None,):
+            lo, hi = drift_rate(t, y, block_s=block, n_boot=400, seed=k).ci_deg_per_min
+            hits[block] += lo <= 0.3 <= hi
+    assert 0.88 * 200 <= hits[None] <= 0.99 * 200
+    assert hits[0.1] < 0.6 * 50
