@@ -157,7 +157,7 @@ def test_simulate_killed_while_writing_leaves_the_old_folder(tmp_path, monkeypat
 @pytest.mark.parametrize("argv,message", [
     (["simulate", "A", "--out", "{file}", "--force"], "expected a folder, found a file"),
     (["estimate", "{raw}", "--filter", "wb3", "--out", "{dir}", "--force"], "expected a file name, found a folder"),
-    (["score", "{rec}", "--method", "ga-dtw", "--only", "ic3", "--json", "{missing}/x.json"], "does not exist"),
+    (["score", "{rec}", "--method", "ga-dtw", "--only", "ic3", "--json", "{file}/x.json"], "is a file"),
 ])
 def test_output_paths_are_checked_before_any_work(tmp_path, folder_a, monkeypatch, capsys, argv, message):
     from imubench.cli import estimate as estimate_command
@@ -501,3 +501,13 @@ def test_a_gyro_in_degrees_per_second_is_refused_or_flagged():
     found = check_units(dataclasses.replace(slow, gyr_rad_s=np.degrees(slow.gyr_rad_s)), ref, "imu (raw)")
     assert len(found) == 1 and "deg/s given as rad/s" in found[0].message
     assert check_units(slow, ref, "imu (raw)") == []
+
+
+def test_a_json_result_makes_its_folder(tmp_path):
+    """`--json out/sub/x.json` makes the folders it needs, as --plot does (nothing existing is touched)."""
+    from conftest import REPO
+
+    out = tmp_path / "out" / "sub" / "x.json"
+    assert main(["-q", "score", "--reference", str(REPO / "examples" / "vicon.csv"), "--device", f"wb3={REPO / 'examples' / 'wb3.csv'}",
+                 "--align", "none", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["devices"]["wb3"]["status"] == "ok"

@@ -82,7 +82,8 @@ def test_printed_formats(folder_c, tmp_path, capsys):
     assert "inclination" in plain and not any(ch in plain for ch in "┏━│└…")
     assert main([*args, "--format", "csv"]) == 0
     table = pd.read_csv(_io.StringIO(capsys.readouterr().out))
-    assert list(table["device"]) == ["ic3"] and "inclination" in table.columns
+    assert list(table["device"]) == ["ic3"] and list(table["status"]) == ["ok"] and table["inclination_deg"].dtype == float
+    assert "single_axis" in table["flags"][0]  # trial C: the alignment's flags travel with the row
     out = tmp_path / "s.json"
     assert main([*args, "--format", "json", "--json", str(out)]) == 0
     assert json.loads(capsys.readouterr().out) == json.loads(out.read_text())
@@ -116,3 +117,24 @@ def test_cross_validation_is_printed(folder_c, capsys):
     assert main(["score", str(folder_c), "--only", "ic3", "--method", "fast", "--fit-on", "0:20", "--format", "json"]) == 0
     cv = json.loads(capsys.readouterr().out)["devices"]["ic3"]["cross_validation"]
     assert f"{cv['held_out']['total_rmse_deg']:.3f} deg on the rest" in line and "fitted on 0:20 s" in line
+
+
+def test_a_failed_score_in_csv_keeps_its_numeric_columns_numeric(tmp_path, capsys):
+    """A fit that fails its acceptance test (a device from another recording) is a row with status failed and why,
+    and empty numeric cells: the columns are the same as for a good score, and each stays numeric."""
+    import io as _io
+
+    from conftest import REPO
+
+    broad = REPO / "data" / "broad"
+    args = ["score", "--reference", f"{broad / '02_undisturbed_slow_rotation_B.hdf5'}#optical",
+            "--device", f"imu={broad / '07_undisturbed_fast_rotation_B.hdf5'}#imu", "--filter", "vqf9d", "--method", "fast",
+            "--format", "csv"]
+    assert main(args) == 3
+    table = pd.read_csv(_io.StringIO(capsys.readouterr().out))
+    from imubench.cli.tables import CSV_COLUMNS
+
+    assert tuple(table.columns) == CSV_COLUMNS
+    row = table.iloc[0]
+    assert row["status"] == "failed" and isinstance(row["failure"], str) and row["failure"]
+    assert table["total_deg"].isna().all() and table["total_deg"].dtype == float

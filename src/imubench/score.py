@@ -37,7 +37,15 @@ SCHEMA_VERSION = 1
 #: Default longest device sample interval that is still interpolated across, seconds.
 DEFAULT_MAX_INTERVAL_S = 0.5
 
-MaskSpec = str | Sequence[tuple[float, float]] | None
+@dataclass(frozen=True)
+class FromStart:
+    """A time given as seconds after the reference's first sample (``--mask +10:+60``), for recordings on an
+    epoch clock (bags, TUM) whose absolute stamps nobody types."""
+
+    seconds: float
+
+
+MaskSpec = str | Sequence[tuple[float | FromStart, float | FromStart]] | None
 
 
 def select_mask(reference: AttitudeSeries, mask: MaskSpec) -> tuple[NDArray[np.bool_], str | None]:
@@ -45,7 +53,7 @@ def select_mask(reference: AttitudeSeries, mask: MaskSpec) -> tuple[NDArray[np.b
 
     ``mask`` is ``None`` (every sample), the name of one of ``reference.masks`` (e.g.
     BROAD's ``"movement"``), or a sequence of ``(start_s, end_s)`` intervals on the
-    reference clock (inclusive).
+    reference clock (inclusive), each end a time or a :class:`FromStart`.
     """
     if mask is None:
         return np.ones(len(reference), dtype=bool), None
@@ -59,12 +67,21 @@ def select_mask(reference: AttitudeSeries, mask: MaskSpec) -> tuple[NDArray[np.b
         return np.asarray(reference.masks[mask]), mask
     sel = np.zeros(len(reference), dtype=bool)
     parts = []
-    for start, end in mask:
-        if not end > start:
-            raise ImubenchError(f"a mask interval must end after it starts, got {start}:{end}")
-        sel |= (reference.t_s >= start) & (reference.t_s <= end)
-        parts.append(f"{start:g}:{end:g}")
+    def text(v: float | FromStart) -> str:
+        return f"+{v.seconds:g}" if isinstance(v, FromStart) else f"{float(v):.10g}"
+
+    for (start, end), (a, b) in zip(mask, resolve_intervals(reference, mask)):
+        if not b > a:
+            raise ImubenchError(f"a mask interval must end after it starts, got {text(start)}:{text(end)}")
+        sel |= (reference.t_s >= a) & (reference.t_s <= b)
+        parts.append(f"{text(start)}:{text(end)}")
     return sel, ",".join(parts)
+
+
+def resolve_intervals(reference: AttitudeSeries, intervals: Sequence[tuple[float | FromStart, float | FromStart]]) -> list[tuple[float, float]]:
+    """``intervals`` as times on the reference clock (a :class:`FromStart` counts from its first sample), seconds."""
+    t0 = float(reference.t_s[0])
+    return [tuple(t0 + v.seconds if isinstance(v, FromStart) else float(v) for v in iv) for iv in intervals]
 
 
 @dataclass(frozen=True)
@@ -135,6 +152,15 @@ class DeviceScore:
         no score of the device (the JSON keeps them only under ``unreliable``)."""
         return "failed" if self.alignment is not None and self.alignment.status != "ok" else "ok"
 
+    def offset_at_start(self) -> tuple[float, float] | None:
+        """The device's first stamp (seconds, device clock) and the clock offset there, ``t_ref - t_dev`` (seconds):
+        the offset a reader expects on an epoch clock (a bag, TUM), where ``alignment.offset_s`` is at ``t_dev = 0``
+        in 1970 and carries the drift over fifty years. None without an alignment or the device's attitude."""
+        if self.alignment is None or self.attitude is None or not len(self.attitude.t_s):
+            return None
+        t0 = float(self.attitude.t_s[0])
+        return t0, self.alignment.offset_s + self.alignment.drift_ppm * 1e-6 * t0
+
     def as_dict(self) -> dict[str, object]:
         extra: dict[str, object] = {}
         errors = self.errors.as_dict()
@@ -149,6 +175,9 @@ class DeviceScore:
             extra["cross_validation"] = dict(self.cross_validation)
         if self.absolute is not None:
             extra["absolute"] = dict(self.absolute)
+        at_start = self.offset_at_start()
+        if at_start is not None:
+            extra["clock_at_start"] = {"t_dev_s": at_start[0], "offset_s": at_start[1]}
         return {
             "status": self.status,
             **errors,

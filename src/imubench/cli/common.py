@@ -43,16 +43,26 @@ def device_arg(text: str) -> tuple[str, str]:
     return name, path
 
 
-def mask_arg(text: str) -> str | list[tuple[float, float]]:
+def mask_arg(text: str) -> str | list[tuple[Any, Any]]:
+    """A mask name, or ``START:END[,...]`` in seconds on the reference clock; ``+10:+60`` counts from the reference's
+    first sample (:class:`imubench.score.FromStart`)."""
+    from imubench.score import FromStart
+
     if ":" not in text:
         return text
+
+    def seconds(cell: str) -> Any:
+        cell = cell.strip()
+        return FromStart(float(cell[1:])) if cell.startswith("+") else float(cell)
+
     intervals = []
     for part in text.split(","):
         start, sep, end = part.partition(":")
         try:
-            intervals.append((float(start), float(end)))
+            intervals.append((seconds(start), seconds(end)))
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected START:END[,START:END...] in seconds, got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"expected START:END[,START:END...] in seconds (+S: from the first reference "
+                                             f"sample), got {text!r}") from None
     return intervals
 
 

@@ -17,7 +17,7 @@ from imubench.evaluate import METHODS, AlignOptions, evaluate
 from imubench.io.results import check_new_file, write_columns, write_json
 from imubench.loading import load_alignments, load_rig, load_session
 from imubench.over_time import DEFAULT_WINDOWS
-from imubench.score import DEFAULT_MAX_INTERVAL_S, per_sample_errors
+from imubench.score import DEFAULT_MAX_INTERVAL_S, per_sample_errors, resolve_intervals
 
 
 EXAMPLES = """a real session (docs/sync.md): calibrate the rig once on an undisturbed recording that turns it through every
@@ -78,7 +78,8 @@ def add_arguments(p: argparse.ArgumentParser, common: argparse.ArgumentParser) -
         default="attitude",
         help="fast method: q_body from the attitudes (default) or, for DIR's raw-IMU devices, from the raw gyro alone",
     )
-    p.add_argument("--mask", type=mask_arg, help="score only these reference samples: a mask name or START:END[,...] seconds")
+    p.add_argument("--mask", type=mask_arg, help="score only these reference samples: a mask name or START:END[,...] seconds on "
+                   "the reference clock; +S counts from the first reference sample (+10:+60 on a bag's epoch clock)")
     p.add_argument("--mask-unhealthy", action="store_true",
                    help="leave the spans the data-health checks find (saturation, repeated samples, reference glitches) out of "
                    "the fit and the score; without it they are flagged and scored")
@@ -133,7 +134,8 @@ def run(args: argparse.Namespace) -> int:
     bar = _FitProgress(disabled=args.quiet)
     options = AlignOptions(
         held=load_alignments(args.alignment, session.devices) if args.alignment is not None else None,
-        hold=args.hold, fit_on=args.fit_on, body_from=args.body_from, rig=load_rig(args.rig) if args.rig is not None else None,
+        hold=args.hold, fit_on=resolve_intervals(session.reference, args.fit_on) if isinstance(args.fit_on, list) else args.fit_on,
+        body_from=args.body_from, rig=load_rig(args.rig) if args.rig is not None else None,
         settings=settings, progress=bar,
     )
     try:

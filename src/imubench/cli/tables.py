@@ -49,6 +49,31 @@ def score_rows(result: ScoreResult) -> tuple[list[str], list[list[str]]]:
     return cols, rows
 
 
+#: ``score --format csv``'s columns: always the same, numbers only in the numeric ones (empty: undefined or no score).
+CSV_COLUMNS = ("device", "status", "roll_deg", "pitch_deg", "yaw_deg", "total_deg", "heading_deg", "inclination_deg", "samples",
+               "absolute_total_deg", "absolute_method", "true_total_deg", "failure", "flags", "health")
+
+
+def csv_rows(result: ScoreResult) -> list[list[object]]:
+    """The device table for ``--format csv``: a row per device with its status, why it failed, the alignment's flags
+    and the data-health checks that found something in its streams or the reference's (``;``-separated)."""
+    def num(value: Any) -> object:
+        return "" if value is None or (isinstance(value, float) and math.isnan(value)) else value
+
+    rows: list[list[object]] = []
+    for name, dev in result.devices.items():
+        e, al, ok = dev.errors, dev.alignment, dev.status == "ok"
+        values = (e.rms_roll_deg, e.rms_pitch_deg, e.rms_yaw_deg, e.total_rmse_deg, e.heading_rmse_deg, e.inclination_rmse_deg)
+        absolute = dev.absolute or {}
+        health = sorted({f.check for f in result.health if f.stream in ("reference", name, f"{name} (raw)")})
+        rows.append([name, dev.status, *(num(v) if ok else "" for v in values), e.n_samples,
+                     num(absolute.get("total_rmse_deg")) if ok else "", absolute.get("method") or "",
+                     num(dev.true_errors.total_rmse_deg) if ok and dev.true_errors else "",
+                     "; ".join(al.failure) if al is not None else "", "; ".join(f.split(":")[0] for f in al.flags) if al is not None else "",
+                     "; ".join(health)])
+    return rows
+
+
 #: ``score --format``: a rich table (a terminal's default), plain text (a pipe's: no box drawing, no
 #: wrapping), the device table as CSV, or the whole result as JSON (docs/results.md).
 FORMATS = ("table", "plain", "csv", "json")
@@ -68,8 +93,8 @@ def print_score(result: ScoreResult, fmt: str = "table") -> None:
         return
     if fmt == "csv":
         writer = csv.writer(sys.stdout, lineterminator="\n")
-        writer.writerow([c.replace(" ", "_") for c in cols])
-        writer.writerows(rows)
+        writer.writerow(CSV_COLUMNS)
+        writer.writerows(csv_rows(result))
         return
     plain = fmt == "plain"
     table = Table(title=f"imubench score (method={result.align}, mask={result.mask or 'all'})", box=None if plain else box.HEAVY_HEAD,
@@ -116,7 +141,10 @@ def print_score(result: ScoreResult, fmt: str = "table") -> None:
         if al is None or al.method == "truth":
             continue
         unc = al.uncertainty
-        line = (f"{name}: offset {al.offset_s:+.4f} s (+-{unc.get('offset_s', float('nan')) * 1e3:.2f} ms), "
+        t0, at_start = dev.offset_at_start() or (0.0, al.offset_s)
+        offset = (f"{al.offset_s:+.4f} s" if abs(t0) < 1e6  # an epoch clock: the offset at the first sample, not in 1970
+                  else f"{at_start * 1e3:+.2f} ms at the device's first sample (t = {t0:.3f} s)")
+        line = (f"{name}: offset {offset} (+-{unc.get('offset_s', float('nan')) * 1e3:.2f} ms), "
                 f"drift {al.drift_ppm:+.1f} ppm (+-{unc.get('drift_ppm', float('nan')):.1f}), {al.runtime_s:.2f} s")
         line += f"; q_world {_axis_angle(al.q_world)}, q_body {_axis_angle(al.q_body)}"
         if dev.truth_error:

@@ -129,10 +129,15 @@ _UMASK = _umask()
 
 
 def _writable_folder(p: Path) -> None:
-    if not p.parent.is_dir():
-        raise ImubenchError(f"the folder {p.parent} does not exist", source=p)
-    if not os.access(p.parent, os.W_OK | os.X_OK):
-        raise ImubenchError(f"cannot write into the folder {p.parent}", source=p)
+    """The folder of ``p`` exists and is writable, or it can be made (its nearest existing ancestor is a writable
+    folder: :func:`new_path` makes the missing ones, as ``--plot`` does)."""
+    existing = p.absolute().parent
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ImubenchError(f"cannot make the folder {p.parent}: {existing} is a file", source=p)
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ImubenchError(f"cannot write into the folder {existing}", source=p)
 
 
 def check_new_file(path: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
@@ -157,6 +162,7 @@ def new_path(path: str | os.PathLike[str], *, overwrite: bool = False) -> Iterat
     failed or killed write leaves no partial file under the target's name.
     """
     p = check_new_file(path, overwrite=overwrite)
+    p.parent.mkdir(parents=True, exist_ok=True)
     # the suffix is kept: some writers (ezc3d) insist on it
     fd, name = tempfile.mkstemp(prefix=f".{p.name}.", suffix=f".part{p.suffix}", dir=p.parent)
     os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp makes it 0600; the result gets the usual permissions
