@@ -156,3 +156,29 @@ def test_batch_over_real_recordings_gives_a_table_and_a_figure_per_recording(tmp
     assert f"## {rec.name}" in summary and f"## {BROAD_02.name}" in summary and "own attitude, fast, ic3" in summary
     for name in (rec.name, BROAD_02.name):
         assert (out / "figures" / f"{name}.png").stat().st_size > 10_000 and (out / "figures" / f"{name}.pdf").exists()
+
+
+def test_the_summary_ranks_fitted_and_absolute_apart_and_lists_failures(tmp_path):
+    """A physics job and a fast job are ranked in separate tables, a failed job is listed with its reason, and a
+    recording whose every job failed links no figure (none is drawn)."""
+    import pandas as pd
+
+    from imubench.batch import group_of
+    from imubench.report.batch import write_summary
+
+    base = {"trial": None, "seed": None, "params": "{}", "recording": "/data/a.hdf5", "device": "imu", "rms_roll_deg": 0.1,
+            "rms_pitch_deg": 0.1, "rms_yaw_deg": 0.1, "heading_rmse_deg": 0.5, "inclination_rmse_deg": 0.2, "error": None}
+    rows = [base | {"job": "1", "estimator": "wb3", "method": "fast", "total_rmse_deg": 0.9},
+            base | {"job": "2", "estimator": "wb3", "method": "physics", "total_rmse_deg": 1.2},
+            base | {"job": "3", "estimator": "vqf9d", "method": "fast", "total_rmse_deg": None, "error": "alignment failed: gyro_residual"},
+            base | {"job": "4", "estimator": "wb3", "method": "fast", "recording": "/data/b.hdf5", "total_rmse_deg": None,
+                    "error": "ImubenchError: bad file"}]
+    write_summary(pd.DataFrame(rows), tmp_path, group_of)
+    text = (tmp_path / "summary.md").read_text()
+    a = text.split("## a.hdf5")[1].split("## b.hdf5")[0]
+    absolute, fitted = a.split("Fitted scores")
+    assert "wb3, physics, imu" in absolute and "wb3, fast, imu" in fitted and "wb3, physics" not in fitted
+    assert "- vqf9d, fast, imu, job 3: alignment failed: gyro_residual" in a
+    assert "![a.hdf5](figures/a.hdf5.png)" in a and (tmp_path / "figures" / "a.hdf5.png").exists()
+    b = text.split("## b.hdf5")[1]
+    assert "bad file" in b and "![" not in b and not (tmp_path / "figures" / "b.hdf5.png").exists()

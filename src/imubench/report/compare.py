@@ -25,6 +25,7 @@ import numpy as np
 
 from imubench.core.errors import ImubenchError
 from imubench.metrics import ErrorStats, paired_rms_difference
+from imubench.sync.methods import scoring_kind
 
 #: evo's statistics and the 95th percentile, in table order.
 STATS = ("rmse", "mean", "median", "std", "min", "max", "p95", "sse")
@@ -66,18 +67,6 @@ class Run:
     @property
     def scoring(self) -> str:
         return f"{KINDS[self.kind]} ({self.method})"
-
-
-def kind_of(method: str) -> str:
-    """fitted, absolute, given or truth, for an alignment method's name."""
-    from imubench.sync.methods import METHODS
-
-    if method == "none":
-        return "given"
-    if method == "truth":
-        return "truth"
-    spec = METHODS.get(method) if method in METHODS else None
-    return "fitted" if spec is not None and spec.fitted else "absolute"
 
 
 def _samples(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -126,10 +115,10 @@ def _from_score(label: str, path: Path, doc: dict[str, Any]) -> list[Run]:
         status = str(dev.get("status") or "ok")
         if status != "ok":
             failure = "; ".join((dev.get("alignment") or {}).get("failure") or []) or status
-            runs.append(Run(tag, recording, key, name, method, kind_of(method), f"failed: {failure}", None, {}, None, source=str(path)))
+            runs.append(Run(tag, recording, key, name, method, scoring_kind(method), f"failed: {failure}", None, {}, None, source=str(path)))
             continue
         t, e = samples.get(name, (None, None))
-        runs.append(Run(tag, recording, key, name, method, kind_of(method), "ok", (dev.get("stats_deg") or {}).get("total"),
+        runs.append(Run(tag, recording, key, name, method, scoring_kind(method), "ok", (dev.get("stats_deg") or {}).get("total"),
                         dev.get("relative_deg") or {}, dev.get("heading_drift"), t, e, str(path)))
         absolute = dev.get("absolute") or {}
         if absolute.get("method") and not absolute.get("unavailable"):
@@ -168,7 +157,7 @@ def _from_batch(label: str, folder: Path) -> list[Run]:
         failed = isinstance(error, str) and bool(error)
         rmse = row.get("total_rmse_deg")
         method = str(row["method"])
-        runs.append(Run(tag, recording, recording, str(row.get("device") or "-"), method, kind_of(method),
+        runs.append(Run(tag, recording, recording, str(row.get("device") or "-"), method, scoring_kind(method),
                         f"failed: {error}" if failed else "ok", None if failed else {"rmse": float(rmse)}, {}, None, source=str(file)))
     return runs
 

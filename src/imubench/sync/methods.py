@@ -156,6 +156,16 @@ def get(name: str) -> AlignMethod:
     return METHODS.get_or_raise(name)
 
 
+def scoring_kind(name: str) -> str:
+    """What a score made with the method called ``name`` is: ``"fitted"`` (its rotations fitted to the estimator's
+    output, which absorbs the mean error), ``"absolute"`` (nothing taken from the output: physics, the rig),
+    ``"given"`` (``none``: the devices as they are) or ``"truth"`` (a simulation's true alignment). A name that
+    is not registered (a result from a plugin not installed here) is taken as fitted: no claim of absoluteness."""
+    if name in ("none", "truth"):
+        return {"none": "given", "truth": "truth"}[name]
+    return "absolute" if name in METHODS and not METHODS[name].fitted else "fitted"
+
+
 def settings_of(request: AlignRequest, kind: type) -> Any:
     """The method's settings in ``request`` (:attr:`AlignOptions.settings`; :func:`run_fit` has checked them against
     :attr:`AlignMethod.settings_type`), or ``kind()`` when none are given."""
