@@ -138,3 +138,18 @@ def test_a_failed_score_in_csv_keeps_its_numeric_columns_numeric(tmp_path, capsy
     row = table.iloc[0]
     assert row["status"] == "failed" and isinstance(row["failure"], str) and row["failure"]
     assert table["total_deg"].isna().all() and table["total_deg"].dtype == float
+
+
+def test_the_attitude_figure_draws_wrapped_angles_without_lines_across():
+    """A yaw ramp through 180 deg: drawn in (-180, 180], broken where it wraps; unwrapped on request."""
+    from scipy.spatial.transform import Rotation
+
+    from imubench.report.score_plots import _broken, _euler_deg
+
+    yaw = np.linspace(0, 3 * np.pi, 500)
+    q = Rotation.from_euler("z", yaw).as_quat(scalar_first=True)
+    e = _euler_deg(q)
+    assert e[:, 2].min() > -180 and e[:, 2].max() <= 180
+    t, y = _broken(np.arange(500.0), e[:, 2])
+    assert np.isnan(y).sum() == 1 and np.nanmax(np.abs(np.diff(y))) < 5
+    assert _euler_deg(q, unwrap=True)[-1, 2] == pytest.approx(540, abs=1e-6)

@@ -98,6 +98,7 @@ def add_arguments(p: argparse.ArgumentParser, common: argparse.ArgumentParser) -
                    "in a pipe or a log), the device table as CSV, or the whole result as JSON")
     p.add_argument("--plot", type=Path, metavar="DIR", help="write figures of the run into DIR: attitudes, errors over time, "
                    "their distribution and the synchronisation, per device (PNG and PDF)")
+    p.add_argument("--unwrap", action="store_true", help="--plot: draw roll and yaw unwrapped (default: in (-180, 180] deg)")
     p.add_argument("--samples", type=Path, metavar="FILE.csv|.parquet",
                    help="write every device's error at every reference sample (docs/results.md)")
     p.add_argument("--band", type=float, metavar="S", help="GA+DTW: the Sakoe-Chiba band's half-width in seconds (default 0.25): "
@@ -153,7 +154,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot is not None:
         from imubench.report.score_plots import plot_score
 
-        names = plot_score(result, args.plot, overwrite=args.force)
+        names = plot_score(result, args.plot, overwrite=args.force, unwrap=args.unwrap)
         if not args.quiet:
             print(f"wrote {len(names)} figures to {args.plot}", file=sys.stderr)
     if not args.quiet:

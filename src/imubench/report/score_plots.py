@@ -20,7 +20,7 @@ import numpy as np
 from imubench.core import rotations as rot
 from imubench.score import ScoreResult, per_sample_errors
 
-COLOURS = {"reference": "#222222", "device": "#d62728", "total": "#1f77b4", "heading": "#ff7f0e", "inclination": "#2ca02c"}
+COLOURS = {"reference": "#222222", "device": "#d62728", "total": "#1f77b4", "heading": "#ff7f0e", "inclination": "#9467bd"}
 
 
 def _save(fig: Any, out: Path, stem: str, overwrite: bool) -> list[str]:
@@ -34,16 +34,26 @@ def _save(fig: Any, out: Path, stem: str, overwrite: bool) -> list[str]:
     return names
 
 
-def _euler_deg(q: np.ndarray) -> np.ndarray:
-    """Roll, pitch, yaw (ZYX) in degrees, roll and yaw unwrapped so a turn through 180 deg is not drawn as a jump."""
+def _euler_deg(q: np.ndarray, unwrap: bool = False) -> np.ndarray:
+    """Roll, pitch, yaw (ZYX) in degrees, in (-180, 180] (or roll and yaw unwrapped, ``unwrap``)."""
     ypr = rot.to_euler_zyx(q)
-    for k in (0, 2):
-        ypr[:, k] = np.unwrap(ypr[:, k])
+    if unwrap:
+        for k in (0, 2):
+            ypr[:, k] = np.unwrap(ypr[:, k])
+    else:
+        ypr = np.where(ypr <= -np.pi, ypr + 2 * np.pi, ypr)
     return np.degrees(ypr[:, ::-1])
 
 
-def plot_score(result: ScoreResult, out: str | Path, *, overwrite: bool = False) -> list[str]:
-    """Write the figures of ``result`` (see the module) into the folder ``out`` (created); returns the file names."""
+def _broken(t: np.ndarray, angle_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``t`` and a wrapped angle with a NaN where it wraps: a turn through 180 deg is not drawn as a line across."""
+    cut = np.flatnonzero(np.abs(np.diff(angle_deg)) > 180.0) + 1
+    return np.insert(np.asarray(t, float), cut, np.nan), np.insert(angle_deg, cut, np.nan)
+
+
+def plot_score(result: ScoreResult, out: str | Path, *, overwrite: bool = False, unwrap: bool = False) -> list[str]:
+    """Write the figures of ``result`` (see the module) into the folder ``out`` (created); returns the file names.
+    The attitude's angles are drawn in (-180, 180] deg, or with roll and yaw unwrapped (``unwrap``)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -59,9 +69,10 @@ def plot_score(result: ScoreResult, out: str | Path, *, overwrite: bool = False)
             continue
         aligned = dev.alignment.apply(dev.attitude, ref) if dev.alignment is not None else dev.attitude
         fig, axes = plt.subplots(3, 1, figsize=(11, 7), sharex=True)
+        e_ref, e_dev = _euler_deg(ref.q_wxyz, unwrap), _euler_deg(aligned.q_wxyz, unwrap)
         for k, (ax, axis) in enumerate(zip(axes, ("roll", "pitch", "yaw"))):
-            ax.plot(ref.t_s, _euler_deg(ref.q_wxyz)[:, k], color=COLOURS["reference"], lw=1.0, label=f"reference ({ref.source.rsplit('/', 1)[-1]})")
-            ax.plot(aligned.t_s, _euler_deg(aligned.q_wxyz)[:, k], color=COLOURS["device"], lw=0.8, ls="--", label=f"{name}, aligned")
+            ax.plot(*_broken(ref.t_s, e_ref[:, k]), color=COLOURS["reference"], lw=1.0, label=f"reference ({ref.source.rsplit('/', 1)[-1]})")
+            ax.plot(*_broken(aligned.t_s, e_dev[:, k]), color=COLOURS["device"], lw=0.8, ls="--", label=f"{name}, aligned")
             ax.set_ylabel(f"{axis} (deg)")
             ax.grid(alpha=0.3)
         axes[0].legend(loc="lower left", bbox_to_anchor=(0.0, 1.02), ncol=2, frameon=False)
@@ -87,10 +98,11 @@ def plot_score(result: ScoreResult, out: str | Path, *, overwrite: bool = False)
         st = dev.errors.total_stats
         fig, ax = plt.subplots(figsize=(7, 4))
         ax.hist(total, bins=60, color=COLOURS["total"], alpha=0.8)
+        ax.set_yscale("log")  # the tail shows: a few samples far out are the ones that matter
         for value, label, ls in ((dev.errors.total_rmse_deg, "RMS", "-"), (st.median, "median", "--"), (st.p95, "95th percentile", ":")):
             ax.axvline(value, color="k", ls=ls, lw=1.2, label=f"{label} {value:.3f} deg")
         ax.set_xlabel("total error (deg)")
-        ax.set_ylabel("samples")
+        ax.set_ylabel("samples (log)")
         ax.set_title(f"{name}: distribution of the total error")
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
         written += _save(fig, out, f"{name}_distribution", overwrite)
