@@ -147,7 +147,7 @@ def test_the_attitude_figure_draws_wrapped_angles_without_lines_across():
     from imubench.report.score_plots import _broken, _euler_deg
 
     yaw = np.linspace(0, 3 * np.pi, 500)
-    q = Rotation.from_euler("z", yaw).as_quat(scalar_first=True)
+    q = Rotation.from_euler("z", yaw[:, None]).as_quat(scalar_first=True)
     e = _euler_deg(q)
     assert e[:, 2].min() > -180 and e[:, 2].max() <= 180
     t, y = _broken(np.arange(500.0), e[:, 2])
