@@ -155,3 +155,15 @@ def test_the_drift_intervals_cover_the_true_rate_at_their_nominal_level():
             hits[block] += lo <= 0.3 <= hi
     assert 0.88 * 200 <= hits[None] <= 0.99 * 200
     assert hits[0.1] < 0.6 * 50
+
+
+def test_rest_and_motion_are_told_apart_by_the_references_rate():
+    """10 s at rest, 10 s turning at 0.5 rad/s, 10 s at rest (100 Hz): moving exactly in the turn, but for the
+    1 s moving mean's half-second at each edge."""
+    from imubench.over_time import in_motion
+
+    t = np.arange(0, 30, 0.01)
+    angle = 0.5 * np.clip(t - 10, 0, 10)
+    q = Rotation.from_rotvec(np.outer(angle, [0, 1, 0])).as_quat(scalar_first=True)
+    moving = in_motion(t, q)
+    assert not moving[(t < 9.4) | (t > 20.6)].any() and moving[(t > 10.6) & (t < 19.4)].all()

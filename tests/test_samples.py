@@ -153,3 +153,22 @@ def test_the_attitude_figure_draws_wrapped_angles_without_lines_across():
     t, y = _broken(np.arange(500.0), e[:, 2])
     assert np.isnan(y).sum() == 1 and np.nanmax(np.abs(np.diff(y))) < 5
     assert _euler_deg(q, unwrap=True)[-1, 2] == pytest.approx(540, abs=1e-6)
+
+
+def test_the_samples_motion_column_is_the_jsons_split(tmp_path_factory):
+    """The samples file's `moving` rows of a device are the ones the JSON's by_motion counts, with the same RMS."""
+    from conftest import simulated_folder
+
+    from imubench.evaluate import evaluate
+    from imubench.loading import load_session
+
+    result = evaluate(load_session(simulated_folder(tmp_path_factory, "B", 0), raw=True), method="truth", estimator="wb3")
+    cols = per_sample_errors(result)
+    for name, dev in result.devices.items():
+        mine = (cols["device"] == name) & (cols["scored"] == 1)
+        for flag, (n, st) in ((1, dev.errors.moving), (0, dev.errors.at_rest)):
+            rows = mine & (cols["moving"] == flag)
+            assert rows.sum() == n
+            if n:
+                assert np.sqrt(np.mean(cols["total_err_deg"][rows] ** 2)) == pytest.approx(st.rmse, rel=1e-12)
+    assert all(dev.errors.at_rest[0] > 100 for dev in result.devices.values())  # trial B rests for 3 s first

@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from imubench.core.errors import ImubenchError
 from imubench.core.rotations import conjugate, multiply, to_euler_zyx
-from imubench.over_time import DEFAULT_WINDOWS, Drift, heading_drift, relative_errors_deg, window_pairs
+from imubench.over_time import DEFAULT_WINDOWS, REST_RATE_RAD_S, Drift, heading_drift, in_motion, relative_errors_deg, window_pairs
 
 FloatArray = NDArray[np.float64]
 
@@ -150,6 +150,8 @@ class AttitudeErrors:
         relative: the relative orientation errors over each window (:class:`RelativeErrors`), where the
             samples' times were given.
         heading_drift: the heading error's drift rate (:class:`imubench.over_time.Drift`), likewise.
+        at_rest, moving: the total error's statistics over the samples at rest and in motion
+            (:func:`imubench.over_time.in_motion`: the reference's rate below or above 0.1 rad/s), likewise.
     """
 
     rms_roll_deg: float
@@ -164,6 +166,8 @@ class AttitudeErrors:
     inclination_stats: ErrorStats | None = None
     relative: tuple[RelativeErrors, ...] = ()
     heading_drift: Drift | None = None
+    at_rest: tuple[int, ErrorStats] | None = None
+    moving: tuple[int, ErrorStats] | None = None
 
     def as_dict(self) -> dict[str, object]:
         """The JSON result fields of one device (see docs/results.md)."""
@@ -181,14 +185,18 @@ class AttitudeErrors:
             out["relative_deg"] = {r.window: r.as_dict() for r in self.relative}
         if self.heading_drift is not None:
             out["heading_drift"] = self.heading_drift.as_dict()
+        if self.at_rest is not None and self.moving is not None:
+            out["by_motion"] = {"threshold_rad_s": REST_RATE_RAD_S,
+                                **{name: {"n_samples": n, **st.as_dict()} for name, (n, st) in (("at_rest", self.at_rest), ("moving", self.moving))}}
         return out
 
 
 def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None = None, *, t_s: ArrayLike | None = None,
-                    windows: tuple[str, ...] = DEFAULT_WINDOWS) -> AttitudeErrors:
+                    windows: tuple[str, ...] = DEFAULT_WINDOWS, moving: ArrayLike | None = None) -> AttitudeErrors:
     """Both metric families over the samples where ``mask`` is true (all if ``None``); with the samples'
-    times ``t_s`` (seconds), also the relative errors over ``windows`` and the heading's drift rate
-    (:mod:`imubench.over_time`).
+    times ``t_s`` (seconds), also the relative errors over ``windows``, the heading's drift rate and the
+    errors at rest and in motion (:mod:`imubench.over_time`; ``moving`` says which samples move, else
+    :func:`~imubench.over_time.in_motion` of these samples).
 
     ``q_ref`` and ``q_dev`` are ``q_ab`` for the same frames and the same sample times,
     shape (T, 4).
@@ -207,6 +215,7 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
     broad = broad_errors_rad(ref, dev)
     relative: tuple[RelativeErrors, ...] = ()
     drift = None
+    split: dict[str, tuple[int, ErrorStats] | None] = {"rest": None, "moving": None}
     if t_s is not None:
         t = np.asarray(t_s, dtype=float)
         if t.shape != (len(sel),):
@@ -215,6 +224,9 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         relative = tuple(RelativeErrors(w, len(i), ErrorStats.of(relative_errors_deg(ref, dev, i, j)))
                          for w in windows for i, j in (window_pairs(t, w),))
         drift = heading_drift(t, ref, dev)
+        motion = in_motion(t, ref) if moving is None else np.asarray(moving, dtype=bool)[sel]
+        total_deg = np.degrees(broad.total)
+        split = {k: (int(m.sum()), ErrorStats.of(total_deg[m])) for k, m in (("rest", ~motion), ("moving", motion))}
     return AttitudeErrors(
         rms_roll_deg=rms(eul[:, 0]),
         rms_pitch_deg=rms(eul[:, 1]),
@@ -228,6 +240,8 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         inclination_stats=ErrorStats.of(np.degrees(broad.inclination)),
         relative=relative,
         heading_drift=drift,
+        at_rest=split["rest"],
+        moving=split["moving"],
     )
 
 

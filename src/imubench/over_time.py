@@ -115,6 +115,31 @@ def heading_error_deg(q_ref: ArrayLike, q_dev: ArrayLike) -> FloatArray:
     return np.degrees(np.unwrap(2.0 * np.arctan2(e[:, 3] * np.sign(e[:, 0] + (e[:, 0] == 0)), np.abs(e[:, 0]))))
 
 
+#: Above this reference angular rate (rad/s, 1 s moving mean) a sample is "in motion"; below, "at rest".
+REST_RATE_RAD_S = 0.1
+
+
+def in_motion(t_s: ArrayLike, q_ref: ArrayLike, *, threshold_rad_s: float = REST_RATE_RAD_S, smooth_s: float = 1.0) -> NDArray[np.bool_]:
+    """Which samples are in motion: the reference's angular rate (the angle between consecutive attitudes over
+    their interval), averaged over ``smooth_s`` seconds, above ``threshold_rad_s``. Across a hole in the samples
+    (an interval over 5 times the median) the rate is not taken: those intervals count as at rest."""
+    t, q = np.asarray(t_s, dtype=float), np.asarray(q_ref, dtype=float)
+    n = len(t)
+    if n < 2:
+        return np.zeros(n, dtype=bool)
+    dt = np.diff(t)
+    step = float(np.median(dt))
+    d = multiply(conjugate(q[:-1]), q[1:])
+    angle = 2.0 * np.arctan2(np.linalg.norm(d[:, 1:], axis=1), np.abs(d[:, 0]))
+    rate = np.where(dt <= 5.0 * step, angle / np.where(dt > 0, dt, np.inf), 0.0)
+    rate = np.concatenate([rate[:1], rate])  # the rate into each sample; the first takes the second's
+    width = max(1, int(round(smooth_s / step)))
+    c = np.concatenate([[0.0], np.cumsum(rate)])
+    lo = np.clip(np.arange(n) - width // 2, 0, n)
+    hi = np.clip(np.arange(n) + width - width // 2, 0, n)
+    return (c[hi] - c[lo]) / (hi - lo) > threshold_rad_s
+
+
 @dataclass(frozen=True)
 class Drift:
     """A drift rate (degrees per minute) and its interval.

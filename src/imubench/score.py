@@ -28,7 +28,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries
 from imubench.metrics import AttitudeErrors, attitude_errors
-from imubench.over_time import DEFAULT_WINDOWS
+from imubench.over_time import DEFAULT_WINDOWS, in_motion
 from imubench.sync import Alignment
 
 #: Version of the JSON result layout; bumped on any incompatible change.
@@ -234,14 +234,15 @@ class ScoreResult:
 
 
 #: The columns of :func:`per_sample_errors`.
-SAMPLE_COLUMNS = ("device", "t_s", "in_mask", "scored", "roll_err_deg", "pitch_err_deg", "yaw_err_deg", "total_err_deg",
+SAMPLE_COLUMNS = ("device", "t_s", "in_mask", "scored", "moving", "roll_err_deg", "pitch_err_deg", "yaw_err_deg", "total_err_deg",
                   "heading_err_deg", "inclination_err_deg")
 
 
 def per_sample_errors(result: ScoreResult) -> dict[str, NDArray[Any]]:
     """Every device's error at every reference sample, as columns (:data:`SAMPLE_COLUMNS`): ``t_s`` on the
     reference clock; ``in_mask``: the sample is selected by the mask; ``scored``: the device covers it
-    (inside its span, not in a gap), else the errors are NaN; roll, pitch and yaw the ZYX Euler errors
+    (inside its span, not in a gap), else the errors are NaN; ``moving``: the reference turns faster than 0.1 rad/s
+    there (:func:`imubench.over_time.in_motion`); roll, pitch and yaw the ZYX Euler errors
     (NaN where a single-axis alignment leaves them undefined), total, heading and inclination BROAD's,
     degrees. A device whose alignment failed is left out (it has no score)."""
     from imubench.metrics import broad_errors_rad, euler_errors_deg
@@ -249,6 +250,7 @@ def per_sample_errors(result: ScoreResult) -> dict[str, NDArray[Any]]:
     if result.reference is None or result.selected is None:
         raise ImubenchError("the result keeps no reference samples (it was not made by score())")
     t = result.reference.t_s
+    moving = in_motion(t, result.reference.q_wxyz)
     cols: dict[str, list[NDArray[Any]]] = {c: [] for c in SAMPLE_COLUMNS}
     for name, dev in result.devices.items():
         if dev.status != "ok" or dev.samples is None:
@@ -256,7 +258,7 @@ def per_sample_errors(result: ScoreResult) -> dict[str, NDArray[Any]]:
         n = len(t)
         scored = np.isin(t, dev.samples.t_s) & result.selected
         idx = np.flatnonzero(scored)
-        err = {c: np.full(n, np.nan) for c in SAMPLE_COLUMNS[4:]}
+        err = {c: np.full(n, np.nan) for c in SAMPLE_COLUMNS[5:]}
         eul = euler_errors_deg(dev.samples.q_ref_wxyz, dev.samples.q_dev_wxyz)
         broad = broad_errors_rad(dev.samples.q_ref_wxyz, dev.samples.q_dev_wxyz)
         defined = not np.isnan(dev.errors.rms_roll_deg)
@@ -268,7 +270,8 @@ def per_sample_errors(result: ScoreResult) -> dict[str, NDArray[Any]]:
         cols["t_s"].append(t)
         cols["in_mask"].append(result.selected.astype(np.int8))
         cols["scored"].append(scored.astype(np.int8))
-        for c in SAMPLE_COLUMNS[4:]:
+        cols["moving"].append(moving.astype(np.int8))
+        for c in SAMPLE_COLUMNS[5:]:
             cols[c].append(err[c])
     if not cols["t_s"]:
         raise ImubenchError("no device has a score to export (every alignment failed)")
@@ -284,7 +287,7 @@ def per_axis_undefined(errors: AttitudeErrors) -> AttitudeErrors:
 
 
 def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval_s: float,
-            windows: tuple[str, ...] = DEFAULT_WINDOWS) -> tuple[AttitudeErrors, int, int, ScoredSamples]:
+            windows: tuple[str, ...] = DEFAULT_WINDOWS, moving: NDArray[np.bool_] | None = None) -> tuple[AttitudeErrors, int, int, ScoredSamples]:
     try:
         res = slerp(device, ref.t_s, max_interval_s=max_interval_s)
     except ImubenchError as err:
@@ -294,7 +297,9 @@ def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval
             source=device.source,
         ) from None
     samples = ScoredSamples(ref.t_s[res.keep], ref.q_wxyz[res.keep], res.series.q_wxyz)
-    return attitude_errors(samples.q_ref_wxyz, samples.q_dev_wxyz, t_s=samples.t_s, windows=windows), res.n_outside, res.n_in_gaps, samples
+    errors = attitude_errors(samples.q_ref_wxyz, samples.q_dev_wxyz, t_s=samples.t_s, windows=windows,
+                             moving=moving[res.keep] if moving is not None else None)
+    return errors, res.n_outside, res.n_in_gaps, samples
 
 
 def _same_earth(device: AttitudeSeries, reference: AttitudeSeries) -> tuple[AttitudeSeries, str | None]:
@@ -364,6 +369,7 @@ def score(
     if not sel.any():
         raise ImubenchError(f"the mask {mask_name} selects no reference sample", source=reference.source)
     ref = reference.subset(sel)
+    moving = in_motion(reference.t_s, reference.q_wxyz)[sel]  # of the whole reference: the samples file's column too
     scores = {}
     for name, recorded in devices.items():
         alignment = alignments.get(name)
@@ -371,14 +377,14 @@ def score(
         if alignment is None:
             recorded, conversion = _same_earth(recorded, reference)
         errors, n_outside, n_gaps, samples = _errors(ref, alignment.apply(recorded, reference) if alignment else recorded, name, max_interval_s,
-                                                     windows)
+                                                     windows, moving)
         if alignment is not None and not alignment.diagnostics.get("observable", True):
             errors = per_axis_undefined(errors)
         true, truth_error, true_samples, t_al = None, None, None, None
         if true_alignments and name in true_alignments:
             t_al = true_alignments[name]
             try:
-                true, _, _, true_samples = _errors(ref, t_al.apply(recorded, reference), name, max_interval_s)
+                true, _, _, true_samples = _errors(ref, t_al.apply(recorded, reference), name, max_interval_s, windows, moving)
             except ImubenchError as err:
                 raise ImubenchError(f"the truth's clock and frames do not fit this device's data (is the truth of another "
                                     f"recording, or were the device's times changed?): {err.message}", source=recorded.source) from None

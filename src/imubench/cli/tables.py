@@ -128,6 +128,11 @@ def print_score(result: ScoreResult, fmt: str = "table") -> None:
                 over_time.append(f"heading drift {drift.rate_deg_per_min:+.3f}{interval} deg/min")
             if over_time:
                 console.print(f"{name}: relative error RMS over " + ", ".join(over_time), highlight=False)
+            if dev.errors.at_rest is not None and dev.errors.moving is not None:
+                split = [f"{what} {st.rmse:.3f} deg RMS ({n} samples)" for what, (n, st) in
+                         (("at rest", dev.errors.at_rest), ("moving", dev.errors.moving)) if n]
+                console.print(f"{name}: total error " + ", ".join(split) + " (the reference turning under or over 0.1 rad/s)",
+                              highlight=False)
     if any(math.isnan(e.errors.rms_roll_deg) for e in result.devices.values()):
         console.print("roll/pitch/yaw \"-\": not defined, a single-axis motion splits one rotation arbitrarily between the frames.")
     if with_absolute:

@@ -46,6 +46,7 @@ class Run:
         stats: the total error's statistics (:data:`STATS`, degrees), None where the input has only the RMS.
         relative: window -> the relative errors' statistics (``n_pairs`` and :data:`STATS`).
         drift: the heading drift (``rate_deg_per_min``, ``ci_deg_per_min``), or None.
+        by_motion: the total error's statistics ``at_rest`` and ``moving`` (the score JSON's ``by_motion``), or None.
         t_s, errors_deg: the scored samples' reference times and total errors (degrees), where a samples file gives them.
         source: the file the run was read from.
     """
@@ -60,6 +61,7 @@ class Run:
     stats: dict[str, float] | None
     relative: dict[str, dict[str, float]]
     drift: dict[str, Any] | None
+    by_motion: dict[str, Any] | None = None
     t_s: np.ndarray | None = dataclasses.field(default=None, repr=False)
     errors_deg: np.ndarray | None = dataclasses.field(default=None, repr=False)
     source: str = ""
@@ -119,12 +121,12 @@ def _from_score(label: str, path: Path, doc: dict[str, Any]) -> list[Run]:
             continue
         t, e = samples.get(name, (None, None))
         runs.append(Run(tag, recording, key, name, method, scoring_kind(method), "ok", (dev.get("stats_deg") or {}).get("total"),
-                        dev.get("relative_deg") or {}, dev.get("heading_drift"), t, e, str(path)))
+                        dev.get("relative_deg") or {}, dev.get("heading_drift"), dev.get("by_motion"), t, e, str(path)))
         absolute = dev.get("absolute") or {}
         if absolute.get("method") and not absolute.get("unavailable"):
             runs.append(Run(tag, recording, key, name, str(absolute["method"]), "absolute", "ok",
                             (absolute.get("stats_deg") or {}).get("total"), absolute.get("relative_deg") or {},
-                            absolute.get("heading_drift"), source=str(path)))
+                            absolute.get("heading_drift"), absolute.get("by_motion"), source=str(path)))
     return runs
 
 
@@ -135,7 +137,7 @@ def _from_samples_file(label: str, path: Path) -> list[Run]:
         tag = label if len(per_device) == 1 else f"{label}:{name}"
         st = ErrorStats.of(e).as_dict() if len(e) else None
         runs.append(Run(tag, "(samples files)", "(samples files)", name, "?", "given", "ok" if len(e) else "failed: no scored sample",
-                        st, {}, None, t, e, str(path)))
+                        st, {}, None, None, t, e, str(path)))
     return runs
 
 
@@ -211,7 +213,8 @@ def compare(runs: Sequence[Run], *, margin_deg: float = 0.05, level: float = 0.9
         baselines: dict[str, Run] = {}
         for r in g["runs"]:
             row = {"label": r.label, "device": r.device, "scoring": r.scoring, "kind": r.kind, "status": r.status,
-                   "stats_deg": r.stats, "relative_deg": r.relative, "heading_drift": r.drift, "source": r.source, "test": None}
+                   "stats_deg": r.stats, "relative_deg": r.relative, "heading_drift": r.drift, "by_motion": r.by_motion,
+                   "source": r.source, "test": None}
             if r.errors_deg is not None and r.status == "ok":
                 base = baselines.setdefault(r.kind, r)
                 if base is not r:
@@ -239,7 +242,7 @@ def _num(value: Any, digits: int = 3) -> str:
 def table_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     """The comparison as one flat table (CSV): its header and rows (numbers with full precision)."""
     windows = _windows(doc)
-    header = ["recording", "label", "device", "scoring", "status", *STATS, *(f"relative_{w}_rmse" for w in windows),
+    header = ["recording", "label", "device", "scoring", "status", *STATS, "rest_rmse", "moving_rmse", *(f"relative_{w}_rmse" for w in windows),
               "heading_drift_deg_per_min", "heading_drift_ci_low", "heading_drift_ci_high", "baseline", "rmse_difference_deg",
               "difference_ci_low", "difference_ci_high", "verdict"]
     rows = []
@@ -249,7 +252,8 @@ def table_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
             ci = dr.get("ci_deg_per_min") or [None, None]
             tci = test.get("ci_deg") or [None, None]
             rows.append([rec["recording"], row["label"], row["device"], row["scoring"], row["status"],
-                         *(st.get(k, "") for k in STATS), *((row["relative_deg"] or {}).get(w, {}).get("rmse", "") for w in windows),
+                         *(st.get(k, "") for k in STATS), *((row["by_motion"] or {}).get(k, {}).get("rmse", "") for k in ("at_rest", "moving")),
+                         *((row["relative_deg"] or {}).get(w, {}).get("rmse", "") for w in windows),
                          dr.get("rate_deg_per_min", ""), ci[0] if ci[0] is not None else "", ci[1] if ci[1] is not None else "",
                          test.get("baseline", ""), test.get("difference_deg", ""), tci[0] if tci[0] is not None else "",
                          tci[1] if tci[1] is not None else "", test.get("verdict", "")])
@@ -260,7 +264,8 @@ def markdown(doc: dict[str, Any]) -> str:
     """One table per recording, the fitted, absolute and as-given runs apart, and each paired test's verdict."""
     windows = _windows(doc)
     lines = ["# imubench compare", "",
-             f"Total error statistics in degrees over each run's scored samples (evo's, and the p95); relative errors' RMS over "
+             f"Total error statistics in degrees over each run's scored samples (evo's, and the p95), and the RMS at rest and in "
+             f"motion (the reference turning under or over 0.1 rad/s); relative errors' RMS over "
              f"each window; the heading drift in deg/min with its 95 % interval. Each run with per-sample errors is compared "
              f"with the first run of its kind on the samples both scored: RMS(run) - RMS(baseline) with a paired moving-block "
              f"bootstrap {doc['level']:.0%} interval; \"no difference\": the interval lies inside +-{doc['margin_deg']:g} deg; "
@@ -272,13 +277,13 @@ def markdown(doc: dict[str, Any]) -> str:
             if not rows:
                 continue
             lines += [f"## {rec['recording']}: {name}", "",
-                      "| run | device | scoring | rmse | mean | median | std | min | max | p95 | "
+                      "| run | device | scoring | rmse | mean | median | std | min | max | p95 | at rest | moving | "
                       + "".join(f"relative {w} | " for w in windows) + "heading drift | vs first | verdict |",
-                      "| --- " * (13 + len(windows)) + "|"]
+                      "| --- " * (15 + len(windows)) + "|"]
             for r in rows:
                 st = r["stats_deg"] or {}
                 if r["status"] != "ok":
-                    lines.append(f"| {r['label']} | {r['device']} | {r['scoring']} | {r['status']} |" + " |" * (11 + len(windows)))
+                    lines.append(f"| {r['label']} | {r['device']} | {r['scoring']} | {r['status']} |" + " |" * (13 + len(windows)))
                     continue
                 dr = r["heading_drift"] or {}
                 ci = dr.get("ci_deg_per_min") or [float("nan")] * 2
@@ -286,7 +291,9 @@ def markdown(doc: dict[str, Any]) -> str:
                 t = r["test"] or {}
                 vs = (f"{t['difference_deg']:+.3f} [{t['ci_deg'][0]:+.3f}, {t['ci_deg'][1]:+.3f}] vs {t['baseline']}"
                       if "difference_deg" in t else "-")
+                motion = r["by_motion"] or {}
                 lines.append(f"| {r['label']} | {r['device']} | {r['scoring']} | " + " | ".join(_num(st.get(k)) for k in STATS[:7])
+                             + " | " + " | ".join(_num(motion.get(k, {}).get("rmse")) for k in ("at_rest", "moving"))
                              + " | " + "".join(f"{_num((r['relative_deg'] or {}).get(w, {}).get('rmse'))} | " for w in windows)
                              + f"{drift} | {vs} | {t.get('verdict', '-')} |")
             lines.append("")
