@@ -167,3 +167,40 @@ def test_rest_and_motion_are_told_apart_by_the_references_rate():
     q = Rotation.from_rotvec(np.outer(angle, [0, 1, 0])).as_quat(scalar_first=True)
     moving = in_motion(t, q)
     assert not moving[(t < 9.4) | (t > 20.6)].any() and moving[(t > 10.6) & (t < 19.4)].all()
+
+
+def test_settling_finds_a_known_convergence_and_recovery():
+    """A step from 5 to 0.5 deg at 3 s, a 5 deg disturbance from 20 to 25 s: converged at 3 s, one excursion at 20 s
+    that recovers in 5 s, each within the half-second moving RMS's reach."""
+    from imubench.over_time import settling
+
+    t = np.arange(0, 60, 0.01)
+    e = np.where(t < 3, 5.0, 0.5) + np.where((t >= 20) & (t < 25), 4.5, 0.0)
+    s = settling(t, e)
+    assert s.convergence_s == pytest.approx(3.0, abs=0.25)
+    (x,) = s.excursions
+    assert x.start_s == pytest.approx(20.0, abs=0.25) and x.recovery_s == pytest.approx(5.0, abs=0.5) and x.peak_deg == pytest.approx(5.0)
+    assert settling(t, np.full_like(t, 3.0)).convergence_s is None
+    assert settling(t, np.where(t < 50, 0.5, 5.0)).excursions[0].recovery_s is None  # not recovered by the end
+
+
+def test_settling_read_from_the_rig_lands_on_the_truth_in_the_virtual_lab(tmp_path_factory):
+    """The magnet trial (a magnet fixed in the room): the WB-3 EKF's convergence and excursions, scored with the rig
+    calibrated on trial B, are the truth's within 0.2 s."""
+    from conftest import simulated_folder
+
+    from imubench.evaluate import AlignOptions, calibrate, evaluate
+    from imubench.loading import load_session
+
+    rig = calibrate(load_session(simulated_folder(tmp_path_factory, "B", 0), raw=True))
+    dev = evaluate(load_session(simulated_folder(tmp_path_factory, "magnet", 0), raw=True, only=["wb3"]), method="rig",
+                   estimator="wb3", options=AlignOptions(rig=rig)).devices["wb3"]
+    ours, truth = dev.errors.settling, dev.true_errors.settling
+    assert truth.convergence_s is not None and truth.convergence_s > 5  # the field near the magnet keeps it off at first
+    assert ours.convergence_s == pytest.approx(truth.convergence_s, abs=0.2)
+    assert len(ours.excursions) == len(truth.excursions) >= 1
+    for a, b in zip(ours.excursions, truth.excursions):
+        assert a.start_s == pytest.approx(b.start_s, abs=0.2)
+        assert (a.recovery_s is None) == (b.recovery_s is None)
+        if a.recovery_s is not None:
+            assert a.recovery_s == pytest.approx(b.recovery_s, abs=0.2)

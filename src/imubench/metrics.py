@@ -40,7 +40,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from imubench.core.errors import ImubenchError
 from imubench.core.rotations import conjugate, multiply, to_euler_zyx
-from imubench.over_time import DEFAULT_WINDOWS, REST_RATE_RAD_S, Drift, heading_drift, in_motion, relative_errors_deg, window_pairs
+from imubench.over_time import (DEFAULT_WINDOWS, REST_RATE_RAD_S, Drift, Settling, heading_drift, in_motion, relative_errors_deg, settling,
+                                 window_pairs)
 
 FloatArray = NDArray[np.float64]
 
@@ -152,6 +153,7 @@ class AttitudeErrors:
         heading_drift: the heading error's drift rate (:class:`imubench.over_time.Drift`), likewise.
         at_rest, moving: the total error's statistics over the samples at rest and in motion
             (:func:`imubench.over_time.in_motion`: the reference's rate below or above 0.1 rad/s), likewise.
+        settling: the total error's convergence time and recoveries (:func:`imubench.over_time.settling`), likewise.
     """
 
     rms_roll_deg: float
@@ -168,6 +170,7 @@ class AttitudeErrors:
     heading_drift: Drift | None = None
     at_rest: tuple[int, ErrorStats] | None = None
     moving: tuple[int, ErrorStats] | None = None
+    settling: Settling | None = None
 
     def as_dict(self) -> dict[str, object]:
         """The JSON result fields of one device (see docs/results.md)."""
@@ -188,6 +191,8 @@ class AttitudeErrors:
         if self.at_rest is not None and self.moving is not None:
             out["by_motion"] = {"threshold_rad_s": REST_RATE_RAD_S,
                                 **{name: {"n_samples": n, **st.as_dict()} for name, (n, st) in (("at_rest", self.at_rest), ("moving", self.moving))}}
+        if self.settling is not None:
+            out["settling"] = self.settling.as_dict()
         return out
 
 
@@ -216,6 +221,7 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
     relative: tuple[RelativeErrors, ...] = ()
     drift = None
     split: dict[str, tuple[int, ErrorStats] | None] = {"rest": None, "moving": None}
+    settled = None
     if t_s is not None:
         t = np.asarray(t_s, dtype=float)
         if t.shape != (len(sel),):
@@ -227,6 +233,7 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         motion = in_motion(t, ref) if moving is None else np.asarray(moving, dtype=bool)[sel]
         total_deg = np.degrees(broad.total)
         split = {k: (int(m.sum()), ErrorStats.of(total_deg[m])) for k, m in (("rest", ~motion), ("moving", motion))}
+        settled = settling(t, total_deg)
     return AttitudeErrors(
         rms_roll_deg=rms(eul[:, 0]),
         rms_pitch_deg=rms(eul[:, 1]),
@@ -242,6 +249,7 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         heading_drift=drift,
         at_rest=split["rest"],
         moving=split["moving"],
+        settling=settled,
     )
 
 

@@ -15,6 +15,13 @@ starts where the last ended) or from every sample; a window that holds a hole in
 masked span: the pair's samples more than ``T`` plus 1.5 sample intervals apart) is left out. The samples are the scored ones: the reference's
 stamps that the device covers, on the reference clock.
 
+**Convergence and recovery** (:func:`settling`): the total error, as its moving RMS over half a second, is
+*settled* where it stays at or under a threshold (2 deg by default) for at least ``hold_s`` (2 s; or to the
+end of the recording). The convergence time is from the first scored sample to the start of the first
+settled stretch (0 when it starts settled); after it, each excursion (the error over the threshold) lasts
+from the moment it leaves until the next settled stretch starts: its recovery time, or none when it has not
+recovered by the end. Short dips under the threshold inside an excursion do not end it.
+
 **Heading drift rate**: the least-squares slope of the signed heading error (the earth-frame error
 rotation's part about the vertical, unwrapped) against time, in degrees per minute, with a
 moving-block bootstrap interval (errors are correlated in time; :func:`drift_rate`). A filter without a magnetometer, or
@@ -200,6 +207,78 @@ def drift_rate(t_s: ArrayLike, error_deg: ArrayLike, *, block_s: float | None = 
     alpha = (1.0 - level) / 2.0
     lo, hi = np.quantile(boot, [alpha, 1.0 - alpha])
     return Drift(slope * 60.0, (float(lo) * 60.0, float(hi) * 60.0), level, float(t[-1] - t[0]))
+
+
+@dataclass(frozen=True)
+class Excursion:
+    """The error over the threshold after convergence: when it left (seconds from the first scored sample), how
+    long until it settled again (None: not by the end), and its peak (degrees, of the moving RMS)."""
+
+    start_s: float
+    recovery_s: float | None
+    peak_deg: float
+
+    def as_dict(self) -> dict[str, object]:
+        return {"start_s": self.start_s, "recovery_s": self.recovery_s, "peak_deg": self.peak_deg}
+
+
+@dataclass(frozen=True)
+class Settling:
+    """Convergence and recovery of an error (module docstring): ``convergence_s`` from the first scored sample
+    (None: it never settles), the ``excursions`` after it, and the definition's ``threshold_deg``, ``hold_s``
+    and ``smooth_s``."""
+
+    threshold_deg: float
+    hold_s: float
+    smooth_s: float
+    convergence_s: float | None
+    excursions: tuple[Excursion, ...]
+
+    def as_dict(self) -> dict[str, object]:
+        return {"threshold_deg": self.threshold_deg, "hold_s": self.hold_s, "smooth_s": self.smooth_s,
+                "convergence_s": self.convergence_s, "excursions": [e.as_dict() for e in self.excursions]}
+
+
+def moving_rms(t_s: ArrayLike, values: ArrayLike, width_s: float) -> FloatArray:
+    """The RMS of ``values`` over a centred window of ``width_s`` seconds (by time: holes in ``t_s`` shrink it)."""
+    t, v = np.asarray(t_s, dtype=float), np.asarray(values, dtype=float)
+    c = np.concatenate([[0.0], np.cumsum(v * v)])
+    lo = np.searchsorted(t, t - width_s / 2, side="left")
+    hi = np.searchsorted(t, t + width_s / 2, side="right")
+    return np.sqrt((c[hi] - c[lo]) / np.maximum(hi - lo, 1))
+
+
+def settling(t_s: ArrayLike, error_deg: ArrayLike, *, threshold_deg: float = 2.0, hold_s: float = 2.0,
+             smooth_s: float = 0.5) -> Settling:
+    """Convergence time and recoveries of ``error_deg`` (degrees at the times ``t_s``, seconds; module docstring)."""
+    t, e = np.asarray(t_s, dtype=float), np.asarray(error_deg, dtype=float)
+    if t.shape != e.shape or t.ndim != 1:
+        raise ImubenchError(f"expected times and errors of one shape, got {t.shape} and {e.shape}")
+    if not len(t):
+        return Settling(threshold_deg, hold_s, smooth_s, None, ())
+    smooth = moving_rms(t, e, smooth_s)
+    under = smooth <= threshold_deg
+    edges = np.flatnonzero(np.diff(under.astype(np.int8))) + 1
+    starts, stops = np.concatenate([[0], edges]), np.concatenate([edges, [len(t)]])  # runs of one value: [start, stop)
+    runs = [(int(a), int(b)) for a, b in zip(starts, stops)]
+    # a settled run: under the threshold for hold_s, or to the end of the recording
+    settled = [bool(under[a]) and (t[b - 1] - t[a] >= hold_s or b == len(t)) for a, b in runs]
+    first = next((k for k, ok in enumerate(settled) if ok), None)
+    if first is None:
+        return Settling(threshold_deg, hold_s, smooth_s, None, ())
+    t0 = float(t[0])
+    convergence = float(t[runs[first][0]] - t0)
+    excursions = []
+    k = first + 1
+    while k < len(runs):
+        a = runs[k][0]  # the error leaves (this run is over the threshold)
+        nxt = next((j for j in range(k + 1, len(runs)) if settled[j]), None)
+        end = runs[nxt][0] if nxt is not None else len(t)
+        excursions.append(Excursion(float(t[a] - t0), float(t[end] - t[a]) if nxt is not None else None, float(smooth[a:end].max())))
+        if nxt is None:
+            break
+        k = nxt + 1
+    return Settling(threshold_deg, hold_s, smooth_s, convergence, tuple(excursions))
 
 
 def heading_drift(t_s: ArrayLike, q_ref: ArrayLike, q_dev: ArrayLike, **kwargs) -> Drift:

@@ -128,6 +128,16 @@ def print_score(result: ScoreResult, fmt: str = "table") -> None:
                 over_time.append(f"heading drift {drift.rate_deg_per_min:+.3f}{interval} deg/min")
             if over_time:
                 console.print(f"{name}: relative error RMS over " + ", ".join(over_time), highlight=False)
+            st_ = dev.errors.settling
+            if st_ is not None:
+                if st_.convergence_s is None:
+                    settle = f"never settles under {st_.threshold_deg:g} deg for {st_.hold_s:g} s"
+                else:
+                    settle = f"settles under {st_.threshold_deg:g} deg after {st_.convergence_s:.2f} s"
+                    gone = [f"at {x.start_s:.2f} s for " + (f"{x.recovery_s:.2f} s" if x.recovery_s is not None else "the rest")
+                            for x in st_.excursions]
+                    settle += f"; {len(gone)} excursion(s) over it: " + ", ".join(gone[:3]) + (" ..." if len(gone) > 3 else "") if gone else ""
+                console.print(f"{name}: total error {settle}", highlight=False)
             if dev.errors.at_rest is not None and dev.errors.moving is not None:
                 split = [f"{what} {st.rmse:.3f} deg RMS ({n} samples)" for what, (n, st) in
                          (("at rest", dev.errors.at_rest), ("moving", dev.errors.moving)) if n]

@@ -47,6 +47,7 @@ class Run:
         relative: window -> the relative errors' statistics (``n_pairs`` and :data:`STATS`).
         drift: the heading drift (``rate_deg_per_min``, ``ci_deg_per_min``), or None.
         by_motion: the total error's statistics ``at_rest`` and ``moving`` (the score JSON's ``by_motion``), or None.
+        settling: the total error's convergence and excursions (the score JSON's ``settling``), or None.
         t_s, errors_deg: the scored samples' reference times and total errors (degrees), where a samples file gives them.
         source: the file the run was read from.
     """
@@ -62,6 +63,7 @@ class Run:
     relative: dict[str, dict[str, float]]
     drift: dict[str, Any] | None
     by_motion: dict[str, Any] | None = None
+    settling: dict[str, Any] | None = None
     t_s: np.ndarray | None = dataclasses.field(default=None, repr=False)
     errors_deg: np.ndarray | None = dataclasses.field(default=None, repr=False)
     source: str = ""
@@ -121,12 +123,12 @@ def _from_score(label: str, path: Path, doc: dict[str, Any]) -> list[Run]:
             continue
         t, e = samples.get(name, (None, None))
         runs.append(Run(tag, recording, key, name, method, scoring_kind(method), "ok", (dev.get("stats_deg") or {}).get("total"),
-                        dev.get("relative_deg") or {}, dev.get("heading_drift"), dev.get("by_motion"), t, e, str(path)))
+                        dev.get("relative_deg") or {}, dev.get("heading_drift"), dev.get("by_motion"), dev.get("settling"), t, e, str(path)))
         absolute = dev.get("absolute") or {}
         if absolute.get("method") and not absolute.get("unavailable"):
             runs.append(Run(tag, recording, key, name, str(absolute["method"]), "absolute", "ok",
                             (absolute.get("stats_deg") or {}).get("total"), absolute.get("relative_deg") or {},
-                            absolute.get("heading_drift"), absolute.get("by_motion"), source=str(path)))
+                            absolute.get("heading_drift"), absolute.get("by_motion"), absolute.get("settling"), source=str(path)))
     return runs
 
 
@@ -137,7 +139,7 @@ def _from_samples_file(label: str, path: Path) -> list[Run]:
         tag = label if len(per_device) == 1 else f"{label}:{name}"
         st = ErrorStats.of(e).as_dict() if len(e) else None
         runs.append(Run(tag, "(samples files)", "(samples files)", name, "?", "given", "ok" if len(e) else "failed: no scored sample",
-                        st, {}, None, None, t, e, str(path)))
+                        st, {}, None, None, None, t, e, str(path)))
     return runs
 
 
@@ -214,7 +216,7 @@ def compare(runs: Sequence[Run], *, margin_deg: float = 0.05, level: float = 0.9
         for r in g["runs"]:
             row = {"label": r.label, "device": r.device, "scoring": r.scoring, "kind": r.kind, "status": r.status,
                    "stats_deg": r.stats, "relative_deg": r.relative, "heading_drift": r.drift, "by_motion": r.by_motion,
-                   "source": r.source, "test": None}
+                   "settling": r.settling, "source": r.source, "test": None}
             if r.errors_deg is not None and r.status == "ok":
                 base = baselines.setdefault(r.kind, r)
                 if base is not r:
@@ -243,7 +245,8 @@ def table_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     """The comparison as one flat table (CSV): its header and rows (numbers with full precision)."""
     windows = _windows(doc)
     header = ["recording", "label", "device", "scoring", "status", *STATS, "rest_rmse", "moving_rmse", *(f"relative_{w}_rmse" for w in windows),
-              "heading_drift_deg_per_min", "heading_drift_ci_low", "heading_drift_ci_high", "baseline", "rmse_difference_deg",
+              "heading_drift_deg_per_min", "heading_drift_ci_low", "heading_drift_ci_high", "convergence_s", "excursions",
+              "baseline", "rmse_difference_deg",
               "difference_ci_low", "difference_ci_high", "verdict"]
     rows = []
     for rec in doc["recordings"]:
@@ -255,6 +258,7 @@ def table_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
                          *(st.get(k, "") for k in STATS), *((row["by_motion"] or {}).get(k, {}).get("rmse", "") for k in ("at_rest", "moving")),
                          *((row["relative_deg"] or {}).get(w, {}).get("rmse", "") for w in windows),
                          dr.get("rate_deg_per_min", ""), ci[0] if ci[0] is not None else "", ci[1] if ci[1] is not None else "",
+                         (row["settling"] or {}).get("convergence_s", ""), len((row["settling"] or {}).get("excursions") or []) if row["settling"] else "",
                          test.get("baseline", ""), test.get("difference_deg", ""), tci[0] if tci[0] is not None else "",
                          tci[1] if tci[1] is not None else "", test.get("verdict", "")])
     return header, [["" if v is None else v for v in r] for r in rows]
