@@ -51,6 +51,8 @@ CLAIMS = [  # (what, document, its words, result file, its words): each regex ca
     ("the paper job's time", "docs/tutorial.md", r"along the DTW warp \(([\d.]+) s in\s+bench/results/speed_table.md",
      "speed_table.md", PAPER_BOTH),
     ("the paper job's time", "README.md", r"`--method both` ([\d.]+) s \(goal 90 s\)", "speed_table.md", PAPER_BOTH),
+    ("the WB-3 EKF tuned", "README.md", r"TAGP ([\d.]+) deg against the defaults' ([\d.]+)",
+     "tune_wb3.md", r"mean ([\d.]+) deg; the defaults: ([\d.]+) deg"),
     ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
      "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
 ]

@@ -94,7 +94,7 @@ def _flat(doc: dict, prefix: str = "") -> dict:
         elif isinstance(v, list):
             out.update(_flat(dict(enumerate(v)), f"{prefix}{k}."))
         else:
-            out[f"{prefix}{k}"] = v
+            out[f"{prefix}{k}"] = float("nan") if v is None else v  # null in the JSON: NaN, which approx(nan_ok) matches
     return out
 
 

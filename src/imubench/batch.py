@@ -78,14 +78,14 @@ class Job:
                 "recording": self.recording or None}
 
 
-def _plain(value: Any) -> bool:
+def plain_value(value: Any) -> bool:
     """A parameter value that JSON keeps exactly: a number, a string, a bool, or a list of them."""
     if isinstance(value, list):
-        return all(_plain(v) for v in value)
+        return all(plain_value(v) for v in value)
     return isinstance(value, (bool, int, str)) or (isinstance(value, float) and value == value and abs(value) != float("inf"))
 
 
-def _recordings(value: Any, config: Path) -> list[str]:
+def recording_keys(value: Any, config: Path) -> list[str]:
     """The ``recordings`` entries as job keys: a recording folder, a BROAD file (its ``optical`` against
     its ``imu``), or a table ``{reference = "FILE#STREAM", devices = {NAME = "FILE#STREAM"}}`` (a bag,
     a EuRoC folder, any files), paths relative to the configuration file; a table is kept as JSON."""
@@ -118,7 +118,7 @@ def _recordings(value: Any, config: Path) -> list[str]:
 
 
 def recording_session(recording: str) -> Any:
-    """The session of a job's ``recording`` key (see :func:`_recordings`)."""
+    """The session of a job's ``recording`` key (see :func:`recording_keys`)."""
     from imubench.loading import load_session
 
     if recording.startswith("{"):
@@ -168,7 +168,7 @@ def load_config(path: str | Path, *, force: bool = False) -> list[Job]:
             raise ImubenchError(f"{key}: expected a non-empty list of names, got {v!r}", source=p)
         return v
 
-    recordings = _recordings(doc.get("recordings"), p)
+    recordings = recording_keys(doc.get("recordings"), p)
     trials = strings("trials", required=not recordings)
     estimators, methods = strings("estimators"), strings("methods")
     bad = [m for m in methods if m not in METHODS]
@@ -188,7 +188,7 @@ def load_config(path: str | Path, *, force: bool = False) -> list[Job]:
     for name, tables in params.items():
         for table in tables:
             for key, value in table.items():
-                if not _plain(value):
+                if not plain_value(value):
                     raise ImubenchError(f"params.{name}.{key}: expected a number, a string, a boolean or a list of them, "
                                         f"got {type(value).__name__} {value!r}", source=p)
     n_seeds = count or len(seeds)
@@ -299,8 +299,21 @@ def _write_tables(jobs: list[Job], out: Path) -> Any:
     return table
 
 
-def run_batch(
-    config: str | Path,
+def run_batch(config: str | Path, out: str | Path, *, force: bool = False, **options: Any) -> dict[str, Any]:
+    """Run the grid of ``config`` on Dask; write ``out/jobs/*.json``, ``results.csv`` and ``results.parquet``
+    (:func:`run_jobs`, whose ``scheduler``, ``workers`` and ``progress`` it takes).
+
+    ``out`` is a new or empty folder, or an earlier run's (its finished jobs are skipped; with ``force``
+    every job is run again, and a grid over :data:`MAX_JOBS` jobs is accepted). A job that raises, or that
+    kills its Dask worker, is a failed row; the others finish. Interrupted (Ctrl-C, SIGTERM), the tables of
+    the jobs finished so far are written before the interrupt goes on (``result["interrupted"]`` in the
+    :class:`BatchInterrupted` raised).
+    """
+    return run_jobs(load_config(config, force=force), out, force=force, **options)
+
+
+def run_jobs(
+    jobs: list[Job],
     out: str | Path,
     *,
     scheduler: str | None = None,
@@ -308,17 +321,10 @@ def run_batch(
     force: bool = False,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, Any]:
-    """Run the grid of ``config`` on Dask; write ``out/jobs/*.json``, ``results.csv`` and ``results.parquet``.
-
-    ``out`` is a new or empty folder, or an earlier run's (its finished jobs are skipped; with ``force``
-    every job is run again). A job that raises, or that kills its Dask worker, is a failed row; the
-    others finish. Interrupted (Ctrl-C, SIGTERM), the tables of the jobs finished so far are written
-    before the interrupt goes on (``result["interrupted"]`` in the :class:`BatchInterrupted` raised).
-    """
+    """Run ``jobs`` on Dask into ``out`` as :func:`run_batch` does (``imubench tune`` makes its own jobs)."""
     import dask
     from dask.distributed import Client, LocalCluster, as_completed
 
-    jobs = load_config(config, force=force)
     out = Path(out)
     _check_out(out, force)
     jobs_dir = out / JOBS

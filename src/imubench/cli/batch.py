@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from imubench.cli.common import EXIT_FAILED, Command, stop_on_sigterm
 
@@ -33,21 +35,32 @@ def add_arguments(bp: argparse.ArgumentParser, common: argparse.ArgumentParser) 
                     "and run a grid larger than imubench.batch.MAX_JOBS")
 
 
-def run(args: argparse.Namespace) -> int:
+def on_dask(args: argparse.Namespace, label: str, call: Callable[..., dict[str, Any]]) -> dict[str, Any] | None:
+    """``call(config, out, scheduler=, workers=, force=, progress=)`` (:func:`imubench.batch.run_batch`, or
+    ``imubench tune``'s) with a progress bar and SIGTERM taken as Ctrl-C; None when interrupted (said, with how to
+    resume: the finished jobs are kept)."""
     from rich.progress import Progress
 
-    from imubench.batch import BatchInterrupted, run_batch
+    from imubench.batch import BatchInterrupted
 
     stop_on_sigterm()
     try:
         with Progress(disable=args.quiet, transient=True) as bar:
-            task = bar.add_task("imubench batch", total=None)
-            result = run_batch(args.config, args.out, scheduler=args.scheduler, workers=args.workers, force=args.force,
-                               progress=lambda done, total: bar.update(task, completed=done, total=total))
+            task = bar.add_task(label, total=None)
+            return call(args.config, args.out, scheduler=args.scheduler, workers=args.workers, force=args.force,
+                        progress=lambda done, total: bar.update(task, completed=done, total=total))
     except BatchInterrupted as stop:
         r = stop.result
-        print(f"imubench: interrupted: {r['run']} job(s) finished, {r['skipped']} done before; their table is in "
-              f"{args.out}/results.csv (rerun to finish the rest)", file=sys.stderr)
+        print(f"imubench: interrupted: {r['run']} job(s) finished, {r['skipped']} done before; they are kept in {args.out} "
+              "(rerun the same command to finish the rest)", file=sys.stderr)
+        return None
+
+
+def run(args: argparse.Namespace) -> int:
+    from imubench.batch import run_batch
+
+    result = on_dask(args, "imubench batch", run_batch)
+    if result is None:
         return 130
     if not args.quiet:
         print(f"{result['jobs']} jobs: {result['run']} run, {result['skipped']} skipped (done before), {result['failed']} failed; "
@@ -56,7 +69,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"imubench: {result['failed']} job(s) failed: their errors are in {args.out}/results.csv (column error)", file=sys.stderr)
         return EXIT_FAILED
     return 0
-
 
 COMMAND = Command(
     "batch", add_arguments, run,

@@ -34,6 +34,7 @@ BUILTIN: dict[str, str] = {
     "simulate": "imubench.cli.simulate:COMMAND",
     "paper": "imubench.cli.paper:COMMAND",
     "batch": "imubench.cli.batch:COMMAND",
+    "tune": "imubench.cli.tune:COMMAND",
     "audit": "imubench.cli.audit:COMMAND",
     "compare": "imubench.cli.compare:COMMAND",
     "record": "imubench.hwdrivers.commands:RECORD",

@@ -1,0 +1,271 @@
+"""``imubench tune CONFIG.toml``: an estimator's parameters searched over a set of recordings, as BROAD's
+evaluation does.
+
+Every point of a parameter grid (and the estimator's defaults) is run on every recording as a batch job
+(:func:`imubench.batch.run_jobs`: on Dask, resumable: a rerun skips the finished jobs). A simulated trial is
+scored against its truth (the true clock and alignment: nothing fitted); a recording with ``method``
+(``physics`` by default, ``rig`` with a rig file, or a fitted method, which is marked: a fit absorbs the
+filter's mean error, so tuning against it rewards a constant heading error). Then, from the total RMS error
+of each point on each recording:
+
+* each recording's best point;
+* the *trial-agnostic good parameters* (BROAD's TAGP): the point with the least mean error over all
+  recordings, and its error on each (a recording that every point failed on, such as one whose physics fails,
+  is left out and named);
+* the region within ``margin_deg`` (0.5 deg) of that optimum: the points whose mean error is no more than
+  that above it, and the range of each parameter among them;
+* per parameter, the mean error against its value with the others held at the TAGP's (a figure).
+
+The configuration file::
+
+    estimator = "wb3"
+    trials = ["A", "B", "C", "D"]    # simulated trials, scored against their truth ...
+    seeds = 2
+    recordings = ["../data/broad/02_undisturbed_slow_rotation_B.hdf5"]   # ... and recordings, by `method`
+    method = "physics"               # for the recordings: physics (default), rig (with rig = "RIG.json"), or fitted
+    margin_deg = 0.5
+
+    [grid]                           # each parameter's values; every combination is a point
+    acc_var_floor_g2 = [1e-4, 1e-3, 1e-2]
+    mag_var = [3e-3, 1e-2, 3e-2]
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from imubench.batch import MAX_JOBS, Job, plain_value, recording_keys
+from imubench.core.errors import ImubenchError
+from imubench.sync.methods import METHODS, scoring_kind
+
+KEYS = ("estimator", "trials", "seeds", "recordings", "method", "margin_deg", "grid")
+#: The label of the estimator's own defaults, which every tuning runs beside the grid.
+DEFAULTS = "defaults"
+
+
+@dataclass(frozen=True)
+class TuneConfig:
+    """A tuning's configuration (module docstring): the estimator, the grid's points (each a parameter table;
+    the first is the defaults, ``{}``), the simulated trials and seeds, the recordings and their method, and
+    the region's margin."""
+
+    estimator: str
+    parameters: tuple[str, ...]
+    points: tuple[tuple[tuple[str, Any], ...], ...]
+    trials: tuple[str, ...]
+    seeds: tuple[int, ...]
+    recordings: tuple[str, ...]
+    method: str
+    margin_deg: float
+    source: str
+
+    def jobs(self) -> list[Job]:
+        """The batch jobs: every point on every simulated trial and seed (method truth) and every recording."""
+        sims = [(t, s, "", "truth") for t, s in itertools.product(self.trials, self.seeds)]
+        recs = [("", -1, r, self.method) for r in self.recordings]
+        return [Job(t, s, self.estimator, point, m, r) for (t, s, r, m) in sims + recs for point in self.points]
+
+
+def load_tune_config(path: str | Path, *, force: bool = False) -> TuneConfig:
+    """The tuning of a configuration file (errors name the file and the key)."""
+    from imubench import estimators
+    from imubench.io.files import read_bytes
+
+    p = Path(path)
+    try:
+        doc = tomllib.loads(read_bytes(p).decode("utf-8"))
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+        raise ImubenchError(f"not a readable TOML tuning configuration: {err}", source=p) from None
+    unknown = set(doc) - set(KEYS)
+    if unknown:
+        raise ImubenchError(f"unknown keys {sorted(unknown)} (known: {', '.join(KEYS)})", source=p)
+    estimator = doc.get("estimator")
+    if not isinstance(estimator, str) or estimator not in estimators.available():
+        raise ImubenchError(f"estimator: expected one of {sorted(estimators.available())}, got {estimator!r}", source=p)
+    grid = doc.get("grid")
+    if not (isinstance(grid, dict) and grid and all(isinstance(v, list) and v and all(plain_value(x) for x in v) for v in grid.values())):
+        raise ImubenchError("grid: expected a table of parameter -> a non-empty list of values", source=p)
+    recordings = tuple(recording_keys(doc.get("recordings"), p))
+    trials = doc.get("trials", [])
+    if not (isinstance(trials, list) and all(isinstance(t, str) for t in trials)) or not (trials or recordings):
+        raise ImubenchError(f"trials: expected a list of trial names (or give recordings), got {trials!r}", source=p)
+    seeds = doc.get("seeds", 1)
+    if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds > 0:
+        seeds = list(range(seeds))
+    if not (isinstance(seeds, list) and seeds and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds)):
+        raise ImubenchError(f"seeds: expected a positive count or a list of non-negative integers, got {seeds!r}", source=p)
+    method = doc.get("method", "physics")
+    if method not in METHODS or method in ("truth", "none"):
+        raise ImubenchError(f"method: expected an alignment method for the recordings ({', '.join(m for m in METHODS if m not in ('truth', 'none'))}), "
+                            f"got {method!r}", source=p)
+    margin = doc.get("margin_deg", 0.5)
+    if not (isinstance(margin, (int, float)) and not isinstance(margin, bool) and math.isfinite(margin) and margin >= 0):
+        raise ImubenchError(f"margin_deg: expected a non-negative number of degrees, got {margin!r}", source=p)
+    names = tuple(sorted(grid))
+    points = ((),) + tuple(tuple(zip(names, values)) for values in itertools.product(*(grid[n] for n in names)))
+    config = TuneConfig(estimator, names, points, tuple(trials), tuple(seeds), recordings, method, float(margin), str(p))
+    n = len(config.jobs())
+    if n > MAX_JOBS and not force:
+        raise ImubenchError(f"the tuning has {n} jobs, more than {MAX_JOBS}: pass --force to run them all", source=p)
+    return config
+
+
+def _recording_of(row: dict[str, Any]) -> str:
+    from imubench.batch import group_of
+
+    seed = row.get("seed")
+    simulated = isinstance(row.get("trial"), str) and bool(row["trial"])
+    return group_of(row) + (f" seed {int(seed)}" if simulated and seed is not None and not math.isnan(float(seed)) else "")
+
+
+def analyse(config: TuneConfig, table: Any) -> dict[str, Any]:
+    """The tuning's result from the batch table of its jobs (module docstring): per point its label, parameters,
+    error on each recording and mean; each recording's best; the TAGP; the region within the margin; the
+    slices through the TAGP; the failures."""
+    labels = {json.dumps(dict(p), sort_keys=True): (DEFAULTS if not p else ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
+                                                                                for k, v in p)) for p in config.points}
+    errors: dict[str, dict[str, float]] = {k: {} for k in labels}
+    failures = []
+    recordings: list[str] = []
+    for row in table.to_dict("records"):
+        if row.get("estimator") == "-":  # a device with its own attitude: the estimator did not run on it
+            continue
+        rec = _recording_of(row) + ("" if row.get("device") in (None, "imu", "wb3") or not isinstance(row.get("device"), str)
+                                    else f" ({row['device']})")
+        if rec not in recordings:
+            recordings.append(rec)
+        err = row.get("error")
+        if isinstance(err, str) and err:
+            failures.append({"point": labels.get(row["params"], row["params"]), "recording": rec, "error": err})
+            continue
+        errors.setdefault(row["params"], {})[rec] = float(row["total_rmse_deg"])
+    unscored = [r for r in recordings if not any(r in per for per in errors.values())]  # every point failed there
+    recordings = [r for r in recordings if r not in unscored]
+    points = []
+    for key, label in labels.items():
+        per = errors.get(key, {})
+        complete = all(r in per for r in recordings)
+        points.append({"label": label, "params": json.loads(key), "errors_deg": per,
+                       "mean_deg": float(np.mean([per[r] for r in recordings])) if complete and recordings else None})
+    scored = [p for p in points if p["mean_deg"] is not None]
+    if not scored:
+        raise ImubenchError("no point of the grid scored every recording: see the failures in results.csv", source=config.source)
+    tagp = min(scored, key=lambda p: p["mean_deg"])
+    region = [p for p in scored if p["mean_deg"] <= tagp["mean_deg"] + config.margin_deg]
+    best = {r: min((p for p in points if r in p["errors_deg"]), key=lambda p: p["errors_deg"][r])["label"] for r in recordings}
+    ranges = {}
+    for name in config.parameters:
+        values = sorted({p["params"][name] for p in region if name in p["params"]})
+        ranges[name] = [values[0], values[-1]] if values else None
+    slices = {}
+    for name in config.parameters:
+        others = {k: v for k, v in tagp["params"].items() if k != name}
+        line = [(p["params"][name], p["mean_deg"], p["errors_deg"]) for p in scored
+                if name in p["params"] and all(p["params"].get(k) == v for k, v in others.items())]
+        slices[name] = [{"value": v, "mean_deg": m, "errors_deg": e} for v, m, e in sorted(line, key=lambda x: x[0])]
+    defaults = next(p for p in points if p["label"] == DEFAULTS)
+    return {"schema": "imubench-tune", "schema_version": 1, "estimator": config.estimator, "method": config.method,
+            "recordings_scored_by": {"simulated trials": "truth (nothing fitted)", "recordings": f"{config.method} ({scoring_kind(config.method)})"},
+            "fitted_warning": scoring_kind(config.method) == "fitted", "margin_deg": config.margin_deg, "recordings": recordings,
+            "points": points, "tagp": tagp, "defaults": defaults, "best_per_recording": best, "region": [p["label"] for p in region],
+            "region_ranges": ranges, "slices": slices, "failures": failures, "unscored_recordings": unscored}
+
+
+def markdown(result: dict[str, Any]) -> str:
+    """The tuning's report: the TAGP against the defaults on each recording, each recording's best, the region."""
+    tagp, defaults = result["tagp"], result["defaults"]
+    lines = [f"# imubench tune: {result['estimator']}", "",
+             f"Total RMS error in degrees; simulated trials scored against their truth, recordings by {result['method']}. "
+             f"TAGP (trial-agnostic good parameters, BROAD's): the least mean error over the {len(result['recordings'])} recordings. "
+             f"Region: the points within {result['margin_deg']:g} deg of its mean."]
+    if result["fitted_warning"]:
+        lines += ["", f"**{result['method']} is a fitted method**: it absorbs each filter's mean error, so tuning against it "
+                  "rewards a filter for a constant heading error. Tune against the truth, physics or a rig."]
+    lines += ["", f"TAGP: **{tagp['label']}**, mean {tagp['mean_deg']:.3f} deg; the defaults: "
+              + (f"{defaults['mean_deg']:.3f} deg" if defaults["mean_deg"] is not None else "failed on a recording"), "",
+              "| recording | TAGP | defaults | best point | its error |", "| --- | --- | --- | --- | --- |"]
+    for r in result["recordings"]:
+        best = next(p for p in result["points"] if p["label"] == result["best_per_recording"][r])
+        d = defaults["errors_deg"].get(r)
+        d_text = "-" if d is None else f"{d:.3f}"
+        lines.append(f"| {r} | {tagp['errors_deg'][r]:.3f} | {d_text} | {best['label']} | {best['errors_deg'][r]:.3f} |")
+    lines += ["", f"Within {result['margin_deg']:g} deg of the TAGP's mean: {len(result['region'])} of "
+              f"{sum(p['mean_deg'] is not None for p in result['points'])} points; each parameter's range there: "
+              + "; ".join(f"{k} {v[0]:g} to {v[1]:g}" if v and all(isinstance(x, (int, float)) for x in v) else f"{k} {v}"
+                          for k, v in result["region_ranges"].items()), ""]
+    lines += ["| point | mean | " + " | ".join(result["recordings"]) + " |", "| --- " * (2 + len(result["recordings"])) + "|"]
+    for p in sorted(result["points"], key=lambda p: (p["mean_deg"] is None, p["mean_deg"] or 0.0)):
+        mean = "-" if p["mean_deg"] is None else f"{p['mean_deg']:.3f}"
+        lines.append(f"| {p['label']} | {mean} | "
+                     + " | ".join(f"{p['errors_deg'][r]:.3f}" if r in p["errors_deg"] else "failed" for r in result["recordings"]) + " |")
+    if result["unscored_recordings"]:
+        lines += ["", "Left out of the TAGP (every point failed there; see below): " + ", ".join(result["unscored_recordings"])]
+    if result["failures"]:
+        lines += ["", "Failed:", ""] + [f"- {f['point']} on {f['recording']}: {f['error']}" for f in result["failures"]]
+    return "\n".join(lines) + "\n"
+
+
+def draw(result: dict[str, Any], out: Path) -> list[Path]:
+    """Per parameter: the mean error (and each recording's) against its value, the others at the TAGP's; the
+    band of the region. PNG and PDF in ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from imubench.io.results import new_file
+
+    written = []
+    for name, line in result["slices"].items():
+        numeric = [p for p in line if isinstance(p["value"], (int, float)) and not isinstance(p["value"], bool)]
+        if len(numeric) < 2:
+            continue
+        x = np.array([p["value"] for p in numeric], dtype=float)
+        fig, ax = plt.subplots(figsize=(7.5, 4.2), layout="constrained")
+        colours = plt.get_cmap("tab10").colors
+        for k, r in enumerate(result["recordings"]):
+            ax.plot(x, [p["errors_deg"].get(r, np.nan) for p in numeric], "o-", lw=0.8, ms=3, alpha=0.6, color=colours[k % 10], label=r)
+        ax.plot(x, [p["mean_deg"] for p in numeric], "s-", color="black", lw=2, label="mean (TAGP's objective)")
+        top = result["tagp"]["mean_deg"] + result["margin_deg"]
+        ax.axhspan(result["tagp"]["mean_deg"], top, color="0.85", zorder=0, label=f"within {result['margin_deg']:g} deg of the TAGP")
+        if result["tagp"]["params"].get(name) is not None:
+            ax.axvline(result["tagp"]["params"][name], color="black", ls=":", lw=1, label="TAGP")
+        if x.min() > 0 and x.max() / x.min() >= 10:
+            ax.set_xscale("log")
+        others = ", ".join(f"{k}={v:g}" for k, v in result["tagp"]["params"].items() if k != name and isinstance(v, (int, float)))
+        ax.set(xlabel=name + (" (log)" if ax.get_xscale() == "log" else ""), ylabel="total RMS error [deg]",
+               title=f"{result['estimator']}: error against {name}" + (f"\n(others at the TAGP: {others})" if others else ""))
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+        for suffix in (".png", ".pdf"):
+            target = out / f"tune_{name}{suffix}"
+            with new_file(target, overwrite=True) as tmp:
+                fig.savefig(tmp, dpi=130)
+            written.append(target)
+        plt.close(fig)
+    return written
+
+
+def run_tune(config_path: str | Path, out: str | Path, *, scheduler: str | None = None, workers: int = 2, force: bool = False,
+             progress: Any = None) -> dict[str, Any]:
+    """Run a tuning into the folder ``out`` (a batch output: rerun, it skips the finished jobs): the batch tables,
+    ``tune.md``, ``tune.json`` and ``figures/tune_<parameter>.png|pdf``. Returns the analysis with the batch's counts."""
+    from imubench.batch import run_jobs
+    from imubench.io.results import write_json, write_text
+
+    config = load_tune_config(config_path, force=force)
+    ran = run_jobs(config.jobs(), out, scheduler=scheduler, workers=workers, force=force, progress=progress)
+    result = analyse(config, ran["table"])
+    out = Path(out)
+    write_json(result, out / "tune.json", overwrite=True)
+    write_text(markdown(result), out / "tune.md", overwrite=True)
+    draw(result, out / "figures")
+    return result | {"jobs": ran["jobs"], "run": ran["run"], "skipped": ran["skipped"], "failed": ran["failed"]}
