@@ -53,6 +53,8 @@ CLAIMS = [  # (what, document, its words, result file, its words): each regex ca
     ("the paper job's time", "README.md", r"`--method both` ([\d.]+) s \(goal 90 s\)", "speed_table.md", PAPER_BOTH),
     ("the WB-3 EKF tuned", "README.md", r"TAGP ([\d.]+) deg against the defaults' ([\d.]+)",
      "tune_wb3.md", r"mean ([\d.]+) deg; the defaults: ([\d.]+) deg"),
+    ("a bag read in bulk", "README.md", r"a BROAD-sized ROS 2 bag in ([\d.]+) s \(([\d.]+) s message by message",
+     "rosbag_read.md", r"\| io.read of the bag \(bulk\) \| ([\d.]+) \|[^\n]*\n\| io.read of the bag, every message deserialised \(before\) \| ([\d.]+) \|"),
     ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
      "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
 ]

@@ -93,3 +93,36 @@ def test_a_euroc_folder(tmp_path, broad):
     np.testing.assert_allclose(pose.q_wxyz[0], [0.5, -0.5, 0.5, -0.5])
     with pytest.raises(ImubenchError, match="EuRoC"):
         io.read(tmp_path / "MH_01" / "mav0" / "imu0") if False else io.read(tmp_path)  # a plain folder is neither
+
+
+@pytest.mark.parametrize("version", ["ros2", "ros1"])
+def test_a_bag_read_in_bulk_is_the_bag_read_message_by_message(broad, tmp_path, version):
+    """The bulk read (fixed byte offsets found in the first message, checked against rosbags on five) gives the same
+    arrays, bit for bit, as deserialising every message with rosbags; so does a bag whose layout it cannot use."""
+    from unittest import mock
+
+    from imubench.io import rosbag
+
+    imu, optical = broad
+    imu = imu.window(0, int(np.searchsorted(imu.t_s, 20.0)))
+    optical = optical.subset(optical.t_s <= 20.0)
+    bag = tmp_path / ("b.bag" if version == "ros1" else "b_bag")
+    write_bag(imu, bag, poses=optical, pose_frame=optical.parent)
+    calls = []
+    real = rosbag._bulk
+
+    def spy(*args):
+        calls.append(out := real(*args))
+        return out
+
+    with mock.patch.object(rosbag, "_bulk", spy):
+        fast = rosbag.read(bag)
+    assert len(calls) == 3 and all(c is not None for c in calls)  # imu, mag and poses, each in bulk
+    with mock.patch.object(rosbag, "_bulk", lambda *a: None):
+        slow = rosbag.read(bag)
+    assert set(fast.streams) == set(slow.streams)
+    for name, a in fast.streams.items():
+        b = slow.streams[name]
+        for field in ("t_s", "q_wxyz", "gyr_rad_s", "acc_m_s2", "mag_uT"):
+            if getattr(a, field, None) is not None:
+                np.testing.assert_array_equal(getattr(a, field), getattr(b, field))

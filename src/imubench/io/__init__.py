@@ -128,9 +128,31 @@ def read_stream(spec: str, kind: type | Callable[[Recording, str | None], type])
     type, or what picks one from the recording and the stream's name (None: unnamed), e.g. markers where the
     file has no attitude."""
     path, stream = split_stream(spec)
-    recording = read(path)
+    key = _identity(path)
+    recording = _LAST.get(key) if key is not None else None
+    if recording is None:
+        recording = read(path)
+        _LAST.clear()
+        if key is not None:
+            _LAST[key] = recording
     wanted = kind if isinstance(kind, type) else kind(recording, stream)
     return recording.pick(wanted, stream), recording
+
+
+#: The recording :func:`read_stream` read last, by :func:`_identity`: a reference and a device in one file (a
+#: BROAD file, a bag: ``FILE#optical`` beside ``FILE#imu``) are read once. Recordings are never changed in place.
+_LAST: dict[tuple, Recording] = {}
+
+
+def _identity(path: str) -> tuple | None:
+    """What says a file (or a bag folder's files) is the one read before: path, inode, size and time of change of
+    each; None where it cannot be told (the file is read again)."""
+    try:
+        p = Path(path).absolute()
+        files = sorted(p.iterdir()) if p.is_dir() else [p]
+        return tuple((str(f), st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns) for f in files for st in (f.stat(),))
+    except OSError:
+        return None
 
 
 def write(

@@ -20,7 +20,9 @@ message                            stream
 =================================  ==========================================================
 
 ROS quaternions are ``x, y, z, w``; imubench's are ``w, x, y, z``. Positions are not read
-(imubench scores attitude).
+(imubench scores attitude). A topic whose messages all have one length is read in bulk, at byte offsets
+found in its first message and checked against rosbags' deserialisation of five of them (a BROAD-sized
+bag in 0.6 s instead of 5 s, bench/results/rosbag_read.md); any other is deserialised message by message.
 """
 
 from __future__ import annotations
@@ -74,7 +76,7 @@ def read(path: str | os.PathLike[str]) -> Recording:
     from rosbags.typesys import Stores, get_typestore
 
     p = Path(path)
-    rows: dict[str, list[tuple]] = defaultdict(list)
+    raws: dict[str, list[bytes]] = defaultdict(list)
     types: dict[str, str] = {}
     try:
         with AnyReader([p], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
@@ -83,9 +85,9 @@ def read(path: str | os.PathLike[str]) -> Recording:
                 have = sorted({f"{c.topic} ({c.msgtype})" for c in reader.connections})
                 raise ImubenchError(f"no topic of a type imubench reads ({', '.join(SUPPORTED)}); the bag has {have}", source=p)
             for conn, _, raw in reader.messages(connections=wanted):
-                msg = reader.deserialize(raw, conn.msgtype)
                 types[conn.topic] = conn.msgtype
-                rows[conn.topic].append(_row(conn.msgtype, msg))
+                raws[conn.topic].append(raw)
+            columns = {topic: _decode(types[topic], raws[topic], reader.deserialize) for topic in types}
     except ImubenchError:
         raise
     except Exception as err:  # rosbags raises its own errors (and OSError, KeyError, ...) for a damaged bag
@@ -93,64 +95,126 @@ def read(path: str | os.PathLike[str]) -> Recording:
         raise ImubenchError(f"not a readable ROS bag: {type(err).__name__}: {detail}", source=p) from None
     streams: dict[str, Any] = {}
     findings: list[dict[str, str]] = []
-    mags = {topic: _sorted(rows[topic], f"{p}#{topic}") for topic, t in types.items() if t == MAG}
+    mags = {topic: _sorted(columns[topic], f"{p}#{topic}") for topic, t in types.items() if t == MAG}
     for topic, msgtype in types.items():
         source = f"{p}#{topic}"
-        data = _sorted(rows[topic], source)
+        data = _sorted(columns[topic], source)
         if msgtype == IMU:
-            t = np.array([r[0] for r in data])
-            frame = data[0][1] or topic.strip("/").replace("/", "_")
+            t = data["t"]
+            frame = data["frame"] or topic.strip("/").replace("/", "_")
             mag = _field_for(frame, t, mags, findings=findings, topic=topic)
-            streams[topic] = ImuSeries(t, [r[2] for r in data], [r[3] for r in data], mag, frame=frame, source=source, clock=topic)
-            with_q = [r for r in data if r[5]]
-            if with_q:
+            streams[topic] = ImuSeries(t, data["gyr"], data["acc"], mag, frame=frame, source=source, clock=topic)
+            with_q = data["has_q"]
+            if with_q.any():
                 streams[f"{topic}/orientation"] = AttitudeSeries(
-                    [r[0] for r in with_q], [r[4] for r in with_q], parent=f"{frame}_earth", child=frame, source=f"{source}/orientation",
-                    clock=topic)
+                    t[with_q], data["q"][with_q], parent=f"{frame}_earth", child=frame, source=f"{source}/orientation", clock=topic)
         elif msgtype in POSES:
-            parent = data[0][1] or "world"
-            child = data[0][2] or topic.strip("/").replace("/", "_")
-            streams[topic] = AttitudeSeries([r[0] for r in data], [r[3] for r in data], parent=parent, child=child, source=source,
-                                            clock=topic)
+            parent = data["frame"] or "world"
+            child = data["child"] or topic.strip("/").replace("/", "_")
+            streams[topic] = AttitudeSeries(data["t"], data["q"], parent=parent, child=child, source=source, clock=topic)
     meta: dict[str, Any] = {"topics": dict(types)}
     if findings:
         meta["findings"] = findings
     return Recording(streams, metadata=meta, source=str(p))
 
 
-def _row(msgtype: str, msg: Any) -> tuple:
+def _columns(msgtype: str, msgs: list[Any]) -> dict[str, Any]:
+    """The values imubench reads from messages of one type, as arrays (``t``: header stamps, seconds), and the
+    first message's frames (``frame``, ``child``)."""
+    first = msgs[0]
+    out: dict[str, Any] = {"t": np.array([_stamp(m) for m in msgs]), "frame": first.header.frame_id, "child": ""}
     if msgtype == IMU:
-        has_q = bool(msg.orientation_covariance[0] != -1.0)
-        return (_stamp(msg), msg.header.frame_id, _vec(msg.angular_velocity), _vec(msg.linear_acceleration), _wxyz(msg.orientation), has_q)
-    if msgtype == MAG:
-        return (_stamp(msg), msg.header.frame_id, [1e6 * v for v in _vec(msg.magnetic_field)])
-    kind = POSES[msgtype]
-    if kind == "pose":
-        return (_stamp(msg), msg.header.frame_id, "", _wxyz(msg.pose.orientation))
-    if kind == "transform":
-        return (_stamp(msg), msg.header.frame_id, msg.child_frame_id, _wxyz(msg.transform.rotation))
-    return (_stamp(msg), msg.header.frame_id, msg.child_frame_id, _wxyz(msg.pose.pose.orientation))
+        out |= {"gyr": np.array([_vec(m.angular_velocity) for m in msgs]), "acc": np.array([_vec(m.linear_acceleration) for m in msgs]),
+                "q": np.array([_wxyz(m.orientation) for m in msgs]),
+                "has_q": np.array([m.orientation_covariance[0] != -1.0 for m in msgs], dtype=bool)}
+    elif msgtype == MAG:
+        out["field_T"] = np.array([_vec(m.magnetic_field) for m in msgs])
+        out["mag"] = 1e6 * out["field_T"]
+    else:
+        kind = POSES[msgtype]
+        quat = {"pose": lambda m: m.pose.orientation, "transform": lambda m: m.transform.rotation,
+                "odometry": lambda m: m.pose.pose.orientation}[kind]
+        out["q"] = np.array([_wxyz(quat(m)) for m in msgs])
+        out["child"] = "" if kind == "pose" else first.child_frame_id
+    return out
 
 
-def _sorted(rows: list[tuple], source: str) -> list[tuple]:
+#: Where a message's values lie, in float64s from its orientation quaternion (x, y, z, w) or, for MagneticField,
+#: from its field vector: the same in ROS 1 and ROS 2 (CDR) serialisation, whose float64 fields follow one another
+#: unpadded once aligned; the stamp's seconds and nanoseconds are the 32-bit words at bytes 4 and 8 of both.
+_LAYOUT = {IMU: {"q": (0, 4), "cov0": (4, 1), "gyr": (13, 3), "acc": (25, 3)}, MAG: {"mag": (0, 3)}}
+
+
+def _decode(msgtype: str, raws: list[bytes], deserialize: Any) -> dict[str, Any]:
+    """:func:`_columns` of a topic's raw messages: read in bulk where every message has one length and the layout
+    found in the first holds for others (checked against rosbags' own deserialisation of the first, the last and
+    three between); else each message deserialised (the slow path)."""
+    n = len(raws)
+    probes = sorted({0, n - 1, n // 2, n // 3, (2 * n) // 3})
+    probed = _columns(msgtype, [deserialize(raws[k], msgtype) for k in probes])
+    size = len(raws[0])
+    if n >= 8 and all(len(r) == size for r in raws):
+        block = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(n, size)
+        bulk = _bulk(msgtype, block, raws[0], probed)
+        if bulk is not None and all(_same(bulk[k][probes], probed[k]) for k in bulk):
+            return bulk | {"frame": probed["frame"], "child": probed["child"]}
+    return _columns(msgtype, [deserialize(r, msgtype) for r in raws])
+
+
+def _same(a: Any, b: Any) -> bool:
+    return bool(np.array_equal(np.asarray(a), np.asarray(b)))
+
+
+def _bulk(msgtype: str, block: np.ndarray, first: bytes, probed: dict[str, Any]) -> dict[str, Any] | None:
+    """The topic's columns read at fixed byte offsets of ``block`` (n messages x their length), the offsets found
+    by searching the first message for its own quaternion (or field) as rosbags decoded it; None unless found once."""
+    values = probed["field_T"][0] if msgtype == MAG else probed["q"][0][[1, 2, 3, 0]]  # as serialised: x, y, z, w
+    anchor = np.asarray(values, dtype="<f8").tobytes()
+    starts = [k for k in range(len(first) - len(anchor) + 1) if first.startswith(anchor, k)]
+    if len(starts) != 1:
+        return None
+    base, width = starts[0], block.shape[1]
+
+    def f8(start: int, count: int) -> np.ndarray:
+        lo = base + 8 * start
+        if lo + 8 * count > width:
+            raise ValueError("past the message's end")
+        return np.ascontiguousarray(block[:, lo: lo + 8 * count]).view("<f8").reshape(-1, count)
+
+    try:
+        words = np.ascontiguousarray(block[:, 4:12]).view("<u4")
+        out: dict[str, Any] = {"t": words[:, 0].astype(np.float64) + 1e-9 * words[:, 1].astype(np.float64)}
+        if msgtype == IMU:
+            out |= {"q": f8(*_LAYOUT[IMU]["q"])[:, [3, 0, 1, 2]], "gyr": f8(*_LAYOUT[IMU]["gyr"]), "acc": f8(*_LAYOUT[IMU]["acc"]),
+                    "has_q": f8(*_LAYOUT[IMU]["cov0"])[:, 0] != -1.0}
+        elif msgtype == MAG:
+            out["field_T"] = f8(*_LAYOUT[MAG]["mag"])
+            out["mag"] = 1e6 * out["field_T"]
+        else:
+            out["q"] = f8(0, 4)[:, [3, 0, 1, 2]]
+    except ValueError:
+        return None
+    return out
+
+
+def _sorted(columns: dict[str, Any], source: str) -> dict[str, Any]:
     """The messages in stamp order (a bag stores them in arrival order); a repeated stamp is an error."""
-    out = sorted(rows, key=lambda r: r[0])
-    t = np.array([r[0] for r in out])
-    same = np.flatnonzero(np.diff(t) == 0)
+    order = np.argsort(columns["t"], kind="stable")
+    out = {k: (v[order] if isinstance(v, np.ndarray) else v) for k, v in columns.items()}
+    same = np.flatnonzero(np.diff(out["t"]) == 0)
     if len(same):
-        raise ImubenchError(f"two messages carry the same header stamp {t[same[0]]!r} s: expected one per stamp", source=source,
+        raise ImubenchError(f"two messages carry the same header stamp {out['t'][same[0]]!r} s: expected one per stamp", source=source,
                             sample=int(same[0]) + 1)
     return out
 
 
-def _field_for(frame: str, t: np.ndarray, mags: dict[str, list[tuple]], *, findings: list, topic: str):
+def _field_for(frame: str, t: np.ndarray, mags: dict[str, dict[str, Any]], *, findings: list, topic: str):
     """The field (uT) of the MagneticField topic in ``frame`` (or the only one) on the IMU's stamps, or None."""
-    candidates = [m for m, data in mags.items() if data and data[0][1] == frame] or (list(mags) if len(mags) == 1 else [])
+    candidates = [m for m, data in mags.items() if data["frame"] == frame] or (list(mags) if len(mags) == 1 else [])
     if len(candidates) != 1:
         return None
     data = mags[candidates[0]]
-    tm = np.array([r[0] for r in data])
-    field = np.array([r[2] for r in data], dtype=float)
+    tm, field = data["t"], data["mag"]
     if len(tm) == len(t) and np.array_equal(tm, t):
         return field
     findings.append({"check": "interpolated", "message": f"the field of {candidates[0]} is interpolated onto the stamps of {topic} "
