@@ -11,7 +11,8 @@ of the step's processes (``simulate`` forks one to write the Vicon CSV):
 2. ``imubench estimate DIR/sim/wb3.can.csv --filter wb3 --out DIR/wb3.csv``
 3. ``imubench score DIR/sim --filter wb3 --method fast --json DIR/score.json``
 
-and reports the fast method's own ``runtime_s`` per device from the score. The goals: simulate
+and reports the fast method's own ``runtime_s`` per device and the score's stages (``provenance.timing_s``) from
+the score. The goals: simulate
 <= 20 s and <= 1 GB, estimate <= 5 s and <= 0.5 GB, score <= 10 s and <= 1 GB; the fast method
 <= 2 s per device. ``--wb3-rate 1000`` is the issue's 1 kHz variant: the WB-3 at 1 kHz, which its
 CAN protocol cannot carry, so the simulator writes it as a raw IMU CSV (``wb3.imu.csv``) and the
@@ -121,6 +122,7 @@ def main() -> None:
         fits = [f"{d}: {v['alignment']['runtime_s']:.2f} s ({'within' if v['alignment']['runtime_s'] <= 2.0 else 'over'} the goal; "
                 f"alignment {v['status']})" for d, v in doc["devices"].items()]
         sizes = {p.name: p.stat().st_size / 1e6 for p in (work / "sim").iterdir()}
+        timing = doc["provenance"].get("timing_s") or {}
     finally:
         if not args.keep and args.work is None:
             shutil.rmtree(work, ignore_errors=True)
@@ -134,6 +136,9 @@ def main() -> None:
         "RSS is what `/usr/bin/time -v` reports for the main process. `simulate` writes a long trial's Vicon CSV in a forked "
         "process; the summed PSS (sampled every 50 ms, pages the processes share counted once) is the memory of both.", "",
         f"The fast method's own time per device (score.json `runtime_s`): {'; '.join(fits)} (goal <= 2 s).", "",
+        "Where the score's time goes (score.json `provenance.timing_s`, seconds; the rest of the process is start-up, the "
+        "terminal and writing the JSON):", "", "| stage | s |", "| --- | --- |",
+        *(f"| {k} | {v:.2f} |" for k, v in timing.items()), f"| sum | {sum(timing.values()):.2f} |", "",
         "Files: " + ", ".join(f"{k} {v:.0f} MB" for k, v in sorted(sizes.items())) + ".", ""])
     stem = "hour" if args.duration_s == 3600 else f"hour_{args.duration_s:g}"
     out = Path(__file__).parent / "results" / (f"{stem}.md" if args.wb3_rate == 200.0 else f"{stem}_wb3_{args.wb3_rate:g}hz.md")

@@ -58,7 +58,7 @@ def _text(s: str, root: Path) -> str:
 
 def _json(doc, root: Path):
     if isinstance(doc, dict):
-        return {k: _json(v, root) for k, v in doc.items() if k != "runtime_s"}
+        return {k: _json(v, root) for k, v in doc.items() if k not in ("runtime_s", "timing_s")}
     if isinstance(doc, list):
         return [_json(v, root) for v in doc]
     return doc.replace(str(root), "ROOT") if isinstance(doc, str) else doc

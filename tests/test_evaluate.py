@@ -22,7 +22,7 @@ from imubench.sync import Alignment
 def _strip(value):
     """A result document without run times (which differ from run to run)."""
     if isinstance(value, dict):
-        return {k: _strip(v) for k, v in value.items() if k != "runtime_s"}
+        return {k: _strip(v) for k, v in value.items() if k not in ("runtime_s", "timing_s")}
     if isinstance(value, list):
         return [_strip(v) for v in value]
     return value
@@ -205,3 +205,22 @@ def test_each_method_is_called_through_its_registry_entry_only():
                     if allowed[name] != rel:
                         found.append(f"{rel}:{i} calls {name}")
     assert found == [] and seen == set(allowed)
+
+
+def test_a_result_says_where_its_time_went(sim_d, tmp_path):
+    """The score JSON's provenance.timing_s: every stage that ran, in order, each a non-negative wall time, summing
+    to no more than the whole command's."""
+    import json
+    import time
+
+    from imubench.cli.main import main
+
+    out = tmp_path / "s.json"
+    start = time.perf_counter()
+    assert main(["-q", "score", str(sim_d), "--filter", "wb3", "--method", "fast", "--json", str(out),
+                 "--samples", str(tmp_path / "s.csv")]) == 0
+    whole = time.perf_counter() - start
+    timing = json.loads(out.read_text())["provenance"]["timing_s"]
+    assert list(timing) == ["read reference", "markers", "read wb3", "read ic3", "digests", "estimate", "health", "align", "score",
+                            "absolute", "write samples"]
+    assert all(v >= 0 for v in timing.values()) and sum(timing.values()) <= whole

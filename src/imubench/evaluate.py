@@ -30,6 +30,7 @@ from typing import Any
 from imubench import health
 from imubench.absolute import absolute_scores, synchronised_check
 from imubench.core.errors import ImubenchError
+from imubench.core.stages import Stages
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.crossval import cross_validate
 from imubench.over_time import DEFAULT_WINDOWS
@@ -118,42 +119,51 @@ def evaluate(
     """
     spec = align_methods.get(method)
     align_methods.check_options(spec, options, session.devices, session.reference, session.truth is not None)
-    estimated, raw = estimate_devices(session, estimator, params)
+    stages = Stages()
+    with stages("estimate"):
+        estimated, raw = estimate_devices(session, estimator, params)
     truths = _true_alignments(session, estimated, required=spec.needs_truth)
     # with mask_unhealthy, the attitudes lose their unhealthy spans; methods that fit the raw sensors keep the
     # estimator's whole output beside them (they need the two on the same stamps; their acceptance test
     # watches the gyro fit)
-    reference, attitudes, findings = health.check_streams(session.reference, estimated, raw, session.findings,
-                                                          mask_unhealthy=mask_unhealthy)
+    with stages("health"):
+        reference, attitudes, findings = health.check_streams(session.reference, estimated, raw, session.findings,
+                                                              mask_unhealthy=mask_unhealthy)
     if options.held is not None:
         missing = [name for name in attitudes if name not in options.held]
         if missing:
             raise ImubenchError(f"the held alignments have none for device(s) {missing}")
     fit_reference = reference if options.fit_on is None else reference.subset(select_mask(reference, options.fit_on)[0])
     fits: dict[str, Fit] = {}
-    if spec.fit is not None:
-        for name, attitude in attitudes.items():
+    with stages("align"):
+        for name, attitude in attitudes.items() if spec.fit is not None else ():
             device = estimated[name] if name in raw and (spec.needs_raw or spec.needs_rig) else attitude
             fits[name] = run_fit(spec, AlignRequest(
                 name, fit_reference, device, raw.get(name), (truths or {}).get(name),
                 (options.held or {}).get(name), options, session.latency_s.get(name),
             ))
     alignments = {name: f.alignment for name, f in fits.items()}
-    reference, findings = health.alignment_findings(reference, alignments, findings, mask_unhealthy)
-    result = score(
-        reference, attitudes, align=method, alignments=alignments, true_alignments=truths,
-        mask=mask, max_interval_s=max_interval_s, attribution=session.attribution, health=findings, windows=windows,
-    )
+    with stages("health"):
+        reference, findings = health.alignment_findings(reference, alignments, findings, mask_unhealthy)
+    with stages("score"):
+        result = score(
+            reference, attitudes, align=method, alignments=alignments, true_alignments=truths,
+            mask=mask, max_interval_s=max_interval_s, attribution=session.attribution, health=findings, windows=windows,
+        )
     devices = {name: dataclasses.replace(d, details=fits[name].details) if name in fits else d for name, d in result.devices.items()}
-    result = dataclasses.replace(result, provenance=_provenance(session, spec, estimator, params, options, mask_unhealthy, raw))
     if spec.fit is None:
-        devices = synchronised_check(devices, session.reference, raw)
+        with stages("gyro check"):
+            devices = synchronised_check(devices, session.reference, raw)
     if spec.fitted:
-        devices = absolute_scores(devices, reference, fit_reference, estimated, attitudes, raw, truths, options, mask,
-                                  max_interval_s, session.latency_s, windows=windows)
+        with stages("absolute"):
+            devices = absolute_scores(devices, reference, fit_reference, estimated, attitudes, raw, truths, options, mask,
+                                      max_interval_s, session.latency_s, windows=windows)
     if options.fit_on is not None:
-        devices = cross_validate(devices, reference, attitudes, method, alignments, options.fit_on, mask, max_interval_s)
-    return dataclasses.replace(result, devices=devices)
+        with stages("cross-validation"):
+            devices = cross_validate(devices, reference, attitudes, method, alignments, options.fit_on, mask, max_interval_s)
+    provenance = _provenance(session, spec, estimator, params, options, mask_unhealthy, raw)
+    provenance["timing_s"] = {**session.timing_s, **stages.seconds}
+    return dataclasses.replace(result, devices=devices, provenance=provenance)
 
 
 def _settings_dict(settings: Any) -> Any:

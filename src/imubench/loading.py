@@ -17,6 +17,7 @@ from pathlib import Path
 
 from imubench import io, markers
 from imubench.core.errors import ImubenchError
+from imubench.core.stages import Stages
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording
 from imubench.health import Finding
 from imubench.io import broad
@@ -72,16 +73,21 @@ def delayed(reference: AttitudeSeries, delay_s: float) -> AttitudeSeries:
     return dataclasses.replace(reference, t_s=reference.t_s + delay_s, gap_t_s=reference.gap_t_s + delay_s)
 
 
-def load_reference(spec: str, *, marker_method: str = "fit", marker_names: Sequence[str] = markers.DEFAULT_MARKERS) -> Loaded:
-    """The reference attitude in ``FILE`` or ``FILE#STREAM`` (an attitude stream, or markers)."""
+def load_reference(spec: str, *, marker_method: str = "fit", marker_names: Sequence[str] = markers.DEFAULT_MARKERS,
+                   stages: Stages | None = None) -> Loaded:
+    """The reference attitude in ``FILE`` or ``FILE#STREAM`` (an attitude stream, or markers); ``stages`` times the
+    reading (``read reference``) and the marker fit (``markers``)."""
+    stages = stages or Stages()
     def kind(recording: Recording, stream: str | None) -> type:  # markers where named so, or where no attitude is there
         named = recording.streams.get(stream) if stream else None
         wants_markers = isinstance(named, MarkerSeries) or (stream is None and not recording.of_type(AttitudeSeries))
         return MarkerSeries if wants_markers else AttitudeSeries
 
-    series, recording = io.read_stream(spec, kind)
+    with stages("read reference"):
+        series, recording = io.read_stream(spec, kind)
     if isinstance(series, MarkerSeries):
-        series = markers.to_attitude(series, method=marker_method, names=marker_names)
+        with stages("markers"):
+            series = markers.to_attitude(series, method=marker_method, names=marker_names)
     return _loaded(series, recording)
 
 
@@ -139,7 +145,10 @@ def load_session(
         allow_outside: read manifest entries that point outside the folder (refused by default).
         reference_delay_s: seconds added to the reference's stamps (:func:`reference_delay`; BROAD's
             optical stream is 1/240 s early): recorded in the result's provenance.
+
+    The session's ``timing_s`` holds the wall time of reading each stream, the marker fit and the digests.
     """
+    stages = Stages()
     loaded: dict[str, Loaded] = {}
     specs: dict[str, str] = {}
     ref_spec = ""
@@ -154,14 +163,15 @@ def load_session(
             raise ImubenchError(f"the folder has no device(s) {unknown}: it has {sorted(manifest.devices)}", source=folder)
         if reference is None:
             ref_spec = manifest.reference
-            ref = load_reference(manifest.reference, marker_method=marker_method, marker_names=marker_names)
+            ref = load_reference(manifest.reference, marker_method=marker_method, marker_names=marker_names, stages=stages)
         for name, (spec, kind) in manifest.devices.items():
             if only is not None and name not in only:
                 continue
             if kind == "raw-imu" and not raw:
                 skipped.append(name)
                 continue
-            loaded[name], specs[name] = load_device(spec, raw=kind == "raw-imu"), spec
+            with stages(f"read {name}"):
+                loaded[name], specs[name] = load_device(spec, raw=kind == "raw-imu"), spec
             if kind == "raw-imu" and not isinstance(loaded[name].series, ImuSeries):
                 raise ImubenchError(f"the manifest lists device {name!r} as raw-imu, but the file holds no raw IMU stream", source=spec)
             if name in manifest.latency_s:
@@ -171,13 +181,14 @@ def load_session(
         truth = read_truth(manifest.truth) if manifest.truth is not None else None
     if reference is not None:
         ref_spec = reference
-        ref = load_reference(reference, marker_method=marker_method, marker_names=marker_names)
+        ref = load_reference(reference, marker_method=marker_method, marker_names=marker_names, stages=stages)
     if ref is None:
         raise ImubenchError("score needs a recording folder DIR or --reference FILE")
     for name, spec in devices:
         if name in loaded:
             raise ImubenchError(f"device names must be unique: {name!r} is given twice")
-        loaded[name], specs[name] = load_device(spec, raw=raw), spec
+        with stages(f"read {name}"):
+            loaded[name], specs[name] = load_device(spec, raw=raw), spec
     if not loaded:
         raise ImubenchError("no device to score: give --device NAME=FILE or a recording folder DIR")
     attribution: list[str] = []
@@ -193,8 +204,10 @@ def load_session(
     if folder is not None:
         read += [str(Path(folder) / "manifest.json")] + ([str(manifest.truth)] if manifest.truth is not None else [])
     paths = list(dict.fromkeys(io.split_stream(spec)[0] for spec in read))
+    with stages("digests"):
+        inputs = tuple(io.describe_file(p) for p in paths)
     return Session(delayed(ref.series, reference_delay_s), {name: item.series for name, item in loaded.items()}, truth, tuple(attribution), tuple(skipped), latency,
-                   findings, tuple(io.describe_file(p) for p in paths), reference_delay_s)
+                   findings, inputs, reference_delay_s, stages.seconds)
 
 
 def load_rig(path: str | os.PathLike[str]) -> Rig:

@@ -34,6 +34,7 @@ class Session:
         inputs: the files the session was read from: ``path``, ``bytes`` and ``sha256`` each
             (:func:`imubench.loading.load_session` fills it), for the result's provenance.
         reference_delay_s: seconds that were added to the reference's stamps as read (``--reference-delay``).
+        timing_s: the wall time of reading it, per stage (``read NAME``, ``markers``, ``digests``), seconds.
     """
 
     reference: AttitudeSeries
@@ -45,6 +46,7 @@ class Session:
     findings: tuple[Finding, ...] = ()
     inputs: tuple[Mapping[str, Any], ...] = ()
     reference_delay_s: float = 0.0
+    timing_s: Mapping[str, float] = dataclasses.field(default_factory=dict)
 
     @classmethod
     def from_simulation(cls, sim: Any, devices: Sequence[str] = ("wb3", "ic3"), *, marker_method: str = "fit") -> Session:

@@ -13,6 +13,7 @@ from imubench import markers
 from imubench.cli.common import EXIT_FAILED, Command, add_recording_arguments, mask_arg, param_arg, windows_arg
 from imubench.cli.tables import FORMATS, print_score
 from imubench.core.errors import ImubenchError
+from imubench.core.stages import Stages
 from imubench.evaluate import METHODS, AlignOptions, evaluate
 from imubench.io.results import check_new_file, write_columns, write_json
 from imubench.loading import load_alignments, load_rig, load_session
@@ -144,19 +145,23 @@ def run(args: argparse.Namespace) -> int:
                           mask=args.mask, max_interval_s=args.max_interval, mask_unhealthy=args.mask_unhealthy, windows=args.relative)
     finally:
         bar.close()
-    if args.json is not None:
-        doc = result.as_dict()
-        if args.samples is not None:  # imubench compare finds the per-sample errors from the score
-            doc["outputs"] = {"samples": os.path.relpath(args.samples.absolute(), args.json.absolute().parent)}
-        write_json(doc, args.json, overwrite=args.force)
+    stages = Stages()  # the writing, after the evaluation's stages (the JSON is written last: its own time is not in it)
     if args.samples is not None:
-        write_columns(per_sample_errors(result), args.samples, overwrite=args.force)
+        with stages("write samples"):
+            write_columns(per_sample_errors(result), args.samples, overwrite=args.force)
     if args.plot is not None:
         from imubench.report.score_plots import plot_score
 
-        names = plot_score(result, args.plot, overwrite=args.force, unwrap=args.unwrap)
+        with stages("plots"):
+            names = plot_score(result, args.plot, overwrite=args.force, unwrap=args.unwrap)
         if not args.quiet:
             print(f"wrote {len(names)} figures to {args.plot}", file=sys.stderr)
+    if args.json is not None:
+        doc = result.as_dict()
+        doc["provenance"]["timing_s"] = {**doc["provenance"].get("timing_s", {}), **stages.seconds}
+        if args.samples is not None:  # imubench compare finds the per-sample errors from the score
+            doc["outputs"] = {"samples": os.path.relpath(args.samples.absolute(), args.json.absolute().parent)}
+        write_json(doc, args.json, overwrite=args.force)
     if not args.quiet:
         print_score(result, args.format or ("table" if sys.stdout.isatty() else "plain"))
     failed = [name for name, d in result.devices.items() if d.status != "ok"]
