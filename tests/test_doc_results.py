@@ -55,6 +55,10 @@ CLAIMS = [  # (what, document, its words, result file, its words): each regex ca
      "tune_wb3.md", r"mean ([\d.]+) deg; the defaults: ([\d.]+) deg"),
     ("a bag read in bulk", "README.md", r"a BROAD-sized ROS 2 bag in ([\d.]+) s \(([\d.]+) s message by message",
      "rosbag_read.md", r"\| io.read of the bag \(bulk\) \| ([\d.]+) \|[^\n]*\n\| io.read of the bag, every message deserialised \(before\) \| ([\d.]+) \|"),
+    ("the hour's stages", "README.md", r"the 1-hour score: markers ([\d.]+) s, reading the CAN log ([\d.]+) s, align ([\d.]+) s, "
+     r"score ([\d.]+) s, absolute ([\d.]+) s", "hour_stages.md",
+     r"A 3600 s[\s\S]*?\| markers \| ([\d.]+) \|\n\| read wb3 \| ([\d.]+) \|[\s\S]*?\| align \| ([\d.]+) \|\n\| score \| ([\d.]+) \|\n"
+     r"\| absolute \| ([\d.]+) \|"),
     ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
      "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
 ]
