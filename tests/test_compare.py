@@ -122,3 +122,31 @@ def test_compare_refuses_what_is_not_a_result(tmp_path, capsys, files, message):
     assert main(["-q", "compare", *(str(tmp_path / n) for n in files)]) == 2
     err = capsys.readouterr().err
     assert message in err and next(iter(files)) in err
+
+
+def test_the_paired_interval_covers_a_known_difference_at_its_level():
+    """Two runs whose errors are correlated in time (stationary AR(1), correlation times of 10 and 50 samples in 3000,
+    with a part both share) and differ in RMS by a known amount: the paired interval, with compare's block (a tenth
+    of the samples), holds the true difference in 88-99 % of 200 seeded recordings (94.5 and 91.5 % today); with
+    blocks of single samples it would not (under 60 % of the first 20)."""
+    from scipy.signal import lfilter
+
+    from imubench.report.compare import _block
+
+    n, sigma = 3000, 0.3
+    truth = np.sqrt(1.1**2 + sigma**2 + 0.2**2) - np.sqrt(1.0 + sigma**2 + 0.2**2)
+    for tau in (10, 50):
+        rng = np.random.default_rng(2)
+        phi = np.exp(-1 / tau)
+        hits = single = 0
+        for k in range(200):
+            x, y, shared = (lfilter([1.0], [1.0, -phi], rng.normal(0, s * np.sqrt(1 - phi**2), n), zi=[rng.normal(0, s) * phi])[0]
+                            for s in (sigma, sigma, 0.2))
+            a, b = 1.0 + x + shared, 1.1 + y + shared
+            lo, hi = paired_rms_difference(a, b, block=_block(np.arange(n) / 100.0), n_boot=500, seed=k).ci_deg
+            hits += lo <= truth <= hi
+            if k < 20:
+                lo, hi = paired_rms_difference(a, b, block=1, n_boot=200, seed=k).ci_deg
+                single += lo <= truth <= hi
+        assert 0.88 * 200 <= hits <= 0.99 * 200, (tau, hits)
+        assert single < 0.6 * 20, (tau, single)

@@ -321,19 +321,27 @@ def paired_rms_difference(a_deg: ArrayLike, b_deg: ArrayLike, *, block: int, mar
                           level: float = 0.95, seed: int = 0) -> PairedDifference:
     """Is run A's error smaller than run B's? ``a_deg`` and ``b_deg`` are their per-sample errors at the same
     samples (T,), degrees. Each bootstrap draw takes the same blocks of ``block`` consecutive samples from both
-    (a paired moving-block bootstrap), so what the two share (the motion, the reference's noise) cancels.
+    (a paired moving-block bootstrap), so what the two share (the motion, the reference's noise) cancels; the
+    interval is a t interval (``m - 1`` degrees of freedom for ``m`` blocks) on the draws' standard error.
 
     >>> d = paired_rms_difference(np.full(600, 1.0), np.full(600, 1.3), block=60)
     >>> round(d.difference_deg, 6), d.verdict
     (0.3, 'A better')
     """
+    from scipy import stats
+
     a, b = np.asarray(a_deg, dtype=float), np.asarray(b_deg, dtype=float)
     if a.shape != b.shape or a.ndim != 1 or not len(a):
         raise ImubenchError(f"expected two runs' errors at the same samples, got shapes {a.shape} and {b.shape}")
+    block = max(1, min(int(block), len(a)))
+    m = int(np.ceil(len(a) / block))
     draws = _block_rms_draws(np.column_stack([a, b]), block=block, n_boot=n_boot, seed=seed)
     diff = draws[:, 1] - draws[:, 0]
-    alpha = (1.0 - level) / 2.0
-    lo, hi = (float(v) for v in np.quantile(diff, [alpha, 1.0 - alpha]))
+    # a t interval on the bootstrap's standard error (m / (m - 1): the blocks' own variance is a sample's), not its
+    # percentiles: with a few blocks of errors correlated in time the percentiles are too narrow (tests/test_compare.py)
+    half = float(stats.t.ppf(0.5 + level / 2.0, max(m - 1, 1)) * np.std(diff, ddof=1) * np.sqrt(m / max(m - 1, 1))) if m > 1 else 0.0
+    centre = rms(b) - rms(a)
+    lo, hi = centre - half, centre + half
     if -margin_deg < lo and hi < margin_deg:
         verdict = "no difference"
     elif lo > 0:

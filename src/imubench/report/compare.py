@@ -197,9 +197,9 @@ def load_runs(inputs: Sequence[tuple[str | None, Path]]) -> list[Run]:
 
 
 def _block(t: np.ndarray) -> int:
-    """The paired bootstrap's block: a twentieth of the samples, and at least one second of them."""
+    """The paired bootstrap's block: a tenth of the samples (ten blocks), and at least one second of them."""
     rate = 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-    return int(max(round(rate), len(t) // 20, 1))
+    return int(max(round(rate), len(t) // 10, 1))
 
 
 def compare(runs: Sequence[Run], *, margin_deg: float = 0.05, level: float = 0.95, seed: int = 0) -> dict[str, Any]:
