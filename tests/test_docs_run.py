@@ -39,8 +39,19 @@ def _marks(commands: list[list[str]]):
     return [pytest.mark.skip(reason=not_run(commands))] if not_run(commands) else []
 
 
-CASES = [pytest.param(doc, commands, id=name, marks=_marks(commands)) for d in ("README.md", "docs/tutorial.md")
-         for name, commands in blocks(d) for doc in (d,)]
+def _cases() -> list:
+    """Every block of the README, then of the tutorial; a tutorial block that is a README block word for word (the
+    batch grid) is that one, run there once."""
+    readme = blocks("README.md")
+    seen = [commands for _, commands in readme]
+    cases = [pytest.param("README.md", commands, id=name, marks=_marks(commands)) for name, commands in readme]
+    for name, commands in blocks("docs/tutorial.md"):
+        marks = [pytest.mark.skip(reason="the README's block, word for word: run there")] if commands in seen else _marks(commands)
+        cases.append(pytest.param("docs/tutorial.md", commands, id=name, marks=marks))
+    return cases
+
+
+CASES = _cases()
 
 
 @pytest.fixture(scope="module")
