@@ -14,6 +14,8 @@ RESULTS = REPO / "bench" / "results"
 #: the result files' words that more than one document quotes
 COVERAGE_95 = r"\| rig \(absolute\) \| \d+ \| \d+ \| (\d+)% \|\n\| fast \(fitted\) \| \d+ \| \d+ \| (\d+)% \|"
 OWN_ESTIMAND = r"\| fast \(fitted\) \| \d+% of \d+ \| (\d+)% of (\d+) \| \d+% of \d+ \| (\d+)% of (\d+) \|"
+EKF_KERNEL = r"\| WB-3 EKF kernel, us/sample \(trial A, 20,000 samples\) \| ([\d.]+) \| [\d.]+ \| <= 1.0 \| VQF ([\d.]+) us/sample \|"
+GA_DTW_A = r"\| GA\+DTW trial A \(10001 samples, 500 x 200\), runtime_s \| ([\d.]+) \|"
 PAPER_BOTH = r"\| imubench paper --method both \| ([\d.]+) \|"
 BROAD_RIG = r"Rig: ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score"
 LAB_RIG = r"The rig against the truth: ([-+][\d.]+) to ([-+][\d.]+) deg"
@@ -59,6 +61,14 @@ CLAIMS = [  # (what, document, its words, result file, its words): each regex ca
      r"score ([\d.]+) s, absolute ([\d.]+) s", "hour_stages.md",
      r"A 3600 s[\s\S]*?\| markers \| ([\d.]+) \|\n\| read wb3 \| ([\d.]+) \|[\s\S]*?\| align \| ([\d.]+) \|\n\| score \| ([\d.]+) \|\n"
      r"\| absolute \| ([\d.]+) \|"),
+    ("the EKF kernel", "README.md", r"\| ([\d.]+) us/sample \(5,900x real time at 200 Hz\), VQF ([\d.]+) us/sample", "speed_table.md", EKF_KERNEL),
+    ("the EKF kernel", "README.md", r"\| ([\d.]+) us/sample \(VQF ([\d.]+) in the same run", "speed_table.md", EKF_KERNEL),
+    ("GA+DTW on trial A", "README.md", r"\| ([\d.]+) s with the default \+-25-sample band on a clean device", "speed_table.md", GA_DTW_A),
+    ("GA+DTW on trial A", "README.md", r"a clean device \| 24-27 s \| ([\d.]+) s \(\[speed_table.md\]", "speed_table.md", GA_DTW_A),
+    ("the hour's simulate", "README.md", r"`simulate` \| 76 s, 3.5 GB \| ([\d.]+) s,", "hour.md",
+     r"\| `imubench simulate hour.toml --out sim --force` \| ([\d.]+) \|"),
+    ("the hour's estimate", "README.md", r"on the CAN log \| 28 s, 1.9 GB \| ([\d.]+) s,", "hour.md", r"\| `imubench estimate [^|]*\| ([\d.]+) \|"),
+    ("the hour's score", "README.md", r"--method fast` \| 53 s, 1.9 GB \| ([\d.]+) s,", "hour.md", r"\| `imubench score sim [^|]*\| ([\d.]+) \|"),
     ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
      "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
 ]
