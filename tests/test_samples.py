@@ -172,3 +172,20 @@ def test_the_samples_motion_column_is_the_jsons_split(tmp_path_factory):
             if n:
                 assert np.sqrt(np.mean(cols["total_err_deg"][rows] ** 2)) == pytest.approx(st.rmse, rel=1e-12)
     assert all(dev.errors.at_rest[0] > 100 for dev in result.devices.values())  # trial B rests for 3 s first
+
+
+def test_a_failed_score_with_samples_still_writes_its_json(tmp_path, capsys):
+    """Every alignment failed (a device from another recording): the JSON is written (exit 3), the samples file is
+    not (there are none), and the terminal says why."""
+    from conftest import REPO
+
+    broad = REPO / "data" / "broad"
+    out, samples = tmp_path / "s.json", tmp_path / "s.csv"
+    assert main(["-q", "score", "--reference", f"{broad / '02_undisturbed_slow_rotation_B.hdf5'}#optical",
+                 "--device", f"imu={broad / '07_undisturbed_fast_rotation_B.hdf5'}#imu", "--filter", "vqf9d", "--method", "fast",
+                 "--json", str(out), "--samples", str(samples)]) == 3
+    import json
+
+    doc = json.loads(out.read_text())
+    assert doc["devices"]["imu"]["status"] == "failed" and "outputs" not in doc and not samples.exists()
+    assert "no samples file written" in capsys.readouterr().err

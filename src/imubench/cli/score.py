@@ -148,7 +148,13 @@ def run(args: argparse.Namespace) -> int:
     stages = Stages()  # the writing, after the evaluation's stages (the JSON is written last: its own time is not in it)
     if args.samples is not None:
         with stages("write samples"):
-            write_columns(per_sample_errors(result), args.samples, overwrite=args.force)
+            try:
+                columns = per_sample_errors(result)
+            except ImubenchError as err:  # every alignment failed: the result (exit 3) is still written, without samples
+                columns = None
+                print(f"imubench: no samples file written: {err.message}", file=sys.stderr)
+            if columns is not None:
+                write_columns(columns, args.samples, overwrite=args.force)
     if args.plot is not None:
         from imubench.report.score_plots import plot_score
 
@@ -159,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json is not None:
         doc = result.as_dict()
         doc["provenance"]["timing_s"] = {**doc["provenance"].get("timing_s", {}), **stages.seconds}
-        if args.samples is not None:  # imubench compare finds the per-sample errors from the score
+        if args.samples is not None and args.samples.exists():  # imubench compare finds the per-sample errors from the score
             doc["outputs"] = {"samples": os.path.relpath(args.samples.absolute(), args.json.absolute().parent)}
         write_json(doc, args.json, overwrite=args.force)
     if not args.quiet:
