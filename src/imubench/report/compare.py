@@ -7,7 +7,8 @@ Each gives runs: one device scored one way on one recording. Runs are grouped by
 file's digest where the JSON has it); within a recording, each run's statistics of the total error (evo's
 rmse, mean, median, std, min, max, sse, and the p95), its relative errors and heading drift are one row, and
 each run with per-sample errors is tested against the first run of the same kind (fitted, absolute, as given)
-on the samples both scored: a paired moving-block bootstrap of the difference of their RMS errors
+on the samples both scored: a paired moving-block bootstrap of the difference of their RMS errors (a t interval
+on its standard error)
 (:func:`imubench.metrics.paired_rms_difference`). A fitted score and an absolute one are never compared:
 a fit absorbs the mean error the absolute score keeps.
 """
@@ -271,8 +272,9 @@ def markdown(doc: dict[str, Any]) -> str:
              f"Total error statistics in degrees over each run's scored samples (evo's, and the p95), and the RMS at rest and in "
              f"motion (the reference turning under or over 0.1 rad/s); relative errors' RMS over "
              f"each window; the heading drift in deg/min with its 95 % interval. Each run with per-sample errors is compared "
-             f"with the first run of its kind on the samples both scored: RMS(run) - RMS(baseline) with a paired moving-block "
-             f"bootstrap {doc['level']:.0%} interval; \"no difference\": the interval lies inside +-{doc['margin_deg']:g} deg; "
+             f"with the first run of its kind on the samples both scored: RMS(run) - RMS(baseline) with its {doc['level']:.0%} "
+             f"interval (a t interval on a paired moving-block bootstrap's standard error, ten blocks); \"no difference\": "
+             f"the interval lies inside +-{doc['margin_deg']:g} deg; "
              "\"undecided\": it holds 0 and reaches beyond that. Fitted scores absorb the mean error an absolute score keeps: "
              "they are in separate tables and never compared with each other.", ""]
     for rec in doc["recordings"]:
