@@ -218,6 +218,7 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
     ref, dev = ref[sel], dev[sel]
     eul = euler_errors_deg(ref, dev)
     broad = broad_errors_rad(ref, dev)
+    total_deg = np.degrees(broad.total)
     relative: tuple[RelativeErrors, ...] = ()
     drift = None
     split: dict[str, tuple[int, ErrorStats] | None] = {"rest": None, "moving": None}
@@ -231,7 +232,6 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
                          for w in windows for i, j in (window_pairs(t, w),))
         drift = heading_drift(t, ref, dev)
         motion = in_motion(t, ref) if moving is None else np.asarray(moving, dtype=bool)[sel]
-        total_deg = np.degrees(broad.total)
         split = {k: (int(m.sum()), ErrorStats.of(total_deg[m])) for k, m in (("rest", ~motion), ("moving", motion))}
         settled = settling(t, total_deg)
     return AttitudeErrors(
@@ -242,7 +242,7 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         heading_rmse_deg=float(np.degrees(rms(broad.heading))),
         inclination_rmse_deg=float(np.degrees(rms(broad.inclination))),
         n_samples=int(sel.sum()),
-        total_stats=ErrorStats.of(np.degrees(broad.total)),
+        total_stats=ErrorStats.of(total_deg),
         heading_stats=ErrorStats.of(np.degrees(broad.heading)),
         inclination_stats=ErrorStats.of(np.degrees(broad.inclination)),
         relative=relative,
@@ -350,4 +350,4 @@ def paired_rms_difference(a_deg: ArrayLike, b_deg: ArrayLike, *, block: int, mar
         verdict = "B better"
     else:
         verdict = "undecided"
-    return PairedDifference(rms(b) - rms(a), (lo, hi), level, margin_deg, verdict, len(a), max(1, min(int(block), len(a))))
+    return PairedDifference(centre, (lo, hi), level, margin_deg, verdict, len(a), block)

@@ -48,7 +48,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from imubench.core.errors import ImubenchError
-from imubench.core.rotations import conjugate, multiply
+from imubench.core.rotations import angle_between, conjugate, multiply
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -109,10 +109,7 @@ def relative_errors_deg(q_ref: ArrayLike, q_dev: ArrayLike, i: ArrayLike, j: Arr
     the same samples, (T, 4) scalar first."""
     ref, dev = np.asarray(q_ref, dtype=float), np.asarray(q_dev, dtype=float)
     i, j = np.asarray(i, dtype=np.intp), np.asarray(j, dtype=np.intp)
-    d_ref = multiply(conjugate(ref[i]), ref[j])
-    d_dev = multiply(conjugate(dev[i]), dev[j])
-    e = multiply(conjugate(d_ref), d_dev)
-    return np.degrees(2.0 * np.arctan2(np.linalg.norm(e[:, 1:], axis=1), np.abs(e[:, 0])))
+    return np.degrees(angle_between(multiply(conjugate(ref[i]), ref[j]), multiply(conjugate(dev[i]), dev[j])))
 
 
 def heading_error_deg(q_ref: ArrayLike, q_dev: ArrayLike) -> FloatArray:
@@ -136,8 +133,7 @@ def in_motion(t_s: ArrayLike, q_ref: ArrayLike, *, threshold_rad_s: float = REST
         return np.zeros(n, dtype=bool)
     dt = np.diff(t)
     step = float(np.median(dt))
-    d = multiply(conjugate(q[:-1]), q[1:])
-    angle = 2.0 * np.arctan2(np.linalg.norm(d[:, 1:], axis=1), np.abs(d[:, 0]))
+    angle = angle_between(q[:-1], q[1:])
     rate = np.where(dt <= 5.0 * step, angle / np.where(dt > 0, dt, np.inf), 0.0)
     rate = np.concatenate([rate[:1], rate])  # the rate into each sample; the first takes the second's
     width = max(1, int(round(smooth_s / step)))

@@ -213,6 +213,7 @@ class ScoreResult:
     health: tuple[Any, ...] = ()
     selected: NDArray[np.bool_] | None = field(default=None, repr=False, compare=False)
     provenance: Mapping[str, Any] | None = None
+    moving: NDArray[np.bool_] | None = field(default=None, repr=False, compare=False)  # per reference sample (in_motion)
 
     def as_dict(self) -> dict[str, object]:
         return {
@@ -247,10 +248,9 @@ def per_sample_errors(result: ScoreResult) -> dict[str, NDArray[Any]]:
     degrees. A device whose alignment failed is left out (it has no score)."""
     from imubench.metrics import broad_errors_rad, euler_errors_deg
 
-    if result.reference is None or result.selected is None:
+    if result.reference is None or result.selected is None or result.moving is None:
         raise ImubenchError("the result keeps no reference samples (it was not made by score())")
-    t = result.reference.t_s
-    moving = in_motion(t, result.reference.q_wxyz)
+    t, moving = result.reference.t_s, result.moving
     cols: dict[str, list[NDArray[Any]]] = {c: [] for c in SAMPLE_COLUMNS}
     for name, dev in result.devices.items():
         if dev.status != "ok" or dev.samples is None:
@@ -369,7 +369,8 @@ def score(
     if not sel.any():
         raise ImubenchError(f"the mask {mask_name} selects no reference sample", source=reference.source)
     ref = reference.subset(sel)
-    moving = in_motion(reference.t_s, reference.q_wxyz)[sel]  # of the whole reference: the samples file's column too
+    moving_all = in_motion(reference.t_s, reference.q_wxyz)  # of the whole reference: the samples file's column too
+    moving = moving_all[sel]
     scores = {}
     for name, recorded in devices.items():
         alignment = alignments.get(name)
@@ -413,4 +414,5 @@ def score(
         reference=reference,
         health=tuple(health),
         selected=sel,
+        moving=moving_all,
     )

@@ -221,7 +221,7 @@ def draw(result: dict[str, Any], out: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from imubench.io.results import new_file
+    from imubench.report.save import save_figure
 
     written = []
     for name, line in result["slices"].items():
@@ -245,11 +245,7 @@ def draw(result: dict[str, Any], out: Path) -> list[Path]:
                title=f"{result['estimator']}: error against {name}" + (f"\n(others at the TAGP: {others})" if others else ""))
         ax.grid(alpha=0.3)
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
-        for suffix in (".png", ".pdf"):
-            target = out / f"tune_{name}{suffix}"
-            with new_file(target, overwrite=True) as tmp:
-                fig.savefig(tmp, dpi=130)
-            written.append(target)
+        written += save_figure(fig, out, f"tune_{name}", overwrite=True, tight=False)
         plt.close(fig)
     return written
 

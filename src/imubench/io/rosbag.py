@@ -97,6 +97,8 @@ def read(path: str | os.PathLike[str]) -> Recording:
     findings: list[dict[str, str]] = []
     mags = {topic: _sorted(columns[topic], f"{p}#{topic}") for topic, t in types.items() if t == MAG}
     for topic, msgtype in types.items():
+        if msgtype == MAG:  # a field is read with its IMU (_field_for), already sorted
+            continue
         source = f"{p}#{topic}"
         data = _sorted(columns[topic], source)
         if msgtype == IMU:

@@ -42,7 +42,7 @@ def plot(result: Audit, out: Path, *, overwrite: bool = False) -> list[str]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from imubench.io.results import new_file
+    from imubench.report.save import save_figure
 
     names = [r.name for r in result.recordings]
     fig, axes = plt.subplots(2, 2, figsize=(12, 7.5), sharex=True)
@@ -77,11 +77,7 @@ def plot(result: Audit, out: Path, *, overwrite: bool = False) -> list[str]:
     fig.suptitle("imubench audit: physics from the raw sensors against the dataset's own synchronisation and alignment "
                  "(points: deviation per recording, bars: 1-sigma)", fontsize=10)
     fig.tight_layout()
-    written = []
-    for suffix in (".png", ".pdf"):
-        with new_file(out / f"audit{suffix}", overwrite=overwrite) as tmp:
-            fig.savefig(tmp, dpi=130, bbox_inches="tight", format=suffix[1:])
-        written.append(f"audit{suffix}")
+    written = [p.name for p in save_figure(fig, out, "audit", overwrite=overwrite)]
     plt.close(fig)
     return written
 

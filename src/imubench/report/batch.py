@@ -66,7 +66,8 @@ def write_summary(table: Any, out: Path, group_of: Callable[[dict[str, Any]], st
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from imubench.io.results import new_file, write_text
+    from imubench.io.results import write_text
+    from imubench.report.save import save_figure
 
     groups = summarise(table, group_of)
     lines = ["# Batch summary", "", "Mean over the jobs of each variant (seeds of a simulated trial; one job for a recording), "
@@ -117,8 +118,6 @@ def write_summary(table: Any, out: Path, group_of: Callable[[dict[str, Any]], st
         ax.set_title(f"{name}: errors by estimator, method and device")
         ax.grid(axis="x", alpha=0.3)
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-        for suffix in (".png", ".pdf"):
-            with new_file(figures / f"{stem}{suffix}", overwrite=True) as tmp:
-                fig.savefig(tmp, dpi=130, bbox_inches="tight", format=suffix[1:])
+        save_figure(fig, figures, stem, overwrite=True)
         plt.close(fig)
     write_text("\n".join(lines) + "\n", Path(out) / "summary.md", overwrite=True)

@@ -335,7 +335,7 @@ def draw(runs: Sequence[Run], recording: str, path_stem: Path, *, overwrite: boo
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from imubench.io.results import new_file
+    from imubench.report.save import save_figure
 
     shown: list[tuple[str, Run]] = []  # runs with the same errors at the same samples are drawn once, named together
     for r in (r for r in runs if r.errors_deg is not None and r.status == "ok" and len(r.errors_deg)):
@@ -371,12 +371,7 @@ def draw(runs: Sequence[Run], recording: str, path_stem: Path, *, overwrite: boo
     ax_cdf.set_xscale("log")
     ax_cdf.set(xlabel="total error [deg] (log)", ylabel="fraction of samples at or below", ylim=(0, 1.01), title="empirical CDF")
     ax_cdf.grid(True, which="both", alpha=0.3)
-    written = []
-    for suffix in (".png", ".pdf"):
-        target = path_stem.parent / (path_stem.name + suffix)
-        with new_file(target, overwrite=overwrite) as tmp:
-            fig.savefig(tmp, dpi=130)
-        written.append(target)
+    written = save_figure(fig, path_stem.parent, path_stem.name, overwrite=overwrite, tight=False)
     plt.close(fig)
     return written
 

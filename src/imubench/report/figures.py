@@ -12,12 +12,9 @@ from imubench.core import rotations as rot
 
 
 def _save(fig, out: Path, stem: str, overwrite: bool) -> str:
-    from imubench.io.results import new_file
+    from imubench.report.save import save_figure
 
-    for suffix in (".png", ".pdf"):
-        with new_file(out / f"{stem}{suffix}", overwrite=overwrite) as tmp:
-            fig.savefig(tmp, dpi=130, bbox_inches="tight", format=suffix[1:])
-    return f"{stem}.png"
+    return save_figure(fig, out, stem, overwrite=overwrite)[0].name
 
 
 def _aligned_euler(run, device: str, method: str) -> tuple[np.ndarray, np.ndarray]:

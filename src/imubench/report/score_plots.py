@@ -24,14 +24,9 @@ COLOURS = {"reference": "#222222", "device": "#d62728", "total": "#1f77b4", "hea
 
 
 def _save(fig: Any, out: Path, stem: str, overwrite: bool) -> list[str]:
-    from imubench.io.results import new_file
+    from imubench.report.save import save_figure
 
-    names = []
-    for suffix in (".png", ".pdf"):
-        with new_file(out / f"{stem}{suffix}", overwrite=overwrite) as tmp:
-            fig.savefig(tmp, dpi=130, bbox_inches="tight", format=suffix[1:])
-        names.append(f"{stem}{suffix}")
-    return names
+    return [p.name for p in save_figure(fig, out, stem, overwrite=overwrite)]
 
 
 def _euler_deg(q: np.ndarray, unwrap: bool = False) -> np.ndarray:
