@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from imubench.core.errors import ImubenchError
-from imubench.core.rotations import conjugate, multiply, to_euler_zyx
+from imubench.core.rotations import conjugate, multiply, to_euler_zyx, to_rotvec
 from imubench.over_time import (DEFAULT_WINDOWS, REST_RATE_RAD_S, Drift, Settling, heading_drift, in_motion, relative_errors_deg, settling,
                                  window_pairs)
 
@@ -138,6 +138,84 @@ class RelativeErrors:
         return {"n_pairs": self.n_pairs, **self.stats.as_dict()}
 
 
+#: A 3-DOF NEES sample's two-sided 95 % bounds under a consistent estimator (chi-square, 3 degrees of freedom).
+NEES_BOUNDS_95 = (0.2158, 9.3484)
+
+
+@dataclass(frozen=True)
+class Consistency:
+    """Is an estimator's stated attitude covariance consistent with its error? (:func:`nees`)
+
+    Attributes:
+        mean_nees: the time average of the NEES; 3 (the degrees of freedom) for a consistent estimator.
+        ci: its ``level`` interval (on the log of a moving-block bootstrap's draws, ten blocks; NaN with fewer
+            than five).
+        level: the interval's nominal coverage.
+        fraction_outside: the share of samples whose NEES is outside :data:`NEES_BOUNDS_95` (0.05 if consistent).
+        verdict: ``"consistent"`` (the interval holds 3), ``"overconfident"`` (it is above 3: the error is larger
+            than the covariance says), ``"conservative"`` (below 3), or ``"undecided"`` (no interval).
+        n_samples: the samples it is over.
+    """
+
+    mean_nees: float
+    ci: tuple[float, float]
+    level: float
+    fraction_outside: float
+    verdict: str
+    n_samples: int
+
+    def as_dict(self) -> dict[str, object]:
+        return {"mean_nees": self.mean_nees, "dof": 3, "ci": list(self.ci), "level": self.level,
+                "fraction_outside_95": self.fraction_outside, "verdict": self.verdict, "n_samples": self.n_samples}
+
+
+def nees(q_ref: ArrayLike, q_dev: ArrayLike, cov_rad2: ArrayLike, *, block: int | None = None, n_boot: int = 1000,
+         level: float = 0.95, seed: int = 0) -> tuple[FloatArray, Consistency]:
+    """The normalised estimation error squared of each sample, ``d^T P^-1 d``, and its consistency (navlie's test).
+
+    ``q_ref`` and ``q_dev`` are ``q_ab`` of the same frames (T, 4); ``d`` is the rotation vector of
+    ``q_ref^-1 * q_dev`` (the device's error in frame-b coordinates, rad) and ``cov_rad2`` the device's stated
+    covariance of it (T, 3, 3), in the same coordinates (:attr:`imubench.core.series.AttitudeSeries.cov_rad2`).
+    The mean's interval is a t interval on the log of a moving-block bootstrap's draws (their standard error,
+    as :func:`paired_rms_difference`; on the log, so that it stays positive and follows the skew of a
+    chi-square's mean), with blocks of ``block`` samples (a tenth of them by default).
+
+    Against a reference with a fitted alignment the fit has absorbed the mean error, so the NEES is lower than
+    the estimator's own.
+
+    >>> q = np.tile([1.0, 0.0, 0.0, 0.0], (4, 1))
+    >>> d = np.array([[np.cos(0.005), np.sin(0.005), 0.0, 0.0]] * 4)   # 0.01 rad about x
+    >>> values, c = nees(q, d, np.tile(np.eye(3) * 1e-4, (4, 1, 1)))
+    >>> np.round(values, 6).tolist()
+    [1.0, 1.0, 1.0, 1.0]
+    """
+    ref, dev = np.asarray(q_ref, dtype=float), np.asarray(q_dev, dtype=float)
+    cov = np.asarray(cov_rad2, dtype=float)
+    if ref.shape != dev.shape or ref.ndim != 2 or ref.shape[1] != 4 or cov.shape != (len(ref), 3, 3):
+        raise ImubenchError(f"expected two (T, 4) quaternion arrays and (T, 3, 3) covariances, got {ref.shape}, {dev.shape} and {cov.shape}")
+    d = to_rotvec(multiply(conjugate(ref), dev))
+    try:
+        values = np.einsum("ti,ti->t", d, np.linalg.solve(cov, d[:, :, None])[:, :, 0])
+    except np.linalg.LinAlgError:
+        raise ImubenchError("a stated attitude covariance is singular: no NEES") from None
+    n = len(values)
+    nan = float("nan")
+    block = max(1, n // 10) if block is None else max(1, min(int(block), n))
+    mean = float(values.mean()) if n else nan
+    ci = (nan, nan)
+    m = int(np.ceil(n / block)) if n else 0
+    if m >= 5 and mean > 0:
+        draws = _block_rms_draws(np.sqrt(np.maximum(values, 0.0)), block=block, n_boot=n_boot, seed=seed)[:, 0] ** 2  # mean = rms(sqrt)^2
+        half = _t_half_width(np.log(np.maximum(draws, 1e-300)), m, level)
+        ci = (mean * float(np.exp(-half)), mean * float(np.exp(half)))
+    if np.isnan(ci[0]):
+        verdict = "undecided"
+    else:
+        verdict = "overconfident" if ci[0] > 3.0 else "conservative" if ci[1] < 3.0 else "consistent"
+    outside = float(np.mean((values < NEES_BOUNDS_95[0]) | (values > NEES_BOUNDS_95[1]))) if n else nan
+    return values, Consistency(mean, ci, level, outside, verdict, n)
+
+
 @dataclass(frozen=True)
 class AttitudeErrors:
     """Summary of an attitude comparison over the selected samples.
@@ -154,6 +232,7 @@ class AttitudeErrors:
         at_rest, moving: the total error's statistics over the samples at rest and in motion
             (:func:`imubench.over_time.in_motion`: the reference's rate below or above 0.1 rad/s), likewise.
         settling: the total error's convergence time and recoveries (:func:`imubench.over_time.settling`), likewise.
+        consistency: the NEES of the estimator's stated attitude covariance (:func:`nees`), where it states one.
     """
 
     rms_roll_deg: float
@@ -171,6 +250,7 @@ class AttitudeErrors:
     at_rest: tuple[int, ErrorStats] | None = None
     moving: tuple[int, ErrorStats] | None = None
     settling: Settling | None = None
+    consistency: Consistency | None = None
 
     def as_dict(self) -> dict[str, object]:
         """The JSON result fields of one device (see docs/results.md)."""
@@ -193,15 +273,19 @@ class AttitudeErrors:
                                 **{name: {"n_samples": n, **st.as_dict()} for name, (n, st) in (("at_rest", self.at_rest), ("moving", self.moving))}}
         if self.settling is not None:
             out["settling"] = self.settling.as_dict()
+        if self.consistency is not None:
+            out["consistency"] = self.consistency.as_dict()
         return out
 
 
 def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None = None, *, t_s: ArrayLike | None = None,
-                    windows: tuple[str, ...] = DEFAULT_WINDOWS, moving: ArrayLike | None = None) -> AttitudeErrors:
+                    windows: tuple[str, ...] = DEFAULT_WINDOWS, moving: ArrayLike | None = None,
+                    cov_rad2: ArrayLike | None = None) -> AttitudeErrors:
     """Both metric families over the samples where ``mask`` is true (all if ``None``); with the samples'
     times ``t_s`` (seconds), also the relative errors over ``windows``, the heading's drift rate and the
     errors at rest and in motion (:mod:`imubench.over_time`; ``moving`` says which samples move, else
-    :func:`~imubench.over_time.in_motion` of these samples).
+    :func:`~imubench.over_time.in_motion` of these samples); with the device's stated covariance
+    ``cov_rad2`` (T, 3, 3), its NEES (:func:`nees`).
 
     ``q_ref`` and ``q_dev`` are ``q_ab`` for the same frames and the same sample times,
     shape (T, 4).
@@ -234,6 +318,12 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         motion = in_motion(t, ref) if moving is None else np.asarray(moving, dtype=bool)[sel]
         split = {k: (int(m.sum()), ErrorStats.of(total_deg[m])) for k, m in (("rest", ~motion), ("moving", motion))}
         settled = settling(t, total_deg)
+    consistency = None
+    if cov_rad2 is not None:
+        cov = np.asarray(cov_rad2, dtype=float)
+        if cov.shape != (len(sel), 3, 3):
+            raise ImubenchError(f"expected {len(sel)} covariances of shape (3, 3), got shape {cov.shape}")
+        consistency = nees(ref, dev, cov[sel])[1]
     return AttitudeErrors(
         rms_roll_deg=rms(eul[:, 0]),
         rms_pitch_deg=rms(eul[:, 1]),
@@ -250,6 +340,7 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         at_rest=split["rest"],
         moving=split["moving"],
         settling=settled,
+        consistency=consistency,
     )
 
 
@@ -269,6 +360,18 @@ def _block_rms_draws(errors: ArrayLike, *, block: int, n_boot: int, seed: int) -
     alt = rng.integers(0, e.shape[0], (n_boot, 1)) if e.shape[0] > 1 else np.zeros((n_boot, 1), dtype=int)
     block_sums = csum[alt, starts + block] - csum[alt, starts]  # (n_boot, n_blocks, k)
     return np.sqrt(block_sums.sum(axis=1) / (n_blocks * block))
+
+
+def _t_half_width(draws: FloatArray, m: int, level: float) -> float:
+    """Half the width of a t interval (``m - 1`` degrees of freedom) on the standard error of a block bootstrap's
+    ``draws`` over ``m`` blocks, with ``m / (m - 1)`` (the blocks' own variance is a sample's): with a few blocks
+    of errors correlated in time the draws' percentiles are too narrow (tests/test_compare.py,
+    tests/test_consistency.py)."""
+    from scipy import stats
+
+    if m < 2:
+        return 0.0
+    return float(stats.t.ppf(0.5 + level / 2.0, m - 1) * np.std(draws, ddof=1) * np.sqrt(m / (m - 1)))
 
 
 def bootstrap_rms_ci(
@@ -328,18 +431,13 @@ def paired_rms_difference(a_deg: ArrayLike, b_deg: ArrayLike, *, block: int, mar
     >>> round(d.difference_deg, 6), d.verdict
     (0.3, 'A better')
     """
-    from scipy import stats
-
     a, b = np.asarray(a_deg, dtype=float), np.asarray(b_deg, dtype=float)
     if a.shape != b.shape or a.ndim != 1 or not len(a):
         raise ImubenchError(f"expected two runs' errors at the same samples, got shapes {a.shape} and {b.shape}")
     block = max(1, min(int(block), len(a)))
     m = int(np.ceil(len(a) / block))
     draws = _block_rms_draws(np.column_stack([a, b]), block=block, n_boot=n_boot, seed=seed)
-    diff = draws[:, 1] - draws[:, 0]
-    # a t interval on the bootstrap's standard error (m / (m - 1): the blocks' own variance is a sample's), not its
-    # percentiles: with a few blocks of errors correlated in time the percentiles are too narrow (tests/test_compare.py)
-    half = float(stats.t.ppf(0.5 + level / 2.0, max(m - 1, 1)) * np.std(diff, ddof=1) * np.sqrt(m / max(m - 1, 1))) if m > 1 else 0.0
+    half = _t_half_width(draws[:, 1] - draws[:, 0], m, level)
     centre = rms(b) - rms(a)
     lo, hi = centre - half, centre + half
     if -margin_deg < lo and hi < margin_deg:

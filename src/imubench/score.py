@@ -92,11 +92,13 @@ class ScoredSamples:
         t_s: reference-clock times of the scored reference samples, seconds (T,).
         q_ref_wxyz: the reference ``q_ab`` at ``t_s`` (T, 4).
         q_dev_wxyz: the aligned device ``q_ab`` (same frames a <- b), SLERPed onto ``t_s`` (T, 4).
+        cov_rad2: the device's stated attitude covariance there, in frame b (T, 3, 3), or None.
     """
 
     t_s: NDArray[np.float64]
     q_ref_wxyz: NDArray[np.float64]
     q_dev_wxyz: NDArray[np.float64]
+    cov_rad2: NDArray[np.float64] | None = None
 
 
 @dataclass(frozen=True)
@@ -296,9 +298,9 @@ def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval
             f"[{ref.t_s[0]:.6g}, {ref.t_s[-1]:.6g}] s, device [{device.t_s[0]:.6g}, {device.t_s[-1]:.6g}] s",
             source=device.source,
         ) from None
-    samples = ScoredSamples(ref.t_s[res.keep], ref.q_wxyz[res.keep], res.series.q_wxyz)
+    samples = ScoredSamples(ref.t_s[res.keep], ref.q_wxyz[res.keep], res.series.q_wxyz, res.series.cov_rad2)
     errors = attitude_errors(samples.q_ref_wxyz, samples.q_dev_wxyz, t_s=samples.t_s, windows=windows,
-                             moving=moving[res.keep] if moving is not None else None)
+                             moving=moving[res.keep] if moving is not None else None, cov_rad2=samples.cov_rad2)
     return errors, res.n_outside, res.n_in_gaps, samples
 
 

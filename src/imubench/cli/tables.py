@@ -138,6 +138,13 @@ def print_score(result: ScoreResult, fmt: str = "table") -> None:
                             for x in st_.excursions]
                     settle += f"; {len(gone)} excursion(s) over it: " + ", ".join(gone[:3]) + (" ..." if len(gone) > 3 else "") if gone else ""
                 console.print(f"{name}: total error {settle}", highlight=False)
+            nees = dev.errors.consistency
+            if nees is not None:
+                lo, hi = nees.ci
+                interval = f" [{lo:.2f}, {hi:.2f}]" if math.isfinite(lo) else ""
+                console.print(f"{name}: NEES of its stated attitude covariance, mean {nees.mean_nees:.2f}{interval} (3 if the covariance "
+                              f"is right): {nees.verdict}; {nees.fraction_outside:.0%} of samples outside the chi-square 95 % bounds",
+                              highlight=False)
             if dev.errors.at_rest is not None and dev.errors.moving is not None:
                 split = [f"{what} {st.rmse:.3f} deg RMS ({n} samples)" for what, (n, st) in
                          (("at rest", dev.errors.at_rest), ("moving", dev.errors.moving)) if n]

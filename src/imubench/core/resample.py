@@ -38,7 +38,8 @@ def slerp(source: AttitudeSeries, t_s: ArrayLike, *, max_interval_s: float | Non
     ``[source.t_s[0], source.t_s[-1]]`` are dropped (no extrapolation), and so are those
     whose bracketing interval contains one of ``source.gap_t_s`` or is longer than
     ``max_interval_s``; both are counted. ``t_s`` must be on the same clock as ``source``.
-    Masks are not carried over (they belong to the source's samples).
+    Masks are not carried over (they belong to the source's samples); a stated covariance (``cov_rad2``) is
+    interpolated linearly.
     """
     t_new = check_timestamps(t_s, "requested timestamps", min_samples=1)
     t_src = source.t_s
@@ -65,8 +66,13 @@ def slerp(source: AttitudeSeries, t_s: ArrayLike, *, max_interval_s: float | Non
         )
     rel = to_rotvec(multiply(conjugate(q0[keep]), q1[keep]))
     q = multiply(q0[keep], from_rotvec(rel * frac[keep, None]))
+    cov = None
+    if source.cov_rad2 is not None:  # a stated covariance, linearly between the bracketing samples
+        f = frac[keep, None, None]
+        cov = (1.0 - f) * source.cov_rad2[idx[keep]] + f * source.cov_rad2[np.minimum(idx[keep] + 1, len(t_src) - 1)]
     out = AttitudeSeries(
-        t_new[keep], q, source.parent, source.child, source=source.source, clock=source.clock, gap_t_s=source.gap_t_s
+        t_new[keep], q, source.parent, source.child, source=source.source, clock=source.clock, gap_t_s=source.gap_t_s,
+        cov_rad2=cov,
     )
     return Resampled(out, keep, n_outside, n_in_gaps)
 

@@ -114,6 +114,9 @@ class AttitudeSeries:
         positions_m: where the child frame was at each sample, metres in the parent frame, shape
             (T, 3), NaN where unknown (a mocap body's markers or position); None when not recorded.
             The physics method checks the magnetic field's homogeneity against it.
+        cov_rad2: an estimator's stated covariance of its attitude error, rad^2, shape (T, 3, 3): of the error
+            ``d`` with ``q_true^-1 * q = exp(d)`` (``q = q_parent_child``), so in child-frame coordinates; None
+            when the estimator states none. The score's NEES (:func:`imubench.metrics.nees`) reads it.
     """
 
     t_s: FloatArray
@@ -125,6 +128,7 @@ class AttitudeSeries:
     gap_t_s: FloatArray = field(default_factory=lambda: np.empty(0))
     masks: Mapping[str, NDArray[np.bool_]] = field(default_factory=dict)
     positions_m: FloatArray | None = None
+    cov_rad2: FloatArray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         t = check_timestamps(self.t_s, self.source, min_samples=1)
@@ -147,6 +151,14 @@ class AttitudeSeries:
             if np.isinf(pos).any():
                 raise ImubenchError("expected finite positions (NaN where unknown)", source=self.source, sample=int(np.argmax(np.isinf(pos).any(axis=1))))
             object.__setattr__(self, "positions_m", _frozen(pos))
+        if self.cov_rad2 is not None:
+            cov = np.asarray(self.cov_rad2, dtype=float)
+            if cov.shape != (len(t), 3, 3):
+                raise ImubenchError(f"expected attitude covariances of shape ({len(t)}, 3, 3), got {cov.shape}", source=self.source)
+            if not np.isfinite(cov).all():
+                raise ImubenchError("expected finite attitude covariances", source=self.source,
+                                    sample=int(np.argmax(~np.isfinite(cov).all(axis=(1, 2)))))
+            object.__setattr__(self, "cov_rad2", _frozen(cov))
 
     def __len__(self) -> int:
         return len(self.t_s)
@@ -163,6 +175,7 @@ class AttitudeSeries:
             gap_t_s=self.gap_t_s,
             masks={k: v[keep] for k, v in self.masks.items()},
             positions_m=None if self.positions_m is None else self.positions_m[keep],
+            cov_rad2=None if self.cov_rad2 is None else self.cov_rad2[keep],
         )
 
 

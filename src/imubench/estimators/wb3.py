@@ -39,6 +39,8 @@ class Wb3Result:
         innovation_acc: accelerometer innovation, g (T, 3).
         innovation_mag: horizontal-north innovation (T, 3); NaN where no yaw update ran.
         nis_acc, nis_mag: normalised innovation squared of each update (T,).
+        att_cov_rad2: the attitude error's covariance after each sample, rad^2, sensor frame (T, 3, 3):
+            :func:`~imubench.estimators.wb3_model.attitude_covariance` of the state's covariance.
         state: the state after the last sample (resume a run from it).
     """
 
@@ -49,6 +51,7 @@ class Wb3Result:
     innovation_mag: FloatArray
     nis_acc: FloatArray
     nis_mag: FloatArray
+    att_cov_rad2: FloatArray
     state: Wb3State
 
 
@@ -107,7 +110,8 @@ class Wb3Ekf:
             kf.x[:4] /= np.linalg.norm(kf.x[:4])
         st.n += 1
         return {"q": kf.x[:4].copy(), "bias": kf.x[4:].copy(), "acc_var": r_acc, "innovation_acc": innov_acc,
-                "innovation_mag": innov_mag, "nis_acc": nis_acc, "nis_mag": nis_mag}
+                "innovation_mag": innov_mag, "nis_acc": nis_acc, "nis_mag": nis_mag,
+                "att_cov": model.attitude_covariance(kf.x[:4], kf.P[:4, :4])}
 
 
 def _inputs(imu: ImuSeries, params: Wb3Params, state: Wb3State | None):
@@ -128,7 +132,8 @@ def run_reference(imu: ImuSeries, params: Wb3Params = Wb3Params(), state: Wb3Sta
     f = Wb3Ekf(params, state)
     rows = [f.step(dt[k], gyr[k], acc[k], None if mag is None else mag[k]) for k in range(len(dt))]
     return Wb3Result(
-        *(np.array([r[key] for r in rows]) for key in ("q", "bias", "acc_var", "innovation_acc", "innovation_mag", "nis_acc", "nis_mag")),
+        *(np.array([r[key] for r in rows]) for key in ("q", "bias", "acc_var", "innovation_acc", "innovation_mag", "nis_acc", "nis_mag",
+                                                             "att_cov")),
         f.state,
     )
 
@@ -159,21 +164,22 @@ def _kernel_params(p: Wb3Params) -> FloatArray:
     ])
 
 
-def _series(imu: ImuSeries, q: FloatArray, name: str) -> AttitudeSeries:
+def _series(imu: ImuSeries, result: Wb3Result, name: str) -> AttitudeSeries:
     parent = EARTH if imu.mag_uT is not None else EARTH_6D
-    return AttitudeSeries(imu.t_s, q, parent=parent, child=imu.frame, source=f"{name} of {imu.source}", clock=imu.clock)
+    return AttitudeSeries(imu.t_s, result.q, parent=parent, child=imu.frame, source=f"{name} of {imu.source}", clock=imu.clock,
+                          cov_rad2=result.att_cov_rad2)
 
 
 def wb3(imu: ImuSeries, **params: Any) -> AttitudeSeries:
-    """WB-3 EKF, R-adaptive (compiled): ``q_nwu_sensor`` on ``imu.t_s``."""
-    return _series(imu, run(imu, Wb3Params.from_dict(params)).q, "wb3")
+    """WB-3 EKF, R-adaptive (compiled): ``q_nwu_sensor`` on ``imu.t_s``, with its attitude covariance."""
+    return _series(imu, run(imu, Wb3Params.from_dict(params)), "wb3")
 
 
 def wb3_fixed(imu: ImuSeries, **params: Any) -> AttitudeSeries:
     """WB-3 EKF with a fixed accelerometer covariance ``acc_var_g2`` (compiled)."""
-    return _series(imu, run(imu, Wb3Params.from_dict({**params, "adaptive": False})).q, "wb3-fixed")
+    return _series(imu, run(imu, Wb3Params.from_dict({**params, "adaptive": False})), "wb3-fixed")
 
 
 def wb3_reference(imu: ImuSeries, **params: Any) -> AttitudeSeries:
     """WB-3 EKF, R-adaptive, the filterpy reference (slow)."""
-    return _series(imu, run_reference(imu, Wb3Params.from_dict(params)).q, "wb3-reference")
+    return _series(imu, run_reference(imu, Wb3Params.from_dict(params)), "wb3-reference")

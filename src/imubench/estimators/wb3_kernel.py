@@ -149,13 +149,32 @@ def _predict(x, P, gyr, dt, sg2, sb2, F, Q, G, J, T1, qn):
 
 
 @njit(cache=True)
+def _attitude_cov(x, P, out):
+    """``out`` = 4 Xi^T P_qq Xi, Xi = Q_L(q)[:, 1:]: the attitude error's covariance in sensor coordinates
+    (:func:`imubench.estimators.wb3_model.attitude_covariance`)."""
+    w, qx, qy, qz = x[0], x[1], x[2], x[3]
+    xi = ((-qx, -qy, -qz), (w, -qz, qy), (qz, w, -qx), (-qy, qx, w))
+    for a in range(3):
+        for b in range(a, 3):
+            v = 0.0
+            for i in range(4):
+                m = 0.0
+                for j in range(4):
+                    m += P[i, j] * xi[j][b]
+                v += xi[i][a] * m
+            out[a, b] = 4.0 * v
+            out[b, a] = 4.0 * v
+
+
+@njit(cache=True)
 def run_batch(dt, gyr, acc, mag, has_mag, n_before, x, P, window, n_norms, params):  # noqa: N803
     """Filter every sample; ``x``, ``P``, ``window`` are updated in place.
 
     ``params``: adaptive, acc_var_floor_g2, acc_var_g2, mag_var, gyro_noise_rad_s,
     bias_walk_rad_s_sqrt_s, gravity_m_s2. ``window`` holds the last ``n_norms``
     accelerometer norms (g) at its end, oldest first. Returns q, bias, acc_var,
-    innovation_acc, innovation_mag, nis_acc, nis_mag and the final ``n_norms``.
+    innovation_acc, innovation_mag, nis_acc, nis_mag, the attitude error's covariance (sensor frame, rad^2)
+    and the final ``n_norms``.
     """
     n = dt.shape[0]
     adaptive, floor, fixed, mag_var = params[0] > 0.5, params[1], params[2], params[3]
@@ -168,6 +187,7 @@ def run_batch(dt, gyr, acc, mag, has_mag, n_before, x, P, window, n_norms, param
     im_out = np.full((n, 3), np.nan)
     na_out = np.empty(n)
     nm_out = np.full(n, np.nan)
+    cov_out = np.empty((n, 3, 3))
     F = np.empty((7, 7))
     Q = np.empty((7, 7))
     G = np.empty((4, 3))
@@ -243,7 +263,8 @@ def run_batch(dt, gyr, acc, mag, has_mag, n_before, x, P, window, n_norms, param
         for i in range(3):
             b_out[k, i] = x[4 + i]
         var_out[k] = r
+        _attitude_cov(x, P, cov_out[k])
     oldest = (pos - count) % W
     for i in range(count):
         window[W - count + i] = ring[(oldest + i) % W]
-    return q_out, b_out, var_out, ia_out, im_out, na_out, nm_out, count
+    return q_out, b_out, var_out, ia_out, im_out, na_out, nm_out, cov_out, count

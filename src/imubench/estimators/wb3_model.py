@@ -123,6 +123,17 @@ def quat_right(p: FloatArray) -> FloatArray:
     return np.array([[w, -x, -y, -z], [x, w, z, -y], [y, -z, w, x], [z, y, -x, w]])
 
 
+def attitude_covariance(q: FloatArray, P_qq: FloatArray) -> FloatArray:  # noqa: N803 - Kalman names
+    """The covariance of the attitude error (rad^2, (3, 3) or (T, 3, 3)) from the quaternion block ``P_qq`` of the
+    state's covariance at ``q = q_nwu_sensor`` ((4,) or (T, 4)): the error ``d`` with ``q_true^-1 * q = exp(d)``, in
+    sensor coordinates. A small error is ``q - q_true = 0.5 Q_L(q)[:, 1:] d``, so its covariance is
+    ``4 Xi^T P_qq Xi`` with ``Xi = Q_L(q)[:, 1:]`` (the part of ``P_qq`` along ``q``, the norm, drops out)."""
+    q = np.asarray(q, dtype=float)
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    xi = np.stack([np.stack([-x, -y, -z], -1), np.stack([w, -z, y], -1), np.stack([z, w, -x], -1), np.stack([-y, x, w], -1)], -2)
+    return 4.0 * np.swapaxes(xi, -1, -2) @ np.asarray(P_qq, dtype=float) @ xi
+
+
 def delta_quat(v: FloatArray, dt: float) -> tuple[FloatArray, FloatArray]:
     """``dq = exp(v dt / 2)`` for a body rate ``v`` (rad/s) and its Jacobian ``d dq / d v`` (4 x 3)."""
     n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])

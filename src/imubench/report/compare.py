@@ -49,6 +49,7 @@ class Run:
         drift: the heading drift (``rate_deg_per_min``, ``ci_deg_per_min``), or None.
         by_motion: the total error's statistics ``at_rest`` and ``moving`` (the score JSON's ``by_motion``), or None.
         settling: the total error's convergence and excursions (the score JSON's ``settling``), or None.
+        consistency: the NEES of the estimator's stated covariance (the score JSON's ``consistency``), or None.
         t_s, errors_deg: the scored samples' reference times and total errors (degrees), where a samples file gives them.
         source: the file the run was read from.
     """
@@ -65,6 +66,7 @@ class Run:
     drift: dict[str, Any] | None
     by_motion: dict[str, Any] | None = None
     settling: dict[str, Any] | None = None
+    consistency: dict[str, Any] | None = None
     t_s: np.ndarray | None = dataclasses.field(default=None, repr=False)
     errors_deg: np.ndarray | None = dataclasses.field(default=None, repr=False)
     source: str = ""
@@ -124,12 +126,14 @@ def _from_score(label: str, path: Path, doc: dict[str, Any]) -> list[Run]:
             continue
         t, e = samples.get(name, (None, None))
         runs.append(Run(tag, recording, key, name, method, scoring_kind(method), "ok", (dev.get("stats_deg") or {}).get("total"),
-                        dev.get("relative_deg") or {}, dev.get("heading_drift"), dev.get("by_motion"), dev.get("settling"), t, e, str(path)))
+                        dev.get("relative_deg") or {}, dev.get("heading_drift"), dev.get("by_motion"), dev.get("settling"),
+                        dev.get("consistency"), t_s=t, errors_deg=e, source=str(path)))
         absolute = dev.get("absolute") or {}
         if absolute.get("method") and not absolute.get("unavailable"):
             runs.append(Run(tag, recording, key, name, str(absolute["method"]), "absolute", "ok",
                             (absolute.get("stats_deg") or {}).get("total"), absolute.get("relative_deg") or {},
-                            absolute.get("heading_drift"), absolute.get("by_motion"), absolute.get("settling"), source=str(path)))
+                            absolute.get("heading_drift"), absolute.get("by_motion"), absolute.get("settling"),
+                            absolute.get("consistency"), source=str(path)))
     return runs
 
 
@@ -140,7 +144,7 @@ def _from_samples_file(label: str, path: Path) -> list[Run]:
         tag = label if len(per_device) == 1 else f"{label}:{name}"
         st = ErrorStats.of(e).as_dict() if len(e) else None
         runs.append(Run(tag, "(samples files)", "(samples files)", name, "?", "given", "ok" if len(e) else "failed: no scored sample",
-                        st, {}, None, None, None, t, e, str(path)))
+                        st, {}, None, t_s=t, errors_deg=e, source=str(path)))
     return runs
 
 
@@ -217,7 +221,7 @@ def compare(runs: Sequence[Run], *, margin_deg: float = 0.05, level: float = 0.9
         for r in g["runs"]:
             row = {"label": r.label, "device": r.device, "scoring": r.scoring, "kind": r.kind, "status": r.status,
                    "stats_deg": r.stats, "relative_deg": r.relative, "heading_drift": r.drift, "by_motion": r.by_motion,
-                   "settling": r.settling, "source": r.source, "test": None}
+                   "settling": r.settling, "consistency": r.consistency, "source": r.source, "test": None}
             if r.errors_deg is not None and r.status == "ok":
                 base = baselines.setdefault(r.kind, r)
                 if base is not r:
@@ -247,6 +251,7 @@ def table_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     windows = _windows(doc)
     header = ["recording", "label", "device", "scoring", "status", *STATS, "rest_rmse", "moving_rmse", *(f"relative_{w}_rmse" for w in windows),
               "heading_drift_deg_per_min", "heading_drift_ci_low", "heading_drift_ci_high", "convergence_s", "excursions",
+              "mean_nees", "nees_verdict",
               "baseline", "rmse_difference_deg",
               "difference_ci_low", "difference_ci_high", "verdict"]
     rows = []
@@ -260,6 +265,7 @@ def table_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
                          *((row["relative_deg"] or {}).get(w, {}).get("rmse", "") for w in windows),
                          dr.get("rate_deg_per_min", ""), ci[0] if ci[0] is not None else "", ci[1] if ci[1] is not None else "",
                          (row["settling"] or {}).get("convergence_s", ""), len((row["settling"] or {}).get("excursions") or []) if row["settling"] else "",
+                         (row["consistency"] or {}).get("mean_nees", ""), (row["consistency"] or {}).get("verdict", ""),
                          test.get("baseline", ""), test.get("difference_deg", ""), tci[0] if tci[0] is not None else "",
                          tci[1] if tci[1] is not None else "", test.get("verdict", "")])
     return header, [["" if v is None else v for v in r] for r in rows]
@@ -271,7 +277,8 @@ def markdown(doc: dict[str, Any]) -> str:
     lines = ["# imubench compare", "",
              f"Total error statistics in degrees over each run's scored samples (evo's, and the p95), and the RMS at rest and in "
              f"motion (the reference turning under or over 0.1 rad/s); relative errors' RMS over "
-             f"each window; the heading drift in deg/min with its 95 % interval. Each run with per-sample errors is compared "
+             f"each window; the heading drift in deg/min with its 95 % interval; the mean NEES of an estimator's stated "
+             f"attitude covariance (3 if it is right) and its verdict. Each run with per-sample errors is compared "
              f"with the first run of its kind on the samples both scored: RMS(run) - RMS(baseline) with its {doc['level']:.0%} "
              f"interval (a t interval on a paired moving-block bootstrap's standard error, ten blocks); \"no difference\": "
              f"the interval lies inside +-{doc['margin_deg']:g} deg; "
@@ -284,12 +291,12 @@ def markdown(doc: dict[str, Any]) -> str:
                 continue
             lines += [f"## {rec['recording']}: {name}", "",
                       "| run | device | scoring | rmse | mean | median | std | min | max | p95 | at rest | moving | "
-                      + "".join(f"relative {w} | " for w in windows) + "heading drift | vs first | verdict |",
-                      "| --- " * (15 + len(windows)) + "|"]
+                      + "".join(f"relative {w} | " for w in windows) + "heading drift | NEES | vs first | verdict |",
+                      "| --- " * (16 + len(windows)) + "|"]
             for r in rows:
                 st = r["stats_deg"] or {}
                 if r["status"] != "ok":
-                    lines.append(f"| {r['label']} | {r['device']} | {r['scoring']} | {r['status']} |" + " |" * (13 + len(windows)))
+                    lines.append(f"| {r['label']} | {r['device']} | {r['scoring']} | {r['status']} |" + " |" * (14 + len(windows)))
                     continue
                 dr = r["heading_drift"] or {}
                 ci = dr.get("ci_deg_per_min") or [float("nan")] * 2
@@ -298,10 +305,12 @@ def markdown(doc: dict[str, Any]) -> str:
                 vs = (f"{t['difference_deg']:+.3f} [{t['ci_deg'][0]:+.3f}, {t['ci_deg'][1]:+.3f}] vs {t['baseline']}"
                       if "difference_deg" in t else "-")
                 motion = r["by_motion"] or {}
+                nees = r["consistency"] or {}
                 lines.append(f"| {r['label']} | {r['device']} | {r['scoring']} | " + " | ".join(_num(st.get(k)) for k in STATS[:7])
                              + " | " + " | ".join(_num(motion.get(k, {}).get("rmse")) for k in ("at_rest", "moving"))
                              + " | " + "".join(f"{_num((r['relative_deg'] or {}).get(w, {}).get('rmse'))} | " for w in windows)
-                             + f"{drift} | {vs} | {t.get('verdict', '-')} |")
+                             + f"{drift} | " + (f"{_num(nees.get('mean_nees'), 1)} ({nees['verdict']})" if nees else "-")
+                             + f" | {vs} | {t.get('verdict', '-')} |")
             lines.append("")
     return "\n".join(lines)
 

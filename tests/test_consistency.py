@@ -1,0 +1,139 @@
+"""The NEES of a stated attitude covariance: the metric on draws with a known covariance, the WB-3 EKF's covariance
+mapped from its quaternion block (a filter whose model matches its data is consistent; one told its gyro is ten
+times better than it is, overconfident), and the covariance carried through an alignment and a resampling."""
+
+import numpy as np
+import pytest
+from conftest import random_quats
+
+from imubench.core import rotations as rot
+from imubench.core.resample import slerp
+from imubench.core.series import AttitudeSeries, ImuSeries
+from imubench.estimators import wb3 as W
+from imubench.estimators.wb3_model import Wb3Params, attitude_covariance
+from imubench.metrics import attitude_errors, nees
+from imubench.score import score
+from imubench.sync import Alignment
+
+G = 9.81
+FIELD_NWU = np.array([30.0, 0.0, -35.0])
+
+
+def random_covariances(rng, n, scale_rad=0.01):
+    a = rng.normal(0.0, scale_rad, (n, 3, 3))
+    return a @ np.swapaxes(a, 1, 2) + np.eye(3) * (0.2 * scale_rad) ** 2
+
+
+def errors_drawn_from(rng, cov):
+    """Quaternions q_ref, q_dev with q_ref^-1 q_dev = exp(d), d ~ N(0, cov) per sample."""
+    n = len(cov)
+    d = np.einsum("tij,tj->ti", np.linalg.cholesky(cov), rng.normal(size=(n, 3)))
+    q_ref = random_quats(rng, n)
+    return q_ref, rot.multiply(q_ref, rot.from_rotvec(d))
+
+
+def correlated_errors(rng, n, cov, phi):
+    """Errors with the stationary covariance ``cov`` (3, 3), an AR(1) in time with coefficient ``phi``."""
+    from scipy.signal import lfilter
+
+    white = rng.normal(size=(n, 3)) * np.sqrt(1.0 - phi**2)
+    z = lfilter([1.0], [1.0, -phi], white, axis=0, zi=rng.normal(size=(1, 3)) * phi)[0]
+    q_ref = random_quats(rng, n)
+    return q_ref, rot.multiply(q_ref, rot.from_rotvec(z @ np.linalg.cholesky(cov).T))
+
+
+def test_nees_of_draws_with_the_stated_covariance_is_three_and_its_interval_covers_it():
+    # independent errors (a covariance per sample), and errors correlated over about 50 samples (nominal 95 %;
+    # measured 95.8 % and 95.0 % over 400 seeds)
+    for case in ("independent", "correlated"):
+        covered, verdicts = 0, []
+        for seed in range(200):
+            rng = np.random.default_rng(seed)
+            if case == "independent":
+                cov = random_covariances(rng, 1000)
+                q_ref, q_dev = errors_drawn_from(rng, cov)
+            else:
+                cov = np.tile(random_covariances(rng, 1)[0], (4000, 1, 1))
+                q_ref, q_dev = correlated_errors(rng, 4000, cov[0], 0.98)
+            c = nees(q_ref, q_dev, cov, n_boot=300)[1]
+            covered += c.ci[0] <= 3.0 <= c.ci[1]
+            verdicts.append(c.verdict)
+        assert 0.90 <= covered / 200 <= 0.99, (case, covered)
+        assert verdicts.count("consistent") == covered
+    rng = np.random.default_rng(7)
+    cov = random_covariances(rng, 20000)
+    q_ref, q_dev = errors_drawn_from(rng, cov)
+    values, c = nees(q_ref, q_dev, cov)
+    assert abs(c.mean_nees - 3.0) < 0.1 and abs(c.fraction_outside - 0.05) < 0.01
+    assert np.mean(values) == pytest.approx(c.mean_nees)
+
+
+@pytest.mark.parametrize("factor, verdict", [(0.5, "overconfident"), (2.0, "conservative")])
+def test_a_covariance_too_small_or_too_large_is_named(factor, verdict):
+    rng = np.random.default_rng(3)
+    cov = random_covariances(rng, 5000)
+    q_ref, q_dev = errors_drawn_from(rng, cov)
+    c = nees(q_ref, q_dev, cov * factor)[1]
+    assert c.verdict == verdict and c.mean_nees == pytest.approx(3.0 / factor, rel=0.1)
+
+
+def matched_imu(rng, rate, seconds=60.0, hz=200.0, sg=0.005, sa_g=0.01, sm_ut=3.0):
+    """A rotation at a constant body rate, measured with exactly the noise a fixed-R WB-3 EKF assumes."""
+    t = np.arange(0.0, seconds, 1.0 / hz)
+    q = rot.multiply(np.tile(rot.from_euler_zyx([0.1, 0.2, 0.3]), (len(t), 1)), rot.from_rotvec(np.outer(t, rate)))
+    acc = rot.rotate(rot.conjugate(q), np.tile([0.0, 0.0, G], (len(t), 1))) + rng.normal(0.0, sa_g * G, (len(t), 3))
+    mag = rot.rotate(rot.conjugate(q), np.tile(FIELD_NWU, (len(t), 1))) + rng.normal(0.0, sm_ut, (len(t), 3))
+    imu = ImuSeries(t, np.tile(rate, (len(t), 1)) + rng.normal(0.0, sg, (len(t), 3)), acc, mag, frame="s")
+    params = Wb3Params(adaptive=False, acc_var_g2=sa_g**2, mag_var=(sm_ut / np.linalg.norm(FIELD_NWU[:2])) ** 2, gyro_noise_rad_s=sg)
+    return imu, q, params
+
+
+def test_the_wb3_ekf_whose_model_matches_its_data_is_consistent_and_a_wrong_one_is_not():
+    imu, q_true, params = matched_imu(np.random.default_rng(1), np.array([1.0, 0.5, -0.8]))
+    late = imu.t_s > 5.0  # after the start's transient
+    run = W.run(imu, params)
+    c = nees(q_true[late], run.q[late], run.att_cov_rad2[late])[1]
+    assert 2.0 < c.mean_nees < 5.0, c  # 3 for a consistent filter; the linearisation costs a little
+    # the stated per-axis spread is the error's (the covariance is in the sensor frame, as the error is)
+    d = rot.to_rotvec(rot.multiply(rot.conjugate(q_true[late]), run.q[late]))
+    stated = np.sqrt(run.att_cov_rad2[late].diagonal(axis1=1, axis2=2).mean(axis=0))
+    np.testing.assert_allclose(np.sqrt((d**2).mean(axis=0)), stated, rtol=0.35)
+    wrong = W.run(imu, Wb3Params(**{**params.__dict__, "gyro_noise_rad_s": 0.0005, "acc_var_g2": 1e-6}))
+    assert nees(q_true[late], wrong.q[late], wrong.att_cov_rad2[late])[1].verdict == "overconfident"
+
+
+def test_the_kernels_covariance_equals_the_references_and_the_formula():
+    imu, _, params = matched_imu(np.random.default_rng(2), np.array([0.3, -0.2, 0.5]), seconds=5.0)
+    ker, ref = W.run(imu, params), W.run_reference(imu, params)
+    np.testing.assert_allclose(ker.att_cov_rad2, ref.att_cov_rad2, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(attitude_covariance(ker.state.x[:4], ker.state.P[:4, :4]), ker.att_cov_rad2[-1], atol=1e-15)
+    # a covariance along q itself (the norm) is no attitude error
+    q = np.array([0.3, -0.5, 0.2, 0.7]) / np.linalg.norm([0.3, -0.5, 0.2, 0.7])
+    assert np.abs(attitude_covariance(q, np.outer(q, q))).max() < 1e-15
+
+
+def test_nees_is_the_same_after_an_alignment_and_a_resampling():
+    rng = np.random.default_rng(4)
+    n = 3000
+    t = np.arange(n) * 0.01
+    cov = random_covariances(rng, n)
+    q_true_dev, q_dev = errors_drawn_from(rng, cov)  # the device's truth and estimate, q_devearth_dev
+    q_true_dev = rot.continuous(rot.multiply(q_true_dev[:1], rot.from_rotvec(np.outer(t, [0.2, 0.1, -0.3]))))
+    q_dev = rot.multiply(q_true_dev, rot.from_rotvec(np.einsum("tij,tj->ti", np.linalg.cholesky(cov), rng.normal(size=(n, 3)))))
+    al = Alignment(random_quats(rng, 1)[0], random_quats(rng, 1)[0], 0.5, 0.0, "truth")
+    device = AttitudeSeries(t, q_dev, "dev_earth", "dev", cov_rad2=cov)
+    reference = AttitudeSeries(al.reference_time(t), rot.multiply(rot.multiply(al.q_world, q_true_dev), al.q_body), "world", "body")
+    direct = nees(q_true_dev, q_dev, cov)[0]
+    aligned = al.apply(device, reference)
+    np.testing.assert_allclose(nees(reference.q_wxyz, aligned.q_wxyz, aligned.cov_rad2)[0], direct, rtol=1e-6)
+    at_own = slerp(aligned, reference.t_s[10:-10])  # the same instants: the covariance is the sample's
+    np.testing.assert_allclose(at_own.series.cov_rad2, aligned.cov_rad2[10:-10], atol=1e-15)
+    halfway = slerp(aligned, reference.t_s[10:-10] + 0.005).series.cov_rad2
+    np.testing.assert_allclose(halfway, 0.5 * (aligned.cov_rad2[10:-10] + aligned.cov_rad2[11:-9]), atol=1e-15)
+    # and the score carries it into the result
+    result = score(reference, {"dev": device}, align="truth", alignments={"dev": al})
+    c = result.devices["dev"].errors.consistency
+    assert c is not None and c.mean_nees == pytest.approx(direct.mean(), rel=1e-6)
+    assert result.as_dict()["devices"]["dev"]["consistency"]["verdict"] == c.verdict
+    plain = attitude_errors(reference.q_wxyz, aligned.q_wxyz)
+    assert plain.consistency is None and "consistency" not in plain.as_dict()
