@@ -18,7 +18,7 @@ from pathlib import Path
 from imubench import io, markers
 from imubench.core.errors import ImubenchError
 from imubench.core.stages import Stages
-from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording
+from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording, magnetometer_units
 from imubench.health import Finding
 from imubench.io import broad
 from imubench.session import Session
@@ -91,10 +91,12 @@ def load_reference(spec: str, *, marker_method: str = "fit", marker_names: Seque
     return _loaded(series, recording)
 
 
-def load_device(spec: str, *, raw: bool = False) -> Loaded:
+def load_device(spec: str, *, raw: bool = False, mag_units: str | None = None) -> Loaded:
     """The device in ``FILE`` or ``FILE#STREAM``: its attitude, or with ``raw`` its raw IMU stream
     where it has one (a WB-3 CAN log holds both: the raw data with ``raw``, the on-board attitude
-    without). A file of raw IMU data alone, without ``raw``, is an error that says what to do."""
+    without). A file of raw IMU data alone, without ``raw``, is an error that says what to do.
+    ``mag_units``: the raw stream's magnetometer units where the file does not say (``arbitrary``: only its
+    direction is used; :func:`imubench.core.series.magnetometer_units`)."""
     def kind(recording: Recording, stream: str | None) -> type:
         named = recording.streams.get(stream) if stream else None
         unnamed_raw = stream is None and bool(recording.of_type(ImuSeries)) and (raw or not recording.of_type(AttitudeSeries))
@@ -109,12 +111,14 @@ def load_device(spec: str, *, raw: bool = False) -> Loaded:
             )
         return AttitudeSeries
 
-    return _loaded(*io.read_stream(spec, kind))
+    with magnetometer_units(mag_units):
+        return _loaded(*io.read_stream(spec, kind))
 
 
-def load_imu(spec: str) -> tuple[ImuSeries, tuple[str, ...]]:
-    """The raw IMU stream in ``FILE`` or ``FILE#STREAM`` and its attribution."""
-    imu, recording = io.read_stream(spec, ImuSeries)
+def load_imu(spec: str, *, mag_units: str | None = None) -> tuple[ImuSeries, tuple[str, ...]]:
+    """The raw IMU stream in ``FILE`` or ``FILE#STREAM`` and its attribution (``mag_units`` as :func:`load_device`)."""
+    with magnetometer_units(mag_units):
+        imu, recording = io.read_stream(spec, ImuSeries)
     return imu, _attribution(recording)
 
 
@@ -129,6 +133,7 @@ def load_session(
     marker_names: Sequence[str] = markers.DEFAULT_MARKERS,
     allow_outside: bool = False,
     reference_delay_s: float = 0.0,
+    mag_units: str | None = None,
 ) -> Session:
     """A session from a recording folder, from files, or both.
 
@@ -145,6 +150,8 @@ def load_session(
         allow_outside: read manifest entries that point outside the folder (refused by default).
         reference_delay_s: seconds added to the reference's stamps (:func:`reference_delay`; BROAD's
             optical stream is 1/240 s early): recorded in the result's provenance.
+        mag_units: every raw device's magnetometer units (``arbitrary``: direction only), over a manifest's
+            ``mag_units`` and a file's own declaration (:func:`load_device`).
 
     The session's ``timing_s`` holds the wall time of reading each stream, the marker fit and the digests.
     """
@@ -171,7 +178,7 @@ def load_session(
                 skipped.append(name)
                 continue
             with stages(f"read {name}"):
-                loaded[name], specs[name] = load_device(spec, raw=kind == "raw-imu"), spec
+                loaded[name], specs[name] = load_device(spec, raw=kind == "raw-imu", mag_units=mag_units or manifest.mag_units.get(name)), spec
             if kind == "raw-imu" and not isinstance(loaded[name].series, ImuSeries):
                 raise ImubenchError(f"the manifest lists device {name!r} as raw-imu, but the file holds no raw IMU stream", source=spec)
             if name in manifest.latency_s:
@@ -188,7 +195,7 @@ def load_session(
         if name in loaded:
             raise ImubenchError(f"device names must be unique: {name!r} is given twice")
         with stages(f"read {name}"):
-            loaded[name], specs[name] = load_device(spec, raw=raw), spec
+            loaded[name], specs[name] = load_device(spec, raw=raw, mag_units=mag_units), spec
     if not loaded:
         raise ImubenchError("no device to score: give --device NAME=FILE or a recording folder DIR")
     attribution: list[str] = []

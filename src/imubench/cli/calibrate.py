@@ -32,7 +32,7 @@ def add_arguments(c: argparse.ArgumentParser, common: argparse.ArgumentParser) -
 def run(args: argparse.Namespace) -> None:
     check_new_file(args.out, overwrite=args.force)
     session = load_session(args.folder, reference=args.reference, devices=args.device, raw=True, only=args.only,
-                           allow_outside=args.allow_outside, reference_delay_s=args.reference_delay)
+                           allow_outside=args.allow_outside, reference_delay_s=args.reference_delay, mag_units=args.mag_units)
     rig = calibrate(session)
     write_json(rig.as_dict(), args.out, overwrite=args.force)
     if not args.quiet:

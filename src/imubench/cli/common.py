@@ -111,6 +111,17 @@ def add_recording_arguments(p: argparse.ArgumentParser, verb: str, *, folder_hel
                    help=f"{verb} only these devices of DIR")
     p.add_argument("--allow-outside", action="store_true",
                    help="read files the manifest names outside DIR (refused by default: a manifest names files inside its folder)")
+    add_mag_units_argument(p)
+
+
+def add_mag_units_argument(p: argparse.ArgumentParser) -> None:
+    """``--mag-units``: a raw device's magnetometer in arbitrary units (:func:`imubench.core.series.magnetometer_units`)."""
+    from imubench.core.series import MAG_UNITS
+
+    p.add_argument("--mag-units", choices=MAG_UNITS, metavar="uT|arbitrary",
+                   help="the raw devices' magnetometer units: 'arbitrary' for one normalised or in raw counts (only its direction "
+                   "is used, scaled to a nominal 50 uT; the field-strength checks are skipped); default: as the file or the "
+                   "manifest declares, else uT")
 
 
 def add_bus_arguments(p: argparse.ArgumentParser) -> None:

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from imubench import estimators, io
-from imubench.cli.common import Command, param_arg
+from imubench.cli.common import Command, add_mag_units_argument, param_arg
 from imubench.io.results import check_new_file
 from imubench.loading import load_imu
 
@@ -29,6 +29,7 @@ def add_arguments(e: argparse.ArgumentParser, common: argparse.ArgumentParser) -
     e.add_argument("--out", required=True, type=Path, metavar="ATTITUDE.csv|.tum",
                    help="output: an attitude CSV (.csv) or a TUM trajectory (.tum, .txt; positions zero)")
     e.add_argument("--force", action="store_true", help="overwrite an existing output file")
+    add_mag_units_argument(e)
 
 
 def run(args: argparse.Namespace) -> None:
@@ -38,7 +39,7 @@ def run(args: argparse.Namespace) -> None:
     fmt = OUT_FORMATS.get(args.out.suffix.lower())
     if fmt is None:
         raise ImubenchError(f"--out: expected a file name ending in {', '.join(OUT_FORMATS)}, got {args.out.name}")
-    imu = load_imu(args.raw)[0]  # the raw stream only: a log's other streams are not kept
+    imu = load_imu(args.raw, mag_units=args.mag_units)[0]  # the raw stream only: a log's other streams are not kept
     attitude = estimators.estimate(imu, args.filter, **dict(args.param))
     del imu  # not needed to write the attitude: a long recording's raw data is freed before the writer forks
     io.write(attitude, args.out, format=fmt, overwrite=args.force)

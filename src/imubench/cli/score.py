@@ -118,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     session = load_session(
         args.folder, reference=args.reference, devices=args.device, raw=args.filter is not None, only=args.only,
         marker_method=args.marker_method, marker_names=[n.strip() for n in args.markers.split(",")],
-        allow_outside=args.allow_outside, reference_delay_s=args.reference_delay,
+        allow_outside=args.allow_outside, reference_delay_s=args.reference_delay, mag_units=args.mag_units,
     )
     if session.skipped and not args.quiet:
         print(f"not scored (raw IMU; pass --filter NAME to estimate first): {', '.join(session.skipped)}", file=sys.stderr)

@@ -8,7 +8,9 @@ computers have different clocks); they must be finite and strictly increasing.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import contextlib
+import contextvars
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Union
@@ -27,6 +29,32 @@ STANDARD_GRAVITY = 9.80665
 MAX_GYR_RAD_S = 100.0  # 5730 deg/s
 MAX_ACC_M_S2 = 5000.0  # about 500 g
 MAX_MAG_UT = 1e5  # 1 T
+#: The magnetometer units a raw IMU stream can declare (:class:`ImuSeries`): microtesla, or arbitrary (only its
+#: direction is kept: it is scaled to a median norm of :data:`NOMINAL_FIELD_UT`).
+MAG_UNITS = ("uT", "arbitrary")
+#: The median norm an arbitrary-unit magnetometer is scaled to, "microtesla" (a mid-latitude earth field): the
+#: checks and fits written in microtesla (the physics method's hard-iron prior, its residuals) then read it as a
+#: field of that strength, relative to its own median.
+NOMINAL_FIELD_UT = 50.0
+_MAG_UNITS: contextvars.ContextVar[str] = contextvars.ContextVar("imubench_mag_units", default="uT")
+
+
+@contextlib.contextmanager
+def magnetometer_units(units: str | None) -> Iterator[None]:
+    """Raw IMU streams made inside take their magnetometer in ``units`` (:data:`MAG_UNITS`; None: as declared by the
+    file, else microtesla): how a manifest's ``mag_units`` or ``--mag-units`` reach any reader."""
+    if units is None:
+        yield
+        return
+    if units not in MAG_UNITS:
+        raise ImubenchError(f"magnetometer units: expected one of {', '.join(MAG_UNITS)}, got {units!r}")
+    token = _MAG_UNITS.set(units)
+    try:
+        yield
+    finally:
+        _MAG_UNITS.reset(token)
+
+
 #: Timestamps are seconds within this of 0: Unix time until the year 2286, or time from a start.
 MAX_TIME_S = 1e10
 
@@ -191,6 +219,10 @@ class ImuSeries:
         frame: name of the sensor frame the three axes belong to.
         source: where the data came from, used in errors.
         clock: name of the clock ``t_s`` is measured on.
+        mag_units: ``"uT"``; or ``"arbitrary"`` (a magnetometer normalised or in raw counts): its direction is
+            kept and it is scaled to a median norm of :data:`NOMINAL_FIELD_UT`, after which the series says
+            ``"nominal"`` (its magnitude is no measurement: the norm checks do not apply). Left None, the
+            units of the enclosing :func:`magnetometer_units` (microtesla outside one).
 
     Construction rejects values that are clearly in the wrong unit or damaged: an
     accelerometer whose median norm is below 3 m/s^2 (in g), a magnetometer whose median
@@ -205,10 +237,14 @@ class ImuSeries:
     frame: str = "sensor"
     source: str = ""
     clock: str = ""
+    mag_units: str | None = None
 
     def __post_init__(self) -> None:
         t = check_timestamps(self.t_s, self.source, min_samples=2)
         n = len(t)
+        units = _MAG_UNITS.get() if self.mag_units is None else self.mag_units
+        if units not in (*MAG_UNITS, "nominal"):
+            raise ImubenchError(f"magnetometer units: expected one of {', '.join(MAG_UNITS)}, got {units!r}", source=self.source)
         gyr = _check_vectors(self.gyr_rad_s, n, "gyro rates in rad/s (deg/s given?)", self.source, MAX_GYR_RAD_S)
         acc = _check_vectors(self.acc_m_s2, n, "specific force in m/s^2", self.source, MAX_ACC_M_S2)
         acc_norm = float(np.median(np.linalg.norm(acc, axis=1)))
@@ -220,15 +256,27 @@ class ImuSeries:
         object.__setattr__(self, "t_s", t)
         object.__setattr__(self, "gyr_rad_s", _frozen(gyr))
         object.__setattr__(self, "acc_m_s2", _frozen(acc))
-        if self.mag_uT is not None:
+        if self.mag_uT is not None and units == "uT":
             mag = _check_vectors(self.mag_uT, n, "magnetic field in microtesla", self.source, MAX_MAG_UT)
             mag_norm = float(np.median(np.linalg.norm(mag, axis=1)))
             if not 2.0 <= mag_norm <= 2000.0:
                 raise ImubenchError(
-                    f"median magnetometer norm is {mag_norm:.4g}: expected microtesla (Earth's field is 25-65)",
+                    f"median magnetometer norm is {mag_norm:.4g}: expected microtesla (Earth's field is 25-65; "
+                    "a magnetometer in other units, or normalised: declare it arbitrary, --mag-units arbitrary or the "
+                    "manifest's mag_units)",
                     source=self.source,
                 )
             object.__setattr__(self, "mag_uT", _frozen(mag))
+        elif self.mag_uT is not None:
+            mag = _check_vectors(self.mag_uT, n, "magnetic field (arbitrary units)", self.source, np.inf)
+            if units == "arbitrary":
+                mag_norm = float(np.median(np.linalg.norm(mag, axis=1)))
+                if not mag_norm > 0:
+                    raise ImubenchError("the magnetometer's median norm is 0: no direction to use", source=self.source)
+                mag = mag * (NOMINAL_FIELD_UT / mag_norm)
+            object.__setattr__(self, "mag_uT", _frozen(mag))
+            units = "nominal"
+        object.__setattr__(self, "mag_units", "uT" if self.mag_uT is None else units)
 
     def __len__(self) -> int:
         return len(self.t_s)
@@ -236,7 +284,8 @@ class ImuSeries:
     def window(self, start: int, stop: int) -> ImuSeries:
         """The samples ``start:stop`` as a new series (same frame, clock and source)."""
         return ImuSeries(self.t_s[start:stop], self.gyr_rad_s[start:stop], self.acc_m_s2[start:stop],
-                         None if self.mag_uT is None else self.mag_uT[start:stop], frame=self.frame, source=self.source, clock=self.clock)
+                         None if self.mag_uT is None else self.mag_uT[start:stop], frame=self.frame, source=self.source, clock=self.clock,
+                         mag_units=self.mag_units)
 
     @property
     def has_mag(self) -> bool:

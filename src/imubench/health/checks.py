@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from imubench.core import rotations as rot
 from imubench.core.filters import runs as _runs
-from imubench.core.series import STANDARD_GRAVITY, AttitudeSeries, ImuSeries
+from imubench.core.series import NOMINAL_FIELD_UT, STANDARD_GRAVITY, AttitudeSeries, ImuSeries
 from imubench.health import MAX_SPANS, Check, Finding, Target, finding_of_runs, finding_of_spans
 from imubench.markers import FILLED_MASK, MAX_FIT_RESIDUAL_M, MISFIT_MASK
 
@@ -123,7 +123,10 @@ def _magnitude(target: Target) -> list[Finding]:
         out.append(Finding(stream, "magnitude", f"the accelerometer's median norm {'at rest ' if rest.sum() >= 10 else ''}is "
                            f"{g:.2f} m/s^2, not gravity's {STANDARD_GRAVITY:.2f}: a scale or unit error, or no rest", len(acc), len(imu),
                            clock=imu.clock))
-    if imu.mag_uT is not None:
+    if imu.mag_uT is not None and imu.mag_units != "uT":  # its norm is no measurement: said, as a check not made
+        out.append(Finding(stream, "magnitude", "the magnetometer is declared in arbitrary units: its field strength is not "
+                           f"checked, only its direction is used (scaled to a median {NOMINAL_FIELD_UT:g} uT)", 0, len(imu), clock=imu.clock))
+    elif imu.mag_uT is not None:
         field = float(np.median(np.linalg.norm(imu.mag_uT, axis=1)))
         if not FIELD_UT[0] <= field <= FIELD_UT[1]:
             out.append(Finding(stream, "magnitude", f"the magnetometer's median norm is {field:.1f} uT, outside the "

@@ -4,6 +4,9 @@ Header (the three ``mag_*`` columns are optional, all or none)::
 
     t_s,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2,mag_x_uT,mag_y_uT,mag_z_uT
 
+A magnetometer in arbitrary units (normalised, raw counts) is ``mag_x_au,mag_y_au,mag_z_au``: only its
+direction is used (:class:`~imubench.core.series.ImuSeries` ``mag_units="arbitrary"``).
+
 Optional comment lines above it: ``# frame: NAME`` (the sensor frame) and ``# clock: NAME``.
 The accelerometer column is specific force (about +9.81 m/s^2 on the up axis at rest).
 """
@@ -14,6 +17,7 @@ import os
 
 import numpy as np
 
+from imubench.core.errors import ImubenchError
 from imubench.core.series import ImuSeries, Recording
 from imubench.io.files import new_text_file
 from imubench.io.format import Format, by_first_line
@@ -24,6 +28,7 @@ NAME = "imu-csv"
 GYR = ("gyr_x_rad_s", "gyr_y_rad_s", "gyr_z_rad_s")
 ACC = ("acc_x_m_s2", "acc_y_m_s2", "acc_z_m_s2")
 MAG = ("mag_x_uT", "mag_y_uT", "mag_z_uT")
+MAG_AU = ("mag_x_au", "mag_y_au", "mag_z_au")
 COLUMNS = ("t_s", *GYR, *ACC)
 STREAM = "imu"
 
@@ -35,24 +40,29 @@ def sniff(header: str) -> bool:
 
 def read(path: str | os.PathLike[str]) -> Recording:
     """One ``ImuSeries`` stream named ``imu``."""
-    table = read_table(path, required=COLUMNS, optional_groups=[MAG], what="raw IMU CSV")
+    table = read_table(path, required=COLUMNS, optional_groups=[MAG, MAG_AU], what="raw IMU CSV")
     cols = table.columns
+    if MAG[0] in cols and MAG_AU[0] in cols:
+        raise ImubenchError("expected the magnetometer once, in microtesla (mag_*_uT) or arbitrary units (mag_*_au), not both",
+                            source=table.path)
+    mag = next((group for group in (MAG, MAG_AU) if group[0] in cols), None)
     with at_lines(table.path, table.lines):
         series = ImuSeries(
             cols["t_s"],
             np.column_stack([cols[c] for c in GYR]),
             np.column_stack([cols[c] for c in ACC]),
-            np.column_stack([cols[c] for c in MAG]) if MAG[0] in cols else None,
+            np.column_stack([cols[c] for c in mag]) if mag else None,
             frame=table.meta.get("frame", "sensor"),
             source=str(table.path),
             clock=table.meta.get("clock", ""),
+            mag_units="arbitrary" if mag == MAG_AU else None,
         )
     return Recording({STREAM: series}, metadata=dict(table.meta), source=str(table.path))
 
 
-def _header_and_meta(frame: str, clock: str, mag: bool) -> tuple[list[str], dict[str, str]]:
+def _header_and_meta(frame: str, clock: str, mag: bool, arbitrary: bool = False) -> tuple[list[str], dict[str, str]]:
     meta = {"frame": frame} | ({"clock": clock} if clock else {})
-    return list(COLUMNS) + (list(MAG) if mag else []), meta
+    return list(COLUMNS) + (list(MAG_AU if arbitrary else MAG) if mag else []), meta
 
 
 def _columns(t_s, gyr, acc, mag) -> list[list[str]]:
@@ -61,8 +71,8 @@ def _columns(t_s, gyr, acc, mag) -> list[list[str]]:
 
 
 def write(series: ImuSeries, path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
-    """Write ``series``; round-trips exactly."""
-    header, meta = _header_and_meta(series.frame, series.clock, series.mag_uT is not None)
+    """Write ``series``; round-trips exactly (a magnetometer of arbitrary units as ``mag_*_au``, at its nominal scale)."""
+    header, meta = _header_and_meta(series.frame, series.clock, series.mag_uT is not None, series.mag_units != "uT")
     sensors = [series.gyr_rad_s, series.acc_m_s2] + ([series.mag_uT] if series.mag_uT is not None else [])
     with new_text_file(path, overwrite=overwrite) as fh:  # numpy columns: formatted a block of rows at a time
         write_rows(fh, header, [series.t_s, *(v[:, j] for v in sensors for j in range(3))], meta)

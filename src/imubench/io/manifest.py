@@ -18,7 +18,8 @@ session) holds one file per device and a manifest::
 ``attitude`` stream or a ``raw-imu`` stream (run through an estimator before scoring). A
 ``file`` may name one stream of a multi-stream file as ``FILE#STREAM``. ``latency_s``
 (optional) declares how old a raw device's samples are at their stamps (its filters' group
-delay: :mod:`imubench.core.latency`). ``truth`` (only for synthetic recordings) names the truth
+delay: :mod:`imubench.core.latency`); ``mag_units`` (optional, ``uT`` or ``arbitrary``) declares a raw
+device's magnetometer in arbitrary units (normalised, raw counts): only its direction is used. ``truth`` (only for synthetic recordings) names the truth
 file. Paths are relative to the folder.
 """
 
@@ -32,6 +33,7 @@ from typing import Any
 
 from imubench.core.errors import ImubenchError
 from imubench.core.latency import parse_latency
+from imubench.core.series import MAG_UNITS
 from imubench.io.files import read_json
 from imubench.io.results import write_json
 
@@ -53,6 +55,7 @@ class Manifest:
         metadata: everything else in the manifest (trial, seed, creator, ...).
         latency_s: device name -> its declared sensor latency (:func:`~imubench.core.latency.parse_latency`),
             for the devices that declare one.
+        mag_units: device name -> its declared magnetometer units (:data:`~imubench.core.series.MAG_UNITS`).
     """
 
     folder: Path
@@ -61,6 +64,7 @@ class Manifest:
     truth: Path | None = None
     metadata: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
     latency_s: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
+    mag_units: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
 
 
 def _inside(folder: Path, name: str, where: str, path: Path, allow_outside: bool) -> Path:
@@ -110,15 +114,20 @@ def read_manifest(folder: str | os.PathLike[str], *, allow_outside: bool = False
     devices_doc = doc.get("devices")
     if not isinstance(devices_doc, dict) or not devices_doc:
         raise ImubenchError("expected \"devices\": an object with at least one device", source=path)
-    devices, latency = {}, {}
+    devices, latency, mag_units = {}, {}, {}
     for name, entry in devices_doc.items():
         spec = _spec(folder, entry, f"devices.{name}", path, allow_outside)
         kind = entry.get("kind", "attitude")
         if kind not in KINDS:
             raise ImubenchError(f"devices.{name}.kind: expected one of {KINDS}, got {kind!r}", source=path)
-        unknown = set(entry) - {"file", "kind", "latency_s"}
+        unknown = set(entry) - {"file", "kind", "latency_s", "mag_units"}
         if unknown:
-            raise ImubenchError(f"devices.{name}: unknown keys {sorted(unknown)} (known: file, kind, latency_s)", source=path)
+            raise ImubenchError(f"devices.{name}: unknown keys {sorted(unknown)} (known: file, kind, latency_s, mag_units)", source=path)
+        if "mag_units" in entry:
+            if entry["mag_units"] not in MAG_UNITS or kind != "raw-imu":
+                raise ImubenchError(f"devices.{name}.mag_units: expected one of {', '.join(MAG_UNITS)} on a raw-imu device, "
+                                    f"got {entry['mag_units']!r}" + ("" if kind == "raw-imu" else f" on a {kind} device"), source=path)
+            mag_units[name] = entry["mag_units"]
         devices[name] = (spec, kind)
         if "latency_s" in entry:
             try:
@@ -132,7 +141,8 @@ def read_manifest(folder: str | os.PathLike[str], *, allow_outside: bool = False
         _inside(folder, truth, "truth", path, allow_outside)
     rest = {k: v for k, v in doc.items() if k not in ("schema", "schema_version", "reference", "devices", "truth")}
     return Manifest(
-        folder, reference, MappingProxyType(devices), folder / truth if truth else None, MappingProxyType(rest), MappingProxyType(latency)
+        folder, reference, MappingProxyType(devices), folder / truth if truth else None, MappingProxyType(rest), MappingProxyType(latency),
+        MappingProxyType(mag_units),
     )
 
 
