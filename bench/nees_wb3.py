@@ -39,6 +39,7 @@ def main() -> None:
     start = time.perf_counter()
     lines = []
     counts = {k: {} for k in SETTINGS}
+    means: dict[tuple[str, str], list[float]] = {}
     for name, session, method, mask, device in recordings():
         cells = [name]
         for label, params in SETTINGS.items():
@@ -46,19 +47,22 @@ def main() -> None:
             errors = dev.true_errors if method == "truth" and dev.true_errors is not None else dev.errors
             c = errors.consistency
             counts[label][c.verdict] = counts[label].get(c.verdict, 0) + 1
+            means.setdefault((label, "BROAD" if name.startswith("BROAD") else "lab"), []).append(c.mean_nees)
             cells += [f"{errors.total_rmse_deg:.2f}", f"{c.mean_nees:.1f} [{c.ci[0]:.1f}, {c.ci[1]:.1f}]", f"{c.fraction_outside:.0%}", c.verdict]
         lines.append("| " + " | ".join(cells) + " |")
         print(lines[-1], flush=True)
     wall = time.perf_counter() - start
     head = ["# The WB-3 EKF's NEES", "",
             f"`python bench/nees_wb3.py` ({wall:.0f} s on this 2-core machine). The mean NEES of the WB-3 EKF's stated attitude "
-            "covariance over the scored samples (3 if the covariance is right) with its 95 % interval (a t interval on a "
-            "moving-block bootstrap), the share of samples outside the chi-square 95 % bounds (5 % if right), and the verdict. "
+            "covariance over the scored samples (3 if the covariance is right) with its 95 % interval (a t interval on the log of a "
+            "moving-block bootstrap's draws, ten blocks), the share of samples outside the chi-square 95 % bounds (5 % if right), and the verdict. "
             "Trials A-D against their truth (nothing fitted); BROAD against the dataset's alignment over `movement`. "
             "Tuned: acc_var_floor_g2 = 0.01, mag_var = 0.01 (bench/results/tune_wb3.md).", "",
             "| recording | defaults: total RMSE (deg) | mean NEES | outside | verdict | tuned: total RMSE (deg) | mean NEES | outside | verdict |",
             "| --- " * 9 + "|"]
-    tail = ["", "Verdicts: " + "; ".join(f"{k}: " + ", ".join(f"{v} {n}" for v, n in sorted(c.items())) for k, c in counts.items())]
+    tail = ["", "Verdicts: " + "; ".join(f"{k}: " + ", ".join(f"{v} {n}" for v, n in sorted(c.items())) for k, c in counts.items()), ""]
+    tail += [f"Mean NEES, {label}: trials A-D {min(means[(label, 'lab')]):.1f} to {max(means[(label, 'lab')]):.1f}, "
+             f"BROAD {min(means[(label, 'BROAD')]):.1f} to {max(means[(label, 'BROAD')]):.1f}." for label in SETTINGS]
     RESULTS.write_text("\n".join(head + lines + tail) + "\n")
     print("\n".join(tail))
 

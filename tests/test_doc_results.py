@@ -19,6 +19,7 @@ GA_DTW_A = r"\| GA\+DTW trial A \(10001 samples, 500 x 200\), runtime_s \| ([\d.
 PAPER_BOTH = r"\| imubench paper --method both \| ([\d.]+) \|"
 BROAD_RIG = r"Rig: ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score"
 LAB_RIG = r"The rig against the truth: ([-+][\d.]+) to ([-+][\d.]+) deg"
+NEES_DEFAULTS = r"Mean NEES, defaults: trials A-D ([\d.]+) to ([\d.]+), BROAD ([\d.]+) to ([\d.]+)\."
 
 CLAIMS = [  # (what, document, its words, result file, its words): each regex captures the same figures in order
     ("interval coverage", "README.md", r"the true error on (\d+) % of the rig's cells[^.]*\.[^.]*?the device's true error on only (\d+) %",
@@ -69,6 +70,16 @@ CLAIMS = [  # (what, document, its words, result file, its words): each regex ca
      r"\| `imubench simulate hour.toml --out sim --force` \| ([\d.]+) \|"),
     ("the hour's estimate", "README.md", r"on the CAN log \| 28 s, 1.9 GB \| ([\d.]+) s,", "hour.md", r"\| `imubench estimate [^|]*\| ([\d.]+) \|"),
     ("the hour's score", "README.md", r"--method fast` \| 53 s, 1.9 GB \| ([\d.]+) s,", "hour.md", r"\| `imubench score sim [^|]*\| ([\d.]+) \|"),
+    ("the WB-3 EKF searched", "README.md", r"24 points\) over A-D and all four BROAD trials by the rig: TAGP ([\d.]+) deg against the defaults' ([\d.]+)",
+     "tune_search_wb3.md", r"mean ([\d.]+) deg; the defaults: ([\d.]+) deg"),
+    ("the WB-3 EKF's NEES", "README.md", r"is ([\d.]+) to ([\d.]+) on trials A-D and ([\d.]+) to ([\d.]+) on BROAD: overconfident",
+     "nees_wb3.md", NEES_DEFAULTS),
+    ("the WB-3 EKF's NEES", "docs/estimators.md", r"mean NEES ([\d.]+) to ([\d.]+)\son trials A-D against the truth and ([\d.]+) to ([\d.]+) on",
+     "nees_wb3.md", NEES_DEFAULTS),
+    ("the tuned WB-3 EKF's NEES", "docs/estimators.md", r"bring it to ([\d.]+) to ([\d.]+) on A-D, still overconfident, and not on BROAD \(([\d.]+) to ([\d.]+)\)",
+     "nees_wb3.md", r"Mean NEES, tuned \(TAGP\): trials A-D ([\d.]+) to ([\d.]+), BROAD ([\d.]+) to ([\d.]+)\."),
+    ("evo on TUM and bags", "README.md", r"\(100 and 1000 poses\) to ([\d.]+)e-(\d+) deg", "evo_agreement.md",
+     r"any statistic but sse: ([\d.]+)e-(\d+) deg"),
     ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
      "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
 ]

@@ -60,7 +60,14 @@ def test_a_rerun_resumes_and_runs_only_what_is_missing(tuned, capsys):
 
 @pytest.mark.parametrize(("text", "message"), [
     ('estimator = "nope"\ntrials = ["D"]\n[grid]\na = [1]\n', "estimator: expected one of"),
-    ('estimator = "wb3"\ntrials = ["D"]\n', "grid: expected a table"),
+    ('estimator = "wb3"\ntrials = ["D"]\n', "expected a [grid] of values or a [space] of ranges"),
+    ('estimator = "wb3"\ntrials = ["D"]\n[space]\na = {low = 0.0, high = 1.0, log = true}\n', "space.a: a log range needs low > 0"),
+    ('estimator = "wb3"\ntrials = ["D"]\n[space]\na = [1, 2]\n', "space.a: expected {low = ..., high = ..."),
+    ('estimator = "wb3"\ntrials = ["D"]\n[space]\na = {low = 1, high = 2}\n[search]\ntrials = 0\n', "search.trials: expected a positive"),
+    ('estimator = "wb3"\ntrials = ["D"]\n[grid]\na = [1]\n[search]\ntrials = 3\n', "search: a [search] goes with a [space]"),
+    ('estimator = "wb3"\ntrials = ["D"]\nmethod = "rig"\n[grid]\na = [1]\n', 'rig: method "rig" takes a rig file'),
+    ('estimator = "wb3"\ntrials = ["D"]\nrig = "r.json"\n[grid]\na = [1]\n', 'rig: method "rig" takes a rig file'),
+    ('estimator = "wb3"\ntrials = ["D"]\nmethod = "rig"\nrig = "nowhere.json"\n[grid]\na = [1]\n', "rig: 'nowhere.json' is not a file"),
     ('estimator = "wb3"\ntrials = ["D"]\nmethod = "none"\n[grid]\na = [1]\n', "method: expected an alignment method"),
     ('estimator = "wb3"\ntrials = ["D"]\nseed = 2\n[grid]\na = [1]\n', "unknown keys ['seed']"),
 ])
@@ -70,3 +77,61 @@ def test_a_bad_tuning_configuration_names_the_file_and_the_key(tmp_path, text, m
     with pytest.raises(ImubenchError, match=re.escape(message)) as err:
         load_tune_config(config)
     assert "t.toml" in str(err.value)
+
+
+@pytest.fixture(scope="module")
+def searched(tmp_path_factory):
+    d = tmp_path_factory.mktemp("search")
+    config = d / "search.toml"
+    config.write_text(f'estimator = "wb3"\ntrials = ["D"]\nseeds = 1\nrecordings = ["{BROAD / "02_undisturbed_slow_rotation_B.hdf5"}"]\n'
+                      '[space]\nacc_var_floor_g2 = {low = 1e-4, high = 3e-2, log = true}\n[search]\ntrials = 5\nseed = 3\nbatch = 3\n')
+    out = d / "out"
+    assert main(["-q", "tune", str(config), "--out", str(out)]) == 0
+    return config, out
+
+
+def test_an_optuna_search_finds_the_least_mean_error_among_its_points(searched):
+    """The defaults and 5 points from TPE (two rounds of 3 and 2), inside the range; the TAGP is the point of least mean
+    error in the batch table (recomputed with pandas); the figure shows every point."""
+    _, out = searched
+    result = json.loads((out / "tune.json").read_text())
+    table = pd.read_csv(out / "results.csv")
+    assert len(result["points"]) == 6 and len(table) == 12
+    values = [p["params"]["acc_var_floor_g2"] for p in result["points"] if p["params"]]
+    assert len(set(values)) == 5 and all(1e-4 <= v <= 3e-2 for v in values)
+    means = table[table["error"].isna()].groupby("params")["total_rmse_deg"].mean()
+    assert json.loads(means.idxmin()) == result["tagp"]["params"] and result["tagp"]["mean_deg"] == pytest.approx(means.min(), rel=1e-12)
+    assert result["search"]["seed"] == 3 and not result["slices_held"]
+    assert len(result["slices"]["acc_var_floor_g2"]) == 5
+    assert (out / "figures" / "tune_acc_var_floor_g2.png").stat().st_size > 20_000
+    assert "Searched by optuna TPE" in (out / "tune.md").read_text()
+
+
+def test_a_search_resumed_asks_the_same_points_and_runs_only_what_is_missing(searched, capsys):
+    """The sampler is seeded and told the same results, so a rerun asks the same points in the same order and finds
+    their jobs done: only the job removed (as an interrupted run leaves it) runs again."""
+    config, out = searched
+    before = json.loads((out / "tune.json").read_text())
+    victim = sorted((out / "jobs").glob("*.json"), key=lambda p: p.stat().st_mtime)[-1]  # one of the last round's
+    victim.unlink()
+    assert main(["tune", str(config), "--out", str(out)]) == 0
+    assert "1 run, 11 skipped" in capsys.readouterr().err
+    after = json.loads((out / "tune.json").read_text())
+    assert [p["params"] for p in after["points"]] == [p["params"] for p in before["points"]]
+    assert after["tagp"] == before["tagp"]
+
+
+def test_the_shipped_search_example_names_a_rig_that_is_broad_02s_calibration():
+    """examples/tune_search.toml scores the BROAD trials by examples/broad_02_rig.json: it loads, its jobs carry the rig,
+    and the rig is what `imubench calibrate` makes of BROAD 02 today (its q_body and north to 1e-9)."""
+    from imubench.evaluate import calibrate
+    from imubench.loading import load_rig, load_session
+
+    config = load_tune_config(REPO / "examples" / "tune_search.toml")
+    assert config.method == "rig" and {j.rig for j in config.jobs() if j.recording} == {str(REPO / "examples" / "broad_02_rig.json")}
+    assert len({j.id for j in config.jobs()}) == len(config.jobs())
+    shipped = load_rig(REPO / "examples" / "broad_02_rig.json")
+    b02 = BROAD / "02_undisturbed_slow_rotation_B.hdf5"
+    fresh = calibrate(load_session(reference=f"{b02}#optical", devices=[("imu", f"{b02}#imu")], raw=True))
+    assert abs(fresh.as_dict()["north_heading_deg"] - shipped.as_dict()["north_heading_deg"]) < 1e-9
+    assert max(abs(a - b) for a, b in zip(fresh.devices["imu"].q_body, shipped.devices["imu"].q_body)) < 1e-9

@@ -28,13 +28,14 @@ The configuration file::
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import itertools
 import json
 import time
 import tomllib
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -58,7 +59,7 @@ JOBS = "jobs"
 @dataclass(frozen=True)
 class Job:
     """One grid point: a simulated ``trial`` and ``seed``, or a ``recording`` folder (then ``trial`` is
-    empty and ``seed`` is -1)."""
+    empty and ``seed`` is -1); ``rig``: the rig file (``imubench calibrate``) of method ``rig``."""
 
     trial: str
     seed: int
@@ -66,10 +67,12 @@ class Job:
     params: tuple[tuple[str, Any], ...]
     method: str
     recording: str = ""
+    rig: str = ""
 
     @property
     def id(self) -> str:
-        key = [self.trial, self.seed, self.estimator, list(self.params), self.method] + ([self.recording] if self.recording else [])
+        key = [self.trial, self.seed, self.estimator, list(self.params), self.method] + ([self.recording] if self.recording else []) \
+            + ([self.rig] if self.rig else [])
         return hashlib.sha256(json.dumps(key).encode()).hexdigest()[:16]
 
     def describe(self) -> dict[str, Any]:
@@ -210,7 +213,7 @@ def run_job(job: Job) -> list[dict[str, Any]]:
     start = time.perf_counter()
     rows: list[dict[str, Any]] = []
     try:
-        from imubench.evaluate import Session, evaluate
+        from imubench.evaluate import AlignOptions, Session, evaluate
 
         if job.recording:
             session = recording_session(job.recording)
@@ -218,7 +221,12 @@ def run_job(job: Job) -> list[dict[str, Any]]:
             from imubench.sim import load_trial, simulate
 
             session = Session.from_simulation(simulate(load_trial(job.trial), job.seed), ("wb3",))
-        result = evaluate(session, method=job.method, estimator=job.estimator, params=dict(job.params))
+        options = AlignOptions()
+        if job.rig:
+            from imubench.loading import load_rig
+
+            options = AlignOptions(rig=load_rig(job.rig))
+        result = evaluate(session, method=job.method, estimator=job.estimator, params=dict(job.params), options=options)
         estimated = set((result.provenance or {}).get("estimator", {}).get("devices", []) if result.provenance and
                         result.provenance.get("estimator") else [])
         for name, dev in result.devices.items():
@@ -312,6 +320,25 @@ def run_batch(config: str | Path, out: str | Path, *, force: bool = False, **opt
     return run_jobs(load_config(config, force=force), out, force=force, **options)
 
 
+@contextlib.contextmanager
+def dask_client(scheduler: str | None = None, workers: int = 2) -> Iterator[Any]:
+    """A Dask client on ``scheduler``, or on a local cluster of ``workers`` processes (one thread each, so that a
+    dying worker takes no queued job with it; a job that kills its worker is failed when it kills a second one)."""
+    import dask
+    from dask.distributed import Client, LocalCluster
+
+    cluster = None
+    with dask.config.set(CLUSTER_CONFIG):
+        if scheduler is None:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        try:
+            with Client(scheduler or cluster) as client:
+                yield client
+        finally:
+            if cluster is not None:
+                cluster.close()
+
+
 def run_jobs(
     jobs: list[Job],
     out: str | Path,
@@ -320,10 +347,11 @@ def run_jobs(
     workers: int = 2,
     force: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    client: Any = None,
 ) -> dict[str, Any]:
-    """Run ``jobs`` on Dask into ``out`` as :func:`run_batch` does (``imubench tune`` makes its own jobs)."""
-    import dask
-    from dask.distributed import Client, LocalCluster, as_completed
+    """Run ``jobs`` on Dask into ``out`` as :func:`run_batch` does (``imubench tune`` makes its own jobs; it passes the
+    ``client`` of :func:`dask_client` that it keeps open between rounds, else one is opened for the jobs to run)."""
+    from dask.distributed import as_completed
 
     out = Path(out)
     _check_out(out, force)
@@ -334,32 +362,22 @@ def run_jobs(
     failed = done = 0
     interrupted = False
     if todo:
-        cluster = None
-        # a job that kills its worker is failed when it kills a second one (once may be a neighbour's fault), not
-        # after four; one job per worker thread, so that a dying worker takes no queued job with it
-        with dask.config.set(CLUSTER_CONFIG):
-            if scheduler is None:
-                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        with contextlib.nullcontext(client) if client is not None else dask_client(scheduler, workers) as c:
+            futures = {c.submit(run_job, j, pure=False, key=f"job-{j.id}"): j for j in todo}
             try:
-                with Client(scheduler or cluster) as client:
-                    futures = {client.submit(run_job, j, pure=False, key=f"job-{j.id}"): j for j in todo}
+                for future in as_completed(futures):
                     try:
-                        for future in as_completed(futures):
-                            try:
-                                rows = future.result()
-                            except Exception as err:  # noqa: BLE001 - a job that killed its worker, or that the cluster lost
-                                rows = _failed_row(futures[future], f"the job's worker died ({type(err).__name__}: {err}): the job "
-                                                   "crashed its process (out of memory, a signal, a crash in compiled code)")
-                            failed += not _write_job(jobs_dir, rows)
-                            done += 1
-                            if progress:
-                                progress(done, len(todo))
-                    except KeyboardInterrupt:
-                        interrupted = True
-                        client.cancel(list(futures))
-            finally:
-                if cluster is not None:
-                    cluster.close()
+                        rows = future.result()
+                    except Exception as err:  # noqa: BLE001 - a job that killed its worker, or that the cluster lost
+                        rows = _failed_row(futures[future], f"the job's worker died ({type(err).__name__}: {err}): the job "
+                                           "crashed its process (out of memory, a signal, a crash in compiled code)")
+                    failed += not _write_job(jobs_dir, rows)
+                    done += 1
+                    if progress:
+                        progress(done, len(todo))
+            except KeyboardInterrupt:
+                interrupted = True
+                c.cancel(list(futures))
     table = _write_tables(jobs, out)
     from imubench.report.batch import write_summary
 
