@@ -7,11 +7,10 @@ import pytest
 from conftest import random_quats
 
 from imubench.core import rotations as rot
-from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.estimators import wb3 as W
 from imubench.estimators.wb3_model import Wb3Params, attitude_covariance
-from imubench.metrics import attitude_errors, nees
+from imubench.metrics import attitude_errors, consistency, nees
 from imubench.score import score
 from imubench.sync import Alignment
 
@@ -55,7 +54,7 @@ def test_nees_of_draws_with_the_stated_covariance_is_three_and_its_interval_cove
             else:
                 cov = np.tile(random_covariances(rng, 1)[0], (4000, 1, 1))
                 q_ref, q_dev = correlated_errors(rng, 4000, cov[0], 0.98)
-            c = nees(q_ref, q_dev, cov, n_boot=300)[1]
+            c = consistency(nees(q_ref, q_dev, cov), n_boot=300)
             covered += c.ci[0] <= 3.0 <= c.ci[1]
             verdicts.append(c.verdict)
         assert 0.90 <= covered / 200 <= 0.99, (case, covered)
@@ -63,7 +62,8 @@ def test_nees_of_draws_with_the_stated_covariance_is_three_and_its_interval_cove
     rng = np.random.default_rng(7)
     cov = random_covariances(rng, 20000)
     q_ref, q_dev = errors_drawn_from(rng, cov)
-    values, c = nees(q_ref, q_dev, cov)
+    values = nees(q_ref, q_dev, cov)
+    c = consistency(values)
     assert abs(c.mean_nees - 3.0) < 0.1 and abs(c.fraction_outside - 0.05) < 0.01
     assert np.mean(values) == pytest.approx(c.mean_nees)
 
@@ -73,7 +73,7 @@ def test_a_covariance_too_small_or_too_large_is_named(factor, verdict):
     rng = np.random.default_rng(3)
     cov = random_covariances(rng, 5000)
     q_ref, q_dev = errors_drawn_from(rng, cov)
-    c = nees(q_ref, q_dev, cov * factor)[1]
+    c = consistency(nees(q_ref, q_dev, cov * factor))
     assert c.verdict == verdict and c.mean_nees == pytest.approx(3.0 / factor, rel=0.1)
 
 
@@ -92,48 +92,57 @@ def test_the_wb3_ekf_whose_model_matches_its_data_is_consistent_and_a_wrong_one_
     imu, q_true, params = matched_imu(np.random.default_rng(1), np.array([1.0, 0.5, -0.8]))
     late = imu.t_s > 5.0  # after the start's transient
     run = W.run(imu, params)
-    c = nees(q_true[late], run.q[late], run.att_cov_rad2[late])[1]
+    c = consistency(nees(q_true[late], run.q[late], run.att_cov_rad2[late]))
     assert 2.0 < c.mean_nees < 5.0, c  # 3 for a consistent filter; the linearisation costs a little
     # the stated per-axis spread is the error's (the covariance is in the sensor frame, as the error is)
     d = rot.to_rotvec(rot.multiply(rot.conjugate(q_true[late]), run.q[late]))
     stated = np.sqrt(run.att_cov_rad2[late].diagonal(axis1=1, axis2=2).mean(axis=0))
     np.testing.assert_allclose(np.sqrt((d**2).mean(axis=0)), stated, rtol=0.35)
     wrong = W.run(imu, Wb3Params(**{**params.__dict__, "gyro_noise_rad_s": 0.0005, "acc_var_g2": 1e-6}))
-    assert nees(q_true[late], wrong.q[late], wrong.att_cov_rad2[late])[1].verdict == "overconfident"
+    assert consistency(nees(q_true[late], wrong.q[late], wrong.att_cov_rad2[late])).verdict == "overconfident"
 
 
 def test_the_kernels_covariance_equals_the_references_and_the_formula():
     imu, _, params = matched_imu(np.random.default_rng(2), np.array([0.3, -0.2, 0.5]), seconds=5.0)
     ker, ref = W.run(imu, params), W.run_reference(imu, params)
-    np.testing.assert_allclose(ker.att_cov_rad2, ref.att_cov_rad2, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(attitude_covariance(ker.state.x[:4], ker.state.P[:4, :4]), ker.att_cov_rad2[-1], atol=1e-15)
+    assert ker.att_cov_rad2.dtype == np.float32  # half the memory; 1e-7 relative is nothing to a NEES
+    np.testing.assert_allclose(ker.att_cov_rad2, ref.att_cov_rad2, rtol=2e-7, atol=1e-30)
+    np.testing.assert_allclose(attitude_covariance(ker.state.x[:4], ker.state.P[:4, :4]), ker.att_cov_rad2[-1], rtol=2e-7)
     # a covariance along q itself (the norm) is no attitude error
     q = np.array([0.3, -0.5, 0.2, 0.7]) / np.linalg.norm([0.3, -0.5, 0.2, 0.7])
     assert np.abs(attitude_covariance(q, np.outer(q, q))).max() < 1e-15
 
 
-def test_nees_is_the_same_after_an_alignment_and_a_resampling():
+def test_the_score_takes_the_covariance_through_the_alignment_and_between_samples(monkeypatch):
+    """A device with a stated covariance, aligned by a random q_world, q_body and clock offset and scored on a
+    reference sampled between its samples: the score's NEES is the device's own at its samples (the covariance
+    rotated by q_body), and between them the covariance is interpolated linearly; computed in chunks."""
+    monkeypatch.setattr("imubench.score.NEES_CHUNK", 1000)  # several chunks
     rng = np.random.default_rng(4)
     n = 3000
     t = np.arange(n) * 0.01
     cov = random_covariances(rng, n)
-    q_true_dev, q_dev = errors_drawn_from(rng, cov)  # the device's truth and estimate, q_devearth_dev
-    q_true_dev = rot.continuous(rot.multiply(q_true_dev[:1], rot.from_rotvec(np.outer(t, [0.2, 0.1, -0.3]))))
+    q_true_dev = rot.multiply(random_quats(rng, 1), rot.from_rotvec(np.outer(t, [0.2, 0.1, -0.3])))
     q_dev = rot.multiply(q_true_dev, rot.from_rotvec(np.einsum("tij,tj->ti", np.linalg.cholesky(cov), rng.normal(size=(n, 3)))))
     al = Alignment(random_quats(rng, 1)[0], random_quats(rng, 1)[0], 0.5, 0.0, "truth")
     device = AttitudeSeries(t, q_dev, "dev_earth", "dev", cov_rad2=cov)
-    reference = AttitudeSeries(al.reference_time(t), rot.multiply(rot.multiply(al.q_world, q_true_dev), al.q_body), "world", "body")
-    direct = nees(q_true_dev, q_dev, cov)[0]
-    aligned = al.apply(device, reference)
-    np.testing.assert_allclose(nees(reference.q_wxyz, aligned.q_wxyz, aligned.cov_rad2)[0], direct, rtol=1e-6)
-    at_own = slerp(aligned, reference.t_s[10:-10])  # the same instants: the covariance is the sample's
-    np.testing.assert_allclose(at_own.series.cov_rad2, aligned.cov_rad2[10:-10], atol=1e-15)
-    halfway = slerp(aligned, reference.t_s[10:-10] + 0.005).series.cov_rad2
-    np.testing.assert_allclose(halfway, 0.5 * (aligned.cov_rad2[10:-10] + aligned.cov_rad2[11:-9]), atol=1e-15)
-    # and the score carries it into the result
+    at = lambda tt: rot.multiply(rot.multiply(al.q_world, rot.multiply(q_true_dev[:1], rot.from_rotvec(np.outer(tt, [0.2, 0.1, -0.3])))), al.q_body)  # noqa: E731
+    reference = AttitudeSeries(al.reference_time(t), at(t), "world", "body")
+    direct = nees(q_true_dev, q_dev, cov)  # the error and covariance in the device's own frame
     result = score(reference, {"dev": device}, align="truth", alignments={"dev": al})
+    s = result.devices["dev"].samples
+    np.testing.assert_allclose(s.nees, direct, rtol=1e-6)
     c = result.devices["dev"].errors.consistency
-    assert c is not None and c.mean_nees == pytest.approx(direct.mean(), rel=1e-6)
+    assert c.mean_nees == pytest.approx(direct.mean(), rel=1e-6) and len(s.nees) > 2 * 1000
     assert result.as_dict()["devices"]["dev"]["consistency"]["verdict"] == c.verdict
-    plain = attitude_errors(reference.q_wxyz, aligned.q_wxyz)
+    # halfway between the device's samples: the covariance is the mean of the two around
+    t_mid = t[10:-10] + 0.005
+    mid_ref = AttitudeSeries(al.reference_time(t_mid), at(t_mid), "world", "body")
+    mid = score(mid_ref, {"dev": device}, align="truth", alignments={"dev": al}).devices["dev"].samples
+    r = rot.to_matrix(al.q_body)
+    half = r.T @ (0.5 * (cov[10:-10] + cov[11:-9])) @ r
+    np.testing.assert_allclose(mid.nees, nees(mid.q_ref_wxyz, mid.q_dev_wxyz, half), rtol=1e-9)
+    plain = attitude_errors(reference.q_wxyz, reference.q_wxyz)
     assert plain.consistency is None and "consistency" not in plain.as_dict()
+    without = score(reference, {"dev": AttitudeSeries(t, q_dev, "dev_earth", "dev")}, align="truth", alignments={"dev": al})
+    assert without.devices["dev"].samples.nees is None and without.devices["dev"].errors.consistency is None

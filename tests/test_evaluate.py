@@ -79,10 +79,10 @@ def test_the_scored_samples_are_what_the_metrics_are_computed_from(sim_d):
         s = dev.samples
         assert s.t_s.min() >= 5.0 and s.t_s.max() <= 30.0 and len(s.t_s) == dev.errors.n_samples
         same = lambda a, b: repr(a) == repr(b)  # noqa: E731 - dataclass equality, with a NaN interval equal to itself
-        assert same(attitude_errors(s.q_ref_wxyz, s.q_dev_wxyz, t_s=s.t_s, cov_rad2=s.cov_rad2), dev.errors)
+        assert same(attitude_errors(s.q_ref_wxyz, s.q_dev_wxyz, t_s=s.t_s, nees_values=s.nees), dev.errors)
         ts = dev.true_samples
-        assert same(attitude_errors(ts.q_ref_wxyz, ts.q_dev_wxyz, t_s=ts.t_s, cov_rad2=ts.cov_rad2), dev.true_errors)
-        assert (dev.errors.consistency is not None) == (s.cov_rad2 is not None) == dev.source.startswith("wb3 of "), dev.source
+        assert same(attitude_errors(ts.q_ref_wxyz, ts.q_dev_wxyz, t_s=ts.t_s, nees_values=ts.nees), dev.true_errors)
+        assert (dev.errors.consistency is not None) == (s.nees is not None) == dev.source.startswith("wb3 of "), dev.source
         assert dev.true_alignment is dev.alignment  # method truth: the alignment is the truth
     assert result.reference is not None and len(result.reference) == result.n_reference
 

@@ -144,7 +144,7 @@ NEES_BOUNDS_95 = (0.2158, 9.3484)
 
 @dataclass(frozen=True)
 class Consistency:
-    """Is an estimator's stated attitude covariance consistent with its error? (:func:`nees`)
+    """Is an estimator's stated attitude covariance consistent with its error? (:func:`consistency`)
 
     Attributes:
         mean_nees: the time average of the NEES; 3 (the degrees of freedom) for a consistent estimator.
@@ -169,35 +169,68 @@ class Consistency:
                 "fraction_outside_95": self.fraction_outside, "verdict": self.verdict, "n_samples": self.n_samples}
 
 
-def nees(q_ref: ArrayLike, q_dev: ArrayLike, cov_rad2: ArrayLike, *, block: int | None = None, n_boot: int = 1000,
-         level: float = 0.95, seed: int = 0) -> tuple[FloatArray, Consistency]:
-    """The normalised estimation error squared of each sample, ``d^T P^-1 d``, and its consistency (navlie's test).
+def nees(q_ref: ArrayLike, q_dev: ArrayLike, cov_rad2: ArrayLike) -> FloatArray:
+    """The normalised estimation error squared of each sample, ``d^T P^-1 d`` (:func:`consistency` reads them).
 
     ``q_ref`` and ``q_dev`` are ``q_ab`` of the same frames (T, 4); ``d`` is the rotation vector of
     ``q_ref^-1 * q_dev`` (the device's error in frame-b coordinates, rad) and ``cov_rad2`` the device's stated
     covariance of it (T, 3, 3), in the same coordinates (:attr:`imubench.core.series.AttitudeSeries.cov_rad2`).
-    The mean's interval is a t interval on the log of a moving-block bootstrap's draws (their standard error,
-    as :func:`paired_rms_difference`; on the log, so that it stays positive and follows the skew of a
-    chi-square's mean), with blocks of ``block`` samples (a tenth of them by default).
-
-    Against a reference with a fitted alignment the fit has absorbed the mean error, so the NEES is lower than
-    the estimator's own.
 
     >>> q = np.tile([1.0, 0.0, 0.0, 0.0], (4, 1))
     >>> d = np.array([[np.cos(0.005), np.sin(0.005), 0.0, 0.0]] * 4)   # 0.01 rad about x
-    >>> values, c = nees(q, d, np.tile(np.eye(3) * 1e-4, (4, 1, 1)))
-    >>> np.round(values, 6).tolist()
+    >>> np.round(nees(q, d, np.tile(np.eye(3) * 1e-4, (4, 1, 1))), 6).tolist()
     [1.0, 1.0, 1.0, 1.0]
     """
     ref, dev = np.asarray(q_ref, dtype=float), np.asarray(q_dev, dtype=float)
     cov = np.asarray(cov_rad2, dtype=float)
     if ref.shape != dev.shape or ref.ndim != 2 or ref.shape[1] != 4 or cov.shape != (len(ref), 3, 3):
         raise ImubenchError(f"expected two (T, 4) quaternion arrays and (T, 3, 3) covariances, got {ref.shape}, {dev.shape} and {cov.shape}")
-    d = to_rotvec(multiply(conjugate(ref), dev))
-    try:
-        values = np.einsum("ti,ti->t", d, np.linalg.solve(cov, d[:, :, None])[:, :, 0])
-    except np.linalg.LinAlgError:
-        raise ImubenchError("a stated attitude covariance is singular: no NEES") from None
+    return quadratic_form(to_rotvec(multiply(conjugate(ref), dev)), symmetric_entries(cov))
+
+
+#: The entries of a symmetric 3 x 3 matrix that :func:`quadratic_form` reads: (0,0), (0,1), (0,2), (1,1), (1,2), (2,2).
+SYMMETRIC = ((0, 0, 0, 1, 1, 2), (0, 1, 2, 1, 2, 2))
+
+
+def symmetric_entries(cov: ArrayLike) -> FloatArray:
+    """The six distinct entries (:data:`SYMMETRIC`) of symmetric 3 x 3 matrices (T, 3, 3), as (T, 6)."""
+    c = np.asarray(cov)
+    return np.asarray(c[:, SYMMETRIC[0], SYMMETRIC[1]], dtype=float)  # picked, then widened: no (T, 3, 3) copy in float64
+
+
+def quadratic_form(d: ArrayLike, entries: ArrayLike) -> FloatArray:
+    """``d^T P^-1 d`` for each row of ``d`` (T, 3) and positive definite ``P`` given by its six entries (T, 6,
+    :func:`symmetric_entries`): the adjugate over the determinant, ten times faster than a batched solve; a ``P``
+    that is not positive definite (its determinant not above 0) is an error.
+
+    >>> float(quadratic_form([[1.0, 2.0, 0.0]], [[2.0, 0.0, 0.0, 4.0, 0.0, 1.0]])[0])  # 1/2 + 4/4
+    1.5
+    """
+    x, y, z = np.asarray(d, dtype=float).T
+    a, b, c, e, f, g = np.asarray(entries, dtype=float).T  # [[a, b, c], [b, e, f], [c, f, g]]
+    ag, ab, ac = e * g - f * f, c * f - b * g, b * f - c * e  # the adjugate's first row ...
+    det = a * ag + b * ab + c * ac
+    if not np.all(det > 0):
+        k = int(np.argmin(det > 0))
+        raise ImubenchError(f"a stated attitude covariance is not positive definite (determinant {det[k]:.3g}): no NEES", sample=k)
+    quad = x * x * ag + y * y * (a * g - c * c) + z * z * (a * e - b * b) + 2.0 * (x * y * ab + x * z * ac + y * z * (b * c - a * f))
+    return quad / det
+
+
+def consistency(nees_values: ArrayLike, *, block: int | None = None, n_boot: int = 1000, level: float = 0.95,
+                seed: int = 0) -> Consistency:
+    """Is a stated covariance consistent with the error? From the per-sample NEES (:func:`nees`, navlie's test):
+    their mean, 3 if it is. The mean's interval is a t interval on the log of a moving-block bootstrap's draws (their
+    standard error, as :func:`paired_rms_difference`; on the log, so that it stays positive and follows the skew of a
+    chi-square's mean), with blocks of ``block`` samples (a tenth of them by default).
+
+    Against a reference with a fitted alignment the fit has absorbed the mean error, so the NEES is lower than
+    the estimator's own.
+
+    >>> consistency(np.full(100, 3.0)).verdict
+    'consistent'
+    """
+    values = np.asarray(nees_values, dtype=float)
     n = len(values)
     nan = float("nan")
     block = max(1, n // 10) if block is None else max(1, min(int(block), n))
@@ -213,7 +246,7 @@ def nees(q_ref: ArrayLike, q_dev: ArrayLike, cov_rad2: ArrayLike, *, block: int 
     else:
         verdict = "overconfident" if ci[0] > 3.0 else "conservative" if ci[1] < 3.0 else "consistent"
     outside = float(np.mean((values < NEES_BOUNDS_95[0]) | (values > NEES_BOUNDS_95[1]))) if n else nan
-    return values, Consistency(mean, ci, level, outside, verdict, n)
+    return Consistency(mean, ci, level, outside, verdict, n)
 
 
 @dataclass(frozen=True)
@@ -280,12 +313,12 @@ class AttitudeErrors:
 
 def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None = None, *, t_s: ArrayLike | None = None,
                     windows: tuple[str, ...] = DEFAULT_WINDOWS, moving: ArrayLike | None = None,
-                    cov_rad2: ArrayLike | None = None) -> AttitudeErrors:
+                    nees_values: ArrayLike | None = None) -> AttitudeErrors:
     """Both metric families over the samples where ``mask`` is true (all if ``None``); with the samples'
     times ``t_s`` (seconds), also the relative errors over ``windows``, the heading's drift rate and the
     errors at rest and in motion (:mod:`imubench.over_time`; ``moving`` says which samples move, else
-    :func:`~imubench.over_time.in_motion` of these samples); with the device's stated covariance
-    ``cov_rad2`` (T, 3, 3), its NEES (:func:`nees`).
+    :func:`~imubench.over_time.in_motion` of these samples); with the per-sample NEES of the device's stated
+    covariance (``nees_values``, (T,): :func:`nees`), its :func:`consistency`.
 
     ``q_ref`` and ``q_dev`` are ``q_ab`` for the same frames and the same sample times,
     shape (T, 4).
@@ -318,12 +351,12 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         motion = in_motion(t, ref) if moving is None else np.asarray(moving, dtype=bool)[sel]
         split = {k: (int(m.sum()), ErrorStats.of(total_deg[m])) for k, m in (("rest", ~motion), ("moving", motion))}
         settled = settling(t, total_deg)
-    consistency = None
-    if cov_rad2 is not None:
-        cov = np.asarray(cov_rad2, dtype=float)
-        if cov.shape != (len(sel), 3, 3):
-            raise ImubenchError(f"expected {len(sel)} covariances of shape (3, 3), got shape {cov.shape}")
-        consistency = nees(ref, dev, cov[sel])[1]
+    consistent = None
+    if nees_values is not None:
+        values = np.asarray(nees_values, dtype=float)
+        if values.shape != (len(sel),):
+            raise ImubenchError(f"expected {len(sel)} NEES values, got shape {values.shape}")
+        consistent = consistency(values[sel])
     return AttitudeErrors(
         rms_roll_deg=rms(eul[:, 0]),
         rms_pitch_deg=rms(eul[:, 1]),
@@ -340,7 +373,7 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         at_rest=split["rest"],
         moving=split["moving"],
         settling=settled,
-        consistency=consistency,
+        consistency=consistent,
     )
 
 
@@ -367,11 +400,11 @@ def _t_half_width(draws: FloatArray, m: int, level: float) -> float:
     ``draws`` over ``m`` blocks, with ``m / (m - 1)`` (the blocks' own variance is a sample's): with a few blocks
     of errors correlated in time the draws' percentiles are too narrow (tests/test_compare.py,
     tests/test_consistency.py)."""
-    from scipy import stats
+    from scipy.special import stdtrit  # the t quantile, without importing scipy.stats (a second of start-up)
 
     if m < 2:
         return 0.0
-    return float(stats.t.ppf(0.5 + level / 2.0, m - 1) * np.std(draws, ddof=1) * np.sqrt(m / (m - 1)))
+    return float(stdtrit(m - 1, 0.5 + level / 2.0) * np.std(draws, ddof=1) * np.sqrt(m / (m - 1)))
 
 
 def bootstrap_rms_ci(

@@ -92,13 +92,13 @@ class ScoredSamples:
         t_s: reference-clock times of the scored reference samples, seconds (T,).
         q_ref_wxyz: the reference ``q_ab`` at ``t_s`` (T, 4).
         q_dev_wxyz: the aligned device ``q_ab`` (same frames a <- b), SLERPed onto ``t_s`` (T, 4).
-        cov_rad2: the device's stated attitude covariance there, in frame b (T, 3, 3), or None.
+        nees: the NEES of the device's stated attitude covariance at each (T,) (:func:`nees_at`), or None.
     """
 
     t_s: NDArray[np.float64]
     q_ref_wxyz: NDArray[np.float64]
     q_dev_wxyz: NDArray[np.float64]
-    cov_rad2: NDArray[np.float64] | None = None
+    nees: NDArray[np.float64] | None = None
 
 
 @dataclass(frozen=True)
@@ -288,8 +288,42 @@ def per_axis_undefined(errors: AttitudeErrors) -> AttitudeErrors:
     return dataclasses.replace(errors, rms_roll_deg=nan, rms_pitch_deg=nan, rms_yaw_deg=nan)
 
 
+#: Samples of covariance a NEES is computed over at a time (:func:`nees_at`): its memory, not the recording's.
+NEES_CHUNK = 1 << 16
+
+
+def nees_at(recorded: AttitudeSeries, alignment: Alignment | None, samples: ScoredSamples) -> NDArray[np.float64] | None:
+    """The NEES of ``recorded``'s stated covariance at each scored sample (None if it states none): its covariance
+    linearly between the two recorded samples around each scored time (on the reference clock through ``alignment``),
+    in the device's frame (the reference's body-frame error ``d`` is ``R(q_body) d`` there), :data:`NEES_CHUNK`
+    samples at a time."""
+    from imubench.core.resample import bracket
+    from imubench.metrics import quadratic_form, symmetric_entries
+
+    cov = recorded.cov_rad2
+    if cov is None:
+        return None
+    t_dev = recorded.t_s if alignment is None else alignment.reference_time(recorded.t_s)
+    if len(t_dev) < 2:
+        idx, frac = np.zeros(len(samples.t_s), dtype=np.intp), np.zeros(len(samples.t_s))
+    else:
+        idx, frac = bracket(t_dev, samples.t_s)
+    nxt = np.minimum(idx + 1, len(t_dev) - 1)
+    r = np.eye(3) if alignment is None else rot.to_matrix(alignment.q_body)
+    out = np.empty(len(samples.t_s))
+    for a in range(0, len(out), NEES_CHUNK):
+        sl = slice(a, a + NEES_CHUNK)
+        f = frac[sl, None]
+        d = rot.to_rotvec(rot.multiply(rot.conjugate(samples.q_ref_wxyz[sl]), samples.q_dev_wxyz[sl])) @ r.T
+        out[sl] = quadratic_form(d, (1.0 - f) * symmetric_entries(cov[idx[sl]]) + f * symmetric_entries(cov[nxt[sl]]))
+    return out
+
+
 def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval_s: float,
-            windows: tuple[str, ...] = DEFAULT_WINDOWS, moving: NDArray[np.bool_] | None = None) -> tuple[AttitudeErrors, int, int, ScoredSamples]:
+            windows: tuple[str, ...] = DEFAULT_WINDOWS, moving: NDArray[np.bool_] | None = None,
+            recorded: AttitudeSeries | None = None, alignment: Alignment | None = None) -> tuple[AttitudeErrors, int, int, ScoredSamples]:
+    """``device`` (in the reference's frames and clock) scored on ``ref``'s samples; with the ``recorded`` device and its
+    ``alignment``, the NEES of its stated covariance too."""
     try:
         res = slerp(device, ref.t_s, max_interval_s=max_interval_s)
     except ImubenchError as err:
@@ -298,9 +332,11 @@ def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval
             f"[{ref.t_s[0]:.6g}, {ref.t_s[-1]:.6g}] s, device [{device.t_s[0]:.6g}, {device.t_s[-1]:.6g}] s",
             source=device.source,
         ) from None
-    samples = ScoredSamples(ref.t_s[res.keep], ref.q_wxyz[res.keep], res.series.q_wxyz, res.series.cov_rad2)
+    samples = ScoredSamples(ref.t_s[res.keep], ref.q_wxyz[res.keep], res.series.q_wxyz)
+    if recorded is not None and recorded.cov_rad2 is not None:
+        samples = dataclasses.replace(samples, nees=nees_at(recorded, alignment, samples))
     errors = attitude_errors(samples.q_ref_wxyz, samples.q_dev_wxyz, t_s=samples.t_s, windows=windows,
-                             moving=moving[res.keep] if moving is not None else None, cov_rad2=samples.cov_rad2)
+                             moving=moving[res.keep] if moving is not None else None, nees_values=samples.nees)
     return errors, res.n_outside, res.n_in_gaps, samples
 
 
@@ -380,14 +416,14 @@ def score(
         if alignment is None:
             recorded, conversion = _same_earth(recorded, reference)
         errors, n_outside, n_gaps, samples = _errors(ref, alignment.apply(recorded, reference) if alignment else recorded, name, max_interval_s,
-                                                     windows, moving)
+                                                     windows, moving, recorded, alignment)
         if alignment is not None and not alignment.diagnostics.get("observable", True):
             errors = per_axis_undefined(errors)
         true, truth_error, true_samples, t_al = None, None, None, None
         if true_alignments and name in true_alignments:
             t_al = true_alignments[name]
             try:
-                true, _, _, true_samples = _errors(ref, t_al.apply(recorded, reference), name, max_interval_s, windows, moving)
+                true, _, _, true_samples = _errors(ref, t_al.apply(recorded, reference), name, max_interval_s, windows, moving, recorded, t_al)
             except ImubenchError as err:
                 raise ImubenchError(f"the truth's clock and frames do not fit this device's data (is the truth of another "
                                     f"recording, or were the device's times changed?): {err.message}", source=recorded.source) from None

@@ -38,8 +38,8 @@ def slerp(source: AttitudeSeries, t_s: ArrayLike, *, max_interval_s: float | Non
     ``[source.t_s[0], source.t_s[-1]]`` are dropped (no extrapolation), and so are those
     whose bracketing interval contains one of ``source.gap_t_s`` or is longer than
     ``max_interval_s``; both are counted. ``t_s`` must be on the same clock as ``source``.
-    Masks are not carried over (they belong to the source's samples); a stated covariance (``cov_rad2``) is
-    interpolated linearly.
+    Masks and a stated covariance are not carried over (they belong to the source's samples;
+    :func:`imubench.score.nees_at` interpolates the covariance where it is scored).
     """
     t_new = check_timestamps(t_s, "requested timestamps", min_samples=1)
     t_src = source.t_s
@@ -51,7 +51,7 @@ def slerp(source: AttitudeSeries, t_s: ArrayLike, *, max_interval_s: float | Non
         span_ok = np.ones(len(t_new), dtype=bool)
         q0 = q1 = source.q_wxyz[idx]
     else:
-        idx, frac = _bracket(t_src, t_new)
+        idx, frac = bracket(t_src, t_new)
         span_ok = _span_ok(source, idx, max_interval_s)
         span_ok |= (frac == 0.0) & inside  # a requested time equal to a source sample needs no interpolation
         q0 = source.q_wxyz[idx]
@@ -66,13 +66,8 @@ def slerp(source: AttitudeSeries, t_s: ArrayLike, *, max_interval_s: float | Non
         )
     rel = to_rotvec(multiply(conjugate(q0[keep]), q1[keep]))
     q = multiply(q0[keep], from_rotvec(rel * frac[keep, None]))
-    cov = None
-    if source.cov_rad2 is not None:  # a stated covariance, linearly between the bracketing samples
-        f = frac[keep, None, None]
-        cov = (1.0 - f) * source.cov_rad2[idx[keep]] + f * source.cov_rad2[np.minimum(idx[keep] + 1, len(t_src) - 1)]
     out = AttitudeSeries(
-        t_new[keep], q, source.parent, source.child, source=source.source, clock=source.clock, gap_t_s=source.gap_t_s,
-        cov_rad2=cov,
+        t_new[keep], q, source.parent, source.child, source=source.source, clock=source.clock, gap_t_s=source.gap_t_s
     )
     return Resampled(out, keep, n_outside, n_in_gaps)
 
@@ -98,11 +93,11 @@ def known_at(source: AttitudeSeries, t_s: ArrayLike, *, max_interval_s: float | 
     inside = (t_new >= t_src[0]) & (t_new <= t_src[-1])
     if len(t_src) == 1:
         return inside
-    idx, frac = _bracket(t_src, t_new)
+    idx, frac = bracket(t_src, t_new)
     return inside & (_span_ok(source, idx, max_interval_s) | (frac == 0.0))
 
 
-def _bracket(t_src: NDArray[np.float64], t_new: NDArray[np.float64]) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
+def bracket(t_src: NDArray[np.float64], t_new: NDArray[np.float64]) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
     """The source interval ``[t_src[i], t_src[i + 1]]`` that brackets each requested time, and the fraction of it."""
     idx = np.clip(np.searchsorted(t_src, t_new, side="right") - 1, 0, len(t_src) - 2)
     lo, hi = t_src[idx], t_src[idx + 1]
@@ -146,7 +141,7 @@ class Interpolant:
         body rate (N, 3). Unknown rows hold the identity and a zero rate."""
         t = np.asarray(t_s, dtype=float)
         src = self.source.t_s
-        idx, frac = _bracket(src, t)
+        idx, frac = bracket(src, t)
         known = (t >= src[0]) & (t <= src[-1]) & (self._ok[idx] | (frac == 0.0))
         q = multiply(self.source.q_wxyz[idx], from_rotvec(self._rel[idx] * frac[:, None]))
         rate = self._rate[idx]

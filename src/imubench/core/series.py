@@ -144,7 +144,8 @@ class AttitudeSeries:
             The physics method checks the magnetic field's homogeneity against it.
         cov_rad2: an estimator's stated covariance of its attitude error, rad^2, shape (T, 3, 3): of the error
             ``d`` with ``q_true^-1 * q = exp(d)`` (``q = q_parent_child``), so in child-frame coordinates; None
-            when the estimator states none. The score's NEES (:func:`imubench.metrics.nees`) reads it.
+            when the estimator states none. The score's NEES (:func:`imubench.metrics.nees`) reads it. A float32
+            or float64 array that is no view of another is kept, made read-only, not copied.
     """
 
     t_s: FloatArray
@@ -180,13 +181,20 @@ class AttitudeSeries:
                 raise ImubenchError("expected finite positions (NaN where unknown)", source=self.source, sample=int(np.argmax(np.isinf(pos).any(axis=1))))
             object.__setattr__(self, "positions_m", _frozen(pos))
         if self.cov_rad2 is not None:
-            cov = np.asarray(self.cov_rad2, dtype=float)
+            cov = np.asarray(self.cov_rad2)
+            if cov.dtype not in (np.float32, np.float64):  # float32 is enough for a NEES, and half the memory
+                cov = cov.astype(float)
             if cov.shape != (len(t), 3, 3):
                 raise ImubenchError(f"expected attitude covariances of shape ({len(t)}, 3, 3), got {cov.shape}", source=self.source)
             if not np.isfinite(cov).all():
                 raise ImubenchError("expected finite attitude covariances", source=self.source,
                                     sample=int(np.argmax(~np.isfinite(cov).all(axis=(1, 2)))))
-            object.__setattr__(self, "cov_rad2", _frozen(cov))
+            # a fresh array that owns its data (an estimator's output) is frozen where it is, not copied: an hour's is 50 MB
+            owned = (cov is self.cov_rad2 and not isinstance(cov.base, np.ndarray)  # no view of another array
+                     and cov.flags.c_contiguous and cov.flags.writeable)
+            if owned:
+                cov.setflags(write=False)
+            object.__setattr__(self, "cov_rad2", cov if owned else _frozen(cov))
 
     def __len__(self) -> int:
         return len(self.t_s)

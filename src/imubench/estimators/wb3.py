@@ -40,7 +40,8 @@ class Wb3Result:
         innovation_mag: horizontal-north innovation (T, 3); NaN where no yaw update ran.
         nis_acc, nis_mag: normalised innovation squared of each update (T,).
         att_cov_rad2: the attitude error's covariance after each sample, rad^2, sensor frame (T, 3, 3):
-            :func:`~imubench.estimators.wb3_model.attitude_covariance` of the state's covariance.
+            :func:`~imubench.estimators.wb3_model.attitude_covariance` of the state's covariance (float32 from
+            :func:`run`, enough for a NEES).
         state: the state after the last sample (resume a run from it).
     """
 

@@ -187,7 +187,7 @@ def run_batch(dt, gyr, acc, mag, has_mag, n_before, x, P, window, n_norms, param
     im_out = np.full((n, 3), np.nan)
     na_out = np.empty(n)
     nm_out = np.full(n, np.nan)
-    cov_out = np.empty((n, 3, 3))
+    cov_out = np.empty((n, 3, 3), dtype=np.float32)  # enough for a NEES, half the memory
     F = np.empty((7, 7))
     Q = np.empty((7, 7))
     G = np.empty((4, 3))

@@ -67,13 +67,9 @@ class Alignment:
         return self.offset_s + (1.0 + self.drift_ppm * 1e-6) * np.asarray(t_dev_s, dtype=float)
 
     def apply(self, device: AttitudeSeries, reference: AttitudeSeries) -> AttitudeSeries:
-        """``device`` (``q_devearth_dev`` on its clock) as ``reference``'s frames on the reference clock (a stated
-        attitude covariance rotated into the reference's body frame with ``q_body``)."""
+        """``device`` (``q_devearth_dev`` on its clock) as ``reference``'s frames on the reference clock (without a
+        stated covariance: :func:`imubench.score.nees_at` takes it from the recorded device)."""
         q = rot.multiply(rot.multiply(self.q_world, device.q_wxyz), self.q_body)
-        cov = None
-        if device.cov_rad2 is not None:  # the error in the device's frame d_dev becomes R(q_body)^T d_dev in the reference's
-            r_body = rot.to_matrix(self.q_body)
-            cov = r_body.T @ device.cov_rad2 @ r_body
         return AttitudeSeries(
             self.reference_time(device.t_s),
             q,
@@ -82,7 +78,6 @@ class Alignment:
             source=device.source,
             clock=reference.clock,
             gap_t_s=self.reference_time(device.gap_t_s) if len(device.gap_t_s) else (),
-            cov_rad2=cov,
         )
 
     def as_dict(self) -> dict[str, Any]:
