@@ -83,26 +83,26 @@ def test_a_bad_tuning_configuration_names_the_file_and_the_key(tmp_path, text, m
 def searched(tmp_path_factory):
     d = tmp_path_factory.mktemp("search")
     config = d / "search.toml"
-    config.write_text(f'estimator = "wb3"\ntrials = ["D"]\nseeds = 1\nrecordings = ["{BROAD / "02_undisturbed_slow_rotation_B.hdf5"}"]\n'
-                      '[space]\nacc_var_floor_g2 = {low = 1e-4, high = 3e-2, log = true}\n[search]\ntrials = 5\nseed = 3\nbatch = 3\n')
+    config.write_text('estimator = "wb3"\ntrials = ["D"]\nseeds = 2\n'
+                      '[space]\nacc_var_floor_g2 = {low = 1e-4, high = 3e-2, log = true}\n[search]\ntrials = 4\nseed = 3\nbatch = 3\n')
     out = d / "out"
     assert main(["-q", "tune", str(config), "--out", str(out)]) == 0
     return config, out
 
 
 def test_an_optuna_search_finds_the_least_mean_error_among_its_points(searched):
-    """The defaults and 5 points from TPE (two rounds of 3 and 2), inside the range; the TAGP is the point of least mean
+    """The defaults and 4 points from TPE (two rounds of 3 and 1), inside the range; the TAGP is the point of least mean
     error in the batch table (recomputed with pandas); the figure shows every point."""
     _, out = searched
     result = json.loads((out / "tune.json").read_text())
     table = pd.read_csv(out / "results.csv")
-    assert len(result["points"]) == 6 and len(table) == 12
+    assert len(result["points"]) == 5 and len(table) == 10  # 5 points on trial D with 2 seeds
     values = [p["params"]["acc_var_floor_g2"] for p in result["points"] if p["params"]]
-    assert len(set(values)) == 5 and all(1e-4 <= v <= 3e-2 for v in values)
+    assert len(set(values)) == 4 and all(1e-4 <= v <= 3e-2 for v in values)
     means = table[table["error"].isna()].groupby("params")["total_rmse_deg"].mean()
     assert json.loads(means.idxmin()) == result["tagp"]["params"] and result["tagp"]["mean_deg"] == pytest.approx(means.min(), rel=1e-12)
     assert result["search"]["seed"] == 3 and not result["slices_held"]
-    assert len(result["slices"]["acc_var_floor_g2"]) == 5
+    assert len(result["slices"]["acc_var_floor_g2"]) == 4
     assert (out / "figures" / "tune_acc_var_floor_g2.png").stat().st_size > 20_000
     assert "Searched by optuna TPE" in (out / "tune.md").read_text()
 
@@ -115,7 +115,7 @@ def test_a_search_resumed_asks_the_same_points_and_runs_only_what_is_missing(sea
     victim = sorted((out / "jobs").glob("*.json"), key=lambda p: p.stat().st_mtime)[-1]  # one of the last round's
     victim.unlink()
     assert main(["tune", str(config), "--out", str(out)]) == 0
-    assert "1 run, 11 skipped" in capsys.readouterr().err
+    assert "1 run, 9 skipped" in capsys.readouterr().err
     after = json.loads((out / "tune.json").read_text())
     assert [p["params"] for p in after["points"]] == [p["params"] for p in before["points"]]
     assert after["tagp"] == before["tagp"]

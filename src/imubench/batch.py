@@ -286,7 +286,7 @@ def _write_job(jobs_dir: Path, rows: list[dict[str, Any]]) -> bool:
     return ok
 
 
-def _write_tables(jobs: list[Job], out: Path) -> Any:
+def write_tables(jobs: list[Job], out: Path) -> Any:
     """``results.csv`` and ``results.parquet`` of every job that has a job file, each written whole or not at all."""
     import pandas as pd
 
@@ -378,7 +378,7 @@ def run_jobs(
             except KeyboardInterrupt:
                 interrupted = True
                 c.cancel(list(futures))
-    table = _write_tables(jobs, out)
+    table = write_tables(jobs, out)
     from imubench.report.batch import write_summary
 
     write_summary(table, out, group_of)

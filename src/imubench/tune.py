@@ -237,7 +237,7 @@ def search(config: TuneConfig, out: str | Path, *, scheduler: str | None = None,
     points searched (the defaults first) and the batch's counts with the table of every job."""
     import optuna
 
-    from imubench.batch import _write_tables, dask_client, group_of, run_jobs
+    from imubench.batch import dask_client, group_of, run_jobs, write_tables
     from imubench.report.batch import write_summary
 
     settings = dict(config.search)
@@ -267,7 +267,7 @@ def search(config: TuneConfig, out: str | Path, *, scheduler: str | None = None,
                     study.tell(trial, state=optuna.trial.TrialState.FAIL)
             points += new
     config = dataclasses.replace(config, points=tuple(points))
-    table = _write_tables(config.jobs(), Path(out))
+    table = write_tables(config.jobs(), Path(out))
     write_summary(table, Path(out), group_of)
     return config, counts | {"table": table}
 
