@@ -6,12 +6,14 @@ An L-frame (V0 corner, V3 at 0.35 m on x, V2 at 0.25 m on y, V1 off the arms) in
 random orientations; each marker coordinate gets white noise of the given standard deviation
 (Vicon's stated accuracy is better than 0.1 mm). For the fit, the layout is measured from the
 same noisy recording (estimate_layout), as a user would, and also given exactly.
-Prints the RMS and 95th percentile of the attitude error, degrees.
+Prints the RMS and 95th percentile of the attitude error, degrees, and writes them to
+bench/results/markers_accuracy.md.
 """
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -47,16 +49,21 @@ def main() -> None:
     for seed in range(args.seeds):
         for k, v in trial(seed, args.frames, args.noise_mm * 1e-3).items():
             errs.setdefault(k, []).append(np.degrees(v))
-    print(f"{args.seeds} seeds x {args.frames} frames, marker noise {args.noise_mm} mm per coordinate")
-    print(f"{'method':<24} {'RMS deg':>9} {'p95 deg':>9}")
+    lines = ["# Markers to attitude: the paper's three markers against the least-squares fit", "",
+             f"`python bench/markers_accuracy.py --seeds {args.seeds} --frames {args.frames} --noise-mm {args.noise_mm:g}`: "
+             f"{args.seeds} seeds x {args.frames} frames of a 4-marker L-frame in uniformly random orientations, marker noise "
+             f"{args.noise_mm:g} mm per coordinate. The attitude error against the truth, degrees.", "",
+             "| method | RMS deg | p95 deg |", "| --- | --- | --- |"]
     rms = {}
     for k, v in errs.items():
         e = np.concatenate(v)
         rms[k] = np.sqrt(np.mean(e**2))
-        print(f"{k:<24} {rms[k]:9.4f} {np.percentile(e, 95):9.4f}")
+        lines.append(f"| {k} | {rms[k]:.4f} | {np.percentile(e, 95):.4f} |")
     base = rms["three-marker (eq. 1-3)"]
-    for k in list(rms)[1:]:
-        print(f"{k}: RMS error {100 * (1 - rms[k] / base):.0f} % lower than the three-marker method")
+    lines += [""] + [f"{k}: RMS error {100 * (1 - rms[k] / base):.0f} % lower than the three-marker method." for k in list(rms)[1:]]
+    text = "\n".join(lines) + "\n"
+    (Path(__file__).parent / "results" / "markers_accuracy.md").write_text(text)
+    print(text)
 
 
 if __name__ == "__main__":

@@ -19,9 +19,11 @@ GA_DTW_A = r"\| GA\+DTW trial A \(10001 samples, 500 x 200\), runtime_s \| ([\d.
 PAPER_BOTH = r"\| imubench paper --method both \| ([\d.]+) \|"
 BROAD_RIG = r"Rig: ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score"
 LAB_RIG = r"The rig against the truth: ([-+][\d.]+) to ([-+][\d.]+) deg"
+MARKERS = (r"\| three-marker \(eq. 1-3\) \| ([\d.]+) \| ([\d.]+) \|\n\| fit, layout measured \| ([\d.]+) \| ([\d.]+) \|[\s\S]*?"
+           r"fit, layout measured: RMS error (\d+) % lower")
 NEES_DEFAULTS = r"Mean NEES, defaults: trials A-D ([\d.]+) to ([\d.]+), BROAD ([\d.]+) to ([\d.]+)\."
 
-CLAIMS = [  # (what, document, its words, result file, its words): each regex captures the same figures in order
+CLAIMS = [  # (what, document, its words, result file, its words[, order]): each regex captures the same figures (in order)
     ("interval coverage", "README.md", r"the true error on (\d+) % of the rig's cells[^.]*\.[^.]*?the device's true error on only (\d+) %",
      "interval_coverage.md", COVERAGE_95),
     ("interval coverage", "docs/tutorial.md",
@@ -80,6 +82,18 @@ CLAIMS = [  # (what, document, its words, result file, its words): each regex ca
      "nees_wb3.md", r"Mean NEES, tuned \(TAGP\): trials A-D ([\d.]+) to ([\d.]+), BROAD ([\d.]+) to ([\d.]+)\."),
     ("evo on TUM and bags", "README.md", r"\(100 and 1000 poses\) to ([\d.]+)e-(\d+) deg", "evo_agreement.md",
      r"any statistic but sse: ([\d.]+)e-(\d+) deg"),
+    ("markers to attitude", "README.md", r"three-marker ([\d.]+) / ([\d.]+) deg, fit ([\d.]+) / ([\d.]+) deg \(fit (\d+) % lower\)",
+     "markers_accuracy.md", MARKERS),
+    ("markers to attitude", "docs/conventions.md", r"three-marker ([\d.]+) deg RMS \(([\d.]+) deg p95\), fit\s+([\d.]+) deg RMS \(([\d.]+) deg p95\): "
+     r"the fit is (\d+) % better", "markers_accuracy.md", MARKERS),
+    ("fast method accuracy", "README.md", r"200 Hz: rotations ([\d.]+) / ([\d.]+) deg, offset ([\d.]+) ms, drift ([\d.]+) ppm, ([\d.]+) s max; "
+     r"InertiaCube3 timing: ([\d.]+) / ([\d.]+) deg, ([\d.]+) ms, ([\d.]+) ppm, ([\d.]+) s", "sync_accuracy.md",
+     r"\| ic3 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| \d+/\d+ \| ([\d.]+) \| [\d.]+ \|\n\| wb3 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| \d+/\d+ \| ([\d.]+) \|",
+     (5, 6, 7, 8, 9, 0, 1, 2, 3, 4)),
+    ("fast method accuracy", "docs/sync.md", r"1 ms stamp jitter \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \(identified 20/20\) \| ([\d.]+) \(median ([\d.]+)\) \|\n"
+     r"\| WB-3-like: 200 Hz, 0.2 ms jitter \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \(identified 20/20\) \| ([\d.]+) \(median ([\d.]+)\) \|",
+     "sync_accuracy.md", r"\| ic3 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| \d+/\d+ \| ([\d.]+) \| ([\d.]+) \|\n"
+     r"\| wb3 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| \d+/\d+ \| ([\d.]+) \| ([\d.]+) \|"),
     ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
      "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
 ]
@@ -92,10 +106,15 @@ def _figures(path, pattern):
     return list(found.groups())
 
 
-@pytest.mark.parametrize(("what", "doc", "words", "result", "result_words"), CLAIMS, ids=[f"{c[0]} ({c[1]})" for c in CLAIMS])
-def test_a_documented_figure_is_its_result_files(what, doc, words, result, result_words):
+@pytest.mark.parametrize(("what", "doc", "words", "result", "result_words", "order"),
+                         [c if len(c) == 6 else (*c, None) for c in CLAIMS], ids=[f"{c[0]} ({c[1]})" for c in CLAIMS])
+def test_a_documented_figure_is_its_result_files(what, doc, words, result, result_words, order):
+    """``order``, where given, says which of the result file's figures each quoted one is (a document may list them
+    in another order)."""
     quoted = _figures(doc, words)
     measured = _figures(RESULTS / result, result_words)
+    if order is not None:
+        measured = [measured[k] for k in order]
     digits = [len(q.split(".")[1]) if "." in q else 0 for q in quoted]
     assert [float(q) for q in quoted] == [round(float(m), d) for m, d in zip(measured, digits)], \
         f"{what}: {doc} says {quoted}, {result} has {measured}"
