@@ -5,6 +5,7 @@ Each claim names a document and the words around its figures, and the result fil
 the same figures there; each figure as the document writes it (the result file's rounded to its digits)."""
 
 import re
+from decimal import ROUND_HALF_UP, Decimal
 
 import pytest
 from conftest import REPO
@@ -94,6 +95,10 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"\| WB-3-like: 200 Hz, 0.2 ms jitter \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \(identified 20/20\) \| ([\d.]+) \(median ([\d.]+)\) \|",
      "sync_accuracy.md", r"\| ic3 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| \d+/\d+ \| ([\d.]+) \| ([\d.]+) \|\n"
      r"\| wb3 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| \d+/\d+ \| ([\d.]+) \| ([\d.]+) \|"),
+    ("GA+DTW's fitness rate", "docs/sync.md", r"\(median ([\d.]+) / ([\d.]+) deg against ([\d.]+) / ([\d.]+) deg at\s+200 Hz\) and the offset the "
+     r"same \(median ([\d.]+) against ([\d.]+) ms\)[\s\S]*?run time fell from (\d+) s to (\d+) s", "ga_dtw_rate.md",
+     r"200 Hz: median q_world ([\d.]+) deg, q_body ([\d.]+) deg, offset ([\d.]+) ms, runtime ([\d.]+) s\n\n"
+     r"<= 100 Hz: median q_world ([\d.]+) deg, q_body ([\d.]+) deg, offset ([\d.]+) ms, runtime ([\d.]+) s", (4, 5, 0, 1, 6, 2, 3, 7)),
     ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
      "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
 ]
@@ -116,5 +121,7 @@ def test_a_documented_figure_is_its_result_files(what, doc, words, result, resul
     if order is not None:
         measured = [measured[k] for k in order]
     digits = [len(q.split(".")[1]) if "." in q else 0 for q in quoted]
-    assert [float(q) for q in quoted] == [round(float(m), d) for m, d in zip(measured, digits)], \
+    # the result file's printed figure rounded half up to the document's digits, as a reader rounds it (0.0545 -> 0.055)
+    rounded = [float(Decimal(m).quantize(Decimal(1).scaleb(-d), rounding=ROUND_HALF_UP)) for m, d in zip(measured, digits)]
+    assert [float(q) for q in quoted] == rounded, \
         f"{what}: {doc} says {quoted}, {result} has {measured}"
