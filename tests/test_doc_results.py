@@ -99,6 +99,11 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"same \(median ([\d.]+) against ([\d.]+) ms\)[\s\S]*?run time fell from (\d+) s to (\d+) s", "ga_dtw_rate.md",
      r"200 Hz: median q_world ([\d.]+) deg, q_body ([\d.]+) deg, offset ([\d.]+) ms, runtime ([\d.]+) s\n\n"
      r"<= 100 Hz: median q_world ([\d.]+) deg, q_body ([\d.]+) deg, offset ([\d.]+) ms, runtime ([\d.]+) s", (4, 5, 0, 1, 6, 2, 3, 7)),
+    ("GA+DTW on trial A", "docs/sync.md", r"on trial A \(10,001 samples\) ([\d.]+) s with the default band", "speed_table.md", GA_DTW_A),
+    ("GA+DTW on BROAD 02", "docs/sync.md", r"and ([\d.]+) s on BROAD 02 \(3 minutes", "speed_table.md",
+     r"\| GA\+DTW on BROAD 02 \(286 Hz, 3 min; fitness at 95 Hz\), whole evaluation \| ([\d.]+) \|"),
+    ("the fast method on the hour", "docs/sync.md", r"([\d.]+)-([\d.]+) s on an hour at 200 Hz", "hour.md",
+     r"wb3: ([\d.]+) s \(within the goal; alignment ok\); ic3: ([\d.]+) s", (1, 0)),
     ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
      "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
 ]
