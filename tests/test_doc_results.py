@@ -104,6 +104,10 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"\| GA\+DTW on BROAD 02 \(286 Hz, 3 min; fitness at 95 Hz\), whole evaluation \| ([\d.]+) \|"),
     ("the fast method on the hour", "docs/sync.md", r"([\d.]+)-([\d.]+) s on an hour at 200 Hz", "hour.md",
      r"wb3: ([\d.]+) s \(within the goal; alignment ok\); ic3: ([\d.]+) s", (1, 0)),
+    ("GA+DTW's band", "docs/sync.md", r"\| \+-0.25 s \(default\) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|\n\| \+-0.5 s \| ([\d.]+) \| "
+     r"([\d.]+) \| ([\d.]+) \| ([\d.]+) \|\n\| \+-1.0 s \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|", "ga_dtw_choices.md",
+     r"\| 0.25 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|\n\| 0.5 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|\n"
+     r"\| 1.0 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|"),
     ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
      "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
 ]
