@@ -108,6 +108,10 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"([\d.]+) \| ([\d.]+) \| ([\d.]+) \|\n\| \+-1.0 s \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|", "ga_dtw_choices.md",
      r"\| 0.25 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|\n\| 0.5 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|\n"
      r"\| 1.0 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|"),
+    ("the robustness audit", "README.md", r"robustness audit: (\d+) damaged or hostile inputs[^|]*\| (\d+) refused naming the file, (\d+) flagged, "
+     r"(\d+) accepted[^|]*\| `python bench/robustness_audit.py` \((\d+) s", "robustness_audit.md",
+     r"# Robustness audit: (\d+) damaged or hostile inputs\n\n`python bench/robustness_audit.py`: (\d+) accepted, (\d+) flagged, (\d+) refused "
+     r"\((\d+) s\)", (0, 3, 2, 1, 4)),
     ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
      "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
 ]
