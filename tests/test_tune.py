@@ -135,3 +135,29 @@ def test_the_shipped_search_example_names_a_rig_that_is_broad_02s_calibration():
     fresh = calibrate(load_session(reference=f"{b02}#optical", devices=[("imu", f"{b02}#imu")], raw=True))
     assert abs(fresh.as_dict()["north_heading_deg"] - shipped.as_dict()["north_heading_deg"]) < 1e-9
     assert max(abs(a - b) for a, b in zip(fresh.devices["imu"].q_body, shipped.devices["imu"].q_body)) < 1e-9
+
+
+def test_a_search_interrupted_between_rounds_keeps_its_jobs_and_goes_on(tmp_path, monkeypatch, capsys):
+    """Ctrl-C while the search asks its next points (outside a run of jobs): exit 130, said, the first round kept;
+    the rerun asks the same first points, finds them done, and runs only the rest."""
+    import optuna
+
+    config = tmp_path / "s.toml"
+    config.write_text('estimator = "wb3"\ntrials = ["D"]\nseeds = 1\n[space]\nacc_var_floor_g2 = {low = 1e-4, high = 3e-2, log = true}\n'
+                      '[search]\ntrials = 3\nseed = 1\nbatch = 2\n')
+    real, asked = optuna.study.Study.ask, []
+
+    def ask(self, *args, **kwargs):
+        asked.append(1)
+        if len(asked) == 3:  # the second round's first point
+            raise KeyboardInterrupt
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(optuna.study.Study, "ask", ask)
+    out = tmp_path / "out"
+    assert main(["-q", "tune", str(config), "--out", str(out)]) == 130
+    assert "interrupted" in capsys.readouterr().err
+    assert len(list((out / "jobs").glob("*.json"))) == 3  # the defaults and the first round's two points
+    monkeypatch.setattr(optuna.study.Study, "ask", real)
+    assert main(["tune", str(config), "--out", str(out)]) == 0
+    assert "1 run, 3 skipped" in capsys.readouterr().err

@@ -54,6 +54,10 @@ def on_dask(args: argparse.Namespace, label: str, call: Callable[..., dict[str, 
         print(f"imubench: interrupted: {r['run']} job(s) finished, {r['skipped']} done before; they are kept in {args.out} "
               "(rerun the same command to finish the rest)", file=sys.stderr)
         return None
+    except KeyboardInterrupt:  # between the runs of jobs (starting the cluster, a search asking its next points)
+        print(f"imubench: interrupted; the jobs finished so far are kept in {args.out} (rerun the same command to go on)",
+              file=sys.stderr)
+        return None
 
 
 def run(args: argparse.Namespace) -> int:
