@@ -108,6 +108,8 @@ def test_the_kernels_covariance_equals_the_references_and_the_formula():
     assert ker.att_cov_rad2.dtype == np.float32  # half the memory; 1e-7 relative is nothing to a NEES
     np.testing.assert_allclose(ker.att_cov_rad2, ref.att_cov_rad2, rtol=2e-7, atol=1e-30)
     np.testing.assert_allclose(attitude_covariance(ker.state.x[:4], ker.state.P[:4, :4]), ker.att_cov_rad2[-1], rtol=2e-7)
+    stacked = attitude_covariance(ker.q[:50], np.tile(ker.state.P[:4, :4], (50, 1, 1)))  # (T, ...) as one sample at a time
+    np.testing.assert_allclose(stacked, [attitude_covariance(q, ker.state.P[:4, :4]) for q in ker.q[:50]], rtol=1e-12, atol=1e-300)
     # a covariance along q itself (the norm) is no attitude error
     q = np.array([0.3, -0.5, 0.2, 0.7]) / np.linalg.norm([0.3, -0.5, 0.2, 0.7])
     assert np.abs(attitude_covariance(q, np.outer(q, q))).max() < 1e-15

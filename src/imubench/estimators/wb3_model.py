@@ -129,6 +129,9 @@ def attitude_covariance(q: FloatArray, P_qq: FloatArray) -> FloatArray:  # noqa:
     sensor coordinates. A small error is ``q - q_true = 0.5 Q_L(q)[:, 1:] d``, so its covariance is
     ``4 Xi^T P_qq Xi`` with ``Xi = Q_L(q)[:, 1:]`` (the part of ``P_qq`` along ``q``, the norm, drops out)."""
     q = np.asarray(q, dtype=float)
+    if q.ndim == 1:  # one sample (the filterpy reference's every step): five times faster than the stacked form
+        xi = quat_left(q)[:, 1:]
+        return 4.0 * xi.T @ np.asarray(P_qq, dtype=float) @ xi
     w, x, y, z = np.moveaxis(q, -1, 0)
     xi = np.stack([np.stack([-x, -y, -z], -1), np.stack([w, -z, y], -1), np.stack([z, w, -x], -1), np.stack([-y, x, w], -1)], -2)
     return 4.0 * np.swapaxes(xi, -1, -2) @ np.asarray(P_qq, dtype=float) @ xi
