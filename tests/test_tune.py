@@ -158,6 +158,7 @@ def test_a_search_interrupted_between_rounds_keeps_its_jobs_and_goes_on(tmp_path
     assert main(["-q", "tune", str(config), "--out", str(out)]) == 130
     assert "interrupted" in capsys.readouterr().err
     assert len(list((out / "jobs").glob("*.json"))) == 3  # the defaults and the first round's two points
+    assert len(pd.read_csv(out / "results.csv")) == 3  # and their table, written as the search stopped
     monkeypatch.setattr(optuna.study.Study, "ask", real)
     assert main(["tune", str(config), "--out", str(out)]) == 0
     assert "1 run, 3 skipped" in capsys.readouterr().err

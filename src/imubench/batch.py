@@ -286,11 +286,9 @@ def _write_job(jobs_dir: Path, rows: list[dict[str, Any]]) -> bool:
     return ok
 
 
-def write_tables(jobs: list[Job], out: Path) -> Any:
-    """``results.csv`` and ``results.parquet`` of every job that has a job file, each written whole or not at all."""
+def read_table(jobs: list[Job], out: Path) -> Any:
+    """The rows of every job of ``jobs`` that has a job file in ``out``, as a table (:data:`COLUMNS`)."""
     import pandas as pd
-
-    from imubench.io.results import new_file
 
     jobs_dir = out / JOBS
     rows = []
@@ -299,11 +297,21 @@ def write_tables(jobs: list[Job], out: Path) -> Any:
             if (jobs_dir / name).exists():
                 rows += _read_rows(jobs_dir / name)
                 break
-    table = pd.DataFrame(rows, columns=list(COLUMNS))
+    return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+def write_outputs(jobs: list[Job], out: Path) -> Any:
+    """``results.csv`` and ``results.parquet`` of every job that has a job file (each written whole or not at all) and
+    ``summary.md`` with its figures; returns the table."""
+    from imubench.io.results import new_file
+    from imubench.report.batch import write_summary
+
+    table = read_table(jobs, out)
     with new_file(out / "results.csv", overwrite=True) as tmp:
         table.to_csv(tmp, index=False)
     with new_file(out / "results.parquet", overwrite=True) as tmp:
         table.to_parquet(tmp, index=False)
+    write_summary(table, out, group_of)
     return table
 
 
@@ -348,9 +356,12 @@ def run_jobs(
     force: bool = False,
     progress: Callable[[int, int], None] | None = None,
     client: Any = None,
+    write: bool = True,
 ) -> dict[str, Any]:
     """Run ``jobs`` on Dask into ``out`` as :func:`run_batch` does (``imubench tune`` makes its own jobs; it passes the
-    ``client`` of :func:`dask_client` that it keeps open between rounds, else one is opened for the jobs to run)."""
+    ``client`` of :func:`dask_client` that it keeps open between rounds, else one is opened for the jobs to run).
+    Without ``write`` the tables and the summary are not written (:func:`write_outputs`: a search writes them once,
+    of all its rounds); the result's table is the jobs' all the same."""
     from dask.distributed import as_completed
 
     out = Path(out)
@@ -378,10 +389,7 @@ def run_jobs(
             except KeyboardInterrupt:
                 interrupted = True
                 c.cancel(list(futures))
-    table = write_tables(jobs, out)
-    from imubench.report.batch import write_summary
-
-    write_summary(table, out, group_of)
+    table = write_outputs(jobs, out) if write else read_table(jobs, out)
     result = {"jobs": len(jobs), "run": done, "skipped": skipped, "failed": failed, "table": table}
     if interrupted:
         raise BatchInterrupted(result)

@@ -237,8 +237,7 @@ def search(config: TuneConfig, out: str | Path, *, scheduler: str | None = None,
     points searched (the defaults first) and the batch's counts with the table of every job."""
     import optuna
 
-    from imubench.batch import dask_client, group_of, run_jobs, write_tables
-    from imubench.report.batch import write_summary
+    from imubench.batch import dask_client, run_jobs, write_outputs
 
     settings = dict(config.search)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -249,27 +248,31 @@ def search(config: TuneConfig, out: str | Path, *, scheduler: str | None = None,
     points: list[tuple[tuple[str, Any], ...]] = [()]
     counts = {"jobs": 0, "run": 0, "skipped": 0, "failed": 0}
     scored: list[str] = []
-    with dask_client(scheduler, workers) as client:
-        while len(points) - 1 < settings["trials"]:
-            asked = [study.ask(dists) for _ in range(min(settings["batch"], settings["trials"] - len(points) + 1))]
-            new = [tuple((name, t.params[name]) for name in config.parameters) for t in asked]
-            fresh = dataclasses.replace(config, points=tuple(([()] if len(points) == 1 else []) + new))
-            ran = run_jobs(fresh.jobs(), out, force=force, progress=progress, client=client)
-            for k in ("jobs", "run", "skipped", "failed"):
-                counts[k] += ran[k]
-            errors, _, recordings = _errors(ran["table"])
-            scored += [r for r in recordings if r not in scored and any(r in per for per in errors.values())]
-            for trial, point in zip(asked, new):
-                per = errors.get(json.dumps(dict(point), sort_keys=True), {})
-                if scored and all(r in per for r in scored):
-                    study.tell(trial, float(np.mean([per[r] for r in scored])))
-                else:
-                    study.tell(trial, state=optuna.trial.TrialState.FAIL)
-            points += new
+    new: list[tuple[tuple[str, Any], ...]] = []
+    try:
+        with dask_client(scheduler, workers) as client:
+            while len(points) - 1 < settings["trials"]:
+                asked = [study.ask(dists) for _ in range(min(settings["batch"], settings["trials"] - len(points) + 1))]
+                new = [tuple((name, t.params[name]) for name in config.parameters) for t in asked]
+                fresh = dataclasses.replace(config, points=tuple(([()] if len(points) == 1 else []) + new))
+                ran = run_jobs(fresh.jobs(), out, force=force, progress=progress, client=client, write=False)  # the tables once, below
+                for k in ("jobs", "run", "skipped", "failed"):
+                    counts[k] += ran[k]
+                errors, _, recordings = _errors(ran["table"])
+                scored += [r for r in recordings if r not in scored and any(r in per for per in errors.values())]
+                for trial, point in zip(asked, new):
+                    per = errors.get(json.dumps(dict(point), sort_keys=True), {})
+                    if scored and all(r in per for r in scored):
+                        study.tell(trial, float(np.mean([per[r] for r in scored])))
+                    else:
+                        study.tell(trial, state=optuna.trial.TrialState.FAIL)
+                points += new
+                new = []
+    except KeyboardInterrupt:  # the tables of every job finished so far (the interrupted round's too), then the interrupt
+        write_outputs(dataclasses.replace(config, points=tuple(points + new)).jobs(), Path(out))
+        raise
     config = dataclasses.replace(config, points=tuple(points))
-    table = write_tables(config.jobs(), Path(out))
-    write_summary(table, Path(out), group_of)
-    return config, counts | {"table": table}
+    return config, counts | {"table": write_outputs(config.jobs(), Path(out))}
 
 
 def _recording_of(row: dict[str, Any]) -> str:
