@@ -13,8 +13,8 @@ from conftest import REPO
 RESULTS = REPO / "bench" / "results"
 
 #: the result files' words that more than one document quotes
-COVERAGE_95 = r"\| rig \(absolute\) \| \d+ \| \d+ \| (\d+)% \|\n\| fast \(fitted\) \| \d+ \| \d+ \| (\d+)% \|"
-OWN_ESTIMAND = r"\| fast \(fitted\) \| \d+% of \d+ \| (\d+)% of (\d+) \| \d+% of \d+ \| (\d+)% of (\d+) \|"
+COVERAGE = r"\| rig \(absolute\) \| (\d+)% of \d+ \| (\d+)% of \d+ \| (\d+)% of \d+ \|"
+LOWER_BOUND = r"\| fast \(fitted\) \| (\d+)% of (\d+) \| (\d+)% of (\d+) \|"
 EKF_KERNEL = r"\| WB-3 EKF kernel, us/sample \(trial A, 20,000 samples\) \| ([\d.]+) \| [\d.]+ \| <= 1.0 \| VQF ([\d.]+) us/sample \|"
 GA_DTW_A = r"\| GA\+DTW trial A \(10001 samples, 500 x 200\), runtime_s \| ([\d.]+) \|"
 PAPER_BOTH = r"\| imubench paper --method both \| ([\d.]+) \|"
@@ -25,15 +25,15 @@ MARKERS = (r"\| three-marker \(eq. 1-3\) \| ([\d.]+) \| ([\d.]+) \|\n\| fit, lay
 NEES_DEFAULTS = r"Mean NEES, defaults: trials A-D ([\d.]+) to ([\d.]+), BROAD ([\d.]+) to ([\d.]+)\."
 
 CLAIMS = [  # (what, document, its words, result file, its words[, order]): each regex captures the same figures (in order)
-    ("interval coverage", "README.md", r"the true error on (\d+) % of the rig's cells[^.]*\.[^.]*?the device's true error on only (\d+) %",
-     "interval_coverage.md", COVERAGE_95),
-    ("interval coverage", "docs/tutorial.md",
-     r"over 20 seeds: (\d+) % of the rig's cells, against[^*]*\*\*fast[^%]*?the device's true error on only (\d+) %",
-     "interval_coverage.md", COVERAGE_95),
-    ("fitted intervals", "README.md", r"against a perfect reference on (\d+) % of (\d+) cells[^.]*?at or above their lower end on (\d+) % of (\d+)",
-     "interval_coverage.md", OWN_ESTIMAND),
-    ("interval coverage at 90 and 99 %", "README.md", r"at nominal 90 and 99 %: (\d+) and (\d+) % of the rig's cells",
-     "interval_coverage.md", r"\| rig \(absolute\) \| (\d+)% of \d+ \| \d+% of \d+ \| (\d+)% of \d+ \|"),
+    ("interval coverage", "README.md",
+     r"the\s+true error on (\d+) % of the rig's cells \(at nominal 90 and 99 %: (\d+) and (\d+) % of the rig's cells\)",
+     "interval_coverage.md", COVERAGE, (1, 0, 2)),
+    ("interval coverage", "docs/tutorial.md", r"over 20 seeds: (\d+) % of the rig's cells, against", "interval_coverage.md",
+     r"\| rig \(absolute\) \| \d+% of \d+ \| (\d+)% of \d+ \|"),
+    ("fitted lower bounds", "README.md", r"above the fitted total on (\d+) % of (\d+) cells, and above its roll, pitch and yaw on (\d+) % of (\d+)",
+     "interval_coverage.md", LOWER_BOUND),
+    ("fitted lower bounds", "docs/tutorial.md", r"at or above the fitted total on\s+(\d+) % of the cells", "interval_coverage.md",
+     r"\| fast \(fitted\) \| (\d+)% of \d+ \|"),
     ("BROAD rig range", "README.md", r"rig \(from 02, or 07 for 02\): ([-+][\d.]+) to ([-+][\d.]+) deg",
      "real_validity.md", BROAD_RIG),
     ("BROAD physics", "README.md", r"physics: (\d+) of (\d+) pass, within ([\d.]+) deg of the dataset's score",

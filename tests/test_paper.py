@@ -23,7 +23,7 @@ def test_paper_writes_tables_figures_and_report(paper_out):
     rows = list(csv.DictReader((paper_out / "tables.csv").open()))
     assert len(rows) == 2 * 4 * 2 * 4  # scorings (rig, fast) x trials x devices x axes (roll, pitch, yaw, total)
     for r in rows:
-        if r["rms_deg"]:
+        if r["rms_deg"] and r["scoring"] == "rig":
             assert float(r["ci95_low_deg"]) <= float(r["rms_deg"]) <= float(r["ci95_high_deg"])
     # a fitted alignment of a single-axis trial leaves roll, pitch and yaw undefined: never printed as numbers
     undefined = {(r["trial"], r["device"]) for r in rows if r["scoring"] == "fast" and r["axis"] != "total" and not r["rms_deg"]}
@@ -62,7 +62,7 @@ def test_paper_refuses_to_overwrite(paper_out, capsys):
 
 def test_results_json_names_its_axes(paper_out):
     doc = json.loads((paper_out / "results.json").read_text())
-    assert doc["schema_version"] == 4
+    assert doc["schema_version"] == 5
     cell = doc["tables"]["rig"]["B"]["WB-3"]
     assert set(cell["rms_deg"]) == set(cell["true_rms_deg"]) == set(cell["ci95_deg"]) == {"roll", "pitch", "yaw"}
     lo, hi = cell["ci95_deg"]["yaw"]
@@ -73,25 +73,32 @@ def test_results_json_names_its_axes(paper_out):
     assert float(yaw["rms_deg"]) == pytest.approx(cell["rms_deg"]["yaw"], abs=1e-4)
 
 
-def test_the_coverage_line_counts_the_cells_whose_interval_holds_the_truth(paper_out):
-    """The counts printed beside the tables are the cells' own (a recount from results.json): for every scoring, the
-    intervals that hold the simulation's true error and those whose lower end is at or below it; the rig's are
-    intervals of the device's error, a fitted scoring's of its own score. Whether they hold what they say at their
-    nominal 95 % is not something one seed can say: bench/interval_coverage.py measures it over 20 seeds."""
+def test_the_coverage_line_counts_the_cells_that_hold_what_they_say(paper_out):
+    """The counts printed beside the tables are the cells' own (a recount from results.json): the rig's 95 %
+    intervals that hold the simulation's true error, and the fitted scores, printed as lower bounds without an
+    interval, that are at or below it. Whether they hold what they say at their nominal rate is not something one
+    seed can say: bench/interval_coverage.py measures it over 20 seeds."""
     doc = json.loads((paper_out / "results.json").read_text())
     cov = doc["interval_coverage"]
-    assert set(cov) == set(doc["tables"])
+    assert set(cov) == set(doc["tables"]) == {"rig", "fast"}
     for scoring, c in cov.items():
         cells = [doc["tables"][scoring][t][d] for t in doc["tables"][scoring] for d in doc["tables"][scoring][t]]
-        pairs = [(c_["total_ci95_deg"], c_["true_total_rmse_deg"]) for c_ in cells]
-        pairs += [(c_["ci95_deg"][a], c_["true_rms_deg"][a]) for c_ in cells if c_["ci95_deg"] for a in ("roll", "pitch", "yaw")]
-        assert c["cells"] == len(pairs)
-        assert c["covered"] == sum(lo <= true <= hi for (lo, hi), true in pairs)
-        assert c["bounded"] == sum(lo <= true for (lo, _), true in pairs) >= c["covered"]
-        assert c["interval_of"] == ("device error" if scoring == "rig" else "fitted score")
+        pairs = [(c_["total_rmse_deg"], c_["true_total_rmse_deg"], c_["total_ci95_deg"]) for c_ in cells]
+        pairs += [(c_["rms_deg"][a], c_["true_rms_deg"][a], c_["ci95_deg"] and c_["ci95_deg"][a])
+                  for c_ in cells if c_["rms_deg"] for a in ("roll", "pitch", "yaw")]
+        assert c["cells"] == len(pairs) and {c_["reads_as"] for c_ in cells} == {c["reads_as"]}
+        if scoring == "rig":
+            assert c["reads_as"] == "device error" and all(ci is not None for _, _, ci in pairs)
+            assert c["covered"] == sum(lo <= true <= hi for _, true, (lo, hi) in pairs)
+        else:
+            assert c["reads_as"] == "lower bound" and all(ci is None for _, _, ci in pairs)
+            assert c["bounded"] == sum(score <= true for score, true, _ in pairs)
     text = (paper_out / "tables.md").read_text()
     assert f"rig (absolute) {cov['rig']['covered']} of {cov['rig']['cells']} cells" in text
     assert f"fast (fitted) {cov['fast']['bounded']} of {cov['fast']['cells']} cells" in text
+    rows = list(csv.DictReader((paper_out / "tables.csv").open()))
+    assert {bool(r["ci95_low_deg"]) for r in rows if r["scoring"] == "fast"} == {False}
+    assert "| WB-3 | fast (fitted): a lower bound | 1." in text
 
 
 def test_the_readmes_trial_c_table_is_what_the_main_job_prints(paper_out):

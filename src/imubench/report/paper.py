@@ -6,9 +6,9 @@ rig is calibrated on its free-rotation trial B (:func:`imubench.evaluate.calibra
 trial goes through the evaluation path (:func:`imubench.evaluate.evaluate`) with the rig's
 rotations (``rig``: the absolute score, nothing fitted to the output), with the fitted fast method
 and, with ``--method both``, the paper's GA+DTW and the paper's own way of scoring, along the DTW
-warp. The report keeps what is its own: RMS roll, pitch, yaw and total errors pooled over the seeds
-with 95 % moving-block bootstrap intervals (1 s blocks; errors are correlated in time), beside the
-errors with the true clock and alignment and the paper's values; roll, pitch and yaw only where
+warp. The report keeps what is its own: RMS roll, pitch, yaw and total errors pooled over the seeds,
+the rig's with 95 % moving-block bootstrap intervals of the device's error (1 s blocks; errors are
+correlated in time) and the fitted ones as lower bounds (:func:`reads_as`), beside the errors with the true clock and alignment and the paper's values; roll, pitch and yaw only where
 they are defined (a fitted alignment of a single-axis trial leaves their split open); figures and
 report.md. Outputs in ``out``: ``tables.md``, ``tables.csv``, ``results.json`` (docs/results.md),
 figures (PNG and PDF) and ``report.md``.
@@ -16,7 +16,6 @@ figures (PNG and PDF) and ``report.md``.
 
 from __future__ import annotations
 
-import dataclasses
 import platform
 import time
 from collections.abc import Callable
@@ -64,7 +63,6 @@ class Run:
     results: dict[str, ScoreResult] = field(default_factory=dict)  # method -> result (devices "wb3", "ic3")
     ic3_intervals_s: np.ndarray | None = None
     wb3_intervals_s: np.ndarray | None = None
-    perfect: Session | None = None  # the same recording with the true L-frame attitude as reference (fitted_estimand)
 
     @property
     def reference(self) -> AttitudeSeries:
@@ -152,8 +150,7 @@ def run_paper(methods: tuple[str, ...], seeds: int, progress: Callable[[str], No
         for trial in TRIALS:
             sim = sims[trial]
             session = sessions[trial]
-            run = Run(trial, seed, rig, ic3_intervals_s=np.diff(sim.ic3.t_s), wb3_intervals_s=np.diff(sim.wb3.t_s),
-                      perfect=dataclasses.replace(session, reference=sim.true_reference(session.reference)))
+            run = Run(trial, seed, rig, ic3_intervals_s=np.diff(sim.ic3.t_s), wb3_intervals_s=np.diff(sim.wb3.t_s))
             for method in ("rig", *methods):
                 if progress:
                     progress(f"trial {trial}, seed {seed}, {method}")
@@ -192,35 +189,22 @@ def _cell(runs: list[Run], trial: str, device: str, scoring: str) -> tuple[np.nd
     return err, true, all(p[2] for p in parts), stack, int(round(rate))
 
 
-def interval_of(scoring: str) -> str:
-    """What a way of scoring's intervals are intervals of: the rig's of the device's error; a fitted scoring's of
-    its own score (a fit absorbs the device's mean error and lag, which no interval about its score can hold)."""
-    return "device error" if scoring == "rig" else "fitted score"
+def reads_as(scoring: str) -> str:
+    """How a way of scoring's numbers read: ``"device error"`` (the rig's: the absolute error, with 95 %
+    intervals of the device's error) or ``"lower bound"`` (a fitted scoring's: the fit absorbs the device's
+    mean error and lag, so its score sits at or below the device's error, up to the reference's noise, and no
+    interval of the device's error can be built from it; printed without an interval)."""
+    return "device error" if scoring == "rig" else "lower bound"
 
 
-def fitted_estimand(runs: list[Run], trial: str, device: str, scoring: str) -> list[float]:
-    """What a fitted scoring's interval is an interval of, in the simulation: RMS roll, pitch, yaw and total (deg,
-    over the seeds' samples) of the same method scoring the same recording against a perfect reference, the
-    L-frame's true attitude at the Vicon's stamps (``Run.perfect``). The rig's estimand is the true error."""
-    parts = []
-    for r in (r for r in runs if r.trial == trial):
-        one = dataclasses.replace(r.perfect, devices={NAMES[device]: r.perfect.devices[NAMES[device]]},
-                                  latency_s={k: v for k, v in r.perfect.latency_s.items() if k == NAMES[device]})
-        res = evaluate(one, method="ga-dtw" if scoring == "warped" else scoring, estimator=ESTIMATOR)
-        dev = res.devices[NAMES[device]]
-        parts.append(_errors(*dev.details.warped(res.reference, dev.attitude)) if scoring == "warped"
-                     else _errors(dev.samples.q_ref_wxyz, dev.samples.q_dev_wxyz))
-    err = np.vstack(parts)
-    return [rms(err[:, k]) for k in range(4)]
-
-
-def interval_hits(runs: list[Run], trial: str, device: str, scoring: str, levels: tuple[float, ...],
-                  truth: list[float] | None = None) -> dict[float, list[bool]]:
+def interval_hits(runs: list[Run], trial: str, device: str, scoring: str, levels: tuple[float, ...]) -> dict[float, list[bool]]:
     """Per nominal ``level``, whether each of the cell's intervals (roll, pitch, yaw where defined, and total; the
-    same bootstrap as :func:`run_summary`'s, at that level) holds ``truth`` (RMS roll, pitch, yaw, total; by
-    default the simulation's true error)."""
+    same bootstrap as :func:`run_summary`'s, at that level) holds the simulation's true error; a way of scoring
+    that :func:`reads_as` a device error only."""
+    if reads_as(scoring) != "device error":
+        raise ValueError(f"{scoring} scores are lower bounds, without intervals")
     _, true, defined, stack, block = _cell(runs, trial, device, scoring)
-    truth = [rms(true[:, k]) for k in range(4)] if truth is None else truth
+    truth = [rms(true[:, k]) for k in range(4)]
     columns = range(4) if defined else (3,)
     out = {}
     for level in levels:
@@ -230,17 +214,25 @@ def interval_hits(runs: list[Run], trial: str, device: str, scoring: str, levels
 
 
 def run_summary(runs: list[Run], trial: str, device: str, scoring: str) -> dict[str, Any]:
-    """RMS roll/pitch/yaw and total over the seeds' samples, their 95 % interval (a block bootstrap of the samples
-    in which each draw also takes one of the alignments drawn from their uncertainty: :func:`alignment_draws`),
-    and the true ones; roll/pitch/yaw null where undefined."""
-    err, true, defined, stack, block = _cell(runs, trial, device, scoring)
-    lo, hi = bootstrap_rms_ci(stack, block=block, n_boot=1000, seed=0)
+    """RMS roll/pitch/yaw and total over the seeds' samples, how they read (:func:`reads_as`), the 95 % interval
+    of a device error (a block bootstrap of the samples in which each draw also takes one of the alignments drawn
+    from their uncertainty: :func:`alignment_draws`; null for a lower bound), and the true ones; roll/pitch/yaw
+    null where undefined."""
+    if reads_as(scoring) == "device error":
+        err, true, defined, stack, block = _cell(runs, trial, device, scoring)
+        lo, hi = bootstrap_rms_ci(stack, block=block, n_boot=1000, seed=0)
+        ci = [[float(lo[k]), float(hi[k])] for k in range(4)]
+    else:
+        parts = [scored_errors(r, device, scoring) for r in runs if r.trial == trial]
+        err, true, defined = np.vstack([p[0] for p in parts]), np.vstack([p[1] for p in parts]), all(p[2] for p in parts)
+        ci = None
     axes = [rms(err[:, k]) for k in range(3)]
     return {
+        "reads_as": reads_as(scoring),
         "rms_deg": axes if defined else None,
-        "ci95_deg": [[float(lo[k]), float(hi[k])] for k in range(3)] if defined else None,
+        "ci95_deg": ci[:3] if defined and ci else None,
         "total_rmse_deg": rms(err[:, 3]),
-        "total_ci95_deg": [float(lo[3]), float(hi[3])],
+        "total_ci95_deg": ci[3] if ci else None,
         "true_rms_deg": [rms(true[:, k]) for k in range(3)],
         "true_total_rmse_deg": rms(true[:, 3]),
         "n_samples": int(len(err)),
@@ -269,7 +261,7 @@ def _write_outputs(runs: list[Run], methods: tuple[str, ...], out: Path, setting
         for r in runs for d in DEVICES for m in ("rig", *methods)
     ]
     rigs = {str(r.seed): r.rig.as_dict() for r in runs if r.trial == "B"}
-    doc = {"schema": "imubench-paper", "schema_version": 4, "settings": settings,
+    doc = {"schema": "imubench-paper", "schema_version": 5, "settings": settings,
            "tables": {m: {t: {d: _named(summary[m][t][d]) for d in DEVICES} for t in TRIALS} for m in shown},
            "interval_coverage": interval_coverage(summary, shown), "alignments": alignments, "rigs": rigs,
            "paper_tables_deg": {f"{t}/{d}": dict(zip(AXES, v)) for (t, d), v in PAPER.items()}}
@@ -280,8 +272,8 @@ def _write_outputs(runs: list[Run], methods: tuple[str, ...], out: Path, setting
 
     rows = [
         [m, t, TABLES[t], d, axis, cell(s["rms_deg"], k) if k < 3 else f"{s['total_rmse_deg']:.4f}",
-         (cell([c[0] for c in s["ci95_deg"]] if s["ci95_deg"] else None, k) if k < 3 else f"{s['total_ci95_deg'][0]:.4f}"),
-         (cell([c[1] for c in s["ci95_deg"]] if s["ci95_deg"] else None, k) if k < 3 else f"{s['total_ci95_deg'][1]:.4f}"),
+         cell([c[0] for c in s["ci95_deg"]] if s["ci95_deg"] else None, k) if k < 3 else cell(s["total_ci95_deg"], 0),
+         cell([c[1] for c in s["ci95_deg"]] if s["ci95_deg"] else None, k) if k < 3 else cell(s["total_ci95_deg"], 1),
          f"{s['true_rms_deg'][k]:.4f}" if k < 3 else f"{s['true_total_rmse_deg']:.4f}", PAPER[(t, d)][k] if k < 3 else "", s["n_samples"]]
         for m in shown for t in TRIALS for d in DEVICES for s in (summary[m][t][d],) for k, axis in enumerate(("roll", "pitch", "yaw", "total"))
     ]
@@ -298,50 +290,49 @@ def _ci(value: float, lo: float, hi: float) -> str:
     return f"{value:.2f} [{lo:.2f}, {hi:.2f}]"
 
 
+def _cells(c: dict[str, Any]) -> list[tuple[float, float, list[float] | None]]:
+    """A table cell's (score, true error, 95 % interval or None) for the total and, where defined, roll/pitch/yaw."""
+    out = [(c["total_rmse_deg"], c["true_total_rmse_deg"], c["total_ci95_deg"])]
+    if c["rms_deg"] is not None:
+        out += [(c["rms_deg"][k], c["true_rms_deg"][k], c["ci95_deg"][k] if c["ci95_deg"] else None) for k in range(3)]
+    return out
+
+
 def interval_coverage(summary: dict, shown: tuple[str, ...]) -> dict[str, dict[str, Any]]:
-    """Per way of scoring, what its intervals are intervals of (:func:`interval_of`), and how many of them
-    (trial x device x roll/pitch/yaw/total, where defined) hold the simulation's true error (``covered``: the
-    rig's measured coverage) and have it at or above their lower end (``bounded``: a fitted score is a lower
-    bound on the device's error)."""
+    """Per way of scoring, how its numbers read (:func:`reads_as`) and how many of them (trial x device x
+    roll/pitch/yaw/total, where defined: ``cells``) hold what they say: for a device error, how many 95 %
+    intervals hold the simulation's true error (``covered``); for a lower bound, how many scores are at or below
+    it (``bounded``)."""
     out = {}
     for m in shown:
-        covered = bounded = cells = 0
-        for t in TRIALS:
-            for d in DEVICES:
-                c = summary[m][t][d]
-                pairs = [(c["total_ci95_deg"], c["true_total_rmse_deg"])]
-                if c["ci95_deg"] is not None:
-                    pairs += [(c["ci95_deg"][k], c["true_rms_deg"][k]) for k in range(3)]
-                for (lo, hi), true in pairs:
-                    cells += 1
-                    covered += int(lo <= true <= hi)
-                    bounded += int(lo <= true)
-        out[m] = {"interval_of": interval_of(m), "covered": covered, "bounded": bounded, "cells": cells}
+        cells = [c for t in TRIALS for d in DEVICES for c in _cells(summary[m][t][d])]
+        if reads_as(m) == "device error":
+            out[m] = {"reads_as": "device error", "covered": sum(ci[0] <= true <= ci[1] for _, true, ci in cells), "cells": len(cells)}
+        else:
+            out[m] = {"reads_as": "lower bound", "bounded": sum(score <= true for score, true, _ in cells), "cells": len(cells)}
     return out
 
 
 def _coverage_line(coverage: dict[str, dict[str, Any]]) -> str:
-    absolute = [f"{SCORINGS[m]} {c['covered']} of {c['cells']}" for m, c in coverage.items() if c["interval_of"] == "device error"]
-    fitted = [(SCORINGS[m], c) for m, c in coverage.items() if c["interval_of"] != "device error"]
-    line = ("**What the intervals hold.** Each is a moving-block bootstrap of the scored samples (1 s blocks, 1,000 draws, "
-            f"the seeds' samples pooled) in which every draw also takes one of {ALIGNMENT_DRAWS} alignments drawn from the "
-            "alignment's own 1-sigma uncertainties (rotations and clock offset). The rig's are intervals of the device's "
-            "error: the simulation's true error lies inside them in " + "; ".join(absolute) + " cells (about 95 % of them "
-            "would be right).")
-    if fitted:
-        line += (" A fitted scoring's are intervals of its own score (the same method against a perfect reference), not of "
-                 "the device's error: a fit absorbs the device's mean error and lag, which no interval about a fitted score "
-                 "can hold. The true error lies at or above their lower end in "
-                 + "; ".join(f"{name} {c['bounded']} of {c['cells']}" for name, c in fitted)
-                 + " cells, and inside them in " + "; ".join(f"{c['covered']} ({name})" for name, c in fitted) + ".")
+    absolute = [f"{SCORINGS[m]} {c['covered']} of {c['cells']}" for m, c in coverage.items() if c["reads_as"] == "device error"]
+    bounds = [f"{SCORINGS[m]} {c['bounded']} of {c['cells']}" for m, c in coverage.items() if c["reads_as"] == "lower bound"]
+    line = ("**What the numbers hold.** The rig's intervals are 95 % intervals of the device's error: a moving-block "
+            "bootstrap of the scored samples (1 s blocks, 1,000 draws, the seeds' samples pooled) in which every draw also "
+            f"takes one of {ALIGNMENT_DRAWS} alignments drawn from the alignment's own 1-sigma uncertainties (rotations and "
+            "clock offset). The simulation's true error lies inside them in " + "; ".join(absolute) + " cells (about 95 % "
+            "of them would be right).")
+    if bounds:
+        line += (" A fitted score has no interval: the fit absorbs the device's mean error and lag, so it reads as a "
+                 "lower bound of the device's error (up to the reference's noise), and no interval of the device's error "
+                 "can be built from it. The true error is at or above it in " + "; ".join(bounds) + " cells.")
     return line + " bench/interval_coverage.py measures both over 20 seeds."
 
 
 def _tables_markdown(summary: dict, shown: tuple[str, ...], settings: dict[str, Any]) -> str:
     lines = [f"# Tables III-VI, reproduced in the virtual lab ({settings['seeds']} seed(s) per trial, WB-3 at {settings['wb3_rate_hz']:g} Hz)", "",
-             "RMS roll / pitch / yaw and total error in degrees against the Vicon attitude, with 95 % intervals (a block "
-             "bootstrap of the samples and of the alignment's uncertainty: of the device's error for the rig, of the fitted "
-             "score itself for a fitted method; below). Each row is one way of scoring the same recordings: **rig** takes every rotation from the rig's "
+             "RMS roll / pitch / yaw and total error in degrees against the Vicon attitude; the rig's with 95 % intervals of "
+             "the device's error (a block bootstrap of the samples and of the alignment's uncertainty), a fitted method's as "
+             "lower bounds (below). Each row is one way of scoring the same recordings: **rig** takes every rotation from the rig's "
              "calibration on trial B and only the clock from the recording (the absolute error; on trial B itself the rig is "
              "in-sample); **fitted** methods fit both rotations to the device's output and so absorb its mean error; "
              "**paper-style** scores GA+DTW's alignment along its warp path, as the paper does, so DTW can pair away a lag as well. "
@@ -354,8 +345,13 @@ def _tables_markdown(summary: dict, shown: tuple[str, ...], settings: dict[str, 
         for d in DEVICES:
             for m in shown:
                 s = summary[m][t][d]
-                axes = ([_ci(s["rms_deg"][k], *s["ci95_deg"][k]) for k in range(3)] if s["rms_deg"] is not None else ["undefined"] * 3)
-                lines.append(f"| {d} | {SCORINGS[m]} | " + " | ".join(axes) + f" | {_ci(s['total_rmse_deg'], *s['total_ci95_deg'])} |")
+                if s["reads_as"] == "device error":
+                    axes = [_ci(s["rms_deg"][k], *s["ci95_deg"][k]) for k in range(3)] if s["rms_deg"] is not None else ["undefined"] * 3
+                    total, label = _ci(s["total_rmse_deg"], *s["total_ci95_deg"]), SCORINGS[m]
+                else:
+                    axes = [f"{v:.2f}" for v in s["rms_deg"]] if s["rms_deg"] is not None else ["undefined"] * 3
+                    total, label = f"{s['total_rmse_deg']:.2f}", f"{SCORINGS[m]}: a lower bound"
+                lines.append(f"| {d} | {label} | " + " | ".join(axes) + f" | {total} |")
             s = summary[shown[0]][t][d]
             lines.append(f"| {d} | true | " + " | ".join(f"{v:.2f}" for v in s["true_rms_deg"]) + f" | {s['true_total_rmse_deg']:.2f} |")
             lines.append(f"| {d} | paper | " + " | ".join(f"{v:.2f}" for v in PAPER[(t, d)]) + " | - |")

@@ -90,20 +90,6 @@ class Simulation:
         d = self.devices["wb3"].info
         return {"wb3": {"gyr": list(d["lowpass_delay_gyro_s"]), "acc": d["lowpass_delay_acc_s"], "mag": d["lowpass_delay_mag_s"]}}
 
-    def true_reference(self, reference: AttitudeSeries) -> AttitudeSeries:
-        """The L-frame's true attitude ``q_vicon_world_lframe`` at the stamps of ``reference`` (the Vicon's
-        attitude, whose clock is the true time), in its frames: the reference a perfect marker fit would give.
-        Stamps outside the truth's span are an error."""
-        from imubench.core.resample import slerp
-
-        if self.truth is None:
-            raise ImubenchError("this simulation went straight to a folder and kept no truth in memory")
-        truth = AttitudeSeries(self.truth.t_s, self.truth.q_world_lframe, reference.parent, reference.child, source="truth", clock=reference.clock)
-        res = slerp(truth, reference.t_s, max_interval_s=2.0 * float(np.max(np.diff(self.truth.t_s))))
-        if not res.keep.all():
-            raise ImubenchError(f"{int((~res.keep).sum())} reference stamps lie outside the truth's span", source=reference.source)
-        return AttitudeSeries(reference.t_s, res.series.q_wxyz, reference.parent, reference.child, source="truth", clock=reference.clock)
-
     def truth_document(self) -> dict[str, Any]:
         """The content of ``truth.json``."""
         field = self.trial.config["field"]
