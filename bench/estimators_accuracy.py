@@ -37,6 +37,7 @@ from imubench.io.broad import ATTRIBUTION
 from imubench.score import score
 from imubench.sim import load_trial, simulate
 from imubench.sync import Alignment
+from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 BROAD = REPO / "data" / "broad"
@@ -175,7 +176,7 @@ def main() -> None:
     broad = evaluate_broad()
     text = report(syn, broad, args.seeds, time.perf_counter() - t0)
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "estimators_accuracy.md").write_text(text)
+    write_result(args.out / "estimators_accuracy.md", text)
     (args.out / "estimators_accuracy.json").write_text(json.dumps({"synthetic": syn, "broad": broad}, indent=1, default=str))
     print(text)
 

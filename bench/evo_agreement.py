@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests"))
@@ -133,7 +134,7 @@ def main() -> None:
             lines.append(f"| {case} | {name} | " + " | ".join(f"{worst[(case, key, s)]:.1e}" for s in STATS) + " |")
     lines += ["", f"Largest difference of any statistic but sse: {max(v for k, v in worst.items() if k[2] != 'sse'):.1e} deg; of the "
               f"sse, relative: {max(v / theirs_sse[k] for k, v in worst.items() if k[2] == 'sse'):.1e}.", "", *[f"- {c}" for c in counts]]
-    RESULTS.write_text("\n".join(lines) + "\n")
+    write_result(RESULTS, "\n".join(lines) + "\n")
     print("\n".join(lines))
 
 

@@ -25,6 +25,7 @@ import numpy as np
 from imubench.cli.main import main as cli
 from imubench.evaluate import AlignOptions, evaluate
 from imubench.loading import load_rig, load_session
+from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 TRIALS = ("B", "lowrot", "magnet", "iron", "gapfill", "jitter")
@@ -112,7 +113,7 @@ def main() -> None:
         doc = run(args.seeds, Path(work))
     text = markdown(doc, time.perf_counter() - t0)
     (args.out / "failure_modes.json").write_text(json.dumps(doc, indent=1) + "\n")
-    (args.out / "failure_modes.md").write_text(text)
+    write_result(args.out / "failure_modes.md", text)
     print(text)
 
 

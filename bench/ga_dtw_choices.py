@@ -26,6 +26,7 @@ from imubench.markers import to_attitude
 from imubench.sim import load_trial, simulate
 from imubench.sync.dtw_kernel import batch_fitness
 from imubench.sync.ga_dtw import GaDtwSettings
+from provenance import write_result
 
 EVALUATIONS = 50_500
 
@@ -73,7 +74,7 @@ def main() -> None:
             "ideal device (the true attitude, 0.5 deg noise) with the InertiaCube3's timing, GA+DTW at 500 x 200 with each band; "
             "the errors against the truth, means over the seeds.", ""]
     text = "\n".join(head + lines) + "\n"
-    (Path(__file__).parent / "results" / "ga_dtw_choices.md").write_text(text)
+    write_result(Path(__file__).parent / "results" / "ga_dtw_choices.md", text)
     print("\n".join(lines[lines.index("") :]))
 
 

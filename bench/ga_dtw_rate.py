@@ -24,6 +24,7 @@ from imubench.evaluate import AlignOptions, Session, evaluate
 from imubench.markers import to_attitude
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sync.ga_dtw import GaDtwSettings
+from provenance import write_result
 
 
 def main() -> None:
@@ -55,7 +56,7 @@ def main() -> None:
         lines.append(f"\n{label}: median q_world {np.median(a[:, 0]):.4f} deg, q_body {np.median(a[:, 1]):.4f} deg, offset "
                      f"{np.median(a[:, 2]):.2f} ms, runtime {np.median(a[:, 3]):.1f} s")
     text = "\n".join(lines) + "\n"
-    (Path(__file__).parent / "results" / "ga_dtw_rate.md").write_text(text)
+    write_result(Path(__file__).parent / "results" / "ga_dtw_rate.md", text)
     print(text)
 
 

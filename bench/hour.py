@@ -32,6 +32,7 @@ import tempfile
 import time
 from importlib.resources import files
 from pathlib import Path
+from provenance import write_result
 
 
 def trial_toml(duration_s: float, wb3_rate_hz: float = 200.0) -> str:
@@ -142,7 +143,7 @@ def main() -> None:
         "Files: " + ", ".join(f"{k} {v:.0f} MB" for k, v in sorted(sizes.items())) + ".", ""])
     stem = "hour" if args.duration_s == 3600 else f"hour_{args.duration_s:g}"
     out = Path(__file__).parent / "results" / (f"{stem}.md" if args.wb3_rate == 200.0 else f"{stem}_wb3_{args.wb3_rate:g}hz.md")
-    out.write_text(text)
+    write_result(out, text)
     print(text)
 
 

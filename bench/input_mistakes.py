@@ -25,6 +25,7 @@ from imubench import estimators
 from imubench.core import rotations as rot
 from imubench.evaluate import Session, evaluate
 from imubench.io import broad
+from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 TRIAL = REPO / "data" / "broad" / "02_undisturbed_slow_rotation_B.hdf5"
@@ -81,7 +82,7 @@ def main() -> None:
                      f"{b.errors.total_rmse_deg - a.errors.total_rmse_deg:+.4f} | {note} |")
     lines += ["", f"({time.perf_counter() - t0:.0f} s.) Data: BROAD, Laidig et al., Data 6(7):72, 2021, CC BY 4.0."]
     text = "\n".join(lines) + "\n"
-    (args.out / "input_mistakes.md").write_text(text)
+    write_result(args.out / "input_mistakes.md", text)
     print(text)
 
 

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from provenance import write_result
 
 RESULTS = Path(__file__).parent / "results" / "interval_coverage.md"
 LEVELS = (0.90, 0.95, 0.99)
@@ -73,7 +74,7 @@ def main() -> None:
         lines.append(f"| {SCORINGS[m]} | {share(held[m]['total'])} | {share(held[m]['axes'])} |")
     text = "\n".join(lines) + "\n"
     out = RESULTS.with_name("interval_coverage_both.md") if args.method == "both" else RESULTS
-    out.write_text(text)
+    write_result(out, text)
     print(text)
 
 

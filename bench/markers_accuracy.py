@@ -21,6 +21,7 @@ from scipy.spatial.transform import Rotation
 from imubench import markers
 from imubench.core import rotations as rot
 from imubench.core.series import MarkerSeries
+from provenance import write_result
 
 LAYOUT = {"V0": [0.0, 0.0, 0.0], "V1": [0.12, 0.09, 0.0], "V2": [0.0, 0.25, 0.0], "V3": [0.35, 0.0, 0.0]}
 
@@ -62,7 +63,7 @@ def main() -> None:
     base = rms["three-marker (eq. 1-3)"]
     lines += [""] + [f"{k}: RMS error {100 * (1 - rms[k] / base):.0f} % lower than the three-marker method." for k in list(rms)[1:]]
     text = "\n".join(lines) + "\n"
-    (Path(__file__).parent / "results" / "markers_accuracy.md").write_text(text)
+    write_result(Path(__file__).parent / "results" / "markers_accuracy.md", text)
     print(text)
 
 

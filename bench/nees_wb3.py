@@ -19,6 +19,7 @@ from imubench.evaluate import Session, evaluate
 from imubench.io import broad
 from imubench.loading import load_session
 from imubench.sim import load_trial, simulate
+from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 RESULTS = REPO / "bench" / "results" / "nees_wb3.md"
@@ -63,7 +64,7 @@ def main() -> None:
     tail = ["", "Verdicts: " + "; ".join(f"{k}: " + ", ".join(f"{v} {n}" for v, n in sorted(c.items())) for k, c in counts.items()), ""]
     tail += [f"Mean NEES, {label}: trials A-D {min(means[(label, 'lab')]):.1f} to {max(means[(label, 'lab')]):.1f}, "
              f"BROAD {min(means[(label, 'BROAD')]):.1f} to {max(means[(label, 'BROAD')]):.1f}." for label in SETTINGS]
-    RESULTS.write_text("\n".join(head + lines + tail) + "\n")
+    write_result(RESULTS, "\n".join(head + lines + tail) + "\n")
     print("\n".join(tail))
 
 

@@ -21,6 +21,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import qmt
+from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 NAMES = ("02_undisturbed_slow_rotation_B", "07_undisturbed_fast_rotation_B")
@@ -49,7 +50,7 @@ def main() -> None:
         "| --- | --- | --- | --- |", *rows, "",
         "imubench's fast method on the same recordings: bench/results/speed_table.md (`runtime_s`, and the whole "
         "`imubench score` process).", ""])
-    (Path(__file__).parent / "results" / "qmt_compare.md").write_text(text)
+    write_result(Path(__file__).parent / "results" / "qmt_compare.md", text)
     print(text)
 
 

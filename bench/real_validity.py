@@ -31,6 +31,7 @@ from imubench.core import rotations as rot
 from imubench.evaluate import AlignOptions, calibrate, evaluate
 from imubench.io import broad
 from imubench.loading import load_session
+from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 FILTERS = ("vqf9d", "wb3")
@@ -83,6 +84,8 @@ def run() -> dict:
                     row["body_sigma_deg"] = al.uncertainty.get("body_deg", math.nan)
                     row["world_deg"] = float(np.degrees(rot.angle_between(al.q_world, _dataset_world(dev.attitude.parent))))
                     row["world_sigma_deg"] = al.uncertainty.get("world_deg", math.nan)
+                    if "mag_delay" in row["flags"]:
+                        row["mag_delay_ms"] = al.diagnostics["mag_delay_s"] * 1e3
                 rows.append(row)
                 print(f"{path.stem[:2]} {name:6s} {method:8s} {total:6.2f} ({total - base:+.2f}) {dev.status:6s} {row.get('failure', '')}",
                       flush=True)
@@ -123,9 +126,24 @@ def markdown(doc: dict, seconds: float) -> str:
     rig = [r["vs_dataset_deg"] for r in doc["rows"] if r["method"] == "rig"]
     lines += ["", f"Physics: {len(passed)} of {sum(r['method'] == 'physics' for r in doc['rows'])} runs pass, all within "
               f"{max(abs(r['vs_dataset_deg']) for r in passed):.2f} deg of the dataset's score; {len(silent)} silently more than 1 deg off. "
-              f"Rig: {min(rig):+.2f} to {max(rig):+.2f} deg from the dataset's score.",
+              f"Rig: {min(rig):+.2f} to {max(rig):+.2f} deg from the dataset's score.", "", _ranges(doc["rows"]),
               "", f"({seconds:.0f} s.) Data: BROAD, Laidig et al., Data 6(7):72, 2021, CC BY 4.0."]
     return "\n".join(lines) + "\n"
+
+
+def _ranges(rows) -> str:
+    """The spans the README quotes: over the runs that passed, the rig's clock from the corrected one, q_body from
+    the dataset's (the gyro's frame against the dataset's body frame), and the magnetometer delays that physics
+    flagged."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    clock = [abs(r["offset_ms"]) for r in ok if r["method"] == "rig"]
+    body = [r["body_deg"] for r in ok if r["method"] in ("physics", "rig")]
+    mag = [r["mag_delay_ms"] for r in ok if "mag_delay_ms" in r]
+    trials = sorted({r["trial"][:2] for r in ok if "mag_delay_ms" in r})
+    failed = sorted({(r["trial"][:2], round(r["mag_delay_ms"], 1)) for r in rows if r["status"] != "ok" and "mag_delay_ms" in r})
+    return (f"Over the runs that passed: the rig's clock {min(clock):.2f}-{max(clock):.2f} ms from the corrected one; q_body "
+            f"{min(body):.2f}-{max(body):.2f} deg from the dataset's; `mag_delay` {min(mag):.1f}-{max(mag):.1f} ms, on trials "
+            f"{', '.join(trials)}" + "".join(f" (and {v:.1f} ms on {t}, which failed)" for t, v in failed) + ".")
 
 
 def main() -> None:
@@ -137,7 +155,7 @@ def main() -> None:
     seconds = time.perf_counter() - t0
     (args.out / "real_validity.json").write_text(json.dumps(doc, indent=1, default=float) + "\n")
     text = markdown(doc, seconds)
-    (args.out / "real_validity.md").write_text(text)
+    write_result(args.out / "real_validity.md", text)
     print(text)
 
 

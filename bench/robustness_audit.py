@@ -28,6 +28,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from provenance import write_result
 
 RESULTS = Path(__file__).parent / "results" / "robustness_audit.md"
 EXE = [sys.executable, "-m", "imubench.cli.main"]
@@ -329,7 +330,7 @@ def main() -> None:
     text = "\n".join([f"# Robustness audit: {len(cases)} damaged or hostile inputs", "",
                       f"`python bench/robustness_audit.py`: {summary} ({wall:.0f} s).", "",
                       "| case | exit | verdict | what imubench said |", "| --- | --- | --- | --- |", *rows]) + "\n"
-    RESULTS.write_text(text)
+    write_result(RESULTS, text)
     print(summary)
 
 

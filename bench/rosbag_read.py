@@ -20,6 +20,7 @@ from pathlib import Path
 from unittest import mock
 
 import numpy as np
+from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests"))
@@ -75,7 +76,7 @@ def main() -> None:
         "paths give the same arrays (checked).", "",
         "| work | seconds | goal |", "| --- | --- | --- |",
         *(f"| {w} | {t:.2f} | {g} |" for w, t, g in rows), ""])
-    RESULTS.write_text(text)
+    write_result(RESULTS, text)
     print(text)
 
 

@@ -22,6 +22,7 @@ import re
 import subprocess
 import sys
 from pathlib import Path
+from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 DOCS = ("README.md", "docs/tutorial.md")
@@ -140,7 +141,7 @@ def compare(a: Path, b: Path, report: Path | None) -> int:
     text = "\n".join(lines) + "\n"
     print(text, end="")
     if report is not None:
-        report.write_text(text)
+        write_result(report, text)
     return 1 if cmd_diff or differ or missing or len(jobs_same) < len(job_folders) else 0
 
 

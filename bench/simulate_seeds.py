@@ -16,6 +16,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from provenance import write_result
 
 RESULTS = Path(__file__).parent / "results" / "simulate_seeds.md"
 
@@ -72,7 +73,7 @@ def report(args, trials, done, failures, scales, wall, *, complete) -> None:
         lines.append(f"| {t} | {done[t]} | {len(failures[t])} | {first} | "
                      + (f"{(s > 1).mean():.1%} | {s.max():.3f} |" if len(s) else "- | - |"))
     text = "\n".join(lines) + "\n"
-    RESULTS.write_text(text)
+    write_result(RESULTS, text)
     print(text)
 
 

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 from startup import wall  # a sibling script in bench/: best and median wall time of fresh processes
+from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results" / "speed_table.md"
@@ -138,9 +139,9 @@ def main() -> None:
     lines += [f"| {w} | {b:.3f} | {m:.3f} | {g} | {n} |" for w, b, m, g, n in rows]
     text = "\n".join(lines) + "\n"
     if not args.skip_long:
-        RESULTS.write_text(text)
+        write_result(RESULTS, text)
     else:
-        (RESULTS.parent / "speed_table_short.md").write_text(text)
+        write_result(RESULTS.parent / "speed_table_short.md", text)
     print(text)
 
 

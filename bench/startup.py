@@ -16,6 +16,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results" / "startup.md"
@@ -59,7 +60,7 @@ def main() -> None:
                       "and median):", "", "| process | best | median |", "| --- | --- | --- |", *rows, "",
                       "The heaviest libraries `import imubench.cli.main` pulls in (cumulative import time, seconds, one process):", "",
                       "| module | s |", "| --- | --- |", *(f"| {n} | {t:.3f} |" for t, n in heavy)]) + "\n"
-    RESULTS.write_text(text)
+    write_result(RESULTS, text)
     print(text)
 
 

@@ -26,6 +26,7 @@ from imubench.markers import to_attitude
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sim.devices import Clock, ideal_device, poll_times
 from imubench.sync.fast import FastSettings
+from provenance import write_result
 
 
 def device_stream(sim, timing: str, noise_deg: float, rng: np.random.Generator):
@@ -85,7 +86,7 @@ def main() -> None:
     text = "\n".join(lines)
     out = Path(__file__).resolve().parent / "results"
     out.mkdir(exist_ok=True)
-    (out / "sync_accuracy.md").write_text(text)
+    write_result(out / "sync_accuracy.md", text)
     if args.json:  # every seed's errors, to compare two versions at every percentile
         Path(args.json).write_text(json.dumps(rows, indent=1))
     print(text)

@@ -29,6 +29,7 @@ from imubench.core import rotations as rot
 from imubench.evaluate import AlignOptions, Session, calibrate, evaluate
 from imubench.sim import load_trial, simulate
 from imubench.sync.fast import FastSettings, rotation_axis_spread
+from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -156,7 +157,7 @@ def main() -> None:
     rows, spreads, rigs = run(args.trials.split(","), args.seeds, args.filters.split(","))
     text = report(rows, spreads, rigs, args, time.perf_counter() - t0)
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "sync_physics.md").write_text(text)
+    write_result(args.out / "sync_physics.md", text)
     print(text)
 
 

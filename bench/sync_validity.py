@@ -33,6 +33,7 @@ from imubench.metrics import attitude_errors
 from imubench.score import per_axis_undefined, score
 from imubench.sim import load_trial, simulate
 from imubench.sync import Alignment
+from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 METRICS = ("total_rmse_deg", "rms_roll_deg", "rms_pitch_deg", "rms_yaw_deg")
@@ -122,7 +123,7 @@ def main() -> None:
     text = report(rows, args, time.perf_counter() - t0)
     args.out.mkdir(parents=True, exist_ok=True)
     name = "sync_validity.md" if args.methods == "fast,physics,rig,ga-dtw,warped" else f"sync_validity_{args.methods.replace(',', '_')}.md"
-    (args.out / name).write_text(text)
+    write_result(args.out / name, text)
     print(text)
 
 

@@ -17,6 +17,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 CASES = {
@@ -44,7 +45,7 @@ def main() -> None:
             shutil.copy(png, results / (figures + png.name.removeprefix("tune_")))
     head = f"`python bench/tune_wb3.py{' --search' if figures else ''}` ({wall:.0f} s on this 2-core machine): `imubench tune examples/{config}`, {what}\n\n"
     text = report.replace("\n\n", "\n\n" + head, 1)
-    (results / result).write_text(text)
+    write_result(results / result, text)
     print(text)
 
 

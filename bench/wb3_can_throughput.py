@@ -10,7 +10,7 @@ its schedule at worst.
 Run:
     python bench/wb3_can_throughput.py --minutes 10 --speed 1      # ten minutes at real rate (takes ten minutes)
     python bench/wb3_can_throughput.py --minutes 10 --speed 0      # the same data as fast as possible
-Results are appended to bench/results/wb3_can.md.
+Results are appended to bench/results/wb3_can.md, a row per run, each with its provenance line.
 """
 
 from __future__ import annotations
@@ -32,6 +32,7 @@ from imubench.io import wb3_protocol as protocol
 from imubench.hwdrivers.wb3.driver import DriverSettings, Wb3Emulator, bus_factory
 from imubench.hwdrivers.wb3.recorder import RecordPaths, record
 from imubench.sim import load_trial, simulate
+from provenance import footer
 
 RESULTS = Path(__file__).parent / "results" / "wb3_can.md"
 
@@ -106,12 +107,15 @@ def main() -> None:
     header = ("| data | speed | log | samples sent | frames sent | frames received | lost frames | samples decoded | decoded = sent "
               "(CSV / raw log) | attitude max err (deg) | emulator wall (s) | emulator max late (ms) | total wall (s) | CPU (s) | log (MB) |\n"
               "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n")
+    title = ("# WB-3 over CAN: emulator -> virtual bus -> recorder\n\n`python bench/wb3_can_throughput.py --minutes M --speed S`"
+             " (2 cores, python-can 4.6 virtual bus)\n\n")
+    old = RESULTS.read_text().splitlines() if RESULTS.exists() else []
+    rows = [r for r in old if r.startswith("| ") and not r.startswith("| data ")]
+    runs = [r for r in old if r.startswith("- row ")]  # each row's own provenance line
+    rows.append(line)
+    runs.append(f"- row {len(rows)}: {footer()}")
     RESULTS.parent.mkdir(exist_ok=True)
-    if not RESULTS.exists():
-        RESULTS.write_text("# WB-3 over CAN: emulator -> virtual bus -> recorder\n\n`python bench/wb3_can_throughput.py --minutes M --speed S`"
-                           " (2 cores, python-can 4.6 virtual bus)\n\n" + header)
-    with open(RESULTS, "a") as fh:
-        fh.write(line + "\n")
+    RESULTS.write_text(title + header + "\n".join(rows) + "\n\n" + "\n".join(runs) + "\n")
     print(header + line)
 
 

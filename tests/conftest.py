@@ -28,6 +28,21 @@ REPO = Path(__file__).resolve().parents[1]
 BROAD_02 = REPO / "data" / "broad" / "02_undisturbed_slow_rotation_B.hdf5"
 
 
+def documented(path: str, pattern: str) -> tuple[float, float]:
+    """The figure that the document ``path`` (``README.md``, ``docs/tutorial.md``...) prints where ``pattern``
+    (one group; whitespace folded to single spaces) matches exactly once, and half its last printed digit: a test
+    that computes the figure holds the document to it."""
+    import re
+
+    found = re.findall(pattern, " ".join((REPO / path).read_text().split()))
+    assert len(found) == 1, f"{path}: {len(found)} matches for {pattern!r}"
+    text = found[0]
+    mantissa = text.lower().split("e")[0]
+    decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
+    exponent = int(text.lower().split("e")[1]) if "e" in text.lower() else 0
+    return float(text), 0.5 * 10.0 ** (exponent - decimals)
+
+
 _SIMULATED: dict[tuple[str, int], Path] = {}
 
 

@@ -11,6 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from imubench.cli.main import main
 from imubench.metrics import paired_rms_difference
+from imubench.report.compare import paired_block
 
 
 @pytest.fixture(scope="module")
@@ -28,12 +29,6 @@ def _total_deg(q_ref, q_dev):
     return np.degrees((Rotation.from_quat(q_ref, scalar_first=True).inv() * Rotation.from_quat(q_dev, scalar_first=True)).magnitude())
 
 
-def _block(t):
-    from imubench.report.compare import _block
-
-    return _block(t)
-
-
 def test_an_estimator_against_itself_plus_zero_mean_noise_is_no_difference(lowrot):
     """The same attitudes turned by white noise of zero mean (0.05 deg about random axes) score within the margin."""
     _, s = lowrot
@@ -41,7 +36,7 @@ def test_an_estimator_against_itself_plus_zero_mean_noise_is_no_difference(lowro
     noise = Rotation.from_rotvec(rng.normal(0.0, np.radians(0.05), (len(s.t_s), 3)))
     noisy = (Rotation.from_quat(s.q_dev_wxyz, scalar_first=True) * noise).as_quat(scalar_first=True)
     a, b = _total_deg(s.q_ref_wxyz, s.q_dev_wxyz), _total_deg(s.q_ref_wxyz, noisy)
-    d = paired_rms_difference(a, b, block=_block(s.t_s))
+    d = paired_rms_difference(a, b, block=paired_block(s.t_s))
     assert d.verdict == "no difference", d
     assert d.ci_deg[0] <= d.difference_deg <= d.ci_deg[1]
 
@@ -59,10 +54,10 @@ def test_an_estimator_better_by_a_fifth_of_a_degree_is_named(lowrot):
 
     angle = brentq(lambda x: float(np.sqrt(np.mean(worse(x) ** 2))) - rms_a - 0.2, 0.0, 0.2)
     b = worse(angle)
-    d = paired_rms_difference(a, b, block=_block(s.t_s))
+    d = paired_rms_difference(a, b, block=paired_block(s.t_s))
     assert d.verdict == "A better" and d.difference_deg == pytest.approx(0.2, abs=1e-9)
     assert d.ci_deg[0] < 0.2 < d.ci_deg[1] and d.ci_deg[0] > 0
-    assert paired_rms_difference(b, a, block=_block(s.t_s)).verdict == "B better"
+    assert paired_rms_difference(b, a, block=paired_block(s.t_s)).verdict == "B better"
 
 
 def test_compare_reads_scores_and_their_samples_and_writes_its_tables(tmp_path_factory, tmp_path):
@@ -127,26 +122,10 @@ def test_compare_refuses_what_is_not_a_result(tmp_path, capsys, files, message):
 def test_the_paired_interval_covers_a_known_difference_at_its_level():
     """Two runs whose errors are correlated in time (stationary AR(1), correlation times of 10 and 50 samples in 3000,
     with a part both share) and differ in RMS by a known amount: the paired interval, with compare's block (a tenth
-    of the samples), holds the true difference in 88-99 % of 200 seeded recordings (94.5 and 91.5 % today); with
-    blocks of single samples it would not (under 60 % of the first 20)."""
-    from scipy.signal import lfilter
+    of the samples), holds the true difference in 88-99 % of 200 seeded recordings (bench/results/known_answers.md
+    measures it on more); with blocks of single samples it would not (under 60 % of 20)."""
+    from imubench.known_answers import paired_interval
 
-    from imubench.report.compare import _block
-
-    n, sigma = 3000, 0.3
-    truth = np.sqrt(1.1**2 + sigma**2 + 0.2**2) - np.sqrt(1.0 + sigma**2 + 0.2**2)
     for tau in (10, 50):
-        rng = np.random.default_rng(2)
-        phi = np.exp(-1 / tau)
-        hits = single = 0
-        for k in range(200):
-            x, y, shared = (lfilter([1.0], [1.0, -phi], rng.normal(0, s * np.sqrt(1 - phi**2), n), zi=[rng.normal(0, s) * phi])[0]
-                            for s in (sigma, sigma, 0.2))
-            a, b = 1.0 + x + shared, 1.1 + y + shared
-            lo, hi = paired_rms_difference(a, b, block=_block(np.arange(n) / 100.0), n_boot=500, seed=k).ci_deg
-            hits += lo <= truth <= hi
-            if k < 20:
-                lo, hi = paired_rms_difference(a, b, block=1, n_boot=200, seed=k).ci_deg
-                single += lo <= truth <= hi
-        assert 0.88 * 200 <= hits <= 0.99 * 200, (tau, hits)
-        assert single < 0.6 * 20, (tau, single)
+        assert 0.88 <= paired_interval(200, tau).fraction <= 0.99, tau
+        assert paired_interval(20, tau, single_samples=True, n_boot=200).fraction < 0.6, tau

@@ -10,6 +10,7 @@ from imubench.core import rotations as rot
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.estimators import wb3 as W
 from imubench.estimators.wb3_model import Wb3Params, attitude_covariance
+from imubench.known_answers import errors_with_covariance, random_covariances
 from imubench.metrics import attitude_errors, consistency, nees
 from imubench.score import score
 from imubench.sync import Alignment
@@ -18,50 +19,17 @@ G = 9.81
 FIELD_NWU = np.array([30.0, 0.0, -35.0])
 
 
-def random_covariances(rng, n, scale_rad=0.01):
-    a = rng.normal(0.0, scale_rad, (n, 3, 3))
-    return a @ np.swapaxes(a, 1, 2) + np.eye(3) * (0.2 * scale_rad) ** 2
-
-
-def errors_drawn_from(rng, cov):
-    """Quaternions q_ref, q_dev with q_ref^-1 q_dev = exp(d), d ~ N(0, cov) per sample."""
-    n = len(cov)
-    d = np.einsum("tij,tj->ti", np.linalg.cholesky(cov), rng.normal(size=(n, 3)))
-    q_ref = random_quats(rng, n)
-    return q_ref, rot.multiply(q_ref, rot.from_rotvec(d))
-
-
-def correlated_errors(rng, n, cov, phi):
-    """Errors with the stationary covariance ``cov`` (3, 3), an AR(1) in time with coefficient ``phi``."""
-    from scipy.signal import lfilter
-
-    white = rng.normal(size=(n, 3)) * np.sqrt(1.0 - phi**2)
-    z = lfilter([1.0], [1.0, -phi], white, axis=0, zi=rng.normal(size=(1, 3)) * phi)[0]
-    q_ref = random_quats(rng, n)
-    return q_ref, rot.multiply(q_ref, rot.from_rotvec(z @ np.linalg.cholesky(cov).T))
-
-
 def test_nees_of_draws_with_the_stated_covariance_is_three_and_its_interval_covers_it():
     # independent errors (a covariance per sample), and errors correlated over about 50 samples (nominal 95 %;
-    # measured 95.8 % and 95.0 % over 400 seeds)
+    # bench/results/known_answers.md measures it on more recordings); the verdict is "consistent" exactly when
+    # the interval holds 3 (nees_interval raises otherwise)
+    from imubench.known_answers import nees_interval
+
     for case in ("independent", "correlated"):
-        covered, verdicts = 0, []
-        for seed in range(200):
-            rng = np.random.default_rng(seed)
-            if case == "independent":
-                cov = random_covariances(rng, 1000)
-                q_ref, q_dev = errors_drawn_from(rng, cov)
-            else:
-                cov = np.tile(random_covariances(rng, 1)[0], (4000, 1, 1))
-                q_ref, q_dev = correlated_errors(rng, 4000, cov[0], 0.98)
-            c = consistency(nees(q_ref, q_dev, cov), n_boot=300)
-            covered += c.ci[0] <= 3.0 <= c.ci[1]
-            verdicts.append(c.verdict)
-        assert 0.90 <= covered / 200 <= 0.99, (case, covered)
-        assert verdicts.count("consistent") == covered
+        assert 0.90 <= nees_interval(200, case).fraction <= 0.99, case
     rng = np.random.default_rng(7)
     cov = random_covariances(rng, 20000)
-    q_ref, q_dev = errors_drawn_from(rng, cov)
+    q_ref, q_dev = errors_with_covariance(rng, cov)
     values = nees(q_ref, q_dev, cov)
     c = consistency(values)
     assert abs(c.mean_nees - 3.0) < 0.1 and abs(c.fraction_outside - 0.05) < 0.01
@@ -72,7 +40,7 @@ def test_nees_of_draws_with_the_stated_covariance_is_three_and_its_interval_cove
 def test_a_covariance_too_small_or_too_large_is_named(factor, verdict):
     rng = np.random.default_rng(3)
     cov = random_covariances(rng, 5000)
-    q_ref, q_dev = errors_drawn_from(rng, cov)
+    q_ref, q_dev = errors_with_covariance(rng, cov)
     c = consistency(nees(q_ref, q_dev, cov * factor))
     assert c.verdict == verdict and c.mean_nees == pytest.approx(3.0 / factor, rel=0.1)
 

@@ -1,20 +1,18 @@
-"""The tutorial's BROAD figures are what imubench computes today (issue 24): each number is read from the
-tutorial's own text and compared, to its printed precision, with the result of the command it describes
+"""The tutorial's (and the README's) BROAD figures are what imubench computes today (issue 24): each number is read from the
+document's own text and compared, to its printed precision, with the result of the command it describes
 (BROAD 02 with VQF 9D over `movement`). A change of the code that moves one fails here until the tutorial
 says the new figure; a change of the text that no run supports fails too."""
 
-import re
 
 import numpy as np
 import pytest
-from conftest import BROAD_02, REPO
+from conftest import BROAD_02, REPO, documented
 
 from imubench.core import rotations as rot
 from imubench.evaluate import AlignOptions, calibrate, evaluate
 from imubench.io import broad
 from imubench.loading import load_session
 
-TUTORIAL = (REPO / "docs" / "tutorial.md").read_text()
 
 
 @pytest.fixture(scope="module")
@@ -32,15 +30,6 @@ def runs():
     for method, options in (("rig", AlignOptions(rig=rig)), ("none", AlignOptions()), ("physics", AlignOptions())):
         out[f"30 {method}"] = evaluate(s30, method=method, estimator="vqf9d", mask="movement", options=options).devices["imu"]
     return out
-
-
-def _quoted(pattern: str) -> tuple[float, float]:
-    """The number the tutorial prints where ``pattern`` (with one group) matches, and half its last digit."""
-    found = re.findall(pattern, " ".join(TUTORIAL.split()))
-    assert len(found) == 1, (pattern, found)
-    text = found[0]
-    decimals = len(text.split(".")[1]) if "." in text else 0
-    return float(text), 0.5 * 10.0**-decimals
 
 
 def _deg(q) -> float:
@@ -72,8 +61,15 @@ def test_the_tutorials_trial_30_statuses_are_todays(runs):
     assert runs["30 physics"].status != "ok" and {"frames_disagree", "field_disturbed"} <= {f.split(":")[0] for f in failed}
 
 
-@pytest.mark.parametrize(("what", "pattern", "value"), FIGURES, ids=[f[0] for f in FIGURES])
-def test_the_tutorials_broad_figure_is_todays(runs, what, pattern, value):
-    quoted, half_digit = _quoted(pattern)
+README_FIGURES = [  # the same runs, as the README's feature table quotes them
+    ("fast offset ms", r"on BROAD the fast method finds ([\d.]+) ms and [\d.]+ deg", lambda r: abs(r["fast"].alignment.offset_s) * 1e3),
+    ("fast q_world deg", r"on BROAD the fast method finds [\d.]+ ms and ([\d.]+) deg", lambda r: _deg(r["fast"].alignment.q_world)),
+]
+
+
+@pytest.mark.parametrize(("doc", "what", "pattern", "value"), [("docs/tutorial.md", *f) for f in FIGURES] + [("README.md", *f) for f in README_FIGURES],
+                         ids=[f"tutorial: {f[0]}" for f in FIGURES] + [f"README: {f[0]}" for f in README_FIGURES])
+def test_the_documents_broad_figure_is_todays(runs, doc, what, pattern, value):
+    quoted, half_digit = documented(doc, pattern)
     got = value(runs)
-    assert abs(got - quoted) <= half_digit + 1e-9, f"{what}: the tutorial says {quoted}, imubench computes {got:.4f}"
+    assert abs(got - quoted) <= half_digit + 1e-9, f"{what}: {doc} says {quoted}, imubench computes {got:.4f}"

@@ -19,10 +19,14 @@ EKF_KERNEL = r"\| WB-3 EKF kernel, us/sample \(trial A, 20,000 samples\) \| ([\d
 GA_DTW_A = r"\| GA\+DTW trial A \(10001 samples, 500 x 200\), runtime_s \| ([\d.]+) \|"
 PAPER_BOTH = r"\| imubench paper --method both \| ([\d.]+) \|"
 BROAD_RIG = r"Rig: ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score"
+BROAD_RANGES = (r"the rig's clock ([\d.]+)-([\d.]+) ms from the corrected one; q_body ([\d.]+)-([\d.]+) deg from the dataset's; "
+                r"`mag_delay` ([\d.]+)-([\d.]+) ms, on trials 02, 07 \(and ([\d.]+) ms on 30, which failed\)")
 LAB_RIG = r"The rig against the truth: ([-+][\d.]+) to ([-+][\d.]+) deg"
 MARKERS = (r"\| three-marker \(eq. 1-3\) \| ([\d.]+) \| ([\d.]+) \|\n\| fit, layout measured \| ([\d.]+) \| ([\d.]+) \|[\s\S]*?"
            r"fit, layout measured: RMS error (\d+) % lower")
 NEES_DEFAULTS = r"Mean NEES, defaults: trials A-D ([\d.]+) to ([\d.]+), BROAD ([\d.]+) to ([\d.]+)\."
+
+KNOWN = r"\| {} \([^|]*\| {}[^|]*\| \d+ of (\d+) \| ([\d.]+) % \+- [\d.]+ \|"
 
 CLAIMS = [  # (what, document, its words, result file, its words[, order]): each regex captures the same figures (in order)
     ("interval coverage", "README.md",
@@ -32,12 +36,30 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"\| rig \(absolute\) \| \d+% of \d+ \| (\d+)% of \d+ \|"),
     ("fitted lower bounds", "README.md", r"above the fitted total on (\d+) % of (\d+) cells, and above its roll, pitch and yaw on (\d+) % of (\d+)",
      "interval_coverage.md", LOWER_BOUND),
+    ("GA+DTW lower bounds", "README.md", r"at or above their totals on (\d+) % and (\d+) %\s+of (\d+) cells, above their roll, pitch and yaw on "
+     r"(\d+) % and (\d+) % of (\d+)", "interval_coverage_both.md",
+     r"\| GA\+DTW \(fitted\) \| (\d+)% of (\d+) \| (\d+)% of (\d+) \|\n\| paper-style: along the DTW warp \| (\d+)% of \d+ \| (\d+)% of \d+ \|",
+     (0, 4, 1, 2, 5, 3)),
     ("fitted lower bounds", "docs/tutorial.md", r"at or above the fitted total on\s+(\d+) % of the cells", "interval_coverage.md",
      r"\| fast \(fitted\) \| (\d+)% of \d+ \|"),
     ("BROAD rig range", "README.md", r"rig \(from 02, or 07 for 02\): ([-+][\d.]+) to ([-+][\d.]+) deg",
      "real_validity.md", BROAD_RIG),
     ("BROAD physics", "README.md", r"physics: (\d+) of (\d+) pass, within ([\d.]+) deg of the dataset's score",
      "real_validity.md", r"Physics: (\d+) of (\d+) runs pass, all within ([\d.]+) deg of the dataset's score"),
+    ("NEES coverage", "docs/results.md", r"ten blocks: ([\d.]+) % and ([\d.]+) % coverage at nominal 95 % on independent and correlated errors, "
+     r"([\d,]+) recordings each", "known_answers.md",
+     KNOWN.format("NEES", "independent") + r"\n" + KNOWN.format("NEES", "AR\\(1\\) errors"), (1, 3, 0)),
+    ("paired coverage", "docs/results.md", r"holds the truth in ([\d.]+) and\s+([\d.]+) % of ([\d,]+) recordings", "known_answers.md",
+     KNOWN.format("paired RMS difference", "AR\\(1\\), 3,000 samples, correlation 10") + r"\n"
+     + KNOWN.format("paired RMS difference", "AR\\(1\\), 3,000 samples, correlation 50"), (1, 3, 0)),
+    ("drift coverage", "docs/results.md", r"under a block: ([\d.]+) % of ([\d,]+) known recordings", "known_answers.md",
+     KNOWN.format("heading drift rate", "0.3 deg/min"), (1, 0)),
+    ("BROAD ranges", "README.md", r"its clock ([\d.]+)-([\d.]+) ms from the corrected one;[^|]*the dataset's body frame is ([\d.]+)-([\d.]+) deg "
+     r"from the gyro's; `mag_delay` \(([\d.]+)-([\d.]+) ms\) on 02 and 07 \(and ([\d.]+) ms on 30, which fails\)", "real_validity.md", BROAD_RANGES),
+    ("BROAD body frame", "docs/sync.md", r"Its body frame is ([\d.]+)-([\d.]+) deg from the gyro's on the runs that pass", "real_validity.md",
+     BROAD_RANGES, (2, 3)),
+    ("BROAD magnetometer delay", "docs/sync.md", r"lags its gyro by\s+([\d.]+)-([\d.]+) ms on 02 and 07", "real_validity.md", BROAD_RANGES, (4, 5)),
+    ("BROAD body frame", "docs/results.md", r"dataset's body frame is ([\d.]+)-([\d.]+) deg from the gyro's", "real_validity.md", BROAD_RANGES, (2, 3)),
     ("BROAD rig range", "docs/results.md", r"02\) lands ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score",
      "real_validity.md", BROAD_RIG),
     ("virtual-lab rig", "README.md", r"rig ([-+][\d.]+) to ([-+][\d.]+) deg from the truth \(p95 of \\\|\.\\\| ([\d.]+);",
@@ -66,13 +88,30 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"A 3600 s[\s\S]*?\| markers \| ([\d.]+) \|\n\| read wb3 \| ([\d.]+) \|[\s\S]*?\| align \| ([\d.]+) \|\n\| score \| ([\d.]+) \|\n"
      r"\| absolute \| ([\d.]+) \|"),
     ("the EKF kernel", "README.md", r"\| ([\d.]+) us/sample \(5,900x real time at 200 Hz\), VQF ([\d.]+) us/sample", "speed_table.md", EKF_KERNEL),
-    ("the EKF kernel", "README.md", r"\| ([\d.]+) us/sample \(VQF ([\d.]+) in the same run", "speed_table.md", EKF_KERNEL),
-    ("GA+DTW on trial A", "README.md", r"\| ([\d.]+) s with the default \+-25-sample band on a clean device", "speed_table.md", GA_DTW_A),
-    ("GA+DTW on trial A", "README.md", r"a clean device \| 24-27 s \| ([\d.]+) s \(\[speed_table.md\]", "speed_table.md", GA_DTW_A),
-    ("the hour's simulate", "README.md", r"`simulate` \| 76 s, 3.5 GB \| ([\d.]+) s,", "hour.md",
-     r"\| `imubench simulate hour.toml --out sim --force` \| ([\d.]+) \|"),
-    ("the hour's estimate", "README.md", r"on the CAN log \| 28 s, 1.9 GB \| ([\d.]+) s,", "hour.md", r"\| `imubench estimate [^|]*\| ([\d.]+) \|"),
-    ("the hour's score", "README.md", r"--method fast` \| 53 s, 1.9 GB \| ([\d.]+) s,", "hour.md", r"\| `imubench score sim [^|]*\| ([\d.]+) \|"),
+    ("the EKF kernel", "README.md", r"\| ([\d.]+) us/sample \(VQF ([\d.]+) in the same run\)", "speed_table.md", EKF_KERNEL),
+    ("GA+DTW on trial A", "README.md", r"plus 0.5 deg noise\) \| ([\d.]+) s \|", "speed_table.md", GA_DTW_A),
+    ("the speed table's fast method", "README.md", r"`runtime_s` \| ([\d.]+) s \(02\), ([\d.]+) s \(07\) \|", "speed_table.md",
+     r"\| fast method, 02 [^|]*\| ([\d.]+) \|[\s\S]*?\| fast method, 07 [^|]*\| ([\d.]+) \|"),
+    ("the speed table's whole process", "README.md", r"--method fast` \| ([\d.]+) s \(02\), ([\d.]+) s \(07\); qmt's", "speed_table.md",
+     r"\| whole process: score 02 --device wb3=ATT.csv --method fast \| ([\d.]+) \|[\s\S]*?"
+     r"\| whole process: score 07 --device wb3=ATT.csv --method fast \| ([\d.]+) \|"),
+    ("qmt on BROAD", "README.md", r"take ([\d.]+) s and ([\d.]+) s on the same recordings", "qmt_compare.md",
+     r"\| 02_undisturbed_slow_rotation_B \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|\n\| 07_undisturbed_fast_rotation_B \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|"),
+    ("the failing fit", "README.md", r"\| ([\d.]+) s, reported failed \(a good fit of all of 07's 3 minutes: ([\d.]+) s\)", "speed_table.md",
+     r"\| fast method, 07 [^|]*\| ([\d.]+) \|[\s\S]*?\| fast method, a fit that cannot succeed [^|]*\| ([\d.]+) \|", (1, 0)),
+    ("the hour", "README.md", r"`simulate` \| ([\d.]+) s, (\d+) MB \((\d+) MB with its Vicon writer\)[\s\S]*?on the CAN log \| ([\d.]+) s, "
+     r"(\d+) MB \((\d+) MB with its second writer\)[\s\S]*?--method fast` \| ([\d.]+) s, (\d+) MB; the fast method ([\d.]+) s \(WB-3\) "
+     r"and ([\d.]+) s \(InertiaCube3\)", "hour.md",
+     r"\| `imubench simulate [^|]*\| ([\d.]+) \| (\d+) \| (\d+) \|[^\n]*\n\| `imubench estimate [^|]*\| ([\d.]+) \| (\d+) \| (\d+) \|[^\n]*\n"
+     r"\| `imubench score [^|]*\| ([\d.]+) \| (\d+) \| \d+ \|[\s\S]*?wb3: ([\d.]+) s[^)]*\); ic3: ([\d.]+) s"),
+    ("the hour at 1 kHz", "README.md", r"`score` \| ([\d.]+) s, (\d+) MB; ([\d.]+) s, (\d+) MB \((\d+) MB with its second writer\); ([\d.]+) s, "
+     r"(\d+) MB; the fast method ([\d.]+) s on the WB-3", "hour_wb3_1000hz.md",
+     r"\| `imubench simulate [^|]*\| ([\d.]+) \| (\d+) \| \d+ \|[^\n]*\n\| `imubench estimate [^|]*\| ([\d.]+) \| (\d+) \| (\d+) \|[^\n]*\n"
+     r"\| `imubench score [^|]*\| ([\d.]+) \| (\d+) \| \d+ \|[\s\S]*?wb3: ([\d.]+) s"),
+    ("GA+DTW on BROAD 02", "README.md", r"whole evaluation \| ([\d.]+) s, with a progress bar", "speed_table.md",
+     r"\| GA\+DTW on BROAD 02 [^|]*\| ([\d.]+) \|"),
+    ("the paper job's time", "README.md", r"\| `imubench paper --method both` \| ([\d.]+) s \|", "speed_table.md", PAPER_BOTH),
+    ("imubench --help", "README.md", r"\| `imubench --help` \| ([\d.]+) s \|", "speed_table.md", r"\| imubench --help \| ([\d.]+) \|"),
     ("the WB-3 EKF searched", "README.md", r"24 points\) over A-D and all four BROAD trials by the rig: TAGP ([\d.]+) deg against the defaults' ([\d.]+)",
      "tune_search_wb3.md", r"mean ([\d.]+) deg; the defaults: ([\d.]+) deg"),
     ("the WB-3 EKF's NEES", "README.md", r"is ([\d.]+) to ([\d.]+) on trials A-D and ([\d.]+) to ([\d.]+) on BROAD: overconfident",
@@ -129,8 +168,8 @@ def _figures(path, pattern):
 def test_a_documented_figure_is_its_result_files(what, doc, words, result, result_words, order):
     """``order``, where given, says which of the result file's figures each quoted one is (a document may list them
     in another order)."""
-    quoted = _figures(doc, words)
-    measured = _figures(RESULTS / result, result_words)
+    quoted = [q.replace(",", "") for q in _figures(doc, words)]  # 4,000 as 4000
+    measured = [m.replace(",", "") for m in _figures(RESULTS / result, result_words)]
     if order is not None:
         measured = [measured[k] for k in order]
     digits = [len(q.split(".")[1]) if "." in q else 0 for q in quoted]
@@ -138,3 +177,27 @@ def test_a_documented_figure_is_its_result_files(what, doc, words, result, resul
     rounded = [float(Decimal(m).quantize(Decimal(1).scaleb(-d), rounding=ROUND_HALF_UP)) for m, d in zip(measured, digits)]
     assert [float(q) for q in quoted] == rounded, \
         f"{what}: {doc} says {quoted}, {result} has {measured}"
+
+
+PROVENANCE = re.compile(r"^(?:- row \d+: )?(?:Written by `(?:python|\S+/python) (bench/\w+\.py)[^`]*` on \d{4}-\d\d-\d\d \d\d:\d\d UTC at commit "
+                        r"([0-9a-f]{7,40})|Provenance recovered from git \(this file predates recorded provenance\): `(?:python|\S+/python) "
+                        r"(bench/\w+\.py)[^`]*`, committed in ([0-9a-f]{7,40}) on \d{4}-\d\d-\d\d)", re.M)
+
+
+@pytest.mark.parametrize("result", sorted(p.name for p in RESULTS.glob("*.md")))
+def test_every_result_file_says_which_run_wrote_it(result):
+    """A result file ends with the command that wrote it, its commit and machine (bench/provenance.py), or, for a
+    file older than that line, the same recovered from git, saying so; the command's script exists, and the commit
+    is in this repository's history (where it has the whole history)."""
+    import subprocess
+
+    text = (RESULTS / result).read_text()
+    found = [(m.group(1) or m.group(3), m.group(2) or m.group(4)) for m in PROVENANCE.finditer(text)]
+    assert found, f"bench/results/{result}: no provenance line (bench/provenance.write_result writes one)"
+    history = (REPO / ".git").exists() and subprocess.run(
+        ["git", "rev-parse", "--is-shallow-repository"], cwd=REPO, capture_output=True, text=True).stdout.strip() == "false"
+    for script, commit in found:
+        assert (REPO / script).is_file(), f"bench/results/{result}: its command runs {script}, which does not exist"
+        if history:  # a shallow clone lacks the older commits
+            known = subprocess.run(["git", "cat-file", "-e", f"{commit}^{{commit}}"], cwd=REPO, capture_output=True).returncode == 0
+            assert known, f"bench/results/{result}: commit {commit} is not in this repository's history"

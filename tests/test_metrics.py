@@ -70,20 +70,10 @@ def test_bootstrap_over_alternatives_holds_their_spread():
 
 def test_the_block_bootstrap_covers_a_known_rms_at_its_nominal_rate():
     """On a process with a known answer (AR(1) noise, correlation time 10 samples, RMS 1 by construction), the
-    95 % interval of the RMS holds it on 88-99 % of 300 recordings (92 % measured); resampling single samples,
-    as if the errors were independent, would not (the interval is then far too narrow)."""
-    from scipy.signal import lfilter
+    95 % interval of the RMS holds it on 88-99 % of 300 recordings (bench/results/known_answers.md measures it on
+    more); resampling single samples, as if the errors were independent, would not (the interval is then far too
+    narrow)."""
+    from imubench.known_answers import rms_interval
 
-    from imubench.metrics import bootstrap_rms_ci
-
-    phi, n, reps = 0.9, 4000, 300
-    rng = np.random.default_rng(1)
-    noise = rng.normal(0.0, np.sqrt(1 - phi**2), (reps, n + 500))
-    series = lfilter([1.0], [1.0, -phi], noise, axis=1)[:, 500:]  # stationary, variance 1
-    def coverage(block: int, runs) -> float:
-        return float(np.mean([(lambda lo, hi: lo[0] <= 1.0 <= hi[0])(*bootstrap_rms_ci(x, block=block, n_boot=400, seed=k))
-                              for k, x in enumerate(runs)]))
-
-    covered = {100: coverage(100, series), 1: coverage(1, series[:60])}  # (single samples cost 100 times the draws)
-    assert 0.88 <= covered[100] <= 0.99
-    assert covered[1] < 0.6
+    assert 0.88 <= rms_interval(300).fraction <= 0.99
+    assert rms_interval(60, block=1).fraction < 0.6  # (single samples cost 100 times the draws)

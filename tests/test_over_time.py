@@ -138,23 +138,12 @@ def test_the_signed_heading_error_and_its_drift_rate():
 def test_the_drift_intervals_cover_the_true_rate_at_their_nominal_level():
     """On a process with a known answer (a slope of 0.3 deg/min under correlated AR(1) noise of 1 deg with a 5 s
     correlation time, ten minutes at 10 Hz), the default 95 % moving-block interval holds the true slope in 88-99 % of
-    200 recordings (seeded; 93 % today), and resampling single samples (blocks of one sample) would not (under 60 % of
-    the first 50)."""
-    from scipy.signal import lfilter
+    200 recordings (bench/results/known_answers.md measures it on more), and resampling single samples (blocks of
+    one sample) would not (under 60 % of 50)."""
+    from imubench.known_answers import drift_interval
 
-    rng = np.random.default_rng(11)
-    t = np.arange(0, 600, 0.1)
-    phi = np.exp(-0.1 / 5.0)
-    hits = {None: 0, 0.1: 0}
-    for k in range(200):
-        e = rng.normal(0, np.sqrt(1 - phi**2), len(t))
-        e[0] = rng.normal()
-        y = 0.3 * t / 60 + lfilter([1.0], [1.0, -phi], e)
-        for block in hits if k < 50 else (None,):
-            lo, hi = drift_rate(t, y, block_s=block, n_boot=400, seed=k).ci_deg_per_min
-            hits[block] += lo <= 0.3 <= hi
-    assert 0.88 * 200 <= hits[None] <= 0.99 * 200
-    assert hits[0.1] < 0.6 * 50
+    assert 0.88 <= drift_interval(200).fraction <= 0.99
+    assert drift_interval(50, block_s=0.1).fraction < 0.6
 
 
 def test_rest_and_motion_are_told_apart_by_the_references_rate():

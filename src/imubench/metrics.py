@@ -239,7 +239,7 @@ def consistency(nees_values: ArrayLike, *, block: int | None = None, n_boot: int
     m = int(np.ceil(n / block)) if n else 0
     if m >= 5 and mean > 0:
         draws = _block_rms_draws(np.sqrt(np.maximum(values, 0.0)), block=block, n_boot=n_boot, seed=seed)[:, 0] ** 2  # mean = rms(sqrt)^2
-        half = _t_half_width(np.log(np.maximum(draws, 1e-300)), m, level)
+        half = t_half_width(np.log(np.maximum(draws, 1e-300)), m, level)
         ci = (mean * float(np.exp(-half)), mean * float(np.exp(half)))
     if np.isnan(ci[0]):
         verdict = "undecided"
@@ -395,7 +395,7 @@ def _block_rms_draws(errors: ArrayLike, *, block: int, n_boot: int, seed: int) -
     return np.sqrt(block_sums.sum(axis=1) / (n_blocks * block))
 
 
-def _t_half_width(draws: FloatArray, m: int, level: float) -> float:
+def t_half_width(draws: FloatArray, m: int, level: float) -> float:
     """Half the width of a t interval (``m - 1`` degrees of freedom) on the standard error of a block bootstrap's
     ``draws`` over ``m`` blocks, with ``m / (m - 1)`` (the blocks' own variance is a sample's): with a few blocks
     of errors correlated in time the draws' percentiles are too narrow (tests/test_compare.py,
@@ -470,7 +470,7 @@ def paired_rms_difference(a_deg: ArrayLike, b_deg: ArrayLike, *, block: int, mar
     block = max(1, min(int(block), len(a)))
     m = int(np.ceil(len(a) / block))
     draws = _block_rms_draws(np.column_stack([a, b]), block=block, n_boot=n_boot, seed=seed)
-    half = _t_half_width(draws[:, 1] - draws[:, 0], m, level)
+    half = t_half_width(draws[:, 1] - draws[:, 0], m, level)
     centre = rms(b) - rms(a)
     lo, hi = centre - half, centre + half
     if -margin_deg < lo and hi < margin_deg:

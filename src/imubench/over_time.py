@@ -169,9 +169,11 @@ def drift_rate(t_s: ArrayLike, error_deg: ArrayLike, *, block_s: float | None = 
     """The slope of ``error_deg`` against ``t_s`` (seconds) in degrees per minute, with a moving-block bootstrap
     interval: blocks of ``block_s`` seconds of consecutive samples (by default an eighth of the span, at least
     10 s) are drawn with replacement and the line is fitted again (from the blocks' sums, so a draw costs no
-    pass over the samples). The interval holds the slope at its level when the error's correlation time is well
-    under a block (tests/test_over_time.py: 93 % at nominal 95 % for 5 s in ten minutes); an error that wanders
-    over minutes makes it too narrow. Under five blocks: no interval (NaN)."""
+    pass over the samples); the interval is a t interval (blocks less one degrees of freedom) on the draws'
+    standard error, as the paired test's (:func:`imubench.metrics.t_half_width`: the draws' percentiles are too
+    narrow with eight blocks). It holds the slope at its level when the error's correlation time is well under a
+    block (bench/results/known_answers.md, for 5 s in ten minutes); an error that wanders over minutes makes it
+    too narrow. Under five blocks: no interval (NaN)."""
     t, y = np.asarray(t_s, dtype=float), np.asarray(error_deg, dtype=float)
     if t.shape != y.shape or t.ndim != 1:
         raise ImubenchError(f"expected times and errors of one shape, got {t.shape} and {y.shape}")
@@ -200,9 +202,10 @@ def drift_rate(t_s: ArrayLike, error_deg: ArrayLike, *, block_s: float | None = 
     m = n_blocks * block
     st, sy, stt, sty = (s[starts].sum(axis=1) for s in (s_t, s_y, s_tt, s_ty))
     boot = (sty - st * sy / m) / (stt - st * st / m)
-    alpha = (1.0 - level) / 2.0
-    lo, hi = np.quantile(boot, [alpha, 1.0 - alpha])
-    return Drift(slope * 60.0, (float(lo) * 60.0, float(hi) * 60.0), level, float(t[-1] - t[0]))
+    from imubench.metrics import t_half_width  # (metrics reads this module)
+
+    half = t_half_width(boot, n_blocks, level)
+    return Drift(slope * 60.0, ((slope - half) * 60.0, (slope + half) * 60.0), level, float(t[-1] - t[0]))
 
 
 @dataclass(frozen=True)

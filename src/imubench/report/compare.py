@@ -201,7 +201,7 @@ def load_runs(inputs: Sequence[tuple[str | None, Path]]) -> list[Run]:
     return runs
 
 
-def _block(t: np.ndarray) -> int:
+def paired_block(t: np.ndarray) -> int:
     """The paired bootstrap's block: a tenth of the samples (ten blocks), and at least one second of them."""
     rate = 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else 1.0
     return int(max(round(rate), len(t) // 10, 1))
@@ -229,7 +229,7 @@ def compare(runs: Sequence[Run], *, margin_deg: float = 0.05, level: float = 0.9
                     if len(common) < 2:
                         row["test"] = {"baseline": base.label, "verdict": "no common samples"}
                     else:
-                        d = paired_rms_difference(base.errors_deg[ia], r.errors_deg[ib], block=_block(common), margin_deg=margin_deg,
+                        d = paired_rms_difference(base.errors_deg[ia], r.errors_deg[ib], block=paired_block(common), margin_deg=margin_deg,
                                                   level=level, seed=seed)
                         verdict = {"A better": f"{base.label} better", "B better": f"{r.label} better"}.get(d.verdict, d.verdict)
                         row["test"] = {"baseline": base.label, **d.as_dict(), "verdict": verdict}
