@@ -26,6 +26,8 @@ MARKERS = (r"\| three-marker \(eq. 1-3\) \| ([\d.]+) \| ([\d.]+) \|\n\| fit, lay
            r"fit, layout measured: RMS error (\d+) % lower")
 NEES_DEFAULTS = r"Mean NEES, defaults: trials A-D ([\d.]+) to ([\d.]+), BROAD ([\d.]+) to ([\d.]+)\."
 
+PYTEST_SPEED = r"\| test_speed_{}(?:\[[^]]*\])? \| \d+ \| [\d.]+ m?s \| ([\d.]+) m?s \|"
+PER_SAMPLE = r"\| test_speed_estimators.py::test_{} \| [^\n]*\| ([\d.]+) us \|"
 KNOWN = r"\| {} \([^|]*\| {}[^|]*\| \d+ of (\d+) \| ([\d.]+) % \+- [\d.]+ \|"
 
 CLAIMS = [  # (what, document, its words, result file, its words[, order]): each regex captures the same figures (in order)
@@ -54,6 +56,20 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      + KNOWN.format("paired RMS difference", "AR\\(1\\), 3,000 samples, correlation 50"), (1, 3, 0)),
     ("drift coverage", "docs/results.md", r"under a block: ([\d.]+) % of ([\d,]+) known recordings", "known_answers.md",
      KNOWN.format("heading drift rate", "0.3 deg/min"), (1, 0)),
+    ("simulate and write trial A", "README.md", r"library call \| ([\d.]+) ms \(median of 3", "pytest_speed.md",
+     PYTEST_SPEED.format("sim.py::test_simulate_and_write_trial_a")),
+    ("core speeds", "README.md", r"a BROAD trial read \| ([\d.]+) ms, ([\d.]+) ms, ([\d.]+) ms, ([\d.]+) ms, ([\d.]+) ms; ([\d.]+) ms",
+     "pytest_speed.md", r"[^\n]*\n".join(PYTEST_SPEED.format("core.py::test_" + t) for t in
+                                   ("three_marker_attitude_10k", "fit_attitude_10k", "slerp_irregular_to_10k", "metrics_10k",
+                                    "read_vicon_csv_10k", "read_broad_trial"))),
+    ("estimator speeds", "docs/estimators.md", r"kernel ([\d.]+) us \(4,000x real time at 200 Hz\), filterpy reference ([\d.]+) us, vqf ([\d.]+) us, "
+     r"imufusion\s+([\d.]+) us", "pytest_speed.md",
+     r"\n".join(PER_SAMPLE.format(t) for t in ("wb3_kernel", "wb3_filterpy_reference", r"baseline\[vqf9d\]", r"baseline\[imufusion\]"))),
+    ("the BROAD audit", "README.md", r"offset ([-\d.]+) \+- ([\d.]+) ms \(1/240 s = 4.17\), spread ([\d.]+) ms; \"differs\" on all four",
+     "audit_broad.md", r"- offset: ([-\d.]+) \+- ([\d.]+) ms \(weighted mean over 4 recording\(s\), spread ([\d.]+)\); the dataset's claim differs on 4"),
+    ("the BROAD audit", "README.md", r"`imubench audit data/broad`, ([\d.]+) s;", "audit_broad.md", r"--out DIR`, ([\d.]+) s as a whole process"),
+    ("the BROAD audit", "docs/sync.md", r"measures it per recording: ([-\d.]+) ms \+- ([\d.]+)\s+\(weighted mean of the four; spread ([\d.]+) ms\)",
+     "audit_broad.md", r"- offset: ([-\d.]+) \+- ([\d.]+) ms \(weighted mean over 4 recording\(s\), spread ([\d.]+)\)"),
     ("BROAD ranges", "README.md", r"its clock ([\d.]+)-([\d.]+) ms from the corrected one;[^|]*the dataset's body frame is ([\d.]+)-([\d.]+) deg "
      r"from the gyro's; `mag_delay` \(([\d.]+)-([\d.]+) ms\) on 02 and 07 \(and ([\d.]+) ms on 30, which fails\)", "real_validity.md", BROAD_RANGES),
     ("BROAD body frame", "docs/sync.md", r"Its body frame is ([\d.]+)-([\d.]+) deg from the gyro's on the runs that pass", "real_validity.md",
