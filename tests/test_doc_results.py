@@ -70,6 +70,14 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
     ("the BROAD audit", "README.md", r"`imubench audit data/broad`, ([\d.]+) s;", "audit_broad.md", r"--out DIR`, ([\d.]+) s as a whole process"),
     ("the BROAD audit", "docs/sync.md", r"measures it per recording: ([-\d.]+) ms \+- ([\d.]+)\s+\(weighted mean of the four; spread ([\d.]+) ms\)",
      "audit_broad.md", r"- offset: ([-\d.]+) \+- ([\d.]+) ms \(weighted mean over 4 recording\(s\), spread ([\d.]+)\)"),
+    ("the hour's simulate", "docs/virtual_lab.md", r"simulates in ([\d.]+) s with a peak of (\d+) MB \((\d+) MB summed", "hour.md",
+     r"\| `imubench simulate [^|]*\| ([\d.]+) \| (\d+) \| (\d+) \|"),
+    ("the hour's simulate at 1 kHz", "docs/virtual_lab.md", r"at 1 kHz, (\d+) MB \(bench", "hour_wb3_1000hz.md",
+     r"\| `imubench simulate [^|]*\| [\d.]+ \| (\d+) \|"),
+    ("motion scale", "docs/virtual_lab.md", r"over 1 on only ([\d.]+) / ([\d.]+) / ([\d.]+) % of seeds of A, C\s+and D \(([\d.]+) % of\s+`pitch90`\) "
+     r"and at most ([\d.]+) over", "simulate_seeds.md",
+     r"\| A \| \d+ \| 0 \|  \| ([\d.]+)% \|[^\n]*\n\| B [^\n]*\n\| C \| \d+ \| 0 \|  \| ([\d.]+)% \| ([\d.]+) \|\n\| D \| \d+ \| 0 \|  \| ([\d.]+)% \|"
+     r"[^\n]*\n\| pitch90 \| \d+ \| 0 \|  \| ([\d.]+)% \|", (0, 1, 3, 4, 2)),
     ("BROAD ranges", "README.md", r"its clock ([\d.]+)-([\d.]+) ms from the corrected one;[^|]*the dataset's body frame is ([\d.]+)-([\d.]+) deg "
      r"from the gyro's; `mag_delay` \(([\d.]+)-([\d.]+) ms\) on 02 and 07 \(and ([\d.]+) ms on 30, which fails\)", "real_validity.md", BROAD_RANGES),
     ("BROAD body frame", "docs/sync.md", r"Its body frame is ([\d.]+)-([\d.]+) deg from the gyro's on the runs that pass", "real_validity.md",

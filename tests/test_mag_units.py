@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import BROAD_02
+from conftest import BROAD_02, documented
 
 from imubench.cli.main import main
 from imubench.core import rotations as rot
@@ -66,7 +66,11 @@ def test_a_normalised_magnetometer_scores_as_the_microtesla_one(normalised, tmp_
                 assert dev.errors.total_rmse_deg == pytest.approx(base.errors.total_rmse_deg, abs=1e-6), label
             else:  # north from unit vectors (a hard iron no longer a constant offset) within the stated 1-sigma of the uT one
                 world = float(np.degrees(rot.angle_between(dev.alignment.q_world, base.alignment.q_world)))
-                assert world < dev.alignment.uncertainty["world_deg"], (label, world)  # measured 0.27 against 0.42
+                assert world < dev.alignment.uncertainty["world_deg"], (label, world)
+                for pattern, value in ((r"physics puts north ([\d.]+) deg from the microtesla", world),
+                                       (r"recording's \(stated 1-sigma ([\d.]+);", dev.alignment.uncertainty["world_deg"])):
+                    quoted, half_digit = documented("docs/formats.md", pattern)  # what the format's documentation says
+                    assert abs(value - quoted) <= half_digit, (label, pattern, value)
                 assert abs(dev.errors.total_rmse_deg - base.errors.total_rmse_deg) < 0.3  # measured 1.00 against 1.21
     # a manifest declares it for a folder; --mag-units for files named one by one
     write_manifest(folder, reference, {"imu": ("as_ut.csv", "raw-imu")}, overwrite=True)

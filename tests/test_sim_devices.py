@@ -49,11 +49,13 @@ def test_ic3_model_keeps_the_calibration_to_the_papers_fig_6(seed):
     at_25 = np.mean((dt_ms >= 22.5) & (dt_ms < 27.5))
     assert abs(at_25 - 0.77) < 0.03
     assert np.mean(dt_ms > 80.0) > 0.12
-    if seed == 0:  # the README's figures are seed 0's
-        for pattern, share in ((r"\| ([\d.]+) % in 22.5-27.5 ms, [\d.]+ % over 80 ms \(seed 0\)", at_25),
-                               (r"\| [\d.]+ % in 22.5-27.5 ms, ([\d.]+) % over 80 ms \(seed 0\)", np.mean(dt_ms > 80.0))):
-            quoted, half_digit = documented("README.md", pattern)
-            assert abs(100 * share - quoted) <= half_digit, f"README.md says {quoted} %, the model gives {100 * share:.2f} %"
+    if seed == 0:  # the documents' figures are seed 0's
+        for doc, pattern, share in (("README.md", r"\| ([\d.]+) % in 22.5-27.5 ms, [\d.]+ % over 80 ms \(seed 0\)", at_25),
+                                    ("README.md", r"\| [\d.]+ % in 22.5-27.5 ms, ([\d.]+) % over 80 ms \(seed 0\)", np.mean(dt_ms > 80.0)),
+                                    ("docs/virtual_lab.md", r"histogram: (\d+) % of intervals within", at_25),
+                                    ("docs/virtual_lab.md", r"22.5-27.5 ms and (\d+) % over 80 ms", np.mean(dt_ms > 80.0))):
+            quoted, half_digit = documented(doc, pattern)
+            assert abs(100 * share - quoted) <= half_digit, f"{doc} says {quoted} %, the model gives {100 * share:.2f} %"
     wb3_dt_ms = np.diff(sim.wb3.t_s) * 1e3
     np.testing.assert_allclose(wb3_dt_ms, 5.0, atol=1e-9)  # Fig. 6: 100 % of WB-3 samples at 5 ms
 
