@@ -225,3 +225,14 @@ def test_every_result_file_says_which_run_wrote_it(result):
         if history:  # a shallow clone lacks the older commits
             known = subprocess.run(["git", "cat-file", "-e", f"{commit}^{{commit}}"], cwd=REPO, capture_output=True).returncode == 0
             assert known, f"bench/results/{result}: commit {commit} is not in this repository's history"
+
+
+def test_the_measured_coverage_of_every_95_percent_interval_is_near_95():
+    """The intervals that imubench prints as 95 % intervals hold the truth at 90-99 % in their benchmarks' last runs:
+    the paper tables' rig cells over 20 seeds (bench/interval_coverage.py) and every known-answer process
+    (bench/known_answers.py). A rerun that measures worse fails here until the interval, or the claim, is mended."""
+    text = (RESULTS / "interval_coverage.md").read_text()
+    rig = re.search(r"\| rig \(absolute\) \| \d+% of (\d+) \| (\d+)% of \d+ \|", text)
+    assert rig and int(rig.group(1)) >= 20 * 16 and 90 <= int(rig.group(2)) <= 99, rig and rig.groups()
+    known = re.findall(r"\| \d+ of (\d+) \| ([\d.]+) % \+- [\d.]+ \|", (RESULTS / "known_answers.md").read_text())
+    assert len(known) == 6 and all(int(n) >= 1000 and 90.0 <= float(c) <= 99.0 for n, c in known), known
