@@ -78,6 +78,31 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"and at most ([\d.]+) over", "simulate_seeds.md",
      r"\| A \| \d+ \| 0 \|  \| ([\d.]+)% \|[^\n]*\n\| B [^\n]*\n\| C \| \d+ \| 0 \|  \| ([\d.]+)% \| ([\d.]+) \|\n\| D \| \d+ \| 0 \|  \| ([\d.]+)% \|"
      r"[^\n]*\n\| pitch90 \| \d+ \| 0 \|  \| ([\d.]+)% \|", (0, 1, 3, 4, 2)),
+    ("the fast method's accuracy", "README.md", r"200 Hz: rotations ([\d.]+) / ([\d.]+) deg, offset ([\d.]+) ms, drift ([\d.]+) ppm, ([\d.]+) s max; "
+     r"InertiaCube3 timing: ([\d.]+) / ([\d.]+) deg, ([\d.]+) ms, ([\d.]+) ppm, ([\d.]+) s \(goals", "sync_accuracy.md", r"\| ic3 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| 20/20 \| ([\d.]+) \| [\d.]+ \|\n\| wb3 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| 20/20 \| ([\d.]+) \|",
+     (5, 6, 7, 8, 9, 0, 1, 2, 3, 4)),
+    ("the fast method's drift", "README.md", r"the drift goal \(2 ppm\) is missed: (\d+)-(\d+) ppm", "sync_accuracy.md", r"\| ic3 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| 20/20 \| ([\d.]+) \| [\d.]+ \|\n\| wb3 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| 20/20 \| ([\d.]+) \|", (8, 3)),
+    ("physics and the rig", "README.md", r"the WB-3 with a rig ([\d.]+)-([\d.]+) deg from the truth \(goal 0.1\), q_body on trial B [\d.]+ deg p95 "
+     r"\(goal 0.6\); short: the InertiaCube3 with a rig ([\d.]+)-([\d.]+) deg", "sync_physics.md",
+     r"\| A \| wb3 \| ([\d.]+) / [^\n]*\n\| A \| InertiaCube3 model \| [\d.]+ /[^\n]*\n[^\n]*\n\| C \| wb3 \| [\d.]+ /[^\n]*\n"
+     r"\| C \| InertiaCube3 model \| ([\d.]+) /[^\n]*\n[^\n]*\n\| D \| wb3 \| ([\d.]+) /[^\n]*\n\| D \| InertiaCube3 model \| ([\d.]+) /", (0, 2, 1, 3)),
+    ("physics' q_body on trial B", "README.md", r"q_body on trial B ([\d.]+) deg p95 \(goal 0.6\)", "sync_physics.md",
+     r"\| B \| wb3 \| [^|]*\|[^|]*\|[^|]*\|[^|]*\|[^|]*\|[^|]*\| ([\d.]+) / [\d.]+ \|"),
+    ("jittered stamps", "README.md", r"jittered within ([\d.]+) deg of regular stamps", "input_mistakes.md", r"\| vqf9d \| [\d.]+ \| [\d.]+ \| \+([\d.]+) \|"),
+    ("the input mistakes' time", "README.md", r"`python bench/input_mistakes.py` \((\d+) s\)", "input_mistakes.md", r"\((\d+) s\.\) Data"),
+    ("the real-data validity's time", "README.md", r"`python bench/real_validity.py` \((\d+) s\)", "real_validity.md", r"\((\d+) s\.\) Data"),
+    ("the failure modes' time", "README.md", r"`python bench/failure_modes.py --seeds 5` \((\d+) s\)", "failure_modes.md", r"\((\d+) s\.\)"),
+    ("the GA+DTW fitness rate", "README.md", r"\(median ([\d.]+) deg against\s+([\d.]+) deg\) and the offset ([\d.]+) ms either way, with one seed of three at\s+"
+     r"([\d.]+) ms against ([\d.]+) ms", "ga_dtw_rate.md",
+     r"\| 200 Hz \(paper\) \| 0 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|[\s\S]*?\| <= 100 Hz \(default\) \| 0 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|[\s\S]*?"
+     r"200 Hz: median q_world ([\d.]+) deg, q_body [\d.]+ deg, offset ([\d.]+) ms[\s\S]*?<= 100 Hz: median q_world ([\d.]+) deg, q_body [\d.]+ deg, offset ([\d.]+) ms",
+     (4, 2, 3, 1, 0)),
+    ("the main job's time", "README.md", r"`--method both` takes (\d+) s, bench/results/speed_table.md", "speed_table.md", PAPER_BOTH),
+    ("the failure modes' gap fill", "README.md", r"spline signature: ([\d.]+) s at worst\) and by the gyro \(`reference_rate`\) within ([\d.]+) s; "
+     r"stated 1-sigma covers the offset on (\d+) % and q_body on (\d+) % of passing runs", "failure_modes.md",
+     r"\| gapfill \| wb3 \| rig \|[^\n]*\| ([\d.]+) / ([\d.]+) \|[\s\S]*?- rig offset: \d+ of \d+ \((\d+)%\)\n- rig body: \d+ of \d+ \((\d+)%\)",
+     (1, 0, 2, 3)),
+    ("the hour's score", "README.md", r"the hour's score \(([\d.]+) s, goal 10 s\)", "hour.md", r"\| `imubench score [^|]*\| ([\d.]+) \|"),
     ("BROAD ranges", "README.md", r"its clock ([\d.]+)-([\d.]+) ms from the corrected one;[^|]*the dataset's body frame is ([\d.]+)-([\d.]+) deg "
      r"from the gyro's; `mag_delay` \(([\d.]+)-([\d.]+) ms\) on 02 and 07 \(and ([\d.]+) ms on 30, which fails\)", "real_validity.md", BROAD_RANGES),
     ("BROAD body frame", "docs/sync.md", r"Its body frame is ([\d.]+)-([\d.]+) deg from the gyro's on the runs that pass", "real_validity.md",
