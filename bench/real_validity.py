@@ -86,6 +86,14 @@ def run() -> dict:
                     row["world_sigma_deg"] = al.uncertainty.get("world_deg", math.nan)
                     if "mag_delay" in row["flags"]:
                         row["mag_delay_ms"] = al.diagnostics["mag_delay_s"] * 1e3
+                    if method == "physics":  # what physics measured of the field, the delay and gravity
+                        d = al.diagnostics
+                        row["field"] = {"heading_deg": d.get("field_heading_deg"), "dip_deg": d.get("field_dip_deg"),
+                                        "strength_uT": d.get("field_strength_uT"),
+                                        "mag_delay_ms": None if d.get("mag_delay_s") is None else d["mag_delay_s"] * 1e3,
+                                        "mag_delay_sigma_ms": None if d.get("mag_delay_sigma_s") is None else d["mag_delay_sigma_s"] * 1e3,
+                                        "north_shift_with_mag_delay_deg": d.get("north_shift_with_mag_delay_deg"),
+                                        "gravity_to_vertical_deg": d.get("gravity_to_vertical_deg")}
                 rows.append(row)
                 print(f"{path.stem[:2]} {name:6s} {method:8s} {total:6.2f} ({total - base:+.2f}) {dev.status:6s} {row.get('failure', '')}",
                       flush=True)
@@ -127,8 +135,25 @@ def markdown(doc: dict, seconds: float) -> str:
     lines += ["", f"Physics: {len(passed)} of {sum(r['method'] == 'physics' for r in doc['rows'])} runs pass, all within "
               f"{max(abs(r['vs_dataset_deg']) for r in passed):.2f} deg of the dataset's score; {len(silent)} silently more than 1 deg off. "
               f"Rig: {min(rig):+.2f} to {max(rig):+.2f} deg from the dataset's score.", "", _ranges(doc["rows"]),
+              "", *_physics_table(doc["rows"]),
               "", f"({seconds:.0f} s.) Data: BROAD, Laidig et al., Data 6(7):72, 2021, CC BY 4.0."]
     return "\n".join(lines) + "\n"
+
+
+def _physics_table(rows) -> list[str]:
+    """What physics measured on each trial where it passed (VQF 9D's run; the raw IMU's, the same for every filter):
+    the field, the magnetometer's delay against the gyro with the move of north that declaring it would make, and
+    gravity at rest against the reference vertical through physics' q_body."""
+    out = ["Physics' own measurements where it passed (the raw IMU's, the same with either filter):", "",
+           "| trial | field heading deg | dip deg | strength uT | mag_delay ms | north moved by declaring it, deg | gravity to vertical, deg |",
+           "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        if r["method"] == "physics" and r["filter"] == FILTERS[0] and r["status"] == "ok":
+            f = r["field"]
+            out.append(f"| {r['trial'][:2]} | {f['heading_deg']:.1f} | {f['dip_deg']:.1f} | {f['strength_uT']:.1f} | "
+                       f"{f['mag_delay_ms']:.2f} +- {f['mag_delay_sigma_ms']:.2f} | {f['north_shift_with_mag_delay_deg']:+.2f} | "
+                       f"{f['gravity_to_vertical_deg']:.2f} |")
+    return out
 
 
 def _ranges(rows) -> str:

@@ -103,6 +103,21 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"\| gapfill \| wb3 \| rig \|[^\n]*\| ([\d.]+) / ([\d.]+) \|[\s\S]*?- rig offset: \d+ of \d+ \((\d+)%\)\n- rig body: \d+ of \d+ \((\d+)%\)",
      (1, 0, 2, 3)),
     ("the hour's score", "README.md", r"the hour's score \(([\d.]+) s, goal 10 s\)", "hour.md", r"\| `imubench score [^|]*\| ([\d.]+) \|"),
+    ("BROAD physics' field", "docs/sync.md", r"lags\s+its gyro by ([\d.]+) \+- ([\d.]+) ms \(trial 02\) and ([\d.]+) \+- ([\d.]+) ms \(07\); declared, north would\s+"
+     r"move by ([-\d.]+) and ([-\d.]+) deg, which brings the two trials' norths \(([\d.]+) and ([\d.]+) deg\)", "real_validity.md",
+     r"\| 02 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \+- ([\d.]+) \| ([-+][\d.]+) \| ([\d.]+) \|\n\| 07 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \+- ([\d.]+) \| ([-+][\d.]+) \| ([\d.]+) \|", (3, 4, 10, 11, 5, 12, 0, 7)),
+    ("BROAD physics' field", "docs/sync.md", r"magnetic north at ([\d.]+) / ([\d.]+) deg \(the dataset's ENU puts it at 90\), a dip of ([\d.]+) / ([\d.]+) deg\s+"
+     r"and ([\d.]+) / ([\d.]+) uT", "real_validity.md", r"\| 02 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \+- ([\d.]+) \| ([-+][\d.]+) \| ([\d.]+) \|\n\| 07 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \+- ([\d.]+) \| ([-+][\d.]+) \| ([\d.]+) \|", (0, 7, 1, 8, 2, 9)),
+    ("BROAD gravity", "docs/sync.md", r"gravity at rest lies ([\d.]+) / ([\d.]+) deg from the reference vertical on 02 / 07", "real_validity.md",
+     r"\| 02 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \+- ([\d.]+) \| ([-+][\d.]+) \| ([\d.]+) \|\n\| 07 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \+- ([\d.]+) \| ([-+][\d.]+) \| ([\d.]+) \|", (6, 13)),
+    ("BROAD physics' rotations", "docs/sync.md", r"physics from the raw IMU lands ([\d.]+) /\s+([\d.]+) deg \(q_world\) and ([\d.]+) / ([\d.]+) deg \(q_body\)",
+     "real_validity.md", r"\| 02 \| vqf9d \| physics \| ([\d.]+) \| ([-+][\d.]+) \| [^|]* \| [^|]* \| ([-+][\d.]+) \+- ([\d.]+) \| ([-+][\d.]+) \+- ([\d.]+) \| ([-+][\d.]+) \+- ([\d.]+) \|[\s\S]*?\| 07 \| vqf9d \| physics \| ([\d.]+) \| ([-+][\d.]+) \| [^|]* \| [^|]* \| ([-+][\d.]+) \+- ([\d.]+) \| ([-+][\d.]+) \+- ([\d.]+) \| ([-+][\d.]+) \+- ([\d.]+) \|", (6, 14, 4, 12)),
+    ("BROAD physics' scores", "docs/sync.md", r"\(VQF 9D ([\d.]+) / ([\d.]+) deg against ([\d.]+) / ([\d.]+); the WB-3 EKF ([\d.]+) / ([\d.]+) against ([\d.]+) /\s+([\d.]+)\)",
+     "real_validity.md", r"\| 02 \| vqf9d \| none \| ([\d.]+) \|[^\n]*\n\| 02 \| vqf9d \| physics \| ([\d.]+) \|[\s\S]*?\| 02 \| wb3 \| none \| ([\d.]+) \|[^\n]*\n"
+     r"\| 02 \| wb3 \| physics \| ([\d.]+) \|[\s\S]*?\| 07 \| vqf9d \| none \| ([\d.]+) \|[^\n]*\n\| 07 \| vqf9d \| physics \| ([\d.]+) \|[\s\S]*?"
+     r"\| 07 \| wb3 \| none \| ([\d.]+) \|[^\n]*\n\| 07 \| wb3 \| physics \| ([\d.]+) \|", (1, 5, 0, 4, 3, 7, 2, 6)),
+    ("BROAD rig north", "docs/sync.md", r"within their stated 1-sigma, ([\d.]+) and ([\d.]+) deg\)", "real_validity.md",
+     r"\| 02 \| vqf9d \| rig \|[^\n]*\| [-+][\d.]+ \+- ([\d.]+) \|\n[\s\S]*?\| 07 \| vqf9d \| rig \|[^\n]*\| [-+][\d.]+ \+- ([\d.]+) \|", (1, 0)),
     ("BROAD ranges", "README.md", r"its clock ([\d.]+)-([\d.]+) ms from the corrected one;[^|]*the dataset's body frame is ([\d.]+)-([\d.]+) deg "
      r"from the gyro's; `mag_delay` \(([\d.]+)-([\d.]+) ms\) on 02 and 07 \(and ([\d.]+) ms on 30, which fails\)", "real_validity.md", BROAD_RANGES),
     ("BROAD body frame", "docs/sync.md", r"Its body frame is ([\d.]+)-([\d.]+) deg from the gyro's on the runs that pass", "real_validity.md",
