@@ -94,8 +94,10 @@ def markdown(doc: dict, seconds: float) -> str:
             pairs = [r["error"][param] for r in doc["rows"] if r["method"] == method and r["status"] == "ok" and "error" in r
                      and np.isfinite(r["error"][param][1])]
             if pairs:
+                unit = "ms" if param == "offset" else "deg"
                 lines.append(f"- {method} {param}: {sum(e <= s for e, s in pairs)} of {len(pairs)} "
-                             f"({np.mean([e <= s for e, s in pairs]):.0%})")
+                             f"({np.mean([e <= s for e, s in pairs]):.0%}); median error {np.median([e for e, _ in pairs]):.4f} {unit}, "
+                             f"median error / 1-sigma {np.median([e / s for e, s in pairs]):.2f}")
     silent = [r for r in doc["rows"] if r["status"] == "ok" and abs(r["vs_truth_deg"]) > 1.0]
     rig = [r["vs_truth_deg"] for r in doc["rows"] if r["method"] == "rig"]
     lines += ["", f"Silently more than 1 deg off: {len(silent)} of {len(doc['rows'])} runs. The rig against the truth: "

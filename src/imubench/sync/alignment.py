@@ -122,22 +122,19 @@ INLIER_DEG = 20.0
 
 @dataclass(frozen=True)
 class Acceptance:
-    """What a fit must show to be accepted (:func:`accept`); thresholds from the fits of docs/sync.md.
+    """What a fit must show to be accepted (:func:`accept`). What good fits and a device from another recording
+    give for each figure: docs/results.md's acceptance table (``python bench/acceptance_margins.py``).
 
     Attributes:
         min_peak_correlation: the rate magnitudes' normalised cross-correlation at the clock's peak.
-            Good fits give 0.95-1.00 (the InertiaCube3 at 40 Hz 0.95; BROAD 0.999); a device
-            from another recording 0.2-0.45.
         max_offset_sigma_s: the spread of the clock windows' offsets (1-sigma, seconds) beyond
             which they do not agree on one clock, plus half the device's median sample interval.
-            Good fits: 0.02-3 ms; another recording's device: 17-215 ms.
         max_residual_deg: the RMS angle between reference and aligned device beyond which no
             pair of rotations explains the device (a fitted method only; with both rotations held
-            the residual is the device's own error). Good fits: 0.3-7 deg.
+            the residual is the device's own error).
         min_inlier_fraction: the share of pairs within :data:`INLIER_DEG` of the fit (fitted methods).
         max_gyro_residual_rad_s: the RMS rate residual of a gyro fit (physics, rig) beyond which the
-            gyro does not measure the reference's motion (saturated, another recording). Good fits:
-            0.003-0.05 rad/s.
+            gyro does not measure the reference's motion (saturated, another recording).
     """
 
     min_peak_correlation: float = 0.7
@@ -156,7 +153,7 @@ def accept(al: Alignment, device_interval_s: float, *, rotations_fitted: bool, s
     peak = d.get("peak_correlation")
     if peak is not None and np.isfinite(peak) and peak < settings.min_peak_correlation:
         reasons.append(f"peak_correlation: the rate magnitudes of device and reference correlate at {peak:.2f} at best "
-                       f"(at least {settings.min_peak_correlation} expected; 0.95-1 in a good fit): is the device from this recording?")
+                       f"(at least {settings.min_peak_correlation} expected; about 0.9-1 in a good fit): is the device from this recording?")
     sigma = u.get("offset_s")
     limit = settings.max_offset_sigma_s + 0.5 * device_interval_s
     if sigma is not None and np.isfinite(sigma) and sigma > limit:
