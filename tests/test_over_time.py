@@ -176,7 +176,7 @@ def test_settling_finds_a_known_convergence_and_recovery():
 def test_settling_read_from_the_rig_lands_on_the_truth_in_the_virtual_lab(tmp_path_factory):
     """The magnet trial (a magnet fixed in the room): the WB-3 EKF's convergence and excursions, scored with the rig
     calibrated on trial B, are the truth's within 0.2 s."""
-    from conftest import simulated_folder
+    from conftest import documented, simulated_folder
 
     from imubench.evaluate import AlignOptions, calibrate, evaluate
     from imubench.loading import load_session
@@ -193,3 +193,10 @@ def test_settling_read_from_the_rig_lands_on_the_truth_in_the_virtual_lab(tmp_pa
         assert (a.recovery_s is None) == (b.recovery_s is None)
         if a.recovery_s is not None:
             assert a.recovery_s == pytest.approx(b.recovery_s, abs=0.2)
+    # docs/results.md: a fitted alignment absorbs the mean error and puts the convergence early
+    fitted = evaluate(load_session(simulated_folder(tmp_path_factory, "magnet", 0), raw=True, only=["wb3"]), method="fast",
+                      estimator="wb3").devices["wb3"].errors.settling
+    for pattern, value in ((r"puts the WB-3 EKF's convergence at ([\d.]+) s against", fitted.convergence_s),
+                           (r"convergence at [\d.]+ s against the truth's ([\d.]+) s", truth.convergence_s)):
+        quoted, half_digit = documented("docs/results.md", pattern)
+        assert abs(value - quoted) <= half_digit, (pattern, value)
