@@ -100,7 +100,7 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
     ("the main job's time", "README.md", r"`--method both` takes (\d+) s, bench/results/speed_table.md", "speed_table.md", PAPER_BOTH),
     ("the failure modes' gap fill", "README.md", r"spline signature: ([\d.]+) s at worst\) and by the gyro \(`reference_rate`\) within ([\d.]+) s; "
      r"stated 1-sigma covers the offset on (\d+) % and q_body on (\d+) % of passing runs", "failure_modes.md",
-     r"\| gapfill \| wb3 \| rig \|[^\n]*\| ([\d.]+) / ([\d.]+) \|[\s\S]*?- rig offset: \d+ of \d+ \((\d+)%\)\n- rig body: \d+ of \d+ \((\d+)%\)",
+     r"\| gapfill \| wb3 \| rig \|[^\n]*\| ([\d.]+) / ([\d.]+) \|[\s\S]*?- rig offset: \d+ of \d+ \((\d+)%\)[^\n]*\n- rig body: \d+ of \d+ \((\d+)%\)",
      (1, 0, 2, 3)),
     ("the hour's score", "README.md", r"the hour's score \(([\d.]+) s, goal 10 s\)", "hour.md", r"\| `imubench score [^|]*\| ([\d.]+) \|"),
     ("BROAD physics' field", "docs/sync.md", r"lags\s+its gyro by ([\d.]+) \+- ([\d.]+) ms \(trial 02\) and ([\d.]+) \+- ([\d.]+) ms \(07\); declared, north would\s+"
@@ -132,6 +132,17 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"\| `peak_correlation` \| [^|]*\|[^|]*\|[^|]*\|[^|]*\| (\d+) of \d+ \|"),
     ("the failure modes' gap fill", "docs/results.md", r"within ([\d.]+) s by `reference_rate`", "failure_modes.md",
      r"\| gapfill \| wb3 \| rig \|[^\n]*\| ([\d.]+) / [\d.]+ \|"),
+    ("the shipped floor", "docs/estimators.md", r"shipped default (\d+), (\d+), (\d+) and (\d+) % above the best fixed R of each of trials A, B, C and D \(total\s+"
+     r"RMSE ([\d.]+), ([\d.]+), ([\d.]+), ([\d.]+) deg against ([\d.]+), ([\d.]+), ([\d.]+), ([\d.]+)\)", "estimators_accuracy.md",
+     r"\| A \| ([\d.]+) \| [^|]* \| [\d.]+ \| ([\d.]+) \([^)]*\) \| [\d.]+ \| [-+][\d.]+ \(\+?(-?\d+) %\) \| [-+][\d.]+ \(\+?(-?\d+) %\) \|\n\| B \| ([\d.]+) \| [^|]* \| [\d.]+ \| ([\d.]+) \([^)]*\) \| [\d.]+ \| [-+][\d.]+ \(\+?(-?\d+) %\) \| [-+][\d.]+ \(\+?(-?\d+) %\) \|\n\| C \| ([\d.]+) \| [^|]* \| [\d.]+ \| ([\d.]+) \([^)]*\) \| [\d.]+ \| [-+][\d.]+ \(\+?(-?\d+) %\) \| [-+][\d.]+ \(\+?(-?\d+) %\) \|\n\| D \| ([\d.]+) \| [^|]* \| [\d.]+ \| ([\d.]+) \([^)]*\) \| [\d.]+ \| [-+][\d.]+ \(\+?(-?\d+) %\) \| [-+][\d.]+ \(\+?(-?\d+) %\) \|", (2, 6, 10, 14, 0, 4, 8, 12, 1, 5, 9, 13)),
+    ("the shipped floor on BROAD", "docs/estimators.md", r"on BROAD 02 and 07 at ([\d.]+)\s+and ([\d.]+) deg against ([\d.]+) and ([\d.]+) for the best fixed R",
+     "estimators_accuracy.md", r"## BROAD trials[^\n]*\n[\s\S]*?\| wb3 R-adaptive \(default\) \| ([\d.]+) / [\d.]+ / [\d.]+ \| ([\d.]+) /[\s\S]*?per trial 02_undisturbed_slow_rotation_B: "
+     r"([\d.]+) \([^)]*\), 07_undisturbed_fast_rotation_B: ([\d.]+)"),
+    ("the best common floor", "docs/estimators.md", r"within (\d+) % of the best common fixed R on A, C and D \((\d+) % below to (\d+) % above\) and\s+(\d+) % above it on B",
+     "estimators_accuracy.md", r"\| A \|[^\n]*\| [-+][\d.]+ \([-+](\d+) %\) \|\n\| B \|[^\n]*\| [-+][\d.]+ \([-+](\d+) %\) \|\n\| C \|[^\n]*\| [-+][\d.]+ \([-+](\d+) %\) \|\n\| D \|[^\n]*\| [-+][\d.]+ \([-+](\d+) %\) \|", (3, 3, 2, 1)),
+    ("the failure modes' small errors", "docs/results.md", r"their errors are ([\d.]+) ms and\s+([\d.]+) deg \(median\), about ([\d.]+) times the stated 1-sigma",
+     "failure_modes.md", r"- physics offset: [^;]*; median error ([\d.]+) ms, median error / 1-sigma ([\d.]+)\n- physics body: [^;]*; median error ([\d.]+) deg",
+     (0, 2, 1)),
     ("BROAD ranges", "README.md", r"its clock ([\d.]+)-([\d.]+) ms from the corrected one;[^|]*the dataset's body frame is ([\d.]+)-([\d.]+) deg "
      r"from the gyro's; `mag_delay` \(([\d.]+)-([\d.]+) ms\) on 02 and 07 \(and ([\d.]+) ms on 30, which fails\)", "real_validity.md", BROAD_RANGES),
     ("BROAD body frame", "docs/sync.md", r"Its body frame is ([\d.]+)-([\d.]+) deg from the gyro's on the runs that pass", "real_validity.md",
