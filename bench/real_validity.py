@@ -31,6 +31,7 @@ from imubench.core import rotations as rot
 from imubench.evaluate import AlignOptions, calibrate, evaluate
 from imubench.io import broad
 from imubench.loading import load_session
+from imubench.sync.physics import PhysicsSettings
 from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
@@ -93,7 +94,13 @@ def run() -> dict:
                                         "mag_delay_ms": None if d.get("mag_delay_s") is None else d["mag_delay_s"] * 1e3,
                                         "mag_delay_sigma_ms": None if d.get("mag_delay_sigma_s") is None else d["mag_delay_sigma_s"] * 1e3,
                                         "north_shift_with_mag_delay_deg": d.get("north_shift_with_mag_delay_deg"),
-                                        "gravity_to_vertical_deg": d.get("gravity_to_vertical_deg")}
+                                        "gravity_to_vertical_deg": d.get("gravity_to_vertical_deg"),
+                                        "frames_deg": d.get("gyro_to_mag_frame_deg"),
+                                        "frames_allowed_deg": (PhysicsSettings.frame_agreement_sigmas * math.hypot(d["gyro_frame_deg"], d["mag_frame_deg"])
+                                                               if d.get("gyro_frame_deg") is not None else None),
+                                        "heading_variation_deg": d.get("field_heading_variation_deg"),
+                                        "offset_change_uT": d.get("mag_offset_change_uT"),
+                                        "north_sigma_deg": al.uncertainty.get("world_deg", math.nan)}
                 rows.append(row)
                 print(f"{path.stem[:2]} {name:6s} {method:8s} {total:6.2f} ({total - base:+.2f}) {dev.status:6s} {row.get('failure', '')}",
                       flush=True)
@@ -153,6 +160,21 @@ def _physics_table(rows) -> list[str]:
             out.append(f"| {r['trial'][:2]} | {f['heading_deg']:.1f} | {f['dip_deg']:.1f} | {f['strength_uT']:.1f} | "
                        f"{f['mag_delay_ms']:.2f} +- {f['mag_delay_sigma_ms']:.2f} | {f['north_shift_with_mag_delay_deg']:+.2f} | "
                        f"{f['gravity_to_vertical_deg']:.2f} |")
+    out += ["", "What physics checks before it trusts the field, on every trial (VQF 9D's run; docs/sync.md's table of reasons): the "
+            "gyro's and the magnetometer's frames apart (and the most allowed, 3 x their combined 1-sigma), the field's heading "
+            "variation with position (95th percentile; at most 3 deg), the magnetometer offset's largest step (at most 4 uT), "
+            "north's 1-sigma (at most 2 deg), and the status:", "",
+            "| trial | frames apart, deg (allowed) | heading variation, deg | offset step, uT | north 1-sigma, deg | status |",
+            "| --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        if r["method"] == "physics" and r["filter"] == FILTERS[0]:
+            f = r["field"]
+
+            def num(v, fmt):
+                return "-" if v is None or not math.isfinite(v) else format(v, fmt)
+            out.append(f"| {r['trial'][:2]} | {num(f['frames_deg'], '.1f')} ({num(f['frames_allowed_deg'], '.1f')}) | "
+                       f"{num(f['heading_variation_deg'], '.1f')} | {num(f['offset_change_uT'], '.1f')} | {num(f['north_sigma_deg'], '.1f')} | "
+                       f"{r['status']}{' (' + r['failure'] + ')' if r['failure'] else ''} |")
     return out
 
 
