@@ -10,8 +10,7 @@ from scipy.optimize import brentq
 from scipy.spatial.transform import Rotation
 
 from imubench.cli.main import main
-from imubench.metrics import paired_rms_difference
-from imubench.report.compare import paired_block
+from imubench.metrics import paired_block, paired_rms_difference
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,7 @@ Each function draws seeded recordings of a process with a known answer (errors c
 stationary AR(1), the usual shape of an attitude filter's error), runs the interval under test on each, and
 counts how often it holds the answer: the RMS's moving-block bootstrap (:func:`imubench.metrics.bootstrap_rms_ci`),
 the NEES's interval (:func:`imubench.metrics.consistency`), the paired test's
-(:func:`imubench.metrics.paired_rms_difference`, with ``compare``'s block) and the heading drift's
+(:func:`imubench.metrics.paired_rms_difference`, with ``compare``'s block, :func:`imubench.metrics.paired_block`) and the heading drift's
 (:func:`imubench.over_time.drift_rate`). The tests run them on a couple of hundred recordings and hold the
 coverage near its nominal rate; ``python bench/known_answers.py`` runs them on more and writes the figures that
 docs/results.md quotes. Recording ``k`` of a run is the same whatever the number of recordings asked.
@@ -104,9 +104,8 @@ def nees_interval(recordings: int, case: str, *, n_boot: int = 300) -> Coverage:
 def paired_interval(recordings: int, tau_samples: float, *, single_samples: bool = False, n_boot: int = 500) -> Coverage:
     """The paired test's 95 % interval of RMS(B) - RMS(A) on two runs of 3,000 samples at 100 Hz whose errors are
     AR(1) in time (correlation ``tau_samples``), share a part, and differ in RMS by a known amount; with compare's
-    block (:func:`imubench.report.compare.paired_block`: ten blocks), or single samples if ``single_samples``."""
-    from imubench.metrics import paired_rms_difference
-    from imubench.report.compare import paired_block
+    block (:func:`imubench.metrics.paired_block`: ten blocks), or single samples if ``single_samples``."""
+    from imubench.metrics import paired_block, paired_rms_difference
 
     n, sigma, shared_sigma = 3000, 0.3, 0.2
     truth = np.sqrt(1.1**2 + sigma**2 + shared_sigma**2) - np.sqrt(1.0 + sigma**2 + shared_sigma**2)

@@ -39,6 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from imubench.core.errors import ImubenchError
+from imubench.core.intervals import t_half_width
 from imubench.core.rotations import conjugate, multiply, to_euler_zyx, to_rotvec
 from imubench.over_time import (DEFAULT_WINDOWS, REST_RATE_RAD_S, Drift, Settling, heading_drift, in_motion, relative_errors_deg, settling,
                                  window_pairs)
@@ -395,18 +396,6 @@ def _block_rms_draws(errors: ArrayLike, *, block: int, n_boot: int, seed: int) -
     return np.sqrt(block_sums.sum(axis=1) / (n_blocks * block))
 
 
-def t_half_width(draws: FloatArray, m: int, level: float) -> float:
-    """Half the width of a t interval (``m - 1`` degrees of freedom) on the standard error of a block bootstrap's
-    ``draws`` over ``m`` blocks, with ``m / (m - 1)`` (the blocks' own variance is a sample's): with a few blocks
-    of errors correlated in time the draws' percentiles are too narrow (tests/test_compare.py,
-    tests/test_consistency.py)."""
-    from scipy.special import stdtrit  # the t quantile, without importing scipy.stats (a second of start-up)
-
-    if m < 2:
-        return 0.0
-    return float(stdtrit(m - 1, 0.5 + level / 2.0) * np.std(draws, ddof=1) * np.sqrt(m / (m - 1)))
-
-
 def bootstrap_rms_ci(
     errors: ArrayLike, *, block: int, n_boot: int = 1000, level: float = 0.95, seed: int = 0
 ) -> tuple[FloatArray, FloatArray]:
@@ -451,6 +440,14 @@ class PairedDifference:
     def as_dict(self) -> dict[str, object]:
         return {"difference_deg": self.difference_deg, "ci_deg": list(self.ci_deg), "level": self.level,
                 "margin_deg": self.margin_deg, "verdict": self.verdict, "n_samples": self.n_samples, "block": self.block}
+
+
+def paired_block(t_s: ArrayLike) -> int:
+    """The paired test's block (:func:`paired_rms_difference`), samples: a tenth of the samples at times ``t_s``
+    (seconds; ten blocks), and at least one second of them."""
+    t = np.asarray(t_s, dtype=float)
+    rate = 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    return int(max(round(rate), len(t) // 10, 1))
 
 
 def paired_rms_difference(a_deg: ArrayLike, b_deg: ArrayLike, *, block: int, margin_deg: float = 0.05, n_boot: int = 2000,

@@ -48,6 +48,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from imubench.core.errors import ImubenchError
+from imubench.core.intervals import t_half_width
 from imubench.core.rotations import angle_between, conjugate, multiply
 
 FloatArray = NDArray[np.float64]
@@ -170,7 +171,7 @@ def drift_rate(t_s: ArrayLike, error_deg: ArrayLike, *, block_s: float | None = 
     interval: blocks of ``block_s`` seconds of consecutive samples (by default an eighth of the span, at least
     10 s) are drawn with replacement and the line is fitted again (from the blocks' sums, so a draw costs no
     pass over the samples); the interval is a t interval (blocks less one degrees of freedom) on the draws'
-    standard error, as the paired test's (:func:`imubench.metrics.t_half_width`: the draws' percentiles are too
+    standard error, as the paired test's (:func:`imubench.core.intervals.t_half_width`: the draws' percentiles are too
     narrow with eight blocks). It holds the slope at its level when the error's correlation time is well under a
     block (bench/results/known_answers.md, for 5 s in ten minutes); an error that wanders over minutes makes it
     too narrow. Under five blocks: no interval (NaN)."""
@@ -202,8 +203,6 @@ def drift_rate(t_s: ArrayLike, error_deg: ArrayLike, *, block_s: float | None = 
     m = n_blocks * block
     st, sy, stt, sty = (s[starts].sum(axis=1) for s in (s_t, s_y, s_tt, s_ty))
     boot = (sty - st * sy / m) / (stt - st * st / m)
-    from imubench.metrics import t_half_width  # (metrics reads this module)
-
     half = t_half_width(boot, n_blocks, level)
     return Drift(slope * 60.0, ((slope - half) * 60.0, (slope + half) * 60.0), level, float(t[-1] - t[0]))
 

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from imubench.core.errors import ImubenchError
-from imubench.metrics import ErrorStats, paired_rms_difference
+from imubench.metrics import ErrorStats, paired_block, paired_rms_difference
 from imubench.sync.methods import scoring_kind
 
 #: evo's statistics and the 95th percentile, in table order.
@@ -199,12 +199,6 @@ def load_runs(inputs: Sequence[tuple[str | None, Path]]) -> list[Run]:
     if twice:
         raise ImubenchError(f"two inputs give the same run names {twice}: name them (LABEL=FILE)")
     return runs
-
-
-def paired_block(t: np.ndarray) -> int:
-    """The paired bootstrap's block: a tenth of the samples (ten blocks), and at least one second of them."""
-    rate = 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-    return int(max(round(rate), len(t) // 10, 1))
 
 
 def compare(runs: Sequence[Run], *, margin_deg: float = 0.05, level: float = 0.95, seed: int = 0) -> dict[str, Any]:
