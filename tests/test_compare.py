@@ -121,10 +121,10 @@ def test_compare_refuses_what_is_not_a_result(tmp_path, capsys, files, message):
 def test_the_paired_interval_covers_a_known_difference_at_its_level():
     """Two runs whose errors are correlated in time (stationary AR(1), correlation times of 10 and 50 samples in 3000,
     with a part both share) and differ in RMS by a known amount: the paired interval, with compare's block (a tenth
-    of the samples), holds the true difference in 88-99 % of 200 seeded recordings (bench/results/known_answers.md
+    of the samples), holds the true difference in 91-99 % of 200 seeded recordings (bench/results/known_answers.md
     measures it on more); with blocks of single samples it would not (under 60 % of 20)."""
     from imubench.known_answers import paired_interval
 
     for tau in (10, 50):
-        assert 0.88 <= paired_interval(200, tau).fraction <= 0.99, tau
+        assert 0.91 <= paired_interval(200, tau).fraction <= 0.99, tau
         assert paired_interval(20, tau, single_samples=True, n_boot=200).fraction < 0.6, tau

@@ -26,7 +26,7 @@ def test_nees_of_draws_with_the_stated_covariance_is_three_and_its_interval_cove
     from imubench.known_answers import nees_interval
 
     for case in ("independent", "correlated"):
-        assert 0.90 <= nees_interval(200, case).fraction <= 0.99, case
+        assert 0.91 <= nees_interval(200, case).fraction <= 0.99, case
     rng = np.random.default_rng(7)
     cov = random_covariances(rng, 20000)
     q_ref, q_dev = errors_with_covariance(rng, cov)

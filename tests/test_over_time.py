@@ -137,12 +137,12 @@ def test_the_signed_heading_error_and_its_drift_rate():
 
 def test_the_drift_intervals_cover_the_true_rate_at_their_nominal_level():
     """On a process with a known answer (a slope of 0.3 deg/min under correlated AR(1) noise of 1 deg with a 5 s
-    correlation time, ten minutes at 10 Hz), the default 95 % moving-block interval holds the true slope in 88-99 % of
+    correlation time, ten minutes at 10 Hz), the default 95 % moving-block interval holds the true slope in 92-99 % of
     200 recordings (bench/results/known_answers.md measures it on more), and resampling single samples (blocks of
     one sample) would not (under 60 % of 50)."""
     from imubench.known_answers import drift_interval
 
-    assert 0.88 <= drift_interval(200).fraction <= 0.99
+    assert 0.92 <= drift_interval(200).fraction <= 0.99  # (the draws' percentiles held 0.90: too narrow)
     assert drift_interval(50, block_s=0.1).fraction < 0.6
 
 
