@@ -168,6 +168,8 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"([\d.]+) s \((\d+) s\), imubench's\s+batched kernel ([\d.]+) s \((\d+) s, both cores\)", "ga_dtw_choices.md",
      r"\| dtaidistance, full DTW \(one core\) \| ([\d.]+) \| ([\d.]+) h \|\n\| dtaidistance, band \+-50 \(one core\) \| ([\d.]+) \| (\d+) s \|\n"
      r"\| imubench kernel, band \+-50 \(both cores, batched\) \| ([\d.]+) \| (\d+) s \|"),
+    ("reading the hour's CAN log", "docs/formats.md", r"\(2.9 million frames\) reads in ([\d.]+) s", "hour_stages.md",
+     r"A 3600 s[\s\S]*?\| read wb3 \| ([\d.]+) \|"),
     ("BROAD ranges", "README.md", r"its clock ([\d.]+)-([\d.]+) ms from the corrected one;[^|]*the dataset's body frame is ([\d.]+)-([\d.]+) deg "
      r"from the gyro's; `mag_delay` \(([\d.]+)-([\d.]+) ms\) on 02 and 07 \(and ([\d.]+) ms on 30, which fails\)", "real_validity.md", BROAD_RANGES),
     ("BROAD body frame", "docs/sync.md", r"Its body frame is ([\d.]+)-([\d.]+) deg from the gyro's on the runs that pass", "real_validity.md",
