@@ -176,17 +176,22 @@ def _named(summary: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _pooled(runs: list[Run], trial: str, device: str, scoring: str) -> tuple[np.ndarray, np.ndarray, bool]:
+    """A table cell's scored and true errors (samples x roll/pitch/yaw/total, deg) over the seeds' samples, and
+    whether roll/pitch/yaw are defined."""
+    parts = [scored_errors(r, device, scoring) for r in runs if r.trial == trial]
+    return np.vstack([p[0] for p in parts]), np.vstack([p[1] for p in parts]), all(p[2] for p in parts)
+
+
 def _cell(runs: list[Run], trial: str, device: str, scoring: str) -> tuple[np.ndarray, np.ndarray, bool, np.ndarray, int]:
-    """A table cell's scored and true errors (samples x roll/pitch/yaw/total, deg) over the seeds' samples, whether
-    roll/pitch/yaw are defined, the errors under the alignments drawn from their uncertainty, and the
+    """:func:`_pooled`'s errors, with the errors under the alignments drawn from their uncertainty and the
     bootstrap's block (one second of samples)."""
     mine = [r for r in runs if r.trial == trial]
-    parts = [scored_errors(r, device, scoring) for r in mine]
-    err, true = np.vstack([p[0] for p in parts]), np.vstack([p[1] for p in parts])
+    err, true, defined = _pooled(mine, trial, device, scoring)
     rate = 1.0 / float(np.median(np.diff(mine[0].reference.t_s)))
     draws = [alignment_draws(r, device, scoring) for r in mine]
     stack = np.concatenate([np.broadcast_to(d, (max(len(x) for x in draws), *d.shape[1:])) for d in draws], axis=1)
-    return err, true, all(p[2] for p in parts), stack, int(round(rate))
+    return err, true, defined, stack, int(round(rate))
 
 
 def reads_as(scoring: str) -> str:
@@ -223,8 +228,7 @@ def run_summary(runs: list[Run], trial: str, device: str, scoring: str) -> dict[
         lo, hi = bootstrap_rms_ci(stack, block=block, n_boot=1000, seed=0)
         ci = [[float(lo[k]), float(hi[k])] for k in range(4)]
     else:
-        parts = [scored_errors(r, device, scoring) for r in runs if r.trial == trial]
-        err, true, defined = np.vstack([p[0] for p in parts]), np.vstack([p[1] for p in parts]), all(p[2] for p in parts)
+        err, true, defined = _pooled(runs, trial, device, scoring)
         ci = None
     axes = [rms(err[:, k]) for k in range(3)]
     return {
