@@ -31,7 +31,6 @@ from imubench.core import rotations as rot
 from imubench.evaluate import AlignOptions, calibrate, evaluate
 from imubench.io import broad
 from imubench.loading import load_session
-from imubench.sync.physics import PhysicsSettings
 from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
@@ -96,8 +95,7 @@ def run() -> dict:
                                         "north_shift_with_mag_delay_deg": d.get("north_shift_with_mag_delay_deg"),
                                         "gravity_to_vertical_deg": d.get("gravity_to_vertical_deg"),
                                         "frames_deg": d.get("gyro_to_mag_frame_deg"),
-                                        "frames_allowed_deg": (PhysicsSettings.frame_agreement_sigmas * math.hypot(d["gyro_frame_deg"], d["mag_frame_deg"])
-                                                               if d.get("gyro_frame_deg") is not None else None),
+                                        "frames_allowed_deg": d.get("gyro_to_mag_frame_allowed_deg"),
                                         "heading_variation_deg": d.get("field_heading_variation_deg"),
                                         "offset_change_uT": d.get("mag_offset_change_uT"),
                                         "north_sigma_deg": al.uncertainty.get("world_deg", math.nan)}
@@ -166,15 +164,14 @@ def _physics_table(rows) -> list[str]:
             "north's 1-sigma (at most 2 deg), and the status:", "",
             "| trial | frames apart, deg (allowed) | heading variation, deg | offset step, uT | north 1-sigma, deg | status |",
             "| --- | --- | --- | --- | --- | --- |"]
+    def num(v) -> str:
+        return "-" if v is None or not math.isfinite(v) else f"{v:.1f}"
+
     for r in rows:
         if r["method"] == "physics" and r["filter"] == FILTERS[0]:
             f = r["field"]
-
-            def num(v, fmt):
-                return "-" if v is None or not math.isfinite(v) else format(v, fmt)
-            out.append(f"| {r['trial'][:2]} | {num(f['frames_deg'], '.1f')} ({num(f['frames_allowed_deg'], '.1f')}) | "
-                       f"{num(f['heading_variation_deg'], '.1f')} | {num(f['offset_change_uT'], '.1f')} | {num(f['north_sigma_deg'], '.1f')} | "
-                       f"{r['status']}{' (' + r['failure'] + ')' if r['failure'] else ''} |")
+            out.append(f"| {r['trial'][:2]} | {num(f['frames_deg'])} ({num(f['frames_allowed_deg'])}) | {num(f['heading_variation_deg'])} | "
+                       f"{num(f['offset_change_uT'])} | {num(f['north_sigma_deg'])} | {r['status']}{' (' + r['failure'] + ')' if r['failure'] else ''} |")
     return out
 
 

@@ -863,7 +863,8 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
             mag_sigma = math.sqrt(_jackknife_mag_frame(t_mag, m_dev, r_ref_t, r_body, b_mag, s) ** 2 + 3 * s.misalignment_prior_deg**2 / 2)
             between = float(np.degrees(rot.angle_between(q_gyro, q_mag)))
             allowed = s.frame_agreement_sigmas * math.hypot(body_sigma, mag_sigma)
-            diagnostics.update({"gyro_to_mag_frame_deg": between, "gyro_frame_deg": body_sigma, "mag_frame_deg": mag_sigma})
+            diagnostics.update({"gyro_to_mag_frame_deg": between, "gyro_frame_deg": body_sigma, "mag_frame_deg": mag_sigma,
+                                "gyro_to_mag_frame_allowed_deg": allowed})
             if between > allowed:
                 field_failure.append(
                     f"frames_disagree: the gyro's and the magnetometer's frames differ by {between:.1f} deg (at most {allowed:.1f} "
