@@ -16,7 +16,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.signal import lfilter
-from scipy.spatial.transform import Rotation
 
 from imubench.core import rotations as rot
 
@@ -43,10 +42,6 @@ def ar1(rng: np.random.Generator, n: int, phi: float, *, columns: int | None = N
     return out
 
 
-def _random_quats(rng: np.random.Generator, n: int) -> np.ndarray:
-    return Rotation.random(n, random_state=rng).as_quat(scalar_first=True)
-
-
 def random_covariances(rng: np.random.Generator, n: int, scale_rad: float = 0.01) -> np.ndarray:
     """``n`` random attitude covariances (n, 3, 3), rad^2, of about ``scale_rad`` squared, well conditioned."""
     a = rng.normal(0.0, scale_rad, (n, 3, 3))
@@ -58,7 +53,7 @@ def errors_with_covariance(rng: np.random.Generator, cov: np.ndarray, d: np.ndar
     (body frame, rad) is drawn ``N(0, cov[t])`` per sample, or given (T, 3)."""
     if d is None:
         d = np.einsum("tij,tj->ti", np.linalg.cholesky(cov), rng.normal(size=(len(cov), 3)))
-    q_ref = _random_quats(rng, len(d))
+    q_ref = rot.random(len(d), rng)
     return q_ref, rot.multiply(q_ref, rot.from_rotvec(d))
 
 

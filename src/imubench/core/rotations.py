@@ -51,6 +51,11 @@ def from_rotation(rotation: Rotation) -> FloatArray:
     return rotation.as_quat(scalar_first=True)
 
 
+def random(n: int, rng: np.random.Generator) -> FloatArray:
+    """``n`` rotations uniform on SO(3) drawn from ``rng`` (scipy's ``Rotation.random``), scalar-first (n, 4)."""
+    return from_rotation(_rotation_class().random(n, random_state=rng))
+
+
 #: Rows of a long series that :func:`multiply` multiplies at a time.
 _CHUNK = 8192
 

@@ -100,12 +100,6 @@ def _blend(p: FloatArray, q: FloatArray, u: FloatArray) -> FloatArray:
     return rot.multiply(p, rot.from_rotvec(rot.to_rotvec(rel) * u[:, None]))
 
 
-def _random_rotations(n: int, rng: np.random.Generator) -> FloatArray:
-    from scipy.spatial.transform import Rotation  # (imported when the GA runs: the method's entry stays light)
-
-    return Rotation.random(n, random_state=rng).as_quat(scalar_first=True)
-
-
 def _laplace_sigmas(ref: FloatArray, dev: FloatArray, a: FloatArray, b: FloatArray, band: int, step_deg: float = 0.2) -> tuple[float, float]:
     """1-sigma angles (deg) of ``A`` and ``B`` from the curvature of the DTW cost at the winner.
 
@@ -179,7 +173,7 @@ def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: Ga
     band = max(1, int(round(settings.band_s * rate)))
     rng = np.random.default_rng(settings.seed)
     P, half = settings.population, settings.population // 2
-    A, B = _random_rotations(P, rng), _random_rotations(P, rng)
+    A, B = rot.random(P, rng), rot.random(P, rng)
     fit = batch_fitness(ref, dev, A, B, band)
     total = settings.generations + 1
     if progress is not None:
