@@ -37,9 +37,8 @@ def ar1(rng: np.random.Generator, n: int, phi: float, *, columns: int | None = N
     ``n`` samples, or ``(n, columns)`` independent columns."""
     shape = (n,) if columns is None else (n, columns)
     white = rng.normal(size=shape) * np.sqrt(1.0 - phi**2)
-    start = rng.normal(size=shape[1:] or (1,)) * phi
-    out = lfilter([1.0], [1.0, -phi], white, axis=0, zi=start[None] if columns is not None else start)[0]
-    return out
+    start = rng.normal(size=(1, *shape[1:])) * phi  # the filter's state before the first sample: a stationary draw
+    return lfilter([1.0], [1.0, -phi], white, axis=0, zi=start)[0]
 
 
 def random_covariances(rng: np.random.Generator, n: int, scale_rad: float = 0.01) -> np.ndarray:
