@@ -53,6 +53,13 @@ def run(seeds: int, work: Path) -> dict:
                            "failure": sorted({r.split(":")[0] for r in dev.alignment.failure} - {"fix"}),
                            "vs_truth_deg": dev.errors.total_rmse_deg - dev.true_errors.total_rmse_deg,
                            "health": sorted({f.check for f in result.health})}
+                    if method == "physics":  # what physics checks before it trusts the field (the raw IMU's: either filter)
+                        d = dev.alignment.diagnostics
+                        spans = d.get("field_disturbed_spans_s") or []
+                        row["checks"] = {"frames_deg": d.get("gyro_to_mag_frame_deg"), "allowed_deg": d.get("gyro_to_mag_frame_allowed_deg"),
+                                         "heading_deg": d.get("field_heading_variation_deg"), "offset_step_uT": d.get("mag_offset_change_uT"),
+                                         "north_deg": dev.alignment.uncertainty.get("world_deg"),
+                                         "disturbed_from_s": spans[0][0] if spans else None}
                     if dev.truth_error is not None:  # the alignment's own error, beside its stated 1-sigma
                         u = dev.alignment.uncertainty
                         row["error"] = {"offset": (abs(dev.truth_error["offset_ms"]), u.get("offset_s", np.nan) * 1e3),
@@ -98,6 +105,22 @@ def markdown(doc: dict, seconds: float) -> str:
                 lines.append(f"- {method} {param}: {sum(e <= s for e, s in pairs)} of {len(pairs)} "
                              f"({np.mean([e <= s for e, s in pairs]):.0%}); median error {np.median([e for e, _ in pairs]):.4f} {unit}, "
                              f"median error / 1-sigma {np.median([e / s for e, s in pairs]):.2f}")
+    lines += ["", "What physics checks before it trusts the field (docs/sync.md's table of reasons; median over the seeds, min-max in "
+              "brackets; VQF 9D's runs): the gyro's and the magnetometer's frames apart and the most allowed, the field's heading "
+              "variation (95th percentile; at most 3 deg), the magnetometer offset's largest step (at most 4 uT) and where the first "
+              "disturbed span starts (reference time), north's 1-sigma (at most 2 deg):", "",
+              "| trial | frames apart, deg | allowed, deg | heading variation, deg | offset step, uT | first disturbed span from, s | north 1-sigma, deg |",
+              "| --- | --- | --- | --- | --- | --- | --- |"]
+
+    def spread(values, digits=1):
+        v = [x for x in values if x is not None and np.isfinite(x)]
+        return f"{np.median(v):.{digits}f} ({min(v):.{digits}f}-{max(v):.{digits}f})" if v else "-"
+
+    for trial in TRIALS:
+        cs = [r["checks"] for r in doc["rows"] if (r["trial"], r["filter"], r["method"]) == (trial, "vqf9d", "physics")]
+        lines.append(f"| {trial} | {spread([c['frames_deg'] for c in cs])} | {spread([c['allowed_deg'] for c in cs])} | "
+                     f"{spread([c['heading_deg'] for c in cs])} | {spread([c['offset_step_uT'] for c in cs])} | "
+                     f"{spread([c['disturbed_from_s'] for c in cs])} | {spread([c['north_deg'] for c in cs], 2)} |")
     silent = [r for r in doc["rows"] if r["status"] == "ok" and abs(r["vs_truth_deg"]) > 1.0]
     rig = [r["vs_truth_deg"] for r in doc["rows"] if r["method"] == "rig"]
     lines += ["", f"Silently more than 1 deg off: {len(silent)} of {len(doc['rows'])} runs. The rig against the truth: "

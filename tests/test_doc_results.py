@@ -273,6 +273,50 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"\((\d+) s\)", (0, 3, 2, 1, 4)),
     ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
      "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
+    ("physics and the rig against their goals", "docs/sync.md",
+     r"physics on trial B with the WB-3 EKF, ([\d.]+) deg, meets 0.1; the rig on A, C,\s+D with the WB-3 EKF, ([\d.]+)-([\d.]+) deg, meets 0.1, "
+     r"and its per-axis RMS lie within 0.3 deg of the\s+true ones on (\d+) % of \(seed, axis\), ([\d.]+) deg at worst",
+     "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [\s\S]*?## Rig calibration[\s\S]*?\| A \| wb3 \| ([\d.]+) / [^\n]*\| (\d+) % / undefined \| ([\d.]+) / "
+     r"undefined \|[\s\S]*?\| D \| wb3 \| ([\d.]+) / [^\n]*\| (\d+) % / undefined \| ([\d.]+) / undefined \|", (0, 1, 4, 2, 6)),
+    ("the InertiaCube3 with the rig", "docs/sync.md",
+     r"within ([\d.]+) deg of the truth on trial C and misses the 0.2 goal on A \(([\d.]+)\) and D \(([\d.]+)\), against\s+the fast method's "
+     r"([\d.]+)-([\d.]+) under-report; its per-axis RMS lie within 0.3 deg on (\d+)-(\d+) % of \(seed,\s+axis\), ([\d.]+) deg at worst",
+     "sync_physics.md", r"\| A \| InertiaCube3 model \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\| (\d+) % / undefined \| ([\d.]+) / [\s\S]*?"
+     r"\| C \| InertiaCube3 model \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\| (\d+) % / undefined \| ([\d.]+) / [\s\S]*?"
+     r"\| D \| InertiaCube3 model \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\| (\d+) % / undefined \| ([\d.]+) / ", (4, 0, 8, 5, 9, 10, 6, 11)),
+    ("physics' north on the single-axis trials", "docs/sync.md", r"a single axis leaves the field along it to the prior, and q_world is\s+([\d.]+)-([\d.]+) deg off at p95",
+     "sync_physics.md", r"\| A \| wb3 \|(?: [^|]*\|){5} ([\d.]+) / [\s\S]*?\| D \| wb3 \|(?: [^|]*\|){5} ([\d.]+) / "),
+    ("physics' coverage", "docs/sync.md", r"cover the error on (\d+)-(\d+) % of seeds \(offset\),\s+(\d+)-(\d+) % \(q_world\) and (\d+) % \(q_body on trial B; "
+     r"(\d+)-(\d+) % on the single-axis trials\)", "sync_physics.md",
+     r"\| A \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|[\s\S]*?\| B \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|[\s\S]*?"
+     r"\| C \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|[\s\S]*?\| D \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|", (3, 9, 1, 7, 5, 8, 2)),
+    ("the failure modes' coverage", "docs/sync.md", r"the median error is ([\d.]+)-([\d.]+) times the stated 1-sigma\s+for the offset and q_body",
+     "failure_modes.md", r"- physics offset: [^\n]*median error / 1-sigma ([\d.]+)\n- physics body: [^\n]*median error / 1-sigma ([\d.]+)", (1, 0)),
+    ("BROAD physics against the dataset's score", "docs/sync.md", r"Total RMSE with physics is ([\d.]+) deg below to ([\d.]+) deg above the dataset's",
+     "real_validity.md", r"\| 07 \| vqf9d \| physics \| [\d.]+ \| \+([\d.]+) \|[\s\S]*?\| 07 \| wb3 \| physics \| [\d.]+ \| -([\d.]+) \|", (1, 0)),
+    ("BROAD's rig", "docs/sync.md", r"the rig \(from 02\) scores 07, 10 and 30 within [\d.]+ deg of the\s+dataset's alignment \(([-+][\d.]+) to ([-+][\d.]+)\); "
+     r"trial 02 scored with a rig from 07 lands ([\d.]+) deg above it,\s+because 07's north lies ([\d.]+) deg from the dataset's where 02's lies ([\d.]+) deg",
+     "real_validity.md", r"\| 02 \| vqf9d \| physics \|[^\n]*\| \+([\d.]+) \+- [\d.]+ \|\n\| 02 \| vqf9d \| rig \| [\d.]+ \| \+([\d.]+) \|"
+     r"[\s\S]*?\| 07 \| vqf9d \| physics \|[^\n]*\| \+([\d.]+) \+- [\d.]+ \|\n[\s\S]*?\| 07 \| wb3 \| rig \| [\d.]+ \| ([-+][\d.]+) \|"
+     r"[\s\S]*?\| 10 \| vqf9d \| rig \| [\d.]+ \| ([-+][\d.]+) \|", (4, 3, 1, 2, 0)),
+    ("BROAD q_body's 1-sigma", "docs/sync.md", r"the gyro frame's noise, ([\d.]+)-([\d.]+) deg\)", "real_validity.md",
+     r"\| 02 \| vqf9d \| physics \|[^\n]*\| [-+][\d.]+ \+- ([\d.]+) \| [-+][\d.]+ \+- [\d.]+ \|\n[\s\S]*?\| 07 \| vqf9d \| physics \|[^\n]*\| [-+][\d.]+ \+- ([\d.]+) \| [-+][\d.]+ \+- [\d.]+ \|"),
+    ("BROAD's clock", "docs/sync.md", r"put the clock ([\d.]+)-([\d.]+) ms from the files' synchronisation", "audit_broad.md",
+     r"\| 10_\w+ \| -([\d.]+) \+- [\d.]+ ms[\s\S]*?\| 30_\w+ \| -([\d.]+) \+- ", (1, 0)),
+    ("the fast method against its goals", "docs/sync.md", r"the InertiaCube3-like stream misses the offset \(([\d.]+) ms\); both miss the drift\s+\((\d+) ppm and (\d+) ppm\)",
+     "sync_accuracy.md", r"\| ic3 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \| ([\d.]+) \|[\s\S]*?\| wb3 \| [\d.]+ \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|", (0, 2, 1)),
+    ("the fast method's speed", "docs/sync.md", r"the fast method at most ([\d.]+) s per device on trial B with the InertiaCube3's\s+timing and ([\d.]+) s at 200 Hz",
+     "sync_accuracy.md", r"\| ic3 \|(?: [^|]*\|){5} ([\d.]+) \|[\s\S]*?\| wb3 \|(?: [^|]*\|){5} ([\d.]+) \|"),
+    ("the fast method on BROAD", "docs/sync.md", r"([\d.]+)-([\d.]+) s on a\s+3-minute BROAD recording at 286 Hz",
+     "speed_table.md", r"\| fast method, 02 [^|]*\| ([\d.]+) \|[\s\S]*?\| fast method, 07 [^|]*\| ([\d.]+) \|", (1, 0)),
+    ("qmt on BROAD", "docs/sync.md", r"qmt's synchronisation and alignment take (\d+)-(\d+) s there", "qmt_compare.md",
+     r"\| 02_\w+ \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|\n\| 07_\w+ \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|", (1, 0)),
+    ("the virtual lab's field checks", "docs/sync.md", r"`magnet`: ([\d.]+) deg; B: ([\d.]+) \|\n[^\n]*`iron`: ([\d.]+) uT at ([\d.]+) s \(8.4 attached\)",
+     "failure_modes.md", r"\| B \| [^|]*\| [^|]*\| ([\d.]+) \([\s\S]*?\| magnet \| [^|]*\| [^|]*\| ([\d.]+) \([\s\S]*?"
+     r"\| iron \| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \([^|]*\| ([\d.]+) \(", (1, 0, 2, 3)),
+    ("GA+DTW's rate, one seed", "docs/sync.md", r"one seed of three missed the\s+offset by ([\d.]+) ms where the full rate missed it by ([\d.]+) ms",
+     "ga_dtw_rate.md", r"\| 200 Hz \(paper\) \| 0 \|(?: [^|]*\|){2} ([\d.]+) \|[\s\S]*?\| <= 100 Hz \(default\) \| 0 \|(?: [^|]*\|){2} ([\d.]+) \|", (1, 0)),
+    ("GA+DTW's clock", "docs/sync.md", r"offset errors of ([\d.]+) ms on an ideal device\)", "ga_dtw_choices.md", r"\| 0.25 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|"),
 ]
 
 

@@ -111,3 +111,13 @@ def test_the_readmes_trial_c_table_is_what_the_main_job_prints(paper_out):
     section = (paper_out / "tables.md").read_text().split("## Table V: trial C")[1].split("\n## ")[0]
     printed = [line for line in section.splitlines() if line.startswith(("| WB-3 |", "| InertiaCube3 |"))]
     assert len(quoted) == 8 and quoted == printed
+    # and the sentence under it says the same rows: the fitted and the true WB-3 totals, the rig's distance from the truth
+    from conftest import documented
+
+    total = {line.split(" | ")[1]: line.rstrip(" |").split(" | ")[-1].split(" [")[0] for line in printed if line.startswith("| WB-3 |")}
+    total = {k: float(v) for k, v in total.items() if k != "paper"}
+    fitted, _ = documented("README.md", r"fitted score of the WB-3 is under half its true error \(([\d.]+) against [\d.]+ deg\)")
+    true, _ = documented("README.md", r"fitted score of the WB-3 is under half its true error \([\d.]+ against ([\d.]+) deg\)")
+    within, half = documented("README.md", r"where the rig's is within ([\d.]+) deg of it")
+    assert (fitted, true) == (total["fast (fitted): a lower bound"], total["true"]) and fitted < true / 2
+    assert abs(total["rig (absolute)"] - total["true"]) <= within + half

@@ -5,7 +5,7 @@ import tomllib
 
 import numpy as np
 import pytest
-from conftest import REPO, random_quats
+from conftest import REPO, documented, random_quats
 
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
@@ -48,8 +48,10 @@ def test_bus_load_fits_a_1_mbit_bus():
     assert p.frame_bits(0) == 55
     load = p.bus_load()
     assert load == pytest.approx((3 * p.frame_bits(7) + p.frame_bits(8) + p.frame_bits(4) / 20) * 200 / 1e6)
-    assert 0.09 < load < 0.11  # about 10 % of the bus at 200 Hz
-    assert p.bus_load(1000.0) < 0.55  # even 1 kHz would fit
+    quoted, half = documented("docs/hardware.md", r"per 20 samples = ([\d.]+) % of 1 Mb/s at 200 Hz")
+    assert abs(100 * load - quoted) <= half  # what docs/hardware.md says
+    quoted, half = documented("docs/hardware.md", r"the same frames would fit at 1 kHz \((\d+) %\)")
+    assert abs(100 * p.bus_load(1000.0) - quoted) <= half
 
 
 def test_counts_round_trip_through_cantools_and_match_its_scaling(rng):
@@ -87,7 +89,10 @@ def test_smallest_three_quaternion_keeps_0_01_deg_everywhere(rng):
     back, valid = p.fields_to_quat(largest, small)
     assert valid.all()
     err = np.degrees(rot.angle_between(q, back))
-    assert err.max() < 0.0086 and np.sqrt(np.mean(err**2)) < 0.003  # bound: 2 |dq| with |dq| <= 7.4e-5
+    bound, _ = documented("docs/hardware.md", r"keeps its error under ([\d.]+) deg everywhere on SO\(3\)")
+    assert err.max() < bound  # bound: 2 |dq| with |dq| <= 7.4e-5
+    quoted, half = documented("docs/hardware.md", r"about ([\d.]+) deg RMS \(test over 20,000 random")
+    assert abs(np.sqrt(np.mean(err**2)) - quoted) <= half
     _, valid = p.fields_to_quat(np.array([0, 2]), np.array([[16383, 16383, 16383], [100, -20, 5]]))
     assert valid.tolist() == [False, True]
 
