@@ -5,7 +5,7 @@ Each claim names a document and the words around its figures, and the result fil
 the same figures there; each figure as the document writes it (the result file's rounded to its digits)."""
 
 import re
-from decimal import ROUND_HALF_UP, Decimal
+from decimal import ROUND_HALF_DOWN, ROUND_HALF_UP, Decimal
 
 import pytest
 from conftest import REPO
@@ -159,7 +159,7 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
     ("what a fit hides", "docs/tutorial.md", r"smaller than the truth, by ([\d.]+)-([\d.]+) deg for the WB-3 EKF", "sync_physics.md", FAST_HIDES, (5, 13)),
     ("validity: fitted methods", "docs/sync.md", r"score the true error \(([\d.]+) deg fast,\s+([\d.]+) deg GA\+DTW\)[\s\S]*?under-reports it: by ([\d.]+) deg \(WB-3\s+EKF\), ([\d.]+) deg \(VQF 9D\) and ([\d.]+) deg \(InertiaCube3 model\)[\s\S]*?hides more again \(([\d.]+), ([\d.]+) and ([\d.]+) deg\)", "sync_validity.md", r"\| (?:WB-3 EKF) \| fast \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:WB-3 EKF) \| warped \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| fast \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| warped \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:InertiaCube3 model) \| fast \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:InertiaCube3 model) \| warped \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:ideal device) \| fast \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:ideal device) \| ga-dtw \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|", (34, 39, 4, 14, 24, 9, 19, 29)),
     ("validity: physics and the rig", "docs/sync.md", r"is within ([\d.]+) deg on the\s+free-rotation trial B[\s\S]*?is within\s+([\d.]+) deg for the WB-3 EKF and VQF 9D, and ([\d.]+) deg for the InertiaCube3 model", "sync_validity.md", r"\| (?:VQF 9D) \| physics \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| rig \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:InertiaCube3 model) \| rig \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|", (1, 9, 14)),
-    ("the raw-gyro route", "docs/sync.md", r"\(the WB-3 EKF: ([-\d.]+) / ([-\d.]+) / ([-\d.]+) / ([-\d.]+) deg in A-D\)", "sync_validity_fast_fast-gyro.md", r"\| (?:WB-3 EKF) \| fast-gyro \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|"),
+    ("the raw-gyro route", "docs/sync.md", r"\(the WB-3 EKF: ([-\d.]+) / ([-\d.]+) / ([-\d.]+) / ([-\d.]+) deg in A-D\)", "sync_validity_fast_fast-gyro.md", r"\| (?:WB-3 EKF) \| fast-gyro \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| [\d.]+ \|"),
     ("what physics checks", "docs/sync.md", r"30: ([\d.]+) deg \(allowed ([\d.]+)\) \| \|\n[^\n]*30: ([\d.]+) deg; 02 / 07 / 10: ([\d.]+) / ([\d.]+) / ([\d.]+) \|[^\n]*\n" r"[^\n]*\| 02 / 07 / 10 / 30: ([\d.]+) / ([\d.]+) / ([\d.]+) / ([\d.]+) uT \|[^\n]*\n[^\n]*\| 10: ([\d.]+) deg \|", "real_validity.md", r"\| 02 \| ([\d.]+|-) \(([\d.]+|-)\) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| [^\n]*\n\| 07 \| ([\d.]+|-) \(([\d.]+|-)\) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| [^\n]*\n\| 10 \| ([\d.]+|-) \(([\d.]+|-)\) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| [^\n]*\n\| 30 \| ([\d.]+|-) \(([\d.]+|-)\) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ", (15, 16, 17, 2, 7, 12, 3, 8, 13, 18, 14)),
     ("the WB-3 over CAN", "docs/hardware.md", r"\| real rate \| BLF \| ([\d,]+) / ([\d,]+) \| (\d+) \| yes \(IMU CSV and raw log; attitude within ([\d.]+) deg\) \| ([\d.]+) s \| (\d+) s \(about a tenth of a core\) \| (\d+) ms \|\n\| real rate \| ASC \| [\d,]+ / [\d,]+ \| \d+ \| yes \(IMU CSV and raw log\) \| ([\d.]+) s \| (\d+) s \| (\d+) ms \|\n\| as fast as possible \| BLF \| [\d,]+ / [\d,]+ \| \d+ \| yes \(IMU CSV and raw log\) \| (\d+) s \(emulator (\d+) s\) \| (\d+) s \|", "wb3_can.md", r"\| 10 min \| 1\.0 \| \.blf \| \d+ \| (\d+) \| (\d+) \| (\d+) \| \d+ \| True / True \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|[\s\S]*?\| 10 min \| 1\.0 \| \.asc \| \d+ \| (\d+) \| (\d+) \| (\d+) \| \d+ \| True / True \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|[\s\S]*?\| 10 min \| max \| \.blf \| \d+ \| (\d+) \| (\d+) \| (\d+) \| \d+ \| True / True \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|", (0, 1, 2, 3, 6, 7, 5, 14, 15, 13, 22, 20, 23)),
     ("the rig against the truth", "README.md", r"rig on A / C / D ([\d.]+) / ([\d.]+) / ([\d.]+) deg \(fast ([\d.]+) / ([\d.]+) / ([\d.]+)\); InertiaCube3 with the rig ([\d.]+) / ([\d.]+) / ([\d.]+) \(fast ([\d.]+) / ([\d.]+) / ([\d.]+)\)", "sync_physics.md", r"## Rig calibration[\s\S]*?\| A \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| A \| InertiaCube3 model \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| C \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| C \| InertiaCube3 model \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| D \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| D \| InertiaCube3 model \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / ", (0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11)),
@@ -316,6 +316,25 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"\| iron \| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \([^|]*\| ([\d.]+) \(", (1, 0, 2, 3)),
     ("GA+DTW's rate, one seed", "docs/sync.md", r"one seed of three missed the\s+offset by ([\d.]+) ms where the full rate missed it by ([\d.]+) ms",
      "ga_dtw_rate.md", r"\| 200 Hz \(paper\) \| 0 \|(?: [^|]*\|){2} ([\d.]+) \|[\s\S]*?\| <= 100 Hz \(default\) \| 0 \|(?: [^|]*\|){2} ([\d.]+) \|", (1, 0)),
+    ("single-axis detection", "docs/sync.md", r"A, C, D flagged on (\d+) of 20 seeds each \(spread ([\d.]+)-([\d.]+)\), B on none \(([\d.]+)-([\d.]+)\)",
+     "sync_physics.md", r"\| A \| (\d+) of 20 \| [\d.]+ / [\d.]+ \|\n\| B \| 0 of 20 \| ([\d.]+) / ([\d.]+) \|\n\| C \| 20 of 20 \| ([\d.]+) / "
+     r"[\d.]+ \|\n\| D \| 20 of 20 \| [\d.]+ / ([\d.]+) \|", (0, 3, 4, 1, 2)),
+    ("BROAD physics", "docs/results.md", r"physics passes on the undisturbed rotation trials 02 and 07 within ([\d.]+) deg of the dataset's\s+score",
+     "real_validity.md", r"all within ([\d.]+) deg of the dataset's score"),
+    ("BROAD's rig on 02", "docs/results.md", r"\(\+([\d.]+): trial 02 with 07's north, which lies\s+([\d.]+) deg from the dataset's where 02's lies ([\d.]+) deg\)",
+     "real_validity.md", r"\| 02 \| vqf9d \| physics \|[^\n]*\| \+([\d.]+) \+- [\d.]+ \|\n\| 02 \| vqf9d \| rig \| [\d.]+ \| \+([\d.]+) \|"
+     r"[\s\S]*?\| 07 \| vqf9d \| physics \|[^\n]*\| \+([\d.]+) \+- [\d.]+ \|\n", (1, 2, 0)),
+    ("BROAD q_body's coverage", "docs/results.md", r"q_body's on (\d+) of (\d+)\s+\(physics\) and (\d+) of (\d+) \(rig\): it states the noise of the "
+     r"gyro's frame \(([\d.]+)-([\d.]+) deg\)", "real_validity.md",
+     r"\| 02 \| vqf9d \| physics \|[^\n]*\| [-+][\d.]+ \+- ([\d.]+) \| [-+][\d.]+ \+- [\d.]+ \|\n[\s\S]*?\| 07 \| vqf9d \| physics \|[^\n]*\| "
+     r"[-+][\d.]+ \+- ([\d.]+) \| [-+][\d.]+ \+- [\d.]+ \|[\s\S]*?- physics.body: (\d+) of (\d+)[\s\S]*?- rig.body: (\d+) of (\d+)", (2, 3, 4, 5, 0, 1)),
+    ("the failure modes' coverage", "docs/results.md", r"covers q_world on (\d+)-(\d+) % of the runs that passed, but\s+the offset on only (\d+) % "
+     r"and q_body on (\d+) %", "failure_modes.md", r"- physics offset: \d+ of \d+ \((\d+)%\)[\s\S]*?- physics body: \d+ of \d+ \((\d+)%\)[\s\S]*?"
+     r"- physics world: \d+ of \d+ \((\d+)%\)[\s\S]*?- rig world: \d+ of \d+ \((\d+)%\)", (2, 3, 0, 1)),
+    ("BROAD's rig on 02", "README.md", r"\(goal 0.15; \+([\d.]+) is trial 02 with a rig from 07, whose north lies ([\d.]+) deg from the dataset's where "
+     r"02's lies ([\d.]+)\), and q_body's 1-sigma covers the dataset's on (\d+) of (\d+) passing runs", "real_validity.md",
+     r"\| 02 \| vqf9d \| physics \|[^\n]*\| \+([\d.]+) \+- [\d.]+ \|\n\| 02 \| vqf9d \| rig \| [\d.]+ \| \+([\d.]+) \|"
+     r"[\s\S]*?\| 07 \| vqf9d \| physics \|[^\n]*\| \+([\d.]+) \+- [\d.]+ \|\n[\s\S]*?- physics.body: (\d+) of (\d+)", (1, 2, 0, 3, 4)),
     ("GA+DTW's clock", "docs/sync.md", r"offset errors of ([\d.]+) ms on an ideal device\)", "ga_dtw_choices.md", r"\| 0.25 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|"),
 ]
 
@@ -336,11 +355,67 @@ def test_a_documented_figure_is_its_result_files(what, doc, words, result, resul
     measured = [m.replace(",", "") for m in _figures(RESULTS / result, result_words)]
     if order is not None:
         measured = [measured[k] for k in order]
-    digits = [len(q.split(".")[1]) if "." in q else 0 for q in quoted]
-    # the result file's printed figure rounded half up to the document's digits, as a reader rounds it (0.0545 -> 0.055)
-    rounded = [float(Decimal(m).quantize(Decimal(1).scaleb(-d), rounding=ROUND_HALF_UP)) for m, d in zip(measured, digits)]
-    assert [float(q) for q in quoted] == rounded, \
-        f"{what}: {doc} says {quoted}, {result} has {measured}"
+    assert _quotes(quoted, measured), f"{what}: {doc} says {quoted}, {result} has {measured}"
+
+
+def _quotes(quoted, measured):
+    """Whether the document's figures ``quoted`` are the result file's printed ``measured``, each rounded to the digits
+    the document writes (0.0545 -> 0.055; a printed tie such as -1.125 may be written either way), one for one."""
+    def rounded(m, digits, how):
+        return float(Decimal(m).quantize(Decimal(1).scaleb(-digits), rounding=how))
+
+    return len(quoted) == len(measured) and all(
+        float(q) in {rounded(m, len(q.split(".")[1]) if "." in q else 0, how) for how in (ROUND_HALF_UP, ROUND_HALF_DOWN)}
+        for q, m in zip(quoted, measured))
+
+
+NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?")
+
+
+def _table(path, after):
+    """The rows (lists of cells) of the first markdown table after the words ``after`` in ``path``."""
+    text = (REPO / path).read_text()
+    assert after in text, f"{path}: no {after!r}"
+    lines = text.split(after, 1)[1].splitlines()
+    start = next(k for k, line in enumerate(lines) if line.startswith("| "))
+    rows = []
+    for line in lines[start + 2:]:
+        if not line.startswith("| "):
+            break
+        rows.append([cell.strip().strip("*") for cell in line.strip().strip("|").split(" | ")])
+    return rows
+
+
+def _validity_rows():
+    """docs/sync.md's validity table against sync_validity.md's totals (the roll / pitch / yaw in brackets left out)."""
+    names = {"GA+DTW": "ga-dtw", "paper-style (along the warp)": "warped", "paper-style": "warped"}
+    measured = {(r[0], r[1]): [n for c in r[2:] for n in NUMBER.findall(re.sub(r"\([^)]*\)", "", c))]
+                for r in _table(RESULTS / "sync_validity.md", "Negative: the score")}
+    for row in _table("docs/sync.md", "Validity, `python bench/sync_validity.py --seeds 5`"):
+        yield f"{row[0]}, {row[1]}", [n for c in row[2:] for n in NUMBER.findall(c)], measured[(row[0], names.get(row[1], row[1]))]
+
+
+def _physics_rows():
+    """docs/sync.md's table of physics and the rig against the truth against sync_physics.md's two tables."""
+    fits = {(r[0], r[1]): [NUMBER.findall(c) for c in r[2:4]] for r in _table(RESULTS / "sync_physics.md", "(nominal 68 % offset and world, 61 % body).")}
+    rigs = {(r[0], r[1]): [NUMBER.findall(c) for c in r[2:4]] for r in _table(RESULTS / "sync_physics.md", "## Rig calibration")}
+    for row in _table("docs/sync.md", "RMSE, mean of |.| over the seeds (the mean signed gap in brackets):"):
+        trial = row[0]
+        (phys, fast), (vphys, vfast) = fits[(trial, "wb3")], fits[(trial, "vqf9d")]
+        if trial == "B":  # the calibration trial: no rig
+            expected = [*phys, *fast, vphys[0], vfast[0]]
+        else:
+            rig, vrig, (ic3, ic3_fast) = rigs[(trial, "wb3")][0], rigs[(trial, "vqf9d")][0], rigs[(trial, "InertiaCube3 model")]
+            expected = [*phys, *rig, *fast, vphys[0], vrig[0], vfast[0], *ic3, *ic3_fast]
+        yield f"trial {trial}", [n for c in row[1:] for n in NUMBER.findall(c)], expected
+
+
+@pytest.mark.parametrize("table", [_validity_rows, _physics_rows], ids=["sync validity", "physics and the rig"])
+def test_a_documented_table_is_its_result_files(table):
+    rows = list(table())
+    assert len(rows) >= 4
+    for what, quoted, measured in rows:
+        assert _quotes(quoted, measured), f"{what}: the document says {quoted}, the result file {measured}"
 
 
 PROVENANCE = re.compile(r"^(?:- row \d+: )?(?:Written by `(?:python|\S+/python) (bench/\w+\.py)[^`]*` on \d{4}-\d\d-\d\d \d\d:\d\d UTC at commit "
