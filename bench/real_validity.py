@@ -82,6 +82,7 @@ def run() -> dict:
                     row["offset_sigma_ms"] = al.uncertainty.get("offset_s", math.nan) * 1e3
                     row["body_deg"] = float(np.degrees(rot.angle_between(al.q_body, [1.0, 0.0, 0.0, 0.0])))
                     row["body_sigma_deg"] = al.uncertainty.get("body_deg", math.nan)
+                    row["body_definition_deg"] = al.uncertainty.get("body_definition_deg", math.nan)
                     row["world_deg"] = float(np.degrees(rot.angle_between(al.q_world, _dataset_world(dev.attitude.parent))))
                     row["world_sigma_deg"] = al.uncertainty.get("world_deg", math.nan)
                     if "mag_delay" in row["flags"]:
@@ -113,6 +114,11 @@ def _coverage(rows) -> dict:
             held = [r for r in rows if r["method"] == method and r["status"] == "ok" and math.isfinite(r.get(f"{param}_sigma_{unit}", math.nan))]
             inside = [abs(r[f"{param}_{unit}"]) <= r[f"{param}_sigma_{unit}"] for r in held]
             out[f"{method}.{param}"] = {"runs": len(held), "covered": int(sum(inside)), "fraction": float(np.mean(inside)) if held else math.nan}
+        # the dataset's body frame is its own definition: against it, q_body's 1-sigma with how far the other sensors put the frame
+        held = [r for r in rows if r["method"] == method and r["status"] == "ok" and math.isfinite(r.get("body_definition_deg", math.nan))]
+        inside = [r["body_deg"] <= math.hypot(r["body_sigma_deg"], r["body_definition_deg"]) for r in held]
+        out[f"{method}.body, another definition"] = {"runs": len(held), "covered": int(sum(inside)),
+                                                     "fraction": float(np.mean(inside)) if held else math.nan}
     return out
 
 
@@ -132,7 +138,9 @@ def markdown(doc: dict, seconds: float) -> str:
             v, s = r.get(f"{param}_{unit}"), r.get(f"{param}_sigma_{unit}")
             cells.append("-" if v is None or r["method"] in ("none", "fast") else f"{v:+.2f} +- {s:.2f}" if math.isfinite(s) else f"{v:+.2f}")
         lines.append("| " + " | ".join(cells) + " |")
-    lines += ["", "Coverage of the stated 1-sigma (|deviation| <= 1-sigma, among runs with status ok):", ""]
+    lines += ["", "Coverage of the stated 1-sigma (|deviation| <= 1-sigma, among runs with status ok; `another definition`: q_body "
+              "against hypot(its 1-sigma, `body_definition_deg`), how far the other sensors put the device frame, for an alignment "
+              "that defines the frame otherwise, as the dataset's does):", ""]
     lines += [f"- {k}: {v['covered']} of {v['runs']} ({v['fraction']:.0%})" for k, v in doc["coverage"].items() if v["runs"]]
     passed = [r for r in doc["rows"] if r["method"] == "physics" and r["status"] == "ok"]
     silent = [r for r in doc["rows"] if r["method"] == "physics" and r["status"] == "ok" and abs(r["vs_dataset_deg"]) > 1.0]

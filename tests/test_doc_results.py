@@ -35,6 +35,8 @@ ACCEPTANCE = r"\| `{}` \| [^|]* \| ([\d.]+)-([\d.]+)[^|]*\| (\d+) of \d+ \| ([\d
 
 PYTEST_SPEED = r"\| test_speed_{}(?:\[[^]]*\])? \| \d+ \| [\d.]+ m?s \| ([\d.]+) m?s \|"
 PER_SAMPLE = r"\| test_speed_estimators.py::test_{} \| [^\n]*\| ([\d.]+) us \|"
+BODY_DEFINITION = (r"\| BROAD, the dataset's q_body \| (\d+) \|[^\n]* \| (\d+) of \d+ \(\d+%\) \|\n\| BROAD, the fast method's \| (\d+) \|[^\n]* \| "
+                   r"(\d+) of \d+ \(\d+%\) \|\n\| virtual lab [^|]*\| (\d+) \| ([\d.]+) \(([\d.]+)-([\d.]+)\) \|(?: [^|]*\|){3} \d+ of \d+ \((\d+)%\) \|")
 KNOWN = r"\| {} \([^|]*\| {}[^|]*\| \d+ of (\d+) \| ([\d.]+) % \+- [\d.]+ \|"
 
 
@@ -335,6 +337,21 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"02's lies ([\d.]+)\), and q_body's 1-sigma covers the dataset's on (\d+) of (\d+) passing runs", "real_validity.md",
      r"\| 02 \| vqf9d \| physics \|[^\n]*\| \+([\d.]+) \+- [\d.]+ \|\n\| 02 \| vqf9d \| rig \| [\d.]+ \| \+([\d.]+) \|"
      r"[\s\S]*?\| 07 \| vqf9d \| physics \|[^\n]*\| \+([\d.]+) \+- [\d.]+ \|\n[\s\S]*?- physics.body: (\d+) of (\d+)", (1, 2, 0, 3, 4)),
+    ("q_body against another definition", "docs/sync.md", r"\(0.62 / 1.26 deg on 02 / 07\)[\s\S]*?the dataset's q_body is covered on (\d+) of (\d+) "
+     r"passing runs, (\d+) of (\d+) with the rig", "real_validity.md", r"- physics.body, another definition: (\d+) of (\d+)[\s\S]*?"
+     r"- rig.body, another definition: (\d+) of (\d+)"),
+    ("q_body's other sensors on BROAD", "docs/sync.md", r"the magnetometer's frame \(([\d.]+) / ([\d.]+) deg on 02 / 07\)", "body_definition.md",
+     r"\| BROAD 02 \| - \| dataset \|(?: [^|]*\|){4} ([\d.]+) \|\n[\s\S]*?\| BROAD 07 \| - \| dataset \|(?: [^|]*\|){4} ([\d.]+) \|"),
+    ("q_body against attitude-fitting alignments", "docs/sync.md", r"the fast method's q_body lies ([\d.]+)-([\d.]+) deg from the\s+gyro's frame in the "
+     r"virtual lab[\s\S]*?within `body_definition_deg` on (\d+) % of (\d+) runs, and on BROAD on (\d+) of (\d+), the dataset's\s+on (\d+) of (\d+)\.",
+     "body_definition.md", BODY_DEFINITION, (6, 7, 8, 4, 3, 2, 1, 0)),
+    ("q_body against attitude-fitting alignments", "docs/results.md", r"\(`python bench/body_definition.py --seeds 10`: (\d+) % of (\d+) virtual-lab runs",
+     "body_definition.md", BODY_DEFINITION, (8, 4)),
+    ("q_body against another definition", "docs/results.md", r"with `body_definition_deg` \(how far the other sensors put the frame\) it covers\s+"
+     r"(\d+) of (\d+) and (\d+) of (\d+)\.", "real_validity.md", r"- physics.body, another definition: (\d+) of (\d+)[\s\S]*?"
+     r"- rig.body, another definition: (\d+) of (\d+)"),
+    ("q_body against another definition", "README.md", r"with how far the other sensors put the frame \(`body_definition_deg`\) it covers (\d+) of (\d+) \|",
+     "real_validity.md", r"- physics.body, another definition: (\d+) of (\d+)"),
     ("GA+DTW's clock", "docs/sync.md", r"offset errors of ([\d.]+) ms on an ideal device\)", "ga_dtw_choices.md", r"\| 0.25 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|"),
 ]
 

@@ -77,6 +77,27 @@ def test_physics_on_broad_is_right_or_fails_naming_why(broad_sessions):
     assert _score(broad_sessions["30"], "physics", "vqf6d").status == "ok"
 
 
+def test_q_body_against_the_datasets_frame_needs_the_other_sensors_spread(broad_sessions, broad_rig):
+    """BROAD's body frame is not the gyro's: the gyro frame's own 1-sigma misses it on 02, and physics' second figure,
+    how far the other sensors put the frame (the larger of the accelerometer's tilt at rest and the magnetometer's
+    frame), covers it with the first on both undisturbed trials; the rig carries its calibration's."""
+    missed = 0
+    for key in ("02", "07"):
+        s = dataclasses.replace(broad_sessions[key], reference=delayed(broad_sessions[key].reference, DELAY))
+        al = _score(s, "physics").alignment
+        u, d = al.uncertainty, al.diagnostics
+        assert u["body_definition_deg"] == max(d["gravity_to_vertical_deg"], d["gyro_to_mag_frame_deg"]), key
+        distance = float(np.degrees(rot.angle_between(al.q_body, [1.0, 0.0, 0.0, 0.0])))  # the dataset's q_body: the identity
+        missed += distance > u["body_deg"]
+        assert distance <= np.hypot(u["body_deg"], u["body_definition_deg"]), key
+    assert missed >= 1
+    assert broad_rig.devices["imu"].body_definition_deg == pytest.approx(
+        _score(dataclasses.replace(broad_sessions["02"], reference=delayed(broad_sessions["02"].reference, DELAY)), "physics")
+        .alignment.uncertainty["body_definition_deg"])
+    rig_scored = _score(broad_sessions["07"], "rig", rig=broad_rig).alignment
+    assert rig_scored.uncertainty["body_definition_deg"] == broad_rig.devices["imu"].body_definition_deg
+
+
 def test_the_rig_scores_the_failure_cases_and_flags_the_magnet(broad_sessions, broad_rig):
     for key, session in broad_sessions.items():
         s = dataclasses.replace(session, reference=delayed(session.reference, DELAY))

@@ -287,6 +287,10 @@ def test_a_rig_round_trips_and_single_axis_recordings_cannot_calibrate(rig_b):
     rig = load_rig(rig_file)
     again = Rig.from_dict(json.loads(json.dumps(rig.as_dict())))
     assert json.dumps(again.as_dict()) == json.dumps(rig.as_dict())  # NaN (an unknown uncertainty) never equals itself
+    assert np.isfinite(rig.devices["wb3"].body_definition_deg)
+    older = rig.as_dict()  # a rig file written before body_definition_deg existed: read as not measured
+    del older["devices"]["wb3"]["uncertainty"]["body_definition_deg"]
+    assert np.isnan(Rig.from_dict(older).devices["wb3"].body_definition_deg)
     with pytest.raises(ImubenchError, match="turns about one axis"):
         ev.calibrate(load_session(trial_c, raw=True))
     with pytest.raises(ImubenchError, match="raw device with a magnetometer"):

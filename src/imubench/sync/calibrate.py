@@ -69,7 +69,7 @@ method's clock), where a filter's dynamic errors are smallest.
         if m.body_failure or m.field_failure:
             raise ImubenchError(f"device {name!r}: this recording cannot calibrate a rig: " + "; ".join(m.body_failure + m.field_failure)
                                 + " (calibrate on an undisturbed recording that turns the rig through every axis)", source=recorded.source)
-        devices[name] = RigDevice("raw-imu", recorded.frame, m.q_body, m.body_deg, method="physics")
+        devices[name] = RigDevice("raw-imu", recorded.frame, m.q_body, m.body_deg, method="physics", body_definition_deg=m.body_definition_deg)
         diagnostics[name] = {k: m.diagnostics.get(k) for k in ("field_world_uT", "hard_iron_uT", "gyro_bias_rad_s", "gyro_to_mag_frame_deg",
                                                             "gravity_to_vertical_deg", "mag_residual_rms_uT", "gyro_residual_rms_rad_s")}
         diagnostics[name]["flags"] = list(m.flags)

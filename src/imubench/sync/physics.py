@@ -781,6 +781,12 @@ class Measurement:
         field_failure: why the field (north, and so a magnetic ``q_world``) is not identified or
             not to be trusted (empty when it is); an estimator without north does not need it.
         field_spans_s: reference-time spans where the field is disturbed (:attr:`FieldCheck.spans_s`).
+        body_definition_deg: how far another definition of the device frame may lie from the gyro's, degrees: the
+            largest disagreement measured between the gyro's frame and another sensor's (the accelerometer's tilt
+            at rest, ``gravity_to_vertical_deg``; the magnetometer's frame, ``gyro_to_mag_frame_deg``). An alignment
+            that fits an estimator's attitudes (a dataset's, the fast method) defines ``q_body`` by what the filter
+            sees, whose tilt is the accelerometer's (bench/results/body_definition.md measures it). NaN where
+            neither is measured.
     """
 
     clock: GyroClock
@@ -796,6 +802,7 @@ class Measurement:
     body_failure: tuple[str, ...] = ()
     field_failure: tuple[str, ...] = ()
     field_spans_s: tuple[tuple[float, float], ...] = ()
+    body_definition_deg: float = float("nan")
 
 
 def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSettings = PhysicsSettings(), *,
@@ -907,6 +914,9 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
         if field_failure:
             flags.append("magnetic_field_unusable: " + field_failure[0].split(":")[0] + (" (" + ", ".join(f.split(":")[0] for f in field_failure[1:]) + ")"
                                                                                         if len(field_failure) > 1 else ""))
+    # how far another sensor puts the device frame from the gyro's (an alignment that fits a filter's attitudes lands there)
+    spreads = [x for x in (gravity_world, diagnostics.get("gyro_to_mag_frame_deg")) if x is not None]
+    body_definition = max(spreads) if spreads else float("nan")
     if not (body_sigma <= s.max_body_deg):
         body_failure.append(f"body_not_identified: q_body's 1-sigma is {body_sigma:.1f} deg (at most {s.max_body_deg:g}): the recording "
                             "turns too little about some axis to measure the sensor's frame")
@@ -924,7 +934,7 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
         "body_from": "gyro+gravity" if single_axis else "gyro",
     })
     return Measurement(clock, q_body, body_sigma, m_world, world_sigma, np.array([0.0, 0.0, 1.0]), single_axis, tuple(flags),
-                       diagnostics, time.perf_counter() - start, tuple(body_failure), tuple(field_failure), field_spans)
+                       diagnostics, time.perf_counter() - start, tuple(body_failure), tuple(field_failure), field_spans, body_definition)
 
 
 def _clock_diagnostics(clock: GyroClock, declared: bool, settings: PhysicsSettings, reference: AttitudeSeries) -> dict[str, Any]:
@@ -990,7 +1000,7 @@ def align_physics(
     return Alignment(
         _signed(q_world), _signed(m.q_body), c.offset_s, c.drift_ppm, "physics",
         uncertainty={"offset_s": c.offset_sigma_s, "drift_ppm": c.drift_sigma_ppm, "world_deg": float("nan") if flag else m.north_deg,
-                     "body_deg": m.body_deg},
+                     "body_deg": m.body_deg, "body_definition_deg": m.body_definition_deg},
         diagnostics={**m.diagnostics, "earth_convention": earth.convention_of(device.parent) or ""},
         flags=m.flags + ((flag,) if flag else ()),
         runtime_s=time.perf_counter() - start,
@@ -1033,7 +1043,7 @@ def align_rig(
     return Alignment(
         _signed(q_world), _signed(d.q_body), clock.offset_s, clock.drift_ppm, "rig",
         uncertainty={"offset_s": clock.offset_sigma_s, "drift_ppm": clock.drift_sigma_ppm, "world_deg": float("nan") if flag else rig.north_deg,
-                     "body_deg": d.body_deg},
+                     "body_deg": d.body_deg, "body_definition_deg": d.body_definition_deg},
         diagnostics=diagnostics,
         flags=flags,
         runtime_s=time.perf_counter() - start,

@@ -50,6 +50,8 @@ class RigDevice:
             its ``q_world`` is built in; empty for a raw device (any estimator's convention is built
             from the rig's field when it is scored).
         method: how ``q_body`` was measured (``"physics"``, ``"q_world from the rig; q_body on N slow samples"``).
+        body_definition_deg: how far another definition of the device frame may lie from ``q_body``, degrees
+            (:attr:`imubench.sync.physics.Measurement.body_definition_deg` of the calibration; NaN where not measured).
     """
 
     kind: str
@@ -58,6 +60,7 @@ class RigDevice:
     body_deg: float
     earth: str = ""
     method: str = ""
+    body_definition_deg: float = float("nan")
 
     def __post_init__(self) -> None:
         q = rot.normalized(np.asarray(self.q_body, dtype=float), source="rig q_body")
@@ -137,7 +140,7 @@ class Rig:
                                                np.linalg.norm(self.field_world_uT - (self.field_world_uT @ self.up_world) * self.up_world))),
             "up_world": self.up_world.tolist(),
             "uncertainty": {"north_deg": self.north_deg},
-            "devices": {name: {"kind": d.kind, "frame": d.frame, "q_body_wxyz": d.q_body.tolist(), "uncertainty": {"body_deg": d.body_deg},
+            "devices": {name: {"kind": d.kind, "frame": d.frame, "q_body_wxyz": d.q_body.tolist(), "uncertainty": {"body_deg": d.body_deg, "body_definition_deg": d.body_definition_deg},
                                "earth": d.earth, "method": d.method} for name, d in self.devices.items()},
             "diagnostics": dict(self.diagnostics),
         }
@@ -157,7 +160,8 @@ class Rig:
                     raise ValueError(f"devices.{name}.kind {d['kind']!r} is not one of {KINDS}")
                 devices[name] = RigDevice(d["kind"], str(d["frame"]), np.asarray(d["q_body_wxyz"], dtype=float),
                                           _number(d.get("uncertainty", {}).get("body_deg")),
-                                          str(d.get("earth", "")), str(d.get("method", "")))
+                                          str(d.get("earth", "")), str(d.get("method", "")),
+                                          _number(d.get("uncertainty", {}).get("body_definition_deg")))
             field_uT = np.asarray(doc["field_world_uT"], dtype=float)
             up = np.asarray(doc["up_world"], dtype=float)
             if field_uT.shape != (3,) or up.shape != (3,) or not np.isfinite(field_uT).all() or not np.isfinite(up).all() or np.linalg.norm(up) == 0:
