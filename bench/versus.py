@@ -13,8 +13,8 @@ reports the best wall time of each and their ratio (base / this: above 1 is fast
 3. ``imubench score DIR --filter wb3 --method fast`` on it;
 4. ``imubench score`` of BROAD 02's attitudes with ``--method fast`` (a 3-minute 286 Hz recording;
    the WB-3 EKF's attitude written once by this checkout's ``estimate``);
-5. ``imubench score`` of trial A as simulated with ``--method ga-dtw`` (once each: the GA's own
-   ``runtime_s`` per device, and the whole process).
+5. ``imubench score`` of trial A as simulated with ``--filter wb3 --only wb3 --method ga-dtw`` (the WB-3
+   EKF's attitudes: the whole process, and the GA's own ``runtime_s``).
 
 Each version simulates into a folder of its own; the folders' files are compared byte for byte
 (``truth.json`` and the JSON results carry run times and versions, so only the data files are).
@@ -87,9 +87,9 @@ def run(base: Path, head: Path, work: Path, duration_s: float, repeat: int) -> t
     same = (work / "wb3-base.csv").read_bytes() == (work / "wb3-this.csv").read_bytes()
     notes.append(f"The estimates are {'byte for byte the same' if same else 'NOT the same'}.")
     both("score DIR --filter wb3 --method fast", lambda n, exe, k: [str(exe), "-q", "score", str(work / f"sim-{n}"), "--filter", "wb3",
-                                                                    "--method", "fast", "--json", str(work / f"score-{n}.json")])
+                                                                    "--method", "fast", "--json", str(work / f"score-{n}.json"), "--force"])
     scores = [json.loads((work / f"score-{n}.json").read_text())["devices"] for n in exes]
-    same = all(scores[0][d]["errors"]["total_rmse_deg"] == scores[1][d]["errors"]["total_rmse_deg"] for d in scores[0])
+    same = all(scores[0][d]["total_rmse_deg"] == scores[1][d]["total_rmse_deg"] for d in scores[0])
     notes.append(f"The scores' total RMSE is {'the same' if same else 'NOT the same'} to the last bit with both versions.")
     attitude = work / "broad02_wb3.csv"
     if not attitude.exists():
@@ -99,22 +99,23 @@ def run(base: Path, head: Path, work: Path, duration_s: float, repeat: int) -> t
     sim_a = work / "A"
     if not sim_a.exists():
         subprocess.run([str(head), "-q", "simulate", "A", "--out", str(sim_a), "--seed", "0"], check=True)
-    runtimes = {}
-    for name, exe in exes.items():
-        out = work / f"ga-{name}.json"
-        whole = timed([str(exe), "-q", "score", str(sim_a), "--method", "ga-dtw", "--json", str(out)])
-        devices = json.loads(out.read_text())["devices"]
-        runtimes[name] = (whole, {d: v["alignment"]["runtime_s"] for d, v in devices.items()})
-    rows.append(("score trial A --method ga-dtw, whole process (once)", runtimes["base"][0], runtimes["this"][0]))
-    for d in runtimes["this"][1]:
-        rows.append((f"  GA+DTW runtime_s, {d} (once)", runtimes["base"][1].get(d, float("nan")), runtimes["this"][1][d]))
+    whole = {name: float("inf") for name in exes}
+    runtime = {name: float("inf") for name in exes}
+    for k in range(repeat):  # the WB-3's GA+DTW (its EKF's attitudes), interleaved like the rest
+        for name, exe in exes.items():
+            out = work / f"ga-{name}.json"
+            whole[name] = min(whole[name], timed([str(exe), "-q", "score", str(sim_a), "--filter", "wb3", "--only", "wb3", "--method", "ga-dtw",
+                                                  "--json", str(out), "--force"]))
+            runtime[name] = min(runtime[name], json.loads(out.read_text())["devices"]["wb3"]["alignment"]["runtime_s"])
+    rows.append(("score trial A --filter wb3 --only wb3 --method ga-dtw, whole process", whole["base"], whole["this"]))
+    rows.append(("  its GA+DTW runtime_s", runtime["base"], runtime["this"]))
     return rows, notes
 
 
 def markdown(base: str, duration_s: float, repeat: int, rows, notes, seconds: float) -> str:
     lines = [f"# This checkout against {base}: the user's commands, in one run", "",
              f"`python bench/versus.py --base {base} --duration-s {duration_s:g} --repeat {repeat}` ({seconds:.0f} s). Whole processes, "
-             f"interleaved, best of {repeat} (GA+DTW once); seconds; ratio = base / this (above 1: faster today).", "",
+             f"interleaved, best of {repeat}; seconds; ratio = base / this (above 1: faster today).", "",
              "| command | base | this | ratio |", "| --- | --- | --- | --- |"]
     lines += [f"| {label} | {b:.2f} | {t:.2f} | {b / t:.2f}x |" for label, b, t in rows]
     return "\n".join(lines + ["", *notes]) + "\n"

@@ -352,6 +352,10 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"- rig.body, another definition: (\d+) of (\d+)"),
     ("q_body against another definition", "README.md", r"with how far the other sensors put the frame \(`body_definition_deg`\) it covers (\d+) of (\d+) \|",
      "real_validity.md", r"- physics.body, another definition: (\d+) of (\d+)"),
+    ("against 6e1bdee", "README.md", r"\(base / this: `simulate` ([\d.]+)x,\s+`estimate` ([\d.]+)x, `score --method fast` ([\d.]+)x, against issue 26's 2.5x\), "
+     r"and slower on the attitudes of a\s+3-minute BROAD recording \(([\d.]+)x:[\s\S]*?on GA\+DTW with the WB-3 EKF on trial A\s+\(([\d.]+)x\)",
+     "versus_6e1bdee_600s.md", r"\| simulate \(600 s trial\) \| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| estimate [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n"
+     r"\| score DIR [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| score BROAD 02 [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| score trial A [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|"),
     ("GA+DTW's clock", "docs/sync.md", r"offset errors of ([\d.]+) ms on an ideal device\)", "ga_dtw_choices.md", r"\| 0.25 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|"),
 ]
 
