@@ -207,3 +207,32 @@ def test_clock_fit_derivatives_and_minimum_agree_with_scipy(trial_b, rng):
                             x_scale=[1e-3, 10.0], xtol=1e-12, ftol=1e-12)
     assert abs(ours - ref_fit.x[0]) < 2e-6 and abs(ours_drift - ref_fit.x[1]) < 0.05
     assert abs(ours - offset) < 1e-3 and abs(ours_drift - drift) < 30.0  # the drift p95 is 9-16 ppm (bench/sync_accuracy.py)
+
+
+def test_a_fit_that_cannot_succeed_fails_without_refining_its_clock():
+    """BROAD 07's first 90 s with the gyro clipped at 2 rad/s: the WB-3 EKF's attitudes fit no pair of rotations. The
+    rotations at the gross clock already leave over 60 deg, so the fast method gives up there (flag ``gave_up``: no
+    fine clock, no uncertainties); the acceptance test fails it for the same figures as when it refines everything."""
+    import dataclasses
+
+    from conftest import REPO
+
+    from imubench.evaluate import AlignOptions, evaluate
+    from imubench.loading import load_session
+    from imubench.sync.fast import FastSettings
+
+    path = REPO / "data" / "broad" / "07_undisturbed_fast_rotation_B.hdf5"
+    s = load_session(reference=f"{path}#optical", devices=[("imu", f"{path}#imu")], raw=True)
+    imu, ref = s.devices["imu"], s.reference
+    keep = imu.t_s < imu.t_s[0] + 90.0
+    imu = dataclasses.replace(imu, t_s=imu.t_s[keep], gyr_rad_s=np.clip(imu.gyr_rad_s[keep], -2.0, 2.0), acc_m_s2=imu.acc_m_s2[keep],
+                              mag_uT=imu.mag_uT[keep])
+    s = dataclasses.replace(s, reference=ref.subset(ref.t_s < ref.t_s[0] + 95.0), devices={"imu": imu})
+    quick = evaluate(s, method="fast", estimator="wb3").devices["imu"].alignment
+    whole = evaluate(s, method="fast", estimator="wb3", options=AlignOptions(settings=FastSettings(give_up_residual_deg=np.inf))).devices["imu"].alignment
+    assert quick.status == whole.status == "failed" and any(f.startswith("gave_up") for f in quick.flags)
+    assert not any(f.startswith("gave_up") for f in whole.flags) and np.isfinite(whole.uncertainty["offset_s"])
+    reasons = [r.split(":")[0] for r in quick.failure]
+    assert reasons == [r.split(":")[0] for r in whole.failure] and reasons[:2] == ["residual", "inliers"]
+    assert quick.diagnostics["residual_rms_deg"] == pytest.approx(whole.diagnostics["residual_rms_deg"], abs=1.0)
+    assert abs(quick.offset_s - whole.offset_s) < 0.02  # the gross clock, within a few samples of the refined one

@@ -67,6 +67,9 @@ class FastSettings:
         single_axis_spread: below this spread of rotation axes the motion is single-axis.
         n_bootstrap: bootstrap draws for the rotation uncertainties.
         seed: the bootstrap's random seed.
+        give_up_residual_deg: rotations fitted at the gross clock that leave more than this RMS angle (degrees) are
+            not refined further: no fine clock makes such a pair fit (the acceptance test fails a fit at 30), so the
+            fine clock and the uncertainties are not fitted and a failing fit fails fast (flag ``gave_up``).
     """
 
     rate_hz: float = 100.0
@@ -82,6 +85,7 @@ class FastSettings:
     single_axis_spread: float = 0.05
     n_bootstrap: int = 200
     seed: int = 0
+    give_up_residual_deg: float = 60.0
 
 
 @dataclass(frozen=True)
@@ -545,15 +549,23 @@ def align_fast(
         return t, q_ref, q_dev, a, b
 
     # pass 1: rotations at the gross offset; pass 2: the clock from rotation increments through q_body
-    _, _, _, _, b = rotations(ClockFit(offset0, 0.0, np.nan, np.nan, False, peak, 0))
-    clock = estimate_clock(reference, device, b, settings, start=(offset0, 0.0))
-    t, q_ref, q_dev, a, b = rotations(clock)
-    sig_world, sig_body = _bootstrap(t, q_ref, q_dev, a, b, settings) if fixed is None else (np.nan, np.nan)
+    gross = ClockFit(offset0, 0.0, np.nan, np.nan, False, peak, 0)
+    t, q_ref, q_dev, a, b = rotations(gross)
+    first = float(np.degrees(np.sqrt(np.mean(rot.angle_between(q_ref, rot.multiply(rot.multiply(a, q_dev), b)) ** 2))))
     flags = []
+    if fixed != "both" and first > settings.give_up_residual_deg:  # no clock makes these attitudes fit: fail fast
+        clock = gross
+        flags.append(f"gave_up: at the gross clock the fitted rotations leave {first:.1f} deg RMS (over "
+                     f"{settings.give_up_residual_deg:g}): the fine clock and the uncertainties were not fitted")
+    else:
+        clock = estimate_clock(reference, device, b, settings, start=(offset0, 0.0))
+        t, q_ref, q_dev, a, b = rotations(clock)
+    gave_up = clock is gross
+    sig_world, sig_body = _bootstrap(t, q_ref, q_dev, a, b, settings) if fixed is None and not gave_up else (np.nan, np.nan)
     if single_axis and fixed is None:
         flags.append("single_axis: the rotation about the motion's axis is split arbitrarily between q_world and q_body")
         sig_world = sig_body = np.nan
-    if not clock.drift_identifiable:
+    if not clock.drift_identifiable and not gave_up:
         flags.append(drift_flag(clock.drift_sigma_ppm, settings.drift_resolution_ppm))
     residual = np.degrees(rot.angle_between(q_ref, rot.multiply(rot.multiply(a, q_dev), b)))
     return Alignment(
