@@ -17,7 +17,8 @@ COVERAGE = r"\| rig \(absolute\) \| (\d+)% of \d+ \| (\d+)% of \d+ \| (\d+)% of 
 LOWER_BOUND = r"\| fast \(fitted\) \| (\d+)% of (\d+) \| (\d+)% of (\d+) \|"
 EKF_KERNEL = r"\| WB-3 EKF kernel, us/sample \(trial A, 20,000 samples\) \| ([\d.]+) \| [\d.]+ \| <= 1.0 \| VQF ([\d.]+) us/sample \|"
 GA_DTW_A = r"\| GA\+DTW trial A \(10001 samples, 500 x 200\), runtime_s \| ([\d.]+) \|"
-PAPER_BOTH = r"\| imubench paper --method both \| ([\d.]+) \|"
+PAPER_BOTH = r"\| imubench paper --method both \(whole process\) \| ([\d.]+) \|"
+PAPER_FAST = r"\| imubench paper --method fast \(whole process\) \| ([\d.]+) \|"
 BROAD_RIG = r"Rig: ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score"
 BROAD_RANGES = (r"the rig's clock ([\d.]+)-([\d.]+) ms from the corrected one; q_body ([\d.]+)-([\d.]+) deg from the dataset's; "
                 r"`mag_delay` ([\d.]+)-([\d.]+) ms, on trials 02, 07 \(and ([\d.]+) ms on 30, which failed\)")
@@ -104,7 +105,8 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"\| 200 Hz \(paper\) \| 0 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|[\s\S]*?\| <= 100 Hz \(default\) \| 0 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|[\s\S]*?"
      r"200 Hz: median q_world ([\d.]+) deg, q_body [\d.]+ deg, offset ([\d.]+) ms[\s\S]*?<= 100 Hz: median q_world ([\d.]+) deg, q_body [\d.]+ deg, offset ([\d.]+) ms",
      (4, 2, 3, 1, 0)),
-    ("the main job's time", "README.md", r"`--method both` takes (\d+) s, bench/results/speed_table.md", "speed_table.md", PAPER_BOTH),
+    ("the main job's time", "README.md", r"the main job takes ([\d.]+) s and `--method both` ([\d.]+) s, bench/results/speed_table.md", "speed_table.md",
+     PAPER_FAST + r"[^\n]*\n" + PAPER_BOTH),
     ("the failure modes' gap fill", "README.md", r"spline signature: ([\d.]+) s at worst\) and by the gyro \(`reference_rate`\) within ([\d.]+) s; "
      r"stated 1-sigma covers the offset on (\d+) % and q_body on (\d+) % of passing runs", "failure_modes.md",
      r"\| gapfill \| wb3 \| rig \|[^\n]*\| ([\d.]+) / ([\d.]+) \|[\s\S]*?- rig offset: \d+ of \d+ \((\d+)%\)[^\n]*\n- rig body: \d+ of \d+ \((\d+)%\)",
@@ -197,8 +199,8 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
     ("validity, WB-3 EKF", "README.md",
      r"WB-3 EKF: fast ([\d.]+), physics ([\d.]+), rig ([\d.]+), GA\+DTW ([\d.]+), paper-style \(along the warp\) ([\d.]+) deg",
      "sync_validity.md", r"\n".join(rf"\| WB-3 EKF \| {m} \|[^\n]*\| ([\d.]+) \|" for m in ("fast", "physics", "rig", "ga-dtw", "warped"))),
-    ("the paper job's time", "docs/tutorial.md", r"speed table: ([\d.]+) s even with `--method both`",
-     "speed_table.md", PAPER_BOTH),
+    ("the paper job's time", "docs/tutorial.md", r"speed table: ([\d.]+) s; ([\d.]+) s with `--method both`",
+     "speed_table.md", PAPER_FAST + r"[^\n]*\n" + PAPER_BOTH),
     ("the paper job's time", "docs/tutorial.md", r"along the DTW warp \(([\d.]+) s in\s+bench/results/speed_table.md",
      "speed_table.md", PAPER_BOTH),
     ("the paper job's time", "README.md", r"`--method both` ([\d.]+) s \(goal 90 s\)", "speed_table.md", PAPER_BOTH),
@@ -210,7 +212,7 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"score ([\d.]+) s, absolute ([\d.]+) s", "hour_stages.md",
      r"A 3600 s[\s\S]*?\| markers \| ([\d.]+) \|\n\| read wb3 \| ([\d.]+) \|[\s\S]*?\| align \| ([\d.]+) \|\n\| score \| ([\d.]+) \|\n"
      r"\| absolute \| ([\d.]+) \|"),
-    ("the EKF kernel", "README.md", r"\| ([\d.]+) us/sample \(5,900x real time at 200 Hz\), VQF ([\d.]+) us/sample", "speed_table.md", EKF_KERNEL),
+    ("the EKF kernel", "README.md", r"\| ([\d.]+) us/sample \(4,000x real time at 200 Hz; goal 1.0, over\), VQF ([\d.]+) us/sample", "speed_table.md", EKF_KERNEL),
     ("the EKF kernel", "README.md", r"\| ([\d.]+) us/sample \(VQF ([\d.]+) in the same run\)", "speed_table.md", EKF_KERNEL),
     ("GA+DTW on trial A", "README.md", r"plus 0.5 deg noise\) \| ([\d.]+) s \|", "speed_table.md", GA_DTW_A),
     ("the speed table's fast method", "README.md", r"`runtime_s` \| ([\d.]+) s \(02\), ([\d.]+) s \(07\) \|", "speed_table.md",
