@@ -105,7 +105,7 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"\| 200 Hz \(paper\) \| 0 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|[\s\S]*?\| <= 100 Hz \(default\) \| 0 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|[\s\S]*?"
      r"200 Hz: median q_world ([\d.]+) deg, q_body [\d.]+ deg, offset ([\d.]+) ms[\s\S]*?<= 100 Hz: median q_world ([\d.]+) deg, q_body [\d.]+ deg, offset ([\d.]+) ms",
      (4, 2, 3, 1, 0)),
-    ("the main job's time", "README.md", r"the main job takes ([\d.]+) s and `--method both` ([\d.]+) s, bench/results/speed_table.md", "speed_table.md",
+    ("the main job's time", "README.md", r"The main job \(([\d.]+) s after the install, and `--method both` ([\d.]+) s, bench/results/speed_table.md", "speed_table.md",
      PAPER_FAST + r"[^\n]*\n" + PAPER_BOTH),
     ("the failure modes' gap fill", "README.md", r"spline signature: ([\d.]+) s at worst\) and by the gyro \(`reference_rate`\) within ([\d.]+) s; "
      r"stated 1-sigma covers the offset on (\d+) % and q_body on (\d+) % of passing runs", "failure_modes.md",

@@ -1,5 +1,5 @@
 """Every command block of the README and the tutorial runs as written, in order, from a clean folder
-(issue 16), the main job (``imubench paper``, about 15 s) and the batch grid included: only the set-up
+(issue 16), the main job (``imubench paper``; its run time: bench/results/speed_table.md) and the batch grid included: only the set-up
 lines (CI runs them) and the hardware block are left out. What the documents say of the outputs is held
 by tests/test_doc_figures.py (the tutorial's figures) and tests/test_paper.py (the README's table)."""
 
