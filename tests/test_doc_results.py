@@ -177,8 +177,8 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"([\d.]+) s \((\d+) s\), imubench's\s+batched kernel ([\d.]+) s \((\d+) s, both cores\)", "ga_dtw_choices.md",
      r"\| dtaidistance, full DTW \(one core\) \| ([\d.]+) \| ([\d.]+) h \|\n\| dtaidistance, band \+-50 \(one core\) \| ([\d.]+) \| (\d+) s \|\n"
      r"\| imubench kernel, band \+-50 \(both cores, batched\) \| ([\d.]+) \| (\d+) s \|"),
-    ("reading the hour's CAN log", "docs/formats.md", r"\(2.9 million frames\) reads in ([\d.]+) s", "hour_stages.md",
-     r"A 3600 s[\s\S]*?\| read wb3 \| ([\d.]+) \|"),
+    ("reading the hour's CAN log", "docs/formats.md", r"\(2.9 million frames\) reads in ([\d.]+) s", "hour.md",
+     r"\| read wb3 \| ([\d.]+) \|"),
     ("BROAD ranges", "README.md", r"its clock ([\d.]+)-([\d.]+) ms from the corrected one;[^|]*the dataset's body frame is ([\d.]+)-([\d.]+) deg "
      r"from the gyro's; `mag_delay` \(([\d.]+)-([\d.]+) ms\) on 02 and 07 \(and ([\d.]+) ms on 30, which fails\)", "real_validity.md", BROAD_RANGES),
     ("BROAD body frame", "docs/sync.md", r"Its body frame is ([\d.]+)-([\d.]+) deg from the gyro's on the runs that pass", "real_validity.md",
@@ -208,9 +208,9 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      "tune_wb3.md", r"mean ([\d.]+) deg; the defaults: ([\d.]+) deg"),
     ("a bag read in bulk", "README.md", r"a BROAD-sized ROS 2 bag in ([\d.]+) s \(([\d.]+) s message by message",
      "rosbag_read.md", r"\| io.read of the bag \(bulk\) \| ([\d.]+) \|[^\n]*\n\| io.read of the bag, every message deserialised \(before\) \| ([\d.]+) \|"),
-    ("the hour's stages", "README.md", r"the 1-hour score: markers ([\d.]+) s, reading the CAN log ([\d.]+) s, align ([\d.]+) s, "
-     r"score ([\d.]+) s, absolute ([\d.]+) s", "hour_stages.md",
-     r"A 3600 s[\s\S]*?\| markers \| ([\d.]+) \|\n\| read wb3 \| ([\d.]+) \|[\s\S]*?\| align \| ([\d.]+) \|\n\| score \| ([\d.]+) \|\n"
+    ("the hour's stages", "README.md", r"the 1-hour score: markers ([\d.]+) s, reading the CAN log ([\d.]+) s, align ([\d.]+) s,\s+"
+     r"score ([\d.]+) s,\s+absolute ([\d.]+) s", "hour.md",
+     r"\| markers \| ([\d.]+) \|\n\| read wb3 \| ([\d.]+) \|[\s\S]*?\| align \| ([\d.]+) \|\n\| score \| ([\d.]+) \|\n"
      r"\| absolute \| ([\d.]+) \|"),
     ("the EKF kernel", "README.md", r"\| ([\d.]+) us/sample \(4,000x real time at 200 Hz; goal 1.0, over\), VQF ([\d.]+) us/sample", "speed_table.md", EKF_KERNEL),
     ("the EKF kernel", "README.md", r"\| ([\d.]+) us/sample \(VQF ([\d.]+) in the same run\)", "speed_table.md", EKF_KERNEL),
