@@ -14,7 +14,9 @@ reports the best wall time of each and their ratio (base / this: above 1 is fast
 4. ``imubench score`` of BROAD 02's attitudes with ``--method fast`` (a 3-minute 286 Hz recording;
    the WB-3 EKF's attitude written once by this checkout's ``estimate``);
 5. ``imubench score`` of trial A as simulated with ``--filter wb3 --only wb3 --method ga-dtw`` (the WB-3
-   EKF's attitudes: the whole process, and the GA's own ``runtime_s``).
+   EKF's attitudes: the whole process, and the GA's own ``runtime_s``);
+6. the first ``imubench estimate --filter wb3`` of trial A's CAN log after installing (numba's caches
+   removed, so it compiles its kernels), and the second (once each).
 
 Each version simulates into a folder of its own; the folders' files are compared byte for byte
 (``truth.json`` and the JSON results carry run times and versions, so only the data files are).
@@ -65,7 +67,7 @@ def digests(folder: Path) -> dict[str, str]:
             if p.is_file() and p.suffix not in (".json",)}
 
 
-def run(base: Path, head: Path, work: Path, duration_s: float, repeat: int) -> tuple[list[tuple[str, float, float]], list[str]]:
+def run(base: Path, head: Path, work: Path, duration_s: float, repeat: int, base_tree: Path) -> tuple[list[tuple[str, float, float]], list[str]]:
     (work / "trial.toml").write_text(trial_toml(duration_s))
     exes = {"base": base, "this": head}
     rows: list[tuple[str, float, float]] = []
@@ -109,6 +111,18 @@ def run(base: Path, head: Path, work: Path, duration_s: float, repeat: int) -> t
             runtime[name] = min(runtime[name], json.loads(out.read_text())["devices"]["wb3"]["alignment"]["runtime_s"])
     rows.append(("score trial A --filter wb3 --only wb3 --method ga-dtw, whole process", whole["base"], whole["this"]))
     rows.append(("  its GA+DTW runtime_s", runtime["base"], runtime["this"]))
+    # the first WB-3 estimate after installing (numba compiles its kernels) and the second (from numba's cache)
+    trees = {"base": base_tree / "src", "this": REPO / "src"}
+    first, second = {}, {}
+    for name, exe in exes.items():
+        for cached in [*trees[name].rglob("*.nbi"), *trees[name].rglob("*.nbc")]:
+            cached.unlink()
+        argv = [str(exe), "-q", "estimate", str(sim_a / "wb3.can.csv"), "--filter", "wb3", "--out", str(work / f"first-{name}.csv"), "--force"]
+        first[name], second[name] = timed(argv), timed(argv)
+    rows.append(("first WB-3 estimate of trial A after installing (numba compiles)", first["base"], first["this"]))
+    rows.append(("  the second (numba's cache)", second["base"], second["this"]))
+    notes.append(f"The first WB-3 estimate after installing takes {first['this'] / second['this']:.1f}x the second with this checkout "
+                 f"({first['base'] / second['base']:.1f}x with the base; issue 26's goal: 1.3x).")
     return rows, notes
 
 
@@ -133,7 +147,7 @@ def main() -> None:
     t0 = time.perf_counter()
     base = base_env(args.base, args.work)
     head = Path(sys.executable).parent / "imubench"
-    rows, notes = run(base, head, args.work, args.duration_s, args.repeat)
+    rows, notes = run(base, head, args.work, args.duration_s, args.repeat, args.work / f"tree-{args.base}")
     text = markdown(args.base, args.duration_s, args.repeat, rows, notes, time.perf_counter() - t0)
     write_result(args.out / f"versus_{args.base}_{args.duration_s:g}s.md", text)
     print(text)

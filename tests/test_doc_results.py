@@ -358,6 +358,8 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"and slower on the attitudes of a\s+3-minute BROAD recording \(([\d.]+)x:[\s\S]*?on GA\+DTW with the WB-3 EKF on trial A\s+\(([\d.]+)x\)",
      "versus_6e1bdee_600s.md", r"\| simulate \(600 s trial\) \| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| estimate [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n"
      r"\| score DIR [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| score BROAD 02 [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| score trial A [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|"),
+    ("the first run after installing", "README.md", r"while numba compiles, takes ([\d.]+)x the second \(goal 1.3x\)", "versus_6e1bdee_600s.md",
+     r"The first WB-3 estimate after installing takes ([\d.]+)x the second with this checkout"),
     ("GA+DTW's clock", "docs/sync.md", r"offset errors of ([\d.]+) ms on an ideal device\)", "ga_dtw_choices.md", r"\| 0.25 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|"),
 ]
 
