@@ -12,7 +12,8 @@ Rows (seconds; best and median of ``--repeat`` where repeated):
 * a fit that cannot succeed: BROAD 07's first 90 s with the gyro clipped at 2 rad/s (``runtime_s``);
 * the WB-3 EKF kernel per sample, beside VQF (bench/test_speed_estimators.py has the pytest-benchmark);
 * ``imubench --help``;
-* long (skipped with ``--skip-long``): GA+DTW on trial A (one run), GA+DTW on BROAD 02 (286 Hz
+* long (skipped with ``--skip-long``): GA+DTW on trial A (one run; a clean device, then the trial's own
+  WB-3 EKF and InertiaCube3 attitudes as simulated), GA+DTW on BROAD 02 (286 Hz
   reference, the fitness at its default 100 Hz), and ``imubench paper --method both``.
 
 The 1 h recording has its own script (bench/hour.py). Writes bench/results/speed_table.md.
@@ -119,6 +120,14 @@ def main() -> None:
         rows.append((f"GA+DTW trial A ({len(ref)} samples, 500 x 200), runtime_s", al.runtime_s, al.runtime_s, "<= 10",
                      "a clean device: the true attitude plus 0.5 deg noise"))
         from imubench.evaluate import evaluate
+        from imubench.loading import load_session
+
+        with tempfile.TemporaryDirectory() as tmp:  # the same trial's own devices, as `imubench score A --method ga-dtw` meets them
+            subprocess.run([*EXE, "simulate", "A", "--out", str(Path(tmp) / "A"), "--seed", "0", "-q"], cwd=REPO, check=True)
+            own = evaluate(load_session(Path(tmp) / "A", raw=True), method="ga-dtw", estimator="wb3")
+        for name, label in (("wb3", "the WB-3 EKF's attitudes"), ("ic3", "the InertiaCube3's")):
+            al = own.devices[name].alignment
+            rows.append((f"GA+DTW trial A as simulated (seed 0), {label}, runtime_s", al.runtime_s, al.runtime_s, "<= 10", "the trial's own device"))
 
         sess = session(BROAD["02_undisturbed_slow_rotation_B"])
         t = time.perf_counter()

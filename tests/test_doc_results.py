@@ -16,6 +16,8 @@ RESULTS = REPO / "bench" / "results"
 COVERAGE = r"\| rig \(absolute\) \| (\d+)% of \d+ \| (\d+)% of \d+ \| (\d+)% of \d+ \|"
 LOWER_BOUND = r"\| fast \(fitted\) \| (\d+)% of (\d+) \| (\d+)% of (\d+) \|"
 EKF_KERNEL = r"\| WB-3 EKF kernel, us/sample \(trial A, 20,000 samples\) \| ([\d.]+) \| [\d.]+ \| <= 1.0 \| VQF ([\d.]+) us/sample \|"
+GA_OWN = (r"\| GA\+DTW trial A as simulated \(seed 0\), the WB-3 EKF's attitudes, runtime_s \| ([\d.]+) \|[^\n]*\n"
+          r"\| GA\+DTW trial A as simulated \(seed 0\), the InertiaCube3's, runtime_s \| ([\d.]+) \|")
 GA_DTW_A = r"\| GA\+DTW trial A \(10001 samples, 500 x 200\), runtime_s \| ([\d.]+) \|"
 PAPER_BOTH = r"\| imubench paper --method both \(whole process\) \| ([\d.]+) \|"
 PAPER_FAST = r"\| imubench paper --method fast \(whole process\) \| ([\d.]+) \|"
@@ -212,7 +214,7 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"score ([\d.]+) s,\s+absolute ([\d.]+) s", "hour.md",
      r"\| markers \| ([\d.]+) \|\n\| read wb3 \| ([\d.]+) \|[\s\S]*?\| align \| ([\d.]+) \|\n\| score \| ([\d.]+) \|\n"
      r"\| absolute \| ([\d.]+) \|"),
-    ("the EKF kernel", "README.md", r"\| ([\d.]+) us/sample \(4,000x real time at 200 Hz; goal 1.0, over\), VQF ([\d.]+) us/sample", "speed_table.md", EKF_KERNEL),
+    ("the EKF kernel", "README.md", r"\| ([\d.]+) us/sample \(2,300x real time at 200 Hz; goal 1.0, over\), VQF ([\d.]+) us/sample", "speed_table.md", EKF_KERNEL),
     ("the EKF kernel", "README.md", r"\| ([\d.]+) us/sample \(VQF ([\d.]+) in the same run\)", "speed_table.md", EKF_KERNEL),
     ("GA+DTW on trial A", "README.md", r"plus 0.5 deg noise\) \| ([\d.]+) s \|", "speed_table.md", GA_DTW_A),
     ("the speed table's fast method", "README.md", r"`runtime_s` \| ([\d.]+) s \(02\), ([\d.]+) s \(07\) \|", "speed_table.md",
@@ -312,7 +314,7 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
     ("the fast method's speed", "docs/sync.md", r"the fast method at most ([\d.]+) s per device on trial B with the InertiaCube3's\s+timing and ([\d.]+) s at 200 Hz",
      "sync_accuracy.md", r"\| ic3 \|(?: [^|]*\|){5} ([\d.]+) \|[\s\S]*?\| wb3 \|(?: [^|]*\|){5} ([\d.]+) \|"),
     ("the fast method on BROAD", "docs/sync.md", r"([\d.]+)-([\d.]+) s on a\s+3-minute BROAD recording at 286 Hz",
-     "speed_table.md", r"\| fast method, 02 [^|]*\| ([\d.]+) \|[\s\S]*?\| fast method, 07 [^|]*\| ([\d.]+) \|", (1, 0)),
+     "speed_table.md", r"\| fast method, 02 [^|]*\| ([\d.]+) \|[\s\S]*?\| fast method, 07 [^|]*\| ([\d.]+) \|"),
     ("qmt on BROAD", "docs/sync.md", r"qmt's synchronisation and alignment take (\d+)-(\d+) s there", "qmt_compare.md",
      r"\| 02_\w+ \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|\n\| 07_\w+ \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|", (1, 0)),
     ("the virtual lab's field checks", "docs/sync.md", r"`magnet`: ([\d.]+) deg; B: ([\d.]+) \|\n[^\n]*`iron`: ([\d.]+) uT at ([\d.]+) s \(8.4 attached\)",
@@ -360,6 +362,12 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"\| score DIR [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| score BROAD 02 [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| score trial A [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|"),
     ("the first run after installing", "README.md", r"while numba compiles, takes ([\d.]+)x the second \(goal 1.3x\)", "versus_6e1bdee_600s.md",
      r"The first WB-3 estimate after installing takes ([\d.]+)x the second with this checkout"),
+    ("GA+DTW on the trial's own devices", "README.md", r"\| the same trial as simulated \(seed 0\): the WB-3 EKF's attitudes, the InertiaCube3's \| ([\d.]+) s, ([\d.]+) s \|",
+     "speed_table.md", GA_OWN),
+    ("GA+DTW on the trial's own devices", "README.md", r"on the trial's own devices, in the same run, ([\d.]+) s \(WB-3 EKF\) and ([\d.]+) s \(InertiaCube3\)",
+     "speed_table.md", GA_OWN),
+    ("GA+DTW on the trial's own devices", "docs/sync.md", r"on the trial's own devices, in the same run,\s+([\d.]+) s with the WB-3 EKF and ([\d.]+) s with the InertiaCube3",
+     "speed_table.md", GA_OWN),
     ("GA+DTW's clock", "docs/sync.md", r"offset errors of ([\d.]+) ms on an ideal device\)", "ga_dtw_choices.md", r"\| 0.25 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|"),
 ]
 
