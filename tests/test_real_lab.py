@@ -81,19 +81,18 @@ def test_q_body_against_the_datasets_frame_needs_the_other_sensors_spread(broad_
     """BROAD's body frame is not the gyro's: the gyro frame's own 1-sigma misses it on 02, and physics' second figure,
     how far the other sensors put the frame (the larger of the accelerometer's tilt at rest and the magnetometer's
     frame), covers it with the first on both undisturbed trials; the rig carries its calibration's."""
-    missed = 0
+    missed, stated = 0, {}
     for key in ("02", "07"):
         s = dataclasses.replace(broad_sessions[key], reference=delayed(broad_sessions[key].reference, DELAY))
         al = _score(s, "physics").alignment
+        stated[key] = al.uncertainty["body_definition_deg"]
         u, d = al.uncertainty, al.diagnostics
         assert u["body_definition_deg"] == max(d["gravity_to_vertical_deg"], d["gyro_to_mag_frame_deg"]), key
         distance = float(np.degrees(rot.angle_between(al.q_body, [1.0, 0.0, 0.0, 0.0])))  # the dataset's q_body: the identity
         missed += distance > u["body_deg"]
         assert distance <= np.hypot(u["body_deg"], u["body_definition_deg"]), key
     assert missed >= 1
-    assert broad_rig.devices["imu"].body_definition_deg == pytest.approx(
-        _score(dataclasses.replace(broad_sessions["02"], reference=delayed(broad_sessions["02"].reference, DELAY)), "physics")
-        .alignment.uncertainty["body_definition_deg"])
+    assert broad_rig.devices["imu"].body_definition_deg == pytest.approx(stated["02"])  # the rig calibrated on 02
     rig_scored = _score(broad_sessions["07"], "rig", rig=broad_rig).alignment
     assert rig_scored.uncertainty["body_definition_deg"] == broad_rig.devices["imu"].body_definition_deg
 

@@ -549,25 +549,29 @@ def align_fast(
         return t, q_ref, q_dev, a, b
 
     # pass 1: rotations at the gross offset; pass 2: the clock from rotation increments through q_body
+    def left_deg(q_ref, q_dev, a, b):  # the angle each pair leaves between the reference and the aligned device, deg
+        return np.degrees(rot.angle_between(q_ref, rot.multiply(rot.multiply(a, q_dev), b)))
+
     gross = ClockFit(offset0, 0.0, np.nan, np.nan, False, peak, 0)
     t, q_ref, q_dev, a, b = rotations(gross)
-    first = float(np.degrees(np.sqrt(np.mean(rot.angle_between(q_ref, rot.multiply(rot.multiply(a, q_dev), b)) ** 2))))
+    residual = left_deg(q_ref, q_dev, a, b)
+    first = float(np.sqrt(np.mean(residual**2)))
+    gave_up = fixed != "both" and first > settings.give_up_residual_deg  # no clock makes these attitudes fit: fail fast
     flags = []
-    if fixed != "both" and first > settings.give_up_residual_deg:  # no clock makes these attitudes fit: fail fast
+    if gave_up:
         clock = gross
         flags.append(f"gave_up: at the gross clock the fitted rotations leave {first:.1f} deg RMS (over "
                      f"{settings.give_up_residual_deg:g}): the fine clock and the uncertainties were not fitted")
     else:
         clock = estimate_clock(reference, device, b, settings, start=(offset0, 0.0))
         t, q_ref, q_dev, a, b = rotations(clock)
-    gave_up = clock is gross
+        residual = left_deg(q_ref, q_dev, a, b)
     sig_world, sig_body = _bootstrap(t, q_ref, q_dev, a, b, settings) if fixed is None and not gave_up else (np.nan, np.nan)
     if single_axis and fixed is None:
         flags.append("single_axis: the rotation about the motion's axis is split arbitrarily between q_world and q_body")
         sig_world = sig_body = np.nan
     if not clock.drift_identifiable and not gave_up:
         flags.append(drift_flag(clock.drift_sigma_ppm, settings.drift_resolution_ppm))
-    residual = np.degrees(rot.angle_between(q_ref, rot.multiply(rot.multiply(a, q_dev), b)))
     return Alignment(
         a if a[0] >= 0 else -a,
         b if b[0] >= 0 else -b,
