@@ -32,9 +32,9 @@ import numpy as np
 from imubench.cli.main import main as cli
 from imubench.core import rotations as rot
 from imubench.evaluate import evaluate
-from imubench.io import broad
 from imubench.loading import load_session
 from provenance import write_result
+from real_validity import broad_session  # a BROAD trial on the corrected clock
 
 REPO = Path(__file__).resolve().parents[1]
 TRIALS = ("B", "gapfill", "jitter")
@@ -53,7 +53,7 @@ def _row(where: str, filt: str, against: str, q_other, physics) -> dict:
 def run(seeds: int) -> list[dict]:
     rows = []
     for path in sorted((REPO / "data" / "broad").glob("*.hdf5")):
-        session = load_session(reference=f"{path}#optical", devices=[("imu", f"{path}#imu")], raw=True, reference_delay_s=broad.OPTICAL_DELAY_S)
+        session = broad_session(path)
         for filt in FILTERS:
             physics = evaluate(session, method="physics", estimator=filt, mask="movement").devices["imu"].alignment
             if physics.status != "ok":

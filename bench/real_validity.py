@@ -39,7 +39,7 @@ METHODS = ("none", "physics", "rig", "fast")
 DELAY = broad.OPTICAL_DELAY_S
 
 
-def _session(path: Path):
+def broad_session(path: Path):
     return load_session(reference=f"{path}#optical", devices=[("imu", f"{path}#imu")], raw=True, reference_delay_s=DELAY)
 
 
@@ -54,7 +54,7 @@ def _short(reasons) -> str:
 
 def run() -> dict:
     paths = sorted((REPO / "data" / "broad").glob("*.hdf5"))
-    sessions = {p.stem[:2]: _session(p) for p in paths}
+    sessions = {p.stem[:2]: broad_session(p) for p in paths}
     rigs = {key: calibrate(sessions[key]) for key in ("02", "07")}
     rows = []
     for path in paths:
