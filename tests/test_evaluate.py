@@ -224,4 +224,64 @@ def test_a_result_says_where_its_time_went(sim_d, tmp_path):
     timing = json.loads(out.read_text())["provenance"]["timing_s"]
     assert list(timing) == ["read reference", "markers", "read wb3", "read ic3", "digests", "estimate", "health", "align", "score",
                             "absolute", "write samples"]
-    assert all(v >= 0 for v in timing.values()) and sum(timing.values()) <= whole
+    assert all(v >= 0 for v in timing.values())
+    # a long reference is read (and its markers fitted) by a forked process while the devices are read: those
+    # stages overlap, the rest do not
+    reading = max(timing["read reference"] + timing["markers"], timing["read wb3"] + timing["read ic3"])
+    assert reading + sum(v for k, v in timing.items() if not k.startswith(("read ", "markers"))) <= whole
+
+
+def _same_session(a, b) -> bool:
+    import dataclasses
+
+    def same(x, y) -> bool:
+        if dataclasses.is_dataclass(x):
+            return type(x) is type(y) and all(same(getattr(x, f.name), getattr(y, f.name)) for f in dataclasses.fields(x)
+                                              if f.name != "timing_s")
+        if isinstance(x, np.ndarray):
+            return isinstance(y, np.ndarray) and x.dtype == y.dtype and np.array_equal(x, y, equal_nan=True)
+        if hasattr(x, "items"):
+            return hasattr(y, "items") and list(x) == list(y) and all(same(x[k], y[k]) for k in x)
+        if isinstance(x, (list, tuple)):
+            return type(x) is type(y) and len(x) == len(y) and all(same(u, v) for u, v in zip(x, y))
+        return x == y
+
+    return same(a, b)
+
+
+def test_a_reference_read_by_a_forked_process_is_the_one_read_here_and_its_error_arrives(sim_d, tmp_path, monkeypatch):
+    import shutil
+
+    from imubench import loading
+    from imubench.io import parallel
+
+    monkeypatch.setattr(loading, "PARALLEL_REFERENCE_BYTES", 10**12)
+    here = load_session(sim_d, raw=True)
+    forked = []
+    real_in_child = parallel.in_child
+    monkeypatch.setattr(parallel, "in_child", lambda job, what: forked.append(what) or real_in_child(job, what=what))
+    monkeypatch.setattr(parallel, "can_fork", lambda: True)  # whatever threads other tests left running
+    monkeypatch.setattr(loading, "PARALLEL_REFERENCE_BYTES", 0)
+    there = load_session(sim_d, raw=True)
+    assert len(forked) == 1 and "vicon.csv" in forked[0]
+    assert _same_session(here, there) and list(there.timing_s) == list(here.timing_s)
+    assert list(there.timing_s)[:2] == ["read reference", "markers"]
+    # the child's error is the one an unforked read raises, naming the file and its line
+    bad = tmp_path / "bad"
+    shutil.copytree(sim_d, bad)
+    lines = (bad / "vicon.csv").read_text().splitlines(keepends=True)
+    lines[40] = "x" + lines[40]
+    (bad / "vicon.csv").write_text("".join(lines))
+    with pytest.raises(ImubenchError) as in_child:
+        load_session(bad, raw=True)
+    monkeypatch.setattr(loading, "PARALLEL_REFERENCE_BYTES", 10**12)
+    with pytest.raises(ImubenchError) as at_home:
+        load_session(bad, raw=True)
+    assert len(forked) == 2 and str(in_child.value) == str(at_home.value) and "vicon.csv" in str(in_child.value)
+    # a bad reference is said before a bad device, as it is read first
+    (bad / "ic3.ic3.csv").write_text("not a log\n")
+    for size in (0, 10**12):
+        monkeypatch.setattr(loading, "PARALLEL_REFERENCE_BYTES", size)
+        with pytest.raises(ImubenchError) as both:
+            load_session(bad, raw=True)
+        assert str(both.value) == str(at_home.value)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -158,46 +158,52 @@ def load_session(
     stages = Stages()
     loaded: dict[str, Loaded] = {}
     specs: dict[str, str] = {}
-    ref_spec = ""
-    ref, truth, skipped, latency = None, None, [], {}
+    truth, skipped, latency = None, [], {}
+    manifest = None
     if folder is not None:
         from imubench.io.manifest import read_manifest
-        from imubench.io.truth import read_truth
 
         manifest = read_manifest(folder, allow_outside=allow_outside)
         unknown = sorted(set(only or ()) - set(manifest.devices))
         if unknown:
             raise ImubenchError(f"the folder has no device(s) {unknown}: it has {sorted(manifest.devices)}", source=folder)
-        if reference is None:
-            ref_spec = manifest.reference
-            ref = load_reference(manifest.reference, marker_method=marker_method, marker_names=marker_names, stages=stages)
-        for name, (spec, kind) in manifest.devices.items():
-            if only is not None and name not in only:
-                continue
-            if kind == "raw-imu" and not raw:
-                skipped.append(name)
-                continue
-            with stages(f"read {name}"):
-                loaded[name], specs[name] = load_device(spec, raw=kind == "raw-imu", mag_units=mag_units or manifest.mag_units.get(name)), spec
-            if kind == "raw-imu" and not isinstance(loaded[name].series, ImuSeries):
-                raise ImubenchError(f"the manifest lists device {name!r} as raw-imu, but the file holds no raw IMU stream", source=spec)
-            if name in manifest.latency_s:
-                latency[name] = dict(manifest.latency_s[name])
-        if not loaded and not devices:
-            raise ImubenchError(f"every device here is raw IMU ({', '.join(skipped)}): pass --filter NAME to run an estimator", source=folder)
-        truth = read_truth(manifest.truth) if manifest.truth is not None else None
-    if reference is not None:
-        ref_spec = reference
-        ref = load_reference(reference, marker_method=marker_method, marker_names=marker_names, stages=stages)
-    if ref is None:
+    ref_spec = reference if reference is not None else manifest.reference if manifest is not None else None
+    if ref_spec is None:
         raise ImubenchError("score needs a recording folder DIR or --reference FILE")
-    for name, spec in devices:
-        if name in loaded:
-            raise ImubenchError(f"device names must be unique: {name!r} is given twice")
-        with stages(f"read {name}"):
-            loaded[name], specs[name] = load_device(spec, raw=raw, mag_units=mag_units), spec
-    if not loaded:
-        raise ImubenchError("no device to score: give --device NAME=FILE or a recording folder DIR")
+    device_specs = [spec for spec, _ in manifest.devices.values()] if manifest is not None else []
+    reference_read = _reference_ahead(ref_spec, [*device_specs, *(spec for _, spec in devices)], marker_method, marker_names)
+    try:
+        if manifest is not None:
+            for name, (spec, kind) in manifest.devices.items():
+                if only is not None and name not in only:
+                    continue
+                if kind == "raw-imu" and not raw:
+                    skipped.append(name)
+                    continue
+                with stages(f"read {name}"):
+                    loaded[name], specs[name] = load_device(spec, raw=kind == "raw-imu", mag_units=mag_units or manifest.mag_units.get(name)), spec
+                if kind == "raw-imu" and not isinstance(loaded[name].series, ImuSeries):
+                    raise ImubenchError(f"the manifest lists device {name!r} as raw-imu, but the file holds no raw IMU stream", source=spec)
+                if name in manifest.latency_s:
+                    latency[name] = dict(manifest.latency_s[name])
+            if not loaded and not devices:
+                raise ImubenchError(f"every device here is raw IMU ({', '.join(skipped)}): pass --filter NAME to run an estimator", source=folder)
+        for name, spec in devices:
+            if name in loaded:
+                raise ImubenchError(f"device names must be unique: {name!r} is given twice")
+            with stages(f"read {name}"):
+                loaded[name], specs[name] = load_device(spec, raw=raw, mag_units=mag_units), spec
+        if not loaded:
+            raise ImubenchError("no device to score: give --device NAME=FILE or a recording folder DIR")
+    except ImubenchError:
+        reference_read()  # a bad reference is said first, as it is read first
+        raise
+    ref, reference_seconds = reference_read()
+    stages.seconds = {**reference_seconds, **stages.seconds}  # the reference's stages first, as they are read first
+    if manifest is not None and manifest.truth is not None:
+        from imubench.io.truth import read_truth
+
+        truth = read_truth(manifest.truth)
     attribution: list[str] = []
     for item in (ref, *loaded.values()):
         attribution += [a for a in item.attribution if a not in attribution]
@@ -208,13 +214,41 @@ def load_session(
         for stream, item in (("reference", ref), *loaded.items()) for f in item.findings
     )
     read = [ref_spec, *specs.values()]
-    if folder is not None:
+    if manifest is not None:
         read += [str(Path(folder) / "manifest.json")] + ([str(manifest.truth)] if manifest.truth is not None else [])
     paths = list(dict.fromkeys(io.split_stream(spec)[0] for spec in read))
     with stages("digests"):
         inputs = tuple(io.describe_file(p) for p in paths)
     return Session(delayed(ref.series, reference_delay_s), {name: item.series for name, item in loaded.items()}, truth, tuple(attribution), tuple(skipped), latency,
                    findings, inputs, reference_delay_s, stages.seconds)
+
+
+#: Reference files from which the reference is read (and its markers fitted) by a forked process while the
+#: devices are read (:func:`_reference_ahead`): 35 s of a 200 Hz Vicon CSV; below, a process saves little.
+PARALLEL_REFERENCE_BYTES = 1_000_000
+
+
+def _reference_ahead(spec: str, device_specs: Sequence[str], marker_method: str,
+                     marker_names: Sequence[str]) -> Callable[[], tuple[Loaded, dict[str, float]]]:
+    """Start reading the reference ``spec`` and return what gives it (:func:`load_reference`) and its stages' seconds:
+    in a forked process (:func:`imubench.io.parallel.in_child`) where the file is long and no device is read from it (the
+    file would be read twice), else here and now. A forked read's error is raised by what is returned."""
+    from imubench.io.parallel import can_fork, in_child
+
+    def read() -> tuple[Loaded, dict[str, float]]:
+        stages = Stages()
+        return load_reference(spec, marker_method=marker_method, marker_names=marker_names, stages=stages), stages.seconds
+
+    path = Path(io.split_stream(spec)[0])
+    shared = any(Path(io.split_stream(d)[0]) == path for d in device_specs)
+    try:
+        long = path.is_file() and path.stat().st_size >= PARALLEL_REFERENCE_BYTES
+    except OSError:
+        long = False
+    if long and not shared and can_fork():
+        return in_child(read, what=f"reading the reference {spec}")
+    result = read()
+    return lambda: result
 
 
 def load_rig(path: str | os.PathLike[str]) -> Rig:

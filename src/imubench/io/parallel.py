@@ -1,11 +1,17 @@
 """Work in a forked second process (:func:`in_child`): the long tables' writers and the simulator's, where
-formatting text holds the GIL and a thread would not help.
+formatting text holds the GIL and a thread would not help, and a long reference read (and its markers fitted)
+while the devices are read (:func:`imubench.loading.load_session`).
 """
 
 from __future__ import annotations
 
+import copyreg
+import io
 import os
+import pickle
 from collections.abc import Callable
+from types import MappingProxyType
+from typing import TypeVar
 
 
 from imubench.core.errors import ImubenchError
@@ -13,6 +19,8 @@ from imubench.core.errors import ImubenchError
 
 #: Rows from which a table is written by two processes (below, a process costs more than it saves).
 PARALLEL_ROWS = 200_000
+
+T = TypeVar("T")
 
 
 def worth_forking(rows: int) -> bool:
@@ -29,8 +37,9 @@ def can_fork() -> bool:
     return "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
 
 
-def in_child(job: Callable[[], None], *, what: str) -> Callable[[], None]:
-    """Start ``job()`` in a forked process and return what waits for it and raises its error here (an
+def in_child(job: Callable[[], T], *, what: str) -> Callable[[], T]:
+    """Start ``job()`` in a forked process and return what waits for it and gives its result (pickled back:
+    the series' read-only mappings travel as mappings), or raises its error here (an
     :class:`ImubenchError` as it was, anything else as one naming ``what``). Formatting text holds the GIL,
     so a thread would not help; the child shares the parent's arrays (copy on write) and leaves by
     ``os._exit``, flushing nothing of the parent's."""
@@ -41,26 +50,39 @@ def in_child(job: Callable[[], None], *, what: str) -> Callable[[], None]:
     if pid == 0:  # pragma: no cover - the child (its work and its errors are checked in the parent)
         code = 0
         try:
-            job()
-            send.send(None)
+            send.send_bytes(_dumps((True, job())))
         except BaseException as err:  # noqa: BLE001 - everything goes back to the parent
-            send.send(err if isinstance(err, ImubenchError) else ImubenchError(f"{what}: {type(err).__name__}: {err}"))
+            send.send_bytes(_dumps((False, err if isinstance(err, ImubenchError) else ImubenchError(f"{what}: {type(err).__name__}: {err}"))))
             code = 1
         finally:
             os._exit(code)
     send.close()
 
-    def wait() -> None:
+    def wait() -> T:
         try:
-            error = receive.recv()
+            done, value = pickle.loads(receive.recv_bytes())
         except EOFError:
-            error = ImubenchError(f"{what}: the process ended without a word")
+            done, value = False, ImubenchError(f"{what}: the process ended without a word")
         finally:
             receive.close()
         _, status = os.waitpid(pid, 0)
-        if error is not None:
-            raise error
+        if not done:
+            raise value
         if status != 0:
             raise ImubenchError(f"{what}: the process failed (status {status})")
+        return value
 
     return wait
+
+
+def _dumps(value: object) -> bytes:
+    """``value`` pickled, with read-only mappings (which pickle refuses) as mappings made read-only again."""
+    out = io.BytesIO()
+    pickler = pickle.Pickler(out, protocol=pickle.HIGHEST_PROTOCOL)
+    pickler.dispatch_table = {**copyreg.dispatch_table, MappingProxyType: lambda m: (_read_only, (dict(m),))}
+    pickler.dump(value)
+    return out.getvalue()
+
+
+def _read_only(mapping: dict) -> MappingProxyType:
+    return MappingProxyType(mapping)

@@ -23,6 +23,7 @@ import math
 import os
 import zlib
 from collections.abc import Callable, Mapping
+from contextlib import closing
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -165,6 +166,9 @@ def _tau(f_hz: float) -> float:
 #: with the trial's length, and arrays this size are reused by the allocator rather than faulted in anew.
 STRETCH = 16384
 
+#: MjData playing each stretch at once: the playback is the longest of the three jobs (``bench/hour.py``).
+PLAYBACK_THREADS = 2
+
 
 def _run(trial: Trial, seed: int, keep: Callable[[int, Mapping[str, np.ndarray]], None], *, stretch: int = STRETCH) -> Simulation:
     """Simulate ``trial``, playing the truth ``stretch`` samples at a time (consecutive stretches share
@@ -190,9 +194,9 @@ def _run(trial: Trial, seed: int, keep: Callable[[int, Mapping[str, np.ndarray]]
         "wb3": devices.Wb3(grid, cfg["wb3"], trial.duration_s, *dev_truth["wb3"], rng_for(seed, "wb3.sensors")),
         "ic3": devices.Ic3(grid, cfg["ic3"], trial.duration_s, *dev_truth["ic3"], rng_for(seed, "ic3.sensors")),
     }
-    # three threads: the next stretch is played (the compiled playback releases the GIL) and the last one
+    # the next stretch is played (by two threads: the compiled playback releases the GIL) and the last one
     # kept (h5py releases it while it writes) while the devices record this one
-    player = Player(load_model(), magnetic_uT=b_world, threads=1)
+    player = Player(load_model(), magnetic_uT=b_world, threads=PLAYBACK_THREADS)
     step = max(1, int(stretch) - 1)
     starts = range(0, max(grid.n - 1, 1), step)
 
@@ -200,7 +204,8 @@ def _run(trial: Trial, seed: int, keep: Callable[[int, Mapping[str, np.ndarray]]
         t = np.arange(i0, min(i0 + step, grid.n - 1) + 1) / grid.rate_hz
         return ahead.submit(player, t, *motion(t))
 
-    with ThreadPoolExecutor(1, thread_name_prefix="imubench-playback") as ahead, \
+    # the player's threads end last, so that the files can be written by a forked process (io.parallel.can_fork)
+    with closing(player), ThreadPoolExecutor(1, thread_name_prefix="imubench-playback") as ahead, \
             ThreadPoolExecutor(1, thread_name_prefix="imubench-truth") as behind:
         pending, kept = play(starts[0]), None
         for k, i0 in enumerate(starts):
