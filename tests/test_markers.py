@@ -87,9 +87,14 @@ def test_the_fit_in_blocks_of_frames_is_the_fit_of_all_at_once(monkeypatch):
 
     sim = simulate(load_trial("B", parse_overrides(["duration_s=20.0", "vicon.occlusion_rate_hz=0.5", "vicon.occlusion_mean_s=0.3"])), 3)
     whole = mk.fit_attitude(sim.vicon)
+    layout = mk.estimate_layout(sim.vicon)
     monkeypatch.setattr(mk, "FIT_BLOCK", 77)
-    blocks = mk.fit_attitude(sim.vicon)
-    np.testing.assert_array_equal(blocks.t_s, whole.t_s)
-    np.testing.assert_array_equal(blocks.q_wxyz, whole.q_wxyz)
-    np.testing.assert_array_equal(blocks.gap_t_s, whole.gap_t_s)
+    for cores in (1, 2, 3):  # the blocks fitted one after the other, and shared by threads
+        monkeypatch.setattr(mk.os, "cpu_count", lambda: cores)
+        blocks = mk.fit_attitude(sim.vicon)
+        np.testing.assert_array_equal(blocks.t_s, whole.t_s)
+        np.testing.assert_array_equal(blocks.q_wxyz, whole.q_wxyz)
+        np.testing.assert_array_equal(blocks.gap_t_s, whole.gap_t_s)
+        assert list(blocks.masks) == list(whole.masks) and all(np.array_equal(blocks.masks[k], whole.masks[k]) for k in whole.masks)
+        assert all(np.array_equal(v, layout[k]) for k, v in mk.estimate_layout(sim.vicon).items())
     assert len(whole.gap_t_s) > 0  # occluded frames were in the blocks

@@ -18,7 +18,10 @@ A frame with too few visible markers is never given a made-up attitude: it becom
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import os
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -157,6 +160,23 @@ def three_marker_attitude(
     return _series_from_frames(markers, r, ok, child)
 
 
+#: Frames fitted together by :func:`estimate_layout` and :func:`fit_attitude`.
+FIT_BLOCK = 32768
+
+T = TypeVar("T")
+
+
+def _each_block(fn: Callable[[int, int], T], n: int) -> list[T]:
+    """``fn(lo, hi)`` of each block of :data:`FIT_BLOCK` of ``n`` frames, in order, the blocks shared by a thread per
+    core: numpy lets go of the GIL in their products and SVDs, and each frame's fit is its own (the same bits)."""
+    spans = [(lo, min(lo + FIT_BLOCK, n)) for lo in range(0, n, FIT_BLOCK)]
+    workers = min(len(spans), os.cpu_count() or 1)
+    if workers <= 1:
+        return [fn(lo, hi) for lo, hi in spans]
+    with ThreadPoolExecutor(workers, thread_name_prefix="imubench-markers") as pool:
+        return list(pool.map(lambda span: fn(*span), spans))
+
+
 def estimate_layout(
     markers: MarkerSeries, *, origin: str = "V0", x_arm: str = "V3", y_arm: str = "V2"
 ) -> dict[str, FloatArray]:
@@ -167,22 +187,19 @@ def estimate_layout(
     """
     p = markers.positions_m
     seen = markers.visible.all(axis=1)
-    bodies = []
-    for lo in range(0, len(p), FIT_BLOCK):  # frame by frame, a block of frames at a time
-        b = p[lo : lo + FIT_BLOCK]
+
+    def block(lo: int, hi: int) -> FloatArray:  # frame by frame, a block of frames at a time
+        b = p[lo:hi]
         r, ok = lframe_matrix(b[:, markers.index(origin)], b[:, markers.index(x_arm)], b[:, markers.index(y_arm)])
-        ok &= seen[lo : lo + FIT_BLOCK]
+        ok &= seen[lo:hi]
         rel = b[ok] - b[ok, markers.index(origin)][:, None, :]
-        bodies.append(np.einsum("tji,tmj->tmi", r[ok], rel))  # R^T (p - origin)
-    body = np.concatenate(bodies)
+        return np.einsum("tji,tmj->tmi", r[ok], rel)  # R^T (p - origin)
+
+    body = np.concatenate(_each_block(block, len(p)))
     if not len(body):
         raise ImubenchError("no frame shows every marker: cannot measure the marker layout", source=markers.source)
     med = np.median(body, axis=0)
     return {name: med[m] for m, name in enumerate(markers.names)}
-
-
-#: Frames fitted together by :func:`fit_attitude`.
-FIT_BLOCK = 32768
 
 
 def fit_attitude(
@@ -223,13 +240,15 @@ def fit_attitude(
     vis = ~np.isnan(markers.positions_m[:, cols, 0])
     r = np.empty((len(vis), 3, 3))
     rms = np.empty(len(vis))
-    for lo in range(0, len(vis), FIT_BLOCK):  # each frame's fit is its own: blocks of frames keep the temporaries small
-        hi = min(lo + FIT_BLOCK, len(vis))
+
+    def block(lo: int, hi: int) -> None:  # each frame's fit is its own: blocks of frames keep the temporaries small
         pts, seen = markers.positions_m[lo:hi, cols], vis[lo:hi]
         r[lo:hi], t = kabsch(body, pts, seen.astype(float))
         fitted = np.einsum("tij,mj->tmi", r[lo:hi], body) + t[:, None, :]
         sq = np.where(seen, np.sum((pts - fitted) ** 2, axis=-1), 0.0)
         rms[lo:hi] = np.sqrt(sq.sum(axis=1) / np.maximum(seen.sum(axis=1), 1))
+
+    _each_block(block, len(vis))
     ok = vis.sum(axis=1) >= min_markers
     misfit = ok & (rms > MAX_FIT_RESIDUAL_M)
     # collinear visible markers leave the rotation about their line undetermined: whether they are depends on
