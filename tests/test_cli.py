@@ -154,6 +154,47 @@ def test_estimate_wb3_on_a_simulated_raw_imu_file_keeps_the_timestamps(tmp_path)
     assert main(["-q", "estimate", str(sim / "wb3.can.csv"), "--filter", "wb3", "--param", "acc_window=1", "--out", str(tmp_path / "c.csv")]) == 2
 
 
+def test_a_raw_file_read_by_a_second_process_while_the_filter_is_set_up_gives_the_same_estimate(tmp_path, monkeypatch, capsys):
+    """``imubench estimate`` reads a long file in a forked process while ``estimators.warm`` loads the filter's kernels:
+    the same bytes as read here, the kernel the warm-up loaded is the one the data run (no second compilation), and a
+    bad file's error arrives from the child naming its line."""
+    from imubench.estimators import warm
+    from imubench.estimators.wb3_kernel import run_batch
+    from imubench.io import parallel
+
+    sim = tmp_path / "sim"
+    assert main(["-q", "simulate", "D", "--out", str(sim), "--seed", "1"]) == 0
+    log = sim / "wb3.can.csv"
+    monkeypatch.setattr(parallel, "PARALLEL_BYTES", 10**12)
+    assert main(["-q", "estimate", str(log), "--filter", "wb3", "--out", str(tmp_path / "here.csv")]) == 0
+    forked = []
+    real_in_child = parallel.in_child
+    monkeypatch.setattr(parallel, "in_child", lambda job, what: forked.append(what) or real_in_child(job, what=what))
+    monkeypatch.setattr(parallel, "can_fork", lambda: True)  # whatever threads other tests left running
+    monkeypatch.setattr(parallel, "PARALLEL_BYTES", 0)
+    assert main(["-q", "estimate", str(log), "--filter", "wb3", "--out", str(tmp_path / "there.csv")]) == 0
+    assert forked == [f"reading {log}"]
+    assert (tmp_path / "here.csv").read_bytes() == (tmp_path / "there.csv").read_bytes()
+    warm("wb3")
+    loaded = set(run_batch.overloads)
+    raw = io.read(log).pick(ImuSeries)
+    from imubench.estimators import estimate
+
+    estimate(raw, "wb3")
+    estimate(ImuSeries(raw.t_s, raw.gyr_rad_s, raw.acc_m_s2, source="no magnetometer"), "wb3")
+    assert loaded and set(run_batch.overloads) == loaded
+    lines = log.read_text().splitlines(keepends=True)
+    lines[30] = lines[30].replace(",", ";", 1)
+    (tmp_path / "bad.can.csv").write_text("".join(lines))
+    said = []
+    for size in (0, 10**12):
+        monkeypatch.setattr(parallel, "PARALLEL_BYTES", size)
+        assert main(["estimate", str(tmp_path / "bad.can.csv"), "--filter", "wb3", "--out", str(tmp_path / f"bad{size}.csv")]) == 2
+        said.append(capsys.readouterr().err)
+    assert len(forked) == 2 and said[0] == said[1] and "bad.can.csv" in said[0] and "line 31" in said[0]
+    assert not list(tmp_path.glob("bad*.csv"))[1:]  # nothing written but the bad input
+
+
 def test_help_texts_print_as_written():
     """argparse formats only the help of arguments: a description's "%%" would print as is."""
     from imubench.cli.main import build_parser

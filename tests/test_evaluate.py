@@ -222,13 +222,14 @@ def test_a_result_says_where_its_time_went(sim_d, tmp_path):
                  "--samples", str(tmp_path / "s.csv")]) == 0
     whole = time.perf_counter() - start
     timing = json.loads(out.read_text())["provenance"]["timing_s"]
-    assert list(timing) == ["read reference", "markers", "read wb3", "read ic3", "digests", "estimate", "health", "align", "score",
-                            "absolute", "write samples"]
+    assert list(timing) == ["read reference", "markers", "read wb3", "read ic3", "estimator set-up", "digests", "estimate", "health",
+                            "align", "score", "absolute", "write samples"]
     assert all(v >= 0 for v in timing.values())
     # a long reference is read (and its markers fitted) by a forked process while the devices are read: those
     # stages overlap, the rest do not
-    reading = max(timing["read reference"] + timing["markers"], timing["read wb3"] + timing["read ic3"])
-    assert reading + sum(v for k, v in timing.items() if not k.startswith(("read ", "markers"))) <= whole
+    beside = ("read wb3", "read ic3", "estimator set-up")
+    reading = max(timing["read reference"] + timing["markers"], sum(timing[k] for k in beside))
+    assert reading + sum(v for k, v in timing.items() if k not in ("read reference", "markers", *beside)) <= whole
 
 
 def _same_session(a, b) -> bool:
@@ -252,16 +253,15 @@ def _same_session(a, b) -> bool:
 def test_a_reference_read_by_a_forked_process_is_the_one_read_here_and_its_error_arrives(sim_d, tmp_path, monkeypatch):
     import shutil
 
-    from imubench import loading
     from imubench.io import parallel
 
-    monkeypatch.setattr(loading, "PARALLEL_REFERENCE_BYTES", 10**12)
+    monkeypatch.setattr(parallel, "PARALLEL_BYTES", 10**12)
     here = load_session(sim_d, raw=True)
     forked = []
     real_in_child = parallel.in_child
     monkeypatch.setattr(parallel, "in_child", lambda job, what: forked.append(what) or real_in_child(job, what=what))
     monkeypatch.setattr(parallel, "can_fork", lambda: True)  # whatever threads other tests left running
-    monkeypatch.setattr(loading, "PARALLEL_REFERENCE_BYTES", 0)
+    monkeypatch.setattr(parallel, "PARALLEL_BYTES", 0)
     there = load_session(sim_d, raw=True)
     assert len(forked) == 1 and "vicon.csv" in forked[0]
     assert _same_session(here, there) and list(there.timing_s) == list(here.timing_s)
@@ -274,14 +274,14 @@ def test_a_reference_read_by_a_forked_process_is_the_one_read_here_and_its_error
     (bad / "vicon.csv").write_text("".join(lines))
     with pytest.raises(ImubenchError) as in_child:
         load_session(bad, raw=True)
-    monkeypatch.setattr(loading, "PARALLEL_REFERENCE_BYTES", 10**12)
+    monkeypatch.setattr(parallel, "PARALLEL_BYTES", 10**12)
     with pytest.raises(ImubenchError) as at_home:
         load_session(bad, raw=True)
     assert len(forked) == 2 and str(in_child.value) == str(at_home.value) and "vicon.csv" in str(in_child.value)
     # a bad reference is said before a bad device, as it is read first
     (bad / "ic3.ic3.csv").write_text("not a log\n")
     for size in (0, 10**12):
-        monkeypatch.setattr(loading, "PARALLEL_REFERENCE_BYTES", size)
+        monkeypatch.setattr(parallel, "PARALLEL_BYTES", size)
         with pytest.raises(ImubenchError) as both:
             load_session(bad, raw=True)
         assert str(both.value) == str(at_home.value)

@@ -134,6 +134,7 @@ def load_session(
     allow_outside: bool = False,
     reference_delay_s: float = 0.0,
     mag_units: str | None = None,
+    meanwhile: tuple[str, Callable[[], None]] | None = None,
 ) -> Session:
     """A session from a recording folder, from files, or both.
 
@@ -152,8 +153,12 @@ def load_session(
             optical stream is 1/240 s early): recorded in the result's provenance.
         mag_units: every raw device's magnetometer units (``arbitrary``: direction only), over a manifest's
             ``mag_units`` and a file's own declaration (:func:`load_device`).
+        meanwhile: ``(stage, job)``: what to do once the devices are read, while a second process may still be reading
+            the reference (a long reference file is read, and its markers fitted, by one), e.g. set an estimator up
+            (:func:`imubench.estimators.warm`); timed as ``stage``.
 
-    The session's ``timing_s`` holds the wall time of reading each stream, the marker fit and the digests.
+    The session's ``timing_s`` holds the wall time of reading each stream, the marker fit and the digests; a long
+    reference's stages ran beside the devices' (``read NAME``) and ``meanwhile``'s.
     """
     stages = Stages()
     loaded: dict[str, Loaded] = {}
@@ -195,8 +200,15 @@ def load_session(
                 loaded[name], specs[name] = load_device(spec, raw=raw, mag_units=mag_units), spec
         if not loaded:
             raise ImubenchError("no device to score: give --device NAME=FILE or a recording folder DIR")
-    except ImubenchError:
-        reference_read()  # a bad reference is said first, as it is read first
+        if meanwhile is not None:
+            with stages(meanwhile[0]):
+                meanwhile[1]()
+    except BaseException as err:  # the reference's process is waited for whatever happened here
+        try:
+            reference_read()
+        except ImubenchError:
+            if isinstance(err, ImubenchError):
+                raise  # a bad reference is said first, as it is read first
         raise
     ref, reference_seconds = reference_read()
     stages.seconds = {**reference_seconds, **stages.seconds}  # the reference's stages first, as they are read first
@@ -223,32 +235,20 @@ def load_session(
                    findings, inputs, reference_delay_s, stages.seconds)
 
 
-#: Reference files from which the reference is read (and its markers fitted) by a forked process while the
-#: devices are read (:func:`_reference_ahead`): 35 s of a 200 Hz Vicon CSV; below, a process saves little.
-PARALLEL_REFERENCE_BYTES = 1_000_000
-
-
 def _reference_ahead(spec: str, device_specs: Sequence[str], marker_method: str,
                      marker_names: Sequence[str]) -> Callable[[], tuple[Loaded, dict[str, float]]]:
-    """Start reading the reference ``spec`` and return what gives it (:func:`load_reference`) and its stages' seconds:
-    in a forked process (:func:`imubench.io.parallel.in_child`) where the file is long and no device is read from it (the
-    file would be read twice), else here and now. A forked read's error is raised by what is returned."""
-    from imubench.io.parallel import can_fork, in_child
+    """Start reading the reference ``spec`` (:func:`load_reference`) and return what gives it and its stages' seconds: in a
+    forked process while the devices are read, where the file is long and no device is read from it
+    (:func:`imubench.io.parallel.ahead`)."""
+    from imubench.io.parallel import ahead
 
     def read() -> tuple[Loaded, dict[str, float]]:
         stages = Stages()
         return load_reference(spec, marker_method=marker_method, marker_names=marker_names, stages=stages), stages.seconds
 
     path = Path(io.split_stream(spec)[0])
-    shared = any(Path(io.split_stream(d)[0]) == path for d in device_specs)
-    try:
-        long = path.is_file() and path.stat().st_size >= PARALLEL_REFERENCE_BYTES
-    except OSError:
-        long = False
-    if long and not shared and can_fork():
-        return in_child(read, what=f"reading the reference {spec}")
-    result = read()
-    return lambda: result
+    alone = all(Path(io.split_stream(d)[0]) != path for d in device_specs)
+    return ahead(read, path, what=f"reading the reference {spec}", alone=alone)
 
 
 def load_rig(path: str | os.PathLike[str]) -> Rig:

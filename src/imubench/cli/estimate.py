@@ -7,6 +7,7 @@ from pathlib import Path
 
 from imubench import estimators, io
 from imubench.cli.common import Command, add_mag_units_argument, param_arg
+from imubench.io.parallel import ahead
 from imubench.io.results import check_new_file
 from imubench.loading import load_imu
 
@@ -39,7 +40,14 @@ def run(args: argparse.Namespace) -> None:
     fmt = OUT_FORMATS.get(args.out.suffix.lower())
     if fmt is None:
         raise ImubenchError(f"--out: expected a file name ending in {', '.join(OUT_FORMATS)}, got {args.out.name}")
-    imu = load_imu(args.raw, mag_units=args.mag_units)[0]  # the raw stream only: a log's other streams are not kept
+    estimators.get(args.filter)  # an unknown name is said before the file is read
+    # the raw stream only (a log's other streams are not kept), read by a second process where the file is long, while
+    # the estimator is set up here (its kernels loaded, or compiled on the first run)
+    reading = ahead(lambda: load_imu(args.raw, mag_units=args.mag_units)[0], io.split_stream(args.raw)[0], what=f"reading {args.raw}")
+    try:
+        estimators.warm(args.filter)
+    finally:
+        imu = reading()
     attitude = estimators.estimate(imu, args.filter, **dict(args.param))
     del imu  # not needed to write the attitude: a long recording's raw data is freed before the writer forks
     io.write(attitude, args.out, format=fmt, overwrite=args.force)

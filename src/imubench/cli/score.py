@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from imubench import markers
+from imubench import estimators, markers
 from imubench.cli.common import EXIT_FAILED, Command, add_recording_arguments, mask_arg, param_arg, windows_arg
 from imubench.cli.tables import FORMATS, print_score
 from imubench.core.errors import ImubenchError
@@ -119,6 +119,7 @@ def run(args: argparse.Namespace) -> int:
         args.folder, reference=args.reference, devices=args.device, raw=args.filter is not None, only=args.only,
         marker_method=args.marker_method, marker_names=[n.strip() for n in args.markers.split(",")],
         allow_outside=args.allow_outside, reference_delay_s=args.reference_delay, mag_units=args.mag_units,
+        meanwhile=("estimator set-up", lambda: estimators.warm(args.filter)) if args.filter is not None else None,
     )
     if session.skipped and not args.quiet:
         print(f"not scored (raw IMU; pass --filter NAME to estimate first): {', '.join(session.skipped)}", file=sys.stderr)

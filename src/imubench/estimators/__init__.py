@@ -54,6 +54,22 @@ def get(name: str) -> Estimator:
     return ESTIMATORS.get_or_raise(name, sort=True)
 
 
+def warm(name: str) -> None:
+    """Run estimator ``name`` once on a still, level second of IMU data (100 Hz, with a magnetometer), so that its
+    modules are imported and its compiled kernels loaded, or compiled on the first run after installing: the run
+    on the data that follows costs only its own work. Worth it beside reading the data (``imubench estimate``
+    and ``imubench score`` read a long file in a second process meanwhile). An estimator that does not take
+    such data is left to say so on the real data (nothing here is kept, nothing raised but an unknown name)."""
+    estimator = get(name)
+    n = 100
+    still = ImuSeries(np.arange(n) * 0.01, np.zeros((n, 3)), np.tile([0.0, 0.0, 9.81], (n, 1)), np.tile([20.0, 0.0, -40.0], (n, 1)),
+                      frame="still", source="a still second (estimators.warm)")
+    try:
+        estimator(still)
+    except Exception:  # noqa: BLE001 - a set-up run only: the real data's run raises what is wrong
+        pass
+
+
 #: An interval longer than this many median intervals (and than ``RESTART_GAP_MIN_S``) is a hole in the raw data:
 #: every estimator restarts after it, rather than integrate across it in one step.
 RESTART_GAP_FACTOR, RESTART_GAP_MIN_S = 5.0, 0.02
@@ -99,4 +115,4 @@ def estimate(imu: ImuSeries, name: str, **params: Any) -> AttitudeSeries:
     )
 
 
-__all__ = ["BUILTIN", "ENTRY_POINT_GROUP", "ESTIMATORS", "Estimator", "available", "estimate", "get"]
+__all__ = ["BUILTIN", "ENTRY_POINT_GROUP", "ESTIMATORS", "Estimator", "available", "estimate", "get", "warm"]

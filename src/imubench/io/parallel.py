@@ -37,6 +37,26 @@ def can_fork() -> bool:
     return "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
 
 
+#: Files from which a reading is worth a second process (:func:`ahead`): 35 s of a 200 Hz Vicon CSV, 6 s of a WB-3
+#: CAN log; below, a process saves little.
+PARALLEL_BYTES = 1_000_000
+
+
+def ahead(job: Callable[[], T], path: str | os.PathLike[str], *, what: str, alone: bool = True) -> Callable[[], T]:
+    """Start ``job()``, which reads ``path``, and return what gives its result: in a forked process
+    (:func:`in_child`) where the file is long (:data:`PARALLEL_BYTES`), ``alone`` (nothing else here reads it: it
+    would be read twice) and a process can be forked, so that this one can work meanwhile; else here and now
+    (its error raised here and now)."""
+    try:
+        long = os.path.isfile(path) and os.path.getsize(path) >= PARALLEL_BYTES
+    except OSError:
+        long = False
+    if long and alone and can_fork():
+        return in_child(job, what=what)
+    result = job()
+    return lambda: result
+
+
 def in_child(job: Callable[[], T], *, what: str) -> Callable[[], T]:
     """Start ``job()`` in a forked process and return what waits for it and gives its result (pickled back:
     the series' read-only mappings travel as mappings), or raises its error here (an
