@@ -285,3 +285,46 @@ def test_a_reference_read_by_a_forked_process_is_the_one_read_here_and_its_error
         with pytest.raises(ImubenchError) as both:
             load_session(bad, raw=True)
         assert str(both.value) == str(at_home.value)
+
+
+def test_devices_fitted_and_scored_a_thread_each_give_the_bits_of_one_after_the_other(sim_d, tmp_path, monkeypatch):
+    """evaluate() fits the devices and their absolute alignments, and scores the devices, a thread each
+    (core.threads.in_threads): the result is the one of one job after the other, to the last bit."""
+    import os
+
+    from imubench.io.results import write_json
+
+    session = load_session(sim_d, raw=True)
+    docs = {}
+    for cores in (1, 4):
+        monkeypatch.setattr(os, "cpu_count", lambda: cores)
+        for method in ("fast", "truth"):
+            write_json(ev.evaluate(session, method=method, estimator="wb3").as_dict(), tmp_path / f"{method}{cores}.json")
+            docs[method, cores] = _strip(json.loads((tmp_path / f"{method}{cores}.json").read_text()))
+    assert docs["fast", 1] == docs["fast", 4] and docs["truth", 1] == docs["truth", 4]
+    assert docs["fast", 1]["devices"]["wb3"]["absolute"]["method"] == "physics"  # the absolute fit ran beside the fast ones
+
+
+def test_jobs_in_threads_give_their_results_in_order_and_the_first_jobs_error():
+    import threading
+    import time
+
+    from imubench.core.threads import in_threads
+
+    names = []
+
+    def job(k: int, wait_s: float, fail: bool = False):
+        def run():
+            time.sleep(wait_s)
+            names.append(threading.current_thread().name)
+            if fail:
+                raise ImubenchError(f"job {k} failed")
+            return k, in_threads([lambda: threading.current_thread().name])[0]  # no pool within a pool: run in its thread
+        return run
+
+    done = in_threads([job(0, 0.05), job(1, 0.0), job(2, 0.01)])
+    assert [k for k, _ in done] == [0, 1, 2] and all(inner.startswith("imubench-devices") for _, inner in done)
+    with pytest.raises(ImubenchError, match="job 0 failed"):  # job 1 fails first in time, job 0 first in order
+        in_threads([job(0, 0.05, fail=True), job(1, 0.0, fail=True)])
+    assert in_threads([job(3, 0.0)], enabled=True)[0][1] == threading.current_thread().name  # one job: here
+    assert in_threads([job(4, 0.0), job(5, 0.0)], enabled=False)[1][1] == threading.current_thread().name

@@ -1,6 +1,6 @@
 """What is scored beside an alignment, so that a score says when it may be wrong.
 
-- Beside a fitted alignment (fast, GA+DTW), :func:`absolute_scores`: the device scored with an alignment
+- Beside a fitted alignment (fast, GA+DTW), :func:`absolute_scores` (of :func:`absolute_jobs`' fits): the device scored with an alignment
   that takes nothing from its output (the rig's, else physics), the mean error the fit absorbed, and
   what that check says of the inputs (:data:`GROSS_ERRORS` fail the fitted score too;
   :data:`MAGNETIC` flag it).
@@ -13,7 +13,7 @@ Pure numpy; no I/O.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import numpy as np
@@ -24,7 +24,7 @@ from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.over_time import DEFAULT_WINDOWS
 from imubench.score import MaskSpec, score
 from imubench.sync.alignment import Alignment
-from imubench.sync.methods import METHODS, AlignOptions, AlignRequest, run_fit
+from imubench.sync.methods import METHODS, AlignMethod, AlignOptions, AlignRequest, run_fit
 
 
 #: Failures of the raw-gyro check that say the inputs are wrong (not that the fit is weak): they fail a fitted
@@ -50,26 +50,52 @@ def synchronised_check(devices: dict, reference: AttitudeSeries, raw: Mapping[st
     return out
 
 
-def absolute_scores(devices: dict, reference: AttitudeSeries, fit_reference: AttitudeSeries, estimated: Mapping[str, AttitudeSeries],
-                    attitudes: Mapping[str, AttitudeSeries], raw: Mapping[str, ImuSeries], truths: Mapping[str, Alignment] | None,
-                    options: AlignOptions, mask: MaskSpec, max_interval_s: float,
-                    latency_s: Mapping[str, Mapping[str, Any]] | None = None, *, windows: tuple[str, ...] = DEFAULT_WINDOWS) -> dict:
-    """Beside each fitted alignment, the device scored with one that takes nothing from its output: the
-    rig's (with ``options.rig``), else physics (a raw device); the fitted score is alignment-invariant,
-    the absolute one is the error, and the mean rotation between the two aligned attitudes is the mean
-    error the fit absorbed. Where there is none (an attitude-only device without a rig, or physics failing), why."""
-    out = {}
-    for name, dev in devices.items():
+#: An absolute alignment of one device: its method and the alignment, or why there is none (the fit's error).
+AbsoluteFit = tuple[str, Alignment | ImubenchError]
+
+
+def absolute_jobs(names: Iterable[str], fit_reference: AttitudeSeries, estimated: Mapping[str, AttitudeSeries],
+                  attitudes: Mapping[str, AttitudeSeries], raw: Mapping[str, ImuSeries], truths: Mapping[str, Alignment] | None,
+                  options: AlignOptions, latency_s: Mapping[str, Mapping[str, Any]] | None = None
+                  ) -> dict[str, tuple[AlignMethod, Callable[[], AbsoluteFit]]]:
+    """For each device of ``names`` that has one, the method of its absolute alignment (the rig's with ``options.rig``, else
+    physics for a raw device) and the job that fits it on ``fit_reference``, giving what :func:`absolute_scores` takes: the
+    jobs are their own, so they may run beside the fitted alignments (:func:`imubench.core.threads.in_threads`)."""
+    jobs = {}
+    for name in names:
         method = "rig" if options.rig is not None and name in options.rig.devices else "physics" if name in raw else None
         if method is None:
-            out[name] = dataclasses.replace(dev, absolute={"method": None, "unavailable": "an attitude-only device: give a rig "
-                                                            "calibration (--rig RIG.json, imubench calibrate) for its absolute score"})
             continue
         request = AlignRequest(name, fit_reference, estimated[name] if name in raw else attitudes[name], raw.get(name), (truths or {}).get(name), None,
                                dataclasses.replace(options, settings=None, body_from="attitude", held=None),
                                (latency_s or {}).get(name))
+
+        def job(method: str = method, request: AlignRequest = request) -> AbsoluteFit:
+            try:
+                return method, run_fit(METHODS[method], request).alignment
+            except ImubenchError as err:
+                return method, err
+
+        jobs[name] = (METHODS[method], job)
+    return jobs
+
+
+def absolute_scores(devices: dict, reference: AttitudeSeries, fits: Mapping[str, AbsoluteFit], attitudes: Mapping[str, AttitudeSeries],
+                    mask: MaskSpec, max_interval_s: float, *, windows: tuple[str, ...] = DEFAULT_WINDOWS) -> dict:
+    """Beside each fitted alignment, the device scored with one that takes nothing from its output (``fits``, from the jobs of
+    :func:`absolute_jobs`: the rig's, else physics for a raw device); the fitted score is alignment-invariant,
+    the absolute one is the error, and the mean rotation between the two aligned attitudes is the mean
+    error the fit absorbed. Where there is none (an attitude-only device without a rig, or physics failing), why."""
+    out = {}
+    for name, dev in devices.items():
+        if name not in fits:
+            out[name] = dataclasses.replace(dev, absolute={"method": None, "unavailable": "an attitude-only device: give a rig "
+                                                            "calibration (--rig RIG.json, imubench calibrate) for its absolute score"})
+            continue
+        method, al = fits[name]
         try:
-            al = run_fit(METHODS[method], request).alignment
+            if isinstance(al, ImubenchError):
+                raise al
             gross = tuple(reason for reason in al.failure if reason.split(":")[0] in GROSS_ERRORS)
             if gross and dev.alignment is not None:  # the inputs are wrong, whatever the fit made of them
                 dev = dataclasses.replace(dev, alignment=dataclasses.replace(

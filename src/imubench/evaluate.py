@@ -5,7 +5,8 @@
     Session: the reference attitude + each device (raw IMU or attitude) + the truth of a simulation
       -> health:   data-health checks of every stream                    (imubench.health)
       -> estimate: raw-IMU devices through the named estimator           (imubench.estimators)
-      -> align:    one method of METHODS per device: clock, q_world, q_body  (imubench.sync.methods)
+      -> align:    one method of METHODS per device: clock, q_world, q_body  (imubench.sync.methods; beside a
+                   fitted method, the absolute alignments too; the devices a thread each where the methods may)
       -> score:    SLERP onto the reference, metrics over a mask          (imubench.score)
       -> beside a fitted alignment, the absolute score                   (imubench.absolute)
       -> with ``fit_on``, in-sample and held-out errors                   (imubench.crossval)
@@ -24,13 +25,15 @@ algorithm in :mod:`imubench.sync` (docs/architecture.md).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Mapping
 from typing import Any
 
 from imubench import health
-from imubench.absolute import absolute_scores, synchronised_check
+from imubench.absolute import absolute_jobs, absolute_scores, synchronised_check
 from imubench.core.errors import ImubenchError
 from imubench.core.stages import Stages
+from imubench.core.threads import in_threads
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.crossval import cross_validate
 from imubench.over_time import DEFAULT_WINDOWS
@@ -134,14 +137,19 @@ def evaluate(
         if missing:
             raise ImubenchError(f"the held alignments have none for device(s) {missing}")
     fit_reference = reference if options.fit_on is None else reference.subset(select_mask(reference, options.fit_on)[0])
-    fits: dict[str, Fit] = {}
     with stages("align"):
-        for name, attitude in attitudes.items() if spec.fit is not None else ():
-            device = estimated[name] if name in raw and (spec.needs_raw or spec.needs_rig) else attitude
-            fits[name] = run_fit(spec, AlignRequest(
-                name, fit_reference, device, raw.get(name), (truths or {}).get(name),
-                (options.held or {}).get(name), options, session.latency_s.get(name),
-            ))
+        # each device's fit, and beside a fitted method each device's absolute alignment (it takes nothing from the fit), a
+        # thread per core where every method may
+        requests = {
+            name: AlignRequest(name, fit_reference, estimated[name] if name in raw and (spec.needs_raw or spec.needs_rig) else attitude,
+                               raw.get(name), (truths or {}).get(name), (options.held or {}).get(name), options, session.latency_s.get(name))
+            for name, attitude in (attitudes.items() if spec.fit is not None else ())
+        }
+        absolute = absolute_jobs(attitudes, fit_reference, estimated, attitudes, raw, truths, options, session.latency_s) if spec.fitted else {}
+        jobs = [functools.partial(run_fit, spec, r) for r in requests.values()] + [job for _, job in absolute.values()]
+        done = in_threads(jobs, enabled=spec.threads and all(m.threads for m, _ in absolute.values()))
+        fits: dict[str, Fit] = dict(zip(requests, done[:len(requests)]))
+        absolute_fits = dict(zip(absolute, done[len(requests):]))
     alignments = {name: f.alignment for name, f in fits.items()}
     with stages("health"):
         reference, findings = health.alignment_findings(reference, alignments, findings, mask_unhealthy)
@@ -156,8 +164,7 @@ def evaluate(
             devices = synchronised_check(devices, session.reference, raw)
     if spec.fitted:
         with stages("absolute"):
-            devices = absolute_scores(devices, reference, fit_reference, estimated, attitudes, raw, truths, options, mask,
-                                      max_interval_s, session.latency_s, windows=windows)
+            devices = absolute_scores(devices, reference, absolute_fits, attitudes, mask, max_interval_s, windows=windows)
     if options.fit_on is not None:
         with stages("cross-validation"):
             devices = cross_validate(devices, reference, attitudes, method, alignments, options.fit_on, mask, max_interval_s)

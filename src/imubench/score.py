@@ -15,6 +15,7 @@ paper report and the batch runner call; ``score()`` is its last step.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -27,6 +28,7 @@ from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries
+from imubench.core.threads import in_threads
 from imubench.metrics import AttitudeErrors, attitude_errors
 from imubench.over_time import DEFAULT_WINDOWS, in_motion
 from imubench.sync import Alignment
@@ -409,8 +411,8 @@ def score(
     ref = reference.subset(sel)
     moving_all = in_motion(reference.t_s, reference.q_wxyz)  # of the whole reference: the samples file's column too
     moving = moving_all[sel]
-    scores = {}
-    for name, recorded in devices.items():
+    def one(name: str) -> DeviceScore:
+        recorded = devices[name]
         alignment = alignments.get(name)
         conversion = None
         if alignment is None:
@@ -434,10 +436,13 @@ def score(
                     "offset_ms": (alignment.offset_s - t_al.offset_s) * 1e3,
                     "drift_ppm": alignment.drift_ppm - t_al.drift_ppm,
                 }
-        scores[name] = DeviceScore(
+        return DeviceScore(
             recorded.source, devices[name].parent, recorded.child, errors, n_outside, n_gaps, alignment, true, truth_error,
             attitude=recorded, samples=samples, true_samples=true_samples, true_alignment=t_al, frame_conversion=conversion,
         )
+
+    # the devices a thread each (each is its own: the same bits as one after the other)
+    scores = dict(zip(devices, in_threads([functools.partial(one, name) for name in devices])))
     return ScoreResult(
         reference_source=reference.source,
         reference_parent=reference.parent,

@@ -125,4 +125,4 @@ def _fit(request: AlignRequest) -> Fit:
 
 #: The rig's rotations in :data:`imubench.sync.methods.METHODS`.
 METHOD = AlignMethod("rig", "rotations from a rig calibration (--rig RIG.json), only the clock from this recording",
-                     _fit, needs_rig=True, centred=True, settings_type=PhysicsSettings)
+                     _fit, needs_rig=True, centred=True, settings_type=PhysicsSettings, threads=True)

@@ -655,4 +655,4 @@ def _fit(request: AlignRequest) -> Fit:
 
 #: The fast method in :data:`imubench.sync.methods.METHODS`.
 METHOD = AlignMethod("fast", "estimate clock and frames (docs/sync.md)", _fit, holds=True, fits_part=True, uses_gyro=True,
-                     fitted=True, centred=True, settings_type=FastSettings)
+                     fitted=True, centred=True, settings_type=FastSettings, threads=True)

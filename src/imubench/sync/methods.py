@@ -115,6 +115,9 @@ class AlignMethod:
         centred: the method gets every time less a whole second near the start of its clock
             (:func:`run_fit`; its alignment is moved back), so epoch timestamps fit as well as
             zero-based ones; off, it gets the times as recorded.
+        threads: its fits of several devices may run at once, a thread each (:func:`imubench.core.threads.in_threads`):
+            numpy work that keeps no state and calls no parallel numba kernel (off for a method an entry point adds,
+            unless it says so).
     """
 
     name: str
@@ -129,6 +132,7 @@ class AlignMethod:
     fitted: bool = False
     centred: bool = False
     settings_type: type | None = None
+    threads: bool = False
 
 
 #: The built-in alignment methods: name -> the module attribute that holds its :class:`AlignMethod`.
@@ -187,7 +191,7 @@ def _fit_truth(request: AlignRequest) -> Fit:
 #: ``none``: the files are scored as they are (no fit).
 NONE = AlignMethod("none", "the files are already synchronised and aligned", None)
 #: ``truth``: a simulated recording's true alignment.
-TRUTH = AlignMethod("truth", "a simulated recording's true clock and frames", _fit_truth, needs_truth=True)
+TRUTH = AlignMethod("truth", "a simulated recording's true clock and frames", _fit_truth, needs_truth=True, threads=True)
 
 
 def time_base(series: AttitudeSeries | ImuSeries) -> float:

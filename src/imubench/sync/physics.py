@@ -1130,4 +1130,5 @@ def _fit(request: AlignRequest) -> Fit:
 
 #: Physics in :data:`imubench.sync.methods.METHODS`.
 METHOD = AlignMethod("physics", "clock and frames from the raw sensors, nothing from the estimator's output (docs/sync.md)",
-                     _fit, fits_part=True, needs_raw=True, centred=True, settings_type=PhysicsSettings)
+                     _fit, fits_part=True, needs_raw=True, centred=True, settings_type=PhysicsSettings,
+                     threads=True)
