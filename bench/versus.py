@@ -15,8 +15,10 @@ reports the best wall time of each and their ratio (base / this: above 1 is fast
    the WB-3 EKF's attitude written once by this checkout's ``estimate``);
 5. ``imubench score`` of trial A as simulated with ``--filter wb3 --only wb3 --method ga-dtw`` (the WB-3
    EKF's attitudes: the whole process, and the GA's own ``runtime_s``);
-6. the first ``imubench estimate --filter wb3`` of trial A's CAN log after installing (numba's caches
-   removed, so it compiles its kernels), and the second (once each).
+6. the first ``imubench estimate --filter wb3`` of trial A's CAN log after installing, and the second (once
+   each): numba's caches are removed and each version installed again into its venv (``pip install -e``, its own
+   build backend: this checkout's compiles the WB-3 kernel at install, the base's does not), the install's own
+   time reported beside.
 
 Each version simulates into a folder of its own; the folders' files are compared byte for byte
 (``truth.json`` and the JSON results carry run times and versions, so only the data files are).
@@ -111,15 +113,20 @@ def run(base: Path, head: Path, work: Path, duration_s: float, repeat: int, base
             runtime[name] = min(runtime[name], json.loads(out.read_text())["devices"]["wb3"]["alignment"]["runtime_s"])
     rows.append(("score trial A --filter wb3 --only wb3 --method ga-dtw, whole process", whole["base"], whole["this"]))
     rows.append(("  its GA+DTW runtime_s", runtime["base"], runtime["this"]))
-    # the first WB-3 estimate after installing (numba compiles its kernels) and the second (from numba's cache)
-    trees = {"base": base_tree / "src", "this": REPO / "src"}
-    first, second = {}, {}
+    # the first WB-3 estimate after installing (each version's install step run again on a tree without numba's caches)
+    # and the second (from numba's cache)
+    trees = {"base": base_tree, "this": REPO}
+    first, second, install = {}, {}, {}
     for name, exe in exes.items():
-        for cached in [*trees[name].rglob("*.nbi"), *trees[name].rglob("*.nbc")]:
+        for cached in [*(trees[name] / "src").rglob("*.nbi"), *(trees[name] / "src").rglob("*.nbc")]:
             cached.unlink()
+        start = time.perf_counter()
+        subprocess.run([str(exe.parent / "pip"), "install", "-q", "--no-deps", "-e", str(trees[name])], check=True, capture_output=True)
+        install[name] = time.perf_counter() - start
         argv = [str(exe), "-q", "estimate", str(sim_a / "wb3.can.csv"), "--filter", "wb3", "--out", str(work / f"first-{name}.csv"), "--force"]
         first[name], second[name] = timed(argv), timed(argv)
-    rows.append(("first WB-3 estimate of trial A after installing (numba compiles)", first["base"], first["this"]))
+    rows.append(("`pip install --no-deps -e` (the install step, numba's caches removed)", install["base"], install["this"]))
+    rows.append(("first WB-3 estimate of trial A after installing", first["base"], first["this"]))
     rows.append(("  the second (numba's cache)", second["base"], second["this"]))
     notes.append(f"The first WB-3 estimate after installing takes {first['this'] / second['this']:.1f}x the second with this checkout "
                  f"({first['base'] / second['base']:.1f}x with the base; issue 26's goal: 1.3x).")

@@ -175,14 +175,16 @@ def test_a_raw_file_read_by_a_second_process_while_the_filter_is_set_up_gives_th
     assert main(["-q", "estimate", str(log), "--filter", "wb3", "--out", str(tmp_path / "there.csv")]) == 0
     assert forked == [f"reading {log}"]
     assert (tmp_path / "here.csv").read_bytes() == (tmp_path / "there.csv").read_bytes()
-    warm("wb3")
-    loaded = set(run_batch.overloads)
-    raw = io.read(log).pick(ImuSeries)
     from imubench.estimators import estimate
+    from imubench.estimators.wb3_kernel import compile_ahead
 
+    compile_ahead()  # what the install compiles (build_backend/)
+    loaded = set(run_batch.overloads)
+    warm("wb3")
+    raw = io.read(log).pick(ImuSeries)
     estimate(raw, "wb3")
     estimate(ImuSeries(raw.t_s, raw.gyr_rad_s, raw.acc_m_s2, source="no magnetometer"), "wb3")
-    assert loaded and set(run_batch.overloads) == loaded
+    assert loaded and set(run_batch.overloads) == loaded  # the install's, the warm-up's and the data's kernel are one
     lines = log.read_text().splitlines(keepends=True)
     lines[30] = lines[30].replace(",", ";", 1)
     (tmp_path / "bad.can.csv").write_text("".join(lines))

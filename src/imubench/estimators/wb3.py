@@ -139,17 +139,9 @@ def run_reference(imu: ImuSeries, params: Wb3Params = Wb3Params(), state: Wb3Sta
     )
 
 
-def _read_only(a: FloatArray) -> FloatArray:
-    """A read-only view of ``a``: the kernel's inputs are all alike whoever made them (the series' frozen arrays, a
-    caller's own, the zeros in place of a magnetometer), so numba compiles and caches one kernel for them all."""
-    view = a.view()
-    view.flags.writeable = False
-    return view
-
-
 def run(imu: ImuSeries, params: Wb3Params = Wb3Params(), state: Wb3State | None = None) -> Wb3Result:
     """The compiled filter over a whole recording; equal to :func:`run_reference`."""
-    from imubench.estimators.wb3_kernel import run_batch
+    from imubench.estimators.wb3_kernel import read_only, run_batch
 
     dt, gyr, acc, mag, state = _inputs(imu, params, state)
     window = np.zeros(state.n_window + 1)
@@ -157,7 +149,7 @@ def run(imu: ImuSeries, params: Wb3Params = Wb3Params(), state: Wb3State | None 
     if n_norms:
         window[len(window) - n_norms:] = state.acc_norms[-n_norms:]
     x, P = state.x.copy(), state.P.copy()
-    samples = [_read_only(a) for a in (dt, gyr, acc, np.zeros((len(dt), 3)) if mag is None else mag)]
+    samples = [read_only(a) for a in (dt, gyr, acc, np.zeros((len(dt), 3)) if mag is None else mag)]
     outputs = run_batch(*samples, mag is not None, int(state.n), x, P, window, int(n_norms), _kernel_params(params))
     n_norms = int(outputs[-1])
     end = Wb3State(x, P, state.n_window, window[len(window) - n_norms:].copy(), state.n + len(dt))

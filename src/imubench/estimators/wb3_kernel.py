@@ -268,3 +268,22 @@ def run_batch(dt, gyr, acc, mag, has_mag, n_before, x, P, window, n_norms, param
     for i in range(count):
         window[W - count + i] = ring[(oldest + i) % W]
     return q_out, b_out, var_out, ia_out, im_out, na_out, nm_out, cov_out, count
+
+
+def read_only(a: np.ndarray) -> np.ndarray:
+    """A read-only view of ``a``: the kernel's samples are all alike whoever made them (the series' frozen arrays, a
+    caller's own, the zeros in place of a magnetometer), so numba compiles and caches one kernel for them all."""
+    view = a.view()
+    view.flags.writeable = False
+    return view
+
+
+def compile_ahead() -> None:
+    """Compile (or load from the cache) :func:`run_batch` for the inputs :func:`imubench.estimators.wb3.run` gives it:
+    read-only samples (:func:`read_only`), a writable state, Python bools and ints (a test holds the two to one kernel).
+    The install runs it (``build_backend/``), so that the first WB-3 estimate after installing does not wait for numba;
+    it needs numpy and numba only."""
+    n = 2
+    samples = [read_only(a) for a in (np.full(n, 0.01), np.zeros((n, 3)), np.tile([0.0, 0.0, 9.81], (n, 1)), np.zeros((n, 3)))]
+    x = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    run_batch(*samples, False, 0, x, np.eye(7) * 1e-4, np.zeros(31), 0, np.array([1.0, 1e-4, 1e-3, 1e-2, 1e-3, 1e-5, 9.81]))
