@@ -356,12 +356,14 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"- rig.body, another definition: (\d+) of (\d+)"),
     ("q_body against another definition", "README.md", r"with how far the other sensors put the frame \(`body_definition_deg`\) it covers (\d+) of (\d+) \|",
      "real_validity.md", r"- physics.body, another definition: (\d+) of (\d+)"),
-    ("against 6e1bdee", "README.md", r"\(base / this: `simulate` ([\d.]+)x,\s+`estimate` ([\d.]+)x, `score --method fast` ([\d.]+)x, against issue 26's 2.5x\), "
-     r"and slower on the attitudes of a\s+3-minute BROAD recording \(([\d.]+)x:[\s\S]*?on GA\+DTW with the WB-3 EKF on trial A\s+\(([\d.]+)x\)",
+    ("against 6e1bdee", "README.md", r"\(base / this: `simulate` ([\d.]+)x,\s+`estimate` ([\d.]+)x, `score --method fast` ([\d.]+)x\), far short of issue 26's 2.5x, "
+     r"and no faster or slower on the\s+attitudes of a 3-minute BROAD recording \(([\d.]+)x:[\s\S]*?on GA\+DTW with the WB-3 EKF on trial A\s+\(([\d.]+)x\)",
      "versus_6e1bdee_600s.md", r"\| simulate \(600 s trial\) \| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| estimate [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n"
      r"\| score DIR [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| score BROAD 02 [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| score trial A [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|"),
-    ("the first run after installing", "README.md", r"while numba compiles, takes ([\d.]+)x the second \(goal 1.3x\)", "versus_6e1bdee_600s.md",
+    ("the first run after installing", "README.md", r"The first WB-3 estimate after installing takes ([\d.]+)x the second \(goal 1.3x\)", "versus_6e1bdee_600s.md",
      r"The first WB-3 estimate after installing takes ([\d.]+)x the second with this checkout"),
+    ("the install step", "README.md", r"so the install step takes ([\d.]+) s against 6e1bdee's ([\d.]+) s", "versus_6e1bdee_600s.md",
+     r"\| `pip install --no-deps -e` [^|]*\| ([\d.]+) \| ([\d.]+) \|", (1, 0)),
     ("GA+DTW on the trial's own devices", "README.md", r"\| the same trial as simulated \(seed 0\): the WB-3 EKF's attitudes, the InertiaCube3's \| ([\d.]+) s, ([\d.]+) s \|",
      "speed_table.md", GA_OWN),
     ("GA+DTW on the trial's own devices", "README.md", r"on the trial's own devices, in the same run, ([\d.]+) s \(WB-3 EKF\) and ([\d.]+) s \(InertiaCube3\)",
