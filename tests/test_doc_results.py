@@ -360,6 +360,13 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"and no faster or slower on the\s+attitudes of a 3-minute BROAD recording \(([\d.]+)x:[\s\S]*?on GA\+DTW with the WB-3 EKF on trial A\s+\(([\d.]+)x\)",
      "versus_6e1bdee_600s.md", r"\| simulate \(600 s trial\) \| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| estimate [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n"
      r"\| score DIR [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| score BROAD 02 [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| score trial A [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|"),
+    ("against 6e1bdee on an hour", "README.md", r"best of 2\): `simulate`\s+([\d.]+)x, `estimate` ([\d.]+)x, `score --method fast` ([\d.]+)x, against the issue's 2x",
+     "versus_6e1bdee_3600s.md", r"\| simulate \(3600 s trial\) \| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| estimate [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n"
+     r"\| score DIR [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|"),
+    ("the same outputs as d37f447", "README.md", r"all (\d+) documented commands, with the (\d+) files they\s+write, give what they gave at d37f447",
+     "same_outputs_d37f447.md", r"- Commands: (\d+) run, \1 with the same exit status and output.\n- Files: (\d+) written [^;]*; \d+ byte for byte the same, "
+     r"\d+ the same but for run times, the run's folder, row order or a PDF's creation date, 0 PNG figures with some pixels different, 0 different, "
+     r"0 in one run only"),
     ("the first run after installing", "README.md", r"The first WB-3 estimate after installing takes ([\d.]+)x the second \(goal 1.3x\)", "versus_6e1bdee_600s.md",
      r"The first WB-3 estimate after installing takes ([\d.]+)x the second with this checkout"),
     ("the install step", "README.md", r"so the install step takes ([\d.]+) s against 6e1bdee's ([\d.]+) s", "versus_6e1bdee_600s.md",
