@@ -33,7 +33,7 @@ from imubench import health
 from imubench.absolute import absolute_jobs, absolute_scores, synchronised_check
 from imubench.core.errors import ImubenchError
 from imubench.core.stages import Stages
-from imubench.core.threads import in_threads
+from imubench.core.threads import in_threads, worth_threads
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.crossval import cross_validate
 from imubench.over_time import DEFAULT_WINDOWS
@@ -147,7 +147,7 @@ def evaluate(
         }
         absolute = absolute_jobs(attitudes, fit_reference, estimated, attitudes, raw, truths, options, session.latency_s) if spec.fitted else {}
         jobs = [functools.partial(run_fit, spec, r) for r in requests.values()] + [job for _, job in absolute.values()]
-        done = in_threads(jobs, enabled=spec.threads and all(m.threads for m, _ in absolute.values()))
+        done = in_threads(jobs, enabled=spec.threads and all(m.threads for m, _ in absolute.values()) and worth_threads(len(reference)))
         fits: dict[str, Fit] = dict(zip(requests, done[:len(requests)]))
         absolute_fits = dict(zip(absolute, done[len(requests):]))
     alignments = {name: f.alignment for name, f in fits.items()}

@@ -28,7 +28,7 @@ from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries
-from imubench.core.threads import in_threads
+from imubench.core.threads import in_threads, worth_threads
 from imubench.metrics import AttitudeErrors, attitude_errors
 from imubench.over_time import DEFAULT_WINDOWS, in_motion
 from imubench.sync import Alignment
@@ -441,8 +441,8 @@ def score(
             attitude=recorded, samples=samples, true_samples=true_samples, true_alignment=t_al, frame_conversion=conversion,
         )
 
-    # the devices a thread each (each is its own: the same bits as one after the other)
-    scores = dict(zip(devices, in_threads([functools.partial(one, name) for name in devices])))
+    # the devices a thread each where the recording is not long (each is its own: the same bits as one after the other)
+    scores = dict(zip(devices, in_threads([functools.partial(one, name) for name in devices], enabled=worth_threads(len(ref)))))
     return ScoreResult(
         reference_source=reference.source,
         reference_parent=reference.parent,

@@ -15,6 +15,16 @@ T = TypeVar("T")
 
 _worker = threading.local()
 
+#: Reference samples up to which the devices run a thread each (:func:`worth_threads`): 20 minutes at 200 Hz. Beyond, two
+#: devices' temporaries at once cost more memory than the time is worth (bench/hour.py: an hour's score peaked at
+#: 1308 MB with the devices in threads, against 957 MB one after the other).
+THREAD_SAMPLES = 240_000
+
+
+def worth_threads(samples: int) -> bool:
+    """Whether devices scored on ``samples`` reference samples may run a thread each (:data:`THREAD_SAMPLES`)."""
+    return samples <= THREAD_SAMPLES
+
 
 def in_threads(jobs: Sequence[Callable[[], T]], *, enabled: bool = True) -> list[T]:
     """Each of ``jobs`` called, a thread per core, and their results in order; the first job's error (in that order)
