@@ -8,6 +8,7 @@ again on first use, as without this step. A wheel install moves the sources, so 
 from __future__ import annotations
 
 import importlib.util
+import re
 import sys
 import time
 from pathlib import Path
@@ -31,7 +32,7 @@ def get_requires_for_build_editable(config_settings=None):
 
     wanted = loads((KERNEL.parents[3] / "pyproject.toml").read_text())["project"]["dependencies"]
     return [*_setuptools.get_requires_for_build_editable(config_settings),
-            *(d for d in wanted if d.split(">")[0].split("<")[0].split("=")[0].strip() in ("numpy", "numba"))]
+            *(d for d in wanted if re.match(r"[A-Za-z0-9_.-]+", d).group() in ("numpy", "numba"))]
 
 
 def build_editable(wheel_directory, config_settings=None, metadata_directory=None):

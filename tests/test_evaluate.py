@@ -323,7 +323,7 @@ def test_jobs_in_threads_give_their_results_in_order_and_the_first_jobs_error():
         return run
 
     done = in_threads([job(0, 0.05), job(1, 0.0), job(2, 0.01)])
-    assert [k for k, _ in done] == [0, 1, 2] and all(inner.startswith("imubench-devices") for _, inner in done)
+    assert [k for k, _ in done] == [0, 1, 2] and all(inner.startswith("imubench-jobs") for _, inner in done)
     with pytest.raises(ImubenchError, match="job 0 failed"):  # job 1 fails first in time, job 0 first in order
         in_threads([job(0, 0.05, fail=True), job(1, 0.0, fail=True)])
     assert in_threads([job(3, 0.0)], enabled=True)[0][1] == threading.current_thread().name  # one job: here

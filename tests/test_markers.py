@@ -83,6 +83,7 @@ def test_no_visible_frame_is_an_error(rng):
 
 def test_the_fit_in_blocks_of_frames_is_the_fit_of_all_at_once(monkeypatch):
     from imubench import markers as mk
+    from imubench.core import threads
     from imubench.sim import load_trial, parse_overrides, simulate
 
     sim = simulate(load_trial("B", parse_overrides(["duration_s=20.0", "vicon.occlusion_rate_hz=0.5", "vicon.occlusion_mean_s=0.3"])), 3)
@@ -90,7 +91,7 @@ def test_the_fit_in_blocks_of_frames_is_the_fit_of_all_at_once(monkeypatch):
     layout = mk.estimate_layout(sim.vicon)
     monkeypatch.setattr(mk, "FIT_BLOCK", 77)
     for cores in (1, 2, 3):  # the blocks fitted one after the other, and shared by threads
-        monkeypatch.setattr(mk.os, "cpu_count", lambda: cores)
+        monkeypatch.setattr(threads.os, "cpu_count", lambda: cores)
         blocks = mk.fit_attitude(sim.vicon)
         np.testing.assert_array_equal(blocks.t_s, whole.t_s)
         np.testing.assert_array_equal(blocks.q_wxyz, whole.q_wxyz)

@@ -18,9 +18,8 @@ A frame with too few visible markers is never given a made-up attitude: it becom
 
 from __future__ import annotations
 
-import os
+import functools
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from typing import TypeVar
 
 import numpy as np
@@ -30,6 +29,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.filters import runs
 from imubench.core.rotations import from_matrix
 from imubench.core.series import AttitudeSeries, MarkerSeries
+from imubench.core.threads import in_threads
 from imubench.core.wahba import kabsch
 
 FloatArray = NDArray[np.float64]
@@ -168,13 +168,9 @@ T = TypeVar("T")
 
 def _each_block(fn: Callable[[int, int], T], n: int) -> list[T]:
     """``fn(lo, hi)`` of each block of :data:`FIT_BLOCK` of ``n`` frames, in order, the blocks shared by a thread per
-    core: numpy lets go of the GIL in their products and SVDs, and each frame's fit is its own (the same bits)."""
-    spans = [(lo, min(lo + FIT_BLOCK, n)) for lo in range(0, n, FIT_BLOCK)]
-    workers = min(len(spans), os.cpu_count() or 1)
-    if workers <= 1:
-        return [fn(lo, hi) for lo, hi in spans]
-    with ThreadPoolExecutor(workers, thread_name_prefix="imubench-markers") as pool:
-        return list(pool.map(lambda span: fn(*span), spans))
+    core (:func:`imubench.core.threads.in_threads`): numpy lets go of the GIL in their products and SVDs, and each
+    frame's fit is its own (the same bits)."""
+    return in_threads([functools.partial(fn, lo, min(lo + FIT_BLOCK, n)) for lo in range(0, n, FIT_BLOCK)])
 
 
 def estimate_layout(

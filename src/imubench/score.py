@@ -411,6 +411,7 @@ def score(
     ref = reference.subset(sel)
     moving_all = in_motion(reference.t_s, reference.q_wxyz)  # of the whole reference: the samples file's column too
     moving = moving_all[sel]
+
     def one(name: str) -> DeviceScore:
         recorded = devices[name]
         alignment = alignments.get(name)

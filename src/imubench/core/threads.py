@@ -1,6 +1,6 @@
-"""Several devices' work at once, a thread each (pure Python): numpy lets go of the GIL in its array work, so the
-fits and scores of two devices share two cores. Each job is its own (no job reads what another writes), so the
-results are the bits of one job after the other.
+"""Independent jobs at once, a thread each (pure Python): numpy lets go of the GIL in its array work, so the fits
+and scores of two devices, or the blocks of frames of a marker fit, share the cores. Each job is its own (no job
+reads what another writes), so the results are the bits of one job after the other.
 """
 
 from __future__ import annotations
@@ -45,6 +45,6 @@ def in_threads(jobs: Sequence[Callable[[], T]], *, enabled: bool = True) -> list
         finally:
             _worker.busy = False
 
-    with ThreadPoolExecutor(workers, thread_name_prefix="imubench-devices") as pool:
+    with ThreadPoolExecutor(workers, thread_name_prefix="imubench-jobs") as pool:
         futures = [pool.submit(run, job) for job in jobs]
         return [f.result() for f in futures]

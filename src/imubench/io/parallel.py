@@ -99,10 +99,10 @@ def _dumps(value: object) -> bytes:
     """``value`` pickled, with read-only mappings (which pickle refuses) as mappings made read-only again."""
     out = io.BytesIO()
     pickler = pickle.Pickler(out, protocol=pickle.HIGHEST_PROTOCOL)
-    pickler.dispatch_table = {**copyreg.dispatch_table, MappingProxyType: lambda m: (_read_only, (dict(m),))}
+    pickler.dispatch_table = {**copyreg.dispatch_table, MappingProxyType: lambda m: (_mapping_proxy, (dict(m),))}
     pickler.dump(value)
     return out.getvalue()
 
 
-def _read_only(mapping: dict) -> MappingProxyType:
+def _mapping_proxy(mapping: dict) -> MappingProxyType:
     return MappingProxyType(mapping)
