@@ -236,3 +236,26 @@ def test_a_fit_that_cannot_succeed_fails_without_refining_its_clock():
     assert reasons == [r.split(":")[0] for r in whole.failure] and reasons[:2] == ["residual", "inliers"]
     assert quick.diagnostics["residual_rms_deg"] == pytest.approx(whole.diagnostics["residual_rms_deg"], abs=1.0)
     assert abs(quick.offset_s - whole.offset_s) < 0.02  # the gross clock, within a few samples of the refined one
+
+
+def test_the_permutation_checks_shared_rates_are_computed_once_per_series_and_change_nothing(trial_b, rng, monkeypatch):
+    """The quick refits of the permutation check share each stream's rates (:func:`rates_once`): the same residual to
+    the last bit as computing them afresh, and one computation per series object, not per pair."""
+    import dataclasses
+
+    from imubench.sync import fast
+
+    sim, ref = trial_b
+    q_world, q_body = random_frames(rng)
+    clock = Clock(0.8, -12.0, 0.0)
+    dev = ideal_device(sim.truth, regular_times(clock, sim.trial.duration_s), q_world, q_body, clock, np.radians(0.5), rng)
+    conj = dataclasses.replace(dev, q_wxyz=rot.conjugate(dev.q_wxyz))
+    pairs = [(ref, dev), (ref, conj), (ref, dev)]
+    fresh = [fast.quick_residual_deg(r, d) for r, d in pairs]
+    computed = []
+    real = fast.reference_rates
+    monkeypatch.setattr(fast, "reference_rates", lambda series, settings=fast.FastSettings(): computed.append(series) or real(series, settings))
+    shared = fast.rates_once()
+    assert [fast.quick_residual_deg(r, d, rates_of=shared) for r, d in pairs] == fresh
+    assert [id(s) for s in computed] == [id(ref), id(dev), id(conj)]
+    assert fresh[0] < 1.0 < fresh[1]  # the conjugated device fits far worse: what the check compares

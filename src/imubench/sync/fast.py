@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -145,13 +146,29 @@ def reference_rates(reference: AttitudeSeries, settings: FastSettings = FastSett
     return body_rates(reference, reference.t_s[0], settings.rate_hz, settings.smooth_s, settings.max_interval_s)
 
 
+def rates_once(settings: FastSettings = FastSettings()) -> Callable[[AttitudeSeries], tuple[FloatArray, FloatArray]]:
+    """:func:`reference_rates` of any series, computed once for each series object it is given (and that object kept
+    while the function is): :func:`quick_residual_deg`'s, where the permutation check fits each stream of a pair with
+    two others (:func:`imubench.sync.gross.permutation_check`)."""
+    done: dict[int, tuple[AttitudeSeries, tuple[FloatArray, FloatArray]]] = {}
+
+    def rates(series: AttitudeSeries) -> tuple[FloatArray, FloatArray]:
+        hit = done.get(id(series))
+        if hit is None or hit[0] is not series:
+            hit = done[id(series)] = (series, reference_rates(series, settings))
+        return hit[1]
+
+    return rates
+
+
 def coarse_offset(reference: AttitudeSeries, device: AttitudeSeries, settings: FastSettings = FastSettings(), *,
-                  rates: tuple[FloatArray, FloatArray] | None = None) -> RateCorrelation:
+                  rates: tuple[FloatArray, FloatArray] | None = None,
+                  device_rates: tuple[FloatArray, FloatArray] | None = None) -> RateCorrelation:
     """The gross clock offset (drift 0) from the masked cross-correlation of rate magnitudes, its peak NCC and the curve.
-    ``rates``: :func:`reference_rates` of ``reference``, if already computed."""
+    ``rates`` and ``device_rates``: :func:`reference_rates` of ``reference`` and of ``device``, if already computed."""
     fs = settings.rate_hz
     tr, wr = rates if rates is not None else reference_rates(reference, settings)
-    td, wd = body_rates(device, device.t_s[0], fs, settings.smooth_s, settings.max_interval_s)
+    td, wd = device_rates if device_rates is not None else body_rates(device, device.t_s[0], fs, settings.smooth_s, settings.max_interval_s)
     return magnitude_offset(np.linalg.norm(wr, axis=1), np.linalg.norm(wd, axis=1), tr[0] - td[0], fs, settings.smooth_s,
                             settings.min_overlap, (reference.source, device.source), "the recordings",
                             max_offset_s=settings.max_offset_s)
@@ -604,12 +621,14 @@ def align_fast(
     )
 
 
-def quick_residual_deg(reference: AttitudeSeries, device: AttitudeSeries, settings: FastSettings = FastSettings()) -> float:
+def quick_residual_deg(reference: AttitudeSeries, device: AttitudeSeries, settings: FastSettings = FastSettings(), *,
+                       rates_of: Callable[[AttitudeSeries], tuple[FloatArray, FloatArray]] | None = None) -> float:
     """The RMS angle (deg) left between ``reference`` (``q_refworld_refbody``) and ``device`` (``q_devearth_dev``)
     by the closed-form ``q_world`` and ``q_body`` at the coarse clock offset (rate magnitudes; no fine clock, no drift, no uncertainties): what a pair's fit leaves,
-    cheaply, to compare pairs by (:func:`imubench.sync.gross.permutation_check`)."""
-    rates = reference_rates(reference, settings)
-    coarse = coarse_offset(reference, device, settings, rates=rates)
+    cheaply, to compare pairs by (:func:`imubench.sync.gross.permutation_check`). ``rates_of``: each series' rates
+    (:func:`rates_once`, when several pairs share a series); computed here by default."""
+    rates_of = rates_of or (lambda series: reference_rates(series, settings))
+    coarse = coarse_offset(reference, device, settings, rates=rates_of(reference), device_rates=rates_of(device))
     _, q_ref, q_dev = _pairs(reference, device, ClockFit(coarse.offset_s, 0.0, np.nan, np.nan, False, coarse.peak, 0), min(settings.max_pairs, 2000))
     a, b, _ = closed_form_rotations(q_ref, q_dev)
     return float(np.degrees(np.sqrt(np.mean(rot.angle_between(q_ref, rot.multiply(rot.multiply(a, q_dev), b)) ** 2))))
@@ -647,7 +666,8 @@ def _fit(request: AlignRequest) -> Fit:
         gyro=request.raw if options.body_from == "gyro" else None,
     )
     if request.raw is None and held is None:  # attitudes alone: no gyro to check them, so the common mistakes are refitted
-        mistaken = permutation_check(request.reference, request.device, al, lambda r, d: quick_residual_deg(r, d, settings))
+        rates = rates_once(settings)  # each stream is refitted with three others
+        mistaken = permutation_check(request.reference, request.device, al, lambda r, d: quick_residual_deg(r, d, settings, rates_of=rates))
         if mistaken:
             al = dataclasses.replace(al, status="failed", failure=al.failure + mistaken)
     return Fit(al)
