@@ -4,6 +4,7 @@ own), ``imubench score`` uses all four in one run, and without it none of them e
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -21,10 +22,12 @@ Q_WORLD = rot.from_rotvec(np.array([[0.1, -0.2, 0.3]]))[0]
 
 @pytest.fixture(scope="module")
 def plugin(tmp_path_factory):
-    """examples/plugin installed with pip into a folder of its own (not into the test environment)."""
-    target = tmp_path_factory.mktemp("plugin")
+    """examples/plugin installed with pip into a folder of its own (not into the test environment), built from a copy:
+    the build's files stay out of the repository, and tests run side by side (``-n auto``) never build in one folder."""
+    source, target = tmp_path_factory.mktemp("plugin-source") / "plugin", tmp_path_factory.mktemp("plugin")
+    shutil.copytree(REPO / "examples" / "plugin", source, ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"))
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", "--target", str(target),
-                    str(REPO / "examples" / "plugin")], check=True, capture_output=True, text=True)
+                    str(source)], check=True, capture_output=True, text=True)
     return target
 
 
