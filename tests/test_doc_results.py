@@ -357,7 +357,7 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
     ("q_body against another definition", "README.md", r"with how far the other sensors put the frame \(`body_definition_deg`\) it covers (\d+) of (\d+) \|",
      "real_validity.md", r"- physics.body, another definition: (\d+) of (\d+)"),
     ("against 6e1bdee", "README.md", r"\(base / this: `simulate` ([\d.]+)x,\s+`estimate` ([\d.]+)x, `score --method fast` ([\d.]+)x\), far short of issue 26's 2.5x, "
-     r"and no faster or slower on the\s+attitudes of a 3-minute BROAD recording \(([\d.]+)x:[\s\S]*?on GA\+DTW with the WB-3 EKF on trial A\s+\(([\d.]+)x\)",
+     r"and slower on the\s+attitudes of a 3-minute BROAD recording \(([\d.]+)x:[\s\S]*?on GA\+DTW with the WB-3 EKF on trial A\s+\(([\d.]+)x[,)]",
      "versus_6e1bdee_600s.md", r"\| simulate \(600 s trial\) \| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| estimate [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n"
      r"\| score DIR [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| score BROAD 02 [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| score trial A [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|"),
     ("against 6e1bdee on an hour", "README.md", r"best of 2\): `simulate`\s+([\d.]+)x, `estimate` ([\d.]+)x, `score --method fast` ([\d.]+)x, against the issue's 2x",
@@ -367,6 +367,12 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      "same_outputs_d37f447.md", r"- Commands: (\d+) run, \1 with the same exit status and output.\n- Files: (\d+) written [^;]*; \d+ byte for byte the same, "
      r"\d+ the same but for run times, the run's folder, row order or a PDF's creation date, 0 PNG figures with some pixels different, 0 different, "
      r"0 in one run only"),
+    ("the suite's run time", "README.md", r"the tests took (\d+) min ([\d.]+) s on 2 cores from a fresh clone, against (\d+) min ([\d.]+) s\s+"
+     r"one after the other \(`python -m pytest`, quicker for a single test or file\) and 6e1bdee's (\d+) min ([\d.]+) s for its (\d+)\s+"
+     r"tests, after an install of (\d+) min ([\d.]+) s", "suite_time.md",
+     r"\| 6e1bdee \(the base\) \| [^|]* \| [^|]* \| (\d+) min ([\d.]+) s \| (\d+) passed[^|]*\|\n"
+     r"\| \w+ \(this\) \| `[^`]*-n auto[^`]*` \| (\d+) min ([\d.]+) s \| (\d+) min ([\d.]+) s \| \d+ passed[^|]*\|\n"
+     r"\| \w+ \(this\) \| `\.venv/bin/python -m pytest` \| \(installed\) \| (\d+) min ([\d.]+) s \|", (5, 6, 7, 8, 0, 1, 2, 3, 4)),
     ("the first run after installing", "README.md", r"The first WB-3 estimate after installing takes ([\d.]+)x the second \(goal 1.3x\)", "versus_6e1bdee_600s.md",
      r"The first WB-3 estimate after installing takes ([\d.]+)x the second with this checkout"),
     ("the install step", "README.md", r"so the install step takes ([\d.]+) s against 6e1bdee's ([\d.]+) s", "versus_6e1bdee_600s.md",
