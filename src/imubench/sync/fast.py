@@ -148,8 +148,8 @@ def reference_rates(reference: AttitudeSeries, settings: FastSettings = FastSett
 
 def rates_once(settings: FastSettings = FastSettings()) -> Callable[[AttitudeSeries], tuple[FloatArray, FloatArray]]:
     """:func:`reference_rates` of any series, computed once for each series object it is given (and that object kept
-    while the function is): :func:`quick_residual_deg`'s, where the permutation check fits each stream of a pair with
-    two others (:func:`imubench.sync.gross.permutation_check`)."""
+    while the function is): :func:`quick_residual_deg`'s, where the permutation check fits each stream of a pair three
+    times, with the other as given and with it mistaken two ways (:func:`imubench.sync.gross.permutation_check`)."""
     done: dict[int, tuple[AttitudeSeries, tuple[FloatArray, FloatArray]]] = {}
 
     def rates(series: AttitudeSeries) -> tuple[FloatArray, FloatArray]:
@@ -666,7 +666,7 @@ def _fit(request: AlignRequest) -> Fit:
         gyro=request.raw if options.body_from == "gyro" else None,
     )
     if request.raw is None and held is None:  # attitudes alone: no gyro to check them, so the common mistakes are refitted
-        rates = rates_once(settings)  # each stream is refitted with three others
+        rates = rates_once(settings)  # each of the pair's streams is refitted three times
         mistaken = permutation_check(request.reference, request.device, al, lambda r, d: quick_residual_deg(r, d, settings, rates_of=rates))
         if mistaken:
             al = dataclasses.replace(al, status="failed", failure=al.failure + mistaken)
