@@ -373,6 +373,9 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"\| 6e1bdee \(the base\) \| [^|]* \| [^|]* \| (\d+) min ([\d.]+) s \| (\d+) passed[^|]*\|\n"
      r"\| \w+ \(this\) \| `[^`]*-n auto[^`]*` \| (\d+) min ([\d.]+) s \| (\d+) min ([\d.]+) s \| \d+ passed[^|]*\|\n"
      r"\| \w+ \(this\) \| `\.venv/bin/python -m pytest` \| \(installed\) \| (\d+) min ([\d.]+) s \|", (5, 6, 7, 8, 0, 1, 2, 3, 4)),
+    ("the suite's run time", "README.md", r"The test suite runs on every core: (\d+) min ([\d.]+) s from a fresh\s+clone against 6e1bdee's (\d+) min ([\d.]+) s",
+     "suite_time.md", r"\| 6e1bdee \(the base\) \| [^|]* \| [^|]* \| (\d+) min ([\d.]+) s \|[^\n]*\n\| \w+ \(this\) \| `[^`]*-n auto[^`]*` \| [^|]* \| "
+     r"(\d+) min ([\d.]+) s \|", (2, 3, 0, 1)),
     ("the first run after installing", "README.md", r"The first WB-3 estimate after installing takes ([\d.]+)x the second \(goal 1.3x\)", "versus_6e1bdee_600s.md",
      r"The first WB-3 estimate after installing takes ([\d.]+)x the second with this checkout"),
     ("the install step", "README.md", r"so the install step takes ([\d.]+) s against 6e1bdee's ([\d.]+) s", "versus_6e1bdee_600s.md",
