@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -23,18 +24,36 @@ from pathlib import Path
 
 from provenance import REPO, write_result
 
+sys.path.insert(0, str(REPO / "tests"))
+from test_docs_run import blocks  # noqa: E402 - the README's blocks as the documentation test reads them
+
 #: pytest's last line: "773 passed, 6 skipped in 459.43s (0:07:39)"
 SUMMARY = re.compile(r"(\d+ passed.*?) in ([\d.]+)s")
-#: the options of the README's test command that run the tests side by side (pytest-xdist)
-SIDE_BY_SIDE = re.compile(r" -n \S+| --dist \S+")
+#: the options of the README's test command that run the tests side by side (pytest-xdist), each with its value
+SIDE_BY_SIDE = ("-n", "--dist")
 
 
-def test_command(tree: Path) -> str:
-    """The README's second shell block (its test command), one line."""
-    blocks = re.findall(r"```sh\n(.*?)```", (tree / "README.md").read_text(), flags=re.S)
-    if len(blocks) < 2:
-        sys.exit(f"{tree / 'README.md'}: expected two shell blocks at the top, found {len(blocks)}")
-    return " ".join(blocks[1].split())
+def test_command(tree: Path) -> list[list[str]]:
+    """The README's test command (its second shell block, read as the documentation test reads it), as its ``&&`` parts."""
+    found = blocks("README.md", tree)
+    if len(found) < 2 or len(found[1][1]) != 1:
+        sys.exit(f"{tree / 'README.md'}: expected a one-line test command in the second shell block")
+    parts: list[list[str]] = [[]]
+    for word in found[1][1][0]:
+        if word == "&&":
+            parts.append([])
+        else:
+            parts[-1].append(word)
+    return parts
+
+
+def one_after_the_other(tests: list[str]) -> list[str]:
+    """The test part of the command without the options (and their values) that spread the tests over the cores."""
+    return [w for k, w in enumerate(tests) if w not in SIDE_BY_SIDE and (k == 0 or tests[k - 1] not in SIDE_BY_SIDE)]
+
+
+def shown(parts: list[list[str]]) -> str:
+    return " && ".join(shlex.join(p) for p in parts)
 
 
 def clone(commit: str, work: Path) -> Path:
@@ -44,16 +63,16 @@ def clone(commit: str, work: Path) -> Path:
     return tree
 
 
-def run_parts(tree: Path, command: str) -> tuple[list[float], str]:
-    """Each ``&&`` part of ``command`` in ``tree``, timed (seconds); and pytest's summary of the last."""
+def run_parts(tree: Path, parts: list[list[str]]) -> tuple[list[float], str]:
+    """Each part of a command in ``tree``, timed (seconds); and pytest's summary of the last."""
     seconds, out = [], ""
-    for part in command.split(" && "):
+    for part in parts:
         t0 = time.perf_counter()
-        done = subprocess.run(part, shell=True, cwd=tree, capture_output=True, text=True)
+        done = subprocess.run(part, cwd=tree, capture_output=True, text=True)
         seconds.append(time.perf_counter() - t0)
         out = done.stdout
         if done.returncode != 0:
-            sys.exit(f"{tree}: `{part}` exited {done.returncode}:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}")
+            sys.exit(f"{tree}: `{shlex.join(part)}` exited {done.returncode}:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}")
     found = SUMMARY.findall(out)
     return seconds, found[-1][0] if found else "no pytest summary"
 
@@ -73,14 +92,14 @@ def main() -> None:
     rows = []
     for label, commit in ((f"{args.base} (the base)", args.base), (f"{head} (this)", head)):
         tree = clone(commit, args.work)
-        command = test_command(tree)
-        runs = [command]
+        parts = test_command(tree)
+        runs = [parts]
         if commit == head:  # then its tests again, one after the other, in the same clone (installed already)
-            runs.append(SIDE_BY_SIDE.sub("", command.split(" && ")[-1]))
-        for command in runs:
-            seconds, summary = run_parts(tree, command)
-            rows.append((label, command, seconds, summary))
-            print(label, command, [round(s, 1) for s in seconds], summary, flush=True)
+            runs.append([one_after_the_other(parts[-1])])
+        for parts in runs:
+            seconds, summary = run_parts(tree, parts)
+            rows.append((label, shown(parts), seconds, summary))
+            print(label, shown(parts), [round(s, 1) for s in seconds], summary, flush=True)
         shutil.rmtree(tree, ignore_errors=True)
     lines = ["# The test suite's run time from a fresh clone", "",
              "`python bench/suite_time.py`: each commit cloned afresh and its README's test command run as written, its parts timed "
