@@ -150,13 +150,12 @@ def rates_once(settings: FastSettings = FastSettings()) -> Callable[[AttitudeSer
     """:func:`reference_rates` of any series, computed once for each series object it is given (and that object kept
     while the function is): :func:`quick_residual_deg`'s, where the permutation check fits each stream of a pair three
     times, with the other as given and with it mistaken two ways (:func:`imubench.sync.gross.permutation_check`)."""
-    done: dict[int, tuple[AttitudeSeries, tuple[FloatArray, FloatArray]]] = {}
+    done: dict[int, tuple[AttitudeSeries, tuple[FloatArray, FloatArray]]] = {}  # the series kept: no id is used again
 
     def rates(series: AttitudeSeries) -> tuple[FloatArray, FloatArray]:
-        hit = done.get(id(series))
-        if hit is None or hit[0] is not series:
-            hit = done[id(series)] = (series, reference_rates(series, settings))
-        return hit[1]
+        if id(series) not in done:
+            done[id(series)] = (series, reference_rates(series, settings))
+        return done[id(series)][1]
 
     return rates
 
