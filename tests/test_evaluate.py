@@ -193,7 +193,7 @@ def test_each_method_is_called_through_its_registry_entry_only():
     """An alignment algorithm is called by its own METHOD entry (the one adapter, in the module that defines the
     method) and by tests only; the truth's alignment by the pipeline only: nothing else dispatches."""
     allowed = {"align_fast": "src/imubench/sync/fast.py", "align_ga_dtw": "src/imubench/sync/ga_dtw.py",
-               "align_physics": "src/imubench/sync/physics.py", "align_rig": "src/imubench/sync/calibrate.py",
+               "align_physics": "src/imubench/sync/physics/method.py", "align_rig": "src/imubench/sync/calibrate.py",
                "alignment_from_truth": "src/imubench/evaluate.py"}
     calls = re.compile(r"(?<!def )\b(" + "|".join(allowed) + r")\(")
     found, seen = [], set()

@@ -1,4 +1,4 @@
-"""Zero-phase smoothing, and the runs of a boolean signal (pure numpy).
+"""Zero-phase smoothing, and the runs and spans of a boolean signal (pure numpy).
 
 :func:`gaussian_smooth` is ``scipy.ndimage.gaussian_filter1d`` (order 0, ``truncate=4``) for the two
 boundary modes imubench uses; tests hold the two equal. It is written out because importing
@@ -54,3 +54,15 @@ def runs(flag: ArrayLike, min_length: int = 1) -> NDArray[np.int64]:
     padded = np.concatenate([[False], np.asarray(flag, dtype=bool), [False]])
     out = np.flatnonzero(np.diff(padded.astype(np.int8))).reshape(-1, 2)
     return out[(out[:, 1] - out[:, 0]) >= min_length]
+
+
+def spans(t: NDArray[np.float64], bad: NDArray[np.bool_], min_s: float, join_s: float = 0.0) -> tuple[tuple[float, float], ...]:
+    """Runs of ``bad`` samples (times ``t``) lasting at least ``min_s``, as (start, end) seconds; runs less
+    than ``join_s`` apart are one span."""
+    joined: list[list[float]] = []
+    for a, b in runs(bad):
+        if joined and t[a] - joined[-1][1] <= join_s:
+            joined[-1][1] = float(t[b - 1])
+        else:
+            joined.append([float(t[a]), float(t[b - 1])])
+    return tuple((a, b) for a, b in joined if b - a >= min_s)
