@@ -28,7 +28,7 @@ from imubench.loading import load_rig, load_session
 from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
-TRIALS = ("B", "lowrot", "magnet", "iron", "gapfill", "jitter")
+TRIALS = ("B", "lowrot", "magnet", "iron", "gapfill", "jitter", "tilted")
 FILTERS = ("vqf9d", "wb3")
 
 
@@ -64,7 +64,10 @@ def run(seeds: int, work: Path) -> dict:
                         u = dev.alignment.uncertainty
                         row["error"] = {"offset": (abs(dev.truth_error["offset_ms"]), u.get("offset_s", np.nan) * 1e3),
                                         "body": (dev.truth_error["body_deg"], u.get("body_deg", np.nan)),
-                                        "world": (dev.truth_error["world_deg"], u.get("world_deg", np.nan))}
+                                        "north": (abs(dev.truth_error["north_deg"]), u.get("world_deg", np.nan)),
+                                        "tilt": (dev.truth_error["tilt_deg"], u.get("tilt_deg", np.nan))}
+                    if dev.score_sigma is not None:
+                        row["score_sigma_deg"] = dev.score_sigma.total_deg
                     filled = truth_doc["reference"].get("filled_spans_s")
                     if filled:
                         for check in ("reference_rate", "gap_filled"):
@@ -94,16 +97,19 @@ def markdown(doc: dict, seconds: float) -> str:
                 lines.append(f"| {trial} | {name} | {method} | {failed} of {len(rs)}{' (' + ', '.join(reasons) + ')' if reasons else ''} | "
                              + (f"{min(ok):+.3f} / {max(ok):+.3f}" if ok else "-") + f" | {sum(abs(v) > 1.0 for v in ok)} | "
                              + (f"{max(edges):.3f} / {max(marked):.3f}" if edges else "-") + " |")
-    lines += ["", "Coverage of the stated 1-sigma among the runs that passed (the alignment's error against the truth within it; nominal "
-              "68 % offset and world, 61 % body):", ""]
+    lines += ["", "Coverage of the stated 1-sigma among the runs that passed: the alignment's error against the truth within 1 and 2 "
+              "1-sigmas (nominal 68 and 95 % for the offset, north and one tilt component; 61 and 97 % for q_body's 3-D angle against "
+              "its RMS 1-sigma; north is q_world's heading about the true up, the tilt the angle between the up it puts in the "
+              "reference world and the true one):", ""]
     for method in ("physics", "rig"):
-        for param in ("offset", "body", "world"):
+        for param in ("offset", "body", "north", "tilt"):
             pairs = [r["error"][param] for r in doc["rows"] if r["method"] == method and r["status"] == "ok" and "error" in r
-                     and np.isfinite(r["error"][param][1])]
+                     and np.isfinite(r["error"][param][1]) and np.isfinite(r["error"][param][0])]
             if pairs:
                 unit = "ms" if param == "offset" else "deg"
-                lines.append(f"- {method} {param}: {sum(e <= s for e, s in pairs)} of {len(pairs)} "
-                             f"({np.mean([e <= s for e, s in pairs]):.0%}); median error {np.median([e for e, _ in pairs]):.4f} {unit}, "
+                lines.append(f"- {method} {param}: within 1-sigma {sum(e <= s for e, s in pairs)} of {len(pairs)} "
+                             f"({np.mean([e <= s for e, s in pairs]):.0%}), within 2 {sum(e <= 2 * s for e, s in pairs)} "
+                             f"({np.mean([e <= 2 * s for e, s in pairs]):.0%}); median error {np.median([e for e, _ in pairs]):.4f} {unit}, "
                              f"median error / 1-sigma {np.median([e / s for e, s in pairs]):.2f}")
     lines += ["", "What physics checks before it trusts the field (docs/sync.md's table of reasons; median over the seeds, min-max in "
               "brackets; VQF 9D's runs): the gyro's and the magnetometer's frames apart and the most allowed, the field's heading "

@@ -47,7 +47,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "imubench"
 DRIVERS = Path(__file__).resolve().parents[1] / "hwdrivers"
 #: Bottom to top (docs/architecture.md): a module imports only from its own rank or below.
 RANKS = {"imubench": 0, "core": 0, "io": 1, "estimators": 2, "sync": 2, "markers": 2, "metrics": 2, "over_time": 2, "sim": 3, "score": 3, "health": 3,
-         "audit": 3, "known_answers": 3, "session": 4, "absolute": 4, "crossval": 4, "evaluate": 5, "loading": 5, "report": 6, "batch": 6, "tune": 6, "cli": 7,
+         "audit": 3, "known_answers": 3, "session": 4, "absolute": 4, "score_sigma": 4, "crossval": 4, "evaluate": 5, "loading": 5, "report": 6, "batch": 6, "tune": 6, "cli": 7,
          "hwdrivers": 8, "__main__": 9}
 
 

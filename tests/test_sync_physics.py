@@ -25,9 +25,11 @@ from imubench.sync.physics import align_physics, gyro_frame, measure_physics
 G = 9.80665
 
 
-def rig(*, single_axis=False, rest=True, latency_s=0.005, offset_s=0.8, drift_ppm=40.0, seed=3, mag=True, duration_s=40.0):
-    """A synthetic rig with exact truth: the reference attitude at 100 Hz, and a 200 Hz IMU with a known
-    q_body, gyro bias, hard-iron offset, field, clock and sensor latency; its ideal attitude in NWU."""
+def rig(*, single_axis=False, rest=True, latency_s=0.005, offset_s=0.8, drift_ppm=40.0, seed=3, mag=True, duration_s=40.0, tilt_deg=(0.0, 0.0),
+        positions=True):
+    """A synthetic rig with exact truth: the reference attitude at 100 Hz (its body's origin, the rotation centre, fixed
+    at 1.2 m: its positions), and a 200 Hz IMU with a known q_body, gyro bias, hard-iron offset, field, clock and sensor
+    latency; its ideal attitude in NWU. ``tilt_deg``: the reference world turned off level about its x, then its y axis."""
     rng = np.random.default_rng(seed)
     t = np.arange(0.0, duration_s, 0.001)  # 1 kHz truth
     active = np.clip((t - (2.0 if rest else -1.0)) / 1.0, 0, 1) * np.clip(((duration_s - (2.0 if rest else -1.0)) - t) / 1.0, 0, 1)
@@ -60,8 +62,12 @@ def rig(*, single_axis=False, rest=True, latency_s=0.005, offset_s=0.8, drift_pp
     q_dev = rot.multiply(rot.multiply(rot.conjugate(q_world), q[idx(t_true)]), rot.conjugate(q_body))
     device = AttitudeSeries(t_dev, q_dev, "ekf_nwu", "dev", source="rig attitude")
     ref_t = np.arange(0.0, duration_s, 0.01)
-    reference = AttitudeSeries(ref_t, q[idx(ref_t)], "vicon_world", "lframe", source="rig reference")
-    truth = {"q_world": q_world, "q_body": q_body, "offset_s": offset_s, "drift_ppm": drift_ppm, "bias": bias, "hard_iron": hard_iron, "field": field}
+    q_tilt = rot.multiply(rot.from_rotvec([math.radians(tilt_deg[0]), 0, 0]), rot.from_rotvec([0, math.radians(tilt_deg[1]), 0]))  # q_level_ref
+    reference = AttitudeSeries(ref_t, rot.multiply(rot.conjugate(q_tilt), q[idx(ref_t)]), "vicon_world", "lframe", source="rig reference",
+                               positions_m=np.tile(rot.rotate(rot.conjugate(q_tilt), [0.0, 0.0, 1.2]), (len(ref_t), 1)) if positions else None)
+    q_world = rot.multiply(rot.conjugate(q_tilt), q_world)
+    truth = {"q_world": q_world, "q_body": q_body, "offset_s": offset_s, "drift_ppm": drift_ppm, "bias": bias, "hard_iron": hard_iron,
+             "field": rot.rotate(rot.conjugate(q_tilt), field), "up": rot.rotate(rot.conjugate(q_tilt), [0.0, 0.0, 1.0])}
     return reference, device, imu, truth
 
 
@@ -82,6 +88,26 @@ def test_an_exact_rig_is_recovered_exactly():
     assert al.diagnostics["field_dip_deg"] == pytest.approx(49.0, abs=0.05)
     assert al.diagnostics["gravity_to_vertical_deg"] < 0.05 and al.flags == ()
     assert al.diagnostics["latency_s"]["gyr"] == [0.005] * 3 and al.method == "physics"
+
+
+def test_a_tilted_reference_world_is_measured_and_built_into_q_world():
+    """The reference world 1.4 deg off level under a 49 deg dip: physics measures the vertical from the accelerometer (the
+    rig's positions give its accelerations), builds q_world and north on it, and says so; with +z taken for up north would
+    be off by about 1.6 deg."""
+    reference, device, imu, truth = rig(tilt_deg=(1.0, -1.0))
+    al = align_physics(reference, device, imu, latency_s=0.005)
+    world, body, _ = _errors(al, truth)
+    vertical = al.diagnostics["vertical"]
+    assert vertical["identified"] == 2 and vertical["source"] == "motion"
+    assert np.degrees(np.arccos(np.clip(np.dot(vertical["up_world"], truth["up"]), -1, 1))) < 0.02
+    assert world < 0.03 and body < 0.02
+    assert any(f.startswith("world_tilted") for f in al.flags)
+    # without the reference's positions its rests alone (two poses) cannot tell a tilt from the accelerometer's bias: held level, said
+    reference, device, imu, truth = rig(tilt_deg=(1.0, -1.0), positions=False)
+    al = align_physics(reference, device, imu, latency_s=0.005)
+    assert al.diagnostics["vertical"]["source"] == "rests" and al.diagnostics["vertical"]["identified"] == 0
+    assert any(f.startswith("tilt_not_identified") for f in al.flags)
+    assert al.uncertainty["tilt_deg"] == pytest.approx(1.0) and al.uncertainty["world_deg"] > _errors(al, truth)[0] / 2
 
 
 def test_the_declared_latency_is_taken_out_of_the_clock():

@@ -8,6 +8,8 @@
       -> align:    one method of METHODS per device: clock, q_world, q_body  (imubench.sync.methods; beside a
                    fitted method, the absolute alignments too; the devices a thread each where the methods may)
       -> score:    SLERP onto the reference, metrics over a mask          (imubench.score)
+      -> an absolute alignment's stated uncertainty through the score: fails what the recording leaves too uncertain
+                                                                         (imubench.score_sigma)
       -> beside a fitted alignment, the absolute score                   (imubench.absolute)
       -> with ``fit_on``, in-sample and held-out errors                   (imubench.crossval)
       -> ScoreResult, with its provenance
@@ -38,6 +40,7 @@ from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.crossval import cross_validate
 from imubench.over_time import DEFAULT_WINDOWS
 from imubench.score import DEFAULT_MAX_INTERVAL_S, MaskSpec, ScoreResult, score, select_mask
+from imubench.score_sigma import gate
 from imubench.session import Session
 from imubench.sync import alignment_from_truth
 from imubench.sync import methods as align_methods
@@ -159,6 +162,9 @@ def evaluate(
             mask=mask, max_interval_s=max_interval_s, attribution=session.attribution, health=findings, windows=windows,
         )
     devices = {name: dataclasses.replace(d, details=fits[name].details) if name in fits else d for name, d in result.devices.items()}
+    if spec.fit is not None and not spec.fitted:  # an absolute alignment: its stated uncertainty through the score, and the gate
+        with stages("score uncertainty"):
+            devices = {name: gate(d, options.acceptance.max_score_sigma_deg) for name, d in devices.items()}
     if spec.fit is None:
         with stages("gyro check"):
             devices = synchronised_check(devices, session.reference, raw)

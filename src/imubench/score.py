@@ -130,6 +130,8 @@ class DeviceScore:
         details: the alignment method's own full result (e.g. GA+DTW's warp path), or None. Not in the JSON.
         frame_conversion: with ``align="none"``, the earth-convention conversion applied (JSON
             ``frames.converted``), or the assumption made where a frame names no convention, or None.
+        score_sigma: with an absolute alignment (physics, a rig), the total RMSE's 1-sigma from the alignment's stated
+            uncertainty (:class:`imubench.score_sigma.ScoreSigma`: JSON ``score_sigma``), or None.
     """
 
     source: str
@@ -149,6 +151,7 @@ class DeviceScore:
     true_alignment: Alignment | None = field(default=None, repr=False, compare=False)
     details: Any = field(default=None, repr=False, compare=False)
     frame_conversion: str | None = None
+    score_sigma: Any = None
 
     @property
     def status(self) -> str:
@@ -179,6 +182,8 @@ class DeviceScore:
             extra["cross_validation"] = dict(self.cross_validation)
         if self.absolute is not None:
             extra["absolute"] = dict(self.absolute)
+        if self.score_sigma is not None:
+            extra["score_sigma"] = self.score_sigma.as_dict()
         at_start = self.offset_at_start()
         if at_start is not None:
             extra["clock_at_start"] = {"t_dev_s": at_start[0], "offset_s": at_start[1]}
@@ -431,8 +436,12 @@ def score(
                 raise ImubenchError(f"the truth's clock and frames do not fit this device's data (is the truth of another "
                                     f"recording, or were the device's times changed?): {err.message}", source=recorded.source) from None
             if alignment is not None:
+                convention = earth.convention_of(recorded.parent)
+                north, tilt = earth.heading_and_tilt_deg(alignment.q_world, t_al.q_world, convention) if convention else (float("nan"),) * 2
                 truth_error = {
                     "world_deg": float(np.degrees(rot.angle_between(alignment.q_world, t_al.q_world))),
+                    "north_deg": north,
+                    "tilt_deg": tilt,
                     "body_deg": float(np.degrees(rot.angle_between(alignment.q_body, t_al.q_body))),
                     "offset_ms": (alignment.offset_s - t_al.offset_s) * 1e3,
                     "drift_ppm": alignment.drift_ppm - t_al.drift_ppm,

@@ -77,3 +77,25 @@ def field_world_uT(strength_uT: float, inclination_rad: float, north_heading_rad
     """The Earth's field in the Vicon world, microtesla: ``inclination_rad`` > 0 dips below the horizon (north)."""
     north, up, _ = north_up_east(north_heading_rad)
     return strength_uT * (np.cos(inclination_rad) * north - np.sin(inclination_rad) * up)
+
+
+def up_in(convention: str) -> NDArray[np.float64]:
+    """The up direction in a ``convention`` earth frame's coordinates (+z, or -z for ``ned``)."""
+    if convention not in CONVENTIONS:
+        raise ImubenchError(f"unknown earth frame convention {convention!r}: expected one of {CONVENTIONS}")
+    return np.array([0.0, 0.0, -1.0 if convention == "ned" else 1.0])
+
+
+def heading_and_tilt_deg(q_world: ArrayLike, q_world_true: ArrayLike, convention: str) -> tuple[float, float]:
+    """How far ``q_world`` (``q_refworld_earth`` of a ``convention`` earth frame) is from ``q_world_true``, split as
+    the estimator's earth frame is built: its heading about the true up (the twist, degrees, signed) and the angle
+    between the up it puts in the reference world and the true one (degrees)."""
+    from imubench.core.rotations import conjugate, multiply, rotate
+
+    up_earth = up_in(convention)
+    up_true = rotate(q_world_true, up_earth)
+    d = multiply(np.asarray(q_world, dtype=float), conjugate(q_world_true))
+    twist = 2.0 * np.arctan2(float(np.dot(d[1:], up_true)), float(d[0]))
+    twist = (twist + np.pi) % (2.0 * np.pi) - np.pi
+    tilt = np.arccos(np.clip(float(np.dot(rotate(q_world, up_earth), up_true)), -1.0, 1.0))
+    return float(np.degrees(twist)), float(np.degrees(tilt))

@@ -288,7 +288,7 @@ class Vicon:
         """The markers, and what was done to them: ``filled_spans_s`` (spline-filled, every marker) and
         ``swapped_spans_s`` (V1 and V2 labelled the other's), Vicon time."""
         cfg, rng, t, duration_s = self.cfg, self.rng, self.t, self.duration_s
-        pos = self.sampler.result()
+        pos = self.sampler.result() @ tilt_matrix(cfg["tilt_deg"])  # physical -> Vicon world: R_tilt^T p, row-wise
         pos += rng.normal(0.0, cfg["noise_m"], pos.shape)
         if cfg["occlusion_rate_hz"] > 0:
             for j in range(len(self.names)):
@@ -307,6 +307,18 @@ class Vicon:
                 pos[k, [i, j]] = pos[k, [j, i]]
                 info["swapped_spans_s"].append([float(t[k][0]), float(t[k][-1])])
         return MarkerSeries(t, pos, self.names, frame="vicon_world", source="imubench simulate: vicon", clock="vicon"), info
+
+
+def q_tilt(tilt_deg: Any) -> FloatArray:
+    """``q_physical_vicon`` of a Vicon world turned off level by ``tilt_deg`` (degrees about its x, then its y axis):
+    Vicon coordinates into the physical (level) world's. The identity for ``[0, 0]``."""
+    tx, ty = np.radians(np.asarray(tilt_deg, dtype=float))
+    return rot.multiply(rot.from_rotvec([tx, 0.0, 0.0]), rot.from_rotvec([0.0, ty, 0.0]))
+
+
+def tilt_matrix(tilt_deg: Any) -> FloatArray:
+    """The matrix of :func:`q_tilt`."""
+    return rot.to_matrix(q_tilt(tilt_deg))
 
 
 def _span_starts(rng: np.random.Generator, count: int, length_s: float, duration_s: float) -> list[float]:

@@ -65,8 +65,9 @@ class Simulation:
         trial, seed: what was simulated.
         truth: the 1 kHz truth (L-frame attitude ``q_world_lframe``, sensor sites, markers); None
             where it went straight to a folder (:func:`write_trial`).
-        north_heading_rad: magnetic north in the Vicon world (from +x towards +y).
-        field_world_uT: the Earth's field in the Vicon world.
+        north_heading_rad: magnetic north in the physical (level) world (from +x towards +y); the Vicon world's
+            where the trial's ``vicon.tilt_deg`` is zero.
+        field_world_uT: the Earth's field in the Vicon world (turned with it where ``vicon.tilt_deg`` tilts it).
         vicon: marker recording (reference clock).
         wb3: raw WB-3 recording (WB-3 clock, WB-3 frame).
         ic3: InertiaCube3 attitude (host clock, ``q_ned_ic3``).
@@ -129,7 +130,8 @@ class Simulation:
                 "north_heading_deg": math.degrees(self.north_heading_rad),
                 "world_uT": self.field_world_uT.tolist(),
             },
-            "earth_frames_wxyz": {c: earth.q_world_earth(c, self.north_heading_rad).tolist() for c in earth.CONVENTIONS},
+            "earth_frames_wxyz": {c: rot.multiply(rot.conjugate(devices.q_tilt(self.trial.config["vicon"]["tilt_deg"])),
+                                                  earth.q_world_earth(c, self.north_heading_rad)).tolist() for c in earth.CONVENTIONS},
             "devices": devs,
             "arrays": FILES["arrays"],
             "settings": dict(self.trial.config),
@@ -231,11 +233,15 @@ def _run(trial: Trial, seed: int, keep: Callable[[int, Mapping[str, np.ndarray]]
         **wb3_bias,
     }
     infos = {"wb3": delay, "ic3": ic3_info}
+    # a device's earth frame is level; the Vicon world may not be (vicon.tilt_deg): q_vicon_earth = q_tilt* q_physical_earth
+    q_vicon_physical = rot.conjugate(devices.q_tilt(cfg["vicon"]["tilt_deg"]))
     truths = {
-        name: devices.DeviceTruth(qb, earth.q_world_earth(cfg[name]["earth"], heading), cfg[name]["earth"], ck, MappingProxyType(infos[name]))
+        name: devices.DeviceTruth(qb, rot.multiply(q_vicon_physical, earth.q_world_earth(cfg[name]["earth"], heading)), cfg[name]["earth"], ck,
+                                  MappingProxyType(infos[name]))
         for name, (qb, ck) in dev_truth.items()
     }
-    return Simulation(trial, seed, None, heading, b_world, vicon, wb3, ic3, MappingProxyType(truths), MappingProxyType(vicon_info))
+    return Simulation(trial, seed, None, heading, rot.rotate(q_vicon_physical, b_world), vicon, wb3, ic3, MappingProxyType(truths),
+                      MappingProxyType(vicon_info))
 
 
 def _truth_samples(trial: Trial) -> int:

@@ -135,6 +135,8 @@ class Acceptance:
         min_inlier_fraction: the share of pairs within :data:`INLIER_DEG` of the fit (fitted methods).
         max_gyro_residual_rad_s: the RMS rate residual of a gyro fit (physics, rig) beyond which the
             gyro does not measure the reference's motion (saturated, another recording).
+        max_score_sigma_deg: an absolute alignment's (physics, a rig) stated uncertainty carried through the score: a
+            total RMSE whose 1-sigma from it exceeds this (degrees) is no score of the device (:mod:`imubench.score_sigma`).
     """
 
     min_peak_correlation: float = 0.7
@@ -142,6 +144,7 @@ class Acceptance:
     max_residual_deg: float = 30.0
     min_inlier_fraction: float = 0.5
     max_gyro_residual_rad_s: float = 0.5
+    max_score_sigma_deg: float = 0.5
 
 
 def accept(al: Alignment, device_interval_s: float, *, rotations_fitted: bool, settings: Acceptance = Acceptance()) -> Alignment:

@@ -43,8 +43,8 @@ from imubench.sync.physics.gyro import LIKELY_CAUSES, gyro_frame, rate_mismatch,
 from imubench.sync.physics.measure import Measurement, measure_physics
 from imubench.sync.physics.method import METHOD, RIG_ADVICE, align_physics
 from imubench.sync.physics.rig_fit import align_rig
-from imubench.sync.physics.settings import WEAK_INFORMATION, PhysicsSettings
+from imubench.sync.physics.settings import PhysicsSettings
 
-__all__ = ["LIKELY_CAUSES", "METHOD", "RIG_ADVICE", "WEAK_INFORMATION", "FieldCheck", "GyroClock", "Measurement", "PhysicsSettings",
+__all__ = ["LIKELY_CAUSES", "METHOD", "RIG_ADVICE", "FieldCheck", "GyroClock", "Measurement", "PhysicsSettings",
            "align_physics", "align_rig", "field_check", "field_homogeneity", "gyro_clock", "gyro_frame", "measure_physics",
            "rate_mismatch", "reference_rate_spans", "synchronised_rates_check"]

@@ -33,7 +33,7 @@ def jackknife_body(fit: GyroFit, settings: PhysicsSettings, axis_ref: FloatArray
     """1-sigma of ``B`` (deg) by a delete-one-window jackknife of the gyro's frame (:func:`gyro_frame`; NaN
     with under 3 windows). With ``axis_ref`` (single-axis motion, where the rates fix only where ``B`` puts that axis) the
     spread of the axis's direction."""
-    win = window_index(fit.u, settings.n_windows)
+    win = window_index(fit.u, settings.jackknife_windows)
     present = np.unique(win)
     if len(present) < 3:
         return float("nan")

@@ -4,7 +4,7 @@ reference: the field in the reference world, and the jackknife of its heading an
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -16,7 +16,7 @@ from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.core.wahba import nearest_rotation
 from imubench.sync.clock import window_index
 from imubench.sync.physics.clock import GyroFit
-from imubench.sync.physics.settings import WEAK_INFORMATION, PhysicsSettings
+from imubench.sync.physics.settings import PhysicsSettings
 from imubench.sync.physics.uncertainty import jackknife, jackknife_deg
 
 FloatArray = NDArray[np.float64]
@@ -35,12 +35,74 @@ def mag_pairs(reference: AttitudeSeries, imu: ImuSeries, offset: float, drift: f
     return t_dev[ok], m[ok], rot.to_matrix(q[ok]).transpose(0, 2, 1), tau[ok]
 
 
+def heading_deg(field_world: FloatArray, up_world: FloatArray = np.array([0.0, 0.0, 1.0])) -> float:
+    """The heading of the field's part perpendicular to ``up_world`` (reference world), degrees from the world's +x
+    towards +y, both turned by the smallest rotation that takes ``up_world`` to +z (level: the field's own heading)."""
+    up = np.asarray(up_world, dtype=float) / np.linalg.norm(up_world)
+    axis = np.cross(up, [0.0, 0.0, 1.0])
+    angle = math.atan2(float(np.linalg.norm(axis)), float(up[2]))
+    turned = rot.rotate(rot.from_rotvec(axis / max(np.linalg.norm(axis), 1e-300) * angle), field_world) if angle > 0 else np.asarray(field_world)
+    return math.degrees(math.atan2(float(turned[1]), float(turned[0])))
+
+
 def field_spread(m_dev: FloatArray) -> float:
     """How many sides the magnetometer saw the field from: the smallest eigenvalue of the scatter of its
     unit directions (device frame); 0 for a device that never turns, 1/3 for every direction alike."""
     norm = np.linalg.norm(m_dev, axis=1)
     d = m_dev / np.maximum(norm, 1e-9)[:, None]
     return float(np.linalg.eigvalsh(np.cov(d.T))[0]) if len(d) > 3 else 0.0
+
+
+@dataclass(frozen=True)
+class FieldMoments:
+    """The sums over magnetometer samples that the field fits need (:func:`field_moments`): their count; the held
+    frame's normal matrix and right-hand side of ``m = [B R^T, I] (m_world, h)`` and the sum of ``|m|^2``; the own
+    frame's moments of ``R^T`` and ``m``. Moments add: a jackknife's leave-one-out moments are the whole's less a window's."""
+
+    n: float
+    normal: FloatArray  # (6, 6)
+    rhs: FloatArray  # (6,)
+    mm: float
+    second: FloatArray  # (3, 3, 3, 3): sum of R^T_ab R^T_cd
+    cross: FloatArray  # (3, 3, 3): sum of R^T_ab m_c
+    r_sum: FloatArray  # (3, 3)
+    m_sum: FloatArray  # (3,)
+
+    def __sub__(self, other: FieldMoments) -> FieldMoments:
+        return FieldMoments(*(getattr(self, f) - getattr(other, f) for f in ("n", "normal", "rhs", "mm", "second", "cross", "r_sum", "m_sum")))
+
+
+def field_moments(m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray) -> FieldMoments:
+    """:class:`FieldMoments` of magnetometer samples ``m`` (N, 3, uT, device frame) with the reference's world -> L-frame
+    matrices ``r_ref_t`` (N, 3, 3) at their times, ``B`` held at ``r_body`` for the held frame's."""
+    n = len(m)
+    design = np.concatenate([r_body @ r_ref_t, np.broadcast_to(np.eye(3), (n, 3, 3))], axis=2).reshape(3 * n, 6)  # m_dev = A m_world + h
+    flat = r_ref_t.reshape(n, 9)
+    return FieldMoments(float(n), design.T @ design, design.T @ m.reshape(-1), float(np.sum(m * m)), (flat.T @ flat).reshape(3, 3, 3, 3),
+                        (flat.T @ m).reshape(3, 3, 3), r_ref_t.sum(axis=0), m.sum(axis=0))
+
+
+def solve_field(mo: FieldMoments, settings: PhysicsSettings, *, own_frame: bool, start: FloatArray | None = None):
+    """The field fit of :func:`fit_field` from its moments: the field, the offset, their covariance, the magnetometer's
+    matrix ``M`` (None for the held frame), the held frame's normal matrix's eigenvalues per sample. ``start``: the own
+    frame's starting field (default: the held frame's solution)."""
+    n = mo.n
+    eig, vec = np.linalg.eigh(mo.normal)
+    seen = eig > settings.min_information * n  # a direction seen more weakly is the prior's
+    normal_seen = (vec * (eig * seen)) @ vec.T
+    rhs_seen = vec @ ((vec.T @ mo.rhs) * seen)
+    sigma2 = 1.0
+    for _ in range(2):  # the prior's weight is the noise variance over the prior variance
+        prior = np.zeros((6, 6))
+        prior[3:, 3:] = np.eye(3) * sigma2 / settings.hard_iron_prior_uT**2
+        x = np.linalg.solve(normal_seen + prior, rhs_seen)
+        squares = mo.mm - 2.0 * float(x @ mo.rhs) + float(x @ mo.normal @ x)  # sum |m - D x|^2
+        sigma2 = max(squares / max(3 * n - 6, 1), 1e-12)
+    cov = sigma2 * np.linalg.inv(normal_seen + prior)
+    if not own_frame:
+        return x[:3], x[3:], cov, None, eig / n
+    m_world, mat, hard_iron = _own_frame(mo, x[:3] if start is None else start)
+    return m_world, hard_iron, cov, mat, eig / n
 
 
 def fit_field(m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: PhysicsSettings, *, own_frame: bool):
@@ -55,55 +117,44 @@ def fit_field(m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: 
       magnetometer's ``B``), fitted alternately with ``m_world`` (scale fixed by ``det M = 1``), so
       that the magnetometer's misalignment cannot bias north.
     * otherwise ``B`` is held (``r_body``) and ``m_dev = B R_ref^T m_world + h`` is linear, solved
-      with a Gaussian prior on ``h``; directions the data barely see (a single-axis motion: the field
-      along the axis against the offset along it) are left to the prior.
+      with a Gaussian prior on ``h``; directions the data barely see (their information per sample
+      below ``min_information``: a single-axis motion's field along the axis against the offset along
+      it, a translation's every direction) are left to the prior.
 
     Returns the field, the offset, the covariance of (field, offset) (noise and prior; not the
     jackknife), the magnetometer's ``B`` (as a matrix), the residuals (N, 3) and the normal matrix's
     eigenvalues per sample.
     """
-    n = len(m)
-    a_mat = r_body @ r_ref_t  # (N, 3, 3): m_dev = A m_world + h
-    design = np.concatenate([a_mat, np.broadcast_to(np.eye(3), (n, 3, 3))], axis=2)  # (N, 3, 6)
-    normal = np.einsum("nip,niq->pq", design, design)
-    rhs = np.einsum("nip,ni->p", design, m)
-    eig, vec = np.linalg.eigh(normal)
-    seen = eig > WEAK_INFORMATION * n
-    normal_seen = (vec * (eig * seen)) @ vec.T
-    rhs_seen = vec @ ((vec.T @ rhs) * seen)
-    sigma2 = 1.0
-    for _ in range(2):  # the prior's weight is the noise variance over the prior variance
-        prior = np.zeros((6, 6))
-        prior[3:, 3:] = np.eye(3) * sigma2 / settings.hard_iron_prior_uT**2
-        x = np.linalg.solve(normal_seen + prior, rhs_seen)
-        res = m - np.einsum("nip,p->ni", design, x)
-        sigma2 = max(float(np.mean(res**2)) * 3 * n / max(3 * n - 6, 1), 1e-12)
-    cov = sigma2 * np.linalg.inv(normal_seen + prior)
-    m_world, hard_iron, b_mag = x[:3], x[3:], r_body
-    if own_frame:
-        m_world, mat, hard_iron = fit_own_frame(m, r_ref_t, m_world)
-        res = m - (r_ref_t @ m_world) @ mat.T - hard_iron
-        b_mag = nearest_rotation(mat)
-    return m_world, hard_iron, cov, b_mag, res, eig / n
+    m_world, hard_iron, cov, mat, eig = solve_field(field_moments(m, r_ref_t, r_body), settings, own_frame=own_frame)
+    if mat is None:
+        return m_world, hard_iron, cov, r_body, m - (r_body @ (r_ref_t @ m_world)[..., None])[..., 0] - hard_iron, eig
+    return m_world, hard_iron, cov, nearest_rotation(mat), m - (r_ref_t @ m_world) @ mat.T - hard_iron, eig
 
 
-def fit_own_frame(m: FloatArray, r_ref_t: FloatArray, m_world: FloatArray, iterations: int = 30) -> tuple[FloatArray, FloatArray, FloatArray]:
+def window_moments(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, n_windows: int) -> tuple[FieldMoments, list[FieldMoments]]:
+    """The whole's :class:`FieldMoments` and each of ``n_windows`` windows' (of the times ``t``), for a jackknife."""
+    win = window_index(t, n_windows)
+    parts = [field_moments(m[win == k], r_ref_t[win == k], r_body) for k in np.unique(win)]
+    whole = parts[0]
+    for part in parts[1:]:
+        whole = FieldMoments(*(getattr(whole, f) + getattr(part, f) for f in ("n", "normal", "rhs", "mm", "second", "cross", "r_sum", "m_sum")))
+    return whole, parts
+
+
+def _own_frame(mo: FieldMoments, m_world: FloatArray, iterations: int = 30) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The magnetometer's own linear model ``m = M R_ref^T m_world + h`` (``det M = 1``), alternately fitted from
     the start ``m_world``: the field (reference world), ``M`` and ``h`` (device frame), microtesla.
 
     Each half is a linear least-squares problem, solved by its normal equations; their sums over the
-    samples are moments of ``r_ref_t`` and ``m`` taken once, so an iteration costs nothing per sample."""
-    n = len(m)
-    second = np.einsum("nab,ncd->abcd", r_ref_t, r_ref_t, optimize=True)  # sum of R^T_ab R^T_cd
-    cross = np.einsum("nab,nc->abc", r_ref_t, m, optimize=True)  # sum of R^T_ab m_c
-    r_sum, m_sum = r_ref_t.sum(axis=0), m.sum(axis=0)
+    samples are the moments ``mo``, taken once, so an iteration costs nothing per sample."""
+    second, cross, r_sum, m_sum = mo.second, mo.cross, mo.r_sum, mo.m_sum
     for _ in range(iterations):
         # M and h, with the field held: m = v M^T + h, v = R^T m_world
         v_sum = r_sum @ m_world
         gram = np.empty((4, 4))
         gram[:3, :3] = np.einsum("ajbk,j,k->ab", second, m_world, m_world)
         gram[:3, 3] = gram[3, :3] = v_sum
-        gram[3, 3] = n
+        gram[3, 3] = mo.n
         coef = np.linalg.solve(gram, np.vstack([np.einsum("ajc,j->ac", cross, m_world), m_sum]))
         mat, hard_iron = coef[:3].T, coef[3]
         mat = mat / np.cbrt(np.linalg.det(mat))
@@ -156,29 +207,21 @@ def mag_delay(reference: AttitudeSeries, imu: ImuSeries, fit: GyroFit, lat_mag: 
 
 
 def jackknife_heading(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: PhysicsSettings,
-                       *, own_frame: bool) -> float:
-    """1-sigma (deg) of north's heading by a delete-one-window jackknife of the field fit."""
-    win = window_index(t, settings.n_windows)
-    stride = max(1, len(t) // 4000)  # the spread, not the estimate: fewer samples do
-    headings = []
-    for k in np.unique(win):
-        keep = np.flatnonzero(win != k)[::stride]
-        mw = fit_field(m[keep], r_ref_t[keep], r_body, settings, own_frame=own_frame)[0]
-        headings.append(math.atan2(mw[1], mw[0]))
+                      *, own_frame: bool) -> float:
+    """1-sigma (deg) of north's heading by a delete-one-window jackknife of the field fit (``jackknife_windows``; each
+    leave-one-out fit from the whole's moments less the window's)."""
+    whole, parts = window_moments(t, m, r_ref_t, r_body, settings.jackknife_windows)
+    start = solve_field(whole, settings, own_frame=own_frame)[0]
+    headings = [math.atan2(mw[1], mw[0]) for mw in (solve_field(whole - part, settings, own_frame=own_frame, start=start)[0] for part in parts)]
     h = np.unwrap(np.array(headings))
     return jackknife_deg(h - h.mean())
 
 
 def jackknife_mag_frame(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, b_mag: FloatArray,
-                         settings: PhysicsSettings) -> float:
-    """1-sigma (deg) of the magnetometer's own frame by a delete-one-window jackknife of its fit."""
-    win = window_index(t, settings.n_windows)
-    stride = max(1, len(t) // 4000)
+                        settings: PhysicsSettings) -> float:
+    """1-sigma (deg) of the magnetometer's own frame by a delete-one-window jackknife of its fit (``jackknife_windows``)."""
+    whole, parts = window_moments(t, m, r_ref_t, r_body, settings.jackknife_windows)
+    start = solve_field(whole, settings, own_frame=True)[0]  # each window's fit starts from the whole's field
     q_full = rot.from_matrix(b_mag)
-    start = fit_field(m[::stride], r_ref_t[::stride], r_body, settings, own_frame=True)[0]  # each window's fit starts from the whole's field
-    angles = []
-    for k in np.unique(win):
-        keep = np.flatnonzero(win != k)[::stride]
-        mat = fit_own_frame(m[keep], r_ref_t[keep], start)[1]
-        angles.append(float(rot.angle_between(rot.from_matrix(nearest_rotation(mat)), q_full)))
+    angles = [float(rot.angle_between(rot.from_matrix(nearest_rotation(_own_frame(whole - part, start)[1])), q_full)) for part in parts]
     return jackknife_deg(np.array(angles))

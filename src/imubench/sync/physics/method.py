@@ -63,7 +63,8 @@ def align_physics(
     return Alignment(
         signed(q_world), signed(m.q_body), c.offset_s, c.drift_ppm, "physics",
         uncertainty={"offset_s": c.offset_sigma_s, "drift_ppm": c.drift_sigma_ppm, "world_deg": float("nan") if flag else m.north_deg,
-                     "body_deg": m.body_deg, "body_definition_deg": m.body_definition_deg},
+                     "body_deg": m.body_deg, "body_definition_deg": m.body_definition_deg,
+                     "tilt_deg": max(m.vertical.tilt_sigma_deg) if m.vertical is not None else float("nan")},
         diagnostics={**m.diagnostics, "earth_convention": earth.convention_of(device.parent) or ""},
         flags=m.flags + ((flag,) if flag else ()),
         runtime_s=time.perf_counter() - start,

@@ -1,4 +1,4 @@
-"""The physics method's settings (seconds, rad/s, microtesla, ppm) and the information floor of its fits."""
+"""The physics method's settings (seconds, rad/s, microtesla, ppm)."""
 
 from __future__ import annotations
 
@@ -9,11 +9,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
-
-
-#: Below this information per sample (an eigenvalue of the field fit's normal matrix, over the
-#: sample count; a direction the data determine has 0.1-2) the data do not count.
-WEAK_INFORMATION = 1e-3
 
 
 @dataclass(frozen=True)
@@ -30,7 +25,9 @@ class PhysicsSettings:
         rest_margin_s: trimmed from both ends of a rest before averaging the accelerometer.
         hard_iron_prior_uT: std of the Gaussian prior on each axis of the magnetometer's offset.
         max_samples: at most this many samples in each fit, evenly strided.
-        n_windows: windows for the uncertainties (clock windows, jackknife of the rotations).
+        n_windows: windows for the clock's uncertainty (each window's own offset) and the vertical's jackknife.
+        jackknife_windows: windows of the delete-one jackknifes of q_body, north and the magnetometer's frame (a jackknife
+            of a few windows is itself noisy: BROAD 02's north 0.16-0.43 deg with 5-10 windows, 0.35-0.40 with 20-40).
         drift_resolution_ppm: a drift with a larger uncertainty is not identifiable (held at 0).
         single_axis_spread: below this spread of rotation axes the motion is single-axis.
         saturation_fraction: gyro samples within this fraction of an axis's extreme, where that
@@ -73,6 +70,19 @@ class PhysicsSettings:
         max_relative_rate_residual: the gyro's motion (RMS of its rates about their mean) that the
             rotation fit may leave unexplained; more is a gross error (quaternion order, conjugation,
             axis swaps: :func:`rate_mismatch`).
+        min_information: the floor below which a direction of a fit is not fitted but held at its prior (the offset
+            at zero, the world level): a per-sample eigenvalue of the fit's normal matrix in its own units, 0 to 1 (2 for
+            the field): the share of a unit change along that direction that no other parameter can mimic. The field
+            and the magnetometer's offset (:func:`~imubench.sync.physics.field.fit_field`): BROAD's rotation trials
+            0.09-0.14, its translation trials 0.003-0.036, the virtual lab's trial B 0.10-0.11, ``lowrot`` 0.001; the
+            world's tilt against the accelerometer's frame and bias (:func:`~imubench.sync.physics.vertical.measure_vertical`):
+            BROAD's rotation trials 0.07-0.36, translation 0.010-0.019, trial B 0.20-0.42. A systematic error of the
+            residual's size (a field that varies along the path, a gain the model leaves out) moves a direction seen
+            this weakly by more than the prior allows.
+        world_tilt_prior_deg: the reference world's tilt from level before the recording says otherwise (1-sigma about
+            each horizontal axis): a mocap world set on the floor is level to a fraction of a degree, one set by a
+            stick's first pose may be 1-2 degrees off. A tilt the recording does not identify is held at level with
+            this 1-sigma.
     """
 
     rate_hz: float = 100.0
@@ -85,6 +95,7 @@ class PhysicsSettings:
     hard_iron_prior_uT: float = 2.0
     max_samples: int = 20000
     n_windows: int = 10
+    jackknife_windows: int = 20
     drift_resolution_ppm: float = 20.0
     single_axis_spread: float = 0.05
     saturation_fraction: float = 0.002
@@ -104,3 +115,5 @@ class PhysicsSettings:
     min_rate_mismatch_rad_s: float = 0.1
     rate_mismatch_factor: float = 10.0
     max_offset_change_uT: float = 4.0
+    min_information: float = 0.05
+    world_tilt_prior_deg: float = 1.0

@@ -1,0 +1,154 @@
+"""What an alignment's stated uncertainty does to its score, and the gate that follows from it.
+
+An absolute alignment (physics, a rig) states a 1-sigma for each quantity it does not know exactly: the clock's
+offset and drift, ``q_world``'s north and tilt, ``q_body``. :func:`score_sigma` carries each through the score: the
+scored samples are moved by that quantity's 1-sigma (each sign; ``q_body`` about each of its axes by a third of its
+square), and the total RMSE recomputed. The larger move of the two signs is that quantity's share; the shares add in
+quadrature. A recording that does not identify the alignment well enough to score the device (the share beyond
+``Acceptance.max_score_sigma_deg``) fails (:func:`gate`): the errors are then no score, and the reason names the
+quantity, its 1-sigma and the fix (a rig calibrated on a recording that identifies it). Pure numpy; no I/O.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+from numpy.typing import NDArray
+
+from imubench.core import rotations as rot
+from imubench.score import DeviceScore, ScoredSamples
+from imubench.sync.alignment import Alignment
+
+FloatArray = NDArray[np.float64]
+
+#: At most this many scored samples are moved (evenly strided): the total RMSE's change, not its value.
+MAX_SAMPLES = 20000
+#: The quantities an alignment's ``uncertainty`` states, what they are called in a reason, and their unit.
+QUANTITIES = (("offset_s", "the clock offset", "s"), ("drift_ppm", "the clock drift", "ppm"), ("world_deg", "north (q_world's heading)", "deg"),
+              ("tilt_deg", "the world's tilt (q_world's vertical)", "deg"), ("body_deg", "q_body", "deg"))
+
+
+@dataclass(frozen=True)
+class ScoreSigma:
+    """The total RMSE's 1-sigma from an alignment's stated uncertainty (:func:`score_sigma`).
+
+    Attributes:
+        total_deg: the shares added in quadrature, degrees.
+        parts_deg: each stated quantity's share (``offset_s``, ``drift_ppm``, ``world_deg``, ``tilt_deg``, ``body_deg``), degrees.
+        sigmas: each quantity's 1-sigma as stated (in its unit: seconds, ppm, degrees).
+    """
+
+    total_deg: float
+    parts_deg: Mapping[str, float]
+    sigmas: Mapping[str, float]
+
+    def largest(self) -> str:
+        """The quantity with the largest share."""
+        return max(self.parts_deg, key=lambda k: self.parts_deg[k])
+
+    def as_dict(self) -> dict[str, object]:
+        return {"total_deg": self.total_deg, "parts_deg": dict(self.parts_deg), "sigmas": dict(self.sigmas)}
+
+
+def _total_rmse_deg(q_ref: FloatArray, q_dev: FloatArray) -> float:
+    return float(np.degrees(np.sqrt(np.mean(rot.angle_between(q_ref, q_dev) ** 2))))
+
+
+def _rates(t: FloatArray, q: FloatArray) -> FloatArray:
+    """Body rates (rad/s) of the aligned samples, central differences where the neighbours are one interval away, else 0."""
+    if len(t) < 3:
+        return np.zeros((len(t), 3))
+    w = rot.angular_rate(t, q)
+    dt = np.diff(t)
+    typical = float(np.median(dt))
+    far = np.zeros(len(t), dtype=bool)
+    far[1:] |= dt > 1.5 * typical
+    far[:-1] |= dt > 1.5 * typical
+    w[far] = 0.0
+    return w
+
+
+def _up_of(alignment: Alignment) -> FloatArray:
+    vertical = alignment.diagnostics.get("vertical")
+    up = np.asarray(vertical["up_world"], dtype=float) if isinstance(vertical, Mapping) and "up_world" in vertical else np.array([0.0, 0.0, 1.0])
+    return up / np.linalg.norm(up)
+
+
+def score_sigma(samples: ScoredSamples, alignment: Alignment) -> ScoreSigma | None:
+    """The total RMSE's 1-sigma from ``alignment``'s stated uncertainty, over the scored ``samples`` (``q_ref`` is
+    ``q_refworld_refbody``, ``q_dev`` the aligned device, ``q_refworld_refbody`` too, at reference times); None with fewer
+    than 10 samples or no stated uncertainty. North turns ``q_world`` about the alignment's vertical (its measured one, else
+    +z), the tilt about the world's x and y, ``q_body`` about the reference body's axes; the clock moves the device along
+    its own rate (the drift about the samples' middle)."""
+    n = len(samples.t_s)
+    u = alignment.uncertainty
+    sigmas = {key: float(u[key]) for key, _, _ in QUANTITIES if key in u and np.isfinite(u[key]) and float(u[key]) > 0}
+    if n < 10 or not sigmas:
+        return None
+    pick = np.arange(0, n, max(1, int(math.ceil(n / MAX_SAMPLES))))
+    t, q_ref, q_dev = samples.t_s[pick], samples.q_ref_wxyz[pick], samples.q_dev_wxyz[pick]
+    base = _total_rmse_deg(q_ref, q_dev)
+    up = _up_of(alignment)
+    w = _rates(t, q_dev) if "offset_s" in sigmas or "drift_ppm" in sigmas else None
+
+    def world(axis: FloatArray, angle: float) -> FloatArray:
+        return rot.multiply(rot.from_rotvec(axis * angle), q_dev)
+
+    def body(axis: FloatArray, angle: float) -> FloatArray:
+        return rot.multiply(q_dev, rot.from_rotvec(axis * angle))
+
+    def shifted(dt: FloatArray) -> FloatArray:
+        return rot.multiply(q_dev, rot.from_rotvec(w * dt[:, None]))
+
+    def share(moves: list[FloatArray]) -> float:
+        return max(abs(_total_rmse_deg(q_ref, q) - base) for q in moves)
+
+    parts: dict[str, float] = {}
+    for key, sigma in sigmas.items():
+        if key == "offset_s":
+            parts[key] = share([shifted(np.full(len(t), s * sigma)) for s in (1.0, -1.0)])
+        elif key == "drift_ppm":
+            parts[key] = share([shifted(s * sigma * 1e-6 * (t - 0.5 * (t[0] + t[-1]))) for s in (1.0, -1.0)])
+        elif key == "world_deg":
+            parts[key] = share([world(up, s * math.radians(sigma)) for s in (1.0, -1.0)])
+        elif key == "tilt_deg":
+            parts[key] = math.hypot(*(share([world(axis, s * math.radians(sigma)) for s in (1.0, -1.0)]) for axis in np.eye(3)[:2]))
+        elif key == "body_deg":
+            step = math.radians(sigma) / math.sqrt(3.0)
+            parts[key] = float(np.sqrt(sum(share([body(axis, s * step) for s in (1.0, -1.0)]) ** 2 for axis in np.eye(3))))
+    return ScoreSigma(float(np.sqrt(sum(v**2 for v in parts.values()))), MappingProxyType(parts), MappingProxyType(sigmas))
+
+
+def _stated(key: str, sigma: float) -> str:
+    name, unit = {k: (n, un) for k, n, un in QUANTITIES}[key]
+    return f"{name}, 1-sigma {sigma * 1e3:.2f} ms" if unit == "s" else f"{name}, 1-sigma {sigma:.2f} {unit}"
+
+
+#: What a device whose alignment the recording does not identify is told to do (the rig workflow).
+FIX = ("fix: calibrate the rig on a rotation-rich, undisturbed recording of the same sensors (imubench calibrate), then score "
+       "this one with its rig (--rig RIG.json); or accept a larger tolerance")
+
+
+def gate(device: DeviceScore, tolerance_deg: float) -> DeviceScore:
+    """``device`` with its score's 1-sigma from its alignment (:attr:`DeviceScore.score_sigma`), failed (the reason naming
+    the quantity that moves it most, its 1-sigma and the fix) where that 1-sigma exceeds ``tolerance_deg``. A device
+    without samples or a stated uncertainty is returned as it is."""
+    al = device.alignment
+    if al is None or device.samples is None:
+        return device
+    sigma = score_sigma(device.samples, al)
+    if sigma is None:
+        return device
+    device = dataclasses.replace(device, score_sigma=sigma)
+    if al.status != "ok" or not sigma.total_deg > tolerance_deg:
+        return device
+    worst = sigma.largest()
+    reason = (f"alignment_uncertain: what this recording leaves uncertain moves the total RMSE by {sigma.total_deg:.2f} deg (1-sigma; at "
+              f"most {tolerance_deg:g} deg), most through {_stated(worst, sigma.sigmas[worst])} ({sigma.parts_deg[worst]:.2f} deg of it)")
+    return dataclasses.replace(device, alignment=dataclasses.replace(al, status="failed", failure=(reason, *al.failure,
+                                                                                                       *(() if any(f.startswith("fix") for f in al.failure) else (FIX,)))))
