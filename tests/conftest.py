@@ -46,16 +46,16 @@ def documented(path: str, pattern: str) -> tuple[float, float]:
 _SIMULATED: dict[tuple[str, int], Path] = {}
 
 
-def simulated_folder(tmp_path_factory, trial: str, seed: int) -> Path:
-    """A recording folder of ``trial`` and ``seed`` written by ``imubench simulate``, once per test session (the
-    same seed gives the same files; tests read these folders, and copy one before changing it)."""
+def simulated_folder(tmp_path_factory, trial: str, seed: int, *overrides: str) -> Path:
+    """A recording folder of ``trial`` and ``seed`` (with ``--set`` ``overrides``) written by ``imubench simulate``, once
+    per test session (the same seed gives the same files; tests read these folders, and copy one before changing it)."""
     from imubench.cli.main import main
 
-    if (trial, seed) not in _SIMULATED:
+    if (trial, seed, *overrides) not in _SIMULATED:
         out = tmp_path_factory.mktemp("sim") / trial
-        assert main(["-q", "simulate", trial, "--out", str(out), "--seed", str(seed)]) == 0
-        _SIMULATED[trial, seed] = out
-    return _SIMULATED[trial, seed]
+        assert main(["-q", "simulate", trial, "--out", str(out), "--seed", str(seed), *(a for o in overrides for a in ("--set", o))]) == 0
+        _SIMULATED[trial, seed, *overrides] = out
+    return _SIMULATED[trial, seed, *overrides]
 
 
 @pytest.fixture

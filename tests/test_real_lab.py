@@ -78,10 +78,11 @@ def test_physics_on_broad_is_right_or_fails_naming_why(broad_sessions):
 
 
 def test_q_body_against_the_datasets_frame_needs_the_other_sensors_spread(broad_sessions, broad_rig):
-    """BROAD's body frame is not the gyro's: the gyro frame's own 1-sigma misses it on 02, and physics' second figure,
-    how far the other sensors put the frame (the larger of the accelerometer's tilt at rest and the magnetometer's
-    frame), covers it with the first on both undisturbed trials; the rig carries its calibration's."""
-    missed, stated = 0, {}
+    """BROAD's body frame is not the gyro's: the gyro frame's own 1-sigma (its jackknife and a model error of the gyro
+    fit's residual) holds it within 2 of it, and physics' second figure, how far the other sensors put the frame (the
+    larger of the accelerometer's tilt at rest and the magnetometer's frame), covers it with the first on both
+    undisturbed trials; the rig carries its calibration's."""
+    stated = {}
     for key in ("02", "07"):
         s = dataclasses.replace(broad_sessions[key], reference=delayed(broad_sessions[key].reference, DELAY))
         al = _score(s, "physics").alignment
@@ -89,30 +90,50 @@ def test_q_body_against_the_datasets_frame_needs_the_other_sensors_spread(broad_
         u, d = al.uncertainty, al.diagnostics
         assert u["body_definition_deg"] == max(d["gravity_to_vertical_deg"], d["gyro_to_mag_frame_deg"]), key
         distance = float(np.degrees(rot.angle_between(al.q_body, [1.0, 0.0, 0.0, 0.0])))  # the dataset's q_body: the identity
-        missed += distance > u["body_deg"]
+        assert distance <= 2 * u["body_deg"], key
         assert distance <= np.hypot(u["body_deg"], u["body_definition_deg"]), key
-    assert missed >= 1
     assert broad_rig.devices["imu"].body_definition_deg == pytest.approx(stated["02"])  # the rig calibrated on 02
     rig_scored = _score(broad_sessions["07"], "rig", rig=broad_rig).alignment
     assert rig_scored.uncertainty["body_definition_deg"] == broad_rig.devices["imu"].body_definition_deg
 
 
 def test_the_rig_scores_the_failure_cases_and_flags_the_magnet(broad_sessions, broad_rig):
+    """The rig from 02 scores every shipped trial within 0.3 deg of the dataset's alignment, or fails naming the
+    rig's uncertainty it would carry into the score (10, of another session: A against 02's B)."""
     for key, session in broad_sessions.items():
         s = dataclasses.replace(session, reference=delayed(session.reference, DELAY))
         result = ev.evaluate(s, method="rig", estimator="vqf9d", options=ev.AlignOptions(rig=broad_rig), mask="movement")
         got, claim = result.devices["imu"], _score(s, "none")
-        assert got.status == "ok" and abs(got.errors.total_rmse_deg - claim.errors.total_rmse_deg) < 0.4, key
+        assert abs(got.errors.total_rmse_deg - claim.errors.total_rmse_deg) < 0.3, key
+        assert got.status == "ok" or [f.split(":")[0] for f in got.alignment.failure] == ["alignment_uncertain", "fix"], key
+        assert got.score_sigma is not None and got.score_sigma.total_deg < 0.6, key
         assert abs(got.alignment.offset_s) < 5e-4, key  # the corrected clock
         magnetic = [f for f in result.health if f.check == "magnetic_disturbance"]
         assert bool(magnetic) == (key == "30"), key
         assert any(f.startswith("field_disturbed") for f in got.alignment.flags) == (key == "30"), key
 
 
-def test_a_recording_that_does_not_identify_the_field_cannot_calibrate_a_rig(broad_sessions):
-    for key in ("10", "30"):
-        with pytest.raises(ImubenchError, match="cannot calibrate a rig"):
-            ev.calibrate(broad_sessions[key])
+def test_a_recording_that_does_not_identify_the_rig_calibrates_only_a_weak_one(broad_sessions, broad_rig, tmp_path):
+    """Little rotation (10): the rig is weak, north's 1-sigma named against the tolerance; `imubench calibrate` refuses it
+    (exit 3, no file) unless --accept-weak, and every score with it carries its 1-sigma and fails the score's gate. A
+    magnet near the path (30): the field is not one fixed field, so no rig at all."""
+    weak = ev.calibrate(broad_sessions["10"])
+    assert [w.split(": ")[1].split(" has")[0] for w in weak.weak] == ["north"] and weak.north_deg > 2.0
+    assert f"a 1-sigma of {weak.north_deg:.2f} deg (at most 1)" in weak.weak[0]
+    with pytest.raises(ImubenchError, match="cannot calibrate a rig"):
+        ev.calibrate(broad_sessions["30"])
+    spec = (f"{BROAD['10']}#optical", f"imu={BROAD['10']}#imu")
+    assert main(["-q", "calibrate", "--reference", spec[0], "--device", spec[1], "--out", str(tmp_path / "weak.json")]) == 3
+    assert not (tmp_path / "weak.json").exists()
+    assert main(["-q", "calibrate", "--reference", spec[0], "--device", spec[1], "--out", str(tmp_path / "weak.json"), "--accept-weak"]) == 0
+    kept = load_rig(tmp_path / "weak.json")
+    assert kept.weak == weak.weak and kept.north_deg == pytest.approx(weak.north_deg)
+    s = dataclasses.replace(broad_sessions["02"], reference=delayed(broad_sessions["02"].reference, DELAY))
+    scored = _score(s, "rig", rig=kept)
+    assert scored.status == "failed" and scored.alignment.failure[0].startswith("alignment_uncertain")
+    assert "north (q_world's heading), 1-sigma" in scored.alignment.failure[0]
+    assert any(f.startswith("rig_weak") for f in scored.alignment.flags)
+    assert _score(s, "rig", rig=broad_rig).status == "ok"
 
 
 def _replaced(session, *, q=None, gyr=None):

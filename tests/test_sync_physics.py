@@ -306,7 +306,7 @@ def test_a_rig_file_of_another_rig_or_not_a_rig_is_refused(rig_b, tmp_path):
         ev.evaluate(onboard, method="rig", options=ev.AlignOptions(rig=load_rig(rig_file)))
 
 
-def test_a_rig_round_trips_and_single_axis_recordings_cannot_calibrate(rig_b):
+def test_a_rig_round_trips_and_single_axis_recordings_calibrate_only_a_weak_rig(rig_b):
     from imubench.sync.rig import Rig
 
     rig_file, trial_c = rig_b
@@ -317,8 +317,12 @@ def test_a_rig_round_trips_and_single_axis_recordings_cannot_calibrate(rig_b):
     older = rig.as_dict()  # a rig file written before body_definition_deg existed: read as not measured
     del older["devices"]["wb3"]["uncertainty"]["body_definition_deg"]
     assert np.isnan(Rig.from_dict(older).devices["wb3"].body_definition_deg)
-    with pytest.raises(ImubenchError, match="turns about one axis"):
-        ev.calibrate(load_session(trial_c, raw=True))
+    assert rig.weak == () and np.isfinite(rig.tilt_deg) and again.tilt_deg == rig.tilt_deg
+    older = rig.as_dict()  # a rig file written before the vertical was measured: its tilt's 1-sigma unknown, nothing weak
+    del older["uncertainty"]["tilt_deg"], older["weak"]
+    assert np.isnan(Rig.from_dict(older).tilt_deg) and Rig.from_dict(older).weak == ()
+    weak = ev.calibrate(load_session(trial_c, raw=True))  # single-axis: listed as weak with why, the 1-sigmas kept
+    assert any("turns about one axis" in w for w in weak.weak) and Rig.from_dict(weak.as_dict()).weak == weak.weak
     with pytest.raises(ImubenchError, match="raw device with a magnetometer"):
         ev.calibrate(load_session(trial_c, raw=False))
 

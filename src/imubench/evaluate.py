@@ -206,10 +206,12 @@ def _provenance(session: Session, spec: AlignMethod, estimator: str | None, para
     }
 
 
-def calibrate(session: Session, *, settings: Any = None) -> Rig:
+def calibrate(session: Session, *, settings: Any = None, tolerance_deg: float | None = None) -> Rig:
     """A rig calibration from ``session``, a rotation-rich recording of the rig (trial B):
     :func:`imubench.sync.calibrate.calibrate` on its reference, devices and declared latencies. ``settings`` are the
-    physics method's (:class:`~imubench.sync.physics.PhysicsSettings`)."""
+    physics method's (:class:`~imubench.sync.physics.PhysicsSettings`); what the recording does not identify to
+    ``tolerance_deg`` (1-sigma; default :data:`~imubench.sync.calibrate.RIG_TOLERANCE_DEG`) is the rig's ``weak``."""
     from imubench.sync import calibrate as calibration
 
-    return calibration.calibrate(session.reference, session.devices, latency_s=session.latency_s, settings=settings)
+    return calibration.calibrate(session.reference, session.devices, latency_s=session.latency_s, settings=settings,
+                                 tolerance_deg=calibration.RIG_TOLERANCE_DEG if tolerance_deg is None else tolerance_deg)

@@ -134,21 +134,42 @@ FIX = ("fix: calibrate the rig on a rotation-rich, undisturbed recording of the 
        "this one with its rig (--rig RIG.json); or accept a larger tolerance")
 
 
+def disagreement_move_deg(samples: ScoredSamples, alignment: Alignment) -> float | None:
+    """How far the total RMSE moves (degrees) when the rotations a rig check found (``diagnostics["rig_check"]``: the
+    recording's own vertical and north against the rig's, ``world_rotvec``; its q_body, ``body_rotvec``) are applied to
+    the scored samples; None where the check found no disagreement."""
+    check = alignment.diagnostics.get("rig_check")
+    if not isinstance(check, Mapping) or not check.get("disagrees") or len(samples.t_s) < 10:
+        return None
+    pick = np.arange(0, len(samples.t_s), max(1, int(math.ceil(len(samples.t_s) / MAX_SAMPLES))))
+    q_ref, q_dev = samples.q_ref_wxyz[pick], samples.q_dev_wxyz[pick]
+    moved = rot.multiply(rot.multiply(rot.from_rotvec(check.get("world_rotvec", [0.0, 0.0, 0.0])), q_dev),
+                         rot.from_rotvec(check.get("body_rotvec", [0.0, 0.0, 0.0])))
+    return abs(_total_rmse_deg(q_ref, moved) - _total_rmse_deg(q_ref, q_dev))
+
+
 def gate(device: DeviceScore, tolerance_deg: float) -> DeviceScore:
     """``device`` with its score's 1-sigma from its alignment (:attr:`DeviceScore.score_sigma`), failed (the reason naming
-    the quantity that moves it most, its 1-sigma and the fix) where that 1-sigma exceeds ``tolerance_deg``. A device
-    without samples or a stated uncertainty is returned as it is."""
+    the quantity that moves it most, its 1-sigma and the fix) where that 1-sigma exceeds ``tolerance_deg``, or where a
+    rig that this recording disagrees with (``rig_disagrees``) would move the score by more than ``tolerance_deg`` if the
+    recording is right. A device without samples or a stated uncertainty is returned as it is."""
     al = device.alignment
     if al is None or device.samples is None:
         return device
     sigma = score_sigma(device.samples, al)
-    if sigma is None:
+    move = disagreement_move_deg(device.samples, al)
+    if sigma is not None:
+        device = dataclasses.replace(device, score_sigma=sigma)
+    reasons = []
+    if sigma is not None and sigma.total_deg > tolerance_deg:
+        worst = sigma.largest()
+        reasons.append(f"alignment_uncertain: what this recording leaves uncertain moves the total RMSE by {sigma.total_deg:.2f} deg (1-sigma; "
+                       f"at most {tolerance_deg:g} deg), most through {_stated(worst, sigma.sigmas[worst])} ({sigma.parts_deg[worst]:.2f} deg of it)")
+    if move is not None and move > tolerance_deg:
+        reasons.append(f"rig_disagrees: this recording measures the rig otherwise ({'; '.join(al.diagnostics['rig_check']['disagrees'])}), and "
+                       f"its own values move the total RMSE by {move:.2f} deg (at most {tolerance_deg:g} deg): calibrate the rig again on a "
+                       "recording of this session")
+    if al.status != "ok" or not reasons:
         return device
-    device = dataclasses.replace(device, score_sigma=sigma)
-    if al.status != "ok" or not sigma.total_deg > tolerance_deg:
-        return device
-    worst = sigma.largest()
-    reason = (f"alignment_uncertain: what this recording leaves uncertain moves the total RMSE by {sigma.total_deg:.2f} deg (1-sigma; at "
-              f"most {tolerance_deg:g} deg), most through {_stated(worst, sigma.sigmas[worst])} ({sigma.parts_deg[worst]:.2f} deg of it)")
-    return dataclasses.replace(device, alignment=dataclasses.replace(al, status="failed", failure=(reason, *al.failure,
-                                                                                                       *(() if any(f.startswith("fix") for f in al.failure) else (FIX,)))))
+    fix = () if any(f.startswith("fix") for f in al.failure) else (FIX,)
+    return dataclasses.replace(device, alignment=dataclasses.replace(al, status="failed", failure=(*reasons, *al.failure, *fix)))

@@ -44,31 +44,62 @@ def _body_where_slow(reference: AttitudeSeries, device: AttitudeSeries, q_world:
     return mean, float(np.degrees(np.sqrt(np.mean(rot.angle_between(b, mean) ** 2)))), n
 
 
+#: What a recording that identifies a rig gives each quantity at most (1-sigma, degrees): a rig quantity this uncertain
+#: would move a score by up to that much. BROAD's rotation trials: north 0.44 / 0.74, the vertical 0.13 / 0.19, q_body
+#: 0.03 / 0.08 deg (02 / 07); its translation trials: north 7-8 deg.
+RIG_TOLERANCE_DEG = 1.0
+#: What the physics measurement of a calibration recording may fail for and still calibrate a weak rig: what it does not
+#: identify, as against a field that is not one fixed field, or inputs that are wrong.
+NOT_IDENTIFIED = ("north_not_identified", "body_not_identified")
+
+
+def weaknesses(m: Any, name: str, tolerance_deg: float) -> list[str]:
+    """What the physics measurement ``m`` (:class:`~imubench.sync.physics.Measurement`) of device ``name`` does not identify
+    to ``tolerance_deg`` (1-sigma, degrees): each names the quantity, its 1-sigma and the tolerance."""
+    out = []
+    tilt = max(m.vertical.tilt_sigma_deg) if m.vertical is not None else float("nan")
+    for what, sigma in (("north", m.north_deg), ("the vertical (the world's tilt)", tilt), ("q_body", m.body_deg)):
+        if np.isfinite(sigma) and sigma > tolerance_deg:
+            out.append(f"device {name!r}: {what} has a 1-sigma of {sigma:.2f} deg (at most {tolerance_deg:g})")
+    if m.single_axis:
+        out.append(f"device {name!r}: the recording turns about one axis (q_body about it from gravity, north's offset along it "
+                   "from the prior)")
+    return out
+
+
 def calibrate(reference: AttitudeSeries, devices: Mapping[str, AttitudeSeries | ImuSeries], *,
-              latency_s: Mapping[str, Mapping[str, Any]] | None = None, settings: Any = None) -> Rig:
+              latency_s: Mapping[str, Mapping[str, Any]] | None = None, settings: Any = None,
+              tolerance_deg: float = RIG_TOLERANCE_DEG) -> Rig:
     """A rig calibration from a rotation-rich recording of the rig (trial B): ``reference``
     (``q_refworld_refbody``) and its ``devices`` (raw IMU on their own clocks and frames, or attitudes
     ``q_devearth_dev``), with the raw devices' declared ``latency_s``. Each raw device's
     ``q_body`` and the field by physics, the rig's north from the raw devices' magnetometers; each
     attitude-only device's ``q_world`` from the rig's vertical and north in its declared earth
     convention and its ``q_body``, with that held, from its samples where the rig turns slowly (on the fast
-method's clock), where a filter's dynamic errors are smallest.
-    ``settings`` are the physics method's (:class:`~imubench.sync.physics.PhysicsSettings`)."""
+    method's clock), where a filter's dynamic errors are smallest; the rig's vertical is the raw devices' measured one.
+    ``settings`` are the physics method's (:class:`~imubench.sync.physics.PhysicsSettings`).
+
+    A quantity the recording does not identify to ``tolerance_deg`` (1-sigma, degrees), or a single-axis motion, does not
+    stop the calibration: it is listed in the rig's :attr:`~imubench.sync.rig.Rig.weak` with its 1-sigma, which the rig
+    keeps (``imubench calibrate`` refuses such a rig unless ``--accept-weak``). A field that is not one fixed field, or
+    inputs that are wrong, are an error."""
 
     physics_settings = settings or PhysicsSettings()
     recorded_devices, devices = devices, {}
-    fields, norths, diagnostics = [], [], {}
+    fields, norths, diagnostics, ups, tilts, weak = [], [], {}, [], [], []
     for name, recorded in recorded_devices.items():
         if not isinstance(recorded, ImuSeries):
             continue
         m = measure_physics(shifted(reference, time_base(reference)), shifted(recorded, time_base(recorded)), physics_settings,
                             latency_s=(latency_s or {}).get(name))
-        if m.single_axis:
-            raise ImubenchError("this recording turns about one axis: calibrate the rig on a free-rotation recording "
-                                "(trial B), where every rotation and the field are seen from every side", source=recorded.source)
-        if m.body_failure or m.field_failure:
-            raise ImubenchError(f"device {name!r}: this recording cannot calibrate a rig: " + "; ".join(m.body_failure + m.field_failure)
+        wrong = [f for f in m.body_failure + m.field_failure if f.split(":")[0] not in NOT_IDENTIFIED]
+        if wrong:
+            raise ImubenchError(f"device {name!r}: this recording cannot calibrate a rig: " + "; ".join(wrong)
                                 + " (calibrate on an undisturbed recording that turns the rig through every axis)", source=recorded.source)
+        weak += weaknesses(m, name, tolerance_deg)
+        if m.vertical is not None:
+            ups.append(m.up_world)
+            tilts.append(max(m.vertical.tilt_sigma_deg))
         devices[name] = RigDevice("raw-imu", recorded.frame, m.q_body, m.body_deg, method="physics", body_definition_deg=m.body_definition_deg)
         diagnostics[name] = {k: m.diagnostics.get(k) for k in ("field_world_uT", "hard_iron_uT", "gyro_bias_rad_s", "gyro_to_mag_frame_deg",
                                                             "gravity_to_vertical_deg", "mag_residual_rms_uT", "gyro_residual_rms_rad_s")}
@@ -80,7 +111,9 @@ method's clock), where a filter's dynamic errors are smallest.
         raise ImubenchError("a rig calibration needs a raw device with a magnetometer (--filter keeps raw devices) to measure north")
     field = np.mean(fields, axis=0)
     north = float(np.sqrt(np.mean(np.square(norths))) / np.sqrt(len(norths)))
-    rig = Rig(reference.parent, reference.child, field, np.array([0.0, 0.0, 1.0]), north, {}, reference.source)
+    up = np.mean(ups, axis=0) if ups else np.array([0.0, 0.0, 1.0])
+    tilt = float(np.sqrt(np.mean(np.square(tilts))) / np.sqrt(len(tilts))) if tilts else float("nan")
+    rig = Rig(reference.parent, reference.child, field, up, north, {}, reference.source, tilt_deg=tilt, weak=tuple(weak))
     for name, recorded in recorded_devices.items():
         if isinstance(recorded, ImuSeries):
             continue
@@ -118,7 +151,7 @@ def _fit(request: AlignRequest) -> Fit:
 
     fit = fast.METHOD.fit(dataclasses.replace(request, held=held, options=dataclasses.replace(request.options, hold="both", settings=None)))
     al = fit.alignment
-    uncertainty = {**al.uncertainty, "world_deg": rig.north_deg, "body_deg": device.body_deg}
+    uncertainty = {**al.uncertainty, "world_deg": rig.north_deg, "body_deg": device.body_deg, "tilt_deg": rig.tilt_deg}
     diagnostics = {**al.diagnostics, "rig": rig.recording, "body_from": f"rig ({device.method})", "clock_from": "attitude (fast, rotations held)"}
     return Fit(dataclasses.replace(al, method="rig", uncertainty=uncertainty, diagnostics=diagnostics))
 

@@ -80,6 +80,10 @@ class Rig:
         recording: the calibration recording.
         diagnostics: what the calibration measured besides (per device: field, hard iron, residuals).
         source: the rig file it was read from (for error messages; not saved).
+        tilt_deg: 1-sigma of ``up_world``'s tilt (each horizontal component), degrees (NaN: not stated, an older file).
+        weak: what the calibration recording did not identify to the tolerance (``imubench calibrate --accept-weak``
+            kept it): each names the quantity, its 1-sigma and the tolerance. Its 1-sigmas stay in the rig, so every
+            score with it carries them (:mod:`imubench.score_sigma`).
     """
 
     reference_frame: str
@@ -91,6 +95,8 @@ class Rig:
     recording: str = ""
     diagnostics: Mapping[str, Any] = field(default_factory=dict)
     source: str = ""
+    tilt_deg: float = float("nan")
+    weak: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         up = np.asarray(self.up_world, dtype=float)
@@ -139,7 +145,8 @@ class Rig:
             "dip_deg": math.degrees(math.atan2(-(self.field_world_uT @ self.up_world),
                                                np.linalg.norm(self.field_world_uT - (self.field_world_uT @ self.up_world) * self.up_world))),
             "up_world": self.up_world.tolist(),
-            "uncertainty": {"north_deg": self.north_deg},
+            "uncertainty": {"north_deg": self.north_deg, "tilt_deg": self.tilt_deg},
+            "weak": list(self.weak),
             "devices": {name: {"kind": d.kind, "frame": d.frame, "q_body_wxyz": d.q_body.tolist(), "uncertainty": {"body_deg": d.body_deg, "body_definition_deg": d.body_definition_deg},
                                "earth": d.earth, "method": d.method} for name, d in self.devices.items()},
             "diagnostics": dict(self.diagnostics),
@@ -166,9 +173,13 @@ class Rig:
             up = np.asarray(doc["up_world"], dtype=float)
             if field_uT.shape != (3,) or up.shape != (3,) or not np.isfinite(field_uT).all() or not np.isfinite(up).all() or np.linalg.norm(up) == 0:
                 raise ValueError("field_world_uT and up_world must be 3 finite numbers each")
+            weak = doc.get("weak", [])
+            if not isinstance(weak, list) or not all(isinstance(w, str) for w in weak):
+                raise ValueError("weak must be a list of strings")
             return cls(str(doc["reference"]["frame"]), str(doc["reference"]["body"]), field_uT, up,
                        _number(doc.get("uncertainty", {}).get("north_deg")), devices,
-                       str(doc.get("recording", "")), doc.get("diagnostics", {}), source)
+                       str(doc.get("recording", "")), doc.get("diagnostics", {}), source,
+                       _number(doc.get("uncertainty", {}).get("tilt_deg")), tuple(weak))
         except (KeyError, TypeError, ValueError, AttributeError) as err:
             raise ImubenchError(f"not a valid rig file: {err}", source=where) from None
 

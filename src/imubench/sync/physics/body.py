@@ -49,3 +49,21 @@ def jackknife_body(fit: GyroFit, settings: PhysicsSettings, axis_ref: FloatArray
             r = wahba(fit.w_ref[keep], fit.w_dev[keep], fit.weights[keep])[0]
             angles.append(math.acos(min(1.0, abs(float((r @ axis_ref) @ (fit.r_body @ axis_ref))))))
     return jackknife_deg(np.array(angles, dtype=float))
+
+
+def body_model_error_deg(fit: GyroFit, at_least: int) -> float:
+    """A model error of the gyro fit's residual size in q_body (degrees, its 3-D RMS angle): the rotation about each
+    principal axis of the reference's rates is told by the rates about the other two, so a residual of RMS ``e`` that
+    repeats once per correlation time (:func:`~imubench.sync.physics.vertical.independent_looks`, at least ``at_least``
+    looks) turns it by ``e / (their RMS) / sqrt(looks)``. The jackknife sees only what differs between windows; a gain,
+    a non-orthogonality or a smoothing the linear model leaves out repeats in every one (BROAD: 0.1-0.5 deg per axis,
+    where the same session's trials put q_body 0.11-0.25 deg apart; the virtual lab's trial B 0.003-0.005)."""
+    from imubench.sync.physics.vertical import independent_looks
+
+    res = np.linalg.norm(fit.w_dev - fit.m_bias - fit.w_ref @ fit.m_gyro.T, axis=1)
+    if len(res) < 10:
+        return float("nan")
+    vals = np.linalg.eigvalsh(fit.w_ref.T @ fit.w_ref / len(fit.w_ref))
+    perp = np.sqrt(np.maximum([vals[1] + vals[2], vals[0] + vals[2], vals[0] + vals[1]], 1e-300))
+    per_axis = float(np.sqrt(np.mean(res**2))) / perp / math.sqrt(independent_looks(res, at_least))
+    return float(np.degrees(np.sqrt(np.sum(per_axis**2))))

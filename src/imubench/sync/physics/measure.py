@@ -17,7 +17,7 @@ from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.core.wahba import nearest_rotation
-from imubench.sync.physics.body import jackknife_body, pin_about_axis
+from imubench.sync.physics.body import body_model_error_deg, jackknife_body, pin_about_axis
 from imubench.sync.physics.clock import GyroClock, clock_diagnostics, gyro_clock
 from imubench.sync.physics.disturbance import field_check_of
 from imubench.sync.physics.field import field_spread, fit_field, heading_deg, jackknife_heading, jackknife_mag_frame, mag_delay, mag_pairs
@@ -73,12 +73,13 @@ class Measurement:
 
 
 def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSettings = PhysicsSettings(), *,
-                    latency_s: Mapping[str, Any] | None = None) -> Measurement:
+                    latency_s: Mapping[str, Any] | None = None, clock: GyroClock | None = None) -> Measurement:
     """The clock, ``q_body`` (``q_dev_refbody``), the vertical and the field in the reference world (``q_refworld_refbody``
-    is the reference) from the raw data ``imu`` alone (see the package's description)."""
+    is the reference) from the raw data ``imu`` alone (see the package's description); ``clock``: the gyro clock of these
+    two with ``latency_s``, where it is fitted already."""
     start = time.perf_counter()
     s = settings
-    clock = gyro_clock(reference, imu, s, latency_s=latency_s)
+    clock = clock if clock is not None else gyro_clock(reference, imu, s, latency_s=latency_s)
     fit, lat, flags = clock.fit, clock.latency_s, list(clock.flags)
     tr, wr = clock.rates.tr, clock.rates.wr
 
@@ -113,7 +114,7 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
         if gravity_world > 2.0:
             flags.append(f"gravity_off_vertical: the accelerometer at rest is {gravity_world:.1f} deg from the measured vertical "
                          "(a wrong q_body, or an accelerometer that does not measure the rig)")
-    noise_sigma = jackknife_body(fit, s, axis_ref if single_axis else None)
+    noise_sigma = math.hypot(jackknife_body(fit, s, axis_ref if single_axis else None), body_model_error_deg(fit, s.n_windows))
     # and the sensors' misalignment: about a single axis, the gyro's axis (2 angles) and gravity about it
     body_sigma = math.sqrt(noise_sigma**2 + 3 * s.misalignment_prior_deg**2) if single_axis else noise_sigma
 

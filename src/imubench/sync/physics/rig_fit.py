@@ -1,7 +1,9 @@
-"""A device aligned by a rig: every rotation from the rig calibration, only the clock from this recording."""
+"""A device aligned by a rig: every rotation from the rig calibration, only the clock from this recording, and the rig
+checked against what this recording identifies itself (:func:`rig_check`)."""
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -11,16 +13,82 @@ from numpy.typing import NDArray
 
 from imubench.core import earth
 from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.sync.alignment import Alignment
-from imubench.sync.physics.clock import clock_diagnostics, curves, gyro_clock
+from imubench.sync.physics.clock import GyroClock, clock_diagnostics, curves, gyro_clock
 from imubench.sync.physics.disturbance import field_check
 from imubench.sync.physics.heading import world_for
+from imubench.sync.physics.measure import measure_physics
 from imubench.sync.physics.method import same_samples, signed
 from imubench.sync.physics.settings import PhysicsSettings
 from imubench.sync.rig import Rig
 
 FloatArray = NDArray[np.float64]
+
+#: A rig and a recording that disagree by more than this many of their combined 1-sigmas on a quantity the recording
+#: identifies itself are said to (``rig_disagrees``): the rig is of another session (a mount moved, another room).
+RIG_CHECK_SIGMAS = 2.0
+
+
+def _turn(a: FloatArray, b: FloatArray) -> FloatArray:
+    """The smallest rotation (a rotation vector) that takes the unit vector ``a`` onto ``b``."""
+    axis = np.cross(a, b)
+    sin = float(np.linalg.norm(axis))
+    return axis / sin * math.atan2(sin, float(np.dot(a, b))) if sin > 1e-15 else np.zeros(3)
+
+
+def rig_check(rig: Rig, name: str, reference: AttitudeSeries, imu: ImuSeries, clock: GyroClock, settings: PhysicsSettings,
+              latency_s: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The rig against what this recording identifies itself (physics on ``imu`` against ``reference`` on ``clock``): the
+    vertical (where the recording tells the world's tilt from the accelerometer's), north and the field's dip (where
+    the field is one fixed field the recording identifies) and device ``name``'s q_body (where the motion turns about
+    every axis). Each compared quantity: the two values' angle, the most allowed (:data:`RIG_CHECK_SIGMAS` of their
+    combined 1-sigma) and, where it is beyond, the rotations that take the rig's to the recording's (``world_rotvec``,
+    reference world; ``body_rotvec``, reference body), for the score's gate (:func:`imubench.score_sigma.gate`)."""
+    try:
+        m = measure_physics(reference, imu, settings, latency_s=latency_s, clock=clock)
+    except ImubenchError as err:
+        return {"checked": [], "unchecked": f"physics could not measure this recording: {err.message}"}
+    out: dict[str, Any] = {"checked": []}
+    disagree: list[str] = []
+    world = np.zeros(3)
+    d = rig.devices[name]
+
+    def compare(what: str, angle: float, rig_sigma: float, own_sigma: float) -> bool:
+        sigmas = [v for v in (rig_sigma, own_sigma) if np.isfinite(v)]
+        allowed = RIG_CHECK_SIGMAS * math.hypot(*sigmas) if sigmas else float("nan")
+        out["checked"].append({"quantity": what, "angle_deg": angle, "allowed_deg": allowed})
+        beyond = bool(np.isfinite(allowed) and angle > allowed)
+        if beyond:
+            disagree.append(f"{what} {angle:.2f} deg apart (at most {allowed:.2f} from their 1-sigmas)")
+        return beyond
+
+    up = m.up_world
+    tilt = _turn(rig.up_world, up)  # the rotation of the world that takes the rig's vertical to this recording's
+    if m.vertical is not None and m.vertical.identified == 2:
+        if compare("vertical", float(np.degrees(np.linalg.norm(tilt))), rig.tilt_deg, max(m.vertical.tilt_sigma_deg)):
+            world = tilt
+    if m.field_world_uT is not None and not m.field_failure:
+        # the two earth frames (up and north) in the reference world: beyond the tilt, a turn about this recording's up
+        between = rot.multiply(earth.q_world_earth_from("enu", m.field_world_uT, up),
+                               rot.conjugate(earth.q_world_earth_from("enu", rig.field_world_uT, rig.up_world)))
+        twist = rot.multiply(between, rot.conjugate(rot.from_rotvec(tilt)))
+        north = math.degrees(2.0 * math.atan2(float(twist[1:] @ up), float(twist[0])))
+        north = (north + 180.0) % 360.0 - 180.0
+        if compare("north", abs(north), rig.north_deg, m.north_deg):
+            world = rot.to_rotvec(rot.multiply(rot.from_rotvec(up * math.radians(north)), rot.from_rotvec(world)))
+        dips = [math.degrees(math.asin(float(-(f @ u) / np.linalg.norm(f)))) for f, u in ((m.field_world_uT, up), (rig.field_world_uT, rig.up_world))]
+        compare("the field's dip", abs(dips[0] - dips[1]), rig.north_deg, m.north_deg)
+    if not m.single_axis and not m.body_failure:
+        between = rot.multiply(rot.conjugate(d.q_body), m.q_body)  # the reference-body rotation from the rig's q_body to this one's
+        if compare("q_body", float(np.degrees(rot.angle(between))), d.body_deg, m.body_deg):
+            out["body_rotvec"] = rot.to_rotvec(between).tolist()
+    if np.any(world):
+        out["world_rotvec"] = world.tolist()
+    if disagree:
+        out["disagrees"] = disagree
+    return out
 
 
 def align_rig(
@@ -35,7 +103,8 @@ def align_rig(
 ) -> Alignment:
     """``device``'s alignment with every rotation from ``rig`` (its device ``name``'s ``q_body``; ``q_world``
     from the rig's vertical and north in ``device.parent``'s convention) and only the clock from this
-    recording: the raw gyro ``imu`` against ``reference``, the declared latency taken out."""
+    recording: the raw gyro ``imu`` against ``reference``, the declared latency taken out. The rig is checked against
+    what this recording identifies (:func:`rig_check`: flag ``rig_disagrees``)."""
     start = time.perf_counter()
     same_samples(device, imu)
     clock = gyro_clock(reference, imu, settings, latency_s=latency_s)
@@ -44,14 +113,21 @@ def align_rig(
     flags = clock.flags + ((flag,) if flag else ())
     diagnostics = {**clock_diagnostics(clock, latency_s is not None, settings, reference), "observable": True, "rig": rig.recording,
                    "earth_convention": earth.convention_of(device.parent) or "", "body_from": f"rig ({d.method})"}
+    if rig.weak:
+        flags += tuple(f"rig_weak: {w} in the rig's calibration, accepted (--accept-weak); its 1-sigma is carried into the score" for w in rig.weak)
     if imu.mag_uT is not None:  # the rig's rotations need no field; a disturbed one is still said
         check = field_check(reference, imu, clock, rot.to_matrix(d.q_body), settings)
         diagnostics.update(check.as_dict())
         flags += tuple(f"{reason} (the estimator's magnetometer is disturbed; the rig's rotations are not)" for reason in check.reasons(settings))
+    if not clock.failure:
+        diagnostics["rig_check"] = checked = rig_check(rig, name, reference, imu, clock, settings, latency_s)
+        if checked.get("disagrees"):
+            flags += ("rig_disagrees: this recording does not measure the rig's rotations: " + "; ".join(checked["disagrees"])
+                      + ": a rig of another session (a mount that moved, another room's north or vertical)?",)
     return Alignment(
         signed(q_world), signed(d.q_body), clock.offset_s, clock.drift_ppm, "rig",
         uncertainty={"offset_s": clock.offset_sigma_s, "drift_ppm": clock.drift_sigma_ppm, "world_deg": float("nan") if flag else rig.north_deg,
-                     "body_deg": d.body_deg, "body_definition_deg": d.body_definition_deg},
+                     "body_deg": d.body_deg, "body_definition_deg": d.body_definition_deg, "tilt_deg": rig.tilt_deg},
         diagnostics=diagnostics,
         flags=flags,
         runtime_s=time.perf_counter() - start,
