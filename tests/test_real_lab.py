@@ -394,6 +394,30 @@ def test_attitude_only_pairs_with_a_quaternion_mistake_fail_the_fast_method(broa
     assert bad.status == "failed" and any(r.startswith("permutation") for r in bad.alignment.failure)
 
 
+@pytest.mark.parametrize("mistake", ["reference xyzw", "reference conjugated", "another trial's attitude"])
+def test_method_none_tests_the_claim_that_the_files_are_aligned(broad_sessions, mistake):
+    """--method none (the user says the files are aligned) tests it: the rotations that best align the scored pairs lie
+    within a few degrees of the identity for the dataset's own alignment (VQF's mean heading error), and a reference
+    read as x, y, z, w, a conjugated one, or another trial's attitude under the device fail the device (exit 3), the
+    first two naming the mistake."""
+    from imubench import estimators
+
+    s = broad_sessions["02"]
+    att = estimators.estimate(s.devices["imu"], "vqf9d")
+    good = ev.evaluate(ev.Session(s.reference, {"imu": att}), method="none", mask="movement").devices["imu"]
+    assert good.status == "ok" and (good.alignment is None or not good.alignment.failure)
+    ref, dev = s.reference, att
+    if mistake == "another trial's attitude":
+        other = estimators.estimate(broad_sessions["07"].devices["imu"], "vqf9d")
+        dev = dataclasses.replace(other, t_s=other.t_s - other.t_s[0] + att.t_s[0])
+    else:
+        ref = dataclasses.replace(ref, q_wxyz=ref.q_wxyz[:, [1, 2, 3, 0]] if "xyzw" in mistake else rot.conjugate(ref.q_wxyz))
+    bad = ev.evaluate(ev.Session(ref, {"imu": dev}), method="none", mask="movement").devices["imu"]
+    assert bad.status == "failed" and bad.alignment.failure[0].startswith("claim_wrong"), bad.alignment
+    if mistake != "another trial's attitude":  # the mistake is named among what explains the pair
+        assert f"the reference's quaternions read as {'x, y, z, w order' if 'xyzw' in mistake else 'conjugated'}" in bad.alignment.failure[0]
+
+
 def test_method_none_says_which_frames_it_assumed_to_be_one(broad_sessions):
     from imubench import estimators
 

@@ -4,8 +4,10 @@
   that takes nothing from its output (the rig's, else physics), the mean error the fit absorbed, and
   what that check says of the inputs (:data:`GROSS_ERRORS` fail the fitted score too;
   :data:`MAGNETIC` flag it).
-- With ``--method none``, :func:`synchronised_check`: each raw device's gyro against the reference as the
-  files are (a quaternion order, a conjugation, a gyro axis swapped fail the device).
+- With ``--method none``, :func:`synchronised_check`: the claim that the files are synchronised and aligned, tested:
+  each raw device's gyro against the reference as the files are, and every device's scored pairs against the
+  rotations that align them best (a quaternion order, a conjugation, a gyro axis swapped, another recording fail
+  the device).
 
 Pure numpy; no I/O.
 """
@@ -23,7 +25,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.over_time import DEFAULT_WINDOWS
 from imubench.score import MaskSpec, score
-from imubench.sync.alignment import Alignment
+from imubench.sync.alignment import Acceptance, Alignment
 from imubench.sync.methods import METHODS, AlignMethod, AlignOptions, AlignRequest, run_fit
 
 
@@ -34,19 +36,69 @@ GROSS_ERRORS = ("rates_mirrored", "rates_disagree", "gyro_residual", "peak_corre
 MAGNETIC = ("field_disturbed", "hard_iron_changed", "frames_disagree")
 
 
-def synchronised_check(devices: dict, reference: AttitudeSeries, raw: Mapping[str, ImuSeries]) -> dict:
-    """With ``--method none`` (nothing fitted), each raw device's gyro against the reference as they are: a gross
-    mistake (quaternion order, conjugation, a gyro axis swapped; :func:`~imubench.sync.physics.rate_mismatch`)
-    fails the device (its score is then ``unreliable``), with the identity alignment ``none`` assumes."""
+def claimed_alignment(q_ref: Any, q_dev: Any, acceptance: Acceptance = Acceptance()) -> tuple[tuple[str, ...], tuple[str, ...], dict[str, float]]:
+    """The claim that scored pairs (``q_ref``, ``q_dev``: the reference's and the device's attitudes in the reference's
+    frames at the same times, as ``--method none`` scores them) are aligned, against the rotations ``q_ref ~ A q_dev B``
+    that align them best (:func:`imubench.sync.fast.closed_form_rotations`): the failures (the claim is wrong:
+    ``A`` or ``B`` beyond ``max_claim_deg`` from the identity, or the pair not explained by any rotation), the flags
+    (``claim_differs``: beyond ``claim_flag_deg``), and what was measured. A pair that one of the common mistakes of
+    :data:`imubench.sync.gross.MISTAKES` undone explains far better names it."""
+    from imubench.sync.fast import closed_form_rotations
+    from imubench.sync.gross import BETTER_BY, MISTAKES
+
+    def fit(a_ref: Any, a_dev: Any) -> tuple[Any, Any, float]:
+        a, b, _ = closed_form_rotations(a_ref, a_dev)
+        return a, b, float(np.degrees(np.sqrt(np.mean(rot.angle_between(a_ref, rot.multiply(rot.multiply(a, a_dev), b)) ** 2))))
+
+    q_ref, q_dev = np.asarray(q_ref, dtype=float), np.asarray(q_dev, dtype=float)
+    a, b, residual = fit(q_ref, q_dev)
+    world, body = (float(np.degrees(rot.angle(x))) for x in (a, b))
+    measured = {"claim_world_deg": world, "claim_body_deg": body, "claim_residual_deg": residual}
+    limit = acceptance.max_claim_deg
+    failures, flags = [], []
+    if max(world, body) > limit or residual > limit:
+        explained = []
+        for mistake, undo in MISTAKES.items():
+            for which in ("reference", "device"):
+                fixed = (undo(q_ref), q_dev) if which == "reference" else (q_ref, undo(q_dev))
+                a2, b2, r2 = fit(*fixed)
+                if r2 < BETTER_BY * residual and max(float(np.degrees(rot.angle(a2))), float(np.degrees(rot.angle(b2)))) <= limit:
+                    explained.append((r2, f"the {which}'s quaternions read as {mistake}"))
+        named = ""
+        if explained:  # two mistakes can explain one pair (a reorder and a conjugation of the other file compose to a rotation)
+            explained.sort()
+            named = (f"; with {explained[0][1]}, they are aligned ({explained[0][0]:.2f} deg RMS left"
+                     + "".join(f"; or with {what}, {r:.2f}" for r, what in explained[1:]) + ": the fit cannot tell which file)")
+        failures.append(f"claim_wrong: the files are not synchronised and aligned as --method none takes them: the rotations that best "
+                        f"align them are {world:.1f} deg (world) and {body:.1f} deg (body) from the identity and leave {residual:.1f} deg "
+                        f"RMS (at most {limit:g} expected){named or ': quaternions in another order or convention, another recording, or another clock'}"
+                        "; score with --method fast or physics to find the alignment")
+    elif max(world, body) > acceptance.claim_flag_deg:
+        flags.append(f"claim_differs: the rotations that best align the files are {world:.1f} deg (world) and {body:.1f} deg (body) from the "
+                     "identity --method none takes: the files are not aligned as stated, or the device's mean error is that large")
+    return tuple(failures), tuple(flags), measured
+
+
+def synchronised_check(devices: dict, reference: AttitudeSeries, raw: Mapping[str, ImuSeries], acceptance: Acceptance = Acceptance()) -> dict:
+    """With ``--method none`` (nothing fitted), the claim tested: each raw device's gyro against the reference as they are
+    (a quaternion order, a conjugation, a gyro axis swapped; :func:`~imubench.sync.physics.rate_mismatch`), and every
+    device's scored pairs against the rotations that align them best (:func:`claimed_alignment`). A wrong claim fails
+    the device (its score is then ``unreliable``), with the identity alignment ``none`` assumes."""
     from imubench.sync.physics import synchronised_rates_check
 
     out = dict(devices)
-    for name, imu in raw.items():
-        failure = synchronised_rates_check(reference, imu)
-        if failure:
-            out[name] = dataclasses.replace(devices[name], alignment=Alignment(
-                [1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, "none", status="failed", failure=failure,
-                diagnostics={"observable": True, "assumed": "synchronised and aligned (--method none)"}))
+    for name, dev in devices.items():
+        failure: tuple[str, ...] = synchronised_rates_check(reference, raw[name]) if name in raw else ()
+        flags: tuple[str, ...] = ()
+        diagnostics: dict[str, Any] = {"observable": True, "assumed": "synchronised and aligned (--method none)"}
+        if dev.samples is not None and len(dev.samples.t_s) >= 10:
+            wrong, flags, measured = claimed_alignment(dev.samples.q_ref_wxyz, dev.samples.q_dev_wxyz, acceptance)
+            failure += wrong
+            diagnostics.update(measured)
+        if failure or flags:
+            out[name] = dataclasses.replace(dev, alignment=Alignment(
+                [1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, "none", status="failed" if failure else "ok", failure=failure,
+                flags=flags, diagnostics=diagnostics))
     return out
 
 

@@ -167,7 +167,7 @@ def evaluate(
             devices = {name: gate(d, options.acceptance.max_score_sigma_deg) for name, d in devices.items()}
     if spec.fit is None:
         with stages("gyro check"):
-            devices = synchronised_check(devices, session.reference, raw)
+            devices = synchronised_check(devices, session.reference, raw, options.acceptance)
     if spec.fitted:
         with stages("absolute"):
             devices = absolute_scores(devices, reference, absolute_fits, attitudes, mask, max_interval_s, windows=windows)
