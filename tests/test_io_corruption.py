@@ -165,7 +165,7 @@ def test_binary_bytes_in_a_csv_name_the_file(tmp_path):
         ("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0.01,1,0,0\n", "line 3: expected 5 cells"),
         ("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0.01,1,0,x,0\n", "line 3: column 'qy': expected a number, got 'x'"),
         ("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0.01,nan,0,0,0\n", "line 3: column 'qw': expected a finite number"),
-        ("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0,1,0,0,0\n", "line 3: expected strictly increasing timestamps, got duplicated"),
+        ("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0.01,1,0,0,0\n0.005,1,0,0,0\n", "line 4: expected strictly increasing timestamps, got decreasing"),
         ("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0.01,0,0,0,0\n", "line 3: expected a unit quaternion"),
         ("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0.01,,0,0,0\n", "line 3: column 'qw': expected a number, got ''"),
         ("", "the file is empty"),
@@ -176,6 +176,21 @@ def test_attitude_csv_errors_are_precise(tmp_path, body, match):
     p.write_text(body)
     with pytest.raises(ImubenchError, match=match):
         io.read(p, format="attitude-csv")
+
+
+@pytest.mark.parametrize("fmt", ["attitude-csv", "tum", "imu-csv"])
+def test_a_stamp_given_twice_is_dropped_with_a_finding_naming_it(tmp_path, fmt):
+    """A real file's stamp given twice: the later row dropped (the first kept), the finding naming how many and the first."""
+    p = tmp_path / "a.txt"
+    rows = {"attitude-csv": ("t_s,qw,qx,qy,qz\n", "{t},1,0,0,0\n"), "tum": ("", "{t} 0 0 0 0 0 0 1\n"),
+            "imu-csv": ("t_s,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2\n", "{t},0,0,0,0,0,9.81\n")}[fmt]
+    stamps = [0.0, 0.01, 0.02, 0.02, 0.03, 0.03, 0.04]
+    p.write_text(rows[0] + "".join(rows[1].format(t=t) for t in stamps))
+    recording = io.read(p, format=fmt)
+    series = next(iter(recording.streams.values()))
+    np.testing.assert_array_equal(series.t_s, [0.0, 0.01, 0.02, 0.03, 0.04])
+    (finding,) = recording.metadata["findings"]
+    assert finding["check"] == "duplicated_stamps" and finding["message"].startswith("2 sample(s) repeat the stamp before them, the first at sample 3")
 
 
 @pytest.mark.parametrize("kind", ["imu", "attitude", "ic3"])

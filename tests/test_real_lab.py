@@ -331,6 +331,49 @@ def test_a_symlink_loop_in_a_recording_folder_is_an_error_not_a_traceback(tmp_pa
                                                         "devices": {"imu": {"file": "x", "kind": "raw-imu"}}}))
     assert main(["score", str(tmp_path), "--filter", "vqf9d", "--method", "physics"]) == 2
     assert "cannot be resolved" in capsys.readouterr().err
+    # the same loop named as a file: the project's error naming it, as reference or device, of every format
+    for args in (["--reference", str(tmp_path / "x"), "--device", f"imu={BROAD['02']}#imu", "--filter", "vqf9d"],
+                 ["--reference", f"{BROAD['02']}#optical", "--device", f"imu={tmp_path / 'x'}"],
+                 ["--reference", f"{tmp_path / 'x'}#optical", "--device", f"imu={tmp_path / 'y'}#imu", "--filter", "vqf9d"]):
+        assert main(["score", *args]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("imubench: error: ") and "Traceback" not in err and str(tmp_path) in err and "loop" in err.lower()
+
+
+def test_real_files_as_they_come_are_scored_with_findings(broad_sessions, tmp_path):
+    """What a real mocap export holds: a stamp given twice, quaternions of norm 0.964 (rounded, or the exporter's own
+    interpolation), IMU stamps a host read late (up to 11.5 ms at a 6 ms median): scored, each said in the data health;
+    a quaternion 20 % off unit norm is still refused, naming its line."""
+    from imubench.io import attitude_csv, imu_csv
+
+    s = broad_sessions["02"]
+    imu = s.devices["imu"].window(0, 30000)
+    ref = s.reference.subset(s.reference.t_s <= imu.t_s[-1])
+    attitude_csv.write(ref, tmp_path / "ref.csv")
+    lines = (tmp_path / "ref.csv").read_text().splitlines(keepends=True)
+    header = next(i for i, line in enumerate(lines) if line.startswith("t_s"))
+    body = lines[header + 1:]
+    scaled = [",".join([c[0], *(f"{0.964 * float(v):.9g}" if v else v for v in c[1:5]), *c[5:]]) + "\n"
+              for c in (line.rstrip("\n").split(",") for line in body)]
+    scaled.insert(5000, scaled[4999])  # one stamp twice
+    (tmp_path / "ref.csv").write_text("".join(lines[: header + 1] + scaled))
+    rng = np.random.default_rng(7)
+    late = rng.uniform(0.0, 0.0115, len(imu.t_s)) * (rng.random(len(imu.t_s)) < 0.2)  # a host's read, late now and then
+    t = np.maximum.accumulate(np.arange(len(imu.t_s)) * 0.006 + late) + np.arange(len(imu.t_s)) * 1e-6  # in order, as it stamps them
+    imu_csv.write(dataclasses.replace(imu, t_s=imu.t_s[0] + t), tmp_path / "imu.csv")
+    result = ev.evaluate(load_session(reference=str(tmp_path / "ref.csv"), devices=[("imu", str(tmp_path / "imu.csv"))], raw=True),
+                         method="fast", estimator="vqf9d")
+    found = {f.check: f for f in result.health}
+    assert "1 sample(s) repeat the stamp before them, the first at sample 5000" in found["duplicated_stamps"].message
+    assert "quaternion(s) have a norm off 1" in found["quaternion_norm"].message and "0.964" in found["quaternion_norm"].message
+    assert found["jitter"].stream == "imu (raw)" and "from one rate's line at 6.001 ms intervals" in found["jitter"].message
+    assert result.devices["imu"].errors.n_samples > 1000
+    cells = scaled[7000].rstrip("\n").split(",")
+    scaled[7000] = ",".join([cells[0], "0.8", "0", "0", "0", *cells[5:]]) + "\n"
+    (tmp_path / "ref.csv").write_text("".join(lines[: header + 1] + scaled))
+    with pytest.raises(ImubenchError, match=r"norm 1 \+- 0.1 as a file holds it\), got norm 0.8") as err:
+        attitude_csv.read(tmp_path / "ref.csv")
+    assert err.value.line == header + 2 + 7000
 
 
 def test_a_manifest_with_a_key_given_twice_is_refused_naming_the_line(tmp_path):

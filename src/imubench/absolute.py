@@ -39,43 +39,45 @@ MAGNETIC = ("field_disturbed", "hard_iron_changed", "frames_disagree")
 def claimed_alignment(q_ref: Any, q_dev: Any, acceptance: Acceptance = Acceptance()) -> tuple[tuple[str, ...], tuple[str, ...], dict[str, float]]:
     """The claim that scored pairs (``q_ref``, ``q_dev``: the reference's and the device's attitudes in the reference's
     frames at the same times, as ``--method none`` scores them) are aligned, against the rotations ``q_ref ~ A q_dev B``
-    that align them best (:func:`imubench.sync.fast.closed_form_rotations`): the failures (the claim is wrong:
-    ``A`` or ``B`` beyond ``max_claim_deg`` from the identity, or the pair not explained by any rotation), the flags
-    (``claim_differs``: beyond ``claim_flag_deg``), and what was measured. A pair that one of the common mistakes of
-    :data:`imubench.sync.gross.MISTAKES` undone explains far better names it."""
+    that align them best (:func:`imubench.sync.fast.closed_form_rotations`), compared by what each leaves (RMS angle;
+    under a single-axis motion the best rotations are a family, what they leave is not): the failures (the claim is
+    wrong: it leaves ``max_claim_deg`` more than the best rotations, or the best leave more than that, or a common
+    mistake of :data:`imubench.sync.gross.MISTAKES` undone explains a pair the claim leaves more than that of, named),
+    the flags (``claim_differs``: it leaves ``claim_flag_deg`` more) and what was measured."""
     from imubench.sync.fast import closed_form_rotations
     from imubench.sync.gross import BETTER_BY, MISTAKES
 
-    def fit(a_ref: Any, a_dev: Any) -> tuple[Any, Any, float]:
+    def rms(a_ref: Any, a_dev: Any) -> float:
+        return float(np.degrees(np.sqrt(np.mean(rot.angle_between(a_ref, a_dev) ** 2))))
+
+    def fit(a_ref: Any, a_dev: Any) -> float:
         a, b, _ = closed_form_rotations(a_ref, a_dev)
-        return a, b, float(np.degrees(np.sqrt(np.mean(rot.angle_between(a_ref, rot.multiply(rot.multiply(a, a_dev), b)) ** 2))))
+        return rms(a_ref, rot.multiply(rot.multiply(a, a_dev), b))
 
     q_ref, q_dev = np.asarray(q_ref, dtype=float), np.asarray(q_dev, dtype=float)
-    a, b, residual = fit(q_ref, q_dev)
-    world, body = (float(np.degrees(rot.angle(x))) for x in (a, b))
-    measured = {"claim_world_deg": world, "claim_body_deg": body, "claim_residual_deg": residual}
+    claimed, best = rms(q_ref, q_dev), fit(q_ref, q_dev)
+    measured = {"claim_residual_deg": claimed, "best_residual_deg": best}
     limit = acceptance.max_claim_deg
-    failures, flags = [], []
-    if max(world, body) > limit or residual > limit:
-        explained = []
+    explained = []
+    if claimed > limit:
         for mistake, undo in MISTAKES.items():
             for which in ("reference", "device"):
-                fixed = (undo(q_ref), q_dev) if which == "reference" else (q_ref, undo(q_dev))
-                a2, b2, r2 = fit(*fixed)
-                if r2 < BETTER_BY * residual and max(float(np.degrees(rot.angle(a2))), float(np.degrees(rot.angle(b2)))) <= limit:
+                r2 = fit(undo(q_ref), q_dev) if which == "reference" else fit(q_ref, undo(q_dev))
+                if r2 < BETTER_BY * best:
                     explained.append((r2, f"the {which}'s quaternions read as {mistake}"))
-        named = ""
+    failures, flags = [], []
+    if claimed - best > limit or best > limit or explained:
+        named = ": quaternions in another order or convention, another recording, or another clock"
         if explained:  # two mistakes can explain one pair (a reorder and a conjugation of the other file compose to a rotation)
             explained.sort()
             named = (f"; with {explained[0][1]}, they are aligned ({explained[0][0]:.2f} deg RMS left"
                      + "".join(f"; or with {what}, {r:.2f}" for r, what in explained[1:]) + ": the fit cannot tell which file)")
-        failures.append(f"claim_wrong: the files are not synchronised and aligned as --method none takes them: the rotations that best "
-                        f"align them are {world:.1f} deg (world) and {body:.1f} deg (body) from the identity and leave {residual:.1f} deg "
-                        f"RMS (at most {limit:g} expected){named or ': quaternions in another order or convention, another recording, or another clock'}"
-                        "; score with --method fast or physics to find the alignment")
-    elif max(world, body) > acceptance.claim_flag_deg:
-        flags.append(f"claim_differs: the rotations that best align the files are {world:.1f} deg (world) and {body:.1f} deg (body) from the "
-                     "identity --method none takes: the files are not aligned as stated, or the device's mean error is that large")
+        failures.append(f"claim_wrong: the files are not synchronised and aligned as --method none takes them: as given they differ by "
+                        f"{claimed:.1f} deg RMS, the rotations that align them best leave {best:.1f} (at most {limit:g} expected of either, "
+                        f"and between them){named}; score with --method fast or physics to find the alignment")
+    elif claimed - best > acceptance.claim_flag_deg:
+        flags.append(f"claim_differs: as given the files differ by {claimed:.1f} deg RMS, the rotations that align them best leave {best:.1f}: "
+                     "they are not aligned as stated, or the device's mean error is that large")
     return tuple(failures), tuple(flags), measured
 
 

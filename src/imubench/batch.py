@@ -41,6 +41,7 @@ from pathlib import Path
 from typing import Any
 
 from imubench.core.errors import ImubenchError
+from imubench.io.files import resolved
 from imubench.sync.methods import METHODS
 
 COLUMNS = ("job", "trial", "seed", "estimator", "params", "method", "rms_roll_deg", "rms_pitch_deg", "rms_yaw_deg",
@@ -100,7 +101,7 @@ def recording_keys(value: Any, config: Path) -> list[str]:
     for k, entry in enumerate(value):
         where = f"recordings[{k}]"
         if isinstance(entry, str):
-            path = (config.parent / entry).resolve()
+            path = resolved(config.parent / entry)
             if not (path.is_dir() or path.is_file()):
                 raise ImubenchError(f"{where}: {entry!r} is neither a folder nor a file", source=config)
             out.append(str(path))
@@ -110,7 +111,7 @@ def recording_keys(value: Any, config: Path) -> list[str]:
                 from imubench.io import split_stream
 
                 file, stream = split_stream(spec)
-                full = str((config.parent / file).resolve())
+                full = str(resolved(config.parent / file))
                 return f"{full}#{stream}" if stream else full
             out.append(json.dumps({"reference": absolute(entry["reference"]),
                                    "devices": {n: absolute(v) for n, v in sorted(entry["devices"].items())}}, sort_keys=True))

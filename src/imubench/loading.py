@@ -247,7 +247,9 @@ def _reference_ahead(spec: str, device_specs: Sequence[str], marker_method: str,
         return load_reference(spec, marker_method=marker_method, marker_names=marker_names, stages=stages), stages.seconds
 
     path = Path(io.split_stream(spec)[0])
-    alone = all(Path(io.split_stream(d)[0]).resolve() != path.resolve() for d in device_specs)  # however it is spelled
+    from imubench.io.files import resolved
+
+    alone = all(resolved(io.split_stream(d)[0]) != resolved(path) for d in device_specs)  # however it is spelled
     return ahead(read, path, what=f"reading the reference {spec}", alone=alone)
 
 

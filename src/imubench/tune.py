@@ -59,6 +59,7 @@ import numpy as np
 
 from imubench.batch import MAX_JOBS, Job, plain_value, recording_keys
 from imubench.core.errors import ImubenchError
+from imubench.io.files import resolved
 from imubench.sync.methods import METHODS, scoring_kind
 
 KEYS = ("estimator", "trials", "seeds", "recordings", "method", "rig", "margin_deg", "grid", "space", "search")
@@ -139,7 +140,7 @@ def load_tune_config(path: str | Path, *, force: bool = False) -> TuneConfig:
         raise ImubenchError(f"rig: method \"rig\" takes a rig file (rig = \"RIG.json\", imubench calibrate), and only it; got "
                             f"method {method!r} and rig {rig!r}", source=p)
     if rig:
-        rig_path = (p.parent / rig).resolve()
+        rig_path = resolved(p.parent / rig)
         if not rig_path.is_file():
             raise ImubenchError(f"rig: {rig!r} is not a file", source=p)
         rig = str(rig_path)

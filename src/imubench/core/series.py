@@ -95,6 +95,55 @@ def check_timestamps(t_s: Any, source: str, *, min_samples: int = 1) -> NDArray[
     return _frozen(t)
 
 
+#: A quaternion as a file holds it (rounded to a few digits, a mocap export's own interpolation) may be this far
+#: from a unit norm and be read as the rotation it points to, normalised, with a finding; further it is no rotation.
+RECORDED_NORM_TOLERANCE = 0.1
+
+
+def as_recorded_stamps(t_s: Any, source: str) -> tuple[NDArray[np.intp], list[dict[str, str]]]:
+    """What a file's stamps (``t_s``, seconds, in file order) keep before they make a series: each sample whose stamp
+    repeats the one before it is dropped (the first of each kept), with a finding naming how many and the first; the
+    indices kept. Stamps that go back in time are left for :func:`check_timestamps` to refuse."""
+    t = np.asarray(t_s, dtype=float)
+    if t.ndim != 1 or len(t) < 2:
+        return np.arange(len(t)), []
+    repeated = np.flatnonzero(np.diff(t) == 0) + 1
+    if not len(repeated):
+        return np.arange(len(t)), []
+    keep = np.setdiff1d(np.arange(len(t)), repeated)
+    return keep, [{"check": "duplicated_stamps", "message": (
+        f"{len(repeated)} sample(s) repeat the stamp before them, the first at sample {int(repeated[0])} ({t[repeated[0]]!r} s): "
+        "each dropped, the first sample of a stamp kept")}]
+
+
+def as_recorded_quaternions(q: Any, source: str) -> tuple[FloatArray, list[dict[str, str]]]:
+    """A file's quaternions normalised where their norm is within :data:`RECORDED_NORM_TOLERANCE` of 1 (with a finding
+    where any is further from it than a rounding, :data:`~imubench.core.rotations.UNIT_NORM_TOLERANCE`); beyond, the
+    project error naming the first. Gaps (all four NaN) are left as they are."""
+    from imubench.core.rotations import UNIT_NORM_TOLERANCE
+
+    arr = np.asarray(q, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] != 4 or not len(arr):
+        return arr, []
+    gap = np.isnan(arr).all(axis=1)
+    with np.errstate(over="ignore", invalid="ignore"):
+        norm = np.linalg.norm(arr, axis=1)
+    off = np.abs(norm - 1.0)
+    bad = ~gap & ~(off <= RECORDED_NORM_TOLERANCE)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise ImubenchError(f"expected a unit quaternion [w, x, y, z] (norm 1 +- {RECORDED_NORM_TOLERANCE:g} as a file holds it), got norm "
+                            f"{norm[k]:.6g}", source=source, sample=k)
+    loose = ~gap & (off > UNIT_NORM_TOLERANCE)
+    out = np.where(gap[:, None], arr, arr / np.where(gap, 1.0, norm)[:, None])
+    if not loose.any():
+        return out, []
+    worst = int(np.argmax(np.where(loose, off, -1.0)))
+    return out, [{"check": "quaternion_norm", "message": (
+        f"{int(loose.sum())} quaternion(s) have a norm off 1 by more than {UNIT_NORM_TOLERANCE:g}, the first at sample "
+        f"{int(np.argmax(loose))}, the furthest {norm[worst]:.4g} at sample {worst}: normalised (their direction kept)")}]
+
+
 def _check_vectors(values: Any, n: int, what: str, source: str, limit: float) -> FloatArray:
     arr = np.asarray(values, dtype=float)
     if arr.shape != (n, 3):

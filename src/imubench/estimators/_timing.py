@@ -11,8 +11,22 @@ from imubench.core.series import ImuSeries
 RATE_TOLERANCE = 0.1
 #: Stamps within this fraction of an interval of one straight line (sample index against time) are a
 #: fixed-rate sensor's samples stamped with noise (a host's USB or Bluetooth stamps): the filter runs at
-#: the line's rate. Further off, a sample may be missing or doubled, and the rate is not one rate.
+#: the line's rate.
 STAMP_NOISE = 0.5
+#: Stamps that stray further, but within this many intervals of the line, are a host's stamps of a fixed-rate sensor
+#: read late now and then (a mocap export's IMU column: 11.5 ms at 6 ms): the filter still runs at the line's rate,
+#: and the data health says how far they jitter (:func:`stamp_jitter`, check ``jitter``). Beyond, the rate is not one rate.
+JITTER_LIMIT = 5.0
+
+
+def stamp_jitter(t_s: np.ndarray) -> tuple[float, float, float]:
+    """How far stamps ``t_s`` stray from one rate's straight line (sample index against time): the line's interval, the
+    largest and the RMS distance from it, seconds."""
+    t = np.asarray(t_s, dtype=float)
+    k = np.arange(len(t), dtype=float)
+    slope, intercept = np.polyfit(k - k.mean(), t - t.mean(), 1)
+    res = (t - t.mean()) - (intercept + slope * (k - k.mean()))
+    return float(slope), float(np.abs(res).max()), float(np.sqrt(np.mean(res**2)))
 
 
 def sample_time(imu: ImuSeries) -> tuple[float, bool]:
@@ -26,15 +40,13 @@ def sample_time(imu: ImuSeries) -> tuple[float, bool]:
     off = np.abs(dt - ts) > RATE_TOLERANCE * ts
     if not off.any():
         return ts, False
-    k = np.arange(len(t), dtype=float)
-    slope, intercept = np.polyfit(k - k.mean(), t - t.mean(), 1)
-    res = (t - t.mean()) - (intercept + slope * (k - k.mean()))
-    if slope > 0 and float(np.abs(res).max()) <= STAMP_NOISE * slope:
-        return float(slope), True
+    slope, worst, _ = stamp_jitter(t)
+    if slope > 0 and worst <= JITTER_LIMIT * slope:
+        return slope, True
     first = int(np.argmax(off)) + 1
     raise ImubenchError(
         f"this filter needs a fixed sample rate: interval {dt[first - 1]:.6g} s before this sample, median {ts:.6g} s; the stamps "
-        f"stray up to {float(np.abs(res).max()) * 1e3:.3g} ms from one rate's line (at most {STAMP_NOISE:g} interval for stamp noise)",
+        f"stray up to {worst * 1e3:.3g} ms from one rate's line (at most {JITTER_LIMIT:g} intervals for a host's stamps)",
         source=imu.source,
         sample=first,
     )

@@ -118,7 +118,7 @@ class Check:
 
 #: The built-in checks: id -> the attribute of :mod:`imubench.health.checks` that holds it, in the order they run.
 BUILTIN: dict[str, str] = {name: f"imubench.health.checks:{name.upper()}" for name in (
-    "saturation", "repeated", "clock_jump", "gap", "magnitude", "glitch", "rigid_fit", "gap_filled", "units",
+    "saturation", "repeated", "clock_jump", "gap", "jitter", "magnitude", "glitch", "rigid_fit", "gap_filled", "units",
     "reference_rate", "magnetic_disturbance")}
 ENTRY_POINT_GROUP = "imubench.checks"
 #: The health checks by id (built-in, then entry points').

@@ -113,6 +113,26 @@ def _intervals(t: NDArray[np.float64], stream: str, clock: str, which: str) -> l
     return out
 
 
+#: Raw stamps that stray from one rate's line by more than this share of an interval are said (check ``jitter``).
+JITTER_FINDING = 0.1
+
+
+def _jitter(target: Target) -> list[Finding]:
+    """Raw stamps that stray from one rate's line (:func:`imubench.estimators._timing.stamp_jitter`): a fixed-rate filter
+    runs at the line's rate on them, whose samples are then placed that far from when they were taken."""
+    from imubench.estimators._timing import stamp_jitter
+
+    t = target.series.t_s
+    if len(t) < 10:
+        return []
+    interval, worst, rms = stamp_jitter(t)
+    if not interval > 0 or worst <= JITTER_FINDING * interval:
+        return []
+    return [Finding(target.stream, "jitter", f"the stamps stray up to {worst * 1e3:.3g} ms ({rms * 1e3:.3g} ms RMS) from one rate's line at "
+                    f"{interval * 1e3:.4g} ms intervals ({1.0 / interval:.6g} Hz): a fixed-rate filter runs at that rate, each sample placed "
+                    "where the line puts it", 0, len(t), clock=target.series.clock)]
+
+
 def _magnitude(target: Target) -> list[Finding]:
     """The accelerometer's norm at rest against gravity, the magnetometer's against the earth's field indoors."""
     imu, stream, out = target.series, target.stream, []
@@ -222,6 +242,8 @@ CLOCK_JUMP = Check("clock_jump", ("raw", "attitude", "reference"), lambda t: _in
                    False, {"median_intervals": JUMP_FACTOR, "min_s": JUMP_MIN_S}, "intervals over 1 s and over 100 times the median")
 GAP = Check("gap", ("raw", "attitude", "reference"), lambda t: _intervals(t.series.t_s, t.stream, t.series.clock, "gap"), False,
             {"median_intervals": GAP_FINDING_FACTOR, "min_s": GAP_FINDING_MIN_S}, "intervals over 10 times the median (and over 50 ms)")
+JITTER = Check("jitter", ("raw",), _jitter, False, {"interval_share": JITTER_FINDING},
+               "raw stamps that stray from one rate's line by over a tenth of an interval (a host's stamps)")
 MAGNITUDE = Check("magnitude", ("raw",), _magnitude, False, {"gravity_tolerance": GRAVITY_TOLERANCE, "field_uT": FIELD_UT},
                   "an accelerometer norm at rest off gravity, a field outside 15-100 uT")
 GLITCH = Check("glitch", ("reference",), _glitch, True, {"max_rigid_rate_rad_s": MAX_RIGID_RATE_RAD_S, "glitch_span_s": GLITCH_SPAN_S},

@@ -23,7 +23,7 @@ import os
 import numpy as np
 
 from imubench.core.errors import ImubenchError
-from imubench.core.series import AttitudeSeries, Recording, check_timestamps
+from imubench.core.series import AttitudeSeries, Recording, as_recorded_quaternions, as_recorded_stamps, check_timestamps
 from imubench.io.files import new_text_file
 from imubench.io.format import Format, by_first_line
 from imubench.io.table_writer import write_rows
@@ -43,6 +43,8 @@ def sniff(header: str) -> bool:
 def read(path: str | os.PathLike[str]) -> Recording:
     """One ``AttitudeSeries`` stream named ``attitude``."""
     table = read_table(path, required=COLUMNS, gap_group=QUAT, allow_extra=True, what="attitude CSV")
+    keep, findings = as_recorded_stamps(table.columns["t_s"], str(table.path))  # a stamp given twice: the first row kept
+    table = table.rows(keep)
     ok = ~table.gap_rows
     masks = {}
     for name in table.extra:
@@ -58,6 +60,9 @@ def read(path: str | os.PathLike[str]) -> Recording:
     if not ok.any():
         raise ImubenchError("every row is a gap: expected at least one quaternion", source=table.path)
     q = np.column_stack([table.columns[c] for c in QUAT])
+    with at_lines(table.path, table.lines):
+        q, normed = as_recorded_quaternions(q, str(table.path))
+    findings += normed
     t = table.columns["t_s"]
     with at_lines(table.path, table.lines):  # samples and gaps together increase in time
         check_timestamps(t, str(table.path))
@@ -72,7 +77,8 @@ def read(path: str | os.PathLike[str]) -> Recording:
             gap_t_s=t[~ok],
             masks=masks,
         )
-    return Recording({STREAM: series}, metadata=dict(table.meta), source=str(table.path))
+    return Recording({STREAM: series}, metadata={**table.meta, **({"findings": [*table.meta.get("findings", []), *findings]} if findings else {})},
+                     source=str(table.path))
 
 
 def write(series: AttitudeSeries, path: str | os.PathLike[str], *, overwrite: bool = False) -> None:

@@ -43,6 +43,15 @@ def regular_file(path: str | os.PathLike[str]) -> Path:
     return p
 
 
+def resolved(path: str | os.PathLike[str]) -> Path:
+    """``path`` made absolute with every symlink followed; a symlink loop (or a path that cannot be followed) is the
+    project error naming it, not pathlib's ``RuntimeError``."""
+    try:
+        return Path(path).resolve()
+    except (RuntimeError, OSError) as err:  # a symlink loop is RuntimeError before Python 3.13, OSError after
+        raise ImubenchError(f"cannot follow the path: {err}", source=path) from None
+
+
 def read_bytes(path: str | os.PathLike[str]) -> bytes:
     """The bytes of a regular file, or the project error naming it."""
     p = regular_file(path)

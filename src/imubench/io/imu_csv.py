@@ -18,7 +18,7 @@ import os
 import numpy as np
 
 from imubench.core.errors import ImubenchError
-from imubench.core.series import ImuSeries, Recording
+from imubench.core.series import ImuSeries, Recording, as_recorded_stamps
 from imubench.io.files import new_text_file
 from imubench.io.format import Format, by_first_line
 from imubench.io.table_writer import TableAppender, fmt, write_rows
@@ -46,6 +46,9 @@ def read(path: str | os.PathLike[str]) -> Recording:
         raise ImubenchError("expected the magnetometer once, in microtesla (mag_*_uT) or arbitrary units (mag_*_au), not both",
                             source=table.path)
     mag = next((group for group in (MAG, MAG_AU) if group[0] in cols), None)
+    keep, findings = as_recorded_stamps(cols["t_s"], str(table.path))  # a stamp given twice: the first row kept
+    table = table.rows(keep)
+    cols = table.columns
     with at_lines(table.path, table.lines):
         series = ImuSeries(
             cols["t_s"],
@@ -57,7 +60,8 @@ def read(path: str | os.PathLike[str]) -> Recording:
             clock=table.meta.get("clock", ""),
             mag_units="arbitrary" if mag == MAG_AU else None,
         )
-    return Recording({STREAM: series}, metadata=dict(table.meta), source=str(table.path))
+    return Recording({STREAM: series}, metadata={**table.meta, **({"findings": [*table.meta.get("findings", []), *findings]} if findings else {})},
+                     source=str(table.path))
 
 
 def _header_and_meta(frame: str, clock: str, mag: bool, arbitrary: bool = False) -> tuple[list[str], dict[str, str]]:

@@ -34,7 +34,7 @@ from typing import Any
 from imubench.core.errors import ImubenchError
 from imubench.core.latency import parse_latency
 from imubench.core.series import MAG_UNITS
-from imubench.io.files import read_json
+from imubench.io.files import read_json, resolved
 from imubench.io.results import write_json
 
 NAME = "manifest.json"
@@ -71,11 +71,10 @@ def _inside(folder: Path, name: str, where: str, path: Path, allow_outside: bool
     target = folder / name
     if not allow_outside:
         try:
-            root = folder.resolve()
-            resolved = target.resolve()
-        except (RuntimeError, OSError) as err:  # a symlink loop (RuntimeError before Python 3.13)
-            raise ImubenchError(f"{where}: {name!r} cannot be resolved: {err}", source=path) from None
-        if resolved != root and root not in resolved.parents:
+            root, resolved_target = resolved(folder), resolved(target)
+        except ImubenchError as err:
+            raise ImubenchError(f"{where}: {name!r} cannot be resolved: {err.message}", source=path) from None
+        if resolved_target != root and root not in resolved_target.parents:
             raise ImubenchError(
                 f"{where}: {name!r} is outside the recording folder; a manifest names files inside its folder"
                 " (pass --allow-outside to read it anyway)",

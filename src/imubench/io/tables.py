@@ -86,6 +86,11 @@ class Table:
     extra: list[str] = field(default_factory=list)
     gap_rows: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
+    def rows(self, keep: NDArray[np.intp]) -> Table:
+        """The table of the rows ``keep`` (indices, in order)."""
+        return Table(self.path, {k: v[keep] for k, v in self.columns.items()}, self.lines[keep], self.meta, self.extra,
+                     self.gap_rows[keep] if len(self.gap_rows) else self.gap_rows)
+
 
 def first_content_line(lines: Sequence[str]) -> tuple[int, str] | None:
     """Index and text of the first line that is neither blank nor a ``#`` comment."""

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from imubench.core.errors import ImubenchError
-from imubench.core.series import AttitudeSeries, Recording
+from imubench.core.series import AttitudeSeries, Recording, as_recorded_quaternions, as_recorded_stamps
 from imubench.io.files import new_text_file
 from imubench.io.format import Format, by_first_line
 from imubench.io.tables import at_lines, parse_number, read_text_lines
@@ -60,8 +60,13 @@ def read(path: str | os.PathLike[str]) -> Recording:
     if not rows:
         raise ImubenchError(f"expected lines of {' '.join(COLUMNS)}, the file has none", source=p)
     data = np.array(rows)
-    with at_lines(p, np.array(row_lines)):
-        series = AttitudeSeries(data[:, 0], data[:, [7, 4, 5, 6]], parent=meta.get("parent_frame", "tum_world"),
+    keep, repeated = as_recorded_stamps(data[:, 0], str(p))  # a stamp given twice: the first line kept
+    data, lines_kept = data[keep], np.array(row_lines)[keep]
+    findings += repeated
+    with at_lines(p, lines_kept):
+        q, normed = as_recorded_quaternions(data[:, [7, 4, 5, 6]], str(p))
+        findings += normed
+        series = AttitudeSeries(data[:, 0], q, parent=meta.get("parent_frame", "tum_world"),
                                 child=meta.get("child_frame", "tum_body"), source=str(p), clock=meta.get("clock", "tum"))
     if findings:
         meta["findings"] = findings

@@ -137,11 +137,11 @@ class Acceptance:
             gyro does not measure the reference's motion (saturated, another recording).
         max_score_sigma_deg: an absolute alignment's (physics, a rig) stated uncertainty carried through the score: a
             total RMSE whose 1-sigma from it exceeds this (degrees) is no score of the device (:mod:`imubench.score_sigma`).
-        max_claim_deg: with ``--method none`` (the files say they are aligned), the rotations that best align the scored
-            pairs may lie this far from the identity, and leave this much RMS, at most (degrees); beyond, the claim is
-            wrong (a quaternion order, a conjugation, another recording). BROAD's own alignment: 0.1-3.0 deg with good
-            filters, 23 deg with the WB-3 EKF diverging on a fast translation; mistakes 87-164 deg.
-        claim_flag_deg: ... and beyond this they are said (flag ``claim_differs``), the score kept.
+        max_claim_deg: with ``--method none`` (the files say they are aligned), the scored pairs as given may differ by this
+            much RMS more than the rotations that align them best leave, and those leave this much at most (degrees);
+            beyond, the claim is wrong (a quaternion order, a conjugation, another recording). BROAD's own alignment:
+            0.1-1.0 deg more with good filters, 9 deg with the WB-3 EKF diverging on a fast translation; mistakes 87-164 deg.
+        claim_flag_deg: ... and beyond this the difference is said (flag ``claim_differs``), the score kept.
     """
 
     min_peak_correlation: float = 0.7
