@@ -70,11 +70,15 @@ def test_true_alignment_score_equals_an_independent_computation(sim_c, tmp_path)
     np.testing.assert_allclose(result["devices"]["wb3"]["alignment"]["q_world_wxyz"], truth["earth_frames_wxyz"]["enu"], atol=1e-15)
 
 
-def test_unaligned_synthetic_devices_score_badly(sim_c, tmp_path):
-    assert main(["-q", "score", str(sim_c), "--align", "none", "--json", str(tmp_path / "n.json")]) == 0
+def test_unaligned_synthetic_devices_score_badly_and_fail_the_claim(sim_c, tmp_path):
+    """The virtual lab's devices are not aligned with its Vicon: --align none's claim fails (exit 3), the errors kept as
+    unreliable, far from what the best rotations leave."""
+    assert main(["-q", "score", str(sim_c), "--align", "none", "--json", str(tmp_path / "n.json")]) == 3
     result = json.loads((tmp_path / "n.json").read_text())
     assert set(result["devices"]) == {"ic3"}  # the raw WB-3 needs --filter
-    assert result["devices"]["ic3"]["total_rmse_deg"] > 20.0
+    dev = result["devices"]["ic3"]
+    assert dev["status"] == "failed" and dev["unreliable"]["total_rmse_deg"] > 20.0
+    assert dev["alignment"]["failure"][0].startswith("claim_wrong")
 
 
 def test_folder_errors(sim_c, tmp_path, capsys):

@@ -144,6 +144,16 @@ def as_recorded_quaternions(q: Any, source: str) -> tuple[FloatArray, list[dict[
         f"{int(np.argmax(loose))}, the furthest {norm[worst]:.4g} at sample {worst}: normalised (their direction kept)")}]
 
 
+def stamp_jitter(t_s: np.ndarray) -> tuple[float, float, float]:
+    """How far stamps ``t_s`` stray from one rate's straight line (sample index against time): the line's interval, the
+    largest and the RMS distance from it, seconds."""
+    t = np.asarray(t_s, dtype=float)
+    k = np.arange(len(t), dtype=float)
+    slope, intercept = np.polyfit(k - k.mean(), t - t.mean(), 1)
+    res = (t - t.mean()) - (intercept + slope * (k - k.mean()))
+    return float(slope), float(np.abs(res).max()), float(np.sqrt(np.mean(res**2)))
+
+
 def _check_vectors(values: Any, n: int, what: str, source: str, limit: float) -> FloatArray:
     arr = np.asarray(values, dtype=float)
     if arr.shape != (n, 3):

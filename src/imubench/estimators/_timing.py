@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from imubench.core.errors import ImubenchError
-from imubench.core.series import ImuSeries
+from imubench.core.series import ImuSeries, stamp_jitter
 
 #: Largest relative deviation of one interval from the median that counts as a fixed rate as it is.
 RATE_TOLERANCE = 0.1
@@ -17,16 +17,6 @@ STAMP_NOISE = 0.5
 #: read late now and then (a mocap export's IMU column: 11.5 ms at 6 ms): the filter still runs at the line's rate,
 #: and the data health says how far they jitter (:func:`stamp_jitter`, check ``jitter``). Beyond, the rate is not one rate.
 JITTER_LIMIT = 5.0
-
-
-def stamp_jitter(t_s: np.ndarray) -> tuple[float, float, float]:
-    """How far stamps ``t_s`` stray from one rate's straight line (sample index against time): the line's interval, the
-    largest and the RMS distance from it, seconds."""
-    t = np.asarray(t_s, dtype=float)
-    k = np.arange(len(t), dtype=float)
-    slope, intercept = np.polyfit(k - k.mean(), t - t.mean(), 1)
-    res = (t - t.mean()) - (intercept + slope * (k - k.mean()))
-    return float(slope), float(np.abs(res).max()), float(np.sqrt(np.mean(res**2)))
 
 
 def sample_time(imu: ImuSeries) -> tuple[float, bool]:

@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from imubench.core import rotations as rot
 from imubench.core.filters import runs as _runs
-from imubench.core.series import NOMINAL_FIELD_UT, STANDARD_GRAVITY, AttitudeSeries, ImuSeries
+from imubench.core.series import NOMINAL_FIELD_UT, STANDARD_GRAVITY, AttitudeSeries, ImuSeries, stamp_jitter
 from imubench.health import MAX_SPANS, Check, Finding, Target, finding_of_runs, finding_of_spans
 from imubench.markers import FILLED_MASK, MAX_FIT_RESIDUAL_M, MISFIT_MASK
 
@@ -118,10 +118,8 @@ JITTER_FINDING = 0.1
 
 
 def _jitter(target: Target) -> list[Finding]:
-    """Raw stamps that stray from one rate's line (:func:`imubench.estimators._timing.stamp_jitter`): a fixed-rate filter
+    """Raw stamps that stray from one rate's line (:func:`imubench.core.series.stamp_jitter`): a fixed-rate filter
     runs at the line's rate on them, whose samples are then placed that far from when they were taken."""
-    from imubench.estimators._timing import stamp_jitter
-
     t = target.series.t_s
     if len(t) < 10:
         return []
