@@ -28,7 +28,7 @@ from imubench.loading import load_rig, load_session
 from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
-TRIALS = ("B", "lowrot", "magnet", "iron", "gapfill", "jitter", "tilted")
+TRIALS = ("B", "lowrot", "translation", "magnet", "iron", "gapfill", "jitter", "tilted")
 FILTERS = ("vqf9d", "wb3")
 
 

@@ -233,16 +233,40 @@ def _sim_score(folder, method, rig=None, estimator="wb3"):
     return result, result.devices["wb3"]
 
 
-@pytest.mark.parametrize("trial, reason", [("lowrot", "north_not_identified"), ("magnet", "field_disturbed"), ("iron", "hard_iron_changed")])
+@pytest.mark.parametrize("trial, reason", [("lowrot", "north_not_identified"), ("magnet", "field_disturbed"), ("iron", "hard_iron_changed"),
+                                           ("translation", "north_not_identified")])
 def test_failure_mode_trials_fail_physics_loudly_and_the_rig_scores_them(tmp_path_factory, rig_from_b, trial, reason):
     folder = simulated_folder(tmp_path_factory, trial, 3)
     _, dev = _sim_score(folder, "physics")
     assert dev.status == "failed" and any(r.startswith(reason) for r in dev.alignment.failure)
     result, rigged = _sim_score(folder, "rig", rig_from_b)
     assert rigged.status == "ok"
-    assert abs(rigged.errors.total_rmse_deg - rigged.true_errors.total_rmse_deg) < 0.3  # the rig's rotations, not this trial's
+    assert abs(rigged.errors.total_rmse_deg - rigged.true_errors.total_rmse_deg) < 0.03  # the rig's rotations, not this trial's
     if trial in ("magnet", "iron"):
         assert any(f.check == "magnetic_disturbance" for f in result.health)
+    if trial in ("lowrot", "translation"):  # the field seen from one side: its offset held at the prior, and the world's tilt level
+        np.testing.assert_allclose(dev.alignment.diagnostics["hard_iron_uT"], 0.0, atol=1e-6)
+        assert any(f.startswith("field_axis_unobservable: 3 direction(s)") for f in dev.alignment.flags)
+        assert any(f.startswith("tilt_not_identified") for f in dev.alignment.flags)
+
+
+def test_a_translated_trial_carries_the_frame_and_its_accelerometer_feels_it(tmp_path_factory):
+    """The virtual lab's hand-carried trial: the markers move with the frame (sinusoids of 0.3 m per axis), the accelerometer
+    reads the carried acceleration in its own frame, the gyro does not see it."""
+    from imubench.sim import load_trial, simulate
+
+    carried, still = (simulate(load_trial("translation", overrides), 2) for overrides in (None, {"motion": {"x": {"amplitude_m": 1e-9},
+                                                                                                           "y": {"amplitude_m": 1e-9},
+                                                                                                           "z": {"amplitude_m": 1e-9}}}))
+    moved = carried.truth.markers_m["V0"] - still.truth.markers_m["V0"]
+    assert 0.1 < np.abs(moved).max() <= 2 * 0.3 + 1e-9  # sinusoids of 0.3 m in all, from where they start
+    np.testing.assert_allclose(carried.truth.sites["wb3"].gyr_rad_s, still.truth.sites["wb3"].gyr_rad_s, atol=1e-12)
+    t = carried.truth.t_s
+    a_world = np.gradient(np.gradient(moved, t, axis=0), t, axis=0)  # the carried acceleration, world frame
+    felt = carried.truth.sites["wb3"].acc_m_s2 - still.truth.sites["wb3"].acc_m_s2
+    r = rot.to_matrix(carried.truth.sites["wb3"].q_world_site)
+    inner = slice(10, -10)
+    np.testing.assert_allclose(np.einsum("nij,nj->ni", r, felt)[inner], a_world[inner], atol=2e-3)
 
 
 def test_an_attached_magnet_is_found_where_it_was_attached(tmp_path_factory):

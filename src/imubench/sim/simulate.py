@@ -160,6 +160,19 @@ def magnet_field(truth: Truth, magnet: Mapping[str, Any]) -> Truth:
     return replace(truth, sites=MappingProxyType(sites))
 
 
+def carried(truth: Truth, slide: JointMotion | None) -> Truth:
+    """``truth`` with the whole L-frame carried along ``slide`` (its positions, velocities and accelerations in the Vicon
+    world, metres; ``x, y, z`` for joints): every site and marker moved with it, each accelerometer's specific force
+    given the carried acceleration in its own frame. Rotations, and so the gyros, are untouched; a magnet in the room
+    (:func:`magnet_field`, after this) sees the sites where they now are."""
+    if slide is None:
+        return truth
+    p, _, a = slide(truth.t_s)
+    sites = {name: replace(site, pos_m=site.pos_m + p, acc_m_s2=site.acc_m_s2 + np.einsum("nji,nj->ni", rot.to_matrix(site.q_world_site), a))
+             for name, site in truth.sites.items()}
+    return replace(truth, sites=MappingProxyType(sites), markers_m=MappingProxyType({m: v + p for m, v in truth.markers_m.items()}))
+
+
 def _tau(f_hz: float) -> float:
     return 1.0 / (2.0 * math.pi * f_hz)
 
@@ -180,6 +193,8 @@ def _run(trial: Trial, seed: int, keep: Callable[[int, Mapping[str, np.ndarray]]
     cfg = trial.config
     grid = devices.Grid(cfg["truth_rate_hz"], _truth_samples(trial))
     motion = JointMotion(dict(trial.profiles), initial_rad=trial.initial_rad, active_s=trial.active_s, rng=rng_for(seed, "motion"))
+    slide = JointMotion(dict(trial.translation), initial_rad=(0.0, 0.0, 0.0), active_s=trial.active_s, rng=rng_for(seed, "translation"),
+                        joints=("x", "y", "z")) if trial.translation else None
     field = cfg["field"]
     heading_draw = rng_for(seed, "field").uniform(0.0, 2 * math.pi)
     heading = heading_draw if field["north_heading_deg"] == RANDOM else math.radians(field["north_heading_deg"])
@@ -211,7 +226,7 @@ def _run(trial: Trial, seed: int, keep: Callable[[int, Mapping[str, np.ndarray]]
             ThreadPoolExecutor(1, thread_name_prefix="imubench-truth") as behind:
         pending, kept = play(starts[0]), None
         for k, i0 in enumerate(starts):
-            truth = magnet_field(pending.result(), field["magnet"])
+            truth = magnet_field(carried(pending.result(), slide), field["magnet"])
             if k + 1 < len(starts):
                 pending = play(starts[k + 1])
             if kept is not None:

@@ -15,7 +15,7 @@ import math
 import os
 import tomllib
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib.resources import files
 from pathlib import Path
 from typing import Any
@@ -27,6 +27,8 @@ RANDOM = "random"
 _TRIAL_KEYS = {"description", "duration_s", "motion"}
 _MOTION_KEYS = {"initial_deg", "rest_s"}
 _JOINTS = ("yaw", "pitch", "roll")
+#: The axes the whole L-frame may be carried along (Vicon world, metres): ``[motion.x]`` etc., free ``sines`` only.
+TRANSLATION_AXES = ("x", "y", "z")
 
 
 def _resource(name: str):
@@ -91,10 +93,17 @@ def _range(spec: Mapping[str, Any], key: str, where: str, *, positive: bool = Tr
     return float(v[0]), float(v[1])
 
 
-def _profile(spec: Any, where: str) -> Profile:
+def _profile(spec: Any, where: str, *, translation: bool = False) -> Profile:
     if not isinstance(spec, dict):
         raise ImubenchError(f"{where}: expected a section with kind = \"swings\" or \"sines\"")
     kind = spec.get("kind")
+    if translation:  # metres, free motion only
+        if kind != "sines" or set(spec) - {"kind", "components", "amplitude_m", "frequency_hz", "ramp_s"}:
+            raise ImubenchError(f"{where}: a translation is kind = \"sines\" with components, amplitude_m, frequency_hz (and ramp_s)")
+        count, amp, ramp = spec.get("components"), spec.get("amplitude_m"), spec.get("ramp_s", 2.0)
+        if not (isinstance(count, int) and not isinstance(count, bool) and count >= 1 and _is_number(amp) and amp > 0 and _is_number(ramp) and ramp > 0):
+            raise ImubenchError(f"{where}: expected a positive integer components and positive amplitude_m and ramp_s")
+        return Sines(count, float(amp), _range(spec, "frequency_hz", where), float(ramp))
     keys = {"swings": {"kind", "count", "amplitude_deg", "peak_rate_deg_s"}, "sines": {"kind", "components", "amplitude_deg", "frequency_hz", "ramp_s"}}
     if kind not in keys:
         raise ImubenchError(f"{where}.kind: expected \"swings\" or \"sines\", got {kind!r}")
@@ -129,6 +138,8 @@ class Trial:
         active_s: (start, end) of the motion, seconds.
         profiles: joint name -> profile.
         config: every device and environment setting after the overrides (``defaults.toml``'s shape).
+        translation: axis (``x``, ``y``, ``z`` of the Vicon world) -> the profile of the whole L-frame carried along it,
+            metres (a hand-held frame, as BROAD's translation trials are); empty: the tripod stands.
     """
 
     name: str
@@ -139,6 +150,7 @@ class Trial:
     active_s: tuple[float, float]
     profiles: Mapping[str, Profile]
     config: Mapping[str, Any]
+    translation: Mapping[str, Profile] = field(default_factory=dict)
 
 
 def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
@@ -194,9 +206,9 @@ def load_trial(name_or_path: str | os.PathLike[str], overrides: Mapping[str, Any
         raise ImubenchError(f"{source}: duration_s must be positive, got {duration!r}")
     if not isinstance(motion_raw, dict):
         raise ImubenchError(f"{source}: motion must be a section")
-    unknown = set(motion_raw) - _MOTION_KEYS - set(_JOINTS)
+    unknown = set(motion_raw) - _MOTION_KEYS - set(_JOINTS) - set(TRANSLATION_AXES)
     if unknown:
-        raise ImubenchError(f"{source}: unknown keys {sorted(unknown)} in [motion] (known: initial_deg, rest_s, {', '.join(_JOINTS)})")
+        raise ImubenchError(f"{source}: unknown keys {sorted(unknown)} in [motion] (known: initial_deg, rest_s, {', '.join(_JOINTS + TRANSLATION_AXES)})")
     initial = motion_raw.get("initial_deg", [0.0, 0.0, 0.0])
     rest = motion_raw.get("rest_s", [2.0, 2.0])
     if not (isinstance(initial, list) and len(initial) == 3 and all(_is_number(v) for v in initial)):
@@ -204,6 +216,7 @@ def load_trial(name_or_path: str | os.PathLike[str], overrides: Mapping[str, Any
     if not (isinstance(rest, list) and len(rest) == 2 and all(_is_number(v) and v >= 0 for v in rest) and sum(rest) < duration):
         raise ImubenchError(f"{source}: motion.rest_s: expected [start, end] >= 0 seconds shorter than the trial, got {rest!r}")
     profiles = {j: _profile(motion_raw[j], f"{source}: motion.{j}") for j in _JOINTS if j in motion_raw}
+    translation = {a: _profile(motion_raw[a], f"{source}: motion.{a}", translation=True) for a in TRANSLATION_AXES if a in motion_raw}
     return Trial(
         name=name,
         source=source,
@@ -213,4 +226,5 @@ def load_trial(name_or_path: str | os.PathLike[str], overrides: Mapping[str, Any
         active_s=(float(rest[0]), float(duration - rest[1])),
         profiles=profiles,
         config=config,
+        translation=translation,
     )
