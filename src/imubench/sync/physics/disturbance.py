@@ -37,9 +37,11 @@ class FieldCheck:
 
     Attributes:
         heading_p95_deg: the 95th percentile of the field's heading deviation in the reference world,
-            degrees, judged ``against`` position (a gradient fitted to the reference's positions: a
-            magnet fixed in the room) or over time (without positions).
-        against: ``"against position"`` or ``"over time"``.
+            degrees, of the field smoothed over ``field_smooth_s``: over time, and where the reference has
+            positions, the larger of that and a gradient fitted to its positions smoothed alike (a magnet
+            fixed in the room). Smoothed alike, a fast hand's motion (a magnetometer that lags or vibrates in
+            step with where it is) is no gradient: BROAD 16 gives 1.1 deg where the unsmoothed fit gave 3.5.
+        against: ``"over time and against position"`` or ``"over time"``.
         offset_change_uT: the largest step of the magnetometer's offset (device frame), microtesla:
             the mean residual over windows of ``offset_window_s``, split where its two sides' means
             differ most. A hard iron on the device that changed (a magnet attached mid-trial) steps
@@ -75,10 +77,30 @@ def field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray
     """How far the magnetometer samples ``m_dev`` (device frame, uT) are from one fixed field
     ``field_world`` (reference world) seen through ``B`` (``r_body``) and the reference (``r_ref_t``,
     world -> body matrices, at reference times ``tau``) with one offset ``hard_iron`` (device frame):
-    the field's heading in the world against position (``positions``, metres, a gradient fitted to
-    them) or, without positions, over time (smoothed over ``field_smooth_s``), and the offset's change
-    between windows (:class:`FieldCheck`)."""
+    the field's heading in the world (smoothed over ``field_smooth_s``) over time and against position
+    (``positions``, metres, smoothed alike, a gradient fitted to them), and the offset's change between
+    windows (:class:`FieldCheck`)."""
+    # the offset first: the residual's mean over windows, in the device frame, and its largest step (the split of the windows,
+    # two at least on each side, whose two sides' mean offsets differ most: the fit's one offset sits between them)
+    residual = m_dev - hard_iron - np.einsum("ij,njk,k->ni", r_body, r_ref_t, field_world)
+    win = np.floor((tau - tau[0]) / settings.offset_window_s).astype(np.int64)
+    counts = np.bincount(win)
+    sums = np.stack([np.bincount(win, weights=residual[:, k]) for k in range(3)], axis=1)
+    full = counts >= max(10, 0.5 * counts.max())
+    window_means = sums[full] / counts[full, None]
+    change, split = 0.0, 0
+    for k in range(2, len(window_means) - 1):
+        step = float(np.linalg.norm(window_means[:k].mean(axis=0) - window_means[k:].mean(axis=0)))
+        if step > change:
+            change, split = step, k
+    stepped = change > settings.max_offset_change_uT
+    side = np.zeros(len(tau), dtype=np.int64)  # where the offset stepped, each side is one field with its own offset
+    if stepped:
+        side = (win >= np.flatnonzero(full)[split]).astype(np.int64)
     world = np.einsum("nji,nj->ni", r_ref_t, (m_dev - hard_iron) @ r_body)  # R_ref B^T (m - h)
+    for k in np.unique(side):  # each side's own offset: a hard iron attached mid-recording is no heading change
+        if stepped:
+            world[side == k] = np.einsum("nji,nj->ni", r_ref_t[side == k], (m_dev[side == k] - hard_iron - np.median(residual[side == k], axis=0)) @ r_body)
     mean = np.median(world, axis=0)
     heading0 = math.atan2(mean[1], mean[0])
 
@@ -86,33 +108,25 @@ def field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray
         return np.abs(np.degrees(np.angle(np.exp(1j * (np.arctan2(v[:, 1], v[:, 0]) - heading0)))))
 
     interval = float(np.median(np.diff(tau))) if len(tau) > 1 else 1.0
-    smooth = np.column_stack([gaussian_smooth(world[:, k], settings.field_smooth_s / max(interval, 1e-9)) for k in range(3)])
+    sigma = settings.field_smooth_s / max(interval, 1e-9)
+    smooth = np.column_stack([gaussian_smooth(world[:, k], sigma) for k in range(3)])
     over_time = off(smooth)
     against = "over time"
     variation = float(np.percentile(over_time, 95))
-    if positions is not None:
+    if positions is not None:  # the smoothed field against the positions smoothed alike: a fast hand's motion, whose delayed or
+        # vibrating magnetometer errs in step with where it is, is no field fixed in the room (BROAD 16: 3.5 deg unsmoothed, 1.1 over time)
         known = np.isfinite(positions).all(axis=1)
         if known.sum() >= 100 and np.ptp(positions[known], axis=0).max() > 0.05:
-            x = np.hstack([np.ones((int(known.sum()), 1)), positions[known] - positions[known].mean(axis=0)])
-            coef, *_ = np.linalg.lstsq(x, world[known], rcond=None)
-            variation = float(np.percentile(off(x @ coef), 95))
-            against = "against position"
+            weight = gaussian_smooth(known.astype(float), sigma)
+            placed = np.column_stack([gaussian_smooth(np.where(known, positions[:, k], 0.0), sigma) for k in range(3)]) / np.maximum(weight, 1e-12)[:, None]
+            inner = known & (weight > 0.99)
+            if inner.sum() >= 100:
+                x = np.hstack([np.ones((int(inner.sum()), 1)), placed[inner] - placed[inner].mean(axis=0)])
+                coef, *_ = np.linalg.lstsq(x, smooth[inner], rcond=None)
+                variation = max(variation, float(np.percentile(off(x @ coef), 95)))  # a magnet passed quickly shows over time
+                against = "over time and against position"
     bad = over_time > settings.max_field_heading_deg if variation > settings.max_field_heading_deg else np.zeros(len(tau), dtype=bool)
-    # the offset: the residual's mean over windows, in the device frame
-    residual = m_dev - hard_iron - np.einsum("ij,njk,k->ni", r_body, r_ref_t, field_world)
-    win = np.floor((tau - tau[0]) / settings.offset_window_s).astype(np.int64)
-    counts = np.bincount(win)
-    sums = np.stack([np.bincount(win, weights=residual[:, k]) for k in range(3)], axis=1)
-    full = counts >= max(10, 0.5 * counts.max())
-    window_means = sums[full] / counts[full, None]
-    # the offset's largest step: the split of the windows (two at least on each side) whose two sides' mean
-    # offsets differ most (the fit's one offset sits between them, so each side's residual shows half of it)
-    change, split = 0.0, 0
-    for k in range(2, len(window_means) - 1):
-        step = float(np.linalg.norm(window_means[:k].mean(axis=0) - window_means[k:].mean(axis=0)))
-        if step > change:
-            change, split = step, k
-    if change > settings.max_offset_change_uT:  # the shorter side is the disturbed one
+    if stepped:  # the shorter side is the disturbed one
         windows = np.flatnonzero(full)
         moved = np.zeros(len(counts), dtype=bool)
         moved[windows[split:] if split >= len(windows) - split else windows[:split]] = True

@@ -48,9 +48,10 @@ class PhysicsSettings:
             ``q_body``) that differ by more than this many of their combined 1-sigma fail the
             alignment: one of them (usually the field: a magnet near the path, a hard iron that
             moved) does not measure the rig. They are never averaged then.
-        max_field_heading_deg: the field is disturbed where its heading in the reference world
-            varies with position (or, without positions, over time) by more than this (95th
-            percentile). BROAD: 1.0-1.3 deg undisturbed, 7.2 with a magnet near the path.
+        max_field_heading_deg: the field is disturbed where its heading in the reference world, smoothed over
+            ``field_smooth_s``, varies over time or with position by more than this (95th percentile): BROAD 1.1-2.2 deg
+            undisturbed (16's fast translation 1.1), 5.2 with a magnet near the path (30); the virtual lab's B 0.2-0.5,
+            magnet 4.4-5.2.
         field_smooth_s: the time scale the field's variation over time is judged on.
         rate_span_smooth_s, min_rate_mismatch_rad_s, rate_mismatch_factor: a span at least the first long
             where the reference's rate differs from the gyro's by more than the second and than the third
