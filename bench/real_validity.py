@@ -7,8 +7,8 @@ authors (q_body identity, clock offset 0, no drift; for an estimator in conventi
 from c into ENU). Its optical stream is 1/240 s early against the gyro (docs/sync.md): every run here is on
 the corrected clock (``--reference-delay broad``), so that the claim to compare with is offset 0.
 
-Per trial (02, 07: undisturbed rotation; 10: slow translation, little rotation; 30: a magnet fixed near the
-path), filter (VQF 9D, the WB-3 EKF) and method (none: the dataset's alignment; physics; rig: calibrated on
+Per trial (02, 07: undisturbed rotation; 10: slow translation, little rotation; 16: fast translation, the magnetometer
+barely turning; 30: a magnet fixed near the path), filter (VQF 9D, the WB-3 EKF) and method (none: the dataset's alignment; physics; rig: calibrated on
 another undisturbed rotation trial, 07 for 02 and 02 for the rest; fast): the total RMSE over ``movement``
 and its difference from the dataset's, the status and why, the flags and data-health checks, and for physics
 and the rig each parameter's deviation from the dataset's (offset ms, q_body and q_world deg) with its stated
@@ -85,6 +85,12 @@ def run() -> dict:
                     row["body_definition_deg"] = al.uncertainty.get("body_definition_deg", math.nan)
                     row["world_deg"] = float(np.degrees(rot.angle_between(al.q_world, _dataset_world(dev.attitude.parent))))
                     row["world_sigma_deg"] = al.uncertainty.get("world_deg", math.nan)
+                    # q_world split as an earth frame is built: north about the dataset's up, and the up itself
+                    north, tilt = earth.heading_and_tilt_deg(al.q_world, _dataset_world(dev.attitude.parent), earth.convention_of(dev.attitude.parent))
+                    row["north_deg"], row["north_sigma_deg"] = north, al.uncertainty.get("world_deg", math.nan)
+                    row["tilt_deg"], row["tilt_sigma_deg"] = tilt, al.uncertainty.get("tilt_deg", math.nan)
+                    if dev.score_sigma is not None:
+                        row["score_sigma_deg"] = dev.score_sigma.total_deg
                     if "mag_delay" in row["flags"]:
                         row["mag_delay_ms"] = al.diagnostics["mag_delay_s"] * 1e3
                     if method == "physics":  # what physics measured of the field, the delay and gravity
@@ -109,11 +115,13 @@ def run() -> dict:
 def _coverage(rows) -> dict:
     out = {}
     for method in ("physics", "rig"):
-        for param in ("offset", "body", "world"):
+        for param in ("offset", "body", "north", "tilt"):
             unit = "ms" if param == "offset" else "deg"
             held = [r for r in rows if r["method"] == method and r["status"] == "ok" and math.isfinite(r.get(f"{param}_sigma_{unit}", math.nan))]
             inside = [abs(r[f"{param}_{unit}"]) <= r[f"{param}_sigma_{unit}"] for r in held]
-            out[f"{method}.{param}"] = {"runs": len(held), "covered": int(sum(inside)), "fraction": float(np.mean(inside)) if held else math.nan}
+            twice = [abs(r[f"{param}_{unit}"]) <= 2 * r[f"{param}_sigma_{unit}"] for r in held]
+            out[f"{method}.{param}"] = {"runs": len(held), "covered": int(sum(inside)), "fraction": float(np.mean(inside)) if held else math.nan,
+                                        "covered_2": int(sum(twice))}
         # the dataset's body frame is its own definition: against it, q_body's 1-sigma with how far the other sensors put the frame
         held = [r for r in rows if r["method"] == method and r["status"] == "ok" and math.isfinite(r.get("body_definition_deg", math.nan))]
         inside = [r["body_deg"] <= math.hypot(r["body_sigma_deg"], r["body_definition_deg"]) for r in held]
@@ -129,25 +137,31 @@ def markdown(doc: dict, seconds: float) -> str:
              "and why it failed; flags and data-health checks (besides `latency_not_declared` and `reference_clock`); for physics "
              f"and the rig (calibrated on {doc['rigs']['02']} for the others, on {doc['rigs']['07']} for trial 02) the deviation "
              "from the dataset's alignment of the offset (ms), q_body and q_world (deg), each with its stated 1-sigma.", "",
-             "| trial | filter | method | total | vs dataset | status | why / flags / health | offset +- 1-sigma | q_body +- 1-sigma | q_world +- 1-sigma |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| trial | filter | method | total | vs dataset | score 1-sigma | status | why / flags / health | offset +- 1-sigma | q_body +- 1-sigma | north +- 1-sigma | vertical +- 1-sigma |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in doc["rows"]:
         why = " / ".join(x for x in (r.get("failure", ""), r.get("flags", ""), ", ".join(r["health"])) if x)
-        cells = [f"{r['trial'][:2]}", r["filter"], r["method"], f"{r['total_rmse_deg']:.2f}", f"{r['vs_dataset_deg']:+.2f}", r["status"], why or "-"]
-        for param, unit in (("offset", "ms"), ("body", "deg"), ("world", "deg")):
+        sigma = r.get("score_sigma_deg")
+        cells = [f"{r['trial'][:2]}", r["filter"], r["method"], f"{r['total_rmse_deg']:.2f}", f"{r['vs_dataset_deg']:+.2f}",
+                 "-" if sigma is None else f"{sigma:.2f}", r["status"], why or "-"]
+        for param, unit in (("offset", "ms"), ("body", "deg"), ("north", "deg"), ("tilt", "deg")):
             v, s = r.get(f"{param}_{unit}"), r.get(f"{param}_sigma_{unit}")
             cells.append("-" if v is None or r["method"] in ("none", "fast") else f"{v:+.2f} +- {s:.2f}" if math.isfinite(s) else f"{v:+.2f}")
         lines.append("| " + " | ".join(cells) + " |")
-    lines += ["", "Coverage of the stated 1-sigma (|deviation| <= 1-sigma, among runs with status ok; `another definition`: q_body "
+    lines += ["", "Coverage of the stated 1-sigma (|deviation| within 1 and within 2 of it, among runs with status ok; north is q_world's "
+              "heading about the dataset's up, the vertical the angle between the two ups; `another definition`: q_body "
               "against hypot(its 1-sigma, `body_definition_deg`), how far the other sensors put the device frame, for an alignment "
               "that defines the frame otherwise, as the dataset's does):", ""]
-    lines += [f"- {k}: {v['covered']} of {v['runs']} ({v['fraction']:.0%})" for k, v in doc["coverage"].items() if v["runs"]]
+    lines += [f"- {k}: {v['covered']} of {v['runs']} ({v['fraction']:.0%})" + (f", within 2: {v['covered_2']}" if "covered_2" in v else "")
+              for k, v in doc["coverage"].items() if v["runs"]]
     passed = [r for r in doc["rows"] if r["method"] == "physics" and r["status"] == "ok"]
-    silent = [r for r in doc["rows"] if r["method"] == "physics" and r["status"] == "ok" and abs(r["vs_dataset_deg"]) > 1.0]
-    rig = [r["vs_dataset_deg"] for r in doc["rows"] if r["method"] == "rig"]
+    silent = {m: [r for r in doc["rows"] if r["method"] == m and r["status"] == "ok" and abs(r["vs_dataset_deg"]) > 1.0] for m in ("physics", "rig")}
+    rig = [r["vs_dataset_deg"] for r in doc["rows"] if r["method"] == "rig" and r["status"] == "ok"]
     lines += ["", f"Physics: {len(passed)} of {sum(r['method'] == 'physics' for r in doc['rows'])} runs pass, all within "
-              f"{max(abs(r['vs_dataset_deg']) for r in passed):.2f} deg of the dataset's score; {len(silent)} silently more than 1 deg off. "
-              f"Rig: {min(rig):+.2f} to {max(rig):+.2f} deg from the dataset's score.", "", _ranges(doc["rows"]),
+              f"{max(abs(r['vs_dataset_deg']) for r in passed):.2f} deg of the dataset's score; {len(silent['physics'])} silently (status ok) more "
+              f"than 1 deg off. Rig: {sum(r['method'] == 'rig' and r['status'] == 'ok' for r in doc['rows'])} of "
+              f"{sum(r['method'] == 'rig' for r in doc['rows'])} pass, {min(rig):+.2f} to {max(rig):+.2f} deg from the dataset's score; "
+              f"{len(silent['rig'])} silently more than 1 deg off.", "", _ranges(doc["rows"]),
               "", *_physics_table(doc["rows"]),
               "", f"({seconds:.0f} s.) Data: BROAD, Laidig et al., Data 6(7):72, 2021, CC BY 4.0."]
     return "\n".join(lines) + "\n"
@@ -168,8 +182,8 @@ def _physics_table(rows) -> list[str]:
                        f"{f['gravity_to_vertical_deg']:.2f} |")
     out += ["", "What physics checks before it trusts the field, on every trial (VQF 9D's run; docs/sync.md's table of reasons): the "
             "gyro's and the magnetometer's frames apart (and the most allowed, 3 x their combined 1-sigma), the field's heading "
-            "variation with position (95th percentile; at most 3 deg), the magnetometer offset's largest step (at most 4 uT), "
-            "north's 1-sigma (at most 2 deg), and the status:", "",
+            "variation smoothed over 1 s, over time and against position (95th percentile; at most 3 deg), the magnetometer "
+            "offset's largest step (at most 4 uT), north's 1-sigma (at most 2 deg), and the status:", "",
             "| trial | frames apart, deg (allowed) | heading variation, deg | offset step, uT | north 1-sigma, deg | status |",
             "| --- | --- | --- | --- | --- | --- |"]
     def num(v) -> str:

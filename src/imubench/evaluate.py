@@ -44,11 +44,11 @@ from imubench.score_sigma import gate
 from imubench.session import Session
 from imubench.sync import alignment_from_truth
 from imubench.sync import methods as align_methods
-from imubench.sync.alignment import Alignment
+from imubench.sync.alignment import Acceptance, Alignment
 from imubench.sync.methods import METHODS, AlignMethod, AlignOptions, AlignRequest, Fit, run_fit
 from imubench.sync.rig import Rig
 
-__all__ = ["METHODS", "AlignOptions", "Session", "calibrate", "estimate_devices", "evaluate"]
+__all__ = ["METHODS", "Acceptance", "AlignOptions", "Session", "calibrate", "estimate_devices", "evaluate"]
 
 
 def estimate_devices(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import sys
@@ -14,7 +15,7 @@ from imubench.cli.common import EXIT_FAILED, Command, add_recording_arguments, m
 from imubench.cli.tables import FORMATS, print_score
 from imubench.core.errors import ImubenchError
 from imubench.core.stages import Stages
-from imubench.evaluate import METHODS, AlignOptions, evaluate
+from imubench.evaluate import METHODS, Acceptance, AlignOptions, evaluate
 from imubench.io.results import check_new_file, write_columns, write_json
 from imubench.loading import load_alignments, load_rig, load_session
 from imubench.over_time import DEFAULT_WINDOWS
@@ -59,6 +60,10 @@ def add_arguments(p: argparse.ArgumentParser, common: argparse.ArgumentParser) -
     )
     p.add_argument("--rig", type=Path, metavar="RIG.json", help="a rig calibration (imubench calibrate): every rotation from it, "
                    "only the clock estimated; beside --method fast or ga-dtw, the absolute score")
+    p.add_argument("--score-tolerance", type=float, default=None, metavar="DEG",
+                   help="with physics or a rig: the most the alignment's stated 1-sigmas may move the total RMSE (its 1-sigma, degrees; "
+                        f"default {Acceptance().max_score_sigma_deg:g}) and a rig this recording disagrees with may move it; beyond, no score "
+                        "(exit 3)")
     p.add_argument(
         "--alignment",
         type=Path,
@@ -141,6 +146,10 @@ def run(args: argparse.Namespace) -> int:
         body_from=args.body_from, rig=load_rig(args.rig) if args.rig is not None else None,
         settings=settings, progress=bar,
     )
+    if args.score_tolerance is not None:
+        if not (math.isfinite(args.score_tolerance) and args.score_tolerance > 0):
+            raise ImubenchError(f"--score-tolerance: expected a positive number of degrees, got {args.score_tolerance}")
+        options = dataclasses.replace(options, acceptance=dataclasses.replace(options.acceptance, max_score_sigma_deg=args.score_tolerance))
     try:
         result = evaluate(session, method=args.method or "rig", estimator=args.filter, params=dict(args.param), options=options,
                           mask=args.mask, max_interval_s=args.max_interval, mask_unhealthy=args.mask_unhealthy, windows=args.relative)
