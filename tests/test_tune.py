@@ -135,6 +135,8 @@ def test_the_shipped_search_example_names_a_rig_that_is_broad_02s_calibration():
     fresh = calibrate(load_session(reference=f"{b02}#optical", devices=[("imu", f"{b02}#imu")], raw=True))
     assert abs(fresh.as_dict()["north_heading_deg"] - shipped.as_dict()["north_heading_deg"]) < 1e-9
     assert max(abs(a - b) for a, b in zip(fresh.devices["imu"].q_body, shipped.devices["imu"].q_body)) < 1e-9
+    assert max(abs(a - b) for a, b in zip(fresh.up_world, shipped.up_world)) < 1e-9 and abs(fresh.tilt_deg - shipped.tilt_deg) < 1e-9
+    assert shipped.weak == ()
 
 
 def test_a_search_interrupted_between_rounds_keeps_its_jobs_and_goes_on(tmp_path, monkeypatch, capsys):
