@@ -113,7 +113,7 @@ def markdown(doc: dict, seconds: float) -> str:
                              f"median error / 1-sigma {np.median([e / s for e, s in pairs]):.2f}")
     lines += ["", "What physics checks before it trusts the field (docs/sync.md's table of reasons; median over the seeds, min-max in "
               "brackets; VQF 9D's runs): the gyro's and the magnetometer's frames apart and the most allowed, the field's heading "
-              "variation (95th percentile; at most 3 deg), the magnetometer offset's largest step (at most 4 uT) and where the first "
+              "variation smoothed over 0.2 s, over time and against position (95th percentile; at most 4 deg), the magnetometer offset's largest step (at most 4 uT) and where the first "
               "disturbed span starts (reference time), north's 1-sigma (at most 2 deg):", "",
               "| trial | frames apart, deg | allowed, deg | heading variation, deg | offset step, uT | first disturbed span from, s | north 1-sigma, deg |",
               "| --- | --- | --- | --- | --- | --- | --- |"]

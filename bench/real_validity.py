@@ -182,7 +182,7 @@ def _physics_table(rows) -> list[str]:
                        f"{f['gravity_to_vertical_deg']:.2f} |")
     out += ["", "What physics checks before it trusts the field, on every trial (VQF 9D's run; docs/sync.md's table of reasons): the "
             "gyro's and the magnetometer's frames apart (and the most allowed, 3 x their combined 1-sigma), the field's heading "
-            "variation smoothed over 1 s, over time and against position (95th percentile; at most 3 deg), the magnetometer "
+            "variation smoothed over 0.2 s, over time and against position (95th percentile; at most 4 deg), the magnetometer "
             "offset's largest step (at most 4 uT), north's 1-sigma (at most 2 deg), and the status:", "",
             "| trial | frames apart, deg (allowed) | heading variation, deg | offset step, uT | north 1-sigma, deg | status |",
             "| --- | --- | --- | --- | --- | --- |"]

@@ -40,7 +40,7 @@ class FieldCheck:
             degrees, of the field smoothed over ``field_smooth_s``: over time, and where the reference has
             positions, the larger of that and a gradient fitted to its positions smoothed alike (a magnet
             fixed in the room). Smoothed alike, a fast hand's motion (a magnetometer that lags or vibrates in
-            step with where it is) is no gradient: BROAD 16 gives 1.1 deg where the unsmoothed fit gave 3.5.
+            step with where it is) is less of a gradient: BROAD 16 gives 2.5 deg where the unsmoothed fit gave 3.5.
         against: ``"over time and against position"`` or ``"over time"``.
         offset_change_uT: the largest step of the magnetometer's offset (device frame), microtesla:
             the mean residual over windows of ``offset_window_s``, split where its two sides' means
@@ -114,7 +114,7 @@ def field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray
     against = "over time"
     variation = float(np.percentile(over_time, 95))
     if positions is not None:  # the smoothed field against the positions smoothed alike: a fast hand's motion, whose delayed or
-        # vibrating magnetometer errs in step with where it is, is no field fixed in the room (BROAD 16: 3.5 deg unsmoothed, 1.1 over time)
+        # vibrating magnetometer errs in step with where it is, is no field fixed in the room
         known = np.isfinite(positions).all(axis=1)
         if known.sum() >= 100 and np.ptp(positions[known], axis=0).max() > 0.05:
             weight = gaussian_smooth(known.astype(float), sigma)

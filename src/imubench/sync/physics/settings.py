@@ -49,10 +49,11 @@ class PhysicsSettings:
             alignment: one of them (usually the field: a magnet near the path, a hard iron that
             moved) does not measure the rig. They are never averaged then.
         max_field_heading_deg: the field is disturbed where its heading in the reference world, smoothed over
-            ``field_smooth_s``, varies over time or with position by more than this (95th percentile): BROAD 1.1-2.2 deg
-            undisturbed (16's fast translation 1.1), 5.2 with a magnet near the path (30); the virtual lab's B 0.2-0.5,
-            magnet 4.4-5.2.
-        field_smooth_s: the time scale the field's variation over time is judged on.
+            ``field_smooth_s``, varies over time or with position by more than this (95th percentile): BROAD 2.4-2.9 deg
+            undisturbed (16's fast translation 2.5), 7.0 with a magnet near the path (30); the virtual lab's B 0.3-0.5,
+            magnet 4.9-7.3 (5 seeds). Unsmoothed, a fast hand's lagging magnetometer errs in step with where it is
+            (16: 8.3 deg); smoothed over a second, a magnet passed quickly fades (the virtual lab's 2.1).
+        field_smooth_s: the time scale the field's variation over time and with position is judged on.
         rate_span_smooth_s, min_rate_mismatch_rad_s, rate_mismatch_factor: a span at least the first long
             where the reference's rate differs from the gyro's by more than the second and than the third
             times the median difference is not the rig's motion (:func:`reference_rate_spans`: gap-filled
@@ -104,8 +105,8 @@ class PhysicsSettings:
     misalignment_prior_deg: float = 0.5
     min_field_spread: float = 0.01
     frame_agreement_sigmas: float = 3.0
-    max_field_heading_deg: float = 3.0
-    field_smooth_s: float = 1.0
+    max_field_heading_deg: float = 4.0
+    field_smooth_s: float = 0.2
     max_north_deg: float = 2.0
     max_body_deg: float = 2.0
     max_relative_rate_residual: float = 0.3
