@@ -142,7 +142,8 @@ def main() -> None:
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as work:
         doc = run(args.seeds, Path(work))
-    text = markdown(doc, time.perf_counter() - t0)
+    doc["seconds"] = time.perf_counter() - t0
+    text = markdown(doc, doc["seconds"])
     (args.out / "failure_modes.json").write_text(json.dumps(doc, indent=1) + "\n")
     write_result(args.out / "failure_modes.md", text)
     print(text)

@@ -219,6 +219,7 @@ def main() -> None:
     t0 = time.perf_counter()
     doc = run()
     seconds = time.perf_counter() - t0
+    doc["seconds"] = seconds
     (args.out / "real_validity.json").write_text(json.dumps(doc, indent=1, default=float) + "\n")
     text = markdown(doc, seconds)
     write_result(args.out / "real_validity.md", text)

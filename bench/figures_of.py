@@ -1,0 +1,153 @@
+"""The documents' figures, written from the result files (bench/results/*.json): what the README and docs/*.md show
+in their ``[[[cog ]]]`` blocks (cogapp renders them: ``cog -r -I bench README.md docs/*.md``; ``tests/test_rendered_docs.py``
+holds that rendering again changes nothing). A figure no result file holds is not written.
+
+Each function returns the Markdown of one passage; it reads only the result files, never runs a benchmark.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from functools import cache
+from pathlib import Path
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+@cache
+def result(name: str) -> dict:
+    """The result file ``bench/results/<name>.json``."""
+    return json.loads((RESULTS / f"{name}.json").read_text())
+
+
+def _signed(values) -> str:
+    return f"{min(values):+.2f} to {max(values):+.2f}"
+
+
+def _short(reasons: str) -> str:
+    return ", ".join(f"`{r.strip()}`" for r in reasons.split(",") if r.strip()) if reasons else ""
+
+
+# --- real_validity: BROAD, every method against the dataset's own alignment -----------------------------------------
+
+
+def _broad_rows(method: str, status: str | None = None) -> list[dict]:
+    return [r for r in result("real_validity")["rows"] if r["method"] == method and (status is None or r["status"] == status)]
+
+
+def _trials() -> list[str]:
+    return sorted({r["trial"][:2] for r in result("real_validity")["rows"]})
+
+
+def _failed_by_trial(method: str) -> str:
+    """Per trial where ``method`` failed: its reasons (VQF 9D's run, or the first that failed)."""
+    out = {}
+    for r in _broad_rows(method):
+        if r["status"] != "ok" and r["trial"][:2] not in out:
+            out[r["trial"][:2]] = _short(r.get("failure", ""))
+    return "; ".join(f"{t}: {why}" for t, why in out.items())
+
+
+def _silent(method: str, limit_deg: float = 1.0) -> int:
+    return sum(abs(r["vs_dataset_deg"]) > limit_deg for r in _broad_rows(method, "ok"))
+
+
+def real_validity_row() -> str:
+    """The README's row of the real-data validity."""
+    phys, rig = _broad_rows("physics"), _broad_rows("rig")
+    phys_ok, rig_ok = _broad_rows("physics", "ok"), _broad_rows("rig", "ok")
+    trials = ", ".join(_trials())
+    worst = max(abs(r["vs_dataset_deg"]) for r in phys_ok)
+    return (f"| real-data validity: BROAD {trials} x VQF 9D, WB-3 EKF x none, physics, rig, fast (clock corrected by 1/240 s) | "
+            f"physics: {len(phys_ok)} of {len(phys)} pass, within {worst:.2f} deg of the dataset's score; the rest fail naming why "
+            f"({_failed_by_trial('physics')}); rig (from 02, or 07 for 02): {len(rig_ok)} of {len(rig)} pass, {_signed([r['vs_dataset_deg'] for r in rig_ok])} "
+            f"deg from the dataset's score, the rest fail where the rig's own 1-sigma would move the score by more than the tolerance "
+            f"(`alignment_uncertain`); runs silently (status ok) more than 1 deg off: {_silent('physics')} physics, {_silent('rig')} rig | "
+            f"`python bench/real_validity.py` ({_seconds('real_validity')} s) |")
+
+
+def _seconds(name: str) -> int:
+    return int(round(result(name).get("seconds", math.nan))) if "seconds" in result(name) else 0
+
+
+def real_validity_paragraph() -> str:
+    """docs/results.md's passage on BROAD."""
+    phys, rig = _broad_rows("physics"), _broad_rows("rig")
+    phys_ok, rig_ok = _broad_rows("physics", "ok"), _broad_rows("rig", "ok")
+    cov = result("real_validity")["coverage"]
+    passed = sorted({r["trial"][:2] for r in phys_ok})
+    sigmas = [r["score_sigma_deg"] for r in phys_ok + rig_ok if r.get("score_sigma_deg") is not None]
+
+    def covered(key: str) -> str:
+        c = cov[key]
+        return f"{c['covered']} of {c['runs']} within 1-sigma, {c.get('covered_2', '-')} within 2"
+
+    return (f"On real data (`python bench/real_validity.py`, [bench/results/real_validity.md](../bench/results/real_validity.md)), the "
+            f"{len(_trials())} shipped BROAD trials ({', '.join(_trials())}), VQF 9D and the WB-3 EKF, every method, on the corrected clock: "
+            f"physics passes {len(phys_ok)} of {len(phys)} runs (trials {', '.join(passed)}), within "
+            f"{max(abs(r['vs_dataset_deg']) for r in phys_ok):.2f} deg of the dataset's score, and fails the rest naming why "
+            f"({_failed_by_trial('physics')}). The rig (calibrated on 02, or on 07 for 02) passes {len(rig_ok)} of {len(rig)}, "
+            f"{_signed([r['vs_dataset_deg'] for r in rig_ok])} deg from the dataset's score; it fails where its own 1-sigma, carried through "
+            f"the score, would move the total by more than the tolerance ({_failed_by_trial('rig')}). No run is silently (status ok) more "
+            f"than 1 deg off ({_silent('physics')} physics, {_silent('rig')} rig). Where a score passed, its 1-sigma from the alignment is "
+            f"{min(sigmas):.2f}-{max(sigmas):.2f} deg. Against the dataset's own alignment the stated 1-sigmas hold: physics' offset "
+            f"{covered('physics.offset')}, north {covered('physics.north')}, vertical {covered('physics.tilt')}, q_body {covered('physics.body')}; "
+            f"the rig's offset {covered('rig.offset')}, north {covered('rig.north')}, vertical {covered('rig.tilt')}, q_body {covered('rig.body')} "
+            "(too few runs to tell a coverage of 95 % from one of 100 %).")
+
+
+# --- failure_modes: the virtual lab's failure-mode trials --------------------------------------------------------------
+
+
+def _lab_rows(method: str | None = None, trial: str | None = None) -> list[dict]:
+    return [r for r in result("failure_modes")["rows"] if (method is None or r["method"] == method) and (trial is None or r["trial"] == trial)]
+
+
+def _lab_failed(trial: str, method: str = "physics") -> str:
+    rows = _lab_rows(method, trial)
+    failed = [r for r in rows if r["status"] != "ok"]
+    reasons = sorted({x for r in failed for x in r["failure"]})
+    return f"{len(failed)} of {len(rows)}" + (f" ({', '.join(f'`{x}`' for x in reasons)})" if reasons else "")
+
+
+def _coverage(method: str, param: str) -> tuple[int, int, int]:
+    pairs = [r["error"][param] for r in _lab_rows(method) if r["status"] == "ok" and "error" in r
+             and math.isfinite(r["error"][param][1]) and math.isfinite(r["error"][param][0])]
+    return sum(e <= s for e, s in pairs), sum(e <= 2 * s for e, s in pairs), len(pairs)
+
+
+def failure_modes_row() -> str:
+    """The README's row of the virtual lab's failure modes."""
+    doc = result("failure_modes")
+    trials = sorted({r["trial"] for r in doc["rows"]} - {"B"}, key=[r["trial"] for r in doc["rows"]].index)
+    silent = sum(r["status"] == "ok" and abs(r["vs_truth_deg"]) > 1.0 for r in doc["rows"])
+    same = [r["vs_truth_deg"] for r in _lab_rows("rig") if r["trial"] != "tilted" and r["status"] == "ok"]
+    cov = {p: _coverage("physics", p) for p in ("offset", "body", "north", "tilt")}
+    return (f"| the virtual lab's failure-mode trials ({', '.join(trials)}), {doc['seeds']} seeds, VQF 9D and the WB-3 EKF | physics fails "
+            f"loudly on every {', '.join(t for t in trials if all(r['status'] != 'ok' for r in _lab_rows('physics', t)))} run; "
+            f"{silent} of {len(doc['rows'])} runs silently over 1 deg; the rig from trial B {_signed(same)} deg from the truth in its own "
+            f"room, and {_signed([r['vs_truth_deg'] for r in _lab_rows('rig', 'tilted')])} in a room whose Vicon world is 1.4 deg off level "
+            f"({_lab_failed('tilted', 'rig')} failed, flagged `rig_disagrees`); physics' stated 1-sigmas hold the truth within 2 of them: "
+            + ", ".join(f"{p} {c[1]} of {c[2]}" for p, c in cov.items()) + f" | `python bench/failure_modes.py --seeds {doc['seeds']}` |")
+
+
+def failure_modes_paragraph() -> str:
+    """docs/results.md's passage on the virtual lab's failure modes."""
+    doc = result("failure_modes")
+    silent = sum(r["status"] == "ok" and abs(r["vs_truth_deg"]) > 1.0 for r in doc["rows"])
+    lines = [f"In the virtual lab, `python bench/failure_modes.py --seeds {doc['seeds']}` "
+             "([bench/results/failure_modes.md](../bench/results/failure_modes.md)) runs the failure-mode trials with physics and "
+             f"with a rig calibrated on trial B of the same seed: {silent} of {len(doc['rows'])} runs are silently more than 1 deg off. "
+             "Physics fails "
+             + "; ".join(f"`{t}` {_lab_failed(t)}" for t in ("lowrot", "translation", "magnet", "iron", "gapfill") if _lab_rows("physics", t))
+             + f", and passes `tilted` (the Vicon world 1.4 deg off level) {_signed([r['vs_truth_deg'] for r in _lab_rows('physics', 'tilted')])} "
+             "deg from the truth, measuring the vertical. How often the stated 1-sigmas hold the truth (within 1 and within 2 of them; "
+             "nominal 68 and 95 %):", ""]
+    for method in ("physics", "rig"):
+        cells = []
+        for param in ("offset", "body", "north", "tilt"):
+            one, two, n = _coverage(method, param)
+            cells.append(f"{param} {one / n:.0%} / {two / n:.0%} of {n}" if n else f"{param} -")
+        lines.append(f"- {method}: " + ", ".join(cells))
+    return "\n".join(lines)
