@@ -53,6 +53,14 @@ def _silent(method: str, limit_deg: float = 1.0) -> int:
     return sum(abs(r["vs_dataset_deg"]) > limit_deg for r in _broad_rows(method, "ok"))
 
 
+HEADER = "| figure | value | command |\n| --- | --- | --- |"
+
+
+def validity_table() -> str:
+    """The README's table of what the real-data validity and the failure modes measure."""
+    return "\n".join([HEADER, real_validity_row(), failure_modes_row()])
+
+
 def real_validity_row() -> str:
     """The README's row of the real-data validity."""
     phys, rig = _broad_rows("physics"), _broad_rows("rig")
@@ -128,7 +136,8 @@ def failure_modes_row() -> str:
             f"loudly on every {', '.join(t for t in trials if all(r['status'] != 'ok' for r in _lab_rows('physics', t)))} run; "
             f"{silent} of {len(doc['rows'])} runs silently over 1 deg; the rig from trial B {_signed(same)} deg from the truth in its own "
             f"room, and {_signed([r['vs_truth_deg'] for r in _lab_rows('rig', 'tilted')])} in a room whose Vicon world is 1.4 deg off level "
-            f"({_lab_failed('tilted', 'rig')} failed, flagged `rig_disagrees`); physics' stated 1-sigmas hold the truth within 2 of them: "
+            f"(the recording's own vertical disagrees, flagged `rig_disagrees`; {_lab_failed('tilted', 'rig')} failed where it moves the score past the tolerance); "
+            "physics' stated 1-sigmas hold the truth within 2 of them: "
             + ", ".join(f"{p} {c[1]} of {c[2]}" for p, c in cov.items()) + f" | `python bench/failure_modes.py --seeds {doc['seeds']}` |")
 
 
@@ -151,3 +160,77 @@ def failure_modes_paragraph() -> str:
             cells.append(f"{param} {one / n:.0%} / {two / n:.0%} of {n}" if n else f"{param} -")
         lines.append(f"- {method}: " + ", ".join(cells))
     return "\n".join(lines)
+
+
+def _physics_of(trial: str, name: str = "vqf9d") -> dict:
+    return next(r for r in _broad_rows("physics") if r["trial"].startswith(trial) and r["filter"] == name)
+
+
+def broad_physics_paragraph() -> str:
+    """docs/sync.md's passage on physics and the rig on BROAD."""
+    passed = sorted({r["trial"][:2] for r in _broad_rows("physics", "ok")})
+    ps = {t: _physics_of(t) for t in passed}
+    ekf = {t: _physics_of(t, "wb3") for t in passed}
+    none = {(r["trial"][:2], r["filter"]): r["total_rmse_deg"] for r in _broad_rows("none")}
+    rig_ok = _broad_rows("rig", "ok")
+
+    def each(rows: dict, key: str, spec: str, field: bool = False) -> str:
+        return " / ".join(format((rows[t]["field"] if field else rows[t])[key], spec) for t in passed)
+
+    def claimed(name: str) -> str:
+        return " / ".join(format(none[t, name], ".2f") for t in passed)
+
+    return (f"On real data, the {len(_trials())} BROAD trials in data/broad (OptiTrack reference, synchronised and aligned by the dataset's "
+            "authors; `python bench/real_validity.py`, [bench/results/real_validity.md](../bench/results/real_validity.md)), every run on the "
+            f"corrected clock (below): on the undisturbed rotation trials {' / '.join(passed)}, physics from the raw IMU puts north "
+            f"{each(ps, 'north_deg', '+.2f')} deg from the dataset's (1-sigma {each(ps, 'north_sigma_deg', '.2f')}), its vertical "
+            f"{each(ps, 'tilt_deg', '.2f')} deg from the dataset's +z (1-sigma {each(ps, 'tilt_sigma_deg', '.2f')}) and q_body "
+            f"{each(ps, 'body_deg', '.2f')} deg from the dataset's; it measures magnetic north at {each(ps, 'heading_deg', '.1f', True)} deg (the "
+            f"dataset's ENU puts it at 90), a dip of {each(ps, 'dip_deg', '.1f', True)} deg and {each(ps, 'strength_uT', '.1f', True)} uT. Total "
+            f"RMSE with physics: VQF 9D {each(ps, 'total_rmse_deg', '.2f')} deg against the dataset's alignment's {claimed('vqf9d')}; the WB-3 EKF "
+            f"{each(ekf, 'total_rmse_deg', '.2f')} against {claimed('wb3')}; the score's 1-sigma from the alignment {each(ps, 'score_sigma_deg', '.2f')} "
+            f"deg (VQF 9D). On {', '.join(t for t in _trials() if t not in passed)} physics fails, naming why (next section); the rig passes "
+            f"{len(rig_ok)} of {len(_broad_rows('rig'))} runs, {_signed([r['vs_dataset_deg'] for r in rig_ok])} deg from the dataset's score, and "
+            "fails the others where its own 1-sigma, carried through the score, moves it by more than the tolerance.")
+
+
+def reasons_table() -> str:
+    """docs/sync.md's table of what physics checks, with BROAD's and the virtual lab's figures."""
+    rows = {r["trial"][:2]: r["field"] for r in _broad_rows("physics") if r["filter"] == "vqf9d"}
+    lab = {t: [r["checks"] for r in _lab_rows("physics", t) if r["filter"] == "vqf9d"] for t in ("B", "magnet", "iron", "lowrot", "translation")}
+
+    def median(trial: str, key: str) -> float:
+        values = sorted(c[key] for c in lab[trial] if c.get(key) is not None)
+        return values[len(values) // 2] if values else math.nan
+
+    def each(key: str, digits: int = 1, trials=None) -> str:
+        trials = trials or list(rows)
+        return " / ".join(trials) + ": " + " / ".join("-" if rows[t][key] is None else f"{rows[t][key]:.{digits}f}" for t in trials)
+
+    north = [t for t in rows if rows[t]["north_sigma_deg"] > 2.0]
+    frames = [t for t in rows if rows[t]["frames_deg"] is not None and rows[t]["frames_allowed_deg"] is not None
+              and rows[t]["frames_deg"] > rows[t]["frames_allowed_deg"]]
+    return "\n".join([
+        "| reason | what the data show | BROAD | virtual lab (median of the seeds) |",
+        "| --- | --- | --- | --- |",
+        "| `frames_disagree` | the gyro's and the magnetometer's frames (two measurements of q_body) differ by more than 3 x their combined "
+        "1-sigma; never averaged then | " + "; ".join(f"{t}: {rows[t]['frames_deg']:.1f} deg (allowed {rows[t]['frames_allowed_deg']:.1f})" for t in frames)
+        + f" | `magnet`: {median('magnet', 'frames_deg'):.1f} deg (allowed {median('magnet', 'allowed_deg'):.1f}) |",
+        "| `field_disturbed` | the field's heading in the reference world, smoothed over 0.2 s, varies over time or with position (a gradient "
+        "fitted to the reference's positions smoothed alike) by more than 4 deg (95th percentile) | " + each("heading_variation_deg")
+        + f" | `magnet`: {median('magnet', 'heading_deg'):.1f} deg; B: {median('B', 'heading_deg'):.1f} |",
+        "| `hard_iron_changed` | the magnetometer's offset steps by more than 4 uT between 5 s windows (the split where the windows' mean "
+        "residuals differ most) | " + each("offset_change_uT") + " uT"
+        + f" | `iron`: {median('iron', 'offset_step_uT'):.1f} uT from {median('iron', 'disturbed_from_s'):.1f} s |",
+        "| `north_not_identified` | north's 1-sigma (the field fit's, the offset's prior where the magnetometer does not turn enough to see "
+        "it, the vertical's, q_body's and the clock's carried in) over 2 deg | " + "; ".join(f"{t}: {rows[t]['north_sigma_deg']:.1f} deg" for t in north)
+        + f" | `lowrot`: {median('lowrot', 'north_deg'):.1f} deg; `translation`: {median('translation', 'north_deg'):.1f} |",
+        "| `body_not_identified` | q_body's 1-sigma over 2 deg | | |",
+        "| `alignment_uncertain` | what the recording leaves uncertain (each stated 1-sigma, carried through the score) moves the total RMSE by "
+        "more than 0.5 deg (1-sigma; `--score-tolerance`) | " + (" and ".join(sorted({r["trial"][:2] for r in _broad_rows("rig") if r["status"] != "ok"}))
+                                                                  or "-") + ", by the rig | `gapfill`: "
+        + _lab_failed("gapfill").split(" (")[0] + " |",
+        "| `rates_mirrored`, `rates_disagree` | the gyro's rates are the reference's mirrored (det of their best linear map < 0), or one rotation "
+        "explains under 70 % of the gyro's motion: the reference's quaternions in x, y, z, w order or conjugated, gyro axes swapped or a sign "
+        "flipped, another recording | every mistake on 02 (bench/results/input_mistakes.md) | |",
+    ])

@@ -57,8 +57,6 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      (0, 4, 1, 2, 5, 3)),
     ("fitted lower bounds", "docs/tutorial.md", r"at or above the fitted total on\s+(\d+) % of the cells", "interval_coverage.md",
      r"\| fast \(fitted\) \| (\d+)% of \d+ \|"),
-    ("BROAD rig range", "README.md", r"rig \(from 02, or 07 for 02\): ([-+][\d.]+) to ([-+][\d.]+) deg",
-     "real_validity.md", BROAD_RIG),
     ("BROAD physics", "README.md", r"physics: (\d+) of (\d+) pass, within ([\d.]+) deg of the dataset's score",
      "real_validity.md", r"Physics: (\d+) of (\d+) runs pass, all within ([\d.]+) deg of the dataset's score"),
     ("NEES coverage", "docs/results.md", r"ten blocks: ([\d.]+) % and ([\d.]+) % coverage at nominal 95 % on independent and correlated errors, "
@@ -101,7 +99,6 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
     ("jittered stamps", "README.md", r"jittered within ([\d.]+) deg of regular stamps", "input_mistakes.md", r"\| vqf9d \| [\d.]+ \| [\d.]+ \| \+([\d.]+) \|"),
     ("the input mistakes' time", "README.md", r"`python bench/input_mistakes.py` \((\d+) s\)", "input_mistakes.md", r"\((\d+) s\.\) Data"),
     ("the real-data validity's time", "README.md", r"`python bench/real_validity.py` \((\d+) s\)", "real_validity.md", r"\((\d+) s\.\) Data"),
-    ("the failure modes' time", "README.md", r"`python bench/failure_modes.py --seeds 5` \((\d+) s\)", "failure_modes.md", r"\((\d+) s\.\)"),
     ("the GA+DTW fitness rate", "README.md", r"\(median ([\d.]+) deg against\s+([\d.]+) deg\) and the offset ([\d.]+) ms either way, with one seed of three at\s+"
      r"([\d.]+) ms against ([\d.]+) ms", "ga_dtw_rate.md",
      r"\| 200 Hz \(paper\) \| 0 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|[\s\S]*?\| <= 100 Hz \(default\) \| 0 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|[\s\S]*?"
@@ -109,26 +106,9 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      (4, 2, 3, 1, 0)),
     ("the main job's time", "README.md", r"The main job \(([\d.]+) s after the install, and `--method both` ([\d.]+) s, bench/results/speed_table.md", "speed_table.md",
      PAPER_FAST + r"[^\n]*\n" + PAPER_BOTH),
-    ("the failure modes' gap fill", "README.md", r"spline signature: ([\d.]+) s at worst\) and by the gyro \(`reference_rate`\) within ([\d.]+) s; "
-     r"stated 1-sigma covers the offset on (\d+) % and q_body on (\d+) % of passing runs", "failure_modes.md",
-     r"\| gapfill \| wb3 \| rig \|[^\n]*\| ([\d.]+) / ([\d.]+) \|[\s\S]*?- rig offset: \d+ of \d+ \((\d+)%\)[^\n]*\n- rig body: \d+ of \d+ \((\d+)%\)",
-     (1, 0, 2, 3)),
     ("the hour's score", "README.md", r"the hour's score \(([\d.]+) s, goal 10 s\)", "hour.md", r"\| `imubench score [^|]*\| ([\d.]+) \|"),
-    ("BROAD physics' field", "docs/sync.md", r"lags\s+its gyro by ([\d.]+) \+- ([\d.]+) ms \(trial 02\) and ([\d.]+) \+- ([\d.]+) ms \(07\); declared, north would\s+"
-     r"move by ([-\d.]+) and ([-\d.]+) deg, which brings the two trials' norths \(([\d.]+) and ([\d.]+) deg\)", "real_validity.md",
-     BROAD_PHYSICS, (3, 4, 10, 11, 5, 12, 0, 7)),
     ("BROAD physics' field", "docs/sync.md", r"magnetic north at ([\d.]+) / ([\d.]+) deg \(the dataset's ENU puts it at 90\), a dip of ([\d.]+) / ([\d.]+) deg\s+"
      r"and ([\d.]+) / ([\d.]+) uT", "real_validity.md", BROAD_PHYSICS, (0, 7, 1, 8, 2, 9)),
-    ("BROAD gravity", "docs/sync.md", r"gravity at rest lies ([\d.]+) / ([\d.]+) deg from the reference vertical on 02 / 07", "real_validity.md",
-     BROAD_PHYSICS, (6, 13)),
-    ("BROAD physics' rotations", "docs/sync.md", r"physics from the raw IMU lands ([\d.]+) /\s+([\d.]+) deg \(q_world\) and ([\d.]+) / ([\d.]+) deg \(q_body\)",
-     "real_validity.md", r"\| 02 \| vqf9d \| physics \| ([\d.]+) \| ([-+][\d.]+) \| [^|]* \| [^|]* \| ([-+][\d.]+) \+- ([\d.]+) \| ([-+][\d.]+) \+- ([\d.]+) \| ([-+][\d.]+) \+- ([\d.]+) \|[\s\S]*?\| 07 \| vqf9d \| physics \| ([\d.]+) \| ([-+][\d.]+) \| [^|]* \| [^|]* \| ([-+][\d.]+) \+- ([\d.]+) \| ([-+][\d.]+) \+- ([\d.]+) \| ([-+][\d.]+) \+- ([\d.]+) \|", (6, 14, 4, 12)),
-    ("BROAD physics' scores", "docs/sync.md", r"\(VQF 9D ([\d.]+) / ([\d.]+) deg against ([\d.]+) / ([\d.]+); the WB-3 EKF ([\d.]+) / ([\d.]+) against ([\d.]+) /\s+([\d.]+)\)",
-     "real_validity.md", r"\| 02 \| vqf9d \| none \| ([\d.]+) \|[^\n]*\n\| 02 \| vqf9d \| physics \| ([\d.]+) \|[\s\S]*?\| 02 \| wb3 \| none \| ([\d.]+) \|[^\n]*\n"
-     r"\| 02 \| wb3 \| physics \| ([\d.]+) \|[\s\S]*?\| 07 \| vqf9d \| none \| ([\d.]+) \|[^\n]*\n\| 07 \| vqf9d \| physics \| ([\d.]+) \|[\s\S]*?"
-     r"\| 07 \| wb3 \| none \| ([\d.]+) \|[^\n]*\n\| 07 \| wb3 \| physics \| ([\d.]+) \|", (1, 5, 0, 4, 3, 7, 2, 6)),
-    ("BROAD rig north", "docs/sync.md", r"within their stated 1-sigma, ([\d.]+) and ([\d.]+) deg\)", "real_validity.md",
-     r"\| 02 \| vqf9d \| rig \|[^\n]*\| [-+][\d.]+ \+- ([\d.]+) \|\n[\s\S]*?\| 07 \| vqf9d \| rig \|[^\n]*\| [-+][\d.]+ \+- ([\d.]+) \|", (1, 0)),
     ("acceptance: peak correlation", "docs/results.md", r"at the clock's peak \| ([\d.]+)-([\d.]+) \| ([\d.]+)-([\d.]+) \|", "acceptance_margins.md",
      ACCEPTANCE.format("peak_correlation"), (0, 1, 3, 4)),
     ("acceptance: clock", "docs/results.md", r"sample interval \(1-sigma\) \| ([\d.]+)-([\d.]+) ms \| ([\d.]+)-([\d.]+) ms \((\d+) of (\d+) fail\)",
@@ -151,9 +131,6 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"([\d.]+) \([^)]*\), 07_undisturbed_fast_rotation_B: ([\d.]+)"),
     ("the best common floor", "docs/estimators.md", r"within (\d+) % of the best common fixed R on A, C and D \((\d+) % below to (\d+) % above\) and\s+(\d+) % above it on B",
      "estimators_accuracy.md", r"\| A \|[^\n]*\| [-+][\d.]+ \([-+](\d+) %\) \|\n\| B \|[^\n]*\| [-+][\d.]+ \([-+](\d+) %\) \|\n\| C \|[^\n]*\| [-+][\d.]+ \([-+](\d+) %\) \|\n\| D \|[^\n]*\| [-+][\d.]+ \([-+](\d+) %\) \|", (3, 3, 2, 1)),
-    ("the failure modes' small errors", "docs/results.md", r"their errors are ([\d.]+) ms and\s+([\d.]+) deg \(median\), about ([\d.]+) times the stated 1-sigma",
-     "failure_modes.md", r"- physics offset: [^;]*; median error ([\d.]+) ms, median error / 1-sigma ([\d.]+)\n- physics body: [^;]*; median error ([\d.]+) deg",
-     (0, 2, 1)),
     ("what a fit hides", "docs/sync.md", r"under-reports the total error by ([\d.]+) deg \(trial B\) to ([\d.]+) deg \(trial D\)\s+on average over 20 seeds, with VQF 9D by ([\d.]+)-([\d.]+) deg", "sync_physics.md", FAST_HIDES, (5, 13, 7, 15)),
     ("what physics and the rig recover", "docs/sync.md", r"the rig recovers the true error to ([\d.]+)-([\d.]+) deg on trials A, C\s+and D, physics to ([\d.]+)-([\d.]+) deg on trial B", "sync_physics.md", FAST_HIDES + r"[\s\S]*?\| A \| wb3 \| ([\d.]+) / [\s\S]*?\| A \| vqf9d \| ([\d.]+) / [\s\S]*?\| C \| wb3 \| ([\d.]+) / [\s\S]*?\| C \| vqf9d \| ([\d.]+) / [\s\S]*?\| D \| wb3 \| ([\d.]+) / [\s\S]*?\| D \| vqf9d \| ([\d.]+) / ", (16, 21, 4, 6)),
     ("held-out scoring", "docs/sync.md", r"on trial C the held-out half scores ([\d.]+) deg against its true ([\d.]+) deg, and the held-out score is\s+below the truth on (\d+) of (\d+) recordings", "held_out.md", HELD_OUT + r"[\s\S]*?Held-out below the truth on (\d+) of (\d+) recordings", (4, 5, 8, 9)),
@@ -166,12 +143,10 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
     ("validity: fitted methods", "docs/sync.md", r"score the true error \(([\d.]+) deg fast,\s+([\d.]+) deg GA\+DTW\)[\s\S]*?under-reports it: by ([\d.]+) deg \(WB-3\s+EKF\), ([\d.]+) deg \(VQF 9D\) and ([\d.]+) deg \(InertiaCube3 model\)[\s\S]*?hides more again \(([\d.]+), ([\d.]+) and ([\d.]+) deg\)", "sync_validity.md", r"\| (?:WB-3 EKF) \| fast \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:WB-3 EKF) \| warped \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| fast \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| warped \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:InertiaCube3 model) \| fast \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:InertiaCube3 model) \| warped \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:ideal device) \| fast \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:ideal device) \| ga-dtw \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|", (34, 39, 4, 14, 24, 9, 19, 29)),
     ("validity: physics and the rig", "docs/sync.md", r"is within ([\d.]+) deg on the\s+free-rotation trial B[\s\S]*?is within\s+([\d.]+) deg for the WB-3 EKF and VQF 9D, and ([\d.]+) deg for the InertiaCube3 model", "sync_validity.md", r"\| (?:VQF 9D) \| physics \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| rig \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:InertiaCube3 model) \| rig \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|", (1, 9, 14)),
     ("the raw-gyro route", "docs/sync.md", r"\(the WB-3 EKF: ([-\d.]+) / ([-\d.]+) / ([-\d.]+) / ([-\d.]+) deg in A-D\)", "sync_validity_fast_fast-gyro.md", r"\| (?:WB-3 EKF) \| fast-gyro \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| [\d.]+ \|"),
-    ("what physics checks", "docs/sync.md", r"30: ([\d.]+) deg \(allowed ([\d.]+)\) \| \|\n[^\n]*30: ([\d.]+) deg; 02 / 07 / 10: ([\d.]+) / ([\d.]+) / ([\d.]+) \|[^\n]*\n" r"[^\n]*\| 02 / 07 / 10 / 30: ([\d.]+) / ([\d.]+) / ([\d.]+) / ([\d.]+) uT \|[^\n]*\n[^\n]*\| 10: ([\d.]+) deg \|", "real_validity.md", r"\| 02 \| ([\d.]+|-) \(([\d.]+|-)\) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| [^\n]*\n\| 07 \| ([\d.]+|-) \(([\d.]+|-)\) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| [^\n]*\n\| 10 \| ([\d.]+|-) \(([\d.]+|-)\) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| [^\n]*\n\| 30 \| ([\d.]+|-) \(([\d.]+|-)\) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ", (15, 16, 17, 2, 7, 12, 3, 8, 13, 18, 14)),
     ("the WB-3 over CAN", "docs/hardware.md", r"\| real rate \| BLF \| ([\d,]+) / ([\d,]+) \| (\d+) \| yes \(IMU CSV and raw log; attitude within ([\d.]+) deg\) \| ([\d.]+) s \| (\d+) s \(about a tenth of a core\) \| (\d+) ms \|\n\| real rate \| ASC \| [\d,]+ / [\d,]+ \| \d+ \| yes \(IMU CSV and raw log\) \| ([\d.]+) s \| (\d+) s \| (\d+) ms \|\n\| as fast as possible \| BLF \| [\d,]+ / [\d,]+ \| \d+ \| yes \(IMU CSV and raw log\) \| (\d+) s \(emulator (\d+) s\) \| (\d+) s \|", "wb3_can.md", r"\| 10 min \| 1\.0 \| \.blf \| \d+ \| (\d+) \| (\d+) \| (\d+) \| \d+ \| True / True \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|[\s\S]*?\| 10 min \| 1\.0 \| \.asc \| \d+ \| (\d+) \| (\d+) \| (\d+) \| \d+ \| True / True \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|[\s\S]*?\| 10 min \| max \| \.blf \| \d+ \| (\d+) \| (\d+) \| (\d+) \| \d+ \| True / True \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|", (0, 1, 2, 3, 6, 7, 5, 14, 15, 13, 22, 20, 23)),
     ("the rig against the truth", "README.md", r"rig on A / C / D ([\d.]+) / ([\d.]+) / ([\d.]+) deg \(fast ([\d.]+) / ([\d.]+) / ([\d.]+)\); InertiaCube3 with the rig ([\d.]+) / ([\d.]+) / ([\d.]+) \(fast ([\d.]+) / ([\d.]+) / ([\d.]+)\)", "sync_physics.md", r"## Rig calibration[\s\S]*?\| A \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| A \| InertiaCube3 model \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| C \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| C \| InertiaCube3 model \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| D \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| D \| InertiaCube3 model \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / ", (0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11)),
     ("validity, the others", "README.md", r"VQF 9D: ([\d.]+) / ([\d.]+) / ([\d.]+) / ([\d.]+) / ([\d.]+); InertiaCube3 model: fast ([\d.]+), rig ([\d.]+); ideal device: fast ([\d.]+)", "sync_validity.md", r"\| (?:VQF 9D) \| fast \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| physics \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| rig \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| ga-dtw \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| warped \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:InertiaCube3 model) \| fast \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:InertiaCube3 model) \| rig \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:ideal device) \| fast \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|"),
     ("the best common floor", "README.md", r"against the best common fixed R: ([-+]\d+) / ([-+]\d+) / ([-+]\d+) / ([-+]\d+) % total RMSE", "estimators_accuracy.md", r"\| A \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|\n\| B \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|\n\| C \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|\n\| D \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|"),
-    ("the rig on BROAD", "README.md", r"the rig from one BROAD trial lands ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset", "real_validity.md", BROAD_RIG),
     ("interval coverage, the feature table", "README.md", r"the rig's intervals hold (\d+) % of the truth, against 95 %; fitted scores are printed as lower bounds without intervals \(held on (\d+) % of totals, (\d+) % of axes\)", "interval_coverage.md", r"\| rig \(absolute\) \| \d+% of \d+ \| (\d+)% of \d+ \|[\s\S]*?\| fast \(fitted\) \| (\d+)% of \d+ \| (\d+)% of \d+ \|"),
     ("physics on the single-axis trials", "docs/sync.md", r"Physics on the single-axis trials \(([\d.]+)-([\d.]+) deg\)[\s\S]*?on (\d+)-(\d+) of 20 seeds: a single axis", "sync_physics.md", SINGLE_AXIS, (0, 15, 14, 2)),
     ("physics on the single-axis trials", "README.md", r"physics on the single-axis trials fails \(`north_not_identified`\) on (\d+)-(\d+) of 20 seeds", "sync_physics.md", SINGLE_AXIS, (14, 2)),
@@ -181,18 +156,6 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"\| imubench kernel, band \+-50 \(both cores, batched\) \| ([\d.]+) \| (\d+) s \|"),
     ("reading the hour's CAN log", "docs/formats.md", r"\(2.9 million frames\) reads in ([\d.]+) s", "hour.md",
      r"\| read wb3 \| ([\d.]+) \|"),
-    ("BROAD ranges", "README.md", r"its clock ([\d.]+)-([\d.]+) ms from the corrected one;[^|]*the dataset's body frame is ([\d.]+)-([\d.]+) deg "
-     r"from the gyro's; `mag_delay` \(([\d.]+)-([\d.]+) ms\) on 02 and 07 \(and ([\d.]+) ms on 30, which fails\)", "real_validity.md", BROAD_RANGES),
-    ("BROAD body frame", "docs/sync.md", r"Its body frame is ([\d.]+)-([\d.]+) deg from the gyro's on the runs that pass", "real_validity.md",
-     BROAD_RANGES, (2, 3)),
-    ("BROAD magnetometer delay", "docs/sync.md", r"lags its gyro by\s+([\d.]+)-([\d.]+) ms on 02 and 07", "real_validity.md", BROAD_RANGES, (4, 5)),
-    ("BROAD body frame", "docs/results.md", r"dataset's body frame is ([\d.]+)-([\d.]+) deg from the gyro's", "real_validity.md", BROAD_RANGES, (2, 3)),
-    ("BROAD rig range", "docs/results.md", r"02\) lands ([-+][\d.]+) to ([-+][\d.]+) deg from the dataset's score",
-     "real_validity.md", BROAD_RIG),
-    ("virtual-lab rig", "README.md", r"rig ([-+][\d.]+) to ([-+][\d.]+) deg from the truth \(p95 of \\\|\.\\\| ([\d.]+);",
-     "failure_modes.md", LAB_RIG + r" \(p95 of \|difference\| ([\d.]+)\)"),
-    ("virtual-lab rig", "docs/results.md", r"the rig lands ([-+][\d.]+) to ([-+][\d.]+) deg from the truth",
-     "failure_modes.md", LAB_RIG),
     ("silent runs", "README.md", r"(\d+) of (\d+) runs silently over 1 deg",
      "failure_modes.md", r"Silently more than 1 deg off: (\d+) of (\d+) runs"),
     ("R floor cost", "README.md", r"costs ([-+]\d+) / ([-+]\d+) / ([-+]\d+) / ([-+]\d+) % against the best fixed R",
@@ -298,15 +261,6 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"\| C \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|[\s\S]*?\| D \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|", (3, 9, 1, 7, 5, 8, 2)),
     ("the failure modes' coverage", "docs/sync.md", r"the median error is ([\d.]+)-([\d.]+) times the stated 1-sigma\s+for the offset and q_body",
      "failure_modes.md", r"- physics offset: [^\n]*median error / 1-sigma ([\d.]+)\n- physics body: [^\n]*median error / 1-sigma ([\d.]+)", (1, 0)),
-    ("BROAD physics against the dataset's score", "docs/sync.md", r"Total RMSE with physics is ([\d.]+) deg below to ([\d.]+) deg above the dataset's",
-     "real_validity.md", r"\| 07 \| vqf9d \| physics \| [\d.]+ \| \+([\d.]+) \|[\s\S]*?\| 07 \| wb3 \| physics \| [\d.]+ \| -([\d.]+) \|", (1, 0)),
-    ("BROAD's rig", "docs/sync.md", r"the rig \(from 02\) scores 07, 10 and 30 within [\d.]+ deg of the\s+dataset's alignment \(([-+][\d.]+) to ([-+][\d.]+)\); "
-     r"trial 02 scored with a rig from 07 lands ([\d.]+) deg above it,\s+because 07's north lies ([\d.]+) deg from the dataset's where 02's lies ([\d.]+) deg",
-     "real_validity.md", r"\| 02 \| vqf9d \| physics \|[^\n]*\| \+([\d.]+) \+- [\d.]+ \|\n\| 02 \| vqf9d \| rig \| [\d.]+ \| \+([\d.]+) \|"
-     r"[\s\S]*?\| 07 \| vqf9d \| physics \|[^\n]*\| \+([\d.]+) \+- [\d.]+ \|\n[\s\S]*?\| 07 \| wb3 \| rig \| [\d.]+ \| ([-+][\d.]+) \|"
-     r"[\s\S]*?\| 10 \| vqf9d \| rig \| [\d.]+ \| ([-+][\d.]+) \|", (4, 3, 1, 2, 0)),
-    ("BROAD q_body's 1-sigma", "docs/sync.md", r"the gyro frame's noise, ([\d.]+)-([\d.]+) deg\)", "real_validity.md",
-     r"\| 02 \| vqf9d \| physics \|[^\n]*\| [-+][\d.]+ \+- ([\d.]+) \| [-+][\d.]+ \+- [\d.]+ \|\n[\s\S]*?\| 07 \| vqf9d \| physics \|[^\n]*\| [-+][\d.]+ \+- ([\d.]+) \| [-+][\d.]+ \+- [\d.]+ \|"),
     ("BROAD's clock", "docs/sync.md", r"put the clock ([\d.]+)-([\d.]+) ms from the files' synchronisation", "audit_broad.md",
      r"\| 10_\w+ \| -([\d.]+) \+- [\d.]+ ms[\s\S]*?\| 30_\w+ \| -([\d.]+) \+- ", (1, 0)),
     ("the fast method against its goals", "docs/sync.md", r"the InertiaCube3-like stream misses the offset \(([\d.]+) ms\); both miss the drift\s+\((\d+) ppm and (\d+) ppm\)",
@@ -317,45 +271,13 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      "speed_table.md", r"\| fast method, 02 [^|]*\| ([\d.]+) \|[\s\S]*?\| fast method, 07 [^|]*\| ([\d.]+) \|"),
     ("qmt on BROAD", "docs/sync.md", r"qmt's synchronisation and alignment take (\d+)-(\d+) s there", "qmt_compare.md",
      r"\| 02_\w+ \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|\n\| 07_\w+ \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|", (1, 0)),
-    ("the virtual lab's field checks", "docs/sync.md", r"`magnet`: ([\d.]+) deg; B: ([\d.]+) \|\n[^\n]*`iron`: ([\d.]+) uT at ([\d.]+) s \(8.4 attached\)",
-     "failure_modes.md", r"\| B \| [^|]*\| [^|]*\| ([\d.]+) \([\s\S]*?\| magnet \| [^|]*\| [^|]*\| ([\d.]+) \([\s\S]*?"
-     r"\| iron \| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \([^|]*\| ([\d.]+) \(", (1, 0, 2, 3)),
     ("GA+DTW's rate, one seed", "docs/sync.md", r"one seed of three missed the\s+offset by ([\d.]+) ms where the full rate missed it by ([\d.]+) ms",
      "ga_dtw_rate.md", r"\| 200 Hz \(paper\) \| 0 \|(?: [^|]*\|){2} ([\d.]+) \|[\s\S]*?\| <= 100 Hz \(default\) \| 0 \|(?: [^|]*\|){2} ([\d.]+) \|", (1, 0)),
     ("single-axis detection", "docs/sync.md", r"A, C, D flagged on (\d+) of 20 seeds each \(spread ([\d.]+)-([\d.]+)\), B on none \(([\d.]+)-([\d.]+)\)",
      "sync_physics.md", r"\| A \| (\d+) of 20 \| [\d.]+ / [\d.]+ \|\n\| B \| 0 of 20 \| ([\d.]+) / ([\d.]+) \|\n\| C \| 20 of 20 \| ([\d.]+) / "
      r"[\d.]+ \|\n\| D \| 20 of 20 \| [\d.]+ / ([\d.]+) \|", (0, 3, 4, 1, 2)),
-    ("BROAD physics", "docs/results.md", r"physics passes on the undisturbed rotation trials 02 and 07 within ([\d.]+) deg of the dataset's\s+score",
-     "real_validity.md", r"all within ([\d.]+) deg of the dataset's score"),
-    ("BROAD's rig on 02", "docs/results.md", r"\(\+([\d.]+): trial 02 with 07's north, which lies\s+([\d.]+) deg from the dataset's where 02's lies ([\d.]+) deg\)",
-     "real_validity.md", r"\| 02 \| vqf9d \| physics \|[^\n]*\| \+([\d.]+) \+- [\d.]+ \|\n\| 02 \| vqf9d \| rig \| [\d.]+ \| \+([\d.]+) \|"
-     r"[\s\S]*?\| 07 \| vqf9d \| physics \|[^\n]*\| \+([\d.]+) \+- [\d.]+ \|\n", (1, 2, 0)),
-    ("BROAD q_body's coverage", "docs/results.md", r"q_body's on (\d+) of (\d+)\s+\(physics\) and (\d+) of (\d+) \(rig\): it states the noise of the "
-     r"gyro's frame \(([\d.]+)-([\d.]+) deg\)", "real_validity.md",
-     r"\| 02 \| vqf9d \| physics \|[^\n]*\| [-+][\d.]+ \+- ([\d.]+) \| [-+][\d.]+ \+- [\d.]+ \|\n[\s\S]*?\| 07 \| vqf9d \| physics \|[^\n]*\| "
-     r"[-+][\d.]+ \+- ([\d.]+) \| [-+][\d.]+ \+- [\d.]+ \|[\s\S]*?- physics.body: (\d+) of (\d+)[\s\S]*?- rig.body: (\d+) of (\d+)", (2, 3, 4, 5, 0, 1)),
-    ("the failure modes' coverage", "docs/results.md", r"covers q_world on (\d+)-(\d+) % of the runs that passed, but\s+the offset on only (\d+) % "
-     r"and q_body on (\d+) %", "failure_modes.md", r"- physics offset: \d+ of \d+ \((\d+)%\)[\s\S]*?- physics body: \d+ of \d+ \((\d+)%\)[\s\S]*?"
-     r"- physics world: \d+ of \d+ \((\d+)%\)[\s\S]*?- rig world: \d+ of \d+ \((\d+)%\)", (2, 3, 0, 1)),
-    ("BROAD's rig on 02", "README.md", r"\(goal 0.15; \+([\d.]+) is trial 02 with a rig from 07, whose north lies ([\d.]+) deg from the dataset's where "
-     r"02's lies ([\d.]+)\), and q_body's 1-sigma covers the dataset's on (\d+) of (\d+) passing runs", "real_validity.md",
-     r"\| 02 \| vqf9d \| physics \|[^\n]*\| \+([\d.]+) \+- [\d.]+ \|\n\| 02 \| vqf9d \| rig \| [\d.]+ \| \+([\d.]+) \|"
-     r"[\s\S]*?\| 07 \| vqf9d \| physics \|[^\n]*\| \+([\d.]+) \+- [\d.]+ \|\n[\s\S]*?- physics.body: (\d+) of (\d+)", (1, 2, 0, 3, 4)),
-    ("q_body against another definition", "docs/sync.md", r"\(0.62 / 1.26 deg on 02 / 07\)[\s\S]*?the dataset's q_body is covered on (\d+) of (\d+) "
-     r"passing runs, (\d+) of (\d+) with the rig", "real_validity.md", r"- physics.body, another definition: (\d+) of (\d+)[\s\S]*?"
-     r"- rig.body, another definition: (\d+) of (\d+)"),
-    ("q_body's other sensors on BROAD", "docs/sync.md", r"the magnetometer's frame \(([\d.]+) / ([\d.]+) deg on 02 / 07\)", "body_definition.md",
-     r"\| BROAD 02 \| - \| dataset \|(?: [^|]*\|){4} ([\d.]+) \|\n[\s\S]*?\| BROAD 07 \| - \| dataset \|(?: [^|]*\|){4} ([\d.]+) \|"),
-    ("q_body against attitude-fitting alignments", "docs/sync.md", r"the fast method's q_body lies ([\d.]+)-([\d.]+) deg from the\s+gyro's frame in the "
-     r"virtual lab[\s\S]*?within `body_definition_deg` on (\d+) % of (\d+) runs, and on BROAD on (\d+) of (\d+), the dataset's\s+on (\d+) of (\d+)\.",
-     "body_definition.md", BODY_DEFINITION, (6, 7, 8, 4, 3, 2, 1, 0)),
     ("q_body against attitude-fitting alignments", "docs/results.md", r"\(`python bench/body_definition.py --seeds 10`: (\d+) % of (\d+) virtual-lab runs",
      "body_definition.md", BODY_DEFINITION, (8, 4)),
-    ("q_body against another definition", "docs/results.md", r"with `body_definition_deg` \(how far the other sensors put the frame\) it covers\s+"
-     r"(\d+) of (\d+) and (\d+) of (\d+)\.", "real_validity.md", r"- physics.body, another definition: (\d+) of (\d+)[\s\S]*?"
-     r"- rig.body, another definition: (\d+) of (\d+)"),
-    ("q_body against another definition", "README.md", r"with how far the other sensors put the frame \(`body_definition_deg`\) it covers (\d+) of (\d+) \|",
-     "real_validity.md", r"- physics.body, another definition: (\d+) of (\d+)"),
     ("against 6e1bdee", "README.md", r"\(base / this: `simulate` ([\d.]+)x,\s+`estimate` ([\d.]+)x, `score --method fast` ([\d.]+)x\), far short of issue 26's 2.5x, "
      r"and slower on the\s+attitudes of a 3-minute BROAD recording \(([\d.]+)x:[\s\S]*?on GA\+DTW with the WB-3 EKF on trial A\s+\(([\d.]+)x[,)]",
      "versus_6e1bdee_600s.md", r"\| simulate \(600 s trial\) \| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| estimate [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n"
