@@ -259,8 +259,8 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"(\d+)-(\d+) % on the single-axis trials\)", "sync_physics.md",
      r"\| A \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|[\s\S]*?\| B \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|[\s\S]*?"
      r"\| C \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|[\s\S]*?\| D \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|", (3, 9, 1, 7, 5, 8, 2)),
-    ("the failure modes' coverage", "docs/sync.md", r"the median error is ([\d.]+)-([\d.]+) times the stated 1-sigma\s+for the offset and q_body",
-     "failure_modes.md", r"- physics offset: [^\n]*median error / 1-sigma ([\d.]+)\n- physics body: [^\n]*median error / 1-sigma ([\d.]+)", (1, 0)),
+    ("the failure modes' coverage", "docs/sync.md", r"the median error is ([\d.]+) times the offset's stated 1-sigma\), where[\s\S]*?are generous \(([\d.]+) times q_body's\)",
+     "failure_modes.md", r"- physics offset: [^\n]*median error / 1-sigma ([\d.]+)\n- physics body: [^\n]*median error / 1-sigma ([\d.]+)"),
     ("BROAD's clock", "docs/sync.md", r"put the clock ([\d.]+)-([\d.]+) ms from the files' synchronisation", "audit_broad.md",
      r"\| 10_\w+ \| -([\d.]+) \+- [\d.]+ ms[\s\S]*?\| 30_\w+ \| -([\d.]+) \+- ", (1, 0)),
     ("the fast method against its goals", "docs/sync.md", r"the InertiaCube3-like stream misses the offset \(([\d.]+) ms\); both miss the drift\s+\((\d+) ppm and (\d+) ppm\)",
