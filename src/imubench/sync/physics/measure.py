@@ -99,8 +99,11 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
     # the vertical: the accelerometer in the reference world (a world's tilt told from the accelerometer's bias by rotation)
     vertical = measure_vertical(reference, imu, tr, wr, fit.offset_s, fit.drift_ppm, r_body, fit.bias, lat["acc"], lat["gyr"], s)
     up = vertical.up_world
+    # the measured up in the L-frame at each rest (up_ref is the world's +z there)
+    tilted = len(acc_dirs) and not np.allclose(up, [0.0, 0.0, 1.0], atol=1e-12)
+    up_rests = gravity_at_rest(reference, imu, rests, fit.offset_s, fit.drift_ppm, lat["acc"], world=up)[1] if tilted else up_ref
     if single_axis:
-        r_body = pin_about_axis(fit.r_body, axis_ref, acc_dirs, _up_at_rests(up_ref, reference, imu, rests, fit, lat, up))
+        r_body = pin_about_axis(fit.r_body, axis_ref, acc_dirs, up_rests)
         flags.append("single_axis: q_body about the motion axis from gravity at rest")
     elif not len(acc_dirs):
         flags.append("no_rest: no rest period to check gravity against the reference vertical")
@@ -108,7 +111,7 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
     gravity_world = None
     if len(acc_dirs):
         # the accelerometer's gravity at rest against the measured vertical, through the reference attitude and q_body
-        up_dev = _up_at_rests(up_ref, reference, imu, rests, fit, lat, up) @ r_body.T
+        up_dev = up_rests @ r_body.T
         gravity_err = np.degrees(np.arccos(np.clip(np.sum(up_dev * acc_dirs, axis=1), -1, 1)))
         gravity_world = float(np.sqrt(np.mean(gravity_err**2)))
         if gravity_world > 2.0:
@@ -149,20 +152,6 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
     return Measurement(clock, q_body, body_sigma, field.field_world_uT if field else None, field.north_deg if field else float("nan"), up,
                        single_axis, tuple(flags), diagnostics, time.perf_counter() - start, tuple(body_failure),
                        field.failure if field else (), field.spans_s if field else (), body_definition, vertical)
-
-
-def _up_at_rests(up_ref: FloatArray, reference: AttitudeSeries, imu: ImuSeries, rests, fit: Any, lat: Mapping[str, Any],
-                 up_world: FloatArray) -> FloatArray:
-    """The measured up in the L-frame at each rest (``up_ref`` is the world's +z there): the same rests as
-    :func:`gravity_at_rest`'s, ``R^T up`` for the measured ``up_world``."""
-    if np.allclose(up_world, [0.0, 0.0, 1.0], atol=1e-12):
-        return up_ref
-    tilted = []
-    for axis in np.eye(3):
-        _, ups = gravity_at_rest(reference, imu, rests, fit.offset_s, fit.drift_ppm, lat["acc"], world=axis)
-        tilted.append(ups)
-    out = sum(u * t for u, t in zip(up_world, tilted))
-    return out / np.linalg.norm(out, axis=1, keepdims=True)
 
 
 def _vertical_flags(vertical: Vertical, settings: PhysicsSettings) -> list[str]:
