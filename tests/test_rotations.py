@@ -197,3 +197,14 @@ def test_from_matrix_equals_scipy(rng):
     assert rot.from_matrix(np.eye(3)).shape == (4,)
     with pytest.raises(ImubenchError, match="determinant"):
         rot.from_matrix(np.diag([1.0, 1.0, -1.0]))
+
+
+def test_rms_angle_between_equals_scipy(rng):
+    """The RMS angle between two estimates (score_sigma, the --method none claim check, the fast method's quick residual)
+    against scipy's magnitude of the rotation between them, whatever the quaternions' signs."""
+    a, b = random_quats(rng, 200), random_quats(rng, 200)
+    b[::3] *= -1.0
+    magnitude = (Rotation.from_quat(a, scalar_first=True).inv() * Rotation.from_quat(b, scalar_first=True)).magnitude()
+    expected = float(np.sqrt(np.mean(magnitude**2)))
+    assert rot.rms_angle_between(a, b) == pytest.approx(expected, rel=1e-12)
+    assert rot.rms_angle_between(a, b, degrees=True) == pytest.approx(np.degrees(expected), rel=1e-12)

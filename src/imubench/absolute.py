@@ -47,15 +47,12 @@ def claimed_alignment(q_ref: Any, q_dev: Any, acceptance: Acceptance = Acceptanc
     from imubench.sync.fast import closed_form_rotations
     from imubench.sync.gross import BETTER_BY, MISTAKES
 
-    def rms(a_ref: Any, a_dev: Any) -> float:
-        return float(np.degrees(np.sqrt(np.mean(rot.angle_between(a_ref, a_dev) ** 2))))
-
     def fit(a_ref: Any, a_dev: Any) -> float:
         a, b, _ = closed_form_rotations(a_ref, a_dev)
-        return rms(a_ref, rot.multiply(rot.multiply(a, a_dev), b))
+        return rot.rms_angle_between(a_ref, rot.multiply(rot.multiply(a, a_dev), b), degrees=True)
 
     q_ref, q_dev = np.asarray(q_ref, dtype=float), np.asarray(q_dev, dtype=float)
-    claimed, best = rms(q_ref, q_dev), fit(q_ref, q_dev)
+    claimed, best = rot.rms_angle_between(q_ref, q_dev, degrees=True), fit(q_ref, q_dev)
     measured = {"claim_residual_deg": claimed, "best_residual_deg": best}
     limit = acceptance.max_claim_deg
     explained = []

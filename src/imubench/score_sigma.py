@@ -55,10 +55,6 @@ class ScoreSigma:
         return {"total_deg": self.total_deg, "parts_deg": dict(self.parts_deg), "sigmas": dict(self.sigmas)}
 
 
-def _total_rmse_deg(q_ref: FloatArray, q_dev: FloatArray) -> float:
-    return float(np.degrees(np.sqrt(np.mean(rot.angle_between(q_ref, q_dev) ** 2))))
-
-
 def _rates(t: FloatArray, q: FloatArray) -> FloatArray:
     """Body rates (rad/s) of the aligned samples, central differences where the neighbours are one interval away, else 0."""
     if len(t) < 3:
@@ -92,7 +88,7 @@ def score_sigma(samples: ScoredSamples, alignment: Alignment) -> ScoreSigma | No
         return None
     pick = np.arange(0, n, max(1, int(math.ceil(n / MAX_SAMPLES))))
     t, q_ref, q_dev = samples.t_s[pick], samples.q_ref_wxyz[pick], samples.q_dev_wxyz[pick]
-    base = _total_rmse_deg(q_ref, q_dev)
+    base = rot.rms_angle_between(q_ref, q_dev, degrees=True)
     up = _up_of(alignment)
     w = _rates(t, q_dev) if "offset_s" in sigmas or "drift_ppm" in sigmas else None
 
@@ -106,7 +102,7 @@ def score_sigma(samples: ScoredSamples, alignment: Alignment) -> ScoreSigma | No
         return rot.multiply(q_dev, rot.from_rotvec(w * dt[:, None]))
 
     def share(moves: list[FloatArray]) -> float:
-        return max(abs(_total_rmse_deg(q_ref, q) - base) for q in moves)
+        return max(abs(rot.rms_angle_between(q_ref, q, degrees=True) - base) for q in moves)
 
     parts: dict[str, float] = {}
     for key, sigma in sigmas.items():
@@ -145,7 +141,7 @@ def disagreement_move_deg(samples: ScoredSamples, alignment: Alignment) -> float
     q_ref, q_dev = samples.q_ref_wxyz[pick], samples.q_dev_wxyz[pick]
     moved = rot.multiply(rot.multiply(rot.from_rotvec(check.get("world_rotvec", [0.0, 0.0, 0.0])), q_dev),
                          rot.from_rotvec(check.get("body_rotvec", [0.0, 0.0, 0.0])))
-    return abs(_total_rmse_deg(q_ref, moved) - _total_rmse_deg(q_ref, q_dev))
+    return abs(rot.rms_angle_between(q_ref, moved, degrees=True) - rot.rms_angle_between(q_ref, q_dev, degrees=True))
 
 
 def gate(device: DeviceScore, tolerance_deg: float) -> DeviceScore:

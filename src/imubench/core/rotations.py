@@ -178,6 +178,12 @@ def angle_between(q_ab: ArrayLike, q_ab_other: ArrayLike) -> FloatArray:
     return angle(multiply(conjugate(q_ab), q_ab_other))
 
 
+def rms_angle_between(q_ab: ArrayLike, q_ab_other: ArrayLike, *, degrees: bool = False) -> float:
+    """The RMS of :func:`angle_between` over the samples of two estimates of ``q_ab`` (N, 4): radians unless ``degrees``."""
+    out = np.sqrt(np.mean(angle_between(q_ab, q_ab_other) ** 2))
+    return float(np.degrees(out) if degrees else out)
+
+
 def mean_rotation(q: ArrayLike) -> FloatArray:
     """The rotation nearest all of ``q`` (N, 4), whatever their signs: the top eigenvector of ``sum q q^T``
     (Markley's average, as scipy's ``Rotation.mean``, here on scalar-first quaternions)."""

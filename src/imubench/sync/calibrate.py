@@ -41,7 +41,7 @@ def _body_where_slow(reference: AttitudeSeries, device: AttitudeSeries, q_world:
         return None, float("nan"), n
     b = rot.multiply(rot.conjugate(rot.multiply(q_world, device.q_wxyz[slow])), q_ref[slow])
     mean = rot.mean_rotation(b)
-    return mean, float(np.degrees(np.sqrt(np.mean(rot.angle_between(b, mean) ** 2)))), n
+    return mean, rot.rms_angle_between(b, mean, degrees=True), n
 
 
 #: What a recording that identifies a rig gives each quantity at most (1-sigma, degrees): a rig quantity this uncertain

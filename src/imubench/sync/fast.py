@@ -543,7 +543,7 @@ def quick_residual_deg(reference: AttitudeSeries, device: AttitudeSeries, settin
     coarse = coarse_offset(reference, device, settings, rates=rates_of(reference), device_rates=rates_of(device))
     _, q_ref, q_dev = _pairs(reference, device, ClockFit(coarse.offset_s, 0.0, np.nan, np.nan, False, coarse.peak, 0), min(settings.max_pairs, 2000))
     a, b, _ = closed_form_rotations(q_ref, q_dev)
-    return float(np.degrees(np.sqrt(np.mean(rot.angle_between(q_ref, rot.multiply(rot.multiply(a, q_dev), b)) ** 2))))
+    return rot.rms_angle_between(q_ref, rot.multiply(rot.multiply(a, q_dev), b), degrees=True)
 
 
 def _bootstrap(t, q_ref, q_dev, a, b, settings: FastSettings) -> tuple[float, float]:
