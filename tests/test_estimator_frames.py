@@ -89,3 +89,16 @@ def test_every_baselines_parameters_are_a_dataclass_with_the_librarys_defaults()
     assert not np.allclose(q0, estimate(imu, "vqf9d", tauAcc=0.5).q_wxyz)
     with pytest.raises(ImubenchError, match="parameter values"):
         estimate(imu, "vqf9d", tauAcc="fast")
+
+
+@pytest.mark.parametrize("convention", earth.CONVENTIONS)
+def test_heading_and_tilt_split_a_world_error_as_the_earth_frame_is_built(convention):
+    """A q_world turned about the true up by a heading and tipped off it: heading_and_tilt_deg gives each back (signed
+    heading, unsigned tilt), in every convention; the field's dip about an up is its inclination."""
+    q_true = rot.multiply(rot.from_rotvec([0.01, -0.02, 0.0]), earth.q_world_earth(convention, 0.7))  # a world not level
+    up = rot.rotate(q_true, earth.up_in(convention))
+    tip = rot.from_rotvec(np.radians(0.8) * np.cross(up, [1.0, 0.0, 0.0]) / np.linalg.norm(np.cross(up, [1.0, 0.0, 0.0])))
+    q = rot.multiply(tip, rot.multiply(rot.from_rotvec(np.radians(-2.5) * up), q_true))
+    heading, tilt = earth.heading_and_tilt_deg(q, q_true, convention)
+    assert heading == pytest.approx(-2.5, abs=1e-9) and tilt == pytest.approx(0.8, abs=1e-9)
+    assert earth.dip_deg(earth.field_world_uT(48.0, np.radians(62.0), 0.3), [0.0, 0.0, 1.0]) == pytest.approx(62.0, abs=1e-9)

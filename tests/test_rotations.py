@@ -208,3 +208,15 @@ def test_rms_angle_between_equals_scipy(rng):
     expected = float(np.sqrt(np.mean(magnitude**2)))
     assert rot.rms_angle_between(a, b) == pytest.approx(expected, rel=1e-12)
     assert rot.rms_angle_between(a, b, degrees=True) == pytest.approx(np.degrees(expected), rel=1e-12)
+
+
+def test_rotvec_between_is_scipys_smallest_rotation(rng):
+    """The smallest rotation taking a onto b (the rig check's tilt, the field's heading about a measured vertical) equals
+    scipy's align_vectors for one vector pair (the minimal rotation); parallel vectors give none."""
+    a, b = rng.normal(size=(2, 20, 3))
+    a /= np.linalg.norm(a, axis=1, keepdims=True)
+    b /= np.linalg.norm(b, axis=1, keepdims=True)
+    for u, v in zip(a, b):
+        expected = Rotation.align_vectors(v[None], u[None])[0].as_rotvec()
+        np.testing.assert_allclose(rot.rotvec_between(u, v), expected, atol=1e-9)
+    np.testing.assert_array_equal(rot.rotvec_between(a[0], a[0]), np.zeros(3))

@@ -79,6 +79,12 @@ def field_world_uT(strength_uT: float, inclination_rad: float, north_heading_rad
     return strength_uT * (np.cos(inclination_rad) * north - np.sin(inclination_rad) * up)
 
 
+def dip_deg(field_uT: ArrayLike, up: ArrayLike) -> float:
+    """The field's dip below the plane perpendicular to ``up`` (a unit vector, the field's coordinates), degrees."""
+    f, u = np.asarray(field_uT, dtype=float), np.asarray(up, dtype=float)
+    return float(np.degrees(np.arctan2(-(f @ u), np.linalg.norm(f - (f @ u) * u))))
+
+
 def up_in(convention: str) -> NDArray[np.float64]:
     """The up direction in a ``convention`` earth frame's coordinates (+z, or -z for ``ned``)."""
     if convention not in CONVENTIONS:

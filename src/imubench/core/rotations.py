@@ -312,6 +312,15 @@ def from_rotvec(rotvec: ArrayLike) -> FloatArray:
 
 
 @_in_blocks
+def rotvec_between(a: ArrayLike, b: ArrayLike) -> FloatArray:
+    """The smallest rotation that takes the unit vector ``a`` onto the unit vector ``b`` (both in one frame), as a
+    rotation vector (radians) in that frame: about ``a x b``; zero where they are parallel."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    axis = np.cross(a, b)
+    sin = float(np.linalg.norm(axis))
+    return axis / sin * np.arctan2(sin, float(np.dot(a, b))) if sin > 1e-15 else np.zeros(3)
+
+
 def to_rotvec(q: ArrayLike) -> FloatArray:
     """Rotation vectors (axis times angle in [0, pi], radians) of unit quaternions.
 

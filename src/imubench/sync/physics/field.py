@@ -39,9 +39,7 @@ def heading_deg(field_world: FloatArray, up_world: FloatArray = np.array([0.0, 0
     """The heading of the field's part perpendicular to ``up_world`` (reference world), degrees from the world's +x
     towards +y, both turned by the smallest rotation that takes ``up_world`` to +z (level: the field's own heading)."""
     up = np.asarray(up_world, dtype=float) / np.linalg.norm(up_world)
-    axis = np.cross(up, [0.0, 0.0, 1.0])
-    angle = math.atan2(float(np.linalg.norm(axis)), float(up[2]))
-    turned = rot.rotate(rot.from_rotvec(axis / max(np.linalg.norm(axis), 1e-300) * angle), field_world) if angle > 0 else np.asarray(field_world)
+    turned = rot.rotate(rot.from_rotvec(rot.rotvec_between(up, [0.0, 0.0, 1.0])), field_world)
     return math.degrees(math.atan2(float(turned[1]), float(turned[0])))
 
 

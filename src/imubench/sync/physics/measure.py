@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from imubench.core import earth
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
@@ -227,7 +228,7 @@ def _measure_field(reference: AttitudeSeries, imu: ImuSeries, clock: GyroClock, 
     diagnostics.update({
         "field_world_uT": m_world.tolist(),
         "field_heading_deg": north,
-        "field_dip_deg": math.degrees(math.atan2(-float(m_world @ up), math.sqrt(max(float(m_world @ m_world) - float(m_world @ up) ** 2, 0.0)))),
+        "field_dip_deg": earth.dip_deg(m_world, up),
         "field_strength_uT": float(np.linalg.norm(m_world)),
         "field_direction_spread": spread_field,
         "field_information": float(eig[0]),

@@ -31,13 +31,6 @@ FloatArray = NDArray[np.float64]
 RIG_CHECK_SIGMAS = 2.0
 
 
-def _turn(a: FloatArray, b: FloatArray) -> FloatArray:
-    """The smallest rotation (a rotation vector) that takes the unit vector ``a`` onto ``b``."""
-    axis = np.cross(a, b)
-    sin = float(np.linalg.norm(axis))
-    return axis / sin * math.atan2(sin, float(np.dot(a, b))) if sin > 1e-15 else np.zeros(3)
-
-
 def rig_check(rig: Rig, name: str, reference: AttitudeSeries, imu: ImuSeries, clock: GyroClock, settings: PhysicsSettings,
               latency_s: Mapping[str, Any] | None) -> dict[str, Any]:
     """The rig against what this recording identifies itself (physics on ``imu`` against ``reference`` on ``clock``): the
@@ -65,21 +58,18 @@ def rig_check(rig: Rig, name: str, reference: AttitudeSeries, imu: ImuSeries, cl
         return beyond
 
     up = m.up_world
-    tilt = _turn(rig.up_world, up)  # the rotation of the world that takes the rig's vertical to this recording's
+    tilt = rot.rotvec_between(rig.up_world, up)  # the rotation of the world that takes the rig's vertical to this recording's
     if m.vertical is not None and m.vertical.identified == 2:
         if compare("vertical", float(np.degrees(np.linalg.norm(tilt))), rig.tilt_deg, max(m.vertical.tilt_sigma_deg)):
             world = tilt
     if m.field_world_uT is not None and not m.field_failure:
-        # the two earth frames (up and north) in the reference world: beyond the tilt, a turn about this recording's up
-        between = rot.multiply(earth.q_world_earth_from("enu", m.field_world_uT, up),
-                               rot.conjugate(earth.q_world_earth_from("enu", rig.field_world_uT, rig.up_world)))
-        twist = rot.multiply(between, rot.conjugate(rot.from_rotvec(tilt)))
-        north = math.degrees(2.0 * math.atan2(float(twist[1:] @ up), float(twist[0])))
-        north = (north + 180.0) % 360.0 - 180.0
+        # the two earth frames (up and north) in the reference world: beyond the tilt, a turn about the vertical
+        north, _ = earth.heading_and_tilt_deg(earth.q_world_earth_from("enu", m.field_world_uT, up),
+                                              earth.q_world_earth_from("enu", rig.field_world_uT, rig.up_world), "enu")
         if compare("north", abs(north), rig.north_deg, m.north_deg):
             world = rot.to_rotvec(rot.multiply(rot.from_rotvec(up * math.radians(north)), rot.from_rotvec(world)))
-        dips = [math.degrees(math.asin(float(-(f @ u) / np.linalg.norm(f)))) for f, u in ((m.field_world_uT, up), (rig.field_world_uT, rig.up_world))]
-        compare("the field's dip", abs(dips[0] - dips[1]), rig.north_deg, m.north_deg)
+        compare("the field's dip", abs(earth.dip_deg(m.field_world_uT, up) - earth.dip_deg(rig.field_world_uT, rig.up_world)), rig.north_deg,
+                m.north_deg)
     if not m.single_axis and not m.body_failure:
         between = rot.multiply(rot.conjugate(d.q_body), m.q_body)  # the reference-body rotation from the rig's q_body to this one's
         if compare("q_body", float(np.degrees(rot.angle(between))), d.body_deg, m.body_deg):
