@@ -55,6 +55,12 @@ class ScoreSigma:
         return {"total_deg": self.total_deg, "parts_deg": dict(self.parts_deg), "sigmas": dict(self.sigmas)}
 
 
+def _strided(samples: ScoredSamples) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The times, reference and device attitudes of at most :data:`MAX_SAMPLES` of ``samples``, evenly strided."""
+    pick = np.arange(0, len(samples.t_s), max(1, int(math.ceil(len(samples.t_s) / MAX_SAMPLES))))
+    return samples.t_s[pick], samples.q_ref_wxyz[pick], samples.q_dev_wxyz[pick]
+
+
 def _rates(t: FloatArray, q: FloatArray) -> FloatArray:
     """Body rates (rad/s) of the aligned samples, central differences where the neighbours are one interval away, else 0."""
     if len(t) < 3:
@@ -86,8 +92,7 @@ def score_sigma(samples: ScoredSamples, alignment: Alignment) -> ScoreSigma | No
     sigmas = {key: float(u[key]) for key, _, _ in QUANTITIES if key in u and np.isfinite(u[key]) and float(u[key]) > 0}
     if n < 10 or not sigmas:
         return None
-    pick = np.arange(0, n, max(1, int(math.ceil(n / MAX_SAMPLES))))
-    t, q_ref, q_dev = samples.t_s[pick], samples.q_ref_wxyz[pick], samples.q_dev_wxyz[pick]
+    t, q_ref, q_dev = _strided(samples)
     base = rot.rms_angle_between(q_ref, q_dev, degrees=True)
     up = _up_of(alignment)
     w = _rates(t, q_dev) if "offset_s" in sigmas or "drift_ppm" in sigmas else None
@@ -137,8 +142,7 @@ def disagreement_move_deg(samples: ScoredSamples, alignment: Alignment) -> float
     check = alignment.diagnostics.get("rig_check")
     if not isinstance(check, Mapping) or not check.get("disagrees") or len(samples.t_s) < 10:
         return None
-    pick = np.arange(0, len(samples.t_s), max(1, int(math.ceil(len(samples.t_s) / MAX_SAMPLES))))
-    q_ref, q_dev = samples.q_ref_wxyz[pick], samples.q_dev_wxyz[pick]
+    _, q_ref, q_dev = _strided(samples)
     moved = rot.multiply(rot.multiply(rot.from_rotvec(check.get("world_rotvec", [0.0, 0.0, 0.0])), q_dev),
                          rot.from_rotvec(check.get("body_rotvec", [0.0, 0.0, 0.0])))
     return abs(rot.rms_angle_between(q_ref, moved, degrees=True) - rot.rms_angle_between(q_ref, q_dev, degrees=True))

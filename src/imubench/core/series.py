@@ -100,7 +100,7 @@ def check_timestamps(t_s: Any, source: str, *, min_samples: int = 1) -> NDArray[
 RECORDED_NORM_TOLERANCE = 0.1
 
 
-def as_recorded_stamps(t_s: Any, source: str) -> tuple[NDArray[np.intp], list[dict[str, str]]]:
+def as_recorded_stamps(t_s: Any) -> tuple[NDArray[np.intp], list[dict[str, str]]]:
     """What a file's stamps (``t_s``, seconds, in file order) keep before they make a series: each sample whose stamp
     repeats the one before it is dropped (the first of each kept), with a finding naming how many and the first; the
     indices kept. Stamps that go back in time are left for :func:`check_timestamps` to refuse."""

@@ -43,7 +43,7 @@ def sniff(header: str) -> bool:
 def read(path: str | os.PathLike[str]) -> Recording:
     """One ``AttitudeSeries`` stream named ``attitude``."""
     table = read_table(path, required=COLUMNS, gap_group=QUAT, allow_extra=True, what="attitude CSV")
-    keep, findings = as_recorded_stamps(table.columns["t_s"], str(table.path))  # a stamp given twice: the first row kept
+    keep, findings = as_recorded_stamps(table.columns["t_s"])  # a stamp given twice: the first row kept
     table = table.rows(keep)
     ok = ~table.gap_rows
     masks = {}
@@ -77,8 +77,7 @@ def read(path: str | os.PathLike[str]) -> Recording:
             gap_t_s=t[~ok],
             masks=masks,
         )
-    return Recording({STREAM: series}, metadata={**table.meta, **({"findings": [*table.meta.get("findings", []), *findings]} if findings else {})},
-                     source=str(table.path))
+    return Recording({STREAM: series}, metadata=table.meta_with(findings), source=str(table.path))
 
 
 def write(series: AttitudeSeries, path: str | os.PathLike[str], *, overwrite: bool = False) -> None:

@@ -46,7 +46,7 @@ def read(path: str | os.PathLike[str]) -> Recording:
         raise ImubenchError("expected the magnetometer once, in microtesla (mag_*_uT) or arbitrary units (mag_*_au), not both",
                             source=table.path)
     mag = next((group for group in (MAG, MAG_AU) if group[0] in cols), None)
-    keep, findings = as_recorded_stamps(cols["t_s"], str(table.path))  # a stamp given twice: the first row kept
+    keep, findings = as_recorded_stamps(cols["t_s"])  # a stamp given twice: the first row kept
     table = table.rows(keep)
     cols = table.columns
     with at_lines(table.path, table.lines):
@@ -60,8 +60,7 @@ def read(path: str | os.PathLike[str]) -> Recording:
             clock=table.meta.get("clock", ""),
             mag_units="arbitrary" if mag == MAG_AU else None,
         )
-    return Recording({STREAM: series}, metadata={**table.meta, **({"findings": [*table.meta.get("findings", []), *findings]} if findings else {})},
-                     source=str(table.path))
+    return Recording({STREAM: series}, metadata=table.meta_with(findings), source=str(table.path))
 
 
 def _header_and_meta(frame: str, clock: str, mag: bool, arbitrary: bool = False) -> tuple[list[str], dict[str, str]]:

@@ -91,6 +91,10 @@ class Table:
         return Table(self.path, {k: v[keep] for k, v in self.columns.items()}, self.lines[keep], self.meta, self.extra,
                      self.gap_rows[keep] if len(self.gap_rows) else self.gap_rows)
 
+    def meta_with(self, findings: Sequence[dict[str, str]]) -> dict[str, Any]:
+        """The table's metadata, ``findings`` (a reader's own) after those it holds."""
+        return {**self.meta, "findings": [*self.meta.get("findings", []), *findings]} if findings else dict(self.meta)
+
 
 def first_content_line(lines: Sequence[str]) -> tuple[int, str] | None:
     """Index and text of the first line that is neither blank nor a ``#`` comment."""

@@ -60,7 +60,7 @@ def read(path: str | os.PathLike[str]) -> Recording:
     if not rows:
         raise ImubenchError(f"expected lines of {' '.join(COLUMNS)}, the file has none", source=p)
     data = np.array(rows)
-    keep, repeated = as_recorded_stamps(data[:, 0], str(p))  # a stamp given twice: the first line kept
+    keep, repeated = as_recorded_stamps(data[:, 0])  # a stamp given twice: the first line kept
     data, lines_kept = data[keep], np.array(row_lines)[keep]
     findings += repeated
     with at_lines(p, lines_kept):
