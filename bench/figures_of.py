@@ -2,7 +2,9 @@
 in their ``[[[cog ]]]`` blocks (cogapp renders them: ``cog -r -I bench README.md docs/*.md``; ``tests/test_rendered_docs.py``
 holds that rendering again changes nothing). A figure no result file holds is not written.
 
-Each function returns the Markdown of one passage; it reads only the result files, never runs a benchmark.
+Each function returns the Markdown of one passage; it reads only the result files, never runs a benchmark. The
+thresholds it names are read from the code's settings (:class:`PhysicsSettings`, :class:`Acceptance`) and the ``tilted``
+trial's tilt from its trial file, not written again.
 """
 
 from __future__ import annotations
@@ -11,6 +13,10 @@ import json
 import math
 from functools import cache
 from pathlib import Path
+
+from imubench.sim.trial import load_trial
+from imubench.sync.alignment import Acceptance
+from imubench.sync.physics import PhysicsSettings
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -76,7 +82,7 @@ def real_validity_row() -> str:
 
 
 def _seconds(name: str) -> int:
-    return int(round(result(name).get("seconds", math.nan))) if "seconds" in result(name) else 0
+    return int(round(result(name)["seconds"])) if "seconds" in result(name) else 0
 
 
 def real_validity_paragraph() -> str:
@@ -125,6 +131,12 @@ def _coverage(method: str, param: str) -> tuple[int, int, int]:
     return sum(e <= s for e, s in pairs), sum(e <= 2 * s for e, s in pairs), len(pairs)
 
 
+def _tilted_deg() -> float:
+    """How far the ``tilted`` trial's Vicon world is off level, degrees: its +z turned about x, then y (cos = cos a cos b)."""
+    a, b = (math.radians(v) for v in load_trial("tilted").config["vicon"]["tilt_deg"])
+    return math.degrees(math.acos(math.cos(a) * math.cos(b)))
+
+
 def failure_modes_row() -> str:
     """The README's row of the virtual lab's failure modes."""
     doc = result("failure_modes")
@@ -135,7 +147,7 @@ def failure_modes_row() -> str:
     return (f"| the virtual lab's failure-mode trials ({', '.join(trials)}), {doc['seeds']} seeds, VQF 9D and the WB-3 EKF | physics fails "
             f"loudly on every {', '.join(t for t in trials if all(r['status'] != 'ok' for r in _lab_rows('physics', t)))} run; "
             f"{silent} of {len(doc['rows'])} runs silently over 1 deg; the rig from trial B {_signed(same)} deg from the truth in its own "
-            f"room, and {_signed([r['vs_truth_deg'] for r in _lab_rows('rig', 'tilted')])} in a room whose Vicon world is 1.4 deg off level "
+            f"room, and {_signed([r['vs_truth_deg'] for r in _lab_rows('rig', 'tilted')])} in a room whose Vicon world is {_tilted_deg():.1f} deg off level "
             f"(the recording's own vertical disagrees, flagged `rig_disagrees`; {_lab_failed('tilted', 'rig')} failed where it moves the score past the tolerance); "
             "physics' stated 1-sigmas hold the truth within 2 of them: "
             + ", ".join(f"{p} {c[1]} of {c[2]}" for p, c in cov.items()) + f" | `python bench/failure_modes.py --seeds {doc['seeds']}` |")
@@ -150,7 +162,7 @@ def failure_modes_paragraph() -> str:
              f"with a rig calibrated on trial B of the same seed: {silent} of {len(doc['rows'])} runs are silently more than 1 deg off. "
              "Physics fails "
              + "; ".join(f"`{t}` {_lab_failed(t)}" for t in ("lowrot", "translation", "magnet", "iron", "gapfill") if _lab_rows("physics", t))
-             + f", and passes `tilted` (the Vicon world 1.4 deg off level) {_signed([r['vs_truth_deg'] for r in _lab_rows('physics', 'tilted')])} "
+             + f", and passes `tilted` (the Vicon world {_tilted_deg():.1f} deg off level) {_signed([r['vs_truth_deg'] for r in _lab_rows('physics', 'tilted')])} "
              "deg from the truth, measuring the vertical. How often the stated 1-sigmas hold the truth (within 1 and within 2 of them; "
              "nominal 68 and 95 %):", ""]
     for method in ("physics", "rig"):
@@ -207,30 +219,31 @@ def reasons_table() -> str:
         trials = trials or list(rows)
         return " / ".join(trials) + ": " + " / ".join("-" if rows[t][key] is None else f"{rows[t][key]:.{digits}f}" for t in trials)
 
-    north = [t for t in rows if rows[t]["north_sigma_deg"] > 2.0]
+    s, accept = PhysicsSettings(), Acceptance()
+    north = [t for t in rows if rows[t]["north_sigma_deg"] > s.max_north_deg]
     frames = [t for t in rows if rows[t]["frames_deg"] is not None and rows[t]["frames_allowed_deg"] is not None
               and rows[t]["frames_deg"] > rows[t]["frames_allowed_deg"]]
     return "\n".join([
         "| reason | what the data show | BROAD | virtual lab (median of the seeds) |",
         "| --- | --- | --- | --- |",
-        "| `frames_disagree` | the gyro's and the magnetometer's frames (two measurements of q_body) differ by more than 3 x their combined "
+        f"| `frames_disagree` | the gyro's and the magnetometer's frames (two measurements of q_body) differ by more than {s.frame_agreement_sigmas:g} x their combined "
         "1-sigma; never averaged then | " + "; ".join(f"{t}: {rows[t]['frames_deg']:.1f} deg (allowed {rows[t]['frames_allowed_deg']:.1f})" for t in frames)
         + f" | `magnet`: {median('magnet', 'frames_deg'):.1f} deg (allowed {median('magnet', 'allowed_deg'):.1f}) |",
-        "| `field_disturbed` | the field's heading in the reference world, smoothed over 0.2 s, varies over time or with position (a gradient "
-        "fitted to the reference's positions smoothed alike) by more than 4 deg (95th percentile) | " + each("heading_variation_deg")
+        f"| `field_disturbed` | the field's heading in the reference world, smoothed over {s.field_smooth_s:g} s, varies over time or with position (a gradient "
+        f"fitted to the reference's positions smoothed alike) by more than {s.max_field_heading_deg:g} deg (95th percentile) | " + each("heading_variation_deg")
         + f" | `magnet`: {median('magnet', 'heading_deg'):.1f} deg; B: {median('B', 'heading_deg'):.1f} |",
-        "| `hard_iron_changed` | the magnetometer's offset steps by more than 4 uT between 5 s windows (the split where the windows' mean "
+        f"| `hard_iron_changed` | the magnetometer's offset steps by more than {s.max_offset_change_uT:g} uT between {s.offset_window_s:g} s windows (the split where the windows' mean "
         "residuals differ most) | " + each("offset_change_uT") + " uT"
         + f" | `iron`: {median('iron', 'offset_step_uT'):.1f} uT from {median('iron', 'disturbed_from_s'):.1f} s |",
         "| `north_not_identified` | north's 1-sigma (the field fit's, the offset's prior where the magnetometer does not turn enough to see "
-        "it, the vertical's, q_body's and the clock's carried in) over 2 deg | " + "; ".join(f"{t}: {rows[t]['north_sigma_deg']:.1f} deg" for t in north)
+        f"it, the vertical's, q_body's and the clock's carried in) over {s.max_north_deg:g} deg | " + "; ".join(f"{t}: {rows[t]['north_sigma_deg']:.1f} deg" for t in north)
         + f" | `lowrot`: {median('lowrot', 'north_deg'):.1f} deg; `translation`: {median('translation', 'north_deg'):.1f} |",
-        "| `body_not_identified` | q_body's 1-sigma over 2 deg | | |",
+        f"| `body_not_identified` | q_body's 1-sigma over {s.max_body_deg:g} deg | | |",
         "| `alignment_uncertain` | what the recording leaves uncertain (each stated 1-sigma, carried through the score) moves the total RMSE by "
-        "more than 0.5 deg (1-sigma; `--score-tolerance`) | " + (" and ".join(sorted({r["trial"][:2] for r in _broad_rows("rig") if r["status"] != "ok"}))
+        f"more than {accept.max_score_sigma_deg:g} deg (1-sigma; `--score-tolerance`) | " + (" and ".join(sorted({r["trial"][:2] for r in _broad_rows("rig") if r["status"] != "ok"}))
                                                                   or "-") + ", by the rig | `gapfill`: "
         + _lab_failed("gapfill").split(" (")[0] + " |",
         "| `rates_mirrored`, `rates_disagree` | the gyro's rates are the reference's mirrored (det of their best linear map < 0), or one rotation "
-        "explains under 70 % of the gyro's motion: the reference's quaternions in x, y, z, w order or conjugated, gyro axes swapped or a sign "
+        f"explains under {(1.0 - s.max_relative_rate_residual) * 100:.0f} % of the gyro's motion: the reference's quaternions in x, y, z, w order or conjugated, gyro axes swapped or a sign "
         "flipped, another recording | every mistake on 02 (bench/results/input_mistakes.md) | |",
     ])
