@@ -3,8 +3,10 @@ reference: the field in the reference world, and the jackknife of its heading an
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass, replace
+import operator
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -66,8 +68,11 @@ class FieldMoments:
     r_sum: FloatArray  # (3, 3)
     m_sum: FloatArray  # (3,)
 
+    def __add__(self, other: FieldMoments) -> FieldMoments:
+        return FieldMoments(*(getattr(self, f.name) + getattr(other, f.name) for f in fields(self)))
+
     def __sub__(self, other: FieldMoments) -> FieldMoments:
-        return FieldMoments(*(getattr(self, f) - getattr(other, f) for f in ("n", "normal", "rhs", "mm", "second", "cross", "r_sum", "m_sum")))
+        return FieldMoments(*(getattr(self, f.name) - getattr(other, f.name) for f in fields(self)))
 
 
 def field_moments(m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray) -> FieldMoments:
@@ -130,13 +135,11 @@ def fit_field(m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: 
 
 
 def window_moments(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, n_windows: int) -> tuple[FieldMoments, list[FieldMoments]]:
-    """The whole's :class:`FieldMoments` and each of ``n_windows`` windows' (of the times ``t``), for a jackknife."""
+    """The whole's :class:`FieldMoments` and each of ``n_windows`` windows' (of the times ``t``), for a jackknife
+    (:func:`jackknife_heading`, :func:`jackknife_mag_frame`)."""
     win = window_index(t, n_windows)
     parts = [field_moments(m[win == k], r_ref_t[win == k], r_body) for k in np.unique(win)]
-    whole = parts[0]
-    for part in parts[1:]:
-        whole = FieldMoments(*(getattr(whole, f) + getattr(part, f) for f in ("n", "normal", "rhs", "mm", "second", "cross", "r_sum", "m_sum")))
-    return whole, parts
+    return functools.reduce(operator.add, parts), parts
 
 
 def _own_frame(mo: FieldMoments, m_world: FloatArray, iterations: int = 30) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -204,21 +207,20 @@ def mag_delay(reference: AttitudeSeries, imu: ImuSeries, fit: GyroFit, lat_mag: 
     return delay, sigma, math.degrees(math.atan2(m_world[1], m_world[0]))
 
 
-def jackknife_heading(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, settings: PhysicsSettings,
-                      *, own_frame: bool) -> float:
-    """1-sigma (deg) of north's heading by a delete-one-window jackknife of the field fit (``jackknife_windows``; each
-    leave-one-out fit from the whole's moments less the window's)."""
-    whole, parts = window_moments(t, m, r_ref_t, r_body, settings.jackknife_windows)
+def jackknife_heading(windows: tuple[FieldMoments, list[FieldMoments]], settings: PhysicsSettings, *, own_frame: bool) -> float:
+    """1-sigma (deg) of north's heading by a delete-one-window jackknife of the field fit over ``windows``
+    (:func:`window_moments`; each leave-one-out fit from the whole's moments less the window's)."""
+    whole, parts = windows
     start = solve_field(whole, settings, own_frame=own_frame)[0]
     headings = [math.atan2(mw[1], mw[0]) for mw in (solve_field(whole - part, settings, own_frame=own_frame, start=start)[0] for part in parts)]
     h = np.unwrap(np.array(headings))
     return jackknife_deg(h - h.mean())
 
 
-def jackknife_mag_frame(t: FloatArray, m: FloatArray, r_ref_t: FloatArray, r_body: FloatArray, b_mag: FloatArray,
-                        settings: PhysicsSettings) -> float:
-    """1-sigma (deg) of the magnetometer's own frame by a delete-one-window jackknife of its fit (``jackknife_windows``)."""
-    whole, parts = window_moments(t, m, r_ref_t, r_body, settings.jackknife_windows)
+def jackknife_mag_frame(windows: tuple[FieldMoments, list[FieldMoments]], b_mag: FloatArray, settings: PhysicsSettings) -> float:
+    """1-sigma (deg) of the magnetometer's own frame ``b_mag`` by a delete-one-window jackknife of its fit over ``windows``
+    (:func:`window_moments`)."""
+    whole, parts = windows
     start = solve_field(whole, settings, own_frame=True)[0]  # each window's fit starts from the whole's field
     q_full = rot.from_matrix(b_mag)
     angles = [float(rot.angle_between(rot.from_matrix(nearest_rotation(_own_frame(whole - part, start)[1])), q_full)) for part in parts]

@@ -21,7 +21,8 @@ from imubench.core.wahba import nearest_rotation
 from imubench.sync.physics.body import body_model_error_deg, jackknife_body, pin_about_axis
 from imubench.sync.physics.clock import GyroClock, clock_diagnostics, gyro_clock
 from imubench.sync.physics.disturbance import field_check_of
-from imubench.sync.physics.field import field_spread, fit_field, heading_deg, jackknife_heading, jackknife_mag_frame, mag_delay, mag_pairs
+from imubench.sync.physics.field import (field_spread, fit_field, heading_deg, jackknife_heading, jackknife_mag_frame, mag_delay, mag_pairs,
+                                         window_moments)
 from imubench.sync.physics.settings import PhysicsSettings
 from imubench.sync.physics.vertical import Vertical, gravity_at_rest, measure_vertical, rests_of, tilt_of
 
@@ -200,11 +201,12 @@ def _measure_field(reference: AttitudeSeries, imu: ImuSeries, clock: GyroClock, 
     north = heading_deg(m_world, up)
     horiz = math.hypot(m_world[0], m_world[1])
     heading_var = (m_world[1] ** 2 * cov[0, 0] + m_world[0] ** 2 * cov[1, 1] - 2 * m_world[0] * m_world[1] * cov[0, 1]) / horiz**4
-    heading_jk = jackknife_heading(t_mag, m_dev, r_ref_t, r_body, s, own_frame=own)
+    windows = window_moments(t_mag, m_dev, r_ref_t, r_body, s.jackknife_windows)  # both jackknifes' moments, taken once
+    heading_jk = jackknife_heading(windows, s, own_frame=own)
     fit_sigma = math.hypot(math.degrees(math.sqrt(max(heading_var, 0.0))), heading_jk)
     if own:  # the magnetometer's frame checks the gyro's: a failure where they disagree, never averaged
         q_gyro, q_mag = rot.from_matrix(r_body), rot.from_matrix(b_mag)
-        mag_sigma = math.sqrt(jackknife_mag_frame(t_mag, m_dev, r_ref_t, r_body, b_mag, s) ** 2 + 3 * s.misalignment_prior_deg**2 / 2)
+        mag_sigma = math.sqrt(jackknife_mag_frame(windows, b_mag, s) ** 2 + 3 * s.misalignment_prior_deg**2 / 2)
         between = float(np.degrees(rot.angle_between(q_gyro, q_mag)))
         allowed = s.frame_agreement_sigmas * math.hypot(body_sigma, mag_sigma)
         diagnostics.update({"gyro_to_mag_frame_deg": between, "gyro_frame_deg": body_sigma, "mag_frame_deg": mag_sigma,
