@@ -98,8 +98,8 @@ def field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray
     if stepped:
         side = (win >= np.flatnonzero(full)[split]).astype(np.int64)
     world = np.einsum("nji,nj->ni", r_ref_t, (m_dev - hard_iron) @ r_body)  # R_ref B^T (m - h)
-    for k in np.unique(side):  # each side's own offset: a hard iron attached mid-recording is no heading change
-        if stepped:
+    if stepped:  # each side's own offset: a hard iron attached mid-recording is no heading change
+        for k in (0, 1):
             world[side == k] = np.einsum("nji,nj->ni", r_ref_t[side == k], (m_dev[side == k] - hard_iron - np.median(residual[side == k], axis=0)) @ r_body)
     mean = np.median(world, axis=0)
     heading0 = math.atan2(mean[1], mean[0])
@@ -109,7 +109,7 @@ def field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray
 
     interval = float(np.median(np.diff(tau))) if len(tau) > 1 else 1.0
     sigma = settings.field_smooth_s / max(interval, 1e-9)
-    smooth = np.column_stack([gaussian_smooth(world[:, k], sigma) for k in range(3)])
+    smooth = gaussian_smooth(world, sigma)
     over_time = off(smooth)
     against = "over time"
     variation = float(np.percentile(over_time, 95))
@@ -118,7 +118,7 @@ def field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray
         known = np.isfinite(positions).all(axis=1)
         if known.sum() >= 100 and np.ptp(positions[known], axis=0).max() > 0.05:
             weight = gaussian_smooth(known.astype(float), sigma)
-            placed = np.column_stack([gaussian_smooth(np.where(known, positions[:, k], 0.0), sigma) for k in range(3)]) / np.maximum(weight, 1e-12)[:, None]
+            placed = gaussian_smooth(np.where(known[:, None], positions, 0.0), sigma) / np.maximum(weight, 1e-12)[:, None]
             inner = known & (weight > 0.99)
             if inner.sum() >= 100:
                 x = np.hstack([np.ones((int(inner.sum()), 1)), placed[inner] - placed[inner].mean(axis=0)])
