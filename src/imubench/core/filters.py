@@ -48,6 +48,17 @@ def gaussian_smooth(x: ArrayLike, sigma: float, *, axis: int = 0, mode: str = "c
     return np.moveaxis(out.reshape(arr.shape), 0, axis)
 
 
+def smooth_known(x: ArrayLike, known: ArrayLike, sigma: float) -> NDArray[np.float64]:
+    """The Gaussian (:func:`gaussian_smooth`, ``sigma`` samples) of ``x`` (n, ...) along its first axis over the ``known``
+    samples only (the kernel renormalised over them); NaN where under 99 % of the kernel's weight is on known ones."""
+    arr, known = np.asarray(x, dtype=float), np.asarray(known, dtype=bool)
+    flat = np.where(known[:, None], arr.reshape(len(arr), -1), 0.0)
+    den = gaussian_smooth(known.astype(float), sigma)
+    out = gaussian_smooth(flat, sigma, axis=0) / np.maximum(den, 1e-12)[:, None]
+    out[den < 0.99] = np.nan
+    return out.reshape(arr.shape)
+
+
 def runs(flag: ArrayLike, min_length: int = 1) -> NDArray[np.int64]:
     """``(start, stop)`` index pairs (stop exclusive), shape (K, 2), of the runs of True in the 1-D ``flag``
     that are at least ``min_length`` samples long."""

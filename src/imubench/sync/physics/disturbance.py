@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from imubench.core.filters import gaussian_smooth, spans
+from imubench.core.filters import gaussian_smooth, smooth_known, spans
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.sync.physics.clock import GyroClock
 from imubench.sync.physics.field import fit_field, mag_pairs
@@ -117,9 +117,8 @@ def field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray
         # vibrating magnetometer errs in step with where it is, is no field fixed in the room
         known = np.isfinite(positions).all(axis=1)
         if known.sum() >= 100 and np.ptp(positions[known], axis=0).max() > 0.05:
-            weight = gaussian_smooth(known.astype(float), sigma)
-            placed = gaussian_smooth(np.where(known[:, None], positions, 0.0), sigma) / np.maximum(weight, 1e-12)[:, None]
-            inner = known & (weight > 0.99)
+            placed = smooth_known(positions, known, sigma)
+            inner = known & np.isfinite(placed).all(axis=1)
             if inner.sum() >= 100:
                 x = np.hstack([np.ones((int(inner.sum()), 1)), placed[inner] - placed[inner].mean(axis=0)])
                 coef, *_ = np.linalg.lstsq(x, smooth[inner], rcond=None)

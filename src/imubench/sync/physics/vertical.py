@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from imubench.core import rotations as rot
-from imubench.core.filters import gaussian_smooth, runs
+from imubench.core.filters import runs, smooth_known
 from imubench.core.resample import slerp_or_nan
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.sync.physics.settings import PhysicsSettings
@@ -134,16 +134,6 @@ def _skew(v: FloatArray) -> FloatArray:
     return out
 
 
-def _smooth_known(x: FloatArray, known: NDArray[np.bool_], sigma: float) -> FloatArray:
-    """The Gaussian of ``x`` (n, ...) along its first axis over the ``known`` samples; NaN where the kernel's weight
-    is not nearly all on known ones."""
-    flat = np.where(known[:, None], x.reshape(len(x), -1), 0.0)
-    den = gaussian_smooth(known.astype(float), sigma)
-    out = gaussian_smooth(flat, sigma, axis=0) / np.maximum(den, 1e-12)[:, None]
-    out[den < 0.99] = np.nan
-    return out.reshape(x.shape)
-
-
 @dataclass(frozen=True)
 class _Design:
     """The vertical fit's linear problem: ``target = design @ x`` per sample, world frame, m/s^2; ``window`` of each sample."""
@@ -183,7 +173,7 @@ def _design(reference: AttitudeSeries, imu: ImuSeries, tr: FloatArray, wr: Float
     if pos_known is not None and pos_known.sum() >= 10:
         p = np.column_stack([np.interp(tr, reference.t_s[pos_known], positions[pos_known, k], left=np.nan, right=np.nan) for k in range(3)])
         known &= np.isfinite(p).all(axis=1)
-        p_s = _smooth_known(p, known, sigma)
+        p_s = smooth_known(p, known, sigma)
         acc_ref = np.gradient(np.gradient(p_s, 1.0 / fs, axis=0), 1.0 / fs, axis=0)  # the reference body origin's, world frame
         source = "motion"
     else:  # without positions the reference body's acceleration is unknown: only its rests
@@ -198,12 +188,12 @@ def _design(reference: AttitudeSeries, imu: ImuSeries, tr: FloatArray, wr: Float
     spec_body = np.einsum("nji,nj->ni", r_world, spec) + (lever @ lever_m if lever_m is not None else 0.0)
     to_world = r_world @ r_body.T  # device -> world
     columns = [
-        _smooth_known(r_world, known, sigma),  # the bias b' (device frame, through B^T: its columns are R's)
-        _smooth_known(r_world[:, :, :, None] * spec_body[:, None, None, :], known, sigma).reshape(-1, 3, 9),  # E' v
-        _smooth_known(r_world @ lever, known, sigma),  # the lever arm
-        -_smooth_known(np.einsum("nij,nj->ni", to_world, np.gradient(f0, 1.0 / fs, axis=0)), known, sigma)[:, :, None],  # the delay
+        smooth_known(r_world, known, sigma),  # the bias b' (device frame, through B^T: its columns are R's)
+        smooth_known(r_world[:, :, :, None] * spec_body[:, None, None, :], known, sigma).reshape(-1, 3, 9),  # E' v
+        smooth_known(r_world @ lever, known, sigma),  # the lever arm
+        -smooth_known(np.einsum("nij,nj->ni", to_world, np.gradient(f0, 1.0 / fs, axis=0)), known, sigma)[:, :, None],  # the delay
     ]
-    measured = _smooth_known(np.einsum("nij,nj->ni", to_world, f0), known, sigma)
+    measured = smooth_known(np.einsum("nij,nj->ni", to_world, f0), known, sigma)
     design = np.concatenate([np.broadcast_to(GRAVITY_M_S2 * np.eye(3)[:, :2], (len(tr), 3, 2)), *columns], axis=2)
     if source == "rests":  # at rest the accelerometer sees one vector per pose: its frame's rotation and its bias only
         e = design[:, :, 5:14].copy()
