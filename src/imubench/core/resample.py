@@ -97,6 +97,19 @@ def known_at(source: AttitudeSeries, t_s: ArrayLike, *, max_interval_s: float | 
     return inside & (_span_ok(source, idx, max_interval_s) | (frac == 0.0))
 
 
+def positions_at(reference: AttitudeSeries, tau: ArrayLike) -> NDArray[np.float64] | None:
+    """The reference body's positions (metres, reference world) at reference times ``tau`` (seconds), linear between
+    known ones, NaN outside them; None when the reference has none (or fewer than 10 known)."""
+    pos = reference.positions_m
+    if pos is None:
+        return None
+    known = np.isfinite(pos).all(axis=1)
+    if known.sum() < 10:
+        return None
+    t = reference.t_s[known]
+    return np.column_stack([np.interp(tau, t, pos[known, k], left=np.nan, right=np.nan) for k in range(3)])
+
+
 def bracket(t_src: NDArray[np.float64], t_new: NDArray[np.float64]) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
     """The source interval ``[t_src[i], t_src[i + 1]]`` that brackets each requested time, and the fraction of it."""
     idx = np.clip(np.searchsorted(t_src, t_new, side="right") - 1, 0, len(t_src) - 2)

@@ -10,25 +10,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from imubench.core.filters import gaussian_smooth, smooth_known, spans
+from imubench.core.resample import positions_at
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.sync.physics.clock import GyroClock
 from imubench.sync.physics.field import fit_field, mag_pairs
 from imubench.sync.physics.settings import PhysicsSettings
 
 FloatArray = NDArray[np.float64]
-
-
-def positions_at(reference: AttitudeSeries, tau: FloatArray) -> FloatArray | None:
-    """The reference body's positions (metres) at reference times ``tau``, linear between known ones; None
-    when the reference has none."""
-    pos = reference.positions_m
-    if pos is None:
-        return None
-    known = np.isfinite(pos).all(axis=1)
-    if known.sum() < 10:
-        return None
-    t = reference.t_s[known]
-    return np.column_stack([np.interp(tau, t, pos[known, k], left=np.nan, right=np.nan) for k in range(3)])
 
 
 @dataclass(frozen=True)

@@ -53,7 +53,7 @@ def gyro_rates(imu: ImuSeries, lat_gyr: FloatArray, t0: float, fs: float, settin
 
 
 def interp_columns(t_grid: FloatArray, values: FloatArray, t: FloatArray) -> FloatArray:
-    """Linear interpolation of each column of ``values`` (on the uniform ``t_grid``) at ``t``; NaN outside."""
+    """Linear interpolation of each column of ``values`` (sampled at the increasing times ``t_grid``) at ``t``; NaN outside."""
     return np.column_stack([np.interp(t, t_grid, values[:, k], left=np.nan, right=np.nan) for k in range(values.shape[1])])
 
 

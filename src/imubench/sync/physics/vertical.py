@@ -29,8 +29,9 @@ from numpy.typing import NDArray
 
 from imubench.core import rotations as rot
 from imubench.core.filters import runs, smooth_known
-from imubench.core.resample import slerp_or_nan
+from imubench.core.resample import positions_at, slerp_or_nan
 from imubench.core.series import AttitudeSeries, ImuSeries
+from imubench.sync.physics.gyro import interp_columns
 from imubench.sync.physics.settings import PhysicsSettings
 from imubench.sync.physics.uncertainty import jackknife
 
@@ -162,16 +163,14 @@ def _design(reference: AttitudeSeries, imu: ImuSeries, tr: FloatArray, wr: Float
     fs = settings.rate_hz
     sigma = settings.smooth_s * fs
     t_dev = (tr - offset_s) / (1.0 + drift_ppm * 1e-6) + lat_acc
-    f = np.column_stack([np.interp(t_dev, imu.t_s, imu.acc_m_s2[:, k], left=np.nan, right=np.nan) for k in range(3)])
+    f = interp_columns(imu.t_s, imu.acc_m_s2, t_dev)
     omega, alpha = _body_rate(imu, t_dev - lat_acc, lat_gyr, r_body, bias, fs)
     q = slerp_or_nan(reference, tr, settings.max_interval_s)
     known = np.isfinite(f).all(axis=1) & np.isfinite(q).all(axis=1) & np.isfinite(wr).all(axis=1) & np.isfinite(alpha).all(axis=1)
     f0 = np.where(known[:, None], f, 0.0)
     r_world = rot.to_matrix(np.where(known[:, None], q, [1.0, 0.0, 0.0, 0.0]))  # L-frame -> world
-    positions = reference.positions_m
-    pos_known = None if positions is None else np.isfinite(positions).all(axis=1)
-    if pos_known is not None and pos_known.sum() >= 10:
-        p = np.column_stack([np.interp(tr, reference.t_s[pos_known], positions[pos_known, k], left=np.nan, right=np.nan) for k in range(3)])
+    p = positions_at(reference, tr)
+    if p is not None:
         known &= np.isfinite(p).all(axis=1)
         p_s = smooth_known(p, known, sigma)
         acc_ref = np.gradient(np.gradient(p_s, 1.0 / fs, axis=0), 1.0 / fs, axis=0)  # the reference body origin's, world frame
