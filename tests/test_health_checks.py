@@ -62,7 +62,7 @@ def test_repeated_rows_trip_at_the_documented_run(run, trips):
 
 def test_the_documented_thresholds_are_the_checks():
     """The table of :mod:`imubench.health` and the thresholds each check reports say what the checks above decide by."""
-    import imubench.health as health
+    from imubench import health
 
     assert "5 or more" in health.__doc__ and "15-100 uT" in health.__doc__ and "over 10 times the median (and over 50 ms)" in health.__doc__
     assert hc.REPEATED.thresholds == {"min_run_samples": 5}
