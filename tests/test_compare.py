@@ -78,7 +78,10 @@ def test_compare_reads_scores_and_their_samples_and_writes_its_tables(tmp_path_f
         assert rows[label, "fitted"]["stats_deg"] == score["stats_deg"]["total"]
         assert rows[label, "absolute"]["stats_deg"] == score["absolute"]["stats_deg"]["total"]
     test = rows["VQF", "fitted"]["test"]
-    assert test["baseline"] == "EKF" and test["verdict"] in ("EKF better", "VQF better", "no difference", "undecided")
+    lo, hi = test["ci_deg"]  # the verdict follows from the interval of RMS(VQF) - RMS(EKF), naming the run it favours
+    expected = ("no difference" if -test["margin_deg"] < lo and hi < test["margin_deg"] else "EKF better" if lo > 0
+                else "VQF better" if hi < 0 else "undecided")
+    assert test["baseline"] == "EKF" and test["verdict"] == expected
     assert test["difference_deg"] == pytest.approx(rows["VQF", "fitted"]["stats_deg"]["rmse"] - rows["EKF", "fitted"]["stats_deg"]["rmse"],
                                                    abs=1e-6)  # the samples file keeps 9 digits
     assert rows["EKF", "absolute"]["test"] is None  # the samples hold the fitted score's errors only
@@ -128,3 +131,22 @@ def test_the_paired_interval_covers_a_known_difference_at_its_level():
     for tau in (10, 50):
         assert 0.91 <= paired_interval(200, tau).fraction <= 0.99, tau
         assert paired_interval(20, tau, single_samples=True, n_boot=200).fraction < 0.6, tau
+
+
+@pytest.mark.parametrize("worse", ["first", "second"])
+def test_the_paired_verdict_names_the_run_with_the_smaller_error(worse):
+    """Two runs of one recording whose errors differ by 0.3 deg on every sample: the verdict names the better one by its
+    label, whichever is the baseline."""
+    from imubench.report.compare import Run, compare
+
+    t = np.arange(0.0, 60.0, 0.01)
+    small, large = 1.0 + 0.1 * np.sin(t), 1.3 + 0.1 * np.sin(t)
+    errors = {"first": large if worse == "first" else small, "second": small if worse == "first" else large}
+    stats = {"rmse": 1.0}
+    runs = [Run(label, "rec", "rec", "dev", "fast", "fitted", "ok", stats, {}, None, t_s=t, errors_deg=e, source=f"{label}.json")
+            for label, e in errors.items()]
+    (rec,) = compare(runs)["recordings"]
+    test = rec["rows"][1]["test"]
+    assert test["baseline"] == "first"
+    assert test["verdict"] == ("second better" if worse == "first" else "first better")
+    assert test["difference_deg"] == pytest.approx(-0.3 if worse == "first" else 0.3, abs=1e-3)

@@ -77,3 +77,28 @@ def test_the_block_bootstrap_covers_a_known_rms_at_its_nominal_rate():
 
     assert 0.88 <= rms_interval(300).fraction <= 0.99
     assert rms_interval(60, block=1).fraction < 0.6  # (single samples cost 100 times the draws)
+
+
+def test_error_stats_are_evos_and_the_95th_percentile():
+    """On 0, 1, ..., 100 deg every statistic is known by hand: a p95 read as p90 (90), a std with ddof=1, an RMS
+    without its root are each caught."""
+    from imubench.metrics import ErrorStats
+
+    s = ErrorStats.of(np.arange(101.0))
+    assert s.p95 == pytest.approx(95.0) and s.median == pytest.approx(50.0)
+    assert s.mean == pytest.approx(50.0) and s.std == pytest.approx(np.sqrt(850.0))  # ddof 0: (101^2 - 1) / 12
+    assert s.rmse == pytest.approx(np.sqrt(np.sum(np.arange(101.0) ** 2) / 101)) and s.sse == pytest.approx(np.sum(np.arange(101.0) ** 2))
+    assert (s.min, s.max) == (0.0, 100.0)
+
+
+@pytest.mark.parametrize("level, tails", [(None, (0.025, 0.975)), (0.9, (0.05, 0.95)), (0.5, (0.25, 0.75))])
+def test_the_bootstrap_interval_is_the_draws_quantiles_at_its_level(level, tails):
+    """The interval printed as 95 % (the default, what every ``ci95`` field holds) is the draws' 2.5th and 97.5th
+    percentiles, not the 5th and 95th: the coverage test below cannot tell 90 % from 95 % on 300 recordings, this can."""
+    from imubench.metrics import _block_rms_draws, bootstrap_rms_ci
+
+    e = np.random.default_rng(4).normal(0.0, 1.0, (3000, 2))
+    draws = _block_rms_draws(e, block=15, n_boot=800, seed=7)
+    lo, hi = bootstrap_rms_ci(e, block=15, n_boot=800, seed=7, **({} if level is None else {"level": level}))
+    np.testing.assert_allclose(lo, np.quantile(draws, tails[0], axis=0), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(hi, np.quantile(draws, tails[1], axis=0), rtol=0, atol=1e-12)
