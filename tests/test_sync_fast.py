@@ -54,8 +54,14 @@ def test_fast_method_recovers_rotations_offset_and_drift(trial_b, timing, rng):
     al = align_fast(ref, dev)
     offset, drift = clock.to_reference()
     assert len(ref.gap_t_s) > 0  # the reference has gaps
-    assert deg(al.q_world, q_world) < 0.1 and deg(al.q_body, q_body) < 0.1
+    # the documented p95 over 20 seeds (README, bench/sync_accuracy.py) with a margin of 2: 0.020 / 0.024 deg at 200 Hz, 0.039 / 0.046
+    # with the InertiaCube3's timing (a drift applied with the wrong sign when pairing samples gives 0.06-0.07 deg)
+    limit = 0.05 if timing == "regular" else 0.1
+    assert deg(al.q_world, q_world) < limit and deg(al.q_body, q_body) < limit
     assert abs(al.offset_s - offset) < (0.5e-3 if timing == "regular" else 1e-3)
+    # the offset is stated at device time 0, far from the recording's middle: its 1-sigma carries the drift's over that span
+    t_mid = float(np.mean(t))
+    assert al.uncertainty["offset_s"] >= abs(t_mid) * al.uncertainty["drift_ppm"] * 1e-6
     assert al.diagnostics["drift_identifiable"] and abs(al.drift_ppm - drift) < (6.0 if timing == "regular" else 25.0)
     assert al.diagnostics["observable"] and not al.flags
     assert 0 < al.uncertainty["world_deg"] < 0.2 and 0 < al.uncertainty["offset_s"] < 2e-3
