@@ -220,6 +220,26 @@ def test_a_late_magnetometer_is_measured_and_said_not_applied(trial_b0):
     assert abs(measure_physics(trial_b0.reference, imu, latency_s=latency).diagnostics["mag_delay_s"]) < 0.001
 
 
+@pytest.mark.parametrize("sigmas", [1.5, 4.5])
+def test_the_magnetometer_turned_in_the_device_fails_at_three_combined_sigmas(trial_b0, sigmas):
+    """docs/sync.md: the gyro's and the magnetometer's frames may differ by 3 times their combined 1-sigma. The WB-3's
+    magnetometer turned inside the device by 1.5 and 4.5 of those: the first passes, the second fails ``frames_disagree``
+    (a threshold of 5 would pass both; one of 1 would fail both)."""
+    imu = trial_b0.devices["wb3"]
+    latency = trial_b0.latency_s["wb3"]
+    d = measure_physics(trial_b0.reference, imu, latency_s=latency).diagnostics
+    sigma = math.hypot(d["gyro_frame_deg"], d["mag_frame_deg"])
+    assert d["gyro_to_mag_frame_allowed_deg"] == pytest.approx(3.0 * sigma)
+    # turned about the device's z by that many sigmas more than the frames' own difference: whatever its direction, at least that far apart
+    turn = rot.to_matrix(rot.from_rotvec(np.radians(sigmas * sigma + d["gyro_to_mag_frame_deg"]) * np.array([0.0, 0.0, 1.0])))
+    turned = ImuSeries(imu.t_s, imu.gyr_rad_s, imu.acc_m_s2, imu.mag_uT @ turn.T, frame=imu.frame, source=imu.source, clock=imu.clock)
+    m = measure_physics(trial_b0.reference, turned, latency_s=latency)
+    between = m.diagnostics["gyro_to_mag_frame_deg"]
+    allowed = m.diagnostics["gyro_to_mag_frame_allowed_deg"]
+    assert (between > 2.5 * sigma) is (sigmas > 3) and (between < 3.5 * sigma) is (sigmas < 3)  # the turn is where it was put
+    assert any(f.startswith("frames_disagree") for f in m.field_failure) is (between > allowed) is (sigmas > 3)
+
+
 def test_the_gyro_frame_does_not_depend_on_how_the_motion_spreads_over_the_axes():
     """Non-orthogonal gyro axes (a symmetric misalignment of 1 deg: the device frame is the identity)
     and rates spread 10:3:1 over the axes. A Wahba fit (scipy's align_vectors) returns a rotation
