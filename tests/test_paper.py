@@ -45,7 +45,8 @@ def test_the_rig_scores_near_the_truth_and_the_fit_below_it(paper_out):
     tables = json.loads((paper_out / "results.json").read_text())["tables"]
     for trial in ("A", "B", "C", "D"):
         wb3 = tables["rig"][trial]["WB-3"]
-        assert abs(wb3["total_rmse_deg"] - wb3["true_total_rmse_deg"]) < 0.35, trial
+        # README: the WB-3 with a rig 0.009-0.011 deg from the truth (mean over 20 seeds, bench/sync_physics.py); one seed within 2x
+        assert abs(wb3["total_rmse_deg"] - wb3["true_total_rmse_deg"]) < 0.022, trial
         fast = tables["fast"][trial]["WB-3"]
         assert fast["total_rmse_deg"] < fast["true_total_rmse_deg"] - 0.3, trial  # the fit absorbs the EKF's mean error
 

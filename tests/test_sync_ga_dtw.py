@@ -98,8 +98,9 @@ def test_ga_dtw_recovers_the_rotations_of_a_free_rotation(rng):
     dev = ideal_device(sim.truth, t, q_world, q_body, clock, np.radians(0.3), rng)
     result = align_ga_dtw(ref, dev, GaDtwSettings())  # the paper's 500 x 200 (smaller runs can stall in a local minimum)
     al = result.alignment
-    assert np.degrees(rot.angle_between(al.q_world, q_world)) < 0.5 and np.degrees(rot.angle_between(al.q_body, q_body)) < 0.5
-    assert abs(al.offset_s - clock.to_reference()[0]) < 0.02  # the warp-implied clock: coarse
+    # docs/sync.md (bench/ga_dtw_rate.py): rotations 0.038-0.056 deg (medians), the offset 0.3 ms (median), 2.2 ms at worst; 2x each
+    assert np.degrees(rot.angle_between(al.q_world, q_world)) < 0.12 and np.degrees(rot.angle_between(al.q_body, q_body)) < 0.12
+    assert abs(al.offset_s - clock.to_reference()[0]) < 4.5e-3  # the warp-implied clock: coarse
     assert al.diagnostics["evaluations"] == 500 + 200 * 250 and al.method == "ga-dtw"
     assert all(0 < al.uncertainty[k] < 1 for k in ("world_deg", "body_deg", "offset_s"))
     assert (np.diff(result.best_fitness) <= 1e-15).all()  # elitism: the best never gets worse
