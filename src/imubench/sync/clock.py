@@ -1,6 +1,7 @@
 """What the clock fits of the fast and the physics methods share: the clock and its uncertainty (:class:`ClockFit`),
 the gross offset from two rate magnitudes' masked cross-correlation (:func:`magnitude_offset`), and the windows
-the offset's and the drift's uncertainties come from (:func:`window_index`, :func:`window_line_sigmas`). Pure numpy.
+the offset's and the drift's uncertainties come from (:func:`window_index`, :func:`window_line_sigmas`), and the long-run
+covariance of correlated residuals (:func:`bartlett_hac`). Pure numpy.
 
 The clock: ``t_ref = offset_s + (1 + drift_ppm 1e-6) t_dev`` (seconds, ppm).
 """
@@ -99,6 +100,19 @@ def window_line_sigmas(centres: FloatArray, offsets: FloatArray) -> tuple[float,
     resid = offsets - (intercept + slope * tc)
     s2 = float(resid @ resid) / (len(offsets) - 2)
     return float(np.sqrt(s2 / float(tc @ tc))), float(np.sqrt(s2 / len(offsets)))
+
+
+def bartlett_hac(scores: FloatArray, lags: int) -> FloatArray:
+    """The long-run covariance of a series of score vectors ``scores`` (N, p), in time order, whose neighbours are
+    correlated: the Newey-West (Bartlett-kernel) sum ``G_0 + sum_k (1 - k / (lags + 1)) (G_k + G_k^T)`` of the
+    lag-``k`` sums ``G_k = sum_n s_{n+k} s_n^T`` up to ``lags`` samples, (p, p). With ``lags`` 0 it is the sum of the
+    outer products, the covariance of independent samples."""
+    z = np.asarray(scores, dtype=float)
+    cov = z.T @ z
+    for k in range(1, min(int(lags), len(z) - 1) + 1):
+        g = z[k:].T @ z[:-k]
+        cov += (1.0 - k / (lags + 1.0)) * (g + g.T)
+    return cov
 
 
 def drift_flag(sigma_ppm: float, resolution_ppm: float) -> str:

@@ -5,7 +5,6 @@ gyro does not see (gap-filled mocap)."""
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -19,7 +18,7 @@ from imubench.core.latency import parse_latency
 from imubench.core.rates import body_rates
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.core.wahba import linear_map
-from imubench.sync.clock import ClockFit, drift_flag, magnitude_offset, window_line_sigmas
+from imubench.sync.clock import ClockFit, bartlett_hac, drift_flag, magnitude_offset
 from imubench.sync.physics.gyro import PairedRates, gyro_rates, interp_columns, rate_mismatch, saturated_samples, wahba
 from imubench.sync.physics.settings import PhysicsSettings
 
@@ -93,6 +92,47 @@ def fit_gyro(r: PairedRates, offset0: float, settings: PhysicsSettings, drift0: 
                     float(np.sqrt(np.mean(res**2))))
 
 
+def clock_sigmas(r: PairedRates, fit: GyroFit, settings: PhysicsSettings, *, drift_held: bool = False) -> tuple[float, float]:
+    """1-sigma of the clock offset at device time 0 (seconds) and of the drift (ppm; NaN where ``drift_held``) from the
+    joint least squares of :func:`fit_gyro`: offset, drift and the gyro's linear model (9 numbers and a bias) estimated
+    together, so what the model leaves uncertain is in the clock's, and the residuals' correlation in time counted (a
+    Newey-West sandwich, :func:`~imubench.sync.clock.bartlett_hac`, over ``clock_correlation_s``). A line through
+    windows' offsets with the model held sees only what differs between windows: on the virtual lab's trial B its
+    offset 1-sigma covered the error within 2 on 73 % of the runs."""
+    tau = fit.offset_s + (1.0 + fit.drift_ppm * 1e-6) * fit.u
+    w, dw = interp_columns(r.tr, r.wr, tau), interp_columns(r.tr, r.dwr, tau)
+    ok = np.isfinite(w).all(axis=1) & np.isfinite(dw).all(axis=1)
+    if ok.sum() < 20:
+        return float("inf"), float("inf")
+    u, w, dw, wts = fit.u[ok], w[ok], dw[ok], fit.weights[ok]
+    res = fit.w_dev[ok] - fit.m_bias - w @ fit.m_gyro.T
+    jac = dw @ fit.m_gyro.T  # d(model)/d(offset)
+    u_mid = float(np.mean(u))
+    n = len(u)
+    clock = [jac] if drift_held else [jac, jac * ((u - u_mid) * 1e-6)[:, None]]  # the offset (at the middle, with a drift) and the drift, ppm
+    model = np.zeros((n, 3, 12))  # d(model)/d(m_gyro[i, j]) = w_j e_i, d/d(m_bias[i]) = e_i
+    for i in range(3):
+        model[:, i, 3 * i : 3 * i + 3] = w
+        model[:, i, 9 + i] = 1.0
+    cols = np.concatenate([np.stack(clock, axis=-1), model], axis=-1)
+    hess = np.einsum("n,nip,niq->pq", wts, cols, cols)
+    scores = np.einsum("n,nip,ni->np", wts, cols, res)
+    try:
+        h_inv = np.linalg.inv(hess)
+    except np.linalg.LinAlgError:
+        return float("inf"), float("inf")
+    # what is reported: the offset at device time 0 (the middle's, less the drift over the middle) and the drift
+    rows = np.zeros((1 if drift_held else 2, cols.shape[-1]))
+    rows[0, 0] = 1.0
+    if not drift_held:
+        rows[0, 1] = -u_mid * 1e-6
+        rows[1, 1] = 1.0
+    lags = round(settings.clock_correlation_s / max(float(np.median(np.diff(u))), 1e-9))
+    cov = bartlett_hac(scores @ (rows @ h_inv).T, lags)
+    sig = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    return float(sig[0]), (float("nan") if drift_held else float(sig[1]))
+
+
 def window_offsets(r: PairedRates, fit: GyroFit, settings: PhysicsSettings) -> tuple[FloatArray, FloatArray]:
     """Per window of the recording: its centre (device time) and the offset that fits it best, with
     the rotations and drift held (for the clock's uncertainty)."""
@@ -153,17 +193,15 @@ def gyro_clock(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSetti
     coarse = magnitude_offset(np.linalg.norm(wr, axis=1), np.linalg.norm(wg, axis=1), tr[0] - tg[0], fs, s.smooth_s,
                               s.min_overlap, (reference.source, imu.source), "the gyro and the reference")
     fit = fit_gyro(rates, coarse.offset_s, s)
-    # the clock's uncertainty from the offsets of windows; a drift the recording cannot measure is held at 0
-    centres, offs = window_offsets(rates, fit, s)
+    # the clock's uncertainty from the joint fit; a drift the recording cannot measure is held at 0
+    centres, offs = window_offsets(rates, fit, s)  # each window's own offset: what the figures draw
     window_drift = fit.drift_ppm  # the windows' offsets are at device time 0 with this drift held
-    sigma_slope, sigma_mean = window_line_sigmas(centres, offs)
-    drift_sigma = sigma_slope / (1.0 + fit.drift_ppm * 1e-6) * 1e6
+    offset_sigma, drift_sigma = clock_sigmas(rates, fit, s)
     identifiable = drift_sigma <= s.drift_resolution_ppm
     if not identifiable:
         fit = fit_gyro(rates, fit.offset_s, s, drift0=0.0)
         flags.append(drift_flag(drift_sigma, s.drift_resolution_ppm))
-    u_mid = float(np.mean(fit.u))
-    offset_sigma = math.sqrt(sigma_mean**2 + (u_mid * sigma_slope) ** 2) if identifiable else sigma_mean
+        offset_sigma = clock_sigmas(rates, fit, s, drift_held=True)[0]
     return GyroClock(fit.offset_s, fit.drift_ppm, offset_sigma, drift_sigma, bool(identifiable), coarse.peak, len(offs), lat, tuple(flags),
                      fit, rates, int((~keep).sum()), rate_mismatch(fit.w_ref, fit.w_dev, fit.weights, s),
                      windows=tuple((float(u), float(o + window_drift * 1e-6 * u)) for u, o in zip(centres, offs)), correlation=coarse)

@@ -85,6 +85,10 @@ class PhysicsSettings:
             each horizontal axis): a mocap world set on the floor is level to a fraction of a degree, one set by a
             stick's first pose may be 1-2 degrees off. A tilt the recording does not identify is held at level with
             this 1-sigma.
+        clock_correlation_s: the span over which the gyro fit's residuals are taken as correlated when the clock's
+            1-sigma is computed (the bandwidth of its Newey-West sandwich, :func:`~imubench.sync.physics.clock.clock_sigmas`):
+            the residual of a smoothed reference rate and a gyro bias that walks repeat over a fraction of a second.
+            Over the virtual lab's trials 0.25-1 s give 1-sigmas within 15 % of each other.
     """
 
     rate_hz: float = 100.0
@@ -119,3 +123,4 @@ class PhysicsSettings:
     max_offset_change_uT: float = 4.0
     min_information: float = 0.05
     world_tilt_prior_deg: float = 1.0
+    clock_correlation_s: float = 0.5
