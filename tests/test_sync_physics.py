@@ -420,3 +420,29 @@ def test_the_rotation_nearest_a_linear_map_is_scipys_polar_decomposition(rng):
     np.testing.assert_allclose(fitted, expected[:3].T, atol=1e-12)
     np.testing.assert_allclose(bias, expected[3], atol=1e-12)
     np.testing.assert_allclose(nearest_rotation(fitted), polar(fitted)[0], atol=1e-12)
+
+
+def test_the_long_run_covariance_of_correlated_scores_is_known_for_an_ar1_series():
+    """:func:`~imubench.sync.clock.bartlett_hac` of an AR(1) series (rho 0.8, unit innovations): without lags the sum of
+    squares; with lags well past its correlation time the variance of the series' sum, N / (1 - rho)^2, to 5 %."""
+    from scipy.signal import lfilter
+
+    from imubench.sync.clock import bartlett_hac
+
+    rng = np.random.default_rng(11)
+    n, rho = 200_000, 0.8
+    x = lfilter([1.0], [1.0, -rho], rng.normal(0.0, 1.0, n))
+    z = np.column_stack([x, 0.5 * x + rng.normal(0.0, 1.0, n)])
+    assert bartlett_hac(z, 0) == pytest.approx(z.T @ z)
+    cov = bartlett_hac(z, 200)
+    assert cov[0, 0] == pytest.approx(n / (1 - rho) ** 2, rel=0.05)
+    assert cov[0, 1] == pytest.approx(0.5 * n / (1 - rho) ** 2, rel=0.05) and cov[0, 1] == cov[1, 0]
+
+
+def test_the_clocks_1_sigma_covers_its_error_on_the_virtual_lab(trial_b0):
+    """Trial B, seed 0: the offset's error (0.024 ms against the truth) within 2 of its stated 1-sigma, the drift's
+    likewise; a 1-sigma from windows with the gyro's model held stated 0.010 ms (the error 2.4 of it)."""
+    al = ev.evaluate(trial_b0, method="physics", estimator="wb3").devices["wb3"]
+    te, u = al.truth_error, al.alignment.uncertainty
+    assert abs(te["offset_ms"]) <= 2 * u["offset_s"] * 1e3 and u["offset_s"] < 1e-4
+    assert abs(te["drift_ppm"]) <= 2 * u["drift_ppm"] and u["drift_ppm"] < 2.0
