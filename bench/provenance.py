@@ -73,7 +73,8 @@ def footer(argv: list[str] | None = None) -> str:
             return "not installed"
 
     commit = _git("rev-parse", "--short", "HEAD")
-    dirty = _git("status", "--porcelain", "--", "src", "bench", "sim_models", "pyproject.toml")
+    # the code that makes results (not the results themselves: a run writes them before its footer says where it came from)
+    dirty = _git("status", "--porcelain", "--untracked-files=no", "--", "src", ":(glob)bench/*.py", "sim_models", "pyproject.toml")
     at = f"at commit {commit}" + (" (with local changes)" if dirty else "") if commit else "outside a git checkout"
     when = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     machine = (f"{platform.system()} {platform.machine()}, {os.cpu_count()} cores ({_cpu()}), {_memory_gib()}, "

@@ -56,7 +56,9 @@ def rig_rows(sessions: dict[str, Session], seed: int, filters: list[str]) -> lis
                             "rig_minus_true": dev.errors.total_rmse_deg - true.total_rmse_deg,
                             "fast_minus_true": fast.errors.total_rmse_deg - true.total_rmse_deg,
                             "axis_minus_true": [getattr(dev.errors, a) - getattr(true, a) for a in AXES],
-                            "fast_axis_minus_true": [getattr(fast.errors, a) - getattr(true, a) for a in AXES]})
+                            "fast_axis_minus_true": [getattr(fast.errors, a) - getattr(true, a) for a in AXES],
+                            "score_sigma_deg": dev.score_sigma.total_deg if dev.score_sigma is not None else float("nan"),
+                            "status": dev.status})
                 r = out[-1]
                 print(f"rig {trial}{seed} {r['device']}: rig {r['rig_minus_true']:+.3f} fast {r['fast_minus_true']:+.3f} "
                       f"axes {np.round(r['axis_minus_true'], 2).tolist()}", flush=True)
@@ -124,9 +126,12 @@ def report(rows: list[dict], spreads: dict[str, list[float]], rigs: list[dict], 
         lines += ["", "## Rig calibration: calibrated on each seed's trial B, held for its trials A, C, D", "",
                   "Mean |scored - true| total RMSE over the seeds (goals: 0.1 deg for the WB-3 EKF, 0.2 for the InertiaCube3) and the "
                   "mean signed gap, beside the fitted fast method's; per-axis: the share of (seed, axis) whose RMS lies within 0.3 deg of "
-                  "the true one (goal: all), and the worst.", "",
-                  "| trial | device | rig mean abs / mean (deg) | fast mean abs / mean (deg) | per-axis within 0.3 deg: rig / fast | worst per-axis gap: rig / fast |",
-                  "| --- | --- | --- | --- | --- | --- |"]
+                  "the true one (goal: all), and the worst; the rig's score 1-sigma (`score_sigma`, from the alignment's stated "
+                  "uncertainty: median over the seeds) and how often |scored - true| lies within 2 of it (what the score states, "
+                  "covering what is left); the seeds that passed.", "",
+                  "| trial | device | rig mean abs / mean (deg) | fast mean abs / mean (deg) | per-axis within 0.3 deg: rig / fast | worst per-axis gap: rig / fast "
+                  "| score 1-sigma, deg | within 2 of it | status ok |",
+                  "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
         for trial in [t for t in args.trials.split(",") if t != "B"]:
             for device in dict.fromkeys(r["device"] for r in rigs):
                 sel = [r for r in rigs if r["trial"] == trial and r["device"] == device]
@@ -136,8 +141,12 @@ def report(rows: list[dict], spreads: dict[str, list[float]], rigs: list[dict], 
                 ax, fax = np.abs([r["axis_minus_true"] for r in sel]), np.abs([r["fast_axis_minus_true"] for r in sel])
                 fast_within = "undefined" if np.isnan(fax).any() else f"{np.mean(fax <= 0.3) * 100:.0f} %"  # a fitted single-axis split
                 fast_worst = "undefined" if np.isnan(fax).any() else f"{fax.max():.2f}"
+                sigma = np.array([r.get("score_sigma_deg", np.nan) for r in sel])
+                within = int(np.sum(np.abs(rig) <= 2 * sigma))
+                ok = sum(r.get("status") == "ok" for r in sel)
                 lines.append(f"| {trial} | {device} | {np.mean(np.abs(rig)):.3f} / {rig.mean():+.3f} | {np.mean(np.abs(fast)):.3f} / {fast.mean():+.3f} | "
-                             f"{np.mean(ax <= 0.3) * 100:.0f} % / {fast_within} | {ax.max():.2f} / {fast_worst} |")
+                             f"{np.mean(ax <= 0.3) * 100:.0f} % / {fast_within} | {ax.max():.2f} / {fast_worst} | "
+                             f"{np.nanmedian(sigma):.3f} | {within} of {len(sel)} | {ok} of {len(sel)} |")
     lines += ["", "## Single-axis detection (rotation-axis spread of the smoothed reference rates; cut-off "
               f"{cut})", "", "| trial | flagged single-axis | spread min / max |", "| --- | --- | --- |"]
     for trial, values in spreads.items():
