@@ -7,6 +7,8 @@ these pairs. Each case is built from plain arrays whose answer is known: a clean
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -199,3 +201,30 @@ def test_a_clean_stream_has_no_findings():
     imu = ImuSeries(imu.t_s, rot.angular_rate(ref.t_s, ref.q_wxyz) + imu.gyr_rad_s, imu.acc_m_s2, imu.mag_uT, source="test imu", clock="dev")
     assert [f.check for name in CHECKS for kind in CHECKS[name].kinds if kind in ("raw", "reference", "attitude")
             for f in CHECKS[name].run(Target(kind, "s", imu if kind == "raw" else ref, ref, "dev"))] == []
+
+
+# --- what a finding says: its JSON, its line, the spans' counts ---------------------------------------------------------
+
+
+def test_a_finding_as_json_and_as_a_line():
+    from imubench.health import Finding
+
+    spans = np.array([[1.0, 2.0], [3.0, 3.5], [7.0, 9.0]])
+    f = Finding("wb3 (raw)", "repeated", "12 rows repeat", 12, 400, tuple(map(tuple, spans[:2])), "wb3", True, all_spans=spans)
+    assert f.as_dict() == {"stream": "wb3 (raw)", "check": "repeated", "message": "12 rows repeat", "count": 12, "n_samples": 400,
+                           "spans_s": [[1.0, 2.0], [3.0, 3.5]], "clock": "wb3", "maskable": True, "masked": False}
+    assert f.line() == "wb3 (raw): repeated: 12 rows repeat; 3 span(s), the first at 1.000-2.000 s (--mask-unhealthy leaves it out)"
+    masked = dataclasses.replace(f, masked=True, all_spans=None)
+    assert masked.line() == "wb3 (raw): repeated: 12 rows repeat; 2 span(s), the first at 1.000-2.000 s [masked]"
+    plain = Finding("reference", "gap", "1 gap(s)", 1, 400)
+    assert plain.line() == "reference: gap: 1 gap(s)"
+
+
+def test_a_finding_of_spans_counts_the_reference_samples_in_them():
+    from imubench.health import finding_of_spans
+
+    ref = _turning_reference()  # 100 Hz
+    f = finding_of_spans("wb3", "magnetic_disturbance", "the field is disturbed", np.array([[2.0, 3.0], [5.0, 5.5]]), ref)
+    assert f.count == 101 + 51 and f.n_samples == len(ref)
+    assert f.message == "the field is disturbed (2 span(s), 1.5 s)"
+    assert f.clock == "ref" and f.maskable and not f.masked and f.spans_s == ((2.0, 3.0), (5.0, 5.5))

@@ -1,0 +1,158 @@
+"""Mutation testing of the modules whose numbers users read, in slices that fit 2 cores (issue 39).
+
+    python bench/mutation.py --list
+    python bench/mutation.py --slice health --slice metrics
+    python bench/mutation.py --slice all        # every slice: hours on 2 cores
+
+Each slice mutates its modules with mutmut (the project's ``[tool.mutmut]`` in pyproject.toml) and runs only the
+tests meant for them. It runs in a fresh clone of the commit checked out (so no ``mutants/`` folder lands in the
+working tree, and what is tested is what is committed), then writes ``bench/results/mutation.md``: per slice and
+module, the mutants killed, survived, not reached (``no tests``: mutmut's tracing saw no test run the function,
+e.g. one that runs only when the module is imported) and equivalent. A mutant is equivalent only where
+``mutation_equivalent.toml`` names it with its reason. The score is killed over the non-equivalent mutants.
+Slices not run this time keep their last rows (each row says at which commit it ran).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import tomllib
+from pathlib import Path
+
+from provenance import write_result
+
+REPO = Path(__file__).resolve().parents[1]
+RESULTS = REPO / "bench" / "results" / "mutation.md"
+STATE = REPO / "bench" / "results" / "mutation.json"
+EQUIVALENT = REPO / "mutation_equivalent.toml"
+
+#: slice -> (the modules it mutates, the tests meant for them)
+SLICES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "health": (("src/imubench/health/*",), ("tests/test_health_checks.py", "tests/test_robustness.py")),
+    "metrics": (("src/imubench/metrics.py",), ("tests/test_metrics.py", "tests/test_over_time.py", "tests/test_compare.py")),
+    "over_time": (("src/imubench/over_time.py",), ("tests/test_over_time.py",)),
+    "compare": (("src/imubench/report/compare.py",), ("tests/test_compare.py",)),
+    "core": (("src/imubench/core/*",), ("tests/test_rotations.py", "tests/test_resample.py", "tests/test_series.py",
+                                         "tests/test_filters.py", "tests/test_metrics.py")),
+    "score": (("src/imubench/score.py", "src/imubench/score_sigma.py"),
+              ("tests/test_evaluate.py", "tests/test_score_sigma.py", "tests/test_score_folder.py")),
+    "sync_fast": (("src/imubench/sync/fast.py", "src/imubench/sync/clock.py", "src/imubench/sync/alignment.py"),
+                  ("tests/test_sync_fast.py",)),
+    "sync_physics": (("src/imubench/sync/physics/*", "src/imubench/sync/rig.py", "src/imubench/sync/calibrate.py"),
+                     ("tests/test_sync_physics.py", "tests/test_score_sigma.py")),
+    "io": (("src/imubench/io/*",), ("tests/test_io_contract.py", "tests/test_io_corruption.py", "tests/test_mag_units.py",
+                                     "tests/test_epoch_clocks.py")),
+}
+STATUSES = ("killed", "survived", "no tests", "timeout", "suspicious", "segfault", "skipped")
+
+
+def equivalent() -> dict[str, str]:
+    """Mutant name -> why it is equivalent (``mutation_equivalent.toml``'s ``[equivalent]`` table)."""
+    if not EQUIVALENT.exists():
+        return {}
+    return dict(tomllib.loads(EQUIVALENT.read_text())["equivalent"])
+
+
+def module_of(mutant: str) -> str:
+    """``imubench.health.checks.x__repeated__mutmut_3`` -> ``imubench.health.checks``."""
+    return re.split(r"\.x[_ǁ]", mutant, maxsplit=1)[0]
+
+
+def run_slice(name: str, children: int) -> dict[str, dict[str, int]]:
+    """One slice in a fresh clone of HEAD: per module, the count of each status (and ``equivalent``)."""
+    modules, tests = SLICES[name]
+    equiv = equivalent()
+    with tempfile.TemporaryDirectory(prefix=f"mutation-{name}-") as tmp:
+        work = Path(tmp) / "repo"
+        subprocess.run(["git", "clone", "-q", str(REPO), str(work)], check=True)
+        pyproject = work / "pyproject.toml"
+        text = pyproject.read_text()
+        text += "only_mutate = " + json.dumps(list(modules)) + "\n"
+        text += "pytest_add_cli_args_test_selection = " + json.dumps(list(tests)) + "\n"
+        pyproject.write_text(text)
+        mutmut = shutil.which("mutmut", path=str(Path(sys.executable).parent)) or "mutmut"
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "numba")}
+        subprocess.run([mutmut, "run", "--max-children", str(children)], cwd=work, env=env, check=True,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        listing = subprocess.run([mutmut, "results", "--all", "true"], cwd=work, env=env, check=True, capture_output=True, text=True).stdout
+    out: dict[str, dict[str, int]] = {}
+    for line in listing.splitlines():
+        if ":" not in line:
+            continue
+        mutant, status = (x.strip() for x in line.rsplit(":", 1))
+        counts = out.setdefault(module_of(mutant), {s: 0 for s in (*STATUSES, "equivalent")})
+        if mutant in equiv and status != "killed":
+            counts["equivalent"] += 1
+        elif status in counts:
+            counts[status] += 1
+    return out
+
+
+def score(counts: dict[str, int]) -> tuple[int, int]:
+    """(killed, non-equivalent mutants): a timeout counts as killed (the mutant hung the tests)."""
+    total = sum(v for k, v in counts.items() if k not in ("equivalent", "skipped"))
+    return counts["killed"] + counts["timeout"], total
+
+
+def markdown(state: dict) -> str:
+    lines = ["# Mutation testing", "",
+             "`python bench/mutation.py --slice NAME` (mutmut, the project's `[tool.mutmut]`; each slice its modules and the tests "
+             "meant for them, in a fresh clone). Killed over the non-equivalent mutants (a timeout counts as killed); `no tests`: "
+             "mutmut's tracing saw no test run the function (one that runs only at import, or untested), counted as not killed; "
+             "equivalent ones are named with their reason in `mutation_equivalent.toml`. Goal: at least 85 % killed in every module.", "",
+             "| slice | module | killed | survived | no tests | equivalent | score | run at |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    everything = {s: 0 for s in (*STATUSES, "equivalent")}
+    for name in SLICES:
+        if name not in state:
+            lines.append(f"| {name} | {', '.join(SLICES[name][0])} | - | - | - | - | not run | - |")
+            continue
+        run = state[name]
+        for module, counts in sorted(run["modules"].items()):
+            killed, total = score(counts)
+            for k, v in counts.items():
+                everything[k] += v
+            lines.append(f"| {name} | `{module}` | {killed} | {counts['survived']} | {counts['no tests']} | {counts['equivalent']} | "
+                         f"{killed / total:.0%} | {run['commit']}, {run['seconds']:.0f} s |" if total else
+                         f"| {name} | `{module}` | 0 | 0 | 0 | {counts['equivalent']} | - | {run['commit']} |")
+    killed, total = score(everything)
+    if total:
+        lines += ["", f"Over the slices run: {killed} of {total} non-equivalent mutants killed ({killed / total:.1%}); "
+                      f"{everything['survived']} survived, {everything['no tests']} not reached, {everything['equivalent']} equivalent."]
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--slice", action="append", default=[], help="a slice to run (--list shows them; 'all' for every one)")
+    ap.add_argument("--list", action="store_true")
+    ap.add_argument("--children", type=int, default=os.cpu_count() or 2, help="mutmut's parallel test runs")
+    args = ap.parse_args()
+    if args.list or not args.slice:
+        for name, (modules, tests) in SLICES.items():
+            print(f"{name}: {', '.join(modules)}  <-  {', '.join(tests)}")
+        return
+    names = list(SLICES) if "all" in args.slice else args.slice
+    unknown = [n for n in names if n not in SLICES]
+    if unknown:
+        raise SystemExit(f"unknown slice(s) {unknown}: expected some of {list(SLICES)}")
+    state = json.loads(STATE.read_text()) if STATE.exists() else {}
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True).stdout.strip()
+    for name in names:
+        start = time.perf_counter()
+        modules = run_slice(name, args.children)
+        state[name] = {"commit": commit, "seconds": time.perf_counter() - start, "modules": modules}
+        STATE.write_text(json.dumps(state, indent=1, sort_keys=True) + "\n")
+        print(name, {m: score(c) for m, c in modules.items()}, flush=True)
+    write_result(RESULTS, markdown(state))
+
+
+if __name__ == "__main__":
+    main()
