@@ -416,6 +416,33 @@ def bootstrap_rms_ci(
     return np.quantile(rms_boot, alpha, axis=0), np.quantile(rms_boot, 1.0 - alpha, axis=0)
 
 
+def debiased_rms_ci(
+    errors: ArrayLike, base: ArrayLike, *, block: int, n_boot: int = 1000, level: float = 0.95, seed: int = 0
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The RMS of each column of ``base`` (T, k: the errors under the stated alignment) corrected for the bias that an
+    uncertain alignment adds, and its basic-bootstrap interval: ``(estimate, low, high)``, each (k,), all at least 0.
+
+    ``errors`` (A, T, k) holds the same samples' errors under A alignments drawn from the alignment's uncertainty (as
+    :func:`bootstrap_rms_ci`'s stack). An alignment off by a random rotation raises an RMS on average (the rotation adds
+    to every error in quadrature), so the scored RMS sits above the true one by about what the draws sit above it: the
+    draws' percentile interval can lie wholly above the scored value and miss the truth below it. Reflected about the
+    scored RMS ``r``, the estimate is ``2 r - median(draws)`` and the interval ``[2 r - q_hi, 2 r - q_lo]`` (the basic
+    bootstrap): the estimate is the interval's centre (its median), and the interval holds it by construction.
+
+    >>> e = np.ones((100, 1))
+    >>> est, lo, hi = debiased_rms_ci(np.stack([e, e]), e, block=10)
+    >>> float(est[0]), float(lo[0]), float(hi[0])
+    (1.0, 1.0, 1.0)
+    """
+    b = np.asarray(base, dtype=float)
+    b = b[:, None] if b.ndim == 1 else b
+    draws = _block_rms_draws(errors, block=block, n_boot=n_boot, seed=seed)
+    alpha = (1.0 - level) / 2.0
+    scored = np.sqrt(np.mean(b**2, axis=0))
+    q_lo, q_mid, q_hi = (np.quantile(draws, q, axis=0) for q in (alpha, 0.5, 1.0 - alpha))
+    return np.maximum(2 * scored - q_mid, 0.0), np.maximum(2 * scored - q_hi, 0.0), np.maximum(2 * scored - q_lo, 0.0)
+
+
 @dataclass(frozen=True)
 class PairedDifference:
     """Run B's RMS error minus run A's over the same samples, with a paired moving-block bootstrap interval, and

@@ -30,7 +30,7 @@ from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries
 from imubench.evaluate import AlignOptions, Session, calibrate, evaluate
-from imubench.metrics import bootstrap_rms_ci, broad_errors_rad, euler_errors_deg, rms
+from imubench.metrics import broad_errors_rad, debiased_rms_ci, euler_errors_deg, rms
 from imubench.score import DEFAULT_MAX_INTERVAL_S, DeviceScore, ScoreResult
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sync.rig import Rig
@@ -170,7 +170,7 @@ AXES = ("roll", "pitch", "yaw")
 def _named(summary: dict[str, Any]) -> dict[str, Any]:
     """A table cell's summary with its per-axis lists as ``{"roll": ..., "pitch": ..., "yaw": ...}`` (results.json)."""
     out = dict(summary)
-    for key in ("rms_deg", "ci95_deg", "true_rms_deg"):
+    for key in ("rms_deg", "ci95_deg", "true_rms_deg", "scored_rms_deg"):
         if out[key] is not None:
             out[key] = dict(zip(AXES, out[key]))
     return out
@@ -208,12 +208,12 @@ def interval_hits(runs: list[Run], trial: str, device: str, scoring: str, levels
     that :func:`reads_as` a device error only."""
     if reads_as(scoring) != "device error":
         raise ValueError(f"{scoring} scores are lower bounds, without intervals")
-    _, true, defined, stack, block = _cell(runs, trial, device, scoring)
+    err, true, defined, stack, block = _cell(runs, trial, device, scoring)
     truth = [rms(true[:, k]) for k in range(4)]
     columns = range(4) if defined else (3,)
     out = {}
     for level in levels:
-        lo, hi = bootstrap_rms_ci(stack, block=block, n_boot=1000, level=level, seed=0)
+        _, lo, hi = debiased_rms_ci(stack, err, block=block, n_boot=1000, level=level, seed=0)
         out[level] = [bool(lo[k] <= truth[k] <= hi[k]) for k in columns]
     return out
 
@@ -222,20 +222,26 @@ def run_summary(runs: list[Run], trial: str, device: str, scoring: str) -> dict[
     """RMS roll/pitch/yaw and total over the seeds' samples, how they read (:func:`reads_as`), the 95 % interval
     of a device error (a block bootstrap of the samples in which each draw also takes one of the alignments drawn
     from their uncertainty: :func:`alignment_draws`; null for a lower bound), and the true ones; roll/pitch/yaw
-    null where undefined."""
+    null where undefined. A device error is the RMS under the stated alignment less the bias its uncertainty adds,
+    the centre of its basic-bootstrap interval (:func:`~imubench.metrics.debiased_rms_ci`); ``scored_rms_deg`` and
+    ``scored_total_rmse_deg`` keep the RMS under the stated alignment itself."""
     if reads_as(scoring) == "device error":
         err, true, defined, stack, block = _cell(runs, trial, device, scoring)
-        lo, hi = bootstrap_rms_ci(stack, block=block, n_boot=1000, seed=0)
+        est, lo, hi = debiased_rms_ci(stack, err, block=block, n_boot=1000, seed=0)
         ci = [[float(lo[k]), float(hi[k])] for k in range(4)]
+        values = [float(v) for v in est]
     else:
         err, true, defined = _pooled(runs, trial, device, scoring)
         ci = None
-    axes = [rms(err[:, k]) for k in range(3)]
+        values = [rms(err[:, k]) for k in range(4)]
+    scored = [rms(err[:, k]) for k in range(4)]
     return {
         "reads_as": reads_as(scoring),
-        "rms_deg": axes if defined else None,
+        "rms_deg": values[:3] if defined else None,
         "ci95_deg": ci[:3] if defined and ci else None,
-        "total_rmse_deg": rms(err[:, 3]),
+        "total_rmse_deg": values[3],
+        "scored_rms_deg": scored[:3] if defined else None,
+        "scored_total_rmse_deg": scored[3],
         "total_ci95_deg": ci[3] if ci else None,
         "true_rms_deg": [rms(true[:, k]) for k in range(3)],
         "true_total_rmse_deg": rms(true[:, 3]),
@@ -323,8 +329,10 @@ def _coverage_line(coverage: dict[str, dict[str, Any]]) -> str:
     line = ("**What the numbers hold.** The rig's intervals are 95 % intervals of the device's error: a moving-block "
             "bootstrap of the scored samples (1 s blocks, 1,000 draws, the seeds' samples pooled) in which every draw also "
             f"takes one of {ALIGNMENT_DRAWS} alignments drawn from the alignment's own 1-sigma uncertainties (rotations and "
-            "clock offset). The simulation's true error lies inside them in " + "; ".join(absolute) + " cells (about 95 % "
-            "of them would be right).")
+            "clock offset). An alignment off by a random rotation raises an RMS on average, so each number printed is the RMS "
+            "under the stated alignment less that bias (twice the RMS less the draws' median), the centre of its basic-bootstrap "
+            "interval (the draws reflected about the RMS; results.json keeps the uncorrected `scored_rms_deg`). The simulation's "
+            "true error lies inside them in " + "; ".join(absolute) + " cells (about 95 % of them would be right).")
     if bounds:
         line += (" A fitted score has no interval: the fit absorbs the device's mean error and lag, so it reads as a "
                  "lower bound of the device's error (up to the reference's noise), and no interval of the device's error "
