@@ -102,3 +102,26 @@ def test_the_bootstrap_interval_is_the_draws_quantiles_at_its_level(level, tails
     lo, hi = bootstrap_rms_ci(e, block=15, n_boot=800, seed=7, **({} if level is None else {"level": level}))
     np.testing.assert_allclose(lo, np.quantile(draws, tails[0], axis=0), rtol=0, atol=1e-12)
     np.testing.assert_allclose(hi, np.quantile(draws, tails[1], axis=0), rtol=0, atol=1e-12)
+
+
+def test_the_debiased_interval_covers_an_rms_that_an_uncertain_alignment_raises():
+    """Per-sample error vectors whose true RMS is known, scored under an alignment off by a random offset (the
+    scored RMS sits above the truth), with 20 alignments drawn from that offset's distribution: the debiased
+    basic-bootstrap interval holds the truth on 90-100 % of 200 cases and always its own estimate, where the draws'
+    percentile interval (all above the scored RMS) holds it on under half."""
+    from imubench.metrics import bootstrap_rms_ci, debiased_rms_ci
+
+    rng = np.random.default_rng(0)
+    debiased = percentile = inside = 0
+    for k in range(200):
+        v = rng.normal(0.0, 1.0, (400, 3))
+        d0 = rng.normal(0.0, 0.7, 3)
+        truth = np.sqrt(np.mean(np.sum(v**2, axis=1)))
+        base = np.linalg.norm(v + d0, axis=1)[:, None]
+        stack = np.stack([np.linalg.norm(v + d0 + rng.normal(0.0, 0.7, 3), axis=1)[:, None] for _ in range(20)])
+        est, lo, hi = debiased_rms_ci(stack, base, block=10, n_boot=400, seed=k)
+        plo, phi = bootstrap_rms_ci(stack, block=10, n_boot=400, seed=k)
+        debiased += bool(lo[0] <= truth <= hi[0])
+        percentile += bool(plo[0] <= truth <= phi[0])
+        inside += bool(lo[0] <= est[0] <= hi[0])
+    assert 180 <= debiased <= 200 and inside == 200 and percentile < 100
