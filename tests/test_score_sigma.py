@@ -92,3 +92,17 @@ def test_a_rig_from_another_room_disagrees_with_the_recording_and_fails_where_it
     assert abs(bad.errors.total_rmse_deg - bad.true_errors.total_rmse_deg) > 0.5  # the rig's score was wrong: failing it was right
     physics = ev.evaluate(moved, method="physics", estimator="wb3").devices["wb3"]  # the recording's own physics measures the room
     assert physics.status == "ok" and abs(physics.errors.total_rmse_deg - physics.true_errors.total_rmse_deg) < 0.05
+
+
+def test_a_rig_that_disagrees_within_the_tolerance_states_the_disagreement_in_its_1_sigma(tmp_path_factory, rig_and_trials):
+    """The rig of the level room scoring a room 1.4 deg off level (the virtual lab's ``tilted``, seed 4): the vertical
+    disagrees, the score moves under the 0.5 deg tolerance, so it passes, flagged; its 1-sigma carries the move
+    (``rig_disagrees``), which covers how far the score is from the truth's (it stated 0.01 deg for a 0.25 deg error)."""
+    rig, _, _ = rig_and_trials
+    tilted = load_session(simulated_folder(tmp_path_factory, "tilted", 4), raw=True, only=["wb3"])
+    dev = ev.evaluate(tilted, method="rig", estimator="wb3", options=ev.AlignOptions(rig=rig)).devices["wb3"]
+    assert any(f.startswith("rig_disagrees") for f in dev.alignment.flags)
+    share = dev.score_sigma.parts_deg["rig_disagrees"]
+    assert dev.score_sigma.total_deg >= share > 0.1
+    assert abs(dev.errors.total_rmse_deg - dev.true_errors.total_rmse_deg) <= 2 * dev.score_sigma.total_deg
+    assert dev.status == ("ok" if share <= 0.5 else "failed")

@@ -31,6 +31,9 @@ MAX_SAMPLES = 20000
 #: The quantities an alignment's ``uncertainty`` states, what they are called in a reason, and their unit.
 QUANTITIES = (("offset_s", "the clock offset", "s"), ("drift_ppm", "the clock drift", "ppm"), ("world_deg", "north (q_world's heading)", "deg"),
               ("tilt_deg", "the world's tilt (q_world's vertical)", "deg"), ("body_deg", "q_body", "deg"))
+#: The share of a rig that this recording measures otherwise (:func:`disagreement_move_deg`): the score's move with the
+#: recording's own values, carried into the score's 1-sigma beside the stated quantities'.
+DISAGREEMENT = ("rig_disagrees", "the rig's disagreement with this recording (the score moved by its own values)", "deg")
 
 
 @dataclass(frozen=True)
@@ -50,6 +53,11 @@ class ScoreSigma:
     def largest(self) -> str:
         """The quantity with the largest share."""
         return max(self.parts_deg, key=lambda k: self.parts_deg[k])
+
+    def with_part(self, key: str, share_deg: float, sigma: float) -> ScoreSigma:
+        """This 1-sigma with one more share (``key``'s, in degrees of total RMSE; its own 1-sigma ``sigma``), in quadrature."""
+        parts, sigmas = {**self.parts_deg, key: share_deg}, {**self.sigmas, key: sigma}
+        return ScoreSigma(float(np.sqrt(sum(v**2 for v in parts.values()))), MappingProxyType(parts), MappingProxyType(sigmas))
 
     def as_dict(self) -> dict[str, object]:
         return {"total_deg": self.total_deg, "parts_deg": dict(self.parts_deg), "sigmas": dict(self.sigmas)}
@@ -126,7 +134,7 @@ def score_sigma(samples: ScoredSamples, alignment: Alignment) -> ScoreSigma | No
 
 
 def _stated(key: str, sigma: float) -> str:
-    name, unit = {k: (n, un) for k, n, un in QUANTITIES}[key]
+    name, unit = {k: (n, un) for k, n, un in (*QUANTITIES, DISAGREEMENT)}[key]
     return f"{name}, 1-sigma {sigma * 1e3:.2f} ms" if unit == "s" else f"{name}, 1-sigma {sigma:.2f} {unit}"
 
 
@@ -152,23 +160,26 @@ def gate(device: DeviceScore, tolerance_deg: float) -> DeviceScore:
     """``device`` with its score's 1-sigma from its alignment (:attr:`DeviceScore.score_sigma`), failed (the reason naming
     the quantity that moves it most, its 1-sigma and the fix) where that 1-sigma exceeds ``tolerance_deg``, or where a
     rig that this recording disagrees with (``rig_disagrees``) would move the score by more than ``tolerance_deg`` if the
-    recording is right. A device without samples or a stated uncertainty is returned as it is."""
+    recording is right; that move is a share of the 1-sigma too (``rig_disagrees``), so a score that passes states it.
+    A device without samples or a stated uncertainty is returned as it is."""
     al = device.alignment
     if al is None or device.samples is None:
         return device
     sigma = score_sigma(device.samples, al)
     move = disagreement_move_deg(device.samples, al)
+    if move is not None:  # a rig this recording measures otherwise: how far its own values move the score is part of the score's 1-sigma
+        sigma = (sigma or ScoreSigma(0.0, MappingProxyType({}), MappingProxyType({}))).with_part(DISAGREEMENT[0], move, move)
     if sigma is not None:
         device = dataclasses.replace(device, score_sigma=sigma)
     reasons = []
-    if sigma is not None and sigma.total_deg > tolerance_deg:
-        worst = sigma.largest()
-        reasons.append(f"alignment_uncertain: what this recording leaves uncertain moves the total RMSE by {sigma.total_deg:.2f} deg (1-sigma; "
-                       f"at most {tolerance_deg:g} deg), most through {_stated(worst, sigma.sigmas[worst])} ({sigma.parts_deg[worst]:.2f} deg of it)")
     if move is not None and move > tolerance_deg:
         reasons.append(f"rig_disagrees: this recording measures the rig otherwise ({'; '.join(al.diagnostics['rig_check']['disagrees'])}), and "
                        f"its own values move the total RMSE by {move:.2f} deg (at most {tolerance_deg:g} deg): calibrate the rig again on a "
                        "recording of this session")
+    elif sigma is not None and sigma.total_deg > tolerance_deg:
+        worst = sigma.largest()
+        reasons.append(f"alignment_uncertain: what this recording leaves uncertain moves the total RMSE by {sigma.total_deg:.2f} deg (1-sigma; "
+                       f"at most {tolerance_deg:g} deg), most through {_stated(worst, sigma.sigmas[worst])} ({sigma.parts_deg[worst]:.2f} deg of it)")
     if al.status != "ok" or not reasons:
         return device
     fix = () if any(f.startswith("fix") for f in al.failure) else (FIX,)
