@@ -66,8 +66,9 @@ def module_of(mutant: str) -> str:
     return re.split(r"\.x[_ǁ]", mutant, maxsplit=1)[0]
 
 
-def run_slice(name: str, children: int) -> dict[str, dict[str, int]]:
-    """One slice in a fresh clone of HEAD: per module, the count of each status (and ``equivalent``)."""
+def run_slice(name: str, children: int) -> tuple[dict[str, dict[str, int]], list[str]]:
+    """One slice in a fresh clone of HEAD: per module, the count of each status (and ``equivalent``); and the mutants not
+    killed, ``NAME: status`` (what a test is missing, or what ``mutation_equivalent.toml`` should explain)."""
     modules, tests = SLICES[name]
     equiv = equivalent()
     with tempfile.TemporaryDirectory(prefix=f"mutation-{name}-") as tmp:
@@ -84,6 +85,7 @@ def run_slice(name: str, children: int) -> dict[str, dict[str, int]]:
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         listing = subprocess.run([mutmut, "results", "--all", "true"], cwd=work, env=env, check=True, capture_output=True, text=True).stdout
     out: dict[str, dict[str, int]] = {}
+    alive: list[str] = []
     for line in listing.splitlines():
         if ":" not in line:
             continue
@@ -93,7 +95,9 @@ def run_slice(name: str, children: int) -> dict[str, dict[str, int]]:
             counts["equivalent"] += 1
         elif status in counts:
             counts[status] += 1
-    return out
+        if status not in ("killed", "timeout") and mutant not in equiv:
+            alive.append(f"{mutant}: {status}")
+    return out, alive
 
 
 def score(counts: dict[str, int]) -> tuple[int, int]:
@@ -108,7 +112,8 @@ def markdown(state: dict) -> str:
              "meant for them, in a fresh clone). Killed over the non-equivalent mutants (a timeout counts as killed); `no tests`: "
              "mutmut's tracing saw no test run the function (one that runs only at import, or untested), counted as not killed; "
              "equivalent ones are named with their reason in `mutation_equivalent.toml`. Goal: at least 85 % killed in every module.", "",
-             "| slice | module | killed | survived | no tests | equivalent | score | run at |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| slice | module | killed | survived | no tests | equivalent | score | run at |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     everything = {s: 0 for s in (*STATUSES, "equivalent")}
     for name in SLICES:
         if name not in state:
@@ -144,11 +149,11 @@ def main() -> None:
     if unknown:
         raise SystemExit(f"unknown slice(s) {unknown}: expected some of {list(SLICES)}")
     state = json.loads(STATE.read_text()) if STATE.exists() else {}
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True).stdout.strip()
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True, check=True).stdout.strip()
     for name in names:
         start = time.perf_counter()
-        modules = run_slice(name, args.children)
-        state[name] = {"commit": commit, "seconds": time.perf_counter() - start, "modules": modules}
+        modules, alive = run_slice(name, args.children)
+        state[name] = {"commit": commit, "seconds": time.perf_counter() - start, "modules": modules, "not_killed": alive}
         STATE.write_text(json.dumps(state, indent=1, sort_keys=True) + "\n")
         print(name, {m: score(c) for m, c in modules.items()}, flush=True)
     write_result(RESULTS, markdown(state))
