@@ -228,3 +228,25 @@ def test_a_finding_of_spans_counts_the_reference_samples_in_them():
     assert f.count == 101 + 51 and f.n_samples == len(ref)
     assert f.message == "the field is disturbed (2 span(s), 1.5 s)"
     assert f.clock == "ref" and f.maskable and not f.masked and f.spans_s == ((2.0, 3.0), (5.0, 5.5))
+
+
+def test_a_check_of_unknown_kinds_is_refused_naming_them():
+    from imubench.core.errors import ImubenchError
+    from imubench.health import Check
+
+    with pytest.raises(ImubenchError, match=r"check 'mine': kinds \['raw', 'frames'\]: expected some of \['raw', 'attitude', 'reference', 'alignment'\]"):
+        Check("mine", ("raw", "frames"), lambda t: [])
+    with pytest.raises(ImubenchError, match=r"check 'none': kinds \[\]"):
+        Check("none", (), lambda t: [])
+    assert Check("fine", ("raw", "alignment"), lambda t: []).kinds == ("raw", "alignment")
+
+
+def test_an_alignment_check_is_made_of_its_key_stream_and_message():
+    """:func:`~imubench.health.checks._alignment_spans` builds the alignment checks: the device's name in the stream, its
+    message with the spans' count and length, spans of the reference's clock."""
+    run = hc._alignment_spans("my_spans_s", "{name} (raw)", "my_check", "something")
+    ref = _turning_reference()
+    (found,) = run(Target("alignment", "x", {"my_spans_s": [[1.0, 1.5]]}, ref, "wb3"))
+    assert (found.stream, found.check, found.message) == ("wb3 (raw)", "my_check", "something (1 span(s), 0.5 s)")
+    assert found.count == 51 and found.clock == "ref" and found.maskable
+    assert run(Target("alignment", "x", {}, ref, "wb3")) == [] and run(Target("alignment", "x", {"my_spans_s": None}, ref, "wb3")) == []
