@@ -66,14 +66,15 @@ def module_of(mutant: str) -> str:
     return re.split(r"\.x[_ǁ]", mutant, maxsplit=1)[0]
 
 
-def run_slice(name: str, children: int) -> tuple[dict[str, dict[str, int]], list[str]]:
-    """One slice in a fresh clone of HEAD: per module, the count of each status (and ``equivalent``); and the mutants not
-    killed, ``NAME: status`` (what a test is missing, or what ``mutation_equivalent.toml`` should explain)."""
+def run_slice(name: str, children: int) -> tuple[dict[str, dict[str, int]], list[str], str]:
+    """One slice in a fresh clone of HEAD: per module, the count of each status (and ``equivalent``); the mutants not
+    killed, ``NAME: status`` (what a test is missing, or what ``mutation_equivalent.toml`` should explain); the commit."""
     modules, tests = SLICES[name]
     equiv = equivalent()
     with tempfile.TemporaryDirectory(prefix=f"mutation-{name}-") as tmp:
         work = Path(tmp) / "repo"
         subprocess.run(["git", "clone", "-q", str(REPO), str(work)], check=True)
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=work, capture_output=True, text=True, check=True).stdout.strip()
         pyproject = work / "pyproject.toml"
         text = pyproject.read_text()
         text += "only_mutate = " + json.dumps(list(modules)) + "\n"
@@ -97,7 +98,7 @@ def run_slice(name: str, children: int) -> tuple[dict[str, dict[str, int]], list
             counts[status] += 1
         if status not in ("killed", "timeout") and mutant not in equiv:
             alive.append(f"{mutant}: {status}")
-    return out, alive
+    return out, alive, commit
 
 
 def score(counts: dict[str, int]) -> tuple[int, int]:
@@ -149,10 +150,9 @@ def main() -> None:
     if unknown:
         raise SystemExit(f"unknown slice(s) {unknown}: expected some of {list(SLICES)}")
     state = json.loads(STATE.read_text()) if STATE.exists() else {}
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True, check=True).stdout.strip()
     for name in names:
         start = time.perf_counter()
-        modules, alive = run_slice(name, args.children)
+        modules, alive, commit = run_slice(name, args.children)
         state[name] = {"commit": commit, "seconds": time.perf_counter() - start, "modules": modules, "not_killed": alive}
         STATE.write_text(json.dumps(state, indent=1, sort_keys=True) + "\n")
         print(name, {m: score(c) for m, c in modules.items()}, flush=True)
