@@ -74,7 +74,8 @@ def run_slice(name: str, children: int) -> tuple[dict[str, dict[str, int]], list
     with tempfile.TemporaryDirectory(prefix=f"mutation-{name}-") as tmp:
         work = Path(tmp) / "repo"
         subprocess.run(["git", "clone", "-q", str(REPO), str(work)], check=True)
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=work, capture_output=True, text=True, check=True).stdout.strip()
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=work, capture_output=True, text=True,
+                                check=True).stdout.strip()
         pyproject = work / "pyproject.toml"
         text = pyproject.read_text()
         text += "only_mutate = " + json.dumps(list(modules)) + "\n"
