@@ -127,6 +127,11 @@ def markdown(doc: dict, seconds: float) -> str:
         lines.append(f"| {trial} | {spread([c['frames_deg'] for c in cs])} | {spread([c['allowed_deg'] for c in cs])} | "
                      f"{spread([c['heading_deg'] for c in cs])} | {spread([c['offset_step_uT'] for c in cs])} | "
                      f"{spread([c['disturbed_from_s'] for c in cs])} | {spread([c['north_deg'] for c in cs], 2)} |")
+    stated = [r for r in doc["rows"] if r["status"] == "ok" and r.get("score_sigma_deg") is not None]
+    lines += ["", "The score's own 1-sigma (`score_sigma`, every stated 1-sigma carried through the score, and a rig's disagreement with "
+              "the recording) against how far the score is from the truth's, among the runs that passed: |vs truth| within 2 of it "
+              "in " + ", ".join(f"{m} {sum(abs(r['vs_truth_deg']) <= 2 * r['score_sigma_deg'] for r in rs)} of {len(rs)}"
+                                for m in ("physics", "rig") for rs in [[r for r in stated if r["method"] == m]] if rs) + "."]
     silent = [r for r in doc["rows"] if r["status"] == "ok" and abs(r["vs_truth_deg"]) > 1.0]
     rig = [r["vs_truth_deg"] for r in doc["rows"] if r["method"] == "rig"]
     lines += ["", f"Silently more than 1 deg off: {len(silent)} of {len(doc['rows'])} runs. The rig against the truth: "
@@ -138,7 +143,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--out", type=Path, default=REPO / "bench" / "results")
+    parser.add_argument("--rewrite", action="store_true", help="write failure_modes.md again from failure_modes.json, without running")
     args = parser.parse_args()
+    if args.rewrite:
+        doc = json.loads((args.out / "failure_modes.json").read_text())
+        write_result(args.out / "failure_modes.md", markdown(doc, doc["seconds"]))
+        return
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as work:
         doc = run(args.seeds, Path(work))
