@@ -25,7 +25,7 @@ import numpy as np
 from imubench.cli.main import main as cli
 from imubench.evaluate import AlignOptions, evaluate
 from imubench.loading import load_rig, load_session
-from provenance import write_result
+from provenance import WRITTEN_BY, write_result
 
 REPO = Path(__file__).resolve().parents[1]
 TRIALS = ("B", "lowrot", "translation", "magnet", "iron", "gapfill", "jitter", "tilted")
@@ -145,9 +145,12 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=REPO / "bench" / "results")
     parser.add_argument("--rewrite", action="store_true", help="write failure_modes.md again from failure_modes.json, without running")
     args = parser.parse_args()
-    if args.rewrite:
+    if args.rewrite:  # the run's own provenance line is kept: the figures are that run's
         doc = json.loads((args.out / "failure_modes.json").read_text())
-        write_result(args.out / "failure_modes.md", markdown(doc, doc["seconds"]))
+        old = [line for line in (args.out / "failure_modes.md").read_text().splitlines() if line.startswith(WRITTEN_BY)]
+        if not old:
+            raise SystemExit("failure_modes.md has no provenance line to keep: run the benchmark instead")
+        (args.out / "failure_modes.md").write_text(markdown(doc, doc["seconds"]).rstrip("\n") + "\n\n" + old[-1] + "\n")
         return
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as work:
