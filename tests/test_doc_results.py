@@ -136,7 +136,7 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
     ("held-out scoring", "docs/sync.md", r"on trial C the held-out half scores ([\d.]+) deg against its true ([\d.]+) deg, and the held-out score is\s+below the truth on (\d+) of (\d+) recordings", "held_out.md", HELD_OUT + r"[\s\S]*?Held-out below the truth on (\d+) of (\d+) recordings", (4, 5, 8, 9)),
     ("held-out scoring", "docs/sync.md", r"half of trials A, C and D scores ([\d.]+) / ([\d.]+) / ([\d.]+) deg against ([\d.]+) / ([\d.]+) / ([\d.]+) deg true \(means of\s+5 seeds\); on trial B, whose free rotation spreads the error, ([\d.]+) deg against ([\d.]+) deg true", "held_out.md", HELD_OUT, (0, 4, 6, 1, 5, 7, 2, 3)),
     ("physics against the truth", "docs/sync.md", r"offset at mid-recording ([\d.]+) ms on\s+every trial[\s\S]*?at most ([\d.]+) ms at device time 0; drift ([\d.]+)-([\d.]+)\s+ppm; `q_world` ([\d.]+) deg on trial B \(goal 1 deg\), ([\d.]+)-([\d.]+) deg on the single-axis trials[\s\S]*?`q_body` ([\d.]+) deg on trial B, ([\d.]+)-([\d.]+) deg on the\s+single-axis trials", "sync_physics.md", PHYSICS_TRUTH, (18, 37, 2, 38, 21, 3, 57, 22, 40, 58)),
-    ("physics' run time", "docs/sync.md", r"Run time ([\d.]+)-([\d.]+) s per device\.", "sync_physics.md", PHYSICS_TRUTH, (53, 35)),
+    ("physics' run time", "docs/sync.md", r"Run time ([\d.]+)-([\d.]+) s per device\.", "sync_physics.md", PHYSICS_TRUTH, (44, 8)),
     ("the InertiaCube3 model's magnitudes", "docs/virtual_lab.md", r"model's total RMSE is ([\d.]+) / ([\d.]+) / ([\d.]+) / ([\d.]+) deg in trials A / B / C / D",
      "estimators_accuracy.md", r"\| InertiaCube3 model \(device\) \| ([\d.]+) \([^)]*\) \| ([\d.]+) \([^)]*\) \| ([\d.]+) \([^)]*\) \| ([\d.]+) "),
     ("what a fit hides", "docs/tutorial.md", r"smaller than the truth, by ([\d.]+)-([\d.]+) deg for the WB-3 EKF", "sync_physics.md", FAST_HIDES, (5, 13)),
@@ -258,7 +258,7 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
     ("physics' coverage", "docs/sync.md", r"cover the error on (\d+)-(\d+) % of seeds \(offset\),\s+(\d+)-(\d+) % \(q_world\) and (\d+) % \(q_body on trial B; "
      r"(\d+)-(\d+) % on the single-axis trials\)", "sync_physics.md",
      r"\| A \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|[\s\S]*?\| B \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|[\s\S]*?"
-     r"\| C \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|[\s\S]*?\| D \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|", (3, 9, 1, 7, 5, 8, 2)),
+     r"\| C \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|[\s\S]*?\| D \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|", (6, 9, 4, 7, 5, 8, 2)),
     ("the failure modes' coverage", "docs/sync.md", r"the median error is ([\d.]+) times the offset's stated 1-sigma\), where[\s\S]*?are generous \(([\d.]+) times q_body's\)",
      "failure_modes.md", r"- physics offset: [^\n]*median error / 1-sigma ([\d.]+)\n- physics body: [^\n]*median error / 1-sigma ([\d.]+)"),
     ("BROAD's clock", "docs/sync.md", r"put the clock ([\d.]+)-([\d.]+) ms from the files' synchronisation", "audit_broad.md",
