@@ -70,12 +70,12 @@ def test_bootstrap_over_alternatives_holds_their_spread():
 
 def test_the_block_bootstrap_covers_a_known_rms_at_its_nominal_rate():
     """On a process with a known answer (AR(1) noise, correlation time 10 samples, RMS 1 by construction), the
-    95 % interval of the RMS holds it on 88-99 % of 300 recordings (bench/results/known_answers.md measures it on
-    more); resampling single samples, as if the errors were independent, would not (the interval is then far too
-    narrow)."""
+    95 % interval of the RMS holds it on 90-97 % of 1,000 recordings (it gives 92.5 %; bench/results/known_answers.md
+    measures it on more), enough to tell it from a 90 % interval printed as 95 % (87.2 % on the same recordings);
+    resampling single samples, as if the errors were independent, would not (the interval is then far too narrow)."""
     from imubench.known_answers import rms_interval
 
-    assert 0.88 <= rms_interval(300).fraction <= 0.99
+    assert 0.90 <= rms_interval(1000).fraction <= 0.97
     assert rms_interval(60, block=1).fraction < 0.6  # (single samples cost 100 times the draws)
 
 
