@@ -141,7 +141,11 @@ def main() -> None:
     ap.add_argument("--slice", action="append", default=[], help="a slice to run (--list shows them; 'all' for every one)")
     ap.add_argument("--list", action="store_true")
     ap.add_argument("--children", type=int, default=os.cpu_count() or 2, help="mutmut's parallel test runs")
+    ap.add_argument("--render", action="store_true", help="write mutation.md again from mutation.json (the slices run so far)")
     args = ap.parse_args()
+    if args.render:
+        write_result(RESULTS, markdown(json.loads(STATE.read_text())))
+        return
     if args.list or not args.slice:
         for name, (modules, tests) in SLICES.items():
             print(f"{name}: {', '.join(modules)}  <-  {', '.join(tests)}")
@@ -156,8 +160,8 @@ def main() -> None:
         modules, alive, commit = run_slice(name, args.children)
         state[name] = {"commit": commit, "seconds": time.perf_counter() - start, "modules": modules, "not_killed": alive}
         STATE.write_text(json.dumps(state, indent=1, sort_keys=True) + "\n")
+        write_result(RESULTS, markdown(state))  # after each slice: a long run stopped keeps what it measured
         print(name, {m: score(c) for m, c in modules.items()}, flush=True)
-    write_result(RESULTS, markdown(state))
 
 
 if __name__ == "__main__":
