@@ -200,3 +200,42 @@ def test_settling_read_from_the_rig_lands_on_the_truth_in_the_virtual_lab(tmp_pa
                            (r"convergence at [\d.]+ s against the truth's ([\d.]+) s", truth.convergence_s)):
         quoted, half_digit = documented("docs/results.md", pattern)
         assert abs(value - quoted) <= half_digit, (pattern, value)
+
+
+@pytest.mark.parametrize("block_s, level, seed", [(None, 0.95, 0), (12.0, 0.9, 3), (None, 0.99, 7)])
+def test_the_drift_interval_is_the_block_bootstrap_it_describes(block_s, level, seed):
+    """:func:`drift_rate` against a plain reimplementation of its docstring: the least-squares slope; blocks of
+    ``block_s`` (by default an eighth of the span, at least 10 s) drawn with replacement (the same draws: the same
+    seed), the line fitted again to each draw's samples; a t interval with blocks less one degrees of freedom on the
+    draws' standard deviation (times m / (m - 1) under the root: the blocks' own variance is a sample's); deg per
+    minute; the span."""
+    from scipy import stats
+
+    rng = np.random.default_rng(5)
+    t = np.arange(0.0, 300.0, 0.25) + 17.0
+    y = 0.01 * (t - 17.0) + np.cumsum(rng.normal(0.0, 0.05, len(t)))
+    d = drift_rate(t, y, block_s=block_s, n_boot=300, level=level, seed=seed)
+    slope = np.polyfit(t, y, 1)[0]
+    assert d.rate_deg_per_min == pytest.approx(60.0 * slope, rel=1e-9) and d.level == level and d.span_s == pytest.approx(t[-1] - t[0])
+    n = len(t)
+    block = round((block_s if block_s is not None else max(10.0, (t[-1] - t[0]) / 8.0)) / 0.25)
+    n_blocks = int(np.ceil(n / block))
+    wrap = np.concatenate([np.arange(n), np.arange(block - 1)])
+    starts = np.random.default_rng(seed).integers(0, n, (300, n_blocks))
+    draws = np.array([np.polyfit(t[wrap[idx]], y[wrap[idx]], 1)[0]
+                      for idx in (np.concatenate([np.arange(s, s + block) for s in row]) for row in starts)])
+    half = stats.t.ppf(0.5 + level / 2, n_blocks - 1) * draws.std(ddof=1) * np.sqrt(n_blocks / (n_blocks - 1))
+    np.testing.assert_allclose(d.ci_deg_per_min, (60.0 * (slope - half), 60.0 * (slope + half)), rtol=1e-6)
+
+
+def test_a_drift_over_too_few_blocks_has_no_interval_and_bad_input_is_refused():
+    t = np.arange(0.0, 30.0, 0.1)
+    y = 0.02 * t
+    few = drift_rate(t, y)  # 30 s in 10 s blocks: 3 blocks, under 5
+    assert few.rate_deg_per_min == pytest.approx(1.2) and np.isnan(few.ci_deg_per_min).all() and few.span_s == pytest.approx(29.9)
+    assert not np.isnan(drift_rate(t, y, block_s=5.0).ci_deg_per_min).any()  # 6 blocks
+    four = np.arange(0.0, 40.0, 0.1)
+    assert np.isnan(drift_rate(four, 0.02 * four).ci_deg_per_min).all()  # 4 blocks of 10 s: still under 5
+    assert np.isnan(drift_rate(t[:2], y[:2]).rate_deg_per_min)
+    with pytest.raises(ImubenchError, match="one shape"):
+        drift_rate(t, y[:-1])
