@@ -239,3 +239,31 @@ def test_a_drift_over_too_few_blocks_has_no_interval_and_bad_input_is_refused():
     assert np.isnan(drift_rate(t[:2], y[:2]).rate_deg_per_min)
     with pytest.raises(ImubenchError, match="one shape"):
         drift_rate(t, y[:-1])
+
+
+def test_in_motion_is_the_moving_mean_of_the_references_rate_it_describes():
+    """:func:`~imubench.over_time.in_motion` against its docstring, sample by sample: the rate into each sample (the
+    angle between consecutive attitudes over their interval; 0 across a hole over 5 median intervals), averaged over
+    the ``smooth_s`` window centred on it (cut at the ends), above the threshold (0.1 rad/s by default)."""
+    from imubench.core import rotations as rot
+    from imubench.over_time import in_motion
+
+    rng = np.random.default_rng(2)
+    t = np.cumsum(np.full(1500, 0.02))
+    t[700:] += 0.5  # a hole of 25 intervals
+    rate = np.abs(0.15 + 0.12 * np.sin(t / 3.0))  # around the threshold
+    turned = np.cumsum(rate * 0.02) + np.where(np.arange(1500) >= 700, 3.0, 0.0)  # and 3 rad in the hole: no rate is taken across it
+    q = rot.from_rotvec(np.column_stack([turned, np.zeros(1500), np.zeros(1500)]))
+    q = q * rng.choice([-1.0, 1.0], (1500, 1))  # either sign of each quaternion
+    for threshold, smooth in ((0.1, 1.0), (0.2, 0.5), (0.15, 2.0)):
+        got = in_motion(t, q, threshold_rad_s=threshold, smooth_s=smooth)
+        dt = np.diff(t)
+        step = np.median(dt)
+        into = np.where(dt <= 5 * step, rot.angle_between(q[:-1], q[1:]) / dt, 0.0)
+        into = np.concatenate([into[:1], into])
+        w = max(1, round(smooth / step))
+        mean = np.array([into[max(0, i - w // 2):min(len(t), i + w - w // 2)].mean() for i in range(len(t))])
+        np.testing.assert_array_equal(got, mean > threshold)
+        assert got.any() and not got.all()
+    assert np.array_equal(in_motion(t, q), in_motion(t, q, threshold_rad_s=0.1, smooth_s=1.0))  # the documented defaults
+    assert in_motion(t[:1], q[:1]).tolist() == [False] and in_motion(t[:0], q[:0]).shape == (0,)
