@@ -60,7 +60,7 @@ def test_fast_method_recovers_rotations_offset_and_drift(trial_b, timing, rng):
     assert deg(al.q_world, q_world) < limit and deg(al.q_body, q_body) < limit
     assert abs(al.offset_s - offset) < (0.5e-3 if timing == "regular" else 1e-3)
     # the offset is stated at device time 0, far from the recording's middle: its 1-sigma carries the drift's over that span
-    t_mid = float(np.mean(t))
+    t_mid = float(np.mean(dev.t_s))  # on the device's clock
     assert al.uncertainty["offset_s"] >= abs(t_mid) * al.uncertainty["drift_ppm"] * 1e-6
     assert al.diagnostics["drift_identifiable"] and abs(al.drift_ppm - drift) < (6.0 if timing == "regular" else 25.0)
     assert al.diagnostics["observable"] and not al.flags

@@ -50,14 +50,18 @@ class ScoreSigma:
     parts_deg: Mapping[str, float]
     sigmas: Mapping[str, float]
 
+    @classmethod
+    def of(cls, parts: Mapping[str, float], sigmas: Mapping[str, float]) -> ScoreSigma:
+        """The 1-sigma of these shares (degrees of total RMSE), added in quadrature, and the quantities' own 1-sigmas."""
+        return cls(float(np.sqrt(sum(v**2 for v in parts.values()))), MappingProxyType(dict(parts)), MappingProxyType(dict(sigmas)))
+
     def largest(self) -> str:
         """The quantity with the largest share."""
         return max(self.parts_deg, key=lambda k: self.parts_deg[k])
 
     def with_part(self, key: str, share_deg: float, sigma: float) -> ScoreSigma:
         """This 1-sigma with one more share (``key``'s, in degrees of total RMSE; its own 1-sigma ``sigma``), in quadrature."""
-        parts, sigmas = {**self.parts_deg, key: share_deg}, {**self.sigmas, key: sigma}
-        return ScoreSigma(float(np.sqrt(sum(v**2 for v in parts.values()))), MappingProxyType(parts), MappingProxyType(sigmas))
+        return ScoreSigma.of({**self.parts_deg, key: share_deg}, {**self.sigmas, key: sigma})
 
     def as_dict(self) -> dict[str, object]:
         return {"total_deg": self.total_deg, "parts_deg": dict(self.parts_deg), "sigmas": dict(self.sigmas)}
@@ -130,7 +134,7 @@ def score_sigma(samples: ScoredSamples, alignment: Alignment) -> ScoreSigma | No
         elif key == "body_deg":
             step = math.radians(sigma) / math.sqrt(3.0)
             parts[key] = float(np.sqrt(sum(share([body(axis, s * step) for s in (1.0, -1.0)]) ** 2 for axis in np.eye(3))))
-    return ScoreSigma(float(np.sqrt(sum(v**2 for v in parts.values()))), MappingProxyType(parts), MappingProxyType(sigmas))
+    return ScoreSigma.of(parts, sigmas)
 
 
 def _stated(key: str, sigma: float) -> str:
@@ -168,7 +172,7 @@ def gate(device: DeviceScore, tolerance_deg: float) -> DeviceScore:
     sigma = score_sigma(device.samples, al)
     move = disagreement_move_deg(device.samples, al)
     if move is not None:  # a rig this recording measures otherwise: how far its own values move the score is part of the score's 1-sigma
-        sigma = (sigma or ScoreSigma(0.0, MappingProxyType({}), MappingProxyType({}))).with_part(DISAGREEMENT[0], move, move)
+        sigma = (sigma or ScoreSigma.of({}, {})).with_part(DISAGREEMENT[0], move, move)
     if sigma is not None:
         device = dataclasses.replace(device, score_sigma=sigma)
     reasons = []

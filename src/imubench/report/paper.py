@@ -229,12 +229,11 @@ def run_summary(runs: list[Run], trial: str, device: str, scoring: str) -> dict[
         err, true, defined, stack, block = _cell(runs, trial, device, scoring)
         est, lo, hi = debiased_rms_ci(stack, err, block=block, n_boot=1000, seed=0)
         ci = [[float(lo[k]), float(hi[k])] for k in range(4)]
-        values = [float(v) for v in est]
     else:
         err, true, defined = _pooled(runs, trial, device, scoring)
         ci = None
-        values = [rms(err[:, k]) for k in range(4)]
     scored = [rms(err[:, k]) for k in range(4)]
+    values = [float(v) for v in est] if ci is not None else scored
     return {
         "reads_as": reads_as(scoring),
         "rms_deg": values[:3] if defined else None,

@@ -117,10 +117,13 @@ def clock_sigmas(r: PairedRates, fit: GyroFit, settings: PhysicsSettings, *, dri
     cols = np.concatenate([np.stack(clock, axis=-1), model], axis=-1)
     hess = np.einsum("n,nip,niq->pq", wts, cols, cols)
     scores = np.einsum("n,nip,ni->np", wts, cols, res)
-    try:
-        h_inv = np.linalg.inv(hess)
-    except np.linalg.LinAlgError:
+    # inverted with each parameter scaled to unit information, directions the motion leaves unexcited (a single axis: the
+    # model's columns for the others) dropped, as linear_map's minimum-norm fit does: not a near-singular matrix's noise
+    diag = np.diag(hess)
+    if not diag[0] > 0:
         return float("inf"), float("inf")
+    scale = np.where(diag > 0, 1.0 / np.sqrt(np.where(diag > 0, diag, 1.0)), 0.0)
+    h_inv = scale[:, None] * np.linalg.pinv(scale[:, None] * hess * scale[None, :], rcond=1e-10, hermitian=True) * scale[None, :]
     # what is reported: the offset at device time 0 (the middle's, less the drift over the middle) and the drift
     rows = np.zeros((1 if drift_held else 2, cols.shape[-1]))
     rows[0, 0] = 1.0
@@ -135,7 +138,7 @@ def clock_sigmas(r: PairedRates, fit: GyroFit, settings: PhysicsSettings, *, dri
 
 def window_offsets(r: PairedRates, fit: GyroFit, settings: PhysicsSettings) -> tuple[FloatArray, FloatArray]:
     """Per window of the recording: its centre (device time) and the offset that fits it best, with
-    the rotations and drift held (for the clock's uncertainty)."""
+    the rotations and drift held (what the figures draw; the clock's uncertainty is :func:`clock_sigmas`')."""
     edges = np.linspace(fit.u[0], fit.u[-1], settings.n_windows + 1)
     centres, offsets = [], []
     for lo, hi in itertools.pairwise(edges):
