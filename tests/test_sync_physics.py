@@ -446,3 +446,23 @@ def test_the_clocks_1_sigma_covers_its_error_on_the_virtual_lab(trial_b0):
     te, u = al.truth_error, al.alignment.uncertainty
     assert abs(te["offset_ms"]) <= 2 * u["offset_s"] * 1e3 and u["offset_s"] < 1e-4
     assert abs(te["drift_ppm"]) <= 2 * u["drift_ppm"] and u["drift_ppm"] < 2.0
+
+
+def test_the_clocks_1_sigma_is_finite_where_the_motion_leaves_axes_unexcited():
+    """A single-axis rig whose reference rates about the other two axes are exactly zero: the gyro model's columns for
+    them carry no information and are dropped, and the clock still states a finite 1-sigma (an inverse of the singular
+    matrix would give none, and the score's 1-sigma would then leave the clock out); the same as where those rates are
+    round-off (1e-15 rad/s), which taken for information moved it by 14 %."""
+    import dataclasses
+
+    from imubench.sync.physics.clock import clock_sigmas, gyro_clock
+
+    reference, _, imu, _ = rig(single_axis=True)
+    s = physics.PhysicsSettings()
+    clock = gyro_clock(reference, imu, s, latency_s=0.005)
+    wr = clock.rates.wr.copy()
+    wr[:, 1:] = 0.0
+    exact = dataclasses.replace(clock.rates, wr=wr, dwr=np.gradient(wr, 1.0 / s.rate_hz, axis=0))
+    offset, drift = clock_sigmas(exact, clock.fit, s)
+    assert np.isfinite(offset) and np.isfinite(drift)
+    assert offset == pytest.approx(clock.offset_sigma_s, rel=0.05) and drift == pytest.approx(clock.drift_sigma_ppm, rel=0.05)

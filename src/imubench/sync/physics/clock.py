@@ -119,9 +119,11 @@ def clock_sigmas(r: PairedRates, fit: GyroFit, settings: PhysicsSettings, *, dri
     scores = np.einsum("n,nip,ni->np", wts, cols, res)
     # inverted with each parameter scaled to unit information, directions the motion leaves unexcited (a single axis: the
     # model's columns for the others) dropped, as linear_map's minimum-norm fit does: not a near-singular matrix's noise
-    diag = np.diag(hess)
+    diag = np.diag(hess).copy()
     if not diag[0] > 0:
         return float("inf"), float("inf")
+    gyro_model = slice(len(clock), len(clock) + 9)  # a column of the gyro's model 1e-12 of the best excited one's information is round-off
+    diag[gyro_model] = np.where(diag[gyro_model] > 1e-12 * diag[gyro_model].max(), diag[gyro_model], 0.0)
     scale = np.where(diag > 0, 1.0 / np.sqrt(np.where(diag > 0, diag, 1.0)), 0.0)
     h_inv = scale[:, None] * np.linalg.pinv(scale[:, None] * hess * scale[None, :], rcond=1e-10, hermitian=True) * scale[None, :]
     # what is reported: the offset at device time 0 (the middle's, less the drift over the middle) and the drift
