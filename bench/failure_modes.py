@@ -58,6 +58,7 @@ def run(seeds: int, work: Path) -> dict:
                         spans = d.get("field_disturbed_spans_s") or []
                         row["checks"] = {"frames_deg": d.get("gyro_to_mag_frame_deg"), "allowed_deg": d.get("gyro_to_mag_frame_allowed_deg"),
                                          "heading_deg": d.get("field_heading_variation_deg"), "offset_step_uT": d.get("mag_offset_change_uT"),
+                                         "room_fixed_deg": d.get("field_room_fixed_deg"), "room_fixed_z": d.get("field_room_fixed_z"),
                                          "north_deg": dev.alignment.uncertainty.get("world_deg"),
                                          "disturbed_from_s": spans[0][0] if spans else None}
                     if dev.truth_error is not None:  # the alignment's own error, beside its stated 1-sigma
@@ -113,10 +114,12 @@ def markdown(doc: dict, seconds: float) -> str:
                              f"median error / 1-sigma {np.median([e / s for e, s in pairs]):.2f}")
     lines += ["", "What physics checks before it trusts the field (docs/sync.md's table of reasons; median over the seeds, min-max in "
               "brackets; VQF 9D's runs): the gyro's and the magnetometer's frames apart and the most allowed, the field's heading "
-              "variation smoothed over 0.2 s, over time and against position (95th percentile; at most 4 deg), the magnetometer offset's largest step (at most 4 uT) and where the first "
+              "variation smoothed over 0.2 s that repeats where the device returns (RMS, and its z against what noise and motion give; "
+              "disturbed over 1 deg at z >= 3), its 95th percentile over time and against position (which decides, at most 4 deg, only "
+              "where the device seldom returns), the magnetometer offset's largest step (at most 4 uT) and where the first "
               "disturbed span starts (reference time), north's 1-sigma (at most 2 deg):", "",
-              "| trial | frames apart, deg | allowed, deg | heading variation, deg | offset step, uT | first disturbed span from, s | north 1-sigma, deg |",
-              "| --- | --- | --- | --- | --- | --- | --- |"]
+              "| trial | frames apart, deg | allowed, deg | room-fixed heading, deg RMS | its z | heading p95, deg | offset step, uT | first disturbed span from, s | north 1-sigma, deg |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
 
     def spread(values, digits=1):
         v = [x for x in values if x is not None and np.isfinite(x)]
@@ -125,6 +128,7 @@ def markdown(doc: dict, seconds: float) -> str:
     for trial in TRIALS:
         cs = [r["checks"] for r in doc["rows"] if (r["trial"], r["filter"], r["method"]) == (trial, "vqf9d", "physics")]
         lines.append(f"| {trial} | {spread([c['frames_deg'] for c in cs])} | {spread([c['allowed_deg'] for c in cs])} | "
+                     f"{spread([c.get('room_fixed_deg') for c in cs], 2)} | {spread([c.get('room_fixed_z') for c in cs])} | "
                      f"{spread([c['heading_deg'] for c in cs])} | {spread([c['offset_step_uT'] for c in cs])} | "
                      f"{spread([c['disturbed_from_s'] for c in cs])} | {spread([c['north_deg'] for c in cs], 2)} |")
     stated = [r for r in doc["rows"] if r["status"] == "ok" and r.get("score_sigma_deg") is not None]

@@ -104,6 +104,7 @@ def run() -> dict:
                                         "frames_deg": d.get("gyro_to_mag_frame_deg"),
                                         "frames_allowed_deg": d.get("gyro_to_mag_frame_allowed_deg"),
                                         "heading_variation_deg": d.get("field_heading_variation_deg"),
+                                        "room_fixed_deg": d.get("field_room_fixed_deg"), "room_fixed_z": d.get("field_room_fixed_z"),
                                         "offset_change_uT": d.get("mag_offset_change_uT"),
                                         "north_sigma_deg": al.uncertainty.get("world_deg", math.nan)}
                 rows.append(row)
@@ -182,17 +183,20 @@ def _physics_table(rows) -> list[str]:
                        f"{f['gravity_to_vertical_deg']:.2f} |")
     out += ["", "What physics checks before it trusts the field, on every trial (VQF 9D's run; docs/sync.md's table of reasons): the "
             "gyro's and the magnetometer's frames apart (and the most allowed, 3 x their combined 1-sigma), the field's heading "
-            "variation smoothed over 0.2 s, over time and against position (95th percentile; at most 4 deg), the magnetometer "
-            "offset's largest step (at most 4 uT), north's 1-sigma (at most 2 deg), and the status:", "",
-            "| trial | frames apart, deg (allowed) | heading variation, deg | offset step, uT | north 1-sigma, deg | status |",
-            "| --- | --- | --- | --- | --- | --- |"]
+            "variation smoothed over 0.2 s that repeats where the device returns (RMS and its z against what noise and motion give; "
+            "disturbed over 1 deg at z >= 3), its 95th percentile over time and against position (deciding, at most 4 deg, only where the "
+            "device seldom returns), the magnetometer offset's largest step (at most 4 uT), north's 1-sigma (at most 2 deg), and the status:", "",
+            "| trial | frames apart, deg (allowed) | room-fixed heading, deg RMS (z) | heading p95, deg | offset step, uT | north 1-sigma, deg | status |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
     def num(v) -> str:
         return "-" if v is None or not math.isfinite(v) else f"{v:.1f}"
 
     for r in rows:
         if r["method"] == "physics" and r["filter"] == FILTERS[0]:
             f = r["field"]
-            out.append(f"| {r['trial'][:2]} | {num(f['frames_deg'])} ({num(f['frames_allowed_deg'])}) | {num(f['heading_variation_deg'])} | "
+            out.append(f"| {r['trial'][:2]} | {num(f['frames_deg'])} ({num(f['frames_allowed_deg'])}) | "
+                       f"{'-' if f.get('room_fixed_deg') is None else format(f['room_fixed_deg'], '.2f')} ({num(f.get('room_fixed_z'))}) | "
+                       f"{num(f['heading_variation_deg'])} | "
                        f"{num(f['offset_change_uT'])} | {num(f['north_sigma_deg'])} | {r['status']}{' (' + r['failure'] + ')' if r['failure'] else ''} |")
     return out
 

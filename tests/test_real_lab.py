@@ -111,6 +111,14 @@ def test_the_rig_scores_the_failure_cases_and_flags_the_magnet(broad_sessions, b
         magnetic = [f for f in result.health if f.check == "magnetic_disturbance"]
         assert bool(magnetic) == (key == "30"), key
         assert any(f.startswith("field_disturbed") for f in got.alignment.flags) == (key == "30"), key
+        # judged by what repeats where the device returns: the magnet's part large and significant, the room's own small
+        d = got.alignment.diagnostics
+        assert d["field_variation_against"] == "at revisited positions", key
+        limit = physics.PhysicsSettings().max_room_field_deg
+        if key == "30":
+            assert d["field_room_fixed_deg"] > 1.5 * limit and d["field_room_fixed_z"] >= physics.PhysicsSettings().room_field_sigmas
+        else:
+            assert d["field_room_fixed_deg"] < 0.8 * limit, key
 
 
 def test_a_recording_that_does_not_identify_the_rig_calibrates_only_a_weak_one(broad_sessions, broad_rig, tmp_path):

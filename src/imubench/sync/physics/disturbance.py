@@ -1,7 +1,9 @@
-"""Whether the magnetometer measured one fixed field: the field's heading against position or time, and the offset's steps."""
+"""Whether the magnetometer measured one fixed field: the field's heading where the device returns to where it was (or,
+where it seldom does, against position or time), and the offset's steps."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -18,6 +20,75 @@ from imubench.sync.physics.settings import PhysicsSettings
 
 FloatArray = NDArray[np.float64]
 
+#: Over this span (seconds) a sample whose position moves by more than MOVING_M (metres) or whose attitude turns by more than
+#: MOVING_DEG (degrees) is moving: at rest a revisit repeats everything, the magnetometer's errors too, so it says nothing.
+MOVING_SPAN_S, MOVING_M, MOVING_DEG = 1.0, 0.05, 10.0
+#: At most this many anchors (moving samples, evenly strided) are compared with their revisits.
+MAX_ANCHORS = 3000
+
+
+@dataclass(frozen=True)
+class Revisits:
+    """The field's heading deviation compared between visits of one place (:func:`room_fixed_variation`).
+
+    Attributes:
+        rms_deg: the RMS of the part of the heading deviation that repeats where the device returns (a field fixed in the
+            room), degrees: the square root of the covariance between a moving sample's deviation and the mean of its
+            revisits' (0 where that covariance is negative).
+        z: that covariance over its 1-sigma (a delete-one jackknife over the recording's windows): how far above what the
+            magnetometer's noise and the trial's motion give, which do not repeat with the place.
+        revisited: the share of the moving samples that have a revisit.
+    """
+
+    rms_deg: float
+    z: float
+    revisited: float
+
+
+def room_fixed_variation(deviation_deg: FloatArray, positions: FloatArray, tau: FloatArray, r_ref_t: FloatArray,
+                         settings: PhysicsSettings) -> Revisits | None:
+    """How much of the field's heading deviation ``deviation_deg`` (degrees, signed, at reference times ``tau``, seconds)
+    repeats where the device, at ``positions`` (metres, reference world, smoothed as the deviation; NaN where unknown),
+    returns within ``revisit_radius_m`` of where it was at least ``revisit_apart_s`` before or after (``r_ref_t``: the
+    reference's world -> body matrices, to tell motion from rest). None where fewer than 100 samples move or under 50
+    have a revisit."""
+    from scipy.spatial import cKDTree  # only this test needs it: a score of attitudes does not load it
+
+    known = np.isfinite(positions).all(axis=1)
+    n = max(1, int(round(MOVING_SPAN_S / max(float(np.median(np.diff(tau))), 1e-9))))
+    if len(tau) <= n + 100:
+        return None
+    moved = np.linalg.norm(positions[n:] - positions[:-n], axis=1) > MOVING_M
+    cos_turn = (np.einsum("nij,nij->n", r_ref_t[n:], r_ref_t[:-n]) - 1.0) / 2.0
+    turned = cos_turn < math.cos(math.radians(MOVING_DEG))
+    moving = np.zeros(len(tau), dtype=bool)
+    moving[:-n] = (moved | turned) & known[n:] & known[:-n]
+    idx = np.flatnonzero(moving)
+    if len(idx) < 100:
+        return None
+    x = deviation_deg - deviation_deg[idx].mean()
+    anchors = idx[:: max(1, len(idx) // MAX_ANCHORS)]
+    near = cKDTree(positions[idx]).query_ball_point(positions[anchors], settings.revisit_radius_m)
+    kept, partner = [], []
+    for a, js in zip(anchors, near):
+        js = idx[np.asarray(js, dtype=np.int64)]
+        js = js[np.abs(tau[js] - tau[a]) >= settings.revisit_apart_s]
+        if len(js):
+            kept.append(a)
+            partner.append(x[js].mean())
+    if len(kept) < 50:
+        return None
+    kept_i = np.asarray(kept)
+    product = x[kept_i] * np.asarray(partner)
+    cov = float(product.mean())
+    g = settings.jackknife_windows
+    window = np.minimum(((tau[kept_i] - tau[kept_i[0]]) / max(tau[kept_i[-1]] - tau[kept_i[0]], 1e-9) * g).astype(np.int64), g - 1)
+    left_out = np.array([product[window != k].mean() for k in np.unique(window)])
+    m = len(left_out)
+    sigma = math.sqrt((m - 1) / m * float(np.sum((left_out - left_out.mean()) ** 2))) if m > 1 else float("inf")
+    z = cov / sigma if sigma > 0 else (math.inf if cov > 0 else 0.0)
+    return Revisits(math.sqrt(max(cov, 0.0)), z, len(kept) / len(anchors))
+
 
 @dataclass(frozen=True)
 class FieldCheck:
@@ -29,23 +100,40 @@ class FieldCheck:
             positions, the larger of that and a gradient fitted to its positions smoothed alike (a magnet
             fixed in the room). Smoothed alike, a fast hand's motion (a magnetometer that lags or vibrates in
             step with where it is) is less of a gradient: BROAD 16 gives 2.5 deg where the unsmoothed fit gave 3.5.
-        against: ``"over time and against position"`` or ``"over time"``.
+            It decides (against ``max_field_heading_deg``) only where ``revisits`` cannot.
+        against: ``"at revisited positions"`` (``revisits`` decides), ``"over time and against position"`` or ``"over time"``.
         offset_change_uT: the largest step of the magnetometer's offset (device frame), microtesla:
             the mean residual over windows of ``offset_window_s``, split where its two sides' means
             differ most. A hard iron on the device that changed (a magnet attached mid-trial) steps
             by its size there.
         spans_s: reference-time spans where the field is disturbed (either test).
+        revisits: the heading deviation compared between visits of one place (:func:`room_fixed_variation`), where the
+            device returns often enough to judge by it (``min_revisited``), else None.
     """
 
     heading_p95_deg: float
     against: str
     offset_change_uT: float
     spans_s: tuple[tuple[float, float], ...]
+    revisits: Revisits | None = None
+
+    def disturbed(self, settings: PhysicsSettings) -> bool:
+        """Whether the field's heading varies beyond what a homogeneous field gives: where the device returns often, a
+        room-fixed part over ``max_room_field_deg`` and ``room_field_sigmas`` above what noise and motion give; else a
+        95th percentile over ``max_field_heading_deg``."""
+        if self.revisits is not None:
+            return self.revisits.rms_deg > settings.max_room_field_deg and self.revisits.z >= settings.room_field_sigmas
+        return self.heading_p95_deg > settings.max_field_heading_deg
 
     def reasons(self, settings: PhysicsSettings) -> tuple[str, ...]:
         """Why north from this recording cannot be trusted (empty where the field is homogeneous)."""
         out = []
-        if self.heading_p95_deg > settings.max_field_heading_deg:
+        r = self.revisits
+        if self.disturbed(settings) and r is not None:
+            out.append(f"field_disturbed: where the device returns to where it was, the field's heading repeats a variation of "
+                       f"{r.rms_deg:.2f} deg RMS ({r.z:.1f} sigma above what the magnetometer's noise and the motion give; at most "
+                       f"{settings.max_room_field_deg:g} in a homogeneous field): a magnet or iron fixed near the path")
+        elif self.disturbed(settings):
             out.append(f"field_disturbed: the field's heading in the reference world varies by {self.heading_p95_deg:.1f} deg (95th "
                        f"percentile, {self.against}; at most {settings.max_field_heading_deg:g} in a homogeneous field): a magnet or iron "
                        "near the path")
@@ -56,7 +144,10 @@ class FieldCheck:
         return tuple(out)
 
     def as_dict(self) -> dict[str, Any]:
+        r = self.revisits
         return {"field_heading_variation_deg": self.heading_p95_deg, "field_variation_against": self.against,
+                "field_room_fixed_deg": r.rms_deg if r else None, "field_room_fixed_z": r.z if r else None,
+                "field_revisited": r.revisited if r else None,
                 "mag_offset_change_uT": self.offset_change_uT, "field_disturbed_spans_s": [list(sp) for sp in self.spans_s]}
 
 
@@ -65,9 +156,9 @@ def field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray
     """How far the magnetometer samples ``m_dev`` (device frame, uT) are from one fixed field
     ``field_world`` (reference world) seen through ``B`` (``r_body``) and the reference (``r_ref_t``,
     world -> body matrices, at reference times ``tau``) with one offset ``hard_iron`` (device frame):
-    the field's heading in the world (smoothed over ``field_smooth_s``) over time and against position
-    (``positions``, metres, smoothed alike, a gradient fitted to them), and the offset's change between
-    windows (:class:`FieldCheck`)."""
+    the field's heading in the world (smoothed over ``field_smooth_s``) where the device returns to where it was
+    (``positions``, metres, smoothed alike: :func:`room_fixed_variation`), over time and against position (a gradient
+    fitted to them), and the offset's change between windows (:class:`FieldCheck`)."""
     # the offset first: the residual's mean over windows, in the device frame, and its largest step (the split of the windows,
     # two at least on each side, whose two sides' mean offsets differ most: the fit's one offset sits between them)
     residual = m_dev - hard_iron - np.einsum("ij,njk,k->ni", r_body, r_ref_t, field_world)
@@ -92,8 +183,11 @@ def field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray
     mean = np.median(world, axis=0)
     heading0 = math.atan2(mean[1], mean[0])
 
+    def signed_off(v: FloatArray) -> FloatArray:
+        return np.degrees(np.angle(np.exp(1j * (np.arctan2(v[:, 1], v[:, 0]) - heading0))))
+
     def off(v: FloatArray) -> FloatArray:
-        return np.abs(np.degrees(np.angle(np.exp(1j * (np.arctan2(v[:, 1], v[:, 0]) - heading0)))))
+        return np.abs(signed_off(v))
 
     interval = float(np.median(np.diff(tau))) if len(tau) > 1 else 1.0
     sigma = settings.field_smooth_s / max(interval, 1e-9)
@@ -101,6 +195,7 @@ def field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray
     over_time = off(smooth)
     against = "over time"
     variation = float(np.percentile(over_time, 95))
+    revisits = None
     if positions is not None:  # the smoothed field against the positions smoothed alike: a fast hand's motion, whose delayed or
         # vibrating magnetometer errs in step with where it is, is no field fixed in the room
         known = np.isfinite(positions).all(axis=1)
@@ -112,13 +207,21 @@ def field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray
                 coef, *_ = np.linalg.lstsq(x, smooth[inner], rcond=None)
                 variation = max(variation, float(np.percentile(off(x @ coef), 95)))  # a magnet passed quickly shows over time
                 against = "over time and against position"
-    bad = over_time > settings.max_field_heading_deg if variation > settings.max_field_heading_deg else np.zeros(len(tau), dtype=bool)
+                revisits = room_fixed_variation(signed_off(smooth), placed, tau, r_ref_t, settings)
+                if revisits is not None and revisits.revisited < settings.min_revisited:
+                    revisits = None
+                if revisits is not None:
+                    against = "at revisited positions"
+    check = FieldCheck(variation, against, change, (), revisits)
+    # where it is disturbed: the smoothed heading beyond the limit of the test that decided (twice the room-fixed RMS)
+    limit = 2.0 * settings.max_room_field_deg if revisits is not None else settings.max_field_heading_deg
+    bad = over_time > limit if check.disturbed(settings) else np.zeros(len(tau), dtype=bool)
     if stepped:  # the shorter side is the disturbed one
         windows = np.flatnonzero(full)
         moved = np.zeros(len(counts), dtype=bool)
         moved[windows[split:] if split >= len(windows) - split else windows[:split]] = True
         bad |= moved[win]
-    return FieldCheck(variation, against, change, spans(tau, bad, settings.field_smooth_s))
+    return dataclasses.replace(check, spans_s=spans(tau, bad, settings.field_smooth_s))
 
 
 def field_check(reference: AttitudeSeries, imu: ImuSeries, clock: GyroClock, r_body: FloatArray,

@@ -53,6 +53,19 @@ class PhysicsSettings:
             undisturbed (16's fast translation 2.5), 7.0 with a magnet near the path (30); the virtual lab's B 0.3-0.5,
             magnet 4.9-7.3 (5 seeds). Unsmoothed, a fast hand's lagging magnetometer errs in step with where it is
             (16: 8.3 deg); smoothed over a second, a magnet passed quickly fades (the virtual lab's 2.1).
+            This fixed limit is the fallback where the test at revisited positions cannot run (no positions, or the device
+            seldom returns to where it was): see ``max_room_field_deg``.
+        max_room_field_deg, room_field_sigmas, revisit_radius_m, revisit_apart_s, min_revisited: the field's disturbance as a
+            statistic (:func:`~imubench.sync.physics.disturbance.room_fixed_variation`). Where the device returns within
+            ``revisit_radius_m`` of where it was at least ``revisit_apart_s`` earlier or later, the field's heading deviation
+            is compared between the two visits: a field fixed in the room (a magnet, iron near the path) repeats there,
+            while what the magnetometer's noise and the trial's motion give (a magnetometer that lags the reference, a
+            vibrating hand, the reference's noise) does not, so their covariance is the square of the room-fixed part and
+            its spread over the recording's windows (a delete-one jackknife) is what noise and motion give. Disturbed:
+            that part's RMS over ``max_room_field_deg`` and ``room_field_sigmas`` of its 1-sigma above 0. BROAD undisturbed
+            0.00-0.72 deg (16's fast translation 0.72, z 9.6: the room's own small gradient), 30's magnet 2.06 (z 4.6);
+            the virtual lab's B 0.03-0.13, ``magnet`` 1.13-3.72 (seeds 0-5). It runs where at least ``min_revisited`` of
+            the moving samples have such a revisit.
         field_smooth_s: the time scale the field's variation over time and with position is judged on.
         rate_span_smooth_s, min_rate_mismatch_rad_s, rate_mismatch_factor: a span at least the first long
             where the reference's rate differs from the gyro's by more than the second and than the third
@@ -124,3 +137,8 @@ class PhysicsSettings:
     min_information: float = 0.05
     world_tilt_prior_deg: float = 1.0
     clock_correlation_s: float = 0.5
+    max_room_field_deg: float = 1.0
+    room_field_sigmas: float = 3.0
+    revisit_radius_m: float = 0.03
+    revisit_apart_s: float = 3.0
+    min_revisited: float = 0.3
