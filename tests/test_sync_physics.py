@@ -466,3 +466,32 @@ def test_the_clocks_1_sigma_is_finite_where_the_motion_leaves_axes_unexcited():
     offset, drift = clock_sigmas(exact, clock.fit, s)
     assert np.isfinite(offset) and np.isfinite(drift)
     assert offset == pytest.approx(clock.offset_sigma_s, rel=0.05) and drift == pytest.approx(clock.drift_sigma_ppm, rel=0.05)
+
+
+def _gyro_fit(residual: np.ndarray, w_ref: np.ndarray):
+    from imubench.sync.physics.clock import GyroFit
+
+    n = len(w_ref)
+    return GyroFit(0.0, 0.0, np.eye(3), np.zeros(3), np.eye(3), np.zeros(3), np.arange(n) / 100.0, w_ref, w_ref + residual,
+                   np.ones(n), float(np.sqrt(np.mean(np.sum(residual**2, axis=1)))))
+
+
+def test_q_body_model_error_counts_the_residual_beyond_the_noise_at_rest():
+    """The model error is the residual the sensors' noise does not explain (the jackknife counts the noise): a residual of
+    noise alone, the same at rest and in motion, adds nothing; a gain the model leaves out adds the excess's share."""
+    from imubench.sync.physics.body import body_model_error_deg
+
+    rng = np.random.default_rng(3)
+    n = 20000
+    t = np.arange(n) / 100.0
+    w_ref = np.stack([np.sin(0.7 * t), np.cos(1.1 * t), 0.8 * np.sin(0.3 * t + 1.0)], axis=1)
+    w_ref[:4000] = 0.0  # 40 s at rest
+    noise = rng.normal(scale=0.003, size=(n, 3))
+    rest = physics.PhysicsSettings().rest_rate_rad_s
+    assert body_model_error_deg(_gyro_fit(noise, w_ref), 10, rest) < 0.1 * body_model_error_deg(_gyro_fit(noise, w_ref), 10, 0.0)
+    systematic = 0.02 * w_ref * np.abs(w_ref)  # what a linear model leaves out, nothing at rest
+    got = body_model_error_deg(_gyro_fit(noise + systematic, w_ref), 10, rest)
+    excess = np.sqrt(np.mean(np.sum((noise + systematic) ** 2, axis=1)) - np.mean(np.sum(noise[:4000] ** 2, axis=1)))
+    whole = body_model_error_deg(_gyro_fit(noise + systematic, w_ref), 10, 0.0)  # nothing below a rate of 0: the whole residual
+    assert got == pytest.approx(whole * excess / np.sqrt(np.mean(np.sum((noise + systematic) ** 2, axis=1))), rel=1e-9)
+    assert 0.5 * whole < got < whole

@@ -51,19 +51,27 @@ def jackknife_body(fit: GyroFit, settings: PhysicsSettings, axis_ref: FloatArray
     return jackknife_deg(np.array(angles, dtype=float))
 
 
-def body_model_error_deg(fit: GyroFit, at_least: int) -> float:
+def body_model_error_deg(fit: GyroFit, at_least: int, rest_rate_rad_s: float) -> float:
     """A model error of the gyro fit's residual size in q_body (degrees, its 3-D RMS angle): the rotation about each
     principal axis of the reference's rates is told by the rates about the other two, so a residual of RMS ``e`` that
     repeats once per correlation time (:func:`~imubench.sync.physics.vertical.independent_looks`, at least ``at_least``
     looks) turns it by ``e / (their RMS) / sqrt(looks)``. The jackknife sees only what differs between windows; a gain,
     a non-orthogonality or a smoothing the linear model leaves out repeats in every one (BROAD: 0.1-0.5 deg per axis,
-    where the same session's trials put q_body 0.11-0.25 deg apart; the virtual lab's trial B 0.003-0.005)."""
+    where the same session's trials put q_body 0.11-0.25 deg apart).
+
+    ``e`` is the residual beyond the sensors' noise: the residual's mean square less its mean square where the reference
+    turns slower than ``rest_rate_rad_s`` (the gyro's and the reference's noise, which the jackknife counts already). The
+    virtual lab's residual is that noise alone (0.0030 rad/s moving, 0.0029 at rest: a model error of 0), BROAD's moving
+    residual 4-15 times its rest's. Without 50 samples at rest, the whole residual."""
     from imubench.sync.physics.vertical import independent_looks
 
     res = np.linalg.norm(fit.w_dev - fit.m_bias - fit.w_ref @ fit.m_gyro.T, axis=1)
     if len(res) < 10:
         return float("nan")
+    still = np.linalg.norm(fit.w_ref, axis=1) < rest_rate_rad_s
+    floor = float(np.mean(res[still] ** 2)) if still.sum() >= 50 else 0.0
+    excess = math.sqrt(max(float(np.mean(res**2)) - floor, 0.0))
     vals = np.linalg.eigvalsh(fit.w_ref.T @ fit.w_ref / len(fit.w_ref))
     perp = np.sqrt(np.maximum([vals[1] + vals[2], vals[0] + vals[2], vals[0] + vals[1]], 1e-300))
-    per_axis = float(np.sqrt(np.mean(res**2))) / perp / math.sqrt(independent_looks(res, at_least))
+    per_axis = excess / perp / math.sqrt(independent_looks(res, at_least))
     return float(np.degrees(np.sqrt(np.sum(per_axis**2))))

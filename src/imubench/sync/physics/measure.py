@@ -119,7 +119,7 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
         if gravity_world > 2.0:
             flags.append(f"gravity_off_vertical: the accelerometer at rest is {gravity_world:.1f} deg from the measured vertical "
                          "(a wrong q_body, or an accelerometer that does not measure the rig)")
-    noise_sigma = math.hypot(jackknife_body(fit, s, axis_ref if single_axis else None), body_model_error_deg(fit, s.n_windows))
+    noise_sigma = math.hypot(jackknife_body(fit, s, axis_ref if single_axis else None), body_model_error_deg(fit, s.n_windows, s.rest_rate_rad_s))
     # and the sensors' misalignment: about a single axis, the gyro's axis (2 angles) and gravity about it
     body_sigma = math.sqrt(noise_sigma**2 + 3 * s.misalignment_prior_deg**2) if single_axis else noise_sigma
 
