@@ -1,13 +1,28 @@
-"""``imubench record`` and ``imubench emulate``: the drivers' subcommands, which the command line finds in its
-registry (:data:`imubench.cli.main.COMMANDS`): the drivers sit on top of the command line, not under it."""
+"""``imubench record`` and ``imubench emulate``: the drivers' subcommands, which the command line finds through its
+entry-point group ``imubench.commands`` (pyproject.toml), as it would an outside package's: the drivers sit on top
+of the command line, and nothing under it names them. The bus options and the event printer are theirs alone."""
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
+from typing import Any
 
-from imubench.cli.common import Command, add_bus_arguments, print_event, stop_on_sigterm
+from imubench.cli.common import Command, stop_on_sigterm
 from imubench.core.errors import ImubenchError
+
+
+def add_bus_arguments(p: argparse.ArgumentParser) -> None:
+    """A CAN bus's options (python-can's interface and channel, the bit rate)."""
+    p.add_argument("--interface", required=True, help="python-can interface: socketcan, pcan, kvaser, vector, virtual, ...")
+    p.add_argument("--channel", required=True, help="the interface's channel (can0, PCAN_USBBUS1, 0, ...)")
+    p.add_argument("--bitrate", type=int, default=1_000_000, help="bit/s (default 1000000, the WB-3's)")
+
+
+def print_event(ev: Any) -> None:
+    """A recorder's or emulator's event (a lost frame, a reconnect) on stderr."""
+    print(f"imubench: {ev.kind}: {ev.detail}", file=sys.stderr)
 
 
 EXAMPLES_RECORD = """examples:

@@ -87,8 +87,9 @@ def test_the_layers_hold_and_nothing_imports_upward_or_in_a_circle():
     upward = [f"{a} -> {b}" for a, b, _ in edges if RANKS[_unit(b)] > RANKS[_unit(a)]]
     assert upward == []
     assert {_unit(m) for m in modules} <= set(RANKS)
-    low = ("core", "io", "sim", "sync", "estimators")
-    assert [f"{a} -> {b}" for a, b, _ in edges if _unit(a) in low and _unit(b) == "hwdrivers"] == []
+    # nothing under src/imubench imports the drivers or names them (a registry string "module:NAME" is an import too)
+    assert [f"{a} -> {b}" for a, b, _ in edges if _unit(a) != "hwdrivers" and _unit(b) == "hwdrivers"] == []
+    assert [str(p.relative_to(SRC)) for p in SRC.rglob("*.py") if "hwdrivers" in p.read_text()] == []
     graph: dict[str, set[str]] = {}
     for a, b, _ in edges:
         if b in modules and b != a:
@@ -129,3 +130,36 @@ def test_the_pipeline_and_every_command_module_are_of_a_readable_size():
     assert lines(SRC / "evaluate.py") < 300
     assert {p.name: lines(p) for p in (SRC / "cli").glob("*.py") if lines(p) >= 300} == {}
     assert not (SRC / "io" / "_text.py").exists()
+
+
+def test_the_drivers_reach_the_command_line_through_its_entry_point_group():
+    """record and emulate are declared in pyproject.toml as an outside plugin's subcommands would be; a plugin declared but
+    not importable (a source tree without the drivers) costs its own subcommands, not the command line."""
+    import tomllib
+
+    from imubench.cli import main as cli_main
+
+    declared = tomllib.loads((SRC.parents[1] / "pyproject.toml").read_text())["project"]["entry-points"]["imubench.commands"]
+    assert declared == {"record": "imubench.hwdrivers.commands:RECORD", "emulate": "imubench.hwdrivers.commands:EMULATE"}
+    assert not set(declared) & set(cli_main.BUILTIN)
+
+    class Broken:
+        name, value, group = "broken", "no_such_package.commands:COMMAND", "imubench.commands"
+
+        def load(self):
+            raise ModuleNotFoundError("No module named 'no_such_package'")
+
+    registry = cli_main.COMMANDS
+    found = registry._entry_points()
+    try:
+        registry._found = [*found, Broken()]
+        import contextlib
+        import io as stdio
+
+        err = stdio.StringIO()
+        with contextlib.redirect_stderr(err):
+            parser = cli_main.build_parser()
+        assert "'broken' (no_such_package.commands:COMMAND) cannot be loaded" in err.getvalue()
+        assert parser.parse_args(["simulate", "A", "--out", "x"]).command == "simulate"
+    finally:
+        registry.refresh()

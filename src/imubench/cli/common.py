@@ -124,16 +124,6 @@ def add_mag_units_argument(p: argparse.ArgumentParser) -> None:
                    "manifest declares, else uT")
 
 
-def add_bus_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--interface", required=True, help="python-can interface: socketcan, pcan, kvaser, vector, virtual, ...")
-    p.add_argument("--channel", required=True, help="the interface's channel (can0, PCAN_USBBUS1, 0, ...)")
-    p.add_argument("--bitrate", type=int, default=1_000_000, help="bit/s (default 1000000, the WB-3's)")
-
-
-def print_event(ev: Any) -> None:
-    print(f"imubench: {ev.kind}: {ev.detail}", file=sys.stderr)
-
-
 def stop_on_sigterm() -> None:
     """SIGTERM (a service manager, ``kill``) stops a recording like Ctrl-C: files closed, summary written."""
     import signal

@@ -1,9 +1,10 @@
 """``imubench``: score attitude estimates against motion capture.
 
 One module per subcommand (``score``, ``calibrate``, ``estimate``, ``simulate``, ``paper``, ``batch``,
-``audit``; ``record`` and ``emulate`` are the drivers', :mod:`imubench.hwdrivers.commands`), each with its
-:class:`~imubench.cli.common.Command` (its options and what it runs); they are the registry :data:`COMMANDS`
-(another package adds one through the entry-point group ``imubench.commands``). What they share is in
+``tune``, ``audit``, ``compare``), each with its :class:`~imubench.cli.common.Command` (its options and what it
+runs); they are the registry :data:`COMMANDS`, which another package adds to through the entry-point group
+``imubench.commands``. The device drivers' ``record`` and ``emulate`` come that way too, declared in
+pyproject.toml as an outside plugin's would be: the command line does not know them. What they share is in
 :mod:`imubench.cli.common`, what ``score`` prints in :mod:`imubench.cli.tables`. Each calls the library;
 none computes.
 
@@ -37,8 +38,6 @@ BUILTIN: dict[str, str] = {
     "tune": "imubench.cli.tune:COMMAND",
     "audit": "imubench.cli.audit:COMMAND",
     "compare": "imubench.cli.compare:COMMAND",
-    "record": "imubench.hwdrivers.commands:RECORD",
-    "emulate": "imubench.hwdrivers.commands:EMULATE",
 }
 #: The subcommands by name (built-in, then entry points of group ``imubench.commands``).
 COMMANDS: Registry[Command] = Registry("imubench.commands", BUILTIN, "subcommand", Command)
@@ -58,7 +57,14 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="print nothing but errors")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
-        COMMANDS[name].add_parser(sub, common)
+        try:
+            command = COMMANDS[name]
+        except ImportError as err:  # a plugin whose package is declared but cannot be imported here: the others still run
+            if name in BUILTIN:
+                raise
+            print(f"imubench: warning: the subcommand {name!r} ({COMMANDS.targets()[name]}) cannot be loaded: {err}", file=sys.stderr)
+            continue
+        command.add_parser(sub, common)
     return parser
 
 
