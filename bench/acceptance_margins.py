@@ -19,10 +19,10 @@ from pathlib import Path
 
 from provenance import write_result
 
-from imubench.evaluate import evaluate
+from imubench.pipeline.evaluation import evaluate
 from imubench.io import broad
-from imubench.loading import load_session
-from imubench.session import Session
+from imubench.pipeline.loading import load_session
+from imubench.pipeline.session import Session
 from imubench.sim import load_trial, simulate
 from imubench.sync.alignment import Acceptance
 

@@ -31,8 +31,8 @@ import numpy as np
 
 from imubench.cli.main import main as cli
 from imubench.core import rotations as rot
-from imubench.evaluate import evaluate
-from imubench.loading import load_session
+from imubench.pipeline.evaluation import evaluate
+from imubench.pipeline.loading import load_session
 from provenance import write_result
 from real_validity import broad_session  # a BROAD trial on the corrected clock
 

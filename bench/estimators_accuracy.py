@@ -32,9 +32,9 @@ from imubench.core import earth
 from imubench.core import rotations as rot
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.estimators import estimate
-from imubench.evaluate import Session, evaluate
+from imubench.pipeline.evaluation import Session, evaluate
 from imubench.io.broad import ATTRIBUTION
-from imubench.score import score
+from imubench.pipeline.score import score
 from imubench.sim import load_trial, simulate
 from imubench.sync import Alignment
 from provenance import write_result

@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from imubench.cli.main import main as cli
-from imubench.evaluate import AlignOptions, evaluate
-from imubench.loading import load_rig, load_session
+from imubench.pipeline.evaluation import AlignOptions, evaluate
+from imubench.pipeline.loading import load_rig, load_session
 from provenance import WRITTEN_BY, write_result
 
 REPO = Path(__file__).resolve().parents[1]

@@ -21,8 +21,8 @@ from scipy.spatial.transform import Rotation
 from sync_accuracy import device_stream  # a sibling script in bench/
 
 from imubench.core import rotations as rot
-from imubench.evaluate import AlignOptions, Session, evaluate
-from imubench.markers import to_attitude
+from imubench.pipeline.evaluation import AlignOptions, Session, evaluate
+from imubench.core.markers import to_attitude
 from imubench.sim import load_trial, simulate
 from imubench.sync.dtw_kernel import batch_fitness
 from imubench.sync.ga_dtw import GaDtwSettings

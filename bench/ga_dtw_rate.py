@@ -20,8 +20,8 @@ import numpy as np
 from sync_accuracy import device_stream  # a sibling script in bench/
 
 from imubench.core import rotations as rot
-from imubench.evaluate import AlignOptions, Session, evaluate
-from imubench.markers import to_attitude
+from imubench.pipeline.evaluation import AlignOptions, Session, evaluate
+from imubench.core.markers import to_attitude
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sync.ga_dtw import GaDtwSettings
 from provenance import write_result

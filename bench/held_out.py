@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 from provenance import write_result
 
-from imubench.evaluate import AlignOptions, evaluate
-from imubench.metrics import attitude_errors
-from imubench.session import Session
+from imubench.pipeline.evaluation import AlignOptions, evaluate
+from imubench.measures.metrics import attitude_errors
+from imubench.pipeline.session import Session
 from imubench.sim import load_trial, simulate
 
 RESULTS = Path(__file__).parent / "results" / "held_out.md"

@@ -23,7 +23,7 @@ import numpy as np
 
 from imubench import estimators
 from imubench.core import rotations as rot
-from imubench.evaluate import Session, evaluate
+from imubench.pipeline.evaluation import Session, evaluate
 from imubench.io import broad
 from provenance import write_result
 

@@ -2,7 +2,7 @@
 
     python bench/known_answers.py --recordings 1000
 
-Runs imubench.known_answers (the same functions the tests run on 200-300 recordings) on more recordings: the
+Runs imubench.measures.known_answers (the same functions the tests run on 200-300 recordings) on more recordings: the
 RMS's moving-block bootstrap, the NEES interval (independent and correlated errors), the paired test's interval
 (correlation times of 10 and 50 samples) and the heading drift's interval, each at nominal 95 %, with the
 binomial standard error of the measured coverage. Writes bench/results/known_answers.md.
@@ -17,7 +17,7 @@ from pathlib import Path
 
 from provenance import write_result
 
-from imubench import known_answers as K
+from imubench.measures import known_answers as K
 
 RESULTS = Path(__file__).parent / "results" / "known_answers.md"
 
@@ -42,7 +42,7 @@ def main() -> None:
     start = time.perf_counter()
     lines = [f"# Coverage on processes with a known answer, {n} recordings each", "",
              f"`python bench/known_answers.py --recordings {n}`: each interval at nominal 95 %, on seeded recordings of a process "
-             "whose answer is known (imubench.known_answers; the tests run the same functions on fewer). +- is the binomial "
+             "whose answer is known (imubench.measures.known_answers; the tests run the same functions on fewer). +- is the binomial "
              "standard error of the measured coverage.", "",
              "| interval | process | held | coverage |", "| --- | --- | --- | --- |"]
     for what, process, run in cases:

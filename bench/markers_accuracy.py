@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from imubench import markers
+from imubench.core import markers
 from imubench.core import rotations as rot
 from imubench.core.series import MarkerSeries
 from provenance import write_result

@@ -37,12 +37,12 @@ EQUIVALENT = REPO / "mutation_equivalent.toml"
 #: slice -> (the modules it mutates, the tests meant for them)
 SLICES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "health": (("src/imubench/health/*",), ("tests/test_health_checks.py", "tests/test_robustness.py")),
-    "metrics": (("src/imubench/metrics.py",), ("tests/test_metrics.py", "tests/test_over_time.py", "tests/test_compare.py")),
-    "over_time": (("src/imubench/over_time.py",), ("tests/test_over_time.py",)),
+    "metrics": (("src/imubench/measures/metrics.py",), ("tests/test_metrics.py", "tests/test_over_time.py", "tests/test_compare.py")),
+    "over_time": (("src/imubench/measures/over_time.py",), ("tests/test_over_time.py",)),
     "compare": (("src/imubench/report/compare.py",), ("tests/test_compare.py",)),
     "core": (("src/imubench/core/*",), ("tests/test_rotations.py", "tests/test_resample.py", "tests/test_series.py",
                                          "tests/test_filters.py", "tests/test_metrics.py")),
-    "score": (("src/imubench/score.py", "src/imubench/score_sigma.py"),
+    "score": (("src/imubench/pipeline/score.py", "src/imubench/pipeline/score_sigma.py"),
               ("tests/test_evaluate.py", "tests/test_score_sigma.py", "tests/test_score_folder.py")),
     "sync_fast": (("src/imubench/sync/fast.py", "src/imubench/sync/clock.py", "src/imubench/sync/alignment.py"),
                   ("tests/test_sync_fast.py",)),

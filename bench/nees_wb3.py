@@ -3,7 +3,7 @@
     python bench/nees_wb3.py
 
 The WB-3 EKF states the covariance of its attitude error (``AttitudeSeries.cov_rad2``); a score reads its NEES
-(:func:`imubench.metrics.nees`: 3 on average if the covariance is right). Here, with the defaults and with the
+(:func:`imubench.measures.metrics.nees`: 3 on average if the covariance is right). Here, with the defaults and with the
 parameters ``imubench tune examples/tune.toml`` picked (bench/results/tune_wb3.md): on trials A-D (seeds 0
 and 1) against the truth (the true clock and alignment: nothing fitted), and on the four BROAD trials in
 data/broad against the dataset's own alignment (``--method none``, on the corrected clock) over ``movement``.
@@ -15,9 +15,9 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from imubench.evaluate import Session, evaluate
+from imubench.pipeline.evaluation import Session, evaluate
 from imubench.io import broad
-from imubench.loading import load_session
+from imubench.pipeline.loading import load_session
 from imubench.sim import load_trial, simulate
 from provenance import write_result
 

@@ -28,9 +28,9 @@ import numpy as np
 
 from imubench.core import earth
 from imubench.core import rotations as rot
-from imubench.evaluate import AlignOptions, calibrate, evaluate
+from imubench.pipeline.evaluation import AlignOptions, calibrate, evaluate
 from imubench.io import broad
-from imubench.loading import load_session
+from imubench.pipeline.loading import load_session
 from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]

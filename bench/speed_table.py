@@ -41,8 +41,8 @@ EXE = [sys.executable, "-m", "imubench.cli.main"]
 
 
 def session(path: Path, seconds: float | None = None, clip_rad_s: float | None = None):
-    from imubench.evaluate import Session
-    from imubench.loading import load_session
+    from imubench.pipeline.evaluation import Session
+    from imubench.pipeline.loading import load_session
 
     s = load_session(reference=f"{path}#optical", devices=[("imu", f"{path}#imu")], raw=True)
     imu, ref = s.devices["imu"], s.reference
@@ -56,7 +56,7 @@ def session(path: Path, seconds: float | None = None, clip_rad_s: float | None =
 
 
 def fast_runtime(sess, repeat: int) -> tuple[float, float, str]:
-    from imubench.evaluate import estimate_devices
+    from imubench.pipeline.evaluation import estimate_devices
     from imubench.sync.methods import METHODS, AlignOptions, AlignRequest, run_fit
 
     att, raw = estimate_devices(sess, "wb3")
@@ -119,8 +119,8 @@ def main() -> None:
         al = aligned(ref, dev, "ga-dtw").alignment
         rows.append((f"GA+DTW trial A ({len(ref)} samples, 500 x 200), runtime_s", al.runtime_s, al.runtime_s, "<= 10",
                      "a clean device: the true attitude plus 0.5 deg noise"))
-        from imubench.evaluate import evaluate
-        from imubench.loading import load_session
+        from imubench.pipeline.evaluation import evaluate
+        from imubench.pipeline.loading import load_session
 
         with tempfile.TemporaryDirectory() as tmp:  # the same trial's own devices, as `imubench score A --method ga-dtw` meets them
             subprocess.run([*EXE, "simulate", "A", "--out", str(Path(tmp) / "A"), "--seed", "0", "-q"], cwd=REPO, check=True)

@@ -21,8 +21,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from imubench.core import rotations as rot
-from imubench.evaluate import AlignOptions, Session, evaluate
-from imubench.markers import to_attitude
+from imubench.pipeline.evaluation import AlignOptions, Session, evaluate
+from imubench.core.markers import to_attitude
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sim.devices import Clock, ideal_device, poll_times
 from imubench.sync.fast import FastSettings

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from imubench.core import rotations as rot
-from imubench.evaluate import AlignOptions, Session, calibrate, evaluate
+from imubench.pipeline.evaluation import AlignOptions, Session, calibrate, evaluate
 from imubench.sim import load_trial, simulate
 from imubench.sync.fast import FastSettings, rotation_axis_spread
 from provenance import write_result

@@ -28,9 +28,9 @@ from pathlib import Path
 import numpy as np
 from sync_accuracy import device_stream  # a sibling script in bench/
 
-from imubench.evaluate import AlignOptions, Session, calibrate, evaluate
-from imubench.metrics import attitude_errors
-from imubench.score import per_axis_undefined, score
+from imubench.pipeline.evaluation import AlignOptions, Session, calibrate, evaluate
+from imubench.measures.metrics import attitude_errors
+from imubench.pipeline.score import per_axis_undefined, score
 from imubench.sim import load_trial, simulate
 from imubench.sync import Alignment
 from provenance import write_result

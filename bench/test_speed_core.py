@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from imubench import io, markers
+from imubench import io
+from imubench.core import markers
 from imubench.core import rotations as rot
 from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries, MarkerSeries
-from imubench.metrics import attitude_errors
+from imubench.measures.metrics import attitude_errors
 
 BROAD_02 = Path(__file__).resolve().parents[1] / "data" / "broad" / "02_undisturbed_slow_rotation_B.hdf5"
 LAYOUT = np.array([[0.0, 0.0, 0.0], [0.12, 0.09, 0.0], [0.0, 0.25, 0.0], [0.35, 0.0, 0.0]])

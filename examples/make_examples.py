@@ -21,7 +21,7 @@ def main() -> None:
     from imubench import io
     from imubench.core.series import ImuSeries, MarkerSeries
     from imubench.estimators import estimate
-    from imubench.markers import to_attitude
+    from imubench.core.markers import to_attitude
     from imubench.sim import load_trial, simulate
     from imubench.sync import alignment_from_truth
 

@@ -5,7 +5,7 @@ import os
 import pandas as pd
 import pytest
 
-from imubench.batch import load_config
+from imubench.experiments.batch import load_config
 from imubench.cli.main import main
 from imubench.core.errors import ImubenchError
 
@@ -75,7 +75,7 @@ def test_a_job_that_kills_its_worker_is_a_failed_row_and_the_rest_finish(tmp_pat
     import dask
     from dask.distributed import Client, LocalCluster
 
-    from imubench.batch import CLUSTER_CONFIG
+    from imubench.experiments.batch import CLUSTER_CONFIG
 
     config = tmp_path / "grid.toml"
     config.write_text('trials = ["D"]\nestimators = ["killer", "wb3"]\nmethods = ["truth"]\n')
@@ -112,7 +112,7 @@ def test_batch_refuses_a_folder_that_is_not_its_own_and_a_huge_grid(tmp_path, ca
 
 
 def test_an_interrupted_batch_writes_the_table_of_what_finished(tmp_path, monkeypatch, capsys):
-    from imubench import batch
+    from imubench.experiments import batch
 
     config = tmp_path / "grid.toml"
     config.write_text('trials = ["D"]\nseeds = 3\nestimators = ["wb3"]\nmethods = ["truth"]\n')
@@ -136,8 +136,8 @@ def test_an_interrupted_batch_writes_the_table_of_what_finished(tmp_path, monkey
 def test_batch_over_real_recordings_gives_a_table_and_a_figure_per_recording(tmp_path_factory, tmp_path):
     from conftest import BROAD_02, simulated_folder
 
-    from imubench.evaluate import evaluate
-    from imubench.loading import load_session
+    from imubench.pipeline.evaluation import evaluate
+    from imubench.pipeline.loading import load_session
 
     rec = simulated_folder(tmp_path_factory, "D", 4)
     config = tmp_path / "grid.toml"
@@ -163,7 +163,7 @@ def test_the_summary_ranks_fitted_and_absolute_apart_and_lists_failures(tmp_path
     recording whose every job failed links no figure (none is drawn)."""
     import pandas as pd
 
-    from imubench.batch import group_of
+    from imubench.experiments.batch import group_of
     from imubench.report.batch import write_summary
 
     base = {"trial": None, "seed": None, "params": "{}", "recording": "/data/a.hdf5", "device": "imu", "rms_roll_deg": 0.1,

@@ -84,7 +84,7 @@ def test_estimate_then_score_the_shipped_broad_trial(tmp_path):
 
 def test_score_markers_reference_and_time_mask(tmp_path):
     io.write(markers(), tmp_path / "vicon.csv", format="vicon-csv")
-    from imubench.markers import fit_attitude
+    from imubench.core.markers import fit_attitude
 
     truth = fit_attitude(io.read(tmp_path / "vicon.csv").pick(MarkerSeries))
     err = rot.from_rotvec([[0, 0, np.radians(2.0)]])

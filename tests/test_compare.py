@@ -10,14 +10,14 @@ from scipy.optimize import brentq
 from scipy.spatial.transform import Rotation
 
 from imubench.cli.main import main
-from imubench.metrics import paired_block, paired_rms_difference
+from imubench.measures.metrics import paired_block, paired_rms_difference
 
 
 @pytest.fixture(scope="module")
 def lowrot(tmp_path_factory):
     """The virtual lab's 60 s trial: its WB-3 EKF attitude on the true clock and frames (method truth)."""
-    from imubench.evaluate import evaluate
-    from imubench.loading import load_session
+    from imubench.pipeline.evaluation import evaluate
+    from imubench.pipeline.loading import load_session
 
     folder = simulated_folder(tmp_path_factory, "lowrot", 0)
     result = evaluate(load_session(folder, raw=True, only=["wb3"]), method="truth", estimator="wb3")
@@ -126,7 +126,7 @@ def test_the_paired_interval_covers_a_known_difference_at_its_level():
     with a part both share) and differ in RMS by a known amount: the paired interval, with compare's block (a tenth
     of the samples), holds the true difference in 91-99 % of 200 seeded recordings (bench/results/known_answers.md
     measures it on more); with blocks of single samples it would not (under 60 % of 20)."""
-    from imubench.known_answers import paired_interval
+    from imubench.measures.known_answers import paired_interval
 
     for tau in (10, 50):
         assert 0.91 <= paired_interval(200, tau).fraction <= 0.99, tau

@@ -10,9 +10,9 @@ from imubench.core import rotations as rot
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.estimators import wb3 as W
 from imubench.estimators.wb3_model import Wb3Params, attitude_covariance
-from imubench.known_answers import errors_with_covariance, random_covariances
-from imubench.metrics import attitude_errors, consistency, nees
-from imubench.score import score
+from imubench.measures.known_answers import errors_with_covariance, random_covariances
+from imubench.measures.metrics import attitude_errors, consistency, nees
+from imubench.pipeline.score import score
 from imubench.sync import Alignment
 
 G = 9.81
@@ -23,7 +23,7 @@ def test_nees_of_draws_with_the_stated_covariance_is_three_and_its_interval_cove
     # independent errors (a covariance per sample), and errors correlated over about 50 samples (nominal 95 %;
     # bench/results/known_answers.md measures it on more recordings); the verdict is "consistent" exactly when
     # the interval holds 3 (nees_interval raises otherwise)
-    from imubench.known_answers import nees_interval
+    from imubench.measures.known_answers import nees_interval
 
     for case in ("independent", "correlated"):
         assert 0.91 <= nees_interval(200, case).fraction <= 0.99, case
@@ -87,7 +87,7 @@ def test_the_score_takes_the_covariance_through_the_alignment_and_between_sample
     """A device with a stated covariance, aligned by a random q_world, q_body and clock offset and scored on a
     reference sampled between its samples: the score's NEES is the device's own at its samples (the covariance
     rotated by q_body), and between them the covariance is interpolated linearly; computed in chunks."""
-    monkeypatch.setattr("imubench.score.NEES_CHUNK", 1000)  # several chunks
+    monkeypatch.setattr("imubench.pipeline.score.NEES_CHUNK", 1000)  # several chunks
     rng = np.random.default_rng(4)
     n = 3000
     t = np.arange(n) * 0.01

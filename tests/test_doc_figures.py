@@ -9,9 +9,9 @@ import pytest
 from conftest import BROAD_02, REPO, documented
 
 from imubench.core import rotations as rot
-from imubench.evaluate import AlignOptions, calibrate, evaluate
+from imubench.pipeline.evaluation import AlignOptions, calibrate, evaluate
 from imubench.io import broad
-from imubench.loading import load_session
+from imubench.pipeline.loading import load_session
 
 
 

@@ -18,7 +18,7 @@ def tum_pair(tmp_path_factory):
     from imubench.core.series import AttitudeSeries
     from imubench.estimators import estimate
     from imubench.io import tum
-    from imubench.loading import load_imu, load_reference
+    from imubench.pipeline.loading import load_imu, load_reference
 
     d = tmp_path_factory.mktemp("epoch")
     ref = load_reference(f"{BROAD_02}#optical").series

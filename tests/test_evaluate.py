@@ -9,13 +9,13 @@ import pandas as pd
 import pytest
 from conftest import REPO, simulated_folder
 
-from imubench import evaluate as ev
-from imubench.batch import load_config, run_batch
+from imubench.pipeline import evaluation as ev
+from imubench.experiments.batch import load_config, run_batch
 from imubench.cli.main import build_parser, main
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries
-from imubench.loading import load_session
+from imubench.pipeline.loading import load_session
 from imubench.sync import Alignment
 
 
@@ -61,7 +61,7 @@ def test_cli_python_and_batch_give_the_same_result(sim_d, tmp_path):
 
 
 def test_a_simulated_trial_job_equals_the_pipeline_on_the_simulation():
-    from imubench.batch import Job, run_job
+    from imubench.experiments.batch import Job, run_job
     from imubench.sim import load_trial, simulate
 
     [row] = run_job(Job("D", 4, "wb3", (), "truth"))
@@ -72,7 +72,7 @@ def test_a_simulated_trial_job_equals_the_pipeline_on_the_simulation():
 
 
 def test_the_scored_samples_are_what_the_metrics_are_computed_from(sim_d):
-    from imubench.metrics import attitude_errors
+    from imubench.measures.metrics import attitude_errors
 
     result = ev.evaluate(load_session(sim_d, raw=True), method="truth", estimator="wb3", mask=[(5.0, 30.0)])
     for dev in result.devices.values():
@@ -194,7 +194,7 @@ def test_each_method_is_called_through_its_registry_entry_only():
     method) and by tests only; the truth's alignment by the pipeline only: nothing else dispatches."""
     allowed = {"align_fast": "src/imubench/sync/fast.py", "align_ga_dtw": "src/imubench/sync/ga_dtw.py",
                "align_physics": "src/imubench/sync/physics/method.py", "align_rig": "src/imubench/sync/calibrate.py",
-               "alignment_from_truth": "src/imubench/evaluate.py"}
+               "alignment_from_truth": "src/imubench/pipeline/evaluation.py"}
     calls = re.compile(r"(?<!def )\b(" + "|".join(allowed) + r")\(")
     found, seen = [], set()
     for folder in ("src", "hwdrivers", "bench"):

@@ -10,8 +10,8 @@ from formats_data import write_bag, write_euroc
 from imubench import io
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.evaluate import evaluate
-from imubench.loading import load_session
+from imubench.pipeline.evaluation import evaluate
+from imubench.pipeline.loading import load_session
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +36,7 @@ def _close(a, b, tol=1e-6):
 def test_a_bag_of_a_broad_trial_scores_as_the_hdf5_file(broad, hdf5_scores, tmp_path, version):
     imu, optical = broad
     if version == "ros1":  # the whole trial as a ROS 2 bag; its first 30 s as a ROS 1 bag (the same reader)
-        from imubench.evaluate import Session
+        from imubench.pipeline.evaluation import Session
 
         imu = imu.window(0, int(np.searchsorted(imu.t_s, 30.0)))
         optical = optical.subset(optical.t_s <= 30.0)

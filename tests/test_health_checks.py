@@ -16,7 +16,7 @@ from imubench.core import rotations as rot
 from imubench.core.series import STANDARD_GRAVITY, AttitudeSeries, ImuSeries
 from imubench.health import CHECKS, Target
 from imubench.health import checks as hc
-from imubench.markers import FILLED_MASK, MISFIT_MASK
+from imubench.core.markers import FILLED_MASK, MISFIT_MASK
 
 RATE_HZ = 100.0
 N = 2000

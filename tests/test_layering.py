@@ -2,15 +2,15 @@ import doctest
 import subprocess
 import sys
 
-import imubench.metrics
+import imubench.measures.metrics
 
 FORBIDDEN = ("h5py", "ezc3d", "mujoco", "can", "cantools", "matplotlib", "rich", "vqf", "imubench.io", "imubench.sim", "imubench.hwdrivers")
 
 
 def test_pure_core_imports_no_io_or_heavy_libraries():
     code = (
-        "import sys, imubench.core, imubench.core.earth, imubench.markers, imubench.metrics, imubench.score, imubench.sync, imubench.evaluate, "
-        "imubench.estimators.ic3, imubench.audit, imubench.sync.gross, imubench.sync.physics; "
+        "import sys, imubench.core, imubench.core.earth, imubench.core.markers, imubench.measures.metrics, imubench.pipeline.score, imubench.sync, imubench.pipeline.evaluation, "
+        "imubench.estimators.ic3, imubench.sync.audit, imubench.sync.gross, imubench.sync.physics; "
         f"print([m for m in {FORBIDDEN!r} if m in sys.modules])"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
@@ -18,7 +18,7 @@ def test_pure_core_imports_no_io_or_heavy_libraries():
 
 
 def test_metrics_doctest():
-    result = doctest.testmod(imubench.metrics)
+    result = doctest.testmod(imubench.measures.metrics)
     assert result.attempted > 0 and result.failed == 0
 
 
@@ -29,7 +29,7 @@ def test_the_command_line_starts_without_its_heavy_libraries():
         "import sys, runpy\n"
         "sys.argv = ['imubench', '--help']\n"
         "try:\n    runpy.run_module('imubench', run_name='__main__')\nexcept SystemExit:\n    pass\n"
-        "import imubench.loading, imubench.evaluate, imubench.sync.fast, imubench.io\n"
+        "import imubench.pipeline.loading, imubench.pipeline.evaluation, imubench.sync.fast, imubench.io\n"
         "heavy = sorted(m for m in ('scipy.spatial', 'scipy.optimize', 'can', 'cantools', 'matplotlib', 'numba', 'h5py', "
         "'mujoco', 'dask', 'rich', 'rosbags', 'pandas', 'pyarrow') if m in sys.modules)\n"
         "print('HEAVY', heavy)\n"
@@ -45,10 +45,13 @@ from pathlib import Path  # noqa: E402
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "imubench"
 DRIVERS = Path(__file__).resolve().parents[1] / "hwdrivers"
-#: Bottom to top (docs/architecture.md): a module imports only from its own rank or below.
-RANKS = {"imubench": 0, "core": 0, "io": 1, "estimators": 2, "sync": 2, "markers": 2, "metrics": 2, "over_time": 2, "sim": 3, "score": 3, "health": 3,
-         "audit": 3, "known_answers": 3, "session": 4, "absolute": 4, "score_sigma": 4, "crossval": 4, "evaluate": 5, "loading": 5, "report": 6, "batch": 6, "tune": 6, "cli": 7,
-         "hwdrivers": 8, "__main__": 9}
+#: Bottom to top (docs/architecture.md): a package imports only from its own rank or below.
+RANKS = {"imubench": 0, "core": 0, "io": 1, "estimators": 2, "sync": 2, "measures": 2, "sim": 3, "health": 3, "pipeline": 4,
+         "report": 5, "experiments": 6, "cli": 7, "hwdrivers": 8, "__main__": 9}
+#: The floors above the pipeline, and what they may import: the bottom (core, io), each other downwards, and the faces
+#: (a package's __init__) of the pipeline and of the registries beside it; never a room of the pipeline, sync or measures.
+UPPER = ("report", "experiments", "cli", "hwdrivers")
+FACES = ("imubench", "imubench.pipeline", "imubench.estimators", "imubench.sim", "imubench.health", "imubench.io")
 
 
 def _modules() -> dict[str, Path]:
@@ -73,7 +76,16 @@ def _imports(modules: dict[str, Path]) -> list[tuple[str, str, str]]:
                     out.append((name, full, "") if full in modules else (name, base, alias.name))
             elif isinstance(node, ast.Import):
                 out += [(name, alias.name, "") for alias in node.names]
+            elif isinstance(node, ast.Constant) and isinstance(node.value, str) and REGISTRY_STRING.fullmatch(node.value):
+                target, _, attr = node.value.partition(":")  # a registry's "module:NAME" is an import made later
+                out.append((name, target, attr + REGISTERED))
     return [(a, b, n) for a, b, n in out if b == "imubench" or b.startswith("imubench.")]
+
+
+#: the mark of an edge that a registry's string makes: it counts for the layers and the faces, not for module cycles (an
+#: entry imports its registry's types, the registry names the entry to import it when used)
+REGISTERED = " (registered)"
+REGISTRY_STRING = __import__("re").compile(r"imubench(\.[a-z_0-9]+)+:[A-Za-z_][A-Za-z_0-9]*")
 
 
 def _unit(module: str) -> str:
@@ -90,9 +102,15 @@ def test_the_layers_hold_and_nothing_imports_upward_or_in_a_circle():
     # nothing under src/imubench imports the drivers or names them (a registry string "module:NAME" is an import too)
     assert [f"{a} -> {b}" for a, b, _ in edges if _unit(a) != "hwdrivers" and _unit(b) == "hwdrivers"] == []
     assert [str(p.relative_to(SRC)) for p in SRC.rglob("*.py") if "hwdrivers" in p.read_text()] == []
-    graph: dict[str, set[str]] = {}
+    # no cycle between packages either (those of one rank may import each other)
+    units: dict[str, set[str]] = {}
     for a, b, _ in edges:
-        if b in modules and b != a:
+        if _unit(a) != _unit(b):
+            units.setdefault(_unit(a), set()).add(_unit(b))
+    assert [f"{u} <-> {v}" for u in units for v in units[u] if u < v and u in units.get(v, ())] == []
+    graph: dict[str, set[str]] = {}
+    for a, b, n in edges:
+        if b in modules and b != a and not n.endswith(REGISTERED):
             graph.setdefault(a, set()).add(b)
     # a cycle: a module reachable from itself (depth-first, three colours)
     state, cycle = {}, []
@@ -112,6 +130,31 @@ def test_the_layers_hold_and_nothing_imports_upward_or_in_a_circle():
     assert cycle == []
 
 
+def test_the_floors_above_the_pipeline_enter_it_by_its_face():
+    """report, experiments, the command line and the drivers import the bottom (core, io), each other downwards, and the
+    faces of the pipeline and the registries beside it: never a room of the pipeline, sync or measures."""
+    modules = _modules()
+    # the module each statement names (from X import name: X, a face where it is one; import X; a registry's "X:NAME")
+    named: list[tuple[str, str]] = []
+    for name, path in modules.items():
+        if _unit(name) not in UPPER:
+            continue
+        package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                base = ".".join(package[: len(package) - node.level + 1] + ([node.module] if node.module else [])) if node.level else node.module
+                named.append((name, base))
+            elif isinstance(node, ast.Import):
+                named += [(name, alias.name) for alias in node.names]
+            elif isinstance(node, ast.Constant) and isinstance(node.value, str) and REGISTRY_STRING.fullmatch(node.value):
+                named.append((name, node.value.partition(":")[0]))
+    past = [f"{a} -> {b}" for a, b in named if (b == "imubench" or b.startswith("imubench.")) and _unit(b) not in UPPER
+            and _unit(b) not in ("core", "io") and b not in FACES]
+    assert past == []
+    assert set(__import__("imubench.pipeline").pipeline.__all__) >= {"evaluate", "calibrate", "Session", "ScoreResult", "METHODS",
+                                                                   "scoring_kind", "Rig", "Alignment", "group_of"}
+
+
 def test_no_module_reaches_into_another_packages_private_names():
     modules = _modules()
 
@@ -127,7 +170,9 @@ def test_the_pipeline_and_every_command_module_are_of_a_readable_size():
     def lines(path: Path) -> int:
         return len(path.read_text().splitlines())
 
-    assert lines(SRC / "evaluate.py") < 300
+    assert lines(SRC / "pipeline" / "evaluation.py") < 300
+    assert {str(p.relative_to(SRC)): lines(p) for p in SRC.rglob("*.py") if lines(p) > 600} == {"io/wb3_protocol.py": 721}
+    assert sorted(p.name for p in SRC.glob("*.py")) == ["__init__.py", "__main__.py"]  # no module loose at the root
     assert {p.name: lines(p) for p in (SRC / "cli").glob("*.py") if lines(p) >= 300} == {}
     assert not (SRC / "io" / "_text.py").exists()
 
@@ -163,3 +208,24 @@ def test_the_drivers_reach_the_command_line_through_its_entry_point_group():
         assert parser.parse_args(["simulate", "A", "--out", "x"]).command == "simulate"
     finally:
         registry.refresh()
+
+
+def test_the_architecture_document_draws_the_packages_as_they_are():
+    """docs/architecture.md's picture of the floors: every package, at the rank the layering test holds, and no other."""
+    import re
+
+    doc = (SRC.parents[1] / "docs" / "architecture.md").read_text()
+    block = doc[doc.index("```\n 8  hwdrivers/"):]
+    block = block[: block.index("```", 3)]
+    drawn, rank = {}, None
+    for line in block.splitlines()[1:]:
+        m = re.match(r"^ (\d) {2}(\S+)", line) or re.match(r"^ {4}([a-z_]+/)", line)
+        if m is None:
+            continue
+        if len(m.groups()) == 2:
+            rank, name = int(m.group(1)), m.group(2)
+        else:
+            name = m.group(1)
+        drawn[name.rstrip("/")] = rank
+    packages = {p.parent.name for p in SRC.glob("*/__init__.py")} | {"hwdrivers"}
+    assert drawn == {name: RANKS[name] for name in packages}

@@ -11,10 +11,10 @@ from imubench.cli.main import main
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import NOMINAL_FIELD_UT, ImuSeries, magnetometer_units
-from imubench.evaluate import evaluate
+from imubench.pipeline.evaluation import evaluate
 from imubench.io import imu_csv
 from imubench.io.manifest import write_manifest
-from imubench.loading import load_imu, load_session
+from imubench.pipeline.loading import load_imu, load_session
 
 
 @pytest.fixture(scope="module")

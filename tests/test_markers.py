@@ -3,7 +3,7 @@ import pytest
 from conftest import random_quats
 from scipy.spatial.transform import Rotation
 
-from imubench import markers
+from imubench.core import markers
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import MarkerSeries
@@ -82,7 +82,7 @@ def test_no_visible_frame_is_an_error(rng):
 
 
 def test_the_fit_in_blocks_of_frames_is_the_fit_of_all_at_once(monkeypatch):
-    from imubench import markers as mk
+    from imubench.core import markers as mk
     from imubench.core import threads
     from imubench.sim import load_trial, parse_overrides, simulate
 

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from conftest import random_quats
 
-from imubench import metrics
+from imubench.measures import metrics
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 
@@ -55,7 +55,7 @@ def test_mask_selects_samples(rng):
 
 
 def test_bootstrap_over_alternatives_holds_their_spread():
-    from imubench.metrics import bootstrap_rms_ci
+    from imubench.measures.metrics import bootstrap_rms_ci
 
     rng = np.random.default_rng(0)
     e = rng.normal(0, 1, (2000, 2))
@@ -73,7 +73,7 @@ def test_the_block_bootstrap_covers_a_known_rms_at_its_nominal_rate():
     95 % interval of the RMS holds it on 90-97 % of 1,000 recordings (it gives 92.5 %; bench/results/known_answers.md
     measures it on more), enough to tell it from a 90 % interval printed as 95 % (87.2 % on the same recordings);
     resampling single samples, as if the errors were independent, would not (the interval is then far too narrow)."""
-    from imubench.known_answers import rms_interval
+    from imubench.measures.known_answers import rms_interval
 
     assert 0.90 <= rms_interval(1000).fraction <= 0.97
     assert rms_interval(60, block=1).fraction < 0.6  # (single samples cost 100 times the draws)
@@ -82,7 +82,7 @@ def test_the_block_bootstrap_covers_a_known_rms_at_its_nominal_rate():
 def test_error_stats_are_evos_and_the_95th_percentile():
     """On 0, 1, ..., 100 deg every statistic is known by hand: a p95 read as p90 (90), a std with ddof=1, an RMS
     without its root are each caught."""
-    from imubench.metrics import ErrorStats
+    from imubench.measures.metrics import ErrorStats
 
     s = ErrorStats.of(np.arange(101.0))
     assert s.p95 == pytest.approx(95.0) and s.median == pytest.approx(50.0)
@@ -95,7 +95,7 @@ def test_error_stats_are_evos_and_the_95th_percentile():
 def test_the_bootstrap_interval_is_the_draws_quantiles_at_its_level(level, tails):
     """The interval printed as 95 % (the default, what every ``ci95`` field holds) is the draws' 2.5th and 97.5th
     percentiles, not the 5th and 95th: the coverage test below cannot tell 90 % from 95 % on 300 recordings, this can."""
-    from imubench.metrics import _block_rms_draws, bootstrap_rms_ci
+    from imubench.measures.metrics import _block_rms_draws, bootstrap_rms_ci
 
     e = np.random.default_rng(4).normal(0.0, 1.0, (3000, 2))
     draws = _block_rms_draws(e, block=15, n_boot=800, seed=7)
@@ -109,7 +109,7 @@ def test_the_debiased_interval_covers_an_rms_that_an_uncertain_alignment_raises(
     scored RMS sits above the truth), with 20 alignments drawn from that offset's distribution: the debiased
     basic-bootstrap interval holds the truth on 90-100 % of 200 cases and always its own estimate, where the draws'
     percentile interval (all above the scored RMS) holds it on under half."""
-    from imubench.metrics import bootstrap_rms_ci, debiased_rms_ci
+    from imubench.measures.metrics import bootstrap_rms_ci, debiased_rms_ci
 
     rng = np.random.default_rng(0)
     debiased = percentile = inside = 0

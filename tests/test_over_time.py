@@ -1,4 +1,4 @@
-"""Errors over time (imubench.over_time) and the statistics beside the RMS, against evo and known processes."""
+"""Errors over time (imubench.measures.over_time) and the statistics beside the RMS, against evo and known processes."""
 
 import numpy as np
 import pytest
@@ -6,7 +6,7 @@ from conftest import REPO
 from scipy.spatial.transform import Rotation
 
 from imubench.core.errors import ImubenchError
-from imubench.over_time import drift_rate, heading_error_deg, relative_errors_deg, window_pairs
+from imubench.measures.over_time import drift_rate, heading_error_deg, relative_errors_deg, window_pairs
 
 BROAD_07 = REPO / "data" / "broad" / "07_undisturbed_fast_rotation_B.hdf5"
 
@@ -17,9 +17,9 @@ def scored_07(tmp_path_factory):
     1000 samples; its scored samples written as
     two TUM trajectories (reference and aligned device, the same stamps) by imubench's own TUM writer."""
     from imubench.core.series import AttitudeSeries
-    from imubench.evaluate import evaluate
+    from imubench.pipeline.evaluation import evaluate
     from imubench.io import tum
-    from imubench.loading import load_session
+    from imubench.pipeline.loading import load_session
 
     session = load_session(None, reference=f"{BROAD_07}#optical", devices=[("imu", f"{BROAD_07}#imu")], raw=True)
     dev = evaluate(session, method="fast", estimator="vqf9d", windows=("100f", "1000f"), mask=[(20.0, 80.0)]).devices["imu"]
@@ -79,7 +79,7 @@ def test_evo_reads_what_estimate_writes_as_tum(tmp_path):
 
     from imubench.cli.main import main
     from imubench.estimators import estimate
-    from imubench.loading import load_imu
+    from imubench.pipeline.loading import load_imu
 
     out = tmp_path / "vqf.tum"
     assert main(["-q", "estimate", f"{BROAD_07}#imu", "--filter", "vqf9d", "--out", str(out)]) == 0
@@ -140,7 +140,7 @@ def test_the_drift_intervals_cover_the_true_rate_at_their_nominal_level():
     correlation time, ten minutes at 10 Hz), the default 95 % moving-block interval holds the true slope in 92-99 % of
     200 recordings (bench/results/known_answers.md measures it on more), and resampling single samples (blocks of
     one sample) would not (under 60 % of 50)."""
-    from imubench.known_answers import drift_interval
+    from imubench.measures.known_answers import drift_interval
 
     assert 0.92 <= drift_interval(200).fraction <= 0.99  # (the draws' percentiles held 0.90: too narrow)
     assert drift_interval(50, block_s=0.1).fraction < 0.6
@@ -149,7 +149,7 @@ def test_the_drift_intervals_cover_the_true_rate_at_their_nominal_level():
 def test_rest_and_motion_are_told_apart_by_the_references_rate():
     """10 s at rest, 10 s turning at 0.5 rad/s, 10 s at rest (100 Hz): moving exactly in the turn, but for the
     1 s moving mean's half-second at each edge."""
-    from imubench.over_time import in_motion
+    from imubench.measures.over_time import in_motion
 
     t = np.arange(0, 30, 0.01)
     angle = 0.5 * np.clip(t - 10, 0, 10)
@@ -161,7 +161,7 @@ def test_rest_and_motion_are_told_apart_by_the_references_rate():
 def test_settling_finds_a_known_convergence_and_recovery():
     """A step from 5 to 0.5 deg at 3 s, a 5 deg disturbance from 20 to 25 s: converged at 3 s, one excursion at 20 s
     that recovers in 5 s, each within the half-second moving RMS's reach."""
-    from imubench.over_time import settling
+    from imubench.measures.over_time import settling
 
     t = np.arange(0, 60, 0.01)
     e = np.where(t < 3, 5.0, 0.5) + np.where((t >= 20) & (t < 25), 4.5, 0.0)
@@ -178,8 +178,8 @@ def test_settling_read_from_the_rig_lands_on_the_truth_in_the_virtual_lab(tmp_pa
     calibrated on trial B, are the truth's within 0.2 s."""
     from conftest import documented, simulated_folder
 
-    from imubench.evaluate import AlignOptions, calibrate, evaluate
-    from imubench.loading import load_session
+    from imubench.pipeline.evaluation import AlignOptions, calibrate, evaluate
+    from imubench.pipeline.loading import load_session
 
     rig = calibrate(load_session(simulated_folder(tmp_path_factory, "B", 0), raw=True))
     dev = evaluate(load_session(simulated_folder(tmp_path_factory, "magnet", 0), raw=True, only=["wb3"]), method="rig",
@@ -242,11 +242,11 @@ def test_a_drift_over_too_few_blocks_has_no_interval_and_bad_input_is_refused():
 
 
 def test_in_motion_is_the_moving_mean_of_the_references_rate_it_describes():
-    """:func:`~imubench.over_time.in_motion` against its docstring, sample by sample: the rate into each sample (the
+    """:func:`~imubench.measures.over_time.in_motion` against its docstring, sample by sample: the rate into each sample (the
     angle between consecutive attitudes over their interval; 0 across a hole over 5 median intervals), averaged over
     the ``smooth_s`` window centred on it (cut at the ends), above the threshold (0.1 rad/s by default)."""
     from imubench.core import rotations as rot
-    from imubench.over_time import in_motion
+    from imubench.measures.over_time import in_motion
 
     rng = np.random.default_rng(2)
     t = np.cumsum(np.full(1500, 0.02))

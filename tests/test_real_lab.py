@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from conftest import REPO, simulated_folder
 
-from imubench import evaluate as ev
+from imubench.pipeline import evaluation as ev
 from imubench.cli.main import main
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.io import broad
-from imubench.loading import delayed, load_rig, load_session
+from imubench.pipeline.loading import delayed, load_rig, load_session
 from imubench.sync import physics
 
 BROAD = {k: REPO / "data" / "broad" / name for k, name in (
@@ -332,7 +332,7 @@ def test_a_120hz_reference_upsampled_by_slerp_keeps_physics_clock_and_a_backward
     ms of the truth, and the rate it fits has no lag; a backward-difference optical rate stored at the later sample (as
     qmt's syncOptImu has it) lags half a 120 Hz frame, so a change that brought it in would be caught here."""
     from imubench.core.resample import slerp
-    from imubench.markers import to_attitude
+    from imubench.core.markers import to_attitude
     from imubench.sim import load_trial, parse_overrides, simulate
     from imubench.core.rates import body_rates
 
@@ -442,7 +442,7 @@ def test_a_blank_line_inside_vicon_data_is_refused_naming_it(tmp_path_factory, t
 
 
 def test_batch_params_for_an_estimator_the_grid_does_not_run_are_refused(tmp_path):
-    from imubench.batch import load_config
+    from imubench.experiments.batch import load_config
 
     config = tmp_path / "grid.toml"
     config.write_text('trials = ["A"]\nestimators = ["wb3"]\nmethods = ["fast"]\n[params]\nvqf9d = [{tauAcc = 2.0}]\n')

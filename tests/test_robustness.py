@@ -193,7 +193,7 @@ def test_broad_sampling_rate_must_be_plausible(tmp_path):
 
 @pytest.fixture(scope="module")
 def session_a():
-    from imubench.evaluate import Session
+    from imubench.pipeline.evaluation import Session
     from imubench.sim import load_trial, simulate
 
     return Session.from_simulation(simulate(load_trial("A"), 0))
@@ -204,7 +204,7 @@ def session_a():
 def test_epoch_timestamps_give_the_same_clock_and_score(session_a, method, device, where):
     import dataclasses
 
-    from imubench.evaluate import evaluate
+    from imubench.pipeline.evaluation import evaluate
 
     shift = 1.7e9
 
@@ -248,7 +248,7 @@ def test_a_device_from_another_recording_is_a_failed_alignment(tmp_path_factory,
     assert main(["-q", "score", str(d), "--method", "fast", "--only", "ic3"]) == 0
     # a failed alignment cannot be reused
     with pytest.raises(ImubenchError, match="failed"):
-        from imubench.loading import load_alignments
+        from imubench.pipeline.loading import load_alignments
 
         load_alignments(out, ["ic3"])
 
@@ -285,8 +285,8 @@ def test_a_saturated_gyro_is_flagged_and_masked_on_request(saturated_b, tmp_path
 
 def test_clean_recordings_have_no_findings(folder_a, tmp_path_factory):
     """Trials A-D and the undisturbed BROAD trials (02, 07): nothing found but BROAD's known clock (docs/results.md)."""
-    from imubench.evaluate import evaluate
-    from imubench.loading import load_session
+    from imubench.pipeline.evaluation import evaluate
+    from imubench.pipeline.loading import load_session
 
     broad = [Path(__file__).parents[1] / "data" / "broad" / f"{name}.hdf5" for name in ("02_undisturbed_slow_rotation_B", "07_undisturbed_fast_rotation_B")]
     folders = [folder_a] + [simulated_folder(tmp_path_factory, trial, seed) for trial, seed in (("B", 3), ("C", 3), ("D", 4))]
@@ -313,8 +313,8 @@ def test_a_file_cut_mid_way_is_flagged(folder_a, tmp_path, name):
     for f in folder_a.iterdir():
         (rec / f.name).write_bytes(f.read_bytes())
     _cut(folder_a / name, rec / name)
-    from imubench.evaluate import evaluate
-    from imubench.loading import load_session
+    from imubench.pipeline.evaluation import evaluate
+    from imubench.pipeline.loading import load_session
 
     result = evaluate(load_session(rec, raw=True), method="truth", estimator="wb3")
     cut = [f for f in result.health if f.check == "truncated"]
@@ -396,8 +396,8 @@ def test_reference_glitches_are_flagged_and_maskable(folder_a):
     import dataclasses
 
     from imubench.core import rotations as rot
-    from imubench.evaluate import evaluate
-    from imubench.loading import load_session
+    from imubench.pipeline.evaluation import evaluate
+    from imubench.pipeline.loading import load_session
 
     session = load_session(folder_a, only=["ic3"])
     ref = session.reference
@@ -414,8 +414,8 @@ def test_reference_glitches_are_flagged_and_maskable(folder_a):
 
 
 def test_align_none_converts_between_declared_earth_conventions():
-    from imubench.evaluate import evaluate
-    from imubench.loading import load_session
+    from imubench.pipeline.evaluation import evaluate
+    from imubench.pipeline.loading import load_session
 
     broad = Path(__file__).parents[1] / "data" / "broad" / "02_undisturbed_slow_rotation_B.hdf5"
     session = load_session(reference=f"{broad}#optical", devices=[("imu", f"{broad}#imu")], raw=True)
@@ -453,7 +453,7 @@ def test_every_estimator_restarts_across_a_hole_and_marks_it(session_a, name):
 def test_a_clock_jump_is_an_error_naming_it_not_a_grid_of_the_whole_span(session_a, method):
     import dataclasses
 
-    from imubench.evaluate import evaluate
+    from imubench.pipeline.evaluation import evaluate
 
     imu = session_a.devices["wb3"]
     t = imu.t_s + np.where(imu.t_s > 50.0, 1e6, 0.0)  # the host clock jumps by 11 days
@@ -465,8 +465,8 @@ def test_a_clock_jump_is_an_error_naming_it_not_a_grid_of_the_whole_span(session
 
 
 def test_swapped_markers_are_a_glitch_of_the_reference(folder_a, tmp_path):
-    from imubench.evaluate import evaluate
-    from imubench.loading import load_session
+    from imubench.pipeline.evaluation import evaluate
+    from imubench.pipeline.loading import load_session
 
     rec = tmp_path / "rec"
     rec.mkdir()

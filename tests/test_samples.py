@@ -8,9 +8,9 @@ import pytest
 from conftest import simulated_folder
 
 from imubench.cli.main import main
-from imubench.evaluate import evaluate
-from imubench.loading import load_session
-from imubench.score import SAMPLE_COLUMNS, per_sample_errors
+from imubench.pipeline.evaluation import evaluate
+from imubench.pipeline.loading import load_session
+from imubench.pipeline.score import SAMPLE_COLUMNS, per_sample_errors
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +91,7 @@ def test_printed_formats(folder_c, tmp_path, capsys):
 
 
 def test_score_plot_writes_every_figure(folder_c, tmp_path):
-    from imubench.evaluate import AlignOptions
+    from imubench.pipeline.evaluation import AlignOptions
     from imubench.report.score_plots import plot_score
     from imubench.sync.ga_dtw import GaDtwSettings
 
@@ -159,8 +159,8 @@ def test_the_samples_motion_column_is_the_jsons_split(tmp_path_factory):
     """The samples file's `moving` rows of a device are the ones the JSON's by_motion counts, with the same RMS."""
     from conftest import simulated_folder
 
-    from imubench.evaluate import evaluate
-    from imubench.loading import load_session
+    from imubench.pipeline.evaluation import evaluate
+    from imubench.pipeline.loading import load_session
 
     result = evaluate(load_session(simulated_folder(tmp_path_factory, "B", 0), raw=True), method="truth", estimator="wb3")
     cols = per_sample_errors(result)

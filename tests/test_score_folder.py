@@ -12,7 +12,7 @@ from imubench import estimators, io
 from imubench.cli.main import main
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.io.truth import read_truth
-from imubench.loading import load_reference
+from imubench.pipeline.loading import load_reference
 
 
 @pytest.fixture(scope="module")

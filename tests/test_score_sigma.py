@@ -1,4 +1,4 @@
-"""An absolute alignment's stated uncertainty carried through the score (imubench.score_sigma), the gate that follows,
+"""An absolute alignment's stated uncertainty carried through the score (imubench.pipeline.score_sigma), the gate that follows,
 and the rig checked against what a recording identifies itself."""
 
 import math
@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 from conftest import simulated_folder
 
-from imubench import evaluate as ev
+from imubench.pipeline import evaluation as ev
 from imubench.core import rotations as rot
-from imubench.loading import load_session
-from imubench.score import DeviceScore, ScoredSamples
-from imubench.score_sigma import gate, score_sigma
+from imubench.pipeline.loading import load_session
+from imubench.pipeline.score import DeviceScore, ScoredSamples
+from imubench.pipeline.score_sigma import gate, score_sigma
 from imubench.sync.alignment import Alignment
 
 

@@ -10,7 +10,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries
 from imubench.estimators.ic3 import euler_kf
-from imubench.metrics import attitude_errors
+from imubench.measures.metrics import attitude_errors
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sim.devices import Clock, sample
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from imubench import markers
+from imubench.core import markers
 from imubench.core import rotations as rot
 from imubench.core.series import MarkerSeries
 from imubench.sim.playback import MARKERS, load_model, playback

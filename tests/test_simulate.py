@@ -13,7 +13,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
 from imubench.io.manifest import read_manifest
 from imubench.io.truth import read_truth, read_truth_arrays
-from imubench.loading import load_device, load_imu, load_reference
+from imubench.pipeline.loading import load_device, load_imu, load_reference
 from imubench.sim import load_trial, parse_overrides, simulate, write_folder
 from imubench.sim.devices import sample
 from imubench.sim.simulate import FILES

@@ -8,8 +8,8 @@ from scipy.spatial.transform import Rotation
 
 from imubench.cli.main import main
 from imubench.core import rotations as rot
-from imubench.markers import to_attitude
-from imubench.score import score
+from imubench.core.markers import to_attitude
+from imubench.pipeline.score import score
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sim.devices import Clock, ideal_device, poll_times
 from imubench.sync import Alignment
@@ -223,8 +223,8 @@ def test_a_fit_that_cannot_succeed_fails_without_refining_its_clock():
 
     from conftest import REPO
 
-    from imubench.evaluate import AlignOptions, evaluate
-    from imubench.loading import load_session
+    from imubench.pipeline.evaluation import AlignOptions, evaluate
+    from imubench.pipeline.loading import load_session
     from imubench.sync.fast import FastSettings
 
     path = REPO / "data" / "broad" / "07_undisturbed_fast_rotation_B.hdf5"

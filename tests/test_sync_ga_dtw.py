@@ -6,7 +6,7 @@ from dtaidistance import dtw_ndim
 from scipy.spatial.transform import Rotation
 
 from imubench.core import rotations as rot
-from imubench.markers import to_attitude
+from imubench.core.markers import to_attitude
 from imubench.sim import load_trial, simulate
 from imubench.sim.devices import Clock, ideal_device, poll_times
 from imubench.sync.dtw_kernel import band_path, batch_cost, batch_fitness
@@ -161,7 +161,7 @@ def test_the_warp_path_is_on_the_recordings_own_times():
     """The fit runs on times less a whole second near each clock's start; its warp path comes back on the
     recording's own times (a device clock starting at 1.7 s: the path once came back 1 s early, and the
     paper-style score along it was 36-80 deg on such seeds)."""
-    from imubench.evaluate import AlignOptions, Session, evaluate
+    from imubench.pipeline.evaluation import AlignOptions, Session, evaluate
 
     sim = simulate(load_trial("B"), 3)
     ref = to_attitude(sim.vicon)

@@ -9,14 +9,14 @@ import pytest
 from conftest import simulated_folder
 from scipy.spatial.transform import Rotation
 
-from imubench import evaluate as ev
+from imubench.pipeline import evaluation as ev
 from imubench.cli.main import main
 from imubench.core import earth
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.latency import parse_latency
 from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.loading import load_rig, load_session
+from imubench.pipeline.loading import load_rig, load_session
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sync import physics
 from imubench.sync.fast import FastSettings, rotation_axis_spread

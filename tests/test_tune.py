@@ -9,7 +9,7 @@ from conftest import REPO
 
 from imubench.cli.main import main
 from imubench.core.errors import ImubenchError
-from imubench.tune import load_tune_config
+from imubench.experiments.tune import load_tune_config
 
 BROAD = REPO / "data" / "broad"
 
@@ -124,8 +124,8 @@ def test_a_search_resumed_asks_the_same_points_and_runs_only_what_is_missing(sea
 def test_the_shipped_search_example_names_a_rig_that_is_broad_02s_calibration():
     """examples/tune_search.toml scores the BROAD trials by examples/broad_02_rig.json: it loads, its jobs carry the rig,
     and the rig is what `imubench calibrate` makes of BROAD 02 today (its q_body and north to 1e-9)."""
-    from imubench.evaluate import calibrate
-    from imubench.loading import load_rig, load_session
+    from imubench.pipeline.evaluation import calibrate
+    from imubench.pipeline.loading import load_rig, load_session
 
     config = load_tune_config(REPO / "examples" / "tune_search.toml")
     assert config.method == "rig" and {j.rig for j in config.jobs() if j.recording} == {str(REPO / "examples" / "broad_02_rig.json")}

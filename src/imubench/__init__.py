@@ -9,8 +9,8 @@ Conventions used everywhere in the package:
 * Units: seconds, rad/s, m/s^2, microtesla, metres; degrees only in reports and Euler
   outputs.
 
-The pure-numpy core lives in :mod:`imubench.core`, :mod:`imubench.markers`,
-:mod:`imubench.metrics` and :mod:`imubench.score`; file formats in :mod:`imubench.io`.
+The pure-numpy core lives in :mod:`imubench.core`, :mod:`imubench.core.markers`,
+:mod:`imubench.measures.metrics` and :mod:`imubench.pipeline.score`; file formats in :mod:`imubench.io`.
 """
 
 from importlib.metadata import PackageNotFoundError, version

@@ -1,4 +1,4 @@
-"""``imubench audit``: a dataset's own synchronisation and alignment against physics (:func:`imubench.audit.audit`)."""
+"""``imubench audit``: a dataset's own synchronisation and alignment against physics (:func:`imubench.sync.audit.audit`)."""
 
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ def add_arguments(au: argparse.ArgumentParser, common: argparse.ArgumentParser) 
 
 
 def run(args: argparse.Namespace) -> int:
-    from imubench.audit import audit
+    from imubench.pipeline import audit
 
     if args.out is not None:
         if args.out.exists() and not args.out.is_dir():

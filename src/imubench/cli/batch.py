@@ -1,4 +1,4 @@
-"""``imubench batch``: a grid of jobs on Dask (:func:`imubench.batch.run_batch`)."""
+"""``imubench batch``: a grid of jobs on Dask (:func:`imubench.experiments.batch.run_batch`)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from imubench.cli.common import EXIT_FAILED, Command, stop_on_sigterm
 EXAMPLES = """examples:
   imubench batch grid.toml --out out/grid                     # a local Dask cluster with 2 workers
   imubench batch grid.toml --out out/grid --scheduler tcp://10.0.0.5:8786
-config (see imubench.batch):
+config (see imubench.experiments.batch):
   trials = ["A", "C"]                 # simulated trials, with their seeds
   seeds = 2
   recordings = ["session1", "sim/B"]  # and/or recording folders (relative to the config file)
@@ -32,16 +32,16 @@ def add_arguments(bp: argparse.ArgumentParser, common: argparse.ArgumentParser) 
     bp.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (default: a local cluster)")
     bp.add_argument("--workers", type=int, default=2, help="local cluster workers (default 2)")
     bp.add_argument("--force", action="store_true", help="run every job again (an earlier run's job files are replaced), "
-                    "and run a grid larger than imubench.batch.MAX_JOBS")
+                    "and run a grid larger than imubench.experiments.batch.MAX_JOBS")
 
 
 def on_dask(args: argparse.Namespace, label: str, call: Callable[..., dict[str, Any]]) -> dict[str, Any] | None:
-    """``call(config, out, scheduler=, workers=, force=, progress=)`` (:func:`imubench.batch.run_batch`, or
+    """``call(config, out, scheduler=, workers=, force=, progress=)`` (:func:`imubench.experiments.batch.run_batch`, or
     ``imubench tune``'s) with a progress bar and SIGTERM taken as Ctrl-C; None when interrupted (said, with how to
     resume: the finished jobs are kept)."""
     from rich.progress import Progress
 
-    from imubench.batch import BatchInterrupted
+    from imubench.experiments.batch import BatchInterrupted
 
     stop_on_sigterm()
     try:
@@ -61,7 +61,7 @@ def on_dask(args: argparse.Namespace, label: str, call: Callable[..., dict[str, 
 
 
 def run(args: argparse.Namespace) -> int:
-    from imubench.batch import run_batch
+    from imubench.experiments.batch import run_batch
 
     result = on_dask(args, "imubench batch", run_batch)
     if result is None:

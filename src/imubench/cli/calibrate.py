@@ -1,4 +1,4 @@
-"""``imubench calibrate``: measure a rig on a rotation-rich recording (:func:`imubench.evaluate.calibrate`)."""
+"""``imubench calibrate``: measure a rig on a rotation-rich recording (:func:`imubench.pipeline.evaluation.calibrate`)."""
 
 from __future__ import annotations
 
@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 
 from imubench.cli.common import EXIT_FAILED, Command, add_recording_arguments
-from imubench.evaluate import calibrate
+from imubench.pipeline import calibrate
 from imubench.io.results import check_new_file, write_json
-from imubench.loading import load_session
-from imubench.sync.calibrate import RIG_TOLERANCE_DEG
+from imubench.pipeline import load_session
+from imubench.pipeline import RIG_TOLERANCE_DEG
 
 
 EXAMPLES = """examples:

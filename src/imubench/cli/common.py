@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable
 from dataclasses import dataclass
-import sys
 from typing import Any
 
 
@@ -45,8 +44,8 @@ def device_arg(text: str) -> tuple[str, str]:
 
 def mask_arg(text: str) -> str | list[tuple[Any, Any]]:
     """A mask name, or ``START:END[,...]`` in seconds on the reference clock; ``+10:+60`` counts from the reference's
-    first sample (:class:`imubench.score.FromStart`)."""
-    from imubench.score import FromStart
+    first sample (:class:`imubench.pipeline.score.FromStart`)."""
+    from imubench.pipeline import FromStart
 
     if ":" not in text:
         return text
@@ -67,9 +66,9 @@ def mask_arg(text: str) -> str | list[tuple[Any, Any]]:
 
 
 def windows_arg(text: str) -> tuple[str, ...]:
-    """``100f,1s``: windows of the relative errors (:func:`imubench.over_time.parse_window`)."""
+    """``100f,1s``: windows of the relative errors (:func:`imubench.measures.over_time.parse_window`)."""
     from imubench.core.errors import ImubenchError
-    from imubench.over_time import parse_window
+    from imubench.pipeline import parse_window
 
     windows = tuple(w.strip() for w in text.split(",") if w.strip())
     try:
@@ -99,7 +98,7 @@ def param_arg(text: str) -> tuple[str, Any]:
 def add_recording_arguments(p: argparse.ArgumentParser, verb: str, *, folder_help: str, device_help: str) -> None:
     """The options that name a recording, shared by the subcommands that read one: a folder, or a reference and
     devices (``FILE#STREAM``), the reference's known delay, and which of a folder's devices to take."""
-    from imubench.loading import reference_delay
+    from imubench.pipeline import reference_delay
 
     p.add_argument("folder", nargs="?", metavar="DIR", help=folder_help)
     p.add_argument("--reference", metavar="FILE", help="reference: attitude CSV, Vicon CSV, C3D, BROAD HDF5 (default: DIR's)")

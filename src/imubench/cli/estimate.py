@@ -9,7 +9,7 @@ from imubench import estimators, io
 from imubench.cli.common import Command, add_mag_units_argument, param_arg
 from imubench.io.parallel import ahead
 from imubench.io.results import check_new_file
-from imubench.loading import load_imu
+from imubench.pipeline import load_imu
 
 
 EXAMPLES = """examples:

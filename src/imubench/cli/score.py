@@ -1,4 +1,4 @@
-"""``imubench score``: score device attitudes against a reference (the evaluation path, :func:`imubench.evaluate.evaluate`)."""
+"""``imubench score``: score device attitudes against a reference (the evaluation path, :func:`imubench.pipeline.evaluation.evaluate`)."""
 
 from __future__ import annotations
 
@@ -10,16 +10,17 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from imubench import estimators, markers
+from imubench import estimators
+from imubench.core import markers
 from imubench.cli.common import EXIT_FAILED, Command, add_recording_arguments, mask_arg, param_arg, windows_arg
 from imubench.cli.tables import FORMATS, print_score
 from imubench.core.errors import ImubenchError
 from imubench.core.stages import Stages
-from imubench.evaluate import METHODS, Acceptance, AlignOptions, evaluate
+from imubench.pipeline import METHODS, Acceptance, AlignOptions, evaluate
 from imubench.io.results import check_new_file, write_columns, write_json
-from imubench.loading import load_alignments, load_rig, load_session
-from imubench.over_time import DEFAULT_WINDOWS
-from imubench.score import DEFAULT_MAX_INTERVAL_S, per_sample_errors, resolve_intervals
+from imubench.pipeline import load_alignments, load_rig, load_session
+from imubench.pipeline import DEFAULT_WINDOWS
+from imubench.pipeline import DEFAULT_MAX_INTERVAL_S, per_sample_errors, resolve_intervals
 
 
 EXAMPLES = """a real session (docs/sync.md): calibrate the rig once on an undisturbed recording that turns it through every
@@ -136,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
             raise ImubenchError(f"--band is GA+DTW's (--method ga-dtw), not {args.method or 'rig'}'s")
         if not (math.isfinite(args.band) and args.band > 0):
             raise ImubenchError(f"--band: expected a positive number of seconds, got {args.band}")
-        from imubench.sync.ga_dtw import GaDtwSettings
+        from imubench.pipeline import GaDtwSettings
 
         settings = GaDtwSettings(band_s=args.band)
     bar = _FitProgress(disabled=args.quiet)

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from imubench.io.results import json_text
-from imubench.score import ScoreResult
+from imubench.pipeline import ScoreResult
 
 
 def _deg(value: float) -> str:

@@ -1,4 +1,4 @@
-"""``imubench tune``: an estimator's parameters searched over recordings (:func:`imubench.tune.run_tune`)."""
+"""``imubench tune``: an estimator's parameters searched over recordings (:func:`imubench.experiments.tune.run_tune`)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from imubench.cli.common import Command
 
 EXAMPLES = """examples:
   imubench tune examples/tune.toml --out out/tune     # grid over trials A-D (2 seeds) and the BROAD recordings
-config (see imubench.tune):
+config (see imubench.experiments.tune):
   estimator = "wb3"
   trials = ["A", "B", "C", "D"]      # scored against their truth
   seeds = 2
@@ -27,12 +27,12 @@ def add_arguments(p: argparse.ArgumentParser, common: argparse.ArgumentParser) -
                    help="results folder (default out/tune); an earlier run's is resumed: its finished jobs are skipped")
     p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (default: a local cluster)")
     p.add_argument("--workers", type=int, default=2, help="local cluster workers (default 2)")
-    p.add_argument("--force", action="store_true", help="run every job again, and run a grid larger than imubench.batch.MAX_JOBS")
+    p.add_argument("--force", action="store_true", help="run every job again, and run a grid larger than imubench.experiments.batch.MAX_JOBS")
 
 
 def run(args: argparse.Namespace) -> int:
     from imubench.cli.batch import on_dask
-    from imubench.tune import markdown, run_tune
+    from imubench.experiments.tune import markdown, run_tune
 
     result = on_dask(args, "imubench tune", run_tune)
     if result is None:

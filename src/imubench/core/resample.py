@@ -39,7 +39,7 @@ def slerp(source: AttitudeSeries, t_s: ArrayLike, *, max_interval_s: float | Non
     whose bracketing interval contains one of ``source.gap_t_s`` or is longer than
     ``max_interval_s``; both are counted. ``t_s`` must be on the same clock as ``source``.
     Masks and a stated covariance are not carried over (they belong to the source's samples;
-    :func:`imubench.score.nees_at` interpolates the covariance where it is scored).
+    :func:`imubench.pipeline.score.nees_at` interpolates the covariance where it is scored).
     """
     t_new = check_timestamps(t_s, "requested timestamps", min_samples=1)
     t_src = source.t_s

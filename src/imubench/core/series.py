@@ -203,7 +203,7 @@ class AttitudeSeries:
             The physics method checks the magnetic field's homogeneity against it.
         cov_rad2: an estimator's stated covariance of its attitude error, rad^2, shape (T, 3, 3): of the error
             ``d`` with ``q_true^-1 * q = exp(d)`` (``q = q_parent_child``), so in child-frame coordinates; None
-            when the estimator states none. The score's NEES (:func:`imubench.metrics.nees`) reads it. A float32
+            when the estimator states none. The score's NEES (:func:`imubench.measures.metrics.nees`) reads it. A float32
             or float64 array that is no view of another is kept, made read-only, not copied.
     """
 

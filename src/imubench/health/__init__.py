@@ -20,7 +20,7 @@ check           finds                                                           
 ``units``       a gyro whose rates are 57 times (or 1/57) the reference's: deg/s        no
 ``glitch``      reference steps no rigid body makes (over ``MAX_RIGID_RATE_RAD_S``     yes
                 between frames: marker swaps, a flipped fit), and frames whose markers
-                miss the rigid layout (``imubench.markers.MAX_FIT_RESIDUAL_M``)
+                miss the rigid layout (``imubench.core.markers.MAX_FIT_RESIDUAL_M``)
 ``truncated``   a file that ends inside its last line (cut short)                       no
 ``gap_filled``  reference frames whose every marker moves as one cubic (fourth           yes
                 differences at noise-free zero): spans a mocap system filled by a spline

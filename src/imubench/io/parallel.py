@@ -1,6 +1,6 @@
 """Work in a forked second process (:func:`in_child`): the long tables' writers and the simulator's, where
 formatting text holds the GIL and a thread would not help, and a long reference read (and its markers fitted)
-while the devices are read (:func:`imubench.loading.load_session`).
+while the devices are read (:func:`imubench.pipeline.loading.load_session`).
 """
 
 from __future__ import annotations

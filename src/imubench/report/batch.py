@@ -29,11 +29,11 @@ def _variant(row: Any) -> str:
 
 
 def summarise(table: Any, group_of: Callable[[dict[str, Any]], str]) -> dict[str, Any]:
-    """Per group (``group_of(row)``: the batch runner's :func:`imubench.batch.group_of`), per variant (estimator
+    """Per group (``group_of(row)``: the batch runner's :func:`imubench.experiments.batch.group_of`), per variant (estimator
     and parameters, method, device): its kind of score (:func:`imubench.sync.methods.scoring_kind`), the mean
     and the standard deviation over its jobs (seeds) of each metric, the jobs, and the failures with their
     reasons (``errors``: seed or job -> message)."""
-    from imubench.sync.methods import scoring_kind
+    from imubench.pipeline import scoring_kind
 
     groups: dict[str, Any] = {}
     for row in table.to_dict("records"):

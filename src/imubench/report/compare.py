@@ -9,7 +9,7 @@ rmse, mean, median, std, min, max, sse, and the p95), its relative errors and he
 each run with per-sample errors is tested against the first run of the same kind (fitted, absolute, as given)
 on the samples both scored: a paired moving-block bootstrap of the difference of their RMS errors (a t interval
 on its standard error)
-(:func:`imubench.metrics.paired_rms_difference`). A fitted score and an absolute one are never compared:
+(:func:`imubench.measures.metrics.paired_rms_difference`). A fitted score and an absolute one are never compared:
 a fit absorbs the mean error the absolute score keeps.
 """
 
@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 
 from imubench.core.errors import ImubenchError
-from imubench.metrics import ErrorStats, paired_block, paired_rms_difference
-from imubench.sync.methods import scoring_kind
+from imubench.pipeline import ErrorStats, paired_block, paired_rms_difference
+from imubench.pipeline import scoring_kind
 
 #: evo's statistics and the 95th percentile, in table order.
 STATS = ("rmse", "mean", "median", "std", "min", "max", "p95", "sse")
@@ -149,7 +149,7 @@ def _from_samples_file(label: str, path: Path) -> list[Run]:
 
 
 def _from_batch(label: str, folder: Path) -> list[Run]:
-    from imubench.batch import group_of
+    from imubench.pipeline import group_of
     from imubench.io.results import read_columns
 
     file = folder / "results.parquet" if (folder / "results.parquet").is_file() else folder / "results.csv"

@@ -2,8 +2,8 @@
 the paper's Tables III-VI, every way of scoring side by side.
 
 As a lab would: each seed is a rig (its trials share the mountings, the field and the Vicon); the
-rig is calibrated on its free-rotation trial B (:func:`imubench.evaluate.calibrate`), and every
-trial goes through the evaluation path (:func:`imubench.evaluate.evaluate`) with the rig's
+rig is calibrated on its free-rotation trial B (:func:`imubench.pipeline.evaluation.calibrate`), and every
+trial goes through the evaluation path (:func:`imubench.pipeline.evaluation.evaluate`) with the rig's
 rotations (``rig``: the absolute score, nothing fitted to the output), with the fitted fast method
 and, with ``--method both``, the paper's GA+DTW and the paper's own way of scoring, along the DTW
 warp. The report keeps what is its own: RMS roll, pitch, yaw and total errors pooled over the seeds,
@@ -29,11 +29,11 @@ from imubench import __version__
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries
-from imubench.evaluate import AlignOptions, Session, calibrate, evaluate
-from imubench.metrics import broad_errors_rad, debiased_rms_ci, euler_errors_deg, rms
-from imubench.score import DEFAULT_MAX_INTERVAL_S, DeviceScore, ScoreResult
+from imubench.pipeline import AlignOptions, Session, calibrate, evaluate
+from imubench.pipeline import broad_errors_rad, debiased_rms_ci, euler_errors_deg, rms
+from imubench.pipeline import DEFAULT_MAX_INTERVAL_S, DeviceScore, ScoreResult
 from imubench.sim import load_trial, parse_overrides, simulate
-from imubench.sync.rig import Rig
+from imubench.pipeline import Rig
 
 TRIALS = ("A", "B", "C", "D")
 TABLES = {"A": "III", "B": "IV", "C": "V", "D": "VI"}
@@ -100,7 +100,7 @@ def alignment_draws(run: Run, label: str, scoring: str, n: int = ALIGNMENT_DRAWS
     the clock offset by ``offset_s`` (a NaN uncertainty: not drawn). Samples a drawn clock moves out of the
     device's span keep their scored error. The paper-style (warped) scoring has none: its errors, once."""
     from imubench.core.resample import slerp
-    from imubench.sync import Alignment
+    from imubench.pipeline import Alignment
 
     dev = run.device(label, "ga-dtw" if scoring == "warped" else scoring)
     base = scored_errors(run, label, scoring)[0]
@@ -223,7 +223,7 @@ def run_summary(runs: list[Run], trial: str, device: str, scoring: str) -> dict[
     of a device error (a block bootstrap of the samples in which each draw also takes one of the alignments drawn
     from their uncertainty: :func:`alignment_draws`; null for a lower bound), and the true ones; roll/pitch/yaw
     null where undefined. A device error is the RMS under the stated alignment less the bias its uncertainty adds,
-    the centre of its basic-bootstrap interval (:func:`~imubench.metrics.debiased_rms_ci`); ``scored_rms_deg`` and
+    the centre of its basic-bootstrap interval (:func:`~imubench.measures.metrics.debiased_rms_ci`); ``scored_rms_deg`` and
     ``scored_total_rmse_deg`` keep the RMS under the stated alignment itself."""
     if reads_as(scoring) == "device error":
         err, true, defined, stack, block = _cell(runs, trial, device, scoring)

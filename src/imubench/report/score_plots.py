@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from imubench.core import rotations as rot
-from imubench.score import ScoreResult, per_sample_errors
+from imubench.pipeline import ScoreResult, per_sample_errors
 
 COLOURS = {"reference": "#222222", "device": "#d62728", "total": "#1f77b4", "heading": "#ff7f0e", "inclination": "#9467bd"}
 

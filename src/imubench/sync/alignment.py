@@ -68,7 +68,7 @@ class Alignment:
 
     def apply(self, device: AttitudeSeries, reference: AttitudeSeries) -> AttitudeSeries:
         """``device`` (``q_devearth_dev`` on its clock) as ``reference``'s frames on the reference clock (without a
-        stated covariance: :func:`imubench.score.nees_at` takes it from the recorded device)."""
+        stated covariance: :func:`imubench.pipeline.score.nees_at` takes it from the recorded device)."""
         q = rot.multiply(rot.multiply(self.q_world, device.q_wxyz), self.q_body)
         return AttitudeSeries(
             self.reference_time(device.t_s),
@@ -136,7 +136,7 @@ class Acceptance:
         max_gyro_residual_rad_s: the RMS rate residual of a gyro fit (physics, rig) beyond which the
             gyro does not measure the reference's motion (saturated, another recording).
         max_score_sigma_deg: an absolute alignment's (physics, a rig) stated uncertainty carried through the score: a
-            total RMSE whose 1-sigma from it exceeds this (degrees) is no score of the device (:mod:`imubench.score_sigma`).
+            total RMSE whose 1-sigma from it exceeds this (degrees) is no score of the device (:mod:`imubench.pipeline.score_sigma`).
         max_claim_deg: with ``--method none`` (the files say they are aligned), the scored pairs as given may differ by this
             much RMS more than the rotations that align them best leave, and those leave this much at most (degrees);
             beyond, the claim is wrong (a quaternion order, a conjugation, another recording). BROAD's own alignment:

@@ -83,7 +83,7 @@ class Rig:
         tilt_deg: 1-sigma of ``up_world``'s tilt (each horizontal component), degrees (NaN: not stated, an older file).
         weak: what the calibration recording did not identify to the tolerance (``imubench calibrate --accept-weak``
             kept it): each names the quantity, its 1-sigma and the tolerance. Its 1-sigmas stay in the rig, so every
-            score with it carries them (:mod:`imubench.score_sigma`).
+            score with it carries them (:mod:`imubench.pipeline.score_sigma`).
     """
 
     reference_frame: str

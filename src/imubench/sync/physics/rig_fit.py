@@ -38,7 +38,7 @@ def rig_check(rig: Rig, name: str, reference: AttitudeSeries, imu: ImuSeries, cl
     the field is one fixed field the recording identifies) and device ``name``'s q_body (where the motion turns about
     every axis). Each compared quantity: the two values' angle, the most allowed (:data:`RIG_CHECK_SIGMAS` of their
     combined 1-sigma) and, where it is beyond, the rotations that take the rig's to the recording's (``world_rotvec``,
-    reference world; ``body_rotvec``, reference body), for the score's gate (:func:`imubench.score_sigma.gate`)."""
+    reference world; ``body_rotvec``, reference body), for the score's gate (:func:`imubench.pipeline.score_sigma.gate`)."""
     try:
         m = measure_physics(reference, imu, settings, latency_s=latency_s, clock=clock)
     except ImubenchError as err:

@@ -3,12 +3,12 @@
 ``score()`` takes a reference ``AttitudeSeries`` ``q_ab`` (e.g. Vicon world <- L-frame)
 and device ``AttitudeSeries``, either already expressed in the same frames and on the same
 clock (``align="none"``: the recordings were synchronised and aligned before) or each with
-an :class:`~imubench.sync.Alignment` (found by any method of :mod:`imubench.evaluate`),
-resamples each device onto the reference timestamps by SLERP, and computes :mod:`imubench.metrics` over
+an :class:`~imubench.sync.Alignment` (found by any method of :mod:`imubench.pipeline.evaluation`),
+resamples each device onto the reference timestamps by SLERP, and computes :mod:`imubench.measures.metrics` over
 the reference samples chosen by a mask. The result serialises to the JSON documented in
 ``docs/results.md``, and keeps the scored samples themselves for tables and figures.
 
-:func:`imubench.evaluate.evaluate` is the whole path (estimate, align, score) that the CLI, the
+:func:`imubench.pipeline.evaluation.evaluate` is the whole path (estimate, align, score) that the CLI, the
 paper report and the batch runner call; ``score()`` is its last step.
 """
 
@@ -29,8 +29,8 @@ from imubench.core.errors import ImubenchError
 from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries
 from imubench.core.threads import in_threads, worth_threads
-from imubench.metrics import AttitudeErrors, attitude_errors
-from imubench.over_time import DEFAULT_WINDOWS, in_motion
+from imubench.measures.metrics import AttitudeErrors, attitude_errors
+from imubench.measures.over_time import DEFAULT_WINDOWS, in_motion
 from imubench.sync import Alignment
 
 #: Version of the JSON result layout; bumped on any incompatible change.
@@ -121,7 +121,7 @@ class DeviceScore:
         cross_validation: with ``--fit-on``, the fit interval and the in-sample and held-out errors.
         absolute: beside a fitted alignment (fast, GA+DTW): the same device scored with an alignment
             that takes nothing from its output (physics, or a rig), and how much the fit absorbed
-            (see :func:`imubench.evaluate.evaluate`); or why there is none.
+            (see :func:`imubench.pipeline.evaluation.evaluate`); or why there is none.
         attitude: the device attitude as scored, before alignment (``q_devearth_dev`` on the
             device clock: a raw device's estimator output). Not in the JSON.
         samples: the scored samples (:class:`ScoredSamples`). Not in the JSON.
@@ -131,7 +131,7 @@ class DeviceScore:
         frame_conversion: with ``align="none"``, the earth-convention conversion applied (JSON
             ``frames.converted``), or the assumption made where a frame names no convention, or None.
         score_sigma: with an absolute alignment (physics, a rig), the total RMSE's 1-sigma from the alignment's stated
-            uncertainty (:class:`imubench.score_sigma.ScoreSigma`: JSON ``score_sigma``), or None.
+            uncertainty (:class:`imubench.pipeline.score_sigma.ScoreSigma`: JSON ``score_sigma``), or None.
     """
 
     source: str
@@ -205,7 +205,7 @@ class ScoreResult:
     """The result of :func:`score`; ``as_dict()`` is the documented JSON. ``reference`` is the
     whole reference attitude the devices were scored against (not in the JSON); ``health`` the
     data-health findings of every stream (:class:`imubench.health.Finding`, JSON ``data_health``);
-    ``provenance`` what made it (:func:`imubench.evaluate.evaluate` fills it: version, estimator,
+    ``provenance`` what made it (:func:`imubench.pipeline.evaluation.evaluate` fills it: version, estimator,
     method, settings, input files)."""
 
     reference_source: str
@@ -252,10 +252,10 @@ def per_sample_errors(result: ScoreResult) -> dict[str, NDArray[Any]]:
     """Every device's error at every reference sample, as columns (:data:`SAMPLE_COLUMNS`): ``t_s`` on the
     reference clock; ``in_mask``: the sample is selected by the mask; ``scored``: the device covers it
     (inside its span, not in a gap), else the errors are NaN; ``moving``: the reference turns faster than 0.1 rad/s
-    there (:func:`imubench.over_time.in_motion`); roll, pitch and yaw the ZYX Euler errors
+    there (:func:`imubench.measures.over_time.in_motion`); roll, pitch and yaw the ZYX Euler errors
     (NaN where a single-axis alignment leaves them undefined), total, heading and inclination BROAD's,
     degrees. A device whose alignment failed is left out (it has no score)."""
-    from imubench.metrics import broad_errors_rad, euler_errors_deg
+    from imubench.measures.metrics import broad_errors_rad, euler_errors_deg
 
     if result.reference is None or result.selected is None or result.moving is None:
         raise ImubenchError("the result keeps no reference samples (it was not made by score())")
@@ -305,7 +305,7 @@ def nees_at(recorded: AttitudeSeries, alignment: Alignment | None, samples: Scor
     in the device's frame (the reference's body-frame error ``d`` is ``R(q_body) d`` there), :data:`NEES_CHUNK`
     samples at a time."""
     from imubench.core.resample import bracket
-    from imubench.metrics import quadratic_form, symmetric_entries
+    from imubench.measures.metrics import quadratic_form, symmetric_entries
 
     cov = recorded.cov_rad2
     if cov is None:
@@ -396,7 +396,7 @@ def score(
         max_interval_s: device sample intervals longer than this are not interpolated.
         attribution: data attributions to carry into the result (e.g. BROAD's licence).
         health: the data-health findings to carry into the result (:class:`imubench.health.Finding`).
-        windows: the relative errors' windows (:func:`imubench.over_time.window_pairs`).
+        windows: the relative errors' windows (:func:`imubench.measures.over_time.window_pairs`).
 
     Returns:
         A :class:`ScoreResult`; every device is scored on the masked reference samples it

@@ -1,7 +1,7 @@
 """``imubench batch CONFIG.toml``: a grid of (trial or recording x estimator x parameters x method) jobs on Dask.
 
 A job is either a simulated trial and seed, whose WB-3 raw data go through the evaluation path
-(:func:`imubench.evaluate.evaluate`: the job's estimator and parameters, its alignment method,
+(:func:`imubench.pipeline.evaluation.evaluate`: the job's estimator and parameters, its alignment method,
 the score against the Vicon attitude), or a recording folder (a ``manifest.json``: a real
 session or an ``imubench simulate`` folder), whose every device is scored the same way, as
 ``imubench score DIR --filter ESTIMATOR --method METHOD`` would. Jobs run on a Dask cluster: a
@@ -42,7 +42,7 @@ from typing import Any
 
 from imubench.core.errors import ImubenchError
 from imubench.io.files import resolved
-from imubench.sync.methods import METHODS
+from imubench.pipeline import METHODS, group_of
 
 COLUMNS = ("job", "trial", "seed", "estimator", "params", "method", "rms_roll_deg", "rms_pitch_deg", "rms_yaw_deg",
            "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg", "true_total_rmse_deg", "runtime_s", "error",
@@ -123,7 +123,7 @@ def recording_keys(value: Any, config: Path) -> list[str]:
 
 def recording_session(recording: str) -> Any:
     """The session of a job's ``recording`` key (see :func:`recording_keys`)."""
-    from imubench.loading import load_session
+    from imubench.pipeline import load_session
 
     if recording.startswith("{"):
         spec = json.loads(recording)
@@ -131,19 +131,6 @@ def recording_session(recording: str) -> Any:
     if Path(recording).is_dir():
         return load_session(recording, raw=True)
     return load_session(reference=f"{recording}#optical", devices=[("imu", f"{recording}#imu")], raw=True)  # a BROAD file
-
-
-def group_of(row: dict[str, Any]) -> str:
-    """The group a result row is summarised in: its recording (a folder's or file's name, or a table's
-    reference file), or its simulated trial."""
-    rec = row.get("recording")
-    if isinstance(rec, str) and rec:  # (a table's empty cell is NaN)
-        if rec.startswith("{"):
-            from imubench.io import split_stream
-
-            return Path(split_stream(json.loads(rec)["reference"])[0]).name
-        return Path(rec).name
-    return f"trial {row['trial']}"
 
 
 def load_config(path: str | Path, *, force: bool = False) -> list[Job]:
@@ -214,7 +201,7 @@ def run_job(job: Job) -> list[dict[str, Any]]:
     start = time.perf_counter()
     rows: list[dict[str, Any]] = []
     try:
-        from imubench.evaluate import AlignOptions, Session, evaluate
+        from imubench.pipeline import AlignOptions, Session, evaluate
 
         if job.recording:
             session = recording_session(job.recording)
@@ -224,7 +211,7 @@ def run_job(job: Job) -> list[dict[str, Any]]:
             session = Session.from_simulation(simulate(load_trial(job.trial), job.seed), ("wb3",))
         options = AlignOptions()
         if job.rig:
-            from imubench.loading import load_rig
+            from imubench.pipeline import load_rig
 
             options = AlignOptions(rig=load_rig(job.rig))
         result = evaluate(session, method=job.method, estimator=job.estimator, params=dict(job.params), options=options)

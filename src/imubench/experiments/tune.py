@@ -2,7 +2,7 @@
 evaluation does.
 
 Every point of a parameter grid (and the estimator's defaults) is run on every recording as a batch job
-(:func:`imubench.batch.run_jobs`: on Dask, resumable: a rerun skips the finished jobs). A simulated trial is
+(:func:`imubench.experiments.batch.run_jobs`: on Dask, resumable: a rerun skips the finished jobs). A simulated trial is
 scored against its truth (the true clock and alignment: nothing fitted); a recording with ``method``
 (``physics`` by default, ``rig`` with a rig file, or a fitted method, which is marked: a fit absorbs the
 filter's mean error, so tuning against it rewards a constant heading error). Then, from the total RMS error
@@ -57,10 +57,10 @@ from typing import Any
 
 import numpy as np
 
-from imubench.batch import MAX_JOBS, Job, plain_value, recording_keys
+from imubench.experiments.batch import MAX_JOBS, Job, plain_value, recording_keys
 from imubench.core.errors import ImubenchError
 from imubench.io.files import resolved
-from imubench.sync.methods import METHODS, scoring_kind
+from imubench.pipeline import METHODS, scoring_kind
 
 KEYS = ("estimator", "trials", "seeds", "recordings", "method", "rig", "margin_deg", "grid", "space", "search")
 #: A search's settings and their defaults (``[search]``).
@@ -238,7 +238,7 @@ def search(config: TuneConfig, out: str | Path, *, scheduler: str | None = None,
     points searched (the defaults first) and the batch's counts with the table of every job."""
     import optuna
 
-    from imubench.batch import dask_client, run_jobs, write_outputs
+    from imubench.experiments.batch import dask_client, run_jobs, write_outputs
 
     settings = dict(config.search)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -277,7 +277,7 @@ def search(config: TuneConfig, out: str | Path, *, scheduler: str | None = None,
 
 
 def _recording_of(row: dict[str, Any]) -> str:
-    from imubench.batch import group_of
+    from imubench.pipeline import group_of
 
     seed = row.get("seed")
     simulated = isinstance(row.get("trial"), str) and bool(row["trial"])
@@ -416,7 +416,7 @@ def run_tune(config_path: str | Path, out: str | Path, *, scheduler: str | None 
              progress: Any = None) -> dict[str, Any]:
     """Run a tuning into the folder ``out`` (a batch output: rerun, it skips the finished jobs): the batch tables,
     ``tune.md``, ``tune.json`` and ``figures/tune_<parameter>.png|pdf``. Returns the analysis with the batch's counts."""
-    from imubench.batch import run_jobs
+    from imubench.experiments.batch import run_jobs
     from imubench.io.results import write_json, write_text
 
     config = load_tune_config(config_path, force=force)

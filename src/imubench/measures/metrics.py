@@ -41,7 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 from imubench.core.errors import ImubenchError
 from imubench.core.intervals import t_half_width
 from imubench.core.rotations import conjugate, multiply, to_euler_zyx, to_rotvec
-from imubench.over_time import (DEFAULT_WINDOWS, REST_RATE_RAD_S, Drift, Settling, heading_drift, in_motion, relative_errors_deg, settling,
+from imubench.measures.over_time import (DEFAULT_WINDOWS, REST_RATE_RAD_S, Drift, Settling, heading_drift, in_motion, relative_errors_deg, settling,
                                  window_pairs)
 
 FloatArray = NDArray[np.float64]
@@ -128,7 +128,7 @@ class ErrorStats:
 
 @dataclass(frozen=True)
 class RelativeErrors:
-    """The relative orientation error over one window (:mod:`imubench.over_time`): the window (``"1s"``,
+    """The relative orientation error over one window (:mod:`imubench.measures.over_time`): the window (``"1s"``,
     ``"100f"``), how many sample pairs, and the statistics of their errors (degrees)."""
 
     window: str
@@ -262,10 +262,10 @@ class AttitudeErrors:
             the per-sample total, heading and inclination errors (:class:`ErrorStats`), degrees.
         relative: the relative orientation errors over each window (:class:`RelativeErrors`), where the
             samples' times were given.
-        heading_drift: the heading error's drift rate (:class:`imubench.over_time.Drift`), likewise.
+        heading_drift: the heading error's drift rate (:class:`imubench.measures.over_time.Drift`), likewise.
         at_rest, moving: the total error's statistics over the samples at rest and in motion
-            (:func:`imubench.over_time.in_motion`: the reference's rate below or above 0.1 rad/s), likewise.
-        settling: the total error's convergence time and recoveries (:func:`imubench.over_time.settling`), likewise.
+            (:func:`imubench.measures.over_time.in_motion`: the reference's rate below or above 0.1 rad/s), likewise.
+        settling: the total error's convergence time and recoveries (:func:`imubench.measures.over_time.settling`), likewise.
         consistency: the NEES of the estimator's stated attitude covariance (:func:`nees`), where it states one.
     """
 
@@ -317,8 +317,8 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
                     nees_values: ArrayLike | None = None) -> AttitudeErrors:
     """Both metric families over the samples where ``mask`` is true (all if ``None``); with the samples'
     times ``t_s`` (seconds), also the relative errors over ``windows``, the heading's drift rate and the
-    errors at rest and in motion (:mod:`imubench.over_time`; ``moving`` says which samples move, else
-    :func:`~imubench.over_time.in_motion` of these samples); with the per-sample NEES of the device's stated
+    errors at rest and in motion (:mod:`imubench.measures.over_time`; ``moving`` says which samples move, else
+    :func:`~imubench.measures.over_time.in_motion` of these samples); with the per-sample NEES of the device's stated
     covariance (``nees_values``, (T,): :func:`nees`), its :func:`consistency`.
 
     ``q_ref`` and ``q_dev`` are ``q_ab`` for the same frames and the same sample times,

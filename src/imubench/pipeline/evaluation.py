@@ -7,15 +7,15 @@
       -> estimate: raw-IMU devices through the named estimator           (imubench.estimators)
       -> align:    one method of METHODS per device: clock, q_world, q_body  (imubench.sync.methods; beside a
                    fitted method, the absolute alignments too; the devices a thread each where the methods may)
-      -> score:    SLERP onto the reference, metrics over a mask          (imubench.score)
+      -> score:    SLERP onto the reference, metrics over a mask          (imubench.pipeline.score)
       -> an absolute alignment's stated uncertainty through the score: fails what the recording leaves too uncertain
-                                                                         (imubench.score_sigma)
-      -> beside a fitted alignment, the absolute score                   (imubench.absolute)
-      -> with ``fit_on``, in-sample and held-out errors                   (imubench.crossval)
+                                                                         (imubench.pipeline.score_sigma)
+      -> beside a fitted alignment, the absolute score                   (imubench.pipeline.absolute)
+      -> with ``fit_on``, in-sample and held-out errors                   (imubench.pipeline.crossval)
       -> ScoreResult, with its provenance
 
 :func:`evaluate` is what ``imubench score``, ``imubench paper`` and ``imubench batch`` call, and
-what a Python user calls: build a :class:`~imubench.session.Session` (:mod:`imubench.loading` reads
+what a Python user calls: build a :class:`~imubench.pipeline.session.Session` (:mod:`imubench.pipeline.loading` reads
 one from files or a recording folder; :meth:`Session.from_simulation` makes one from the virtual
 lab), pick a method, read the typed result. :func:`calibrate` measures a rig on a session.
 
@@ -32,16 +32,16 @@ from collections.abc import Mapping
 from typing import Any
 
 from imubench import health
-from imubench.absolute import absolute_jobs, absolute_scores, synchronised_check
+from imubench.pipeline.absolute import absolute_jobs, absolute_scores, synchronised_check
 from imubench.core.errors import ImubenchError
 from imubench.core.stages import Stages
 from imubench.core.threads import in_threads, worth_threads
 from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.crossval import cross_validate
-from imubench.over_time import DEFAULT_WINDOWS
-from imubench.score import DEFAULT_MAX_INTERVAL_S, MaskSpec, ScoreResult, score, select_mask
-from imubench.score_sigma import gate
-from imubench.session import Session
+from imubench.pipeline.crossval import cross_validate
+from imubench.measures.over_time import DEFAULT_WINDOWS
+from imubench.pipeline.score import DEFAULT_MAX_INTERVAL_S, MaskSpec, ScoreResult, score, select_mask
+from imubench.pipeline.score_sigma import gate
+from imubench.pipeline.session import Session
 from imubench.sync import alignment_from_truth
 from imubench.sync import methods as align_methods
 from imubench.sync.alignment import Acceptance, Alignment
@@ -103,22 +103,22 @@ def evaluate(
     """Estimate, check, align and score every device of ``session``.
 
     Args:
-        session: the recording (:class:`~imubench.session.Session`).
+        session: the recording (:class:`~imubench.pipeline.session.Session`).
         method: the alignment method, a name of :data:`~imubench.sync.methods.METHODS`.
         estimator: the estimator that turns raw-IMU devices into attitudes
             (:func:`imubench.estimators.available`); needed when a device is raw.
         params: the estimator's parameters.
         options: what the alignment holds, fits on and takes q_body from (:class:`AlignOptions`).
-        mask: the reference samples to score (:func:`imubench.score.select_mask`).
+        mask: the reference samples to score (:func:`imubench.pipeline.score.select_mask`).
         max_interval_s: device sample intervals longer than this are not interpolated, seconds.
         mask_unhealthy: leave the maskable spans the data-health checks find (:mod:`imubench.health`:
             saturation, repeated samples, reference glitches) out of the fit and the score; else they
             are only flagged.
-        windows: the relative errors' windows (:func:`imubench.over_time.window_pairs`: ``"100f"``
+        windows: the relative errors' windows (:func:`imubench.measures.over_time.window_pairs`: ``"100f"``
             samples, ``"1s"`` seconds).
 
     Returns:
-        The :class:`~imubench.score.ScoreResult`; with a truth, each device also holds its errors
+        The :class:`~imubench.pipeline.score.ScoreResult`; with a truth, each device also holds its errors
         with the true alignment and the alignment's own error; with ``options.fit_on``, its
         in-sample and held-out errors (``cross_validation``); each device's ``details`` is the
         method's own result.

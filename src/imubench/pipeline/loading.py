@@ -1,8 +1,8 @@
-"""From files to a :class:`~imubench.evaluate.Session` (the I/O side of the evaluation path).
+"""From files to a :class:`~imubench.pipeline.evaluation.Session` (the I/O side of the evaluation path).
 
 A reference is an attitude stream, or marker trajectories turned into the L-frame attitude
-by :func:`imubench.markers.to_attitude`; a device is an attitude stream or a raw IMU stream
-(which :func:`imubench.evaluate.evaluate` runs through an estimator). :func:`load_session`
+by :func:`imubench.core.markers.to_attitude`; a device is an attitude stream or a raw IMU stream
+(which :func:`imubench.pipeline.evaluation.evaluate` runs through an estimator). :func:`load_session`
 reads a recording folder (its ``manifest.json``), files named one by one, or both.
 """
 
@@ -15,13 +15,14 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from imubench import io, markers
+from imubench import io
+from imubench.core import markers
 from imubench.core.errors import ImubenchError
 from imubench.core.stages import Stages
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording, magnetometer_units
 from imubench.health import Finding
 from imubench.io import broad
-from imubench.session import Session
+from imubench.pipeline.session import Session
 from imubench.sync import Alignment
 from imubench.sync.rig import Rig
 
@@ -147,7 +148,7 @@ def load_session(
             are skipped without it, and a file with both raw data and an attitude gives its raw data.
         only: the folder's devices to load (default: all).
         marker_method, marker_names: how markers become the reference attitude
-            (:func:`imubench.markers.to_attitude`).
+            (:func:`imubench.core.markers.to_attitude`).
         allow_outside: read manifest entries that point outside the folder (refused by default).
         reference_delay_s: seconds added to the reference's stamps (:func:`reference_delay`; BROAD's
             optical stream is 1/240 s early): recorded in the result's provenance.

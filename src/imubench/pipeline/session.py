@@ -1,5 +1,5 @@
 """A recording ready to evaluate: the reference attitude, each device (raw IMU or attitude), the truth of a
-simulation, and what the readers found (pure numpy; :mod:`imubench.loading` reads one from files)."""
+simulation, and what the readers found (pure numpy; :mod:`imubench.pipeline.loading` reads one from files)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from imubench import markers
+from imubench.core import markers
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.health import Finding
 
@@ -32,7 +32,7 @@ class Session:
             that look like radians: :class:`~imubench.health.Finding`); :func:`evaluate` adds the
             checks of the data.
         inputs: the files the session was read from: ``path``, ``bytes`` and ``sha256`` each
-            (:func:`imubench.loading.load_session` fills it), for the result's provenance.
+            (:func:`imubench.pipeline.loading.load_session` fills it), for the result's provenance.
         reference_delay_s: seconds that were added to the reference's stamps as read (``--reference-delay``).
         timing_s: the wall time of reading it, per stage (``read NAME``, ``markers``, ``digests``), seconds.
     """

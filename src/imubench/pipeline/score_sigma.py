@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from imubench.core import rotations as rot
-from imubench.score import DeviceScore, ScoredSamples
+from imubench.pipeline.score import DeviceScore, ScoredSamples
 from imubench.sync.alignment import Alignment
 
 FloatArray = NDArray[np.float64]

@@ -23,8 +23,8 @@ import numpy as np
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.over_time import DEFAULT_WINDOWS
-from imubench.score import MaskSpec, score
+from imubench.measures.over_time import DEFAULT_WINDOWS
+from imubench.pipeline.score import MaskSpec, score
 from imubench.sync.alignment import Acceptance, Alignment
 from imubench.sync.methods import METHODS, AlignMethod, AlignOptions, AlignRequest, run_fit
 

@@ -2,10 +2,10 @@
 
 Each function draws seeded recordings of a process with a known answer (errors correlated in time as a
 stationary AR(1), the usual shape of an attitude filter's error), runs the interval under test on each, and
-counts how often it holds the answer: the RMS's moving-block bootstrap (:func:`imubench.metrics.bootstrap_rms_ci`),
-the NEES's interval (:func:`imubench.metrics.consistency`), the paired test's
-(:func:`imubench.metrics.paired_rms_difference`, with ``compare``'s block, :func:`imubench.metrics.paired_block`) and the heading drift's
-(:func:`imubench.over_time.drift_rate`). The tests run them on a couple of hundred recordings and hold the
+counts how often it holds the answer: the RMS's moving-block bootstrap (:func:`imubench.measures.metrics.bootstrap_rms_ci`),
+the NEES's interval (:func:`imubench.measures.metrics.consistency`), the paired test's
+(:func:`imubench.measures.metrics.paired_rms_difference`, with ``compare``'s block, :func:`imubench.measures.metrics.paired_block`) and the heading drift's
+(:func:`imubench.measures.over_time.drift_rate`). The tests run them on a couple of hundred recordings and hold the
 coverage near its nominal rate; ``python bench/known_answers.py`` runs them on more and writes the figures that
 docs/results.md quotes. Recording ``k`` of a run is the same whatever the number of recordings asked.
 """
@@ -59,7 +59,7 @@ def errors_with_covariance(rng: np.random.Generator, cov: np.ndarray, d: np.ndar
 def rms_interval(recordings: int, *, block: int = 100, n_boot: int = 400) -> Coverage:
     """The RMS's 95 % moving-block bootstrap interval (``block`` samples) on AR(1) errors of RMS 1 (4,000 samples,
     correlation time 10 samples): how often it holds 1."""
-    from imubench.metrics import bootstrap_rms_ci
+    from imubench.measures.metrics import bootstrap_rms_ci
 
     hits = 0
     for k in range(recordings):
@@ -74,7 +74,7 @@ def nees_interval(recordings: int, case: str, *, n_boot: int = 300) -> Coverage:
     ``"independent"`` (1,000 samples, a covariance per sample) or ``"correlated"`` (4,000 samples of one covariance,
     an AR(1) over about 50 samples). Also counted: the verdict is "consistent" exactly when the interval holds 3
     (a mismatch raises)."""
-    from imubench.metrics import consistency, nees
+    from imubench.measures.metrics import consistency, nees
 
     if case not in ("independent", "correlated"):
         raise ValueError(f"case must be 'independent' or 'correlated', got {case!r}")
@@ -98,8 +98,8 @@ def nees_interval(recordings: int, case: str, *, n_boot: int = 300) -> Coverage:
 def paired_interval(recordings: int, tau_samples: float, *, single_samples: bool = False, n_boot: int = 500) -> Coverage:
     """The paired test's 95 % interval of RMS(B) - RMS(A) on two runs of 3,000 samples at 100 Hz whose errors are
     AR(1) in time (correlation ``tau_samples``), share a part, and differ in RMS by a known amount; with compare's
-    block (:func:`imubench.metrics.paired_block`: ten blocks), or single samples if ``single_samples``."""
-    from imubench.metrics import paired_block, paired_rms_difference
+    block (:func:`imubench.measures.metrics.paired_block`: ten blocks), or single samples if ``single_samples``."""
+    from imubench.measures.metrics import paired_block, paired_rms_difference
 
     n, sigma, shared_sigma = 3000, 0.3, 0.2
     truth = np.sqrt(1.1**2 + sigma**2 + shared_sigma**2) - np.sqrt(1.0 + sigma**2 + shared_sigma**2)
@@ -118,7 +118,7 @@ def drift_interval(recordings: int, *, block_s: float | None = None, n_boot: int
     """The heading drift rate's 95 % interval on a slope of 0.3 deg/min under AR(1) noise of 1 deg with a 5 s
     correlation time (ten minutes at 10 Hz): how often it holds 0.3; ``block_s`` as :func:`drift_rate`'s (None:
     its default)."""
-    from imubench.over_time import drift_rate
+    from imubench.measures.over_time import drift_rate
 
     t = np.arange(0.0, 600.0, 0.1)
     phi = float(np.exp(-0.1 / 5.0))

@@ -8,7 +8,7 @@ from collections.abc import Mapping, Sequence
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries
-from imubench.score import MaskSpec, score, select_mask
+from imubench.pipeline.score import MaskSpec, score, select_mask
 from imubench.sync.alignment import Alignment
 
 
