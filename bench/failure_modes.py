@@ -115,8 +115,8 @@ def markdown(doc: dict, seconds: float) -> str:
     lines += ["", "What physics checks before it trusts the field (docs/sync.md's table of reasons; median over the seeds, min-max in "
               "brackets; VQF 9D's runs): the gyro's and the magnetometer's frames apart and the most allowed, the field's heading "
               "variation smoothed over 0.2 s that repeats where the device returns (RMS, and its z against what noise and motion give; "
-              "disturbed over 1 deg at z >= 3), its 95th percentile over time and against position (which decides, at most 4 deg, only "
-              "where the device seldom returns), the magnetometer offset's largest step (at most 4 uT) and where the first "
+              "disturbed over 1 deg at z >= 3), its 95th percentile over time and against position (at most 4 deg whatever repeats)"
+              ", the magnetometer offset's largest step (at most 4 uT) and where the first "
               "disturbed span starts (reference time), north's 1-sigma (at most 2 deg):", "",
               "| trial | frames apart, deg | allowed, deg | room-fixed heading, deg RMS | its z | heading p95, deg | offset step, uT | first disturbed span from, s | north 1-sigma, deg |",
               "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]

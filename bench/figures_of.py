@@ -231,7 +231,7 @@ def reasons_table() -> str:
         + f" | `magnet`: {median('magnet', 'frames_deg'):.1f} deg (allowed {median('magnet', 'allowed_deg'):.1f}) |",
         f"| `field_disturbed` | the field's heading in the reference world, smoothed over {s.field_smooth_s:g} s, repeats a variation of more than "
         f"{s.max_room_field_deg:g} deg RMS where the device returns within {s.revisit_radius_m * 100:g} cm of where it was ({s.room_field_sigmas:g} sigma above what "
-        "the magnetometer's noise and the motion give, which do not repeat with the place); where the device seldom returns, its variation over time or "
+        "the magnetometer's noise and the motion give, which do not repeat with the place); or, whatever repeats, its variation over time or "
         f"with position over {s.max_field_heading_deg:g} deg (95th percentile) | " + each("room_fixed_deg", 2) + " deg RMS (95th percentile "
         + each("heading_variation_deg").split(": ")[1] + f") | `magnet`: {median('magnet', 'room_fixed_deg'):.2f} deg RMS; B: {median('B', 'room_fixed_deg'):.2f} |",
         f"| `hard_iron_changed` | the magnetometer's offset steps by more than {s.max_offset_change_uT:g} uT between {s.offset_window_s:g} s windows (the split where the windows' mean "

@@ -184,8 +184,8 @@ def _physics_table(rows) -> list[str]:
     out += ["", "What physics checks before it trusts the field, on every trial (VQF 9D's run; docs/sync.md's table of reasons): the "
             "gyro's and the magnetometer's frames apart (and the most allowed, 3 x their combined 1-sigma), the field's heading "
             "variation smoothed over 0.2 s that repeats where the device returns (RMS and its z against what noise and motion give; "
-            "disturbed over 1 deg at z >= 3), its 95th percentile over time and against position (deciding, at most 4 deg, only where the "
-            "device seldom returns), the magnetometer offset's largest step (at most 4 uT), north's 1-sigma (at most 2 deg), and the status:", "",
+            "disturbed over 1 deg at z >= 3), its 95th percentile over time and against position (at most 4 deg whatever repeats)"
+            ", the magnetometer offset's largest step (at most 4 uT), north's 1-sigma (at most 2 deg), and the status:", "",
             "| trial | frames apart, deg (allowed) | room-fixed heading, deg RMS (z) | heading p95, deg | offset step, uT | north 1-sigma, deg | status |",
             "| --- | --- | --- | --- | --- | --- | --- |"]
     def num(v) -> str:

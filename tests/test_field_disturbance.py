@@ -42,12 +42,13 @@ def test_a_field_fixed_in_the_room_repeats_where_the_device_returns(seed):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_what_noise_and_motion_give_does_not_repeat(seed):
-    """A heading error of 3 deg in step with the velocity (a lagging magnetometer, a vibrating hand) and 1 deg of noise: its
-    95th percentile (about 3.5 deg) is what a fixed limit judged, yet nothing of it is fixed in the room."""
+    """A heading error of 2.5 deg in step with the velocity (a lagging magnetometer, a vibrating hand) and 1 deg of noise:
+    its 95th percentile (about 3 deg, as BROAD's undisturbed trials) is what a fixed limit judged, yet nothing of it is fixed
+    in the room."""
     tau, positions, r_ref_t = _path()
     vx = np.gradient(positions[:, 0], tau)
-    motion = 3.0 * vx / np.abs(vx).max() + _noise(len(tau), seed, 1.0)
-    assert np.percentile(np.abs(motion), 95) > 2.5
+    motion = 2.5 * vx / np.abs(vx).max() + _noise(len(tau), seed, 1.0)
+    assert 2.5 < np.percentile(np.abs(motion), 95) < SETTINGS.max_field_heading_deg
     got = room_fixed_variation(motion, positions, tau, r_ref_t, SETTINGS)
     assert got is not None
     assert got.rms_deg < 0.5 * SETTINGS.max_room_field_deg
@@ -69,6 +70,14 @@ def test_the_gate_needs_the_room_fixed_part_both_large_and_significant(rms, z, d
     assert bool(reasons) is disturbed
     if disturbed:
         assert f"{rms:.2f} deg RMS" in reasons[0] and f"{z:.1f} sigma" in reasons[0] and reasons[0].startswith("field_disturbed")
+
+
+def test_a_heading_that_varies_grossly_is_disturbed_whatever_repeats():
+    """A magnet passed in too few visits to tell from noise (the virtual lab's magnet seed 19: 1.16 deg RMS at 2.7 sigma)
+    still varies the heading by 7.7 deg at the 95th percentile: disturbed, said by the 95th percentile."""
+    check = FieldCheck(7.7, "at revisited positions", 0.0, (), Revisits(1.16, 2.7, 0.99))
+    assert not check.repeats(SETTINGS) and check.disturbed(SETTINGS)
+    assert "95th percentile" in check.reasons(SETTINGS)[0]
 
 
 @pytest.mark.parametrize("p95, disturbed", [(4.5, True), (3.5, False)])

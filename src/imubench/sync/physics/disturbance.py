@@ -100,7 +100,7 @@ class FieldCheck:
             positions, the larger of that and a gradient fitted to its positions smoothed alike (a magnet
             fixed in the room). Smoothed alike, a fast hand's motion (a magnetometer that lags or vibrates in
             step with where it is) is less of a gradient: BROAD 16 gives 2.5 deg where the unsmoothed fit gave 3.5.
-            It decides (against ``max_field_heading_deg``) only where ``revisits`` cannot.
+            Over ``max_field_heading_deg`` it is a disturbance whatever ``revisits`` say.
         against: ``"at revisited positions"`` (``revisits`` decides), ``"over time and against position"`` or ``"over time"``.
         offset_change_uT: the largest step of the magnetometer's offset (device frame), microtesla:
             the mean residual over windows of ``offset_window_s``, split where its two sides' means
@@ -117,19 +117,24 @@ class FieldCheck:
     spans_s: tuple[tuple[float, float], ...]
     revisits: Revisits | None = None
 
+    def repeats(self, settings: PhysicsSettings) -> bool:
+        """Whether, where the device returns, a room-fixed part of the field's heading is over ``max_room_field_deg`` and
+        ``room_field_sigmas`` above what the magnetometer's noise and the motion give."""
+        r = self.revisits
+        return r is not None and r.rms_deg > settings.max_room_field_deg and r.z >= settings.room_field_sigmas
+
     def disturbed(self, settings: PhysicsSettings) -> bool:
-        """Whether the field's heading varies beyond what a homogeneous field gives: where the device returns often, a
-        room-fixed part over ``max_room_field_deg`` and ``room_field_sigmas`` above what noise and motion give; else a
-        95th percentile over ``max_field_heading_deg``."""
-        if self.revisits is not None:
-            return self.revisits.rms_deg > settings.max_room_field_deg and self.revisits.z >= settings.room_field_sigmas
-        return self.heading_p95_deg > settings.max_field_heading_deg
+        """Whether the field's heading varies beyond what a homogeneous field gives: a room-fixed part where the device
+        returns (:meth:`repeats`), or, whatever repeats, a 95th percentile over ``max_field_heading_deg`` (a magnet passed
+        where the device seldom returns, or in too few visits to tell from noise: the virtual lab's ``magnet`` seed 19,
+        1.16 deg RMS at 2.7 sigma, 7.7 deg at the 95th percentile)."""
+        return self.repeats(settings) or self.heading_p95_deg > settings.max_field_heading_deg
 
     def reasons(self, settings: PhysicsSettings) -> tuple[str, ...]:
         """Why north from this recording cannot be trusted (empty where the field is homogeneous)."""
         out = []
         r = self.revisits
-        if self.disturbed(settings) and r is not None:
+        if self.repeats(settings) and r is not None:
             out.append(f"field_disturbed: where the device returns to where it was, the field's heading repeats a variation of "
                        f"{r.rms_deg:.2f} deg RMS ({r.z:.1f} sigma above what the magnetometer's noise and the motion give; at most "
                        f"{settings.max_room_field_deg:g} in a homogeneous field): a magnet or iron fixed near the path")
@@ -214,7 +219,7 @@ def field_homogeneity(m_dev: FloatArray, r_ref_t: FloatArray, r_body: FloatArray
                     against = "at revisited positions"
     check = FieldCheck(variation, against, change, (), revisits)
     # where it is disturbed: the smoothed heading beyond the limit of the test that decided (twice the room-fixed RMS)
-    limit = 2.0 * settings.max_room_field_deg if revisits is not None else settings.max_field_heading_deg
+    limit = 2.0 * settings.max_room_field_deg if check.repeats(settings) else settings.max_field_heading_deg
     bad = over_time > limit if check.disturbed(settings) else np.zeros(len(tau), dtype=bool)
     if stepped:  # the shorter side is the disturbed one
         windows = np.flatnonzero(full)

@@ -53,8 +53,8 @@ class PhysicsSettings:
             undisturbed (16's fast translation 2.5), 7.0 with a magnet near the path (30); the virtual lab's B 0.3-0.5,
             magnet 4.9-7.3 (5 seeds). Unsmoothed, a fast hand's lagging magnetometer errs in step with where it is
             (16: 8.3 deg); smoothed over a second, a magnet passed quickly fades (the virtual lab's 2.1).
-            This fixed limit is the fallback where the test at revisited positions cannot run (no positions, or the device
-            seldom returns to where it was): see ``max_room_field_deg``.
+            Over this limit the field is disturbed whatever repeats (a magnet passed where the device seldom returns, or
+            in too few visits to tell from noise); under it, the test at revisited positions decides (``max_room_field_deg``).
         max_room_field_deg, room_field_sigmas, revisit_radius_m, revisit_apart_s, min_revisited: the field's disturbance as a
             statistic (:func:`~imubench.sync.physics.disturbance.room_fixed_variation`). Where the device returns within
             ``revisit_radius_m`` of where it was at least ``revisit_apart_s`` earlier or later, the field's heading deviation
@@ -64,8 +64,8 @@ class PhysicsSettings:
             its spread over the recording's windows (a delete-one jackknife) is what noise and motion give. Disturbed:
             that part's RMS over ``max_room_field_deg`` and ``room_field_sigmas`` of its 1-sigma above 0. BROAD undisturbed
             0.00-0.72 deg (16's fast translation 0.72, z 9.6: the room's own small gradient), 30's magnet 2.06 (z 4.6);
-            the virtual lab's B 0.03-0.13, ``magnet`` 1.13-3.72 (seeds 0-5). It runs where at least ``min_revisited`` of
-            the moving samples have such a revisit.
+            the virtual lab's B 0.03-0.37, ``magnet`` 1.13-3.72 (20 seeds; seed 19's 1.16 at 2.7 sigma is caught by its
+            95th percentile, 7.7 deg). It runs where at least ``min_revisited`` of the moving samples have such a revisit.
         field_smooth_s: the time scale the field's variation over time and with position is judged on.
         rate_span_smooth_s, min_rate_mismatch_rad_s, rate_mismatch_factor: a span at least the first long
             where the reference's rate differs from the gyro's by more than the second and than the third
