@@ -63,7 +63,7 @@ HEADER = "| figure | value | command |\n| --- | --- | --- |"
 
 
 def validity_table() -> str:
-    """The README's table of what the real-data validity and the failure modes measure."""
+    """docs/results.md's table of what the real-data validity and the failure modes measure."""
     return "\n".join([HEADER, real_validity_row(), failure_modes_row()])
 
 

@@ -1,4 +1,4 @@
-"""The tutorial's (and the README's) BROAD figures are what imubench computes today (issue 24): each number is read from the
+"""The tutorial's (and docs/results.md's) BROAD figures are what imubench computes today (issue 24): each number is read from the
 document's own text and compared, to its printed precision, with the result of the command it describes
 (BROAD 02 with VQF 9D over `movement`). A change of the code that moves one fails here until the tutorial
 says the new figure; a change of the text that no run supports fails too."""
@@ -61,14 +61,14 @@ def test_the_tutorials_trial_30_statuses_are_todays(runs):
     assert runs["30 physics"].status != "ok" and {"frames_disagree", "field_disturbed"} <= {f.split(":")[0] for f in failed}
 
 
-README_FIGURES = [  # the same runs, as the README's feature table quotes them
+RESULTS_FIGURES = [  # the same runs, as docs/results.md's table of what works quotes them
     ("fast offset ms", r"on BROAD the fast method finds ([\d.]+) ms and [\d.]+ deg", lambda r: abs(r["fast"].alignment.offset_s) * 1e3),
     ("fast q_world deg", r"on BROAD the fast method finds [\d.]+ ms and ([\d.]+) deg", lambda r: _deg(r["fast"].alignment.q_world)),
 ]
 
 
-@pytest.mark.parametrize(("doc", "what", "pattern", "value"), [("docs/tutorial.md", *f) for f in FIGURES] + [("README.md", *f) for f in README_FIGURES],
-                         ids=[f"tutorial: {f[0]}" for f in FIGURES] + [f"README: {f[0]}" for f in README_FIGURES])
+@pytest.mark.parametrize(("doc", "what", "pattern", "value"), [("docs/tutorial.md", *f) for f in FIGURES] + [("docs/results.md", *f) for f in RESULTS_FIGURES],
+                         ids=[f"tutorial: {f[0]}" for f in FIGURES] + [f"results: {f[0]}" for f in RESULTS_FIGURES])
 def test_the_documents_broad_figure_is_todays(runs, doc, what, pattern, value):
     quoted, half_digit = documented(doc, pattern)
     got = value(runs)

@@ -51,13 +51,13 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"\| rig \(absolute\) \| \d+% of \d+ \| (\d+)% of \d+ \|"),
     ("fitted lower bounds", "README.md", r"above the fitted total on (\d+) % of (\d+) cells, and above its roll, pitch and yaw on (\d+) % of (\d+)",
      "interval_coverage.md", LOWER_BOUND),
-    ("GA+DTW lower bounds", "README.md", r"at or above their totals on (\d+) % and (\d+) %\s+of (\d+) cells, above their roll, pitch and yaw on "
+    ("GA+DTW lower bounds", "docs/results.md", r"at or above their totals on (\d+) % and (\d+) %\s+of (\d+) cells, above their roll, pitch and yaw on "
      r"(\d+) % and (\d+) % of (\d+)", "interval_coverage_both.md",
      r"\| GA\+DTW \(fitted\) \| (\d+)% of (\d+) \| (\d+)% of (\d+) \|\n\| paper-style: along the DTW warp \| (\d+)% of \d+ \| (\d+)% of \d+ \|",
      (0, 4, 1, 2, 5, 3)),
     ("fitted lower bounds", "docs/tutorial.md", r"at or above the fitted total on\s+(\d+) % of the cells", "interval_coverage.md",
      r"\| fast \(fitted\) \| (\d+)% of \d+ \|"),
-    ("BROAD physics", "README.md", r"physics: (\d+) of (\d+) pass, within ([\d.]+) deg of the dataset's score",
+    ("BROAD physics", "docs/results.md", r"physics: (\d+) of (\d+) pass, within ([\d.]+) deg of the dataset's score",
      "real_validity.md", r"Physics: (\d+) of (\d+) runs pass, all within ([\d.]+) deg of the dataset's score"),
     ("NEES coverage", "docs/results.md", r"ten blocks: ([\d.]+) % and ([\d.]+) % coverage at nominal 95 % on independent and correlated errors, "
      r"([\d,]+) recordings each", "known_answers.md",
@@ -67,18 +67,18 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      + KNOWN.format("paired RMS difference", "AR\\(1\\), 3,000 samples, correlation 50"), (1, 3, 0)),
     ("drift coverage", "docs/results.md", r"under a block: ([\d.]+) % of ([\d,]+) known recordings", "known_answers.md",
      KNOWN.format("heading drift rate", "0.3 deg/min"), (1, 0)),
-    ("simulate and write trial A", "README.md", r"library call \| ([\d.]+) ms \(median of 3", "pytest_speed.md",
+    ("simulate and write trial A", "docs/results.md", r"library call \| ([\d.]+) ms \(median of 3", "pytest_speed.md",
      PYTEST_SPEED.format("sim.py::test_simulate_and_write_trial_a")),
-    ("core speeds", "README.md", r"a BROAD trial read \| ([\d.]+) ms, ([\d.]+) ms, ([\d.]+) ms, ([\d.]+) ms, ([\d.]+) ms; ([\d.]+) ms",
+    ("core speeds", "docs/results.md", r"a BROAD trial read \| ([\d.]+) ms, ([\d.]+) ms, ([\d.]+) ms, ([\d.]+) ms, ([\d.]+) ms; ([\d.]+) ms",
      "pytest_speed.md", r"[^\n]*\n".join(PYTEST_SPEED.format("core.py::test_" + t) for t in
                                    ("three_marker_attitude_10k", "fit_attitude_10k", "slerp_irregular_to_10k", "metrics_10k",
                                     "read_vicon_csv_10k", "read_broad_trial"))),
     ("estimator speeds", "docs/estimators.md", r"kernel ([\d.]+) us \(4,000x real time at 200 Hz\), filterpy reference ([\d.]+) us, vqf ([\d.]+) us, "
      r"imufusion\s+([\d.]+) us", "pytest_speed.md",
      r"\n".join(PER_SAMPLE.format(t) for t in ("wb3_kernel", "wb3_filterpy_reference", r"baseline\[vqf9d\]", r"baseline\[imufusion\]"))),
-    ("the BROAD audit", "README.md", r"offset ([-\d.]+) \+- ([\d.]+) ms \(1/240 s = 4.17\), spread ([\d.]+) ms; \"differs\" on all four",
+    ("the BROAD audit", "docs/results.md", r"offset ([-\d.]+) \+- ([\d.]+) ms \(1/240 s = 4.17\), spread ([\d.]+) ms; \"differs\" on all four",
      "audit_broad.md", r"- offset: ([-\d.]+) \+- ([\d.]+) ms \(weighted mean over 4 recording\(s\), spread ([\d.]+)\); the dataset's claim differs on 4"),
-    ("the BROAD audit", "README.md", r"`imubench audit data/broad`, ([\d.]+) s;", "audit_broad.md", r"--out DIR`, ([\d.]+) s as a whole process"),
+    ("the BROAD audit", "docs/results.md", r"`imubench audit data/broad`, ([\d.]+) s;", "audit_broad.md", r"--out DIR`, ([\d.]+) s as a whole process"),
     ("the BROAD audit", "docs/sync.md", r"measures it per recording: ([-\d.]+) ms \+- ([\d.]+)\s+\(weighted mean of the four; spread ([\d.]+) ms\)",
      "audit_broad.md", r"- offset: ([-\d.]+) \+- ([\d.]+) ms \(weighted mean over 4 recording\(s\), spread ([\d.]+)\)"),
     ("the hour's simulate", "docs/virtual_lab.md", r"simulates in ([\d.]+) s with a peak of (\d+) MB \((\d+) MB summed", "hour.md",
@@ -89,24 +89,24 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"and at most ([\d.]+) over", "simulate_seeds.md",
      r"\| A \| \d+ \| 0 \|  \| ([\d.]+)% \|[^\n]*\n\| B [^\n]*\n\| C \| \d+ \| 0 \|  \| ([\d.]+)% \| ([\d.]+) \|\n\| D \| \d+ \| 0 \|  \| ([\d.]+)% \|"
      r"[^\n]*\n\| pitch90 \| \d+ \| 0 \|  \| ([\d.]+)% \|", (0, 1, 3, 4, 2)),
-    ("the fast method's drift", "README.md", r"the drift goal \(2 ppm\) is missed: (\d+)-(\d+) ppm", "sync_accuracy.md", SYNC_ACCURACY, (8, 3)),
-    ("physics and the rig", "README.md", r"the WB-3 with a rig ([\d.]+)-([\d.]+) deg from the truth \(goal 0.1\), q_body on trial B [\d.]+ deg p95 "
+    ("the fast method's drift", "docs/results.md", r"the drift goal \(2 ppm\) is missed: (\d+)-(\d+) ppm", "sync_accuracy.md", SYNC_ACCURACY, (8, 3)),
+    ("physics and the rig", "docs/results.md", r"the WB-3 with a rig ([\d.]+)-([\d.]+) deg from the truth \(goal 0.1\), q_body on trial B [\d.]+ deg p95 "
      r"\(goal 0.6\); short: the InertiaCube3 with a rig ([\d.]+)-([\d.]+) deg", "sync_physics.md",
      r"\| A \| wb3 \| ([\d.]+) / [^\n]*\n\| A \| InertiaCube3 model \| [\d.]+ /[^\n]*\n[^\n]*\n\| C \| wb3 \| [\d.]+ /[^\n]*\n"
      r"\| C \| InertiaCube3 model \| ([\d.]+) /[^\n]*\n[^\n]*\n\| D \| wb3 \| ([\d.]+) /[^\n]*\n\| D \| InertiaCube3 model \| ([\d.]+) /", (0, 2, 1, 3)),
-    ("physics' q_body on trial B", "README.md", r"q_body on trial B ([\d.]+) deg p95 \(goal 0.6\)", "sync_physics.md",
+    ("physics' q_body on trial B", "docs/results.md", r"q_body on trial B ([\d.]+) deg p95 \(goal 0.6\)", "sync_physics.md",
      r"\| B \| wb3 \| [^|]*\|[^|]*\|[^|]*\|[^|]*\|[^|]*\|[^|]*\| ([\d.]+) / [\d.]+ \|"),
-    ("jittered stamps", "README.md", r"jittered within ([\d.]+) deg of regular stamps", "input_mistakes.md", r"\| vqf9d \| [\d.]+ \| [\d.]+ \| \+([\d.]+) \|"),
-    ("the input mistakes' time", "README.md", r"`python bench/input_mistakes.py` \((\d+) s\)", "input_mistakes.md", r"\((\d+) s\.\) Data"),
-    ("the real-data validity's time", "README.md", r"`python bench/real_validity.py` \((\d+) s\)", "real_validity.md", r"\((\d+) s\.\) Data"),
-    ("the GA+DTW fitness rate", "README.md", r"\(median ([\d.]+) deg against\s+([\d.]+) deg\) and the offset ([\d.]+) ms either way, with one seed of three at\s+"
+    ("jittered stamps", "docs/results.md", r"jittered within ([\d.]+) deg of regular stamps", "input_mistakes.md", r"\| vqf9d \| [\d.]+ \| [\d.]+ \| \+([\d.]+) \|"),
+    ("the input mistakes' time", "docs/results.md", r"`python bench/input_mistakes.py` \((\d+) s\)", "input_mistakes.md", r"\((\d+) s\.\) Data"),
+    ("the real-data validity's time", "docs/results.md", r"`python bench/real_validity.py` \((\d+) s\)", "real_validity.md", r"\((\d+) s\.\) Data"),
+    ("the GA+DTW fitness rate", "docs/results.md", r"\(median ([\d.]+) deg against\s+([\d.]+) deg\) and the offset ([\d.]+) ms either way, with one seed of three at\s+"
      r"([\d.]+) ms against ([\d.]+) ms", "ga_dtw_rate.md",
      r"\| 200 Hz \(paper\) \| 0 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|[\s\S]*?\| <= 100 Hz \(default\) \| 0 \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|[\s\S]*?"
      r"200 Hz: median q_world ([\d.]+) deg, q_body [\d.]+ deg, offset ([\d.]+) ms[\s\S]*?<= 100 Hz: median q_world ([\d.]+) deg, q_body [\d.]+ deg, offset ([\d.]+) ms",
      (4, 2, 3, 1, 0)),
     ("the main job's time", "README.md", r"The main job \(([\d.]+) s after the install, and `--method both` ([\d.]+) s, bench/results/speed_table.md", "speed_table.md",
      PAPER_FAST + r"[^\n]*\n" + PAPER_BOTH),
-    ("the hour's score", "README.md", r"the hour's score \(([\d.]+) s, goal 10 s\)", "hour.md", r"\| `imubench score [^|]*\| ([\d.]+) \|"),
+    ("the hour's score", "docs/results.md", r"the hour's score \(([\d.]+) s, goal 10 s\)", "hour.md", r"\| `imubench score [^|]*\| ([\d.]+) \|"),
     ("BROAD physics' field", "docs/sync.md", r"magnetic north at ([\d.]+) / ([\d.]+) deg \(the dataset's ENU puts it at 90\), a dip of ([\d.]+) / ([\d.]+) deg\s+"
      r"and ([\d.]+) / ([\d.]+) uT", "real_validity.md", BROAD_PHYSICS, (0, 7, 1, 8, 2, 9)),
     ("acceptance: peak correlation", "docs/results.md", r"at the clock's peak \| ([\d.]+)-([\d.]+) \| ([\d.]+)-([\d.]+) \|", "acceptance_margins.md",
@@ -144,79 +144,79 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
     ("validity: physics and the rig", "docs/sync.md", r"is within ([\d.]+) deg on the\s+free-rotation trial B[\s\S]*?is within\s+([\d.]+) deg for the WB-3 EKF and VQF 9D, and ([\d.]+) deg for the InertiaCube3 model", "sync_validity.md", r"\| (?:VQF 9D) \| physics \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| rig \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:InertiaCube3 model) \| rig \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([\d.]+) \|", (1, 9, 14)),
     ("the raw-gyro route", "docs/sync.md", r"\(the WB-3 EKF: ([-\d.]+) / ([-\d.]+) / ([-\d.]+) / ([-\d.]+) deg in A-D\)", "sync_validity_fast_fast-gyro.md", r"\| (?:WB-3 EKF) \| fast-gyro \| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| ([-+][\d.]+) [^|]*\| [\d.]+ \|"),
     ("the WB-3 over CAN", "docs/hardware.md", r"\| real rate \| BLF \| ([\d,]+) / ([\d,]+) \| (\d+) \| yes \(IMU CSV and raw log; attitude within ([\d.]+) deg\) \| ([\d.]+) s \| (\d+) s \(about a tenth of a core\) \| (\d+) ms \|\n\| real rate \| ASC \| [\d,]+ / [\d,]+ \| \d+ \| yes \(IMU CSV and raw log\) \| ([\d.]+) s \| (\d+) s \| (\d+) ms \|\n\| as fast as possible \| BLF \| [\d,]+ / [\d,]+ \| \d+ \| yes \(IMU CSV and raw log\) \| (\d+) s \(emulator (\d+) s\) \| (\d+) s \|", "wb3_can.md", r"\| 10 min \| 1\.0 \| \.blf \| \d+ \| (\d+) \| (\d+) \| (\d+) \| \d+ \| True / True \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|[\s\S]*?\| 10 min \| 1\.0 \| \.asc \| \d+ \| (\d+) \| (\d+) \| (\d+) \| \d+ \| True / True \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|[\s\S]*?\| 10 min \| max \| \.blf \| \d+ \| (\d+) \| (\d+) \| (\d+) \| \d+ \| True / True \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|", (0, 1, 2, 3, 6, 7, 5, 14, 15, 13, 22, 20, 23)),
-    ("the rig against the truth", "README.md", r"rig on A / C / D ([\d.]+) / ([\d.]+) / ([\d.]+) deg \(fast ([\d.]+) / ([\d.]+) / ([\d.]+)\); InertiaCube3 with the rig ([\d.]+) / ([\d.]+) / ([\d.]+) \(fast ([\d.]+) / ([\d.]+) / ([\d.]+)\)", "sync_physics.md", r"## Rig calibration[\s\S]*?\| A \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| A \| InertiaCube3 model \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| C \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| C \| InertiaCube3 model \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| D \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| D \| InertiaCube3 model \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / ", (0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11)),
-    ("validity, the others", "README.md", r"VQF 9D: ([\d.]+) / ([\d.]+) / ([\d.]+) / ([\d.]+) / ([\d.]+); InertiaCube3 model: fast ([\d.]+), rig ([\d.]+); ideal device: fast ([\d.]+)", "sync_validity.md", r"\| (?:VQF 9D) \| fast \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| physics \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| rig \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| ga-dtw \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| warped \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:InertiaCube3 model) \| fast \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:InertiaCube3 model) \| rig \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:ideal device) \| fast \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|"),
-    ("the best common floor", "README.md", r"against the best common fixed R: ([-+]\d+) / ([-+]\d+) / ([-+]\d+) / ([-+]\d+) % total RMSE", "estimators_accuracy.md", r"\| A \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|\n\| B \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|\n\| C \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|\n\| D \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|"),
-    ("interval coverage, the feature table", "README.md", r"the rig's intervals hold (\d+) % of the truth, against 95 %; fitted scores are printed as lower bounds without intervals \(held on (\d+) % of totals, (\d+) % of axes\)", "interval_coverage.md", r"\| rig \(absolute\) \| \d+% of \d+ \| (\d+)% of \d+ \|[\s\S]*?\| fast \(fitted\) \| (\d+)% of \d+ \| (\d+)% of \d+ \|"),
+    ("the rig against the truth", "docs/results.md", r"rig on A / C / D ([\d.]+) / ([\d.]+) / ([\d.]+) deg \(fast ([\d.]+) / ([\d.]+) / ([\d.]+)\); InertiaCube3 with the rig ([\d.]+) / ([\d.]+) / ([\d.]+) \(fast ([\d.]+) / ([\d.]+) / ([\d.]+)\)", "sync_physics.md", r"## Rig calibration[\s\S]*?\| A \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| A \| InertiaCube3 model \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| C \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| C \| InertiaCube3 model \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| D \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| D \| InertiaCube3 model \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / ", (0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11)),
+    ("validity, the others", "docs/results.md", r"VQF 9D: ([\d.]+) / ([\d.]+) / ([\d.]+) / ([\d.]+) / ([\d.]+); InertiaCube3 model: fast ([\d.]+), rig ([\d.]+); ideal device: fast ([\d.]+)", "sync_validity.md", r"\| (?:VQF 9D) \| fast \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| physics \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| rig \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| ga-dtw \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:VQF 9D) \| warped \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:InertiaCube3 model) \| fast \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:InertiaCube3 model) \| rig \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|[\s\S]*?\| (?:ideal device) \| fast \| [^|]*\| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|"),
+    ("the best common floor", "docs/results.md", r"against the best common fixed R: ([-+]\d+) / ([-+]\d+) / ([-+]\d+) / ([-+]\d+) % total RMSE", "estimators_accuracy.md", r"\| A \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|\n\| B \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|\n\| C \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|\n\| D \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|"),
+    ("interval coverage, the feature table", "docs/results.md", r"the rig's intervals hold (\d+) % of the truth, against 95 %; fitted scores are printed as lower bounds without intervals \(held on (\d+) % of totals, (\d+) % of axes\)", "interval_coverage.md", r"\| rig \(absolute\) \| \d+% of \d+ \| (\d+)% of \d+ \|[\s\S]*?\| fast \(fitted\) \| (\d+)% of \d+ \| (\d+)% of \d+ \|"),
     ("physics on the single-axis trials", "docs/sync.md", r"Physics on the single-axis trials \(([\d.]+)-([\d.]+) deg\)[\s\S]*?on (\d+)-(\d+) of 20 seeds: a single axis", "sync_physics.md", SINGLE_AXIS, (0, 15, 14, 2)),
-    ("physics on the single-axis trials", "README.md", r"physics on the single-axis trials fails \(`north_not_identified`\) on (\d+)-(\d+) of 20 seeds", "sync_physics.md", SINGLE_AXIS, (14, 2)),
+    ("physics on the single-axis trials", "docs/results.md", r"physics on the single-axis trials fails \(`north_not_identified`\) on (\d+)-(\d+) of 20 seeds", "sync_physics.md", SINGLE_AXIS, (14, 2)),
     ("one DTW evaluation", "docs/sync.md", r"full DTW with dtaidistance ([\d.]+) s \(([\d.]+) hours\s+for the GA's 50,500 evaluations on one core\), banded with dtaidistance "
      r"([\d.]+) s \((\d+) s\), imubench's\s+batched kernel ([\d.]+) s \((\d+) s, both cores\)", "ga_dtw_choices.md",
      r"\| dtaidistance, full DTW \(one core\) \| ([\d.]+) \| ([\d.]+) h \|\n\| dtaidistance, band \+-50 \(one core\) \| ([\d.]+) \| (\d+) s \|\n"
      r"\| imubench kernel, band \+-50 \(both cores, batched\) \| ([\d.]+) \| (\d+) s \|"),
     ("reading the hour's CAN log", "docs/formats.md", r"\(2.9 million frames\) reads in ([\d.]+) s", "hour.md",
      r"\| read wb3 \| ([\d.]+) \|"),
-    ("silent runs", "README.md", r"(\d+) of (\d+) runs silently over 1 deg",
+    ("silent runs", "docs/results.md", r"(\d+) of (\d+) runs silently over 1 deg",
      "failure_modes.md", r"Silently more than 1 deg off: (\d+) of (\d+) runs"),
-    ("R floor cost", "README.md", r"costs ([-+]\d+) / ([-+]\d+) / ([-+]\d+) / ([-+]\d+) % against the best fixed R",
+    ("R floor cost", "docs/results.md", r"costs ([-+]\d+) / ([-+]\d+) / ([-+]\d+) / ([-+]\d+) % against the best fixed R",
      "estimators_accuracy.md", r"\| A \|[^\n]*\(([-+]\d+) %\) \| [^\n]*\n\| B \|[^\n]*\(([-+]\d+) %\) \| [^\n]*\n"
                                r"\| C \|[^\n]*\(([-+]\d+) %\) \| [^\n]*\n\| D \|[^\n]*\(([-+]\d+) %\) \| "),
-    ("validity, WB-3 EKF", "README.md",
+    ("validity, WB-3 EKF", "docs/results.md",
      r"WB-3 EKF: fast ([\d.]+), physics ([\d.]+), rig ([\d.]+), GA\+DTW ([\d.]+), paper-style \(along the warp\) ([\d.]+) deg",
      "sync_validity.md", r"\n".join(rf"\| WB-3 EKF \| {m} \|[^\n]*\| ([\d.]+) \|" for m in ("fast", "physics", "rig", "ga-dtw", "warped"))),
     ("the paper job's time", "docs/tutorial.md", r"speed table: ([\d.]+) s; ([\d.]+) s with `--method both`",
      "speed_table.md", PAPER_FAST + r"[^\n]*\n" + PAPER_BOTH),
     ("the paper job's time", "docs/tutorial.md", r"along the DTW warp \(([\d.]+) s in\s+bench/results/speed_table.md",
      "speed_table.md", PAPER_BOTH),
-    ("the paper job's time", "README.md", r"`--method both` ([\d.]+) s \(goal 90 s\)", "speed_table.md", PAPER_BOTH),
-    ("the WB-3 EKF tuned", "README.md", r"TAGP ([\d.]+) deg against the defaults' ([\d.]+)",
+    ("the paper job's time", "docs/results.md", r"`--method both` ([\d.]+) s \(goal 90 s\)", "speed_table.md", PAPER_BOTH),
+    ("the WB-3 EKF tuned", "docs/results.md", r"TAGP ([\d.]+) deg against the defaults' ([\d.]+)",
      "tune_wb3.md", r"mean ([\d.]+) deg; the defaults: ([\d.]+) deg"),
-    ("a bag read in bulk", "README.md", r"a BROAD-sized ROS 2 bag in ([\d.]+) s \(([\d.]+) s message by message",
+    ("a bag read in bulk", "docs/results.md", r"a BROAD-sized ROS 2 bag in ([\d.]+) s \(([\d.]+) s message by message",
      "rosbag_read.md", r"\| io.read of the bag \(bulk\) \| ([\d.]+) \|[^\n]*\n\| io.read of the bag, every message deserialised \(before\) \| ([\d.]+) \|"),
-    ("the hour's stages", "README.md", r"the 1-hour score: markers ([\d.]+) s, reading the CAN log ([\d.]+) s, align ([\d.]+) s,\s+"
+    ("the hour's stages", "docs/results.md", r"the 1-hour score: markers ([\d.]+) s, reading the CAN log ([\d.]+) s, align ([\d.]+) s,\s+"
      r"score ([\d.]+) s,\s+absolute ([\d.]+) s", "hour.md",
      r"\| markers \| ([\d.]+) \|\n\| read wb3 \| ([\d.]+) \|[\s\S]*?\| align \| ([\d.]+) \|\n\| score \| ([\d.]+) \|\n"
      r"\| absolute \| ([\d.]+) \|"),
-    ("the EKF kernel", "README.md", r"\| ([\d.]+) us/sample \(2,300x real time at 200 Hz; goal 1.0, over\), VQF ([\d.]+) us/sample", "speed_table.md", EKF_KERNEL),
-    ("the EKF kernel", "README.md", r"\| ([\d.]+) us/sample \(VQF ([\d.]+) in the same run\)", "speed_table.md", EKF_KERNEL),
-    ("GA+DTW on trial A", "README.md", r"plus 0.5 deg noise\) \| ([\d.]+) s \|", "speed_table.md", GA_DTW_A),
-    ("the speed table's fast method", "README.md", r"`runtime_s` \| ([\d.]+) s \(02\), ([\d.]+) s \(07\) \|", "speed_table.md",
+    ("the EKF kernel", "docs/results.md", r"\| ([\d.]+) us/sample \(2,300x real time at 200 Hz; goal 1.0, over\), VQF ([\d.]+) us/sample", "speed_table.md", EKF_KERNEL),
+    ("the EKF kernel", "docs/results.md", r"\| ([\d.]+) us/sample \(VQF ([\d.]+) in the same run\)", "speed_table.md", EKF_KERNEL),
+    ("GA+DTW on trial A", "docs/results.md", r"plus 0.5 deg noise\) \| ([\d.]+) s \|", "speed_table.md", GA_DTW_A),
+    ("the speed table's fast method", "docs/results.md", r"`runtime_s` \| ([\d.]+) s \(02\), ([\d.]+) s \(07\) \|", "speed_table.md",
      r"\| fast method, 02 [^|]*\| ([\d.]+) \|[\s\S]*?\| fast method, 07 [^|]*\| ([\d.]+) \|"),
-    ("the speed table's whole process", "README.md", r"--method fast` \| ([\d.]+) s \(02\), ([\d.]+) s \(07\); qmt's", "speed_table.md",
+    ("the speed table's whole process", "docs/results.md", r"--method fast` \| ([\d.]+) s \(02\), ([\d.]+) s \(07\); qmt's", "speed_table.md",
      r"\| whole process: score 02 --device wb3=ATT.csv --method fast \| ([\d.]+) \|[\s\S]*?"
      r"\| whole process: score 07 --device wb3=ATT.csv --method fast \| ([\d.]+) \|"),
-    ("qmt on BROAD", "README.md", r"take ([\d.]+) s and ([\d.]+) s on the same recordings", "qmt_compare.md",
+    ("qmt on BROAD", "docs/results.md", r"take ([\d.]+) s and ([\d.]+) s on the same recordings", "qmt_compare.md",
      r"\| 02_undisturbed_slow_rotation_B \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|\n\| 07_undisturbed_fast_rotation_B \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|"),
-    ("the failing fit", "README.md", r"\| ([\d.]+) s, reported failed \(a good fit of all of 07's 3 minutes: ([\d.]+) s\)", "speed_table.md",
+    ("the failing fit", "docs/results.md", r"\| ([\d.]+) s, reported failed \(a good fit of all of 07's 3 minutes: ([\d.]+) s\)", "speed_table.md",
      r"\| fast method, 07 [^|]*\| ([\d.]+) \|[\s\S]*?\| fast method, a fit that cannot succeed [^|]*\| ([\d.]+) \|", (1, 0)),
-    ("the hour", "README.md", r"`simulate` \| ([\d.]+) s, (\d+) MB \((\d+) MB with its Vicon writer\)[\s\S]*?on the CAN log \| ([\d.]+) s, "
+    ("the hour", "docs/results.md", r"`simulate` \| ([\d.]+) s, (\d+) MB \((\d+) MB with its Vicon writer\)[\s\S]*?on the CAN log \| ([\d.]+) s, "
      r"(\d+) MB \((\d+) MB with its second writer\)[\s\S]*?--method fast` \| ([\d.]+) s, (\d+) MB; the fast method ([\d.]+) s \(WB-3\) "
      r"and ([\d.]+) s \(InertiaCube3\)", "hour.md",
      r"\| `imubench simulate [^|]*\| ([\d.]+) \| (\d+) \| (\d+) \|[^\n]*\n\| `imubench estimate [^|]*\| ([\d.]+) \| (\d+) \| (\d+) \|[^\n]*\n"
      r"\| `imubench score [^|]*\| ([\d.]+) \| (\d+) \| \d+ \|[\s\S]*?wb3: ([\d.]+) s[^)]*\); ic3: ([\d.]+) s"),
-    ("the hour at 1 kHz", "README.md", r"`score` \| ([\d.]+) s, (\d+) MB; ([\d.]+) s, (\d+) MB \((\d+) MB with its second writer\); ([\d.]+) s, "
+    ("the hour at 1 kHz", "docs/results.md", r"`score` \| ([\d.]+) s, (\d+) MB; ([\d.]+) s, (\d+) MB \((\d+) MB with its second writer\); ([\d.]+) s, "
      r"(\d+) MB; the fast method ([\d.]+) s on the WB-3", "hour_wb3_1000hz.md",
      r"\| `imubench simulate [^|]*\| ([\d.]+) \| (\d+) \| \d+ \|[^\n]*\n\| `imubench estimate [^|]*\| ([\d.]+) \| (\d+) \| (\d+) \|[^\n]*\n"
      r"\| `imubench score [^|]*\| ([\d.]+) \| (\d+) \| \d+ \|[\s\S]*?wb3: ([\d.]+) s"),
-    ("GA+DTW on BROAD 02", "README.md", r"whole evaluation \| ([\d.]+) s, with a progress bar", "speed_table.md",
+    ("GA+DTW on BROAD 02", "docs/results.md", r"whole evaluation \| ([\d.]+) s, with a progress bar", "speed_table.md",
      r"\| GA\+DTW on BROAD 02 [^|]*\| ([\d.]+) \|"),
-    ("the paper job's time", "README.md", r"\| `imubench paper --method both` \| ([\d.]+) s \|", "speed_table.md", PAPER_BOTH),
-    ("imubench --help", "README.md", r"\| `imubench --help` \| ([\d.]+) s \|", "speed_table.md", r"\| imubench --help \| ([\d.]+) \|"),
-    ("the WB-3 EKF searched", "README.md", r"24 points\) over A-D and all four BROAD trials by the rig: TAGP ([\d.]+) deg against the defaults' ([\d.]+)",
+    ("the paper job's time", "docs/results.md", r"\| `imubench paper --method both` \| ([\d.]+) s \|", "speed_table.md", PAPER_BOTH),
+    ("imubench --help", "docs/results.md", r"\| `imubench --help` \| ([\d.]+) s \|", "speed_table.md", r"\| imubench --help \| ([\d.]+) \|"),
+    ("the WB-3 EKF searched", "docs/results.md", r"24 points\) over A-D and all four BROAD trials by the rig: TAGP ([\d.]+) deg against the defaults' ([\d.]+)",
      "tune_search_wb3.md", r"mean ([\d.]+) deg; the defaults: ([\d.]+) deg"),
-    ("the WB-3 EKF's NEES", "README.md", r"is ([\d.]+) to ([\d.]+) on trials A-D and ([\d.]+) to ([\d.]+) on BROAD: overconfident",
+    ("the WB-3 EKF's NEES", "docs/results.md", r"is ([\d.]+) to ([\d.]+) on trials A-D and ([\d.]+) to ([\d.]+) on BROAD: overconfident",
      "nees_wb3.md", NEES_DEFAULTS),
     ("the WB-3 EKF's NEES", "docs/estimators.md", r"mean NEES ([\d.]+) to ([\d.]+)\son trials A-D against the truth and ([\d.]+) to ([\d.]+) on",
      "nees_wb3.md", NEES_DEFAULTS),
     ("the tuned WB-3 EKF's NEES", "docs/estimators.md", r"bring it to ([\d.]+) to ([\d.]+) on A-D, still overconfident, and not on BROAD \(([\d.]+) to ([\d.]+)\)",
      "nees_wb3.md", r"Mean NEES, tuned \(TAGP\): trials A-D ([\d.]+) to ([\d.]+), BROAD ([\d.]+) to ([\d.]+)\."),
-    ("evo on TUM and bags", "README.md", r"\(100 and 1000 poses\) to ([\d.]+)e-(\d+) deg", "evo_agreement.md",
+    ("evo on TUM and bags", "docs/results.md", r"\(100 and 1000 poses\) to ([\d.]+)e-(\d+) deg", "evo_agreement.md",
      r"any statistic but sse: ([\d.]+)e-(\d+) deg"),
-    ("markers to attitude", "README.md", r"three-marker ([\d.]+) / ([\d.]+) deg, fit ([\d.]+) / ([\d.]+) deg \(fit (\d+) % lower\)",
+    ("markers to attitude", "docs/results.md", r"three-marker ([\d.]+) / ([\d.]+) deg, fit ([\d.]+) / ([\d.]+) deg \(fit (\d+) % lower\)",
      "markers_accuracy.md", MARKERS),
     ("markers to attitude", "docs/conventions.md", r"three-marker ([\d.]+) deg RMS \(([\d.]+) deg p95\), fit\s+([\d.]+) deg RMS \(([\d.]+) deg p95\): "
      r"the fit is (\d+) % better", "markers_accuracy.md", MARKERS),
-    ("fast method accuracy", "README.md", r"200 Hz: rotations ([\d.]+) / ([\d.]+) deg, offset ([\d.]+) ms, drift ([\d.]+) ppm, ([\d.]+) s max; "
+    ("fast method accuracy", "docs/results.md", r"200 Hz: rotations ([\d.]+) / ([\d.]+) deg, offset ([\d.]+) ms, drift ([\d.]+) ppm, ([\d.]+) s max; "
      r"InertiaCube3 timing: ([\d.]+) / ([\d.]+) deg, ([\d.]+) ms, ([\d.]+) ppm, ([\d.]+) s", "sync_accuracy.md",
      SYNC_ACCURACY, (5, 6, 7, 8, 9, 0, 1, 2, 3, 4)),
     ("fast method accuracy", "docs/sync.md", r"1 ms stamp jitter \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \(identified 20/20\) \| ([\d.]+) \(median ([\d.]+)\) \|\n"
@@ -236,11 +236,11 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"([\d.]+) \| ([\d.]+) \| ([\d.]+) \|\n\| \+-1.0 s \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|", "ga_dtw_choices.md",
      r"\| 0.25 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|\n\| 0.5 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|\n"
      r"\| 1.0 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|"),
-    ("the robustness audit", "README.md", r"robustness audit: (\d+) damaged or hostile inputs[^|]*\| (\d+) refused naming the file, (\d+) flagged, "
+    ("the robustness audit", "docs/results.md", r"robustness audit: (\d+) damaged or hostile inputs[^|]*\| (\d+) refused naming the file, (\d+) flagged, "
      r"(\d+) accepted[^|]*\| `python bench/robustness_audit.py` \((\d+) s", "robustness_audit.md",
      r"# Robustness audit: (\d+) damaged or hostile inputs\n\n`python bench/robustness_audit.py`: (\d+) accepted, (\d+) flagged, (\d+) refused "
      r"\((\d+) s\)", (0, 3, 2, 1, 4)),
-    ("physics on trial B", "README.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
+    ("physics on trial B", "docs/results.md", r"WB-3 EKF: physics on trial B ([\d.]+) deg \(fast ([\d.]+)\)",
      "sync_physics.md", r"\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / "),
     ("physics and the rig against their goals", "docs/sync.md",
      r"physics on trial B with the WB-3 EKF, ([\d.]+) deg, meets 0.1; the rig on A, C,\s+D with the WB-3 EKF, ([\d.]+)-([\d.]+) deg, meets 0.1, "
@@ -278,33 +278,33 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"[\d.]+ \|\n\| D \| 20 of 20 \| [\d.]+ / ([\d.]+) \|", (0, 3, 4, 1, 2)),
     ("q_body against attitude-fitting alignments", "docs/results.md", r"\(`python bench/body_definition.py --seeds 10`: (\d+) % of (\d+) virtual-lab runs",
      "body_definition.md", BODY_DEFINITION, (8, 4)),
-    ("against 6e1bdee", "README.md", r"\(base / this: `simulate` ([\d.]+)x,\s+`estimate` ([\d.]+)x, `score --method fast` ([\d.]+)x\), far short of issue 26's 2.5x, "
+    ("against 6e1bdee", "docs/results.md", r"\(base / this: `simulate` ([\d.]+)x,\s+`estimate` ([\d.]+)x, `score --method fast` ([\d.]+)x\), far short of issue 26's 2.5x, "
      r"and slower on the\s+attitudes of a 3-minute BROAD recording \(([\d.]+)x:[\s\S]*?on GA\+DTW with the WB-3 EKF on trial A\s+\(([\d.]+)x[,)]",
      "versus_6e1bdee_600s.md", r"\| simulate \(600 s trial\) \| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| estimate [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n"
      r"\| score DIR [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| score BROAD 02 [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| score trial A [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|"),
-    ("against 6e1bdee on an hour", "README.md", r"best of 2\): `simulate`\s+([\d.]+)x, `estimate` ([\d.]+)x, `score --method fast` ([\d.]+)x, against the issue's 2x",
+    ("against 6e1bdee on an hour", "docs/results.md", r"best of 2\): `simulate`\s+([\d.]+)x, `estimate` ([\d.]+)x, `score --method fast` ([\d.]+)x, against the issue's 2x",
      "versus_6e1bdee_3600s.md", r"\| simulate \(3600 s trial\) \| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n\| estimate [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|\n"
      r"\| score DIR [^|]*\| [\d.]+ \| [\d.]+ \| ([\d.]+)x \|"),
-    ("the same outputs as d37f447", "README.md", r"all (\d+) documented commands, with the (\d+) files they\s+write, give what they gave at d37f447",
+    ("the same outputs as d37f447", "docs/results.md", r"all (\d+) documented commands, with the (\d+) files they\s+write, give what they gave at d37f447",
      "same_outputs_d37f447.md", r"- Commands: (\d+) run, \1 with the same exit status and output.\n- Files: (\d+) written [^;]*; \d+ byte for byte the same, "
      r"\d+ the same but for run times, the run's folder, row order or a PDF's creation date, 0 PNG figures with some pixels different, 0 different, "
      r"0 in one run only"),
-    ("the suite's run time", "README.md", r"the tests took (\d+) min ([\d.]+) s on 2 cores from a fresh clone, against (\d+) min ([\d.]+) s\s+"
+    ("the suite's run time", "docs/results.md", r"the tests took (\d+) min ([\d.]+) s on 2 cores from a fresh clone, against (\d+) min ([\d.]+) s\s+"
      r"one after the other \(`python -m pytest`, quicker for a single test or file\) and 6e1bdee's (\d+) min ([\d.]+) s for its (\d+)\s+"
      r"tests, after an install of (\d+) min ([\d.]+) s", "suite_time.md",
      r"\| 6e1bdee \(the base\) \| [^|]* \| [^|]* \| (\d+) min ([\d.]+) s \| (\d+) passed[^|]*\|\n"
      r"\| \w+ \(this\) \| `[^`]*-n auto[^`]*` \| (\d+) min ([\d.]+) s \| (\d+) min ([\d.]+) s \| \d+ passed[^|]*\|\n"
      r"\| \w+ \(this\) \| `\.venv/bin/python -m pytest` \| \(installed\) \| (\d+) min ([\d.]+) s \|", (5, 6, 7, 8, 0, 1, 2, 3, 4)),
-    ("the suite's run time", "README.md", r"The test suite runs on every core: (\d+) min ([\d.]+) s from a fresh\s+clone against 6e1bdee's (\d+) min ([\d.]+) s",
+    ("the suite's run time", "docs/results.md", r"The test suite runs on every core: (\d+) min ([\d.]+) s from a fresh\s+clone against 6e1bdee's (\d+) min ([\d.]+) s",
      "suite_time.md", r"\| 6e1bdee \(the base\) \| [^|]* \| [^|]* \| (\d+) min ([\d.]+) s \|[^\n]*\n\| \w+ \(this\) \| `[^`]*-n auto[^`]*` \| [^|]* \| "
      r"(\d+) min ([\d.]+) s \|", (2, 3, 0, 1)),
-    ("the first run after installing", "README.md", r"The first WB-3 estimate after installing takes ([\d.]+)x the second \(goal 1.3x\)", "versus_6e1bdee_600s.md",
+    ("the first run after installing", "docs/results.md", r"The first WB-3 estimate after installing takes ([\d.]+)x the second \(goal 1.3x\)", "versus_6e1bdee_600s.md",
      r"The first WB-3 estimate after installing takes ([\d.]+)x the second with this checkout"),
-    ("the install step", "README.md", r"so the install step takes ([\d.]+) s against 6e1bdee's ([\d.]+) s", "versus_6e1bdee_600s.md",
+    ("the install step", "docs/results.md", r"so the install step takes ([\d.]+) s against 6e1bdee's ([\d.]+) s", "versus_6e1bdee_600s.md",
      r"\| `pip install --no-deps -e` [^|]*\| ([\d.]+) \| ([\d.]+) \|", (1, 0)),
-    ("GA+DTW on the trial's own devices", "README.md", r"\| the same trial as simulated \(seed 0\): the WB-3 EKF's attitudes, the InertiaCube3's \| ([\d.]+) s, ([\d.]+) s \|",
+    ("GA+DTW on the trial's own devices", "docs/results.md", r"\| the same trial as simulated \(seed 0\): the WB-3 EKF's attitudes, the InertiaCube3's \| ([\d.]+) s, ([\d.]+) s \|",
      "speed_table.md", GA_OWN),
-    ("GA+DTW on the trial's own devices", "README.md", r"on the trial's own devices, in the same run, ([\d.]+) s \(WB-3 EKF\) and ([\d.]+) s \(InertiaCube3\)",
+    ("GA+DTW on the trial's own devices", "docs/results.md", r"on the trial's own devices, in the same run, ([\d.]+) s \(WB-3 EKF\) and ([\d.]+) s \(InertiaCube3\)",
      "speed_table.md", GA_OWN),
     ("GA+DTW on the trial's own devices", "docs/sync.md", r"on the trial's own devices, in the same run,\s+([\d.]+) s with the WB-3 EKF and ([\d.]+) s with the InertiaCube3",
      "speed_table.md", GA_OWN),

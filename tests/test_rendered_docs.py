@@ -12,7 +12,7 @@ DOCUMENTS = ["README.md", *sorted(str(p.relative_to(REPO)) for p in (REPO / "doc
 
 def test_rendering_the_documents_again_changes_nothing():
     rendered = [d for d in DOCUMENTS if "[[[cog" in (REPO / d).read_text()]
-    assert {"README.md", "docs/results.md"} <= set(rendered)
+    assert {"docs/results.md", "docs/sync.md"} <= set(rendered)  # the README keeps its few figures in regex claims
     run = subprocess.run([sys.executable, "-m", "cogapp", "--check", "-I", "bench", *rendered], cwd=REPO, capture_output=True, text=True)
     assert run.returncode == 0, run.stdout + run.stderr
 
