@@ -5,9 +5,10 @@ import os
 import pandas as pd
 import pytest
 
-from imubench.experiments.batch import load_config
 from imubench.cli.main import main
 from imubench.core.errors import ImubenchError
+from imubench.estimators import EstimatorEntry
+from imubench.experiments.batch import load_config
 
 GRID = """
 trials = ["D"]
@@ -57,6 +58,10 @@ def _kill(imu, **params):
     os._exit(9)  # a crash in compiled code, the OOM killer: the worker process dies mid-job
 
 
+#: the estimator "killer", as the registry takes one
+KILLER = EstimatorEntry("killer", _kill, None, "killer_enu", needs_mag=False)
+
+
 def _killer_plugin():
     from distributed import WorkerPlugin
 
@@ -66,7 +71,7 @@ def _killer_plugin():
         def setup(self, worker):
             from imubench import estimators
 
-            estimators.BUILTIN["killer"] = "test_batch:_kill"
+            estimators.BUILTIN["killer"] = "test_batch:KILLER"
 
     return InstallKiller()
 

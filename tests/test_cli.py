@@ -62,7 +62,7 @@ def test_score_reproduces_broad_metric_on_generic_csvs(tmp_path):
     assert abs(dev["inclination_rmse_deg"] - incl) < 1e-3
     assert 1.3 < total < 1.5  # VQF 9D on trial 02: about 1.38 deg
     for k, value in enumerate((dev["total_rmse_deg"], total)):  # the README's figures: ours, then the dataset's formulas
-        quoted, half_digit = documented("README.md", r"own formulas\) \| " + (r"([\d.]+) vs [\d.]+ deg" if k == 0 else r"[\d.]+ vs ([\d.]+) deg"))
+        quoted, half_digit = documented("docs/results.md", r"own formulas\) \| " + (r"([\d.]+) vs [\d.]+ deg" if k == 0 else r"[\d.]+ vs ([\d.]+) deg"))
         assert abs(value - quoted) <= half_digit, f"README.md says {quoted} deg, the run gives {value:.7f}"
     assert dev["n_samples"] == int((movement & ~np.isnan(q_opt).any(axis=1)).sum())
     assert res["schema_version"] == 1 and set(dev["rms_deg"]) == {"roll", "pitch", "yaw"}

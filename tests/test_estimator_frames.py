@@ -55,20 +55,30 @@ def test_a_user_estimator_registers_through_an_entry_point(tmp_path, monkeypatch
 
     (tmp_path / "my_filters.py").write_text(
         "from imubench.core.series import AttitudeSeries\n"
+        "from imubench.estimators import EstimatorEntry\n"
         "import numpy as np\n"
         "def still(imu, **params):\n"
         "    q = np.tile([1.0, 0.0, 0.0, 0.0], (len(imu), 1))\n"
         "    return AttitudeSeries(imu.t_s, q, parent='mine_enu', child=imu.frame)\n"
+        "STILL = EstimatorEntry('still', still, None, 'mine_enu', needs_mag=False)\n"
+        "def bare(imu):\n"
+        "    return still(imu)\n"
     )
     monkeypatch.syspath_prepend(str(tmp_path))
-    ep = EntryPoint(name="still", value="my_filters:still", group=registry.ENTRY_POINT_GROUP)
+    ep = EntryPoint(name="still", value="my_filters:STILL", group=registry.ENTRY_POINT_GROUP)
     monkeypatch.setattr(imubench.core.registry, "entry_points", lambda group: [ep] if group == registry.ENTRY_POINT_GROUP else [])
     registry.ESTIMATORS.refresh()  # the entry points are read once per process: read them again, now
-    assert registry.available()["still"] == "my_filters:still"
+    assert registry.available()["still"] == "my_filters:STILL"
     out = estimate(static_imu(rot.from_euler_zyx([0.0, 0.0, 0.0]), seconds=1.0), "still")
     assert out.parent == "mine_enu" and len(out) == 100
     with pytest.raises(ImubenchError, match="unknown estimator 'nosuch'.*still"):
         estimate(static_imu(rot.from_euler_zyx([0.0, 0.0, 0.0]), seconds=1.0), "nosuch")
+    # a bare function is no entry: the registry says what it needs (the contract), not a failure later
+    bare = EntryPoint(name="bare", value="my_filters:bare", group=registry.ENTRY_POINT_GROUP)
+    monkeypatch.setattr(imubench.core.registry, "entry_points", lambda group: [bare] if group == registry.ENTRY_POINT_GROUP else [])
+    registry.ESTIMATORS.refresh()
+    with pytest.raises(ImubenchError, match="must be a EstimatorEntry whose name is 'bare'"):
+        estimate(static_imu(rot.from_euler_zyx([0.0, 0.0, 0.0]), seconds=1.0), "bare")
     registry.ESTIMATORS.refresh()  # read on next use, after the monkeypatch is undone: the fake entry point does not stay
 
 
@@ -102,3 +112,30 @@ def test_heading_and_tilt_split_a_world_error_as_the_earth_frame_is_built(conven
     heading, tilt = earth.heading_and_tilt_deg(q, q_true, convention)
     assert heading == pytest.approx(-2.5, abs=1e-9) and tilt == pytest.approx(0.8, abs=1e-9)
     assert earth.dip_deg(earth.field_world_uT(48.0, np.radians(62.0), 0.3), [0.0, 0.0, 1.0]) == pytest.approx(62.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", sorted(BUILTIN))
+def test_each_estimator_keeps_its_stated_contract(name):
+    """Each entry names its parameters' dataclass, its output's parent frame with and without a magnetometer, and
+    whether it needs one: what it does on a still second says the same (an IMU without a magnetometer refused before
+    it runs where it needs one)."""
+    import dataclasses
+
+    from imubench.core.errors import ImubenchError
+    from imubench.core.series import ImuSeries
+    from imubench.estimators import ESTIMATORS, EstimatorEntry
+
+    entry = ESTIMATORS[name]
+    assert isinstance(entry, EstimatorEntry) and entry.name == name and dataclasses.is_dataclass(entry.params)
+    n = 300
+
+    def still(mag: bool) -> ImuSeries:
+        return ImuSeries(np.arange(n) * 0.01, np.zeros((n, 3)), np.tile([0.0, 0.0, 9.81], (n, 1)),
+                         np.tile([20.0, 0.0, -40.0], (n, 1)) if mag else None, frame="still", source="a still second")
+
+    assert estimate(still(True), name).parent == entry.parent_for(True) == entry.parent
+    if entry.needs_mag:
+        with pytest.raises(ImubenchError, match="needs magnetometer data"):
+            estimate(still(False), name)
+    else:
+        assert estimate(still(False), name).parent == entry.parent_for(False)

@@ -117,8 +117,8 @@ def test_the_readmes_trial_c_table_is_what_the_main_job_prints(paper_out):
 
     total = {line.split(" | ")[1]: line.rstrip(" |").split(" | ")[-1].split(" [")[0] for line in printed if line.startswith("| WB-3 |")}
     total = {k: float(v) for k, v in total.items() if k != "paper"}
-    fitted, _ = documented("README.md", r"fitted score of the WB-3 is under half its true error \(([\d.]+) against [\d.]+ deg\)")
-    true, _ = documented("README.md", r"fitted score of the WB-3 is under half its true error \([\d.]+ against ([\d.]+) deg\)")
-    within, half = documented("README.md", r"where the rig's is within ([\d.]+) deg of it")
+    fitted, _ = documented("docs/results.md", r"fitted score of the WB-3 is under half its true error \(([\d.]+) against [\d.]+ deg\)")
+    true, _ = documented("docs/results.md", r"fitted score of the WB-3 is under half its true error \([\d.]+ against ([\d.]+) deg\)")
+    within, half = documented("docs/results.md", r"where the rig's is within ([\d.]+) deg of it")
     assert (fitted, true) == (total["fast (fitted): a lower bound"], total["true"]) and fitted < true / 2
     assert abs(total["rig (absolute)"] - total["true"]) <= within + half

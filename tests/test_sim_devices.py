@@ -50,8 +50,8 @@ def test_ic3_model_keeps_the_calibration_to_the_papers_fig_6(seed):
     assert abs(at_25 - 0.77) < 0.03
     assert np.mean(dt_ms > 80.0) > 0.12
     if seed == 0:  # the documents' figures are seed 0's
-        for doc, pattern, share in (("README.md", r"\| ([\d.]+) % in 22.5-27.5 ms, [\d.]+ % over 80 ms \(seed 0\)", at_25),
-                                    ("README.md", r"\| [\d.]+ % in 22.5-27.5 ms, ([\d.]+) % over 80 ms \(seed 0\)", np.mean(dt_ms > 80.0)),
+        for doc, pattern, share in (("docs/results.md", r"\| ([\d.]+) % in 22.5-27.5 ms, [\d.]+ % over 80 ms \(seed 0\)", at_25),
+                                    ("docs/results.md", r"\| [\d.]+ % in 22.5-27.5 ms, ([\d.]+) % over 80 ms \(seed 0\)", np.mean(dt_ms > 80.0)),
                                     ("docs/virtual_lab.md", r"histogram: (\d+) % of intervals within", at_25),
                                     ("docs/virtual_lab.md", r"22.5-27.5 ms and (\d+) % over 80 ms", np.mean(dt_ms > 80.0))):
             quoted, half_digit = documented(doc, pattern)

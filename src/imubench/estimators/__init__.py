@@ -1,15 +1,15 @@
 """Attitude estimators behind one registry, keyed by name.
 
-An estimator is a callable ``(imu: ImuSeries, **params) -> AttitudeSeries`` that returns
-``q_earth_sensor`` (parent: the estimator's earth frame, child: ``imu.frame``) on the
-IMU's timestamps, where the output at sample k includes sample k.
+An estimator is an :class:`~imubench.estimators.entry.EstimatorEntry`: a callable ``(imu: ImuSeries, **params) ->
+AttitudeSeries`` that returns ``q_earth_sensor`` (parent: the estimator's earth frame, child: ``imu.frame``) on the
+IMU's timestamps, where the output at sample k includes sample k, with its contract: its parameters' dataclass, the
+parent frame of its output (with and without a magnetometer) and whether it needs the magnetometer.
 
-Built-in names map to ``"module:function"`` strings and are imported only when used.
-Other packages add estimators without editing imubench, through the entry-point group
-``imubench.estimators``::
+Built-in names map to ``"module:ENTRY"`` strings and are imported only when used. Other packages add estimators
+without editing imubench, through the entry-point group ``imubench.estimators``::
 
     [project.entry-points."imubench.estimators"]
-    myfilter = "mypackage.filters:estimate"
+    myfilter = "mypackage.filters:MYFILTER"      # an EstimatorEntry named "myfilter"
 """
 
 from __future__ import annotations
@@ -22,26 +22,27 @@ import numpy as np
 from imubench.core.errors import ImubenchError
 from imubench.core.registry import Registry
 from imubench.core.series import AttitudeSeries, ImuSeries
+from imubench.estimators.entry import EstimatorEntry
 
 Estimator = Callable[..., AttitudeSeries]
 
 ENTRY_POINT_GROUP = "imubench.estimators"
 
 BUILTIN: dict[str, str] = {
-    "vqf6d": "imubench.estimators.baselines:vqf6d",
-    "vqf9d": "imubench.estimators.baselines:vqf9d",
-    "madgwick": "imubench.estimators.baselines:madgwick",
-    "mahony": "imubench.estimators.baselines:mahony",
-    "imufusion": "imubench.estimators.baselines:imufusion_ahrs",
-    "ic3-euler": "imubench.estimators.ic3:ic3_euler",
-    "wb3": "imubench.estimators.wb3:wb3",
-    "wb3-fixed": "imubench.estimators.wb3:wb3_fixed",
-    "wb3-reference": "imubench.estimators.wb3:wb3_reference",
+    "vqf6d": "imubench.estimators.baselines:VQF6D",
+    "vqf9d": "imubench.estimators.baselines:VQF9D",
+    "madgwick": "imubench.estimators.baselines:MADGWICK",
+    "mahony": "imubench.estimators.baselines:MAHONY",
+    "imufusion": "imubench.estimators.baselines:IMUFUSION",
+    "ic3-euler": "imubench.estimators.ic3:IC3_EULER",
+    "wb3": "imubench.estimators.wb3:WB3",
+    "wb3-fixed": "imubench.estimators.wb3:WB3_FIXED",
+    "wb3-reference": "imubench.estimators.wb3:WB3_REFERENCE",
 }
 
 
 #: The estimators by name (:class:`~imubench.core.registry.Registry`: the built-in ones, then the entry points').
-ESTIMATORS: Registry[Estimator] = Registry(ENTRY_POINT_GROUP, BUILTIN, "estimator")
+ESTIMATORS: Registry[EstimatorEntry] = Registry(ENTRY_POINT_GROUP, BUILTIN, "estimator", EstimatorEntry)
 
 
 def available() -> dict[str, str]:
@@ -49,7 +50,7 @@ def available() -> dict[str, str]:
     return ESTIMATORS.targets()
 
 
-def get(name: str) -> Estimator:
+def get(name: str) -> EstimatorEntry:
     """The estimator called ``name``; a clear error lists the names there are."""
     return ESTIMATORS.get_or_raise(name, sort=True)
 
@@ -115,4 +116,4 @@ def estimate(imu: ImuSeries, name: str, **params: Any) -> AttitudeSeries:
     )
 
 
-__all__ = ["BUILTIN", "ENTRY_POINT_GROUP", "ESTIMATORS", "Estimator", "available", "estimate", "get", "warm"]
+__all__ = ["BUILTIN", "ENTRY_POINT_GROUP", "ESTIMATORS", "Estimator", "EstimatorEntry", "available", "estimate", "get", "warm"]

@@ -20,6 +20,7 @@ import numpy as np
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.estimators._timing import fixed_rate
+from imubench.estimators.entry import EstimatorEntry
 
 P = TypeVar("P")
 
@@ -172,3 +173,11 @@ def imufusion_ahrs(imu: ImuSeries, **params: Any) -> AttitudeSeries:
         f.update(gyr_deg[k], acc_g[k], mag[k])
         q[k] = f.get_quaternion()
     return AttitudeSeries(imu.t_s, q, parent="imufusion_nwu", child=imu.frame, source=f"imufusion of {imu.source}{note}", clock=imu.clock)
+
+
+#: The registry's entries (:data:`imubench.estimators.BUILTIN`).
+VQF6D = EstimatorEntry("vqf6d", vqf6d, VqfParams, "vqf_earth_6d", needs_mag=False, summary="VQF without the magnetometer: heading arbitrary")
+VQF9D = EstimatorEntry("vqf9d", vqf9d, VqfParams, "vqf_enu", needs_mag=True, summary="VQF with the magnetometer")
+MADGWICK = EstimatorEntry("madgwick", madgwick, MadgwickParams, "madgwick_nwu", needs_mag=True, summary="ahrs Madgwick (MARG)")
+MAHONY = EstimatorEntry("mahony", mahony, MahonyParams, "mahony_enu", needs_mag=True, summary="ahrs Mahony (MARG)")
+IMUFUSION = EstimatorEntry("imufusion", imufusion_ahrs, ImufusionParams, "imufusion_nwu", needs_mag=True, summary="imufusion's AHRS")

@@ -26,6 +26,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from imubench.core.errors import ImubenchError
+from imubench.estimators.entry import EstimatorEntry
 
 FloatArray = NDArray[np.float64]
 
@@ -127,3 +128,8 @@ def ic3_euler(imu, **params):
         raise ImubenchError(f"ic3-euler does not take these parameters {sorted(params)}: {err}") from None
     ypr = euler_kf(fixed_sample_time(imu), np.asarray(imu.gyr_rad_s, float), np.asarray(imu.acc_m_s2, float), np.asarray(imu.mag_uT, float), p)
     return AttitudeSeries(imu.t_s, from_euler_zyx(ypr), parent="ic3euler_ned", child=imu.frame, source=f"ic3-euler of {imu.source}", clock=imu.clock)
+
+
+#: The registry's entry (:data:`imubench.estimators.BUILTIN`).
+IC3_EULER = EstimatorEntry("ic3-euler", ic3_euler, EulerKfParams, "ic3euler_ned", needs_mag=True,
+                           summary="the InertiaCube3-like Euler filter (Kalman-filtered Euler angles)")

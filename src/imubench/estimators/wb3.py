@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.estimators import wb3_model as model
+from imubench.estimators.entry import EstimatorEntry
 from imubench.estimators.wb3_model import EARTH, EARTH_6D, Wb3Params, Wb3State
 
 FloatArray = NDArray[np.float64]
@@ -182,3 +183,12 @@ def wb3_fixed(imu: ImuSeries, **params: Any) -> AttitudeSeries:
 def wb3_reference(imu: ImuSeries, **params: Any) -> AttitudeSeries:
     """WB-3 EKF, R-adaptive, the filterpy reference (slow)."""
     return _series(imu, run_reference(imu, Wb3Params.from_dict(params)), "wb3-reference")
+
+
+#: The registry's entries (:data:`imubench.estimators.BUILTIN`): NWU with a magnetometer, an earth frame of their own
+#: (heading arbitrary) without one.
+WB3 = EstimatorEntry("wb3", wb3, Wb3Params, EARTH, needs_mag=False, parent_6d=EARTH_6D, summary="the WB-3 EKF, R-adaptive (compiled)")
+WB3_FIXED = EstimatorEntry("wb3-fixed", wb3_fixed, Wb3Params, EARTH, needs_mag=False, parent_6d=EARTH_6D,
+                           summary="the WB-3 EKF with a fixed accelerometer covariance")
+WB3_REFERENCE = EstimatorEntry("wb3-reference", wb3_reference, Wb3Params, EARTH, needs_mag=False, parent_6d=EARTH_6D,
+                               summary="the WB-3 EKF, the filterpy reference (slow)")

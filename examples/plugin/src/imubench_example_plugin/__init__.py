@@ -17,6 +17,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.filters import runs
 from imubench.core.resample import slerp_or_nan
 from imubench.core.series import AttitudeSeries, ImuSeries, Recording
+from imubench.estimators import EstimatorEntry
 from imubench.health import Check, Finding, Target, finding_of_runs
 from imubench.io.files import new_text_file
 from imubench.io.format import Format, by_first_line
@@ -114,3 +115,7 @@ def gyro_only(imu: ImuSeries) -> AttitudeSeries:
         q[k + 1] = rot.multiply(q[k][None], dq[None])[0]
     return AttitudeSeries(imu.t_s, q / np.linalg.norm(q, axis=1, keepdims=True), "gyro_start", imu.frame, source=f"gyro-only: {imu.source}",
                           clock=imu.clock)
+
+
+#: The estimator's entry: no parameters, its own start frame (heading and tilt arbitrary), no magnetometer needed.
+GYRO_ONLY = EstimatorEntry("gyro-only", gyro_only, None, "gyro_start", needs_mag=False, summary="the body rates integrated from the identity")
