@@ -259,8 +259,11 @@ CLAIMS = [  # (what, document, its words, result file, its words[, order]): each
      r"(\d+)-(\d+) % on the single-axis trials\)", "sync_physics.md",
      r"\| A \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|[\s\S]*?\| B \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|[\s\S]*?"
      r"\| C \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|[\s\S]*?\| D \| wb3 \|[^\n]*\| (\d+) % / (\d+) % / (\d+) % \|", (6, 9, 4, 7, 5, 8, 2)),
-    ("the failure modes' coverage", "docs/sync.md", r"the median error is ([\d.]+) times the offset's stated 1-sigma\), where[\s\S]*?are generous \(([\d.]+) times q_body's\)",
-     "failure_modes.md", r"- physics offset: [^\n]*median error / 1-sigma ([\d.]+)\n- physics body: [^\n]*median error / 1-sigma ([\d.]+)"),
+    ("the failure modes' coverage", "docs/sync.md", r"the median error is ([\d.]+) times the offset's stated 1-sigma\), where[\s\S]*?its median\s+"
+     r"error is ([\d.]+) times q_body's 1-sigma, within 2 on (\d+) % of the passing physics runs and (\d+) % of the rig's\. North's, which\s+"
+     r"carries what the vertical leaves, is generous \(([\d.]+) times its 1-sigma\)",
+     "failure_modes.md", r"- physics offset: [^\n]*median error / 1-sigma ([\d.]+)\n- physics body: [^\n]*within 2 \d+ \((\d+)%\); [^\n]*median error / 1-sigma ([\d.]+)\n"
+     r"- physics north: [^\n]*median error / 1-sigma ([\d.]+)\n[\s\S]*?- rig body: [^\n]*within 2 \d+ \((\d+)%\)", (0, 2, 1, 4, 3)),
     ("BROAD's clock", "docs/sync.md", r"put the clock ([\d.]+)-([\d.]+) ms from the files' synchronisation", "audit_broad.md",
      r"\| 10_\w+ \| -([\d.]+) \+- [\d.]+ ms[\s\S]*?\| 30_\w+ \| -([\d.]+) \+- ", (1, 0)),
     ("the fast method against its goals", "docs/sync.md", r"the InertiaCube3-like stream misses the offset \(([\d.]+) ms\); both miss the drift\s+\((\d+) ppm and (\d+) ppm\)",
