@@ -25,7 +25,8 @@ LEVELS = (0.90, 0.95, 0.99)
 
 
 def main() -> None:
-    from imubench.report.paper import DEVICES, FITTED_METHODS, SCORINGS, TRIALS, interval_hits, reads_as, run_paper, run_summary, scorings
+    from imubench.experiments.paper import interval_hits, run_paper, run_summary
+    from imubench.report.paper import DEVICES, FITTED_METHODS, SCORINGS, TRIALS, reads_as, scorings
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=20)

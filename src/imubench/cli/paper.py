@@ -1,4 +1,4 @@
-"""``imubench paper``: the paper end to end (:func:`imubench.report.paper.paper`)."""
+"""``imubench paper``: the paper end to end (:func:`imubench.experiments.paper.paper`)."""
 
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ def add_arguments(pp: argparse.ArgumentParser, common: argparse.ArgumentParser) 
 def run(args: argparse.Namespace) -> None:
     from rich.console import Console
 
-    from imubench.report.paper import paper
+    from imubench.experiments.paper import paper
 
     console = Console(stderr=True, quiet=args.quiet)
     with console.status("imubench paper") as status:

@@ -1,5 +1,6 @@
-"""``imubench paper``: trials A-D in the virtual lab, the WB-3 EKF and the InertiaCube3 model, scored as
-the paper's Tables III-VI, every way of scoring side by side.
+"""``imubench paper``'s report: the paper's Tables III-VI of trials A-D in the virtual lab, the WB-3 EKF and the
+InertiaCube3 model, every way of scoring side by side, as :mod:`imubench.experiments.paper` ran and summarised them.
+This module renders (tables, CSV, results.json, figures, report.md); what it renders is run there.
 
 As a lab would: each seed is a rig (its trials share the mountings, the field and the Vicon); the
 rig is calibrated on its free-rotation trial B (:func:`imubench.pipeline.evaluation.calibrate`), and every
@@ -17,8 +18,6 @@ figures (PNG and PDF) and ``report.md``.
 from __future__ import annotations
 
 import platform
-import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,13 +26,9 @@ import numpy as np
 
 from imubench import __version__
 from imubench.core import rotations as rot
-from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries
-from imubench.pipeline import AlignOptions, Session, calibrate, evaluate
-from imubench.pipeline import broad_errors_rad, debiased_rms_ci, euler_errors_deg, rms
-from imubench.pipeline import DEFAULT_MAX_INTERVAL_S, DeviceScore, ScoreResult
-from imubench.sim import load_trial, parse_overrides, simulate
-from imubench.pipeline import Rig
+from imubench.pipeline import DeviceScore, Rig, ScoreResult
+from imubench.sim import load_trial
 
 TRIALS = ("A", "B", "C", "D")
 TABLES = {"A": "III", "B": "IV", "C": "V", "D": "VI"}
@@ -42,6 +37,8 @@ NAMES = {"WB-3": "wb3", "InertiaCube3": "ic3"}  # device label -> its name in th
 ESTIMATOR = "wb3"  # the WB-3's raw data go through the paper's R-adaptive EKF
 FITTED_METHODS = ("fast", "ga-dtw")  # the fitted alignment methods run beside the rig (not imubench.sync.methods.METHODS)
 WB3_RATES = (200.0, 100.0)  # paper section 4: the WB-3 at 200 Hz, and at 100 Hz
+#: Alignments drawn from each alignment's uncertainty for the intervals (:func:`imubench.experiments.paper.alignment_draws`).
+ALIGNMENT_DRAWS = 20
 #: the ways of scoring, in table order: label for the tables
 SCORINGS = {"rig": "rig (absolute)", "fast": "fast (fitted)", "ga-dtw": "GA+DTW (fitted)", "warped": "paper-style: along the DTW warp"}
 PAPER = {  # the paper's Tables III-VI (real hardware), RMS roll / pitch / yaw in degrees
@@ -73,92 +70,6 @@ class Run:
         return self.results[method].devices[NAMES[label]]
 
 
-def _errors(q_ref: np.ndarray, q_dev: np.ndarray) -> np.ndarray:
-    """Per-sample roll / pitch / yaw and total errors (T, 4), degrees."""
-    return np.column_stack([euler_errors_deg(q_ref, q_dev), np.degrees(broad_errors_rad(q_ref, q_dev).total)])
-
-
-def scored_errors(run: Run, label: str, scoring: str) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Per-sample errors (T, 4: roll, pitch, yaw, total; degrees) of one way of scoring, the true ones (on
-    the clock line, the true alignment), and whether roll, pitch and yaw are defined."""
-    dev = run.device(label, "ga-dtw" if scoring == "warped" else scoring)
-    true = _errors(dev.true_samples.q_ref_wxyz, dev.true_samples.q_dev_wxyz)
-    defined = not np.isnan(dev.errors.rms_roll_deg)
-    if scoring == "warped":
-        return _errors(*dev.details.warped(run.reference, dev.attitude)), true, defined
-    return _errors(dev.samples.q_ref_wxyz, dev.samples.q_dev_wxyz), true, defined
-
-
-#: Alignments drawn from each alignment's uncertainty for the intervals (:func:`alignment_draws`).
-ALIGNMENT_DRAWS = 20
-
-
-def alignment_draws(run: Run, label: str, scoring: str, n: int = ALIGNMENT_DRAWS, seed: int = 0) -> np.ndarray:
-    """The scored samples' errors (n, T, 4) under ``n`` alignments drawn from the alignment's own 1-sigma
-    uncertainties: ``q_world`` turned by a normal angle of ``world_deg`` (about the vertical for the rig, whose
-    north is what is uncertain; about a random axis otherwise), ``q_body`` by ``body_deg`` about a random axis,
-    the clock offset by ``offset_s`` (a NaN uncertainty: not drawn). Samples a drawn clock moves out of the
-    device's span keep their scored error. The paper-style (warped) scoring has none: its errors, once."""
-    from imubench.core.resample import slerp
-    from imubench.pipeline import Alignment
-
-    dev = run.device(label, "ga-dtw" if scoring == "warped" else scoring)
-    base = scored_errors(run, label, scoring)[0]
-    al = dev.alignment
-    if scoring == "warped" or al is None:
-        return base[None]
-    rng = np.random.default_rng([seed, run.seed, TRIALS.index(run.trial), DEVICES.index(label)])
-    u = al.uncertainty
-
-    def sigma(key: str) -> float:
-        v = float(u.get(key, float("nan")))
-        return v if np.isfinite(v) else 0.0
-
-    s_world, s_body, s_offset = np.radians(sigma("world_deg")), np.radians(sigma("body_deg")), sigma("offset_s")
-    t = dev.samples.t_s
-    out = np.empty((n, *base.shape))
-    for k in range(n):
-        if al.method == "rig":
-            turn_world = np.array([0.0, 0.0, rng.normal(0.0, s_world)])
-        else:
-            axis = rng.normal(size=3)
-            turn_world = axis / np.linalg.norm(axis) * rng.normal(0.0, s_world)
-        axis = rng.normal(size=3)
-        turn_body = axis / np.linalg.norm(axis) * rng.normal(0.0, s_body)
-        drawn = Alignment(rot.multiply(rot.from_rotvec(turn_world), al.q_world), rot.multiply(al.q_body, rot.from_rotvec(turn_body)),
-                          al.offset_s + rng.normal(0.0, s_offset), al.drift_ppm, al.method)
-        res = slerp(drawn.apply(dev.attitude, run.reference), t, max_interval_s=DEFAULT_MAX_INTERVAL_S)
-        errs = base.copy()
-        errs[res.keep] = _errors(dev.samples.q_ref_wxyz[res.keep], res.series.q_wxyz)
-        out[k] = errs
-    return out
-
-
-def run_paper(methods: tuple[str, ...], seeds: int, progress: Callable[[str], None] | None = None, *,
-              wb3_rate_hz: float = 200.0) -> list[Run]:
-    """Per seed: simulate trials A-D (the WB-3 at ``wb3_rate_hz``), calibrate the rig on trial B, and
-    evaluate every trial with the rig and with each fitted method."""
-    overrides = parse_overrides([f"wb3.rate_hz={wb3_rate_hz:g}"])
-    runs = []
-    for seed in range(seeds):
-        sims = {trial: simulate(load_trial(trial, overrides), seed) for trial in TRIALS}
-        sessions = {trial: Session.from_simulation(sim, tuple(NAMES.values())) for trial, sim in sims.items()}
-        if progress:
-            progress(f"seed {seed}: calibrating the rig on trial B")
-        rig = calibrate(sessions["B"])
-        options = AlignOptions(rig=rig)
-        for trial in TRIALS:
-            sim = sims[trial]
-            session = sessions[trial]
-            run = Run(trial, seed, rig, ic3_intervals_s=np.diff(sim.ic3.t_s), wb3_intervals_s=np.diff(sim.wb3.t_s))
-            for method in ("rig", *methods):
-                if progress:
-                    progress(f"trial {trial}, seed {seed}, {method}")
-                run.results[method] = evaluate(session, method=method, estimator=ESTIMATOR, options=options)
-            runs.append(run)
-    return runs
-
-
 def scorings(methods: tuple[str, ...]) -> tuple[str, ...]:
     """The ways of scoring a run of ``methods`` shows: the rig, each fitted method, the warped one with GA+DTW."""
     return ("rig", *methods, *(("warped",) if "ga-dtw" in methods else ()))
@@ -176,24 +87,6 @@ def _named(summary: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _pooled(runs: list[Run], trial: str, device: str, scoring: str) -> tuple[np.ndarray, np.ndarray, bool]:
-    """A table cell's scored and true errors (samples x roll/pitch/yaw/total, deg) over the seeds' samples, and
-    whether roll/pitch/yaw are defined."""
-    parts = [scored_errors(r, device, scoring) for r in runs if r.trial == trial]
-    return np.vstack([p[0] for p in parts]), np.vstack([p[1] for p in parts]), all(p[2] for p in parts)
-
-
-def _cell(runs: list[Run], trial: str, device: str, scoring: str) -> tuple[np.ndarray, np.ndarray, bool, np.ndarray, int]:
-    """:func:`_pooled`'s errors, with the errors under the alignments drawn from their uncertainty and the
-    bootstrap's block (one second of samples)."""
-    mine = [r for r in runs if r.trial == trial]
-    err, true, defined = _pooled(mine, trial, device, scoring)
-    rate = 1.0 / float(np.median(np.diff(mine[0].reference.t_s)))
-    draws = [alignment_draws(r, device, scoring) for r in mine]
-    stack = np.concatenate([np.broadcast_to(d, (max(len(x) for x in draws), *d.shape[1:])) for d in draws], axis=1)
-    return err, true, defined, stack, int(round(rate))
-
-
 def reads_as(scoring: str) -> str:
     """How a way of scoring's numbers read: ``"device error"`` (the rig's: the absolute error, with 95 %
     intervals of the device's error) or ``"lower bound"`` (a fitted scoring's: the fit absorbs the device's
@@ -202,67 +95,22 @@ def reads_as(scoring: str) -> str:
     return "device error" if scoring == "rig" else "lower bound"
 
 
-def interval_hits(runs: list[Run], trial: str, device: str, scoring: str, levels: tuple[float, ...]) -> dict[float, list[bool]]:
-    """Per nominal ``level``, whether each of the cell's intervals (roll, pitch, yaw where defined, and total; the
-    same bootstrap as :func:`run_summary`'s, at that level) holds the simulation's true error; a way of scoring
-    that :func:`reads_as` a device error only."""
-    if reads_as(scoring) != "device error":
-        raise ValueError(f"{scoring} scores are lower bounds, without intervals")
-    err, true, defined, stack, block = _cell(runs, trial, device, scoring)
-    truth = [rms(true[:, k]) for k in range(4)]
-    columns = range(4) if defined else (3,)
-    out = {}
-    for level in levels:
-        _, lo, hi = debiased_rms_ci(stack, err, block=block, n_boot=1000, level=level, seed=0)
-        out[level] = [bool(lo[k] <= truth[k] <= hi[k]) for k in columns]
-    return out
-
-
-def run_summary(runs: list[Run], trial: str, device: str, scoring: str) -> dict[str, Any]:
-    """RMS roll/pitch/yaw and total over the seeds' samples, how they read (:func:`reads_as`), the 95 % interval
-    of a device error (a block bootstrap of the samples in which each draw also takes one of the alignments drawn
-    from their uncertainty: :func:`alignment_draws`; null for a lower bound), and the true ones; roll/pitch/yaw
-    null where undefined. A device error is the RMS under the stated alignment less the bias its uncertainty adds,
-    the centre of its basic-bootstrap interval (:func:`~imubench.measures.metrics.debiased_rms_ci`); ``scored_rms_deg`` and
-    ``scored_total_rmse_deg`` keep the RMS under the stated alignment itself."""
-    if reads_as(scoring) == "device error":
-        err, true, defined, stack, block = _cell(runs, trial, device, scoring)
-        est, lo, hi = debiased_rms_ci(stack, err, block=block, n_boot=1000, seed=0)
-        ci = [[float(lo[k]), float(hi[k])] for k in range(4)]
-    else:
-        err, true, defined = _pooled(runs, trial, device, scoring)
-        ci = None
-    scored = [rms(err[:, k]) for k in range(4)]
-    values = [float(v) for v in est] if ci is not None else scored
-    return {
-        "reads_as": reads_as(scoring),
-        "rms_deg": values[:3] if defined else None,
-        "ci95_deg": ci[:3] if defined and ci else None,
-        "total_rmse_deg": values[3],
-        "scored_rms_deg": scored[:3] if defined else None,
-        "scored_total_rmse_deg": scored[3],
-        "total_ci95_deg": ci[3] if ci else None,
-        "true_rms_deg": [rms(true[:, k]) for k in range(3)],
-        "true_total_rmse_deg": rms(true[:, 3]),
-        "n_samples": int(len(err)),
-    }
-
-
-def write_outputs(runs: list[Run], methods: tuple[str, ...], out: Path, settings: dict[str, Any], *, overwrite: bool) -> dict[str, Any]:
-    """Tables (Markdown, CSV, JSON), figures and report.md in ``out``, written into a fresh folder
-    that replaces ``out`` when complete (an existing ``out`` needs ``overwrite`` and a results.json)."""
+def write_outputs(runs: list[Run], methods: tuple[str, ...], summary: dict[str, Any], out: Path, settings: dict[str, Any], *,
+                  overwrite: bool) -> dict[str, Any]:
+    """Tables (Markdown, CSV, JSON), figures and report.md in ``out`` of the runs and their cells' ``summary`` (scoring ->
+    trial -> device -> :func:`imubench.experiments.paper.run_summary`), written into a fresh folder that replaces ``out``
+    when complete (an existing ``out`` needs ``overwrite`` and a results.json)."""
     from imubench.io.results import new_folder
 
     with new_folder(out, overwrite=overwrite, marker="results.json") as tmp:
-        return _write_outputs(runs, methods, tmp, settings)
+        return _write_outputs(runs, methods, summary, tmp, settings)
 
 
-def _write_outputs(runs: list[Run], methods: tuple[str, ...], out: Path, settings: dict[str, Any]) -> dict[str, Any]:
+def _write_outputs(runs: list[Run], methods: tuple[str, ...], summary: dict[str, Any], out: Path, settings: dict[str, Any]) -> dict[str, Any]:
     from imubench.io.results import write_csv, write_json, write_text
     from imubench.report import figures
 
     shown = scorings(methods)
-    summary = {m: {t: {d: run_summary(runs, t, d, m) for d in DEVICES} for t in TRIALS} for m in shown}
     alignments = [
         {"trial": r.trial, "seed": r.seed, "device": d, "method": m,
          "alignment": r.device(d, m).alignment.as_dict(),
@@ -418,7 +266,6 @@ def _versus_paper(summary: dict) -> list[str]:
 
 
 def _report(tables_md: str, figs: dict[str, str], runs: list[Run], methods: tuple[str, ...], summary: dict, settings: dict[str, Any]) -> str:
-    from imubench.core import rotations as rot
 
     shown = scorings(methods)
     lines = ["# imubench paper report", "",
@@ -452,20 +299,3 @@ def _report(tables_md: str, figs: dict[str, str], runs: list[Run], methods: tupl
     return "\n".join(lines)
 
 
-def paper(out: Path, method: str = "fast", seeds: int = 1, *, wb3_rate_hz: float = 200.0, overwrite: bool = False,
-          progress: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """Run the whole job and write its outputs; returns the results document."""
-    if method not in (*FITTED_METHODS, "both"):
-        raise ImubenchError(f"unknown method {method!r}: expected fast, ga-dtw or both")
-    if not (isinstance(seeds, int) and seeds >= 1):
-        raise ImubenchError(f"--seeds must be a positive integer, got {seeds!r}")
-    if wb3_rate_hz not in WB3_RATES:
-        raise ImubenchError(f"--wb3-rate must be one of the paper's rates {[f'{r:g}' for r in WB3_RATES]} Hz, got {wb3_rate_hz:g}")
-    from imubench.io.results import check_new_folder
-
-    out = check_new_folder(out, overwrite=overwrite, marker="results.json")
-    methods = FITTED_METHODS if method == "both" else (method,)
-    start = time.perf_counter()
-    runs = run_paper(methods, seeds, progress, wb3_rate_hz=wb3_rate_hz)
-    settings = {"method": method, "seeds": seeds, "wb3_rate_hz": wb3_rate_hz, "runtime_s": time.perf_counter() - start, "trials": list(TRIALS)}
-    return write_outputs(runs, methods, out, settings, overwrite=overwrite)
