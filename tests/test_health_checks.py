@@ -235,10 +235,16 @@ def test_a_check_of_unknown_kinds_is_refused_naming_them():
     from imubench.health import Check
 
     with pytest.raises(ImubenchError, match=r"check 'mine': kinds \['raw', 'frames'\]: expected some of \['raw', 'attitude', 'reference', 'alignment'\]"):
-        Check("mine", ("raw", "frames"), lambda t: [])
+        Check(id="mine",
+              kinds=("raw", "frames"),
+              run=lambda t: [])
     with pytest.raises(ImubenchError, match=r"check 'none': kinds \[\]"):
-        Check("none", (), lambda t: [])
-    assert Check("fine", ("raw", "alignment"), lambda t: []).kinds == ("raw", "alignment")
+        Check(id="none",
+              kinds=(),
+              run=lambda t: [])
+    assert Check(id="fine",
+                 kinds=("raw", "alignment"),
+                 run=lambda t: []).kinds == ("raw", "alignment")
 
 
 def test_an_alignment_check_is_made_of_its_key_stream_and_message():

@@ -90,7 +90,7 @@ class Target:
     device: str = ""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Check:
     """A data-health check.
 

@@ -231,32 +231,79 @@ def _alignment_spans(key: str, stream: str, check: str, message: str) -> Callabl
 
 
 # the built-in checks, in the order they run (imubench.health.BUILTIN)
-SATURATION = Check("saturation", ("raw",), lambda t: _saturation(t.series, t.stream), True,
-                   {"min_run_samples": SATURATION_RUN, "typical_runs": 3},
-                   "raw samples stuck at the extreme of an axis, in two or more runs (or one long one)")
-REPEATED = Check("repeated", ("raw", "attitude", "reference"), lambda t: _repeated_of(t), True, {"min_run_samples": REPEAT_RUN},
-                 "raw rows or attitudes identical to the previous one, 5 or more in a row")
-CLOCK_JUMP = Check("clock_jump", ("raw", "attitude", "reference"), lambda t: _intervals(t.series.t_s, t.stream, t.series.clock, "clock_jump"),
-                   False, {"median_intervals": JUMP_FACTOR, "min_s": JUMP_MIN_S}, "intervals over 1 s and over 100 times the median")
-GAP = Check("gap", ("raw", "attitude", "reference"), lambda t: _intervals(t.series.t_s, t.stream, t.series.clock, "gap"), False,
-            {"median_intervals": GAP_FINDING_FACTOR, "min_s": GAP_FINDING_MIN_S}, "intervals over 10 times the median (and over 50 ms)")
-JITTER = Check("jitter", ("raw",), _jitter, False, {"interval_share": JITTER_FINDING},
-               "raw stamps that stray from one rate's line by over a tenth of an interval (a host's stamps)")
-MAGNITUDE = Check("magnitude", ("raw",), _magnitude, False, {"gravity_tolerance": GRAVITY_TOLERANCE, "field_uT": FIELD_UT},
-                  "an accelerometer norm at rest off gravity, a field outside 15-100 uT")
-GLITCH = Check("glitch", ("reference",), _glitch, True, {"max_rigid_rate_rad_s": MAX_RIGID_RATE_RAD_S, "glitch_span_s": GLITCH_SPAN_S},
-               "reference steps no rigid body makes (marker swaps, a flipped fit)")
-RIGID_FIT = Check("rigid_fit", ("reference",), _rigid_fit, True, {"max_fit_residual_m": MAX_FIT_RESIDUAL_M},
-                  "reference frames whose markers miss the rigid layout (findings named glitch)")
-GAP_FILLED = Check("gap_filled", ("reference",), _gap_filled, True, {},
-                   "reference frames whose every marker moves as one cubic: spans filled by a spline")
-UNITS = Check("units", ("raw",), lambda t: check_units(t.series, t.reference, t.stream), False, {"ratio": (1 / 3, 3)},
-              "a gyro whose rates are 57 times (or 1/57) the reference's: deg/s")
-REFERENCE_RATE = Check("reference_rate", ("alignment",), _alignment_spans(
+SATURATION = Check(id="saturation",
+                   kinds=("raw",),
+                   run=lambda t: _saturation(t.series, t.stream),
+                   maskable=True,
+                   thresholds={"min_run_samples": SATURATION_RUN, "typical_runs": 3},
+                   summary="raw samples stuck at the extreme of an axis, in two or more runs (or one long one)")
+REPEATED = Check(id="repeated",
+                 kinds=("raw", "attitude", "reference"),
+                 run=lambda t: _repeated_of(t),
+                 maskable=True,
+                 thresholds={"min_run_samples": REPEAT_RUN},
+                 summary="raw rows or attitudes identical to the previous one, 5 or more in a row")
+CLOCK_JUMP = Check(id="clock_jump",
+                   kinds=("raw", "attitude", "reference"),
+                   run=lambda t: _intervals(t.series.t_s, t.stream, t.series.clock, "clock_jump"),
+                   maskable=False,
+                   thresholds={"median_intervals": JUMP_FACTOR, "min_s": JUMP_MIN_S},
+                   summary="intervals over 1 s and over 100 times the median")
+GAP = Check(id="gap",
+            kinds=("raw", "attitude", "reference"),
+            run=lambda t: _intervals(t.series.t_s, t.stream, t.series.clock, "gap"),
+            maskable=False,
+            thresholds={"median_intervals": GAP_FINDING_FACTOR, "min_s": GAP_FINDING_MIN_S},
+            summary="intervals over 10 times the median (and over 50 ms)")
+JITTER = Check(id="jitter",
+               kinds=("raw",),
+               run=_jitter,
+               maskable=False,
+               thresholds={"interval_share": JITTER_FINDING},
+               summary="raw stamps that stray from one rate's line by over a tenth of an interval (a host's stamps)")
+MAGNITUDE = Check(id="magnitude",
+                  kinds=("raw",),
+                  run=_magnitude,
+                  maskable=False,
+                  thresholds={"gravity_tolerance": GRAVITY_TOLERANCE, "field_uT": FIELD_UT},
+                  summary="an accelerometer norm at rest off gravity, a field outside 15-100 uT")
+GLITCH = Check(id="glitch",
+               kinds=("reference",),
+               run=_glitch,
+               maskable=True,
+               thresholds={"max_rigid_rate_rad_s": MAX_RIGID_RATE_RAD_S, "glitch_span_s": GLITCH_SPAN_S},
+               summary="reference steps no rigid body makes (marker swaps, a flipped fit)")
+RIGID_FIT = Check(id="rigid_fit",
+                  kinds=("reference",),
+                  run=_rigid_fit,
+                  maskable=True,
+                  thresholds={"max_fit_residual_m": MAX_FIT_RESIDUAL_M},
+                  summary="reference frames whose markers miss the rigid layout (findings named glitch)")
+GAP_FILLED = Check(id="gap_filled",
+                   kinds=("reference",),
+                   run=_gap_filled,
+                   maskable=True,
+                   thresholds={},
+                   summary="reference frames whose every marker moves as one cubic: spans filled by a spline")
+UNITS = Check(id="units",
+              kinds=("raw",),
+              run=lambda t: check_units(t.series, t.reference, t.stream),
+              maskable=False,
+              thresholds={"ratio": (1 / 3, 3)},
+              summary="a gyro whose rates are 57 times (or 1/57) the reference's: deg/s")
+REFERENCE_RATE = Check(id="reference_rate",
+                       kinds=("alignment",),
+                       run=_alignment_spans(
     "reference_rate_spans_s", "reference", "reference_rate", "the reference turns otherwise than the gyro (by more than 0.1 rad/s "
     "and 10 times the recording's median difference): a span filled across a gap, or markers swapped; its attitude is not the rig's"),
-    True, {"rad_s": 0.1, "median_differences": 10}, "(after the alignment) reference spans that turn otherwise than the gyro")
-MAGNETIC_DISTURBANCE = Check("magnetic_disturbance", ("alignment",), _alignment_spans(
+                       maskable=True,
+                       thresholds={"rad_s": 0.1, "median_differences": 10},
+                       summary="(after the alignment) reference spans that turn otherwise than the gyro")
+MAGNETIC_DISTURBANCE = Check(id="magnetic_disturbance",
+                             kinds=("alignment",),
+                             run=_alignment_spans(
     "field_disturbed_spans_s", "{name} (raw)", "magnetic_disturbance", "the magnetometer does not measure the recording's fixed field: "
     "a magnet or iron near the path or on the device; a magnetic estimator's heading is disturbed there"),
-    True, {}, "(after the alignment) spans where the field is not the recording's fixed field")
+                             maskable=True,
+                             thresholds={},
+                             summary="(after the alignment) spans where the field is not the recording's fixed field")

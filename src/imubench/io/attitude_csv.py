@@ -95,4 +95,11 @@ def write(series: AttitudeSeries, path: str | os.PathLike[str], *, overwrite: bo
 
 
 #: This format in :data:`imubench.io.FORMATS`.
-FORMAT = Format(NAME, read, True, by_first_line(sniff), write, AttitudeSeries, (".csv",), "a header t_s,qw,qx,qy,qz (attitude CSV)")
+FORMAT = Format(name=NAME,
+                read=read,
+                text=True,
+                detect=by_first_line(sniff),
+                write=write,
+                series_type=AttitudeSeries,
+                suffixes=(".csv",),
+                describes="a header t_s,qw,qx,qy,qz (attitude CSV)")

@@ -160,4 +160,11 @@ def write(
 
 
 #: This format in :data:`imubench.io.FORMATS`.
-FORMAT = Format(NAME, read, False, by_head(sniff_bytes), None, None, (".hdf5", ".h5"), "a BROAD HDF5 file")
+FORMAT = Format(name=NAME,
+                read=read,
+                text=False,
+                detect=by_head(sniff_bytes),
+                write=None,
+                series_type=None,
+                suffixes=(".hdf5", ".h5"),
+                describes="a BROAD HDF5 file")

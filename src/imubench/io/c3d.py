@@ -148,5 +148,11 @@ def write(series: MarkerSeries, path: str | os.PathLike[str], *, rate_hz: float 
 
 
 #: This format in :data:`imubench.io.FORMATS`.
-FORMAT = Format(NAME, read, False, lambda probe: not probe.is_dir and (probe.path.suffix.lower() == ".c3d" or (sniff_bytes(probe.head) and b"\x00" in probe.head)),
-                write, MarkerSeries, (".c3d",), "a C3D file")
+FORMAT = Format(name=NAME,
+                read=read,
+                text=False,
+                detect=lambda probe: not probe.is_dir and (probe.path.suffix.lower() == ".c3d" or (sniff_bytes(probe.head) and b"\x00" in probe.head)),
+                write=write,
+                series_type=MarkerSeries,
+                suffixes=(".c3d",),
+                describes="a C3D file")

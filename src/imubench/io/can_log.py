@@ -519,4 +519,11 @@ def _write_csv_log(path: str | os.PathLike[str], blocks: Iterable[tuple[NDArray[
 
 
 #: This format in :data:`imubench.io.FORMATS`.
-FORMAT = Format(NAME, read, False, by_head(sniff_bytes), write, ImuSeries, (".blf", ".asc", ".can.csv", ".log"), "a WB-3 CAN log")
+FORMAT = Format(name=NAME,
+                read=read,
+                text=False,
+                detect=by_head(sniff_bytes),
+                write=write,
+                series_type=ImuSeries,
+                suffixes=(".blf", ".asc", ".can.csv", ".log"),
+                describes="a WB-3 CAN log")

@@ -77,5 +77,12 @@ def read(path: str | os.PathLike[str]) -> Recording:
 
 
 #: This format in :data:`imubench.io.FORMATS`.
-FORMAT = Format(NAME, read, False, lambda probe: probe.is_dir and root_of(probe.path) is not None, None, None, (), "",
-                "a EuRoC/ASL dataset (with mav0/)")
+FORMAT = Format(name=NAME,
+                read=read,
+                text=False,
+                detect=lambda probe: probe.is_dir and root_of(probe.path) is not None,
+                write=None,
+                series_type=None,
+                suffixes=(),
+                describes="",
+                folder_describes="a EuRoC/ASL dataset (with mav0/)")

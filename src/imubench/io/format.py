@@ -32,7 +32,7 @@ class Probe:
     first_line: str | None = None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Format:
     """A file format.
 

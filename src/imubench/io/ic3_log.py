@@ -96,5 +96,11 @@ class Appender(TableAppender):
 
 
 #: This format in :data:`imubench.io.FORMATS`.
-FORMAT = Format(NAME, read, True, by_first_line(sniff), write, AttitudeSeries, (".ic3.csv",),
-                "host_time_s,yaw_deg,pitch_deg,roll_deg (InertiaCube3 log)")
+FORMAT = Format(name=NAME,
+                read=read,
+                text=True,
+                detect=by_first_line(sniff),
+                write=write,
+                series_type=AttitudeSeries,
+                suffixes=(".ic3.csv",),
+                describes="host_time_s,yaw_deg,pitch_deg,roll_deg (InertiaCube3 log)")

@@ -94,4 +94,11 @@ class Appender(TableAppender):
 
 
 #: This format in :data:`imubench.io.FORMATS`.
-FORMAT = Format(NAME, read, True, by_first_line(sniff), write, ImuSeries, (".csv",), "t_s,gyr_x_rad_s,... (raw IMU CSV)")
+FORMAT = Format(name=NAME,
+                read=read,
+                text=True,
+                detect=by_first_line(sniff),
+                write=write,
+                series_type=ImuSeries,
+                suffixes=(".csv",),
+                describes="t_s,gyr_x_rad_s,... (raw IMU CSV)")

@@ -225,5 +225,12 @@ def _field_for(frame: str, t: np.ndarray, mags: dict[str, dict[str, Any]], *, fi
 
 
 #: This format in :data:`imubench.io.FORMATS`.
-FORMAT = Format(NAME, read, False, lambda probe: is_bag(probe.path) if probe.is_dir else sniff_bytes(probe.head), None, None, (".bag",),
-                "a ROS 1 bag (a ROS 2 bag is a folder)", "a ROS 2 bag (with metadata.yaml)")
+FORMAT = Format(name=NAME,
+                read=read,
+                text=False,
+                detect=lambda probe: is_bag(probe.path) if probe.is_dir else sniff_bytes(probe.head),
+                write=None,
+                series_type=None,
+                suffixes=(".bag",),
+                describes="a ROS 1 bag (a ROS 2 bag is a folder)",
+                folder_describes="a ROS 2 bag (with metadata.yaml)")

@@ -84,4 +84,11 @@ def write(series: AttitudeSeries, path: str | os.PathLike[str], *, overwrite: bo
 
 
 #: This format in :data:`imubench.io.FORMATS`.
-FORMAT = Format(NAME, read, True, by_first_line(sniff), write, AttitudeSeries, (".tum", ".txt"), "a TUM trajectory (timestamp tx ty tz qx qy qz qw)")
+FORMAT = Format(name=NAME,
+                read=read,
+                text=True,
+                detect=by_first_line(sniff),
+                write=write,
+                series_type=AttitudeSeries,
+                suffixes=(".tum", ".txt"),
+                describes="a TUM trajectory (timestamp tx ty tz qx qy qz qw)")

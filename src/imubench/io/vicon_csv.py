@@ -202,4 +202,11 @@ def write(
 
 
 #: This format in :data:`imubench.io.FORMATS`.
-FORMAT = Format(NAME, read, True, by_first_line(sniff), write, MarkerSeries, (".csv",), "a Vicon Nexus CSV export (Trajectories)")
+FORMAT = Format(name=NAME,
+                read=read,
+                text=True,
+                detect=by_first_line(sniff),
+                write=write,
+                series_type=MarkerSeries,
+                suffixes=(".csv",),
+                describes="a Vicon Nexus CSV export (Trajectories)")

@@ -15,7 +15,7 @@ Pure numpy; no I/O.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -105,15 +105,14 @@ def synchronised_check(devices: dict, reference: AttitudeSeries, raw: Mapping[st
 AbsoluteFit = tuple[str, Alignment | ImubenchError]
 
 
-def absolute_jobs(names: Iterable[str], fit_reference: AttitudeSeries, estimated: Mapping[str, AttitudeSeries],
-                  attitudes: Mapping[str, AttitudeSeries], raw: Mapping[str, ImuSeries], truths: Mapping[str, Alignment] | None,
-                  options: AlignOptions, latency_s: Mapping[str, Mapping[str, Any]] | None = None
-                  ) -> dict[str, tuple[AlignMethod, Callable[[], AbsoluteFit]]]:
-    """For each device of ``names`` that has one, the method of its absolute alignment (the rig's with ``options.rig``, else
+def absolute_jobs(fit_reference: AttitudeSeries, estimated: Mapping[str, AttitudeSeries], attitudes: Mapping[str, AttitudeSeries],
+                  raw: Mapping[str, ImuSeries], truths: Mapping[str, Alignment] | None, options: AlignOptions,
+                  latency_s: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, tuple[AlignMethod, Callable[[], AbsoluteFit]]]:
+    """For each device of ``attitudes`` that has one, the method of its absolute alignment (the rig's with ``options.rig``, else
     physics for a raw device) and the job that fits it on ``fit_reference``, giving what :func:`absolute_scores` takes: the
     jobs are their own, so they may run beside the fitted alignments (:func:`imubench.core.threads.in_threads`)."""
     jobs = {}
-    for name in names:
+    for name in attitudes:
         method = "rig" if options.rig is not None and name in options.rig.devices else "physics" if name in raw else None
         if method is None:
             continue

@@ -148,7 +148,7 @@ def evaluate(
                                raw.get(name), (truths or {}).get(name), (options.held or {}).get(name), options, session.latency_s.get(name))
             for name, attitude in (attitudes.items() if spec.fit is not None else ())
         }
-        absolute = absolute_jobs(attitudes, fit_reference, estimated, attitudes, raw, truths, options, session.latency_s) if spec.fitted else {}
+        absolute = absolute_jobs(fit_reference, estimated, attitudes, raw, truths, options, session.latency_s) if spec.fitted else {}
         jobs = [functools.partial(run_fit, spec, r) for r in requests.values()] + [job for _, job in absolute.values()]
         done = in_threads(jobs, enabled=spec.threads and all(m.threads for m, _ in absolute.values()) and worth_threads(len(reference)))
         fits: dict[str, Fit] = dict(zip(requests, done[:len(requests)]))

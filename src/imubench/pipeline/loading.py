@@ -232,8 +232,9 @@ def load_session(
     paths = list(dict.fromkeys(io.split_stream(spec)[0] for spec in read))
     with stages("digests"):
         inputs = tuple(io.describe_file(p) for p in paths)
-    return Session(delayed(ref.series, reference_delay_s), {name: item.series for name, item in loaded.items()}, truth, tuple(attribution), tuple(skipped), latency,
-                   findings, inputs, reference_delay_s, stages.seconds)
+    return Session(delayed(ref.series, reference_delay_s), {name: item.series for name, item in loaded.items()}, truth=truth,
+                   attribution=tuple(attribution), skipped=tuple(skipped), latency_s=latency, findings=findings, inputs=inputs,
+                   reference_delay_s=reference_delay_s, timing_s=stages.seconds)
 
 
 def _reference_ahead(spec: str, device_specs: Sequence[str], marker_method: str,

@@ -58,8 +58,14 @@ def write(series: AttitudeSeries, path: str | os.PathLike[str], *, overwrite: bo
             fh.write("\t".join(repr(float(v)) for v in (t, *q)) + "\n")
 
 
-FORMAT = Format("quat-tsv", read, True, by_first_line(_sniff), write, AttitudeSeries, (".qtsv",),
-                "a tab-separated time, w, x, y, z table (quat-tsv)")
+FORMAT = Format(name="quat-tsv",
+                read=read,
+                text=True,
+                detect=by_first_line(_sniff),
+                write=write,
+                series_type=AttitudeSeries,
+                suffixes=(".qtsv",),
+                describes="a tab-separated time, w, x, y, z table (quat-tsv)")
 
 
 # -- an alignment method: files synchronised and in one body frame; only q_world is fitted ------------------
@@ -99,8 +105,12 @@ def _long_rest(target: Target) -> list[Finding]:
                             f"slower than {REST_RAD_S:g} rad/s: nothing to align on there", att.t_s, rests, att.clock, False)]
 
 
-CHECK = Check("long_rest", ("reference",), _long_rest, False, {"rest_rad_s": REST_RAD_S, "min_rest_s": MIN_REST_S},
-              "reference spans at rest longer than 5 s")
+CHECK = Check(id="long_rest",
+              kinds=("reference",),
+              run=_long_rest,
+              maskable=False,
+              thresholds={"rest_rad_s": REST_RAD_S, "min_rest_s": MIN_REST_S},
+              summary="reference spans at rest longer than 5 s")
 
 
 # -- an estimator: the gyro integrated from the identity ------------------------------------------------------
