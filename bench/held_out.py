@@ -41,7 +41,7 @@ def main() -> None:
             true = dev.true_samples
             held = true.t_s > half
             true_held = attitude_errors(true.q_ref_wxyz[held], true.q_dev_wxyz[held]).total_rmse_deg
-            rows.append((trial, seed, cv["in_sample"]["total_rmse_deg"], cv["held_out"]["total_rmse_deg"], true_held))
+            rows.append((trial, seed, cv.in_sample.total_rmse_deg, cv.held_out.total_rmse_deg, true_held))
             print(rows[-1], flush=True)
     lines = ["# Held-out scoring against the truth", "",
              f"`python bench/held_out.py --seeds {args.seeds}` ({time.perf_counter() - start:.0f} s): the WB-3 EKF, the fast method fitted on the "

@@ -173,11 +173,11 @@ def test_held_rotations_are_kept_and_only_the_clock_is_estimated(sim_d):
 def test_fit_on_reports_in_sample_and_held_out_errors(sim_d):
     result = ev.evaluate(load_session(sim_d), method="fast", options=ev.AlignOptions(fit_on=[(0.0, 20.0)]))
     cv = result.devices["ic3"].cross_validation
-    assert cv["fit_on_s"] == [[0.0, 20.0]]
-    n_in, n_out = cv["in_sample"]["n_samples"], cv["held_out"]["n_samples"]
+    assert cv.fit_on_s == ((0.0, 20.0),) and result.devices["ic3"].as_dict()["cross_validation"]["fit_on_s"] == [[0.0, 20.0]]
+    n_in, n_out = cv.in_sample.n_samples, cv.held_out.n_samples
     assert n_in + n_out == result.devices["ic3"].errors.n_samples and n_in > 0 and n_out > 0
     total = result.devices["ic3"].errors.total_rmse_deg
-    pooled = np.sqrt((n_in * cv["in_sample"]["total_rmse_deg"] ** 2 + n_out * cv["held_out"]["total_rmse_deg"] ** 2) / (n_in + n_out))
+    pooled = np.sqrt((n_in * cv.in_sample.total_rmse_deg ** 2 + n_out * cv.held_out.total_rmse_deg ** 2) / (n_in + n_out))
     assert pooled == pytest.approx(total, rel=1e-12)
 
 

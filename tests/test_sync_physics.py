@@ -357,18 +357,19 @@ def test_a_fitted_score_reports_the_absolute_one_beside_it(rig_b):
     fast = ev.evaluate(session_b, method="fast", estimator="wb3").devices["wb3"]
     physics = ev.evaluate(session_b, method="physics", estimator="wb3").devices["wb3"]
     a = fast.absolute
-    assert a["method"] == "physics" and a["total_rmse_deg"] == physics.errors.total_rmse_deg
-    assert a["absorbed_total_deg"] == pytest.approx(physics.errors.total_rmse_deg - fast.errors.total_rmse_deg, abs=1e-12)
-    assert a["absorbed_total_deg"] > 0.1 and 0.3 < a["absorbed_mean_error_deg"] < 5.0  # the fit hid the filter's mean error
-    assert abs(a["absorbed_mean_error_deg"] - np.degrees(rot.angle_between(fast.alignment.q_world, physics.alignment.q_world))) < 0.3
+    assert a.method == "physics" and a.errors.total_rmse_deg == physics.errors.total_rmse_deg
+    assert a.absorbed_total_deg == pytest.approx(physics.errors.total_rmse_deg - fast.errors.total_rmse_deg, abs=1e-12)
+    assert a.absorbed_total_deg > 0.1 and 0.3 < a.absorbed_mean_error_deg < 5.0  # the fit hid the filter's mean error
+    assert abs(a.absorbed_mean_error_deg - np.degrees(rot.angle_between(fast.alignment.q_world, physics.alignment.q_world))) < 0.3
+    assert fast.as_dict()["absolute"]["total_rmse_deg"] == a.errors.total_rmse_deg  # the JSON reads as before
     rig = load_rig(rig_file)
     session_c = load_session(trial_c, raw=True)
     c = ev.evaluate(session_c, method="fast", estimator="wb3", options=ev.AlignOptions(rig=rig)).devices
     for name in ("wb3", "ic3"):
         assert math.isnan(c[name].errors.rms_roll_deg) and math.isnan(c[name].errors.rms_yaw_deg)  # single-axis, split open
-        assert c[name].absolute["method"] == "rig" and c[name].absolute["rms_deg"]["yaw"] > 0  # defined with the rig
+        assert c[name].absolute.method == "rig" and c[name].absolute.errors.rms_yaw_deg > 0  # defined with the rig
     no_rig = ev.evaluate(session_c, method="fast", estimator="wb3").devices["ic3"].absolute
-    assert no_rig["method"] is None and "attitude-only" in no_rig["unavailable"]
+    assert no_rig.method is None and "attitude-only" in no_rig.unavailable
 
 
 def test_physics_on_real_data_lands_near_the_datasets_own_alignment():

@@ -30,7 +30,7 @@ def _axis_angle(q: Any) -> str:
 def score_rows(result: ScoreResult) -> tuple[list[str], list[list[str]]]:
     """The device table: its header and one row of cells per device ("-": undefined; "failed": no score)."""
     with_truth = result.align != "truth" and any(d.true_errors is not None for d in result.devices.values())
-    with_absolute = any(d.absolute and "total_rmse_deg" in d.absolute for d in result.devices.values())
+    with_absolute = any(d.absolute is not None and d.absolute.errors is not None for d in result.devices.values())
     cols = (["device", "roll", "pitch", "yaw", "total", "heading", "inclination", "samples"] + (["absolute total"] if with_absolute else [])
             + (["true total"] if with_truth else []))
     rows = []
@@ -43,7 +43,8 @@ def score_rows(result: ScoreResult) -> tuple[list[str], list[list[str]]]:
             name,
             *(_deg(v) for v in (e.rms_roll_deg, e.rms_pitch_deg, e.rms_yaw_deg, e.total_rmse_deg, e.heading_rmse_deg, e.inclination_rmse_deg)),
             str(e.n_samples),
-            *([_deg(dev.absolute["total_rmse_deg"]) if dev.absolute and "total_rmse_deg" in dev.absolute else "-"] if with_absolute else []),
+            *([_deg(dev.absolute.errors.total_rmse_deg) if dev.absolute is not None and dev.absolute.errors is not None else "-"]
+              if with_absolute else []),
             *([f"{dev.true_errors.total_rmse_deg:.3f}" if dev.true_errors else "-"] if with_truth else []),
         ])
     return cols, rows
@@ -64,10 +65,11 @@ def csv_rows(result: ScoreResult) -> list[list[object]]:
     for name, dev in result.devices.items():
         e, al, ok = dev.errors, dev.alignment, dev.status == "ok"
         values = (e.rms_roll_deg, e.rms_pitch_deg, e.rms_yaw_deg, e.total_rmse_deg, e.heading_rmse_deg, e.inclination_rmse_deg)
-        absolute = dev.absolute or {}
+        absolute = dev.absolute
+        absolute_total = absolute.errors.total_rmse_deg if absolute is not None and absolute.errors is not None else None
         health = sorted({f.check for f in result.health if f.stream in ("reference", name, f"{name} (raw)")})
         rows.append([name, dev.status, *(num(v) if ok else "" for v in values), e.n_samples,
-                     num(absolute.get("total_rmse_deg")) if ok else "", absolute.get("method") or "",
+                     num(absolute_total) if ok else "", (absolute.method if absolute is not None else None) or "",
                      num(dev.true_errors.total_rmse_deg) if ok and dev.true_errors else "",
                      "; ".join(al.failure) if al is not None else "", "; ".join(f.split(":")[0] for f in al.flags) if al is not None else "",
                      "; ".join(health)])
@@ -178,22 +180,22 @@ def print_score(result: ScoreResult, fmt: str = "table") -> None:
             console.print(f"  {name}: declared sensor latency taken out of the clock: gyro {gyr} ms")
         for flag in al.flags:
             console.print(f"  {name}: {flag}")
-        if dev.cross_validation:
+        if dev.cross_validation is not None:
             cv = dev.cross_validation
-            spans = ", ".join(f"{a:g}:{b:g}" for a, b in cv["fit_on_s"])
-            console.print(f"  {name}: fitted on {spans} s: total {cv['in_sample']['total_rmse_deg']:.3f} deg there (in-sample), "
-                          f"{cv['held_out']['total_rmse_deg']:.3f} deg on the rest (held out)", highlight=False)
+            spans = ", ".join(f"{a:g}:{b:g}" for a, b in cv.fit_on_s)
+            console.print(f"  {name}: fitted on {spans} s: total {cv.in_sample.total_rmse_deg:.3f} deg there (in-sample), "
+                          f"{cv.held_out.total_rmse_deg:.3f} deg on the rest (held out)", highlight=False)
         for reason in al.failure:
             console.print(f"  [red]{name}: alignment failed: {reason}[/red]", highlight=False)
         if al.status != "ok":
             console.print(f"  [red]{name}: not scored; its errors ({dev.errors.total_rmse_deg:.2f} deg total) are kept in the JSON "
                           "only as \"unreliable\"[/red]", highlight=False)
-        if dev.absolute and "total_rmse_deg" in dev.absolute:
-            a = dev.absolute
-            console.print(f"  {name}: the fit absorbed a mean error of {a['absorbed_mean_error_deg']:.2f} deg: absolute ({a['method']}) "
-                          f"total {a['total_rmse_deg']:.3f} deg, {a['absorbed_total_deg']:+.3f} deg on the fitted score")
-        elif dev.absolute:
-            console.print(f"  {name}: no absolute score ({dev.absolute['method'] or 'attitude only'}): {dev.absolute['unavailable']}")
+        a = dev.absolute
+        if a is not None and a.errors is not None:
+            console.print(f"  {name}: the fit absorbed a mean error of {a.absorbed_mean_error_deg:.2f} deg: absolute ({a.method}) "
+                          f"total {a.errors.total_rmse_deg:.3f} deg, {a.absorbed_total_deg:+.3f} deg on the fitted score")
+        elif a is not None:
+            console.print(f"  {name}: no absolute score ({a.method or 'attitude only'}): {a.unavailable}")
     if result.health:
         console.print("[yellow]data health:[/yellow]", highlight=False)
         for finding in result.health:

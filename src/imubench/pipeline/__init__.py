@@ -30,6 +30,7 @@ _FACE: dict[str, str] = {
     "Acceptance": "imubench.sync", "Alignment": "imubench.sync", "Rig": "imubench.sync.rig",
     "GaDtwSettings": "imubench.sync.ga_dtw", "RIG_TOLERANCE_DEG": "imubench.sync.calibrate",
     "ScoreResult": "imubench.pipeline.score", "DeviceScore": "imubench.pipeline.score", "FromStart": "imubench.pipeline.score",
+    "AbsoluteScore": "imubench.pipeline.score", "CrossValidation": "imubench.pipeline.score",
     "per_sample_errors": "imubench.pipeline.score", "resolve_intervals": "imubench.pipeline.score",
     "DEFAULT_MAX_INTERVAL_S": "imubench.pipeline.score",
     "group_of": "imubench.pipeline.groups",

@@ -24,7 +24,7 @@ from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.measures.over_time import DEFAULT_WINDOWS
-from imubench.pipeline.score import MaskSpec, score
+from imubench.pipeline.score import AbsoluteScore, MaskSpec, score
 from imubench.sync.alignment import Acceptance, Alignment
 from imubench.sync.methods import METHODS, AlignMethod, AlignOptions, AlignRequest, run_fit
 
@@ -139,8 +139,8 @@ def absolute_scores(devices: dict, reference: AttitudeSeries, fits: Mapping[str,
     out = {}
     for name, dev in devices.items():
         if name not in fits:
-            out[name] = dataclasses.replace(dev, absolute={"method": None, "unavailable": "an attitude-only device: give a rig "
-                                                            "calibration (--rig RIG.json, imubench calibrate) for its absolute score"})
+            out[name] = dataclasses.replace(dev, absolute=AbsoluteScore(None, unavailable="an attitude-only device: give a rig "
+                                                                        "calibration (--rig RIG.json, imubench calibrate) for its absolute score"))
             continue
         method, al = fits[name]
         try:
@@ -160,17 +160,14 @@ def absolute_scores(devices: dict, reference: AttitudeSeries, fits: Mapping[str,
             scored = score(reference, {name: attitudes[name]}, align=method, alignments={name: al}, mask=mask,
                            max_interval_s=max_interval_s, windows=windows).devices[name]
         except ImubenchError as err:
-            out[name] = dataclasses.replace(dev, absolute={"method": method, "unavailable": err.message})
+            out[name] = dataclasses.replace(dev, absolute=AbsoluteScore(method, unavailable=err.message))
             continue
         # the mean rotation from the absolute to the fitted aligned attitude: the fit's absorbed mean error (the
         # angle between the two q_world when the q_body agree, and defined when a single-axis split is open)
         _, i, j = np.intersect1d(dev.samples.t_s, scored.samples.t_s, return_indices=True)
         between = rot.multiply(dev.samples.q_dev_wxyz[i], rot.conjugate(scored.samples.q_dev_wxyz[j]))
         absorbed = float(np.degrees(rot.angle(rot.mean_rotation(between))))
-        out[name] = dataclasses.replace(dev, absolute={
-            "method": method, **scored.errors.as_dict(),
-            "absorbed_mean_error_deg": absorbed,
-            "absorbed_total_deg": scored.errors.total_rmse_deg - dev.errors.total_rmse_deg,
-            "alignment": al.as_dict(),
-        })
+        out[name] = dataclasses.replace(dev, absolute=AbsoluteScore(
+            method, scored.errors, absorbed_mean_error_deg=absorbed,
+            absorbed_total_deg=scored.errors.total_rmse_deg - dev.errors.total_rmse_deg, alignment=al))
     return out

@@ -8,7 +8,7 @@ from collections.abc import Mapping, Sequence
 
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries
-from imubench.pipeline.score import MaskSpec, score, select_mask
+from imubench.pipeline.score import CrossValidation, MaskSpec, score, select_mask
 from imubench.sync.alignment import Alignment
 
 
@@ -23,9 +23,9 @@ def cross_validate(devices: dict, reference: AttitudeSeries, attitudes: Mapping[
         if not sel.any():
             raise ImubenchError(f"--fit-on leaves no {label.replace('_', '-')} reference sample to score")
         sub = score(reference.subset(sel), attitudes, align=method, alignments=alignments, max_interval_s=max_interval_s)
-        per[label] = {name: d.errors.as_dict() for name, d in sub.devices.items()}
+        per[label] = {name: d.errors for name, d in sub.devices.items()}
     return {
-        name: dataclasses.replace(d, cross_validation={"fit_on_s": [list(iv) for iv in fit_on],
-                                                       "in_sample": per["in_sample"][name], "held_out": per["held_out"][name]})
+        name: dataclasses.replace(d, cross_validation=CrossValidation(tuple(tuple(iv) for iv in fit_on), per["in_sample"][name],
+                                                                      per["held_out"][name]))
         for name, d in devices.items()
     }

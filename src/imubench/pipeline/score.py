@@ -104,6 +104,47 @@ class ScoredSamples:
 
 
 @dataclass(frozen=True)
+class AbsoluteScore:
+    """Beside a fitted alignment: the same device scored with an alignment that takes nothing from its output (physics,
+    or a rig), and how much the fit absorbed; or why there is none (JSON ``absolute``).
+
+    Attributes:
+        method: the absolute alignment's method (``physics``, ``rig``), or None for an attitude-only device without a rig.
+        errors: its errors, or None where there is none.
+        absorbed_mean_error_deg: the angle of the mean rotation between the fitted and the absolute aligned attitudes.
+        absorbed_total_deg: the absolute total RMSE less the fitted one, degrees.
+        alignment: the absolute alignment.
+        unavailable: why there is no absolute score, or None.
+    """
+
+    method: str | None
+    errors: AttitudeErrors | None = None
+    absorbed_mean_error_deg: float | None = None
+    absorbed_total_deg: float | None = None
+    alignment: Alignment | None = None
+    unavailable: str | None = None
+
+    def as_dict(self) -> dict[str, object]:
+        if self.errors is None or self.alignment is None:
+            return {"method": self.method, "unavailable": self.unavailable}
+        return {"method": self.method, **self.errors.as_dict(), "absorbed_mean_error_deg": self.absorbed_mean_error_deg,
+                "absorbed_total_deg": self.absorbed_total_deg, "alignment": self.alignment.as_dict()}
+
+
+@dataclass(frozen=True)
+class CrossValidation:
+    """With ``fit_on``: the reference intervals the alignment was fitted on (seconds) and the errors inside them
+    (in-sample) and outside (held out) (JSON ``cross_validation``)."""
+
+    fit_on_s: tuple[tuple[float, float], ...]
+    in_sample: AttitudeErrors
+    held_out: AttitudeErrors
+
+    def as_dict(self) -> dict[str, object]:
+        return {"fit_on_s": [list(iv) for iv in self.fit_on_s], "in_sample": self.in_sample.as_dict(), "held_out": self.held_out.as_dict()}
+
+
+@dataclass(frozen=True)
 class DeviceScore:
     """One device's score.
 
@@ -143,8 +184,8 @@ class DeviceScore:
     alignment: Alignment | None = None
     true_errors: AttitudeErrors | None = None
     truth_error: Mapping[str, float] | None = None
-    cross_validation: Mapping[str, object] | None = None
-    absolute: Mapping[str, object] | None = None
+    cross_validation: CrossValidation | None = None
+    absolute: AbsoluteScore | None = None
     attitude: AttitudeSeries | None = field(default=None, repr=False, compare=False)
     samples: ScoredSamples | None = field(default=None, repr=False, compare=False)
     true_samples: ScoredSamples | None = field(default=None, repr=False, compare=False)
@@ -179,9 +220,9 @@ class DeviceScore:
         if self.truth_error is not None:
             extra["truth_error"] = dict(self.truth_error)
         if self.cross_validation is not None:
-            extra["cross_validation"] = dict(self.cross_validation)
+            extra["cross_validation"] = self.cross_validation.as_dict()
         if self.absolute is not None:
-            extra["absolute"] = dict(self.absolute)
+            extra["absolute"] = self.absolute.as_dict()
         if self.score_sigma is not None:
             extra["score_sigma"] = self.score_sigma.as_dict()
         at_start = self.offset_at_start()
