@@ -128,15 +128,15 @@ def test_a_registered_method_is_one_entry_everywhere(sim_d, tmp_path):
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
-    ({"method": "ga-dtw", "options": ev.AlignOptions(held={})}, "needs a method that estimates"),
-    ({"method": "none", "options": ev.AlignOptions(fit_on=[(0.0, 10.0)])}, "--fit-on needs a method that fits"),
+    ({"method": "ga-dtw", "options": ev.AlignOptions(held={})}, "need a method that estimates"),
+    ({"method": "none", "options": ev.AlignOptions(fit_on=[(0.0, 10.0)])}, "fit_on needs a method that fits"),
     ({"method": "fast", "options": ev.AlignOptions(fit_on="movement")}, "START:END"),
-    ({"method": "fast", "options": ev.AlignOptions(body_from="gyro")}, "--body-from gyro needs raw-IMU devices"),
-    ({"method": "truth", "options": ev.AlignOptions(body_from="gyro")}, "--body-from gyro needs a method that uses it"),
+    ({"method": "fast", "options": ev.AlignOptions(body_from="gyro")}, "body_from gyro needs raw-IMU devices"),
+    ({"method": "truth", "options": ev.AlignOptions(body_from="gyro")}, "body_from gyro needs a method that uses it"),
     ({"method": "fast", "options": ev.AlignOptions(hold="sideways")}, "hold: expected"),
     ({"method": "fast", "options": ev.AlignOptions(settings=1.0)}, "expected FastSettings"),
     ({"method": "nosuch"}, "unknown alignment method 'nosuch'"),
-    ({"method": "none", "params": {"beta": 0.1}}, "--param needs --filter"),
+    ({"method": "none", "params": {"beta": 0.1}}, r"estimator parameters \(params\) need an estimator"),
 ])
 def test_options_a_method_cannot_take_are_refused(sim_d, kwargs, match):
     with pytest.raises(ImubenchError, match=match):
@@ -328,3 +328,20 @@ def test_jobs_in_threads_give_their_results_in_order_and_the_first_jobs_error():
         in_threads([job(0, 0.05, fail=True), job(1, 0.0, fail=True)])
     assert in_threads([job(3, 0.0)], enabled=True)[0][1] == threading.current_thread().name  # one job: here
     assert in_threads([job(4, 0.0), job(5, 0.0)], enabled=False)[1][1] == threading.current_thread().name
+
+
+def test_the_library_speaks_of_its_own_arguments_and_the_command_line_names_the_flag(sim_d, capsys):
+    """A Python caller reads the argument names of the function it called (the error names ``estimator``, and no flag);
+    the command line turns the option into the flag that sets it."""
+    with pytest.raises(ImubenchError) as info:
+        ev.evaluate(load_session(sim_d), method="none", params={"beta": 0.1})
+    assert info.value.option == "estimator" and "--" not in str(info.value)
+    assert main(["score", str(sim_d), "--method", "none", "--param", "beta=0.1"]) == 2
+    assert "need an estimator to run them (--filter NAME)" in capsys.readouterr().err
+
+
+def test_the_pipeline_speaks_no_flags():
+    """The pipeline's modules (errors, findings, failure reasons, docstrings) name their arguments, not the command line's flags."""
+    found = [f"{p.name}: {m}" for p in (REPO / "src" / "imubench" / "pipeline").glob("*.py")
+             for m in re.findall(r"--[a-z][a-z-]+", p.read_text())]
+    assert found == []

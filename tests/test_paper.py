@@ -53,7 +53,8 @@ def test_the_rig_scores_near_the_truth_and_the_fit_below_it(paper_out):
 
 def test_paper_refuses_a_rate_the_paper_did_not_use(tmp_path, capsys):
     assert main(["paper", "--out", str(tmp_path / "p"), "--wb3-rate", "150"]) == 2
-    assert "--wb3-rate must be one of the paper's rates" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "wb3_rate_hz must be one of the paper's rates" in err and err.rstrip().endswith("(--wb3-rate)")
 
 
 def test_paper_refuses_to_overwrite(paper_out, capsys):

@@ -89,4 +89,4 @@ def test_folder_errors(sim_c, tmp_path, capsys):
     assert main(["score", str(tmp_path), "--align", "none"]) == 2
     assert "no manifest.json" in capsys.readouterr().err
     assert main(["score", "--align", "none"]) == 2
-    assert "needs a recording folder DIR or --reference" in capsys.readouterr().err
+    assert "(a recording folder DIR, or --reference FILE)" in capsys.readouterr().err  # the library's words, the CLI's flag

@@ -317,7 +317,7 @@ def test_a_rig_file_of_another_rig_or_not_a_rig_is_refused(rig_b, tmp_path):
         with pytest.raises(ImubenchError, match=match) as err:
             ev.evaluate(session, method="rig", estimator="wb3", options=ev.AlignOptions(rig=load_rig(path)))
         assert "bad.json" in str(err.value)  # every refusal names the rig file it comes from
-    with pytest.raises(ImubenchError, match="goes with --method rig, or beside a fitted method"):
+    with pytest.raises(ImubenchError, match="goes with the method rig, or beside a fitted method"):
         ev.evaluate(load_session(trial_c, raw=True, only=["wb3"]), method="physics", estimator="wb3", options=ev.AlignOptions(rig=load_rig(rig_file)))
     with pytest.raises(ImubenchError, match="needs a rig calibration"):
         ev.evaluate(session, method="rig", estimator="wb3")

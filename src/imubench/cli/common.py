@@ -9,6 +9,21 @@ from dataclasses import dataclass
 from typing import Any
 
 
+#: The library names the argument a caller should give or change (:attr:`ImubenchError.option`, its Python name); the
+#: command line says which of its flags sets it.
+OPTION_FLAGS = {"estimator": "--filter NAME", "params": "--param", "fit_on": "--fit-on", "reference_delay_s": "--reference-delay",
+                "rig": "--rig RIG.json", "reference": "--reference FILE", "devices": "--device NAME=FILE",
+                "folder": "a recording folder DIR, or --reference FILE", "method": "--method", "overwrite": "--force",
+                "force": "--force", "overrides": "--set", "seeds": "--seeds", "wb3_rate_hz": "--wb3-rate",
+                "allow_outside": "--allow-outside"}
+
+
+def error_line(err: Any) -> str:
+    """The one line the command line prints for a project error: its text and the flag that sets what it names."""
+    flag = OPTION_FLAGS.get(getattr(err, "option", None) or "")
+    return f"imubench: error: {err}" + (f" ({flag})" if flag else "")
+
+
 @dataclass(frozen=True)
 class Command:
     """A subcommand of ``imubench``: its name, what adds its options to its parser (``add_arguments(parser,

@@ -22,7 +22,7 @@ import sys
 from collections.abc import Sequence
 
 from imubench import __version__
-from imubench.cli.common import EXIT_FAILED, Command
+from imubench.cli.common import EXIT_FAILED, Command, error_line
 from imubench.core.errors import ImubenchError
 from imubench.core.registry import Registry
 
@@ -74,7 +74,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         status = COMMANDS[args.command].run(args)
     except ImubenchError as err:
-        print(f"imubench: error: {err}", file=sys.stderr)
+        print(error_line(err), file=sys.stderr)
         return 2
     except BrokenPipeError:  # the reader of a pipe (| head) stopped reading: not an error of ours
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

@@ -16,6 +16,8 @@ class ImubenchError(ValueError):
         source: the file path or stream name, or ``None``.
         line: 1-based line number in a text file, or ``None``.
         sample: 0-based sample index in a series, or ``None``.
+        option: the argument (by its Python name: ``estimator``, ``fit_on``, ``rig``) that the caller should give or change,
+            or ``None``: the library speaks of its own arguments, and the command line names the flag that sets it.
     """
 
     def __init__(
@@ -25,8 +27,10 @@ class ImubenchError(ValueError):
         source: str | os.PathLike[str] | None = None,
         line: int | None = None,
         sample: int | None = None,
+        option: str | None = None,
     ) -> None:
         self.message = message
+        self.option = option
         self.source = None if source is None else os.fspath(source)
         self.line = line
         self.sample = sample
@@ -51,4 +55,5 @@ class ImubenchError(ValueError):
             source=source if source is not None else self.source,
             line=line if line is not None else self.line,
             sample=None if line is not None else self.sample,
+            option=self.option,
         )

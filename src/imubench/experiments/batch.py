@@ -185,7 +185,7 @@ def load_config(path: str | Path, *, force: bool = False) -> list[Job]:
     n_seeds = count or len(seeds)
     n_jobs = (len(trials) * n_seeds + len(recordings)) * len(methods) * sum(len(params.get(e) or [{}]) for e in estimators)
     if n_jobs > MAX_JOBS and not force:
-        raise ImubenchError(f"the grid has {n_jobs} jobs, more than {MAX_JOBS}: pass --force to run them all", source=p)
+        raise ImubenchError(f"the grid has {n_jobs} jobs, more than {MAX_JOBS}: force them to run them all", source=p, option="force")
     if count:
         seeds = list(range(count))
     sources = [(t, s, "") for t, s in itertools.product(trials, seeds)] + [("", -1, r) for r in recordings]

@@ -206,9 +206,10 @@ def paper(out: Path, method: str = "fast", seeds: int = 1, *, wb3_rate_hz: float
     if method not in (*FITTED_METHODS, "both"):
         raise ImubenchError(f"unknown method {method!r}: expected fast, ga-dtw or both")
     if not (isinstance(seeds, int) and seeds >= 1):
-        raise ImubenchError(f"--seeds must be a positive integer, got {seeds!r}")
+        raise ImubenchError(f"seeds must be a positive integer, got {seeds!r}", option="seeds")
     if wb3_rate_hz not in WB3_RATES:
-        raise ImubenchError(f"--wb3-rate must be one of the paper's rates {[f'{r:g}' for r in WB3_RATES]} Hz, got {wb3_rate_hz:g}")
+        raise ImubenchError(f"wb3_rate_hz must be one of the paper's rates {[f'{r:g}' for r in WB3_RATES]} Hz, got {wb3_rate_hz:g}",
+                            option="wb3_rate_hz")
     from imubench.io.results import check_new_folder
 
     out = check_new_folder(out, overwrite=overwrite, marker="results.json")

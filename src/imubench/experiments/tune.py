@@ -152,7 +152,7 @@ def load_tune_config(path: str | Path, *, force: bool = False) -> TuneConfig:
     config = TuneConfig(estimator, names, points, tuple(trials), tuple(seeds), recordings, method, float(margin), str(p), space, search, rig)
     n = len(config.jobs()) * (1 + dict(search)["trials"] if search else 1)
     if n > MAX_JOBS and not force:
-        raise ImubenchError(f"the tuning has {n} jobs, more than {MAX_JOBS}: pass --force to run them all", source=p)
+        raise ImubenchError(f"the tuning has {n} jobs, more than {MAX_JOBS}: force them to run them all", source=p, option="force")
     return config
 
 

@@ -406,7 +406,7 @@ def open_writer(path: str | os.PathLike[str], *, overwrite: bool = False, line_b
         else:
             fh = open(p, mode, buffering=1 if line_buffered else -1, encoding="ascii", newline="\n")
     except FileExistsError:
-        raise ImubenchError("the file exists; refusing to overwrite it (pass --force)", source=p) from None
+        raise ImubenchError("the file exists; refusing to overwrite it", option="overwrite", source=p) from None
     except OSError as err:
         raise ImubenchError(f"cannot create the file: {err.strerror or err}", source=p) from None
     if binary and line_buffered:

@@ -155,7 +155,7 @@ def check_new_file(path: str | os.PathLike[str], *, overwrite: bool = False) -> 
     if p.is_dir():
         raise ImubenchError("expected a file name, found a folder", source=p)
     if (p.exists() or p.is_symlink()) and not overwrite:
-        raise ImubenchError("the file exists; refusing to overwrite it (pass --force)", source=p)
+        raise ImubenchError("the file exists; refusing to overwrite it", option="overwrite", source=p)
     _writable_folder(p)
     return p
 
@@ -199,11 +199,11 @@ def check_new_folder(path: str | os.PathLike[str], *, overwrite: bool = False, m
         raise ImubenchError("expected a folder, found a file", source=p)
     if p.is_dir() and any(p.iterdir()):
         if not overwrite:
-            raise ImubenchError("the folder exists and is not empty; refusing to overwrite it (pass --force)", source=p)
+            raise ImubenchError("the folder exists and is not empty; refusing to overwrite it", option="overwrite", source=p)
         if marker is not None and not (p / marker).is_file():
             raise ImubenchError(
                 f"the folder is not empty and holds no {marker}: it is not an imubench output of this kind, so it is not"
-                " replaced even with --force; choose another folder",
+                " replaced even when overwriting; choose another folder",
                 source=p,
             )
     parent = p.absolute().parent

@@ -77,8 +77,8 @@ def _inside(folder: Path, name: str, where: str, path: Path, allow_outside: bool
         if resolved_target != root and root not in resolved_target.parents:
             raise ImubenchError(
                 f"{where}: {name!r} is outside the recording folder; a manifest names files inside its folder"
-                " (pass --allow-outside to read it anyway)",
-                source=path,
+                " (allow_outside reads it anyway)",
+                source=path, option="allow_outside",
             )
     return target
 

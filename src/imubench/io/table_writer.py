@@ -34,7 +34,7 @@ class TableAppender:
         try:
             self._fd: int | None = os.open(self.path, flags, 0o644)
         except FileExistsError:
-            raise ImubenchError("the file exists; refusing to overwrite it (pass --force)", source=self.path) from None
+            raise ImubenchError("the file exists; refusing to overwrite it", option="overwrite", source=self.path) from None
         except OSError as err:
             raise ImubenchError(f"cannot create the file: {err.strerror or err}", source=self.path) from None
         lines = [f"# {key}: {value}\n" for key, value in (meta or {}).items()]

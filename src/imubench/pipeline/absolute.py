@@ -4,7 +4,7 @@
   that takes nothing from its output (the rig's, else physics), the mean error the fit absorbed, and
   what that check says of the inputs (:data:`GROSS_ERRORS` fail the fitted score too;
   :data:`MAGNETIC` flag it).
-- With ``--method none``, :func:`synchronised_check`: the claim that the files are synchronised and aligned, tested:
+- With the method ``none``, :func:`synchronised_check`: the claim that the files are synchronised and aligned, tested:
   each raw device's gyro against the reference as the files are, and every device's scored pairs against the
   rotations that align them best (a quaternion order, a conjugation, a gyro axis swapped, another recording fail
   the device).
@@ -38,7 +38,7 @@ MAGNETIC = ("field_disturbed", "hard_iron_changed", "frames_disagree")
 
 def claimed_alignment(q_ref: Any, q_dev: Any, acceptance: Acceptance = Acceptance()) -> tuple[tuple[str, ...], tuple[str, ...], dict[str, float]]:
     """The claim that scored pairs (``q_ref``, ``q_dev``: the reference's and the device's attitudes in the reference's
-    frames at the same times, as ``--method none`` scores them) are aligned, against the rotations ``q_ref ~ A q_dev B``
+    frames at the same times, as the method ``none`` scores them) are aligned, against the rotations ``q_ref ~ A q_dev B``
     that align them best (:func:`imubench.sync.fast.closed_form_rotations`), compared by what each leaves (RMS angle;
     under a single-axis motion the best rotations are a family, what they leave is not): the failures (the claim is
     wrong: it leaves ``max_claim_deg`` more than the best rotations, or the best leave more than that, or a common
@@ -69,9 +69,9 @@ def claimed_alignment(q_ref: Any, q_dev: Any, acceptance: Acceptance = Acceptanc
             explained.sort()
             named = (f"; with {explained[0][1]}, they are aligned ({explained[0][0]:.2f} deg RMS left"
                      + "".join(f"; or with {what}, {r:.2f}" for r, what in explained[1:]) + ": the fit cannot tell which file)")
-        failures.append(f"claim_wrong: the files are not synchronised and aligned as --method none takes them: as given they differ by "
+        failures.append(f"claim_wrong: the files are not synchronised and aligned as the method none takes them: as given they differ by "
                         f"{claimed:.1f} deg RMS, the rotations that align them best leave {best:.1f} (at most {limit:g} expected of either, "
-                        f"and between them){named}; score with --method fast or physics to find the alignment")
+                        f"and between them){named}; score with the method fast or physics to find the alignment")
     elif claimed - best > acceptance.claim_flag_deg:
         flags.append(f"claim_differs: as given the files differ by {claimed:.1f} deg RMS, the rotations that align them best leave {best:.1f}: "
                      "they are not aligned as stated, or the device's mean error is that large")
@@ -79,7 +79,7 @@ def claimed_alignment(q_ref: Any, q_dev: Any, acceptance: Acceptance = Acceptanc
 
 
 def synchronised_check(devices: dict, reference: AttitudeSeries, raw: Mapping[str, ImuSeries], acceptance: Acceptance = Acceptance()) -> dict:
-    """With ``--method none`` (nothing fitted), the claim tested: each raw device's gyro against the reference as they are
+    """With the method ``none`` (nothing fitted), the claim tested: each raw device's gyro against the reference as they are
     (a quaternion order, a conjugation, a gyro axis swapped; :func:`~imubench.sync.physics.rate_mismatch`), and every
     device's scored pairs against the rotations that align them best (:func:`claimed_alignment`). A wrong claim fails
     the device (its score is then ``unreliable``), with the identity alignment ``none`` assumes."""
@@ -89,7 +89,7 @@ def synchronised_check(devices: dict, reference: AttitudeSeries, raw: Mapping[st
     for name, dev in devices.items():
         failure: tuple[str, ...] = synchronised_rates_check(reference, raw[name]) if name in raw else ()
         flags: tuple[str, ...] = ()
-        diagnostics: dict[str, Any] = {"observable": True, "assumed": "synchronised and aligned (--method none)"}
+        diagnostics: dict[str, Any] = {"observable": True, "assumed": "synchronised and aligned (method none)"}
         if dev.samples is not None and len(dev.samples.t_s) >= 10:
             wrong, flags, measured = claimed_alignment(dev.samples.q_ref_wxyz, dev.samples.q_dev_wxyz, acceptance)
             failure += wrong
@@ -140,7 +140,7 @@ def absolute_scores(devices: dict, reference: AttitudeSeries, fits: Mapping[str,
     for name, dev in devices.items():
         if name not in fits:
             out[name] = dataclasses.replace(dev, absolute=AbsoluteScore(None, unavailable="an attitude-only device: give a rig "
-                                                                        "calibration (--rig RIG.json, imubench calibrate) for its absolute score"))
+                                                                        "calibration (imubench calibrate) for its absolute score"))
             continue
         method, al = fits[name]
         try:

@@ -1,5 +1,5 @@
 """Cross-validation of a fitted alignment: the errors inside the reference intervals it was fitted on
-(in-sample) and outside them (held out), beside the whole score (``fit_on``, ``--fit-on``). Pure numpy."""
+(in-sample) and outside them (held out), beside the whole score (``fit_on``). Pure numpy."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ def cross_validate(devices: dict, reference: AttitudeSeries, attitudes: Mapping[
     per = {}
     for label, sel in (("in_sample", base & inside), ("held_out", base & ~inside)):
         if not sel.any():
-            raise ImubenchError(f"--fit-on leaves no {label.replace('_', '-')} reference sample to score")
+            raise ImubenchError(f"fit_on leaves no {label.replace('_', '-')} reference sample to score", option="fit_on")
         sub = score(reference.subset(sel), attitudes, align=method, alignments=alignments, max_interval_s=max_interval_s)
         per[label] = {name: d.errors for name, d in sub.devices.items()}
     return {

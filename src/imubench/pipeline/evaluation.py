@@ -57,13 +57,13 @@ def estimate_devices(
     """Each device's attitude (raw-IMU devices through ``estimator`` with ``params``), and the raw
     data of those that had them."""
     if params and estimator is None:
-        raise ImubenchError("--param needs --filter (estimator parameters need an estimator)")
+        raise ImubenchError("estimator parameters (params) need an estimator to run them", option="estimator")
     attitudes: dict[str, AttitudeSeries] = {}
     raw: dict[str, ImuSeries] = {}
     for name, recorded in session.devices.items():
         if isinstance(recorded, ImuSeries):
             if estimator is None:
-                raise ImubenchError(f"device {name!r} is raw IMU data: name an estimator (--filter NAME) to score it", source=recorded.source)
+                raise ImubenchError(f"device {name!r} is raw IMU data: name an estimator to score it", source=recorded.source, option="estimator")
             from imubench import estimators
 
             attitudes[name], raw[name] = estimators.estimate(recorded, estimator, **dict(params or {})), recorded

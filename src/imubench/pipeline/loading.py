@@ -49,7 +49,7 @@ def _loaded(series: AttitudeSeries | ImuSeries, recording: Recording) -> Loaded:
     return Loaded(series, _attribution(recording), findings)
 
 
-#: ``--reference-delay`` names for the known delays of a dataset's reference stream, seconds.
+#: Names for the known delays of a dataset's reference stream, seconds.
 KNOWN_DELAYS = {"broad": broad.OPTICAL_DELAY_S}
 
 
@@ -60,9 +60,10 @@ def reference_delay(value: str | float) -> float:
     try:
         delay = float(value)
     except (TypeError, ValueError):
-        raise ImubenchError(f"--reference-delay: expected seconds or one of {sorted(KNOWN_DELAYS)}, got {value!r}") from None
+        raise ImubenchError(f"the reference delay: expected seconds or one of {sorted(KNOWN_DELAYS)}, got {value!r}",
+                            option="reference_delay_s") from None
     if not (math.isfinite(delay) and abs(delay) < 10.0):
-        raise ImubenchError(f"--reference-delay: expected a finite delay under 10 s, got {value!r}")
+        raise ImubenchError(f"the reference delay: expected a finite delay under 10 s, got {value!r}", option="reference_delay_s")
     return delay
 
 
@@ -106,9 +107,9 @@ def load_device(spec: str, *, raw: bool = False, mag_units: str | None = None) -
             return ImuSeries
         if is_raw and stream is None:
             raise ImubenchError(
-                "this file holds raw IMU data, not an attitude: run `imubench estimate FILE --filter NAME --out OUT.csv`"
-                " and score OUT.csv (or pass --filter NAME)",
-                source=io.split_stream(spec)[0],
+                "this file holds raw IMU data, not an attitude: name an estimator to run on it (or estimate its attitude "
+                "first and score that)",
+                source=io.split_stream(spec)[0], option="estimator",
             )
         return AttitudeSeries
 
@@ -144,7 +145,7 @@ def load_session(
             for a simulation, the truth), or None.
         reference: a reference ``FILE[#STREAM]`` (replaces the folder's).
         devices: more devices, ``(name, FILE[#STREAM])``.
-        raw: keep raw IMU data for an estimator (``--filter``): the folder's ``raw-imu`` devices
+        raw: keep raw IMU data for an estimator: the folder's ``raw-imu`` devices
             are skipped without it, and a file with both raw data and an attitude gives its raw data.
         only: the folder's devices to load (default: all).
         marker_method, marker_names: how markers become the reference attitude
@@ -175,7 +176,7 @@ def load_session(
             raise ImubenchError(f"the folder has no device(s) {unknown}: it has {sorted(manifest.devices)}", source=folder)
     ref_spec = reference if reference is not None else manifest.reference if manifest is not None else None
     if ref_spec is None:
-        raise ImubenchError("score needs a recording folder DIR or --reference FILE")
+        raise ImubenchError("nothing to read: give a recording folder (folder) or a reference file (reference)", option="folder")
     device_specs = [spec for spec, _ in manifest.devices.values()] if manifest is not None else []
     reference_read = _reference_ahead(ref_spec, [*device_specs, *(spec for _, spec in devices)], marker_method, marker_names)
     try:
@@ -193,14 +194,15 @@ def load_session(
                 if name in manifest.latency_s:
                     latency[name] = dict(manifest.latency_s[name])
             if not loaded and not devices:
-                raise ImubenchError(f"every device here is raw IMU ({', '.join(skipped)}): pass --filter NAME to run an estimator", source=folder)
+                raise ImubenchError(f"every device here is raw IMU ({', '.join(skipped)}): name an estimator to run on them", source=folder,
+                                    option="estimator")
         for name, spec in devices:
             if name in loaded:
                 raise ImubenchError(f"device names must be unique: {name!r} is given twice")
             with stages(f"read {name}"):
                 loaded[name], specs[name] = load_device(spec, raw=raw, mag_units=mag_units), spec
         if not loaded:
-            raise ImubenchError("no device to score: give --device NAME=FILE or a recording folder DIR")
+            raise ImubenchError("no device to score: give devices (name, file) or a recording folder", option="devices")
         if meanwhile is not None:
             with stages(meanwhile[0]):
                 meanwhile[1]()
@@ -221,7 +223,7 @@ def load_session(
     for item in (ref, *loaded.values()):
         attribution += [a for a in item.attribution if a not in attribution]
     findings = tuple(
-        Finding(stream, f["check"], f["message"] + (f" (applied: --reference-delay {reference_delay_s:g} s)"
+        Finding(stream, f["check"], f["message"] + (f" (applied: a reference delay of {reference_delay_s:g} s)"
                                                     if f["check"] == "reference_clock" and reference_delay_s else ""),
                 0, len(item.series), clock=item.series.clock)
         for stream, item in (("reference", ref), *loaded.items()) for f in item.findings
@@ -261,7 +263,7 @@ def load_rig(path: str | os.PathLike[str]) -> Rig:
 
 
 def load_alignments(path: str | os.PathLike[str], names: Iterable[str]) -> dict[str, Alignment]:
-    """The alignments of the devices ``names`` saved in a score JSON (``imubench score --json``)."""
+    """The alignments of the devices ``names`` saved in a score JSON (a score's JSON)."""
     saved = Path(path)
     doc = io.read_json(saved, "score JSON")
     out = {}

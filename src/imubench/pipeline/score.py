@@ -41,7 +41,7 @@ DEFAULT_MAX_INTERVAL_S = 0.5
 
 @dataclass(frozen=True)
 class FromStart:
-    """A time given as seconds after the reference's first sample (``--mask +10:+60``), for recordings on an
+    """A time given as seconds after the reference's first sample (a mask ``+10:+60``), for recordings on an
     epoch clock (bags, TUM) whose absolute stamps nobody types."""
 
     seconds: float
@@ -159,7 +159,7 @@ class DeviceScore:
         true_errors: for a synthetic recording, the errors with the true alignment and clock.
         truth_error: for a synthetic recording, how far the alignment is from the truth
             (``world_deg``, ``body_deg``, ``offset_ms``, ``drift_ppm``).
-        cross_validation: with ``--fit-on``, the fit interval and the in-sample and held-out errors.
+        cross_validation: with ``fit_on``, the fit interval and the in-sample and held-out errors.
         absolute: beside a fitted alignment (fast, GA+DTW): the same device scored with an alignment
             that takes nothing from its output (physics, or a rig), and how much the fit absorbed
             (see :func:`imubench.pipeline.evaluation.evaluate`); or why there is none.
@@ -397,7 +397,7 @@ def _same_earth(device: AttitudeSeries, reference: AttitudeSeries) -> tuple[Atti
                                                                             ("the reference's", reference.parent, theirs)) if c is None)
         return device, (f"assumed: the device's earth frame {device.parent!r} is the reference's world {reference.parent!r} "
                         f"({missing} names no convention: enu, ned, nwu); if they differ, so does the score (declare the "
-                        "frames, or align: --method fast or physics)")
+                        "frames, or align them: the method fast or physics)")
     if ours is None or theirs is None or ours == theirs:
         return device, None
     q = rot.multiply(earth.q_between(theirs, ours), device.q_wxyz)

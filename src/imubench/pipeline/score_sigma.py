@@ -144,7 +144,7 @@ def _stated(key: str, sigma: float) -> str:
 
 #: What a device whose alignment the recording does not identify is told to do (the rig workflow).
 FIX = ("fix: calibrate the rig on a rotation-rich, undisturbed recording of the same sensors (imubench calibrate), then score "
-       "this one with its rig (--rig RIG.json); or accept a larger tolerance")
+       "this one with that rig; or accept a larger tolerance")
 
 
 def disagreement_move_deg(samples: ScoredSamples, alignment: Alignment) -> float | None:

@@ -33,7 +33,7 @@ class Session:
             checks of the data.
         inputs: the files the session was read from: ``path``, ``bytes`` and ``sha256`` each
             (:func:`imubench.pipeline.loading.load_session` fills it), for the result's provenance.
-        reference_delay_s: seconds that were added to the reference's stamps as read (``--reference-delay``).
+        reference_delay_s: seconds that were added to the reference's stamps as read .
         timing_s: the wall time of reading it, per stage (``read NAME``, ``markers``, ``digests``), seconds.
     """
 

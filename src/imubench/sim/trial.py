@@ -160,7 +160,7 @@ def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
         key, sep, text = item.partition("=")
         key = key.strip()
         if not sep or not key or any(not part for part in key.split(".")):
-            raise ImubenchError(f"--set {item!r}: expected section.key=value")
+            raise ImubenchError(f"the override {item!r}: expected section.key=value", option="overrides")
         try:
             value = tomllib.loads(f"v = {text.strip()}")["v"]
         except tomllib.TOMLDecodeError:
@@ -170,7 +170,7 @@ def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
         for part in parents:
             node = node.setdefault(part, {})
             if not isinstance(node, dict):
-                raise ImubenchError(f"--set {item!r}: {part} is set both as a value and as a section")
+                raise ImubenchError(f"the override {item!r}: {part} is set both as a value and as a section", option="overrides")
         node[leaf] = value
     return out
 

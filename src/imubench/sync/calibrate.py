@@ -108,7 +108,7 @@ def calibrate(reference: AttitudeSeries, devices: Mapping[str, AttitudeSeries | 
             fields.append(m.field_world_uT)
             norths.append(m.north_deg)
     if not fields:
-        raise ImubenchError("a rig calibration needs a raw device with a magnetometer (--filter keeps raw devices) to measure north")
+        raise ImubenchError("a rig calibration needs a raw device with a magnetometer to measure north")
     field = np.mean(fields, axis=0)
     north = float(np.sqrt(np.mean(np.square(norths))) / np.sqrt(len(norths)))
     up = np.mean(ups, axis=0) if ups else np.array([0.0, 0.0, 1.0])

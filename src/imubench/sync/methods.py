@@ -1,7 +1,7 @@
 """Alignment methods behind one registry: what a method gets for one device, what it returns, what it accepts,
 and how it is run.
 
-A method is one :class:`AlignMethod`: a name, a one-line summary (the CLI's ``--method`` help), the
+A method is one :class:`AlignMethod`: a name, a one-line summary (the command line's help), the
 function from an :class:`AlignRequest` (one device) to a :class:`Fit`, and what it accepts (held
 rotations, part of the reference, raw data, a rig). The built-in ones sit beside their algorithms
 (``METHOD`` in :mod:`~imubench.sync.fast`, :mod:`~imubench.sync.ga_dtw`, :mod:`~imubench.sync.physics`,
@@ -257,33 +257,34 @@ def check_options(method: AlignMethod, options: AlignOptions, devices: Mapping[s
     if options.body_from not in ("attitude", "gyro"):
         raise ImubenchError(f"body_from: expected 'attitude' or 'gyro', got {options.body_from!r}")
     if options.held is not None and not method.holds:
-        raise ImubenchError(f"--alignment (held rotations) needs a method that estimates this recording's clock: "
-                            f"{', '.join(m.name for m in METHODS.values() if m.holds)}; not {method.name!r}")
+        raise ImubenchError(f"held rotations (held) need a method that estimates this recording's clock: "
+                            f"{', '.join(m.name for m in METHODS.values() if m.holds)}; not {method.name!r}", option="method")
     if options.fit_on is not None:
         if not method.fits_part:
-            raise ImubenchError(f"--fit-on needs a method that fits an alignment: "
-                                f"{', '.join(m.name for m in METHODS.values() if m.fits_part)}; not {method.name!r}")
+            raise ImubenchError(f"fit_on needs a method that fits an alignment: "
+                                f"{', '.join(m.name for m in METHODS.values() if m.fits_part)}; not {method.name!r}", option="method")
         if isinstance(options.fit_on, str):
-            raise ImubenchError(f"--fit-on takes START:END seconds, got {options.fit_on!r}")
+            raise ImubenchError(f"fit_on takes (start, end) intervals in seconds (START:END), got {options.fit_on!r}", option="fit_on")
     if options.body_from == "gyro":
         if not method.uses_gyro:
-            raise ImubenchError(f"--body-from gyro needs a method that uses it: "
-                                f"{', '.join(m.name for m in METHODS.values() if m.uses_gyro)}; not {method.name!r}")
+            raise ImubenchError(f"body_from gyro needs a method that uses it: "
+                                f"{', '.join(m.name for m in METHODS.values() if m.uses_gyro)}; not {method.name!r}", option="method")
         if not any(isinstance(d, ImuSeries) for d in devices.values()):
-            raise ImubenchError("--body-from gyro needs raw-IMU devices (a recording folder's, or --device raw files) and --filter")
+            raise ImubenchError("body_from gyro needs raw-IMU devices (a recording folder's, or raw files) and an estimator",
+                                option="estimator")
     if method.needs_raw:
         cooked = [name for name, d in devices.items() if not isinstance(d, ImuSeries)]
         if cooked:
-            raise ImubenchError(f"--method {method.name} needs raw IMU data, and device(s) {cooked} give an attitude only: "
-                                "score them with --method fast (or leave them out: --only NAME)")
+            raise ImubenchError(f"the method {method.name} needs raw IMU data, and device(s) {cooked} give an attitude only: "
+                                "score them with the method fast (or leave them out)", option="method")
     if method.needs_rig:
         if options.rig is None:
-            raise ImubenchError(f"--method {method.name} needs a rig calibration: --rig RIG.json (imubench calibrate)")
+            raise ImubenchError(f"the method {method.name} needs a rig calibration (imubench calibrate makes one)", option="rig")
         options.rig.check((reference.parent, reference.child), {
             name: ("raw-imu" if isinstance(d, ImuSeries) else "attitude", d.frame if isinstance(d, ImuSeries) else d.child)
             for name, d in devices.items()})
     elif options.rig is not None and not method.fitted:
-        raise ImubenchError(f"a rig calibration (--rig) goes with --method rig, or beside a fitted method (fast, ga-dtw), "
-                            f"not {method.name!r}")
+        raise ImubenchError(f"a rig calibration goes with the method rig, or beside a fitted method (fast, ga-dtw), "
+                            f"not {method.name!r}", option="method")
     if method.needs_truth and not has_truth:
-        raise ImubenchError(f"--method {method.name} needs a simulated recording folder (with truth.json)")
+        raise ImubenchError(f"the method {method.name} needs a simulated recording folder (with truth.json)", option="method")

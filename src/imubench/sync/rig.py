@@ -132,7 +132,8 @@ class Rig:
             if frame != d.frame:
                 raise ImubenchError(f"device {name!r}: its frame is {frame!r}, the rig's is {d.frame!r}: a rig file of another rig?", source=where)
             if d.kind == "raw-imu" and kind != "raw-imu":
-                raise ImubenchError(f"device {name!r} was calibrated from its raw data: score it from its raw data (--filter NAME)", source=where)
+                raise ImubenchError(f"device {name!r} was calibrated from its raw data: score it from its raw data, through an estimator",
+                                    source=where, option="estimator")
 
     def as_dict(self) -> dict[str, Any]:
         return {
