@@ -62,7 +62,7 @@ def test_the_gate_fails_a_score_the_recording_leaves_too_uncertain_naming_the_qu
     assert failed.status == "failed" and 0.8 - 1e-9 <= failed.score_sigma.total_deg <= math.hypot(0.8, 0.05)
     reason = failed.alignment.failure[0]
     assert reason.startswith("alignment_uncertain") and "north (q_world's heading), 1-sigma 0.80 deg" in reason and "at most 0.5" in reason
-    assert failed.alignment.failure[-1].startswith("fix") and "--rig" in failed.alignment.failure[-1]
+    assert failed.alignment.failure[-1].startswith("fix") and "imubench calibrate" in failed.alignment.failure[-1]  # the rig workflow
     passed = gate(device, 1.0)
     assert passed.status == "ok" and passed.score_sigma.total_deg == failed.score_sigma.total_deg
     assert gate(DeviceScore("dev", "w", "b", None, 0, 0, alignment=_alignment(), samples=samples), 0.1).status == "ok"  # nothing stated

@@ -107,8 +107,8 @@ def load_device(spec: str, *, raw: bool = False, mag_units: str | None = None) -
             return ImuSeries
         if is_raw and stream is None:
             raise ImubenchError(
-                "this file holds raw IMU data, not an attitude: name an estimator to run on it (or estimate its attitude "
-                "first and score that)",
+                "this file holds raw IMU data, not an attitude: name an estimator to run on it, or estimate its attitude "
+                "first (imubench estimate) and score that",
                 source=io.split_stream(spec)[0], option="estimator",
             )
         return AttitudeSeries
