@@ -23,8 +23,9 @@ FloatArray = NDArray[np.float64]
 #: Over this span (seconds) a sample whose position moves by more than MOVING_M (metres) or whose attitude turns by more than
 #: MOVING_DEG (degrees) is moving: at rest a revisit repeats everything, the magnetometer's errors too, so it says nothing.
 MOVING_SPAN_S, MOVING_M, MOVING_DEG = 1.0, 0.05, 10.0
-#: At most this many anchors (moving samples, evenly strided) are compared with their revisits.
-MAX_ANCHORS = 3000
+#: At most this many anchors (moving samples, evenly strided) are compared with each other's revisits: with 1,000 a field check takes
+#: 0.03 s on trial B (the pairs within the radius found at once, not per anchor: one per anchor took 1.8 s, 5 times the main job).
+MAX_ANCHORS = 1000
 
 
 @dataclass(frozen=True)
@@ -67,19 +68,22 @@ def room_fixed_variation(deviation_deg: FloatArray, positions: FloatArray, tau: 
     if len(idx) < 100:
         return None
     x = deviation_deg - deviation_deg[idx].mean()
-    anchors = idx[:: max(1, len(idx) // MAX_ANCHORS)]
-    near = cKDTree(positions[idx]).query_ball_point(positions[anchors], settings.revisit_radius_m)
-    kept, partner = [], []
-    for a, js in zip(anchors, near):
-        js = idx[np.asarray(js, dtype=np.int64)]
-        js = js[np.abs(tau[js] - tau[a]) >= settings.revisit_apart_s]
-        if len(js):
-            kept.append(a)
-            partner.append(x[js].mean())
+    anchors = idx[:: max(1, -(-len(idx) // MAX_ANCHORS))]  # the revisits among the anchors too: the heading is smoothed
+    # over 0.2 s, so a few anchors per visit hold what every sample would, at a fraction of the cost; the pairs within the
+    # radius at least revisit_apart_s apart, each counted for both of its anchors
+    pairs = cKDTree(positions[anchors]).query_pairs(settings.revisit_radius_m, output_type="ndarray")
+    pairs = pairs[np.abs(tau[anchors[pairs[:, 0]]] - tau[anchors[pairs[:, 1]]]) >= settings.revisit_apart_s]
+    ends = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    others = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    counts = np.bincount(ends, minlength=len(anchors))
+    sums = np.bincount(ends, weights=x[anchors[others]], minlength=len(anchors))
+    has = counts > 0
+    kept = anchors[has]
+    partner = sums[has] / counts[has]
     if len(kept) < 50:
         return None
-    kept_i = np.asarray(kept)
-    product = x[kept_i] * np.asarray(partner)
+    kept_i = kept
+    product = x[kept_i] * partner
     cov = float(product.mean())
     g = settings.jackknife_windows
     window = np.minimum(((tau[kept_i] - tau[kept_i[0]]) / max(tau[kept_i[-1]] - tau[kept_i[0]], 1e-9) * g).astype(np.int64), g - 1)
