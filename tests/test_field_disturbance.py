@@ -51,7 +51,7 @@ def test_what_noise_and_motion_give_does_not_repeat(seed):
     assert 2.5 < np.percentile(np.abs(motion), 95) < SETTINGS.max_field_heading_deg
     got = room_fixed_variation(motion, positions, tau, r_ref_t, SETTINGS)
     assert got is not None
-    assert got.rms_deg < 0.5 * SETTINGS.max_room_field_deg
+    assert got.rms_deg < SETTINGS.max_room_field_deg and got.z < SETTINGS.room_field_sigmas  # neither large nor significant
     assert not FieldCheck(float(np.percentile(np.abs(motion), 95)), "at revisited positions", 0.0, (), got).disturbed(SETTINGS)
 
 
