@@ -130,8 +130,8 @@ class FieldCheck:
     def disturbed(self, settings: PhysicsSettings) -> bool:
         """Whether the field's heading varies beyond what a homogeneous field gives: a room-fixed part where the device
         returns (:meth:`repeats`), or, whatever repeats, a 95th percentile over ``max_field_heading_deg`` (a magnet passed
-        where the device seldom returns, or in too few visits to tell from noise: the virtual lab's ``magnet`` seed 19,
-        1.16 deg RMS at 2.7 sigma, 7.7 deg at the 95th percentile)."""
+        where the device seldom returns, or in too few visits to tell from noise: the virtual lab's ``magnet`` seed 19 came out
+        at 1.16 deg RMS and 2.7 sigma, 7.7 deg at the 95th percentile)."""
         return self.repeats(settings) or self.heading_p95_deg > settings.max_field_heading_deg
 
     def reasons(self, settings: PhysicsSettings) -> tuple[str, ...]:

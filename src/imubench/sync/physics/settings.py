@@ -63,9 +63,10 @@ class PhysicsSettings:
             vibrating hand, the reference's noise) does not, so their covariance is the square of the room-fixed part and
             its spread over the recording's windows (a delete-one jackknife) is what noise and motion give. Disturbed:
             that part's RMS over ``max_room_field_deg`` and ``room_field_sigmas`` of its 1-sigma above 0. BROAD undisturbed
-            0.00-0.72 deg (16's fast translation 0.72, z 9.6: the room's own small gradient), 30's magnet 2.06 (z 4.6);
-            the virtual lab's B 0.03-0.37, ``magnet`` 1.13-3.72 (20 seeds; seed 19's 1.16 at 2.7 sigma is caught by its
-            95th percentile, 7.7 deg). It runs where at least ``min_revisited`` of the moving samples have such a revisit.
+            0.00-0.70 deg (16's fast translation 0.70, z 8.9: the room's own small gradient), 30's magnet 2.17 (z 4.4); the
+            virtual lab's B, ``magnet`` and the other failure modes: bench/results/failure_modes.md (a magnet in too few
+            visits to tell from noise is caught by its 95th percentile: ``max_field_heading_deg``). It runs where at least
+            ``min_revisited`` of the moving samples have such a revisit.
         field_smooth_s: the time scale the field's variation over time and with position is judged on.
         rate_span_smooth_s, min_rate_mismatch_rad_s, rate_mismatch_factor: a span at least the first long
             where the reference's rate differs from the gyro's by more than the second and than the third
