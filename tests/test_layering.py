@@ -63,23 +63,32 @@ def _modules() -> dict[str, Path]:
     return found
 
 
-def _imports(modules: dict[str, Path]) -> list[tuple[str, str, str]]:
-    """(importer, imported module, imported name or "") for every import statement, those inside functions too."""
+def _statements(modules: dict[str, Path]) -> list[tuple[str, str, str]]:
+    """(importer, the module the statement names, the name it takes or "") for every import statement, those inside
+    functions too, and every registry string ``"module:NAME"`` (its name marked :data:`REGISTERED`)."""
     out = []
     for name, path in modules.items():
         package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom):
                 base = ".".join(package[: len(package) - node.level + 1] + ([node.module] if node.module else [])) if node.level else node.module
-                for alias in node.names:
-                    full = f"{base}.{alias.name}"
-                    out.append((name, full, "") if full in modules else (name, base, alias.name))
+                out += [(name, base, alias.name) for alias in node.names]
             elif isinstance(node, ast.Import):
                 out += [(name, alias.name, "") for alias in node.names]
             elif isinstance(node, ast.Constant) and isinstance(node.value, str) and REGISTRY_STRING.fullmatch(node.value):
                 target, _, attr = node.value.partition(":")  # a registry's "module:NAME" is an import made later
                 out.append((name, target, attr + REGISTERED))
     return [(a, b, n) for a, b, n in out if b == "imubench" or b.startswith("imubench.")]
+
+
+def _imports(modules: dict[str, Path]) -> list[tuple[str, str, str]]:
+    """(importer, imported module, imported name or "") for every import: ``from X import Y`` imports the module X.Y
+    where there is one."""
+    out = []
+    for a, b, n in _statements(modules):
+        full = f"{b}.{n}"
+        out.append((a, full, "") if n and not n.endswith(REGISTERED) and full in modules else (a, b, n))
+    return out
 
 
 #: the mark of an edge that a registry's string makes: it counts for the layers and the faces, not for module cycles (an
@@ -135,21 +144,8 @@ def test_the_floors_above_the_pipeline_enter_it_by_its_face():
     faces of the pipeline and the registries beside it: never a room of the pipeline, sync or measures."""
     modules = _modules()
     # the module each statement names (from X import name: X, a face where it is one; import X; a registry's "X:NAME")
-    named: list[tuple[str, str]] = []
-    for name, path in modules.items():
-        if _unit(name) not in UPPER:
-            continue
-        package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom):
-                base = ".".join(package[: len(package) - node.level + 1] + ([node.module] if node.module else [])) if node.level else node.module
-                named.append((name, base))
-            elif isinstance(node, ast.Import):
-                named += [(name, alias.name) for alias in node.names]
-            elif isinstance(node, ast.Constant) and isinstance(node.value, str) and REGISTRY_STRING.fullmatch(node.value):
-                named.append((name, node.value.partition(":")[0]))
-    past = [f"{a} -> {b}" for a, b in named if (b == "imubench" or b.startswith("imubench.")) and _unit(b) not in UPPER
-            and _unit(b) not in ("core", "io") and b not in FACES]
+    named = [(a, b) for a, b, _ in _statements(modules) if _unit(a) in UPPER]
+    past = [f"{a} -> {b}" for a, b in named if _unit(b) not in UPPER and _unit(b) not in ("core", "io") and b not in FACES]
     assert past == []
     assert set(__import__("imubench.pipeline").pipeline.__all__) >= {"evaluate", "calibrate", "Session", "ScoreResult", "METHODS",
                                                                    "scoring_kind", "Rig", "Alignment", "group_of"}

@@ -8,6 +8,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from imubench.core.errors import ImubenchError
+
 
 #: The library names the argument a caller should give or change (:attr:`ImubenchError.option`, its Python name); the
 #: command line says which of its flags sets it.
@@ -18,9 +20,9 @@ OPTION_FLAGS = {"estimator": "--filter NAME", "params": "--param", "fit_on": "--
                 "allow_outside": "--allow-outside"}
 
 
-def error_line(err: Any) -> str:
+def error_line(err: ImubenchError) -> str:
     """The one line the command line prints for a project error: its text and the flag that sets what it names."""
-    flag = OPTION_FLAGS.get(getattr(err, "option", None) or "")
+    flag = OPTION_FLAGS.get(err.option or "")
     return f"imubench: error: {err}" + (f" ({flag})" if flag else "")
 
 
@@ -82,7 +84,6 @@ def mask_arg(text: str) -> str | list[tuple[Any, Any]]:
 
 def windows_arg(text: str) -> tuple[str, ...]:
     """``100f,1s``: windows of the relative errors (:func:`imubench.measures.over_time.parse_window`)."""
-    from imubench.core.errors import ImubenchError
     from imubench.pipeline import parse_window
 
     windows = tuple(w.strip() for w in text.split(",") if w.strip())

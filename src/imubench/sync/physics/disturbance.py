@@ -14,9 +14,11 @@ from numpy.typing import NDArray
 from imubench.core.filters import gaussian_smooth, smooth_known, spans
 from imubench.core.resample import positions_at
 from imubench.core.series import AttitudeSeries, ImuSeries
+from imubench.sync.clock import window_index
 from imubench.sync.physics.clock import GyroClock
 from imubench.sync.physics.field import fit_field, mag_pairs
 from imubench.sync.physics.settings import PhysicsSettings
+from imubench.sync.physics.uncertainty import jackknife
 
 FloatArray = NDArray[np.float64]
 
@@ -38,7 +40,7 @@ class Revisits:
             revisits' (0 where that covariance is negative).
         z: that covariance over its 1-sigma (a delete-one jackknife over the recording's windows): how far above what the
             magnetometer's noise and the trial's motion give, which do not repeat with the place.
-        revisited: the share of the moving samples that have a revisit.
+        revisited: the share of the moving samples (of their evenly strided anchors) that have a revisit.
     """
 
     rms_deg: float
@@ -82,15 +84,12 @@ def room_fixed_variation(deviation_deg: FloatArray, positions: FloatArray, tau: 
     partner = sums[has] / counts[has]
     if len(kept) < 50:
         return None
-    kept_i = kept
-    product = x[kept_i] * partner
+    product = x[kept] * partner
     cov = float(product.mean())
-    g = settings.jackknife_windows
-    window = np.minimum(((tau[kept_i] - tau[kept_i[0]]) / max(tau[kept_i[-1]] - tau[kept_i[0]], 1e-9) * g).astype(np.int64), g - 1)
+    window = window_index(tau[kept], settings.jackknife_windows)
     left_out = np.array([product[window != k].mean() for k in np.unique(window)])
-    m = len(left_out)
-    sigma = math.sqrt((m - 1) / m * float(np.sum((left_out - left_out.mean()) ** 2))) if m > 1 else float("inf")
-    z = cov / sigma if sigma > 0 else (math.inf if cov > 0 else 0.0)
+    sigma = jackknife(left_out - left_out.mean())  # NaN with under 3 windows: no z then
+    z = cov / sigma if sigma > 0 else (math.inf if sigma == 0 and cov > 0 else 0.0)
     return Revisits(math.sqrt(max(cov, 0.0)), z, len(kept) / len(anchors))
 
 
