@@ -19,8 +19,8 @@ from pathlib import Path
 
 from provenance import write_result
 
-from imubench.pipeline.evaluation import evaluate
 from imubench.io import broad
+from imubench.pipeline.evaluation import evaluate
 from imubench.pipeline.loading import load_session
 from imubench.pipeline.session import Session
 from imubench.sim import load_trial, simulate

@@ -28,13 +28,13 @@ import time
 from pathlib import Path
 
 import numpy as np
+from provenance import write_result
+from real_validity import broad_session  # a BROAD trial on the corrected clock
 
 from imubench.cli.main import main as cli
 from imubench.core import rotations as rot
 from imubench.pipeline.evaluation import evaluate
 from imubench.pipeline.loading import load_session
-from provenance import write_result
-from real_validity import broad_session  # a BROAD trial on the corrected clock
 
 REPO = Path(__file__).resolve().parents[1]
 TRIALS = ("B", "gapfill", "jitter")

@@ -26,18 +26,18 @@ import time
 from pathlib import Path
 
 import numpy as np
+from provenance import write_result
 
 from imubench import io
 from imubench.core import earth
 from imubench.core import rotations as rot
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.estimators import estimate
-from imubench.pipeline.evaluation import Session, evaluate
 from imubench.io.broad import ATTRIBUTION
+from imubench.pipeline.evaluation import Session, evaluate
 from imubench.pipeline.score import score
 from imubench.sim import load_trial, simulate
 from imubench.sync import Alignment
-from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 BROAD = REPO / "data" / "broad"

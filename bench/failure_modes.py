@@ -21,11 +21,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+from provenance import WRITTEN_BY, write_result
 
 from imubench.cli.main import main as cli
 from imubench.pipeline.evaluation import AlignOptions, evaluate
 from imubench.pipeline.loading import load_rig, load_session
-from provenance import WRITTEN_BY, write_result
 
 REPO = Path(__file__).resolve().parents[1]
 TRIALS = ("B", "lowrot", "translation", "magnet", "iron", "gapfill", "jitter", "tilted")
@@ -63,10 +63,10 @@ def run(seeds: int, work: Path) -> dict:
                                          "disturbed_from_s": spans[0][0] if spans else None}
                     if dev.truth_error is not None:  # the alignment's own error, beside its stated 1-sigma
                         u = dev.alignment.uncertainty
-                        row["error"] = {"offset": (abs(dev.truth_error["offset_ms"]), u.get("offset_s", np.nan) * 1e3),
-                                        "body": (dev.truth_error["body_deg"], u.get("body_deg", np.nan)),
-                                        "north": (abs(dev.truth_error["north_deg"]), u.get("world_deg", np.nan)),
-                                        "tilt": (dev.truth_error["tilt_deg"], u.get("tilt_deg", np.nan))}
+                        row["error"] = {"offset": (abs(dev.truth_error.offset_ms), u.get("offset_s", np.nan) * 1e3),
+                                        "body": (dev.truth_error.body_deg, u.get("body_deg", np.nan)),
+                                        "north": (abs(dev.truth_error.north_deg), u.get("world_deg", np.nan)),
+                                        "tilt": (dev.truth_error.tilt_deg, u.get("tilt_deg", np.nan))}
                     if dev.score_sigma is not None:
                         row["score_sigma_deg"] = dev.score_sigma.total_deg
                     filled = truth_doc["reference"].get("filled_spans_s")

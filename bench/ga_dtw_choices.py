@@ -17,16 +17,16 @@ from pathlib import Path
 
 import numpy as np
 from dtaidistance import dtw_ndim
+from provenance import write_result
 from scipy.spatial.transform import Rotation
 from sync_accuracy import device_stream  # a sibling script in bench/
 
 from imubench.core import rotations as rot
-from imubench.pipeline.evaluation import AlignOptions, Session, evaluate
 from imubench.core.markers import to_attitude
+from imubench.pipeline.evaluation import AlignOptions, Session, evaluate
 from imubench.sim import load_trial, simulate
 from imubench.sync.dtw_kernel import batch_fitness
 from imubench.sync.ga_dtw import GaDtwSettings
-from provenance import write_result
 
 EVALUATIONS = 50_500
 

@@ -17,14 +17,14 @@ import argparse
 from pathlib import Path
 
 import numpy as np
+from provenance import write_result
 from sync_accuracy import device_stream  # a sibling script in bench/
 
 from imubench.core import rotations as rot
-from imubench.pipeline.evaluation import AlignOptions, Session, evaluate
 from imubench.core.markers import to_attitude
+from imubench.pipeline.evaluation import AlignOptions, Session, evaluate
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sync.ga_dtw import GaDtwSettings
-from provenance import write_result
 
 
 def main() -> None:

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 from provenance import write_result
 
-from imubench.pipeline.evaluation import AlignOptions, evaluate
 from imubench.measures.metrics import attitude_errors
+from imubench.pipeline.evaluation import AlignOptions, evaluate
 from imubench.pipeline.session import Session
 from imubench.sim import load_trial, simulate
 

@@ -32,6 +32,7 @@ import tempfile
 import time
 from importlib.resources import files
 from pathlib import Path
+
 from provenance import write_result
 
 

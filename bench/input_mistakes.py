@@ -20,12 +20,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from provenance import write_result
 
 from imubench import estimators
 from imubench.core import rotations as rot
-from imubench.pipeline.evaluation import Session, evaluate
 from imubench.io import broad
-from provenance import write_result
+from imubench.pipeline.evaluation import Session, evaluate
 
 REPO = Path(__file__).resolve().parents[1]
 TRIAL = REPO / "data" / "broad" / "02_undisturbed_slow_rotation_B.hdf5"

@@ -16,12 +16,12 @@ import argparse
 from pathlib import Path
 
 import numpy as np
+from provenance import write_result
 from scipy.spatial.transform import Rotation
 
 from imubench.core import markers
 from imubench.core import rotations as rot
 from imubench.core.series import MarkerSeries
-from provenance import write_result
 
 LAYOUT = {"V0": [0.0, 0.0, 0.0], "V1": [0.12, 0.09, 0.0], "V2": [0.0, 0.25, 0.0], "V3": [0.35, 0.0, 0.0]}
 

@@ -15,11 +15,12 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from imubench.pipeline.evaluation import Session, evaluate
+from provenance import write_result
+
 from imubench.io import broad
+from imubench.pipeline.evaluation import Session, evaluate
 from imubench.pipeline.loading import load_session
 from imubench.sim import load_trial, simulate
-from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 RESULTS = REPO / "bench" / "results" / "nees_wb3.md"

@@ -25,13 +25,13 @@ import time
 from pathlib import Path
 
 import numpy as np
+from provenance import write_result
 
 from imubench.core import earth
 from imubench.core import rotations as rot
-from imubench.pipeline.evaluation import AlignOptions, calibrate, evaluate
 from imubench.io import broad
+from imubench.pipeline.evaluation import AlignOptions, calibrate, evaluate
 from imubench.pipeline.loading import load_session
-from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 FILTERS = ("vqf9d", "wb3")

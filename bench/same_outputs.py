@@ -22,6 +22,7 @@ import re
 import subprocess
 import sys
 from pathlib import Path
+
 from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]

@@ -31,8 +31,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-from startup import wall  # a sibling script in bench/: best and median wall time of fresh processes
 from provenance import write_result
+from startup import wall  # a sibling script in bench/: best and median wall time of fresh processes
 
 REPO = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results" / "speed_table.md"

@@ -16,6 +16,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
 from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]

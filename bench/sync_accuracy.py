@@ -18,15 +18,15 @@ import json
 from pathlib import Path
 
 import numpy as np
+from provenance import write_result
 from scipy.spatial.transform import Rotation
 
 from imubench.core import rotations as rot
-from imubench.pipeline.evaluation import AlignOptions, Session, evaluate
 from imubench.core.markers import to_attitude
+from imubench.pipeline.evaluation import AlignOptions, Session, evaluate
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sim.devices import Clock, ideal_device, poll_times
 from imubench.sync.fast import FastSettings
-from provenance import write_result
 
 
 def device_stream(sim, timing: str, noise_deg: float, rng: np.random.Generator):

@@ -24,12 +24,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from provenance import write_result
 
 from imubench.core import rotations as rot
 from imubench.pipeline.evaluation import AlignOptions, Session, calibrate, evaluate
 from imubench.sim import load_trial, simulate
 from imubench.sync.fast import FastSettings, rotation_axis_spread
-from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -26,14 +26,14 @@ import time
 from pathlib import Path
 
 import numpy as np
+from provenance import write_result
 from sync_accuracy import device_stream  # a sibling script in bench/
 
-from imubench.pipeline.evaluation import AlignOptions, Session, calibrate, evaluate
 from imubench.measures.metrics import attitude_errors
+from imubench.pipeline.evaluation import AlignOptions, Session, calibrate, evaluate
 from imubench.pipeline.score import per_axis_undefined, score
 from imubench.sim import load_trial, simulate
 from imubench.sync import Alignment
-from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]
 METRICS = ("total_rmse_deg", "rms_roll_deg", "rms_pitch_deg", "rms_yaw_deg")

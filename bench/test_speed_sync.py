@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from sync_accuracy import device_stream  # a sibling script in bench/
 
-from imubench.pipeline.evaluation import Session, evaluate
 from imubench.core.markers import to_attitude
+from imubench.pipeline.evaluation import Session, evaluate
 from imubench.sim import load_trial, simulate
 
 

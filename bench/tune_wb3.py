@@ -17,6 +17,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
 from provenance import write_result
 
 REPO = Path(__file__).resolve().parents[1]

@@ -24,15 +24,15 @@ from pathlib import Path
 
 import can
 import numpy as np
+from provenance import footer
 
 from imubench import io
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.estimators import estimate
-from imubench.io import wb3_protocol as protocol
 from imubench.hwdrivers.wb3.driver import DriverSettings, Wb3Emulator, bus_factory
 from imubench.hwdrivers.wb3.recorder import RecordPaths, record
+from imubench.io import wb3_protocol as protocol
 from imubench.sim import load_trial, simulate
-from provenance import footer
 
 RESULTS = Path(__file__).parent / "results" / "wb3_can.md"
 

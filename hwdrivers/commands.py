@@ -95,9 +95,9 @@ def run_record(args: argparse.Namespace) -> None:
 
 
 def run_emulate(args: argparse.Namespace) -> None:
-    from imubench.hwdrivers.wb3.driver import Wb3Emulator, bus_factory, emulation_source
-
     import can
+
+    from imubench.hwdrivers.wb3.driver import Wb3Emulator, bus_factory, emulation_source
 
     imu, attitude = emulation_source(trial=args.trial, seed=args.seed, path=args.source)
     try:

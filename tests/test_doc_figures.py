@@ -9,10 +9,9 @@ import pytest
 from conftest import BROAD_02, REPO, documented
 
 from imubench.core import rotations as rot
-from imubench.pipeline.evaluation import AlignOptions, calibrate, evaluate
 from imubench.io import broad
+from imubench.pipeline.evaluation import AlignOptions, calibrate, evaluate
 from imubench.pipeline.loading import load_session
-
 
 
 @pytest.fixture(scope="module")

@@ -9,12 +9,12 @@ import pandas as pd
 import pytest
 from conftest import REPO, simulated_folder
 
-from imubench.pipeline import evaluation as ev
-from imubench.experiments.batch import load_config, run_batch
 from imubench.cli.main import build_parser, main
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries
+from imubench.experiments.batch import load_config, run_batch
+from imubench.pipeline import evaluation as ev
 from imubench.pipeline.loading import load_session
 from imubench.sync import Alignment
 
@@ -339,9 +339,3 @@ def test_the_library_speaks_of_its_own_arguments_and_the_command_line_names_the_
     assert main(["score", str(sim_d), "--method", "none", "--param", "beta=0.1"]) == 2
     assert "need an estimator to run them (--filter NAME)" in capsys.readouterr().err
 
-
-def test_the_pipeline_speaks_no_flags():
-    """The pipeline's modules (errors, findings, failure reasons, docstrings) name their arguments, not the command line's flags."""
-    found = [f"{p.name}: {m}" for p in (REPO / "src" / "imubench" / "pipeline").glob("*.py")
-             for m in re.findall(r"--[a-z][a-z-]+", p.read_text())]
-    assert found == []

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from imubench.core import rotations as rot
+from imubench.core.markers import FILLED_MASK, MISFIT_MASK
 from imubench.core.series import STANDARD_GRAVITY, AttitudeSeries, ImuSeries
 from imubench.health import CHECKS, Target
 from imubench.health import checks as hc
-from imubench.core.markers import FILLED_MASK, MISFIT_MASK
 
 RATE_HZ = 100.0
 N = 2000
@@ -213,7 +213,7 @@ def test_a_finding_as_json_and_as_a_line():
     f = Finding("wb3 (raw)", "repeated", "12 rows repeat", 12, 400, tuple(map(tuple, spans[:2])), "wb3", True, all_spans=spans)
     assert f.as_dict() == {"stream": "wb3 (raw)", "check": "repeated", "message": "12 rows repeat", "count": 12, "n_samples": 400,
                            "spans_s": [[1.0, 2.0], [3.0, 3.5]], "clock": "wb3", "maskable": True, "masked": False}
-    assert f.line() == "wb3 (raw): repeated: 12 rows repeat; 3 span(s), the first at 1.000-2.000 s (--mask-unhealthy leaves it out)"
+    assert f.line() == "wb3 (raw): repeated: 12 rows repeat; 3 span(s), the first at 1.000-2.000 s [maskable]"
     masked = dataclasses.replace(f, masked=True, all_spans=None)
     assert masked.line() == "wb3 (raw): repeated: 12 rows repeat; 2 span(s), the first at 1.000-2.000 s [masked]"
     plain = Finding("reference", "gap", "1 gap(s)", 1, 400)

@@ -167,10 +167,26 @@ def test_the_pipeline_and_every_command_module_are_of_a_readable_size():
         return len(path.read_text().splitlines())
 
     assert lines(SRC / "pipeline" / "evaluation.py") < 300
-    assert {str(p.relative_to(SRC)): lines(p) for p in SRC.rglob("*.py") if lines(p) > 600} == {"io/wb3_protocol.py": 721}
+    assert {str(p.relative_to(SRC)): lines(p) for p in SRC.rglob("*.py") if lines(p) > 600} == {}
     assert sorted(p.name for p in SRC.glob("*.py")) == ["__init__.py", "__main__.py"]  # no module loose at the root
     assert {p.name: lines(p) for p in (SRC / "cli").glob("*.py") if lines(p) >= 300} == {}
     assert not (SRC / "io" / "_text.py").exists()
+
+
+#: A command line flag in a text: two dashes at a word's start, then a lower-case name (``--mask-unhealthy``, ``--rig``).
+FLAG = __import__("re").compile(r"(?<![\w-])--[a-z][a-z0-9-]+")
+
+
+def test_the_library_below_the_command_line_speaks_no_flags():
+    """Every module below the command line (errors, findings, flags, failure reasons, docstrings) names the arguments of
+    its functions, not the flags of the command line: a Python caller never typed them. The command line turns an error's
+    ``option`` into its flag (``cli.common.OPTION_FLAGS``)."""
+    below = [p for p in SRC.rglob("*.py") if RANKS[p.relative_to(SRC).parts[0] if len(p.relative_to(SRC).parts) > 1 else "imubench"]
+             < RANKS["cli"]]
+    assert len(below) > 80 and FLAG.search("unless --accept-weak") and not FLAG.search("a---b, x--y")
+    found = [f"{p.relative_to(SRC)}:{n}: {m}" for p in below for n, line in enumerate(p.read_text().splitlines(), 1)
+             for m in FLAG.findall(line)]
+    assert found == []
 
 
 def test_the_drivers_reach_the_command_line_through_its_entry_point_group():

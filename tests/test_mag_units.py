@@ -11,9 +11,9 @@ from imubench.cli.main import main
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import NOMINAL_FIELD_UT, ImuSeries, magnetometer_units
-from imubench.pipeline.evaluation import evaluate
 from imubench.io import imu_csv
 from imubench.io.manifest import write_manifest
+from imubench.pipeline.evaluation import evaluate
 from imubench.pipeline.loading import load_imu, load_session
 
 
@@ -43,8 +43,9 @@ def test_the_direction_is_kept_and_the_scale_is_nominal(normalised):
     np.testing.assert_allclose(imu_csv.read(folder / "again.csv").streams["imu"].mag_uT, read.mag_uT, rtol=1e-12)
     with magnetometer_units("arbitrary"):
         assert ImuSeries(imu.t_s, imu.gyr_rad_s, imu.acc_m_s2, unit).mag_units == "nominal"
-    with pytest.raises(ImubenchError, match="--mag-units arbitrary"):  # undeclared, it is refused, and says how to declare it
+    with pytest.raises(ImubenchError, match="declare its mag_units arbitrary") as info:  # undeclared, it is refused, and says how to declare it
         imu_csv.read(folder / "as_ut.csv")
+    assert info.value.option == "mag_units"  # the command line names its flag (--mag-units)
 
 
 def test_a_normalised_magnetometer_scores_as_the_microtesla_one(normalised, tmp_path):

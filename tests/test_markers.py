@@ -3,11 +3,10 @@ import pytest
 from conftest import random_quats
 from scipy.spatial.transform import Rotation
 
-from imubench.core import markers
+from imubench.core import markers, wahba
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import MarkerSeries
-from imubench.core import wahba
 
 # an L-frame: V0 corner, V3 on the x arm, V2 on the y arm, V1 off the arms (metres)
 LAYOUT = {"V0": [0.0, 0.0, 0.0], "V1": [0.12, 0.09, 0.0], "V2": [0.0, 0.25, 0.0], "V3": [0.35, 0.0, 0.0]}

@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 from conftest import random_quats
 
-from imubench.measures import metrics
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
+from imubench.measures import metrics
 
 
 def test_heading_and_inclination_split(rng):

@@ -17,8 +17,8 @@ def scored_07(tmp_path_factory):
     1000 samples; its scored samples written as
     two TUM trajectories (reference and aligned device, the same stamps) by imubench's own TUM writer."""
     from imubench.core.series import AttitudeSeries
-    from imubench.pipeline.evaluation import evaluate
     from imubench.io import tum
+    from imubench.pipeline.evaluation import evaluate
     from imubench.pipeline.loading import load_session
 
     session = load_session(None, reference=f"{BROAD_07}#optical", devices=[("imu", f"{BROAD_07}#imu")], raw=True)

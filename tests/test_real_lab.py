@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 from conftest import REPO, simulated_folder
 
-from imubench.pipeline import evaluation as ev
 from imubench.cli.main import main
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.io import broad
+from imubench.pipeline import evaluation as ev
 from imubench.pipeline.loading import delayed, load_rig, load_session
 from imubench.sync import physics
+from imubench.sync.physics.method import RIG_ADVICE
 
 BROAD = {k: REPO / "data" / "broad" / name for k, name in (
     ("02", "02_undisturbed_slow_rotation_B.hdf5"), ("07", "07_undisturbed_fast_rotation_B.hdf5"),
@@ -69,7 +70,7 @@ def test_physics_on_broad_is_right_or_fails_naming_why(broad_sessions):
             assert got.status == "ok" and abs(got.errors.total_rmse_deg - claim.errors.total_rmse_deg) < 0.3, (key, est)
     ten = _score(broad_sessions["10"], "physics")
     assert ten.status == "failed" and any(r.startswith("north_not_identified") for r in ten.alignment.failure)
-    assert any("--rig" in r for r in ten.alignment.failure)
+    assert ten.alignment.failure[-1] == RIG_ADVICE and "score this one with that rig" in RIG_ADVICE
     thirty = _score(broad_sessions["30"], "physics")
     reasons = [r.split(":")[0] for r in thirty.alignment.failure]
     assert thirty.status == "failed" and "field_disturbed" in reasons and "frames_disagree" in reasons
@@ -331,10 +332,10 @@ def test_a_120hz_reference_upsampled_by_slerp_keeps_physics_clock_and_a_backward
     """BROAD's case in the virtual lab: Vicon at 120 Hz, SLERP-upsampled to 285.714 Hz. Physics' clock stays within 0.1
     ms of the truth, and the rate it fits has no lag; a backward-difference optical rate stored at the later sample (as
     qmt's syncOptImu has it) lags half a 120 Hz frame, so a change that brought it in would be caught here."""
-    from imubench.core.resample import slerp
     from imubench.core.markers import to_attitude
-    from imubench.sim import load_trial, parse_overrides, simulate
     from imubench.core.rates import body_rates
+    from imubench.core.resample import slerp
+    from imubench.sim import load_trial, parse_overrides, simulate
 
     trial = load_trial("B", parse_overrides(["vicon.rate_hz=120", "wb3.clock.offset_s=0.3", "wb3.clock.drift_ppm=0"]))
     sim = simulate(trial, seed=3)

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from conftest import simulated_folder
 
-from imubench.pipeline import evaluation as ev
 from imubench.core import rotations as rot
+from imubench.pipeline import evaluation as ev
 from imubench.pipeline.loading import load_session
 from imubench.pipeline.score import DeviceScore, ScoredSamples
 from imubench.pipeline.score_sigma import gate, score_sigma

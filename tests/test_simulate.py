@@ -177,12 +177,11 @@ def test_the_truth_writer_refuses_a_truth_that_ends_early(tmp_path):
 
 
 def test_a_long_trials_vicon_csv_written_by_a_second_process_is_the_same_and_its_errors_arrive(tmp_path, monkeypatch):
-    import imubench.sim.simulate  # noqa: F401 - the module, not the function the package exports
     import sys
 
-    from imubench.sim import write_trial
-
+    import imubench.sim.simulate  # noqa: F401 - the module, not the function the package exports
     from imubench.io import parallel
+    from imubench.sim import write_trial
 
     module = sys.modules["imubench.sim.simulate"]
     trial = load_trial("B", parse_overrides(["duration_s=10.0"]))

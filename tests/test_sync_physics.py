@@ -9,13 +9,13 @@ import pytest
 from conftest import simulated_folder
 from scipy.spatial.transform import Rotation
 
-from imubench.pipeline import evaluation as ev
 from imubench.cli.main import main
 from imubench.core import earth
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.latency import parse_latency
 from imubench.core.series import AttitudeSeries, ImuSeries
+from imubench.pipeline import evaluation as ev
 from imubench.pipeline.loading import load_rig, load_session
 from imubench.sim import load_trial, parse_overrides, simulate
 from imubench.sync import physics
@@ -199,7 +199,7 @@ def test_physics_on_the_virtual_lab_scores_the_whole_error_where_the_fitted_meth
     physics = ev.evaluate(trial_b0, method="physics", estimator="wb3").devices["wb3"]
     fast = ev.evaluate(trial_b0, method="fast", estimator="wb3").devices["wb3"]
     te = physics.truth_error
-    assert abs(te["offset_ms"]) < 0.3 and te["body_deg"] < 0.05 and te["world_deg"] < 0.1, te
+    assert abs(te.offset_ms) < 0.3 and te.body_deg < 0.05 and te.world_deg < 0.1, te
     true = physics.true_errors.total_rmse_deg
     assert abs(physics.errors.total_rmse_deg - true) < 0.1
     assert fast.errors.total_rmse_deg - true < -0.5  # the fit absorbed the filter's mean error
@@ -216,7 +216,7 @@ def test_a_late_magnetometer_is_measured_and_said_not_applied(trial_b0):
     m = measure_physics(trial_b0.reference, shifted, latency_s=latency)
     assert m.diagnostics["mag_delay_s"] == pytest.approx(0.015, abs=0.001)
     assert [f for f in m.flags if f.startswith("mag_delay: the magnetometer's samples lag the gyro's by 15.")]
-    assert m.diagnostics["latency_s"]["mag"] == parse_latency(latency)["mag"]  # said, never applied
+    assert m.diagnostics["latency_s"]["mag"] == parse_latency(latency).mag_s  # said, never applied
     assert abs(measure_physics(trial_b0.reference, imu, latency_s=latency).diagnostics["mag_delay_s"]) < 0.001
 
 
@@ -262,7 +262,7 @@ def test_without_misalignment_the_virtual_lab_is_recovered_almost_exactly():
     overrides = parse_overrides(["wb3.misalignment_deg=0", "wb3.mag_bias_uT=0"])
     session = ev.Session.from_simulation(simulate(load_trial("B", overrides), 1), ("wb3",))
     dev = ev.evaluate(session, method="physics", estimator="wb3").devices["wb3"]
-    assert dev.truth_error["world_deg"] < 0.05 and dev.truth_error["body_deg"] < 0.1 and abs(dev.truth_error["offset_ms"]) < 0.3
+    assert dev.truth_error.world_deg < 0.05 and dev.truth_error.body_deg < 0.1 and abs(dev.truth_error.offset_ms) < 0.3
     assert abs(dev.errors.total_rmse_deg - dev.true_errors.total_rmse_deg) < 0.03
 
 
@@ -445,8 +445,8 @@ def test_the_clocks_1_sigma_covers_its_error_on_the_virtual_lab(trial_b0):
     likewise; a 1-sigma from windows with the gyro's model held stated 0.010 ms (the error 2.4 of it)."""
     al = ev.evaluate(trial_b0, method="physics", estimator="wb3").devices["wb3"]
     te, u = al.truth_error, al.alignment.uncertainty
-    assert abs(te["offset_ms"]) <= 2 * u["offset_s"] * 1e3 and u["offset_s"] < 1e-4
-    assert abs(te["drift_ppm"]) <= 2 * u["drift_ppm"] and u["drift_ppm"] < 2.0
+    assert abs(te.offset_ms) <= 2 * u["offset_s"] * 1e3 and u["offset_s"] < 1e-4
+    assert abs(te.drift_ppm) <= 2 * u["drift_ppm"] and u["drift_ppm"] < 2.0
 
 
 def test_the_clocks_1_sigma_is_finite_where_the_motion_leaves_axes_unexcited():

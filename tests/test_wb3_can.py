@@ -18,10 +18,10 @@ from imubench import io
 from imubench.cli.main import main
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.io import wb3_protocol as protocol
 from imubench.hwdrivers.wb3.driver import DriverSettings, Wb3Emulator, bus_factory
 from imubench.hwdrivers.wb3.recorder import RecordPaths, record
-from imubench.io import can_log
+from imubench.io import can_log, wb3_frames
+from imubench.io import wb3_protocol as protocol
 
 EPOCH = 1_767_225_600.0  # 2026-01-01T00:00:00Z
 FAST = DriverSettings(recv_timeout_s=0.01, silence_timeout_s=0.15, reconnect_delay_s=0.05)
@@ -376,7 +376,6 @@ def test_asc_start_time_keeps_its_milliseconds(tmp_path, monkeypatch, ms, writer
 
 
 def test_the_log_writers_bit_rate_is_the_protocols():
-    from imubench.io import wb3_protocol as protocol
     from imubench.io import can_log
 
     assert can_log.BITRATE == protocol.BITRATE
@@ -393,7 +392,6 @@ def trial_log(tmp_path_factory):
 
 
 def test_bulk_unpacking_equals_cantools_on_every_frame_of_a_trial(trial_log):
-    from imubench.io import wb3_protocol as protocol
 
     frames, _ = can_log._messages(trial_log)
     db = protocol.database()
@@ -401,11 +399,11 @@ def test_bulk_unpacking_equals_cantools_on_every_frame_of_a_trial(trial_log):
     for m in db.messages:
         rows = np.flatnonzero(frames.ids == m.frame_id)
         assert len(rows) > 0
-        ours = protocol.unpack(m.name, frames.data[rows])
+        ours = wb3_frames.unpack(m.name, frames.data[rows])
         for k, row in enumerate(rows.tolist()):
             theirs = m.decode(bytes(frames.data[row, : frames.dlc[row]]), scaling=False, decode_choices=False)
             assert {s: int(ours[s][k]) for s in theirs} == theirs
-        packed = protocol.pack(m.name, ours)  # and packing gives the frames back
+        packed = wb3_frames.pack(m.name, ours)  # and packing gives the frames back
         np.testing.assert_array_equal(packed[:, : m.length], frames.data[rows, : m.length])
 
 
@@ -444,9 +442,8 @@ def test_a_csv_log_with_a_timestamp_that_is_no_number_goes_to_python_can(trial_l
 
 
 def _streaming(frames):
-    from imubench.io import wb3_protocol as protocol
 
-    samples, stats = protocol.decode_stream(frames)
+    samples, stats = wb3_frames.decode_stream(frames)
     return protocol.samples_to_arrays(samples), stats
 
 
@@ -455,7 +452,6 @@ def test_bulk_decoding_equals_the_streaming_decoder(trial_log, damage):
     """Bulk decoding gives the streaming decoder's samples and statistics, or declines (a gap) and leaves the log to it."""
     import dataclasses
 
-    from imubench.io import wb3_protocol as protocol
 
     frames, _ = can_log._messages(trial_log)
     keep = np.ones(len(frames), bool)
@@ -466,7 +462,7 @@ def test_bulk_decoding_equals_the_streaming_decoder(trial_log, damage):
     elif damage == "a gap":
         keep[5000:5400] = False
     frames = dataclasses.replace(frames, **{f.name: getattr(frames, f.name)[keep] for f in dataclasses.fields(frames)})
-    bulk = protocol.decode_bulk(frames)
+    bulk = wb3_frames.decode_bulk(frames)
     if damage == "a gap":
         assert bulk is None
         return
@@ -486,7 +482,6 @@ def test_bulk_writing_equals_python_can_frame_by_frame(tmp_path, monkeypatch, wr
     sensors saturated since the previous one), and the CSV log is the one python-can's CSVWriter writes from them,
     byte for byte, also when it is written in many blocks of samples (the counter starting off a status block)."""
     from imubench.estimators import estimate
-    from imubench.io import wb3_protocol as protocol
     from imubench.sim import load_trial, simulate
 
     sim = simulate(load_trial("D"), 2)
@@ -497,7 +492,7 @@ def test_bulk_writing_equals_python_can_frame_by_frame(tmp_path, monkeypatch, wr
     quat = protocol.quat_to_fields(att.q_wxyz)
     flagged = {name: c.copy() for name, c in counts.items()}
     flagged["gyr"][[5, 1234], 0] = protocol.triads()["gyr"].max_raw  # two saturated samples for the status frames to report
-    sample, ids, data, dlc = protocol.encode_bulk(flagged, quat, first_counter=65530)
+    sample, ids, data, dlc = wb3_frames.encode_bulk(flagged, quat, first_counter=65530)
     db = protocol.database()
     saturated = protocol.saturation_flags(flagged)
     reported = 0
@@ -525,7 +520,7 @@ def test_bulk_writing_equals_python_can_frame_by_frame(tmp_path, monkeypatch, wr
     theirs = tmp_path / "theirs.csv"
     writer = can.CSVWriter(str(theirs))
     wire = {m.frame_id: protocol.frame_bits(m.length) / protocol.BITRATE for m in protocol.database().messages}
-    for t, frames in zip(imu.t_s.tolist(), protocol.encode_samples(counts, quat, first_counter=65530)):
+    for t, frames in zip(imu.t_s.tolist(), wb3_frames.encode_samples(counts, quat, first_counter=65530)):
         for i, d in frames:
             writer.on_message_received(can.Message(timestamp=t, arbitration_id=i, data=d, is_extended_id=False))
             t += wire[i]

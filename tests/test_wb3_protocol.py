@@ -9,6 +9,7 @@ from conftest import REPO, documented, random_quats
 
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
+from imubench.io import wb3_frames
 from imubench.io import wb3_protocol as p
 
 
@@ -19,13 +20,13 @@ def random_counts(rng, n):
 def frames_of(counts, quat=None, first_counter=0, t0=1000.0):
     """(t, id, data) of every frame, samples 5 ms apart."""
     out = []
-    for k, frames in enumerate(p.encode_samples(counts, quat, first_counter=first_counter)):
+    for k, frames in enumerate(wb3_frames.encode_samples(counts, quat, first_counter=first_counter)):
         out += [(t0 + k * 0.005 + j * 1e-4, i, d) for j, (i, d) in enumerate(frames)]
     return out
 
 
 def decode(frames, **kw):
-    dec = p.Decoder()
+    dec = wb3_frames.Decoder()
     samples = [s for f in frames if (s := dec.feed(*f[:3], **(f[3] if len(f) > 3 else {}))) is not None]
     last = dec.flush()
     return samples + ([last] if last else []), dec.stats

@@ -1,7 +1,7 @@
 """WB-3 driver: decoded samples from any python-can interface, surviving bus errors and lost connections.
 
 :class:`Wb3Driver` owns the bus. It opens it through a factory (so that it can open it
-again), receives frames, feeds them to the protocol's :class:`~.protocol.Decoder` and
+again), receives frames, feeds them to the streaming :class:`~imubench.io.wb3_frames.Decoder` and
 reports what happened as :class:`Event` s: a bus error (the bus is closed and reopened every
 ``reconnect_delay_s`` until it answers, the gap is recorded), a device that stops sending
 (``silence_timeout_s`` without a frame) and starts again. Nothing raises out of
@@ -30,6 +30,7 @@ import can
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.hwdrivers.events import Event, EventLog
+from imubench.io import wb3_frames
 from imubench.io import wb3_protocol as protocol
 
 BusFactory = Callable[[], can.BusABC]
@@ -69,7 +70,7 @@ class Wb3Driver:
     def __init__(self, factory: BusFactory, settings: DriverSettings = DriverSettings(), *, on_event: Callable[[Event], None] | None = None) -> None:
         self._factory = factory
         self.settings = settings
-        self.decoder = protocol.Decoder()
+        self.decoder = wb3_frames.Decoder()
         self.log = EventLog(on_event)
         self._bus: can.BusABC | None = None
         self._last_frame = time.time()
@@ -215,7 +216,7 @@ class Wb3Emulator:
     def run(self) -> EmulatorStats:
         """Send every sample (blocking); returns the stats."""
         t = self.imu.t_s - self.imu.t_s[0]
-        frames = protocol.encode_samples(self.counts, self.quat, first_counter=self.first_counter, rate_hz=protocol.RATE_HZ)
+        frames = wb3_frames.encode_samples(self.counts, self.quat, first_counter=self.first_counter, rate_hz=protocol.RATE_HZ)
         first = next(frames, None)  # the encoder's set-up (whole arrays to lists) happens before the clock starts
         start = time.monotonic()
         for k, sample_frames in enumerate(itertools.chain([first] if first is not None else [], frames)):

@@ -11,7 +11,6 @@ from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.io.results import check_new_file
 
-
 EXAMPLES = """examples:
   imubench audit data/broad --out out/audit      # BROAD's optical stream is 1/240 s early: its first finding
 """

@@ -10,7 +10,6 @@ from typing import Any
 
 from imubench.cli.common import EXIT_FAILED, Command, stop_on_sigterm
 
-
 EXAMPLES = """examples:
   imubench batch grid.toml --out out/grid                     # a local Dask cluster with 2 workers
   imubench batch grid.toml --out out/grid --scheduler tcp://10.0.0.5:8786

@@ -9,11 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from imubench.cli.common import EXIT_FAILED, Command, add_recording_arguments
-from imubench.pipeline import calibrate
 from imubench.io.results import check_new_file, write_json
-from imubench.pipeline import load_session
-from imubench.pipeline import RIG_TOLERANCE_DEG
-
+from imubench.pipeline import RIG_TOLERANCE_DEG, calibrate, load_session
 
 EXAMPLES = """examples:
   imubench simulate B --out sim/B --seed 3 && imubench calibrate sim/B --out rig.json

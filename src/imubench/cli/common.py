@@ -10,14 +10,14 @@ from typing import Any
 
 from imubench.core.errors import ImubenchError
 
-
 #: The library names the argument a caller should give or change (:attr:`ImubenchError.option`, its Python name); the
 #: command line says which of its flags sets it.
 OPTION_FLAGS = {"estimator": "--filter NAME", "params": "--param", "fit_on": "--fit-on", "reference_delay_s": "--reference-delay",
                 "rig": "--rig RIG.json", "reference": "--reference FILE", "devices": "--device NAME=FILE",
                 "folder": "a recording folder DIR, or --reference FILE", "method": "--method", "overwrite": "--force",
                 "force": "--force", "overrides": "--set", "seeds": "--seeds", "wb3_rate_hz": "--wb3-rate",
-                "allow_outside": "--allow-outside"}
+                "allow_outside": "--allow-outside",
+                "out": "--out", "mag_units": "--mag-units arbitrary"}
 
 
 def error_line(err: ImubenchError) -> str:

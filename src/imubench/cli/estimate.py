@@ -11,7 +11,6 @@ from imubench.io.parallel import ahead
 from imubench.io.results import check_new_file
 from imubench.pipeline import load_imu
 
-
 EXAMPLES = """examples:
   imubench estimate data/broad/02_undisturbed_slow_rotation_B.hdf5 --filter vqf9d --out vqf.csv
   imubench estimate imu.csv --filter vqf6d --param tauAcc=2.0 --out attitude.csv

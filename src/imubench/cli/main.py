@@ -26,7 +26,6 @@ from imubench.cli.common import EXIT_FAILED, Command, error_line
 from imubench.core.errors import ImubenchError
 from imubench.core.registry import Registry
 
-
 #: The built-in subcommands, in the order ``--help`` lists them: name -> the attribute that holds its Command.
 BUILTIN: dict[str, str] = {
     "score": "imubench.cli.score:COMMAND",

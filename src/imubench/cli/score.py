@@ -11,17 +11,25 @@ from pathlib import Path
 from typing import Any
 
 from imubench import estimators
-from imubench.core import markers
 from imubench.cli.common import EXIT_FAILED, Command, add_recording_arguments, mask_arg, param_arg, windows_arg
 from imubench.cli.tables import FORMATS, print_score
+from imubench.core import markers
 from imubench.core.errors import ImubenchError
 from imubench.core.stages import Stages
-from imubench.pipeline import METHODS, Acceptance, AlignOptions, evaluate
 from imubench.io.results import check_new_file, write_columns, write_json
-from imubench.pipeline import load_alignments, load_rig, load_session
-from imubench.pipeline import DEFAULT_WINDOWS
-from imubench.pipeline import DEFAULT_MAX_INTERVAL_S, per_sample_errors, resolve_intervals
-
+from imubench.pipeline import (
+    DEFAULT_MAX_INTERVAL_S,
+    DEFAULT_WINDOWS,
+    METHODS,
+    Acceptance,
+    AlignOptions,
+    evaluate,
+    load_alignments,
+    load_rig,
+    load_session,
+    per_sample_errors,
+    resolve_intervals,
+)
 
 EXAMPLES = """a real session (docs/sync.md): calibrate the rig once on an undisturbed recording that turns it through every
 axis, then score every recording with the rig's rotations (only the clock is fitted):

@@ -10,7 +10,6 @@ from imubench.core.errors import ImubenchError
 from imubench.io.manifest import NAME as MANIFEST
 from imubench.io.results import check_new_folder
 
-
 EXAMPLES = """examples:
   imubench simulate A --out sim/A                  # trial A with seed 0
   imubench simulate B --out sim/B-7 --seed 7

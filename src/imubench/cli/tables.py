@@ -171,9 +171,9 @@ def print_score(result: ScoreResult, fmt: str = "table") -> None:
         line = (f"{name}: offset {offset} (+-{unc.get('offset_s', float('nan')) * 1e3:.2f} ms), "
                 f"drift {al.drift_ppm:+.1f} ppm (+-{unc.get('drift_ppm', float('nan')):.1f}), {al.runtime_s:.2f} s")
         line += f"; q_world {_axis_angle(al.q_world)}, q_body {_axis_angle(al.q_body)}"
-        if dev.truth_error:
+        if dev.truth_error is not None:
             te = dev.truth_error
-            line += f"; vs truth: world {te['world_deg']:.3f} deg, body {te['body_deg']:.3f} deg, offset {te['offset_ms']:+.2f} ms, drift {te['drift_ppm']:+.1f} ppm"
+            line += f"; vs truth: world {te.world_deg:.3f} deg, body {te.body_deg:.3f} deg, offset {te.offset_ms:+.2f} ms, drift {te.drift_ppm:+.1f} ppm"
         console.print(line)
         if al.diagnostics.get("latency_declared"):
             gyr = "/".join(f"{v * 1e3:.1f}" for v in al.diagnostics["latency_s"]["gyr"])
@@ -198,7 +198,11 @@ def print_score(result: ScoreResult, fmt: str = "table") -> None:
             console.print(f"  {name}: no absolute score ({a.method or 'attitude only'}): {a.unavailable}")
     if result.health:
         console.print("[yellow]data health:[/yellow]", highlight=False)
+        from rich.markup import escape
+
         for finding in result.health:
-            console.print(f"  [yellow]{finding.line()}[/yellow]", highlight=False)
+            console.print(f"  [yellow]{escape(finding.line())}[/yellow]", highlight=False)
+        if any(f.maskable and not f.masked for f in result.health):
+            console.print("  [maskable]: --mask-unhealthy leaves its spans out of the fit and the score", markup=False, highlight=False)
     for text in result.attribution:
         console.print(f"Data: {text}")

@@ -10,6 +10,7 @@ error rather than hidden in the offset.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 from imubench.core.errors import ImubenchError
@@ -18,12 +19,34 @@ from imubench.core.errors import ImubenchError
 SENSORS = ("gyr", "acc", "mag")
 
 
-def parse_latency(value: Any, where: str = "latency_s") -> dict[str, list[float] | float]:
-    """A declared sensor latency (seconds) as ``{"gyr": [x, y, z], "acc": s, "mag": s}``.
+@dataclass(frozen=True)
+class SensorLatency:
+    """A device's declared sensor latency, seconds: how old each sensor's samples are at their stamps.
+
+    Attributes:
+        gyr_s: the gyro's, one per axis (x, y, z) (the axes' low-pass filters may differ).
+        acc_s: the accelerometer's.
+        mag_s: the magnetometer's.
+    """
+
+    gyr_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    acc_s: float = 0.0
+    mag_s: float = 0.0
+
+    def as_dict(self) -> dict[str, list[float] | float]:
+        """As a manifest and a result's diagnostics write it: ``{"gyr": [x, y, z], "acc": s, "mag": s}``."""
+        return {"gyr": list(self.gyr_s), "acc": self.acc_s, "mag": self.mag_s}
+
+
+def parse_latency(value: Any, where: str = "latency_s") -> SensorLatency:
+    """A declared sensor latency (seconds) from what a manifest holds (or a :class:`SensorLatency`, as it is).
 
     ``value`` is one number for every sensor, or an object with any of ``gyr`` (one number, or
-    one per gyro axis), ``acc``, ``mag``; a missing sensor has latency 0.
+    one per gyro axis), ``acc``, ``mag``; a missing sensor has latency 0. ``where`` names it in an error.
     """
+    if isinstance(value, SensorLatency):
+        value = value.as_dict()
+
     def number(v: Any, name: str = "") -> float:
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not (0.0 <= float(v) < 1.0):
             raise ImubenchError(f"{where}{'.' + name if name else ''}: expected a latency in seconds in [0, 1), got {v!r}")
@@ -31,7 +54,7 @@ def parse_latency(value: Any, where: str = "latency_s") -> dict[str, list[float]
 
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         s = number(value)
-        return {"gyr": [s, s, s], "acc": s, "mag": s}
+        return SensorLatency((s, s, s), s, s)
     if not isinstance(value, Mapping):
         raise ImubenchError(f"{where}: expected seconds, or an object with gyr, acc, mag, got {value!r}")
     unknown = set(value) - set(SENSORS)
@@ -41,4 +64,4 @@ def parse_latency(value: Any, where: str = "latency_s") -> dict[str, list[float]
     gyr3 = [number(v, f"gyr[{k}]") for k, v in enumerate(gyr)] if isinstance(gyr, (list, tuple)) else [number(gyr, "gyr")] * 3
     if len(gyr3) != 3:
         raise ImubenchError(f"{where}.gyr: expected one latency or three (x, y, z), got {len(gyr3)}")
-    return {"gyr": gyr3, "acc": number(value.get("acc", 0.0), "acc"), "mag": number(value.get("mag", 0.0), "mag")}
+    return SensorLatency((gyr3[0], gyr3[1], gyr3[2]), number(value.get("acc", 0.0), "acc"), number(value.get("mag", 0.0), "mag"))

@@ -35,7 +35,7 @@ UNIT_NORM_TOLERANCE = 1e-2
 
 def _rotation_class() -> type[Rotation]:
     """scipy's ``Rotation``, imported on first use: importing ``scipy.spatial`` takes 0.35 s, which a command
-    that needs no Euler angles or matrices (``imubench --help``, the fast method) does not pay."""
+    that needs no Euler angles or matrices (the command line's help, the fast method) does not pay."""
     from scipy.spatial.transform import Rotation
 
     return Rotation

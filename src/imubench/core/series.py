@@ -42,7 +42,7 @@ _MAG_UNITS: contextvars.ContextVar[str] = contextvars.ContextVar("imubench_mag_u
 @contextlib.contextmanager
 def magnetometer_units(units: str | None) -> Iterator[None]:
     """Raw IMU streams made inside take their magnetometer in ``units`` (:data:`MAG_UNITS`; None: as declared by the
-    file, else microtesla): how a manifest's ``mag_units`` or ``--mag-units`` reach any reader."""
+    file, else microtesla): how a manifest's or a caller's ``mag_units`` reach any reader."""
     if units is None:
         yield
         return
@@ -329,9 +329,9 @@ class ImuSeries:
             if not 2.0 <= mag_norm <= 2000.0:
                 raise ImubenchError(
                     f"median magnetometer norm is {mag_norm:.4g}: expected microtesla (Earth's field is 25-65; "
-                    "a magnetometer in other units, or normalised: declare it arbitrary, --mag-units arbitrary or the "
-                    "manifest's mag_units)",
-                    source=self.source,
+                    "a magnetometer in other units, or normalised: declare its mag_units arbitrary, in the manifest or "
+                    "to the reader)",
+                    source=self.source, option="mag_units",
                 )
             object.__setattr__(self, "mag_uT", _frozen(mag))
         elif self.mag_uT is not None:

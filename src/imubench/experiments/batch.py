@@ -4,7 +4,7 @@ A job is either a simulated trial and seed, whose WB-3 raw data go through the e
 (:func:`imubench.pipeline.evaluation.evaluate`: the job's estimator and parameters, its alignment method,
 the score against the Vicon attitude), or a recording folder (a ``manifest.json``: a real
 session or an ``imubench simulate`` folder), whose every device is scored the same way, as
-``imubench score DIR --filter ESTIMATOR --method METHOD`` would. Jobs run on a Dask cluster: a
+:func:`imubench.pipeline.evaluate` scores a recording with an estimator and a method. Jobs run on a Dask cluster: a
 local one by default, or an existing scheduler. A finished job leaves ``jobs/<id>.json`` in the
 output folder, so a rerun skips it; a failing job leaves ``jobs/<id>.error.json`` with its error
 and is tried again on the next run; the others finish either way. ``results.csv`` and
@@ -48,7 +48,7 @@ COLUMNS = ("job", "trial", "seed", "estimator", "params", "method", "rms_roll_de
            "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg", "true_total_rmse_deg", "runtime_s", "error",
            "recording", "device")
 KEYS = ("trials", "seeds", "recordings", "estimators", "methods", "params")
-#: A grid with more jobs than this needs ``force`` (``--force``): a typo (seeds = 3000000) must not start a week of work.
+#: A grid with more jobs than this needs ``force``: a typo (seeds = 3000000) must not start a week of work.
 MAX_JOBS = 10_000
 #: Dask settings of the cluster a batch starts (and that an external scheduler should have): a job that kills
 #: two workers is failed, and a worker holds only the job it runs.
@@ -215,11 +215,9 @@ def run_job(job: Job) -> list[dict[str, Any]]:
 
             options = AlignOptions(rig=load_rig(job.rig))
         result = evaluate(session, method=job.method, estimator=job.estimator, params=dict(job.params), options=options)
-        estimated = set((result.provenance or {}).get("estimator", {}).get("devices", []) if result.provenance and
-                        result.provenance.get("estimator") else [])
         for name, dev in result.devices.items():
             e = dev.errors
-            own = {} if name in estimated else {"estimator": "-"}  # a device with its own attitude: no estimator ran on it
+            own = {} if dev.estimator else {"estimator": "-"}  # a device with its own attitude: no estimator ran on it
             if dev.status != "ok":
                 rows.append(dict.fromkeys(COLUMNS) | job.describe() | own | {
                     "device": name, "error": f"alignment failed: {'; '.join(dev.alignment.failure)}"})
@@ -253,7 +251,7 @@ def _check_out(out: Path, force: bool) -> None:
 
     if out.is_dir() and any(out.iterdir()) and not (out / JOBS).is_dir():
         raise ImubenchError(f"the folder holds files and no {JOBS}/ folder: it is not a batch output, and nothing in it is "
-                            "replaced (even with --force); choose another folder", source=out)
+                            "replaced, even when forced; choose another folder", source=out, option="out")
     if not (out / JOBS).is_dir():
         check_new_folder(out)
 

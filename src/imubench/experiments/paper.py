@@ -6,7 +6,7 @@ renders them.
 As a lab would: each seed is a rig (its trials share the mountings, the field and the Vicon); the rig is calibrated on its
 free-rotation trial B (:func:`imubench.pipeline.calibrate`), and every trial goes through :func:`imubench.pipeline.evaluate`
 with the rig's rotations (``rig``: the absolute score, nothing fitted to the output), with the fitted fast method and,
-with ``--method both``, the paper's GA+DTW and the paper's own way of scoring, along the DTW warp.
+with both ``methods``, the paper's GA+DTW and the paper's own way of scoring, along the DTW warp.
 """
 
 from __future__ import annotations

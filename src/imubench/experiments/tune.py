@@ -57,8 +57,8 @@ from typing import Any
 
 import numpy as np
 
-from imubench.experiments.batch import MAX_JOBS, Job, plain_value, recording_keys
 from imubench.core.errors import ImubenchError
+from imubench.experiments.batch import MAX_JOBS, Job, plain_value, recording_keys
 from imubench.io.files import resolved
 from imubench.pipeline import METHODS, scoring_kind
 

@@ -39,7 +39,7 @@ known clock offset), and ``units`` of an angle stream too.
 
 A check refuses (``ImubenchError``) only where the data cannot be what the format says (the
 readers do that); here everything is real data that may be unusable: it is flagged, and with
-``mask_unhealthy`` (``--mask-unhealthy``) the maskable spans are left out of the fit and the
+``mask_unhealthy`` the maskable spans are left out of the fit and the
 score (:func:`mask_attitude`). Nothing flagged is scored silently: the result lists it.
 """
 
@@ -98,7 +98,7 @@ class Check:
         id: the name its findings carry (``Finding.check``), e.g. ``saturation``.
         kinds: the kinds of stream it looks at (:data:`KINDS`).
         run: target -> its findings (empty: healthy).
-        maskable: its findings' spans can be left out (``--mask-unhealthy``).
+        maskable: its findings' spans can be left out (``mask_unhealthy``).
         thresholds: the numbers it decides by, named with their units (the documentation shows them).
         summary: what it finds, in one line.
     """
@@ -147,7 +147,7 @@ class Finding:
         n_samples: the stream's samples.
         spans_s: the first :data:`MAX_SPANS` time spans ``(start, end)`` concerned, seconds on ``clock``.
         clock: the clock of ``spans_s``.
-        maskable: the spans can be left out (``--mask-unhealthy``).
+        maskable: the spans can be left out (``mask_unhealthy``).
         masked: they were.
     """
 
@@ -173,7 +173,7 @@ class Finding:
         if self.spans_s:
             n = len(self.all_spans) if self.all_spans is not None else len(self.spans_s)
             where = f"; {n} span(s), the first at {self.spans_s[0][0]:.3f}-{self.spans_s[0][1]:.3f} s"
-        state = " [masked]" if self.masked else " (--mask-unhealthy leaves it out)" if self.maskable else ""
+        state = " [masked]" if self.masked else " [maskable]" if self.maskable else ""
         return f"{self.stream}: {self.check}: {self.message}{where}{state}"
 
 

@@ -10,9 +10,9 @@ from numpy.typing import NDArray
 
 from imubench.core import rotations as rot
 from imubench.core.filters import runs as _runs
+from imubench.core.markers import FILLED_MASK, MAX_FIT_RESIDUAL_M, MISFIT_MASK
 from imubench.core.series import NOMINAL_FIELD_UT, STANDARD_GRAVITY, AttitudeSeries, ImuSeries, stamp_jitter
 from imubench.health import MAX_SPANS, Check, Finding, Target, finding_of_runs, finding_of_spans
-from imubench.core.markers import FILLED_MASK, MAX_FIT_RESIDUAL_M, MISFIT_MASK
 
 #: A hand-turned rig (or a body) never turns faster than this between two reference frames, rad/s
 #: (2000 deg/s, the range of the fastest MEMS gyros; 20 deg between 100 Hz frames).

@@ -11,7 +11,7 @@ Layout::
 
 Each row is ``q_parent_child`` at ``t_s``: it rotates child-frame coordinates into the
 parent frame. Extra columns are named boolean masks holding 0 or 1 (for example BROAD's
-``movement``), usable as ``imubench score --mask NAME``. A row whose four quaternion
+``movement``), usable as a score's ``mask`` by name. A row whose four quaternion
 cells are all empty is a gap: a sample that was recorded but has no attitude. Any other
 empty, ``nan`` or non-numeric cell is an error.
 """

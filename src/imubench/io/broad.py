@@ -34,14 +34,14 @@ CHILD = "imu_sensor"
 #: optical rate is a backward difference stored at the later sample (it lags half a frame); run on the
 #: recovered 120 Hz frames it reproduces the files' synchronisation to 3 us, and with a central
 #: difference it moves by 1 / (2 x 120 Hz). The physics clock finds -4.0 to -4.2 ms on every shipped
-#: trial (docs/sync.md). ``imubench score --reference-delay broad`` adds it to the optical stamps.
+#: trial (docs/sync.md). A reference delay of ``broad`` (:data:`OPTICAL_DELAY_S`) adds it to the optical stamps.
 OPTICAL_DELAY_S = 1.0 / 240.0
 CLOCK_FINDING = {
     "check": "reference_clock",
     "streams": ("optical",),
     "message": (f"BROAD's optical stream is synchronised {OPTICAL_DELAY_S * 1e3:.2f} ms (1/240 s) early against its gyro (its "
                 "authors' backward-difference optical rate lags half a 120 Hz frame): the dataset's own alignment puts the "
-                "reference that much early; --reference-delay broad corrects it (docs/sync.md)"),
+                "reference that much early; the reference delay broad corrects it (docs/sync.md)"),
 }
 
 

@@ -45,7 +45,7 @@ from imubench.io.tables import arrow_values, count_newlines, cut_short
 if TYPE_CHECKING:
     import can
 
-    from imubench.io.wb3_protocol import Frames
+    from imubench.io.wb3_frames import Frames
 
 # python-can and cantools (0.16 s to import) are imported by the functions that read or write a log,
 # not by ``import imubench.io``: a command that reads no CAN log does not pay for them.
@@ -179,8 +179,8 @@ def _messages(path: Path) -> tuple[Frames, dict[str, Any]]:
 
 
 def _frames_of(messages: list[can.Message]) -> Frames:
-    """python-can messages as :class:`~imubench.io.wb3_protocol.Frames` (the payload's own length as dlc)."""
-    from imubench.io.wb3_protocol import Frames
+    """python-can messages as :class:`~imubench.io.wb3_frames.Frames` (the payload's own length as dlc)."""
+    from imubench.io.wb3_frames import Frames
 
     n = len(messages)
     data = np.zeros((n, 8), dtype=np.uint8)
@@ -224,7 +224,7 @@ def _csv_frames(source: bytes | Path) -> Frames | None:
         stream = pa.py_buffer(source)
     else:
         stream = pa.input_stream(str(source))
-    from imubench.io.wb3_protocol import Frames
+    from imubench.io.wb3_frames import Frames
 
     # the rows after the header (a log whose last line has no line end has one more, which ends the block loop
     # with None: python-can's reader then reads it)
@@ -312,7 +312,7 @@ def _batch_frames(table: Any) -> Frames | None:
         dlc[rows] = n_bytes
     if (dlc_col != dlc).any():
         return None  # a dlc column that disagrees with its payload: python-can's reader decides what it means
-    from imubench.io.wb3_protocol import Frames
+    from imubench.io.wb3_frames import Frames
 
     return Frames(stamps, ids, data, dlc, flags["extended"], flags["error"], flags["remote"])
 
@@ -349,6 +349,7 @@ def _first_bad_line(reader: type, text: str, kwargs: dict[str, Any]) -> int | No
 
 def read(path: str | os.PathLike[str]) -> Recording:
     """The WB-3 streams of a CAN log: ``imu`` and, if the log has attitude frames, ``attitude``."""
+    from imubench.io import wb3_frames
     from imubench.io import wb3_protocol as protocol
 
     p = Path(path)
@@ -358,14 +359,14 @@ def read(path: str | os.PathLike[str]) -> Recording:
         raise
     except Exception as err:  # python-can's parsers (and a damaged file's decoding) raise many kinds
         raise ImubenchError(f"not a readable CAN log: {type(err).__name__}: {err}", source=p) from None
-    bulk = protocol.decode_bulk(frames)
+    bulk = wb3_frames.decode_bulk(frames)
     n_frames = len(frames)
     if bulk is not None:  # a regular log: decoded with arrays
         arrays, stats = bulk
         samples_found = len(arrays["t_s"])
         del frames
     else:  # gaps, damaged or foreign frames: the streaming decoder, frame by frame
-        samples, stats = protocol.decode_stream(frames)
+        samples, stats = wb3_frames.decode_stream(frames)
         samples_found = len(samples)
         arrays = protocol.samples_to_arrays(samples) if len(samples) >= 2 else None
     info["decoded"] = "bulk" if bulk is not None else "frame by frame"
@@ -432,6 +433,7 @@ def write(
     """
     import can
 
+    from imubench.io import wb3_frames
     from imubench.io import wb3_protocol as protocol
 
     counts = protocol.series_to_counts(series, quantise=quantise)
@@ -461,7 +463,7 @@ def write(
                 continue
             part = {name: c[k0:k1] for name, c in counts.items()}
             q = None if quat is None else (quat[0][k0:k1], quat[1][k0:k1])
-            sample, ids, data, dlc = protocol.encode_bulk(part, q, first_counter=first_counter + k0)
+            sample, ids, data, dlc = wb3_frames.encode_bulk(part, q, first_counter=first_counter + k0)
             stamps = series.t_s[k0 + sample].astype(float)
             position = np.arange(len(sample)) - np.searchsorted(sample, sample)  # the frame's place within its sample
             for p in range(1, int(position.max()) + 1 if len(position) else 1):

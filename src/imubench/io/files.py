@@ -17,9 +17,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
 
-
 from imubench.core.errors import ImubenchError
-
 
 _KINDS = {stat.S_ISDIR: "a folder", stat.S_ISFIFO: "a named pipe", stat.S_ISCHR: "a character device",
           stat.S_ISBLK: "a block device", stat.S_ISSOCK: "a socket"}
@@ -139,7 +137,7 @@ _UMASK = _umask()
 
 def _writable_folder(p: Path) -> None:
     """The folder of ``p`` exists and is writable, or it can be made (its nearest existing ancestor is a writable
-    folder: :func:`new_path` makes the missing ones, as ``--plot`` does)."""
+    folder: :func:`new_path` makes the missing ones, as a plot folder's are)."""
     existing = p.absolute().parent
     while not existing.exists() and existing != existing.parent:
         existing = existing.parent
@@ -191,7 +189,7 @@ def check_new_folder(path: str | os.PathLike[str], *, overwrite: bool = False, m
     """Check, before any work, that :func:`new_folder` may write the folder ``path``.
 
     An existing non-empty folder needs ``overwrite``, and is replaced only if it holds
-    ``marker`` (the file that says it is this kind of imubench output): ``--force`` never
+    ``marker`` (the file that says it is this kind of imubench output): ``overwrite`` never
     deletes a folder of someone else's files.
     """
     p = Path(path)

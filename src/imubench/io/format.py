@@ -37,7 +37,7 @@ class Format:
     """A file format.
 
     Attributes:
-        name: the format's name (``--format``, ``manifest.json``'s ``format``).
+        name: the format's name (``manifest.json``'s ``format``, and what the command line's format option takes).
         read: path -> :class:`~imubench.core.series.Recording`.
         text: a text format (its reader's errors name lines; a binary one's library errors are turned into
             ``ImubenchError`` by :func:`imubench.io.read`).

@@ -26,6 +26,7 @@ file. Paths are relative to the folder.
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -152,7 +153,7 @@ def write_manifest(
     *,
     truth: str | None = None,
     metadata: dict[str, Any] | None = None,
-    latency_s: dict[str, Any] | None = None,
+    latency_s: Mapping[str, Any] | None = None,
     overwrite: bool = False,
 ) -> Path:
     """Write ``folder/manifest.json``; ``devices`` maps a name to (file, kind), files relative to ``folder``;
@@ -161,7 +162,7 @@ def write_manifest(
     doc["reference"] = {"file": reference}
     doc["devices"] = {name: {"file": f, "kind": kind} for name, (f, kind) in devices.items()}
     for name, value in (latency_s or {}).items():
-        doc["devices"][name]["latency_s"] = parse_latency(value, f"devices.{name}.latency_s")
+        doc["devices"][name]["latency_s"] = parse_latency(value, f"devices.{name}.latency_s").as_dict()
     if truth is not None:
         doc["truth"] = truth
     path = Path(folder) / NAME

@@ -13,9 +13,7 @@ from collections.abc import Callable
 from types import MappingProxyType
 from typing import TypeVar
 
-
 from imubench.core.errors import ImubenchError
-
 
 #: Rows from which a table is written by two processes (below, a process costs more than it saves).
 PARALLEL_ROWS = 200_000

@@ -41,8 +41,17 @@ from numpy.typing import ArrayLike, NDArray
 from imubench.core.errors import ImubenchError
 from imubench.core.intervals import t_half_width
 from imubench.core.rotations import conjugate, multiply, to_euler_zyx, to_rotvec
-from imubench.measures.over_time import (DEFAULT_WINDOWS, REST_RATE_RAD_S, Drift, Settling, heading_drift, in_motion, relative_errors_deg, settling,
-                                 window_pairs)
+from imubench.measures.over_time import (
+    DEFAULT_WINDOWS,
+    REST_RATE_RAD_S,
+    Drift,
+    Settling,
+    heading_drift,
+    in_motion,
+    relative_errors_deg,
+    settling,
+    window_pairs,
+)
 
 FloatArray = NDArray[np.float64]
 

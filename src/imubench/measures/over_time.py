@@ -8,7 +8,7 @@ wrongly over the window, whatever its constant error. A constant ``q_world`` err
 ``q_body`` error does not (it turns the motion's axis), as in evo.
 
 The pairs are evo's (``filters.filter_pairs_by_index``): a window of ``N`` samples (``"Nf"``, evo's
-``--delta N --delta_unit f``) takes the samples ``0, N, 2N, ...`` and pairs each with the next
+RPE with a delta of N frames) takes the samples ``0, N, 2N, ...`` and pairs each with the next
 (consecutive pairs, evo's default), or every ``(i, i + N)`` with ``all_pairs``. A window in seconds
 (``"Ts"``) pairs each sample with the first one at least ``T`` seconds later, consecutively (each pair
 starts where the last ended) or from every sample; a window that holds a hole in the samples (a gap, a

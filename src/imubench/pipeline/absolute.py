@@ -22,12 +22,12 @@ import numpy as np
 
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
+from imubench.core.latency import SensorLatency
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.measures.over_time import DEFAULT_WINDOWS
 from imubench.pipeline.score import AbsoluteScore, MaskSpec, score
 from imubench.sync.alignment import Acceptance, Alignment
 from imubench.sync.methods import METHODS, AlignMethod, AlignOptions, AlignRequest, run_fit
-
 
 #: Failures of the raw-gyro check that say the inputs are wrong (not that the fit is weak): they fail a fitted
 #: alignment of the same device too (:func:`imubench.sync.physics.rate_mismatch`, :func:`imubench.sync.accept`).
@@ -107,7 +107,7 @@ AbsoluteFit = tuple[str, Alignment | ImubenchError]
 
 def absolute_jobs(fit_reference: AttitudeSeries, estimated: Mapping[str, AttitudeSeries], attitudes: Mapping[str, AttitudeSeries],
                   raw: Mapping[str, ImuSeries], truths: Mapping[str, Alignment] | None, options: AlignOptions,
-                  latency_s: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, tuple[AlignMethod, Callable[[], AbsoluteFit]]]:
+                  latency_s: Mapping[str, SensorLatency] | None = None) -> dict[str, tuple[AlignMethod, Callable[[], AbsoluteFit]]]:
     """For each device of ``attitudes`` that has one, the method of its absolute alignment (the rig's with ``options.rig``, else
     physics for a raw device) and the job that fits it on ``fit_reference``, giving what :func:`absolute_scores` takes: the
     jobs are their own, so they may run beside the fitted alignments (:func:`imubench.core.threads.in_threads`)."""

@@ -32,13 +32,13 @@ from collections.abc import Mapping
 from typing import Any
 
 from imubench import health
-from imubench.pipeline.absolute import absolute_jobs, absolute_scores, synchronised_check
 from imubench.core.errors import ImubenchError
+from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.core.stages import Stages
 from imubench.core.threads import in_threads, worth_threads
-from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.pipeline.crossval import cross_validate
 from imubench.measures.over_time import DEFAULT_WINDOWS
+from imubench.pipeline.absolute import absolute_jobs, absolute_scores, synchronised_check
+from imubench.pipeline.crossval import cross_validate
 from imubench.pipeline.score import DEFAULT_MAX_INTERVAL_S, MaskSpec, ScoreResult, score, select_mask
 from imubench.pipeline.score_sigma import gate
 from imubench.pipeline.session import Session
@@ -161,7 +161,8 @@ def evaluate(
             reference, attitudes, align=method, alignments=alignments, true_alignments=truths,
             mask=mask, max_interval_s=max_interval_s, attribution=session.attribution, health=findings, windows=windows,
         )
-    devices = {name: dataclasses.replace(d, details=fits[name].details) if name in fits else d for name, d in result.devices.items()}
+    devices = {name: dataclasses.replace(d, details=fits[name].details if name in fits else None, estimator=estimator if name in raw else None)
+               for name, d in result.devices.items()}
     if spec.fit is not None and not spec.fitted:  # an absolute alignment: its stated uncertainty through the score, and the gate
         with stages("score uncertainty"):
             devices = {name: gate(d, options.acceptance.max_score_sigma_deg) for name, d in devices.items()}

@@ -18,8 +18,8 @@ from pathlib import Path
 from imubench import io
 from imubench.core import markers
 from imubench.core.errors import ImubenchError
-from imubench.core.stages import Stages
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording, magnetometer_units
+from imubench.core.stages import Stages
 from imubench.health import Finding
 from imubench.io import broad
 from imubench.pipeline.session import Session
@@ -192,7 +192,7 @@ def load_session(
                 if kind == "raw-imu" and not isinstance(loaded[name].series, ImuSeries):
                     raise ImubenchError(f"the manifest lists device {name!r} as raw-imu, but the file holds no raw IMU stream", source=spec)
                 if name in manifest.latency_s:
-                    latency[name] = dict(manifest.latency_s[name])
+                    latency[name] = manifest.latency_s[name]
             if not loaded and not devices:
                 raise ImubenchError(f"every device here is raw IMU ({', '.join(skipped)}): name an estimator to run on them", source=folder,
                                     option="estimator")

@@ -18,6 +18,7 @@ import dataclasses
 import functools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -145,6 +146,70 @@ class CrossValidation:
 
 
 @dataclass(frozen=True)
+class ScoreSigma:
+    """The total RMSE's 1-sigma from an alignment's stated uncertainty (:func:`imubench.pipeline.score_sigma.score_sigma`).
+
+    Attributes:
+        total_deg: the shares added in quadrature, degrees.
+        parts_deg: each stated quantity's share (``offset_s``, ``drift_ppm``, ``world_deg``, ``tilt_deg``, ``body_deg``), degrees.
+        sigmas: each quantity's 1-sigma as stated (in its unit: seconds, ppm, degrees).
+    """
+
+    total_deg: float
+    parts_deg: Mapping[str, float]
+    sigmas: Mapping[str, float]
+
+    @classmethod
+    def of(cls, parts: Mapping[str, float], sigmas: Mapping[str, float]) -> ScoreSigma:
+        """The 1-sigma of these shares (degrees of total RMSE), added in quadrature, and the quantities' own 1-sigmas."""
+        return cls(float(np.sqrt(sum(v**2 for v in parts.values()))), MappingProxyType(dict(parts)), MappingProxyType(dict(sigmas)))
+
+    def largest(self) -> str:
+        """The quantity with the largest share."""
+        return max(self.parts_deg, key=lambda k: self.parts_deg[k])
+
+    def with_part(self, key: str, share_deg: float, sigma: float) -> ScoreSigma:
+        """This 1-sigma with one more share (``key``'s, in degrees of total RMSE; its own 1-sigma ``sigma``), in quadrature."""
+        return ScoreSigma.of({**self.parts_deg, key: share_deg}, {**self.sigmas, key: sigma})
+
+    def as_dict(self) -> dict[str, object]:
+        return {"total_deg": self.total_deg, "parts_deg": dict(self.parts_deg), "sigmas": dict(self.sigmas)}
+
+
+@dataclass(frozen=True)
+class TruthError:
+    """For a synthetic recording: how far an alignment is from the true one (JSON ``truth_error``).
+
+    Attributes:
+        world_deg: the angle between the fitted and the true ``q_world``.
+        north_deg, tilt_deg: that rotation split into a turn about the vertical (signed) and a tilt of the vertical,
+            in the device's earth convention (NaN where its frame names none).
+        body_deg: the angle between the fitted and the true ``q_body``.
+        offset_ms: the clock offset less the true one, milliseconds.
+        drift_ppm: the drift less the true one.
+    """
+
+    world_deg: float
+    north_deg: float
+    tilt_deg: float
+    body_deg: float
+    offset_ms: float
+    drift_ppm: float
+
+    @classmethod
+    def between(cls, alignment: Alignment, truth: Alignment, parent: str) -> TruthError:
+        """``alignment`` against ``truth``, both of a device whose earth frame is ``parent``."""
+        convention = earth.convention_of(parent)
+        north, tilt = earth.heading_and_tilt_deg(alignment.q_world, truth.q_world, convention) if convention else (float("nan"),) * 2
+        return cls(float(np.degrees(rot.angle_between(alignment.q_world, truth.q_world))), north, tilt,
+                   float(np.degrees(rot.angle_between(alignment.q_body, truth.q_body))),
+                   (alignment.offset_s - truth.offset_s) * 1e3, alignment.drift_ppm - truth.drift_ppm)
+
+    def as_dict(self) -> dict[str, float]:
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
 class DeviceScore:
     """One device's score.
 
@@ -158,7 +223,7 @@ class DeviceScore:
         alignment: the alignment applied before scoring (None for ``align="none"``).
         true_errors: for a synthetic recording, the errors with the true alignment and clock.
         truth_error: for a synthetic recording, how far the alignment is from the truth
-            (``world_deg``, ``body_deg``, ``offset_ms``, ``drift_ppm``).
+            (:class:`TruthError`).
         cross_validation: with ``fit_on``, the fit interval and the in-sample and held-out errors.
         absolute: beside a fitted alignment (fast, GA+DTW): the same device scored with an alignment
             that takes nothing from its output (physics, or a rig), and how much the fit absorbed
@@ -172,7 +237,9 @@ class DeviceScore:
         frame_conversion: with ``align="none"``, the earth-convention conversion applied (JSON
             ``frames.converted``), or the assumption made where a frame names no convention, or None.
         score_sigma: with an absolute alignment (physics, a rig), the total RMSE's 1-sigma from the alignment's stated
-            uncertainty (:class:`imubench.pipeline.score_sigma.ScoreSigma`: JSON ``score_sigma``), or None.
+            uncertainty (:class:`ScoreSigma`: JSON ``score_sigma``), or None.
+        estimator: the estimator that computed the attitude from the device's raw sensors, or None for a device that
+            brought its own attitude (JSON: the result's ``provenance.estimator``).
     """
 
     source: str
@@ -183,7 +250,7 @@ class DeviceScore:
     n_in_device_gaps: int
     alignment: Alignment | None = None
     true_errors: AttitudeErrors | None = None
-    truth_error: Mapping[str, float] | None = None
+    truth_error: TruthError | None = None
     cross_validation: CrossValidation | None = None
     absolute: AbsoluteScore | None = None
     attitude: AttitudeSeries | None = field(default=None, repr=False, compare=False)
@@ -192,7 +259,8 @@ class DeviceScore:
     true_alignment: Alignment | None = field(default=None, repr=False, compare=False)
     details: Any = field(default=None, repr=False, compare=False)
     frame_conversion: str | None = None
-    score_sigma: Any = None
+    score_sigma: ScoreSigma | None = None
+    estimator: str | None = None
 
     @property
     def status(self) -> str:
@@ -218,7 +286,7 @@ class DeviceScore:
         if self.true_errors is not None:
             extra["true_errors"] = self.true_errors.as_dict()
         if self.truth_error is not None:
-            extra["truth_error"] = dict(self.truth_error)
+            extra["truth_error"] = self.truth_error.as_dict()
         if self.cross_validation is not None:
             extra["cross_validation"] = self.cross_validation.as_dict()
         if self.absolute is not None:
@@ -477,16 +545,7 @@ def score(
                 raise ImubenchError(f"the truth's clock and frames do not fit this device's data (is the truth of another "
                                     f"recording, or were the device's times changed?): {err.message}", source=recorded.source) from None
             if alignment is not None:
-                convention = earth.convention_of(recorded.parent)
-                north, tilt = earth.heading_and_tilt_deg(alignment.q_world, t_al.q_world, convention) if convention else (float("nan"),) * 2
-                truth_error = {
-                    "world_deg": float(np.degrees(rot.angle_between(alignment.q_world, t_al.q_world))),
-                    "north_deg": north,
-                    "tilt_deg": tilt,
-                    "body_deg": float(np.degrees(rot.angle_between(alignment.q_body, t_al.q_body))),
-                    "offset_ms": (alignment.offset_s - t_al.offset_s) * 1e3,
-                    "drift_ppm": alignment.drift_ppm - t_al.drift_ppm,
-                }
+                truth_error = TruthError.between(alignment, t_al, recorded.parent)
         return DeviceScore(
             recorded.source, devices[name].parent, recorded.child, errors, n_outside, n_gaps, alignment, true, truth_error,
             attitude=recorded, samples=samples, true_samples=true_samples, true_alignment=t_al, frame_conversion=conversion,

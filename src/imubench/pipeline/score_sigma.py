@@ -14,14 +14,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
-from types import MappingProxyType
 
 import numpy as np
 from numpy.typing import NDArray
 
 from imubench.core import rotations as rot
-from imubench.pipeline.score import DeviceScore, ScoredSamples
+from imubench.pipeline.score import DeviceScore, ScoredSamples, ScoreSigma
 from imubench.sync.alignment import Alignment
 
 FloatArray = NDArray[np.float64]
@@ -34,37 +32,6 @@ QUANTITIES = (("offset_s", "the clock offset", "s"), ("drift_ppm", "the clock dr
 #: The share of a rig that this recording measures otherwise (:func:`disagreement_move_deg`): the score's move with the
 #: recording's own values, carried into the score's 1-sigma beside the stated quantities'.
 DISAGREEMENT = ("rig_disagrees", "the rig's disagreement with this recording (the score moved by its own values)", "deg")
-
-
-@dataclass(frozen=True)
-class ScoreSigma:
-    """The total RMSE's 1-sigma from an alignment's stated uncertainty (:func:`score_sigma`).
-
-    Attributes:
-        total_deg: the shares added in quadrature, degrees.
-        parts_deg: each stated quantity's share (``offset_s``, ``drift_ppm``, ``world_deg``, ``tilt_deg``, ``body_deg``), degrees.
-        sigmas: each quantity's 1-sigma as stated (in its unit: seconds, ppm, degrees).
-    """
-
-    total_deg: float
-    parts_deg: Mapping[str, float]
-    sigmas: Mapping[str, float]
-
-    @classmethod
-    def of(cls, parts: Mapping[str, float], sigmas: Mapping[str, float]) -> ScoreSigma:
-        """The 1-sigma of these shares (degrees of total RMSE), added in quadrature, and the quantities' own 1-sigmas."""
-        return cls(float(np.sqrt(sum(v**2 for v in parts.values()))), MappingProxyType(dict(parts)), MappingProxyType(dict(sigmas)))
-
-    def largest(self) -> str:
-        """The quantity with the largest share."""
-        return max(self.parts_deg, key=lambda k: self.parts_deg[k])
-
-    def with_part(self, key: str, share_deg: float, sigma: float) -> ScoreSigma:
-        """This 1-sigma with one more share (``key``'s, in degrees of total RMSE; its own 1-sigma ``sigma``), in quadrature."""
-        return ScoreSigma.of({**self.parts_deg, key: share_deg}, {**self.sigmas, key: sigma})
-
-    def as_dict(self) -> dict[str, object]:
-        return {"total_deg": self.total_deg, "parts_deg": dict(self.parts_deg), "sigmas": dict(self.sigmas)}
 
 
 def _strided(samples: ScoredSamples) -> tuple[FloatArray, FloatArray, FloatArray]:

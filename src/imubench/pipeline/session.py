@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from imubench.core import markers
+from imubench.core.latency import SensorLatency
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.health import Finding
 
@@ -26,7 +27,7 @@ class Session:
         truth: the ``truth.json`` document of a simulated recording, else None.
         attribution: data attributions that must travel with results made from it.
         skipped: devices of the recording that were left out (raw IMU with no estimator named).
-        latency_s: device name -> its declared sensor latency (:func:`imubench.core.latency.parse_latency`),
+        latency_s: device name -> its declared sensor latency (a :class:`imubench.core.latency.SensorLatency`),
             for the raw devices that declare one.
         findings: what the readers found wrong with the files themselves (a file cut short, angles
             that look like radians: :class:`~imubench.health.Finding`); :func:`evaluate` adds the
@@ -42,7 +43,7 @@ class Session:
     truth: Mapping[str, Any] | None = None
     attribution: tuple[str, ...] = ()
     skipped: tuple[str, ...] = ()
-    latency_s: Mapping[str, Mapping[str, Any]] = dataclasses.field(default_factory=dict)
+    latency_s: Mapping[str, SensorLatency] = dataclasses.field(default_factory=dict)
     findings: tuple[Finding, ...] = ()
     inputs: tuple[Mapping[str, Any], ...] = ()
     reference_delay_s: float = 0.0

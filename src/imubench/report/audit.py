@@ -7,7 +7,8 @@ import math
 from pathlib import Path
 from typing import Any
 
-from imubench.pipeline import Audit, audit_rows as table_rows
+from imubench.pipeline import Audit
+from imubench.pipeline import audit_rows as table_rows
 
 PARAMETERS = (("offset", "clock offset t_ref - t_dev"), ("drift", "clock drift"), ("q_body", "q_body: angle from the identity"),
               ("north", "north: the field's heading against the claim"))

@@ -14,7 +14,7 @@ import numpy as np
 METRICS = ("total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg")
 #: The kinds of score (:func:`imubench.sync.methods.scoring_kind`), in the summary's order, with their headings.
 KINDS = {"absolute": "Absolute scores (nothing fitted to the output)", "fitted": "Fitted scores (they absorb the mean error)",
-         "given": "As given (--method none)", "truth": "With the simulation's true alignment"}
+         "given": "As given (no alignment: the files say they are aligned)", "truth": "With the simulation's true alignment"}
 
 
 def _slug(text: str) -> str:

@@ -1,8 +1,9 @@
 """``imubench compare``: saved results side by side (evo's ``evo_res``, with a paired test and the fitted and
 absolute scores kept apart).
 
-Inputs are score JSONs (``imubench score --json``; with the ``--samples`` file the same command wrote, which
-the JSON names), per-sample error files (``--samples``) and batch output folders (``imubench batch --out``).
+Inputs are score JSONs (what ``imubench score`` writes as JSON; with the per-sample error file the same command wrote,
+which the JSON names), per-sample error files (:func:`imubench.pipeline.score.per_sample_errors`) and batch output
+folders (what ``imubench batch`` writes).
 Each gives runs: one device scored one way on one recording. Runs are grouped by recording (the reference
 file's digest where the JSON has it); within a recording, each run's statistics of the total error (evo's
 rmse, mean, median, std, min, max, sse, and the p95), its relative errors and heading drift are one row, and
@@ -25,8 +26,7 @@ from typing import Any
 import numpy as np
 
 from imubench.core.errors import ImubenchError
-from imubench.pipeline import ErrorStats, paired_block, paired_rms_difference
-from imubench.pipeline import scoring_kind
+from imubench.pipeline import ErrorStats, paired_block, paired_rms_difference, scoring_kind
 
 #: evo's statistics and the 95th percentile, in table order.
 STATS = ("rmse", "mean", "median", "std", "min", "max", "p95", "sse")
@@ -77,10 +77,10 @@ class Run:
 
 
 def _samples(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Per device, the scored samples' times and total errors of a ``--samples`` file."""
+    """Per device, the scored samples' times and total errors of a per-sample error file (:data:`SAMPLE_COLUMNS`)."""
     from imubench.io.results import read_columns
 
-    cols = read_columns(path, SAMPLE_COLUMNS, "per-sample error file (imubench score --samples)")
+    cols = read_columns(path, SAMPLE_COLUMNS, "per-sample error file (of imubench score)")
     out = {}
     scored = np.asarray(cols["scored"], dtype=float) > 0
     for name in dict.fromkeys(str(d) for d in cols["device"]):
@@ -149,8 +149,8 @@ def _from_samples_file(label: str, path: Path) -> list[Run]:
 
 
 def _from_batch(label: str, folder: Path) -> list[Run]:
-    from imubench.pipeline import group_of
     from imubench.io.results import read_columns
+    from imubench.pipeline import group_of
 
     file = folder / "results.parquet" if (folder / "results.parquet").is_file() else folder / "results.csv"
     cols = read_columns(file, ("estimator", "params", "method", "total_rmse_deg", "error", "device"), "batch results table")
@@ -186,7 +186,7 @@ def load_runs(inputs: Sequence[tuple[str | None, Path]]) -> list[Run]:
         elif p.suffix.lower() == ".json":
             doc = read_json(p, "score JSON")
             if not isinstance(doc, dict) or "devices" not in doc or "reference" not in doc:
-                raise ImubenchError("expected a score JSON (imubench score --json): it has no devices and reference", source=p)
+                raise ImubenchError("expected a score JSON (what imubench score writes): it has no devices and reference", source=p)
             runs += _from_score(name, p, doc)
         elif p.suffix.lower() in (".csv", ".parquet"):
             runs += _from_samples_file(name, p)

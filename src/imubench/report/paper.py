@@ -6,7 +6,7 @@ As a lab would: each seed is a rig (its trials share the mountings, the field an
 rig is calibrated on its free-rotation trial B (:func:`imubench.pipeline.evaluation.calibrate`), and every
 trial goes through the evaluation path (:func:`imubench.pipeline.evaluation.evaluate`) with the rig's
 rotations (``rig``: the absolute score, nothing fitted to the output), with the fitted fast method
-and, with ``--method both``, the paper's GA+DTW and the paper's own way of scoring, along the DTW
+and, with ``methods`` both, the paper's GA+DTW and the paper's own way of scoring, along the DTW
 warp. The report keeps what is its own: RMS roll, pitch, yaw and total errors pooled over the seeds,
 the rig's with 95 % moving-block bootstrap intervals of the device's error (1 s blocks; errors are
 correlated in time) and the fitted ones as lower bounds (:func:`reads_as`), beside the errors with the true clock and alignment and the paper's values; roll, pitch and yaw only where
@@ -276,7 +276,7 @@ def _report(tables_md: str, figs: dict[str, str], runs: list[Run], methods: tupl
              "the WB-3 EKF (R-adaptive, section 2.2) and the InertiaCube3 model's own output, each on its own clock and in its "
              "own frames. Each seed is a rig: it is calibrated on its trial B (`imubench calibrate`: the WB-3's q_body and the "
              "field by physics, the InertiaCube3's q_body with q_world from the rig's north) and every trial is scored with "
-             "the rig's rotations (`--rig`), beside the fitted methods. Settings of the device models: "
+             "the rig's rotations (method `rig`), beside the fitted methods. Settings of the device models: "
              "sim_models/defaults.toml; methods: docs/sync.md.", ""]
     lines += _hidden(summary, shown)
     lines += _versus_paper(summary)

@@ -1,4 +1,4 @@
-"""Figures of one ``imubench score`` run (``--plot DIR``; :func:`plot_score` from Python), per device:
+"""Figures of one ``imubench score`` run (its plot folder; :func:`plot_score` from Python), per device:
 
 * ``NAME_attitude``: roll, pitch and yaw of the reference and the aligned device over time (the PDF zooms);
 * ``NAME_errors``: the total, heading and inclination errors over time;

@@ -23,8 +23,8 @@ import math
 import os
 import zlib
 from collections.abc import Callable, Mapping
-from contextlib import closing
 from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import closing
 from dataclasses import dataclass, replace
 from pathlib import Path
 from types import MappingProxyType
@@ -36,6 +36,7 @@ from imubench import __version__
 from imubench.core import earth
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
+from imubench.core.latency import SensorLatency
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
 from imubench.io import ic3_log, imu_csv, vicon_csv
 from imubench.io.manifest import NAME as MANIFEST
@@ -86,11 +87,11 @@ class Simulation:
     devices: MappingProxyType
     vicon_info: MappingProxyType
 
-    def declared_latency(self) -> dict[str, dict[str, Any]]:
+    def declared_latency(self) -> dict[str, SensorLatency]:
         """What a lab would declare from the datasheets (``latency_s`` in the manifest): the WB-3 sensors'
         low-pass group delays, as the truth records them. The InertiaCube3 gives no raw data."""
         d = self.devices["wb3"].info
-        return {"wb3": {"gyr": list(d["lowpass_delay_gyro_s"]), "acc": d["lowpass_delay_acc_s"], "mag": d["lowpass_delay_mag_s"]}}
+        return {"wb3": SensorLatency(tuple(d["lowpass_delay_gyro_s"]), d["lowpass_delay_acc_s"], d["lowpass_delay_mag_s"])}
 
     def truth_document(self) -> dict[str, Any]:
         """The content of ``truth.json``."""
@@ -305,8 +306,8 @@ def _write_wb3(sim: Simulation, out: Path) -> str:
     EKF's attitude (the ``wb3`` estimator at its defaults). A trial that changes the WB-3's ADCs
     (bits or ranges) cannot be sent with that DBC: it gets a raw IMU CSV. Returns the stream spec."""
     from imubench.estimators import estimate
-    from imubench.io import wb3_protocol as protocol
     from imubench.io import can_log
+    from imubench.io import wb3_protocol as protocol
 
     w = sim.trial.config["wb3"]
     ranges = {"gyr": np.radians(w["gyro_range_deg_s"]), "acc": np.full(3, w["acc_range_m_s2"]), "mag": np.full(3, w["mag_range_uT"])}

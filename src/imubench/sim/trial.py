@@ -176,7 +176,8 @@ def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
 
 
 def load_trial(name_or_path: str | os.PathLike[str], overrides: Mapping[str, Any] | None = None) -> Trial:
-    """The built-in trial ``name`` (``A``..``D``, ...) or a trial file (``*.toml``), with ``--set`` style ``overrides``."""
+    """The built-in trial ``name`` (``A``..``D``, ...) or a trial file (``*.toml``), with ``overrides``
+    (:func:`parse_overrides` makes them from ``section.key=value`` texts)."""
     path = Path(name_or_path)
     if path.suffix == ".toml":
         try:
@@ -194,13 +195,16 @@ def load_trial(name_or_path: str | os.PathLike[str], overrides: Mapping[str, Any
     config.update({"description": "", "duration_s": 0.0})
     overrides = copy.deepcopy(dict(overrides or {}))
     motion_raw = copy.deepcopy(raw.pop("motion", {}))
-    for key, value in overrides.pop("motion", {}).items():  # --set motion.roll.count=10
+    for key, value in overrides.pop("motion", {}).items():  # motion.roll.count=10
         if isinstance(value, dict) and isinstance(motion_raw.get(key), dict):
             motion_raw[key] = {**motion_raw[key], **value}
         else:
             motion_raw[key] = value
     _merge(config, raw, source)
-    _merge(config, overrides, "--set")
+    try:
+        _merge(config, overrides, "the overrides")
+    except ImubenchError as err:
+        raise ImubenchError(err.message, option="overrides") from None
     duration = config["duration_s"]
     if not duration > 0:
         raise ImubenchError(f"{source}: duration_s must be positive, got {duration!r}")

@@ -97,7 +97,7 @@ class Alignment:
 
     @classmethod
     def from_dict(cls, doc: Mapping[str, Any], source: str = "") -> Alignment:
-        """An alignment saved by :meth:`as_dict` (``--alignment FILE``); a failed one is refused."""
+        """An alignment saved by :meth:`as_dict` (an alignment file); a failed one is refused."""
         if isinstance(doc, Mapping) and doc.get("status", "ok") != "ok":
             raise ImubenchError(f"the saved alignment failed ({'; '.join(map(str, doc.get('failure', [])))}): it cannot be reused",
                                 source=source or None)
@@ -137,7 +137,7 @@ class Acceptance:
             gyro does not measure the reference's motion (saturated, another recording).
         max_score_sigma_deg: an absolute alignment's (physics, a rig) stated uncertainty carried through the score: a
             total RMSE whose 1-sigma from it exceeds this (degrees) is no score of the device (:mod:`imubench.pipeline.score_sigma`).
-        max_claim_deg: with ``--method none`` (the files say they are aligned), the scored pairs as given may differ by this
+        max_claim_deg: without an alignment (method ``none``: the files say they are aligned), the scored pairs as given may differ by this
             much RMS more than the rotations that align them best leave, and those leave this much at most (degrees);
             beyond, the claim is wrong (a quaternion order, a conjugation, another recording). BROAD's own alignment:
             0.1-1.0 deg more with good filters, 9 deg with the WB-3 EKF diverging on a fast translation; mistakes 87-164 deg.

@@ -13,12 +13,12 @@ import numpy as np
 
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
+from imubench.core.latency import SensorLatency
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.sync.alignment import Alignment
 from imubench.sync.methods import AlignMethod, AlignOptions, AlignRequest, Fit, get, run_fit, settings_of, shifted, time_base
 from imubench.sync.physics import PhysicsSettings, align_rig, measure_physics
 from imubench.sync.rig import Rig, RigDevice
-
 
 #: An attitude-only device's q_body is measured where the rig turns slower than this (rad/s): a filter's
 #: dynamic errors (lag, tilt from an accelerometer that feels the swings) are smallest there.
@@ -68,7 +68,7 @@ def weaknesses(m: Any, name: str, tolerance_deg: float) -> list[str]:
 
 
 def calibrate(reference: AttitudeSeries, devices: Mapping[str, AttitudeSeries | ImuSeries], *,
-              latency_s: Mapping[str, Mapping[str, Any]] | None = None, settings: Any = None,
+              latency_s: Mapping[str, SensorLatency] | None = None, settings: Any = None,
               tolerance_deg: float = RIG_TOLERANCE_DEG) -> Rig:
     """A rig calibration from a rotation-rich recording of the rig (trial B): ``reference``
     (``q_refworld_refbody``) and its ``devices`` (raw IMU on their own clocks and frames, or attitudes
@@ -81,7 +81,7 @@ def calibrate(reference: AttitudeSeries, devices: Mapping[str, AttitudeSeries | 
 
     A quantity the recording does not identify to ``tolerance_deg`` (1-sigma, degrees), or a single-axis motion, does not
     stop the calibration: it is listed in the rig's :attr:`~imubench.sync.rig.Rig.weak` with its 1-sigma, which the rig
-    keeps (``imubench calibrate`` refuses such a rig unless ``--accept-weak``). A field that is not one fixed field, or
+    keeps (``imubench calibrate`` refuses such a rig unless told to accept it). A field that is not one fixed field, or
     inputs that are wrong, are an error."""
 
     physics_settings = settings or PhysicsSettings()
@@ -145,7 +145,7 @@ def _fit(request: AlignRequest) -> Fit:
     q_world = rig.q_world(request.device.parent)
     if q_world is None:
         raise ImubenchError(f"device {request.name!r}: its earth frame {request.device.parent!r} has no magnetic north to build "
-                            "from the rig's field; score it with --method fast")
+                            "from the rig's field; score it with the fast method", option="method")
     held = Alignment(q_world, device.q_body, 0.0, 0.0, "rig")
     from imubench.sync import fast
 
@@ -157,5 +157,5 @@ def _fit(request: AlignRequest) -> Fit:
 
 
 #: The rig's rotations in :data:`imubench.sync.methods.METHODS`.
-METHOD = AlignMethod("rig", "rotations from a rig calibration (--rig RIG.json), only the clock from this recording",
+METHOD = AlignMethod("rig", "rotations from a rig calibration (a rig file), only the clock from this recording",
                      _fit, needs_rig=True, centred=True, settings_type=PhysicsSettings, threads=True)

@@ -48,8 +48,7 @@ FloatArray = NDArray[np.float64]
 class GaDtwSettings:
     """Settings of GA+DTW (the paper's population and generations by default).
 
-    Attributes beyond the paper's: ``band_s``, the Sakoe-Chiba half-width (seconds; ``imubench
-    score --band``); ``max_rate_hz``, the fitness runs on every k-th reference sample so that it
+    Attributes beyond the paper's: ``band_s``, the Sakoe-Chiba half-width (seconds); ``max_rate_hz``, the fitness runs on every k-th reference sample so that it
     sees at most this rate (None: the reference's own rate; a deviation from the paper, whose
     effect docs/sync.md measures); ``early_abandon``, stop a candidate's DTW once it cannot
     survive the generation (the winner and the survivors are exactly those of the full
@@ -214,7 +213,7 @@ def align_ga_dtw(reference: AttitudeSeries, device: AttitudeSeries, settings: Ga
     flags = []
     if edge.any():
         flags.append(f"band_edge: {edge.mean():.1%} of the warp path lies on the band edge (+-{settings.band_s} s) while moving: "
-                     "widen the band (imubench score --band S; GaDtwSettings.band_s)")
+                     "widen the band (GaDtwSettings.band_s)")
     if spread < FastSettings().single_axis_spread:
         flags.append("single_axis: the rotation about the motion's axis is split arbitrarily between q_world and q_body")
     n_eval = P + settings.generations * (P - half)

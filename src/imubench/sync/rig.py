@@ -8,7 +8,7 @@ physics (:mod:`imubench.sync.physics`): where the motion turns about every axis,
 raw device's ``q_body`` are seen from every side, which single-axis trials cannot do. An
 attitude-only device (the InertiaCube3) gets ``q_world`` from the rig's vertical and north in its
 declared earth convention, and its ``q_body``, with that held, from its samples of the calibration
-recording where the rig turns slowly (its filter's dynamic errors are smallest there). ``imubench score DIR --rig RIG.json`` then takes every rotation from the rig.
+recording where the rig turns slowly (its filter's dynamic errors are smallest there). A recording scored with the rig (method ``rig``) then takes every rotation from it.
 
 The rig file is JSON (``schema: imubench-rig``, ``schema_version`` 1; docs/results.md). Pure numpy;
 no I/O.
@@ -81,8 +81,8 @@ class Rig:
         diagnostics: what the calibration measured besides (per device: field, hard iron, residuals).
         source: the rig file it was read from (for error messages; not saved).
         tilt_deg: 1-sigma of ``up_world``'s tilt (each horizontal component), degrees (NaN: not stated, an older file).
-        weak: what the calibration recording did not identify to the tolerance (``imubench calibrate --accept-weak``
-            kept it): each names the quantity, its 1-sigma and the tolerance. Its 1-sigmas stay in the rig, so every
+        weak: what the calibration recording did not identify to the tolerance (the calibration was told to
+            accept it): each names the quantity, its 1-sigma and the tolerance. Its 1-sigmas stay in the rig, so every
             score with it carries them (:mod:`imubench.pipeline.score_sigma`).
     """
 

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from imubench.core.errors import ImubenchError
 from imubench.core.filters import gaussian_smooth, spans
-from imubench.core.latency import parse_latency
+from imubench.core.latency import SensorLatency, parse_latency
 from imubench.core.rates import body_rates
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.core.wahba import linear_map
@@ -171,7 +171,7 @@ class GyroClock(ClockFit):
     declared latency that was taken out, the flags, and the fit itself (rates, Wahba rotation, gyro
     bias) for what builds on it."""
 
-    latency_s: dict[str, Any]
+    latency_s: SensorLatency
     flags: tuple[str, ...]
     fit: GyroFit
     rates: PairedRates
@@ -180,7 +180,7 @@ class GyroClock(ClockFit):
 
 
 def gyro_clock(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSettings = PhysicsSettings(), *,
-               latency_s: Mapping[str, Any] | None = None) -> GyroClock:
+               latency_s: SensorLatency | Mapping[str, Any] | float | None = None) -> GyroClock:
     """The clock of ``imu`` (raw, device clock and frame) against ``reference`` (``q_refworld_refbody``):
     the rate magnitudes' cross-correlation, then a robust fit of offset and drift on the rate vectors
     alternated with a Wahba fit of the rotation and the gyro bias. The declared ``latency_s`` is taken
@@ -193,7 +193,7 @@ def gyro_clock(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSetti
     fs = s.rate_hz
     tr, wr = body_rates(reference, reference.t_s[0], fs, s.smooth_s, s.max_interval_s)
     keep = ~saturated_samples(np.asarray(imu.gyr_rad_s), s.saturation_fraction)
-    tg, wg = gyro_rates(imu, np.asarray(lat["gyr"]), imu.t_s[0], fs, s, keep)
+    tg, wg = gyro_rates(imu, np.asarray(lat.gyr_s), imu.t_s[0], fs, s, keep)
     rates = PairedRates(tr, wr, np.gradient(wr, 1.0 / fs, axis=0), tg, wg)
     coarse = magnitude_offset(np.linalg.norm(wr, axis=1), np.linalg.norm(wg, axis=1), tr[0] - tg[0], fs, s.smooth_s,
                               s.min_overlap, (reference.source, imu.source), "the gyro and the reference")
@@ -240,7 +240,7 @@ def clock_diagnostics(clock: GyroClock, declared: bool, settings: PhysicsSetting
     return {"reference_rate_spans_s": [list(sp) for sp in reference_rate_spans(clock, settings, reference.gap_t_s)],
             "drift_identifiable": clock.drift_identifiable, "peak_correlation": clock.peak_correlation, "clock_windows": clock.n_windows,
             "clock_window_offsets": [list(w) for w in clock.windows],
-            "gyro_saturated_samples": clock.saturated, "latency_s": clock.latency_s, "latency_declared": declared}
+            "gyro_saturated_samples": clock.saturated, "latency_s": clock.latency_s.as_dict(), "latency_declared": declared}
 
 
 def curves(clock: ClockFit) -> dict[str, Any]:

@@ -236,7 +236,7 @@ def field_check(reference: AttitudeSeries, imu: ImuSeries, clock: GyroClock, r_b
                 settings: PhysicsSettings = PhysicsSettings()) -> FieldCheck:
     """:func:`field_homogeneity` of ``imu``'s magnetometer against ``reference`` with ``q_body`` held (``r_body``,
     as a matrix) on ``clock``, the field and the offset fitted with it."""
-    _, m_dev, r_ref_t, tau = mag_pairs(reference, imu, clock.offset_s, clock.drift_ppm, float(clock.latency_s["mag"]), settings)
+    _, m_dev, r_ref_t, tau = mag_pairs(reference, imu, clock.offset_s, clock.drift_ppm, clock.latency_s.mag_s, settings)
     return field_check_of(m_dev, r_ref_t, tau, reference, r_body, settings)
 
 

@@ -127,7 +127,7 @@ def rate_mismatch(w_ref: FloatArray, w_dev: FloatArray, weights: FloatArray, set
 def synchronised_rates_check(reference: AttitudeSeries, imu: ImuSeries, settings: PhysicsSettings = PhysicsSettings()) -> tuple[str, ...]:
     """:func:`rate_mismatch` of ``imu``'s gyro (device frame) against ``reference`` (``q_refworld_refbody``) taken as
     they are, on one clock (a recording
-    scored with ``--method none``: synchronised before): no clock is fitted, so it costs a few interpolations.
+    scored without an alignment: synchronised before): no clock is fitted, so it costs a few interpolations.
     Empty when the gyro turns as the reference does."""
     s = settings
     t0 = max(float(reference.t_s[0]), float(imu.t_s[0]))

@@ -21,8 +21,16 @@ from imubench.core.wahba import nearest_rotation
 from imubench.sync.physics.body import body_model_error_deg, jackknife_body, pin_about_axis
 from imubench.sync.physics.clock import GyroClock, clock_diagnostics, gyro_clock
 from imubench.sync.physics.disturbance import field_check_of
-from imubench.sync.physics.field import (field_spread, fit_field, heading_deg, jackknife_heading, jackknife_mag_frame, mag_delay, mag_pairs,
-                                         window_moments)
+from imubench.sync.physics.field import (
+    field_spread,
+    fit_field,
+    heading_deg,
+    jackknife_heading,
+    jackknife_mag_frame,
+    mag_delay,
+    mag_pairs,
+    window_moments,
+)
 from imubench.sync.physics.settings import PhysicsSettings
 from imubench.sync.physics.vertical import Vertical, gravity_at_rest, measure_vertical, rests_of, tilt_of
 
@@ -91,19 +99,19 @@ def measure_physics(reference: AttitudeSeries, imu: ImuSeries, settings: Physics
     axis_ref = vecs[:, 2]
     single_axis = spread < s.single_axis_spread
     rests = rests_of(tr, wr, s)
-    acc_dirs, up_ref = gravity_at_rest(reference, imu, rests, fit.offset_s, fit.drift_ppm, lat["acc"])
+    acc_dirs, up_ref = gravity_at_rest(reference, imu, rests, fit.offset_s, fit.drift_ppm, lat.acc_s)
     r_body = fit.r_body if single_axis else nearest_rotation(fit.m_gyro)  # gyro_frame of the clock's pairs
     if single_axis and not len(acc_dirs):
         raise ImubenchError("a single-axis motion without a rest period: gravity cannot pin q_body about the motion axis "
-                            "(record the rig at rest, or calibrate it on a free-rotation recording: --rig)", source=imu.source)
+                            "(record the rig at rest, or calibrate a rig on a free-rotation recording and score with it)", source=imu.source, option="rig")
     if single_axis:  # first with the world's +z for up, then (below) with the measured up
         r_body = pin_about_axis(r_body, axis_ref, acc_dirs, up_ref)
     # the vertical: the accelerometer in the reference world (a world's tilt told from the accelerometer's bias by rotation)
-    vertical = measure_vertical(reference, imu, tr, wr, fit.offset_s, fit.drift_ppm, r_body, fit.bias, lat["acc"], lat["gyr"], s)
+    vertical = measure_vertical(reference, imu, tr, wr, fit.offset_s, fit.drift_ppm, r_body, fit.bias, lat.acc_s, lat.gyr_s, s)
     up = vertical.up_world
     # the measured up in the L-frame at each rest (up_ref is the world's +z there)
     tilted = len(acc_dirs) and not np.allclose(up, [0.0, 0.0, 1.0], atol=1e-12)
-    up_rests = gravity_at_rest(reference, imu, rests, fit.offset_s, fit.drift_ppm, lat["acc"], world=up)[1] if tilted else up_ref
+    up_rests = gravity_at_rest(reference, imu, rests, fit.offset_s, fit.drift_ppm, lat.acc_s, world=up)[1] if tilted else up_ref
     if single_axis:
         r_body = pin_about_axis(fit.r_body, axis_ref, acc_dirs, up_rests)
         flags.append("single_axis: q_body about the motion axis from gravity at rest")
@@ -193,7 +201,7 @@ def _measure_field(reference: AttitudeSeries, imu: ImuSeries, clock: GyroClock, 
     failure: list[str] = []
     diagnostics: dict[str, Any] = {}
     up = vertical.up_world
-    t_mag, m_dev, r_ref_t, tau = mag_pairs(reference, imu, fit.offset_s, fit.drift_ppm, lat["mag"], s)
+    t_mag, m_dev, r_ref_t, tau = mag_pairs(reference, imu, fit.offset_s, fit.drift_ppm, lat.mag_s, s)
     spread_field = field_spread(m_dev)
     own = not single_axis and spread_field >= s.min_field_spread
     m_world, hard_iron, cov, b_mag, mag_res, eig = fit_field(m_dev, r_ref_t, r_body, s, own_frame=own)
@@ -242,7 +250,7 @@ def _measure_field(reference: AttitudeSeries, imu: ImuSeries, clock: GyroClock, 
         "north_sigma_parts_deg": {"field_fit": fit_sigma, "mag_frame_prior": frame_sigma, **carried},
     })
     if own:  # the magnetometer's own delay against the gyro: said, not applied (a field that varies along the path mimics it)
-        delay_s, delay_sigma_s, delayed_north = mag_delay(reference, imu, fit, lat["mag"], r_body, s)
+        delay_s, delay_sigma_s, delayed_north = mag_delay(reference, imu, fit, lat.mag_s, r_body, s)
         identified = delay_sigma_s <= s.max_mag_delay_sigma_s
         north_shift = (delayed_north - math.degrees(math.atan2(m_world[1], m_world[0])) + 180.0) % 360.0 - 180.0
         diagnostics.update({"mag_delay_s": delay_s if identified else None, "mag_delay_sigma_s": delay_sigma_s,
@@ -268,7 +276,7 @@ def _carried_into_north(reference: AttitudeSeries, imu: ImuSeries, clock: GyroCl
     1-sigma and the field is fitted again: their uncertainty carried into north's."""
     fit, lat = clock.fit, clock.latency_s
     light = replace(s, max_samples=min(s.max_samples, 4000))
-    _, m_dev, r_ref_t, _ = mag_pairs(reference, imu, fit.offset_s, fit.drift_ppm, lat["mag"], light)
+    _, m_dev, r_ref_t, _ = mag_pairs(reference, imu, fit.offset_s, fit.drift_ppm, lat.mag_s, light)
     field = fit_field(m_dev, r_ref_t, r_body, light, own_frame=own)[0]
     base = heading_deg(field, vertical.up_world)
 
@@ -289,7 +297,7 @@ def _carried_into_north(reference: AttitudeSeries, imu: ImuSeries, clock: GyroCl
     if np.isfinite(clock.offset_sigma_s) and clock.offset_sigma_s > 0:
         shifts = []
         for sign in (1.0, -1.0):
-            _, m2, r2, _ = mag_pairs(reference, imu, fit.offset_s + sign * clock.offset_sigma_s, fit.drift_ppm, lat["mag"], light)
+            _, m2, r2, _ = mag_pairs(reference, imu, fit.offset_s + sign * clock.offset_sigma_s, fit.drift_ppm, lat.mag_s, light)
             shifts.append(moved(heading_deg(fit_field(m2, r2, r_body, light, own_frame=own)[0], vertical.up_world)))
         out["clock"] = max(shifts)
     return out

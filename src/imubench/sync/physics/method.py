@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from imubench.core import earth
 from imubench.core.errors import ImubenchError
+from imubench.core.latency import SensorLatency
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.sync.alignment import Alignment
 from imubench.sync.methods import AlignMethod, AlignRequest, Fit, settings_of
@@ -37,7 +38,7 @@ def align_physics(
     imu: ImuSeries,
     settings: PhysicsSettings = PhysicsSettings(),
     *,
-    latency_s: Mapping[str, Any] | None = None,
+    latency_s: SensorLatency | Mapping[str, Any] | float | None = None,
 ) -> Alignment:
     """Clock, ``q_world`` and ``q_body`` of ``device`` (``q_devearth_dev``, an estimator's output on the
     raw data ``imu``: same clock, same sensor frame) against ``reference`` (``q_refworld_refbody``,
@@ -56,7 +57,7 @@ def align_physics(
         failure = m.clock.failure
     else:
         failure = m.body_failure + (m.field_failure if needs_north else ())
-        if failure:  # what this recording does not identify: the rig's rotations do (imubench calibrate, then --rig)
+        if failure:  # what this recording does not identify: the rig's rotations do (calibrate a rig, then score with it)
             failure += (RIG_ADVICE,)
     q_world, flag = world_for(device, m.field_world_uT, m.up_world, reference, m.q_body, m.clock, settings, imu.source)
     c = m.clock
@@ -75,8 +76,8 @@ def align_physics(
 
 
 #: What a failed physics alignment tells the user to do.
-RIG_ADVICE = ("fix: calibrate the rig on an undisturbed, rotation-rich recording of the same sensors (imubench calibrate REC "
-              "--out rig.json), then score this one with --rig rig.json: the rotations come from the rig, only the clock from here")
+RIG_ADVICE = ("fix: calibrate the rig on an undisturbed, rotation-rich recording of the same sensors (imubench calibrate), "
+              "then score this one with that rig: the rotations come from the rig, only the clock from here")
 
 
 def fit_request(request: AlignRequest) -> Fit:

@@ -104,7 +104,7 @@ def align_rig(
     diagnostics = {**clock_diagnostics(clock, latency_s is not None, settings, reference), "observable": True, "rig": rig.recording,
                    "earth_convention": earth.convention_of(device.parent) or "", "body_from": f"rig ({d.method})"}
     if rig.weak:
-        flags += tuple(f"rig_weak: {w} in the rig's calibration, accepted (--accept-weak); its 1-sigma is carried into the score" for w in rig.weak)
+        flags += tuple(f"rig_weak: {w} in the rig's calibration, accepted as weak; its 1-sigma is carried into the score" for w in rig.weak)
     if imu.mag_uT is not None:  # the rig's rotations need no field; a disturbed one is still said
         check = field_check(reference, imu, clock, rot.to_matrix(d.q_body), settings)
         diagnostics.update(check.as_dict())
