@@ -265,6 +265,8 @@ def test_a_saturated_gyro_is_flagged_and_masked_on_request(saturated_b, tmp_path
     code = main(["score", str(saturated_b), "--only", "wb3", "--filter", "wb3", "--method", "fast", "--json", str(out)])
     printed = capsys.readouterr().out
     assert "saturation: gyro stuck at its extreme" in printed
+    # the terminal shows that it may be left out, and how (rich's markup would swallow a bare "[maskable]")
+    assert "[maskable]" in printed and "[maskable]: --mask-unhealthy leaves its spans out" in printed
     health = json.loads(out.read_text())["data_health"]
     sat = [f for f in health if f["check"] == "saturation" and f["stream"] == "wb3 (raw)"]
     assert len(sat) == 1 and sat[0]["count"] > 100 and sat[0]["maskable"] and not sat[0]["masked"]

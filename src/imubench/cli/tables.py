@@ -86,6 +86,7 @@ def print_score(result: ScoreResult, fmt: str = "table") -> None:
 
     from rich import box
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     cols, rows = score_rows(result)
@@ -161,7 +162,7 @@ def print_score(result: ScoreResult, fmt: str = "table") -> None:
     for name, dev in result.devices.items():
         al = dev.alignment
         if dev.frame_conversion:
-            console.print(f"{name}: {dev.frame_conversion}", highlight=False)
+            console.print(f"{name}: {escape(dev.frame_conversion)}", highlight=False)
         if al is None or al.method == "truth":
             continue
         unc = al.uncertainty
@@ -179,14 +180,14 @@ def print_score(result: ScoreResult, fmt: str = "table") -> None:
             gyr = "/".join(f"{v * 1e3:.1f}" for v in al.diagnostics["latency_s"]["gyr"])
             console.print(f"  {name}: declared sensor latency taken out of the clock: gyro {gyr} ms")
         for flag in al.flags:
-            console.print(f"  {name}: {flag}")
+            console.print(f"  {name}: {escape(flag)}")
         if dev.cross_validation is not None:
             cv = dev.cross_validation
             spans = ", ".join(f"{a:g}:{b:g}" for a, b in cv.fit_on_s)
             console.print(f"  {name}: fitted on {spans} s: total {cv.in_sample.total_rmse_deg:.3f} deg there (in-sample), "
                           f"{cv.held_out.total_rmse_deg:.3f} deg on the rest (held out)", highlight=False)
         for reason in al.failure:
-            console.print(f"  [red]{name}: alignment failed: {reason}[/red]", highlight=False)
+            console.print(f"  [red]{name}: alignment failed: {escape(reason)}[/red]", highlight=False)
         if al.status != "ok":
             console.print(f"  [red]{name}: not scored; its errors ({dev.errors.total_rmse_deg:.2f} deg total) are kept in the JSON "
                           "only as \"unreliable\"[/red]", highlight=False)
@@ -195,14 +196,12 @@ def print_score(result: ScoreResult, fmt: str = "table") -> None:
             console.print(f"  {name}: the fit absorbed a mean error of {a.absorbed_mean_error_deg:.2f} deg: absolute ({a.method}) "
                           f"total {a.errors.total_rmse_deg:.3f} deg, {a.absorbed_total_deg:+.3f} deg on the fitted score")
         elif a is not None:
-            console.print(f"  {name}: no absolute score ({a.method or 'attitude only'}): {a.unavailable}")
+            console.print(f"  {name}: no absolute score ({a.method or 'attitude only'}): {escape(a.unavailable or '')}")
     if result.health:
         console.print("[yellow]data health:[/yellow]", highlight=False)
-        from rich.markup import escape
-
         for finding in result.health:
             console.print(f"  [yellow]{escape(finding.line())}[/yellow]", highlight=False)
         if any(f.maskable and not f.masked for f in result.health):
             console.print("  [maskable]: --mask-unhealthy leaves its spans out of the fit and the score", markup=False, highlight=False)
     for text in result.attribution:
-        console.print(f"Data: {text}")
+        console.print(f"Data: {escape(text)}")
