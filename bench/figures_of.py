@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import json
 import math
+import re
+from decimal import ROUND_HALF_UP, Decimal
 from functools import cache
 from pathlib import Path
 
@@ -249,3 +251,56 @@ def reasons_table() -> str:
         f"explains under {(1.0 - s.max_relative_rate_residual) * 100:.0f} % of the gyro's motion: the reference's quaternions in x, y, z, w order or conjugated, gyro axes swapped or a sign "
         "flipped, another recording | every mistake on 02 (bench/results/input_mistakes.md) | |",
     ])
+
+
+# --- passages: a document's words with the figures a result file holds (bench/passages.py) ---------------------------
+
+#: A field's format in a passage: ``+`` for a sign, ``,`` for thousands, then the digits after the point (``+.2f``).
+FIELD = re.compile(r"(?P<plus>\+?)(?P<comma>,?)\.(?P<digits>\d+)f")
+
+
+def _figure(value: str, spec: str) -> str:
+    """``value`` as a result file prints it (``0.0545``, ``4,000``), rounded half up to the digits ``spec`` asks for."""
+    m = FIELD.fullmatch(spec)
+    if m is None:
+        raise ValueError(f"a passage's field format must be like +,.2f, got {spec!r}")
+    digits = int(m["digits"])
+    number = Decimal(value.replace(",", "")).quantize(Decimal(1).scaleb(-digits), rounding=ROUND_HALF_UP)
+    return format(number, f"{m['plus']}{m['comma']}.{digits}f")
+
+
+class _Figures(dict):
+    """The fields of one passage: ``KEY_J`` is the J-th figure its source ``KEY`` finds, formatted by the field's spec."""
+
+    def __init__(self, found: dict[str, tuple[str, ...]]) -> None:
+        super().__init__()
+        self.found = found
+
+    def __missing__(self, name: str) -> _Field:
+        key, _, j = name.rpartition("_")
+        return _Field(self.found[key][int(j)])
+
+
+class _Field:
+    def __init__(self, value: str) -> None:
+        self.value = value
+
+    def __format__(self, spec: str) -> str:
+        return _figure(self.value, spec)
+
+
+def passage(name: str) -> str:
+    """The passage ``name`` of :data:`passages.PASSAGES`: its template with every field the figure its result file holds
+    (each source's words find the figures there, in order). A source whose words find nothing is an error: the result
+    file no longer says what the document quotes."""
+    from passages import PASSAGES
+
+    template, sources = PASSAGES[name]
+    found = {}
+    for key, (file, words) in sources.items():
+        text = (RESULTS / file).read_text()
+        m = re.search(words, text)
+        if m is None:
+            raise ValueError(f"passage {name}: bench/results/{file} no longer has {words!r}")
+        found[key] = m.groups()
+    return template.format_map(_Figures(found))

@@ -28,3 +28,11 @@ def test_readme_python_example_runs(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert abs(float(proc.stdout) - 1.3817) < 1e-3
+
+
+def test_the_readme_is_a_guide_not_a_changelog():
+    """At most 200 lines and none over 300 characters: the measured figures and the status per issue live in
+    docs/results.md, which the README links."""
+    lines = (REPO / "README.md").read_text().splitlines()
+    assert len(lines) <= 200 and max(map(len, lines)) <= 300
+    assert "docs/results.md" in "\n".join(lines)
