@@ -79,7 +79,9 @@ def run_slice(name: str, children: int) -> tuple[dict[str, dict[str, int]], list
         pyproject = work / "pyproject.toml"
         text = pyproject.read_text()
         text += "only_mutate = " + json.dumps(list(modules)) + "\n"
-        text += "pytest_add_cli_args_test_selection = " + json.dumps(list(tests)) + "\n"
+        # a test that runs a Dask batch is left out: its worker processes import the mutated code outside mutmut's
+        # runner, which then cannot find its configuration (the batch's own tests run in the default suite)
+        text += "pytest_add_cli_args_test_selection = " + json.dumps([*tests, "-k", "not batch"]) + "\n"
         pyproject.write_text(text)
         mutmut = shutil.which("mutmut", path=str(Path(sys.executable).parent)) or "mutmut"
         env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "numba")}
