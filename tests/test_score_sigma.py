@@ -68,6 +68,20 @@ def test_the_gate_fails_a_score_the_recording_leaves_too_uncertain_naming_the_qu
     assert gate(DeviceScore("dev", "w", "b", None, 0, 0, alignment=_alignment(), samples=samples), 0.1).status == "ok"  # nothing stated
 
 
+def test_the_gate_names_the_largest_share_whatever_its_name_and_states_a_clock_in_milliseconds():
+    """A device turning at 2 rad/s with a 10 ms offset 1-sigma (1.15 deg of total) and a 0.3 deg north: the offset is the
+    largest share, though its name is not the last; its 1-sigma is said in ms, q_body's in its own degrees."""
+    samples = _samples((0.0, 0.0, math.radians(1.0)), rate=(0.0, 0.0, 2.0))
+    device = DeviceScore("dev", "w", "b", None, 0, 0, alignment=_alignment(offset_s=0.01, world_deg=0.3), samples=samples)
+    failed = gate(device, 0.5)
+    assert failed.score_sigma.largest() == "offset_s" and sorted(failed.score_sigma.parts_deg)[-1] == "world_deg"
+    assert "most through the clock offset, 1-sigma 10.00 ms" in failed.alignment.failure[0]
+    body = gate(DeviceScore("dev", "w", "b", None, 0, 0, alignment=_alignment(body_deg=0.8), samples=_samples()), 0.5)
+    assert "most through q_body, 1-sigma 0.80 deg" in body.alignment.failure[0]
+    assert body.score_sigma.as_dict() == {"total_deg": body.score_sigma.total_deg, "parts_deg": {"body_deg": body.score_sigma.total_deg},
+                                          "sigmas": {"body_deg": 0.8}}
+
+
 @pytest.fixture(scope="module")
 def rig_and_trials(tmp_path_factory):
     """A rig from trial B of seed 4, and two recordings of the same rig (B again) and of the same rig in another
