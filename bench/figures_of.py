@@ -270,13 +270,16 @@ def _figure(value: str, spec: str) -> str:
 
 
 class _Figures(dict):
-    """The fields of one passage: ``KEY_J`` is the J-th figure its source ``KEY`` finds, formatted by the field's spec."""
+    """The fields of one passage: ``KEY_J`` is the J-th figure its source ``KEY`` finds, a derived figure goes by its
+    name; each formatted by its field's spec."""
 
-    def __init__(self, found: dict[str, tuple[str, ...]]) -> None:
+    def __init__(self, found: dict[str, tuple[str, ...]], derived: dict[str, str]) -> None:
         super().__init__()
-        self.found = found
+        self.found, self.derived = found, derived
 
     def __missing__(self, name: str) -> _Field:
+        if name in self.derived:
+            return _Field(self.derived[name])
         key, _, j = name.rpartition("_")
         return _Field(self.found[key][int(j)])
 
@@ -295,7 +298,7 @@ def passage(name: str) -> str:
     file no longer says what the document quotes."""
     from passages import PASSAGES
 
-    template, sources = PASSAGES[name]
+    template, sources, *derived = PASSAGES[name]
     found = {}
     for key, (file, words) in sources.items():
         text = (RESULTS / file).read_text()
@@ -303,4 +306,7 @@ def passage(name: str) -> str:
         if m is None:
             raise ValueError(f"passage {name}: bench/results/{file} no longer has {words!r}")
         found[key] = m.groups()
-    return template.format_map(_Figures(found))
+    # figures computed from the found ones (a ratio, a rate): written from them, never by hand
+    values = {f"{key}_{j}": float(v.replace(",", "")) for key, groups in found.items() for j, v in enumerate(groups)}
+    computed = {field: repr(float(compute(values))) for field, compute in (derived[0] if derived else {}).items()}
+    return template.format_map(_Figures(found, computed))
