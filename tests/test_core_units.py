@@ -266,3 +266,128 @@ def test_the_project_error_is_one_line_naming_where():
     kept = ImubenchError("bad", source="s", sample=3).located(source="t.csv")
     assert str(kept) == "t.csv: sample 3: bad"
     assert isinstance(err, ValueError)
+
+
+# --- series: every refusal says exactly what was wrong, where --------------------------------------------------------
+
+T4 = np.arange(4) * 0.01
+Q4 = np.tile([1.0, 0.0, 0.0, 0.0], (4, 1))
+G4 = np.zeros((4, 3))
+A4 = np.tile([0.0, 0.0, 9.81], (4, 1))
+M4 = np.tile([20.0, 0.0, -40.0], (4, 1))
+
+
+def _att(**kw):
+    args = {"t_s": T4, "q_wxyz": Q4, "parent": "w", "child": "b", "source": "f.csv"} | kw
+    return AttitudeSeries(**args)
+
+
+def _imu(**kw):
+    from imubench.core.series import ImuSeries
+
+    args = {"t_s": T4, "gyr_rad_s": G4, "acc_m_s2": A4, "mag_uT": M4, "source": "f.csv"} | kw
+    return ImuSeries(**args)
+
+
+def _markers(**kw):
+    from imubench.core.series import MarkerSeries
+
+    args = {"t_s": T4, "positions_m": np.ones((4, 2, 3)), "names": ("a", "b"), "source": "f.csv"} | kw
+    return MarkerSeries(**args)
+
+
+def _with(array, at, value):
+    out = np.array(array, dtype=float)
+    out[at] = value
+    return out
+
+
+@pytest.mark.parametrize(("make", "message"), [
+    (lambda: _att(t_s=np.zeros((2, 2)), q_wxyz=Q4[:2]), "f.csv: expected a 1-D vector of timestamps in seconds, got shape (2, 2)"),
+    (lambda: _att(t_s=np.empty(0), q_wxyz=np.empty((0, 4))), "f.csv: expected at least 1 samples, got 0"),
+    (lambda: _imu(t_s=T4[:1], gyr_rad_s=G4[:1], acc_m_s2=A4[:1], mag_uT=M4[:1]), "f.csv: expected at least 2 samples, got 1"),
+    (lambda: _att(t_s=_with(T4, 2, np.nan)), "f.csv: sample 2: expected a finite timestamp, got nan"),
+    (lambda: _att(t_s=_with(T4, 1, 2e11)), "f.csv: sample 1: expected a time in seconds within +-1e+10 (Unix time, or from a start), "
+                                           "got 2e+11 (milliseconds or nanoseconds given as seconds?)"),
+    (lambda: _att(t_s=_with(T4, 2, 0.01)), "f.csv: sample 2: expected strictly increasing timestamps, got duplicated time 0.01 s after 0.01 s"),
+    (lambda: _att(t_s=_with(T4, 3, 0.0)), "f.csv: sample 3: expected strictly increasing timestamps, got decreasing time 0.0 s after 0.02 s"),
+    (lambda: _att(q_wxyz=Q4[:3]), "f.csv: expected quaternions of shape (4, 4), got (3, 4)"),
+    (lambda: _att(gap_t_s=[0.5, np.inf]), "f.csv: expected finite gap timestamps"),
+    (lambda: _att(masks={"m": np.ones(3, bool)}), "f.csv: expected mask 'm' to be a boolean vector of length 4, got bool (3,)"),
+    (lambda: _att(masks={"m": np.ones(4)}), "f.csv: expected mask 'm' to be a boolean vector of length 4, got float64 (4,)"),
+    (lambda: _att(q_wxyz=Q4 * 2.0), "f.csv: sample 0: expected a unit quaternion [w, x, y, z] (norm 1 +- 0.01), got norm 2"),
+    (lambda: _att(positions_m=np.zeros((4, 2))), "f.csv: expected positions of shape (4, 3), got (4, 2)"),
+    (lambda: _att(positions_m=_with(np.zeros((4, 3)), (2, 1), np.inf)), "f.csv: sample 2: expected finite positions (NaN where unknown)"),
+    (lambda: _att(cov_rad2=np.zeros((4, 3))), "f.csv: expected attitude covariances of shape (4, 3, 3), got (4, 3)"),
+    (lambda: _att(cov_rad2=_with(np.zeros((4, 3, 3)), (3, 0, 0), np.nan)), "f.csv: sample 3: expected finite attitude covariances"),
+    (lambda: _imu(mag_units="gauss"), "f.csv: magnetometer units: expected one of uT, arbitrary, got 'gauss'"),
+    (lambda: _imu(gyr_rad_s=G4[:3]), "f.csv: expected gyro rates in rad/s (deg/s given?) of shape (4, 3), got (3, 3)"),
+    (lambda: _imu(gyr_rad_s=_with(G4, (1, 2), np.nan)), "f.csv: sample 1: expected finite gyro rates in rad/s (deg/s given?), got nan"),
+    (lambda: _imu(gyr_rad_s=_with(G4, (2, 0), 150.0)), "f.csv: sample 2: expected gyro rates in rad/s (deg/s given?) within +-100, got 150"),
+    (lambda: _imu(acc_m_s2=A4 / 9.81), "f.csv: median accelerometer norm is 1: expected m/s^2 (about 9.80665 at rest; g given?)"),
+    (lambda: _imu(acc_m_s2=_with(A4, (0, 0), -1e4)), "f.csv: sample 0: expected specific force in m/s^2 within +-5000, got -10000"),
+    (lambda: _imu(mag_uT=M4 / 100.0), "f.csv: median magnetometer norm is 0.4472: expected microtesla (Earth's field is 25-65; a magnetometer "
+                                      "in other units, or normalised: declare its mag_units arbitrary, in the manifest or to the reader)"),
+    (lambda: _imu(mag_uT=M4 * 100.0), "f.csv: median magnetometer norm is 4472: expected microtesla (Earth's field is 25-65; a magnetometer "
+                                      "in other units, or normalised: declare its mag_units arbitrary, in the manifest or to the reader)"),
+    (lambda: _imu(mag_uT=_with(M4, (1, 1), 2e5)), "f.csv: sample 1: expected magnetic field in microtesla within +-100000, got 200000"),
+    (lambda: _imu(mag_uT=np.zeros((4, 3)), mag_units="arbitrary"), "f.csv: the magnetometer's median norm is 0: no direction to use"),
+    (lambda: _imu(mag_uT=_with(M4, (2, 2), np.inf), mag_units="arbitrary"),
+     "f.csv: sample 2: expected finite magnetic field (arbitrary units), got inf"),
+    (lambda: _markers(positions_m=np.ones((4, 3, 3))), "f.csv: expected marker positions of shape (4, 2, 3), got (4, 3, 3)"),
+    (lambda: _markers(names=("a", "a")), "f.csv: expected unique, non-empty marker names, got ['a', 'a']"),
+    (lambda: _markers(names=("a", "")), "f.csv: expected unique, non-empty marker names, got ['a', '']"),
+    (lambda: _markers(positions_m=_with(np.ones((4, 2, 3)), (3, 1, 0), np.inf)), "f.csv: sample 3: expected finite marker positions (NaN marks a gap)"),
+    (lambda: _markers(positions_m=_with(np.ones((4, 2, 3)), (2, 1, 1), np.nan)),
+     "f.csv: sample 2: marker 'b' has only some coordinates missing: expected x, y, z all present or all missing"),
+    (lambda: _markers(positions_m=np.full((4, 2, 3), 1500.0)), "f.csv: median marker coordinate is 1500: expected metres (millimetres given?)"),
+])
+def test_a_series_refuses_bad_input_saying_exactly_what_and_where(make, message):
+    with pytest.raises(ImubenchError) as info:
+        make()
+    assert str(info.value) == message
+
+
+def test_a_series_keeps_what_it_is_given_frozen_and_says_its_units():
+    att = _att(q_wxyz=-Q4 * 1.005, gap_t_s=[0.5, 0.2], masks={"m": np.array([1, 0, 1, 0], bool)}, positions_m=np.ones((4, 3)))
+    np.testing.assert_allclose(np.abs(att.q_wxyz), Q4)  # normalised (within the rounding a file may hold), the same rotation
+    assert np.allclose(np.abs(att.q_wxyz[:, 0]), 1.0) and list(att.gap_t_s) == [0.2, 0.5] and not att.q_wxyz.flags.writeable
+    assert not att.masks["m"].flags.writeable and not att.positions_m.flags.writeable and len(att) == 4
+    cov = np.zeros((4, 3, 3), dtype=np.float32)
+    owned = _att(cov_rad2=cov)
+    assert owned.cov_rad2 is cov and owned.cov_rad2.dtype == np.float32 and not cov.flags.writeable  # frozen where it is
+    view = np.zeros((8, 3, 3))[:4]
+    assert _att(cov_rad2=view).cov_rad2 is not view  # a view of another array is copied
+    assert _att(cov_rad2=np.zeros((4, 3, 3), dtype=int)).cov_rad2.dtype == np.float64
+    imu = _imu()
+    assert imu.mag_units == "uT" and imu.has_mag and not imu.gyr_rad_s.flags.writeable and len(imu) == 4
+    assert _imu(mag_uT=None).mag_units == "uT" and not _imu(mag_uT=None).has_mag
+    arbitrary = _imu(mag_uT=M4 / 1000.0, mag_units="arbitrary")
+    assert arbitrary.mag_units == "nominal" and np.median(np.linalg.norm(arbitrary.mag_uT, axis=1)) == pytest.approx(50.0)
+    win = imu.window(1, 3)
+    assert len(win) == 2 and win.t_s[0] == T4[1] and win.source == "f.csv" and win.mag_units == "uT"
+    sub = att.subset(np.array([True, False, True, True]))
+    assert len(sub) == 3 and list(sub.masks["m"]) == [True, True, False] and sub.positions_m.shape == (3, 3)
+    markers = _markers(positions_m=_with(np.ones((4, 2, 3)), (1, 0), np.nan))
+    assert markers.visible.tolist() == [[True, True], [False, True], [True, True], [True, True]] and markers.index("b") == 1
+    with pytest.raises(ImubenchError, match=r"^f.csv: no marker 'c': the markers are \['a', 'b'\]$"):
+        markers.index("c")
+
+
+def test_a_files_repeated_stamps_and_loose_quaternions_are_kept_with_a_finding():
+    from imubench.core.series import as_recorded_quaternions, as_recorded_stamps
+
+    keep, found = as_recorded_stamps([0.0, 0.01, 0.01, 0.02, 0.02, 0.02, 0.03])
+    assert keep.tolist() == [0, 1, 3, 6] and found == [{"check": "duplicated_stamps", "message":
+        "3 sample(s) repeat the stamp before them, the first at sample 2 (0.01 s): each dropped, the first sample of a stamp kept"}]
+    assert as_recorded_stamps([0.0, 0.1])[1] == [] and as_recorded_stamps([0.0])[0].tolist() == [0]
+    q = np.array([[1.04, 0.0, 0.0, 0.0], [np.nan] * 4, [0.0, 0.0, 0.0, 1.0], [0.0, 0.97, 0.0, 0.0]])
+    out, found = as_recorded_quaternions(q, "v.csv")
+    np.testing.assert_allclose(out[[0, 2, 3]], [[1, 0, 0, 0], [0, 0, 0, 1], [0, 1, 0, 0]])
+    assert np.isnan(out[1]).all()
+    assert found == [{"check": "quaternion_norm", "message": "2 quaternion(s) have a norm off 1 by more than 0.01, the first at sample 0, "
+                                                            "the furthest 1.04 at sample 0: normalised (their direction kept)"}]
+    assert as_recorded_quaternions(q[[2]], "v.csv")[1] == []
+    with pytest.raises(ImubenchError) as info:
+        as_recorded_quaternions(np.array([[1.0, 0, 0, 0], [0.5, 0, 0, 0]]), "v.csv")
+    assert str(info.value) == "v.csv: sample 1: expected a unit quaternion [w, x, y, z] (norm 1 +- 0.1 as a file holds it), got norm 0.5"

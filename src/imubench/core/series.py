@@ -88,7 +88,7 @@ def check_timestamps(t_s: Any, source: str, *, min_samples: int = 1) -> NDArray[
         k = int(np.argmax(~(steps > 0))) + 1
         kind = "duplicated" if steps[k - 1] == 0 else "decreasing"
         raise ImubenchError(
-            f"expected strictly increasing timestamps, got {kind} time {t[k]!r} s after {t[k - 1]!r} s",
+            f"expected strictly increasing timestamps, got {kind} time {float(t[k])!r} s after {float(t[k - 1])!r} s",
             source=source,
             sample=k,
         )
@@ -112,7 +112,7 @@ def as_recorded_stamps(t_s: Any) -> tuple[NDArray[np.intp], list[dict[str, str]]
         return np.arange(len(t)), []
     keep = np.setdiff1d(np.arange(len(t)), repeated)
     return keep, [{"check": "duplicated_stamps", "message": (
-        f"{len(repeated)} sample(s) repeat the stamp before them, the first at sample {int(repeated[0])} ({t[repeated[0]]!r} s): "
+        f"{len(repeated)} sample(s) repeat the stamp before them, the first at sample {int(repeated[0])} ({float(t[repeated[0]])!r} s): "
         "each dropped, the first sample of a stamp kept")}]
 
 
