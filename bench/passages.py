@@ -370,7 +370,7 @@ on trial B with the Vicon at 200 Hz it made the rotations no worse (median {s15_
 | the house (issue 23): layers bottom to top with nothing importing upward and no cycle (a test holds it), one registry per extension point with entry points (alignment methods, formats, estimators, health checks, subcommands; [examples/plugin](../examples/plugin) adds one of each), the pipeline as its steps, one module per subcommand, the drivers on top | `src/imubench/core/registry.py`, `sync/methods.py`, `io/format.py`, `health/`, `cli/`, `hwdrivers/commands.py` | done ([docs/architecture.md](architecture.md)) |
 | every figure backed (issue 24): every result file names the command, commit, date and machine that wrote it (`bench/provenance.py`; 7 older files' provenance recovered from git, and saying so); documented figures rendered from their result files (issue 39), the trial C table against the main job's tables, the tutorial's BROAD figures and others against the tests that compute them), speed rows from their result files, one run each; the intervals' measured coverage said, and held at 90-99 % (`imubench.measures.known_answers`, `bench/known_answers.py`); tests that fail when their claim breaks (independent scorers with scipy, truth errors recomputed, bootstrap coverage on a known process, symmetric2 against its recursion) | `tests/test_doc_figures.py`, `tests/test_doc_results.py`, `tests/test_score_folder.py`, `tests/test_metrics.py`, `bench/same_outputs.py` | partly: the rig's intervals hold {s27_0:.0f} % of the truth, against 95 %; fitted scores are printed as lower bounds without intervals (held on {s27_1:.0f} % of totals, {s27_2:.0f} % of axes); some speed result files are from earlier runs on another machine (their footers say which) |
 | a house with a face (issue 38): the pipeline one package entered by its face (`imubench.pipeline`), no module loose at the root, no package-level cycle (the layering test ranks every package, registry strings counted); the drivers a plugin of the command line (`imubench.commands` entry points, nothing under `src/imubench` names them); physics as the rooms of its concepts (`sync/physics/`); results typed to the leaf (`AbsoluteScore`, `CrossValidation`, `TruthError`, `ScoreSigma`, `SensorLatency`; records built by keyword); no flag named below the command line (an error's `option`, the CLI prints the flag); an experiment module beside the report; the estimator registry with a contract; a README of 200 lines; no module over 600 lines | `src/imubench/pipeline/`, `sync/physics/`, `experiments/`, `tests/test_layering.py` | done: the README's and the tutorial's commands give the same numbers before and after this issue's last part ([bench/results/same_outputs_issue38.md](../bench/results/same_outputs_issue38.md), `python bench/same_outputs.py`) |
-| tests that catch bugs (issue 39): the suite passes on any x86-64 CPU (no test holds a last-bit figure; the README's generic-CPU command); every built-in health check tripped just past its documented threshold and quiet inside it; compare's verdict, the p95, the 95 % level, the fast method's drift sign and offset 1-sigma, physics' 3-sigma frame agreement held by tests that fail when planted wrong; tolerances at 2x the documented accuracy; mutation testing in slices (`bench/mutation.py`, mutmut); the rig's intervals debiased so that each holds its number | `tests/test_health_checks.py`, `bench/mutation.py`, `metrics.debiased_rms_ci` | partly: 4 of 9 mutation slices run ([bench/results/mutation.md](../bench/results/mutation.md)): health, metrics and compare 94-97 % killed, over_time 69 % (under the 85 % goal); the documents' figures rendered from the result files (passages, cogapp; the regular-expression claims gone), two tables of docs/sync.md still held cell by cell |
+| tests that catch bugs (issue 39): the suite passes on any x86-64 CPU (no test holds a last-bit figure; the README's generic-CPU command); every built-in health check tripped just past its documented threshold and quiet inside it; compare's verdict, the p95, the 95 % level, the fast method's drift sign and offset 1-sigma, physics' 3-sigma frame agreement held by tests that fail when planted wrong; tolerances at 2x the documented accuracy; mutation testing in slices (`bench/mutation.py`, mutmut); the rig's intervals debiased so that each holds its number | `tests/test_health_checks.py`, `bench/mutation.py`, `metrics.debiased_rms_ci` | partly: 4 of 9 mutation slices run ([bench/results/mutation.md](../bench/results/mutation.md)): health, metrics and compare 94-97 % killed, over_time 69 % (under the 85 % goal); the documents' figures rendered from the result files (passages, cogapp; the regular-expression claims gone) |
 | robustness (issue 14): data-health checks on every stream (`data_health`, `--mask-unhealthy`), acceptance tests that mark a failed alignment (`status: failed`, exit 3), `--align none` across earth conventions, estimators restarted across holes in the raw data, epoch timestamps, ASC milliseconds, readers that refuse pipes, deep JSON, implausible values and paths outside the folder, atomic files and folders, batch `--force` / Ctrl-C / crashed workers, swing draws without rejection | `src/imubench/health/`, `sync/alignment.py`, `io/`, `batch.py`, `sim/motion.py` | done ([docs/results.md](results.md)) |
 | speed and scale (issue 15): the fast method's clock fit with closed-form derivatives, start-up without the heavy libraries, CAN logs packed, unpacked and grouped in bulk (equal to cantools and to the streaming decoder), long tables parsed as they are read and written by two processes, the simulator a stretch at a time (MuJoCo's `mj_inverse` from a compiled loop on its own thread), GA+DTW early abandoning (exact), fitness at most 100 Hz, progress bar and `--band`, the EKF kernel's sparse algebra | `sync/fast.py`, `core/`, `sim/`, `io/tables.py`, `io/table_writer.py`, `io/wb3_protocol.py`, `io/can_log.py`, `sync/dtw_kernel.py`, `estimators/wb3_kernel.py` | done: see "Speed and scale" below; short of its goals: the hour's score ({s16_0:.1f} s, goal 10 s) and, in the last speed-table run, the fast method on BROAD, the EKF kernel and GA+DTW on trial A |
 | speed where users feel it (issue 26): where the time goes in every result (`provenance.timing_s`), a long reference or raw file read by a second process while other work goes on, the devices' fits and scores a thread each, the marker fit a thread per core, two playback threads, the WB-3 kernel compiled at install, a failing fit failing fast (`gave_up`); `bench/versus.py` against 6e1bdee, every output the same to the bit | `io/parallel.py`, `core/threads.py`, `loading.py`, `evaluate.py`, `build_backend/` | blocked: the first run after installing, a failing fit, GA+DTW on the trial's own devices and the suite's run time meet their goals; the ratios of the 10-minute session, the hour, BROAD and GA+DTW are short of them and cannot be reached with every output the same to the bit, and qmt is not in this machine's package mirror (see "Speed and scale" below) |
@@ -841,6 +841,73 @@ keeps working when one marker is hidden. It is the default (`--marker-method fit
 """,
         {
             "s0": ("markers_accuracy.md", r"""\| three-marker \(eq. 1-3\) \| ([\d.]+) \| ([\d.]+) \|\n\| fit, layout measured \| ([\d.]+) \| ([\d.]+) \|[\s\S]*?fit, layout measured: RMS error (\d+) % lower"""),
+        },
+    ),
+    "sync-validity-table": (  # docs/sync.md
+        r"""| device | method | A | B | C | D | mean abs |
+| --- | --- | --- | --- | --- | --- | --- |
+| WB-3 EKF | fast | {v0_0:.2f} | {v0_1:.2f} | {v0_2:.2f} | {v0_3:.2f} | {v0_4:.2f} |
+| WB-3 EKF | physics | {v1_0:.2f} | {v1_1:+.2f} | {v1_2:.2f} | {v1_3:.2f} | {v1_4:.2f} |
+| WB-3 EKF | rig | {v2_0:+.3f} | {v2_1:+.3f} | {v2_2:+.3f} | {v2_3:+.3f} | **{v2_4:.3f}** |
+| WB-3 EKF | GA+DTW | {v3_0:.2f} | {v3_1:.2f} | {v3_2:.2f} | {v3_3:.2f} | {v3_4:.2f} |
+| WB-3 EKF | paper-style (along the warp) | {v4_0:.2f} | {v4_1:.2f} | {v4_2:.2f} | {v4_3:.2f} | {v4_4:.2f} |
+| VQF 9D | fast | {v5_0:.2f} | {v5_1:.2f} | {v5_2:.2f} | {v5_3:.2f} | {v5_4:.2f} |
+| VQF 9D | physics | {v6_0:.2f} | {v6_1:+.2f} | {v6_2:.2f} | {v6_3:.2f} | {v6_4:.2f} |
+| VQF 9D | rig | {v7_0:+.3f} | {v7_1:+.3f} | {v7_2:+.3f} | {v7_3:+.3f} | **{v7_4:.3f}** |
+| VQF 9D | GA+DTW | {v8_0:.2f} | {v8_1:.2f} | {v8_2:.2f} | {v8_3:.2f} | {v8_4:.2f} |
+| VQF 9D | paper-style | {v9_0:.2f} | {v9_1:.2f} | {v9_2:.2f} | {v9_3:.2f} | {v9_4:.2f} |
+| InertiaCube3 model | fast | {v10_0:.2f} | {v10_1:.2f} | {v10_2:.2f} | {v10_3:.2f} | {v10_4:.2f} |
+| InertiaCube3 model | rig | {v11_0:.2f} | {v11_1:.2f} | {v11_2:+.2f} | {v11_3:+.2f} | **{v11_4:.2f}** |
+| InertiaCube3 model | GA+DTW | {v12_0:.2f} | {v12_1:.2f} | {v12_2:.2f} | {v12_3:.2f} | {v12_4:.2f} |
+| InertiaCube3 model | paper-style | {v13_0:.2f} | {v13_1:.2f} | {v13_2:.2f} | {v13_3:.2f} | {v13_4:.2f} |
+| ideal device | fast | {v14_0:.3f} | {v14_1:.3f} | {v14_2:+.3f} | {v14_3:+.3f} | {v14_4:.3f} |
+| ideal device | GA+DTW | {v15_0:+.3f} | {v15_1:+.3f} | {v15_2:+.3f} | {v15_3:+.3f} | {v15_4:.3f} |
+""",
+        {
+            "v0": ("sync_validity.md", r"""\| WB\-3\ EKF \| fast \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+            "v1": ("sync_validity.md", r"""\| WB\-3\ EKF \| physics \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+            "v2": ("sync_validity.md", r"""\| WB\-3\ EKF \| rig \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+            "v3": ("sync_validity.md", r"""\| WB\-3\ EKF \| ga\-dtw \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+            "v4": ("sync_validity.md", r"""\| WB\-3\ EKF \| warped \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+            "v5": ("sync_validity.md", r"""\| VQF\ 9D \| fast \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+            "v6": ("sync_validity.md", r"""\| VQF\ 9D \| physics \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+            "v7": ("sync_validity.md", r"""\| VQF\ 9D \| rig \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+            "v8": ("sync_validity.md", r"""\| VQF\ 9D \| ga\-dtw \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+            "v9": ("sync_validity.md", r"""\| VQF\ 9D \| warped \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+            "v10": ("sync_validity.md", r"""\| InertiaCube3\ model \| fast \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+            "v11": ("sync_validity.md", r"""\| InertiaCube3\ model \| rig \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+            "v12": ("sync_validity.md", r"""\| InertiaCube3\ model \| ga\-dtw \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+            "v13": ("sync_validity.md", r"""\| InertiaCube3\ model \| warped \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+            "v14": ("sync_validity.md", r"""\| ideal\ device \| fast \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+            "v15": ("sync_validity.md", r"""\| ideal\ device \| ga\-dtw \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([-+][\d.]+) \([^)]*\) \| ([\d.]+) \|"""),
+        },
+    ),
+    "sync-physics-table": (  # docs/sync.md
+        r"""| trial | WB-3 EKF: physics | WB-3 EKF: rig | WB-3 EKF: fast | VQF 9D: physics / rig / fast | InertiaCube3 model: rig / fast |
+| --- | --- | --- | --- | --- | --- |
+| A | {fAw_0:.2f} ({fAw_1:.2f}) | {rAw_0:.3f} ({rAw_1:.3f}) | {fAw_2:.2f} ({fAw_3:.2f}) | {fAv_0:.2f} / {rAv_0:.3f} / {fAv_2:.2f} | {rAi_0:.2f} ({rAi_1:+.2f}) / {rAi_2:.2f} ({rAi_3:.2f}) |
+| B | **{fBw_0:.3f}** ({fBw_1:.3f}) | (calibration trial) | {fBw_2:.2f} ({fBw_3:.2f}) | {fBv_0:.3f} / - / {fBv_2:.2f} | - |
+| C | {fCw_0:.2f} ({fCw_1:.2f}) | {rCw_0:.3f} ({rCw_1:.3f}) | {fCw_2:.2f} ({fCw_3:.2f}) | {fCv_0:.2f} / {rCv_0:.3f} / {fCv_2:.2f} | {rCi_0:.2f} ({rCi_1:+.2f}) / {rCi_2:.2f} ({rCi_3:.2f}) |
+| D | {fDw_0:.2f} ({fDw_1:.2f}) | {rDw_0:.3f} ({rDw_1:.3f}) | {fDw_2:.2f} ({fDw_3:.2f}) | {fDv_0:.2f} / {rDv_0:.3f} / {fDv_2:.2f} | {rDi_0:.2f} ({rDi_1:+.2f}) / {rDi_2:.2f} ({rDi_3:.2f}) |
+""",
+        {
+            "fAw": ("sync_physics.md", r"""\| A \| wb3 \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "fAv": ("sync_physics.md", r"""\| A \| vqf9d \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "rAw": ("sync_physics.md", r"""## Rig calibration[\s\S]*?\| A \| wb3 \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "rAv": ("sync_physics.md", r"""## Rig calibration[\s\S]*?\| A \| vqf9d \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "rAi": ("sync_physics.md", r"""## Rig calibration[\s\S]*?\| A \| InertiaCube3 model \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "fBw": ("sync_physics.md", r"""\| B \| wb3 \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "fBv": ("sync_physics.md", r"""\| B \| vqf9d \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "fCw": ("sync_physics.md", r"""\| C \| wb3 \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "fCv": ("sync_physics.md", r"""\| C \| vqf9d \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "rCw": ("sync_physics.md", r"""## Rig calibration[\s\S]*?\| C \| wb3 \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "rCv": ("sync_physics.md", r"""## Rig calibration[\s\S]*?\| C \| vqf9d \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "rCi": ("sync_physics.md", r"""## Rig calibration[\s\S]*?\| C \| InertiaCube3 model \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "fDw": ("sync_physics.md", r"""\| D \| wb3 \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "fDv": ("sync_physics.md", r"""\| D \| vqf9d \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "rDw": ("sync_physics.md", r"""## Rig calibration[\s\S]*?\| D \| wb3 \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "rDv": ("sync_physics.md", r"""## Rig calibration[\s\S]*?\| D \| vqf9d \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
+            "rDi": ("sync_physics.md", r"""## Rig calibration[\s\S]*?\| D \| InertiaCube3 model \| ([\d.]+) / ([-+][\d.]+) \| ([\d.]+) / ([-+][\d.]+) \|"""),
         },
     ),
 }
