@@ -267,3 +267,76 @@ def test_in_motion_is_the_moving_mean_of_the_references_rate_it_describes():
         assert got.any() and not got.all()
     assert np.array_equal(in_motion(t, q), in_motion(t, q, threshold_rad_s=0.1, smooth_s=1.0))  # the documented defaults
     assert in_motion(t[:1], q[:1]).tolist() == [False] and in_motion(t[:0], q[:0]).shape == (0,)
+
+
+def _pairs_by_loop(t, window, all_pairs):
+    """The module docstring's pair rule, one sample at a time: ``Nf``: samples 0, N, 2N, ... each with the next (or every
+    (i, i + N)); ``Ts``: each start with the first sample at least T later, unless the gap to it exceeds T by more than
+    1.5 median intervals (a hole), consecutively from where the last pair ended (or from every sample)."""
+    size = float(window[:-1])
+    if window.endswith("f"):
+        n = int(size)
+        if all_pairs:
+            return [(i, i + n) for i in range(len(t) - n)]
+        ids = list(range(0, len(t), n))
+        return list(zip(ids[:-1], ids[1:]))
+    step = float(np.median(np.diff(t)))
+    pairs, k = [], 0
+    for i in range(len(t)):
+        later = next((j for j in range(i, len(t)) if t[j] >= t[i] + size - 1e-6 * step), None)
+        whole = later is not None and t[later] - t[i] <= size + 1.5 * step
+        if all_pairs:
+            if whole:
+                pairs.append((i, later))
+        elif i == k:
+            if later is None:
+                break
+            if whole:
+                pairs.append((i, later))
+            k = later
+    return pairs
+
+
+@pytest.mark.parametrize("window", ["1f", "3f", "7f", "0.05s", "0.5s", "1s"])
+@pytest.mark.parametrize("all_pairs", [False, True])
+def test_window_pairs_are_the_docstrings_pairs_on_irregular_stamps_with_a_hole(window, all_pairs):
+    rng = np.random.default_rng(4)
+    t = np.cumsum(rng.uniform(0.008, 0.012, size=400))
+    t[200:] += 0.8  # a hole of 0.8 s
+    i, j = window_pairs(t, window, all_pairs=all_pairs)
+    expected = _pairs_by_loop(t, window, all_pairs)
+    assert list(zip(i.tolist(), j.tolist())) == expected and len(expected) >= 3
+    assert i.dtype == np.intp and j.dtype == np.intp
+    assert window_pairs(t[:1], window, all_pairs=all_pairs)[0].size == 0
+
+
+def test_settling_of_a_stepped_error_to_the_sample():
+    """Steps of error (a moving RMS of 5 ms is each sample's own value at 100 Hz): 5 deg for 3 s, settled at 1 deg for
+    3 s (converged at 3.00 s), out at 4 deg for 0.5 s, back under for 1 s (shorter than the 2 s hold: not settled), out at
+    3 deg, settled from 8 s for 3.5 s, out again at 2.5 deg from 11.5 s to the end (no recovery)."""
+    from imubench.measures.over_time import moving_rms, settling
+
+    t = 10.0 + np.arange(1200) * 0.01
+    steps = [(3.0, 5.0), (6.0, 1.0), (6.5, 4.0), (7.5, 1.0), (8.0, 3.0), (11.5, 0.5), (12.0, 2.5)]
+    e = np.select([t - 10.0 < end for end, _ in steps], [v for _, v in steps])
+    np.testing.assert_allclose(moving_rms(t, e, 0.005), e)
+    s = settling(t, e, threshold_deg=2.0, hold_s=2.0, smooth_s=0.005)
+    assert s.convergence_s == pytest.approx(3.0, abs=1e-9)
+    assert [(x.start_s, x.recovery_s, x.peak_deg) for x in s.excursions] == [
+        pytest.approx((6.0, 2.0, 4.0), abs=1e-9), (pytest.approx(11.5, abs=1e-9), None, pytest.approx(2.5))]
+    assert s.as_dict() == {"threshold_deg": 2.0, "hold_s": 2.0, "smooth_s": 0.005, "convergence_s": s.convergence_s,
+                           "excursions": [{"start_s": x.start_s, "recovery_s": x.recovery_s, "peak_deg": x.peak_deg} for x in s.excursions]}
+    # a higher threshold takes the 2.5 deg tail as settled: no excursion at its end; a hold of 3.2 s is longer than the
+    # first settled run
+    assert [x.recovery_s is None for x in settling(t, e, threshold_deg=2.6, hold_s=2.0, smooth_s=0.005).excursions] == [False]
+    longer = settling(t, e, threshold_deg=2.0, hold_s=3.2, smooth_s=0.005)
+    assert longer.convergence_s == pytest.approx(8.0) and [(x.start_s, x.recovery_s) for x in longer.excursions] == [
+        (pytest.approx(11.5), None)]  # the first 3 s under the threshold (2.99 s between its samples) no longer hold
+    never = settling(t, np.full_like(t, 3.0))
+    assert never.convergence_s is None and never.excursions == ()
+    assert settling(t, np.full_like(t, 1.0)).convergence_s == 0.0  # settled from the first sample
+    at_end = settling(t, np.where(t - 10.0 < 11.0, 3.0, 1.0), hold_s=5.0, smooth_s=0.005)
+    assert at_end.convergence_s == pytest.approx(11.0)  # under to the end counts as settled, however short
+    assert settling(np.empty(0), np.empty(0)).convergence_s is None
+    with pytest.raises(ImubenchError, match="one shape"):
+        settling(t, e[:-1])
