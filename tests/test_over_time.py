@@ -1,10 +1,13 @@
 """Errors over time (imubench.measures.over_time) and the statistics beside the RMS, against evo and known processes."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from conftest import REPO
 from scipy.spatial.transform import Rotation
 
+from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.measures.over_time import drift_rate, heading_error_deg, relative_errors_deg, window_pairs
 
@@ -340,3 +343,33 @@ def test_settling_of_a_stepped_error_to_the_sample():
     assert settling(np.empty(0), np.empty(0)).convergence_s is None
     with pytest.raises(ImubenchError, match="one shape"):
         settling(t, e[:-1])
+
+
+def test_a_tum_file_in_the_references_frame_scores_as_its_attitude_does(tmp_path):
+    """`estimate --frame enu --out x.tum`: the WB-3 EKF's NWU attitude written in ENU (BROAD's reference frame), which a
+    tool that reads no frame names (evo) compares as it is; imubench scores it as the CSV it converts itself, to 1e-9 deg.
+    Without --frame the TUM file holds the NWU quaternions, 90 deg about up from the reference's axes."""
+    from evo.tools import file_interface
+
+    from imubench.cli.main import main
+    from imubench.core import earth
+    from imubench.core.series import AttitudeSeries
+    from imubench.io import read_stream
+    from imubench.pipeline import evaluate, load_session
+
+    tum, csv = tmp_path / "wb3.tum", tmp_path / "wb3.csv"
+    assert main(["-q", "estimate", f"{BROAD_07}#imu", "--filter", "wb3", "--frame", "enu", "--out", str(tum)]) == 0
+    assert main(["-q", "estimate", f"{BROAD_07}#imu", "--filter", "wb3", "--out", str(csv)]) == 0
+    enu, nwu = (read_stream(str(f), AttitudeSeries)[0] for f in (tum, csv))
+    assert enu.parent.endswith("_enu") and nwu.parent.endswith("_nwu") and "# parent_frame: " + enu.parent in tum.read_text()
+    expected = nwu.in_convention("enu")
+    np.testing.assert_allclose(np.abs(np.einsum("ij,ij->i", enu.q_wxyz, expected.q_wxyz)), 1.0, atol=1e-9)
+    np.testing.assert_allclose(rot.rotate(earth.q_between("enu", "nwu"), [1.0, 0.0, 0.0]), [0.0, 1.0, 0.0], atol=1e-12)
+    traj = file_interface.read_tum_trajectory_file(str(tum))  # what evo reads is the ENU attitude
+    np.testing.assert_allclose(np.abs(np.einsum("ij,ij->i", traj.orientations_quat_wxyz, expected.q_wxyz)), 1.0, atol=1e-9)
+    totals = [evaluate(load_session(reference=f"{BROAD_07}#optical", devices=[("wb3", str(f))]), method="none",
+                       mask="movement").devices["wb3"].errors.total_rmse_deg for f in (tum, csv)]
+    assert totals[0] == pytest.approx(totals[1], abs=1e-9) and totals[0] < 10.0
+    with pytest.raises(ImubenchError, match="names no convention"):
+        dataclasses.replace(nwu, parent="tum_world").in_convention("enu")
+    assert earth.renamed("enu", "ned") == "ned" and earth.renamed("a_b_nwu", "enu") == "a_b_enu"

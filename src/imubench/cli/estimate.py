@@ -15,6 +15,7 @@ EXAMPLES = """examples:
   imubench estimate data/broad/02_undisturbed_slow_rotation_B.hdf5 --filter vqf9d --out vqf.csv
   imubench estimate imu.csv --filter vqf6d --param tauAcc=2.0 --out attitude.csv
   imubench estimate imu.csv --filter wb3 --out attitude.tum      # a TUM trajectory (evo reads it)
+  imubench estimate imu.csv --filter wb3 --frame enu --out attitude.tum   # its earth frame as an ENU reference's
 """
 
 #: What --out writes, by its suffix.
@@ -28,6 +29,9 @@ def add_arguments(e: argparse.ArgumentParser, common: argparse.ArgumentParser) -
     e.add_argument("--param", action="append", type=param_arg, default=[], metavar="KEY=VALUE", help="estimator parameter")
     e.add_argument("--out", required=True, type=Path, metavar="ATTITUDE.csv|.tum",
                    help="output: an attitude CSV (.csv) or a TUM trajectory (.tum, .txt; positions zero)")
+    e.add_argument("--frame", choices=("enu", "ned", "nwu"), metavar="enu|ned|nwu",
+                   help="write the attitude in this earth frame convention (the same up and north, other axes), renaming its "
+                        "parent frame (wb3ekf_nwu -> wb3ekf_enu): for a tool that reads no frame names, such as evo")
     e.add_argument("--force", action="store_true", help="overwrite an existing output file")
     add_mag_units_argument(e)
 
@@ -48,6 +52,8 @@ def run(args: argparse.Namespace) -> None:
     finally:
         imu = reading()
     attitude = estimators.estimate(imu, args.filter, **dict(args.param))
+    if args.frame is not None:
+        attitude = attitude.in_convention(args.frame)
     del imu  # not needed to write the attitude: a long recording's raw data is freed before the writer forks
     io.write(attitude, args.out, format=fmt, overwrite=args.force)
     if not args.quiet:

@@ -67,6 +67,17 @@ def q_between(to_convention: str, from_convention: str) -> NDArray[np.float64]:
     return multiply(conjugate(q_world_earth(to_convention, 0.0)), q_world_earth(from_convention, 0.0))
 
 
+def renamed(frame: str, convention: str) -> str:
+    """The name of the earth frame ``frame`` (``enu`` or ``<anything>_enu``, likewise ned, nwu) in another ``convention``:
+    ``wb3ekf_nwu`` -> ``wb3ekf_enu``."""
+    if convention_of(frame) is None:
+        raise ImubenchError(f"the earth frame {frame!r} names no convention (enu, ned, nwu): it cannot be given in another one")
+    if convention not in CONVENTIONS:
+        raise ImubenchError(f"unknown earth frame convention {convention!r}: expected one of {CONVENTIONS}")
+    head, sep, _ = frame.rpartition("_")
+    return f"{head}{sep}{convention}" if sep else convention
+
+
 def convention_of(frame: str) -> str | None:
     """The convention of an earth frame named ``enu`` or ``<anything>_enu`` (likewise ned, nwu), else None."""
     suffix = frame.rsplit("_", 1)[-1].lower()

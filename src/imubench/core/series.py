@@ -258,6 +258,19 @@ class AttitudeSeries:
     def __len__(self) -> int:
         return len(self.t_s)
 
+    def in_convention(self, convention: str) -> AttitudeSeries:
+        """This attitude (``q_earth_child`` of an earth frame its name gives the convention of: ``*_enu``, ``*_ned``,
+        ``*_nwu``) with its earth frame in ``convention`` (the same up and north, other axes) and its parent renamed to
+        say so (``wb3ekf_nwu`` -> ``wb3ekf_enu``). A stated covariance is of the child frame's error: it stays."""
+        import dataclasses
+
+        from imubench.core import earth
+        from imubench.core.rotations import multiply
+
+        parent = earth.renamed(self.parent, convention)
+        q = multiply(earth.q_between(convention, earth.convention_of(self.parent)), self.q_wxyz)
+        return dataclasses.replace(self, q_wxyz=q, parent=parent)
+
     def subset(self, keep: NDArray[np.bool_]) -> AttitudeSeries:
         """A new series with the samples where ``keep`` is true (masks follow, gaps kept)."""
         return AttitudeSeries(
