@@ -373,3 +373,17 @@ def test_a_tum_file_in_the_references_frame_scores_as_its_attitude_does(tmp_path
     with pytest.raises(ImubenchError, match="names no convention"):
         dataclasses.replace(nwu, parent="tum_world").in_convention("enu")
     assert earth.renamed("enu", "ned") == "ned" and earth.renamed("a_b_nwu", "enu") == "a_b_enu"
+
+
+def test_convergence_counts_from_the_filters_first_output_whatever_the_mask():
+    """BROAD 07 with VQF 9D as the dataset aligns it: scored over `movement` only, or from 20 s on, the convergence and
+    recoveries are those of every sample the filter's output covers (a mask would hide its start-up), while the other
+    errors are the mask's."""
+    from imubench.pipeline import evaluate, load_session
+
+    session = load_session(reference=f"{BROAD_07}#optical", devices=[("imu", f"{BROAD_07}#imu")], raw=True)
+    t0 = float(session.reference.t_s[0])
+    runs = [evaluate(session, method="none", estimator="vqf9d", mask=m).devices["imu"].errors
+            for m in (None, "movement", [(t0 + 20.0, t0 + 1e6)])]
+    assert runs[0].settling is not None and runs[0].settling == runs[1].settling == runs[2].settling
+    assert runs[1].n_samples < runs[0].n_samples and runs[2].n_samples < runs[0].n_samples

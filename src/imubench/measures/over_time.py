@@ -17,8 +17,9 @@ stamps that the device covers, on the reference clock.
 
 **Convergence and recovery** (:func:`settling`): the total error, as its moving RMS over half a second, is
 *settled* where it stays at or under a threshold (2 deg by default) for at least ``hold_s`` (2 s; or to the
-end of the recording). The convergence time is from the first scored sample to the start of the first
-settled stretch (0 when it starts settled); after it, each excursion (the error over the threshold) lasts
+end of the recording). The convergence time is from the first sample given to the start of the first
+settled stretch (0 when it starts settled; a score gives every sample the device's output covers, whatever its
+mask, so that the convergence counts from the filter's first output); after it, each excursion (the error over the threshold) lasts
 from the moment it leaves until the next settled stretch starts: its recovery time, or none when it has not
 recovered by the end. Short dips under the threshold inside an excursion do not end it.
 

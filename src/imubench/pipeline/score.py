@@ -30,8 +30,8 @@ from imubench.core.errors import ImubenchError
 from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries
 from imubench.core.threads import in_threads, worth_threads
-from imubench.measures.metrics import AttitudeErrors, attitude_errors
-from imubench.measures.over_time import DEFAULT_WINDOWS, in_motion
+from imubench.measures.metrics import AttitudeErrors, attitude_errors, broad_errors_rad
+from imubench.measures.over_time import DEFAULT_WINDOWS, in_motion, settling
 from imubench.sync import Alignment
 
 #: Version of the JSON result layout; bumped on any incompatible change.
@@ -437,9 +437,12 @@ def nees_at(recorded: AttitudeSeries, alignment: Alignment | None, samples: Scor
 
 def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval_s: float,
             windows: tuple[str, ...] = DEFAULT_WINDOWS, moving: NDArray[np.bool_] | None = None,
-            recorded: AttitudeSeries | None = None, alignment: Alignment | None = None) -> tuple[AttitudeErrors, int, int, ScoredSamples]:
+            recorded: AttitudeSeries | None = None, alignment: Alignment | None = None,
+            whole: AttitudeSeries | None = None) -> tuple[AttitudeErrors, int, int, ScoredSamples]:
     """``device`` (in the reference's frames and clock) scored on ``ref``'s samples; with the ``recorded`` device and its
-    ``alignment``, the NEES of its stated covariance too."""
+    ``alignment``, the NEES of its stated covariance too. ``whole``, the reference before a mask chose ``ref``'s samples:
+    the settling is of every sample the device covers there, so that its convergence counts from the device's first output
+    (a mask of movement would hide a filter's start-up)."""
     try:
         res = slerp(device, ref.t_s, max_interval_s=max_interval_s)
     except ImubenchError as err:
@@ -453,6 +456,10 @@ def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval
         samples = dataclasses.replace(samples, nees=nees_at(recorded, alignment, samples))
     errors = attitude_errors(samples.q_ref_wxyz, samples.q_dev_wxyz, t_s=samples.t_s, windows=windows,
                              moving=moving[res.keep] if moving is not None else None, nees_values=samples.nees)
+    if whole is not None:
+        covered = slerp(device, whole.t_s, max_interval_s=max_interval_s)
+        total = np.degrees(broad_errors_rad(whole.q_wxyz[covered.keep], covered.series.q_wxyz).total)
+        errors = dataclasses.replace(errors, settling=settling(whole.t_s[covered.keep], total))
     return errors, res.n_outside, res.n_in_gaps, samples
 
 
@@ -525,6 +532,7 @@ def score(
     ref = reference.subset(sel)
     moving_all = in_motion(reference.t_s, reference.q_wxyz)  # of the whole reference: the samples file's column too
     moving = moving_all[sel]
+    whole = None if sel.all() else reference  # a filter's settling counts from its first output, whatever the mask
 
     def one(name: str) -> DeviceScore:
         recorded = devices[name]
@@ -533,14 +541,15 @@ def score(
         if alignment is None:
             recorded, conversion = _same_earth(recorded, reference)
         errors, n_outside, n_gaps, samples = _errors(ref, alignment.apply(recorded, reference) if alignment else recorded, name, max_interval_s,
-                                                     windows, moving, recorded, alignment)
+                                                     windows, moving, recorded, alignment, whole)
         if alignment is not None and not alignment.diagnostics.get("observable", True):
             errors = per_axis_undefined(errors)
         true, truth_error, true_samples, t_al = None, None, None, None
         if true_alignments and name in true_alignments:
             t_al = true_alignments[name]
             try:
-                true, _, _, true_samples = _errors(ref, t_al.apply(recorded, reference), name, max_interval_s, windows, moving, recorded, t_al)
+                true, _, _, true_samples = _errors(ref, t_al.apply(recorded, reference), name, max_interval_s, windows, moving, recorded, t_al,
+                                                   whole)
             except ImubenchError as err:
                 raise ImubenchError(f"the truth's clock and frames do not fit this device's data (is the truth of another "
                                     f"recording, or were the device's times changed?): {err.message}", source=recorded.source) from None
