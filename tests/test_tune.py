@@ -68,7 +68,8 @@ def test_a_rerun_resumes_and_runs_only_what_is_missing(tuned, capsys):
     ('estimator = "wb3"\ntrials = ["D"]\nmethod = "rig"\n[grid]\na = [1]\n', 'rig: method "rig" takes a rig file'),
     ('estimator = "wb3"\ntrials = ["D"]\nrig = "r.json"\n[grid]\na = [1]\n', 'rig: method "rig" takes a rig file'),
     ('estimator = "wb3"\ntrials = ["D"]\nmethod = "rig"\nrig = "nowhere.json"\n[grid]\na = [1]\n', "rig: 'nowhere.json' is not a file"),
-    ('estimator = "wb3"\ntrials = ["D"]\nmethod = "none"\n[grid]\na = [1]\n', "method: expected an alignment method"),
+    ('estimator = "wb3"\ntrials = ["D"]\nmethod = "truth"\n[grid]\na = [1]\n', "method: expected an alignment method"),
+    ('estimator = "wb3"\ntrials = ["D"]\nmask = 3\n[grid]\na = [1]\n', "mask: expected the name of a mask"),
     ('estimator = "wb3"\ntrials = ["D"]\nseed = 2\n[grid]\na = [1]\n', "unknown keys ['seed']"),
 ])
 def test_a_bad_tuning_configuration_names_the_file_and_the_key(tmp_path, text, message):
@@ -164,3 +165,27 @@ def test_a_search_interrupted_between_rounds_keeps_its_jobs_and_goes_on(tmp_path
     monkeypatch.setattr(optuna.study.Study, "ask", real)
     assert main(["tune", str(config), "--out", str(out)]) == 0
     assert "1 run, 3 skipped" in capsys.readouterr().err
+
+
+def test_a_tuning_scored_as_broad_evaluates_gives_each_trials_own_score(tmp_path):
+    """method = "none" over the movement mask (the dataset's own alignment, BROAD's evaluation): each point's error on a
+    trial is what `imubench score --method none --mask movement` gives it, to 1e-6 deg."""
+    from imubench.pipeline import evaluate, load_session
+
+    trial = BROAD / "02_undisturbed_slow_rotation_B.hdf5"
+    config = tmp_path / "tune.toml"
+    config.write_text(f'estimator = "vqf9d"\nrecordings = ["{trial}"]\nmethod = "none"\nmask = "movement"\n[grid]\ntauAcc = [1.0, 5.0]\n')
+    out = tmp_path / "out"
+    assert main(["-q", "tune", str(config), "--out", str(out)]) == 0
+    result = json.loads((out / "tune.json").read_text())
+    assert "over the mask movement" in result["recordings_scored_by"]["recordings"]
+    session = load_session(reference=f"{trial}#optical", devices=[("imu", f"{trial}#imu")], raw=True)
+    for point in result["points"]:
+        expected = evaluate(session, method="none", estimator="vqf9d", params=point["params"], mask="movement").devices["imu"]
+        assert point["mean_deg"] == pytest.approx(expected.errors.total_rmse_deg, abs=1e-6), point["label"]
+    everything = evaluate(session, method="none", estimator="vqf9d").devices["imu"].errors.total_rmse_deg
+    assert abs(result["defaults"]["mean_deg"] - everything) > 1e-3  # the mask is applied, not ignored
+    with pytest.raises(ImubenchError, match="mask: it selects the recordings' samples"):
+        bad = tmp_path / "bad.toml"
+        bad.write_text('estimator = "vqf9d"\ntrials = ["D"]\nmask = "movement"\n[grid]\ntauAcc = [1.0]\n')
+        load_tune_config(bad)

@@ -60,7 +60,8 @@ JOBS = "jobs"
 @dataclass(frozen=True)
 class Job:
     """One grid point: a simulated ``trial`` and ``seed``, or a ``recording`` folder (then ``trial`` is
-    empty and ``seed`` is -1); ``rig``: the rig file (``imubench calibrate``) of method ``rig``."""
+    empty and ``seed`` is -1); ``rig``: the rig file (``imubench calibrate``) of method ``rig``; ``mask``: the reference
+    samples scored (a mask's name, such as BROAD's ``movement``; empty: all)."""
 
     trial: str
     seed: int
@@ -69,11 +70,12 @@ class Job:
     method: str
     recording: str = ""
     rig: str = ""
+    mask: str = ""
 
     @property
     def id(self) -> str:
         key = [self.trial, self.seed, self.estimator, list(self.params), self.method] + ([self.recording] if self.recording else []) \
-            + ([self.rig] if self.rig else [])
+            + ([self.rig] if self.rig else []) + ([f"mask:{self.mask}"] if self.mask else [])
         return hashlib.sha256(json.dumps(key).encode()).hexdigest()[:16]
 
     def describe(self) -> dict[str, Any]:
@@ -214,7 +216,8 @@ def run_job(job: Job) -> list[dict[str, Any]]:
             from imubench.pipeline import load_rig
 
             options = AlignOptions(rig=load_rig(job.rig))
-        result = evaluate(session, method=job.method, estimator=job.estimator, params=dict(job.params), options=options)
+        result = evaluate(session, method=job.method, estimator=job.estimator, params=dict(job.params), options=options,
+                          mask=job.mask or None)
         for name, dev in result.devices.items():
             e = dev.errors
             own = {} if dev.estimator else {"estimator": "-"}  # a device with its own attitude: no estimator ran on it

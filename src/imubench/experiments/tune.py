@@ -22,7 +22,9 @@ The configuration file::
     trials = ["A", "B", "C", "D"]    # simulated trials, scored against their truth ...
     seeds = 2
     recordings = ["../data/broad/02_undisturbed_slow_rotation_B.hdf5"]   # ... and recordings, by `method`
-    method = "physics"               # for the recordings: physics (default), rig (with rig = "RIG.json"), or fitted
+    method = "physics"               # for the recordings: physics (default), rig (with rig = "RIG.json"), none (the
+                                     # files' own alignment, as BROAD evaluates), or fitted
+    # mask = "movement"              # the recordings' samples scored: a mask they hold (default: all)
     # rig = "rig.json"               # with method = "rig": a rig file (imubench calibrate), relative to this file
     margin_deg = 0.5
 
@@ -62,7 +64,7 @@ from imubench.experiments.batch import MAX_JOBS, Job, plain_value, recording_key
 from imubench.io.files import resolved
 from imubench.pipeline import METHODS, scoring_kind
 
-KEYS = ("estimator", "trials", "seeds", "recordings", "method", "rig", "margin_deg", "grid", "space", "search")
+KEYS = ("estimator", "trials", "seeds", "recordings", "method", "rig", "mask", "margin_deg", "grid", "space", "search")
 #: A search's settings and their defaults (``[search]``).
 SEARCH = {"trials": 24, "seed": 0, "batch": 4}
 #: The label of the estimator's own defaults, which every tuning runs beside the grid.
@@ -87,12 +89,14 @@ class TuneConfig:
     space: tuple[tuple[str, dict[str, Any]], ...] = ()
     search: tuple[tuple[str, int], ...] = ()
     rig: str = ""
+    mask: str = ""
 
     def jobs(self) -> list[Job]:
-        """The batch jobs: every point on every simulated trial and seed (method truth) and every recording."""
-        sims = [(t, s, "", "truth", "") for t, s in itertools.product(self.trials, self.seeds)]
-        recs = [("", -1, r, self.method, self.rig) for r in self.recordings]
-        return [Job(t, s, self.estimator, point, m, r, g) for (t, s, r, m, g) in sims + recs for point in self.points]
+        """The batch jobs: every point on every simulated trial and seed (method truth, every sample) and every
+        recording (its method, over its ``mask``)."""
+        sims = [(t, s, "", "truth", "", "") for t, s in itertools.product(self.trials, self.seeds)]
+        recs = [("", -1, r, self.method, self.rig, self.mask) for r in self.recordings]
+        return [Job(t, s, self.estimator, point, m, r, g, k) for (t, s, r, m, g, k) in sims + recs for point in self.points]
 
 
 def load_tune_config(path: str | Path, *, force: bool = False) -> TuneConfig:
@@ -132,9 +136,14 @@ def load_tune_config(path: str | Path, *, force: bool = False) -> TuneConfig:
     if not (isinstance(seeds, list) and seeds and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds)):
         raise ImubenchError(f"seeds: expected a positive count or a list of non-negative integers, got {seeds!r}", source=p)
     method = doc.get("method", "physics")
-    if method not in METHODS or method in ("truth", "none"):
-        raise ImubenchError(f"method: expected an alignment method for the recordings ({', '.join(m for m in METHODS if m not in ('truth', 'none'))}), "
+    if method not in METHODS or method == "truth":
+        raise ImubenchError(f"method: expected an alignment method for the recordings ({', '.join(m for m in METHODS if m != 'truth')}), "
                             f"got {method!r}", source=p)
+    mask = doc.get("mask", "")
+    if not isinstance(mask, str):
+        raise ImubenchError(f"mask: expected the name of a mask the recordings hold (BROAD's \"movement\"), got {mask!r}", source=p)
+    if mask and not recordings:
+        raise ImubenchError("mask: it selects the recordings' samples, and there are no recordings", source=p)
     rig = doc.get("rig", "")
     if (method == "rig") != bool(rig) or not isinstance(rig, str):
         raise ImubenchError(f"rig: method \"rig\" takes a rig file (rig = \"RIG.json\", imubench calibrate), and only it; got "
@@ -149,7 +158,8 @@ def load_tune_config(path: str | Path, *, force: bool = False) -> TuneConfig:
         raise ImubenchError(f"margin_deg: expected a non-negative number of degrees, got {margin!r}", source=p)
     names = tuple(sorted(grid))
     points = ((),) + (() if space else tuple(tuple(zip(names, values)) for values in itertools.product(*(grid[n] for n in names))))
-    config = TuneConfig(estimator, names, points, tuple(trials), tuple(seeds), recordings, method, float(margin), str(p), space, search, rig)
+    config = TuneConfig(estimator, names, points, tuple(trials), tuple(seeds), recordings, method, float(margin), str(p), space, search, rig,
+                        mask)
     n = len(config.jobs()) * (1 + dict(search)["trials"] if search else 1)
     if n > MAX_JOBS and not force:
         raise ImubenchError(f"the tuning has {n} jobs, more than {MAX_JOBS}: force them to run them all", source=p, option="force")
@@ -320,7 +330,8 @@ def analyse(config: TuneConfig, table: Any) -> dict[str, Any]:
         slices[name] = [{"value": v, "mean_deg": m, "errors_deg": e} for v, m, e in sorted(line, key=lambda x: x[0])]
     defaults = next(p for p in points if p["label"] == DEFAULTS)
     return {"schema": "imubench-tune", "schema_version": 1, "estimator": config.estimator, "method": config.method,
-            "recordings_scored_by": {"simulated trials": "truth (nothing fitted)", "recordings": f"{config.method} ({scoring_kind(config.method)})"},
+            "recordings_scored_by": {"simulated trials": "truth (nothing fitted)", "recordings": f"{config.method} ({scoring_kind(config.method)})"
+                                                                              + (f", over the mask {config.mask}" if config.mask else "")},
             "fitted_warning": scoring_kind(config.method) == "fitted", "margin_deg": config.margin_deg, "recordings": recordings,
             "points": points, "tagp": tagp, "defaults": defaults, "best_per_recording": best, "region": [p["label"] for p in region],
             "region_ranges": ranges, "slices": slices, "slices_held": not config.space, "failures": failures, "unscored_recordings": unscored,
