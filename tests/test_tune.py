@@ -36,7 +36,8 @@ def test_the_tagp_is_the_least_mean_error_and_no_worse_than_the_defaults(tuned):
     assert "10_undisturbed_slow_translation_A.hdf5" in result["unscored_recordings"]
     assert len(result["recordings"]) == 2
     means = ok.groupby("params")["total_rmse_deg"].mean()
-    assert ok.groupby("params").size().eq(2).all()  # trial D and BROAD 02, for each of the 4 points
+    assert ok.groupby("params").size().eq(2).all() and len(means) == 3  # trial D and BROAD 02 for each point: the grid's
+    # 1e-4 is the defaults' acc_var_floor_g2, run once
     best = means.idxmin()
     assert json.loads(best) == result["tagp"]["params"] and result["tagp"]["mean_deg"] == pytest.approx(means.min(), rel=1e-12)
     assert result["tagp"]["mean_deg"] <= result["defaults"]["mean_deg"]
@@ -54,7 +55,8 @@ def test_a_rerun_resumes_and_runs_only_what_is_missing(tuned, capsys):
     victim = next(p for p in sorted((out / "jobs").glob("*.json")) if not p.name.endswith(".error.json"))
     victim.unlink()
     assert main(["tune", str(config), "--out", str(out)]) == 0
-    assert "5 run, 7 skipped" in capsys.readouterr().err  # the one removed, and the four failed ones (BROAD 10), tried again
+    # the one removed, and the three failed ones (BROAD 10), tried again: three points (the grid's 1e-4 is the defaults)
+    assert "9 jobs: 4 run, 5 skipped" in capsys.readouterr().err
     assert json.loads((out / "tune.json").read_text())["tagp"] == before["tagp"]
 
 
@@ -189,3 +191,13 @@ def test_a_tuning_scored_as_broad_evaluates_gives_each_trials_own_score(tmp_path
         bad = tmp_path / "bad.toml"
         bad.write_text('estimator = "vqf9d"\ntrials = ["D"]\nmask = "movement"\n[grid]\ntauAcc = [1.0]\n')
         load_tune_config(bad)
+
+
+def test_a_grid_point_that_is_the_defaults_or_given_twice_runs_once(tmp_path):
+    """VQF's default tauAcc is 3: a grid of [3, 5, 5] is the defaults and one point, two jobs per trial, not four."""
+    config = tmp_path / "tune.toml"
+    config.write_text('estimator = "vqf9d"\ntrials = ["D"]\n[grid]\ntauAcc = [3.0, 5.0, 5.0]\n')
+    tune = load_tune_config(config)
+    assert tune.points == ((), (("tauAcc", 5.0),)) and len(tune.jobs()) == 2
+    config.write_text('estimator = "vqf9d"\ntrials = ["D"]\n[grid]\ntauAcc = [3.0]\ntauMag = [9.0, 2.0]\n')
+    assert load_tune_config(config).points == ((), (("tauAcc", 3.0), ("tauMag", 2.0)))

@@ -157,13 +157,27 @@ def load_tune_config(path: str | Path, *, force: bool = False) -> TuneConfig:
     if not (isinstance(margin, (int, float)) and not isinstance(margin, bool) and math.isfinite(margin) and margin >= 0):
         raise ImubenchError(f"margin_deg: expected a non-negative number of degrees, got {margin!r}", source=p)
     names = tuple(sorted(grid))
-    points = ((),) + (() if space else tuple(tuple(zip(names, values)) for values in itertools.product(*(grid[n] for n in names))))
+    grid_points = () if space else tuple(tuple(zip(names, values)) for values in itertools.product(*(grid[n] for n in names)))
+    defaults = _defaults(estimator)
+    # a point given twice, or one that is the estimator's defaults (which every tuning runs), runs once
+    points = ((),) + tuple(dict.fromkeys(q for q in grid_points if not all(defaults.get(k, _NONE) == v for k, v in q)))
     config = TuneConfig(estimator, names, points, tuple(trials), tuple(seeds), recordings, method, float(margin), str(p), space, search, rig,
                         mask)
     n = len(config.jobs()) * (1 + dict(search)["trials"] if search else 1)
     if n > MAX_JOBS and not force:
         raise ImubenchError(f"the tuning has {n} jobs, more than {MAX_JOBS}: force them to run them all", source=p, option="force")
     return config
+
+
+_NONE = object()
+
+
+def _defaults(estimator: str) -> dict[str, Any]:
+    """The estimator's parameters' default values (those its Params dataclass states)."""
+    from imubench import estimators
+
+    params = estimators.get(estimator).params
+    return {} if params is None else {f.name: f.default for f in dataclasses.fields(params) if f.default is not dataclasses.MISSING}
 
 
 def _number(value: Any) -> bool:
