@@ -41,6 +41,8 @@ def test_the_tagp_is_the_least_mean_error_and_no_worse_than_the_defaults(tuned):
     best = means.idxmin()
     assert json.loads(best) == result["tagp"]["params"] and result["tagp"]["mean_deg"] == pytest.approx(means.min(), rel=1e-12)
     assert result["tagp"]["mean_deg"] <= result["defaults"]["mean_deg"]
+    assert result["spread_deg"] == pytest.approx(means.max() - means.min(), rel=1e-12)
+    assert result["region_informative"] == (len(result["region"]) < len(means))
     assert sorted(result["region"]) == sorted(p["label"] for p in result["points"]
                                               if p["mean_deg"] is not None and p["mean_deg"] <= means.min() + 0.5)
     assert (out / "figures" / "tune_acc_var_floor_g2.png").stat().st_size > 20_000
@@ -185,6 +187,9 @@ def test_a_tuning_scored_as_broad_evaluates_gives_each_trials_own_score(tmp_path
     for point in result["points"]:
         expected = evaluate(session, method="none", estimator="vqf9d", params=point["params"], mask="movement").devices["imu"]
         assert point["mean_deg"] == pytest.approx(expected.errors.total_rmse_deg, abs=1e-6), point["label"]
+    # two points 0.0x deg apart: the 0.5 deg margin holds both, and the report says it tells nothing
+    assert result["spread_deg"] < 0.5 and not result["region_informative"]
+    assert "the margin holds every point: it says nothing here" in (out / "tune.md").read_text()
     everything = evaluate(session, method="none", estimator="vqf9d").devices["imu"].errors.total_rmse_deg
     assert abs(result["defaults"]["mean_deg"] - everything) > 1e-3  # the mask is applied, not ignored
     with pytest.raises(ImubenchError, match="mask: it selects the recordings' samples"):

@@ -331,6 +331,7 @@ def analyse(config: TuneConfig, table: Any) -> dict[str, Any]:
         raise ImubenchError("no point of the grid scored every recording: see the failures in results.csv", source=config.source)
     tagp = min(scored, key=lambda p: p["mean_deg"])
     region = [p for p in scored if p["mean_deg"] <= tagp["mean_deg"] + config.margin_deg]
+    spread = max(p["mean_deg"] for p in scored) - tagp["mean_deg"]  # what the grid found, for the margin to be read against
     best = {r: min((p for p in points if r in p["errors_deg"]), key=lambda p: p["errors_deg"][r])["label"] for r in recordings}
     ranges = {}
     for name in config.parameters:
@@ -348,7 +349,7 @@ def analyse(config: TuneConfig, table: Any) -> dict[str, Any]:
                                                                               + (f", over the mask {config.mask}" if config.mask else "")},
             "fitted_warning": scoring_kind(config.method) == "fitted", "margin_deg": config.margin_deg, "recordings": recordings,
             "points": points, "tagp": tagp, "defaults": defaults, "best_per_recording": best, "region": [p["label"] for p in region],
-            "region_ranges": ranges, "slices": slices, "slices_held": not config.space, "failures": failures, "unscored_recordings": unscored,
+            "region_ranges": ranges, "spread_deg": spread, "region_informative": len(region) < len(scored), "slices": slices, "slices_held": not config.space, "failures": failures, "unscored_recordings": unscored,
             "search": ({"sampler": "optuna TPE (constant liar)", **dict(config.search), "space": dict(config.space)} if config.space else None)}
 
 
@@ -375,8 +376,12 @@ def markdown(result: dict[str, Any]) -> str:
         d = defaults["errors_deg"].get(r)
         d_text = "-" if d is None else f"{d:.3f}"
         lines.append(f"| {r} | {tagp['errors_deg'][r]:.3f} | {d_text} | {best['label']} | {best['errors_deg'][r]:.3f} |")
-    lines += ["", f"Within {result['margin_deg']:g} deg of the TAGP's mean: {len(result['region'])} of "
-              f"{sum(p['mean_deg'] is not None for p in result['points'])} points; each parameter's range there: "
+    n_scored = sum(p["mean_deg"] is not None for p in result["points"])
+    lines += ["", f"Within {result['margin_deg']:g} deg of the TAGP's mean: {len(result['region'])} of {n_scored} points, whose "
+              f"means span {result['spread_deg']:.3f} deg above the TAGP's"
+              + ("" if result["region_informative"] else
+                 f" (the margin holds every point: it says nothing here; a margin under {result['spread_deg']:.3f} deg would)")
+              + "; each parameter's range there: "
               + "; ".join(f"{k} {v[0]:g} to {v[1]:g}" if v and all(isinstance(x, (int, float)) for x in v) else f"{k} {v}"
                           for k, v in result["region_ranges"].items()), ""]
     lines += ["| point | mean | " + " | ".join(result["recordings"]) + " |", "| --- " * (2 + len(result["recordings"])) + "|"]
