@@ -387,3 +387,31 @@ def test_convergence_counts_from_the_filters_first_output_whatever_the_mask():
             for m in (None, "movement", [(t0 + 20.0, t0 + 1e6)])]
     assert runs[0].settling is not None and runs[0].settling == runs[1].settling == runs[2].settling
     assert runs[1].n_samples < runs[0].n_samples and runs[2].n_samples < runs[0].n_samples
+
+
+def test_the_small_measures_against_scipy_and_loops():
+    """heading_error_deg is the signed angle about the vertical of q_dev q_ref* (unwrapped past 180 deg); moving_rms a
+    centred window by time; relative_errors_deg the angle between the two relative rotations; Drift.as_dict its fields."""
+    from imubench.measures.over_time import Drift, moving_rms
+
+    rng = np.random.default_rng(8)
+    n = 300
+    ref = Rotation.from_rotvec(rng.normal(0, 1.0, (n, 3)))
+    heading = np.linspace(0.0, 400.0, n)  # past 180: unwrapped
+    tilt = Rotation.from_rotvec(np.column_stack([np.full(n, 0.01), np.zeros(n), np.zeros(n)]))
+    dev = Rotation.from_euler("z", heading[:, None], degrees=True) * tilt * ref
+    q_ref, q_dev = ref.as_quat(scalar_first=True), dev.as_quat(scalar_first=True)
+    q_dev[::7] *= -1.0  # the sign of a quaternion says nothing
+    h = heading_error_deg(q_ref, q_dev)
+    # the twist of q_dev q_ref* about z: the tilt of 0.01 rad about x moves it by far less than a degree
+    np.testing.assert_allclose(h, heading, atol=0.05)
+    assert heading_error_deg(q_dev, q_ref)[-1] == pytest.approx(-400.0, abs=0.05)  # the other way round: its sign flips
+    t = np.cumsum(rng.uniform(0.005, 0.015, n))
+    v = rng.normal(size=n)
+    expected = [np.sqrt(np.mean(v[(t >= ti - 0.05) & (t <= ti + 0.05)] ** 2)) for ti in t]
+    np.testing.assert_allclose(moving_rms(t, v, 0.1), expected, rtol=1e-12)
+    i, j = np.array([0, 5, 10]), np.array([3, 9, 299])
+    theirs = ((ref[i].inv() * ref[j]).inv() * (dev[i].inv() * dev[j])).magnitude()
+    np.testing.assert_allclose(relative_errors_deg(q_ref, q_dev, i, j), np.degrees(theirs), atol=1e-9)
+    d = Drift(1.5, (0.5, 2.5), 0.9, 60.0)
+    assert d.as_dict() == {"rate_deg_per_min": 1.5, "ci_deg_per_min": [0.5, 2.5], "level": 0.9, "span_s": 60.0}
