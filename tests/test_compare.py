@@ -77,6 +77,9 @@ def test_compare_reads_scores_and_their_samples_and_writes_its_tables(tmp_path_f
         score = json.loads((tmp_path / f"{name}.json").read_text())["devices"]["wb3"]
         assert rows[label, "fitted"]["stats_deg"] == score["stats_deg"]["total"]
         assert rows[label, "absolute"]["stats_deg"] == score["absolute"]["stats_deg"]["total"]
+        for kind, part in (("fitted", score), ("absolute", score["absolute"])):  # BROAD's split beside the total
+            assert (rows[label, kind]["heading_rmse_deg"], rows[label, kind]["inclination_rmse_deg"]) == (
+                part["heading_rmse_deg"], part["inclination_rmse_deg"])
     test = rows["VQF", "fitted"]["test"]
     lo, hi = test["ci_deg"]  # the verdict follows from the interval of RMS(VQF) - RMS(EKF), naming the run it favours
     expected = ("no difference" if -test["margin_deg"] < lo and hi < test["margin_deg"] else "EKF better" if lo > 0
@@ -87,9 +90,13 @@ def test_compare_reads_scores_and_their_samples_and_writes_its_tables(tmp_path_f
     assert rows["EKF", "absolute"]["test"] is None  # the samples hold the fitted score's errors only
     table = list(csv.DictReader((out / "compare.csv").open()))
     assert len(table) == 4 and {r["scoring"] for r in table} == {"fitted (fast)", "absolute (physics)"}
+    assert float(table[0]["heading_rmse"]) == pytest.approx(rows[table[0]["label"], "fitted"]["heading_rmse_deg"], rel=1e-12)
     assert "\\begin{tabular}" in (out / "compare.tex").read_text()
     md = (out / "compare.md").read_text()
-    assert "## B/vicon.csv: fitted" in md and "## B/vicon.csv: absolute" in md
+    assert "## B/vicon.csv: fitted" in md and "## B/vicon.csv: absolute" in md and "| rmse | heading | inclination | mean |" in md
+    ekf = rows["EKF", "fitted"]
+    assert (f"| EKF | wb3 | fitted (fast) | {ekf['stats_deg']['rmse']:.3f} | {ekf['heading_rmse_deg']:.3f} | "
+            f"{ekf['inclination_rmse_deg']:.3f} | {ekf['stats_deg']['mean']:.3f} |") in md
     assert (out / "figures" / "B_vicon.csv.png").stat().st_size > 20_000
     assert main(["-q", "compare", str(tmp_path / "wb3.json"), "--out", str(out)]) == 2  # not replaced without --force
 
@@ -99,12 +106,13 @@ def test_compare_reads_a_batch_folder_with_its_failures(tmp_path):
     out = tmp_path / "grid"
     out.mkdir()
     (out / "results.csv").write_text(
-        "job,trial,seed,estimator,params,method,total_rmse_deg,error,recording,device\n"
-        "a,D,0,wb3,{},fast,0.41,,,wb3\n"
-        "b,D,0,vqf9d,{},fast,,alignment failed: gyro_residual,,wb3\n")
+        "job,trial,seed,estimator,params,method,total_rmse_deg,heading_rmse_deg,inclination_rmse_deg,error,recording,device\n"
+        "a,D,0,wb3,{},fast,0.41,0.3,0.2,,,wb3\n"
+        "b,D,0,vqf9d,{},fast,,,,alignment failed: gyro_residual,,wb3\n")
     assert main(["-q", "compare", str(out), "--out", str(tmp_path / "c")]) == 0
     rows = json.loads((tmp_path / "c" / "compare.json").read_text())["recordings"][0]["rows"]
     assert rows[0]["stats_deg"] == {"rmse": 0.41} and rows[0]["status"] == "ok"
+    assert (rows[0]["heading_rmse_deg"], rows[0]["inclination_rmse_deg"]) == (0.3, 0.2) and rows[1]["heading_rmse_deg"] is None
     assert rows[1]["status"] == "failed: alignment failed: gyro_residual"
 
 

@@ -52,6 +52,8 @@ class Run:
         consistency: the NEES of the estimator's stated covariance (the score JSON's ``consistency``), or None.
         t_s, errors_deg: the scored samples' reference times and total errors (degrees), where a samples file gives them.
         source: the file the run was read from.
+        heading_rmse, inclination_rmse: BROAD's split of the total error (degrees RMS: about the vertical, and of the
+            vertical), or None where the input does not hold them (a samples file).
     """
 
     label: str
@@ -70,6 +72,8 @@ class Run:
     t_s: np.ndarray | None = dataclasses.field(default=None, repr=False)
     errors_deg: np.ndarray | None = dataclasses.field(default=None, repr=False)
     source: str = ""
+    heading_rmse: float | None = None
+    inclination_rmse: float | None = None
 
     @property
     def scoring(self) -> str:
@@ -127,13 +131,15 @@ def _from_score(label: str, path: Path, doc: dict[str, Any]) -> list[Run]:
         t, e = samples.get(name, (None, None))
         runs.append(Run(tag, recording, key, name, method, scoring_kind(method), "ok", (dev.get("stats_deg") or {}).get("total"),
                         dev.get("relative_deg") or {}, dev.get("heading_drift"), dev.get("by_motion"), dev.get("settling"),
-                        dev.get("consistency"), t_s=t, errors_deg=e, source=str(path)))
+                        dev.get("consistency"), t_s=t, errors_deg=e, source=str(path), heading_rmse=dev.get("heading_rmse_deg"),
+                        inclination_rmse=dev.get("inclination_rmse_deg")))
         absolute = dev.get("absolute") or {}
         if absolute.get("method") and not absolute.get("unavailable"):
             runs.append(Run(tag, recording, key, name, str(absolute["method"]), "absolute", "ok",
                             (absolute.get("stats_deg") or {}).get("total"), absolute.get("relative_deg") or {},
                             absolute.get("heading_drift"), absolute.get("by_motion"), absolute.get("settling"),
-                            absolute.get("consistency"), source=str(path)))
+                            absolute.get("consistency"), source=str(path), heading_rmse=absolute.get("heading_rmse_deg"),
+                            inclination_rmse=absolute.get("inclination_rmse_deg")))
     return runs
 
 
@@ -167,8 +173,15 @@ def _from_batch(label: str, folder: Path) -> list[Run]:
         rmse = row.get("total_rmse_deg")
         method = str(row["method"])
         runs.append(Run(tag, recording, recording, str(row.get("device") or "-"), method, scoring_kind(method),
-                        f"failed: {error}" if failed else "ok", None if failed else {"rmse": float(rmse)}, {}, None, source=str(file)))
+                        f"failed: {error}" if failed else "ok", None if failed else {"rmse": float(rmse)}, {}, None, source=str(file),
+                        heading_rmse=None if failed else _finite(row.get("heading_rmse_deg")),
+                        inclination_rmse=None if failed else _finite(row.get("inclination_rmse_deg"))))
     return runs
+
+
+def _finite(value: Any) -> float | None:
+    """A table cell as a number, or None where it is empty (NaN) or missing (an older batch table)."""
+    return float(value) if isinstance(value, (int, float)) and math.isfinite(value) else None
 
 
 def load_runs(inputs: Sequence[tuple[str | None, Path]]) -> list[Run]:
@@ -214,7 +227,8 @@ def compare(runs: Sequence[Run], *, margin_deg: float = 0.05, level: float = 0.9
         baselines: dict[str, Run] = {}
         for r in g["runs"]:
             row = {"label": r.label, "device": r.device, "scoring": r.scoring, "kind": r.kind, "status": r.status,
-                   "stats_deg": r.stats, "relative_deg": r.relative, "heading_drift": r.drift, "by_motion": r.by_motion,
+                   "stats_deg": r.stats, "heading_rmse_deg": r.heading_rmse, "inclination_rmse_deg": r.inclination_rmse,
+                   "relative_deg": r.relative, "heading_drift": r.drift, "by_motion": r.by_motion,
                    "settling": r.settling, "consistency": r.consistency, "source": r.source, "test": None}
             if r.errors_deg is not None and r.status == "ok":
                 base = baselines.setdefault(r.kind, r)
@@ -243,7 +257,7 @@ def _num(value: Any, digits: int = 3) -> str:
 def table_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     """The comparison as one flat table (CSV): its header and rows (numbers with full precision)."""
     windows = _windows(doc)
-    header = ["recording", "label", "device", "scoring", "status", *STATS, "rest_rmse", "moving_rmse", *(f"relative_{w}_rmse" for w in windows),
+    header = ["recording", "label", "device", "scoring", "status", *STATS, "heading_rmse", "inclination_rmse", "rest_rmse", "moving_rmse", *(f"relative_{w}_rmse" for w in windows),
               "heading_drift_deg_per_min", "heading_drift_ci_low", "heading_drift_ci_high", "convergence_s", "excursions",
               "mean_nees", "nees_verdict",
               "baseline", "rmse_difference_deg",
@@ -255,7 +269,8 @@ def table_rows(doc: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
             ci = dr.get("ci_deg_per_min") or [None, None]
             tci = test.get("ci_deg") or [None, None]
             rows.append([rec["recording"], row["label"], row["device"], row["scoring"], row["status"],
-                         *(st.get(k, "") for k in STATS), *((row["by_motion"] or {}).get(k, {}).get("rmse", "") for k in ("at_rest", "moving")),
+                         *(st.get(k, "") for k in STATS), row.get("heading_rmse_deg"), row.get("inclination_rmse_deg"),
+                         *((row["by_motion"] or {}).get(k, {}).get("rmse", "") for k in ("at_rest", "moving")),
                          *((row["relative_deg"] or {}).get(w, {}).get("rmse", "") for w in windows),
                          dr.get("rate_deg_per_min", ""), ci[0] if ci[0] is not None else "", ci[1] if ci[1] is not None else "",
                          (row["settling"] or {}).get("convergence_s", ""), len((row["settling"] or {}).get("excursions") or []) if row["settling"] else "",
@@ -284,13 +299,13 @@ def markdown(doc: dict[str, Any]) -> str:
             if not rows:
                 continue
             lines += [f"## {rec['recording']}: {name}", "",
-                      "| run | device | scoring | rmse | mean | median | std | min | max | p95 | at rest | moving | "
-                      + "".join(f"relative {w} | " for w in windows) + "heading drift | NEES | vs first | verdict |",
-                      "| --- " * (16 + len(windows)) + "|"]
+                      "| run | device | scoring | rmse | heading | inclination | mean | median | std | min | max | p95 | at rest | "
+                      "moving | " + "".join(f"relative {w} | " for w in windows) + "heading drift | NEES | vs first | verdict |",
+                      "| --- " * (18 + len(windows)) + "|"]
             for r in rows:
                 st = r["stats_deg"] or {}
                 if r["status"] != "ok":
-                    lines.append(f"| {r['label']} | {r['device']} | {r['scoring']} | {r['status']} |" + " |" * (14 + len(windows)))
+                    lines.append(f"| {r['label']} | {r['device']} | {r['scoring']} | {r['status']} |" + " |" * (16 + len(windows)))
                     continue
                 dr = r["heading_drift"] or {}
                 ci = dr.get("ci_deg_per_min") or [float("nan")] * 2
@@ -300,7 +315,9 @@ def markdown(doc: dict[str, Any]) -> str:
                       if "difference_deg" in t else "-")
                 motion = r["by_motion"] or {}
                 nees = r["consistency"] or {}
-                lines.append(f"| {r['label']} | {r['device']} | {r['scoring']} | " + " | ".join(_num(st.get(k)) for k in STATS[:7])
+                split = f"{_num(r.get('heading_rmse_deg'))} | {_num(r.get('inclination_rmse_deg'))}"
+                lines.append(f"| {r['label']} | {r['device']} | {r['scoring']} | {_num(st.get(STATS[0]))} | {split} | "
+                             + " | ".join(_num(st.get(k)) for k in STATS[1:7])
                              + " | " + " | ".join(_num(motion.get(k, {}).get("rmse")) for k in ("at_rest", "moving"))
                              + " | " + "".join(f"{_num((r['relative_deg'] or {}).get(w, {}).get('rmse'))} | " for w in windows)
                              + f"{drift} | " + (f"{_num(nees.get('mean_nees'), 1)} ({nees['verdict']})" if nees else "-")
