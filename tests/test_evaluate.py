@@ -1,6 +1,7 @@
 """The one evaluation path: the CLI, the Python pipeline and the batch runner give the same result;
 alignment methods are registry entries; options a method cannot take are refused."""
 
+import dataclasses
 import json
 import re
 
@@ -75,13 +76,17 @@ def test_the_scored_samples_are_what_the_metrics_are_computed_from(sim_d):
     from imubench.measures.metrics import attitude_errors
 
     result = ev.evaluate(load_session(sim_d, raw=True), method="truth", estimator="wb3", mask=[(5.0, 30.0)])
-    for dev in result.devices.values():
+    whole = ev.evaluate(load_session(sim_d, raw=True), method="truth", estimator="wb3")
+    for name, dev in result.devices.items():
         s = dev.samples
         assert s.t_s.min() >= 5.0 and s.t_s.max() <= 30.0 and len(s.t_s) == dev.errors.n_samples
         same = lambda a, b: repr(a) == repr(b)  # noqa: E731 - dataclass equality, with a NaN interval equal to itself
-        assert same(attitude_errors(s.q_ref_wxyz, s.q_dev_wxyz, t_s=s.t_s, nees_values=s.nees), dev.errors)
+        # every measure of the mask's samples, but the settling: of all the device's output, from its first sample
+        assert same(dataclasses.replace(attitude_errors(s.q_ref_wxyz, s.q_dev_wxyz, t_s=s.t_s, nees_values=s.nees),
+                                        settling=whole.devices[name].errors.settling), dev.errors)
         ts = dev.true_samples
-        assert same(attitude_errors(ts.q_ref_wxyz, ts.q_dev_wxyz, t_s=ts.t_s, nees_values=ts.nees), dev.true_errors)
+        assert same(dataclasses.replace(attitude_errors(ts.q_ref_wxyz, ts.q_dev_wxyz, t_s=ts.t_s, nees_values=ts.nees),
+                                        settling=whole.devices[name].true_errors.settling), dev.true_errors)
         assert (dev.errors.consistency is not None) == (s.nees is not None) == dev.source.startswith("wb3 of "), dev.source
         assert dev.true_alignment is dev.alignment  # method truth: the alignment is the truth
     assert result.reference is not None and len(result.reference) == result.n_reference

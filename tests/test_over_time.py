@@ -327,7 +327,7 @@ def test_settling_of_a_stepped_error_to_the_sample():
     assert s.convergence_s == pytest.approx(3.0, abs=1e-9)
     assert [(x.start_s, x.recovery_s, x.peak_deg) for x in s.excursions] == [
         pytest.approx((6.0, 2.0, 4.0), abs=1e-9), (pytest.approx(11.5, abs=1e-9), None, pytest.approx(2.5))]
-    assert s.as_dict() == {"threshold_deg": 2.0, "hold_s": 2.0, "smooth_s": 0.005, "convergence_s": s.convergence_s,
+    assert s.as_dict() == {"threshold_deg": 2.0, "hold_s": 2.0, "smooth_s": 0.005, "min_excursion_s": 0.0, "convergence_s": s.convergence_s,
                            "excursions": [{"start_s": x.start_s, "recovery_s": x.recovery_s, "peak_deg": x.peak_deg} for x in s.excursions]}
     # a higher threshold takes the 2.5 deg tail as settled: no excursion at its end; a hold of 3.2 s is longer than the
     # first settled run
@@ -415,3 +415,38 @@ def test_the_small_measures_against_scipy_and_loops():
     np.testing.assert_allclose(relative_errors_deg(q_ref, q_dev, i, j), np.degrees(theirs), atol=1e-9)
     d = Drift(1.5, (0.5, 2.5), 0.9, 60.0)
     assert d.as_dict() == {"rate_deg_per_min": 1.5, "ci_deg_per_min": [0.5, 2.5], "level": 0.9, "span_s": 60.0}
+
+
+def test_a_spike_shorter_than_the_minimum_excursion_is_none_and_the_thresholds_reach_the_json(tmp_path_factory):
+    """A 70 ms rise to 2.0007 deg inside a settled stretch: one excursion by default, none with a minimum of 0.1 s (and the
+    stretch stays settled across it); through the command line, --settle-deg, --settle-hold, --min-excursion and
+    --rest-rad-s land in the result's settling and by_motion, and move them."""
+    import json
+
+    from conftest import simulated_folder
+
+    from imubench.cli.main import main
+    from imubench.measures.over_time import Thresholds, settling
+
+    t = np.arange(1000) * 0.01
+    e = np.where((t > 5.0) & (t < 5.075), 2.0007, 1.0)
+    assert [x.start_s for x in settling(t, e, smooth_s=0.005).excursions] == [pytest.approx(5.01)]
+    quiet = settling(t, e, smooth_s=0.005, min_excursion_s=0.1)
+    assert quiet.convergence_s == 0.0 and quiet.excursions == () and quiet.min_excursion_s == 0.1
+    assert len(settling(t, e, smooth_s=0.005, min_excursion_s=0.06).excursions) == 1  # 70 ms is not shorter than 60
+    with pytest.raises(ImubenchError, match="rest_rad_s: expected a non-negative number") as info:
+        Thresholds(rest_rad_s=-1.0)
+    assert info.value.option == "rest_rad_s"
+    folder = simulated_folder(tmp_path_factory, "B", 0)
+    docs = []
+    for extra in ([], ["--settle-deg", "5", "--settle-hold", "1", "--min-excursion", "0.2", "--rest-rad-s", "0.5"]):
+        out = tmp_path_factory.mktemp("th") / "s.json"
+        assert main(["-q", "score", str(folder), "--only", "wb3", "--filter", "wb3", "--method", "physics", "--json", str(out), *extra]) == 0
+        docs.append(json.loads(out.read_text())["devices"]["wb3"])
+    default, given = docs
+    assert (default["settling"]["threshold_deg"], default["by_motion"]["threshold_rad_s"]) == (2.0, 0.1)
+    assert given["settling"] | {"excursions": None, "convergence_s": None} == {
+        "threshold_deg": 5.0, "hold_s": 1.0, "smooth_s": 0.5, "min_excursion_s": 0.2, "convergence_s": None, "excursions": None}
+    assert given["by_motion"]["threshold_rad_s"] == 0.5
+    assert given["by_motion"]["at_rest"]["n_samples"] > default["by_motion"]["at_rest"]["n_samples"]  # more of B turns slower than 0.5
+    assert given["total_rmse_deg"] == default["total_rmse_deg"]  # the thresholds decide, they do not score

@@ -17,7 +17,9 @@ OPTION_FLAGS = {"estimator": "--filter NAME", "params": "--param", "fit_on": "--
                 "folder": "a recording folder DIR, or --reference FILE", "method": "--method", "overwrite": "--force",
                 "force": "--force", "overrides": "--set", "seeds": "--seeds", "wb3_rate_hz": "--wb3-rate",
                 "allow_outside": "--allow-outside",
-                "out": "--out", "mag_units": "--mag-units arbitrary"}
+                "out": "--out", "mag_units": "--mag-units arbitrary",
+                "settle_deg": "--settle-deg", "hold_s": "--settle-hold", "min_excursion_s": "--min-excursion", "rest_rad_s": "--rest-rad-s",
+                "smooth_s": "--settle-deg"}
 
 
 def error_line(err: ImubenchError) -> str:

@@ -23,6 +23,7 @@ from imubench.pipeline import (
     METHODS,
     Acceptance,
     AlignOptions,
+    Thresholds,
     evaluate,
     load_alignments,
     load_rig,
@@ -108,6 +109,14 @@ def add_arguments(p: argparse.ArgumentParser, common: argparse.ArgumentParser) -
     p.add_argument("--relative", type=windows_arg, default=DEFAULT_WINDOWS, metavar="W[,W...]",
                    help="the relative errors' windows: N f for N samples (evo's --delta N --delta_unit f, consecutive pairs), "
                    "T s for T seconds (default " + ",".join(DEFAULT_WINDOWS) + ")")
+    p.add_argument("--settle-deg", type=float, default=2.0, metavar="DEG",
+                   help="the total error is settled at or under this (its 0.5 s moving RMS), for the convergence and the excursions "
+                   "(default 2)")
+    p.add_argument("--settle-hold", type=float, default=2.0, metavar="S", help="for at least this long, seconds (default 2)")
+    p.add_argument("--min-excursion", type=float, default=0.0, metavar="S",
+                   help="an excursion over --settle-deg shorter than this is none, seconds (default 0: every one counts)")
+    p.add_argument("--rest-rad-s", type=float, default=0.1, metavar="RAD_S",
+                   help="the reference is at rest under this angular rate (1 s mean), for the errors at rest and in motion (default 0.1)")
     p.add_argument("--json", type=Path, metavar="OUT", help="write the result as JSON (docs/results.md)")
     p.add_argument("--format", choices=FORMATS, help="what is printed: a table (default in a terminal), plain text (default "
                    "in a pipe or a log), the device table as CSV, or the whole result as JSON")
@@ -159,9 +168,11 @@ def run(args: argparse.Namespace) -> int:
         if not (math.isfinite(args.score_tolerance) and args.score_tolerance > 0):
             raise ImubenchError(f"--score-tolerance: expected a positive number of degrees, got {args.score_tolerance}")
         options = dataclasses.replace(options, acceptance=dataclasses.replace(options.acceptance, max_score_sigma_deg=args.score_tolerance))
+    thresholds = Thresholds(settle_deg=args.settle_deg, hold_s=args.settle_hold, min_excursion_s=args.min_excursion, rest_rad_s=args.rest_rad_s)
     try:
         result = evaluate(session, method=args.method or "rig", estimator=args.filter, params=dict(args.param), options=options,
-                          mask=args.mask, max_interval_s=args.max_interval, mask_unhealthy=args.mask_unhealthy, windows=args.relative)
+                          mask=args.mask, max_interval_s=args.max_interval, mask_unhealthy=args.mask_unhealthy, windows=args.relative,
+                          thresholds=thresholds)
     finally:
         bar.close()
     stages = Stages()  # the writing, after the evaluation's stages (the JSON is written last: its own time is not in it)

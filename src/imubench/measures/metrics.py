@@ -46,6 +46,7 @@ from imubench.measures.over_time import (
     REST_RATE_RAD_S,
     Drift,
     Settling,
+    Thresholds,
     heading_drift,
     in_motion,
     relative_errors_deg,
@@ -294,6 +295,7 @@ class AttitudeErrors:
     moving: tuple[int, ErrorStats] | None = None
     settling: Settling | None = None
     consistency: Consistency | None = None
+    rest_rad_s: float = REST_RATE_RAD_S
 
     def as_dict(self) -> dict[str, object]:
         """The JSON result fields of one device (see docs/results.md)."""
@@ -312,7 +314,7 @@ class AttitudeErrors:
         if self.heading_drift is not None:
             out["heading_drift"] = self.heading_drift.as_dict()
         if self.at_rest is not None and self.moving is not None:
-            out["by_motion"] = {"threshold_rad_s": REST_RATE_RAD_S,
+            out["by_motion"] = {"threshold_rad_s": self.rest_rad_s,
                                 **{name: {"n_samples": n, **st.as_dict()} for name, (n, st) in (("at_rest", self.at_rest), ("moving", self.moving))}}
         if self.settling is not None:
             out["settling"] = self.settling.as_dict()
@@ -323,12 +325,13 @@ class AttitudeErrors:
 
 def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None = None, *, t_s: ArrayLike | None = None,
                     windows: tuple[str, ...] = DEFAULT_WINDOWS, moving: ArrayLike | None = None,
-                    nees_values: ArrayLike | None = None) -> AttitudeErrors:
+                    nees_values: ArrayLike | None = None, thresholds: Thresholds | None = None) -> AttitudeErrors:
     """Both metric families over the samples where ``mask`` is true (all if ``None``); with the samples'
     times ``t_s`` (seconds), also the relative errors over ``windows``, the heading's drift rate and the
     errors at rest and in motion (:mod:`imubench.measures.over_time`; ``moving`` says which samples move, else
     :func:`~imubench.measures.over_time.in_motion` of these samples); with the per-sample NEES of the device's stated
-    covariance (``nees_values``, (T,): :func:`nees`), its :func:`consistency`.
+    covariance (``nees_values``, (T,): :func:`nees`), its :func:`consistency`. ``thresholds``: the levels the settling
+    and the rest / motion split decide by (:class:`~imubench.measures.over_time.Thresholds`; None: its defaults).
 
     ``q_ref`` and ``q_dev`` are ``q_ab`` for the same frames and the same sample times,
     shape (T, 4).
@@ -358,9 +361,11 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         relative = tuple(RelativeErrors(w, len(i), ErrorStats.of(relative_errors_deg(ref, dev, i, j)))
                          for w in windows for i, j in (window_pairs(t, w),))
         drift = heading_drift(t, ref, dev)
-        motion = in_motion(t, ref) if moving is None else np.asarray(moving, dtype=bool)[sel]
+        th = Thresholds() if thresholds is None else thresholds
+        motion = in_motion(t, ref, threshold_rad_s=th.rest_rad_s) if moving is None else np.asarray(moving, dtype=bool)[sel]
         split = {k: (int(m.sum()), ErrorStats.of(total_deg[m])) for k, m in (("rest", ~motion), ("moving", motion))}
-        settled = settling(t, total_deg)
+        settled = settling(t, total_deg, threshold_deg=th.settle_deg, hold_s=th.hold_s, smooth_s=th.smooth_s,
+                           min_excursion_s=th.min_excursion_s)
     consistent = None
     if nees_values is not None:
         values = np.asarray(nees_values, dtype=float)
@@ -384,6 +389,7 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         moving=split["moving"],
         settling=settled,
         consistency=consistent,
+        rest_rad_s=REST_RATE_RAD_S if thresholds is None else thresholds.rest_rad_s,
     )
 
 

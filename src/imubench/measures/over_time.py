@@ -125,6 +125,34 @@ def heading_error_deg(q_ref: ArrayLike, q_dev: ArrayLike) -> FloatArray:
 REST_RATE_RAD_S = 0.1
 
 
+@dataclass(frozen=True)
+class Thresholds:
+    """The levels the errors over time decide by (a score's ``settling`` and ``by_motion``).
+
+    Attributes:
+        settle_deg: the total error (its moving RMS over ``smooth_s``) is settled at or under this, degrees.
+        hold_s: for at least this long (or to the end), seconds.
+        smooth_s: the moving RMS's width, seconds.
+        min_excursion_s: an excursion over ``settle_deg`` shorter than this is none (a spike of a few milliseconds),
+            seconds; 0: every one counts.
+        rest_rad_s: the reference is at rest under this angular rate (1 s moving mean), rad/s.
+    """
+
+    settle_deg: float = 2.0
+    hold_s: float = 2.0
+    smooth_s: float = 0.5
+    min_excursion_s: float = 0.0
+    rest_rad_s: float = REST_RATE_RAD_S
+
+    def __post_init__(self) -> None:
+        for name in ("settle_deg", "hold_s", "smooth_s", "min_excursion_s", "rest_rad_s"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (value >= 0 and value < float("inf")):
+                raise ImubenchError(f"{name}: expected a non-negative number, got {value!r}", option=name)
+        if not self.smooth_s > 0 or not self.settle_deg > 0:
+            raise ImubenchError("settle_deg and smooth_s: expected positive numbers", option="settle_deg" if not self.settle_deg > 0 else "smooth_s")
+
+
 def in_motion(t_s: ArrayLike, q_ref: ArrayLike, *, threshold_rad_s: float = REST_RATE_RAD_S, smooth_s: float = 1.0) -> NDArray[np.bool_]:
     """Which samples are in motion: the reference's angular rate (the angle between consecutive attitudes over
     their interval), averaged over ``smooth_s`` seconds, above ``threshold_rad_s``. Across a hole in the samples
@@ -232,10 +260,12 @@ class Settling:
     smooth_s: float
     convergence_s: float | None
     excursions: tuple[Excursion, ...]
+    min_excursion_s: float = 0.0
 
     def as_dict(self) -> dict[str, object]:
         return {"threshold_deg": self.threshold_deg, "hold_s": self.hold_s, "smooth_s": self.smooth_s,
-                "convergence_s": self.convergence_s, "excursions": [e.as_dict() for e in self.excursions]}
+                "min_excursion_s": self.min_excursion_s, "convergence_s": self.convergence_s,
+                "excursions": [e.as_dict() for e in self.excursions]}
 
 
 def moving_rms(t_s: ArrayLike, values: ArrayLike, width_s: float) -> FloatArray:
@@ -248,15 +278,22 @@ def moving_rms(t_s: ArrayLike, values: ArrayLike, width_s: float) -> FloatArray:
 
 
 def settling(t_s: ArrayLike, error_deg: ArrayLike, *, threshold_deg: float = 2.0, hold_s: float = 2.0,
-             smooth_s: float = 0.5) -> Settling:
-    """Convergence time and recoveries of ``error_deg`` (degrees at the times ``t_s``, seconds; module docstring)."""
+             smooth_s: float = 0.5, min_excursion_s: float = 0.0) -> Settling:
+    """Convergence time and recoveries of ``error_deg`` (degrees at the times ``t_s``, seconds; module docstring). A
+    stretch over the threshold shorter than ``min_excursion_s`` (seconds from its first sample to the next under it) is
+    taken as under it: no excursion, and no break in a settled stretch."""
     t, e = np.asarray(t_s, dtype=float), np.asarray(error_deg, dtype=float)
     if t.shape != e.shape or t.ndim != 1:
         raise ImubenchError(f"expected times and errors of one shape, got {t.shape} and {e.shape}")
     if not len(t):
-        return Settling(threshold_deg, hold_s, smooth_s, None, ())
+        return Settling(threshold_deg, hold_s, smooth_s, None, (), min_excursion_s)
     smooth = moving_rms(t, e, smooth_s)
     under = smooth <= threshold_deg
+    if min_excursion_s > 0:  # a spike over the threshold shorter than this is no excursion
+        edges = np.flatnonzero(np.diff(under.astype(np.int8))) + 1
+        for a, b in zip(np.concatenate([[0], edges]), np.concatenate([edges, [len(t)]])):
+            if not under[a] and b < len(t) and t[b] - t[a] < min_excursion_s:
+                under[a:b] = True
     edges = np.flatnonzero(np.diff(under.astype(np.int8))) + 1
     starts, stops = np.concatenate([[0], edges]), np.concatenate([edges, [len(t)]])  # runs of one value: [start, stop)
     runs = [(int(a), int(b)) for a, b in zip(starts, stops)]
@@ -264,7 +301,7 @@ def settling(t_s: ArrayLike, error_deg: ArrayLike, *, threshold_deg: float = 2.0
     settled = [bool(under[a]) and (t[b - 1] - t[a] >= hold_s or b == len(t)) for a, b in runs]
     first = next((k for k, ok in enumerate(settled) if ok), None)
     if first is None:
-        return Settling(threshold_deg, hold_s, smooth_s, None, ())
+        return Settling(threshold_deg, hold_s, smooth_s, None, (), min_excursion_s)
     t0 = float(t[0])
     convergence = float(t[runs[first][0]] - t0)
     excursions = []
@@ -277,7 +314,7 @@ def settling(t_s: ArrayLike, error_deg: ArrayLike, *, threshold_deg: float = 2.0
         if nxt is None:
             break
         k = nxt + 1
-    return Settling(threshold_deg, hold_s, smooth_s, convergence, tuple(excursions))
+    return Settling(threshold_deg, hold_s, smooth_s, convergence, tuple(excursions), min_excursion_s)
 
 
 def heading_drift(t_s: ArrayLike, q_ref: ArrayLike, q_dev: ArrayLike, **kwargs) -> Drift:

@@ -39,6 +39,7 @@ _FACE: dict[str, str] = {
     "paired_rms_difference": "imubench.measures.metrics", "broad_errors_rad": "imubench.measures.metrics",
     "debiased_rms_ci": "imubench.measures.metrics", "euler_errors_deg": "imubench.measures.metrics", "rms": "imubench.measures.metrics",
     "DEFAULT_WINDOWS": "imubench.measures.over_time", "parse_window": "imubench.measures.over_time",
+    "Thresholds": "imubench.measures.over_time",
     # a dataset's own synchronisation against physics (imubench audit)
     "audit": "imubench.sync.audit", "Audit": "imubench.sync.audit", "audit_rows": "imubench.sync.audit",
 }

@@ -24,7 +24,7 @@ from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.latency import SensorLatency
 from imubench.core.series import AttitudeSeries, ImuSeries
-from imubench.measures.over_time import DEFAULT_WINDOWS
+from imubench.measures.over_time import DEFAULT_WINDOWS, Thresholds
 from imubench.pipeline.score import AbsoluteScore, MaskSpec, score
 from imubench.sync.alignment import Acceptance, Alignment
 from imubench.sync.methods import METHODS, AlignMethod, AlignOptions, AlignRequest, run_fit
@@ -131,7 +131,8 @@ def absolute_jobs(fit_reference: AttitudeSeries, estimated: Mapping[str, Attitud
 
 
 def absolute_scores(devices: dict, reference: AttitudeSeries, fits: Mapping[str, AbsoluteFit], attitudes: Mapping[str, AttitudeSeries],
-                    mask: MaskSpec, max_interval_s: float, *, windows: tuple[str, ...] = DEFAULT_WINDOWS) -> dict:
+                    mask: MaskSpec, max_interval_s: float, *, windows: tuple[str, ...] = DEFAULT_WINDOWS,
+                    thresholds: Thresholds | None = None) -> dict:
     """Beside each fitted alignment, the device scored with one that takes nothing from its output (``fits``, from the jobs of
     :func:`absolute_jobs`: the rig's, else physics for a raw device); the fitted score is alignment-invariant,
     the absolute one is the error, and the mean rotation between the two aligned attitudes is the mean
@@ -158,7 +159,7 @@ def absolute_scores(devices: dict, reference: AttitudeSeries, fits: Mapping[str,
             if al.status != "ok":
                 raise ImubenchError(f"the {method} alignment failed: {'; '.join(al.failure)}")
             scored = score(reference, {name: attitudes[name]}, align=method, alignments={name: al}, mask=mask,
-                           max_interval_s=max_interval_s, windows=windows).devices[name]
+                           max_interval_s=max_interval_s, windows=windows, thresholds=thresholds).devices[name]
         except ImubenchError as err:
             out[name] = dataclasses.replace(dev, absolute=AbsoluteScore(method, unavailable=err.message))
             continue

@@ -36,7 +36,7 @@ from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries
 from imubench.core.stages import Stages
 from imubench.core.threads import in_threads, worth_threads
-from imubench.measures.over_time import DEFAULT_WINDOWS
+from imubench.measures.over_time import DEFAULT_WINDOWS, Thresholds
 from imubench.pipeline.absolute import absolute_jobs, absolute_scores, synchronised_check
 from imubench.pipeline.crossval import cross_validate
 from imubench.pipeline.score import DEFAULT_MAX_INTERVAL_S, MaskSpec, ScoreResult, score, select_mask
@@ -99,6 +99,7 @@ def evaluate(
     max_interval_s: float = DEFAULT_MAX_INTERVAL_S,
     mask_unhealthy: bool = False,
     windows: tuple[str, ...] = DEFAULT_WINDOWS,
+    thresholds: Thresholds | None = None,
 ) -> ScoreResult:
     """Estimate, check, align and score every device of ``session``.
 
@@ -116,6 +117,8 @@ def evaluate(
             are only flagged.
         windows: the relative errors' windows (:func:`imubench.measures.over_time.window_pairs`: ``"100f"``
             samples, ``"1s"`` seconds).
+        thresholds: the levels the settling (convergence, excursions) and the rest / motion split decide by
+            (:class:`~imubench.measures.over_time.Thresholds`; None: its defaults).
 
     Returns:
         The :class:`~imubench.pipeline.score.ScoreResult`; with a truth, each device also holds its errors
@@ -159,7 +162,7 @@ def evaluate(
     with stages("score"):
         result = score(
             reference, attitudes, align=method, alignments=alignments, true_alignments=truths,
-            mask=mask, max_interval_s=max_interval_s, attribution=session.attribution, health=findings, windows=windows,
+            mask=mask, max_interval_s=max_interval_s, attribution=session.attribution, health=findings, windows=windows, thresholds=thresholds,
         )
     devices = {name: dataclasses.replace(d, details=fits[name].details if name in fits else None, estimator=estimator if name in raw else None)
                for name, d in result.devices.items()}
@@ -171,7 +174,8 @@ def evaluate(
             devices = synchronised_check(devices, session.reference, raw, options.acceptance)
     if spec.fitted:
         with stages("absolute"):
-            devices = absolute_scores(devices, reference, absolute_fits, attitudes, mask, max_interval_s, windows=windows)
+            devices = absolute_scores(devices, reference, absolute_fits, attitudes, mask, max_interval_s, windows=windows,
+                                      thresholds=thresholds)
     if options.fit_on is not None:
         with stages("cross-validation"):
             devices = cross_validate(devices, reference, attitudes, method, alignments, options.fit_on, mask, max_interval_s)

@@ -31,7 +31,7 @@ from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries
 from imubench.core.threads import in_threads, worth_threads
 from imubench.measures.metrics import AttitudeErrors, attitude_errors, broad_errors_rad
-from imubench.measures.over_time import DEFAULT_WINDOWS, in_motion, settling
+from imubench.measures.over_time import DEFAULT_WINDOWS, Thresholds, in_motion, settling
 from imubench.sync import Alignment
 
 #: Version of the JSON result layout; bumped on any incompatible change.
@@ -438,7 +438,7 @@ def nees_at(recorded: AttitudeSeries, alignment: Alignment | None, samples: Scor
 def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval_s: float,
             windows: tuple[str, ...] = DEFAULT_WINDOWS, moving: NDArray[np.bool_] | None = None,
             recorded: AttitudeSeries | None = None, alignment: Alignment | None = None,
-            whole: AttitudeSeries | None = None) -> tuple[AttitudeErrors, int, int, ScoredSamples]:
+            whole: AttitudeSeries | None = None, thresholds: Thresholds | None = None) -> tuple[AttitudeErrors, int, int, ScoredSamples]:
     """``device`` (in the reference's frames and clock) scored on ``ref``'s samples; with the ``recorded`` device and its
     ``alignment``, the NEES of its stated covariance too. ``whole``, the reference before a mask chose ``ref``'s samples:
     the settling is of every sample the device covers there, so that its convergence counts from the device's first output
@@ -455,11 +455,13 @@ def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval
     if recorded is not None and recorded.cov_rad2 is not None:
         samples = dataclasses.replace(samples, nees=nees_at(recorded, alignment, samples))
     errors = attitude_errors(samples.q_ref_wxyz, samples.q_dev_wxyz, t_s=samples.t_s, windows=windows,
-                             moving=moving[res.keep] if moving is not None else None, nees_values=samples.nees)
+                             moving=moving[res.keep] if moving is not None else None, nees_values=samples.nees, thresholds=thresholds)
     if whole is not None:
         covered = slerp(device, whole.t_s, max_interval_s=max_interval_s)
         total = np.degrees(broad_errors_rad(whole.q_wxyz[covered.keep], covered.series.q_wxyz).total)
-        errors = dataclasses.replace(errors, settling=settling(whole.t_s[covered.keep], total))
+        th = Thresholds() if thresholds is None else thresholds
+        errors = dataclasses.replace(errors, settling=settling(whole.t_s[covered.keep], total, threshold_deg=th.settle_deg, hold_s=th.hold_s,
+                                                               smooth_s=th.smooth_s, min_excursion_s=th.min_excursion_s))
     return errors, res.n_outside, res.n_in_gaps, samples
 
 
@@ -493,6 +495,7 @@ def score(
     attribution: Sequence[str] = (),
     health: Sequence[Any] = (),
     windows: tuple[str, ...] = DEFAULT_WINDOWS,
+    thresholds: Thresholds | None = None,
 ) -> ScoreResult:
     """Score each device against the reference.
 
@@ -513,6 +516,8 @@ def score(
         attribution: data attributions to carry into the result (e.g. BROAD's licence).
         health: the data-health findings to carry into the result (:class:`imubench.health.Finding`).
         windows: the relative errors' windows (:func:`imubench.measures.over_time.window_pairs`).
+        thresholds: the levels the settling and the rest / motion split decide by
+            (:class:`~imubench.measures.over_time.Thresholds`; None: its defaults).
 
     Returns:
         A :class:`ScoreResult`; every device is scored on the masked reference samples it
@@ -530,7 +535,7 @@ def score(
     if not sel.any():
         raise ImubenchError(f"the mask {mask_name} selects no reference sample", source=reference.source)
     ref = reference.subset(sel)
-    moving_all = in_motion(reference.t_s, reference.q_wxyz)  # of the whole reference: the samples file's column too
+    moving_all = in_motion(reference.t_s, reference.q_wxyz, threshold_rad_s=(thresholds or Thresholds()).rest_rad_s)  # the samples file's too
     moving = moving_all[sel]
     whole = None if sel.all() else reference  # a filter's settling counts from its first output, whatever the mask
 
@@ -541,7 +546,7 @@ def score(
         if alignment is None:
             recorded, conversion = _same_earth(recorded, reference)
         errors, n_outside, n_gaps, samples = _errors(ref, alignment.apply(recorded, reference) if alignment else recorded, name, max_interval_s,
-                                                     windows, moving, recorded, alignment, whole)
+                                                     windows, moving, recorded, alignment, whole, thresholds)
         if alignment is not None and not alignment.diagnostics.get("observable", True):
             errors = per_axis_undefined(errors)
         true, truth_error, true_samples, t_al = None, None, None, None
@@ -549,7 +554,7 @@ def score(
             t_al = true_alignments[name]
             try:
                 true, _, _, true_samples = _errors(ref, t_al.apply(recorded, reference), name, max_interval_s, windows, moving, recorded, t_al,
-                                                   whole)
+                                                   whole, thresholds)
             except ImubenchError as err:
                 raise ImubenchError(f"the truth's clock and frames do not fit this device's data (is the truth of another "
                                     f"recording, or were the device's times changed?): {err.message}", source=recorded.source) from None
