@@ -289,7 +289,7 @@ class _Field:
         self.value = value
 
     def __format__(self, spec: str) -> str:
-        return _figure(self.value, spec)
+        return self.value if not spec else _figure(self.value, spec)  # no format: a derived text (a verdict)
 
 
 def passage(name: str) -> str:
@@ -308,5 +308,5 @@ def passage(name: str) -> str:
         found[key] = m.groups()
     # figures computed from the found ones (a ratio, a rate): written from them, never by hand
     values = {f"{key}_{j}": float(v.replace(",", "")) for key, groups in found.items() for j, v in enumerate(groups)}
-    computed = {field: repr(float(compute(values))) for field, compute in (derived[0] if derived else {}).items()}
+    computed = {field: v if isinstance(v := compute(values), str) else repr(float(v)) for field, compute in (derived[0] if derived else {}).items()}
     return template.format_map(_Figures(found, computed))

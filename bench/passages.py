@@ -115,11 +115,11 @@ another recording's device failed at least one test (`peak_correlation` on all {
     "results-3": (  # docs/results.md
         r"""| test | fails when | good fits | a device from another recording |
 | --- | --- | --- | --- |
-| `peak_correlation` | the rate magnitudes correlate below 0.7 at the clock's peak | {s17_0:.3f}-{s17_1:.3f} | {s17_3:.3f}-{s17_4:.3f} |
-| `clock` | the clock windows' offsets scatter more than 10 ms plus half a device sample interval (1-sigma) | {s18_0:.2f}-{s18_1:.2f} ms | {s18_3:.2f}-{s18_4:.2f} ms ({s18_5:.0f} of {s18_6:.0f} fail); the 7 fast fits that gave up (`gave_up`) have no clock spread |
-| `residual` | reference and aligned device differ by more than 30 deg RMS (rotations fitted: fast, GA+DTW) | {s19_0:.2f}-{s19_1:.2f} deg | {s19_3:.2f}-{s19_4:.2f} deg ({s19_5:.0f} of {s19_6:.0f} fail) |
-| `inliers` | under half the pairs lie within 20 deg of the fit (fast) | {s20_0:.3f}-{s20_1:.3f} | {s20_3:.3f}-{s20_4:.3f} ({s20_5:.0f} of {s20_6:.0f} fail) |
-| `gyro_residual` | the gyro differs from the reference's rates by more than 0.5 rad/s RMS (physics, rig) | {s21_0:.3f}-{s21_1:.3f} rad/s | {s21_3:.3f}-{s21_4:.3f} rad/s |
+| `peak_correlation` | the rate magnitudes correlate below 0.7 at the clock's peak | {lo0:.3f}-{hi0:.3f} | {lo2:.3f}-{hi2:.3f} |
+| `clock` | the clock windows' offsets scatter more than 10 ms plus half a device sample interval (1-sigma) | {lo4:.2f}-{hi4:.2f} ms | {lo6:.2f}-{hi6:.2f} ms ({s18_5:.0f} of {s18_6:.0f} fail); the 7 fast fits that gave up (`gave_up`) have no clock spread |
+| `residual` | reference and aligned device differ by more than 30 deg RMS (rotations fitted: fast, GA+DTW) | {lo8:.2f}-{hi8:.2f} deg | {lo10:.2f}-{hi10:.2f} deg ({s19_5:.0f} of {s19_6:.0f} fail) |
+| `inliers` | under half the pairs lie within 20 deg of the fit (fast) | {lo12:.3f}-{hi12:.3f} | {lo14:.3f}-{hi14:.3f} ({s20_5:.0f} of {s20_6:.0f} fail) |
+| `gyro_residual` | the gyro differs from the reference's rates by more than 0.5 rad/s RMS (physics, rig) | {lo16:.3f}-{hi16:.3f} rad/s | {lo18:.3f}-{hi18:.3f} rad/s |
 | `rates_mirrored`, `rates_disagree` | the gyro's rates are the reference's mirrored (the best linear map between them has a negative determinant), or one rotation leaves more than 30 % of the gyro's motion unexplained (physics, rig; and a fitted method of a raw device, through the physics beside it): quaternion order, conjugation, axis swaps, sign flips | det +1, 1-8 % left | det -1 on each mistake of BROAD 02 |
 | `permutation` | attitudes only (fast): the pair refitted with the quaternions of either stream read in x, y, z, w order or conjugated leaves under half the residual (checked above 1 deg RMS) | | BROAD 02 with either stream's quaternions in x, y, z, w order or the reference conjugated: 3 of 3 fail it ([bench/results/input_mistakes.md](../bench/results/input_mistakes.md)) |
 | `frames_disagree`, `field_disturbed`, `hard_iron_changed`, `north_not_identified`, `body_not_identified` | physics: what this recording does not identify (docs/sync.md, "What the data do not identify fails loudly"); each with the fix (calibrate a rig, then `--rig`) | | BROAD 10 and 30 |
@@ -130,6 +130,28 @@ another recording's device failed at least one test (`peak_correlation` on all {
             "s19": ("acceptance_margins.md", r"""\| `residual` \| [^|]* \| ([\d.]+)-([\d.]+)[^|]*\| (\d+) of \d+ \| ([\d.]+)-([\d.]+)[^|]*\| (\d+) of (\d+) \|"""),
             "s20": ("acceptance_margins.md", r"""\| `inliers` \| [^|]* \| ([\d.]+)-([\d.]+)[^|]*\| (\d+) of \d+ \| ([\d.]+)-([\d.]+)[^|]*\| (\d+) of (\d+) \|"""),
             "s21": ("acceptance_margins.md", r"""\| `gyro_residual` \| [^|]* \| ([\d.]+)-([\d.]+)[^|]*\| (\d+) of \d+ \| ([\d.]+)-([\d.]+)[^|]*\| (\d+) of (\d+) \|"""),
+        },
+        {
+            "lo0": lambda f: min(f["s17_0"], f["s17_1"]),
+            "hi0": lambda f: max(f["s17_0"], f["s17_1"]),
+            "lo2": lambda f: min(f["s17_3"], f["s17_4"]),
+            "hi2": lambda f: max(f["s17_3"], f["s17_4"]),
+            "lo4": lambda f: min(f["s18_0"], f["s18_1"]),
+            "hi4": lambda f: max(f["s18_0"], f["s18_1"]),
+            "lo6": lambda f: min(f["s18_3"], f["s18_4"]),
+            "hi6": lambda f: max(f["s18_3"], f["s18_4"]),
+            "lo8": lambda f: min(f["s19_0"], f["s19_1"]),
+            "hi8": lambda f: max(f["s19_0"], f["s19_1"]),
+            "lo10": lambda f: min(f["s19_3"], f["s19_4"]),
+            "hi10": lambda f: max(f["s19_3"], f["s19_4"]),
+            "lo12": lambda f: min(f["s20_0"], f["s20_1"]),
+            "hi12": lambda f: max(f["s20_0"], f["s20_1"]),
+            "lo14": lambda f: min(f["s20_3"], f["s20_4"]),
+            "hi14": lambda f: max(f["s20_3"], f["s20_4"]),
+            "lo16": lambda f: min(f["s21_0"], f["s21_1"]),
+            "hi16": lambda f: max(f["s21_0"], f["s21_1"]),
+            "lo18": lambda f: min(f["s21_3"], f["s21_4"]),
+            "hi18": lambda f: max(f["s21_3"], f["s21_4"]),
         },
     ),
     "results-4": (  # docs/results.md
@@ -215,14 +237,14 @@ estimators, parameters and methods on Dask (`imubench batch --help` shows the fi
 | BROAD trial 02, VQF 9D, total RMSE (our harness vs the dataset's own formulas) | 1.381651 vs 1.381651 deg | `pytest tests/test_cli.py` |
 | simulate and write trial A (100 s; truth at 1 kHz, Vicon, WB-3, InertiaCube3), library call | {s5_0:.1f} ms (median of 3; [bench/results/pytest_speed.md](../bench/results/pytest_speed.md)) | `python bench/pytest_speed.py` |
 | InertiaCube3 output intervals, trial A (Fig. 6: 77 % at 25 ms, > 12 % over 80 ms) | 77.0 % in 22.5-27.5 ms, 12.7 % over 80 ms (seed 0) | `pytest tests/test_sim_devices.py` |
-| WB-3 EKF kernel speed (trial A, 20,000 samples), beside VQF | {s36_0:.3f} us/sample ({rt:,.0f}x real time at 200 Hz; goal 1.0, over), VQF {s36_1:.2f} us/sample in the same run ([bench/results/speed_table.md](../bench/results/speed_table.md)) | `python bench/speed_table.py --repeat 5` |
+| WB-3 EKF kernel speed (trial A, 20,000 samples), beside VQF | {s36_0:.3f} us/sample ({rt:,.0f}x real time at 200 Hz; goal 1.0, over), VQF {s36_1:.2f} us/sample in the same run (pytest-benchmark, [bench/results/pytest_speed.md](../bench/results/pytest_speed.md)) | `python bench/pytest_speed.py` |
 | WB-3 EKF kernel vs filterpy reference, every sample | equal to 1e-9 on every sample (the round-off itself, about 1e-15, depends on the CPU and is not held by a test) | `pytest tests/test_wb3_filter.py` |
 | estimator accuracy, synthetic A-D (true alignment) and BROAD 02/07 | [bench/results/estimators_accuracy.md](../bench/results/estimators_accuracy.md): the R-adaptive EKF with its best common floor (3e-3 g^2) against the best common fixed R: {s26_0:.0f} / {s26_1:+.0f} / {s26_2:+.0f} / {s26_3:.0f} % total RMSE in A / B / C / D; the floor that ships (1e-4 g^2, untuned: docs/estimators.md) costs {s30_0:+.0f} / {s30_1:+.0f} / {s30_2:+.0f} / {s30_3:+.0f} % against the best fixed R of each trial | `python bench/estimators_accuracy.py --seeds 3` |
 | fast sync/alignment, trial B, 20 seeds, ideal device in arbitrary frames with Vicon gaps (p95) | 200 Hz: rotations {s52_5:.3f} / {s52_6:.3f} deg, offset {s52_7:.2f} ms, drift {s52_8:.1f} ppm, {s52_9:.2f} s max; InertiaCube3 timing: {s52_0:.3f} / {s52_1:.3f} deg, {s52_2:.2f} ms, {s52_3:.1f} ppm, {s52_4:.2f} s (goals 0.05 deg, 0.5 ms, 2 ppm, 0.5 s) | `python bench/sync_accuracy.py --seeds 20` |
 | GA+DTW speed, trial A (10,001 samples, 500 x 200) | {ga_0:.1f} s with the default +-25-sample band on a clean device (the true attitude plus 0.5 deg noise; goal 10 s, over), [bench/results/speed_table.md](../bench/results/speed_table.md); on the trial's own devices, in the same run, {s64_0:.1f} s (WB-3 EKF) and {s64_1:.1f} s (InertiaCube3) | `python bench/speed_table.py --repeat 5` |
 | `imubench paper` run time (4 trials, 1 seed; rig calibration and rig scores included) | `--method both` {s32_0:.1f} s (goal 90 s), `--method fast` {pf_0:.1f} s, [bench/results/speed_table.md](../bench/results/speed_table.md) | `python bench/speed_table.py --repeat 5` |
 | scored minus true error (validity), A-D, 5 seeds, mean \|.\| | WB-3 EKF: fast {s31_0:.2f}, physics {s31_1:.2f}, rig {s31_2:.3f}, GA+DTW {s31_3:.2f}, paper-style (along the warp) {s31_4:.2f} deg; VQF 9D: {s25_0:.2f} / {s25_1:.2f} / {s25_2:.3f} / {s25_3:.2f} / {s25_4:.2f}; InertiaCube3 model: fast {s25_5:.2f}, rig {s25_6:.2f}; ideal device: fast {s25_7:.3f} | `python bench/sync_validity.py --seeds 5` (20 min) |
-| physics and rig against the truth, 20 seeds (mean \|scored - true\| total RMSE) | WB-3 EKF: physics on trial B {s54_0:.3f} deg (fast {s54_1:.2f}); rig on A / C / D {s24_0:.3f} / {s24_4:.3f} / {s24_8:.3f} deg (fast {s24_1:.2f} / {s24_5:.2f} / {s24_9:.2f}); InertiaCube3 with the rig {s24_2:.2f} / {s24_6:.2f} / {s24_10:.2f} (fast {s24_3:.2f} / {s24_7:.2f} / {s24_11:.2f}); clock offset 0.02 ms p95; q_world 0.04 deg, q_body 0.01 deg p95 on B; trial D flagged single-axis on 20 of 20 seeds, B on none; physics on the single-axis trials fails (`north_not_identified`) on {s28_14:.0f}-{s28_2:.0f} of 20 seeds | `python bench/sync_physics.py --seeds 20` |
+| physics and rig against the truth, 20 seeds (mean \|scored - true\| total RMSE) | WB-3 EKF: physics on trial B {s54_0:.3f} deg (fast {s54_1:.2f}); rig on A / C / D {s24_0:.3f} / {s24_4:.3f} / {s24_8:.3f} deg (fast {s24_1:.2f} / {s24_5:.2f} / {s24_9:.2f}); InertiaCube3 with the rig {s24_2:.2f} / {s24_6:.2f} / {s24_10:.2f} (fast {s24_3:.2f} / {s24_7:.2f} / {s24_11:.2f}); clock offset 0.02 ms p95; q_world 0.04 deg, q_body 0.01 deg p95 on B; trial D flagged single-axis on 20 of 20 seeds, B on none; physics on the single-axis trials fails (`north_not_identified`) on {lo0:.0f}-{hi0:.0f} of 20 seeds | `python bench/sync_physics.py --seeds 20` |
 | speed, 10,000 samples (medians): three-marker, fit, SLERP, metrics, Vicon CSV read; a BROAD trial read | {s6_0:.1f} ms, {s6_1:.1f} ms, {s6_2:.1f} ms, {s6_3:.1f} ms, {s6_4:.1f} ms; {s6_5:.1f} ms ([bench/results/pytest_speed.md](../bench/results/pytest_speed.md)) | `python bench/pytest_speed.py` |
 """,
         {
@@ -233,7 +255,7 @@ estimators, parameters and methods on Dask (`imubench batch --help` shows the fi
             "s8": ("audit_broad.md", r"""--out DIR`, ([\d.]+) s as a whole process"""),
             "s51": ("markers_accuracy.md", r"""\| three-marker \(eq. 1-3\) \| ([\d.]+) \| ([\d.]+) \|\n\| fit, layout measured \| ([\d.]+) \| ([\d.]+) \|[\s\S]*?fit, layout measured: RMS error (\d+) % lower"""),
             "s5": ("pytest_speed.md", r"""\| test_speed_sim.py::test_simulate_and_write_trial_a(?:\[[^]]*\])? \| \d+ \| [\d.]+ m?s \| ([\d.]+) m?s \|"""),
-            "s36": ("speed_table.md", r"""\| WB-3 EKF kernel, us/sample \(trial A, 20,000 samples\) \| ([\d.]+) \| [\d.]+ \| <= 1.0 \| VQF ([\d.]+) us/sample \|"""),
+            "s36": ("pytest_speed.md", r"""\| test_speed_estimators.py::test_wb3_kernel \| [^\n]*\| ([\d.]+) us \|[\s\S]*?\| test_speed_estimators.py::test_baseline\[vqf9d\] \| [^\n]*\| ([\d.]+) us \|"""),
             "s26": ("estimators_accuracy.md", r"""\| A \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|\n\| B \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|\n\| C \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|\n\| D \|[^\n]*\| [-+][\d.]+ \(([-+]\d+) %\) \|"""),
             "s30": ("estimators_accuracy.md", r"""\| A \|[^\n]*\(([-+]\d+) %\) \| [^\n]*\n\| B \|[^\n]*\(([-+]\d+) %\) \| [^\n]*\n\| C \|[^\n]*\(([-+]\d+) %\) \| [^\n]*\n\| D \|[^\n]*\(([-+]\d+) %\) \| """),
             "s52": ("sync_accuracy.md", r"""\| ic3 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| 20/20 \| ([\d.]+) \| [\d.]+ \|\n\| wb3 \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| 20/20 \| ([\d.]+) \|"""),
@@ -250,13 +272,15 @@ estimators, parameters and methods on Dask (`imubench batch --help` shows the fi
         },
         {
             "rt": lambda f: round(1e6 / (f["s36_0"] * 200.0), -2),
+            "lo0": lambda f: min(f["s28_14"], f["s28_2"]),
+            "hi0": lambda f: max(f["s28_14"], f["s28_2"]),
         },
     ),
     "results-9": (  # docs/results.md
         r"""| work | measured | goal | result file |
 | --- | --- | --- | --- |
 | fast method, real 3-minute BROAD recordings (286 Hz), alignment `runtime_s` | {s39_0:.3f} s (02), {s39_1:.3f} s (07) | <= 0.2 s (over) | speed_table.md |
-| the same, whole process: `imubench score --reference B#optical --device wb3=ATT.csv --method fast` | {s40_0:.3f} s (02), {s40_1:.3f} s (07); qmt's `syncOptImu` + `alignOptImuByMinimizingRmse` take {s41_0:.1f} s and {s41_1:.1f} s on the same recordings (66x and 48x the whole imubench process) | <= 1.0 s, 100x qmt | speed_table.md, qmt_compare.md |
+| the same, whole process: `imubench score --reference B#optical --device wb3=ATT.csv --method fast` | {s40_0:.3f} s (02), {s40_1:.3f} s (07); qmt's `syncOptImu` + `alignOptImuByMinimizingRmse` take {s41_0:.1f} s and {s41_1:.1f} s on the same recordings ({r02:.0f}x and {r07:.0f}x the whole imubench process) | <= 1.0 s, 100x qmt | speed_table.md, qmt_compare.md |
 | a fit that cannot succeed (BROAD 07, 90 s, gyro clipped at 2 rad/s) | {s42_1:.3f} s, reported failed (a good fit of all of 07's 3 minutes: {s42_0:.3f} s) | no slower than a good fit | speed_table.md |
 | 1 h, Vicon 200 Hz, WB-3 CAN log 200 Hz, InertiaCube3: `simulate` | {s43_0:.1f} s, {s43_1:.0f} MB ({s43_2:.0f} MB with its Vicon writer) | <= 20 s, <= 1000 MB (over in time) | hour.md |
 | the same: `estimate --filter wb3` on the CAN log | {s43_3:.1f} s, {s43_4:.0f} MB ({s43_5:.0f} MB with its second writer) | <= 5 s, <= 500 MB (over in time and memory) | hour.md |
@@ -265,8 +289,8 @@ estimators, parameters and methods on Dask (`imubench batch --help` shows the fi
 | GA+DTW, trial A (10,001 samples, 500 x 200), a clean device (the true attitude plus 0.5 deg noise) | {s38_0:.1f} s | <= 10 s (over) | speed_table.md |
 | the same trial as simulated (seed 0): the WB-3 EKF's attitudes, the InertiaCube3's | {s63_0:.1f} s, {s63_1:.1f} s | <= 10 s (over) | speed_table.md |
 | GA+DTW on a real 3-minute recording at 286 Hz (BROAD 02; the fitness at 95 Hz), whole evaluation | {s45_0:.1f} s, with a progress bar | <= 60 s | speed_table.md |
-| `imubench paper --method both` | {s46_0:.1f} s | <= 90 s | speed_table.md |
-| WB-3 EKF kernel | {s37_0:.3f} us/sample (VQF {s37_1:.2f} in the same run) | <= 1.0 us/sample (over) | speed_table.md |
+| `imubench paper --method both` | {s46_0:.1f} s | <= 90 s{over} | speed_table.md |
+| WB-3 EKF kernel | {s37_0:.3f} us/sample (VQF {s37_1:.2f} in the same run) | <= 1.0 us/sample (over) | pytest_speed.md |
 | `imubench --help` | {s47_0:.3f} s | fast | speed_table.md |
 """,
         {
@@ -280,8 +304,13 @@ estimators, parameters and methods on Dask (`imubench batch --help` shows the fi
             "s63": ("speed_table.md", r"""\| GA\+DTW trial A as simulated \(seed 0\), the WB-3 EKF's attitudes, runtime_s \| ([\d.]+) \|[^\n]*\n\| GA\+DTW trial A as simulated \(seed 0\), the InertiaCube3's, runtime_s \| ([\d.]+) \|"""),
             "s45": ("speed_table.md", r"""\| GA\+DTW on BROAD 02 [^|]*\| ([\d.]+) \|"""),
             "s46": ("speed_table.md", r"""\| imubench paper --method both \(whole process\) \| ([\d.]+) \|"""),
-            "s37": ("speed_table.md", r"""\| WB-3 EKF kernel, us/sample \(trial A, 20,000 samples\) \| ([\d.]+) \| [\d.]+ \| <= 1.0 \| VQF ([\d.]+) us/sample \|"""),
+            "s37": ("pytest_speed.md", r"""\| test_speed_estimators.py::test_wb3_kernel \| [^\n]*\| ([\d.]+) us \|[\s\S]*?\| test_speed_estimators.py::test_baseline\[vqf9d\] \| [^\n]*\| ([\d.]+) us \|"""),
             "s47": ("speed_table.md", r"""\| imubench --help \| ([\d.]+) \|"""),
+        },
+        {
+            "r02": lambda f: f["s41_0"] / f["s40_0"],
+            "r07": lambda f: f["s41_1"] / f["s40_1"],
+            "over": lambda f: " (over)" if f["s46_0"] > 90 else "",
         },
     ),
     "results-10": (  # docs/results.md
@@ -360,8 +389,8 @@ on trial B with the Vicon at 200 Hz it made the rotations no worse (median {s15_
 | `imubench score` (files or a recording folder; `--method none\|truth\|fast\|ga-dtw`), `imubench estimate` | `src/imubench/cli/` | done |
 | MuJoCo virtual lab: tripod L-frame, trials A-D (+ `pitch90`, `static`), Vicon / WB-3 / InertiaCube3 models, clocks, mounting, earth frames, `imubench simulate` | `sim_models/`, `src/imubench/sim/` | done ([docs/virtual_lab.md](virtual_lab.md)) |
 | estimators: the paper's WB-3 EKF (R-adaptive and fixed R; filterpy reference and a numba kernel equal to it), VQF, Madgwick, Mahony, imufusion, an InertiaCube3-like Euler filter; entry points for your own | `src/imubench/estimators/` | done ([docs/estimators.md](estimators.md)) |
-| synchronisation and alignment: the fast method (clock from rates and rotation increments, closed-form rotations on SO(3), robust refinement, single-axis and drift flags, uncertainties) and the paper's GA+DTW (compiled banded DTW, tested against dtaidistance); `imubench score --method fast\|ga-dtw`, `--alignment FILE`, `--body-from gyro`, `--fit-on` (cross-validated) | `src/imubench/sync/` | done ([docs/sync.md](sync.md)); the drift goal (2 ppm) is missed: {s9_8:.0f}-{s9_3:.0f} ppm, near the information in 50 s of data |
-| honest alignment: `--method physics` (clock from the raw gyro with the declared sensor latency out, `q_body` from the gyro (its frame is the device frame; gravity about a single motion axis; the magnetometer's frame a check), `q_world` from the vertical and the measured north; nothing from the estimator's output), `imubench calibrate` and `--rig RIG.json` (a rig's rotations and field held for its other recordings); every fitted score with the absolute one beside it and the mean error the fit absorbed; per-axis errors only where defined; single-axis detection on smoothed rates | `src/imubench/sync/physics/`, `rig.py`, `evaluate.py` | done ([docs/sync.md](sync.md)); the WB-3 with a rig {s10_0:.3f}-{s10_2:.3f} deg from the truth (goal 0.1), q_body on trial B {s11_0:.2f} deg p95 (goal 0.6); short: the InertiaCube3 with a rig {s10_1:.3f}-{s10_3:.3f} deg (goal 0.2), though its score states a 1-sigma (median {sig_lo:.2f}-{sig_hi:.2f} deg) that holds its distance from the true error within 2 on {in_lo:.0f}-{in_hi:.0f} of 20 seeds, and fails the gate on {fail_lo:.0f}-{fail_hi:.0f} of 20 |
+| synchronisation and alignment: the fast method (clock from rates and rotation increments, closed-form rotations on SO(3), robust refinement, single-axis and drift flags, uncertainties) and the paper's GA+DTW (compiled banded DTW, tested against dtaidistance); `imubench score --method fast\|ga-dtw`, `--alignment FILE`, `--body-from gyro`, `--fit-on` (cross-validated) | `src/imubench/sync/` | done ([docs/sync.md](sync.md)); the drift goal (2 ppm) is missed: {lo0:.0f}-{hi0:.0f} ppm, near the information in 50 s of data |
+| honest alignment: `--method physics` (clock from the raw gyro with the declared sensor latency out, `q_body` from the gyro (its frame is the device frame; gravity about a single motion axis; the magnetometer's frame a check), `q_world` from the vertical and the measured north; nothing from the estimator's output), `imubench calibrate` and `--rig RIG.json` (a rig's rotations and field held for its other recordings); every fitted score with the absolute one beside it and the mean error the fit absorbed; per-axis errors only where defined; single-axis detection on smoothed rates | `src/imubench/sync/physics/`, `rig.py`, `evaluate.py` | done ([docs/sync.md](sync.md)); the WB-3 with a rig {lo2:.3f}-{hi2:.3f} deg from the truth (goal 0.1), q_body on trial B {s11_0:.2f} deg p95 (goal 0.6); short: the InertiaCube3 with a rig {lo4:.3f}-{hi4:.3f} deg (goal 0.2), though its score states a 1-sigma (median {sig_lo:.2f}-{sig_hi:.2f} deg) that holds its distance from the true error within 2 on {in_lo:.0f}-{in_hi:.0f} of 20 seeds, and fails the gate on {fail_lo:.0f}-{fail_hi:.0f} of 20 |
 | `imubench paper`: trials A-D end to end, each rig calibrated on its trial B; Tables III-VI with the rig (absolute, with bootstrap intervals), fitted and paper-style (DTW-warped) scores as lower bounds, the true errors and the paper's; what each way of scoring hides, where the ranking differs from the paper's; figures (Fig. 6, 10, 11, errors, clocks), report.md; the WB-3 at 200 or 100 Hz | `src/imubench/report/` | done ([docs/tutorial.md](tutorial.md)); on BROAD, see [bench/results/real_validity.md](../bench/results/real_validity.md) |
 | one evaluation path: recording -> estimate -> align -> score, with the alignment methods in one registry; `imubench score`, `paper` and `batch` all call it | `src/imubench/pipeline/evaluation.py` | done ([docs/architecture.md](architecture.md)) |
 | `imubench batch CONFIG.toml`: a grid of (trials x seeds, or recording folders) x estimators x parameters x methods on Dask (local cluster or `--scheduler`), a row per scored device as CSV and Parquet, finished jobs skipped on rerun, failing jobs isolated | `src/imubench/experiments/batch.py` | done |
@@ -399,6 +428,12 @@ on trial B with the Vicon at 200 Hz it made the rotations no worse (median {s15_
             "in_hi": lambda f: max(f["ia_1"], f["ic_1"], f["id_1"]),
             "fail_lo": lambda f: 20 - max(f["ia_2"], f["ic_2"], f["id_2"]),
             "fail_hi": lambda f: 20 - min(f["ia_2"], f["ic_2"], f["id_2"]),
+            "lo0": lambda f: min(f["s9_8"], f["s9_3"]),
+            "hi0": lambda f: max(f["s9_8"], f["s9_3"]),
+            "lo2": lambda f: min(f["s10_0"], f["s10_2"]),
+            "hi2": lambda f: max(f["s10_0"], f["s10_2"]),
+            "lo4": lambda f: min(f["s10_1"], f["s10_3"]),
+            "hi4": lambda f: max(f["s10_1"], f["s10_3"]),
         },
     ),
     "results-14": (  # docs/results.md
@@ -475,14 +510,22 @@ the attitudes. Write a filter's output as `E(t) q_true`: the fit absorbs the mea
 (mostly the heading offset a magnetometer's residual offset and axis misalignment cause)
 and the filter's lag, so the score measures only `E`'s spread about its mean. With the WB-3
 EKF the fast method under-reports the total error by {s2_5:.2f} deg (trial B) to {s2_13:.2f} deg (trial D)
-on average over 20 seeds, with VQF 9D by {s2_7:.2f}-{s2_15:.2f} deg (bench/results/sync_physics.md); held-out
+on average over 20 seeds, with VQF 9D by {lo0:.2f}-{hi0:.2f} deg (bench/results/sync_physics.md); held-out
 scoring (`--fit-on`) does not cure it (the mean is absorbed wherever it is fitted). `physics` and
-`rig` fit nothing to the output: the rig recovers the true error to {s3_16:.3f}-{s3_21:.3f} deg on trials A, C
-and D, physics to {s3_4:.3f}-{s3_6:.3f} deg on trial B (below).
+`rig` fit nothing to the output: the rig recovers the true error to {lo2:.3f}-{hi2:.3f} deg on trials A, C
+and D, physics to {lo4:.3f}-{hi4:.3f} deg on trial B (below).
 """,
         {
             "s2": ("sync_physics.md", r"""\| A \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\n\| A \| vqf9d \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\n\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\n\| B \| vqf9d \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\n\| C \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\n\| C \| vqf9d \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\n\| D \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\n\| D \| vqf9d \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / """),
             "s3": ("sync_physics.md", r"""\| A \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\n\| A \| vqf9d \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\n\| B \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\n\| B \| vqf9d \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\n\| C \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\n\| C \| vqf9d \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\n\| D \| wb3 \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [^\n]*\n\| D \| vqf9d \| ([\d.]+) / [-+][\d.]+ \| ([\d.]+) / [\s\S]*?\| A \| wb3 \| ([\d.]+) / [\s\S]*?\| A \| vqf9d \| ([\d.]+) / [\s\S]*?\| C \| wb3 \| ([\d.]+) / [\s\S]*?\| C \| vqf9d \| ([\d.]+) / [\s\S]*?\| D \| wb3 \| ([\d.]+) / [\s\S]*?\| D \| vqf9d \| ([\d.]+) / """),
+        },
+        {
+            "lo0": lambda f: min(f["s2_7"], f["s2_15"]),
+            "hi0": lambda f: max(f["s2_7"], f["s2_15"]),
+            "lo2": lambda f: min(f["s3_16"], f["s3_21"]),
+            "hi2": lambda f: max(f["s3_16"], f["s3_21"]),
+            "lo4": lambda f: min(f["s3_4"], f["s3_6"]),
+            "hi4": lambda f: max(f["s3_4"], f["s3_6"]),
         },
     ),
     "sync-2": (  # docs/sync.md
@@ -550,7 +593,7 @@ below the truth on {s4_8:.0f} of {s4_9:.0f} recordings of A-D; bench/results/hel
     ),
     "sync-4": (  # docs/sync.md
         r"""Against the goals: physics on trial B with the WB-3 EKF, {s19_0:.3f} deg, meets 0.1; the rig on A, C,
-D with the WB-3 EKF, {s19_1:.3f}-{s19_4:.3f} deg, meets 0.1, and its per-axis RMS lie within 0.3 deg of the
+D with the WB-3 EKF, {lo0:.3f}-{hi0:.3f} deg, meets 0.1, and its per-axis RMS lie within 0.3 deg of the
 true ones on {s19_2:.0f} % of (seed, axis), {s19_6:.2f} deg at worst (its vertical is measured on trial B, not taken
 as the level world's +z, and carries that measurement's 0.01 deg) (the fast method's are undefined: its
 single-axis split is open). The device frame is the gyro's (the orthonormal frame nearest its
@@ -558,13 +601,13 @@ axes; the WB-3 model's gyro is non-orthogonal about it) and physics measures it 
 polar decomposition of the gyro's linear model, which no spread of the motion over the axes
 biases (a Wahba fit, or an average with the magnetometer's frame, would). The InertiaCube3 with the rig is
 within {s20_4:.2f} deg of the truth on trial C and misses the 0.2 goal on A ({s20_0:.2f}) and D ({s20_8:.2f}), against
-the fast method's {s20_5:.2f}-{s20_9:.2f} under-report; its per-axis RMS lie within 0.3 deg on {s20_10:.0f}-{s20_6:.0f} % of (seed,
+the fast method's {lo2:.2f}-{hi2:.2f} under-report; its per-axis RMS lie within 0.3 deg on {lo4:.0f}-{hi4:.0f} % of (seed,
 axis), {s20_11:.1f} deg at worst. What is left is mostly its static heading error (about 1 deg, Table II)
 at the calibration trial's one rest orientation, which stays in `q_body`; fitting `q_body` on
-every sample instead takes part of its dynamic error. Physics on the single-axis trials ({s11_0:.2f}-{s11_15:.2f} deg) is flagged
+every sample instead takes part of its dynamic error. Physics on the single-axis trials ({lo6:.2f}-{hi6:.2f} deg) is flagged
 `field_axis_unobservable` and `tilt_not_identified` on every seed, and fails (`north_not_identified`: north's 1-sigma over
-2 deg; the flag `magnetic_field_unusable` in bench/results/sync_physics.md) on {s11_14:.0f}-{s11_2:.0f} of 20 seeds: a single axis leaves the field along it to the prior, and q_world is
-{s21_0:.1f}-{s21_1:.1f} deg off at p95; a rotation about a horizontal axis leaves the world's tilt to the level prior.
+2 deg; the flag `magnetic_field_unusable` in bench/results/sync_physics.md) on {lo8:.0f}-{hi8:.0f} of 20 seeds: a single axis leaves the field along it to the prior, and q_world is
+{lo10:.1f}-{hi10:.1f} deg off at p95; a rotation about a horizontal axis leaves the world's tilt to the level prior.
 """,
         {
             "s19": ("sync_physics.md", r"""\| B \| wb3 \| ([\d.]+) / [\s\S]*?## Rig calibration[\s\S]*?\| A \| wb3 \| ([\d.]+) / [^\n]*\| (\d+) % / undefined \| ([\d.]+) / undefined \|[\s\S]*?\| D \| wb3 \| ([\d.]+) / [^\n]*\| (\d+) % / undefined \| ([\d.]+) / undefined \|"""),
@@ -572,15 +615,29 @@ every sample instead takes part of its dynamic error. Physics on the single-axis
             "s11": ("sync_physics.md", r"""\| A \| wb3 \| ([\d.]+) / [^\n]*field_axis_unobservable \((\d+)\), magnetic_field_unusable \((\d+)\)[\s\S]*?\| A \| vqf9d \| ([\d.]+) / [^\n]*field_axis_unobservable \((\d+)\), magnetic_field_unusable \((\d+)\)[\s\S]*?\| C \| wb3 \| ([\d.]+) / [^\n]*field_axis_unobservable \((\d+)\), magnetic_field_unusable \((\d+)\)[\s\S]*?\| C \| vqf9d \| ([\d.]+) / [^\n]*field_axis_unobservable \((\d+)\), magnetic_field_unusable \((\d+)\)[\s\S]*?\| D \| wb3 \| ([\d.]+) / [^\n]*field_axis_unobservable \((\d+)\), magnetic_field_unusable \((\d+)\)[\s\S]*?\| D \| vqf9d \| ([\d.]+) / [^\n]*field_axis_unobservable \((\d+)\), magnetic_field_unusable \((\d+)\)"""),
             "s21": ("sync_physics.md", r"""\| A \| wb3 \|(?: [^|]*\|){5} ([\d.]+) / [\s\S]*?\| D \| wb3 \|(?: [^|]*\|){5} ([\d.]+) / """),
         },
+        {
+            "lo0": lambda f: min(f["s19_1"], f["s19_4"]),
+            "hi0": lambda f: max(f["s19_1"], f["s19_4"]),
+            "lo2": lambda f: min(f["s20_5"], f["s20_9"]),
+            "hi2": lambda f: max(f["s20_5"], f["s20_9"]),
+            "lo4": lambda f: min(f["s20_10"], f["s20_6"]),
+            "hi4": lambda f: max(f["s20_10"], f["s20_6"]),
+            "lo6": lambda f: min(f["s11_0"], f["s11_15"]),
+            "hi6": lambda f: max(f["s11_0"], f["s11_15"]),
+            "lo8": lambda f: min(f["s11_14"], f["s11_2"]),
+            "hi8": lambda f: max(f["s11_14"], f["s11_2"]),
+            "lo10": lambda f: min(f["s21_0"], f["s21_1"]),
+            "hi10": lambda f: max(f["s21_0"], f["s21_1"]),
+        },
     ),
     "sync-5": (  # docs/sync.md
         r"""Physics clock and rotations (WB-3 EKF; p95 over 20 seeds): offset at mid-recording {s6_18:.2f} ms on
 every trial (the clock is fitted with the gyro's linear model, so its gains and non-orthogonality
-do not leak into it), at most {s6_37:.2f} ms at device time 0; drift {s6_2:.1f}-{s6_38:.1f}
-ppm; `q_world` {s6_21:.2f} deg on trial B (goal 1 deg), {s6_3:.2f}-{s6_57:.2f} deg on the single-axis trials (flagged,
-and failed where north is not identified); `q_body` {s6_22:.2f} deg on trial B, {s6_40:.2f}-{s6_58:.2f} deg on the
-single-axis trials. Stated 1-sigma uncertainties cover the error on {s22_6:.0f}-{s22_9:.0f} % of seeds (offset),
-{s22_4:.0f}-{s22_7:.0f} % (q_world) and {s22_5:.0f} % (q_body on trial B; {s22_8:.0f}-{s22_2:.0f} % on the single-axis trials) against 68, 68
+do not leak into it), at most {s6_37:.2f} ms at device time 0; drift {lo0:.1f}-{hi0:.1f}
+ppm; `q_world` {s6_21:.2f} deg on trial B (goal 1 deg), {lo2:.2f}-{hi2:.2f} deg on the single-axis trials (flagged,
+and failed where north is not identified); `q_body` {s6_22:.2f} deg on trial B, {lo4:.2f}-{hi4:.2f} deg on the
+single-axis trials. Stated 1-sigma uncertainties cover the error on {lo6:.0f}-{hi6:.0f} % of seeds (offset),
+{lo8:.0f}-{hi8:.0f} % (q_world) and {s22_5:.0f} % (q_body on trial B; {lo10:.0f}-{hi10:.0f} % on the single-axis trials) against 68, 68
 and 61 % nominal. The offset's 1-sigma comes from the joint fit of the clock with the gyro's linear model, the
 residuals' correlation counted (a Newey-West sandwich): over the failure modes' 20 seeds it covers the error within 2 on
 {fp_0:.0f} % of the passing physics runs and {fr_0:.0f} % of the rig's (`bench/results/failure_modes.md`:
@@ -589,7 +646,7 @@ single-axis trials C and A it covers less ({pc_1:.0f} and {pa_1:.0f} % within 1)
 whole recording, and nothing the recording itself holds measures it. q_body's counts as a model error only the gyro fit's
 residual beyond the sensors' noise (its mean square less the one at rest, which the jackknife counts already): its median
 error is {s23_2:.2f} times q_body's 1-sigma, within 2 on {s23_1:.0f} % of the passing physics runs and {s23_4:.0f} % of the rig's. North's, which
-carries what the vertical leaves, is generous ({s23_3:.2f} times its 1-sigma): far below anything a score shows. Run time {s7_44:.2f}-{s7_8:.2f} s per device.
+carries what the vertical leaves, is generous ({s23_3:.2f} times its 1-sigma): far below anything a score shows. Run time {lo12:.2f}-{hi12:.2f} s per device.
 """,
         {
             "s6": ("sync_physics.md", r"""\| A \| wb3 \| [^|]*\| [^|]*\| ([\d.]+) / [\d.]+ \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) / [\d.]+ \| ([\d.]+) / [\d.]+ \| (\d+) % / (\d+) % / (\d+) % \|[^|]*\| ([\d.]+) \|[^\n]*\n\| A \| vqf9d \| [^|]*\| [^|]*\| ([\d.]+) / [\d.]+ \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) / [\d.]+ \| ([\d.]+) / [\d.]+ \| (\d+) % / (\d+) % / (\d+) % \|[^|]*\| ([\d.]+) \|[^\n]*\n\| B \| wb3 \| [^|]*\| [^|]*\| ([\d.]+) / [\d.]+ \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) / [\d.]+ \| ([\d.]+) / [\d.]+ \| (\d+) % / (\d+) % / (\d+) % \|[^|]*\| ([\d.]+) \|[^\n]*\n\| B \| vqf9d \| [^|]*\| [^|]*\| ([\d.]+) / [\d.]+ \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) / [\d.]+ \| ([\d.]+) / [\d.]+ \| (\d+) % / (\d+) % / (\d+) % \|[^|]*\| ([\d.]+) \|[^\n]*\n\| C \| wb3 \| [^|]*\| [^|]*\| ([\d.]+) / [\d.]+ \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) / [\d.]+ \| ([\d.]+) / [\d.]+ \| (\d+) % / (\d+) % / (\d+) % \|[^|]*\| ([\d.]+) \|[^\n]*\n\| C \| vqf9d \| [^|]*\| [^|]*\| ([\d.]+) / [\d.]+ \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) / [\d.]+ \| ([\d.]+) / [\d.]+ \| (\d+) % / (\d+) % / (\d+) % \|[^|]*\| ([\d.]+) \|[^\n]*\n\| D \| wb3 \| [^|]*\| [^|]*\| ([\d.]+) / [\d.]+ \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) / [\d.]+ \| ([\d.]+) / [\d.]+ \| (\d+) % / (\d+) % / (\d+) % \|[^|]*\| ([\d.]+) \|[^\n]*\n\| D \| vqf9d \| [^|]*\| [^|]*\| ([\d.]+) / [\d.]+ \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) / [\d.]+ \| ([\d.]+) / [\d.]+ \| (\d+) % / (\d+) % / (\d+) % \|[^|]*\| ([\d.]+) \|"""),
@@ -601,9 +658,25 @@ carries what the vertical leaves, is generous ({s23_3:.2f} times its 1-sigma): f
             "pc": ("sync_physics.md", r"""\| C \| wb3 \| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|(?:[^|]*\|){3} (\d+) % /"""),
             "pa": ("sync_physics.md", r"""\| A \| wb3 \| [^|]*\| [^|]*\| [^|]*\| ([\d.]+) \|(?:[^|]*\|){3} (\d+) % /"""),
         },
+        {
+            "lo0": lambda f: min(f["s6_2"], f["s6_38"]),
+            "hi0": lambda f: max(f["s6_2"], f["s6_38"]),
+            "lo2": lambda f: min(f["s6_3"], f["s6_57"]),
+            "hi2": lambda f: max(f["s6_3"], f["s6_57"]),
+            "lo4": lambda f: min(f["s6_40"], f["s6_58"]),
+            "hi4": lambda f: max(f["s6_40"], f["s6_58"]),
+            "lo6": lambda f: min(f["s22_6"], f["s22_9"]),
+            "hi6": lambda f: max(f["s22_6"], f["s22_9"]),
+            "lo8": lambda f: min(f["s22_4"], f["s22_7"]),
+            "hi8": lambda f: max(f["s22_4"], f["s22_7"]),
+            "lo10": lambda f: min(f["s22_8"], f["s22_2"]),
+            "hi10": lambda f: max(f["s22_8"], f["s22_2"]),
+            "lo12": lambda f: min(f["s7_44"], f["s7_8"]),
+            "hi12": lambda f: max(f["s7_44"], f["s7_8"]),
+        },
     ),
     "sync-6": (  # docs/sync.md
-        r"""Physics and the rig put the clock {s24_1:.2f}-{s24_0:.2f} ms from the files' synchronisation on every shipped
+        r"""Physics and the rig put the clock {lo0:.2f}-{hi0:.2f} ms from the files' synchronisation on every shipped
 trial, the same with every filter. That is not the IMU's own delay (an earlier version of this
 page said so). BROAD's optical attitude is a SLERP up-sampling of 120 Hz frames (its steps are
 constant inside each 1/120 s interval), synchronised by the authors with qmt's `syncOptImu`, whose
@@ -619,6 +692,10 @@ declared latency's to take out.
         {
             "s24": ("audit_broad.md", r"""\| 10_\w+ \| -([\d.]+) \+- [\d.]+ ms[\s\S]*?\| 30_\w+ \| -([\d.]+) \+- """),
         },
+        {
+            "lo0": lambda f: min(f["s24_1"], f["s24_0"]),
+            "hi0": lambda f: max(f["s24_1"], f["s24_0"]),
+        },
     ),
     "sync-7": (  # docs/sync.md
         r"""Reading a BROAD file says so (a `reference_clock` finding of the reference), and
@@ -633,11 +710,17 @@ of seconds is taken too; off by default; the JSON's `provenance.reference_delay_
     ),
     "sync-8": (  # docs/sync.md
         r"""Single-axis detection (the rotation axes' spread of the smoothed reference rates under 0.05):
-A, C, D flagged on {s30_0:.0f} of 20 seeds each (spread {s30_3:.4f}-{s30_4:.4f}), B on none ({s30_1:.2f}-{s30_2:.2f}); the rates are
+A, C, D flagged on {s30_0:.0f} of 20 seeds each (spread {lo0:.4f}-{hi0:.4f}), B on none ({lo2:.2f}-{hi2:.2f}); the rates are
 smoothed first because on the raw rates trial D's spread had once escaped the cut-off.
 """,
         {
             "s30": ("sync_physics.md", r"""\| A \| (\d+) of 20 \| [\d.]+ / [\d.]+ \|\n\| B \| 0 of 20 \| ([\d.]+) / ([\d.]+) \|\n\| C \| 20 of 20 \| ([\d.]+) / [\d.]+ \|\n\| D \| 20 of 20 \| [\d.]+ / ([\d.]+) \|"""),
+        },
+        {
+            "lo0": lambda f: min(f["s30_3"], f["s30_4"]),
+            "hi0": lambda f: max(f["s30_3"], f["s30_4"]),
+            "lo2": lambda f: min(f["s30_1"], f["s30_2"]),
+            "hi2": lambda f: max(f["s30_1"], f["s30_2"]),
         },
     ),
     "sync-9": (  # docs/sync.md
@@ -669,9 +752,9 @@ without a longer recording.
     "sync-11": (  # docs/sync.md
         r"""Speed (`python bench/speed_table.py`, bench/results/speed_table.md; docs/results.md's "Speed and
 scale" has every row): the fast method at most {s26_0:.2f} s per device on trial B with the InertiaCube3's
-timing and {s26_1:.2f} s at 200 Hz (the slowest of 20 seeds: `bench/sync_accuracy.py`), {s27_0:.2f}-{s27_1:.2f} s on a
-3-minute BROAD recording at 286 Hz (qmt's synchronisation and alignment take {s28_1:.0f}-{s28_0:.0f} s there:
-`bench/qmt_compare.py`), {s17_1:.2f}-{s17_0:.2f} s on an hour at 200 Hz (bench/results/hour.md); GA+DTW (500 x 200,
+timing and {s26_1:.2f} s at 200 Hz (the slowest of 20 seeds: `bench/sync_accuracy.py`), {lo0:.2f}-{hi0:.2f} s on a
+3-minute BROAD recording at 286 Hz (qmt's synchronisation and alignment take {lo2:.0f}-{hi2:.0f} s there:
+`bench/qmt_compare.py`), {lo4:.2f}-{hi4:.2f} s on an hour at 200 Hz (bench/results/hour.md); GA+DTW (500 x 200,
 50,500 evaluations) on trial A (10,001 samples) {s15_0:.1f} s with the default band of +-25 samples on a
 clean device (the true attitude plus 0.5 deg noise; on the trial's own devices, in the same run,
 {s31_0:.1f} s with the WB-3 EKF and {s31_1:.1f} s with the InertiaCube3), and {s16_0:.1f} s on BROAD 02 (3 minutes at 286 Hz, the fitness at 95 Hz); on trial A the DTW
@@ -690,6 +773,12 @@ cells; wall time, both cores).
         },
         {
             "ns": lambda f: f["ga_0"] * 1e9 / (50500 * 10001 * 51),
+            "lo0": lambda f: min(f["s27_0"], f["s27_1"]),
+            "hi0": lambda f: max(f["s27_0"], f["s27_1"]),
+            "lo2": lambda f: min(f["s28_1"], f["s28_0"]),
+            "hi2": lambda f: max(f["s28_1"], f["s28_0"]),
+            "lo4": lambda f: min(f["s17_1"], f["s17_0"]),
+            "hi4": lambda f: max(f["s17_1"], f["s17_0"]),
         },
     ),
     "sync-12": (  # docs/sync.md
