@@ -363,6 +363,8 @@ def test_a_tum_file_in_the_references_frame_scores_as_its_attitude_does(tmp_path
     enu, nwu = (read_stream(str(f), AttitudeSeries)[0] for f in (tum, csv))
     assert enu.parent.endswith("_enu") and nwu.parent.endswith("_nwu") and "# parent_frame: " + enu.parent in tum.read_text()
     expected = nwu.in_convention("enu")
+    named = nwu.in_convention("enu", parent="optical_world")  # as the score names it: after the reference
+    assert named.parent == "optical_world" and np.array_equal(named.q_wxyz, expected.q_wxyz)
     np.testing.assert_allclose(np.abs(np.einsum("ij,ij->i", enu.q_wxyz, expected.q_wxyz)), 1.0, atol=1e-9)
     np.testing.assert_allclose(rot.rotate(earth.q_between("enu", "nwu"), [1.0, 0.0, 0.0]), [0.0, 1.0, 0.0], atol=1e-12)
     traj = file_interface.read_tum_trajectory_file(str(tum))  # what evo reads is the ENU attitude

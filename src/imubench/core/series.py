@@ -258,16 +258,17 @@ class AttitudeSeries:
     def __len__(self) -> int:
         return len(self.t_s)
 
-    def in_convention(self, convention: str) -> AttitudeSeries:
+    def in_convention(self, convention: str, parent: str | None = None) -> AttitudeSeries:
         """This attitude (``q_earth_child`` of an earth frame its name gives the convention of: ``*_enu``, ``*_ned``,
         ``*_nwu``) with its earth frame in ``convention`` (the same up and north, other axes) and its parent renamed to
-        say so (``wb3ekf_nwu`` -> ``wb3ekf_enu``). A stated covariance is of the child frame's error: it stays."""
+        say so (``wb3ekf_nwu`` -> ``wb3ekf_enu``), or named ``parent``. A stated covariance is of the child frame's
+        error: it stays."""
         import dataclasses
 
         from imubench.core import earth
         from imubench.core.rotations import multiply
 
-        parent = earth.renamed(self.parent, convention)
+        parent = earth.renamed(self.parent, convention) if parent is None else parent
         q = multiply(earth.q_between(convention, earth.convention_of(self.parent)), self.q_wxyz)
         return dataclasses.replace(self, q_wxyz=q, parent=parent)
 

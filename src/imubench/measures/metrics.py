@@ -50,7 +50,6 @@ from imubench.measures.over_time import (
     heading_drift,
     in_motion,
     relative_errors_deg,
-    settling,
     window_pairs,
 )
 
@@ -325,13 +324,13 @@ class AttitudeErrors:
 
 def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None = None, *, t_s: ArrayLike | None = None,
                     windows: tuple[str, ...] = DEFAULT_WINDOWS, moving: ArrayLike | None = None,
-                    nees_values: ArrayLike | None = None, thresholds: Thresholds | None = None) -> AttitudeErrors:
+                    nees_values: ArrayLike | None = None, thresholds: Thresholds = Thresholds()) -> AttitudeErrors:
     """Both metric families over the samples where ``mask`` is true (all if ``None``); with the samples'
     times ``t_s`` (seconds), also the relative errors over ``windows``, the heading's drift rate and the
     errors at rest and in motion (:mod:`imubench.measures.over_time`; ``moving`` says which samples move, else
     :func:`~imubench.measures.over_time.in_motion` of these samples); with the per-sample NEES of the device's stated
     covariance (``nees_values``, (T,): :func:`nees`), its :func:`consistency`. ``thresholds``: the levels the settling
-    and the rest / motion split decide by (:class:`~imubench.measures.over_time.Thresholds`; None: its defaults).
+    and the rest / motion split decide by (:class:`~imubench.measures.over_time.Thresholds`).
 
     ``q_ref`` and ``q_dev`` are ``q_ab`` for the same frames and the same sample times,
     shape (T, 4).
@@ -361,11 +360,9 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         relative = tuple(RelativeErrors(w, len(i), ErrorStats.of(relative_errors_deg(ref, dev, i, j)))
                          for w in windows for i, j in (window_pairs(t, w),))
         drift = heading_drift(t, ref, dev)
-        th = Thresholds() if thresholds is None else thresholds
-        motion = in_motion(t, ref, threshold_rad_s=th.rest_rad_s) if moving is None else np.asarray(moving, dtype=bool)[sel]
+        motion = in_motion(t, ref, threshold_rad_s=thresholds.rest_rad_s) if moving is None else np.asarray(moving, dtype=bool)[sel]
         split = {k: (int(m.sum()), ErrorStats.of(total_deg[m])) for k, m in (("rest", ~motion), ("moving", motion))}
-        settled = settling(t, total_deg, threshold_deg=th.settle_deg, hold_s=th.hold_s, smooth_s=th.smooth_s,
-                           min_excursion_s=th.min_excursion_s)
+        settled = thresholds.settling(t, total_deg)
     consistent = None
     if nees_values is not None:
         values = np.asarray(nees_values, dtype=float)
@@ -389,7 +386,7 @@ def attitude_errors(q_ref: ArrayLike, q_dev: ArrayLike, mask: ArrayLike | None =
         moving=split["moving"],
         settling=settled,
         consistency=consistent,
-        rest_rad_s=REST_RATE_RAD_S if thresholds is None else thresholds.rest_rad_s,
+        rest_rad_s=thresholds.rest_rad_s,
     )
 
 

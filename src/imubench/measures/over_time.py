@@ -152,6 +152,11 @@ class Thresholds:
         if not self.smooth_s > 0 or not self.settle_deg > 0:
             raise ImubenchError("settle_deg and smooth_s: expected positive numbers", option="settle_deg" if not self.settle_deg > 0 else "smooth_s")
 
+    def settling(self, t_s: ArrayLike, error_deg: ArrayLike) -> Settling:
+        """:func:`settling` of ``error_deg`` at the times ``t_s`` by these levels."""
+        return settling(t_s, error_deg, threshold_deg=self.settle_deg, hold_s=self.hold_s, smooth_s=self.smooth_s,
+                        min_excursion_s=self.min_excursion_s)
+
 
 def in_motion(t_s: ArrayLike, q_ref: ArrayLike, *, threshold_rad_s: float = REST_RATE_RAD_S, smooth_s: float = 1.0) -> NDArray[np.bool_]:
     """Which samples are in motion: the reference's angular rate (the angle between consecutive attitudes over

@@ -132,7 +132,7 @@ def absolute_jobs(fit_reference: AttitudeSeries, estimated: Mapping[str, Attitud
 
 def absolute_scores(devices: dict, reference: AttitudeSeries, fits: Mapping[str, AbsoluteFit], attitudes: Mapping[str, AttitudeSeries],
                     mask: MaskSpec, max_interval_s: float, *, windows: tuple[str, ...] = DEFAULT_WINDOWS,
-                    thresholds: Thresholds | None = None) -> dict:
+                    thresholds: Thresholds = Thresholds()) -> dict:
     """Beside each fitted alignment, the device scored with one that takes nothing from its output (``fits``, from the jobs of
     :func:`absolute_jobs`: the rig's, else physics for a raw device); the fitted score is alignment-invariant,
     the absolute one is the error, and the mean rotation between the two aligned attitudes is the mean

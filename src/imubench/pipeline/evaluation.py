@@ -99,7 +99,7 @@ def evaluate(
     max_interval_s: float = DEFAULT_MAX_INTERVAL_S,
     mask_unhealthy: bool = False,
     windows: tuple[str, ...] = DEFAULT_WINDOWS,
-    thresholds: Thresholds | None = None,
+    thresholds: Thresholds = Thresholds(),
 ) -> ScoreResult:
     """Estimate, check, align and score every device of ``session``.
 
@@ -118,7 +118,7 @@ def evaluate(
         windows: the relative errors' windows (:func:`imubench.measures.over_time.window_pairs`: ``"100f"``
             samples, ``"1s"`` seconds).
         thresholds: the levels the settling (convergence, excursions) and the rest / motion split decide by
-            (:class:`~imubench.measures.over_time.Thresholds`; None: its defaults).
+            (:class:`~imubench.measures.over_time.Thresholds`).
 
     Returns:
         The :class:`~imubench.pipeline.score.ScoreResult`; with a truth, each device also holds its errors

@@ -31,7 +31,7 @@ from imubench.core.resample import slerp
 from imubench.core.series import AttitudeSeries
 from imubench.core.threads import in_threads, worth_threads
 from imubench.measures.metrics import AttitudeErrors, attitude_errors, broad_errors_rad
-from imubench.measures.over_time import DEFAULT_WINDOWS, Thresholds, in_motion, settling
+from imubench.measures.over_time import DEFAULT_WINDOWS, Thresholds, in_motion
 from imubench.sync import Alignment
 
 #: Version of the JSON result layout; bumped on any incompatible change.
@@ -438,7 +438,7 @@ def nees_at(recorded: AttitudeSeries, alignment: Alignment | None, samples: Scor
 def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval_s: float,
             windows: tuple[str, ...] = DEFAULT_WINDOWS, moving: NDArray[np.bool_] | None = None,
             recorded: AttitudeSeries | None = None, alignment: Alignment | None = None,
-            whole: AttitudeSeries | None = None, thresholds: Thresholds | None = None) -> tuple[AttitudeErrors, int, int, ScoredSamples]:
+            whole: AttitudeSeries | None = None, thresholds: Thresholds = Thresholds()) -> tuple[AttitudeErrors, int, int, ScoredSamples]:
     """``device`` (in the reference's frames and clock) scored on ``ref``'s samples; with the ``recorded`` device and its
     ``alignment``, the NEES of its stated covariance too. ``whole``, the reference before a mask chose ``ref``'s samples:
     the settling is of every sample the device covers there, so that its convergence counts from the device's first output
@@ -459,9 +459,7 @@ def _errors(ref: AttitudeSeries, device: AttitudeSeries, name: str, max_interval
     if whole is not None:
         covered = slerp(device, whole.t_s, max_interval_s=max_interval_s)
         total = np.degrees(broad_errors_rad(whole.q_wxyz[covered.keep], covered.series.q_wxyz).total)
-        th = Thresholds() if thresholds is None else thresholds
-        errors = dataclasses.replace(errors, settling=settling(whole.t_s[covered.keep], total, threshold_deg=th.settle_deg, hold_s=th.hold_s,
-                                                               smooth_s=th.smooth_s, min_excursion_s=th.min_excursion_s))
+        errors = dataclasses.replace(errors, settling=thresholds.settling(whole.t_s[covered.keep], total))
     return errors, res.n_outside, res.n_in_gaps, samples
 
 
@@ -477,8 +475,7 @@ def _same_earth(device: AttitudeSeries, reference: AttitudeSeries) -> tuple[Atti
                         "frames, or align them: the method fast or physics)")
     if ours is None or theirs is None or ours == theirs:
         return device, None
-    q = rot.multiply(earth.q_between(theirs, ours), device.q_wxyz)
-    converted = dataclasses.replace(device, q_wxyz=q, parent=reference.parent)
+    converted = device.in_convention(theirs, parent=reference.parent)
     angle = float(np.degrees(rot.angle(earth.q_between(theirs, ours))))
     return converted, f"{device.parent} -> {reference.parent}: the earth frame converted from {ours} to {theirs} ({angle:.0f} deg)"
 
@@ -495,7 +492,7 @@ def score(
     attribution: Sequence[str] = (),
     health: Sequence[Any] = (),
     windows: tuple[str, ...] = DEFAULT_WINDOWS,
-    thresholds: Thresholds | None = None,
+    thresholds: Thresholds = Thresholds(),
 ) -> ScoreResult:
     """Score each device against the reference.
 
@@ -517,7 +514,7 @@ def score(
         health: the data-health findings to carry into the result (:class:`imubench.health.Finding`).
         windows: the relative errors' windows (:func:`imubench.measures.over_time.window_pairs`).
         thresholds: the levels the settling and the rest / motion split decide by
-            (:class:`~imubench.measures.over_time.Thresholds`; None: its defaults).
+            (:class:`~imubench.measures.over_time.Thresholds`).
 
     Returns:
         A :class:`ScoreResult`; every device is scored on the masked reference samples it
@@ -535,7 +532,7 @@ def score(
     if not sel.any():
         raise ImubenchError(f"the mask {mask_name} selects no reference sample", source=reference.source)
     ref = reference.subset(sel)
-    moving_all = in_motion(reference.t_s, reference.q_wxyz, threshold_rad_s=(thresholds or Thresholds()).rest_rad_s)  # the samples file's too
+    moving_all = in_motion(reference.t_s, reference.q_wxyz, threshold_rad_s=thresholds.rest_rad_s)  # the samples file's too
     moving = moving_all[sel]
     whole = None if sel.all() else reference  # a filter's settling counts from its first output, whatever the mask
 

@@ -174,8 +174,7 @@ def _from_batch(label: str, folder: Path) -> list[Run]:
         method = str(row["method"])
         runs.append(Run(tag, recording, recording, str(row.get("device") or "-"), method, scoring_kind(method),
                         f"failed: {error}" if failed else "ok", None if failed else {"rmse": float(rmse)}, {}, None, source=str(file),
-                        heading_rmse=None if failed else _finite(row.get("heading_rmse_deg")),
-                        inclination_rmse=None if failed else _finite(row.get("inclination_rmse_deg"))))
+                        heading_rmse=_finite(row.get("heading_rmse_deg")), inclination_rmse=_finite(row.get("inclination_rmse_deg"))))
     return runs
 
 
