@@ -49,8 +49,12 @@ SLICES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
                   ("tests/test_sync_fast.py",)),
     "sync_physics": (("src/imubench/sync/physics/*", "src/imubench/sync/rig.py", "src/imubench/sync/calibrate.py"),
                      ("tests/test_sync_physics.py", "tests/test_score_sigma.py")),
-    "io": (("src/imubench/io/*",), ("tests/test_io_contract.py", "tests/test_io_corruption.py", "tests/test_mag_units.py",
-                                     "tests/test_epoch_clocks.py")),
+    # the readers' numeric parsing (issue 39): the formats' own readers and the WB-3's counts to SI units; not the file plumbing
+    # (files.py, manifest.py, parallel.py) nor the writers
+    "io": (tuple(f"src/imubench/io/{m}.py" for m in ("tables", "vicon_csv", "imu_csv", "attitude_csv", "ic3_log", "broad", "tum",
+                                                      "euroc", "c3d", "wb3_protocol", "can_log")),
+           ("tests/test_io_contract.py", "tests/test_io_corruption.py", "tests/test_mag_units.py", "tests/test_epoch_clocks.py",
+            "tests/test_wb3_protocol.py", "tests/test_wb3_can.py")),
 }
 STATUSES = ("killed", "survived", "no tests", "timeout", "suspicious", "segfault", "skipped")
 
