@@ -83,7 +83,9 @@ def footer(argv: list[str] | None = None) -> str:
 
 
 def write_result(path: Path, text: str) -> None:
-    """Write a Markdown result file, ending it with :func:`footer`."""
+    """Write a Markdown result file, ending it with :func:`footer`. A path inside the repository is written relative to
+    it (``data/broad/02_....hdf5``, not this machine's ``/home/.../data/broad/...``): a result says what was run, not where."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    text = text.replace(REPO.as_posix() + "/", "")
     path.write_text(text.rstrip("\n") + "\n\n" + footer() + "\n")

@@ -110,7 +110,7 @@ def run() -> dict:
                 rows.append(row)
                 print(f"{path.stem[:2]} {name:6s} {method:8s} {total:6.2f} ({total - base:+.2f}) {dev.status:6s} {row.get('failure', '')}",
                       flush=True)
-    return {"rows": rows, "rigs": {k: r.recording for k, r in rigs.items()}, "coverage": _coverage(rows)}
+    return {"rows": rows, "rigs": {k: Path(r.recording).name for k, r in rigs.items()}, "coverage": _coverage(rows)}
 
 
 def _coverage(rows) -> dict:

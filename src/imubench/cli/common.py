@@ -19,7 +19,7 @@ OPTION_FLAGS = {"estimator": "--filter NAME", "params": "--param", "fit_on": "--
                 "allow_outside": "--allow-outside",
                 "out": "--out", "mag_units": "--mag-units arbitrary",
                 "settle_deg": "--settle-deg", "hold_s": "--settle-hold", "min_excursion_s": "--min-excursion", "rest_rad_s": "--rest-rad-s",
-                "smooth_s": "--settle-deg"}
+                "smooth_s": "--settle-deg", "runs": "--runs PATTERN", "groups": "--group NAME=PATTERN"}
 
 
 def error_line(err: ImubenchError) -> str:

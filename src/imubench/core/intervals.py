@@ -15,3 +15,21 @@ def t_half_width(draws: np.ndarray, m: int, level: float) -> float:
     if m < 2:
         return 0.0
     return float(stdtrit(m - 1, 0.5 + level / 2.0) * np.std(draws, ddof=1) * np.sqrt(m / (m - 1)))
+
+
+def mean_t_interval(values: np.ndarray, level: float) -> tuple[float, float, float]:
+    """The mean of independent ``values`` (one per recording: the recordings are independent draws, where a recording's
+    samples are not) and its t interval (``n - 1`` degrees of freedom): ``(mean, low, high)``, the interval NaN with
+    fewer than two values.
+
+    >>> [round(v, 3) for v in mean_t_interval(np.array([1.0, 2.0, 3.0]), 0.95)]
+    [2.0, -0.484, 4.484]
+    """
+    from scipy.special import stdtrit
+
+    v = np.asarray(values, dtype=float)
+    mean = float(np.mean(v)) if len(v) else float("nan")
+    if len(v) < 2:
+        return mean, float("nan"), float("nan")
+    half = float(stdtrit(len(v) - 1, 0.5 + level / 2.0) * np.std(v, ddof=1) / np.sqrt(len(v)))
+    return mean, mean - half, mean + half

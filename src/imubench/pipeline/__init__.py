@@ -33,7 +33,8 @@ _FACE: dict[str, str] = {
     "AbsoluteScore": "imubench.pipeline.score", "CrossValidation": "imubench.pipeline.score",
     "per_sample_errors": "imubench.pipeline.score", "resolve_intervals": "imubench.pipeline.score",
     "DEFAULT_MAX_INTERVAL_S": "imubench.pipeline.score",
-    "group_of": "imubench.pipeline.groups",
+    "group_of": "imubench.pipeline.groups", "trial_groups": "imubench.pipeline.groups", "group_means": "imubench.pipeline.groups",
+    "BROAD_GROUPS": "imubench.pipeline.groups",
     # the measures a report computes from a result's samples
     "ErrorStats": "imubench.measures.metrics", "paired_block": "imubench.measures.metrics",
     "paired_rms_difference": "imubench.measures.metrics", "broad_errors_rad": "imubench.measures.metrics",

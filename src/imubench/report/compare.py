@@ -17,8 +17,9 @@ a fit absorbs the mean error the absolute score keeps.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -87,8 +88,9 @@ def _samples(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     cols = read_columns(path, SAMPLE_COLUMNS, "per-sample error file (of imubench score)")
     out = {}
     scored = np.asarray(cols["scored"], dtype=float) > 0
-    for name in dict.fromkeys(str(d) for d in cols["device"]):
-        sel = (cols["device"].astype(str) == name) & scored
+    devices = np.asarray(cols["device"]).astype(str)
+    for name in dict.fromkeys(devices.tolist()):
+        sel = (devices == name) & scored
         t, e = np.asarray(cols["t_s"][sel], dtype=float), np.asarray(cols["total_err_deg"][sel], dtype=float)
         if not np.all(np.isfinite(t)) or not np.all(np.isfinite(e)):
             raise ImubenchError(f"device {name!r}: a scored sample without a finite time or total error", source=path)
@@ -213,15 +215,34 @@ def load_runs(inputs: Sequence[tuple[str | None, Path]]) -> list[Run]:
     return runs
 
 
-def compare(runs: Sequence[Run], *, margin_deg: float = 0.05, level: float = 0.95, seed: int = 0) -> dict[str, Any]:
+def select_runs(runs: Sequence[Run], patterns: Sequence[str]) -> list[Run]:
+    """The runs whose label matches one of the shell ``patterns`` (``fnmatch``'s; all of them where there is none); an
+    error naming the labels where a pattern matches none."""
+    import fnmatch
+
+    if not patterns:
+        return list(runs)
+    labels = list(dict.fromkeys(r.label for r in runs))
+    unmatched = [p for p in patterns if not any(fnmatch.fnmatchcase(lab, p) for lab in labels)]
+    if unmatched:
+        raise ImubenchError(f"no run is named as {unmatched} (the runs: {labels})", option="runs")
+    return [r for r in runs if any(fnmatch.fnmatchcase(r.label, p) for p in patterns)]
+
+
+def compare(runs: Sequence[Run], *, margin_deg: float = 0.05, level: float = 0.95, seed: int = 0, component: str = "total",
+            groups: Mapping[str, Sequence[str]] | None = None) -> dict[str, Any]:
     """The comparison: per recording, every run's row and, for each run with per-sample errors, its paired test
-    against the first run of its kind with them (``baseline``)."""
-    groups: dict[str, dict[str, Any]] = {}
+    against the first run of its kind with them (``baseline``); across recordings, each run's ``component`` RMSE
+    aggregated and ranked (:func:`imubench.report.aggregate.aggregate`, ``groups``: groups of one's own, group ->
+    shell patterns on a recording's name)."""
+    from imubench.report.aggregate import aggregate
+
+    by_recording: dict[str, dict[str, Any]] = {}
     for r in runs:
-        g = groups.setdefault(r.key, {"recording": r.recording, "runs": [], "tests": []})
+        g = by_recording.setdefault(r.key, {"recording": r.recording, "runs": [], "tests": []})
         g["runs"].append(r)
     out = []
-    for g in groups.values():
+    for g in by_recording.values():
         rows = []
         baselines: dict[str, Run] = {}
         for r in g["runs"]:
@@ -242,7 +263,8 @@ def compare(runs: Sequence[Run], *, margin_deg: float = 0.05, level: float = 0.9
                         row["test"] = {"baseline": base.label, **d.as_dict(), "verdict": verdict}
             rows.append(row)
         out.append({"recording": g["recording"], "rows": rows})
-    return {"schema": "imubench-compare", "schema_version": 1, "margin_deg": margin_deg, "level": level, "recordings": out}
+    return {"schema": "imubench-compare", "schema_version": 1, "margin_deg": margin_deg, "level": level, "recordings": out,
+            "aggregates": aggregate(runs, component=component, margin_deg=margin_deg, level=level, patterns=groups)}
 
 
 def _windows(doc: dict[str, Any]) -> list[str]:
@@ -292,6 +314,9 @@ def markdown(doc: dict[str, Any]) -> str:
              f"the interval lies inside +-{doc['margin_deg']:g} deg; "
              "\"undecided\": it holds 0 and reaches beyond that. Fitted scores absorb the mean error an absolute score keeps: "
              "they are in separate tables and never compared with each other.", ""]
+    from imubench.report.aggregate import markdown as aggregate_markdown
+
+    lines += aggregate_markdown(doc.get("aggregates") or [], KINDS, doc["level"])
     for rec in doc["recordings"]:
         for kind, name in KINDS.items():
             rows = [r for r in rec["rows"] if r["kind"] == kind]
@@ -348,7 +373,8 @@ def latex(doc: dict[str, Any]) -> str:
 def draw(runs: Sequence[Run], recording: str, path_stem: Path, *, overwrite: bool) -> list[Path]:
     """One figure of a recording's runs with per-sample errors: the total error over time, box plots of the
     per-sample errors and their empirical CDF (log axis: the tail shows); runs with the same errors are drawn
-    once, under their names joined by "=". PNG and PDF."""
+    once, under their names joined by "="; the kinds of scoring told apart by the line (fitted solid, absolute
+    dashed, as given dotted) and the box's hatch. PNG and PDF."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -367,24 +393,30 @@ def draw(runs: Sequence[Run], recording: str, path_stem: Path, *, overwrite: boo
         return []
     mine = [r for _, r in shown]
     names = [name for name, _ in shown]
-    colours = plt.get_cmap("tab10").colors
+    colours = plt.get_cmap("tab10" if len(mine) <= 10 else "tab20").colors
+    styles = {"fitted": "-", "absolute": "--", "given": ":", "truth": "-."}  # the kinds told apart by the line, not the colour
+    hatches = {"fitted": "", "absolute": "//", "given": "..", "truth": "xx"}
     fig = plt.figure(figsize=(11, 7.5), layout="constrained")
     grid = fig.add_gridspec(2, 2, height_ratios=(1.0, 1.1))
     ax_t, ax_box, ax_cdf = fig.add_subplot(grid[0, :]), fig.add_subplot(grid[1, 0]), fig.add_subplot(grid[1, 1])
     for k, r in enumerate(mine):
         c = colours[k % len(colours)]
-        t, e = r.t_s, r.errors_deg
-        holes = np.flatnonzero(np.diff(t) > 3.0 * np.median(np.diff(t))) + 1 if len(t) > 2 else np.array([], dtype=int)
-        ax_t.plot(np.insert(t, holes, np.nan), np.insert(e, holes, np.nan), lw=0.7, color=c, label=f"{names[k]}, {r.scoring}")
+        t, e = _envelope(r.t_s, r.errors_deg)
+        holes = np.flatnonzero(np.diff(t) > 3.0 * np.median(np.diff(r.t_s))) + 1 if len(t) > 2 else np.array([], dtype=int)
+        ax_t.plot(np.insert(t, holes, np.nan), np.insert(e, holes, np.nan), lw=0.7, color=c, ls=styles[r.kind],
+                  label=f"{names[k]}, {r.scoring}")
         e = np.sort(r.errors_deg)
-        ax_cdf.plot(e, np.arange(1, len(e) + 1) / len(e), color=c, lw=1.3)
+        at = np.unique(np.linspace(0, len(e) - 1, min(len(e), 2000)).round().astype(int))  # 2,000 points draw the curve
+        ax_cdf.plot(e[at], (at + 1) / len(e), color=c, lw=1.3, ls=styles[r.kind])
     ax_t.set(xlabel="reference time [s] (breaks: unscored spans)", ylabel="total error [deg]", title=f"{recording}: total error over time")
-    ax_t.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    # the legend under the panel, in columns: at its side, seven runs' names took a third of the width
+    ax_t.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), fontsize=8, frameon=False, ncols=min(len(mine), 3))
     box = ax_box.boxplot([r.errors_deg for r in mine], whis=(5, 95), showfliers=False, patch_artist=True, widths=0.6,
                          medianprops={"color": "black"})
     for k, patch in enumerate(box["boxes"]):
-        patch.set(facecolor=colours[k % len(colours)], alpha=0.5)
-    ax_box.set_xticks(range(1, len(mine) + 1), names, rotation=20, ha="right", fontsize=8)
+        patch.set(facecolor=colours[k % len(colours)], alpha=0.5, hatch=hatches[mine[k].kind])
+    # names wrapped under their box, not slanted: a long merged name ran off the figure's left edge
+    ax_box.set_xticks(range(1, len(mine) + 1), [_wrap(n, max(8, 60 // len(mine))) for n in names], fontsize=7)
     ax_box.set(ylabel="total error [deg]", title="per-sample errors")
     ax_box.set_xlabel("box: quartiles and median; whiskers: 5th and 95th percentiles", fontsize=8)
     ax_cdf.set_xscale("log")
@@ -395,9 +427,37 @@ def draw(runs: Sequence[Run], recording: str, path_stem: Path, *, overwrite: boo
     return written
 
 
+def _envelope(t: np.ndarray, e: np.ndarray, bins: int = 1500) -> tuple[np.ndarray, np.ndarray]:
+    """A long series as its least and largest value in each of ``bins`` runs of samples, in time order: what a
+    panel's pixels show of it, every peak kept, drawn in a fraction of the time (a 3-minute recording at 286 Hz is
+    50,000 samples per run)."""
+    if len(t) <= 2 * bins:
+        return t, e
+    edges = np.linspace(0, len(t), bins + 1).astype(int)
+    i_lo = np.array([a + int(np.argmin(e[a:b])) for a, b in itertools.pairwise(edges)])
+    i_hi = np.array([a + int(np.argmax(e[a:b])) for a, b in itertools.pairwise(edges)])
+    idx = np.stack([np.minimum(i_lo, i_hi), np.maximum(i_lo, i_hi)], axis=1).ravel()  # each run's two, in time order
+    return t[idx], e[idx]
+
+
+def _wrap(name: str, width: int) -> str:
+    """``name`` on lines of about ``width`` characters, broken after a space, an underscore or a hyphen (a run's name is
+    often one long word of underscores), never inside a word."""
+    import re
+
+    lines, line = [], ""
+    for piece in re.findall(r"[^ _-]+[ _-]*|[ _-]+", name):
+        if line and len(line) + len(piece.rstrip()) > width:
+            lines.append(line.rstrip())
+            line = ""
+        line += piece
+    return "\n".join([*lines, line.rstrip()])
+
+
 def write_outputs(doc: dict[str, Any], runs: Sequence[Run], out: Path, *, overwrite: bool) -> list[Path]:
-    """``compare.md``, ``compare.csv``, ``compare.tex``, ``compare.json`` and a figure per recording
-    (``figures/<recording>.png|pdf``) in the folder ``out``, written into a fresh folder that replaces ``out``
+    """``compare.md``, ``compare.csv``, ``compare.tex``, ``compare.json``, a figure per recording
+    (``figures/<recording>.png|pdf``) and, across recordings, ``aggregate.csv`` and a bar chart per kind of scoring
+    (``figures/aggregate_<kind>.png|pdf``) in the folder ``out``, written into a fresh folder that replaces ``out``
     when complete (an existing ``out`` needs ``overwrite`` and a compare.json)."""
     import re
 
@@ -410,7 +470,15 @@ def write_outputs(doc: dict[str, Any], runs: Sequence[Run], out: Path, *, overwr
         write_text(latex(doc), tmp / "compare.tex")
         write_json(doc, tmp / "compare.json")
         (tmp / "figures").mkdir()
+        from imubench.report import aggregate
+
+        if doc.get("aggregates"):
+            header, rows = aggregate.table(doc["aggregates"])
+            write_csv(rows, tmp / "aggregate.csv", header=header)
         figures = []
+        for agg in doc.get("aggregates") or []:
+            title = f"{KINDS[agg['kind']]} scores over {len(agg['recordings'])} recordings: mean {agg['component']} RMSE per group"
+            figures += aggregate.draw(agg, title, tmp / "figures" / f"aggregate_{agg['kind']}", overwrite=False)
         for rec in doc["recordings"]:
             stem = re.sub(r"[^A-Za-z0-9._-]+", "_", rec["recording"]).strip("_") or "recording"
             figures += draw([r for r in runs if r.recording == rec["recording"]], rec["recording"], tmp / "figures" / stem, overwrite=False)
