@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from imubench.core.intervals import mean_t_interval
-from imubench.pipeline.groups import group_means, trial_groups
+from imubench.pipeline import group_means, trial_groups
 
 #: The error an aggregate and its ranking are on: BROAD's total, heading and inclination RMSE.
 COMPONENTS = ("total", "heading", "inclination")
