@@ -3,6 +3,7 @@
 import json
 import re
 
+import numpy as np
 import pandas as pd
 import pytest
 from conftest import REPO
@@ -176,9 +177,10 @@ def test_a_tuning_scored_as_broad_evaluates_gives_each_trials_own_score(tmp_path
     trial is what `imubench score --method none --mask movement` gives it, to 1e-6 deg."""
     from imubench.pipeline import evaluate, load_session
 
-    trial = BROAD / "02_undisturbed_slow_rotation_B.hdf5"
+    trial, other = BROAD / "02_undisturbed_slow_rotation_B.hdf5", BROAD / "10_undisturbed_slow_translation_A.hdf5"
     config = tmp_path / "tune.toml"
-    config.write_text(f'estimator = "vqf9d"\nrecordings = ["{trial}"]\nmethod = "none"\nmask = "movement"\n[grid]\ntauAcc = [1.0, 5.0]\n')
+    config.write_text(f'estimator = "vqf9d"\nrecordings = ["{trial}", "{other}"]\nmethod = "none"\nmask = "movement"\n[grid]\n'
+                      'tauAcc = [1.0, 5.0]\n')
     out = tmp_path / "out"
     assert main(["-q", "tune", str(config), "--out", str(out)]) == 0
     result = json.loads((out / "tune.json").read_text())
@@ -186,7 +188,15 @@ def test_a_tuning_scored_as_broad_evaluates_gives_each_trials_own_score(tmp_path
     session = load_session(reference=f"{trial}#optical", devices=[("imu", f"{trial}#imu")], raw=True)
     for point in result["points"]:
         expected = evaluate(session, method="none", estimator="vqf9d", params=point["params"], mask="movement").devices["imu"]
-        assert point["mean_deg"] == pytest.approx(expected.errors.total_rmse_deg, abs=1e-6), point["label"]
+        assert point["errors_deg"][trial.name] == pytest.approx(expected.errors.total_rmse_deg, abs=1e-6), point["label"]
+        assert point["mean_deg"] == pytest.approx(np.mean(list(point["errors_deg"].values())))
+    # BROAD's group means at the TAGP: 02 is the rotation group, 10 the translation one, both undisturbed and slow
+    groups, tagp = result["groups"]["tagp"], result["tagp"]["errors_deg"]
+    assert groups["rotation"] == {"mean": pytest.approx(tagp[trial.name]), "n": 1}
+    assert groups["translation"] == {"mean": pytest.approx(tagp[other.name]), "n": 1}
+    assert groups["slow"] == {"mean": pytest.approx(result["tagp"]["mean_deg"]), "n": 2} and "fast" not in groups
+    assert result["groups"]["minimum"]["rotation"]["mean"] == pytest.approx(min(p["errors_deg"][trial.name] for p in result["points"]))
+    assert f"| rotation | 1 | {tagp[trial.name]:.3f} |" in (out / "tune.md").read_text()
     # two points 0.0x deg apart: the 0.5 deg margin holds both, and the report says it tells nothing
     assert result["spread_deg"] < 0.5 and not result["region_informative"]
     assert "the margin holds every point: it says nothing here" in (out / "tune.md").read_text()

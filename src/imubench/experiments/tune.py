@@ -344,12 +344,20 @@ def analyse(config: TuneConfig, table: Any) -> dict[str, Any]:
                 if name in p["params"] and (config.space or all(p["params"].get(k) == v for k, v in others.items()))]
         slices[name] = [{"value": v, "mean_deg": m, "errors_deg": e} for v, m, e in sorted(line, key=lambda x: x[0])]
     defaults = next(p for p in points if p["label"] == DEFAULTS)
+    # BROAD's group means (its getAveragedRmseValues): each group of recordings' mean error at the TAGP, at the defaults,
+    # and of each recording's least error over the grid
+    from imubench.pipeline import group_means
+
+    minimum = {r: min(p["errors_deg"][r] for p in points if r in p["errors_deg"]) for r in recordings}
+    groups = {"tagp": group_means({r: tagp["errors_deg"][r] for r in recordings}),
+              "defaults": group_means({r: defaults["errors_deg"][r] for r in recordings if r in defaults["errors_deg"]}),
+              "minimum": group_means(minimum)}
     return {"schema": "imubench-tune", "schema_version": 1, "estimator": config.estimator, "method": config.method,
             "recordings_scored_by": {"simulated trials": "truth (nothing fitted)", "recordings": f"{config.method} ({scoring_kind(config.method)})"
                                                                               + (f", over the mask {config.mask}" if config.mask else "")},
             "fitted_warning": scoring_kind(config.method) == "fitted", "margin_deg": config.margin_deg, "recordings": recordings,
             "points": points, "tagp": tagp, "defaults": defaults, "best_per_recording": best, "region": [p["label"] for p in region],
-            "region_ranges": ranges, "spread_deg": spread, "region_informative": len(region) < len(scored), "slices": slices, "slices_held": not config.space, "failures": failures, "unscored_recordings": unscored,
+            "region_ranges": ranges, "spread_deg": spread, "region_informative": len(region) < len(scored), "groups": groups, "slices": slices, "slices_held": not config.space, "failures": failures, "unscored_recordings": unscored,
             "search": ({"sampler": "optuna TPE (constant liar)", **dict(config.search), "space": dict(config.space)} if config.space else None)}
 
 
@@ -376,6 +384,14 @@ def markdown(result: dict[str, Any]) -> str:
         d = defaults["errors_deg"].get(r)
         d_text = "-" if d is None else f"{d:.3f}"
         lines.append(f"| {r} | {tagp['errors_deg'][r]:.3f} | {d_text} | {best['label']} | {best['errors_deg'][r]:.3f} |")
+    groups = result.get("groups") or {}
+    if len(groups.get("tagp", {})) > 1:  # recordings named in BROAD's scheme: its group means
+        lines += ["", "BROAD's group means (each group's recordings weighing alike; minimum: each recording's least error over "
+                  "the grid, averaged):", "", "| group | recordings | TAGP | defaults | minimum |", "| --- | --- | --- | --- | --- |"]
+        for g, v in groups["tagp"].items():
+            d = groups["defaults"].get(g)
+            d_text = "-" if d is None or d["n"] != v["n"] else f"{d['mean']:.3f}"
+            lines.append(f"| {g} | {v['n']} | {v['mean']:.3f} | {d_text} | {groups['minimum'][g]['mean']:.3f} |")
     n_scored = sum(p["mean_deg"] is not None for p in result["points"])
     lines += ["", f"Within {result['margin_deg']:g} deg of the TAGP's mean: {len(result['region'])} of {n_scored} points, whose "
               f"means span {result['spread_deg']:.3f} deg above the TAGP's"
