@@ -20,6 +20,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -56,7 +57,7 @@ SLICES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
            ("tests/test_io_contract.py", "tests/test_io_corruption.py", "tests/test_mag_units.py", "tests/test_epoch_clocks.py",
             "tests/test_wb3_protocol.py", "tests/test_wb3_can.py")),
 }
-STATUSES = ("killed", "survived", "no tests", "timeout", "suspicious", "segfault", "skipped")
+STATUSES = ("killed", "survived", "no tests", "timeout", "suspicious", "segfault", "skipped", "not checked")
 
 
 def equivalent() -> dict[str, str]:
@@ -71,16 +72,14 @@ def module_of(mutant: str) -> str:
     return re.split(r"\.x[_ǁ]", mutant, maxsplit=1)[0]
 
 
-def run_slice(name: str, children: int) -> tuple[dict[str, dict[str, int]], list[str], str]:
+def run_slice(name: str, children: int, budget_s: float | None = None) -> tuple[dict[str, dict[str, int]], list[str], str]:
     """One slice in a fresh clone of HEAD: per module, the count of each status (and ``equivalent``); the mutants not
-    killed, ``NAME: status`` (what a test is missing, or what ``mutation_equivalent.toml`` should explain); the commit."""
+    killed, ``NAME: status`` (what a test is missing, or what ``mutation_equivalent.toml`` should explain); the commit.
+    With ``budget_s``, mutmut is stopped after that long and what it checked is counted (``not checked`` for the rest)."""
     modules, tests = SLICES[name]
-    equiv = equivalent()
     with tempfile.TemporaryDirectory(prefix=f"mutation-{name}-") as tmp:
         work = Path(tmp) / "repo"
         subprocess.run(["git", "clone", "-q", str(REPO), str(work)], check=True)
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=work, capture_output=True, text=True,
-                                check=True).stdout.strip()
         pyproject = work / "pyproject.toml"
         text = pyproject.read_text()
         text += "only_mutate = " + json.dumps(list(modules)) + "\n"
@@ -88,11 +87,31 @@ def run_slice(name: str, children: int) -> tuple[dict[str, dict[str, int]], list
         # runner, which then cannot find its configuration (the batch's own tests run in the default suite)
         text += "pytest_add_cli_args_test_selection = " + json.dumps([*tests, "-k", "not batch"]) + "\n"
         pyproject.write_text(text)
-        mutmut = shutil.which("mutmut", path=str(Path(sys.executable).parent)) or "mutmut"
         env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "numba")}
-        subprocess.run([mutmut, "run", "--max-children", str(children)], cwd=work, env=env, check=True,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        listing = subprocess.run([mutmut, "results", "--all", "true"], cwd=work, env=env, check=True, capture_output=True, text=True).stdout
+        proc = subprocess.Popen([_mutmut(), "run", "--max-children", str(children)], cwd=work, env=env,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        try:
+            proc.wait(timeout=budget_s)
+        except subprocess.TimeoutExpired:  # the budget spent: stop mutmut and its children, count what it checked
+            os.killpg(proc.pid, signal.SIGTERM)
+            proc.wait()
+        else:
+            if proc.returncode:
+                raise subprocess.CalledProcessError(proc.returncode, "mutmut run")
+        return collect(work, env)
+
+
+def _mutmut() -> str:
+    return shutil.which("mutmut", path=str(Path(sys.executable).parent)) or "mutmut"
+
+
+def collect(work: Path, env: dict[str, str] | None = None) -> tuple[dict[str, dict[str, int]], list[str], str]:
+    """What mutmut found in its work tree ``work`` (a run finished or stopped: a mutant it did not reach is
+    ``not checked``): per module the count of each status, the mutants not killed, the tree's commit."""
+    equiv = equivalent()
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=work, capture_output=True, text=True, check=True).stdout.strip()
+    listing = subprocess.run([_mutmut(), "results", "--all", "true"], cwd=work, env=env or dict(os.environ), check=True,
+                             capture_output=True, text=True).stdout
     out: dict[str, dict[str, int]] = {}
     alive: list[str] = []
     for line in listing.splitlines():
@@ -104,14 +123,14 @@ def run_slice(name: str, children: int) -> tuple[dict[str, dict[str, int]], list
             counts["equivalent"] += 1
         elif status in counts:
             counts[status] += 1
-        if status not in ("killed", "timeout") and mutant not in equiv:
+        if status not in ("killed", "timeout", "not checked") and mutant not in equiv:
             alive.append(f"{mutant}: {status}")
     return out, alive, commit
 
 
 def score(counts: dict[str, int]) -> tuple[int, int]:
     """(killed, non-equivalent mutants): a timeout counts as killed (the mutant hung the tests)."""
-    total = sum(v for k, v in counts.items() if k not in ("equivalent", "skipped"))
+    total = sum(v for k, v in counts.items() if k not in ("equivalent", "skipped", "not checked"))
     return counts["killed"] + counts["timeout"], total
 
 
@@ -133,9 +152,12 @@ def markdown(state: dict) -> str:
             killed, total = score(counts)
             for k, v in counts.items():
                 everything[k] += v
+            unchecked = counts.get("not checked", 0)
+            partial = f" (partial: {unchecked} of {total + unchecked + counts['equivalent']} not reached in the time given)" if unchecked else ""
             lines.append(f"| {name} | `{module}` | {killed} | {counts['survived']} | {counts['no tests']} | {counts['equivalent']} | "
-                         f"{killed / total:.0%} | {run['commit']}, {run['seconds']:.0f} s |" if total else
-                         f"| {name} | `{module}` | 0 | 0 | 0 | {counts['equivalent']} | - | {run['commit']} |")
+                         f"{killed / total:.0%}{partial} | {run['commit']}, {run['seconds']:.0f} s |" if total else
+                         f"| {name} | `{module}` | 0 | 0 | 0 | {counts['equivalent']} | not reached ({counts.get('not checked', 0)} "
+                         f"mutants) | {run['commit']} |")
     killed, total = score(everything)
     if total:
         lines += ["", f"Over the slices run: {killed} of {total} non-equivalent mutants killed ({killed / total:.1%}); "
@@ -149,7 +171,20 @@ def main() -> None:
     ap.add_argument("--list", action="store_true")
     ap.add_argument("--children", type=int, default=os.cpu_count() or 2, help="mutmut's parallel test runs")
     ap.add_argument("--render", action="store_true", help="write mutation.md again from mutation.json (the slices run so far)")
+    ap.add_argument("--budget", type=float, metavar="SECONDS",
+                    help="stop each slice's mutmut after this long and count what it checked (the rest: not checked)")
+    ap.add_argument("--collect", type=Path, metavar="DIR",
+                    help="count what a stopped run's mutmut work tree DIR checked, as the one --slice's result (SECONDS: --budget)")
     args = ap.parse_args()
+    if args.collect:
+        if len(args.slice) != 1 or args.slice[0] not in SLICES:
+            raise SystemExit("--collect DIR needs the one --slice it ran")
+        state = json.loads(STATE.read_text()) if STATE.exists() else {}
+        modules, alive, commit = collect(args.collect)
+        state[args.slice[0]] = {"commit": commit, "seconds": args.budget or float("nan"), "modules": modules, "not_killed": alive}
+        STATE.write_text(json.dumps(state, indent=1, sort_keys=True) + "\n")
+        write_result(RESULTS, markdown(state))
+        return
     if args.render:
         write_result(RESULTS, markdown(json.loads(STATE.read_text())))
         return
@@ -164,7 +199,7 @@ def main() -> None:
     state = json.loads(STATE.read_text()) if STATE.exists() else {}
     for name in names:
         start = time.perf_counter()
-        modules, alive, commit = run_slice(name, args.children)
+        modules, alive, commit = run_slice(name, args.children, args.budget)
         state[name] = {"commit": commit, "seconds": time.perf_counter() - start, "modules": modules, "not_killed": alive}
         STATE.write_text(json.dumps(state, indent=1, sort_keys=True) + "\n")
         write_result(RESULTS, markdown(state))  # after each slice: a long run stopped keeps what it measured
