@@ -3,8 +3,8 @@
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
-from imubench.io import broad
+from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries, Recording
+from imubench.io import broad, repoimu
 
 N = 40
 
@@ -61,6 +61,13 @@ def broad_pair(seed=4):
     return i, opt
 
 
+def repoimu_pair(seed=6):
+    """A raw IMU and a reference attitude on the same stamps, as a RepoIMU trial holds them."""
+    i = imu(seed)
+    q = Rotation.random(len(i.t_s), random_state=np.random.default_rng(seed)).as_quat(scalar_first=True)
+    return i, AttitudeSeries(i.t_s, q, "repoimu_world", "repoimu_stick")
+
+
 def write_example(fmt, path):
     """Write a valid file of format ``fmt`` at ``path``; returns what was written."""
     from imubench import io
@@ -73,6 +80,10 @@ def write_example(fmt, path):
         return write_bag(imu(), path)
     if fmt == "euroc":
         return write_euroc(imu(mag=False), path)
+    if fmt == "repoimu":
+        pair = repoimu_pair()
+        repoimu.write(Recording({"vicon": pair[1], "imu": pair[0]}), path)
+        return pair
     series = {"attitude-csv": attitude(), "imu-csv": imu(), "ic3-log": attitude(irregular=True, gaps=False),
               "vicon-csv": markers(), "c3d": markers(), "wb3-can": wb3_imu(), "tum": attitude(gaps=False)}[fmt]
     io.write(series, path, format=fmt)
@@ -162,6 +173,7 @@ def write_euroc(series, path):
 
 
 SUFFIX = {"attitude-csv": ".csv", "imu-csv": ".csv", "ic3-log": ".ic3.csv", "vicon-csv": ".csv", "c3d": ".c3d",
-          "broad-hdf5": ".hdf5", "wb3-can": ".can.csv", "tum": ".tum", "ros-bag": ".bag", "euroc": ""}
+          "broad-hdf5": ".hdf5", "wb3-can": ".can.csv", "tum": ".tum", "ros-bag": ".bag", "euroc": "",
+          "repoimu": ".csv"}
 #: Formats whose example is a folder, not a file (the byte-level corruption tests leave them out).
 FOLDERS = {"euroc"}

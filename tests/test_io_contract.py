@@ -34,6 +34,19 @@ def test_round_trip(fmt, tmp_path):
         np.testing.assert_array_equal(opt_out.masks["movement"], opt_in.masks["movement"])
         assert "CC BY 4.0" in rec.metadata["attribution"]
         return
+    if fmt == "repoimu":  # two streams on one clock; the magnetometer is in arbitrary units: its direction is kept
+        imu_in, opt_in = written
+        imu_out, opt_out = rec.streams["imu"], rec.streams["vicon"]
+        np.testing.assert_array_equal(imu_out.gyr_rad_s, imu_in.gyr_rad_s)
+        np.testing.assert_array_equal(imu_out.acc_m_s2, imu_in.acc_m_s2)
+        unit = np.linalg.norm(imu_in.mag_uT, axis=1, keepdims=True)
+        np.testing.assert_allclose(imu_out.mag_uT / np.linalg.norm(imu_out.mag_uT, axis=1, keepdims=True), imu_in.mag_uT / unit,
+                                   rtol=0, atol=1e-12)
+        assert imu_out.mag_units == "nominal" and imu_out.clock == opt_out.clock == "repoimu"
+        np.testing.assert_array_equal(opt_out.t_s, opt_in.t_s)
+        assert rot.angle_between(opt_out.q_wxyz, opt_in.q_wxyz).max() < 1e-9
+        assert (opt_out.parent, opt_out.child) == (opt_in.parent, opt_in.child) and "RepoIMU" in rec.metadata["attribution"]
+        return
     out = next(iter(rec.streams.values()))
     assert type(out) is type(written)
     np.testing.assert_allclose(out.t_s, written.t_s, rtol=0, atol=1e-12)

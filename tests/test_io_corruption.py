@@ -84,7 +84,10 @@ def _rows(recording) -> dict[float, tuple]:
             q = np.where(s.q_wxyz[:, :1] < 0, -s.q_wxyz, s.q_wxyz)
             values = q
         elif isinstance(s, ImuSeries):
-            values = np.column_stack([s.gyr_rad_s, s.acc_m_s2] + ([s.mag_uT] if s.mag_uT is not None else []))
+            mag = s.mag_uT
+            if mag is not None and s.mag_units == "nominal":  # arbitrary units, scaled by the file's median norm: the
+                mag = mag / np.linalg.norm(mag, axis=1, keepdims=True)  # direction is each row's own, the scale the file's
+            values = np.column_stack([s.gyr_rad_s, s.acc_m_s2] + ([mag] if mag is not None else []))
         else:
             values = s.positions_m.reshape(len(s.t_s), -1)
         for t, v in zip(s.t_s, np.round(np.nan_to_num(values, nan=1e9), 9)):

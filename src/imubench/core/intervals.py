@@ -33,3 +33,46 @@ def mean_t_interval(values: np.ndarray, level: float) -> tuple[float, float, flo
         return mean, float("nan"), float("nan")
     half = float(stdtrit(len(v) - 1, 0.5 + level / 2.0) * np.std(v, ddof=1) / np.sqrt(len(v)))
     return mean, mean - half, mean + half
+
+
+def optimal_block(x: np.ndarray) -> float:
+    """The moving-block bootstrap's block length (samples) for the mean of the series ``x``, by Politis and White's
+    automatic rule (Econometric Reviews 23(1), 2004) with Patton, Politis and White's correction (2009): the
+    autocorrelations' flat-top lag window, cut where ``K`` = max(5, log10 n) of them in a row are within
+    2 sqrt(log10 n / n) of 0, estimates the spectrum at 0 (``g``) and its first moment (``G``), and the block is
+    (2 G^2 / D)^(1/3) n^(1/3) with D = 4/3 g^2; at most min(3 sqrt(n), n/3). A series with no correlation gives 1.
+
+    For AR(1) with coefficient phi the rule's limit is (3/2 (2 phi / (1 - phi^2))^2)^(1/3) n^(1/3)
+    (``tests/test_compare_power.py`` holds it there).
+    """
+    v = np.asarray(x, dtype=float)
+    n = len(v)
+    if n < 10:
+        return 1.0
+    v = v - v.mean()
+    k_n = max(5, int(np.ceil(np.log10(n))))
+    m_max = int(np.ceil(np.sqrt(n))) + k_n
+    b_max = float(np.ceil(min(3.0 * np.sqrt(n), n / 3.0)))
+    spectrum = np.fft.rfft(v, 2 * n)  # the autocovariances at every lag at once (zero-padded: not circular)
+    acov = np.fft.irfft(spectrum * np.conj(spectrum))[: m_max + 1] / n
+    if not acov[0] > 0:
+        return 1.0
+    rho = np.abs(acov[1:] / acov[0])
+    bound = 2.0 * np.sqrt(np.log10(n) / n)
+    small = rho < bound
+    m_hat = m_max - k_n  # no run of K small ones: the largest lag the rule looks at
+    for m in range(len(rho) - k_n + 1):
+        if small[m : m + k_n].all():
+            m_hat = m
+            break
+    big_m = min(2 * max(m_hat, 1), m_max)
+    lags = np.arange(-big_m, big_m + 1)
+    t = np.abs(lags) / big_m
+    window = np.where(t <= 0.5, 1.0, 2.0 * (1.0 - t)) * (t <= 1.0)
+    r = acov[np.abs(lags)]
+    g = float(np.sum(window * r))
+    moment = float(np.sum(window * np.abs(lags) * r))
+    if not g > 0 or moment == 0:
+        return 1.0
+    d = 4.0 / 3.0 * g**2
+    return float(min(max((2.0 * moment**2 / d) ** (1.0 / 3.0) * n ** (1.0 / 3.0), 1.0), b_max))

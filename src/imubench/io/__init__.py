@@ -13,6 +13,7 @@ format                    module           content
 ``ros-bag``               rosbag           ROS 1 bag file or ROS 2 bag folder: Imu, MagneticField, poses
 ``tum``                   tum              TUM trajectory ``timestamp tx ty tz qx qy qz qw`` (evo)
 ``euroc``                 euroc            EuRoC/ASL dataset folder: ``mav0/imu0``, ``vicon0``, ground truth
+``repoimu``               repoimu          RepoIMU trial: semicolon CSV of Vicon quaternion and raw IMU
 ========================  ===============  ==================================================
 
 Each module ends with its :class:`~imubench.io.format.Format` (``FORMAT``: its reader, its detection, its
@@ -48,6 +49,7 @@ BUILTIN: dict[str, str] = {
     "wb3-can": "imubench.io.can_log:FORMAT",
     "ros-bag": "imubench.io.rosbag:FORMAT",
     "euroc": "imubench.io.euroc:FORMAT",
+    "repoimu": "imubench.io.repoimu:FORMAT",
     "attitude-csv": "imubench.io.attitude_csv:FORMAT",
     "imu-csv": "imubench.io.imu_csv:FORMAT",
     "ic3-log": "imubench.io.ic3_log:FORMAT",
