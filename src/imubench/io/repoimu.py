@@ -14,7 +14,7 @@ It is read as two streams on the file's one clock (the dataset's authors synchro
 * ``imu``: an :class:`ImuSeries` in frame ``repoimu_imu``: the accelerometer (m/s^2), the gyroscope (rad/s) and the
   magnetometer in arbitrary units (the dataset normalises it: about 1), read with ``mag_units="arbitrary"``.
 
-``imubench score --reference 'T.csv#vicon' --device imu='T.csv#imu' --filter vqf9d`` scores a trial.
+A trial is scored with ``T.csv#vicon`` as the reference and ``T.csv#imu`` as a raw device (docs/formats.md).
 """
 
 from __future__ import annotations
