@@ -1,5 +1,7 @@
-"""RepoIMU trials: read as the dataset writes them, and scored as the same streams in the project's own formats are."""
+"""RepoIMU trials: read as the dataset writes them, scored as the same streams in the project's own formats are, and a
+folder of them scored in one command."""
 
+import csv
 import json
 
 import numpy as np
@@ -81,3 +83,33 @@ def test_a_trial_scores_as_the_same_streams_in_imu_csv_and_attitude_csv(tmp_path
     a, b = (json.loads((tmp_path / f"{k}.json").read_text())["devices"]["imu"] for k in "ab")
     assert a["total_rmse_deg"] == pytest.approx(b["total_rmse_deg"], abs=1e-9) and a["total_rmse_deg"] < 5.0
     assert a["alignment"]["q_body_wxyz"] == pytest.approx(b["alignment"]["q_body_wxyz"], abs=1e-9)
+
+
+def test_a_datasets_folder_is_scored_in_one_command_and_compared_across_its_recordings(tmp_path, capsys):
+    """A folder of two RepoIMU trials (BROAD 02's gap-free stretch, its halves), a file of another format and a note:
+    `imubench batch --dataset` scores the two trials with VQF 9D, and `imubench compare` ranks them across both."""
+    from imubench.experiments.batch import dataset_recordings
+
+    imu, vicon = _stretch(100.0)
+    half = len(imu.t_s) // 2
+    data = tmp_path / "repoimu"
+    data.mkdir()
+    for k, sel in enumerate((slice(None, half), slice(half, None))):
+        part = Recording({"vicon": AttitudeSeries(vicon.t_s[sel], vicon.q_wxyz[sel], vicon.parent, vicon.child),
+                          "imu": ImuSeries(imu.t_s[sel], imu.gyr_rad_s[sel], imu.acc_m_s2[sel], imu.mag_uT[sel], frame=imu.frame)})
+        repoimu.write(part, data / f"TStick_Test0{k + 1}_Trial1.csv")
+    io.write(vicon, data / "attitude.csv")  # one kind of stream: not a dataset file
+    (data / "notes.txt").write_text("the stick was taped\n")
+    assert [p.rsplit("/", 1)[-1] for p in dataset_recordings(data)] == ["TStick_Test01_Trial1.csv", "TStick_Test02_Trial1.csv"]
+    out = tmp_path / "out"
+    assert main(["-q", "batch", "--dataset", str(data), "--filter", "vqf9d", "--method", "fast", "--workers", "1", "--out", str(out)]) == 0
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert len(rows) == 2 and all(r["error"] == "" and float(r["total_rmse_deg"]) < 5.0 for r in rows)
+    assert main(["compare", str(out)]) == 0
+    assert "## Across 2 recordings: fitted, total RMSE" in capsys.readouterr().out
+    with pytest.raises(ImubenchError, match="no recording here"):
+        dataset_recordings(tmp_path / "out" / "jobs")
+    assert main(["batch", "--dataset", str(data), "--out", str(tmp_path / "x")]) == 2  # no estimator named
+    assert "name the estimators" in capsys.readouterr().err
+    assert main(["batch", "--out", str(tmp_path / "x")]) == 2
+    assert main(["batch", str(tmp_path / "grid.toml"), "--filter", "vqf9d"]) == 2

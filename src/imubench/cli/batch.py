@@ -13,6 +13,8 @@ from imubench.cli.common import EXIT_FAILED, Command, stop_on_sigterm
 EXAMPLES = """examples:
   imubench batch grid.toml --out out/grid                     # a local Dask cluster with 2 workers
   imubench batch grid.toml --out out/grid --scheduler tcp://10.0.0.5:8786
+  imubench batch --dataset data/broad --filter vqf9d --filter wb3 --method none --mask movement --out out/broad
+  imubench compare out/broad                                  # then: each run over the dataset, BROAD's group means
 config (see imubench.experiments.batch):
   trials = ["A", "C"]                 # simulated trials, with their seeds
   seeds = 2
@@ -26,7 +28,14 @@ config (see imubench.experiments.batch):
 
 def add_arguments(bp: argparse.ArgumentParser, common: argparse.ArgumentParser) -> None:
     """The ``batch`` subcommand's options."""
-    bp.add_argument("config", type=Path, metavar="CONFIG.toml", help="the grid")
+    bp.add_argument("config", type=Path, nargs="?", metavar="CONFIG.toml", help="the grid (or --dataset)")
+    bp.add_argument("--dataset", type=Path, metavar="DIR", help="instead of a grid: every recording in DIR (recording folders, "
+                    "BROAD .hdf5 and RepoIMU .csv trials), scored by each --filter and --method")
+    bp.add_argument("--filter", dest="estimators", action="append", default=[], metavar="NAME",
+                    help="with --dataset: an estimator to run (repeat for more)")
+    bp.add_argument("--method", dest="methods", action="append", default=[], metavar="NAME",
+                    help="with --dataset: an alignment method (repeat for more; default fast)")
+    bp.add_argument("--mask", default="", metavar="NAME", help="with --dataset: score only this mask's samples (BROAD's movement)")
     bp.add_argument("--out", type=Path, default=Path("out/batch"), metavar="DIR", help="results folder (default out/batch)")
     bp.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (default: a local cluster)")
     bp.add_argument("--workers", type=int, default=2, help="local cluster workers (default 2)")
@@ -60,9 +69,22 @@ def on_dask(args: argparse.Namespace, label: str, call: Callable[..., dict[str, 
 
 
 def run(args: argparse.Namespace) -> int:
-    from imubench.experiments.batch import run_batch
+    from imubench.core.errors import ImubenchError
+    from imubench.experiments.batch import dataset_jobs, run_batch, run_jobs
 
-    result = on_dask(args, "imubench batch", run_batch)
+    if (args.config is None) == (args.dataset is None):
+        raise ImubenchError("expected a grid CONFIG.toml or --dataset DIR (one of them)")
+    if args.dataset is None and (args.estimators or args.methods or args.mask):
+        raise ImubenchError("--filter, --method and --mask go with --dataset; a grid names them in its CONFIG.toml")
+    call = run_batch
+    if args.dataset is not None:
+        if not args.estimators:
+            raise ImubenchError("--dataset: name the estimators to run (--filter NAME, repeat for more)")
+        jobs = dataset_jobs(args.dataset, args.estimators, args.methods or ["fast"], mask=args.mask)
+
+        def call(config, out, *, force, **options):  # the dataset's jobs in place of a grid file's
+            return run_jobs(jobs, out, force=force, **options)
+    result = on_dask(args, "imubench batch", call)
     if result is None:
         return 130
     if not args.quiet:

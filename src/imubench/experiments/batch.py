@@ -16,11 +16,12 @@ The configuration file::
 
     trials = ["A", "C"]               # simulated trials (built-in names or trial files) ...
     seeds = [0, 1]                    # ... and their seeds, or a count: seeds = 2
-    recordings = ["session1", "sim/B",  # and/or recording folders, BROAD files, or any streams, relative to this file
-                  "broad/02_undisturbed_slow_rotation_B.hdf5",
+    recordings = ["session1", "sim/B",  # and/or recording folders, dataset files, patterns, or any streams, relative to
+                  "broad/02_undisturbed_slow_rotation_B.hdf5", "repoimu/TStick/*.csv",  # this file
                   {reference = "run.bag#/vicon/rig/rig", devices = {imu = "run.bag#/imu/data_raw"}}]
     estimators = ["wb3", "vqf9d"]     # for the raw-IMU devices
     methods = ["truth", "fast"]       # any alignment method of imubench.sync.methods.METHODS (fast, physics, ...)
+    mask = "movement"                 # optional: score only the reference samples of this mask (BROAD's movement phases)
 
     [params]                          # per estimator, a list of parameter sets (default: [{}])
     wb3 = [{acc_var_floor_g2 = 1e-4}, {acc_var_floor_g2 = 1e-2}]
@@ -47,7 +48,7 @@ from imubench.pipeline import METHODS, group_of
 COLUMNS = ("job", "trial", "seed", "estimator", "params", "method", "rms_roll_deg", "rms_pitch_deg", "rms_yaw_deg",
            "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg", "true_total_rmse_deg", "runtime_s", "error",
            "recording", "device")
-KEYS = ("trials", "seeds", "recordings", "estimators", "methods", "params")
+KEYS = ("trials", "seeds", "recordings", "estimators", "methods", "params", "mask")
 #: A grid with more jobs than this needs ``force``: a typo (seeds = 3000000) must not start a week of work.
 MAX_JOBS = 10_000
 #: Dask settings of the cluster a batch starts (and that an external scheduler should have): a job that kills
@@ -91,10 +92,39 @@ def plain_value(value: Any) -> bool:
     return isinstance(value, (bool, int, str)) or (isinstance(value, float) and value == value and abs(value) != float("inf"))
 
 
+def dataset_recordings(folder: str | Path) -> list[str]:
+    """A dataset's recordings in ``folder``, sorted by name: its recording folders (with a ``manifest.json``) and its
+    dataset files (a format that pairs a reference with a raw IMU in one file, :attr:`imubench.io.format.Format.pairs`:
+    BROAD's HDF5 trials, RepoIMU's CSV trials); an error where there is none."""
+    from imubench import io
+
+    p = Path(folder)
+    if not p.is_dir():
+        raise ImubenchError("expected a dataset's folder (of recording folders or dataset files)", source=p)
+    found = []
+    for entry in sorted(p.iterdir()):
+        if entry.is_dir() and (entry / "manifest.json").is_file():
+            found.append(str(resolved(entry)))
+        elif entry.is_file():
+            try:
+                fmt = io.detect(entry)
+            except ImubenchError:
+                continue
+            if fmt.pairs is not None:
+                found.append(str(resolved(entry)))
+    if not found:
+        raise ImubenchError("no recording here: expected recording folders (with manifest.json) or dataset files that pair a "
+                            "reference with an IMU (BROAD .hdf5, RepoIMU .csv)", source=p)
+    return found
+
+
 def recording_keys(value: Any, config: Path) -> list[str]:
-    """The ``recordings`` entries as job keys: a recording folder, a BROAD file (its ``optical`` against
-    its ``imu``), or a table ``{reference = "FILE#STREAM", devices = {NAME = "FILE#STREAM"}}`` (a bag,
-    a EuRoC folder, any files), paths relative to the configuration file; a table is kept as JSON."""
+    """The ``recordings`` entries as job keys: a recording folder, a dataset file (BROAD's, its ``optical`` against
+    its ``imu``; RepoIMU's), a shell pattern of them (``"broad/*.hdf5"``: every match, sorted), or a table
+    ``{reference = "FILE#STREAM", devices = {NAME = "FILE#STREAM"}}`` (a bag, a EuRoC folder, any files), paths relative
+    to the configuration file; a table is kept as JSON."""
+    import glob
+
     if value is None:
         return []
     if not (isinstance(value, list) and value):
@@ -102,7 +132,12 @@ def recording_keys(value: Any, config: Path) -> list[str]:
     out = []
     for k, entry in enumerate(value):
         where = f"recordings[{k}]"
-        if isinstance(entry, str):
+        if isinstance(entry, str) and any(c in entry for c in "*?["):
+            matches = sorted(glob.glob(str(config.parent / entry)))
+            if not matches:
+                raise ImubenchError(f"{where}: the pattern {entry!r} matches nothing", source=config)
+            out += [str(resolved(Path(m))) for m in matches]
+        elif isinstance(entry, str):
             path = resolved(config.parent / entry)
             if not (path.is_dir() or path.is_file()):
                 raise ImubenchError(f"{where}: {entry!r} is neither a folder nor a file", source=config)
@@ -132,7 +167,14 @@ def recording_session(recording: str) -> Any:
         return load_session(reference=spec["reference"], devices=list(spec["devices"].items()), raw=True)
     if Path(recording).is_dir():
         return load_session(recording, raw=True)
-    return load_session(reference=f"{recording}#optical", devices=[("imu", f"{recording}#imu")], raw=True)  # a BROAD file
+    from imubench import io
+
+    pairs = io.detect(recording).pairs
+    if pairs is None:
+        raise ImubenchError("a file recording is a dataset file that pairs a reference with an IMU (BROAD, RepoIMU); for other "
+                            "files give a table {reference = \"FILE#STREAM\", devices = {NAME = \"FILE#STREAM\"}}", source=recording)
+    reference, imu = pairs
+    return load_session(reference=f"{recording}#{reference}", devices=[(imu, f"{recording}#{imu}")], raw=True)
 
 
 def load_config(path: str | Path, *, force: bool = False) -> list[Job]:
@@ -184,6 +226,9 @@ def load_config(path: str | Path, *, force: bool = False) -> list[Job]:
                 if not plain_value(value):
                     raise ImubenchError(f"params.{name}.{key}: expected a number, a string, a boolean or a list of them, "
                                         f"got {type(value).__name__} {value!r}", source=p)
+    mask = doc.get("mask", "")
+    if not isinstance(mask, str):
+        raise ImubenchError(f"mask: expected the name of a mask of the recordings (such as BROAD's \"movement\"), got {mask!r}", source=p)
     n_seeds = count or len(seeds)
     n_jobs = (len(trials) * n_seeds + len(recordings)) * len(methods) * sum(len(params.get(e) or [{}]) for e in estimators)
     if n_jobs > MAX_JOBS and not force:
@@ -192,10 +237,21 @@ def load_config(path: str | Path, *, force: bool = False) -> list[Job]:
         seeds = list(range(count))
     sources = [(t, s, "") for t, s in itertools.product(trials, seeds)] + [("", -1, r) for r in recordings]
     return [
-        Job(t, s, e, tuple(sorted(ps.items())), m, r)
+        Job(t, s, e, tuple(sorted(ps.items())), m, r, mask=mask)
         for (t, s, r), e, m in itertools.product(sources, estimators, methods)
         for ps in (params.get(e) or [{}])
     ]
+
+
+def dataset_jobs(folder: str | Path, estimators: list[str], methods: list[str], *, mask: str = "") -> list[Job]:
+    """The jobs that score every recording of a dataset's ``folder`` (:func:`dataset_recordings`) with each estimator
+    and method, over ``mask`` (a mask's name; empty: every sample): a batch without a configuration file."""
+    if not estimators or not methods:
+        raise ImubenchError("a dataset's batch needs at least one estimator and one method", option="estimator" if not estimators else "method")
+    bad = [m for m in methods if m not in METHODS]
+    if bad:
+        raise ImubenchError(f"methods {bad} are not among {list(METHODS)}", option="method")
+    return [Job("", -1, e, (), m, r, mask=mask) for r, e, m in itertools.product(dataset_recordings(folder), estimators, methods)]
 
 
 def run_job(job: Job) -> list[dict[str, Any]]:

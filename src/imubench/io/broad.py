@@ -167,4 +167,5 @@ FORMAT = Format(name=NAME,
                 write=None,
                 series_type=None,
                 suffixes=(".hdf5", ".h5"),
-                describes="a BROAD HDF5 file")
+                describes="a BROAD HDF5 file",
+                pairs=("optical", "imu"))

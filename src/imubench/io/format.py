@@ -48,6 +48,8 @@ class Format:
         describes: how a file of the format looks, for the error that names what was expected ("" for a
             format of folders only).
         folder_describes: how a folder of the format looks ("" for a format of files only).
+        pairs: a dataset file's reference stream and its raw IMU stream (BROAD's ``optical`` and ``imu``), by which a
+            batch or a dataset scores the file as one recording; None for a format of one kind of stream.
     """
 
     name: str
@@ -59,6 +61,7 @@ class Format:
     suffixes: tuple[str, ...] = ()
     describes: str = ""
     folder_describes: str = ""
+    pairs: tuple[str, str] | None = None
 
 
 def by_first_line(sniff: Callable[[str], bool]) -> Callable[[Probe], bool]:

@@ -113,4 +113,5 @@ FORMAT = Format(name=NAME,
                 write=None,
                 series_type=None,
                 suffixes=(),
-                describes="a RepoIMU trial (semicolon CSV: time; Vicon quaternion W X Y Z; accelerometer; gyroscope; magnetometer)")
+                describes="a RepoIMU trial (semicolon CSV: time; Vicon quaternion W X Y Z; accelerometer; gyroscope; magnetometer)",
+                pairs=("vicon", "imu"))
