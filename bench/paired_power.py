@@ -1,14 +1,14 @@
 """The paired test's level and power on the virtual lab, with compare's block rules (issue 40).
 
-Run: python bench/paired_power.py [--seeds 30] [--out bench/results]
+Run: python bench/paired_power.py [--seeds 30] [--duration 50] [--out bench/results]
 
-Per seed, the virtual lab's trial (B: 50 s of free rotation, the WB-3 at 200 Hz) is simulated once; its raw IMU is
+Per seed, the virtual lab's trial (B: free rotation, 50 s or ``--duration``, the WB-3 at 200 Hz) is simulated once; its raw IMU is
 copied three times with independent white noise added (gyro 0.003 rad/s, accelerometer 0.03 m/s^2, magnetometer 0.3 uT
 per sample; the third copy twice as much), and each estimator (VQF 9D, the WB-3 EKF) runs on each copy, scored on the
 true alignment. Two copies of the same noise have the same expected RMS error: the test between them should call
 either better in at most 5 % of the seeds at the 95 % level (its level), and its interval hold 0 in 95 % of them.
 The twice-noisier copy differs in expectation: how often the test calls a difference is its power. Each with
-blocks of a tenth of the samples (compare's rule), a fifth and a third, and Politis and White's block of the difference
+blocks of a tenth of the samples (compare's rule before), a fifth and a third, of 15 s, and Politis and White's block of the difference
 of the squared errors (:func:`imubench.measures.metrics.paired_block` given the errors). Writes paired_power.md and .json.
 """
 
@@ -32,8 +32,9 @@ from imubench.pipeline.loading import load_session
 REPO = Path(__file__).resolve().parents[1]
 ESTIMATORS = ("vqf9d", "wb3")
 NOISE = {"gyr_rad_s": 0.003, "acc_m_s2": 0.03, "mag_uT": 0.3}
-RULES = ("ten blocks", "five blocks", "three blocks", "Politis-White")
+RULES = ("ten blocks", "five blocks", "three blocks", "blocks of 15 s", "Politis-White")
 PARTS = {"ten blocks": 10, "five blocks": 5, "three blocks": 3}
+SECONDS = {"blocks of 15 s": 15.0}
 
 
 def _errors(session, name: str, rng: np.random.Generator, scale: float) -> tuple[np.ndarray, np.ndarray]:
@@ -44,11 +45,11 @@ def _errors(session, name: str, rng: np.random.Generator, scale: float) -> tuple
     return s.t_s, np.degrees(broad_errors_rad(s.q_ref_wxyz, s.q_dev_wxyz).total)
 
 
-def run(seeds: int, work: Path) -> dict:
+def run(seeds: int, work: Path, duration_s: float) -> dict:
     rows = []
     for seed in range(seeds):
         folder = work / f"B-{seed}"
-        assert cli(["-q", "simulate", "B", "--out", str(folder), "--seed", str(seed)]) == 0
+        assert cli(["-q", "simulate", "B", "--out", str(folder), "--seed", str(seed), "--set", f"duration_s={duration_s:g}"]) == 0
         session = load_session(folder, raw=True, only=["wb3"])
         for name in ESTIMATORS:
             runs = [_errors(session, name, np.random.default_rng([seed, k]), scale) for k, scale in enumerate((1.0, 1.0, 2.0))]
@@ -58,6 +59,8 @@ def run(seeds: int, work: Path) -> dict:
             for rule in RULES:
                 if rule in PARTS:  # compare's rule is ten: a tenth of the samples (at least 1 s)
                     block_null = block_alt = max(paired_block(t), -(-len(t) // PARTS[rule]))
+                elif rule in SECONDS:
+                    block_null = block_alt = min(len(t), int(round(SECONDS[rule] / float(np.median(np.diff(t))))))
                 else:
                     block_null, block_alt = paired_block(t, a, a2), paired_block(t, a, worse)
                 null = paired_rms_difference(a, a2, block=block_null, seed=seed)
@@ -66,7 +69,7 @@ def run(seeds: int, work: Path) -> dict:
                              "null_ci": list(null.ci_deg), "null_verdict": null.verdict, "alt_block": block_alt,
                              "alt_difference_deg": alt.difference_deg, "alt_ci": list(alt.ci_deg), "alt_verdict": alt.verdict})
         print(seed, flush=True)
-    return {"rows": rows}
+    return {"rows": rows, "duration_s": duration_s}
 
 
 def markdown(doc: dict, seconds: float) -> str:
@@ -87,22 +90,24 @@ def markdown(doc: dict, seconds: float) -> str:
                          f"{holds} of {len(rs)} ({holds / len(rs):.0%}) | {np.median([r['alt_difference_deg'] for r in rs]):.4f} deg | "
                          f"{power} of {len(rs)} ({power / len(rs):.0%}) | {np.median([r['alt_block'] for r in rs]):.0f} |")
     doc["summary"] = summary
-    lines += ["", f"Each seed's run has {doc['rows'][0]['n']} samples (50 s at 200 Hz). ({seconds:.0f} s.)"]
+    lines += ["", f"Each seed's run has {doc['rows'][0]['n']} samples ({doc['duration_s']:g} s at 200 Hz). ({seconds:.0f} s.)"]
     return "\n".join(lines)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=30)
+    ap.add_argument("--duration", type=float, default=50.0, help="the trial's length, seconds (B is 50 s)")
     ap.add_argument("--out", type=Path, default=REPO / "bench" / "results")
     args = ap.parse_args()
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        doc = run(args.seeds, Path(tmp))
+        doc = run(args.seeds, Path(tmp), args.duration)
     text = markdown(doc, time.perf_counter() - start)
     args.out.mkdir(parents=True, exist_ok=True)
-    write_result(args.out / "paired_power.md", text)
-    (args.out / "paired_power.json").write_text(json.dumps(doc, indent=1) + "\n")
+    stem = "paired_power" if args.duration == 50.0 else f"paired_power_{args.duration:g}s"
+    write_result(args.out / f"{stem}.md", text)
+    (args.out / f"{stem}.json").write_text(json.dumps(doc, indent=1) + "\n")
     print(text)
 
 

@@ -11,6 +11,7 @@ from formats_data import markers
 from imubench import io
 from imubench.cli.main import main
 from imubench.core import rotations as rot
+from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries, ImuSeries, MarkerSeries
 
 
@@ -205,3 +206,26 @@ def test_help_texts_print_as_written():
     for name, sub in parser._subparsers._group_actions[0].choices.items():
         text = sub.format_help()
         assert "%%" not in text, name
+
+
+def test_an_attitude_csv_carries_a_filters_stated_covariance_into_the_nees(tmp_path):
+    """The WB-3 EKF's attitudes written by `estimate` keep its covariance (six cov_* columns): the score of the file states
+    the NEES the score of the raw log does (the same covariance, read back exactly), and a file without the columns none."""
+    att = tmp_path / "ekf.csv"
+    assert main(["-q", "estimate", str(BROAD_02), "--filter", "wb3", "--out", str(att)]) == 0
+    assert "cov_xx,cov_xy,cov_xz,cov_yy,cov_yz,cov_zz" in att.read_text()[:2000]
+    common = ["--reference", f"{BROAD_02}#optical", "--align", "none", "--mask", "movement"]
+    assert main(["-q", "score", *common, "--device", f"ekf={att}", "--json", str(tmp_path / "a.json")]) == 0
+    assert main(["-q", "score", *common, "--device", f"ekf={BROAD_02}#imu", "--filter", "wb3", "--json", str(tmp_path / "b.json")]) == 0
+    a, b = (json.loads((tmp_path / f"{k}.json").read_text())["devices"]["ekf"]["consistency"] for k in "ab")
+    assert a["mean_nees"] == pytest.approx(b["mean_nees"], rel=1e-9) and a["mean_nees"] > 3.0
+    plain = tmp_path / "plain.csv"
+    lines = att.read_text().splitlines()
+    header = next(k for k, line in enumerate(lines) if line.startswith("t_s,"))
+    plain.write_text("\n".join(lines[:header] + [",".join(c.split(",")[:5]) for c in lines[header:]]) + "\n")
+    assert main(["-q", "score", *common, "--device", f"ekf={plain}", "--json", str(tmp_path / "c.json")]) == 0
+    assert json.loads((tmp_path / "c.json").read_text())["devices"]["ekf"].get("consistency") is None
+    partial = tmp_path / "partial.csv"
+    partial.write_text("t_s,qw,qx,qy,qz,cov_xx\n0,1,0,0,0,1e-4\n0.01,1,0,0,0,1e-4\n")
+    with pytest.raises(ImubenchError, match="line 1: a covariance has the six columns .*missing cov_xy"):
+        io.read(partial)
