@@ -9,7 +9,9 @@ true alignment. Two copies of the same noise have the same expected RMS error: t
 either better in at most 5 % of the seeds at the 95 % level (its level), and its interval hold 0 in 95 % of them.
 The twice-noisier copy differs in expectation: how often the test calls a difference is its power. Each with
 blocks of a tenth of the samples (compare's rule before), a fifth and a third, of 15 s, and Politis and White's block of the difference
-of the squared errors (:func:`imubench.measures.metrics.paired_block` given the errors). Writes paired_power.md and .json.
+of the squared errors (:func:`imubench.core.intervals.optimal_block`). Then the test across recordings (compare's
+aggregate: a t interval over recordings, each one draw) on the same differences, the seeds taken five at a time as five
+recordings. Writes paired_power.md and .json.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import numpy as np
 from provenance import write_result
 
 from imubench.cli.main import main as cli
+from imubench.core.intervals import mean_t_interval, optimal_block
 from imubench.measures.metrics import broad_errors_rad, paired_block, paired_rms_difference
 from imubench.pipeline.evaluation import evaluate
 from imubench.pipeline.loading import load_session
@@ -61,11 +64,12 @@ def run(seeds: int, work: Path, duration_s: float) -> dict:
                     block_null = block_alt = max(paired_block(t), -(-len(t) // PARTS[rule]))
                 elif rule in SECONDS:
                     block_null = block_alt = min(len(t), int(round(SECONDS[rule] / float(np.median(np.diff(t))))))
-                else:
-                    block_null, block_alt = paired_block(t, a, a2), paired_block(t, a, worse)
+                else:  # Politis and White's block of the difference of the squared errors, at most a tenth of the samples
+                    block_null, block_alt = (int(max(1, min(round(optimal_block(y**2 - a**2)), len(t) // 10))) for y in (a2, worse))
                 null = paired_rms_difference(a, a2, block=block_null, seed=seed)
                 alt = paired_rms_difference(a, worse, block=block_alt, seed=seed)
                 rows.append({"seed": seed, "estimator": name, "rule": rule, "n": len(t), "null_block": block_null,
+                             "null_difference_deg": null.difference_deg,
                              "null_ci": list(null.ci_deg), "null_verdict": null.verdict, "alt_block": block_alt,
                              "alt_difference_deg": alt.difference_deg, "alt_ci": list(alt.ci_deg), "alt_verdict": alt.verdict})
         print(seed, flush=True)
@@ -89,6 +93,18 @@ def markdown(doc: dict, seconds: float) -> str:
             lines.append(f"| {name} | {rule} | {np.median([r['null_block'] for r in rs]):.0f} | {called} of {len(rs)} | "
                          f"{holds} of {len(rs)} ({holds / len(rs):.0%}) | {np.median([r['alt_difference_deg'] for r in rs]):.4f} deg | "
                          f"{power} of {len(rs)} ({power / len(rs):.0%}) | {np.median([r['alt_block'] for r in rs]):.0f} |")
+    lines += ["", "Across recordings (compare's aggregate): the seeds five at a time as five recordings of one dataset, the t "
+              "interval over them of the per-recording differences (95 %):", "",
+              "| estimator | groups of five | null: interval holds 0 | twice the noise: a difference called |", "| --- | --- | --- | --- |"]
+    for name in ESTIMATORS:
+        rs = [r for r in doc["rows"] if r["estimator"] == name and r["rule"] == RULES[0]]
+        groups = [rs[k : k + 5] for k in range(0, len(rs) - 4, 5)]
+        null = [mean_t_interval(np.array([r["null_difference_deg"] for r in g]), 0.95) for g in groups]
+        alt = [mean_t_interval(np.array([r["alt_difference_deg"] for r in g]), 0.95) for g in groups]
+        holds = sum(lo <= 0.0 <= hi for _, lo, hi in null)
+        called = sum(lo > 0.0 or hi < 0.0 for _, lo, hi in alt)
+        summary[f"{name} across"] = {"holds": holds, "called": called, "groups": len(groups)}
+        lines.append(f"| {name} | {len(groups)} | {holds} of {len(groups)} | {called} of {len(groups)} |")
     doc["summary"] = summary
     lines += ["", f"Each seed's run has {doc['rows'][0]['n']} samples ({doc['duration_s']:g} s at 200 Hz). ({seconds:.0f} s.)"]
     return "\n".join(lines)

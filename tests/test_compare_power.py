@@ -35,14 +35,6 @@ def test_a_series_without_correlation_gets_blocks_of_about_one_sample_and_a_long
     assert optimal_block(np.ones(50)) == 1.0 and optimal_block(np.arange(5.0)) == 1.0
 
 
-def test_compares_block_follows_the_errors_correlation_and_keeps_ten_blocks_at_least():
-    t = np.arange(6000) / 100.0
-    a = 1.0 + 0.3 * _ar1(0.9, len(t), 3)
-    b = 1.1 + 0.3 * _ar1(0.9, len(t), 4)
-    block = paired_block(t, a, b)
-    assert block == round(optimal_block(b**2 - a**2))
-    white = paired_block(t, 1.0 + np.random.default_rng(5).normal(size=len(t)), 1.0 + np.random.default_rng(6).normal(size=len(t)))
-    assert white < block  # less correlation, shorter blocks
-    drift = np.linspace(0.0, 1.0, 200) ** 2  # a drift over 200 samples: Politis and White give 25, more than a tenth
-    assert optimal_block(drift) > 20 and paired_block(t[:200], drift, np.zeros(200)) == 20
-    assert paired_block(t) == 600  # without the errors: the rule before, ten blocks
+def test_compares_block_is_a_tenth_of_the_samples_and_at_least_a_second():
+    assert paired_block(np.arange(6000) / 100.0) == 600
+    assert paired_block(np.arange(500) / 100.0) == 100

@@ -481,19 +481,12 @@ class PairedDifference:
                 "margin_deg": self.margin_deg, "verdict": self.verdict, "n_samples": self.n_samples, "block": self.block}
 
 
-def paired_block(t_s: ArrayLike, a_deg: ArrayLike | None = None, b_deg: ArrayLike | None = None) -> int:
-    """The paired test's block (:func:`paired_rms_difference`), samples. With the two runs' errors ``a_deg`` and
-    ``b_deg`` (degrees, at the samples of times ``t_s``, seconds): Politis and White's block for the mean of the
-    difference of their squares, what the difference of the RMS errors moves with
-    (:func:`imubench.core.intervals.optimal_block`: the errors' own correlation in time decides it), and at most a
-    tenth of the samples (ten blocks at least). Without them: a tenth of the samples, and at least one second of
-    them (the rule before, ten blocks; bench/results/paired_power.md measures both on the virtual lab)."""
+def paired_block(t_s: ArrayLike) -> int:
+    """The paired test's block (:func:`paired_rms_difference`), samples: a tenth of the samples at times ``t_s``
+    (seconds; ten blocks), and at least one second of them. Politis and White's block, from the errors' own correlation
+    (:func:`imubench.core.intervals.optimal_block`), was measured against it on the virtual lab and held the level less
+    often (bench/results/paired_power.md)."""
     t = np.asarray(t_s, dtype=float)
-    if a_deg is not None and b_deg is not None:
-        from imubench.core.intervals import optimal_block
-
-        a, b = np.asarray(a_deg, dtype=float), np.asarray(b_deg, dtype=float)
-        return int(max(1, min(round(optimal_block(b**2 - a**2)), len(t) // 10)))
     rate = 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else 1.0
     return int(max(round(rate), len(t) // 10, 1))
 
