@@ -85,7 +85,7 @@ def aggregate(runs: Sequence[Any], *, component: str = "total", margin_deg: floa
                 diff = np.array([row["per_recording_deg"][c] - first["per_recording_deg"][c] for c in common])
                 mean, lo, hi = mean_t_interval(diff, level)
                 row["test"] = {"baseline": first["label"], "difference_deg": mean, "ci_deg": [lo, hi], "n_recordings": len(diff),
-                               "verdict": _verdict(lo, hi, margin_deg)}
+                               "verdict": _verdict(lo, hi, margin_deg), "scope": "across recordings, each one draw"}
         rows.sort(key=lambda row: (row["rank"] is None, row["rank"] or 0))
         groups = list(dict.fromkeys(g for row in rows for g in row["groups"]))
         members = {g: [rec for rec in recordings if g in trial_groups(rec, patterns)] for g in groups}

@@ -260,7 +260,8 @@ def compare(runs: Sequence[Run], *, margin_deg: float = 0.05, level: float = 0.9
                         d = paired_rms_difference(base.errors_deg[ia], r.errors_deg[ib], block=paired_block(common), margin_deg=margin_deg,
                                                   level=level, seed=seed)
                         verdict = {"A better": f"{base.label} better", "B better": f"{r.label} better"}.get(d.verdict, d.verdict)
-                        row["test"] = {"baseline": base.label, **d.as_dict(), "verdict": verdict}
+                        row["test"] = {"baseline": base.label, **d.as_dict(), "verdict": verdict,
+                                       "scope": "this recording's samples (bench/results/paired_power.md)"}
             rows.append(row)
         out.append({"recording": g["recording"], "rows": rows})
     return {"schema": "imubench-compare", "schema_version": 1, "margin_deg": margin_deg, "level": level, "recordings": out,
@@ -313,7 +314,11 @@ def markdown(doc: dict[str, Any]) -> str:
              f"interval (a t interval on a paired moving-block bootstrap's standard error, ten blocks); \"no difference\": "
              f"the interval lies inside +-{doc['margin_deg']:g} deg; "
              "\"undecided\": it holds 0 and reaches beyond that. Fitted scores absorb the mean error an absolute score keeps: "
-             "they are in separate tables and never compared with each other.", ""]
+             "they are in separate tables and never compared with each other. Within one recording a run's samples are no "
+             "independent draws of its error (a filter's error wanders over tens of seconds): on the virtual lab two runs of one "
+             "filter that differ only in their sensor noise were called different by this test in far more than 5 % of "
+             "recordings (bench/results/paired_power.md), so its verdict is about this recording's samples only; the test "
+             "across recordings below, each recording one draw, is the one that held its level.", ""]
     from imubench.report.aggregate import markdown as aggregate_markdown
 
     lines += aggregate_markdown(doc.get("aggregates") or [], KINDS, doc["level"])
