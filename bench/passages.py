@@ -206,6 +206,32 @@ the better one is named (`tests/test_compare.py`).
             "s3": ("known_answers.md", r"""\| paired RMS difference \([^|]*\| AR\(1\), 3,000 samples, correlation 10[^|]*\| \d+ of (\d+) \| ([\d.]+) % \+- [\d.]+ \|\n\| paired RMS difference \([^|]*\| AR\(1\), 3,000 samples, correlation 50[^|]*\| \d+ of (\d+) \| ([\d.]+) % \+- [\d.]+ \|"""),
         },
     ),
+    "results-paired-power": (  # docs/results.md
+        r"""That interval is about this recording's samples, not about the filters: a filter's error wanders over
+tens of seconds, so ten blocks of one recording are no independent draws of it. On the virtual lab (trial B,
+50 s, {s0_0:.0f} seeds), two runs of one filter that differ only in their sensor noise, whose expected errors are
+equal, get an interval that holds 0 in {s0_1:.0f} % (VQF 9D) and {s3_1:.0f} % (the WB-3 EKF) of the recordings, where a
+95 % interval should in 95; on 200 s trials ({s6_0:.0f} seeds) in {s6_1:.0f} and {s7_1:.0f} %. Longer blocks hold more
+(three blocks: {s1_1:.0f} and {s4_1:.0f} % on 50 s) and call little (its power is low); Politis and White's automatic block
+(`imubench.core.intervals.optimal_block`) holds less ({s2_1:.0f} and {s5_1:.0f} %). What holds its level is the
+test across recordings (compare's aggregate, each recording one draw): on the same runs, five seeds taken as
+five recordings, its interval holds 0 in {s8_1:.0f} of {s8_0:.0f} and {s8_3:.0f} of {s8_2:.0f} groups
+([bench/results/paired_power.md](../bench/results/paired_power.md), `python bench/paired_power.py --seeds 100`;
+`--duration 200` for the 200 s trials). Compare filters over recordings; a verdict within one says what it
+saw there.
+""",
+        {
+            "s0": ("paired_power.md", r"""\| vqf9d \| ten blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
+            "s1": ("paired_power.md", r"""\| vqf9d \| three blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
+            "s2": ("paired_power.md", r"""\| vqf9d \| Politis-White \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
+            "s3": ("paired_power.md", r"""\| wb3 \| ten blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
+            "s4": ("paired_power.md", r"""\| wb3 \| three blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
+            "s5": ("paired_power.md", r"""\| wb3 \| Politis-White \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
+            "s6": ("paired_power_200s.md", r"""\| vqf9d \| ten blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
+            "s7": ("paired_power_200s.md", r"""\| wb3 \| ten blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
+            "s8": ("paired_power.md", r"""\| vqf9d \| (\d+) \| (\d+) of \d+ \| \d+ of \d+ \|\n\| wb3 \| (\d+) \| (\d+) of \d+ \|"""),
+        },
+    ),
     "results-7": (  # docs/results.md
         r"""As in the paper, the WB-3 EKF is more accurate than the InertiaCube3 in the dynamic trials. The
 fitted score of the WB-3 is under half its true error (0.63 against 1.39 deg), where the rig's is
