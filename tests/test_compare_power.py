@@ -38,3 +38,18 @@ def test_a_series_without_correlation_gets_blocks_of_about_one_sample_and_a_long
 def test_compares_block_is_a_tenth_of_the_samples_and_at_least_a_second():
     assert paired_block(np.arange(6000) / 100.0) == 600
     assert paired_block(np.arange(500) / 100.0) == 100
+
+
+@pytest.mark.parametrize("dof", [1, 2, 3, 4, 9, 10, 29, 30, 199, 1000])
+def test_the_t_quantile_equals_scipys(dof):
+    """The closed-form t quantile against scipy.special.stdtrit, at the levels the intervals take and far in the tail."""
+    from scipy.special import stdtrit
+
+    from imubench.core.intervals import t_quantile
+
+    for p in (0.5, 0.6, 0.8, 0.95, 0.975, 0.995, 0.9999):
+        assert t_quantile(dof, p) == pytest.approx(float(stdtrit(dof, p)), rel=1e-11, abs=1e-14)
+    with pytest.raises(ValueError, match="dof"):
+        t_quantile(0, 0.9)
+    with pytest.raises(ValueError, match="p: expected"):
+        t_quantile(dof, 1.0)

@@ -1,8 +1,67 @@
-"""Intervals from a moving-block bootstrap's draws (pure numpy; scipy's t quantile)."""
+"""Intervals from a moving-block bootstrap's draws, and the Student t quantile they take (pure numpy and math)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+
+def _t_two_sided(t: float, dof: int) -> float:
+    """P(|T| <= t) for Student's t with an integer ``dof``, in closed form (Abramowitz and Stegun 26.7.3-4: a finite
+    sum in cos(theta), theta = atan(t / sqrt(dof)))."""
+    theta = math.atan(t / math.sqrt(dof))
+    c2, sin = math.cos(theta) ** 2, math.sin(theta)
+    if dof % 2 == 1:  # odd: 2/pi (theta + sin cos (1 + 2/3 cos^2 + 2*4/(3*5) cos^4 + ...)), the sum to cos^(dof-2)
+        term, total = 1.0, 1.0 if dof > 1 else 0.0
+        for k in range(1, (dof - 1) // 2):
+            term *= (2 * k) / (2 * k + 1) * c2
+            total += term
+        return 2.0 / math.pi * (theta + sin * math.cos(theta) * total)
+    term, total = 1.0, 1.0  # even: sin (1 + 1/2 cos^2 + 1*3/(2*4) cos^4 + ...), the sum to cos^(dof-2)
+    for k in range(1, dof // 2):
+        term *= (2 * k - 1) / (2 * k) * c2
+        total += term
+    return sin * total
+
+
+def t_quantile(dof: int, p: float) -> float:
+    """The ``p`` quantile (0.5 <= p < 1) of Student's t with an integer ``dof`` >= 1: Newton's method on the closed-form
+    distribution (:func:`_t_two_sided`) from the normal quantile, to the last few bits (scipy.special's ``stdtrit`` gives
+    the same to 1e-12; this spares a score the 0.3 s of importing scipy.special).
+
+    >>> round(t_quantile(9, 0.975), 6), round(t_quantile(1, 0.975), 6)
+    (2.262157, 12.706205)
+    """
+    if not (isinstance(dof, (int, np.integer)) and dof >= 1):
+        raise ValueError(f"dof: expected an integer >= 1, got {dof!r}")
+    if not 0.5 <= p < 1.0:
+        raise ValueError(f"p: expected 0.5 <= p < 1, got {p!r}")
+    if p == 0.5:
+        return 0.0
+    target = 2.0 * p - 1.0
+    log_norm = math.lgamma((dof + 1) / 2) - math.lgamma(dof / 2) - 0.5 * math.log(dof * math.pi)
+    lo, hi = 0.0, 1.0
+    while _t_two_sided(hi, dof) < target:  # a bracket, for the Newton steps that overshoot
+        lo, hi = hi, 2.0 * hi
+    # the normal quantile (Abramowitz and Stegun 26.2.23, to 4.5e-4) as the first guess
+    q = math.sqrt(-2.0 * math.log(1.0 - p))
+    z = q - (2.515517 + 0.802853 * q + 0.010328 * q * q) / (1.0 + 1.432788 * q + 0.189269 * q * q + 0.001308 * q**3)
+    t = min(max(z, lo), hi)
+    for _ in range(100):
+        f = _t_two_sided(t, dof) - target
+        if f > 0:
+            hi = t
+        else:
+            lo = t
+        density = 2.0 * math.exp(log_norm - (dof + 1) / 2 * math.log1p(t * t / dof))
+        step = t - f / density if density > 0 else 0.5 * (lo + hi)
+        if not lo < step < hi:
+            step = 0.5 * (lo + hi)
+        if abs(step - t) <= 1e-15 * max(1.0, abs(t)):
+            return step
+        t = step
+    return t
 
 
 def t_half_width(draws: np.ndarray, m: int, level: float) -> float:
@@ -10,11 +69,9 @@ def t_half_width(draws: np.ndarray, m: int, level: float) -> float:
     ``draws`` over ``m`` blocks, with ``m / (m - 1)`` (the blocks' own variance is a sample's): with a few blocks
     of errors correlated in time the draws' percentiles are too narrow (bench/results/known_answers.md: the NEES,
     the paired test's and the drift's intervals use it)."""
-    from scipy.special import stdtrit  # the t quantile, without importing scipy.stats (a second of start-up)
-
     if m < 2:
         return 0.0
-    return float(stdtrit(m - 1, 0.5 + level / 2.0) * np.std(draws, ddof=1) * np.sqrt(m / (m - 1)))
+    return float(t_quantile(m - 1, 0.5 + level / 2.0) * np.std(draws, ddof=1) * np.sqrt(m / (m - 1)))
 
 
 def mean_t_interval(values: np.ndarray, level: float) -> tuple[float, float, float]:
@@ -25,13 +82,11 @@ def mean_t_interval(values: np.ndarray, level: float) -> tuple[float, float, flo
     >>> [round(v, 3) for v in mean_t_interval(np.array([1.0, 2.0, 3.0]), 0.95)]
     [2.0, -0.484, 4.484]
     """
-    from scipy.special import stdtrit
-
     v = np.asarray(values, dtype=float)
     mean = float(np.mean(v)) if len(v) else float("nan")
     if len(v) < 2:
         return mean, float("nan"), float("nan")
-    half = float(stdtrit(len(v) - 1, 0.5 + level / 2.0) * np.std(v, ddof=1) / np.sqrt(len(v)))
+    half = float(t_quantile(len(v) - 1, 0.5 + level / 2.0) * np.std(v, ddof=1) / np.sqrt(len(v)))
     return mean, mean - half, mean + half
 
 
