@@ -198,3 +198,29 @@ def test_the_drawn_envelope_keeps_every_peak_in_time_order():
 def test_a_long_run_name_is_wrapped_between_words_only():
     assert _wrap("VQF = VQF_again_with_a_long_name", 8).split("\n") == ["VQF =", "VQF_", "again_", "with_a_", "long_", "name"]
     assert "".join(_wrap("grid:vqf9d_tauAcc_3.0", 6).split("\n")) == "grid:vqf9d_tauAcc_3.0"
+
+
+def test_the_component_chooses_the_per_sample_errors_the_paired_test_and_figures_take(tmp_path):
+    """A samples file's heading errors, not its total ones, under --component heading: the paired test's difference is
+    the difference of the two runs' heading RMS."""
+    n = 3000
+    t = np.arange(n) / 100.0
+    rng = np.random.default_rng(2)
+    for name, scale in (("a", 1.0), ("b", 1.5)):
+        heading = np.abs(rng.normal(0.0, scale, n))
+        with (tmp_path / f"{name}.csv").open("w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["device", "t_s", "scored", "total_err_deg", "heading_err_deg", "inclination_err_deg"])
+            for k in range(n):
+                w.writerow(["imu", t[k], 1, 5.0, heading[k], 0.1])
+    out = tmp_path / "cmp"
+    assert main(["-q", "compare", f"A={tmp_path / 'a.csv'}", f"B={tmp_path / 'b.csv'}", "--component", "heading", "--out", str(out)]) == 0
+    doc = json.loads((out / "compare.json").read_text())
+    b = doc["recordings"][0]["rows"][1]
+    h = {k: np.loadtxt(tmp_path / f"{k}.csv", delimiter=",", skiprows=1, usecols=4) for k in "ab"}
+    assert b["test"]["difference_deg"] == pytest.approx(np.sqrt(np.mean(h["b"] ** 2)) - np.sqrt(np.mean(h["a"] ** 2)), abs=1e-9)
+    assert doc["component"] == "heading"
+    total = tmp_path / "total"
+    assert main(["-q", "compare", f"A={tmp_path / 'a.csv'}", f"B={tmp_path / 'b.csv'}", "--out", str(total)]) == 0
+    test = json.loads((total / "compare.json").read_text())["recordings"][0]["rows"][1]["test"]
+    assert test["difference_deg"] == 0.0 and test["verdict"] == "no difference"  # the total errors are the same 5 deg

@@ -36,8 +36,8 @@ def add_arguments(p: argparse.ArgumentParser, common: argparse.ArgumentParser) -
     p.add_argument("--runs", action="append", default=[], metavar="PATTERN",
                    help="compare only the runs whose name matches this shell pattern (repeat for more; default: every run)")
     p.add_argument("--component", choices=("total", "heading", "inclination"), default="total",
-                   help="the error the aggregate across recordings, its ranking and its bar chart are on (BROAD's split; "
-                   "default total)")
+                   help="the error the paired tests, the figures, the aggregate across recordings and its ranking are on "
+                   "(BROAD's split; default total; the tables show all three)")
     p.add_argument("--group", action="append", default=[], metavar="NAME=PATTERN",
                    help="a group of recordings of one's own for the aggregate: those whose name matches the shell PATTERN "
                    "(repeat; BROAD's groups come from its trials' names)")
@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         check_new_folder(args.out, overwrite=args.force, marker="compare.json")
     groups = _groups(args.group)
-    runs = select_runs(load_runs(_inputs(args.inputs)), args.runs)
+    runs = select_runs(load_runs(_inputs(args.inputs), component=args.component), args.runs)
     doc = compare(runs, margin_deg=args.margin, level=args.level, component=args.component, groups=groups)
     figures = write_outputs(doc, runs, args.out, overwrite=args.force) if args.out is not None else []
     if args.quiet:

@@ -81,11 +81,14 @@ class Run:
         return f"{KINDS[self.kind]} ({self.method})"
 
 
-def _samples(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Per device, the scored samples' times and total errors of a per-sample error file (:data:`SAMPLE_COLUMNS`)."""
+def _samples(path: Path, component: str = "total") -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per device, the scored samples' times and errors of ``component`` (``total``, ``heading``, ``inclination``:
+    BROAD's) of a per-sample error file (:data:`SAMPLE_COLUMNS`)."""
     from imubench.io.results import read_columns
 
-    cols = read_columns(path, SAMPLE_COLUMNS, "per-sample error file (of imubench score)")
+    columns = (*SAMPLE_COLUMNS[:3], f"{component}_err_deg")
+    cols = read_columns(path, columns, "per-sample error file (of imubench score)")
+    cols["total_err_deg"] = cols[columns[-1]]
     out = {}
     scored = np.asarray(cols["scored"], dtype=float) > 0
     devices = np.asarray(cols["device"]).astype(str)
@@ -93,7 +96,7 @@ def _samples(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         sel = (devices == name) & scored
         t, e = np.asarray(cols["t_s"][sel], dtype=float), np.asarray(cols["total_err_deg"][sel], dtype=float)
         if not np.all(np.isfinite(t)) or not np.all(np.isfinite(e)):
-            raise ImubenchError(f"device {name!r}: a scored sample without a finite time or total error", source=path)
+            raise ImubenchError(f"device {name!r}: a scored sample without a finite time or {component} error", source=path)
         out[name] = (t, e)
     return out
 
@@ -111,7 +114,7 @@ def _recording_of(doc: dict[str, Any]) -> tuple[str, str]:
     return name, str(digest or name)
 
 
-def _from_score(label: str, path: Path, doc: dict[str, Any]) -> list[Run]:
+def _from_score(label: str, path: Path, doc: dict[str, Any], component: str = "total") -> list[Run]:
     recording, key = _recording_of(doc)
     method = str(doc.get("align") or "none")
     samples = {}
@@ -120,7 +123,7 @@ def _from_score(label: str, path: Path, doc: dict[str, Any]) -> list[Run]:
         file = (path.parent / linked)
         if not file.is_file():
             raise ImubenchError(f"the score names its samples file {linked}, which is not there (moved? give it as an input)", source=path)
-        samples = _samples(file)
+        samples = _samples(file, component)
     runs = []
     devices = doc.get("devices") or {}
     for name, dev in devices.items():
@@ -145,9 +148,9 @@ def _from_score(label: str, path: Path, doc: dict[str, Any]) -> list[Run]:
     return runs
 
 
-def _from_samples_file(label: str, path: Path) -> list[Run]:
+def _from_samples_file(label: str, path: Path, component: str = "total") -> list[Run]:
     runs = []
-    per_device = _samples(path)
+    per_device = _samples(path, component)
     for name, (t, e) in per_device.items():
         tag = label if len(per_device) == 1 else f"{label}:{name}"
         st = ErrorStats.of(e).as_dict() if len(e) else None
@@ -185,8 +188,9 @@ def _finite(value: Any) -> float | None:
     return float(value) if isinstance(value, (int, float)) and math.isfinite(value) else None
 
 
-def load_runs(inputs: Sequence[tuple[str | None, Path]]) -> list[Run]:
-    """The runs of each input (``(label or None, path)``): a score JSON, a samples file or a batch folder."""
+def load_runs(inputs: Sequence[tuple[str | None, Path]], component: str = "total") -> list[Run]:
+    """The runs of each input (``(label or None, path)``): a score JSON, a samples file or a batch folder; the per-sample
+    errors (the paired test's and the figures') of ``component`` (``total``, ``heading``, ``inclination``: BROAD's)."""
     from imubench.io import read_json
 
     runs: list[Run] = []
@@ -201,9 +205,9 @@ def load_runs(inputs: Sequence[tuple[str | None, Path]]) -> list[Run]:
             doc = read_json(p, "score JSON")
             if not isinstance(doc, dict) or "devices" not in doc or "reference" not in doc:
                 raise ImubenchError("expected a score JSON (what imubench score writes): it has no devices and reference", source=p)
-            runs += _from_score(name, p, doc)
+            runs += _from_score(name, p, doc, component)
         elif p.suffix.lower() in (".csv", ".parquet"):
-            runs += _from_samples_file(name, p)
+            runs += _from_samples_file(name, p, component)
         elif not p.exists():
             raise ImubenchError("no such file or folder", source=p)
         else:
@@ -264,7 +268,8 @@ def compare(runs: Sequence[Run], *, margin_deg: float = 0.05, level: float = 0.9
                                        "scope": "this recording's samples (bench/results/paired_power.md)"}
             rows.append(row)
         out.append({"recording": g["recording"], "rows": rows})
-    return {"schema": "imubench-compare", "schema_version": 1, "margin_deg": margin_deg, "level": level, "recordings": out,
+    return {"schema": "imubench-compare", "schema_version": 1, "margin_deg": margin_deg, "level": level, "component": component,
+            "recordings": out,
             "aggregates": aggregate(runs, component=component, margin_deg=margin_deg, level=level, patterns=groups)}
 
 
@@ -310,7 +315,8 @@ def markdown(doc: dict[str, Any]) -> str:
              f"motion (the reference turning under or over 0.1 rad/s); relative errors' RMS over "
              f"each window; the heading drift in deg/min with its 95 % interval; the mean NEES of an estimator's stated "
              f"attitude covariance (3 if it is right) and its verdict. Each run with per-sample errors is compared "
-             f"with the first run of its kind on the samples both scored: RMS(run) - RMS(baseline) with its {doc['level']:.0%} "
+             f"with the first run of its kind on the samples both scored: RMS(run) - RMS(baseline) of the "
+             f"{doc.get('component', 'total')} error with its {doc['level']:.0%} "
              f"interval (a t interval on a paired moving-block bootstrap's standard error, ten blocks); \"no difference\": "
              f"the interval lies inside +-{doc['margin_deg']:g} deg; "
              "\"undecided\": it holds 0 and reaches beyond that. Fitted scores absorb the mean error an absolute score keeps: "
@@ -375,7 +381,7 @@ def latex(doc: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
-def draw(runs: Sequence[Run], recording: str, path_stem: Path, *, overwrite: bool) -> list[Path]:
+def draw(runs: Sequence[Run], recording: str, path_stem: Path, *, overwrite: bool, component: str = "total") -> list[Path]:
     """One figure of a recording's runs with per-sample errors: the total error over time, box plots of the
     per-sample errors and their empirical CDF (log axis: the tail shows); runs with the same errors are drawn
     once, under their names joined by "="; the kinds of scoring told apart by the line (fitted solid, absolute
@@ -413,7 +419,8 @@ def draw(runs: Sequence[Run], recording: str, path_stem: Path, *, overwrite: boo
         e = np.sort(r.errors_deg)
         at = np.unique(np.linspace(0, len(e) - 1, min(len(e), 2000)).round().astype(int))  # 2,000 points draw the curve
         ax_cdf.plot(e[at], (at + 1) / len(e), color=c, lw=1.3, ls=styles[r.kind])
-    ax_t.set(xlabel="reference time [s] (breaks: unscored spans)", ylabel="total error [deg]", title=f"{recording}: total error over time")
+    ax_t.set(xlabel="reference time [s] (breaks: unscored spans)", ylabel=f"{component} error [deg]",
+             title=f"{recording}: {component} error over time")
     # the legend under the panel, in columns: at its side, seven runs' names took a third of the width
     ax_t.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), fontsize=8, frameon=False, ncols=min(len(mine), 3))
     box = ax_box.boxplot([r.errors_deg for r in mine], whis=(5, 95), showfliers=False, patch_artist=True, widths=0.6,
@@ -422,10 +429,10 @@ def draw(runs: Sequence[Run], recording: str, path_stem: Path, *, overwrite: boo
         patch.set(facecolor=colours[k % len(colours)], alpha=0.5, hatch=hatches[mine[k].kind])
     # names wrapped under their box, not slanted: a long merged name ran off the figure's left edge
     ax_box.set_xticks(range(1, len(mine) + 1), [_wrap(n, max(8, 60 // len(mine))) for n in names], fontsize=7)
-    ax_box.set(ylabel="total error [deg]", title="per-sample errors")
+    ax_box.set(ylabel=f"{component} error [deg]", title="per-sample errors")
     ax_box.set_xlabel("box: quartiles and median; whiskers: 5th and 95th percentiles", fontsize=8)
     ax_cdf.set_xscale("log")
-    ax_cdf.set(xlabel="total error [deg] (log)", ylabel="fraction of samples at or below", ylim=(0, 1.01), title="empirical CDF")
+    ax_cdf.set(xlabel=f"{component} error [deg] (log)", ylabel="fraction of samples at or below", ylim=(0, 1.01), title="empirical CDF")
     ax_cdf.grid(True, which="both", alpha=0.3)
     written = save_figure(fig, path_stem.parent, path_stem.name, overwrite=overwrite, tight=False)
     plt.close(fig)
@@ -486,5 +493,6 @@ def write_outputs(doc: dict[str, Any], runs: Sequence[Run], out: Path, *, overwr
             figures += aggregate.draw(agg, title, tmp / "figures" / f"aggregate_{agg['kind']}", overwrite=False)
         for rec in doc["recordings"]:
             stem = re.sub(r"[^A-Za-z0-9._-]+", "_", rec["recording"]).strip("_") or "recording"
-            figures += draw([r for r in runs if r.recording == rec["recording"]], rec["recording"], tmp / "figures" / stem, overwrite=False)
+            figures += draw([r for r in runs if r.recording == rec["recording"]], rec["recording"], tmp / "figures" / stem, overwrite=False,
+                            component=doc.get("component", "total"))
     return [out / p.relative_to(tmp) for p in figures]
