@@ -67,10 +67,12 @@ def markdown(doc: dict, seconds: float) -> str:
             continue
         groups = [g for g in BROAD_GROUPS if g in total["groups"] and g != "all_trials"]
         lines += [f"## {KINDS[kind]} ({', '.join(sorted({r['scoring'].split('(')[-1].rstrip(')') for r in total['runs']}))})", "",
-                  f"Ranked by the mean total RMSE over the {len(total['common'])} trials every filter scored; heading and inclination "
-                  "are BROAD's split of it (their own means over the trials each scored).", "",
-                  "| rank | filter | trials (failed) | total | heading | inclination | " + "".join(f"{g} | " for g in groups)
-                  + "total vs first | verdict |", "| --- " * (8 + len(groups)) + "|"]
+                  f"Ranked by the mean total RMSE over the {len(total['common'])} trials every filter scored "
+                  f"({', '.join(c.split('_')[0] for c in total['common'])}: a filter that fails where the others are worst gains "
+                  "nothing by it); then each filter's means over the trials it scored: total, and BROAD's split of it into heading "
+                  "and inclination, and its group means; its test against the first is a t interval over the common trials.", "",
+                  f"| rank | filter | total on the {len(total['common'])} common | trials (failed) | total | heading | inclination | "
+                  + "".join(f"{g} | " for g in groups) + "total vs first | verdict |", "| --- " * (9 + len(groups)) + "|"]
         parts = {c: {r["label"]: r for r in by_kind[(kind, c)]["runs"]} for c in COMPONENTS if (kind, c) in by_kind}
         for row in total["runs"]:
             name = row["label"].split(":", 1)[-1]
@@ -78,7 +80,8 @@ def markdown(doc: dict, seconds: float) -> str:
             vs = f"{t['difference_deg']:+.3f} [{_num(t['ci_deg'][0])}, {_num(t['ci_deg'][1])}]" if t else "-"
             heading, incl = (parts.get(c, {}).get(row["label"], {}).get("mean_deg") for c in ("heading", "inclination"))
             cells = "".join(f"{_num(row['groups'][g]['mean'])} | " if g in row["groups"] else "- | " for g in groups)
-            lines.append(f"| {row['rank'] or '-'} | {name} | {row['n']} ({row['failed']}) | {_num(row['mean_deg'])} | {_num(heading)} | "
+            lines.append(f"| {row['rank'] or '-'} | {name} | {_num(row['common_mean_deg'])} | {row['n']} ({row['failed']}) | "
+                         f"{_num(row['mean_deg'])} | {_num(heading)} | "
                          f"{_num(incl)} | {cells}{vs} | {t.get('verdict', '-')} |")
         lines.append("")
     lines += [f"{doc['jobs']} jobs, {doc['failed_jobs']} failed (an alignment refused: counted in the trials' failed column). "
