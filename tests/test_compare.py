@@ -87,7 +87,11 @@ def test_compare_reads_scores_and_their_samples_and_writes_its_tables(tmp_path_f
     assert test["baseline"] == "EKF" and test["verdict"] == expected
     assert test["difference_deg"] == pytest.approx(rows["VQF", "fitted"]["stats_deg"]["rmse"] - rows["EKF", "fitted"]["stats_deg"]["rmse"],
                                                    abs=1e-6)  # the samples file keeps 9 digits
-    assert rows["EKF", "absolute"]["test"] is None  # the samples hold the fitted score's errors only
+    assert rows["EKF", "absolute"]["test"] is None  # the first absolute run: the baseline of its kind
+    # the samples file holds the absolute score's errors beside the fitted one's: the absolute runs are tested too
+    absolute = rows["VQF", "absolute"]["test"]
+    assert absolute["baseline"] == "EKF" and absolute["difference_deg"] == pytest.approx(
+        rows["VQF", "absolute"]["stats_deg"]["rmse"] - rows["EKF", "absolute"]["stats_deg"]["rmse"], abs=1e-6)
     table = list(csv.DictReader((out / "compare.csv").open()))
     assert len(table) == 4 and {r["scoring"] for r in table} == {"fitted (fast)", "absolute (physics)"}
     assert float(table[0]["heading_rmse"]) == pytest.approx(rows[table[0]["label"], "fitted"]["heading_rmse_deg"], rel=1e-12)

@@ -24,6 +24,7 @@ from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.latency import SensorLatency
 from imubench.core.series import AttitudeSeries, ImuSeries
+from imubench.measures.metrics import broad_errors_rad
 from imubench.measures.over_time import DEFAULT_WINDOWS, Thresholds
 from imubench.pipeline.score import AbsoluteScore, MaskSpec, score
 from imubench.sync.alignment import Acceptance, Alignment
@@ -168,7 +169,9 @@ def absolute_scores(devices: dict, reference: AttitudeSeries, fits: Mapping[str,
         _, i, j = np.intersect1d(dev.samples.t_s, scored.samples.t_s, return_indices=True)
         between = rot.multiply(dev.samples.q_dev_wxyz[i], rot.conjugate(scored.samples.q_dev_wxyz[j]))
         absorbed = float(np.degrees(rot.angle(rot.mean_rotation(between))))
+        broad = broad_errors_rad(scored.samples.q_ref_wxyz, scored.samples.q_dev_wxyz)
         out[name] = dataclasses.replace(dev, absolute=AbsoluteScore(
             method, scored.errors, absorbed_mean_error_deg=absorbed,
-            absorbed_total_deg=scored.errors.total_rmse_deg - dev.errors.total_rmse_deg, alignment=al))
+            absorbed_total_deg=scored.errors.total_rmse_deg - dev.errors.total_rmse_deg, alignment=al,
+            per_sample_deg=(scored.samples.t_s, *(np.degrees(v) for v in (broad.total, broad.heading, broad.inclination)))))
     return out

@@ -116,6 +116,8 @@ class AbsoluteScore:
         absorbed_total_deg: the absolute total RMSE less the fitted one, degrees.
         alignment: the absolute alignment.
         unavailable: why there is no absolute score, or None.
+        per_sample_deg: the absolute score's scored reference times (seconds) and BROAD's total, heading and inclination
+            errors there (degrees), each (T,): what the samples file holds of it (:func:`per_sample_errors`), or None.
     """
 
     method: str | None
@@ -124,6 +126,8 @@ class AbsoluteScore:
     absorbed_total_deg: float | None = None
     alignment: Alignment | None = None
     unavailable: str | None = None
+    per_sample_deg: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = \
+        field(default=None, repr=False)
 
     def as_dict(self) -> dict[str, object]:
         if self.errors is None or self.alignment is None:
@@ -355,6 +359,8 @@ class ScoreResult:
 #: The columns of :func:`per_sample_errors`.
 SAMPLE_COLUMNS = ("device", "t_s", "in_mask", "scored", "moving", "roll_err_deg", "pitch_err_deg", "yaw_err_deg", "total_err_deg",
                   "heading_err_deg", "inclination_err_deg")
+#: Beside a fitted score, the absolute one's errors at each sample (empty where it did not score the sample, or has none).
+ABSOLUTE_COLUMNS = ("absolute_total_err_deg", "absolute_heading_err_deg", "absolute_inclination_err_deg")
 
 
 def per_sample_errors(result: ScoreResult) -> dict[str, NDArray[Any]]:
@@ -363,13 +369,18 @@ def per_sample_errors(result: ScoreResult) -> dict[str, NDArray[Any]]:
     (inside its span, not in a gap), else the errors are NaN; ``moving``: the reference turns faster than 0.1 rad/s
     there (:func:`imubench.measures.over_time.in_motion`); roll, pitch and yaw the ZYX Euler errors
     (NaN where a single-axis alignment leaves them undefined), total, heading and inclination BROAD's,
-    degrees. A device whose alignment failed is left out (it has no score)."""
+    degrees; where a device carries an absolute score beside its fitted one, that score's total, heading and
+    inclination too (:data:`ABSOLUTE_COLUMNS`, NaN where it did not score the sample). A device whose alignment failed is
+    left out (it has no score)."""
     from imubench.measures.metrics import broad_errors_rad, euler_errors_deg
 
     if result.reference is None or result.selected is None or result.moving is None:
         raise ImubenchError("the result keeps no reference samples (it was not made by score())")
     t, moving = result.reference.t_s, result.moving
     cols: dict[str, list[NDArray[Any]]] = {c: [] for c in SAMPLE_COLUMNS}
+    absolute = any(d.absolute is not None and d.absolute.per_sample_deg is not None for d in result.devices.values())
+    if absolute:
+        cols.update({c: [] for c in ABSOLUTE_COLUMNS})
     for name, dev in result.devices.items():
         if dev.status != "ok" or dev.samples is None:
             continue
@@ -391,6 +402,15 @@ def per_sample_errors(result: ScoreResult) -> dict[str, NDArray[Any]]:
         cols["moving"].append(moving.astype(np.int8))
         for c in SAMPLE_COLUMNS[5:]:
             cols[c].append(err[c])
+        if absolute:
+            own = {c: np.full(n, np.nan) for c in ABSOLUTE_COLUMNS}
+            if dev.absolute is not None and dev.absolute.per_sample_deg is not None:
+                t_abs, *values = dev.absolute.per_sample_deg
+                at = np.searchsorted(t, t_abs)  # its samples are reference samples the mask selected
+                for c, v in zip(ABSOLUTE_COLUMNS, values):
+                    own[c][at] = v
+            for c in ABSOLUTE_COLUMNS:
+                cols[c].append(own[c])
     if not cols["t_s"]:
         raise ImubenchError("no device has a score to export (every alignment failed)")
     return {c: np.concatenate(v) for c, v in cols.items()}

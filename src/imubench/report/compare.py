@@ -81,14 +81,21 @@ class Run:
         return f"{KINDS[self.kind]} ({self.method})"
 
 
-def _samples(path: Path, component: str = "total") -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def _samples(path: Path, component: str = "total", *, absolute: bool = False) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per device, the scored samples' times and errors of ``component`` (``total``, ``heading``, ``inclination``:
-    BROAD's) of a per-sample error file (:data:`SAMPLE_COLUMNS`)."""
+    BROAD's) of a per-sample error file (:data:`SAMPLE_COLUMNS`); with ``absolute``, those of the absolute score beside
+    the fitted one (``absolute_<component>_err_deg``: where it is finite; no device where the file has no such column)."""
     from imubench.io.results import read_columns
 
     columns = (*SAMPLE_COLUMNS[:3], f"{component}_err_deg")
     cols = read_columns(path, columns, "per-sample error file (of imubench score)")
     cols["total_err_deg"] = cols[columns[-1]]
+    if absolute:
+        if f"absolute_{component}_err_deg" not in cols:
+            return {}
+        values = np.asarray(cols[f"absolute_{component}_err_deg"], dtype=float)
+        cols["total_err_deg"] = values
+        cols["scored"] = np.isfinite(values).astype(int)
     out = {}
     scored = np.asarray(cols["scored"], dtype=float) > 0
     devices = np.asarray(cols["device"]).astype(str)
@@ -117,13 +124,14 @@ def _recording_of(doc: dict[str, Any]) -> tuple[str, str]:
 def _from_score(label: str, path: Path, doc: dict[str, Any], component: str = "total") -> list[Run]:
     recording, key = _recording_of(doc)
     method = str(doc.get("align") or "none")
-    samples = {}
+    samples, absolute_samples = {}, {}
     linked = (doc.get("outputs") or {}).get("samples")
     if linked:
         file = (path.parent / linked)
         if not file.is_file():
             raise ImubenchError(f"the score names its samples file {linked}, which is not there (moved? give it as an input)", source=path)
         samples = _samples(file, component)
+        absolute_samples = _samples(file, component, absolute=True)
     runs = []
     devices = doc.get("devices") or {}
     for name, dev in devices.items():
@@ -140,11 +148,12 @@ def _from_score(label: str, path: Path, doc: dict[str, Any], component: str = "t
                         inclination_rmse=dev.get("inclination_rmse_deg")))
         absolute = dev.get("absolute") or {}
         if absolute.get("method") and not absolute.get("unavailable"):
+            t_abs, e_abs = absolute_samples.get(name, (None, None))
             runs.append(Run(tag, recording, key, name, str(absolute["method"]), "absolute", "ok",
                             (absolute.get("stats_deg") or {}).get("total"), absolute.get("relative_deg") or {},
                             absolute.get("heading_drift"), absolute.get("by_motion"), absolute.get("settling"),
-                            absolute.get("consistency"), source=str(path), heading_rmse=absolute.get("heading_rmse_deg"),
-                            inclination_rmse=absolute.get("inclination_rmse_deg")))
+                            absolute.get("consistency"), t_s=t_abs, errors_deg=e_abs, source=str(path),
+                            heading_rmse=absolute.get("heading_rmse_deg"), inclination_rmse=absolute.get("inclination_rmse_deg")))
     return runs
 
 
