@@ -126,8 +126,7 @@ class AbsoluteScore:
     absorbed_total_deg: float | None = None
     alignment: Alignment | None = None
     unavailable: str | None = None
-    per_sample_deg: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = \
-        field(default=None, repr=False)
+    per_sample_deg: tuple[NDArray[np.float64], ...] | None = field(default=None, repr=False)
 
     def as_dict(self) -> dict[str, object]:
         if self.errors is None or self.alignment is None:
@@ -404,11 +403,10 @@ def per_sample_errors(result: ScoreResult) -> dict[str, NDArray[Any]]:
             cols[c].append(err[c])
         if absolute:
             own = {c: np.full(n, np.nan) for c in ABSOLUTE_COLUMNS}
-            if dev.absolute is not None and dev.absolute.per_sample_deg is not None:
+            if dev.absolute is not None and dev.absolute.per_sample_deg is not None:  # at reference samples the mask selected
                 t_abs, *values = dev.absolute.per_sample_deg
-                at = np.searchsorted(t, t_abs)  # its samples are reference samples the mask selected
                 for c, v in zip(ABSOLUTE_COLUMNS, values):
-                    own[c][at] = v
+                    own[c][np.searchsorted(t, t_abs)] = v
             for c in ABSOLUTE_COLUMNS:
                 cols[c].append(own[c])
     if not cols["t_s"]:
