@@ -185,12 +185,16 @@ def test_compare_across_a_dataset_from_the_command_line(tmp_path, capsys):
     assert main(["compare", str(tmp_path / "grid"), "--group", "nopattern"]) == 2
 
 
-def test_the_drawn_envelope_keeps_every_peak_in_time_order():
+def test_the_drawn_envelope_keeps_every_peak_in_time_order_and_breaks_at_holes():
     t = np.arange(50_000) * 0.0035
     e = np.abs(np.sin(t)) + (np.arange(50_000) == 31_337) * 5.0
     te, ee = _envelope(t, e)
     assert len(te) == 3000 and np.all(np.diff(te) >= 0)
     assert ee.max() == e.max() and ee.min() == e.min() and te[np.argmax(ee)] == t[31_337]
+    holed = np.concatenate([t[:20_000], t[30_000:] + 10.0])  # an unscored span of 10 s: one break, and only one
+    th, eh = _envelope(holed, e[:40_000])
+    assert np.isnan(th).sum() == 1 and th[np.flatnonzero(np.isnan(th))[0] - 1] <= holed[19_999] < holed[20_000] <= th[np.flatnonzero(np.isnan(th))[0] + 1]
+    assert np.all(np.diff(th[np.isfinite(th)]) >= 0) and np.nanmax(eh) == e[:40_000].max()
     short = _envelope(t[:100], e[:100])  # a short run is drawn as it is
     assert np.array_equal(short[0], t[:100]) and np.array_equal(short[1], e[:100])
 

@@ -393,8 +393,9 @@ def latex(doc: dict[str, Any]) -> str:
 def draw(runs: Sequence[Run], recording: str, path_stem: Path, *, overwrite: bool, component: str = "total") -> list[Path]:
     """One figure of a recording's runs with per-sample errors: the total error over time, box plots of the
     per-sample errors and their empirical CDF (log axis: the tail shows); runs with the same errors are drawn
-    once, under their names joined by "="; the kinds of scoring told apart by the line (fitted solid, absolute
-    dashed, as given dotted) and the box's hatch. PNG and PDF."""
+    once, under their names joined by "="; each kind of scoring in its own hue (fitted blue, absolute orange, as given
+    green, true alignment grey; a shade per run), told apart too by the CDF's line
+    (fitted solid, absolute dashed, as given dotted) and the box's hatch. PNG and PDF."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -413,18 +414,24 @@ def draw(runs: Sequence[Run], recording: str, path_stem: Path, *, overwrite: boo
         return []
     mine = [r for _, r in shown]
     names = [name for name, _ in shown]
-    colours = plt.get_cmap("tab10" if len(mine) <= 10 else "tab20").colors
-    styles = {"fitted": "-", "absolute": "--", "given": ":", "truth": "-."}  # the kinds told apart by the line, not the colour
+    # each kind of scoring its own hue (fitted and absolute runs of one filter are not one colour), the CDF's line
+    # style and the box's hatch; the time panel's lines solid (a dotted line of a jagged error reads as scattered dots)
+    palettes = {"fitted": "Blues", "absolute": "Oranges", "given": "Greens", "truth": "Greys"}  # a hue per kind, a shade per run
+    count = {kind: sum(r.kind == kind for r in mine) for kind in palettes}
+    seen: dict[str, int] = {}
+    colours = []
+    for r in mine:
+        k = seen[r.kind] = seen.get(r.kind, -1) + 1
+        colours.append(plt.get_cmap(palettes[r.kind])(0.9 - 0.55 * k / max(count[r.kind] - 1, 1)))
+    styles = {"fitted": "-", "absolute": "--", "given": ":", "truth": "-."}
     hatches = {"fitted": "", "absolute": "//", "given": "..", "truth": "xx"}
     fig = plt.figure(figsize=(11, 7.5), layout="constrained")
     grid = fig.add_gridspec(2, 2, height_ratios=(1.0, 1.1))
     ax_t, ax_box, ax_cdf = fig.add_subplot(grid[0, :]), fig.add_subplot(grid[1, 0]), fig.add_subplot(grid[1, 1])
     for k, r in enumerate(mine):
-        c = colours[k % len(colours)]
-        t, e = _envelope(r.t_s, r.errors_deg)
-        holes = np.flatnonzero(np.diff(t) > 3.0 * np.median(np.diff(r.t_s))) + 1 if len(t) > 2 else np.array([], dtype=int)
-        ax_t.plot(np.insert(t, holes, np.nan), np.insert(e, holes, np.nan), lw=0.7, color=c, ls=styles[r.kind],
-                  label=f"{names[k]}, {r.scoring}")
+        c = colours[k]
+        t, e = _envelope(r.t_s, r.errors_deg)  # with a NaN, a break, in each unscored span
+        ax_t.plot(t, e, lw=0.7, color=c, label=f"{names[k]}, {r.scoring}")
         e = np.sort(r.errors_deg)
         at = np.unique(np.linspace(0, len(e) - 1, min(len(e), 2000)).round().astype(int))  # 2,000 points draw the curve
         ax_cdf.plot(e[at], (at + 1) / len(e), color=c, lw=1.3, ls=styles[r.kind])
@@ -435,7 +442,7 @@ def draw(runs: Sequence[Run], recording: str, path_stem: Path, *, overwrite: boo
     box = ax_box.boxplot([r.errors_deg for r in mine], whis=(5, 95), showfliers=False, patch_artist=True, widths=0.6,
                          medianprops={"color": "black"})
     for k, patch in enumerate(box["boxes"]):
-        patch.set(facecolor=colours[k % len(colours)], alpha=0.5, hatch=hatches[mine[k].kind])
+        patch.set(facecolor=colours[k], alpha=0.5, hatch=hatches[mine[k].kind])
     # names wrapped under their box, not slanted: a long merged name ran off the figure's left edge
     ax_box.set_xticks(range(1, len(mine) + 1), [_wrap(n, max(8, 60 // len(mine))) for n in names], fontsize=7)
     ax_box.set(ylabel=f"{component} error [deg]", title="per-sample errors")
@@ -449,16 +456,27 @@ def draw(runs: Sequence[Run], recording: str, path_stem: Path, *, overwrite: boo
 
 
 def _envelope(t: np.ndarray, e: np.ndarray, bins: int = 1500) -> tuple[np.ndarray, np.ndarray]:
-    """A long series as its least and largest value in each of ``bins`` runs of samples, in time order: what a
+    """A long series as its least and largest value in each of about ``bins`` runs of samples, in time order, and a
+    NaN in each hole of its stamps (a step over three times the median: an unscored span, drawn as a break): what a
     panel's pixels show of it, every peak kept, drawn in a fraction of the time (a 3-minute recording at 286 Hz is
     50,000 samples per run)."""
-    if len(t) <= 2 * bins:
+    n = len(t)
+    if n < 3:
         return t, e
-    edges = np.linspace(0, len(t), bins + 1).astype(int)
-    i_lo = np.array([a + int(np.argmin(e[a:b])) for a, b in itertools.pairwise(edges)])
-    i_hi = np.array([a + int(np.argmax(e[a:b])) for a, b in itertools.pairwise(edges)])
-    idx = np.stack([np.minimum(i_lo, i_hi), np.maximum(i_lo, i_hi)], axis=1).ravel()  # each run's two, in time order
-    return t[idx], e[idx]
+    cuts = np.flatnonzero(np.diff(t) > 3.0 * np.median(np.diff(t))) + 1
+    ts, es = [], []
+    for a, b in itertools.pairwise([0, *cuts, n]):
+        seg_t, seg_e = t[a:b], e[a:b]
+        k = max(1, round(bins * (b - a) / n))
+        if b - a > 2 * k:
+            edges = np.linspace(0, b - a, k + 1).astype(int)
+            i_lo = np.array([x + int(np.argmin(seg_e[x:y])) for x, y in itertools.pairwise(edges)])
+            i_hi = np.array([x + int(np.argmax(seg_e[x:y])) for x, y in itertools.pairwise(edges)])
+            idx = np.stack([np.minimum(i_lo, i_hi), np.maximum(i_lo, i_hi)], axis=1).ravel()  # each run's two, in time order
+            seg_t, seg_e = seg_t[idx], seg_e[idx]
+        ts += [seg_t, [np.nan]]
+        es += [seg_e, [np.nan]]
+    return np.concatenate(ts[:-1]), np.concatenate(es[:-1])
 
 
 def _wrap(name: str, width: int) -> str:

@@ -12,6 +12,9 @@ def save_figure(fig: Any, out: Path, stem: str, *, overwrite: bool, tight: bool 
     from imubench.io.results import new_file
 
     written = []
+    if fig.get_layout_engine() is not None:  # lay the figure out once, not again for each format: the layout is most of a save
+        fig.draw_without_rendering()
+        fig.set_layout_engine("none")
     for suffix in (".png", ".pdf"):
         target = Path(out) / f"{stem}{suffix}"
         with new_file(target, overwrite=overwrite) as tmp:
