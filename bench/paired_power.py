@@ -65,7 +65,7 @@ def _gap(q_ref: np.ndarray, q_dev: np.ndarray, gap_deg: float) -> np.ndarray:
         return np.degrees((ref.inv() * dev * Rotation.from_rotvec([angle, 0.0, 0.0])).magnitude())
 
     target = float(np.sqrt(np.mean(errors(0.0) ** 2))) + gap_deg
-    angle = brentq(lambda x: float(np.sqrt(np.mean(errors(x) ** 2))) - target, 0.0, np.radians(5.0 * gap_deg + 5.0))
+    angle = brentq(lambda x: float(np.sqrt(np.mean(errors(x) ** 2))) - target, 0.0, np.radians(90.0))
     return errors(angle)
 
 

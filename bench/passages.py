@@ -208,28 +208,33 @@ the better one is named (`tests/test_compare.py`).
     ),
     "results-paired-power": (  # docs/results.md
         r"""That interval is about this recording's samples, not about the filters: a filter's error wanders over
-tens of seconds, so ten blocks of one recording are no independent draws of it. On the virtual lab (trial B,
-50 s, {s0_0:.0f} seeds), two runs of one filter that differ only in their sensor noise, whose expected errors are
-equal, get an interval that holds 0 in {s0_1:.0f} % (VQF 9D) and {s3_1:.0f} % (the WB-3 EKF) of the recordings, where a
-95 % interval should in 95; on 200 s trials ({s6_0:.0f} seeds) in {s6_1:.0f} and {s7_1:.0f} %. Longer blocks hold more
-(three blocks: {s1_1:.0f} and {s4_1:.0f} % on 50 s) and call little (its power is low); Politis and White's automatic block
-(`imubench.core.intervals.optimal_block`) holds less ({s2_1:.0f} and {s5_1:.0f} %). What holds its level is the
-test across recordings (compare's aggregate, each recording one draw): on the same runs, five seeds taken as
-five recordings, its interval holds 0 in {s8_1:.0f} of {s8_0:.0f} and {s8_3:.0f} of {s8_2:.0f} groups
-([bench/results/paired_power.md](../bench/results/paired_power.md), `python bench/paired_power.py --seeds 100`;
-`--duration 200` for the 200 s trials). Compare filters over recordings; a verdict within one says what it
-saw there.
+tens of seconds (VQF forgets its bias estimate over 100 s), so the blocks of one recording are no independent draws
+of it. Measured on the virtual lab (trial B, 60 s, {s0_0:.0f} seeds): two runs of one filter that differ only in their
+sensor noise get an interval that holds 0 in {s0_1:.0f} % (VQF 9D) and {s3_1:.0f} % (the WB-3 EKF) of the seed pairs with
+ten blocks, where it should in 95; with one of the two made 0.5 deg worse in RMS, the worse is named in {s0_2:.0f} and
+{s3_2:.0f} %. Longer blocks hold the level better and name less (three blocks: {s1_1:.0f} and {s4_1:.0f} % held, {s1_2:.0f} and
+{s4_2:.0f} % named); Politis and White's automatic block (`imubench.core.intervals.optimal_block`) holds it least
+({s2_1:.0f} and {s5_1:.0f} %). No block rule gives both, 90 % held and 80 % named; on 50 s trials ({s6_0:.0f} seeds) ten blocks
+hold {s6_1:.0f} and {s7_1:.0f} %, on 200 s ({s8_0:.0f} seeds) {s8_1:.0f} and {s9_1:.0f} %. What keeps its level and has power is
+the test across recordings (compare's aggregate, each recording one draw): five seeds taken as five recordings, its
+interval holds 0 in {s10_1:.0f} of {s10_0:.0f} and {s11_1:.0f} of {s11_0:.0f} groups, and names the worse in {s10_2:.0f} and
+{s11_2:.0f} (60 s; [bench/results/paired_power_60s.md](../bench/results/paired_power_60s.md),
+`python bench/paired_power.py --seeds 40 --duration 60`; `--seeds 100` for 50 s, `--duration 200`). Compare filters
+over recordings; a verdict within one says what it saw there.
 """,
         {
-            "s0": ("paired_power.md", r"""\| vqf9d \| ten blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
-            "s1": ("paired_power.md", r"""\| vqf9d \| three blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
-            "s2": ("paired_power.md", r"""\| vqf9d \| Politis-White \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
-            "s3": ("paired_power.md", r"""\| wb3 \| ten blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
-            "s4": ("paired_power.md", r"""\| wb3 \| three blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
-            "s5": ("paired_power.md", r"""\| wb3 \| Politis-White \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
-            "s6": ("paired_power_200s.md", r"""\| vqf9d \| ten blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
-            "s7": ("paired_power_200s.md", r"""\| wb3 \| ten blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\)"""),
-            "s8": ("paired_power.md", r"""\| vqf9d \| (\d+) \| (\d+) of \d+ \| \d+ of \d+ \|\n\| wb3 \| (\d+) \| (\d+) of \d+ \|"""),
+            "s0": ("paired_power_60s.md", r"""\| vqf9d \| ten blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\) \| [-\d.]+ deg \| \d+ of \d+ \((\d+)%\)"""),
+            "s1": ("paired_power_60s.md", r"""\| vqf9d \| three blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\) \| [-\d.]+ deg \| \d+ of \d+ \((\d+)%\)"""),
+            "s2": ("paired_power_60s.md", r"""\| vqf9d \| Politis-White \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\) \| [-\d.]+ deg \| \d+ of \d+ \((\d+)%\)"""),
+            "s3": ("paired_power_60s.md", r"""\| wb3 \| ten blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\) \| [-\d.]+ deg \| \d+ of \d+ \((\d+)%\)"""),
+            "s4": ("paired_power_60s.md", r"""\| wb3 \| three blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\) \| [-\d.]+ deg \| \d+ of \d+ \((\d+)%\)"""),
+            "s5": ("paired_power_60s.md", r"""\| wb3 \| Politis-White \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\) \| [-\d.]+ deg \| \d+ of \d+ \((\d+)%\)"""),
+            "s6": ("paired_power.md", r"""\| vqf9d \| ten blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\) \| [-\d.]+ deg \| \d+ of \d+ \((\d+)%\)"""),
+            "s7": ("paired_power.md", r"""\| wb3 \| ten blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\) \| [-\d.]+ deg \| \d+ of \d+ \((\d+)%\)"""),
+            "s8": ("paired_power_200s.md", r"""\| vqf9d \| ten blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\) \| [-\d.]+ deg \| \d+ of \d+ \((\d+)%\)"""),
+            "s9": ("paired_power_200s.md", r"""\| wb3 \| ten blocks \| \d+ \| \d+ of (\d+) \| \d+ of \d+ \((\d+)%\) \| [-\d.]+ deg \| \d+ of \d+ \((\d+)%\)"""),
+            "s10": ("paired_power_60s.md", r"""\| vqf9d \| (\d+) \| (\d+) of \d+ \| (\d+) of \d+ \|"""),
+            "s11": ("paired_power_60s.md", r"""\| wb3 \| (\d+) \| (\d+) of \d+ \| (\d+) of \d+ \|"""),
         },
     ),
     "results-7": (  # docs/results.md
