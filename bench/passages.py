@@ -214,8 +214,9 @@ sensor noise get an interval that holds 0 in {s0_1:.0f} % (VQF 9D) and {s3_1:.0f
 ten blocks, where it should in 95; with one of the two made 0.5 deg worse in RMS, the worse is named in {s0_2:.0f} and
 {s3_2:.0f} %. Longer blocks hold the level better and name less (three blocks: {s1_1:.0f} and {s4_1:.0f} % held, {s1_2:.0f} and
 {s4_2:.0f} % named); Politis and White's automatic block (`imubench.core.intervals.optimal_block`) holds it least
-({s2_1:.0f} and {s5_1:.0f} %). No block rule gives both, 90 % held and 80 % named; on 50 s trials ({s6_0:.0f} seeds) ten blocks
-hold {s6_1:.0f} and {s7_1:.0f} %, on 200 s ({s8_0:.0f} seeds) {s8_1:.0f} and {s9_1:.0f} %. What keeps its level and has power is
+({s2_1:.0f} and {s5_1:.0f} %). On 60 s no block rule gives both, 90 % held and 80 % named, for either filter, nor on 50 s
+({s6_0:.0f} seeds: ten blocks hold {s6_1:.0f} and {s7_1:.0f} %); on 200 s ({s8_0:.0f} seeds) ten blocks hold {s8_1:.0f} and {s9_1:.0f} % and
+name {s8_2:.0f} and {s9_2:.0f} %: the WB-3 EKF's error forgets within a minute, VQF's does not. What keeps its level and has power is
 the test across recordings (compare's aggregate, each recording one draw): five seeds taken as five recordings, its
 interval holds 0 in {s10_1:.0f} of {s10_0:.0f} and {s11_1:.0f} of {s11_0:.0f} groups, and names the worse in {s10_2:.0f} and
 {s11_2:.0f} (60 s; [bench/results/paired_power_60s.md](../bench/results/paired_power_60s.md),
