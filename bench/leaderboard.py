@@ -73,6 +73,7 @@ def draw(doc: dict, path: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
     import numpy as np
 
     colours = {"given": "#4daf4a", "truth": "#999999", "absolute": "#ff7f00", "fitted": "#377eb8"}
@@ -92,13 +93,21 @@ def draw(doc: dict, path: Path) -> None:
             for k, f in enumerate(order):
                 vals = [rows[f]["per_recording_deg"][c] for c in aggs[kind]["common"]] if f in rows else []
                 ax.plot(np.full(len(vals), x[k]), vals, ".", color="black", ms=3)
-        ax.set_xticks(np.arange(len(order)), [f.split(":", 1)[-1] for f in order])
+        ax.set_xticks(np.arange(len(order)), [_name(f) for f in order])
         ax.set_yscale("log")
+        ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))  # 2, 5, 10: not 2 x 10^0
+        ax.yaxis.set_minor_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+        ax.tick_params(axis="y", which="minor", labelsize=7)
         ax.set(ylabel="total RMSE [deg] (log)", title=f"{dataset}: {len(board['total'][0]['recordings'])} trials")
         ax.grid(True, axis="y", which="both", alpha=0.3)
         ax.legend(fontsize=7, frameon=False, loc="upper left")
     fig.savefig(path, dpi=130)
     plt.close(fig)
+
+
+def _name(label: str) -> str:
+    """A batch run's label as a filter's name: ``board:vqf9d seed 0`` -> ``vqf9d``."""
+    return label.split(":", 1)[-1].split(" seed ")[0]
 
 
 def _num(v, digits=3):
@@ -125,7 +134,7 @@ def markdown(doc: dict, seconds: float) -> str:
                       + "".join(f"{g} | " for g in groups) + "total vs first | verdict |", "| --- " * (9 + len(groups)) + "|"]
             parts = {c: {r["label"]: r for r in by_kind[(kind, c)]["runs"]} for c in COMPONENTS if (kind, c) in by_kind}
             for row in total["runs"]:
-                name = row["label"].split(":", 1)[-1]
+                name = _name(row["label"])
                 t = row["test"] or {}
                 vs = f"{t['difference_deg']:+.3f} [{_num(t['ci_deg'][0])}, {_num(t['ci_deg'][1])}]" if t else "-"
                 heading, incl = (parts.get(c, {}).get(row["label"], {}).get("mean_deg") for c in ("heading", "inclination"))

@@ -126,6 +126,9 @@ def test_the_verdict_across_recordings_follows_from_its_interval():
     assert agg["runs"][1]["test"]["verdict"] == "undecided"
     two = [_run("A", r, 1.0) for r in RECS[:2]] + [_run("B", r, 2.0) for r in RECS[:2]]
     assert aggregate(two)[0]["runs"][1]["test"]["verdict"] == "first better"  # two equal gaps of 1 deg: an interval of no width
+    nowhere = [_run("A", r, 1.0 + k) for k, r in enumerate(RECS)] + [_run("N", r, 0.0, status="failed: no earth frame") for r in RECS]
+    (agg,) = aggregate(nowhere)  # a run that scored nothing is listed, unranked, and empties no common set
+    assert agg["common"] == RECS and [(r["label"], r["rank"], r["failed"]) for r in agg["runs"]] == [("A", 1, 0), ("N", None, 5)]
     one_each = [_run("A", RECS[0], 1.0), _run("B", RECS[1], 2.0)]
     (agg,) = aggregate(one_each)
     assert agg["common"] == [] and all(r["rank"] is None for r in agg["runs"])  # nothing both scored: no ranking

@@ -47,7 +47,7 @@ def aggregate(runs: Sequence[Any], *, component: str = "total", margin_deg: floa
     """Per kind of scoring with runs (:class:`imubench.report.compare.Run`) on more than one recording: every run's ``component`` RMSE over the recordings
     (mean, median, how many scored and failed; its group means, :func:`~imubench.pipeline.groups.group_means`, with
     ``patterns`` for groups of one's own), ranked by the mean over the recordings every run of the kind scored
-    (``common``); each run below the first is tested against it over those recordings: the mean of the per-recording
+    (``common``; a run that scored none is listed, unranked, and left out of that); each run below the first is tested against it over those recordings: the mean of the per-recording
     differences (this run's less the first's, degrees) with its t interval at ``level`` (a recording is one draw), and a
     verdict ("no difference" inside +-``margin_deg``, "first better", "this better", "undecided", "too few recordings")."""
     if component not in COMPONENTS:
@@ -68,14 +68,15 @@ def aggregate(runs: Sequence[Any], *, component: str = "total", margin_deg: floa
                 values[(r.label, r.scoring)][r.recording] = v
             elif r.status != "ok":
                 failed[(r.label, r.scoring)] += 1
-        common = [rec for rec in recordings if all(rec in values[n] for n in names)]
+        scoring = [n for n in names if values[n]]  # a run with no score anywhere (a 6D filter on the truth) vetoes nothing
+        common = [rec for rec in recordings if all(rec in values[n] for n in scoring)]
         rows = []
         for n in names:
             vals = values[n]
             rows.append({"label": n[0], "scoring": n[1], "n": len(vals), "failed": failed[n],
                          "mean_deg": float(np.mean(list(vals.values()))) if vals else None,
                          "median_deg": float(np.median(list(vals.values()))) if vals else None,
-                         "common_mean_deg": float(np.mean([vals[c] for c in common])) if common else None,
+                         "common_mean_deg": float(np.mean([vals[c] for c in common])) if common and vals else None,
                          "groups": group_means(vals, patterns), "per_recording_deg": vals, "rank": None, "test": None})
         ranked = sorted((row for row in rows if row["common_mean_deg"] is not None), key=lambda row: row["common_mean_deg"])
         for k, row in enumerate(ranked, start=1):
