@@ -200,6 +200,7 @@ def main() -> None:
     for name in names:
         start = time.perf_counter()
         modules, alive, commit = run_slice(name, args.children, args.budget)
+        state = json.loads(STATE.read_text()) if STATE.exists() else {}  # read again: another slice may have ended meanwhile
         state[name] = {"commit": commit, "seconds": time.perf_counter() - start, "modules": modules, "not_killed": alive}
         STATE.write_text(json.dumps(state, indent=1, sort_keys=True) + "\n")
         write_result(RESULTS, markdown(state))  # after each slice: a long run stopped keeps what it measured
