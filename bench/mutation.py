@@ -181,6 +181,7 @@ def main() -> None:
             raise SystemExit("--collect DIR needs the one --slice it ran")
         state = json.loads(STATE.read_text()) if STATE.exists() else {}
         modules, alive, commit = collect(args.collect)
+        sys.argv = [a if a != str(args.collect) else "DIR" for a in sys.argv]  # the footer's command: no machine's temporary path
         state[args.slice[0]] = {"commit": commit, "seconds": args.budget or float("nan"), "modules": modules, "not_killed": alive}
         STATE.write_text(json.dumps(state, indent=1, sort_keys=True) + "\n")
         write_result(RESULTS, markdown(state))
