@@ -91,7 +91,8 @@ def draw(doc: dict, path: Path) -> None:
                    width=0.92 * width, color=colours[kind], hatch=hatches[kind], alpha=0.8, edgecolor="black", linewidth=0.4,
                    label=f"{KINDS[kind]} (mean over the {len(aggs[kind]['common'])} trials every filter scored)")
             for k, f in enumerate(order):
-                vals = [rows[f]["per_recording_deg"][c] for c in aggs[kind]["common"]] if f in rows else []
+                own = rows[f]["per_recording_deg"] if f in rows else {}
+                vals = [own[c] for c in aggs[kind]["common"] if c in own]  # none for a run that scored nothing
                 ax.plot(np.full(len(vals), x[k]), vals, ".", color="black", ms=3)
         ax.set_xticks(np.arange(len(order)), [_name(f) for f in order])
         ax.set_yscale("log")
@@ -100,7 +101,7 @@ def draw(doc: dict, path: Path) -> None:
         ax.tick_params(axis="y", which="minor", labelsize=7)
         ax.set(ylabel="total RMSE [deg] (log)", title=f"{dataset}: {len(board['total'][0]['recordings'])} trials")
         ax.grid(True, axis="y", which="both", alpha=0.3)
-        ax.legend(fontsize=7, frameon=False, loc="upper left")
+        ax.legend(fontsize=7, frameon=False, loc="upper center", bbox_to_anchor=(0.5, -0.08))  # under the axes: none over a bar
     fig.savefig(path, dpi=130)
     plt.close(fig)
 
@@ -157,8 +158,8 @@ def main() -> None:
     text = markdown(doc, time.perf_counter() - start)
     args.out.mkdir(parents=True, exist_ok=True)
     write_result(args.out / "leaderboard.md", text)
-    draw(doc, args.out / "leaderboard.png")
     (args.out / "leaderboard.json").write_text(json.dumps(doc, indent=1, default=float) + "\n")
+    draw(doc, args.out / "leaderboard.png")
     print(text)
 
 
