@@ -97,8 +97,12 @@ def draw(doc: dict, path: Path) -> None:
         ax.set_xticks(np.arange(len(order)), [_name(f) for f in order])
         ax.set_yscale("log")
         ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))  # 2, 5, 10: not 2 x 10^0
-        ax.yaxis.set_minor_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
-        ax.tick_params(axis="y", which="minor", labelsize=7)
+        lo, hi = ax.get_ylim()
+        if hi / lo < 20:  # minor labels only where a decade or so is shown: over two they crowd
+            ax.yaxis.set_minor_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+            ax.tick_params(axis="y", which="minor", labelsize=7)
+        else:
+            ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set(ylabel="total RMSE [deg] (log)", title=f"{dataset}: {len(board['total'][0]['recordings'])} trials")
         ax.grid(True, axis="y", which="both", alpha=0.3)
         ax.legend(fontsize=7, frameon=False, loc="upper center", bbox_to_anchor=(0.5, -0.08))  # under the axes: none over a bar
@@ -151,7 +155,11 @@ def markdown(doc: dict, seconds: float) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=REPO / "bench" / "results")
+    ap.add_argument("--render", action="store_true", help="draw leaderboard.png again from leaderboard.json (no job runs)")
     args = ap.parse_args()
+    if args.render:
+        draw(json.loads((args.out / "leaderboard.json").read_text()), args.out / "leaderboard.png")
+        return
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         doc = run(Path(tmp))
