@@ -126,3 +126,36 @@ def test_a_bag_read_in_bulk_is_the_bag_read_message_by_message(broad, tmp_path, 
         for field in ("t_s", "q_wxyz", "gyr_rad_s", "acc_m_s2", "mag_uT"):
             if getattr(a, field, None) is not None:
                 np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+
+
+def test_a_euroc_folder_of_poses_only_its_errors_and_a_file_cut_short(tmp_path, broad):
+    """A folder with only a pose sensor is EuRoC's too, a plain one is not; a short row and a bad cell are refused naming
+    the file, the line and what was expected; a data.csv cut inside its last line loses that line, and says so."""
+    from imubench.io import euroc
+
+    poses = tmp_path / "V1" / "mav0" / "vicon0"
+    poses.mkdir(parents=True)
+    header = "#timestamp [ns], p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z []\n"
+    rows = ["1403636579758555392,4.68,-1.78,0.79,1,0,0,0", "1403636579763555584,4.68,-1.78,0.79,1,0,0,0"]
+    poses.joinpath("data.csv").write_text(header + "\n".join(rows) + "\n")
+    assert io.detect(tmp_path / "V1").name == "euroc" and set(io.read(tmp_path / "V1").streams) == {"vicon0"}
+    (tmp_path / "plain" / "mav0").mkdir(parents=True)
+    assert euroc.root_of(tmp_path / "plain") is None
+    with pytest.raises(ImubenchError, match="not a EuRoC/ASL folder"):
+        euroc.read(tmp_path / "plain")
+    poses.joinpath("data.csv").write_text(header + rows[0] + "\n1403636579763555584,4.68,-1.78\n")
+    with pytest.raises(ImubenchError, match=r"vicon0/data.csv: line 3: expected at least 8 comma-separated values, got 3"):
+        io.read(tmp_path / "V1")
+    poses.joinpath("data.csv").write_text(header + rows[0] + "\n" + rows[1].replace("4.68", "x") + "\n")
+    with pytest.raises(ImubenchError, match=r"vicon0/data.csv: line 3: column '1': expected a number, got 'x'"):
+        io.read(tmp_path / "V1")
+    imu, _ = broad
+    write_euroc(dataclasses.replace(imu.window(0, 50), mag_uT=None), tmp_path / "MH")
+    data = tmp_path / "MH" / "mav0" / "imu0" / "data.csv"
+    text = data.read_text()
+    data.write_text(text[: len(text) - 12])  # the last row cut inside a number
+    rec = io.read(tmp_path / "MH")
+    n_rows = sum(1 for line in text.splitlines() if line and not line.startswith("#"))
+    assert len(rec.streams["imu0"].t_s) == n_rows - 1
+    (finding,) = rec.metadata["findings"]
+    assert finding["check"] == "truncated" and finding["streams"] == ["imu0"]

@@ -37,8 +37,10 @@ def root_of(path: str | os.PathLike[str]) -> Path | None:
     return None
 
 
-def _csv(path: Path, columns: int) -> tuple[np.ndarray, np.ndarray]:
-    findings: list = []
+def _csv(path: Path, columns: int) -> tuple[np.ndarray, np.ndarray, list[dict[str, str]]]:
+    """A sensor folder's ``data.csv``: its rows' first ``columns`` numbers, their line numbers, and what was found wrong
+    with the file itself (a last line cut short: not read, and said)."""
+    findings: list[dict[str, str]] = []
     lines = read_text_lines(path, findings)
     rows, row_lines = [], []
     for i, text in enumerate(lines):
@@ -52,7 +54,7 @@ def _csv(path: Path, columns: int) -> tuple[np.ndarray, np.ndarray]:
         row_lines.append(i + 1)
     if not rows:
         raise ImubenchError("expected data rows after the # header", source=path)
-    return np.array(rows), np.array(row_lines)
+    return np.array(rows), np.array(row_lines), findings
 
 
 def read(path: str | os.PathLike[str]) -> Recording:
@@ -61,19 +63,22 @@ def read(path: str | os.PathLike[str]) -> Recording:
     if mav is None:
         raise ImubenchError("not a EuRoC/ASL folder: expected mav0/imu0/data.csv or a pose folder (vicon0, ...)", source=path)
     streams: dict = {}
+    findings: list[dict[str, object]] = []
     imu_csv = mav / "imu0" / "data.csv"
     if imu_csv.is_file():
-        data, lines = _csv(imu_csv, 7)
+        data, lines, found = _csv(imu_csv, 7)
+        findings += [{**f, "streams": ["imu0"]} for f in found]
         with at_lines(imu_csv, lines):
             streams["imu0"] = ImuSeries(data[:, 0] * 1e-9, data[:, 1:4], data[:, 4:7], None, frame="imu0", source=str(imu_csv), clock="euroc")
     for name in POSE_FOLDERS:
         pose_csv = mav / name / "data.csv"
         if pose_csv.is_file():
-            data, lines = _csv(pose_csv, 8)
+            data, lines, found = _csv(pose_csv, 8)
+            findings += [{**f, "streams": [name]} for f in found]
             with at_lines(pose_csv, lines):
                 streams[name] = AttitudeSeries(data[:, 0] * 1e-9, data[:, 4:8], parent=f"{name}_world", child=f"{name}_body",
                                                source=str(pose_csv), clock="euroc")
-    return Recording(streams, metadata={"dataset": "euroc"}, source=str(mav))
+    return Recording(streams, metadata={"dataset": "euroc", **({"findings": findings} if findings else {})}, source=str(mav))
 
 
 #: This format in :data:`imubench.io.FORMATS`.
