@@ -299,3 +299,43 @@ def test_a_damaged_ros_bag_message_definition_is_one_line_naming_the_file(tmp_pa
     monkeypatch.setattr(rosbags.highlevel.AnyReader, "__enter__", broken)
     msg = check(base)
     assert msg is not None and "not a readable ROS bag: AnyReaderError: Could not parse: 'MSG: sensor_msgs/msg/Imu" in msg
+
+
+def _ic3(tmp_path, rows, name="ic3.csv"):
+    p = tmp_path / name
+    p.write_text("host_time_s,yaw_deg,pitch_deg,roll_deg\n" + "".join(f"{0.025 * k},{y},{pi},{r}\n" for k, (y, pi, r) in enumerate(rows)))
+    return p
+
+
+@pytest.mark.parametrize("column, lo, hi", [(0, -180.0, 360.0), (1, -90.0, 90.0), (2, -180.0, 180.0)])
+def test_an_inertiacube3_angle_on_its_range_is_read_and_just_past_it_refused_naming_the_line(tmp_path, column, lo, hi):
+    """The isense library's ranges (yaw -180..360, pitch -90..90, roll -180..180): each bound is an angle it gives, a hair
+    past it is not, and the error names the column, the range and the line."""
+    from imubench.io import ic3_log
+
+    for bound in (lo, hi):
+        row = [10.0, 5.0, 5.0]
+        row[column] = bound
+        assert len(ic3_log.read(_ic3(tmp_path, [row, [10.0, 5.0, 5.0]])).streams["ic3"].t_s) == 2
+        row[column] = bound + (1e-6 if bound == hi else -1e-6)
+        name = ic3_log.COLUMNS[1 + column]
+        with pytest.raises(ImubenchError, match=rf"ic3.csv: line 3: column '{name}': expected an angle in degrees within "
+                                                rf"\[{lo:g}, {hi:g}\], got {row[column]:.6g}"):
+            ic3_log.read(_ic3(tmp_path, [[10.0, 5.0, 5.0], row]))
+
+
+def test_an_inertiacube3_log_of_radians_is_flagged_from_a_hundred_moving_samples(tmp_path):
+    """Angles all within +-pi over 100 samples that move (a span over 0.05 deg) look like radians written as degrees: a
+    units finding; 99 samples, a still log, or one angle past pi are no such sign."""
+    from imubench.io import ic3_log
+
+    moving = [[0.5 * np.sin(k / 10), 0.2, 0.1] for k in range(100)]
+    (finding,) = ic3_log.read(_ic3(tmp_path, moving)).metadata["findings"]
+    assert finding["check"] == "units" and "radians written as degrees" in finding["message"] and "over 100 samples" in finding["message"]
+    assert "findings" not in ic3_log.read(_ic3(tmp_path, moving[:99])).metadata
+    assert "findings" not in ic3_log.read(_ic3(tmp_path, [[0.5 + 0.0001 * k, 0.2, 0.1] for k in range(100)])).metadata
+    assert "findings" not in ic3_log.read(_ic3(tmp_path, [*moving[:99], [3.2, 0.2, 0.1]])).metadata
+    with pytest.raises(ImubenchError, match="InertiaCube3 log"):  # a log without its roll column says what it expected
+        p = tmp_path / "short.csv"
+        p.write_text("host_time_s,yaw_deg,pitch_deg\n0,1,2\n")
+        ic3_log.read(p)
