@@ -81,31 +81,33 @@ class Run:
         return f"{KINDS[self.kind]} ({self.method})"
 
 
-def _samples(path: Path, component: str = "total", *, absolute: bool = False) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def _samples(path: Path, component: str = "total") -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], dict[str, tuple[np.ndarray, np.ndarray]]]:
     """Per device, the scored samples' times and errors of ``component`` (``total``, ``heading``, ``inclination``:
-    BROAD's) of a per-sample error file (:data:`SAMPLE_COLUMNS`); with ``absolute``, those of the absolute score beside
-    the fitted one (``absolute_<component>_err_deg``: where it is finite; no device where the file has no such column)."""
+    BROAD's) of a per-sample error file (:data:`SAMPLE_COLUMNS`), and the same of the absolute score beside the fitted
+    one (``absolute_<component>_err_deg``, where it is finite; empty where the file has no such column), from one read."""
     from imubench.io.results import read_columns
 
     columns = (*SAMPLE_COLUMNS[:3], f"{component}_err_deg")
     cols = read_columns(path, columns, "per-sample error file (of imubench score)")
-    cols["total_err_deg"] = cols[columns[-1]]
-    if absolute:
-        if f"absolute_{component}_err_deg" not in cols:
-            return {}
-        values = np.asarray(cols[f"absolute_{component}_err_deg"], dtype=float)
-        cols["total_err_deg"] = values
-        cols["scored"] = np.isfinite(values).astype(int)
-    out = {}
-    scored = np.asarray(cols["scored"], dtype=float) > 0
     devices = np.asarray(cols["device"]).astype(str)
-    for name in dict.fromkeys(devices.tolist()):
-        sel = (devices == name) & scored
-        t, e = np.asarray(cols["t_s"][sel], dtype=float), np.asarray(cols["total_err_deg"][sel], dtype=float)
-        if not np.all(np.isfinite(t)) or not np.all(np.isfinite(e)):
-            raise ImubenchError(f"device {name!r}: a scored sample without a finite time or {component} error", source=path)
-        out[name] = (t, e)
-    return out
+    t_all = np.asarray(cols["t_s"], dtype=float)
+
+    def per_device(values: np.ndarray, scored: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        out = {}
+        for name in dict.fromkeys(devices.tolist()):
+            sel = (devices == name) & scored
+            t, e = t_all[sel], values[sel]
+            if not np.all(np.isfinite(t)) or not np.all(np.isfinite(e)):
+                raise ImubenchError(f"device {name!r}: a scored sample without a finite time or {component} error", source=path)
+            out[name] = (t, e)
+        return out
+
+    fitted = per_device(np.asarray(cols[columns[-1]], dtype=float), np.asarray(cols["scored"], dtype=float) > 0)
+    absolute = cols.get(f"absolute_{component}_err_deg")
+    if absolute is None:
+        return fitted, {}
+    absolute = np.asarray(absolute, dtype=float)
+    return fitted, per_device(absolute, np.isfinite(absolute))
 
 
 def _recording_of(doc: dict[str, Any]) -> tuple[str, str]:
@@ -130,8 +132,7 @@ def _from_score(label: str, path: Path, doc: dict[str, Any], component: str = "t
         file = (path.parent / linked)
         if not file.is_file():
             raise ImubenchError(f"the score names its samples file {linked}, which is not there (moved? give it as an input)", source=path)
-        samples = _samples(file, component)
-        absolute_samples = _samples(file, component, absolute=True)
+        samples, absolute_samples = _samples(file, component)
     runs = []
     devices = doc.get("devices") or {}
     for name, dev in devices.items():
@@ -159,7 +160,7 @@ def _from_score(label: str, path: Path, doc: dict[str, Any], component: str = "t
 
 def _from_samples_file(label: str, path: Path, component: str = "total") -> list[Run]:
     runs = []
-    per_device = _samples(path, component)
+    per_device = _samples(path, component)[0]
     for name, (t, e) in per_device.items():
         tag = label if len(per_device) == 1 else f"{label}:{name}"
         st = ErrorStats.of(e).as_dict() if len(e) else None
