@@ -45,6 +45,7 @@ def test_grid_runs_on_a_local_cluster_isolates_failures_and_skips_done_jobs(tmp_
     ('trials = []\nestimators = ["wb3"]\nmethods = ["fast"]\n', "trials: expected a non-empty list"),
     ('trials = ["A"]\nestimators = ["wb3"]\nmethods = ["fast"]\nseeds = -1\n', "seeds"),
     ('trials = ["A"]\nestimators = ["wb3"]\nmethods = ["fast"]\ncolour = 1\n', "unknown keys"),
+    ('trials = ["A"]\nestimators = ["wb3"]\nmethods = ["fast"]\nmask = "movement"\n', "mask: it selects the recordings' samples"),
 ])
 def test_bad_configurations_name_the_file(tmp_path, text, match):
     bad = tmp_path / "bad.toml"
@@ -187,3 +188,13 @@ def test_the_summary_ranks_fitted_and_absolute_apart_and_lists_failures(tmp_path
     assert "![a.hdf5](figures/a.hdf5.png)" in a and (tmp_path / "figures" / "a.hdf5.png").exists()
     b = text.split("## b.hdf5")[1]
     assert "bad file" in b and "![" not in b and not (tmp_path / "figures" / "b.hdf5.png").exists()
+
+
+def test_a_grids_mask_is_the_recordings_not_the_simulated_trials(tmp_path):
+    """A simulated trial holds no BROAD mask: its jobs score every sample, the recordings' the mask's."""
+    from conftest import BROAD_02
+
+    config = tmp_path / "grid.toml"
+    config.write_text(f'trials = ["A"]\nrecordings = ["{BROAD_02}"]\nestimators = ["vqf9d"]\nmethods = ["fast"]\nmask = "movement"\n')
+    jobs = load_config(config)
+    assert {(j.trial, j.mask) for j in jobs} == {("A", ""), ("", "movement")}

@@ -21,7 +21,7 @@ The configuration file::
                   {reference = "run.bag#/vicon/rig/rig", devices = {imu = "run.bag#/imu/data_raw"}}]
     estimators = ["wb3", "vqf9d"]     # for the raw-IMU devices
     methods = ["truth", "fast"]       # any alignment method of imubench.sync.methods.METHODS (fast, physics, ...)
-    mask = "movement"                 # optional: score only the reference samples of this mask (BROAD's movement phases)
+    mask = "movement"                 # optional: score the recordings' reference samples of this mask only (BROAD's movement)
 
     [params]                          # per estimator, a list of parameter sets (default: [{}])
     wb3 = [{acc_var_floor_g2 = 1e-4}, {acc_var_floor_g2 = 1e-2}]
@@ -229,6 +229,8 @@ def load_config(path: str | Path, *, force: bool = False) -> list[Job]:
     mask = doc.get("mask", "")
     if not isinstance(mask, str):
         raise ImubenchError(f"mask: expected the name of a mask of the recordings (such as BROAD's \"movement\"), got {mask!r}", source=p)
+    if mask and not recordings:  # as tune's: a simulated trial holds no such mask, so it is the recordings' only
+        raise ImubenchError("mask: it selects the recordings' samples, and there are no recordings", source=p)
     n_seeds = count or len(seeds)
     n_jobs = (len(trials) * n_seeds + len(recordings)) * len(methods) * sum(len(params.get(e) or [{}]) for e in estimators)
     if n_jobs > MAX_JOBS and not force:
@@ -237,7 +239,7 @@ def load_config(path: str | Path, *, force: bool = False) -> list[Job]:
         seeds = list(range(count))
     sources = [(t, s, "") for t, s in itertools.product(trials, seeds)] + [("", -1, r) for r in recordings]
     return [
-        Job(t, s, e, tuple(sorted(ps.items())), m, r, mask=mask)
+        Job(t, s, e, tuple(sorted(ps.items())), m, r, mask=mask if r else "")
         for (t, s, r), e, m in itertools.product(sources, estimators, methods)
         for ps in (params.get(e) or [{}])
     ]
