@@ -11,6 +11,13 @@ status, its standard output and every file it wrote; then compare two such runs.
 The comparison takes out what differs between any two runs: wall times in the text, ``runtime_s`` in JSON,
 the folder the run was made in, the order of a batch's rows (jobs finish in any order), the creation date
 matplotlib stamps into each PDF; the PNG figures that differ are reported with the share of their pixels that do.
+
+Numbers are equal to a stated tolerance, not to the bit (issue 41: a compiled kernel or a reordered sum moves
+last bits): in JSON and CSV files each number is held by what its key or column names (:data:`TOLERANCES`:
+degrees to 1e-6, seconds to 1e-9, ppm to 1e-6, a quaternion to 1e-7 deg of rotation (one component: 1e-9), any
+other number to a relative 1e-9); the commands' output and every text file must be the same, so every printed figure is the same
+at its printed precision, and statuses, flags and findings are the same words. The report gives the largest
+difference of each kind.
 """
 
 from __future__ import annotations
@@ -18,6 +25,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import math
 import re
 import subprocess
 import sys
@@ -66,6 +74,90 @@ def _json(doc, root: Path):
     return doc.replace(str(root), "ROOT") if isinstance(doc, str) else doc
 
 
+#: Each kind of number, the rule that tells it by its key (or CSV column), and how far two runs may differ (absolute,
+#: in the number's unit; ``relative``: a share of the larger magnitude). First match wins.
+TOLERANCES: tuple[tuple[str, re.Pattern[str], float], ...] = (
+    ("quaternion component", re.compile(r"^q[wxyz]$"), 1e-9),
+    ("quaternion, deg of rotation", re.compile(r"(^|_)q(_|$)|quat|q_wxyz"), 1e-7),
+    ("degrees", re.compile(r"deg"), 1e-6),
+    ("ppm", re.compile(r"ppm"), 1e-6),
+    ("milliseconds", re.compile(r"(^|_)ms($|_)"), 1e-6),
+    ("seconds", re.compile(r"(^|_)s$|_s_|offset|latency|delay"), 1e-9),
+    ("relative", re.compile(r""), 1e-9),
+)
+
+
+def tolerance_of(key: str) -> tuple[str, float]:
+    """The kind of number ``key`` names and its tolerance (:data:`TOLERANCES`)."""
+    return next((kind, tol) for kind, rule, tol in TOLERANCES if rule.search(key.lower()))
+
+
+def _quaternion_deg(a, b) -> float:
+    """The angle between two scalar-first quaternions, degrees: ``4 asin(|a - b| / 2)`` of the nearer sign, which keeps
+    its digits for the smallest angles (``acos`` of their dot product rounds below about 1e-6 deg to 0)."""
+    na, nb = math.sqrt(sum(x * x for x in a)), math.sqrt(sum(x * x for x in b))
+    if not (na > 0 and nb > 0):
+        return math.inf
+    u, v = [x / na for x in a], [x / nb for x in b]
+    chord = min(math.dist(u, v), math.dist(u, [-x for x in v]))
+    return math.degrees(4.0 * math.asin(min(1.0, chord / 2.0)))
+
+
+class Numbers:
+    """The numbers two documents compare by (:func:`compare_numbers`): the largest difference of each kind, and the
+    first one past its tolerance (``key path: a against b, tolerance``), or None."""
+
+    def __init__(self) -> None:
+        self.largest: dict[str, float] = {}
+        self.first_past: str | None = None
+
+    def see(self, path: str, key: str, a, b) -> None:
+        kind, tol = tolerance_of(key)
+        if kind.startswith("quaternion") and not isinstance(a, list):  # one component: its rotation is not at hand
+            kind, tol = TOLERANCES[0][0], TOLERANCES[0][2]
+        if kind.startswith("quaternion") and isinstance(a, list) and isinstance(b, list) and len(a) == len(b) == 4:
+            diff = _quaternion_deg(a, b)
+        elif kind == "relative":
+            diff = abs(a - b) / max(abs(a), abs(b), 1e-300) if a != b else 0.0
+        else:
+            diff = abs(a - b) if a != b else 0.0
+        if not isinstance(a, list) and math.isnan(a) and math.isnan(b):
+            diff = 0.0
+        self.largest[kind] = max(self.largest.get(kind, 0.0), diff)
+        if not diff <= tol and self.first_past is None:
+            self.first_past = f"{path}: {a!r} against {b!r} ({kind}, tolerance {tol:g})"
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def compare_numbers(a, b, numbers: Numbers, path: str = "", key: str = "") -> bool:
+    """Whether documents ``a`` and ``b`` (parsed JSON) hold the same keys, strings and booleans and numbers within
+    their tolerance; ``numbers`` records the differences (a quaternion, a list of 4 under a ``q_`` key, by its angle)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        if list(a) != list(b):
+            if numbers.first_past is None:
+                numbers.first_past = f"{path or '/'}: keys {sorted(set(a) ^ set(b))} in one only"
+            return False
+        return all([compare_numbers(a[k], b[k], numbers, f"{path}/{k}", k) for k in a])
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            if numbers.first_past is None:
+                numbers.first_past = f"{path}: {len(a)} items against {len(b)}"
+            return False
+        if len(a) == 4 and all(_is_number(x) for x in (*a, *b)) and tolerance_of(key)[0].startswith("quaternion"):
+            numbers.see(path, key, [float(x) for x in a], [float(x) for x in b])
+            return numbers.first_past is None
+        return all([compare_numbers(x, y, numbers, f"{path}/{i}", key) for i, (x, y) in enumerate(zip(a, b))])
+    if _is_number(a) and _is_number(b):
+        numbers.see(path, key, float(a), float(b))
+        return numbers.first_past is None
+    if a != b and numbers.first_past is None:
+        numbers.first_past = f"{path}: {a!r} against {b!r}"
+    return a == b
+
+
 def _pixels(a: Path, b: Path) -> float:
     """The share of the pixels that differ between two PNG figures (1 where their sizes differ)."""
     import matplotlib.image as mpimg
@@ -88,8 +180,9 @@ def _job_docs(root: Path, folder: str) -> list[str]:
     return sorted(docs)
 
 
-def _same_file(root_a: Path, root_b: Path, name: str) -> bool | None:
-    """Whether the two runs' output ``name`` holds the same content (None: a PNG, compared by :func:`_pixels`)."""
+def _same_file(root_a: Path, root_b: Path, name: str, numbers: Numbers) -> bool | None:
+    """Whether the two runs' output ``name`` holds the same content, its numbers within their tolerances (recorded in
+    ``numbers``; None: a PNG, compared by :func:`_pixels`)."""
     a, b = root_a / name, root_b / name
     suffix = a.suffix.lower()
     if suffix == ".pdf":
@@ -98,10 +191,11 @@ def _same_file(root_a: Path, root_b: Path, name: str) -> bool | None:
 
         return undated(a) == undated(b)
     if suffix == ".json":
-        return _json(json.loads(a.read_text()), root_a) == _json(json.loads(b.read_text()), root_b)
+        return compare_numbers(_json(json.loads(a.read_text()), root_a), _json(json.loads(b.read_text()), root_b), numbers, name)
     if suffix == ".png":
         return None
     if suffix in (".csv", ".parquet") and a.parent.name != "plots":
+        import numpy as np
         import pandas as pd
 
         read = pd.read_csv if suffix == ".csv" else pd.read_parquet
@@ -109,7 +203,33 @@ def _same_file(root_a: Path, root_b: Path, name: str) -> bool | None:
         drop = [c for c in ("runtime_s", "job", "recording") if c in x.columns]
         key = [c for c in ("trial", "seed", "device", "method", "estimator", "total_rmse_deg") if c in x.columns]
         x, y = (t.drop(columns=drop).sort_values(key).reset_index(drop=True) if key else t.drop(columns=drop) for t in (x, y))
-        return x.equals(y)
+        if list(x.columns) != list(y.columns) or len(x) != len(y):
+            return False
+        same = True
+        for column in x.columns:
+            if x[column].dtype.kind in "fiu" and y[column].dtype.kind in "fiu":
+                u, v = x[column].to_numpy(float), y[column].to_numpy(float)
+                kind, tol = tolerance_of(column)
+                if kind.startswith("quaternion"):  # one component: its rotation is not at hand
+                    kind, tol = TOLERANCES[0][0], TOLERANCES[0][2]
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    diff = np.where(np.isnan(u) & np.isnan(v), 0.0, np.abs(u - v))
+                    if kind == "relative":
+                        diff = np.where(diff > 0, diff / np.maximum(np.maximum(np.abs(u), np.abs(v)), 1e-300), 0.0)
+                diff = np.where(np.isnan(diff), np.inf, diff)
+                worst = int(np.argmax(diff)) if len(diff) else 0
+                if len(diff):
+                    numbers.largest[kind] = max(numbers.largest.get(kind, 0.0), float(diff[worst]))
+                    if not diff[worst] <= tol:
+                        same = False
+                        if numbers.first_past is None:
+                            numbers.first_past = (f"{name}, column {column}, row {worst}: {float(u[worst])!r} against {float(v[worst])!r} "
+                                                  f"({kind}, tolerance {tol:g})")
+            elif not x[column].equals(y[column]):
+                same = False
+                if numbers.first_past is None:
+                    numbers.first_past = f"{name}, column {column}: its values differ"
+        return same
     return _text(a.read_text(errors="replace"), root_a) == _text(b.read_text(errors="replace"), root_b)
 
 
@@ -127,15 +247,29 @@ def compare(a: Path, b: Path, report: Path | None) -> int:
     names = sorted(set(fa) | set(fb))
     missing = [n for n in names if n not in fa or n not in fb]
     same_bytes = [n for n in names if n in fa and n in fb and fa[n] == fb[n]]
-    verdicts = {n: _same_file(a, b, n) for n in names if n in fa and n in fb and fa[n] != fb[n]}
+    numbers: dict[str, Numbers] = {}
+    verdicts = {}
+    for n in names:
+        if n in fa and n in fb and fa[n] != fb[n]:
+            numbers[n] = Numbers()
+            verdicts[n] = _same_file(a, b, n, numbers[n])
     differ = [n for n, v in verdicts.items() if v is False]
+    largest: dict[str, float] = {}
+    for seen in numbers.values():
+        for kind, value in seen.largest.items():
+            largest[kind] = max(largest.get(kind, 0.0), value)
     pngs = {n: _pixels(a / n, b / n) for n in verdicts if n.lower().endswith(".png")}
     lines.append(f"- Files: {len(names)} written (besides the batch job files); {len(same_bytes)} byte for byte the same, "
-                 f"{sum(v is True for v in verdicts.values())} the same but for run times, the run's folder, row order or a PDF's creation "
-                 f"date, {len(pngs)} PNG figures with some pixels different, "
+                 f"{sum(v is True for v in verdicts.values())} the same but for run times, the run's folder, row order, a PDF's creation "
+                 f"date or numbers within their tolerances, {len(pngs)} PNG figures with some pixels different, "
                  f"{len(differ)} different, {len(missing)} in one run only" + (":" if differ or missing or pngs else "."))
     lines += [f"  - PNG, {share:.1%} of its pixels differ: `{n}`" for n, share in pngs.items()]
-    lines += [f"  - differs: `{n}`" for n in differ] + [f"  - only in one: `{n}`" for n in missing]
+    lines += [f"  - differs: `{n}`" + (f": {numbers[n].first_past}" if numbers[n].first_past else "") for n in differ]
+    lines += [f"  - only in one: `{n}`" for n in missing]
+    if largest:
+        tol = {kind: t for kind, _, t in TOLERANCES}
+        lines.append("- The largest difference of each kind of number over the files compared (tolerance): "
+                     + "; ".join(f"{kind} {value:.3g} ({tol.get(kind, TOLERANCES[-1][2]):g})" for kind, value in sorted(largest.items())) + ".")
     lines.append(f"- Batch job files: {len(jobs_same)} of {len(job_folders)} job folders hold the same jobs (compared as documents: "
                  "a job file's name hashes the run's folder)" + (":" if len(jobs_same) < len(job_folders) else "."))
     lines += [f"  - differs: `{f}`" for f in job_folders if f not in jobs_same]

@@ -229,3 +229,31 @@ def test_an_attitude_csv_carries_a_filters_stated_covariance_into_the_nees(tmp_p
     partial.write_text("t_s,qw,qx,qy,qz,cov_xx\n0,1,0,0,0,1e-4\n0.01,1,0,0,0,1e-4\n")
     with pytest.raises(ImubenchError, match="line 1: a covariance has the six columns .*missing cov_xy"):
         io.read(partial)
+
+
+@pytest.mark.parametrize(("argv", "command"), [
+    (["score", "DIR"], "score"), (["-q", "calibrate", "DIR"], "calibrate"), (["--quiet", "-q", "compare"], "compare"),
+    (["--help"], None), (["--version"], None), ([], None), (["scor", "DIR"], None), (["-x", "score"], None), (["DIR", "score"], None),
+])
+def test_a_run_of_one_subcommand_names_it_and_anything_else_builds_every_parser(argv, command):
+    from imubench.cli.main import command_of
+
+    assert command_of(argv) == command
+
+
+def test_a_run_of_one_subcommand_imports_no_other_and_parses_as_the_whole_parser_does():
+    """`imubench score ...` builds the score parser alone (the other subcommands' modules cost 0.1 s to import), and it
+    reads the arguments exactly as the parser of every subcommand reads them."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from imubench.cli.main import build_parser, command_of; "
+            "argv = ['-q', 'score', 'DIR', '--method', 'fast', '--mask', 'movement']; "
+            "one = build_parser(command_of(argv)).parse_args(argv); "
+            "print(sorted(m for m in sys.modules if m.startswith('imubench.cli.') and m not in ('imubench.cli.common', 'imubench.cli.main'))); "
+            "print(vars(one) == vars(build_parser().parse_args(argv)))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.splitlines()
+    assert out[0] == "['imubench.cli.score', 'imubench.cli.tables']"
+    assert out[1] == "True"
+    with pytest.raises(SystemExit):  # a word no subcommand has: the whole parser, whose error lists them
+        main(["scor", "DIR"])

@@ -42,8 +42,23 @@ BUILTIN: dict[str, str] = {
 COMMANDS: Registry[Command] = Registry("imubench.commands", BUILTIN, "subcommand", Command)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The parser of every subcommand."""
+#: The options ``imubench`` itself takes before a subcommand and that leave the subcommand to parse.
+GLOBAL_FLAGS = ("-q", "--quiet")
+
+
+def command_of(argv: Sequence[str]) -> str | None:
+    """The subcommand ``argv`` names (its first word, past the global ``-q``), or None where it names none
+    (``--help``, ``--version``, a word no subcommand has): then the parser of every subcommand is built."""
+    for word in argv:
+        if word in GLOBAL_FLAGS:
+            continue
+        return word if not word.startswith("-") and (word in BUILTIN or word in COMMANDS) else None
+    return None
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every subcommand, or with ``only`` of that one alone (what a run of one subcommand parses: the
+    other subcommands' modules are not imported)."""
     parser = argparse.ArgumentParser(
         prog="imubench",
         description="Measure how well IMUs and attitude filters estimate orientation against optical motion capture.",
@@ -55,7 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="print nothing but errors")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name in COMMANDS:
+    for name in [only] if only is not None else COMMANDS:
         try:
             command = COMMANDS[name]
         except ImportError as err:  # a plugin whose package is declared but cannot be imported here: the others still run
@@ -68,7 +83,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(command_of(argv))
     args = parser.parse_args(argv)
     try:
         status = COMMANDS[args.command].run(args)
@@ -81,7 +97,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     return status or 0
 
 
-__all__ = ["BUILTIN", "COMMANDS", "EXIT_FAILED", "build_parser", "main"]
+__all__ = ["BUILTIN", "COMMANDS", "EXIT_FAILED", "build_parser", "command_of", "main"]
 
 if __name__ == "__main__":
     raise SystemExit(main())
