@@ -18,6 +18,7 @@ import numpy as np
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
 from imubench.core.series import AttitudeSeries
+from imubench.core.threads import in_threads
 from imubench.sync.alignment import Alignment
 
 #: The mistakes tried: name -> what undoes it on a quaternion array (scalar first as read).
@@ -65,16 +66,24 @@ def permutation_check(reference: AttitudeSeries, device: AttitudeSeries, alignme
         as_given = refit(reference, device)
     except ImubenchError:
         return ()
-    best, best_residual = None, as_given
-    for mistake, undo in MISTAKES.items():
-        for which, series in (("reference", reference), ("device", device)):
+    tried = [(mistake, undo, which) for mistake, undo in MISTAKES.items() for which in ("reference", "device")]
+
+    def job(undo: Callable[[np.ndarray], np.ndarray], which: str) -> Callable[[], float | None]:
+        def run() -> float | None:
+            series = reference if which == "reference" else device
             try:
                 fixed = dataclasses.replace(series, q_wxyz=undo(np.asarray(series.q_wxyz)))
-                r = refit(*((fixed, device) if which == "reference" else (reference, fixed)))
+                return refit(*((fixed, device) if which == "reference" else (reference, fixed)))
             except ImubenchError:
-                continue
-            if r < best_residual:
-                best, best_residual = (mistake, which), r
+                return None
+        return run
+
+    # the four refits at once (a thread each, where the device's fit is not in a thread already): each is its own
+    residuals = in_threads([job(undo, which) for _, undo, which in tried])
+    best, best_residual = None, as_given
+    for (mistake, _, which), r in zip(tried, residuals):
+        if r is not None and r < best_residual:
+            best, best_residual = (mistake, which), r
     if best is None or best_residual > BETTER_BY * as_given:
         return ()
     mistake, which = best
