@@ -328,7 +328,7 @@ estimators, parameters and methods on Dask (`imubench batch --help` shows the fi
         {
             "s39": ("speed_table.md", r"""\| fast method, 02 [^|]*\| ([\d.]+) \|[\s\S]*?\| fast method, 07 [^|]*\| ([\d.]+) \|"""),
             "s40": ("speed_table.md", r"""\| whole process: score 02 --device wb3=ATT.csv --method fast \| ([\d.]+) \|[\s\S]*?\| whole process: score 07 --device wb3=ATT.csv --method fast \| ([\d.]+) \|"""),
-            "s41": ("qmt_compare.md", r"""\| 02_undisturbed_slow_rotation_B \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|\n\| 07_undisturbed_fast_rotation_B \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|"""),
+            "s41": ("qmt_compare.md", r"""\| 02_undisturbed_slow_rotation_B \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|[^\n]*\n\| 07_undisturbed_fast_rotation_B \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|"""),
             "s42": ("speed_table.md", r"""\| fast method, 07 [^|]*\| ([\d.]+) \|[\s\S]*?\| fast method, a fit that cannot succeed [^|]*\| ([\d.]+) \|"""),
             "s43": ("hour.md", r"""\| `imubench simulate [^|]*\| ([\d.]+) \| (\d+) \| (\d+) \|[^\n]*\n\| `imubench estimate [^|]*\| ([\d.]+) \| (\d+) \| (\d+) \|[^\n]*\n\| `imubench score [^|]*\| ([\d.]+) \| (\d+) \| \d+ \|[\s\S]*?wb3: ([\d.]+) s[^)]*\); ic3: ([\d.]+) s"""),
             "s44": ("hour_wb3_1000hz.md", r"""\| `imubench simulate [^|]*\| ([\d.]+) \| (\d+) \| \d+ \|[^\n]*\n\| `imubench estimate [^|]*\| ([\d.]+) \| (\d+) \| (\d+) \|[^\n]*\n\| `imubench score [^|]*\| ([\d.]+) \| (\d+) \| \d+ \|[\s\S]*?wb3: ([\d.]+) s"""),
@@ -797,7 +797,7 @@ cells; wall time, both cores).
         {
             "s26": ("sync_accuracy.md", r"""\| ic3 \|(?: [^|]*\|){5} ([\d.]+) \|[\s\S]*?\| wb3 \|(?: [^|]*\|){5} ([\d.]+) \|"""),
             "s27": ("speed_table.md", r"""\| fast method, 02 [^|]*\| ([\d.]+) \|[\s\S]*?\| fast method, 07 [^|]*\| ([\d.]+) \|"""),
-            "s28": ("qmt_compare.md", r"""\| 02_\w+ \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|\n\| 07_\w+ \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|"""),
+            "s28": ("qmt_compare.md", r"""\| 02_\w+ \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|[^\n]*\n\| 07_\w+ \| [\d.]+ \| [\d.]+ \| ([\d.]+) \|"""),
             "s17": ("hour.md", r"""wb3: ([\d.]+) s \(within the goal; alignment ok\); ic3: ([\d.]+) s"""),
             "s15": ("speed_table.md", r"""\| GA\+DTW trial A \(10001 samples, 500 x 200\), runtime_s \| ([\d.]+) \|"""),
             "s31": ("speed_table.md", r"""\| GA\+DTW trial A as simulated \(seed 0\), the WB-3 EKF's attitudes, runtime_s \| ([\d.]+) \|[^\n]*\n\| GA\+DTW trial A as simulated \(seed 0\), the InertiaCube3's, runtime_s \| ([\d.]+) \|"""),

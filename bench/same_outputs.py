@@ -198,7 +198,14 @@ def _same_file(root_a: Path, root_b: Path, name: str, numbers: Numbers) -> bool 
         import numpy as np
         import pandas as pd
 
-        read = pd.read_csv if suffix == ".csv" else pd.read_parquet
+        if suffix == ".csv":  # a table's "# key: value" lines before its header are words: the same, exactly
+            def comments(p: Path, root: Path) -> list[str]:
+                return [_text(line, root) for line in p.read_text(errors="replace").splitlines() if line.startswith("#")]
+
+            if comments(a, root_a) != comments(b, root_b):
+                numbers.first_past = numbers.first_past or f"{name}: its # lines differ"
+                return False
+        read = (lambda p: pd.read_csv(p, comment="#")) if suffix == ".csv" else pd.read_parquet
         x, y = read(a), read(b)
         drop = [c for c in ("runtime_s", "job", "recording") if c in x.columns]
         key = [c for c in ("trial", "seed", "device", "method", "estimator", "total_rmse_deg") if c in x.columns]
