@@ -240,8 +240,20 @@ def _same_file(root_a: Path, root_b: Path, name: str, numbers: Numbers) -> bool 
     return _text(a.read_text(errors="replace"), root_a) == _text(b.read_text(errors="replace"), root_b)
 
 
+def _by_command(log: dict) -> dict:
+    """A run's commands keyed by their document and words (the n-th time a command is run in a document, past the first,
+    gets `` (n)``): a block added or removed in a document renumbers the blocks after it, not the commands."""
+    out, seen = {}, {}
+    for key, value in log.items():
+        block, _, command = key.partition(" :: ")
+        name = f"{block.split('#')[0]} :: {command}"
+        seen[name] = seen.get(name, 0) + 1
+        out[name if seen[name] == 1 else f"{name} ({seen[name]})"] = value
+    return out
+
+
 def compare(a: Path, b: Path, report: Path | None) -> int:
-    ca, cb = (json.loads((p / "_commands.json").read_text()) for p in (a, b))
+    ca, cb = (_by_command(json.loads((p / "_commands.json").read_text())) for p in (a, b))
     lines = [f"# The same outputs: {a} against {b}", "", f"`python bench/same_outputs.py compare {a} {b}` "
              "(each run made by `python bench/same_outputs.py run DIR`; see its docstring for what is taken out).", ""]
     cmd_diff = [k for k in ca if k not in cb or ca[k]["rc"] != cb[k]["rc"] or _text(ca[k]["stdout"], a) != _text(cb[k]["stdout"], b)]

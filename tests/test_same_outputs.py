@@ -99,3 +99,14 @@ def test_the_report_names_the_first_number_past_its_tolerance(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "samples.csv, column total_err_deg, row 0: 1.25 against 1.2501 (degrees, tolerance 1e-06)" in out
     assert "degrees 0.0001 (1e-06)" in out
+
+
+def test_commands_are_matched_by_their_words_not_their_block_number():
+    """A block added above renumbers the blocks after it: the same command in the same document is the same command; one
+    run twice is matched in order."""
+    a = so._by_command({"README.md#6 :: imubench estimate x": {"rc": 0}, "README.md#8 :: imubench score y": {"rc": 0},
+                        "README.md#9 :: imubench score y": {"rc": 3}})
+    b = so._by_command({"README.md#7 :: imubench estimate x": {"rc": 0}, "README.md#9 :: imubench score y": {"rc": 0},
+                        "README.md#10 :: imubench score y": {"rc": 3}})
+    assert a == b and a["README.md :: imubench score y (2)"] == {"rc": 3}
+    assert so._by_command({"docs/tutorial.md#1 :: imubench score y": {}}) != so._by_command({"README.md#1 :: imubench score y": {}})
