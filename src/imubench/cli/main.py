@@ -52,7 +52,7 @@ def command_of(argv: Sequence[str]) -> str | None:
     for word in argv:
         if word in GLOBAL_FLAGS:
             continue
-        return word if not word.startswith("-") and (word in BUILTIN or word in COMMANDS) else None
+        return word if not word.startswith("-") and word in COMMANDS else None  # `in` reads the entry points: a clash is an error
     return None
 
 
