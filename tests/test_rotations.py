@@ -220,3 +220,34 @@ def test_rotvec_between_is_scipys_smallest_rotation(rng):
         expected = Rotation.align_vectors(v[None], u[None])[0].as_rotvec()
         np.testing.assert_allclose(rot.rotvec_between(u, v), expected, atol=1e-9)
     np.testing.assert_array_equal(rot.rotvec_between(a[0], a[0]), np.zeros(3))
+
+
+@pytest.mark.parametrize("n", [1, 3, 500])
+def test_random_rotations_are_scipys_draws_and_leave_the_generator_where_scipy_does(n):
+    """rot.random draws what scipy's Rotation.random draws from the same generator (the simulator's mountings and GA+DTW's
+    first population keep their seeds' values), scalar-first, and leaves the generator in the same state. Held to an
+    ulp or two, not to the bit: the normalising sum may be ordered otherwise on another CPU."""
+    for seed in range(20):
+        ours, theirs = np.random.default_rng(seed), np.random.default_rng(seed)
+        q = rot.random(n, ours)
+        expected = Rotation.random(n, random_state=theirs).as_quat(scalar_first=True)
+        np.testing.assert_allclose(q, expected, rtol=0, atol=5e-16)
+        assert ours.random() == theirs.random()
+    assert np.allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-15)
+
+
+@pytest.mark.parametrize("degrees", [False, True])
+def test_euler_angles_to_quaternions_are_scipys_to_an_ulp_sign_included(degrees):
+    """from_euler_zyx multiplies qz(yaw) qy(pitch) qx(roll) out as scipy's from_euler("ZYX") does: the same quaternion
+    (not only the same rotation: the sign too) for any angles, one triple or many, gimbal lock included."""
+    rng = np.random.default_rng(5)
+    ypr = np.column_stack([rng.uniform(-np.pi, np.pi, 2000), rng.uniform(-np.pi / 2, np.pi / 2, 2000), rng.uniform(-np.pi, np.pi, 2000)])
+    ypr = np.vstack([ypr, [[0.0, np.pi / 2, 0.0], [np.pi, 0.0, np.pi], [-np.pi, -np.pi / 2, np.pi], [0.0, 0.0, 0.0]]])
+    if degrees:
+        ypr = np.degrees(ypr)
+    expected = Rotation.from_euler("ZYX", ypr, degrees=degrees).as_quat(scalar_first=True)
+    np.testing.assert_allclose(rot.from_euler_zyx(ypr, degrees=degrees), expected, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(rot.from_euler_zyx(ypr[7], degrees=degrees), expected[7], rtol=0, atol=1e-15)
+    assert rot.from_euler_zyx(ypr[7], degrees=degrees).shape == (4,)
+    with pytest.raises(ImubenchError, match="yaw, pitch, roll"):
+        rot.from_euler_zyx([0.1, 0.2])

@@ -52,8 +52,12 @@ def from_rotation(rotation: Rotation) -> FloatArray:
 
 
 def random(n: int, rng: np.random.Generator) -> FloatArray:
-    """``n`` rotations uniform on SO(3) drawn from ``rng`` (scipy's ``Rotation.random``), scalar-first (n, 4)."""
-    return from_rotation(_rotation_class().random(n, random_state=rng))
+    """``n`` rotations uniform on SO(3) drawn from ``rng``, scalar-first (n, 4): four normal draws per rotation,
+    normalised, read as ``x, y, z, w``. These are the very draws and bits of scipy's ``Rotation.random`` (a test holds
+    them equal), without the 0.3 s import of ``scipy.spatial`` that a simulation needs for nothing else."""
+    s = rng.normal(size=(n, 4))
+    s = s / np.sqrt(np.sum(s * s, axis=1, keepdims=True))
+    return s[:, [3, 0, 1, 2]]
 
 
 #: Rows of a long series that :func:`multiply` multiplies at a time.
@@ -198,7 +202,14 @@ def from_euler_zyx(ypr: ArrayLike, *, degrees: bool = False) -> FloatArray:
     InertiaCube3 output. Radians unless ``degrees``.
     """
     angles = np.asarray(ypr, dtype=float)
-    return from_rotation(_rotation_class().from_euler("ZYX", angles, degrees=degrees))
+    if angles.shape[-1:] != (3,) or angles.ndim > 2:
+        raise ImubenchError(f"expected [yaw, pitch, roll] or an (N, 3) array of them, got shape {angles.shape}")
+    half = 0.5 * (np.radians(angles) if degrees else angles)
+    cy, cp, cr = np.cos(half[..., 0]), np.cos(half[..., 1]), np.cos(half[..., 2])
+    sy, sp, sr = np.sin(half[..., 0]), np.sin(half[..., 1]), np.sin(half[..., 2])
+    # qz(yaw) qy(pitch) qx(roll) multiplied out: scipy's from_euler("ZYX") to the bit here (a test holds them within an ulp),
+    # without importing scipy.spatial (0.3 s) for it
+    return np.stack([cy * cp * cr + sy * sp * sr, cy * cp * sr - sy * sp * cr, cy * sp * cr + sy * cp * sr, sy * cp * cr - cy * sp * sr], axis=-1)
 
 
 @_in_blocks

@@ -18,7 +18,6 @@ from typing import Any, Protocol
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
-from scipy.spatial.transform import Rotation
 
 from imubench.core import rotations as rot
 from imubench.core.errors import ImubenchError
@@ -80,7 +79,7 @@ def draw_clock(spec: Mapping[str, Any], limits: Mapping[str, Any], rng: np.rando
 
 def draw_mounting(spec: Any, rng: np.random.Generator, where: str) -> FloatArray:
     """``q_body`` (L-frame -> device frame): uniform on SO(3) for "random", else the given [w, x, y, z]."""
-    q = rot.from_rotation(Rotation.random(random_state=rng))
+    q = rot.random(1, rng)[0]
     if spec == RANDOM:
         return q if q[0] >= 0 else -q
     v = np.asarray(spec, dtype=float)
