@@ -95,9 +95,13 @@ def run(base: Path, head: Path, work: Path, duration_s: float, repeat: int, base
     scores = [json.loads((work / f"score-{n}.json").read_text())["devices"] for n in exes]
     same = all(scores[0][d]["total_rmse_deg"] == scores[1][d]["total_rmse_deg"] for d in scores[0])
     notes.append(f"The scores' total RMSE is {'the same' if same else 'NOT the same'} to the last bit with both versions.")
-    attitude = work / "broad02_wb3.csv"
-    if not attitude.exists():
-        subprocess.run([str(head), "-q", "estimate", f"{BROAD02}#imu", "--filter", "wb3", "--out", str(attitude)], check=True)
+    attitude = work / "broad02_wb3_q.csv"
+    if not attitude.exists():  # the attitude alone: an older version reads no stated covariance (cov_* columns)
+        full = work / "broad02_wb3.csv"
+        if not full.exists():
+            subprocess.run([str(head), "-q", "estimate", f"{BROAD02}#imu", "--filter", "wb3", "--out", str(full)], check=True)
+        lines = full.read_text().splitlines()
+        attitude.write_text("\n".join(line if line.startswith("#") else ",".join(line.split(",")[:5]) for line in lines) + "\n")
     both("score BROAD 02 (286 Hz, 3 min) attitudes --method fast", lambda n, exe, k: [
         str(exe), "-q", "score", "--reference", f"{BROAD02}#optical", "--device", f"wb3={attitude}", "--method", "fast"])
     sim_a = work / "A"
