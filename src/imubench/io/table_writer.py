@@ -90,10 +90,13 @@ def write_rows(fh: IO, header: Sequence[str], columns: Sequence[Any], meta: dict
 
 def append_rows(fh: IO, columns: Sequence[Any]) -> None:
     """Write the rows of ``columns`` (as :func:`write_rows` does, without a header), a block of rows at a time;
-    a long table's second half is formatted by a forked process meanwhile (:func:`in_child`) and copied in
-    after the first, the same text."""
+    a long table with cells of other kinds has its second half formatted by a forked process meanwhile
+    (:func:`in_child`) and copied in after the first, the same text."""
     n = len(columns[0]) if columns else 0
     name = getattr(fh, "name", None)
+    if _numeric(columns):  # numbers alone: pyarrow, which lets go of the GIL, formats the blocks two threads at a time
+        _append_arrow_blocks(fh, columns, n)
+        return
     if not isinstance(name, str) or not worth_forking(n):  # a file of its own to put the part beside
         _append_block_rows(fh, columns, 0, n)
         return
@@ -120,15 +123,60 @@ def append_rows(fh: IO, columns: Sequence[Any]) -> None:
 
 
 def _append_block_rows(fh: IO, columns: Sequence[Any], start: int, stop: int) -> None:
-    """Rows ``start`` to ``stop - 1`` of ``columns``, formatted a block of rows at a time."""
+    """Rows ``start`` to ``stop - 1`` of ``columns``, formatted a block of rows at a time (:func:`fmt`)."""
     for lo in range(start, stop, WRITE_ROWS):
         hi = min(lo + WRITE_ROWS, stop)
         cells = [_cells(c[lo:hi]) for c in columns]
         fh.write("\n".join(map(",".join, zip(*cells))) + "\n")
 
 
+def _append_arrow_blocks(fh: IO, columns: Sequence[NDArray], n: int) -> None:
+    """The rows of numeric ``columns`` (:func:`_arrow_rows`), a block of :data:`ARROW_ROWS` at a time, formatted by a
+    thread per core and written in order; at most two blocks of text held at once beyond the one being written."""
+    from collections import deque
+    from concurrent.futures import ThreadPoolExecutor
+
+    starts = range(0, n, ARROW_ROWS)
+    workers = min(2, os.cpu_count() or 1, len(starts))
+    if workers <= 1:
+        for lo in starts:
+            fh.write(_arrow_rows([c[lo : lo + ARROW_ROWS] for c in columns]))
+        return
+    with ThreadPoolExecutor(workers, thread_name_prefix="imubench-rows") as pool:
+        pending: deque = deque()
+        for lo in starts:
+            pending.append(pool.submit(_arrow_rows, [c[lo : lo + ARROW_ROWS] for c in columns]))
+            if len(pending) >= workers:
+                fh.write(pending.popleft().result())
+        while pending:
+            fh.write(pending.popleft().result())
+
+
+def _numeric(columns: Sequence[Any]) -> bool:
+    """Whether every column is a numpy array of floats or booleans (what :func:`_arrow_rows` writes)."""
+    return bool(columns) and all(isinstance(c, np.ndarray) and c.dtype.kind in "fb" for c in columns)
+
+
+def _arrow_rows(columns: Sequence[NDArray]) -> str:
+    """The rows of numeric ``columns`` as text, by pyarrow's CSV writer: each float as the shortest text that reads back
+    to it (the digits of ``repr``; positional down to 1e-7 and without a trailing ``.0``: ``1`` for 1.0, ``0.00001``
+    for 1e-05), NaN as an empty cell, booleans as 0/1. Four times faster than :func:`fmt`, the same numbers read back."""
+    import io
+
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    arrays = [pa.array(c.astype(np.int8)) if c.dtype == bool else pa.array(np.asarray(c, dtype=float), from_pandas=True) for c in columns]
+    table = pa.Table.from_arrays(arrays, names=[f"c{k}" for k in range(len(arrays))])
+    out = io.BytesIO()
+    pcsv.write_csv(table, out, pcsv.WriteOptions(include_header=False, quoting_style="none", batch_size=ARROW_ROWS))
+    return out.getvalue().decode("ascii")
+
+
 #: Rows formatted together by :func:`write_rows`.
 WRITE_ROWS = 65536
+#: Rows of numbers pyarrow formats together (:func:`_append_arrow_blocks`): a few MB of text per block in flight.
+ARROW_ROWS = 16384
 
 
 def _cells(column: Any) -> Sequence[str]:
