@@ -145,3 +145,40 @@ def test_long_tables_parsed_at_once_equal_the_row_by_row_parse(tmp_path, monkeyp
     assert tables.numeric_rows(["1,x,3"], 3, empty_ok=[False] * 3) is None  # text: the row-by-row parser names it
     assert tables.numeric_rows(["1,,3"], 3, empty_ok=[False] * 3) is None
     assert tables.numeric_rows(["1,2"], 3, empty_ok=[False] * 3) is None
+
+
+def test_a_table_of_numbers_reads_back_to_the_bit_in_any_blocks_and_threads(tmp_path, monkeypatch):
+    """Numbers alone are written by pyarrow (table_writer._arrow_rows): every float reads back to the same bits (the
+    shortest text, as repr's digits: subnormals, -0.0, 1e16, the 1e-7 edge of positional text), NaN as an empty cell
+    and booleans as 0/1; blocks of any size and one thread or two give the same text."""
+    import io as stdio
+    import os
+
+    from imubench.io import table_writer, tables
+
+    rng = np.random.default_rng(3)
+    tricky = np.array([0.1, 5.0, -0.0, 0.0, 1e-5, 1e-7, 9.999999999999999e-08, 1e16, 1.2345678901234567e20, 1 / 3,
+                       2.5e-320, 5e-324, 1.7976931348623157e308, -7.25, 0.0035, 123456789.0, np.nan])
+    values = np.concatenate([tricky, rng.normal(size=5000) * 10.0 ** rng.integers(-12, 12, 5000)])
+    flags = rng.random(len(values)) < 0.5
+    columns = [values, values[::-1].copy(), flags]
+
+    def text(**patch) -> str:
+        for name, value in patch.items():
+            monkeypatch.setattr(*((table_writer, name, value) if name != "cpu_count" else (os, name, value)))
+        out = stdio.StringIO()
+        table_writer.append_rows(out, columns)
+        monkeypatch.undo()
+        return out.getvalue()
+
+    whole = text()
+    assert text(ARROW_ROWS=333) == whole and text(ARROW_ROWS=333, cpu_count=lambda: 1) == whole
+    rows = [line.split(",") for line in whole.splitlines()]
+    assert len(rows) == len(values) and {r[2] for r in rows} == {"0", "1"}
+    assert rows[len(tricky) - 1][0] == ""  # NaN: an empty cell
+    back = tables.numeric_rows([line for line in whole.splitlines()], 3, empty_ok=[True, True, False])
+    nan = np.isnan(values)
+    assert np.isnan(back[:, 0]).tolist() == nan.tolist()
+    assert back[~nan, 0].view(np.int64).tolist() == values[~nan].view(np.int64).tolist()  # to the bit, -0.0's sign too
+    assert back[~nan[::-1], 1].view(np.int64).tolist() == values[::-1][~nan[::-1]].view(np.int64).tolist()
+    assert (back[:, 2] == flags).all()
