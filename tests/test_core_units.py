@@ -391,3 +391,99 @@ def test_a_files_repeated_stamps_and_loose_quaternions_are_kept_with_a_finding()
     with pytest.raises(ImubenchError) as info:
         as_recorded_quaternions(np.array([[1.0, 0, 0, 0], [0.5, 0, 0, 0]]), "v.csv")
     assert str(info.value) == "v.csv: sample 1: expected a unit quaternion [w, x, y, z] (norm 1 +- 0.1 as a file holds it), got norm 0.5"
+
+
+# core.threads: the jobs a thread each, in order, and never a pool within a pool
+
+
+def _thread_name() -> str:
+    import threading
+
+    return threading.current_thread().name
+
+
+def test_jobs_run_at_once_on_threads_of_their_own_and_come_back_in_order(monkeypatch):
+    import os
+    import threading
+
+    from imubench.core import threads
+
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    meet = threading.Barrier(2, timeout=10)  # both jobs must be running at once to pass it
+
+    def job(k):
+        def run():
+            meet.wait()
+            return k, _thread_name()
+        return run
+
+    out = threads.in_threads([job(0), job(1)])
+    assert [k for k, _ in out] == [0, 1]
+    names = [name for _, name in out]
+    assert len(set(names)) == 2 and all(name.startswith("imubench-jobs") for name in names) and _thread_name() not in names
+    three = threads.in_threads([lambda k=k: (k, _thread_name()) for k in range(5)])  # more jobs than cores: two threads
+    assert [k for k, _ in three] == list(range(5)) and len({n for _, n in three}) <= 2
+
+
+@pytest.mark.parametrize("case", ["disabled", "one core", "one job", "no cpu count"])
+def test_jobs_run_one_after_the_other_in_the_callers_thread(monkeypatch, case):
+    import os
+
+    from imubench.core import threads
+
+    monkeypatch.setattr(os, "cpu_count", {"one core": lambda: 1, "no cpu count": lambda: None}.get(case, lambda: 2))
+    jobs = [lambda: _thread_name()] * (1 if case == "one job" else 3)
+    assert threads.in_threads(jobs, enabled=case != "disabled") == [_thread_name()] * len(jobs)
+
+
+def test_a_job_that_runs_jobs_runs_them_itself_and_the_pool_is_there_again_after(monkeypatch):
+    import os
+
+    from imubench.core import threads
+
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+
+    def outer():
+        me = _thread_name()
+        inner = threads.in_threads([_thread_name, _thread_name])
+        return me, inner
+
+    (me0, inner0), (me1, inner1) = threads.in_threads([outer, outer])
+    assert inner0 == [me0, me0] and inner1 == [me1, me1]  # no pool within a pool
+    def failing():
+        raise RuntimeError("inside")
+    with pytest.raises(RuntimeError, match="inside"):
+        threads.in_threads([failing, _thread_name])
+    again = threads.in_threads([_thread_name, _thread_name])  # the worker's busy mark was taken back
+    assert all(name.startswith("imubench-jobs") for name in again)
+    inner_after = threads.in_threads([lambda: threads.in_threads([_thread_name, _thread_name]), _thread_name])[0]
+    assert len(set(inner_after)) == 1
+
+
+def test_the_first_jobs_error_is_raised_as_one_after_the_other_would_raise_it(monkeypatch):
+    import os
+    import time
+
+    from imubench.core import threads
+
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+
+    def slow_value_error():
+        time.sleep(0.2)
+        raise ValueError("first")
+
+    def quick_key_error():
+        raise KeyError("second")
+
+    with pytest.raises(ValueError, match="first"):
+        threads.in_threads([slow_value_error, quick_key_error])
+    with pytest.raises(KeyError):
+        threads.in_threads([lambda: 1, quick_key_error])
+
+
+def test_devices_take_a_thread_each_up_to_twenty_minutes_at_200_hz():
+    from imubench.core import threads
+
+    assert threads.THREAD_SAMPLES == 20 * 60 * 200
+    assert threads.worth_threads(threads.THREAD_SAMPLES) and not threads.worth_threads(threads.THREAD_SAMPLES + 1)
+    assert threads.worth_threads(0)
