@@ -421,8 +421,16 @@ def test_jobs_run_at_once_on_threads_of_their_own_and_come_back_in_order(monkeyp
     assert [k for k, _ in out] == [0, 1]
     names = [name for _, name in out]
     assert len(set(names)) == 2 and all(name.startswith("imubench-jobs") for name in names) and _thread_name() not in names
-    three = threads.in_threads([lambda k=k: (k, _thread_name()) for k in range(5)])  # more jobs than cores: two threads
-    assert [k for k, _ in three] == list(range(5)) and len({n for _, n in three}) <= 2
+    import time
+
+    def overlapping(k):  # each long enough that a pool of more threads than cores would start one per job
+        def run():
+            time.sleep(0.05)
+            return k, _thread_name()
+        return run
+
+    five = threads.in_threads([overlapping(k) for k in range(5)])  # more jobs than cores: the cores' threads, no more
+    assert [k for k, _ in five] == list(range(5)) and len({n for _, n in five}) == 2
 
 
 @pytest.mark.parametrize("case", ["disabled", "one core", "one job", "no cpu count"])
