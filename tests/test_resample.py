@@ -77,3 +77,100 @@ def test_interpolant_gives_slerps_values_and_its_derivative(rng):
     qp, _, _ = interp.at(inner + h)
     numeric = rot.to_rotvec(rot.multiply(rot.conjugate(qm), qp)) / (2 * h)
     np.testing.assert_allclose(w, numeric, atol=1e-5)
+
+
+def _gappy_source(rng):
+    """A source with irregular stamps, a recorded gap (0.3 s, strictly inside an interval), a gap stamped on a sample
+    (0.5 s: it forbids neither neighbour) and a 0.6 s hole."""
+    t = np.array([0.0, 0.1, 0.2, 0.35, 0.5, 0.6, 1.2, 1.3, 1.45, 1.5])
+    return AttitudeSeries(t, random_quats(rng, len(t)), "earth", "imu", source="src.csv", clock="dev", gap_t_s=[0.3, 0.5])
+
+
+def test_slerp_counts_and_keeps_exactly_what_its_rule_says(rng):
+    src = _gappy_source(rng)
+    t_new = np.array([-0.1, 0.0, 0.05, 0.2, 0.25, 0.35, 0.4, 0.55, 0.6, 0.9, 1.2, 1.4, 1.5, 1.6])
+    res = slerp(src, t_new, max_interval_s=0.5)
+    # outside: -0.1, 1.6; the gap at 0.3 forbids (0.2, 0.35) strictly inside: 0.25; the 0.6 s hole: 0.9; 0.5 forbids nothing
+    assert res.keep.tolist() == [False, True, True, True, False, True, True, True, True, False, True, True, True, False]
+    assert (res.n_outside, res.n_in_gaps) == (2, 2)
+    np.testing.assert_array_equal(res.series.t_s, t_new[res.keep])
+    on_samples = np.isin(t_new[res.keep], src.t_s)
+    np.testing.assert_allclose(np.abs(np.sum(res.series.q_wxyz[on_samples] * src.q_wxyz[np.isin(src.t_s, t_new)], axis=1)), 1.0,
+                               atol=1e-12)  # a requested time on a sample is that sample
+    assert (res.series.parent, res.series.child, res.series.source, res.series.clock) == ("earth", "imu", "src.csv", "dev")
+    np.testing.assert_array_equal(res.series.gap_t_s, src.gap_t_s)
+    mid = slerp(src, [0.05]).series.q_wxyz[0]  # halfway: the half rotation of the interval from its first sample
+    half = rot.multiply(src.q_wxyz[0], rot.from_rotvec(0.5 * rot.to_rotvec(rot.multiply(rot.conjugate(src.q_wxyz[0]), src.q_wxyz[1]))))
+    assert rot.angle_between(mid[None], half[None])[0] < 1e-12
+    with pytest.raises(ImubenchError, match="max_interval_s must be positive"):
+        slerp(src, t_new, max_interval_s=0.0)
+
+
+def test_known_at_is_slerps_keep_without_interpolating(rng):
+    from imubench.core.resample import known_at
+
+    src = _gappy_source(rng)
+    t_new = np.sort(np.concatenate([rng.uniform(-0.2, 1.7, 300), src.t_s]))
+    for limit in (None, 0.5, 0.12):
+        np.testing.assert_array_equal(known_at(src, t_new, max_interval_s=limit), slerp(src, t_new, max_interval_s=limit).keep)
+    one = AttitudeSeries([1.0], [[1.0, 0.0, 0.0, 0.0]], "a", "b")
+    assert known_at(one, [0.5, 1.0, 1.5]).tolist() == [False, True, False]
+    res = slerp(one, [0.5, 1.0, 1.5])
+    assert res.keep.tolist() == [False, True, False] and res.n_outside == 2 and res.series.q_wxyz.tolist() == [[1.0, 0.0, 0.0, 0.0]]
+
+
+def test_slerp_or_nan_gives_slerp_where_known_nan_elsewhere_and_repeats_repeated_times(rng):
+    from imubench.core.resample import slerp_or_nan
+
+    src = _gappy_source(rng)
+    t = np.array([-0.1, 0.05, 0.05, 0.25, 0.4, 0.9, 1.4, 1.4, 2.0])
+    out = slerp_or_nan(src, t, 0.5)
+    nan_rows = np.isnan(out).all(axis=1)
+    assert nan_rows.tolist() == [True, False, False, True, False, True, False, False, True]
+    assert not np.isnan(out[~nan_rows]).any()
+    expected = slerp(src, [0.05, 0.4, 1.4], max_interval_s=0.5).series.q_wxyz
+    np.testing.assert_array_equal(out[[1, 4, 6]], expected)
+    np.testing.assert_array_equal(out[6], out[7])
+    np.testing.assert_array_equal(out[1], out[2])
+    assert np.isnan(slerp_or_nan(src, np.array([3.0, 4.0]), 0.5)).all()  # nothing inside: NaN, not an error
+
+
+def test_positions_are_linear_between_known_ones_and_nan_outside():
+    from imubench.core.resample import positions_at
+
+    t = np.arange(20) * 0.1
+    pos = np.column_stack([t, 2 * t, -t]) + 1.0
+    pos[5] = np.nan  # a lost frame: interpolated over
+    ref = AttitudeSeries(t, np.tile([1.0, 0.0, 0.0, 0.0], (20, 1)), "w", "b", positions_m=pos)
+    got = positions_at(ref, np.array([-0.05, 0.0, 0.45, 0.5, 0.55, 1.9, 1.95]))
+    assert np.isnan(got[[0, 6]]).all()
+    np.testing.assert_allclose(got[1:6], np.column_stack([[0.0, 0.45, 0.5, 0.55, 1.9]] * 1)[:, [0, 0, 0]] * [1, 2, -1] + 1.0, atol=1e-12)
+    assert positions_at(AttitudeSeries(t, ref.q_wxyz, "w", "b"), [0.5]) is None
+    few = pos.copy()
+    few[:11] = np.nan  # 9 known: too few to say
+    assert positions_at(AttitudeSeries(t, ref.q_wxyz, "w", "b", positions_m=few), [1.5]) is None
+    few[1] = pos[1]  # 10 known
+    assert positions_at(AttitudeSeries(t, ref.q_wxyz, "w", "b", positions_m=few), [1.5]) is not None
+
+
+def test_bracket_finds_the_interval_and_its_fraction_at_every_edge():
+    from imubench.core.resample import bracket
+
+    t_src = np.array([0.0, 1.0, 3.0])
+    idx, frac = bracket(t_src, np.array([-1.0, 0.0, 0.5, 1.0, 2.5, 3.0, 4.0]))
+    assert idx.tolist() == [0, 0, 0, 1, 1, 1, 1]
+    np.testing.assert_allclose(frac, [0.0, 0.0, 0.5, 0.0, 0.75, 1.0, 1.0])
+
+
+def test_an_interpolant_needs_two_samples_and_holds_the_identity_where_unknown(rng):
+    from imubench.core.resample import Interpolant
+
+    with pytest.raises(ImubenchError, match="at least 2 samples"):
+        Interpolant(AttitudeSeries([0.0], [[1.0, 0.0, 0.0, 0.0]], "a", "b"))
+    src = _gappy_source(rng)
+    q, known, rate = Interpolant(src, 0.5).at(np.array([-1.0, 0.25, 0.9, 0.05]))
+    assert known.tolist() == [False, False, False, True]
+    np.testing.assert_array_equal(q[:3], np.tile([1.0, 0.0, 0.0, 0.0], (3, 1)))
+    np.testing.assert_array_equal(rate[:3], 0.0)
+    w = rot.to_rotvec(rot.multiply(rot.conjugate(src.q_wxyz[0]), src.q_wxyz[1])) / 0.1
+    np.testing.assert_allclose(rate[3], w, rtol=1e-12)
