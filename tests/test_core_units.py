@@ -495,3 +495,39 @@ def test_devices_take_a_thread_each_up_to_twenty_minutes_at_200_hz():
     assert threads.THREAD_SAMPLES == 20 * 60 * 200
     assert threads.worth_threads(threads.THREAD_SAMPLES) and not threads.worth_threads(threads.THREAD_SAMPLES + 1)
     assert threads.worth_threads(0)
+
+
+def test_stamp_jitter_is_the_distance_from_one_rates_straight_line():
+    """Against scipy's line through (index, time): the slope is the interval, the residuals' largest and RMS."""
+    from imubench.core.series import stamp_jitter
+
+    rng = np.random.default_rng(8)
+    assert stamp_jitter(np.arange(500) * 0.01)[0] == pytest.approx(0.01, rel=1e-12)
+    assert max(stamp_jitter(np.arange(500) * 0.01 + 3.0)[1:]) < 1e-12
+    t = 2.0 + np.arange(800) * 0.004 + rng.normal(0.0, 5e-4, 800)
+    t[100] += 0.01  # one late stamp
+    fit = stats.linregress(np.arange(800), t)
+    res = t - (fit.intercept + fit.slope * np.arange(800))
+    interval, largest, rms = stamp_jitter(t)
+    assert interval == pytest.approx(fit.slope, rel=1e-9)
+    assert largest == pytest.approx(np.abs(res).max(), rel=1e-9) and largest == pytest.approx(abs(res[100]), rel=1e-9)
+    assert rms == pytest.approx(np.sqrt(np.mean(res**2)), rel=1e-9)
+
+
+def test_spans_are_the_runs_long_enough_with_near_ones_joined():
+    from imubench.core.filters import spans
+
+    t = np.arange(20) / 10.0
+    bad = np.zeros(20, bool)
+    bad[[2, 3, 4]] = True  # 0.2-0.4: 0.2 s long
+    bad[[6]] = True  # 0.6 alone: 0 s long
+    bad[[12, 13]] = True  # 1.2-1.3
+    assert spans(t, bad, 0.15) == ((0.2, 0.4),)
+    assert spans(t, bad, 0.0) == ((0.2, 0.4), (0.6, 0.6), (1.2, 1.3))
+    assert spans(t, bad, 0.0, join_s=0.2) == ((0.2, 0.6), (1.2, 1.3))  # 0.6 is 0.2 s after 0.4: joined
+    assert spans(t, bad, 0.0, join_s=0.19) == ((0.2, 0.4), (0.6, 0.6), (1.2, 1.3))
+    assert spans(t, bad, 0.35, join_s=0.2) == ((0.2, 0.6),)  # the length judged after joining (each run alone is shorter)
+    assert spans(t, bad, 0.0, join_s=1.0) == ((0.2, 1.3),)
+    assert spans(t, np.zeros(20, bool), 0.0) == ()
+    every = spans(t, np.ones(20, bool), 0.0)
+    assert every == ((0.0, 1.9),) and all(isinstance(v, float) for v in every[0])

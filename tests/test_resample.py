@@ -174,3 +174,26 @@ def test_an_interpolant_needs_two_samples_and_holds_the_identity_where_unknown(r
     np.testing.assert_array_equal(rate[:3], 0.0)
     w = rot.to_rotvec(rot.multiply(rot.conjugate(src.q_wxyz[0]), src.q_wxyz[1])) / 0.1
     np.testing.assert_allclose(rate[3], w, rtol=1e-12)
+
+
+def test_the_edges_are_known_and_errors_name_the_series_and_its_span(rng):
+    """A time on the first or the last sample is known to every interpolator, a time on a sample beside a long hole
+    too; a two-sample series interpolates; the errors name the file, the requested times and the span."""
+    from imubench.core.resample import Interpolant, slerp_or_nan
+
+    src = _gappy_source(rng)
+    edges = np.array([0.0, 0.6, 1.2, 1.5])  # 0.6 and 1.2 bound the 0.6 s hole
+    assert not np.isnan(slerp_or_nan(src, edges, 0.5)).any()
+    q, known, _ = Interpolant(src, 0.5).at(edges)
+    assert known.all()
+    np.testing.assert_allclose(np.abs(np.sum(q * src.q_wxyz[[0, 5, 6, 9]], axis=1)), 1.0, atol=1e-12)
+    two = AttitudeSeries([0.0, 1.0], random_quats(rng, 2), "a", "b")
+    assert Interpolant(two).at(np.array([0.5]))[1].all()
+    with pytest.raises(ImubenchError, match=r"src\.csv: an attitude series needs at least 2 samples"):
+        Interpolant(AttitudeSeries([0.0], [[1.0, 0.0, 0.0, 0.0]], "a", "b", source="src.csv"))
+    with pytest.raises(ImubenchError, match=r"requested timestamps: sample 1: expected strictly increasing"):
+        slerp(src, [0.5, 0.4])
+    with pytest.raises(ImubenchError, match=r"src\.csv: no requested timestamp falls inside the series' time span \[0, 1\.5\] s"):
+        slerp(src, [2.0, 3.0])
+    exactly = AttitudeSeries([0.0, 0.5, 1.0], random_quats(rng, 3), "a", "b")
+    assert slerp(exactly, [0.25, 0.75], max_interval_s=0.5).keep.all()  # an interval as long as the limit is interpolated
