@@ -19,6 +19,7 @@ A frame with too few visible markers is never given a made-up attitude: it becom
 from __future__ import annotations
 
 import functools
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from typing import TypeVar
 
@@ -118,7 +119,9 @@ def filled_frames(positions_m: FloatArray) -> NDArray[np.bool_]:
     seen = np.isfinite(d4).all(axis=2)
     if not seen.any():
         return out
-    typical = np.nanmedian(d4[:: max(1, len(d4) // 100_000)], axis=0)  # per marker and axis (NaN where unseen; a long take, strided)
+    with warnings.catch_warnings():  # a marker never seen has no median (NaN, not judged): not a warning to the user
+        warnings.simplefilter("ignore", RuntimeWarning)
+        typical = np.nanmedian(d4[:: max(1, len(d4) // 100_000)], axis=0)  # per marker and axis (a long take, strided)
     if not np.isfinite(typical).any() or np.nanmax(typical) <= 0:
         return out
     quiet = np.where(seen[..., None], d4 <= FILL_SMOOTHNESS * typical, True).all(axis=(1, 2)) & seen.any(axis=1)
