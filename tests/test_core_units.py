@@ -531,3 +531,33 @@ def test_spans_are_the_runs_long_enough_with_near_ones_joined():
     assert spans(t, np.zeros(20, bool), 0.0) == ()
     every = spans(t, np.ones(20, bool), 0.0)
     assert every == ((0.0, 1.9),) and all(isinstance(v, float) for v in every[0])
+
+
+def test_a_files_quaternion_norms_are_judged_at_the_edges_of_their_tolerances():
+    from imubench.core.series import RECORDED_NORM_TOLERANCE, as_recorded_quaternions
+
+    assert RECORDED_NORM_TOLERANCE == 0.1
+    q = np.array([[1.0, 0, 0, 0], [0.0, 1.03, 0, 0], [0, 0, 0.92, 0], [0, 0, 0, 1.005], [1.0999, 0, 0, 0]])
+    out, found = as_recorded_quaternions(q, "v.csv")
+    np.testing.assert_allclose(np.linalg.norm(out, axis=1), 1.0, atol=1e-15)
+    # the first loose one (off by more than 0.01) is sample 1; the furthest is sample 4 (0.0999), not 2 (0.08)
+    assert found[0]["message"] == ("3 quaternion(s) have a norm off 1 by more than 0.01, the first at sample 1, the furthest 1.1 at "
+                                   "sample 4: normalised (their direction kept)")
+    assert as_recorded_quaternions(np.array([[1.0099, 0, 0, 0]]), "v.csv")[1] == []  # within a rounding: no finding
+    for norm in (1.1001, 0.8999, np.inf):
+        with pytest.raises(ImubenchError, match="sample 1: expected a unit quaternion"):
+            as_recorded_quaternions(np.array([[1.0, 0, 0, 0], [norm, 0, 0, 0]]), "v.csv")
+    for odd in (np.zeros((0, 4)), np.ones((3, 3)), np.ones(4)):  # not a table of quaternions: left to the series' own check
+        back, none = as_recorded_quaternions(odd, "v.csv")
+        assert none == [] and back.shape == odd.shape
+
+
+def test_the_analysis_grid_allows_a_span_up_to_twice_what_the_samples_cover_and_some():
+    """The limit is 2 x fs x covered + 10 fs + 1000 grid points: a span of 100 samples at 10 ms (1 s covered) may reach
+    2 x 100 x 1 + 1000 + 1000 = 2200 points (22 s) and not more."""
+    t = np.concatenate([np.arange(99) * 0.01, [21.99]])
+    assert len(analysis_grid(t, 0.0, 100.0, "x")) == 2200
+    with pytest.raises(ImubenchError, match="a jump of"):
+        analysis_grid(np.concatenate([np.arange(99) * 0.01, [22.02]]), 0.0, 100.0, "x")
+    grid = analysis_grid(np.arange(50) * 0.02 + 5.0, 4.5, 50.0, "x")
+    assert grid[0] == 4.5 and grid[-1] == pytest.approx(5.98) and len(grid) == 75  # from t0, at 1 / fs, to the last sample
