@@ -561,3 +561,54 @@ def test_the_analysis_grid_allows_a_span_up_to_twice_what_the_samples_cover_and_
         analysis_grid(np.concatenate([np.arange(99) * 0.01, [22.02]]), 0.0, 100.0, "x")
     grid = analysis_grid(np.arange(50) * 0.02 + 5.0, 4.5, 50.0, "x")
     assert grid[0] == 4.5 and grid[-1] == pytest.approx(5.98) and len(grid) == 75  # from t0, at 1 / fs, to the last sample
+
+
+def test_kabsch_is_scipys_weighted_fit_proper_even_for_a_mirror_and_an_unseen_frame_is_the_identity():
+    """Against scipy's align_vectors on the weighted-centred points (the same least squares), frame by frame: unequal
+    weights, a NaN where a weight is 0, points that are the layout's mirror image (a proper rotation still), and a
+    frame with no weight (the identity, NaN translation)."""
+    rng = np.random.default_rng(21)
+    layout = rng.normal(size=(5, 3)) * 0.2
+    truth = Rotation.random(4, random_state=rng)
+    pts = np.stack([truth[k].apply(layout) + rng.normal(size=3) for k in range(4)]) + rng.normal(0, 0.01, (4, 5, 3))
+    pts[2] = pts[2] * [1.0, 1.0, -1.0]  # a mirror image: no rotation makes it, the nearest proper one is fitted
+    w = rng.uniform(0.2, 2.0, (4, 5))
+    w[1, 3] = 0.0
+    pts[1, 3] = np.nan
+    w[3] = 0.0
+    r, t = wahba.kabsch(layout, pts, w)
+    for k in range(3):
+        ca = np.sum(w[k, :, None] * np.nan_to_num(pts[k]), axis=0) / w[k].sum()
+        cb = np.sum(w[k, :, None] * layout, axis=0) / w[k].sum()
+        keep = w[k] > 0
+        expected, _ = Rotation.align_vectors(pts[k, keep] - ca, layout[keep] - cb, weights=w[k, keep])
+        np.testing.assert_allclose(r[k], expected.as_matrix(), atol=1e-9)
+        np.testing.assert_allclose(t[k], ca - r[k] @ cb, atol=1e-12)
+        assert np.linalg.det(r[k]) == pytest.approx(1.0)
+    np.testing.assert_array_equal(r[3], np.eye(3))
+    assert np.isnan(t[3]).all() and np.isfinite(t[:3]).all()
+
+
+def test_normalized_takes_norms_within_the_tolerance_and_names_the_first_sample_beyond():
+    q = np.array([[1.0, 0, 0, 0], [0, 1.0099, 0, 0], [0, 0, 0.9901, 0]])
+    np.testing.assert_allclose(np.linalg.norm(rot.normalized(q), axis=1), 1.0, atol=1e-15)
+    for norm in (1.0101, 0.9899, 0.0, np.nan, np.inf, 1e300):
+        bad = np.vstack([q, [[norm, 0, 0, 0]], [[5.0, 0, 0, 0]]])
+        with pytest.raises(ImubenchError, match="sample 3: expected a unit quaternion") as info:
+            rot.normalized(bad, source="q.csv")
+        assert info.value.source == "q.csv" and info.value.sample == 3
+    assert rot.normalized(q, tolerance=0.02).shape == (3, 4)
+    with pytest.raises(ImubenchError, match="norm 1 \\+- 0.001"):
+        rot.normalized(q, tolerance=0.001)
+    with pytest.raises(ImubenchError, match=r"shape \(\.\.\., 4\), got \(3, 3\)"):
+        rot.normalized(np.ones((3, 3)))
+    one = rot.normalized([2.0 ** -0.5, 0, 2.0 ** -0.5, 0])
+    assert one.shape == (4,)
+    with pytest.raises(ImubenchError) as info:
+        rot.normalized([2.0, 0, 0, 0])
+    assert info.value.sample is None  # one quaternion: no sample to name
+    stacked = np.tile(q, (2, 1, 1))
+    stacked[1, 2] = [3.0, 0, 0, 0]
+    with pytest.raises(ImubenchError) as info:
+        rot.normalized(stacked)
+    assert info.value.sample == 1  # the first axis names the sample
