@@ -154,12 +154,26 @@ def _body_rate(imu: ImuSeries, t_dev: FloatArray, lat_gyr: FloatArray, r_body: F
     return w, np.gradient(w, 1.0 / fs, axis=0)
 
 
-def _design(reference: AttitudeSeries, imu: ImuSeries, tr: FloatArray, wr: FloatArray, offset_s: float, drift_ppm: float, r_body: FloatArray,
-            bias: FloatArray, lat_acc: float, lat_gyr: FloatArray, settings: PhysicsSettings,
-            lever_m: FloatArray | None = None) -> _Design | None:
-    """The vertical fit's samples on the reference grid ``tr`` (its smoothed body rates ``wr``, L-frame, tell the rests),
-    or None with too few. With ``lever_m`` (a first fit's lever arm) the distortion's columns hold the lever arm's
-    acceleration too."""
+@dataclass(frozen=True)
+class _Parts:
+    """What the vertical fit's design is built from, computed once for both of its passes (:func:`_parts`): only the
+    distortion's columns change when the first pass's lever arm is put in (:func:`_design`)."""
+
+    known: NDArray[np.bool_]
+    r_world: FloatArray  # (n, 3, 3) L-frame -> world
+    spec: FloatArray  # (n, 3) world-frame specific force, +z up
+    lever: FloatArray  # (n, 3, 3): the lever arm's acceleration is lever @ r (L-frame)
+    columns: tuple[FloatArray, FloatArray, FloatArray]  # the smoothed bias, lever-arm and delay columns
+    measured: FloatArray
+    acc_ref_known: NDArray[np.bool_]
+    sigma: float
+    source: str
+
+
+def _parts(reference: AttitudeSeries, imu: ImuSeries, tr: FloatArray, wr: FloatArray, offset_s: float, drift_ppm: float, r_body: FloatArray,
+           bias: FloatArray, lat_acc: float, lat_gyr: FloatArray, settings: PhysicsSettings) -> _Parts | None:
+    """The vertical fit's samples on the reference grid ``tr`` (its smoothed body rates ``wr``, L-frame, tell the rests):
+    everything of its design but the distortion's columns; None with too few samples."""
     fs = settings.rate_hz
     sigma = settings.smooth_s * fs
     t_dev = (tr - offset_s) / (1.0 + drift_ppm * 1e-6) + lat_acc
@@ -184,29 +198,39 @@ def _design(reference: AttitudeSeries, imu: ImuSeries, tr: FloatArray, wr: Float
     spec = GRAVITY_M_S2 * np.array([0.0, 0.0, 1.0]) + np.where(np.isfinite(acc_ref), acc_ref, 0.0)  # world-frame specific force, +z up
     omega, alpha = (np.where(known[:, None], v, 0.0) for v in (omega, alpha))
     lever = _skew(alpha) + _skew(omega) @ _skew(omega)  # the lever arm's acceleration is lever @ r (L-frame)
-    spec_body = np.einsum("nji,nj->ni", r_world, spec) + (lever @ lever_m if lever_m is not None else 0.0)
     to_world = r_world @ r_body.T  # device -> world
-    columns = [
+    columns = (
         smooth_known(r_world, known, sigma),  # the bias b' (device frame, through B^T: its columns are R's)
-        smooth_known(r_world[:, :, :, None] * spec_body[:, None, None, :], known, sigma).reshape(-1, 3, 9),  # E' v
         smooth_known(r_world @ lever, known, sigma),  # the lever arm
         -smooth_known(np.einsum("nij,nj->ni", to_world, np.gradient(f0, 1.0 / fs, axis=0)), known, sigma)[:, :, None],  # the delay
-    ]
+    )
     measured = smooth_known(np.einsum("nij,nj->ni", to_world, f0), known, sigma)
-    design = np.concatenate([np.broadcast_to(GRAVITY_M_S2 * np.eye(3)[:, :2], (len(tr), 3, 2)), *columns], axis=2)
-    if source == "rests":  # at rest the accelerometer sees one vector per pose: its frame's rotation and its bias only
+    return _Parts(known, r_world, spec, lever, columns, measured, np.isfinite(acc_ref).all(axis=1), sigma, source)
+
+
+def _design(parts: _Parts, settings: PhysicsSettings, lever_m: FloatArray | None = None) -> _Design | None:
+    """The vertical fit's linear problem from its :func:`_parts`, or None with too few samples. With ``lever_m`` (a first
+    fit's lever arm) the distortion's columns hold the lever arm's acceleration too."""
+    known, r_world, spec = parts.known, parts.r_world, parts.spec
+    spec_body = np.einsum("nji,nj->ni", r_world, spec) + (parts.lever @ lever_m if lever_m is not None else 0.0)
+    bias_cols, lever_cols, delay_cols = parts.columns
+    distortion = smooth_known(r_world[:, :, :, None] * spec_body[:, None, None, :], known, parts.sigma).reshape(-1, 3, 9)  # E' v
+    design = np.concatenate([np.broadcast_to(GRAVITY_M_S2 * np.eye(3)[:, :2], (len(known), 3, 2)), bias_cols, distortion, lever_cols,
+                             delay_cols], axis=2)
+    if parts.source == "rests":  # at rest the accelerometer sees one vector per pose: its frame's rotation and its bias only
         e = design[:, :, 5:14].copy()
         design[:, :, 5:14] = 0.0
         for c, (plus, minus) in enumerate(((7, 5), (2, 6), (3, 1))):  # [c]x: the antisymmetric part of E', entries (j, k) at 3 j + k
             design[:, :, 5 + c] = e[:, :, plus] - e[:, :, minus]
         design[:, :, 14:] = 0.0
-    ok = np.isfinite(measured).all(axis=1) & np.isfinite(design).all(axis=(1, 2)) & np.isfinite(acc_ref).all(axis=1)
+    measured = parts.measured
+    ok = np.isfinite(measured).all(axis=1) & np.isfinite(design).all(axis=(1, 2)) & parts.acc_ref_known
     idx = np.flatnonzero(ok)
     idx = idx[:: max(1, int(np.ceil(len(idx) / MAX_VERTICAL_SAMPLES)))]
     if len(idx) < 50:
         return None
     window = np.minimum((np.arange(len(idx)) * settings.n_windows) // len(idx), settings.n_windows - 1)
-    return _Design(design[idx], measured[idx] - spec[idx], window, source)
+    return _Design(design[idx], measured[idx] - spec[idx], window, parts.source)
 
 
 def _normal(design: FloatArray, target: FloatArray, weights: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -250,12 +274,13 @@ def measure_vertical(reference: AttitudeSeries, imu: ImuSeries, tr: FloatArray, 
     arm's acceleration from the gyro (its ``bias``, rad/s, device frame; ``lat_acc`` and ``lat_gyr`` the declared
     latencies, seconds): see the module's description. Level, with the prior's 1-sigma, where the recording cannot tell."""
     args = (reference, imu, tr, wr, offset_s, drift_ppm, r_body, bias, lat_acc, np.asarray(lat_gyr, dtype=float), settings)
-    d = _design(*args)
+    parts = _parts(*args)
+    d = _design(parts, settings) if parts is not None else None
     if d is None:
         return level(settings)
     floor, prior = settings.min_information, math.radians(settings.world_tilt_prior_deg)
     x = _solve(d, floor)[0]
-    d = _design(*args, lever_m=x[14:17])  # the distortion acts on the lever arm's acceleration too
+    d = _design(parts, settings, lever_m=x[14:17])  # the distortion acts on the lever arm's acceleration too
     x, info, directions, norms, weights = _solve(d, floor)
     seen = info >= floor
     # the tilt's 1-sigma along each principal direction: where seen, the jackknife over the windows and a model error of the
