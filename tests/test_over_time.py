@@ -452,3 +452,75 @@ def test_a_spike_shorter_than_the_minimum_excursion_is_none_and_the_thresholds_r
     assert given["by_motion"]["threshold_rad_s"] == 0.5
     assert given["by_motion"]["at_rest"]["n_samples"] > default["by_motion"]["at_rest"]["n_samples"]  # more of B turns slower than 0.5
     assert given["total_rmse_deg"] == default["total_rmse_deg"]  # the thresholds decide, they do not score
+
+
+@pytest.mark.parametrize("name", ["settle_deg", "hold_s", "smooth_s", "min_excursion_s", "rest_rad_s"])
+@pytest.mark.parametrize("value", [-0.1, float("inf"), float("nan"), True, "2", None])
+def test_every_threshold_refuses_what_is_not_a_non_negative_number_naming_itself(name, value):
+    from imubench.measures.over_time import Thresholds
+
+    with pytest.raises(ImubenchError, match=f"{name}: expected a non-negative number, got {value!r}") as info:
+        Thresholds(**{name: value})
+    assert info.value.option == name
+
+
+def test_the_settling_level_and_the_moving_rms_width_must_be_positive_the_rest_may_be_zero():
+    from imubench.measures.over_time import Thresholds
+
+    for name in ("settle_deg", "smooth_s"):
+        with pytest.raises(ImubenchError, match="settle_deg and smooth_s: expected positive numbers") as info:
+            Thresholds(**{name: 0.0})
+        assert info.value.option == name
+    zero = Thresholds(hold_s=0, min_excursion_s=0.0, rest_rad_s=0.0)
+    assert (zero.hold_s, zero.min_excursion_s, zero.rest_rad_s) == (0, 0.0, 0.0)
+    assert Thresholds(settle_deg=3, smooth_s=1).settle_deg == 3  # integers are numbers
+
+
+def test_thresholds_settle_by_their_own_levels():
+    """Thresholds.settling passes each of its levels to settling(): every one moves the answer here."""
+    from imubench.measures.over_time import Thresholds, settling
+
+    t = np.arange(0, 30, 0.01)
+    err = np.where(t < 5.0, 6.0, 1.0)
+    err[(t > 12.0) & (t < 12.3)] = 5.0  # an excursion of 0.3 s
+    for kw in ({}, {"settle_deg": 0.5}, {"hold_s": 20.0}, {"smooth_s": 2.0}, {"min_excursion_s": 0.5}):
+        th = Thresholds(**kw)
+        assert th.settling(t, err) == settling(t, err, threshold_deg=th.settle_deg, hold_s=th.hold_s, smooth_s=th.smooth_s,
+                                                min_excursion_s=th.min_excursion_s)
+    answers = {str(kw): Thresholds(**kw).settling(t, err) for kw in ({}, {"settle_deg": 0.5}, {"hold_s": 20.0}, {"min_excursion_s": 0.5})}
+    assert len({repr(a) for a in answers.values()}) == len(answers)
+
+
+def _in_motion_by_loop(t, q, threshold, smooth_s):
+    """in_motion's rule written out: the rate into each sample (the first takes the second's; across an interval over 5
+    times the median, none), its mean over a window of round(smooth_s / median) samples centred (the extra sample
+    after), cut at the ends."""
+    n = len(t)
+    dt = np.diff(t)
+    step = np.median(dt)
+    rate = [0.0] * (n - 1)
+    for k in range(n - 1):
+        angle = float(rot.angle_between(q[k][None], q[k + 1][None])[0])
+        rate[k] = angle / dt[k] if dt[k] <= 5 * step else 0.0
+    rate = [rate[0]] + rate
+    width = max(1, int(round(smooth_s / step)))
+    out = []
+    for i in range(n):
+        lo, hi = max(0, i - width // 2), min(n, i + width - width // 2)
+        out.append(sum(rate[lo:hi]) / (hi - lo) > threshold)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("smooth_s", [0.05, 0.3, 1.0])
+def test_in_motion_is_its_rule_written_out(smooth_s):
+    from imubench.measures.over_time import in_motion
+
+    rng = np.random.default_rng(4)
+    t = np.cumsum(rng.uniform(0.008, 0.012, 400))
+    t[250:] += 0.5  # a hole: no rate across it
+    w = np.where((t > 1.0) & (t < 2.5), 0.4, 0.0)[:, None] * [0.0, 0.0, 1.0] + rng.normal(0, 0.01, (400, 3))
+    q = rot.multiply(Rotation.random(random_state=rng).as_quat(scalar_first=True), rot.from_rotvec(np.cumsum(w * 0.01, axis=0)))
+    for threshold in (0.05, 0.2, 0.39):
+        np.testing.assert_array_equal(in_motion(t, q, threshold_rad_s=threshold, smooth_s=smooth_s),
+                                      _in_motion_by_loop(t, q, threshold, smooth_s))
+    assert in_motion(t[:1], q[:1]).tolist() == [False] and in_motion(t[:0], q[:0]).tolist() == []
