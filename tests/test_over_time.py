@@ -524,3 +524,87 @@ def test_in_motion_is_its_rule_written_out(smooth_s):
         np.testing.assert_array_equal(in_motion(t, q, threshold_rad_s=threshold, smooth_s=smooth_s),
                                       _in_motion_by_loop(t, q, threshold, smooth_s))
     assert in_motion(t[:1], q[:1]).tolist() == [False] and in_motion(t[:0], q[:0]).tolist() == []
+
+
+def _moving_rms_by_loop(t, v, width_s):
+    return np.array([np.sqrt(np.mean(v[(t >= ti - width_s / 2) & (t <= ti + width_s / 2)] ** 2)) for ti in t])
+
+
+def _settling_by_loop(t, e, threshold, hold, smooth_s, min_excursion):
+    """The module docstring's settling written out sample by sample."""
+    n = len(t)
+    s = _moving_rms_by_loop(t, e, smooth_s)
+    under = [bool(x <= threshold) for x in s]
+    if min_excursion > 0:
+        i = 0
+        while i < n:
+            if not under[i]:
+                j = i
+                while j < n and not under[j]:
+                    j += 1
+                if j < n and t[j] - t[i] < min_excursion:
+                    for k in range(i, j):
+                        under[k] = True
+                i = j
+            else:
+                i += 1
+    runs, a = [], 0
+    for i in range(1, n + 1):
+        if i == n or under[i] != under[a]:
+            runs.append((a, i))
+            a = i
+    settled = [under[a] and (t[b - 1] - t[a] >= hold or b == n) for a, b in runs]
+    if True not in settled:
+        return None, []
+    first = settled.index(True)
+    out, k = [], first + 1
+    while k < len(runs):
+        a = runs[k][0]
+        later = [j for j in range(k + 1, len(runs)) if settled[j]]
+        end = runs[later[0]][0] if later else n
+        out.append((t[a] - t[0], (t[end] - t[a]) if later else None, max(s[a:end])))
+        if not later:
+            break
+        k = later[0] + 1
+    return t[runs[first][0]] - t[0], out
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_settling_is_its_rule_written_out(seed):
+    """Random errors that rise and fall through the threshold (spikes, short dips, long stretches, holes in the stamps):
+    the convergence and every excursion (start, recovery, peak) as the rule written out gives them, for several levels."""
+    from imubench.measures.over_time import moving_rms, settling
+
+    rng = np.random.default_rng(seed)
+    t = np.cumsum(rng.uniform(0.02, 0.06, 700))
+    t[400:] += 1.5  # a hole in the stamps
+    level = np.repeat(rng.choice([0.5, 1.5, 3.0, 6.0], 35), 20)
+    e = level + rng.normal(0, 0.3, 700)
+    np.testing.assert_allclose(moving_rms(t, e, 0.5), _moving_rms_by_loop(t, e, 0.5), rtol=1e-9)
+    for threshold, hold, smooth_s, min_exc in ((2.0, 2.0, 0.5, 0.0), (1.0, 0.5, 0.2, 0.0), (2.0, 2.0, 0.5, 1.0), (4.0, 5.0, 1.0, 0.3)):
+        got = settling(t, e, threshold_deg=threshold, hold_s=hold, smooth_s=smooth_s, min_excursion_s=min_exc)
+        conv, exc = _settling_by_loop(t, e, threshold, hold, smooth_s, min_exc)
+        assert (got.threshold_deg, got.hold_s, got.smooth_s, got.min_excursion_s) == (threshold, hold, smooth_s, min_exc)
+        if conv is None:
+            assert got.convergence_s is None and got.excursions == ()
+            continue
+        assert got.convergence_s == pytest.approx(conv, abs=1e-12)
+        assert len(got.excursions) == len(exc)
+        for x, (start, recovery, peak) in zip(got.excursions, exc):
+            assert x.start_s == pytest.approx(start, abs=1e-12) and x.peak_deg == pytest.approx(peak, rel=1e-9)
+            assert (x.recovery_s is None) == (recovery is None) and (recovery is None or x.recovery_s == pytest.approx(recovery, abs=1e-12))
+
+
+def test_settling_refuses_mismatched_input_and_says_never_when_it_never_settles():
+    from imubench.measures.over_time import settling
+
+    with pytest.raises(ImubenchError, match=r"one shape, got \(3,\) and \(2,\)"):
+        settling([0.0, 1.0, 2.0], [1.0, 1.0])
+    with pytest.raises(ImubenchError, match="one shape"):
+        settling(np.zeros((2, 2)), np.zeros((2, 2)))
+    assert settling([], []).convergence_s is None
+    t = np.arange(0, 10, 0.01)
+    assert settling(t, np.full(len(t), 5.0)).convergence_s is None
+    short = np.where(t < 9.0, 5.0, 1.0)  # under only for the last second: settled, because it lasts to the end
+    conv = settling(t, short, hold_s=2.0).convergence_s
+    assert 9.0 < conv < 9.25 and conv == pytest.approx(_settling_by_loop(t, short, 2.0, 2.0, 0.5, 0.0)[0], abs=1e-12)
