@@ -612,3 +612,24 @@ def test_normalized_takes_norms_within_the_tolerance_and_names_the_first_sample_
     with pytest.raises(ImubenchError) as info:
         rot.normalized(stacked)
     assert info.value.sample == 1  # the first axis names the sample
+
+
+@pytest.mark.parametrize(("value", "where"), [
+    ({"acc": -0.001}, "x.acc"), ({"mag": 1.0}, "x.mag"), ({"acc": True}, "x.acc"), ({"mag": "0.01"}, "x.mag"), ({"gyr": None}, "x.gyr"),
+    ({"gyr": [0.0, 0.0, -1e-9]}, r"x.gyr\[2\]"), (-0.5, "x"), (float("nan"), "x"), (float("inf"), "x"),
+])
+def test_every_sensors_latency_is_seconds_in_zero_to_one_named_where_it_is_not(value, where):
+    with pytest.raises(ImubenchError, match=rf"^{where}: expected a latency in seconds in \[0, 1\), got "):
+        parse_latency(value, "x")
+
+
+def test_a_latency_just_under_a_second_and_a_gyro_tuple_are_taken_as_given():
+    assert parse_latency({"gyr": (0.0, 0.5, 0.999), "acc": 0.999, "mag": 0}) == SensorLatency((0.0, 0.5, 0.999), 0.999, 0.0)
+    lat = parse_latency({"gyr": [0, 0, 0]})  # integers, read as floats
+    assert all(isinstance(v, float) for v in (*lat.gyr_s, lat.acc_s, lat.mag_s))
+    with pytest.raises(ImubenchError, match=r"^x.gyr: expected one latency or three \(x, y, z\), got 2$"):
+        parse_latency({"gyr": [0.001, 0.002]}, "x")
+    with pytest.raises(ImubenchError, match=r"^x: expected seconds, or an object with gyr, acc, mag, got \[0.1\]$"):
+        parse_latency([0.1], "x")
+    with pytest.raises(ImubenchError, match=r"^x: unknown sensors \['baro', 'temp'\]"):
+        parse_latency({"temp": 0.1, "baro": 0.1, "acc": 0.0}, "x")
