@@ -251,3 +251,54 @@ def test_euler_angles_to_quaternions_are_scipys_to_an_ulp_sign_included(degrees)
     assert rot.from_euler_zyx(ypr[7], degrees=degrees).shape == (4,)
     with pytest.raises(ImubenchError, match="yaw, pitch, roll"):
         rot.from_euler_zyx([0.1, 0.2])
+
+
+def test_continuous_flips_each_sample_to_its_predecessors_hemisphere_and_keeps_the_first():
+    rng = np.random.default_rng(11)
+    q = rot.from_rotvec(np.cumsum(rng.normal(0, 0.2, (200, 3)), axis=0))
+    signs = rng.choice([-1.0, 1.0], 200)
+    flipped = q * signs[:, None]
+    out = rot.continuous(flipped)
+    assert (np.einsum("ij,ij->i", out[1:], out[:-1]) >= 0).all()
+    np.testing.assert_array_equal(out[0], flipped[0])
+    np.testing.assert_array_equal(np.abs(out), np.abs(flipped))  # only signs change
+    np.testing.assert_array_equal(out, q * signs[0])  # the whole series on the first sample's side
+    copy = flipped.copy()
+    assert rot.continuous(copy) is not copy and (copy == flipped).all()  # a new array by default
+    same = rot.continuous(copy, in_place=True)
+    assert same is copy and (copy == out).all()
+    one = flipped[:1].copy()
+    assert rot.continuous(one) is not one and rot.continuous(one, in_place=True) is one
+    assert rot.continuous(flipped[0]).shape == (4,)
+    orthogonal = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])  # dot 0: kept as is
+    np.testing.assert_array_equal(rot.continuous(orthogonal), orthogonal)
+
+
+def test_mean_rotation_is_scipys_whatever_the_signs():
+    rng = np.random.default_rng(12)
+    q = rot.from_rotvec(rng.normal(0, 0.2, (50, 3)) + [0.3, -1.0, 0.5]) * rng.choice([-1.0, 1.0], 50)[:, None]
+    m = rot.mean_rotation(q)
+    expected = Rotation.from_quat(q, scalar_first=True).mean().as_quat(scalar_first=True)
+    assert rot.angle_between(m[None], expected[None])[0] < 1e-9 and np.linalg.norm(m) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("frame", ["child", "parent"])
+def test_angular_rate_is_the_central_difference_with_one_sided_ends(frame):
+    rng = np.random.default_rng(13)
+    t = np.cumsum(rng.uniform(0.005, 0.02, 60))
+    q = rot.from_rotvec(np.cumsum(rng.normal(0, 0.05, (60, 3)), axis=0)) * rng.choice([-1.0, 1.0], 60)[:, None]
+    w = rot.angular_rate(t, q, frame=frame)
+    qc = rot.continuous(q)
+    for k in range(60):
+        lo, hi = (0, 1) if k == 0 else (58, 59) if k == 59 else (k - 1, k + 1)
+        delta = rot.multiply(rot.conjugate(qc[lo]), qc[hi])
+        expected = rot.to_rotvec(delta) / (t[hi] - t[lo])
+        if frame == "parent":  # the same rate in the parent frame: turned by the attitude at the sample
+            expected = rot.rotate(qc[k], expected)
+        np.testing.assert_allclose(w[k], expected, rtol=1e-9, atol=1e-12)
+    with pytest.raises(ImubenchError, match="frame must be 'child' or 'parent', got 'world'"):
+        rot.angular_rate(t, q, frame="world")
+    with pytest.raises(ImubenchError, match="at least 2 samples with one timestamp each, got 60 and 59"):
+        rot.angular_rate(t, q[:59])
+    with pytest.raises(ImubenchError, match="got 1 and 1"):
+        rot.angular_rate(t[:1], q[:1])
