@@ -302,3 +302,25 @@ def test_angular_rate_is_the_central_difference_with_one_sided_ends(frame):
         rot.angular_rate(t, q[:59])
     with pytest.raises(ImubenchError, match="got 1 and 1"):
         rot.angular_rate(t[:1], q[:1])
+
+
+@pytest.mark.parametrize("n", [1, 8192, 8193, 20000])
+def test_long_series_in_blocks_give_what_one_call_gives(n):
+    """multiply, and every function applied a block of rows at a time (_in_blocks: to_rotvec, to_matrix, ...), give
+    scipy's values on series shorter, as long as and longer than a block, with one side broadcast; a conjugate is a copy."""
+    rng = np.random.default_rng(n)
+    a, b = Rotation.random(n, random_state=rng), Rotation.random(n, random_state=rng)
+    qa, qb = a.as_quat(scalar_first=True), b.as_quat(scalar_first=True)
+    expected = (a * b).as_quat(scalar_first=True)
+    got = rot.multiply(qa, qb)
+    assert got.shape == (n, 4)
+    np.testing.assert_allclose(got * np.sign(np.sum(got * expected, axis=1))[:, None], expected, atol=1e-14)
+    one = rot.multiply(qa[0], qb)  # one quaternion against the series
+    np.testing.assert_allclose(np.abs(np.sum(one * (a[0] * b).as_quat(scalar_first=True), axis=1)), 1.0, atol=1e-12)
+    other = rot.multiply(qa, qb[0])
+    np.testing.assert_allclose(np.abs(np.sum(other * (a * b[0]).as_quat(scalar_first=True), axis=1)), 1.0, atol=1e-12)
+    np.testing.assert_allclose(rot.to_rotvec(qa), a.as_rotvec() * np.sign(qa[:, :1]) * np.sign(a.as_quat(scalar_first=True)[:, :1]),
+                               atol=1e-12)
+    np.testing.assert_allclose(rot.to_matrix(qa), a.as_matrix(), atol=1e-12)
+    c = rot.conjugate(qa)
+    assert c is not qa and (qa[:, 1:] == -c[:, 1:]).all() and (qa[:, 0] == c[:, 0]).all()
