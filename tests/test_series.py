@@ -81,3 +81,77 @@ def test_recording_pick():
     two = Recording({"a": att, "b": att})
     with pytest.raises(ImubenchError, match="FILE#STREAM"):
         two.pick(AttitudeSeries)
+
+
+def _imu(n=20, acc_norm=9.81, mag=None, **kw):
+    t = np.arange(n) * 0.01
+    return ImuSeries(t, np.zeros((n, 3)), np.tile([0.0, 0.0, acc_norm], (n, 1)), mag, **kw)
+
+
+@pytest.mark.parametrize(("acc", "ok"), [(3.0, True), (2.99, False)])
+def test_the_accelerometers_unit_check_is_at_three_metres_per_second_squared(acc, ok):
+    if ok:
+        assert _imu(acc_norm=acc).acc_m_s2[0, 2] == 3.0
+    else:
+        with pytest.raises(ImubenchError, match=r"imu.csv: median accelerometer norm is 2.99: expected m/s\^2"):
+            _imu(acc_norm=acc, source="imu.csv")
+
+
+@pytest.mark.parametrize(("norm", "ok"), [(2.0, True), (1.99, False), (2000.0, True), (2001.0, False)])
+def test_the_magnetometers_unit_check_is_two_to_two_thousand_microtesla(norm, ok):
+    mag = np.tile([0.0, norm, 0.0], (20, 1))
+    if ok:
+        assert _imu(mag=mag).mag_units == "uT"
+    else:
+        with pytest.raises(ImubenchError, match="median magnetometer norm is .*: expected microtesla") as info:
+            _imu(mag=mag)
+        assert info.value.option == "mag_units"
+
+
+@pytest.mark.parametrize(("column", "limit"), [("gyr", 100.0), ("acc", 5000.0), ("mag", 1e5)])
+def test_each_sensor_is_refused_just_past_its_limit_naming_the_sample(column, limit):
+    n = 20
+    t = np.arange(n) * 0.01
+    arrays = {"gyr": np.zeros((n, 3)), "acc": np.tile([0.0, 0.0, 9.81], (n, 1)), "mag": np.tile([20.0, 0.0, -40.0], (n, 1))}
+    arrays[column][7, 1] = limit
+    ImuSeries(t, arrays["gyr"], arrays["acc"], arrays["mag"])  # at the limit: taken
+    arrays[column][7, 1] = limit * 1.001
+    with pytest.raises(ImubenchError, match=f"sample 7: expected .* within \\+-{limit:g}"):
+        ImuSeries(t, arrays["gyr"], arrays["acc"], arrays["mag"])
+    arrays[column][7, 1] = np.nan
+    with pytest.raises(ImubenchError, match="sample 7: expected finite"):
+        ImuSeries(t, arrays["gyr"], arrays["acc"], arrays["mag"])
+
+
+def test_a_magnetometer_in_arbitrary_units_is_scaled_to_a_nominal_field_and_says_so():
+    from imubench.core.series import NOMINAL_FIELD_UT
+
+    mag = np.tile([0.0, 3.0, -4.0], (20, 1))  # norm 5: counts
+    imu = _imu(mag=mag, mag_units="arbitrary")
+    assert imu.mag_units == "nominal" and NOMINAL_FIELD_UT == 50.0
+    np.testing.assert_allclose(np.linalg.norm(imu.mag_uT, axis=1), 50.0)
+    np.testing.assert_allclose(imu.mag_uT[0], [0.0, 30.0, -40.0])
+    again = imu.window(2, 10)  # a window of it keeps the scaled values (no second scaling)
+    assert again.mag_units == "nominal" and len(again) == 8
+    np.testing.assert_allclose(again.mag_uT, imu.mag_uT[2:10])
+    with pytest.raises(ImubenchError, match="median norm is 0"):
+        _imu(mag=np.zeros((20, 3)), mag_units="arbitrary")
+    with pytest.raises(ImubenchError, match="magnetometer units: expected one of uT, arbitrary, got 'gauss'"):
+        _imu(mag=mag, mag_units="gauss")
+    assert _imu().mag_units == "uT" and not _imu().has_mag and _imu(mag=mag * 10).has_mag
+
+
+def test_a_window_is_the_samples_it_names_with_the_series_names():
+    rng = np.random.default_rng(2)
+    n = 30
+    imu = ImuSeries(np.arange(n) * 0.01 + 1.0, rng.normal(0, 0.1, (n, 3)), rng.normal(0, 0.1, (n, 3)) + [0, 0, 9.81],
+                    rng.normal(0, 1, (n, 3)) + [20.0, 0, -40.0], frame="wb3_sensor", source="wb3.csv", clock="wb3")
+    w = imu.window(5, 17)
+    np.testing.assert_array_equal(w.t_s, imu.t_s[5:17])
+    np.testing.assert_array_equal(w.gyr_rad_s, imu.gyr_rad_s[5:17])
+    np.testing.assert_array_equal(w.acc_m_s2, imu.acc_m_s2[5:17])
+    np.testing.assert_array_equal(w.mag_uT, imu.mag_uT[5:17])
+    assert (w.frame, w.source, w.clock, w.mag_units) == ("wb3_sensor", "wb3.csv", "wb3", "uT")
+    assert _imu().window(0, 5).mag_uT is None
+    for arr in (imu.t_s, imu.gyr_rad_s, imu.acc_m_s2, imu.mag_uT):
+        assert not arr.flags.writeable
