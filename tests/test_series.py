@@ -155,3 +155,59 @@ def test_a_window_is_the_samples_it_names_with_the_series_names():
     assert _imu().window(0, 5).mag_uT is None
     for arr in (imu.t_s, imu.gyr_rad_s, imu.acc_m_s2, imu.mag_uT):
         assert not arr.flags.writeable
+
+
+def _full_attitude(n=12):
+    rng = np.random.default_rng(5)
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    cov = np.tile(np.eye(3) * 1e-4, (n, 1, 1)) * (1 + np.arange(n))[:, None, None]
+    pos = rng.normal(size=(n, 3))
+    pos[3] = np.nan
+    return AttitudeSeries(np.arange(n) * 0.1, q, "w", "b", source="att.csv", clock="c", gap_t_s=[0.35, 0.85],
+                          masks={"movement": np.arange(n) % 2 == 0, "other": np.arange(n) > 8}, positions_m=pos, cov_rad2=cov)
+
+
+def test_a_subset_keeps_what_each_sample_carries_and_the_series_names():
+    s = _full_attitude()
+    keep = np.array([True, False, True, True, False, False, True, True, True, False, True, True])
+    sub = s.subset(keep)
+    np.testing.assert_array_equal(sub.t_s, s.t_s[keep])
+    np.testing.assert_allclose(np.abs(np.sum(sub.q_wxyz * s.q_wxyz[keep], axis=1)), 1.0, atol=1e-12)  # the same rotations (signs made continuous again)
+    np.testing.assert_array_equal(sub.positions_m, s.positions_m[keep])
+    np.testing.assert_array_equal(sub.cov_rad2, s.cov_rad2[keep])
+    assert {k: v.tolist() for k, v in sub.masks.items()} == {k: v[keep].tolist() for k, v in s.masks.items()}
+    np.testing.assert_array_equal(sub.gap_t_s, s.gap_t_s)
+    assert (sub.parent, sub.child, sub.source, sub.clock) == ("w", "b", "att.csv", "c")
+    bare = AttitudeSeries(np.arange(4) * 0.1, np.tile([1.0, 0, 0, 0], (4, 1)), "w", "b").subset(np.array([True, False, True, True]))
+    assert bare.positions_m is None and bare.cov_rad2 is None and dict(bare.masks) == {}
+
+
+def test_an_attitudes_positions_and_covariances_are_checked_naming_the_sample():
+    t, q = np.arange(5) * 0.1, np.tile([1.0, 0, 0, 0], (5, 1))
+    with pytest.raises(ImubenchError, match=r"att.csv: expected positions of shape \(5, 3\), got \(4, 3\)"):
+        AttitudeSeries(t, q, "w", "b", source="att.csv", positions_m=np.zeros((4, 3)))
+    pos = np.zeros((5, 3))
+    pos[2, 1] = np.inf
+    with pytest.raises(ImubenchError, match="sample 2: expected finite positions") as info:
+        AttitudeSeries(t, q, "w", "b", source="att.csv", positions_m=pos)
+    assert info.value.sample == 2
+    with pytest.raises(ImubenchError, match=r"covariances of shape \(5, 3, 3\), got \(5, 3\)"):
+        AttitudeSeries(t, q, "w", "b", cov_rad2=np.zeros((5, 3)))
+    cov = np.zeros((5, 3, 3))
+    cov[4, 0, 2] = np.nan
+    with pytest.raises(ImubenchError, match="expected finite attitude covariances") as info:
+        AttitudeSeries(t, q, "w", "b", cov_rad2=cov)
+    assert info.value.sample == 4
+    as32 = AttitudeSeries(t, q, "w", "b", cov_rad2=np.zeros((5, 3, 3), dtype=np.float32))
+    assert as32.cov_rad2.dtype == np.float32 and not as32.cov_rad2.flags.writeable
+    ints = AttitudeSeries(t, q, "w", "b", cov_rad2=np.zeros((5, 3, 3), dtype=int))
+    assert ints.cov_rad2.dtype == np.float64
+    mine = np.zeros((5, 3, 3))
+    owned = AttitudeSeries(t, q, "w", "b", cov_rad2=mine)
+    assert owned.cov_rad2 is mine and not mine.flags.writeable  # an estimator's fresh array: frozen where it is
+    base = np.zeros((10, 3, 3))
+    view = AttitudeSeries(t, q, "w", "b", cov_rad2=base[:5])
+    assert view.cov_rad2 is not base[:5] and base.flags.writeable  # a view of another array: copied, the other left alone
+    with pytest.raises(ImubenchError, match="mask 'm' to be a boolean vector of length 5, got int64"):
+        AttitudeSeries(t, q, "w", "b", masks={"m": np.arange(5)})
