@@ -211,3 +211,29 @@ def test_an_attitudes_positions_and_covariances_are_checked_naming_the_sample():
     assert view.cov_rad2 is not base[:5] and base.flags.writeable  # a view of another array: copied, the other left alone
     with pytest.raises(ImubenchError, match="mask 'm' to be a boolean vector of length 5, got int64"):
         AttitudeSeries(t, q, "w", "b", masks={"m": np.arange(5)})
+
+
+def test_a_recording_holds_series_only_and_picks_by_name_or_the_only_one_of_a_kind():
+    att = AttitudeSeries(T, Q, "w", "b")
+    imu = ImuSeries(T, W, G)
+    with pytest.raises(ImubenchError, match="^rec.h5: expected at least one stream$"):
+        Recording({}, source="rec.h5")
+    with pytest.raises(ImubenchError, match="^rec.h5: stream 'x' is a list, not a series$"):
+        Recording({"att": att, "x": [1, 2]}, source="rec.h5")
+    streams = {"att": att, "imu": imu}
+    meta = {"rate_hz": 100.0}
+    rec = Recording(streams, metadata=meta, source="rec.h5")
+    streams["more"] = att
+    meta["rate_hz"] = 1.0
+    assert list(rec.streams) == ["att", "imu"] and rec.metadata["rate_hz"] == 100.0  # copies, read-only
+    with pytest.raises(TypeError):
+        rec.streams["x"] = att
+    assert rec.of_type(ImuSeries) == {"imu": imu} and rec.of_type(MarkerSeries) == {}
+    assert rec.pick(ImuSeries) is imu and rec.pick(AttitudeSeries, "att") is att
+    with pytest.raises(ImubenchError, match=r"^rec.h5: no stream 'opt': the streams are \['att', 'imu'\]$"):
+        rec.pick(AttitudeSeries, "opt")
+    with pytest.raises(ImubenchError, match="^rec.h5: stream 'imu' is a ImuSeries, expected a AttitudeSeries$"):
+        rec.pick(AttitudeSeries, "imu")
+    with pytest.raises(ImubenchError, match=r"expected exactly one MarkerSeries stream, the streams are \{'att': 'AttitudeSeries', "
+                                            r"'imu': 'ImuSeries'\}: name one as FILE#STREAM"):
+        rec.pick(MarkerSeries)
