@@ -237,3 +237,32 @@ def test_a_recording_holds_series_only_and_picks_by_name_or_the_only_one_of_a_ki
     with pytest.raises(ImubenchError, match=r"expected exactly one MarkerSeries stream, the streams are \{'att': 'AttitudeSeries', "
                                             r"'imu': 'ImuSeries'\}: name one as FILE#STREAM"):
         rec.pick(MarkerSeries)
+
+
+def test_marker_series_refusals_name_the_sample_and_the_marker_and_the_unit_check_is_at_100():
+    t = np.arange(4) * 0.01
+    pos = np.zeros((4, 2, 3)) + 0.5
+    with pytest.raises(ImubenchError, match=r"^m.csv: expected marker positions of shape \(4, 2, 3\), got \(4, 3, 3\)$"):
+        MarkerSeries(t, np.zeros((4, 3, 3)), ("A", "B"), source="m.csv")
+    with pytest.raises(ImubenchError, match=r"unique, non-empty marker names, got \['A', ''\]"):
+        MarkerSeries(t, pos, ("A", ""))
+    inf = pos.copy()
+    inf[2, 1, 2] = np.inf
+    with pytest.raises(ImubenchError, match="sample 2: expected finite marker positions") as info:
+        MarkerSeries(t, inf, ("A", "B"))
+    assert info.value.sample == 2
+    part = pos.copy()
+    part[3, 1, 0] = np.nan
+    with pytest.raises(ImubenchError, match="sample 3: marker 'B' has only some coordinates missing"):
+        MarkerSeries(t, part, ("A", "B"))
+    assert MarkerSeries(t, pos * 200, ("A", "B")).positions_m[0, 0, 0] == 100.0  # a median of 100 m: still metres
+    with pytest.raises(ImubenchError, match="median marker coordinate is 100.5: expected metres"):
+        MarkerSeries(t, pos * 201, ("A", "B"))
+    gaps = pos.copy()
+    gaps[:, 0] = np.nan  # a marker never seen: the others decide the units
+    m = MarkerSeries(t, gaps, (1, "B"))
+    assert m.names == ("1", "B") and m.visible[:, 0].tolist() == [False] * 4 and len(m) == 4
+    assert not m.positions_m.flags.writeable
+    with pytest.raises(ImubenchError, match=r"no marker 'C': the markers are \['1', 'B'\]"):
+        m.index("C")
+    assert m.index("B") == 1
