@@ -633,3 +633,49 @@ def test_a_latency_just_under_a_second_and_a_gyro_tuple_are_taken_as_given():
         parse_latency([0.1], "x")
     with pytest.raises(ImubenchError, match=r"^x: unknown sensors \['baro', 'temp'\]"):
         parse_latency({"temp": 0.1, "baro": 0.1, "acc": 0.0}, "x")
+
+
+def test_a_weighted_linear_map_and_the_axes_spread_against_their_definitions():
+    rng = np.random.default_rng(31)
+    x = rng.normal(size=(400, 3)) * [1.0, 0.5, 0.2]
+    m_true, b_true = rng.normal(size=(3, 3)), rng.normal(size=3)
+    w = rng.uniform(0.1, 3.0, 400)
+    y = x @ m_true.T + b_true + rng.normal(0, 0.05, (400, 3)) * (1 / np.sqrt(w))[:, None]
+    m, b = wahba.linear_map(x, y, w)
+    design = np.hstack([x, np.ones((400, 1))])
+    W = np.diag(w)
+    coef = np.linalg.solve(design.T @ W @ design, design.T @ W @ y)  # the weighted normal equations
+    np.testing.assert_allclose(m, coef[:3].T, atol=1e-10)
+    np.testing.assert_allclose(b, coef[3], atol=1e-10)
+    flat = np.column_stack([x[:, 0], x[:, 1], np.zeros(400)])  # z unexcited: the minimum-norm map has no z column
+    assert np.allclose(wahba.linear_map(flat, y, w)[0][:, 2], 0.0, atol=1e-9)
+    # the spread: sqrt(least / most weighted scatter eigenvalue) about the weighted mean
+    c = x - w @ x / w.sum()
+    ev = np.linalg.eigvalsh((c * w[:, None]).T @ c)
+    assert wahba.least_excited(x, w) == pytest.approx(np.sqrt(ev[0] / ev[2]), rel=1e-12)
+    assert wahba.least_excited(flat, w) == pytest.approx(0.0, abs=1e-7)
+    assert wahba.least_excited(x + [5.0, -3.0, 2.0], w) == pytest.approx(wahba.least_excited(x, w), rel=1e-9)  # about the mean
+    iso = rng.normal(size=(20000, 3))
+    assert wahba.least_excited(iso, np.ones(20000)) > 0.95
+    r = wahba.nearest_rotation(Rotation.from_rotvec([0.2, -0.3, 0.4]).as_matrix() * 1.3 + 0.01)
+    np.testing.assert_allclose(r.T @ r, np.eye(3), atol=1e-12)
+    assert np.linalg.det(r) == pytest.approx(1.0)
+    mirror = wahba.nearest_rotation(np.diag([1.0, 1.0, -1.0]) * 2.0)
+    assert np.linalg.det(mirror) == pytest.approx(1.0)  # a proper rotation even for a mirror
+
+
+def test_body_rates_are_known_only_where_a_central_difference_and_half_the_kernel_are():
+    """On a constant-rate series with a hole: the rate in the body frame where known, NaN across the hole (and where
+    the smoothing has under half its weight on known samples), the grid from t0 at 1 / fs."""
+    t = np.concatenate([np.arange(0, 3, 0.01), np.arange(4, 6, 0.01)])
+    w = np.array([0.3, -0.2, 0.5])
+    q = rot.from_rotvec(np.outer(t, w))
+    s = AttitudeSeries(t, q, "w", "b")
+    grid, rates = body_rates(s, 0.0, 50.0, 0.05, 0.1)
+    assert grid[0] == 0.0 and grid[1] == pytest.approx(0.02) and grid[-1] == pytest.approx(5.98)
+    hole = (grid > 3.0) & (grid < 4.0)
+    assert np.isnan(rates[hole]).all()
+    inside = ((grid > 0.2) & (grid < 2.8)) | ((grid > 4.2) & (grid < 5.8))
+    np.testing.assert_allclose(rates[inside], np.tile(w, (inside.sum(), 1)), atol=1e-9)  # constant rate: the body rate itself
+    lags, ncc = masked_ncc(np.linalg.norm(np.nan_to_num(rates, nan=0.0), axis=1), np.linalg.norm(np.nan_to_num(rates, nan=0.0), axis=1), 10)
+    assert lags[np.argmax(ncc)] == 0
