@@ -182,3 +182,74 @@ def test_a_table_of_numbers_reads_back_to_the_bit_in_any_blocks_and_threads(tmp_
     assert back[~nan, 0].view(np.int64).tolist() == values[~nan].view(np.int64).tolist()  # to the bit, -0.0's sign too
     assert back[~nan[::-1], 1].view(np.int64).tolist() == values[::-1][~nan[::-1]].view(np.int64).tolist()
     assert (back[:, 2] == flags).all()
+
+
+VICON = """Trajectories
+100.0
+,,LFrame:V0,,,LFrame:V3
+Frame,Sub Frame,X,Y,Z,X,Y,Z
+,,mm,mm,mm,mm,mm,mm
+1,0,12.5,-13.25,64.0,10.5,-53.5,36.25
+2,0,130.5,94.75,-70.25,-126.5,-62.25,4.125
+3,0,,,,-73.25,-54.5,-31.625
+4,0,41.25,104.25,-12.75,136.5,-66.5,35.125
+"""
+
+
+def test_a_vicon_trajectories_section_reads_as_written_in_every_unit_and_delimiter(tmp_path):
+    """Frames from 1 at the rate, millimetres to metres, an occluded marker NaN, the short names where unique, the
+    subjects and the first frame in the metadata; centimetres, metres and the semicolon-and-decimal-comma form alike."""
+    from imubench.io import vicon_csv
+
+    p = tmp_path / "v.csv"
+    p.write_text("Devices\n\nOther,stuff\n" + VICON + "\nModel Outputs\n")
+    rec = vicon_csv.read(p)
+    m = rec.streams["markers"]
+    np.testing.assert_allclose(m.t_s, [0.0, 0.01, 0.02, 0.03])
+    assert m.names == ("V0", "V3") and (m.frame, m.clock, m.source) == ("vicon_world", "vicon", str(p))
+    np.testing.assert_allclose(m.positions_m[1], [[0.1305, 0.09475, -0.07025], [-0.1265, -0.06225, 0.004125]])
+    assert np.isnan(m.positions_m[2, 0]).all() and np.isfinite(m.positions_m[2, 1]).all()
+    assert rec.metadata["rate_hz"] == 100.0 and rec.metadata["subjects"] == ["LFrame"] and rec.metadata["first_frame"] == 1
+    for unit, scale in (("cm", 1e-2), ("m", 1.0)):
+        p.write_text(VICON.replace("mm", unit))
+        np.testing.assert_allclose(vicon_csv.read(p).streams["markers"].positions_m[0, 0, 0], 12.5 * scale)
+    p.write_text(VICON.replace(",", ";").replace(".", ",").replace("100,0", "100,0"))
+    semi = vicon_csv.read(p).streams["markers"]
+    np.testing.assert_allclose(semi.positions_m[1, 1], [-0.1265, -0.06225, 0.004125])
+    p.write_text(VICON.replace("\n1,0,", "\n7,0,").replace("\n2,0,", "\n8,0,").replace("\n3,0,", "\n9,0,").replace("\n4,0,", "\n10,0,"))
+    later = vicon_csv.read(p)
+    np.testing.assert_allclose(later.streams["markers"].t_s, [0.06, 0.07, 0.08, 0.09])
+    assert later.metadata["first_frame"] == 7
+    p.write_text(VICON.replace("LFrame:V3", "Wand:V0"))  # the short names collide: the full ones
+    assert vicon_csv.read(p).streams["markers"].names == ("LFrame:V0", "Wand:V0")
+
+
+@pytest.mark.parametrize(("edit", "message", "line"), [
+    (lambda s: s.replace("Trajectories", "Trajectorie"), "expected a 'Trajectories' section (a line reading Trajectories)", None),
+    (lambda s: "\n".join(s.splitlines()[:5]) + "\n", "the Trajectories section is truncated after its 5 line(s)", 5),
+    (lambda s: s.replace("Frame,Sub Frame", "Frame,SubFrame"), "expected the header Frame,Sub Frame,X,Y,Z,X,Y,Z,...", 4),
+    (lambda s: s.replace("X,Y,Z,X,Y,Z", "X,Y,Z,X,Y"), "expected the header Frame,Sub Frame,X,Y,Z", 4),
+    (lambda s: s.replace("100.0", "0.5"), "expected a frame rate in Hz between 1 and 100000, got 0.5", 2),
+    (lambda s: s.replace("100.0", "fast"), "frame rate", 2),
+    (lambda s: s.replace(",,LFrame:V0,,,LFrame:V3", ",,LFrame:V0,,,"), "expected a Subject:Marker name above every X,Y,Z triple", 3),
+    (lambda s: s.replace(",,LFrame:V0,,,LFrame:V3", ",,LFrame:V0"), "expected 2 marker names (one per X,Y,Z triple)", 3),
+    (lambda s: s.replace(",,mm,mm,mm,mm,mm,mm", ",,mm,mm,mm,mm,mm,m"), "expected one unit for every coordinate, one of ['cm', 'm', 'mm']", 5),
+    (lambda s: s.replace(",,mm,mm,mm,mm,mm,mm", ",,in,in,in,in,in,in"), "expected one unit for every coordinate", 5),
+    (lambda s: s.replace("2,0,130.5", "2,0,130.5,1"), "expected 8 cells as in the header, got 9", 7),
+    (lambda s: s.replace("3,0,,,", "3.5,0,,,"), "expected an integer Frame and Sub Frame 0, got 3.5,0", 8),
+    (lambda s: s.replace("3,0,,,", "3,1,,,"), "expected an integer Frame and Sub Frame 0, got 3,1", 8),
+    (lambda s: s.replace("-54.5", "x"), "V3.Y", 8),
+    (lambda s: s.replace("4,0,41.25", "4,0,4125000.0"), "V0.X: a coordinate 4125 m from the origin", 9),
+    (lambda s: s.replace("\n3,0,", "\n\n3,0,"), "a blank line inside the Trajectories data: rows go on at line 9", 8),
+    (lambda s: "\n".join(s.splitlines()[:5]) + "\n\n", "the Trajectories section has no data rows", 6),
+])
+def test_each_flaw_of_a_vicon_section_is_named_with_its_line(tmp_path, edit, message, line):
+    from imubench.io import vicon_csv
+
+    p = tmp_path / "v.csv"
+    p.write_text(edit(VICON))
+    with pytest.raises(ImubenchError) as info:
+        vicon_csv.read(p)
+    assert message in str(info.value) and str(p) in str(info.value)
+    if line is not None:
+        assert info.value.line == line
