@@ -253,3 +253,93 @@ def test_each_flaw_of_a_vicon_section_is_named_with_its_line(tmp_path, edit, mes
     assert message in str(info.value) and str(p) in str(info.value)
     if line is not None:
         assert info.value.line == line
+
+
+def _broad_file(path, n=50, **change):
+    """A small BROAD-layout file, with ``change``: a dataset's new value (None: left out) or ``rate``."""
+    import h5py
+
+    rng = np.random.default_rng(1)
+    q = rng.normal(size=(n, 4))
+    data = {"imu_gyr": rng.normal(0, 0.1, (n, 3)), "imu_acc": rng.normal(0, 0.1, (n, 3)) + [0, 0, 9.81],
+            "imu_mag": rng.normal(0, 1, (n, 3)) + [20.0, 0, -40.0], "opt_quat": q / np.linalg.norm(q, axis=1, keepdims=True),
+            "movement": np.arange(n) % 3 == 0, "opt_pos": rng.normal(size=(n, 3))}
+    data["opt_quat"][[4, 5]] = np.nan
+    rate = change.pop("rate", 100.0)
+    data.update(change)
+    with h5py.File(path, "w") as f:
+        if rate is not None:
+            f.attrs["sampling_rate"] = rate
+        for name, value in data.items():
+            if value is not None:
+                f[name] = value
+    return data
+
+
+def test_a_broad_file_reads_as_written_with_its_gaps_masks_and_positions(tmp_path):
+    from imubench.io import broad
+
+    p = tmp_path / "t.hdf5"
+    data = _broad_file(p)
+    rec = broad.read(p)
+    imu, opt = rec.streams["imu"], rec.streams["optical"]
+    np.testing.assert_allclose(imu.t_s, np.arange(50) / 100.0)
+    np.testing.assert_array_equal(imu.gyr_rad_s, data["imu_gyr"])
+    np.testing.assert_array_equal(imu.mag_uT, data["imu_mag"])
+    keep = np.ones(50, bool)
+    keep[[4, 5]] = False
+    np.testing.assert_allclose(opt.t_s, np.arange(50)[keep] / 100.0)
+    np.testing.assert_allclose(opt.gap_t_s, [0.04, 0.05])
+    np.testing.assert_array_equal(opt.masks["movement"], data["movement"][keep])
+    np.testing.assert_array_equal(opt.positions_m, data["opt_pos"][keep])
+    assert rec.metadata["rate_hz"] == 100.0 and "CC BY 4.0" in rec.metadata["attribution"]
+    assert rec.metadata["findings"][0]["check"] == "reference_clock"
+    _broad_file(p, imu_mag=None, movement=None, opt_pos=None)
+    bare = broad.read(p)
+    assert bare.streams["imu"].mag_uT is None and dict(bare.streams["optical"].masks) == {}
+    assert bare.streams["optical"].positions_m is None
+    pos = data["opt_pos"].copy()
+    pos[7] = np.inf
+    _broad_file(p, opt_pos=pos)
+    assert np.isnan(broad.read(p).streams["optical"].positions_m[5]).all()  # an infinite position: unknown (sample 7, row 5 kept)
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"rate": None}, "expected a numeric 'sampling_rate' attribute (Hz)"),
+    ({"rate": "fast"}, "expected a numeric 'sampling_rate' attribute (Hz)"),
+    ({"rate": 0.5}, "expected a sampling_rate in Hz between 1 and 100000, got 0.5"),
+    ({"rate": 200000.0}, "expected a sampling_rate in Hz between 1 and 100000, got 200000"),
+    ({"imu_gyr": None}, "expected a dataset 'imu_gyr' (a BROAD trial has imu_gyr, imu_acc, imu_mag, opt_quat, movement)"),
+    ({"opt_quat": None}, "expected a dataset 'opt_quat'"),
+    ({"imu_acc": np.zeros((50, 2))}, "dataset 'imu_acc': expected shape ('N', 3), got (50, 2)"),
+    ({"opt_quat": np.zeros(50)}, "dataset 'opt_quat': expected shape ('N', 4), got (50,)"),
+    ({"imu_acc": np.zeros((50, 3), dtype=np.int32)}, "dataset 'imu_acc': expected floating-point values in m/s^2, got int32"),
+    ({"imu_mag": np.zeros((49, 3))}, "dataset 'imu_mag' has 49 rows, imu_gyr has 50: expected one time base"),
+    ({"movement": np.zeros(51, bool)}, "dataset 'movement' has 51 rows, imu_gyr has 50"),
+    ({"opt_quat": np.full((50, 4), np.nan)}, "opt_quat has no valid row"),
+])
+def test_each_flaw_of_a_broad_file_is_named(tmp_path, change, message):
+    from imubench.io import broad
+
+    p = tmp_path / "t.hdf5"
+    _broad_file(p, **change)
+    with pytest.raises(ImubenchError) as info:
+        broad.read(p)
+    assert message in str(info.value) and str(p) in str(info.value)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_a_broad_quaternion_partly_missing_or_infinite_names_its_sample(tmp_path, bad):
+    from imubench.io import broad
+
+    p = tmp_path / "t.hdf5"
+    data = _broad_file(p)
+    q = data["opt_quat"].copy()
+    q[17, 2] = bad
+    _broad_file(p, opt_quat=q)
+    with pytest.raises(ImubenchError, match="sample 17: opt_quat row is partly missing: expected 4 numbers or 4 NaN") as info:
+        broad.read(p)
+    assert info.value.sample == 17
+    (tmp_path / "x.hdf5").write_bytes(b"not an hdf5 file at all")
+    with pytest.raises(ImubenchError, match="not a readable HDF5 file"):
+        broad.read(tmp_path / "x.hdf5")
