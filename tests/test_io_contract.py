@@ -343,3 +343,56 @@ def test_a_broad_quaternion_partly_missing_or_infinite_names_its_sample(tmp_path
     (tmp_path / "x.hdf5").write_bytes(b"not an hdf5 file at all")
     with pytest.raises(ImubenchError, match="not a readable HDF5 file"):
         broad.read(tmp_path / "x.hdf5")
+
+
+TUM = """# a trajectory
+# parent_frame: map
+# child_frame: cam
+# clock: host
+
+1.0 0.1 0.2 0.3 0.0 0.0 0.0 1.0
+1.1 0.1 0.2 0.3 0.0 0.0 0.5 0.8660254037844386
+# a comment among the poses: parent_frame: ignored
+1.2\t0.1 0.2 0.3   0.0 0.0 0.7071067811865476 0.7071067811865476
+"""
+
+
+def test_a_tum_trajectory_reads_xyzw_as_wxyz_with_its_frames_from_the_comments_before_it(tmp_path):
+    from imubench.io import tum
+
+    p = tmp_path / "t.tum"
+    p.write_text(TUM)
+    rec = tum.read(p)
+    s = rec.streams["trajectory"]
+    np.testing.assert_allclose(s.t_s, [1.0, 1.1, 1.2])
+    np.testing.assert_allclose(s.q_wxyz[1], [0.8660254037844386, 0.0, 0.0, 0.5])
+    np.testing.assert_allclose(s.q_wxyz[2], [0.7071067811865476, 0.0, 0.0, 0.7071067811865476])
+    assert (s.parent, s.child, s.clock, s.source) == ("map", "cam", "host", str(p))
+    assert rec.metadata["parent_frame"] == "map" and "findings" not in rec.metadata
+    p.write_text("1.0 0 0 0 0 0 0 1\n1.5 0 0 0 0 0 0 1\n")
+    plain = tum.read(p).streams["trajectory"]
+    assert (plain.parent, plain.child, plain.clock) == ("tum_world", "tum_body", "tum")
+    p.write_text("1.0 0 0 0 0 0 0 1\n1.0 0 0 0 0 0 1 0\n2.0 0 0 0 0 0 0 1.05\n")  # a stamp twice, a loose quaternion
+    found = {f["check"]: f["message"] for f in tum.read(p).metadata["findings"]}
+    assert set(found) == {"duplicated_stamps", "quaternion_norm"}
+    assert tum.sniff("1 2 3 4 5 6 7 8") and not tum.sniff("1,2,3,4,5,6,7,8") and not tum.sniff("1 2 3 4 5 6 7")
+    assert not tum.sniff("a 2 3 4 5 6 7 8")
+
+
+@pytest.mark.parametrize(("text", "message", "line"), [
+    ("1.0 0 0 0 0 0 0 1\n1.1 0 0 0 0 0 1\n", "expected 8 values (timestamp tx ty tz qx qy qz qw), got 7", 2),
+    ("1.0 0 0 0 0 0 0 1\n1.1 0 0 0 x 0 0 1\n", "qx", 2),
+    ("# only comments\n\n", "expected lines of timestamp tx ty tz qx qy qz qw, the file has none", None),
+    ("1.0 0 0 0 0 0 0 1\n0.5 0 0 0 0 0 0 1\n", "expected strictly increasing timestamps", 2),
+    ("1.0 0 0 0 0 0 0 1\n1.1 0 0 0 0 0 0 0.5\n", "expected a unit quaternion", 2),
+])
+def test_each_flaw_of_a_tum_file_is_named_with_its_line(tmp_path, text, message, line):
+    from imubench.io import tum
+
+    p = tmp_path / "t.tum"
+    p.write_text(text)
+    with pytest.raises(ImubenchError) as info:
+        tum.read(p)
+    assert message in str(info.value) and str(p) in str(info.value)
+    if line is not None:
+        assert info.value.line == line
