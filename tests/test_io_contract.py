@@ -396,3 +396,54 @@ def test_each_flaw_of_a_tum_file_is_named_with_its_line(tmp_path, text, message,
     assert message in str(info.value) and str(p) in str(info.value)
     if line is not None:
         assert info.value.line == line
+
+
+ATT = """# parent_frame: vicon_world
+# child_frame: lframe
+# clock: vicon
+t_s,qw,qx,qy,qz,movement,cov_xx,cov_xy,cov_xz,cov_yy,cov_yz,cov_zz
+0.0,1,0,0,0,1,1e-4,1e-6,2e-6,2e-4,3e-6,3e-4
+0.01,,,,,0,1e-4,1e-6,2e-6,2e-4,3e-6,3e-4
+0.02,0.8660254037844386,0.5,0,0,0,1e-4,1e-6,2e-6,2e-4,3e-6,3e-4
+0.03,0,0,0,1,1,5e-4,0,0,5e-4,0,5e-4
+"""
+
+
+def test_an_attitude_csv_reads_its_gaps_masks_and_stated_covariance(tmp_path):
+    from imubench.io import attitude_csv
+
+    p = tmp_path / "a.csv"
+    p.write_text(ATT)
+    s = attitude_csv.read(p).streams["attitude"]
+    np.testing.assert_allclose(s.t_s, [0.0, 0.02, 0.03])
+    np.testing.assert_allclose(s.gap_t_s, [0.01])
+    assert s.masks["movement"].tolist() == [True, False, True]
+    np.testing.assert_allclose(s.cov_rad2[0], [[1e-4, 1e-6, 2e-6], [1e-6, 2e-4, 3e-6], [2e-6, 3e-6, 3e-4]])
+    np.testing.assert_allclose(s.cov_rad2[2], np.eye(3) * 5e-4)
+    assert (s.parent, s.child, s.clock) == ("vicon_world", "lframe", "vicon")
+    p.write_text("t_s,qw,qx,qy,qz\n0,1,0,0,0\n0.1,1,0,0,0\n")
+    bare = attitude_csv.read(p).streams["attitude"]
+    assert (bare.parent, bare.child, bare.clock, bare.cov_rad2) == ("unspecified_parent", "unspecified_child", "", None)
+
+
+@pytest.mark.parametrize(("edit", "message", "line"), [
+    (lambda s: s.replace(",cov_zz", "").replace(",3e-4\n", "\n").replace(",5e-4\n", "\n"), "a covariance has the six columns "
+     "cov_xx,cov_xy,cov_xz,cov_yy,cov_yz,cov_zz: missing cov_zz", 4),
+    (lambda s: s.replace("0.02,0.8660254037844386,0.5,0,0,0,", "0.02,0.8660254037844386,0.5,0,0,2,"),
+     "column 'movement': extra columns are masks and hold 0 or 1, got 2", 7),
+    (lambda s: s.replace("0.03,0,0,0,1,1,5e-4", "0.03,0,0,0,1,1,-5e-4"), "columns cov_xx,cov_yy,cov_zz: a variance is negative (-0.0005 rad^2)", 8),
+    (lambda s: s.replace("0.0,1,0,0,0,1", "0.0,,,,,1").replace("0.02,0.8660254037844386,0.5,0,0", "0.02,,,,").replace("0.03,0,0,0,1", "0.03,,,,"),
+     "every row is a gap: expected at least one quaternion", None),
+    (lambda s: s.replace("0.03,0,0,0,1,", "0.015,0,0,0,1,"), "expected strictly increasing timestamps", 8),
+    (lambda s: s.replace("0.03,0,0,0,1,", "0.03,0,0,0,0.5,"), "expected a unit quaternion", 8),
+])
+def test_each_flaw_of_an_attitude_csv_is_named_with_its_line(tmp_path, edit, message, line):
+    from imubench.io import attitude_csv
+
+    p = tmp_path / "a.csv"
+    p.write_text(edit(ATT))
+    with pytest.raises(ImubenchError) as info:
+        attitude_csv.read(p)
+    assert message in str(info.value) and str(p) in str(info.value)
+    if line is not None:
+        assert info.value.line == line
