@@ -447,3 +447,35 @@ def test_each_flaw_of_an_attitude_csv_is_named_with_its_line(tmp_path, edit, mes
     assert message in str(info.value) and str(p) in str(info.value)
     if line is not None:
         assert info.value.line == line
+
+
+def test_a_raw_imu_csv_reads_its_magnetometer_in_either_unit_and_its_frame(tmp_path):
+    from imubench.io import imu_csv
+
+    p = tmp_path / "imu.csv"
+    head = "# frame: wb3_sensor\n# clock: wb3\nt_s,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2"
+    rows = ["0.0,0.1,0,0,0,0,9.81", "0.01,0.2,0,0,0,0,9.81", "0.01,9,9,9,0,0,9.81", "0.02,0.3,0,0,0,0,9.81"]
+    p.write_text(head + "\n" + "\n".join(rows) + "\n")
+    rec = imu_csv.read(p)
+    s = rec.streams["imu"]
+    np.testing.assert_allclose(s.t_s, [0.0, 0.01, 0.02])  # the stamp given twice: its first row kept
+    np.testing.assert_allclose(s.gyr_rad_s[:, 0], [0.1, 0.2, 0.3])
+    assert (s.frame, s.clock, s.mag_uT) == ("wb3_sensor", "wb3", None)
+    assert rec.metadata["findings"][0]["check"] == "duplicated_stamps"
+    mag_rows = [r + ",20,0,-40" for r in (rows[0], rows[1], rows[3])]
+    p.write_text(head + ",mag_x_uT,mag_y_uT,mag_z_uT\n" + "\n".join(mag_rows) + "\n")
+    assert imu_csv.read(p).streams["imu"].mag_units == "uT"
+    p.write_text(head + ",mag_x_au,mag_y_au,mag_z_au\n" + "\n".join(r.replace(",20,0,-40", ",0.4,0,-0.8") for r in mag_rows) + "\n")
+    arb = imu_csv.read(p).streams["imu"]
+    assert arb.mag_units == "nominal"
+    np.testing.assert_allclose(np.linalg.norm(arb.mag_uT, axis=1), 50.0)
+    p.write_text(head + ",mag_x_uT,mag_y_uT,mag_z_uT,mag_x_au,mag_y_au,mag_z_au\n" + "\n".join(r + ",1,0,0" for r in mag_rows) + "\n")
+    with pytest.raises(ImubenchError, match="expected the magnetometer once, in microtesla .* or arbitrary units .*, not both"):
+        imu_csv.read(p)
+    p.write_text("t_s,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2\n0,0,0,0,0,0,9.81\n0.1,0,0,0,0,0,9.81\n")
+    plain = imu_csv.read(p).streams["imu"]
+    assert (plain.frame, plain.clock) == ("sensor", "")
+    p.write_text("t_s,gyr_x_rad_s,gyr_y_rad_s,gyr_z_rad_s,acc_x_m_s2,acc_y_m_s2,acc_z_m_s2\n0,0,0,0,0,0,9.81\n0.1,0,0,500,0,0,9.81\n")
+    with pytest.raises(ImubenchError, match="deg/s given") as info:
+        imu_csv.read(p)
+    assert info.value.line == 3
