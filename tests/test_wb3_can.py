@@ -526,3 +526,66 @@ def test_bulk_writing_equals_python_can_frame_by_frame(tmp_path, monkeypatch, wr
             t += wire[i]
     writer.stop()
     assert ours.read_bytes() == theirs.read_bytes()
+
+
+def test_a_csv_log_of_every_length_and_kind_of_frame_is_read_as_python_can_reads_it(tmp_path):
+    """Frames of 0 to 8 bytes in any order, standard and extended ids, remote and error frames, written by python-can's
+    own CSV writer: the bulk reader (pyarrow and base64 with numpy, a block of rows at a time) gives python-can's frames.
+    It once failed with an IndexError on a block whose frames all had no payload."""
+    import can
+
+    rng = np.random.default_rng(7)
+    path = tmp_path / "mixed.can.csv"
+    messages = []
+    for k in range(600):
+        remote, error = k % 97 == 5, k % 131 == 7  # frames without data: their length 0 as written
+        dlc = 0 if remote or error else int(rng.integers(0, 9))
+        extended = bool(rng.random() < 0.3)
+        messages.append(can.Message(timestamp=1000.0 + 0.001 * k + 1e-7 * rng.random(), arbitration_id=int(rng.integers(0, 1 << (24 if extended else 11))),
+                                    is_extended_id=extended, is_remote_frame=remote, is_error_frame=error,
+                                    dlc=dlc, data=bytes(rng.integers(0, 256, dlc).tolist())))
+    writer = can.CSVWriter(str(path))
+    for m in messages:
+        writer.on_message_received(m)
+    writer.stop()
+    with open(path) as fh:
+        ref = can_log._frames_of(list(can.CSVReader(fh)))
+    fast = can_log._csv_frames(path)
+    assert fast is not None  # the bulk reader took it
+    for name in ("t_s", "ids", "data", "dlc", "extended", "error", "remote"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name), err_msg=name)
+    assert sorted(set(fast.dlc.tolist())) == list(range(9)) and fast.extended.any() and fast.remote.any() and fast.error.any()
+    small = can_log.CSV_BLOCK_BYTES
+    try:
+        can_log.CSV_BLOCK_BYTES = 4096  # many blocks: the same frames
+        blocks = can_log._csv_frames(path)
+    finally:
+        can_log.CSV_BLOCK_BYTES = small
+    for name in ("t_s", "ids", "data", "dlc"):
+        np.testing.assert_array_equal(getattr(blocks, name), getattr(ref, name), err_msg=name)
+    assert can_log._csv_frames(path.read_bytes()) is not None  # the log's bytes, as a second process hands them over
+    lines = path.read_text().splitlines(keepends=True)
+    lines[10] = "1000.5,0x12,0,1,0,2,\n"  # a remote frame asking for 2 bytes: its length disagrees with its payload
+    asked = tmp_path / "asked.can.csv"
+    asked.write_text("".join(lines))
+    assert can_log._csv_frames(asked) is None  # the bulk reader declines; python-can's reader decides
+    with open(asked) as fh:
+        theirs = can_log._frames_of(list(can.CSVReader(fh)))
+    frames, _ = can_log._messages(asked)
+    np.testing.assert_array_equal(frames.dlc, theirs.dlc)
+    lines = path.read_text().splitlines(keepends=True)
+    lines[20] = "1000.6,0x1abcdef0,1,0,0,1,AA==\n"  # a 29-bit id spelled in 10 characters: python-can's reader reads it
+    wide = tmp_path / "wide.can.csv"
+    wide.write_text("".join(lines))
+    with open(wide) as fh:
+        theirs = can_log._frames_of(list(can.CSVReader(fh)))
+    frames, _ = can_log._messages(wide)
+    np.testing.assert_array_equal(frames.ids, theirs.ids)
+    assert 0x1ABCDEF0 in frames.ids.tolist()
+    empty = tmp_path / "empty.can.csv"  # every frame of length 0 (a block whose payloads are all empty)
+    writer = can.CSVWriter(str(empty))
+    for k in range(5):
+        writer.on_message_received(can.Message(timestamp=1.0 + k, arbitration_id=0x123, is_extended_id=False, dlc=0, data=b""))
+    writer.stop()
+    none = can_log._csv_frames(empty)
+    assert none is not None and none.dlc.tolist() == [0] * 5 and (none.data == 0).all()

@@ -297,6 +297,8 @@ def _batch_frames(table: Any) -> Frames | None:
     dlc = np.zeros(n, dtype=np.int8)
     for rows, text in _by_length(offsets, chars):  # base64, as b64encode writes it: each row's padding at its end
         length = text.shape[1]
+        if length == 0:  # no payload (a frame of length 0, a remote or an error frame): its data stay zero
+            continue
         if length % 4 or length > 12 or not _B64_OK[text].all():
             return None
         pad = (text == ord("=")).sum(axis=1)
