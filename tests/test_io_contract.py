@@ -479,3 +479,41 @@ def test_a_raw_imu_csv_reads_its_magnetometer_in_either_unit_and_its_frame(tmp_p
     with pytest.raises(ImubenchError, match="deg/s given") as info:
         imu_csv.read(p)
     assert info.value.line == 3
+
+
+def test_the_recorders_appenders_write_files_their_readers_load_at_every_step(tmp_path):
+    """An InertiaCube3 log and a raw IMU CSV appended to while recorded: after each append the file loads with what was
+    appended (whole lines, the frames and clock in its comments); an existing file is not overwritten unless asked."""
+    from imubench.io import ic3_log, imu_csv
+
+    ic3 = ic3_log.Appender(tmp_path / "a.ic3.csv", clock="host")
+    ic3.add([0.0, 0.025], [[10.0, 1.0, -2.0], [11.0, 1.5, -2.5]])
+    first = ic3_log.read(tmp_path / "a.ic3.csv").streams["ic3"]
+    assert len(first) == 2 and first.clock == "host" and (first.parent, first.child) == (ic3_log.PARENT, ic3_log.CHILD)
+    ic3.add(np.array([0.05]), np.array([12.0, 2.0, -3.0]))  # one sample as a flat triple
+    ic3.close()
+    s = ic3_log.read(tmp_path / "a.ic3.csv").streams["ic3"]
+    np.testing.assert_allclose(s.t_s, [0.0, 0.025, 0.05])
+    np.testing.assert_allclose(rot.to_euler_zyx(s.q_wxyz, degrees=True)[2], [12.0, 2.0, -3.0], atol=1e-9)
+    assert ic3.rows == 3
+    with pytest.raises(ImubenchError, match="the table is closed"):
+        ic3.add([0.1], [[0.0, 0.0, 0.0]])
+    with pytest.raises(ImubenchError, match="the file exists; refusing to overwrite it"):
+        ic3_log.Appender(tmp_path / "a.ic3.csv")
+    ic3_log.Appender(tmp_path / "a.ic3.csv", overwrite=True).close()  # asked: the file begins again, comments and header alone
+    assert (tmp_path / "a.ic3.csv").read_text().splitlines() == ["# parent_frame: " + ic3_log.PARENT, "# child_frame: " + ic3_log.CHILD,
+                                                                  "# clock: ic3_host", ",".join(ic3_log.COLUMNS)]
+
+    imu = imu_csv.Appender(tmp_path / "imu.csv", frame="wb3_sensor", clock="wb3")
+    imu.add([0.0, 0.01], np.zeros((2, 3)), [[0, 0, 9.81]] * 2, [[20.0, 0, -40.0]] * 2)
+    imu.add([0.02], [[0.1, 0, 0]], [[0, 0, 9.81]], [[20.0, 0, -40.0]])
+    imu.close()
+    r = imu_csv.read(tmp_path / "imu.csv").streams["imu"]
+    np.testing.assert_allclose(r.t_s, [0.0, 0.01, 0.02])
+    np.testing.assert_allclose(r.gyr_rad_s[2], [0.1, 0, 0])
+    assert (r.frame, r.clock, r.mag_units) == ("wb3_sensor", "wb3", "uT")
+    plain = imu_csv.Appender(tmp_path / "plain.csv", frame="s", mag=False)
+    plain.add([0.0, 0.01], np.zeros((2, 3)), [[0, 0, 9.81]] * 2)
+    plain.close()
+    p = imu_csv.read(tmp_path / "plain.csv").streams["imu"]
+    assert p.mag_uT is None and p.clock == "" and p.frame == "s"
