@@ -55,7 +55,7 @@ SLICES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "io": (tuple(f"src/imubench/io/{m}.py" for m in ("tables", "vicon_csv", "imu_csv", "attitude_csv", "ic3_log", "broad", "tum",
                                                       "euroc", "c3d", "wb3_protocol", "can_log")),
            ("tests/test_io_contract.py", "tests/test_io_corruption.py", "tests/test_mag_units.py", "tests/test_epoch_clocks.py",
-            "tests/test_wb3_protocol.py", "tests/test_wb3_can.py")),
+            "tests/test_wb3_protocol.py", "tests/test_wb3_can.py", "tests/test_formats_ros.py")),  # the last: EuRoC's and TUM's
 }
 STATUSES = ("killed", "survived", "no tests", "timeout", "suspicious", "segfault", "skipped", "not checked")
 
