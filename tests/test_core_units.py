@@ -679,3 +679,21 @@ def test_body_rates_are_known_only_where_a_central_difference_and_half_the_kerne
     np.testing.assert_allclose(rates[inside], np.tile(w, (inside.sum(), 1)), atol=1e-9)  # constant rate: the body rate itself
     lags, ncc = masked_ncc(np.linalg.norm(np.nan_to_num(rates, nan=0.0), axis=1), np.linalg.norm(np.nan_to_num(rates, nan=0.0), axis=1), 10)
     assert lags[np.argmax(ncc)] == 0
+
+
+def test_stages_add_up_the_time_of_a_stage_entered_twice_in_the_order_first_run_even_through_an_error(monkeypatch):
+    import time
+
+    from imubench.core.stages import Stages
+
+    clock = iter([10.0, 10.5, 11.0, 13.0, 20.0, 20.25])
+    monkeypatch.setattr(time, "perf_counter", lambda: next(clock))
+    stages = Stages()
+    with stages("read"):
+        pass
+    with stages("fit"):
+        pass
+    with pytest.raises(RuntimeError), stages("read"):
+        raise RuntimeError("inside")
+    assert list(stages.seconds) == ["read", "fit"]
+    assert stages.seconds == {"read": 0.75, "fit": 2.0}
