@@ -517,3 +517,74 @@ def test_the_recorders_appenders_write_files_their_readers_load_at_every_step(tm
     plain.close()
     p = imu_csv.read(tmp_path / "plain.csv").streams["imu"]
     assert p.mag_uT is None and p.clock == "" and p.frame == "s"
+
+
+def _c3d_file(path, units="mm", rate=100.0, first_frame=None):
+    import ezc3d
+
+    rng = np.random.default_rng(6)
+    pos = rng.normal(size=(30, 3, 3)) * 0.2 + [0.0, 0.0, 1.0]
+    pos[4, 1] = np.nan
+    c = ezc3d.c3d()
+    c["parameters"]["POINT"]["RATE"]["value"] = [rate]
+    c["parameters"]["POINT"]["LABELS"]["value"] = ("V0", "V3", "V2")
+    c["parameters"]["POINT"]["UNITS"]["value"] = [units]
+    pts = np.ones((4, 3, 30))
+    pts[:3] = np.transpose(pos, (2, 1, 0)) * {"mm": 1e3, "cm": 1e2, "m": 1.0}.get(units, 1e3)
+    c["data"]["points"] = pts
+    c.write(str(path))
+    return pos
+
+
+@pytest.mark.parametrize("units", ["mm", "cm", "m"])
+def test_a_c3d_file_reads_in_metres_with_its_gaps_rate_and_labels(tmp_path, units):
+    from imubench.io import c3d
+
+    p = tmp_path / "t.c3d"
+    pos = _c3d_file(p, units=units, rate=250.0)
+    rec = c3d.read(p)
+    m = rec.streams["markers"]
+    assert m.names == ("V0", "V3", "V2") and (m.frame, m.clock) == ("mocap_world", "mocap")
+    np.testing.assert_allclose(m.t_s, np.arange(30) / 250.0)
+    np.testing.assert_allclose(m.positions_m[~np.isnan(pos)], pos[~np.isnan(pos)], atol=1e-5)  # float32 storage
+    assert np.isnan(m.positions_m[4, 1]).all() and rec.metadata == {"rate_hz": 250.0, "first_frame": 0}
+
+
+@pytest.mark.parametrize(("damage", "message"), [
+    (lambda b: b[:1] + b"\x51" + b[2:], "expected a C3D file (byte 2 = 0x50 and at least two 512-byte blocks)"),
+    (lambda b: b[:600], "expected a C3D file"),
+    (lambda b: b"\x01" + b[1:], "the C3D parameter section (block 1) lies outside the file"),
+    (lambda b: b"\xff" + b[1:], "the C3D parameter section (block 255) lies outside the file"),
+    (lambda b: b[:512 + 3] + b"\x20" + b[512 + 4:], "unknown C3D processor type 32: expected 84 (Intel), 85 (DEC) or 86 (MIPS)"),
+    (lambda b: b[: len(b) - 700], "truncated"),
+])
+def test_each_flaw_of_a_c3d_header_is_named(tmp_path, damage, message):
+    from imubench.io import c3d
+
+    p = tmp_path / "t.c3d"
+    _c3d_file(p)
+    p.write_bytes(damage(p.read_bytes()))
+    with pytest.raises(ImubenchError) as info:
+        c3d.read(p)
+    assert message in str(info.value) and str(p) in str(info.value)
+
+
+def test_a_c3d_header_with_its_frames_reversed_or_an_unknown_unit_is_refused(tmp_path):
+    import struct
+
+    from imubench.io import c3d
+
+    p = tmp_path / "t.c3d"
+    _c3d_file(p)
+    raw = bytearray(p.read_bytes())
+    first, last = struct.unpack_from("<2H", raw, 6)
+    struct.pack_into("<2H", raw, 6, last + 5, first + 5)
+    p.write_bytes(bytes(raw))
+    with pytest.raises(ImubenchError, match=f"last frame {first + 5} before first frame {last + 5}"):
+        c3d.read(p)
+    _c3d_file(p, units="in")
+    with pytest.raises(ImubenchError, match=r"POINT:UNITS is 'in': expected one of \['cm', 'm', 'mm'\]"):
+        c3d.read(p)
+    (tmp_path / "none.c3d").write_bytes(b"")
+    with pytest.raises(ImubenchError, match="expected a C3D file"):
+        c3d.read(tmp_path / "none.c3d")
