@@ -588,3 +588,20 @@ def test_a_c3d_header_with_its_frames_reversed_or_an_unknown_unit_is_refused(tmp
     (tmp_path / "none.c3d").write_bytes(b"")
     with pytest.raises(ImubenchError, match="expected a C3D file"):
         c3d.read(tmp_path / "none.c3d")
+
+
+def test_numeric_rows_parse_as_float_does_and_decline_any_row_that_is_not_numbers():
+    from imubench.io.tables import numeric_rows
+
+    rng = np.random.default_rng(9)
+    values = rng.normal(size=(300, 4)) * 10.0 ** rng.integers(-8, 8, (300, 4))
+    lines = [",".join(repr(float(v)) for v in row) for row in values]
+    got = numeric_rows(lines, 4, empty_ok=[False] * 4)
+    assert got.view(np.int64).tolist() == values.view(np.int64).tolist()  # correctly rounded: float's bits
+    holes = numeric_rows(["1,,3,4", "5,6,,8"], 4, empty_ok=[False, True, True, False])
+    assert np.isnan(holes[0, 1]) and np.isnan(holes[1, 2]) and holes[1, 3] == 8.0
+    for bad in (["1,2,3"], ["1,2,3,4,5"], ["1,x,3,4"], ['1,"2",3,4'], ["1,2,3,"], ["nan,2,3,4"], ["1,inf,3,4"], ["1,2,3,4", ""],
+                ["1,2,3,4\u00e9"], []):
+        assert numeric_rows(bad, 4, empty_ok=[False, False, False, False]) is None, bad
+    assert numeric_rows(["1,inf,3,4"], 4, empty_ok=[False, True, False, False]) is None  # inf is never a number here
+    assert numeric_rows(["1,nan,3,4"], 4, empty_ok=[False, True, False, False]) is not None  # NaN where a gap may be
