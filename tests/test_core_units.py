@@ -697,3 +697,51 @@ def test_stages_add_up_the_time_of_a_stage_entered_twice_in_the_order_first_run_
         raise RuntimeError("inside")
     assert list(stages.seconds) == ["read", "fit"]
     assert stages.seconds == {"read": 0.75, "fit": 2.0}
+
+
+def test_the_t_quantile_and_its_distribution_are_scipys_for_every_dof_and_level():
+    from imubench.core.intervals import _t_two_sided, t_quantile
+
+    for dof in list(range(1, 41)) + [55, 100, 333]:
+        for p in (0.55, 0.6, 0.75, 0.8, 0.9, 0.95, 0.975, 0.99, 0.995, 0.999, 0.99999):
+            assert t_quantile(dof, p) == pytest.approx(stats.t.ppf(p, dof), rel=1e-11), (dof, p)
+        # just above the median the quantile is (2p - 1) / (2 f(0)) to O(t^2), where scipy's own is good to 4e-4 only
+        density0 = math.exp(math.lgamma((dof + 1) / 2) - math.lgamma(dof / 2) - 0.5 * math.log(dof * math.pi))
+        assert t_quantile(dof, 0.5000001) == pytest.approx((2 * 0.5000001 - 1) / (2 * density0), rel=1e-9), dof
+        for t in (0.0, 0.01, 0.3, 1.0, 2.5, 7.0, 40.0):
+            assert _t_two_sided(t, dof) == pytest.approx(2.0 * stats.t.cdf(t, dof) - 1.0, abs=1e-13), (dof, t)
+    assert t_quantile(7, 0.5) == 0.0 and t_quantile(np.int64(4), 0.9) == pytest.approx(stats.t.ppf(0.9, 4), rel=1e-11)
+    for dof, p, what in ((0, 0.9, "dof"), (2.0, 0.9, "dof"), (-3, 0.9, "dof"), (5, 0.49, "p"), (5, 1.0, "p")):
+        with pytest.raises(ValueError, match=f"^{what}: expected"):
+            t_quantile(dof, p)
+
+
+@pytest.mark.parametrize("n", [2, 3, 5, 12])
+def test_the_mean_t_interval_is_scipys(n):
+    from imubench.core.intervals import mean_t_interval
+
+    v = np.random.default_rng(n).normal(1.0, 0.4, n)
+    mean, lo, hi = mean_t_interval(v, 0.9)
+    expected = stats.t.interval(0.9, n - 1, loc=v.mean(), scale=stats.sem(v))
+    assert mean == pytest.approx(v.mean()) and (lo, hi) == pytest.approx(expected, rel=1e-10)
+    one = mean_t_interval(v[:1], 0.95)
+    assert one[0] == v[0] and np.isnan(one[1]) and np.isnan(one[2])
+    assert np.isnan(mean_t_interval(np.array([]), 0.95)[0])
+
+
+def test_the_optimal_block_is_one_without_correlation_and_near_its_ar1_limit_with_it():
+    from imubench.core.intervals import optimal_block
+
+    rng = np.random.default_rng(3)
+    assert optimal_block(rng.normal(size=9)) == 1.0 and optimal_block(np.ones(500)) == 1.0
+    assert optimal_block(rng.normal(size=5000)) < 3.0
+    n, phi = 20000, 0.8
+    e = rng.normal(size=n)
+    x = np.empty(n)
+    x[0] = e[0]
+    for k in range(1, n):
+        x[k] = phi * x[k - 1] + e[k]
+    limit = (1.5 * (2 * phi / (1 - phi**2)) ** 2) ** (1 / 3) * n ** (1 / 3)
+    assert optimal_block(x) == pytest.approx(limit, rel=0.2)
+    walk = np.cumsum(rng.normal(size=400))  # no decay at all: capped at min(3 sqrt(n), n / 3)
+    assert optimal_block(walk) <= np.ceil(min(3 * np.sqrt(400), 400 / 3))
