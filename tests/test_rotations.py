@@ -324,3 +324,13 @@ def test_long_series_in_blocks_give_what_one_call_gives(n):
     np.testing.assert_allclose(rot.to_matrix(qa), a.as_matrix(), atol=1e-12)
     c = rot.conjugate(qa)
     assert c is not qa and (qa[:, 1:] == -c[:, 1:]).all() and (qa[:, 0] == c[:, 0]).all()
+
+
+def test_as_rotation_and_from_rotation_are_the_bridge_to_scipy_scalar_first():
+    rng = np.random.default_rng(14)
+    q = rot.random(20, rng)
+    r = rot.as_rotation(q)
+    np.testing.assert_allclose(r.as_quat(scalar_first=True) * np.sign(r.as_quat(scalar_first=True)[:, :1]) * np.sign(q[:, :1]), q, atol=1e-15)
+    np.testing.assert_allclose(r.as_matrix(), rot.to_matrix(q), atol=1e-12)
+    np.testing.assert_allclose(np.abs(np.sum(rot.from_rotation(r) * q, axis=1)), 1.0, atol=1e-15)
+    assert rot.as_rotation(q[0]).single
