@@ -745,3 +745,37 @@ def test_the_optimal_block_is_one_without_correlation_and_near_its_ar1_limit_wit
     assert optimal_block(x) == pytest.approx(limit, rel=0.2)
     walk = np.cumsum(rng.normal(size=400))  # no decay at all: capped at min(3 sqrt(n), n / 3)
     assert optimal_block(walk) <= np.ceil(min(3 * np.sqrt(400), 400 / 3))
+
+
+@pytest.mark.parametrize("convention", ["enu", "ned", "nwu"])
+def test_an_earth_frame_from_north_and_up_has_its_axes_where_its_convention_says(convention):
+    """Its columns, world coordinates: ENU = (east, north, up), NED = (north, east, down), NWU = (north, west, up), with
+    north the field's horizontal part (the dip removed) and up made a unit vector."""
+    up = np.array([0.02, -0.01, 1.0])
+    u = up / np.linalg.norm(up)
+    field = np.array([0.3, 0.9, -0.8])  # dips down
+    n = field - (field @ u) * u
+    n /= np.linalg.norm(n)
+    e = np.cross(n, u)
+    r = rot.to_matrix(earth.q_world_earth_from(convention, field, up * 3.0))
+    expected = {"enu": (e, n, u), "ned": (n, e, -u), "nwu": (n, -e, u)}[convention]
+    np.testing.assert_allclose(r, np.column_stack(expected), atol=1e-12)
+    with pytest.raises(ImubenchError, match="magnetic north is vertical here"):
+        earth.q_world_earth_from(convention, up * 2.0, up)
+    with pytest.raises(ImubenchError, match="unknown earth frame convention 'xyz'"):
+        earth.q_world_earth_from("xyz", field, up)
+
+
+def test_heading_and_tilt_split_a_world_error_into_its_twist_about_up_and_the_ups_angle():
+    truth = rot.from_rotvec([0.1, -0.2, 0.7])
+    for convention in ("enu", "ned", "nwu"):
+        up = rot.rotate(truth, earth.up_in(convention))
+        twisted = rot.multiply(rot.from_rotvec(np.radians(3.0) * up), truth)  # 3 deg about the true up: heading only
+        assert earth.heading_and_tilt_deg(twisted, truth, convention) == pytest.approx((3.0, 0.0), abs=1e-9)
+        back = rot.multiply(rot.from_rotvec(np.radians(-179.0) * up), truth)  # the twist wraps to (-180, 180]
+        assert earth.heading_and_tilt_deg(back, truth, convention)[0] == pytest.approx(-179.0, abs=1e-9)
+        side = np.cross(up, [1.0, 0.0, 0.0])
+        side /= np.linalg.norm(side)
+        tilted = rot.multiply(rot.from_rotvec(np.radians(1.5) * side), truth)  # 1.5 deg about a horizontal axis: tilt only
+        heading, tilt = earth.heading_and_tilt_deg(tilted, truth, convention)
+        assert tilt == pytest.approx(1.5, abs=1e-9) and abs(heading) < 1e-9
