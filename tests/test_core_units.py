@@ -779,3 +779,30 @@ def test_heading_and_tilt_split_a_world_error_into_its_twist_about_up_and_the_up
         tilted = rot.multiply(rot.from_rotvec(np.radians(1.5) * side), truth)  # 1.5 deg about a horizontal axis: tilt only
         heading, tilt = earth.heading_and_tilt_deg(tilted, truth, convention)
         assert tilt == pytest.approx(1.5, abs=1e-9) and abs(heading) < 1e-9
+
+
+def test_earth_frame_names_change_convention_and_an_attitude_follows_its_earth_frame():
+    assert earth.renamed("wb3ekf_nwu", "enu") == "wb3ekf_enu" and earth.renamed("ned", "nwu") == "nwu"
+    assert earth.renamed("a_b_NED", "enu") == "a_b_enu" and earth.convention_of("a_b_NED") == "ned"
+    assert earth.convention_of("vicon_world") is None and earth.convention_of("enu") == "enu"
+    with pytest.raises(ImubenchError, match="the earth frame 'vicon_world' names no convention"):
+        earth.renamed("vicon_world", "enu")
+    with pytest.raises(ImubenchError, match="unknown earth frame convention 'xyz'"):
+        earth.renamed("imu_ned", "xyz")
+    rng = np.random.default_rng(15)
+    q = rot.random(6, rng)
+    cov = np.tile(np.diag([1e-4, 2e-4, 3e-4]), (6, 1, 1))
+    att = AttitudeSeries(np.arange(6) * 0.1, q, "vqf_nwu", "imu", source="a.csv", clock="c", masks={"m": np.arange(6) > 2},
+                         cov_rad2=cov)
+    enu = att.in_convention("enu")
+    assert enu.parent == "vqf_enu" and enu.child == "imu" and (enu.source, enu.clock) == ("a.csv", "c")
+    # the same sensor attitude in ENU coordinates: q_enu_nwu q_nwu_imu, a vector in the sensor frame lands on the same
+    # physical direction (NWU's x is north, ENU's y)
+    v = np.array([0.3, -0.4, 0.5])
+    in_nwu, in_enu = rot.rotate(att.q_wxyz, v), rot.rotate(enu.q_wxyz, v)
+    np.testing.assert_allclose(in_enu, np.column_stack([-in_nwu[:, 1], in_nwu[:, 0], in_nwu[:, 2]]), atol=1e-12)
+X
+    assert att.in_convention("ned", parent="my_ned").parent == "my_ned"
+    back = enu.in_convention("nwu")
+    assert back.parent == "vqf_nwu"
+    np.testing.assert_allclose(np.abs(np.sum(back.q_wxyz * att.q_wxyz, axis=1)), 1.0, atol=1e-12)
