@@ -801,7 +801,8 @@ def test_earth_frame_names_change_convention_and_an_attitude_follows_its_earth_f
     v = np.array([0.3, -0.4, 0.5])
     in_nwu, in_enu = rot.rotate(att.q_wxyz, v), rot.rotate(enu.q_wxyz, v)
     np.testing.assert_allclose(in_enu, np.column_stack([-in_nwu[:, 1], in_nwu[:, 0], in_nwu[:, 2]]), atol=1e-12)
-X
+    np.testing.assert_array_equal(enu.cov_rad2, att.cov_rad2)  # the child frame's error: kept as it is
+    assert enu.masks["m"].tolist() == att.masks["m"].tolist()
     assert att.in_convention("ned", parent="my_ned").parent == "my_ned"
     back = enu.in_convention("nwu")
     assert back.parent == "vqf_nwu"
