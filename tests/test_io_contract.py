@@ -164,6 +164,7 @@ def test_a_table_of_numbers_reads_back_to_the_bit_in_any_blocks_and_threads(tmp_
     columns = [values, values[::-1].copy(), flags]
 
     def text(**patch) -> str:
+        patch = {"ARROW_MIN_CELLS": 0, **patch}  # pyarrow's path whatever the table's size
         for name, value in patch.items():
             monkeypatch.setattr(*((table_writer, name, value) if name != "cpu_count" else (os, name, value)))
         out = stdio.StringIO()
@@ -173,10 +174,13 @@ def test_a_table_of_numbers_reads_back_to_the_bit_in_any_blocks_and_threads(tmp_
 
     whole = text()
     assert text(ARROW_ROWS=333) == whole and text(ARROW_ROWS=333, cpu_count=lambda: 1) == whole
+    small = text(ARROW_MIN_CELLS=10**9)  # under the threshold: repr's text (fmt), the same numbers
+    assert small != whole and small.splitlines()[0].split(",")[0] == repr(float(values[0]))
     rows = [line.split(",") for line in whole.splitlines()]
     assert len(rows) == len(values) and {r[2] for r in rows} == {"0", "1"}
     assert rows[len(tricky) - 1][0] == ""  # NaN: an empty cell
     back = tables.numeric_rows([line for line in whole.splitlines()], 3, empty_ok=[True, True, False])
+    np.testing.assert_array_equal(tables.numeric_rows(small.splitlines(), 3, empty_ok=[True, True, False]), back)
     nan = np.isnan(values)
     assert np.isnan(back[:, 0]).tolist() == nan.tolist()
     assert back[~nan, 0].view(np.int64).tolist() == values[~nan].view(np.int64).tolist()  # to the bit, -0.0's sign too

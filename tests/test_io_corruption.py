@@ -259,7 +259,6 @@ def test_a_long_table_formatted_by_two_processes_is_the_same_text_and_a_childs_e
     monkeypatch.setattr(parallel, "can_fork", lambda: True)  # whatever threads other tests left running
     monkeypatch.setattr(parallel, "PARALLEL_ROWS", 100)
     monkeypatch.setattr(table_writer, "WRITE_ROWS", 333)  # blocks that do not divide the halves
-    monkeypatch.setattr(table_writer, "ARROW_ROWS", 333)  # a table of numbers: pyarrow's blocks, two threads
     attitude_csv.write(series, tmp_path / "two.csv")
     assert (tmp_path / "one.csv").read_bytes() == (tmp_path / "two.csv").read_bytes()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["one.csv", "two.csv"]  # no part file left

@@ -94,8 +94,8 @@ def append_rows(fh: IO, columns: Sequence[Any]) -> None:
     (:func:`in_child`) and copied in after the first, the same text."""
     n = len(columns[0]) if columns else 0
     name = getattr(fh, "name", None)
-    if _numeric(columns):  # numbers alone: pyarrow, which lets go of the GIL, formats the blocks two threads at a time
-        _append_arrow_blocks(fh, columns, n)
+    if _numeric(columns) and n * len(columns) >= ARROW_MIN_CELLS:  # many numbers alone: pyarrow, which lets go of the GIL,
+        _append_arrow_blocks(fh, columns, n)  # formats the blocks two threads at a time
         return
     if not isinstance(name, str) or not worth_forking(n):  # a file of its own to put the part beside
         _append_block_rows(fh, columns, 0, n)
@@ -177,6 +177,9 @@ def _arrow_rows(columns: Sequence[NDArray]) -> str:
 WRITE_ROWS = 65536
 #: Rows of numbers pyarrow formats together (:func:`_append_arrow_blocks`): a few MB of text per block in flight.
 ARROW_ROWS = 16384
+#: A table of numbers with at least this many cells is written by pyarrow; a smaller one by :func:`fmt`, which spares
+#: its process pyarrow's import (40 MB: a simulation's InertiaCube3 log, 10 minutes at 40 Hz, has 100,000 cells).
+ARROW_MIN_CELLS = 250_000
 
 
 def _cells(column: Any) -> Sequence[str]:
