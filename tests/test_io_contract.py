@@ -188,6 +188,16 @@ def test_a_table_of_numbers_reads_back_to_the_bit_in_any_blocks_and_threads(tmp_
     assert (back[:, 2] == flags).all()
 
 
+def _refused_naming(read, path, text, message, line):
+    """``read`` of a file holding ``text`` is refused with the project's error, naming the file, ``message`` and ``line``."""
+    path.write_text(text)
+    with pytest.raises(ImubenchError) as info:
+        read(path)
+    assert message in str(info.value) and str(path) in str(info.value)
+    if line is not None:
+        assert info.value.line == line
+
+
 VICON = """Trajectories
 100.0
 ,,LFrame:V0,,,LFrame:V3
@@ -250,13 +260,7 @@ def test_a_vicon_trajectories_section_reads_as_written_in_every_unit_and_delimit
 def test_each_flaw_of_a_vicon_section_is_named_with_its_line(tmp_path, edit, message, line):
     from imubench.io import vicon_csv
 
-    p = tmp_path / "v.csv"
-    p.write_text(edit(VICON))
-    with pytest.raises(ImubenchError) as info:
-        vicon_csv.read(p)
-    assert message in str(info.value) and str(p) in str(info.value)
-    if line is not None:
-        assert info.value.line == line
+    _refused_naming(vicon_csv.read, tmp_path / "v.csv", edit(VICON), message, line)
 
 
 def _broad_file(path, n=50, **change):
@@ -393,13 +397,7 @@ def test_a_tum_trajectory_reads_xyzw_as_wxyz_with_its_frames_from_the_comments_b
 def test_each_flaw_of_a_tum_file_is_named_with_its_line(tmp_path, text, message, line):
     from imubench.io import tum
 
-    p = tmp_path / "t.tum"
-    p.write_text(text)
-    with pytest.raises(ImubenchError) as info:
-        tum.read(p)
-    assert message in str(info.value) and str(p) in str(info.value)
-    if line is not None:
-        assert info.value.line == line
+    _refused_naming(tum.read, tmp_path / "t.tum", text, message, line)
 
 
 ATT = """# parent_frame: vicon_world
@@ -444,13 +442,7 @@ def test_an_attitude_csv_reads_its_gaps_masks_and_stated_covariance(tmp_path):
 def test_each_flaw_of_an_attitude_csv_is_named_with_its_line(tmp_path, edit, message, line):
     from imubench.io import attitude_csv
 
-    p = tmp_path / "a.csv"
-    p.write_text(edit(ATT))
-    with pytest.raises(ImubenchError) as info:
-        attitude_csv.read(p)
-    assert message in str(info.value) and str(p) in str(info.value)
-    if line is not None:
-        assert info.value.line == line
+    _refused_naming(attitude_csv.read, tmp_path / "a.csv", edit(ATT), message, line)
 
 
 def test_a_raw_imu_csv_reads_its_magnetometer_in_either_unit_and_its_frame(tmp_path):
