@@ -166,7 +166,6 @@ class _Parts:
     columns: tuple[FloatArray, FloatArray, FloatArray]  # the smoothed bias, lever-arm and delay columns
     measured: FloatArray
     acc_ref_known: NDArray[np.bool_]
-    sigma: float
     source: str
 
 
@@ -205,7 +204,7 @@ def _parts(reference: AttitudeSeries, imu: ImuSeries, tr: FloatArray, wr: FloatA
         -smooth_known(np.einsum("nij,nj->ni", to_world, np.gradient(f0, 1.0 / fs, axis=0)), known, sigma)[:, :, None],  # the delay
     )
     measured = smooth_known(np.einsum("nij,nj->ni", to_world, f0), known, sigma)
-    return _Parts(known, r_world, spec, lever, columns, measured, np.isfinite(acc_ref).all(axis=1), sigma, source)
+    return _Parts(known, r_world, spec, lever, columns, measured, np.isfinite(acc_ref).all(axis=1), source)
 
 
 def _design(parts: _Parts, settings: PhysicsSettings, lever_m: FloatArray | None = None) -> _Design | None:
@@ -214,7 +213,8 @@ def _design(parts: _Parts, settings: PhysicsSettings, lever_m: FloatArray | None
     known, r_world, spec = parts.known, parts.r_world, parts.spec
     spec_body = np.einsum("nji,nj->ni", r_world, spec) + (parts.lever @ lever_m if lever_m is not None else 0.0)
     bias_cols, lever_cols, delay_cols = parts.columns
-    distortion = smooth_known(r_world[:, :, :, None] * spec_body[:, None, None, :], known, parts.sigma).reshape(-1, 3, 9)  # E' v
+    distortion = smooth_known(r_world[:, :, :, None] * spec_body[:, None, None, :], known, settings.smooth_s * settings.rate_hz)
+    distortion = distortion.reshape(-1, 3, 9)  # E' v
     design = np.concatenate([np.broadcast_to(GRAVITY_M_S2 * np.eye(3)[:, :2], (len(known), 3, 2)), bias_cols, distortion, lever_cols,
                              delay_cols], axis=2)
     if parts.source == "rests":  # at rest the accelerometer sees one vector per pose: its frame's rotation and its bias only
