@@ -103,6 +103,27 @@ def _quaternion_deg(a, b) -> float:
     return math.degrees(4.0 * math.asin(min(1.0, chord / 2.0)))
 
 
+def _kind(key: str, whole_quaternion: bool = False) -> tuple[str, float]:
+    """:func:`tolerance_of` ``key``, where a quaternion's key names one component unless ``whole_quaternion``."""
+    kind, tol = tolerance_of(key)
+    if kind.startswith("quaternion") and not whole_quaternion:  # one component: its rotation is not at hand
+        return TOLERANCES[0][0], TOLERANCES[0][2]
+    return kind, tol
+
+
+def _differences(kind: str, u, v):
+    """How far the numbers ``u`` and ``v`` (arrays) are apart by ``kind``'s rule: absolute, or ``relative`` to the larger
+    magnitude; 0 where both are NaN, infinite where one is."""
+    import numpy as np
+
+    u, v = np.asarray(u, dtype=float), np.asarray(v, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        diff = np.where(np.isnan(u) & np.isnan(v), 0.0, np.abs(u - v))
+        if kind == "relative":
+            diff = np.where(diff > 0, diff / np.maximum(np.maximum(np.abs(u), np.abs(v)), 1e-300), 0.0)
+    return np.where(np.isnan(diff), np.inf, diff)
+
+
 class Numbers:
     """The numbers two documents compare by (:func:`compare_numbers`): the largest difference of each kind, and the
     first one past its tolerance (``key path: a against b, tolerance``), or None."""
@@ -111,21 +132,21 @@ class Numbers:
         self.largest: dict[str, float] = {}
         self.first_past: str | None = None
 
-    def see(self, path: str, key: str, a, b) -> None:
-        kind, tol = tolerance_of(key)
-        if kind.startswith("quaternion") and not isinstance(a, list):  # one component: its rotation is not at hand
-            kind, tol = TOLERANCES[0][0], TOLERANCES[0][2]
-        if kind.startswith("quaternion") and isinstance(a, list) and isinstance(b, list) and len(a) == len(b) == 4:
-            diff = _quaternion_deg(a, b)
-        elif kind == "relative":
-            diff = abs(a - b) / max(abs(a), abs(b), 1e-300) if a != b else 0.0
-        else:
-            diff = abs(a - b) if a != b else 0.0
-        if not isinstance(a, list) and math.isnan(a) and math.isnan(b):
-            diff = 0.0
+    def record(self, where: str, kind: str, tol: float, diff: float, a, b) -> bool:
+        """Note one difference ``diff`` of ``kind`` (between ``a`` and ``b``, at ``where``); whether it is within ``tol``."""
         self.largest[kind] = max(self.largest.get(kind, 0.0), diff)
-        if not diff <= tol and self.first_past is None:
-            self.first_past = f"{path}: {a!r} against {b!r} ({kind}, tolerance {tol:g})"
+        if not diff <= tol:
+            if self.first_past is None:
+                self.first_past = f"{where}: {a!r} against {b!r} ({kind}, tolerance {tol:g})"
+            return False
+        return True
+
+    def see(self, path: str, key: str, a, b) -> None:
+        """Two numbers, or two quaternions (lists of 4 under a quaternion's key, held by their angle)."""
+        whole = isinstance(a, list) and isinstance(b, list) and len(a) == len(b) == 4
+        kind, tol = _kind(key, whole)
+        diff = _quaternion_deg(a, b) if kind.startswith("quaternion,") else float(_differences(kind, a, b))
+        self.record(path, kind, tol, diff, a, b)
 
 
 def _is_number(x) -> bool:
@@ -216,22 +237,12 @@ def _same_file(root_a: Path, root_b: Path, name: str, numbers: Numbers) -> bool 
         for column in x.columns:
             if x[column].dtype.kind in "fiu" and y[column].dtype.kind in "fiu":
                 u, v = x[column].to_numpy(float), y[column].to_numpy(float)
-                kind, tol = tolerance_of(column)
-                if kind.startswith("quaternion"):  # one component: its rotation is not at hand
-                    kind, tol = TOLERANCES[0][0], TOLERANCES[0][2]
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    diff = np.where(np.isnan(u) & np.isnan(v), 0.0, np.abs(u - v))
-                    if kind == "relative":
-                        diff = np.where(diff > 0, diff / np.maximum(np.maximum(np.abs(u), np.abs(v)), 1e-300), 0.0)
-                diff = np.where(np.isnan(diff), np.inf, diff)
-                worst = int(np.argmax(diff)) if len(diff) else 0
+                kind, tol = _kind(column)
+                diff = _differences(kind, u, v)
                 if len(diff):
-                    numbers.largest[kind] = max(numbers.largest.get(kind, 0.0), float(diff[worst]))
-                    if not diff[worst] <= tol:
-                        same = False
-                        if numbers.first_past is None:
-                            numbers.first_past = (f"{name}, column {column}, row {worst}: {float(u[worst])!r} against {float(v[worst])!r} "
-                                                  f"({kind}, tolerance {tol:g})")
+                    worst = int(np.argmax(diff))
+                    same &= numbers.record(f"{name}, column {column}, row {worst}", kind, tol, float(diff[worst]),
+                                           float(u[worst]), float(v[worst]))
             elif not x[column].equals(y[column]):
                 same = False
                 if numbers.first_past is None:
