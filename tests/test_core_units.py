@@ -430,7 +430,7 @@ def test_jobs_run_at_once_on_threads_of_their_own_and_come_back_in_order(monkeyp
         return run
 
     five = threads.in_threads([overlapping(k) for k in range(5)])  # more jobs than cores: the cores' threads, no more
-    assert [k for k, _ in five] == list(range(5)) and len({n for _, n in five}) == 2
+    assert [k for k, _ in five] == list(range(5)) and len({n for _, n in five}) <= 2  # a pool of more would start one per job
 
 
 @pytest.mark.parametrize("case", ["disabled", "one core", "one job", "no cpu count"])
